@@ -1,0 +1,479 @@
+"""Image metrics comparing a local-model render to a Mitsuba reference.
+
+Every function takes linear HDR RGB images as arrays of shape ``(H, W, 3)``
+(float32 is the data type; other real dtypes are converted to it), the
+*local* render first and the *reference* second, and does one thing. Each
+docstring states the formula and the colour space the figure is computed in.
+
+There is one colour pipeline, and every figure names its side of it
+(see :data:`PIPELINE`):
+
+* **linear** -- the rendered radiance as it is (relMSE, energy ratio,
+  absolute difference, HDR-FLIP);
+* **sRGB** -- ``to_srgb(x)``: clip to ``[0, 1]``, then the sRGB OETF
+  (SSIM, LDR-FLIP, PSNR). Values above 1 are *clipped*, so HDR differences
+  above display white are invisible to these figures by design.
+
+Inputs are validated by every metric: both must be ``(H, W, 3)``, of the same
+shape, real and finite, else :class:`ValueError`.
+"""
+
+from __future__ import annotations
+
+import functools
+import importlib.metadata
+import math
+from dataclasses import dataclass, field
+from typing import ClassVar
+
+import flip_evaluator
+import numpy as np
+import numpy.typing as npt
+from skimage.metrics import structural_similarity
+
+__all__ = [
+    "PIPELINE",
+    "REC709_LUMA",
+    "RELMSE_EPS",
+    "SSIM_SETTINGS",
+    "SSIM_WINDOW",
+    "HDR_FLIP_BLACK_LEVEL",
+    "Metrics",
+    "compare",
+    "energy_ratio",
+    "flip",
+    "flip_settings",
+    "hdr_flip",
+    "luminance",
+    "psnr",
+    "relmse",
+    "ssim",
+    "to_srgb",
+]
+
+#: Rec.709 / sRGB primaries, D65: relative luminance Y = 0.2126 R + 0.7152 G + 0.0722 B.
+REC709_LUMA = (0.2126, 0.7152, 0.0722)
+
+#: The arguments :func:`ssim` passes to ``skimage.metrics.structural_similarity``
+#: (besides ``full=True``, which only asks for the map and does not change the
+#: number). ``structural_similarity(to_srgb(a), to_srgb(b), **SSIM_SETTINGS)``
+#: reproduces the scalar of :func:`ssim`.
+SSIM_SETTINGS = {
+    "data_range": 1.0,
+    "channel_axis": -1,
+    "gaussian_weights": True,
+    "sigma": 1.5,
+    "use_sample_covariance": False,
+}
+
+#: Side of the SSIM window in pixels. With ``gaussian_weights=True`` scikit-image
+#: truncates the Gaussian at 3.5 sigma: ``2 * int(3.5 * 1.5 + 0.5) + 1 = 11``
+#: (the 7x7 window is only the ``gaussian_weights=False`` default). Images must
+#: be at least this large, and the SSIM mean leaves out a border of
+#: ``SSIM_WINDOW // 2 = 5`` pixels.
+SSIM_WINDOW = 2 * int(3.5 * SSIM_SETTINGS["sigma"] + 0.5) + 1
+
+#: HDR-FLIP's exposure range comes from the reference's luminance: it starts
+#: at ``log2(x_max / Y_max)`` and stops at ``log2(x_max / max(Y_median, 2**-23))``.
+#: A reference whose peak luminance is below ``2**-23`` has no range, and
+#: flip_evaluator then *terminates the process* ("Start exposure must be
+#: smaller than stop exposure!", exit status 255) instead of raising.
+#: :func:`hdr_flip` treats an image whose peak Rec.709 luminance is below this
+#: level (twice FLIP's floor, a margin for FLIP's slightly different
+#: luminance weights) as black; see :func:`hdr_flip` for what it does then.
+HDR_FLIP_BLACK_LEVEL = 2.0**-22
+
+#: Default ``eps`` of :func:`relmse` (also used by :func:`compare`).
+RELMSE_EPS = 1e-2
+
+_SRGB_THRESHOLD = 0.0031308
+
+#: Which pipeline each figure (and map) of :class:`Metrics` comes from, for reports.
+PIPELINE = {
+    "ssim": ("sRGB (to_srgb: clip [0,1] + sRGB OETF); skimage structural_similarity "
+             "with SSIM_SETTINGS; mean of the map without its 5-pixel border, "
+             "averaged over R, G, B"),
+    "flip": "sRGB (to_srgb); LDR-FLIP (flip_evaluator), settings in flip_settings()",
+    "hdr_flip": ("linear (negative values clipped to 0); HDR-FLIP (flip_evaluator), "
+                 "exposure range from the reference"),
+    "psnr": "sRGB (to_srgb); 10 log10(1 / MSE) over pixels and channels, dB, data range 1",
+    "relmse": "linear; mean over pixels and channels of (local - ref)^2 / (ref^2 + 1e-2)",
+    "energy_ratio": "linear; mean Rec.709 luminance of local / of reference",
+    "ssim_map": "sRGB; SSIM map averaged over R, G, B",
+    "flip_map": "sRGB; LDR-FLIP per-pixel error in [0, 1]",
+    "hdr_flip_map": "linear; HDR-FLIP per-pixel error in [0, 1]",
+    "abs_diff": "linear; mean over R, G, B of |local - ref|",
+}
+
+
+# --------------------------------------------------------------------------
+# colour pipeline
+
+
+def to_srgb(linear: npt.ArrayLike) -> np.ndarray:
+    """Encode linear RGB for display: clip to ``[0, 1]``, then the sRGB OETF.
+
+    .. math::
+
+        x' = \\mathrm{clip}(x, 0, 1), \\qquad
+        \\mathrm{srgb}(x') = \\begin{cases}
+            12.92\\, x' & x' \\le 0.0031308 \\\\
+            1.055\\, x'^{1/2.4} - 0.055 & x' > 0.0031308
+        \\end{cases}
+
+    (IEC 61966-2-1.) Works on any shape, element-wise; computed in float64,
+    returned as float32 in ``[0, 1]``. Values above 1 (HDR highlights) all
+    become 1. NaN is not checked here and stays NaN.
+    """
+    x = np.clip(np.asarray(linear, dtype=np.float64), 0.0, 1.0)
+    encoded = np.where(x <= _SRGB_THRESHOLD,
+                       12.92 * x,
+                       1.055 * np.power(x, 1.0 / 2.4) - 0.055)
+    return encoded.astype(np.float32)
+
+
+def luminance(linear: npt.ArrayLike) -> np.ndarray:
+    """Relative luminance of linear Rec.709/sRGB RGB, ``(..., 3) -> (...)``.
+
+    ``Y = 0.2126 R + 0.7152 G + 0.0722 B``, on linear values (not clipped),
+    computed and returned in float64.
+    """
+    x = np.asarray(linear, dtype=np.float64)
+    if x.ndim < 1 or x.shape[-1] != 3:
+        raise ValueError(f"luminance needs RGB values with a last axis of 3; got shape {x.shape}")
+    r, g, b = REC709_LUMA
+    return r * x[..., 0] + g * x[..., 1] + b * x[..., 2]
+
+
+# --------------------------------------------------------------------------
+# validation
+
+
+def _as_image(image: npt.ArrayLike, name: str) -> np.ndarray:
+    arr = np.asarray(image)
+    if arr.ndim != 3 or arr.shape[-1] != 3:
+        raise ValueError(f"{name} must be a linear RGB image of shape (H, W, 3); "
+                         f"got shape {arr.shape}")
+    if not (np.issubdtype(arr.dtype, np.floating) or np.issubdtype(arr.dtype, np.integer)):
+        raise ValueError(f"{name} must hold real numbers; got dtype {arr.dtype}")
+    arr = np.asarray(arr, dtype=np.float32)
+    if not np.isfinite(arr).all():
+        bad = int(np.count_nonzero(~np.isfinite(arr)))
+        raise ValueError(f"{name} has {bad} non-finite values (NaN or inf)")
+    return arr
+
+
+def _check_pair(local: npt.ArrayLike, reference: npt.ArrayLike) -> tuple[np.ndarray, np.ndarray]:
+    loc = _as_image(local, "local")
+    ref = _as_image(reference, "reference")
+    if loc.shape != ref.shape:
+        raise ValueError(f"local and reference must have the same shape; "
+                         f"got local {loc.shape}, reference {ref.shape}")
+    return loc, ref
+
+
+def _check_ssim_size(shape: tuple[int, ...]) -> None:
+    h, w = shape[:2]
+    if h < SSIM_WINDOW or w < SSIM_WINDOW:
+        raise ValueError(
+            f"images are {h}x{w} pixels; SSIM needs at least {SSIM_WINDOW}x{SSIM_WINDOW} "
+            f"(its Gaussian window, sigma={SSIM_SETTINGS['sigma']}, is {SSIM_WINDOW} pixels wide)")
+
+
+# --------------------------------------------------------------------------
+# metrics on prepared arrays (validated float32; sRGB ones already encoded)
+
+
+def _ssim(loc_srgb: np.ndarray, ref_srgb: np.ndarray) -> tuple[float, np.ndarray]:
+    mean, smap = structural_similarity(loc_srgb, ref_srgb, full=True, **SSIM_SETTINGS)
+    return float(mean), smap.mean(axis=-1, dtype=np.float32)
+
+
+def _ldr_flip(loc_srgb: np.ndarray, ref_srgb: np.ndarray) -> tuple[float, np.ndarray]:
+    # flip_evaluator takes the reference first; a fresh dict each call, so its
+    # defaults apply (its signature's default is one shared dict).
+    errmap, mean, _ = flip_evaluator.evaluate(ref_srgb, loc_srgb, "LDR", inputsRGB=True,
+                                              applyMagma=False, computeMeanError=True,
+                                              parameters={})
+    return float(mean), errmap[..., 0]
+
+
+def _hdr_flip(loc: np.ndarray, ref: np.ndarray) -> tuple[float, np.ndarray]:
+    loc = np.maximum(loc, 0.0)
+    ref = np.maximum(ref, 0.0)
+    if luminance(ref).max() >= HDR_FLIP_BLACK_LEVEL:
+        first, second = ref, loc
+    elif luminance(loc).max() >= HDR_FLIP_BLACK_LEVEL:
+        # Black reference: take the exposure range from local instead. FLIP's
+        # per-exposure error is symmetric in its two images, so swapping the
+        # arguments changes only where the exposure range comes from.
+        first, second = loc, ref
+    else:
+        return 0.0, np.zeros(ref.shape[:2], dtype=np.float32)
+    errmap, mean, _ = flip_evaluator.evaluate(first, second, "HDR", applyMagma=False,
+                                              computeMeanError=True, parameters={})
+    return float(mean), errmap[..., 0]
+
+
+def _psnr(loc_srgb: np.ndarray, ref_srgb: np.ndarray) -> float:
+    diff = loc_srgb.astype(np.float64) - ref_srgb.astype(np.float64)
+    mse = float(np.mean(diff * diff))
+    return math.inf if mse == 0.0 else 10.0 * math.log10(1.0 / mse)
+
+
+def _relmse(loc: np.ndarray, ref: np.ndarray, eps: float) -> float:
+    if not (math.isfinite(eps) and eps > 0):
+        raise ValueError(f"relmse eps must be a positive finite number; got {eps!r}")
+    loc = loc.astype(np.float64)
+    ref = ref.astype(np.float64)
+    return float(np.mean((loc - ref) ** 2 / (ref * ref + eps)))
+
+
+def _energy_ratio(loc: np.ndarray, ref: np.ndarray) -> float:
+    loc_energy = float(np.mean(luminance(loc)))
+    ref_energy = float(np.mean(luminance(ref)))
+    if ref_energy == 0.0:
+        return 1.0 if loc_energy == 0.0 else math.copysign(math.inf, loc_energy)
+    return loc_energy / ref_energy
+
+
+def _abs_diff(loc: np.ndarray, ref: np.ndarray) -> np.ndarray:
+    return np.abs(loc - ref).mean(axis=-1, dtype=np.float32)
+
+
+# --------------------------------------------------------------------------
+# public metrics
+
+
+def ssim(local: npt.ArrayLike, reference: npt.ArrayLike) -> tuple[float, np.ndarray]:
+    """Structural similarity of the sRGB-encoded images (1 = identical).
+
+    Computed by ``skimage.metrics.structural_similarity(to_srgb(local),
+    to_srgb(reference), full=True, **SSIM_SETTINGS)``: per channel, with local
+    means, variances and covariance weighted by a Gaussian (sigma 1.5, an
+    11x11 window) and population (not sample) covariance,
+
+    .. math::
+
+        \\mathrm{SSIM}(x, y) = \\frac{(2\\mu_x\\mu_y + C_1)(2\\sigma_{xy} + C_2)}
+                                    {(\\mu_x^2 + \\mu_y^2 + C_1)(\\sigma_x^2 + \\sigma_y^2 + C_2)},
+        \\quad C_1 = (0.01 L)^2,\\ C_2 = (0.03 L)^2,\\ L = 1.
+
+    Colour space: sRGB (clipped to [0, 1], then the OETF; see :func:`to_srgb`).
+
+    Returns
+    -------
+    mean : float
+        scikit-image's figure: the mean over the three channels of the mean of
+        each channel's map *without its 5-pixel border* (``SSIM_WINDOW // 2``),
+        so it is not the plain mean of the returned map.
+    map : ndarray, (H, W) float32
+        The SSIM map averaged over R, G, B, all pixels (at most 1; can be negative).
+
+    Raises ValueError for images smaller than ``SSIM_WINDOW`` (11) on a side.
+    """
+    loc, ref = _check_pair(local, reference)
+    _check_ssim_size(loc.shape)
+    return _ssim(to_srgb(loc), to_srgb(ref))
+
+
+def flip(local: npt.ArrayLike, reference: npt.ArrayLike) -> tuple[float, np.ndarray]:
+    """LDR-FLIP error of the sRGB-encoded images (0 = identical, at most 1).
+
+    ``flip_evaluator.evaluate(to_srgb(reference), to_srgb(local), "LDR")``
+    (reference first, as flip_evaluator wants), with flip_evaluator's default
+    settings (67.02 pixels per degree; see :func:`flip_settings`). FLIP
+    combines a colour difference (HyAB distance in a Hunt-adjusted L*a*b*
+    after contrast-sensitivity filtering) with an edge and point feature
+    difference; the per-pixel error is in [0, 1].
+
+    Colour space: sRGB (see :func:`to_srgb`).
+
+    Returns ``(mean, map)``: FLIP's mean error and the (H, W) float32 error map.
+    """
+    loc, ref = _check_pair(local, reference)
+    return _ldr_flip(to_srgb(loc), to_srgb(ref))
+
+
+def hdr_flip(local: npt.ArrayLike, reference: npt.ArrayLike) -> tuple[float, np.ndarray]:
+    """HDR-FLIP error of the linear images (0 = identical, at most 1).
+
+    ``flip_evaluator.evaluate(reference, local, "HDR")`` on the linear values
+    with negative values clipped to 0 (FLIP requires non-negative input): both
+    images are tone mapped (ACES) at a range of exposures computed from the
+    reference's luminance (from its peak to its median), LDR-FLIP is taken at
+    each exposure, and the per-pixel error is the maximum over exposures.
+
+    Colour space: linear.
+
+    Black images (peak Rec.709 luminance below :data:`HDR_FLIP_BLACK_LEVEL`,
+    2**-22), where FLIP has no exposure range and flip_evaluator would end the
+    process:
+
+    * black reference, local not black: the exposure range is taken from
+      ``local`` instead (``evaluate(local, reference, "HDR")``; FLIP's error at
+      one exposure is symmetric in the two images). So
+      ``hdr_flip(a, black) == hdr_flip(black, a)``.
+    * both black: ``(0.0, zeros)`` -- nothing FLIP could show differs.
+
+    Returns ``(mean, map)``: the mean error and the (H, W) float32 error map.
+    """
+    loc, ref = _check_pair(local, reference)
+    return _hdr_flip(loc, ref)
+
+
+def psnr(local: npt.ArrayLike, reference: npt.ArrayLike) -> float:
+    """Peak signal-to-noise ratio of the sRGB-encoded images, in dB.
+
+    ``10 log10(1 / MSE)``, MSE over all pixels and channels of
+    ``to_srgb(local) - to_srgb(reference)``, data range 1 (as
+    ``skimage.metrics.peak_signal_noise_ratio(..., data_range=1)``).
+    ``inf`` when the encoded images are identical (which includes images that
+    differ only above 1, where both clip).
+
+    Colour space: sRGB (see :func:`to_srgb`).
+    """
+    loc, ref = _check_pair(local, reference)
+    return _psnr(to_srgb(loc), to_srgb(ref))
+
+
+def relmse(local: npt.ArrayLike, reference: npt.ArrayLike, eps: float = RELMSE_EPS) -> float:
+    """Relative mean squared error of the linear images.
+
+    .. math::
+
+        \\mathrm{relMSE} = \\frac{1}{3HW} \\sum_{p, c}
+            \\frac{(l_{pc} - r_{pc})^2}{r_{pc}^2 + \\varepsilon}
+
+    over pixels ``p`` and channels ``c``; ``eps`` (default 1e-2, must be > 0)
+    keeps dark reference pixels from dominating. 0 for identical images.
+    Colour space: linear, not clipped (HDR values count in full).
+    """
+    loc, ref = _check_pair(local, reference)
+    return _relmse(loc, ref, eps)
+
+
+def energy_ratio(local: npt.ArrayLike, reference: npt.ArrayLike) -> float:
+    """Mean luminance of ``local`` over mean luminance of ``reference``.
+
+    ``mean(Y(local)) / mean(Y(reference))`` with Rec.709 ``Y`` (see
+    :func:`luminance`) on linear, unclipped values: 1 when the local model
+    puts as much light in the picture as the reference, ``s`` when local is
+    the reference scaled by ``s``.
+
+    Black reference (mean luminance exactly 0): ``1.0`` if local is black
+    too, ``inf`` if it has energy (``-inf`` for a negative mean).
+    Colour space: linear.
+    """
+    loc, ref = _check_pair(local, reference)
+    return _energy_ratio(loc, ref)
+
+
+@functools.cache
+def _flip_probe() -> tuple[tuple[tuple[str, object], ...], tuple[tuple[str, object], ...]]:
+    rng = np.random.default_rng(0)
+    img = rng.random((16, 16, 3), dtype=np.float32)
+    _, _, ldr = flip_evaluator.evaluate(img, img, "LDR", applyMagma=False, parameters={})
+    _, _, hdr = flip_evaluator.evaluate(img, img, "HDR", applyMagma=False, parameters={})
+    return tuple(ldr.items()), tuple(hdr.items())
+
+
+def flip_settings() -> dict:
+    """The FLIP settings :func:`flip` and :func:`hdr_flip` use, JSON-safe.
+
+    No parameters are passed to flip_evaluator, so its defaults apply; the
+    pixels per degree and the HDR tone mapper are read back from the
+    parameter dictionary flip_evaluator returns. HDR-FLIP's exposures are
+    chosen per image pair from the reference, so they are described, not
+    listed.
+    """
+    ldr, hdr = (dict(p) for p in _flip_probe())
+    return {
+        "flip_evaluator_version": importlib.metadata.version("flip-evaluator"),
+        "parameters_passed": {},
+        "ppd": float(ldr["ppd"]),
+        "ppd_meaning": ("flip_evaluator's default viewing condition: 0.7 m from a "
+                        "0.7 m wide display of 3840 pixels (3840 * pi / 180 pixels per degree)"),
+        "ldr_input": "to_srgb(image): clipped to [0, 1], sRGB-encoded; inputsRGB=True",
+        "hdr_input": "linear image, negative values clipped to 0",
+        "hdr_tonemapper": str(hdr["tonemapper"]),
+        "hdr_exposures": ("computed by FLIP per reference image: start log2(x_max / Y_max), "
+                          "stop log2(x_max / max(Y_median, 2**-23)); a black reference "
+                          "uses local's (see hdr_flip)"),
+        "error_map": "per-pixel FLIP error in [0, 1], 0 = no visible difference",
+    }
+
+
+# --------------------------------------------------------------------------
+# all at once
+
+
+def _readonly(arr: np.ndarray) -> np.ndarray:
+    arr.setflags(write=False)
+    return arr
+
+
+@dataclass(frozen=True)
+class Metrics:
+    """All figures for one local/reference pair; see :data:`PIPELINE` for their pipelines.
+
+    Scalars: ``ssim`` and ``flip`` and ``psnr`` on sRGB-encoded clipped
+    images; ``hdr_flip``, ``relmse`` and ``energy_ratio`` on linear ones.
+    Maps (read-only (H, W) float32 arrays, left out of :meth:`as_dict`, of
+    ``repr`` and of ``==``): ``ssim_map`` (sRGB, channel mean), ``flip_map``
+    (sRGB), ``hdr_flip_map`` (linear) and ``abs_diff`` (linear, mean over
+    channels of ``|local - reference|``).
+    """
+
+    ssim: float
+    flip: float
+    hdr_flip: float
+    psnr: float
+    relmse: float
+    energy_ratio: float
+    ssim_map: np.ndarray = field(repr=False, compare=False)
+    flip_map: np.ndarray = field(repr=False, compare=False)
+    hdr_flip_map: np.ndarray = field(repr=False, compare=False)
+    abs_diff: np.ndarray = field(repr=False, compare=False)
+
+    SCALARS: ClassVar[tuple[str, ...]] = ("ssim", "flip", "hdr_flip", "psnr", "relmse", "energy_ratio")
+
+    def as_dict(self) -> dict[str, float | None]:
+        """The six scalar figures as plain floats, JSON-safe.
+
+        A non-finite figure becomes ``None``: PSNR of identical images
+        (``inf``) and the energy ratio against a black reference (``inf``).
+        """
+        out: dict[str, float | None] = {}
+        for name in self.SCALARS:
+            value = float(getattr(self, name))
+            out[name] = value if math.isfinite(value) else None
+        return out
+
+
+def compare(local: npt.ArrayLike, reference: npt.ArrayLike) -> Metrics:
+    """Compute every figure of :class:`Metrics` for ``local`` against ``reference``.
+
+    Both images are validated once (same ``(H, W, 3)`` shape, finite, at least
+    ``SSIM_WINDOW`` pixels on a side) and encoded to sRGB once; the figures
+    are those of :func:`ssim`, :func:`flip`, :func:`hdr_flip`, :func:`psnr`,
+    :func:`relmse` (default ``eps``) and :func:`energy_ratio`.
+    """
+    loc, ref = _check_pair(local, reference)
+    _check_ssim_size(loc.shape)
+    loc_srgb, ref_srgb = to_srgb(loc), to_srgb(ref)
+    ssim_mean, ssim_map = _ssim(loc_srgb, ref_srgb)
+    flip_mean, flip_map = _ldr_flip(loc_srgb, ref_srgb)
+    hdr_mean, hdr_map = _hdr_flip(loc, ref)
+    return Metrics(
+        ssim=ssim_mean,
+        flip=flip_mean,
+        hdr_flip=hdr_mean,
+        psnr=_psnr(loc_srgb, ref_srgb),
+        relmse=_relmse(loc, ref, RELMSE_EPS),
+        energy_ratio=_energy_ratio(loc, ref),
+        ssim_map=_readonly(ssim_map),
+        flip_map=_readonly(flip_map),
+        hdr_flip_map=_readonly(hdr_map),
+        abs_diff=_readonly(_abs_diff(loc, ref)),
+    )

@@ -1,0 +1,44 @@
+"""Flat shading: one colour per face, lit once at its centroid with the face normal.
+
+    c_f = (P_0 + P_1 + P_2) / 3,   n_f = normal_matrix(A) * normalize((p_1 - p_0) x (p_2 - p_0))
+
+(p_i object space, so the normal-matrix switch acts here too). A degenerate
+face (zero area) takes the mean of its vertex normals instead.
+"""
+
+from __future__ import annotations
+
+import drjit as dr
+import mitsuba as mi
+
+from .illumination import shade
+from .normals import normal_matrix, transform_normal
+from .numerics import safe_normalize
+
+
+def face_colors(frame):
+    """The lit colour of every face (a kernel over faces)."""
+    faces = dr.arange(mi.UInt32, dr.width(frame.face_object))
+    obj = frame.face_object
+    idx = [dr.gather(mi.UInt32, frame.faces, 3 * faces + k) for k in range(3)]
+    p_obj = [dr.gather(mi.Point3f, frame.positions, i) for i in idx]
+    p_world = [dr.gather(mi.Point3f, frame.world_positions, i) for i in idx]
+    n_world = [dr.gather(mi.Vector3f, frame.world_normals, i) for i in idx]
+    centroid = (p_world[0] + p_world[1] + p_world[2]) * (1.0 / 3.0)
+
+    mean_normal = safe_normalize(n_world[0] + n_world[1] + n_world[2], n_world[0])
+    a = frame.model_3x3(obj)
+    n_face = safe_normalize(dr.cross(p_obj[1] - p_obj[0], p_obj[2] - p_obj[0]), mi.Vector3f(0))
+    degenerate = dr.all(n_face == 0)
+    nm = normal_matrix(a, frame.config.normal_matrix, frame.config.renormalize)
+    n = dr.select(degenerate, mean_normal, transform_normal(nm, a, n_face, frame.config.renormalize))
+
+    v = safe_normalize(mi.Point3f(frame.eye) - centroid, n)
+    material = frame.material(obj)
+    return shade(frame, material, centroid, n, v, frame.incidences(centroid, n),
+                 frame.occlusion(centroid, n))
+
+
+def shade_pixels(frame, hit, active):
+    """A pixel takes its face's colour."""
+    return dr.gather(mi.Color3f, frame.per_vertex["face_colors"], hit.face, active)

@@ -1,0 +1,83 @@
+"""Summing the terms at one point: the local illumination equation.
+
+    I = Ka*Ia + sum_j [N.V > 0] * weight_j * C_j * ( Kd*max(N.L_j, 0) + Ks*spec_j )
+
+evaluated wherever a pipeline lights (a face centroid, a vertex, a pixel).
+Surfaces are one-sided like the reference's BSDFs: seen from behind their
+shading normal (N.V <= 0) they reflect only the ambient term. Only the terms
+the scene calls for are traced (no specular code without a specular
+material, no Blinn-Phong code without a Blinn-Phong material, ...).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import drjit as dr
+import mitsuba as mi
+
+from . import terms
+
+
+@dataclass
+class SurfaceMaterial:
+    """Material parameters at the points being lit (Dr.Jit arrays, gathered per object)."""
+    kd: mi.Color3f
+    ks: mi.Color3f
+    ka: mi.Color3f
+    shininess: mi.Float
+    blinn: mi.Bool
+
+
+def specular(material, n, l, v, n_dot_l, frame):
+    """Ks * spec for one light, Phong or Blinn-Phong, classic or normalized."""
+    s = material.shininess
+    lobes = []
+    if "phong" in frame.models:
+        lobe = terms.phong_lobe(n, l, v, s)
+        norm = terms.phong_normalization(s)
+        lobes.append((lobe, norm))
+    if "blinn-phong" in frame.models:
+        lobe = terms.blinn_phong_lobe(n, l, v, s)
+        norm = terms.blinn_phong_normalization(s)
+        lobes.append((lobe, norm))
+    lobe, norm = lobes[0]
+    if len(lobes) == 2:
+        lobe = dr.select(material.blinn, lobes[1][0], lobe)
+        norm = dr.select(material.blinn, lobes[1][1], norm)
+    if frame.config.specular == "normalized":
+        return terms.normalized_specular(material.ks, lobe, norm, n_dot_l)
+    return terms.classic_specular(material.ks, lobe, n_dot_l)
+
+
+def direct(material, n, l, v, frame):
+    """Kd*max(N.L, 0) + Ks*spec: what one light of unit colour and weight reflects."""
+    n_dot_l = dr.dot(n, l)
+    result = material.kd * dr.maximum(n_dot_l, 0.0)
+    if frame.has_specular:
+        result += specular(material, n, l, v, n_dot_l, frame)
+    return result
+
+
+def ambient_term(material, frame):
+    """Ka*Ia (classic) or (Kd+Ks)*Ia (physical: a uniform environment, no occlusion)."""
+    ka = material.ka if frame.config.ambient == "ka" else material.kd + material.ks
+    return terms.ambient(ka, mi.Color3f(frame.ambient))
+
+
+def shade(frame, material, p, n, v, incidences, occlusion=None):
+    """The colour at points ``p`` with normal ``n``, eye direction ``v``.
+
+    ``incidences[j]`` is light j's ``(L, weight)`` at the points;
+    ``occlusion(j, L)`` (optional) returns 1 where light j is visible, else 0.
+    """
+    color = ambient_term(material, frame) if frame.has_ambient else dr.zeros(mi.Color3f, 1)
+    front = dr.dot(n, v) > 0
+    for j, (light, (l, weight)) in enumerate(zip(frame.lights, incidences)):
+        if occlusion is not None:
+            weight = weight * occlusion(j, l)
+        contribution = direct(material, n, l, v, frame) * (mi.Color3f(light.color) * weight)
+        color += dr.select(front, contribution, 0.0)
+    if frame.config.clamp:
+        color = dr.clip(color, 0.0, 1.0)
+    return color

@@ -1,0 +1,38 @@
+"""The local model as a Mitsuba ``SamplingIntegrator`` (registered as ``localmodel``).
+
+``mi.render(stage, integrator=...)`` then uses the very same sensor, film,
+box filter, sampler and seed as the reference: pixel sample positions and
+silhouettes are identical, and every difference is a difference in lighting.
+"""
+
+from __future__ import annotations
+
+import mitsuba as mi
+
+
+class LocalModelIntegrator(mi.SamplingIntegrator):
+    """Casts one camera ray per sample and shades its hit with the local model.
+
+    ``frame`` (a :class:`localmodel.frame.Frame`, prepared) holds the scene's
+    uploaded data; pixels that see nothing are black.
+    """
+
+    def __init__(self, props=None):
+        super().__init__(props if props is not None else mi.Properties())
+        self.frame = None
+
+    def sample(self, scene, sampler, ray, medium=None, active=True):
+        hit = self.frame.intersect(ray, active)
+        color = self.frame.shade_pixels(hit)
+        return mi.Spectrum(color), hit.valid, []
+
+    def aov_names(self):
+        return []
+
+    def to_string(self):
+        return f"LocalModelIntegrator[{self.frame.config if self.frame else 'no frame'}]"
+
+
+def register() -> None:
+    """Make ``{"type": "localmodel"}`` loadable (idempotent)."""
+    mi.register_integrator("localmodel", lambda props: LocalModelIntegrator(props))

@@ -1,0 +1,43 @@
+"""Guarded vector maths: the hard cases stay finite.
+
+Dr.Jit's ``normalize(0)`` is NaN and ``power(x, s)`` with an array exponent is
+``exp2(s * log2(x))``, so ``power(0, 0)`` is NaN too. Every division by a
+length in the local model goes through these helpers.
+"""
+
+from __future__ import annotations
+
+import drjit as dr
+import mitsuba as mi
+
+#: Lengths at or below this count as zero.
+TINY = 1e-30
+
+
+def safe_normalize(v, fallback):
+    """v / |v|, or ``fallback`` where |v| is 0 or not finite.
+
+    The vector is first divided by its largest component, so |v| neither
+    overflows (a light at 1e20) nor underflows (a light at 1e-30) in float32.
+    """
+    m = dr.maximum(dr.maximum(dr.abs(v.x), dr.abs(v.y)), dr.abs(v.z))
+    u = v * dr.rcp(dr.maximum(m, TINY))
+    length = dr.norm(u)
+    ok = (m > TINY) & (length > 0) & dr.isfinite(length)
+    return dr.select(ok, u * dr.rcp(length), fallback)
+
+
+def safe_length(v):
+    """|v| without overflow or underflow in the squares (scaled by the largest component)."""
+    m = dr.maximum(dr.maximum(dr.abs(v.x), dr.abs(v.y)), dr.abs(v.z))
+    return m * dr.norm(v * dr.rcp(dr.maximum(m, TINY)))
+
+
+def safe_pow(x, s):
+    """x^s for x >= 0, with 0^s := 0 and x^0 := 1 for x > 0 (the limit s -> 0 at fixed x).
+
+    Computed as exp2(s * log2(x)) where x > 0, so s may be any float >= 0,
+    1e6 included; x = 1 gives exactly 1 for every s.
+    """
+    x = mi.Float(x)
+    return dr.select(x > 0, dr.exp2(s * dr.log2(dr.maximum(x, TINY))), 0.0)

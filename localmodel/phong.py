@@ -1,0 +1,54 @@
+"""Phong shading: interpolate the normal, light every pixel.
+
+    N = renormalize((1 - b1 - b2) N_0 + b1 N_1 + b2 N_2),  P likewise (the hit point),
+    L = normalize(x_light - P),  V = normalize(eye - P)          (interpolate = "normal")
+
+With ``interpolate = "all"`` the unit L and V (and each light's weight) are
+computed per vertex and interpolated too, as a per-vertex pipeline would pass
+them to the fragment stage: wrong near a point light, where L turns fast.
+"""
+
+from __future__ import annotations
+
+import drjit as dr
+import mitsuba as mi
+
+from .illumination import shade
+from .numerics import safe_normalize
+from .shadows import terminator_offset
+
+
+def vertex_vectors(frame):
+    """Per-vertex unit V and each light's unit L and weight (for ``interpolate = "all"``)."""
+    p, n = frame.world_positions, frame.world_normals
+    out = {"V": safe_normalize(mi.Point3f(frame.eye) - p, n)}
+    for j, (l, weight) in enumerate(frame.incidences(p, n)):
+        out[f"L{j}"] = mi.Vector3f(l)
+        out[f"w{j}"] = mi.Float(weight)
+    return out
+
+
+def shade_pixels(frame, hit, active):
+    """The lit colour at each pixel's hit point with the interpolated normal."""
+    n = hit.interpolate(frame.world_normals, active)
+    if frame.config.renormalize:
+        n = safe_normalize(n, hit.corners(frame.world_normals, active)[0])
+    p = hit.interpolate(frame.world_positions, active)
+    material = frame.material(hit.obj, active)
+
+    if frame.config.interpolate == "all":
+        vv = frame.per_vertex
+        renorm = (lambda x: safe_normalize(x, n)) if frame.config.renormalize else (lambda x: x)
+        v = renorm(hit.interpolate(vv["V"], active))
+        incidences = [(renorm(hit.interpolate(vv[f"L{j}"], active)),
+                       hit.interpolate(vv[f"w{j}"], active)) for j in range(len(frame.lights))]
+    else:
+        v = safe_normalize(mi.Point3f(frame.eye) - p, n)
+        incidences = frame.incidences(p, n)
+
+    occlusion = None
+    if frame.config.shadows:
+        lifted = terminator_offset(p, hit.corners(frame.world_positions, active),
+                                   hit.corners(frame.world_normals, active), hit.weights)
+        occlusion = frame.occlusion(lifted, n, active)
+    return shade(frame, material, p, n, v, incidences, occlusion)

@@ -1,0 +1,47 @@
+"""Rendering a scene with the local model: ``Renderer(scene).render()``."""
+
+from __future__ import annotations
+
+import drjit as dr
+import mitsuba as mi
+import numpy as np
+
+from scenes import stage as stage_module
+
+from . import config as config_module
+from . import frame as frame_module
+from .integrator import LocalModelIntegrator
+
+
+class Renderer:
+    """The local model set up for one scene: stage loaded, meshes uploaded.
+
+    ``render()`` runs one frame (vertex stage, then the pixel kernel inside
+    ``mi.render``) and returns linear float32 RGB (H, W, 3). Construction is
+    set-up, not part of a frame's time.
+    """
+
+    def __init__(self, scene, config: config_module.LocalConfig | None = None,
+                 spp: int | None = None, stage=None):
+        self.scene = scene
+        self.config = config or config_module.resolve(scene.local)
+        self.spp = spp or scene.camera.spp
+        self.stage = stage if stage is not None else stage_module.load(scene, self.spp)
+        self.frame = frame_module.build(scene, self.config, self.stage)
+        self.integrator = LocalModelIntegrator()
+        self.integrator.frame = self.frame
+
+    def render_tensor(self):
+        """One frame as a Dr.Jit tensor (not synchronized)."""
+        self.frame.prepare()
+        return mi.render(self.stage, integrator=self.integrator, spp=self.spp, seed=0)
+
+    def render(self) -> np.ndarray:
+        image = self.render_tensor()
+        dr.sync_thread()
+        return np.array(image, dtype=np.float32)[..., :3]
+
+
+def render(scene, config=None, spp: int | None = None) -> np.ndarray:
+    """Render ``scene`` with the local model; linear float32 RGB (H, W, 3)."""
+    return Renderer(scene, config, spp).render()

@@ -1,0 +1,81 @@
+"""Model matrices and object-space meshes of a scene's objects (NumPy, float64)."""
+
+from __future__ import annotations
+
+from functools import lru_cache
+
+import numpy as np
+
+from . import meshes
+from .schema import Object
+
+
+def rotation(axis, angle_deg: float) -> np.ndarray:
+    """3x3 rotation by ``angle_deg`` degrees about ``axis`` (right-handed, Rodrigues)."""
+    a = np.asarray(axis, dtype=np.float64)
+    a = a / np.linalg.norm(a)
+    t = np.radians(angle_deg)
+    k = np.array([[0, -a[2], a[1]], [a[2], 0, -a[0]], [-a[1], a[0], 0]])
+    return np.eye(3) + np.sin(t) * k + (1 - np.cos(t)) * (k @ k)
+
+
+def model_matrix(obj: Object) -> np.ndarray:
+    """The 4x4 model matrix M = translate * rotate * scale (or the object's ``matrix``)."""
+    if obj.matrix is not None:
+        return np.asarray(obj.matrix, dtype=np.float64)
+    m = np.eye(4)
+    s = np.diag(obj.scale if obj.scale is not None else (1.0, 1.0, 1.0))
+    r = rotation(obj.rotate[:3], obj.rotate[3]) if obj.rotate is not None else np.eye(3)
+    m[:3, :3] = r @ s
+    if obj.translate is not None:
+        m[:3, 3] = obj.translate
+    return m
+
+
+def cofactor(a: np.ndarray) -> np.ndarray:
+    """Cofactor matrix of a 3x3 matrix: cof(A) = det(A) * A^-T, defined even when det(A) = 0."""
+    return np.stack([np.cross(a[:, 1], a[:, 2]),
+                     np.cross(a[:, 2], a[:, 0]),
+                     np.cross(a[:, 0], a[:, 1])], axis=1)
+
+
+def normal_matrix(m: np.ndarray) -> np.ndarray:
+    """sign(det A) * cof(A) for the 3x3 part A of ``m``: the inverse transpose up to a positive scale.
+
+    Normals transformed by it point the way (A^T)^-1 n points, need only to be
+    renormalized, and stay finite for singular A (sign(0) is taken as +1).
+    """
+    a = np.asarray(m, dtype=np.float64)[:3, :3]
+    sign = -1.0 if np.linalg.det(a) < 0 else 1.0
+    return sign * cofactor(a)
+
+
+def transform_normals(normals: np.ndarray, m: np.ndarray) -> np.ndarray:
+    """Unit world-space normals: normalize(N n), falling back to normalize(A n), then n, where N n ~ 0."""
+    a = np.asarray(m, dtype=np.float64)[:3, :3]
+    n = np.asarray(normals, dtype=np.float64)
+    out = n @ normal_matrix(m).T
+    for fallback in (n @ a.T, n):
+        length = np.linalg.norm(out, axis=1, keepdims=True)
+        bad = (length[:, 0] <= 1e-30) | ~np.isfinite(length[:, 0])
+        out[bad] = fallback[bad]
+    length = np.linalg.norm(out, axis=1, keepdims=True)
+    return out / np.where(length > 0, length, 1.0)
+
+
+def transform_points(points: np.ndarray, m: np.ndarray) -> np.ndarray:
+    """World-space positions M p."""
+    m = np.asarray(m, dtype=np.float64)
+    return np.asarray(points, dtype=np.float64) @ m[:3, :3].T + m[:3, 3]
+
+
+@lru_cache(maxsize=64)
+def _cached_mesh(shape: str, detail: int | None, file: str | None) -> meshes.MeshData:
+    if shape == "mesh":
+        return meshes.load_file(file)
+    return meshes.builtin(shape, detail)
+
+
+def object_mesh(obj: Object) -> meshes.MeshData:
+    """The object's mesh in object space (built-in shape, or its file through Mitsuba)."""
+    return _cached_mesh(obj.shape, obj.detail, obj.file)

@@ -1,0 +1,84 @@
+"""The stage both renderers stand on: camera, film, sampler and world-space meshes.
+
+``reference`` adds emitters, BSDFs and its integrator to it; ``localmodel``
+adds its own integrator and uses the meshes only for visibility. Both then
+share pixel sample positions and silhouettes exactly.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from . import geometry
+from .schema import Scene
+
+
+def object_key(index: int) -> str:
+    """Dictionary key of object ``index`` (zero-padded: Mitsuba sorts shapes by key)."""
+    return f"obj_{index:04d}"
+
+
+def sensor_dict(scene: Scene, spp: int | None = None, seed: int = 0) -> dict:
+    """A ``perspective`` sensor (vertical fov), ``hdrfilm`` with a box filter, ``independent`` sampler."""
+    import mitsuba as mi
+
+    cam = scene.camera
+    width, height = cam.resolution
+    return {
+        "type": "perspective",
+        "fov": cam.fov,
+        "fov_axis": "y",
+        "near_clip": 1e-3,
+        "far_clip": 1e7,
+        "to_world": mi.ScalarTransform4f().look_at(origin=list(cam.eye), target=list(cam.target),
+                                                   up=list(cam.up)),
+        "film": {
+            "type": "hdrfilm",
+            "width": width,
+            "height": height,
+            "rfilter": {"type": "box"},
+            "pixel_format": "rgb",
+            "component_format": "float32",
+        },
+        "sampler": {"type": "independent", "sample_count": spp or cam.spp, "seed": seed},
+    }
+
+
+def world_mesh(scene: Scene, index: int, bsdf=None):
+    """Object ``index`` as a Mitsuba mesh in world space: positions M p, unit normals N n."""
+    import mitsuba as mi
+
+    obj = scene.objects[index]
+    data = geometry.object_mesh(obj)
+    m = geometry.model_matrix(obj)
+    positions = geometry.transform_points(data.positions, m).astype(np.float32)
+    normals = geometry.transform_normals(data.normals, m).astype(np.float32)
+    props = mi.Properties()
+    if bsdf is not None:
+        props["bsdf"] = bsdf
+    mesh = mi.Mesh(object_key(index), len(positions), len(data.faces), props=props,
+                   has_vertex_normals=True)
+    params = mi.traverse(mesh)
+    params["vertex_positions"] = mi.Float(positions.ravel())
+    params["vertex_normals"] = mi.Float(normals.ravel())
+    params["faces"] = mi.UInt32(data.faces.astype(np.uint32).ravel())
+    params.update()
+    return mesh
+
+
+def scene_dict(scene: Scene, spp: int | None = None, bsdfs: list | None = None,
+               extra: dict | None = None) -> dict:
+    """The stage as a ``mi.load_dict`` dictionary; ``extra`` adds emitters and an integrator."""
+    d = {"type": "scene", "sensor": sensor_dict(scene, spp)}
+    for i in range(len(scene.objects)):
+        d[object_key(i)] = world_mesh(scene, i, None if bsdfs is None else bsdfs[i])
+    d.update(extra or {})
+    return d
+
+
+def load(scene: Scene, spp: int | None = None, bsdfs: list | None = None,
+         extra: dict | None = None):
+    """The stage as a ``mi.Scene``."""
+    import mitsuba as mi
+
+    return mi.load_dict(scene_dict(scene, spp, bsdfs, extra))

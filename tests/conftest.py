@@ -1,0 +1,27 @@
+"""Test set-up: the CPU variant (CI has no GPU) and small helpers shared by the tests."""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+import pytest
+
+from scenes import runtime
+
+VARIANT = os.environ.get("LIGHTCHECK_TEST_VARIANT", "llvm_ad_rgb")
+runtime.init(VARIANT)
+
+import localmodel  # noqa: E402,F401  (registers the integrator)
+
+ROOT = Path(__file__).resolve().parent.parent
+
+
+@pytest.fixture
+def scene_from():
+    """Build a validated scene from TOML text: ``scene_from(text)``."""
+    import scenes
+
+    def make(text: str, name: str = "test.toml"):
+        return scenes.loads(text, name=name)
+    return make
