@@ -2,4 +2,36 @@
 
 from __future__ import annotations
 
-REGISTER: list = []
+import json
+
+
+def _compare(args) -> int:
+    from . import session
+    from .cli import EXIT_FAIL, load_scene
+    from .compare import compare, summary_lines
+
+    scene = load_scene(args.scene, args)
+    session.start(args.variant)
+    result = compare(scene, reference_spp=args.spp, use_cache=not args.no_cache)
+    if args.out:
+        result.write(args.out)
+    if args.json:
+        print(json.dumps(result.as_dict()))
+    else:
+        print("\n".join(summary_lines(result)))
+        if args.out:
+            print(f"wrote      {args.out}/local.exr reference.exr diff.png ssim.png flip.png")
+    return 0 if result.passed else EXIT_FAIL
+
+
+def register_compare(sub, add_scene_options) -> None:
+    p = sub.add_parser("compare", help="local model vs reference: metrics, times, thresholds")
+    p.add_argument("scene")
+    add_scene_options(p)
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.add_argument("--out", help="write local.exr, reference.exr, diff.png, ssim.png, flip.png here")
+    p.add_argument("--no-cache", action="store_true", help="render the reference even if cached")
+    p.set_defaults(func=_compare, renderer="reference")
+
+
+REGISTER: list = [register_compare]

@@ -33,14 +33,14 @@ def write_exr(path, linear: np.ndarray) -> None:
     """Linear float32 RGB as OpenEXR."""
     import mitsuba as mi
 
-    _atomic_bitmap_write(mi.Bitmap(np.ascontiguousarray(linear, dtype=np.float32)), path)
+    _atomic_bitmap_write(mi.Bitmap(np.array(linear, dtype=np.float32, order="C")), path)
 
 
 def write_png(path, rgb8: np.ndarray) -> None:
     """An 8-bit RGB image (already display-encoded) as PNG."""
     import mitsuba as mi
 
-    bitmap = mi.Bitmap(np.ascontiguousarray(rgb8, dtype=np.uint8), mi.Bitmap.PixelFormat.RGB)
+    bitmap = mi.Bitmap(np.array(rgb8, dtype=np.uint8, order="C"))  # a writable copy
     _atomic_bitmap_write(bitmap, path)
 
 

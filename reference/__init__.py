@@ -1,0 +1,20 @@
+"""The Mitsuba direct-illumination reference (the yardstick).
+
+- ``bsdfs``       normalized Phong and Blinn-Phong BRDFs as Python ``mi.BSDF`` plugins
+- ``emitters``    scene lights -> Mitsuba emitters, per the physics contract
+- ``plan``        which integrator and spp the scene's effects call for, and why
+- ``emitter_sum`` direct light summed over emitters, with or without shadow rays
+- ``cache``       the on-disk cache of reference images
+- ``renderer``    ``Renderer(scene).render()`` and the cached ``render(scene)``
+
+Mitsuba's variant must be set (``scenes.runtime.init()``) before importing this package.
+"""
+
+from . import bsdfs, emitter_sum
+from .plan import Plan, plan
+from .renderer import Renderer, render
+
+bsdfs.register()
+emitter_sum.register()
+
+__all__ = ["Renderer", "render", "plan", "Plan"]

@@ -171,7 +171,7 @@ def _build_classes() -> tuple[type, type]:
         return dr.maximum((c[0] + c[1] + c[2]) * (1.0 / 3.0), 0.0)
 
     def load_texture(props, name, default):
-        if not props.has_property(name):
+        if name not in props:
             return props.get_unbounded_texture(name, default)
         try:
             return props.get_unbounded_texture(name)

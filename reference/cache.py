@@ -1,0 +1,103 @@
+"""The on-disk reference cache.
+
+Key: SHA-256 of the canonical scene (everything that changes the reference
+image: camera, ambient, materials, objects with their mesh files' contents,
+lights, effects; not ``[local]``, ``[expect]`` or the texts), the spp, the
+variant, the Mitsuba version and this cache's format version.
+
+Each entry is ``KEY.exr`` plus ``KEY.json`` (shape, SHA-256 of the EXR bytes,
+plan, render time). Both are written to temp files and renamed into place,
+EXR first; an entry whose JSON is missing, unreadable or whose hash does not
+match its EXR is treated as absent and rendered again.
+
+Location: ``$LIGHTCHECK_CACHE`` or ``.cache/lightcheck`` under the working directory.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+import tempfile
+from pathlib import Path
+
+import numpy as np
+
+FORMAT_VERSION = 1
+
+
+def cache_dir() -> Path:
+    return Path(os.environ.get("LIGHTCHECK_CACHE", ".cache/lightcheck")) / "reference"
+
+
+def _file_digest(path: str) -> str:
+    return hashlib.sha256(Path(path).read_bytes()).hexdigest()
+
+
+def canonical(scene) -> dict:
+    """The parts of ``scene`` that determine the reference image, JSON-ready."""
+    data = scene.model_dump(mode="json", exclude={"title", "description", "local", "expect"})
+    for obj, raw in zip(data["objects"], scene.objects):
+        if raw.file is not None:
+            obj["file"] = {"name": Path(raw.file).name, "sha256": _file_digest(raw.file)}
+        obj.pop("shading", None)
+    data.pop("reference", None)
+    return data
+
+
+def key(scene, spp: int, variant: str) -> str:
+    import mitsuba as mi
+
+    payload = {"scene": canonical(scene), "spp": spp, "variant": variant,
+               "mitsuba": mi.__version__, "format": FORMAT_VERSION}
+    text = json.dumps(payload, sort_keys=True, separators=(",", ":"))
+    return hashlib.sha256(text.encode()).hexdigest()[:32]
+
+
+def _atomic_write_bytes(path: Path, data: bytes) -> None:
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}-", dir=path.parent)
+    try:
+        with os.fdopen(fd, "wb") as fh:
+            fh.write(data)
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+
+
+def load(k: str):
+    """(image, metadata) for cache key ``k``, or None if absent or corrupt."""
+    import mitsuba as mi
+
+    directory = cache_dir()
+    exr, meta_path = directory / f"{k}.exr", directory / f"{k}.json"
+    try:
+        meta = json.loads(meta_path.read_text())
+        data = exr.read_bytes()
+        if hashlib.sha256(data).hexdigest() != meta["sha256"]:
+            return None
+        image = np.array(mi.Bitmap(str(exr)), dtype=np.float32)[..., :3]
+        if list(image.shape) != meta["shape"] or not np.isfinite(image).all():
+            return None
+    except (OSError, ValueError, KeyError, RuntimeError):
+        return None
+    return image, meta
+
+
+def store(k: str, image: np.ndarray, meta: dict) -> None:
+    """Write entry ``k`` atomically (EXR, then its JSON with the EXR's hash)."""
+    import mitsuba as mi
+
+    directory = cache_dir()
+    directory.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{k}-", suffix=".exr", dir=directory)
+    os.close(fd)
+    try:
+        mi.Bitmap(np.ascontiguousarray(image, dtype=np.float32)).write(tmp)
+        data = Path(tmp).read_bytes()
+        os.replace(tmp, directory / f"{k}.exr")
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+    meta = dict(meta, shape=list(image.shape), sha256=hashlib.sha256(data).hexdigest())
+    _atomic_write_bytes(directory / f"{k}.json", json.dumps(meta, indent=1).encode())

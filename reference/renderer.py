@@ -1,0 +1,65 @@
+"""Rendering the Mitsuba reference of a scene."""
+
+from __future__ import annotations
+
+import time
+
+import drjit as dr
+import mitsuba as mi
+import numpy as np
+
+from scenes import stage as stage_module
+
+from . import bsdfs, cache, emitters
+from .plan import plan as make_plan
+
+
+class Renderer:
+    """The reference for one scene: the shared stage plus BSDFs, emitters and the planned integrator.
+
+    ``render()`` returns linear float32 RGB (H, W, 3), uncached (for timing);
+    :func:`reference.render` goes through the cache.
+    """
+
+    def __init__(self, scene, spp: int | None = None, integrator: str | None = None):
+        bsdfs.register()
+        self.scene = scene
+        self.plan = make_plan(scene, spp)
+        if integrator is not None:  # e.g. accuracy-vs-time sweeps of "direct" at low spp
+            from dataclasses import replace
+            self.plan = replace(self.plan, integrator=integrator)
+        self.spp = self.plan.spp
+        materials = [mi.load_dict(bsdfs.bsdf_dict(m.model, m.kd, m.ks, m.shininess))
+                     for m in (scene.material_of(o) for o in scene.objects)]
+        self.stage = stage_module.load(scene, self.spp, bsdfs=materials,
+                                       extra=emitters.emitters(scene))
+        self.integrator = mi.load_dict(self.plan.integrator_dict(scene))
+
+    def render(self, seed: int = 0) -> np.ndarray:
+        image = mi.render(self.stage, integrator=self.integrator, spp=self.spp, seed=seed)
+        dr.sync_thread()
+        return np.array(image, dtype=np.float32)[..., :3]
+
+    def describe(self) -> dict:
+        return {"reference": self.plan.as_dict()}
+
+
+def render(scene, spp: int | None = None, use_cache: bool = True) -> tuple[np.ndarray, dict]:
+    """The reference image of ``scene`` (from the cache when present) and its metadata.
+
+    Metadata: the plan (integrator, spp, reason), ``render_ms``, ``cached``.
+    """
+    p = make_plan(scene, spp)
+    k = cache.key(scene, p.spp, mi.variant())
+    if use_cache:
+        hit = cache.load(k)
+        if hit is not None:
+            image, meta = hit
+            return image, dict(meta, cached=True)
+    renderer = Renderer(scene, p.spp)
+    start = time.perf_counter()
+    image = renderer.render()
+    meta = dict(p.as_dict(), render_ms=(time.perf_counter() - start) * 1e3, key=k)
+    if use_cache:
+        cache.store(k, image, meta)
+    return image, dict(meta, cached=False)
