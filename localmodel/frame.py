@@ -38,6 +38,7 @@ class Hit:
     face: mi.UInt32
     vertices: tuple  # three mi.UInt32 (global vertex indices)
     weights: tuple   # (1 - b1 - b2, b1, b2)
+    p: mi.Point3f    # the hit point o + t d
 
     def interpolate(self, values, active=True):
         """Barycentric interpolation of a per-vertex array at the hit points."""
@@ -61,6 +62,9 @@ class Frame:
     lights: list
     models: set          # material models present: {"phong", "blinn-phong"}
     has_specular: bool
+    #: the specular materials' shininesses, when they are few whole numbers (else empty):
+    #: traced as constants (repeated squaring) instead of exp2(s log2 x) per pixel
+    shininess_constants: tuple
     has_ambient: bool
     shadings: list       # shading mode per object
     stage: object        # the mi.Scene used for visibility (and local shadow rays)
@@ -89,11 +93,15 @@ class Frame:
         return set(self.shadings)
 
     def material(self, obj, active=True) -> SurfaceMaterial:
-        """Material parameters of objects ``obj`` (gathered)."""
+        """Material parameters of objects ``obj``, gathering only what the scene's terms use."""
         g = lambda t, a: dr.gather(t, a, obj, active)  # noqa: E731
-        return SurfaceMaterial(g(mi.Color3f, self.kd), g(mi.Color3f, self.ks),
-                               g(mi.Color3f, self.ka), g(mi.Float, self.shininess),
-                               g(mi.Bool, self.blinn))
+        spec, amb = self.has_specular, self.has_ambient
+        return SurfaceMaterial(
+            kd=g(mi.Color3f, self.kd),
+            ks=g(mi.Color3f, self.ks) if spec or (amb and self.config.ambient == "kd+ks") else None,
+            ka=g(mi.Color3f, self.ka) if amb and self.config.ambient == "ka" else None,
+            shininess=g(mi.Float, self.shininess) if spec else None,
+            blinn=g(mi.Bool, self.blinn) if len(self.models) == 2 else None)
 
     def model_3x3(self, obj, active=True):
         """The 3x3 part A of each object's model matrix, gathered by ``obj``."""
@@ -136,7 +144,7 @@ class Frame:
         face = dr.gather(mi.UInt32, self.face_offset, obj, valid) + pi.prim_index
         vertices = tuple(dr.gather(mi.UInt32, self.faces, 3 * face + k, valid) for k in range(3))
         b1, b2 = pi.prim_uv.x, pi.prim_uv.y
-        return Hit(valid, obj, face, vertices, (1.0 - b1 - b2, b1, b2))
+        return Hit(valid, obj, face, vertices, (1.0 - b1 - b2, b1, b2), ray(pi.t))
 
     def shade_pixels(self, hit: Hit):
         from . import flat, gouraud, phong
@@ -173,6 +181,16 @@ class Frame:
     def incidences(self, p, n):
         """Every light's (L, weight) at points p (n is L's fallback where a light sits on p)."""
         return [light.incidence(p, n, self.config) for light in self.lights]
+
+
+def _few_constants(values: set, most: int = 4) -> tuple:
+    """``values`` sorted, if one value, or up to ``most`` whole numbers; else ()."""
+    from .numerics import MAX_SQUARING_EXPONENT
+
+    whole = all(float(v).is_integer() and 0 <= v <= MAX_SQUARING_EXPONENT for v in values)
+    if len(values) == 1 or (whole and len(values) <= most):
+        return tuple(sorted(values))
+    return ()
 
 
 def _shape_table(stage, count: int):
@@ -214,6 +232,7 @@ def build(scene, config: LocalConfig, stage) -> Frame:
         lights=lights,
         models={m.model for m in mats if m.has_specular},
         has_specular=any(m.has_specular for m in mats),
+        shininess_constants=_few_constants({m.shininess for m in mats if m.has_specular}),
         has_ambient=any(c > 0 for c in scene.ambient.color),
         shadings=shadings,
         stage=stage,

@@ -17,34 +17,47 @@ import drjit as dr
 import mitsuba as mi
 
 from . import terms
+from .numerics import safe_pow
 
 
 @dataclass
 class SurfaceMaterial:
-    """Material parameters at the points being lit (Dr.Jit arrays, gathered per object)."""
+    """Material parameters at the points being lit (Dr.Jit arrays, gathered per object).
+
+    A field the scene's terms never read is None (e.g. ``shininess`` without specular).
+    """
     kd: mi.Color3f
-    ks: mi.Color3f
-    ka: mi.Color3f
-    shininess: mi.Float
-    blinn: mi.Bool
+    ks: mi.Color3f | None
+    ka: mi.Color3f | None
+    shininess: mi.Float | None
+    blinn: mi.Bool | None
 
 
 def specular(material, n, l, v, n_dot_l, frame):
-    """Ks * spec for one light, Phong or Blinn-Phong, classic or normalized."""
-    s = material.shininess
+    """Ks * spec for one light, Phong or Blinn-Phong, classic or normalized.
+
+    With both models in the scene the cosine (R.V or N.H) and the
+    normalization are selected per material before the one power is taken.
+    A few whole-number shininesses (the common case) are traced as constants,
+    each a short chain of multiplies, selected per material.
+    """
+    constants = frame.shininess_constants
+    s = constants[0] if len(constants) == 1 else material.shininess
     lobes = []
     if "phong" in frame.models:
-        lobe = terms.phong_lobe(n, l, v, s)
-        norm = terms.phong_normalization(s)
-        lobes.append((lobe, norm))
+        lobes.append((terms.phong_cosine(n, l, v), terms.phong_normalization(s)))
     if "blinn-phong" in frame.models:
-        lobe = terms.blinn_phong_lobe(n, l, v, s)
-        norm = terms.blinn_phong_normalization(s)
-        lobes.append((lobe, norm))
-    lobe, norm = lobes[0]
+        lobes.append((terms.blinn_phong_cosine(n, l, v), terms.blinn_phong_normalization(s)))
+    cosine, norm = lobes[0]
     if len(lobes) == 2:
-        lobe = dr.select(material.blinn, lobes[1][0], lobe)
+        cosine = dr.select(material.blinn, lobes[1][0], cosine)
         norm = dr.select(material.blinn, lobes[1][1], norm)
+    if len(constants) > 1:
+        lobe = safe_pow(cosine, constants[0])
+        for value in constants[1:]:
+            lobe = dr.select(material.shininess == value, safe_pow(cosine, value), lobe)
+    else:
+        lobe = safe_pow(cosine, s)
     if frame.config.specular == "normalized":
         return terms.normalized_specular(material.ks, lobe, norm, n_dot_l)
     return terms.classic_specular(material.ks, lobe, n_dot_l)

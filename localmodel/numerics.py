@@ -33,11 +33,21 @@ def safe_length(v):
     return m * dr.norm(v * dr.rcp(dr.maximum(m, TINY)))
 
 
+#: Integer exponents up to this are computed by repeated squaring (about log2(s) multiplies).
+MAX_SQUARING_EXPONENT = 65536
+
+
 def safe_pow(x, s):
     """x^s for x >= 0, with 0^s := 0 and x^0 := 1 for x > 0 (the limit s -> 0 at fixed x).
 
-    Computed as exp2(s * log2(x)) where x > 0, so s may be any float >= 0,
-    1e6 included; x = 1 gives exactly 1 for every s.
+    An array ``s`` (one shininess per material) is exp2(s * log2(x)), valid
+    for any float s >= 0, 1e6 included; x = 1 gives exactly 1 for every s.
+    A Python number ``s`` that is a whole number is traced as repeated
+    squaring instead (~10 operations rather than ~100).
     """
     x = mi.Float(x)
-    return dr.select(x > 0, dr.exp2(s * dr.log2(dr.maximum(x, TINY))), 0.0)
+    if isinstance(s, (int, float)) and float(s).is_integer() and 0 <= s <= MAX_SQUARING_EXPONENT:
+        p = dr.power(x, int(s))
+    else:
+        p = dr.exp2(s * dr.log2(dr.maximum(x, TINY)))
+    return dr.select(x > 0, p, 0.0)

@@ -1,6 +1,6 @@
 """Phong shading: interpolate the normal, light every pixel.
 
-    N = renormalize((1 - b1 - b2) N_0 + b1 N_1 + b2 N_2),  P likewise (the hit point),
+    N = renormalize((1 - b1 - b2) N_0 + b1 N_1 + b2 N_2),  P = the hit point,
     L = normalize(x_light - P),  V = normalize(eye - P)          (interpolate = "normal")
 
 With ``interpolate = "all"`` the unit L and V (and each light's weight) are
@@ -33,7 +33,7 @@ def shade_pixels(frame, hit, active):
     n = hit.interpolate(frame.world_normals, active)
     if frame.config.renormalize:
         n = safe_normalize(n, hit.corners(frame.world_normals, active)[0])
-    p = hit.interpolate(frame.world_positions, active)
+    p = hit.p  # = the barycentric interpolation of the P_i, up to rounding
     material = frame.material(hit.obj, active)
 
     if frame.config.interpolate == "all":

@@ -29,9 +29,14 @@ def reflect(l, n):
     return 2.0 * dr.dot(n, l) * n - l
 
 
+def phong_cosine(n, l, v):
+    """max(R.V, 0) with R = 2(N.L)N - L: the cosine Phong's lobe raises to the shininess."""
+    return dr.maximum(dr.dot(reflect(l, n), v), 0.0)
+
+
 def phong_lobe(n, l, v, shininess):
     """Phong's lobe max(R.V, 0)^s with R = 2(N.L)N - L."""
-    return safe_pow(dr.maximum(dr.dot(reflect(l, n), v), 0.0), shininess)
+    return safe_pow(phong_cosine(n, l, v), shininess)
 
 
 def half_vector(l, v, n):
@@ -39,9 +44,14 @@ def half_vector(l, v, n):
     return safe_normalize(l + v, n)
 
 
+def blinn_phong_cosine(n, l, v):
+    """max(N.H, 0) with H = normalize(L + V): the cosine Blinn-Phong's lobe raises to the shininess."""
+    return dr.maximum(dr.dot(n, half_vector(l, v, n)), 0.0)
+
+
 def blinn_phong_lobe(n, l, v, shininess):
     """Blinn-Phong's lobe max(N.H, 0)^s with H = normalize(L + V)."""
-    return safe_pow(dr.maximum(dr.dot(n, half_vector(l, v, n)), 0.0), shininess)
+    return safe_pow(blinn_phong_cosine(n, l, v), shininess)
 
 
 def phong_normalization(shininess):

@@ -41,7 +41,10 @@ def _key_path(loc: tuple) -> str:
 def _first_error(err: ValidationError) -> str:
     e = err.errors()[0]
     msg = e["msg"].removeprefix("Value error, ")
-    key = _key_path(tuple(e["loc"]))
+    loc = tuple(e["loc"])
+    if e["type"] == "missing" and loc and isinstance(loc[-1], int):
+        return f"{_key_path(loc[:-1])}: has too few items"  # a short array, not a missing key
+    key = _key_path(loc)
     # Validators of a whole table name the offending key first: "file: required ..."
     head, sep, rest = msg.partition(": ")
     if sep and head.replace("_", "").replace(".", "").replace("[", "").replace("]", "").isalnum() \
