@@ -45,6 +45,7 @@ __all__ = [
     "flip_settings",
     "hdr_flip",
     "luminance",
+    "agreement",
     "psnr",
     "relmse",
     "ssim",
@@ -477,3 +478,18 @@ def compare(local: npt.ArrayLike, reference: npt.ArrayLike) -> Metrics:
         hdr_flip_map=_readonly(hdr_map),
         abs_diff=_readonly(_abs_diff(loc, ref)),
     )
+
+
+def agreement(local: npt.ArrayLike, reference: npt.ArrayLike, rtol: float = 1e-4,
+              atol: float = 1e-6) -> dict[str, float]:
+    """How closely two linear images agree, for the null test.
+
+    ``max_abs`` and ``mean_abs`` of |local - reference| over pixels and channels;
+    ``share_within``: the fraction of pixels whose three channels all satisfy
+    |local - reference| <= rtol * |reference| + atol (linear).
+    """
+    loc, ref = _check_pair(local, reference)
+    diff = np.abs(loc.astype(np.float64) - ref.astype(np.float64))
+    within = (diff <= rtol * np.abs(ref.astype(np.float64)) + atol).all(axis=-1)
+    return {"max_abs": float(diff.max()), "mean_abs": float(diff.mean()),
+            "share_within": float(within.mean()), "rtol": rtol, "atol": atol}

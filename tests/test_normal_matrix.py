@@ -19,6 +19,10 @@ from scenes import geometry, meshes
 
 ROT = geometry.rotation([0.4, 1.0, -0.3], 37.0)
 NONUNIFORM = ROT @ np.diag([3.0, 0.5, 1.0])
+#: scaled along axes that are not the object's own (a rotation before the scale): a cube's
+#: axis-aligned faces keep their normals under a plain R*S, even with the wrong matrix
+SANDWICH = ROT @ np.diag([3.0, 0.5, 1.0]) @ geometry.rotation([1.0, -0.2, 0.5], 50.0)
+MATRICES = {"R*S": NONUNIFORM, "R*S*R2": SANDWICH}
 
 
 def unit(v):
@@ -51,18 +55,23 @@ def max_tangent_error(a, normals, edges, kind):
     return err, n
 
 
+@pytest.mark.parametrize("matrix", list(MATRICES))
 @pytest.mark.parametrize("shape", ["sphere", "torus", "cube"])
-def test_inverse_transpose_keeps_normals_perpendicular(shape):
+def test_inverse_transpose_keeps_normals_perpendicular(shape, matrix):
+    a = MATRICES[matrix]
     mesh = meshes.builtin(shape, 12 if shape != "cube" else None)
     normals, edges = face_normals_and_edges(mesh)
-    err_it, n = max_tangent_error(NONUNIFORM, normals, edges, "inverse-transpose")
-    err_model, _ = max_tangent_error(NONUNIFORM, normals, edges, "model")
-    print(f"{shape}: max |n'.t'| inverse-transpose {err_it:.1e}, model {err_model:.2e}")
+    err_it, n = max_tangent_error(a, normals, edges, "inverse-transpose")
+    err_model, _ = max_tangent_error(a, normals, edges, "model")
+    print(f"{shape} {matrix}: max |n'.t'| inverse-transpose {err_it:.1e}, model {err_model:.2e}")
     assert err_it < 1e-6
-    assert err_model > 1e-2
+    if shape == "cube" and matrix == "R*S":
+        assert err_model < 1e-6        # axis-aligned faces under an axis-aligned scale
+    else:
+        assert err_model > 1e-2
     assert np.abs(np.linalg.norm(n, axis=1) - 1).max() < 1e-6
     # the direction is (A^T)^-1 n (up to a positive scale), computed by NumPy's inverse
-    expected = unit(normals @ np.linalg.inv(NONUNIFORM))      # rows: ((A^T)^-1 n)^T = n^T A^-1
+    expected = unit(normals @ np.linalg.inv(a))      # rows: ((A^T)^-1 n)^T = n^T A^-1
     assert np.abs(n - expected).max() < 1e-6
 
 
@@ -71,7 +80,7 @@ def test_cube_vertex_normals_perpendicular_to_their_faces():
     mesh = meshes.cube()
     f = mesh.faces.astype(np.int64)
     p = mesh.positions.astype(np.float64)
-    a = NONUNIFORM
+    a = SANDWICH
     n = transformed(a, mesh.normals)
     for k0, k1 in [(0, 1), (1, 2), (2, 0)]:
         t = unit((p[f[:, k1]] - p[f[:, k0]]) @ a.T)
@@ -85,9 +94,9 @@ def test_cube_vertex_normals_perpendicular_to_their_faces():
 def test_unnormalized_inverse_transpose_is_the_true_inverse():
     """renormalize = False: the matrix is (A^T)^-1 itself, not a multiple of it."""
     a = mi.Matrix3f(NONUNIFORM.astype(np.float32))
-    nm = np.array(normal_matrix(a, "inverse-transpose", renormalize=False))[0]
+    nm = np.array(normal_matrix(a, "inverse-transpose", renormalize=False))[..., 0]
     assert np.allclose(nm, np.linalg.inv(NONUNIFORM).T, rtol=1e-5, atol=1e-6)
-    scaled = np.array(normal_matrix(a, "inverse-transpose", renormalize=True))[0]
+    scaled = np.array(normal_matrix(a, "inverse-transpose", renormalize=True))[..., 0]
     # cof(A) * sign(det A) = |det A| (A^T)^-1
     assert np.allclose(scaled, abs(np.linalg.det(NONUNIFORM)) * np.linalg.inv(NONUNIFORM).T,
                        rtol=1e-5, atol=1e-6)
