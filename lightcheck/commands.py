@@ -34,4 +34,32 @@ def register_compare(sub, add_scene_options) -> None:
     p.set_defaults(func=_compare, renderer="reference")
 
 
-REGISTER: list = [register_compare]
+def _ablate(args) -> int:
+    from . import session
+    from .ablate import ladder, table_lines
+    from .cli import load_scene
+
+    scene = load_scene(args.scene, args)
+    session.start(args.variant)
+    import reference
+
+    ref, meta = reference.render(scene, args.spp)
+    result = ladder(scene, ref, repeats=args.repeats)
+    if args.json:
+        print(json.dumps(dict(result.as_dict(), reference=meta)))
+    else:
+        print(f"{scene.title}: reference {meta['integrator']} at {meta['spp']} spp")
+        print("\n".join(table_lines(result)))
+    return 0
+
+
+def register_ablate(sub, add_scene_options) -> None:
+    p = sub.add_parser("ablate", help="the approximation ladder: each classic approximation alone")
+    p.add_argument("scene")
+    add_scene_options(p)
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.add_argument("--repeats", type=int, default=3, help="warm runs per rung (median)")
+    p.set_defaults(func=_ablate, renderer="reference")
+
+
+REGISTER: list = [register_compare, register_ablate]

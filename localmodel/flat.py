@@ -1,6 +1,6 @@
 """Flat shading: one colour per face, lit once at its centroid with the face normal.
 
-    c_f = (P_0 + P_1 + P_2) / 3,   n_f = normal_matrix(A) * normalize((p_1 - p_0) x (p_2 - p_0))
+    c_f = (P_0 + P_1 + P_2) / 3,   n_f = normalize(normal_matrix(A) * normalize((p_1 - p_0) x (p_2 - p_0)))
 
 (p_i object space, so the normal-matrix switch acts here too). A degenerate
 face (zero area) takes the mean of its vertex normals instead.
@@ -30,8 +30,8 @@ def face_colors(frame):
     a = frame.model_3x3(obj)
     n_face = safe_normalize(dr.cross(p_obj[1] - p_obj[0], p_obj[2] - p_obj[0]), mi.Vector3f(0))
     degenerate = dr.all(n_face == 0)
-    nm = normal_matrix(a, frame.config.normal_matrix, frame.config.renormalize)
-    n = dr.select(degenerate, mean_normal, transform_normal(nm, a, n_face, frame.config.renormalize))
+    nm = normal_matrix(a, frame.config.normal_matrix)
+    n = dr.select(degenerate, mean_normal, transform_normal(nm, a, n_face))
 
     v = safe_normalize(mi.Point3f(frame.eye) - centroid, n)
     material = frame.material(obj)

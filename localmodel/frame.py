@@ -110,12 +110,12 @@ class Frame:
     # -- the vertex stage ---------------------------------------------------
 
     def vertex_stage(self):
-        """World-space P = M p and N = normal_matrix(A) n for every vertex."""
+        """World-space P = M p and unit N = normalize(normal_matrix(A) n) for every vertex."""
         m = dr.gather(mi.Matrix4f, self.models_matrix, self.vertex_object)
         a = mi.Matrix3f(m)
         p = mi.Point3f(a @ mi.Vector3f(self.positions) + mi.Vector3f(m[0][3], m[1][3], m[2][3]))
-        nm = normal_matrix(a, self.config.normal_matrix, self.config.renormalize)
-        n = transform_normal(nm, a, self.normals, self.config.renormalize)
+        nm = normal_matrix(a, self.config.normal_matrix)
+        n = transform_normal(nm, a, self.normals)  # always renormalized: the switch is per pixel
         return p, mi.Vector3f(n)
 
     def prepare(self):

@@ -40,8 +40,9 @@ def normal_matrix(a, kind: str = "inverse-transpose", renormalize: bool = True):
     """The matrix that maps object-space normals to world space.
 
     ``inverse-transpose``: sign(det A) * cof(A) when the result is renormalized
-    (its scale does not matter), else the true (A^T)^-1 = cof(A) / det(A)
-    (det clamped away from 0). ``model``: A itself, the classic mistake.
+    (its scale does not matter; the vertex stage always renormalizes), else the
+    true (A^T)^-1 = cof(A) / det(A) (det clamped away from 0).
+    ``model``: A itself, the classic mistake.
     """
     if kind == "model":
         return a

@@ -3,6 +3,10 @@
     N = renormalize((1 - b1 - b2) N_0 + b1 N_1 + b2 N_2),  P = the hit point,
     L = normalize(x_light - P),  V = normalize(eye - P)          (interpolate = "normal")
 
+``renormalize = false`` skips the renormalization of the interpolated N (and of
+the interpolated L and V): between vertices |N| < 1 and every term darkens,
+highlights shrink. (Vertex normals are always unit after the normal matrix.)
+
 With ``interpolate = "all"`` the unit L and V (and each light's weight) are
 computed per vertex and interpolated too, as a per-vertex pipeline would pass
 them to the fragment stage: wrong near a point light, where L turns fast.

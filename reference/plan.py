@@ -16,12 +16,14 @@ bsdf_samples=0`` (tested). Without shadows it samples area and ambient
 emitters by emitter sampling alone (unbiased, no MIS).
 
 Samples per pixel: ``[reference].spp`` (or ``--spp``) when given. Otherwise
-delta lights only need antialiasing, so the camera's spp (then the
-reference's pixel sample positions are the local model's); with non-delta
-emitters the estimate is noisy and we take ``CONVERGED_SPP`` (direct: 256,
-path: 1024). At those counts the per-pixel relative standard error measured on
-the library's area and Cornell scenes is below the SSIM/FLIP resolution the
-thresholds use (see README, "The reference").
+delta lights only need antialiasing, so the camera's spp with the shared
+``independent`` sampler: the reference's pixel sample positions are then the
+local model's. With non-delta emitters (or path tracing) the estimate is Monte
+Carlo: we take ``CONVERGED_SPP`` with the ``multijitter`` sampler. How we
+decided: two renders with different seeds must agree to 1 - SSIM < 0.002.
+Measured on area_pawn.toml (320x240, direct + MIS): independent sampler at 256
+spp gives 0.16 (!), multijitter at 256 spp 0.0013, and multijitter 256 against
+a 1024 spp render 0.0008 (``benchmarks/convergence.py`` reprints these).
 """
 
 from __future__ import annotations
@@ -33,10 +35,16 @@ CONVERGED_SPP = {"direct": 256, "path": 1024, "lc_direct": 256}
 
 @dataclass(frozen=True)
 class Plan:
-    integrator: str       # "direct" | "path" | "lc_unshadowed"
+    integrator: str       # "direct" | "path" | "lc_direct"
     spp: int
     reason: str
     delta_only: bool
+
+    @property
+    def sampler(self) -> str:
+        """``independent`` (the local model's own samples) where the estimate is exact up to
+        antialiasing; ``multijitter`` where it is Monte Carlo, as it converges far faster."""
+        return "independent" if self.delta_only and self.integrator != "path" else "multijitter"
 
     def integrator_dict(self, scene) -> dict:
         if self.integrator == "path":

@@ -21,7 +21,8 @@ class Renderer:
     :func:`reference.render` goes through the cache.
     """
 
-    def __init__(self, scene, spp: int | None = None, integrator: str | None = None):
+    def __init__(self, scene, spp: int | None = None, integrator: str | None = None,
+                 sampler: str | None = None):
         bsdfs.register()
         self.scene = scene
         self.plan = make_plan(scene, spp)
@@ -32,11 +33,14 @@ class Renderer:
         materials = [mi.load_dict(bsdfs.bsdf_dict(m.model, m.kd, m.ks, m.shininess))
                      for m in (scene.material_of(o) for o in scene.objects)]
         self.stage = stage_module.load(scene, self.spp, bsdfs=materials,
-                                       extra=emitters.emitters(scene))
+                                       extra=emitters.emitters(scene),
+                                       sampler=sampler or self.plan.sampler)
+        self.sampler = sampler or self.plan.sampler
         self.integrator = mi.load_dict(self.plan.integrator_dict(scene))
 
-    def render(self, seed: int = 0) -> np.ndarray:
-        image = mi.render(self.stage, integrator=self.integrator, spp=self.spp, seed=seed)
+    def render(self, seed: int = 0, spp: int | None = None) -> np.ndarray:
+        """One render (``spp`` overrides the planned count, e.g. for accuracy sweeps)."""
+        image = mi.render(self.stage, integrator=self.integrator, spp=spp or self.spp, seed=seed)
         dr.sync_thread()
         return np.array(image, dtype=np.float32)[..., :3]
 

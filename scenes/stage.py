@@ -18,8 +18,14 @@ def object_key(index: int) -> str:
     return f"obj_{index:04d}"
 
 
-def sensor_dict(scene: Scene, spp: int | None = None, seed: int = 0) -> dict:
-    """A ``perspective`` sensor (vertical fov), ``hdrfilm`` with a box filter, ``independent`` sampler."""
+def sensor_dict(scene: Scene, spp: int | None = None, seed: int = 0,
+                sampler: str = "independent") -> dict:
+    """A ``perspective`` sensor (vertical fov), ``hdrfilm`` with a box filter, and a sampler.
+
+    Both renderers use the ``independent`` sampler with the same seed, so
+    their pixel sample positions are identical; a Monte Carlo reference may
+    ask for a low-discrepancy one (``multijitter``) to converge faster.
+    """
     import mitsuba as mi
 
     cam = scene.camera
@@ -40,7 +46,7 @@ def sensor_dict(scene: Scene, spp: int | None = None, seed: int = 0) -> dict:
             "pixel_format": "rgb",
             "component_format": "float32",
         },
-        "sampler": {"type": "independent", "sample_count": spp or cam.spp, "seed": seed},
+        "sampler": {"type": sampler, "sample_count": spp or cam.spp, "seed": seed},
     }
 
 
@@ -67,9 +73,9 @@ def world_mesh(scene: Scene, index: int, bsdf=None):
 
 
 def scene_dict(scene: Scene, spp: int | None = None, bsdfs: list | None = None,
-               extra: dict | None = None) -> dict:
+               extra: dict | None = None, sampler: str = "independent") -> dict:
     """The stage as a ``mi.load_dict`` dictionary; ``extra`` adds emitters and an integrator."""
-    d = {"type": "scene", "sensor": sensor_dict(scene, spp)}
+    d = {"type": "scene", "sensor": sensor_dict(scene, spp, sampler=sampler)}
     for i in range(len(scene.objects)):
         d[object_key(i)] = world_mesh(scene, i, None if bsdfs is None else bsdfs[i])
     d.update(extra or {})
@@ -77,8 +83,8 @@ def scene_dict(scene: Scene, spp: int | None = None, bsdfs: list | None = None,
 
 
 def load(scene: Scene, spp: int | None = None, bsdfs: list | None = None,
-         extra: dict | None = None):
+         extra: dict | None = None, sampler: str = "independent"):
     """The stage as a ``mi.Scene``."""
     import mitsuba as mi
 
-    return mi.load_dict(scene_dict(scene, spp, bsdfs, extra))
+    return mi.load_dict(scene_dict(scene, spp, bsdfs, extra, sampler))

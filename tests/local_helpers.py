@@ -20,7 +20,6 @@ import localmodel
 from localmodel.config import PRESETS
 from localmodel.integrator import LocalModelIntegrator
 from scenes import geometry
-from scenes.stage import object_key
 
 PHYSICAL = PRESETS["physical"]
 CLASSIC = PRESETS["classic"]
@@ -192,9 +191,7 @@ class NumpyLocal:
             a = m[:3, :3]
             p = mesh.positions.astype(np.float64) @ a.T + m[:3, 3]
             nm = a if config.normal_matrix == "model" else np.linalg.inv(a).T
-            n = mesh.normals.astype(np.float64) @ nm.T
-            if config.renormalize:
-                n = _unit(n)
+            n = _unit(mesh.normals.astype(np.float64) @ nm.T)  # the vertex stage always renormalizes
             self.meshes.append(mesh)
             self.P.append(p)
             self.N.append(n)
@@ -292,6 +289,20 @@ class NumpyLocal:
                 "l": [l for l, _ in incidences], "p": p, "n": n, "v": v}
         return color, diag
 
+    def pixels(self, hits):
+        """Each hit shaded by its object's own pipeline (``shading``, else the config's)."""
+        color, _ = self.phong_pixels(hits)
+        for i, obj in enumerate(self.scene.objects):
+            mode = obj.shading or self.config.shading
+            sel = hits.valid & (hits.obj == i)
+            if mode == "flat":
+                color[sel] = self.face_colors(i)[hits.prim[sel]]
+            elif mode == "gouraud":
+                vc = [self.vertex_colors(k) if k == i else np.zeros_like(self.P[k])
+                      for k in range(len(self.P))]
+                color[sel] = self.interpolate(hits, vc)[sel]
+        return color
+
     def vertex_colors(self, i):
         """Gouraud: the lit colour of every vertex of object i (V, 3)."""
         p, n = self.P[i], self.N[i]
@@ -308,9 +319,7 @@ class NumpyLocal:
         po = mesh.positions.astype(np.float64)[f]
         n_obj = _unit(np.cross(po[:, 1] - po[:, 0], po[:, 2] - po[:, 0]))
         nm = a if self.config.normal_matrix == "model" else np.linalg.inv(a).T
-        n = n_obj @ nm.T
-        if self.config.renormalize:
-            n = _unit(n)
+        n = _unit(n_obj @ nm.T)
         c = self.P[i][f].mean(axis=1)
         v = _unit(self.eye - c)
         obj = np.full(len(c), i)

@@ -12,8 +12,6 @@ tolerance).
 
 from __future__ import annotations
 
-import math
-
 import drjit as dr
 import mitsuba as mi
 import numpy as np
@@ -24,8 +22,6 @@ import scenes
 from local_helpers import (CLASSIC, NumpyLocal, cast, physical, ray_plane_y, ray_sphere,
                            render_recorded, spot_falloff, to_rays)
 from localmodel.lights import hard_spot_falloff, smooth_spot_falloff
-
-from dataclasses import replace
 
 DOWN_CAMERA = """
 [camera]

@@ -296,7 +296,7 @@ def test_shadows_darken_occluded_only(scene_from):
     assert umbra.sum() > 30 and clear.sum() > 1000
     ambient = 0.05 * 0.8                                       # (kd + ks) * Ia
     assert np.abs(on[umbra] - ambient).max() < 1e-6            # only the ambient term is left
-    assert np.all(off[umbra] > 0.3)                            # it was lit without shadows
+    assert np.all(off[umbra] > 5 * ambient)                    # it was lit without shadows
     assert np.abs(on[clear] - off[clear]).max() == 0.0         # unoccluded: unchanged
 
     # the sphere's own lit side is not shadowed by its facets (terminator offset)

@@ -1,0 +1,135 @@
+"""Only what the scene calls for is traced into the kernel (DESIGN.md, "Only what the scene
+calls for"): Dr.Jit's kernel history counts the operations of the pixel kernel.
+
+The pixel kernel is the one ``mi.render`` launches over every sample: its size is
+width * height * spp (the vertex stage runs over vertices, the film's develop over
+width * height * channels; sizes are chosen so they cannot coincide). Every render runs
+once before it is measured (operation counts do not depend on compilation, but the first
+frame may also run one-off set-up kernels).
+"""
+
+from __future__ import annotations
+
+import pytest
+
+import localmodel
+from lightcheck.timing import kernel_operations
+from local_helpers import physical
+
+W, H, SPP = 40, 24, 2
+
+SCENE = """
+title = "kernel size"
+[camera]
+eye = [0.0, 2.0, 5.0]
+target = [0.0, 0.3, 0.0]
+fov = 45.0
+resolution = [40, 24]
+spp = 2
+[ambient]
+color = [0.05, 0.05, 0.05]
+
+[materials.a]
+model = "phong"
+kd = [0.6, 0.3, 0.2]
+ks = [{ks_a}, {ks_a}, {ks_a}]
+shininess = 20.0
+
+[materials.b]
+model = "{model_b}"
+kd = [0.2, 0.5, 0.3]
+ks = [{ks_b}, {ks_b}, {ks_b}]
+shininess = 40.0
+
+[[objects]]
+shape = "sphere"
+detail = 12
+material = "a"
+translate = [-0.8, 0.8, 0.0]
+
+[[objects]]
+shape = "sphere"
+detail = 12
+material = "b"
+translate = [0.9, 0.6, 0.2]
+scale = [0.6, 0.6, 0.6]
+
+[[objects]]
+shape = "plane"
+material = "a"
+scale = [3.0, 1.0, 3.0]
+
+[[lights]]
+type = "directional"
+direction = [-0.3, -1.0, -0.4]
+color = [0.5, 0.5, 0.5]
+
+[[lights]]
+{second}
+[local]
+preset = "physical"
+"""
+
+POINT = 'type = "point"\nposition = [1.5, 2.0, 1.5]\ncolor = [3.0, 3.0, 3.0]'
+SPOT = ('type = "spot"\nposition = [1.5, 2.0, 1.5]\ntarget = [0.0, 0.0, 0.0]\ncutoff = 35.0\n'
+        'color = [3.0, 3.0, 3.0]')
+
+COUNTS: dict[str, int] = {}
+OTHER: dict[str, int] = {}   # the operations of every other kernel of the frame
+
+
+def pixel_operations(scene_from, name, config=None, ks_a=0.3, ks_b=0.3, model_b="phong",
+                     second=POINT):
+    scene = scene_from(SCENE.format(ks_a=ks_a, ks_b=ks_b, model_b=model_b, second=second))
+    renderer = localmodel.Renderer(scene, config=config or physical())
+    renderer.render()                                   # compile (and any one-off set-up)
+    image, kernels = kernel_operations(renderer.render)
+    assert image.shape == (H, W, 3) and image.max() > 0
+    pixel = [k for k in kernels if k["size"] == W * H * SPP]
+    assert pixel, kernels
+    count = sum(k["operation_count"] for k in pixel)
+    COUNTS[name] = count
+    OTHER[name] = sum(k["operation_count"] for k in kernels) - count
+    return count
+
+
+def test_diffuse_only_is_smaller_than_specular(scene_from):
+    diffuse = pixel_operations(scene_from, "diffuse", ks_a=0.0, ks_b=0.0)
+    specular = pixel_operations(scene_from, "diffuse+specular")
+    assert diffuse < specular, (diffuse, specular)
+
+
+def test_no_spot_code_without_spot_lights(scene_from):
+    point = pixel_operations(scene_from, "point")
+    spot = pixel_operations(scene_from, "spot", second=SPOT)
+    assert point < spot, (point, spot)
+
+
+def test_no_blinn_phong_code_in_phong_only_scene(scene_from):
+    phong = pixel_operations(scene_from, "phong only")
+    mixed = pixel_operations(scene_from, "phong + blinn-phong", model_b="blinn-phong")
+    assert phong < mixed, (phong, mixed)
+    # and the other way round: a Blinn-Phong-only scene carries no Phong lobe either
+    blinn_only = pixel_operations(scene_from, "blinn-phong only", ks_a=0.0, model_b="blinn-phong")
+    assert blinn_only < mixed
+
+
+@pytest.mark.parametrize("shading", ["phong", "gouraud", "flat"])
+def test_shadow_rays_only_when_asked(scene_from, shading):
+    off = pixel_operations(scene_from, f"shadows off ({shading})", physical(shading=shading))
+    on = pixel_operations(scene_from, f"shadows on ({shading})",
+                          physical(shading=shading, shadows=True))
+    if shading == "phong":
+        assert off < on, (off, on)
+    else:
+        # flat / Gouraud light faces / vertices in kernels of their own: shadow rays are cast
+        # there, and the pixel kernel only interpolates (or gathers) the result
+        assert off == on, (off, on)
+        other_off, other_on = OTHER[f"shadows off ({shading})"], OTHER[f"shadows on ({shading})"]
+        assert other_off < other_on, (other_off, other_on)
+
+
+def test_report_counts():
+    """Not a check: prints the measured counts (run with -s)."""
+    for key, value in COUNTS.items():
+        print(f"{key}: pixel kernel {value}, other kernels {OTHER[key]}")
