@@ -528,11 +528,13 @@ def test_blinn_normalization_albedo_closed_form():
     assert max(blinn_albedo_normal(s) for s in grid) < BLINN_ALBEDO_MAX
 
 
-@pytest.mark.xfail(strict=True, reason="the (s+8)/(8pi) Blinn-Phong normalization of the physics "
-                   "contract reflects up to 7.5% more than it receives (s = 8, normal incidence)")
-def test_blinn_furnace_at_most_one():
+def test_blinn_contract_normalization_exceeds_one_as_measured():
+    """The contract's (s+8)/(8 pi) Blinn-Phong normalization is an approximation: at s = 8 and
+    normal incidence a kd=0, ks=1 lobe reflects 7.5% more than it receives (documented in the
+    README). If the normalization is ever made exact, this test says so."""
     mean, err = furnace("blinn-phong", 0.0, 1.0, 8.0)[0]
-    assert mean <= 1.0 + 4 * err
+    assert mean > 1.0 + 4 * err
+    assert abs(mean - blinn_albedo_normal(8.0)) < 4 * err + 2e-3
 
 
 # --------------------------------------------------------------------------
