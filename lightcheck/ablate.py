@@ -131,17 +131,44 @@ class Ladder:
                 "left_out": [{"name": n, "reason": why} for n, why in self.left_out]}
 
 
-def _rung(scene, stage, config, ref, name, repeats, what="", drops="") -> Rung:
+def _measure(image, ref, hdr_flip: bool) -> metrics.Metrics:
+    """All of :func:`metrics.compare`, or all but HDR-FLIP (its figure NaN, its map NaN).
+
+    HDR-FLIP runs one LDR-FLIP per exposure, and a reference with a black
+    background spans some 20 exposures: seconds per call at 384x216, the
+    largest cost of a ladder. The ladder's table does not show it.
+    """
+    if hdr_flip:
+        return metrics.compare(image, ref)
+    ssim_mean, ssim_map = metrics.ssim(image, ref)
+    flip_mean, flip_map = metrics.flip(image, ref)
+    nan_map = np.full(ssim_map.shape, np.nan, dtype=np.float32)
+    nan_map.setflags(write=False)
+    diff = np.abs(np.asarray(image, np.float64) - np.asarray(ref, np.float64)).mean(axis=-1)
+    diff = diff.astype(np.float32)
+    diff.setflags(write=False)
+    return metrics.Metrics(ssim=ssim_mean, flip=flip_mean, hdr_flip=float("nan"),
+                           psnr=metrics.psnr(image, ref), relmse=metrics.relmse(image, ref),
+                           energy_ratio=metrics.energy_ratio(image, ref), ssim_map=ssim_map,
+                           flip_map=flip_map, hdr_flip_map=nan_map, abs_diff=diff)
+
+
+def _rung(scene, stage, config, ref, name, repeats, what="", drops="", hdr_flip=True) -> Rung:
     import localmodel
 
     renderer = localmodel.Renderer(scene, config=config, stage=stage)
     image, timing = cold_and_warm(renderer.render, repeats)
-    return Rung(name, config, metrics.compare(image, ref), timing.warm_ms, timing.cold_ms,
+    return Rung(name, config, _measure(image, ref, hdr_flip), timing.warm_ms, timing.cold_ms,
                 image, what, drops)
 
 
-def ladder(scene, ref: np.ndarray, repeats: int = 3, progress=None) -> Ladder:
-    """Measure every rung of the ladder for ``scene`` against reference image ``ref``."""
+def ladder(scene, ref: np.ndarray, repeats: int = 3, progress=None,
+           hdr_flip: bool = True) -> Ladder:
+    """Measure every rung of the ladder for ``scene`` against reference image ``ref``.
+
+    ``progress``: called after each switch's rung. ``hdr_flip=False`` leaves
+    HDR-FLIP out (``None`` in :meth:`Ladder.as_dict`): the slowest figure by far.
+    """
     from localmodel import PRESETS
     from scenes import stage as stage_module
 
@@ -149,7 +176,8 @@ def ladder(scene, ref: np.ndarray, repeats: int = 3, progress=None) -> Ladder:
     physical = PRESETS["physical"]
     # objects that set their own shading keep it on every rung, as in the scene
     first = _rung(scene, stage, physical, ref, "physical", repeats,
-                  "the physical preset", "nothing the reference has but shadows, area and indirect light")
+                  "the physical preset", "nothing the reference has but shadows, area and indirect light",
+                  hdr_flip)
     rungs, left_out = [first], []
     plan = [s for s in SWITCHES]
     for switch in plan:
@@ -158,15 +186,16 @@ def ladder(scene, ref: np.ndarray, repeats: int = 3, progress=None) -> Ladder:
             left_out.append((switch.name, why))
             continue
         rungs.append(_rung(scene, stage, replace(physical, **switch.changes), ref, switch.name,
-                           repeats, switch.what, switch.drops))
+                           repeats, switch.what, switch.drops, hdr_flip))
         if progress:
             progress()
     if scene.effects.shadows:
         rungs.append(_rung(scene, stage, replace(physical, shadows=True), ref, "+ shadow rays",
                            repeats, "physical, plus local shadow rays (an extension)",
-                           "area light penumbrae and indirect light only"))
+                           "area light penumbrae and indirect light only", hdr_flip))
     rungs.append(_rung(scene, stage, PRESETS["classic"], ref, "classic", repeats,
-                       "the classic preset: every approximation at once", "everything above"))
+                       "the classic preset: every approximation at once", "everything above",
+                       hdr_flip))
     return Ladder(scene, rungs, left_out)
 
 

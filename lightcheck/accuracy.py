@@ -15,6 +15,7 @@ same accuracy.
 
 from __future__ import annotations
 
+import statistics
 from dataclasses import asdict, dataclass, replace
 
 from . import metrics
@@ -58,8 +59,51 @@ def local_points(scene, ref, repeats: int = 3) -> list[Point]:
     return points
 
 
-def monte_carlo_points(scene, ref, max_spp: int, seed: int = 1, progress=None) -> list[Point]:
-    """The reference's integrator at 1, 2, 4, ... spp (warm times; compiled once at 1 spp)."""
+def effective_spp(sampler: str, spp: int) -> int:
+    """The sample count Mitsuba's ``sampler`` really takes for ``spp`` (multijitter rounds up)."""
+    if sampler != "multijitter":
+        return spp
+    import mitsuba as mi
+
+    level = mi.logger().log_level()
+    mi.set_log_level(mi.LogLevel.Error)  # the rounding is recorded here, no warning needed
+    try:
+        return int(mi.load_dict({"type": sampler, "sample_count": spp}).sample_count())
+    finally:
+        mi.set_log_level(level)
+
+
+def _timed_with_compile(fn) -> tuple[object, float, float]:
+    """``timed(fn)`` plus the milliseconds Dr.Jit spent compiling kernels during it."""
+    import drjit as dr
+
+    dr.kernel_history()  # reading it clears it
+    previous = dr.flag(dr.JitFlag.KernelHistory)
+    dr.set_flag(dr.JitFlag.KernelHistory, True)
+    try:
+        result, ms = timed(fn)
+        history = dr.kernel_history()
+    finally:
+        dr.set_flag(dr.JitFlag.KernelHistory, previous)
+    compile_ms = sum(float(k.get("codegen_time", 0.0)) + float(k.get("backend_time", 0.0))
+                     for k in history
+                     if k.get("type") == dr.KernelType.JIT and not k.get("cache_hit", False))
+    return result, ms, compile_ms
+
+
+def monte_carlo_points(scene, ref, max_spp: int, seed: int = 1, progress=None,
+                       budget_ms: float = 300.0, long_ms: float = 2000.0) -> list[Point]:
+    """The reference's integrator at 1, 2, 4, ... spp up to ``max_spp`` (warm times).
+
+    Mitsuba bakes the sample count into its kernels, so the first render at
+    each count compiles (about 0.3 s on 2 cores, unless Dr.Jit's disk cache
+    has the kernel). A render shorter than ``long_ms`` is therefore rendered
+    again and timed warm, repeated while the warm runs took less than
+    ``budget_ms`` in all (at most 5; the median); a longer one is timed once,
+    less the compilation time Dr.Jit reports for it. The multijitter sampler
+    rounds some counts up (32 -> 35): a point's ``spp`` is the count actually
+    rendered, and counts that round to one already rendered are skipped.
+    """
     import reference
 
     counts = [1]
@@ -68,11 +112,23 @@ def monte_carlo_points(scene, ref, max_spp: int, seed: int = 1, progress=None) -
     if counts[-1] != max_spp:
         counts.append(max_spp)
     renderer = reference.Renderer(scene, spp=max_spp)
-    renderer.render(seed=seed, spp=1)  # compile once
-    points = []
+    points, done = [], set()
     for spp in counts:
-        image, ms = timed(lambda: renderer.render(seed=seed, spp=spp))
-        points.append(_point(renderer.plan.integrator, "monte carlo", spp, ms, image, ref))
+        real = effective_spp(renderer.sampler, spp)
+        if real not in done:
+            done.add(real)
+            render = lambda: renderer.render(seed=seed, spp=real)  # noqa: E731
+            image, first_ms, compile_ms = _timed_with_compile(render)
+            if first_ms < long_ms:
+                runs = []
+                while not runs or (sum(runs) < budget_ms and len(runs) < 5):
+                    image, ms = timed(render)
+                    runs.append(ms)
+                warm_ms = statistics.median(runs)
+            else:
+                warm_ms = max(first_ms - compile_ms, 0.0)
+            points.append(_point(renderer.plan.integrator, "monte carlo", real, warm_ms,
+                                 image, ref))
         if progress:
             progress()
     return points

@@ -69,10 +69,16 @@ def cmd_check(args) -> int:
     bad = 0
     for path in args.scenes:
         try:
-            scenes.load(path)
+            scene = scenes.load(path)
         except scenes.SceneError as exc:
             print(exc, file=sys.stderr)
             bad += 1
+            continue
+        for name, material in scene.materials.items():
+            if material.albedo_exceeds_one:  # allowed, rendered as given, but not energy-conserving
+                total = max(d + s for d, s in zip(material.kd, material.ks))
+                print(f"{Path(path).name}: materials.{name}: warning: kd + ks = {total:g} > 1, "
+                      "the surface can reflect more light than it receives")
     if not bad:
         print(f"{len(args.scenes)} scene file(s) OK")
     return EXIT_INPUT if bad else 0

@@ -63,3 +63,46 @@ def register_ablate(sub, add_scene_options) -> None:
 
 
 REGISTER: list = [register_compare, register_ablate]
+
+
+def _report(args) -> int:
+    from pathlib import Path
+
+    from .cli import InputError, _parse_resolution
+    from .report import build
+
+    resolution = _parse_resolution(args.resolution) if args.resolution else None
+    if args.repeats < 1:
+        raise InputError(f"--repeats {args.repeats}: must be >= 1")
+    index = build(args.scenes or None, args.out, progress=not args.quiet, resolution=resolution,
+                  variant=args.variant, repeats=args.repeats, use_cache=not args.no_cache)
+    summary = json.loads((Path(args.out) / "report.json").read_text(encoding="utf-8"))
+    failed = summary["summary"]["failed"]
+    total_s = summary["timing"]["this_run"]["total_ms"] / 1e3
+    print(f"wrote {index} ({summary['summary']['scenes']} scenes, {total_s:.1f} s, "
+          f"{summary['timing']['this_run']['cache']} cache)")
+    for title in failed:
+        print(f"FAIL  {title}")
+    if failed and args.check:
+        from .cli import EXIT_FAIL
+
+        return EXIT_FAIL
+    return 0
+
+
+def register_report(sub, add_scene_options) -> None:
+    p = sub.add_parser("report", help="the HTML comparison report (default: the whole scene library)")
+    p.add_argument("scenes", nargs="*", metavar="SCENE",
+                   help="scene files (default: every scenes/*.toml of the library)")
+    p.add_argument("--out", default="reports/latest",
+                   help="the report folder, replaced as a whole at the end (default reports/latest)")
+    p.add_argument("--resolution", help="render every scene at WIDTHxHEIGHT, e.g. 64x48")
+    p.add_argument("--repeats", type=int, default=3, help="warm runs per timing (median)")
+    p.add_argument("--no-cache", action="store_true", help="render the references even if cached")
+    p.add_argument("--quiet", action="store_true", help="no progress bars")
+    p.add_argument("--check", action="store_true",
+                   help="exit 1 if a scene fails its [expect] thresholds (default: 0 once written)")
+    p.set_defaults(func=_report)
+
+
+REGISTER.append(register_report)

@@ -1,1 +1,568 @@
-"""pytest plugin for lightcheck (registered through the ``pytest11`` entry point)."""
+"""pytest plugin for lightcheck (registered through the ``pytest11`` entry point).
+
+Keep a shading model honest in CI: local lighting model against the
+physically based reference, with SSIM / FLIP thresholds, goldens and a
+statistical test for Monte Carlo references. Documented in
+``docs/pytest-plugin.md``; in short:
+
+- ``pytest --lightcheck-scenes DIR``: every scene file (``*.toml``) under DIR
+  becomes a test item: the local model against the reference, thresholds from
+  the file's ``[expect]`` (unset keys: ``ssim >= 0.90``, ``flip <= 0.10``, or the
+  ``lightcheck_default_ssim`` / ``lightcheck_default_flip`` ini options).
+- ``lightcheck_compare(local, reference, ssim=..., flip=..., name=...)``: a
+  fixture comparing two images (arrays or EXR paths); ``golden=PATH`` adds a
+  golden check, ``ztest=True`` (with ``variance=``, ``spp=``) the z-test.
+- ``@pytest.mark.lightcheck(scene="x.toml", ssim=0.95, flip=0.1)``: a test
+  that checks a scene's two renders (after its body; or call the
+  ``lightcheck_scene`` fixture to get the result and check more).
+- On failure: the measured values next to the thresholds in the message;
+  local.exr, reference.exr, diff.png, ssim.png, flip.png under
+  ``--lightcheck-results DIR/<case>/``; an HTML page of the failures only in
+  ``DIR/summary/index.html``.
+- ``--lightcheck-update``: rewrite the goldens of failing (or missing) cases,
+  and print what changed.
+- ``--lightcheck-ztest``: per-pixel z-test of a fresh low-spp reference
+  against the stored one and its variance image (``lightcheck.ztest``).
+
+Importing this module imports nothing but pytest: Mitsuba's variant is set
+(``llvm_ad_rgb``, or ``--lightcheck-variant``) only when something must be
+rendered, and only if the project has not set one itself.
+"""
+
+from __future__ import annotations
+
+import itertools
+import os
+import shutil
+import tomllib
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import pytest
+
+DEFAULT_SSIM = 0.90   # = lightcheck.regression.DEFAULT_SSIM (not imported: keep this import cheap)
+DEFAULT_FLIP = 0.10
+RESULTS_DEFAULT = "lightcheck-results"
+SUMMARY_DIR = "summary"
+
+
+# -- options ----------------------------------------------------------------------------
+
+
+def pytest_addoption(parser):
+    group = parser.getgroup("lightcheck", "lightcheck: shading model vs. physically based reference")
+    group.addoption("--lightcheck-scenes", action="append", default=[], metavar="DIR",
+                    help="turn every scene file (*.toml) under DIR into a test (repeatable)")
+    group.addoption("--lightcheck-results", metavar="DIR", default=None,
+                    help=f"write failing cases' images here, one folder per case, and "
+                         f"{SUMMARY_DIR}/index.html (default: ./{RESULTS_DEFAULT})")
+    group.addoption("--lightcheck-goldens", metavar="DIR", default=None,
+                    help="keep the goldens of scene files here instead of next to each scene file")
+    group.addoption("--lightcheck-update", action="store_true", default=False,
+                    help="rewrite the goldens of failing (or missing) cases and print what changed")
+    group.addoption("--lightcheck-ztest", action="store_true", default=False,
+                    help="z-test a fresh low-spp reference against the stored one and its variance")
+    group.addoption("--lightcheck-ztest-spp", type=int, default=None, metavar="N",
+                    help="spp of the fresh render of --lightcheck-ztest (default: 2e6 samples / pixels)")
+    group.addoption("--lightcheck-max-width", type=int, default=None, metavar="PX",
+                    help="render scenes at most PX wide (aspect kept), e.g. for a fast CI")
+    group.addoption("--lightcheck-variant", default=None, metavar="VARIANT",
+                    help="Mitsuba variant, if the project has not set one (default llvm_ad_rgb)")
+    parser.addini("lightcheck_default_ssim", f"SSIM threshold where none is set (default {DEFAULT_SSIM})",
+                  default=str(DEFAULT_SSIM))
+    parser.addini("lightcheck_default_flip", f"FLIP threshold where none is set (default {DEFAULT_FLIP})",
+                  default=str(DEFAULT_FLIP))
+    parser.addini("lightcheck_results", f"default of --lightcheck-results ({RESULTS_DEFAULT})",
+                  default=RESULTS_DEFAULT)
+
+
+# -- session state ------------------------------------------------------------------------
+
+
+@dataclass
+class _State:
+    config: object
+    scene_dirs: list[Path]
+    results: Path
+    goldens: Path | None
+    update: bool
+    ztest: bool
+    ztest_spp: int | None
+    max_width: int | None
+    defaults: tuple
+    failures: list = field(default_factory=list)   # regression.Case
+    changes: list = field(default_factory=list)    # (case name, line)
+    folders: set = field(default_factory=set)
+    summary_written: Path | None = None
+    summary_error: str | None = None
+
+    def options(self, max_width=None, ztest=None):
+        from lightcheck import regression
+
+        return regression.SceneOptions(goldens_dir=self.goldens,
+                                       max_width=max_width or self.max_width,
+                                       ztest=self.ztest if ztest is None else bool(ztest),
+                                       ztest_spp=self.ztest_spp, defaults=self.defaults)
+
+    def folder_for(self, label: str) -> Path:
+        from lightcheck.regression import safe_name
+
+        base = safe_name(label)
+        name, i = base, 2
+        while name in self.folders:
+            name, i = f"{base}-{i}", i + 1
+        self.folders.add(name)
+        return self.results / name
+
+    def finish(self, case, label: str, nodeid: str, update_scene: bool = False,
+               ztest: bool = False):
+        """Record ``case``: update goldens (with the flag), write artefacts of a failure."""
+        case.nodeid = nodeid
+        if self.update and update_scene:
+            from lightcheck import regression
+
+            for line in regression.update_goldens(case, ztest=ztest):
+                self.changes.append((case.name, line))
+            if not case.thresholds_passed:
+                case.notes.append("--lightcheck-update rewrites goldens, not thresholds: the "
+                                  "local model or the scene's [expect] must change")
+        folder = self.folder_for(label)
+        if case.passed:
+            _remove_stale_case(folder)
+            return
+        case.write(folder)
+        self.failures.append(case)
+
+    @property
+    def summary_path(self) -> Path:
+        return self.results / SUMMARY_DIR / "index.html"
+
+
+_STATE = pytest.StashKey[_State]()
+
+
+def _state(config) -> _State:
+    return config.stash[_STATE]
+
+
+def _resolve(config, value: str) -> Path:
+    path = Path(value)
+    return path if path.is_absolute() else Path(config.invocation_params.dir) / path
+
+
+def pytest_configure(config):
+    config.addinivalue_line(
+        "markers",
+        "lightcheck(scene, ssim=None, flip=None, ztest=False, local=None, config=None, "
+        "max_width=None, name=None): check a scene file's local render against its reference "
+        "(see docs/pytest-plugin.md)")
+    dirs = []
+    for value in config.getoption("lightcheck_scenes") or []:
+        path = _resolve(config, value).resolve()
+        if not path.is_dir():
+            raise pytest.UsageError(f"--lightcheck-scenes {value}: no such folder")
+        dirs.append(path)
+    results = config.getoption("lightcheck_results") or config.getini("lightcheck_results")
+    goldens = config.getoption("lightcheck_goldens")
+    try:
+        defaults = (float(config.getini("lightcheck_default_ssim")),
+                    float(config.getini("lightcheck_default_flip")))
+    except ValueError as exc:
+        raise pytest.UsageError(f"lightcheck_default_ssim / lightcheck_default_flip: {exc}") from None
+    config.stash[_STATE] = _State(
+        config=config, scene_dirs=dirs, results=_resolve(config, results),
+        goldens=_resolve(config, goldens) if goldens else None,
+        update=config.getoption("lightcheck_update"), ztest=config.getoption("lightcheck_ztest"),
+        ztest_spp=config.getoption("lightcheck_ztest_spp"),
+        max_width=config.getoption("lightcheck_max_width"), defaults=defaults)
+    # collect the scene folders even where the command line and testpaths do not reach
+    args = [Path(a.split("::")[0]).resolve() for a in config.args]
+    for path in dirs:
+        if not any(path == a or a in path.parents for a in args):
+            config.args.append(str(path))
+
+
+def _variant(config) -> str:
+    """Set Mitsuba's variant if nobody has (the project's choice wins); return it."""
+    import mitsuba as mi
+
+    if mi.variant() is None:
+        from scenes import runtime
+
+        runtime.init(config.getoption("lightcheck_variant") or None)
+    import localmodel  # noqa: F401  (registers the local model's integrator)
+    import reference  # noqa: F401  (registers the reference's BSDFs and integrators)
+    return mi.variant()
+
+
+def _remove_stale_case(folder: Path) -> None:
+    """A case that passes now drops the artefacts an earlier failing run left (ours only)."""
+    if (folder / "case.json").is_file():
+        shutil.rmtree(folder, ignore_errors=True)
+
+
+# -- the scene-folder mode -----------------------------------------------------------------
+
+
+def _looks_like_scene(path: Path) -> bool:
+    if path.name == "pyproject.toml":
+        return False
+    try:
+        data = tomllib.loads(path.read_text(encoding="utf-8"))
+    except (OSError, UnicodeDecodeError):
+        return False
+    except tomllib.TOMLDecodeError:
+        return True  # a broken scene file: the item reports it
+    return "camera" in data or "objects" in data
+
+
+def pytest_collect_file(file_path, parent):
+    if file_path.suffix != ".toml":
+        return None
+    state = parent.config.stash.get(_STATE, None)
+    if state is None or not state.scene_dirs:
+        return None
+    resolved = file_path.resolve()
+    if any(d == resolved.parent or d in resolved.parents for d in state.scene_dirs) \
+            and _looks_like_scene(resolved):
+        return SceneFile.from_parent(parent, path=file_path)
+    return None
+
+
+class LightcheckFailure(Exception):
+    """A lightcheck case failed; ``str()`` is its message."""
+
+    def __init__(self, case, summary: Path | None = None):
+        self.case = case
+        text = case.message()
+        if summary is not None:
+            text += f"\n  summary of the failures: {summary}"
+        super().__init__(text)
+
+
+class SceneFile(pytest.File):
+    def collect(self):
+        yield SceneItem.from_parent(self, name=self.path.stem)
+
+
+class SceneItem(pytest.Item):
+    """One scene file: its local render against its reference, thresholds from its [expect]."""
+
+    def runtest(self):
+        state = _state(self.config)
+        _variant(self.config)
+        from lightcheck import regression
+
+        case = regression.scene_case(self.path, state.options(), name=self.path.name)
+        root = Path(self.config.rootpath)
+        try:
+            label = str(self.path.with_suffix("").relative_to(root))
+        except ValueError:
+            label = self.path.stem
+        state.finish(case, label, self.nodeid, update_scene=True, ztest=state.ztest)
+        if not case.passed:
+            raise LightcheckFailure(case, state.summary_path)
+
+    def repr_failure(self, excinfo, style=None):
+        if isinstance(excinfo.value, LightcheckFailure):
+            return str(excinfo.value)
+        from scenes.runtime import RuntimeSetupError
+
+        if isinstance(excinfo.value, RuntimeSetupError):
+            return f"lightcheck: {excinfo.value}"
+        return super().repr_failure(excinfo, style=style)
+
+    def reportinfo(self):
+        return self.path, None, f"lightcheck scene {self.path.name}"
+
+
+# -- fixtures and the marker -------------------------------------------------------------
+
+
+@pytest.fixture
+def lightcheck_compare(request):
+    """Compare two images: ``lightcheck_compare(local, reference, ssim=0.95, flip=0.1, name=None)``.
+
+    ``local`` and ``reference`` are linear RGB arrays (H, W, 3) or paths to
+    EXR files. Thresholds left out take the defaults (ssim 0.90, flip 0.10),
+    unless the call is a z-test only. Keyword-only extras:
+
+    - ``golden=PATH``: also compare ``local`` with the golden EXR at PATH to a
+      tight tolerance; ``--lightcheck-update`` rewrites it when that fails (or
+      creates it), and the comparison then passes.
+    - ``ztest=True, variance=V, spp=n, reference_spp=N, alpha=0.01``: ``local``
+      is a Monte Carlo render of n spp, ``reference`` the expected image and V
+      its per-sample variance (XYZ, from Mitsuba's ``moment`` integrator):
+      see :mod:`lightcheck.ztest`. SSIM / FLIP are then checked only if given.
+
+    Returns the :class:`lightcheck.regression.Case`; fails the test (message
+    with measured values and thresholds, artefacts written) if it fails.
+    """
+    state = _state(request.config)
+    counter = itertools.count()
+
+    def compare(local, reference=None, ssim=None, flip=None, name=None, *, golden=None,
+                ztest=False, variance=None, spp=None, reference_spp=None, alpha=None):
+        from lightcheck import regression
+
+        i = next(counter)
+        label = name or (request.node.name if i == 0 else f"{request.node.name}-{i + 1}")
+        if reference is None and (golden is None or ztest):
+            raise TypeError("lightcheck_compare needs a reference (or, without ztest, a golden)")
+        if reference is not None:
+            defaults = (None, None) if ztest else state.defaults
+            case = regression.compare_images(local, reference, ssim, flip, name=label,
+                                             defaults=defaults)
+        else:
+            case = regression.Case(label, local=regression.as_image(local, "local"))
+        if ztest:
+            if variance is None or spp is None:
+                raise TypeError("lightcheck_compare(ztest=True) needs variance= and spp=")
+            regression.add_ztest(case, case.local, reference, variance, int(spp), reference_spp,
+                                 alpha)
+        if golden is not None:
+            _golden_fixture_check(state, case, Path(golden))
+        state.finish(case, f"{request.node.nodeid}-{name}" if name else request.node.nodeid,
+                     request.node.nodeid)
+        if not case.passed:
+            pytest.fail(str(LightcheckFailure(case, state.summary_path)), pytrace=False)
+        return case
+
+    return compare
+
+
+def _golden_fixture_check(state: _State, case, golden: Path) -> None:
+    from lightcheck import regression
+    from lightcheck.images import write_exr
+
+    if golden.is_file():
+        case.golden = regression.golden_check(case.local, golden)
+    if state.update and (case.golden is None or not case.golden.passed):
+        old = regression.as_image(golden) if golden.is_file() else None
+        write_exr(golden, case.local)
+        state.changes.append((case.name, f"{golden} ({'missing' if old is None else 'did not match'}): "
+                                         f"{regression.describe_change(old, case.local)}"))
+        case.golden = regression.golden_check(case.local, golden)
+    elif case.golden is None:
+        case.problems.append(f"no golden {golden} (run with --lightcheck-update to create it)")
+
+
+@dataclass
+class _SceneRunner:
+    request: object
+    done: bool = False
+    result: object = None
+
+    def __call__(self, scene=None, ssim=None, flip=None, *, ztest=None, local=None, config=None,
+                 max_width=None, name=None):
+        marker = self.request.node.get_closest_marker("lightcheck")
+        kw = dict(marker.kwargs) if marker else {}
+        if marker and marker.args and "scene" not in kw:
+            kw["scene"] = marker.args[0]
+        scene = scene or kw.get("scene")
+        if scene is None:
+            raise TypeError("lightcheck_scene: no scene (pass scene= or use "
+                            "@pytest.mark.lightcheck(scene=...))")
+        ssim = kw.get("ssim") if ssim is None else ssim
+        flip = kw.get("flip") if flip is None else flip
+        ztest = kw.get("ztest") if ztest is None else ztest
+        local = kw.get("local") if local is None else local
+        config = kw.get("config") if config is None else config
+        max_width = kw.get("max_width") if max_width is None else max_width
+        name = name or kw.get("name")
+        path = Path(scene)
+        if not path.is_absolute():
+            path = Path(self.request.node.path).parent / path
+        state = _state(self.request.config)
+        _variant(self.request.config)
+        if isinstance(config, str):
+            import localmodel
+
+            config = localmodel.PRESETS[config]
+        from lightcheck import regression
+
+        options = state.options(max_width, ztest)
+        case = regression.scene_case(path, options, name=name or path.name,
+                                     ssim=ssim, flip=flip, local=local, config=config)
+        label = f"{self.request.node.nodeid}-{name}" if name else self.request.node.nodeid
+        state.finish(case, label, self.request.node.nodeid, update_scene=True, ztest=options.ztest)
+        self.done, self.result = True, case
+        if not case.passed:
+            pytest.fail(str(LightcheckFailure(case, state.summary_path)), pytrace=False)
+        return case
+
+
+@pytest.fixture
+def lightcheck_scene(request):
+    """Check a scene file's local render against its reference: ``lightcheck_scene(scene=None, ...)``.
+
+    Arguments default to the test's ``@pytest.mark.lightcheck(...)``: ``scene``
+    (a path relative to the test file), ``ssim``, ``flip`` (default: the
+    scene's ``[expect]``, then the plugin defaults), ``ztest``, ``local`` (an
+    image, an EXR path or ``local(scene) -> image``: your own renderer instead
+    of lightcheck's local model), ``config`` (a ``localmodel.LocalConfig`` or a
+    preset name), ``max_width``, ``name``. Returns the
+    :class:`lightcheck.regression.Case`; fails the test if it fails.
+    """
+    runner = _SceneRunner(request)
+    request.node.stash[_RUNNER] = runner
+    return runner
+
+
+_RUNNER = pytest.StashKey[_SceneRunner]()
+
+
+@pytest.hookimpl(wrapper=True)
+def pytest_runtest_call(item):
+    result = yield
+    marker = item.get_closest_marker("lightcheck")
+    if marker is not None and isinstance(item, pytest.Function):
+        runner = item.stash.get(_RUNNER, None)
+        if runner is None:
+            runner = _SceneRunner(_FakeRequest(item))
+        if not runner.done:
+            runner()
+    return result
+
+
+@dataclass
+class _FakeRequest:
+    """What _SceneRunner needs of a fixture request, for a marked test without the fixture."""
+    node: object
+
+    @property
+    def config(self):
+        return self.node.config
+
+
+# -- reporting --------------------------------------------------------------------------------
+
+
+def pytest_sessionstart(session):
+    """The results folder shows this run's failures only: drop the case folders of the last run."""
+    state = session.config.stash.get(_STATE, None)
+    if state is None or not state.results.is_dir() or hasattr(session.config, "workerinput"):
+        return
+    for child in state.results.iterdir():
+        if child.is_dir() and child.name != SUMMARY_DIR:
+            _remove_stale_case(child)
+
+
+def pytest_sessionfinish(session, exitstatus):
+    state = session.config.stash.get(_STATE, None)
+    if state is None:
+        return
+    summary_dir = state.results / SUMMARY_DIR
+    if not state.failures:
+        if (summary_dir / "index.html").is_file():
+            shutil.rmtree(summary_dir, ignore_errors=True)  # last run's page; nothing fails now
+        return
+    try:
+        state.summary_written = _write_summary(state.failures, summary_dir)
+    except Exception as exc:  # the summary is a convenience: never hide the test results
+        state.summary_error = f"{type(exc).__name__}: {exc}"
+
+
+def _write_summary(cases, out_dir: Path) -> Path:
+    try:
+        from lightcheck.report import failure_summary
+    except ImportError:  # the report package is optional here
+        return _plain_summary(cases, out_dir)
+    return failure_summary([_ReportCase.of(c) for c in cases], out_dir,
+                           title="lightcheck: failed cases")
+
+
+@dataclass
+class _ReportCase:
+    """A case as ``lightcheck.report.failure_summary`` reads it: the golden, z-test and
+    stale-golden verdicts become checks too, so a card's status says what failed."""
+    local: object
+    reference: object
+    metrics: object
+    checks: list
+    title: str
+    description: str
+    nodeid: str | None
+    note: str
+    passed: bool
+    reference_meta: dict
+
+    @classmethod
+    def of(cls, case) -> "_ReportCase":
+        from lightcheck import regression
+
+        checks = list(case.checks)
+        if case.golden is not None:
+            checks.append({"metric": "golden (share of pixels off)", "value": case.golden.share_outside,
+                           "threshold": case.golden.allowed_share, "op": "<=",
+                           "passed": case.golden.passed})
+        if case.ztest is not None:
+            checks.append({"metric": "z-test (share of pixels passing)",
+                           "value": case.ztest.share_passed, "threshold": case.ztest.pass_share,
+                           "op": ">=", "passed": case.ztest.passed})
+        for problem in case.problems:
+            checks.append({"metric": problem, "value": 0.0, "threshold": 1.0, "op": ">=",
+                           "passed": False})
+        reference, metrics = case.reference, case.metrics
+        if reference is None:  # a golden-only comparison: show the golden as the reference
+            golden = getattr(case.golden, "path", None)
+            reference = (regression.as_image(golden) if golden and Path(golden).is_file()
+                         and case.golden.shape_mismatch is None else case.local)
+            metrics = None
+        return cls(case.local, reference, metrics, checks, case.title, case.description,
+                   case.nodeid, case.note, case.passed, dict(case.reference_meta))
+
+
+def _plain_summary(cases, out_dir: Path) -> Path:
+    """A bare HTML page of the failures (if the report package cannot be imported)."""
+    import html
+
+    out_dir.mkdir(parents=True, exist_ok=True)
+    rows = []
+    for case in cases:
+        rel = os.path.relpath(case.directory, out_dir) if case.directory else ""
+        imgs = "".join(f'<img src="{html.escape(rel)}/{n}" alt="{n}">'
+                       for n in ("diff.png", "ssim.png", "flip.png") if case.directory
+                       and (case.directory / n).is_file())
+        lines = "".join(f"<li>{html.escape(line)}</li>" for line in case.failure_lines())
+        rows.append(f"<section><h2>{html.escape(case.name)}</h2><p>{html.escape(case.nodeid or '')}"
+                    f"</p><ul>{lines}</ul>{imgs}</section>")
+    page = ("<!doctype html><meta charset=utf-8><title>lightcheck: failed cases</title>"
+            f"<h1>lightcheck: {len(cases)} failed case(s)</h1>" + "".join(rows))
+    (out_dir / "index.html").write_text(page, encoding="utf-8")
+    return out_dir / "index.html"
+
+
+def pytest_terminal_summary(terminalreporter, exitstatus, config):
+    state = config.stash.get(_STATE, None)
+    if state is None or not (state.failures or state.changes):
+        return
+    tr = terminalreporter
+    tr.write_sep("-", "lightcheck")
+    if state.changes:
+        tr.write_line(f"--lightcheck-update changed {len(state.changes)} golden file(s):")
+        for name, line in state.changes:
+            tr.write_line(f"  {name}: {line}")
+    if state.failures:
+        tr.write_line(f"{len(state.failures)} failing case(s); images in {state.results}/:")
+        for case in state.failures:
+            first = case.failure_lines()[0] if case.failure_lines() else "failed"
+            tr.write_line(f"  {case.directory.name}/  {first}")
+        if state.summary_written:
+            tr.write_line(f"summary of the failures: {state.summary_written}")
+        elif state.summary_error:
+            tr.write_line(f"could not write the HTML summary: {state.summary_error}")
+
+
+def pytest_report_header(config):
+    state = config.stash.get(_STATE, None)
+    if state is None or not state.scene_dirs:
+        return None
+    extra = []
+    if state.update:
+        extra.append("update goldens")
+    if state.ztest:
+        extra.append("z-test")
+    tail = f" ({', '.join(extra)})" if extra else ""
+    return f"lightcheck: scenes from {', '.join(map(str, state.scene_dirs))}{tail}"
+

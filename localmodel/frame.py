@@ -52,6 +52,16 @@ class Hit:
         """The three per-vertex values at the triangle's corners."""
         return tuple(dr.gather(type(values), values, i, self.valid & active) for i in self.vertices)
 
+    def surface_point(self, positions, active=True):
+        """The hit point as P0 + b1 (P1 - P0) + b2 (P2 - P0) from the triangle's world positions.
+
+        It lies on the triangle up to one rounding at its own magnitude, where
+        ``p`` = o + t d rounds at the camera's: 2e-7 off a floor seen from 3
+        units away, which is 20% of N.L under a light 1e-6 above that floor.
+        """
+        p0, p1, p2 = self.corners(positions, active)
+        return p0 + (p1 - p0) * self.weights[1] + (p2 - p0) * self.weights[2]
+
 
 @dataclass
 class Frame:

@@ -4,9 +4,11 @@
 
 evaluated wherever a pipeline lights (a face centroid, a vertex, a pixel).
 Surfaces are one-sided like the reference's BSDFs: seen from behind their
-shading normal (N.V <= 0) they reflect only the ambient term. Only the terms
-the scene calls for are traced (no specular code without a specular
-material, no Blinn-Phong code without a Blinn-Phong material, ...).
+shading normal (N.V <= 0) they reflect only the ambient term. A light whose
+contribution is not a finite float32 (it sits on the point, where 1/d^2 is
+infinite) contributes nothing there, as in the reference (emitter_sum.py).
+Only the terms the scene calls for are traced (no specular code without a
+specular material, no Blinn-Phong code without a Blinn-Phong material, ...).
 """
 
 from __future__ import annotations
@@ -90,7 +92,9 @@ def shade(frame, material, p, n, v, incidences, occlusion=None):
         if occlusion is not None:
             weight = weight * occlusion(j, l)
         contribution = direct(material, n, l, v, frame) * (mi.Color3f(light.color) * weight)
-        color += dr.select(front, contribution, 0.0)
+        # drop a contribution float32 cannot hold (a light on the point: 1/d^2 = inf, inf*0 = NaN)
+        finite = dr.isfinite(contribution[0] + contribution[1] + contribution[2])
+        color += dr.select(front & finite, contribution, 0.0)
     if frame.config.clamp:
         color = dr.clip(color, 0.0, 1.0)
     return color

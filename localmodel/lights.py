@@ -15,12 +15,18 @@ import drjit as dr
 import mitsuba as mi
 import numpy as np
 
-from .numerics import TINY, safe_length, safe_normalize
+from .numerics import safe_length, safe_normalize
 
 
 def inverse_square(distance):
-    """Attenuation 1/d^2 of a point source (d in scene units); 0 where d^2 overflows."""
-    return dr.rcp(dr.maximum(dr.square(distance), TINY))
+    """Attenuation 1/d^2 of a point source (d in scene units).
+
+    0 where d^2 overflows float32 (a light 1e20 away); +inf where the light sits
+    on the point (d < 1e-19: d^2 is below float32's normal range, and Dr.Jit's
+    kernels flush it to 0), which ``illumination.shade`` drops, as the
+    reference drops Mitsuba's infinite 1/d^2 there (no finite value is right).
+    """
+    return dr.rcp(dr.square(distance))
 
 
 def smooth_spot_falloff(cos_theta, cutoff_deg: float, beam_deg: float):

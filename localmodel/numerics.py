@@ -14,14 +14,26 @@ import mitsuba as mi
 TINY = 1e-30
 
 
+#: Scale factors stay at or below this: Dr.Jit's kernels flush subnormals to zero, so 1/m
+#: must stay above 1.2e-38 (m <= 2^125 = 4.3e37 keeps it at 2.4e-38).
+HUGE = 2.0 ** 125
+
+
+def _scale(m):
+    """m clipped to [TINY, HUGE]: v / _scale(m) neither overflows nor flushes to zero."""
+    # the upper clip: 1/m for m > 8.5e37 is subnormal, which the kernels flush to 0
+    return dr.clip(m, TINY, HUGE)
+
+
 def safe_normalize(v, fallback):
     """v / |v|, or ``fallback`` where |v| is 0 or not finite.
 
-    The vector is first divided by its largest component, so |v| neither
-    overflows (a light at 1e20) nor underflows (a light at 1e-30) in float32.
+    The vector is first divided by its largest component (clipped to
+    [1e-30, 2^125]), so |v| neither overflows (a light at 1e20) nor underflows
+    (a light at 1e-30) in float32.
     """
     m = dr.maximum(dr.maximum(dr.abs(v.x), dr.abs(v.y)), dr.abs(v.z))
-    u = v * dr.rcp(dr.maximum(m, TINY))
+    u = v * dr.rcp(_scale(m))
     length = dr.norm(u)
     ok = (m > TINY) & (length > 0) & dr.isfinite(length)
     return dr.select(ok, u * dr.rcp(length), fallback)
@@ -29,8 +41,8 @@ def safe_normalize(v, fallback):
 
 def safe_length(v):
     """|v| without overflow or underflow in the squares (scaled by the largest component)."""
-    m = dr.maximum(dr.maximum(dr.abs(v.x), dr.abs(v.y)), dr.abs(v.z))
-    return m * dr.norm(v * dr.rcp(dr.maximum(m, TINY)))
+    c = _scale(dr.maximum(dr.maximum(dr.abs(v.x), dr.abs(v.y)), dr.abs(v.z)))
+    return c * dr.norm(v * dr.rcp(c))
 
 
 #: Integer exponents up to this are computed by repeated squaring (about log2(s) multiplies).

@@ -37,7 +37,8 @@ def shade_pixels(frame, hit, active):
     n = hit.interpolate(frame.world_normals, active)
     if frame.config.renormalize:
         n = safe_normalize(n, hit.corners(frame.world_normals, active)[0])
-    p = hit.p  # = the barycentric interpolation of the P_i, up to rounding
+    # the hit point on its triangle: o + t d is off the surface by the camera distance's rounding
+    p = hit.surface_point(frame.world_positions, active)
     material = frame.material(hit.obj, active)
 
     if frame.config.interpolate == "all":

@@ -31,7 +31,8 @@ def reflect(l, n):
 
 def phong_cosine(n, l, v):
     """max(R.V, 0) with R = 2(N.L)N - L: the cosine Phong's lobe raises to the shininess."""
-    return dr.maximum(dr.dot(reflect(l, n), v), 0.0)
+    # clipped to 1: rounding gives R.V up to 1 + 2e-7, which s = 1e6 would raise to 1.27
+    return dr.clip(dr.dot(reflect(l, n), v), 0.0, 1.0)
 
 
 def phong_lobe(n, l, v, shininess):
@@ -46,7 +47,8 @@ def half_vector(l, v, n):
 
 def blinn_phong_cosine(n, l, v):
     """max(N.H, 0) with H = normalize(L + V): the cosine Blinn-Phong's lobe raises to the shininess."""
-    return dr.maximum(dr.dot(n, half_vector(l, v, n)), 0.0)
+    # clipped to 1: rounding gives N.H up to 1 + 2e-7, which s = 1e6 would raise to 1.27
+    return dr.clip(dr.dot(n, half_vector(l, v, n)), 0.0, 1.0)
 
 
 def blinn_phong_lobe(n, l, v, shininess):

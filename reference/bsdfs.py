@@ -20,7 +20,7 @@ diffuse lobe (cosine-weighted hemisphere) otherwise.
 * Blinn-Phong lobe: H sampled the same way around z, ``wo = reflect(wi, H)``,
   ``pdf(wo) = pdf_H / (4 |wo.H|)``.
 
-``pdf`` is the full mixture density ``(1-p_s)*cos_pdf + p_s*lobe_pdf`` (zero
+``pdf`` is the full mixture density ``p_d*cos_pdf + p_s*lobe_pdf`` (zero
 below the horizon, where ``sample`` returns a zero weight), and the sample
 weight is ``eval / pdf``.
 
@@ -214,12 +214,15 @@ def _build_classes() -> tuple[type, type]:
                 md, ms = mean3(kd), mean3(ks)
                 tot = md + ms
                 p_s = dr.select(tot > 0, ms / dr.maximum(tot, 1e-30), 0.0)
+                # not 1 - p_s: with kd << ks that rounds to 0, and the pdf would vanish where eval > 0
+                p_d = dr.select(tot > 0, md / dr.maximum(tot, 1e-30), 1.0)
             else:
                 p_s = mi.Float(1.0 if en_s else 0.0)
-            return en_d, en_s, kd, ks, p_s
+                p_d = 1.0 - p_s
+            return en_d, en_s, kd, ks, p_s, p_d
 
         def _eval_pdf(self, ctx, si, wo, active):
-            en_d, en_s, kd, ks, p_s = self._terms(ctx, si, active)
+            en_d, en_s, kd, ks, p_s, p_d = self._terms(ctx, si, active)
             wi = si.wi
             cos_o = mi.Frame3f.cos_theta(wo)
             valid = active & (mi.Frame3f.cos_theta(wi) > 0) & (cos_o > 0)
@@ -230,7 +233,7 @@ def _build_classes() -> tuple[type, type]:
             if en_s:
                 f += ks * lobe_f
             value = dr.select(valid, f * cos_o, 0.0)
-            pdf = (1.0 - p_s) * (cos_o * inv_pi) + p_s * lobe_pdf
+            pdf = p_d * (cos_o * inv_pi) + p_s * lobe_pdf
             pdf = dr.select(valid, pdf, 0.0) if (en_d or en_s) else dr.zeros(mi.Float)
             return value, pdf, p_s
 
@@ -247,7 +250,7 @@ def _build_classes() -> tuple[type, type]:
         def sample(self, ctx, si, sample1, sample2, active=True):
             wi = si.wi
             active = mi.Bool(active) & (mi.Frame3f.cos_theta(wi) > 0)
-            _, _, _, _, p_s = self._terms(ctx, si, active)
+            p_s = self._terms(ctx, si, active)[4]
             pick_spec = sample1 < p_s
             wo_d = mi.warp.square_to_cosine_hemisphere(sample2)
             wo_s = self._sample_lobe(wi, sample2)

@@ -23,7 +23,7 @@ from pathlib import Path
 
 import numpy as np
 
-FORMAT_VERSION = 2  # 2: multijitter sampler for Monte Carlo references
+FORMAT_VERSION = 3  # 2: multijitter sampler for Monte Carlo references; 3: stress guards (issue 6)
 
 
 def cache_dir() -> Path:

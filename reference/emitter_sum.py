@@ -7,16 +7,49 @@ Mitsuba's ``direct`` integrator picks *one* emitter at random per sample
 however well each light is sampled; and ``emitter_samples > 1`` multiplies
 delta lights (mitsuba3 issue #1861). This integrator samples each emitter
 once with ``Emitter.sample_direction`` (exact for delta lights), tests
-visibility with ``si.spawn_ray_to`` and ``Scene.ray_test`` (as Mitsuba's
-``Scene.sample_emitter_direction`` does) unless ``shadows`` is false, and
-lets Mitsuba evaluate the BSDF. With one light it is Mitsuba's ``direct``
-with ``emitter_samples=1, bsdf_samples=0``. Registered as ``lc_direct``.
+visibility with a shadow ray (below) and ``Scene.ray_test`` unless
+``shadows`` is false, and lets Mitsuba evaluate the BSDF. With one light it
+is Mitsuba's ``direct`` with ``emitter_samples=1, bsdf_samples=0``.
+Registered as ``lc_direct``.
+
+Two guards keep the hard cases finite and right:
+
+- A contribution that is not a finite float32 is dropped. Mitsuba's point
+  and spot emitters divide by d^2, so a light lying on the shaded point gives
+  inf (d < 1e-19) or NaN (d = 0: its direction is 0/0). No finite value is
+  right there; the local model drops the same contributions. Mitsuba's own
+  ``direct`` and ``path`` (area lights, ambient, indirect) are wrapped by
+  :func:`finite`, which drops such a *sample* whole.
+- The shadow ray starts 1e-4 + 16 ulps of p (along the normal) off the
+  surface. Mitsuba's ``spawn_ray_to`` offsets by 8.9e-5 * (1 + max|p|): 8.9
+  units in a scene 1e5 from the origin, where every contact shadow vanishes.
+  (Mitsuba's ``direct``/``path`` keep Mitsuba's offset: a known limit.)
 """
 
 from __future__ import annotations
 
 import drjit as dr
 import mitsuba as mi
+
+#: 16 float32 ulps, relative to a coordinate's magnitude
+ULPS = 16 * 2.0 ** -23
+
+
+def _epsilon(p, n):
+    """1e-4 + 16 ulps of p along n (scene units): above p's rounding error along n."""
+    return 1e-4 + ULPS * dr.dot(dr.abs(p), dr.abs(n))
+
+
+def shadow_ray(si, target):
+    """The shadow ray from the surface point ``si.p`` to ``target``, both ends pulled in."""
+    n = si.n
+    eps = _epsilon(si.p, n)
+    origin = si.p + n * dr.mulsign(eps, dr.dot(n, target - si.p))
+    d = target - origin
+    dist = dr.norm(d)
+    # stop short of the light by the rounding margin in every direction (a light lying on a surface)
+    maxt = dr.maximum(dist - _epsilon(target, mi.Vector3f(1.0)), 0.0)
+    return mi.Ray3f(origin, d / dist, maxt, si.time, si.wavelengths)
 
 
 class EmitterSumIntegrator(mi.SamplingIntegrator):
@@ -35,9 +68,11 @@ class EmitterSumIntegrator(mi.SamplingIntegrator):
             ds, weight = emitter.sample_direction(si, sampler.next_2d(valid), valid)
             ok = valid & (ds.pdf != 0)
             if self.shadows:
-                ok &= ~scene.ray_test(si.spawn_ray_to(ds.p), ok)
-            value = bsdf.eval(ctx, si, si.to_local(ds.d), ok)
-            result += dr.select(ok, value * weight, 0.0)
+                ok &= ~scene.ray_test(shadow_ray(si, ds.p), ok)
+            value = bsdf.eval(ctx, si, si.to_local(ds.d), ok) * weight
+            # drop a contribution float32 cannot hold (a light on the point: 1/d^2 = inf, 0/0 = NaN)
+            ok &= dr.all(dr.isfinite(value))
+            result += dr.select(ok, value, 0.0)
         return result, valid, []
 
     def aov_names(self):
@@ -45,6 +80,33 @@ class EmitterSumIntegrator(mi.SamplingIntegrator):
 
     def to_string(self):
         return f"EmitterSumIntegrator[shadows={self.shadows}]"
+
+
+class FiniteIntegrator(mi.SamplingIntegrator):
+    """Mitsuba's own integrator (``direct``, ``path``), with non-finite samples dropped."""
+
+    def __init__(self, inner):
+        super().__init__(mi.Properties())
+        self.inner = inner
+
+    def sample(self, scene, sampler, ray, medium=None, active=True):
+        value, valid, aovs = self.inner.sample(scene, sampler, ray, medium, active)
+        # drop a sample float32 cannot hold (a point or spot light on the shaded point)
+        finite = dr.all(dr.isfinite(value))
+        return dr.select(finite, value, 0.0), valid, aovs
+
+    def aov_names(self):
+        return self.inner.aov_names()
+
+    def to_string(self):
+        return f"FiniteIntegrator[{self.inner}]"
+
+
+def finite(integrator):
+    """``integrator`` with non-finite samples dropped (``lc_direct`` already drops them itself)."""
+    if isinstance(integrator, EmitterSumIntegrator):
+        return integrator
+    return FiniteIntegrator(integrator)
 
 
 def register() -> None:

@@ -10,7 +10,7 @@ import numpy as np
 
 from scenes import stage as stage_module
 
-from . import bsdfs, cache, emitters
+from . import bsdfs, cache, emitter_sum, emitters
 from .plan import plan as make_plan
 
 
@@ -36,7 +36,7 @@ class Renderer:
                                        extra=emitters.emitters(scene),
                                        sampler=sampler or self.plan.sampler)
         self.sampler = sampler or self.plan.sampler
-        self.integrator = mi.load_dict(self.plan.integrator_dict(scene))
+        self.integrator = emitter_sum.finite(mi.load_dict(self.plan.integrator_dict(scene)))
 
     def render(self, seed: int = 0, spp: int | None = None) -> np.ndarray:
         """One render (``spp`` overrides the planned count, e.g. for accuracy sweeps)."""

@@ -51,7 +51,10 @@ def fmt(value, pattern: str = "{:.4f}") -> str:
         return "\u2014"
     if math.isinf(value):
         return "\u221e" if value > 0 else "-\u221e"
-    return pattern.format(value)
+    text = pattern.format(value)
+    if text.lstrip("+-").strip("0.") == "" and text[:1] in "+-":  # -0.0000: no sign on a zero
+        text = text[1:]
+    return text
 
 
 def fmt_ms(ms) -> str:
@@ -160,6 +163,7 @@ def card(case, out_dir: Path, rel: str, *, card_id: str, extra: dict | None = No
         "images": {name.removesuffix(".png"): f"{rel}/{name}" for name in IMAGE_FILES},
         "width": width, "height": height,
         "diff_vmax": fmt(scales["diff_vmax"], "{:.3g}"),
+        "diff_vmax_value": scales["diff_vmax"],
         "local": ({"cold": fmt_ms(timing.cold_ms), "warm": fmt_ms(timing.warm_ms),
                    "runs": len(getattr(timing, "warm_runs", ()) or ())} if timing else None),
         "reference": ({"integrator": meta.get("integrator", "?"), "spp": meta.get("spp", "?"),

@@ -50,6 +50,15 @@
       if (!(img.complete && img.naturalWidth > 0)) { broken.push(img.getAttribute("src")); }
     }
     var status = document.getElementById("lc-status");
+    var flip = document.querySelector(".flip");
+    if (status && flip && window.location.hash === "#lc-selftest") {
+      /* the browser test: does a click show the reference, and a second the local model? */
+      var b = flip.querySelector("img.b"), seen = [getComputedStyle(b).opacity];
+      flip.click(); seen.push(getComputedStyle(b).opacity);
+      flip.click(); seen.push(getComputedStyle(b).opacity);
+      flip.classList.remove("nohover");
+      status.setAttribute("data-flip", seen.join(","));
+    }
     if (status) {
       status.setAttribute("data-images", String(images.length));
       status.setAttribute("data-broken", JSON.stringify(broken));

@@ -1,0 +1,412 @@
+"""``lightcheck report``: the whole comparison, per scene and across the library, in one folder.
+
+For each scene: :func:`lightcheck.compare.compare` (the scene's own local
+model against its cached reference), the ablation ladder
+(:func:`lightcheck.ablate.ladder`) and the accuracy-vs-time sweep
+(:func:`lightcheck.accuracy.sweep`, Monte Carlo up to the reference's spp).
+The folder gets ``index.html``, ``report.json`` (every figure) and
+``scenes/<id>/`` with the PNGs; it is built in a hidden sibling folder and
+moved into place at the end, so an interrupted run leaves the previous
+report whole.
+"""
+
+from __future__ import annotations
+
+import datetime
+import json
+import math
+import sys
+import time
+from contextlib import contextmanager
+from pathlib import Path
+
+from . import atomic, cards, charts, html, teaching
+
+#: How many earlier runs' timings report.json keeps (see ``timing.runs``).
+RUN_HISTORY = 10
+
+
+# -- progress ------------------------------------------------------------------
+
+def _bars(progress: bool):
+    """tqdm factory; quiet when ``progress`` is off or stderr is not a terminal."""
+    from tqdm import tqdm
+
+    enabled = bool(progress) and hasattr(sys.stderr, "isatty") and sys.stderr.isatty()
+
+    def bar(**kwargs):
+        return tqdm(disable=not enabled, file=sys.stderr, dynamic_ncols=True, **kwargs)
+    return bar
+
+
+@contextmanager
+def _clock(store: dict, key: str):
+    start = time.perf_counter()
+    try:
+        yield
+    finally:
+        store[key] = (time.perf_counter() - start) * 1e3
+
+
+# -- JSON ----------------------------------------------------------------------
+
+def _json_safe(value):
+    """NaN and infinities become None (JSON has neither); numpy scalars become Python numbers."""
+    if isinstance(value, dict):
+        return {str(k): _json_safe(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_json_safe(v) for v in value]
+    if hasattr(value, "item") and not isinstance(value, (str, bytes)):
+        value = value.item()
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    return value
+
+
+def _previous_runs(out_dir: Path) -> list[dict]:
+    try:
+        old = json.loads((out_dir / "report.json").read_text(encoding="utf-8"))
+        runs = old.get("timing", {}).get("runs", [])
+        return [r for r in runs if isinstance(r, dict)][-(RUN_HISTORY - 1):]
+    except (OSError, ValueError, AttributeError):
+        return []
+
+
+# -- the Monte Carlo sweep, cached ---------------------------------------------
+
+def _sweep_cache_path(ref_key: str) -> Path:
+    import hashlib
+    import inspect
+    import os
+
+    from .. import accuracy
+
+    code = hashlib.sha256(inspect.getsource(accuracy).encode()).hexdigest()[:12]
+    root = Path(os.environ.get("LIGHTCHECK_CACHE", ".cache/lightcheck"))
+    return root / "sweeps" / f"{ref_key}-{code}.json"
+
+
+def monte_carlo(scene, ref, meta: dict, use_cache: bool, progress=None) -> tuple[list, dict]:
+    """The Monte Carlo half of the accuracy sweep, from the sweep cache where present.
+
+    The points (images compared with the cached reference, times) are
+    deterministic but for the times; they are cached beside the references,
+    keyed by the reference's cache key and the source of ``lightcheck.accuracy``,
+    and the report says when they were measured. ``use_cache=False`` measures again.
+    """
+    from .. import accuracy
+
+    max_spp = int(meta["spp"])
+    path = _sweep_cache_path(meta["key"]) if meta.get("key") else None
+    if use_cache and path is not None and path.is_file():
+        try:
+            data = json.loads(path.read_text(encoding="utf-8"))
+            points = [accuracy.Point(**p) for p in data["points"]]
+            return points, {"cached": True, "measured": data.get("measured")}
+        except (OSError, ValueError, TypeError, KeyError):
+            pass  # unreadable: measure again
+    points = accuracy.monte_carlo_points(scene, ref, max_spp, progress=progress)
+    measured = datetime.datetime.now().astimezone().isoformat(timespec="seconds")
+    if path is not None:
+        html.write_text(path, json.dumps({"measured": measured,
+                                          "points": [p.as_dict() for p in points]}))
+    return points, {"cached": False, "measured": measured}
+
+
+# -- one scene -----------------------------------------------------------------
+
+def _config_text(scene) -> str:
+    local = scene.local.model_dump(exclude_none=True)
+    preset = local.pop("preset", "classic")
+    extra = ", ".join(f"{k} = {v}" for k, v in local.items())
+    return f"{preset} preset" + (f"; {extra}" if extra else "")
+
+
+def _display_path(path: Path) -> str:
+    try:
+        return str(path.resolve().relative_to(Path.cwd()))
+    except ValueError:
+        return str(path)
+
+
+def _ablation_rows(lad: dict) -> list[dict]:
+    rows = []
+    for r in lad["rungs"]:
+        kind = {"physical": "baseline", "classic": "total", "+ shadow rays": "extension"}.get(
+            r["name"], "switch")
+        ds, df = r.get("ssim_cost", 0.0), r.get("flip_cost", 0.0)
+        rows.append({
+            "name": r["name"], "what": r["what"], "kind": kind,
+            "ssim": cards.fmt(r["ssim"]), "flip": cards.fmt(r["flip"]),
+            "dssim": "" if kind == "baseline" else cards.fmt(ds, "{:+.4f}"),
+            "dflip": "" if kind == "baseline" else cards.fmt(df, "{:+.4f}"),
+            "ssim_class": "" if kind == "baseline" else ("worse" if ds > 5e-5 else "better" if ds < -5e-5 else ""),
+            "flip_class": "" if kind == "baseline" else ("worse" if df > 5e-5 else "better" if df < -5e-5 else ""),
+            "relmse": cards.fmt(r["relmse"], "{:.3g}"), "energy": cards.fmt(r["energy_ratio"], "{:.3f}"),
+            "warm": cards.fmt_ms(r["warm_ms"]),
+        })
+    return rows
+
+
+def _accuracy_sentence(match: dict, max_spp: int, integrator: str) -> str:
+    best = (f"The best local model ({match['local']}, {cards.fmt_ms(match['local_ms'])}) is at "
+            f"1 \u2212 SSIM = {cards.fmt(match['local_ssim_error'], '{:.4f}')}.")
+    if match["monte_carlo_spp"] is None:
+        return (best + f" No Monte Carlo render ({integrator}, up to {max_spp} spp) is as close: "
+                "its last point is the noise between two converged renders with different seeds.")
+    ratio = match["monte_carlo_ms"] / max(match["local_ms"], 1e-9)
+    return (best + f" Monte Carlo ({integrator}) needs {match['monte_carlo_spp']} spp and "
+            f"{cards.fmt_ms(match['monte_carlo_ms'])} to be as close, "
+            f"{ratio:,.0f}\u00d7 the local model's time.")
+
+
+def _scene(path: Path, scene, folder: Path, card_id: str, *, repeats: int, use_cache: bool,
+           bar) -> tuple[dict, dict, dict]:
+    """Measure one scene; returns (card for the template, entry for report.json, phase times)."""
+    from .. import ablate, accuracy
+    from ..compare import compare
+
+    times: dict[str, float] = {}
+    rel = f"scenes/{card_id}"
+    (folder / rel).mkdir(parents=True, exist_ok=True)
+    steps = bar(total=1 + len(ablate.SWITCHES) + 3, desc=f"  {path.stem}", leave=False, unit="step")
+    try:
+        steps.set_postfix_str("compare")
+        with _clock(times, "compare_ms"):
+            comparison = compare(scene, use_cache=use_cache, repeats=repeats)
+        steps.update(1)
+        steps.set_postfix_str("ablation")
+        with _clock(times, "ablation_ms"):
+            lad = ablate.ladder(scene, comparison.reference, repeats=repeats,
+                                progress=lambda: steps.update(1), hdr_flip=False)
+        steps.update(len(lad.left_out))
+        meta = comparison.reference_meta
+        max_spp = int(meta["spp"])
+        counts = 1 + max(0, int(math.log2(max_spp)))
+        counts += int(2 ** (counts - 1) != max_spp)
+        steps.total += counts
+        steps.refresh()
+        steps.set_postfix_str(f"accuracy sweep to {max_spp} spp")
+        with _clock(times, "sweep_ms"):
+            points = accuracy.local_points(scene, comparison.reference, repeats)
+            steps.update(1)
+            mc_points, mc_info = monte_carlo(scene, comparison.reference, meta, use_cache,
+                                             progress=lambda: steps.update(1))
+            if mc_info["cached"]:
+                steps.update(counts)
+            points += mc_points
+        steps.set_postfix_str("images")
+        with _clock(times, "images_ms"):
+            lad_dict = lad.as_dict()
+            charts.ablation_chart(lad_dict["rungs"], folder / rel / "ablation.png",
+                                  f"{scene.title}: cost of each approximation vs the physical preset")
+            accuracy.plot(points, folder / rel / "accuracy.png", f"{scene.title}: accuracy against time")
+            match = accuracy.matching_cost(points)
+            mc = [p for p in points if p.family == "monte carlo"]
+            reference_warm_ms = mc[-1].warm_ms if mc else None  # the reference's own spp
+            extra = {
+                "file": _display_path(path),
+                "config": _config_text(scene),
+                "reference_warm": cards.fmt_ms(reference_warm_ms) if reference_warm_ms else None,
+                "ablation": {"rows": _ablation_rows(lad_dict), "chart": f"{rel}/ablation.png",
+                             "left_out": lad_dict["left_out"]},
+                "accuracy": {"plot": f"{rel}/accuracy.png",
+                             "sentence": _accuracy_sentence(match, max_spp, meta["integrator"]),
+                             "cached": mc_info["cached"], "measured": mc_info["measured"]},
+            }
+            card = cards.card(comparison, folder, rel, card_id=card_id, extra=extra)
+        steps.update(1)
+    finally:
+        steps.close()
+    entry = {
+        "id": card_id,
+        "file": _display_path(path),
+        "title": scene.title,
+        "description": scene.description,
+        "status": card["status"],
+        "local_config": _config_text(scene),
+        "comparison": comparison.as_dict(),
+        "reference_warm_ms": reference_warm_ms,
+        "ablation": {**lad_dict, "hdr_flip": ("not computed for the rungs (seconds each); "
+                                              "the scene's own is comparison.metrics.hdr_flip")},
+        "accuracy": {"points": [p.as_dict() for p in points], "matching_cost": match,
+                     "monte_carlo": {"integrator": meta["integrator"], "max_spp": max_spp, **mc_info}},
+        "images": {**card["images"], "ablation": f"{rel}/ablation.png",
+                   "accuracy": f"{rel}/accuracy.png"},
+        "image_scales": {"diff": {"vmin": 0.0, "vmax": card["diff_vmax_value"],
+                                  "cmap": "magma", "pipeline": "linear"},
+                         "ssim": {"vmin": 0.0, "vmax": 1.0, "cmap": "magma", "shows": "1 - SSIM"},
+                         "flip": {"vmin": 0.0, "vmax": 1.0, "cmap": "magma", "shows": "LDR-FLIP"}},
+        "timing_ms": times,
+    }
+    worst = max((r for r in lad_dict["rungs"] if r["name"] not in ("physical", "classic", "+ shadow rays")),
+                key=lambda r: r["flip_cost"], default=None)
+    card["summary"] = {
+        "ssim": cards.fmt(comparison.metrics.ssim), "flip": cards.fmt(comparison.metrics.flip),
+        "energy": cards.fmt(comparison.metrics.energy_ratio, "{:.3f}"),
+        "worst": (f"{worst['name']} (\u0394FLIP {worst['flip_cost']:+.3f})"
+                  if worst and worst["flip_cost"] > 0 else "\u2014"),
+        "match": (f"{match['monte_carlo_spp']} spp, {cards.fmt_ms(match['monte_carlo_ms'])}"
+                  if match["monte_carlo_spp"] else "not reached"),
+    }
+    card["checks_by_metric"] = {c["metric"]: c for c in card["checks"]}
+    return card, entry, times
+
+
+# -- the whole report ----------------------------------------------------------
+
+def _teaching_cards(approx: list[dict]) -> list[dict]:
+    out = []
+    for a in approx:
+        c = dict(a)
+        for key in ("mean_ssim_cost", "max_ssim_cost", "mean_flip_cost", "max_flip_cost"):
+            c[key + "_text"] = cards.fmt(a[key], "{:+.4f}")
+        out.append(c)
+    return out
+
+
+#: How report.html labels the entries of ``metrics.flip_settings()``.
+FLIP_LABELS = {
+    "flip_evaluator_version": "flip-evaluator", "parameters_passed": "parameters passed",
+    "ppd": "pixels per degree", "ppd_meaning": "viewing condition", "ldr_input": "LDR input",
+    "hdr_input": "HDR input", "hdr_tonemapper": "HDR tone mapper",
+    "hdr_exposures": "HDR exposures", "error_map": "error map",
+}
+
+
+def _flip_rows(settings: dict) -> list[tuple[str, str]]:
+    rows = []
+    for key, value in settings.items():
+        if isinstance(value, float):
+            value = f"{value:.2f}"
+        elif isinstance(value, dict):
+            value = ", ".join(f"{k}={v}" for k, v in value.items()) or "none (flip-evaluator's defaults)"
+        rows.append((FLIP_LABELS.get(key, key.replace("_", " ")), str(value)))
+    return rows
+
+
+def _versions() -> dict:
+    import importlib.metadata as md
+
+    out = {}
+    for dist in ("lightcheck", "mitsuba", "drjit", "flip-evaluator", "scikit-image"):
+        try:
+            out[dist] = md.version(dist)
+        except md.PackageNotFoundError:
+            out[dist] = None
+    return out
+
+
+def build(scene_paths=None, out_dir="reports/latest", progress: bool = True,
+          resolution=None, *, variant: str | None = None, repeats: int = 3,
+          use_cache: bool = True) -> Path:
+    """Build the report for ``scene_paths`` (default: the whole library) into ``out_dir``.
+
+    ``resolution``: ``(width, height)`` to render every scene at instead of
+    its own (tests use a tiny one). ``repeats``: warm runs per timing
+    (median). ``use_cache``: take references from the cache
+    (``LIGHTCHECK_CACHE``) where present. Every scene file is loaded and
+    validated before anything renders. Returns the path of ``index.html``.
+
+    ``out_dir`` is replaced only at the end; if anything fails or the run is
+    interrupted, the previous report stays as it was.
+    """
+    import scenes
+
+    from .. import metrics, session
+
+    run_start = time.perf_counter()
+    started = datetime.datetime.now().astimezone()
+    variant = session.start(variant)
+    out_dir = Path(out_dir)
+    paths = [Path(p) for p in (scene_paths or scenes.library())]
+    if not paths:
+        raise ValueError("no scene files to report on")
+    loaded = []
+    for path in paths:
+        scene = scenes.load(path)
+        if resolution is not None:
+            scene = scenes.with_overrides(scene, {"camera.resolution": [int(v) for v in resolution]},
+                                          name=path.name)
+        loaded.append((path, scene))
+    previous = _previous_runs(out_dir)
+    bar = _bars(progress)
+    taken: set[str] = set()
+    card_list, entries, phase_totals = [], [], {}
+    with atomic.folder(out_dir) as folder:
+        with bar(total=len(loaded), desc="report", unit="scene") as outer:
+            for path, scene in loaded:
+                outer.set_postfix_str(path.name)
+                card_id = cards.slug(path.stem, taken)
+                start = time.perf_counter()
+                card, entry, times = _scene(path, scene, folder, card_id, repeats=repeats,
+                                            use_cache=use_cache, bar=bar)
+                entry["timing_ms"]["total_ms"] = (time.perf_counter() - start) * 1e3
+                for k, v in times.items():
+                    phase_totals[k] = phase_totals.get(k, 0.0) + v
+                card_list.append(card)
+                entries.append(entry)
+                outer.update(1)
+        html_start = time.perf_counter()
+        approx = teaching.approximations(entries)
+        charts.library_chart(approx, folder / "approximations.png")
+        order = {"fail": 0, "pass": 1, "none": 2}
+        ordered = sorted(card_list, key=lambda c: order[c["status"]])  # stable: library order within
+        rendered = sum(not e["comparison"]["reference"].get("cached") for e in entries)
+        cache_state = ("cold" if rendered == len(entries) else "warm" if rendered == 0 else "mixed")
+        counts = {s: sum(c["status"] == s for c in card_list) for s in ("fail", "pass", "none")}
+        page_context = {
+            "title": "lightcheck: the local lighting model against a physically based reference",
+            "generated": started.isoformat(timespec="seconds"),
+            "cards": ordered, "counts": counts,
+            "approximations": _teaching_cards(approx),
+            "pipeline": metrics.PIPELINE, "ssim_settings": metrics.SSIM_SETTINGS,
+            "flip_rows": _flip_rows(metrics.flip_settings()), "versions": _versions(),
+            "variant": variant,
+            "resolution": "x".join(str(v) for v in resolution) if resolution else None,
+        }
+        html_ms = (time.perf_counter() - html_start) * 1e3
+        total_ms = (time.perf_counter() - run_start) * 1e3  # all but writing the two files
+        run = {"started": started.isoformat(timespec="seconds"), "total_ms": total_ms,
+               "cache": cache_state, "references_rendered": rendered,
+               "references_cached": len(entries) - rendered, "scenes": len(entries),
+               "resolution": list(resolution) if resolution else None,
+               "phases_ms": {**phase_totals, "html_ms": html_ms}}
+        runs = previous + [run]
+        last = {kind: next((r for r in reversed(runs) if r.get("cache") == kind), None)
+                for kind in ("cold", "warm")}
+        timing = {
+            "this_run": run,
+            "cold_run_ms": last["cold"]["total_ms"] if last["cold"] else None,
+            "warm_run_ms": last["warm"]["total_ms"] if last["warm"] else None,
+            "runs": runs,
+            "note": ("cold: every reference rendered in the run (empty cache); warm: every "
+                     "reference read from the cache. Earlier runs' figures come from the "
+                     "report.json this run replaced. Dr.Jit's own kernel cache (~/.drjit) is "
+                     "not cleared for a cold run."),
+        }
+        page_context["timing"] = {
+            "this": cards.fmt_ms(total_ms), "cache": cache_state,
+            "cold": cards.fmt_ms(timing["cold_run_ms"]) if timing["cold_run_ms"] else None,
+            "warm": cards.fmt_ms(timing["warm_run_ms"]) if timing["warm_run_ms"] else None,
+            "rendered": rendered, "cached": len(entries) - rendered,
+        }
+        html.write_text(folder / "index.html", html.render("report.html.j2", **page_context))
+        report = {
+            "format": "lightcheck-report/1",
+            "generated": started.isoformat(timespec="seconds"),
+            "versions": _versions(), "variant": variant,
+            "resolution_override": list(resolution) if resolution else None,
+            "pipeline": metrics.PIPELINE, "ssim_settings": metrics.SSIM_SETTINGS,
+            "flip_settings": metrics.flip_settings(),
+            "summary": {"scenes": len(entries),
+                        "failed": [e["title"] for e in entries if e["status"] == "fail"],
+                        "passed": [e["title"] for e in entries if e["status"] == "pass"],
+                        "no_thresholds": [e["title"] for e in entries if e["status"] == "none"]},
+            "scenes": entries,
+            "approximations": approx,
+            "timing": timing,
+        }
+        html.write_text(folder / "report.json",
+                        json.dumps(_json_safe(report), indent=1, allow_nan=False) + "\n")
+    return out_dir / "index.html"

@@ -1,0 +1,164 @@
+"""Measure the scene suite's metrics to calibrate the [expect] thresholds of the scene files.
+
+    .venv/bin/python scripts/calibrate_thresholds.py                 # measured values + fault matrix
+    .venv/bin/python scripts/calibrate_thresholds.py --seeds 2       # + reference noise across seeds
+    .venv/bin/python scripts/calibrate_thresholds.py --write         # rewrite the [expect] tables
+
+For every suite scene at the test resolution (tests/library_suite.py) it
+prints SSIM and mean FLIP of the local model against the committed reference
+golden; with ``--seeds N`` also against N references rendered with other
+seeds (how much the figures move when a reference is re-rendered, e.g. after
+a Mitsuba update); and, for each fault of tests/faults.py, the figures with
+the fault injected.
+
+Threshold rule (``--write``), the same for every scene:
+
+    ssim >= measured - margin_ssim,   margin_ssim = max(0.005, 0.1 * (1 - measured), 3 * seed spread)
+    flip <= measured + margin_flip,   margin_flip = max(0.005, 0.1 * measured,       3 * seed spread)
+
+rounded outwards to 3 decimals. The measured value is deterministic (fixed
+golden, deterministic local model); the margin absorbs another machine's
+rounding and a re-rendered reference, and is still well inside every
+injected fault's effect on the scene that must catch it (the fault matrix
+shows it). ``--write`` replaces the ``[expect]`` table at the end of each
+scene file (and the comment block above it).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import re
+import sys
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(ROOT))
+sys.path.insert(0, str(ROOT / "tests"))
+
+
+def margins(measured_ssim: float, measured_flip: float, spread_ssim: float = 0.0,
+            spread_flip: float = 0.0) -> tuple[float, float]:
+    ms = max(0.005, 0.1 * (1.0 - measured_ssim), 3 * spread_ssim)
+    mf = max(0.005, 0.1 * measured_flip, 3 * spread_flip)
+    return ms, mf
+
+
+def thresholds(measured_ssim: float, measured_flip: float, spread_ssim=0.0, spread_flip=0.0):
+    ms, mf = margins(measured_ssim, measured_flip, spread_ssim, spread_flip)
+    ssim = math.floor((measured_ssim - ms) * 1000) / 1000
+    flip = math.ceil((measured_flip + mf) * 1000) / 1000
+    return ssim, flip, ms, mf
+
+
+MARKER = "# [expect] calibrated by scripts/calibrate_thresholds.py"
+
+
+def expect_text(sid: str, width: int, height: int, m: dict) -> str:
+    if m.get("seeds"):
+        spread = (f";\n# references rendered with {m['seeds']} other seeds move them by at most "
+                  f"{m['spread_ssim']:.4f} / {m['spread_flip']:.4f}")
+    elif not m.get("monte_carlo"):
+        spread = ";\n# the reference is deterministic (delta lights, the local model's sample positions)"
+    else:
+        spread = ""
+    return (
+        f"{MARKER} at the test resolution\n"
+        f"# {width}x{height} against tests/golden/reference/{sid}.exr: measured SSIM "
+        f"{m['ssim']:.4f}, mean FLIP {m['flip']:.4f}{spread};\n"
+        f"# margins {m['margin_ssim']:.4f} / {m['margin_flip']:.4f} "
+        f"(max(0.005, 10% of the distance to perfect, 3x the seed spread)).\n"
+        f"[expect]\n"
+        f"ssim = {m['ssim_threshold']:.3f}\n"
+        f"flip = {m['flip_threshold']:.3f}\n")
+
+
+def write_expect(path: Path, block: str) -> None:
+    """Replace the calibrated block (it is always the file's last) or append it."""
+    text = path.read_text()
+    if MARKER in text:
+        text = text[:text.index(MARKER)]
+    elif re.search(r"^\[expect\]", text, re.M):
+        raise SystemExit(f"{path}: has an [expect] table not written by this script; edit it by hand")
+    path.write_text(text.rstrip("\n") + "\n\n" + block)
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__,
+                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--seeds", type=int, default=0, help="re-render references with N other seeds")
+    parser.add_argument("--no-faults", action="store_true")
+    parser.add_argument("--write", action="store_true", help="rewrite the scene files' [expect]")
+    parser.add_argument("--json", help="write the measurements here")
+    args = parser.parse_args()
+
+    from lightcheck import session
+
+    session.start()
+    import localmodel
+    import reference
+
+    import faults
+    import library_suite as suite
+    from lightcheck import regression
+
+    table = {}
+    for path in suite.suite_scenes():
+        sid = suite.suite_id(path)
+        scene = suite.test_scene(path)
+        ref = regression.as_image(suite.goldens(path).reference)
+        local = localmodel.Renderer(scene).render()
+        m = regression.measure(local, ref)
+        # A reference of delta lights only is exact up to antialiasing and uses the local
+        # model's own sample positions (seed 0): re-rendering it gives the same image, so
+        # only Monte Carlo references (multijitter) have a seed spread.
+        monte_carlo = reference.plan(scene).sampler == "multijitter"
+        row = {"ssim": m.ssim, "flip": m.flip, "seeds": args.seeds if monte_carlo else 0,
+               "monte_carlo": monte_carlo}
+        ss, fs = [], []
+        for seed in range(1, (args.seeds if monte_carlo else 0) + 1):
+            other = reference.Renderer(scene).render(seed=seed)
+            mo = regression.measure(local, other)
+            ss.append(abs(mo.ssim - m.ssim))
+            fs.append(abs(mo.flip - m.flip))
+        row["spread_ssim"] = max(ss, default=0.0)
+        row["spread_flip"] = max(fs, default=0.0)
+        row["ssim_threshold"], row["flip_threshold"], row["margin_ssim"], row["margin_flip"] = \
+            thresholds(m.ssim, m.flip, row["spread_ssim"], row["spread_flip"])
+        print(f"{sid:32s} SSIM {m.ssim:.4f} FLIP {m.flip:.4f}  spread {row['spread_ssim']:.4f} "
+              f"{row['spread_flip']:.4f}  -> ssim >= {row['ssim_threshold']:.3f}, "
+              f"flip <= {row['flip_threshold']:.3f}", flush=True)
+        table[sid] = row
+
+    if not args.no_faults:
+        print("\nfault matrix: scenes whose thresholds fail (SSIM / FLIP with the fault)")
+        for name, (what, _) in faults.FAULTS.items():
+            caught = []
+            for path in suite.suite_scenes():
+                sid = suite.suite_id(path)
+                with faults.injected(name):
+                    local = localmodel.Renderer(suite.test_scene(path)).render()
+                ref = regression.as_image(suite.goldens(path).reference)
+                m = regression.measure(local, ref)
+                row = table[sid]
+                golden = regression.golden_check(local, suite.goldens(path).local)
+                row.setdefault("faults", {})[name] = {"ssim": m.ssim, "flip": m.flip,
+                                                     "golden_passed": golden.passed}
+                if m.ssim < row["ssim_threshold"] or m.flip > row["flip_threshold"]:
+                    caught.append(f"{sid} ({m.ssim:.3f}/{m.flip:.3f})")
+            print(f"  {name:20s} {what}\n      caught by: {', '.join(caught) or 'NONE'}", flush=True)
+
+    if args.json:
+        Path(args.json).write_text(json.dumps(table, indent=1))
+    if args.write:
+        for path in suite.suite_scenes():
+            sid = suite.suite_id(path)
+            w, h = suite.test_scene(path).camera.resolution
+            write_expect(path, expect_text(sid, w, h, table[sid]))
+            print(f"wrote [expect] of {path.relative_to(ROOT)}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,88 @@
+"""The scene suite: every library scene's local render meets its ``[expect]`` against the reference.
+
+Each lecture scene (``scenes/*.toml``) and calibration scene
+(``scenes/calibration/*.toml``) is rendered by the local model at the test
+resolution (128 px wide, see ``library_suite.py``) and compared with its
+committed reference golden (``tests/golden/reference/``): SSIM at least, mean
+FLIP at most, as the scene file's ``[expect]`` says. The thresholds live in
+the scene files only, with the measured values and margins in a comment
+above them (``scripts/calibrate_thresholds.py``). On a failure the images
+and maps are written to ``reports/test-failures/<scene>/``.
+"""
+
+from __future__ import annotations
+
+import re
+
+import pytest
+
+import library_suite as suite
+from lightcheck import regression
+
+SUITE = suite.suite_scenes()
+IDS = [suite.suite_id(p) for p in SUITE]
+FAILURES = suite.ROOT / "reports" / "test-failures"
+
+
+def suite_case(path) -> regression.Case:
+    """The suite's check of one scene, against its committed reference golden."""
+    scene = suite.test_scene(path)
+    g = suite.goldens(path)
+    case = regression.Case(suite.suite_id(path), scene=scene, scene_path=path, goldens=g)
+    case.local = suite.local_render(path)
+    case.reference = regression.as_image(g.reference)
+    case.metrics = regression.measure(case.local, case.reference)
+    case.checks = regression.threshold_checks(case.metrics, scene.expect.ssim, scene.expect.flip)
+    return case
+
+
+def test_the_suite_has_the_whole_library():
+    assert len(SUITE) >= 20
+    assert {"normal_matrix", "cornell_box", "calibration/point_phong"} <= set(IDS)
+
+
+@pytest.mark.parametrize("path", SUITE, ids=IDS)
+def test_every_scene_states_calibrated_thresholds(path):
+    """Both thresholds set in the file, with the measurement they came from next to them."""
+    scene = suite.test_scene(path)
+    assert scene.expect.ssim is not None and scene.expect.flip is not None, \
+        f"{path.name}: [expect] needs ssim and flip (scripts/calibrate_thresholds.py --write)"
+    text = path.read_text()
+    head = text[:re.search(r"^\[expect\]", text, re.M).start()]
+    assert "measured SSIM" in head and "margins" in head, \
+        f"{path.name}: the [expect] table must say what was measured and the margin"
+    assert suite.TEST_WIDTH >= scene.camera.resolution[0]
+
+
+@pytest.mark.parametrize("path", SUITE, ids=IDS)
+def test_reference_golden_is_current(path):
+    """The committed reference was rendered from this scene, as it is now, with the planned spp."""
+    g = suite.goldens(path)
+    assert g.reference.is_file(), \
+        f"missing {g.reference.relative_to(suite.ROOT)}: run scripts/update_test_references.py"
+    reason = regression.stale_reason(regression.read_reference_meta(g.reference_meta),
+                                     regression.reference_fingerprint(suite.test_scene(path)))
+    assert reason is None, (f"{g.reference.relative_to(suite.ROOT)} is stale: {reason}; "
+                            f"run scripts/update_test_references.py {suite.suite_id(path)}")
+
+
+@pytest.mark.parametrize("path", SUITE, ids=IDS)
+def test_local_model_meets_the_scene_thresholds(path):
+    case = suite_case(path)
+    if not case.passed:
+        case.write(FAILURES / regression.safe_name(case.name))
+    assert case.passed, case.message()
+
+
+def test_a_failing_case_says_measured_against_threshold(tmp_path):
+    """The message of a failure names each metric's value and its threshold."""
+    path = SUITE[IDS.index("calibration/point_phong")]
+    case = suite_case(path)
+    case.checks = regression.threshold_checks(case.metrics, 1.01 - 1e-9, 0.0)
+    case.write(tmp_path / "case")
+    text = case.message()
+    assert "FAILED" in text
+    assert f"ssim {case.metrics.ssim:.4f} (expect >= 1.01): FAIL" in text
+    assert f"flip {case.metrics.flip:.4f} (expect <= 0): FAIL" in text
+    for name in regression.ARTEFACTS:
+        assert (tmp_path / "case" / name).is_file()

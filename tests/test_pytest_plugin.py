@@ -1,0 +1,348 @@
+"""The pytest plugin (lightcheck/pytest_plugin.py), run as a user runs it: pytest in a subprocess.
+
+Each test writes a small user project (tiny scenes, 32-48 px, few spp) with
+``pytester`` and runs pytest on it in a fresh interpreter
+(``runpytest_subprocess``: Mitsuba's variant and Dr.Jit's state are global,
+and the plugin must load through its ``pytest11`` entry point, as installed).
+"""
+
+from __future__ import annotations
+
+import json
+import textwrap
+
+import numpy as np
+import pytest
+
+pytest_plugins = ("pytester",)
+
+SPHERE = """\
+title = "A clay sphere"
+description = "One sphere under a point light."
+
+[camera]
+eye = [0.0, 0.4, 5.0]
+target = [0.0, 0.0, 0.0]
+fov = 32.0
+resolution = [48, 36]
+spp = 4
+
+[ambient]
+color = [0.0, 0.0, 0.0]
+
+[materials.clay]
+kd = [0.7, 0.4, 0.2]
+ks = [0.3, 0.3, 0.3]
+shininess = 20.0
+
+[[objects]]
+shape = "sphere"
+material = "clay"
+
+[[lights]]
+type = "point"
+position = [2.0, 3.0, 3.0]
+color = [COLOR]
+
+[effects]
+shadows = false
+
+[local]
+preset = "physical"
+{expect}
+"""
+
+# an area light: the reference is Monte Carlo (direct with MIS), the local model sees a point
+AREA = """\
+title = "A sphere under an area light"
+
+[camera]
+eye = [0.0, 0.4, 5.0]
+target = [0.0, 0.0, 0.0]
+fov = 32.0
+resolution = [32, 24]
+spp = 4
+
+[materials.clay]
+kd = [0.7, 0.4, 0.2]
+
+[[objects]]
+shape = "sphere"
+detail = 24
+material = "clay"
+
+[[lights]]
+type = "area"
+position = [2.0, 2.5, 3.0]
+radius = 0.8
+color = [16.0, 16.0, 16.0]
+
+[effects]
+shadows = false
+
+[local]
+preset = "physical"
+
+[reference]
+spp = 1024
+
+[expect]
+ssim = 0.5
+flip = 0.5
+"""
+
+
+def sphere(expect: str = "", color: str = "16.0, 15.2, 14.4") -> str:
+    return SPHERE.replace("COLOR", color).format(expect=expect)
+
+
+@pytest.fixture
+def project(pytester, monkeypatch):
+    monkeypatch.setenv("LIGHTCHECK_CACHE", str(pytester.path / "cache"))
+    return pytester
+
+
+def run(pytester, *args):
+    return pytester.runpytest_subprocess("-p", "no:cacheprovider", *args)
+
+
+def test_plugin_loads_from_its_entry_point_without_setting_a_variant(project):
+    project.makepyfile(test_quiet="""
+        import sys
+
+        def test_nothing_rendered(pytestconfig):
+            assert pytestconfig.pluginmanager.hasplugin("lightcheck")
+            assert "mitsuba" not in sys.modules or sys.modules["mitsuba"].variant() is None
+            assert "localmodel" not in sys.modules
+    """)
+    result = run(project, "--help")
+    result.stdout.fnmatch_lines(["*--lightcheck-scenes=DIR*", "*--lightcheck-update*",
+                                 "*--lightcheck-ztest*"])
+    run(project).assert_outcomes(passed=1)
+
+
+def test_scene_folder_passing_and_failing_case(project):
+    """A passing scene, a failing scene and an [expect]-less one (defaults), in one folder."""
+    scenes = project.mkdir("myscenes")
+    (scenes / "good.toml").write_text(sphere("[expect]\nssim = 0.99\nflip = 0.02\n"))
+    (scenes / "strict.toml").write_text(sphere("[expect]\nssim = 0.99\nflip = 0.02\n")
+                                        .replace('preset = "physical"', 'preset = "classic"'))
+    (scenes / "plain.toml").write_text(sphere())
+    (scenes / "notes.toml").write_text('title = "not a scene: no camera, no objects"\n')
+    result = run(project, "--lightcheck-scenes", "myscenes", "-rA",
+                 "--lightcheck-results", "out")
+    result.assert_outcomes(passed=2, failed=1)
+    out = result.stdout.str()
+    # the failure message: each measured value next to its threshold
+    result.stdout.fnmatch_lines([
+        "*lightcheck strict.toml: FAILED*",
+        "*ssim 0.* (expect >= 0.99): FAIL*",
+        "*flip 0.* (expect <= 0.02): FAIL*",
+        "*artefacts: *out*myscenes_strict*local.exr, reference.exr, diff.png, ssim.png, flip.png*",
+    ])
+    assert "PASSED myscenes/good.toml::good" in out and "PASSED myscenes/plain.toml::plain" in out
+    assert "notes.toml" not in out
+    case = project.path / "out" / "myscenes_strict"
+    for name in ("local.exr", "reference.exr", "diff.png", "ssim.png", "flip.png", "case.json"):
+        assert (case / name).is_file(), name
+    data = json.loads((case / "case.json").read_text())
+    assert not data["passed"] and data["checks"][0]["metric"] == "ssim"
+    # passing cases leave nothing behind; the HTML summary shows the failure only
+    assert sorted(p.name for p in (project.path / "out").iterdir()) == ["myscenes_strict", "summary"]
+    page = (project.path / "out" / "summary" / "index.html").read_text()
+    assert "strict.toml" in page and "good.toml" not in page
+    assert "summary of the failures" in out
+
+
+def test_defaults_apply_without_expect_and_can_be_configured(project):
+    scenes = project.mkdir("s")
+    (scenes / "plain.toml").write_text(sphere().replace('preset = "physical"', 'preset = "classic"'))
+    result = run(project, "--lightcheck-scenes", "s")
+    result.assert_outcomes(failed=1)  # classic is far from the physics: under the 0.90 default
+    result.stdout.fnmatch_lines(["*ssim 0.* (expect >= 0.9): FAIL*",
+                                 "*flip 0.* (expect <= 0.1): FAIL*"])
+    project.makeini("[pytest]\nlightcheck_default_ssim = 0.3\nlightcheck_default_flip = 0.6\n")
+    run(project, "--lightcheck-scenes", "s").assert_outcomes(passed=1)
+
+
+def test_update_rewrites_the_goldens_of_failing_cases_only(project):
+    scenes = project.mkdir("lighting")
+    (scenes / "a.toml").write_text(sphere("[expect]\nssim = 0.99\n"))
+    (scenes / "b.toml").write_text(sphere("[expect]\nssim = 0.99\n"))
+    first = run(project, "--lightcheck-scenes", "lighting", "--lightcheck-update")
+    first.assert_outcomes(passed=2)
+    first.stdout.fnmatch_lines(["*--lightcheck-update changed 4 golden file(s):*",
+                                "*a.reference.exr (missing): created*",
+                                "*a.golden.exr (missing): created*"])
+    b_golden = (scenes / "b.golden.exr").read_bytes()
+    b_ref = (scenes / "b.reference.exr").read_bytes()
+    run(project, "--lightcheck-scenes", "lighting").assert_outcomes(passed=2)
+
+    # the local model's output for a.toml changes (a brighter light; its reference follows)
+    (scenes / "a.toml").write_text(sphere("[expect]\nssim = 0.99\n", color="20.0, 19.0, 18.0"))
+    failing = run(project, "--lightcheck-scenes", "lighting")
+    failing.assert_outcomes(passed=1, failed=1)
+    failing.stdout.fnmatch_lines(["*golden a.golden.exr: * pixels * max |diff| *: FAIL*",
+                                  "*reference golden a.reference.exr is stale: the scene*"])
+    updated = run(project, "--lightcheck-scenes", "lighting", "--lightcheck-update")
+    updated.assert_outcomes(passed=2)
+    updated.stdout.fnmatch_lines([
+        "*--lightcheck-update changed 2 golden file(s):*",
+        "*a.reference.exr (stale): *% of pixels changed, max |diff| *",
+        "*a.golden.exr (did not match): *% of pixels changed, max |diff| *",
+    ])
+    assert "b.golden" not in updated.stdout.str()
+    assert (scenes / "b.golden.exr").read_bytes() == b_golden  # untouched
+    assert (scenes / "b.reference.exr").read_bytes() == b_ref
+    run(project, "--lightcheck-scenes", "lighting").assert_outcomes(passed=2)
+
+
+def test_goldens_folder_and_threshold_failures_are_not_updated(project):
+    scenes = project.mkdir("lighting")
+    (scenes / "a.toml").write_text(sphere("[expect]\nssim = 1.0\nflip = 0.0\n")
+                                   .replace('preset = "physical"', 'preset = "classic"'))
+    result = run(project, "--lightcheck-scenes", "lighting", "--lightcheck-goldens", "goldens",
+                 "--lightcheck-update")
+    result.assert_outcomes(failed=1)
+    result.stdout.fnmatch_lines(["*rewrites goldens, not thresholds*"])
+    assert (project.path / "goldens" / "a.golden.exr").is_file()
+    assert not (scenes / "a.golden.exr").exists()
+
+
+def test_fixture_and_marker(project):
+    # (not a folder named "scenes": it would shadow lightcheck's own ``scenes`` package
+    # under an editable install; see docs/pytest-plugin.md)
+    project.mkdir("lighting")
+    (project.path / "lighting" / "ball.toml").write_text(sphere())
+    project.makepyfile(test_user="""
+        import numpy as np
+        import pytest
+
+        GREY = np.full((24, 32, 3), 0.4, np.float32)
+
+        def test_arrays_pass(lightcheck_compare):
+            case = lightcheck_compare(GREY, GREY * 1.01, ssim=0.95, flip=0.05)
+            assert case.passed and case.metrics.ssim > 0.95
+
+        def test_exr_paths_fail(lightcheck_compare, tmp_path):
+            from lightcheck.images import write_exr
+            write_exr(tmp_path / "a.exr", GREY)
+            write_exr(tmp_path / "b.exr", GREY * 0.25)
+            lightcheck_compare(tmp_path / "a.exr", tmp_path / "b.exr", ssim=0.9, name="dark")
+
+        def test_golden(lightcheck_compare):
+            lightcheck_compare(GREY, golden="goldens/grey.exr")
+
+        @pytest.mark.lightcheck(scene="lighting/ball.toml", ssim=0.99, flip=0.02)
+        def test_marker_alone():
+            pass
+
+        @pytest.mark.lightcheck(scene="lighting/ball.toml")
+        def test_marker_with_fixture(lightcheck_scene):
+            case = lightcheck_scene()
+            assert case.metrics.energy_ratio == pytest.approx(1.0, abs=1e-3)
+
+        @pytest.mark.lightcheck(scene="lighting/ball.toml", ssim=0.99, config="classic")
+        def test_marker_fails():
+            pass
+
+        def my_renderer(scene):  # a user's own renderer in place of lightcheck's local model
+            import localmodel
+            return localmodel.render(scene) * 0.5
+
+        @pytest.mark.lightcheck(scene="lighting/ball.toml", local=my_renderer, ssim=0.3, flip=0.6)
+        def test_own_renderer(lightcheck_scene):
+            assert lightcheck_scene().metrics.energy_ratio == pytest.approx(0.5, abs=1e-3)
+    """)
+    result = run(project, "-rA")
+    result.assert_outcomes(passed=4, failed=3)
+    result.stdout.fnmatch_lines([
+        "*lightcheck dark: FAILED*", "*ssim 0.* (expect >= 0.9): FAIL*",
+        "*no golden goldens/grey.exr (run with --lightcheck-update to create it): FAIL*",
+        "*lightcheck ball.toml: FAILED*", "*ssim 0.* (expect >= 0.99): FAIL*",
+    ])
+    assert (project.path / "lightcheck-results" / "test_user.py_test_exr_paths_fail-dark"
+            / "diff.png").is_file()
+    created = run(project, "-k", "golden", "--lightcheck-update")
+    created.assert_outcomes(passed=1)
+    created.stdout.fnmatch_lines(["*goldens/grey.exr (missing): created*"])
+    run(project, "-k", "golden").assert_outcomes(passed=1)
+
+
+def test_ztest_noisy_but_correct_passes_and_biased_fails(project):
+    (project.path / "area.toml").write_text(AREA)
+    project.makepyfile(test_mc="""
+        import pytest
+        from scenes import runtime
+
+        runtime.init()
+        import scenes
+        from lightcheck import ztest
+
+        SCENE = scenes.load("area.toml")
+        MEAN, VARIANCE, N = ztest.moment_render(SCENE)   # the stored reference and its variance
+
+        @pytest.mark.parametrize("spp, seed", [(4, 1), (16, 2)])
+        def test_noisy_but_correct(lightcheck_compare, spp, seed):
+            image, n = ztest.fresh_render(SCENE, spp, seed=seed)
+            case = lightcheck_compare(image, MEAN, ztest=True, variance=VARIANCE, spp=n,
+                                      reference_spp=N)
+            # visibly noisy: pixels 20% and more off, where the biased image below is 30% off
+            assert (abs(image - MEAN) / (MEAN + 0.01)).max() > 0.2
+
+        def test_biased(lightcheck_compare):
+            image, n = ztest.fresh_render(SCENE, 256, seed=3)
+            lightcheck_compare(image * 1.3, MEAN, ztest=True, variance=VARIANCE, spp=n,
+                               reference_spp=N, name="biased")
+    """)
+    result = run(project, "-rA")
+    result.assert_outcomes(passed=2, failed=1)
+    result.stdout.fnmatch_lines(["*lightcheck biased: FAILED*",
+                                 "*z-test *% of pixel channels pass (expect >= 99.75%*: FAIL*"])
+    assert (project.path / "lightcheck-results" / "test_mc.py_test_biased-biased"
+            / "ztest.png").is_file()
+
+
+def test_ztest_mode_of_the_scene_folder(project):
+    """--lightcheck-ztest: a fresh low-spp reference against the stored golden and its variance."""
+    scenes = project.mkdir("mc")
+    (scenes / "area.toml").write_text(AREA)
+    first = run(project, "--lightcheck-scenes", "mc", "--lightcheck-ztest", "--lightcheck-update")
+    first.assert_outcomes(passed=1)
+    first.stdout.fnmatch_lines(["*area.variance.exr: written with the reference*"])
+    ok = run(project, "--lightcheck-scenes", "mc", "--lightcheck-ztest", "-rA",
+             "--lightcheck-ztest-spp", "256")
+    ok.assert_outcomes(passed=1)
+    # a biased stored reference (as after a regression of the renderer that made it)
+    code = textwrap.dedent("""
+        import sys
+        from lightcheck.images import write_exr, read_exr
+        write_exr(sys.argv[1], read_exr(sys.argv[1]) * 1.3)
+    """)
+    project.run(__import__("sys").executable, "-c", code, str(scenes / "area.reference.exr"))
+    bad = run(project, "--lightcheck-scenes", "mc", "--lightcheck-ztest",
+              "--lightcheck-ztest-spp", "256")
+    bad.assert_outcomes(failed=1)
+    bad.stdout.fnmatch_lines(["*z-test *% of pixel channels pass (expect >= 99.75%*: FAIL*"])
+
+
+def test_ztest_statistics_without_rendering():
+    """Unbiased Gaussian noise passes at the documented level; a small bias fails."""
+    from lightcheck import ztest
+
+    rng = np.random.default_rng(7)
+    shape = (48, 64, 3)
+    reference = np.full(shape, 0.3, np.float32)
+    sigma_sample = 0.2                           # per-sample standard deviation (linear RGB)
+    spp = 64
+    # the same noise in every RGB channel is the same relative noise in XYZ
+    noise = rng.standard_normal(shape[:2] + (1,)).astype(np.float32) * sigma_sample / spp ** 0.5
+    variance = np.full(shape, ztest.to_xyz(np.full((1, 1, 3), sigma_sample, np.float32))[0, 0] ** 2,
+                       np.float32)
+    good = ztest.z_test(reference + noise, reference, variance, spp)
+    assert good.passed and good.share_passed > 0.999
+    biased = ztest.z_test(reference + noise + 0.15, reference, variance, spp)
+    assert not biased.passed
+    assert "FAIL" in biased.describe() and "pass" in good.describe()
+    with pytest.raises(ValueError):
+        ztest.z_test(reference, reference[:2], variance, spp)

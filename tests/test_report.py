@@ -1,0 +1,252 @@
+"""``lightcheck report``: every figure in report.json, escaped text, atomic replacement, images.
+
+One tiny report (two scenes at 64x48, see report_helpers) is built once and
+read by most tests; the interruption test builds (and breaks) its own.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import math
+import types
+from html.parser import HTMLParser
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from report_helpers import (HOSTILE_DESCRIPTION, HOSTILE_TITLE, RESOLUTION,
+                            build_once, cache_at, scene_file)
+
+PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
+
+
+@pytest.fixture(scope="module")
+def built(tmp_path_factory):
+    return build_once(tmp_path_factory)
+
+
+@pytest.fixture(scope="module")
+def report(built):
+    def no_nan(text):
+        raise AssertionError(f"report.json holds {text}, which is not JSON")
+    return json.loads((built["out"] / "report.json").read_text(encoding="utf-8"),
+                      parse_constant=no_nan)
+
+
+@pytest.fixture(scope="module")
+def page(built):
+    return (built["out"] / "index.html").read_text(encoding="utf-8")
+
+
+class _Refs(HTMLParser):
+    def __init__(self):
+        super().__init__()
+        self.images, self.links, self.scripts_with_src, self.ids = [], [], [], set()
+
+    def handle_starttag(self, tag, attrs):
+        a = dict(attrs)
+        if "id" in a:
+            self.ids.add(a["id"])
+        if tag == "img":
+            self.images.append(a.get("src"))
+        if tag in ("a", "link") and a.get("href"):
+            self.links.append(a["href"])
+        if tag == "script" and a.get("src"):
+            self.scripts_with_src.append(a["src"])
+
+
+def _refs(page: str) -> _Refs:
+    parser = _Refs()
+    parser.feed(page)
+    return parser
+
+
+def test_cli_writes_the_report_quietly(built):
+    assert built["rc"] == 0, built["stderr"]
+    assert "wrote" in built["stdout"] and "2 scenes" in built["stdout"]
+    assert f"FAIL  {HOSTILE_TITLE}" in built["stdout"]
+    # stderr is not a terminal here: no progress bars
+    assert "scene/s" not in built["stderr"] and "step/s" not in built["stderr"]
+    assert not list(built["out"].parent.glob(".latest.*")), "temporary folders left behind"
+
+
+def test_report_json_has_every_scene_and_figure(report, built):
+    from lightcheck.ablate import SWITCHES
+    from lightcheck.metrics import PIPELINE
+
+    assert report["format"] == "lightcheck-report/1"
+    assert report["resolution_override"] == [64, 48]
+    titles = [s["title"] for s in report["scenes"]]
+    assert titles == ["Pawns under a spot light", HOSTILE_TITLE]
+    assert report["summary"]["failed"] == [HOSTILE_TITLE]
+    assert set(report["pipeline"]) == set(PIPELINE)
+    assert report["flip_settings"]["ppd"] > 0 and report["ssim_settings"]["sigma"] == 1.5
+
+    for s in report["scenes"]:
+        c = s["comparison"]
+        assert c["resolution"] == [64, 48]
+        for key in ("ssim", "flip", "hdr_flip", "psnr", "relmse", "energy_ratio"):
+            assert key in c["metrics"]
+        for key in ("ssim", "flip", "hdr_flip", "relmse", "energy_ratio"):
+            assert math.isfinite(c["metrics"][key]), (s["title"], key)
+        assert c["local"]["cold_ms"] > 0 and c["local"]["warm_ms"] > 0
+        ref = c["reference"]
+        assert ref["integrator"] and ref["spp"] >= 1 and ref["reason"] and ref["render_ms"] > 0
+        assert s["reference_warm_ms"] > 0
+
+        rungs = {r["name"]: r for r in s["ablation"]["rungs"]}
+        assert "physical" in rungs and "classic" in rungs and "+ shadow rays" in rungs
+        for r in rungs.values():
+            for key in ("ssim", "flip", "relmse", "energy_ratio", "warm_ms", "cold_ms",
+                        "ssim_cost", "flip_cost", "what", "drops"):
+                assert r[key] is not None, (s["title"], r["name"], key)
+        named = set(rungs) | {x["name"] for x in s["ablation"]["left_out"]}
+        assert {sw.name for sw in SWITCHES} <= named  # each switch measured or left out, with why
+        assert all(x["reason"] for x in s["ablation"]["left_out"])
+
+        points = s["accuracy"]["points"]
+        assert {p["family"] for p in points} == {"local", "monte carlo"}
+        mc = [p for p in points if p["family"] == "monte carlo"]
+        assert mc[0]["spp"] == 1 and mc[-1]["spp"] == ref["spp"]
+        assert all(p["warm_ms"] > 0 and p["ssim_error"] is not None for p in points)
+        assert "local" in s["accuracy"]["matching_cost"]
+        for name, rel in s["images"].items():
+            assert (built["out"] / rel).is_file(), (name, rel)
+        assert s["timing_ms"]["total_ms"] > 0
+
+    spot = rungs_of(report, "Pawns under a spot light")
+    assert "hard spot cone" in spot
+    hostile = rungs_of(report, HOSTILE_TITLE)
+    assert "hard spot cone" not in hostile  # no spot light there: left out, with the reason
+    approx = {a["name"]: a for a in report["approximations"]}
+    assert {sw.name for sw in SWITCHES} <= set(approx)
+    assert approx["hard spot cone"]["scenes_measured"] == 1
+    assert approx["hard spot cone"]["max_flip_scene"] == "Pawns under a spot light"
+    assert approx["no shadows"]["scenes_measured"] == 2
+    assert approx["classic specular"]["mean_flip_cost"] is not None
+
+    timing = report["timing"]
+    assert timing["this_run"]["total_ms"] > 0
+    assert timing["this_run"]["cache"] == "cold" and timing["cold_run_ms"] > 0
+    assert timing["this_run"]["references_rendered"] == 2
+
+
+def rungs_of(report, title):
+    scene = next(s for s in report["scenes"] if s["title"] == title)
+    return {r["name"] for r in scene["ablation"]["rungs"]}
+
+
+def test_scene_text_is_escaped(page):
+    assert "<script>alert" not in page
+    assert '<img src=x onerror' not in page and "<b>bold</b>" not in page
+    assert "&lt;script&gt;alert(&#34;title&#34;)&lt;/script&gt; &amp; friends" in page
+    assert "&lt;b&gt;bold&lt;/b&gt;" in page
+    # the only scripts are the report's own, inline
+    assert page.count("<script") == 1
+
+
+def test_failing_scenes_come_first(page):
+    summary = page[page.index('id="summary"'):page.index('id="pipeline"')]
+    assert summary.index("Sphere &lt;script&gt;") < summary.index("Pawns under a spot light")
+    cards = page[page.index('id="scenes"'):]
+    assert cards.index("Sphere &lt;script&gt;") < cards.index("Pawns under a spot light")
+    assert "FAIL" in summary
+
+
+def test_every_referenced_image_exists_and_nothing_is_fetched(built, page):
+    refs = _refs(page)
+    assert len(refs.images) >= 2 * 7 + 1  # 5 maps + 2 charts (+ the flip's second image) per scene
+    for src in refs.images:
+        assert src and "://" not in src and not src.startswith("/"), src
+        path = built["out"] / src
+        assert path.is_file(), src
+        assert path.read_bytes()[:8] == PNG_MAGIC, src
+    assert not refs.scripts_with_src
+    for href in refs.links:
+        assert href.startswith("#"), href
+        assert href[1:] in refs.ids, f"dangling link {href}"
+    assert "http://" not in page and "https://" not in page
+
+
+def test_the_page_states_the_pipeline_and_the_approximations(page, report):
+    assert "Colour pipeline" in page and "FLIP and SSIM settings" in page
+    assert page.count("Colour pipeline") == 1  # stated once, not per scene
+    for a in report["approximations"]:
+        assert a["name"] in page
+    assert "approximations.png" in page
+
+
+def _digest(folder: Path) -> dict:
+    return {str(p.relative_to(folder)): hashlib.sha256(p.read_bytes()).hexdigest()
+            for p in sorted(folder.rglob("*")) if p.is_file()}
+
+
+@pytest.mark.parametrize("when", ["ablation", "html"])
+def test_an_interrupted_run_leaves_the_previous_report_whole(built, tmp_path, monkeypatch, when):
+    import shutil
+
+    from lightcheck import ablate
+    from lightcheck.report import build, html
+
+    out = tmp_path / "reports" / "latest"
+    shutil.copytree(built["out"], out)
+    before = _digest(out)
+
+    def interrupt(*args, **kwargs):
+        raise KeyboardInterrupt
+    if when == "ablation":
+        monkeypatch.setattr(ablate, "ladder", interrupt)  # after the first compare has written
+    else:
+        monkeypatch.setattr(html, "render", interrupt)   # after every image is written
+    with cache_at(built["cache"]), pytest.raises(KeyboardInterrupt):
+        build([scene_file(tmp_path / "s")], out, progress=False,
+              resolution=tuple(int(v) for v in RESOLUTION.split("x")))
+    assert _digest(out) == before
+    assert sorted(p.name for p in out.parent.iterdir()) == ["latest"]  # no temporary folder left
+
+
+def test_a_second_run_replaces_the_report_and_keeps_the_timing_history(built, tmp_path):
+    import shutil
+
+    from lightcheck.report import build
+
+    out = tmp_path / "latest"
+    shutil.copytree(built["out"], out)
+    (out / "stale.txt").write_text("from the previous run")
+    with cache_at(built["cache"]):
+        build([scene_file(tmp_path / "s")], out, progress=False, resolution=(64, 48))
+    assert not (out / "stale.txt").exists()
+    report = json.loads((out / "report.json").read_text())
+    assert [s["title"] for s in report["scenes"]] == [HOSTILE_TITLE]
+    runs = report["timing"]["runs"]
+    assert [r["cache"] for r in runs] == ["cold", "warm"]
+    assert report["timing"]["cold_run_ms"] == runs[0]["total_ms"]
+    assert report["timing"]["warm_run_ms"] == runs[1]["total_ms"]
+    assert report["scenes"][0]["accuracy"]["monte_carlo"]["cached"] is True
+    assert report["scenes"][0]["comparison"]["reference"]["cached"] is True
+
+
+def test_failure_summary_for_the_pytest_plugin(tmp_path):
+    from lightcheck import metrics
+    from lightcheck.compare import Check
+    from lightcheck.report import failure_summary
+
+    rng = np.random.default_rng(1)
+    ref = rng.random((24, 32, 3), dtype=np.float32)
+    m = metrics.compare(ref * 0.7, ref)
+    bad = types.SimpleNamespace(
+        title=HOSTILE_TITLE, description=HOSTILE_DESCRIPTION, local=ref * 0.7, reference=ref,
+        metrics=m, checks=[Check("ssim", m.ssim, 0.999, True)], nodeid="tests/t.py::test[<x>]")
+    good = types.SimpleNamespace(title="fine", local=ref, reference=ref, metrics=None,
+                                 checks=[Check("ssim", 1.0, 0.9, True)])
+    index = failure_summary([bad, good], tmp_path / "failures")
+    page = index.read_text(encoding="utf-8")
+    assert index == tmp_path / "failures" / "index.html"
+    assert "<script>alert" not in page and "&lt;script&gt;" in page
+    assert "test[&lt;x&gt;]" in page
+    assert "fine" not in page  # passing cases are left out
+    for src in _refs(page).images:
+        assert (index.parent / src).is_file(), src
+    assert failure_summary([good], tmp_path / "none").read_text().count("No failures") == 1
