@@ -28,6 +28,8 @@ from .illumination import SurfaceMaterial
 from .normals import normal_matrix, transform_normal
 
 SHADING_IDS = {"flat": 0, "gouraud": 1, "phong": 2}
+#: Up to this many distinct materials are selected as constants rather than gathered.
+MAX_SELECTED_MATERIALS = 4
 
 
 @dataclass
@@ -38,7 +40,7 @@ class Hit:
     face: mi.UInt32
     vertices: tuple  # three mi.UInt32 (global vertex indices)
     weights: tuple   # (1 - b1 - b2, b1, b2)
-    p: mi.Point3f    # the hit point o + t d
+    view: mi.Vector3f  # V = -d: unit, from the hit point towards the eye (the camera ray's own)
 
     def interpolate(self, values, active=True):
         """Barycentric interpolation of a per-vertex array at the hit points."""
@@ -52,14 +54,14 @@ class Hit:
         """The three per-vertex values at the triangle's corners."""
         return tuple(dr.gather(type(values), values, i, self.valid & active) for i in self.vertices)
 
-    def surface_point(self, positions, active=True):
-        """The hit point as P0 + b1 (P1 - P0) + b2 (P2 - P0) from the triangle's world positions.
+    def surface_point(self, corners):
+        """The hit point as P0 + b1 (P1 - P0) + b2 (P2 - P0) from the triangle's corner positions.
 
         It lies on the triangle up to one rounding at its own magnitude, where
         ``p`` = o + t d rounds at the camera's: 2e-7 off a floor seen from 3
         units away, which is 20% of N.L under a light 1e-6 above that floor.
         """
-        p0, p1, p2 = self.corners(positions, active)
+        p0, p1, p2 = corners
         return p0 + (p1 - p0) * self.weights[1] + (p2 - p0) * self.weights[2]
 
 
@@ -93,6 +95,8 @@ class Frame:
     shininess: mi.Float
     blinn: mi.Bool
     shading_id: mi.UInt32
+    distinct_materials: list   # the parameters of each distinct material (_Constants)
+    material_index: mi.UInt32  # index into distinct_materials, per object
     # results of the vertex stage (filled by prepare())
     world_positions: mi.Point3f = None
     world_normals: mi.Vector3f = None
@@ -103,15 +107,32 @@ class Frame:
         return set(self.shadings)
 
     def material(self, obj, active=True) -> SurfaceMaterial:
-        """Material parameters of objects ``obj``, gathering only what the scene's terms use."""
-        g = lambda t, a: dr.gather(t, a, obj, active)  # noqa: E731
+        """Material parameters of objects ``obj``, fetching only what the scene's terms use.
+
+        A scene with few distinct materials selects among them as constants
+        (one gather of the material index); otherwise each field is gathered.
+        """
         spec, amb = self.has_specular, self.has_ambient
-        return SurfaceMaterial(
-            kd=g(mi.Color3f, self.kd),
-            ks=g(mi.Color3f, self.ks) if spec or (amb and self.config.ambient == "kd+ks") else None,
-            ka=g(mi.Color3f, self.ka) if amb and self.config.ambient == "ka" else None,
-            shininess=g(mi.Float, self.shininess) if spec else None,
-            blinn=g(mi.Bool, self.blinn) if len(self.models) == 2 else None)
+        need = {"kd": True, "ks": spec or (amb and self.config.ambient == "kd+ks"),
+                "ka": amb and self.config.ambient == "ka", "shininess": spec,
+                "blinn": len(self.models) == 2}
+        types = {"kd": mi.Color3f, "ks": mi.Color3f, "ka": mi.Color3f, "shininess": mi.Float,
+                 "blinn": mi.Bool}
+        if len(self.distinct_materials) <= MAX_SELECTED_MATERIALS:
+            index = None
+            if len(self.distinct_materials) > 1:
+                index = dr.gather(mi.UInt32, self.material_index, obj, active)
+
+            def field(name):
+                values = [types[name](getattr(m, name)) for m in self.distinct_materials]
+                out = values[0]
+                for k, value in enumerate(values[1:], start=1):
+                    out = dr.select(index == k, value, out)
+                return out
+        else:
+            def field(name):
+                return dr.gather(types[name], getattr(self, name), obj, active)
+        return SurfaceMaterial(**{k: field(k) if need[k] else None for k in types})
 
     def model_3x3(self, obj, active=True):
         """The 3x3 part A of each object's model matrix, gathered by ``obj``."""
@@ -154,7 +175,7 @@ class Frame:
         face = dr.gather(mi.UInt32, self.face_offset, obj, valid) + pi.prim_index
         vertices = tuple(dr.gather(mi.UInt32, self.faces, 3 * face + k, valid) for k in range(3))
         b1, b2 = pi.prim_uv.x, pi.prim_uv.y
-        return Hit(valid, obj, face, vertices, (1.0 - b1 - b2, b1, b2), ray(pi.t))
+        return Hit(valid, obj, face, vertices, (1.0 - b1 - b2, b1, b2), -ray.d)
 
     def shade_pixels(self, hit: Hit):
         from . import flat, gouraud, phong
@@ -191,6 +212,21 @@ class Frame:
     def incidences(self, p, n):
         """Every light's (L, weight) at points p (n is L's fallback where a light sits on p)."""
         return [light.incidence(p, n, self.config) for light in self.lights]
+
+
+@dataclass(frozen=True)
+class _Constants:
+    kd: tuple
+    ks: tuple
+    ka: tuple
+    shininess: float
+    blinn: bool
+
+
+def _constants(m) -> _Constants:
+    """A material's parameters as plain values (the fields of SurfaceMaterial)."""
+    return _Constants(tuple(m.kd), tuple(m.ks), tuple(m.ambient_reflectance), float(m.shininess),
+                      m.model == "blinn-phong")
 
 
 def _few_constants(values: set, most: int = 4) -> tuple:
@@ -232,6 +268,7 @@ def build(scene, config: LocalConfig, stage) -> Frame:
     matrices = np.stack([geometry.model_matrix(o) for o in objs]).astype(np.float32)
 
     mats = [scene.material_of(o) for o in objs]
+    distinct = list(dict.fromkeys(_constants(m) for m in mats))
     col = lambda rows: mi.Color3f(np.ascontiguousarray(np.asarray(rows, np.float32).T))  # noqa: E731
     shadings = [o.shading or config.shading for o in objs]
     lights = [light_models.from_scene(light) for light in scene.lights]
@@ -260,4 +297,7 @@ def build(scene, config: LocalConfig, stage) -> Frame:
         shininess=mi.Float(np.asarray([m.shininess for m in mats], np.float32)),
         blinn=mi.Bool(np.asarray([m.model == "blinn-phong" for m in mats])),
         shading_id=mi.UInt32(np.asarray([SHADING_IDS[s] for s in shadings], np.uint32)),
+        distinct_materials=distinct,
+        material_index=mi.UInt32(np.asarray([distinct.index(_constants(m)) for m in mats],
+                                            np.uint32)),
     )

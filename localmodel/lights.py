@@ -15,7 +15,7 @@ import drjit as dr
 import mitsuba as mi
 import numpy as np
 
-from .numerics import safe_length, safe_normalize
+from .numerics import safe_direction
 
 
 def inverse_square(distance):
@@ -76,7 +76,7 @@ class PointLight:
 
     def _vector(self, p, fallback):
         d = mi.Vector3f(self.position) - p
-        return safe_normalize(d, fallback), safe_length(d)
+        return safe_direction(d, fallback)
 
     def incidence(self, p, fallback, config):
         to_light, distance = self._vector(p, fallback)

@@ -39,6 +39,30 @@ def safe_normalize(v, fallback):
     return dr.select(ok, u * dr.rcp(length), fallback)
 
 
+def safe_direction(v, fallback):
+    """(v / |v|, |v|) with one shared prescale: ``safe_normalize`` and ``safe_length`` at once."""
+    m = dr.maximum(dr.maximum(dr.abs(v.x), dr.abs(v.y)), dr.abs(v.z))
+    c = _scale(m)
+    u = v * dr.rcp(c)
+    length = dr.norm(u)
+    ok = (m > TINY) & (length > 0) & dr.isfinite(length)
+    return dr.select(ok, u * dr.rcp(length), fallback), c * length
+
+
+#: Squared lengths at or below this count as zero in :func:`unit`.
+TINY_SQUARED = 1e-30
+
+
+def unit(v, fallback):
+    """v / |v| for a vector of modest length (|v| <= ~1e15), or ``fallback`` where |v| ~ 0.
+
+    The cheap form for an interpolated normal (|v| <= 1) or a sum of two unit
+    vectors (|v| <= 2), where |v|^2 can neither overflow nor lose its digits.
+    """
+    n2 = dr.squared_norm(v)
+    return dr.select(n2 > TINY_SQUARED, v * dr.rsqrt(n2), fallback)
+
+
 def safe_length(v):
     """|v| without overflow or underflow in the squares (scaled by the largest component)."""
     c = _scale(dr.maximum(dr.maximum(dr.abs(v.x), dr.abs(v.y)), dr.abs(v.z)))

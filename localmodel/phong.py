@@ -1,7 +1,7 @@
 """Phong shading: interpolate the normal, light every pixel.
 
     N = renormalize((1 - b1 - b2) N_0 + b1 N_1 + b2 N_2),  P = the hit point,
-    L = normalize(x_light - P),  V = normalize(eye - P)          (interpolate = "normal")
+    L = normalize(x_light - P),  V = normalize(eye - P) = -d (the camera ray)   (interpolate = "normal")
 
 ``renormalize = false`` skips the renormalization of the interpolated N (and of
 the interpolated L and V): between vertices |N| < 1 and every term darkens,
@@ -18,7 +18,7 @@ import drjit as dr
 import mitsuba as mi
 
 from .illumination import shade
-from .numerics import safe_normalize
+from .numerics import safe_normalize, unit
 from .shadows import terminator_offset
 
 
@@ -34,26 +34,27 @@ def vertex_vectors(frame):
 
 def shade_pixels(frame, hit, active):
     """The lit colour at each pixel's hit point with the interpolated normal."""
-    n = hit.interpolate(frame.world_normals, active)
+    normals = hit.corners(frame.world_normals, active)
+    n = sum((c * w for c, w in zip(normals, hit.weights)), mi.Vector3f(0.0))
     if frame.config.renormalize:
-        n = safe_normalize(n, hit.corners(frame.world_normals, active)[0])
+        n = unit(n, normals[0])  # |N| <= 1
     # the hit point on its triangle: o + t d is off the surface by the camera distance's rounding
-    p = hit.surface_point(frame.world_positions, active)
+    positions = hit.corners(frame.world_positions, active)
+    p = hit.surface_point(positions)
     material = frame.material(hit.obj, active)
 
     if frame.config.interpolate == "all":
         vv = frame.per_vertex
-        renorm = (lambda x: safe_normalize(x, n)) if frame.config.renormalize else (lambda x: x)
+        renorm = (lambda x: unit(x, n)) if frame.config.renormalize else (lambda x: x)  # |x| <= 1
         v = renorm(hit.interpolate(vv["V"], active))
         incidences = [(renorm(hit.interpolate(vv[f"L{j}"], active)),
                        hit.interpolate(vv[f"w{j}"], active)) for j in range(len(frame.lights))]
     else:
-        v = safe_normalize(mi.Point3f(frame.eye) - p, n)
+        v = hit.view  # = normalize(eye - P) for the pinhole camera, without its rounding
         incidences = frame.incidences(p, n)
 
     occlusion = None
     if frame.config.shadows:
-        lifted = terminator_offset(p, hit.corners(frame.world_positions, active),
-                                   hit.corners(frame.world_normals, active), hit.weights)
+        lifted = terminator_offset(p, positions, normals, hit.weights)
         occlusion = frame.occlusion(lifted, n, active)
     return shade(frame, material, p, n, v, incidences, occlusion)

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import drjit as dr
 
-from .numerics import safe_normalize, safe_pow
+from .numerics import safe_pow, unit
 
 
 def ambient(ka, ia):
@@ -42,7 +42,7 @@ def phong_lobe(n, l, v, shininess):
 
 def half_vector(l, v, n):
     """H = normalize(L + V); where L = -V (H undefined) it falls back to N."""
-    return safe_normalize(l + v, n)
+    return unit(l + v, n)  # |L + V| <= 2
 
 
 def blinn_phong_cosine(n, l, v):

@@ -57,7 +57,7 @@ def local_hit_points(scene, config, o, d):
     r = localmodel.Renderer(scene, config=config, spp=1)
     r.frame.prepare()
     hit = r.frame.intersect(to_rays(o, d))
-    p = hit.surface_point(r.frame.world_positions, hit.valid)
+    p = hit.surface_point(hit.corners(r.frame.world_positions, hit.valid))
     dr.eval(p)
     return np.array(p).T
 

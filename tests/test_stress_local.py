@@ -379,7 +379,7 @@ def test_interpolated_normal_through_zero(renormalize):
     hit = Hit(valid=mi.Bool([True] * n), obj=mi.UInt32([0] * n), face=mi.UInt32([0] * n),
               vertices=tuple(mi.UInt32([int(faces[0][k])] * n) for k in range(3)),
               weights=tuple(mi.Float([w[k] for w in weights]) for k in range(3)),
-              p=mi.Point3f(0.0))
+              view=mi.Vector3f(0.0, 0.8320503, 0.5547002))  # towards the eye (0, 3, 2) from ~origin
     color = arr(frame.shade_pixels(hit))
     assert finite_nonnegative(color)
     ambient = 0.05 * np.array([0.9, 0.8, 0.6])            # (kd + ks) * Ia: one-sided, back face
