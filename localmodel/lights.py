@@ -15,7 +15,7 @@ import drjit as dr
 import mitsuba as mi
 import numpy as np
 
-from .numerics import safe_direction
+from .numerics import TINY_SQUARED
 
 
 def inverse_square(distance):
@@ -75,8 +75,17 @@ class PointLight:
     color: tuple[float, float, float]
 
     def _vector(self, p, fallback):
-        d = mi.Vector3f(self.position) - p
-        return safe_direction(d, fallback)
+        """(L, d): unit direction and distance to the light; L = ``fallback`` where d ~ 0.
+
+        d = x_l - p is first scaled by the constant k = 1 / max(1, max|x_l|),
+        so |k d|^2 stays in float32's range for lights as far as 1e20 (where
+        d^2 itself overflows) and a single rsqrt normalizes it.
+        """
+        k = 1.0 / max(1.0, float(np.max(np.abs(self.position))))
+        u = (mi.Vector3f(self.position) - p) * k
+        n2 = dr.squared_norm(u)
+        inv = dr.rsqrt(n2)
+        return dr.select(n2 > TINY_SQUARED, u * inv, fallback), n2 * inv * (1.0 / k)
 
     def incidence(self, p, fallback, config):
         to_light, distance = self._vector(p, fallback)

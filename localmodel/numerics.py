@@ -39,16 +39,6 @@ def safe_normalize(v, fallback):
     return dr.select(ok, u * dr.rcp(length), fallback)
 
 
-def safe_direction(v, fallback):
-    """(v / |v|, |v|) with one shared prescale: ``safe_normalize`` and ``safe_length`` at once."""
-    m = dr.maximum(dr.maximum(dr.abs(v.x), dr.abs(v.y)), dr.abs(v.z))
-    c = _scale(m)
-    u = v * dr.rcp(c)
-    length = dr.norm(u)
-    ok = (m > TINY) & (length > 0) & dr.isfinite(length)
-    return dr.select(ok, u * dr.rcp(length), fallback), c * length
-
-
 #: Squared lengths at or below this count as zero in :func:`unit`.
 TINY_SQUARED = 1e-30
 
