@@ -21,14 +21,10 @@ class Renderer:
     :func:`reference.render` goes through the cache.
     """
 
-    def __init__(self, scene, spp: int | None = None, integrator: str | None = None,
-                 sampler: str | None = None):
+    def __init__(self, scene, spp: int | None = None, sampler: str | None = None):
         bsdfs.register()
         self.scene = scene
         self.plan = make_plan(scene, spp)
-        if integrator is not None:  # e.g. accuracy-vs-time sweeps of "direct" at low spp
-            from dataclasses import replace
-            self.plan = replace(self.plan, integrator=integrator)
         self.spp = self.plan.spp
         materials = [mi.load_dict(bsdfs.bsdf_dict(m.model, m.kd, m.ks, m.shininess))
                      for m in (scene.material_of(o) for o in scene.objects)]
@@ -36,6 +32,8 @@ class Renderer:
                                        extra=emitters.emitters(scene),
                                        sampler=sampler or self.plan.sampler)
         self.sampler = sampler or self.plan.sampler
+        # multijitter rounds its count (e.g. 32 -> 35): report what is rendered
+        self.spp = int(self.stage.sensors()[0].sampler().sample_count())
         self.integrator = emitter_sum.finite(mi.load_dict(self.plan.integrator_dict(scene)))
 
     def render(self, seed: int = 0, spp: int | None = None) -> np.ndarray:
@@ -45,7 +43,8 @@ class Renderer:
         return np.array(image, dtype=np.float32)[..., :3]
 
     def describe(self) -> dict:
-        return {"reference": self.plan.as_dict()}
+        return {"reference": dict(self.plan.as_dict(), spp=self.spp, spp_planned=self.plan.spp,
+                                  sampler=self.sampler)}
 
 
 def render(scene, spp: int | None = None, use_cache: bool = True) -> tuple[np.ndarray, dict]:
@@ -63,7 +62,8 @@ def render(scene, spp: int | None = None, use_cache: bool = True) -> tuple[np.nd
     renderer = Renderer(scene, p.spp)
     start = time.perf_counter()
     image = renderer.render()
-    meta = dict(p.as_dict(), render_ms=(time.perf_counter() - start) * 1e3, key=k)
+    meta = dict(p.as_dict(), spp=renderer.spp, spp_planned=p.spp, sampler=renderer.sampler,
+                render_ms=(time.perf_counter() - start) * 1e3, key=k)
     if use_cache:
         cache.store(k, image, meta)
     return image, dict(meta, cached=False)
