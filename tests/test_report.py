@@ -250,3 +250,19 @@ def test_failure_summary_for_the_pytest_plugin(tmp_path):
     for src in _refs(page).images:
         assert (index.parent / src).is_file(), src
     assert failure_summary([good], tmp_path / "none").read_text().count("No failures") == 1
+
+
+def test_failure_summary_shows_a_case_that_never_rendered(tmp_path):
+    """A refused scene file has no images: its card still says why it failed."""
+    from types import SimpleNamespace
+
+    from lightcheck.report import failure_summary
+
+    case = SimpleNamespace(local=None, reference=None, metrics=None, title="bad <scene>",
+                           checks=[{"metric": "scene file refused: bad.toml: camera.eye",
+                                    "value": 0.0, "threshold": 1.0, "op": ">=", "passed": False}],
+                           note="scene file refused: bad.toml: camera.eye: required key is missing",
+                           passed=False)
+    page = failure_summary([case], tmp_path / "summary").read_text()
+    assert "bad &lt;scene&gt;" in page and "required key is missing" in page
+    assert "<img" not in page.split("<article", 1)[1]

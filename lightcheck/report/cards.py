@@ -131,12 +131,18 @@ def card(case, out_dir: Path, rel: str, *, card_id: str, extra: dict | None = No
     ``local_timing``, ``reference_meta``. ``extra`` entries are merged into
     the card (``ablation``, ``accuracy``, ``reference_warm_ms``, ``note``, ...).
     """
+    checks = [_check_dict(c) for c in (getattr(case, "checks", None) or [])]
+    if getattr(case, "local", None) is None:  # nothing rendered (e.g. the scene file was refused)
+        data = {"id": card_id, "title": case_title(case), "description": case_description(case),
+                "status": status(checks), "checks": checks, "metrics": [], "images": None,
+                "local": None, "reference": None}
+        data.update(extra or {})
+        return data
     local = np.asarray(case.local, dtype=np.float32)
     reference = np.asarray(case.reference, dtype=np.float32)
     m = getattr(case, "metrics", None)
     if m is None:
         m = metrics_module.compare(local, reference)
-    checks = [_check_dict(c) for c in (getattr(case, "checks", None) or [])]
     by_metric = {c["metric"]: c for c in checks}
     values = m.as_dict() if hasattr(m, "as_dict") else dict(m)
     rows = []
