@@ -43,7 +43,7 @@ def _ablate(args) -> int:
     session.start(args.variant)
     import reference
 
-    ref, meta = reference.render(scene, args.spp)
+    ref, meta = reference.render_cached(scene, args.spp)
     result = ladder(scene, ref, repeats=args.repeats)
     if args.json:
         print(json.dumps(dict(result.as_dict(), reference=meta)))

@@ -84,7 +84,7 @@ def reference_image(scene, spp: int | None = None, use_cache: bool = True):
     """The reference (cached), with cold and warm render times in its metadata."""
     import reference
 
-    image, meta = reference.render(scene, spp, use_cache=use_cache)
+    image, meta = reference.render_cached(scene, spp, use_cache=use_cache)
     return image, meta
 
 

@@ -427,7 +427,7 @@ def render_reference(scene, with_variance: bool, use_cache: bool = True):
     else:
         import reference
 
-        image, _ = reference.render(scene, use_cache=use_cache)
+        image, _ = reference.render_cached(scene, use_cache=use_cache)
         variance = None
     return image, variance, time.perf_counter() - start
 

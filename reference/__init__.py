@@ -5,16 +5,16 @@
 - ``plan``        which integrator and spp the scene's effects call for, and why
 - ``emitter_sum`` direct light summed over emitters, with or without shadow rays
 - ``cache``       the on-disk cache of reference images
-- ``renderer``    ``Renderer(scene).render()`` and the cached ``render(scene)``
+- ``renderer``    ``Renderer(scene).render()``, the cached ``render(scene)`` and ``render_cached``
 
 Mitsuba's variant must be set (``scenes.runtime.init()``) before importing this package.
 """
 
 from . import bsdfs, emitter_sum
 from .plan import Plan, plan
-from .renderer import Renderer, render
+from .renderer import Renderer, render, render_cached
 
 bsdfs.register()
 emitter_sum.register()
 
-__all__ = ["Renderer", "render", "plan", "Plan"]
+__all__ = ["Renderer", "render", "render_cached", "plan", "Plan"]

@@ -47,7 +47,12 @@ class Renderer:
                                   sampler=self.sampler)}
 
 
-def render(scene, spp: int | None = None, use_cache: bool = True) -> tuple[np.ndarray, dict]:
+def render(scene, spp: int | None = None) -> np.ndarray:
+    """The reference image of ``scene``: linear float32 RGB (H, W, 3), from the cache when present."""
+    return render_cached(scene, spp)[0]
+
+
+def render_cached(scene, spp: int | None = None, use_cache: bool = True) -> tuple[np.ndarray, dict]:
     """The reference image of ``scene`` (from the cache when present) and its metadata.
 
     Metadata: the plan (integrator, spp, reason), ``render_ms``, ``cached``.

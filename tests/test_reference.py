@@ -142,20 +142,21 @@ def tmp_cache(tmp_path, monkeypatch):
 
 def test_cache_hit_and_corruption(tmp_cache):
     scene = with_light('[[lights]]\ntype = "point"\nposition = [0.0, 2.0, 0.0]\n')
-    first, meta1 = reference.render(scene)
+    first, meta1 = reference.render_cached(scene)
     assert not meta1["cached"]
-    second, meta2 = reference.render(scene)
+    second, meta2 = reference.render_cached(scene)
     assert meta2["cached"]
     np.testing.assert_array_equal(first, second)
 
     exr = tmp_cache / f"{meta1['key']}.exr"
     exr.write_bytes(exr.read_bytes()[: exr.stat().st_size // 2])  # truncate it
-    third, meta3 = reference.render(scene)
+    third, meta3 = reference.render_cached(scene)
     assert not meta3["cached"]
     np.testing.assert_array_equal(first, third)
 
     (tmp_cache / f"{meta1['key']}.json").write_text("{not json")
-    assert not reference.render(scene)[1]["cached"]
+    assert not reference.render_cached(scene)[1]["cached"]
+    np.testing.assert_array_equal(reference.render(scene), first)  # the plain API: the image
 
 
 def test_cache_key_ignores_local_settings_and_text_but_not_physics():

@@ -35,7 +35,7 @@ def failure_summary(cases, out_dir, title: str = "lightcheck: failed comparisons
 
     Optional attributes, shown when present: ``description`` (else
     ``scene.description``), ``local_timing`` (``timing.Timing``),
-    ``reference_meta`` (the dict of ``reference.render``), ``nodeid`` (the
+    ``reference_meta`` (the dict of ``reference.render_cached``), ``nodeid`` (the
     pytest test id) and ``note`` (one line of text, e.g. the assertion message).
 
     A case fails when ``case.passed`` is false or, without that attribute,
