@@ -80,22 +80,15 @@ class Comparison:
         return [out / n for n in ("local.exr", "reference.exr", "diff.png", "ssim.png", "flip.png")]
 
 
-def reference_image(scene, spp: int | None = None, use_cache: bool = True):
-    """The reference (cached), with cold and warm render times in its metadata."""
-    import reference
-
-    image, meta = reference.render_cached(scene, spp, use_cache=use_cache)
-    return image, meta
-
-
 def compare(scene, config=None, reference_spp: int | None = None, use_cache: bool = True,
             repeats: int = 3) -> Comparison:
     """Render both, measure everything; the reference comes from the cache when present."""
     import localmodel
+    import reference
 
     renderer = localmodel.Renderer(scene, config=config)
     local, timing = cold_and_warm(renderer.render, repeats)
-    ref, meta = reference_image(scene, reference_spp, use_cache)
+    ref, meta = reference.render_cached(scene, reference_spp, use_cache=use_cache)
     m = metrics.compare(local, ref)
     return Comparison(scene, local, ref, m, timing, meta, checks(scene.expect, m))
 

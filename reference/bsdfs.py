@@ -145,14 +145,6 @@ def register() -> tuple[str, str]:
     return PHONG, BLINN_PHONG
 
 
-def plugin_classes() -> tuple[type, type]:
-    """The (Phong, Blinn-Phong) plugin classes of the current variant (registers them)."""
-    import mitsuba as mi
-
-    register()
-    return _REGISTERED[mi.variant()]
-
-
 def _build_classes() -> tuple[type, type]:
     """Define the plugin classes against the current variant's ``mi.BSDF``."""
     import drjit as dr
