@@ -317,8 +317,9 @@ def build(scene_paths=None, out_dir="reports/latest", progress: bool = True,
 
     run_start = time.perf_counter()
     started = datetime.datetime.now().astimezone()
-    variant = session.start(variant)
     out_dir = Path(out_dir)
+    atomic.check_replaceable(out_dir)  # before anything renders: never replace a user's files
+    variant = session.start(variant)
     paths = [Path(p) for p in (scene_paths or scenes.library())]
     if not paths:
         raise ValueError("no scene files to report on")
