@@ -92,10 +92,10 @@ def main() -> int:
     session.start(args.variant)
     import mitsuba as mi
 
-    import localmodel
-    import scenes
+    from lightcheck import localmodel
+    from lightcheck import scenes
     from lightcheck.timing import cold_and_warm, kernel_operations
-    from scenes import stage as stage_module
+    from lightcheck.scenes import stage as stage_module
 
     rows = {}
     base = scenes.loads(scene_text(args.resolution, args.spp, "phong"), "bench.toml")

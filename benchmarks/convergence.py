@@ -20,8 +20,8 @@ sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 def main(argv: list[str]) -> int:
     from lightcheck import metrics, session
     session.start()
-    import reference
-    import scenes
+    from lightcheck import reference
+    from lightcheck import scenes
 
     paths = [Path(p) for p in argv] or [p for p in scenes.library()
                                         if not reference.plan(scenes.load(p)).delta_only]

@@ -61,7 +61,7 @@ SWITCHES = (
 
 
 def _non_uniform(scene) -> bool:
-    from scenes import geometry
+    from lightcheck.scenes import geometry
 
     for obj in scene.objects:
         a = geometry.model_matrix(obj)[:3, :3]
@@ -154,7 +154,7 @@ def _measure(image, ref, hdr_flip: bool) -> metrics.Metrics:
 
 
 def _rung(scene, stage, config, ref, name, repeats, what="", drops="", hdr_flip=True) -> Rung:
-    import localmodel
+    from lightcheck import localmodel
 
     renderer = localmodel.Renderer(scene, config=config, stage=stage)
     image, timing = cold_and_warm(renderer.render, repeats)
@@ -169,8 +169,8 @@ def ladder(scene, ref: np.ndarray, repeats: int = 3, progress=None,
     ``progress``: called after each switch's rung. ``hdr_flip=False`` leaves
     HDR-FLIP out (``None`` in :meth:`Ladder.as_dict`): the slowest figure by far.
     """
-    from localmodel import PRESETS
-    from scenes import stage as stage_module
+    from lightcheck.localmodel import PRESETS
+    from lightcheck.scenes import stage as stage_module
 
     stage = stage_module.load(scene)
     physical = PRESETS["physical"]

@@ -41,9 +41,9 @@ def _point(method, family, spp, ms, image, ref) -> Point:
 
 
 def local_points(scene, ref, repeats: int = 3) -> list[Point]:
-    import localmodel
-    from localmodel import PRESETS
-    from scenes import stage as stage_module
+    from lightcheck import localmodel
+    from lightcheck.localmodel import PRESETS
+    from lightcheck.scenes import stage as stage_module
 
     stage = stage_module.load(scene)
     variants = [(f"local {s}", replace(PRESETS["physical"], shading=s))
@@ -104,7 +104,7 @@ def monte_carlo_points(scene, ref, max_spp: int, seed: int = 1, progress=None,
     rounds some counts up (32 -> 35): a point's ``spp`` is the count actually
     rendered, and counts that round to one already rendered are skipped.
     """
-    import reference
+    from lightcheck import reference
 
     counts = [1]
     while counts[-1] * 2 <= max_spp:

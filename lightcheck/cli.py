@@ -12,8 +12,8 @@ import json
 import sys
 from pathlib import Path
 
-import scenes
-from scenes.runtime import RuntimeSetupError
+from lightcheck import scenes
+from lightcheck.scenes.runtime import RuntimeSetupError
 
 EXIT_FAIL, EXIT_INPUT, EXIT_SETUP = 1, 2, 3
 

@@ -41,7 +41,7 @@ def _ablate(args) -> int:
 
     scene = load_scene(args.scene, args)
     session.start(args.variant)
-    import reference
+    from lightcheck import reference
 
     ref, meta = reference.render_cached(scene, args.spp)
     result = ladder(scene, ref, repeats=args.repeats)

@@ -83,8 +83,8 @@ class Comparison:
 def compare(scene, config=None, reference_spp: int | None = None, use_cache: bool = True,
             repeats: int = 3) -> Comparison:
     """Render both, measure everything; the reference comes from the cache when present."""
-    import localmodel
-    import reference
+    from lightcheck import localmodel
+    from lightcheck import reference
 
     renderer = localmodel.Renderer(scene, config=config)
     local, timing = cold_and_warm(renderer.render, repeats)

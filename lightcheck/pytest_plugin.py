@@ -187,11 +187,11 @@ def _variant(config) -> str:
     import mitsuba as mi
 
     if mi.variant() is None:
-        from scenes import runtime
+        from lightcheck.scenes import runtime
 
         runtime.init(config.getoption("lightcheck_variant") or None)
-    import localmodel  # noqa: F401  (registers the local model's integrator)
-    import reference  # noqa: F401  (registers the reference's BSDFs and integrators)
+    from lightcheck import localmodel  # noqa: F401  (registers the local model's integrator)
+    from lightcheck import reference  # noqa: F401  (registers the reference's BSDFs and integrators)
     return mi.variant()
 
 
@@ -266,7 +266,7 @@ class SceneItem(pytest.Item):
     def repr_failure(self, excinfo, style=None):
         if isinstance(excinfo.value, LightcheckFailure):
             return str(excinfo.value)
-        from scenes.runtime import RuntimeSetupError
+        from lightcheck.scenes.runtime import RuntimeSetupError
 
         if isinstance(excinfo.value, RuntimeSetupError):
             return f"lightcheck: {excinfo.value}"
@@ -376,7 +376,7 @@ class _SceneRunner:
         state = _state(self.request.config)
         _variant(self.request.config)
         if isinstance(config, str):
-            import localmodel
+            from lightcheck import localmodel
 
             config = localmodel.PRESETS[config]
         from lightcheck import regression

@@ -87,7 +87,7 @@ def at_width(scene, width: int | None):
     """``scene`` rendered at most ``width`` pixels wide, keeping its aspect ratio (height rounded)."""
     if not width:
         return scene
-    import scenes
+    from lightcheck import scenes
 
     w, h = scene.camera.resolution
     if w <= width:
@@ -360,8 +360,8 @@ class SceneGoldens:
 
 def reference_fingerprint(scene, spp: int | None = None) -> dict:
     """What a stored reference must have been rendered from: the canonical scene's hash and the plan."""
-    import reference
-    from reference import cache
+    from lightcheck import reference
+    from lightcheck.reference import cache
 
     plan = reference.plan(scene, spp)
     text = json.dumps(cache.canonical(scene), sort_keys=True, separators=(",", ":"))
@@ -425,7 +425,7 @@ def render_reference(scene, with_variance: bool, use_cache: bool = True):
 
         image, variance, _ = zt.moment_render(scene, seed=0)
     else:
-        import reference
+        from lightcheck import reference
 
         image, _ = reference.render_cached(scene, use_cache=use_cache)
         variance = None
@@ -460,9 +460,9 @@ def scene_case(path, options: SceneOptions = SceneOptions(), name: str | None = 
     ``local`` replaces the local model's render: an image, an EXR path, or a
     callable ``local(scene) -> image``. The variant must be set.
     """
-    import scenes
+    from lightcheck import scenes
 
-    import localmodel
+    from lightcheck import localmodel
 
     path = Path(path)
     case = Case(name or path.name, scene_path=path)
@@ -477,7 +477,7 @@ def scene_case(path, options: SceneOptions = SceneOptions(), name: str | None = 
 
     # the reference: the stored golden (checked for staleness) or a render
     fingerprint = reference_fingerprint(scene)
-    import reference as reference_package
+    from lightcheck import reference as reference_package
 
     case.reference_meta = reference_package.plan(scene).as_dict()
     ref = variance = None

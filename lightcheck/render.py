@@ -18,10 +18,10 @@ class RenderResult:
 def make_renderer(scene, renderer: str = "local", spp: int | None = None, config=None):
     """A set-up renderer (stage loaded, data uploaded) with ``.render() -> np.ndarray``."""
     if renderer == "local":
-        import localmodel
+        from lightcheck import localmodel
 
         return localmodel.Renderer(scene, config=config)
-    import reference
+    from lightcheck import reference
 
     return reference.Renderer(scene, spp=spp)
 

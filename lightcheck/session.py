@@ -2,11 +2,11 @@
 
 from __future__ import annotations
 
-from scenes import runtime
+from lightcheck.scenes import runtime
 
 
 def start(variant: str | None = None) -> str:
     """Check LLVM, set the Mitsuba variant, register the plugins; returns the variant."""
     variant = runtime.init(variant)
-    import localmodel  # noqa: F401  (registers the ``localmodel`` integrator)
+    from lightcheck import localmodel  # noqa: F401  (registers the ``localmodel`` integrator)
     return variant

@@ -144,7 +144,7 @@ def moment_render(scene, spp: int | None = None, seed: int = 0):
     import drjit as dr
     import mitsuba as mi
 
-    import reference
+    from lightcheck import reference
 
     renderer = reference.Renderer(scene, spp)
     spp = int(renderer.stage.sensors()[0].sampler().sample_count())
@@ -166,7 +166,7 @@ def fresh_render(scene, spp: int, seed: int = 1) -> tuple[np.ndarray, int]:
     Returns the image and the spp the sampler really took (``multijitter``
     rounds some counts up).
     """
-    import reference
+    from lightcheck import reference
 
     renderer = reference.Renderer(scene, spp)
     taken = int(renderer.stage.sensors()[0].sampler().sample_count())

@@ -19,8 +19,8 @@ import drjit as dr
 import mitsuba as mi
 import numpy as np
 
-from scenes import geometry
-from scenes.stage import object_key
+from lightcheck.scenes import geometry
+from lightcheck.scenes.stage import object_key
 
 from . import lights as light_models
 from .config import LocalConfig

@@ -6,7 +6,7 @@ import drjit as dr
 import mitsuba as mi
 import numpy as np
 
-from scenes import stage as stage_module
+from lightcheck.scenes import stage as stage_module
 
 from . import config as config_module
 from . import frame as frame_module

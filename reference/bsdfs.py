@@ -30,7 +30,7 @@ shininess 1e6 is fine; a degenerate half vector (wi = -wo) gives 0, never NaN.
 
 Usage (after ``mi.set_variant(...)``)::
 
-    from reference import bsdfs
+    from lightcheck.reference import bsdfs
     bsdfs.register()                      # idempotent, once per variant
     bsdf = mi.load_dict(bsdfs.bsdf_dict("phong", kd=[0.5, 0.1, 0.1],
                                         ks=[0.4, 0.4, 0.4], shininess=50))

@@ -8,7 +8,7 @@ import drjit as dr
 import mitsuba as mi
 import numpy as np
 
-from scenes import stage as stage_module
+from lightcheck.scenes import stage as stage_module
 
 from . import bsdfs, cache, emitter_sum, emitters
 from .plan import plan as make_plan

@@ -3,6 +3,8 @@
 #   - Python 3.11 with venv (apt-get python3 python3-venv if missing, as root)
 #   - libLLVM >= 19 for Dr.Jit's LLVM backend (apt-get libllvm19 if Dr.Jit would load an older one)
 #   - the project and its test dependencies, editable, in .venv
+#   - system packages the tests and the report need: Chromium (the browser tests) and Mesa's EGL
+#     and OpenGL drivers (the GLSL renderer, headless on llvmpipe)
 # Idempotent: `make` runs it when pyproject.toml is newer than .venv/.installed.
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -31,11 +33,25 @@ if [ ! -x "$VENV/bin/python" ]; then
 fi
 "$VENV/bin/python" -m pip install -q -e ".[test]"
 
-llvm_ok() { "$VENV/bin/python" -c "from scenes import runtime; runtime.check_llvm()" 2>/dev/null; }
+llvm_ok() { "$VENV/bin/python" -c "from lightcheck.scenes import runtime; runtime.check_llvm()" 2>/dev/null; }
 if ! llvm_ok; then
   echo "bootstrap: Dr.Jit found no usable LLVM (needs >= 19); installing libllvm19"
   apt_install libllvm19
-  llvm_ok || { "$VENV/bin/python" -c "from scenes import runtime; runtime.check_llvm()"; exit 1; }
+  llvm_ok || { "$VENV/bin/python" -c "from lightcheck.scenes import runtime; runtime.check_llvm()"; exit 1; }
+fi
+# System packages for the browser tests and the GLSL renderer (installed once, as root).
+SYSTEM_PKGS=(chromium libegl1 libegl-mesa0 libgl1-mesa-dri libgles2)
+missing=()
+for pkg in "${SYSTEM_PKGS[@]}"; do
+  dpkg-query -W -f='${Status}' "$pkg" 2>/dev/null | grep -q "install ok installed" || missing+=("$pkg")
+done
+if [ "${#missing[@]}" -gt 0 ]; then
+  if [ "$(id -u)" = 0 ]; then
+    echo "bootstrap: installing ${missing[*]}"
+    apt_install "${missing[@]}"
+  else
+    echo "bootstrap: warning: not root, cannot install ${missing[*]} (the browser and GLSL tests need them)" >&2
+  fi
 fi
 touch "$VENV/.installed"
 echo "bootstrap: ready ($("$VENV/bin/python" -c 'import drjit as d, mitsuba as m; print("mitsuba", m.__version__, "drjit", d.__version__, "LLVM", ".".join(map(str, d.detail.llvm_version())))'))"

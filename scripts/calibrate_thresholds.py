@@ -96,8 +96,8 @@ def main() -> int:
     from lightcheck import session
 
     session.start()
-    import localmodel
-    import reference
+    from lightcheck import localmodel
+    from lightcheck import reference
 
     import faults
     import library_suite as suite

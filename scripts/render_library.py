@@ -8,7 +8,7 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
-import scenes  # noqa: E402
+from lightcheck import scenes  # noqa: E402
 from lightcheck import session  # noqa: E402
 from lightcheck.images import write_image  # noqa: E402
 
@@ -18,7 +18,7 @@ def main() -> int:
     parser.add_argument("--out", default="reports/latest/renders")
     args = parser.parse_args()
     session.start()
-    import localmodel
+    from lightcheck import localmodel
 
     out = Path(args.out)
     for path in scenes.library():

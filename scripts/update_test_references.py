@@ -40,7 +40,7 @@ def main() -> int:
     from lightcheck import session
 
     session.start(args.variant)
-    import localmodel
+    from lightcheck import localmodel
 
     import library_suite as suite
     from lightcheck import regression

@@ -7,12 +7,12 @@ from pathlib import Path
 
 import pytest
 
-from scenes import runtime
+from lightcheck.scenes import runtime
 
 VARIANT = os.environ.get("LIGHTCHECK_TEST_VARIANT", "llvm_ad_rgb")
 runtime.init(VARIANT)
 
-import localmodel  # noqa: E402,F401  (registers the integrator)
+from lightcheck import localmodel  # noqa: E402,F401  (registers the integrator)
 
 ROOT = Path(__file__).resolve().parent.parent
 
@@ -20,7 +20,7 @@ ROOT = Path(__file__).resolve().parent.parent
 @pytest.fixture
 def scene_from():
     """Build a validated scene from TOML text: ``scene_from(text)``."""
-    import scenes
+    from lightcheck import scenes
 
     def make(text: str, name: str = "test.toml"):
         return scenes.loads(text, name=name)

@@ -20,7 +20,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-import scenes
+from lightcheck import scenes
 from lightcheck import regression
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -58,7 +58,7 @@ _LOCAL: dict[str, object] = {}
 
 def local_render(path: Path):
     """The local model's render at the test resolution (once per session and scene)."""
-    import localmodel
+    from lightcheck import localmodel
 
     key = suite_id(path)
     if key not in _LOCAL:

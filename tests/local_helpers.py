@@ -16,10 +16,10 @@ import drjit as dr
 import mitsuba as mi
 import numpy as np
 
-import localmodel
-from localmodel.config import PRESETS
-from localmodel.integrator import LocalModelIntegrator
-from scenes import geometry
+from lightcheck import localmodel
+from lightcheck.localmodel.config import PRESETS
+from lightcheck.localmodel.integrator import LocalModelIntegrator
+from lightcheck.scenes import geometry
 
 PHYSICAL = PRESETS["physical"]
 CLASSIC = PRESETS["classic"]

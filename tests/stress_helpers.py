@@ -15,11 +15,11 @@ from pathlib import Path
 import drjit as dr
 import numpy as np
 
-import localmodel
-import reference
-import scenes
+from lightcheck import localmodel
+from lightcheck import reference
+from lightcheck import scenes
 from local_helpers import to_rays
-from scenes import geometry
+from lightcheck.scenes import geometry
 
 STRESS_DIR = Path(scenes.LIBRARY_DIR) / "stress"
 STRESS_SCENES = sorted(STRESS_DIR.glob("*.toml"))

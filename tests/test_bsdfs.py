@@ -25,7 +25,7 @@ if mi.variant().startswith("scalar"):
 
 from mitsuba.chi2 import BSDFAdapter, ChiSquareTest, SphericalDomain  # noqa: E402
 
-from reference import bsdfs  # noqa: E402
+from lightcheck.reference import bsdfs  # noqa: E402
 
 bsdfs.register()
 

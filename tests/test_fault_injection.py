@@ -25,7 +25,7 @@ Measured (128 px wide; SSIM / FLIP with the fault, against the threshold):
 
 from __future__ import annotations
 
-import localmodel
+from lightcheck import localmodel
 import pytest
 
 import faults

@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import pytest
 
-import localmodel
+from lightcheck import localmodel
 from lightcheck.timing import kernel_operations
 from local_helpers import physical
 

@@ -133,7 +133,7 @@ def discontinuous(scene, config, diag):
 
 @pytest.fixture(scope="module")
 def scene():
-    import scenes
+    from lightcheck import scenes
     return scenes.loads(SCENE, name="numpy_reference.toml")
 
 
@@ -176,7 +176,7 @@ def test_frame_shade_pixels_on_numpy_rays(scene):
     import drjit as dr
     from local_helpers import to_rays
 
-    import localmodel
+    from lightcheck import localmodel
 
     renderer = localmodel.Renderer(scene, config=PHYSICAL, spp=1)
     renderer.frame.prepare()
@@ -204,7 +204,7 @@ def test_frame_shade_pixels_on_numpy_rays(scene):
                                    ("phong", "flat", "gouraud")])
 def test_mixed_shading_modes(scene, modes):
     """Objects with their own ``shading``: one frame runs all three pipelines side by side."""
-    import scenes
+    from lightcheck import scenes
 
     mixed = scenes.with_overrides(scene, {f"objects.{i}.shading": m for i, m in enumerate(modes)})
     rec, renderer = render_recorded(mixed, PHYSICAL)
@@ -225,7 +225,7 @@ def test_mixed_shading_modes(scene, modes):
 def test_shininess_code_paths(scene, shininess):
     """The lobe is traced as constants (one value, or a few whole numbers selected per
     material) or as exp2(s log2 x) per pixel (anything else): all agree with NumPy."""
-    import scenes
+    from lightcheck import scenes
 
     changed = scenes.with_overrides(scene, {f"materials.{m}.shininess": s for m, s in
                                             zip(("shiny", "satin", "floor"), shininess)})

@@ -10,7 +10,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-import localmodel
+from lightcheck import localmodel
 from local_helpers import (PHYSICAL, NumpyLocal, cast, luminance, physical, ray_plane_y,
                            render_recorded)
 

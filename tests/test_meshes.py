@@ -7,8 +7,8 @@ import math
 import numpy as np
 import pytest
 
-from scenes import meshes
-from scenes.meshes import MeshData
+from lightcheck.scenes import meshes
+from lightcheck.scenes.meshes import MeshData
 
 CLOSED = ["sphere", "cube", "cylinder", "torus", "pawn"]
 SHAPES = CLOSED + ["plane"]
@@ -239,7 +239,7 @@ OCTAHEDRON = MeshData(
 @pytest.fixture(scope="module")
 def mitsuba():
     pytest.importorskip("mitsuba")
-    from scenes import runtime
+    from lightcheck.scenes import runtime
 
     try:
         runtime.init("llvm_ad_rgb")

@@ -12,10 +12,10 @@ import mitsuba as mi
 import numpy as np
 import pytest
 
-import localmodel
+from lightcheck import localmodel
 from local_helpers import physical
-from localmodel.normals import normal_matrix, transform_normal
-from scenes import geometry, meshes
+from lightcheck.localmodel.normals import normal_matrix, transform_normal
+from lightcheck.scenes import geometry, meshes
 
 ROT = geometry.rotation([0.4, 1.0, -0.3], 37.0)
 NONUNIFORM = ROT @ np.diag([3.0, 0.5, 1.0])

@@ -9,9 +9,9 @@ from __future__ import annotations
 
 import pytest
 
-import localmodel
-import reference
-import scenes
+from lightcheck import localmodel
+from lightcheck import reference
+from lightcheck import scenes
 from lightcheck import metrics
 
 CALIBRATION = scenes.library("calibration/*.toml")

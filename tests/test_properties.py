@@ -24,13 +24,13 @@ import numpy as np
 from hypothesis import HealthCheck, Phase, assume, example, given, settings
 from hypothesis import strategies as st
 
-import localmodel
-import reference
-from localmodel.config import PRESETS
-from localmodel.lights import hard_spot_falloff, smooth_spot_falloff
-from localmodel.normals import normal_matrix, transform_normal
-from localmodel.numerics import safe_normalize, safe_pow
-from reference import bsdfs
+from lightcheck import localmodel
+from lightcheck import reference
+from lightcheck.localmodel.config import PRESETS
+from lightcheck.localmodel.lights import hard_spot_falloff, smooth_spot_falloff
+from lightcheck.localmodel.normals import normal_matrix, transform_normal
+from lightcheck.localmodel.numerics import safe_normalize, safe_pow
+from lightcheck.reference import bsdfs
 from stress_helpers import finite_nonnegative, local_bound, nearest_distance, scene_of
 
 SCALE = float(os.environ.get("LIGHTCHECK_HYPOTHESIS_SCALE", "1"))

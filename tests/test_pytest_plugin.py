@@ -113,7 +113,7 @@ def test_plugin_loads_from_its_entry_point_without_setting_a_variant(project):
         def test_nothing_rendered(pytestconfig):
             assert pytestconfig.pluginmanager.hasplugin("lightcheck")
             assert "mitsuba" not in sys.modules or sys.modules["mitsuba"].variant() is None
-            assert "localmodel" not in sys.modules
+            assert "lightcheck.localmodel" not in sys.modules
     """)
     result = run(project, "--help")
     result.stdout.fnmatch_lines(["*--lightcheck-scenes=DIR*", "*--lightcheck-update*",
@@ -247,7 +247,7 @@ def test_fixture_and_marker(project):
             pass
 
         def my_renderer(scene):  # a user's own renderer in place of lightcheck's local model
-            import localmodel
+            from lightcheck import localmodel
             return localmodel.render(scene) * 0.5
 
         @pytest.mark.lightcheck(scene="lighting/ball.toml", local=my_renderer, ssim=0.3, flip=0.6)
@@ -273,10 +273,10 @@ def test_ztest_noisy_but_correct_passes_and_biased_fails(project):
     (project.path / "area.toml").write_text(AREA)
     project.makepyfile(test_mc="""
         import pytest
-        from scenes import runtime
+        from lightcheck.scenes import runtime
 
         runtime.init()
-        import scenes
+        from lightcheck import scenes
         from lightcheck import ztest
 
         SCENE = scenes.load("area.toml")

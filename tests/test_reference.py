@@ -8,10 +8,10 @@ import mitsuba as mi
 import numpy as np
 import pytest
 
-import reference
-import scenes
-from reference import cache
-from scenes import stage as stage_module
+from lightcheck import reference
+from lightcheck import scenes
+from lightcheck.reference import cache
+from lightcheck.scenes import stage as stage_module
 
 PLANE = """
 title = "plane under a light"

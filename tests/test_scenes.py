@@ -5,8 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-import scenes
-from scenes import geometry, runtime
+from lightcheck import scenes
+from lightcheck.scenes import geometry, runtime
 
 BASE = """
 title = "t"

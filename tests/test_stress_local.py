@@ -22,15 +22,15 @@ import mitsuba as mi
 import numpy as np
 import pytest
 
-import localmodel
-import scenes
+from lightcheck import localmodel
+from lightcheck import scenes
 from local_helpers import CLASSIC, PHYSICAL, NumpyLocal, cast, physical, render_recorded
-from localmodel import illumination, terms
-from localmodel.frame import Hit
-from localmodel.lights import hard_spot_falloff, inverse_square, smooth_spot_falloff
-from localmodel.normals import normal_matrix, transform_normal
-from localmodel.numerics import safe_pow
-from scenes import geometry, meshes
+from lightcheck.localmodel import illumination, terms
+from lightcheck.localmodel.frame import Hit
+from lightcheck.localmodel.lights import hard_spot_falloff, inverse_square, smooth_spot_falloff
+from lightcheck.localmodel.normals import normal_matrix, transform_normal
+from lightcheck.localmodel.numerics import safe_pow
+from lightcheck.scenes import geometry, meshes
 from stress_helpers import finite_nonnegative, local_hit_points, local_rays, reduced, scene_of
 
 MESH_DIR = scenes.LIBRARY_DIR / "meshes"

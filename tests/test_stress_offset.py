@@ -27,11 +27,11 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-import localmodel
-import reference
-import scenes
+from lightcheck import localmodel
+from lightcheck import reference
+from lightcheck import scenes
 from local_helpers import luminance, physical
-from localmodel.config import PRESETS
+from lightcheck.localmodel.config import PRESETS
 from stress_helpers import reduced, scene_of
 
 OFFSET = 1e5

@@ -14,10 +14,10 @@ import mitsuba as mi
 import numpy as np
 import pytest
 
-import localmodel
-import reference
+from lightcheck import localmodel
+from lightcheck import reference
 from local_helpers import PHYSICAL, physical, to_rays
-from reference import emitter_sum
+from lightcheck.reference import emitter_sum
 from stress_helpers import (finite_nonnegative, local_rays, reduced, reference_hit_points,
                             reference_rays, scene_of)
 from test_stress_local import DIRECTIONAL, floor_scene, rays_to, unit
@@ -147,7 +147,7 @@ def test_finite_wrapper_changes_nothing_elsewhere():
 
 def test_reference_light_on_surface_scene_renders_finite_at_every_sample():
     """light_on_surface.toml through both integrators, many samples, no NaN anywhere."""
-    import scenes
+    from lightcheck import scenes
     scene = reduced(scenes.load(scenes.LIBRARY_DIR / "stress" / "light_on_surface.toml"), 48, 32, 4)
     for extra in ({}, {"ambient": {"color": list(AMBIENT)}}):
         image = reference.Renderer(_with(scene, **extra), spp=4).render()

@@ -14,11 +14,11 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-import localmodel
-import reference
-import scenes
+from lightcheck import localmodel
+from lightcheck import reference
+from lightcheck import scenes
 from lightcheck.cli import main
-from localmodel.config import PRESETS
+from lightcheck.localmodel.config import PRESETS
 from stress_helpers import STRESS_SCENES, finite_nonnegative, reduced
 
 IDS = [p.stem for p in STRESS_SCENES]

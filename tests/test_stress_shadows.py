@@ -13,9 +13,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-import localmodel
-import reference
-import scenes
+from lightcheck import localmodel
+from lightcheck import reference
+from lightcheck import scenes
 from local_helpers import NumpyLocal, cast, physical, ray_sphere, render_recorded
 from stress_helpers import reduced, scene_of
 
@@ -65,8 +65,8 @@ def test_no_shadow_acne_on_a_lit_plane(offset, light, tilt, size):
 
 def test_acne_appears_without_the_offset(monkeypatch):
     """The acne test detects acne: with a zero offset both renderers shadow the plane itself."""
-    from localmodel import shadows
-    from reference import emitter_sum
+    from lightcheck.localmodel import shadows
+    from lightcheck.reference import emitter_sum
 
     scene = _lit_plane(0.0, LIGHTS["overhead"], -12.0, 3.0)
     monkeypatch.setattr(shadows, "epsilon", lambda p, n: 0.0 * p.x)
@@ -104,7 +104,7 @@ def test_terminator_a_lone_coarse_sphere_does_not_shadow_itself(offset, detail, 
 
 def test_terminator_artifact_appears_without_the_lift(monkeypatch):
     """Without Hanika's lift, Phong-shaded points on back-facing facets shadow themselves."""
-    from localmodel import phong
+    from lightcheck.localmodel import phong
 
     monkeypatch.setattr(phong, "terminator_offset", lambda p, *args: p)
     differing = 0

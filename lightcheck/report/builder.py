@@ -311,7 +311,7 @@ def build(scene_paths=None, out_dir="reports/latest", progress: bool = True,
     ``out_dir`` is replaced only at the end; if anything fails or the run is
     interrupted, the previous report stays as it was.
     """
-    import scenes
+    from lightcheck import scenes
 
     from .. import metrics, session
 
