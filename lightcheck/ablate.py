@@ -131,34 +131,12 @@ class Ladder:
                 "left_out": [{"name": n, "reason": why} for n, why in self.left_out]}
 
 
-def _measure(image, ref, hdr_flip: bool) -> metrics.Metrics:
-    """All of :func:`metrics.compare`, or all but HDR-FLIP (its figure NaN, its map NaN).
-
-    HDR-FLIP runs one LDR-FLIP per exposure, and a reference with a black
-    background spans some 20 exposures: seconds per call at 384x216, the
-    largest cost of a ladder. The ladder's table does not show it.
-    """
-    if hdr_flip:
-        return metrics.compare(image, ref)
-    ssim_mean, ssim_map = metrics.ssim(image, ref)
-    flip_mean, flip_map = metrics.flip(image, ref)
-    nan_map = np.full(ssim_map.shape, np.nan, dtype=np.float32)
-    nan_map.setflags(write=False)
-    diff = np.abs(np.asarray(image, np.float64) - np.asarray(ref, np.float64)).mean(axis=-1)
-    diff = diff.astype(np.float32)
-    diff.setflags(write=False)
-    return metrics.Metrics(ssim=ssim_mean, flip=flip_mean, hdr_flip=float("nan"),
-                           psnr=metrics.psnr(image, ref), relmse=metrics.relmse(image, ref),
-                           energy_ratio=metrics.energy_ratio(image, ref), ssim_map=ssim_map,
-                           flip_map=flip_map, hdr_flip_map=nan_map, abs_diff=diff)
-
-
 def _rung(scene, stage, config, ref, name, repeats, what="", drops="", hdr_flip=True) -> Rung:
     from lightcheck import localmodel
 
     renderer = localmodel.Renderer(scene, config=config, stage=stage)
     image, timing = cold_and_warm(renderer.render, repeats)
-    return Rung(name, config, _measure(image, ref, hdr_flip), timing.warm_ms, timing.cold_ms,
+    return Rung(name, config, metrics.compare(image, ref, hdr_flip=hdr_flip), timing.warm_ms, timing.cold_ms,
                 image, what, drops)
 
 

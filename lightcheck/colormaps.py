@@ -19,8 +19,15 @@ import matplotlib
 import numpy as np
 import numpy.typing as npt
 
-__all__ = ["MapImage", "ROBUST_PERCENTILE", "VMAX_FLOOR", "error_map", "flip_map_image",
+from .metrics import to_srgb
+
+__all__ = ["MapImage", "srgb8", "ROBUST_PERCENTILE", "VMAX_FLOOR", "error_map", "flip_map_image",
            "ssim_map_image"]
+
+def srgb8(linear: npt.ArrayLike) -> np.ndarray:
+    """Linear RGB -> sRGB-encoded, clipped, uint8: the display pipeline of :func:`metrics.to_srgb`."""
+    return np.round(to_srgb(linear) * 255.0).astype(np.uint8)
+
 
 #: Percentile of the values :func:`error_map` uses as its default ``vmax``.
 ROBUST_PERCENTILE = 99.5

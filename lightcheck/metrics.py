@@ -419,11 +419,13 @@ class Metrics:
     """All figures for one local/reference pair; see :data:`PIPELINE` for their pipelines.
 
     Scalars: ``ssim`` and ``flip`` and ``psnr`` on sRGB-encoded clipped
-    images; ``hdr_flip``, ``relmse`` and ``energy_ratio`` on linear ones.
+    images; ``hdr_flip``, ``relmse`` and ``energy_ratio`` on linear ones
+    (``hdr_flip`` is NaN when :func:`compare` was told to leave it out).
     Maps (read-only (H, W) float32 arrays, left out of :meth:`as_dict`, of
     ``repr`` and of ``==``): ``ssim_map`` (sRGB, channel mean), ``flip_map``
-    (sRGB), ``hdr_flip_map`` (linear) and ``abs_diff`` (linear, mean over
-    channels of ``|local - reference|``).
+    (sRGB), ``hdr_flip_map`` (linear; NaN when left out) and ``abs_diff``
+    (linear, mean over channels of ``|local - reference|``). ``coverage``: the
+    share of pixels the figures were taken over (None: the whole frame).
     """
 
     ssim: float
@@ -436,36 +438,74 @@ class Metrics:
     flip_map: np.ndarray = field(repr=False, compare=False)
     hdr_flip_map: np.ndarray = field(repr=False, compare=False)
     abs_diff: np.ndarray = field(repr=False, compare=False)
+    coverage: float | None = None
 
     SCALARS: ClassVar[tuple[str, ...]] = ("ssim", "flip", "hdr_flip", "psnr", "relmse", "energy_ratio")
 
     def as_dict(self) -> dict[str, float | None]:
-        """The six scalar figures as plain floats, JSON-safe.
+        """The six scalar figures as plain floats, JSON-safe (and ``coverage`` when masked).
 
         A non-finite figure becomes ``None``: PSNR of identical images
-        (``inf``) and the energy ratio against a black reference (``inf``).
+        (``inf``), the energy ratio against a black reference (``inf``), an
+        HDR-FLIP left out (``nan``).
         """
         out: dict[str, float | None] = {}
         for name in self.SCALARS:
             value = float(getattr(self, name))
             out[name] = value if math.isfinite(value) else None
+        if self.coverage is not None:
+            out["coverage"] = self.coverage
         return out
 
 
-def compare(local: npt.ArrayLike, reference: npt.ArrayLike) -> Metrics:
+def _as_mask(mask: npt.ArrayLike, shape: tuple[int, ...]) -> np.ndarray:
+    m = np.asarray(mask, dtype=bool)
+    if m.shape != shape[:2]:
+        raise ValueError(f"mask must have the images' (H, W) shape {shape[:2]}; got {m.shape}")
+    if not m.any():
+        raise ValueError("mask selects no pixel")
+    return m
+
+
+def compare(local: npt.ArrayLike, reference: npt.ArrayLike, *, hdr_flip: bool = True,
+            mask: npt.ArrayLike | None = None) -> Metrics:
     """Compute every figure of :class:`Metrics` for ``local`` against ``reference``.
 
-    Both images are validated once (same ``(H, W, 3)`` shape, finite, at least
-    ``SSIM_WINDOW`` pixels on a side) and encoded to sRGB once; the figures
-    are those of :func:`ssim`, :func:`flip`, :func:`hdr_flip`, :func:`psnr`,
-    :func:`relmse` (default ``eps``) and :func:`energy_ratio`.
+    The one way lightcheck makes figures. Both images are validated once (same
+    ``(H, W, 3)`` shape, finite, at least ``SSIM_WINDOW`` pixels on a side) and
+    encoded to sRGB once; the figures are those of :func:`ssim`, :func:`flip`,
+    :func:`hdr_flip`, :func:`psnr`, :func:`relmse` (default ``eps``) and
+    :func:`energy_ratio`.
+
+    ``hdr_flip=False`` leaves HDR-FLIP out (figure and map NaN): it runs one
+    LDR-FLIP per exposure, some 20 for a reference with a black background,
+    and costs more than all the other figures together.
+
+    ``mask`` ((H, W) bool, e.g. the pixels a surface covers) takes every
+    figure over the masked pixels only: SSIM, FLIP and HDR-FLIP as the mean of
+    their full-frame maps over the mask (SSIM's border is then not left out;
+    HDR-FLIP's exposure range still comes from the whole reference), PSNR,
+    relMSE and the energy ratio over the masked pixels; ``coverage`` records
+    the masked share. The maps are always full-frame.
     """
     loc, ref = _check_pair(local, reference)
     _check_ssim_size(loc.shape)
     loc_srgb, ref_srgb = to_srgb(loc), to_srgb(ref)
     ssim_mean, ssim_map = _ssim(loc_srgb, ref_srgb)
     flip_mean, flip_map = _ldr_flip(loc_srgb, ref_srgb)
-    hdr_mean, hdr_map = _hdr_flip(loc, ref)
+    if hdr_flip:
+        hdr_mean, hdr_map = _hdr_flip(loc, ref)
+    else:
+        hdr_mean, hdr_map = math.nan, np.full(loc.shape[:2], np.nan, dtype=np.float32)
+    abs_diff = _abs_diff(loc, ref)
+    coverage = None
+    if mask is not None:
+        m = _as_mask(mask, loc.shape)
+        coverage = float(m.mean())
+        ssim_mean, flip_mean = float(ssim_map[m].mean()), float(flip_map[m].mean())
+        if hdr_flip:
+            hdr_mean = float(hdr_map[m].mean())
+        loc, ref, loc_srgb, ref_srgb = loc[m], ref[m], loc_srgb[m], ref_srgb[m]
     return Metrics(
         ssim=ssim_mean,
         flip=flip_mean,
@@ -476,7 +516,8 @@ def compare(local: npt.ArrayLike, reference: npt.ArrayLike) -> Metrics:
         ssim_map=_readonly(ssim_map),
         flip_map=_readonly(flip_map),
         hdr_flip_map=_readonly(hdr_map),
-        abs_diff=_readonly(_abs_diff(loc, ref)),
+        abs_diff=_readonly(abs_diff),
+        coverage=coverage,
     )
 
 

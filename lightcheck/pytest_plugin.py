@@ -24,24 +24,27 @@ statistical test for Monte Carlo references. Documented in
 - ``--lightcheck-ztest``: per-pixel z-test of a fresh low-spp reference
   against the stored one and its variance image (``lightcheck.ztest``).
 
-Importing this module imports nothing but pytest: Mitsuba's variant is set
-(``llvm_ad_rgb``, or ``--lightcheck-variant``) only when something must be
-rendered, and only if the project has not set one itself.
+Importing this module imports pytest and :mod:`lightcheck.result` only; the
+rendering side (Mitsuba, Dr.Jit, the metrics) is imported by :func:`_engine`
+when a lightcheck test first runs, so a test run without lightcheck tests
+does not pay for it. Mitsuba's variant is set (``llvm_ad_rgb``, or
+``--lightcheck-variant``) only then, and only if the project has not set one.
 """
 
 from __future__ import annotations
 
+import functools
 import itertools
-import os
 import shutil
 import tomllib
+import types
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import pytest
 
-DEFAULT_SSIM = 0.90   # = lightcheck.regression.DEFAULT_SSIM (not imported: keep this import cheap)
-DEFAULT_FLIP = 0.10
+from lightcheck.result import DEFAULT_FLIP, DEFAULT_SSIM, Comparison
+
 RESULTS_DEFAULT = "lightcheck-results"
 SUMMARY_DIR = "summary"
 
@@ -90,48 +93,44 @@ class _State:
     ztest_spp: int | None
     max_width: int | None
     defaults: tuple
-    failures: list = field(default_factory=list)   # regression.Case
+    failures: list = field(default_factory=list)   # result.Comparison
     changes: list = field(default_factory=list)    # (case name, line)
     folders: set = field(default_factory=set)
     summary_written: Path | None = None
     summary_error: str | None = None
 
     def options(self, max_width=None, ztest=None):
-        from lightcheck import regression
-
-        return regression.SceneOptions(goldens_dir=self.goldens,
-                                       max_width=max_width or self.max_width,
-                                       ztest=self.ztest if ztest is None else bool(ztest),
-                                       ztest_spp=self.ztest_spp, defaults=self.defaults)
+        return _engine().regression.SceneOptions(goldens_dir=self.goldens,
+                                                 max_width=max_width or self.max_width,
+                                                 ztest=self.ztest if ztest is None else bool(ztest),
+                                                 ztest_spp=self.ztest_spp, defaults=self.defaults)
 
     def folder_for(self, label: str) -> Path:
-        from lightcheck.regression import safe_name
-
-        base = safe_name(label)
+        base = _engine().storage.safe_name(label)
         name, i = base, 2
         while name in self.folders:
             name, i = f"{base}-{i}", i + 1
         self.folders.add(name)
         return self.results / name
 
-    def finish(self, case, label: str, nodeid: str, update_scene: bool = False,
-               ztest: bool = False):
-        """Record ``case``: update goldens (with the flag), write artefacts of a failure."""
-        case.nodeid = nodeid
+    def finish(self, c: Comparison, label: str, nodeid: str, update_scene: bool = False,
+               ztest: bool = False) -> Comparison:
+        """Record ``c``: update goldens (with the flag), write the artefacts of a failure."""
+        engine = _engine()
+        c = c.but(nodeid=nodeid)
         if self.update and update_scene:
-            from lightcheck import regression
-
-            for line in regression.update_goldens(case, ztest=ztest):
-                self.changes.append((case.name, line))
-            if not case.thresholds_passed:
-                case.notes.append("--lightcheck-update rewrites goldens, not thresholds: the "
-                                  "local model or the scene's [expect] must change")
+            c, lines = engine.regression.update_goldens(c, ztest=ztest)
+            self.changes += [(c.name, line) for line in lines]
+            if not c.thresholds_passed:
+                c = c.but(notes=c.notes + ("--lightcheck-update rewrites goldens, not thresholds: "
+                                           "the local model or the scene's [expect] must change",))
         folder = self.folder_for(label)
-        if case.passed:
+        if c.passed:
             _remove_stale_case(folder)
-            return
-        case.write(folder)
-        self.failures.append(case)
+            return c
+        c = c.but(artefacts=tuple(engine.storage.write_artefacts(folder, c)))
+        self.failures.append(c)
+        return c
 
     @property
     def summary_path(self) -> Path:
@@ -182,17 +181,18 @@ def pytest_configure(config):
             config.args.append(str(path))
 
 
+@functools.cache
+def _engine():
+    """lightcheck's rendering side, imported on first use (about a second: Mitsuba, SciPy, FLIP)."""
+    from lightcheck import regression, report, session, storage
+
+    return types.SimpleNamespace(regression=regression, report=report, session=session,
+                                 storage=storage)
+
+
 def _variant(config) -> str:
     """Set Mitsuba's variant if nobody has (the project's choice wins); return it."""
-    import mitsuba as mi
-
-    if mi.variant() is None:
-        from lightcheck.scenes import runtime
-
-        runtime.init(config.getoption("lightcheck_variant") or None)
-    from lightcheck import localmodel  # noqa: F401  (registers the local model's integrator)
-    from lightcheck import reference  # noqa: F401  (registers the reference's BSDFs and integrators)
-    return mi.variant()
+    return _engine().session.ensure(config.getoption("lightcheck_variant") or None)
 
 
 def _remove_stale_case(folder: Path) -> None:
@@ -251,24 +251,20 @@ class SceneItem(pytest.Item):
     def runtest(self):
         state = _state(self.config)
         _variant(self.config)
-        from lightcheck import regression
-
-        case = regression.scene_case(self.path, state.options(), name=self.path.name)
+        case = _engine().regression.scene_case(self.path, state.options(), name=self.path.name)
         root = Path(self.config.rootpath)
         try:
             label = str(self.path.with_suffix("").relative_to(root))
         except ValueError:
             label = self.path.stem
-        state.finish(case, label, self.nodeid, update_scene=True, ztest=state.ztest)
+        case = state.finish(case, label, self.nodeid, update_scene=True, ztest=state.ztest)
         if not case.passed:
             raise LightcheckFailure(case, state.summary_path)
 
     def repr_failure(self, excinfo, style=None):
         if isinstance(excinfo.value, LightcheckFailure):
             return str(excinfo.value)
-        from lightcheck.scenes.runtime import RuntimeSetupError
-
-        if isinstance(excinfo.value, RuntimeSetupError):
+        if type(excinfo.value).__name__ == "RuntimeSetupError":  # lightcheck.scenes.runtime's
             return f"lightcheck: {excinfo.value}"
         return super().repr_failure(excinfo, style=style)
 
@@ -295,7 +291,7 @@ def lightcheck_compare(request):
       its per-sample variance (XYZ, from Mitsuba's ``moment`` integrator):
       see :mod:`lightcheck.ztest`. SSIM / FLIP are then checked only if given.
 
-    Returns the :class:`lightcheck.regression.Case`; fails the test (message
+    Returns the :class:`lightcheck.result.Comparison`; fails the test (message
     with measured values and thresholds, artefacts written) if it fails.
     """
     state = _state(request.config)
@@ -303,8 +299,7 @@ def lightcheck_compare(request):
 
     def compare(local, reference=None, ssim=None, flip=None, name=None, *, golden=None,
                 ztest=False, variance=None, spp=None, reference_spp=None, alpha=None):
-        from lightcheck import regression
-
+        regression = _engine().regression
         i = next(counter)
         label = name or (request.node.name if i == 0 else f"{request.node.name}-{i + 1}")
         if reference is None and (golden is None or ztest):
@@ -314,37 +309,22 @@ def lightcheck_compare(request):
             case = regression.compare_images(local, reference, ssim, flip, name=label,
                                              defaults=defaults)
         else:
-            case = regression.Case(label, local=regression.as_image(local, "local"))
+            case = Comparison(label, local=_engine().storage.read_image(local, "local"))
         if ztest:
             if variance is None or spp is None:
                 raise TypeError("lightcheck_compare(ztest=True) needs variance= and spp=")
-            regression.add_ztest(case, case.local, reference, variance, int(spp), reference_spp,
-                                 alpha)
+            case = regression.with_ztest(case, case.local, reference, variance, int(spp),
+                                         reference_spp, alpha)
         if golden is not None:
-            _golden_fixture_check(state, case, Path(golden))
-        state.finish(case, f"{request.node.nodeid}-{name}" if name else request.node.nodeid,
+            case, lines = regression.with_golden(case, Path(golden), state.update)
+            state.changes += [(case.name, line) for line in lines]
+        case = state.finish(case, f"{request.node.nodeid}-{name}" if name else request.node.nodeid,
                      request.node.nodeid)
         if not case.passed:
             pytest.fail(str(LightcheckFailure(case, state.summary_path)), pytrace=False)
         return case
 
     return compare
-
-
-def _golden_fixture_check(state: _State, case, golden: Path) -> None:
-    from lightcheck import regression
-    from lightcheck.images import write_exr
-
-    if golden.is_file():
-        case.golden = regression.golden_check(case.local, golden)
-    if state.update and (case.golden is None or not case.golden.passed):
-        old = regression.as_image(golden) if golden.is_file() else None
-        write_exr(golden, case.local)
-        state.changes.append((case.name, f"{golden} ({'missing' if old is None else 'did not match'}): "
-                                         f"{regression.describe_change(old, case.local)}"))
-        case.golden = regression.golden_check(case.local, golden)
-    elif case.golden is None:
-        case.problems.append(f"no golden {golden} (run with --lightcheck-update to create it)")
 
 
 @dataclass
@@ -375,17 +355,14 @@ class _SceneRunner:
             path = Path(self.request.node.path).parent / path
         state = _state(self.request.config)
         _variant(self.request.config)
+        regression = _engine().regression
         if isinstance(config, str):
-            from lightcheck import localmodel
-
-            config = localmodel.PRESETS[config]
-        from lightcheck import regression
-
+            config = regression.localmodel.PRESETS[config]
         options = state.options(max_width, ztest)
         case = regression.scene_case(path, options, name=name or path.name,
                                      ssim=ssim, flip=flip, local=local, config=config)
         label = f"{self.request.node.nodeid}-{name}" if name else self.request.node.nodeid
-        state.finish(case, label, self.request.node.nodeid, update_scene=True, ztest=options.ztest)
+        case = state.finish(case, label, self.request.node.nodeid, update_scene=True, ztest=options.ztest)
         self.done, self.result = True, case
         if not case.passed:
             pytest.fail(str(LightcheckFailure(case, state.summary_path)), pytrace=False)
@@ -402,7 +379,7 @@ def lightcheck_scene(request):
     image, an EXR path or ``local(scene) -> image``: your own renderer instead
     of lightcheck's local model), ``config`` (a ``localmodel.LocalConfig`` or a
     preset name), ``max_width``, ``name``. Returns the
-    :class:`lightcheck.regression.Case`; fails the test if it fails.
+    :class:`lightcheck.result.Comparison`; fails the test if it fails.
     """
     runner = _SceneRunner(request)
     request.node.stash[_RUNNER] = runner
@@ -464,73 +441,7 @@ def pytest_sessionfinish(session, exitstatus):
 
 
 def _write_summary(cases, out_dir: Path) -> Path:
-    try:
-        from lightcheck.report import failure_summary
-    except ImportError:  # the report package is optional here
-        return _plain_summary(cases, out_dir)
-    return failure_summary([_ReportCase.of(c) for c in cases], out_dir,
-                           title="lightcheck: failed cases")
-
-
-@dataclass
-class _ReportCase:
-    """A case as ``lightcheck.report.failure_summary`` reads it: the golden, z-test and
-    stale-golden verdicts become checks too, so a card's status says what failed."""
-    local: object
-    reference: object
-    metrics: object
-    checks: list
-    title: str
-    description: str
-    nodeid: str | None
-    note: str
-    passed: bool
-    reference_meta: dict
-
-    @classmethod
-    def of(cls, case) -> "_ReportCase":
-        from lightcheck import regression
-
-        checks = list(case.checks)
-        if case.golden is not None:
-            checks.append({"metric": "golden (share of pixels off)", "value": case.golden.share_outside,
-                           "threshold": case.golden.allowed_share, "op": "<=",
-                           "passed": case.golden.passed})
-        if case.ztest is not None:
-            checks.append({"metric": "z-test (share of pixels passing)",
-                           "value": case.ztest.share_passed, "threshold": case.ztest.pass_share,
-                           "op": ">=", "passed": case.ztest.passed})
-        for problem in case.problems:
-            checks.append({"metric": problem, "value": 0.0, "threshold": 1.0, "op": ">=",
-                           "passed": False})
-        reference, metrics = case.reference, case.metrics
-        if reference is None:  # a golden-only comparison: show the golden as the reference
-            golden = getattr(case.golden, "path", None)
-            reference = (regression.as_image(golden) if golden and Path(golden).is_file()
-                         and case.golden.shape_mismatch is None else case.local)
-            metrics = None
-        return cls(case.local, reference, metrics, checks, case.title, case.description,
-                   case.nodeid, case.note, case.passed, dict(case.reference_meta))
-
-
-def _plain_summary(cases, out_dir: Path) -> Path:
-    """A bare HTML page of the failures (if the report package cannot be imported)."""
-    import html
-
-    out_dir.mkdir(parents=True, exist_ok=True)
-    rows = []
-    for case in cases:
-        rel = os.path.relpath(case.directory, out_dir) if case.directory else ""
-        imgs = "".join(f'<img src="{html.escape(rel)}/{n}" alt="{n}">'
-                       for n in ("diff.png", "ssim.png", "flip.png") if case.directory
-                       and (case.directory / n).is_file())
-        lines = "".join(f"<li>{html.escape(line)}</li>" for line in case.failure_lines())
-        rows.append(f"<section><h2>{html.escape(case.name)}</h2><p>{html.escape(case.nodeid or '')}"
-                    f"</p><ul>{lines}</ul>{imgs}</section>")
-    page = ("<!doctype html><meta charset=utf-8><title>lightcheck: failed cases</title>"
-            f"<h1>lightcheck: {len(cases)} failed case(s)</h1>" + "".join(rows))
-    (out_dir / "index.html").write_text(page, encoding="utf-8")
-    return out_dir / "index.html"
+    return _engine().report.failure_summary(cases, out_dir, title="lightcheck: failed cases")
 
 
 def pytest_terminal_summary(terminalreporter, exitstatus, config):

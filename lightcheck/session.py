@@ -1,12 +1,34 @@
-"""Starting the renderers: one call that checks the machine and selects the variant."""
+"""Setting up the renderers, once and only when something renders.
+
+Importing lightcheck (or its ``localmodel`` and ``reference`` packages) sets
+nothing up. The public API calls :func:`ensure` before it renders; the CLI and
+scripts call :func:`start` with the variant the user asked for.
+"""
 
 from __future__ import annotations
 
+import mitsuba as mi
+
+from lightcheck import localmodel, reference
 from lightcheck.scenes import runtime
 
 
+def register() -> None:
+    """Register the Mitsuba plugins of both renderers for the current variant (idempotent)."""
+    localmodel.register()
+    reference.register()
+
+
 def start(variant: str | None = None) -> str:
-    """Check LLVM, set the Mitsuba variant, register the plugins; returns the variant."""
+    """Check LLVM, select ``variant`` (default ``llvm_ad_rgb``), register the plugins; returns it."""
     variant = runtime.init(variant)
-    from lightcheck import localmodel  # noqa: F401  (registers the ``localmodel`` integrator)
+    register()
     return variant
+
+
+def ensure(variant: str | None = None) -> str:
+    """The variant in use: the one already set (a project's own choice wins), else :func:`start`."""
+    if mi.variant() is None:
+        return start(variant)
+    register()
+    return mi.variant()

@@ -7,9 +7,12 @@ Dr.Jit compiles a kernel the first time it meets it (and caches it in
 
 from __future__ import annotations
 
+import contextlib
 import statistics
 import time
 from dataclasses import asdict, dataclass
+
+import drjit as dr
 
 
 @dataclass(frozen=True)
@@ -24,8 +27,6 @@ class Timing:
 
 def timed(fn) -> tuple[object, float]:
     """Run ``fn()``, synchronize Dr.Jit, return (result, milliseconds)."""
-    import drjit as dr
-
     start = time.perf_counter()
     result = fn()
     dr.sync_thread()
@@ -42,23 +43,42 @@ def cold_and_warm(fn, repeats: int = 5) -> tuple[object, Timing]:
     return result, Timing(cold, statistics.median(warm) if warm else cold, tuple(warm))
 
 
-def kernel_operations(fn) -> tuple[object, list[dict]]:
-    """Run ``fn()`` with Dr.Jit's kernel history on; returns (result, [per-kernel records]).
+@contextlib.contextmanager
+def kernel_history():
+    """``with kernel_history() as kernels:`` the JIT kernels Dr.Jit launched in the block.
 
-    Each record has the kernel's ``operation_count`` and its size; only
-    JIT kernels (not memory copies) are listed.
+    ``kernels`` is a list, filled when the block ends, of Dr.Jit's history
+    records of type JIT (not memory copies): ``operation_count``, ``size``,
+    ``codegen_time``, ``backend_time``, ``cache_hit``... The history flag is
+    restored afterwards.
     """
-    import drjit as dr
-
+    kernels: list[dict] = []
     dr.kernel_history()  # reading the history clears it
     previous = dr.flag(dr.JitFlag.KernelHistory)
     dr.set_flag(dr.JitFlag.KernelHistory, True)
     try:
-        result = fn()
+        yield kernels
         dr.sync_thread()
-        history = dr.kernel_history()
+        kernels.extend(k for k in dr.kernel_history() if k["type"] == dr.KernelType.JIT)
     finally:
         dr.set_flag(dr.JitFlag.KernelHistory, previous)
-    kernels = [{"operation_count": int(k["operation_count"]), "size": int(k["size"])}
-               for k in history if k["type"] == dr.KernelType.JIT]
-    return result, kernels
+
+
+def kernel_operations(fn) -> tuple[object, list[dict]]:
+    """Run ``fn()`` with Dr.Jit's kernel history on; returns (result, [per-kernel records]).
+
+    Each record has the kernel's ``operation_count`` and its size.
+    """
+    with kernel_history() as history:
+        result = fn()
+    return result, [{"operation_count": int(k["operation_count"]), "size": int(k["size"])}
+                    for k in history]
+
+
+def timed_with_compile(fn) -> tuple[object, float, float]:
+    """``timed(fn)`` plus the milliseconds Dr.Jit spent compiling kernels during it."""
+    with kernel_history() as history:
+        result, ms = timed(fn)
+    compile_ms = sum(float(k.get("codegen_time", 0.0)) + float(k.get("backend_time", 0.0))
+                     for k in history if not k.get("cache_hit", False))
+    return result, ms, compile_ms

@@ -37,7 +37,11 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
+import drjit as dr
+import mitsuba as mi
 import numpy as np
+
+from lightcheck import reference
 
 #: The family-wise significance level: the chance that an unbiased image fails the test.
 SIGNIFICANCE = 0.01
@@ -51,8 +55,6 @@ SAMPLE_BUDGET = 2_000_000
 
 def to_xyz(rgb: np.ndarray) -> np.ndarray:
     """Linear sRGB/Rec.709 (H, W, 3) -> CIE XYZ, with Mitsuba's own conversion."""
-    import mitsuba as mi
-
     bitmap = mi.Bitmap(np.ascontiguousarray(rgb, dtype=np.float32))
     return np.array(bitmap.convert(mi.Bitmap.PixelFormat.XYZ, mi.Struct.Type.Float32, False),
                     dtype=np.float32)
@@ -102,6 +104,11 @@ class ZTest:
                 "pass_share": self.pass_share, "p_min": self.p_min, "z_max": self.z_max,
                 "passed": self.passed}
 
+    def row(self) -> dict:
+        """The line of a report card's check list."""
+        return {"metric": "z-test (share of pixels passing)", "value": self.share_passed,
+                "threshold": self.pass_share, "op": ">=", "passed": self.passed}
+
 
 def z_test(image, reference, variance, spp: int, reference_spp: int | None = None,
            alpha: float = SIGNIFICANCE, pass_share: float = PASS_SHARE,
@@ -141,13 +148,8 @@ def moment_render(scene, spp: int | None = None, seed: int = 0):
     plain reference renders with this seed and spp) and the per-sample
     variance (H, W, 3) in XYZ (``m2 - m1^2``, clipped at 0).
     """
-    import drjit as dr
-    import mitsuba as mi
-
-    from lightcheck import reference
-
     renderer = reference.Renderer(scene, spp)
-    spp = int(renderer.stage.sensors()[0].sampler().sample_count())
+    spp = renderer.spp  # what the sampler really takes
     moment = mi.load_dict({"type": "moment", "nested": renderer.plan.integrator_dict(scene)})
     image = mi.render(renderer.stage, integrator=moment, spp=spp, seed=seed)
     dr.sync_thread()
@@ -166,8 +168,5 @@ def fresh_render(scene, spp: int, seed: int = 1) -> tuple[np.ndarray, int]:
     Returns the image and the spp the sampler really took (``multijitter``
     rounds some counts up).
     """
-    from lightcheck import reference
-
     renderer = reference.Renderer(scene, spp)
-    taken = int(renderer.stage.sensors()[0].sampler().sample_count())
-    return renderer.render(seed=seed, spp=taken), taken
+    return renderer.render(seed=seed), renderer.spp

@@ -11,13 +11,21 @@ One module per idea, as in the lecture:
 - ``config``        the ``classic`` and ``physical`` presets
 - ``integrator``    the Mitsuba ``SamplingIntegrator`` that runs it on the shared stage
 
-Mitsuba's variant must be set (``scenes.runtime.init()``) before importing this package.
+Importing the package sets nothing up; rendering needs a Mitsuba variant
+(``lightcheck.session.start()``), and ``register()`` makes ``{"type": "localmodel"}``
+loadable by ``mi.load_dict``.
 """
 
+from . import integrator as _integrator
 from .config import PRESETS, LocalConfig, resolve
-from .integrator import LocalModelIntegrator, register
+from .integrator import register
 from .renderer import Renderer, render
 
-register()
 
-__all__ = ["LocalConfig", "PRESETS", "resolve", "Renderer", "render", "LocalModelIntegrator"]
+def __getattr__(name: str):
+    if name == "LocalModelIntegrator":  # defined once a variant is set
+        return _integrator.integrator_class()
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+
+__all__ = ["LocalConfig", "PRESETS", "resolve", "Renderer", "render", "register"]

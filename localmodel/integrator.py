@@ -3,36 +3,67 @@
 ``mi.render(stage, integrator=...)`` then uses the very same sensor, film,
 box filter, sampler and seed as the reference: pixel sample positions and
 silhouettes are identical, and every difference is a difference in lighting.
+
+``mi.SamplingIntegrator`` exists only once a Mitsuba variant is set, so the
+class is defined on first use, once per variant (:func:`integrator_class`;
+``integrator.LocalModelIntegrator`` also works then): importing this module
+sets nothing up.
 """
 
 from __future__ import annotations
 
 import mitsuba as mi
 
+_CLASSES: dict[str, type] = {}
+_REGISTERED: set[str] = set()
 
-class LocalModelIntegrator(mi.SamplingIntegrator):
-    """Casts one camera ray per sample and shades its hit with the local model.
 
-    ``frame`` (a :class:`localmodel.frame.Frame`, prepared) holds the scene's
-    uploaded data; pixels that see nothing are black.
-    """
+def _define() -> type:
+    class LocalModelIntegrator(mi.SamplingIntegrator):
+        """Casts one camera ray per sample and shades its hit with the local model.
 
-    def __init__(self, props=None):
-        super().__init__(props if props is not None else mi.Properties())
-        self.frame = None
+        ``frame`` (a :class:`localmodel.frame.Frame`, prepared) holds the scene's
+        uploaded data; pixels that see nothing are black.
+        """
 
-    def sample(self, scene, sampler, ray, medium=None, active=True):
-        hit = self.frame.intersect(ray, active)
-        color = self.frame.shade_pixels(hit)
-        return mi.Spectrum(color), hit.valid, []
+        def __init__(self, props=None):
+            super().__init__(props if props is not None else mi.Properties())
+            self.frame = None
 
-    def aov_names(self):
-        return []
+        def sample(self, scene, sampler, ray, medium=None, active=True):
+            hit = self.frame.intersect(ray, active)
+            color = self.frame.shade_pixels(hit)
+            return mi.Spectrum(color), hit.valid, []
 
-    def to_string(self):
-        return f"LocalModelIntegrator[{self.frame.config if self.frame else 'no frame'}]"
+        def aov_names(self):
+            return []
+
+        def to_string(self):
+            return f"LocalModelIntegrator[{self.frame.config if self.frame else 'no frame'}]"
+
+    return LocalModelIntegrator
+
+
+def integrator_class() -> type:
+    """The integrator class for the current Mitsuba variant (which must be set)."""
+    variant = mi.variant()
+    if variant is None:
+        raise RuntimeError("no Mitsuba variant is set: call lightcheck.session.start() first")
+    if variant not in _CLASSES:
+        _CLASSES[variant] = _define()
+    return _CLASSES[variant]
+
+
+def __getattr__(name: str):
+    if name == "LocalModelIntegrator":
+        return integrator_class()
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
 def register() -> None:
-    """Make ``{"type": "localmodel"}`` loadable (idempotent)."""
-    mi.register_integrator("localmodel", lambda props: LocalModelIntegrator(props))
+    """Make ``{"type": "localmodel"}`` loadable for the current variant (idempotent)."""
+    if mi.variant() in _REGISTERED:
+        return
+    cls = integrator_class()
+    mi.register_integrator("localmodel", lambda props: cls(props))
+    _REGISTERED.add(mi.variant())

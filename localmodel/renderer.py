@@ -10,7 +10,7 @@ from lightcheck.scenes import stage as stage_module
 
 from . import config as config_module
 from . import frame as frame_module
-from .integrator import LocalModelIntegrator
+from .integrator import integrator_class
 
 
 class Renderer:
@@ -28,7 +28,7 @@ class Renderer:
         self.spp = spp or scene.camera.spp
         self.stage = stage if stage is not None else stage_module.load(scene, self.spp)
         self.frame = frame_module.build(scene, self.config, self.stage)
-        self.integrator = LocalModelIntegrator()
+        self.integrator = integrator_class()()
         self.integrator.frame = self.frame
 
     def render_tensor(self):

@@ -7,14 +7,20 @@
 - ``cache``       the on-disk cache of reference images
 - ``renderer``    ``Renderer(scene).render()``, the cached ``render(scene)`` and ``render_cached``
 
-Mitsuba's variant must be set (``scenes.runtime.init()``) before importing this package.
+Importing the package sets nothing up; rendering needs a Mitsuba variant, and
+:func:`register` makes the BSDFs and ``lc_direct`` loadable by ``mi.load_dict``
+(``Renderer`` registers them itself).
 """
 
 from . import bsdfs, emitter_sum
 from .plan import Plan, plan
-from .renderer import Renderer, render, render_cached
+from .renderer import Renderer, effective_spp, render, render_cached
 
-bsdfs.register()
-emitter_sum.register()
 
-__all__ = ["Renderer", "render", "render_cached", "plan", "Plan"]
+def register() -> None:
+    """Register the reference's BSDFs and the ``lc_direct`` integrator for the current variant."""
+    bsdfs.register()
+    emitter_sum.register()
+
+
+__all__ = ["Renderer", "effective_spp", "render", "render_cached", "plan", "Plan", "register"]

@@ -52,62 +52,92 @@ def shadow_ray(si, target):
     return mi.Ray3f(origin, d / dist, maxt, si.time, si.wavelengths)
 
 
-class EmitterSumIntegrator(mi.SamplingIntegrator):
-    def __init__(self, props=None):
-        props = props if props is not None else mi.Properties()
-        super().__init__(props)
-        self.shadows = props.get("shadows", True)
-
-    def sample(self, scene, sampler, ray, medium=None, active=True):
-        si = scene.ray_intersect(ray, active)
-        valid = si.is_valid() & active
-        bsdf = si.bsdf(ray)
-        ctx = mi.BSDFContext()
-        result = dr.zeros(mi.Spectrum, 1)
-        for emitter in scene.emitters():
-            ds, weight = emitter.sample_direction(si, sampler.next_2d(valid), valid)
-            ok = valid & (ds.pdf != 0)
-            if self.shadows:
-                ok &= ~scene.ray_test(shadow_ray(si, ds.p), ok)
-            value = bsdf.eval(ctx, si, si.to_local(ds.d), ok) * weight
-            # drop a contribution float32 cannot hold (a light on the point: 1/d^2 = inf, 0/0 = NaN)
-            ok &= dr.all(dr.isfinite(value))
-            result += dr.select(ok, value, 0.0)
-        return result, valid, []
-
-    def aov_names(self):
-        return []
-
-    def to_string(self):
-        return f"EmitterSumIntegrator[shadows={self.shadows}]"
+_CLASSES: dict[str, tuple[type, type]] = {}
+_REGISTERED: set[str] = set()
 
 
-class FiniteIntegrator(mi.SamplingIntegrator):
-    """Mitsuba's own integrator (``direct``, ``path``), with non-finite samples dropped."""
+def _define() -> tuple[type, type]:
+    """The two integrator classes; ``mi.SamplingIntegrator`` exists only once a variant is set."""
+    class EmitterSumIntegrator(mi.SamplingIntegrator):
+        def __init__(self, props=None):
+            props = props if props is not None else mi.Properties()
+            super().__init__(props)
+            self.shadows = props.get("shadows", True)
 
-    def __init__(self, inner):
-        super().__init__(mi.Properties())
-        self.inner = inner
+        def sample(self, scene, sampler, ray, medium=None, active=True):
+            si = scene.ray_intersect(ray, active)
+            valid = si.is_valid() & active
+            bsdf = si.bsdf(ray)
+            ctx = mi.BSDFContext()
+            result = dr.zeros(mi.Spectrum, 1)
+            for emitter in scene.emitters():
+                ds, weight = emitter.sample_direction(si, sampler.next_2d(valid), valid)
+                ok = valid & (ds.pdf != 0)
+                if self.shadows:
+                    ok &= ~scene.ray_test(shadow_ray(si, ds.p), ok)
+                value = bsdf.eval(ctx, si, si.to_local(ds.d), ok) * weight
+                # drop a contribution float32 cannot hold (a light on the point: 1/d^2 = inf, 0/0 = NaN)
+                ok &= dr.all(dr.isfinite(value))
+                result += dr.select(ok, value, 0.0)
+            return result, valid, []
 
-    def sample(self, scene, sampler, ray, medium=None, active=True):
-        value, valid, aovs = self.inner.sample(scene, sampler, ray, medium, active)
-        # drop a sample float32 cannot hold (a point or spot light on the shaded point)
-        finite = dr.all(dr.isfinite(value))
-        return dr.select(finite, value, 0.0), valid, aovs
+        def aov_names(self):
+            return []
 
-    def aov_names(self):
-        return self.inner.aov_names()
+        def to_string(self):
+            return f"EmitterSumIntegrator[shadows={self.shadows}]"
 
-    def to_string(self):
-        return f"FiniteIntegrator[{self.inner}]"
+
+    class FiniteIntegrator(mi.SamplingIntegrator):
+        """Mitsuba's own integrator (``direct``, ``path``), with non-finite samples dropped."""
+
+        def __init__(self, inner):
+            super().__init__(mi.Properties())
+            self.inner = inner
+
+        def sample(self, scene, sampler, ray, medium=None, active=True):
+            value, valid, aovs = self.inner.sample(scene, sampler, ray, medium, active)
+            # drop a sample float32 cannot hold (a point or spot light on the shaded point)
+            finite = dr.all(dr.isfinite(value))
+            return dr.select(finite, value, 0.0), valid, aovs
+
+        def aov_names(self):
+            return self.inner.aov_names()
+
+        def to_string(self):
+            return f"FiniteIntegrator[{self.inner}]"
+
+    return EmitterSumIntegrator, FiniteIntegrator
+
+
+def _classes() -> tuple[type, type]:
+    variant = mi.variant()
+    if variant is None:
+        raise RuntimeError("no Mitsuba variant is set: call lightcheck.session.start() first")
+    if variant not in _CLASSES:
+        _CLASSES[variant] = _define()
+    return _CLASSES[variant]
+
+
+def __getattr__(name: str):
+    """``EmitterSumIntegrator`` and ``FiniteIntegrator``, defined for the current variant."""
+    if name in ("EmitterSumIntegrator", "FiniteIntegrator"):
+        return _classes()[name == "FiniteIntegrator"]
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
 def finite(integrator):
     """``integrator`` with non-finite samples dropped (``lc_direct`` already drops them itself)."""
-    if isinstance(integrator, EmitterSumIntegrator):
+    emitter_sum, finite_cls = _classes()
+    if isinstance(integrator, emitter_sum):
         return integrator
-    return FiniteIntegrator(integrator)
+    return finite_cls(integrator)
 
 
 def register() -> None:
-    mi.register_integrator("lc_direct", lambda props: EmitterSumIntegrator(props))
+    """Make ``{"type": "lc_direct"}`` loadable for the current variant (once per variant)."""
+    if mi.variant() in _REGISTERED:
+        return
+    cls = _classes()[0]
+    mi.register_integrator("lc_direct", lambda props: cls(props))
+    _REGISTERED.add(mi.variant())

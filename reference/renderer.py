@@ -23,6 +23,7 @@ class Renderer:
 
     def __init__(self, scene, spp: int | None = None, sampler: str | None = None):
         bsdfs.register()
+        emitter_sum.register()
         self.scene = scene
         self.plan = make_plan(scene, spp)
         self.spp = self.plan.spp
@@ -45,6 +46,18 @@ class Renderer:
     def describe(self) -> dict:
         return {"reference": dict(self.plan.as_dict(), spp=self.spp, spp_planned=self.plan.spp,
                                   sampler=self.sampler)}
+
+
+def effective_spp(sampler: str, spp: int) -> int:
+    """The sample count Mitsuba's ``sampler`` really takes for ``spp`` (multijitter rounds up)."""
+    if sampler != "multijitter":
+        return spp
+    level = mi.logger().log_level()
+    mi.set_log_level(mi.LogLevel.Error)  # the rounding is recorded by the caller, no warning needed
+    try:
+        return int(mi.load_dict({"type": sampler, "sample_count": spp}).sample_count())
+    finally:
+        mi.set_log_level(level)
 
 
 def render(scene, spp: int | None = None) -> np.ndarray:

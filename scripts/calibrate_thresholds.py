@@ -4,12 +4,12 @@
     .venv/bin/python scripts/calibrate_thresholds.py --seeds 2       # + reference noise across seeds
     .venv/bin/python scripts/calibrate_thresholds.py --write         # rewrite the [expect] tables
 
-For every suite scene at the test resolution (tests/library_suite.py) it
+For every suite scene at the test resolution (lightcheck/goldens.py) it
 prints SSIM and mean FLIP of the local model against the committed reference
 golden; with ``--seeds N`` also against N references rendered with other
 seeds (how much the figures move when a reference is re-rendered, e.g. after
-a Mitsuba update); and, for each fault of tests/faults.py, the figures with
-the fault injected.
+a Mitsuba update); and, for each fault of lightcheck/faults.py, the figures with
+the fault injected (lightcheck/faults.py).
 
 Threshold rule (``--write``), the same for every scene:
 
@@ -33,9 +33,10 @@ import re
 import sys
 from pathlib import Path
 
+from lightcheck import faults, goldens, localmodel, reference, regression, session, storage
+
 ROOT = Path(__file__).resolve().parent.parent
-sys.path.insert(0, str(ROOT))
-sys.path.insert(0, str(ROOT / "tests"))
+GOLDEN_DIR = ROOT / "tests" / "golden"
 
 
 def margins(measured_ssim: float, measured_flip: float, spread_ssim: float = 0.0,
@@ -93,21 +94,12 @@ def main() -> int:
     parser.add_argument("--json", help="write the measurements here")
     args = parser.parse_args()
 
-    from lightcheck import session
-
     session.start()
-    from lightcheck import localmodel
-    from lightcheck import reference
-
-    import faults
-    import library_suite as suite
-    from lightcheck import regression
-
     table = {}
-    for path in suite.suite_scenes():
-        sid = suite.suite_id(path)
-        scene = suite.test_scene(path)
-        ref = regression.as_image(suite.goldens(path).reference)
+    for path in goldens.suite_scenes():
+        sid = goldens.suite_id(path)
+        scene = goldens.suite_scene(path)
+        ref = storage.read_image(goldens.suite_goldens(GOLDEN_DIR, path).reference)
         local = localmodel.Renderer(scene).render()
         m = regression.measure(local, ref)
         # A reference of delta lights only is exact up to antialiasing and uses the local
@@ -135,14 +127,14 @@ def main() -> int:
         print("\nfault matrix: scenes whose thresholds fail (SSIM / FLIP with the fault)")
         for name, (what, _) in faults.FAULTS.items():
             caught = []
-            for path in suite.suite_scenes():
-                sid = suite.suite_id(path)
+            for path in goldens.suite_scenes():
+                sid = goldens.suite_id(path)
+                g = goldens.suite_goldens(GOLDEN_DIR, path)
                 with faults.injected(name):
-                    local = localmodel.Renderer(suite.test_scene(path)).render()
-                ref = regression.as_image(suite.goldens(path).reference)
-                m = regression.measure(local, ref)
+                    local = localmodel.Renderer(goldens.suite_scene(path)).render()
+                m = regression.measure(local, storage.read_image(g.reference))
                 row = table[sid]
-                golden = regression.golden_check(local, suite.goldens(path).local)
+                golden = goldens.check(local, g.local)
                 row.setdefault("faults", {})[name] = {"ssim": m.ssim, "flip": m.flip,
                                                      "golden_passed": golden.passed}
                 if m.ssim < row["ssim_threshold"] or m.flip > row["flip_threshold"]:
@@ -152,9 +144,9 @@ def main() -> int:
     if args.json:
         Path(args.json).write_text(json.dumps(table, indent=1))
     if args.write:
-        for path in suite.suite_scenes():
-            sid = suite.suite_id(path)
-            w, h = suite.test_scene(path).camera.resolution
+        for path in goldens.suite_scenes():
+            sid = goldens.suite_id(path)
+            w, h = goldens.suite_scene(path).camera.resolution
             write_expect(path, expect_text(sid, w, h, table[sid]))
             print(f"wrote [expect] of {path.relative_to(ROOT)}")
     return 0

@@ -6,11 +6,8 @@ import argparse
 import sys
 from pathlib import Path
 
-sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
-
-from lightcheck import scenes  # noqa: E402
-from lightcheck import session  # noqa: E402
-from lightcheck.images import write_image  # noqa: E402
+from lightcheck import localmodel, scenes, session
+from lightcheck.storage import write_image
 
 
 def main() -> int:
@@ -18,8 +15,6 @@ def main() -> int:
     parser.add_argument("--out", default="reports/latest/renders")
     args = parser.parse_args()
     session.start()
-    from lightcheck import localmodel
-
     out = Path(args.out)
     for path in scenes.library():
         image = localmodel.render(scenes.load(path))

@@ -1,4 +1,4 @@
-"""Regenerate the test goldens of the scene suite (tests/golden/, see tests/library_suite.py).
+"""Regenerate the test goldens of the scene suite (tests/golden/, layout in lightcheck/goldens.py).
 
     .venv/bin/python scripts/update_test_references.py              # stale or missing ones
     .venv/bin/python scripts/update_test_references.py --all        # every golden, from scratch
@@ -19,9 +19,10 @@ import sys
 import time
 from pathlib import Path
 
+from lightcheck import goldens, localmodel, regression, session, storage
+
 ROOT = Path(__file__).resolve().parent.parent
-sys.path.insert(0, str(ROOT))
-sys.path.insert(0, str(ROOT / "tests"))
+GOLDEN_DIR = ROOT / "tests" / "golden"
 
 
 def main() -> int:
@@ -37,17 +38,10 @@ def main() -> int:
     do_local = args.local or not args.reference
     do_ref = args.reference or not args.local
 
-    from lightcheck import session
-
     session.start(args.variant)
-    from lightcheck import localmodel
-
-    import library_suite as suite
-    from lightcheck import regression
-
-    paths = suite.suite_scenes()
+    paths = goldens.suite_scenes()
     if args.scenes:
-        known = {suite.suite_id(p): p for p in paths}
+        known = {goldens.suite_id(p): p for p in paths}
         unknown = [s for s in args.scenes if s not in known]
         if unknown:
             print(f"unknown scene id(s): {', '.join(unknown)}; known: {', '.join(known)}",
@@ -56,30 +50,28 @@ def main() -> int:
         paths = [known[s] for s in args.scenes]
 
     for path in paths:
-        sid = suite.suite_id(path)
-        scene = suite.test_scene(path)
-        g = suite.goldens(path)
+        sid = goldens.suite_id(path)
+        scene = goldens.suite_scene(path)
+        g = goldens.suite_goldens(GOLDEN_DIR, path)
         if do_ref:
-            fingerprint = regression.reference_fingerprint(scene)
-            reason = (regression.stale_reason(regression.read_reference_meta(g.reference_meta),
-                                              fingerprint) if g.reference.is_file() else "missing")
+            fingerprint = goldens.reference_fingerprint(scene)
+            reason = (goldens.stale_reason(goldens.read_reference_meta(g.reference_meta),
+                                           fingerprint) if g.reference.is_file() else "missing")
             if args.all or reason:
-                old = regression.as_image(g.reference) if g.reference.is_file() else None
+                old = storage.read_image(g.reference) if g.reference.is_file() else None
                 start = time.perf_counter()
                 image, _, _ = regression.render_reference(scene, with_variance=False, use_cache=False)
-                regression.write_reference_golden(g, scene, image, half=True)
+                goldens.write_reference(g, scene, image, half=True)
                 print(f"{sid}: reference ({fingerprint['integrator']}, {fingerprint['spp']} spp, "
                       f"{time.perf_counter() - start:.1f} s; {reason or 'forced'}): "
-                      f"{regression.describe_change(old, regression.as_image(g.reference))}",
+                      f"{goldens.describe_change(old, storage.read_image(g.reference))}",
                       flush=True)
         if do_local:
             image = localmodel.Renderer(scene).render()
-            old = regression.as_image(g.local) if g.local.is_file() else None
-            if args.all or old is None or not regression.golden_check(image, g.local).passed:
-                from lightcheck.images import write_exr
-
-                write_exr(g.local, image)
-                print(f"{sid}: local golden: {regression.describe_change(old, image)}", flush=True)
+            old = storage.read_image(g.local) if g.local.is_file() else None
+            if args.all or old is None or not goldens.check(image, g.local).passed:
+                storage.write_exr(g.local, image)
+                print(f"{sid}: local golden: {goldens.describe_change(old, image)}", flush=True)
     return 0
 
 

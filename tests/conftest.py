@@ -7,12 +7,10 @@ from pathlib import Path
 
 import pytest
 
-from lightcheck.scenes import runtime
+from lightcheck import session
 
 VARIANT = os.environ.get("LIGHTCHECK_TEST_VARIANT", "llvm_ad_rgb")
-runtime.init(VARIANT)
-
-from lightcheck import localmodel  # noqa: E402,F401  (registers the integrator)
+session.start(VARIANT)  # the variant, and both renderers' Mitsuba plugins registered
 
 ROOT = Path(__file__).resolve().parent.parent
 

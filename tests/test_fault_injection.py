@@ -28,9 +28,9 @@ from __future__ import annotations
 from lightcheck import localmodel
 import pytest
 
-import faults
+from lightcheck import faults
 import library_suite as suite
-from lightcheck import regression
+from lightcheck import goldens, regression, result, storage
 
 SUITE = suite.suite_scenes()
 
@@ -61,14 +61,14 @@ def run_suite(fresh: bool = True):
         scene = suite.test_scene(path)
         g = suite.goldens(path)
         local = localmodel.Renderer(scene).render() if fresh else suite.local_render(path)
-        if regression.golden_check(local, g.local).passed and fresh:
+        if goldens.check(local, g.local).passed and fresh:
             continue
-        m = regression.measure(local, regression.as_image(g.reference))
-        checks = regression.threshold_checks(m, scene.expect.ssim, scene.expect.flip)
+        m = regression.measure(local, storage.read_image(g.reference))
+        checks = result.thresholds(m, scene.expect)
         if not all(c.passed for c in checks):
             threshold_fail.add(sid)
             lines.append(f"{sid}: " + "; ".join(c.describe() for c in checks if not c.passed))
-        if not regression.golden_check(local, g.local).passed:
+        if not goldens.check(local, g.local).passed:
             golden_fail.add(sid)
     return threshold_fail, golden_fail, lines
 

@@ -17,23 +17,22 @@ import re
 import pytest
 
 import library_suite as suite
-from lightcheck import regression
+from lightcheck import goldens, regression, result, storage
 
 SUITE = suite.suite_scenes()
 IDS = [suite.suite_id(p) for p in SUITE]
 FAILURES = suite.ROOT / "reports" / "test-failures"
 
 
-def suite_case(path) -> regression.Case:
+def suite_case(path) -> result.Comparison:
     """The suite's check of one scene, against its committed reference golden."""
     scene = suite.test_scene(path)
     g = suite.goldens(path)
-    case = regression.Case(suite.suite_id(path), scene=scene, scene_path=path, goldens=g)
-    case.local = suite.local_render(path)
-    case.reference = regression.as_image(g.reference)
-    case.metrics = regression.measure(case.local, case.reference)
-    case.checks = regression.threshold_checks(case.metrics, scene.expect.ssim, scene.expect.flip)
-    return case
+    local, ref = suite.local_render(path), storage.read_image(g.reference)
+    m = regression.measure(local, ref)
+    return result.Comparison(suite.suite_id(path), scene=scene, scene_path=path, goldens=g,
+                             local=local, reference=ref, metrics=m,
+                             thresholds=result.thresholds(m, scene.expect))
 
 
 def test_the_suite_has_the_whole_library():
@@ -60,8 +59,8 @@ def test_reference_golden_is_current(path):
     g = suite.goldens(path)
     assert g.reference.is_file(), \
         f"missing {g.reference.relative_to(suite.ROOT)}: run scripts/update_test_references.py"
-    reason = regression.stale_reason(regression.read_reference_meta(g.reference_meta),
-                                     regression.reference_fingerprint(suite.test_scene(path)))
+    reason = goldens.stale_reason(goldens.read_reference_meta(g.reference_meta),
+                                  goldens.reference_fingerprint(suite.test_scene(path)))
     assert reason is None, (f"{g.reference.relative_to(suite.ROOT)} is stale: {reason}; "
                             f"run scripts/update_test_references.py {suite.suite_id(path)}")
 
@@ -70,7 +69,8 @@ def test_reference_golden_is_current(path):
 def test_local_model_meets_the_scene_thresholds(path):
     case = suite_case(path)
     if not case.passed:
-        case.write(FAILURES / regression.safe_name(case.name))
+        case = case.but(artefacts=tuple(storage.write_artefacts(
+            FAILURES / storage.safe_name(case.name), case)))
     assert case.passed, case.message()
 
 
@@ -78,11 +78,12 @@ def test_a_failing_case_says_measured_against_threshold(tmp_path):
     """The message of a failure names each metric's value and its threshold."""
     path = SUITE[IDS.index("calibration/point_phong")]
     case = suite_case(path)
-    case.checks = regression.threshold_checks(case.metrics, 1.01 - 1e-9, 0.0)
-    case.write(tmp_path / "case")
+    case = case.but(thresholds=result.thresholds(case.metrics, ssim=1.01 - 1e-9, flip=0.0))
+    case = case.but(artefacts=tuple(storage.write_artefacts(tmp_path / "case", case)))
     text = case.message()
     assert "FAILED" in text
     assert f"ssim {case.metrics.ssim:.4f} (expect >= 1.01): FAIL" in text
     assert f"flip {case.metrics.flip:.4f} (expect <= 0): FAIL" in text
-    for name in regression.ARTEFACTS:
+    assert "artefacts: " in text and "local.exr, reference.exr, diff.png" in text
+    for name in storage.ARTEFACTS + (storage.RECORD,):
         assert (tmp_path / "case" / name).is_file()

@@ -2,7 +2,7 @@
 
 The local model is deterministic, so each library scene's render at the test
 resolution must equal ``tests/golden/local/<scene>.exr`` to a tight
-tolerance (``regression.GOLDEN_RTOL``/``GOLDEN_ATOL``, at most 0.1% of the
+tolerance (``result.GOLDEN_RTOL``/``GOLDEN_ATOL``, at most 0.1% of the
 pixels outside it) -- even where a change still passes the reference
 thresholds of ``test_library_thresholds.py``. A change you meant: run
 ``scripts/update_test_references.py --local`` and say so in the commit.
@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 
 import library_suite as suite
-from lightcheck import regression
+from lightcheck import goldens
 
 SUITE = suite.suite_scenes()
 IDS = [suite.suite_id(p) for p in SUITE]
@@ -25,7 +25,7 @@ def test_local_render_matches_its_golden(path):
     g = suite.goldens(path)
     assert g.local.is_file(), (f"missing {g.local.relative_to(suite.ROOT)}: "
                                "run scripts/update_test_references.py --local")
-    check = regression.golden_check(suite.local_render(path), g.local)
+    check = goldens.check(suite.local_render(path), g.local)
     assert check.passed, (f"{check.describe()}\nif the change is meant: "
                           f"scripts/update_test_references.py --local {suite.suite_id(path)}")
 
@@ -34,10 +34,10 @@ def test_the_golden_check_notices_a_small_change():
     path = SUITE[IDS.index("diffuse_sphere")]
     image = suite.local_render(path).copy()
     g = suite.goldens(path)
-    assert regression.golden_check(image, g.local).passed
+    assert goldens.check(image, g.local).passed
     lit = image.max(axis=-1) > 0.05
     image[lit] *= 1.002  # 0.2% brighter: invisible, far under any SSIM threshold
-    check = regression.golden_check(image, g.local)
+    check = goldens.check(image, g.local)
     assert not check.passed and check.share_outside > 0.1
     assert "FAIL" in check.describe()
 
@@ -46,4 +46,4 @@ def test_the_golden_check_tolerates_float_rounding():
     path = SUITE[IDS.index("diffuse_sphere")]
     image = suite.local_render(path)
     jitter = image * (1 + np.float32(2e-6) * np.sign(np.sin(np.arange(image.size)))).reshape(image.shape)
-    assert regression.golden_check(jitter.astype(np.float32), suite.goldens(path).local).passed
+    assert goldens.check(jitter.astype(np.float32), suite.goldens(path).local).passed

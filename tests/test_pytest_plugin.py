@@ -225,7 +225,7 @@ def test_fixture_and_marker(project):
             assert case.passed and case.metrics.ssim > 0.95
 
         def test_exr_paths_fail(lightcheck_compare, tmp_path):
-            from lightcheck.images import write_exr
+            from lightcheck.storage import write_exr
             write_exr(tmp_path / "a.exr", GREY)
             write_exr(tmp_path / "b.exr", GREY * 0.25)
             lightcheck_compare(tmp_path / "a.exr", tmp_path / "b.exr", ssim=0.9, name="dark")
@@ -316,7 +316,7 @@ def test_ztest_mode_of_the_scene_folder(project):
     # a biased stored reference (as after a regression of the renderer that made it)
     code = textwrap.dedent("""
         import sys
-        from lightcheck.images import write_exr, read_exr
+        from lightcheck.storage import write_exr, read_exr
         write_exr(sys.argv[1], read_exr(sys.argv[1]) * 1.3)
     """)
     project.run(__import__("sys").executable, "-c", code, str(scenes / "area.reference.exr"))

@@ -9,7 +9,6 @@ from __future__ import annotations
 import hashlib
 import json
 import math
-import types
 from html.parser import HTMLParser
 from pathlib import Path
 
@@ -230,17 +229,17 @@ def test_a_second_run_replaces_the_report_and_keeps_the_timing_history(built, tm
 
 def test_failure_summary_for_the_pytest_plugin(tmp_path):
     from lightcheck import metrics
-    from lightcheck.compare import Check
     from lightcheck.report import failure_summary
+    from lightcheck.result import Comparison, Threshold
 
     rng = np.random.default_rng(1)
     ref = rng.random((24, 32, 3), dtype=np.float32)
     m = metrics.compare(ref * 0.7, ref)
-    bad = types.SimpleNamespace(
-        title=HOSTILE_TITLE, description=HOSTILE_DESCRIPTION, local=ref * 0.7, reference=ref,
-        metrics=m, checks=[Check("ssim", m.ssim, 0.999, True)], nodeid="tests/t.py::test[<x>]")
-    good = types.SimpleNamespace(title="fine", local=ref, reference=ref, metrics=None,
-                                 checks=[Check("ssim", 1.0, 0.9, True)])
+    bad = Comparison("bad", title=HOSTILE_TITLE, description=HOSTILE_DESCRIPTION, local=ref * 0.7,
+                     reference=ref, metrics=m, thresholds=[Threshold("ssim", m.ssim, 0.999, True)],
+                     nodeid="tests/t.py::test[<x>]")
+    good = Comparison("fine", local=ref, reference=ref, metrics=metrics.compare(ref, ref),
+                      thresholds=[Threshold("ssim", 1.0, 0.9, True)])
     index = failure_summary([bad, good], tmp_path / "failures")
     page = index.read_text(encoding="utf-8")
     assert index == tmp_path / "failures" / "index.html"
@@ -254,15 +253,22 @@ def test_failure_summary_for_the_pytest_plugin(tmp_path):
 
 def test_failure_summary_shows_a_case_that_never_rendered(tmp_path):
     """A refused scene file has no images: its card still says why it failed."""
-    from types import SimpleNamespace
-
     from lightcheck.report import failure_summary
+    from lightcheck.result import Comparison, Problem
 
-    case = SimpleNamespace(local=None, reference=None, metrics=None, title="bad <scene>",
-                           checks=[{"metric": "scene file refused: bad.toml: camera.eye",
-                                    "value": 0.0, "threshold": 1.0, "op": ">=", "passed": False}],
-                           note="scene file refused: bad.toml: camera.eye: required key is missing",
-                           passed=False)
+    case = Comparison("bad.toml", title="bad <scene>", problems=[Problem(
+        Problem.SCENE_REFUSED, "scene file refused: bad.toml: camera.eye: required key is missing")])
+    assert not case.passed and case.status == "fail"
     page = failure_summary([case], tmp_path / "summary").read_text()
     assert "bad &lt;scene&gt;" in page and "required key is missing" in page
     assert "<img" not in page.split("<article", 1)[1]
+
+
+def test_report_json_scenes_are_as_before_the_result_model(report):
+    """Issue 10 changed how report.json is made, not what it says: every key and value the
+    old code wrote (times, dates, paths and cache states aside) is still there, the same."""
+    import report_baseline
+
+    old = report_baseline.stable(json.loads(report_baseline.FIXTURE.read_text(encoding="utf-8")))
+    diffs = report_baseline.differences(old, report_baseline.scenes_part(report))
+    assert not diffs, "\n".join(diffs[:30])

@@ -1,11 +1,11 @@
 """``lightcheck report``: the whole comparison, per scene and across the library, in one folder.
 
-For each scene: :func:`lightcheck.compare.compare` (the scene's own local
-model against its cached reference), the ablation ladder
-(:func:`lightcheck.ablate.ladder`) and the accuracy-vs-time sweep
-(:func:`lightcheck.accuracy.sweep`, Monte Carlo up to the reference's spp).
-The folder gets ``index.html``, ``report.json`` (every figure) and
-``scenes/<id>/`` with the PNGs; it is built in a hidden sibling folder and
+For each scene :func:`lightcheck.report.measure.measure_scene` measures the
+comparison (the scene's own local model against its cached reference), the
+ablation ladder and the accuracy-vs-time sweep; this module presents them:
+the cards of ``index.html``, ``report.json`` (every figure; each scene's
+``comparison`` is :meth:`lightcheck.result.Comparison.as_dict`) and
+``scenes/<id>/`` with the PNGs. The folder is built in a hidden sibling and
 moved into place at the end, so an interrupted run leaves the previous
 report whole.
 """
@@ -13,14 +13,21 @@ report whole.
 from __future__ import annotations
 
 import datetime
+import importlib.metadata as md
 import json
-import math
 import sys
 import time
-from contextlib import contextmanager
+from dataclasses import dataclass
 from pathlib import Path
 
+from tqdm import tqdm
+
+from lightcheck import scenes
+
+from .. import ablate, metrics, session, storage
+from ..result import json_safe
 from . import atomic, cards, charts, html, teaching
+from .measure import SceneMeasurement, measure_scene
 
 #: How many earlier runs' timings report.json keeps (see ``timing.runs``).
 RUN_HISTORY = 10
@@ -30,8 +37,6 @@ RUN_HISTORY = 10
 
 def _bars(progress: bool):
     """tqdm factory; quiet when ``progress`` is off or stderr is not a terminal."""
-    from tqdm import tqdm
-
     enabled = bool(progress) and hasattr(sys.stderr, "isatty") and sys.stderr.isatty()
 
     def bar(**kwargs):
@@ -39,29 +44,7 @@ def _bars(progress: bool):
     return bar
 
 
-@contextmanager
-def _clock(store: dict, key: str):
-    start = time.perf_counter()
-    try:
-        yield
-    finally:
-        store[key] = (time.perf_counter() - start) * 1e3
-
-
 # -- JSON ----------------------------------------------------------------------
-
-def _json_safe(value):
-    """NaN and infinities become None (JSON has neither); numpy scalars become Python numbers."""
-    if isinstance(value, dict):
-        return {str(k): _json_safe(v) for k, v in value.items()}
-    if isinstance(value, (list, tuple)):
-        return [_json_safe(v) for v in value]
-    if hasattr(value, "item") and not isinstance(value, (str, bytes)):
-        value = value.item()
-    if isinstance(value, float) and not math.isfinite(value):
-        return None
-    return value
-
 
 def _previous_runs(out_dir: Path) -> list[dict]:
     try:
@@ -70,47 +53,6 @@ def _previous_runs(out_dir: Path) -> list[dict]:
         return [r for r in runs if isinstance(r, dict)][-(RUN_HISTORY - 1):]
     except (OSError, ValueError, AttributeError):
         return []
-
-
-# -- the Monte Carlo sweep, cached ---------------------------------------------
-
-def _sweep_cache_path(ref_key: str) -> Path:
-    import hashlib
-    import inspect
-    import os
-
-    from .. import accuracy
-
-    code = hashlib.sha256(inspect.getsource(accuracy).encode()).hexdigest()[:12]
-    root = Path(os.environ.get("LIGHTCHECK_CACHE", ".cache/lightcheck"))
-    return root / "sweeps" / f"{ref_key}-{code}.json"
-
-
-def monte_carlo(scene, ref, meta: dict, use_cache: bool, progress=None) -> tuple[list, dict]:
-    """The Monte Carlo half of the accuracy sweep, from the sweep cache where present.
-
-    The points (images compared with the cached reference, times) are
-    deterministic but for the times; they are cached beside the references,
-    keyed by the reference's cache key and the source of ``lightcheck.accuracy``,
-    and the report says when they were measured. ``use_cache=False`` measures again.
-    """
-    from .. import accuracy
-
-    max_spp = int(meta["spp"])
-    path = _sweep_cache_path(meta["key"]) if meta.get("key") else None
-    if use_cache and path is not None and path.is_file():
-        try:
-            data = json.loads(path.read_text(encoding="utf-8"))
-            points = [accuracy.Point(**p) for p in data["points"]]
-            return points, {"cached": True, "measured": data.get("measured")}
-        except (OSError, ValueError, TypeError, KeyError):
-            pass  # unreadable: measure again
-    points = accuracy.monte_carlo_points(scene, ref, max_spp, progress=progress)
-    measured = datetime.datetime.now().astimezone().isoformat(timespec="seconds")
-    if path is not None:
-        html.write_text(path, json.dumps({"measured": measured,
-                                          "points": [p.as_dict() for p in points]}))
-    return points, {"cached": False, "measured": measured}
 
 
 # -- one scene -----------------------------------------------------------------
@@ -160,67 +102,34 @@ def _accuracy_sentence(match: dict, max_spp: int, integrator: str) -> str:
             f"{ratio:,.0f}\u00d7 the local model's time.")
 
 
-def _scene(path: Path, scene, folder: Path, card_id: str, *, repeats: int, use_cache: bool,
-           bar) -> tuple[dict, dict, dict]:
-    """Measure one scene; returns (card for the template, entry for report.json, phase times)."""
-    from .. import ablate, accuracy
-    from ..compare import compare
-
-    times: dict[str, float] = {}
+def _scene(m: SceneMeasurement, folder: Path, card_id: str) -> tuple[dict, dict, float]:
+    """Present one measured scene: (card for the template, entry for report.json, ms spent)."""
+    start = time.perf_counter()
     rel = f"scenes/{card_id}"
     (folder / rel).mkdir(parents=True, exist_ok=True)
-    steps = bar(total=1 + len(ablate.SWITCHES) + 3, desc=f"  {path.stem}", leave=False, unit="step")
-    try:
-        steps.set_postfix_str("compare")
-        with _clock(times, "compare_ms"):
-            comparison = compare(scene, use_cache=use_cache, repeats=repeats)
-        steps.update(1)
-        steps.set_postfix_str("ablation")
-        with _clock(times, "ablation_ms"):
-            lad = ablate.ladder(scene, comparison.reference, repeats=repeats,
-                                progress=lambda: steps.update(1), hdr_flip=False)
-        steps.update(len(lad.left_out))
-        meta = comparison.reference_meta
-        max_spp = int(meta["spp"])
-        counts = 1 + max(0, int(math.log2(max_spp)))
-        counts += int(2 ** (counts - 1) != max_spp)
-        steps.total += counts
-        steps.refresh()
-        steps.set_postfix_str(f"accuracy sweep to {max_spp} spp")
-        with _clock(times, "sweep_ms"):
-            points = accuracy.local_points(scene, comparison.reference, repeats)
-            steps.update(1)
-            mc_points, mc_info = monte_carlo(scene, comparison.reference, meta, use_cache,
-                                             progress=lambda: steps.update(1))
-            if mc_info["cached"]:
-                steps.update(counts)
-            points += mc_points
-        steps.set_postfix_str("images")
-        with _clock(times, "images_ms"):
-            lad_dict = lad.as_dict()
-            charts.ablation_chart(lad_dict["rungs"], folder / rel / "ablation.png",
-                                  f"{scene.title}: cost of each approximation vs the physical preset")
-            accuracy.plot(points, folder / rel / "accuracy.png", f"{scene.title}: accuracy against time")
-            match = accuracy.matching_cost(points)
-            mc = [p for p in points if p.family == "monte carlo"]
-            reference_warm_ms = mc[-1].warm_ms if mc else None  # the reference's own spp
-            extra = {
-                "file": _display_path(path),
-                "config": _config_text(scene),
-                "reference_warm": cards.fmt_ms(reference_warm_ms) if reference_warm_ms else None,
-                "ablation": {"rows": _ablation_rows(lad_dict), "chart": f"{rel}/ablation.png",
-                             "left_out": lad_dict["left_out"]},
-                "accuracy": {"plot": f"{rel}/accuracy.png",
-                             "sentence": _accuracy_sentence(match, max_spp, meta["integrator"]),
-                             "cached": mc_info["cached"], "measured": mc_info["measured"]},
-            }
-            card = cards.card(comparison, folder, rel, card_id=card_id, extra=extra)
-        steps.update(1)
-    finally:
-        steps.close()
+    scene, comparison = m.scene, m.comparison
+    meta = comparison.reference_info.details
+    max_spp = int(meta["spp"])
+    lad_dict = m.ladder.as_dict()
+    charts.ablation_chart(lad_dict["rungs"], folder / rel / "ablation.png",
+                          f"{scene.title}: cost of each approximation vs the physical preset")
+    charts.accuracy_chart(m.points, folder / rel / "accuracy.png", f"{scene.title}: accuracy against time")
+    match = m.match
+    reference_warm_ms = m.reference_warm_ms
+    extra = {
+        "file": _display_path(m.path),
+        "config": _config_text(scene),
+        "reference_warm": cards.fmt_ms(reference_warm_ms) if reference_warm_ms else None,
+        "ablation": {"rows": _ablation_rows(lad_dict), "chart": f"{rel}/ablation.png",
+                     "left_out": lad_dict["left_out"]},
+        "accuracy": {"plot": f"{rel}/accuracy.png",
+                     "sentence": _accuracy_sentence(match, max_spp, meta["integrator"]),
+                     "cached": m.monte_carlo["cached"], "measured": m.monte_carlo["measured"]},
+    }
+    card = cards.card(comparison, folder, rel, card_id=card_id, extra=extra)
     entry = {
         "id": card_id,
-        "file": _display_path(path),
+        "file": _display_path(m.path),
         "title": scene.title,
         "description": scene.description,
         "status": card["status"],
@@ -229,15 +138,16 @@ def _scene(path: Path, scene, folder: Path, card_id: str, *, repeats: int, use_c
         "reference_warm_ms": reference_warm_ms,
         "ablation": {**lad_dict, "hdr_flip": ("not computed for the rungs (seconds each); "
                                               "the scene's own is comparison.metrics.hdr_flip")},
-        "accuracy": {"points": [p.as_dict() for p in points], "matching_cost": match,
-                     "monte_carlo": {"integrator": meta["integrator"], "max_spp": max_spp, **mc_info}},
+        "accuracy": {"points": [p.as_dict() for p in m.points], "matching_cost": match,
+                     "monte_carlo": {"integrator": meta["integrator"], "max_spp": max_spp,
+                                     **m.monte_carlo}},
         "images": {**card["images"], "ablation": f"{rel}/ablation.png",
                    "accuracy": f"{rel}/accuracy.png"},
         "image_scales": {"diff": {"vmin": 0.0, "vmax": card["diff_vmax_value"],
                                   "cmap": "magma", "pipeline": "linear"},
                          "ssim": {"vmin": 0.0, "vmax": 1.0, "cmap": "magma", "shows": "1 - SSIM"},
                          "flip": {"vmin": 0.0, "vmax": 1.0, "cmap": "magma", "shows": "LDR-FLIP"}},
-        "timing_ms": times,
+        "timing_ms": dict(m.times),
     }
     worst = max((r for r in lad_dict["rungs"] if r["name"] not in ("physical", "classic", "+ shadow rays")),
                 key=lambda r: r["flip_cost"], default=None)
@@ -250,7 +160,7 @@ def _scene(path: Path, scene, folder: Path, card_id: str, *, repeats: int, use_c
                   if match["monte_carlo_spp"] else "not reached"),
     }
     card["checks_by_metric"] = {c["metric"]: c for c in card["checks"]}
-    return card, entry, times
+    return card, entry, (time.perf_counter() - start) * 1e3
 
 
 # -- the whole report ----------------------------------------------------------
@@ -286,8 +196,6 @@ def _flip_rows(settings: dict) -> list[tuple[str, str]]:
 
 
 def _versions() -> dict:
-    import importlib.metadata as md
-
     out = {}
     for dist in ("lightcheck", "mitsuba", "drjit", "flip-evaluator", "scikit-image"):
         try:
@@ -297,24 +205,45 @@ def _versions() -> dict:
     return out
 
 
+@dataclass(frozen=True)
+class Summary:
+    """What a report run produced, for the CLI to print (the same figures as ``report.json``)."""
+    index: Path
+    scenes: int
+    failed: list
+    passed: list
+    no_thresholds: list
+    total_ms: float
+    cache: str          # "cold" | "warm" | "mixed"
+
+
+def _load(paths, resolution) -> list[tuple[Path, object]]:
+    """Every scene file loaded and validated (and resized) before anything renders."""
+    loaded = []
+    for path in paths:
+        scene = scenes.load(path)
+        if resolution is not None:
+            scene = scenes.with_overrides(scene, {"camera.resolution": [int(v) for v in resolution]},
+                                          name=path.name)
+        loaded.append((path, scene))
+    return loaded
+
+
 def build(scene_paths=None, out_dir="reports/latest", progress: bool = True,
           resolution=None, *, variant: str | None = None, repeats: int = 3,
-          use_cache: bool = True) -> Path:
+          use_cache: bool = True) -> Summary:
     """Build the report for ``scene_paths`` (default: the whole library) into ``out_dir``.
 
     ``resolution``: ``(width, height)`` to render every scene at instead of
     its own (tests use a tiny one). ``repeats``: warm runs per timing
     (median). ``use_cache``: take references from the cache
     (``LIGHTCHECK_CACHE``) where present. Every scene file is loaded and
-    validated before anything renders. Returns the path of ``index.html``.
+    validated before anything renders. Returns the :class:`Summary`
+    (``summary.index`` is the path of ``index.html``).
 
     ``out_dir`` is replaced only at the end; if anything fails or the run is
     interrupted, the previous report stays as it was.
     """
-    from lightcheck import scenes
-
-    from .. import metrics, session
-
     run_start = time.perf_counter()
     started = datetime.datetime.now().astimezone()
     out_dir = Path(out_dir)
@@ -323,26 +252,29 @@ def build(scene_paths=None, out_dir="reports/latest", progress: bool = True,
     paths = [Path(p) for p in (scene_paths or scenes.library())]
     if not paths:
         raise ValueError("no scene files to report on")
-    loaded = []
-    for path in paths:
-        scene = scenes.load(path)
-        if resolution is not None:
-            scene = scenes.with_overrides(scene, {"camera.resolution": [int(v) for v in resolution]},
-                                          name=path.name)
-        loaded.append((path, scene))
+    loaded = _load(paths, resolution)
     previous = _previous_runs(out_dir)
     bar = _bars(progress)
     taken: set[str] = set()
     card_list, entries, phase_totals = [], [], {}
-    with atomic.folder(out_dir) as folder:
+    with storage.atomic_folder(out_dir) as folder:
         with bar(total=len(loaded), desc="report", unit="scene") as outer:
             for path, scene in loaded:
                 outer.set_postfix_str(path.name)
                 card_id = cards.slug(path.stem, taken)
                 start = time.perf_counter()
-                card, entry, times = _scene(path, scene, folder, card_id, repeats=repeats,
-                                            use_cache=use_cache, bar=bar)
-                entry["timing_ms"]["total_ms"] = (time.perf_counter() - start) * 1e3
+                steps = bar(total=1 + len(ablate.SWITCHES) + 3, desc=f"  {path.stem}",
+                            leave=False, unit="step")
+                try:
+                    measured = measure_scene(path, scene, repeats=repeats, use_cache=use_cache,
+                                             steps=steps)
+                    steps.set_postfix_str("images")
+                    card, entry, images_ms = _scene(measured, folder, card_id)
+                    steps.update(1)
+                finally:
+                    steps.close()
+                times = dict(measured.times, images_ms=images_ms)
+                entry["timing_ms"] = dict(times, total_ms=(time.perf_counter() - start) * 1e3)
                 for k, v in times.items():
                     phase_totals[k] = phase_totals.get(k, 0.0) + v
                 card_list.append(card)
@@ -392,7 +324,8 @@ def build(scene_paths=None, out_dir="reports/latest", progress: bool = True,
             "warm": cards.fmt_ms(timing["warm_run_ms"]) if timing["warm_run_ms"] else None,
             "rendered": rendered, "cached": len(entries) - rendered,
         }
-        html.write_text(folder / "index.html", html.render("report.html.j2", **page_context))
+        storage.write_text(folder / "index.html", html.render("report.html.j2", **page_context))
+        by_status = {s: [e["title"] for e in entries if e["status"] == s] for s in ("fail", "pass", "none")}
         report = {
             "format": "lightcheck-report/1",
             "generated": started.isoformat(timespec="seconds"),
@@ -400,14 +333,13 @@ def build(scene_paths=None, out_dir="reports/latest", progress: bool = True,
             "resolution_override": list(resolution) if resolution else None,
             "pipeline": metrics.PIPELINE, "ssim_settings": metrics.SSIM_SETTINGS,
             "flip_settings": metrics.flip_settings(),
-            "summary": {"scenes": len(entries),
-                        "failed": [e["title"] for e in entries if e["status"] == "fail"],
-                        "passed": [e["title"] for e in entries if e["status"] == "pass"],
-                        "no_thresholds": [e["title"] for e in entries if e["status"] == "none"]},
+            "summary": {"scenes": len(entries), "failed": by_status["fail"],
+                        "passed": by_status["pass"], "no_thresholds": by_status["none"]},
             "scenes": entries,
             "approximations": approx,
             "timing": timing,
         }
-        html.write_text(folder / "report.json",
-                        json.dumps(_json_safe(report), indent=1, allow_nan=False) + "\n")
-    return out_dir / "index.html"
+        storage.write_text(folder / "report.json",
+                           json.dumps(json_safe(report), indent=1, allow_nan=False) + "\n")
+    return Summary(out_dir / "index.html", len(entries), by_status["fail"], by_status["pass"],
+                   by_status["none"], total_ms, cache_state)

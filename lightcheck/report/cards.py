@@ -2,7 +2,8 @@
 
 Both the full report (:func:`lightcheck.report.build`) and the pytest
 plugin's failure page (:func:`lightcheck.report.failure_summary`) go through
-:func:`card`, so a scene looks the same in both.
+:func:`card`, so a scene looks the same in both. A card is drawn from a
+:class:`lightcheck.result.Comparison`; every check draws its own line (``row()``).
 """
 
 from __future__ import annotations
@@ -13,9 +14,9 @@ from pathlib import Path
 
 import numpy as np
 
-from .. import colormaps
+from .. import colormaps, storage
 from .. import metrics as metrics_module
-from ..images import srgb8, write_png
+from ..result import Comparison
 
 #: The figures of a card, in order: (key, label, how to read it, number format).
 METRIC_ROWS = (
@@ -71,80 +72,53 @@ def fmt_ms(ms) -> str:
     return f"{int(ms // 60_000)} min {ms % 60_000 / 1000:.0f} s"
 
 
-def _check_dict(check) -> dict:
-    d = check.as_dict() if hasattr(check, "as_dict") else dict(check)
-    if "op" not in d:
-        d["op"] = ">=" if d.get("at_least") else "<="
-    if "passed" not in d:
-        v, t = d["value"], d["threshold"]
-        d["passed"] = v >= t if d["op"] == ">=" else v <= t
-    return d
-
-
-def case_title(case) -> str:
-    title = getattr(case, "title", None)
-    if title is None and getattr(case, "scene", None) is not None:
-        title = case.scene.title
-    return str(title if title is not None else "untitled")
-
-
-def case_description(case) -> str:
-    text = getattr(case, "description", None)
-    if text is None and getattr(case, "scene", None) is not None:
-        text = getattr(case.scene, "description", "")
-    return str(text or "")
-
-
-def status(checks: list[dict]) -> str:
-    """``"fail"`` if any threshold fails, ``"pass"`` if all pass, ``"none"`` without thresholds."""
-    if not checks:
-        return "none"
-    return "pass" if all(c["passed"] for c in checks) else "fail"
-
-
 def write_images(out: Path, local: np.ndarray, reference: np.ndarray, m) -> dict:
     """The five display PNGs of a comparison under ``out``; returns their scales.
 
-    local.png and reference.png: sRGB-encoded, clipped (``images.srgb8``);
-    diff.png: linear ``|local - reference|`` (channel mean), magma on
-    ``[0, vmax]``, vmax its 99.5th percentile; ssim.png: ``1 - SSIM`` map on
-    ``[0, 1]``; flip.png: the LDR-FLIP map on ``[0, 1]``.
+    local.png and reference.png: sRGB-encoded, clipped (``colormaps.srgb8``);
+    diff.png, ssim.png, flip.png: the maps of ``m`` (:func:`lightcheck.storage.write_maps`).
     """
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
-    write_png(out / "local.png", srgb8(local))
-    write_png(out / "reference.png", srgb8(reference))
-    diff = colormaps.error_map(np.nan_to_num(m.abs_diff, nan=0.0))
-    write_png(out / "diff.png", diff.image)
-    write_png(out / "ssim.png", colormaps.ssim_map_image(np.nan_to_num(m.ssim_map, nan=0.0)).image)
-    write_png(out / "flip.png", colormaps.flip_map_image(np.nan_to_num(m.flip_map, nan=0.0)).image)
-    return {"diff_vmax": diff.vmax, "cmap": diff.cmap}
+    storage.write_png(out / "local.png", colormaps.srgb8(local))
+    storage.write_png(out / "reference.png", colormaps.srgb8(reference))
+    return storage.write_maps(out, m)
 
 
-def card(case, out_dir: Path, rel: str, *, card_id: str, extra: dict | None = None) -> dict:
-    """Write ``case``'s images under ``out_dir / rel`` and return its card dict.
+def _shown_reference(c: Comparison) -> tuple[np.ndarray, object]:
+    """The image a card shows as the reference, and the figures against it.
 
-    ``case`` is Comparison-like: ``local``, ``reference`` (linear float32
-    HxWx3), ``metrics`` (:class:`lightcheck.metrics.Metrics`, or None to
-    compute it), ``checks`` (``compare.Check`` or dicts), and a title (its
-    own ``title`` or ``scene.title``). Optional: ``description``,
-    ``local_timing``, ``reference_meta``. ``extra`` entries are merged into
-    the card (``ablation``, ``accuracy``, ``reference_warm_ms``, ``note``, ...).
+    A golden-only comparison (no reference) shows its golden (or the local
+    image itself when the golden cannot be read), and measures against that.
     """
-    checks = [_check_dict(c) for c in (getattr(case, "checks", None) or [])]
-    if getattr(case, "local", None) is None:  # nothing rendered (e.g. the scene file was refused)
-        data = {"id": card_id, "title": case_title(case), "description": case_description(case),
-                "status": status(checks), "checks": checks, "metrics": [], "images": None,
+    if c.reference is not None:
+        return c.reference, c.metrics
+    golden = c.golden
+    if golden is not None and golden.shape_mismatch is None and Path(golden.path).is_file():
+        return storage.read_image(golden.path), None
+    return c.local, None
+
+
+def card(c: Comparison, out_dir: Path, rel: str, *, card_id: str, extra: dict | None = None) -> dict:
+    """Write ``c``'s images under ``out_dir / rel`` and return its card dict.
+
+    ``extra`` entries are merged into the card (``ablation``, ``accuracy``,
+    ``reference_warm``, ``note``, ...).
+    """
+    checks = [chk.row() for chk in c.checks]
+    if c.local is None:  # nothing rendered (e.g. the scene file was refused)
+        data = {"id": card_id, "title": c.title, "description": c.description,
+                "status": c.status, "checks": checks, "metrics": [], "images": None,
                 "local": None, "reference": None}
         data.update(extra or {})
         return data
-    local = np.asarray(case.local, dtype=np.float32)
-    reference = np.asarray(case.reference, dtype=np.float32)
-    m = getattr(case, "metrics", None)
+    local = np.asarray(c.local, dtype=np.float32)
+    reference, m = _shown_reference(c)
+    reference = np.asarray(reference, dtype=np.float32)
     if m is None:
         m = metrics_module.compare(local, reference)
-    by_metric = {c["metric"]: c for c in checks}
-    values = m.as_dict() if hasattr(m, "as_dict") else dict(m)
+    by_metric = {t.metric: t for t in c.thresholds}
+    values = m.as_dict()
     rows = []
     for key, label, reading, pattern in METRIC_ROWS:
         chk = by_metric.get(key)
@@ -152,18 +126,18 @@ def card(case, out_dir: Path, rel: str, *, card_id: str, extra: dict | None = No
             "key": key, "label": label, "reading": reading,
             "value": fmt(values.get(key), pattern),
             "pipeline": metrics_module.PIPELINE.get(key, ""),
-            "threshold": (f"{chk['op']} {chk['threshold']:g}" if chk else ""),
-            "passed": (chk["passed"] if chk else None),
+            "threshold": (f"{'>=' if chk.at_least else '<='} {chk.threshold:g}" if chk else ""),
+            "passed": (chk.passed if chk else None),
         })
     scales = write_images(out_dir / rel, local, reference, m)
-    timing = getattr(case, "local_timing", None)
-    meta = dict(getattr(case, "reference_meta", None) or {})
+    timing = c.local_info.timing if c.local_info is not None else None
+    meta = dict(c.reference_info.details) if c.reference_info is not None else {}
     height, width = local.shape[:2]
     data = {
         "id": card_id,
-        "title": case_title(case),
-        "description": case_description(case),
-        "status": status(checks),
+        "title": c.title,
+        "description": c.description,
+        "status": c.status,
         "checks": checks,
         "metrics": rows,
         "images": {name.removesuffix(".png"): f"{rel}/{name}" for name in IMAGE_FILES},
@@ -171,7 +145,7 @@ def card(case, out_dir: Path, rel: str, *, card_id: str, extra: dict | None = No
         "diff_vmax": fmt(scales["diff_vmax"], "{:.3g}"),
         "diff_vmax_value": scales["diff_vmax"],
         "local": ({"cold": fmt_ms(timing.cold_ms), "warm": fmt_ms(timing.warm_ms),
-                   "runs": len(getattr(timing, "warm_runs", ()) or ())} if timing else None),
+                   "runs": len(timing.warm_runs)} if timing else None),
         "reference": ({"integrator": meta.get("integrator", "?"), "spp": meta.get("spp", "?"),
                        "reason": meta.get("reason", ""),
                        "cold": fmt_ms(meta.get("render_ms")),

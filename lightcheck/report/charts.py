@@ -1,19 +1,21 @@
-"""The report's matplotlib charts (PNG): one scene's ablation costs, and the library's."""
+"""The report's matplotlib charts (PNG): one scene's ablation costs and accuracy, and the library's.
+
+Drawn with matplotlib's object API (``Figure``), which needs no pyplot state
+and no GUI backend.
+"""
 
 from __future__ import annotations
 
 from pathlib import Path
 
+from matplotlib.figure import Figure
+
 WORSE, BETTER, TOTAL = "#c0392b", "#2e8b57", "#34495e"
 
 
-def _pyplot():
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    return plt
+def _figure(width: float, height: float, cols: int = 2, sharey: bool = True):
+    fig = Figure(figsize=(width, height), layout="constrained")
+    return fig, fig.subplots(1, cols, sharey=sharey)
 
 
 def _bar_colours(names, values):
@@ -28,12 +30,11 @@ def ablation_chart(rows: list[dict], path: Path, title: str) -> None:
     Red: the approximation makes the image worse; green: better (local shadow
     rays); dark: the full classic preset.
     """
-    plt = _pyplot()
     rows = [r for r in rows if r["name"] != "physical"]
     names = [r["name"] for r in rows][::-1]
     panels = (("ssim_cost", "\u0394SSIM (SSIM lost)"), ("flip_cost", "\u0394FLIP (FLIP gained)"))
     height = 0.9 + 0.34 * max(len(rows), 1)
-    fig, axes = plt.subplots(1, 2, figsize=(5.8, height), sharey=True, constrained_layout=True)
+    fig, axes = _figure(5.8, height)
     for ax, (key, label) in zip(axes, panels):
         values = [float(r.get(key) or 0.0) for r in rows][::-1]
         ax.barh(range(len(values)), values, color=_bar_colours(names, values), height=0.62)
@@ -49,7 +50,6 @@ def ablation_chart(rows: list[dict], path: Path, title: str) -> None:
     axes[0].set_yticklabels(names, fontsize=8.5)
     fig.suptitle(title, fontsize=9)
     fig.savefig(path, dpi=120)
-    plt.close(fig)
 
 
 def library_chart(entries: list[dict], path: Path) -> None:
@@ -58,12 +58,10 @@ def library_chart(entries: list[dict], path: Path) -> None:
     ``entries``: the report's approximation entries with ``mean_flip_cost``,
     ``max_flip_cost``, ``mean_ssim_cost``, ``max_ssim_cost`` (None where never measured).
     """
-    plt = _pyplot()
     measured = [e for e in entries if e.get("scenes_measured")]
     measured.sort(key=lambda e: e["mean_flip_cost"])
     names = [e["name"] for e in measured]
-    fig, axes = plt.subplots(1, 2, figsize=(10.5, 0.9 + 0.36 * max(len(names), 1)), sharey=True,
-                             constrained_layout=True)
+    fig, axes = _figure(10.5, 0.9 + 0.36 * max(len(names), 1))
     panels = (("flip_cost", "\u0394FLIP: mean (bar) and worst scene (\u25c6)"),
               ("ssim_cost", "\u0394SSIM: mean (bar) and worst scene (\u25c6)"))
     for ax, (key, label) in zip(axes, panels):
@@ -83,4 +81,30 @@ def library_chart(entries: list[dict], path: Path) -> None:
     fig.suptitle("What each approximation costs across the scene library "
                  "(each measured alone, against the physical preset)", fontsize=9.5)
     fig.savefig(path, dpi=110)
-    plt.close(fig)
+
+
+def accuracy_chart(points: list, path: Path, title: str) -> None:
+    """Log time on x; 1 - SSIM (left) and mean FLIP (right) on y (``accuracy.Point`` list)."""
+    floor = 1e-6  # log axes: an exact match is drawn at the floor
+    value = lambda p, key: max(getattr(p, key), floor)  # noqa: E731
+    fig, axes = _figure(9.0, 3.4, sharey=False)
+    mc = [p for p in points if p.family == "monte carlo"]
+    local = [p for p in points if p.family == "local"]
+    for ax, key, label in ((axes[0], "ssim_error", "1 - SSIM"), (axes[1], "flip", "mean FLIP")):
+        if mc:
+            ax.plot([p.warm_ms for p in mc], [value(p, key) for p in mc], "o-", color="#555",
+                    label=f"Monte Carlo ({mc[0].method}), 1..{mc[-1].spp} spp", ms=4)
+            for p in mc[:: max(1, len(mc) // 4)] + [mc[-1]]:
+                ax.annotate(f"{p.spp}", (p.warm_ms, value(p, key)), fontsize=7,
+                            textcoords="offset points", xytext=(3, 3), color="#555")
+        for p, colour in zip(local, ("#d95f02", "#7570b3", "#1b9e77", "#e7298a")):
+            ax.plot([p.warm_ms], [value(p, key)], "s", color=colour, ms=7, label=p.method)
+            ax.axhline(value(p, key), color=colour, lw=0.8, ls=":")
+        ax.set_xscale("log")
+        ax.set_yscale("log")
+        ax.set_xlabel("warm render time (ms, log)")
+        ax.set_ylabel(f"{label} vs converged reference (log)")
+        ax.grid(True, which="both", alpha=0.25)
+    axes[0].legend(fontsize=7, loc="best")
+    fig.suptitle(title, fontsize=10)
+    fig.savefig(path, dpi=110)

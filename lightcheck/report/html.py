@@ -9,20 +9,18 @@ opens from disk.
 from __future__ import annotations
 
 import functools
-import os
-import tempfile
 from pathlib import Path
 
 import jinja2
+import matplotlib
 from markupsafe import Markup
+from matplotlib.colors import to_hex
 
 TEMPLATES = Path(__file__).resolve().parent.parent / "templates"
 
 
 def _magma_gradient(stops: int = 11) -> str:
     """CSS ``linear-gradient`` of matplotlib's magma, the colormap of every error map."""
-    import matplotlib
-    from matplotlib.colors import to_hex
 
     cmap = matplotlib.colormaps["magma"]
     return "linear-gradient(to right, " + ", ".join(
@@ -50,18 +48,3 @@ def environment() -> jinja2.Environment:
 
 def render(template: str, **context) -> str:
     return environment().get_template(template).render(**context)
-
-
-def write_text(path: Path, text: str) -> None:
-    """Write ``text`` to ``path`` atomically (temp file + rename)."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}-", dir=path.parent)
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8") as f:
-            f.write(text)
-        os.chmod(tmp, 0o644)
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise

@@ -1,0 +1,50 @@
+"""The ``lightcheck`` command line: one module per subcommand, shared options in ``options``.
+
+Exit codes: 0 success, 1 a threshold failed, 2 bad input (one line on
+stderr: file, key, reason), 3 the machine cannot run the renderer (one line
+saying how to fix it).
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+
+from lightcheck import scenes
+from lightcheck.scenes.runtime import RuntimeSetupError
+
+from . import ablate, check, compare, render, report
+from .options import EXIT_FAIL, EXIT_INPUT, EXIT_SETUP, InputError
+
+__all__ = ["main", "build_parser", "InputError", "EXIT_FAIL", "EXIT_INPUT", "EXIT_SETUP"]
+
+#: The subcommands, in the order ``--help`` lists them.
+COMMANDS = (check, render, compare, ablate, report)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="lightcheck",
+        description="What the classic local lighting model costs, measured against Mitsuba 3.")
+    parser.add_argument("--variant", default=None,
+                        help="Mitsuba variant (default llvm_ad_rgb; cuda_ad_rgb on a GPU)")
+    sub = parser.add_subparsers(dest="command", required=True)
+    for command in COMMANDS:
+        command.register(sub)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        return args.func(args)
+    except (scenes.SceneError, InputError, ValueError) as exc:
+        print(f"lightcheck: {exc}", file=sys.stderr)
+        return EXIT_INPUT
+    except RuntimeSetupError as exc:
+        print(f"lightcheck: {exc}", file=sys.stderr)
+        return EXIT_SETUP
+    except KeyboardInterrupt:
+        print("lightcheck: interrupted", file=sys.stderr)
+        return 130

@@ -1,0 +1,68 @@
+"""What the subcommands share: exit codes, the input error, the scene options and their loading."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+from lightcheck import scenes
+
+from .. import renderers
+
+EXIT_OK, EXIT_FAIL, EXIT_INPUT, EXIT_SETUP = 0, 1, 2, 3
+
+
+class InputError(Exception):
+    """Bad user input; the message is the one line to print."""
+
+
+def add_scene_options(p: argparse.ArgumentParser) -> None:
+    """--preset, --set, --spp, --resolution: how a command changes the scene it loads."""
+    p.add_argument("--preset", choices=["classic", "physical"],
+                   help="render the local model with this preset (replaces the file's [local])")
+    p.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
+                   help="override a scene key, e.g. local.shading=gouraud (repeatable)")
+    p.add_argument("--spp", type=int, help="samples per pixel (camera.spp / reference spp)")
+    p.add_argument("--resolution", help="WIDTHxHEIGHT, e.g. 256x144")
+
+
+def add_renderer_option(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--renderer", choices=list(renderers.RENDERERS), default="local")
+
+
+def parse_resolution(text: str) -> list[int]:
+    try:
+        w, h = (int(x) for x in text.lower().split("x"))
+    except ValueError:
+        raise InputError(f"--resolution {text}: expected WIDTHxHEIGHT, e.g. 256x144") from None
+    if w < 1 or h < 1:
+        raise InputError(f"--resolution {text}: width and height must be >= 1")
+    return [w, h]
+
+
+def positive(value: int, option: str) -> int:
+    if value < 1:
+        raise InputError(f"{option} {value}: must be >= 1")
+    return value
+
+
+def load_scene(path: str, args) -> scenes.Scene:
+    """Load a scene file and apply --preset, --set and --resolution (validated again).
+
+    ``--spp`` sets ``camera.spp`` when the local model renders; for the
+    reference it is the reference's spp, passed on by the command.
+    """
+    scene = scenes.load(path)
+    overrides: dict[str, object] = {}
+    if getattr(args, "preset", None):
+        scene = scene.model_copy(update={"local": scenes.schema.Local(preset=args.preset)})
+    for assignment in getattr(args, "overrides", []):
+        key, value = scenes.parse_override(assignment)
+        overrides[key] = value
+    if getattr(args, "resolution", None):
+        overrides["camera.resolution"] = parse_resolution(args.resolution)
+    if getattr(args, "spp", None) is not None and getattr(args, "renderer", "local") == "local":
+        overrides["camera.spp"] = positive(args.spp, "--spp")
+    if overrides:
+        scene = scenes.with_overrides(scene, overrides, name=f"{Path(path).name} (--set)")
+    return scene

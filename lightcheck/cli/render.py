@@ -1,0 +1,37 @@
+"""``lightcheck render``: one scene with one renderer, to an image and/or its statistics."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+from .. import renderers, session, storage
+from .options import InputError, add_renderer_option, add_scene_options, load_scene
+
+
+def run(args) -> int:
+    if args.out is not None and Path(args.out).suffix.lower() not in (".exr", ".png"):
+        raise InputError(f"--out {args.out}: must end in .exr or .png")
+    scene = load_scene(args.scene, args)
+    session.start(args.variant)
+    result = renderers.render(scene, args.renderer, spp=args.spp, stats=args.stats,
+                              repeats=args.repeats)
+    if args.out:
+        storage.write_image(args.out, result.image)
+    if args.stats:
+        print(json.dumps(result.stats, indent=None))
+    elif args.out:
+        print(f"wrote {args.out}")
+    return 0
+
+
+def register(sub) -> None:
+    p = sub.add_parser("render", help="render a scene with the local model or the reference")
+    p.add_argument("scene")
+    add_renderer_option(p)
+    add_scene_options(p)
+    p.add_argument("--out", help="output image, .exr (linear) or .png (sRGB, clipped)")
+    p.add_argument("--stats", action="store_true",
+                   help="print one JSON object: cold/warm ms, kernel operations, resolution, spp")
+    p.add_argument("--repeats", type=int, default=5, help="warm runs for --stats (median)")
+    p.set_defaults(func=run)

@@ -1,0 +1,84 @@
+"""Measuring one scene for the report: the comparison, the ablation ladder, the accuracy sweep.
+
+Nothing here draws or writes a page; :mod:`lightcheck.report.builder` turns a
+:class:`SceneMeasurement` into a card and a ``report.json`` entry.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from contextlib import contextmanager
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from .. import ablate, accuracy, sweeps
+from ..compare import compare
+from ..result import Comparison
+
+
+@contextmanager
+def clock(store: dict, key: str):
+    """Time the block into ``store[key]`` (milliseconds)."""
+    start = time.perf_counter()
+    try:
+        yield
+    finally:
+        store[key] = (time.perf_counter() - start) * 1e3
+
+
+@dataclass(frozen=True)
+class SceneMeasurement:
+    """Everything the report measured for one scene file."""
+    path: Path
+    scene: object
+    comparison: Comparison
+    ladder: ablate.Ladder
+    points: list            # accuracy.Point: the local model's, then Monte Carlo's
+    monte_carlo: dict       # {"cached": bool, "measured": date} of the Monte Carlo points
+    times: dict = field(default_factory=dict)  # compare_ms, ablation_ms, sweep_ms
+
+    @property
+    def match(self) -> dict:
+        return accuracy.matching_cost(self.points)
+
+    @property
+    def reference_warm_ms(self) -> float | None:
+        """The warm time of the reference's own spp (the sweep's last Monte Carlo point)."""
+        mc = [p for p in self.points if p.family == "monte carlo"]
+        return mc[-1].warm_ms if mc else None
+
+
+def sweep_steps(max_spp: int) -> int:
+    """How many Monte Carlo counts the sweep renders (1, 2, 4, ... and ``max_spp``)."""
+    counts = 1 + max(0, int(math.log2(max_spp)))
+    return counts + int(2 ** (counts - 1) != max_spp)
+
+
+def measure_scene(path: Path, scene, *, repeats: int, use_cache: bool, steps) -> SceneMeasurement:
+    """Compare, ablate and sweep one scene; ``steps`` is a tqdm bar advanced as it goes."""
+    times: dict[str, float] = {}
+    steps.set_postfix_str("compare")
+    with clock(times, "compare_ms"):
+        comparison = compare(scene, use_cache=use_cache, repeats=repeats, name=path.name,
+                             scene_path=path)
+    steps.update(1)
+    steps.set_postfix_str("ablation")
+    with clock(times, "ablation_ms"):
+        lad = ablate.ladder(scene, comparison.reference, repeats=repeats,
+                            progress=lambda: steps.update(1), hdr_flip=False)
+    steps.update(len(lad.left_out))
+    meta = comparison.reference_info.details
+    max_spp = int(meta["spp"])
+    counts = sweep_steps(max_spp)
+    steps.total += counts
+    steps.refresh()
+    steps.set_postfix_str(f"accuracy sweep to {max_spp} spp")
+    with clock(times, "sweep_ms"):
+        points = accuracy.local_points(scene, comparison.reference, repeats)
+        steps.update(1)
+        mc_points, mc_info = sweeps.monte_carlo(scene, comparison.reference, dict(meta), use_cache,
+                                                progress=lambda: steps.update(1))
+        if mc_info["cached"]:
+            steps.update(counts)
+    return SceneMeasurement(path, scene, comparison, lad, points + mc_points, mc_info, times)

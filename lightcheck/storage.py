@@ -1,0 +1,301 @@
+"""Files on disk: atomic writes, the cache root, images, and where a comparison's artefacts go.
+
+Every file lightcheck writes goes through :func:`atomic_file`: it is written to a
+temporary sibling named ``.lightcheck-tmp-<name>-<random><suffix>`` and renamed
+into place, so a reader sees the old file or the new one, never half of one.
+Temporary files and folders are created with the permissions the umask allows
+(files ``0666 & ~umask``, folders ``0777 & ~umask``, like ``open()`` and
+``mkdir``), not ``mkstemp``'s ``0600``. :func:`clear_stale_temp` removes the
+leftovers of a process that was killed between the two steps.
+
+``reference/cache.py`` keeps its own small copy of the atomic write, because
+``reference`` must not import ``lightcheck`` (see docs/architecture.md).
+
+Images are linear float32 RGB ``(H, W, 3)``: EXR keeps them as they are, PNG is
+the display encoding (``colormaps.srgb8``: clipped, sRGB).
+"""
+
+from __future__ import annotations
+
+import contextlib
+import json
+import os
+import re
+import secrets
+import shutil
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+import mitsuba as mi
+import numpy as np
+
+from . import colormaps
+
+#: The prefix of every temporary file and folder lightcheck creates.
+TMP_PREFIX = ".lightcheck-tmp-"
+
+#: The artefacts of one comparison, in the order a failure message lists them.
+ARTEFACTS = ("local.exr", "reference.exr", "diff.png", "ssim.png", "flip.png")
+
+#: The file that records a comparison beside its artefacts (``Comparison.as_dict``).
+RECORD = "case.json"
+
+
+# -- atomic writes -------------------------------------------------------------
+
+def _temp_name(path: Path) -> Path:
+    return path.with_name(f"{TMP_PREFIX}{path.stem}-{secrets.token_hex(4)}{path.suffix}")
+
+
+@contextlib.contextmanager
+def atomic_file(path):
+    """``with atomic_file(p) as tmp:`` write the file ``tmp``; on success it replaces ``p``.
+
+    ``tmp`` exists (empty) when the block starts, has ``p``'s suffix (writers
+    that pick the format from the name keep working) and mode ``0666 & ~umask``.
+    On any exception, KeyboardInterrupt included, it is removed and ``p`` is
+    left as it was. The parent folder is created if missing.
+    """
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = _temp_name(path)
+    os.close(os.open(tmp, os.O_CREAT | os.O_EXCL | os.O_WRONLY, 0o666))  # the umask applies
+    try:
+        yield tmp
+        os.replace(tmp, path)
+    except BaseException:
+        tmp.unlink(missing_ok=True)
+        raise
+
+
+def write_bytes(path, data: bytes) -> Path:
+    """Write ``data`` to ``path`` atomically; returns ``path``."""
+    with atomic_file(path) as tmp:
+        tmp.write_bytes(data)
+    return Path(path)
+
+
+def write_text(path, text: str) -> Path:
+    """Write ``text`` (UTF-8) to ``path`` atomically; returns ``path``."""
+    return write_bytes(path, text.encode("utf-8"))
+
+
+@contextlib.contextmanager
+def atomic_folder(target):
+    """``with atomic_folder("reports/latest") as tmp:`` fill ``tmp``; on success it becomes ``target``.
+
+    ``tmp`` is a hidden sibling (``.lightcheck-tmp-latest-XXXX``, mode
+    ``0777 & ~umask``). On any exception it is deleted and the previous
+    ``target``, if any, is left as it was.
+    """
+    target = Path(target).absolute()
+    target.parent.mkdir(parents=True, exist_ok=True)
+    tmp = target.with_name(f"{TMP_PREFIX}{target.name}-{secrets.token_hex(4)}")
+    tmp.mkdir(0o777)
+    try:
+        yield tmp
+        replace_folder(tmp, target)
+    except BaseException:
+        shutil.rmtree(tmp, ignore_errors=True)
+        raise
+
+
+def replace_folder(new: Path, target: Path) -> None:
+    """Move folder ``new`` to ``target``, replacing a previous ``target`` (restored on failure).
+
+    Two renames on one file system: between them ``target`` is briefly absent,
+    never half-written.
+    """
+    old = None
+    if target.exists():
+        old = target.with_name(f"{TMP_PREFIX}{target.name}-old-{secrets.token_hex(4)}")
+        os.rename(target, old)
+    try:
+        os.rename(new, target)
+    except BaseException:
+        if old is not None:
+            os.rename(old, target)
+        raise
+    if old is not None:
+        shutil.rmtree(old, ignore_errors=True)
+
+
+def clear_stale_temp(folder, min_age_s: float = 600.0) -> list[Path]:
+    """Remove ``.lightcheck-tmp-*`` files and folders in ``folder`` older than ``min_age_s``.
+
+    They are what a process killed mid-write leaves; the age keeps a write
+    that another process is doing right now. Returns what was removed.
+    """
+    folder = Path(folder)
+    removed = []
+    now = time.time()
+    try:
+        entries = list(folder.iterdir())
+    except OSError:
+        return removed
+    for entry in entries:
+        if not entry.name.startswith(TMP_PREFIX):
+            continue
+        try:
+            if now - entry.lstat().st_mtime < min_age_s:
+                continue
+            if entry.is_dir() and not entry.is_symlink():
+                shutil.rmtree(entry)
+            else:
+                entry.unlink()
+            removed.append(entry)
+        except OSError:
+            continue
+    return removed
+
+
+# -- where things live ---------------------------------------------------------
+
+def safe_name(name: str) -> str:
+    """A file-system-safe folder name (``tests/a.py::test[x]`` -> ``tests_a.py_test_x``)."""
+    return re.sub(r"[^A-Za-z0-9_.-]+", "_", name).strip("._") or "case"
+
+
+def cache_root() -> Path:
+    """``$LIGHTCHECK_CACHE``, else ``.cache/lightcheck`` under the working directory.
+
+    References live in ``reference/`` below it (``reference/cache.py``, which
+    reads the same variable), accuracy sweeps in ``sweeps/``.
+    """
+    return Path(os.environ.get("LIGHTCHECK_CACHE", ".cache/lightcheck"))
+
+
+@dataclass(frozen=True)
+class SceneGoldens:
+    """Where the goldens of one scene file live.
+
+    | file | what |
+    | --- | --- |
+    | ``local`` | the local model's output (deterministic: checked to a tight tolerance) |
+    | ``reference`` | the reference the thresholds are measured against |
+    | ``reference_meta`` | how it was rendered: integrator, spp, scene hash (the stale check) |
+    | ``variance`` | per-sample variance (XYZ) of the reference, for the z-test |
+    """
+    local: Path
+    reference: Path
+    reference_meta: Path
+    variance: Path
+
+    @classmethod
+    def of(cls, scene_path, goldens_dir=None) -> "SceneGoldens":
+        """Beside the scene file ``x.toml`` (or in ``goldens_dir``): ``x.golden.exr``,
+        ``x.reference.exr``, ``x.reference.json``, ``x.variance.exr`` (the pytest plugin's layout)."""
+        scene_path = Path(scene_path)
+        base = Path(goldens_dir) if goldens_dir else scene_path.parent
+        stem = scene_path.stem
+        return cls(base / f"{stem}.golden.exr", base / f"{stem}.reference.exr",
+                   base / f"{stem}.reference.json", base / f"{stem}.variance.exr")
+
+    @classmethod
+    def in_suite(cls, golden_dir, scene_id: str) -> "SceneGoldens":
+        """The project's scene suite: ``local/<id>.exr``, ``reference/<id>.exr`` (+ ``.json``,
+        ``.variance.exr``) under ``golden_dir`` (``tests/golden``; see :mod:`lightcheck.goldens`)."""
+        golden_dir = Path(golden_dir)
+        ref = golden_dir / "reference"
+        return cls(golden_dir / "local" / f"{scene_id}.exr", ref / f"{scene_id}.exr",
+                   ref / f"{scene_id}.json", ref / f"{scene_id}.variance.exr")
+
+
+# -- images ----------------------------------------------------------------------
+
+def _write_bitmap(path, bitmap) -> Path:
+    with atomic_file(path) as tmp:
+        bitmap.write(str(tmp))
+    return Path(path)
+
+
+def write_exr(path, linear: np.ndarray, *, half: bool = False, xyz: bool = False) -> Path:
+    """Linear float32 RGB as OpenEXR (``half``: 16-bit floats; ``xyz``: tagged as CIE XYZ)."""
+    data = np.array(linear, dtype=np.float32, order="C")
+    bitmap = mi.Bitmap(data, mi.Bitmap.PixelFormat.XYZ) if xyz else mi.Bitmap(data)
+    if half:
+        bitmap = bitmap.convert(component_format=mi.Struct.Type.Float16)
+    return _write_bitmap(path, bitmap)
+
+
+def write_png(path, rgb8: np.ndarray) -> Path:
+    """An 8-bit RGB image (already display-encoded) as PNG."""
+    return _write_bitmap(path, mi.Bitmap(np.array(rgb8, dtype=np.uint8, order="C")))
+
+
+def write_image(path, linear: np.ndarray) -> Path:
+    """``.exr``: linear; ``.png``: sRGB-encoded and clipped."""
+    suffix = Path(path).suffix.lower()
+    if suffix == ".exr":
+        return write_exr(path, linear)
+    if suffix == ".png":
+        return write_png(path, colormaps.srgb8(linear))
+    raise ValueError(f"{path}: unsupported image type {suffix!r} (use .exr or .png)")
+
+
+def read_exr(path) -> np.ndarray:
+    """An EXR's first three channels as float32 (H, W, 3)."""
+    return np.array(mi.Bitmap(str(path)), dtype=np.float32)[..., :3]
+
+
+def read_image(value, what: str = "image") -> np.ndarray:
+    """An (H, W, 3) float32 linear image from an array or an ``.exr`` / ``.npy`` path.
+
+    Raises FileNotFoundError for a missing file, ValueError for another type or shape.
+    """
+    if isinstance(value, (str, Path)):
+        path = Path(value)
+        if not path.is_file():
+            raise FileNotFoundError(f"{what}: no such file: {path}")
+        if path.suffix.lower() == ".npy":
+            arr = np.load(path)
+        elif path.suffix.lower() == ".exr":
+            arr = read_exr(path)
+        else:
+            raise ValueError(f"{what}: {path}: use a linear .exr (or .npy) image")
+    else:
+        arr = np.asarray(value)
+    arr = np.asarray(arr, dtype=np.float32)
+    if arr.ndim == 3 and arr.shape[-1] == 4:
+        arr = arr[..., :3]
+    if arr.ndim != 3 or arr.shape[-1] != 3:
+        raise ValueError(f"{what} must be a linear RGB image (H, W, 3); got shape {arr.shape}")
+    return np.ascontiguousarray(arr)
+
+
+# -- a comparison's artefacts ------------------------------------------------------
+
+def write_maps(out, metrics) -> dict:
+    """diff.png, ssim.png and flip.png of a :class:`lightcheck.metrics.Metrics` under ``out``.
+
+    diff.png: linear ``|local - reference|`` (channel mean), magma on
+    ``[0, vmax]``, vmax its 99.5th percentile; ssim.png: ``1 - SSIM`` on
+    ``[0, 1]``; flip.png: the LDR-FLIP map on ``[0, 1]``. NaN pixels are drawn
+    as 0. Returns ``{"diff_vmax": ..., "cmap": ...}``.
+    """
+    out = Path(out)
+    diff = colormaps.error_map(np.nan_to_num(metrics.abs_diff, nan=0.0))
+    write_png(out / "diff.png", diff.image)
+    write_png(out / "ssim.png", colormaps.ssim_map_image(np.nan_to_num(metrics.ssim_map, nan=0.0)).image)
+    write_png(out / "flip.png", colormaps.flip_map_image(np.nan_to_num(metrics.flip_map, nan=0.0)).image)
+    return {"diff_vmax": diff.vmax, "cmap": diff.cmap}
+
+
+def write_artefacts(out, comparison, *, record: bool = True) -> list[Path]:
+    """A comparison's files under ``out``: :data:`ARTEFACTS` (those it has), its extra
+    images (``ztest.png``...), and with ``record`` its :data:`RECORD`. Returns the image paths."""
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    written = []
+    for name, image in (("local.exr", comparison.local), ("reference.exr", comparison.reference)):
+        if image is not None:
+            written.append(write_exr(out / name, image))
+    if comparison.metrics is not None:
+        write_maps(out, comparison.metrics)
+        written += [out / n for n in ("diff.png", "ssim.png", "flip.png")]
+    for name, image in comparison.extra_images.items():
+        written.append(write_png(out / name, image))
+    if record:
+        write_text(out / RECORD, json.dumps(comparison.as_dict(), indent=1))
+    return written
