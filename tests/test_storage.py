@@ -1,0 +1,70 @@
+"""lightcheck.storage: atomic writes honour the umask, leave no half file, and clean up after kills."""
+
+from __future__ import annotations
+
+import os
+import time
+
+import numpy as np
+import pytest
+
+from lightcheck import storage
+
+
+@pytest.fixture
+def umask_027():
+    old = os.umask(0o027)
+    try:
+        yield
+    finally:
+        os.umask(old)
+
+
+def test_files_and_folders_get_the_umask_modes(tmp_path, umask_027):
+    path = storage.write_text(tmp_path / "a" / "x.json", "{}")
+    assert oct(path.stat().st_mode & 0o777) == oct(0o666 & ~0o027)
+    image = storage.write_exr(tmp_path / "img.exr", np.ones((4, 5, 3), np.float32))
+    assert oct(image.stat().st_mode & 0o777) == oct(0o640)
+    with storage.atomic_folder(tmp_path / "report") as tmp:
+        assert tmp.name.startswith(storage.TMP_PREFIX)
+        (tmp / "f").write_text("x")
+    assert oct((tmp_path / "report").stat().st_mode & 0o777) == oct(0o777 & ~0o027)
+    assert [p.name for p in tmp_path.iterdir() if p.name.startswith(".")] == []
+
+
+def test_a_failed_write_keeps_the_old_file_and_no_temp(tmp_path):
+    path = storage.write_text(tmp_path / "x.txt", "old")
+    with pytest.raises(RuntimeError):
+        with storage.atomic_file(path) as tmp:
+            assert tmp.name.startswith(storage.TMP_PREFIX) and tmp.suffix == ".txt"
+            tmp.write_text("half")
+            raise RuntimeError("killed")
+    assert path.read_text() == "old"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["x.txt"]
+
+
+def test_images_round_trip(tmp_path):
+    image = np.random.default_rng(0).random((6, 7, 3)).astype(np.float32)
+    assert np.array_equal(storage.read_image(storage.write_exr(tmp_path / "a.exr", image)), image)
+    half = storage.read_image(storage.write_exr(tmp_path / "h.exr", image, half=True))
+    assert np.allclose(half, image, atol=1e-3) and not np.array_equal(half, image)
+    with pytest.raises(ValueError, match="use a linear .exr"):
+        storage.read_image(storage.write_text(tmp_path / "a.txt", "x"))
+
+
+def test_clear_stale_temp_removes_only_old_leftovers(tmp_path):
+    old_file = tmp_path / f"{storage.TMP_PREFIX}a-1234.exr"
+    old_dir = tmp_path / f"{storage.TMP_PREFIX}latest-99"
+    fresh = tmp_path / f"{storage.TMP_PREFIX}b-5678.json"
+    mine = tmp_path / ".a-user-file"
+    for p in (old_file, fresh, mine):
+        p.write_text("x")
+    old_dir.mkdir()
+    (old_dir / "index.html").write_text("x")
+    hour_ago = time.time() - 3600
+    for p in (old_file, old_dir):
+        os.utime(p, (hour_ago, hour_ago))
+    removed = storage.clear_stale_temp(tmp_path, min_age_s=600)
+    assert sorted(p.name for p in removed) == sorted([old_file.name, old_dir.name])
+    assert fresh.exists() and mine.exists() and not old_file.exists() and not old_dir.exists()
+    assert storage.clear_stale_temp(tmp_path / "missing") == []
