@@ -65,26 +65,15 @@ DEFAULT_KD = 0.5
 DEFAULT_KS = 0.2
 DEFAULT_SHININESS = 30.0
 
-_ALIASES = {
-    "phong": "phong",
-    "lc_phong": "phong",
-    "blinn-phong": "blinn-phong",
-    "blinn_phong": "blinn-phong",
-    "blinnphong": "blinn-phong",
-    "blinn": "blinn-phong",
-    "lc_blinnphong": "blinn-phong",
-}
-
 # variant name -> (phong class, blinn-phong class)
 _REGISTERED: dict[str, tuple[type, type]] = {}
 
 
-def model_key(model: str) -> str:
-    """Canonical model name ("phong" or "blinn-phong") for a user spelling."""
-    key = _ALIASES.get(str(model).strip().lower())
-    if key is None:
-        raise ValueError(f"unknown lighting model {model!r}; expected 'phong' or 'blinn-phong'")
-    return key
+def _plugin_name(model: str) -> str:
+    try:
+        return PLUGIN_NAMES[model]
+    except KeyError:
+        raise ValueError(f"unknown lighting model {model!r}; expected 'phong' or 'blinn-phong'") from None
 
 
 def _rgb(name: str, value) -> list[float]:
@@ -118,7 +107,7 @@ def bsdf_dict(model: str, kd: float | Sequence[float], ks: float | Sequence[floa
     set) before loading it.
     """
     return {
-        "type": PLUGIN_NAMES[model_key(model)],
+        "type": _plugin_name(model),
         "kd": {"type": "rgb", "value": _rgb("kd", kd)},
         "ks": {"type": "rgb", "value": _rgb("ks", ks)},
         "shininess": _shininess(shininess),

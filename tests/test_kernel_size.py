@@ -127,9 +127,3 @@ def test_shadow_rays_only_when_asked(scene_from, shading):
         assert off == on, (off, on)
         other_off, other_on = OTHER[f"shadows off ({shading})"], OTHER[f"shadows on ({shading})"]
         assert other_off < other_on, (other_off, other_on)
-
-
-def test_report_counts():
-    """Not a check: prints the measured counts (run with -s)."""
-    for key, value in COUNTS.items():
-        print(f"{key}: pixel kernel {value}, other kernels {OTHER[key]}")

@@ -305,9 +305,3 @@ def test_shadows_darken_occluded_only(scene_from):
     assert lit_side.sum() > 100
     assert np.abs(on[lit_side] - off[lit_side]).max() == 0.0
     FINDINGS["shadows"] = (int(umbra.sum()), int(clear.sum()), int(lit_side.sum()))
-
-
-def test_report_findings():
-    """Not a check: prints what the switch tests measured (run with -s)."""
-    for key, value in FINDINGS.items():
-        print(f"{key}: {value}")
