@@ -14,11 +14,13 @@ from __future__ import annotations
 
 import mitsuba as mi
 
-_CLASSES: dict[str, type] = {}
+from lightcheck.scenes.runtime import per_variant
+
 _REGISTERED: set[str] = set()
 
 
 def _define() -> type:
+    """The integrator class for the current Mitsuba variant (which must be set)."""
     class LocalModelIntegrator(mi.SamplingIntegrator):
         """Casts one camera ray per sample and shades its hit with the local model.
 
@@ -44,14 +46,7 @@ def _define() -> type:
     return LocalModelIntegrator
 
 
-def integrator_class() -> type:
-    """The integrator class for the current Mitsuba variant (which must be set)."""
-    variant = mi.variant()
-    if variant is None:
-        raise RuntimeError("no Mitsuba variant is set: call lightcheck.session.start() first")
-    if variant not in _CLASSES:
-        _CLASSES[variant] = _define()
-    return _CLASSES[variant]
+integrator_class = per_variant(_define)
 
 
 def __getattr__(name: str):

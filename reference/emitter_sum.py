@@ -31,6 +31,8 @@ from __future__ import annotations
 import drjit as dr
 import mitsuba as mi
 
+from lightcheck.scenes.runtime import per_variant
+
 #: 16 float32 ulps, relative to a coordinate's magnitude
 ULPS = 16 * 2.0 ** -23
 
@@ -52,7 +54,6 @@ def shadow_ray(si, target):
     return mi.Ray3f(origin, d / dist, maxt, si.time, si.wavelengths)
 
 
-_CLASSES: dict[str, tuple[type, type]] = {}
 _REGISTERED: set[str] = set()
 
 
@@ -110,13 +111,7 @@ def _define() -> tuple[type, type]:
     return EmitterSumIntegrator, FiniteIntegrator
 
 
-def _classes() -> tuple[type, type]:
-    variant = mi.variant()
-    if variant is None:
-        raise RuntimeError("no Mitsuba variant is set: call lightcheck.session.start() first")
-    if variant not in _CLASSES:
-        _CLASSES[variant] = _define()
-    return _CLASSES[variant]
+_classes = per_variant(_define)
 
 
 def __getattr__(name: str):

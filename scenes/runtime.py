@@ -15,6 +15,26 @@ LLVM_FIX = ("install LLVM >= 19 (Debian: `apt-get install -y libllvm19`), "
             "or point DRJIT_LIBLLVM_PATH at a libLLVM.so of version 19 or newer")
 
 
+def per_variant(define):
+    """``define()`` called once per Mitsuba variant, on first use: for classes that derive from
+    variant-specific Mitsuba types (``mi.SamplingIntegrator``...), which exist only once a variant
+    is set. Returns a function that gives the current variant's result."""
+    made: dict[str, object] = {}
+
+    def current():
+        import mitsuba as mi
+
+        variant = mi.variant()
+        if variant is None:
+            raise RuntimeError("no Mitsuba variant is set: call lightcheck.session.start() first")
+        if variant not in made:
+            made[variant] = define()
+        return made[variant]
+
+    current.__doc__ = define.__doc__
+    return current
+
+
 class RuntimeSetupError(RuntimeError):
     """The renderer cannot start on this machine; the message says why and how to fix it."""
 
