@@ -33,7 +33,7 @@ class Switch:
     drops: str
 
 
-#: The approximations of DESIGN.md, in the order of the lecture.
+#: The approximations (docs/physics.md), in the order of the lecture.
 SWITCHES = (
     Switch("gouraud shading", {"shading": "gouraud"},
            "light the vertices, interpolate colours", "per-pixel lighting: highlights inside triangles"),

@@ -2,7 +2,7 @@
 
 ``classic`` is the lecture's model, every approximation on; ``physical`` is
 the configuration that equals the Mitsuba reference wherever the reference
-simulates nothing the local model lacks (DESIGN.md, "The approximations").
+simulates nothing the local model lacks (docs/physics.md, "The presets").
 """
 
 from __future__ import annotations

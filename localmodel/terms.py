@@ -75,6 +75,6 @@ def normalized_specular(ks, lobe, normalization, n_dot_l):
     """Energy-normalized specular Ks * norm(s) * lobe * max(N.L, 0).
 
     Under a light delivering irradiance pi*C this is exactly what the
-    normalized Phong / Blinn-Phong BRDF reflects (DESIGN.md, physics contract).
+    normalized Phong / Blinn-Phong BRDF reflects (docs/physics.md).
     """
     return ks * (normalization * lobe * dr.maximum(n_dot_l, 0.0))

@@ -1,6 +1,6 @@
 """Normalized Phong and Blinn-Phong BRDFs as Mitsuba 3 Python BSDF plugins.
 
-These are the reference's materials (see DESIGN.md, "The physics contract"):
+These are the reference's materials (see docs/physics.md):
 the physically based, energy-normalized versions of the local model's lobes
 (Lafortune & Willems 1994), in the local shading frame (z = shading normal)::
 

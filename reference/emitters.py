@@ -1,4 +1,4 @@
-"""The scene's lights as Mitsuba emitters, per the physics contract (DESIGN.md).
+"""The scene's lights as Mitsuba emitters, per the physics contract (docs/physics.md).
 
 A local-model light of colour C delivers C * cos(theta) (times 1/d^2) into
 ``Kd * max(N.L, 0)``; a Lambertian BRDF Kd/pi reflects that only if the

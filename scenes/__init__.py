@@ -1,6 +1,7 @@
-"""Scene files (TOML, format v1) for both renderers: ``scenes.load(path)``.
+"""Scene files (TOML, format v1, docs/scene-format.md) for both renderers: ``scenes.load(path)``.
 
-``load`` returns a validated, frozen :class:`Scene`. A file that breaks a rule
+``load``, ``loads`` (TOML text) and ``from_dict`` (a table built in code)
+return a validated, frozen :class:`Scene`. A file that breaks a rule
 raises :class:`SceneError` whose message is one line: ``file: key.path: rule``.
 """
 
@@ -14,7 +15,7 @@ from pydantic import ValidationError
 from .schema import (AreaLight, Camera, DirectionalLight, Material, Object, PointLight,
                      Scene, SpotLight)
 
-__all__ = ["load", "loads", "with_overrides", "SceneError", "Scene", "Material", "Object",
+__all__ = ["load", "loads", "from_dict", "with_overrides", "SceneError", "Scene", "Material", "Object",
            "Camera", "DirectionalLight", "PointLight", "SpotLight", "AreaLight",
            "library", "LIBRARY_DIR"]
 
@@ -64,6 +65,14 @@ def loads(text: str, name: str = "<string>", base_dir: Path | None = None) -> Sc
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise SceneError(f"{name}: invalid TOML: {exc}") from None
+    return _validate(data, name, base_dir or Path.cwd())
+
+
+def from_dict(data: dict, name: str = "<dict>", base_dir: Path | None = None) -> Scene:
+    """Validate a scene given as a dict (the TOML's tables); ``name`` is used in error messages.
+
+    Mesh ``file`` paths are relative to ``base_dir`` (default: the working directory).
+    """
     return _validate(data, name, base_dir or Path.cwd())
 
 

@@ -1,6 +1,6 @@
 """Triangle meshes for the built-in shapes, and loading .ply / .obj files.
 
-Conventions (see SCENE-FORMAT.md, "Built-in shapes"):
+Conventions (see docs/scene-format.md, "Built-in shapes"):
 
 * object space, y is up;
 * every triangle is wound counter-clockwise seen from the side its vertex

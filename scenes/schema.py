@@ -1,4 +1,4 @@
-"""The scene file format v1 (``shared/SCENE-FORMAT.md``) as pydantic models.
+"""The scene file format v1 (docs/scene-format.md) as pydantic models.
 
 Every model forbids unknown keys and is frozen: a loaded scene is a value.
 Lengths are scene units, angles degrees, colours linear RGB.

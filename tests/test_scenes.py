@@ -140,3 +140,23 @@ def test_llvm_check_refuses_old_llvm(monkeypatch):
         runtime.check_llvm()
     monkeypatch.setattr(dr.detail, "llvm_version", lambda: (19, 1, 7))
     assert runtime.check_llvm() == (19, 1, 7)
+
+
+def test_from_dict_validates_like_a_file():
+    from lightcheck import scenes
+
+    data = {"title": "t", "camera": {"eye": [0, 0, 5], "target": [0, 0, 0], "fov": 30,
+                                     "resolution": [16, 12]},
+            "materials": {"m": {"kd": [0.5, 0.5, 0.5]}},
+            "objects": [{"shape": "sphere", "material": "m"}]}
+    scene = scenes.from_dict(data, name="built.toml")
+    assert scene == scenes.loads(scenes_toml_of(data), name="x.toml")
+    data["lights"] = [{"type": "spot", "position": [0, 1, 0], "target": [0, 0, 0], "cutoff": 120}]
+    with pytest.raises(scenes.SceneError, match=r"^built.toml: lights\[0\]\.cutoff: must be in"):
+        scenes.from_dict(data, name="built.toml")
+
+
+def scenes_toml_of(data) -> str:
+    return ('title = "t"\n[camera]\neye = [0, 0, 5]\ntarget = [0, 0, 0]\nfov = 30\n'
+            'resolution = [16, 12]\n[materials.m]\nkd = [0.5, 0.5, 0.5]\n'
+            '[[objects]]\nshape = "sphere"\nmaterial = "m"\n')
