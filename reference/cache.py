@@ -15,18 +15,21 @@ Location: ``$LIGHTCHECK_CACHE`` or ``.cache/lightcheck`` under the working direc
 
 from __future__ import annotations
 
+import contextlib
 import hashlib
 import json
 import os
-import tempfile
+import secrets
 from pathlib import Path
 
+import mitsuba as mi
 import numpy as np
 
 FORMAT_VERSION = 3  # 2: multijitter sampler for Monte Carlo references; 3: stress guards (issue 6)
 
 
 def cache_dir() -> Path:
+    """``reference/`` under the cache root (the same root as ``lightcheck.storage.cache_root``)."""
     return Path(os.environ.get("LIGHTCHECK_CACHE", ".cache/lightcheck")) / "reference"
 
 
@@ -46,29 +49,32 @@ def canonical(scene) -> dict:
 
 
 def key(scene, spp: int, variant: str) -> str:
-    import mitsuba as mi
-
     payload = {"scene": canonical(scene), "spp": spp, "variant": variant,
                "mitsuba": mi.__version__, "format": FORMAT_VERSION}
     text = json.dumps(payload, sort_keys=True, separators=(",", ":"))
     return hashlib.sha256(text.encode()).hexdigest()[:32]
 
 
-def _atomic_write_bytes(path: Path, data: bytes) -> None:
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}-", dir=path.parent)
+# A small copy of lightcheck.storage.atomic_file: ``reference`` must not import ``lightcheck``.
+# Same temp-file naming (``.lightcheck-tmp-*``, so ``storage.clear_stale_temp`` finds leftovers)
+# and the same permissions (``0666 & ~umask``).
+TMP_PREFIX = ".lightcheck-tmp-"
+
+
+@contextlib.contextmanager
+def _atomic_file(path: Path):
+    tmp = path.with_name(f"{TMP_PREFIX}{path.stem}-{secrets.token_hex(4)}{path.suffix}")
+    os.close(os.open(tmp, os.O_CREAT | os.O_EXCL | os.O_WRONLY, 0o666))
     try:
-        with os.fdopen(fd, "wb") as fh:
-            fh.write(data)
+        yield tmp
         os.replace(tmp, path)
     except BaseException:
-        Path(tmp).unlink(missing_ok=True)
+        tmp.unlink(missing_ok=True)
         raise
 
 
 def load(k: str):
     """(image, metadata) for cache key ``k``, or None if absent or corrupt."""
-    import mitsuba as mi
-
     directory = cache_dir()
     exr, meta_path = directory / f"{k}.exr", directory / f"{k}.json"
     try:
@@ -86,18 +92,11 @@ def load(k: str):
 
 def store(k: str, image: np.ndarray, meta: dict) -> None:
     """Write entry ``k`` atomically (EXR, then its JSON with the EXR's hash)."""
-    import mitsuba as mi
-
     directory = cache_dir()
     directory.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{k}-", suffix=".exr", dir=directory)
-    os.close(fd)
-    try:
-        mi.Bitmap(np.ascontiguousarray(image, dtype=np.float32)).write(tmp)
-        data = Path(tmp).read_bytes()
-        os.replace(tmp, directory / f"{k}.exr")
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
+    with _atomic_file(directory / f"{k}.exr") as tmp:
+        mi.Bitmap(np.ascontiguousarray(image, dtype=np.float32)).write(str(tmp))
+        data = tmp.read_bytes()
     meta = dict(meta, shape=list(image.shape), sha256=hashlib.sha256(data).hexdigest())
-    _atomic_write_bytes(directory / f"{k}.json", json.dumps(meta, indent=1).encode())
+    with _atomic_file(directory / f"{k}.json") as tmp:
+        tmp.write_bytes(json.dumps(meta, indent=1).encode())
