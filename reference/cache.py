@@ -67,10 +67,10 @@ def _atomic_file(path: Path):
     os.close(os.open(tmp, os.O_CREAT | os.O_EXCL | os.O_WRONLY, 0o666))
     try:
         yield tmp
-        os.replace(tmp, path)
     except BaseException:
         tmp.unlink(missing_ok=True)
         raise
+    os.replace(tmp, path)  # (a failure here leaves a temp file for clear_stale_temp)
 
 
 def load(k: str):
