@@ -110,17 +110,16 @@ class SceneOptions:
     defaults: tuple = (DEFAULT_SSIM, DEFAULT_FLIP)
 
 
-def _stored_reference(scene, g: SceneGoldens, fingerprint: dict):
-    """(image, variance, problem): the stored reference golden if current, else why not."""
+def _stored_reference(g: SceneGoldens, fingerprint: dict):
+    """(image, problem): the stored reference golden if it is current, else why not."""
     if not g.reference.is_file():
-        return None, None, None
+        return None, None
     reason = goldens_module.stale_reason(goldens_module.read_reference_meta(g.reference_meta),
                                          fingerprint)
     if reason is not None:
-        return None, None, Problem(Problem.STALE_REFERENCE,
-                                   f"reference golden {g.reference.name} is stale: {reason}")
-    variance = storage.read_image(g.variance, "variance golden") if g.variance.is_file() else None
-    return storage.read_image(g.reference, "reference golden"), variance, None
+        return None, Problem(Problem.STALE_REFERENCE,
+                             f"reference golden {g.reference.name} is stale: {reason}")
+    return storage.read_image(g.reference, "reference golden"), None
 
 
 def _local_image(scene, local, config) -> tuple[np.ndarray, RenderInfo]:
@@ -152,7 +151,7 @@ def scene_case(path, options: SceneOptions = SceneOptions(), name: str | None = 
 
     # the reference: the stored golden (checked for staleness) or a render
     meta = reference.plan(scene).as_dict()
-    ref, variance, stale = _stored_reference(scene, g, fingerprint)
+    ref, stale = _stored_reference(g, fingerprint)
     problems, notes = ([stale] if stale else []), []
     if ref is not None:
         meta["reason"] += f" (stored: {g.reference.name})"
@@ -160,7 +159,6 @@ def scene_case(path, options: SceneOptions = SceneOptions(), name: str | None = 
         fresh_variance = None
     else:
         ref, fresh_variance, seconds = render_reference(scene, options.ztest, options.use_cache)
-        variance = fresh_variance
         meta["render_ms"] = seconds * 1e3
         where = "stale" if g.reference.is_file() else "no"
         notes.append(f"{where} reference golden: rendered the reference "
