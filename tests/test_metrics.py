@@ -477,3 +477,28 @@ def test_flip_map_image_matches_flip_evaluators_magma(ref):
                                            applyMagma=True, parameters={})
     diff = np.abs(out.image.astype(int) - np.rint(theirs * 255).astype(int))
     assert diff.max() <= 1
+
+
+def test_compare_without_hdr_flip_and_over_a_mask():
+    from lightcheck import metrics as m_
+
+    rng = np.random.default_rng(3)
+    ref = rng.random((24, 32, 3)).astype(np.float32)
+    loc = ref.copy()
+    loc[:, 16:] *= 0.5                      # the right half differs
+    full = m_.compare(loc, ref)
+    quick = m_.compare(loc, ref, hdr_flip=False)
+    assert np.isnan(quick.hdr_flip) and quick.as_dict()["hdr_flip"] is None
+    assert (quick.ssim, quick.flip, quick.relmse) == (full.ssim, full.flip, full.relmse)
+    everywhere = m_.compare(loc, ref, mask=np.ones((24, 32), bool))
+    assert everywhere.coverage == 1.0 and everywhere.relmse == pytest.approx(full.relmse)
+    assert everywhere.energy_ratio == pytest.approx(full.energy_ratio)
+    left = np.zeros((24, 32), bool)
+    left[:, :8] = True                      # far from the changed half: identical pixels
+    same = m_.compare(loc, ref, mask=left)
+    assert same.coverage == 0.25 and same.relmse == 0.0 and same.energy_ratio == 1.0
+    assert same.as_dict()["coverage"] == 0.25 and "coverage" not in full.as_dict()
+    right = ~left
+    assert m_.compare(loc, ref, mask=right).relmse > full.relmse
+    with pytest.raises(ValueError, match="selects no pixel"):
+        m_.compare(loc, ref, mask=np.zeros((24, 32), bool))
