@@ -81,7 +81,16 @@ def _validate(data: dict, name: str, base_dir: Path) -> Scene:
                 raise SceneError(f"{name}: objects[{i}].file: no such file: {obj.file}")
             obj = obj.model_copy(update={"file": str(path)})
         objects.append(obj)
-    return scene.model_copy(update={"objects": objects})
+    update = {"objects": objects}
+    if scene.glsl is not None:  # shader files, like mesh files, are relative to the scene file
+        files = {}
+        for stage in ("vertex", "fragment"):
+            path = (base_dir / getattr(scene.glsl, stage)).resolve()
+            if not path.is_file():
+                raise SceneError(f"{name}: glsl.{stage}: no such file: {getattr(scene.glsl, stage)}")
+            files[stage] = str(path)
+        update["glsl"] = scene.glsl.model_copy(update=files)
+    return scene.model_copy(update=update)
 
 
 def load(path: str | Path) -> Scene:

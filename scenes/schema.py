@@ -253,6 +253,15 @@ class Expect(_Model):
     flip: Optional[float] = Field(default=None, ge=0, le=1)
 
 
+class Glsl(_Model):
+    """``[glsl]``: the user's own shaders for the GLSL renderer (docs/glsl.md).
+
+    Paths are relative to the scene file; both stages are given together.
+    """
+    vertex: str = Field(description="vertex shader file (GLSL 3.30 core)")
+    fragment: str = Field(description="fragment shader file (GLSL 3.30 core)")
+
+
 class Scene(_Model):
     title: str
     description: str = ""
@@ -265,6 +274,7 @@ class Scene(_Model):
     local: Local = Local()
     reference: Reference = Reference()
     expect: Expect = Expect()
+    glsl: Optional[Glsl] = None
 
     @model_validator(mode="after")
     def _references(self):

@@ -1,0 +1,58 @@
+"""Helpers for the GLSL renderer's tests: the local model on the GLSL renderer's sample grid.
+
+The GLSL renderer averages a k x k grid of samples per pixel (pixel centres (i + 0.5) / k).
+Mitsuba's ``stratified`` sampler with ``jitter = false`` puts the local model's k^2 samples
+at exactly these points, so the two renderers can be compared to float rounding, pixel by
+pixel, silhouettes included. With the default ``independent`` sampler they differ by the
+local model's sampling noise (about 1e-3 at 16 spp on a smooth gradient).
+"""
+
+from __future__ import annotations
+
+import mitsuba as mi
+import numpy as np
+
+from lightcheck import glsl, localmodel, scenes
+from lightcheck.scenes import stage
+
+#: The local model's "lecture as taught, implemented correctly" (DESIGN.md), as overrides of
+#: its classic preset. When the new classic preset lands this becomes {"local.preset":
+#: "classic"} and LOCAL_ONE_SIDED False (the new classic has no one-sided test).
+CLASSIC_AS_TAUGHT = {"local.preset": "classic", "local.normal_matrix": "inverse-transpose",
+                     "local.renormalize": True, "local.interpolate": "normal"}
+#: The local model's shade() gates direct light by N.V > 0 in every preset (today).
+LOCAL_ONE_SIDED = True
+
+
+def local_on_grid(scene) -> np.ndarray:
+    """The local model's render with its samples on the k x k grid of the GLSL renderer."""
+    d = stage.scene_dict(scene, sampler="stratified")
+    d["sensor"]["sampler"]["jitter"] = False
+    return localmodel.Renderer(scene, stage=mi.load_dict(d)).render()
+
+
+def lecture_scene(scene):
+    return scenes.with_overrides(scene, CLASSIC_AS_TAUGHT)
+
+
+def glsl_config(scene, **changes):
+    """The built-in shaders' config matching the local model's config of ``scene``."""
+    if scene.local.preset == "classic":
+        changes.setdefault("one_sided", LOCAL_ONE_SIDED)
+    return glsl.from_scene(scene, **changes)
+
+
+def agreement(scene, **changes) -> dict:
+    """Local model (on the grid) against the built-in GLSL: |diff| (max over channels) in the
+    interior (covered, away from the silhouette band) and in the band."""
+    r = glsl.Renderer(scene, config=glsl_config(scene, **changes))
+    image = r.render()
+    local = local_on_grid(scene)
+    inner, band = r.interior()
+    diff = np.abs(image - local).max(axis=2)
+    return {"median": float(np.median(diff[inner])) if inner.any() else float("nan"),
+            "p99": float(np.percentile(diff[inner], 99)) if inner.any() else float("nan"),
+            "interior": float(inner.mean()), "band": float(band.mean()),
+            "band_median": float(np.median(diff[band])) if band.any() else 0.0,
+            "band_max": float(diff[band].max()) if band.any() else 0.0,
+            "image": image, "local": local}
