@@ -172,11 +172,13 @@ class ShaderFiles:
 
 def check_program(program, files: ShaderFiles, scene) -> None:
     """Hold a user's linked program to the interface's rules (module docstring)."""
+    check_output(files.fragment)
     uniforms, attributes = _members(program)
     for name, member in uniforms.items():
         base = name.removesuffix("[0]")
         if base not in INTERFACE:
-            near = difflib.get_close_matches(base, list(INTERFACE), n=1)
+            near = sorted((n for n in INTERFACE if n in base), key=len)[-1:] or \
+                difflib.get_close_matches(base, list(INTERFACE), n=1, cutoff=0.5)
             hint = f" (did you mean `{near[0]}`?)" if near else ""
             raise ShaderError(f"{files}: uniform `{base}` is not one lightcheck sets{hint}; "
                               "see docs/glsl.md for the interface")
@@ -205,7 +207,6 @@ def check_program(program, files: ShaderFiles, scene) -> None:
         if shortest < len(lights):
             raise ShaderError(f"{files}: the scene has {len(lights)} {kind} lights but the "
                               f"shaders read only {shortest} of them (array size or index)")
-    check_output(files.fragment)
 
 
 _COMMENTS = re.compile(r"//[^\n]*|/\*.*?\*/", re.S)

@@ -84,6 +84,7 @@ def _include(parent: Path, number: int, name: str, source: Source) -> list[str]:
 
 _STAGES = {"vertex_shader": "vertex", "fragment_shader": "fragment",
            "geometry_shader": "geometry"}
+_LOG_HEADERS = {"Program"}
 
 
 def compile_error(message: str, sources: dict[str, Source]) -> ShaderError:
@@ -103,7 +104,7 @@ def compile_error(message: str, sources: dict[str, Source]) -> ShaderError:
     # a link error (or a log we cannot parse): name every file, the first line of the log
     detail = next((line.strip() for line in message.splitlines()
                    if line.strip() and line.strip() not in _STAGES
-                   and not line.startswith("=") and "Compiler failed" not in line
+                   and line.strip() not in _LOG_HEADERS and not line.startswith("=") and "Compiler failed" not in line
                    and "Linker failed" not in line), message.strip() or "unknown error")
     names = " + ".join(str(s.files[0]) for s in sources.values())
     return ShaderError(f"{names}: link error: {detail}")
