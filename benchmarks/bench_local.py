@@ -79,6 +79,39 @@ def scene_text(res: int, spp: int, shading: str) -> str:
     return SCENE.format(res=res, spp=spp, shading=shading, objects="".join(objects))
 
 
+def glsl_rows(args, local_rows: dict) -> dict:
+    """The built-in GLSL shaders (lightcheck.glsl, OpenGL) on the same scene and spp: warm
+    frame = draw + box filter, timed to ``ctx.finish()`` (no read-back), for each shading
+    of the classic preset; with the local model's time as a ratio to it."""
+    from lightcheck import glsl, scenes
+    from lightcheck.timing import cold_and_warm
+
+    info = glsl.check_context()
+    rows = {}
+    for shading in ("phong", "gouraud", "flat"):
+        scene = scenes.loads(scene_text(args.resolution, args.spp, shading)
+                             .replace('preset = "physical"', 'preset = "classic"'))
+        renderer = glsl.Renderer(scene)
+
+        def frame():
+            renderer.draw()
+            renderer.ctx.finish()
+        _, t = cold_and_warm(frame, args.repeats)
+        _, t_read = cold_and_warm(renderer.render, args.repeats)
+        local = local_rows[f"local classic {shading}"][0]
+        rows[f"glsl classic {shading}"] = {
+            "cold_ms": t.cold_ms, "warm_ms": t.warm_ms, "warm_with_readback_ms": t_read.warm_ms,
+            "local_over_glsl": local.warm_ms / t.warm_ms,
+            "supersampling": renderer.q, "passes": renderer.t ** 2}
+    print(f"GLSL on {info['renderer']} ({info['version']}), {args.spp} spp as a "
+          f"{rows['glsl classic phong']['supersampling']}x supersampled frame, to ctx.finish()")
+    print(f"{'renderer':28s} {'cold ms':>9s} {'warm ms':>9s} {'+read ms':>9s} {'local/glsl':>10s}")
+    for name, row in rows.items():
+        print(f"{name:28s} {row['cold_ms']:9.1f} {row['warm_ms']:9.1f} "
+              f"{row['warm_with_readback_ms']:9.1f} {row['local_over_glsl']:10.2f}")
+    return rows
+
+
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--resolution", type=int, default=512)
@@ -124,6 +157,7 @@ def main() -> int:
         print(f"{name:28s} {t.cold_ms:9.1f} {t.warm_ms:9.1f} {ratio:7.2f} {ops!s:>6s}")
         result["rows"][name] = {"cold_ms": t.cold_ms, "warm_ms": t.warm_ms, "ratio_to_aov": ratio,
                                 "operations": ops or None}
+    result["glsl"] = glsl_rows(args, rows)
     if args.json:
         print(json.dumps(result))
     return 0
