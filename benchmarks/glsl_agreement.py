@@ -1,7 +1,7 @@
 """The built-in GLSL shaders against the local model on every library scene.
 
 For each scene (``scenes/*.toml``, ``scenes/calibration/*.toml``) at a small resolution,
-both renderers configured as the lecture-correct classic (tests/glsl_helpers.py:
+both renderers configured as the lecture-correct classic (lightcheck/glsl_agreement.py:
 CLASSIC_AS_TAUGHT), it prints the median and 99th percentile of |diff| (max over channels)
 over covered pixels away from the silhouette band, the band's share of the image, and the
 median with the local model's own ``independent`` sampler (its sampling noise included).
@@ -12,10 +12,6 @@ from __future__ import annotations
 
 import argparse
 import sys
-from pathlib import Path
-
-ROOT = Path(__file__).resolve().parent.parent
-sys.path.insert(0, str(ROOT / "tests"))
 
 
 def main() -> int:
@@ -29,7 +25,7 @@ def main() -> int:
     import numpy as np
 
     from lightcheck import glsl, localmodel, scenes
-    import glsl_helpers as helpers
+    from lightcheck import glsl_agreement as helpers
 
     paths = scenes.library() + scenes.library("calibration/*.toml")
     print(f"{'scene':34s} {'median':>9s} {'p99':>9s} {'interior':>8s} {'band':>6s} "

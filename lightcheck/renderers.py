@@ -21,7 +21,7 @@ from typing import Callable, Protocol
 
 import numpy as np
 
-from lightcheck import localmodel, reference
+from lightcheck import glsl, localmodel, reference
 
 from .timing import cold_and_warm, kernel_operations
 
@@ -40,10 +40,16 @@ def _reference(scene, spp=None, config=None):
     return reference.Renderer(scene, spp=spp)
 
 
-#: name -> factory(scene, spp=None, config=None) -> Renderer
+def _glsl(scene, spp=None, config=None):
+    return glsl.Renderer(scene, config=config)  # the scene's [glsl] shaders, else the built-in ones
+
+
+#: name -> factory(scene, spp=None, config=None) -> Renderer. ``spp`` is the reference's
+#: (the local model and GLSL take the scene's ``camera.spp``); ``config`` is the renderer's own.
 RENDERERS: dict[str, Callable] = {
     "local": _local,
     "reference": _reference,
+    "glsl": _glsl,
 }
 
 
@@ -65,7 +71,7 @@ class RenderResult:
 def render(scene, renderer: str = "local", spp: int | None = None, stats: bool = False,
            repeats: int = 5, config=None) -> RenderResult:
     """Render ``scene``; with ``stats`` also time it cold and warm and count kernel operations."""
-    r = make(renderer, scene, spp if renderer != "local" else None, config)
+    r = make(renderer, scene, spp if renderer == "reference" else None, config)
     if not stats:
         return RenderResult(r.render())
     image, timing = cold_and_warm(r.render, repeats)

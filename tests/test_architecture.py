@@ -43,15 +43,24 @@ def modules() -> dict[str, Path]:
 MODULES = modules()
 
 
+def inside(name: str, *packages: str) -> bool:
+    """``name`` is one of ``packages`` or a module below one."""
+    return any(name == p or name.startswith(p + ".") for p in packages)
+
+
+def renderer_of(name: str) -> str | None:
+    return next((r for r in RENDERERS if inside(name, r)), None)
+
+
 def floor(name: str) -> int:
     """0 scenes, 1 the renderers, 2 lightcheck's core, 3 the report, 4 the CLI and the plugin."""
-    if name.startswith("lightcheck.scenes"):
+    if inside(name, "lightcheck.scenes"):
         return 0
-    if name.startswith(RENDERERS):
+    if renderer_of(name):
         return 1
-    if name.startswith(("lightcheck.cli", "lightcheck.pytest_plugin")):
+    if inside(name, "lightcheck.cli", "lightcheck.pytest_plugin"):
         return 4
-    if name.startswith("lightcheck.report"):
+    if inside(name, "lightcheck.report"):
         return 3
     return 2
 
@@ -131,8 +140,7 @@ def test_nothing_imports_upward():
 
 def test_the_renderers_do_not_import_each_other():
     crossing = [f"{a} imports {b}" for a, targets in GRAPH.items() for b in targets
-                if a.startswith(RENDERERS) and b.startswith(RENDERERS)
-                and a.split(".")[1] != b.split(".")[1]]
+                if renderer_of(a) and renderer_of(b) and renderer_of(a) != renderer_of(b)]
     assert not crossing, "\n".join(crossing)
 
 
@@ -158,3 +166,4 @@ def test_the_checker_catches_an_upward_import(tmp_path):
     fake.write_text("from lightcheck.report import build\nfrom .. import result\n")
     found = imports_of("lightcheck.localmodel.bad", fake)
     assert "lightcheck.report" in found and floor("lightcheck.report") > floor("lightcheck.localmodel.bad")
+    assert floor("lightcheck.glsl_agreement") == 2 and floor("lightcheck.glsl.renderer") == 1

@@ -6,7 +6,7 @@ from __future__ import annotations
 import pytest
 
 from lightcheck import glsl, scenes
-from glsl_helpers import CLASSIC_AS_TAUGHT, agreement
+from lightcheck.glsl_agreement import CLASSIC_AS_TAUGHT, agreement
 
 LIBRARY = scenes.library() + scenes.library("calibration/*.toml")
 

@@ -49,8 +49,8 @@ def positive(value: int, option: str) -> int:
 def load_scene(path: str, args) -> scenes.Scene:
     """Load a scene file and apply --preset, --set and --resolution (validated again).
 
-    ``--spp`` sets ``camera.spp`` when the local model renders; for the
-    reference it is the reference's spp, passed on by the command.
+    ``--spp`` sets ``camera.spp`` when the local model or GLSL renders; for
+    the reference it is the reference's spp, passed on by the command.
     """
     scene = scenes.load(path)
     overrides: dict[str, object] = {}
@@ -61,7 +61,7 @@ def load_scene(path: str, args) -> scenes.Scene:
         overrides[key] = value
     if getattr(args, "resolution", None):
         overrides["camera.resolution"] = parse_resolution(args.resolution)
-    if getattr(args, "spp", None) is not None and getattr(args, "renderer", "local") == "local":
+    if getattr(args, "spp", None) is not None and getattr(args, "renderer", "local") != "reference":
         overrides["camera.spp"] = positive(args.spp, "--spp")
     if overrides:
         scene = scenes.with_overrides(scene, overrides, name=f"{Path(path).name} (--set)")

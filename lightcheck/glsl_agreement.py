@@ -1,4 +1,6 @@
-"""Helpers for the GLSL renderer's tests: the local model on the GLSL renderer's sample grid.
+"""The GLSL renderer against the local model, on the GLSL renderer's own sample grid.
+
+Used by its tests and ``benchmarks/glsl_agreement.py``.
 
 The GLSL renderer averages a k x k grid of samples per pixel (pixel centres (i + 0.5) / k).
 Mitsuba's ``stratified`` sampler with ``jitter = false`` puts the local model's k^2 samples
@@ -15,7 +17,7 @@ import numpy as np
 from lightcheck import glsl, localmodel, scenes
 from lightcheck.scenes import stage
 
-#: The local model's "lecture as taught, implemented correctly" (DESIGN.md), as overrides of
+#: The local model's "lecture as taught, implemented correctly" (docs/physics.md), as overrides of
 #: its classic preset. When the new classic preset lands this becomes {"local.preset":
 #: "classic"} and LOCAL_ONE_SIDED False (the new classic has no one-sided test).
 CLASSIC_AS_TAUGHT = {"local.preset": "classic", "local.normal_matrix": "inverse-transpose",
