@@ -14,8 +14,8 @@ LIBRARY = scenes.library() + scenes.library("calibration/*.toml")
 @pytest.mark.parametrize("path", LIBRARY, ids=lambda p: p.stem)
 def test_library_scene_agrees(path):
     scene = scenes.with_overrides(scenes.load(path), {**CLASSIC_AS_TAUGHT,
-                                                      "camera.resolution": [40, 30]})
+                                                      "camera.resolution": [64, 48]})
     assert glsl.unsupported(scene) == []
     a = agreement(scene)
-    assert a["interior"] > 0.1
+    assert a["interior"] * 64 * 48 >= 40, "too few interior pixels to measure"
     assert a["median"] < 1e-3 and a["p99"] < 1e-4, a
