@@ -6,11 +6,17 @@ raises :class:`SceneError` whose message is one line: ``file: key.path: rule``.
 
 from __future__ import annotations
 
+import os
+import re
+import stat
+import sys
 import tomllib
 from pathlib import Path
 
 from pydantic import ValidationError
 
+from . import limits
+from .errors import SceneError
 from .schema import (AreaLight, Camera, DirectionalLight, Material, Object, PointLight,
                      Scene, SpotLight)
 
@@ -22,8 +28,26 @@ LIBRARY_DIR = Path(__file__).parent
 _LIGHT_TAGS = {"directional", "point", "spot", "area"}
 
 
-class SceneError(ValueError):
-    """A scene file breaks the format; ``str(err)`` is ``file: key.path: rule``."""
+#: A scene file is text of at most this many bytes (the library's largest is ~5 kB).
+MAX_SCENE_BYTES = 16 * 2**20
+#: Error lines are cut to this many characters, values quoted in them to ``MAX_VALUE_CHARS``.
+MAX_LINE_CHARS, MAX_VALUE_CHARS = 300, 40
+#: At most this many errors of one file are listed on its line ("; +N more").
+MAX_ERRORS = 3
+
+
+def shorten(text: str, limit: int = MAX_VALUE_CHARS) -> str:
+    """``text`` cut to ``limit`` characters, the cut marked with "..." and the total length."""
+    text = str(text)
+    if len(text) <= limit:
+        return text
+    return f"{text[:limit]}... ({len(text)} characters)"
+
+
+def _error(message: str) -> SceneError:
+    """A SceneError whose message is one short line."""
+    line = " ".join(str(message).split())
+    return SceneError(shorten(line, MAX_LINE_CHARS) if len(line) > MAX_LINE_CHARS else line)
 
 
 def _key_path(loc: tuple) -> str:
@@ -34,12 +58,12 @@ def _key_path(loc: tuple) -> str:
         elif i > 0 and isinstance(loc[i - 1], int) and item in _LIGHT_TAGS:
             continue  # the discriminator tag pydantic adds for lights[i]
         else:
-            parts.append(("." if parts else "") + str(item))
+            parts.append(("." if parts else "") + shorten(item))
     return "".join(parts)
 
 
-def _first_error(err: ValidationError) -> str:
-    e = err.errors()[0]
+def _describe(e: dict) -> str:
+    """One pydantic error as ``key.path: rule``."""
     msg = e["msg"].removeprefix("Value error, ")
     loc = tuple(e["loc"])
     if e["type"] == "missing" and loc and isinstance(loc[-1], int):
@@ -55,7 +79,41 @@ def _first_error(err: ValidationError) -> str:
         msg = "unknown key"
     elif e["type"] == "missing":
         msg = "required key is missing"
-    return f"{key}: {msg}" if key else msg
+    elif e["type"] in ("float_type", "int_type", "bool_type", "string_type", "tuple_type",
+                       "list_type", "dict_type", "model_type"):
+        msg = f"{msg}, got {_toml_type(e.get('input'))}"
+    return f"{key}: {shorten(msg, 120)}" if key else shorten(msg, 120)
+
+
+def _toml_type(value) -> str:
+    """What the author wrote, in TOML's words."""
+    names = {bool: "a boolean", int: "an integer", float: "a float", str: "a string",
+             list: "an array", tuple: "an array", dict: "a table"}
+    return names.get(type(value), type(value).__name__)
+
+
+def _describe_all(err: ValidationError) -> str:
+    """Every error of a file on one line: the first ``MAX_ERRORS``, then how many more."""
+    seen: list[str] = []
+    for e in err.errors(include_url=False, include_context=False):
+        line = _describe(e)
+        if line not in seen:
+            seen.append(line)
+    text = "; ".join(seen[:MAX_ERRORS])
+    if len(seen) > MAX_ERRORS:
+        text += f"; +{len(seen) - MAX_ERRORS} more"
+    return text
+
+
+def _too_many_digits(text: str) -> str:
+    """Where an integer too long for Python's int() sits: ``line N: key``."""
+    match = re.search(r"[0-9_]{%d,}" % (sys.get_int_max_str_digits() or 4300), text)
+    if not match:
+        return ""
+    line_no = text.count("\n", 0, match.start()) + 1
+    line = text.splitlines()[line_no - 1]
+    key = line.partition("=")[0].strip()
+    return f"line {line_no}: {shorten(key)}: " if key and "=" in line else f"line {line_no}: "
 
 
 def loads(text: str, name: str = "<string>", base_dir: Path | None = None) -> Scene:
@@ -63,7 +121,13 @@ def loads(text: str, name: str = "<string>", base_dir: Path | None = None) -> Sc
     try:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
-        raise SceneError(f"{name}: invalid TOML: {exc}") from None
+        raise _error(f"{name}: invalid TOML: {exc}") from None
+    except RecursionError:
+        raise _error(f"{name}: invalid TOML: arrays or tables nested too deeply") from None
+    except ValueError:  # int(): "Exceeds the limit (4300 digits) for integer string conversion"
+        where = _too_many_digits(text)
+        raise _error(f"{name}: {where}integer too large (more than "
+                     f"{sys.get_int_max_str_digits()} digits)") from None
     return _validate(data, name, base_dir or Path.cwd())
 
 
@@ -71,56 +135,118 @@ def _validate(data: dict, name: str, base_dir: Path) -> Scene:
     try:
         scene = Scene.model_validate(data)
     except ValidationError as exc:
-        raise SceneError(f"{name}: {_first_error(exc)}") from None
+        raise _error(f"{name}: {_describe_all(exc)}") from None
+    except RecursionError:
+        raise _error(f"{name}: values nested too deeply") from None
     # Mesh files are resolved relative to the scene file and must exist.
     objects = []
     for i, obj in enumerate(scene.objects):
+        where = f"{name}: objects[{i}]"
         if obj.file is not None:
-            path = (base_dir / obj.file).resolve()
-            if not path.is_file():
-                raise SceneError(f"{name}: objects[{i}].file: no such file: {obj.file}")
+            try:
+                path = (base_dir / obj.file).resolve()
+                is_file = path.is_file()
+            except (OSError, ValueError, RuntimeError):  # a name too long, a NUL byte, a loop
+                is_file = False
+            if not is_file:
+                raise _error(f"{where}.file: no such file: {shorten(obj.file)}")
+            limits.check_mesh_file(path, f"{where}.file")
             obj = obj.model_copy(update={"file": str(path)})
+        else:
+            obj = obj.model_copy()
+        obj._where = where
         objects.append(obj)
-    return scene.model_copy(update={"objects": objects})
+    scene = scene.model_copy(update={"objects": objects})
+    scene._source = name
+    limits.check_scene(scene, name)
+    return scene
+
+
+def _read_text(path: Path) -> str:
+    """The UTF-8 text of the scene file ``path`` (a regular file of at most MAX_SCENE_BYTES)."""
+    try:
+        with open(path, "rb") as fh:
+            if not stat.S_ISREG(os.fstat(fh.fileno()).st_mode):
+                raise _error(f"{path}: not a regular file")
+            raw = fh.read(MAX_SCENE_BYTES + 1)
+    except OSError as exc:
+        raise _error(f"{path}: cannot read: {exc.strerror or exc}") from None
+    if len(raw) > MAX_SCENE_BYTES:
+        raise _error(f"{path.name}: larger than {MAX_SCENE_BYTES // 2**20} MB; "
+                     "a scene file is text, meshes go in their own files")
+    try:
+        return raw.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        line = raw.count(b"\n", 0, exc.start) + 1
+        raise _error(f"{path.name}: not UTF-8 text: byte 0x{raw[exc.start]:02x} "
+                     f"at line {line}") from None
 
 
 def load(path: str | Path) -> Scene:
     """Load and validate the scene file at ``path``."""
     path = Path(path)
-    try:
-        text = path.read_text(encoding="utf-8")
-    except OSError as exc:
-        raise SceneError(f"{path}: cannot read: {exc.strerror or exc}") from None
-    return loads(text, name=path.name, base_dir=path.parent)
+    return loads(_read_text(path), name=path.name, base_dir=path.parent)
 
 
 def parse_override(assignment: str) -> tuple[str, object]:
-    """``"local.shading=gouraud"`` -> ``("local.shading", "gouraud")``; values are TOML."""
+    """``"local.shading=gouraud"`` -> ``("local.shading", "gouraud")``; values are TOML.
+
+    Keys are dotted paths; an array item is addressed by its index
+    (``objects.0.material=red``, ``camera.eye.1=2``). A value that is not
+    valid TOML is taken as a string.
+    """
     key, sep, value = assignment.partition("=")
     if not sep or not key.strip():
-        raise SceneError(f"--set {assignment}: expected KEY=VALUE, e.g. local.shading=gouraud")
+        raise _error(f"--set {shorten(assignment)}: expected KEY=VALUE, e.g. local.shading=gouraud")
     try:
         parsed = tomllib.loads(f"v = {value.strip()}")["v"]
     except tomllib.TOMLDecodeError:
         parsed = value.strip()
+    except (RecursionError, ValueError):
+        raise _error(f"--set {shorten(assignment)}: value nested too deeply or too large") from None
     return key.strip(), parsed
 
 
-def with_overrides(scene: Scene, overrides: dict[str, object], name: str = "--set") -> Scene:
-    """A copy of ``scene`` with dotted keys replaced (``{"local.shading": "flat"}``), re-validated."""
-    data = scene.model_dump(exclude_none=True)
-    for key, value in overrides.items():
-        node = data
-        *parents, leaf = key.split(".")
-        for part in parents:
-            if isinstance(node, list):
-                node = node[int(part)]
-            else:
-                node = node.setdefault(part, {})
+def _as_lists(value):
+    """``model_dump`` output with tuples turned into lists (so items can be replaced)."""
+    if isinstance(value, dict):
+        return {k: _as_lists(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_as_lists(v) for v in value]
+    return value
+
+
+def _set(data: dict, key: str, value) -> None:
+    """``data["a"]["b"][0] = value`` for ``key = "a.b.0"``; a SceneError where the path cannot be."""
+    parts, node = key.split("."), data
+    for i, part in enumerate(parts):
+        here = ".".join(parts[:i]) or "the scene"
+        if not part:
+            raise _error(f"--set {shorten(key)}: empty key part (write keys like camera.eye.1)")
         if isinstance(node, list):
-            node[int(leaf)] = value
+            if not part.isdigit():
+                raise _error(f"--set {shorten(key)}: {shorten(here)} is an array, address its "
+                             f"items by index 0..{len(node) - 1}, not {shorten(part)!r}")
+            if int(part) >= len(node):
+                raise _error(f"--set {shorten(key)}: {shorten(here)} has {len(node)} item(s), "
+                             f"index {shorten(part)} is out of range")
+            part = int(part)
+        elif not isinstance(node, dict):
+            raise _error(f"--set {shorten(key)}: {shorten(here)} is a value, not a table or array")
+        if i == len(parts) - 1:
+            node[part] = value
         else:
-            node[leaf] = value
+            node = node[part] if isinstance(node, list) else node.setdefault(part, {})
+
+
+def with_overrides(scene: Scene, overrides: dict[str, object], name: str = "--set") -> Scene:
+    """A copy of ``scene`` with dotted keys replaced (``{"local.shading": "flat"}``), re-validated.
+
+    Array items are addressed by index: ``{"objects.0.material": "red"}``.
+    """
+    data = _as_lists(scene.model_dump(exclude_none=True))
+    for key, value in overrides.items():
+        _set(data, key, value)
     return _validate(data, name, Path.cwd())
 
 

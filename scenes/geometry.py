@@ -6,7 +6,10 @@ from functools import lru_cache
 
 import numpy as np
 
-from . import meshes
+from pathlib import Path
+
+from . import limits, meshes
+from .errors import SceneError
 from .schema import Object
 
 
@@ -77,5 +80,18 @@ def _cached_mesh(shape: str, detail: int | None, file: str | None) -> meshes.Mes
 
 
 def object_mesh(obj: Object) -> meshes.MeshData:
-    """The object's mesh in object space (built-in shape, or its file through Mitsuba)."""
-    return _cached_mesh(obj.shape, obj.detail, obj.file)
+    """The object's mesh in object space (built-in shape, or its file through Mitsuba).
+
+    A mesh file that cannot be read, or is over the size limits, raises a
+    SceneError naming the scene file and the key: ``s.toml: objects[0].file: ...``.
+    """
+    if obj.file is None:
+        return _cached_mesh(obj.shape, obj.detail, obj.file)
+    where = f"{obj._where or 'objects[?]'}.file"
+    limits.check_mesh_file(obj.file, where)
+    try:
+        data = _cached_mesh(obj.shape, obj.detail, obj.file)
+    except ValueError as exc:
+        raise SceneError(f"{where}: {exc}") from None
+    limits.check_mesh_triangles(len(data.faces), Path(obj.file).name, where)
+    return data

@@ -218,12 +218,16 @@ def torus(detail: int = DEFAULT_DETAIL) -> MeshData:
     return _lathe([_curve(_arc((1.0, 0.0), 0.25, -np.pi, np.pi), tube)], detail)
 
 
-def _pawn_profile(detail: int) -> list[np.ndarray]:
-    """Profile of the pawn, bottom to top, as lathe pieces (see :func:`pawn`)."""
+def _pawn_profile(detail: int, curve=_curve) -> list:
+    """Profile of the pawn, bottom to top, as lathe pieces (see :func:`pawn`).
+
+    ``curve(f, steps)`` makes each piece; ``curve=lambda f, steps: steps``
+    gives the pieces' step counts without sampling them.
+    """
     step = 2.0 * np.pi / detail                       # arcs as fine as the sweep
-    arc = lambda c, rad, a0, a1: _curve(_arc(c, rad, a0, a1),
-                                        max(1, math.ceil(abs(a1 - a0) / step - 1e-9)))
-    line = lambda p0, p1: _curve(_line(p0, p1), 1)
+    arc = lambda c, rad, a0, a1: curve(_arc(c, rad, a0, a1),
+                                       max(1, math.ceil(abs(a1 - a0) / step - 1e-9)))
+    line = lambda p0, p1: curve(_line(p0, p1), 1)
     base_r, rim, fillet, taper = 0.6, 0.12, 0.20, math.radians(7.0)
     rim_c = (base_r - rim, 0.08)                      # rounded rim of the base
     fil_c = (rim_c[0], rim_c[1] + rim + fillet)       # concave fillet up to the stem
@@ -267,6 +271,30 @@ def pawn(detail: int = DEFAULT_DETAIL) -> MeshData:
 
 BUILTIN_SHAPES = {"sphere": sphere, "cube": cube, "plane": plane,
                   "cylinder": cylinder, "torus": torus, "pawn": pawn}
+
+
+def triangle_count(shape: str, detail: int | None = None) -> int:
+    """How many triangles :func:`builtin` makes, computed without building the mesh.
+
+    A lathe piece of k steps joins k + 1 rings of ``detail`` vertices by 2 k
+    ``detail`` triangles, less ``detail`` at each pole (a ring at r = 0).
+    """
+    if shape == "cube":
+        return 12
+    if shape == "plane":
+        d = 1 if detail is None else detail
+        return 2 * d * d
+    d = DEFAULT_DETAIL if detail is None else detail
+    if shape == "sphere":
+        return d * (2 * max(d // 2, 2) - 2)        # two poles
+    if shape == "cylinder":
+        return 4 * d                                # cap (one pole), side, cap (one pole)
+    if shape == "torus":
+        return 2 * d * max(d // 2, 3)
+    if shape == "pawn":
+        steps = _pawn_profile(d, curve=lambda f, k: k)
+        return d * (2 * sum(steps) - 2)             # the bottom disc's and the head's poles
+    raise ValueError(f"unknown shape {shape!r}; expected one of {', '.join(BUILTIN_SHAPES)}")
 
 
 def builtin(shape: str, detail: int | None = None) -> MeshData:

@@ -2,6 +2,15 @@
 
 Every model forbids unknown keys and is frozen: a loaded scene is a value.
 Lengths are scene units, angles degrees, colours linear RGB.
+
+Types are strict (pydantic's strict mode): a number must be written as a
+number (``fov = "32"`` is refused), a boolean as ``true``/``false``
+(``shadows = "yes"`` and ``[true, false, 0]`` as a vector are refused), an
+integer as an integer (``detail = 1e6`` is refused); an integer where a float
+is expected is fine. Only TOML arrays are accepted as tuples. Every number
+must be finite and within ``MAX_MAGNITUDE`` (the renderers compute in
+float32), integers fit an int32, and the values a renderer divides by are
+bounded away from zero (see README "Limits and ranges").
 """
 
 from __future__ import annotations
@@ -9,14 +18,45 @@ from __future__ import annotations
 import math
 from typing import Annotated, Literal, Optional, Union
 
-from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
+from pydantic import (BaseModel, ConfigDict, Field, PrivateAttr, Strict, field_validator,
+                      model_validator)
 
-Vec3 = tuple[float, float, float]
+#: Every number of a scene lies in [-MAX_MAGNITUDE, MAX_MAGNITUDE]: float32 holds 3.4e38,
+#: so a renderer can still add and scale such values (a light 1e20 away squares to inf
+#: and its 1/d^2 to 0, which the renderers handle; 1e300 would already be inf in float32).
+MAX_MAGNITUDE = 1e30
+#: The shortest vector that counts as a direction (it is normalized in float32).
+MIN_LENGTH = 1e-6
+#: The smallest angle (degrees) of a field of view or spot cone: float32's cos(1e-3 deg)
+#: is still below 1.
+MIN_ANGLE = 1e-3
+#: Colours (light colours, ambient) at most this: the renderers multiply them by 1/r^2,
+#: 1/d^2 and the specular normalization.
+MAX_COLOUR = 1e9
+MAX_SHININESS = 1e7
+#: An area light's radius in [MIN_RADIUS, MAX_RADIUS]: its radiance is C / r^2.
+MIN_RADIUS, MAX_RADIUS = 1e-6, 1e6
+INT32_MAX = 2**31 - 1
+
+#: A TOML array of three numbers (tuples take arrays; their items stay strict).
+Vec3 = Annotated[tuple[float, float, float], Strict(False)]
+Vec4 = Annotated[tuple[float, float, float, float], Strict(False)]
 Shading = Literal["flat", "gouraud", "phong"]
+Int32 = Annotated[int, Field(ge=1, le=INT32_MAX)]
 
 
 class _Model(BaseModel):
-    model_config = ConfigDict(extra="forbid", frozen=True)
+    model_config = ConfigDict(extra="forbid", frozen=True, strict=True, allow_inf_nan=False)
+
+    @field_validator("*", mode="after")
+    @classmethod
+    def _magnitude(cls, v):
+        """Every float, alone or in a tuple, within +-MAX_MAGNITUDE."""
+        items = v if isinstance(v, tuple) else (v,)
+        flat = [x for item in items for x in (item if isinstance(item, tuple) else (item,))]
+        if any(isinstance(x, float) and abs(x) > MAX_MAGNITUDE for x in flat):
+            raise ValueError(f"numbers must be within +-{MAX_MAGNITUDE:g}")
+        return v
 
 
 def _finite(v: tuple[float, ...]) -> tuple[float, ...]:
@@ -26,15 +66,15 @@ def _finite(v: tuple[float, ...]) -> tuple[float, ...]:
 
 
 def _nonzero(v: tuple[float, ...]) -> tuple[float, ...]:
-    if all(x == 0.0 for x in v):
-        raise ValueError("must not be the zero vector")
+    if math.hypot(*v) < MIN_LENGTH:
+        raise ValueError(f"must not be the zero vector (length >= {MIN_LENGTH:g})")
     return v
 
 
 def _colour(v: tuple[float, ...]) -> tuple[float, ...]:
     _finite(v)
-    if any(x < 0 for x in v):
-        raise ValueError("colour components must be >= 0")
+    if any(x < 0 or x > MAX_COLOUR for x in v):
+        raise ValueError(f"colour components must be in [0, {MAX_COLOUR:g}]")
     return v
 
 
@@ -49,9 +89,9 @@ class Camera(_Model):
     eye: Vec3
     target: Vec3
     up: Vec3 = (0.0, 1.0, 0.0)
-    fov: float = Field(gt=0, lt=180, description="vertical field of view, degrees")
-    resolution: tuple[int, int]
-    spp: int = Field(default=16, ge=1)
+    fov: float = Field(ge=MIN_ANGLE, lt=180, description="vertical field of view, degrees")
+    resolution: Annotated[tuple[Int32, Int32], Strict(False)]
+    spp: Int32 = 16
 
     _f = field_validator("eye", "target", "up")(_finite)
 
@@ -65,8 +105,10 @@ class Camera(_Model):
     @model_validator(mode="after")
     def _frame(self):
         d = [t - e for t, e in zip(self.target, self.eye)]
-        if all(x == 0 for x in d):
+        if math.hypot(*d) < MIN_LENGTH * max(1.0, *map(abs, self.eye)):
             raise ValueError("target: must differ from eye")
+        if math.hypot(*self.up) < MIN_LENGTH:
+            raise ValueError(f"up: must not be the zero vector (length >= {MIN_LENGTH:g})")
         cross = (d[1] * self.up[2] - d[2] * self.up[1],
                  d[2] * self.up[0] - d[0] * self.up[2],
                  d[0] * self.up[1] - d[1] * self.up[0])
@@ -85,7 +127,7 @@ class Material(_Model):
     model: Literal["phong", "blinn-phong"] = "phong"
     kd: Vec3
     ks: Vec3 = (0.0, 0.0, 0.0)
-    shininess: float = Field(default=1.0, ge=0)
+    shininess: float = Field(default=1.0, ge=0, le=MAX_SHININESS)
     ka: Optional[Vec3] = None
 
     _r = field_validator("kd", "ks", "ka")(lambda v: v if v is None else _reflectance(v))
@@ -114,14 +156,16 @@ class Material(_Model):
 
 class Object(_Model):
     shape: Literal["sphere", "cube", "plane", "cylinder", "torus", "pawn", "mesh"]
-    detail: Optional[int] = Field(default=None, ge=1)
+    detail: Optional[Int32] = None
     file: Optional[str] = None
     material: str
     shading: Optional[Shading] = None
     translate: Optional[Vec3] = None
-    rotate: Optional[tuple[float, float, float, float]] = None
+    rotate: Optional[Vec4] = None
     scale: Optional[Vec3] = None
-    matrix: Optional[tuple[tuple[float, float, float, float], ...]] = None
+    matrix: Optional[Annotated[tuple[Vec4, ...], Strict(False)]] = None
+    #: "scene.toml: objects[0]", set by the loader: where errors found later (a mesh) point to
+    _where: Optional[str] = PrivateAttr(default=None)
 
     _f = field_validator("translate", "scale")(lambda v: v if v is None else _finite(v))
 
@@ -142,6 +186,8 @@ class Object(_Model):
             raise ValueError("must be 4 rows of 4 numbers")
         for row in v:
             _finite(row)
+            if any(abs(x) > MAX_MAGNITUDE for x in row):
+                raise ValueError(f"numbers must be within +-{MAX_MAGNITUDE:g}")
         if tuple(v[3]) != (0.0, 0.0, 0.0, 1.0):
             raise ValueError("last row must be [0, 0, 0, 1] (affine transforms only)")
         return v
@@ -194,13 +240,14 @@ class SpotLight(_Light):
     @field_validator("cutoff")
     @classmethod
     def _cutoff(cls, v):
-        if not (0 < v <= 90):
-            raise ValueError("must be in (0, 90]")
+        if not (MIN_ANGLE <= v <= 90):
+            raise ValueError(f"must be in (0, 90] (at least {MIN_ANGLE:g} degrees)")
         return v
 
     @model_validator(mode="after")
     def _beam(self):
-        if self.position == self.target:
+        d = [t - p for t, p in zip(self.target, self.position)]
+        if math.hypot(*d) < MIN_LENGTH * max(1.0, *map(abs, self.position)):
             raise ValueError("target: must differ from position")
         if self.beam is not None and not (0 <= self.beam <= self.cutoff):
             raise ValueError("beam: must be in [0, cutoff]")
@@ -215,7 +262,7 @@ class SpotLight(_Light):
 class AreaLight(_Light):
     type: Literal["area"]
     position: Vec3
-    radius: float = Field(gt=0)
+    radius: float = Field(ge=MIN_RADIUS, le=MAX_RADIUS, description="scene units")
 
     _p = field_validator("position")(_finite)
 
@@ -227,7 +274,7 @@ Light = Annotated[Union[DirectionalLight, PointLight, SpotLight, AreaLight],
 class Effects(_Model):
     shadows: bool = True
     indirect: bool = False
-    max_depth: int = Field(default=8, ge=1)
+    max_depth: Int32 = 8
 
 
 class Local(_Model):
@@ -245,7 +292,7 @@ class Local(_Model):
 
 
 class Reference(_Model):
-    spp: Optional[int] = Field(default=None, ge=1)
+    spp: Optional[Int32] = None
 
 
 class Expect(_Model):
@@ -265,6 +312,8 @@ class Scene(_Model):
     local: Local = Local()
     reference: Reference = Reference()
     expect: Expect = Expect()
+    #: the file name the loader read it from (for error lines)
+    _source: str = PrivateAttr(default="<scene>")
 
     @model_validator(mode="after")
     def _references(self):

@@ -1,0 +1,154 @@
+"""Size limits: what a scene may ask of the machine, checked before anything is allocated.
+
+A scene that breaks one is refused with one line naming the file, the key,
+the value and the limit (a :class:`LimitError`, exit code 2 on the command
+line). The limits guard against typos and absurd inputs (a resolution of
+100000 x 100000, ``detail = 100000``, 2000 lights), not against large work a
+user means: ``--allow-large`` on the command line, or the environment
+variable ``LIGHTCHECK_ALLOW_LARGE=1``, lifts them all. The ranges the
+renderers need to stay finite (schema.py: positive, normal, int32) are not
+limits and always hold.
+
+| limit | value | why |
+| --- | --- | --- |
+| pixels | 4096 x 4096 = 16.8 M (each side at most 16384) | a float32 RGB film of 200 MB per renderer |
+| spp | 4096 per pixel, camera or reference | the converged references need 256 (direct) to 1024 (path) |
+| samples | 2^31 per render (pixels x spp) | one wavefront of Dr.Jit's LLVM backend; 1920 x 1080 at 1024 spp fits |
+| triangles | 4 M in the whole scene (built-in shapes by their ``detail``, mesh files by their faces) | ~0.5 GB of vertex data and BVH per renderer |
+| lights | 64 | every light is traced into the local model's kernel and sampled by the reference |
+| mesh file | 256 MB | checked with ``stat`` before the file is read |
+"""
+
+from __future__ import annotations
+
+import contextlib
+import os
+from dataclasses import dataclass
+from pathlib import Path
+
+from .errors import SceneError
+
+#: Set (to anything but "", "0", "false", "no") to lift every limit, as ``--allow-large`` does.
+ENV = "LIGHTCHECK_ALLOW_LARGE"
+LIFT = f"--allow-large (or {ENV}=1) lifts the limit"
+
+
+class LimitError(SceneError):
+    """A scene asks for more than a limit allows; the message is one line."""
+
+
+@dataclass(frozen=True)
+class Limits:
+    pixels: int = 4096 * 4096
+    side: int = 16384
+    spp: int = 4096
+    samples: int = 2**31
+    triangles: int = 4_000_000
+    lights: int = 64
+    mesh_bytes: int = 256 * 2**20
+
+
+DEFAULT = Limits()
+
+
+def lifted() -> bool:
+    """True where ``LIGHTCHECK_ALLOW_LARGE`` lifts the limits."""
+    return os.environ.get(ENV, "").strip().lower() not in ("", "0", "false", "no")
+
+
+def active() -> Limits | None:
+    """The limits in force, or None where they are lifted."""
+    return None if lifted() else DEFAULT
+
+
+@contextlib.contextmanager
+def allowing(allow: bool = True):
+    """``with allowing(args.allow_large):`` lift the limits for the block (restored after)."""
+    if not allow:
+        yield
+        return
+    old = os.environ.get(ENV)
+    os.environ[ENV] = "1"
+    try:
+        yield
+    finally:
+        if old is None:
+            os.environ.pop(ENV, None)
+        else:
+            os.environ[ENV] = old
+
+
+def _count(n: int) -> str:
+    """16777216 -> '16.8 M' (exact below a million)."""
+    for size, unit in ((1e12, "T"), (1e9, "G"), (1e6, "M")):
+        if n >= size:
+            return f"{n / size:.3g} {unit}"
+    return str(n)
+
+
+def _refuse(where: str, what: str, limit: str) -> LimitError:
+    return LimitError(f"{where}: {what}, above the limit of {limit}; {LIFT}")
+
+
+def check_samples(where: str, width: int, height: int, spp: int, key: str = "spp") -> None:
+    """Refuse ``spp`` above the per-pixel limit, or width x height x spp above the sample limit."""
+    lim = active()
+    if lim is None:
+        return
+    if spp > lim.spp:
+        raise _refuse(f"{where}{key}", f"{spp} samples per pixel", f"{lim.spp}")
+    total = width * height * spp
+    if total > lim.samples:
+        raise _refuse(f"{where}{key}", f"{width} x {height} pixels x {spp} spp = {_count(total)} "
+                      "samples per render", f"{_count(lim.samples)} (2^31)")
+
+
+def check_scene(scene, name: str) -> None:
+    """Every limit a loaded scene can break: pixels, spp, samples, lights, triangles."""
+    from .meshes import triangle_count
+
+    lim = active()
+    if lim is None:
+        return
+    width, height = scene.camera.resolution
+    if max(width, height) > lim.side or width * height > lim.pixels:
+        raise _refuse(f"{name}: camera.resolution", f"{width} x {height} = {_count(width * height)} "
+                      "pixels", f"{_count(lim.pixels)} (4096 x 4096, each side <= {lim.side})")
+    check_samples(f"{name}: ", width, height, scene.camera.spp, "camera.spp")
+    if scene.reference.spp is not None:
+        check_samples(f"{name}: ", width, height, scene.reference.spp, "reference.spp")
+    if len(scene.lights) > lim.lights:
+        raise _refuse(f"{name}: lights", f"{len(scene.lights)} lights", str(lim.lights))
+    total = 0
+    for i, obj in enumerate(scene.objects):
+        if obj.shape == "mesh":
+            continue  # counted when the file is read (its size is checked at load)
+        n = triangle_count(obj.shape, obj.detail)
+        if n > lim.triangles:
+            raise _refuse(f"{name}: objects[{i}].detail", f"{obj.shape} of detail {obj.detail} makes "
+                          f"{_count(n)} triangles", f"{_count(lim.triangles)} in a scene")
+        total += n
+    if total > lim.triangles:
+        raise _refuse(f"{name}: objects", f"{len(scene.objects)} objects make {_count(total)} "
+                      "triangles", f"{_count(lim.triangles)} in a scene")
+
+
+def check_mesh_file(path, where: str) -> None:
+    """Refuse a mesh file larger than the limit, from its size on disk (nothing is read)."""
+    lim = active()
+    if lim is None:
+        return
+    try:
+        size = Path(path).stat().st_size
+    except OSError:
+        return  # the loader reports a missing or unreadable file itself
+    if size > lim.mesh_bytes:
+        raise _refuse(where, f"{Path(path).name} is {size / 2**20:.0f} MB",
+                      f"{lim.mesh_bytes // 2**20} MB per mesh file")
+
+
+def check_mesh_triangles(n: int, name: str, where: str) -> None:
+    """Refuse a mesh file with more triangles than a whole scene may have."""
+    lim = active()
+    if lim is not None and n > lim.triangles:
+        raise _refuse(where, f"{name} has {_count(n)} triangles", f"{_count(lim.triangles)} in a scene")
