@@ -24,11 +24,19 @@ class InputError(Exception):
 
 # -- scene options shared by the commands ---------------------------------------
 
+def add_allow_large(p: argparse.ArgumentParser) -> None:
+    """``--allow-large`` on a sub-command too (``lightcheck render s.toml --allow-large``)."""
+    p.add_argument("--allow-large", action="store_true", default=argparse.SUPPRESS,
+                   help="lift the size limits (README, Limits)")
+
+
 def _add_scene_options(p: argparse.ArgumentParser) -> None:
+    add_allow_large(p)
     p.add_argument("--preset", choices=["classic", "physical"],
                    help="render the local model with this preset (replaces the file's [local])")
     p.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
-                   help="override a scene key, e.g. local.shading=gouraud (repeatable)")
+                   help="override a scene key, e.g. local.shading=gouraud; array items by index, "
+                        "e.g. objects.0.material=red or camera.eye.1=2 (repeatable)")
     p.add_argument("--spp", type=int, help="samples per pixel (camera.spp / reference spp)")
     p.add_argument("--resolution", help="WIDTHxHEIGHT, e.g. 256x144")
 
@@ -46,20 +54,22 @@ def _parse_resolution(text: str) -> list[int]:
 def load_scene(path: str, args) -> scenes.Scene:
     """Load a scene file and apply --preset, --set and --resolution (validated again)."""
     scene = scenes.load(path)
-    overrides: dict[str, object] = {}
+    name = Path(path).name
     if getattr(args, "preset", None):
         scene = scene.model_copy(update={"local": scenes.schema.Local(preset=args.preset)})
-    for assignment in getattr(args, "overrides", []):
-        key, value = scenes.parse_override(assignment)
-        overrides[key] = value
+    overrides = dict(scenes.parse_override(a) for a in getattr(args, "overrides", []))
+    if overrides:
+        scene = scenes.with_overrides(scene, overrides, name=f"{name} (--set)")
     if getattr(args, "resolution", None):
-        overrides["camera.resolution"] = _parse_resolution(args.resolution)
-    if getattr(args, "spp", None) is not None and getattr(args, "renderer", "local") == "local":
+        scene = scenes.with_overrides(scene, {"camera.resolution": _parse_resolution(args.resolution)},
+                                      name=f"{name} (--resolution)")
+    if getattr(args, "spp", None) is not None:
         if args.spp < 1:
             raise InputError(f"--spp {args.spp}: must be >= 1")
-        overrides["camera.spp"] = args.spp
-    if overrides:
-        scene = scenes.with_overrides(scene, overrides, name=f"{Path(path).name} (--set)")
+        width, height = scene.camera.resolution
+        scenes.limits.check_samples(f"{name}: ", width, height, args.spp, "--spp")
+        if getattr(args, "renderer", "local") == "local":
+            scene = scenes.with_overrides(scene, {"camera.spp": args.spp}, name=f"{name} (--spp)")
     return scene
 
 
@@ -89,6 +99,8 @@ def cmd_render(args) -> int:
 
     if args.out is not None and Path(args.out).suffix.lower() not in (".exr", ".png"):
         raise InputError(f"--out {args.out}: must end in .exr or .png")
+    if args.out is not None:
+        _check_out_file(args.out)
     scene = load_scene(args.scene, args)
     session.start(args.variant)
     from . import render as render_module
@@ -106,16 +118,40 @@ def cmd_render(args) -> int:
     return 0
 
 
+def _check_out_file(out: str) -> None:
+    """Refuse (one line) an --out image that cannot be written, before anything renders."""
+    from . import tempfiles
+
+    path = Path(out)
+    if path.is_dir():
+        raise InputError(f"--out {out}: is a folder; give an image file name")
+    parent = path.absolute().parent
+    ancestor = parent
+    while not ancestor.exists() and ancestor != ancestor.parent:
+        ancestor = ancestor.parent
+    if not ancestor.is_dir():
+        raise InputError(f"--out {out}: {ancestor} is not a folder")
+    try:
+        parent.mkdir(parents=True, exist_ok=True)
+        tempfiles.discard(tempfiles.new_file(parent, path.suffix))  # can we create files there?
+    except OSError as exc:
+        raise InputError(f"--out {out}: cannot write in {parent} ({exc.strerror or exc})") from None
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="lightcheck",
         description="What the classic local lighting model costs, measured against Mitsuba 3.")
     parser.add_argument("--variant", default=None,
                         help="Mitsuba variant (default llvm_ad_rgb; cuda_ad_rgb on a GPU)")
+    parser.add_argument("--allow-large", action="store_true",
+                        help="lift the size limits on pixels, samples, triangles, lights and mesh "
+                             "files (README, Limits; or set LIGHTCHECK_ALLOW_LARGE=1)")
     sub = parser.add_subparsers(dest="command", required=True)
 
     p = sub.add_parser("check", help="validate scene files (one line per bad file)")
     p.add_argument("scenes", nargs="+")
+    add_allow_large(p)
     p.set_defaults(func=cmd_check)
 
     p = sub.add_parser("render", help="render a scene with the local model or the reference")
@@ -141,12 +177,24 @@ def _extra_commands():
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = build_parser()
-    args = parser.parse_args(argv)
+    from . import interrupts
+
+    with interrupts.handled():  # Ctrl-C / SIGTERM: clean up, one line, exit 130 / 143
+        parser = build_parser()
+        args = parser.parse_args(argv)
+        with scenes.limits.allowing(args.allow_large):
+            return _run(args)
+
+
+def _run(args) -> int:
     try:
         return args.func(args)
     except (scenes.SceneError, InputError, ValueError) as exc:
         print(f"lightcheck: {exc}", file=sys.stderr)
+        return EXIT_INPUT
+    except OSError as exc:  # an output that cannot be written after all (disk full, ...)
+        where = f"{exc.filename}: " if exc.filename else ""
+        print(f"lightcheck: {where}{exc.strerror or exc}", file=sys.stderr)
         return EXIT_INPUT
     except RuntimeSetupError as exc:
         print(f"lightcheck: {exc}", file=sys.stderr)

@@ -100,6 +100,8 @@ def register_report(sub, add_scene_options) -> None:
     p.add_argument("--repeats", type=int, default=3, help="warm runs per timing (median)")
     p.add_argument("--no-cache", action="store_true", help="render the references even if cached")
     p.add_argument("--quiet", action="store_true", help="no progress bars")
+    from .cli import add_allow_large
+    add_allow_large(p)
     p.add_argument("--check", action="store_true",
                    help="exit 1 if a scene fails its [expect] thresholds (default: 0 once written)")
     p.set_defaults(func=_report)

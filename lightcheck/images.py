@@ -2,24 +2,20 @@
 
 from __future__ import annotations
 
-import os
-import tempfile
 from pathlib import Path
 
 import numpy as np
 
+from . import tempfiles
+
 
 def _atomic_bitmap_write(bitmap, path: Path) -> None:
+    """Write to a ``.lightcheck-tmp-*`` file beside ``path``, then rename it over ``path``
+    (mode as the umask allows; see ``tempfiles``)."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.stem}-", suffix=path.suffix, dir=path.parent)
-    os.close(fd)
-    try:
-        bitmap.write(tmp)
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
+    with tempfiles.writing(path) as tmp:
+        bitmap.write(str(tmp))
 
 
 def srgb8(linear: np.ndarray) -> np.ndarray:

@@ -5,10 +5,13 @@ image: camera, ambient, materials, objects with their mesh files' contents,
 lights, effects; not ``[local]``, ``[expect]`` or the texts), the spp, the
 variant, the Mitsuba version and this cache's format version.
 
-Each entry is ``KEY.exr`` plus ``KEY.json`` (shape, SHA-256 of the EXR bytes,
-plan, render time). Both are written to temp files and renamed into place,
-EXR first; an entry whose JSON is missing, unreadable or whose hash does not
-match its EXR is treated as absent and rendered again.
+Each entry is ``KEY.exr`` plus ``KEY.json`` (shape, size and SHA-256 of the
+EXR bytes, plan, render time). Both are written to temp files
+(``.lightcheck-tmp-*``, see ``lightcheck.tempfiles``) and renamed into place,
+EXR first. Any damaged entry (see :func:`load`: wrong JSON, missing keys, a
+folder or a device in a file's place, a size or hash that does not match) is
+treated as absent and rendered again; a cache that cannot be written is one
+warning line and the render goes on.
 
 Location: ``$LIGHTCHECK_CACHE`` or ``.cache/lightcheck`` under the working directory.
 """
@@ -18,10 +21,14 @@ from __future__ import annotations
 import hashlib
 import json
 import os
-import tempfile
+import shutil
+import stat
+import sys
 from pathlib import Path
 
 import numpy as np
+
+from lightcheck import tempfiles
 
 FORMAT_VERSION = 3  # 2: multijitter sampler for Monte Carlo references; 3: stress guards (issue 6)
 
@@ -54,50 +61,126 @@ def key(scene, spp: int, variant: str) -> str:
     return hashlib.sha256(text.encode()).hexdigest()[:32]
 
 
-def _atomic_write_bytes(path: Path, data: bytes) -> None:
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}-", dir=path.parent)
+#: An entry's metadata: key -> the types its value may have (anything else is damage).
+META_KEYS = {"integrator": (str,), "spp": (int,), "spp_planned": (int,), "reason": (str,),
+             "sampler": (str,), "render_ms": (int, float), "key": (str,), "sha256": (str,),
+             "bytes": (int,), "shape": (list,)}
+#: A JSON file of an entry is a few hundred bytes; more than this is damage.
+MAX_META_BYTES = 1 << 16
+
+_warned: set[str] = set()
+
+
+def _warn_once(message: str) -> None:
+    """One warning line per message and process: the cache is an optimisation, never fatal."""
+    if message not in _warned:
+        _warned.add(message)
+        print(f"lightcheck: warning: {message}", file=sys.stderr)
+
+
+def _read_regular(path: Path, limit: int) -> bytes | None:
+    """At most ``limit`` bytes of the regular file ``path``; None if it is anything else or longer.
+
+    Opened once and checked through its descriptor, so a link to ``/dev/zero``
+    or a FIFO is never read, and never more than ``limit + 1`` bytes.
+    """
     try:
-        with os.fdopen(fd, "wb") as fh:
-            fh.write(data)
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
+        fd = os.open(path, os.O_RDONLY | getattr(os, "O_NONBLOCK", 0))
+    except OSError:
+        return None
+    with os.fdopen(fd, "rb") as fh:
+        info = os.fstat(fh.fileno())
+        if not stat.S_ISREG(info.st_mode) or info.st_size > limit:
+            return None
+        data = fh.read(limit + 1)
+    return data if len(data) <= limit else None
+
+
+def _valid_meta(meta, k: str) -> bool:
+    """``meta`` is a dict holding every key of ``META_KEYS`` with a value of its type."""
+    if not isinstance(meta, dict):
+        return False
+    for name, types in META_KEYS.items():
+        value = meta.get(name)
+        if not isinstance(value, types) or isinstance(value, bool):
+            return False
+    shape = meta["shape"]
+    return (meta["key"] == k and len(shape) == 3 and shape[2] == 3
+            and all(isinstance(n, int) and not isinstance(n, bool) and n > 0 for n in shape)
+            and 0 < meta["bytes"] and len(meta["sha256"]) == 64)
 
 
 def load(k: str):
-    """(image, metadata) for cache key ``k``, or None if absent or corrupt."""
+    """(image, metadata) for cache key ``k``, or None if absent or damaged in any way.
+
+    Damage is anything but a regular ``KEY.json`` holding a dict with every
+    key of ``META_KEYS`` and a regular ``KEY.exr`` of exactly the recorded
+    size and SHA-256 that decodes to the recorded shape, all finite. At most
+    the recorded size is read.
+    """
     import mitsuba as mi
 
     directory = cache_dir()
     exr, meta_path = directory / f"{k}.exr", directory / f"{k}.json"
+    raw = _read_regular(meta_path, MAX_META_BYTES)
+    if raw is None:
+        return None
     try:
-        meta = json.loads(meta_path.read_text())
-        data = exr.read_bytes()
-        if hashlib.sha256(data).hexdigest() != meta["sha256"]:
-            return None
-        image = np.array(mi.Bitmap(str(exr)), dtype=np.float32)[..., :3]
-        if list(image.shape) != meta["shape"] or not np.isfinite(image).all():
-            return None
-    except (OSError, ValueError, KeyError, RuntimeError):
+        meta = json.loads(raw.decode("utf-8"))
+    except (ValueError, RecursionError):
+        return None
+    if not _valid_meta(meta, k):
+        return None
+    data = _read_regular(exr, meta["bytes"])
+    if data is None or len(data) != meta["bytes"] or hashlib.sha256(data).hexdigest() != meta["sha256"]:
+        return None
+    try:
+        stream = mi.MemoryStream()
+        stream.write(data)
+        stream.seek(0)
+        image = np.array(mi.Bitmap(stream), dtype=np.float32)[..., :3]
+    except (RuntimeError, ValueError, TypeError):
+        return None
+    if list(image.shape) != meta["shape"] or not np.isfinite(image).all():
         return None
     return image, meta
 
 
-def store(k: str, image: np.ndarray, meta: dict) -> None:
-    """Write entry ``k`` atomically (EXR, then its JSON with the EXR's hash)."""
+def _replace(tmp: Path, path: Path) -> None:
+    """Rename ``tmp`` over ``path``; a folder in ``path``'s place (damage) is removed first."""
+    if path.is_dir() and not path.is_symlink():
+        shutil.rmtree(path)
+    tempfiles.publish(tmp, path)
+
+
+def store(k: str, image: np.ndarray, meta: dict) -> bool:
+    """Write entry ``k`` atomically (EXR, then its JSON with the EXR's size and hash).
+
+    Returns False, after one warning line on stderr, where the cache cannot be
+    written (a read-only folder, a file in its place): the render goes on.
+    """
     import mitsuba as mi
 
     directory = cache_dir()
-    directory.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{k}-", suffix=".exr", dir=directory)
-    os.close(fd)
+    tmp = None
     try:
-        mi.Bitmap(np.ascontiguousarray(image, dtype=np.float32)).write(tmp)
-        data = Path(tmp).read_bytes()
-        os.replace(tmp, directory / f"{k}.exr")
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
-    meta = dict(meta, shape=list(image.shape), sha256=hashlib.sha256(data).hexdigest())
-    _atomic_write_bytes(directory / f"{k}.json", json.dumps(meta, indent=1).encode())
+        directory.mkdir(parents=True, exist_ok=True)
+        tmp = tempfiles.new_file(directory, ".exr")
+        mi.Bitmap(np.ascontiguousarray(image, dtype=np.float32)).write(str(tmp))
+        data = _read_regular(tmp, 1 << 34)
+        if data is None:
+            raise OSError(f"cannot read back {tmp.name}")
+        _replace(tmp, directory / f"{k}.exr")
+        meta = dict(meta, key=k, shape=list(image.shape), bytes=len(data),
+                    sha256=hashlib.sha256(data).hexdigest())
+        tmp = tempfiles.new_file(directory, ".json")
+        tmp.write_bytes(json.dumps(meta, indent=1).encode())
+        _replace(tmp, directory / f"{k}.json")
+    except (OSError, RuntimeError) as exc:
+        if tmp is not None:
+            tempfiles.discard(tmp)
+        reason = getattr(exc, "strerror", None) or str(exc).splitlines()[0][:120]
+        _warn_once(f"cannot write the reference cache {directory} ({reason}); "
+                   "rendering goes on without it")
+        return False
+    return True

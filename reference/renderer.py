@@ -8,7 +8,7 @@ import drjit as dr
 import mitsuba as mi
 import numpy as np
 
-from lightcheck.scenes import stage as stage_module
+from lightcheck.scenes import limits, stage as stage_module
 
 from . import bsdfs, cache, emitter_sum, emitters
 from .plan import plan as make_plan
@@ -26,6 +26,8 @@ class Renderer:
         self.scene = scene
         self.plan = make_plan(scene, spp)
         self.spp = self.plan.spp
+        width, height = scene.camera.resolution  # before anything is allocated
+        limits.check_samples(f"{scene._source}: ", width, height, self.spp, "reference spp")
         materials = [mi.load_dict(bsdfs.bsdf_dict(m.model, m.kd, m.ks, m.shininess))
                      for m in (scene.material_of(o) for o in scene.objects)]
         self.stage = stage_module.load(scene, self.spp, bsdfs=materials,

@@ -9,9 +9,9 @@ from __future__ import annotations
 
 import contextlib
 import os
-import shutil
-import tempfile
 from pathlib import Path
+
+from .. import interrupts, tempfiles
 
 
 #: The file that marks a folder as a lightcheck report, and the prefix of its ``format`` key.
@@ -68,19 +68,21 @@ def check_replaceable(target) -> None:
 def folder(target) -> Path:
     """``with folder("reports/latest") as tmp:`` write into ``tmp``; on success it becomes the target.
 
-    ``tmp`` is a hidden sibling of ``target`` (``.latest.tmp-XXXX``). On any
+    ``tmp`` is a hidden sibling of ``target`` (``.lightcheck-tmp-HOST+PID+XXXX``). On any
     exception (KeyboardInterrupt included) it is deleted and the previous
     ``target``, if any, is left as it was.
     """
     target = Path(target).absolute()
     target.parent.mkdir(parents=True, exist_ok=True)
-    tmp = Path(tempfile.mkdtemp(prefix=f".{target.name}.tmp-", dir=target.parent))
+    tmp = tempfiles.new_folder(target.parent)  # .lightcheck-tmp-*, stale ones cleared
     try:
         yield tmp
-        os.chmod(tmp, 0o755)  # mkdtemp makes it 0700; a report folder is for reading
-        replace(tmp, target)
+        os.chmod(tmp, 0o777 & ~tempfiles._umask())  # mkdtemp makes it 0700
+        with interrupts.deferred():  # Ctrl-C waits until the swap is done
+            replace(tmp, target)
+        tempfiles.untrack(tmp)
     except BaseException:
-        shutil.rmtree(tmp, ignore_errors=True)
+        tempfiles.discard(tmp)
         raise
 
 
@@ -88,7 +90,7 @@ def replace(new: Path, target: Path) -> None:
     """Move folder ``new`` to ``target``, replacing a previous ``target`` (restored on failure)."""
     old = None
     if target.exists():
-        old = Path(tempfile.mkdtemp(prefix=f".{target.name}.old-", dir=target.parent))
+        old = tempfiles.new_folder(target.parent)
         os.rmdir(old)
         os.rename(target, old)
     try:
@@ -98,4 +100,4 @@ def replace(new: Path, target: Path) -> None:
             os.rename(old, target)
         raise
     if old is not None:
-        shutil.rmtree(old, ignore_errors=True)
+        tempfiles.discard(old)

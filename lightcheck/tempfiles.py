@@ -1,0 +1,153 @@
+"""Temp files and folders of our own naming: created beside their target, renamed into place.
+
+Every temp path is ``.lightcheck-tmp-HOST+PID+XXXXXXXX[suffix]`` in the
+target's folder, so a run can tell its own leftovers from anything else:
+
+* ``publish(tmp, path)`` gives ``tmp`` the mode the umask allows
+  (``0o666 & ~umask`` for files, ``0o777 & ~umask`` for folders; ``mkstemp``
+  and ``mkdtemp`` make them 0600/0700) and renames it over ``path``.
+* A temp path is removed when its block fails, and by ``interrupts`` on
+  Ctrl-C or SIGTERM (``remove_live``).
+* A process killed with SIGKILL cannot clean up; the next run that writes to
+  the same folder removes temp paths of this host whose process is gone
+  (and any older than a day, from other hosts): ``clean_stale``.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import os
+import re
+import shutil
+import socket
+import tempfile
+import time
+from pathlib import Path
+
+PREFIX = ".lightcheck-tmp-"
+_HOST = re.sub(r"[^A-Za-z0-9.-]", "", socket.gethostname())[:40] or "host"
+_NAME = re.compile(r"^\.lightcheck-tmp-(?P<host>[A-Za-z0-9.-]*)\+(?P<pid>\d+)\+")
+#: A temp path of another host counts as stale after this many seconds.
+STALE_AFTER_S = 24 * 3600
+
+_live: set[Path] = set()  # temp paths of this process not yet published or removed
+
+
+def _prefix() -> str:
+    return f"{PREFIX}{_HOST}+{os.getpid()}+"
+
+
+def _umask() -> int:
+    mask = os.umask(0o022)
+    os.umask(mask)
+    return mask
+
+
+def _alive(pid: int) -> bool:
+    if pid == os.getpid():
+        return True
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except OSError:
+        return True  # it exists (another user's)
+    return True
+
+
+def _remove(path: Path) -> None:
+    if path.is_dir() and not path.is_symlink():
+        shutil.rmtree(path, ignore_errors=True)
+    else:
+        with contextlib.suppress(OSError):
+            path.unlink()
+
+
+def is_stale(name: str, mtime: float, now: float | None = None) -> bool:
+    """A temp name of ours whose writer is gone (this host) or that is older than a day."""
+    match = _NAME.match(name)
+    if not match:
+        return name.startswith(PREFIX) and (now or time.time()) - mtime > STALE_AFTER_S
+    if match["host"] == _HOST:
+        return not _alive(int(match["pid"]))
+    return (now or time.time()) - mtime > STALE_AFTER_S
+
+
+def clean_stale(directory) -> list[Path]:
+    """Remove the stale temp paths of ``directory`` (see :func:`is_stale`); returns them."""
+    removed = []
+    try:
+        entries = list(os.scandir(directory))
+    except OSError:
+        return removed
+    for entry in entries:
+        if not entry.name.startswith(PREFIX):
+            continue
+        try:
+            mtime = entry.stat(follow_symlinks=False).st_mtime
+        except OSError:
+            continue
+        if is_stale(entry.name, mtime):
+            _remove(Path(entry.path))
+            removed.append(Path(entry.path))
+    return removed
+
+
+def new_file(directory, suffix: str = "") -> Path:
+    """An empty temp file in ``directory`` (stale ones there cleared first), tracked until published."""
+    clean_stale(directory)
+    fd, tmp = tempfile.mkstemp(prefix=_prefix(), suffix=suffix, dir=directory)
+    os.close(fd)
+    _live.add(Path(tmp))
+    return Path(tmp)
+
+
+def new_folder(directory) -> Path:
+    """An empty temp folder in ``directory`` (stale ones there cleared first), tracked until published."""
+    clean_stale(directory)
+    tmp = Path(tempfile.mkdtemp(prefix=_prefix(), dir=directory))
+    _live.add(tmp)
+    return tmp
+
+
+def publish(tmp: Path, path) -> None:
+    """Give ``tmp`` the mode the umask allows and rename it over ``path``."""
+    tmp = Path(tmp)
+    os.chmod(tmp, (0o777 if tmp.is_dir() else 0o666) & ~_umask())
+    os.replace(tmp, path)
+    _live.discard(tmp)
+
+
+def discard(tmp: Path) -> None:
+    """Remove temp path ``tmp`` (a failed write)."""
+    _remove(Path(tmp))
+    _live.discard(Path(tmp))
+
+
+def track(path: Path) -> None:
+    """Remove ``path`` on interrupt too (e.g. a folder moved aside while it is replaced)."""
+    _live.add(Path(path))
+
+
+def untrack(path: Path) -> None:
+    _live.discard(Path(path))
+
+
+def remove_live() -> None:
+    """Remove every temp path of this process (on Ctrl-C or SIGTERM, before exiting)."""
+    for path in list(_live):
+        _remove(path)
+    _live.clear()
+
+
+@contextlib.contextmanager
+def writing(path, suffix: str | None = None):
+    """``with writing("out.exr") as tmp:`` write ``tmp``; on success it replaces ``out.exr``."""
+    path = Path(path)
+    tmp = new_file(path.parent, path.suffix if suffix is None else suffix)
+    try:
+        yield tmp
+        publish(tmp, path)
+    except BaseException:
+        discard(tmp)
+        raise
