@@ -95,27 +95,36 @@ def clean_stale(directory) -> list[Path]:
 
 def new_file(directory, suffix: str = "") -> Path:
     """An empty temp file in ``directory`` (stale ones there cleared first), tracked until published."""
+    from .interrupts import deferred
+
     clean_stale(directory)
-    fd, tmp = tempfile.mkstemp(prefix=_prefix(), suffix=suffix, dir=directory)
-    os.close(fd)
-    _live.add(Path(tmp))
+    with deferred():  # a signal between creating and tracking it would leave it behind
+        fd, tmp = tempfile.mkstemp(prefix=_prefix(), suffix=suffix, dir=directory)
+        os.close(fd)
+        _live.add(Path(tmp))
     return Path(tmp)
 
 
 def new_folder(directory) -> Path:
     """An empty temp folder in ``directory`` (stale ones there cleared first), tracked until published."""
+    from .interrupts import deferred
+
     clean_stale(directory)
-    tmp = Path(tempfile.mkdtemp(prefix=_prefix(), dir=directory))
-    _live.add(tmp)
+    with deferred():
+        tmp = Path(tempfile.mkdtemp(prefix=_prefix(), dir=directory))
+        _live.add(tmp)
     return tmp
 
 
 def publish(tmp: Path, path) -> None:
     """Give ``tmp`` the mode the umask allows and rename it over ``path``."""
+    from .interrupts import deferred
+
     tmp = Path(tmp)
     os.chmod(tmp, (0o777 if tmp.is_dir() else 0o666) & ~_umask())
-    os.replace(tmp, path)
-    _live.discard(tmp)
+    with deferred():
+        os.replace(tmp, path)
+        _live.discard(tmp)
 
 
 def discard(tmp: Path) -> None:

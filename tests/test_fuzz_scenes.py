@@ -28,7 +28,7 @@ from lightcheck.images import read_exr
 FIXED_SEED = 20240609
 RANDOM_SEED = int(os.environ.get("LIGHTCHECK_FUZZ_SEED") or random.SystemRandom().randrange(2**32))
 PER_SCENE = 8          # x 33 library scenes x 2 seeds: 528 mutants per run
-RENDERED = 5           # accepted mutants rendered per seed, by both renderers
+RENDERED = int(os.environ.get("LIGHTCHECK_FUZZ_RENDERS", 5))  # accepted mutants rendered per seed, both renderers
 MAX_LINE = 400
 
 COUNTS: dict[int, dict] = {}
