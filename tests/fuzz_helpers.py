@@ -97,6 +97,14 @@ def mutate_data(data: dict, rng: random.Random) -> tuple[dict, str]:
     path, value = rng.choice(paths)
     parent, key = _parent(data, path), path[-1]
     where = ".".join(map(str, path))
+    numbers = [(p, v) for p, v in paths if isinstance(v, (int, float)) and not isinstance(v, bool)]
+    if numbers and rng.random() < 0.35:  # an in-range nudge: mostly accepted, then rendered
+        path, value = rng.choice(numbers)
+        parent, key = _parent(data, path), path[-1]
+        new = rng.choice([0, 0.0, -value, value * 0.5, value * 2, value * 1e3, value * 1e-3,
+                          5e-324 if isinstance(value, float) else 1, value + 1e-7])
+        parent[key] = new
+        return data, f"{'.'.join(map(str, path))} = {_value(new)}"
     kind = rng.choice(["delete", "odd", "odd", "odd", "scale", "nest", "unknown", "empty", "dup"])
     if kind == "delete":
         del parent[key]

@@ -74,7 +74,11 @@ def folder(target) -> Path:
     """
     target = Path(target).absolute()
     target.parent.mkdir(parents=True, exist_ok=True)
-    tmp = tempfiles.new_folder(target.parent)  # .lightcheck-tmp-*, stale ones cleared
+    try:
+        tmp = tempfiles.new_folder(target.parent)  # .lightcheck-tmp-*, stale ones cleared
+    except OSError as exc:
+        raise NotAReport(f"--out {target}: cannot create a folder in {target.parent} "
+                         f"({exc.strerror or exc})") from None
     try:
         yield tmp
         os.chmod(tmp, 0o777 & ~tempfiles._umask())  # mkdtemp makes it 0700
