@@ -105,4 +105,10 @@ def run() -> None:
         code = main()
     except KeyboardInterrupt:  # a Ctrl-C before the handler was in place
         _finish(signal.SIGINT)
+    # The command is done, its outputs are in place. Python's finalization (Dr.Jit's
+    # shutdown among it) resets our handlers to the default, which would let a late
+    # Ctrl-C kill the process with no status of ours; it leaves ignored signals alone.
+    with deferred():
+        for signum in EXIT_CODES:
+            signal.signal(signum, signal.SIG_IGN)
     sys.exit(code)

@@ -173,7 +173,7 @@ EXE_READY = [sys.executable, "-c", "import sys; from lightcheck import interrupt
              "sys.stderr.write('ready\\n'); sys.stderr.flush(); interrupts.run()"]
 
 
-@pytest.mark.parametrize("delay", [0.0, 0.1, 0.3, 0.6, 1.0, 1.6])
+@pytest.mark.parametrize("delay", [0.0, 0.1, 0.3, 0.6, 1.0, 1.6, 2.4])
 def test_ctrl_c_at_any_moment_is_one_line(tmp_path, delay):
     """Ctrl-C during the imports (pydantic, mitsuba), the kernel compile or the render."""
     scene = tmp_path / "s.toml"
