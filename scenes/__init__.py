@@ -156,7 +156,21 @@ def _validate(data: dict, name: str, base_dir: Path) -> Scene:
             obj = obj.model_copy()
         obj._where = where
         objects.append(obj)
-    scene = scene.model_copy(update={"objects": objects})
+    update = {"objects": objects}
+    if scene.glsl is not None:  # shader files, like mesh files, are relative to the scene file
+        files = {}
+        for stage in ("vertex", "fragment"):
+            given = getattr(scene.glsl, stage)
+            try:
+                path = (base_dir / given).resolve()
+                is_file = path.is_file()
+            except (OSError, ValueError, RuntimeError):
+                is_file = False
+            if not is_file:
+                raise _error(f"{name}: glsl.{stage}: no such file: {shorten(given)}")
+            files[stage] = str(path)
+        update["glsl"] = scene.glsl.model_copy(update=files)
+    scene = scene.model_copy(update=update)
     scene._source = name
     limits.check_scene(scene, name)
     return scene
