@@ -1,15 +1,13 @@
 """Files on disk: atomic writes, the cache root, images, and where a comparison's artefacts go.
 
 Every file lightcheck writes goes through :func:`atomic_file`: it is written to a
-temporary sibling named ``.lightcheck-tmp-<name>-<random><suffix>`` and renamed
+temporary sibling named ``.lightcheck-tmp-HOST+PID+<random><suffix>`` and renamed
 into place, so a reader sees the old file or the new one, never half of one.
-Temporary files and folders are created with the permissions the umask allows
-(files ``0666 & ~umask``, folders ``0777 & ~umask``, like ``open()`` and
-``mkdir``), not ``mkstemp``'s ``0600``. :func:`clear_stale_temp` removes the
-leftovers of a process that was killed between the two steps.
-
-``reference/cache.py`` keeps its own small copy of the atomic write, because
-``reference`` must not import ``lightcheck`` (see docs/architecture.md).
+Temporary files and folders get the permissions the umask allows (files
+``0666 & ~umask``, folders ``0777 & ~umask``, like ``open()`` and ``mkdir``),
+not ``mkstemp``'s ``0600``. :func:`clear_stale_temp` removes the leftovers of
+a process that was killed between the two steps. The temp paths themselves are
+``lightcheck.scenes.tempfiles``, which the reference's cache uses too.
 
 Images are linear float32 RGB ``(H, W, 3)``: EXR keeps them as they are, PNG is
 the display encoding (``colormaps.srgb8``: clipped, sRGB).
@@ -21,9 +19,6 @@ import contextlib
 import json
 import os
 import re
-import secrets
-import shutil
-import time
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -31,6 +26,7 @@ import mitsuba as mi
 import numpy as np
 
 from . import colormaps
+from .scenes import tempfiles
 
 #: The prefix of every temporary file and folder lightcheck creates.
 TMP_PREFIX = ".lightcheck-tmp-"
@@ -43,9 +39,11 @@ RECORD = "case.json"
 
 
 # -- atomic writes -------------------------------------------------------------
+# The temp paths themselves (naming, umask modes, tracking for Ctrl-C, stale clean-up) are
+# lightcheck.scenes.tempfiles: the reference's cache, one floor down, writes through it too.
 
-def _temp_name(path: Path) -> Path:
-    return path.with_name(f"{TMP_PREFIX}{path.stem}-{secrets.token_hex(4)}{path.suffix}")
+#: The prefix of every temporary file and folder lightcheck creates.
+TMP_PREFIX = tempfiles.PREFIX
 
 
 @contextlib.contextmanager
@@ -53,20 +51,15 @@ def atomic_file(path):
     """``with atomic_file(p) as tmp:`` write the file ``tmp``; on success it replaces ``p``.
 
     ``tmp`` exists (empty) when the block starts, has ``p``'s suffix (writers
-    that pick the format from the name keep working) and mode ``0666 & ~umask``.
-    On any exception, KeyboardInterrupt included, it is removed and ``p`` is
-    left as it was. The parent folder is created if missing.
+    that pick the format from the name keep working) and gets mode
+    ``0666 & ~umask`` before the rename. On any exception, KeyboardInterrupt
+    included, it is removed and ``p`` is left as it was. The parent folder is
+    created if missing; stale temp files of killed runs there are cleared.
     """
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = _temp_name(path)
-    os.close(os.open(tmp, os.O_CREAT | os.O_EXCL | os.O_WRONLY, 0o666))  # the umask applies
-    try:
+    with tempfiles.writing(path) as tmp:
         yield tmp
-        os.replace(tmp, path)
-    except BaseException:
-        tmp.unlink(missing_ok=True)
-        raise
 
 
 def write_bytes(path, data: bytes) -> Path:
@@ -85,19 +78,22 @@ def write_text(path, text: str) -> Path:
 def atomic_folder(target):
     """``with atomic_folder("reports/latest") as tmp:`` fill ``tmp``; on success it becomes ``target``.
 
-    ``tmp`` is a hidden sibling (``.lightcheck-tmp-latest-XXXX``, mode
-    ``0777 & ~umask``). On any exception it is deleted and the previous
-    ``target``, if any, is left as it was.
+    ``tmp`` is a hidden sibling (``.lightcheck-tmp-HOST+PID+XXXX``, mode
+    ``0777 & ~umask`` once published). On any exception (or Ctrl-C, see
+    ``lightcheck.interrupts``) it is deleted and the previous ``target``, if
+    any, is left as it was.
     """
     target = Path(target).absolute()
     target.parent.mkdir(parents=True, exist_ok=True)
-    tmp = target.with_name(f"{TMP_PREFIX}{target.name}-{secrets.token_hex(4)}")
-    tmp.mkdir(0o777)
+    tmp = tempfiles.new_folder(target.parent)
     try:
         yield tmp
-        replace_folder(tmp, target)
+        os.chmod(tmp, 0o777 & ~tempfiles.umask())
+        with tempfiles.deferred():  # a signal waits until the swap is done
+            replace_folder(tmp, target)
+            tempfiles.untrack(tmp)
     except BaseException:
-        shutil.rmtree(tmp, ignore_errors=True)
+        tempfiles.discard(tmp)
         raise
 
 
@@ -109,7 +105,8 @@ def replace_folder(new: Path, target: Path) -> None:
     """
     old = None
     if target.exists():
-        old = target.with_name(f"{TMP_PREFIX}{target.name}-old-{secrets.token_hex(4)}")
+        old = tempfiles.new_folder(target.parent)
+        os.rmdir(old)
         os.rename(target, old)
     try:
         os.rename(new, target)
@@ -118,37 +115,16 @@ def replace_folder(new: Path, target: Path) -> None:
             os.rename(old, target)
         raise
     if old is not None:
-        shutil.rmtree(old, ignore_errors=True)
+        tempfiles.discard(old)
 
 
-def clear_stale_temp(folder, min_age_s: float = 600.0) -> list[Path]:
-    """Remove ``.lightcheck-tmp-*`` files and folders in ``folder`` older than ``min_age_s``.
+def clear_stale_temp(folder) -> list[Path]:
+    """Remove the temp files and folders that killed runs left in ``folder``; returns them.
 
-    They are what a process killed mid-write leaves; the age keeps a write
-    that another process is doing right now. Returns what was removed.
+    A temp path is stale when the process that made it (on this host) is gone,
+    or it is older than a day (another host's): ``tempfiles.is_stale``.
     """
-    folder = Path(folder)
-    removed = []
-    now = time.time()
-    try:
-        entries = list(folder.iterdir())
-    except OSError:
-        return removed
-    for entry in entries:
-        if not entry.name.startswith(TMP_PREFIX):
-            continue
-        try:
-            if now - entry.lstat().st_mtime < min_age_s:
-                continue
-            if entry.is_dir() and not entry.is_symlink():
-                shutil.rmtree(entry)
-            else:
-                entry.unlink()
-            removed.append(entry)
-        except OSError:
-            continue
-    return removed
-
+    return tempfiles.clean_stale(folder)
 
 # -- where things live ---------------------------------------------------------
 

@@ -7,7 +7,7 @@ from pathlib import Path
 
 from lightcheck import scenes
 
-from .options import EXIT_INPUT
+from .options import EXIT_INPUT, add_allow_large
 
 
 def run(args) -> int:
@@ -32,4 +32,5 @@ def run(args) -> int:
 def register(sub) -> None:
     p = sub.add_parser("check", help="validate scene files (one line per bad file)")
     p.add_argument("scenes", nargs="+")
+    add_allow_large(p)
     p.set_defaults(func=run)

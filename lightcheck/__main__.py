@@ -1,0 +1,5 @@
+"""``python -m lightcheck``: the same as the ``lightcheck`` command."""
+
+from lightcheck.entry import run
+
+run()
