@@ -46,7 +46,7 @@ SWITCHES = (
            "point and spot lights do not fall off", "the 1/d^2 of a point source"),
     Switch("hard spot cone", {"spot": "hard"},
            "full intensity inside the cutoff, none outside", "the smooth falloff between beam and cutoff"),
-    Switch("no renormalization", {"renormalize": False},
+    Switch("no renormalization", {"renormalize_fragment": False},
            "interpolated normals used at their shortened length",
            "renormalize(N) after interpolation across the triangle"),
     Switch("model matrix for normals", {"normal_matrix": "model"},
@@ -55,7 +55,7 @@ SWITCHES = (
            "L, V computed at vertices and interpolated", "per-pixel light and eye vectors"),
     Switch("clamp to [0, 1]", {"clamp": True},
            "output clipped to displayable range", "HDR values above 1"),
-    Switch("ambient Ka*Ia", {"ambient": "ka"},
+    Switch("ambient Ka*Ia", {"ambient": "constant"},
            "constant ambient Ka*Ia", "(Kd + Ks)*Ia: what a surface reflects of a uniform sky"),
 )
 
@@ -89,7 +89,7 @@ def relevance(switch: Switch, scene, physical_image: np.ndarray) -> str | None:
         return "no ambient light"
     if key == "shading" and all(o.shading is not None for o in scene.objects):
         return "every object sets its own shading"
-    if key in ("renormalize", "interpolate") and all(o.shading not in (None, "phong")
+    if key in ("renormalize_fragment", "interpolate") and all(o.shading not in (None, "phong")
                                                      for o in scene.objects):
         return "no object is Phong-shaded"
     return None

@@ -1,8 +1,19 @@
 """How the local model renders: the ``[local]`` table resolved against its preset.
 
-``classic`` is the lecture's model, every approximation on; ``physical`` is
-the configuration that equals the Mitsuba reference wherever the reference
-simulates nothing the local model lacks (DESIGN.md, "The approximations").
+Three presets (DESIGN.md, "The physics contract"):
+
+- ``physical``: equals the Mitsuba reference wherever the reference simulates
+  nothing the local model lacks (normalized specular with its cosine, 1/d^2,
+  Mitsuba's spot falloff, HDR, Phong shading, the environment's albedo
+  Ia*(Kd + Ks*A(s, N.V)) as ambient, one-sided surfaces);
+- ``classic``: the lecture as taught, implemented correctly -- every
+  *approximation* of the lecture on, none of its *mistakes*;
+- ``naive``: ``classic`` plus every mistake the lecture warns about.
+
+The fields fall in two groups: approximations (choices the lecture makes on
+purpose, measured against ``physical``) and mistakes (bugs the lecture warns
+against, measured against ``classic``). :data:`APPROXIMATIONS` and
+:data:`MISTAKES` name them.
 """
 
 from __future__ import annotations
@@ -15,32 +26,58 @@ Shading = Literal["flat", "gouraud", "phong"]
 
 @dataclass(frozen=True)
 class LocalConfig:
+    # -- approximations (classic value / physical value) -------------------------------
+    #: default pipeline for objects that set none: "gouraud" (classic) / "phong"
     shading: Shading = "phong"
+    #: "classic" Ks*lobe / "normalized" Ks*norm(s)*lobe*max(N.L, 0)
     specular: Literal["classic", "normalized"] = "normalized"
+    #: point and spot lights: "none" / "inverse-square" 1/d^2
     attenuation: Literal["none", "inverse-square"] = "inverse-square"
+    #: "hard" cone / "smooth" Mitsuba's linear falloff between beam and cutoff
     spot: Literal["hard", "smooth"] = "smooth"
+    #: output clipped to [0, 1] / HDR
     clamp: bool = False
-    renormalize: bool = True
-    normal_matrix: Literal["inverse-transpose", "model"] = "inverse-transpose"
-    interpolate: Literal["normal", "all"] = "normal"
+    #: "constant" Ka*Ia / "albedo" Ia*(Kd + Ks*A(s, N.V)) (see albedo.py)
+    ambient: Literal["constant", "albedo"] = "albedo"
+    #: True: a point seen from behind its shading normal (N.V <= 0) reflects no light
+    #: (the reference's BSDFs; the ambient term too when it is the albedo one);
+    #: False: the lecture's shaders, which have no such test
+    one_sided: bool = True
+    #: local shadow rays (an extension; neither preset has them)
     shadows: bool = False
-    #: Ambient reflectance: ``ka`` (classic Ka*Ia), or ``kd+ks`` (what an unoccluded
-    #: surface reflects of a uniform environment of radiance Ia). Set by the preset.
-    ambient: Literal["ka", "kd+ks"] = "kd+ks"
+    # -- mistakes (correct value / naive value) --------------------------------------
+    #: "inverse-transpose" (A^T)^-1 / "model" A
+    normal_matrix: Literal["inverse-transpose", "model"] = "inverse-transpose"
+    #: normalize N after the normal matrix (vertex stage) / skip
+    renormalize_vertex: bool = True
+    #: normalize the interpolated N (and, with interpolate = "all", L and V) per pixel / skip
+    renormalize_fragment: bool = True
+    #: Phong shading: "normal" interpolates N and the affine x_light - P, eye - P (exact) /
+    #: "all" normalizes L and V per vertex, then interpolates them
+    interpolate: Literal["normal", "all"] = "normal"
+    #: "world" all vectors in world space / "mixed" object-space N lit with world-space L, V
+    spaces: Literal["world", "mixed"] = "world"
 
+
+#: The approximation fields and the mistake fields of :class:`LocalConfig`.
+APPROXIMATIONS = ("shading", "specular", "attenuation", "spot", "clamp", "ambient", "one_sided")
+MISTAKES = ("normal_matrix", "renormalize_vertex", "renormalize_fragment", "interpolate", "spaces")
+
+_CLASSIC = LocalConfig(shading="gouraud", specular="classic", attenuation="none", spot="hard",
+                       clamp=True, ambient="constant", one_sided=False)
 
 PRESETS: dict[str, LocalConfig] = {
     "physical": LocalConfig(),
-    "classic": LocalConfig(shading="gouraud", specular="classic", attenuation="none",
-                           spot="hard", clamp=True, renormalize=False, normal_matrix="model",
-                           interpolate="all", shadows=False, ambient="ka"),
+    "classic": _CLASSIC,
+    "naive": replace(_CLASSIC, normal_matrix="model", renormalize_vertex=False,
+                     renormalize_fragment=False, interpolate="all", spaces="mixed"),
 }
 
 #: The keys a scene's ``[local]`` table (or ``--set local.KEY=...``) may override.
-OVERRIDABLE = tuple(f.name for f in fields(LocalConfig) if f.name != "ambient")
+OVERRIDABLE = tuple(f.name for f in fields(LocalConfig))
 
 
 def resolve(local) -> LocalConfig:
     """The config of a scene's ``[local]`` table: its preset, then the keys it sets."""
-    overrides = {k: getattr(local, k) for k in OVERRIDABLE if getattr(local, k) is not None}
+    overrides = {k: getattr(local, k) for k in OVERRIDABLE if getattr(local, k, None) is not None}
     return replace(PRESETS[local.preset], **overrides)

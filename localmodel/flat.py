@@ -2,7 +2,8 @@
 
     c_f = (P_0 + P_1 + P_2) / 3,   n_f = normalize(normal_matrix(A) * normalize((p_1 - p_0) x (p_2 - p_0)))
 
-(p_i object space, so the normal-matrix switch acts here too). A degenerate
+(p_i object space, so the normal-matrix, vertex-renormalization and spaces
+switches act here as on vertex normals: ``Frame.to_world_normal``). A degenerate
 face (zero area) takes the mean of its vertex normals instead.
 """
 
@@ -12,7 +13,7 @@ import drjit as dr
 import mitsuba as mi
 
 from .illumination import shade
-from .normals import normal_matrix, transform_normal
+from .normals import normal_matrix, transform_normal  # noqa: F401 (fault injection patches these)
 from .numerics import safe_normalize
 
 
@@ -30,8 +31,7 @@ def face_colors(frame):
     a = frame.model_3x3(obj)
     n_face = safe_normalize(dr.cross(p_obj[1] - p_obj[0], p_obj[2] - p_obj[0]), mi.Vector3f(0))
     degenerate = dr.all(n_face == 0)
-    nm = normal_matrix(a, frame.config.normal_matrix)
-    n = dr.select(degenerate, mean_normal, transform_normal(nm, a, n_face))
+    n = dr.select(degenerate, mean_normal, frame.to_world_normal(a, n_face))
 
     v = safe_normalize(mi.Point3f(frame.eye) - centroid, n)
     material = frame.material(obj)

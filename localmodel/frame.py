@@ -13,7 +13,7 @@ in kernels of their own, as a rasterizer's vertex stage would.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import drjit as dr
 import mitsuba as mi
@@ -22,6 +22,7 @@ import numpy as np
 from lightcheck.scenes import geometry
 from lightcheck.scenes.stage import object_key
 
+from . import albedo
 from . import lights as light_models
 from .config import LocalConfig
 from .illumination import SurfaceMaterial
@@ -94,6 +95,8 @@ class Frame:
     ka: mi.Color3f
     shininess: mi.Float
     blinn: mi.Bool
+    albedo_row: mi.UInt32      # per object: its row in albedo_tables (0 without specular)
+    albedo_tables: mi.Float    # A(s, mu) of each distinct specular (model, s), concatenated
     shading_id: mi.UInt32
     distinct_materials: list   # the parameters of each distinct material (_Constants)
     material_index: mi.UInt32  # index into distinct_materials, per object
@@ -113,11 +116,12 @@ class Frame:
         (one gather of the material index); otherwise each field is gathered.
         """
         spec, amb = self.has_specular, self.has_ambient
-        need = {"kd": True, "ks": spec or (amb and self.config.ambient == "kd+ks"),
-                "ka": amb and self.config.ambient == "ka", "shininess": spec,
-                "blinn": len(self.models) == 2}
+        albedo_ambient = amb and self.config.ambient == "albedo"
+        need = {"kd": True, "ks": spec, "ka": amb and self.config.ambient == "constant",
+                "shininess": spec, "blinn": len(self.models) == 2,
+                "albedo_row": albedo_ambient and spec and len(self.albedo_keys) > 1}
         types = {"kd": mi.Color3f, "ks": mi.Color3f, "ka": mi.Color3f, "shininess": mi.Float,
-                 "blinn": mi.Bool}
+                 "blinn": mi.Bool, "albedo_row": mi.UInt32}
         if len(self.distinct_materials) <= MAX_SELECTED_MATERIALS:
             index = None
             if len(self.distinct_materials) > 1:
@@ -134,6 +138,12 @@ class Frame:
                 return dr.gather(types[name], getattr(self, name), obj, active)
         return SurfaceMaterial(**{k: field(k) if need[k] else None for k in types})
 
+    @property
+    def albedo_keys(self) -> list:
+        """The distinct specular (model, shininess) pairs: one albedo table row each."""
+        return list(dict.fromkeys((m.model, m.shininess) for m in self.distinct_materials
+                                  if any(k > 0 for k in m.ks)))
+
     def model_3x3(self, obj, active=True):
         """The 3x3 part A of each object's model matrix, gathered by ``obj``."""
         return mi.Matrix3f(dr.gather(mi.Matrix4f, self.models_matrix, obj, active))
@@ -141,13 +151,23 @@ class Frame:
     # -- the vertex stage ---------------------------------------------------
 
     def vertex_stage(self):
-        """World-space P = M p and unit N = normalize(normal_matrix(A) n) for every vertex."""
+        """World-space P = M p and N = normal_matrix(A) n for every vertex.
+
+        N is renormalized unless ``renormalize_vertex`` is off; with ``spaces = "mixed"``
+        it is the object-space n itself (the mistake: lit with world-space L and V).
+        """
         m = dr.gather(mi.Matrix4f, self.models_matrix, self.vertex_object)
         a = mi.Matrix3f(m)
         p = mi.Point3f(a @ mi.Vector3f(self.positions) + mi.Vector3f(m[0][3], m[1][3], m[2][3]))
-        nm = normal_matrix(a, self.config.normal_matrix)
-        n = transform_normal(nm, a, self.normals)  # always renormalized: the switch is per pixel
-        return p, mi.Vector3f(n)
+        return p, self.to_world_normal(a, self.normals)
+
+    def to_world_normal(self, a, n):
+        """An object-space normal as the config's vertex stage maps it (see vertex_stage)."""
+        cfg = self.config
+        if cfg.spaces == "mixed":
+            return mi.Vector3f(n)
+        nm = normal_matrix(a, cfg.normal_matrix, cfg.renormalize_vertex)
+        return mi.Vector3f(transform_normal(nm, a, n, cfg.renormalize_vertex))
 
     def prepare(self):
         """Run the per-frame vertex (and, for flat / Gouraud, face and vertex lighting) kernels."""
@@ -221,12 +241,14 @@ class _Constants:
     ka: tuple
     shininess: float
     blinn: bool
+    model: str
+    albedo_row: int = 0
 
 
 def _constants(m) -> _Constants:
     """A material's parameters as plain values (the fields of SurfaceMaterial)."""
     return _Constants(tuple(m.kd), tuple(m.ks), tuple(m.ambient_reflectance), float(m.shininess),
-                      m.model == "blinn-phong")
+                      m.model == "blinn-phong", m.model)
 
 
 def _few_constants(values: set, most: int = 4) -> tuple:
@@ -269,6 +291,11 @@ def build(scene, config: LocalConfig, stage) -> Frame:
 
     mats = [scene.material_of(o) for o in objs]
     distinct = list(dict.fromkeys(_constants(m) for m in mats))
+    albedo_keys = list(dict.fromkeys((m.model, m.shininess) for m in distinct
+                                     if any(k > 0 for k in m.ks)))
+    row = {key: i for i, key in enumerate(albedo_keys)}
+    distinct = [replace(m, albedo_row=row.get((m.model, m.shininess), 0)) for m in distinct]
+    index_of = {replace(m, albedo_row=0): i for i, m in enumerate(distinct)}
     col = lambda rows: mi.Color3f(np.ascontiguousarray(np.asarray(rows, np.float32).T))  # noqa: E731
     shadings = [o.shading or config.shading for o in objs]
     lights = [light_models.from_scene(light) for light in scene.lights]
@@ -296,8 +323,13 @@ def build(scene, config: LocalConfig, stage) -> Frame:
         ka=col([m.ambient_reflectance for m in mats]),
         shininess=mi.Float(np.asarray([m.shininess for m in mats], np.float32)),
         blinn=mi.Bool(np.asarray([m.model == "blinn-phong" for m in mats])),
+        albedo_row=mi.UInt32(np.asarray([distinct[index_of[_constants(m)]].albedo_row
+                                         for m in mats], np.uint32)),
+        albedo_tables=albedo.upload(albedo_keys) if (
+            config.ambient == "albedo" and any(c > 0 for c in scene.ambient.color))
+        else mi.Float(0.0),
         shading_id=mi.UInt32(np.asarray([SHADING_IDS[s] for s in shadings], np.uint32)),
         distinct_materials=distinct,
-        material_index=mi.UInt32(np.asarray([distinct.index(_constants(m)) for m in mats],
+        material_index=mi.UInt32(np.asarray([index_of[_constants(m)] for m in mats],
                                             np.uint32)),
     )

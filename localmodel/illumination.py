@@ -1,10 +1,14 @@
 """Summing the terms at one point: the local illumination equation.
 
-    I = Ka*Ia + sum_j [N.V > 0] * weight_j * C_j * ( Kd*max(N.L_j, 0) + Ks*spec_j )
+    I = ambient + sum_j [N.V > 0] * weight_j * C_j * ( Kd*max(N.L_j, 0) + Ks*spec_j )
+    ambient = Ka*Ia                          (``ambient = "constant"``, the lecture's)
+            = Ia*(Kd + Ks*A(s, N.V))         (``ambient = "albedo"``: a uniform environment)
 
 evaluated wherever a pipeline lights (a face centroid, a vertex, a pixel).
-Surfaces are one-sided like the reference's BSDFs: seen from behind their
-shading normal (N.V <= 0) they reflect only the ambient term. A light whose
+With ``one_sided`` (physical) surfaces are one-sided like the reference's
+BSDFs: seen from behind their shading normal (N.V <= 0) they reflect no light,
+nor (albedo ambient) the environment; a constant Ka*Ia stays. Without it (the
+lecture's shaders) the [N.V > 0] factor is not traced at all. A light whose
 contribution is not a finite float32 (it sits on the point, where 1/d^2 is
 infinite) contributes nothing there, as in the reference (emitter_sum.py).
 Only the terms the scene calls for are traced (no specular code without a
@@ -18,7 +22,7 @@ from dataclasses import dataclass
 import drjit as dr
 import mitsuba as mi
 
-from . import terms
+from . import albedo, terms
 from .numerics import safe_pow
 
 
@@ -33,6 +37,8 @@ class SurfaceMaterial:
     ka: mi.Color3f | None
     shininess: mi.Float | None
     blinn: mi.Bool | None
+    #: row of the material's (model, s) in ``frame.albedo_tables`` (None: one row, row 0)
+    albedo_row: mi.UInt32 | None = None
 
 
 def specular(material, n, l, v, n_dot_l, frame):
@@ -74,10 +80,17 @@ def direct(material, n, l, v, frame):
     return result
 
 
-def ambient_term(material, frame):
-    """Ka*Ia (classic) or (Kd+Ks)*Ia (physical: a uniform environment, no occlusion)."""
-    ka = material.ka if frame.config.ambient == "ka" else material.kd + material.ks
-    return terms.ambient(ka, mi.Color3f(frame.ambient))
+def ambient_term(material, n, v, frame):
+    """Ka*Ia (``constant``) or Ia*(Kd + Ks*A(s, N.V)) (``albedo``: an unoccluded uniform sky)."""
+    ia = mi.Color3f(frame.ambient)
+    if frame.config.ambient == "constant":
+        return terms.ambient(material.ka, ia)
+    reflectance = material.kd
+    if frame.has_specular:
+        row = material.albedo_row if material.albedo_row is not None else 0
+        reflectance = reflectance + material.ks * albedo.lookup(frame.albedo_tables, row,
+                                                                dr.dot(n, v))
+    return terms.ambient(reflectance, ia)
 
 
 def shade(frame, material, p, n, v, incidences, occlusion=None):
@@ -86,15 +99,20 @@ def shade(frame, material, p, n, v, incidences, occlusion=None):
     ``incidences[j]`` is light j's ``(L, weight)`` at the points;
     ``occlusion(j, L)`` (optional) returns 1 where light j is visible, else 0.
     """
-    color = ambient_term(material, frame) if frame.has_ambient else dr.zeros(mi.Color3f, 1)
-    front = dr.dot(n, v) > 0
+    one_sided = frame.config.one_sided
+    front = (dr.dot(n, v) > 0) if one_sided else None
+    color = dr.zeros(mi.Color3f, 1)
+    if frame.has_ambient:
+        color = ambient_term(material, n, v, frame)
+        if one_sided and frame.config.ambient == "albedo":
+            color = dr.select(front, color, 0.0)
     for j, (light, (l, weight)) in enumerate(zip(frame.lights, incidences)):
         if occlusion is not None:
             weight = weight * occlusion(j, l)
         contribution = direct(material, n, l, v, frame) * (mi.Color3f(light.color) * weight)
         # drop a contribution float32 cannot hold (a light on the point: 1/d^2 = inf, inf*0 = NaN)
         finite = dr.isfinite(contribution[0] + contribution[1] + contribution[2])
-        color += dr.select(front & finite, contribution, 0.0)
+        color += dr.select((front & finite) if one_sided else finite, contribution, 0.0)
     if frame.config.clamp:
         color = dr.clip(color, 0.0, 1.0)
     return color

@@ -40,7 +40,7 @@ def normal_matrix(a, kind: str = "inverse-transpose", renormalize: bool = True):
     """The matrix that maps object-space normals to world space.
 
     ``inverse-transpose``: sign(det A) * cof(A) when the result is renormalized
-    (its scale does not matter; the vertex stage always renormalizes), else the
+    (its scale does not matter), else the
     true (A^T)^-1 = cof(A) / det(A) (det clamped away from 0).
     ``model``: A itself, the classic mistake.
     """

@@ -3,13 +3,18 @@
     N = renormalize((1 - b1 - b2) N_0 + b1 N_1 + b2 N_2),  P = the hit point,
     L = normalize(x_light - P),  V = normalize(eye - P) = -d (the camera ray)   (interpolate = "normal")
 
-``renormalize = false`` skips the renormalization of the interpolated N (and of
-the interpolated L and V): between vertices |N| < 1 and every term darkens,
-highlights shrink. (Vertex normals are always unit after the normal matrix.)
+This is the lecture's pipeline exactly: it passes x_light - P and eye - P from
+the vertex stage unnormalized, and since both are affine in P their
+interpolation *is* x_light - P and eye - P at the pixel, normalized there.
 
-With ``interpolate = "all"`` the unit L and V (and each light's weight) are
-computed per vertex and interpolated too, as a per-vertex pipeline would pass
-them to the fragment stage: wrong near a point light, where L turns fast.
+``renormalize_fragment = false`` skips the renormalization of the interpolated N
+(and, with ``interpolate = "all"``, of L and V): between vertices |N| < 1 and
+every term darkens, highlights shrink.
+
+With ``interpolate = "all"`` (a mistake) the *unit* L and V (and each light's
+weight) are computed per vertex and interpolated, as a per-vertex pipeline
+that normalizes too early would pass them on: wrong near a point light,
+where L turns fast.
 """
 
 from __future__ import annotations
@@ -36,8 +41,9 @@ def shade_pixels(frame, hit, active):
     """The lit colour at each pixel's hit point with the interpolated normal."""
     normals = hit.corners(frame.world_normals, active)
     n = sum((c * w for c, w in zip(normals, hit.weights)), mi.Vector3f(0.0))
-    if frame.config.renormalize:
-        n = unit(n, normals[0])  # |N| <= 1
+    if frame.config.renormalize_fragment:
+        # unit vertex normals give |N| <= 1; un-renormalized ones may be as long as 1e30
+        n = unit(n, normals[0]) if frame.config.renormalize_vertex else safe_normalize(n, normals[0])
     # the hit point on its triangle: o + t d is off the surface by the camera distance's rounding
     positions = hit.corners(frame.world_positions, active)
     p = hit.surface_point(positions)
@@ -45,7 +51,7 @@ def shade_pixels(frame, hit, active):
 
     if frame.config.interpolate == "all":
         vv = frame.per_vertex
-        renorm = (lambda x: unit(x, n)) if frame.config.renormalize else (lambda x: x)  # |x| <= 1
+        renorm = (lambda x: unit(x, n)) if frame.config.renormalize_fragment else (lambda x: x)
         v = renorm(hit.interpolate(vv["V"], active))
         incidences = [(renorm(hit.interpolate(vv[f"L{j}"], active)),
                        hit.interpolate(vv[f"w{j}"], active)) for j in range(len(frame.lights))]

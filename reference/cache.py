@@ -36,7 +36,7 @@ def _file_digest(path: str) -> str:
 
 def canonical(scene) -> dict:
     """The parts of ``scene`` that determine the reference image, JSON-ready."""
-    data = scene.model_dump(mode="json", exclude={"title", "description", "local", "expect"})
+    data = scene.model_dump(mode="json", exclude={"format", "title", "description", "local", "expect"})
     for obj, raw in zip(data["objects"], scene.objects):
         if raw.file is not None:
             obj["file"] = {"name": Path(raw.file).name, "sha256": _file_digest(raw.file)}

@@ -231,17 +231,53 @@ class Effects(_Model):
 
 
 class Local(_Model):
-    """``[local]``: a preset, then per-key overrides (None = the preset's value)."""
-    preset: Literal["classic", "physical"] = "classic"
+    """``[local]``: a preset, then per-key overrides (None = the preset's value).
+
+    Format 2 keys (``localmodel/config.py`` says what each means). A format 1
+    file's table is translated on loading (:func:`_local_v1_to_v2`).
+    """
+    preset: Literal["classic", "physical", "naive"] = "classic"
     shading: Optional[Shading] = None
     specular: Optional[Literal["classic", "normalized"]] = None
     attenuation: Optional[Literal["none", "inverse-square"]] = None
     spot: Optional[Literal["hard", "smooth"]] = None
     clamp: Optional[bool] = None
-    renormalize: Optional[bool] = None
-    normal_matrix: Optional[Literal["inverse-transpose", "model"]] = None
-    interpolate: Optional[Literal["normal", "all"]] = None
+    ambient: Optional[Literal["constant", "albedo"]] = None
+    one_sided: Optional[bool] = None
     shadows: Optional[bool] = None
+    normal_matrix: Optional[Literal["inverse-transpose", "model"]] = None
+    renormalize_vertex: Optional[bool] = None
+    renormalize_fragment: Optional[bool] = None
+    interpolate: Optional[Literal["normal", "all"]] = None
+    spaces: Optional[Literal["world", "mixed"]] = None
+
+
+#: The scene format this code writes and reads natively (docs/scene-format.md, "Format versions").
+FORMAT = 2
+#: Keys of ``[local]`` that format 1 did not have.
+_LOCAL_V2_ONLY = ("ambient", "one_sided", "renormalize_vertex", "renormalize_fragment", "spaces")
+#: What format 1's ``classic`` preset meant beyond format 2's (it bundled four of the mistakes).
+_CLASSIC_V1 = {"normal_matrix": "model", "renormalize_fragment": False, "interpolate": "all",
+               "one_sided": True}
+
+
+def _local_v1_to_v2(local: dict) -> dict:
+    """A format 1 ``[local]`` table in format 2 keys, with the same meaning.
+
+    Format 1's ``renormalize`` is format 2's ``renormalize_fragment`` (the vertex stage always
+    renormalized); its ``classic`` preset is format 2's ``classic`` plus the model matrix for
+    normals, no fragment renormalization, L and V normalized per vertex and the one-sided test.
+    """
+    for key in _LOCAL_V2_ONLY:
+        if key in local:
+            raise ValueError(f"local.{key}: a format 2 key; add format = 2 at the top of the file")
+    out = dict(local)
+    if "renormalize" in out:
+        out["renormalize_fragment"] = out.pop("renormalize")
+    if out.get("preset", "classic") == "classic":
+        for key, value in _CLASSIC_V1.items():
+            out.setdefault(key, value)
+    return out
 
 
 class Reference(_Model):
@@ -254,6 +290,8 @@ class Expect(_Model):
 
 
 class Scene(_Model):
+    #: scene format version: 1 when absent; a loaded scene is always in format 2 terms
+    format: Literal[1, 2] = 1
     title: str
     description: str = ""
     camera: Camera
@@ -265,6 +303,26 @@ class Scene(_Model):
     local: Local = Local()
     reference: Reference = Reference()
     expect: Expect = Expect()
+
+    @model_validator(mode="before")
+    @classmethod
+    def _format_versions(cls, data):
+        """Format 1 tables are translated to format 2 with their meaning kept (see ``FORMAT``)."""
+        if not isinstance(data, dict):
+            return data
+        version = data.get("format", 1)
+        if version not in (1, 2) or isinstance(version, bool):
+            raise ValueError(f"format: unknown scene format {version!r} (this lightcheck reads 1 "
+                             f"and {FORMAT})")
+        local = data.get("local", {})
+        if not isinstance(local, dict):
+            return data
+        if version == 2 and "renormalize" in local:
+            raise ValueError("local.renormalize: format 2 splits it into renormalize_vertex and "
+                             "renormalize_fragment; the old key meant renormalize_fragment")
+        if version == 1:
+            data = {**data, "format": FORMAT, "local": _local_v1_to_v2(local)}
+        return data
 
     @model_validator(mode="after")
     def _references(self):

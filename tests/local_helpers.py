@@ -2,8 +2,10 @@
 independent float64 NumPy implementation of the local lighting model.
 
 Nothing here imports ``localmodel``'s lighting code: the NumPy model is written from
-DESIGN.md ("The physics contract", "The approximations") so that agreeing with it is
-evidence, not a tautology. Only the integrator class is subclassed, to record the rays
+DESIGN.md ("The physics contract", "The approximations", "The mistakes") so that agreeing
+with it is evidence, not a tautology. One exception: the albedo ambient reads
+``localmodel.albedo.table`` (tested on its own against brute-force quadrature in
+test_ambient_null.py) and interpolates it with ``np.interp``. Only the integrator class is subclassed, to record the rays
 ``mi.render`` feeds it (the *exact* rays of every sample, so no tolerance for the random
 sample position in a pixel is needed).
 """
@@ -190,8 +192,7 @@ class NumpyLocal:
             m = geometry.model_matrix(obj)
             a = m[:3, :3]
             p = mesh.positions.astype(np.float64) @ a.T + m[:3, 3]
-            nm = a if config.normal_matrix == "model" else np.linalg.inv(a).T
-            n = _unit(mesh.normals.astype(np.float64) @ nm.T)  # the vertex stage always renormalizes
+            n = self.world_normal(a, mesh.normals.astype(np.float64))
             self.meshes.append(mesh)
             self.P.append(p)
             self.N.append(n)
@@ -201,6 +202,29 @@ class NumpyLocal:
         self.ka = np.array([m.ambient_reflectance for m in mats], np.float64)
         self.s = np.array([m.shininess for m in mats], np.float64)
         self.blinn = np.array([m.model == "blinn-phong" for m in mats])
+        self.model = [m.model for m in mats]
+
+    def world_normal(self, a, n):
+        """The vertex stage of the config: (A^T)^-1 n or A n, renormalized or not; or n itself
+        (``spaces = "mixed"``: object-space normals lit with world-space vectors)."""
+        cfg = self.config
+        if cfg.spaces == "mixed":
+            return n
+        nm = a if cfg.normal_matrix == "model" else np.linalg.inv(a).T
+        n = n @ nm.T
+        return _unit(n) if cfg.renormalize_vertex else n
+
+    def albedo(self, obj, mu):
+        """A(s, mu) of each point's material (the table of localmodel.albedo, see above)."""
+        from lightcheck.localmodel import albedo
+
+        grid = np.linspace(0.0, 1.0, albedo.MU_SAMPLES)
+        out = np.zeros(len(obj))
+        for i in np.unique(obj):
+            sel = obj == i
+            out[sel] = np.interp(np.clip(mu[sel], 0, 1), grid, albedo.table(self.model[i],
+                                                                          float(self.s[i])))
+        return out
 
     # lights ---------------------------------------------------------------------------
     def incidence(self, light, p):
@@ -224,9 +248,12 @@ class NumpyLocal:
         """Colour (N, 3) at points p with normal n (as given: not renormalized here), eye dir v."""
         cfg = self.config
         kd, ks, s, blinn = self.kd[obj], self.ks[obj], self.s[obj], self.blinn[obj]
-        ka = self.ka[obj] if cfg.ambient == "ka" else kd + ks
-        color = ka * self.ia
-        front = _dot(n, v) > 0
+        front = _dot(n, v) > 0 if cfg.one_sided else np.ones(len(p), bool)
+        if cfg.ambient == "constant":
+            color = self.ka[obj] * self.ia
+        else:
+            color = (kd + ks * self.albedo(obj, _dot(n, v))[:, None]) * self.ia
+            color = np.where(front[:, None], color, 0.0)
         for light, (l, w) in zip(self.lights, incidences):
             nl = _dot(n, l)
             r = 2.0 * nl[:, None] * n - l
@@ -265,11 +292,11 @@ class NumpyLocal:
         """Phong shading at hits (N, 3); 0 where nothing was hit. Also returns diagnostics."""
         cfg = self.config
         n = self.interpolate(hits, self.N)
-        if cfg.renormalize:
+        if cfg.renormalize_fragment:
             n = _unit(n)
         p = self.interpolate(hits, self.P)
         if cfg.interpolate == "all":
-            fix = _unit if cfg.renormalize else (lambda x: x)
+            fix = _unit if cfg.renormalize_fragment else (lambda x: x)
             vs = [_unit(self.eye - P) for P in self.P]
             v = fix(self.interpolate(hits, vs))
             incidences = []
@@ -318,8 +345,7 @@ class NumpyLocal:
         f = mesh.faces.astype(np.int64)
         po = mesh.positions.astype(np.float64)[f]
         n_obj = _unit(np.cross(po[:, 1] - po[:, 0], po[:, 2] - po[:, 0]))
-        nm = a if self.config.normal_matrix == "model" else np.linalg.inv(a).T
-        n = _unit(n_obj @ nm.T)
+        n = self.world_normal(a, n_obj)
         c = self.P[i][f].mean(axis=1)
         v = _unit(self.eye - c)
         obj = np.full(len(c), i)

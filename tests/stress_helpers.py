@@ -21,6 +21,9 @@ from lightcheck import scenes
 from local_helpers import to_rays
 from lightcheck.scenes import geometry
 
+#: The specular lobes' albedo A(s, mu) never exceeds this (Blinn-Phong's normalization: 1.075)
+ALBEDO_MAX = 1.075
+
 STRESS_DIR = Path(scenes.LIBRARY_DIR) / "stress"
 STRESS_SCENES = sorted(STRESS_DIR.glob("*.toml"))
 
@@ -119,7 +122,8 @@ def local_bound(scene, config) -> np.ndarray:
 
         max over materials m of  A_m + sum_j C_j * w_j * (Kd_m + Ks_m * lobe_max_m)
 
-    A_m the ambient term (Ka*Ia or (Kd+Ks)*Ia), w_j the largest weight of light j:
+    A_m the ambient term (Ka*Ia, or Ia*(Kd + Ks*A) with A <= ALBEDO_MAX), w_j the largest weight
+    of light j:
     1 without attenuation, else 1/d_min^2 with d_min the nearest distance from the light
     to any surface (infinite where it touches one); spot falloff <= 1, every cosine <= 1.
     With the clamp the bound is also at most 1.
@@ -136,13 +140,17 @@ def local_bound(scene, config) -> np.ndarray:
     for obj in scene.objects:
         m = scene.material_of(obj)
         kd, ks = np.asarray(m.kd, np.float64), np.asarray(m.ks, np.float64)
-        ka = np.asarray(m.ambient_reflectance, np.float64) if config.ambient == "ka" else kd + ks
-        per = ka * ia
+        if config.ambient == "constant":
+            per = np.asarray(m.ambient_reflectance, np.float64) * ia
+        else:
+            per = (kd + ALBEDO_MAX * ks) * ia
         for color, w in weights:
             reflect = kd + ks * lobe_maximum(m, config)
             with np.errstate(invalid="ignore"):
                 per = per + np.where(color * reflect > 0, color * w * reflect, 0.0)
         bound = np.maximum(bound, per)
+    if not (config.renormalize_vertex or config.spaces == "mixed"):
+        bound[:] = np.inf  # un-normalized vertex normals: |N| (hence N.L) is not bounded by 1
     if config.clamp:
         bound = np.minimum(bound, 1.0)
     return bound

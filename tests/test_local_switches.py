@@ -95,7 +95,7 @@ def plane(scene_from, light, ks=0.0, detail=3):
 def test_renormalize_off_darkens(scene_from):
     scene = sphere(scene_from)
     on = render(scene, PHYSICAL)
-    off = render(scene, physical(renormalize=False))
+    off = render(scene, physical(renormalize_fragment=False))
     lum_on, lum_off = luminance(on).mean(), luminance(off).mean()
     FINDINGS["renormalize"] = lum_off / lum_on
     assert lum_off < lum_on * 0.995, (lum_off, lum_on)
@@ -205,8 +205,8 @@ def test_interpolate_all(scene_from, renormalize):
     light L is the same at every vertex, so a diffuse surface is unchanged (with or without
     renormalization: the barycentric weights sum to 1); with a specular term the interpolated V
     still differs, slightly when renormalized, by ~20% of the mean when not (measured)."""
-    base = physical(renormalize=renormalize)
-    alll = physical(renormalize=renormalize, interpolate="all")
+    base = physical(renormalize_fragment=renormalize)
+    alll = physical(renormalize_fragment=renormalize, interpolate="all")
     near = plane(scene_from, NEAR_POINT)
     a, b = render(near, base), render(near, alll)
     rel_point = np.abs(a - b).mean() / a.mean()
@@ -294,8 +294,11 @@ def test_shadows_darken_occluded_only(scene_from):
     umbra = on_plane & (miss < 0.9 * r)
     clear = on_plane & (miss > 1.05 * r)
     assert umbra.sum() > 30 and clear.sum() > 1000
-    ambient = 0.05 * 0.8                                       # (kd + ks) * Ia
-    assert np.abs(on[umbra] - ambient).max() < 1e-6            # only the ambient term is left
+    # only the ambient term is left: Ia * (Kd + Ks * A(s, N.V)), N = +y on the plane
+    numpy = NumpyLocal(scene, PHYSICAL)
+    mu = -rec.d[umbra][:, 1].astype(np.float64)
+    ambient = numpy.ia * (numpy.kd[0] + numpy.ks[0] * numpy.albedo(np.zeros(len(mu), int), mu)[:, None])
+    assert np.abs(on[umbra] - ambient).max() < 1e-5
     assert np.all(off[umbra] > 5 * ambient)                    # it was lit without shadows
     assert np.abs(on[clear] - off[clear]).max() == 0.0         # unoccluded: unchanged
 

@@ -243,10 +243,12 @@ def random_scenes(draw, allow_area=True, indirect=True):
 
 @st.composite
 def configs(draw):
-    config = PRESETS[draw(st.sampled_from(["classic", "physical"]))]
+    config = PRESETS[draw(st.sampled_from(["classic", "physical", "naive"]))]
     for key, values in (("shading", ["flat", "gouraud", "phong"]), ("specular", ["classic", "normalized"]),
                         ("attenuation", ["none", "inverse-square"]), ("spot", ["hard", "smooth"]),
-                        ("clamp", [False, True]), ("renormalize", [False, True]),
+                        ("clamp", [False, True]), ("ambient", ["constant", "albedo"]),
+                        ("one_sided", [False, True]), ("renormalize_vertex", [False, True]),
+                        ("renormalize_fragment", [False, True]), ("spaces", ["world", "mixed"]),
                         ("normal_matrix", ["inverse-transpose", "model"]),
                         ("interpolate", ["normal", "all"]), ("shadows", [False, True])):
         if draw(st.integers(0, 3)) == 0:

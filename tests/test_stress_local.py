@@ -349,7 +349,8 @@ def test_half_vector_of_opposite_light_and_eye():
     frame = _stub_frame(models={"blinn-phong"}, specular="normalized")
     material = _material(blinn=True)
     for spec in ("normalized", "classic"):
-        frame.config = SimpleNamespace(specular=spec, clamp=False, ambient="kd+ks")
+        frame.config = SimpleNamespace(specular=spec, clamp=False, ambient="constant",
+                                       one_sided=True)
         out = arr(illumination.direct(material, n, l, v, frame))
         assert np.all(np.isfinite(out)) and np.all(out == 0)
 
@@ -370,7 +371,7 @@ def _opposed_normals_frame(config):
 @pytest.mark.parametrize("renormalize", [True, False])
 def test_interpolated_normal_through_zero(renormalize):
     """Face 0 has normals up, down, up: with weights (1/4, 1/2, 1/4) the normal is exactly 0."""
-    frame = _opposed_normals_frame(physical(renormalize=renormalize))
+    frame = _opposed_normals_frame(physical(renormalize_fragment=renormalize))
     faces = np.array(frame.faces).reshape(-1, 3)
     normals = np.array(frame.world_normals).T
     assert [normals[i][1] for i in faces[0]] == [1.0, -1.0, 1.0]
@@ -382,7 +383,7 @@ def test_interpolated_normal_through_zero(renormalize):
               view=mi.Vector3f(0.0, 0.8320503, 0.5547002))  # towards the eye (0, 3, 2) from ~origin
     color = arr(frame.shade_pixels(hit))
     assert finite_nonnegative(color)
-    ambient = 0.05 * np.array([0.9, 0.8, 0.6])            # (kd + ks) * Ia: one-sided, back face
+    ambient = np.zeros(3)  # one-sided, back face: the reference reflects nothing, not even the sky
     if renormalize:
         # exactly 0: the first corner's normal (up), so lit; down-weighted: facing away
         assert np.all(color[0] > ambient + 0.05) and np.all(color[2] > ambient + 0.05)
@@ -407,15 +408,22 @@ def test_degenerate_triangles_are_lit_with_their_mean_normal():
 
 def test_camera_inside_an_object_sees_only_ambient_on_its_inside():
     scene = reduced(scenes.load(scenes.LIBRARY_DIR / "stress" / "camera_inside.toml"), 32, 24, 2)
+    """Physical (one-sided): the inside of the shell is black, as in the reference. Classic (no
+    one-sided test, like the lecture's shaders): Ka*Ia, plus the directional light where the
+    outward normal faces it (the shell's upper half)."""
     for config in (CLASSIC, PHYSICAL):
         rec, renderer = render_recorded(scene, config)
         hits = cast(renderer.stage, rec.o, rec.d, rec.maxt)
         shell = rec.all_samples(hits.valid & (hits.obj == 0))
         assert shell.sum() > 100 and finite_nonnegative(rec.image)
         m = scene.materials["shell"]
-        ka = np.asarray(m.kd) if config.ambient == "ka" else np.asarray(m.kd) + np.asarray(m.ks)
-        np.testing.assert_allclose(rec.image[shell], np.broadcast_to(ka * 0.1, rec.image[shell].shape),
-                                   rtol=1e-5)
+        if config.one_sided:
+            assert np.all(rec.image[shell] == 0.0)
+            continue
+        ambient = np.asarray(m.ambient_reflectance) * 0.1
+        assert np.all(rec.image[shell] >= ambient * (1 - 1e-5))
+        only_ambient = np.all(np.abs(rec.image[shell] - ambient) < 1e-5 * ambient, axis=-1)
+        assert 0.2 < only_ambient.mean() < 0.9, only_ambient.mean()
 
 
 # --- grazing --------------------------------------------------------------------------------
@@ -423,7 +431,7 @@ def test_camera_inside_an_object_sees_only_ambient_on_its_inside():
 def _stub_frame(models=frozenset({"phong"}), specular="normalized", shininess=2.0, clamp=False):
     """The few Frame fields the lighting functions read."""
     return SimpleNamespace(
-        config=SimpleNamespace(specular=specular, clamp=clamp, ambient="kd+ks"),
+        config=SimpleNamespace(specular=specular, clamp=clamp, ambient="constant", one_sided=True),
         has_specular=True, models=set(models), shininess_constants=(shininess,),
         has_ambient=True, ambient=(0.1, 0.1, 0.1),
         lights=[SimpleNamespace(color=(1.0, 1.0, 1.0))])
@@ -456,14 +464,15 @@ def test_n_dot_l_at_zero_and_either_side(model):
 
 
 def test_n_dot_v_at_zero_is_the_one_sided_gate():
-    """N.V <= 0: only ambient (one-sided surfaces, like the reference's BSDFs); N.V > 0: lit."""
+    """N.V <= 0: only a constant ambient (one-sided surfaces, like the reference's BSDFs);
+    N.V > 0: lit."""
     frame = _stub_frame()
     n = vec([[0.0, 0.0, 1.0]] * 4)
     v = vec([[1.0, 0.0, -1e-7], [1.0, 0.0, 0.0], [1.0, 0.0, 1e-7], [0.0, 0.0, 1.0]])
     l = vec([[0.0, 0.6, 0.8]] * 4)
     color = arr(illumination.shade(frame, _material(), mi.Point3f(0.0), n, v,
                                    [(l, mi.Float(1.0))]))
-    ambient = 0.1 * 0.9
+    ambient = 0.1 * 0.5  # Ka * Ia
     assert np.all(np.isfinite(color))
     np.testing.assert_allclose(color[:2, 0], ambient, rtol=1e-6)
     assert color[2, 0] > ambient + 0.3 and color[3, 0] > ambient + 0.3
@@ -484,7 +493,8 @@ def test_back_facing_shading_normals_at_silhouettes():
     away = hits.valid & (diag["n_dot_v"] < -1e-3)
     assert away.sum() > 20
     assert finite_nonnegative(rec.colors)
-    np.testing.assert_allclose(rec.colors[away], 0.1 * 0.9, rtol=1e-5)
+    # one-sided: nothing, not even the sky's Ia*(Kd + Ks*A), as in the reference's BSDFs
+    np.testing.assert_array_equal(rec.colors[away], 0.0)
 
 
 def test_phong_highlight_beyond_90_degrees_is_zero():
