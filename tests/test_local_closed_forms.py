@@ -12,6 +12,8 @@ tolerance).
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import drjit as dr
 import mitsuba as mi
 import numpy as np
@@ -434,3 +436,74 @@ def test_flat_constant_per_face(scene_from):
     err = np.abs(colors - expected[faces]).max()
     assert err < 1e-5, err
     print(f"flat: {len(unique_faces)} faces seen, colour vs numpy centroid value {err:.1e}")
+
+
+# --- the classic preset with Phong shading: a point-lit plane with a highlight -------------
+
+CLASSIC_PLANE = """
+format = 2
+title = "classic: point-lit plane, Phong shading"
+[camera]
+eye = [0.0, 2.2, 2.6]
+target = [0.0, 0.0, 0.0]
+fov = 55.0
+resolution = [64, 48]
+spp = 2
+[ambient]
+color = [0.1, 0.1, 0.1]
+[materials.m]
+model = "{model}"
+kd = [0.5, 0.4, 0.3]
+ks = [0.4, 0.4, 0.4]
+ka = [0.3, 0.3, 0.3]
+shininess = 24.0
+[[objects]]
+shape = "plane"
+material = "m"
+shading = "phong"
+scale = [2.0, 1.0, 2.0]
+[[lights]]
+type = "point"
+position = [0.3, 0.8, 0.2]
+color = [0.9, 0.9, 0.9]
+[local]
+preset = "classic"
+"""
+
+
+@pytest.mark.parametrize("model", ["phong", "blinn-phong"])
+def test_classic_phong_shading_of_a_point_lit_plane(scene_from, model):
+    """``classic`` (the lecture as taught) on a two-triangle plane under a near point light:
+
+        I = clamp(Ka*Ia + C*(Kd*N.L + Ks*lobe)),  L = normalize(x_l - P), V = normalize(eye - P)
+
+    per pixel, exactly: the lecture interpolates x_l - P and eye - P, which are affine in P.
+    Normalizing L and V per vertex first (``interpolate = "all"``, a mistake) is far off."""
+    scene = scene_from(CLASSIC_PLANE.format(model=model))
+    rec, _ = render_recorded(scene)
+    p, _ = ray_plane_y(rec.o, rec.d)
+    inside = (np.abs(p[:, 0]) <= 2.0) & (np.abs(p[:, 2]) <= 2.0)
+    kd, ks, ka, s = np.array([0.5, 0.4, 0.3]), 0.4, 0.3, 24.0
+    light, eye = np.array([0.3, 0.8, 0.2]), np.array([0.0, 2.2, 2.6])
+    l = light - p
+    l /= np.linalg.norm(l, axis=1, keepdims=True)
+    v = eye - p
+    v /= np.linalg.norm(v, axis=1, keepdims=True)
+    if model == "phong":
+        r = 2.0 * l[:, 1:2] * np.array([0.0, 1.0, 0.0]) - l
+        x = np.einsum("ij,ij->i", r, v)
+    else:
+        h = l + v
+        x = h[:, 1] / np.linalg.norm(h, axis=1)
+    lobe = np.maximum(x, 0.0) ** s
+    value = np.clip(ka * 0.1 + 0.9 * (kd * l[:, 1:2] + ks * lobe[:, None]), 0.0, 1.0)
+    expected = rec.per_pixel(np.where(inside[:, None], value, 0.0))
+    keep = rec.all_samples(inside)
+    assert keep.sum() > 1500 and expected[keep].max() > 0.5  # the highlight is in view
+    err = np.abs(rec.image - expected)[keep].max()
+    assert err < 2e-5, err
+
+    wrong = localmodel.Renderer(scene, config=replace(CLASSIC, interpolate="all")).render()
+    off = np.abs(wrong - expected)[keep].max()
+    assert off > 0.05, off
+    print(f"classic {model} Phong shading: max err {err:.1e}; per-vertex L, V: {off:.3f}")
