@@ -25,7 +25,7 @@ class InputError(Exception):
 # -- scene options shared by the commands ---------------------------------------
 
 def _add_scene_options(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--preset", choices=["classic", "physical"],
+    p.add_argument("--preset", choices=scenes.schema.PRESET_NAMES,
                    help="render the local model with this preset (replaces the file's [local])")
     p.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
                    help="override a scene key, e.g. local.shading=gouraud (repeatable)")

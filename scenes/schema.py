@@ -7,7 +7,7 @@ Lengths are scene units, angles degrees, colours linear RGB.
 from __future__ import annotations
 
 import math
-from typing import Annotated, Literal, Optional, Union
+from typing import Annotated, Literal, Optional, Union, get_args
 
 from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
 
@@ -251,6 +251,9 @@ class Local(_Model):
     interpolate: Optional[Literal["normal", "all"]] = None
     spaces: Optional[Literal["world", "mixed"]] = None
 
+
+#: The presets a ``[local]`` table (and ``--preset``) may name: localmodel.config.PRESETS's keys.
+PRESET_NAMES = get_args(Local.model_fields["preset"].annotation)
 
 #: The scene format this code writes and reads natively (docs/scene-format.md, "Format versions").
 FORMAT = 2

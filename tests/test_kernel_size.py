@@ -10,6 +10,7 @@ frame may also run one-off set-up kernels).
 
 from __future__ import annotations
 
+import drjit as dr
 import pytest
 
 from lightcheck import localmodel
@@ -133,3 +134,65 @@ def test_report_counts():
     """Not a check: prints the measured counts (run with -s)."""
     for key, value in COUNTS.items():
         print(f"{key}: pixel kernel {value}, other kernels {OTHER[key]}")
+
+
+# --- the ambient term and the mistakes: each switch traces only what it needs -------------
+
+def vertex_operations(scene_from, config):
+    """Operations of the vertex-stage kernels (those over the scene's vertex count)."""
+    scene = scene_from(SCENE.format(ks_a=0.3, ks_b=0.3, model_b="phong", second=POINT))
+    renderer = localmodel.Renderer(scene, config=config)
+    renderer.render()
+    vertices = dr.width(renderer.frame.positions)
+    assert vertices not in (W * H * SPP, W * H * 3, W * H * 4)
+    _, kernels = kernel_operations(renderer.render)
+    return sum(k["operation_count"] for k in kernels if k["size"] == vertices)
+
+
+def test_one_sided_test_only_when_asked(scene_from):
+    on = pixel_operations(scene_from, "one-sided", physical(one_sided=True))
+    off = pixel_operations(scene_from, "two-sided", physical(one_sided=False))
+    assert off < on, (off, on)
+
+
+def test_albedo_table_only_with_ambient_and_specular(scene_from):
+    constant = pixel_operations(scene_from, "ambient Ka*Ia", physical(ambient="constant"))
+    albedo = pixel_operations(scene_from, "ambient albedo", physical(ambient="albedo"))
+    assert constant < albedo, (constant, albedo)
+    # diffuse-only: the albedo ambient is Kd*Ia, no table lookup (two-sided, so that the
+    # albedo ambient's own one-sided select is not traced either)
+    diffuse_constant = pixel_operations(scene_from, "diffuse, Ka*Ia",
+                                        physical(ambient="constant", one_sided=False),
+                                        ks_a=0.0, ks_b=0.0)
+    diffuse_albedo = pixel_operations(scene_from, "diffuse, albedo",
+                                      physical(ambient="albedo", one_sided=False),
+                                      ks_a=0.0, ks_b=0.0)
+    assert diffuse_albedo == diffuse_constant, (diffuse_albedo, diffuse_constant)
+
+
+def test_no_fragment_renormalization_is_smaller(scene_from):
+    on = pixel_operations(scene_from, "renormalize fragment", physical())
+    off = pixel_operations(scene_from, "no fragment renormalization",
+                           physical(renormalize_fragment=False))
+    assert off < on, (off, on)
+
+
+def test_vertex_stage_traces_only_its_normal_transform(scene_from):
+    full = vertex_operations(scene_from, physical())
+    model = vertex_operations(scene_from, physical(normal_matrix="model"))
+    no_renorm = vertex_operations(scene_from, physical(renormalize_vertex=False))
+    mixed = vertex_operations(scene_from, physical(spaces="mixed"))
+    COUNTS.update({"vertex stage": full, "vertex stage, N = M n": model,
+                   "vertex stage, no renormalization": no_renorm,
+                   "vertex stage, object-space N": mixed})
+    OTHER.update({k: 0 for k in ("vertex stage", "vertex stage, N = M n",
+                                 "vertex stage, no renormalization", "vertex stage, object-space N")})
+    assert mixed < model < full and no_renorm < full, (full, model, no_renorm, mixed)
+
+
+def test_per_vertex_l_and_v_only_with_interpolate_all(scene_from):
+    """interpolate = "all" adds a kernel over vertices (unit L, V per vertex) and no per-pixel
+    light vector; "normal" has neither that kernel nor interpolated L, V."""
+    normal = vertex_operations(scene_from, physical())
+    per_vertex = vertex_operations(scene_from, physical(interpolate="all"))
+    assert per_vertex > normal, (per_vertex, normal)
