@@ -1,99 +1,219 @@
-"""The approximation ladder: what each classic approximation costs, alone and together.
+"""Two ladders: what each approximation costs, and what each mistake costs (DESIGN.md).
 
-Rungs, each measured against the same reference:
+**Approximations** (choices the lecture makes on purpose), on top of ``physical``:
 
-1. ``physical`` -- the preset that equals the reference where it simulates
-   nothing the local model lacks; its error is what no switch can fix
-   (shadows, area lights, indirect light);
-2. each approximation of the ``classic`` preset switched on alone, on top of
-   ``physical`` -- only those that can matter for the scene (no spot rung
-   without a spot light); the others are listed with the reason;
-3. ``classic`` -- all of them together.
+1. ``physical`` -- the preset that equals the reference where it simulates nothing the
+   local model lacks, with Phong shading forced on *every* object (so no shading switch
+   hides in what remains);
+2. each approximation alone on top of it -- only those that can matter for the scene;
+   the others are listed with the reason;
+3. ``+ shadow rays`` where the reference has shadows;
+4. ``classic`` -- all of them together, on the scene as written.
 
-Where the reference has shadows, a ``+ shadow rays`` rung shows how much of
-the physical rung's error local shadow rays (an extension) remove.
+What no switch removes is split, wherever a scene has more than one of them, into light
+size (the reference with each area light replaced by a point of the same intensity),
+ambient occlusion (the reference's ambient-only render against the local model's
+unoccluded ambient), indirect light (``path`` against ``direct``) and the reference's own
+noise floor (two references with independent seeds).
+
+**Mistakes** (bugs the lecture warns against), on top of ``classic``: each alone, then
+``naive`` (all of them).
+
+Every switch is data: its kind, the config change, a relevance predicate, the formula it
+computes next to the one it replaces, and what it drops.
 """
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field, replace
+from typing import Callable, Literal
 
 import numpy as np
 
 from . import metrics
 from .timing import cold_and_warm
 
+Kind = Literal["approximation", "mistake"]
+
+
+@dataclass(frozen=True)
+class Context:
+    """What a relevance predicate may look at: the scene, the ladder's base config, its image."""
+    scene: object
+    base: object          # LocalConfig of the base rung
+    base_image: np.ndarray
+
 
 @dataclass(frozen=True)
 class Switch:
-    """One approximation: the config change that turns it on, and what it drops."""
+    """One approximation or mistake: the config change that turns it on, and what it means.
+
+    ``relevant(ctx)`` is None where the switch can change the scene's image, else the
+    reason it cannot. ``formula`` is (what the rung computes, what its base computes).
+    ``scale_lights`` (the no-attenuation rung) rescales the scene's lights to match.
+    """
     name: str
+    kind: Kind
     changes: dict
     what: str
     drops: str
+    formula: tuple[str, str]
+    relevant: Callable[[Context], str | None] = field(repr=False, compare=False)
+    scale_lights: bool = False
+
+    def as_dict(self) -> dict:
+        return {"name": self.name, "kind": self.kind, "changes": dict(self.changes),
+                "what": self.what, "drops": self.drops, "formula": list(self.formula)}
 
 
-#: The approximations of DESIGN.md, in the order of the lecture.
-SWITCHES = (
-    Switch("gouraud shading", {"shading": "gouraud"},
-           "light the vertices, interpolate colours", "per-pixel lighting: highlights inside triangles"),
-    Switch("flat shading", {"shading": "flat"},
-           "one colour per face, lit at its centroid", "smooth normals: the surface looks faceted"),
-    Switch("classic specular", {"specular": "classic"},
+# -- relevance predicates ------------------------------------------------------------------
+
+def _matrices(scene):
+    from lightcheck.scenes import geometry
+
+    return [geometry.model_matrix(obj)[:3, :3] for obj in scene.objects]
+
+
+def _conformal(a) -> bool:
+    """A = c * rotation: A^T A is a multiple of the identity."""
+    g = a.T @ a
+    return np.allclose(g, np.eye(3) * (np.trace(g) / 3.0), rtol=1e-6, atol=1e-12)
+
+
+def _shadings(ctx: Context) -> set:
+    return {obj.shading or ctx.base.shading for obj in ctx.scene.objects}
+
+
+def _always(ctx):
+    return None
+
+
+def _has_specular(ctx):
+    return None if any(m.has_specular for m in ctx.scene.materials.values()) else "no specular material"
+
+
+def _has_local_light(ctx):
+    return None if ctx.scene.light_types() & {"point", "spot", "area"} else "no point, spot or area light"
+
+
+def _has_spot(ctx):
+    return None if "spot" in ctx.scene.light_types() else "no spot light"
+
+
+def _has_ambient(ctx):
+    return None if any(c > 0 for c in ctx.scene.ambient.color) else "no ambient light"
+
+
+def _above_one(ctx):
+    return None if ctx.base_image.max() > 1.0 else "no pixel above 1 in the physical render"
+
+
+def _has_phong_shaded(ctx):
+    return None if "phong" in _shadings(ctx) else "no object is Phong-shaded"
+
+
+def _phong_and_varying_l_or_v(ctx):
+    why = _has_phong_shaded(ctx)
+    if why is None and not (ctx.scene.light_types() & {"point", "spot", "area"}) \
+            and not any(m.has_specular for m in ctx.scene.materials.values()):
+        why = "directional lights only and no specular: L is constant and V unused"
+    return why
+
+
+def _non_conformal(ctx):
+    if any(not _conformal(a) for a in _matrices(ctx.scene)):
+        return None
+    return "no non-uniform scale or shear: (M^T)^-1 is a multiple of M"
+
+
+def _rotated_or_scaled(ctx):
+    """Object and world normals differ in direction unless M's 3x3 part is c * I. A rotation
+    is measured too (the model matrix then costs nothing: the slide's orthogonal case)."""
+    if any(not np.allclose(a, np.eye(3) * a[0, 0], rtol=1e-9, atol=1e-12)
+           for a in _matrices(ctx.scene)):
+        return None
+    return "every model matrix is a uniform scale: object and world normals agree"
+
+
+def _not_orthogonal(ctx):
+    if any(not np.allclose(a.T @ a, np.eye(3), rtol=1e-6, atol=1e-9) for a in _matrices(ctx.scene)):
+        return None
+    return "every model matrix is a rotation: normals keep their length"
+
+
+# -- the switches ---------------------------------------------------------------------------
+
+#: The approximations of DESIGN.md, each measured alone on top of ``physical``.
+APPROXIMATIONS = (
+    Switch("gouraud shading", "approximation", {"shading": "gouraud"},
+           "light the vertices, interpolate colours", "per-pixel lighting: highlights inside triangles",
+           ("I(p) = b0 I(v0) + b1 I(v1) + b2 I(v2)   (lit at the vertices)",
+            "I(p) = I(N(p), L(p), V(p))   (lit at every pixel)"), _always),
+    Switch("flat shading", "approximation", {"shading": "flat"},
+           "one colour per face, lit at its centroid", "smooth normals: the surface looks faceted",
+           ("N(p) = normalize((v1 - v0) x (v2 - v0)), lit at the centroid",
+            "N(p) = normalize(b0 N0 + b1 N1 + b2 N2)"), _always),
+    Switch("classic specular", "approximation", {"specular": "classic"},
            "Ks (R.V)^s without normalization and cosine",
-           "the (s+2)/2 normalization and the N.L factor: energy wrong, grows with s"),
-    Switch("no attenuation", {"attenuation": "none"},
-           "point and spot lights do not fall off", "the 1/d^2 of a point source"),
-    Switch("hard spot cone", {"spot": "hard"},
-           "full intensity inside the cutoff, none outside", "the smooth falloff between beam and cutoff"),
-    Switch("no renormalization", {"renormalize_fragment": False},
+           "the (s+2)/2 normalization and the N.L factor: energy wrong, grows with s",
+           ("Ks max(R.V, 0)^s   (Blinn: Ks max(N.H, 0)^s)",
+            "Ks (s+2)/2 max(R.V, 0)^s (N.L)   (Blinn: Ks (s+8)/8 max(N.H, 0)^s (N.L))"),
+           _has_specular),
+    Switch("no attenuation", "approximation", {"attenuation": "none"},
+           "point and spot lights do not fall off; C scaled by 1/d_ref^2 to match at d_ref",
+           "the 1/d^2 of a point source",
+           ("E = C / d_ref^2", "E = C / d^2"), _has_local_light, scale_lights=True),
+    Switch("hard spot cone", "approximation", {"spot": "hard"},
+           "full intensity inside the cutoff, none outside", "the smooth falloff between beam and cutoff",
+           ("spot = 1 if angle < cutoff else 0",
+            "spot = 1 inside the beam, linear in angle to 0 at the cutoff"), _has_spot),
+    Switch("clamp to [0, 1]", "approximation", {"clamp": True},
+           "output clipped to displayable range", "HDR values above 1",
+           ("I' = min(I, 1)", "I' = I   (HDR, displayed by the same sRGB pipeline)"), _above_one),
+    Switch("ambient Ka*Ia", "approximation", {"ambient": "constant"},
+           "constant ambient Ka*Ia",
+           "Ia*(Kd + Ks*A(s, N.V)): what an unoccluded surface reflects of a uniform sky",
+           ("Ka Ia", "Ia (Kd + Ks A(s, N.V))   (A: the lobe's directional albedo)"), _has_ambient),
+    Switch("no one-sided test", "approximation", {"one_sided": False},
+           "points seen from behind their shading normal are lit too (the lecture's shaders)",
+           "the one-sided BSDF: nothing reflected where N.V <= 0",
+           ("I = Ka Ia + sum_j ...   for every N.V", "I = 0 where N.V <= 0"), _always),
+)
+
+#: Kept for the report, which reads the approximations under this name.
+SWITCHES = APPROXIMATIONS
+
+#: The mistakes of DESIGN.md, each measured alone on top of ``classic``.
+MISTAKES = (
+    Switch("model matrix for normals", "mistake", {"normal_matrix": "model"},
+           "normals transformed by M like points", "the inverse transpose (M^T)^-1",
+           ("N' = normalize(M N)", "N' = normalize((M^T)^-1 N)"), _rotated_or_scaled),
+    Switch("no renormalization after the transform", "mistake", {"renormalize_vertex": False},
+           "transformed normals used at the length the matrix gives them",
+           "normalize(N) in the vertex stage",
+           ("N' = (M^T)^-1 N   (|N'| != 1 under scale)", "N' = normalize((M^T)^-1 N)"),
+           _not_orthogonal),
+    Switch("no renormalization after interpolation", "mistake", {"renormalize_fragment": False},
            "interpolated normals used at their shortened length",
-           "renormalize(N) after interpolation across the triangle"),
-    Switch("model matrix for normals", {"normal_matrix": "model"},
-           "normals transformed by M like points", "the inverse transpose (M^T)^-1"),
-    Switch("per-vertex L and V", {"interpolate": "all"},
-           "L, V computed at vertices and interpolated", "per-pixel light and eye vectors"),
-    Switch("clamp to [0, 1]", {"clamp": True},
-           "output clipped to displayable range", "HDR values above 1"),
-    Switch("ambient Ka*Ia", {"ambient": "constant"},
-           "constant ambient Ka*Ia", "(Kd + Ks)*Ia: what a surface reflects of a uniform sky"),
+           "normalize(N) in the fragment stage",
+           ("N(p) = b0 N0 + b1 N1 + b2 N2   (|N| < 1 inside the triangle)",
+            "N(p) = normalize(b0 N0 + b1 N1 + b2 N2)"), _has_phong_shaded),
+    Switch("L and V normalized per vertex", "mistake", {"interpolate": "all"},
+           "unit L, V computed at the vertices, then interpolated",
+           "interpolating x_light - P and eye - P (affine in P: exact), normalized per pixel",
+           ("L(p) = normalize(sum bi normalize(light - Pi))",
+            "L(p) = normalize(sum bi (light - Pi)) = normalize(light - p)"),
+           _phong_and_varying_l_or_v),
+    Switch("vectors in different spaces", "mistake", {"spaces": "mixed"},
+           "object-space normals lit with world-space L and V",
+           "all vectors in the same (world) space",
+           ("N.L with N in object space, L in world space", "N.L with both in world space"),
+           _rotated_or_scaled),
 )
 
 
-def _non_uniform(scene) -> bool:
-    from lightcheck.scenes import geometry
-
-    for obj in scene.objects:
-        a = geometry.model_matrix(obj)[:3, :3]
-        g = a.T @ a
-        if not np.allclose(g, np.eye(3) * (np.trace(g) / 3.0), rtol=1e-6, atol=1e-12):
-            return True
-    return False
-
-
-def relevance(switch: Switch, scene, physical_image: np.ndarray) -> str | None:
-    """None if ``switch`` can change this scene's image, else why it cannot."""
-    types = scene.light_types()
-    key = next(iter(switch.changes))
-    if key == "specular" and not any(m.has_specular for m in scene.materials.values()):
-        return "no specular material"
-    if key == "attenuation" and not types & {"point", "spot", "area"}:
-        return "no point, spot or area light"
-    if key == "spot" and "spot" not in types:
-        return "no spot light"
-    if key == "normal_matrix" and not _non_uniform(scene):
-        return "no non-uniform scale or shear"
-    if key == "clamp" and physical_image.max() <= 1.0:
-        return "no pixel above 1 in the physical render"
-    if key == "ambient" and not any(c > 0 for c in scene.ambient.color):
-        return "no ambient light"
-    if key == "shading" and all(o.shading is not None for o in scene.objects):
-        return "every object sets its own shading"
-    if key in ("renormalize_fragment", "interpolate") and all(o.shading not in (None, "phong")
-                                                     for o in scene.objects):
-        return "no object is Phong-shaded"
-    return None
-
+# -- rungs and ladders ------------------------------------------------------------------------
 
 @dataclass(frozen=True)
 class Rung:
@@ -105,10 +225,14 @@ class Rung:
     image: np.ndarray = field(repr=False, compare=False)
     what: str = ""
     drops: str = ""
+    kind: str = "switch"   # "baseline" | "switch" | "extension" | "total"
+    switch: Switch | None = field(default=None, repr=False, compare=False)
 
     def as_dict(self, baseline: "Rung | None" = None) -> dict:
-        d = {"name": self.name, "what": self.what, "drops": self.drops,
+        d = {"name": self.name, "what": self.what, "drops": self.drops, "kind": self.kind,
              **self.metrics.as_dict(), "warm_ms": self.warm_ms, "cold_ms": self.cold_ms}
+        if self.switch is not None:
+            d["switch"] = self.switch.as_dict()
         if baseline is not None:
             d["ssim_cost"] = baseline.metrics.ssim - self.metrics.ssim
             d["flip_cost"] = self.metrics.flip - baseline.metrics.flip
@@ -116,19 +240,51 @@ class Rung:
 
 
 @dataclass(frozen=True)
+class Part:
+    """One separable part of what no switch removes: the error between two images."""
+    name: str
+    what: str
+    how: str
+    ssim_error: float   # 1 - SSIM between the two images
+    flip: float         # mean FLIP between them
+
+    def as_dict(self) -> dict:
+        return {"name": self.name, "what": self.what, "how": self.how,
+                "ssim_error": self.ssim_error, "flip": self.flip}
+
+
+@dataclass(frozen=True)
 class Ladder:
     scene: object
     rungs: list
     left_out: list  # (switch name, reason)
+    base: str = "physical"
+    #: the mistakes' ladder on top of ``classic`` (None when not measured)
+    mistakes: "Ladder | None" = None
+    #: what no switch removes, split (empty where the scene has at most one part)
+    leftover: list = field(default_factory=list)
+    #: the reference distance of the no-attenuation rung, per light (scene units)
+    d_ref: list = field(default_factory=list)
 
     @property
     def physical(self) -> Rung:
         return self.rungs[0]
 
+    @property
+    def baseline(self) -> Rung:
+        return self.rungs[0]
+
     def as_dict(self) -> dict:
-        return {"scene": self.scene.title,
-                "rungs": [r.as_dict(self.physical) for r in self.rungs],
-                "left_out": [{"name": n, "reason": why} for n, why in self.left_out]}
+        d = {"scene": self.scene.title, "base": self.base,
+             "rungs": [r.as_dict(self.baseline) for r in self.rungs],
+             "left_out": [{"name": n, "reason": why} for n, why in self.left_out]}
+        if self.d_ref:
+            d["d_ref"] = self.d_ref
+        if self.mistakes is not None:
+            d["mistakes"] = self.mistakes.as_dict()
+        if self.base == "physical":
+            d["leftover"] = [p.as_dict() for p in self.leftover]
+        return d
 
 
 def _measure(image, ref, hdr_flip: bool) -> metrics.Metrics:
@@ -153,60 +309,186 @@ def _measure(image, ref, hdr_flip: bool) -> metrics.Metrics:
                            flip_map=flip_map, hdr_flip_map=nan_map, abs_diff=diff)
 
 
-def _rung(scene, stage, config, ref, name, repeats, what="", drops="", hdr_flip=True) -> Rung:
+def _rung(scene, stage, config, ref, name, repeats, what="", drops="", hdr_flip=True,
+          kind="switch", switch=None) -> Rung:
     from lightcheck import localmodel
 
     renderer = localmodel.Renderer(scene, config=config, stage=stage)
     image, timing = cold_and_warm(renderer.render, repeats)
     return Rung(name, config, _measure(image, ref, hdr_flip), timing.warm_ms, timing.cold_ms,
-                image, what, drops)
+                image, what, drops, kind, switch)
+
+
+def reference_distance(scene, light) -> float:
+    """d_ref of a point-like light: a spot's distance to its target, else to the scene's
+    centre, which is the camera's target (the point the view is aimed at)."""
+    aim = light.target if light.type == "spot" else scene.camera.target
+    return float(math.dist(light.position, aim))
+
+
+def matched_lights(scene):
+    """The scene with each point, spot and area light's colour scaled by 1/d_ref^2: an
+    unattenuated light then delivers at d_ref what the attenuated one does."""
+    lights = []
+    for light in scene.lights:
+        if light.type != "directional":
+            d = max(reference_distance(scene, light), 1e-12)
+            light = light.model_copy(update={"color": tuple(c / (d * d) for c in light.color)})
+        lights.append(light)
+    return scene.model_copy(update={"lights": lights})
+
+
+def phong_everywhere(scene):
+    """The scene with every object's own ``shading`` removed (the config's applies)."""
+    return scene.model_copy(update={"objects": [o.model_copy(update={"shading": None})
+                                                for o in scene.objects]})
+
+
+def _climb(scene, stage, base_config, base_rung, switches, ref, repeats, hdr_flip, progress,
+           scene_for=None):
+    rungs, left_out = [], []
+    ctx = Context(scene, base_config, base_rung.image)
+    for switch in switches:
+        why = switch.relevant(ctx)
+        if why is not None:
+            left_out.append((switch.name, why))
+            continue
+        s = matched_lights(scene) if switch.scale_lights else scene
+        rungs.append(_rung(s, stage, replace(base_config, **switch.changes), ref, switch.name,
+                           repeats, switch.what, switch.drops, hdr_flip, "switch", switch))
+        if progress:
+            progress()
+    return rungs, left_out
 
 
 def ladder(scene, ref: np.ndarray, repeats: int = 3, progress=None,
-           hdr_flip: bool = True) -> Ladder:
-    """Measure every rung of the ladder for ``scene`` against reference image ``ref``.
+           hdr_flip: bool = True, mistakes: bool = True, leftover: bool = True) -> Ladder:
+    """Measure both ladders for ``scene`` against reference image ``ref``.
 
     ``progress``: called after each switch's rung. ``hdr_flip=False`` leaves
     HDR-FLIP out (``None`` in :meth:`Ladder.as_dict`): the slowest figure by far.
+    ``mistakes`` adds the mistakes' ladder (``Ladder.mistakes``); ``leftover``
+    splits what no switch removes (it renders extra references where needed).
     """
     from lightcheck.localmodel import PRESETS
     from lightcheck.scenes import stage as stage_module
 
     stage = stage_module.load(scene)
     physical = PRESETS["physical"]
-    # objects that set their own shading keep it on every rung, as in the scene
-    first = _rung(scene, stage, physical, ref, "physical", repeats,
-                  "the physical preset", "nothing the reference has but shadows, area and indirect light",
-                  hdr_flip)
-    rungs, left_out = [first], []
-    plan = [s for s in SWITCHES]
-    for switch in plan:
-        why = relevance(switch, scene, first.image)
-        if why is not None:
-            left_out.append((switch.name, why))
-            continue
-        rungs.append(_rung(scene, stage, replace(physical, **switch.changes), ref, switch.name,
-                           repeats, switch.what, switch.drops, hdr_flip))
-        if progress:
-            progress()
+    phong = phong_everywhere(scene)
+    first = _rung(phong, stage, physical, ref, "physical", repeats,
+                  "the physical preset, Phong shading on every object",
+                  "nothing the reference has but shadows, light size, ambient occlusion and "
+                  "indirect light", hdr_flip, "baseline")
+    rungs, left_out = _climb(phong, stage, physical, first, APPROXIMATIONS, ref, repeats,
+                             hdr_flip, progress)
+    rungs = [first] + rungs
     if scene.effects.shadows:
-        rungs.append(_rung(scene, stage, replace(physical, shadows=True), ref, "+ shadow rays",
+        rungs.append(_rung(phong, stage, replace(physical, shadows=True), ref, "+ shadow rays",
                            repeats, "physical, plus local shadow rays (an extension)",
-                           "area light penumbrae and indirect light only", hdr_flip))
+                           "light size, ambient occlusion and indirect light only", hdr_flip,
+                           "extension"))
     rungs.append(_rung(scene, stage, PRESETS["classic"], ref, "classic", repeats,
                        "the classic preset: every approximation at once", "everything above",
-                       hdr_flip))
-    return Ladder(scene, rungs, left_out)
+                       hdr_flip, "total"))
+    mistake_ladder = None
+    if mistakes:
+        classic = PRESETS["classic"]
+        base = rungs[-1]
+        base = replace(base, kind="baseline")
+        m_rungs, m_left = _climb(scene, stage, classic, base, MISTAKES, ref, repeats, hdr_flip,
+                                 progress)
+        m_rungs = [base] + m_rungs
+        m_rungs.append(_rung(scene, stage, PRESETS["naive"], ref, "naive", repeats,
+                             "the naive preset: classic with every mistake", "everything above",
+                             hdr_flip, "total"))
+        mistake_ladder = Ladder(scene, m_rungs, m_left, base="classic")
+    d_ref = [{"light": i, "type": light.type, "d_ref": reference_distance(scene, light),
+              "to": "target" if light.type == "spot" else "camera target"}
+             for i, light in enumerate(scene.lights) if light.type != "directional"]
+    parts = leftover_parts(scene, ref, physical) if leftover else []
+    return Ladder(scene, rungs, left_out, "physical", mistake_ladder, parts, d_ref)
+
+
+# -- what no switch removes ---------------------------------------------------------------------
+
+def _part(name, what, how, image, ref) -> Part:
+    return Part(name, what, how, 1.0 - metrics.ssim(image, ref)[0], metrics.flip(image, ref)[0])
+
+
+def leftover_parts(scene, ref, physical) -> list[Part]:
+    """The parts of what no switch removes that the scene has, each measured on its own;
+    empty where it has at most one (the leftover is then that part, undivided)."""
+    from lightcheck import localmodel, reference
+    from lightcheck.reference.plan import plan
+
+    has_area = any(light.type == "area" for light in scene.lights)
+    has_ambient = any(c > 0 for c in scene.ambient.color)
+    occluders = has_ambient and (len(scene.objects) > 1 or any(
+        o.shape not in ("sphere", "cube", "plane") for o in scene.objects))
+    p = plan(scene)
+    monte_carlo = not p.delta_only or p.integrator == "path"
+    present = [has_area, occluders, scene.effects.indirect, monte_carlo]
+    if sum(present) <= 1:
+        return []
+    parts = []
+    if has_area:
+        points = scene.model_copy(update={"lights": [
+            light if light.type != "area" else _point_of(light) for light in scene.lights]})
+        img = reference.render_cached(points)[0]
+        parts.append(_part("light size", "penumbrae and highlights broadened by area lights",
+                           "reference with each area light replaced by a point of the same "
+                           "intensity, against the reference", img, ref))
+    if occluders:
+        ambient_only = scene.model_copy(update={"lights": []})
+        local = localmodel.Renderer(phong_everywhere(ambient_only), config=physical).render()
+        img = reference.render_cached(ambient_only)[0]
+        parts.append(_part("ambient occlusion", "the environment hidden by the scene itself",
+                           "local model's unoccluded ambient against the reference's "
+                           "ambient-only render", local, img))
+    if scene.effects.indirect:
+        direct = scene.model_copy(update={"effects": scene.effects.model_copy(
+            update={"indirect": False})})
+        img = reference.render_cached(direct)[0]
+        parts.append(_part("indirect light", "light bounced between surfaces",
+                           "reference with direct light only against the path-traced reference",
+                           img, ref))
+    if monte_carlo:
+        renderer = reference.Renderer(scene)
+        img = renderer.render(seed=1)
+        parts.append(_part("noise floor", "the reference's own Monte Carlo noise",
+                           "two references with independent seeds", img, ref))
+    return parts
+
+
+def _point_of(light):
+    from lightcheck.scenes.schema import PointLight
+
+    return PointLight(type="point", position=light.position, color=light.color)
 
 
 def table_lines(lad: Ladder) -> list[str]:
-    base = lad.physical
-    lines = [f"{'rung':26s} {'SSIM':>7s} {'FLIP':>7s} {'relMSE':>9s} {'energy':>7s} "
-             f"{'dSSIM':>7s} {'warm ms':>8s}"]
-    for r in lad.rungs:
-        m = r.metrics
-        lines.append(f"{r.name:26s} {m.ssim:7.4f} {m.flip:7.4f} {m.relmse:9.3g} "
-                     f"{m.energy_ratio:7.3f} {base.metrics.ssim - m.ssim:+7.4f} {r.warm_ms:8.2f}")
-    for name, why in lad.left_out:
-        lines.append(f"(left out: {name}: {why})")
+    lines = []
+    for title, part in (("approximations, on top of physical", lad),
+                        ("mistakes the lecture warns about, on top of classic", lad.mistakes)):
+        if part is None:
+            continue
+        base = part.baseline
+        lines.append(f"-- {title}")
+        lines.append(f"{'rung':40s} {'SSIM':>7s} {'FLIP':>7s} {'relMSE':>9s} {'energy':>7s} "
+                     f"{'dSSIM':>7s} {'dFLIP':>7s} {'warm ms':>8s}")
+        for r in part.rungs:
+            m = r.metrics
+            lines.append(f"{r.name:40s} {m.ssim:7.4f} {m.flip:7.4f} {m.relmse:9.3g} "
+                         f"{m.energy_ratio:7.3f} {base.metrics.ssim - m.ssim:+7.4f} "
+                         f"{m.flip - base.metrics.flip:+7.4f} {r.warm_ms:8.2f}")
+        for name, why in part.left_out:
+            lines.append(f"(left out: {name}: {why})")
+    for d in lad.d_ref:
+        lines.append(f"(no attenuation: light {d['light']} ({d['type']}) matched at d_ref = "
+                     f"{d['d_ref']:.3g}, its distance to the {d['to']})")
+    if lad.leftover:
+        lines.append("-- what no switch removes, part by part (1 - SSIM, FLIP of the pair)")
+        for p in lad.leftover:
+            lines.append(f"{p.name:40s} {p.ssim_error:7.4f} {p.flip:7.4f}   {p.how}")
     return lines
