@@ -36,6 +36,16 @@ class Renderer:
         self.frame.prepare()
         return mi.render(self.stage, integrator=self.integrator, spp=self.spp, seed=0)
 
+    def shade_rays(self, o, d) -> np.ndarray:
+        """The local model's colour along rays ``o + t d`` ((N, 3) arrays, world space, d unit):
+        linear float32 RGB (N, 3), black where a ray hits nothing. Runs the frame's vertex
+        stage first; the same code as a render's pixel samples, without a film."""
+        self.frame.prepare()
+        rays = mi.Ray3f(mi.Point3f(np.ascontiguousarray(np.asarray(o, np.float32).T)),
+                        mi.Vector3f(np.ascontiguousarray(np.asarray(d, np.float32).T)))
+        color = self.frame.shade_pixels(self.frame.intersect(rays))
+        return np.array(color, dtype=np.float32).T.copy()
+
     def render(self) -> np.ndarray:
         image = self.render_tensor()
         dr.sync_thread()

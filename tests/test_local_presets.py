@@ -81,3 +81,14 @@ def test_naive_renders_the_mistakes():
     assert np.abs(images["classic"] - images["naive"]).mean() > 0.01
     via_file = scene.model_copy(update={"local": scenes.schema.Local(preset="naive")})  # --preset
     np.testing.assert_array_equal(localmodel.Renderer(via_file).render(), images["naive"])
+
+
+def test_shade_rays_is_what_a_render_samples():
+    from local_helpers import render_recorded
+
+    scene = scenes.load(scenes.LIBRARY_DIR / "specular_spheres.toml")
+    scene = scenes.with_overrides(scene, {"camera.resolution": [40, 24], "camera.spp": 1})
+    rec, renderer = render_recorded(scene)
+    colors = localmodel.Renderer(scene).shade_rays(rec.o, rec.d)
+    assert colors.shape == rec.colors.shape and colors.max() > 0.1
+    np.testing.assert_allclose(colors, rec.colors, rtol=1e-6, atol=1e-7)
