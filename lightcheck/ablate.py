@@ -391,23 +391,38 @@ def ladder(scene, ref: np.ndarray, repeats: int = 3, progress=None,
     rungs.append(_rung(scene, stage, PRESETS["classic"], ref, "classic", repeats,
                        "the classic preset: every approximation at once", "everything above",
                        hdr_flip, "total"))
-    mistake_ladder = None
-    if mistakes:
-        classic = PRESETS["classic"]
-        base = rungs[-1]
-        base = replace(base, kind="baseline")
-        m_rungs, m_left = _climb(scene, stage, classic, base, MISTAKES, ref, repeats, hdr_flip,
-                                 progress)
-        m_rungs = [base] + m_rungs
-        m_rungs.append(_rung(scene, stage, PRESETS["naive"], ref, "naive", repeats,
-                             "the naive preset: classic with every mistake", "everything above",
-                             hdr_flip, "total"))
-        mistake_ladder = Ladder(scene, m_rungs, m_left, base="classic")
+    mistake_ladder = mistakes_ladder(scene, ref, repeats, progress, hdr_flip, stage) \
+        if mistakes else None
     d_ref = [{"light": i, "type": light.type, "d_ref": reference_distance(scene, light),
               "to": "target" if light.type == "spot" else "camera target"}
              for i, light in enumerate(scene.lights) if light.type != "directional"]
     parts = leftover_parts(scene, ref, physical) if leftover else []
     return Ladder(scene, rungs, left_out, "physical", mistake_ladder, parts, d_ref)
+
+
+def mistakes_ladder(scene, ref: np.ndarray, repeats: int = 3, progress=None,
+                    hdr_flip: bool = True, stage=None) -> Ladder:
+    """The mistakes, each alone on top of ``classic``, then ``naive`` (all of them).
+
+    The base is ``classic`` with the scene's own pipeline: the ``[local] shading`` the
+    file sets (objects keep theirs), since the mistakes of the fragment stage exist only
+    where something is Phong-shaded. The scene's other ``[local]`` keys are not used.
+    """
+    from lightcheck.localmodel import PRESETS
+    from lightcheck.scenes import stage as stage_module
+
+    stage = stage if stage is not None else stage_module.load(scene)
+    own = {"shading": scene.local.shading} if scene.local.shading else {}
+    classic = replace(PRESETS["classic"], **own)
+    base = _rung(scene, stage, classic, ref, "classic", repeats,
+                 "the classic preset" + (f" with the scene's {own['shading']} shading" if own else ""),
+                 "the lecture as taught, done right", hdr_flip, "baseline")
+    rungs, left = _climb(scene, stage, classic, base, MISTAKES, ref, repeats, hdr_flip, progress)
+    rungs = [base] + rungs
+    rungs.append(_rung(scene, stage, replace(PRESETS["naive"], **own), ref, "naive", repeats,
+                       "the naive preset: classic with every mistake", "everything above",
+                       hdr_flip, "total"))
+    return Ladder(scene, rungs, left, base="classic")
 
 
 # -- what no switch removes ---------------------------------------------------------------------
