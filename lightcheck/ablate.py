@@ -69,18 +69,6 @@ class Switch:
 
 # -- relevance predicates ------------------------------------------------------------------
 
-def _matrices(scene):
-    from lightcheck.scenes import geometry
-
-    return [geometry.model_matrix(obj)[:3, :3] for obj in scene.objects]
-
-
-def _conformal(a) -> bool:
-    """A = c * rotation: A^T A is a multiple of the identity."""
-    g = a.T @ a
-    return np.allclose(g, np.eye(3) * (np.trace(g) / 3.0), rtol=1e-6, atol=1e-12)
-
-
 def _shadings(ctx: Context) -> set:
     return {obj.shading or ctx.base.shading for obj in ctx.scene.objects}
 
@@ -121,25 +109,48 @@ def _phong_and_varying_l_or_v(ctx):
     return why
 
 
-def _non_conformal(ctx):
-    if any(not _conformal(a) for a in _matrices(ctx.scene)):
-        return None
-    return "no non-uniform scale or shear: (M^T)^-1 is a multiple of M"
+def _normals(scene):
+    """Per object: (object-space unit normals (vertex and face), the 3x3 part A of M)."""
+    from lightcheck.scenes import geometry
+
+    out = []
+    for obj in scene.objects:
+        mesh = geometry.object_mesh(obj)
+        p = mesh.positions.astype(np.float64)[mesh.faces.astype(np.int64)]
+        faces = np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0])
+        n = np.concatenate([mesh.normals.astype(np.float64), faces])
+        n = n / np.maximum(np.linalg.norm(n, axis=1, keepdims=True), 1e-300)
+        out.append((n, geometry.model_matrix(obj)[:3, :3]))
+    return out
 
 
-def _rotated_or_scaled(ctx):
-    """Object and world normals differ in direction unless M's 3x3 part is c * I. A rotation
-    is measured too (the model matrix then costs nothing: the slide's orthogonal case)."""
-    if any(not np.allclose(a, np.eye(3) * a[0, 0], rtol=1e-9, atol=1e-12)
-           for a in _matrices(ctx.scene)):
-        return None
-    return "every model matrix is a uniform scale: object and world normals agree"
+def _unit_rows(v):
+    return v / np.maximum(np.linalg.norm(v, axis=1, keepdims=True), 1e-300)
 
 
-def _not_orthogonal(ctx):
-    if any(not np.allclose(a.T @ a, np.eye(3), rtol=1e-6, atol=1e-9) for a in _matrices(ctx.scene)):
-        return None
-    return "every model matrix is a rotation: normals keep their length"
+def _model_matrix_turns_normals(ctx):
+    """M n and (M^T)^-1 n point different ways somewhere (non-uniform scale or shear acting on
+    the normals: a floor scaled in x and z only keeps its normal)."""
+    for n, a in _normals(ctx.scene):
+        if np.abs(_unit_rows(n @ a.T) - _unit_rows(n @ np.linalg.inv(a))).max() > 1e-6:
+            return None
+    return "M n and (M^T)^-1 n point the same way for every normal (no non-uniform scale acts on them)"
+
+
+def _world_differs_from_object(ctx):
+    """Object-space and world-space normals differ somewhere (a rotation or a non-uniform
+    scale); a rotation counts, though the normal matrix itself is then harmless."""
+    for n, a in _normals(ctx.scene):
+        if np.abs(_unit_rows(n @ np.linalg.inv(a)) - n).max() > 1e-6:
+            return None
+    return "every world normal equals its object-space normal (no rotation or non-uniform scale)"
+
+
+def _normal_lengths_change(ctx):
+    for n, a in _normals(ctx.scene):
+        if np.abs(np.linalg.norm(n @ np.linalg.inv(a), axis=1) - 1.0).max() > 1e-6:
+            return None
+    return "(M^T)^-1 keeps every normal's length (no scale acts on the normals)"
 
 
 # -- the switches ---------------------------------------------------------------------------
@@ -188,12 +199,12 @@ SWITCHES = APPROXIMATIONS
 MISTAKES = (
     Switch("model matrix for normals", "mistake", {"normal_matrix": "model"},
            "normals transformed by M like points", "the inverse transpose (M^T)^-1",
-           ("N' = normalize(M N)", "N' = normalize((M^T)^-1 N)"), _rotated_or_scaled),
+           ("N' = normalize(M N)", "N' = normalize((M^T)^-1 N)"), _model_matrix_turns_normals),
     Switch("no renormalization after the transform", "mistake", {"renormalize_vertex": False},
            "transformed normals used at the length the matrix gives them",
            "normalize(N) in the vertex stage",
            ("N' = (M^T)^-1 N   (|N'| != 1 under scale)", "N' = normalize((M^T)^-1 N)"),
-           _not_orthogonal),
+           _normal_lengths_change),
     Switch("no renormalization after interpolation", "mistake", {"renormalize_fragment": False},
            "interpolated normals used at their shortened length",
            "normalize(N) in the fragment stage",
@@ -209,7 +220,7 @@ MISTAKES = (
            "object-space normals lit with world-space L and V",
            "all vectors in the same (world) space",
            ("N.L with N in object space, L in world space", "N.L with both in world space"),
-           _rotated_or_scaled),
+           _world_differs_from_object),
 )
 
 

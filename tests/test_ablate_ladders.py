@@ -7,7 +7,6 @@ import json
 from dataclasses import replace
 
 import numpy as np
-import pytest
 
 from lightcheck import ablate, localmodel, reference
 from lightcheck.localmodel import PRESETS
