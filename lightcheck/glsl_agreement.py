@@ -17,13 +17,14 @@ import numpy as np
 from lightcheck import glsl, localmodel, scenes
 from lightcheck.scenes import stage
 
-#: The local model's "lecture as taught, implemented correctly" (docs/physics.md), as overrides of
-#: its classic preset. When the new classic preset lands this becomes {"local.preset":
-#: "classic"} and LOCAL_ONE_SIDED False (the new classic has no one-sided test).
+#: The local model's "lecture as taught, implemented correctly" (docs/physics.md): its classic
+#: preset, with any of the lecture's mistakes a library scene turns on turned off again (the
+#: built-in shaders have none of them).
 CLASSIC_AS_TAUGHT = {"local.preset": "classic", "local.normal_matrix": "inverse-transpose",
-                     "local.renormalize": True, "local.interpolate": "normal"}
-#: The local model's shade() gates direct light by N.V > 0 in every preset (today).
-LOCAL_ONE_SIDED = True
+                     "local.renormalize_vertex": True, "local.renormalize_fragment": True,
+                     "local.interpolate": "normal", "local.spaces": "world"}
+#: ``classic`` has no one-sided test (the lecture's shaders have none).
+LOCAL_ONE_SIDED = False
 
 
 def local_on_grid(scene) -> np.ndarray:

@@ -43,7 +43,7 @@ def _file_digest(path: str) -> str:
 
 def canonical(scene) -> dict:
     """The parts of ``scene`` that determine the reference image, JSON-ready."""
-    data = scene.model_dump(mode="json", exclude={"title", "description", "local", "expect",
+    data = scene.model_dump(mode="json", exclude={"format", "title", "description", "local", "expect",
                                                    "glsl"})
     for obj, raw in zip(data["objects"], scene.objects):
         if raw.file is not None:

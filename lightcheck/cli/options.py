@@ -27,7 +27,7 @@ def add_allow_large(p: argparse.ArgumentParser) -> None:
 def add_scene_options(p: argparse.ArgumentParser) -> None:
     """--preset, --set, --spp, --resolution, --allow-large: how a command changes its scene."""
     add_allow_large(p)
-    p.add_argument("--preset", choices=["classic", "physical"],
+    p.add_argument("--preset", choices=scenes.schema.PRESET_NAMES,
                    help="render the local model with this preset (replaces the file's [local])")
     p.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
                    help="override a scene key, e.g. local.shading=gouraud; array items by index, "
