@@ -20,7 +20,7 @@ import time
 from contextlib import contextmanager
 from pathlib import Path
 
-from . import atomic, cards, charts, html, teaching
+from . import atomic, cards, charts, html, teaching, viewer
 
 #: How many earlier runs' timings report.json keeps (see ``timing.runs``).
 RUN_HISTORY = 10
@@ -210,6 +210,7 @@ def _scene(path: Path, scene, folder: Path, card_id: str, *, repeats: int, use_c
                 "reference_warm": cards.fmt_ms(reference_warm_ms) if reference_warm_ms else None,
                 "ablation": {"rows": _ablation_rows(lad_dict), "chart": f"{rel}/ablation.png",
                              "left_out": lad_dict["left_out"]},
+                "ladders": [viewer.approximations_strip(lad, folder / rel, rel)],  # rung pictures
                 "accuracy": {"plot": f"{rel}/accuracy.png",
                              "sentence": _accuracy_sentence(match, max_spp, meta["integrator"]),
                              "cached": mc_info["cached"], "measured": mc_info["measured"]},

@@ -16,6 +16,7 @@ import numpy as np
 from .. import colormaps
 from .. import metrics as metrics_module
 from ..images import srgb8, write_png
+from . import viewer
 
 #: The figures of a card, in order: (key, label, how to read it, number format).
 METRIC_ROWS = (
@@ -167,6 +168,7 @@ def card(case, out_dir: Path, rel: str, *, card_id: str, extra: dict | None = No
         "checks": checks,
         "metrics": rows,
         "images": {name.removesuffix(".png"): f"{rel}/{name}" for name in IMAGE_FILES},
+        "hdr": viewer.pair(out_dir / rel, rel, local, reference),  # the viewer's linear pixels
         "width": width, "height": height,
         "diff_vmax": fmt(scales["diff_vmax"], "{:.3g}"),
         "diff_vmax_value": scales["diff_vmax"],
