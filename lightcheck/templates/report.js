@@ -159,15 +159,22 @@
     this.readout = fig.querySelector(".readout");
     this.started = false;
 
+    /* the flip: hovering shows the other image; a click swaps them and decides until the
+       pointer leaves; "hover flips" off leaves clicks alone */
+    this.hover = false; this.showRef = false; this.clickLock = false; this.hoverOn = true;
+    this.flip.addEventListener("mouseenter", function () { self.hover = true; self.update(); });
+    this.flip.addEventListener("mouseleave", function () {
+      self.hover = false; self.clickLock = false; self.update();
+    });
     this.flip.addEventListener("click", function () { self.toggle(); });
-    this.flip.addEventListener("mouseleave", function () { self.flip.classList.remove("nohover"); });
     this.flip.addEventListener("keydown", function (e) {
       if (e.key === " " || e.key === "Enter") { e.preventDefault(); self.toggle(); }
     });
     this.slider.addEventListener("input", function () { self.setStops(+self.slider.value); });
     fig.querySelector(".exp-reset").addEventListener("click", function () { self.setStops(0); });
     fig.querySelector(".hover-on").addEventListener("change", function (e) {
-      self.flip.classList.toggle("hover-off", !e.target.checked);
+      self.hoverOn = e.target.checked;
+      self.update();
     });
     var zb = fig.querySelectorAll("[data-zoom]");
     for (var i = 0; i < zb.length; i++) {
@@ -182,10 +189,15 @@
   }
 
   Viewer.prototype.toggle = function () {
-    var flip = this.flip;
-    flip.classList.toggle("show-ref");
-    flip.classList.add("nohover");  /* the click decides until the pointer leaves */
-    flip.setAttribute("aria-pressed", flip.classList.contains("show-ref") ? "true" : "false");
+    this.showRef = !this.showRef;
+    this.clickLock = true;
+    this.update();
+  };
+
+  Viewer.prototype.update = function () {
+    var showingB = this.showRef !== (this.hover && this.hoverOn && !this.clickLock);
+    this.fig.classList.toggle("showing-b", showingB);
+    this.flip.setAttribute("aria-pressed", this.showRef ? "true" : "false");
   };
 
   Viewer.prototype.start = function () {
