@@ -366,6 +366,7 @@ def build(scene_paths=None, out_dir="reports/latest", progress: bool = True,
             "flip_rows": _flip_rows(metrics.flip_settings()), "versions": _versions(),
             "variant": variant,
             "resolution": "x".join(str(v) for v in resolution) if resolution else None,
+            "from_library": not scene_paths,  # the header says "the library" only when it is
         }
         html_ms = (time.perf_counter() - html_start) * 1e3
         total_ms = (time.perf_counter() - run_start) * 1e3  # all but writing the two files

@@ -16,6 +16,21 @@ def _pyplot():
     return plt
 
 
+def fit_title(fig, text: str, fontsize: float) -> None:
+    """``fig.suptitle(text)``, wrapped onto as many lines as it needs to stay inside the figure.
+
+    Measured with the figure's own renderer: the longest line must fit in 96% of its width.
+    """
+    import textwrap
+
+    title = fig.suptitle(text, fontsize=fontsize)
+    renderer = fig.canvas.get_renderer()
+    width = len(text)
+    while width > 10 and title.get_window_extent(renderer).width > 0.96 * fig.bbox.width:
+        width = int(width * 0.85)
+        title.set_text(textwrap.fill(text, width, break_long_words=False))
+
+
 def _bar_colours(names, values):
     return [TOTAL if n == "classic" else (BETTER if v < 0 else WORSE) for n, v in zip(names, values)]
 
@@ -47,7 +62,7 @@ def ablation_chart(rows: list[dict], path: Path, title: str) -> None:
             ax.spines[spine].set_visible(False)
     axes[0].set_yticks(range(len(names)))
     axes[0].set_yticklabels(names, fontsize=8.5)
-    fig.suptitle(title, fontsize=9)
+    fit_title(fig, title, 9)
     fig.savefig(path, dpi=120)
     plt.close(fig)
 
@@ -80,7 +95,7 @@ def library_chart(entries: list[dict], path: Path) -> None:
             ax.spines[spine].set_visible(False)
     axes[0].set_yticks(range(len(names)))
     axes[0].set_yticklabels(names, fontsize=8.5)
-    fig.suptitle("What each approximation costs across the scene library "
-                 "(each measured alone, against the physical preset)", fontsize=9.5)
+    fit_title(fig, "What each approximation costs across the scenes of this report "
+              "(each measured alone, against the physical preset)", 9.5)
     fig.savefig(path, dpi=110)
     plt.close(fig)
