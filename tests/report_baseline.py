@@ -4,7 +4,8 @@ refactor (issue 10), with the fields that change from run to run taken out.
 ``stable(report)`` is what is compared: every scene entry and the approximations, without
 times, dates, paths, cache states and versions. ``tests/fixtures/report_baseline.json`` was
 written by ``stable()`` of a run of the old code; regenerate it (only for a change to the
-figures you meant) with ``python tests/report_baseline.py REPORT.json``.
+figures you meant) with ``python tests/report_baseline.py --build`` (or from a report.json
+built the same way: ``python tests/report_baseline.py REPORT.json``).
 """
 
 from __future__ import annotations
@@ -60,8 +61,29 @@ def scenes_part(report: dict) -> dict:
                    "approximations": report["approximations"], "format": report["format"]})
 
 
+def build() -> dict:
+    """Build the report the test builds (``report_helpers.build_once``) and return its JSON."""
+    import tempfile
+
+    import report_helpers
+
+    class _Factory:
+        def mktemp(self, name):
+            return Path(tempfile.mkdtemp(prefix=name))
+
+    built = report_helpers.build_once(_Factory())
+    if built["rc"] != 0:
+        raise SystemExit(built["stderr"])
+    return json.loads((built["out"] / "report.json").read_text(encoding="utf-8"))
+
+
 if __name__ == "__main__":
-    data = json.loads(Path(sys.argv[1]).read_text(encoding="utf-8"))
+    # python tests/report_baseline.py REPORT.json   or   python tests/report_baseline.py --build
+    if sys.argv[1] == "--build":
+        sys.path.insert(0, str(Path(__file__).resolve().parent))
+        data = build()
+    else:
+        data = json.loads(Path(sys.argv[1]).read_text(encoding="utf-8"))
     FIXTURE.parent.mkdir(parents=True, exist_ok=True)
     FIXTURE.write_text(json.dumps(scenes_part(data), indent=1) + "\n", encoding="utf-8")
     print(f"wrote {FIXTURE}")

@@ -26,7 +26,7 @@ from lightcheck import scenes
 
 from .. import ablate, metrics, session, storage
 from ..result import json_safe
-from . import atomic, cards, charts, html, teaching
+from . import atomic, cards, charts, html, teaching, viewer
 from .measure import SceneMeasurement, measure_scene
 
 #: How many earlier runs' timings report.json keeps (see ``timing.runs``).
@@ -71,11 +71,16 @@ def _display_path(path: Path) -> str:
         return str(path)
 
 
+MISTAKES_HINT = ("Each rung starts from the <code>classic</code> preset (the lecture as taught, "
+                 "the maths done right) and makes one mistake the lecture warns about; "
+                 "<code>naive</code> makes all of them. \u0394SSIM and \u0394FLIP are against "
+                 "the classic rung: positive is worse.")
+
+
 def _ablation_rows(lad: dict) -> list[dict]:
     rows = []
     for r in lad["rungs"]:
-        kind = {"physical": "baseline", "classic": "total", "+ shadow rays": "extension"}.get(
-            r["name"], "switch")
+        kind = r.get("kind", "switch")  # baseline | switch | extension | total
         ds, df = r.get("ssim_cost", 0.0), r.get("flip_cost", 0.0)
         rows.append({
             "name": r["name"], "what": r["what"], "kind": kind,
@@ -122,10 +127,22 @@ def _scene(m: SceneMeasurement, folder: Path, card_id: str) -> tuple[dict, dict,
         "reference_warm": cards.fmt_ms(reference_warm_ms) if reference_warm_ms else None,
         "ablation": {"rows": _ablation_rows(lad_dict), "chart": f"{rel}/ablation.png",
                      "left_out": lad_dict["left_out"]},
+        "ladders": [viewer.approximations_strip(m.ladder, folder / rel, rel)],  # rung pictures
+        "leftover": lad_dict.get("leftover", []),
         "accuracy": {"plot": f"{rel}/accuracy.png",
                      "sentence": _accuracy_sentence(match, max_spp, meta["integrator"]),
                      "cached": m.monte_carlo["cached"], "measured": m.monte_carlo["measured"]},
     }
+    mistakes = m.ladder.mistakes
+    if mistakes is not None:
+        mist_dict = lad_dict["mistakes"]
+        charts.ablation_chart(mist_dict["rungs"], folder / rel / "mistakes.png",
+                              f"{scene.title}: cost of each mistake vs the classic preset")
+        extra["mistakes"] = {
+            "title": "What each mistake the lecture warns about costs here",
+            "hint": MISTAKES_HINT, "rows": _ablation_rows(mist_dict),
+            "chart": f"{rel}/mistakes.png", "left_out": mist_dict["left_out"]}
+        extra["ladders"].append(viewer.mistakes_strip(mistakes, folder / rel, rel))
     card = cards.card(comparison, folder, rel, card_id=card_id, extra=extra)
     entry = {
         "id": card_id,
@@ -297,6 +314,7 @@ def build(scene_paths=None, out_dir="reports/latest", progress: bool = True,
             "flip_rows": _flip_rows(metrics.flip_settings()), "versions": _versions(),
             "variant": variant,
             "resolution": "x".join(str(v) for v in resolution) if resolution else None,
+            "from_library": not scene_paths,  # the header says "the library" only when it is
         }
         html_ms = (time.perf_counter() - html_start) * 1e3
         total_ms = (time.perf_counter() - run_start) * 1e3  # all but writing the two files

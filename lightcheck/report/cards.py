@@ -17,6 +17,7 @@ import numpy as np
 from .. import colormaps, storage
 from .. import metrics as metrics_module
 from ..result import Comparison
+from . import viewer
 
 #: The figures of a card, in order: (key, label, how to read it, number format).
 METRIC_ROWS = (
@@ -141,6 +142,7 @@ def card(c: Comparison, out_dir: Path, rel: str, *, card_id: str, extra: dict | 
         "checks": checks,
         "metrics": rows,
         "images": {name.removesuffix(".png"): f"{rel}/{name}" for name in IMAGE_FILES},
+        "hdr": viewer.pair(out_dir / rel, rel, local, reference),  # the viewer's linear pixels
         "width": width, "height": height,
         "diff_vmax": fmt(scales["diff_vmax"], "{:.3g}"),
         "diff_vmax_value": scales["diff_vmax"],
