@@ -2,11 +2,13 @@
 
 Key: SHA-256 of the canonical scene (everything that changes the reference
 image: camera, ambient, materials, objects with their mesh files' contents,
-lights, effects; not ``[local]``, ``[expect]`` or the texts), the spp, the
-variant, the Mitsuba version and this cache's format version.
+lights, effects; not ``[local]``, ``[expect]`` or the texts), the spp (or
+``"converged"`` for a reference converged by measurement: its spp is measured,
+not chosen), the variant, the Mitsuba version and this cache's format version.
 
 Each entry is ``KEY.exr`` plus ``KEY.json`` (shape, SHA-256 of the EXR bytes,
-plan, render time). Both are written to temp files and renamed into place,
+plan, render time, and ``noise``: the measured noise figure of a Monte Carlo
+reference, see ``converge.Noise``). Both are written to temp files and renamed into place,
 EXR first; an entry whose JSON is missing, unreadable or whose hash does not
 match its EXR is treated as absent and rendered again.
 
@@ -23,7 +25,8 @@ from pathlib import Path
 
 import numpy as np
 
-FORMAT_VERSION = 3  # 2: multijitter sampler for Monte Carlo references; 3: stress guards (issue 6)
+FORMAT_VERSION = 4  # 2: multijitter sampler for Monte Carlo references; 3: stress guards (issue 6);
+#                    4: Monte Carlo references converged by measurement, noise figure in the JSON
 
 
 def cache_dir() -> Path:
@@ -45,7 +48,7 @@ def canonical(scene) -> dict:
     return data
 
 
-def key(scene, spp: int, variant: str) -> str:
+def key(scene, spp: int | str, variant: str) -> str:
     import mitsuba as mi
 
     payload = {"scene": canonical(scene), "spp": spp, "variant": variant,

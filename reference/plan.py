@@ -19,18 +19,24 @@ Samples per pixel: ``[reference].spp`` (or ``--spp``) when given. Otherwise
 delta lights only need antialiasing, so the camera's spp with the shared
 ``independent`` sampler: the reference's pixel sample positions are then the
 local model's. With non-delta emitters (or path tracing) the estimate is Monte
-Carlo: we take ``CONVERGED_SPP`` with the ``multijitter`` sampler. How we
-decided: two renders with different seeds must agree to 1 - SSIM < 0.002.
-Measured on area_pawn.toml (320x240, direct + MIS): independent sampler at 256
-spp gives 0.16 (!), multijitter at 256 spp 0.0013, and multijitter 256 against
-a 1024 spp render 0.0008 (``benchmarks/convergence.py`` reprints these).
+Carlo, with the ``multijitter`` sampler (on area_pawn.toml at 256 spp the
+``independent`` sampler left 1 - SSIM = 0.16 between two seeds, multijitter
+0.0013), and it is *converged by measurement* (``converge.py``): passes with
+independent seeds until two halves agree to the budget's target, or a cap. Such
+a plan has ``converge = True``; its ``spp`` (``NOMINAL_SPP``) is only what a
+single :meth:`Renderer.render` takes (timing, sweeps), not what the cached
+reference spends. A given spp on a Monte Carlo scene is rendered as given (two
+halves, its noise measured, no loop). ``benchmarks/convergence.py`` prints the
+figures per library scene.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
 
-CONVERGED_SPP = {"direct": 256, "path": 1024, "lc_direct": 256}
+#: the spp of one uncached render of a Monte Carlo plan (the cached reference converges instead)
+NOMINAL_SPP = {"direct": 256, "path": 1024, "lc_direct": 256}
+CONVERGED_SPP = NOMINAL_SPP  # the name before convergence by measurement
 
 
 @dataclass(frozen=True)
@@ -39,6 +45,7 @@ class Plan:
     spp: int
     reason: str
     delta_only: bool
+    converge: bool = False  # Monte Carlo without a given spp: passes until the halves agree
 
     @property
     def sampler(self) -> str:
@@ -53,8 +60,14 @@ class Plan:
             return {"type": "lc_direct", "shadows": scene.effects.shadows}
         return {"type": "direct", "emitter_samples": 1, "bsdf_samples": 1, "hide_emitters": True}
 
+    @property
+    def monte_carlo(self) -> bool:
+        """The estimate has noise beyond antialiasing (non-delta emitters or path tracing)."""
+        return not self.delta_only or self.integrator == "path"
+
     def as_dict(self) -> dict:
-        return {"integrator": self.integrator, "spp": self.spp, "reason": self.reason}
+        return {"integrator": self.integrator, "spp": self.spp, "reason": self.reason,
+                "converge": self.converge}
 
 
 def plan(scene, spp: int | None = None) -> Plan:
@@ -76,12 +89,16 @@ def plan(scene, spp: int | None = None) -> Plan:
         kind = "direct"
         what = " and ".join(w for w, on in (("area lights", area), ("ambient", ambient)) if on)
         reason = f"{what}: direct with MIS (1 emitter + 1 BSDF sample per pass)"
+    monte_carlo = not delta_only or kind == "path"
     if spp is None:
         spp = scene.reference.spp
-    if spp is None:
-        spp = scene.camera.spp if (delta_only and kind != "path") else CONVERGED_SPP[kind]
-        source = "camera spp (antialiasing only)" if (delta_only and kind != "path") \
-            else f"converged default for {kind}"
+    converge = False
+    if spp is not None:
+        source = f"{spp} spp (given)"
+    elif not monte_carlo:
+        spp, source = scene.camera.spp, f"{scene.camera.spp} spp (camera spp, antialiasing only)"
     else:
-        source = "given"
-    return Plan(kind, int(spp), f"{reason}; {spp} spp ({source})", delta_only)
+        spp, converge = NOMINAL_SPP[kind], True
+        source = ("converged by measurement: passes until two independent halves agree "
+                  "(1 - SSIM over covered pixels), within a cap")
+    return Plan(kind, int(spp), f"{reason}; {source}", delta_only, converge)

@@ -10,7 +10,7 @@ import numpy as np
 
 from lightcheck.scenes import stage as stage_module
 
-from . import bsdfs, cache, emitter_sum, emitters
+from . import bsdfs, cache, converge, emitter_sum, emitters
 from .plan import plan as make_plan
 
 
@@ -52,23 +52,51 @@ def render(scene, spp: int | None = None) -> np.ndarray:
     return render_cached(scene, spp)[0]
 
 
-def render_cached(scene, spp: int | None = None, use_cache: bool = True) -> tuple[np.ndarray, dict]:
+def _cache_spp(p) -> int | str:
+    """The spp part of the cache key: the count, or ``"converged"`` (the noise figure decides)."""
+    return "converged" if p.converge else p.spp
+
+
+def render_cached(scene, spp: int | None = None, use_cache: bool = True,
+                  local_error: float | None = None,
+                  budget: converge.Budget | None = None) -> tuple[np.ndarray, dict]:
     """The reference image of ``scene`` (from the cache when present) and its metadata.
 
-    Metadata: the plan (integrator, spp, reason), ``render_ms``, ``cached``.
+    A Monte Carlo plan without a given spp is converged by measurement
+    (:func:`converge.converge`, target ``max(budget.target, local_error / 10)``);
+    with a given spp its noise is measured between two halves. Delta lights only:
+    one render at the camera's (or the given) spp, exact up to antialiasing.
+
+    Metadata: the plan (integrator, spp actually rendered, reason), ``render_ms``,
+    ``cached``, ``key`` and ``noise``: :class:`converge.Noise` as a dict
+    (``ssim_error`` = 1 - SSIM between the halves over covered pixels, ``spp``,
+    ``passes``, ``capped``, ``reason``, ...), or None for a delta-light reference.
+    A cached converged entry is used when its noise meets this call's target or
+    it was capped under the same budget; otherwise it is rendered again.
     """
+    budget = budget or converge.Budget()
     p = make_plan(scene, spp)
-    k = cache.key(scene, p.spp, mi.variant())
+    k = cache.key(scene, _cache_spp(p), mi.variant())
     if use_cache:
         hit = cache.load(k)
         if hit is not None:
             image, meta = hit
-            return image, dict(meta, cached=True)
+            if not p.converge or converge.acceptable(meta.get("noise"), budget, local_error):
+                return image, dict(meta, cached=True)
     renderer = Renderer(scene, p.spp)
     start = time.perf_counter()
-    image = renderer.render()
-    meta = dict(p.as_dict(), spp=renderer.spp, spp_planned=p.spp, sampler=renderer.sampler,
-                render_ms=(time.perf_counter() - start) * 1e3, key=k)
+    if p.converge:
+        image, noise = converge.converge(renderer, budget, local_error)
+    elif p.monte_carlo:
+        image, noise = converge.fixed(renderer, p.spp)
+    else:
+        image, noise = renderer.render(), None
+    rendered = noise.spp if noise is not None else renderer.spp
+    meta = dict(p.as_dict(), spp=rendered, spp_planned=p.spp, sampler=renderer.sampler,
+                render_ms=(time.perf_counter() - start) * 1e3, key=k,
+                noise=noise.as_dict() if noise is not None else None)
+    if p.converge:
+        meta["reason"] = f"{p.reason}; {noise.reason}"
     if use_cache:
         cache.store(k, image, meta)
     return image, dict(meta, cached=False)

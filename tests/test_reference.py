@@ -103,18 +103,21 @@ def test_emitter_sum_equals_mitsubas_direct_for_one_light():
     np.testing.assert_allclose(a, b, rtol=1e-5, atol=1e-6)
 
 
-@pytest.mark.parametrize("extra, integrator, spp", [
-    ('[[lights]]\ntype = "point"\nposition = [0.0, 3.0, 0.0]\n', "lc_direct", 8),
-    ('[[lights]]\ntype = "area"\nposition = [0.0, 3.0, 0.0]\nradius = 0.5\n', "direct", 256),
-    ('[ambient]\ncolor = [0.1, 0.1, 0.1]\n', "direct", 256),
-    ('[effects]\nindirect = true\n', "path", 1024),
-    ('[reference]\nspp = 33\n', "lc_direct", 33),
+@pytest.mark.parametrize("extra, integrator, spp, converge", [
+    ('[[lights]]\ntype = "point"\nposition = [0.0, 3.0, 0.0]\n', "lc_direct", 8, False),
+    ('[[lights]]\ntype = "area"\nposition = [0.0, 3.0, 0.0]\nradius = 0.5\n', "direct", 256, True),
+    ('[ambient]\ncolor = [0.1, 0.1, 0.1]\n', "direct", 256, True),
+    ('[effects]\nindirect = true\n', "path", 1024, True),
+    ('[reference]\nspp = 33\n', "lc_direct", 33, False),
+    ('[ambient]\ncolor = [0.1, 0.1, 0.1]\n[reference]\nspp = 64\n', "direct", 64, False),
 ])
-def test_plan_follows_the_effects(extra, integrator, spp):
+def test_plan_follows_the_effects(extra, integrator, spp, converge):
+    """Monte Carlo plans converge by measurement (``spp`` is then the nominal single render)."""
     text = PLANE.replace("[effects]\nshadows = true\n", "") + extra
     p = reference.plan(scenes.loads(text))
-    assert (p.integrator, p.spp) == (integrator, spp)
+    assert (p.integrator, p.spp, p.converge) == (integrator, spp, converge)
     assert p.reason
+    assert ("converged by measurement" in p.reason) == converge
 
 
 def test_no_shadows_means_no_shadow_rays():

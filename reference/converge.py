@@ -1,0 +1,253 @@
+"""Converging a Monte Carlo reference by measurement: passes until two independent halves agree.
+
+The reference is rendered in passes with independent seeds; even-numbered
+passes go to half A, odd-numbered ones to half B, one pass into each per
+round and the same spp in both. After each round the *noise figure*
+
+    e = 1 - SSIM_covered(A, B)
+
+is measured (:func:`covered_ssim`). The loop stops when ``e <= target``,
+where ``target = max(budget.target, local_error / 10)`` (so the noise cannot
+change a conclusion about the local model), or when the next round would
+exceed the budget's cap (total spp, passes, seconds); the cap's hitting is
+recorded with the figure reached and the reason. The image returned is the
+mean of all passes (A and B together): its noise is about 1/sqrt(2) of each
+half's, so ``e`` is a conservative figure for it.
+
+Round sizes: the first round renders ``budget.first_spp`` per half. For small
+noise, 1 - SSIM grows with the pixel variance, which falls as 1/n, so the
+count per half that meets the target is predicted as ``n * e / target`` (plus
+10%); the next round adds the missing samples, at least 25% and at most 3x
+the count so far, and at most ``budget.max_pass_spp`` per pass (memory:
+Dr.Jit renders a pass as one wavefront of pixels x spp lanes).
+
+*Covered pixels* (:func:`covered_mask`): pixels where any camera sample hits
+geometry, found with Mitsuba's ``aov`` integrator (``dd.y:depth``) on the
+reference's own stage, film and box filter: a pixel's mean depth is > 0 exactly
+when at least one of its samples hit. Box-filtered edge pixels that are only
+partly covered count as covered. Both renderers share the silhouettes (the
+stage), so the mask is the local model's too. The SSIM map is computed on the
+whole image (the background's black takes part in the windows at the
+silhouettes) and averaged over covered pixels only, so an empty background
+cannot dilute the figure.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import asdict, dataclass, field
+
+import numpy as np
+
+#: the design's target for 1 - SSIM between the two halves (DESIGN.md)
+TARGET = 0.002
+
+#: scikit-image settings, identical to ``lightcheck.metrics.SSIM_SETTINGS`` (a test checks)
+SSIM_SETTINGS = {"data_range": 1.0, "channel_axis": -1, "gaussian_weights": True, "sigma": 1.5,
+                 "use_sample_covariance": False}
+#: the border scikit-image leaves out of its mean: half the 11x11 window (sigma 1.5, 3.5 sigma)
+SSIM_BORDER = int(3.5 * SSIM_SETTINGS["sigma"] + 0.5)
+
+
+@dataclass(frozen=True)
+class Budget:
+    """What a converged reference may spend, and what it aims at.
+
+    ``target``: 1 - SSIM between the halves (covered pixels). ``max_spp``: total
+    samples per pixel, both halves together. ``max_passes``: passes, both halves.
+    ``max_seconds``: wall time of the passes (compilation included). ``first_spp``
+    per half in the first round; ``max_pass_spp`` per pass.
+    """
+    target: float = TARGET
+    max_spp: int = 8192
+    max_passes: int = 40
+    max_seconds: float = 60.0
+    first_spp: int = 16
+    max_pass_spp: int = 512
+
+    def target_for(self, local_error: float | None) -> float:
+        """``max(target, local_error / 10)``: the noise may not change a conclusion."""
+        if local_error is None or not math.isfinite(local_error):
+            return self.target
+        return max(self.target, float(local_error) / 10.0)
+
+    def as_dict(self) -> dict:
+        return asdict(self)
+
+
+@dataclass(frozen=True)
+class Noise:
+    """The measured noise of a reference: 1 - SSIM between two independent halves.
+
+    ``spp`` is the total (both halves), ``passes`` the number of renders,
+    ``seconds`` the wall time of the passes and the measurements. ``capped``:
+    the loop stopped at a cap before reaching ``target``; ``reason`` says which.
+    ``history``: (total spp, figure) after each round.
+    """
+    ssim_error: float
+    target: float | None  # None: spp given, no target
+    spp: int
+    passes: int
+    seconds: float
+    capped: bool
+    reason: str
+    covered_pixels: int
+    budget: dict = field(default_factory=dict)
+    history: tuple = ()
+
+    def as_dict(self) -> dict:
+        d = asdict(self)
+        d["history"] = [list(h) for h in self.history]
+        return d
+
+
+# -- covered pixels and SSIM over them ----------------------------------------------------------
+
+def covered_mask(stage, spp: int = 16, seed: int = 0) -> np.ndarray:
+    """(H, W) bool: pixels where any of ``spp`` camera samples hits geometry (mean depth > 0)."""
+    import drjit as dr
+    import mitsuba as mi
+
+    aov = mi.load_dict({"type": "aov", "aovs": "dd.y:depth"})
+    depth = np.array(mi.render(stage, integrator=aov, spp=spp, seed=seed))[..., 0]
+    dr.sync_thread()
+    return depth > 0
+
+
+def to_srgb(linear: np.ndarray) -> np.ndarray:
+    """Clip to [0, 1], then the sRGB OETF (IEC 61966-2-1), float32 (as ``lightcheck.metrics``)."""
+    x = np.clip(np.asarray(linear, dtype=np.float64), 0.0, 1.0)
+    return np.where(x <= 0.0031308, 12.92 * x, 1.055 * np.power(x, 1.0 / 2.4) - 0.055) \
+        .astype(np.float32)
+
+
+def covered_ssim(a: np.ndarray, b: np.ndarray, mask: np.ndarray | None = None) -> float:
+    """Mean SSIM of sRGB-encoded ``a`` and ``b`` over the pixels where ``mask`` is true.
+
+    The map is scikit-image's (``SSIM_SETTINGS``), averaged over R, G, B; like
+    scikit-image's own mean it leaves out the ``SSIM_BORDER``-pixel border.
+    With ``mask=None`` (every pixel) it equals ``lightcheck.metrics.ssim``'s
+    figure. No covered pixel inside the border: 1.0 (nothing to disagree on).
+    """
+    from skimage.metrics import structural_similarity
+
+    _, smap = structural_similarity(to_srgb(a), to_srgb(b), full=True, **SSIM_SETTINGS)
+    smap = smap.astype(np.float64).mean(axis=-1)
+    inner = (slice(SSIM_BORDER, -SSIM_BORDER),) * 2
+    smap = smap[inner]
+    if mask is None:
+        return float(smap.mean())
+    keep = np.asarray(mask, dtype=bool)[inner]
+    return float(smap[keep].mean()) if keep.any() else 1.0
+
+
+# -- the loop -----------------------------------------------------------------------------------
+
+def effective_spp(sampler: str, spp: int) -> int:
+    """The count Mitsuba's ``sampler`` really takes for ``spp`` (``multijitter`` rounds up)."""
+    if sampler != "multijitter":
+        return int(spp)
+    import mitsuba as mi
+
+    level = mi.logger().log_level()
+    mi.set_log_level(mi.LogLevel.Error)
+    try:
+        return int(mi.load_dict({"type": sampler, "sample_count": int(spp)}).sample_count())
+    finally:
+        mi.set_log_level(level)
+
+
+def _next_pass_spp(n_half: int, figure: float, target: float, budget: Budget) -> int:
+    """Samples per half for the next round: the predicted shortfall, within [n/4, 3n] and the pass cap."""
+    needed = n_half * (figure / target) * 1.1 if target > 0 else 3 * n_half
+    extra = min(max(needed - n_half, 0.25 * n_half), 3.0 * n_half)
+    return int(max(1, min(math.ceil(extra), budget.max_pass_spp)))
+
+
+def converge(renderer, budget: Budget = Budget(), local_error: float | None = None,
+             mask: np.ndarray | None = None) -> tuple[np.ndarray, Noise]:
+    """Render ``renderer`` (a :class:`reference.Renderer`) in passes until its halves agree.
+
+    Returns the mean of all passes (linear float32 RGB) and its :class:`Noise`.
+    Pass ``k`` has seed ``k``: A gets 0, 2, 4, ..., B gets 1, 3, 5, ...
+    """
+    start = time.perf_counter()
+    target = budget.target_for(local_error)
+    if mask is None:
+        mask = covered_mask(renderer.stage)
+    sums = [None, None]
+    n_half = 0
+    passes = 0
+    history = []
+    pass_spp = effective_spp(renderer.sampler, max(1, min(budget.first_spp, budget.max_spp // 2)))
+    figure, capped, reason = math.nan, False, ""
+    while True:
+        round_start = time.perf_counter()
+        for half in (0, 1):
+            image = renderer.render(seed=passes, spp=pass_spp).astype(np.float64) * pass_spp
+            sums[half] = image if sums[half] is None else sums[half] + image
+            passes += 1
+        n_half += pass_spp
+        figure = 1.0 - covered_ssim(sums[0] / n_half, sums[1] / n_half, mask)
+        history.append((2 * n_half, round(figure, 6)))
+        elapsed = time.perf_counter() - start
+        round_seconds = time.perf_counter() - round_start
+        if figure <= target:
+            reason = (f"converged: 1 - SSIM between halves {figure:.5f} <= target {target:.4g} "
+                      f"at {2 * n_half} spp")
+            break
+        want = effective_spp(renderer.sampler, _next_pass_spp(n_half, figure, target, budget))
+        # what the next round would cost, from this round's time per sample
+        next_seconds = round_seconds * want / pass_spp
+        over = [f"max_spp {budget.max_spp}" if 2 * (n_half + want) > budget.max_spp else "",
+                f"max_passes {budget.max_passes}" if passes + 2 > budget.max_passes else "",
+                f"max_seconds {budget.max_seconds:g}" if elapsed + next_seconds > budget.max_seconds
+                else ""]
+        over = [o for o in over if o]
+        if over:
+            capped = True
+            reason = (f"capped ({', '.join(over)}): 1 - SSIM between halves {figure:.5f} > target "
+                      f"{target:.4g} at {2 * n_half} spp after {elapsed:.1f} s; the next round "
+                      f"({2 * want} spp, ~{next_seconds:.1f} s) would exceed the cap")
+            break
+        pass_spp = want
+    noise = Noise(ssim_error=float(figure), target=float(target), spp=2 * n_half, passes=passes,
+                  seconds=time.perf_counter() - start, capped=capped, reason=reason,
+                  covered_pixels=int(np.count_nonzero(mask)), budget=budget.as_dict(),
+                  history=tuple(history))
+    image = ((sums[0] + sums[1]) / (2 * n_half)).astype(np.float32)
+    return image, noise
+
+
+def fixed(renderer, spp: int, mask: np.ndarray | None = None) -> tuple[np.ndarray, Noise]:
+    """A Monte Carlo reference at a *given* spp, its noise measured: two halves of ``spp / 2``."""
+    start = time.perf_counter()
+    if mask is None:
+        mask = covered_mask(renderer.stage)
+    half = effective_spp(renderer.sampler, max(1, spp // 2))
+    a = renderer.render(seed=0, spp=half).astype(np.float64)
+    b = renderer.render(seed=1, spp=half).astype(np.float64)
+    figure = 1.0 - covered_ssim(a, b, mask)
+    noise = Noise(ssim_error=float(figure), target=None, spp=2 * half, passes=2,
+                  seconds=time.perf_counter() - start, capped=False,
+                  reason=f"spp given ({spp}): not converged by measurement; noise measured "
+                         f"between two halves of {half} spp",
+                  covered_pixels=int(np.count_nonzero(mask)), history=((2 * half, round(figure, 6)),))
+    return ((a + b) / 2).astype(np.float32), noise
+
+
+def acceptable(noise: dict | None, budget: Budget, local_error: float | None) -> bool:
+    """Does a stored reference's noise figure serve this request?
+
+    Yes when it meets the request's target, or when it was capped under the same
+    budget (rendering again would spend the same and reach about the same).
+    """
+    if not isinstance(noise, dict):
+        return False
+    try:
+        if float(noise["ssim_error"]) <= budget.target_for(local_error):
+            return True
+        return bool(noise["capped"]) and noise.get("budget") == budget.as_dict()
+    except (KeyError, TypeError, ValueError):
+        return False
