@@ -1,15 +1,22 @@
-"""Is the reference converged? Two renders with different seeds, and one at 4x the spp.
+"""What each Monte Carlo library reference needs to converge: spp, seconds, the noise reached.
 
 For each scene given (default: the library scenes whose reference is Monte
-Carlo), prints 1 - SSIM and mean FLIP between the planned reference (seed 0)
-and (a) the same plan with seed 7, (b) 4x the spp with seed 3, for the
-planned sampler and for the ``independent`` sampler. The plan's spp counts as
-converged when (a) and (b) are both below 1 - SSIM = 0.002.
-Run: ``python benchmarks/convergence.py [SCENES...]``.
+Carlo), at its library resolution, it converges the reference by measurement
+(``reference.converge``: passes with independent seeds until two halves agree
+to 1 - SSIM <= target over covered pixels, or a cap) and prints the spp
+reached, the passes, the seconds, the figure and whether the cap was hit. It
+then measures the local model's own error against that reference (1 - SSIM,
+covered pixels) and, from the loop's history, the spp at which the halves
+first met ``max(target, local error / 10)`` (the target the lightcheck layer
+asks for when it passes ``local_error``).
+
+Run: ``python benchmarks/convergence.py [--max-seconds S] [--max-spp N] [SCENES...]``.
 """
 
 from __future__ import annotations
 
+import argparse
+import json
 import sys
 import time
 from pathlib import Path
@@ -18,27 +25,58 @@ sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
 
 def main(argv: list[str]) -> int:
-    from lightcheck import metrics, session
-    session.start()
-    from lightcheck import reference
-    from lightcheck import scenes
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("scenes", nargs="*")
+    parser.add_argument("--max-seconds", type=float, default=None)
+    parser.add_argument("--max-spp", type=int, default=None)
+    parser.add_argument("--target", type=float, default=None)
+    parser.add_argument("--resolution", default=None, help="WxH instead of the library's")
+    parser.add_argument("--json", action="store_true")
+    args = parser.parse_args(argv)
 
-    paths = [Path(p) for p in argv] or [p for p in scenes.library()
-                                        if not reference.plan(scenes.load(p)).delta_only]
-    print(f"{'scene':26s} {'plan':>14s} {'sampler':>12s} {'seed 1-SSIM':>12s} "
-          f"{'4x 1-SSIM':>10s} {'4x FLIP':>8s} {'s':>6s}")
+    from dataclasses import replace
+
+    from lightcheck import session
+    session.start()
+    from lightcheck import localmodel, reference, scenes
+    from lightcheck.reference import converge
+
+    budget = converge.Budget()
+    for name in ("max_seconds", "max_spp", "target"):
+        if getattr(args, name) is not None:
+            budget = replace(budget, **{name: getattr(args, name)})
+    paths = [Path(p) for p in args.scenes] or [p for p in scenes.library()
+                                               if reference.plan(scenes.load(p)).converge]
+    print(f"budget: {budget.as_dict()}")
+    print(f"{'scene':24s} {'plan':>6s} {'res':>8s} {'spp':>6s} {'passes':>6s} {'s':>6s} "
+          f"{'1-SSIM':>8s} {'capped':>6s} {'local err':>9s} {'target':>7s} {'spp@target':>10s}")
+    rows = []
     for path in paths:
         scene = scenes.load(path)
-        for sampler in ("multijitter", "independent"):
-            r = reference.Renderer(scene, sampler=sampler)
-            start = time.perf_counter()
-            a = r.render(seed=0)
-            b = r.render(seed=7)
-            c = r.render(seed=3, spp=4 * r.spp)
-            s = time.perf_counter() - start
-            print(f"{path.stem:26s} {r.plan.integrator + ' ' + str(r.spp):>14s} "
-                  f"{sampler:>12s} {1 - metrics.ssim(a, b)[0]:12.5f} "
-                  f"{1 - metrics.ssim(a, c)[0]:10.5f} {metrics.flip(a, c)[0]:8.5f} {s:6.1f}")
+        if args.resolution:
+            w, h = (int(v) for v in args.resolution.split("x"))
+            scene = scenes.with_overrides(scene, {"camera.resolution": [w, h]})
+        renderer = reference.Renderer(scene)
+        start = time.perf_counter()
+        mask = converge.covered_mask(renderer.stage)
+        image, noise = converge.converge(renderer, budget, mask=mask)
+        seconds = time.perf_counter() - start
+        local = localmodel.Renderer(scene).render()
+        local_error = 1.0 - converge.covered_ssim(local, image, mask)
+        loose = budget.target_for(local_error)
+        at = next((spp for spp, e in noise.history if e <= loose), None)
+        row = {"scene": path.stem, "integrator": renderer.plan.integrator,
+               "resolution": list(scene.camera.resolution), "seconds": seconds,
+               "local_error": local_error, "loose_target": loose, "spp_at_loose_target": at,
+               **noise.as_dict()}
+        rows.append(row)
+        res = "x".join(str(v) for v in scene.camera.resolution)
+        print(f"{path.stem:24s} {renderer.plan.integrator:>6s} {res:>8s} {noise.spp:6d} "
+              f"{noise.passes:6d} {seconds:6.1f} {noise.ssim_error:8.5f} {str(noise.capped):>6s} "
+              f"{local_error:9.4f} {loose:7.4f} {at if at else '-':>10}", flush=True)
+        print(f"    history (spp, 1-SSIM): {noise.history}", flush=True)
+    if args.json:
+        print(json.dumps({"budget": budget.as_dict(), "rows": rows}))
     return 0
 
 

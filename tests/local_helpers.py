@@ -1,8 +1,8 @@
 """Helpers for the local-model tests: the render's own camera rays, ray casting, and an
 independent float64 NumPy implementation of the local lighting model.
 
-Nothing here imports ``localmodel``'s lighting code: the NumPy model is written from
-DESIGN.md ("The physics contract", "The approximations") so that agreeing with it is
+The NumPy model (``NumpyLocal``, ``cast``) is ``benchmarks/numpy_local.py``, re-exported
+here; nothing in it imports ``localmodel``'s lighting code, so agreeing with it is
 evidence, not a tautology. Only the integrator class is subclassed, to record the rays
 ``mi.render`` feeds it (the *exact* rays of every sample, so no tolerance for the random
 sample position in a pixel is needed).
@@ -10,7 +10,9 @@ sample position in a pixel is needed).
 
 from __future__ import annotations
 
+import sys
 from dataclasses import dataclass, replace
+from pathlib import Path
 
 import drjit as dr
 import mitsuba as mi
@@ -19,7 +21,12 @@ import numpy as np
 from lightcheck import localmodel
 from lightcheck.localmodel.config import PRESETS
 from lightcheck.localmodel.integrator import LocalModelIntegrator
-from lightcheck.scenes import geometry
+
+# the NumPy float64 model lives in benchmarks/ (bench_local.py times it; nothing outside
+# tests/ may import tests/): re-exported here for the tests
+sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
+from benchmarks.numpy_local import (  # noqa: E402,F401
+    Hits, NumpyLocal, _dot, _unit, cast, spot_falloff)
 
 PHYSICAL = PRESETS["physical"]
 CLASSIC = PRESETS["classic"]
@@ -102,37 +109,6 @@ def ray_sphere(o, d, centre, radius):
     return valid & (t > 0), o + t[:, None] * d + np.asarray(centre, np.float64)
 
 
-# --- casting rays through the stage ------------------------------------------------------
-
-@dataclass
-class Hits:
-    valid: np.ndarray   # (N,) bool
-    obj: np.ndarray     # (N,) object index (scene order), -1 where nothing was hit
-    prim: np.ndarray    # (N,) triangle index within the object's mesh
-    b1: np.ndarray      # (N,) barycentric weight of faces[3i+1]
-    b2: np.ndarray      # (N,) barycentric weight of faces[3i+2]
-
-
-def cast(stage, o, d, maxt=None) -> Hits:
-    """``stage.ray_intersect_preliminary`` for rays given as NumPy arrays."""
-    o32 = np.ascontiguousarray(np.asarray(o, np.float32).T)
-    d32 = np.ascontiguousarray(np.asarray(d, np.float32).T)
-    maxt = np.full(o32.shape[1], np.inf, np.float32) if maxt is None else np.asarray(maxt, np.float32)
-    ray = mi.Ray3f(mi.Point3f(o32), mi.Vector3f(d32), mi.Float(maxt), 0.0, dr.zeros(mi.Color0f))
-    pi = stage.ray_intersect_preliminary(ray, coherent=True)
-    valid = np.array(pi.is_valid())
-    shape_ids = np.array(dr.reinterpret_array(mi.UInt32, pi.shape)).astype(np.int64)
-    keys = {}
-    for shape in stage.shapes():
-        sid = int(dr.reinterpret_array(mi.UInt32, mi.ShapePtr(shape))[0])
-        keys[sid] = int(shape.id().removeprefix("obj_"))
-    obj = np.array([keys.get(int(s), -1) for s in shape_ids])
-    obj = np.where(valid, obj, -1)
-    uv = np.array(pi.prim_uv)
-    return Hits(valid, obj, np.array(pi.prim_index).astype(np.int64), uv[0].astype(np.float64),
-                uv[1].astype(np.float64))
-
-
 def camera_ray_toward(scene, points):
     """Rays (o, d) from the scene's eye towards world ``points`` (N, 3)."""
     eye = np.asarray(scene.camera.eye, np.float64)
@@ -149,178 +125,3 @@ def to_rays(o, d):
 
 def luminance(img):
     return img[..., 0] * 0.2126 + img[..., 1] * 0.7152 + img[..., 2] * 0.0722
-
-
-# --- the local model in NumPy float64 -----------------------------------------------------
-
-def _unit(v):
-    length = np.linalg.norm(v, axis=-1, keepdims=True)
-    return v / np.where(length > 0, length, 1.0)
-
-
-def _dot(a, b):
-    return np.einsum("...i,...i->...", a, b)
-
-
-def spot_falloff(theta, cutoff_deg, beam_deg, kind="smooth"):
-    """Mitsuba's spot profile in angle (radians in, degrees for the cone): 1 / ramp / 0."""
-    cutoff, beam = np.radians(cutoff_deg), np.radians(beam_deg)
-    theta = np.asarray(theta, np.float64)
-    if kind == "hard" or cutoff <= beam:
-        return np.where(theta < cutoff, 1.0, 0.0)
-    ramp = (cutoff - theta) / (cutoff - beam)
-    return np.where(theta <= beam, 1.0, np.where(theta < cutoff, ramp, 0.0))
-
-
-class NumpyLocal:
-    """The local model of DESIGN.md in float64, for one scene and one :class:`LocalConfig`.
-
-    Per object: world positions M p, normals (A^T)^-1 n (``np.linalg.inv``) or A n, per-vertex
-    lighting inputs; per hit: barycentric interpolation and the illumination equation.
-    """
-
-    def __init__(self, scene, config):
-        self.scene, self.config = scene, config
-        self.eye = np.asarray(scene.camera.eye, np.float64)
-        self.ia = np.asarray(scene.ambient.color, np.float64)
-        self.lights = list(scene.lights)
-        self.meshes, self.P, self.N = [], [], []
-        for obj in scene.objects:
-            mesh = geometry.object_mesh(obj)
-            m = geometry.model_matrix(obj)
-            a = m[:3, :3]
-            p = mesh.positions.astype(np.float64) @ a.T + m[:3, 3]
-            nm = a if config.normal_matrix == "model" else np.linalg.inv(a).T
-            n = _unit(mesh.normals.astype(np.float64) @ nm.T)  # the vertex stage always renormalizes
-            self.meshes.append(mesh)
-            self.P.append(p)
-            self.N.append(n)
-        mats = [scene.material_of(o) for o in scene.objects]
-        self.kd = np.array([m.kd for m in mats], np.float64)
-        self.ks = np.array([m.ks for m in mats], np.float64)
-        self.ka = np.array([m.ambient_reflectance for m in mats], np.float64)
-        self.s = np.array([m.shininess for m in mats], np.float64)
-        self.blinn = np.array([m.model == "blinn-phong" for m in mats])
-
-    # lights ---------------------------------------------------------------------------
-    def incidence(self, light, p):
-        """(L unit towards the light, weight = attenuation * spot) at points p (N, 3)."""
-        if light.type == "directional":
-            l = -np.asarray(light.direction, np.float64)
-            return np.broadcast_to(l / np.linalg.norm(l), p.shape), np.ones(len(p))
-        d = np.asarray(light.position, np.float64) - p
-        dist = np.linalg.norm(d, axis=1)
-        l = d / dist[:, None]
-        w = 1.0 / dist ** 2 if self.config.attenuation == "inverse-square" else np.ones(len(p))
-        if light.type == "spot":
-            axis = np.asarray(light.target, np.float64) - np.asarray(light.position, np.float64)
-            axis /= np.linalg.norm(axis)
-            theta = np.arccos(np.clip(_dot(-l, axis), -1.0, 1.0))
-            w = w * spot_falloff(theta, light.cutoff, light.beam_width, self.config.spot)
-        return l, w
-
-    # the illumination equation --------------------------------------------------------
-    def shade(self, obj, p, n, v, incidences):
-        """Colour (N, 3) at points p with normal n (as given: not renormalized here), eye dir v."""
-        cfg = self.config
-        kd, ks, s, blinn = self.kd[obj], self.ks[obj], self.s[obj], self.blinn[obj]
-        ka = self.ka[obj] if cfg.ambient == "ka" else kd + ks
-        color = ka * self.ia
-        front = _dot(n, v) > 0
-        for light, (l, w) in zip(self.lights, incidences):
-            nl = _dot(n, l)
-            r = 2.0 * nl[:, None] * n - l
-            h = _unit(l + v)
-            x = np.where(blinn, _dot(n, h), _dot(r, v))
-            x = np.maximum(x, 0.0)
-            lobe = np.where(x > 0, np.power(np.where(x > 0, x, 1.0), s), 0.0)
-            if cfg.specular == "normalized":
-                norm = np.where(blinn, (s + 8.0) / 8.0, (s + 2.0) / 2.0)
-                spec = ks * (norm * lobe * np.maximum(nl, 0.0))[:, None]
-            else:
-                spec = np.where((nl > 0)[:, None], ks * lobe[:, None], 0.0)
-            direct = kd * np.maximum(nl, 0.0)[:, None] + spec
-            color = color + np.where(front[:, None],
-                                     direct * np.asarray(light.color) * w[:, None], 0.0)
-        if cfg.clamp:
-            color = np.clip(color, 0.0, 1.0)
-        return color
-
-    def corners(self, hits, arrays):
-        """Per-vertex values at the three corners of each hit triangle: 3 x (N, k)."""
-        out = [np.zeros((len(hits.obj), arrays[0].shape[1])) for _ in range(3)]
-        for i, mesh in enumerate(self.meshes):
-            sel = hits.valid & (hits.obj == i)
-            f = mesh.faces.astype(np.int64)[hits.prim[sel]]
-            for k in range(3):
-                out[k][sel] = arrays[i][f[:, k]]
-        return out
-
-    def interpolate(self, hits, arrays):
-        w0 = 1.0 - hits.b1 - hits.b2
-        c = self.corners(hits, arrays)
-        return w0[:, None] * c[0] + hits.b1[:, None] * c[1] + hits.b2[:, None] * c[2]
-
-    def phong_pixels(self, hits):
-        """Phong shading at hits (N, 3); 0 where nothing was hit. Also returns diagnostics."""
-        cfg = self.config
-        n = self.interpolate(hits, self.N)
-        if cfg.renormalize:
-            n = _unit(n)
-        p = self.interpolate(hits, self.P)
-        if cfg.interpolate == "all":
-            fix = _unit if cfg.renormalize else (lambda x: x)
-            vs = [_unit(self.eye - P) for P in self.P]
-            v = fix(self.interpolate(hits, vs))
-            incidences = []
-            for light in self.lights:
-                per_obj = [self.incidence(light, P) for P in self.P]
-                ls = [np.ascontiguousarray(lw[0]) for lw in per_obj]
-                ws = [lw[1][:, None] for lw in per_obj]
-                incidences.append((fix(self.interpolate(hits, ls)),
-                                   self.interpolate(hits, ws)[:, 0]))
-        else:
-            v = _unit(self.eye - p)
-            incidences = [self.incidence(light, p) for light in self.lights]
-        obj = np.where(hits.valid, hits.obj, 0)
-        color = self.shade(obj, p, n, v, incidences)
-        color = np.where(hits.valid[:, None], color, 0.0)
-        diag = {"n_dot_v": _dot(n, v), "n_dot_l": [_dot(n, l) for l, _ in incidences],
-                "l": [l for l, _ in incidences], "p": p, "n": n, "v": v}
-        return color, diag
-
-    def pixels(self, hits):
-        """Each hit shaded by its object's own pipeline (``shading``, else the config's)."""
-        color, _ = self.phong_pixels(hits)
-        for i, obj in enumerate(self.scene.objects):
-            mode = obj.shading or self.config.shading
-            sel = hits.valid & (hits.obj == i)
-            if mode == "flat":
-                color[sel] = self.face_colors(i)[hits.prim[sel]]
-            elif mode == "gouraud":
-                vc = [self.vertex_colors(k) if k == i else np.zeros_like(self.P[k])
-                      for k in range(len(self.P))]
-                color[sel] = self.interpolate(hits, vc)[sel]
-        return color
-
-    def vertex_colors(self, i):
-        """Gouraud: the lit colour of every vertex of object i (V, 3)."""
-        p, n = self.P[i], self.N[i]
-        v = _unit(self.eye - p)
-        obj = np.full(len(p), i)
-        return self.shade(obj, p, n, v, [self.incidence(light, p) for light in self.lights])
-
-    def face_colors(self, i):
-        """Flat: the lit colour of every face of object i, at its centroid with its face normal."""
-        mesh = self.meshes[i]
-        m = geometry.model_matrix(self.scene.objects[i])
-        a = m[:3, :3]
-        f = mesh.faces.astype(np.int64)
-        po = mesh.positions.astype(np.float64)[f]
-        n_obj = _unit(np.cross(po[:, 1] - po[:, 0], po[:, 2] - po[:, 0]))
-        nm = a if self.config.normal_matrix == "model" else np.linalg.inv(a).T
-        n = _unit(n_obj @ nm.T)
-        c = self.P[i][f].mean(axis=1)
-        v = _unit(self.eye - c)
-        obj = np.full(len(c), i)
-        return self.shade(obj, c, n, v, [self.incidence(light, c) for light in self.lights])
