@@ -1,22 +1,48 @@
-"""Benchmark: the local model's warm render against Mitsuba finding the visible surfaces.
+"""The project's performance table: every renderer as a ratio to Mitsuba finding the visible surfaces.
 
-At 512x512, 16 spp, Phong shading and 3 lights (directional, point, spot) on
-a scene of pawns and spheres, it times (same scene, same spp, same process)
+At 512x512, 16 spp, Phong shading and 3 lights (directional, point, spot) plus
+ambient on a scene of pawns and spheres, it times in one process, against
+Mitsuba's ``aov`` integrator with ``nn:sh_normal`` (visibility only, the floor):
 
-- the local model (``physical`` and ``classic`` presets, each shading mode),
-- Mitsuba's ``aov`` integrator with ``nn:sh_normal`` (visibility only),
+- the local model (``physical`` and ``classic`` presets, each shading mode);
+- the built-in GLSL shaders on the machine's OpenGL (``lightcheck.glsl``; the
+  frame is draw + box filter to ``ctx.finish()``, no read-back); skipped, with
+  the reason, when ``lightcheck.glsl`` is not importable or has no context;
+- the float64 NumPy model (``numpy_local.py``: Mitsuba casts the rays, NumPy
+  does the rest), timed at ``--numpy-resolution`` with 1 sample per pixel
+  and scaled per sample to the table's pixels x spp;
+- the reference at the same spp: ``lc_direct`` (each emitter sampled once,
+  shadow rays) and Mitsuba's ``direct`` (MIS, 1 emitter + 1 BSDF sample),
+  both with the ``independent`` sampler.
 
-and prints cold times, warm medians and the ratio local / aov. The design
-target is a ratio <= 1.25 for Phong shading. Run: ``make bench`` or
-``python benchmarks/bench_local.py [--resolution 512] [--spp 16] [--repeats 9]``.
+Method (DESIGN.md, "Timing"): each row is rendered once cold (compilation),
+then timed in *pairs* with ``aov``: for each of ``--repeats`` rounds, every row
+in turn is timed right next to an ``aov`` render (aov first in even rounds,
+second in odd ones, so neither gets the warmer slot), the rows' rounds
+interleaved (A B A C ... A B A C ...) so slow drift of the machine falls on
+every row alike. A row's ratio is the median of its per-pair ratios
+row / aov, its spread the interquartile range of those ratios; its warm time
+the median of its runs. The ``aov`` row pairs two ``aov`` renders: its spread
+is the method's own noise floor. On a quiet machine two runs should agree
+within +-3% (not verified here: the machine was shared when this was written).
+
+Run: ``make bench`` or ``python benchmarks/bench_local.py [--resolution 512]
+[--spp 16] [--repeats 15] [--json]``. ``--json`` prints one object with the
+keys ``resolution, spp, repeats, variant, aov_warm_ms, rows`` (each row:
+``cold_ms, warm_ms, ratio_to_aov, operations``, plus ``ratio_q1, ratio_q3,
+ratio_iqr, pairs, skipped, note``).
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import statistics
 import sys
+import time
+from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Callable
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
@@ -79,11 +105,160 @@ def scene_text(res: int, spp: int, shading: str) -> str:
     return SCENE.format(res=res, spp=spp, shading=shading, objects="".join(objects))
 
 
+
+@dataclass
+class Row:
+    """One renderer of the table: ``run()`` renders once; ``scale`` turns its ms into table ms."""
+    name: str
+    run: Callable[[], object] | None
+    scale: float = 1.0
+    operations: int | None = None
+    note: str = ""
+    skipped: str | None = None
+    cold_ms: float = float("nan")
+    runs: list = field(default_factory=list)      # ms, scaled
+    ratios: list = field(default_factory=list)    # per pair: row / aov
+
+
+def timed_ms(fn) -> float:
+    """Milliseconds of ``fn()``, the clock stopped after ``dr.sync_thread()``."""
+    import drjit as dr
+
+    start = time.perf_counter()
+    fn()
+    dr.sync_thread()
+    return (time.perf_counter() - start) * 1e3
+
+
+def quartiles(values: list[float]) -> tuple[float, float, float]:
+    q1, q2, q3 = statistics.quantiles(values, n=4, method="inclusive") if len(values) > 1 \
+        else (values[0],) * 3
+    return q1, q2, q3
+
+
+def measure(floor: Row, rows: list[Row], repeats: int) -> None:
+    """Cold runs, then ``repeats`` interleaved rounds of (aov, row) pairs (module docstring)."""
+    live = [r for r in [floor] + rows if r.skipped is None]
+    for row in live:
+        if row.cold_ms != row.cold_ms:  # NaN: not yet run
+            row.cold_ms = timed_ms(row.run) * row.scale
+    for k in range(repeats):
+        for row in live:
+            if k % 2 == 0:
+                a = timed_ms(floor.run)
+                b = timed_ms(row.run) * row.scale
+            else:
+                b = timed_ms(row.run) * row.scale
+                a = timed_ms(floor.run)
+            floor.runs.append(a)
+            if row is not floor:
+                row.runs.append(b)
+            row.ratios.append(b / a)
+
+
+def row_dict(row: Row) -> dict:
+    if row.skipped is not None:
+        return {"cold_ms": None, "warm_ms": None, "ratio_to_aov": None, "operations": None,
+                "ratio_q1": None, "ratio_q3": None, "ratio_iqr": None, "pairs": 0,
+                "skipped": row.skipped, "note": row.note}
+    q1, ratio, q3 = quartiles(row.ratios)
+    return {"cold_ms": row.cold_ms, "warm_ms": statistics.median(row.runs),
+            "ratio_to_aov": ratio, "operations": row.operations, "ratio_q1": q1, "ratio_q3": q3,
+            "ratio_iqr": q3 - q1, "pairs": len(row.ratios), "skipped": None, "note": row.note}
+
+
+# -- the rows -----------------------------------------------------------------------------------
+
+def bench_scene(args, shading: str = "phong", preset: str = "physical"):
+    from lightcheck import scenes
+
+    return scenes.loads(scene_text(args.resolution, args.spp, shading)
+                        .replace('preset = "physical"', f'preset = "{preset}"'), "bench.toml")
+
+
+def local_rows(args, stage) -> list[Row]:
+    from lightcheck import localmodel
+    from lightcheck.timing import kernel_operations
+
+    rows = []
+    for preset in ("physical", "classic"):
+        for shading in ("phong", "gouraud", "flat"):
+            renderer = localmodel.Renderer(bench_scene(args, shading, preset), stage=stage)
+            cold = timed_ms(renderer.render_tensor)
+            _, kernels = kernel_operations(renderer.render_tensor)
+            rows.append(Row(f"local {preset} {shading}", renderer.render_tensor, cold_ms=cold,
+                            operations=sum(k["operation_count"] for k in kernels)))
+    return rows
+
+
+def glsl_rows(args) -> list[Row]:
+    """The built-in GLSL shaders (classic preset, each shading), or one skipped row saying why."""
+    try:
+        from lightcheck import glsl
+    except ImportError as exc:
+        return [Row("glsl classic phong", None, skipped=f"lightcheck.glsl not importable ({exc})")]
+    try:
+        info = glsl.check_context()
+    except Exception as exc:  # GlslSetupError: no OpenGL context on this machine
+        return [Row("glsl classic phong", None, skipped=f"no OpenGL context: {exc}")]
+    rows = []
+    for shading in ("phong", "gouraud", "flat"):
+        renderer = glsl.Renderer(bench_scene(args, shading, "classic"))
+
+        def frame(renderer=renderer):
+            renderer.draw()
+            renderer.ctx.finish()
+        rows.append(Row(f"glsl classic {shading}", frame,
+                        note=f"{info.get('renderer', 'OpenGL')}: draw + box filter to "
+                             "ctx.finish(), no read-back"))
+    return rows
+
+
+def numpy_row(args) -> Row:
+    """The float64 NumPy model at a smaller size, 1 spp, scaled per sample to the table's size."""
+    from benchmarks.numpy_local import NumpyLocal, cast, pinhole_rays
+    from lightcheck import scenes
+    from lightcheck.localmodel.config import PRESETS
+    from lightcheck.scenes import stage as stage_module
+
+    n = args.numpy_resolution
+    small = scenes.with_overrides(bench_scene(args), {"camera.resolution": [n, n], "camera.spp": 1})
+    stage = stage_module.load(small, 1)
+    o, d = pinhole_rays(small.camera, n, n)
+    model = NumpyLocal(small, PRESETS["physical"])
+
+    def run():
+        model.pixels(cast(stage, o, d))
+    samples = args.resolution ** 2 * args.spp
+    return Row("numpy float64 physical phong", run, scale=samples / (n * n),
+               note=f"timed at {n}x{n}, 1 spp (Mitsuba casts, NumPy shades), scaled x"
+                    f"{samples / (n * n):.0f} per sample")
+
+
+def reference_rows(args) -> list[Row]:
+    """The reference's own integrators on the reference stage at the same spp and sampler."""
+    import mitsuba as mi
+
+    from lightcheck import reference
+
+    renderer = reference.Renderer(bench_scene(args), spp=args.spp, sampler="independent")
+    rows = []
+    for name, spec in (("reference lc_direct", {"type": "lc_direct", "shadows": True}),
+                       ("mitsuba direct", {"type": "direct"})):
+        integrator = mi.load_dict(spec)
+        rows.append(Row(name, lambda integrator=integrator: mi.render(
+            renderer.stage, integrator=integrator, spp=args.spp, seed=0),
+            note="shadow rays; " + ("every emitter once" if "lc" in name
+                                    else "MIS, 1 emitter + 1 BSDF sample")))
+    return rows
+
+
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--resolution", type=int, default=512)
     parser.add_argument("--spp", type=int, default=16)
-    parser.add_argument("--repeats", type=int, default=9)
+    parser.add_argument("--repeats", type=int, default=15, help="pairs per row")
+    parser.add_argument("--numpy-resolution", type=int, default=96)
     parser.add_argument("--variant", default=None)
     parser.add_argument("--json", action="store_true")
     args = parser.parse_args()
@@ -92,38 +267,31 @@ def main() -> int:
     session.start(args.variant)
     import mitsuba as mi
 
-    from lightcheck import localmodel
-    from lightcheck import scenes
-    from lightcheck.timing import cold_and_warm, kernel_operations
     from lightcheck.scenes import stage as stage_module
 
-    rows = {}
-    base = scenes.loads(scene_text(args.resolution, args.spp, "phong"), "bench.toml")
-    stage = stage_module.load(base)
+    stage = stage_module.load(bench_scene(args))
     aov = mi.load_dict({"type": "aov", "aovs": "nn:sh_normal"})
-    _, t_aov = cold_and_warm(lambda: mi.render(stage, integrator=aov, spp=args.spp, seed=0),
-                             args.repeats)
-    rows["aov nn:sh_normal"] = t_aov
-    for preset in ("physical", "classic"):
-        for shading in ("phong", "gouraud", "flat"):
-            scene = scenes.loads(scene_text(args.resolution, args.spp, shading)
-                                 .replace('preset = "physical"', f'preset = "{preset}"'))
-            renderer = localmodel.Renderer(scene, stage=stage)
-            _, t = cold_and_warm(renderer.render_tensor, args.repeats)
-            _, kernels = kernel_operations(renderer.render_tensor)
-            rows[f"local {preset} {shading}"] = (t, sum(k["operation_count"] for k in kernels))
+    floor = Row("aov nn:sh_normal", lambda: mi.render(stage, integrator=aov, spp=args.spp, seed=0),
+                note="visibility only: the floor")
+    rows = local_rows(args, stage) + glsl_rows(args) + [numpy_row(args)] + reference_rows(args)
+    measure(floor, rows, args.repeats)
 
+    out = {name: row_dict(row) for name, row in ((r.name, r) for r in [floor] + rows)}
     result = {"resolution": args.resolution, "spp": args.spp, "repeats": args.repeats,
-              "variant": mi.variant(), "aov_warm_ms": t_aov.warm_ms, "rows": {}}
-    print(f"{args.resolution}x{args.resolution}, {args.spp} spp, 3 lights, {mi.variant()}, "
-          f"median of {args.repeats} warm runs")
-    print(f"{'renderer':28s} {'cold ms':>9s} {'warm ms':>9s} {'/ aov':>7s} {'ops':>6s}")
-    for name, value in rows.items():
-        t, ops = (value, "") if name.startswith("aov") else value
-        ratio = t.warm_ms / t_aov.warm_ms
-        print(f"{name:28s} {t.cold_ms:9.1f} {t.warm_ms:9.1f} {ratio:7.2f} {ops!s:>6s}")
-        result["rows"][name] = {"cold_ms": t.cold_ms, "warm_ms": t.warm_ms, "ratio_to_aov": ratio,
-                                "operations": ops or None}
+              "variant": mi.variant(), "aov_warm_ms": out[floor.name]["warm_ms"], "rows": out,
+              "method": "interleaved (aov, row) pairs; ratio = median of per-pair ratios, "
+                        "spread = their interquartile range"}
+    print(f"{args.resolution}x{args.resolution}, {args.spp} spp, 3 lights + ambient, "
+          f"{mi.variant()}; {args.repeats} interleaved pairs per row with aov")
+    print(f"{'renderer':30s} {'cold ms':>9s} {'warm ms':>10s} {'/ aov':>8s} {'IQR':>15s} "
+          f"{'ops':>6s}  note")
+    for name, row in out.items():
+        if row["skipped"]:
+            print(f"{name:30s} {'skipped: ' + row['skipped']}")
+            continue
+        iqr = f"[{row['ratio_q1']:.2f}, {row['ratio_q3']:.2f}]"
+        print(f"{name:30s} {row['cold_ms']:9.1f} {row['warm_ms']:10.1f} "
+              f"{row['ratio_to_aov']:8.2f} {iqr:>15s} {row['operations'] or '':>6}  {row['note']}")
     if args.json:
         print(json.dumps(result))
     return 0

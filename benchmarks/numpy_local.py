@@ -225,3 +225,24 @@ class NumpyLocal:
         v = _unit(self.eye - c)
         obj = np.full(len(c), i)
         return self.shade(obj, c, n, v, [self.incidence(light, c) for light in self.lights])
+
+
+# --- camera rays, for a renderer made of cast() + NumpyLocal ------------------------------
+
+def pinhole_rays(camera, width: int, height: int) -> tuple[np.ndarray, np.ndarray]:
+    """Rays (o, d) through the pixel centres of a pinhole camera (vertical ``fov``), row-major.
+
+    Pixel (i, j) looks along ``f + (2 (i + 0.5) / W - 1) a t r + (1 - 2 (j + 0.5) / H) t u``
+    with ``t = tan(fov / 2)``, aspect ``a = W / H`` and the camera frame (r, u, f) from
+    eye, target and up (as Mitsuba's ``look_at``; x to the right, y up in the image).
+    """
+    eye = np.asarray(camera.eye, np.float64)
+    f = _unit(np.asarray(camera.target, np.float64) - eye)
+    r = _unit(np.cross(f, np.asarray(camera.up, np.float64)))
+    u = np.cross(r, f)
+    t = np.tan(np.radians(camera.fov) / 2.0)
+    x = (2.0 * (np.arange(width) + 0.5) / width - 1.0) * t * width / height
+    y = (1.0 - 2.0 * (np.arange(height) + 0.5) / height) * t
+    xx, yy = np.meshgrid(x, y)
+    d = _unit(f + xx[..., None] * r + yy[..., None] * u).reshape(-1, 3)
+    return np.broadcast_to(eye, d.shape).copy(), d
