@@ -41,13 +41,16 @@ def main(argv: list[str]) -> int:
     from lightcheck import localmodel, reference, scenes
     from lightcheck.reference import converge
 
-    budget = converge.Budget()
-    for name in ("max_seconds", "max_spp", "target"):
-        if getattr(args, name) is not None:
-            budget = replace(budget, **{name: getattr(args, name)})
+    def budget_for(integrator):
+        budget = converge.BUDGETS[integrator]
+        for name in ("max_seconds", "max_spp", "target"):
+            if getattr(args, name) is not None:
+                budget = replace(budget, **{name: getattr(args, name)})
+        return budget
+
     paths = [Path(p) for p in args.scenes] or [p for p in scenes.library()
                                                if reference.plan(scenes.load(p)).converge]
-    print(f"budget: {budget.as_dict()}")
+    print("budgets: " + "; ".join(f"{k}: {budget_for(k).as_dict()}" for k in converge.BUDGETS))
     print(f"{'scene':24s} {'plan':>6s} {'res':>8s} {'spp':>6s} {'passes':>6s} {'s':>6s} "
           f"{'1-SSIM':>8s} {'capped':>6s} {'local err':>9s} {'target':>7s} {'spp@target':>10s}")
     rows = []
@@ -57,6 +60,7 @@ def main(argv: list[str]) -> int:
             w, h = (int(v) for v in args.resolution.split("x"))
             scene = scenes.with_overrides(scene, {"camera.resolution": [w, h]})
         renderer = reference.Renderer(scene)
+        budget = budget_for(renderer.plan.integrator)
         start = time.perf_counter()
         mask = converge.covered_mask(renderer.stage)
         image, noise = converge.converge(renderer, budget, mask=mask)
@@ -76,7 +80,7 @@ def main(argv: list[str]) -> int:
               f"{local_error:9.4f} {loose:7.4f} {at if at else '-':>10}", flush=True)
         print(f"    history (spp, 1-SSIM): {noise.history}", flush=True)
     if args.json:
-        print(json.dumps({"budget": budget.as_dict(), "rows": rows}))
+        print(json.dumps({"rows": rows}))
     return 0
 
 

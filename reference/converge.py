@@ -19,7 +19,9 @@ noise, 1 - SSIM grows with the pixel variance, which falls as 1/n, so the
 count per half that meets the target is predicted as ``n * e / target`` (plus
 10%); the next round adds the missing samples, at least 25% and at most 3x
 the count so far, and at most ``budget.max_pass_spp`` per pass (memory:
-Dr.Jit renders a pass as one wavefront of pixels x spp lanes).
+Dr.Jit renders a pass as one wavefront of pixels x spp lanes). With the
+``multijitter`` sampler a pass takes a square of an even number of samples
+(:func:`pass_spp`: odd grids converge ten times worse, measured).
 
 *Covered pixels* (:func:`covered_mask`): pixels where any camera sample hits
 geometry, found with Mitsuba's ``aov`` integrator (``dd.y:depth``) on the
@@ -74,6 +76,19 @@ class Budget:
 
     def as_dict(self) -> dict:
         return asdict(self)
+
+
+#: The default spend per integrator. Measured (benchmarks/convergence.py, 2 shared cores): the
+#: ``direct`` library scenes meet 0.002 within 116-1574 spp, and a tenth of the local model's
+#: error within 32-518 spp. The path-traced Cornell box (256x256) falls as ~1/spp, 0.19 at
+#: 518 spp; a tenth of its local error (0.021) took 4820 spp at 128x128 (167 s there), and
+#: 0.002 would take ~45,000: out of reach on 2 cores, so ``path`` is capped at 1024 spp
+#: (~45 s on 2 quiet cores at 256x256) and records the figure it reached.
+BUDGETS = {
+    "direct": Budget(max_spp=4096, max_seconds=60.0),
+    "lc_direct": Budget(max_spp=4096, max_seconds=60.0),
+    "path": Budget(max_spp=1024, max_seconds=120.0),
+}
 
 
 @dataclass(frozen=True)
@@ -144,18 +159,22 @@ def covered_ssim(a: np.ndarray, b: np.ndarray, mask: np.ndarray | None = None) -
 
 # -- the loop -----------------------------------------------------------------------------------
 
-def effective_spp(sampler: str, spp: int) -> int:
-    """The count Mitsuba's ``sampler`` really takes for ``spp`` (``multijitter`` rounds up)."""
-    if sampler != "multijitter":
-        return int(spp)
-    import mitsuba as mi
+def pass_spp(sampler: str, spp: int, at_most: int | None = None) -> int:
+    """The count a pass renders for a wish of ``spp``: for ``multijitter`` a square of an even number.
 
-    level = mi.logger().log_level()
-    mi.set_log_level(mi.LogLevel.Error)
-    try:
-        return int(mi.load_dict({"type": sampler, "sample_count": int(spp)}).sample_count())
-    finally:
-        mi.set_log_level(level)
+    Measured on normal_matrix.toml (384x216, direct + MIS), 1 - SSIM against a
+    1024-spp render: 16 spp 0.0063, 25 spp 0.056, 35 spp (Mitsuba's rounding of
+    32) 0.030, 36 spp 0.0026, 48 spp 0.0019, 49 spp 0.017, 64 spp 0.0013. Odd
+    square grids leave structured error ten times larger, so passes take
+    (2m)^2 samples: the smallest at or above ``spp``, and not above ``at_most``.
+    """
+    spp = max(1, int(spp))
+    if sampler != "multijitter":
+        return min(spp, at_most) if at_most else spp
+    m = max(1, math.ceil(math.sqrt(spp) / 2))
+    if at_most:
+        m = max(1, min(m, int(math.isqrt(at_most) // 2)))
+    return (2 * m) ** 2
 
 
 def _next_pass_spp(n_half: int, figure: float, target: float, budget: Budget) -> int:
@@ -180,15 +199,16 @@ def converge(renderer, budget: Budget = Budget(), local_error: float | None = No
     n_half = 0
     passes = 0
     history = []
-    pass_spp = effective_spp(renderer.sampler, max(1, min(budget.first_spp, budget.max_spp // 2)))
+    spp_now = pass_spp(renderer.sampler, min(budget.first_spp, budget.max_spp // 2),
+                       budget.max_pass_spp)
     figure, capped, reason = math.nan, False, ""
     while True:
         round_start = time.perf_counter()
         for half in (0, 1):
-            image = renderer.render(seed=passes, spp=pass_spp).astype(np.float64) * pass_spp
+            image = renderer.render(seed=passes, spp=spp_now).astype(np.float64) * spp_now
             sums[half] = image if sums[half] is None else sums[half] + image
             passes += 1
-        n_half += pass_spp
+        n_half += spp_now
         figure = 1.0 - covered_ssim(sums[0] / n_half, sums[1] / n_half, mask)
         history.append((2 * n_half, round(figure, 6)))
         elapsed = time.perf_counter() - start
@@ -197,9 +217,10 @@ def converge(renderer, budget: Budget = Budget(), local_error: float | None = No
             reason = (f"converged: 1 - SSIM between halves {figure:.5f} <= target {target:.4g} "
                       f"at {2 * n_half} spp")
             break
-        want = effective_spp(renderer.sampler, _next_pass_spp(n_half, figure, target, budget))
+        want = pass_spp(renderer.sampler, _next_pass_spp(n_half, figure, target, budget),
+                        budget.max_pass_spp)
         # what the next round would cost, from this round's time per sample
-        next_seconds = round_seconds * want / pass_spp
+        next_seconds = round_seconds * want / spp_now
         over = [f"max_spp {budget.max_spp}" if 2 * (n_half + want) > budget.max_spp else "",
                 f"max_passes {budget.max_passes}" if passes + 2 > budget.max_passes else "",
                 f"max_seconds {budget.max_seconds:g}" if elapsed + next_seconds > budget.max_seconds
@@ -211,7 +232,7 @@ def converge(renderer, budget: Budget = Budget(), local_error: float | None = No
                       f"{target:.4g} at {2 * n_half} spp after {elapsed:.1f} s; the next round "
                       f"({2 * want} spp, ~{next_seconds:.1f} s) would exceed the cap")
             break
-        pass_spp = want
+        spp_now = want
     noise = Noise(ssim_error=float(figure), target=float(target), spp=2 * n_half, passes=passes,
                   seconds=time.perf_counter() - start, capped=capped, reason=reason,
                   covered_pixels=int(np.count_nonzero(mask)), budget=budget.as_dict(),
@@ -225,7 +246,7 @@ def fixed(renderer, spp: int, mask: np.ndarray | None = None) -> tuple[np.ndarra
     start = time.perf_counter()
     if mask is None:
         mask = covered_mask(renderer.stage)
-    half = effective_spp(renderer.sampler, max(1, spp // 2))
+    half = pass_spp(renderer.sampler, spp // 2)
     a = renderer.render(seed=0, spp=half).astype(np.float64)
     b = renderer.render(seed=1, spp=half).astype(np.float64)
     figure = 1.0 - covered_ssim(a, b, mask)

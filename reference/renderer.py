@@ -63,7 +63,8 @@ def render_cached(scene, spp: int | None = None, use_cache: bool = True,
     """The reference image of ``scene`` (from the cache when present) and its metadata.
 
     A Monte Carlo plan without a given spp is converged by measurement
-    (:func:`converge.converge`, target ``max(budget.target, local_error / 10)``);
+    (:func:`converge.converge`, target ``max(budget.target, local_error / 10)``, spend
+    ``budget``, by default ``converge.BUDGETS[integrator]``);
     with a given spp its noise is measured between two halves. Delta lights only:
     one render at the camera's (or the given) spp, exact up to antialiasing.
 
@@ -74,8 +75,8 @@ def render_cached(scene, spp: int | None = None, use_cache: bool = True,
     A cached converged entry is used when its noise meets this call's target or
     it was capped under the same budget; otherwise it is rendered again.
     """
-    budget = budget or converge.Budget()
     p = make_plan(scene, spp)
+    budget = budget or converge.BUDGETS[p.integrator]
     k = cache.key(scene, _cache_spp(p), mi.variant())
     if use_cache:
         hit = cache.load(k)

@@ -1,0 +1,207 @@
+"""How render time grows with pixels, lights, triangles and objects: a table and one plot.
+
+Four sweeps, each from a base scene (spheres on a plane, point lights, Phong,
+physical preset, ``--spp`` samples) with one quantity varied:
+
+- pixels: 128^2, 256^2, 512^2, 1024^2;
+- lights: 1, 2, 4, 8, 16 point lights;
+- triangles: one sphere tessellated to ~1e3, 1e4, 1e5, 1e6 triangles;
+- objects: 1, 4, 16, 64 spheres (about 2,000 triangles each).
+
+Each point times the local model, Mitsuba's ``aov`` (visibility only) and the
+reference's ``lc_direct`` (shadow rays, every emitter once): one cold run, then
+the median of ``--repeats`` warm runs (``dr.sync_thread()`` before the clock
+stops). Printed: ms per point and, per renderer, the log-log slope between the
+sweep's first and last points (1 = linear). Written: ``benchmarks/scaling.png``
+(not committed). Run: ``python benchmarks/scaling.py [--spp 4] [--repeats 3]``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import statistics
+import sys
+import time
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
+
+BASE = """
+title = "scaling"
+[camera]
+eye = [0.0, 4.0, 9.0]
+target = [0.0, 0.5, 0.0]
+fov = 40.0
+resolution = [{res}, {res}]
+spp = {spp}
+[ambient]
+color = [0.03, 0.03, 0.03]
+[materials.ivory]
+kd = [0.7, 0.65, 0.55]
+ks = [0.3, 0.3, 0.3]
+shininess = 40.0
+[materials.board]
+kd = [0.35, 0.3, 0.25]
+[local]
+preset = "physical"
+shading = "phong"
+[[objects]]
+shape = "plane"
+material = "board"
+scale = [6.0, 1.0, 6.0]
+"""
+
+SPHERE = """[[objects]]
+shape = "sphere"
+detail = {detail}
+material = "ivory"
+translate = [{x}, {y}, {z}]
+scale = [{s}, {s}, {s}]
+"""
+
+LIGHT = """[[lights]]
+type = "point"
+position = [{x}, 3.5, {z}]
+color = [{c}, {c}, {c}]
+"""
+
+
+def scene_text(res=256, spp=4, lights=3, objects=4, detail=32) -> str:
+    """The base scene: ``objects`` spheres on a grid, ``lights`` point lights on a circle."""
+    side = math.ceil(math.sqrt(objects))
+    size = 5.0 / side
+    parts = [BASE.format(res=res, spp=spp)]
+    for i in range(objects):
+        x = -2.5 + size * (i % side + 0.5)
+        z = -2.5 + size * (i // side + 0.5)
+        parts.append(SPHERE.format(detail=detail, x=x, y=0.4 * size, z=z, s=0.4 * size))
+    for k in range(lights):
+        angle = 2 * math.pi * k / lights
+        parts.append(LIGHT.format(x=3.0 * math.cos(angle), z=3.0 * math.sin(angle), c=12.0 / lights))
+    return "".join(parts)
+
+
+def detail_for(triangles: int) -> int:
+    """Sphere segments giving about ``triangles`` triangles (detail^2 - 2 detail for detail // 2 rings)."""
+    return max(3, round(1 + math.sqrt(1 + triangles)))
+
+
+def sweeps(spp: int) -> dict[str, list[tuple[float, dict]]]:
+    """Per sweep: (x value, scene_text keywords) points."""
+    return {
+        "pixels": [(r * r, {"res": r, "spp": spp}) for r in (128, 256, 512, 1024)],
+        "lights": [(n, {"lights": n, "spp": spp}) for n in (1, 2, 4, 8, 16)],
+        "triangles": [(t, {"objects": 1, "detail": detail_for(t), "spp": spp})
+                      for t in (1_000, 10_000, 100_000, 1_000_000)],
+        "objects": [(n, {"objects": n, "spp": spp}) for n in (1, 4, 16, 64)],
+    }
+
+
+def warm_median(fn, repeats: int) -> tuple[float, float]:
+    """(cold ms, median warm ms) of ``fn``, the clock stopped after ``dr.sync_thread()``."""
+    import drjit as dr
+
+    times = []
+    for _ in range(repeats + 1):
+        start = time.perf_counter()
+        fn()
+        dr.sync_thread()
+        times.append((time.perf_counter() - start) * 1e3)
+    return times[0], statistics.median(times[1:])
+
+
+def measure_point(kwargs: dict, repeats: int) -> dict:
+    import mitsuba as mi
+
+    from lightcheck import localmodel, reference, scenes
+    from lightcheck.scenes import stage as stage_module
+
+    scene = scenes.loads(scene_text(**kwargs), "scaling.toml")
+    triangles = sum(int(stage.face_count()) for stage in stage_module.load(scene).shapes())
+    out = {"triangles": triangles}
+    local = localmodel.Renderer(scene)
+    aov = mi.load_dict({"type": "aov", "aovs": "nn:sh_normal"})
+    ref = reference.Renderer(scene, spp=scene.camera.spp, sampler="independent")
+    lc = mi.load_dict({"type": "lc_direct", "shadows": True})
+    spp = scene.camera.spp
+    for name, fn in (("local", local.render_tensor),
+                     ("aov", lambda: mi.render(local.stage, integrator=aov, spp=spp)),
+                     ("lc_direct", lambda: mi.render(ref.stage, integrator=lc, spp=spp))):
+        out[f"{name}_cold_ms"], out[f"{name}_ms"] = warm_median(fn, repeats)
+    return out
+
+
+def slope(xs, ys) -> float:
+    """d log t / d log x between the first and last points (1 = linear)."""
+    return math.log(ys[-1] / ys[0]) / math.log(xs[-1] / xs[0])
+
+
+RENDERERS = ("local", "aov", "lc_direct")
+
+
+def plot(results: dict, path: Path, title: str) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(1, 4, figsize=(14, 3.4), constrained_layout=True)
+    for ax, (sweep, points) in zip(axes, results.items()):
+        xs = [p["x"] for p in points]
+        for name, colour in zip(RENDERERS, ("#d95f02", "#555555", "#1b9e77")):
+            ys = [p[f"{name}_ms"] for p in points]
+            ax.plot(xs, ys, "o-", color=colour, ms=4, label=name)
+        ys = [p["local_ms"] for p in points]
+        ax.plot(xs, [ys[0] * x / xs[0] for x in xs], ":", color="#d95f02", lw=0.8,
+                label="linear from first local point")
+        ax.set_xscale("log")
+        ax.set_yscale("log")
+        ax.set_xlabel(sweep)
+        ax.set_ylabel("warm ms (log)")
+        ax.grid(True, which="both", alpha=0.25)
+    axes[0].legend(fontsize=7)
+    fig.suptitle(title, fontsize=10)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def main(argv: list[str]) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--spp", type=int, default=4)
+    parser.add_argument("--repeats", type=int, default=3)
+    parser.add_argument("--only", choices=["pixels", "lights", "triangles", "objects"], nargs="*")
+    parser.add_argument("--out", default=str(Path(__file__).with_name("scaling.png")))
+    parser.add_argument("--variant", default=None)
+    parser.add_argument("--json", action="store_true")
+    args = parser.parse_args(argv)
+
+    from lightcheck import session
+    session.start(args.variant)
+    import mitsuba as mi
+
+    results = {}
+    for sweep, points in sweeps(args.spp).items():
+        if args.only and sweep not in args.only:
+            continue
+        results[sweep] = []
+        for x, kwargs in points:
+            point = dict(measure_point(kwargs, args.repeats), x=x)
+            results[sweep].append(point)
+            print(f"{sweep:9s} {x:>9,.0f}  tris {point['triangles']:>9,d}  " +
+                  "  ".join(f"{n} {point[f'{n}_ms']:8.1f} ms" for n in RENDERERS), flush=True)
+        xs = [p["x"] for p in results[sweep]]
+        print(f"{sweep:9s} slope d log t / d log {sweep}: " + "  ".join(
+            f"{n} {slope(xs, [p[f'{n}_ms'] for p in results[sweep]]):.2f}" for n in RENDERERS))
+    title = (f"warm render time vs size ({mi.variant()}, {args.spp} spp, median of "
+             f"{args.repeats}; base 256^2, 3 point lights, 4 spheres)")
+    plot(results, Path(args.out), title)
+    print(f"wrote {args.out}")
+    if args.json:
+        print(json.dumps(results))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv[1:]))
