@@ -219,18 +219,21 @@ def converge(renderer, budget: Budget = Budget(), local_error: float | None = No
             break
         want = pass_spp(renderer.sampler, _next_pass_spp(n_half, figure, target, budget),
                         budget.max_pass_spp)
-        # what the next round would cost, from this round's time per sample
-        next_seconds = round_seconds * want / spp_now
+        # the last round shrinks to what is left of the spp and time caps (this round's ms per sample)
+        per_spp = round_seconds / spp_now
+        room = min(budget.max_spp // 2 - n_half, (budget.max_seconds - elapsed) / per_spp)
+        if want > room:
+            want = pass_spp(renderer.sampler, max(1, int(room)), max(1, int(room)))
         over = [f"max_spp {budget.max_spp}" if 2 * (n_half + want) > budget.max_spp else "",
                 f"max_passes {budget.max_passes}" if passes + 2 > budget.max_passes else "",
-                f"max_seconds {budget.max_seconds:g}" if elapsed + next_seconds > budget.max_seconds
-                else ""]
+                f"max_seconds {budget.max_seconds:g}"
+                if elapsed + per_spp * want > budget.max_seconds else ""]
         over = [o for o in over if o]
         if over:
             capped = True
             reason = (f"capped ({', '.join(over)}): 1 - SSIM between halves {figure:.5f} > target "
-                      f"{target:.4g} at {2 * n_half} spp after {elapsed:.1f} s; the next round "
-                      f"({2 * want} spp, ~{next_seconds:.1f} s) would exceed the cap")
+                      f"{target:.4g} at {2 * n_half} spp after {elapsed:.1f} s; another round "
+                      f"would exceed the cap")
             break
         spp_now = want
     noise = Noise(ssim_error=float(figure), target=float(target), spp=2 * n_half, passes=passes,
