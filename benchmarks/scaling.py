@@ -3,7 +3,7 @@
 Four sweeps, each from a base scene (spheres on a plane, point lights, Phong,
 physical preset, ``--spp`` samples) with one quantity varied:
 
-- pixels: 128^2, 256^2, 512^2, 1024^2;
+- pixels: 128^2, 256^2, 512^2, 1024^2 (the other sweeps are at 512^2);
 - lights: 1, 2, 4, 8, 16 point lights;
 - triangles: one sphere tessellated to ~1e3, 1e4, 1e5, 1e6 triangles;
 - objects: 1, 4, 16, 64 spheres (about 2,000 triangles each).
@@ -12,7 +12,9 @@ Each point times the local model, Mitsuba's ``aov`` (visibility only) and the
 reference's ``lc_direct`` (shadow rays, every emitter once): one cold run, then
 the median of ``--repeats`` warm runs (``dr.sync_thread()`` before the clock
 stops). Printed: ms per point and, per renderer, the log-log slope between the
-sweep's first and last points (1 = linear). Written: ``benchmarks/scaling.png``
+sweep's last two points (1 = linear) and a least-squares fit ``t = a + b x``:
+``a`` is the cost that does not grow with the quantity (kernel launch, the
+camera rays, visibility), ``b x`` the part that does. Written: ``benchmarks/scaling.png``
 (not committed). Run: ``python benchmarks/scaling.py [--spp 4] [--repeats 3]``.
 """
 
@@ -68,7 +70,7 @@ color = [{c}, {c}, {c}]
 """
 
 
-def scene_text(res=256, spp=4, lights=3, objects=4, detail=32) -> str:
+def scene_text(res=512, spp=4, lights=3, objects=4, detail=32) -> str:
     """The base scene: ``objects`` spheres on a grid, ``lights`` point lights on a circle."""
     side = math.ceil(math.sqrt(objects))
     size = 5.0 / side
@@ -134,8 +136,16 @@ def measure_point(kwargs: dict, repeats: int) -> dict:
 
 
 def slope(xs, ys) -> float:
-    """d log t / d log x between the first and last points (1 = linear)."""
-    return math.log(ys[-1] / ys[0]) / math.log(xs[-1] / xs[0])
+    """d log t / d log x between the last two points (1 = linear)."""
+    return math.log(ys[-1] / ys[-2]) / math.log(xs[-1] / xs[-2])
+
+
+def affine_fit(xs, ys) -> tuple[float, float]:
+    """Least squares ``t = a + b x``: (a ms, b ms per unit of x)."""
+    import numpy as np
+
+    b, a = np.polyfit(np.asarray(xs, float), np.asarray(ys, float), 1)
+    return float(a), float(b)
 
 
 RENDERERS = ("local", "aov", "lc_direct")
@@ -153,9 +163,9 @@ def plot(results: dict, path: Path, title: str) -> None:
         for name, colour in zip(RENDERERS, ("#d95f02", "#555555", "#1b9e77")):
             ys = [p[f"{name}_ms"] for p in points]
             ax.plot(xs, ys, "o-", color=colour, ms=4, label=name)
-        ys = [p["local_ms"] for p in points]
-        ax.plot(xs, [ys[0] * x / xs[0] for x in xs], ":", color="#d95f02", lw=0.8,
-                label="linear from first local point")
+        a, b = affine_fit(xs, [p["local_ms"] for p in points])
+        ax.plot(xs, [a + b * x for x in xs], ":", color="#d95f02", lw=0.8,
+                label="local: fit a + b x")
         ax.set_xscale("log")
         ax.set_yscale("log")
         ax.set_xlabel(sweep)
@@ -192,10 +202,14 @@ def main(argv: list[str]) -> int:
             print(f"{sweep:9s} {x:>9,.0f}  tris {point['triangles']:>9,d}  " +
                   "  ".join(f"{n} {point[f'{n}_ms']:8.1f} ms" for n in RENDERERS), flush=True)
         xs = [p["x"] for p in results[sweep]]
-        print(f"{sweep:9s} slope d log t / d log {sweep}: " + "  ".join(
+        print(f"{sweep:9s} last log-log slope: " + "  ".join(
             f"{n} {slope(xs, [p[f'{n}_ms'] for p in results[sweep]]):.2f}" for n in RENDERERS))
+        fits = {n: affine_fit(xs, [p[f"{n}_ms"] for p in results[sweep]]) for n in RENDERERS}
+        print(f"{sweep:9s} fit t = a + b x: " + "  ".join(
+            f"{n} a {a:.1f} ms, b x at the largest point {b * xs[-1]:.1f} ms"
+            for n, (a, b) in fits.items()), flush=True)
     title = (f"warm render time vs size ({mi.variant()}, {args.spp} spp, median of "
-             f"{args.repeats}; base 256^2, 3 point lights, 4 spheres)")
+             f"{args.repeats}; base 512^2, 3 point lights, 4 spheres)")
     plot(results, Path(args.out), title)
     print(f"wrote {args.out}")
     if args.json:
