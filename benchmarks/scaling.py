@@ -6,7 +6,7 @@ physical preset, ``--spp`` samples) with one quantity varied:
 - pixels: 128^2, 256^2, 512^2, 1024^2 (the other sweeps are at 512^2);
 - lights: 1, 2, 4, 8, 16 point lights;
 - triangles: one sphere tessellated to ~1e3, 1e4, 1e5, 1e6 triangles;
-- objects: 1, 4, 16, 64 spheres (about 2,000 triangles each).
+- objects: 1, 4, 16, 64 spheres (962 triangles each, plus the 2-triangle plane).
 
 Each point times the local model, Mitsuba's ``aov`` (visibility only) and the
 reference's ``lc_direct`` (shadow rays, every emitter once): one cold run, then
