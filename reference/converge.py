@@ -98,7 +98,8 @@ class Noise:
     ``spp`` is the total (both halves), ``passes`` the number of renders,
     ``seconds`` the wall time of the passes and the measurements. ``capped``:
     the loop stopped at a cap before reaching ``target``; ``reason`` says which.
-    ``history``: (total spp, figure) after each round.
+    ``history``: (total spp, figure) after each round. ``local_error``: the
+    local model's 1 - SSIM the target came from (None: not given).
     """
     ssim_error: float
     target: float | None  # None: spp given, no target
@@ -110,6 +111,7 @@ class Noise:
     covered_pixels: int
     budget: dict = field(default_factory=dict)
     history: tuple = ()
+    local_error: float | None = None  # the local model's error the target was set from
 
     def as_dict(self) -> dict:
         d = asdict(self)
@@ -184,15 +186,26 @@ def _next_pass_spp(n_half: int, figure: float, target: float, budget: Budget) ->
     return int(max(1, min(math.ceil(extra), budget.max_pass_spp)))
 
 
-def converge(renderer, budget: Budget = Budget(), local_error: float | None = None,
+def local_error_of(local_error, image: np.ndarray) -> float | None:
+    """``local_error`` as a number: a float as it is, a callable evaluated on the reference ``image``."""
+    if callable(local_error):
+        return float(local_error(image))
+    return None if local_error is None else float(local_error)
+
+
+def converge(renderer, budget: Budget = Budget(), local_error=None,
              mask: np.ndarray | None = None) -> tuple[np.ndarray, Noise]:
     """Render ``renderer`` (a :class:`reference.Renderer`) in passes until its halves agree.
 
     Returns the mean of all passes (linear float32 RGB) and its :class:`Noise`.
     Pass ``k`` has seed ``k``: A gets 0, 2, 4, ..., B gets 1, 3, 5, ...
+    ``local_error``: None, the local model's 1 - SSIM on this scene, or a callable
+    giving it for a reference image (evaluated on the current estimate after each
+    round, so the caller need not have a reference first).
     """
     start = time.perf_counter()
-    target = budget.target_for(local_error)
+    target = budget.target_for(local_error if not callable(local_error) else None)
+    error = None
     if mask is None:
         mask = covered_mask(renderer.stage)
     sums = [None, None]
@@ -210,6 +223,10 @@ def converge(renderer, budget: Budget = Budget(), local_error: float | None = No
             passes += 1
         n_half += spp_now
         figure = 1.0 - covered_ssim(sums[0] / n_half, sums[1] / n_half, mask)
+        if local_error is not None:
+            error = local_error_of(local_error, ((sums[0] + sums[1]) / (2 * n_half))
+                                   .astype(np.float32))
+            target = budget.target_for(error)
         history.append((2 * n_half, round(figure, 6)))
         elapsed = time.perf_counter() - start
         round_seconds = time.perf_counter() - round_start
@@ -239,7 +256,7 @@ def converge(renderer, budget: Budget = Budget(), local_error: float | None = No
     noise = Noise(ssim_error=float(figure), target=float(target), spp=2 * n_half, passes=passes,
                   seconds=time.perf_counter() - start, capped=capped, reason=reason,
                   covered_pixels=int(np.count_nonzero(mask)), budget=budget.as_dict(),
-                  history=tuple(history))
+                  history=tuple(history), local_error=error)
     image = ((sums[0] + sums[1]) / (2 * n_half)).astype(np.float32)
     return image, noise
 
@@ -261,16 +278,21 @@ def fixed(renderer, spp: int, mask: np.ndarray | None = None) -> tuple[np.ndarra
     return ((a + b) / 2).astype(np.float32), noise
 
 
-def acceptable(noise: dict | None, budget: Budget, local_error: float | None) -> bool:
+def acceptable(noise: dict | None, budget: Budget, local_error=None,
+               image: np.ndarray | None = None) -> bool:
     """Does a stored reference's noise figure serve this request?
 
-    Yes when it meets the request's target, or when it was capped under the same
+    Yes when it meets the request's target (a callable ``local_error`` is
+    evaluated on the stored ``image``), or when it was capped under the same
     budget (rendering again would spend the same and reach about the same).
     """
     if not isinstance(noise, dict):
         return False
     try:
-        if float(noise["ssim_error"]) <= budget.target_for(local_error):
+        if callable(local_error) and image is None:
+            return False
+        error = local_error_of(local_error, image) if callable(local_error) else local_error
+        if float(noise["ssim_error"]) <= budget.target_for(error):
             return True
         return bool(noise["capped"]) and noise.get("budget") == budget.as_dict()
     except (KeyError, TypeError, ValueError):

@@ -58,12 +58,14 @@ def _cache_spp(p) -> int | str:
 
 
 def render_cached(scene, spp: int | None = None, use_cache: bool = True,
-                  local_error: float | None = None,
+                  local_error=None,
                   budget: converge.Budget | None = None) -> tuple[np.ndarray, dict]:
     """The reference image of ``scene`` (from the cache when present) and its metadata.
 
     A Monte Carlo plan without a given spp is converged by measurement
-    (:func:`converge.converge`, target ``max(budget.target, local_error / 10)``, spend
+    (:func:`converge.converge`, target ``max(budget.target, local_error / 10)``, where
+    ``local_error`` is the local model's 1 - SSIM on the scene or a callable giving it for
+    a reference image (evaluated on the estimate after each round), spend
     ``budget``, by default ``converge.BUDGETS[integrator]``);
     with a given spp its noise is measured between two halves. Delta lights only:
     one render at the camera's (or the given) spp, exact up to antialiasing.
@@ -82,7 +84,8 @@ def render_cached(scene, spp: int | None = None, use_cache: bool = True,
         hit = cache.load(k)
         if hit is not None:
             image, meta = hit
-            if not p.converge or converge.acceptable(meta.get("noise"), budget, local_error):
+            if not p.converge or converge.acceptable(meta.get("noise"), budget, local_error,
+                                                                 image):
                 return image, dict(meta, cached=True)
     renderer = Renderer(scene, p.spp)
     start = time.perf_counter()

@@ -106,7 +106,30 @@ def test_local_error_loosens_the_target():
     _, strict = converge.converge(r, converge.Budget(first_spp=4))
     _, loose = converge.converge(r, converge.Budget(first_spp=4), local_error=0.2)
     assert loose.target == pytest.approx(0.02) and loose.ssim_error <= 0.02
-    assert loose.spp < strict.spp
+    assert loose.spp < strict.spp and loose.local_error == 0.2 and strict.local_error is None
+
+
+def test_local_error_may_be_measured_on_the_estimate(tmp_cache):
+    """A callable local_error is evaluated on the reference as it converges (no reference first)."""
+    from lightcheck import localmodel
+
+    scene = scene_with(FLOOR, AMBIENT)
+    local = localmodel.Renderer(scene).render()
+    seen = []
+
+    def local_error(image):
+        seen.append(image.shape)
+        return 1.0 - converge.covered_ssim(local, image)
+
+    _, meta = reference.render_cached(scene, local_error=local_error)
+    noise = meta["noise"]
+    assert seen and set(seen) == {(48, 64, 3)} and len(seen) == len(noise["history"])
+    assert noise["local_error"] > 0.02  # no shadows, no occlusion of the ambient in the local model
+    assert noise["target"] == pytest.approx(max(converge.TARGET, noise["local_error"] / 10))
+    assert noise["ssim_error"] <= noise["target"]
+    seen.clear()
+    assert reference.render_cached(scene, local_error=local_error)[1]["cached"]
+    assert len(seen) == 1  # evaluated once, on the cached image
 
 
 def test_cap_is_hit_and_recorded_on_a_hard_scene():
