@@ -191,27 +191,38 @@ def local_rows(args, stage) -> list[Row]:
     return rows
 
 
-def glsl_rows(args) -> list[Row]:
-    """The built-in GLSL shaders (classic preset, each shading), or one skipped row saying why."""
+def glsl_rows(args) -> tuple[list[Row], dict]:
+    """The built-in GLSL shaders (classic preset, each shading), or one skipped row saying why.
+
+    Also returns, per shading, what ``--json``'s ``glsl`` key has held since the GLSL
+    renderer came (issue 12): the frame to ``ctx.finish()``, the frame with read-back
+    (timed apart, median of ``--repeats``), the supersampling factor and passes.
+    """
+    from lightcheck.timing import cold_and_warm
+
     try:
         from lightcheck import glsl
     except ImportError as exc:
-        return [Row("glsl classic phong", None, skipped=f"lightcheck.glsl not importable ({exc})")]
+        return [Row("glsl classic phong", None,
+                    skipped=f"lightcheck.glsl not importable ({exc})")], {}
     try:
         info = glsl.check_context()
     except Exception as exc:  # GlslSetupError: no OpenGL context on this machine
-        return [Row("glsl classic phong", None, skipped=f"no OpenGL context: {exc}")]
-    rows = []
+        return [Row("glsl classic phong", None, skipped=f"no OpenGL context: {exc}")], {}
+    rows, extra = [], {}
     for shading in ("phong", "gouraud", "flat"):
         renderer = glsl.Renderer(bench_scene(args, shading, "classic"))
 
         def frame(renderer=renderer):
             renderer.draw()
             renderer.ctx.finish()
-        rows.append(Row(f"glsl classic {shading}", frame,
-                        note=f"{info.get('renderer', 'OpenGL')}: draw + box filter to "
-                             "ctx.finish(), no read-back"))
-    return rows
+        name = f"glsl classic {shading}"
+        rows.append(Row(name, frame, note=f"{info.get('renderer', 'OpenGL')}: draw + box filter "
+                                          f"({renderer.q}x supersampled) to ctx.finish()"))
+        _, with_readback = cold_and_warm(renderer.render, args.repeats)
+        extra[name] = {"warm_with_readback_ms": with_readback.warm_ms,
+                       "supersampling": renderer.q, "passes": renderer.t ** 2}
+    return rows, extra
 
 
 def numpy_row(args) -> Row:
@@ -273,7 +284,8 @@ def main() -> int:
     aov = mi.load_dict({"type": "aov", "aovs": "nn:sh_normal"})
     floor = Row("aov nn:sh_normal", lambda: mi.render(stage, integrator=aov, spp=args.spp, seed=0),
                 note="visibility only: the floor")
-    rows = local_rows(args, stage) + glsl_rows(args) + [numpy_row(args)] + reference_rows(args)
+    glsl, glsl_extra = glsl_rows(args)
+    rows = local_rows(args, stage) + glsl + [numpy_row(args)] + reference_rows(args)
     measure(floor, rows, args.repeats)
 
     out = {name: row_dict(row) for name, row in ((r.name, r) for r in [floor] + rows)}
@@ -281,6 +293,12 @@ def main() -> int:
               "variant": mi.variant(), "aov_warm_ms": out[floor.name]["warm_ms"], "rows": out,
               "method": "interleaved (aov, row) pairs; ratio = median of per-pair ratios, "
                         "spread = their interquartile range"}
+    result["glsl"] = {}
+    for name, more in glsl_extra.items():
+        row = out[name]
+        local = out[name.replace("glsl", "local")]
+        result["glsl"][name] = {"cold_ms": row["cold_ms"], "warm_ms": row["warm_ms"],
+                                "local_over_glsl": local["warm_ms"] / row["warm_ms"], **more}
     print(f"{args.resolution}x{args.resolution}, {args.spp} spp, 3 lights + ambient, "
           f"{mi.variant()}; {args.repeats} interleaved pairs per row with aov")
     print(f"{'renderer':30s} {'cold ms':>9s} {'warm ms':>10s} {'/ aov':>8s} {'IQR':>15s} "
