@@ -19,7 +19,8 @@ FIXTURE = Path(__file__).resolve().parent / "fixtures" / "report_baseline.json"
 #: Keys whose values depend on the run (clock, date, machine, cache state, where files are).
 VOLATILE = {"generated", "versions", "timing", "timing_ms", "cold_ms", "warm_ms", "warm_runs",
             "render_ms", "cached", "key", "measured", "reference_warm_ms", "file", "local_ms",
-            "monte_carlo_ms", "matching_cost"}  # which Monte Carlo point is cheapest: timing
+            "monte_carlo_ms", "matching_cost",  # which Monte Carlo point is cheapest: timing
+            "seconds", "scene_file"}  # a converged reference's wall time (issue 15); where the scene is
 
 
 def stable(value):
