@@ -161,19 +161,21 @@ def covered_ssim(a: np.ndarray, b: np.ndarray, mask: np.ndarray | None = None) -
 
 # -- the loop -----------------------------------------------------------------------------------
 
-def pass_spp(sampler: str, spp: int, at_most: int | None = None) -> int:
+def pass_spp(sampler: str, spp: int, at_most: int | None = None, nearest: bool = False) -> int:
     """The count a pass renders for a wish of ``spp``: for ``multijitter`` a square of an even number.
 
     Measured on normal_matrix.toml (384x216, direct + MIS), 1 - SSIM against a
     1024-spp render: 16 spp 0.0063, 25 spp 0.056, 35 spp (Mitsuba's rounding of
     32) 0.030, 36 spp 0.0026, 48 spp 0.0019, 49 spp 0.017, 64 spp 0.0013. Odd
     square grids leave structured error ten times larger, so passes take
-    (2m)^2 samples: the smallest at or above ``spp``, and not above ``at_most``.
+    (2m)^2 samples: the smallest at or above ``spp`` (``nearest``: the nearest),
+    and not above ``at_most``.
     """
     spp = max(1, int(spp))
     if sampler != "multijitter":
         return min(spp, at_most) if at_most else spp
-    m = max(1, math.ceil(math.sqrt(spp) / 2))
+    half_root = math.sqrt(spp) / 2
+    m = max(1, round(half_root) if nearest else math.ceil(half_root))
     if at_most:
         m = max(1, min(m, int(math.isqrt(at_most) // 2)))
     return (2 * m) ** 2
@@ -266,7 +268,7 @@ def fixed(renderer, spp: int, mask: np.ndarray | None = None) -> tuple[np.ndarra
     start = time.perf_counter()
     if mask is None:
         mask = covered_mask(renderer.stage)
-    half = pass_spp(renderer.sampler, spp // 2)
+    half = pass_spp(renderer.sampler, spp // 2, nearest=True)
     a = renderer.render(seed=0, spp=half).astype(np.float64)
     b = renderer.render(seed=1, spp=half).astype(np.float64)
     figure = 1.0 - covered_ssim(a, b, mask)
