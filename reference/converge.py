@@ -18,7 +18,8 @@ Round sizes: the first round renders ``budget.first_spp`` per half. For small
 noise, 1 - SSIM grows with the pixel variance, which falls as 1/n, so the
 count per half that meets the target is predicted as ``n * e / target`` (plus
 10%); the next round adds the missing samples, at least 25% and at most 3x
-the count so far, and at most ``budget.max_pass_spp`` per pass (memory:
+the count so far (a last round shrinks to what the caps leave, if that is at
+least 25%), and at most ``budget.max_pass_spp`` per pass (memory:
 Dr.Jit renders a pass as one wavefront of pixels x spp lanes). With the
 ``multijitter`` sampler a pass takes a square of an even number of samples
 (:func:`pass_spp`: odd grids converge ten times worse, measured).
@@ -242,7 +243,9 @@ def converge(renderer, budget: Budget = Budget(), local_error=None,
         per_spp = round_seconds / spp_now
         room = min(budget.max_spp // 2 - n_half, (budget.max_seconds - elapsed) / per_spp)
         if want > room:
-            want = pass_spp(renderer.sampler, max(1, int(room)), max(1, int(room)))
+            # a last round of what is left, unless that is under a quarter of the count so far
+            fit = pass_spp(renderer.sampler, max(1, int(room)), max(1, int(room)))
+            want = fit if fit >= n_half / 4 else want
         over = [f"max_spp {budget.max_spp}" if 2 * (n_half + want) > budget.max_spp else "",
                 f"max_passes {budget.max_passes}" if passes + 2 > budget.max_passes else "",
                 f"max_seconds {budget.max_seconds:g}"
