@@ -38,6 +38,17 @@ ARTEFACTS = ("local.exr", "reference.exr", "diff.png", "ssim.png", "flip.png")
 RECORD = "case.json"
 
 
+def slug(text: str, taken: set | None = None) -> str:
+    """A file-system and URL-safe name for ``text``, unique within ``taken`` (updated)."""
+    base = re.sub(r"[^a-z0-9]+", "-", str(text).lower()).strip("-")[:60] or "scene"
+    name, i = base, 2
+    while taken is not None and name in taken:
+        name, i = f"{base}-{i}", i + 1
+    if taken is not None:
+        taken.add(name)
+    return name
+
+
 # -- atomic writes -------------------------------------------------------------
 # The temp paths themselves (naming, umask modes, tracking for Ctrl-C, stale clean-up) are
 # lightcheck.scenes.tempfiles: the reference's cache, one floor down, writes through it too.

@@ -3,6 +3,7 @@
 - ``bsdfs``       normalized Phong and Blinn-Phong BRDFs as Python ``mi.BSDF`` plugins
 - ``emitters``    scene lights -> Mitsuba emitters, per the physics contract
 - ``plan``        which integrator and spp the scene's effects call for, and why
+- ``converge``    Monte Carlo references in passes until two independent halves agree (the noise figure)
 - ``emitter_sum`` direct light summed over emitters, with or without shadow rays
 - ``cache``       the on-disk cache of reference images
 - ``renderer``    ``Renderer(scene).render()``, the cached ``render(scene)`` and ``render_cached``
@@ -12,7 +13,8 @@ Importing the package sets nothing up; rendering needs a Mitsuba variant, and
 (``Renderer`` registers them itself).
 """
 
-from . import bsdfs, emitter_sum
+from . import bsdfs, converge, emitter_sum
+from .converge import Budget, Noise
 from .plan import Plan, plan
 from .renderer import Renderer, effective_spp, render, render_cached
 
@@ -23,4 +25,5 @@ def register() -> None:
     emitter_sum.register()
 
 
-__all__ = ["Renderer", "effective_spp", "render", "render_cached", "plan", "Plan", "register"]
+__all__ = ["Renderer", "effective_spp", "render", "render_cached", "plan", "Plan", "register",
+           "Budget", "Noise", "converge"]

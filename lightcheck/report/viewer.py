@@ -21,6 +21,7 @@ import numpy as np
 
 from . import hdr
 from ..colormaps import srgb8
+from .. import storage
 from ..storage import write_png
 
 
@@ -31,9 +32,7 @@ def pair(folder: Path, rel: str, local: np.ndarray, reference: np.ndarray) -> di
 
 
 def _slug(name: str, taken: set) -> str:
-    from .cards import slug
-
-    return slug(name, taken)
+    return storage.slug(name, taken)
 
 
 def strip(title: str, hint: str, rungs, folder: Path, rel: str, *, prefix: str,
