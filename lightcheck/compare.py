@@ -20,13 +20,49 @@ def compare(scene, config=None, reference_spp: int | None = None, use_cache: boo
     session.ensure()
     renderer = localmodel.Renderer(scene, config=config)
     local, timing = cold_and_warm(renderer.render, repeats)
-    ref, meta = reference.render_cached(scene, reference_spp, use_cache=use_cache)
+    ref, meta = reference.render_cached(scene, reference_spp, use_cache=use_cache,
+                                        local_error=local_error(local, renderer.stage))
     m = metrics.compare(local, ref, hdr_flip=hdr_flip)
     return Comparison(
         name=name or scene.title, scene=scene, scene_path=scene_path, local=local, reference=ref,
         metrics=m, thresholds=thresholds(m, scene.expect),
         local_info=RenderInfo("local", renderer.spp, timing),
         reference_info=RenderInfo("reference", meta.get("spp"), details=meta))
+
+
+def local_error(local, stage):
+    """The local model's error against a reference estimate, for the reference's convergence:
+    ``image -> 1 - SSIM(local, image)`` over covered pixels (``reference.converge.covered_ssim``).
+
+    A Monte Carlo reference converges until its halves agree to a tenth of this
+    (or 0.002, whichever is larger), so its noise cannot change a conclusion
+    about the local model. The covered-pixel mask is found once, on first use.
+    """
+    mask = []
+
+    def error(image) -> float:
+        if not mask:
+            mask.append(reference.converge.covered_mask(stage))
+        return 1.0 - reference.converge.covered_ssim(local, image, mask[0])
+    return error
+
+
+def noise_line(details: dict) -> str | None:
+    """The reference's noise figure in one line (None for a delta-light reference: no noise).
+
+    ``reference noise: 1 - SSIM between halves X at N spp (target T)``, or
+    ``capped: ...`` where the loop stopped at its budget before the target.
+    """
+    noise = details.get("noise") if details else None
+    if not noise:
+        return None
+    figure = f"1 - SSIM between halves {noise['ssim_error']:.4f} at {noise['spp']} spp"
+    if noise.get("target") is None:
+        return f"reference noise: {figure} (spp given, no target)"
+    if noise.get("capped"):
+        cap = noise.get("reason", "").split(":")[0].removeprefix("capped").strip(" ()") or "budget"
+        return f"reference noise: capped at {cap}: {figure} (target {noise['target']:.4g})"
+    return f"reference noise: {figure} (target {noise['target']:.4g})"
 
 
 def summary_lines(c: Comparison) -> list[str]:
@@ -44,5 +80,8 @@ def summary_lines(c: Comparison) -> list[str]:
         f"{' (cached)' if ref.get('cached') else ''}",
         f"           why: {ref['reason']}",
     ]
+    noise = noise_line(ref)
+    if noise:
+        lines.append(f"           {noise}")
     lines += [f"expect     {chk.describe()}" for chk in c.thresholds] or ["expect     (no thresholds)"]
     return lines

@@ -162,11 +162,12 @@ def _replace(tmp: Path, path: Path) -> None:
     tempfiles.publish(tmp, path)
 
 
-def store(k: str, image: np.ndarray, meta: dict) -> bool:
+def store(k: str, image: np.ndarray, meta: dict) -> dict | None:
     """Write entry ``k`` atomically (EXR, then its JSON with the EXR's size and hash).
 
-    Returns False, after one warning line on stderr, where the cache cannot be
-    written (a read-only folder, a file in its place): the render goes on.
+    Returns the metadata as stored (what a later :func:`load` returns), or None,
+    after one warning line on stderr, where the cache cannot be written (a
+    read-only folder, a file in its place): the render goes on.
     """
     import mitsuba as mi
 
@@ -191,5 +192,5 @@ def store(k: str, image: np.ndarray, meta: dict) -> bool:
         reason = getattr(exc, "strerror", None) or str(exc).splitlines()[0][:120]
         _warn_once(f"cannot write the reference cache {directory} ({reason}); "
                    "rendering goes on without it")
-        return False
-    return True
+        return None
+    return json.loads(json.dumps(meta))  # as load() will read it back

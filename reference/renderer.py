@@ -117,5 +117,5 @@ def render_cached(scene, spp: int | None = None, use_cache: bool = True,
     if p.converge:
         meta["reason"] = f"{p.reason}; {noise.reason}"
     if use_cache:
-        cache.store(k, image, meta)
+        meta = cache.store(k, image, meta) or meta  # a run's metadata is the one a later hit reads
     return image, dict(meta, cached=False)

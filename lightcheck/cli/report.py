@@ -2,15 +2,23 @@
 
 from __future__ import annotations
 
-from ..report import build
-from .options import EXIT_FAIL, add_allow_large, parse_resolution, positive
+from ..report import build, merge
+from ..report.shards import Shard
+from .options import EXIT_FAIL, InputError, add_allow_large, parse_resolution, positive
 
 
 def run(args) -> int:
     resolution = parse_resolution(args.resolution) if args.resolution else None
     positive(args.repeats, "--repeats")
-    summary = build(args.scenes or None, args.out, progress=not args.quiet, resolution=resolution,
-                    variant=args.variant, repeats=args.repeats, use_cache=not args.no_cache)
+    if args.merge:
+        if args.scenes or args.shard:
+            raise InputError("--merge takes shard folders only (no SCENE, no --shard)")
+        summary = merge(args.merge, args.out)
+    else:
+        summary = build(args.scenes or None, args.out, progress=not args.quiet,
+                        resolution=resolution, variant=args.variant, repeats=args.repeats,
+                        use_cache=not args.no_cache,
+                        shard=Shard.parse(args.shard) if args.shard else None)
     print(f"wrote {summary.index} ({summary.scenes} scenes, {summary.total_ms / 1e3:.1f} s, "
           f"{summary.cache} cache)")
     for title in summary.failed:
@@ -28,6 +36,10 @@ def register(sub) -> None:
     p.add_argument("--repeats", type=int, default=3, help="warm runs per timing (median)")
     p.add_argument("--no-cache", action="store_true", help="render the references even if cached")
     p.add_argument("--quiet", action="store_true", help="no progress bars")
+    p.add_argument("--shard", metavar="I/N",
+                   help="measure only shard I of N (a stable split by file name; docs/sharding.md)")
+    p.add_argument("--merge", nargs="+", metavar="DIR",
+                   help="write one report from shard folders 1..N, without rendering")
     add_allow_large(p)
     p.add_argument("--check", action="store_true",
                    help="exit 1 if a scene fails its [expect] thresholds (default: 0 once written)")

@@ -25,9 +25,11 @@ from tqdm import tqdm
 from lightcheck import scenes
 
 from .. import ablate, metrics, session, storage
+from ..compare import noise_line
 from ..result import json_safe
-from . import atomic, cards, charts, html, teaching, viewer
+from . import atomic, cards, charts, html, shards, teaching, viewer
 from .measure import SceneMeasurement, measure_scene
+from .shards import Shard
 
 #: How many earlier runs' timings report.json keeps (see ``timing.runs``).
 RUN_HISTORY = 10
@@ -107,6 +109,22 @@ def _accuracy_sentence(match: dict, max_spp: int, integrator: str) -> str:
             f"{ratio:,.0f}\u00d7 the local model's time.")
 
 
+def _noise_entry(meta: dict) -> dict | None:
+    """report.json's summary of the reference's noise figure (None: delta lights, no noise).
+
+    ``within_target``: the halves met the target; otherwise ``capped`` says the
+    budget stopped the loop, and ``line`` states the cap with the figure reached.
+    """
+    noise = meta.get("noise")
+    if not noise:
+        return None
+    target = noise.get("target")
+    return {"line": noise_line(meta), "ssim_error": noise["ssim_error"], "spp": noise["spp"],
+            "target": target, "capped": bool(noise.get("capped")),
+            "within_target": target is not None and noise["ssim_error"] <= target,
+            "local_error": noise.get("local_error")}
+
+
 def _scene(m: SceneMeasurement, folder: Path, card_id: str) -> tuple[dict, dict, float]:
     """Present one measured scene: (card for the template, entry for report.json, ms spent)."""
     start = time.perf_counter()
@@ -125,6 +143,7 @@ def _scene(m: SceneMeasurement, folder: Path, card_id: str) -> tuple[dict, dict,
         "file": _display_path(m.path),
         "config": _config_text(scene),
         "reference_warm": cards.fmt_ms(reference_warm_ms) if reference_warm_ms else None,
+        "reference_noise": (noise_line(meta) or "").replace("1 - SSIM", "1 \u2212 SSIM") or None,
         "ablation": {"rows": _ablation_rows(lad_dict), "chart": f"{rel}/ablation.png",
                      "left_out": lad_dict["left_out"]},
         "ladders": [viewer.approximations_strip(m.ladder, folder / rel, rel)],  # rung pictures
@@ -153,6 +172,7 @@ def _scene(m: SceneMeasurement, folder: Path, card_id: str) -> tuple[dict, dict,
         "local_config": _config_text(scene),
         "comparison": comparison.as_dict(),
         "reference_warm_ms": reference_warm_ms,
+        "reference_noise": _noise_entry(meta),
         "ablation": {**lad_dict, "hdr_flip": ("not computed for the rungs (seconds each); "
                                               "the scene's own is comparison.metrics.hdr_flip")},
         "accuracy": {"points": [p.as_dict() for p in m.points], "matching_cost": match,
@@ -246,9 +266,120 @@ def _load(paths, resolution) -> list[tuple[Path, object]]:
     return loaded
 
 
+def _card_ids(paths) -> list[str]:
+    """One card id per scene file, over the whole list (a shard's ids are a single run's)."""
+    taken: set[str] = set()
+    return [cards.slug(Path(p).stem, taken) for p in paths]
+
+
+def _measure_all(loaded, ids, folder: Path, bar, *, repeats: int, use_cache: bool):
+    """Measure and present every scene of ``loaded``: (cards, report.json entries, phase totals)."""
+    card_list, entries, phase_totals = [], [], {}
+    with bar(total=len(loaded), desc="report", unit="scene") as outer:
+        for (path, scene), card_id in zip(loaded, ids):
+            outer.set_postfix_str(path.name)
+            start = time.perf_counter()
+            steps = bar(total=1 + len(ablate.SWITCHES) + 3, desc=f"  {path.stem}",
+                        leave=False, unit="step")
+            try:
+                measured = measure_scene(path, scene, repeats=repeats, use_cache=use_cache,
+                                         steps=steps)
+                steps.set_postfix_str("images")
+                card, entry, images_ms = _scene(measured, folder, card_id)
+                steps.update(1)
+            finally:
+                steps.close()
+            times = dict(measured.times, images_ms=images_ms)
+            entry["timing_ms"] = dict(times, total_ms=(time.perf_counter() - start) * 1e3)
+            for k, v in times.items():
+                phase_totals[k] = phase_totals.get(k, 0.0) + v
+            card_list.append(card)
+            entries.append(entry)
+            outer.update(1)
+    return card_list, entries, phase_totals
+
+
+def _cache_state(entries) -> tuple[str, int]:
+    rendered = sum(not e["comparison"]["reference"].get("cached") for e in entries)
+    state = ("cold" if rendered == len(entries) else "warm" if rendered == 0 else "mixed")
+    return state, rendered
+
+
+def _write_page(folder: Path, card_list, entries, phase_totals, *, started, run_start, variant,
+                resolution, from_library: bool, previous: list, marks: dict):
+    """The library chart, ``index.html`` and ``report.json`` of measured scenes.
+
+    ``marks``: extra top-level keys of report.json (``shard``, ``merged_from``) and of
+    this run's timing (``timing_run``). Returns (scenes by status, total ms, cache state).
+    """
+    html_start = time.perf_counter()
+    approx = teaching.approximations(entries)
+    charts.library_chart(approx, folder / "approximations.png")
+    order = {"fail": 0, "pass": 1, "none": 2}
+    ordered = sorted(card_list, key=lambda c: order[c["status"]])  # stable: library order within
+    cache_state, rendered = _cache_state(entries)
+    counts = {s: sum(c["status"] == s for c in card_list) for s in ("fail", "pass", "none")}
+    page_context = {
+        "title": "lightcheck: the local lighting model against a physically based reference",
+        "generated": started.isoformat(timespec="seconds"),
+        "cards": ordered, "counts": counts,
+        "approximations": _teaching_cards(approx),
+        "pipeline": metrics.PIPELINE, "ssim_settings": metrics.SSIM_SETTINGS,
+        "flip_rows": _flip_rows(metrics.flip_settings()), "versions": _versions(),
+        "variant": variant,
+        "resolution": "x".join(str(v) for v in resolution) if resolution else None,
+        "from_library": from_library,  # the header says "the library" only when it is
+    }
+    html_ms = (time.perf_counter() - html_start) * 1e3
+    total_ms = (time.perf_counter() - run_start) * 1e3  # all but writing the two files
+    run = {"started": started.isoformat(timespec="seconds"), "total_ms": total_ms,
+           "cache": cache_state, "references_rendered": rendered,
+           "references_cached": len(entries) - rendered, "scenes": len(entries),
+           "resolution": list(resolution) if resolution else None,
+           "phases_ms": {**phase_totals, "html_ms": html_ms}, **marks.get("timing_run", {})}
+    runs = previous + [run]
+    last = {kind: next((r for r in reversed(runs) if r.get("cache") == kind), None)
+            for kind in ("cold", "warm")}
+    timing = {
+        "this_run": run,
+        "cold_run_ms": last["cold"]["total_ms"] if last["cold"] else None,
+        "warm_run_ms": last["warm"]["total_ms"] if last["warm"] else None,
+        "runs": runs,
+        "note": ("cold: every reference rendered in the run (empty cache); warm: every "
+                 "reference read from the cache. Earlier runs' figures come from the "
+                 "report.json this run replaced. Dr.Jit's own kernel cache (~/.drjit) is "
+                 "not cleared for a cold run."),
+    }
+    page_context["timing"] = {
+        "this": cards.fmt_ms(total_ms), "cache": cache_state,
+        "cold": cards.fmt_ms(timing["cold_run_ms"]) if timing["cold_run_ms"] else None,
+        "warm": cards.fmt_ms(timing["warm_run_ms"]) if timing["warm_run_ms"] else None,
+        "rendered": rendered, "cached": len(entries) - rendered,
+    }
+    storage.write_text(folder / "index.html", html.render("report.html.j2", **page_context))
+    by_status = {s: [e["title"] for e in entries if e["status"] == s] for s in ("fail", "pass", "none")}
+    report = {
+        "format": "lightcheck-report/1",
+        "generated": started.isoformat(timespec="seconds"),
+        "versions": _versions(), "variant": variant,
+        "resolution_override": list(resolution) if resolution else None,
+        "pipeline": metrics.PIPELINE, "ssim_settings": metrics.SSIM_SETTINGS,
+        "flip_settings": metrics.flip_settings(),
+        "summary": {"scenes": len(entries), "failed": by_status["fail"],
+                    "passed": by_status["pass"], "no_thresholds": by_status["none"]},
+        "scenes": entries,
+        "approximations": approx,
+        "timing": timing,
+        **{k: v for k, v in marks.items() if k != "timing_run"},
+    }
+    storage.write_text(folder / "report.json",
+                       json.dumps(json_safe(report), indent=1, allow_nan=False) + "\n")
+    return by_status, total_ms, cache_state
+
+
 def build(scene_paths=None, out_dir="reports/latest", progress: bool = True,
           resolution=None, *, variant: str | None = None, repeats: int = 3,
-          use_cache: bool = True) -> Summary:
+          use_cache: bool = True, shard: Shard | None = None) -> Summary:
     """Build the report for ``scene_paths`` (default: the whole library) into ``out_dir``.
 
     ``resolution``: ``(width, height)`` to render every scene at instead of
@@ -257,6 +388,10 @@ def build(scene_paths=None, out_dir="reports/latest", progress: bool = True,
     (``LIGHTCHECK_CACHE``) where present. Every scene file is loaded and
     validated before anything renders. Returns the :class:`Summary`
     (``summary.index`` is the path of ``index.html``).
+
+    ``shard``: measure only this shard's share of the files (:mod:`.shards`);
+    report.json is then marked as a shard and ``cards.json`` is written for
+    :func:`merge`.
 
     ``out_dir`` is replaced only at the end; if anything fails or the run is
     interrupted, the previous report stays as it was.
@@ -269,95 +404,72 @@ def build(scene_paths=None, out_dir="reports/latest", progress: bool = True,
     paths = [Path(p) for p in (scene_paths or scenes.library())]
     if not paths:
         raise ValueError("no scene files to report on")
+    ids = _card_ids(paths)
+    marks = {}
+    if shard is not None:
+        mine = shard.positions(paths)
+        marks["shard"] = {**shard.as_dict(), "positions": mine, "from_library": not scene_paths,
+                          "all_scenes": [p.name for p in paths]}
+        marks["timing_run"] = {"shard": str(shard)}
+        paths, ids = [paths[i] for i in mine], [ids[i] for i in mine]
     loaded = _load(paths, resolution)
     previous = _previous_runs(out_dir)
-    bar = _bars(progress)
-    taken: set[str] = set()
-    card_list, entries, phase_totals = [], [], {}
     with storage.atomic_folder(out_dir) as folder:
-        with bar(total=len(loaded), desc="report", unit="scene") as outer:
-            for path, scene in loaded:
-                outer.set_postfix_str(path.name)
-                card_id = cards.slug(path.stem, taken)
-                start = time.perf_counter()
-                steps = bar(total=1 + len(ablate.SWITCHES) + 3, desc=f"  {path.stem}",
-                            leave=False, unit="step")
-                try:
-                    measured = measure_scene(path, scene, repeats=repeats, use_cache=use_cache,
-                                             steps=steps)
-                    steps.set_postfix_str("images")
-                    card, entry, images_ms = _scene(measured, folder, card_id)
-                    steps.update(1)
-                finally:
-                    steps.close()
-                times = dict(measured.times, images_ms=images_ms)
-                entry["timing_ms"] = dict(times, total_ms=(time.perf_counter() - start) * 1e3)
-                for k, v in times.items():
-                    phase_totals[k] = phase_totals.get(k, 0.0) + v
-                card_list.append(card)
-                entries.append(entry)
-                outer.update(1)
-        html_start = time.perf_counter()
-        approx = teaching.approximations(entries)
-        charts.library_chart(approx, folder / "approximations.png")
-        order = {"fail": 0, "pass": 1, "none": 2}
-        ordered = sorted(card_list, key=lambda c: order[c["status"]])  # stable: library order within
-        rendered = sum(not e["comparison"]["reference"].get("cached") for e in entries)
-        cache_state = ("cold" if rendered == len(entries) else "warm" if rendered == 0 else "mixed")
-        counts = {s: sum(c["status"] == s for c in card_list) for s in ("fail", "pass", "none")}
-        page_context = {
-            "title": "lightcheck: the local lighting model against a physically based reference",
-            "generated": started.isoformat(timespec="seconds"),
-            "cards": ordered, "counts": counts,
-            "approximations": _teaching_cards(approx),
-            "pipeline": metrics.PIPELINE, "ssim_settings": metrics.SSIM_SETTINGS,
-            "flip_rows": _flip_rows(metrics.flip_settings()), "versions": _versions(),
-            "variant": variant,
-            "resolution": "x".join(str(v) for v in resolution) if resolution else None,
-            "from_library": not scene_paths,  # the header says "the library" only when it is
-        }
-        html_ms = (time.perf_counter() - html_start) * 1e3
-        total_ms = (time.perf_counter() - run_start) * 1e3  # all but writing the two files
-        run = {"started": started.isoformat(timespec="seconds"), "total_ms": total_ms,
-               "cache": cache_state, "references_rendered": rendered,
-               "references_cached": len(entries) - rendered, "scenes": len(entries),
-               "resolution": list(resolution) if resolution else None,
-               "phases_ms": {**phase_totals, "html_ms": html_ms}}
-        runs = previous + [run]
-        last = {kind: next((r for r in reversed(runs) if r.get("cache") == kind), None)
-                for kind in ("cold", "warm")}
-        timing = {
-            "this_run": run,
-            "cold_run_ms": last["cold"]["total_ms"] if last["cold"] else None,
-            "warm_run_ms": last["warm"]["total_ms"] if last["warm"] else None,
-            "runs": runs,
-            "note": ("cold: every reference rendered in the run (empty cache); warm: every "
-                     "reference read from the cache. Earlier runs' figures come from the "
-                     "report.json this run replaced. Dr.Jit's own kernel cache (~/.drjit) is "
-                     "not cleared for a cold run."),
-        }
-        page_context["timing"] = {
-            "this": cards.fmt_ms(total_ms), "cache": cache_state,
-            "cold": cards.fmt_ms(timing["cold_run_ms"]) if timing["cold_run_ms"] else None,
-            "warm": cards.fmt_ms(timing["warm_run_ms"]) if timing["warm_run_ms"] else None,
-            "rendered": rendered, "cached": len(entries) - rendered,
-        }
-        storage.write_text(folder / "index.html", html.render("report.html.j2", **page_context))
-        by_status = {s: [e["title"] for e in entries if e["status"] == s] for s in ("fail", "pass", "none")}
-        report = {
-            "format": "lightcheck-report/1",
-            "generated": started.isoformat(timespec="seconds"),
-            "versions": _versions(), "variant": variant,
-            "resolution_override": list(resolution) if resolution else None,
-            "pipeline": metrics.PIPELINE, "ssim_settings": metrics.SSIM_SETTINGS,
-            "flip_settings": metrics.flip_settings(),
-            "summary": {"scenes": len(entries), "failed": by_status["fail"],
-                        "passed": by_status["pass"], "no_thresholds": by_status["none"]},
-            "scenes": entries,
-            "approximations": approx,
-            "timing": timing,
-        }
-        storage.write_text(folder / "report.json",
-                           json.dumps(json_safe(report), indent=1, allow_nan=False) + "\n")
+        card_list, entries, phase_totals = _measure_all(
+            loaded, ids, folder, _bars(progress), repeats=repeats, use_cache=use_cache)
+        by_status, total_ms, cache_state = _write_page(
+            folder, card_list, entries, phase_totals, started=started, run_start=run_start,
+            variant=variant, resolution=resolution, from_library=not scene_paths,
+            previous=previous, marks=marks)
+        if shard is not None:
+            storage.write_text(folder / shards.CARDS_FILE,
+                               json.dumps(json_safe(card_list), allow_nan=False) + "\n")
     return Summary(out_dir / "index.html", len(entries), by_status["fail"], by_status["pass"],
+                   by_status["none"], total_ms, cache_state)
+
+
+def merge(shard_dirs, out_dir="reports/latest") -> Summary:
+    """One report from shard folders (``build(..., shard=...)`` of 1..N), without rendering.
+
+    The scenes come in the order of one run over all the files; report.json's
+    ``merged_from`` lists the shards, and this run's timing adds the shards'
+    phases (``shards_ms``: each shard's own total).
+    """
+    run_start = time.perf_counter()
+    started = datetime.datetime.now().astimezone()
+    out_dir = Path(out_dir)
+    atomic.check_replaceable(out_dir)
+    parts = [shards.read(d) for d in shard_dirs]
+    shards.check_complete(parts)
+    placed = []  # (position in the whole list, card, entry)
+    for part in parts:
+        positions = part.report["shard"]["positions"]
+        entries = part.report["scenes"]
+        if not (len(positions) == len(entries) == len(part.cards)):
+            raise shards.ShardError(f"--merge {part.folder}: report.json and {shards.CARDS_FILE} "
+                                    "do not hold the same scenes")
+        placed += zip(positions, part.cards, entries)
+    placed.sort(key=lambda t: t[0])
+    phase_totals: dict[str, float] = {}
+    for part in parts:
+        for k, v in part.report["timing"]["this_run"].get("phases_ms", {}).items():
+            if k != "html_ms":
+                phase_totals[k] = phase_totals.get(k, 0.0) + v
+    first = parts[0].report
+    resolution = first.get("resolution_override")
+    marks = {"merged_from": [{"folder": str(p.folder), **{k: p.report["shard"][k]
+                                                         for k in ("index", "count")}}
+                             for p in sorted(parts, key=lambda p: p.report["shard"]["index"])],
+             "timing_run": {"merged": True, "shards_ms": [
+                 p.report["timing"]["this_run"]["total_ms"]
+                 for p in sorted(parts, key=lambda p: p.report["shard"]["index"])]}}
+    previous = _previous_runs(out_dir)
+    with storage.atomic_folder(out_dir) as folder:
+        shards.copy_scene_folders(parts, folder)
+        by_status, total_ms, cache_state = _write_page(
+            folder, [c for _, c, _ in placed], [e for _, _, e in placed], phase_totals,
+            started=started, run_start=run_start, variant=first.get("variant"),
+            resolution=resolution, from_library=bool(first["shard"].get("from_library")),
+            previous=previous, marks=marks)
+    return Summary(out_dir / "index.html", len(placed), by_status["fail"], by_status["pass"],
                    by_status["none"], total_ms, cache_state)
