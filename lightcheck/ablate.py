@@ -32,7 +32,7 @@ from typing import Callable, Literal
 import numpy as np
 
 from . import metrics
-from .timing import cold_and_warm
+from .local_renders import LocalRenders
 
 Kind = Literal["approximation", "mistake"]
 
@@ -298,14 +298,11 @@ class Ladder:
         return d
 
 
-def _rung(scene, stage, config, ref, name, repeats, what="", drops="", hdr_flip=True,
+def _rung(scene, renders, config, ref, name, repeats, what="", drops="", hdr_flip=True,
           kind="switch", switch=None) -> Rung:
-    from lightcheck import localmodel
-
-    renderer = localmodel.Renderer(scene, config=config, stage=stage)
-    image, timing = cold_and_warm(renderer.render, repeats)
-    return Rung(name, config, metrics.compare(image, ref, hdr_flip=hdr_flip), timing.warm_ms, timing.cold_ms,
-                image, what, drops, kind, switch)
+    """One rung; ``renders`` (:class:`LocalRenders`) renders each distinct (scene, config) once."""
+    image, timing, m = renders.measure(scene, config, ref, hdr_flip)
+    return Rung(name, config, m, timing.warm_ms, timing.cold_ms, image, what, drops, kind, switch)
 
 
 def reference_distance(scene, light) -> float:
@@ -333,7 +330,7 @@ def phong_everywhere(scene):
                                                 for o in scene.objects]})
 
 
-def _climb(scene, stage, base_config, base_rung, switches, ref, repeats, hdr_flip, progress,
+def _climb(scene, renders, base_config, base_rung, switches, ref, repeats, hdr_flip, progress,
            scene_for=None):
     rungs, left_out = [], []
     ctx = Context(scene, base_config, base_rung.image)
@@ -343,7 +340,7 @@ def _climb(scene, stage, base_config, base_rung, switches, ref, repeats, hdr_fli
             left_out.append((switch.name, why))
             continue
         s = matched_lights(scene) if switch.scale_lights else scene
-        rungs.append(_rung(s, stage, replace(base_config, **switch.changes), ref, switch.name,
+        rungs.append(_rung(s, renders, replace(base_config, **switch.changes), ref, switch.name,
                            repeats, switch.what, switch.drops, hdr_flip, "switch", switch))
         if progress:
             progress()
@@ -351,46 +348,49 @@ def _climb(scene, stage, base_config, base_rung, switches, ref, repeats, hdr_fli
 
 
 def ladder(scene, ref: np.ndarray, repeats: int = 3, progress=None,
-           hdr_flip: bool = True, mistakes: bool = True, leftover: bool = True) -> Ladder:
+           hdr_flip: bool = True, mistakes: bool = True, leftover: bool = True,
+           renders: LocalRenders | None = None, remember=None) -> Ladder:
     """Measure both ladders for ``scene`` against reference image ``ref``.
 
     ``progress``: called after each switch's rung. ``hdr_flip=False`` leaves
     HDR-FLIP out (``None`` in :meth:`Ladder.as_dict`): the slowest figure by far.
     ``mistakes`` adds the mistakes' ladder (``Ladder.mistakes``); ``leftover``
     splits what no switch removes (it renders extra references where needed).
+    ``renders``: the scene's shared :class:`LocalRenders` (a rung equal to another
+    render of the measurement is rendered once). ``remember(name, compute)``: where given,
+    returns the figures ``compute()`` would (a cache; see :func:`leftover_parts`).
     """
     from lightcheck.localmodel import PRESETS
-    from lightcheck.scenes import stage as stage_module
 
-    stage = stage_module.load(scene)
+    renders = renders if renders is not None else LocalRenders(repeats)
     physical = PRESETS["physical"]
     phong = phong_everywhere(scene)
-    first = _rung(phong, stage, physical, ref, "physical", repeats,
+    first = _rung(phong, renders, physical, ref, "physical", repeats,
                   "the physical preset, Phong shading on every object",
                   "nothing the reference has but shadows, light size, ambient occlusion and "
                   "indirect light", hdr_flip, "baseline")
-    rungs, left_out = _climb(phong, stage, physical, first, APPROXIMATIONS, ref, repeats,
+    rungs, left_out = _climb(phong, renders, physical, first, APPROXIMATIONS, ref, repeats,
                              hdr_flip, progress)
     rungs = [first] + rungs
     if scene.effects.shadows:
-        rungs.append(_rung(phong, stage, replace(physical, shadows=True), ref, "+ shadow rays",
+        rungs.append(_rung(phong, renders, replace(physical, shadows=True), ref, "+ shadow rays",
                            repeats, "physical, plus local shadow rays (an extension)",
                            "light size, ambient occlusion and indirect light only", hdr_flip,
                            "extension"))
-    rungs.append(_rung(scene, stage, PRESETS["classic"], ref, "classic", repeats,
+    rungs.append(_rung(scene, renders, PRESETS["classic"], ref, "classic", repeats,
                        "the classic preset: every approximation at once", "everything above",
                        hdr_flip, "total"))
-    mistake_ladder = mistakes_ladder(scene, ref, repeats, progress, hdr_flip, stage) \
+    mistake_ladder = mistakes_ladder(scene, ref, repeats, progress, hdr_flip, renders) \
         if mistakes else None
     d_ref = [{"light": i, "type": light.type, "d_ref": reference_distance(scene, light),
               "to": "target" if light.type == "spot" else "camera target"}
              for i, light in enumerate(scene.lights) if light.type != "directional"]
-    parts = leftover_parts(scene, ref, physical) if leftover else []
+    parts = leftover_parts(scene, ref, physical, remember) if leftover else []
     return Ladder(scene, rungs, left_out, "physical", mistake_ladder, parts, d_ref)
 
 
 def mistakes_ladder(scene, ref: np.ndarray, repeats: int = 3, progress=None,
-                    hdr_flip: bool = True, stage=None) -> Ladder:
+                    hdr_flip: bool = True, renders: LocalRenders | None = None) -> Ladder:
     """The mistakes, each alone on top of ``classic``, then ``naive`` (all of them).
 
     The base is ``classic`` with the scene's own pipeline: the ``[local] shading`` the
@@ -398,17 +398,16 @@ def mistakes_ladder(scene, ref: np.ndarray, repeats: int = 3, progress=None,
     where something is Phong-shaded. The scene's other ``[local]`` keys are not used.
     """
     from lightcheck.localmodel import PRESETS
-    from lightcheck.scenes import stage as stage_module
 
-    stage = stage if stage is not None else stage_module.load(scene)
+    renders = renders if renders is not None else LocalRenders(repeats)
     own = {"shading": scene.local.shading} if scene.local.shading else {}
     classic = replace(PRESETS["classic"], **own)
-    base = _rung(scene, stage, classic, ref, "classic", repeats,
+    base = _rung(scene, renders, classic, ref, "classic", repeats,
                  "the classic preset" + (f" with the scene's {own['shading']} shading" if own else ""),
                  "the lecture as taught, done right", hdr_flip, "baseline")
-    rungs, left = _climb(scene, stage, classic, base, MISTAKES, ref, repeats, hdr_flip, progress)
+    rungs, left = _climb(scene, renders, classic, base, MISTAKES, ref, repeats, hdr_flip, progress)
     rungs = [base] + rungs
-    rungs.append(_rung(scene, stage, replace(PRESETS["naive"], **own), ref, "naive", repeats,
+    rungs.append(_rung(scene, renders, replace(PRESETS["naive"], **own), ref, "naive", repeats,
                        "the naive preset: classic with every mistake", "everything above",
                        hdr_flip, "total"))
     return Ladder(scene, rungs, left, base="classic")
@@ -420,9 +419,13 @@ def _part(name, what, how, image, ref) -> Part:
     return Part(name, what, how, 1.0 - metrics.ssim(image, ref)[0], metrics.flip(image, ref)[0])
 
 
-def leftover_parts(scene, ref, physical) -> list[Part]:
+def leftover_parts(scene, ref, physical, remember=None) -> list[Part]:
     """The parts of what no switch removes that the scene has, each measured on its own;
-    empty where it has at most one (the leftover is then that part, undivided)."""
+    empty where it has at most one (the leftover is then that part, undivided).
+
+    The noise floor renders a whole second reference (the plan's spp, seed 1): its
+    figures are deterministic, so ``remember(name, compute)`` (the report's cache,
+    keyed by the reference) may return them instead of rendering again."""
     from lightcheck import localmodel, reference
     from lightcheck.reference.plan import plan
 
@@ -458,10 +461,14 @@ def leftover_parts(scene, ref, physical) -> list[Part]:
                            "reference with direct light only against the path-traced reference",
                            img, ref))
     if monte_carlo:
-        renderer = reference.Renderer(scene)
-        img = renderer.render(seed=1)
-        parts.append(_part("noise floor", "the reference's own Monte Carlo noise",
-                           "two references with independent seeds", img, ref))
+        def noise_floor() -> dict:
+            img = reference.Renderer(scene).render(seed=1)
+            return _part("noise floor", "the reference's own Monte Carlo noise",
+                         "two references with independent seeds", img, ref).as_dict()
+        try:
+            parts.append(Part(**(remember("noise floor", noise_floor) if remember else noise_floor())))
+        except TypeError:  # a damaged cache entry: measure again
+            parts.append(Part(**noise_floor()))
     return parts
 
 

@@ -18,12 +18,12 @@ from __future__ import annotations
 import statistics
 from dataclasses import asdict, dataclass, replace
 
-from lightcheck import localmodel, reference
+from lightcheck import reference
 from lightcheck.localmodel import PRESETS
-from lightcheck.scenes import stage as stage_module
 
 from . import metrics
-from .timing import cold_and_warm, timed, timed_with_compile
+from .local_renders import LocalRenders
+from .timing import timed, timed_with_compile
 
 
 @dataclass(frozen=True)
@@ -44,8 +44,10 @@ def _point(method, family, spp, ms, image, ref) -> Point:
     return Point(method, family, spp, ms, 1.0 - m.ssim, m.flip)
 
 
-def local_points(scene, ref, repeats: int = 3) -> list[Point]:
-    stage = stage_module.load(scene)
+def local_points(scene, ref, repeats: int = 3, renders=None) -> list[Point]:
+    """``renders``: the scene's shared :class:`lightcheck.local_renders.LocalRenders` (the
+    ladder's rungs of the same config are not rendered again)."""
+    renders = renders if renders is not None else LocalRenders(repeats)
     variants = [(f"local {s}", replace(PRESETS["physical"], shading=s))
                 for s in ("flat", "gouraud", "phong")]
     if scene.effects.shadows:
@@ -53,9 +55,8 @@ def local_points(scene, ref, repeats: int = 3) -> list[Point]:
                          replace(PRESETS["physical"], shading="phong", shadows=True)))
     points = []
     for name, config in variants:
-        renderer = localmodel.Renderer(scene, config=config, stage=stage)
-        image, timing = cold_and_warm(renderer.render, repeats)
-        points.append(_point(name, "local", renderer.spp, timing.warm_ms, image, ref))
+        image, timing, m = renders.measure(scene, config, ref, hdr_flip=False)
+        points.append(Point(name, "local", scene.camera.spp, timing.warm_ms, 1.0 - m.ssim, m.flip))
     return points
 
 

@@ -6,27 +6,31 @@ from lightcheck import localmodel, reference
 
 from . import metrics, session
 from .result import Comparison, RenderInfo, thresholds
-from .timing import cold_and_warm
+from .local_renders import LocalRenders
 
 
 def compare(scene, config=None, reference_spp: int | None = None, use_cache: bool = True,
             repeats: int = 3, *, name: str | None = None, scene_path=None,
-            hdr_flip: bool = True) -> Comparison:
+            hdr_flip: bool = True, renders: LocalRenders | None = None) -> Comparison:
     """Render both, measure everything; the reference comes from the cache when present.
 
     The local model is timed cold and warm (``repeats`` warm runs, median);
     the checks are the scene's ``[expect]`` thresholds (none if it sets none).
+    A Monte Carlo reference converges until its noise is at most a tenth of the
+    local model's error (:func:`local_error`). ``renders``: a
+    :class:`LocalRenders` shared with the rest of a scene's measurement.
     """
     session.ensure()
-    renderer = localmodel.Renderer(scene, config=config)
-    local, timing = cold_and_warm(renderer.render, repeats)
+    renders = renders if renders is not None else LocalRenders(repeats)
+    config = config or localmodel.resolve(scene.local)
+    local, timing = renders.render(scene, config)
     ref, meta = reference.render_cached(scene, reference_spp, use_cache=use_cache,
-                                        local_error=local_error(local, renderer.stage))
+                                        local_error=local_error(local, renders.stage(scene)))
     m = metrics.compare(local, ref, hdr_flip=hdr_flip)
     return Comparison(
         name=name or scene.title, scene=scene, scene_path=scene_path, local=local, reference=ref,
         metrics=m, thresholds=thresholds(m, scene.expect),
-        local_info=RenderInfo("local", renderer.spp, timing),
+        local_info=RenderInfo("local", scene.camera.spp, timing),
         reference_info=RenderInfo("reference", meta.get("spp"), details=meta))
 
 

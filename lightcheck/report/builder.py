@@ -290,7 +290,8 @@ def _measure_all(loaded, ids, folder: Path, bar, *, repeats: int, use_cache: boo
             finally:
                 steps.close()
             times = dict(measured.times, images_ms=images_ms)
-            entry["timing_ms"] = dict(times, total_ms=(time.perf_counter() - start) * 1e3)
+            entry["timing_ms"] = dict(times, total_ms=(time.perf_counter() - start) * 1e3,
+                                      local_renders=measured.renders)
             for k, v in times.items():
                 phase_totals[k] = phase_totals.get(k, 0.0) + v
             card_list.append(card)

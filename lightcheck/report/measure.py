@@ -6,14 +6,18 @@ Nothing here draws or writes a page; :mod:`lightcheck.report.builder` turns a
 
 from __future__ import annotations
 
+import hashlib
+import inspect
+import json
 import math
 import time
 from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from .. import ablate, accuracy, sweeps
+from .. import ablate, accuracy, storage, sweeps
 from ..compare import compare
+from ..local_renders import LocalRenders
 from ..result import Comparison
 
 
@@ -37,6 +41,7 @@ class SceneMeasurement:
     points: list            # accuracy.Point: the local model's, then Monte Carlo's
     monte_carlo: dict       # {"cached": bool, "measured": date} of the Monte Carlo points
     times: dict = field(default_factory=dict)  # compare_ms, ablation_ms, sweep_ms
+    renders: dict = field(default_factory=dict)  # local renders made and reused
 
     @property
     def match(self) -> dict:
@@ -49,6 +54,32 @@ class SceneMeasurement:
         return mc[-1].warm_ms if mc else None
 
 
+def remembering(reference_key: str | None, use_cache: bool):
+    """``remember(name, compute)`` for :func:`ablate.ladder`: figures cached beside the sweeps.
+
+    Keyed by the reference's cache key and the source of :mod:`lightcheck.ablate`
+    (a change to how a figure is made measures it again); ``use_cache=False``
+    or no key (an uncached reference) computes every time.
+    """
+    code = hashlib.sha256(inspect.getsource(ablate).encode()).hexdigest()[:12]
+
+    def remember(name: str, compute) -> dict:
+        if not use_cache or not reference_key:
+            return compute()
+        path = storage.cache_root() / "sweeps" / f"{reference_key}-{storage.slug(name)}-{code}.json"
+        try:
+            return json.loads(path.read_text(encoding="utf-8"))
+        except (OSError, ValueError):
+            pass  # absent or unreadable: compute again
+        value = compute()
+        try:
+            storage.write_text(path, json.dumps(value))
+        except OSError:
+            pass  # a cache that cannot be written: the figures stand, measured again next time
+        return value
+    return remember
+
+
 def sweep_steps(max_spp: int) -> int:
     """How many Monte Carlo counts the sweep renders (1, 2, 4, ... and ``max_spp``)."""
     counts = 1 + max(0, int(math.log2(max_spp)))
@@ -58,15 +89,18 @@ def sweep_steps(max_spp: int) -> int:
 def measure_scene(path: Path, scene, *, repeats: int, use_cache: bool, steps) -> SceneMeasurement:
     """Compare, ablate and sweep one scene; ``steps`` is a tqdm bar advanced as it goes."""
     times: dict[str, float] = {}
+    renders = LocalRenders(repeats)  # a render equal to another of this scene's is made once
     steps.set_postfix_str("compare")
     with clock(times, "compare_ms"):
         comparison = compare(scene, use_cache=use_cache, repeats=repeats, name=path.name,
-                             scene_path=path)
+                             scene_path=path, renders=renders)
     steps.update(1)
     steps.set_postfix_str("ablation")
     with clock(times, "ablation_ms"):
         lad = ablate.ladder(scene, comparison.reference, repeats=repeats,
-                            progress=lambda: steps.update(1), hdr_flip=False)
+                            progress=lambda: steps.update(1), hdr_flip=False, renders=renders,
+                            remember=remembering(comparison.reference_info.details.get("key"),
+                                                 use_cache))
     steps.update(len(lad.left_out))
     meta = comparison.reference_info.details
     max_spp = int(meta["spp"])
@@ -75,10 +109,11 @@ def measure_scene(path: Path, scene, *, repeats: int, use_cache: bool, steps) ->
     steps.refresh()
     steps.set_postfix_str(f"accuracy sweep to {max_spp} spp")
     with clock(times, "sweep_ms"):
-        points = accuracy.local_points(scene, comparison.reference, repeats)
+        points = accuracy.local_points(scene, comparison.reference, repeats, renders=renders)
         steps.update(1)
         mc_points, mc_info = sweeps.monte_carlo(scene, comparison.reference, dict(meta), use_cache,
                                                 progress=lambda: steps.update(1))
         if mc_info["cached"]:
             steps.update(counts)
-    return SceneMeasurement(path, scene, comparison, lad, points + mc_points, mc_info, times)
+    return SceneMeasurement(path, scene, comparison, lad, points + mc_points, mc_info, times,
+                            {"rendered": renders.rendered, "reused": renders.reused})

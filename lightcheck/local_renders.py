@@ -1,0 +1,79 @@
+"""The local model's renders of one scene, each distinct (scene, config) rendered and timed once.
+
+The report measures a scene's local model many times: the comparison (the
+scene's own ``[local]``), the approximations' ladder, the mistakes' ladder and
+the accuracy sweep's local points. Several of these are the same render:
+
+- the ``physical`` rung and the sweep's ``local phong``, each shading rung and the
+  sweep's point of that shading, ``+ shadow rays`` and ``local phong + shadow rays``,
+  wherever no object sets its own shading (the ladder forces Phong on every object);
+- ``classic`` (the approximations' total) and the mistakes' base, where the file
+  sets no ``[local] shading``;
+- the comparison and whichever rung has the scene's own config.
+
+:class:`LocalRenders` renders each distinct (scene, config) once (cold, then
+``repeats`` warm runs: :func:`lightcheck.timing.cold_and_warm`) and gives
+every caller the same image and timing; figures against a reference are
+kept per (render, reference, HDR-FLIP or not). The key is the scene's
+content as the local model sees it (every key but the texts, ``[expect]`` and
+``[glsl]``) and the frozen :class:`lightcheck.localmodel.LocalConfig`.
+"""
+
+from __future__ import annotations
+
+from . import metrics
+from .timing import Timing, cold_and_warm
+
+#: scene keys that do not change the local model's image
+_TEXT_KEYS = {"format", "title", "description", "expect", "glsl", "reference"}
+
+
+def scene_key(scene) -> str:
+    """The scene's content as the local model renders it (JSON)."""
+    return scene.model_dump_json(exclude=_TEXT_KEYS)
+
+
+class LocalRenders:
+    """The local renders of one scene's measurement, shared by its callers (one stage)."""
+
+    def __init__(self, repeats: int = 3, stage=None):
+        self.repeats = repeats
+        self._stage = stage
+        self._images: dict = {}
+        self._figures: dict = {}
+        self.rendered = 0   # distinct renders made
+        self.reused = 0     # requests answered from an earlier render
+
+    def stage(self, scene):
+        """The shared stage (geometry, camera, film): the same for every variant of the scene's
+        lights, shading and config, which the local model applies on top of it."""
+        if self._stage is None:
+            from lightcheck.scenes import stage as stage_module
+
+            self._stage = stage_module.load(scene)
+        return self._stage
+
+    def render(self, scene, config) -> tuple:
+        """(linear float32 image, :class:`Timing`) of the local model with ``config`` on ``scene``."""
+        key = (scene_key(scene), config)
+        if key in self._images:
+            self.reused += 1
+            return self._images[key]
+        from lightcheck import localmodel
+
+        renderer = localmodel.Renderer(scene, config=config, stage=self.stage(scene))
+        image, timing = cold_and_warm(renderer.render, self.repeats)
+        self._images[key] = (image, timing)
+        self.rendered += 1
+        return image, timing
+
+    def measure(self, scene, config, ref, hdr_flip: bool = False) -> tuple:
+        """(image, timing, :class:`metrics.Metrics` against ``ref``), each computed once."""
+        image, timing = self.render(scene, config)
+        key = (scene_key(scene), config, id(ref), hdr_flip)
+        if key not in self._figures:
+            self._figures[key] = (ref, metrics.compare(image, ref, hdr_flip=hdr_flip))  # ref kept: id stays unique
+        return image, timing, self._figures[key][1]
+
+
+__all__ = ["LocalRenders", "Timing", "scene_key"]
