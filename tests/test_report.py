@@ -108,7 +108,11 @@ def test_report_json_has_every_scene_and_figure(report, built):
         points = s["accuracy"]["points"]
         assert {p["family"] for p in points} == {"local", "monte carlo"}
         mc = [p for p in points if p["family"] == "monte carlo"]
-        assert mc[0]["spp"] == 1 and mc[-1]["spp"] == ref["spp"]
+        # the last point is the reference's count as Mitsuba's sampler takes it (multijitter
+        # rounds a count that is not a square up: 40 -> 42)
+        from lightcheck import reference
+        assert mc[0]["spp"] == 1
+        assert mc[-1]["spp"] == reference.effective_spp(ref["sampler"], ref["spp"])
         assert all(p["warm_ms"] > 0 and p["ssim_error"] is not None for p in points)
         assert "local" in s["accuracy"]["matching_cost"]
         for name, rel in s["images"].items():
