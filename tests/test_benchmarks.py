@@ -63,3 +63,22 @@ def test_numpy_rows_camera_rays_are_mitsubas():
     np.testing.assert_allclose(np.array(ray.d).T, d, atol=1e-5)
     # Mitsuba starts the ray at the near clip plane (1e-3 along the axis)
     np.testing.assert_allclose(np.array(ray.o).T, o, atol=2e-3)
+
+
+def test_report_profile_runs_cold_then_warm(tmp_path):
+    """benchmarks/report_profile.py: a cold run fills a fresh cache, the warm one reads it."""
+    from benchmarks import report_profile
+
+    scene = tmp_path / "tiny.toml"
+    scene.write_text(
+        'title = "tiny"\n[camera]\neye = [0.0, 0.0, 5.0]\ntarget = [0.0, 0.0, 0.0]\nfov = 30.0\n'
+        'resolution = [16, 12]\nspp = 1\n[materials.m]\nkd = [0.5, 0.5, 0.5]\n'
+        '[[objects]]\nshape = "sphere"\nmaterial = "m"\n[ambient]\ncolor = [0.2, 0.2, 0.2]\n'
+        '[[lights]]\ntype = "point"\nposition = [1.0, 2.0, 3.0]\ncolor = [4.0, 4.0, 4.0]\n')
+    args = [str(scene), "--repeats", "1"]
+    cold = report_profile.run_once(args, tmp_path / "cache", tmp_path / "out")
+    warm = report_profile.run_once(args, tmp_path / "cache", tmp_path / "out")
+    assert (cold["cache"], warm["cache"]) == ("cold", "warm")
+    assert cold["user_s"] > 0 and cold["wall_s"] > 0 and cold["scenes"] == 1
+    assert set(cold["phases_s"]) == set(report_profile.PHASES)
+    assert cold["phases_s"]["compare_ms"] > 0 and warm["phases_s"]["ablation_ms"] > 0

@@ -1,0 +1,70 @@
+"""Profile ``lightcheck report``: a cold run (a fresh empty cache) and a warm one (the same cache).
+
+    python benchmarks/report_profile.py                      # the whole library (make report)
+    python benchmarks/report_profile.py scenes/a.toml --resolution 64x48
+
+Each run is a subprocess ``lightcheck report --quiet``; its wall time, its CPU time
+(user + sys of the child, ``resource.getrusage(RUSAGE_CHILDREN)``) and the load
+average before and after are printed with the per-phase totals that report.json
+records (``timing.this_run.phases_ms``: compare, ablation, sweep, images, html).
+On a shared machine the wall time depends on the load; the CPU time much less.
+Dr.Jit's kernel cache (``~/.drjit``) is left as it is.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import resource
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+PHASES = ("compare_ms", "ablation_ms", "sweep_ms", "images_ms", "html_ms")
+
+
+def run_once(args: list[str], cache: Path, out: Path) -> dict:
+    env = dict(os.environ, LIGHTCHECK_CACHE=str(cache))
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
+    load_before = os.getloadavg()[0]
+    start = time.perf_counter()
+    done = subprocess.run([sys.executable, "-m", "lightcheck.cli", "report", "--quiet",
+                           "--out", str(out), *args], env=env, capture_output=True, text=True)
+    wall = time.perf_counter() - start
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    if done.returncode not in (0, 1):
+        raise SystemExit(done.stderr.strip().splitlines()[-1] if done.stderr.strip() else "failed")
+    report = json.loads((out / "report.json").read_text(encoding="utf-8"))
+    run = report["timing"]["this_run"]
+    return {"wall_s": wall, "user_s": after.ru_utime - before.ru_utime,
+            "sys_s": after.ru_stime - before.ru_stime, "load": (load_before, os.getloadavg()[0]),
+            "cache": run["cache"], "phases_s": {k: run["phases_ms"].get(k, 0.0) / 1e3 for k in PHASES},
+            "scenes": run["scenes"]}
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("scenes", nargs="*")
+    parser.add_argument("--resolution")
+    parser.add_argument("--json", action="store_true")
+    ns = parser.parse_args()
+    args = list(ns.scenes) + (["--resolution", ns.resolution] if ns.resolution else [])
+    with tempfile.TemporaryDirectory(prefix="lightcheck-profile-") as tmp:
+        cache, out = Path(tmp) / "cache", Path(tmp) / "report"
+        runs = {"cold": run_once(args, cache, out), "warm": run_once(args, cache, out)}
+    if ns.json:
+        print(json.dumps(runs, indent=1))
+        return
+    print(f"{'run':6s} {'wall s':>8s} {'user+sys s':>11s} {'load':>11s}  "
+          + " ".join(f"{p.removesuffix('_ms'):>9s}" for p in PHASES))
+    for name, r in runs.items():
+        print(f"{name:6s} {r['wall_s']:8.1f} {r['user_s'] + r['sys_s']:11.1f} "
+              f"{r['load'][0]:5.1f}-{r['load'][1]:<5.1f}  "
+              + " ".join(f"{r['phases_s'][p]:9.1f}" for p in PHASES))
+
+
+if __name__ == "__main__":
+    main()
