@@ -1,7 +1,8 @@
 """Goldens: stored images a scene's renders are checked against, and how to keep them current.
 
 Two layouts (:class:`lightcheck.storage.SceneGoldens`): beside each scene file
-(the pytest plugin's, ``x.golden.exr``, ``x.reference.exr``...), and the
+(the pytest plugin's, ``x.golden.exr``, ``x.reference.exr``..., keyed by case:
+:func:`case_goldens`), and the
 project's own scene suite under ``tests/golden`` (``local/<id>.exr``,
 ``reference/<id>.exr``), whose scenes are the library's lecture and
 calibration scenes at :data:`SUITE_WIDTH` pixels wide (:func:`suite_scenes`,
@@ -71,6 +72,39 @@ def write_local(path, image: np.ndarray) -> str:
     storage.write_exr(path, image)
     why = "missing" if old is None else "did not match"
     return f"{path} ({why}): {describe_change(old, image)}"
+
+
+# -- which goldens a case uses ------------------------------------------------------
+
+def case_key(name: str | None = None, config: str | None = None, renderer: str | None = None) -> str:
+    """The part of a local golden's name that tells cases of one scene file apart.
+
+    A case is (scene, renderer, config, name): the folder mode (lightcheck's
+    local model, the scene's own ``[local]``, no name) has the empty key; a
+    marker's ``name``, a ``config`` preset and a user's own renderer each add
+    a dotted part, in that order: ``pawn.mine.classic.my_renderer.golden.exr``.
+    """
+    parts = [storage.safe_name(p) for p in (name, config, renderer) if p]
+    return ".".join(parts)
+
+
+def case_goldens(scene_path, goldens_dir=None, *, key: str = "",
+                 resolution: tuple[int, int] | None = None) -> SceneGoldens:
+    """The goldens of one case of the scene file ``x.toml``, beside it or in ``goldens_dir``.
+
+    ``resolution`` (W, H) is given when the case renders at another size than
+    the file's (``--lightcheck-max-width``); it adds ``.<W>x<H>`` to every
+    golden, so a smaller CI run never reads the full-size goldens. The
+    reference goldens depend on the scene and the resolution only (Mitsuba
+    renders the file's scene), the local golden on the case ``key`` too
+    (:func:`case_key`). With neither: :meth:`SceneGoldens.of`'s plain names.
+    """
+    scene_path = Path(scene_path)
+    base = Path(goldens_dir) if goldens_dir else scene_path.parent
+    stem = scene_path.stem + (f".{resolution[0]}x{resolution[1]}" if resolution else "")
+    local = f"{stem}.{key}" if key else stem
+    return SceneGoldens(base / f"{local}.golden.exr", base / f"{stem}.reference.exr",
+                        base / f"{stem}.reference.json", base / f"{stem}.variance.exr")
 
 
 # -- the stored reference ----------------------------------------------------------

@@ -20,7 +20,14 @@ statistical test for Monte Carlo references. Documented in
   ``--lightcheck-results DIR/<case>/``; an HTML page of the failures only in
   ``DIR/summary/index.html``.
 - ``--lightcheck-update``: rewrite the goldens of failing (or missing) cases,
-  and print what changed.
+  and print what changed; a local render that fails its thresholds is not
+  stored unless ``--lightcheck-update-failing`` is given.
+- Under pytest-xdist (``-n N``) the workers send what they found with each
+  test report (``report.lightcheck``: the golden changes and the pickled
+  failing comparisons); the controller alone writes the failure page and
+  the terminal summary.
+- Relative paths (the marker's ``scene=``, the fixture's ``golden=``) are
+  resolved against the test file's folder.
 - ``--lightcheck-ztest``: per-pixel z-test of a fresh low-spp reference
   against the stored one and its variance image (``lightcheck.ztest``).
 
@@ -33,8 +40,12 @@ does not pay for it. Mitsuba's variant is set (``llvm_ad_rgb``, or
 
 from __future__ import annotations
 
+import copyreg
 import functools
+import hashlib
+import io
 import itertools
+import pickle
 import shutil
 import tomllib
 import types
@@ -63,6 +74,9 @@ def pytest_addoption(parser):
                     help="keep the goldens of scene files here instead of next to each scene file")
     group.addoption("--lightcheck-update", action="store_true", default=False,
                     help="rewrite the goldens of failing (or missing) cases and print what changed")
+    group.addoption("--lightcheck-update-failing", action="store_true", default=False,
+                    help="with --lightcheck-update: store local renders that fail their thresholds "
+                         "as goldens too (refused otherwise)")
     group.addoption("--lightcheck-ztest", action="store_true", default=False,
                     help="z-test a fresh low-spp reference against the stored one and its variance")
     group.addoption("--lightcheck-ztest-spp", type=int, default=None, metavar="N",
@@ -89,15 +103,23 @@ class _State:
     results: Path
     goldens: Path | None
     update: bool
+    update_failing: bool
     ztest: bool
     ztest_spp: int | None
     max_width: int | None
     defaults: tuple
     failures: list = field(default_factory=list)   # result.Comparison
     changes: list = field(default_factory=list)    # (case name, line)
+    refused: list = field(default_factory=list)    # (case name, line): goldens not stored
     folders: set = field(default_factory=set)
+    by_node: dict = field(default_factory=dict)    # nodeid -> what a worker reports (_Record)
     summary_written: Path | None = None
     summary_error: str | None = None
+
+    @property
+    def is_worker(self) -> bool:
+        """A pytest-xdist worker: it reports to the controller, which writes the summaries."""
+        return hasattr(self.config, "workerinput")
 
     def options(self, max_width=None, ztest=None):
         return _engine().regression.SceneOptions(goldens_dir=self.goldens,
@@ -113,28 +135,125 @@ class _State:
         self.folders.add(name)
         return self.results / name
 
+    def record(self, nodeid: str) -> "_Record":
+        return self.by_node.setdefault(nodeid, _Record())
+
+    def changed(self, nodeid: str, name: str, lines) -> None:
+        pairs = [(name, line) for line in lines]
+        self.changes += pairs
+        self.record(nodeid).changes += pairs
+
+    def refuse(self, nodeid: str, name: str, line: str) -> None:
+        self.refused.append((name, line))
+        self.record(nodeid).refused.append((name, line))
+
+    def may_store(self, c: Comparison) -> bool:
+        """--lightcheck-update stores a local render only if it passes its thresholds
+        (or --lightcheck-update-failing says to store it anyway)."""
+        return self.update_failing or c.thresholds_passed
+
     def finish(self, c: Comparison, label: str, nodeid: str, update_scene: bool = False,
                ztest: bool = False) -> Comparison:
         """Record ``c``: update goldens (with the flag), write the artefacts of a failure."""
         engine = _engine()
         c = c.but(nodeid=nodeid)
         if self.update and update_scene:
-            c, lines = engine.regression.update_goldens(c, ztest=ztest)
-            self.changes += [(c.name, line) for line in lines]
+            c, lines = engine.regression.update_goldens(c, ztest=ztest,
+                                                        store_failing=self.update_failing)
+            self.changed(nodeid, c.name, lines)
             if not c.thresholds_passed:
                 c = c.but(notes=c.notes + ("--lightcheck-update rewrites goldens, not thresholds: "
                                            "the local model or the scene's [expect] must change",))
+            if c.goldens is not None and (c.golden is None or not c.golden.passed):
+                self.refuse(nodeid, c.name, _refusal(c.goldens.local))
+                c = c.but(notes=c.notes + (_refusal(c.goldens.local),))
         folder = self.folder_for(label)
         if c.passed:
             _remove_stale_case(folder)
             return c
+        c = _with_golden_images(c)
         c = c.but(artefacts=tuple(engine.storage.write_artefacts(folder, c)))
+        c = _copy_golden(c, folder)
         self.failures.append(c)
+        if self.is_worker:
+            self.record(nodeid).failures.append(str(_pickle_case(c, folder)))
         return c
 
     @property
     def summary_path(self) -> Path:
         return self.results / SUMMARY_DIR / "index.html"
+
+
+@dataclass
+class _Record:
+    """What one test found, sent from an xdist worker to the controller as ``report.lightcheck``."""
+    changes: list = field(default_factory=list)
+    refused: list = field(default_factory=list)
+    failures: list = field(default_factory=list)   # paths of pickled comparisons
+
+    def as_dict(self) -> dict:
+        return {"changes": [list(p) for p in self.changes],
+                "refused": [list(p) for p in self.refused], "failures": list(self.failures)}
+
+
+def _refusal(golden: Path) -> str:
+    return (f"{golden}: not stored: the local render fails its thresholds "
+            "(--lightcheck-update-failing stores it anyway)")
+
+
+def _with_golden_images(c: Comparison) -> Comparison:
+    """A failing golden check adds golden.png and golden-diff.png (|local - golden|) to the images."""
+    check = c.golden
+    if check is None or check.passed or c.local is None or not Path(check.path).is_file():
+        return c
+    engine = _engine()
+    golden = engine.storage.read_image(check.path, "golden")
+    extra = dict(c.extra_images, **{"golden.png": engine.colormaps.srgb8(golden)})
+    if golden.shape == c.local.shape:
+        diff = abs(c.local.astype("float64") - golden).mean(axis=-1)
+        extra["golden-diff.png"] = engine.colormaps.error_map(diff).image
+    return c.but(extra_images=extra)
+
+
+def _copy_golden(c: Comparison, folder: Path) -> Comparison:
+    """The failing golden itself (linear EXR) beside the other artefacts, as golden.exr."""
+    check = c.golden
+    if check is None or check.passed or not Path(check.path).is_file():
+        return c
+    copy = folder / "golden.exr"
+    shutil.copyfile(check.path, copy)
+    return c.but(artefacts=c.artefacts + (copy,))
+
+
+# -- sending comparisons from xdist workers ------------------------------------------------
+
+#: A failing comparison pickled beside its artefacts by a worker, read (and removed) by the controller.
+PICKLE = ".lightcheck-case.pickle"
+
+
+def _mapping_proxy(items: dict):
+    return types.MappingProxyType(items)
+
+
+def _pickle_case(c: Comparison, folder: Path) -> Path:
+    """Pickle ``c`` (its read-only mappings as dicts) to ``folder``; returns the file."""
+    buffer = io.BytesIO()
+    pickler = pickle.Pickler(buffer, protocol=pickle.HIGHEST_PROTOCOL)
+    pickler.dispatch_table = copyreg.dispatch_table.copy()
+    pickler.dispatch_table[types.MappingProxyType] = lambda m: (_mapping_proxy, (dict(m),))
+    pickler.dump(c)
+    return _engine().storage.write_bytes(folder / PICKLE, buffer.getvalue())
+
+
+def _unpickle_case(path: str) -> Comparison | None:
+    path = Path(path)
+    try:
+        with path.open("rb") as f:
+            c = pickle.load(f)
+    except (OSError, pickle.UnpicklingError, EOFError, AttributeError, ImportError):
+        return None
+    path.unlink(missing_ok=True)
+    return c
 
 
 _STATE = pytest.StashKey[_State]()
@@ -171,9 +290,13 @@ def pytest_configure(config):
     config.stash[_STATE] = _State(
         config=config, scene_dirs=dirs, results=_resolve(config, results),
         goldens=_resolve(config, goldens) if goldens else None,
-        update=config.getoption("lightcheck_update"), ztest=config.getoption("lightcheck_ztest"),
+        update=config.getoption("lightcheck_update"),
+        update_failing=config.getoption("lightcheck_update_failing"),
+        ztest=config.getoption("lightcheck_ztest"),
         ztest_spp=config.getoption("lightcheck_ztest_spp"),
         max_width=config.getoption("lightcheck_max_width"), defaults=defaults)
+    if not config.stash[_STATE].is_worker:
+        config.pluginmanager.register(_Gatherer(config.stash[_STATE]), "lightcheck-gatherer")
     # collect the scene folders even where the command line and testpaths do not reach
     args = [Path(a.split("::")[0]).resolve() for a in config.args]
     for path in dirs:
@@ -184,10 +307,10 @@ def pytest_configure(config):
 @functools.cache
 def _engine():
     """lightcheck's rendering side, imported on first use (about a second: Mitsuba, SciPy, FLIP)."""
-    from lightcheck import regression, report, session, storage
+    from lightcheck import colormaps, goldens, regression, report, session, storage
 
-    return types.SimpleNamespace(regression=regression, report=report, session=session,
-                                 storage=storage)
+    return types.SimpleNamespace(colormaps=colormaps, goldens=goldens, regression=regression,
+                                 report=report, session=session, storage=storage)
 
 
 def _variant(config) -> str:
@@ -205,6 +328,9 @@ def _remove_stale_case(folder: Path) -> None:
 
 
 def _looks_like_scene(path: Path) -> bool:
+    """A TOML file in a scene folder is a scene if it has a table of the scene format (other than
+    ``title`` / ``description``) or a near miss of one (``[camra]``, ``[[object]]``: the item then
+    fails with the scene error), or does not parse at all."""
     if path.name == "pyproject.toml":
         return False
     try:
@@ -213,7 +339,10 @@ def _looks_like_scene(path: Path) -> bool:
         return False
     except tomllib.TOMLDecodeError:
         return True  # a broken scene file: the item reports it
-    return "camera" in data or "objects" in data
+    from lightcheck.scenes import hints
+
+    tables = [k for k in hints.top_level_keys() if k not in ("title", "description")]
+    return any(key in tables or hints.closest(key, tables) for key in data)
 
 
 def pytest_collect_file(file_path, parent):
@@ -240,6 +369,10 @@ class LightcheckFailure(Exception):
         super().__init__(text)
 
 
+class SceneRefused(Exception):
+    """The scene file breaks the format; ``str()`` is the one-line error (file: key: reason)."""
+
+
 class SceneFile(pytest.File):
     def collect(self):
         yield SceneItem.from_parent(self, name=self.path.stem)
@@ -252,6 +385,9 @@ class SceneItem(pytest.Item):
         state = _state(self.config)
         _variant(self.config)
         case = _engine().regression.scene_case(self.path, state.options(), name=self.path.name)
+        refused = [p for p in case.problems if p.kind == p.SCENE_REFUSED]
+        if refused:
+            raise SceneRefused(refused[0].text)
         root = Path(self.config.rootpath)
         try:
             label = str(self.path.with_suffix("").relative_to(root))
@@ -262,7 +398,7 @@ class SceneItem(pytest.Item):
             raise LightcheckFailure(case, state.summary_path)
 
     def repr_failure(self, excinfo, style=None):
-        if isinstance(excinfo.value, LightcheckFailure):
+        if isinstance(excinfo.value, (LightcheckFailure, SceneRefused)):
             return str(excinfo.value)
         if type(excinfo.value).__name__ == "RuntimeSetupError":  # lightcheck.scenes.runtime's
             return f"lightcheck: {excinfo.value}"
@@ -316,8 +452,13 @@ def lightcheck_compare(request):
             case = regression.with_ztest(case, case.local, reference, variance, int(spp),
                                          reference_spp, alpha)
         if golden is not None:
-            case, lines = regression.with_golden(case, Path(golden), state.update)
-            state.changes += [(case.name, line) for line in lines]
+            path = _beside_test(request.node, golden)
+            update = state.update and state.may_store(case)
+            case, lines = regression.with_golden(case, path, update)
+            state.changed(request.node.nodeid, case.name, lines)
+            if state.update and not update and (case.golden is None or not case.golden.passed):
+                state.refuse(request.node.nodeid, case.name, _refusal(path))
+                case = case.but(notes=case.notes + (_refusal(path),))
         case = state.finish(case, f"{request.node.nodeid}-{name}" if name else request.node.nodeid,
                      request.node.nodeid)
         if not case.passed:
@@ -350,23 +491,48 @@ class _SceneRunner:
         config = kw.get("config") if config is None else config
         max_width = kw.get("max_width") if max_width is None else max_width
         name = name or kw.get("name")
-        path = Path(scene)
-        if not path.is_absolute():
-            path = Path(self.request.node.path).parent / path
+        path = _beside_test(self.request.node, scene)
         state = _state(self.request.config)
         _variant(self.request.config)
-        regression = _engine().regression
+        engine = _engine()
+        key = engine.goldens.case_key(name, _config_key(config),
+                                      _renderer_key(local, self.request.node.name))
         if isinstance(config, str):
-            config = regression.localmodel.PRESETS[config]
+            config = engine.regression.localmodel.PRESETS[config]
         options = state.options(max_width, ztest)
-        case = regression.scene_case(path, options, name=name or path.name,
-                                     ssim=ssim, flip=flip, local=local, config=config)
+        case = engine.regression.scene_case(path, options, name=name or path.name, ssim=ssim,
+                                            flip=flip, local=local, config=config, key=key)
         label = f"{self.request.node.nodeid}-{name}" if name else self.request.node.nodeid
         case = state.finish(case, label, self.request.node.nodeid, update_scene=True, ztest=options.ztest)
         self.done, self.result = True, case
         if not case.passed:
             pytest.fail(str(LightcheckFailure(case, state.summary_path)), pytrace=False)
         return case
+
+
+def _beside_test(node, value) -> Path:
+    """A path of a marker or fixture argument: relative ones are relative to the test file's folder."""
+    path = Path(value)
+    return path if path.is_absolute() else Path(node.path).parent / path
+
+
+def _config_key(config) -> str | None:
+    """A local model configuration in a golden's name: the preset's name, or a hash of its fields."""
+    if config is None or isinstance(config, str):
+        return config
+    return "config-" + hashlib.sha256(repr(config).encode()).hexdigest()[:8]
+
+
+def _renderer_key(local, test_name: str) -> str | None:
+    """The user's own renderer in a golden's name: the function's name, the EXR's stem, or (an
+    image passed in) the test's name."""
+    if local is None:
+        return None
+    if callable(local):
+        return getattr(local, "__name__", None) or type(local).__name__
+    if isinstance(local, (str, Path)):
+        return "image-" + Path(local).stem
+    return "image-" + test_name
 
 
 @pytest.fixture
@@ -425,9 +591,40 @@ def pytest_sessionstart(session):
             _remove_stale_case(child)
 
 
+@pytest.hookimpl(wrapper=True)
+def pytest_runtest_makereport(item, call):
+    """On an xdist worker: attach what the test found to its report, for the controller."""
+    report = yield
+    state = item.config.stash.get(_STATE, None)
+    if state is not None and state.is_worker:
+        record = state.by_node.pop(item.nodeid, None)
+        if record is not None:
+            report.lightcheck = record.as_dict()
+    return report
+
+
+@dataclass
+class _Gatherer:
+    """A plugin of the xdist controller (and of a single-process run, where it finds nothing):
+    gathers the records the workers attach to their reports."""
+    state: _State
+
+    def pytest_runtest_logreport(self, report):
+        data = getattr(report, "lightcheck", None)
+        if not isinstance(data, dict):
+            return
+        self.state.changes += [tuple(p) for p in data.get("changes", [])]
+        self.state.refused += [tuple(p) for p in data.get("refused", [])]
+        for path in data.get("failures", []):
+            case = _unpickle_case(path)
+            if case is not None:
+                self.state.failures.append(case)
+
+
 def pytest_sessionfinish(session, exitstatus):
+    """The failure page, written once: by the controller under xdist, never by a worker."""
     state = session.config.stash.get(_STATE, None)
-    if state is None:
+    if state is None or state.is_worker:
         return
     summary_dir = state.results / SUMMARY_DIR
     if not state.failures:
@@ -446,19 +643,24 @@ def _write_summary(cases, out_dir: Path) -> Path:
 
 def pytest_terminal_summary(terminalreporter, exitstatus, config):
     state = config.stash.get(_STATE, None)
-    if state is None or not (state.failures or state.changes):
+    if state is None or state.is_worker or not (state.failures or state.changes or state.refused):
         return
     tr = terminalreporter
     tr.write_sep("-", "lightcheck")
     if state.changes:
         tr.write_line(f"--lightcheck-update changed {len(state.changes)} golden file(s):")
-        for name, line in state.changes:
+        for name, line in sorted(state.changes):
+            tr.write_line(f"  {name}: {line}")
+    if state.refused:
+        tr.write_line(f"--lightcheck-update refused {len(state.refused)} golden file(s):")
+        for name, line in sorted(state.refused):
             tr.write_line(f"  {name}: {line}")
     if state.failures:
         tr.write_line(f"{len(state.failures)} failing case(s); images in {state.results}/:")
-        for case in state.failures:
+        for case in sorted(state.failures, key=lambda c: c.nodeid or c.name):
             first = case.failure_lines()[0] if case.failure_lines() else "failed"
-            tr.write_line(f"  {case.directory.name}/  {first}")
+            where = f"{case.directory.name}/" if case.directory else case.name
+            tr.write_line(f"  {where}  {first}")
         if state.summary_written:
             tr.write_line(f"summary of the failures: {state.summary_written}")
         elif state.summary_error:

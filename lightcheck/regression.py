@@ -15,7 +15,9 @@ Goldens of a scene file ``x.toml`` live next to it or in a goldens folder
 model's output, checked to a tight tolerance), ``x.reference.exr`` with
 ``x.reference.json`` (the reference the thresholds are measured against, and
 how it was rendered: the stale check), and ``x.variance.exr`` (per-sample
-variance, for the z-test). A scene without a reference golden renders its
+variance, for the z-test); a case other than the folder mode's (a name, a
+config, the user's own renderer) and another resolution add to the names
+(:func:`lightcheck.goldens.case_goldens`). A scene without a reference golden renders its
 reference (through the on-disk cache); without a local golden the golden
 check is skipped, and said so.
 """
@@ -34,7 +36,6 @@ from . import goldens as goldens_module
 from . import metrics, session, storage
 from . import ztest as zt
 from .result import DEFAULT_FLIP, DEFAULT_SSIM, Comparison, Problem, RenderInfo, thresholds
-from .storage import SceneGoldens
 
 
 def measure(local: np.ndarray, ref: np.ndarray) -> metrics.Metrics:
@@ -110,7 +111,7 @@ class SceneOptions:
     defaults: tuple = (DEFAULT_SSIM, DEFAULT_FLIP)
 
 
-def _stored_reference(g: SceneGoldens, fingerprint: dict):
+def _stored_reference(g: "storage.SceneGoldens", fingerprint: dict):
     """(image, problem): the stored reference golden if it is current, else why not."""
     if not g.reference.is_file():
         return None, None
@@ -132,21 +133,26 @@ def _local_image(scene, local, config) -> tuple[np.ndarray, RenderInfo]:
 
 def scene_case(path, options: SceneOptions = SceneOptions(), name: str | None = None,
                ssim: float | None = None, flip: float | None = None, local=None,
-               config=None) -> Comparison:
+               config=None, key: str = "") -> Comparison:
     """Check one scene file: its local render against its reference, its golden, its z-test.
 
     ``local`` replaces the local model's render: an image, an EXR path, or a
-    callable ``local(scene) -> image``. Sets the Mitsuba variant if none is set.
+    callable ``local(scene) -> image``. ``key`` names the case among the cases
+    of this scene file (:func:`lightcheck.goldens.case_key`: its local golden is
+    its own). Sets the Mitsuba variant if none is set.
     """
     path = Path(path)
     name = name or path.name
     try:
-        scene = goldens_module.at_width(scenes.load(path), options.max_width)
+        as_written = scenes.load(path)
+        scene = goldens_module.at_width(as_written, options.max_width)
     except scenes.SceneError as exc:
         return Comparison(name, scene_path=path,
                           problems=(Problem(Problem.SCENE_REFUSED, f"scene file refused: {exc}"),))
     session.ensure()
-    g = SceneGoldens.of(path, options.goldens_dir)
+    resized = tuple(scene.camera.resolution) != tuple(as_written.camera.resolution)
+    g = goldens_module.case_goldens(path, options.goldens_dir, key=key,
+                                    resolution=tuple(scene.camera.resolution) if resized else None)
     fingerprint = goldens_module.reference_fingerprint(scene)
 
     # the reference: the stored golden (checked for staleness) or a render
@@ -199,13 +205,15 @@ def _scene_ztest(c: Comparison, options: SceneOptions, fingerprint) -> Compariso
                                   f"stored one ({fingerprint['spp']} spp)",))
 
 
-def update_goldens(c: Comparison, ztest: bool = False) -> tuple[Comparison, list[str]]:
+def update_goldens(c: Comparison, ztest: bool = False,
+                   store_failing: bool = True) -> tuple[Comparison, list[str]]:
     """Rewrite the goldens ``c`` found failing (or missing); the new comparison and one line per file.
 
     The local golden when it failed or is missing; the reference golden (and
     variance, with ``ztest``) when it is stale, failed its z-test, or is
     missing. Threshold failures are not a golden's fault: nothing is written
-    for them.
+    for them, and without ``store_failing`` a local render that fails its
+    thresholds (against the new reference) is not stored as the golden.
     """
     g, scene = c.goldens, c.scene
     if g is None or scene is None:
@@ -232,7 +240,7 @@ def update_goldens(c: Comparison, ztest: bool = False) -> tuple[Comparison, list
                   problems=tuple(p for p in c.problems if p.kind != Problem.STALE_REFERENCE),
                   ztest=None if ref_failed else c.ztest,
                   notes=c.notes + (("z-test: reference golden re-rendered",) if ref_failed else ()))
-    if c.golden is None or not c.golden.passed:
+    if (c.golden is None or not c.golden.passed) and (store_failing or c.thresholds_passed):
         changed.append(goldens_module.write_local(g.local, c.local))
         c = c.but(golden=goldens_module.check(c.local, g.local))
     return c, changed

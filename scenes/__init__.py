@@ -12,6 +12,7 @@ from pathlib import Path
 
 from pydantic import ValidationError
 
+from . import hints
 from .schema import (AreaLight, Camera, DirectionalLight, Material, Object, PointLight,
                      Scene, SpotLight)
 
@@ -53,7 +54,7 @@ def _first_error(err: ValidationError) -> str:
         key = f"{key}.{head}" if key and not head.startswith(key) else head
         msg = rest
     if e["type"] == "extra_forbidden":
-        msg = "unknown key"
+        msg = "unknown key" + hints.unknown_key_hint(loc)
     elif e["type"] == "missing":
         msg = "required key is missing"
     return f"{key}: {msg}" if key else msg
