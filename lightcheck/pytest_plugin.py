@@ -649,11 +649,11 @@ def pytest_terminal_summary(terminalreporter, exitstatus, config):
     tr.write_sep("-", "lightcheck")
     if state.changes:
         tr.write_line(f"--lightcheck-update changed {len(state.changes)} golden file(s):")
-        for name, line in sorted(state.changes):
+        for name, line in sorted(state.changes, key=lambda p: p[0]):
             tr.write_line(f"  {name}: {line}")
     if state.refused:
         tr.write_line(f"--lightcheck-update refused {len(state.refused)} golden file(s):")
-        for name, line in sorted(state.refused):
+        for name, line in sorted(state.refused, key=lambda p: p[0]):
             tr.write_line(f"  {name}: {line}")
     if state.failures:
         tr.write_line(f"{len(state.failures)} failing case(s); images in {state.results}/:")

@@ -41,7 +41,7 @@ def _key_path(loc: tuple) -> str:
 
 
 def _first_error(err: ValidationError) -> str:
-    e = err.errors()[0]
+    e = hints.first_to_show(err.errors())
     msg = e["msg"].removeprefix("Value error, ")
     loc = tuple(e["loc"])
     if e["type"] == "missing" and loc and isinstance(loc[-1], int):

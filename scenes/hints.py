@@ -103,3 +103,12 @@ def unknown_key_hint(loc: tuple) -> str:
     if not loc or not isinstance(loc[-1], str):
         return ""
     return did_you_mean(loc[-1], keys_at(tuple(loc)))
+
+
+def first_to_show(errors: list[dict]) -> dict:
+    """The error to show when only one is shown: a misspelt key (an unknown key with a hint)
+    before the "required key is missing" it causes; else pydantic's first."""
+    for e in errors:
+        if e["type"] == "extra_forbidden" and unknown_key_hint(tuple(e["loc"])):
+            return e
+    return errors[0]

@@ -204,7 +204,16 @@ def test_goldens_folder_and_threshold_failures_are_not_updated(project):
     result = run(project, "--lightcheck-scenes", "lighting", "--lightcheck-goldens", "goldens",
                  "--lightcheck-update")
     result.assert_outcomes(failed=1)
-    result.stdout.fnmatch_lines(["*rewrites goldens, not thresholds*"])
+    result.stdout.fnmatch_lines(["*rewrites goldens, not thresholds*",
+                                 "*--lightcheck-update refused 1 golden file(s):*",
+                                 "*goldens/a.golden.exr: not stored: the local render fails its "
+                                 "thresholds (--lightcheck-update-failing stores it anyway)*"])
+    assert (project.path / "goldens" / "a.reference.exr").is_file()  # the yardstick is stored
+    assert not (project.path / "goldens" / "a.golden.exr").exists()
+    forced = run(project, "--lightcheck-scenes", "lighting", "--lightcheck-goldens", "goldens",
+                 "--lightcheck-update", "--lightcheck-update-failing")
+    forced.assert_outcomes(failed=1)  # still failing its thresholds, but the golden is stored
+    forced.stdout.fnmatch_lines(["*goldens/a.golden.exr (missing): created*"])
     assert (project.path / "goldens" / "a.golden.exr").is_file()
     assert not (scenes / "a.golden.exr").exists()
 
@@ -258,7 +267,7 @@ def test_fixture_and_marker(project):
     result.assert_outcomes(passed=4, failed=3)
     result.stdout.fnmatch_lines([
         "*lightcheck dark: FAILED*", "*ssim 0.* (expect >= 0.9): FAIL*",
-        "*no golden goldens/grey.exr (run with --lightcheck-update to create it): FAIL*",
+        "*no golden */goldens/grey.exr (run with --lightcheck-update to create it): FAIL*",
         "*lightcheck ball.toml: FAILED*", "*ssim 0.* (expect >= 0.99): FAIL*",
     ])
     assert (project.path / "lightcheck-results" / "test_user.py_test_exr_paths_fail-dark"
@@ -346,3 +355,128 @@ def test_ztest_statistics_without_rendering():
     assert "FAIL" in biased.describe() and "pass" in good.describe()
     with pytest.raises(ValueError):
         ztest.z_test(reference, reference[:2], variance, spp)
+
+
+# -- in other people's projects: xdist, keyed goldens, paths, typos --------------------------
+
+def test_under_xdist_the_controller_writes_the_summary_and_the_change_list(project):
+    """-n 2: failures of both workers on one page and in the terminal summary; the update list."""
+    scenes = project.mkdir("lighting")
+    for name in ("good1", "good2"):
+        (scenes / f"{name}.toml").write_text(sphere("[expect]\nssim = 0.9\n"))
+    for name in ("bad1", "bad2"):
+        (scenes / f"{name}.toml").write_text(sphere("[expect]\nssim = 0.99\nflip = 0.02\n")
+                                             .replace('preset = "physical"', 'preset = "classic"'))
+    result = run(project, "-n", "2", "--lightcheck-scenes", "lighting", "--lightcheck-results", "out")
+    result.assert_outcomes(passed=2, failed=2)
+    out = result.stdout.str()
+    assert "2 failing case(s)" in out, out
+    result.stdout.fnmatch_lines(["*lighting_bad1/  ssim 0.* (expect >= 0.99): FAIL*",
+                                 "*lighting_bad2/  ssim 0.* (expect >= 0.99): FAIL*",
+                                 "*summary of the failures: *out/summary/index.html*"])
+    page = project.path / "out" / "summary" / "index.html"
+    assert page.is_file()
+    text = page.read_text()
+    assert "lighting/bad1.toml::bad1" in text and "lighting/bad2.toml::bad2" in text
+    assert "good1" not in text
+    assert not list((project.path / "out").rglob(".lightcheck-case.pickle"))  # read and removed
+    assert (project.path / "out" / "lighting_bad1" / "flip.png").is_file()
+
+    updated = run(project, "-n", "2", "--lightcheck-scenes", "lighting", "--lightcheck-update",
+                  "--lightcheck-results", "out")
+    updated.assert_outcomes(passed=2, failed=2)
+    updated.stdout.fnmatch_lines(["*--lightcheck-update changed 4 golden file(s):*",
+                                  "*good1.toml: *good1.golden.exr (missing): created*",
+                                  "*--lightcheck-update refused 2 golden file(s):*",
+                                  "*bad1.toml: *bad1.golden.exr: not stored*"])
+    assert page.is_file()  # the failures are still on the page
+    fixed = run(project, "-n", "2", "--lightcheck-scenes", "lighting", "-k", "good")
+    fixed.assert_outcomes(passed=2)
+    assert not page.exists()  # nothing fails: the last run's page is gone
+
+
+GREY_RENDERER = '''
+import numpy as np
+import pytest
+
+def flat_grey(scene):  # a test renderer: the same grey everywhere
+    w, h = scene.camera.resolution
+    return np.full((h, w, 3), 0.2, np.float32)
+
+@pytest.mark.lightcheck(scene="../lighting/ball.toml", name="mine", local=flat_grey,
+                        ssim=0.0, flip=1.0)
+def test_mine():
+    pass
+
+@pytest.mark.lightcheck(scene="../lighting/ball.toml", config="classic", ssim=0.0, flip=1.0)
+def test_classic():
+    pass
+
+def test_golden_beside_the_test_file(lightcheck_compare):
+    lightcheck_compare(np.full((8, 8, 3), 0.3, np.float32), golden="goldens/grey.exr")
+'''
+
+
+def test_marker_goldens_never_collide_with_the_folder_modes(project):
+    """The issue's scenario: a marker test with its own renderer and --lightcheck-update must not
+    overwrite the folder mode's golden; --lightcheck-max-width keeps goldens of its own."""
+    (project.mkdir("lighting") / "ball.toml").write_text(sphere("[expect]\nssim = 0.95\n"))
+    (project.mkdir("checks") / "test_mine.py").write_text(GREY_RENDERER)
+    first = run(project, "--lightcheck-scenes", "lighting", "--lightcheck-update")
+    first.assert_outcomes(passed=4)
+    lighting = project.path / "lighting"
+    names = sorted(p.name for p in lighting.glob("*.exr"))
+    assert names == ["ball.classic.golden.exr", "ball.golden.exr", "ball.mine.flat_grey.golden.exr",
+                     "ball.reference.exr"], names
+    # the fixture's golden= is relative to the test file, like the marker's scene=
+    assert (project.path / "checks" / "goldens" / "grey.exr").is_file()
+    assert not (project.path / "goldens").exists()
+    folder_golden = (lighting / "ball.golden.exr").read_bytes()
+    run(project, "--lightcheck-scenes", "lighting", "-n", "2").assert_outcomes(passed=4)
+    assert (lighting / "ball.golden.exr").read_bytes() == folder_golden
+
+    # a smaller CI run: goldens of its own size, the full-size ones untouched and still passing
+    small = run(project, "--lightcheck-scenes", "lighting", "--lightcheck-max-width", "24",
+                "--lightcheck-update", "-k", "ball")
+    small.assert_outcomes(passed=1)
+    small.stdout.fnmatch_lines(["*ball.24x18.golden.exr (missing): created*",
+                                "*ball.24x18.reference.exr (missing): created*"])
+    run(project, "--lightcheck-scenes", "lighting", "--lightcheck-max-width", "24",
+        "-k", "ball").assert_outcomes(passed=1)
+    assert (lighting / "ball.golden.exr").read_bytes() == folder_golden
+    run(project, "--lightcheck-scenes", "lighting").assert_outcomes(passed=4)
+
+
+def test_a_golden_only_failure_shows_the_golden_and_its_difference(project):
+    scenes = project.mkdir("lighting")
+    (scenes / "ball.toml").write_text(sphere("[expect]\nssim = 0.5\nflip = 0.5\n"))
+    run(project, "--lightcheck-scenes", "lighting", "--lightcheck-update").assert_outcomes(passed=1)
+    # the local model's output changes a little (the light 10% brighter); the thresholds still hold
+    code = textwrap.dedent("""
+        import sys
+        from lightcheck.storage import write_exr, read_exr
+        write_exr(sys.argv[1], read_exr(sys.argv[1]) * 0.9)
+    """)
+    project.run(__import__("sys").executable, "-c", code, str(scenes / "ball.golden.exr"))
+    result = run(project, "--lightcheck-scenes", "lighting", "--lightcheck-results", "out")
+    result.assert_outcomes(failed=1)
+    result.stdout.fnmatch_lines(["*ssim * pass*", "*golden ball.golden.exr: * FAIL*",
+                                 "*artefacts: *golden.png, golden-diff.png, golden.exr*"])
+    case = project.path / "out" / "lighting_ball"
+    for name in ("golden.exr", "golden.png", "golden-diff.png", "local.exr", "diff.png"):
+        assert (case / name).is_file(), name
+    page = (project.path / "out" / "summary" / "index.html").read_text()
+    assert "golden-diff.png" in page and "golden.png" in page
+
+
+def test_a_scene_with_a_typo_is_a_failing_item_not_skipped(project):
+    scenes = project.mkdir("lighting")
+    (scenes / "camra.toml").write_text(sphere().replace("[camera]", "[camra]"))
+    (scenes / "object.toml").write_text(sphere().replace("[[objects]]", "[[object]]"))
+    (scenes / "notes.toml").write_text('title = "not a scene: no camera, no objects"\n')
+    result = run(project, "--lightcheck-scenes", "lighting")
+    result.assert_outcomes(failed=2)
+    result.stdout.fnmatch_lines([
+        "*scene file refused: camra.toml: camra: unknown key (did you mean 'camera'?)*",
+        "*scene file refused: object.toml: object: unknown key (did you mean 'objects'?)*"])
+    assert "Traceback" not in result.stdout.str() and "notes.toml" not in result.stdout.str()
