@@ -385,12 +385,13 @@ def test_under_xdist_the_controller_writes_the_summary_and_the_change_list(proje
     updated = run(project, "-n", "2", "--lightcheck-scenes", "lighting", "--lightcheck-update",
                   "--lightcheck-results", "out")
     updated.assert_outcomes(passed=2, failed=2)
-    updated.stdout.fnmatch_lines(["*--lightcheck-update changed 4 golden file(s):*",
+    updated.stdout.fnmatch_lines(["*--lightcheck-update changed 6 golden file(s):*",  # 4 references
                                   "*good1.toml: *good1.golden.exr (missing): created*",
                                   "*--lightcheck-update refused 2 golden file(s):*",
                                   "*bad1.toml: *bad1.golden.exr: not stored*"])
     assert page.is_file()  # the failures are still on the page
-    fixed = run(project, "-n", "2", "--lightcheck-scenes", "lighting", "-k", "good")
+    fixed = run(project, "-n", "2", "--lightcheck-scenes", "lighting", "-k", "good",
+                "--lightcheck-results", "out")
     fixed.assert_outcomes(passed=2)
     assert not page.exists()  # nothing fails: the last run's page is gone
 
@@ -439,8 +440,8 @@ def test_marker_goldens_never_collide_with_the_folder_modes(project):
     small = run(project, "--lightcheck-scenes", "lighting", "--lightcheck-max-width", "24",
                 "--lightcheck-update", "-k", "ball")
     small.assert_outcomes(passed=1)
-    small.stdout.fnmatch_lines(["*ball.24x18.golden.exr (missing): created*",
-                                "*ball.24x18.reference.exr (missing): created*"])
+    small.stdout.fnmatch_lines(["*ball.24x18.reference.exr (missing): created*",
+                                "*ball.24x18.golden.exr (missing): created*"])
     run(project, "--lightcheck-scenes", "lighting", "--lightcheck-max-width", "24",
         "-k", "ball").assert_outcomes(passed=1)
     assert (lighting / "ball.golden.exr").read_bytes() == folder_golden

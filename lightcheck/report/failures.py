@@ -18,7 +18,8 @@ def failure_summary(comparisons: list[Comparison], out_dir, title: str = "lightc
     shows the two images (a golden-only comparison shows its golden as the
     reference), the figures, and one line per check (thresholds, golden,
     z-test, problems); the test id (``nodeid``) and the failures in one line
-    (``note``) when present. Passing comparisons are left out
+    (``note``) when present; below it the comparison's extra images (a failing
+    golden's ``golden.png`` and ``golden-diff.png``, ``ztest.png``). Passing comparisons are left out
     (``only_failures=False`` keeps them). All text is HTML-escaped. The
     folder holds ``index.html`` and one sub-folder of PNGs per case; it is
     written beside ``out_dir`` and moved into place at the end, replacing
@@ -36,7 +37,12 @@ def failure_summary(comparisons: list[Comparison], out_dir, title: str = "lightc
                 extra["nodeid"] = c.nodeid
             if c.note:
                 extra["note"] = c.note
+            if c.extra_images:  # golden.png, golden-diff.png, ztest.png: shown under the card
+                extra["extra_images"] = [
+                    {"name": name, "src": f"cases/{cid}/{name}"} for name in c.extra_images]
             card_list.append(cards.card(c, tmp, f"cases/{cid}", card_id=cid, extra=extra))
+            for name, image in c.extra_images.items():
+                storage.write_png(tmp / "cases" / cid / name, image)
         page = html.render("failures.html.j2", title=title, cards=card_list,
                            generated=datetime.datetime.now().astimezone().isoformat(
                                timespec="seconds"))
