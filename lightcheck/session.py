@@ -27,8 +27,13 @@ def start(variant: str | None = None) -> str:
 
 
 def ensure(variant: str | None = None) -> str:
-    """The variant in use: the one already set (a project's own choice wins), else :func:`start`."""
+    """The variant in use: the one already set (a project's own choice wins), else :func:`start`.
+
+    A variant set before that the renderers cannot run on (``scalar_rgb``...) is
+    refused with :class:`lightcheck.scenes.runtime.RuntimeSetupError` (one line).
+    """
     if mi.variant() is None:
         return start(variant)
+    runtime.check_variant(mi.variant())
     register()
     return mi.variant()

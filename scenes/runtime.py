@@ -10,6 +10,12 @@ to fix it instead of letting LLVM abort the process.
 from __future__ import annotations
 
 DEFAULT_VARIANT = "llvm_ad_rgb"
+
+#: The variants both renderers run on: JIT-compiled (Dr.Jit's LLVM or CUDA backend), with AD
+#: types, RGB. The local model is vectorised Dr.Jit code over whole images (no ``scalar_*``) and
+#: shades RGB triples (no ``*_spectral`` or ``*_mono``); other variants are refused in one line.
+SUPPORTED_VARIANTS = ("llvm_ad_rgb", "cuda_ad_rgb")
+CUDA_FIX = "cuda_ad_rgb needs an NVIDIA GPU and its driver; use --variant llvm_ad_rgb"
 MIN_LLVM = (19, 0, 0)
 LLVM_FIX = ("install LLVM >= 19 (Debian: `apt-get install -y libllvm19`), "
             "or point DRJIT_LIBLLVM_PATH at a libLLVM.so of version 19 or newer")
@@ -53,20 +59,55 @@ def check_llvm() -> tuple[int, int, int]:
     return version
 
 
+def usable_variants() -> list[str]:
+    """The supported variants this machine can run: llvm_ad_rgb (if Dr.Jit's LLVM is usable) and
+    cuda_ad_rgb (if Dr.Jit found a CUDA device)."""
+    import drjit as dr
+
+    usable = []
+    try:
+        check_llvm()
+        usable.append("llvm_ad_rgb")
+    except RuntimeSetupError:
+        pass
+    if dr.has_backend(dr.JitBackend.CUDA):
+        usable.append("cuda_ad_rgb")
+    return usable
+
+
+def check_variant(variant: str) -> None:
+    """Raise RuntimeSetupError (one line: why, and what to use) unless ``variant`` runs here."""
+    import drjit as dr
+
+    if variant not in SUPPORTED_VARIANTS:
+        what = ("scalar variants are not supported (the local model is vectorised Dr.Jit code)"
+                if variant.startswith("scalar") else
+                "spectral and mono variants are not supported (both renderers shade RGB)"
+                if "spectral" in variant or "mono" in variant else "not a Mitsuba variant lightcheck knows")
+        usable = ", ".join(usable_variants()) or "none on this machine"
+        raise RuntimeSetupError(f"variant {variant!r}: {what}; use one of: {usable}")
+    import mitsuba as mi
+
+    if variant not in mi.variants():
+        raise RuntimeSetupError(f"variant {variant!r} is not compiled into this Mitsuba build "
+                                f"({mi.__version__})")
+    if variant.startswith("llvm"):
+        check_llvm()
+    elif variant.startswith("cuda") and not dr.has_backend(dr.JitBackend.CUDA):
+        raise RuntimeSetupError(f"Dr.Jit found no CUDA device: {CUDA_FIX}")
+
+
 def init(variant: str | None = None) -> str:
     """Select the Mitsuba variant (default ``llvm_ad_rgb``) and return its name.
 
-    LLVM variants are checked with :func:`check_llvm` first. Calling it again
-    with the same variant is cheap.
+    The variant is checked first (:func:`check_variant`: supported, and its
+    backend usable here). Calling it again with the same variant is cheap.
     """
     import mitsuba as mi
 
     variant = variant or DEFAULT_VARIANT
-    if variant not in mi.variants():
-        raise RuntimeSetupError(
-            f"unknown Mitsuba variant {variant!r}; available: {', '.join(mi.variants())}")
-    if variant.startswith("llvm"):
-        check_llvm()
-    if mi.variant() != variant:
-        mi.set_variant(variant)
+    if mi.variant() == variant:
+        return variant
+    check_variant(variant)
+    mi.set_variant(variant)
     return variant

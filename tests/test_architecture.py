@@ -53,13 +53,14 @@ def renderer_of(name: str) -> str | None:
 
 
 def floor(name: str) -> int:
-    """0 scenes, 1 the renderers, 2 lightcheck's core, 3 the report, 4 the CLI and the plugin."""
+    """0 scenes, 1 the renderers, 2 lightcheck's core, 3 the report, 4 the CLI, the plugin, the API."""
     if inside(name, "lightcheck.scenes"):
         return 0
     if renderer_of(name):
         return 1
-    if inside(name, "lightcheck.cli", "lightcheck.pytest_plugin"):
-        return 4
+    if inside(name, "lightcheck.cli", "lightcheck.pytest_plugin", "lightcheck.api",
+              "lightcheck.__main__") or name == "lightcheck":
+        return 4  # the front doors: the CLI, the plugin, the Python API (lightcheck.load ...)
     if inside(name, "lightcheck.report"):
         return 3
     return 2
