@@ -11,16 +11,22 @@ from .timing import cold_and_warm
 
 def compare(scene, config=None, reference_spp: int | None = None, use_cache: bool = True,
             repeats: int = 3, *, name: str | None = None, scene_path=None,
-            hdr_flip: bool = True) -> Comparison:
+            hdr_flip: bool = True, progress=None) -> Comparison:
     """Render both, measure everything; the reference comes from the cache when present.
 
     The local model is timed cold and warm (``repeats`` warm runs, median);
     the checks are the scene's ``[expect]`` thresholds (none if it sets none).
+    ``progress(stage)`` is called as each of the three stages starts
+    (``"local model"``, ``"reference"``, ``"metrics"``).
     """
+    step = progress or (lambda stage: None)
     session.ensure()
+    step("local model")
     renderer = localmodel.Renderer(scene, config=config)
     local, timing = cold_and_warm(renderer.render, repeats)
+    step("reference")
     ref, meta = reference.render_cached(scene, reference_spp, use_cache=use_cache)
+    step("metrics")
     m = metrics.compare(local, ref, hdr_flip=hdr_flip)
     return Comparison(
         name=name or scene.title, scene=scene, scene_path=scene_path, local=local, reference=ref,

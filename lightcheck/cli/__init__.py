@@ -1,8 +1,9 @@
 """The ``lightcheck`` command line: one module per subcommand, shared options in ``options``.
 
-Exit codes: 0 success, 1 a threshold failed, 2 bad input (one line on
-stderr: file, key, reason), 3 the machine cannot run the renderer (one line
-saying how to fix it).
+``lightcheck`` and ``python -m lightcheck`` are the same. Exit codes: 0
+success, 1 a threshold failed, 2 bad input (one line on stderr: file, key,
+reason), 3 the machine cannot run the renderer (one line saying how to fix it).
+Options common to every subcommand (``--variant``) go before or after its name.
 """
 
 from __future__ import annotations
@@ -14,7 +15,7 @@ from lightcheck import scenes
 from lightcheck.scenes.runtime import RuntimeSetupError
 
 from . import ablate, check, compare, render, report
-from .options import EXIT_FAIL, EXIT_INPUT, EXIT_SETUP, InputError
+from .options import EXIT_FAIL, EXIT_INPUT, EXIT_SETUP, InputError, add_variant_option, version_text
 
 __all__ = ["main", "build_parser", "InputError", "EXIT_FAIL", "EXIT_INPUT", "EXIT_SETUP"]
 
@@ -26,11 +27,12 @@ def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="lightcheck",
         description="What the classic local lighting model costs, measured against Mitsuba 3.")
-    parser.add_argument("--variant", default=None,
-                        help="Mitsuba variant (default llvm_ad_rgb; cuda_ad_rgb on a GPU)")
-    sub = parser.add_subparsers(dest="command", required=True)
+    parser.add_argument("--version", action="version", version=version_text())
+    add_variant_option(parser, default=None)
+    sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
     for command in COMMANDS:
-        command.register(sub)
+        p = command.register(sub)
+        add_variant_option(p, default=argparse.SUPPRESS)  # after the subcommand, too
     return parser
 
 

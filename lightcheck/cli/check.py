@@ -1,4 +1,4 @@
-"""``lightcheck check``: validate scene files, one line per bad file."""
+"""``lightcheck check``: validate scene files, one line per bad file (stderr), warnings on stderr."""
 
 from __future__ import annotations
 
@@ -23,13 +23,14 @@ def run(args) -> int:
             if material.albedo_exceeds_one:  # allowed, rendered as given, but not energy-conserving
                 total = max(d + s for d, s in zip(material.kd, material.ks))
                 print(f"{Path(path).name}: materials.{name}: warning: kd + ks = {total:g} > 1, "
-                      "the surface can reflect more light than it receives")
+                      "the surface can reflect more light than it receives", file=sys.stderr)
     if not bad:
         print(f"{len(args.scenes)} scene file(s) OK")
     return EXIT_INPUT if bad else 0
 
 
-def register(sub) -> None:
+def register(sub):
     p = sub.add_parser("check", help="validate scene files (one line per bad file)")
-    p.add_argument("scenes", nargs="+")
+    p.add_argument("scenes", nargs="+", metavar="SCENE", help="scene files to validate")
     p.set_defaults(func=run)
+    return p

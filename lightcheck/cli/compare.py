@@ -3,34 +3,52 @@
 from __future__ import annotations
 
 import json
+from pathlib import Path
 
 from .. import session, storage
 from ..compare import compare, summary_lines
 from ..result import json_safe
-from .options import EXIT_FAIL, add_scene_options, load_scene
+from .options import EXIT_FAIL, add_scene_argument, add_scene_options, load_scene, progress
+
+#: What ``--out`` holds: the artefacts, and both renders as display PNGs (sRGB, clipped).
+OUT_FILES = storage.ARTEFACTS + ("local.png", "reference.png")
 
 
 def run(args) -> int:
     scene = load_scene(args.scene, args)
     session.start(args.variant)
-    result = compare(scene, reference_spp=args.spp, use_cache=not args.no_cache,
-                     name=args.scene, scene_path=args.scene)
+    with progress(args, "compare", total=3) as bar:
+        started = []
+
+        def stage(name):  # a stage starts: the one before it is done
+            if started:
+                bar.update(1)
+            started.append(name)
+            bar.set_postfix_str(name)
+
+        result = compare(scene, reference_spp=args.spp, use_cache=not args.no_cache,
+                         name=args.scene, scene_path=args.scene, progress=stage)
+        bar.update(1)
     if args.out:
-        storage.write_artefacts(args.out, result, record=False)
+        out = Path(args.out)
+        storage.write_artefacts(out, result, record=False)
+        storage.write_image(out / "local.png", result.local)
+        storage.write_image(out / "reference.png", result.reference)
     if args.json:
         print(json.dumps(json_safe(result.as_dict())))
     else:
         print("\n".join(summary_lines(result)))
         if args.out:
-            print(f"wrote      {args.out}/{' '.join(storage.ARTEFACTS)}")
+            print(f"wrote      {args.out}/{' '.join(OUT_FILES)}")
     return 0 if result.passed else EXIT_FAIL
 
 
-def register(sub) -> None:
+def register(sub):
     p = sub.add_parser("compare", help="local model vs reference: metrics, times, thresholds")
-    p.add_argument("scene")
+    add_scene_argument(p)
     add_scene_options(p)
-    p.add_argument("--json", action="store_true", help="print one JSON object")
-    p.add_argument("--out", help="write local.exr, reference.exr, diff.png, ssim.png, flip.png here")
+    p.add_argument("--json", action="store_true", help="print one JSON object (and no progress)")
+    p.add_argument("--out", help="write " + ", ".join(OUT_FILES) + " into this folder")
     p.add_argument("--no-cache", action="store_true", help="render the reference even if cached")
     p.set_defaults(func=run, renderer="reference")
+    return p

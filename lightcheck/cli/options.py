@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import argparse
+import sys
+from importlib import metadata
 from pathlib import Path
 
 from lightcheck import scenes
@@ -14,6 +16,41 @@ EXIT_OK, EXIT_FAIL, EXIT_INPUT, EXIT_SETUP = 0, 1, 2, 3
 
 class InputError(Exception):
     """Bad user input; the message is the one line to print."""
+
+
+def version_text() -> str:
+    """``lightcheck 0.1.0 (mitsuba 3.9.1, drjit 1.5.0)``: read from the installed metadata
+    (importing Mitsuba would cost a second)."""
+    from lightcheck import __version__
+
+    def installed(name):
+        try:
+            return metadata.version(name)
+        except metadata.PackageNotFoundError:
+            return "not installed"
+
+    return f"lightcheck {__version__} (mitsuba {installed('mitsuba')}, drjit {installed('drjit')})"
+
+
+def add_variant_option(p: argparse.ArgumentParser, default) -> None:
+    """``--variant``, accepted before the subcommand and after it (``default=SUPPRESS`` there,
+    so that a value given before is kept)."""
+    p.add_argument("--variant", default=default, metavar="VARIANT",
+                   help="Mitsuba variant: llvm_ad_rgb (default, any CPU) or cuda_ad_rgb "
+                        "(an NVIDIA GPU); others are refused")
+
+
+def add_scene_argument(p: argparse.ArgumentParser) -> None:
+    p.add_argument("scene", metavar="SCENE", help="a scene file (TOML, docs/scene-format.md)")
+
+
+def progress(args, desc: str, total: int | None = None, unit: str = "step"):
+    """A tqdm bar on stderr, silent under ``--json`` (stdout is then one JSON object) and
+    ``--quiet``."""
+    from tqdm import tqdm
+
+    quiet = getattr(args, "json", False) or getattr(args, "quiet", False)
+    return tqdm(total=total, desc=desc, unit=unit, file=sys.stderr, disable=quiet, leave=False)
 
 
 def add_scene_options(p: argparse.ArgumentParser) -> None:

@@ -3,10 +3,12 @@
 from __future__ import annotations
 
 import json
+import sys
 from pathlib import Path
 
 from .. import renderers, session, storage
-from .options import InputError, add_renderer_option, add_scene_options, load_scene
+from .options import (InputError, add_renderer_option, add_scene_argument, add_scene_options,
+                      load_scene)
 
 
 def run(args) -> int:
@@ -22,12 +24,17 @@ def run(args) -> int:
         print(json.dumps(result.stats, indent=None))
     elif args.out:
         print(f"wrote {args.out}")
+    else:
+        h, w = result.image.shape[:2]
+        print(f"lightcheck: rendered {w}x{h} with {args.renderer}; nothing written "
+              "(--out FILE.exr or .png writes the image, --stats prints its figures)",
+              file=sys.stderr)
     return 0
 
 
-def register(sub) -> None:
+def register(sub):
     p = sub.add_parser("render", help="render a scene with the local model or the reference")
-    p.add_argument("scene")
+    add_scene_argument(p)
     add_renderer_option(p)
     add_scene_options(p)
     p.add_argument("--out", help="output image, .exr (linear) or .png (sRGB, clipped)")
@@ -35,3 +42,4 @@ def register(sub) -> None:
                    help="print one JSON object: cold/warm ms, kernel operations, resolution, spp")
     p.add_argument("--repeats", type=int, default=5, help="warm runs for --stats (median)")
     p.set_defaults(func=run)
+    return p

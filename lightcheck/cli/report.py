@@ -18,7 +18,7 @@ def run(args) -> int:
     return EXIT_FAIL if summary.failed and args.check else 0
 
 
-def register(sub) -> None:
+def register(sub):
     p = sub.add_parser("report", help="the HTML comparison report (default: the whole scene library)")
     p.add_argument("scenes", nargs="*", metavar="SCENE",
                    help="scene files (default: every scenes/*.toml of the library)")
@@ -31,3 +31,4 @@ def register(sub) -> None:
     p.add_argument("--check", action="store_true",
                    help="exit 1 if a scene fails its [expect] thresholds (default: 0 once written)")
     p.set_defaults(func=run)
+    return p
