@@ -107,6 +107,20 @@ def test_check_prints_one_line_per_bad_file(scene_file, tmp_path, capsys):
     assert lines[0].startswith("a.toml: lights[0]") and lines[1] == "b.toml: expect.unknown: unknown key"
 
 
+def test_check_warnings_go_to_stderr_and_typos_get_a_hint(scene_file, tmp_path, capsys):
+    bright = tmp_path / "bright.toml"
+    bright.write_text(SCENE.replace("kd = [0.6, 0.1, 0.1]", "kd = [0.9, 0.1, 0.1]"))
+    assert main(["check", str(bright)]) == 0
+    captured = capsys.readouterr()
+    assert captured.out.strip() == "1 scene file(s) OK"
+    assert "bright.toml: materials.red: warning: kd + ks = 1.3 > 1" in captured.err
+    typo = tmp_path / "typo.toml"
+    typo.write_text(SCENE.replace("shininess", "shinyness").replace("[camera]", "[camra]"))
+    assert main(["check", str(typo)]) == 2
+    err = capsys.readouterr().err
+    assert "did you mean 'camera'?" in err or "did you mean 'shininess'?" in err, err
+
+
 def test_compare_json_artefacts_and_threshold_exit(scene_file, tmp_path, capsys, monkeypatch):
     monkeypatch.setenv("LIGHTCHECK_CACHE", str(tmp_path / "cache"))
     out = tmp_path / "cmp"
@@ -115,8 +129,10 @@ def test_compare_json_artefacts_and_threshold_exit(scene_file, tmp_path, capsys,
     result = json.loads(capsys.readouterr().out)
     assert result["passed"] and result["metrics"]["ssim"] > 0.999
     assert result["reference"]["integrator"] == "lc_direct"
-    for name in ("local.exr", "reference.exr", "diff.png", "ssim.png", "flip.png"):
+    for name in ("local.exr", "reference.exr", "diff.png", "ssim.png", "flip.png", "local.png",
+                 "reference.png"):
         assert (out / name).stat().st_size > 0
+    assert "compare" not in capsys.readouterr().err  # no progress bar under --json
     # a threshold that cannot hold fails with exit code 1, and the cache is used
     assert main(["compare", str(scene_file), "--json", "--set", "expect.flip=0.0",
                  "--preset", "classic"]) == 1
@@ -131,3 +147,80 @@ def test_no_traceback_from_the_console_script(tmp_path):
                           capture_output=True, text=True)
     assert proc.returncode == 2
     assert "Traceback" not in proc.stderr and len(proc.stderr.strip().splitlines()) == 1
+
+
+def test_variant_before_or_after_the_subcommand_and_refused_variants(scene_file, capsys):
+    from lightcheck.cli import build_parser
+
+    assert build_parser().parse_args(["render", "x.toml", "--variant", "cuda_ad_rgb"]).variant \
+        == "cuda_ad_rgb"
+    assert build_parser().parse_args(["--variant", "cuda_ad_rgb", "render", "x.toml"]).variant \
+        == "cuda_ad_rgb"
+    assert build_parser().parse_args(["render", "x.toml"]).variant is None
+    for variant in ("scalar_rgb", "llvm_ad_spectral", "no_such_variant"):
+        assert main(["render", str(scene_file), "--variant", variant]) == 3
+        err = capsys.readouterr().err.strip()
+        assert "\n" not in err and err.startswith(f"lightcheck: variant {variant!r}"), err
+        assert "use one of: llvm_ad_rgb" in err
+
+
+def test_cuda_without_a_gpu_is_exit_3_and_one_line(scene_file, capsys):
+    import drjit as dr
+
+    if dr.has_backend(dr.JitBackend.CUDA):
+        pytest.skip("this machine has a CUDA device (tests/device_check.py runs cuda_ad_rgb there)")
+    assert main(["render", str(scene_file), "--variant", "cuda_ad_rgb"]) == 3
+    err = capsys.readouterr().err.strip()
+    assert err == ("lightcheck: Dr.Jit found no CUDA device: cuda_ad_rgb needs an NVIDIA GPU and "
+                   "its driver; use --variant llvm_ad_rgb")
+
+
+def test_version_and_python_dash_m():
+    for cmd in ([sys.executable, "-m", "lightcheck", "--version"],
+                [sys.executable, "-m", "lightcheck.cli", "--version"]):
+        proc = subprocess.run(cmd, capture_output=True, text=True, timeout=60)
+        assert proc.returncode == 0, proc.stderr
+        assert proc.stdout.startswith("lightcheck 0.1.0 (mitsuba 3.") and "drjit 1." in proc.stdout
+
+
+def test_positional_arguments_have_help(capsys):
+    for command in ("check", "render", "compare", "ablate", "report"):
+        with pytest.raises(SystemExit):
+            main([command, "--help"])
+        text = capsys.readouterr().out
+        positional = text.split("positional arguments:")[1].split("options:")[0]
+        lines = [line for line in positional.splitlines() if line.strip()]
+        assert lines and len(lines[0].split(None, 1)) == 2, (command, lines)  # name, then its help
+
+
+def test_render_without_out_says_nothing_was_written(scene_file, capsys):
+    assert main(["render", str(scene_file)]) == 0
+    captured = capsys.readouterr()
+    assert captured.out == ""
+    assert captured.err.strip() == ("lightcheck: rendered 40x30 with local; nothing written "
+                                    "(--out FILE.exr or .png writes the image, --stats prints "
+                                    "its figures)")
+
+
+def test_ablate_out_writes_each_rung_and_the_table_explains(scene_file, tmp_path, capsys,
+                                                            monkeypatch):
+    monkeypatch.setenv("LIGHTCHECK_CACHE", str(tmp_path / "cache"))
+    out = tmp_path / "ladder"
+    assert main(["ablate", str(scene_file), "--out", str(out), "--repeats", "1",
+                 "--resolution", "32x24"]) == 0
+    captured = capsys.readouterr()
+    lines = captured.out.splitlines()
+    assert "dFLIP" in lines[1]
+    physical = next(line for line in lines if line.startswith("physical "))
+    assert physical.split()[-3:-1] == ["+0.0000", "+0.0000"]  # no cost against itself
+    assert any(line.startswith("    what: ") for line in lines)
+    assert any(line.startswith("    drops: ") for line in lines)
+    assert "ablate" in captured.err  # the progress bar, on stderr
+    rungs = [line for line in lines[2:] if line and not line.startswith(("    ", "(", "wrote "))]
+    images = sorted(p.name for p in out.glob("[0-9][0-9]-*.png"))
+    assert len(images) == len(rungs) >= 3 and images[0] == "00-physical.png", (images, rungs)
+    assert (out / "00-physical.exr").is_file() and (out / "reference.exr").is_file()
+    assert main(["ablate", str(scene_file), "--json", "--repeats", "1",
+                 "--resolution", "32x24"]) == 0
+    captured = capsys.readouterr()
+    assert json.loads(captured.out)["rungs"][0]["name"] == "physical" and captured.err == ""
