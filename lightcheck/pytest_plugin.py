@@ -273,7 +273,10 @@ def pytest_configure(config):
         "markers",
         "lightcheck(scene, ssim=None, flip=None, ztest=False, local=None, config=None, "
         "max_width=None, name=None): check a scene file's local render against its reference "
-        "(see docs/pytest-plugin.md)")
+        "after the test body. scene: a path relative to the test file; ssim (at least) and flip "
+        "(at most) default to the scene's [expect]; local: your renderer, local(scene) -> "
+        "image; config: a preset name or LocalConfig; name: keys the case's golden. "
+        "More: python -c 'import lightcheck.pytest_plugin as p; help(p)'")
     dirs = []
     for value in config.getoption("lightcheck_scenes") or []:
         path = _resolve(config, value).resolve()

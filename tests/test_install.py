@@ -9,7 +9,10 @@ still run the pytest plugin: the failure this guards against was
 
 The checkout is built into a folder with ``pip install --no-deps --target``
 (a real wheel, not the editable install), which goes first on ``PYTHONPATH``
-of a pytest run inside the user's project.
+of a pytest run inside the user's project. That run is the done-when of
+issue 14: ``pytest -n 2`` (pytest-xdist) with the plugin, a failing scene
+giving the summary page, and the goldens of a marker test with the user's
+own renderer kept apart from the folder mode's.
 """
 
 from __future__ import annotations
@@ -28,6 +31,7 @@ ROOT = Path(__file__).resolve().parent.parent
 
 USER_TEST = '''
 import numpy as np
+import pytest
 
 import localmodel
 import reference
@@ -48,6 +52,16 @@ def test_lightcheck_is_the_built_wheel():
 def test_the_fixture_works(lightcheck_compare):
     image = np.full((16, 16, 3), 0.25, np.float32)
     assert lightcheck_compare(image, image, ssim=0.99).passed
+
+
+def grey(scene):  # the user's own (flat grey) renderer for a marker test
+    w, h = scene.camera.resolution
+    return np.full((h, w, 3), 0.2, np.float32)
+
+
+@pytest.mark.lightcheck(scene="checks/clay.toml", name="mine", local=grey, ssim=0.0, flip=1.0)
+def test_marker_with_own_renderer():
+    pass
 '''
 
 
@@ -70,20 +84,55 @@ def wheel_site(tmp_path_factory) -> Path:
     return site
 
 
+def run_pytest(project: Path, site: Path, *args) -> tuple[int, str]:
+    env = dict(os.environ, PYTHONPATH=os.pathsep.join([str(site), str(project)]),
+               LIGHTCHECK_CACHE=str(project / "cache"))
+    proc = subprocess.run(
+        [sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider", "--rootdir", str(project),
+         "--lightcheck-scenes", "checks", *args],
+        cwd=project, capture_output=True, text=True, timeout=600, env=env)
+    out = proc.stdout + proc.stderr
+    assert "INTERNALERROR" not in out, out[-3000:]
+    return proc.returncode, out
+
+
 def test_a_user_project_with_its_own_scenes_package(wheel_site, tmp_path):
+    """The done-when of issue 14: the plugin from the wheel under ``pytest -n 2`` in a project with
+    its own ``scenes`` package; a failing scene gives the summary page; marker and folder goldens
+    stay apart."""
     for name in ("scenes", "reference", "localmodel"):
         (tmp_path / name).mkdir()
         (tmp_path / name / "__init__.py").write_text('OWNER = "the user\'s project"\n')
     (tmp_path / "test_user.py").write_text(USER_TEST)
     (tmp_path / "checks").mkdir()
-    (tmp_path / "checks" / "clay.toml").write_text(
-        SPHERE.replace("COLOR", "6.0, 6.0, 6.0").format(expect="[expect]\nssim = 0.5\nflip = 0.5\n"))
-    env = dict(os.environ, PYTHONPATH=os.pathsep.join([str(wheel_site), str(tmp_path)]))
-    proc = subprocess.run(
-        [sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider", "--rootdir", str(tmp_path),
-         "--lightcheck-scenes", "checks", "test_user.py"],
-        cwd=tmp_path, capture_output=True, text=True, timeout=600, env=env)
-    out = proc.stdout + proc.stderr
-    assert "INTERNALERROR" not in out, out[-3000:]
-    assert proc.returncode == 0, out[-3000:]
-    assert "4 passed" in out, out[-3000:]
+    clay = SPHERE.replace("COLOR", "6.0, 6.0, 6.0").format(expect="[expect]\nssim = 0.5\nflip = 0.5\n")
+    (tmp_path / "checks" / "clay.toml").write_text(clay)
+
+    code, out = run_pytest(tmp_path, wheel_site, "-n", "2", "--lightcheck-update", "test_user.py")
+    assert code == 0, out[-3000:]
+    assert "5 passed" in out, out[-3000:]
+    goldens = sorted(p.name for p in (tmp_path / "checks").glob("*.golden.exr"))
+    assert goldens == ["clay.golden.exr", "clay.mine.grey.golden.exr"], goldens
+    folder_golden = (tmp_path / "checks" / "clay.golden.exr").read_bytes()
+    code, out = run_pytest(tmp_path, wheel_site, "-n", "2", "test_user.py")
+    assert code == 0 and "5 passed" in out, out[-3000:]
+    assert (tmp_path / "checks" / "clay.golden.exr").read_bytes() == folder_golden
+
+    # a failing scene: the summary page, written by the controller
+    strict = clay.replace("ssim = 0.5", "ssim = 0.999").replace('preset = "physical"',
+                                                                'preset = "classic"')
+    (tmp_path / "checks" / "strict.toml").write_text(strict)
+    code, out = run_pytest(tmp_path, wheel_site, "-n", "2", "test_user.py")
+    assert code == 1 and "1 failed, 5 passed" in out, out[-3000:]
+    page = tmp_path / "lightcheck-results" / "summary" / "index.html"
+    assert page.is_file(), out[-3000:]
+    assert "strict.toml" in page.read_text() and f"summary of the failures: {page}" in out
+
+
+def test_python_dash_m_lightcheck_from_the_wheel(wheel_site, tmp_path):
+    env = dict(os.environ, PYTHONPATH=str(wheel_site))
+    proc = subprocess.run([sys.executable, "-m", "lightcheck", "--version"], cwd=tmp_path,
+                          capture_output=True, text=True, timeout=60, env=env)
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    assert proc.stdout.startswith("lightcheck 0.1.0 (mitsuba ")
+    assert (wheel_site / "lightcheck" / "cli" / "__init__.py").is_file()
