@@ -1,6 +1,6 @@
 """How the built-in shaders render: the lecture's switches that make sense in a shader.
 
-``classic`` is the lecture as taught, implemented correctly (DESIGN.md, the physics
+``classic`` is the lecture as taught, implemented correctly (docs/physics.md, the physics
 contract): un-normalized specular without the cosine, no attenuation, hard spot cone,
 clamped to [0, 1], ambient Ka*Ia, no one-sided test. The correct maths the slides
 insist on (normals through (M^T)^-1, renormalized after the transform and after
@@ -44,17 +44,19 @@ PRESETS: dict[str, GlslConfig] = {
 
 #: ``[local]`` keys the built-in shaders follow; the others are the lecture's mistakes and
 #: shadow rays, which they do not have.
-FOLLOWED = ("shading", "specular", "attenuation", "spot", "clamp")
+FOLLOWED = ("shading", "specular", "attenuation", "spot", "clamp", "one_sided")
 #: The value of each other ``[local]`` key that the built-in shaders render.
-BUILT_IN = {"normal_matrix": "inverse-transpose", "renormalize": True, "interpolate": "normal",
-            "shadows": False}
+BUILT_IN = {"normal_matrix": "inverse-transpose", "renormalize_vertex": True,
+            "renormalize_fragment": True, "interpolate": "normal", "spaces": "world",
+            "ambient": "constant", "shadows": False}
 
 
 def from_scene(scene, **changes) -> GlslConfig:
     """The config for ``scene``: its ``[local]`` preset, then the keys the shaders follow."""
     local = scene.local
     overrides = {k: getattr(local, k) for k in FOLLOWED if getattr(local, k) is not None}
-    return replace(PRESETS[local.preset], **overrides, **changes)
+    base = PRESETS.get(local.preset, PRESETS["classic"])  # naive: classic without its mistakes
+    return replace(base, **{**overrides, **changes})
 
 
 def unsupported(scene) -> list[str]:
@@ -65,6 +67,9 @@ def unsupported(scene) -> list[str]:
     for key, value in BUILT_IN.items():
         if getattr(local, key) is not None and getattr(local, key) != value:
             out.append(f"local.{key} = {getattr(local, key)!r} (the built-in shaders use {value!r})")
-    if local.preset == "physical" and any(c > 0 for c in scene.ambient.color):
+    if local.preset == "naive":
+        out.append("the naive preset's mistakes (the built-in shaders do the maths right)")
+    if (local.preset == "physical" and local.ambient is None
+            and any(c > 0 for c in scene.ambient.color)):
         out.append("the physical preset's ambient term (built in: Ka*Ia)")
     return out

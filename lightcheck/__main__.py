@@ -1,7 +1,5 @@
-"""``python -m lightcheck``: the command line (:mod:`lightcheck.cli`)."""
+"""``python -m lightcheck``: the same as the ``lightcheck`` command."""
 
-import sys
+from lightcheck.entry import run
 
-from lightcheck.cli import main
-
-sys.exit(main())
+run()

@@ -150,7 +150,7 @@ def test_from_dict_validates_like_a_file():
             "materials": {"m": {"kd": [0.5, 0.5, 0.5]}},
             "objects": [{"shape": "sphere", "material": "m"}]}
     scene = scenes.from_dict(data, name="built.toml")
-    assert scene == scenes.loads(scenes_toml_of(data), name="x.toml")
+    assert scene.model_dump() == scenes.loads(scenes_toml_of(data), name="x.toml").model_dump()
     data["lights"] = [{"type": "spot", "position": [0, 1, 0], "target": [0, 0, 0], "cutoff": 120}]
     with pytest.raises(scenes.SceneError, match=r"^built.toml: lights\[0\]\.cutoff: must be in"):
         scenes.from_dict(data, name="built.toml")

@@ -1,9 +1,10 @@
 """The ``lightcheck`` command line: one module per subcommand, shared options in ``options``.
 
-``lightcheck`` and ``python -m lightcheck`` are the same. Exit codes: 0
-success, 1 a threshold failed, 2 bad input (one line on stderr: file, key,
-reason), 3 the machine cannot run the renderer (one line saying how to fix it).
-Options common to every subcommand (``--variant``) go before or after its name.
+``lightcheck`` and ``python -m lightcheck`` are the same (``lightcheck.entry``).
+Exit codes: 0 success, 1 a threshold failed, 2 bad input (one line on
+stderr: file, key, reason), 3 the machine cannot run the renderer (one line
+saying how to fix it). Options common to every subcommand (``--variant``,
+``--allow-large``) go before or after its name.
 """
 
 from __future__ import annotations
@@ -14,8 +15,10 @@ import sys
 from lightcheck import scenes
 from lightcheck.scenes.runtime import RuntimeSetupError
 
+from .. import interrupts
 from . import ablate, check, compare, render, report
-from .options import EXIT_FAIL, EXIT_INPUT, EXIT_SETUP, InputError, add_variant_option, version_text
+from .options import (EXIT_FAIL, EXIT_INPUT, EXIT_SETUP, InputError, add_variant_option,
+                      version_text)
 
 __all__ = ["main", "build_parser", "InputError", "EXIT_FAIL", "EXIT_INPUT", "EXIT_SETUP"]
 
@@ -29,6 +32,9 @@ def build_parser() -> argparse.ArgumentParser:
         description="What the classic local lighting model costs, measured against Mitsuba 3.")
     parser.add_argument("--version", action="version", version=version_text())
     add_variant_option(parser, default=None)
+    parser.add_argument("--allow-large", action="store_true",
+                        help="lift the size limits on pixels, samples, triangles, lights and mesh "
+                             "files (docs/limits.md; or set LIGHTCHECK_ALLOW_LARGE=1)")
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
     for command in COMMANDS:
         p = command.register(sub)
@@ -37,12 +43,22 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = build_parser()
-    args = parser.parse_args(argv)
+    with interrupts.handled():  # Ctrl-C / SIGTERM: clean up, one line, exit 130 / 143
+        parser = build_parser()
+        args = parser.parse_args(argv)
+        with scenes.limits.allowing(args.allow_large):
+            return _run(args)
+
+
+def _run(args) -> int:
     try:
         return args.func(args)
     except (scenes.SceneError, InputError, ValueError) as exc:
         print(f"lightcheck: {exc}", file=sys.stderr)
+        return EXIT_INPUT
+    except OSError as exc:  # an output that cannot be written after all (disk full, ...)
+        where = f"{exc.filename}: " if exc.filename else ""
+        print(f"lightcheck: {where}{exc.strerror or exc}", file=sys.stderr)
         return EXIT_INPUT
     except RuntimeSetupError as exc:
         print(f"lightcheck: {exc}", file=sys.stderr)

@@ -7,7 +7,7 @@ from pathlib import Path
 
 from lightcheck import scenes
 
-from .options import EXIT_INPUT
+from .options import EXIT_INPUT, add_allow_large
 
 
 def run(args) -> int:
@@ -32,5 +32,6 @@ def run(args) -> int:
 def register(sub):
     p = sub.add_parser("check", help="validate scene files (one line per bad file)")
     p.add_argument("scenes", nargs="+", metavar="SCENE", help="scene files to validate")
+    add_allow_large(p)
     p.set_defaults(func=run)
     return p

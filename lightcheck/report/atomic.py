@@ -10,6 +10,8 @@ import json
 import os
 from pathlib import Path
 
+from ..scenes import tempfiles
+
 
 #: The file that marks a folder as a lightcheck report, and the prefix of its ``format`` key.
 MARKER, MARKER_FORMAT = "report.json", "lightcheck-report/"
@@ -17,6 +19,23 @@ MARKER, MARKER_FORMAT = "report.json", "lightcheck-report/"
 
 class NotAReport(ValueError):
     """``--out`` names something a report must not replace (a file, a folder of other things)."""
+
+
+def _check_writable(target: Path) -> None:
+    """The report is built in a temp folder beside ``target``: can one be made there?
+
+    (``os.access`` is not enough: root passes it on read-only mounts and ``/proc``.)
+    """
+    ancestor = target.absolute().parent
+    while not ancestor.exists() and ancestor != ancestor.parent:
+        ancestor = ancestor.parent
+    if not ancestor.is_dir():
+        raise NotAReport(f"--out {target}: {ancestor} is not a folder")
+    try:
+        tempfiles.discard(tempfiles.new_folder(ancestor))
+    except OSError as exc:
+        raise NotAReport(f"--out {target}: cannot create a folder in {ancestor} "
+                         f"({exc.strerror or exc})") from None
 
 
 def check_replaceable(target) -> None:
@@ -28,6 +47,7 @@ def check_replaceable(target) -> None:
     a report there, not for their files to be deleted.
     """
     target = Path(target)
+    _check_writable(target)
     if not target.exists() and not target.is_symlink():
         parent = target.absolute().parent
         while not parent.exists():

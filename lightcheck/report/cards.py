@@ -9,14 +9,15 @@ plugin's failure page (:func:`lightcheck.report.failure_summary`) go through
 from __future__ import annotations
 
 import math
-import re
 from pathlib import Path
 
 import numpy as np
 
 from .. import colormaps, storage
+from ..storage import slug  # noqa: F401  (the card ids: builder uses cards.slug)
 from .. import metrics as metrics_module
 from ..result import Comparison
+from . import viewer
 
 #: The figures of a card, in order: (key, label, how to read it, number format).
 METRIC_ROWS = (
@@ -30,17 +31,6 @@ METRIC_ROWS = (
 
 #: The image files of a card, in the order they are shown.
 IMAGE_FILES = ("local.png", "reference.png", "diff.png", "ssim.png", "flip.png")
-
-
-def slug(text: str, taken: set | None = None) -> str:
-    """A file-system and URL-safe name for ``text``, unique within ``taken`` (updated)."""
-    base = re.sub(r"[^a-z0-9]+", "-", str(text).lower()).strip("-")[:60] or "scene"
-    name, i = base, 2
-    while taken is not None and name in taken:
-        name, i = f"{base}-{i}", i + 1
-    if taken is not None:
-        taken.add(name)
-    return name
 
 
 def fmt(value, pattern: str = "{:.4f}") -> str:
@@ -141,6 +131,7 @@ def card(c: Comparison, out_dir: Path, rel: str, *, card_id: str, extra: dict | 
         "checks": checks,
         "metrics": rows,
         "images": {name.removesuffix(".png"): f"{rel}/{name}" for name in IMAGE_FILES},
+        "hdr": viewer.pair(out_dir / rel, rel, local, reference),  # the viewer's linear pixels
         "width": width, "height": height,
         "diff_vmax": fmt(scales["diff_vmax"], "{:.3g}"),
         "diff_vmax_value": scales["diff_vmax"],
