@@ -210,15 +210,18 @@ def test_ablate_out_writes_each_rung_and_the_table_explains(scene_file, tmp_path
                  "--resolution", "32x24"]) == 0
     captured = capsys.readouterr()
     lines = captured.out.splitlines()
-    assert "dFLIP" in lines[1]
+    header = next(line for line in lines if line.startswith("rung "))
+    assert header.split()[-3:] == ["dFLIP", "warm", "ms"]
     physical = next(line for line in lines if line.startswith("physical "))
     assert physical.split()[-3:-1] == ["+0.0000", "+0.0000"]  # no cost against itself
     assert any(line.startswith("    what: ") for line in lines)
     assert any(line.startswith("    drops: ") for line in lines)
     assert "ablate" in captured.err  # the progress bar, on stderr
-    rungs = [line for line in lines[2:] if line and not line.startswith(("    ", "(", "wrote "))]
+    explained = lines.index(next(line for line in lines if line.startswith("-- the approximations'")))
+    names = [line for line in lines[explained + 1:] if line and not line.startswith(("    ", "--", "wrote "))]
+    names = names[:names.index("classic") + 1]  # the approximations' ladder ends with classic
     images = sorted(p.name for p in out.glob("[0-9][0-9]-*.png"))
-    assert len(images) == len(rungs) >= 3 and images[0] == "00-physical.png", (images, rungs)
+    assert len(images) == len(names) >= 3 and images[0] == "00-physical.png", (images, names)
     assert (out / "00-physical.exr").is_file() and (out / "reference.exr").is_file()
     assert main(["ablate", str(scene_file), "--json", "--repeats", "1",
                  "--resolution", "32x24"]) == 0

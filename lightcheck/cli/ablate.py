@@ -10,28 +10,26 @@ from lightcheck import reference
 
 from .. import session, storage
 from ..ablate import ladder
+from ..ablate import table_lines as ladder_table
 from ..result import json_safe
 from .options import add_scene_argument, add_scene_options, load_scene, progress
 
 
 def table_lines(lad) -> list[str]:
-    """The ladder as a text table: per rung its figures, its cost against the physical rung
-    (dSSIM = physical - rung, dFLIP = rung - physical: positive is worse), and below each row
-    what the rung switches on and what it drops."""
-    base = lad.physical.metrics
-    lines = [f"{'rung':26s} {'SSIM':>7s} {'FLIP':>7s} {'relMSE':>9s} {'energy':>7s} "
-             f"{'dSSIM':>7s} {'dFLIP':>7s} {'warm ms':>8s}"]
-    for r in lad.rungs:
-        m = r.metrics
-        lines.append(f"{r.name:26s} {m.ssim:7.4f} {m.flip:7.4f} {m.relmse:9.3g} "
-                     f"{m.energy_ratio:7.3f} {base.ssim - m.ssim:+7.4f} {m.flip - base.flip:+7.4f} "
-                     f"{r.warm_ms:8.2f}")
-        for label, text in (("what", r.what), ("drops", r.drops)):
-            if text:
-                lines += textwrap.wrap(f"{label}: {text}", width=96, initial_indent="    ",
-                                       subsequent_indent="      ")
-    for name, why in lad.left_out:
-        lines.append(f"(left out: {name}: {why})")
+    """The ladder's table (:func:`lightcheck.ablate.table_lines`: per rung its figures and its
+    cost against the base rung, dSSIM = base - rung, dFLIP = rung - base, positive is worse),
+    then what each rung switches on and what it drops, in words."""
+    lines = ladder_table(lad)
+    for title, part in (("approximations", lad), ("mistakes", lad.mistakes)):
+        if part is None:
+            continue
+        lines.append(f"-- the {title}' rungs: what each switches on, and what it drops")
+        for r in part.rungs:
+            lines.append(r.name)
+            for label, text in (("what", r.what), ("drops", r.drops)):
+                if text:
+                    lines += textwrap.wrap(f"{label}: {text}", width=96, initial_indent="    ",
+                                           subsequent_indent="      ")
     return lines
 
 
@@ -41,14 +39,15 @@ def rung_file(index: int, name: str) -> str:
 
 
 def write_rungs(out: Path, lad, ref) -> list[Path]:
-    """Each rung's render under ``out`` (``NN-<rung>.exr`` linear, ``.png`` sRGB), and the
-    reference; returns the files."""
+    """Each rung's render under ``out`` (``NN-<rung>.exr`` linear, ``.png`` sRGB; the mistakes'
+    ladder as ``mistakes-NN-<rung>``), and the reference; returns the files."""
     written = [storage.write_image(out / "reference.exr", ref),
                storage.write_image(out / "reference.png", ref)]
-    for i, rung in enumerate(lad.rungs):
-        stem = rung_file(i, rung.name)
-        written += [storage.write_image(out / f"{stem}.exr", rung.image),
-                    storage.write_image(out / f"{stem}.png", rung.image)]
+    for prefix, part in (("", lad), ("mistakes-", lad.mistakes)):
+        for i, rung in enumerate(part.rungs if part is not None else []):
+            stem = prefix + rung_file(i, rung.name)
+            written += [storage.write_image(out / f"{stem}.exr", rung.image),
+                        storage.write_image(out / f"{stem}.png", rung.image)]
     return written
 
 
