@@ -94,9 +94,12 @@ def _toml_type(value) -> str:
 
 
 def _describe_all(err: ValidationError) -> str:
-    """Every error of a file on one line: the first ``MAX_ERRORS``, then how many more."""
+    """Every error of a file on one line: the first ``MAX_ERRORS``, then how many more.
+
+    A misspelt key (an unknown key with a "did you mean" hint) comes first: it
+    explains the "required key is missing" that follows it."""
     seen: list[str] = []
-    for e in err.errors(include_url=False, include_context=False):
+    for e in hints.misspelt_first(err.errors(include_url=False, include_context=False)):
         line = _describe(e)
         if line not in seen:
             seen.append(line)

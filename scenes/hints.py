@@ -104,3 +104,12 @@ def unknown_key_hint(loc: tuple) -> str:
         return ""
     return did_you_mean(loc[-1], keys_at(tuple(loc)))
 
+
+
+def misspelt_first(errors: list[dict]) -> list[dict]:
+    """Pydantic's errors with the misspelt keys (unknown keys that get a hint) first, the rest in
+    their order: ``camra: unknown key (did you mean 'camera'?)`` explains the missing camera."""
+    def misspelt(e) -> bool:
+        return e["type"] == "extra_forbidden" and bool(unknown_key_hint(tuple(e["loc"])))
+
+    return sorted(errors, key=lambda e: not misspelt(e))
