@@ -317,8 +317,16 @@ def _engine():
 
 
 def _variant(config) -> str:
-    """Set Mitsuba's variant if nobody has (the project's choice wins); return it."""
-    return _engine().session.ensure(config.getoption("lightcheck_variant") or None)
+    """Set Mitsuba's variant if nobody has (the project's choice wins); return it.
+
+    A variant the renderers cannot run on here (``cuda_ad_rgb`` without a GPU,
+    ``scalar_rgb``...) fails the test with the one line that says why."""
+    from lightcheck.scenes.runtime import RuntimeSetupError
+
+    try:
+        return _engine().session.ensure(config.getoption("lightcheck_variant") or None)
+    except RuntimeSetupError as exc:
+        pytest.fail(f"lightcheck: {exc}", pytrace=False)
 
 
 def _remove_stale_case(folder: Path) -> None:

@@ -481,3 +481,12 @@ def test_a_scene_with_a_typo_is_a_failing_item_not_skipped(project):
         "*scene file refused: camra.toml: *camra: unknown key (did you mean 'camera'?)*",
         "*scene file refused: object.toml: *object: unknown key (did you mean 'objects'?)*"])
     assert "Traceback" not in result.stdout.str() and "notes.toml" not in result.stdout.str()
+
+
+def test_a_variant_that_cannot_run_fails_the_item_in_one_line(project):
+    (project.mkdir("lighting") / "ball.toml").write_text(sphere())
+    result = run(project, "--lightcheck-scenes", "lighting", "--lightcheck-variant", "scalar_rgb")
+    result.assert_outcomes(failed=1)
+    result.stdout.fnmatch_lines(["lightcheck: variant 'scalar_rgb': scalar variants are not "
+                                 "supported *; use one of: llvm_ad_rgb*"])
+    assert "Traceback" not in result.stdout.str()

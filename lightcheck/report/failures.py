@@ -19,8 +19,8 @@ def failure_summary(comparisons: list[Comparison], out_dir, title: str = "lightc
     reference), the figures, and one line per check (thresholds, golden,
     z-test, problems); the test id (``nodeid``) and the failures in one line
     (``note``) when present; below it the comparison's extra images (a failing
-    golden's ``golden.png`` and ``golden-diff.png``, ``ztest.png``). Passing comparisons are left out
-    (``only_failures=False`` keeps them). All text is HTML-escaped. The
+    golden's ``golden.png`` and ``golden-diff.png``, ``ztest.png``). Passing
+    comparisons are left out (``only_failures=False`` keeps them). All text is HTML-escaped. The
     folder holds ``index.html`` and one sub-folder of PNGs per case; it is
     written beside ``out_dir`` and moved into place at the end, replacing
     what was there. With no failures the page says so.
