@@ -187,6 +187,11 @@ class Renderer:
             self.box_filter_vao.render(moderngl.TRIANGLES, vertices=3)
         ctx.disable(moderngl.BLEND)
 
+    def frame(self) -> None:
+        """Draw one frame and wait for it (``ctx.finish()``): what a timing measures."""
+        self.draw()
+        self.ctx.finish()
+
     def render(self) -> np.ndarray:
         self.draw()
         data = self.image_fbo.read(components=4, dtype="f4")

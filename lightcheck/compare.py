@@ -1,45 +1,96 @@
-"""Local model against reference for one scene: metrics, times, thresholds (``lightcheck compare``)."""
+"""A renderer against the reference for one scene: metrics, times, thresholds (``lightcheck compare``).
+
+The renderer under test is the local model (default) or the GLSL renderer
+(``renderer="glsl"``: the scene's ``[glsl]`` shaders, else the built-in ones).
+"""
 
 from __future__ import annotations
 
-from lightcheck import localmodel, reference
+import time
+
+from lightcheck import glsl, localmodel, reference
 
 from . import metrics, session
 from .result import Comparison, RenderInfo, thresholds
 from .timing import cold_and_warm
 
+#: The renderers ``compare`` can put against the reference.
+UNDER_TEST = ("local", "glsl")
+
+
+def render_timed(scene, renderer: str = "local", config=None,
+                 repeats: int = 3) -> tuple[object, RenderInfo]:
+    """Render ``scene`` with the renderer under test, timed cold and warm: (image, RenderInfo).
+
+    local: cold is the first ``render()`` (Dr.Jit's JIT compilation included), warm the
+    median of ``repeats`` more. glsl: a frame is drawn and box-filtered up to
+    ``ctx.finish()`` (no read-back); cold is the first frame after set-up, and the set-up
+    (shaders compiled and linked, meshes uploaded) is ``details["setup_ms"]``.
+    """
+    if renderer == "local":
+        r = localmodel.Renderer(scene, config=config)
+        image, timing = cold_and_warm(r.render, repeats)
+        return image, RenderInfo("local", r.spp, timing)
+    if renderer == "glsl":
+        start = time.perf_counter()
+        r = glsl.Renderer(scene, config=config)
+        setup_ms = (time.perf_counter() - start) * 1e3
+        _, timing = cold_and_warm(r.frame, repeats)
+        details = {"renderer": "glsl", **r.describe(), "setup_ms": setup_ms,
+                   "timed": "draw + box filter to ctx.finish()"}
+        unlike = glsl.unsupported(scene) if r.files is None else []
+        if unlike:
+            details["unlike_local"] = unlike
+        return r.render(), RenderInfo("glsl", r.spp, timing, details=details)
+    raise ValueError(f"unknown renderer under test {renderer!r}; known: {', '.join(UNDER_TEST)}")
+
+
+def against(scene, image, info: RenderInfo, ref, ref_meta: dict, *, name: str | None = None,
+            scene_path=None, hdr_flip: bool = True) -> Comparison:
+    """``image`` (rendered as ``info`` says) measured against the reference ``ref``."""
+    m = metrics.compare(image, ref, hdr_flip=hdr_flip)
+    return Comparison(
+        name=name or scene.title, scene=scene, scene_path=scene_path, local=image, reference=ref,
+        metrics=m, thresholds=thresholds(m, scene.expect), local_info=info,
+        reference_info=RenderInfo("reference", ref_meta.get("spp"), details=ref_meta))
+
 
 def compare(scene, config=None, reference_spp: int | None = None, use_cache: bool = True,
             repeats: int = 3, *, name: str | None = None, scene_path=None,
-            hdr_flip: bool = True) -> Comparison:
+            hdr_flip: bool = True, renderer: str = "local") -> Comparison:
     """Render both, measure everything; the reference comes from the cache when present.
 
-    The local model is timed cold and warm (``repeats`` warm runs, median);
-    the checks are the scene's ``[expect]`` thresholds (none if it sets none).
+    ``renderer``: the one under test, ``"local"`` or ``"glsl"`` (:func:`render_timed`,
+    which times it); the checks are the scene's ``[expect]`` thresholds (none if it sets
+    none), the same for either renderer.
     """
     session.ensure()
-    renderer = localmodel.Renderer(scene, config=config)
-    local, timing = cold_and_warm(renderer.render, repeats)
+    image, info = render_timed(scene, renderer, config, repeats)
     ref, meta = reference.render_cached(scene, reference_spp, use_cache=use_cache)
-    m = metrics.compare(local, ref, hdr_flip=hdr_flip)
-    return Comparison(
-        name=name or scene.title, scene=scene, scene_path=scene_path, local=local, reference=ref,
-        metrics=m, thresholds=thresholds(m, scene.expect),
-        local_info=RenderInfo("local", renderer.spp, timing),
-        reference_info=RenderInfo("reference", meta.get("spp"), details=meta))
+    return against(scene, image, info, ref, meta, name=name, scene_path=scene_path,
+                   hdr_flip=hdr_flip)
 
 
 def summary_lines(c: Comparison) -> list[str]:
     """What ``lightcheck compare`` prints: figures, times, the reference's plan, the checks."""
     m = c.metrics
     ref = c.reference_info.details
-    timing = c.local_info.timing
+    under = c.local_info
+    timing = under.timing
+    label = f"{under.renderer:<10}"
     lines = [
         f"scene      {c.title}",
         f"metrics    SSIM {m.ssim:.4f}  FLIP {m.flip:.4f}  HDR-FLIP {m.hdr_flip:.4f}  "
         f"PSNR {m.psnr:.2f} dB  relMSE {m.relmse:.3g}  energy {m.energy_ratio:.3f}",
-        f"local      cold {timing.cold_ms:.1f} ms  warm {timing.warm_ms:.2f} ms "
+        f"{label} cold {timing.cold_ms:.1f} ms  warm {timing.warm_ms:.2f} ms "
         f"(median of {len(timing.warm_runs)})",
+    ]
+    if under.renderer == "glsl":
+        d = under.details
+        lines.append(f"           {d.get('shaders')} shaders on {d.get('gl_renderer')}, "
+                     f"{d.get('supersampling')}x supersampled, set-up {d.get('setup_ms', 0):.0f} ms")
+        lines += [f"           unlike the local model: {u}" for u in d.get("unlike_local", ())]
+    lines += [
         f"reference  {ref['integrator']} at {ref['spp']} spp: {ref.get('render_ms', 0):.0f} ms"
         f"{' (cached)' if ref.get('cached') else ''}",
         f"           why: {ref['reason']}",

@@ -53,6 +53,17 @@ RENDERERS: dict[str, Callable] = {
 }
 
 
+def check_setup(name: str) -> None:
+    """Raise a :class:`~lightcheck.scenes.runtime.RuntimeSetupError` (exit 3, one line saying
+    how to fix it) if renderer ``name`` cannot run on this machine; call it before rendering.
+
+    glsl: an OpenGL 3.3 context over EGL (:func:`lightcheck.glsl.check_context`). The
+    Dr.Jit renderers' LLVM check is ``session.start``'s.
+    """
+    if name == "glsl":
+        glsl.check_context()
+
+
 def make(name: str, scene, spp: int | None = None, config=None) -> Renderer:
     """The renderer ``name`` set up for ``scene``."""
     try:

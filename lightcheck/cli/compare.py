@@ -1,20 +1,21 @@
-"""``lightcheck compare``: the local model against the reference for one scene."""
+"""``lightcheck compare``: the local model (or GLSL, ``--renderer glsl``) against the reference."""
 
 from __future__ import annotations
 
 import json
 
-from .. import session, storage
-from ..compare import compare, summary_lines
+from .. import renderers, session, storage
+from ..compare import UNDER_TEST, compare, summary_lines
 from ..result import json_safe
 from .options import EXIT_FAIL, add_scene_options, load_scene
 
 
 def run(args) -> int:
     scene = load_scene(args.scene, args)
+    renderers.check_setup(args.under_test)
     session.start(args.variant)
     result = compare(scene, reference_spp=args.spp, use_cache=not args.no_cache,
-                     name=args.scene, scene_path=args.scene)
+                     name=args.scene, scene_path=args.scene, renderer=args.under_test)
     if args.out:
         storage.write_artefacts(args.out, result, record=False)
     if args.json:
@@ -29,6 +30,9 @@ def run(args) -> int:
 def register(sub) -> None:
     p = sub.add_parser("compare", help="local model vs reference: metrics, times, thresholds")
     p.add_argument("scene")
+    p.add_argument("--renderer", dest="under_test", choices=UNDER_TEST, default="local",
+                   help="the renderer under test: the local model, or GLSL on OpenGL (the "
+                        "scene's [glsl] shaders, else the built-in ones); --spp stays the reference's")
     add_scene_options(p)
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.add_argument("--out", help="write local.exr, reference.exr, diff.png, ssim.png, flip.png here")

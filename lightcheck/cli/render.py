@@ -16,6 +16,7 @@ def run(args) -> int:
     if args.out is not None:
         check_out_file(args.out)
     scene = load_scene(args.scene, args)
+    renderers.check_setup(args.renderer)
     session.start(args.variant)
     result = renderers.render(scene, args.renderer, spp=args.spp, stats=args.stats,
                               repeats=args.repeats)

@@ -10,7 +10,8 @@ def run(args) -> int:
     resolution = parse_resolution(args.resolution) if args.resolution else None
     positive(args.repeats, "--repeats")
     summary = build(args.scenes or None, args.out, progress=not args.quiet, resolution=resolution,
-                    variant=args.variant, repeats=args.repeats, use_cache=not args.no_cache)
+                    variant=args.variant, repeats=args.repeats, use_cache=not args.no_cache,
+                    glsl=args.under_test == "glsl")
     print(f"wrote {summary.index} ({summary.scenes} scenes, {summary.total_ms / 1e3:.1f} s, "
           f"{summary.cache} cache)")
     for title in summary.failed:
@@ -27,6 +28,9 @@ def register(sub) -> None:
     p.add_argument("--resolution", help="render every scene at WIDTHxHEIGHT, e.g. 64x48")
     p.add_argument("--repeats", type=int, default=3, help="warm runs per timing (median)")
     p.add_argument("--no-cache", action="store_true", help="render the references even if cached")
+    p.add_argument("--renderer", dest="under_test", choices=("local", "glsl"), default="local",
+                   help="glsl: a GLSL column (OpenGL render, figures, times) on every card; a "
+                        "scene with a [glsl] table has one anyway (docs/glsl.md)")
     p.add_argument("--quiet", action="store_true", help="no progress bars")
     add_allow_large(p)
     p.add_argument("--check", action="store_true",

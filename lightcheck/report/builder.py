@@ -24,9 +24,9 @@ from tqdm import tqdm
 
 from lightcheck import scenes
 
-from .. import ablate, metrics, session, storage
+from .. import ablate, metrics, renderers, session, storage
 from ..result import json_safe
-from . import atomic, cards, charts, html, teaching, viewer
+from . import atomic, cards, charts, glsl_column, html, teaching, viewer
 from .measure import SceneMeasurement, measure_scene
 
 #: How many earlier runs' timings report.json keeps (see ``timing.runs``).
@@ -143,6 +143,9 @@ def _scene(m: SceneMeasurement, folder: Path, card_id: str) -> tuple[dict, dict,
             "hint": MISTAKES_HINT, "rows": _ablation_rows(mist_dict),
             "chart": f"{rel}/mistakes.png", "left_out": mist_dict["left_out"]}
         extra["ladders"].append(viewer.mistakes_strip(mistakes, folder / rel, rel))
+    if m.glsl is not None:  # the GLSL column (docs/glsl.md): figures, times, a thumbnail
+        extra["glsl"], glsl_strip = glsl_column.column(m.glsl, folder / rel, rel)
+        extra["ladders"].insert(0, glsl_strip)
     card = cards.card(comparison, folder, rel, card_id=card_id, extra=extra)
     entry = {
         "id": card_id,
@@ -166,6 +169,8 @@ def _scene(m: SceneMeasurement, folder: Path, card_id: str) -> tuple[dict, dict,
                          "flip": {"vmin": 0.0, "vmax": 1.0, "cmap": "magma", "shows": "LDR-FLIP"}},
         "timing_ms": dict(m.times),
     }
+    if m.glsl is not None:
+        entry["glsl"] = m.glsl.as_dict()
     worst = max((r for r in lad_dict["rungs"] if r["name"] not in ("physical", "classic", "+ shadow rays")),
                 key=lambda r: r["flip_cost"], default=None)
     card["summary"] = {
@@ -248,14 +253,16 @@ def _load(paths, resolution) -> list[tuple[Path, object]]:
 
 def build(scene_paths=None, out_dir="reports/latest", progress: bool = True,
           resolution=None, *, variant: str | None = None, repeats: int = 3,
-          use_cache: bool = True) -> Summary:
+          use_cache: bool = True, glsl: bool = False) -> Summary:
     """Build the report for ``scene_paths`` (default: the whole library) into ``out_dir``.
 
     ``resolution``: ``(width, height)`` to render every scene at instead of
     its own (tests use a tiny one). ``repeats``: warm runs per timing
     (median). ``use_cache``: take references from the cache
     (``LIGHTCHECK_CACHE``) where present. Every scene file is loaded and
-    validated before anything renders. Returns the :class:`Summary`
+    validated before anything renders. ``glsl``: a GLSL column on every card (a scene
+    with a ``[glsl]`` table has one anyway; docs/glsl.md); where any card has one, the
+    OpenGL context is checked before anything renders. Returns the :class:`Summary`
     (``summary.index`` is the path of ``index.html``).
 
     ``out_dir`` is replaced only at the end; if anything fails or the run is
@@ -270,13 +277,16 @@ def build(scene_paths=None, out_dir="reports/latest", progress: bool = True,
     if not paths:
         raise ValueError("no scene files to report on")
     loaded = _load(paths, resolution)
+    wants_glsl = [glsl or scene.glsl is not None for _, scene in loaded]
+    if any(wants_glsl):
+        renderers.check_setup("glsl")  # a missing driver: GlslSetupError (exit 3), nothing written
     previous = _previous_runs(out_dir)
     bar = _bars(progress)
     taken: set[str] = set()
     card_list, entries, phase_totals = [], [], {}
     with storage.atomic_folder(out_dir) as folder:
         with bar(total=len(loaded), desc="report", unit="scene") as outer:
-            for path, scene in loaded:
+            for (path, scene), with_glsl in zip(loaded, wants_glsl):
                 outer.set_postfix_str(path.name)
                 card_id = cards.slug(path.stem, taken)
                 start = time.perf_counter()
@@ -284,7 +294,7 @@ def build(scene_paths=None, out_dir="reports/latest", progress: bool = True,
                             leave=False, unit="step")
                 try:
                     measured = measure_scene(path, scene, repeats=repeats, use_cache=use_cache,
-                                             steps=steps)
+                                             steps=steps, glsl=with_glsl)
                     steps.set_postfix_str("images")
                     card, entry, images_ms = _scene(measured, folder, card_id)
                     steps.update(1)

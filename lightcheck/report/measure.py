@@ -13,7 +13,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from .. import ablate, accuracy, sweeps
-from ..compare import compare
+from ..compare import against, compare, render_timed
 from ..result import Comparison
 
 
@@ -36,7 +36,8 @@ class SceneMeasurement:
     ladder: ablate.Ladder
     points: list            # accuracy.Point: the local model's, then Monte Carlo's
     monte_carlo: dict       # {"cached": bool, "measured": date} of the Monte Carlo points
-    times: dict = field(default_factory=dict)  # compare_ms, ablation_ms, sweep_ms
+    times: dict = field(default_factory=dict)  # compare_ms, ablation_ms, sweep_ms (, glsl_ms)
+    glsl: Comparison | None = None  # the GLSL render against the same reference (glsl_column)
 
     @property
     def match(self) -> dict:
@@ -55,14 +56,27 @@ def sweep_steps(max_spp: int) -> int:
     return counts + int(2 ** (counts - 1) != max_spp)
 
 
-def measure_scene(path: Path, scene, *, repeats: int, use_cache: bool, steps) -> SceneMeasurement:
-    """Compare, ablate and sweep one scene; ``steps`` is a tqdm bar advanced as it goes."""
+def measure_scene(path: Path, scene, *, repeats: int, use_cache: bool, steps,
+                  glsl: bool = False) -> SceneMeasurement:
+    """Compare, ablate and sweep one scene; ``steps`` is a tqdm bar advanced as it goes.
+
+    ``glsl``: also render it with GLSL (the scene's ``[glsl]`` shaders, else the built-in
+    ones) and measure that against the same reference.
+    """
     times: dict[str, float] = {}
     steps.set_postfix_str("compare")
     with clock(times, "compare_ms"):
         comparison = compare(scene, use_cache=use_cache, repeats=repeats, name=path.name,
                              scene_path=path)
     steps.update(1)
+    glsl_comparison = None
+    if glsl:
+        steps.set_postfix_str("glsl")
+        with clock(times, "glsl_ms"):
+            image, info = render_timed(scene, "glsl", repeats=repeats)
+            glsl_comparison = against(scene, image, info, comparison.reference,
+                                      dict(comparison.reference_info.details),
+                                      name=path.name, scene_path=path)
     steps.set_postfix_str("ablation")
     with clock(times, "ablation_ms"):
         lad = ablate.ladder(scene, comparison.reference, repeats=repeats,
@@ -81,4 +95,5 @@ def measure_scene(path: Path, scene, *, repeats: int, use_cache: bool, steps) ->
                                                 progress=lambda: steps.update(1))
         if mc_info["cached"]:
             steps.update(counts)
-    return SceneMeasurement(path, scene, comparison, lad, points + mc_points, mc_info, times)
+    return SceneMeasurement(path, scene, comparison, lad, points + mc_points, mc_info, times,
+                            glsl_comparison)
