@@ -130,3 +130,55 @@ def test_local_commands_do_not_need_the_driver(tmp_path, cache, capsys, no_egl):
     out = tmp_path / "x.png"
     assert main(["render", str(SCENE), *SMALL, "--out", str(out)]) == 0
     assert out.is_file()
+
+
+# -- the report's GLSL column ----------------------------------------------------------------
+
+@pytest.fixture(scope="module")
+def glsl_report(tmp_path_factory):
+    """One tiny report: the example scene (a [glsl] table) and a library scene with
+    ``--renderer glsl`` off, so only the first card has the column."""
+    import os
+
+    root = tmp_path_factory.mktemp("glsl_report")
+    old = os.environ.get("LIGHTCHECK_CACHE")
+    os.environ["LIGHTCHECK_CACHE"] = str(root / "cache")
+    plain = Path(__file__).resolve().parent.parent / "scenes" / "calibration" / "directional_phong.toml"
+    try:
+        rc = main(["report", str(SCENE), str(plain), "--out", str(root / "report"), "--quiet",
+                   "--resolution", "32x24", "--repeats", "1"])
+    finally:
+        if old is None:
+            os.environ.pop("LIGHTCHECK_CACHE")
+        else:
+            os.environ["LIGHTCHECK_CACHE"] = old
+    assert rc == 0
+    out = root / "report"
+    return {"out": out, "json": json.loads((out / "report.json").read_text()),
+            "page": (out / "index.html").read_text()}
+
+
+def test_report_glsl_column_where_the_scene_asks(glsl_report):
+    first, second = glsl_report["json"]["scenes"]
+    assert "glsl" in first and "glsl" not in second
+    g = first["glsl"]
+    assert g["local"]["renderer"] == "glsl" and "blinn_phong.frag" in g["local"]["shaders"]
+    assert g["local"]["warm_ms"] > 0 and "setup_ms" in g["local"]
+    assert g["reference"]["key"] == first["comparison"]["reference"]["key"]  # the same reference
+    assert 0 < g["metrics"]["ssim"] <= 1 and [c["metric"] for c in g["checks"]] == ["ssim", "flip"]
+    assert first["timing_ms"]["glsl_ms"] > 0
+
+
+def test_report_glsl_column_on_the_card(glsl_report):
+    page, out = glsl_report["page"], glsl_report["out"]
+    card = page.split('id="ellipsoid"')[1].split("</article>")[0]
+    other = page.split('id="directional-phong"')[1].split("</article>")[0]
+    assert '<th class="num glsl">GLSL</th>' in card and "GLSL time" in card
+    assert "ctx.finish()" in card
+    ssim = glsl_report["json"]["scenes"][0]["glsl"]["metrics"]["ssim"]
+    assert f'<td class="num glsl">{ssim:.4f}</td>' in card
+    # the GLSL image: a thumbnail that opens in the card's viewer, files beside the card's
+    assert 'data-viewer="viewer-ellipsoid"' in card and 'data-name="GLSL"' in card
+    assert (out / "scenes" / "ellipsoid" / "glsl-glsl.png").is_file()
+    assert (out / "scenes" / "ellipsoid" / "glsl-glsl.hdr.js").is_file()
+    assert "GLSL" not in other

@@ -11,6 +11,8 @@ import pytest
 
 from lightcheck import glsl, regression, scenes
 
+pytest_plugins = ("pytester",)
+
 EXAMPLES = Path(__file__).resolve().parent.parent / "docs" / "examples" / "glsl"
 SCENE = EXAMPLES / "ellipsoid.toml"
 VERTEX = EXAMPLES / "blinn_phong.vert"
@@ -195,3 +197,31 @@ def test_the_docs_show_the_example_shaders():
     docs = (EXAMPLES.parent.parent / "glsl.md").read_text()
     for path in (VERTEX, FRAGMENT):
         assert path.read_text().strip() in docs, f"docs/glsl.md is out of date with {path.name}"
+
+
+def docs_pytest_example() -> str:
+    """The pytest example of docs/glsl.md (the python block after "Under pytest")."""
+    docs = (EXAMPLES.parent.parent / "glsl.md").read_text()
+    after = docs.split("Under pytest", 1)[1]
+    return after.split("```python\n", 1)[1].split("```", 1)[0]
+
+
+def test_the_docs_pytest_example_runs_in_a_user_project(pytester, monkeypatch):
+    """A user's project: the scene and the shaders beside the docs' test file, pytest run in a
+    fresh interpreter with the plugin from its entry point. The same test with the broken
+    vertex shader (normals through the model matrix) fails with the measured values."""
+    monkeypatch.setenv("LIGHTCHECK_CACHE", str(pytester.path / "cache"))
+    project = pytester.mkdir("tests")
+    for name in ("ellipsoid.toml", "blinn_phong.vert", "blinn_phong.frag",
+                 "model_matrix_normals.vert"):
+        (project / name).write_text((EXAMPLES / name).read_text())
+    (project / "broken.toml").write_text(SCENE.read_text().replace(
+        '"blinn_phong.vert"', '"model_matrix_normals.vert"'))
+    example = docs_pytest_example()
+    assert '@pytest.mark.lightcheck(scene="ellipsoid.toml")' in example
+    (project / "test_my_shaders.py").write_text(example)
+    (project / "test_broken_shaders.py").write_text(
+        example.replace("ellipsoid.toml", "broken.toml"))
+    result = pytester.runpytest_subprocess("-p", "no:cacheprovider", "-q", str(project))
+    result.assert_outcomes(passed=1, failed=1)
+    result.stdout.fnmatch_lines(["*test_broken_shaders.py*", "*ssim 0.8*(expect >= 0.97)*"])
