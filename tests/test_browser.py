@@ -268,9 +268,12 @@ def test_the_readout_gives_the_linear_values(page, renders):
 
 def test_a_rung_thumbnail_opens_in_the_viewer(page, built, renders):
     fig = page.viewer()
-    rungs = [r["name"] for r in renders["entry"]["ablation"]["rungs"]]
+    ablation = renders["entry"]["ablation"]
+    rungs = [r["name"] for r in ablation["rungs"]]  # the approximations ladder
+    rungs += [r["name"] for r in ablation["mistakes"]["rungs"]]  # then the mistakes ladder
+    assert "naive" in rungs
     thumbs = page.page.locator(f".thumb[data-viewer='{VIEWER[1:]}']")
-    assert thumbs.count() == len(rungs) + 1  # the scene's own model, then every rung
+    assert thumbs.count() == len(rungs) + 1  # the scene's own model, then every rung of both
     names = [t.get_attribute("data-name") for t in thumbs.all()]
     assert names == ["local model", *rungs]
     for t in thumbs.all():  # each thumbnail is a picture that loaded

@@ -43,7 +43,8 @@ def test_every_viewer_and_thumbnail_points_at_linear_pixels_beside_the_page(buil
     parsed.feed(page)
     report = json.loads((built["out"] / "report.json").read_text(encoding="utf-8"))
     assert len(parsed.viewers) == len(report["scenes"]) == 2
-    rungs = sum(len(s["ablation"]["rungs"]) for s in report["scenes"])
+    rungs = sum(len(s["ablation"]["rungs"]) + len(s["ablation"]["mistakes"]["rungs"])
+                for s in report["scenes"])  # both ladders
     assert len(parsed.thumbs) == rungs + len(report["scenes"])  # every rung, and each scene's own
     keys = [v["data-hdr-a"] for v in parsed.viewers] + [v["data-hdr-b"] for v in parsed.viewers]
     keys += [t["data-hdr"] for t in parsed.thumbs]

@@ -127,7 +127,7 @@ def _scene(m: SceneMeasurement, folder: Path, card_id: str) -> tuple[dict, dict,
         "reference_warm": cards.fmt_ms(reference_warm_ms) if reference_warm_ms else None,
         "ablation": {"rows": _ablation_rows(lad_dict), "chart": f"{rel}/ablation.png",
                      "left_out": lad_dict["left_out"]},
-        "ladders": [viewer.approximations_strip(m.ladder, folder / rel, rel)],  # rung pictures
+        "ladders": [viewer.ladder_strip(m.ladder, folder / rel, rel)],  # rung pictures
         "leftover": lad_dict.get("leftover", []),
         "accuracy": {"plot": f"{rel}/accuracy.png",
                      "sentence": _accuracy_sentence(match, max_spp, meta["integrator"]),
@@ -142,7 +142,7 @@ def _scene(m: SceneMeasurement, folder: Path, card_id: str) -> tuple[dict, dict,
             "title": "What each mistake the lecture warns about costs here",
             "hint": MISTAKES_HINT, "rows": _ablation_rows(mist_dict),
             "chart": f"{rel}/mistakes.png", "left_out": mist_dict["left_out"]}
-        extra["ladders"].append(viewer.mistakes_strip(mistakes, folder / rel, rel))
+        extra["ladders"].append(viewer.ladder_strip(mistakes, folder / rel, rel))
     card = cards.card(comparison, folder, rel, card_id=card_id, extra=extra)
     entry = {
         "id": card_id,

@@ -60,19 +60,20 @@ def strip(title: str, hint: str, rungs, folder: Path, rel: str, *, prefix: str,
     return {"title": title, "hint": hint, "rungs": out}
 
 
-def approximations_strip(lad, folder: Path, rel: str) -> dict:
-    """The approximations ladder of :func:`lightcheck.ablate.ladder` as a strip."""
-    return strip("The approximations, one at a time",
+#: Each ladder's strip: (file prefix, title, what a rung is).
+LADDER_STRIPS = {
+    "physical": ("approx", "The approximations, one at a time",
                  "Each rung is the physical preset with one approximation of the classic model "
-                 "switched on; classic is all of them. Click a picture to see it in the viewer "
-                 "against the reference. \u0394FLIP: against the physical rung, positive = worse.",
-                 lad.rungs, folder, rel, prefix="approx", baseline=lad.physical)
+                 "switched on; classic is all of them."),
+    "classic": ("mistake", "The mistakes the lecture warns about, one at a time",
+                "Each rung is the classic preset (the lecture as taught, done right) with one "
+                "mistake made; naive is all of them."),
+}
 
 
-def mistakes_strip(lad, folder: Path, rel: str) -> dict:
-    """The mistakes ladder of :func:`lightcheck.ablate.mistakes_ladder` as a strip."""
-    return strip("The mistakes the lecture warns about, one at a time",
-                 "Each rung is the classic preset (the lecture as taught, done right) with one "
-                 "mistake made; naive is all of them. Click a picture to see it in the viewer "
-                 "against the reference. \u0394FLIP: against the classic rung, positive = worse.",
-                 lad.rungs, folder, rel, prefix="mistake", baseline=lad.baseline)
+def ladder_strip(lad, folder: Path, rel: str) -> dict:
+    """A ladder of :mod:`lightcheck.ablate` (either one, by its ``base``) as a strip."""
+    prefix, title, rung = LADDER_STRIPS[lad.base]
+    hint = (f"{rung} Click a picture to see it in the viewer against the reference. "
+            f"\u0394FLIP: against the {lad.base} rung, positive = worse.")
+    return strip(title, hint, lad.rungs, folder, rel, prefix=prefix, baseline=lad.baseline)
