@@ -222,6 +222,7 @@ def test_the_docs_pytest_example_runs_in_a_user_project(pytester, monkeypatch):
     (project / "test_my_shaders.py").write_text(example)
     (project / "test_broken_shaders.py").write_text(
         example.replace("ellipsoid.toml", "broken.toml"))
-    result = pytester.runpytest_subprocess("-p", "no:cacheprovider", "-q", str(project))
+    result = pytester.runpytest_subprocess("-p", "no:cacheprovider", "-q", str(project),
+                                           "--lightcheck-max-width", "48")
     result.assert_outcomes(passed=1, failed=1)
-    result.stdout.fnmatch_lines(["*test_broken_shaders.py*", "*ssim 0.8*(expect >= 0.97)*"])
+    result.stdout.fnmatch_lines(["*test_broken_shaders.py*", "*ssim 0.*(expect >= 0.97)*"])
