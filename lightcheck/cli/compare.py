@@ -1,12 +1,12 @@
-"""``lightcheck compare``: the local model against the reference for one scene."""
+"""``lightcheck compare``: the local model (or GLSL, ``--renderer glsl``) against the reference."""
 
 from __future__ import annotations
 
 import json
 from pathlib import Path
 
-from .. import session, storage
-from ..compare import compare, summary_lines
+from .. import renderers, session, storage
+from ..compare import UNDER_TEST, compare, summary_lines
 from ..result import json_safe
 from .options import EXIT_FAIL, add_scene_argument, add_scene_options, load_scene, progress
 
@@ -16,6 +16,7 @@ OUT_FILES = storage.ARTEFACTS + ("local.png", "reference.png")
 
 def run(args) -> int:
     scene = load_scene(args.scene, args)
+    renderers.check_setup(args.under_test)
     session.start(args.variant)
     with progress(args, "compare", total=3) as bar:
         started = []
@@ -27,7 +28,8 @@ def run(args) -> int:
             bar.set_postfix_str(name)
 
         result = compare(scene, reference_spp=args.spp, use_cache=not args.no_cache,
-                         name=args.scene, scene_path=args.scene, progress=stage)
+                         name=args.scene, scene_path=args.scene, renderer=args.under_test,
+                         progress=stage)
         bar.update(1)
     if args.out:
         out = Path(args.out)
@@ -46,6 +48,9 @@ def run(args) -> int:
 def register(sub):
     p = sub.add_parser("compare", help="local model vs reference: metrics, times, thresholds")
     add_scene_argument(p)
+    p.add_argument("--renderer", dest="under_test", choices=UNDER_TEST, default="local",
+                   help="the renderer under test: the local model, or GLSL on OpenGL (the "
+                        "scene's [glsl] shaders, else the built-in ones); --spp stays the reference's")
     add_scene_options(p)
     p.add_argument("--json", action="store_true", help="print one JSON object (and no progress)")
     p.add_argument("--out", help="write " + ", ".join(OUT_FILES) + " into this folder")
