@@ -57,16 +57,21 @@ def against(scene, image, info: RenderInfo, ref, ref_meta: dict, *, name: str | 
 
 def compare(scene, config=None, reference_spp: int | None = None, use_cache: bool = True,
             repeats: int = 3, *, name: str | None = None, scene_path=None,
-            hdr_flip: bool = True, renderer: str = "local") -> Comparison:
+            hdr_flip: bool = True, renderer: str = "local", progress=None) -> Comparison:
     """Render both, measure everything; the reference comes from the cache when present.
 
     ``renderer``: the one under test, ``"local"`` or ``"glsl"`` (:func:`render_timed`,
     which times it); the checks are the scene's ``[expect]`` thresholds (none if it sets
-    none), the same for either renderer.
+    none), the same for either renderer. ``progress(stage)`` is called as each of the
+    three stages starts (``"local model"`` or ``"glsl"``, ``"reference"``, ``"metrics"``).
     """
+    step = progress or (lambda stage: None)
     session.ensure()
+    step(renderer if renderer != "local" else "local model")
     image, info = render_timed(scene, renderer, config, repeats)
+    step("reference")
     ref, meta = reference.render_cached(scene, reference_spp, use_cache=use_cache)
+    step("metrics")
     return against(scene, image, info, ref, meta, name=name, scene_path=scene_path,
                    hdr_flip=hdr_flip)
 

@@ -16,7 +16,7 @@ from pathlib import Path
 
 from pydantic import ValidationError
 
-from . import limits
+from . import hints, limits
 from .errors import SceneError
 from .schema import (AreaLight, Camera, DirectionalLight, Material, Object, PointLight,
                      Scene, SpotLight)
@@ -64,7 +64,7 @@ def _key_path(loc: tuple) -> str:
 
 
 def _describe(e: dict) -> str:
-    """One pydantic error as ``key.path: rule``."""
+    """One pydantic error as ``key.path: rule`` (an unknown key with a "did you mean" hint)."""
     msg = e["msg"].removeprefix("Value error, ")
     loc = tuple(e["loc"])
     if e["type"] == "missing" and loc and isinstance(loc[-1], int):
@@ -77,7 +77,7 @@ def _describe(e: dict) -> str:
         key = f"{key}.{head}" if key and not head.startswith(key) else head
         msg = rest
     if e["type"] == "extra_forbidden":
-        msg = "unknown key"
+        msg = "unknown key" + hints.unknown_key_hint(loc)
     elif e["type"] == "missing":
         msg = "required key is missing"
     elif e["type"] in ("float_type", "int_type", "bool_type", "string_type", "tuple_type",
@@ -94,9 +94,12 @@ def _toml_type(value) -> str:
 
 
 def _describe_all(err: ValidationError) -> str:
-    """Every error of a file on one line: the first ``MAX_ERRORS``, then how many more."""
+    """Every error of a file on one line: the first ``MAX_ERRORS``, then how many more.
+
+    A misspelt key (an unknown key with a "did you mean" hint) comes first: it
+    explains the "required key is missing" that follows it."""
     seen: list[str] = []
-    for e in err.errors(include_url=False, include_context=False):
+    for e in hints.misspelt_first(err.errors(include_url=False, include_context=False)):
         line = _describe(e)
         if line not in seen:
             seen.append(line)

@@ -1,8 +1,10 @@
 """The ``lightcheck`` command line: one module per subcommand, shared options in ``options``.
 
+``lightcheck`` and ``python -m lightcheck`` are the same (``lightcheck.entry``).
 Exit codes: 0 success, 1 a threshold failed, 2 bad input (one line on
 stderr: file, key, reason), 3 the machine cannot run the renderer (one line
-saying how to fix it).
+saying how to fix it). Options common to every subcommand (``--variant``,
+``--allow-large``) go before or after its name.
 """
 
 from __future__ import annotations
@@ -15,7 +17,8 @@ from lightcheck.scenes.runtime import RuntimeSetupError
 
 from .. import interrupts
 from . import ablate, check, compare, render, report
-from .options import EXIT_FAIL, EXIT_INPUT, EXIT_SETUP, InputError
+from .options import (EXIT_FAIL, EXIT_INPUT, EXIT_SETUP, InputError, add_variant_option,
+                      version_text)
 
 __all__ = ["main", "build_parser", "InputError", "EXIT_FAIL", "EXIT_INPUT", "EXIT_SETUP"]
 
@@ -27,14 +30,15 @@ def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="lightcheck",
         description="What the classic local lighting model costs, measured against Mitsuba 3.")
-    parser.add_argument("--variant", default=None,
-                        help="Mitsuba variant (default llvm_ad_rgb; cuda_ad_rgb on a GPU)")
+    parser.add_argument("--version", action="version", version=version_text())
+    add_variant_option(parser, default=None)
     parser.add_argument("--allow-large", action="store_true",
                         help="lift the size limits on pixels, samples, triangles, lights and mesh "
                              "files (docs/limits.md; or set LIGHTCHECK_ALLOW_LARGE=1)")
-    sub = parser.add_subparsers(dest="command", required=True)
+    sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
     for command in COMMANDS:
-        command.register(sub)
+        p = command.register(sub)
+        add_variant_option(p, default=argparse.SUPPRESS)  # after the subcommand, too
     return parser
 
 
