@@ -31,6 +31,13 @@ from typing import Callable, Literal
 
 import numpy as np
 
+from lightcheck import localmodel, reference
+from lightcheck.localmodel import PRESETS
+from lightcheck.reference.plan import plan
+from lightcheck.scenes import geometry
+from lightcheck.scenes import stage as stage_module
+from lightcheck.scenes.schema import PointLight
+
 from . import metrics
 from .timing import cold_and_warm
 
@@ -111,8 +118,6 @@ def _phong_and_varying_l_or_v(ctx):
 
 def _normals(scene):
     """Per object: (object-space unit normals (vertex and face), the 3x3 part A of M)."""
-    from lightcheck.scenes import geometry
-
     out = []
     for obj in scene.objects:
         mesh = geometry.object_mesh(obj)
@@ -300,8 +305,6 @@ class Ladder:
 
 def _rung(scene, stage, config, ref, name, repeats, what="", drops="", hdr_flip=True,
           kind="switch", switch=None) -> Rung:
-    from lightcheck import localmodel
-
     renderer = localmodel.Renderer(scene, config=config, stage=stage)
     image, timing = cold_and_warm(renderer.render, repeats)
     return Rung(name, config, metrics.compare(image, ref, hdr_flip=hdr_flip), timing.warm_ms, timing.cold_ms,
@@ -359,9 +362,6 @@ def ladder(scene, ref: np.ndarray, repeats: int = 3, progress=None,
     ``mistakes`` adds the mistakes' ladder (``Ladder.mistakes``); ``leftover``
     splits what no switch removes (it renders extra references where needed).
     """
-    from lightcheck.localmodel import PRESETS
-    from lightcheck.scenes import stage as stage_module
-
     stage = stage_module.load(scene)
     physical = PRESETS["physical"]
     phong = phong_everywhere(scene)
@@ -397,9 +397,6 @@ def mistakes_ladder(scene, ref: np.ndarray, repeats: int = 3, progress=None,
     file sets (objects keep theirs), since the mistakes of the fragment stage exist only
     where something is Phong-shaded. The scene's other ``[local]`` keys are not used.
     """
-    from lightcheck.localmodel import PRESETS
-    from lightcheck.scenes import stage as stage_module
-
     stage = stage if stage is not None else stage_module.load(scene)
     own = {"shading": scene.local.shading} if scene.local.shading else {}
     classic = replace(PRESETS["classic"], **own)
@@ -423,9 +420,6 @@ def _part(name, what, how, image, ref) -> Part:
 def leftover_parts(scene, ref, physical) -> list[Part]:
     """The parts of what no switch removes that the scene has, each measured on its own;
     empty where it has at most one (the leftover is then that part, undivided)."""
-    from lightcheck import localmodel, reference
-    from lightcheck.reference.plan import plan
-
     has_area = any(light.type == "area" for light in scene.lights)
     has_ambient = any(c > 0 for c in scene.ambient.color)
     occluders = has_ambient and (len(scene.objects) > 1 or any(
@@ -466,8 +460,6 @@ def leftover_parts(scene, ref, physical) -> list[Part]:
 
 
 def _point_of(light):
-    from lightcheck.scenes.schema import PointLight
-
     return PointLight(type="point", position=light.position, color=light.color)
 
 

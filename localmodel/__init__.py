@@ -8,7 +8,10 @@ One module per idea, as in the lecture:
 - ``normals``       the normal matrix (A^T)^-1 in cofactor form, and the wrong ``model`` variant
 - ``flat``, ``gouraud``, ``phong``   the three shading pipelines
 - ``shadows``       optional shadow rays (an extension)
-- ``config``        the ``classic`` and ``physical`` presets
+- ``config``        the ``physical``, ``classic`` and ``naive`` presets
+- ``traced``        what a scene's kernels trace (a frozen spec of plain values)
+- ``arrays``        the scene's meshes, matrices and materials uploaded as Dr.Jit arrays
+- ``frame``         one frame: the vertex stage, then the pixel stage
 - ``integrator``    the Mitsuba ``SamplingIntegrator`` that runs it on the shared stage
 
 Importing the package sets nothing up; rendering needs a Mitsuba variant

@@ -17,14 +17,15 @@ from .normals import normal_matrix, transform_normal  # noqa: F401 (fault inject
 from .numerics import safe_normalize
 
 
-def face_colors(frame):
-    """The lit colour of every face (a kernel over faces)."""
-    faces = dr.arange(mi.UInt32, dr.width(frame.face_object))
-    obj = frame.face_object
-    idx = [dr.gather(mi.UInt32, frame.faces, 3 * faces + k) for k in range(3)]
-    p_obj = [dr.gather(mi.Point3f, frame.positions, i) for i in idx]
-    p_world = [dr.gather(mi.Point3f, frame.world_positions, i) for i in idx]
-    n_world = [dr.gather(mi.Vector3f, frame.world_normals, i) for i in idx]
+def face_colors(frame, positions: mi.Point3f, normals: mi.Vector3f) -> mi.Color3f:
+    """The lit colour of every face (a kernel over faces), from the world-space vertices."""
+    data = frame.arrays
+    faces = dr.arange(mi.UInt32, dr.width(data.face_object))
+    obj = data.face_object
+    idx = [dr.gather(mi.UInt32, data.faces, 3 * faces + k) for k in range(3)]
+    p_obj = [dr.gather(mi.Point3f, data.positions, i) for i in idx]
+    p_world = [dr.gather(mi.Point3f, positions, i) for i in idx]
+    n_world = [dr.gather(mi.Vector3f, normals, i) for i in idx]
     centroid = (p_world[0] + p_world[1] + p_world[2]) * (1.0 / 3.0)
 
     mean_normal = safe_normalize(n_world[0] + n_world[1] + n_world[2], n_world[0])
@@ -33,12 +34,12 @@ def face_colors(frame):
     degenerate = dr.all(n_face == 0)
     n = dr.select(degenerate, mean_normal, frame.to_world_normal(a, n_face))
 
-    v = safe_normalize(mi.Point3f(frame.eye) - centroid, n)
+    v = safe_normalize(mi.Point3f(frame.traced.eye) - centroid, n)
     material = frame.material(obj)
-    return shade(frame, material, centroid, n, v, frame.incidences(centroid, n),
+    return shade(frame.traced, material, centroid, n, v, frame.incidences(centroid, n),
                  frame.occlusion(centroid, n))
 
 
-def shade_pixels(frame, hit, active):
+def shade_pixels(frame, hit, active: mi.Bool) -> mi.Color3f:
     """A pixel takes its face's colour."""
-    return dr.gather(mi.Color3f, frame.per_vertex["face_colors"], hit.face, active)
+    return dr.gather(mi.Color3f, frame.vertices.face_colors, hit.face, active)

@@ -14,14 +14,13 @@ from .illumination import shade
 from .numerics import safe_normalize
 
 
-def vertex_colors(frame):
-    """The lit colour of every vertex (a kernel over vertices)."""
-    p, n = frame.world_positions, frame.world_normals
-    v = safe_normalize(mi.Point3f(frame.eye) - p, n)
-    material = frame.material(frame.vertex_object)
-    return shade(frame, material, p, n, v, frame.incidences(p, n), frame.occlusion(p, n))
+def vertex_colors(frame, p: mi.Point3f, n: mi.Vector3f) -> mi.Color3f:
+    """The lit colour of every vertex (a kernel over vertices), at world-space P_v, N_v."""
+    v = safe_normalize(mi.Point3f(frame.traced.eye) - p, n)
+    material = frame.material(frame.arrays.vertex_object)
+    return shade(frame.traced, material, p, n, v, frame.incidences(p, n), frame.occlusion(p, n))
 
 
-def shade_pixels(frame, hit, active):
+def shade_pixels(frame, hit, active: mi.Bool) -> mi.Color3f:
     """Barycentric interpolation of the three vertex colours."""
-    return hit.interpolate(frame.per_vertex["vertex_colors"], active)
+    return hit.interpolate(frame.vertices.vertex_colors, active)

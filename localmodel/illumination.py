@@ -5,25 +5,36 @@
             = Ia*(Kd + Ks*A(s, N.V))         (``ambient = "albedo"``: a uniform environment)
 
 evaluated wherever a pipeline lights (a face centroid, a vertex, a pixel).
-With ``one_sided`` (physical) surfaces are one-sided like the reference's
-BSDFs: seen from behind their shading normal (N.V <= 0) they reflect no light,
-nor (albedo ambient) the environment; a constant Ka*Ia stays. Without it (the
-lecture's shaders) the [N.V > 0] factor is not traced at all. A light whose
-contribution is not a finite float32 (it sits on the point, where 1/d^2 is
-infinite) contributes nothing there, as in the reference (emitter_sum.py).
-Only the terms the scene calls for are traced (no specular code without a
-specular material, no Blinn-Phong code without a Blinn-Phong material, ...).
+N, L, V are world-space and point away from the surface (L towards the light,
+V towards the eye); colours are linear RGB. With ``one_sided`` (physical)
+surfaces are one-sided like the reference's BSDFs: seen from behind their
+shading normal (N.V <= 0) they reflect no light, nor (albedo ambient) the
+environment; a constant Ka*Ia stays. Without it (the lecture's shaders) the
+[N.V > 0] factor is not traced at all. A light whose contribution is not a
+finite float32 (it sits on the point, where 1/d^2 is infinite) contributes
+nothing there, as in the reference (emitter_sum.py).
+
+Every function takes the scene's ``traced.Traced`` spec: only the terms the
+scene calls for are traced (no specular code without a specular material, no
+Blinn-Phong code without a Blinn-Phong material, ...).
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Callable, Sequence
 
 import drjit as dr
 import mitsuba as mi
 
 from . import albedo, terms
+from .lights import Incidence
 from .numerics import safe_pow
+from .traced import Traced
+
+#: occlusion(j, L) -> 1 where light j is visible along L from the shaded points, else 0
+#: (mi.Vector3f and mi.Float exist only once a variant is set: named as strings)
+Occlusion = Callable[[int, "mi.Vector3f"], "mi.Float"]
 
 
 @dataclass
@@ -37,11 +48,14 @@ class SurfaceMaterial:
     ka: mi.Color3f | None
     shininess: mi.Float | None
     blinn: mi.Bool | None
-    #: row of the material's (model, s) in ``frame.albedo_tables`` (None: one row, row 0)
+    #: row of the material's (model, s) in ``albedo_tables`` (None: one row, row 0)
     albedo_row: mi.UInt32 | None = None
+    #: the A(s, mu) tables (``arrays.SceneArrays.albedo_tables``; None without the albedo ambient)
+    albedo_tables: mi.Float | None = None
 
 
-def specular(material, n, l, v, n_dot_l, frame):
+def specular(material: SurfaceMaterial, n: mi.Vector3f, l: mi.Vector3f, v: mi.Vector3f,
+             n_dot_l: mi.Float, traced: Traced) -> mi.Color3f:
     """Ks * spec for one light, Phong or Blinn-Phong, classic or normalized.
 
     With both models in the scene the cosine (R.V or N.H) and the
@@ -49,12 +63,12 @@ def specular(material, n, l, v, n_dot_l, frame):
     A few whole-number shininesses (the common case) are traced as constants,
     each a short chain of multiplies, selected per material.
     """
-    constants = frame.shininess_constants
+    constants = traced.shininess_constants
     s = constants[0] if len(constants) == 1 else material.shininess
     lobes = []
-    if "phong" in frame.models:
+    if "phong" in traced.models:
         lobes.append((terms.phong_cosine(n, l, v), terms.phong_normalization(s)))
-    if "blinn-phong" in frame.models:
+    if "blinn-phong" in traced.models:
         lobes.append((terms.blinn_phong_cosine(n, l, v), terms.blinn_phong_normalization(s)))
     cosine, norm = lobes[0]
     if len(lobes) == 2:
@@ -66,53 +80,59 @@ def specular(material, n, l, v, n_dot_l, frame):
             lobe = dr.select(material.shininess == value, safe_pow(cosine, value), lobe)
     else:
         lobe = safe_pow(cosine, s)
-    if frame.config.specular == "normalized":
+    if traced.config.specular == "normalized":
         return terms.normalized_specular(material.ks, lobe, norm, n_dot_l)
     return terms.classic_specular(material.ks, lobe, n_dot_l)
 
 
-def direct(material, n, l, v, frame):
+def direct(material: SurfaceMaterial, n: mi.Vector3f, l: mi.Vector3f, v: mi.Vector3f,
+           traced: Traced) -> mi.Color3f:
     """Kd*max(N.L, 0) + Ks*spec: what one light of unit colour and weight reflects."""
     n_dot_l = dr.dot(n, l)
     result = material.kd * dr.maximum(n_dot_l, 0.0)
-    if frame.has_specular:
-        result += specular(material, n, l, v, n_dot_l, frame)
+    if traced.has_specular:
+        result += specular(material, n, l, v, n_dot_l, traced)
     return result
 
 
-def ambient_term(material, n, v, frame):
+def ambient_term(material: SurfaceMaterial, n: mi.Vector3f, v: mi.Vector3f,
+                 traced: Traced) -> mi.Color3f:
     """Ka*Ia (``constant``) or Ia*(Kd + Ks*A(s, N.V)) (``albedo``: an unoccluded uniform sky)."""
-    ia = mi.Color3f(frame.ambient)
-    if frame.config.ambient == "constant":
+    ia = mi.Color3f(traced.ambient)
+    if traced.config.ambient == "constant":
         return terms.ambient(material.ka, ia)
     reflectance = material.kd
-    if frame.has_specular:
+    if traced.has_specular:
         row = material.albedo_row if material.albedo_row is not None else 0
-        reflectance = reflectance + material.ks * albedo.lookup(frame.albedo_tables, row,
+        reflectance = reflectance + material.ks * albedo.lookup(material.albedo_tables, row,
                                                                 dr.dot(n, v))
     return terms.ambient(reflectance, ia)
 
 
-def shade(frame, material, p, n, v, incidences, occlusion=None):
-    """The colour at points ``p`` with normal ``n``, eye direction ``v``.
+def shade(traced: Traced, material: SurfaceMaterial, p: mi.Point3f, n: mi.Vector3f,
+          v: mi.Vector3f, incidences: Sequence[Incidence],
+          occlusion: Occlusion | None = None) -> mi.Color3f:
+    """The colour (linear RGB) at points ``p`` with normal ``n``, unit direction ``v`` to the eye.
 
-    ``incidences[j]`` is light j's ``(L, weight)`` at the points;
-    ``occlusion(j, L)`` (optional) returns 1 where light j is visible, else 0.
+    ``incidences[j]`` is what light ``traced.lights[j]`` delivers at the points
+    (``lights.Incidence``: unit L towards it, weight); ``occlusion(j, L)``
+    (optional) returns 1 where light j is visible, else 0.
     """
-    one_sided = frame.config.one_sided
+    one_sided = traced.config.one_sided
     front = (dr.dot(n, v) > 0) if one_sided else None
     color = dr.zeros(mi.Color3f, 1)
-    if frame.has_ambient:
-        color = ambient_term(material, n, v, frame)
-        if one_sided and frame.config.ambient == "albedo":
+    if traced.has_ambient:
+        color = ambient_term(material, n, v, traced)
+        if one_sided and traced.config.ambient == "albedo":
             color = dr.select(front, color, 0.0)
-    for j, (light, (l, weight)) in enumerate(zip(frame.lights, incidences)):
+    for j, (light, incidence) in enumerate(zip(traced.lights, incidences)):
+        l, weight = incidence.to_light, incidence.weight
         if occlusion is not None:
             weight = weight * occlusion(j, l)
-        contribution = direct(material, n, l, v, frame) * (mi.Color3f(light.color) * weight)
+        contribution = direct(material, n, l, v, traced) * (mi.Color3f(light.color) * weight)
         # drop a contribution float32 cannot hold (a light on the point: 1/d^2 = inf, inf*0 = NaN)
         finite = dr.isfinite(contribution[0] + contribution[1] + contribution[2])
         color += dr.select((front & finite) if one_sided else finite, contribution, 0.0)
-    if frame.config.clamp:
+    if traced.config.clamp:
         color = dr.clip(color, 0.0, 1.0)
     return color

@@ -25,17 +25,26 @@ def _define() -> type:
         """Casts one camera ray per sample and shades its hit with the local model.
 
         ``frame`` (a :class:`localmodel.frame.Frame`, prepared) holds the scene's
-        uploaded data; pixels that see nothing are black.
+        uploaded data; pixels that see nothing are black. With ``record`` on,
+        ``recorded`` keeps the rays and colours of the samples of the last
+        render (``Renderer.render_samples``).
         """
 
         def __init__(self, props=None):
             super().__init__(props if props is not None else mi.Properties())
             self.frame = None
+            self.record = False
+            self.recorded = None
 
-        def sample(self, scene, sampler, ray, medium=None, active=True):
+        def sample(self, scene: mi.Scene, sampler: mi.Sampler, ray: mi.RayDifferential3f,
+                   medium: mi.Medium | None = None,
+                   active: mi.Bool | bool = True) -> tuple[mi.Spectrum, mi.Bool, list]:
             hit = self.frame.intersect(ray, active)
-            color = self.frame.shade_pixels(hit)
-            return mi.Spectrum(color), hit.valid, []
+            color = mi.Spectrum(self.frame.shade_pixels(hit))
+            if self.record:
+                self.recorded = (mi.Point3f(ray.o), mi.Vector3f(ray.d), mi.Float(ray.maxt),
+                                 mi.Color3f(color))
+            return color, hit.valid, []
 
         def aov_names(self):
             return []

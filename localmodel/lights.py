@@ -1,15 +1,19 @@
 """Light sources of the local model: where the light comes from and how strong it is there.
 
 Convention: ``L`` is the unit vector from the shaded point *towards* the light.
-Each light returns ``(L, weight)`` where ``weight`` = attenuation * spot
-falloff, a scalar factor on the light's colour C (so the light delivers
-``weight * C``). Distances are scene units, angles degrees in the scene file.
+A light is bound to the config once (:func:`from_scene`: a small frozen
+dataclass, its parameters computed at creation, as pbrt-v4's lights are) and
+has one method, ``incidence(p, fallback) -> Incidence(to_light, weight)``,
+where ``weight`` = attenuation * spot falloff is a scalar factor on the
+light's colour C (so the light delivers ``weight * C``). Distances are scene
+units, angles degrees in the scene file.
 """
 
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import drjit as dr
 import mitsuba as mi
@@ -18,7 +22,7 @@ import numpy as np
 from .numerics import TINY_SQUARED
 
 
-def inverse_square(distance):
+def inverse_square(distance: mi.Float) -> mi.Float:
     """Attenuation 1/d^2 of a point source (d in scene units).
 
     0 where d^2 overflows float32 (a light 1e20 away); +inf where the light sits
@@ -29,93 +33,130 @@ def inverse_square(distance):
     return dr.rcp(dr.square(distance))
 
 
-def smooth_spot_falloff(cos_theta, cutoff_deg: float, beam_deg: float):
-    """Mitsuba's ``spot`` profile: 1 inside the beam, linear in angle to 0 at the cutoff.
+@dataclass(frozen=True)
+class SpotFalloff:
+    """A spot's angular profile, its angles converted once (float32 radians and cosines).
+
+    ``smooth`` (Mitsuba's ``spot``): 1 inside the beam, linear in angle to 0 at the cutoff,
 
         f = 1                                      if cos(theta) >= cos(beam)
           = (cutoff - theta) / (cutoff - beam)      if cos(cutoff) < cos(theta) < cos(beam)
-          = 0                                      otherwise
+          = 0                                      otherwise;
 
-    theta is the angle between the spot's axis and the direction light -> point.
-    With beam == cutoff the ramp has zero width and the profile is the hard cone.
+    hard (the classic cone): f = 1 where theta < cutoff, else 0. theta is the
+    angle between the spot's axis and the direction light -> point; with
+    beam == cutoff the ramp has zero width and the profile is the hard cone.
     """
-    cutoff = float(np.float32(math.radians(cutoff_deg)))
-    beam = float(np.float32(math.radians(beam_deg)))
-    cos_cutoff = float(np.cos(np.float32(cutoff)))
-    cos_beam = float(np.cos(np.float32(beam)))
-    if cutoff - beam <= 0:
-        return hard_spot_falloff(cos_theta, cutoff_deg)
-    ramp = (cutoff - dr.acos(dr.clip(cos_theta, -1.0, 1.0))) * (1.0 / (cutoff - beam))
-    inside = dr.select(cos_theta >= cos_beam, 1.0, ramp)
-    return dr.select(cos_theta > cos_cutoff, inside, 0.0)
+    cutoff: float      # radians (float32 value)
+    beam: float        # radians (float32 value)
+    cos_cutoff: float
+    cos_beam: float
+    smooth: bool
+
+    @classmethod
+    def of(cls, cutoff_deg: float, beam_deg: float, smooth: bool = True) -> SpotFalloff:
+        cutoff = float(np.float32(math.radians(cutoff_deg)))
+        beam = float(np.float32(math.radians(beam_deg)))
+        return cls(cutoff, beam, float(np.cos(np.float32(cutoff))), float(np.cos(np.float32(beam))),
+                   smooth and cutoff - beam > 0)
+
+    def __call__(self, cos_theta: mi.Float) -> mi.Float:
+        if not self.smooth:
+            return dr.select(cos_theta > self.cos_cutoff, 1.0, 0.0)
+        ramp = (self.cutoff - dr.acos(dr.clip(cos_theta, -1.0, 1.0))) * (1.0 / (self.cutoff - self.beam))
+        inside = dr.select(cos_theta >= self.cos_beam, 1.0, ramp)
+        return dr.select(cos_theta > self.cos_cutoff, inside, 0.0)
 
 
-def hard_spot_falloff(cos_theta, cutoff_deg: float):
+def smooth_spot_falloff(cos_theta: mi.Float, cutoff_deg: float, beam_deg: float) -> mi.Float:
+    """Mitsuba's ``spot`` profile (:class:`SpotFalloff`, smooth) for angles in degrees."""
+    return SpotFalloff.of(cutoff_deg, beam_deg)(cos_theta)
+
+
+def hard_spot_falloff(cos_theta: mi.Float, cutoff_deg: float) -> mi.Float:
     """The classic hard cone: 1 where theta < cutoff, else 0."""
-    cos_cutoff = float(np.cos(np.float32(math.radians(cutoff_deg))))
-    return dr.select(cos_theta > cos_cutoff, 1.0, 0.0)
+    return SpotFalloff.of(cutoff_deg, cutoff_deg, smooth=False)(cos_theta)
+
+
+class Incidence(NamedTuple):
+    """What one light delivers at the shaded points."""
+    to_light: mi.Vector3f  # L: unit, from the point towards the light
+    weight: mi.Float       # attenuation * spot falloff, a factor on the light's colour C
+
+
+class ToLight(NamedTuple):
+    """The way from the shaded points to a point light."""
+    direction: mi.Vector3f  # unit
+    distance: mi.Float      # scene units
 
 
 @dataclass(frozen=True)
 class DirectionalLight:
-    """Light travelling along ``direction`` from infinitely far: L = -direction/|direction|, weight 1."""
-    direction: tuple[float, float, float]
+    """Light travelling along a fixed direction from infinitely far: L = -direction/|direction|, weight 1."""
     color: tuple[float, float, float]
+    to_light: tuple[float, float, float]  # L, computed once in float64
 
-    def incidence(self, p, fallback, config):
-        d = np.asarray(self.direction, dtype=np.float64)
-        to_light = -d / np.linalg.norm(d)
-        return dr.zeros(mi.Vector3f, dr.width(p)) + mi.Vector3f(to_light), mi.Float(1.0)
+    def incidence(self, p: mi.Point3f, fallback: mi.Vector3f) -> Incidence:
+        return Incidence(dr.zeros(mi.Vector3f, dr.width(p)) + mi.Vector3f(self.to_light),
+                         mi.Float(1.0))
 
 
 @dataclass(frozen=True)
 class PointLight:
-    """Isotropic point at ``position``: L = (x_l - p)/|x_l - p|, weight 1/d^2 or 1 (``attenuation``)."""
-    position: tuple[float, float, float]
+    """Isotropic point at ``position``: L = (x_l - p)/|x_l - p|, weight 1/d^2 (``attenuate``) or 1."""
     color: tuple[float, float, float]
+    position: tuple[float, float, float]
+    attenuate: bool
+    #: k = 1 / max(1, max|x_l|): d is scaled by k before squaring (see :meth:`towards`)
+    scale: float
 
-    def _vector(self, p, fallback):
-        """(L, d): unit direction and distance to the light; L = ``fallback`` where d ~ 0.
+    def towards(self, p: mi.Point3f, fallback: mi.Vector3f) -> ToLight:
+        """Unit direction and distance to the light; the direction is ``fallback`` where d ~ 0.
 
-        d = x_l - p is first scaled by the constant k = 1 / max(1, max|x_l|),
-        so |k d|^2 stays in float32's range for lights as far as 1e20 (where
-        d^2 itself overflows) and a single rsqrt normalizes it.
+        d = x_l - p is first scaled by the constant k, so |k d|^2 stays in
+        float32's range for lights as far as 1e20 (where d^2 itself
+        overflows) and a single rsqrt normalizes it.
         """
-        k = 1.0 / max(1.0, float(np.max(np.abs(self.position))))
+        k = self.scale
         u = (mi.Vector3f(self.position) - p) * k
         n2 = dr.squared_norm(u)
         inv = dr.rsqrt(n2)
-        return dr.select(n2 > TINY_SQUARED, u * inv, fallback), n2 * inv * (1.0 / k)
+        return ToLight(dr.select(n2 > TINY_SQUARED, u * inv, fallback), n2 * inv * (1.0 / k))
 
-    def incidence(self, p, fallback, config):
-        to_light, distance = self._vector(p, fallback)
-        weight = inverse_square(distance) if config.attenuation == "inverse-square" else mi.Float(1.0)
-        return to_light, weight
+    def incidence(self, p: mi.Point3f, fallback: mi.Vector3f) -> Incidence:
+        to_light, distance = self.towards(p, fallback)
+        return Incidence(to_light, inverse_square(distance) if self.attenuate else mi.Float(1.0))
 
 
 @dataclass(frozen=True)
 class SpotLight(PointLight):
-    """A point light limited to a cone around the axis ``target - position``."""
-    target: tuple[float, float, float] = (0.0, 0.0, 0.0)
-    cutoff: float = 30.0
-    beam: float = 22.5
+    """A point light limited to a cone around the unit ``axis`` (from the light towards its target)."""
+    axis: tuple[float, float, float]
+    falloff: SpotFalloff
 
-    def incidence(self, p, fallback, config):
-        to_light, weight = PointLight.incidence(self, p, fallback, config)
-        axis = np.asarray(self.target, np.float64) - np.asarray(self.position, np.float64)
-        axis = mi.Vector3f(axis / np.linalg.norm(axis))
-        cos_theta = dr.dot(-to_light, axis)
-        if config.spot == "smooth":
-            falloff = smooth_spot_falloff(cos_theta, self.cutoff, self.beam)
-        else:
-            falloff = hard_spot_falloff(cos_theta, self.cutoff)
-        return to_light, weight * falloff
+    def incidence(self, p: mi.Point3f, fallback: mi.Vector3f) -> Incidence:
+        to_light, weight = PointLight.incidence(self, p, fallback)
+        cos_theta = dr.dot(-to_light, mi.Vector3f(self.axis))
+        return Incidence(to_light, weight * self.falloff(cos_theta))
 
 
-def from_scene(light):
-    """The local model's light for a scene light; an ``area`` light becomes a point at its centre."""
+Light = DirectionalLight | PointLight | SpotLight
+
+
+def from_scene(light, config) -> Light:
+    """The local model's light for a scene light under ``config`` (attenuation and spot switches),
+    its parameters computed once; an ``area`` light becomes a point at its centre."""
+    color = tuple(float(c) for c in light.color)
     if light.type == "directional":
-        return DirectionalLight(light.direction, light.color)
+        d = np.asarray(light.direction, dtype=np.float64)
+        return DirectionalLight(color, tuple(float(x) for x in -d / np.linalg.norm(d)))
+    position = tuple(float(x) for x in light.position)
+    point = dict(color=color, position=position,
+                 attenuate=config.attenuation == "inverse-square",
+                 scale=1.0 / max(1.0, float(np.max(np.abs(position)))))
     if light.type in ("point", "area"):
-        return PointLight(light.position, light.color)
-    return SpotLight(light.position, light.color, light.target, light.cutoff, light.beam_width)
+        return PointLight(**point)
+    axis = np.asarray(light.target, np.float64) - np.asarray(position, np.float64)
+    return SpotLight(**point, axis=tuple(float(x) for x in axis / np.linalg.norm(axis)),
+                     falloff=SpotFalloff.of(light.cutoff, light.beam_width,
+                                            smooth=config.spot == "smooth"))

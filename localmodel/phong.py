@@ -23,38 +23,36 @@ import drjit as dr
 import mitsuba as mi
 
 from .illumination import shade
+from .lights import Incidence
 from .numerics import safe_normalize, unit
 from .shadows import terminator_offset
 
 
-def vertex_vectors(frame):
+def vertex_vectors(frame, p: mi.Point3f, n: mi.Vector3f) -> tuple[mi.Vector3f, list[Incidence]]:
     """Per-vertex unit V and each light's unit L and weight (for ``interpolate = "all"``)."""
-    p, n = frame.world_positions, frame.world_normals
-    out = {"V": safe_normalize(mi.Point3f(frame.eye) - p, n)}
-    for j, (l, weight) in enumerate(frame.incidences(p, n)):
-        out[f"L{j}"] = mi.Vector3f(l)
-        out[f"w{j}"] = mi.Float(weight)
-    return out
+    view = safe_normalize(mi.Point3f(frame.traced.eye) - p, n)
+    incidences = [Incidence(mi.Vector3f(l), mi.Float(weight)) for l, weight in frame.incidences(p, n)]
+    return view, incidences
 
 
-def shade_pixels(frame, hit, active):
+def shade_pixels(frame, hit, active: mi.Bool) -> mi.Color3f:
     """The lit colour at each pixel's hit point with the interpolated normal."""
-    normals = hit.corners(frame.world_normals, active)
+    vertices = frame.vertices
+    normals = hit.corners(vertices.normals, active)
     n = sum((c * w for c, w in zip(normals, hit.weights)), mi.Vector3f(0.0))
     if frame.config.renormalize_fragment:
         # unit vertex normals give |N| <= 1; un-renormalized ones may be as long as 1e30
         n = unit(n, normals[0]) if frame.config.renormalize_vertex else safe_normalize(n, normals[0])
     # the hit point on its triangle: o + t d is off the surface by the camera distance's rounding
-    positions = hit.corners(frame.world_positions, active)
+    positions = hit.corners(vertices.positions, active)
     p = hit.surface_point(positions)
     material = frame.material(hit.obj, active)
 
     if frame.config.interpolate == "all":
-        vv = frame.per_vertex
         renorm = (lambda x: unit(x, n)) if frame.config.renormalize_fragment else (lambda x: x)
-        v = renorm(hit.interpolate(vv["V"], active))
-        incidences = [(renorm(hit.interpolate(vv[f"L{j}"], active)),
-                       hit.interpolate(vv[f"w{j}"], active)) for j in range(len(frame.lights))]
+        v = renorm(hit.interpolate(vertices.view, active))
+        incidences = [Incidence(renorm(hit.interpolate(i.to_light, active)),
+                                hit.interpolate(i.weight, active)) for i in vertices.incidences]
     else:
         v = hit.view  # = normalize(eye - P) for the pinhole camera, without its rounding
         incidences = frame.incidences(p, n)
@@ -63,4 +61,4 @@ def shade_pixels(frame, hit, active):
     if frame.config.shadows:
         lifted = terminator_offset(p, positions, normals, hit.weights)
         occlusion = frame.occlusion(lifted, n, active)
-    return shade(frame, material, p, n, v, incidences, occlusion)
+    return shade(frame.traced, material, p, n, v, incidences, occlusion)

@@ -45,6 +45,17 @@ class Renderer:
         dr.sync_thread()
         return np.array(image, dtype=np.float32)[..., :3]
 
+    def shade_rays(self, o, d, seed: int = 0) -> np.ndarray:
+        """The reference's radiance along rays ``o + t d`` ((N, 3) arrays, world space, d unit):
+        linear float32 RGB (N, 3), one sample of the planned integrator per ray (its own
+        sampler, seeded with ``seed``), black where a ray hits nothing."""
+        rays = mi.Ray3f(mi.Point3f(np.ascontiguousarray(np.asarray(o, np.float32).T)),
+                        mi.Vector3f(np.ascontiguousarray(np.asarray(d, np.float32).T)))
+        sampler = self.stage.sensors()[0].sampler().clone()
+        sampler.seed(seed, dr.width(rays.o))
+        value, _, _ = self.integrator.sample(self.stage, sampler, rays)
+        return np.array(value, dtype=np.float32).T.copy()
+
     def describe(self) -> dict:
         return {"reference": dict(self.plan.as_dict(), spp=self.spp, spp_planned=self.plan.spp,
                                   sampler=self.sampler)}

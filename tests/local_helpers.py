@@ -3,9 +3,9 @@ independent float64 NumPy implementation of the local lighting model.
 
 The NumPy model (``NumpyLocal``, ``cast``) is ``benchmarks/numpy_local.py``, re-exported
 here; nothing in it imports ``localmodel``'s lighting code, so agreeing with it is
-evidence, not a tautology. Only the integrator class is subclassed, to record the rays
-``mi.render`` feeds it (the *exact* rays of every sample, so no tolerance for the random
-sample position in a pixel is needed).
+evidence, not a tautology. ``render_recorded`` keeps the rays ``mi.render`` traced
+(``localmodel.Renderer.render_samples``: the *exact* rays of every sample, so no
+tolerance for the random sample position in a pixel is needed).
 """
 
 from __future__ import annotations
@@ -14,13 +14,11 @@ import sys
 from dataclasses import dataclass, replace
 from pathlib import Path
 
-import drjit as dr
 import mitsuba as mi
 import numpy as np
 
 from lightcheck import localmodel
 from lightcheck.localmodel.config import PRESETS
-from lightcheck.localmodel.integrator import LocalModelIntegrator
 
 # the NumPy float64 model lives in benchmarks/ (bench_local.py times it; nothing outside
 # tests/ may import tests/): re-exported here for the tests
@@ -38,16 +36,6 @@ def physical(**changes):
 
 
 # --- the render's own rays ---------------------------------------------------------------
-
-class RecordingIntegrator(LocalModelIntegrator):
-    """The local model's integrator, keeping the rays (and colours) of the samples it shaded."""
-
-    def sample(self, scene, sampler, ray, medium=None, active=True):
-        self.rays = (mi.Point3f(ray.o), mi.Vector3f(ray.d), mi.Float(ray.maxt))
-        color, valid, aovs = super().sample(scene, sampler, ray, medium, active)
-        self.colors = mi.Color3f(color)
-        return color, valid, aovs
-
 
 @dataclass
 class Recording:
@@ -77,14 +65,9 @@ class Recording:
 def render_recorded(scene, config=None, spp=None) -> tuple[Recording, localmodel.Renderer]:
     """Render ``scene`` with the local model and return the image with the rays it used."""
     renderer = localmodel.Renderer(scene, config=config, spp=spp)
-    integrator = RecordingIntegrator()
-    integrator.frame = renderer.frame
-    renderer.integrator = integrator
-    image = renderer.render()
-    o, d, maxt = integrator.rays
-    rec = Recording(image=image, o=np.array(o).T.copy(), d=np.array(d).T.copy(),
-                    maxt=np.array(maxt), colors=np.array(integrator.colors).T.copy(),
-                    spp=renderer.spp)
+    samples = renderer.render_samples()
+    rec = Recording(image=samples.image, o=samples.o, d=samples.d, maxt=samples.maxt,
+                    colors=samples.colors, spp=renderer.spp)
     return rec, renderer
 
 

@@ -9,7 +9,6 @@
 
 from __future__ import annotations
 
-import copy
 from pathlib import Path
 
 import drjit as dr
@@ -30,7 +29,7 @@ STRESS_SCENES = sorted(STRESS_DIR.glob("*.toml"))
 
 def scene_of(data: dict) -> scenes.Scene:
     """A validated scene from a dictionary in the file format's layout (built-in shapes only)."""
-    return scenes.schema.Scene.model_validate(copy.deepcopy(data))
+    return scenes.from_dict(data, "scene_of")
 
 
 def reduced(scene, width=32, height=24, spp=1, **overrides):
@@ -47,44 +46,22 @@ def finite_nonnegative(image) -> bool:
 
 def local_rays(scene, config, o, d):
     """The local model's colours (N, 3) for rays from ``o`` along ``d`` (0 where nothing is hit)."""
-    r = localmodel.Renderer(scene, config=config, spp=1)
-    r.frame.prepare()
-    hit = r.frame.intersect(to_rays(o, d))
-    color = r.frame.shade_pixels(hit)
-    dr.eval(color)
-    return np.array(color, dtype=np.float64).T
+    return localmodel.Renderer(scene, config=config, spp=1).shade_rays(o, d).astype(np.float64)
 
 
 def local_hit_points(scene, config, o, d):
     """The world-space points (N, 3, float32 values) the local model shades for these rays."""
-    r = localmodel.Renderer(scene, config=config, spp=1)
-    r.frame.prepare()
-    hit = r.frame.intersect(to_rays(o, d))
-    p = hit.surface_point(hit.corners(r.frame.world_positions, hit.valid))
-    dr.eval(p)
-    return np.array(p).T
-
-
-def _reference_sample(scene, o, d, seed=0):
-    r = reference.Renderer(scene, spp=1)
-    rays = to_rays(o, d)
-    sampler = r.stage.sensors()[0].sampler().clone()
-    sampler.seed(seed, dr.width(rays.o))
-    return r, rays, sampler
+    return localmodel.Renderer(scene, config=config, spp=1).surface_points(o, d)
 
 
 def reference_rays(scene, o, d, seed=0):
     """The reference integrator's radiance (N, 3) for rays from ``o`` along ``d`` (one sample)."""
-    r, rays, sampler = _reference_sample(scene, o, d, seed)
-    value, _, _ = r.integrator.sample(r.stage, sampler, rays)
-    dr.eval(value)
-    return np.array(value, dtype=np.float64).T
+    return reference.Renderer(scene, spp=1).shade_rays(o, d, seed=seed).astype(np.float64)
 
 
 def reference_hit_points(scene, o, d):
-    """Mitsuba's ``si.p`` (N, 3) for these rays."""
-    r, rays, _ = _reference_sample(scene, o, d)
-    si = r.stage.ray_intersect(rays)
+    """Mitsuba's ``si.p`` (N, 3) for these rays (cast against the shared stage)."""
+    si = reference.Renderer(scene, spp=1).stage.ray_intersect(to_rays(o, d))
     dr.eval(si.p)
     return np.array(si.p).T
 

@@ -10,6 +10,8 @@
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import drjit as dr
 import mitsuba as mi
 import numpy as np
@@ -131,8 +133,9 @@ def test_the_ambient_null_test_fails_for_kd_plus_ks():
     scene = scenes.load(scenes.LIBRARY_DIR / "calibration/ambient/phong_glossy_s32.toml")
     for scale, z_fails in ((None, True), (1.02, False)):
         renderer = localmodel.Renderer(scene, spp=LOCAL_SPP)
-        t = np.array(renderer.frame.albedo_tables)
-        renderer.frame.albedo_tables = mi.Float(np.ones_like(t) if scale is None else t * scale)
+        t = np.array(renderer.frame.arrays.albedo_tables)
+        renderer.frame.arrays = replace(renderer.frame.arrays, albedo_tables=mi.Float(
+            np.ones_like(t) if scale is None else t * scale))
         z, energy = _null_test(scene, renderer.render())
         assert z.passed != z_fails, z.describe()
         assert abs(energy - 1.0) > 0.015, energy

@@ -137,7 +137,7 @@ def vertex_operations(scene_from, config):
     scene = scene_from(SCENE.format(ks_a=0.3, ks_b=0.3, model_b="phong", second=POINT))
     renderer = localmodel.Renderer(scene, config=config)
     renderer.render()
-    vertices = dr.width(renderer.frame.positions)
+    vertices = dr.width(renderer.frame.arrays.positions)
     assert vertices not in (W * H * SPP, W * H * 3, W * H * 4)
     _, kernels = kernel_operations(renderer.render)
     return sum(k["operation_count"] for k in kernels if k["size"] == vertices)

@@ -174,9 +174,9 @@ def test_point_light_classic_no_falloff(scene_from):
 
     # full classic preset (Gouraud): every vertex colour is kd*C*cos(theta), no 1/d^2
     gouraud = localmodel.Renderer(scene, config=CLASSIC)
-    gouraud.frame.prepare()
-    vc = np.array(gouraud.frame.per_vertex["vertex_colors"]).T
-    pw = np.array(gouraud.frame.world_positions).T.astype(np.float64)
+    vertices = gouraud.frame.prepare()
+    vc = np.array(vertices.vertex_colors).T
+    pw = np.array(vertices.positions).T.astype(np.float64)
     d = LIGHT_POS - pw
     cos = d[:, 1] / np.linalg.norm(d, axis=1)
     assert np.abs(vc - KD * LIGHT_C * cos[:, None]).max() < 2e-6
@@ -376,8 +376,7 @@ def test_gouraud_vertex_values(scene_from):
     scene = scene_from(LOW_POLY.format(shading="gouraud"))
     config = physical(shading="gouraud")
     renderer = localmodel.Renderer(scene, config=config)
-    renderer.frame.prepare()
-    got = np.array(renderer.frame.per_vertex["vertex_colors"]).T.astype(np.float64)
+    got = np.array(renderer.frame.prepare().vertex_colors).T.astype(np.float64)
     ref = NumpyLocal(scene, config)
     expected = ref.vertex_colors(0)
     err = np.abs(got - expected).max()
@@ -397,11 +396,8 @@ def test_gouraud_vertex_values(scene_from):
     o = np.broadcast_to(eye, (len(idx), 3))
     d = aim - eye
     d /= np.linalg.norm(d, axis=1, keepdims=True)
-    hit = renderer.frame.intersect(to_rays(o, d))
-    color = renderer.frame.shade_pixels(hit)
-    dr.eval(color)
-    at_vertex = np.array(color).T
-    assert np.all(np.array(hit.valid))
+    at_vertex = renderer.shade_rays(o, d)
+    assert np.all(cast(renderer.stage, o.astype(np.float32), d.astype(np.float32)).valid)
     err_vertex = np.abs(at_vertex - expected[idx]).max()
     assert err_vertex < 1e-4, err_vertex
 

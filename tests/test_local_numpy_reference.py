@@ -172,31 +172,23 @@ def test_drjit_matches_numpy(scene, name):
 
 
 def test_frame_shade_pixels_on_numpy_rays(scene):
-    """The integrator-free path: frame.intersect + frame.shade_pixels on rays of our own."""
-    import drjit as dr
-    from local_helpers import to_rays
-
+    """The integrator-free path: ``Renderer.shade_rays`` on rays of our own."""
     from lightcheck import localmodel
 
     renderer = localmodel.Renderer(scene, config=PHYSICAL, spp=1)
-    renderer.frame.prepare()
     rng = np.random.default_rng(3)
     eye = np.asarray(scene.camera.eye)
     targets = np.c_[rng.uniform(-2, 2, 2000), rng.uniform(0, 1.2, 2000), rng.uniform(-2, 2, 2000)]
     d = targets - eye
     d /= np.linalg.norm(d, axis=1, keepdims=True)
     o = np.broadcast_to(eye, d.shape)
-    rays = to_rays(o, d)
-    hit = renderer.frame.intersect(rays)
-    color = renderer.frame.shade_pixels(hit)
-    dr.eval(color)
-    got = np.array(color).T.astype(np.float64)
+    got = renderer.shade_rays(o, d).astype(np.float64)
     hits = cast(renderer.stage, o.astype(np.float32), d.astype(np.float32))
     expected, diag = NumpyLocal(scene, PHYSICAL).phong_pixels(hits)
     keep = ~(discontinuous(scene, PHYSICAL, diag) & hits.valid)
     assert hits.valid.sum() > 1500
     err = np.abs(got - expected)[keep] / np.maximum(1.0, np.abs(expected[keep]))
-    print("frame.shade_pixels max rel err", err.max())
+    print("shade_rays max rel err", err.max())
     assert err.max() <= 1e-5
 
 
@@ -235,5 +227,5 @@ def test_shininess_code_paths(scene, shininess):
     keep = ~(discontinuous(changed, PHYSICAL, diag) & hits.valid)
     got = rec.image.reshape(-1, 3).astype(np.float64)
     err = np.abs(got - expected)[keep] / np.maximum(1.0, np.abs(expected[keep]))
-    print(shininess, renderer.frame.shininess_constants, "max rel err", err.max())
+    print(shininess, renderer.frame.traced.shininess_constants, "max rel err", err.max())
     assert err.max() <= 1e-5

@@ -14,8 +14,6 @@ from lightcheck import localmodel
 from local_helpers import (PHYSICAL, NumpyLocal, cast, luminance, physical, ray_plane_y,
                            render_recorded)
 
-FINDINGS: dict[str, object] = {}
-
 
 def render(scene, config):
     return localmodel.Renderer(scene, config=config).render().astype(np.float64)
@@ -97,7 +95,6 @@ def test_renormalize_off_darkens(scene_from):
     on = render(scene, PHYSICAL)
     off = render(scene, physical(renormalize_fragment=False))
     lum_on, lum_off = luminance(on).mean(), luminance(off).mean()
-    FINDINGS["renormalize"] = lum_off / lum_on
     assert lum_off < lum_on * 0.995, (lum_off, lum_on)
     # pixel by pixel: an interpolated unit-vector average is never longer than 1
     assert np.all(off <= on + 1e-6)
@@ -112,7 +109,6 @@ def test_clamp_caps_at_one(scene_from):
     assert hdr.max() > 1.5                   # an HDR scene
     assert clamped.max() <= 1.0 and clamped.min() >= 0.0
     assert np.abs(clamped - np.clip(hdr, 0.0, 1.0)).max() < 1e-6
-    FINDINGS["clamp"] = (float(hdr.max()), float(clamped.max()))
 
 
 # --- attenuation --------------------------------------------------------------------------
@@ -154,7 +150,6 @@ def test_hard_spot_is_brighter_inside_and_sharper(scene_from):
     # a sharper edge: the largest jump between neighbouring pixels
     jump = lambda img: max(np.abs(np.diff(img[..., 0], axis=0)).max(),  # noqa: E731
                            np.abs(np.diff(img[..., 0], axis=1)).max())
-    FINDINGS["spot_edge_jump"] = (jump(smooth), jump(hard))
     assert jump(hard) > 3.0 * jump(smooth)
 
 
@@ -175,7 +170,6 @@ def test_classic_specular_changes_peak_by_the_normalization(scene_from, model, n
     assert np.argmax(normalized[..., 0]) == np.argmax(classic[..., 0])
     assert abs(peak_n / peak_c / factor - 1) < 1e-5, (peak_n / peak_c, factor)
     assert abs(peak_c - 0.5) < 0.01                     # classic: Ks * C at the mirror point
-    FINDINGS[f"specular_{model}"] = (peak_n, peak_c, factor)
 
 
 # --- normal matrix ------------------------------------------------------------------------
@@ -220,7 +214,6 @@ def test_interpolate_all(scene_from, renormalize):
     a, b = render(shiny, base), render(shiny, alll)
     rel_spec = np.abs(a - b).mean() / a.mean()
     assert 1e-3 < rel_spec < rel_point
-    FINDINGS[f"interpolate_all_renormalize={renormalize}"] = (rel_point, rel_spec)
 
 
 # --- shading ------------------------------------------------------------------------------
@@ -307,4 +300,3 @@ def test_shadows_darken_occluded_only(scene_from):
     lit_side = on_sphere & (diag["n_dot_l"][0] > 0.2)
     assert lit_side.sum() > 100
     assert np.abs(on[lit_side] - off[lit_side]).max() == 0.0
-    FINDINGS["shadows"] = (int(umbra.sum()), int(clear.sum()), int(lit_side.sum()))

@@ -166,7 +166,6 @@ scale = [3.0, 0.5, 1.0]
     assert np.allclose(a, NONUNIFORM)
     for kind, nm in (("inverse-transpose", np.linalg.inv(a).T), ("model", a)):
         r = localmodel.Renderer(scene, config=physical(normal_matrix=kind))
-        r.frame.prepare()
-        got = np.array(r.frame.world_normals).T
+        got = np.array(r.frame.prepare().normals).T
         expected = unit(mesh.normals.astype(np.float64) @ nm.T)
         assert np.abs(got - expected).max() < 1e-6, kind

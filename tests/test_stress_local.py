@@ -15,7 +15,7 @@ lying exactly on the shaded point (1/d^2 = inf: the light is dropped there).
 from __future__ import annotations
 
 import math
-from types import SimpleNamespace
+from dataclasses import replace
 
 import drjit as dr
 import mitsuba as mi
@@ -27,7 +27,9 @@ from lightcheck import scenes
 from local_helpers import CLASSIC, PHYSICAL, NumpyLocal, cast, physical, render_recorded
 from lightcheck.localmodel import illumination, terms
 from lightcheck.localmodel.frame import Hit
-from lightcheck.localmodel.lights import hard_spot_falloff, inverse_square, smooth_spot_falloff
+from lightcheck.localmodel.lights import (DirectionalLight, Incidence, hard_spot_falloff,
+                                          inverse_square, smooth_spot_falloff)
+from lightcheck.localmodel.traced import Traced
 from lightcheck.localmodel.normals import normal_matrix, transform_normal
 from lightcheck.localmodel.numerics import safe_pow
 from lightcheck.scenes import geometry, meshes
@@ -131,9 +133,7 @@ def test_scale_to_zero_approaches_the_flat_disc():
     assert errors[-1] < 1e-3, errors
 
     disc, _ = _disc_and_floor(0.0)
-    frame = localmodel.Renderer(disc, config=PHYSICAL).frame
-    frame.prepare()
-    n = arr(frame.world_normals)
+    n = arr(localmodel.Renderer(disc, config=PHYSICAL).frame.prepare().normals)
     n_obj = geometry.object_mesh(disc.objects[0]).normals
     up = np.abs(n_obj[:, 1]) > 1e-3
     assert np.all(np.isfinite(n)) and np.abs(np.linalg.norm(n, axis=1) - 1).max() < 1e-6
@@ -349,8 +349,7 @@ def test_half_vector_of_opposite_light_and_eye():
     frame = _stub_frame(models={"blinn-phong"}, specular="normalized")
     material = _material(blinn=True)
     for spec in ("normalized", "classic"):
-        frame.config = SimpleNamespace(specular=spec, clamp=False, ambient="constant",
-                                       one_sided=True)
+        frame = replace(frame, config=replace(frame.config, specular=spec))
         out = arr(illumination.direct(material, n, l, v, frame))
         assert np.all(np.isfinite(out)) and np.all(out == 0)
 
@@ -372,8 +371,8 @@ def _opposed_normals_frame(config):
 def test_interpolated_normal_through_zero(renormalize):
     """Face 0 has normals up, down, up: with weights (1/4, 1/2, 1/4) the normal is exactly 0."""
     frame = _opposed_normals_frame(physical(renormalize_fragment=renormalize))
-    faces = np.array(frame.faces).reshape(-1, 3)
-    normals = np.array(frame.world_normals).T
+    faces = np.array(frame.arrays.faces).reshape(-1, 3)
+    normals = np.array(frame.vertices.normals).T
     assert [normals[i][1] for i in faces[0]] == [1.0, -1.0, 1.0]
     weights = [(0.25, 0.5, 0.25), (0.2, 0.5, 0.3), (0.45, 0.1, 0.45), (0.25, 0.75, 0.0)]
     n = len(weights)
@@ -396,9 +395,7 @@ def test_interpolated_normal_through_zero(renormalize):
 def test_degenerate_triangles_are_lit_with_their_mean_normal():
     scene = reduced(scenes.load(scenes.LIBRARY_DIR / "stress" / "degenerate.toml"), 32, 24)
     for config in (CLASSIC, physical(shading="flat")):
-        frame = localmodel.Renderer(scene, config=config).frame
-        frame.prepare()
-        colors = arr(frame.per_vertex["face_colors"])
+        colors = arr(localmodel.Renderer(scene, config=config).frame.prepare().face_colors)
         assert finite_nonnegative(colors)
         # faces 2 and 3 (zero area) of each copy: lit like their vertices' mean normal, not black
         assert colors[[2, 3, 6, 7]].min() > 0.05
@@ -429,12 +426,14 @@ def test_camera_inside_an_object_sees_only_ambient_on_its_inside():
 # --- grazing --------------------------------------------------------------------------------
 
 def _stub_frame(models=frozenset({"phong"}), specular="normalized", shininess=2.0, clamp=False):
-    """The few Frame fields the lighting functions read."""
-    return SimpleNamespace(
-        config=SimpleNamespace(specular=specular, clamp=clamp, ambient="constant", one_sided=True),
-        has_specular=True, models=set(models), shininess_constants=(shininess,),
-        has_ambient=True, ambient=(0.1, 0.1, 0.1),
-        lights=[SimpleNamespace(color=(1.0, 1.0, 1.0))])
+    """A traced spec for the lighting functions: specular on, ambient 0.1, one white light."""
+    return Traced(
+        config=physical(specular=specular, clamp=clamp, ambient="constant"),
+        eye=(0.0, 0.0, 1.0), ambient=(0.1, 0.1, 0.1),
+        lights=(DirectionalLight(color=(1.0, 1.0, 1.0), to_light=(0.0, 0.0, 1.0)),),
+        models=frozenset(models), has_specular=True, has_ambient=True,
+        shininess_constants=(shininess,), shadings=("phong",), distinct_materials=(),
+        albedo_keys=())
 
 
 def _material(blinn=False, n=1):
@@ -471,7 +470,7 @@ def test_n_dot_v_at_zero_is_the_one_sided_gate():
     v = vec([[1.0, 0.0, -1e-7], [1.0, 0.0, 0.0], [1.0, 0.0, 1e-7], [0.0, 0.0, 1.0]])
     l = vec([[0.0, 0.6, 0.8]] * 4)
     color = arr(illumination.shade(frame, _material(), mi.Point3f(0.0), n, v,
-                                   [(l, mi.Float(1.0))]))
+                                   [Incidence(l, mi.Float(1.0))]))
     ambient = 0.1 * 0.5  # Ka * Ia
     assert np.all(np.isfinite(color))
     np.testing.assert_allclose(color[:2, 0], ambient, rtol=1e-6)

@@ -1,0 +1,101 @@
+"""The scene's data uploaded for the local model's kernels: Dr.Jit arrays, once per scene.
+
+Object-space meshes concatenated over objects (positions, normals, faces as
+global vertex indices), per-vertex and per-face object indices, each object's
+model matrix and material parameters, and the albedo tables of the ambient
+term. Which of these a kernel reads is decided by ``traced.Traced``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, replace
+
+import drjit as dr
+import mitsuba as mi
+import numpy as np
+
+from lightcheck.scenes import geometry
+from lightcheck.scenes.stage import object_key
+
+from . import albedo
+from .traced import MaterialConstants, Traced
+
+SHADING_IDS = {"flat": 0, "gouraud": 1, "phong": 2}
+
+
+@dataclass(frozen=True)
+class SceneArrays:
+    """Per-vertex, per-face and per-object arrays (object space, concatenated over objects)."""
+    positions: mi.Point3f        # p, object space
+    normals: mi.Vector3f         # n, object space
+    faces: mi.UInt32             # 3 global vertex indices per face
+    vertex_object: mi.UInt32     # the object of each vertex
+    face_object: mi.UInt32       # the object of each face
+    face_offset: mi.UInt32       # per object: the index of its first face
+    object_of_shape: mi.UInt32   # object index by Mitsuba shape registry id
+    models_matrix: mi.Matrix4f   # per object: M
+    kd: mi.Color3f
+    ks: mi.Color3f
+    ka: mi.Color3f
+    shininess: mi.Float
+    blinn: mi.Bool
+    albedo_row: mi.UInt32        # per object: its row in albedo_tables (0 without specular)
+    albedo_tables: mi.Float      # A(s, mu) of each distinct specular (model, s), concatenated
+    shading_id: mi.UInt32        # per object: SHADING_IDS of its pipeline
+    material_index: mi.UInt32    # per object: index into Traced.distinct_materials
+
+
+def _shape_table(stage, count: int) -> mi.UInt32:
+    """object index for each Mitsuba shape registry id (``dr.reinterpret_array`` of a ShapePtr)."""
+    keys = {object_key(i): i for i in range(count)}
+    pairs = []
+    for shape in stage.shapes():
+        shape_id = dr.reinterpret_array(mi.UInt32, mi.ShapePtr(shape))[0]
+        pairs.append((shape_id, keys[shape.id()]))
+    table = np.zeros(max(i for i, _ in pairs) + 1, dtype=np.uint32)
+    for shape_id, index in pairs:
+        table[shape_id] = index
+    return mi.UInt32(table)
+
+
+def _columns(rows) -> mi.Color3f:
+    return mi.Color3f(np.ascontiguousarray(np.asarray(rows, np.float32).T))
+
+
+def upload(scene, traced: Traced, stage) -> SceneArrays:
+    """Upload ``scene``'s object-space meshes, matrices and materials."""
+    objs = scene.objects
+    meshes = [geometry.object_mesh(o) for o in objs]
+    counts_v = [len(m.positions) for m in meshes]
+    counts_f = [len(m.faces) for m in meshes]
+    v_off = np.concatenate([[0], np.cumsum(counts_v)[:-1]]).astype(np.uint32)
+    f_off = np.concatenate([[0], np.cumsum(counts_f)[:-1]]).astype(np.uint32)
+    positions = np.concatenate([m.positions for m in meshes]).astype(np.float32)
+    normals = np.concatenate([m.normals for m in meshes]).astype(np.float32)
+    faces = np.concatenate([m.faces.astype(np.uint32) + o for m, o in zip(meshes, v_off)])
+    matrices = np.stack([geometry.model_matrix(o) for o in objs]).astype(np.float32)
+
+    mats = [scene.material_of(o) for o in objs]
+    index_of = {replace(m, albedo_row=0): i for i, m in enumerate(traced.distinct_materials)}
+    material_index = [index_of[MaterialConstants.of(m)] for m in mats]
+    return SceneArrays(
+        positions=mi.Point3f(np.ascontiguousarray(positions.T)),
+        normals=mi.Vector3f(np.ascontiguousarray(normals.T)),
+        faces=mi.UInt32(faces.ravel()),
+        vertex_object=mi.UInt32(np.repeat(np.arange(len(objs), dtype=np.uint32), counts_v)),
+        face_object=mi.UInt32(np.repeat(np.arange(len(objs), dtype=np.uint32), counts_f)),
+        face_offset=mi.UInt32(f_off),
+        object_of_shape=_shape_table(stage, len(objs)),
+        models_matrix=mi.Matrix4f(np.ascontiguousarray(matrices.transpose(1, 2, 0))),
+        kd=_columns([m.kd for m in mats]),
+        ks=_columns([m.ks for m in mats]),
+        ka=_columns([m.ambient_reflectance for m in mats]),
+        shininess=mi.Float(np.asarray([m.shininess for m in mats], np.float32)),
+        blinn=mi.Bool(np.asarray([m.model == "blinn-phong" for m in mats])),
+        albedo_row=mi.UInt32(np.asarray([traced.distinct_materials[i].albedo_row
+                                         for i in material_index], np.uint32)),
+        albedo_tables=albedo.upload(list(traced.albedo_keys)) if traced.uses_albedo
+        else mi.Float(0.0),
+        shading_id=mi.UInt32(np.asarray([SHADING_IDS[s] for s in traced.shadings], np.uint32)),
+        material_index=mi.UInt32(np.asarray(material_index, np.uint32)),
+    )

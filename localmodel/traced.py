@@ -1,0 +1,118 @@
+"""What the local model traces for a scene: a small frozen spec, decided once per scene and config.
+
+Dr.Jit traces Python: every ``if`` on these fields decides which operations
+enter the kernel. So only what the scene calls for is traced: no specular
+code without a specular material, no Blinn-Phong code without a Blinn-Phong
+material, no ambient without an ambient colour, one pipeline per shading mode
+present, a few whole-number shininesses as constants (repeated squaring),
+a few distinct materials as constants selected per object. The arrays the
+kernels gather from are elsewhere (``arrays.SceneArrays``); this spec holds
+plain Python values only.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, replace
+
+from . import lights as light_models
+from .config import LocalConfig
+from .numerics import MAX_SQUARING_EXPONENT
+
+#: Up to this many distinct materials are selected as constants rather than gathered.
+MAX_SELECTED_MATERIALS = 4
+#: Up to this many whole-number shininesses are traced as constants.
+MAX_SHININESS_CONSTANTS = 4
+
+
+@dataclass(frozen=True)
+class MaterialConstants:
+    """One material's parameters as plain values (the fields of ``illumination.SurfaceMaterial``)."""
+    kd: tuple
+    ks: tuple
+    ka: tuple
+    shininess: float
+    blinn: bool
+    model: str
+    #: its row in the albedo tables (``arrays.SceneArrays.albedo_tables``; 0 without specular)
+    albedo_row: int = 0
+
+    @classmethod
+    def of(cls, material) -> MaterialConstants:
+        return cls(tuple(material.kd), tuple(material.ks), tuple(material.ambient_reflectance),
+                   float(material.shininess), material.model == "blinn-phong", material.model)
+
+    @property
+    def has_specular(self) -> bool:
+        return any(k > 0 for k in self.ks)
+
+
+@dataclass(frozen=True)
+class Traced:
+    """The switches a scene's kernels are traced with (all plain Python values)."""
+    config: LocalConfig
+    eye: tuple[float, float, float]
+    ambient: tuple[float, float, float]        # Ia
+    lights: tuple[light_models.Light, ...]     # bound to ``config`` (lights.from_scene)
+    models: frozenset                          # specular models present: {"phong", "blinn-phong"}
+    has_specular: bool
+    has_ambient: bool
+    #: the specular materials' shininesses when they are one value or a few whole numbers
+    #: (else ()): traced as constants instead of exp2(s log2 x) per pixel
+    shininess_constants: tuple
+    shadings: tuple                            # shading mode of each object
+    #: each distinct material (its albedo row set), in order of first use
+    distinct_materials: tuple[MaterialConstants, ...]
+    #: the distinct specular (model, shininess) pairs: one albedo table row each
+    albedo_keys: tuple
+
+    @property
+    def shading_modes(self) -> set:
+        return set(self.shadings)
+
+    @property
+    def materials_as_constants(self) -> bool:
+        """Few distinct materials: select among constants rather than gather per object."""
+        return len(self.distinct_materials) <= MAX_SELECTED_MATERIALS
+
+    @property
+    def uses_albedo(self) -> bool:
+        """The ambient term is the environment's albedo Ia*(Kd + Ks*A(s, N.V))."""
+        return self.has_ambient and self.config.ambient == "albedo"
+
+    def material_fields(self) -> dict[str, bool]:
+        """Which ``SurfaceMaterial`` fields the traced terms read."""
+        spec = self.has_specular
+        return {"kd": True, "ks": spec,
+                "ka": self.has_ambient and self.config.ambient == "constant",
+                "shininess": spec, "blinn": len(self.models) == 2,
+                "albedo_row": self.uses_albedo and spec and len(self.albedo_keys) > 1}
+
+
+def few_constants(values: set, most: int = MAX_SHININESS_CONSTANTS) -> tuple:
+    """``values`` sorted, if one value, or up to ``most`` whole numbers; else ()."""
+    whole = all(float(v).is_integer() and 0 <= v <= MAX_SQUARING_EXPONENT for v in values)
+    if len(values) == 1 or (whole and len(values) <= most):
+        return tuple(sorted(values))
+    return ()
+
+
+def of(scene, config: LocalConfig) -> Traced:
+    """The spec of ``scene`` rendered with ``config``."""
+    mats = [scene.material_of(o) for o in scene.objects]
+    distinct = list(dict.fromkeys(MaterialConstants.of(m) for m in mats))
+    albedo_keys = tuple(dict.fromkeys((m.model, m.shininess) for m in distinct if m.has_specular))
+    row = {key: i for i, key in enumerate(albedo_keys)}
+    distinct = tuple(replace(m, albedo_row=row.get((m.model, m.shininess), 0)) for m in distinct)
+    return Traced(
+        config=config,
+        eye=tuple(scene.camera.eye),
+        ambient=tuple(scene.ambient.color),
+        lights=tuple(light_models.from_scene(light, config) for light in scene.lights),
+        models=frozenset(m.model for m in mats if m.has_specular),
+        has_specular=any(m.has_specular for m in mats),
+        has_ambient=any(c > 0 for c in scene.ambient.color),
+        shininess_constants=few_constants({m.shininess for m in mats if m.has_specular}),
+        shadings=tuple(o.shading or config.shading for o in scene.objects),
+        distinct_materials=distinct,
+        albedo_keys=albedo_keys,
+    )
