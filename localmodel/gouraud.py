@@ -7,7 +7,6 @@ Highlights that fall inside a triangle, between its vertices, are lost.
 
 from __future__ import annotations
 
-import drjit as dr
 import mitsuba as mi
 
 from .illumination import shade

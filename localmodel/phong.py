@@ -19,7 +19,6 @@ where L turns fast.
 
 from __future__ import annotations
 
-import drjit as dr
 import mitsuba as mi
 
 from .illumination import shade

@@ -1,7 +1,7 @@
 """Rendered pixels of the local model against closed forms computed in NumPy.
 
 Which ray a sample used: the render records the exact rays ``mi.render`` hands the
-integrator (``local_helpers.RecordingIntegrator``; sample i belongs to pixel i // spp, the
+integrator (``localmodel.Renderer.render_samples``; sample i belongs to pixel i // spp, the
 film's box filter averages them). The closed forms are evaluated at those very rays, so
 the random sample position inside a pixel costs no tolerance; a pixel is compared with the
 mean of its samples' closed-form values. Planes are exact (ray/plane intersection in
@@ -14,7 +14,6 @@ from __future__ import annotations
 
 from dataclasses import replace
 
-import drjit as dr
 import mitsuba as mi
 import numpy as np
 import pytest
@@ -22,7 +21,7 @@ import pytest
 from lightcheck import localmodel
 from lightcheck import scenes
 from local_helpers import (CLASSIC, NumpyLocal, cast, physical, ray_plane_y, ray_sphere,
-                           render_recorded, spot_falloff, to_rays)
+                           render_recorded, spot_falloff)
 from lightcheck.localmodel.lights import hard_spot_falloff, smooth_spot_falloff
 
 DOWN_CAMERA = """
