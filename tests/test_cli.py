@@ -205,6 +205,9 @@ def test_render_without_out_says_nothing_was_written(scene_file, capsys):
 def test_ablate_out_writes_each_rung_and_the_table_explains(scene_file, tmp_path, capsys,
                                                             monkeypatch):
     monkeypatch.setenv("LIGHTCHECK_CACHE", str(tmp_path / "cache"))
+    import sys
+
+    monkeypatch.setattr(sys.stderr, "isatty", lambda: True)  # a terminal: the bar shows
     out = tmp_path / "ladder"
     assert main(["ablate", str(scene_file), "--out", str(out), "--repeats", "1",
                  "--resolution", "32x24"]) == 0

@@ -37,7 +37,8 @@ COUNTS: dict[int, dict] = {}
 def _check(path, capsys) -> tuple[int, list[str]]:
     rc = main(["check", str(path)])
     captured = capsys.readouterr()
-    return rc, [line for line in captured.err.splitlines() if line.strip()]
+    # warnings (kd + ks > 1) go to stderr too; they are not errors
+    return rc, [line for line in captured.err.splitlines() if line.strip() and ": warning: " not in line]
 
 
 @pytest.mark.parametrize("seed", [FIXED_SEED, RANDOM_SEED], ids=["fixed-seed", "random-seed"])

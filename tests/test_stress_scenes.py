@@ -50,8 +50,9 @@ def test_the_catalogue_has_its_scenes():
 def test_check_accepts_every_stress_scene_and_reports_albedo_above_one(capsys):
     assert main(["check", *map(str, STRESS_SCENES)]) == 0
     out = capsys.readouterr()
-    assert out.err == ""
-    warnings = [line for line in out.out.splitlines() if "warning" in line]
+    assert "warning" not in out.out  # warnings go to stderr, the verdict to stdout
+    assert out.out.strip().endswith("OK")
+    warnings = [line for line in out.err.splitlines() if "warning" in line]
     assert warnings == [
         "colour_extremes.toml: materials.hot: warning: kd + ks = 2 > 1, "
         "the surface can reflect more light than it receives",

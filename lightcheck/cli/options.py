@@ -46,11 +46,12 @@ def add_scene_argument(p: argparse.ArgumentParser) -> None:
 
 
 def progress(args, desc: str, total: int | None = None, unit: str = "step"):
-    """A tqdm bar on stderr, silent under ``--json`` (stdout is then one JSON object) and
-    ``--quiet``."""
+    """A tqdm bar on stderr, silent under ``--json`` (stdout is then one JSON object),
+    ``--quiet``, and when stderr is not a terminal (a log or a pipe gets no bar lines)."""
     from tqdm import tqdm
 
-    quiet = getattr(args, "json", False) or getattr(args, "quiet", False)
+    quiet = (getattr(args, "json", False) or getattr(args, "quiet", False)
+             or not (hasattr(sys.stderr, "isatty") and sys.stderr.isatty()))
     return tqdm(total=total, desc=desc, unit=unit, file=sys.stderr, disable=quiet, leave=False)
 def add_allow_large(p: argparse.ArgumentParser) -> None:
     """``--allow-large`` on a sub-command too (``lightcheck render s.toml --allow-large``)."""
