@@ -38,8 +38,11 @@ __all__ = [
     "SSIM_SETTINGS",
     "SSIM_WINDOW",
     "HDR_FLIP_BLACK_LEVEL",
+    "Exposures",
+    "Figures",
     "Metrics",
     "compare",
+    "hdr_exposures",
     "energy_ratio",
     "flip",
     "flip_settings",
@@ -75,7 +78,8 @@ SSIM_SETTINGS = {
 SSIM_WINDOW = 2 * int(3.5 * SSIM_SETTINGS["sigma"] + 0.5) + 1
 
 #: HDR-FLIP's exposure range comes from the reference's luminance: it starts
-#: at ``log2(x_max / Y_max)`` and stops at ``log2(x_max / max(Y_median, 2**-23))``.
+#: at ``log2(x_max / Y_max)`` and stops at ``log2(x_max / max(Y_median, 2**-23))``
+#: (FLIP's rule; :func:`hdr_exposures` applies it to the covered pixels only).
 #: A reference whose peak luminance is below ``2**-23`` has no range, and
 #: flip_evaluator then *terminates the process* ("Start exposure must be
 #: smaller than stop exposure!", exit status 255) instead of raising.
@@ -96,7 +100,11 @@ PIPELINE = {
              "averaged over R, G, B"),
     "flip": "sRGB (to_srgb); LDR-FLIP (flip_evaluator), settings in flip_settings()",
     "hdr_flip": ("linear (negative values clipped to 0); HDR-FLIP (flip_evaluator), "
-                 "exposure range from the reference"),
+                 "exposure range from the reference's covered pixels (hdr_exposures)"),
+    "covered": ("every figure again over the covered pixels only (the pixels where the camera "
+                "sees geometry, scenes.stage.covered_mask): SSIM, FLIP and HDR-FLIP as the mean "
+                "of their maps over the mask (SSIM without its 5-pixel border), PSNR, relMSE "
+                "and energy over the masked pixels; coverage = covered share of the frame"),
     "psnr": "sRGB (to_srgb); 10 log10(1 / MSE) over pixels and channels, dB, data range 1",
     "relmse": "linear; mean over pixels and channels of (local - ref)^2 / (ref^2 + 1e-2)",
     "energy_ratio": "linear; mean Rec.709 luminance of local / of reference",
@@ -199,21 +207,72 @@ def _ldr_flip(loc_srgb: np.ndarray, ref_srgb: np.ndarray) -> tuple[float, np.nda
     return float(mean), errmap[..., 0]
 
 
-def _hdr_flip(loc: np.ndarray, ref: np.ndarray) -> tuple[float, np.ndarray]:
+@dataclass(frozen=True)
+class Exposures:
+    """HDR-FLIP's exposure range: ``count`` exposures from ``start`` to ``stop`` stops.
+
+    An exposure of ``c`` stops scales the linear image by ``2**c`` before the
+    tone mapper. ``source`` says whose luminance the range was taken from.
+    """
+    start: float
+    stop: float
+    count: int
+    source: str
+
+    def as_dict(self) -> dict:
+        return {"start": self.start, "stop": self.stop, "count": self.count, "source": self.source}
+
+
+def _tonemap_xmax() -> float:
+    """FLIP's ``x_max`` (the input its ACES tone mapper maps to 0.85), read back from FLIP."""
+    white = dict(_flip_probe()[2])  # a white image: Y_max = 1, so start = log2(x_max)
+    return 2.0 ** float(white["startExposure"])
+
+
+#: FLIP's floor for the median luminance (its ``stop`` exposure is finite for a black median).
+_FLIP_MEDIAN_FLOOR = 2.0**-23
+
+
+def _exposures_of(lum: np.ndarray, source: str) -> Exposures:
+    """FLIP's rule on the luminances ``lum`` (1-D): start log2(x_max / max), stop log2(x_max / median).
+
+    The median is FLIP's: the element at index ``n // 2`` of the sorted values.
+    """
+    lum = np.asarray(lum, dtype=np.float64).ravel()
+    x_max = _tonemap_xmax()
+    y_max = float(lum.max())
+    y_median = float(np.partition(lum, lum.size // 2)[lum.size // 2])
+    start = math.log2(x_max / y_max)
+    stop = math.log2(x_max / max(y_median, _FLIP_MEDIAN_FLOOR))
+    return Exposures(start, stop, max(2, math.ceil(stop - start)), source)
+
+
+def _hdr_flip(loc: np.ndarray, ref: np.ndarray,
+              mask: np.ndarray | None = None) -> tuple[float, np.ndarray, Exposures | None]:
+    """(full-frame mean, map, exposure range); the range from ``mask``'s reference pixels."""
     loc = np.maximum(loc, 0.0)
     ref = np.maximum(ref, 0.0)
-    if luminance(ref).max() >= HDR_FLIP_BLACK_LEVEL:
-        first, second = ref, loc
-    elif luminance(loc).max() >= HDR_FLIP_BLACK_LEVEL:
-        # Black reference: take the exposure range from local instead. FLIP's
-        # per-exposure error is symmetric in its two images, so swapping the
-        # arguments changes only where the exposure range comes from.
-        first, second = loc, ref
-    else:
-        return 0.0, np.zeros(ref.shape[:2], dtype=np.float32)
-    errmap, mean, _ = flip_evaluator.evaluate(first, second, "HDR", applyMagma=False,
-                                              computeMeanError=True, parameters={})
-    return float(mean), errmap[..., 0]
+    y_ref, y_loc = luminance(ref), luminance(loc)
+    # the masked pixels first; if both images are black there, the whole frame
+    for where, pixels in (((mask, "covered pixels"),) if mask is not None else ()) + \
+            ((None, "all pixels"),):
+        sel = (slice(None),) if where is None else (where,)
+        if y_ref[sel].max() >= HDR_FLIP_BLACK_LEVEL:
+            first, second, lum, whose = ref, loc, y_ref[sel], "reference"
+        elif y_loc[sel].max() >= HDR_FLIP_BLACK_LEVEL:
+            # Black reference: take the exposure range from local instead. FLIP's
+            # per-exposure error is symmetric in its two images, so swapping the
+            # arguments changes only where the exposure range comes from.
+            first, second, lum, whose = loc, ref, y_loc[sel], "local (the reference is black)"
+        else:
+            continue
+        exposures = _exposures_of(lum, f"{whose}, {pixels}")
+        params = {"startExposure": exposures.start, "stopExposure": exposures.stop,
+                  "numExposures": exposures.count}
+        errmap, mean, _ = flip_evaluator.evaluate(first, second, "HDR", applyMagma=False,
+                                                  computeMeanError=True, parameters=params)
+        return float(mean), errmap[..., 0], exposures
+    return 0.0, np.zeros(ref.shape[:2], dtype=np.float32), None
 
 
 def _psnr(loc_srgb: np.ndarray, ref_srgb: np.ndarray) -> float:
@@ -296,20 +355,28 @@ def flip(local: npt.ArrayLike, reference: npt.ArrayLike) -> tuple[float, np.ndar
     return _ldr_flip(to_srgb(loc), to_srgb(ref))
 
 
-def hdr_flip(local: npt.ArrayLike, reference: npt.ArrayLike) -> tuple[float, np.ndarray]:
+def hdr_flip(local: npt.ArrayLike, reference: npt.ArrayLike,
+             mask: npt.ArrayLike | None = None) -> tuple[float, np.ndarray]:
     """HDR-FLIP error of the linear images (0 = identical, at most 1).
 
     ``flip_evaluator.evaluate(reference, local, "HDR")`` on the linear values
     with negative values clipped to 0 (FLIP requires non-negative input): both
-    images are tone mapped (ACES) at a range of exposures computed from the
-    reference's luminance (from its peak to its median), LDR-FLIP is taken at
-    each exposure, and the per-pixel error is the maximum over exposures.
+    images are tone mapped (ACES) at a range of exposures, LDR-FLIP is taken
+    at each exposure, and the per-pixel error is the maximum over exposures.
+
+    The exposure range is FLIP's rule (:func:`hdr_exposures`) applied to the
+    reference's luminance over ``mask`` ((H, W) bool, e.g. the covered pixels;
+    ``None``: every pixel, which is FLIP's own default). FLIP's default uses
+    the median of the whole frame, which is 0 when most of the frame is black
+    background: the range then reaches 23 stops up, where an invisible 1e-4
+    in the background becomes a glaring error. The returned mean is over
+    every pixel; :func:`compare` also takes it over the mask.
 
     Colour space: linear.
 
     Black images (peak Rec.709 luminance below :data:`HDR_FLIP_BLACK_LEVEL`,
-    2**-22), where FLIP has no exposure range and flip_evaluator would end the
-    process:
+    2**-22, over the mask; else over the whole frame), where FLIP has no
+    exposure range and flip_evaluator would end the process:
 
     * black reference, local not black: the exposure range is taken from
       ``local`` instead (``evaluate(local, reference, "HDR")``; FLIP's error at
@@ -320,7 +387,33 @@ def hdr_flip(local: npt.ArrayLike, reference: npt.ArrayLike) -> tuple[float, np.
     Returns ``(mean, map)``: the mean error and the (H, W) float32 error map.
     """
     loc, ref = _check_pair(local, reference)
-    return _hdr_flip(loc, ref)
+    m = None if mask is None else _as_mask(mask, loc.shape)
+    mean, errmap, _ = _hdr_flip(loc, ref, m)
+    return mean, errmap
+
+
+def hdr_exposures(reference: npt.ArrayLike, mask: npt.ArrayLike | None = None) -> Exposures:
+    """HDR-FLIP's exposure range for ``reference``, from its luminance over ``mask``.
+
+    FLIP's rule (Andersson et al. 2021, HDR-FLIP): with ``x_max`` the input
+    the ACES tone mapper maps to 0.85 (read back from flip_evaluator, about
+    2.12), ``Y`` the Rec.709 luminance of the selected pixels,
+
+    .. math::
+
+        c_{start} = \\log_2 \\frac{x_{max}}{\\max Y}, \\quad
+        c_{stop} = \\log_2 \\frac{x_{max}}{\\max(\\mathrm{median}\\, Y, 2^{-23})}, \\quad
+        n = \\max(2, \\lceil c_{stop} - c_{start} \\rceil).
+
+    ``mask=None``: every pixel (flip_evaluator's own choice). Raises
+    ValueError for a reference that is black there (no range).
+    """
+    ref = np.maximum(_as_image(reference, "reference"), 0.0)
+    y = luminance(ref)
+    sel = y if mask is None else y[_as_mask(mask, ref.shape)]
+    if sel.max() < HDR_FLIP_BLACK_LEVEL:
+        raise ValueError("the reference is black over the selected pixels: no exposure range")
+    return _exposures_of(sel, "reference, " + ("all pixels" if mask is None else "masked pixels"))
 
 
 def psnr(local: npt.ArrayLike, reference: npt.ArrayLike) -> float:
@@ -371,12 +464,15 @@ def energy_ratio(local: npt.ArrayLike, reference: npt.ArrayLike) -> float:
 
 
 @functools.cache
-def _flip_probe() -> tuple[tuple[tuple[str, object], ...], tuple[tuple[str, object], ...]]:
+def _flip_probe() -> tuple[tuple[tuple[str, object], ...], ...]:
+    """flip_evaluator's parameters for LDR, HDR, and HDR on a white image (its x_max)."""
     rng = np.random.default_rng(0)
     img = rng.random((16, 16, 3), dtype=np.float32)
     _, _, ldr = flip_evaluator.evaluate(img, img, "LDR", applyMagma=False, parameters={})
     _, _, hdr = flip_evaluator.evaluate(img, img, "HDR", applyMagma=False, parameters={})
-    return tuple(ldr.items()), tuple(hdr.items())
+    white = np.ones((16, 16, 3), dtype=np.float32)
+    _, _, hdr_white = flip_evaluator.evaluate(white, white, "HDR", applyMagma=False, parameters={})
+    return tuple(ldr.items()), tuple(hdr.items()), tuple(hdr_white.items())
 
 
 def flip_settings() -> dict:
@@ -388,7 +484,7 @@ def flip_settings() -> dict:
     chosen per image pair from the reference, so they are described, not
     listed.
     """
-    ldr, hdr = (dict(p) for p in _flip_probe())
+    ldr, hdr, _ = (dict(p) for p in _flip_probe())
     return {
         "flip_evaluator_version": importlib.metadata.version("flip-evaluator"),
         "parameters_passed": {},
@@ -398,9 +494,13 @@ def flip_settings() -> dict:
         "ldr_input": "to_srgb(image): clipped to [0, 1], sRGB-encoded; inputsRGB=True",
         "hdr_input": "linear image, negative values clipped to 0",
         "hdr_tonemapper": str(hdr["tonemapper"]),
-        "hdr_exposures": ("computed by FLIP per reference image: start log2(x_max / Y_max), "
-                          "stop log2(x_max / max(Y_median, 2**-23)); a black reference "
-                          "uses local's (see hdr_flip)"),
+        "hdr_exposures": ("FLIP's rule on the reference's covered pixels (hdr_exposures): "
+                          "start log2(x_max / Y_max), stop log2(x_max / max(Y_median, 2**-23)), "
+                          f"x_max = {_tonemap_xmax():.4f}, max(2, ceil(stop - start)) exposures; "
+                          "FLIP's own default takes the median over the whole frame, 0 when "
+                          "most of it is background; a black reference uses local's "
+                          "(see hdr_flip); the range of each comparison is in its "
+                          "hdr_flip_exposures"),
         "error_map": "per-pixel FLIP error in [0, 1], 0 = no visible difference",
     }
 
@@ -414,18 +514,54 @@ def _readonly(arr: np.ndarray) -> np.ndarray:
     return arr
 
 
+def _finite_or_none(value: float) -> float | None:
+    value = float(value)
+    return value if math.isfinite(value) else None
+
+
+@dataclass(frozen=True)
+class Figures:
+    """The six scalar figures over one set of pixels (the whole frame, or the covered ones).
+
+    ``coverage``: the share of the frame's pixels they were taken over;
+    ``pixels``: how many.
+    """
+    ssim: float
+    flip: float
+    hdr_flip: float
+    psnr: float
+    relmse: float
+    energy_ratio: float
+    coverage: float = 1.0
+    pixels: int = 0
+
+    SCALARS: ClassVar[tuple[str, ...]] = ("ssim", "flip", "hdr_flip", "psnr", "relmse", "energy_ratio")
+
+    def as_dict(self) -> dict[str, float | int | None]:
+        """The six figures (a non-finite one as ``None``), then ``coverage`` and ``pixels``."""
+        out: dict[str, float | int | None] = {k: _finite_or_none(getattr(self, k))
+                                             for k in self.SCALARS}
+        out["coverage"] = self.coverage
+        out["pixels"] = self.pixels
+        return out
+
+
 @dataclass(frozen=True)
 class Metrics:
     """All figures for one local/reference pair; see :data:`PIPELINE` for their pipelines.
 
-    Scalars: ``ssim`` and ``flip`` and ``psnr`` on sRGB-encoded clipped
-    images; ``hdr_flip``, ``relmse`` and ``energy_ratio`` on linear ones
-    (``hdr_flip`` is NaN when :func:`compare` was told to leave it out).
-    Maps (read-only (H, W) float32 arrays, left out of :meth:`as_dict`, of
-    ``repr`` and of ``==``): ``ssim_map`` (sRGB, channel mean), ``flip_map``
-    (sRGB), ``hdr_flip_map`` (linear; NaN when left out) and ``abs_diff``
-    (linear, mean over channels of ``|local - reference|``). ``coverage``: the
-    share of pixels the figures were taken over (None: the whole frame).
+    Scalars (the *full-frame* figures): ``ssim`` and ``flip`` and ``psnr`` on
+    sRGB-encoded clipped images; ``hdr_flip``, ``relmse`` and ``energy_ratio``
+    on linear ones (``hdr_flip`` is NaN when :func:`compare` was told to leave
+    it out). ``covered``: the same six over the covered pixels (a
+    :class:`Figures`, None when no mask was given); :attr:`headline` is the
+    covered figures where known, else the full-frame ones, and is what
+    ``[expect]`` thresholds read. ``exposures``: HDR-FLIP's exposure range
+    (None when HDR-FLIP was left out or both images are black).
+    Maps (read-only (H, W) float32 arrays, full-frame, left out of
+    :meth:`as_dict`, of ``repr`` and of ``==``): ``ssim_map`` (sRGB, channel
+    mean), ``flip_map`` (sRGB), ``hdr_flip_map`` (linear; NaN when left out)
+    and ``abs_diff`` (linear, mean over channels of ``|local - reference|``).
     """
 
     ssim: float
@@ -438,23 +574,39 @@ class Metrics:
     flip_map: np.ndarray = field(repr=False, compare=False)
     hdr_flip_map: np.ndarray = field(repr=False, compare=False)
     abs_diff: np.ndarray = field(repr=False, compare=False)
-    coverage: float | None = None
+    covered: Figures | None = None
+    exposures: Exposures | None = None
 
-    SCALARS: ClassVar[tuple[str, ...]] = ("ssim", "flip", "hdr_flip", "psnr", "relmse", "energy_ratio")
+    SCALARS: ClassVar[tuple[str, ...]] = Figures.SCALARS
 
-    def as_dict(self) -> dict[str, float | None]:
-        """The six scalar figures as plain floats, JSON-safe (and ``coverage`` when masked).
+    @property
+    def full(self) -> Figures:
+        """The full-frame figures as a :class:`Figures`."""
+        h, w = self.ssim_map.shape
+        return Figures(*(getattr(self, k) for k in self.SCALARS), coverage=1.0, pixels=h * w)
+
+    @property
+    def headline(self) -> Figures:
+        """The figures that speak for the comparison: over the covered pixels where known."""
+        return self.covered if self.covered is not None else self.full
+
+    @property
+    def coverage(self) -> float | None:
+        """The covered share of the frame (None: no mask was given)."""
+        return self.covered.coverage if self.covered is not None else None
+
+    def as_dict(self) -> dict:
+        """JSON-safe: the six full-frame figures, ``covered`` (the same over the covered
+        pixels, with ``coverage`` and ``pixels``; None without a mask) and
+        ``hdr_flip_exposures`` (HDR-FLIP's exposure range, None when not computed).
 
         A non-finite figure becomes ``None``: PSNR of identical images
         (``inf``), the energy ratio against a black reference (``inf``), an
         HDR-FLIP left out (``nan``).
         """
-        out: dict[str, float | None] = {}
-        for name in self.SCALARS:
-            value = float(getattr(self, name))
-            out[name] = value if math.isfinite(value) else None
-        if self.coverage is not None:
-            out["coverage"] = self.coverage
+        out: dict = {name: _finite_or_none(getattr(self, name)) for name in self.SCALARS}
+        out["covered"] = self.covered.as_dict() if self.covered is not None else None
+        out["hdr_flip_exposures"] = self.exposures.as_dict() if self.exposures is not None else None
         return out
 
 
@@ -467,57 +619,71 @@ def _as_mask(mask: npt.ArrayLike, shape: tuple[int, ...]) -> np.ndarray:
     return m
 
 
+def _ssim_over(ssim_map: np.ndarray, mask: np.ndarray) -> float:
+    """Mean of the SSIM map over ``mask`` without scikit-image's border (all of it if that is empty)."""
+    b = SSIM_WINDOW // 2
+    inner = np.zeros_like(mask)
+    inner[b:-b, b:-b] = True
+    keep = mask & inner
+    return float(ssim_map[keep if keep.any() else mask].mean(dtype=np.float64))
+
+
+def _figures(loc, ref, loc_srgb, ref_srgb, ssim_mean, flip_mean, hdr_mean, coverage) -> Figures:
+    return Figures(ssim=ssim_mean, flip=flip_mean, hdr_flip=hdr_mean,
+                   psnr=_psnr(loc_srgb, ref_srgb), relmse=_relmse(loc, ref, RELMSE_EPS),
+                   energy_ratio=_energy_ratio(loc, ref), coverage=coverage,
+                   pixels=int(loc.size // 3))
+
+
 def compare(local: npt.ArrayLike, reference: npt.ArrayLike, *, hdr_flip: bool = True,
             mask: npt.ArrayLike | None = None) -> Metrics:
     """Compute every figure of :class:`Metrics` for ``local`` against ``reference``.
 
     The one way lightcheck makes figures. Both images are validated once (same
     ``(H, W, 3)`` shape, finite, at least ``SSIM_WINDOW`` pixels on a side) and
-    encoded to sRGB once; the figures are those of :func:`ssim`, :func:`flip`,
-    :func:`hdr_flip`, :func:`psnr`, :func:`relmse` (default ``eps``) and
-    :func:`energy_ratio`.
+    encoded to sRGB once; the full-frame figures are those of :func:`ssim`,
+    :func:`flip`, :func:`hdr_flip`, :func:`psnr`, :func:`relmse` (default
+    ``eps``) and :func:`energy_ratio`.
 
     ``hdr_flip=False`` leaves HDR-FLIP out (figure and map NaN): it runs one
-    LDR-FLIP per exposure, some 20 for a reference with a black background,
-    and costs more than all the other figures together.
+    LDR-FLIP per exposure and costs more than all the other figures together.
 
-    ``mask`` ((H, W) bool, e.g. the pixels a surface covers) takes every
+    ``mask`` ((H, W) bool: the covered pixels,
+    :func:`lightcheck.scenes.stage.covered_mask`) adds ``covered``, every
     figure over the masked pixels only: SSIM, FLIP and HDR-FLIP as the mean of
-    their full-frame maps over the mask (SSIM's border is then not left out;
-    HDR-FLIP's exposure range still comes from the whole reference), PSNR,
-    relMSE and the energy ratio over the masked pixels; ``coverage`` records
-    the masked share. The maps are always full-frame.
+    their full-frame maps over the mask (SSIM, like scikit-image's own mean,
+    without the ``SSIM_WINDOW // 2`` border, so an all-true mask gives the
+    full-frame figure), PSNR, relMSE and the energy ratio over the masked
+    pixels; with its ``coverage``. HDR-FLIP's exposure range is then taken
+    from the reference's masked pixels, for the full-frame figure too (see
+    :func:`hdr_flip`). The maps are always full-frame.
     """
     loc, ref = _check_pair(local, reference)
     _check_ssim_size(loc.shape)
+    m = None if mask is None else _as_mask(mask, loc.shape)
     loc_srgb, ref_srgb = to_srgb(loc), to_srgb(ref)
     ssim_mean, ssim_map = _ssim(loc_srgb, ref_srgb)
     flip_mean, flip_map = _ldr_flip(loc_srgb, ref_srgb)
+    exposures = None
     if hdr_flip:
-        hdr_mean, hdr_map = _hdr_flip(loc, ref)
+        hdr_mean, hdr_map, exposures = _hdr_flip(loc, ref, m)
     else:
         hdr_mean, hdr_map = math.nan, np.full(loc.shape[:2], np.nan, dtype=np.float32)
-    abs_diff = _abs_diff(loc, ref)
-    coverage = None
-    if mask is not None:
-        m = _as_mask(mask, loc.shape)
-        coverage = float(m.mean())
-        ssim_mean, flip_mean = float(ssim_map[m].mean()), float(flip_map[m].mean())
-        if hdr_flip:
-            hdr_mean = float(hdr_map[m].mean())
-        loc, ref, loc_srgb, ref_srgb = loc[m], ref[m], loc_srgb[m], ref_srgb[m]
+    full = _figures(loc, ref, loc_srgb, ref_srgb, ssim_mean, flip_mean, hdr_mean, 1.0)
+    covered = None
+    if m is not None:
+        covered = _figures(loc[m], ref[m], loc_srgb[m], ref_srgb[m], _ssim_over(ssim_map, m),
+                           float(flip_map[m].mean(dtype=np.float64)),
+                           float(hdr_map[m].mean(dtype=np.float64)) if hdr_flip else math.nan,
+                           float(m.mean()))
     return Metrics(
-        ssim=ssim_mean,
-        flip=flip_mean,
-        hdr_flip=hdr_mean,
-        psnr=_psnr(loc_srgb, ref_srgb),
-        relmse=_relmse(loc, ref, RELMSE_EPS),
-        energy_ratio=_energy_ratio(loc, ref),
+        *(getattr(full, k) for k in Figures.SCALARS),
         ssim_map=_readonly(ssim_map),
         flip_map=_readonly(flip_map),
         hdr_flip_map=_readonly(hdr_map),
-        abs_diff=_readonly(abs_diff),
-        coverage=coverage,
+        abs_diff=_readonly(_abs_diff(loc, ref)),
+        covered=covered,
+        exposures=exposures,
     )
 
 

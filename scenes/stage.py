@@ -88,3 +88,37 @@ def load(scene: Scene, spp: int | None = None, bsdfs: list | None = None,
     import mitsuba as mi
 
     return mi.load_dict(scene_dict(scene, spp, bsdfs, extra, sampler))
+
+
+#: Covered pixels are found with this many samples per pixel, on a regular
+#: ``COVERAGE_GRID x COVERAGE_GRID`` grid at the centres of the pixel's cells
+#: (Mitsuba's ``stratified`` sampler without jitter), as 16x MSAA coverage.
+COVERAGE_GRID = 4
+
+
+def covered_mask(scene: Scene, stage=None) -> np.ndarray:
+    """``(H, W)`` bool: the pixels where the camera sees geometry (the *covered* pixels).
+
+    A pixel is covered when at least one of the ``4 x 4`` points of a regular
+    grid inside it (the centres of its 16 cells, :data:`COVERAGE_GRID`) hits a
+    surface of the stage; found with Mitsuba's ``aov`` integrator (``depth``,
+    box filter: a pixel's mean depth is > 0 exactly when one of its samples
+    hit). *Partial coverage:* an edge pixel counts as covered as soon as one
+    grid point lands on the object, about 1/16 of its area or more; a thinner
+    sliver can fall between the points and count as background (both
+    renderers' values there are at most that sliver's light). The mask is a
+    property of the stage alone, so it is the same for the local model and
+    the reference (their cameras and meshes are the stage's), and it does not
+    depend on any seed. ``stage``: an already loaded stage of ``scene`` (its
+    meshes are used; the sensor is this function's own).
+    """
+    import mitsuba as mi
+
+    stage = stage if stage is not None else load(scene)
+    spp = COVERAGE_GRID * COVERAGE_GRID
+    sensor = sensor_dict(scene, spp=spp, sampler="stratified")
+    sensor["sampler"]["jitter"] = False
+    aov = mi.load_dict({"type": "aov", "aovs": "dd.y:depth"})
+    depth = np.array(mi.render(stage, integrator=aov, sensor=mi.load_dict(sensor), spp=spp,
+                               seed=0))
+    return depth[..., 0] > 0

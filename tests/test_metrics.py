@@ -235,7 +235,7 @@ def test_too_small_for_ssim(shape):
 def test_smallest_image_works():
     img = smooth_image(9, size=SSIM_WINDOW)
     m = compare(img * 1.1, img)
-    assert all(math.isfinite(v) for v in m.as_dict().values())
+    assert all(math.isfinite(getattr(m, k)) for k in m.SCALARS)
 
 
 # --------------------------------------------------------------------------
@@ -403,8 +403,10 @@ def test_metrics_dataclass(ref):
     local = np.clip(ref * 1.2 + 0.02 * noise(14), 0, None)
     m = compare(local, ref)
     d = m.as_dict()
-    assert list(d) == ["ssim", "flip", "hdr_flip", "psnr", "relmse", "energy_ratio"]
-    assert all(type(v) is float for v in d.values())
+    assert list(d) == ["ssim", "flip", "hdr_flip", "psnr", "relmse", "energy_ratio",
+                       "covered", "hdr_flip_exposures"]
+    assert d["covered"] is None and d["hdr_flip_exposures"]["count"] >= 2
+    assert all(type(d[k]) is float for k in m.SCALARS)
     json.dumps(d, allow_nan=False)
     assert d["ssim"] == ssim(local, ref)[0]
     assert d["flip"] == flip(local, ref)[0]
@@ -419,7 +421,8 @@ def test_metrics_dataclass(ref):
     with pytest.raises(dataclasses.FrozenInstanceError):
         m.ssim = 0.5
     assert "ssim_map" not in repr(m)
-    assert set(metrics.PIPELINE) >= set(d) | {"ssim_map", "flip_map", "hdr_flip_map", "abs_diff"}
+    assert set(metrics.PIPELINE) >= set(m.SCALARS) | {"covered", "ssim_map", "flip_map",
+                                                       "hdr_flip_map", "abs_diff"}
 
 
 # --------------------------------------------------------------------------
@@ -489,16 +492,87 @@ def test_compare_without_hdr_flip_and_over_a_mask():
     full = m_.compare(loc, ref)
     quick = m_.compare(loc, ref, hdr_flip=False)
     assert np.isnan(quick.hdr_flip) and quick.as_dict()["hdr_flip"] is None
+    assert quick.exposures is None and quick.as_dict()["hdr_flip_exposures"] is None
     assert (quick.ssim, quick.flip, quick.relmse) == (full.ssim, full.flip, full.relmse)
+    assert full.covered is None and full.coverage is None and full.headline == full.full
+    # an all-true mask: the covered figures are the full-frame ones (SSIM without its border too)
     everywhere = m_.compare(loc, ref, mask=np.ones((24, 32), bool))
-    assert everywhere.coverage == 1.0 and everywhere.relmse == pytest.approx(full.relmse)
-    assert everywhere.energy_ratio == pytest.approx(full.energy_ratio)
+    c = everywhere.covered
+    assert c.coverage == 1.0 and c.pixels == 24 * 32
+    for k in m_.Metrics.SCALARS:
+        assert getattr(c, k) == pytest.approx(getattr(full, k), rel=1e-6), k
     left = np.zeros((24, 32), bool)
     left[:, :8] = True                      # far from the changed half: identical pixels
     same = m_.compare(loc, ref, mask=left)
-    assert same.coverage == 0.25 and same.relmse == 0.0 and same.energy_ratio == 1.0
-    assert same.as_dict()["coverage"] == 0.25 and "coverage" not in full.as_dict()
+    assert (same.relmse, same.flip) == (full.relmse, full.flip)  # the top level stays full-frame
+    assert same.covered.coverage == 0.25 and same.covered.relmse == 0.0
+    assert same.covered.energy_ratio == 1.0 and same.headline is same.covered
+    d = same.as_dict()
+    assert d["covered"]["coverage"] == 0.25 and d["covered"]["pixels"] == 24 * 8
+    assert d["relmse"] == full.relmse
+    json.dumps(d, allow_nan=False)
     right = ~left
-    assert m_.compare(loc, ref, mask=right).relmse > full.relmse
+    assert m_.compare(loc, ref, mask=right).covered.relmse > full.relmse
     with pytest.raises(ValueError, match="selects no pixel"):
         m_.compare(loc, ref, mask=np.zeros((24, 32), bool))
+    with pytest.raises(ValueError, match="shape"):
+        m_.compare(loc, ref, mask=np.ones((8, 8), bool))
+
+
+def _object_on_black(size=(48, 64)):
+    """A lit disc (values up to 3, HDR) on a black background, and its mask (28% covered)."""
+    h, w = size
+    y, x = np.mgrid[0:h, 0:w]
+    mask = (x - w / 2) ** 2 + (y - h / 2) ** 2 < (0.3 * h) ** 2 * 1.9
+    shade = (0.2 + 2.8 * np.clip(1 - ((x - 0.4 * w) ** 2 + (y - 0.4 * h) ** 2) / (0.3 * h) ** 2, 0, 1))
+    img = np.zeros((h, w, 3), np.float32)
+    img[mask] = (shade[mask, None] * np.array([0.9, 0.7, 0.5])).astype(np.float32)
+    return img, mask
+
+
+def test_hdr_flip_ignores_an_invisible_background_offset():
+    """1e-4 added to the black background: FLIP's own range (median 0) saw 0.7; ours barely moves."""
+    ref, mask = _object_on_black()
+    local = ref * 1.05
+    offset = local.copy()
+    offset[~mask] += 1e-4
+    flip_default = hdr_flip(offset, ref)[0] - hdr_flip(local, ref)[0]
+    assert flip_default > 0.3               # the failure this guards against (issue 13: 0.74)
+    before, after = compare(local, ref, mask=mask), compare(offset, ref, mask=mask)
+    assert abs(after.covered.hdr_flip - before.covered.hdr_flip) < 2e-3
+    assert abs(after.hdr_flip - before.hdr_flip) < 2e-2
+    assert before.exposures.source == "reference, covered pixels"
+    assert before.exposures.count < metrics.hdr_exposures(ref).count
+
+
+def test_hdr_exposures_follow_flips_rule():
+    """Without a mask our range is flip_evaluator's own; with one, it comes from the masked pixels."""
+    ref, mask = _object_on_black()
+    _, _, theirs = flip_evaluator.evaluate(ref, ref * 1.1, "HDR", applyMagma=False, parameters={})
+    ours = metrics.hdr_exposures(ref)
+    assert ours.start == pytest.approx(theirs["startExposure"], abs=1e-4)
+    assert ours.stop == pytest.approx(theirs["stopExposure"], abs=1e-4)
+    assert ours.count == theirs["numExposures"]
+    y = metrics.luminance(ref)[mask]
+    covered = metrics.hdr_exposures(ref, mask)
+    assert covered.start == pytest.approx(ours.start)      # the peak is covered
+    assert covered.stop == pytest.approx(math.log2(2 ** ours.start * y.max() / np.sort(y)[y.size // 2]))
+    assert covered.count == max(2, math.ceil(covered.stop - covered.start))
+    # without a mask hdr_flip is flip_evaluator's HDR-FLIP as it is
+    _, theirs_mean, _ = flip_evaluator.evaluate(ref, ref * 1.1, "HDR", applyMagma=False, parameters={})
+    assert hdr_flip(ref * 1.1, ref)[0] == pytest.approx(theirs_mean, abs=1e-5)
+    with pytest.raises(ValueError, match="black"):
+        metrics.hdr_exposures(np.zeros_like(ref))
+
+
+def test_covered_figures_are_not_diluted_by_the_background():
+    """An error on a 40%-covered frame: the full-frame means are diluted by the black background."""
+    ref, mask = _object_on_black()
+    local = ref.copy()
+    local[mask] *= 0.8
+    small = compare(local, ref, mask=mask)
+    assert small.coverage == pytest.approx(mask.mean())
+    assert small.covered.flip > 1.5 * small.flip
+    assert 1 - small.covered.ssim > 1.5 * (1 - small.ssim)
+    assert small.covered.energy_ratio == pytest.approx(small.energy_ratio)
+    assert small.covered.energy_ratio == pytest.approx(0.8, rel=1e-5)
