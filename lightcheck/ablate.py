@@ -109,9 +109,9 @@ class Rung:
     def as_dict(self, baseline: "Rung | None" = None) -> dict:
         d = {"name": self.name, "what": self.what, "drops": self.drops,
              **self.metrics.as_dict(), "warm_ms": self.warm_ms, "cold_ms": self.cold_ms}
-        if baseline is not None:
-            d["ssim_cost"] = baseline.metrics.ssim - self.metrics.ssim
-            d["flip_cost"] = self.metrics.flip - baseline.metrics.flip
+        if baseline is not None:  # on the headline figures: over the covered pixels
+            d["ssim_cost"] = baseline.metrics.headline.ssim - self.metrics.headline.ssim
+            d["flip_cost"] = self.metrics.headline.flip - baseline.metrics.headline.flip
         return d
 
 
@@ -131,13 +131,14 @@ class Ladder:
                 "left_out": [{"name": n, "reason": why} for n, why in self.left_out]}
 
 
-def _rung(scene, stage, config, ref, name, repeats, what="", drops="", hdr_flip=True) -> Rung:
+def _rung(scene, stage, config, ref, name, repeats, what="", drops="", hdr_flip=True,
+          mask=None) -> Rung:
     from lightcheck import localmodel
 
     renderer = localmodel.Renderer(scene, config=config, stage=stage)
     image, timing = cold_and_warm(renderer.render, repeats)
-    return Rung(name, config, metrics.compare(image, ref, hdr_flip=hdr_flip), timing.warm_ms, timing.cold_ms,
-                image, what, drops)
+    return Rung(name, config, metrics.compare(image, ref, hdr_flip=hdr_flip, mask=mask),
+                timing.warm_ms, timing.cold_ms, image, what, drops)
 
 
 def ladder(scene, ref: np.ndarray, repeats: int = 3, progress=None,
@@ -151,11 +152,12 @@ def ladder(scene, ref: np.ndarray, repeats: int = 3, progress=None,
     from lightcheck.scenes import stage as stage_module
 
     stage = stage_module.load(scene)
+    figures = {"hdr_flip": hdr_flip, "mask": stage_module.covered_mask(scene, stage)}  # how rungs are measured
     physical = PRESETS["physical"]
     # objects that set their own shading keep it on every rung, as in the scene
     first = _rung(scene, stage, physical, ref, "physical", repeats,
                   "the physical preset", "nothing the reference has but shadows, area and indirect light",
-                  hdr_flip)
+                  **figures)
     rungs, left_out = [first], []
     plan = [s for s in SWITCHES]
     for switch in plan:
@@ -164,16 +166,16 @@ def ladder(scene, ref: np.ndarray, repeats: int = 3, progress=None,
             left_out.append((switch.name, why))
             continue
         rungs.append(_rung(scene, stage, replace(physical, **switch.changes), ref, switch.name,
-                           repeats, switch.what, switch.drops, hdr_flip))
+                           repeats, switch.what, switch.drops, **figures))
         if progress:
             progress()
     if scene.effects.shadows:
         rungs.append(_rung(scene, stage, replace(physical, shadows=True), ref, "+ shadow rays",
                            repeats, "physical, plus local shadow rays (an extension)",
-                           "area light penumbrae and indirect light only", hdr_flip))
+                           "area light penumbrae and indirect light only", **figures))
     rungs.append(_rung(scene, stage, PRESETS["classic"], ref, "classic", repeats,
                        "the classic preset: every approximation at once", "everything above",
-                       hdr_flip))
+                       **figures))
     return Ladder(scene, rungs, left_out)
 
 

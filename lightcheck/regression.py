@@ -7,7 +7,9 @@ problems) and notes, in lines that put each measured value next to its limit.
 
 Thresholds: ``ssim`` is a lower bound, ``flip`` (mean LDR-FLIP) an upper
 bound, both as :func:`lightcheck.metrics.compare` computes them (sRGB-encoded,
-clipped images; HDR-FLIP is left out here, no threshold reads it). Unset
+clipped images; HDR-FLIP is left out here, no threshold reads it), over the
+scene's covered pixels (:func:`lightcheck.scenes.stage.covered_mask`); two
+images given without a scene are checked full-frame. Unset
 thresholds take :data:`lightcheck.result.DEFAULT_SSIM` and ``DEFAULT_FLIP``.
 
 Goldens of a scene file ``x.toml`` live next to it or in a goldens folder
@@ -29,6 +31,7 @@ from pathlib import Path
 import numpy as np
 
 from lightcheck import localmodel, reference, scenes
+from lightcheck.scenes.stage import covered_mask
 
 from . import goldens as goldens_module
 from . import metrics, session, storage
@@ -37,9 +40,10 @@ from .result import DEFAULT_FLIP, DEFAULT_SSIM, Comparison, Problem, RenderInfo,
 from .storage import SceneGoldens
 
 
-def measure(local: np.ndarray, ref: np.ndarray) -> metrics.Metrics:
-    """The figures a regression check needs: :func:`metrics.compare` without HDR-FLIP."""
-    return metrics.compare(local, ref, hdr_flip=False)
+def measure(local: np.ndarray, ref: np.ndarray, mask: np.ndarray | None = None) -> metrics.Metrics:
+    """The figures a regression check needs: :func:`metrics.compare` without HDR-FLIP
+    (``mask``: the covered pixels, whose figures the thresholds then read)."""
+    return metrics.compare(local, ref, hdr_flip=False, mask=mask)
 
 
 def compare_images(local, reference, ssim: float | None = None, flip: float | None = None,
@@ -165,7 +169,8 @@ def scene_case(path, options: SceneOptions = SceneOptions(), name: str | None = 
                      f"({fingerprint['integrator']}, {fingerprint['spp']} spp, {seconds:.1f} s)")
 
     image, local_info = _local_image(scene, local, config)
-    m = measure(image, ref)
+    mask = covered_mask(scene)
+    m = measure(image, ref, mask)
     golden = None
     if g.local.is_file():
         golden = goldens_module.check(image, g.local)
@@ -225,7 +230,7 @@ def update_goldens(c: Comparison, ztest: bool = False) -> tuple[Comparison, list
         if variance is not None and ztest:
             changed.append(f"{g.variance}: written with the reference")
         # the thresholds are measured against the new reference
-        m = measure(c.local, image)
+        m = measure(c.local, image, covered_mask(scene))
         limits = {t.metric: t.threshold for t in c.thresholds}
         c = c.but(reference=image, metrics=m,
                   thresholds=thresholds(m, ssim=limits.get("ssim"), flip=limits.get("flip")),

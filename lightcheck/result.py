@@ -60,11 +60,16 @@ def _row(metric: str, value: float, threshold: float, at_least: bool, passed: bo
 
 @dataclass(frozen=True)
 class Threshold:
-    """One ``[expect]`` limit: ``value`` measured, ``threshold``, and which way it must lie."""
+    """One ``[expect]`` limit: ``value`` measured, ``threshold``, and which way it must lie.
+
+    ``pixels``: which figure was checked, ``"covered"`` (over the covered
+    pixels, the default of a scene check) or ``"full frame"`` (no mask known).
+    """
     metric: str
     value: float
     threshold: float
     at_least: bool
+    pixels: str = "full frame"
 
     @property
     def passed(self) -> bool:
@@ -73,12 +78,15 @@ class Threshold:
     def describe(self) -> str:
         op = ">=" if self.at_least else "<="
         verdict = "pass" if self.passed else "FAIL"
-        return f"{self.metric} {self.value:.4f} (expect {op} {self.threshold:g}): {verdict}"
+        where = " (covered pixels)" if self.pixels == "covered" else ""
+        return f"{self.metric}{where} {self.value:.4f} (expect {op} {self.threshold:g}): {verdict}"
 
     def as_dict(self) -> dict:
-        return _row(self.metric, self.value, self.threshold, self.at_least, self.passed)
+        return {**_row(self.metric, self.value, self.threshold, self.at_least, self.passed),
+                "pixels": self.pixels}
 
-    row = as_dict
+    def row(self) -> dict:
+        return _row(self.metric, self.value, self.threshold, self.at_least, self.passed)
 
 
 @dataclass(frozen=True)
@@ -146,6 +154,10 @@ def thresholds(metrics: "Metrics", expect=None, *, ssim: float | None = None,
     Each limit is the first set of: the explicit ``ssim`` / ``flip``, the
     scene's ``expect`` (its ``[expect]`` table), ``defaults``. A metric with
     no limit is not checked. The one place ``[expect]`` becomes checks.
+
+    The figures checked are ``metrics.headline``: over the covered pixels
+    when the comparison knows them (a scene was rendered: the scene checks,
+    ``compare``, the report), else full-frame (two images given with no scene).
     """
     def pick(explicit, key, default):
         if explicit is not None:
@@ -154,11 +166,13 @@ def thresholds(metrics: "Metrics", expect=None, *, ssim: float | None = None,
         return float(from_scene) if from_scene is not None else default
 
     out = []
+    figures = metrics.headline
+    pixels = "covered" if metrics.covered is not None else "full frame"
     s, f = pick(ssim, "ssim", defaults[0]), pick(flip, "flip", defaults[1])
     if s is not None:
-        out.append(Threshold("ssim", metrics.ssim, s, True))
+        out.append(Threshold("ssim", figures.ssim, s, True, pixels))
     if f is not None:
-        out.append(Threshold("flip", metrics.flip, f, False))
+        out.append(Threshold("flip", figures.flip, f, False, pixels))
     return tuple(out)
 
 

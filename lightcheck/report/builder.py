@@ -73,18 +73,25 @@ def _display_path(path: Path) -> str:
 
 def _ablation_rows(lad: dict) -> list[dict]:
     rows = []
+    physical = next(r for r in lad["rungs"] if r["name"] == "physical")
     for r in lad["rungs"]:
         kind = {"physical": "baseline", "classic": "total", "+ shadow rays": "extension"}.get(
             r["name"], "switch")
         ds, df = r.get("ssim_cost", 0.0), r.get("flip_cost", 0.0)
+        dh = teaching.costs(r, physical)["hdr_flip"]
+        fig = teaching.headline(r)  # over the covered pixels
         rows.append({
             "name": r["name"], "what": r["what"], "kind": kind,
-            "ssim": cards.fmt(r["ssim"]), "flip": cards.fmt(r["flip"]),
+            "ssim": cards.fmt(fig["ssim"]), "flip": cards.fmt(fig["flip"]),
+            "hdr_flip": cards.fmt(fig.get("hdr_flip")),
+            "dhdr_flip": "" if kind == "baseline" else cards.fmt(dh, "{:+.4f}"),
+            "hdr_flip_class": "" if kind == "baseline" or dh is None else (
+                "worse" if dh > 5e-5 else "better" if dh < -5e-5 else ""),
             "dssim": "" if kind == "baseline" else cards.fmt(ds, "{:+.4f}"),
             "dflip": "" if kind == "baseline" else cards.fmt(df, "{:+.4f}"),
             "ssim_class": "" if kind == "baseline" else ("worse" if ds > 5e-5 else "better" if ds < -5e-5 else ""),
             "flip_class": "" if kind == "baseline" else ("worse" if df > 5e-5 else "better" if df < -5e-5 else ""),
-            "relmse": cards.fmt(r["relmse"], "{:.3g}"), "energy": cards.fmt(r["energy_ratio"], "{:.3f}"),
+            "relmse": cards.fmt(fig["relmse"], "{:.3g}"), "energy": cards.fmt(fig["energy_ratio"], "{:.3f}"),
             "warm": cards.fmt_ms(r["warm_ms"]),
         })
     return rows
@@ -136,8 +143,8 @@ def _scene(m: SceneMeasurement, folder: Path, card_id: str) -> tuple[dict, dict,
         "local_config": _config_text(scene),
         "comparison": comparison.as_dict(),
         "reference_warm_ms": reference_warm_ms,
-        "ablation": {**lad_dict, "hdr_flip": ("not computed for the rungs (seconds each); "
-                                              "the scene's own is comparison.metrics.hdr_flip")},
+        "ablation": {**lad_dict, "costs": ("ssim_cost, flip_cost: against the physical rung, "
+                                           "over the covered pixels (each rung's covered block)")},
         "accuracy": {"points": [p.as_dict() for p in m.points], "matching_cost": match,
                      "monte_carlo": {"integrator": meta["integrator"], "max_spp": max_spp,
                                      **m.monte_carlo}},
@@ -151,9 +158,10 @@ def _scene(m: SceneMeasurement, folder: Path, card_id: str) -> tuple[dict, dict,
     }
     worst = max((r for r in lad_dict["rungs"] if r["name"] not in ("physical", "classic", "+ shadow rays")),
                 key=lambda r: r["flip_cost"], default=None)
+    figures = comparison.metrics.headline  # over the covered pixels
     card["summary"] = {
-        "ssim": cards.fmt(comparison.metrics.ssim), "flip": cards.fmt(comparison.metrics.flip),
-        "energy": cards.fmt(comparison.metrics.energy_ratio, "{:.3f}"),
+        "ssim": cards.fmt(figures.ssim), "flip": cards.fmt(figures.flip),
+        "energy": cards.fmt(figures.energy_ratio, "{:.3f}"),
         "worst": (f"{worst['name']} (\u0394FLIP {worst['flip_cost']:+.3f})"
                   if worst and worst["flip_cost"] > 0 else "\u2014"),
         "match": (f"{match['monte_carlo_spp']} spp, {cards.fmt_ms(match['monte_carlo_ms'])}"
@@ -169,8 +177,11 @@ def _teaching_cards(approx: list[dict]) -> list[dict]:
     out = []
     for a in approx:
         c = dict(a)
-        for key in ("mean_ssim_cost", "max_ssim_cost", "mean_flip_cost", "max_flip_cost"):
-            c[key + "_text"] = cards.fmt(a[key], "{:+.4f}")
+        c["figures"] = [{"key": key, "label": label, "sees": sees, "misses": misses,
+                         "mean": cards.fmt(a[f"mean_{key}_cost"], "{:+.4f}"),
+                         "worst": cards.fmt(a[f"max_{key}_cost"], "{:+.4f}"),
+                         "scene": a[f"max_{key}_scene"], "scene_id": a[f"max_{key}_scene_id"]}
+                        for key, label, sees, misses in teaching.COST_FIGURES]
         out.append(c)
     return out
 
@@ -293,6 +304,8 @@ def build(scene_paths=None, out_dir="reports/latest", progress: bool = True,
             "generated": started.isoformat(timespec="seconds"),
             "cards": ordered, "counts": counts,
             "approximations": _teaching_cards(approx),
+            "cost_figures": teaching.COST_FIGURES,
+            "hdr_rank_figure": approx[0]["hdr_rank_figure"] if approx else "hdr_flip",
             "pipeline": metrics.PIPELINE, "ssim_settings": metrics.SSIM_SETTINGS,
             "flip_rows": _flip_rows(metrics.flip_settings()), "versions": _versions(),
             "variant": variant,

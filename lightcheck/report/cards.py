@@ -118,13 +118,14 @@ def card(c: Comparison, out_dir: Path, rel: str, *, card_id: str, extra: dict | 
     if m is None:
         m = metrics_module.compare(local, reference)
     by_metric = {t.metric: t for t in c.thresholds}
-    values = m.as_dict()
+    values, full = m.headline.as_dict(), m.full.as_dict()
     rows = []
     for key, label, reading, pattern in METRIC_ROWS:
         chk = by_metric.get(key)
         rows.append({
             "key": key, "label": label, "reading": reading,
-            "value": fmt(values.get(key), pattern),
+            "value": fmt(values.get(key), pattern),          # covered pixels where known
+            "full": fmt(full.get(key), pattern),             # the whole frame
             "pipeline": metrics_module.PIPELINE.get(key, ""),
             "threshold": (f"{'>=' if chk.at_least else '<='} {chk.threshold:g}" if chk else ""),
             "passed": (chk.passed if chk else None),
@@ -133,6 +134,7 @@ def card(c: Comparison, out_dir: Path, rel: str, *, card_id: str, extra: dict | 
     timing = c.local_info.timing if c.local_info is not None else None
     meta = dict(c.reference_info.details) if c.reference_info is not None else {}
     height, width = local.shape[:2]
+    e = m.exposures
     data = {
         "id": card_id,
         "title": c.title,
@@ -140,6 +142,9 @@ def card(c: Comparison, out_dir: Path, rel: str, *, card_id: str, extra: dict | 
         "status": c.status,
         "checks": checks,
         "metrics": rows,
+        "coverage": (fmt(100 * m.coverage, "{:.1f}%") if m.coverage is not None else None),
+        "hdr_exposures": (f"{e.count} exposures, {e.start:+.2f} to {e.stop:+.2f} stops, "
+                          f"range from the {e.source}" if e is not None else None),
         "images": {name.removesuffix(".png"): f"{rel}/{name}" for name in IMAGE_FILES},
         "width": width, "height": height,
         "diff_vmax": fmt(scales["diff_vmax"], "{:.3g}"),

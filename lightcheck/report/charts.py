@@ -53,33 +53,42 @@ def ablation_chart(rows: list[dict], path: Path, title: str) -> None:
 
 
 def library_chart(entries: list[dict], path: Path) -> None:
-    """Mean (bar) and worst (marker) dFLIP and dSSIM of each approximation across the library.
+    """Mean (bar) and worst (marker) cost of each approximation across the library, per figure.
 
-    ``entries``: the report's approximation entries with ``mean_flip_cost``,
-    ``max_flip_cost``, ``mean_ssim_cost``, ``max_ssim_cost`` (None where never measured).
+    Four panels, all over the covered pixels: the display figures (dFLIP,
+    dSSIM) and the HDR-aware ones (dHDR-FLIP, d|energy - 1|), so that an
+    approximation invisible on the display (clamping) shows its cost.
+    ``entries``: the report's approximation entries with ``mean_<figure>_cost``
+    and ``max_<figure>_cost`` (None where never measured); sorted by mean dFLIP.
     """
     measured = [e for e in entries if e.get("scenes_measured")]
-    measured.sort(key=lambda e: e["mean_flip_cost"])
+    measured.sort(key=lambda e: e["mean_flip_cost"] if e["mean_flip_cost"] is not None else 0.0)
     names = [e["name"] for e in measured]
-    fig, axes = _figure(10.5, 0.9 + 0.36 * max(len(names), 1))
-    panels = (("flip_cost", "\u0394FLIP: mean (bar) and worst scene (\u25c6)"),
-              ("ssim_cost", "\u0394SSIM: mean (bar) and worst scene (\u25c6)"))
+    fig = Figure(figsize=(14.0, 1.1 + 0.36 * max(len(names), 1)), layout="constrained")
+    axes = fig.subplots(1, 4, sharey=True)
+    panels = (("flip_cost", "\u0394FLIP (display)"), ("ssim_cost", "\u0394SSIM (display)"),
+              ("hdr_flip_cost", "\u0394HDR-FLIP (linear, HDR)"),
+              ("energy_cost", "\u0394|energy \u2212 1| (linear)"))
     for ax, (key, label) in zip(axes, panels):
-        means = [e[f"mean_{key}"] for e in measured]
-        worst = [e[f"max_{key}"] for e in measured]
-        ax.barh(range(len(names)), means, color=[BETTER if v < 0 else WORSE for v in means],
+        means = [e.get(f"mean_{key}") for e in measured]
+        worst = [e.get(f"max_{key}") for e in measured]
+        bars = [v if v is not None else 0.0 for v in means]
+        ax.barh(range(len(names)), bars, color=[BETTER if v < 0 else WORSE for v in bars],
                 height=0.6, alpha=0.85)
-        ax.plot(worst, range(len(names)), "D", color="#222", ms=4)
+        ax.plot([w if w is not None else float("nan") for w in worst], range(len(names)), "D",
+                color="#222", ms=4)
         ax.axvline(0, color="#333", lw=0.8)
-        ax.set_xlabel(label, fontsize=8.5)
+        ax.set_xlabel(label + "\nmean (bar), worst scene (\u25c6)", fontsize=8.5)
         ax.tick_params(labelsize=8)
         ax.grid(True, axis="x", alpha=0.3)
+        if all(v is None for v in means):
+            ax.text(0.5, 0.5, "not computed", transform=ax.transAxes, ha="center", fontsize=8)
         for spine in ("top", "right"):
             ax.spines[spine].set_visible(False)
     axes[0].set_yticks(range(len(names)))
     axes[0].set_yticklabels(names, fontsize=8.5)
-    fig.suptitle("What each approximation costs across the scene library "
-                 "(each measured alone, against the physical preset)", fontsize=9.5)
+    fig.suptitle("What each approximation costs across the scenes of this report "
+                 "(each measured alone against the physical preset, covered pixels)", fontsize=9.5)
     fig.savefig(path, dpi=110)
 
 

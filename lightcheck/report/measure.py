@@ -66,7 +66,7 @@ def measure_scene(path: Path, scene, *, repeats: int, use_cache: bool, steps) ->
     steps.set_postfix_str("ablation")
     with clock(times, "ablation_ms"):
         lad = ablate.ladder(scene, comparison.reference, repeats=repeats,
-                            progress=lambda: steps.update(1), hdr_flip=False)
+                            progress=lambda: steps.update(1), hdr_flip=True)
     steps.update(len(lad.left_out))
     meta = comparison.reference_info.details
     max_spp = int(meta["spp"])

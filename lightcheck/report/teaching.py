@@ -49,41 +49,99 @@ DERIVED = (
 )
 
 
-def _summary(name: str, samples: list[tuple[str, str, float, float]]) -> dict:
-    """samples: (scene id, scene title, ssim cost, flip cost)."""
-    if not samples:
-        return {"scenes_measured": 0, "mean_ssim_cost": None, "max_ssim_cost": None,
-                "max_ssim_scene": None, "mean_flip_cost": None, "max_flip_cost": None,
-                "max_flip_scene": None, "max_flip_scene_id": None, "per_scene": []}
-    worst_ssim = max(samples, key=lambda s: s[2])
-    worst_flip = max(samples, key=lambda s: s[3])
-    return {
-        "scenes_measured": len(samples),
-        "mean_ssim_cost": statistics.fmean(s[2] for s in samples),
-        "max_ssim_cost": worst_ssim[2], "max_ssim_scene": worst_ssim[1],
-        "max_ssim_scene_id": worst_ssim[0],
-        "mean_flip_cost": statistics.fmean(s[3] for s in samples),
-        "max_flip_cost": worst_flip[3], "max_flip_scene": worst_flip[1],
-        "max_flip_scene_id": worst_flip[0],
-        "per_scene": [{"scene": t, "id": i, "ssim_cost": a, "flip_cost": b} for i, t, a, b in samples],
-    }
+#: The figures an approximation's cost is measured in, all over the covered pixels:
+#: (key, label, what it can see, what it cannot see).
+COST_FIGURES = (
+    ("flip", "\u0394FLIP", "what a viewer notices on a display: colour and edge differences "
+     "after clipping to [0, 1] and sRGB encoding",
+     "anything above display white: clamping, over-bright highlights, energy gained above 1"),
+    ("ssim", "\u0394SSIM", "changes of local structure (contrast, gradients) on the display image",
+     "overall brightness shifts and anything above display white, as FLIP"),
+    ("hdr_flip", "\u0394HDR-FLIP", "FLIP at every exposure from the reference's highlights to its "
+     "covered median: differences above white (clamping) and in the darks show at some exposure",
+     "differences no exposure of the covered range makes visible; it is a perceptual figure, "
+     "not a measure of energy"),
+    ("energy", "\u0394|energy \u2212 1|", "light gained or lost in total (mean luminance, linear, "
+     "unclipped): the missing energy of clamping, the gain of unnormalized specular",
+     "where the light is: a blur or a misplaced highlight with the right total costs nothing"),
+)
+
+#: The display figure and the HDR-aware figure the approximations are ranked by.
+DISPLAY_RANK, HDR_RANK = "flip", "hdr_flip"
+
+#: A perfect match, the baseline of "what remains".
+EXACT = {"ssim": 1.0, "flip": 0.0, "hdr_flip": 0.0, "energy_ratio": 1.0}
+
+
+def headline(rung: dict) -> dict:
+    """A rung's figures over the covered pixels (its full-frame ones when it has no covered block)."""
+    return rung.get("covered") or rung
+
+
+def costs(rung: dict, base: dict) -> dict:
+    """What ``rung`` costs against ``base`` in each of :data:`COST_FIGURES`, positive = worse.
+
+    dSSIM = SSIM(base) - SSIM(rung), dFLIP = FLIP(rung) - FLIP(base), dHDR-FLIP
+    likewise, d|energy - 1| = |E(rung) - 1| - |E(base) - 1|; all over the
+    covered pixels. None where a figure was not computed (HDR-FLIP left out).
+    """
+    r, b = headline(rung), headline(base)
+
+    def diff(key, sign=1.0):
+        if r.get(key) is None or b.get(key) is None:
+            return None
+        return sign * (r[key] - b[key])
+
+    energy = (None if r.get("energy_ratio") is None or b.get("energy_ratio") is None
+              else abs(r["energy_ratio"] - 1.0) - abs(b["energy_ratio"] - 1.0))
+    return {"ssim": diff("ssim", -1.0), "flip": diff("flip"), "hdr_flip": diff("hdr_flip"),
+            "energy": energy}
+
+
+def _summary(samples: list[tuple[str, str, dict]]) -> dict:
+    """samples: (scene id, scene title, costs). Mean and worst of each figure's cost."""
+    out = {"scenes_measured": len(samples)}
+    for key, *_ in COST_FIGURES:
+        values = [(i, t, c[key]) for i, t, c in samples if c.get(key) is not None]
+        worst = max(values, key=lambda v: v[2], default=None)
+        out[f"mean_{key}_cost"] = statistics.fmean(v[2] for v in values) if values else None
+        out[f"max_{key}_cost"] = worst[2] if worst else None
+        out[f"max_{key}_scene"] = worst[1] if worst else None
+        out[f"max_{key}_scene_id"] = worst[0] if worst else None
+    out["per_scene"] = [{"scene": t, "id": i, **{f"{k}_cost": v for k, v in c.items()}}
+                        for i, t, c in samples]
+    return out
+
+
+def _rank(entries: list[dict], key: str) -> None:
+    """``rank_<key>``: 1 = the largest mean cost in ``key``; None where never measured."""
+    measured = [e for e in entries if e.get(f"mean_{key}_cost") is not None]
+    for i, e in enumerate(sorted(measured, key=lambda e: -e[f"mean_{key}_cost"]), 1):
+        e[f"rank_{key}"] = i
+    for e in entries:
+        e.setdefault(f"rank_{key}", None)
 
 
 def approximations(scene_entries: list[dict]) -> list[dict]:
     """One entry per approximation, with its cost across the scenes of the report.
 
     ``scene_entries``: dicts with ``id``, ``title`` and ``ablation`` (the
-    ladder's ``as_dict()``). Costs are against each scene's physical rung,
-    positive = worse: dSSIM = SSIM(physical) - SSIM(rung), dFLIP = FLIP(rung) - FLIP(physical).
+    ladder's ``as_dict()``). Costs (:func:`costs`) are against each scene's
+    physical rung, over the covered pixels, in every figure of
+    :data:`COST_FIGURES`. Each entry has two ranks: ``rank`` by the display
+    figure (mean dFLIP, ``rank_flip``) and ``rank_hdr`` by the HDR-aware one
+    (mean dHDR-FLIP, ``rank_hdr_flip``; where HDR-FLIP was not computed, by
+    the energy error instead, and ``hdr_rank_figure`` says which).
     """
     out = []
     for switch in SWITCHES:
         samples, left_out = [], []
         for e in scene_entries:
             lad = e["ablation"]
-            rung = next((r for r in lad["rungs"] if r["name"] == switch.name), None)
+            rungs = {r["name"]: r for r in lad["rungs"]}
+            rung = rungs.get(switch.name)
             if rung is not None:
-                samples.append((e["id"], e["title"], rung["ssim_cost"], rung["flip_cost"]))
+                samples.append((e["id"], e["title"], costs(rung, rungs["physical"])))
             else:
                 why = next((x["reason"] for x in lad["left_out"] if x["name"] == switch.name),
                            "not measured")
@@ -91,24 +149,38 @@ def approximations(scene_entries: list[dict]) -> list[dict]:
         classic, physical = FORMULAS.get(switch.name, (switch.what, switch.drops))
         out.append({"name": switch.name, "what": switch.what, "drops": switch.drops,
                     "classic_formula": classic, "physical_formula": physical,
-                    "derived": False, "how": "", "left_out": left_out,
-                    **_summary(switch.name, samples)})
+                    "derived": False, "how": "", "left_out": left_out, **_summary(samples)})
     shadows, remains = [], []
     for e in scene_entries:
         rungs = {r["name"]: r for r in e["ablation"]["rungs"]}
         phys = rungs["physical"]
         best = rungs.get("+ shadow rays", phys)
         if "+ shadow rays" in rungs:
-            shadows.append((e["id"], e["title"], best["ssim"] - phys["ssim"], phys["flip"] - best["flip"]))
-        remains.append((e["id"], e["title"], 1.0 - best["ssim"], best["flip"]))
+            shadows.append((e["id"], e["title"], costs(phys, best)))
+        remains.append((e["id"], e["title"], costs(best, {"covered": EXACT})))
     for spec, samples in zip(DERIVED, (shadows, remains)):
         out.append({"name": spec["name"], "what": spec["what"], "drops": spec["drops"],
                     "classic_formula": spec["formula"][0], "physical_formula": spec["formula"][1],
-                    "derived": True, "how": spec["how"], "left_out": [],
-                    **_summary(spec["name"], samples)})
-    ranked = sorted((e for e in out if e["scenes_measured"]), key=lambda e: -e["mean_flip_cost"])
-    for i, e in enumerate(ranked, 1):
-        e["rank"] = i
+                    "derived": True, "how": spec["how"], "left_out": [], **_summary(samples)})
+    for key, *_ in COST_FIGURES:
+        _rank(out, key)
+    hdr = HDR_RANK if any(e[f"rank_{HDR_RANK}"] for e in out) else "energy"
     for e in out:
-        e.setdefault("rank", None)
+        e["rank"] = e[f"rank_{DISPLAY_RANK}"]
+        e["rank_hdr"] = e[f"rank_{hdr}"]
+        e["hdr_rank_figure"] = hdr
     return out
+
+
+def ranking_lines(approx: list[dict]) -> list[str]:
+    """The ranking as a text table: mean and worst cost of each approximation in each figure."""
+    head = f"{'approximation':44s}" + "".join(f"{label:>22s}" for _, label, *_ in COST_FIGURES)
+    lines = [head, f"{'':44s}" + "".join(f"{'mean':>11s}{'worst':>11s}" for _ in COST_FIGURES)]
+
+    def num(v):
+        return f"{v:+11.4f}" if v is not None else f"{'-':>11s}"
+    for e in sorted(approx, key=lambda e: (e["rank"] is None, e["rank"] or 0)):
+        name = f"#{e['rank'] or '-'}/{e['rank_hdr'] or '-'} {e['name']}"
+        lines.append(f"{name[:44]:44s}" + "".join(num(e[f"mean_{k}_cost"]) + num(e[f"max_{k}_cost"])
+                                                  for k, *_ in COST_FIGURES))
+    return lines
