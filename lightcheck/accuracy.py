@@ -1,20 +1,27 @@
 """Accuracy against time: what each method's error costs in milliseconds.
 
-For one scene, against its converged reference:
+For one scene, against its converged reference, over the covered pixels
+(:func:`lightcheck.scenes.stage.covered_mask`):
 
 - the local model (``physical`` preset) with flat, Gouraud and Phong shading,
-  and with local shadow rays where the reference has shadows;
+  and with local shadow rays where the reference has shadows (deterministic:
+  one render each);
 - Monte Carlo with the reference's own integrator (``lc_direct``, ``direct``
-  or ``path``) at 1, 2, 4, ... spp up to the reference's count, rendered with
-  another seed, so the last point is the noise between two converged images.
+  or ``path``) on a ladder of powers of two, 1, 2, 4, ... spp up to the
+  reference's count (:func:`spp_ladder`), each count rendered with
+  :data:`SEEDS` different seeds (none of them the reference's): a point is the
+  *mean* error over the seeds, with the smallest and largest as its spread;
+- the *noise floor*: the same at the reference's own spp, the error between
+  two converged renders that differ only in their seed. No Monte Carlo point
+  can be read below it: the reference's own noise is part of every error.
 
-Each point is (warm ms, 1 - SSIM, mean FLIP). The local model's points show
-its error floor; the Monte Carlo curve shows how many milliseconds buy the
-same accuracy.
+Each point is (warm ms, 1 - SSIM, mean FLIP), SSIM and FLIP over the covered
+pixels. "spp to match" (:func:`matching_cost`) is read from the mean curve.
 """
 
 from __future__ import annotations
 
+import math
 import statistics
 from dataclasses import asdict, dataclass, replace
 
@@ -25,27 +32,54 @@ from lightcheck.scenes import stage as stage_module
 from . import metrics
 from .timing import cold_and_warm, timed, timed_with_compile
 
+#: Seeds per Monte Carlo count (1, 2, 3; the reference itself is seed 0).
+SEEDS = 3
+
 
 @dataclass(frozen=True)
 class Point:
+    """One method at one cost: its warm time and its error, a mean over ``seeds`` renders.
+
+    ``*_min``/``*_max``: the smallest and largest error over the seeds (equal
+    to the mean for a deterministic method, ``seeds == 1``).
+    """
     method: str      # e.g. "local phong", "direct"
-    family: str      # "local" | "monte carlo"
+    family: str      # "local" | "monte carlo" | "noise floor"
     spp: int
     warm_ms: float
-    ssim_error: float  # 1 - SSIM
-    flip: float
+    ssim_error: float  # 1 - SSIM over the covered pixels, mean over seeds
+    flip: float        # mean FLIP over the covered pixels, mean over seeds
+    seeds: int = 1
+    ssim_error_min: float | None = None
+    ssim_error_max: float | None = None
+    flip_min: float | None = None
+    flip_max: float | None = None
+
+    def __post_init__(self):
+        for key in ("ssim_error", "flip"):
+            for end in ("_min", "_max"):
+                if getattr(self, key + end) is None:
+                    object.__setattr__(self, key + end, getattr(self, key))
 
     def as_dict(self) -> dict:
         return asdict(self)
 
 
-def _point(method, family, spp, ms, image, ref) -> Point:
-    m = metrics.compare(image, ref, hdr_flip=False)
-    return Point(method, family, spp, ms, 1.0 - m.ssim, m.flip)
+def _errors(image, ref, mask) -> tuple[float, float]:
+    f = metrics.compare(image, ref, hdr_flip=False, mask=mask).headline
+    return 1.0 - f.ssim, f.flip
+
+
+def _point(method, family, spp, ms, errors: list[tuple[float, float]]) -> Point:
+    s = [e[0] for e in errors]
+    f = [e[1] for e in errors]
+    return Point(method, family, spp, ms, statistics.fmean(s), statistics.fmean(f), len(errors),
+                 min(s), max(s), min(f), max(f))
 
 
 def local_points(scene, ref, repeats: int = 3) -> list[Point]:
     stage = stage_module.load(scene)
+    mask = stage_module.covered_mask(scene, stage)
     variants = [(f"local {s}", replace(PRESETS["physical"], shading=s))
                 for s in ("flat", "gouraud", "phong")]
     if scene.effects.shadows:
@@ -55,57 +89,129 @@ def local_points(scene, ref, repeats: int = 3) -> list[Point]:
     for name, config in variants:
         renderer = localmodel.Renderer(scene, config=config, stage=stage)
         image, timing = cold_and_warm(renderer.render, repeats)
-        points.append(_point(name, "local", renderer.spp, timing.warm_ms, image, ref))
+        points.append(_point(name, "local", renderer.spp, timing.warm_ms,
+                             [_errors(image, ref, mask)]))
     return points
 
 
-def monte_carlo_points(scene, ref, max_spp: int, seed: int = 1, progress=None,
-                       budget_ms: float = 300.0, long_ms: float = 2000.0) -> list[Point]:
-    """The reference's integrator at 1, 2, 4, ... spp up to ``max_spp`` (warm times).
+def spp_ladder(sampler: str, max_spp: int) -> list[int]:
+    """The Monte Carlo counts: powers of two up to ``max_spp`` that ``sampler`` renders exactly.
+
+    The ``multijitter`` sampler takes a square grid and rounds other counts
+    up (32 -> 35, 128 -> 132); for it the ladder keeps the powers of two that
+    are squares (1, 4, 16, 64, ...), so every point is the count it says.
+    """
+    counts, spp = [], 1
+    while spp <= max_spp:
+        if reference.effective_spp(sampler, spp) == spp:
+            counts.append(spp)
+        spp *= 2
+    return counts
+
+
+def _measure(renderer, spp, ref, mask, seeds, budget_ms, long_ms) -> tuple[float, list]:
+    """(warm ms, [(1 - SSIM, FLIP) per seed]) of the reference's integrator at ``spp``.
 
     Mitsuba bakes the sample count into its kernels, so the first render at
     each count compiles (about 0.3 s on 2 cores, unless Dr.Jit's disk cache
-    has the kernel). A render shorter than ``long_ms`` is therefore rendered
-    again and timed warm, repeated while the warm runs took less than
-    ``budget_ms`` in all (at most 5; the median); a longer one is timed once,
-    less the compilation time Dr.Jit reports for it. The multijitter sampler
-    rounds some counts up (32 -> 35): a point's ``spp`` is the count actually
-    rendered, and counts that round to one already rendered are skipped.
+    has the kernel). A render shorter than ``long_ms`` is timed warm on the
+    following seeds' renders, repeated (same seeds again) while the warm runs
+    took less than ``budget_ms`` in all (at most 5; the median); a longer one
+    is timed once, less the compilation time Dr.Jit reports for it.
     """
-    counts = [1]
-    while counts[-1] * 2 <= max_spp:
-        counts.append(counts[-1] * 2)
-    if counts[-1] != max_spp:
-        counts.append(max_spp)
+    errors, runs = [], []
+    image, first_ms, compile_ms = timed_with_compile(lambda: renderer.render(seed=1, spp=spp))
+    errors.append(_errors(image, ref, mask))
+    for seed in range(2, seeds + 1):
+        image, ms = timed(lambda: renderer.render(seed=seed, spp=spp))  # noqa: B023
+        errors.append(_errors(image, ref, mask))
+        runs.append(ms)
+    if first_ms < long_ms:
+        seed = 1
+        while not runs or (sum(runs) < budget_ms and len(runs) < 5):
+            runs.append(timed(lambda: renderer.render(seed=seed, spp=spp))[1])  # noqa: B023
+            seed = seed % seeds + 1
+        return statistics.median(runs), errors
+    return max(first_ms - compile_ms, 0.0), errors
+
+
+def monte_carlo_points(scene, ref, max_spp: int, seeds: int = SEEDS, progress=None,
+                       budget_ms: float = 300.0, long_ms: float = 2000.0) -> list[Point]:
+    """The Monte Carlo ladder (:func:`spp_ladder`), then the noise floor at ``max_spp``.
+
+    Each point: ``seeds`` renders with seeds 1..``seeds`` (the reference is
+    seed 0), their mean error and spread, and the warm time (:func:`_measure`).
+    The last point (family ``"noise floor"``) is at the reference's own
+    ``max_spp``; when that is on the ladder it is the ladder's last point again.
+    """
     renderer = reference.Renderer(scene, spp=max_spp)
-    points, done = [], set()
-    for spp in counts:
-        real = reference.effective_spp(renderer.sampler, spp)
-        if real not in done:
-            done.add(real)
-            render = lambda: renderer.render(seed=seed, spp=real)  # noqa: E731
-            image, first_ms, compile_ms = timed_with_compile(render)
-            if first_ms < long_ms:
-                runs = []
-                while not runs or (sum(runs) < budget_ms and len(runs) < 5):
-                    image, ms = timed(render)
-                    runs.append(ms)
-                warm_ms = statistics.median(runs)
-            else:
-                warm_ms = max(first_ms - compile_ms, 0.0)
-            points.append(_point(renderer.plan.integrator, "monte carlo", real, warm_ms,
-                                 image, ref))
+    mask = stage_module.covered_mask(scene, renderer.stage)
+    method = renderer.plan.integrator
+    points = []
+    for spp in spp_ladder(renderer.sampler, max_spp):
+        ms, errors = _measure(renderer, spp, ref, mask, seeds, budget_ms, long_ms)
+        points.append(_point(method, "monte carlo", spp, ms, errors))
         if progress:
             progress()
-    return points
+    real = reference.effective_spp(renderer.sampler, max_spp)
+    if points and points[-1].spp == real:
+        floor = replace(points[-1], family="noise floor")
+    else:
+        ms, errors = _measure(renderer, real, ref, mask, seeds, budget_ms, long_ms)
+        floor = _point(method, "noise floor", real, ms, errors)
+    if progress:
+        progress()
+    return points + [floor]
+
+
+def _interpolate(a: Point, b: Point, target: float) -> tuple[float, float]:
+    """(spp, ms) where the log-log line from ``a`` to ``b`` (1 - SSIM against spp) meets ``target``."""
+    if a.ssim_error <= 0 or b.ssim_error <= 0 or a.ssim_error == b.ssim_error:
+        return float(b.spp), b.warm_ms
+    t = (math.log(target) - math.log(a.ssim_error)) / (math.log(b.ssim_error) - math.log(a.ssim_error))
+    t = min(max(t, 0.0), 1.0)
+    spp = math.exp(math.log(a.spp) + t * (math.log(b.spp) - math.log(a.spp)))
+    ms = math.exp(math.log(max(a.warm_ms, 1e-9)) + t * (math.log(max(b.warm_ms, 1e-9))
+                                                         - math.log(max(a.warm_ms, 1e-9))))
+    return spp, ms
 
 
 def matching_cost(points: list[Point]) -> dict:
-    """For the best local point: the cheapest Monte Carlo point at least as accurate (1 - SSIM)."""
+    """For the best local point: the Monte Carlo count whose *mean* 1 - SSIM is as small.
+
+    ``monte_carlo_spp``/``_ms``: the first point of the ladder at least as
+    accurate; ``interpolated_spp``/``_ms``: where the mean curve crosses the
+    local model's error (log-log between the two points around it);
+    ``noise_floor``: the mean error between two converged renders. When the
+    local error is below the floor, no Monte Carlo count can be said to match
+    it (``below_noise_floor``).
+    """
     local = [p for p in points if p.family == "local"]
-    mc = sorted((p for p in points if p.family == "monte carlo"), key=lambda p: p.warm_ms)
+    mc = sorted((p for p in points if p.family == "monte carlo"), key=lambda p: p.spp)
+    floor = next((p for p in points if p.family == "noise floor"), None)
     best = min(local, key=lambda p: p.ssim_error)
-    match = next((p for p in mc if p.ssim_error <= best.ssim_error), None)
+    index = next((i for i, p in enumerate(mc) if p.ssim_error <= best.ssim_error), None)
+    match = mc[index] if index is not None else None
+    interpolated = (None, None)
+    if match is not None:
+        interpolated = ((float(match.spp), match.warm_ms) if index == 0
+                        else _interpolate(mc[index - 1], match, best.ssim_error))
     return {"local": best.method, "local_ms": best.warm_ms, "local_ssim_error": best.ssim_error,
             "monte_carlo_spp": match.spp if match else None,
-            "monte_carlo_ms": match.warm_ms if match else None}
+            "monte_carlo_ms": match.warm_ms if match else None,
+            "interpolated_spp": interpolated[0], "interpolated_ms": interpolated[1],
+            "noise_floor": floor.ssim_error if floor else None,
+            "below_noise_floor": bool(floor and best.ssim_error < floor.ssim_error),
+            "read_from": f"the mean over {mc[0].seeds if mc else SEEDS} seeds per count"}
+
+
+def monotone_within_spread(points: list[Point], key: str = "ssim_error") -> list[str]:
+    """The Monte Carlo curve's violations of "more samples, no more error": empty when monotone.
+
+    Each mean must lie at or below the previous point's drawn spread (its
+    largest error over the seeds): ``mean[i+1] <= max[i]``.
+    """
+    mc = sorted((p for p in points if p.family == "monte carlo"), key=lambda p: p.spp)
+    return [f"{key} at {b.spp} spp: mean {getattr(b, key):.3g} above {a.spp} spp's spread "
+            f"(max {getattr(a, key + '_max'):.3g})"
+            for a, b in zip(mc, mc[1:]) if getattr(b, key) > getattr(a, key + "_max")]

@@ -99,14 +99,21 @@ def _ablation_rows(lad: dict) -> list[dict]:
 
 def _accuracy_sentence(match: dict, max_spp: int, integrator: str) -> str:
     best = (f"The best local model ({match['local']}, {cards.fmt_ms(match['local_ms'])}) is at "
-            f"1 \u2212 SSIM = {cards.fmt(match['local_ssim_error'], '{:.4f}')}.")
+            f"1 \u2212 SSIM = {cards.fmt(match['local_ssim_error'], '{:.4f}')} (covered pixels).")
+    floor = (f" The noise floor (two converged renders at {max_spp} spp with different seeds) is "
+             f"{cards.fmt(match.get('noise_floor'), '{:.4f}')}; each Monte Carlo point is "
+             f"{match.get('read_from', 'a mean over seeds')}, its bar the smallest and largest.")
     if match["monte_carlo_spp"] is None:
-        return (best + f" No Monte Carlo render ({integrator}, up to {max_spp} spp) is as close: "
-                "its last point is the noise between two converged renders with different seeds.")
-    ratio = match["monte_carlo_ms"] / max(match["local_ms"], 1e-9)
-    return (best + f" Monte Carlo ({integrator}) needs {match['monte_carlo_spp']} spp and "
-            f"{cards.fmt_ms(match['monte_carlo_ms'])} to be as close, "
-            f"{ratio:,.0f}\u00d7 the local model's time.")
+        why = ("it is below the noise floor, so no count can be said to match it"
+               if match.get("below_noise_floor") else "no count of the ladder reaches it")
+        return (best + f" No Monte Carlo render ({integrator}, powers of two up to {max_spp} spp) "
+                f"is as close on average: {why}." + floor)
+    ratio = match["interpolated_ms"] / max(match["local_ms"], 1e-9)
+    return (best + f" Monte Carlo ({integrator}) is as close on average at about "
+            f"{match['interpolated_spp']:.0f} spp and {cards.fmt_ms(match['interpolated_ms'])} "
+            f"(read from the mean curve; the first count of the ladder there: "
+            f"{match['monte_carlo_spp']} spp, {cards.fmt_ms(match['monte_carlo_ms'])}), "
+            f"{ratio:,.0f}\u00d7 the local model's time." + floor)
 
 
 def _scene(m: SceneMeasurement, folder: Path, card_id: str) -> tuple[dict, dict, float]:
@@ -120,8 +127,9 @@ def _scene(m: SceneMeasurement, folder: Path, card_id: str) -> tuple[dict, dict,
     lad_dict = m.ladder.as_dict()
     charts.ablation_chart(lad_dict["rungs"], folder / rel / "ablation.png",
                           f"{scene.title}: cost of each approximation vs the physical preset")
-    charts.accuracy_chart(m.points, folder / rel / "accuracy.png", f"{scene.title}: accuracy against time")
     match = m.match
+    charts.accuracy_chart(m.points, folder / rel / "accuracy.png", f"{scene.title}: accuracy against time",
+                          match)
     reference_warm_ms = m.reference_warm_ms
     extra = {
         "file": _display_path(m.path),
@@ -164,8 +172,9 @@ def _scene(m: SceneMeasurement, folder: Path, card_id: str) -> tuple[dict, dict,
         "energy": cards.fmt(figures.energy_ratio, "{:.3f}"),
         "worst": (f"{worst['name']} (\u0394FLIP {worst['flip_cost']:+.3f})"
                   if worst and worst["flip_cost"] > 0 else "\u2014"),
-        "match": (f"{match['monte_carlo_spp']} spp, {cards.fmt_ms(match['monte_carlo_ms'])}"
-                  if match["monte_carlo_spp"] else "not reached"),
+        "match": (f"~{match['interpolated_spp']:.0f} spp, {cards.fmt_ms(match['interpolated_ms'])}"
+                  if match["monte_carlo_spp"] else
+                  "below the noise floor" if match.get("below_noise_floor") else "not reached"),
     }
     card["checks_by_metric"] = {c["metric"]: c for c in card["checks"]}
     return card, entry, (time.perf_counter() - start) * 1e3

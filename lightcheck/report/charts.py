@@ -92,28 +92,48 @@ def library_chart(entries: list[dict], path: Path) -> None:
     fig.savefig(path, dpi=110)
 
 
-def accuracy_chart(points: list, path: Path, title: str) -> None:
-    """Log time on x; 1 - SSIM (left) and mean FLIP (right) on y (``accuracy.Point`` list)."""
-    floor = 1e-6  # log axes: an exact match is drawn at the floor
-    value = lambda p, key: max(getattr(p, key), floor)  # noqa: E731
-    fig, axes = _figure(9.0, 3.4, sharey=False)
-    mc = [p for p in points if p.family == "monte carlo"]
+def accuracy_chart(points: list, path: Path, title: str, match: dict | None = None) -> None:
+    """Log time on x; 1 - SSIM (left) and mean FLIP (right) on y (``accuracy.Point`` list).
+
+    Monte Carlo: the mean over seeds (line) with the smallest and largest
+    error over the seeds (error bars), labelled with its spp; the noise floor
+    (two converged renders with different seeds) as a dashed grey line; each
+    local model variant as a square with a dotted line at its error; with
+    ``match`` (:func:`lightcheck.accuracy.matching_cost`), the Monte Carlo
+    time that matches the best local model as a vertical line.
+    """
+    tiny = 1e-6  # log axes: an exact match is drawn at this value
+    value = lambda p, key: max(getattr(p, key), tiny)  # noqa: E731
+    fig, axes = _figure(9.0, 3.6, sharey=False)
+    mc = sorted((p for p in points if p.family == "monte carlo"), key=lambda p: p.spp)
+    floor = next((p for p in points if p.family == "noise floor"), None)
     local = [p for p in points if p.family == "local"]
-    for ax, key, label in ((axes[0], "ssim_error", "1 - SSIM"), (axes[1], "flip", "mean FLIP")):
+    for ax, key, label in ((axes[0], "ssim_error", "1 \u2212 SSIM"), (axes[1], "flip", "mean FLIP")):
         if mc:
-            ax.plot([p.warm_ms for p in mc], [value(p, key) for p in mc], "o-", color="#555",
-                    label=f"Monte Carlo ({mc[0].method}), 1..{mc[-1].spp} spp", ms=4)
-            for p in mc[:: max(1, len(mc) // 4)] + [mc[-1]]:
+            xs = [p.warm_ms for p in mc]
+            ys = [value(p, key) for p in mc]
+            lo = [y - max(getattr(p, key + "_min"), tiny) for p, y in zip(mc, ys)]
+            hi = [max(getattr(p, key + "_max"), tiny) - y for p, y in zip(mc, ys)]
+            ax.errorbar(xs, ys, yerr=[lo, hi], fmt="o-", color="#555", ms=4, capsize=3, lw=1.2,
+                        label=(f"Monte Carlo ({mc[0].method}), {mc[0].spp}..{mc[-1].spp} spp: "
+                               f"mean of {mc[0].seeds} seeds, bars min..max"))
+            for p in mc:
                 ax.annotate(f"{p.spp}", (p.warm_ms, value(p, key)), fontsize=7,
-                            textcoords="offset points", xytext=(3, 3), color="#555")
+                            textcoords="offset points", xytext=(4, 4), color="#555")
+        if floor is not None:
+            ax.axhline(value(floor, key), color="#999", lw=1.0, ls="--",
+                       label=f"noise floor: {floor.spp} spp, another seed")
         for p, colour in zip(local, ("#d95f02", "#7570b3", "#1b9e77", "#e7298a")):
             ax.plot([p.warm_ms], [value(p, key)], "s", color=colour, ms=7, label=p.method)
             ax.axhline(value(p, key), color=colour, lw=0.8, ls=":")
+        if match and match.get("interpolated_ms"):
+            ax.axvline(match["interpolated_ms"], color="#c0392b", lw=0.8, ls="-.",
+                       label=f"Monte Carlo matches {match['local']}: ~{match['interpolated_spp']:.0f} spp")
         ax.set_xscale("log")
         ax.set_yscale("log")
         ax.set_xlabel("warm render time (ms, log)")
-        ax.set_ylabel(f"{label} vs converged reference (log)")
+        ax.set_ylabel(f"{label}, covered pixels (log)")
         ax.grid(True, which="both", alpha=0.25)
-    axes[0].legend(fontsize=7, loc="best")
+    axes[0].legend(fontsize=6.5, loc="best")
     fig.suptitle(title, fontsize=10)
     fig.savefig(path, dpi=110)

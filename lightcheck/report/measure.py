@@ -6,7 +6,6 @@ Nothing here draws or writes a page; :mod:`lightcheck.report.builder` turns a
 
 from __future__ import annotations
 
-import math
 import time
 from contextlib import contextmanager
 from dataclasses import dataclass, field
@@ -44,15 +43,14 @@ class SceneMeasurement:
 
     @property
     def reference_warm_ms(self) -> float | None:
-        """The warm time of the reference's own spp (the sweep's last Monte Carlo point)."""
-        mc = [p for p in self.points if p.family == "monte carlo"]
-        return mc[-1].warm_ms if mc else None
+        """The warm time of the reference's own spp (the sweep's noise-floor point)."""
+        floor = [p for p in self.points if p.family == "noise floor"]
+        return floor[-1].warm_ms if floor else None
 
 
-def sweep_steps(max_spp: int) -> int:
-    """How many Monte Carlo counts the sweep renders (1, 2, 4, ... and ``max_spp``)."""
-    counts = 1 + max(0, int(math.log2(max_spp)))
-    return counts + int(2 ** (counts - 1) != max_spp)
+def sweep_steps(sampler: str, max_spp: int) -> int:
+    """How many steps the sweep reports: the spp ladder's counts and the noise floor."""
+    return len(accuracy.spp_ladder(sampler, max_spp)) + 1
 
 
 def measure_scene(path: Path, scene, *, repeats: int, use_cache: bool, steps) -> SceneMeasurement:
@@ -70,7 +68,7 @@ def measure_scene(path: Path, scene, *, repeats: int, use_cache: bool, steps) ->
     steps.update(len(lad.left_out))
     meta = comparison.reference_info.details
     max_spp = int(meta["spp"])
-    counts = sweep_steps(max_spp)
+    counts = sweep_steps(meta.get("sampler", "independent"), max_spp)
     steps.total += counts
     steps.refresh()
     steps.set_postfix_str(f"accuracy sweep to {max_spp} spp")
