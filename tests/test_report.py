@@ -90,6 +90,12 @@ def test_report_json_has_every_scene_and_figure(report, built):
             assert key in c["metrics"]
         for key in ("ssim", "flip", "hdr_flip", "relmse", "energy_ratio"):
             assert math.isfinite(c["metrics"][key]), (s["title"], key)
+            assert math.isfinite(c["metrics"]["covered"][key]), (s["title"], key)
+        covered = c["metrics"]["covered"]
+        assert 0 < covered["coverage"] < 1 and covered["pixels"] == round(covered["coverage"] * 64 * 48)
+        assert c["metrics"]["hdr_flip_exposures"]["source"] == "reference, covered pixels"
+        for chk in c["checks"]:  # [expect] reads the covered figures
+            assert chk["pixels"] == "covered" and chk["value"] == covered[chk["metric"]]
         assert c["local"]["cold_ms"] > 0 and c["local"]["warm_ms"] > 0
         ref = c["reference"]
         assert ref["integrator"] and ref["spp"] >= 1 and ref["reason"] and ref["render_ms"] > 0
@@ -98,17 +104,22 @@ def test_report_json_has_every_scene_and_figure(report, built):
         rungs = {r["name"]: r for r in s["ablation"]["rungs"]}
         assert "physical" in rungs and "classic" in rungs and "+ shadow rays" in rungs
         for r in rungs.values():
-            for key in ("ssim", "flip", "relmse", "energy_ratio", "warm_ms", "cold_ms",
-                        "ssim_cost", "flip_cost", "what", "drops"):
+            for key in ("ssim", "flip", "hdr_flip", "relmse", "energy_ratio", "warm_ms", "cold_ms",
+                        "ssim_cost", "flip_cost", "what", "drops", "covered"):
                 assert r[key] is not None, (s["title"], r["name"], key)
+            phys = rungs["physical"]["covered"]
+            assert r["flip_cost"] == pytest.approx(r["covered"]["flip"] - phys["flip"])
         named = set(rungs) | {x["name"] for x in s["ablation"]["left_out"]}
         assert {sw.name for sw in SWITCHES} <= named  # each switch measured or left out, with why
         assert all(x["reason"] for x in s["ablation"]["left_out"])
 
         points = s["accuracy"]["points"]
-        assert {p["family"] for p in points} == {"local", "monte carlo"}
+        assert {p["family"] for p in points} == {"local", "monte carlo", "noise floor"}
         mc = [p for p in points if p["family"] == "monte carlo"]
-        assert mc[0]["spp"] == 1 and mc[-1]["spp"] == ref["spp"]
+        assert mc[0]["spp"] == 1 and all(p["spp"] & (p["spp"] - 1) == 0 for p in mc)
+        assert points[-1]["family"] == "noise floor" and points[-1]["spp"] == ref["spp"]
+        assert all(p["seeds"] == 3 and p["ssim_error_min"] <= p["ssim_error_max"] for p in mc)
+        assert s["accuracy"]["matching_cost"]["noise_floor"] == points[-1]["ssim_error"]
         assert all(p["warm_ms"] > 0 and p["ssim_error"] is not None for p in points)
         assert "local" in s["accuracy"]["matching_cost"]
         for name, rel in s["images"].items():
@@ -125,6 +136,13 @@ def test_report_json_has_every_scene_and_figure(report, built):
     assert approx["hard spot cone"]["max_flip_scene"] == "Pawns under a spot light"
     assert approx["no shadows"]["scenes_measured"] == 2
     assert approx["classic specular"]["mean_flip_cost"] is not None
+    ranked = [a for a in approx.values() if a["scenes_measured"]]
+    assert sorted(a["rank"] for a in ranked) == list(range(1, len(ranked) + 1))
+    assert sorted(a["rank_hdr"] for a in ranked) == list(range(1, len(ranked) + 1))
+    assert all(a["hdr_rank_figure"] == "hdr_flip" for a in approx.values())
+    clamp = approx["clamp to [0, 1]"]
+    if clamp["scenes_measured"]:  # clamping is not free on the HDR-aware figures
+        assert clamp["mean_hdr_flip_cost"] > 0.005 and clamp["mean_energy_cost"] > 0.01
 
     timing = report["timing"]
     assert timing["this_run"]["total_ms"] > 0

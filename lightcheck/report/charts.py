@@ -56,7 +56,7 @@ def library_chart(entries: list[dict], path: Path) -> None:
     """Mean (bar) and worst (marker) cost of each approximation across the library, per figure.
 
     Four panels, all over the covered pixels: the display figures (dFLIP,
-    dSSIM) and the HDR-aware ones (dHDR-FLIP, d|energy - 1|), so that an
+    dSSIM) and the HDR-aware ones (dHDR-FLIP, |denergy|), so that an
     approximation invisible on the display (clamping) shows its cost.
     ``entries``: the report's approximation entries with ``mean_<figure>_cost``
     and ``max_<figure>_cost`` (None where never measured); sorted by mean dFLIP.
@@ -68,7 +68,7 @@ def library_chart(entries: list[dict], path: Path) -> None:
     axes = fig.subplots(1, 4, sharey=True)
     panels = (("flip_cost", "\u0394FLIP (display)"), ("ssim_cost", "\u0394SSIM (display)"),
               ("hdr_flip_cost", "\u0394HDR-FLIP (linear, HDR)"),
-              ("energy_cost", "\u0394|energy \u2212 1| (linear)"))
+              ("energy_cost", "|\u0394energy| (linear, share of light)"))
     for ax, (key, label) in zip(axes, panels):
         means = [e.get(f"mean_{key}") for e in measured]
         worst = [e.get(f"max_{key}") for e in measured]

@@ -61,7 +61,7 @@ COST_FIGURES = (
      "covered median: differences above white (clamping) and in the darks show at some exposure",
      "differences no exposure of the covered range makes visible; it is a perceptual figure, "
      "not a measure of energy"),
-    ("energy", "\u0394|energy \u2212 1|", "light gained or lost in total (mean luminance, linear, "
+    ("energy", "|\u0394energy|", "light added or removed in total (mean luminance, linear, "
      "unclipped): the missing energy of clamping, the gain of unnormalized specular",
      "where the light is: a blur or a misplaced highlight with the right total costs nothing"),
 )
@@ -82,8 +82,11 @@ def costs(rung: dict, base: dict) -> dict:
     """What ``rung`` costs against ``base`` in each of :data:`COST_FIGURES`, positive = worse.
 
     dSSIM = SSIM(base) - SSIM(rung), dFLIP = FLIP(rung) - FLIP(base), dHDR-FLIP
-    likewise, d|energy - 1| = |E(rung) - 1| - |E(base) - 1|; all over the
-    covered pixels. None where a figure was not computed (HDR-FLIP left out).
+    likewise; |denergy| = |E(rung) / E(base) - 1|, the share of light the
+    approximation adds or removes (unsigned: against the physical rung, whose
+    own energy error, e.g. light no shadow removes, must not offset it); all
+    over the covered pixels. None where a figure was not computed (HDR-FLIP
+    left out).
     """
     r, b = headline(rung), headline(base)
 
@@ -92,8 +95,8 @@ def costs(rung: dict, base: dict) -> dict:
             return None
         return sign * (r[key] - b[key])
 
-    energy = (None if r.get("energy_ratio") is None or b.get("energy_ratio") is None
-              else abs(r["energy_ratio"] - 1.0) - abs(b["energy_ratio"] - 1.0))
+    energy = (None if not r.get("energy_ratio") or not b.get("energy_ratio")
+              else abs(r["energy_ratio"] / b["energy_ratio"] - 1.0))
     return {"ssim": diff("ssim", -1.0), "flip": diff("flip"), "hdr_flip": diff("hdr_flip"),
             "energy": energy}
 
