@@ -6,7 +6,8 @@
 
 For every suite scene at the test resolution (lightcheck/goldens.py) it
 prints SSIM and mean FLIP of the local model against the committed reference
-golden; with ``--seeds N`` also against N references rendered with other
+golden, over the covered pixels (lightcheck.scenes.stage.covered_mask: the
+figures ``[expect]`` means; the full-frame ones are printed beside them); with ``--seeds N`` also against N references rendered with other
 seeds (how much the figures move when a reference is re-rendered, e.g. after
 a Mitsuba update); and, for each fault of lightcheck/faults.py, the figures with
 the fault injected (lightcheck/faults.py).
@@ -34,6 +35,7 @@ import sys
 from pathlib import Path
 
 from lightcheck import faults, goldens, localmodel, reference, regression, session, storage
+from lightcheck.scenes.stage import covered_mask
 
 ROOT = Path(__file__).resolve().parent.parent
 GOLDEN_DIR = ROOT / "tests" / "golden"
@@ -66,7 +68,8 @@ def expect_text(sid: str, width: int, height: int, m: dict) -> str:
         spread = ""
     return (
         f"{MARKER} at the test resolution\n"
-        f"# {width}x{height} against tests/golden/reference/{sid}.exr: measured SSIM "
+        f"# {width}x{height} against tests/golden/reference/{sid}.exr, over the covered pixels "
+        f"({100 * m['coverage']:.1f}% of the frame):\n# measured SSIM "
         f"{m['ssim']:.4f}, mean FLIP {m['flip']:.4f}{spread};\n"
         f"# margins {m['margin_ssim']:.4f} / {m['margin_flip']:.4f} "
         f"(max(0.005, 10% of the distance to perfect, 3x the seed spread)).\n"
@@ -95,30 +98,35 @@ def main() -> int:
     args = parser.parse_args()
 
     session.start()
-    table = {}
+    table, masks = {}, {}
     for path in goldens.suite_scenes():
         sid = goldens.suite_id(path)
         scene = goldens.suite_scene(path)
         ref = storage.read_image(goldens.suite_goldens(GOLDEN_DIR, path).reference)
         local = localmodel.Renderer(scene).render()
-        m = regression.measure(local, ref)
+        mask = covered_mask(scene)
+        full = regression.measure(local, ref, mask)
+        m = full.covered  # what [expect] means
         # A reference of delta lights only is exact up to antialiasing and uses the local
         # model's own sample positions (seed 0): re-rendering it gives the same image, so
         # only Monte Carlo references (multijitter) have a seed spread.
         monte_carlo = reference.plan(scene).sampler == "multijitter"
         row = {"ssim": m.ssim, "flip": m.flip, "seeds": args.seeds if monte_carlo else 0,
-               "monte_carlo": monte_carlo}
+               "monte_carlo": monte_carlo, "coverage": m.coverage,
+               "full_frame": {"ssim": full.ssim, "flip": full.flip}}
+        masks[sid] = mask
         ss, fs = [], []
         for seed in range(1, (args.seeds if monte_carlo else 0) + 1):
             other = reference.Renderer(scene).render(seed=seed)
-            mo = regression.measure(local, other)
+            mo = regression.measure(local, other, mask).covered
             ss.append(abs(mo.ssim - m.ssim))
             fs.append(abs(mo.flip - m.flip))
         row["spread_ssim"] = max(ss, default=0.0)
         row["spread_flip"] = max(fs, default=0.0)
         row["ssim_threshold"], row["flip_threshold"], row["margin_ssim"], row["margin_flip"] = \
             thresholds(m.ssim, m.flip, row["spread_ssim"], row["spread_flip"])
-        print(f"{sid:32s} SSIM {m.ssim:.4f} FLIP {m.flip:.4f}  spread {row['spread_ssim']:.4f} "
+        print(f"{sid:32s} covered {100 * m.coverage:4.1f}%: SSIM {m.ssim:.4f} FLIP {m.flip:.4f} "
+              f"(full frame {full.ssim:.4f} {full.flip:.4f})  spread {row['spread_ssim']:.4f} "
               f"{row['spread_flip']:.4f}  -> ssim >= {row['ssim_threshold']:.3f}, "
               f"flip <= {row['flip_threshold']:.3f}", flush=True)
         table[sid] = row
@@ -132,7 +140,7 @@ def main() -> int:
                 g = goldens.suite_goldens(GOLDEN_DIR, path)
                 with faults.injected(name):
                     local = localmodel.Renderer(goldens.suite_scene(path)).render()
-                m = regression.measure(local, storage.read_image(g.reference))
+                m = regression.measure(local, storage.read_image(g.reference), masks[sid]).covered
                 row = table[sid]
                 golden = goldens.check(local, g.local)
                 row.setdefault("faults", {})[name] = {"ssim": m.ssim, "flip": m.flip,

@@ -52,3 +52,16 @@ def local_render(path: Path):
     if key not in _LOCAL:
         _LOCAL[key] = localmodel.Renderer(test_scene(path)).render()
     return _LOCAL[key]
+
+
+_COVERED: dict[str, object] = {}
+
+
+def covered(path: Path):
+    """The scene's covered pixels at the test resolution (what ``[expect]`` is measured over)."""
+    from lightcheck.scenes.stage import covered_mask
+
+    key = suite_id(path)
+    if key not in _COVERED:
+        _COVERED[key] = covered_mask(test_scene(path))
+    return _COVERED[key]

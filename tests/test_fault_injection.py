@@ -63,7 +63,7 @@ def run_suite(fresh: bool = True):
         local = localmodel.Renderer(scene).render() if fresh else suite.local_render(path)
         if goldens.check(local, g.local).passed and fresh:
             continue
-        m = regression.measure(local, storage.read_image(g.reference))
+        m = regression.measure(local, storage.read_image(g.reference), suite.covered(path))
         checks = result.thresholds(m, scene.expect)
         if not all(c.passed for c in checks):
             threshold_fail.add(sid)

@@ -4,7 +4,7 @@ Each lecture scene (``scenes/*.toml``) and calibration scene
 (``scenes/calibration/*.toml``) is rendered by the local model at the test
 resolution (128 px wide, see ``library_suite.py``) and compared with its
 committed reference golden (``tests/golden/reference/``): SSIM at least, mean
-FLIP at most, as the scene file's ``[expect]`` says. The thresholds live in
+FLIP at most, as the scene file's ``[expect]`` says, over the covered pixels. The thresholds live in
 the scene files only, with the measured values and margins in a comment
 above them (``scripts/calibrate_thresholds.py``). On a failure the images
 and maps are written to ``reports/test-failures/<scene>/``.
@@ -29,7 +29,7 @@ def suite_case(path) -> result.Comparison:
     scene = suite.test_scene(path)
     g = suite.goldens(path)
     local, ref = suite.local_render(path), storage.read_image(g.reference)
-    m = regression.measure(local, ref)
+    m = regression.measure(local, ref, suite.covered(path))
     return result.Comparison(suite.suite_id(path), scene=scene, scene_path=path, goldens=g,
                              local=local, reference=ref, metrics=m,
                              thresholds=result.thresholds(m, scene.expect))
@@ -82,8 +82,9 @@ def test_a_failing_case_says_measured_against_threshold(tmp_path):
     case = case.but(artefacts=tuple(storage.write_artefacts(tmp_path / "case", case)))
     text = case.message()
     assert "FAILED" in text
-    assert f"ssim {case.metrics.ssim:.4f} (expect >= 1.01): FAIL" in text
-    assert f"flip {case.metrics.flip:.4f} (expect <= 0): FAIL" in text
+    covered = case.metrics.covered  # [expect] reads the figures over the covered pixels
+    assert f"ssim (covered pixels) {covered.ssim:.4f} (expect >= 1.01): FAIL" in text
+    assert f"flip (covered pixels) {covered.flip:.4f} (expect <= 0): FAIL" in text
     assert "artefacts: " in text and "local.exr, reference.exr, diff.png" in text
     for name in storage.ARTEFACTS + (storage.RECORD,):
         assert (tmp_path / "case" / name).is_file()
