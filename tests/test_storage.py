@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import os
+import subprocess
+import sys
 import time
 
 import numpy as np
@@ -52,19 +54,22 @@ def test_images_round_trip(tmp_path):
         storage.read_image(storage.write_text(tmp_path / "a.txt", "x"))
 
 
-def test_clear_stale_temp_removes_only_old_leftovers(tmp_path):
-    old_file = tmp_path / f"{storage.TMP_PREFIX}a-1234.exr"
-    old_dir = tmp_path / f"{storage.TMP_PREFIX}latest-99"
-    fresh = tmp_path / f"{storage.TMP_PREFIX}b-5678.json"
+def test_clear_stale_temp_removes_only_what_killed_runs_left(tmp_path):
+    """A temp name records its host and process: a dead writer's leftovers go, a live one's stay."""
+    from lightcheck.scenes import tempfiles
+
+    dead = subprocess.Popen([sys.executable, "-c", "pass"])
+    dead.wait()
+    prefix = f"{storage.TMP_PREFIX}{tempfiles._HOST}+"
+    old_file = tmp_path / f"{prefix}{dead.pid}+a.exr"
+    old_dir = tmp_path / f"{prefix}{dead.pid}+latest"
+    live = tmp_path / f"{prefix}{os.getpid()}+b.json"
     mine = tmp_path / ".a-user-file"
-    for p in (old_file, fresh, mine):
+    for p in (old_file, live, mine):
         p.write_text("x")
     old_dir.mkdir()
     (old_dir / "index.html").write_text("x")
-    hour_ago = time.time() - 3600
-    for p in (old_file, old_dir):
-        os.utime(p, (hour_ago, hour_ago))
-    removed = storage.clear_stale_temp(tmp_path, min_age_s=600)
+    removed = storage.clear_stale_temp(tmp_path)
     assert sorted(p.name for p in removed) == sorted([old_file.name, old_dir.name])
-    assert fresh.exists() and mine.exists() and not old_file.exists() and not old_dir.exists()
+    assert live.exists() and mine.exists() and not old_file.exists() and not old_dir.exists()
     assert storage.clear_stale_temp(tmp_path / "missing") == []

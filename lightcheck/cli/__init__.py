@@ -13,6 +13,7 @@ import sys
 from lightcheck import scenes
 from lightcheck.scenes.runtime import RuntimeSetupError
 
+from .. import interrupts
 from . import ablate, check, compare, render, report
 from .options import EXIT_FAIL, EXIT_INPUT, EXIT_SETUP, InputError
 
@@ -28,6 +29,9 @@ def build_parser() -> argparse.ArgumentParser:
         description="What the classic local lighting model costs, measured against Mitsuba 3.")
     parser.add_argument("--variant", default=None,
                         help="Mitsuba variant (default llvm_ad_rgb; cuda_ad_rgb on a GPU)")
+    parser.add_argument("--allow-large", action="store_true",
+                        help="lift the size limits on pixels, samples, triangles, lights and mesh "
+                             "files (docs/limits.md; or set LIGHTCHECK_ALLOW_LARGE=1)")
     sub = parser.add_subparsers(dest="command", required=True)
     for command in COMMANDS:
         command.register(sub)
@@ -35,12 +39,22 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = build_parser()
-    args = parser.parse_args(argv)
+    with interrupts.handled():  # Ctrl-C / SIGTERM: clean up, one line, exit 130 / 143
+        parser = build_parser()
+        args = parser.parse_args(argv)
+        with scenes.limits.allowing(args.allow_large):
+            return _run(args)
+
+
+def _run(args) -> int:
     try:
         return args.func(args)
     except (scenes.SceneError, InputError, ValueError) as exc:
         print(f"lightcheck: {exc}", file=sys.stderr)
+        return EXIT_INPUT
+    except OSError as exc:  # an output that cannot be written after all (disk full, ...)
+        where = f"{exc.filename}: " if exc.filename else ""
+        print(f"lightcheck: {where}{exc.strerror or exc}", file=sys.stderr)
         return EXIT_INPUT
     except RuntimeSetupError as exc:
         print(f"lightcheck: {exc}", file=sys.stderr)

@@ -1,7 +1,5 @@
-"""``python -m lightcheck.cli``."""
+"""``python -m lightcheck.cli``: the same as the ``lightcheck`` command."""
 
-import sys
+from lightcheck.entry import run
 
-from . import main
-
-sys.exit(main())
+run()

@@ -6,6 +6,7 @@ import argparse
 from pathlib import Path
 
 from lightcheck import scenes
+from lightcheck.scenes import tempfiles
 
 from .. import renderers
 
@@ -16,12 +17,21 @@ class InputError(Exception):
     """Bad user input; the message is the one line to print."""
 
 
+def add_allow_large(p: argparse.ArgumentParser) -> None:
+    """``--allow-large`` on a sub-command too (``lightcheck render s.toml --allow-large``)."""
+    p.add_argument("--allow-large", action="store_true", default=argparse.SUPPRESS,
+                   help="lift the size limits on pixels, samples, triangles, lights and mesh "
+                        "files (docs/limits.md; or set LIGHTCHECK_ALLOW_LARGE=1)")
+
+
 def add_scene_options(p: argparse.ArgumentParser) -> None:
-    """--preset, --set, --spp, --resolution: how a command changes the scene it loads."""
-    p.add_argument("--preset", choices=["classic", "physical"],
+    """--preset, --set, --spp, --resolution, --allow-large: how a command changes its scene."""
+    add_allow_large(p)
+    p.add_argument("--preset", choices=scenes.schema.PRESET_NAMES,
                    help="render the local model with this preset (replaces the file's [local])")
     p.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
-                   help="override a scene key, e.g. local.shading=gouraud (repeatable)")
+                   help="override a scene key, e.g. local.shading=gouraud; array items by index, "
+                        "e.g. objects.0.material=red or camera.eye.1=2 (repeatable)")
     p.add_argument("--spp", type=int, help="samples per pixel (camera.spp / reference spp)")
     p.add_argument("--resolution", help="WIDTHxHEIGHT, e.g. 256x144")
 
@@ -53,16 +63,37 @@ def load_scene(path: str, args) -> scenes.Scene:
     the reference it is the reference's spp, passed on by the command.
     """
     scene = scenes.load(path)
-    overrides: dict[str, object] = {}
+    name = Path(path).name
     if getattr(args, "preset", None):
         scene = scene.model_copy(update={"local": scenes.schema.Local(preset=args.preset)})
-    for assignment in getattr(args, "overrides", []):
-        key, value = scenes.parse_override(assignment)
-        overrides[key] = value
-    if getattr(args, "resolution", None):
-        overrides["camera.resolution"] = parse_resolution(args.resolution)
-    if getattr(args, "spp", None) is not None and getattr(args, "renderer", "local") != "reference":
-        overrides["camera.spp"] = positive(args.spp, "--spp")
+    overrides = dict(scenes.parse_override(a) for a in getattr(args, "overrides", []))
     if overrides:
-        scene = scenes.with_overrides(scene, overrides, name=f"{Path(path).name} (--set)")
+        scene = scenes.with_overrides(scene, overrides, name=f"{name} (--set)")
+    if getattr(args, "resolution", None):
+        scene = scenes.with_overrides(scene, {"camera.resolution": parse_resolution(args.resolution)},
+                                      name=f"{name} (--resolution)")
+    if getattr(args, "spp", None) is not None:
+        positive(args.spp, "--spp")
+        width, height = scene.camera.resolution
+        scenes.limits.check_samples(f"{name}: ", width, height, args.spp, "--spp")
+        if getattr(args, "renderer", "local") != "reference":
+            scene = scenes.with_overrides(scene, {"camera.spp": args.spp}, name=f"{name} (--spp)")
     return scene
+
+
+def check_out_file(out: str) -> None:
+    """Refuse (one line) an --out image that cannot be written, before anything renders."""
+    path = Path(out)
+    if path.is_dir():
+        raise InputError(f"--out {out}: is a folder; give an image file name")
+    parent = path.absolute().parent
+    ancestor = parent
+    while not ancestor.exists() and ancestor != ancestor.parent:
+        ancestor = ancestor.parent
+    if not ancestor.is_dir():
+        raise InputError(f"--out {out}: {ancestor} is not a folder")
+    try:
+        parent.mkdir(parents=True, exist_ok=True)
+        tempfiles.discard(tempfiles.new_file(parent, path.suffix))  # can we create files there?
+    except OSError as exc:
+        raise InputError(f"--out {out}: cannot write in {parent} ({exc.strerror or exc})") from None

@@ -6,12 +6,15 @@ import json
 from pathlib import Path
 
 from .. import renderers, session, storage
-from .options import InputError, add_renderer_option, add_scene_options, load_scene
+from .options import (InputError, add_renderer_option, add_scene_options, check_out_file,
+                      load_scene)
 
 
 def run(args) -> int:
     if args.out is not None and Path(args.out).suffix.lower() not in (".exr", ".png"):
         raise InputError(f"--out {args.out}: must end in .exr or .png")
+    if args.out is not None:
+        check_out_file(args.out)
     scene = load_scene(args.scene, args)
     session.start(args.variant)
     result = renderers.render(scene, args.renderer, spp=args.spp, stats=args.stats,

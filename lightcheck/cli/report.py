@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from ..report import build
-from .options import EXIT_FAIL, parse_resolution, positive
+from .options import EXIT_FAIL, add_allow_large, parse_resolution, positive
 
 
 def run(args) -> int:
@@ -28,6 +28,7 @@ def register(sub) -> None:
     p.add_argument("--repeats", type=int, default=3, help="warm runs per timing (median)")
     p.add_argument("--no-cache", action="store_true", help="render the references even if cached")
     p.add_argument("--quiet", action="store_true", help="no progress bars")
+    add_allow_large(p)
     p.add_argument("--check", action="store_true",
                    help="exit 1 if a scene fails its [expect] thresholds (default: 0 once written)")
     p.set_defaults(func=run)

@@ -17,6 +17,7 @@ import numpy as np
 from .. import colormaps, storage
 from .. import metrics as metrics_module
 from ..result import Comparison
+from . import viewer
 
 #: The figures of a card, in order: (key, label, how to read it, number format).
 METRIC_ROWS = (
@@ -146,6 +147,7 @@ def card(c: Comparison, out_dir: Path, rel: str, *, card_id: str, extra: dict | 
         "hdr_exposures": (f"{e.count} exposures, {e.start:+.2f} to {e.stop:+.2f} stops, "
                           f"range from the {e.source}" if e is not None else None),
         "images": {name.removesuffix(".png"): f"{rel}/{name}" for name in IMAGE_FILES},
+        "hdr": viewer.pair(out_dir / rel, rel, local, reference),  # the viewer's linear pixels
         "width": width, "height": height,
         "diff_vmax": fmt(scales["diff_vmax"], "{:.3g}"),
         "diff_vmax_value": scales["diff_vmax"],

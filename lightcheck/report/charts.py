@@ -8,6 +8,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
 WORSE, BETTER, TOTAL = "#c0392b", "#2e8b57", "#34495e"
@@ -15,11 +16,27 @@ WORSE, BETTER, TOTAL = "#c0392b", "#2e8b57", "#34495e"
 
 def _figure(width: float, height: float, cols: int = 2, sharey: bool = True):
     fig = Figure(figsize=(width, height), layout="constrained")
+    FigureCanvasAgg(fig)  # a canvas with a renderer (titles are measured to fit)
     return fig, fig.subplots(1, cols, sharey=sharey)
 
 
-def _bar_colours(names, values):
-    return [TOTAL if n == "classic" else (BETTER if v < 0 else WORSE) for n, v in zip(names, values)]
+def fit_title(fig, text: str, fontsize: float) -> None:
+    """``fig.suptitle(text)``, wrapped onto as many lines as it needs to stay inside the figure.
+
+    Measured with the figure's own renderer: the longest line must fit in 96% of its width.
+    """
+    import textwrap
+
+    title = fig.suptitle(text, fontsize=fontsize)
+    renderer = fig.canvas.get_renderer()
+    width = len(text)
+    while width > 10 and title.get_window_extent(renderer).width > 0.96 * fig.bbox.width:
+        width = int(width * 0.85)
+        title.set_text(textwrap.fill(text, width, break_long_words=False))
+
+
+def _bar_colours(kinds, values):
+    return [TOTAL if k == "total" else (BETTER if v < 0 else WORSE) for k, v in zip(kinds, values)]
 
 
 def ablation_chart(rows: list[dict], path: Path, title: str) -> None:
@@ -30,14 +47,15 @@ def ablation_chart(rows: list[dict], path: Path, title: str) -> None:
     Red: the approximation makes the image worse; green: better (local shadow
     rays); dark: the full classic preset.
     """
-    rows = [r for r in rows if r["name"] != "physical"]
+    rows = [r for r in rows if r.get("kind", "switch") != "baseline"]
     names = [r["name"] for r in rows][::-1]
+    kinds = [r.get("kind", "switch") for r in rows][::-1]
     panels = (("ssim_cost", "\u0394SSIM (SSIM lost)"), ("flip_cost", "\u0394FLIP (FLIP gained)"))
     height = 0.9 + 0.34 * max(len(rows), 1)
     fig, axes = _figure(5.8, height)
     for ax, (key, label) in zip(axes, panels):
         values = [float(r.get(key) or 0.0) for r in rows][::-1]
-        ax.barh(range(len(values)), values, color=_bar_colours(names, values), height=0.62)
+        ax.barh(range(len(values)), values, color=_bar_colours(kinds, values), height=0.62)
         ax.axvline(0, color="#333", lw=0.8)
         ax.set_xlabel(label, fontsize=8)
         ax.tick_params(labelsize=8)
@@ -48,7 +66,7 @@ def ablation_chart(rows: list[dict], path: Path, title: str) -> None:
             ax.spines[spine].set_visible(False)
     axes[0].set_yticks(range(len(names)))
     axes[0].set_yticklabels(names, fontsize=8.5)
-    fig.suptitle(title, fontsize=9)
+    fit_title(fig, title, 9)
     fig.savefig(path, dpi=120)
 
 
@@ -64,8 +82,7 @@ def library_chart(entries: list[dict], path: Path) -> None:
     measured = [e for e in entries if e.get("scenes_measured")]
     measured.sort(key=lambda e: e["mean_flip_cost"] if e["mean_flip_cost"] is not None else 0.0)
     names = [e["name"] for e in measured]
-    fig = Figure(figsize=(14.0, 1.1 + 0.36 * max(len(names), 1)), layout="constrained")
-    axes = fig.subplots(1, 4, sharey=True)
+    fig, axes = _figure(14.0, 1.1 + 0.36 * max(len(names), 1), cols=4)
     panels = (("flip_cost", "\u0394FLIP (display)"), ("ssim_cost", "\u0394SSIM (display)"),
               ("hdr_flip_cost", "\u0394HDR-FLIP (linear, HDR)"),
               ("energy_cost", "|\u0394energy| (linear, share of light)"))
@@ -87,8 +104,8 @@ def library_chart(entries: list[dict], path: Path) -> None:
             ax.spines[spine].set_visible(False)
     axes[0].set_yticks(range(len(names)))
     axes[0].set_yticklabels(names, fontsize=8.5)
-    fig.suptitle("What each approximation costs across the scenes of this report "
-                 "(each measured alone against the physical preset, covered pixels)", fontsize=9.5)
+    fit_title(fig, "What each approximation costs across the scenes of this report "
+              "(each measured alone against the physical preset, covered pixels)", 9.5)
     fig.savefig(path, dpi=110)
 
 
@@ -135,5 +152,5 @@ def accuracy_chart(points: list, path: Path, title: str, match: dict | None = No
         ax.set_ylabel(f"{label}, covered pixels (log)")
         ax.grid(True, which="both", alpha=0.25)
     axes[0].legend(fontsize=6.5, loc="best")
-    fig.suptitle(title, fontsize=10)
+    fit_title(fig, title, 10)
     fig.savefig(path, dpi=110)
