@@ -1,8 +1,9 @@
 """The accuracy sweep's Monte Carlo points, cached beside the references.
 
-The points (:func:`lightcheck.accuracy.monte_carlo_points`: renders compared
-with the cached reference, and their times) are deterministic but for the
-times, and slow: they are cached under ``<cache root>/sweeps/``, keyed by the
+The points (:func:`lightcheck.accuracy.monte_carlo_points`: the powers-of-two
+ladder, each count rendered with several seeds and compared with the cached
+reference over the covered pixels, the noise floor, and their times) are
+deterministic but for the times, and slow: they are cached under ``<cache root>/sweeps/``, keyed by the
 reference's cache key and the source of :mod:`lightcheck.accuracy`, with the
 date they were measured.
 """
