@@ -78,8 +78,8 @@ class Threshold:
     def describe(self) -> str:
         op = ">=" if self.at_least else "<="
         verdict = "pass" if self.passed else "FAIL"
-        where = " (covered pixels)" if self.pixels == "covered" else ""
-        return f"{self.metric}{where} {self.value:.4f} (expect {op} {self.threshold:g}): {verdict}"
+        where = ", over the covered pixels" if self.pixels == "covered" else ""
+        return f"{self.metric} {self.value:.4f} (expect {op} {self.threshold:g}): {verdict}{where}"
 
     def as_dict(self) -> dict:
         return {**_row(self.metric, self.value, self.threshold, self.at_least, self.passed),

@@ -83,8 +83,8 @@ def test_a_failing_case_says_measured_against_threshold(tmp_path):
     text = case.message()
     assert "FAILED" in text
     covered = case.metrics.covered  # [expect] reads the figures over the covered pixels
-    assert f"ssim (covered pixels) {covered.ssim:.4f} (expect >= 1.01): FAIL" in text
-    assert f"flip (covered pixels) {covered.flip:.4f} (expect <= 0): FAIL" in text
+    assert f"ssim {covered.ssim:.4f} (expect >= 1.01): FAIL, over the covered pixels" in text
+    assert f"flip {covered.flip:.4f} (expect <= 0): FAIL, over the covered pixels" in text
     assert "artefacts: " in text and "local.exr, reference.exr, diff.png" in text
     for name in storage.ARTEFACTS + (storage.RECORD,):
         assert (tmp_path / "case" / name).is_file()
