@@ -161,7 +161,7 @@ def test_defaults_apply_without_expect_and_can_be_configured(project):
     result.assert_outcomes(failed=1)  # classic is far from the physics: under the 0.90 default
     result.stdout.fnmatch_lines(["*ssim 0.* (expect >= 0.9): FAIL*",
                                  "*flip 0.* (expect <= 0.1): FAIL*"])
-    project.makeini("[pytest]\nlightcheck_default_ssim = 0.3\nlightcheck_default_flip = 0.6\n")
+    project.makeini("[pytest]\nlightcheck_default_ssim = 0.3\nlightcheck_default_flip = 0.95\n")  # covered: FLIP 0.87
     run(project, "--lightcheck-scenes", "s").assert_outcomes(passed=1)
 
 
