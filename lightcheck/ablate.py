@@ -249,9 +249,9 @@ class Rung:
              **self.metrics.as_dict(), "warm_ms": self.warm_ms, "cold_ms": self.cold_ms}
         if self.switch is not None:
             d["switch"] = self.switch.as_dict()
-        if baseline is not None:
-            d["ssim_cost"] = baseline.metrics.ssim - self.metrics.ssim
-            d["flip_cost"] = self.metrics.flip - baseline.metrics.flip
+        if baseline is not None:  # on the headline figures: over the covered pixels
+            d["ssim_cost"] = baseline.metrics.headline.ssim - self.metrics.headline.ssim
+            d["flip_cost"] = self.metrics.headline.flip - baseline.metrics.headline.flip
         return d
 
 
@@ -307,8 +307,20 @@ def _rung(scene, stage, config, ref, name, repeats, what="", drops="", hdr_flip=
           kind="switch", switch=None) -> Rung:
     renderer = localmodel.Renderer(scene, config=config, stage=stage)
     image, timing = cold_and_warm(renderer.render, repeats)
-    return Rung(name, config, metrics.compare(image, ref, hdr_flip=hdr_flip), timing.warm_ms, timing.cold_ms,
-                image, what, drops, kind, switch)
+    m = metrics.compare(image, ref, hdr_flip=hdr_flip, mask=_covered(scene, stage))
+    return Rung(name, config, m, timing.warm_ms, timing.cold_ms, image, what, drops, kind, switch)
+
+
+_LAST_STAGE_MASK: list = [None, None]
+
+
+def _covered(scene, stage) -> np.ndarray:
+    """The covered pixels of ``stage`` (kept for the last stage: a ladder's rungs share it)."""
+    from lightcheck.scenes.stage import covered_mask
+
+    if _LAST_STAGE_MASK[0] is not stage:
+        _LAST_STAGE_MASK[:] = [stage, covered_mask(scene, stage)]
+    return _LAST_STAGE_MASK[1]
 
 
 def reference_distance(scene, light) -> float:

@@ -9,6 +9,7 @@ from __future__ import annotations
 import time
 
 from lightcheck import glsl, localmodel, reference
+from lightcheck.scenes import stage as stage_module
 
 from . import metrics, session
 from .result import Comparison, RenderInfo, thresholds
@@ -46,9 +47,15 @@ def render_timed(scene, renderer: str = "local", config=None,
 
 
 def against(scene, image, info: RenderInfo, ref, ref_meta: dict, *, name: str | None = None,
-            scene_path=None, hdr_flip: bool = True) -> Comparison:
-    """``image`` (rendered as ``info`` says) measured against the reference ``ref``."""
-    m = metrics.compare(image, ref, hdr_flip=hdr_flip)
+            scene_path=None, hdr_flip: bool = True, mask=None) -> Comparison:
+    """``image`` (rendered as ``info`` says) measured against the reference ``ref``.
+
+    Every figure is taken over the covered pixels (``mask``, default
+    :func:`lightcheck.scenes.stage.covered_mask`) and over the full frame; the
+    scene's ``[expect]`` thresholds read the covered figures.
+    """
+    mask = stage_module.covered_mask(scene) if mask is None else mask
+    m = metrics.compare(image, ref, hdr_flip=hdr_flip, mask=mask)
     return Comparison(
         name=name or scene.title, scene=scene, scene_path=scene_path, local=image, reference=ref,
         metrics=m, thresholds=thresholds(m, scene.expect), local_info=info,
@@ -76,6 +83,12 @@ def compare(scene, config=None, reference_spp: int | None = None, use_cache: boo
                    hdr_flip=hdr_flip)
 
 
+def figure_line(f: metrics.Figures) -> str:
+    """The six figures of ``f`` on one line."""
+    return (f"SSIM {f.ssim:.4f}  FLIP {f.flip:.4f}  HDR-FLIP {f.hdr_flip:.4f}  "
+            f"PSNR {f.psnr:.2f} dB  relMSE {f.relmse:.3g}  energy {f.energy_ratio:.3f}")
+
+
 def summary_lines(c: Comparison) -> list[str]:
     """What ``lightcheck compare`` prints: figures, times, the reference's plan, the checks."""
     m = c.metrics
@@ -83,13 +96,17 @@ def summary_lines(c: Comparison) -> list[str]:
     under = c.local_info
     timing = under.timing
     label = f"{under.renderer:<10}"
-    lines = [
-        f"scene      {c.title}",
-        f"metrics    SSIM {m.ssim:.4f}  FLIP {m.flip:.4f}  HDR-FLIP {m.hdr_flip:.4f}  "
-        f"PSNR {m.psnr:.2f} dB  relMSE {m.relmse:.3g}  energy {m.energy_ratio:.3f}",
-        f"{label} cold {timing.cold_ms:.1f} ms  warm {timing.warm_ms:.2f} ms "
-        f"(median of {len(timing.warm_runs)})",
-    ]
+    lines = [f"scene      {c.title}"]
+    if m.covered is not None:
+        lines.append(f"covered    {figure_line(m.covered)}  "
+                     f"({100 * m.covered.coverage:.1f}% of the frame; the thresholds read these)")
+    lines.append(f"full frame {figure_line(m.full)}")
+    if m.exposures is not None:
+        e = m.exposures
+        lines.append(f"HDR-FLIP   {e.count} exposures, {e.start:+.2f} to {e.stop:+.2f} stops "
+                     f"(range from the {e.source})")
+    lines.append(f"{label} cold {timing.cold_ms:.1f} ms  warm {timing.warm_ms:.2f} ms "
+                 f"(median of {len(timing.warm_runs)})")
     if under.renderer == "glsl":
         d = under.details
         lines.append(f"           {d.get('shaders')} shaders on {d.get('gl_renderer')}, "

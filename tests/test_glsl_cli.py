@@ -173,9 +173,10 @@ def test_report_glsl_column_on_the_card(glsl_report):
     page, out = glsl_report["page"], glsl_report["out"]
     card = page.split('id="ellipsoid"')[1].split("</article>")[0]
     other = page.split('id="directional-phong"')[1].split("</article>")[0]
-    assert '<th class="num glsl">GLSL</th>' in card and "GLSL time" in card
+    assert '<th class="num glsl">GLSL<br><small>covered pixels</small></th>' in card
+    assert "GLSL time" in card
     assert "ctx.finish()" in card
-    ssim = glsl_report["json"]["scenes"][0]["glsl"]["metrics"]["ssim"]
+    ssim = glsl_report["json"]["scenes"][0]["glsl"]["metrics"]["covered"]["ssim"]
     assert f'<td class="num glsl">{ssim:.4f}</td>' in card
     # the GLSL image: a thumbnail that opens in the card's viewer, files beside the card's
     assert 'data-viewer="viewer-ellipsoid"' in card and 'data-name="GLSL"' in card

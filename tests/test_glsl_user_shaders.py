@@ -225,4 +225,4 @@ def test_the_docs_pytest_example_runs_in_a_user_project(pytester, monkeypatch):
     result = pytester.runpytest_subprocess("-p", "no:cacheprovider", "-q", str(project),
                                            "--lightcheck-max-width", "48")
     result.assert_outcomes(passed=1, failed=1)
-    result.stdout.fnmatch_lines(["*test_broken_shaders.py*", "*ssim 0.*(expect >= 0.97)*"])
+    result.stdout.fnmatch_lines(["*test_broken_shaders.py*", "*ssim 0.*(expect >= 0.95)*"])

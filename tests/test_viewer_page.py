@@ -73,7 +73,9 @@ def test_each_figure_has_its_plain_words_next_to_its_settings(page):
     from lightcheck.metrics import PIPELINE
 
     section = page[page.index('id="pipeline"'):page.index('id="approximations"')]
-    meanings = re.findall(r'<article class="meaning">(.*?)</article>', section, re.S)
+    articles = re.findall(r'<article class="meaning">(.*?)</article>', section, re.S)
+    assert any("Covered pixels" in a for a in articles)  # where the figures are taken
+    meanings = [a for a in articles if "Covered pixels" not in a]
     assert len(meanings) == 6
     for key, words in zip(("ssim", "flip", "hdr_flip", "psnr", "relmse", "energy_ratio"), meanings):
         settings = re.search(r'<p class="settings">(.*?)</p>', words, re.S).group(1)

@@ -71,58 +71,86 @@ def ablation_chart(rows: list[dict], path: Path, title: str) -> None:
 
 
 def library_chart(entries: list[dict], path: Path) -> None:
-    """Mean (bar) and worst (marker) dFLIP and dSSIM of each approximation across the library.
+    """Mean (bar) and worst (marker) cost of each approximation across the library, per figure.
 
-    ``entries``: the report's approximation entries with ``mean_flip_cost``,
-    ``max_flip_cost``, ``mean_ssim_cost``, ``max_ssim_cost`` (None where never measured).
+    Four panels, all over the covered pixels: the display figures (dFLIP,
+    dSSIM) and the HDR-aware ones (dHDR-FLIP, |denergy|), so that an
+    approximation invisible on the display (clamping) shows its cost.
+    ``entries``: the report's approximation entries with ``mean_<figure>_cost``
+    and ``max_<figure>_cost`` (None where never measured); sorted by mean dFLIP.
     """
     measured = [e for e in entries if e.get("scenes_measured")]
-    measured.sort(key=lambda e: e["mean_flip_cost"])
+    measured.sort(key=lambda e: e["mean_flip_cost"] if e["mean_flip_cost"] is not None else 0.0)
     names = [e["name"] for e in measured]
-    fig, axes = _figure(10.5, 0.9 + 0.36 * max(len(names), 1))
-    panels = (("flip_cost", "\u0394FLIP: mean (bar) and worst scene (\u25c6)"),
-              ("ssim_cost", "\u0394SSIM: mean (bar) and worst scene (\u25c6)"))
+    fig, axes = _figure(14.0, 1.1 + 0.36 * max(len(names), 1), cols=4)
+    panels = (("flip_cost", "\u0394FLIP (display)"), ("ssim_cost", "\u0394SSIM (display)"),
+              ("hdr_flip_cost", "\u0394HDR-FLIP (linear, HDR)"),
+              ("energy_cost", "|\u0394energy| (linear, share of light)"))
     for ax, (key, label) in zip(axes, panels):
-        means = [e[f"mean_{key}"] for e in measured]
-        worst = [e[f"max_{key}"] for e in measured]
-        ax.barh(range(len(names)), means, color=[BETTER if v < 0 else WORSE for v in means],
+        means = [e.get(f"mean_{key}") for e in measured]
+        worst = [e.get(f"max_{key}") for e in measured]
+        bars = [v if v is not None else 0.0 for v in means]
+        ax.barh(range(len(names)), bars, color=[BETTER if v < 0 else WORSE for v in bars],
                 height=0.6, alpha=0.85)
-        ax.plot(worst, range(len(names)), "D", color="#222", ms=4)
+        ax.plot([w if w is not None else float("nan") for w in worst], range(len(names)), "D",
+                color="#222", ms=4)
         ax.axvline(0, color="#333", lw=0.8)
-        ax.set_xlabel(label, fontsize=8.5)
+        ax.set_xlabel(label + "\nmean (bar), worst scene (\u25c6)", fontsize=8.5)
         ax.tick_params(labelsize=8)
         ax.grid(True, axis="x", alpha=0.3)
+        if all(v is None for v in means):
+            ax.text(0.5, 0.5, "not computed", transform=ax.transAxes, ha="center", fontsize=8)
         for spine in ("top", "right"):
             ax.spines[spine].set_visible(False)
     axes[0].set_yticks(range(len(names)))
     axes[0].set_yticklabels(names, fontsize=8.5)
     fit_title(fig, "What each approximation costs across the scenes of this report "
-              "(each measured alone, against the physical preset)", 9.5)
+              "(each measured alone against the physical preset, covered pixels)", 9.5)
     fig.savefig(path, dpi=110)
 
 
-def accuracy_chart(points: list, path: Path, title: str) -> None:
-    """Log time on x; 1 - SSIM (left) and mean FLIP (right) on y (``accuracy.Point`` list)."""
-    floor = 1e-6  # log axes: an exact match is drawn at the floor
-    value = lambda p, key: max(getattr(p, key), floor)  # noqa: E731
-    fig, axes = _figure(9.0, 3.4, sharey=False)
-    mc = [p for p in points if p.family == "monte carlo"]
+def accuracy_chart(points: list, path: Path, title: str, match: dict | None = None) -> None:
+    """Log time on x; 1 - SSIM (left) and mean FLIP (right) on y (``accuracy.Point`` list).
+
+    Monte Carlo: the mean over seeds (line) with the smallest and largest
+    error over the seeds (error bars), labelled with its spp; the noise floor
+    (two converged renders with different seeds) as a dashed grey line; each
+    local model variant as a square with a dotted line at its error; with
+    ``match`` (:func:`lightcheck.accuracy.matching_cost`), the Monte Carlo
+    time that matches the best local model as a vertical line.
+    """
+    tiny = 1e-6  # log axes: an exact match is drawn at this value
+    value = lambda p, key: max(getattr(p, key), tiny)  # noqa: E731
+    fig, axes = _figure(9.0, 3.6, sharey=False)
+    mc = sorted((p for p in points if p.family == "monte carlo"), key=lambda p: p.spp)
+    floor = next((p for p in points if p.family == "noise floor"), None)
     local = [p for p in points if p.family == "local"]
-    for ax, key, label in ((axes[0], "ssim_error", "1 - SSIM"), (axes[1], "flip", "mean FLIP")):
+    for ax, key, label in ((axes[0], "ssim_error", "1 \u2212 SSIM"), (axes[1], "flip", "mean FLIP")):
         if mc:
-            ax.plot([p.warm_ms for p in mc], [value(p, key) for p in mc], "o-", color="#555",
-                    label=f"Monte Carlo ({mc[0].method}), 1..{mc[-1].spp} spp", ms=4)
-            for p in mc[:: max(1, len(mc) // 4)] + [mc[-1]]:
+            xs = [p.warm_ms for p in mc]
+            ys = [value(p, key) for p in mc]
+            lo = [y - max(getattr(p, key + "_min"), tiny) for p, y in zip(mc, ys)]
+            hi = [max(getattr(p, key + "_max"), tiny) - y for p, y in zip(mc, ys)]
+            ax.errorbar(xs, ys, yerr=[lo, hi], fmt="o-", color="#555", ms=4, capsize=3, lw=1.2,
+                        label=(f"Monte Carlo ({mc[0].method}), {mc[0].spp}..{mc[-1].spp} spp: "
+                               f"mean of {mc[0].seeds} seeds, bars min..max"))
+            for p in mc:
                 ax.annotate(f"{p.spp}", (p.warm_ms, value(p, key)), fontsize=7,
-                            textcoords="offset points", xytext=(3, 3), color="#555")
+                            textcoords="offset points", xytext=(4, 4), color="#555")
+        if floor is not None:
+            ax.axhline(value(floor, key), color="#999", lw=1.0, ls="--",
+                       label=f"noise floor: {floor.spp} spp, another seed")
         for p, colour in zip(local, ("#d95f02", "#7570b3", "#1b9e77", "#e7298a")):
             ax.plot([p.warm_ms], [value(p, key)], "s", color=colour, ms=7, label=p.method)
             ax.axhline(value(p, key), color=colour, lw=0.8, ls=":")
+        if match and match.get("interpolated_ms"):
+            ax.axvline(match["interpolated_ms"], color="#c0392b", lw=0.8, ls="-.",
+                       label=f"Monte Carlo matches {match['local']}: ~{match['interpolated_spp']:.0f} spp")
         ax.set_xscale("log")
         ax.set_yscale("log")
         ax.set_xlabel("warm render time (ms, log)")
-        ax.set_ylabel(f"{label} vs converged reference (log)")
+        ax.set_ylabel(f"{label}, covered pixels (log)")
         ax.grid(True, which="both", alpha=0.25)
-    axes[0].legend(fontsize=7, loc="best")
-    fig.suptitle(title, fontsize=10)
+    axes[0].legend(fontsize=6.5, loc="best")
+    fit_title(fig, title, 10)
     fig.savefig(path, dpi=110)

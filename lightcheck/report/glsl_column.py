@@ -33,7 +33,7 @@ def column(g: Comparison, folder: Path, rel: str) -> tuple[dict, dict]:
     info = g.local_info
     d = dict(info.details)
     shaders = "the built-in shaders" if d.get("shaders") == "built-in" else "the scene's [glsl] shaders"
-    values = g.metrics.as_dict()
+    values = g.metrics.headline.as_dict()  # covered pixels where known, like the local column
     by_metric = {t.metric: t for t in g.thresholds}
     entry = {
         "values": {key: cards.fmt(values.get(key), pattern) for key, _, _, pattern in cards.METRIC_ROWS},
