@@ -31,6 +31,12 @@ from typing import Callable, Literal
 
 import numpy as np
 
+from lightcheck import localmodel, reference
+from lightcheck.localmodel import PRESETS
+from lightcheck.reference.plan import plan
+from lightcheck.scenes import geometry
+from lightcheck.scenes.schema import PointLight
+
 from . import metrics
 from .local_renders import LocalRenders
 
@@ -111,8 +117,6 @@ def _phong_and_varying_l_or_v(ctx):
 
 def _normals(scene):
     """Per object: (object-space unit normals (vertex and face), the 3x3 part A of M)."""
-    from lightcheck.scenes import geometry
-
     out = []
     for obj in scene.objects:
         mesh = geometry.object_mesh(obj)
@@ -244,9 +248,9 @@ class Rung:
              **self.metrics.as_dict(), "warm_ms": self.warm_ms, "cold_ms": self.cold_ms}
         if self.switch is not None:
             d["switch"] = self.switch.as_dict()
-        if baseline is not None:
-            d["ssim_cost"] = baseline.metrics.ssim - self.metrics.ssim
-            d["flip_cost"] = self.metrics.flip - baseline.metrics.flip
+        if baseline is not None:  # on the headline figures: over the covered pixels
+            d["ssim_cost"] = baseline.metrics.headline.ssim - self.metrics.headline.ssim
+            d["flip_cost"] = self.metrics.headline.flip - baseline.metrics.headline.flip
         return d
 
 
@@ -360,8 +364,6 @@ def ladder(scene, ref: np.ndarray, repeats: int = 3, progress=None,
     render of the measurement is rendered once). ``remember(name, compute)``: where given,
     returns the figures ``compute()`` would (a cache; see :func:`leftover_parts`).
     """
-    from lightcheck.localmodel import PRESETS
-
     renders = renders if renders is not None else LocalRenders(repeats)
     physical = PRESETS["physical"]
     phong = phong_everywhere(scene)
@@ -397,8 +399,6 @@ def mistakes_ladder(scene, ref: np.ndarray, repeats: int = 3, progress=None,
     file sets (objects keep theirs), since the mistakes of the fragment stage exist only
     where something is Phong-shaded. The scene's other ``[local]`` keys are not used.
     """
-    from lightcheck.localmodel import PRESETS
-
     renders = renders if renders is not None else LocalRenders(repeats)
     own = {"shading": scene.local.shading} if scene.local.shading else {}
     classic = replace(PRESETS["classic"], **own)
@@ -426,9 +426,6 @@ def leftover_parts(scene, ref, physical, remember=None) -> list[Part]:
     The noise floor renders a whole second reference (the plan's spp, seed 1): its
     figures are deterministic, so ``remember(name, compute)`` (the report's cache,
     keyed by the reference) may return them instead of rendering again."""
-    from lightcheck import localmodel, reference
-    from lightcheck.reference.plan import plan
-
     has_area = any(light.type == "area" for light in scene.lights)
     has_ambient = any(c > 0 for c in scene.ambient.color)
     occluders = has_ambient and (len(scene.objects) > 1 or any(
@@ -473,8 +470,6 @@ def leftover_parts(scene, ref, physical, remember=None) -> list[Part]:
 
 
 def _point_of(light):
-    from lightcheck.scenes.schema import PointLight
-
     return PointLight(type="point", position=light.position, color=light.color)
 
 

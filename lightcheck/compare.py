@@ -1,53 +1,108 @@
-"""Local model against reference for one scene: metrics, times, thresholds (``lightcheck compare``)."""
+"""A renderer against the reference for one scene: metrics, times, thresholds (``lightcheck compare``).
+
+The renderer under test is the local model (default) or the GLSL renderer
+(``renderer="glsl"``: the scene's ``[glsl]`` shaders, else the built-in ones).
+"""
 
 from __future__ import annotations
 
-from lightcheck import localmodel, reference
+import time
+
+from lightcheck import glsl, localmodel, reference
+from lightcheck.scenes import stage as stage_module
 
 from . import metrics, session
-from .result import Comparison, RenderInfo, thresholds
 from .local_renders import LocalRenders
+from .result import Comparison, RenderInfo, thresholds
+from .timing import cold_and_warm
+
+#: The renderers ``compare`` can put against the reference.
+UNDER_TEST = ("local", "glsl")
+
+
+def render_timed(scene, renderer: str = "local", config=None,
+                 repeats: int = 3, renders: LocalRenders | None = None) -> tuple[object, RenderInfo]:
+    """Render ``scene`` with the renderer under test, timed cold and warm: (image, RenderInfo).
+
+    local: cold is the first ``render()`` (Dr.Jit's JIT compilation included), warm the
+    median of ``repeats`` more. glsl: a frame is drawn and box-filtered up to
+    ``ctx.finish()`` (no read-back); cold is the first frame after set-up, and the set-up
+    (shaders compiled and linked, meshes uploaded) is ``details["setup_ms"]``.
+    ``renders``: a :class:`LocalRenders` shared with the rest of a scene's measurement
+    (the local render is then made once for all of it).
+    """
+    if renderer == "local" and renders is not None:
+        image, timing = renders.render(scene, config or localmodel.resolve(scene.local))
+        return image, RenderInfo("local", scene.camera.spp, timing)
+    if renderer == "local":
+        r = localmodel.Renderer(scene, config=config)
+        image, timing = cold_and_warm(r.render, repeats)
+        return image, RenderInfo("local", r.spp, timing)
+    if renderer == "glsl":
+        start = time.perf_counter()
+        r = glsl.Renderer(scene, config=config)
+        setup_ms = (time.perf_counter() - start) * 1e3
+        _, timing = cold_and_warm(r.frame, repeats)
+        details = {"renderer": "glsl", **r.describe(), "setup_ms": setup_ms,
+                   "timed": "draw + box filter to ctx.finish()"}
+        unlike = glsl.unsupported(scene) if r.files is None else []
+        if unlike:
+            details["unlike_local"] = unlike
+        return r.render(), RenderInfo("glsl", r.spp, timing, details=details)
+    raise ValueError(f"unknown renderer under test {renderer!r}; known: {', '.join(UNDER_TEST)}")
+
+
+def against(scene, image, info: RenderInfo, ref, ref_meta: dict, *, name: str | None = None,
+            scene_path=None, hdr_flip: bool = True, mask=None) -> Comparison:
+    """``image`` (rendered as ``info`` says) measured against the reference ``ref``.
+
+    Every figure is taken over the covered pixels (``mask``, default
+    :func:`lightcheck.scenes.stage.covered_mask`) and over the full frame; the
+    scene's ``[expect]`` thresholds read the covered figures.
+    """
+    mask = stage_module.covered_mask(scene) if mask is None else mask
+    m = metrics.compare(image, ref, hdr_flip=hdr_flip, mask=mask)
+    return Comparison(
+        name=name or scene.title, scene=scene, scene_path=scene_path, local=image, reference=ref,
+        metrics=m, thresholds=thresholds(m, scene.expect), local_info=info,
+        reference_info=RenderInfo("reference", ref_meta.get("spp"), details=ref_meta))
 
 
 def compare(scene, config=None, reference_spp: int | None = None, use_cache: bool = True,
             repeats: int = 3, *, name: str | None = None, scene_path=None,
-            hdr_flip: bool = True, renders: LocalRenders | None = None) -> Comparison:
+            hdr_flip: bool = True, renderer: str = "local", progress=None,
+            renders: LocalRenders | None = None) -> Comparison:
     """Render both, measure everything; the reference comes from the cache when present.
 
-    The local model is timed cold and warm (``repeats`` warm runs, median);
-    the checks are the scene's ``[expect]`` thresholds (none if it sets none).
-    A Monte Carlo reference converges until its noise is at most a tenth of the
-    local model's error (:func:`local_error`). ``renders``: a
-    :class:`LocalRenders` shared with the rest of a scene's measurement.
+    ``renderer``: the one under test, ``"local"`` or ``"glsl"`` (:func:`render_timed`,
+    which times it); the checks are the scene's ``[expect]`` thresholds (none if it sets
+    none), the same for either renderer. ``progress(stage)`` is called as each of the
+    three stages starts (``"local model"`` or ``"glsl"``, ``"reference"``, ``"metrics"``).
     """
+    step = progress or (lambda stage: None)
     session.ensure()
-    renders = renders if renders is not None else LocalRenders(repeats)
-    config = config or localmodel.resolve(scene.local)
-    local, timing = renders.render(scene, config)
+    step(renderer if renderer != "local" else "local model")
+    image, info = render_timed(scene, renderer, config, repeats, renders)
+    step("reference")
+    mask = stage_module.covered_mask(scene)
     ref, meta = reference.render_cached(scene, reference_spp, use_cache=use_cache,
-                                        local_error=local_error(local, renders.stage(scene)))
-    m = metrics.compare(local, ref, hdr_flip=hdr_flip)
-    return Comparison(
-        name=name or scene.title, scene=scene, scene_path=scene_path, local=local, reference=ref,
-        metrics=m, thresholds=thresholds(m, scene.expect),
-        local_info=RenderInfo("local", scene.camera.spp, timing),
-        reference_info=RenderInfo("reference", meta.get("spp"), details=meta))
+                                        local_error=local_error(image, mask))
+    step("metrics")
+    return against(scene, image, info, ref, meta, name=name, scene_path=scene_path,
+                   hdr_flip=hdr_flip, mask=mask)
 
 
-def local_error(local, stage):
-    """The local model's error against a reference estimate, for the reference's convergence:
-    ``image -> 1 - SSIM(local, image)`` over covered pixels (``reference.converge.covered_ssim``).
+def local_error(image, mask):
+    """The error of the image under test against a reference estimate, for the reference's
+    convergence: ``estimate -> 1 - SSIM(image, estimate)`` over the covered pixels ``mask``
+    (``reference.converge.covered_ssim``).
 
-    A Monte Carlo reference converges until its halves agree to a tenth of this
-    (or 0.002, whichever is larger), so its noise cannot change a conclusion
-    about the local model. The covered-pixel mask is found once, on first use.
+    A Monte Carlo reference converges until its halves agree to a tenth of this (or
+    0.002, whichever is larger), so its noise cannot change a conclusion about the
+    renderer under test (the local model, or GLSL).
     """
-    mask = []
-
-    def error(image) -> float:
-        if not mask:
-            mask.append(reference.converge.covered_mask(stage))
-        return 1.0 - reference.converge.covered_ssim(local, image, mask[0])
+    def error(estimate) -> float:
+        return 1.0 - reference.converge.covered_ssim(image, estimate, mask)
     return error
 
 
@@ -55,7 +110,7 @@ def noise_line(details: dict) -> str | None:
     """The reference's noise figure in one line (None for a delta-light reference: no noise).
 
     ``reference noise: 1 - SSIM between halves X at N spp (target T)``, or
-    ``capped: ...`` where the loop stopped at its budget before the target.
+    ``capped at ...`` where the loop stopped at its budget before the target.
     """
     noise = details.get("noise") if details else None
     if not noise:
@@ -69,17 +124,36 @@ def noise_line(details: dict) -> str | None:
     return f"reference noise: {figure} (target {noise['target']:.4g})"
 
 
+def figure_line(f: metrics.Figures) -> str:
+    """The six figures of ``f`` on one line."""
+    return (f"SSIM {f.ssim:.4f}  FLIP {f.flip:.4f}  HDR-FLIP {f.hdr_flip:.4f}  "
+            f"PSNR {f.psnr:.2f} dB  relMSE {f.relmse:.3g}  energy {f.energy_ratio:.3f}")
+
+
 def summary_lines(c: Comparison) -> list[str]:
     """What ``lightcheck compare`` prints: figures, times, the reference's plan, the checks."""
     m = c.metrics
     ref = c.reference_info.details
-    timing = c.local_info.timing
-    lines = [
-        f"scene      {c.title}",
-        f"metrics    SSIM {m.ssim:.4f}  FLIP {m.flip:.4f}  HDR-FLIP {m.hdr_flip:.4f}  "
-        f"PSNR {m.psnr:.2f} dB  relMSE {m.relmse:.3g}  energy {m.energy_ratio:.3f}",
-        f"local      cold {timing.cold_ms:.1f} ms  warm {timing.warm_ms:.2f} ms "
-        f"(median of {len(timing.warm_runs)})",
+    under = c.local_info
+    timing = under.timing
+    label = f"{under.renderer:<10}"
+    lines = [f"scene      {c.title}"]
+    if m.covered is not None:
+        lines.append(f"covered    {figure_line(m.covered)}  "
+                     f"({100 * m.covered.coverage:.1f}% of the frame; the thresholds read these)")
+    lines.append(f"full frame {figure_line(m.full)}")
+    if m.exposures is not None:
+        e = m.exposures
+        lines.append(f"HDR-FLIP   {e.count} exposures, {e.start:+.2f} to {e.stop:+.2f} stops "
+                     f"(range from the {e.source})")
+    lines.append(f"{label} cold {timing.cold_ms:.1f} ms  warm {timing.warm_ms:.2f} ms "
+                 f"(median of {len(timing.warm_runs)})")
+    if under.renderer == "glsl":
+        d = under.details
+        lines.append(f"           {d.get('shaders')} shaders on {d.get('gl_renderer')}, "
+                     f"{d.get('supersampling')}x supersampled, set-up {d.get('setup_ms', 0):.0f} ms")
+        lines += [f"           unlike the local model: {u}" for u in d.get("unlike_local", ())]
+    lines += [
         f"reference  {ref['integrator']} at {ref['spp']} spp: {ref.get('render_ms', 0):.0f} ms"
         f"{' (cached)' if ref.get('cached') else ''}",
         f"           why: {ref['reason']}",

@@ -39,6 +39,7 @@ class LocalRenders:
     def __init__(self, repeats: int = 3, stage=None):
         self.repeats = repeats
         self._stage = stage
+        self._mask = None
         self._images: dict = {}
         self._figures: dict = {}
         self.rendered = 0   # distinct renders made
@@ -52,6 +53,14 @@ class LocalRenders:
 
             self._stage = stage_module.load(scene)
         return self._stage
+
+    def covered(self, scene):
+        """The covered pixels of the shared stage (:func:`lightcheck.scenes.stage.covered_mask`)."""
+        if self._mask is None:
+            from lightcheck.scenes import stage as stage_module
+
+            self._mask = stage_module.covered_mask(scene, self.stage(scene))
+        return self._mask
 
     def render(self, scene, config) -> tuple:
         """(linear float32 image, :class:`Timing`) of the local model with ``config`` on ``scene``."""
@@ -68,11 +77,13 @@ class LocalRenders:
         return image, timing
 
     def measure(self, scene, config, ref, hdr_flip: bool = False) -> tuple:
-        """(image, timing, :class:`metrics.Metrics` against ``ref``), each computed once."""
+        """(image, timing, :class:`metrics.Metrics` against ``ref``, over the covered pixels and
+        the full frame), each computed once."""
         image, timing = self.render(scene, config)
         key = (scene_key(scene), config, id(ref), hdr_flip)
         if key not in self._figures:
-            self._figures[key] = (ref, metrics.compare(image, ref, hdr_flip=hdr_flip))  # ref kept: id stays unique
+            self._figures[key] = (ref, metrics.compare(image, ref, hdr_flip=hdr_flip,
+                                                                  mask=self.covered(scene)))  # ref kept: id stays unique
         return image, timing, self._figures[key][1]
 
 

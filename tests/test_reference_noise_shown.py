@@ -56,12 +56,13 @@ def test_local_error_is_the_covered_ssim_against_the_estimate():
 
     scene = scenes.with_overrides(scenes.load(AMBIENT), {"camera.resolution": [48, 36]})
     local = localmodel.Renderer(scene).render()
-    error = local_error(local, stage_module.load(scene))
+    mask = stage_module.covered_mask(scene)
+    error = local_error(local, mask)
     assert error(local) == pytest.approx(0.0, abs=1e-9)          # against itself: no error
     darker = (local * 0.5).astype(np.float32)
     assert error(darker) > 0.01
-    mask = reference.converge.covered_mask(stage_module.load(scene))
     assert error(darker) == pytest.approx(1 - reference.converge.covered_ssim(local, darker, mask))
+    assert error(darker) != pytest.approx(1 - reference.converge.covered_ssim(local, darker))
 
 
 def test_noise_line_cases():

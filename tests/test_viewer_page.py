@@ -43,7 +43,8 @@ def test_every_viewer_and_thumbnail_points_at_linear_pixels_beside_the_page(buil
     parsed.feed(page)
     report = json.loads((built["out"] / "report.json").read_text(encoding="utf-8"))
     assert len(parsed.viewers) == len(report["scenes"]) == 2
-    rungs = sum(len(s["ablation"]["rungs"]) for s in report["scenes"])
+    rungs = sum(len(s["ablation"]["rungs"]) + len(s["ablation"]["mistakes"]["rungs"])
+                for s in report["scenes"])  # both ladders
     assert len(parsed.thumbs) == rungs + len(report["scenes"])  # every rung, and each scene's own
     keys = [v["data-hdr-a"] for v in parsed.viewers] + [v["data-hdr-b"] for v in parsed.viewers]
     keys += [t["data-hdr"] for t in parsed.thumbs]
@@ -72,7 +73,9 @@ def test_each_figure_has_its_plain_words_next_to_its_settings(page):
     from lightcheck.metrics import PIPELINE
 
     section = page[page.index('id="pipeline"'):page.index('id="approximations"')]
-    meanings = re.findall(r'<article class="meaning">(.*?)</article>', section, re.S)
+    articles = re.findall(r'<article class="meaning">(.*?)</article>', section, re.S)
+    assert any("Covered pixels" in a for a in articles)  # where the figures are taken
+    meanings = [a for a in articles if "Covered pixels" not in a]
     assert len(meanings) == 6
     for key, words in zip(("ssim", "flip", "hdr_flip", "psnr", "relmse", "energy_ratio"), meanings):
         settings = re.search(r'<p class="settings">(.*?)</p>', words, re.S).group(1)

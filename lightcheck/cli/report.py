@@ -17,7 +17,7 @@ def run(args) -> int:
     else:
         summary = build(args.scenes or None, args.out, progress=not args.quiet,
                         resolution=resolution, variant=args.variant, repeats=args.repeats,
-                        use_cache=not args.no_cache,
+                        use_cache=not args.no_cache, glsl=args.under_test == "glsl",
                         shard=Shard.parse(args.shard) if args.shard else None)
     print(f"wrote {summary.index} ({summary.scenes} scenes, {summary.total_ms / 1e3:.1f} s, "
           f"{summary.cache} cache)")
@@ -26,7 +26,7 @@ def run(args) -> int:
     return EXIT_FAIL if summary.failed and args.check else 0
 
 
-def register(sub) -> None:
+def register(sub):
     p = sub.add_parser("report", help="the HTML comparison report (default: the whole scene library)")
     p.add_argument("scenes", nargs="*", metavar="SCENE",
                    help="scene files (default: every scenes/*.toml of the library)")
@@ -35,6 +35,9 @@ def register(sub) -> None:
     p.add_argument("--resolution", help="render every scene at WIDTHxHEIGHT, e.g. 64x48")
     p.add_argument("--repeats", type=int, default=3, help="warm runs per timing (median)")
     p.add_argument("--no-cache", action="store_true", help="render the references even if cached")
+    p.add_argument("--renderer", dest="under_test", choices=("local", "glsl"), default="local",
+                   help="glsl: a GLSL column (OpenGL render, figures, times) on every card; a "
+                        "scene with a [glsl] table has one anyway (docs/glsl.md)")
     p.add_argument("--quiet", action="store_true", help="no progress bars")
     p.add_argument("--shard", metavar="I/N",
                    help="measure only shard I of N (a stable split by file name; docs/sharding.md)")
@@ -44,3 +47,4 @@ def register(sub) -> None:
     p.add_argument("--check", action="store_true",
                    help="exit 1 if a scene fails its [expect] thresholds (default: 0 once written)")
     p.set_defaults(func=run)
+    return p

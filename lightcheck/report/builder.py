@@ -24,10 +24,10 @@ from tqdm import tqdm
 
 from lightcheck import scenes
 
-from .. import ablate, metrics, session, storage
+from .. import ablate, metrics, renderers, session, storage
 from ..compare import noise_line
 from ..result import json_safe
-from . import atomic, cards, charts, html, shards, teaching, viewer
+from . import atomic, cards, charts, glsl_column, html, shards, teaching, viewer
 from .measure import SceneMeasurement, measure_scene
 from .shards import Shard
 
@@ -81,17 +81,24 @@ MISTAKES_HINT = ("Each rung starts from the <code>classic</code> preset (the lec
 
 def _ablation_rows(lad: dict) -> list[dict]:
     rows = []
+    base = next(r for r in lad["rungs"] if r.get("kind") == "baseline")  # physical or classic
     for r in lad["rungs"]:
         kind = r.get("kind", "switch")  # baseline | switch | extension | total
         ds, df = r.get("ssim_cost", 0.0), r.get("flip_cost", 0.0)
+        dh = teaching.costs(r, base)["hdr_flip"]
+        fig = teaching.headline(r)  # over the covered pixels
         rows.append({
             "name": r["name"], "what": r["what"], "kind": kind,
-            "ssim": cards.fmt(r["ssim"]), "flip": cards.fmt(r["flip"]),
+            "ssim": cards.fmt(fig["ssim"]), "flip": cards.fmt(fig["flip"]),
+            "hdr_flip": cards.fmt(fig.get("hdr_flip")),
+            "dhdr_flip": "" if kind == "baseline" else cards.fmt(dh, "{:+.4f}"),
+            "hdr_flip_class": "" if kind == "baseline" or dh is None else (
+                "worse" if dh > 5e-5 else "better" if dh < -5e-5 else ""),
             "dssim": "" if kind == "baseline" else cards.fmt(ds, "{:+.4f}"),
             "dflip": "" if kind == "baseline" else cards.fmt(df, "{:+.4f}"),
             "ssim_class": "" if kind == "baseline" else ("worse" if ds > 5e-5 else "better" if ds < -5e-5 else ""),
             "flip_class": "" if kind == "baseline" else ("worse" if df > 5e-5 else "better" if df < -5e-5 else ""),
-            "relmse": cards.fmt(r["relmse"], "{:.3g}"), "energy": cards.fmt(r["energy_ratio"], "{:.3f}"),
+            "relmse": cards.fmt(fig["relmse"], "{:.3g}"), "energy": cards.fmt(fig["energy_ratio"], "{:.3f}"),
             "warm": cards.fmt_ms(r["warm_ms"]),
         })
     return rows
@@ -99,14 +106,21 @@ def _ablation_rows(lad: dict) -> list[dict]:
 
 def _accuracy_sentence(match: dict, max_spp: int, integrator: str) -> str:
     best = (f"The best local model ({match['local']}, {cards.fmt_ms(match['local_ms'])}) is at "
-            f"1 \u2212 SSIM = {cards.fmt(match['local_ssim_error'], '{:.4f}')}.")
+            f"1 \u2212 SSIM = {cards.fmt(match['local_ssim_error'], '{:.4f}')} (covered pixels).")
+    floor = (f" The noise floor (two converged renders at {max_spp} spp with different seeds) is "
+             f"{cards.fmt(match.get('noise_floor'), '{:.4f}')}; each Monte Carlo point is "
+             f"{match.get('read_from', 'a mean over seeds')}, its bar the smallest and largest.")
     if match["monte_carlo_spp"] is None:
-        return (best + f" No Monte Carlo render ({integrator}, up to {max_spp} spp) is as close: "
-                "its last point is the noise between two converged renders with different seeds.")
-    ratio = match["monte_carlo_ms"] / max(match["local_ms"], 1e-9)
-    return (best + f" Monte Carlo ({integrator}) needs {match['monte_carlo_spp']} spp and "
-            f"{cards.fmt_ms(match['monte_carlo_ms'])} to be as close, "
-            f"{ratio:,.0f}\u00d7 the local model's time.")
+        why = ("it is below the noise floor, so no count can be said to match it"
+               if match.get("below_noise_floor") else "no count of the ladder reaches it")
+        return (best + f" No Monte Carlo render ({integrator}, powers of two up to {max_spp} spp) "
+                f"is as close on average: {why}." + floor)
+    ratio = match["interpolated_ms"] / max(match["local_ms"], 1e-9)
+    return (best + f" Monte Carlo ({integrator}) is as close on average at about "
+            f"{match['interpolated_spp']:.0f} spp and {cards.fmt_ms(match['interpolated_ms'])} "
+            f"(read from the mean curve; the first count of the ladder there: "
+            f"{match['monte_carlo_spp']} spp, {cards.fmt_ms(match['monte_carlo_ms'])}), "
+            f"{ratio:,.0f}\u00d7 the local model's time." + floor)
 
 
 def _noise_entry(meta: dict) -> dict | None:
@@ -136,8 +150,9 @@ def _scene(m: SceneMeasurement, folder: Path, card_id: str) -> tuple[dict, dict,
     lad_dict = m.ladder.as_dict()
     charts.ablation_chart(lad_dict["rungs"], folder / rel / "ablation.png",
                           f"{scene.title}: cost of each approximation vs the physical preset")
-    charts.accuracy_chart(m.points, folder / rel / "accuracy.png", f"{scene.title}: accuracy against time")
     match = m.match
+    charts.accuracy_chart(m.points, folder / rel / "accuracy.png", f"{scene.title}: accuracy against time",
+                          match)
     reference_warm_ms = m.reference_warm_ms
     extra = {
         "file": _display_path(m.path),
@@ -146,7 +161,7 @@ def _scene(m: SceneMeasurement, folder: Path, card_id: str) -> tuple[dict, dict,
         "reference_noise": (noise_line(meta) or "").replace("1 - SSIM", "1 \u2212 SSIM") or None,
         "ablation": {"rows": _ablation_rows(lad_dict), "chart": f"{rel}/ablation.png",
                      "left_out": lad_dict["left_out"]},
-        "ladders": [viewer.approximations_strip(m.ladder, folder / rel, rel)],  # rung pictures
+        "ladders": [viewer.ladder_strip(m.ladder, folder / rel, rel)],  # rung pictures
         "leftover": lad_dict.get("leftover", []),
         "accuracy": {"plot": f"{rel}/accuracy.png",
                      "sentence": _accuracy_sentence(match, max_spp, meta["integrator"]),
@@ -161,7 +176,10 @@ def _scene(m: SceneMeasurement, folder: Path, card_id: str) -> tuple[dict, dict,
             "title": "What each mistake the lecture warns about costs here",
             "hint": MISTAKES_HINT, "rows": _ablation_rows(mist_dict),
             "chart": f"{rel}/mistakes.png", "left_out": mist_dict["left_out"]}
-        extra["ladders"].append(viewer.mistakes_strip(mistakes, folder / rel, rel))
+        extra["ladders"].append(viewer.ladder_strip(mistakes, folder / rel, rel))
+    if m.glsl is not None:  # the GLSL column (docs/glsl.md): figures, times, a thumbnail
+        extra["glsl"], glsl_strip = glsl_column.column(m.glsl, folder / rel, rel)
+        extra["ladders"].insert(0, glsl_strip)
     card = cards.card(comparison, folder, rel, card_id=card_id, extra=extra)
     entry = {
         "id": card_id,
@@ -173,8 +191,8 @@ def _scene(m: SceneMeasurement, folder: Path, card_id: str) -> tuple[dict, dict,
         "comparison": comparison.as_dict(),
         "reference_warm_ms": reference_warm_ms,
         "reference_noise": _noise_entry(meta),
-        "ablation": {**lad_dict, "hdr_flip": ("not computed for the rungs (seconds each); "
-                                              "the scene's own is comparison.metrics.hdr_flip")},
+        "ablation": {**lad_dict, "costs": ("ssim_cost, flip_cost: against the physical rung, "
+                                           "over the covered pixels (each rung's covered block)")},
         "accuracy": {"points": [p.as_dict() for p in m.points], "matching_cost": match,
                      "monte_carlo": {"integrator": meta["integrator"], "max_spp": max_spp,
                                      **m.monte_carlo}},
@@ -186,15 +204,19 @@ def _scene(m: SceneMeasurement, folder: Path, card_id: str) -> tuple[dict, dict,
                          "flip": {"vmin": 0.0, "vmax": 1.0, "cmap": "magma", "shows": "LDR-FLIP"}},
         "timing_ms": dict(m.times),
     }
+    if m.glsl is not None:
+        entry["glsl"] = m.glsl.as_dict()
     worst = max((r for r in lad_dict["rungs"] if r["name"] not in ("physical", "classic", "+ shadow rays")),
                 key=lambda r: r["flip_cost"], default=None)
+    figures = comparison.metrics.headline  # over the covered pixels
     card["summary"] = {
-        "ssim": cards.fmt(comparison.metrics.ssim), "flip": cards.fmt(comparison.metrics.flip),
-        "energy": cards.fmt(comparison.metrics.energy_ratio, "{:.3f}"),
+        "ssim": cards.fmt(figures.ssim), "flip": cards.fmt(figures.flip),
+        "energy": cards.fmt(figures.energy_ratio, "{:.3f}"),
         "worst": (f"{worst['name']} (\u0394FLIP {worst['flip_cost']:+.3f})"
                   if worst and worst["flip_cost"] > 0 else "\u2014"),
-        "match": (f"{match['monte_carlo_spp']} spp, {cards.fmt_ms(match['monte_carlo_ms'])}"
-                  if match["monte_carlo_spp"] else "not reached"),
+        "match": (f"~{match['interpolated_spp']:.0f} spp, {cards.fmt_ms(match['interpolated_ms'])}"
+                  if match["monte_carlo_spp"] else
+                  "below the noise floor" if match.get("below_noise_floor") else "not reached"),
     }
     card["checks_by_metric"] = {c["metric"]: c for c in card["checks"]}
     return card, entry, (time.perf_counter() - start) * 1e3
@@ -206,8 +228,11 @@ def _teaching_cards(approx: list[dict]) -> list[dict]:
     out = []
     for a in approx:
         c = dict(a)
-        for key in ("mean_ssim_cost", "max_ssim_cost", "mean_flip_cost", "max_flip_cost"):
-            c[key + "_text"] = cards.fmt(a[key], "{:+.4f}")
+        c["figures"] = [{"key": key, "label": label, "sees": sees, "misses": misses,
+                         "mean": cards.fmt(a[f"mean_{key}_cost"], "{:+.4f}"),
+                         "worst": cards.fmt(a[f"max_{key}_cost"], "{:+.4f}"),
+                         "scene": a[f"max_{key}_scene"], "scene_id": a[f"max_{key}_scene_id"]}
+                        for key, label, sees, misses in teaching.COST_FIGURES]
         out.append(c)
     return out
 
@@ -272,18 +297,18 @@ def _card_ids(paths) -> list[str]:
     return [cards.slug(Path(p).stem, taken) for p in paths]
 
 
-def _measure_all(loaded, ids, folder: Path, bar, *, repeats: int, use_cache: bool):
+def _measure_all(loaded, ids, folder: Path, bar, *, repeats: int, use_cache: bool, wants_glsl):
     """Measure and present every scene of ``loaded``: (cards, report.json entries, phase totals)."""
     card_list, entries, phase_totals = [], [], {}
     with bar(total=len(loaded), desc="report", unit="scene") as outer:
-        for (path, scene), card_id in zip(loaded, ids):
+        for (path, scene), card_id, with_glsl in zip(loaded, ids, wants_glsl):
             outer.set_postfix_str(path.name)
             start = time.perf_counter()
             steps = bar(total=1 + len(ablate.SWITCHES) + 3, desc=f"  {path.stem}",
                         leave=False, unit="step")
             try:
                 measured = measure_scene(path, scene, repeats=repeats, use_cache=use_cache,
-                                         steps=steps)
+                                         steps=steps, glsl=with_glsl)
                 steps.set_postfix_str("images")
                 card, entry, images_ms = _scene(measured, folder, card_id)
                 steps.update(1)
@@ -325,6 +350,8 @@ def _write_page(folder: Path, card_list, entries, phase_totals, *, started, run_
         "generated": started.isoformat(timespec="seconds"),
         "cards": ordered, "counts": counts,
         "approximations": _teaching_cards(approx),
+        "cost_figures": teaching.COST_FIGURES,
+        "hdr_rank_figure": approx[0]["hdr_rank_figure"] if approx else "hdr_flip",
         "pipeline": metrics.PIPELINE, "ssim_settings": metrics.SSIM_SETTINGS,
         "flip_rows": _flip_rows(metrics.flip_settings()), "versions": _versions(),
         "variant": variant,
@@ -380,14 +407,16 @@ def _write_page(folder: Path, card_list, entries, phase_totals, *, started, run_
 
 def build(scene_paths=None, out_dir="reports/latest", progress: bool = True,
           resolution=None, *, variant: str | None = None, repeats: int = 3,
-          use_cache: bool = True, shard: Shard | None = None) -> Summary:
+          use_cache: bool = True, glsl: bool = False, shard: Shard | None = None) -> Summary:
     """Build the report for ``scene_paths`` (default: the whole library) into ``out_dir``.
 
     ``resolution``: ``(width, height)`` to render every scene at instead of
     its own (tests use a tiny one). ``repeats``: warm runs per timing
     (median). ``use_cache``: take references from the cache
     (``LIGHTCHECK_CACHE``) where present. Every scene file is loaded and
-    validated before anything renders. Returns the :class:`Summary`
+    validated before anything renders. ``glsl``: a GLSL column on every card (a scene
+    with a ``[glsl]`` table has one anyway; docs/glsl.md); where any card has one, the
+    OpenGL context is checked before anything renders. Returns the :class:`Summary`
     (``summary.index`` is the path of ``index.html``).
 
     ``shard``: measure only this shard's share of the files (:mod:`.shards`);
@@ -414,10 +443,14 @@ def build(scene_paths=None, out_dir="reports/latest", progress: bool = True,
         marks["timing_run"] = {"shard": str(shard)}
         paths, ids = [paths[i] for i in mine], [ids[i] for i in mine]
     loaded = _load(paths, resolution)
+    wants_glsl = [glsl or scene.glsl is not None for _, scene in loaded]
+    if any(wants_glsl):
+        renderers.check_setup("glsl")  # a missing driver: GlslSetupError (exit 3), nothing written
     previous = _previous_runs(out_dir)
     with storage.atomic_folder(out_dir) as folder:
         card_list, entries, phase_totals = _measure_all(
-            loaded, ids, folder, _bars(progress), repeats=repeats, use_cache=use_cache)
+            loaded, ids, folder, _bars(progress), repeats=repeats, use_cache=use_cache,
+            wants_glsl=wants_glsl)
         by_status, total_ms, cache_state = _write_page(
             folder, card_list, entries, phase_totals, started=started, run_start=run_start,
             variant=variant, resolution=resolution, from_library=not scene_paths,

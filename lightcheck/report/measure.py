@@ -9,14 +9,13 @@ from __future__ import annotations
 import hashlib
 import inspect
 import json
-import math
 import time
 from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
 
 from .. import ablate, accuracy, storage, sweeps
-from ..compare import compare
+from ..compare import against, compare, render_timed
 from ..local_renders import LocalRenders
 from ..result import Comparison
 
@@ -40,7 +39,8 @@ class SceneMeasurement:
     ladder: ablate.Ladder
     points: list            # accuracy.Point: the local model's, then Monte Carlo's
     monte_carlo: dict       # {"cached": bool, "measured": date} of the Monte Carlo points
-    times: dict = field(default_factory=dict)  # compare_ms, ablation_ms, sweep_ms
+    times: dict = field(default_factory=dict)  # compare_ms, ablation_ms, sweep_ms (, glsl_ms)
+    glsl: Comparison | None = None  # the GLSL render against the same reference (glsl_column)
     renders: dict = field(default_factory=dict)  # local renders made and reused
 
     @property
@@ -49,9 +49,9 @@ class SceneMeasurement:
 
     @property
     def reference_warm_ms(self) -> float | None:
-        """The warm time of the reference's own spp (the sweep's last Monte Carlo point)."""
-        mc = [p for p in self.points if p.family == "monte carlo"]
-        return mc[-1].warm_ms if mc else None
+        """The warm time of the reference's own spp (the sweep's noise-floor point)."""
+        floor = [p for p in self.points if p.family == "noise floor"]
+        return floor[-1].warm_ms if floor else None
 
 
 def remembering(reference_key: str | None, use_cache: bool):
@@ -80,14 +80,18 @@ def remembering(reference_key: str | None, use_cache: bool):
     return remember
 
 
-def sweep_steps(max_spp: int) -> int:
-    """How many Monte Carlo counts the sweep renders (1, 2, 4, ... and ``max_spp``)."""
-    counts = 1 + max(0, int(math.log2(max_spp)))
-    return counts + int(2 ** (counts - 1) != max_spp)
+def sweep_steps(sampler: str, max_spp: int) -> int:
+    """How many steps the sweep reports: the spp ladder's counts and the noise floor."""
+    return len(accuracy.spp_ladder(sampler, max_spp)) + 1
 
 
-def measure_scene(path: Path, scene, *, repeats: int, use_cache: bool, steps) -> SceneMeasurement:
-    """Compare, ablate and sweep one scene; ``steps`` is a tqdm bar advanced as it goes."""
+def measure_scene(path: Path, scene, *, repeats: int, use_cache: bool, steps,
+                  glsl: bool = False) -> SceneMeasurement:
+    """Compare, ablate and sweep one scene; ``steps`` is a tqdm bar advanced as it goes.
+
+    ``glsl``: also render it with GLSL (the scene's ``[glsl]`` shaders, else the built-in
+    ones) and measure that against the same reference.
+    """
     times: dict[str, float] = {}
     renders = LocalRenders(repeats)  # a render equal to another of this scene's is made once
     steps.set_postfix_str("compare")
@@ -95,16 +99,24 @@ def measure_scene(path: Path, scene, *, repeats: int, use_cache: bool, steps) ->
         comparison = compare(scene, use_cache=use_cache, repeats=repeats, name=path.name,
                              scene_path=path, renders=renders)
     steps.update(1)
+    glsl_comparison = None
+    if glsl:
+        steps.set_postfix_str("glsl")
+        with clock(times, "glsl_ms"):
+            image, info = render_timed(scene, "glsl", repeats=repeats)
+            glsl_comparison = against(scene, image, info, comparison.reference,
+                                      dict(comparison.reference_info.details),
+                                      name=path.name, scene_path=path)
     steps.set_postfix_str("ablation")
     with clock(times, "ablation_ms"):
         lad = ablate.ladder(scene, comparison.reference, repeats=repeats,
-                            progress=lambda: steps.update(1), hdr_flip=False, renders=renders,
+                            progress=lambda: steps.update(1), hdr_flip=True, renders=renders,
                             remember=remembering(comparison.reference_info.details.get("key"),
                                                  use_cache))
     steps.update(len(lad.left_out))
     meta = comparison.reference_info.details
     max_spp = int(meta["spp"])
-    counts = sweep_steps(max_spp)
+    counts = sweep_steps(meta.get("sampler", "independent"), max_spp)
     steps.total += counts
     steps.refresh()
     steps.set_postfix_str(f"accuracy sweep to {max_spp} spp")
@@ -116,4 +128,5 @@ def measure_scene(path: Path, scene, *, repeats: int, use_cache: bool, steps) ->
         if mc_info["cached"]:
             steps.update(counts)
     return SceneMeasurement(path, scene, comparison, lad, points + mc_points, mc_info, times,
+                            glsl_comparison,
                             {"rendered": renders.rendered, "reused": renders.reused})
