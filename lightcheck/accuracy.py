@@ -25,12 +25,13 @@ import math
 import statistics
 from dataclasses import asdict, dataclass, replace
 
-from lightcheck import localmodel, reference
+from lightcheck import reference
 from lightcheck.localmodel import PRESETS
 from lightcheck.scenes import stage as stage_module
 
 from . import metrics
-from .timing import cold_and_warm, timed, timed_with_compile
+from .local_renders import LocalRenders
+from .timing import timed, timed_with_compile
 
 #: Seeds per Monte Carlo count (1, 2, 3; the reference itself is seed 0).
 SEEDS = 3
@@ -77,9 +78,10 @@ def _point(method, family, spp, ms, errors: list[tuple[float, float]]) -> Point:
                  min(s), max(s), min(f), max(f))
 
 
-def local_points(scene, ref, repeats: int = 3) -> list[Point]:
-    stage = stage_module.load(scene)
-    mask = stage_module.covered_mask(scene, stage)
+def local_points(scene, ref, repeats: int = 3, renders=None) -> list[Point]:
+    """``renders``: the scene's shared :class:`lightcheck.local_renders.LocalRenders` (the
+    ladder's rungs of the same config are not rendered again)."""
+    renders = renders if renders is not None else LocalRenders(repeats)
     variants = [(f"local {s}", replace(PRESETS["physical"], shading=s))
                 for s in ("flat", "gouraud", "phong")]
     if scene.effects.shadows:
@@ -87,10 +89,10 @@ def local_points(scene, ref, repeats: int = 3) -> list[Point]:
                          replace(PRESETS["physical"], shading="phong", shadows=True)))
     points = []
     for name, config in variants:
-        renderer = localmodel.Renderer(scene, config=config, stage=stage)
-        image, timing = cold_and_warm(renderer.render, repeats)
-        points.append(_point(name, "local", renderer.spp, timing.warm_ms,
-                             [_errors(image, ref, mask)]))
+        image, timing, m = renders.measure(scene, config, ref, hdr_flip=False)
+        f = m.headline
+        points.append(_point(name, "local", scene.camera.spp, timing.warm_ms,
+                             [(1.0 - f.ssim, f.flip)]))
     return points
 
 

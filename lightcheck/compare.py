@@ -12,6 +12,7 @@ from lightcheck import glsl, localmodel, reference
 from lightcheck.scenes import stage as stage_module
 
 from . import metrics, session
+from .local_renders import LocalRenders
 from .result import Comparison, RenderInfo, thresholds
 from .timing import cold_and_warm
 
@@ -20,14 +21,19 @@ UNDER_TEST = ("local", "glsl")
 
 
 def render_timed(scene, renderer: str = "local", config=None,
-                 repeats: int = 3) -> tuple[object, RenderInfo]:
+                 repeats: int = 3, renders: LocalRenders | None = None) -> tuple[object, RenderInfo]:
     """Render ``scene`` with the renderer under test, timed cold and warm: (image, RenderInfo).
 
     local: cold is the first ``render()`` (Dr.Jit's JIT compilation included), warm the
     median of ``repeats`` more. glsl: a frame is drawn and box-filtered up to
     ``ctx.finish()`` (no read-back); cold is the first frame after set-up, and the set-up
     (shaders compiled and linked, meshes uploaded) is ``details["setup_ms"]``.
+    ``renders``: a :class:`LocalRenders` shared with the rest of a scene's measurement
+    (the local render is then made once for all of it).
     """
+    if renderer == "local" and renders is not None:
+        image, timing = renders.render(scene, config or localmodel.resolve(scene.local))
+        return image, RenderInfo("local", scene.camera.spp, timing)
     if renderer == "local":
         r = localmodel.Renderer(scene, config=config)
         image, timing = cold_and_warm(r.render, repeats)
@@ -64,7 +70,8 @@ def against(scene, image, info: RenderInfo, ref, ref_meta: dict, *, name: str | 
 
 def compare(scene, config=None, reference_spp: int | None = None, use_cache: bool = True,
             repeats: int = 3, *, name: str | None = None, scene_path=None,
-            hdr_flip: bool = True, renderer: str = "local", progress=None) -> Comparison:
+            hdr_flip: bool = True, renderer: str = "local", progress=None,
+            renders: LocalRenders | None = None) -> Comparison:
     """Render both, measure everything; the reference comes from the cache when present.
 
     ``renderer``: the one under test, ``"local"`` or ``"glsl"`` (:func:`render_timed`,
@@ -75,12 +82,46 @@ def compare(scene, config=None, reference_spp: int | None = None, use_cache: boo
     step = progress or (lambda stage: None)
     session.ensure()
     step(renderer if renderer != "local" else "local model")
-    image, info = render_timed(scene, renderer, config, repeats)
+    image, info = render_timed(scene, renderer, config, repeats, renders)
     step("reference")
-    ref, meta = reference.render_cached(scene, reference_spp, use_cache=use_cache)
+    mask = stage_module.covered_mask(scene)
+    ref, meta = reference.render_cached(scene, reference_spp, use_cache=use_cache,
+                                        local_error=local_error(image, mask))
     step("metrics")
     return against(scene, image, info, ref, meta, name=name, scene_path=scene_path,
-                   hdr_flip=hdr_flip)
+                   hdr_flip=hdr_flip, mask=mask)
+
+
+def local_error(image, mask):
+    """The error of the image under test against a reference estimate, for the reference's
+    convergence: ``estimate -> 1 - SSIM(image, estimate)`` over the covered pixels ``mask``
+    (``reference.converge.covered_ssim``).
+
+    A Monte Carlo reference converges until its halves agree to a tenth of this (or
+    0.002, whichever is larger), so its noise cannot change a conclusion about the
+    renderer under test (the local model, or GLSL).
+    """
+    def error(estimate) -> float:
+        return 1.0 - reference.converge.covered_ssim(image, estimate, mask)
+    return error
+
+
+def noise_line(details: dict) -> str | None:
+    """The reference's noise figure in one line (None for a delta-light reference: no noise).
+
+    ``reference noise: 1 - SSIM between halves X at N spp (target T)``, or
+    ``capped at ...`` where the loop stopped at its budget before the target.
+    """
+    noise = details.get("noise") if details else None
+    if not noise:
+        return None
+    figure = f"1 - SSIM between halves {noise['ssim_error']:.4f} at {noise['spp']} spp"
+    if noise.get("target") is None:
+        return f"reference noise: {figure} (spp given, no target)"
+    if noise.get("capped"):
+        cap = noise.get("reason", "").split(":")[0].removeprefix("capped").strip(" ()") or "budget"
+        return f"reference noise: capped at {cap}: {figure} (target {noise['target']:.4g})"
+    return f"reference noise: {figure} (target {noise['target']:.4g})"
 
 
 def figure_line(f: metrics.Figures) -> str:
@@ -117,5 +158,8 @@ def summary_lines(c: Comparison) -> list[str]:
         f"{' (cached)' if ref.get('cached') else ''}",
         f"           why: {ref['reason']}",
     ]
+    noise = noise_line(ref)
+    if noise:
+        lines.append(f"           {noise}")
     lines += [f"expect     {chk.describe()}" for chk in c.thresholds] or ["expect     (no thresholds)"]
     return lines

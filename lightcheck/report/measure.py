@@ -6,13 +6,17 @@ Nothing here draws or writes a page; :mod:`lightcheck.report.builder` turns a
 
 from __future__ import annotations
 
+import hashlib
+import inspect
+import json
 import time
 from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from .. import ablate, accuracy, sweeps
+from .. import ablate, accuracy, storage, sweeps
 from ..compare import against, compare, render_timed
+from ..local_renders import LocalRenders
 from ..result import Comparison
 
 
@@ -37,6 +41,7 @@ class SceneMeasurement:
     monte_carlo: dict       # {"cached": bool, "measured": date} of the Monte Carlo points
     times: dict = field(default_factory=dict)  # compare_ms, ablation_ms, sweep_ms (, glsl_ms)
     glsl: Comparison | None = None  # the GLSL render against the same reference (glsl_column)
+    renders: dict = field(default_factory=dict)  # local renders made and reused
 
     @property
     def match(self) -> dict:
@@ -47,6 +52,32 @@ class SceneMeasurement:
         """The warm time of the reference's own spp (the sweep's noise-floor point)."""
         floor = [p for p in self.points if p.family == "noise floor"]
         return floor[-1].warm_ms if floor else None
+
+
+def remembering(reference_key: str | None, use_cache: bool):
+    """``remember(name, compute)`` for :func:`ablate.ladder`: figures cached beside the sweeps.
+
+    Keyed by the reference's cache key and the source of :mod:`lightcheck.ablate`
+    (a change to how a figure is made measures it again); ``use_cache=False``
+    or no key (an uncached reference) computes every time.
+    """
+    code = hashlib.sha256(inspect.getsource(ablate).encode()).hexdigest()[:12]
+
+    def remember(name: str, compute) -> dict:
+        if not use_cache or not reference_key:
+            return compute()
+        path = storage.cache_root() / "sweeps" / f"{reference_key}-{storage.slug(name)}-{code}.json"
+        try:
+            return json.loads(path.read_text(encoding="utf-8"))
+        except (OSError, ValueError):
+            pass  # absent or unreadable: compute again
+        value = compute()
+        try:
+            storage.write_text(path, json.dumps(value))
+        except OSError:
+            pass  # a cache that cannot be written: the figures stand, measured again next time
+        return value
+    return remember
 
 
 def sweep_steps(sampler: str, max_spp: int) -> int:
@@ -62,10 +93,11 @@ def measure_scene(path: Path, scene, *, repeats: int, use_cache: bool, steps,
     ones) and measure that against the same reference.
     """
     times: dict[str, float] = {}
+    renders = LocalRenders(repeats)  # a render equal to another of this scene's is made once
     steps.set_postfix_str("compare")
     with clock(times, "compare_ms"):
         comparison = compare(scene, use_cache=use_cache, repeats=repeats, name=path.name,
-                             scene_path=path)
+                             scene_path=path, renders=renders)
     steps.update(1)
     glsl_comparison = None
     if glsl:
@@ -78,7 +110,9 @@ def measure_scene(path: Path, scene, *, repeats: int, use_cache: bool, steps,
     steps.set_postfix_str("ablation")
     with clock(times, "ablation_ms"):
         lad = ablate.ladder(scene, comparison.reference, repeats=repeats,
-                            progress=lambda: steps.update(1), hdr_flip=True)
+                            progress=lambda: steps.update(1), hdr_flip=True, renders=renders,
+                            remember=remembering(comparison.reference_info.details.get("key"),
+                                                 use_cache))
     steps.update(len(lad.left_out))
     meta = comparison.reference_info.details
     max_spp = int(meta["spp"])
@@ -87,11 +121,12 @@ def measure_scene(path: Path, scene, *, repeats: int, use_cache: bool, steps,
     steps.refresh()
     steps.set_postfix_str(f"accuracy sweep to {max_spp} spp")
     with clock(times, "sweep_ms"):
-        points = accuracy.local_points(scene, comparison.reference, repeats)
+        points = accuracy.local_points(scene, comparison.reference, repeats, renders=renders)
         steps.update(1)
         mc_points, mc_info = sweeps.monte_carlo(scene, comparison.reference, dict(meta), use_cache,
                                                 progress=lambda: steps.update(1))
         if mc_info["cached"]:
             steps.update(counts)
     return SceneMeasurement(path, scene, comparison, lad, points + mc_points, mc_info, times,
-                            glsl_comparison)
+                            glsl_comparison,
+                            {"rendered": renders.rendered, "reused": renders.reused})
