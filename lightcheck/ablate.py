@@ -415,6 +415,12 @@ def mistakes_ladder(scene, ref: np.ndarray, repeats: int = 3, progress=None,
 
 # -- what no switch removes ---------------------------------------------------------------------
 
+def _error_against(other):
+    """The part's own error (1 - SSIM against ``other``) as the convergence target's scale: a
+    part's reference converges to a tenth of the difference it measures, as the scene's does."""
+    return lambda estimate: 1.0 - metrics.ssim(estimate, other)[0]
+
+
 def _part(name, what, how, image, ref) -> Part:
     return Part(name, what, how, 1.0 - metrics.ssim(image, ref)[0], metrics.flip(image, ref)[0])
 
@@ -439,21 +445,21 @@ def leftover_parts(scene, ref, physical, remember=None) -> list[Part]:
     if has_area:
         points = scene.model_copy(update={"lights": [
             light if light.type != "area" else _point_of(light) for light in scene.lights]})
-        img = reference.render_cached(points)[0]
+        img = reference.render_cached(points, local_error=_error_against(ref))[0]
         parts.append(_part("light size", "penumbrae and highlights broadened by area lights",
                            "reference with each area light replaced by a point of the same "
                            "intensity, against the reference", img, ref))
     if occluders:
         ambient_only = scene.model_copy(update={"lights": []})
         local = localmodel.Renderer(phong_everywhere(ambient_only), config=physical).render()
-        img = reference.render_cached(ambient_only)[0]
+        img = reference.render_cached(ambient_only, local_error=_error_against(local))[0]
         parts.append(_part("ambient occlusion", "the environment hidden by the scene itself",
                            "local model's unoccluded ambient against the reference's "
                            "ambient-only render", local, img))
     if scene.effects.indirect:
         direct = scene.model_copy(update={"effects": scene.effects.model_copy(
             update={"indirect": False})})
-        img = reference.render_cached(direct)[0]
+        img = reference.render_cached(direct, local_error=_error_against(ref))[0]
         parts.append(_part("indirect light", "light bounced between surfaces",
                            "reference with direct light only against the path-traced reference",
                            img, ref))
