@@ -46,21 +46,16 @@ from typing import Callable
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
-SCENE = """
-title = "benchmark: pawns and spheres under three lights"
-[camera]
-eye = [0.0, 3.0, 7.0]
-target = [0.0, 0.8, 0.0]
-fov = 40.0
-resolution = [{res}, {res}]
-spp = {spp}
-[ambient]
-color = [0.03, 0.03, 0.03]
-[materials.ivory]
-kd = [0.7, 0.65, 0.55]
-ks = [0.3, 0.3, 0.3]
-shininess = 40.0
-[materials.board]
+def stage_text(title: str, eye, target, res: int, spp: int) -> str:
+    """The start of every benchmark scene (also benchmarks/scaling.py's): the camera, a dim
+    ambient and the glossy ivory material of the objects."""
+    return (f'title = "{title}"\n[camera]\neye = {list(eye)}\ntarget = {list(target)}\n'
+            f"fov = 40.0\nresolution = [{res}, {res}]\nspp = {spp}\n"
+            "[ambient]\ncolor = [0.03, 0.03, 0.03]\n"
+            "[materials.ivory]\nkd = [0.7, 0.65, 0.55]\nks = [0.3, 0.3, 0.3]\nshininess = 40.0\n")
+
+
+SCENE = """[materials.board]
 model = "blinn-phong"
 kd = [0.35, 0.3, 0.25]
 ks = [0.2, 0.2, 0.2]
@@ -102,7 +97,9 @@ def scene_text(res: int, spp: int, shading: str) -> str:
     for i, x in enumerate((-2.0, -0.7, 0.7, 2.0)):
         objects.append(OBJECT.format(shape="pawn", x=x, y=0.0, z=-0.5, s=0.6))
         objects.append(OBJECT.format(shape="sphere", x=x, y=0.4, z=1.0 + 0.1 * i, s=0.4))
-    return SCENE.format(res=res, spp=spp, shading=shading, objects="".join(objects))
+    return (stage_text("benchmark: pawns and spheres under three lights", (0.0, 3.0, 7.0),
+                       (0.0, 0.8, 0.0), res, spp)
+            + SCENE.format(shading=shading, objects="".join(objects)))
 
 
 

@@ -30,21 +30,9 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
-BASE = """
-title = "scaling"
-[camera]
-eye = [0.0, 4.0, 9.0]
-target = [0.0, 0.5, 0.0]
-fov = 40.0
-resolution = [{res}, {res}]
-spp = {spp}
-[ambient]
-color = [0.03, 0.03, 0.03]
-[materials.ivory]
-kd = [0.7, 0.65, 0.55]
-ks = [0.3, 0.3, 0.3]
-shininess = 40.0
-[materials.board]
+from benchmarks.bench_local import stage_text  # noqa: E402  (the shared start of a benchmark scene)
+
+BASE = """[materials.board]
 kd = [0.35, 0.3, 0.25]
 [local]
 preset = "physical"
@@ -74,7 +62,7 @@ def scene_text(res=512, spp=4, lights=3, objects=4, detail=32) -> str:
     """The base scene: ``objects`` spheres on a grid, ``lights`` point lights on a circle."""
     side = math.ceil(math.sqrt(objects))
     size = 5.0 / side
-    parts = [BASE.format(res=res, spp=spp)]
+    parts = [stage_text("scaling", (0.0, 4.0, 9.0), (0.0, 0.5, 0.0), res, spp), BASE]
     for i in range(objects):
         x = -2.5 + size * (i % side + 0.5)
         z = -2.5 + size * (i // side + 0.5)

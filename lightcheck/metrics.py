@@ -564,12 +564,9 @@ class Metrics:
     and ``abs_diff`` (linear, mean over channels of ``|local - reference|``).
     """
 
-    ssim: float
-    flip: float
-    hdr_flip: float
-    psnr: float
-    relmse: float
-    energy_ratio: float
+    #: the six full-frame figures (``coverage`` 1, ``pixels`` the frame's); ``m.ssim`` and the
+    #: other five read them
+    full: Figures
     ssim_map: np.ndarray = field(repr=False, compare=False)
     flip_map: np.ndarray = field(repr=False, compare=False)
     hdr_flip_map: np.ndarray = field(repr=False, compare=False)
@@ -579,11 +576,12 @@ class Metrics:
 
     SCALARS: ClassVar[tuple[str, ...]] = Figures.SCALARS
 
-    @property
-    def full(self) -> Figures:
-        """The full-frame figures as a :class:`Figures`."""
-        h, w = self.ssim_map.shape
-        return Figures(*(getattr(self, k) for k in self.SCALARS), coverage=1.0, pixels=h * w)
+    ssim = property(lambda self: self.full.ssim, doc="full-frame SSIM")
+    flip = property(lambda self: self.full.flip, doc="full-frame mean LDR-FLIP")
+    hdr_flip = property(lambda self: self.full.hdr_flip, doc="full-frame mean HDR-FLIP")
+    psnr = property(lambda self: self.full.psnr, doc="full-frame PSNR (dB)")
+    relmse = property(lambda self: self.full.relmse, doc="full-frame relMSE")
+    energy_ratio = property(lambda self: self.full.energy_ratio, doc="full-frame energy ratio")
 
     @property
     def headline(self) -> Figures:
@@ -677,7 +675,7 @@ def compare(local: npt.ArrayLike, reference: npt.ArrayLike, *, hdr_flip: bool = 
                            float(hdr_map[m].mean(dtype=np.float64)) if hdr_flip else math.nan,
                            float(m.mean()))
     return Metrics(
-        *(getattr(full, k) for k in Figures.SCALARS),
+        full,
         ssim_map=_readonly(ssim_map),
         flip_map=_readonly(flip_map),
         hdr_flip_map=_readonly(hdr_map),
