@@ -186,6 +186,25 @@ def remove_live() -> None:
     _live.clear()
 
 
+def probe_writable(path) -> Path:
+    """The folder in which ``path`` would be created (its nearest existing ancestor folder),
+    after checking that a temp file can really be made there; ``OSError`` if not.
+
+    ``os.access`` is not enough: root passes it on read-only mounts and ``/proc``. Nothing is
+    left behind, and no folder is created.
+    """
+    ancestor = Path(path).absolute().parent
+    while not ancestor.exists() and ancestor != ancestor.parent:
+        ancestor = ancestor.parent
+    if not ancestor.is_dir():
+        raise NotADirectoryError(20, "not a folder", str(ancestor))
+    try:
+        discard(new_file(ancestor))
+    except OSError as exc:  # name the folder, not the temp file that could not be made
+        raise OSError(exc.errno, exc.strerror, str(ancestor)) from None
+    return ancestor
+
+
 @contextlib.contextmanager
 def writing(path, suffix: str | None = None):
     """``with writing("out.exr") as tmp:`` write ``tmp``; on success it replaces ``out.exr``."""

@@ -119,17 +119,12 @@ def load_scene(path: str, args) -> scenes.Scene:
 
 def check_out_file(out: str) -> None:
     """Refuse (one line) an --out image that cannot be written, before anything renders."""
-    path = Path(out)
-    if path.is_dir():
+    if Path(out).is_dir():
         raise InputError(f"--out {out}: is a folder; give an image file name")
-    parent = path.absolute().parent
-    ancestor = parent
-    while not ancestor.exists() and ancestor != ancestor.parent:
-        ancestor = ancestor.parent
-    if not ancestor.is_dir():
-        raise InputError(f"--out {out}: {ancestor} is not a folder")
     try:
-        parent.mkdir(parents=True, exist_ok=True)
-        tempfiles.discard(tempfiles.new_file(parent, path.suffix))  # can we create files there?
+        tempfiles.probe_writable(out)
+    except NotADirectoryError as exc:
+        raise InputError(f"--out {out}: {exc.filename} is not a folder") from None
     except OSError as exc:
-        raise InputError(f"--out {out}: cannot write in {parent} ({exc.strerror or exc})") from None
+        where = exc.filename or Path(out).absolute().parent
+        raise InputError(f"--out {out}: cannot write in {where} ({exc.strerror or exc})") from None

@@ -22,20 +22,14 @@ class NotAReport(ValueError):
 
 
 def _check_writable(target: Path) -> None:
-    """The report is built in a temp folder beside ``target``: can one be made there?
-
-    (``os.access`` is not enough: root passes it on read-only mounts and ``/proc``.)
-    """
-    ancestor = target.absolute().parent
-    while not ancestor.exists() and ancestor != ancestor.parent:
-        ancestor = ancestor.parent
-    if not ancestor.is_dir():
-        raise NotAReport(f"--out {target}: {ancestor} is not a folder")
+    """The report is built in a temp folder beside ``target``: can one be made there?"""
     try:
-        tempfiles.discard(tempfiles.new_folder(ancestor))
+        tempfiles.probe_writable(target)
+    except NotADirectoryError as exc:
+        raise NotAReport(f"--out {target}: {exc.filename} is not a folder") from None
     except OSError as exc:
-        raise NotAReport(f"--out {target}: cannot create a folder in {ancestor} "
-                         f"({exc.strerror or exc})") from None
+        raise NotAReport(f"--out {target}: cannot create a folder in "
+                         f"{exc.filename or target.absolute().parent} ({exc.strerror or exc})") from None
 
 
 def check_replaceable(target) -> None:
