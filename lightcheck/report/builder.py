@@ -27,7 +27,7 @@ from lightcheck import scenes
 from .. import ablate, metrics, renderers, session, storage
 from ..compare import noise_line
 from ..result import json_safe
-from . import atomic, cards, charts, glsl_column, html, shards, teaching, viewer
+from . import atomic, cards, cards_cache, charts, glsl_column, html, shards, teaching, viewer
 from .measure import SceneMeasurement, measure_scene
 from .shards import Shard
 
@@ -297,38 +297,116 @@ def _card_ids(paths) -> list[str]:
     return [cards.slug(Path(p).stem, taken) for p in paths]
 
 
-def _measure_all(loaded, ids, folder: Path, bar, *, repeats: int, use_cache: bool, wants_glsl):
-    """Measure and present every scene of ``loaded``: (cards, report.json entries, phase totals)."""
+def _measure_one(path, scene, card_id, folder: Path, bar, *, repeats: int, use_cache: bool,
+                 with_glsl: bool) -> tuple[dict, dict, dict]:
+    """Measure and present one scene: (card, report.json entry, its phase times in ms)."""
+    steps = bar(total=1 + len(ablate.SWITCHES) + 3, desc=f"  {path.stem}", leave=False, unit="step")
+    try:
+        measured = measure_scene(path, scene, repeats=repeats, use_cache=use_cache, steps=steps,
+                                 glsl=with_glsl)
+        steps.set_postfix_str("images")
+        card, entry, images_ms = _scene(measured, folder, card_id)
+        steps.update(1)
+    finally:
+        steps.close()
+    entry["local_renders"] = measured.renders  # moved into timing_ms by the caller
+    return card, entry, dict(measured.times, images_ms=images_ms)
+
+
+def _from_cache(cached: cards_cache.Cached, path: Path, k: str) -> tuple[dict, dict]:
+    """A cached scene's card and entry, marked as taken from the cache in this run.
+
+    Where the files are (``file``, ``scene_file``) is this run's; the reference and the
+    Monte Carlo points count as cached (nothing was rendered); ``measured`` says when, where
+    and in how long the scene was measured.
+    """
+    card, entry = cached.card, cached.entry
+    card["file"] = entry["file"] = _display_path(path)
+    for comparison in (entry.get("comparison"), entry.get("glsl")):
+        if comparison is not None:
+            comparison["scene_file"] = str(path)
+            if comparison.get("reference"):
+                comparison["reference"]["cached"] = True
+    entry["accuracy"]["monte_carlo"]["cached"] = True
+    if card.get("reference"):
+        card["reference"]["cached"] = True
+    if card.get("accuracy"):
+        card["accuracy"]["cached"] = True
+    entry["measured"] = {**cached.measured, "from_cache": True, "key": k,
+                         "timing_ms": entry.get("timing_ms")}
+    card["measured"] = _measured_line(entry["measured"])
+    return card, entry
+
+
+def _measured_line(measured: dict) -> dict:
+    """The card's ``measured`` fact: in this run, or when (and where) the cached card was."""
+    at = str(measured.get("at", ""))
+    return {"from_cache": bool(measured.get("from_cache")), "at": at.replace("T", " ")[:16],
+            "host": measured.get("host")}
+
+
+def _store(k, card_id: str, card: dict, entry: dict, folder: Path) -> float:
+    """Put a measured scene into the measurement cache; returns the ms it took."""
+    start = time.perf_counter()
+    cards_cache.store(k, card_id, card, entry, entry["measured"], folder / "scenes" / card_id)
+    return (time.perf_counter() - start) * 1e3
+
+
+def _measure_all(loaded, ids, folder: Path, bar, *, repeats: int, use_cache: bool, wants_glsl,
+                 variant: str, resolution):
+    """Measure and present every scene of ``loaded``: (cards, report.json entries, phase totals).
+
+    With ``use_cache``, a scene whose measurement cache entry (:mod:`.cards_cache`) is whole
+    is taken from there; every other one is measured and then stored.
+    """
     card_list, entries, phase_totals = [], [], {}
     with bar(total=len(loaded), desc="report", unit="scene") as outer:
         for (path, scene), card_id, with_glsl in zip(loaded, ids, wants_glsl):
             outer.set_postfix_str(path.name)
             start = time.perf_counter()
-            steps = bar(total=1 + len(ablate.SWITCHES) + 3, desc=f"  {path.stem}",
-                        leave=False, unit="step")
-            try:
-                measured = measure_scene(path, scene, repeats=repeats, use_cache=use_cache,
-                                         steps=steps, glsl=with_glsl)
-                steps.set_postfix_str("images")
-                card, entry, images_ms = _scene(measured, folder, card_id)
-                steps.update(1)
-            finally:
-                steps.close()
-            times = dict(measured.times, images_ms=images_ms)
+            options = cards_cache.Options(variant, repeats, tuple(resolution) if resolution else None,
+                                          with_glsl)
+            k = cards_cache.key(scene, path, card_id, options) if use_cache else None
+            cached = cards_cache.take(k, card_id, folder / "scenes" / card_id) if k else None
+            if cached is not None:
+                card, entry = _from_cache(cached, path, k)
+                times = {"card_cache_ms": (time.perf_counter() - start) * 1e3}
+                renders = {"rendered": 0, "reused": 0}
+            else:
+                card, entry, times = _measure_one(path, scene, card_id, folder, bar, repeats=repeats,
+                                                  use_cache=use_cache, with_glsl=with_glsl)
+                renders = entry.pop("local_renders")
+                entry["measured"] = {**cards_cache.measured_now(), "from_cache": False}
+                card["measured"] = _measured_line(entry["measured"])
             entry["timing_ms"] = dict(times, total_ms=(time.perf_counter() - start) * 1e3,
-                                      local_renders=measured.renders)
-            for k, v in times.items():
-                phase_totals[k] = phase_totals.get(k, 0.0) + v
+                                      local_renders=renders)
+            if cached is None and use_cache and entry["comparison"]["reference"].get("key") == \
+                    cards_cache.reference_key(scene, variant):
+                k = cards_cache.key(scene, path, card_id, options)  # the reference is cached now
+                if k is not None:
+                    entry["measured"]["key"] = k
+                    times["card_store_ms"] = _store(k, card_id, card, entry, folder)
+                    entry["timing_ms"]["card_store_ms"] = times["card_store_ms"]
+            for name, v in times.items():
+                phase_totals[name] = phase_totals.get(name, 0.0) + v
             card_list.append(card)
             entries.append(entry)
             outer.update(1)
     return card_list, entries, phase_totals
 
 
-def _cache_state(entries) -> tuple[str, int]:
+def _cache_state(entries) -> tuple[str, int, int]:
+    """(state, references rendered, scenes from the measurement cache) of a run's entries.
+
+    cold: every reference rendered and nothing from the measurement cache; warm: every
+    scene from the measurement cache; mixed: anything between (e.g. references read from
+    their cache, scenes measured).
+    """
     rendered = sum(not e["comparison"]["reference"].get("cached") for e in entries)
-    state = ("cold" if rendered == len(entries) else "warm" if rendered == 0 else "mixed")
-    return state, rendered
+    from_cache = sum(bool((e.get("measured") or {}).get("from_cache")) for e in entries)
+    state = ("warm" if from_cache == len(entries) else
+             "cold" if rendered == len(entries) and not from_cache else "mixed")
+    return state, rendered, from_cache
 
 
 def _write_page(folder: Path, card_list, entries, phase_totals, *, started, run_start, variant,
@@ -343,7 +421,7 @@ def _write_page(folder: Path, card_list, entries, phase_totals, *, started, run_
     charts.library_chart(approx, folder / "approximations.png")
     order = {"fail": 0, "pass": 1, "none": 2}
     ordered = sorted(card_list, key=lambda c: order[c["status"]])  # stable: library order within
-    cache_state, rendered = _cache_state(entries)
+    cache_state, rendered, from_cache = _cache_state(entries)
     counts = {s: sum(c["status"] == s for c in card_list) for s in ("fail", "pass", "none")}
     page_context = {
         "title": "lightcheck: the local lighting model against a physically based reference",
@@ -363,6 +441,7 @@ def _write_page(folder: Path, card_list, entries, phase_totals, *, started, run_
     run = {"started": started.isoformat(timespec="seconds"), "total_ms": total_ms,
            "cache": cache_state, "references_rendered": rendered,
            "references_cached": len(entries) - rendered, "scenes": len(entries),
+           "scenes_from_cache": from_cache, "scenes_measured": len(entries) - from_cache,
            "resolution": list(resolution) if resolution else None,
            "phases_ms": {**phase_totals, "html_ms": html_ms}, **marks.get("timing_run", {})}
     runs = previous + [run]
@@ -373,16 +452,19 @@ def _write_page(folder: Path, card_list, entries, phase_totals, *, started, run_
         "cold_run_ms": last["cold"]["total_ms"] if last["cold"] else None,
         "warm_run_ms": last["warm"]["total_ms"] if last["warm"] else None,
         "runs": runs,
-        "note": ("cold: every reference rendered in the run (empty cache); warm: every "
-                 "reference read from the cache. Earlier runs' figures come from the "
-                 "report.json this run replaced. Dr.Jit's own kernel cache (~/.drjit) is "
-                 "not cleared for a cold run."),
+        "note": ("cold: every reference rendered and every scene measured in the run (empty "
+                 "caches); warm: every scene taken from the measurement cache (cache root "
+                 "cards/, see docs/architecture.md); mixed: anything between, e.g. references "
+                 "read from their cache and the scenes measured. Earlier runs' figures come "
+                 "from the report.json this run replaced. Dr.Jit's own kernel cache (~/.drjit) "
+                 "is not cleared for a cold run."),
     }
     page_context["timing"] = {
         "this": cards.fmt_ms(total_ms), "cache": cache_state,
         "cold": cards.fmt_ms(timing["cold_run_ms"]) if timing["cold_run_ms"] else None,
         "warm": cards.fmt_ms(timing["warm_run_ms"]) if timing["warm_run_ms"] else None,
         "rendered": rendered, "cached": len(entries) - rendered,
+        "from_cache": from_cache, "scenes": len(entries),
     }
     storage.write_text(folder / "index.html", html.render("report.html.j2", **page_context))
     by_status = {s: [e["title"] for e in entries if e["status"] == s] for s in ("fail", "pass", "none")}
@@ -450,7 +532,7 @@ def build(scene_paths=None, out_dir="reports/latest", progress: bool = True,
     with storage.atomic_folder(out_dir) as folder:
         card_list, entries, phase_totals = _measure_all(
             loaded, ids, folder, _bars(progress), repeats=repeats, use_cache=use_cache,
-            wants_glsl=wants_glsl)
+            wants_glsl=wants_glsl, variant=variant, resolution=resolution)
         by_status, total_ms, cache_state = _write_page(
             folder, card_list, entries, phase_totals, started=started, run_start=run_start,
             variant=variant, resolution=resolution, from_library=not scene_paths,
