@@ -209,7 +209,7 @@ def test_an_interrupted_run_leaves_the_previous_report_whole(built, tmp_path, mo
     import shutil
 
     from lightcheck import ablate
-    from lightcheck.report import build, html
+    from lightcheck.report import build, cards_cache, html
 
     out = tmp_path / "reports" / "latest"
     shutil.copytree(built["out"], out)
@@ -217,6 +217,7 @@ def test_an_interrupted_run_leaves_the_previous_report_whole(built, tmp_path, mo
 
     def interrupt(*args, **kwargs):
         raise KeyboardInterrupt
+    monkeypatch.setattr(cards_cache, "take", lambda *args: None)  # measured, not from the cache
     if when == "ablation":
         monkeypatch.setattr(ablate, "ladder", interrupt)  # after the first compare has written
     else:

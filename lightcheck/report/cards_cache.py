@@ -123,11 +123,12 @@ def _sha256_file(path) -> str:
 
 
 def _package_dirs() -> list[tuple[str, Path]]:
-    import lightcheck
+    """(package name, its folder) of each package whose code is in :func:`code_digest`."""
     from lightcheck import glsl, localmodel, reference, scenes
 
-    return [(m.__name__, Path(m.__file__).resolve().parent)
-            for m in (lightcheck, scenes, localmodel, reference, glsl)]
+    here = [("lightcheck", Path(storage.__file__).resolve().parent)]  # lightcheck.storage's folder
+    return here + [(m.__name__, Path(m.__file__).resolve().parent)
+                   for m in (scenes, localmodel, reference, glsl)]
 
 
 @functools.cache

@@ -1,13 +1,14 @@
 """The report's matplotlib charts (PNG): one scene's ablation costs and accuracy, and the library's.
 
 Drawn with matplotlib's object API (``Figure``), which needs no pyplot state
-and no GUI backend.
+and no GUI backend, and written by :func:`save` (one draw, not ``savefig``'s two).
 """
 
 from __future__ import annotations
 
 from pathlib import Path
 
+import numpy as np
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
@@ -33,6 +34,21 @@ def fit_title(fig, text: str, fontsize: float) -> None:
     while width > 10 and title.get_window_extent(renderer).width > 0.96 * fig.bbox.width:
         width = int(width * 0.85)
         title.set_text(textwrap.fill(text, width, break_long_words=False))
+
+
+def save(fig, path: Path, dpi: float) -> None:
+    """``fig`` as an RGBA PNG at ``dpi``, drawn once.
+
+    ``fig.savefig`` draws a figure that has a layout engine twice: once to lay it out
+    (painting switched off), then again to paint it. ``canvas.draw()`` runs the
+    constrained layout and paints in one pass; the pixels are the same as ``savefig``'s
+    (``tests/test_cards_cache.py`` compares them).
+    """
+    from PIL import Image  # a dependency of matplotlib
+
+    fig.set_dpi(dpi)
+    fig.canvas.draw()
+    Image.fromarray(np.asarray(fig.canvas.buffer_rgba())).save(path, format="PNG")
 
 
 def _bar_colours(kinds, values):
@@ -67,7 +83,7 @@ def ablation_chart(rows: list[dict], path: Path, title: str) -> None:
     axes[0].set_yticks(range(len(names)))
     axes[0].set_yticklabels(names, fontsize=8.5)
     fit_title(fig, title, 9)
-    fig.savefig(path, dpi=120)
+    save(fig, path, dpi=120)
 
 
 def library_chart(entries: list[dict], path: Path) -> None:
@@ -106,7 +122,7 @@ def library_chart(entries: list[dict], path: Path) -> None:
     axes[0].set_yticklabels(names, fontsize=8.5)
     fit_title(fig, "What each approximation costs across the scenes of this report "
               "(each measured alone against the physical preset, covered pixels)", 9.5)
-    fig.savefig(path, dpi=110)
+    save(fig, path, dpi=110)
 
 
 def accuracy_chart(points: list, path: Path, title: str, match: dict | None = None) -> None:
@@ -153,4 +169,4 @@ def accuracy_chart(points: list, path: Path, title: str, match: dict | None = No
         ax.grid(True, which="both", alpha=0.25)
     axes[0].legend(fontsize=6.5, loc="best")
     fit_title(fig, title, 10)
-    fig.savefig(path, dpi=110)
+    save(fig, path, dpi=110)

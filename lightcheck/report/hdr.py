@@ -13,7 +13,10 @@ Encoding of an ``H x W x 3`` linear float32 image:
 3. one 8-bit RGB PNG, ``W`` wide and ``2H`` tall: rows ``0..H-1`` hold the
    high bytes of R, G, B, rows ``H..2H-1`` the low bytes. No alpha channel
    (browsers premultiply alpha, which would destroy the bytes) and no colour
-   chunk (gAMA, sRGB, iCCP), so a decoder returns the bytes as stored;
+   chunk (gAMA, sRGB, iCCP), so a decoder returns the bytes as stored.
+   zlib level :data:`COMPRESS_LEVEL` (6, zlib's default): Pillow's ``optimize``
+   (level 9) made the files 3% smaller for six times the encoding time, most of
+   the report's image time (measured on the library's rung images);
 4. the PNG, base64-encoded, as the argument of one call in a small script:
    ``lcHdr("<key>", W, H, "<base64>");``.
 
@@ -38,6 +41,8 @@ from .. import storage
 
 #: Largest finite float16.
 HALF_MAX = 65504.0
+#: zlib level of the PNG (lossless at any level: only the size and the time change).
+COMPRESS_LEVEL = 6
 
 
 def to_half_words(linear: np.ndarray) -> np.ndarray:
@@ -54,7 +59,8 @@ def encode_png(linear: np.ndarray) -> bytes:
     words = to_half_words(linear)
     planes = np.concatenate([(words >> 8).astype(np.uint8), (words & 0xFF).astype(np.uint8)], axis=0)
     buf = io.BytesIO()
-    Image.fromarray(np.ascontiguousarray(planes), mode="RGB").save(buf, format="PNG", optimize=True)
+    Image.fromarray(np.ascontiguousarray(planes), mode="RGB").save(buf, format="PNG",
+                                                           compress_level=COMPRESS_LEVEL)
     return buf.getvalue()
 
 
