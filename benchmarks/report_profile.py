@@ -6,7 +6,8 @@
 Each run is a subprocess ``lightcheck report --quiet``; its wall time, its CPU time
 (user + sys of the child, ``resource.getrusage(RUSAGE_CHILDREN)``) and the load
 average before and after are printed with the per-phase totals that report.json
-records (``timing.this_run.phases_ms``: compare, ablation, sweep, images, html).
+records (``timing.this_run.phases_ms``: compare, ablation, sweep, images, the
+measurement cache (card_store: scenes stored, card_cache: scenes taken from it), html).
 On a shared machine the wall time depends on the load; the CPU time much less.
 Dr.Jit's kernel cache (``~/.drjit``) is left as it is.
 """
@@ -23,7 +24,8 @@ import tempfile
 import time
 from pathlib import Path
 
-PHASES = ("compare_ms", "ablation_ms", "sweep_ms", "images_ms", "html_ms")
+PHASES = ("compare_ms", "ablation_ms", "sweep_ms", "images_ms", "card_store_ms", "card_cache_ms",
+          "html_ms")
 
 
 def run_once(args: list[str], cache: Path, out: Path) -> dict:

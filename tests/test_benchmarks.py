@@ -81,4 +81,6 @@ def test_report_profile_runs_cold_then_warm(tmp_path):
     assert (cold["cache"], warm["cache"]) == ("cold", "warm")
     assert cold["user_s"] > 0 and cold["wall_s"] > 0 and cold["scenes"] == 1
     assert set(cold["phases_s"]) == set(report_profile.PHASES)
-    assert cold["phases_s"]["compare_ms"] > 0 and warm["phases_s"]["ablation_ms"] > 0
+    assert cold["phases_s"]["compare_ms"] > 0 and cold["phases_s"]["ablation_ms"] > 0
+    # warm: the scene comes from the measurement cache, nothing is measured again
+    assert warm["phases_s"]["card_cache_ms"] > 0 and warm["phases_s"]["ablation_ms"] == 0

@@ -34,7 +34,9 @@ def register(sub):
                    help="the report folder, replaced as a whole at the end (default reports/latest)")
     p.add_argument("--resolution", help="render every scene at WIDTHxHEIGHT, e.g. 64x48")
     p.add_argument("--repeats", type=int, default=3, help="warm runs per timing (median)")
-    p.add_argument("--no-cache", action="store_true", help="render the references even if cached")
+    p.add_argument("--no-cache", action="store_true",
+                   help="measure every scene and render every reference again, reading and "
+                        "writing no cache (default: reuse what is cached)")
     p.add_argument("--renderer", dest="under_test", choices=("local", "glsl"), default="local",
                    help="glsl: a GLSL column (OpenGL render, figures, times) on every card; a "
                         "scene with a [glsl] table has one anyway (docs/glsl.md)")

@@ -2,7 +2,8 @@
 
 For each scene :func:`lightcheck.report.measure.measure_scene` measures the
 comparison (the scene's own local model against its cached reference), the
-ablation ladder and the accuracy-vs-time sweep; this module presents them:
+ablation ladder and the accuracy-vs-time sweep, unless the measurement cache
+(:mod:`lightcheck.report.cards_cache`) holds the scene unchanged; this module presents them:
 the cards of ``index.html``, ``report.json`` (every figure; each scene's
 ``comparison`` is :meth:`lightcheck.result.Comparison.as_dict`) and
 ``scenes/<id>/`` with the PNGs. The folder is built in a hidden sibling and
@@ -494,8 +495,9 @@ def build(scene_paths=None, out_dir="reports/latest", progress: bool = True,
 
     ``resolution``: ``(width, height)`` to render every scene at instead of
     its own (tests use a tiny one). ``repeats``: warm runs per timing
-    (median). ``use_cache``: take references from the cache
-    (``LIGHTCHECK_CACHE``) where present. Every scene file is loaded and
+    (median). ``use_cache``: take references, sweeps and whole measured scenes
+    (:mod:`.cards_cache`) from the cache (``LIGHTCHECK_CACHE``) where present, and store
+    what was measured; ``False`` measures and renders everything and stores nothing. Every scene file is loaded and
     validated before anything renders. ``glsl``: a GLSL column on every card (a scene
     with a ``[glsl]`` table has one anyway; docs/glsl.md); where any card has one, the
     OpenGL context is checked before anything renders. Returns the :class:`Summary`
