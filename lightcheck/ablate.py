@@ -11,7 +11,8 @@
 4. ``classic`` -- all of them together, on the scene as written.
 
 What no switch removes is split, wherever a scene has more than one of them, into light
-size (the reference with each area light replaced by a point of the same intensity),
+size (the reference with each area light replaced by a point of the same intensity; on the
+direct light where the scene has indirect light),
 ambient occlusion (the reference's ambient-only render against the local model's
 unoccluded ambient), indirect light (``path`` against ``direct``) and the reference's own
 noise floor (two references with independent seeds).
@@ -34,7 +35,7 @@ import numpy as np
 from lightcheck import localmodel, reference
 from lightcheck.localmodel import PRESETS
 from lightcheck.reference.plan import plan
-from lightcheck.scenes import geometry
+from lightcheck.scenes import geometry, stage as stage_module
 from lightcheck.scenes.schema import PointLight
 
 from . import metrics
@@ -353,16 +354,20 @@ def _climb(scene, renders, base_config, base_rung, switches, ref, repeats, hdr_f
 
 def ladder(scene, ref: np.ndarray, repeats: int = 3, progress=None,
            hdr_flip: bool = True, mistakes: bool = True, leftover: bool = True,
-           renders: LocalRenders | None = None, remember=None) -> Ladder:
+           renders: LocalRenders | None = None, remember=None,
+           noise: dict | None = None) -> Ladder:
     """Measure both ladders for ``scene`` against reference image ``ref``.
 
     ``progress``: called after each switch's rung. ``hdr_flip=False`` leaves
     HDR-FLIP out (``None`` in :meth:`Ladder.as_dict`): the slowest figure by far.
+    The mistakes' ladder is always measured without it (display figures: a mistake
+    changes what a viewer sees), but for its base where that is a rung of the first.
     ``mistakes`` adds the mistakes' ladder (``Ladder.mistakes``); ``leftover``
     splits what no switch removes (it renders extra references where needed).
     ``renders``: the scene's shared :class:`LocalRenders` (a rung equal to another
     render of the measurement is rendered once). ``remember(name, compute)``: where given,
     returns the figures ``compute()`` would (a cache; see :func:`leftover_parts`).
+    ``noise``: the reference's noise figure (its halves are the leftover's noise floor).
     """
     renders = renders if renders is not None else LocalRenders(repeats)
     physical = PRESETS["physical"]
@@ -382,12 +387,13 @@ def ladder(scene, ref: np.ndarray, repeats: int = 3, progress=None,
     rungs.append(_rung(scene, renders, PRESETS["classic"], ref, "classic", repeats,
                        "the classic preset: every approximation at once", "everything above",
                        hdr_flip, "total"))
-    mistake_ladder = mistakes_ladder(scene, ref, repeats, progress, hdr_flip, renders) \
+    # the mistakes change what a viewer sees, not light above white: display figures only
+    mistake_ladder = mistakes_ladder(scene, ref, repeats, progress, False, renders) \
         if mistakes else None
     d_ref = [{"light": i, "type": light.type, "d_ref": reference_distance(scene, light),
               "to": "target" if light.type == "spot" else "camera target"}
              for i, light in enumerate(scene.lights) if light.type != "directional"]
-    parts = leftover_parts(scene, ref, physical, remember) if leftover else []
+    parts = leftover_parts(scene, ref, physical, remember, noise) if leftover else []
     return Ladder(scene, rungs, left_out, "physical", mistake_ladder, parts, d_ref)
 
 
@@ -421,15 +427,20 @@ def _error_against(other):
     return lambda estimate: 1.0 - metrics.ssim(estimate, other)[0]
 
 
-def _part(name, what, how, image, ref) -> Part:
-    return Part(name, what, how, 1.0 - metrics.ssim(image, ref)[0], metrics.flip(image, ref)[0])
+def _part(name, what, how, image, ref, mask) -> Part:
+    """The part as the error between ``image`` and ``ref`` over the covered pixels ``mask``."""
+    f = metrics.compare(image, ref, hdr_flip=False, mask=mask).headline
+    return Part(name, what, how, 1.0 - f.ssim, f.flip)
 
 
-def leftover_parts(scene, ref, physical, remember=None) -> list[Part]:
-    """The parts of what no switch removes that the scene has, each measured on its own;
-    empty where it has at most one (the leftover is then that part, undivided).
+def leftover_parts(scene, ref, physical, remember=None, noise: dict | None = None) -> list[Part]:
+    """The parts of what no switch removes that the scene has, each measured on its own
+    over the covered pixels; empty where it has at most one (the leftover is then that
+    part, undivided).
 
-    The noise floor renders a whole second reference (the plan's spp, seed 1): its
+    The noise floor is the reference's own two halves where ``noise`` (its
+    ``reference.converge.Noise`` as a dict) has their figures: nothing is rendered.
+    Otherwise it renders a whole second reference (the plan's spp, seed 1): its
     figures are deterministic, so ``remember(name, compute)`` (the report's cache,
     keyed by the reference) may return them instead of rendering again."""
     has_area = any(light.type == "area" for light in scene.lights)
@@ -442,32 +453,45 @@ def leftover_parts(scene, ref, physical, remember=None) -> list[Part]:
     if sum(present) <= 1:
         return []
     parts = []
+    mask = stage_module.covered_mask(scene)
+    direct = direct_ref = None
+    if scene.effects.indirect:
+        direct = scene.model_copy(update={"effects": scene.effects.model_copy(
+            update={"indirect": False})})
+        direct_ref = reference.render_cached(direct, local_error=_error_against(ref))[0]
     if has_area:
-        points = scene.model_copy(update={"lights": [
-            light if light.type != "area" else _point_of(light) for light in scene.lights]})
-        img = reference.render_cached(points, local_error=_error_against(ref))[0]
+        # with indirect light the size is measured on the direct light (the indirect part is
+        # measured apart): a chain path(area) -> direct(area) -> direct(points), one effect a step
+        sized, sized_ref = (direct, direct_ref) if direct is not None else (scene, ref)
+        points = sized.model_copy(update={"lights": [
+            light if light.type != "area" else _point_of(light) for light in sized.lights]})
+        img = reference.render_cached(points, local_error=_error_against(sized_ref))[0]
+        against = ("the direct-light reference (the indirect part is measured apart)"
+                   if direct is not None else "the reference")
         parts.append(_part("light size", "penumbrae and highlights broadened by area lights",
                            "reference with each area light replaced by a point of the same "
-                           "intensity, against the reference", img, ref))
+                           f"intensity, against {against}", img, sized_ref, mask))
     if occluders:
         ambient_only = scene.model_copy(update={"lights": []})
         local = localmodel.Renderer(phong_everywhere(ambient_only), config=physical).render()
         img = reference.render_cached(ambient_only, local_error=_error_against(local))[0]
         parts.append(_part("ambient occlusion", "the environment hidden by the scene itself",
                            "local model's unoccluded ambient against the reference's "
-                           "ambient-only render", local, img))
-    if scene.effects.indirect:
-        direct = scene.model_copy(update={"effects": scene.effects.model_copy(
-            update={"indirect": False})})
-        img = reference.render_cached(direct, local_error=_error_against(ref))[0]
+                           "ambient-only render", local, img, mask))
+    if direct is not None:
         parts.append(_part("indirect light", "light bounced between surfaces",
                            "reference with direct light only against the path-traced reference",
-                           img, ref))
-    if monte_carlo:
+                           direct_ref, ref, mask))
+    if monte_carlo and noise and noise.get("flip") is not None:
+        parts.append(Part("noise floor", "the reference's own Monte Carlo noise",
+                          f"the reference's two independent halves ({int(noise['spp']) // 2} spp "
+                          "each) against each other", float(noise["ssim_error"]),
+                          float(noise["flip"])))
+    elif monte_carlo:
         def noise_floor() -> dict:
             img = reference.Renderer(scene).render(seed=1)
             return _part("noise floor", "the reference's own Monte Carlo noise",
-                         "two references with independent seeds", img, ref).as_dict()
+                         "two references with independent seeds", img, ref, mask).as_dict()
         try:
             parts.append(Part(**(remember("noise floor", noise_floor) if remember else noise_floor())))
         except TypeError:  # a damaged cache entry: measure again

@@ -7,13 +7,21 @@ For one scene, against its converged reference, over the covered pixels
   and with local shadow rays where the reference has shadows (deterministic:
   one render each);
 - Monte Carlo with the reference's own integrator (``lc_direct``, ``direct``
-  or ``path``) on a ladder of powers of two, 1, 2, 4, ... spp up to the
-  reference's count (:func:`spp_ladder`), each count rendered with
-  :data:`SEEDS` different seeds (none of them the reference's): a point is the
-  *mean* error over the seeds, with the smallest and largest as its spread;
-- the *noise floor*: the same at the reference's own spp, the error between
-  two converged renders that differ only in their seed. No Monte Carlo point
-  can be read below it: the reference's own noise is part of every error.
+  or ``path``) on a ladder of powers of two, 1, 2, 4, ... spp (:func:`spp_ladder`),
+  each count rendered with :data:`SEEDS` different seeds (none of them the
+  reference's): a point is the *mean* error over the seeds, with the smallest
+  and largest as its spread. The ladder climbs until it has what the report
+  reads from it (:func:`ladder_done`): the first count as accurate as the best
+  local model (the match), or a mean within :data:`FLAT` times the noise floor
+  (the curve has flattened: a local model below the floor cannot be matched),
+  or the floor's own count;
+- the *noise floor*: the error between two renders that differ only in their
+  seeds. For a Monte Carlo reference it is the reference's own two halves
+  (``reference.converge``: 1 - SSIM and FLIP between the halves, ``spp / 2``
+  samples each, and half B's time): nothing is rendered again. For a
+  delta-light reference (antialiasing only) it is :data:`SEEDS` renders at the
+  reference's spp against it. No Monte Carlo point can be read below it: the
+  reference's own noise is part of every error.
 
 Each point is (warm ms, 1 - SSIM, mean FLIP), SSIM and FLIP over the covered
 pixels. "spp to match" (:func:`matching_cost`) is read from the mean curve.
@@ -35,6 +43,9 @@ from .timing import timed, timed_with_compile
 
 #: Seeds per Monte Carlo count (1, 2, 3; the reference itself is seed 0).
 SEEDS = 3
+
+#: The ladder stops once its mean error is within this factor of the noise floor (flat from there).
+FLAT = 1.5
 
 
 @dataclass(frozen=True)
@@ -137,30 +148,65 @@ def _measure(renderer, spp, ref, mask, seeds, budget_ms, long_ms) -> tuple[float
     return max(first_ms - compile_ms, 0.0), errors
 
 
+def floor_of_halves(noise: dict | None, method: str) -> Point | None:
+    """The noise floor of a Monte Carlo reference, from its own two halves (no render).
+
+    ``noise``: the reference's ``reference.converge.Noise`` as a dict; None where it
+    lacks the halves' FLIP and time (a reference cached before they were kept).
+    """
+    if not noise or noise.get("flip") is None or noise.get("half_ms") is None:
+        return None
+    return Point(method, "noise floor", int(noise["spp"]) // 2, float(noise["half_ms"]),
+                 float(noise["ssim_error"]), float(noise["flip"]))
+
+
+def ladder_done(points: list[Point], local_error: float | None, floor: Point | None) -> bool:
+    """Has the ladder what the report reads from it? Its last mean is as small as the best
+    local error (the match and the point before it bracket the crossing), or within
+    :data:`FLAT` times the floor (flat from there on)."""
+    if not points:
+        return False
+    last = points[-1].ssim_error
+    if local_error is not None and last <= local_error:
+        return True
+    return floor is not None and last <= FLAT * floor.ssim_error
+
+
 def monte_carlo_points(scene, ref, max_spp: int, seeds: int = SEEDS, progress=None,
-                       budget_ms: float = 300.0, long_ms: float = 2000.0) -> list[Point]:
-    """The Monte Carlo ladder (:func:`spp_ladder`), then the noise floor at ``max_spp``.
+                       budget_ms: float = 300.0, long_ms: float = 2000.0,
+                       local_error: float | None = None, noise: dict | None = None) -> list[Point]:
+    """The Monte Carlo ladder (:func:`spp_ladder`) up to where it is done, then the noise floor.
 
     Each point: ``seeds`` renders with seeds 1..``seeds`` (the reference is
     seed 0), their mean error and spread, and the warm time (:func:`_measure`).
-    The last point (family ``"noise floor"``) is at the reference's own
-    ``max_spp``; when that is on the ladder it is the ladder's last point again.
+    ``local_error``: the best local model's 1 - SSIM (the ladder stops at the first
+    count as accurate, :func:`ladder_done`; None: it climbs to the floor).
+    ``noise``: the reference's noise figure; where it has the halves
+    (:func:`floor_of_halves`) they are the floor (family ``"noise floor"``,
+    ``spp / 2``) and the ladder climbs at most to that count. Otherwise the
+    floor is measured at the reference's own ``max_spp`` (the ladder's last point
+    again when it got there).
     """
-    renderer = reference.Renderer(scene, spp=max_spp)
+    floor = floor_of_halves(noise, reference.plan(scene).integrator)
+    top = floor.spp if floor is not None else max_spp  # one render is never the converged total
+    renderer = reference.Renderer(scene, spp=top)
     mask = stage_module.covered_mask(scene, renderer.stage)
     method = renderer.plan.integrator
     points = []
-    for spp in spp_ladder(renderer.sampler, max_spp):
+    for spp in spp_ladder(renderer.sampler, top):
         ms, errors = _measure(renderer, spp, ref, mask, seeds, budget_ms, long_ms)
         points.append(_point(method, "monte carlo", spp, ms, errors))
         if progress:
             progress()
-    real = reference.effective_spp(renderer.sampler, max_spp)
-    if points and points[-1].spp == real:
-        floor = replace(points[-1], family="noise floor")
-    else:
-        ms, errors = _measure(renderer, real, ref, mask, seeds, budget_ms, long_ms)
-        floor = _point(method, "noise floor", real, ms, errors)
+        if ladder_done(points, local_error, floor):
+            break
+    if floor is None:
+        real = reference.effective_spp(renderer.sampler, max_spp)
+        if points and points[-1].spp == real:
+            floor = replace(points[-1], family="noise floor")
+        else:
+            ms, errors = _measure(renderer, real, ref, mask, seeds, budget_ms, long_ms)
+            floor = _point(method, "noise floor", real, ms, errors)
     if progress:
         progress()
     return points + [floor]
@@ -184,7 +230,7 @@ def matching_cost(points: list[Point]) -> dict:
     ``monte_carlo_spp``/``_ms``: the first point of the ladder at least as
     accurate; ``interpolated_spp``/``_ms``: where the mean curve crosses the
     local model's error (log-log between the two points around it);
-    ``noise_floor``: the mean error between two converged renders. When the
+    ``noise_floor``: the error between two renders that differ in their seeds. When the
     local error is below the floor, no Monte Carlo count can be said to match
     it (``below_noise_floor``).
     """

@@ -78,9 +78,13 @@ class LocalRenders:
 
     def measure(self, scene, config, ref, hdr_flip: bool = False) -> tuple:
         """(image, timing, :class:`metrics.Metrics` against ``ref``, over the covered pixels and
-        the full frame), each computed once."""
+        the full frame), each computed once (a request without HDR-FLIP gets the figures with
+        it where those were computed: the other figures are the same)."""
         image, timing = self.render(scene, config)
         key = (scene_key(scene), config, id(ref), hdr_flip)
+        with_hdr = key[:3] + (True,)
+        if not hdr_flip and with_hdr in self._figures:  # the figures with HDR-FLIP hold these
+            return image, timing, self._figures[with_hdr][1]
         if key not in self._figures:
             self._figures[key] = (ref, metrics.compare(image, ref, hdr_flip=hdr_flip,
                                                                   mask=self.covered(scene)))  # ref kept: id stays unique

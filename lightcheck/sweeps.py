@@ -2,10 +2,11 @@
 
 The points (:func:`lightcheck.accuracy.monte_carlo_points`: the powers-of-two
 ladder, each count rendered with several seeds and compared with the cached
-reference over the covered pixels, the noise floor, and their times) are
-deterministic but for the times, and slow: they are cached under ``<cache root>/sweeps/``, keyed by the
+reference over the covered pixels, up to where the report has what it reads;
+the noise floor; and their times) are deterministic but for the times, and
+slow: they are cached under ``<cache root>/sweeps/``, keyed by the
 reference's cache key and the source of :mod:`lightcheck.accuracy`, with the
-date they were measured.
+date they were measured and the local error the ladder stopped at.
 """
 
 from __future__ import annotations
@@ -24,25 +25,43 @@ def cache_path(reference_key: str) -> Path:
     return storage.cache_root() / "sweeps" / f"{reference_key}-{code}.json"
 
 
-def monte_carlo(scene, ref, meta: dict, use_cache: bool, progress=None) -> tuple[list, dict]:
+def _complete(points: list, local_error: float | None, top: int) -> bool:
+    """Does a cached ladder reach what this run reads from it (the match for this local error,
+    the flat part, or its top count)? A ladder stopped for a larger local error does not."""
+    mc = [p for p in points if p.family == "monte carlo"]
+    floor = next((p for p in points if p.family == "noise floor"), None)
+    return bool(mc) and (mc[-1].spp >= top or accuracy.ladder_done(mc, local_error, floor))
+
+
+def monte_carlo(scene, ref, meta: dict, use_cache: bool, progress=None,
+                local_error: float | None = None) -> tuple[list, dict]:
     """The Monte Carlo half of the accuracy sweep, from the sweep cache where present.
 
-    ``meta``: the reference's metadata (its ``spp`` is the sweep's last
-    count, its ``key`` the cache key). Returns the points and
-    ``{"cached": bool, "measured": ISO date}``; ``use_cache=False`` measures again.
+    ``meta``: the reference's metadata (its ``spp`` the ladder's top count unless
+    its ``noise`` has the halves, which are then the floor; its ``key`` the cache
+    key). ``local_error``: the best local model's 1 - SSIM, where the ladder may stop
+    (:func:`lightcheck.accuracy.ladder_done`); a cached ladder that stopped short of
+    it is measured again. Returns the points and ``{"cached": bool, "measured": ISO
+    date}``; ``use_cache=False`` measures again.
     """
     max_spp = int(meta["spp"])
+    noise = meta.get("noise")
+    floor = accuracy.floor_of_halves(noise, meta.get("integrator", ""))
+    top = floor.spp if floor is not None else max_spp
     path = cache_path(meta["key"]) if meta.get("key") else None
     if use_cache and path is not None and path.is_file():
         try:
             data = json.loads(path.read_text(encoding="utf-8"))
             points = [accuracy.Point(**p) for p in data["points"]]
-            return points, {"cached": True, "measured": data.get("measured")}
-        except (OSError, ValueError, TypeError, KeyError):
+            if _complete(points, local_error, accuracy.spp_ladder(
+                    meta.get("sampler", "independent"), top)[-1]):
+                return points, {"cached": True, "measured": data.get("measured")}
+        except (OSError, ValueError, TypeError, KeyError, IndexError):
             pass  # unreadable: measure again
-    points = accuracy.monte_carlo_points(scene, ref, max_spp, progress=progress)
+    points = accuracy.monte_carlo_points(scene, ref, max_spp, progress=progress,
+                                         local_error=local_error, noise=noise)
     measured = datetime.datetime.now().astimezone().isoformat(timespec="seconds")
     if path is not None:
-        storage.write_text(path, json.dumps({"measured": measured,
+        storage.write_text(path, json.dumps({"measured": measured, "local_error": local_error,
                                              "points": [p.as_dict() for p in points]}))
     return points, {"cached": False, "measured": measured}

@@ -32,8 +32,9 @@ import numpy as np
 
 from lightcheck.scenes import tempfiles
 
-FORMAT_VERSION = 4  # 2: multijitter sampler for Monte Carlo references; 3: stress guards (issue 6);
-#                    4: Monte Carlo references converged by measurement, noise figure in the JSON
+FORMAT_VERSION = 5  # 2: multijitter sampler for Monte Carlo references; 3: stress guards (issue 6);
+#                    4: Monte Carlo references converged by measurement, noise figure in the JSON;
+#                    5: the noise figure carries the halves' FLIP and time (the noise floor)
 
 
 def cache_dir() -> Path:

@@ -14,6 +14,14 @@ recorded with the figure reached and the reason. The image returned is the
 mean of all passes (A and B together): its noise is about 1/sqrt(2) of each
 half's, so ``e`` is a conservative figure for it.
 
+The two halves are kept long enough to measure what the report calls the
+reference's *noise floor*: ``e`` itself, the mean LDR-FLIP between them over the
+covered pixels (:func:`covered_flip`), and ``half_ms``, the time of half B's
+passes (B renders each round's count right after A compiled it, so its passes
+are warm): what rendering ``spp / 2`` samples costs. The accuracy sweep and
+the ladder's leftover read the floor from here instead of rendering another
+reference.
+
 Round sizes: the first round renders ``budget.first_spp`` per half. For small
 noise, 1 - SSIM grows with the pixel variance, which falls as 1/n, so the
 count per half that meets the target is predicted as ``n * e / target`` (plus
@@ -79,16 +87,18 @@ class Budget:
         return asdict(self)
 
 
-#: The default spend per integrator. Measured (benchmarks/convergence.py, 2 shared cores): the
+#: The default spend per integrator. Measured (benchmarks/convergence.py, 2 cores): the
 #: ``direct`` library scenes meet 0.002 within 116-1574 spp, and a tenth of the local model's
-#: error within 32-518 spp. The path-traced Cornell box (256x256) falls as ~1/spp, 0.19 at
-#: 518 spp; a tenth of its local error (0.021) took 4820 spp at 128x128 (167 s there), and
-#: 0.002 would take ~45,000: out of reach on 2 cores, so ``path`` is capped at 1024 spp
-#: (~45 s on 2 quiet cores at 256x256) and records the figure it reached.
+#: error within 32-1000 spp. Path tracing is the hard case: on the Cornell box 1 - SSIM between
+#: the halves falls as ~110/spp (both halves' total) once below 0.2, so a tenth of its local
+#: error (~0.018) takes ~6,000 spp: ~70 s at 128x128 on 2 quiet cores (the library's Cornell
+#: box is 128x128 for that reason: 256x256 would take ~4.5 minutes), and 0.002 would take
+#: ~55,000. ``path`` may spend 8192 spp or 180 s; a scene that needs more is capped, and its
+#: reference says so with the figure reached.
 BUDGETS = {
     "direct": Budget(max_spp=4096, max_seconds=60.0),
     "lc_direct": Budget(max_spp=4096, max_seconds=60.0),
-    "path": Budget(max_spp=1024, max_seconds=120.0),
+    "path": Budget(max_spp=8192, max_seconds=180.0),
 }
 
 
@@ -113,6 +123,8 @@ class Noise:
     budget: dict = field(default_factory=dict)
     history: tuple = ()
     local_error: float | None = None  # the local model's error the target was set from
+    flip: float | None = None      # mean LDR-FLIP between the halves, covered pixels
+    half_ms: float | None = None   # wall time of half B's passes (warm): spp / 2 samples
 
     def as_dict(self) -> dict:
         d = asdict(self)
@@ -158,6 +170,25 @@ def covered_ssim(a: np.ndarray, b: np.ndarray, mask: np.ndarray | None = None) -
         return float(smap.mean())
     keep = np.asarray(mask, dtype=bool)[inner]
     return float(smap[keep].mean()) if keep.any() else 1.0
+
+
+def covered_flip(a: np.ndarray, b: np.ndarray, mask: np.ndarray | None = None) -> float:
+    """Mean LDR-FLIP of sRGB-encoded ``a`` against ``b`` over the pixels where ``mask`` is true.
+
+    flip_evaluator with its default settings, ``b`` taken as its reference, as
+    ``lightcheck.metrics.flip`` does (a test checks they agree).
+    """
+    import flip_evaluator
+
+    errmap, _, _ = flip_evaluator.evaluate(to_srgb(b), to_srgb(a), "LDR", inputsRGB=True,
+                                           applyMagma=False, computeMeanError=False,
+                                           parameters={})
+    errmap = np.asarray(errmap, dtype=np.float64)
+    errmap = errmap[..., 0] if errmap.ndim == 3 else errmap
+    if mask is None:
+        return float(errmap.mean())
+    keep = np.asarray(mask, dtype=bool)
+    return float(errmap[keep].mean()) if keep.any() else 0.0
 
 
 # -- the loop -----------------------------------------------------------------------------------
@@ -214,6 +245,7 @@ def converge(renderer, budget: Budget = Budget(), local_error=None,
     sums = [None, None]
     n_half = 0
     passes = 0
+    half_b_seconds = 0.0  # half B's passes: warm (A compiled each count just before)
     history = []
     spp_now = pass_spp(renderer.sampler, min(budget.first_spp, budget.max_spp // 2),
                        budget.max_pass_spp)
@@ -221,7 +253,10 @@ def converge(renderer, budget: Budget = Budget(), local_error=None,
     while True:
         round_start = time.perf_counter()
         for half in (0, 1):
+            pass_start = time.perf_counter()
             image = renderer.render(seed=passes, spp=spp_now).astype(np.float64) * spp_now
+            if half == 1:
+                half_b_seconds += time.perf_counter() - pass_start
             sums[half] = image if sums[half] is None else sums[half] + image
             passes += 1
         n_half += spp_now
@@ -258,10 +293,12 @@ def converge(renderer, budget: Budget = Budget(), local_error=None,
                       f"would exceed the cap")
             break
         spp_now = want
+    flip = covered_flip(sums[0] / n_half, sums[1] / n_half, mask)
     noise = Noise(ssim_error=float(figure), target=float(target), spp=2 * n_half, passes=passes,
                   seconds=time.perf_counter() - start, capped=capped, reason=reason,
                   covered_pixels=int(np.count_nonzero(mask)), budget=budget.as_dict(),
-                  history=tuple(history), local_error=error)
+                  history=tuple(history), local_error=error, flip=flip,
+                  half_ms=half_b_seconds * 1e3)
     image = ((sums[0] + sums[1]) / (2 * n_half)).astype(np.float32)
     return image, noise
 
@@ -273,13 +310,16 @@ def fixed(renderer, spp: int, mask: np.ndarray | None = None) -> tuple[np.ndarra
         mask = covered_mask(renderer.stage)
     half = pass_spp(renderer.sampler, spp // 2, nearest=True)
     a = renderer.render(seed=0, spp=half).astype(np.float64)
+    b_start = time.perf_counter()
     b = renderer.render(seed=1, spp=half).astype(np.float64)
+    half_ms = (time.perf_counter() - b_start) * 1e3  # warm: a compiled this count
     figure = 1.0 - covered_ssim(a, b, mask)
     noise = Noise(ssim_error=float(figure), target=None, spp=2 * half, passes=2,
                   seconds=time.perf_counter() - start, capped=False,
                   reason=f"spp given ({spp}): not converged by measurement; noise measured "
                          f"between two halves of {half} spp",
-                  covered_pixels=int(np.count_nonzero(mask)), history=((2 * half, round(figure, 6)),))
+                  covered_pixels=int(np.count_nonzero(mask)), history=((2 * half, round(figure, 6)),),
+                  flip=covered_flip(a, b, mask), half_ms=half_ms)
     return ((a + b) / 2).astype(np.float32), noise
 
 

@@ -17,7 +17,12 @@ Threshold rule (``--write``), the same for every scene:
     ssim >= measured - margin_ssim,   margin_ssim = max(0.005, 0.1 * (1 - measured), 3 * seed spread)
     flip <= measured + margin_flip,   margin_flip = max(0.005, 0.1 * measured,       3 * seed spread)
 
-rounded outwards to 3 decimals. The measured value is deterministic (fixed
+rounded outwards to 3 decimals. With ``--full-resolution`` the library's scenes
+(the ones ``lightcheck report`` shows) are also measured at their own
+resolution against their converged reference (``lightcheck.compare``, the
+report's figures), and ``measured`` is the worse of the two: the same
+``[expect]`` then holds in the regression suite and on the report's cards. The
+measured value is deterministic (fixed
 golden, deterministic local model); the margin absorbs another machine's
 rounding and a re-rendered reference, and is still well inside every
 injected fault's effect on the scene that must catch it (the fault matrix
@@ -34,7 +39,8 @@ import re
 import sys
 from pathlib import Path
 
-from lightcheck import faults, goldens, localmodel, reference, regression, session, storage
+from lightcheck import faults, goldens, localmodel, reference, regression, scenes, session, storage
+from lightcheck.compare import compare
 from lightcheck.scenes.stage import covered_mask
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -66,11 +72,16 @@ def expect_text(sid: str, width: int, height: int, m: dict) -> str:
         spread = ";\n# the reference is deterministic (delta lights, the local model's sample positions)"
     else:
         spread = ""
+    own = ""
+    if "own_resolution" in m:
+        o = m["own_resolution"]
+        own = (f";\n# at the scene's own resolution against its converged reference (the report): "
+               f"SSIM {o['ssim']:.4f}, FLIP {o['flip']:.4f};\n# the thresholds take the worse of the two")
     return (
         f"{MARKER} at the test resolution\n"
         f"# {width}x{height} against tests/golden/reference/{sid}.exr, over the covered pixels "
         f"({100 * m['coverage']:.1f}% of the frame):\n# measured SSIM "
-        f"{m['ssim']:.4f}, mean FLIP {m['flip']:.4f}{spread};\n"
+        f"{m['ssim']:.4f}, mean FLIP {m['flip']:.4f}{spread}{own};\n"
         f"# margins {m['margin_ssim']:.4f} / {m['margin_flip']:.4f} "
         f"(max(0.005, 10% of the distance to perfect, 3x the seed spread)).\n"
         f"[expect]\n"
@@ -95,6 +106,8 @@ def main() -> int:
     parser.add_argument("--no-faults", action="store_true")
     parser.add_argument("--write", action="store_true", help="rewrite the scene files' [expect]")
     parser.add_argument("--json", help="write the measurements here")
+    parser.add_argument("--full-resolution", action="store_true",
+                        help="library scenes: the worse of the test and the scene's own resolution")
     args = parser.parse_args()
 
     session.start()
@@ -114,6 +127,10 @@ def main() -> int:
         row = {"ssim": m.ssim, "flip": m.flip, "seeds": args.seeds if monte_carlo else 0,
                "monte_carlo": monte_carlo, "coverage": m.coverage,
                "full_frame": {"ssim": full.ssim, "flip": full.flip}}
+        if args.full_resolution and path.parent == scenes.LIBRARY_DIR:
+            own = compare(scenes.load(path), hdr_flip=False).metrics.covered
+            row["own_resolution"] = {"ssim": own.ssim, "flip": own.flip}
+            row["ssim"], row["flip"] = min(m.ssim, own.ssim), max(m.flip, own.flip)
         masks[sid] = mask
         ss, fs = [], []
         for seed in range(1, (args.seeds if monte_carlo else 0) + 1):
@@ -124,9 +141,12 @@ def main() -> int:
         row["spread_ssim"] = max(ss, default=0.0)
         row["spread_flip"] = max(fs, default=0.0)
         row["ssim_threshold"], row["flip_threshold"], row["margin_ssim"], row["margin_flip"] = \
-            thresholds(m.ssim, m.flip, row["spread_ssim"], row["spread_flip"])
+            thresholds(row["ssim"], row["flip"], row["spread_ssim"], row["spread_flip"])
         print(f"{sid:32s} covered {100 * m.coverage:4.1f}%: SSIM {m.ssim:.4f} FLIP {m.flip:.4f} "
-              f"(full frame {full.ssim:.4f} {full.flip:.4f})  spread {row['spread_ssim']:.4f} "
+              f"(full frame {full.ssim:.4f} {full.flip:.4f})"
+              + (f" own resolution {row['own_resolution']['ssim']:.4f} "
+                 f"{row['own_resolution']['flip']:.4f}" if "own_resolution" in row else "")
+              + f"  spread {row['spread_ssim']:.4f} "
               f"{row['spread_flip']:.4f}  -> ssim >= {row['ssim_threshold']:.3f}, "
               f"flip <= {row['flip_threshold']:.3f}", flush=True)
         table[sid] = row

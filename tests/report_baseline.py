@@ -21,7 +21,8 @@ FIXTURE = Path(__file__).resolve().parent / "fixtures" / "report_baseline.json"
 VOLATILE = {"generated", "versions", "timing", "timing_ms", "cold_ms", "warm_ms", "warm_runs",
             "render_ms", "cached", "key", "measured", "reference_warm_ms", "file", "local_ms",
             "monte_carlo_ms", "matching_cost",  # which Monte Carlo point is cheapest: timing
-            "seconds", "scene_file"}  # a converged reference's wall time (issue 15); where the scene is
+            "seconds", "scene_file",  # a converged reference's wall time (issue 15); where the scene is
+            "half_ms"}  # half B's time of a converged reference (the noise floor's time)
 
 
 def stable(value):

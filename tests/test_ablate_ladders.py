@@ -116,3 +116,20 @@ def test_leftover_is_split(scene_from):
     for p in parts.values():
         assert 0.0 <= p.ssim_error < 0.5 and np.isfinite(p.flip) and p.how
     assert parts["ambient occlusion"].flip > 0.0  # the sphere shadows the floor's sky
+
+
+def test_the_leftover_noise_floor_is_the_references_halves(scene_from, monkeypatch):
+    """Given the reference's noise figure, the floor is its halves: no reference is rendered."""
+    text = SCENE.format(ambient="[ambient]\ncolor = [0.1, 0.1, 0.1]", light=AREA)
+    scene = scene_from(text.replace("resolution = [48, 36]", "resolution = [32, 24]"))
+    ref = reference.Renderer(scene, spp=64).render()
+    noise = {"spp": 512, "ssim_error": 0.0123, "flip": 0.0456, "half_ms": 7.0}
+    rendered = []
+    real = reference.Renderer.render
+    monkeypatch.setattr(reference.Renderer, "render",
+                        lambda self, *a, **k: rendered.append(self.scene) or real(self, *a, **k))
+    parts = {p.name: p for p in ablate.leftover_parts(scene, ref, PRESETS["physical"], noise=noise)}
+    floor = parts["noise floor"]
+    assert (floor.ssim_error, floor.flip) == (0.0123, 0.0456) and "256 spp each" in floor.how
+    assert all(s.lights != scene.lights or s.ambient != scene.ambient for s in rendered) or \
+        not rendered  # only the other parts' references (light size, ambient only) rendered

@@ -63,3 +63,59 @@ def test_the_sweep_of_a_small_scene_is_monotone_within_its_spread():
     assert mc[-1].ssim_error < mc[0].ssim_error / 4
     floor = points[-1]
     assert floor.family == "noise floor" and floor.spp == 64
+
+
+def test_ladder_done_at_the_match_or_where_the_curve_is_flat():
+    curve = [_mc(1, 0.08), _mc(2, 0.04), _mc(4, 0.02)]
+    floor = _mc(64, 0.004, family="noise floor")
+    assert not accuracy.ladder_done([], 0.5, floor)
+    assert accuracy.ladder_done(curve, 0.03, floor)          # 0.02 <= the local error
+    assert not accuracy.ladder_done(curve, 0.01, floor)      # not yet as accurate
+    assert accuracy.ladder_done(curve + [_mc(8, 0.0055)], 0.001, floor)   # within FLAT x floor
+    assert not accuracy.ladder_done(curve, None, None)
+
+
+def test_a_ladder_with_the_references_halves_stops_at_the_match_and_renders_no_floor(monkeypatch):
+    """With the halves as the floor the ladder climbs only to the match; nothing at the top."""
+    scene = scenes.with_overrides(scenes.load(ROOT / "scenes" / "area_pawn.toml"),
+                                  {"camera.resolution": [48, 36]})
+    ref = reference.Renderer(scene, spp=256).render(seed=0)
+    noise = {"spp": 512, "ssim_error": 0.001, "flip": 0.01, "half_ms": 12.5}
+    counts = []
+    real = reference.Renderer.render
+    monkeypatch.setattr(reference.Renderer, "render",
+                        lambda self, seed=0, spp=None: counts.append(spp) or real(self, seed, spp))
+    full = accuracy.monte_carlo_points(scene, ref, 256, budget_ms=0.0, noise=noise)
+    ladder = [p for p in full if p.family == "monte carlo"]
+    assert ladder[-1].spp == 256  # no local error: to the halves' count
+    stop = ladder[2].ssim_error   # the third count's mean
+    expected = [p.spp for p in ladder[:next(i for i, p in enumerate(ladder)
+                                             if p.ssim_error <= stop) + 1]]
+    counts.clear()
+    points = accuracy.monte_carlo_points(scene, ref, 256, budget_ms=0.0, noise=noise,
+                                         local_error=stop)
+    mc = [p for p in points if p.family == "monte carlo"]
+    assert [p.spp for p in mc] == expected and len(expected) <= 3
+    assert max(counts) == expected[-1]  # nothing rendered above the match, no floor render
+    floor = points[-1]
+    assert (floor.family, floor.spp, floor.ssim_error, floor.flip, floor.warm_ms, floor.seeds) == \
+        ("noise floor", 256, 0.001, 0.01, 12.5, 1)
+    assert accuracy.matching_cost([Point("local", "local", 16, 1.0, stop, 0.1), *points]) \
+        ["monte_carlo_spp"] == expected[-1]
+
+
+def test_a_cached_ladder_that_stopped_short_is_measured_again(tmp_path, monkeypatch):
+    from lightcheck import sweeps
+
+    monkeypatch.setenv("LIGHTCHECK_CACHE", str(tmp_path))
+    scene = scenes.with_overrides(scenes.load(ROOT / "scenes" / "area_pawn.toml"),
+                                  {"camera.resolution": [32, 24]})
+    ref = reference.Renderer(scene, spp=64).render(seed=0)
+    meta = {"spp": 64, "key": "k", "sampler": "multijitter", "integrator": "direct",
+            "noise": {"spp": 64, "ssim_error": 1e-4, "flip": 1e-3, "half_ms": 1.0}}
+    first, info = sweeps.monte_carlo(scene, ref, meta, True, local_error=0.99)
+    assert not info["cached"] and [p.spp for p in first if p.family == "monte carlo"] == [1]
+    again, info = sweeps.monte_carlo(scene, ref, meta, True, local_error=0.99)
+    assert info["cached"] and again == first
+    deeper, info = sweeps.monte_carlo(scene, ref, meta, True, local_error=1e-9)
+    assert not info["cached"] and len([p for p in deeper if p.family == "monte carlo"]) > 1

@@ -174,3 +174,28 @@ def test_noise_figure_is_in_the_cache_entry_and_survives_a_read(tmp_cache):
     strict = converge.Budget(target=stored["noise"]["ssim_error"] / 2)
     _, redone = reference.render_cached(scene, budget=strict)
     assert not redone["cached"] and redone["noise"]["ssim_error"] <= strict.target
+
+
+def test_covered_flip_agrees_with_lightcheck_metrics():
+    """The halves' FLIP (the report's noise floor) is metrics.flip's map averaged over the mask."""
+    rng = np.random.default_rng(2)
+    a = rng.uniform(0.0, 1.0, (48, 64, 3)).astype(np.float32)
+    b = np.clip(a + rng.normal(0.0, 0.05, a.shape), 0, None).astype(np.float32)
+    whole, fmap = metrics.flip(a, b)
+    assert converge.covered_flip(a, b) == pytest.approx(whole, abs=1e-6)
+    mask = np.zeros((48, 64), bool)
+    mask[5:20, 10:40] = True
+    assert converge.covered_flip(a, b, mask) == pytest.approx(float(fmap[mask].mean()), abs=1e-6)
+    assert converge.covered_flip(a, a, mask) == 0.0
+
+
+def test_the_halves_are_measured_for_the_noise_floor(tmp_cache):
+    """The noise figure keeps the halves' FLIP and half B's time: the floor costs no render."""
+    _, meta = reference.render_cached(scene_with(FLOOR, AMBIENT))
+    noise = meta["noise"]
+    assert 0.0 < noise["flip"] < 0.2 and noise["half_ms"] > 0.0
+    assert noise["half_ms"] < noise["seconds"] * 1e3      # one half of the passes, not all
+    r = reference.Renderer(scene_with(FLOOR, AMBIENT))
+    _, given = converge.fixed(r, 64)
+    assert given.flip > 0.0 and given.half_ms > 0.0
+    assert given.spp == 2 * converge.pass_spp(r.sampler, 32, nearest=True)

@@ -117,11 +117,18 @@ def test_report_json_has_every_scene_and_figure(report, built):
         assert {p["family"] for p in points} == {"local", "monte carlo", "noise floor"}
         mc = [p for p in points if p["family"] == "monte carlo"]
         assert mc[0]["spp"] == 1 and all(p["spp"] & (p["spp"] - 1) == 0 for p in mc)
-        # at the reference's count as Mitsuba's sampler takes it in one render (multijitter
-        # rounds a count that is not a square up: a converged 16 + 4 per half = 40 -> 42)
+        # a Monte Carlo reference's floor is its two halves (spp / 2 each, one pair); a
+        # delta-light one's is 3 renders at its count as Mitsuba's sampler takes it
         from lightcheck import reference
-        assert points[-1]["family"] == "noise floor"
-        assert points[-1]["spp"] == reference.effective_spp(ref["sampler"], ref["spp"])
+        floor = points[-1]
+        assert floor["family"] == "noise floor"
+        if ref.get("noise"):
+            assert (floor["spp"], floor["seeds"]) == (ref["spp"] // 2, 1)
+            assert (floor["ssim_error"], floor["flip"]) == (ref["noise"]["ssim_error"],
+                                                            ref["noise"]["flip"])
+            assert mc[-1]["spp"] <= floor["spp"]
+        else:
+            assert floor["spp"] == reference.effective_spp(ref["sampler"], ref["spp"])
         assert all(p["seeds"] == 3 and p["ssim_error_min"] <= p["ssim_error_max"] for p in mc)
         assert s["accuracy"]["matching_cost"]["noise_floor"] == points[-1]["ssim_error"]
         assert all(p["warm_ms"] > 0 and p["ssim_error"] is not None for p in points)

@@ -76,7 +76,9 @@ def _display_path(path: Path) -> str:
 MISTAKES_HINT = ("Each rung starts from the <code>classic</code> preset (the lecture as taught, "
                  "the maths done right) and makes one mistake the lecture warns about; "
                  "<code>naive</code> makes all of them. \u0394SSIM and \u0394FLIP are against "
-                 "the classic rung: positive is worse.")
+                 "the classic rung: positive is worse. The mistakes are measured on the display "
+                 "figures (SSIM, FLIP, energy); HDR-FLIP, which costs more than all of them "
+                 "together, is kept for the approximations, where light above white matters.")
 
 
 def _ablation_rows(lad: dict) -> list[dict]:
@@ -104,23 +106,35 @@ def _ablation_rows(lad: dict) -> list[dict]:
     return rows
 
 
-def _accuracy_sentence(match: dict, max_spp: int, integrator: str) -> str:
+def _floor_words(floor) -> str:
+    """What the sweep's noise floor is: the reference's halves, or renders with other seeds."""
+    if floor is None:
+        return "no noise floor"
+    if floor.seeds == 1:
+        return f"the reference's two independent halves, {floor.spp} spp each"
+    return f"{floor.seeds} renders at the reference's {floor.spp} spp with other seeds"
+
+
+def _accuracy_sentence(match: dict, points: list, integrator: str) -> str:
+    mc = [p for p in points if p.family == "monte carlo"]
+    floor_point = next((p for p in points if p.family == "noise floor"), None)
+    top = max((p.spp for p in mc), default=0)
     best = (f"The best local model ({match['local']}, {cards.fmt_ms(match['local_ms'])}) is at "
             f"1 \u2212 SSIM = {cards.fmt(match['local_ssim_error'], '{:.4f}')} (covered pixels).")
-    floor = (f" The noise floor (two converged renders at {max_spp} spp with different seeds) is "
+    floor = (f" The noise floor ({_floor_words(floor_point)}) is "
              f"{cards.fmt(match.get('noise_floor'), '{:.4f}')}; each Monte Carlo point is "
              f"{match.get('read_from', 'a mean over seeds')}, its bar the smallest and largest.")
     if match["monte_carlo_spp"] is None:
         why = ("it is below the noise floor, so no count can be said to match it"
                if match.get("below_noise_floor") else "no count of the ladder reaches it")
-        return (best + f" No Monte Carlo render ({integrator}, powers of two up to {max_spp} spp) "
-                f"is as close on average: {why}." + floor)
+        return (best + f" No Monte Carlo render ({integrator}, powers of two up to {top} spp, "
+                f"where the curve has flattened) is as close on average: {why}." + floor)
     ratio = match["interpolated_ms"] / max(match["local_ms"], 1e-9)
     return (best + f" Monte Carlo ({integrator}) is as close on average at about "
             f"{match['interpolated_spp']:.0f} spp and {cards.fmt_ms(match['interpolated_ms'])} "
             f"(read from the mean curve; the first count of the ladder there: "
-            f"{match['monte_carlo_spp']} spp, {cards.fmt_ms(match['monte_carlo_ms'])}), "
-            f"{ratio:,.0f}\u00d7 the local model's time." + floor)
+            f"{match['monte_carlo_spp']} spp, {cards.fmt_ms(match['monte_carlo_ms'])}; the ladder "
+            f"stops there), {ratio:,.0f}\u00d7 the local model's time." + floor)
 
 
 def _noise_entry(meta: dict) -> dict | None:
@@ -157,14 +171,15 @@ def _scene(m: SceneMeasurement, folder: Path, card_id: str) -> tuple[dict, dict,
     extra = {
         "file": _display_path(m.path),
         "config": _config_text(scene),
-        "reference_warm": cards.fmt_ms(reference_warm_ms) if reference_warm_ms else None,
+        "reference_warm": (f"{cards.fmt_ms(reference_warm_ms)} at {m.reference_warm_spp} spp"
+                           if reference_warm_ms else None),
         "reference_noise": (noise_line(meta) or "").replace("1 - SSIM", "1 \u2212 SSIM") or None,
         "ablation": {"rows": _ablation_rows(lad_dict), "chart": f"{rel}/ablation.png",
                      "left_out": lad_dict["left_out"]},
         "ladders": [viewer.ladder_strip(m.ladder, folder / rel, rel)],  # rung pictures
         "leftover": lad_dict.get("leftover", []),
         "accuracy": {"plot": f"{rel}/accuracy.png",
-                     "sentence": _accuracy_sentence(match, max_spp, meta["integrator"]),
+                     "sentence": _accuracy_sentence(match, m.points, meta["integrator"]),
                      "cached": m.monte_carlo["cached"], "measured": m.monte_carlo["measured"]},
     }
     mistakes = m.ladder.mistakes

@@ -114,7 +114,7 @@ def accuracy_chart(points: list, path: Path, title: str, match: dict | None = No
 
     Monte Carlo: the mean over seeds (line) with the smallest and largest
     error over the seeds (error bars), labelled with its spp; the noise floor
-    (two converged renders with different seeds) as a dashed grey line; each
+    (the reference's halves, or renders with other seeds) as a dashed grey line; each
     local model variant as a square with a dotted line at its error; with
     ``match`` (:func:`lightcheck.accuracy.matching_cost`), the Monte Carlo
     time that matches the best local model as a vertical line.
@@ -139,7 +139,8 @@ def accuracy_chart(points: list, path: Path, title: str, match: dict | None = No
                             textcoords="offset points", xytext=(4, 4), color="#555")
         if floor is not None:
             ax.axhline(value(floor, key), color="#999", lw=1.0, ls="--",
-                       label=f"noise floor: {floor.spp} spp, another seed")
+                       label=(f"noise floor: the reference's halves, {floor.spp} spp each"
+                              if floor.seeds == 1 else f"noise floor: {floor.spp} spp, other seeds"))
         for p, colour in zip(local, ("#d95f02", "#7570b3", "#1b9e77", "#e7298a")):
             ax.plot([p.warm_ms], [value(p, key)], "s", color=colour, ms=7, label=p.method)
             ax.axhline(value(p, key), color=colour, lw=0.8, ls=":")

@@ -49,9 +49,15 @@ class SceneMeasurement:
 
     @property
     def reference_warm_ms(self) -> float | None:
-        """The warm time of the reference's own spp (the sweep's noise-floor point)."""
+        """The warm time of the sweep's noise-floor render (a half of a Monte Carlo reference,
+        the reference's own spp for a delta-light one): :attr:`reference_warm_spp` samples."""
         floor = [p for p in self.points if p.family == "noise floor"]
         return floor[-1].warm_ms if floor else None
+
+    @property
+    def reference_warm_spp(self) -> int | None:
+        floor = [p for p in self.points if p.family == "noise floor"]
+        return floor[-1].spp if floor else None
 
 
 def remembering(reference_key: str | None, use_cache: bool):
@@ -112,7 +118,8 @@ def measure_scene(path: Path, scene, *, repeats: int, use_cache: bool, steps,
         lad = ablate.ladder(scene, comparison.reference, repeats=repeats,
                             progress=lambda: steps.update(1), hdr_flip=True, renders=renders,
                             remember=remembering(comparison.reference_info.details.get("key"),
-                                                 use_cache))
+                                                 use_cache),
+                            noise=comparison.reference_info.details.get("noise"))
     steps.update(len(lad.left_out))
     meta = comparison.reference_info.details
     max_spp = int(meta["spp"])
@@ -123,10 +130,12 @@ def measure_scene(path: Path, scene, *, repeats: int, use_cache: bool, steps,
     with clock(times, "sweep_ms"):
         points = accuracy.local_points(scene, comparison.reference, repeats, renders=renders)
         steps.update(1)
+        best = min(p.ssim_error for p in points)
+        done = []  # one entry per step the sweep reported
         mc_points, mc_info = sweeps.monte_carlo(scene, comparison.reference, dict(meta), use_cache,
-                                                progress=lambda: steps.update(1))
-        if mc_info["cached"]:
-            steps.update(counts)
+                                                progress=lambda: (steps.update(1), done.append(1)),
+                                                local_error=best)
+        steps.update(max(counts - len(done), 0))  # a cached ladder, or one that stopped early
     return SceneMeasurement(path, scene, comparison, lad, points + mc_points, mc_info, times,
                             glsl_comparison,
                             {"rendered": renders.rendered, "reused": renders.reused})
