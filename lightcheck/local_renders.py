@@ -14,12 +14,17 @@ the accuracy sweep's local points. Several of these are the same render:
 :class:`LocalRenders` renders each distinct (scene, config) once (cold, then
 ``repeats`` warm runs: :func:`lightcheck.timing.cold_and_warm`) and gives
 every caller the same image and timing; figures against a reference are
-kept per (render, reference, HDR-FLIP or not). The key is the scene's
+kept per (image content, reference, HDR-FLIP or not): a switch that leaves the
+image bit-identical (a one-sided test where no back face is seen) costs no figure. The key is the scene's
 content as the local model sees it (every key but the texts, ``[expect]`` and
 ``[glsl]``) and the frozen :class:`lightcheck.localmodel.LocalConfig`.
 """
 
 from __future__ import annotations
+
+import hashlib
+
+import numpy as np
 
 from . import metrics
 from .timing import Timing, cold_and_warm
@@ -44,6 +49,7 @@ class LocalRenders:
         self._figures: dict = {}
         self.rendered = 0   # distinct renders made
         self.reused = 0     # requests answered from an earlier render
+        self.figures_reused = 0  # figure requests answered for an equal image
 
     def stage(self, scene):
         """The shared stage (geometry, camera, film): the same for every variant of the scene's
@@ -78,14 +84,20 @@ class LocalRenders:
 
     def measure(self, scene, config, ref, hdr_flip: bool = False) -> tuple:
         """(image, timing, :class:`metrics.Metrics` against ``ref``, over the covered pixels and
-        the full frame), each computed once (a request without HDR-FLIP gets the figures with
-        it where those were computed: the other figures are the same)."""
+        the full frame), computed once per distinct image content (a request without HDR-FLIP
+        gets the figures with it where those were computed: the other figures are the same)."""
         image, timing = self.render(scene, config)
-        key = (scene_key(scene), config, id(ref), hdr_flip)
+        # figures belong to the image's content: a rung whose image equals another's (a switch
+        # that changes nothing here) gets that image's figures, computed once
+        digest = hashlib.blake2b(np.ascontiguousarray(image).tobytes(), digest_size=16).digest()
+        key = (digest, image.shape, id(ref), hdr_flip)
         with_hdr = key[:3] + (True,)
         if not hdr_flip and with_hdr in self._figures:  # the figures with HDR-FLIP hold these
+            self.figures_reused += 1
             return image, timing, self._figures[with_hdr][1]
-        if key not in self._figures:
+        if key in self._figures:
+            self.figures_reused += 1
+        else:
             self._figures[key] = (ref, metrics.compare(image, ref, hdr_flip=hdr_flip,
                                                                   mask=self.covered(scene)))  # ref kept: id stays unique
         return image, timing, self._figures[key][1]

@@ -138,4 +138,5 @@ def measure_scene(path: Path, scene, *, repeats: int, use_cache: bool, steps,
         steps.update(max(counts - len(done), 0))  # a cached ladder, or one that stopped early
     return SceneMeasurement(path, scene, comparison, lad, points + mc_points, mc_info, times,
                             glsl_comparison,
-                            {"rendered": renders.rendered, "reused": renders.reused})
+                            {"rendered": renders.rendered, "reused": renders.reused,
+                             "figures_reused": renders.figures_reused})
