@@ -72,7 +72,7 @@ def expect_text(sid: str, width: int, height: int, m: dict) -> str:
         spread = ";\n# the reference is deterministic (delta lights, the local model's sample positions)"
     else:
         spread = ""
-    own = ""
+    own, test = "", m.get("test_resolution", m)
     if "own_resolution" in m:
         o = m["own_resolution"]
         own = (f";\n# at the scene's own resolution against its converged reference (the report): "
@@ -81,7 +81,7 @@ def expect_text(sid: str, width: int, height: int, m: dict) -> str:
         f"{MARKER} at the test resolution\n"
         f"# {width}x{height} against tests/golden/reference/{sid}.exr, over the covered pixels "
         f"({100 * m['coverage']:.1f}% of the frame):\n# measured SSIM "
-        f"{m['ssim']:.4f}, mean FLIP {m['flip']:.4f}{spread}{own};\n"
+        f"{test['ssim']:.4f}, mean FLIP {test['flip']:.4f}{spread}{own};\n"
         f"# margins {m['margin_ssim']:.4f} / {m['margin_flip']:.4f} "
         f"(max(0.005, 10% of the distance to perfect, 3x the seed spread)).\n"
         f"[expect]\n"
@@ -130,6 +130,7 @@ def main() -> int:
         if args.full_resolution and path.parent == scenes.LIBRARY_DIR:
             own = compare(scenes.load(path), hdr_flip=False).metrics.covered
             row["own_resolution"] = {"ssim": own.ssim, "flip": own.flip}
+            row["test_resolution"] = {"ssim": m.ssim, "flip": m.flip}
             row["ssim"], row["flip"] = min(m.ssim, own.ssim), max(m.flip, own.flip)
         masks[sid] = mask
         ss, fs = [], []
