@@ -427,6 +427,16 @@ def _error_against(other):
     return lambda estimate: 1.0 - metrics.ssim(estimate, other)[0]
 
 
+def _part_budget(variant, noise: dict | None):
+    """The spend of a part's reference: its integrator's budget, aiming no lower than the scene's
+    own reference's noise figure (a part measured against that reference, or listed beside its
+    noise floor, gains nothing from being more precise than it)."""
+    budget = reference.converge.BUDGETS[plan(variant).integrator]
+    if noise and noise.get("ssim_error") is not None:
+        budget = replace(budget, target=max(budget.target, float(noise["ssim_error"])))
+    return budget
+
+
 def _part(name, what, how, image, ref, mask) -> Part:
     """The part as the error between ``image`` and ``ref`` over the covered pixels ``mask``."""
     f = metrics.compare(image, ref, hdr_flip=False, mask=mask).headline
@@ -440,6 +450,8 @@ def leftover_parts(scene, ref, physical, remember=None, noise: dict | None = Non
 
     The noise floor is the reference's own two halves where ``noise`` (its
     ``reference.converge.Noise`` as a dict) has their figures: nothing is rendered.
+    Each part's reference converges to a tenth of the difference it measures, but no
+    further than the scene's reference's own noise figure (:func:`_part_budget`).
     Otherwise it renders a whole second reference (the plan's spp, seed 1): its
     figures are deterministic, so ``remember(name, compute)`` (the report's cache,
     keyed by the reference) may return them instead of rendering again."""
@@ -458,14 +470,16 @@ def leftover_parts(scene, ref, physical, remember=None, noise: dict | None = Non
     if scene.effects.indirect:
         direct = scene.model_copy(update={"effects": scene.effects.model_copy(
             update={"indirect": False})})
-        direct_ref = reference.render_cached(direct, local_error=_error_against(ref))[0]
+        direct_ref = reference.render_cached(direct, local_error=_error_against(ref),
+                                             budget=_part_budget(direct, noise))[0]
     if has_area:
         # with indirect light the size is measured on the direct light (the indirect part is
         # measured apart): a chain path(area) -> direct(area) -> direct(points), one effect a step
         sized, sized_ref = (direct, direct_ref) if direct is not None else (scene, ref)
         points = sized.model_copy(update={"lights": [
             light if light.type != "area" else _point_of(light) for light in sized.lights]})
-        img = reference.render_cached(points, local_error=_error_against(sized_ref))[0]
+        img = reference.render_cached(points, local_error=_error_against(sized_ref),
+                                      budget=_part_budget(points, noise))[0]
         against = ("the direct-light reference (the indirect part is measured apart)"
                    if direct is not None else "the reference")
         parts.append(_part("light size", "penumbrae and highlights broadened by area lights",
@@ -474,7 +488,8 @@ def leftover_parts(scene, ref, physical, remember=None, noise: dict | None = Non
     if occluders:
         ambient_only = scene.model_copy(update={"lights": []})
         local = localmodel.Renderer(phong_everywhere(ambient_only), config=physical).render()
-        img = reference.render_cached(ambient_only, local_error=_error_against(local))[0]
+        img = reference.render_cached(ambient_only, local_error=_error_against(local),
+                                      budget=_part_budget(ambient_only, noise))[0]
         parts.append(_part("ambient occlusion", "the environment hidden by the scene itself",
                            "local model's unoccluded ambient against the reference's "
                            "ambient-only render", local, img, mask))

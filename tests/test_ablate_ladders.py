@@ -133,3 +133,13 @@ def test_the_leftover_noise_floor_is_the_references_halves(scene_from, monkeypat
     assert (floor.ssim_error, floor.flip) == (0.0123, 0.0456) and "256 spp each" in floor.how
     assert all(s.lights != scene.lights or s.ambient != scene.ambient for s in rendered) or \
         not rendered  # only the other parts' references (light size, ambient only) rendered
+
+
+def test_a_parts_reference_aims_no_lower_than_the_scenes_noise(scene_from):
+    text = SCENE.format(ambient="[ambient]\ncolor = [0.1, 0.1, 0.1]", light=AREA)
+    scene = scene_from(text)
+    default = reference.converge.BUDGETS["direct"]
+    assert ablate._part_budget(scene, None) == default
+    assert ablate._part_budget(scene, {"ssim_error": 0.0001}).target == default.target
+    loose = ablate._part_budget(scene, {"ssim_error": 0.015})
+    assert loose.target == 0.015 and loose.max_spp == default.max_spp
