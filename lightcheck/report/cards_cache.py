@@ -190,6 +190,7 @@ def reference_digest(ref_key: str) -> str | None:
     return sha if isinstance(sha, str) and len(sha) == 64 else None
 
 
+@functools.cache
 def _versions() -> dict:
     out = {"python": sys.version.split()[0]}
     for dist in LIBRARIES:
@@ -226,11 +227,16 @@ def _read_record(path: Path):
         return None
 
 
+#: Keys whose values are where the scene file is, never an image of the card.
+_NOT_IMAGES = {"file", "scene_file"}
+
+
 def _paths_named(value, prefix: str, found: set) -> set:
     """Every string in ``value`` (recursively) that names a file under ``prefix``."""
     if isinstance(value, dict):
-        for v in value.values():
-            _paths_named(v, prefix, found)
+        for k, v in value.items():
+            if k not in _NOT_IMAGES:
+                _paths_named(v, prefix, found)
     elif isinstance(value, list):
         for v in value:
             _paths_named(v, prefix, found)
