@@ -49,7 +49,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 def stage_text(title: str, eye, target, res: int, spp: int) -> str:
     """The start of every benchmark scene (also benchmarks/scaling.py's): the camera, a dim
     ambient and the glossy ivory material of the objects."""
-    return (f'title = "{title}"\n[camera]\neye = {list(eye)}\ntarget = {list(target)}\n'
+    return (f'format = 2\ntitle = "{title}"\n[camera]\neye = {list(eye)}\ntarget = {list(target)}\n'
             f"fov = 40.0\nresolution = [{res}, {res}]\nspp = {spp}\n"
             "[ambient]\ncolor = [0.03, 0.03, 0.03]\n"
             "[materials.ivory]\nkd = [0.7, 0.65, 0.55]\nks = [0.3, 0.3, 0.3]\nshininess = 40.0\n")

@@ -176,7 +176,16 @@ class Frame:
         return Hit(valid, obj, face, vertices, (1.0 - b1 - b2, b1, b2), -ray.d)
 
     def shade_pixels(self, hit: Hit) -> mi.Color3f:
-        """Each hit's colour by its object's pipeline (black where ``hit.valid`` is false)."""
+        """Each hit's colour by its object's pipeline (black where ``hit.valid`` is false).
+
+        The shading is a branch on ``hit.valid`` (``dr.if_stmt``): a packet of
+        samples that all miss (the background) skips it, as Mitsuba's own
+        surface interaction is computed only for rays that hit a shape.
+        """
+        return dr.if_stmt((hit,), hit.valid, self._shade_hits,
+                          lambda hit: dr.zeros(mi.Color3f, dr.width(hit.valid)), label="hit")
+
+    def _shade_hits(self, hit: Hit) -> mi.Color3f:
         pipelines = {"flat": flat.shade_pixels, "gouraud": gouraud.shade_pixels,
                      "phong": phong.shade_pixels}
         modes = sorted(self.traced.shading_modes, key=SHADING_IDS.get)

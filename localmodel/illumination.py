@@ -58,22 +58,24 @@ def specular(material: SurfaceMaterial, n: mi.Vector3f, l: mi.Vector3f, v: mi.Ve
              n_dot_l: mi.Float, traced: Traced) -> mi.Color3f:
     """Ks * spec for one light, Phong or Blinn-Phong, classic or normalized.
 
-    With both models in the scene the cosine (R.V or N.H) and the
-    normalization are selected per material before the one power is taken.
-    A few whole-number shininesses (the common case) are traced as constants,
-    each a short chain of multiplies, selected per material.
+    With both models in the scene the cosine (R.V or N.H) is a branch on the
+    material's model (``dr.if_stmt``: a packet of samples on one material
+    computes one of them, not both); the normalization is selected, then the
+    cosine is clipped and the one power is taken. A few whole-number
+    shininesses (the common case) are traced as constants, each a short chain
+    of multiplies (sharing their squarings), selected per material.
     """
     constants = traced.shininess_constants
     s = constants[0] if len(constants) == 1 else material.shininess
-    lobes = []
-    if "phong" in traced.models:
-        lobes.append((terms.phong_cosine(n, l, v), terms.phong_normalization(s)))
-    if "blinn-phong" in traced.models:
-        lobes.append((terms.blinn_phong_cosine(n, l, v), terms.blinn_phong_normalization(s)))
-    cosine, norm = lobes[0]
-    if len(lobes) == 2:
-        cosine = dr.select(material.blinn, lobes[1][0], cosine)
-        norm = dr.select(material.blinn, lobes[1][1], norm)
+    if len(traced.models) == 2:
+        cosine = dr.if_stmt((n, l, v), material.blinn, terms.n_dot_h, terms.r_dot_v, label="lobe")
+        norm = dr.select(material.blinn, terms.blinn_phong_normalization(s),
+                         terms.phong_normalization(s))
+    elif "phong" in traced.models:
+        cosine, norm = terms.r_dot_v(n, l, v), terms.phong_normalization(s)
+    else:
+        cosine, norm = terms.n_dot_h(n, l, v), terms.blinn_phong_normalization(s)
+    cosine = terms.clip_cosine(cosine)
     if len(constants) > 1:
         lobe = safe_pow(cosine, constants[0])
         for value in constants[1:]:

@@ -69,11 +69,14 @@ def safe_pow(x, s):
     An array ``s`` (one shininess per material) is exp2(s * log2(x)), valid
     for any float s >= 0, 1e6 included; x = 1 gives exactly 1 for every s.
     A Python number ``s`` that is a whole number is traced as repeated
-    squaring instead (~10 operations rather than ~100).
+    squaring instead (~10 operations rather than ~100); for s >= 1 that
+    already gives 0^s = 0, so only s = 0 needs the select.
     """
     x = mi.Float(x)
     if isinstance(s, (int, float)) and float(s).is_integer() and 0 <= s <= MAX_SQUARING_EXPONENT:
-        p = dr.power(x, int(s))
+        if s >= 1:
+            return dr.power(x, int(s))
+        p = dr.power(x, 0)
     else:
         p = dr.exp2(s * dr.log2(dr.maximum(x, TINY)))
     return dr.select(x > 0, p, 0.0)

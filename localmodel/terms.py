@@ -29,10 +29,23 @@ def reflect(l, n):
     return 2.0 * dr.dot(n, l) * n - l
 
 
+def clip_cosine(c):
+    """A lobe's cosine clipped to [0, 1].
+
+    The upper clip matters: rounding gives R.V or N.H up to 1 + 2e-7, which
+    s = 1e6 would raise to 1.27.
+    """
+    return dr.clip(c, 0.0, 1.0)
+
+
+def r_dot_v(n, l, v):
+    """R.V with R = 2(N.L)N - L (unclipped)."""
+    return dr.dot(reflect(l, n), v)
+
+
 def phong_cosine(n, l, v):
     """max(R.V, 0) with R = 2(N.L)N - L: the cosine Phong's lobe raises to the shininess."""
-    # clipped to 1: rounding gives R.V up to 1 + 2e-7, which s = 1e6 would raise to 1.27
-    return dr.clip(dr.dot(reflect(l, n), v), 0.0, 1.0)
+    return clip_cosine(r_dot_v(n, l, v))
 
 
 def phong_lobe(n, l, v, shininess):
@@ -45,10 +58,14 @@ def half_vector(l, v, n):
     return unit(l + v, n)  # |L + V| <= 2
 
 
+def n_dot_h(n, l, v):
+    """N.H with H = normalize(L + V) (unclipped)."""
+    return dr.dot(n, half_vector(l, v, n))
+
+
 def blinn_phong_cosine(n, l, v):
     """max(N.H, 0) with H = normalize(L + V): the cosine Blinn-Phong's lobe raises to the shininess."""
-    # clipped to 1: rounding gives N.H up to 1 + 2e-7, which s = 1e6 would raise to 1.27
-    return dr.clip(dr.dot(n, half_vector(l, v, n)), 0.0, 1.0)
+    return clip_cosine(n_dot_h(n, l, v))
 
 
 def blinn_phong_lobe(n, l, v, shininess):
