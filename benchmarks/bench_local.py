@@ -17,26 +17,32 @@ Mitsuba's ``aov`` integrator with ``nn:sh_normal`` (visibility only, the floor):
 
 Method (DESIGN.md, "Timing"): each row is rendered once cold (compilation),
 then timed in *pairs* with ``aov``: for each of ``--repeats`` rounds, every row
-in turn is timed right next to an ``aov`` render (aov first in even rounds,
-second in odd ones, so neither gets the warmer slot), the rows' rounds
-interleaved (A B A C ... A B A C ...) so slow drift of the machine falls on
-every row alike. A row's ratio is the median of its per-pair ratios
-row / aov, its spread the interquartile range of those ratios; its warm time
-the median of its runs. The ``aov`` row pairs two ``aov`` renders: its spread
-is the method's own noise floor. On a quiet machine two runs should agree
-within +-3% (not verified here: the machine was shared when this was written).
+in turn is timed right next to an ``aov`` render (aov first on a row's even
+pairs, second on its odd ones, so neither gets the warmer slot), the rows'
+rounds interleaved (A B A C ... A B A C ...) so slow drift of the machine falls
+on every row alike. A row's ratio is the median of its per-pair ratios
+row / aov, its spread the interquartile range of those ratios, its precision
+the median's relative standard error (from the IQR: :func:`relative_se`); its
+warm time the median of its runs. Rows whose standard error is above
+``--target-se`` then get more rounds, interleaved among themselves, until they
+meet it, reach ``--max-pairs`` or ``--budget`` seconds are spent. The ``aov``
+row pairs two ``aov`` renders: its spread is the method's own noise floor.
+The table ends with the load average before and after.
 
 Run: ``make bench`` or ``python benchmarks/bench_local.py [--resolution 512]
-[--spp 16] [--repeats 15] [--json]``. ``--json`` prints one object with the
-keys ``resolution, spp, repeats, variant, aov_warm_ms, rows`` (each row:
-``cold_ms, warm_ms, ratio_to_aov, operations``, plus ``ratio_q1, ratio_q3,
-ratio_iqr, pairs, skipped, note``).
+[--spp 16] [--repeats 20] [--target-se 0.006] [--budget 60] [--max-pairs 80]
+[--json]``. ``--json`` prints one object with the keys ``resolution, spp,
+repeats, variant, aov_warm_ms, rows`` (each row: ``cold_ms, warm_ms,
+ratio_to_aov, operations``, plus ``ratio_q1, ratio_q3, ratio_iqr, ratio_se,
+pairs, skipped, note``), ``load_average`` and ``seconds``.
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import math
+import os
 import statistics
 import sys
 import time
@@ -133,35 +139,68 @@ def quartiles(values: list[float]) -> tuple[float, float, float]:
     return q1, q2, q3
 
 
-def measure(floor: Row, rows: list[Row], repeats: int) -> None:
-    """Cold runs, then ``repeats`` interleaved rounds of (aov, row) pairs (module docstring)."""
+def relative_se(ratios: list[float]) -> float:
+    """The standard error of the median of ``ratios``, relative to it.
+
+    From the interquartile range: sigma ~ IQR / 1.349 for a normal spread, and
+    the median's standard error is sqrt(pi/2) * sigma / sqrt(n).
+    """
+    if len(ratios) < 4:
+        return math.inf
+    q1, q2, q3 = quartiles(ratios)
+    return math.sqrt(math.pi / 2) * (q3 - q1) / 1.349 / math.sqrt(len(ratios)) / q2
+
+
+def pair(floor: Row, row: Row) -> None:
+    """One (aov, row) pair; aov goes first on the row's even pairs, second on its odd ones."""
+    if len(row.ratios) % 2 == 0:
+        a = timed_ms(floor.run)
+        b = timed_ms(row.run) * row.scale
+    else:
+        b = timed_ms(row.run) * row.scale
+        a = timed_ms(floor.run)
+    floor.runs.append(a)
+    if row is not floor:
+        row.runs.append(b)
+    row.ratios.append(b / a)
+
+
+def measure(floor: Row, rows: list[Row], repeats: int, target_se: float | None = None,
+            budget_s: float = 0.0, max_pairs: int = 0) -> None:
+    """Cold runs, then ``repeats`` interleaved rounds of (aov, row) pairs (module docstring).
+
+    Then, while ``budget_s`` seconds last, more rounds for the rows whose median
+    ratio is less precise than ``target_se`` (its relative standard error, see
+    :func:`relative_se`), each row up to ``max_pairs`` pairs.
+    """
     live = [r for r in [floor] + rows if r.skipped is None]
     for row in live:
         if row.cold_ms != row.cold_ms:  # NaN: not yet run
             row.cold_ms = timed_ms(row.run) * row.scale
-    for k in range(repeats):
+    for _ in range(repeats):
         for row in live:
-            if k % 2 == 0:
-                a = timed_ms(floor.run)
-                b = timed_ms(row.run) * row.scale
-            else:
-                b = timed_ms(row.run) * row.scale
-                a = timed_ms(floor.run)
-            floor.runs.append(a)
-            if row is not floor:
-                row.runs.append(b)
-            row.ratios.append(b / a)
+            pair(floor, row)
+    if target_se is None:
+        return
+    start = time.perf_counter()
+    while time.perf_counter() - start < budget_s:
+        noisy = [r for r in live if relative_se(r.ratios) > target_se and len(r.ratios) < max_pairs]
+        if not noisy:
+            break
+        for row in noisy:
+            pair(floor, row)
 
 
 def row_dict(row: Row) -> dict:
     if row.skipped is not None:
         return {"cold_ms": None, "warm_ms": None, "ratio_to_aov": None, "operations": None,
-                "ratio_q1": None, "ratio_q3": None, "ratio_iqr": None, "pairs": 0,
+                "ratio_q1": None, "ratio_q3": None, "ratio_iqr": None, "ratio_se": None, "pairs": 0,
                 "skipped": row.skipped, "note": row.note}
     q1, ratio, q3 = quartiles(row.ratios)
     return {"cold_ms": row.cold_ms, "warm_ms": statistics.median(row.runs),
             "ratio_to_aov": ratio, "operations": row.operations, "ratio_q1": q1, "ratio_q3": q3,
-            "ratio_iqr": q3 - q1, "pairs": len(row.ratios), "skipped": None, "note": row.note}
+            "ratio_iqr": q3 - q1, "ratio_se": relative_se(row.ratios), "pairs": len(row.ratios),
+            "skipped": None, "note": row.note}
 
 
 # -- the rows -----------------------------------------------------------------------------------
@@ -265,11 +304,18 @@ def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--resolution", type=int, default=512)
     parser.add_argument("--spp", type=int, default=16)
-    parser.add_argument("--repeats", type=int, default=15, help="pairs per row")
-    parser.add_argument("--numpy-resolution", type=int, default=96)
+    parser.add_argument("--repeats", type=int, default=20, help="pairs per row, at least")
+    parser.add_argument("--target-se", type=float, default=0.006,
+                        help="more pairs for a row until its median ratio's relative standard "
+                             "error is below this")
+    parser.add_argument("--budget", type=float, default=60.0,
+                        help="seconds for those extra pairs, all rows together")
+    parser.add_argument("--max-pairs", type=int, default=80, help="pairs per row, at most")
+    parser.add_argument("--numpy-resolution", type=int, default=256)
     parser.add_argument("--variant", default=None)
     parser.add_argument("--json", action="store_true")
     args = parser.parse_args()
+    started, load_before = time.perf_counter(), os.getloadavg()[0]
 
     from lightcheck import session
     session.start(args.variant)
@@ -283,13 +329,17 @@ def main() -> int:
                 note="visibility only: the floor")
     glsl, glsl_extra = glsl_rows(args)
     rows = local_rows(args, stage) + glsl + [numpy_row(args)] + reference_rows(args)
-    measure(floor, rows, args.repeats)
+    measure(floor, rows, args.repeats, args.target_se, args.budget, args.max_pairs)
+    load_after = os.getloadavg()[0]
 
     out = {name: row_dict(row) for name, row in ((r.name, r) for r in [floor] + rows)}
     result = {"resolution": args.resolution, "spp": args.spp, "repeats": args.repeats,
               "variant": mi.variant(), "aov_warm_ms": out[floor.name]["warm_ms"], "rows": out,
-              "method": "interleaved (aov, row) pairs; ratio = median of per-pair ratios, "
-                        "spread = their interquartile range"}
+              "method": "interleaved (aov, row) pairs, more for imprecise rows; ratio = median "
+                        "of per-pair ratios, spread = their interquartile range, ratio_se = the "
+                        "median's relative standard error",
+              "target_se": args.target_se, "load_average": [load_before, load_after],
+              "seconds": time.perf_counter() - started}
     result["glsl"] = {}
     for name, more in glsl_extra.items():
         row = out[name]
@@ -297,16 +347,22 @@ def main() -> int:
         result["glsl"][name] = {"cold_ms": row["cold_ms"], "warm_ms": row["warm_ms"],
                                 "local_over_glsl": local["warm_ms"] / row["warm_ms"], **more}
     print(f"{args.resolution}x{args.resolution}, {args.spp} spp, 3 lights + ambient, "
-          f"{mi.variant()}; {args.repeats} interleaved pairs per row with aov")
+          f"{mi.variant()}; {args.repeats} interleaved pairs per row with aov, more (up to "
+          f"{args.max_pairs}, {args.budget:.0f} s in all) where the median's standard error "
+          f"is above {100 * args.target_se:.1f}%")
     print(f"{'renderer':30s} {'cold ms':>9s} {'warm ms':>10s} {'/ aov':>8s} {'IQR':>15s} "
-          f"{'ops':>6s}  note")
+          f"{'se':>6s} {'pairs':>5s} {'ops':>6s}  note")
     for name, row in out.items():
         if row["skipped"]:
             print(f"{name:30s} {'skipped: ' + row['skipped']}")
             continue
         iqr = f"[{row['ratio_q1']:.2f}, {row['ratio_q3']:.2f}]"
+        se = f"{100 * row['ratio_se']:.1f}%"
         print(f"{name:30s} {row['cold_ms']:9.1f} {row['warm_ms']:10.1f} "
-              f"{row['ratio_to_aov']:8.2f} {iqr:>15s} {row['operations'] or '':>6}  {row['note']}")
+              f"{row['ratio_to_aov']:8.2f} {iqr:>15s} {se:>6s} {row['pairs']:5d} "
+              f"{row['operations'] or '':>6}  {row['note']}")
+    print(f"load average {load_before:.1f} before, {load_after:.1f} after; "
+          f"{result['seconds']:.0f} s in all")
     if args.json:
         print(json.dumps(result))
     return 0

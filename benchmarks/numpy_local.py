@@ -48,7 +48,9 @@ def cast(stage, o, d, maxt=None) -> Hits:
     for shape in stage.shapes():
         sid = int(dr.reinterpret_array(mi.UInt32, mi.ShapePtr(shape))[0])
         keys[sid] = int(shape.id().removeprefix("obj_"))
-    obj = np.array([keys.get(int(s), -1) for s in shape_ids])
+    object_of_shape = np.full(max(keys) + 2, -1, np.int64)  # the last entry: any unknown id
+    object_of_shape[list(keys)] = list(keys.values())
+    obj = object_of_shape[np.minimum(shape_ids, len(object_of_shape) - 1)]
     obj = np.where(valid, obj, -1)
     uv = np.array(pi.prim_uv)
     return Hits(valid, obj, np.array(pi.prim_index).astype(np.int64), uv[0].astype(np.float64),

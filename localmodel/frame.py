@@ -180,7 +180,8 @@ class Frame:
 
         The shading is a branch on ``hit.valid`` (``dr.if_stmt``): a packet of
         samples that all miss (the background) skips it, as Mitsuba's own
-        surface interaction is computed only for rays that hit a shape.
+        surface interaction is computed only for rays that hit a shape. With
+        several shading modes in the scene each pipeline is a branch of its own.
         """
         return dr.if_stmt((hit,), hit.valid, self._shade_hits,
                           lambda hit: dr.zeros(mi.Color3f, dr.width(hit.valid)), label="hit")
@@ -193,10 +194,12 @@ class Frame:
             color = pipelines[modes[0]](self, hit, hit.valid)
         else:
             mode = dr.gather(mi.UInt32, self.arrays.shading_id, hit.obj, hit.valid)
-            color = dr.zeros(mi.Color3f, 1)
+            color = dr.zeros(mi.Color3f, dr.width(hit.valid))
             for name in modes:
                 mask = hit.valid & (mode == SHADING_IDS[name])
-                color = dr.select(mask, pipelines[name](self, hit, mask), color)
+                color = dr.if_stmt((hit, mask, color), mask,
+                                   lambda hit, mask, _, name=name: pipelines[name](self, hit, mask),
+                                   lambda hit, mask, color: color, label=name)
         return dr.select(hit.valid, color, 0.0)
 
     def occlusion(self, p: mi.Point3f, side_normal: mi.Vector3f,

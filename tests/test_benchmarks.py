@@ -46,6 +46,36 @@ def test_rows_are_timed_in_interleaved_pairs_with_the_floor(monkeypatch):
     assert bench_local.row_dict(skipped)["ratio_to_aov"] is None
 
 
+def test_imprecise_rows_get_more_pairs_until_the_target(monkeypatch):
+    """After the fixed rounds only rows whose median's standard error is above the target get
+    more pairs, each still alternating which of the two goes first, up to max_pairs."""
+    import itertools
+
+    monkeypatch.setattr(bench_local, "timed_ms", lambda fn: fn())
+    log = []
+
+    def runner(name, values):
+        it = itertools.cycle(values)
+
+        def run():
+            log.append(name)
+            return next(it)
+        return run
+
+    floor = bench_local.Row("aov", runner("aov", [10.0]))
+    steady = bench_local.Row("steady", runner("steady", [20.0]))
+    noisy = bench_local.Row("noisy", runner("noisy", [10.0, 30.0, 12.0, 25.0]))
+    bench_local.measure(floor, [steady, noisy], repeats=4, target_se=0.01, budget_s=60.0,
+                        max_pairs=9)
+    assert len(steady.ratios) == 4 and len(floor.ratios) == 4   # exact: standard error 0
+    assert len(noisy.ratios) == 9                                # capped by max_pairs
+    assert bench_local.relative_se(steady.ratios) == 0.0
+    assert bench_local.relative_se(noisy.ratios) > 0.01
+    extra = log[3 + 2 * 3 * 4:]                                  # after cold runs and 4 rounds
+    assert extra == ["aov", "noisy", "noisy", "aov"] * 2 + ["aov", "noisy"]
+    assert bench_local.row_dict(noisy)["pairs"] == 9
+
+
 def test_numpy_rows_camera_rays_are_mitsubas():
     """The NumPy row shades pinhole rays through pixel centres: those of Mitsuba's camera."""
     import mitsuba as mi
