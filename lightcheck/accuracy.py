@@ -45,7 +45,7 @@ from .timing import timed, timed_with_compile
 SEEDS = 3
 
 #: The ladder stops once its mean error is within this factor of the noise floor (flat from there).
-FLAT = 1.5
+FLAT = 2.0
 
 
 @dataclass(frozen=True)
@@ -173,7 +173,7 @@ def ladder_done(points: list[Point], local_error: float | None, floor: Point | N
 
 
 def monte_carlo_points(scene, ref, max_spp: int, seeds: int = SEEDS, progress=None,
-                       budget_ms: float = 300.0, long_ms: float = 2000.0,
+                       budget_ms: float = 100.0, long_ms: float = 2000.0,
                        local_error: float | None = None, noise: dict | None = None) -> list[Point]:
     """The Monte Carlo ladder (:func:`spp_ladder`) up to where it is done, then the noise floor.
 
