@@ -53,8 +53,9 @@ def cast(stage, o, d, maxt=None) -> Hits:
     obj = object_of_shape[np.minimum(shape_ids, len(object_of_shape) - 1)]
     obj = np.where(valid, obj, -1)
     uv = np.array(pi.prim_uv)
-    return Hits(valid, obj, np.array(pi.prim_index).astype(np.int64), uv[0].astype(np.float64),
-                uv[1].astype(np.float64))
+    with np.errstate(invalid="ignore"):  # a miss's index and uv are undefined: `valid` masks them
+        return Hits(valid, obj, np.array(pi.prim_index).astype(np.int64),
+                    uv[0].astype(np.float64), uv[1].astype(np.float64))
 
 
 # --- the local model in NumPy float64 -----------------------------------------------------
