@@ -64,6 +64,22 @@ def thresholds(measured_ssim: float, measured_flip: float, spread_ssim=0.0, spre
 MARKER = "# [expect] calibrated by scripts/calibrate_thresholds.py"
 
 
+def reseeded(scene, seed: int):
+    """The reference rendered again with other seeds, at the spend of the golden.
+
+    A converged plan's golden spent what its convergence took (``reference.render_cached``,
+    read back from the cache), so the re-render is that many samples in two halves
+    with seeds no convergence pass uses; a given spp is rendered as given."""
+    plan = reference.plan(scene)
+    if not plan.converge:
+        return reference.Renderer(scene).render(seed=seed)
+    total = int(reference.render_cached(scene)[1]["spp"])
+    half = max(1, total // 2)
+    renderer = reference.Renderer(scene, spp=half)
+    return (renderer.render(seed=1000 + 2 * seed, spp=half)
+            + renderer.render(seed=1001 + 2 * seed, spp=half)) / 2
+
+
 def expect_text(sid: str, width: int, height: int, m: dict) -> str:
     if m.get("seeds"):
         spread = (f";\n# references rendered with {m['seeds']} other seeds move them by at most "
@@ -135,7 +151,7 @@ def main() -> int:
         masks[sid] = mask
         ss, fs = [], []
         for seed in range(1, (args.seeds if monte_carlo else 0) + 1):
-            other = reference.Renderer(scene).render(seed=seed)
+            other = reseeded(scene, seed)
             mo = regression.measure(local, other, mask).covered
             ss.append(abs(mo.ssim - m.ssim))
             fs.append(abs(mo.flip - m.flip))
