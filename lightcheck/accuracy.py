@@ -160,6 +160,14 @@ def floor_of_halves(noise: dict | None, method: str) -> Point | None:
                  float(noise["ssim_error"]), float(noise["flip"]))
 
 
+def ladder_top(noise: dict | None, max_spp: int) -> int:
+    """The ladder's highest count: the halves' spp (:func:`floor_of_halves`) where the
+    reference has them, else the reference's ``max_spp`` (one render is never the converged
+    total)."""
+    floor = floor_of_halves(noise, "")
+    return floor.spp if floor is not None else max_spp
+
+
 def ladder_done(points: list[Point], local_error: float | None, floor: Point | None) -> bool:
     """Has the ladder what the report reads from it? Its last mean is as small as the best
     local error (the match and the point before it bracket the crossing), or within
@@ -187,11 +195,11 @@ def monte_carlo_points(scene, ref, max_spp: int, seeds: int = SEEDS, progress=No
     floor is measured at the reference's own ``max_spp`` (the ladder's last point
     again when it got there).
     """
-    floor = floor_of_halves(noise, reference.plan(scene).integrator)
-    top = floor.spp if floor is not None else max_spp  # one render is never the converged total
+    top = ladder_top(noise, max_spp)
     renderer = reference.Renderer(scene, spp=top)
     mask = stage_module.covered_mask(scene, renderer.stage)
     method = renderer.plan.integrator
+    floor = floor_of_halves(noise, method)
     points = []
     for spp in spp_ladder(renderer.sampler, top):
         ms, errors = _measure(renderer, spp, ref, mask, seeds, budget_ms, long_ms)

@@ -46,8 +46,7 @@ def monte_carlo(scene, ref, meta: dict, use_cache: bool, progress=None,
     """
     max_spp = int(meta["spp"])
     noise = meta.get("noise")
-    floor = accuracy.floor_of_halves(noise, meta.get("integrator", ""))
-    top = floor.spp if floor is not None else max_spp
+    top = accuracy.ladder_top(noise, max_spp)
     path = cache_path(meta["key"]) if meta.get("key") else None
     if use_cache and path is not None and path.is_file():
         try:

@@ -55,6 +55,30 @@ ssim = 0.9999
 flip = 0.0001
 """
 
+#: a small delta-light scene, a file per title and light position (shards, measurement cache)
+DELTA_SCENE = """
+title = "{title}"
+description = "Lit from x = {x}."
+[camera]
+eye = [0.0, 1.0, 5.0]
+target = [0.0, 0.3, 0.0]
+fov = 35.0
+resolution = [320, 240]
+spp = 2
+[materials.m]
+kd = [0.6, 0.3, 0.2]
+ks = [0.3, 0.3, 0.3]
+shininess = 20.0
+[[objects]]
+shape = "sphere"
+detail = 12
+material = "m"
+[[lights]]
+type = "point"
+position = [{x}, 3.0, 2.0]
+color = [5.0, 5.0, 5.0]
+"""
+
 LIBRARY_SCENE = ROOT / "scenes" / "spot_pawns.toml"
 
 _built: dict[str, Path] = {}

@@ -35,32 +35,9 @@ from conftest import VARIANT
 from lightcheck.report import build, cards_cache
 from lightcheck.scenes import tempfiles
 from report_baseline import differences, stable
-from report_helpers import cache_at
+from report_helpers import DELTA_SCENE as DELTA, cache_at
 
 RESOLUTION = (48, 36)
-
-DELTA = """
-title = "{title}"
-description = "Lit from x = {x}."
-[camera]
-eye = [0.0, 1.0, 5.0]
-target = [0.0, 0.3, 0.0]
-fov = 35.0
-resolution = [320, 240]
-spp = 2
-[materials.m]
-kd = [0.6, 0.3, 0.2]
-ks = [0.3, 0.3, 0.3]
-shininess = 20.0
-[[objects]]
-shape = "sphere"
-detail = 12
-material = "m"
-[[lights]]
-type = "point"
-position = [{x}, 3.0, 2.0]
-color = [5.0, 5.0, 5.0]
-"""
 
 
 def _write_scene(path: Path, title: str, x: float) -> Path:

@@ -20,31 +20,9 @@ from conftest import ROOT, VARIANT
 from lightcheck.cli import main
 from lightcheck.report.shards import Shard, ShardError
 from report_baseline import differences, stable
-from report_helpers import cache_at, without_expect
+from report_helpers import DELTA_SCENE as DELTA, cache_at, without_expect
 
 RESOLUTION = "48x36"
-
-DELTA = """
-title = "{title}"
-[camera]
-eye = [0.0, 1.0, 5.0]
-target = [0.0, 0.3, 0.0]
-fov = 35.0
-resolution = [320, 240]
-spp = 2
-[materials.m]
-kd = [0.6, 0.3, 0.2]
-ks = [0.3, 0.3, 0.3]
-shininess = 20.0
-[[objects]]
-shape = "sphere"
-detail = 12
-material = "m"
-[[lights]]
-type = "point"
-position = [{x}, 3.0, 2.0]
-color = [5.0, 5.0, 5.0]
-"""
 
 
 def _cli(args) -> tuple[int, str, str]:
