@@ -12,16 +12,14 @@ date they were measured and the local error the ladder stopped at.
 from __future__ import annotations
 
 import datetime
-import hashlib
-import inspect
-import json
 from pathlib import Path
 
 from . import accuracy, storage
+from .scenes import diskcache
 
 
 def cache_path(reference_key: str) -> Path:
-    code = hashlib.sha256(inspect.getsource(accuracy).encode()).hexdigest()[:12]
+    code = diskcache.code_fingerprint([accuracy])[:12]
     return storage.cache_root() / "sweeps" / f"{reference_key}-{code}.json"
 
 
@@ -48,19 +46,16 @@ def monte_carlo(scene, ref, meta: dict, use_cache: bool, progress=None,
     noise = meta.get("noise")
     top = accuracy.ladder_top(noise, max_spp)
     path = cache_path(meta["key"]) if meta.get("key") else None
-    if use_cache and path is not None and path.is_file():
-        try:
-            data = json.loads(path.read_text(encoding="utf-8"))
-            points = [accuracy.Point(**p) for p in data["points"]]
-            if _complete(points, local_error, accuracy.spp_ladder(
-                    meta.get("sampler", "independent"), top)[-1]):
-                return points, {"cached": True, "measured": data.get("measured")}
-        except (OSError, ValueError, TypeError, KeyError, IndexError):
-            pass  # unreadable: measure again
+    if use_cache and path is not None:
+        data = diskcache.load_json(path, lambda d: (d.get("measured"),
+                                                    [accuracy.Point(**p) for p in d["points"]]))
+        if data is not None and _complete(data[1], local_error, accuracy.spp_ladder(
+                meta.get("sampler", "independent"), top)[-1]):
+            return data[1], {"cached": True, "measured": data[0]}  # else damaged or short: measure
     points = accuracy.monte_carlo_points(scene, ref, max_spp, progress=progress,
                                          local_error=local_error, noise=noise)
     measured = datetime.datetime.now().astimezone().isoformat(timespec="seconds")
     if path is not None:
-        storage.write_text(path, json.dumps({"measured": measured, "local_error": local_error,
-                                             "points": [p.as_dict() for p in points]}))
+        diskcache.store_json(path, {"measured": measured, "local_error": local_error,
+                                    "points": [p.as_dict() for p in points]}, "the sweep cache")
     return points, {"cached": False, "measured": measured}

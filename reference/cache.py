@@ -23,14 +23,11 @@ from __future__ import annotations
 import hashlib
 import json
 import os
-import shutil
-import stat
-import sys
 from pathlib import Path
 
 import numpy as np
 
-from lightcheck.scenes import tempfiles
+from lightcheck.scenes import diskcache, tempfiles
 
 FORMAT_VERSION = 5  # 2: multijitter sampler for Monte Carlo references; 3: stress guards (issue 6);
 #                    4: Monte Carlo references converged by measurement, noise figure in the JSON;
@@ -41,17 +38,13 @@ def cache_dir() -> Path:
     return Path(os.environ.get("LIGHTCHECK_CACHE", ".cache/lightcheck")) / "reference"
 
 
-def _file_digest(path: str) -> str:
-    return hashlib.sha256(Path(path).read_bytes()).hexdigest()
-
-
 def canonical(scene) -> dict:
     """The parts of ``scene`` that determine the reference image, JSON-ready."""
     data = scene.model_dump(mode="json", exclude={"format", "title", "description", "local", "expect",
                                                    "glsl"})
     for obj, raw in zip(data["objects"], scene.objects):
         if raw.file is not None:
-            obj["file"] = {"name": Path(raw.file).name, "sha256": _file_digest(raw.file)}
+            obj["file"] = {"name": Path(raw.file).name, "sha256": diskcache.file_sha256(raw.file)}
         obj.pop("shading", None)
     data.pop("reference", None)
     return data
@@ -66,45 +59,31 @@ def key(scene, spp: int | str, variant: str) -> str:
     return hashlib.sha256(text.encode()).hexdigest()[:32]
 
 
+def key_for(scene, variant: str, spp: int | None = None) -> str:
+    """The key under which ``render_cached(scene, spp)`` keeps the reference of ``scene``.
+
+    Its spp part is the planned count, or ``"converged"`` for a Monte Carlo reference
+    converged by measurement (its spp is measured, not chosen).
+    """
+    from .plan import plan
+
+    p = plan(scene, spp)
+    return key(scene, "converged" if p.converge else p.spp, variant)
+
+
+def image_sha256(k: str) -> str | None:
+    """The SHA-256 of entry ``k``'s image as its JSON records it; None if there is no valid JSON."""
+    meta = diskcache.load_json(cache_dir() / f"{k}.json", lambda m: m if _valid_meta(m, k) else None,
+                               MAX_META_BYTES)
+    return None if meta is None else meta["sha256"]
+
+
 #: An entry's metadata: key -> the types its value may have (anything else is damage).
 META_KEYS = {"integrator": (str,), "spp": (int,), "spp_planned": (int,), "reason": (str,),
              "sampler": (str,), "render_ms": (int, float), "key": (str,), "sha256": (str,),
              "bytes": (int,), "shape": (list,)}
 #: A JSON file of an entry is a few hundred bytes; more than this is damage.
 MAX_META_BYTES = 1 << 16
-
-_warned: set[str] = set()
-
-
-def _warn_once(message: str) -> None:
-    """One warning line per message and process: the cache is an optimisation, never fatal."""
-    if message not in _warned:
-        _warned.add(message)
-        print(f"lightcheck: warning: {message}", file=sys.stderr)
-
-
-def _read_regular(path: Path, limit: int) -> bytes | None:
-    """At most ``limit`` bytes of the regular file ``path``; None if it is anything else or longer.
-
-    Opened once and checked through its descriptor, so a link to ``/dev/zero``
-    or a FIFO is never read, and never more than ``limit + 1`` bytes.
-    """
-    try:
-        fd = os.open(path, os.O_RDONLY | getattr(os, "O_NONBLOCK", 0))
-    except OSError:
-        return None
-    try:
-        info = os.fstat(fd)
-        if not stat.S_ISREG(info.st_mode) or info.st_size > limit:
-            return None
-        with os.fdopen(os.dup(fd), "rb") as fh:
-            data = fh.read(limit + 1)
-    except OSError:
-        return None
-    finally:
-        os.close(fd)
-    return data if len(data) <= limit else None
-
 
 def _valid_meta(meta, k: str) -> bool:
     """``meta`` is a dict holding every key of ``META_KEYS`` with a value of its type."""
@@ -132,16 +111,10 @@ def load(k: str):
 
     directory = cache_dir()
     exr, meta_path = directory / f"{k}.exr", directory / f"{k}.json"
-    raw = _read_regular(meta_path, MAX_META_BYTES)
-    if raw is None:
+    meta = diskcache.load_json(meta_path, lambda m: m if _valid_meta(m, k) else None, MAX_META_BYTES)
+    if meta is None:
         return None
-    try:
-        meta = json.loads(raw.decode("utf-8"))
-    except (ValueError, RecursionError):
-        return None
-    if not _valid_meta(meta, k):
-        return None
-    data = _read_regular(exr, meta["bytes"])
+    data = diskcache.read_regular(exr, meta["bytes"])
     if data is None or len(data) != meta["bytes"] or hashlib.sha256(data).hexdigest() != meta["sha256"]:
         return None
     try:
@@ -154,13 +127,6 @@ def load(k: str):
     if list(image.shape) != meta["shape"] or not np.isfinite(image).all():
         return None
     return image, meta
-
-
-def _replace(tmp: Path, path: Path) -> None:
-    """Rename ``tmp`` over ``path``; a folder in ``path``'s place (damage) is removed first."""
-    if path.is_dir() and not path.is_symlink():
-        shutil.rmtree(path)
-    tempfiles.publish(tmp, path)
 
 
 def store(k: str, image: np.ndarray, meta: dict) -> dict | None:
@@ -178,20 +144,16 @@ def store(k: str, image: np.ndarray, meta: dict) -> dict | None:
         directory.mkdir(parents=True, exist_ok=True)
         tmp = tempfiles.new_file(directory, ".exr")
         mi.Bitmap(np.ascontiguousarray(image, dtype=np.float32)).write(str(tmp))
-        data = _read_regular(tmp, 1 << 34)
-        if data is None:
-            raise OSError(f"cannot read back {tmp.name}")
-        _replace(tmp, directory / f"{k}.exr")
+        data = tmp.read_bytes()  # what was just written, read by its size
+        diskcache.replace(tmp, directory / f"{k}.exr")
         meta = dict(meta, key=k, shape=list(image.shape), bytes=len(data),
                     sha256=hashlib.sha256(data).hexdigest())
-        tmp = tempfiles.new_file(directory, ".json")
-        tmp.write_bytes(json.dumps(meta, indent=1).encode())
-        _replace(tmp, directory / f"{k}.json")
-    except (OSError, RuntimeError) as exc:
+        tmp = None
+        diskcache.write_json_file(directory / f"{k}.json", meta)
+    except (OSError, RuntimeError, ValueError) as exc:
         if tmp is not None:
             tempfiles.discard(tmp)
-        reason = getattr(exc, "strerror", None) or str(exc).splitlines()[0][:120]
-        _warn_once(f"cannot write the reference cache {directory} ({reason}); "
-                   "rendering goes on without it")
+        diskcache.warn_once(f"cannot write the reference cache {directory} ({diskcache.reason(exc)}); "
+                            "rendering goes on without it")
         return None
     return json.loads(json.dumps(meta))  # as load() will read it back

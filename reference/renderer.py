@@ -78,11 +78,6 @@ def render(scene, spp: int | None = None) -> np.ndarray:
     return render_cached(scene, spp)[0]
 
 
-def _cache_spp(p) -> int | str:
-    """The spp part of the cache key: the count, or ``"converged"`` (the noise figure decides)."""
-    return "converged" if p.converge else p.spp
-
-
 def render_cached(scene, spp: int | None = None, use_cache: bool = True,
                   local_error=None,
                   budget: converge.Budget | None = None) -> tuple[np.ndarray, dict]:
@@ -105,7 +100,7 @@ def render_cached(scene, spp: int | None = None, use_cache: bool = True,
     """
     p = make_plan(scene, spp)
     budget = budget or converge.BUDGETS[p.integrator]
-    k = cache.key(scene, _cache_spp(p), mi.variant())
+    k = cache.key_for(scene, mi.variant(), spp)
     if use_cache:
         hit = cache.load(k)
         if hit is not None:

@@ -12,6 +12,8 @@ from __future__ import annotations
 
 import json
 import os
+import subprocess
+import sys
 import time
 
 import numpy as np
@@ -19,6 +21,7 @@ import pytest
 
 from lightcheck import reference, scenes
 from lightcheck.reference import cache
+from lightcheck.scenes import diskcache
 
 SCENE = """
 title = "cache damage"
@@ -129,8 +132,8 @@ def test_never_more_than_the_recorded_size_is_read(entry, monkeypatch):
     exr.write_bytes(exr.read_bytes() + b"\0" * 4096)     # longer than recorded
     assert cache.load(meta["key"]) is None
     reads = []
-    real = cache._read_regular
-    monkeypatch.setattr(cache, "_read_regular", lambda p, limit: reads.append(limit) or real(p, limit))
+    real = diskcache.read_regular
+    monkeypatch.setattr(diskcache, "read_regular", lambda p, limit: reads.append(limit) or real(p, limit))
     _dev_zero(exr)
     assert cache.load(meta["key"]) is None
     assert reads == [cache.MAX_META_BYTES, meta["bytes"]]
@@ -155,7 +158,7 @@ def _unwritable(tmp_path, monkeypatch, how):
 @pytest.mark.parametrize("how", ["read-only", "file"])
 def test_an_unwritable_cache_is_a_warning_and_the_render_goes_on(tmp_path, monkeypatch, capsys, how):
     monkeypatch.setenv("LIGHTCHECK_CACHE", str(tmp_path))
-    monkeypatch.setattr(cache, "_warned", set())
+    monkeypatch.setattr(diskcache, "_warned", set())
     _unwritable(tmp_path, monkeypatch, how)
     scene = scenes.loads(SCENE, "damage.toml")
     try:
@@ -174,7 +177,7 @@ def test_the_cli_goes_on_with_an_unwritable_cache(tmp_path, monkeypatch, capsys)
     from lightcheck.cli import main
 
     monkeypatch.setenv("LIGHTCHECK_CACHE", str(tmp_path))
-    monkeypatch.setattr(cache, "_warned", set())
+    monkeypatch.setattr(diskcache, "_warned", set())
     (tmp_path / "reference").write_text("not a folder")
     scene = tmp_path / "s.toml"
     scene.write_text(SCENE)
@@ -182,3 +185,26 @@ def test_the_cli_goes_on_with_an_unwritable_cache(tmp_path, monkeypatch, capsys)
     captured = capsys.readouterr()
     assert json.loads(captured.out)["reference"]["cached"] is False
     assert captured.err.count("warning: cannot write the reference cache") == 1
+
+
+_UNDER_LIMIT = """
+import resource, sys
+resource.setrlimit(resource.RLIMIT_AS, (int(sys.argv[1]), int(sys.argv[1])))
+from lightcheck.cli import main
+sys.exit(main(["compare", sys.argv[2], "--json"]))
+"""
+
+
+@pytest.mark.skipif(not hasattr(os, "fork") or sys.platform != "linux", reason="RLIMIT_AS is Linux's")
+def test_a_cold_compare_works_under_a_4_gb_address_space(tmp_path):
+    """Writing a reference to the cache reads it back by its size: no 16 GiB read buffer."""
+    scene = tmp_path / "small.toml"
+    scene.write_text(SCENE)
+    limit = 4 << 30
+    env = dict(os.environ, LIGHTCHECK_CACHE=str(tmp_path / "cache"))
+    run = subprocess.run([sys.executable, "-c", _UNDER_LIMIT, str(limit), str(scene)],
+                         capture_output=True, text=True, env=env, timeout=300)
+    assert run.returncode in (0, 1), run.stderr[-2000:]
+    assert json.loads(run.stdout)["reference"]["cached"] is False
+    assert list((tmp_path / "cache" / "reference").glob("*.exr"))  # the entry was written
+    assert "cannot write the reference cache" not in run.stderr

@@ -68,7 +68,7 @@ from pathlib import Path
 
 from .. import storage
 from ..result import json_safe
-from ..scenes import tempfiles
+from ..scenes import diskcache, tempfiles
 
 #: Bump when the layout of an entry changes (old entries are then never read).
 FORMAT_VERSION = 1
@@ -80,9 +80,6 @@ MAX_RECORD_BYTES = 1 << 26
 LIBRARIES = ("mitsuba", "drjit", "numpy", "scikit-image", "flip-evaluator", "matplotlib", "pillow")
 #: An image path inside an entry: plain names, no ``..``, no absolute path.
 _SAFE_NAME = re.compile(r"[A-Za-z0-9_][A-Za-z0-9._-]*(/[A-Za-z0-9_][A-Za-z0-9._-]*)*")
-
-_warned: set[str] = set()
-
 
 @dataclass(frozen=True)
 class Options:
@@ -106,21 +103,7 @@ def folder() -> Path:
     return storage.cache_root() / FOLDER
 
 
-def _warn_once(message: str) -> None:
-    if message not in _warned:
-        _warned.add(message)
-        print(f"lightcheck: warning: {message}", file=sys.stderr)
-
-
 # -- the key ---------------------------------------------------------------------
-
-def _sha256_file(path) -> str:
-    digest = hashlib.sha256()
-    with open(path, "rb") as fh:
-        for block in iter(lambda: fh.read(1 << 20), b""):
-            digest.update(block)
-    return digest.hexdigest()
-
 
 def _package_dirs() -> list[tuple[str, Path]]:
     """(package name, its folder) of each package whose code is in :func:`code_digest`."""
@@ -139,16 +122,12 @@ def code_digest() -> str:
     that holds another package's folder hashes it twice, which is harmless) and the
     built-in GLSL shaders, each as its path relative to the package and its bytes.
     """
-    digest = hashlib.sha256()
+    files = []
     for name, root in _package_dirs():
-        files = [p for p in root.rglob("*.py") if "__pycache__" not in p.parts]
+        files += diskcache.package_sources(name, root)
         if name == "lightcheck.glsl":
-            files += [p for p in (root / "shaders").glob("*") if p.is_file()]
-        for path in sorted(files):
-            digest.update(f"{name}/{path.relative_to(root).as_posix()}\0".encode())
-            digest.update(path.read_bytes())
-            digest.update(b"\0")
-    return digest.hexdigest()
+            files += [(f"{name}/shaders/{p.name}", p) for p in (root / "shaders").glob("*") if p.is_file()]
+    return diskcache.code_fingerprint((), extra=files)
 
 
 def scene_content(scene) -> dict:
@@ -156,38 +135,12 @@ def scene_content(scene) -> dict:
     data = scene.model_dump(mode="json")
     for obj, raw in zip(data["objects"], scene.objects):
         if raw.file is not None:
-            obj["file"] = {"name": Path(raw.file).name, "sha256": _sha256_file(raw.file)}
+            obj["file"] = {"name": Path(raw.file).name, "sha256": diskcache.file_sha256(raw.file)}
     if scene.glsl is not None:
         data["glsl"] = {stage: {"name": Path(getattr(scene.glsl, stage)).name,
-                                "sha256": _sha256_file(getattr(scene.glsl, stage))}
+                                "sha256": diskcache.file_sha256(getattr(scene.glsl, stage))}
                         for stage in ("vertex", "fragment")}
     return data
-
-
-def reference_key(scene, variant: str) -> str:
-    """The reference cache's key for ``scene`` (as ``reference.render_cached`` computes it)."""
-    from lightcheck import reference
-    from lightcheck.reference import cache
-
-    p = reference.plan(scene, None)
-    return cache.key(scene, "converged" if p.converge else p.spp, variant)
-
-
-def reference_digest(ref_key: str) -> str | None:
-    """SHA-256 of the cached reference image of ``ref_key`` (from its JSON), None if not cached."""
-    from lightcheck.reference import cache
-
-    path = cache.cache_dir() / f"{ref_key}.json"
-    try:
-        if path.stat().st_size > cache.MAX_META_BYTES:
-            return None
-        meta = json.loads(path.read_text(encoding="utf-8"))
-    except (OSError, ValueError, RecursionError):
-        return None
-    if not isinstance(meta, dict) or meta.get("key") != ref_key:
-        return None
-    sha = meta.get("sha256")
-    return sha if isinstance(sha, str) and len(sha) == 64 else None
 
 
 @functools.cache
@@ -203,8 +156,10 @@ def _versions() -> dict:
 
 def key(scene, path: Path, card_id: str, options: Options) -> str | None:
     """The entry key of one scene of a run, or None when its reference is not cached."""
-    ref_key = reference_key(scene, options.variant)
-    ref_sha = reference_digest(ref_key)
+    from lightcheck.reference import cache
+
+    ref_key = cache.key_for(scene, options.variant)
+    ref_sha = cache.image_sha256(ref_key)
     if ref_sha is None:
         return None
     payload = {"format": FORMAT_VERSION, "code": code_digest(), "versions": _versions(),
@@ -218,13 +173,7 @@ def key(scene, path: Path, card_id: str, options: Options) -> str | None:
 
 def _read_record(path: Path):
     """The record at ``path`` if it is a regular file of at most MAX_RECORD_BYTES holding JSON."""
-    try:
-        info = path.lstat()
-        if not stat.S_ISREG(info.st_mode) or info.st_size > MAX_RECORD_BYTES:
-            return None
-        return json.loads(path.read_bytes().decode("utf-8"))
-    except (OSError, ValueError, RecursionError, UnicodeDecodeError):
-        return None
+    return diskcache.load_json(path, limit=MAX_RECORD_BYTES)
 
 
 #: Keys whose values are where the scene file is, never an image of the card.
@@ -277,7 +226,7 @@ def _same_file(path: Path, info: dict) -> bool:
     except OSError:
         return False
     return (stat.S_ISREG(st.st_mode) and st.st_size == info["bytes"]
-            and _sha256_file(path) == info["sha256"])
+            and diskcache.file_sha256(path) == info["sha256"])
 
 
 def take(k: str, card_id: str, into: Path) -> Cached | None:
@@ -342,7 +291,7 @@ def store(k: str, card_id: str, card: dict, entry: dict, measured: dict, images:
             name = src.relative_to(images).as_posix()
             dst = tmp / IMAGES / name
             _link_or_copy(src, dst)
-            files[name] = {"bytes": dst.stat().st_size, "sha256": _sha256_file(dst)}
+            files[name] = {"bytes": dst.stat().st_size, "sha256": diskcache.file_sha256(dst)}
         record = {"format": FORMAT_VERSION, "key": k, "card_id": card_id, "measured": measured,
                   "card": card, "entry": entry, "files": files}
         (tmp / RECORD).write_text(json.dumps(json_safe(record), allow_nan=False), encoding="utf-8")
@@ -353,9 +302,8 @@ def store(k: str, card_id: str, card: dict, entry: dict, measured: dict, images:
     except (OSError, ValueError) as exc:
         if tmp is not None:
             tempfiles.discard(tmp)
-        reason = getattr(exc, "strerror", None) or str(exc).splitlines()[0][:120]
-        _warn_once(f"cannot write the measurement cache {parent} ({reason}); "
-                   "the report goes on without it")
+        diskcache.warn_once(f"cannot write the measurement cache {parent} ({diskcache.reason(exc)}); "
+                            "the report goes on without it")
         return False
     return True
 

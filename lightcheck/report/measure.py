@@ -6,9 +6,6 @@ Nothing here draws or writes a page; :mod:`lightcheck.report.builder` turns a
 
 from __future__ import annotations
 
-import hashlib
-import inspect
-import json
 import time
 from contextlib import contextmanager
 from dataclasses import dataclass, field
@@ -18,6 +15,7 @@ from .. import ablate, accuracy, storage, sweeps
 from ..compare import against, compare, render_timed
 from ..local_renders import LocalRenders
 from ..result import Comparison
+from ..scenes import diskcache
 
 
 @contextmanager
@@ -67,21 +65,16 @@ def remembering(reference_key: str | None, use_cache: bool):
     (a change to how a figure is made measures it again); ``use_cache=False``
     or no key (an uncached reference) computes every time.
     """
-    code = hashlib.sha256(inspect.getsource(ablate).encode()).hexdigest()[:12]
+    code = diskcache.code_fingerprint([ablate])[:12]
 
     def remember(name: str, compute) -> dict:
         if not use_cache or not reference_key:
             return compute()
         path = storage.cache_root() / "sweeps" / f"{reference_key}-{storage.slug(name)}-{code}.json"
-        try:
-            return json.loads(path.read_text(encoding="utf-8"))
-        except (OSError, ValueError):
-            pass  # absent or unreadable: compute again
-        value = compute()
-        try:
-            storage.write_text(path, json.dumps(value))
-        except OSError:
-            pass  # a cache that cannot be written: the figures stand, measured again next time
+        value = diskcache.load_json(path, lambda v: v if isinstance(v, dict) else None)
+        if value is None:  # absent or damaged: compute (a cache that cannot be written is one warning)
+            value = compute()
+            diskcache.store_json(path, value, "the ladder's figure cache")
         return value
     return remember
 
