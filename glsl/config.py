@@ -70,6 +70,6 @@ def unsupported(scene) -> list[str]:
     if local.preset == "naive":
         out.append("the naive preset's mistakes (the built-in shaders do the maths right)")
     if (local.preset == "physical" and local.ambient is None
-            and any(c > 0 for c in scene.ambient.color)):
+            and scene.has_ambient):
         out.append("the physical preset's ambient term (built in: Ka*Ia)")
     return out

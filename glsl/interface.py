@@ -59,8 +59,6 @@ def light_uniforms() -> dict[str, int]:
 
 
 INTERFACE = {**FRAME_UNIFORMS, **OBJECT_UNIFORMS, **light_uniforms()}
-#: uniforms of lightcheck's own passes (box filter, ids), not part of the user interface
-INTERNAL = {"object_id", "supersampled", "factor", "weight"}
 
 
 # --- values -------------------------------------------------------------------------------

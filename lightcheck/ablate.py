@@ -97,7 +97,7 @@ def _has_spot(ctx):
 
 
 def _has_ambient(ctx):
-    return None if any(c > 0 for c in ctx.scene.ambient.color) else "no ambient light"
+    return None if ctx.scene.has_ambient else "no ambient light"
 
 
 def _above_one(ctx):
@@ -303,7 +303,7 @@ class Ladder:
         return d
 
 
-def _rung(scene, renders, config, ref, name, repeats, what="", drops="", hdr_flip=True,
+def _rung(scene, renders, config, ref, name, what="", drops="", hdr_flip=True,
           kind="switch", switch=None) -> Rung:
     """One rung; ``renders`` (:class:`LocalRenders`) renders each distinct (scene, config) once."""
     image, timing, m = renders.measure(scene, config, ref, hdr_flip)
@@ -335,8 +335,7 @@ def phong_everywhere(scene):
                                                 for o in scene.objects]})
 
 
-def _climb(scene, renders, base_config, base_rung, switches, ref, repeats, hdr_flip, progress,
-           scene_for=None):
+def _climb(scene, renders, base_config, base_rung, switches, ref, hdr_flip, progress):
     rungs, left_out = [], []
     ctx = Context(scene, base_config, base_rung.image)
     for switch in switches:
@@ -346,7 +345,7 @@ def _climb(scene, renders, base_config, base_rung, switches, ref, repeats, hdr_f
             continue
         s = matched_lights(scene) if switch.scale_lights else scene
         rungs.append(_rung(s, renders, replace(base_config, **switch.changes), ref, switch.name,
-                           repeats, switch.what, switch.drops, hdr_flip, "switch", switch))
+                           switch.what, switch.drops, hdr_flip, "switch", switch))
         if progress:
             progress()
     return rungs, left_out
@@ -372,19 +371,18 @@ def ladder(scene, ref: np.ndarray, repeats: int = 3, progress=None,
     renders = renders if renders is not None else LocalRenders(repeats)
     physical = PRESETS["physical"]
     phong = phong_everywhere(scene)
-    first = _rung(phong, renders, physical, ref, "physical", repeats,
+    first = _rung(phong, renders, physical, ref, "physical",
                   "the physical preset, Phong shading on every object",
                   "nothing the reference has but shadows, light size, ambient occlusion and "
                   "indirect light", hdr_flip, "baseline")
-    rungs, left_out = _climb(phong, renders, physical, first, APPROXIMATIONS, ref, repeats,
-                             hdr_flip, progress)
+    rungs, left_out = _climb(phong, renders, physical, first, APPROXIMATIONS, ref, hdr_flip, progress)
     rungs = [first] + rungs
     if scene.effects.shadows:
         rungs.append(_rung(phong, renders, replace(physical, shadows=True), ref, "+ shadow rays",
-                           repeats, "physical, plus local shadow rays (an extension)",
+                           "physical, plus local shadow rays (an extension)",
                            "light size, ambient occlusion and indirect light only", hdr_flip,
                            "extension"))
-    rungs.append(_rung(scene, renders, PRESETS["classic"], ref, "classic", repeats,
+    rungs.append(_rung(scene, renders, PRESETS["classic"], ref, "classic",
                        "the classic preset: every approximation at once", "everything above",
                        hdr_flip, "total"))
     # the mistakes change what a viewer sees, not light above white: display figures only
@@ -408,12 +406,12 @@ def mistakes_ladder(scene, ref: np.ndarray, repeats: int = 3, progress=None,
     renders = renders if renders is not None else LocalRenders(repeats)
     own = {"shading": scene.local.shading} if scene.local.shading else {}
     classic = replace(PRESETS["classic"], **own)
-    base = _rung(scene, renders, classic, ref, "classic", repeats,
+    base = _rung(scene, renders, classic, ref, "classic",
                  "the classic preset" + (f" with the scene's {own['shading']} shading" if own else ""),
                  "the lecture as taught, done right", hdr_flip, "baseline")
-    rungs, left = _climb(scene, renders, classic, base, MISTAKES, ref, repeats, hdr_flip, progress)
+    rungs, left = _climb(scene, renders, classic, base, MISTAKES, ref, hdr_flip, progress)
     rungs = [base] + rungs
-    rungs.append(_rung(scene, renders, replace(PRESETS["naive"], **own), ref, "naive", repeats,
+    rungs.append(_rung(scene, renders, replace(PRESETS["naive"], **own), ref, "naive",
                        "the naive preset: classic with every mistake", "everything above",
                        hdr_flip, "total"))
     return Ladder(scene, rungs, left, base="classic")
@@ -456,7 +454,7 @@ def leftover_parts(scene, ref, physical, remember=None, noise: dict | None = Non
     figures are deterministic, so ``remember(name, compute)`` (the report's cache,
     keyed by the reference) may return them instead of rendering again."""
     has_area = any(light.type == "area" for light in scene.lights)
-    has_ambient = any(c > 0 for c in scene.ambient.color)
+    has_ambient = scene.has_ambient
     occluders = has_ambient and (len(scene.objects) > 1 or any(
         o.shape not in ("sphere", "cube", "plane") for o in scene.objects))
     p = plan(scene)

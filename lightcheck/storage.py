@@ -28,9 +28,6 @@ import numpy as np
 from . import colormaps
 from .scenes import tempfiles
 
-#: The prefix of every temporary file and folder lightcheck creates.
-TMP_PREFIX = ".lightcheck-tmp-"
-
 #: The artefacts of one comparison, in the order a failure message lists them.
 ARTEFACTS = ("local.exr", "reference.exr", "diff.png", "ssim.png", "flip.png")
 

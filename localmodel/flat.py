@@ -36,7 +36,7 @@ def face_colors(frame, positions: mi.Point3f, normals: mi.Vector3f) -> mi.Color3
 
     v = safe_normalize(mi.Point3f(frame.traced.eye) - centroid, n)
     material = frame.material(obj)
-    return shade(frame.traced, material, centroid, n, v, frame.incidences(centroid, n),
+    return shade(frame.traced, material, n, v, frame.incidences(centroid, n),
                  frame.occlusion(centroid, n))
 
 

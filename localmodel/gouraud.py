@@ -17,7 +17,7 @@ def vertex_colors(frame, p: mi.Point3f, n: mi.Vector3f) -> mi.Color3f:
     """The lit colour of every vertex (a kernel over vertices), at world-space P_v, N_v."""
     v = safe_normalize(mi.Point3f(frame.traced.eye) - p, n)
     material = frame.material(frame.arrays.vertex_object)
-    return shade(frame.traced, material, p, n, v, frame.incidences(p, n), frame.occlusion(p, n))
+    return shade(frame.traced, material, n, v, frame.incidences(p, n), frame.occlusion(p, n))
 
 
 def shade_pixels(frame, hit, active: mi.Bool) -> mi.Color3f:

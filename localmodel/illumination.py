@@ -29,7 +29,6 @@ import mitsuba as mi
 
 from . import albedo, terms
 from .lights import Incidence
-from .numerics import safe_pow
 from .traced import Traced
 
 #: occlusion(j, L) -> 1 where light j is visible along L from the shaded points, else 0
@@ -75,13 +74,12 @@ def specular(material: SurfaceMaterial, n: mi.Vector3f, l: mi.Vector3f, v: mi.Ve
         cosine, norm = terms.r_dot_v(n, l, v), terms.phong_normalization(s)
     else:
         cosine, norm = terms.n_dot_h(n, l, v), terms.blinn_phong_normalization(s)
-    cosine = terms.clip_cosine(cosine)
-    if len(constants) > 1:
-        lobe = safe_pow(cosine, constants[0])
+    if len(constants) > 1:  # the clipped cosine is traced once (Dr.Jit numbers equal values)
+        lobe = terms.lobe(cosine, constants[0])
         for value in constants[1:]:
-            lobe = dr.select(material.shininess == value, safe_pow(cosine, value), lobe)
+            lobe = dr.select(material.shininess == value, terms.lobe(cosine, value), lobe)
     else:
-        lobe = safe_pow(cosine, s)
+        lobe = terms.lobe(cosine, s)
     if traced.config.specular == "normalized":
         return terms.normalized_specular(material.ks, lobe, norm, n_dot_l)
     return terms.classic_specular(material.ks, lobe, n_dot_l)
@@ -90,10 +88,9 @@ def specular(material: SurfaceMaterial, n: mi.Vector3f, l: mi.Vector3f, v: mi.Ve
 def direct(material: SurfaceMaterial, n: mi.Vector3f, l: mi.Vector3f, v: mi.Vector3f,
            traced: Traced) -> mi.Color3f:
     """Kd*max(N.L, 0) + Ks*spec: what one light of unit colour and weight reflects."""
-    n_dot_l = dr.dot(n, l)
-    result = material.kd * dr.maximum(n_dot_l, 0.0)
-    if traced.has_specular:
-        result += specular(material, n, l, v, n_dot_l, traced)
+    result = terms.diffuse(material.kd, n, l)
+    if traced.has_specular:  # N.L is traced once: Dr.Jit gives the same dot product one variable
+        result += specular(material, n, l, v, dr.dot(n, l), traced)
     return result
 
 
@@ -111,11 +108,12 @@ def ambient_term(material: SurfaceMaterial, n: mi.Vector3f, v: mi.Vector3f,
     return terms.ambient(reflectance, ia)
 
 
-def shade(traced: Traced, material: SurfaceMaterial, p: mi.Point3f, n: mi.Vector3f,
+def shade(traced: Traced, material: SurfaceMaterial, n: mi.Vector3f,
           v: mi.Vector3f, incidences: Sequence[Incidence],
           occlusion: Occlusion | None = None) -> mi.Color3f:
-    """The colour (linear RGB) at points ``p`` with normal ``n``, unit direction ``v`` to the eye.
+    """The colour (linear RGB) at surface points with normal ``n``, unit direction ``v`` to the eye.
 
+    The points themselves enter only through what the caller computed from them:
     ``incidences[j]`` is what light ``traced.lights[j]`` delivers at the points
     (``lights.Incidence``: unit L towards it, weight); ``occlusion(j, L)``
     (optional) returns 1 where light j is visible, else 0.

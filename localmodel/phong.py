@@ -60,4 +60,4 @@ def shade_pixels(frame, hit, active: mi.Bool) -> mi.Color3f:
     if frame.config.shadows:
         lifted = terminator_offset(p, positions, normals, hit.weights)
         occlusion = frame.occlusion(lifted, n, active)
-    return shade(frame.traced, material, p, n, v, incidences, occlusion)
+    return shade(frame.traced, material, n, v, incidences, occlusion)

@@ -24,6 +24,11 @@ def lambert(n, l):
     return dr.maximum(dr.dot(n, l), 0.0)
 
 
+def diffuse(kd, n, l):
+    """The diffuse term Kd * max(N.L, 0)."""
+    return kd * lambert(n, l)
+
+
 def reflect(l, n):
     """Mirror direction of L about N: R = 2(N.L)N - L."""
     return 2.0 * dr.dot(n, l) * n - l
@@ -48,9 +53,14 @@ def phong_cosine(n, l, v):
     return clip_cosine(r_dot_v(n, l, v))
 
 
+def lobe(cosine, shininess):
+    """A lobe: its cosine (R.V or N.H, unclipped) clipped to [0, 1], raised to the shininess."""
+    return safe_pow(clip_cosine(cosine), shininess)
+
+
 def phong_lobe(n, l, v, shininess):
     """Phong's lobe max(R.V, 0)^s with R = 2(N.L)N - L."""
-    return safe_pow(phong_cosine(n, l, v), shininess)
+    return lobe(r_dot_v(n, l, v), shininess)
 
 
 def half_vector(l, v, n):
@@ -70,7 +80,7 @@ def blinn_phong_cosine(n, l, v):
 
 def blinn_phong_lobe(n, l, v, shininess):
     """Blinn-Phong's lobe max(N.H, 0)^s with H = normalize(L + V)."""
-    return safe_pow(blinn_phong_cosine(n, l, v), shininess)
+    return lobe(n_dot_h(n, l, v), shininess)
 
 
 def phong_normalization(shininess):

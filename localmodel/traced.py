@@ -110,7 +110,7 @@ def of(scene, config: LocalConfig) -> Traced:
         lights=tuple(light_models.from_scene(light, config) for light in scene.lights),
         models=frozenset(m.model for m in mats if m.has_specular),
         has_specular=any(m.has_specular for m in mats),
-        has_ambient=any(c > 0 for c in scene.ambient.color),
+        has_ambient=scene.has_ambient,
         shininess_constants=few_constants({m.shininess for m in mats if m.has_specular}),
         shadings=tuple(o.shading or config.shading for o in scene.objects),
         distinct_materials=distinct,

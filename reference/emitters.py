@@ -58,6 +58,6 @@ def ambient_dict(color) -> dict:
 def emitters(scene) -> dict:
     """All emitters of ``scene``, keyed for ``mi.load_dict``."""
     out = {f"light_{i:03d}": emitter_dict(light) for i, light in enumerate(scene.lights)}
-    if any(c > 0 for c in scene.ambient.color):
+    if scene.has_ambient:
         out["ambient"] = ambient_dict(scene.ambient.color)
     return out

@@ -73,7 +73,7 @@ class Plan:
 def plan(scene, spp: int | None = None) -> Plan:
     """The reference integrator for ``scene`` and why; ``spp`` overrides the sample count."""
     area = any(light.type == "area" for light in scene.lights)
-    ambient = any(c > 0 for c in scene.ambient.color)
+    ambient = scene.has_ambient
     delta_only = not (area or ambient)
     if scene.effects.indirect:
         kind = "path"

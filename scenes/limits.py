@@ -22,6 +22,7 @@ limits and always hold.
 from __future__ import annotations
 
 import contextlib
+import contextvars
 import os
 from dataclasses import dataclass
 from pathlib import Path
@@ -50,10 +51,13 @@ class Limits:
 
 DEFAULT = Limits()
 
+#: Set by :func:`allowing` for the block that runs inside it (this thread or task only).
+_allowed: contextvars.ContextVar[bool] = contextvars.ContextVar("lightcheck_allow_large", default=False)
+
 
 def lifted() -> bool:
-    """True where ``LIGHTCHECK_ALLOW_LARGE`` lifts the limits."""
-    return os.environ.get(ENV, "").strip().lower() not in ("", "0", "false", "no")
+    """True where ``--allow-large`` (:func:`allowing`) or ``LIGHTCHECK_ALLOW_LARGE`` lifts the limits."""
+    return _allowed.get() or os.environ.get(ENV, "").strip().lower() not in ("", "0", "false", "no")
 
 
 def active() -> Limits | None:
@@ -63,19 +67,19 @@ def active() -> Limits | None:
 
 @contextlib.contextmanager
 def allowing(allow: bool = True):
-    """``with allowing(args.allow_large):`` lift the limits for the block (restored after)."""
+    """``with allowing(args.allow_large):`` lift the limits for the block (restored after).
+
+    A context variable, not the environment: other threads, and child processes, keep the
+    limits (a thread started inside the block starts from an empty context too).
+    """
     if not allow:
         yield
         return
-    old = os.environ.get(ENV)
-    os.environ[ENV] = "1"
+    token = _allowed.set(True)
     try:
         yield
     finally:
-        if old is None:
-            os.environ.pop(ENV, None)
-        else:
-            os.environ[ENV] = old
+        _allowed.reset(token)
 
 
 def _count(n: int) -> str:

@@ -400,3 +400,8 @@ class Scene(_Model):
 
     def light_types(self) -> set[str]:
         return {light.type for light in self.lights}
+
+    @property
+    def has_ambient(self) -> bool:
+        """Is there ambient light (any channel of ``ambient.color`` above zero)?"""
+        return any(c > 0 for c in self.ambient.color)

@@ -170,11 +170,6 @@ def discard(tmp: Path) -> None:
     _live.discard(Path(tmp))
 
 
-def track(path: Path) -> None:
-    """Remove ``path`` on interrupt too (e.g. a folder moved aside while it is replaced)."""
-    _live.add(Path(path))
-
-
 def untrack(path: Path) -> None:
     _live.discard(Path(path))
 

@@ -145,6 +145,36 @@ def test_allow_large_lifts_the_limits(tmp_path, capsys, monkeypatch):
     assert np.isfinite(read_exr(out)).all()
 
 
+def test_allowing_is_this_thread_only_and_never_the_environment(monkeypatch):
+    """``--allow-large`` lifts the limits for its own block: not for a thread running beside it,
+    not for a child process (the environment is left alone)."""
+    import subprocess
+    import sys
+    import threading
+
+    monkeypatch.delenv(limits.ENV, raising=False)
+    inside, beside = threading.Event(), []
+    done = threading.Event()
+
+    def other():
+        inside.wait(10)
+        beside.append(limits.lifted())
+        done.set()
+    thread = threading.Thread(target=other)
+    thread.start()
+    with limits.allowing(True):
+        assert limits.lifted() and limits.ENV not in os.environ
+        child = subprocess.run([sys.executable, "-c", "from lightcheck.scenes import limits; "
+                                "print(limits.lifted())"], capture_output=True, text=True, check=True)
+        assert child.stdout.strip() == "False"
+        inside.set()
+        assert done.wait(10)
+        with limits.allowing(False):
+            assert limits.lifted()  # allowing(False) leaves an outer lift alone
+    thread.join()
+    assert beside == [False] and not limits.lifted()
+
+
 # -- ranges the renderers need ---------------------------------------------------------
 
 @pytest.mark.parametrize("old, new, key", [

@@ -80,6 +80,13 @@ def test_scene_is_frozen():
         scene.title = "other"
 
 
+def test_has_ambient_is_any_channel_above_zero():
+    scene = scenes.loads(BASE)
+    assert not scene.has_ambient
+    assert scenes.with_overrides(scene, {"ambient.color": [0.0, 0.0, 0.1]}).has_ambient
+    assert not scenes.with_overrides(scene, {"ambient.color": [0.0, 0.0, 0.0]}).has_ambient
+
+
 def test_overrides_are_validated():
     scene = scenes.loads(BASE)
     changed = scenes.with_overrides(scene, {"local.shading": "flat", "camera.resolution": [8, 4]})

@@ -469,7 +469,7 @@ def test_n_dot_v_at_zero_is_the_one_sided_gate():
     n = vec([[0.0, 0.0, 1.0]] * 4)
     v = vec([[1.0, 0.0, -1e-7], [1.0, 0.0, 0.0], [1.0, 0.0, 1e-7], [0.0, 0.0, 1.0]])
     l = vec([[0.0, 0.6, 0.8]] * 4)
-    color = arr(illumination.shade(frame, _material(), mi.Point3f(0.0), n, v,
+    color = arr(illumination.shade(frame, _material(), n, v,
                                    [Incidence(l, mi.Float(1.0))]))
     ambient = 0.1 * 0.5  # Ka * Ia
     assert np.all(np.isfinite(color))

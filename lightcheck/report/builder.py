@@ -24,6 +24,7 @@ from pathlib import Path
 from tqdm import tqdm
 
 from lightcheck import scenes
+from lightcheck.reference import cache as reference_cache
 
 from .. import ablate, metrics, renderers, session, storage
 from ..compare import noise_line
@@ -310,7 +311,7 @@ def _load(paths, resolution) -> list[tuple[Path, object]]:
 def _card_ids(paths) -> list[str]:
     """One card id per scene file, over the whole list (a shard's ids are a single run's)."""
     taken: set[str] = set()
-    return [cards.slug(Path(p).stem, taken) for p in paths]
+    return [storage.slug(Path(p).stem, taken) for p in paths]
 
 
 def _measure_one(path, scene, card_id, folder: Path, bar, *, repeats: int, use_cache: bool,
@@ -397,7 +398,7 @@ def _measure_all(loaded, ids, folder: Path, bar, *, repeats: int, use_cache: boo
             entry["timing_ms"] = dict(times, total_ms=(time.perf_counter() - start) * 1e3,
                                       local_renders=renders)
             if cached is None and use_cache and entry["comparison"]["reference"].get("key") == \
-                    cards_cache.reference_key(scene, variant):
+                    reference_cache.key_for(scene, variant):
                 k = cards_cache.key(scene, path, card_id, options)  # the reference is cached now
                 if k is not None:
                     entry["measured"]["key"] = k

@@ -31,7 +31,7 @@ def failure_summary(comparisons: list[Comparison], out_dir, title: str = "lightc
         taken: set[str] = set()
         card_list = []
         for c in shown:
-            cid = cards.slug(c.nodeid or c.title, taken)
+            cid = storage.slug(c.nodeid or c.title, taken)
             extra = {}
             if c.nodeid:
                 extra["nodeid"] = c.nodeid

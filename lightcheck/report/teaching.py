@@ -173,17 +173,3 @@ def approximations(scene_entries: list[dict]) -> list[dict]:
         e["rank_hdr"] = e[f"rank_{hdr}"]
         e["hdr_rank_figure"] = hdr
     return out
-
-
-def ranking_lines(approx: list[dict]) -> list[str]:
-    """The ranking as a text table: mean and worst cost of each approximation in each figure."""
-    head = f"{'approximation':44s}" + "".join(f"{label:>22s}" for _, label, *_ in COST_FIGURES)
-    lines = [head, f"{'':44s}" + "".join(f"{'mean':>11s}{'worst':>11s}" for _ in COST_FIGURES)]
-
-    def num(v):
-        return f"{v:+11.4f}" if v is not None else f"{'-':>11s}"
-    for e in sorted(approx, key=lambda e: (e["rank"] is None, e["rank"] or 0)):
-        name = f"#{e['rank'] or '-'}/{e['rank_hdr'] or '-'} {e['name']}"
-        lines.append(f"{name[:44]:44s}" + "".join(num(e[f"mean_{k}_cost"]) + num(e[f"max_{k}_cost"])
-                                                  for k, *_ in COST_FIGURES))
-    return lines

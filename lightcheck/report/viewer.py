@@ -31,10 +31,6 @@ def pair(folder: Path, rel: str, local: np.ndarray, reference: np.ndarray) -> di
             "reference": hdr.write(folder, rel, "reference", reference)}
 
 
-def _slug(name: str, taken: set) -> str:
-    return storage.slug(name, taken)
-
-
 def strip(title: str, hint: str, rungs, folder: Path, rel: str, *, prefix: str,
           baseline=None) -> dict:
     """One ladder as thumbnails: each rung's sRGB PNG, its linear pixels and its figures.
@@ -47,7 +43,7 @@ def strip(title: str, hint: str, rungs, folder: Path, rel: str, *, prefix: str,
     taken: set[str] = set()
     out = []
     for r in rungs:
-        name = f"{prefix}-{_slug(r.name, taken)}"
+        name = f"{prefix}-{storage.slug(r.name, taken)}"
         image = np.asarray(r.image, dtype=np.float32)
         write_png(folder / f"{name}.png", srgb8(image))
         m = r.metrics
