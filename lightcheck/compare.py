@@ -106,22 +106,24 @@ def local_error(image, mask):
     return error
 
 
-def noise_line(details: dict) -> str | None:
+def noise_line(details) -> str | None:
     """The reference's noise figure in one line (None for a delta-light reference: no noise).
 
+    ``details``: the reference's metadata (``reference.ReferenceInfo.of`` reads it).
     ``reference noise: 1 - SSIM between halves X at N spp (target T)``, or
-    ``capped at ...`` where the loop stopped at its budget before the target.
+    ``capped at CAPS: ...`` (``Noise.caps``) where the loop stopped at its budget before the target.
     """
-    noise = details.get("noise") if details else None
-    if not noise:
+    info = reference.ReferenceInfo.of(details)
+    noise = info.noise if info is not None else None
+    if noise is None:
         return None
-    figure = f"1 - SSIM between halves {noise['ssim_error']:.4f} at {noise['spp']} spp"
-    if noise.get("target") is None:
+    figure = f"1 - SSIM between halves {noise.ssim_error:.4f} at {noise.spp} spp"
+    if noise.target is None:
         return f"reference noise: {figure} (spp given, no target)"
-    if noise.get("capped"):
-        cap = noise.get("reason", "").split(":")[0].removeprefix("capped").strip(" ()") or "budget"
-        return f"reference noise: capped at {cap}: {figure} (target {noise['target']:.4g})"
-    return f"reference noise: {figure} (target {noise['target']:.4g})"
+    if noise.capped:
+        return f"reference noise: capped at {noise.caps_text() or 'budget'}: {figure} " \
+               f"(target {noise.target:.4g})"
+    return f"reference noise: {figure} (target {noise.target:.4g})"
 
 
 def figure_line(f: metrics.Figures) -> str:
@@ -153,11 +155,11 @@ def summary_lines(c: Comparison) -> list[str]:
         lines.append(f"           {d.get('shaders')} shaders on {d.get('gl_renderer')}, "
                      f"{d.get('supersampling')}x supersampled, set-up {d.get('setup_ms', 0):.0f} ms")
         lines += [f"           unlike the local model: {u}" for u in d.get("unlike_local", ())]
-    lines += [
-        f"reference  {ref['integrator']} at {ref['spp']} spp: {ref.get('render_ms', 0):.0f} ms"
-        f"{' (cached)' if ref.get('cached') else ''}",
-        f"           why: {ref['reason']}",
-    ]
+    info = reference.ReferenceInfo.of(ref)
+    if info is not None:
+        lines += [f"reference  {info.integrator} at {info.spp} spp: {info.render_ms or 0:.0f} ms"
+                  f"{' (cached)' if info.cached else ''}",
+                  f"           why: {info.reason}"]
     noise = noise_line(ref)
     if noise:
         lines.append(f"           {noise}")

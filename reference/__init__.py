@@ -6,6 +6,7 @@
 - ``converge``    Monte Carlo references in passes until two independent halves agree (the noise figure)
 - ``emitter_sum`` direct light summed over emitters, with or without shadow rays
 - ``cache``       the on-disk cache of reference images
+- ``info``        ``ReferenceInfo``: the typed record of a reference's metadata
 - ``renderer``    ``Renderer(scene).render()``, the cached ``render(scene)`` and ``render_cached``
 
 Importing the package sets nothing up; rendering needs a Mitsuba variant, and
@@ -15,6 +16,7 @@ Importing the package sets nothing up; rendering needs a Mitsuba variant, and
 
 from . import bsdfs, converge, emitter_sum
 from .converge import Budget, Noise
+from .info import ReferenceInfo
 from .plan import Plan, plan
 from .renderer import Renderer, effective_spp, render, render_cached
 
@@ -26,4 +28,4 @@ def register() -> None:
 
 
 __all__ = ["Renderer", "effective_spp", "render", "render_cached", "plan", "Plan", "register",
-           "Budget", "Noise", "converge"]
+           "Budget", "Noise", "ReferenceInfo", "converge"]

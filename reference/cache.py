@@ -29,9 +29,10 @@ import numpy as np
 
 from lightcheck.scenes import diskcache, tempfiles
 
-FORMAT_VERSION = 5  # 2: multijitter sampler for Monte Carlo references; 3: stress guards (issue 6);
+FORMAT_VERSION = 6  # 2: multijitter sampler for Monte Carlo references; 3: stress guards (issue 6);
 #                    4: Monte Carlo references converged by measurement, noise figure in the JSON;
-#                    5: the noise figure carries the halves' FLIP and time (the noise floor)
+#                    5: the noise figure carries the halves' FLIP and time (the noise floor);
+#                    6: the noise figure names the caps it hit (Noise.caps)
 
 
 def cache_dir() -> Path:

@@ -47,7 +47,7 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, fields
 
 import numpy as np
 
@@ -108,9 +108,10 @@ class Noise:
 
     ``spp`` is the total (both halves), ``passes`` the number of renders,
     ``seconds`` the wall time of the passes and the measurements. ``capped``:
-    the loop stopped at a cap before reaching ``target``; ``reason`` says which.
-    ``history``: (total spp, figure) after each round. ``local_error``: the
-    local model's 1 - SSIM the target came from (None: not given).
+    the loop stopped at a cap before reaching ``target``; ``caps`` names the caps
+    the next round would have exceeded, each with its value (``{"max_seconds": 180.0}``),
+    and ``reason`` says it in words. ``history``: (total spp, figure) after each round.
+    ``local_error``: the local model's 1 - SSIM the target came from (None: not given).
     """
     ssim_error: float
     target: float | None  # None: spp given, no target
@@ -125,11 +126,31 @@ class Noise:
     local_error: float | None = None  # the local model's error the target was set from
     flip: float | None = None      # mean LDR-FLIP between the halves, covered pixels
     half_ms: float | None = None   # wall time of half B's passes (warm): spp / 2 samples
+    caps: dict = field(default_factory=dict)  # the caps hit: name -> its value (empty: none)
 
     def as_dict(self) -> dict:
         d = asdict(self)
         d["history"] = [list(h) for h in self.history]
         return d
+
+    @classmethod
+    def from_dict(cls, d: dict) -> "Noise":
+        """The noise :meth:`as_dict` wrote (keys it does not know are left out)."""
+        known = {f.name for f in fields(cls)}
+        values = {k: v for k, v in d.items() if k in known}
+        values["history"] = tuple(tuple(h) for h in values.get("history", ()))
+        values["caps"] = dict(values.get("caps") or {})
+        return cls(**values)
+
+    def caps_text(self) -> str:
+        """The caps hit, as the budget names them: ``max_spp 4096, max_seconds 60``."""
+        return caps_text(self.caps)
+
+
+def caps_text(caps: dict) -> str:
+    """``{"max_spp": 4096, "max_seconds": 60.0}`` -> ``max_spp 4096, max_seconds 60``."""
+    return ", ".join(f"{name} {value:g}" if isinstance(value, float) else f"{name} {value}"
+                     for name, value in caps.items())
 
 
 # -- covered pixels and SSIM over them ----------------------------------------------------------
@@ -249,7 +270,7 @@ def converge(renderer, budget: Budget = Budget(), local_error=None,
     history = []
     spp_now = pass_spp(renderer.sampler, min(budget.first_spp, budget.max_spp // 2),
                        budget.max_pass_spp)
-    figure, capped, reason = math.nan, False, ""
+    figure, capped, reason, caps = math.nan, False, "", {}
     while True:
         round_start = time.perf_counter()
         for half in (0, 1):
@@ -281,14 +302,15 @@ def converge(renderer, budget: Budget = Budget(), local_error=None,
             # a last round of what is left, unless that is under a quarter of the count so far
             fit = pass_spp(renderer.sampler, max(1, int(room)), max(1, int(room)))
             want = fit if fit >= n_half / 4 else want
-        over = [f"max_spp {budget.max_spp}" if 2 * (n_half + want) > budget.max_spp else "",
-                f"max_passes {budget.max_passes}" if passes + 2 > budget.max_passes else "",
-                f"max_seconds {budget.max_seconds:g}"
-                if elapsed + per_spp * want > budget.max_seconds else ""]
-        over = [o for o in over if o]
-        if over:
+        over = {"max_spp": budget.max_spp if 2 * (n_half + want) > budget.max_spp else None,
+                "max_passes": budget.max_passes if passes + 2 > budget.max_passes else None,
+                "max_seconds": float(budget.max_seconds)
+                if elapsed + per_spp * want > budget.max_seconds else None}
+        caps = {name: value for name, value in over.items() if value is not None}
+        if caps:
             capped = True
-            reason = (f"capped ({', '.join(over)}): 1 - SSIM between halves {figure:.5f} > target "
+            reason = (f"capped ({caps_text(caps)}): "
+                      f"1 - SSIM between halves {figure:.5f} > target "
                       f"{target:.4g} at {2 * n_half} spp after {elapsed:.1f} s; another round "
                       f"would exceed the cap")
             break
@@ -298,7 +320,7 @@ def converge(renderer, budget: Budget = Budget(), local_error=None,
                   seconds=time.perf_counter() - start, capped=capped, reason=reason,
                   covered_pixels=int(np.count_nonzero(mask)), budget=budget.as_dict(),
                   history=tuple(history), local_error=error, flip=flip,
-                  half_ms=half_b_seconds * 1e3)
+                  half_ms=half_b_seconds * 1e3, caps=caps)
     image = ((sums[0] + sums[1]) / (2 * n_half)).astype(np.float32)
     return image, noise
 

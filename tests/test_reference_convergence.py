@@ -138,10 +138,14 @@ def test_cap_is_hit_and_recorded_on_a_hard_scene():
     assert r.plan.converge and r.plan.integrator == "path"
     image, noise = converge.converge(r, converge.Budget(first_spp=4, max_spp=32))
     assert noise.capped and "max_spp 32" in noise.reason
+    assert noise.caps["max_spp"] == 32 and noise.caps_text().startswith("max_spp 32")  # typed
     assert noise.ssim_error > noise.target
     assert f"{noise.ssim_error:.5f}" in noise.reason and noise.spp <= 32
     _, timed = converge.converge(r, converge.Budget(first_spp=4, max_seconds=0.0))
     assert timed.capped and "max_seconds" in timed.reason and timed.passes == 2
+    assert timed.caps.get("max_seconds") == 0.0
+    unbounded = converge.converge(r, converge.Budget(first_spp=4, max_spp=64, target=1.0))[1]
+    assert not unbounded.capped and unbounded.caps == {}
 
 
 def test_delta_lights_render_exactly_the_camera_spp(tmp_cache):

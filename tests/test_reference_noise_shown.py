@@ -50,6 +50,18 @@ def test_json_noise_meets_a_tenth_of_the_local_error(compared):
     assert noise["ssim_error"] <= noise["target"] or noise["capped"]
 
 
+def test_the_reference_metadata_reads_as_a_typed_record(compared):
+    """What the report and compare's text read: ReferenceInfo, not string keys."""
+    _, _, _, data = compared
+    meta = data["reference"]
+    info = reference.ReferenceInfo.of(meta)
+    assert info.integrator == meta["integrator"] and info.spp == meta["spp"] and info.cached
+    assert info.key == meta["key"] and info.sampler == meta["sampler"] and info.reason == meta["reason"]
+    assert isinstance(info.noise, reference.Noise) and info.noise.ssim_error == meta["noise"]["ssim_error"]
+    assert info.noise.caps == meta["noise"]["caps"] and info.noise.capped == bool(info.noise.caps)
+    assert reference.ReferenceInfo.of({}) is None  # an image given, no reference metadata
+
+
 def test_local_error_is_the_covered_ssim_against_the_estimate():
     from lightcheck import scenes
     from lightcheck.scenes import stage as stage_module
@@ -66,13 +78,19 @@ def test_local_error_is_the_covered_ssim_against_the_estimate():
 
 
 def test_noise_line_cases():
+    from dataclasses import replace
+
+    Noise = reference.converge.Noise
     assert noise_line({"noise": None}) is None
-    base = {"ssim_error": 0.115, "spp": 1024, "target": 0.018, "capped": True,
-            "reason": "capped (max_spp 1024): 1 - SSIM between halves ..."}
-    assert noise_line({"noise": base}) == ("reference noise: capped at max_spp 1024: 1 - SSIM "
-                                           "between halves 0.1150 at 1024 spp (target 0.018)")
-    ok = dict(base, ssim_error=0.0015, spp=288, target=0.002, capped=False, reason="converged")
-    assert noise_line({"noise": ok}) == ("reference noise: 1 - SSIM between halves 0.0015 at "
-                                         "288 spp (target 0.002)")
-    given = dict(ok, target=None)
-    assert noise_line({"noise": given}).endswith("(spp given, no target)")
+    capped = Noise(ssim_error=0.115, target=0.018, spp=1024, passes=6, seconds=3.0, capped=True,
+                   reason="a reason in words the line does not parse", covered_pixels=100,
+                   caps={"max_spp": 1024, "max_seconds": 60.0})
+    assert noise_line({"noise": capped.as_dict()}) == (
+        "reference noise: capped at max_spp 1024, max_seconds 60: 1 - SSIM "
+        "between halves 0.1150 at 1024 spp (target 0.018)")
+    assert Noise.from_dict(capped.as_dict()) == capped  # the cache's JSON reads back as it was
+    ok = replace(capped, ssim_error=0.0015, spp=288, target=0.002, capped=False, caps={})
+    assert noise_line({"noise": ok.as_dict()}) == ("reference noise: 1 - SSIM between halves 0.0015 "
+                                                   "at 288 spp (target 0.002)")
+    given = replace(ok, target=None)
+    assert noise_line({"noise": given.as_dict()}).endswith("(spp given, no target)")

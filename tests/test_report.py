@@ -302,3 +302,15 @@ def test_report_json_scenes_are_as_before_the_result_model(report):
     old = report_baseline.stable(json.loads(report_baseline.FIXTURE.read_text(encoding="utf-8")))
     diffs = report_baseline.differences(old, report_baseline.scenes_part(report))
     assert not diffs, "\n".join(diffs[:30])
+
+
+def test_the_worst_approximation_is_read_by_rung_kind_not_name():
+    from lightcheck.report.builder import worst_switch
+
+    rungs = [{"name": "physical", "kind": "baseline", "flip_cost": 0.0},
+             {"name": "no attenuation", "kind": "switch", "flip_cost": 0.02},
+             {"name": "classic", "kind": "switch", "flip_cost": 0.05},     # a switch, whatever its name
+             {"name": "+ local shadows", "kind": "extension", "flip_cost": 0.3},
+             {"name": "everything", "kind": "total", "flip_cost": 0.4}]
+    assert worst_switch(rungs)["flip_cost"] == 0.05
+    assert worst_switch(rungs[:1]) is None

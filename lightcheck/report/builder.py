@@ -24,7 +24,7 @@ from pathlib import Path
 from tqdm import tqdm
 
 from lightcheck import scenes
-from lightcheck.reference import cache as reference_cache
+from lightcheck.reference import ReferenceInfo, cache as reference_cache
 
 from .. import ablate, metrics, renderers, session, storage
 from ..compare import noise_line
@@ -139,20 +139,27 @@ def _accuracy_sentence(match: dict, points: list, integrator: str) -> str:
             f"stops there), {ratio:,.0f}\u00d7 the local model's time." + floor)
 
 
-def _noise_entry(meta: dict) -> dict | None:
+def _noise_entry(meta) -> dict | None:
     """report.json's summary of the reference's noise figure (None: delta lights, no noise).
 
     ``within_target``: the halves met the target; otherwise ``capped`` says the
-    budget stopped the loop, and ``line`` states the cap with the figure reached.
+    budget stopped the loop (``caps``: which caps, with their values), and ``line``
+    states the cap with the figure reached.
     """
-    noise = meta.get("noise")
-    if not noise:
+    info = ReferenceInfo.of(meta)
+    noise = info.noise if info is not None else None
+    if noise is None:
         return None
-    target = noise.get("target")
-    return {"line": noise_line(meta), "ssim_error": noise["ssim_error"], "spp": noise["spp"],
-            "target": target, "capped": bool(noise.get("capped")),
-            "within_target": target is not None and noise["ssim_error"] <= target,
-            "local_error": noise.get("local_error")}
+    return {"line": noise_line(meta), "ssim_error": noise.ssim_error, "spp": noise.spp,
+            "target": noise.target, "capped": noise.capped, "caps": dict(noise.caps),
+            "within_target": noise.target is not None and noise.ssim_error <= noise.target,
+            "local_error": noise.local_error}
+
+
+def worst_switch(rungs: list[dict]) -> dict | None:
+    """The rung of one switch alone (``kind == "switch"``: not the baseline, an extension or
+    the total) that costs the most ΔFLIP; None if the ladder has none."""
+    return max((r for r in rungs if r["kind"] == "switch"), key=lambda r: r["flip_cost"], default=None)
 
 
 def _scene(m: SceneMeasurement, folder: Path, card_id: str) -> tuple[dict, dict, float]:
@@ -162,7 +169,8 @@ def _scene(m: SceneMeasurement, folder: Path, card_id: str) -> tuple[dict, dict,
     (folder / rel).mkdir(parents=True, exist_ok=True)
     scene, comparison = m.scene, m.comparison
     meta = comparison.reference_info.details
-    max_spp = int(meta["spp"])
+    ref_info = ReferenceInfo.of(meta)
+    max_spp = int(ref_info.spp)
     lad_dict = m.ladder.as_dict()
     charts.ablation_chart(lad_dict["rungs"], folder / rel / "ablation.png",
                           f"{scene.title}: cost of each approximation vs the physical preset")
@@ -181,7 +189,7 @@ def _scene(m: SceneMeasurement, folder: Path, card_id: str) -> tuple[dict, dict,
         "ladders": [viewer.ladder_strip(m.ladder, folder / rel, rel)],  # rung pictures
         "leftover": lad_dict.get("leftover", []),
         "accuracy": {"plot": f"{rel}/accuracy.png",
-                     "sentence": _accuracy_sentence(match, m.points, meta["integrator"]),
+                     "sentence": _accuracy_sentence(match, m.points, ref_info.integrator),
                      "cached": m.monte_carlo["cached"], "measured": m.monte_carlo["measured"]},
     }
     mistakes = m.ladder.mistakes
@@ -211,7 +219,7 @@ def _scene(m: SceneMeasurement, folder: Path, card_id: str) -> tuple[dict, dict,
         "ablation": {**lad_dict, "costs": ("ssim_cost, flip_cost: against the physical rung, "
                                            "over the covered pixels (each rung's covered block)")},
         "accuracy": {"points": [p.as_dict() for p in m.points], "matching_cost": match,
-                     "monte_carlo": {"integrator": meta["integrator"], "max_spp": max_spp,
+                     "monte_carlo": {"integrator": ref_info.integrator, "max_spp": max_spp,
                                      **m.monte_carlo}},
         "images": {**card["images"], "ablation": f"{rel}/ablation.png",
                    "accuracy": f"{rel}/accuracy.png"},
@@ -223,8 +231,7 @@ def _scene(m: SceneMeasurement, folder: Path, card_id: str) -> tuple[dict, dict,
     }
     if m.glsl is not None:
         entry["glsl"] = m.glsl.as_dict()
-    worst = max((r for r in lad_dict["rungs"] if r["name"] not in ("physical", "classic", "+ shadow rays")),
-                key=lambda r: r["flip_cost"], default=None)
+    worst = worst_switch(lad_dict["rungs"])
     figures = comparison.metrics.headline  # over the covered pixels
     card["summary"] = {
         "ssim": cards.fmt(figures.ssim), "flip": cards.fmt(figures.flip),

@@ -15,6 +15,7 @@ import numpy as np
 
 from .. import colormaps, storage
 from .. import metrics as metrics_module
+from ..reference import ReferenceInfo
 from ..result import Comparison
 from . import viewer
 
@@ -121,7 +122,7 @@ def card(c: Comparison, out_dir: Path, rel: str, *, card_id: str, extra: dict | 
         })
     scales = write_images(out_dir / rel, local, reference, m)
     timing = c.local_info.timing if c.local_info is not None else None
-    meta = dict(c.reference_info.details) if c.reference_info is not None else {}
+    ref = ReferenceInfo.of(c.reference_info.details) if c.reference_info is not None else None
     height, width = local.shape[:2]
     e = m.exposures
     data = {
@@ -141,10 +142,9 @@ def card(c: Comparison, out_dir: Path, rel: str, *, card_id: str, extra: dict | 
         "diff_vmax_value": scales["diff_vmax"],
         "local": ({"cold": fmt_ms(timing.cold_ms), "warm": fmt_ms(timing.warm_ms),
                    "runs": len(timing.warm_runs)} if timing else None),
-        "reference": ({"integrator": meta.get("integrator", "?"), "spp": meta.get("spp", "?"),
-                       "reason": meta.get("reason", ""),
-                       "cold": fmt_ms(meta.get("render_ms")),
-                       "cached": bool(meta.get("cached"))} if meta else None),
+        "reference": ({"integrator": ref.integrator, "spp": ref.spp if ref.spp is not None else "?",
+                       "reason": ref.reason, "cold": fmt_ms(ref.render_ms),
+                       "cached": ref.cached} if ref is not None else None),
     }
     data.update(extra or {})
     return data

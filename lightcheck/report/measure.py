@@ -14,6 +14,7 @@ from pathlib import Path
 from .. import ablate, accuracy, storage, sweeps
 from ..compare import against, compare, render_timed
 from ..local_renders import LocalRenders
+from ..reference import ReferenceInfo
 from ..result import Comparison
 from ..scenes import diskcache
 
@@ -98,6 +99,7 @@ def measure_scene(path: Path, scene, *, repeats: int, use_cache: bool, steps,
         comparison = compare(scene, use_cache=use_cache, repeats=repeats, name=path.name,
                              scene_path=path, renders=renders)
     steps.update(1)
+    ref_info = ReferenceInfo.of(comparison.reference_info.details)
     glsl_comparison = None
     if glsl:
         steps.set_postfix_str("glsl")
@@ -110,13 +112,12 @@ def measure_scene(path: Path, scene, *, repeats: int, use_cache: bool, steps,
     with clock(times, "ablation_ms"):
         lad = ablate.ladder(scene, comparison.reference, repeats=repeats,
                             progress=lambda: steps.update(1), hdr_flip=True, renders=renders,
-                            remember=remembering(comparison.reference_info.details.get("key"),
-                                                 use_cache),
+                            remember=remembering(ref_info.key, use_cache),
                             noise=comparison.reference_info.details.get("noise"))
     steps.update(len(lad.left_out))
     meta = comparison.reference_info.details
-    max_spp = int(meta["spp"])
-    counts = sweep_steps(meta.get("sampler", "independent"), max_spp)
+    max_spp = int(ref_info.spp)
+    counts = sweep_steps(ref_info.sampler, max_spp)
     steps.total += counts
     steps.refresh()
     steps.set_postfix_str(f"accuracy sweep to {max_spp} spp")
