@@ -27,6 +27,7 @@ import numpy as np
 
 from . import colormaps
 from .scenes import tempfiles
+from .scenes.diskcache import cache_root  # noqa: F401  (the cache root: storage.cache_root())
 
 #: The artefacts of one comparison, in the order a failure message lists them.
 ARTEFACTS = ("local.exr", "reference.exr", "diff.png", "ssim.png", "flip.png")
@@ -139,15 +140,6 @@ def clear_stale_temp(folder) -> list[Path]:
 def safe_name(name: str) -> str:
     """A file-system-safe folder name (``tests/a.py::test[x]`` -> ``tests_a.py_test_x``)."""
     return re.sub(r"[^A-Za-z0-9_.-]+", "_", name).strip("._") or "case"
-
-
-def cache_root() -> Path:
-    """``$LIGHTCHECK_CACHE``, else ``.cache/lightcheck`` under the working directory.
-
-    References live in ``reference/`` below it (``reference/cache.py``, which
-    reads the same variable), accuracy sweeps in ``sweeps/``.
-    """
-    return Path(os.environ.get("LIGHTCHECK_CACHE", ".cache/lightcheck"))
 
 
 @dataclass(frozen=True)

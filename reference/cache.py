@@ -22,7 +22,6 @@ from __future__ import annotations
 
 import hashlib
 import json
-import os
 from pathlib import Path
 
 import numpy as np
@@ -36,7 +35,7 @@ FORMAT_VERSION = 6  # 2: multijitter sampler for Monte Carlo references; 3: stre
 
 
 def cache_dir() -> Path:
-    return Path(os.environ.get("LIGHTCHECK_CACHE", ".cache/lightcheck")) / "reference"
+    return diskcache.cache_root() / "reference"
 
 
 def canonical(scene) -> dict:

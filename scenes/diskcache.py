@@ -37,6 +37,15 @@ from typing import Any
 
 from . import tempfiles
 
+def cache_root() -> Path:
+    """``$LIGHTCHECK_CACHE``, else ``.cache/lightcheck`` under the working directory.
+
+    References live in ``reference/`` below it, accuracy sweeps and the ladder's
+    figures in ``sweeps/``, the report's measurement cache in ``cards/``.
+    """
+    return Path(os.environ.get("LIGHTCHECK_CACHE", ".cache/lightcheck"))
+
+
 #: A cache's JSON file is at most this long unless its reader says otherwise; longer is damage.
 MAX_JSON_BYTES = 1 << 26
 
