@@ -1,12 +1,12 @@
 # The two commands of the README:
 #   make report   render the scene library with both renderers and write reports/latest/
-#   make test     run the test suite
+#   make test     lint (ruff, mypy), then run the test suite
 # Both set up .venv (and libllvm19, as root) on first use.
 VENV   := .venv
 STAMP  := $(VENV)/.installed
 LC     := $(VENV)/bin/lightcheck
 
-.PHONY: report render test bench clean
+.PHONY: report render test lint bench clean
 
 $(STAMP): pyproject.toml scripts/bootstrap.sh
 	@bash scripts/bootstrap.sh
@@ -17,7 +17,12 @@ report: $(STAMP)
 render: $(STAMP)
 	$(VENV)/bin/python scripts/render_library.py --out reports/latest/renders
 
-test: $(STAMP)
+# lint first (seconds): ruff (pyflakes, isort, a pycodestyle subset) and mypy, configured in pyproject.toml
+lint: $(STAMP)
+	$(VENV)/bin/ruff check .
+	$(VENV)/bin/mypy
+
+test: lint
 	$(VENV)/bin/python -m pytest -q
 
 bench: $(STAMP)

@@ -15,9 +15,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 def main() -> int:
     from lightcheck import metrics, session
     session.start()
-    from lightcheck import localmodel
-    from lightcheck import reference
-    from lightcheck import scenes
+    from lightcheck import localmodel, reference, scenes
 
     print(f"{'scene':22s} {'max |d|':>10s} {'mean |d|':>10s} {'within 1e-4':>12s} {'SSIM':>8s}")
     for path in scenes.library("calibration/*.toml"):

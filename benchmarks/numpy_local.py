@@ -23,7 +23,6 @@ import numpy as np
 
 from lightcheck.scenes import geometry
 
-
 # --- casting rays through the stage ------------------------------------------------------
 
 @dataclass

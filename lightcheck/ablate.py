@@ -35,7 +35,8 @@ import numpy as np
 from lightcheck import localmodel, reference
 from lightcheck.localmodel import PRESETS
 from lightcheck.reference.plan import plan
-from lightcheck.scenes import geometry, stage as stage_module
+from lightcheck.scenes import geometry
+from lightcheck.scenes import stage as stage_module
 from lightcheck.scenes.schema import PointLight
 
 from . import metrics

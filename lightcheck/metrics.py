@@ -24,7 +24,7 @@ import functools
 import importlib.metadata
 import math
 from dataclasses import dataclass, field
-from typing import ClassVar
+from typing import Any, ClassVar
 
 import flip_evaluator
 import numpy as np
@@ -464,7 +464,7 @@ def energy_ratio(local: npt.ArrayLike, reference: npt.ArrayLike) -> float:
 
 
 @functools.cache
-def _flip_probe() -> tuple[tuple[tuple[str, object], ...], ...]:
+def _flip_probe() -> tuple[tuple[tuple[str, Any], ...], ...]:
     """flip_evaluator's parameters for LDR, HDR, and HDR on a white image (its x_max)."""
     rng = np.random.default_rng(0)
     img = rng.random((16, 16, 3), dtype=np.float32)

@@ -152,7 +152,8 @@ class Frame:
         modes = self.traced.shading_modes
         face_colors = flat.face_colors(self, positions, normals) if "flat" in modes else None
         vertex_colors = gouraud.vertex_colors(self, positions, normals) if "gouraud" in modes else None
-        view, incidences = None, ()
+        view = None
+        incidences: list[Incidence] = []
         if "phong" in modes and self.config.interpolate == "all":
             view, incidences = phong.vertex_vectors(self, positions, normals)
         results = [x for x in (face_colors, vertex_colors, view) if x is not None]
@@ -189,7 +190,7 @@ class Frame:
     def _shade_hits(self, hit: Hit) -> mi.Color3f:
         pipelines = {"flat": flat.shade_pixels, "gouraud": gouraud.shade_pixels,
                      "phong": phong.shade_pixels}
-        modes = sorted(self.traced.shading_modes, key=SHADING_IDS.get)
+        modes = sorted(self.traced.shading_modes, key=SHADING_IDS.__getitem__)
         if len(modes) == 1:
             color = pipelines[modes[0]](self, hit, hit.valid)
         else:

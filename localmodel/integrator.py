@@ -39,8 +39,11 @@ def _define() -> type:
         def sample(self, scene: mi.Scene, sampler: mi.Sampler, ray: mi.RayDifferential3f,
                    medium: mi.Medium | None = None,
                    active: mi.Bool | bool = True) -> tuple[mi.Spectrum, mi.Bool, list]:
-            hit = self.frame.intersect(ray, active)
-            color = mi.Spectrum(self.frame.shade_pixels(hit))
+            frame = self.frame
+            if frame is None:
+                raise RuntimeError("lc_local renders a Frame: set integrator.frame first")
+            hit = frame.intersect(ray, active)
+            color = mi.Spectrum(frame.shade_pixels(hit))
             if self.record:
                 self.recorded = (mi.Point3f(ray.o), mi.Vector3f(ray.d), mi.Float(ray.maxt),
                                  mi.Color3f(color))

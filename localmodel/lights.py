@@ -143,20 +143,26 @@ class SpotLight(PointLight):
 Light = DirectionalLight | PointLight | SpotLight
 
 
+def _vec3(v) -> tuple[float, float, float]:
+    """Three Python floats (a light's constants are plain values, traced as literals)."""
+    x, y, z = (float(c) for c in v)
+    return x, y, z
+
+
 def from_scene(light, config) -> Light:
     """The local model's light for a scene light under ``config`` (attenuation and spot switches),
     its parameters computed once; an ``area`` light becomes a point at its centre."""
-    color = tuple(float(c) for c in light.color)
+    color = _vec3(light.color)
     if light.type == "directional":
         d = np.asarray(light.direction, dtype=np.float64)
-        return DirectionalLight(color, tuple(float(x) for x in -d / np.linalg.norm(d)))
-    position = tuple(float(x) for x in light.position)
+        return DirectionalLight(color, _vec3(-d / np.linalg.norm(d)))
+    position = _vec3(light.position)
     point = dict(color=color, position=position,
                  attenuate=config.attenuation == "inverse-square",
                  scale=1.0 / max(1.0, float(np.max(np.abs(position)))))
     if light.type in ("point", "area"):
         return PointLight(**point)
     axis = np.asarray(light.target, np.float64) - np.asarray(position, np.float64)
-    return SpotLight(**point, axis=tuple(float(x) for x in axis / np.linalg.norm(axis)),
+    return SpotLight(**point, axis=_vec3(axis / np.linalg.norm(axis)),
                      falloff=SpotFalloff.of(light.cutoff, light.beam_width,
                                             smooth=config.spot == "smooth"))

@@ -99,10 +99,10 @@ def few_constants(values: set, most: int = MAX_SHININESS_CONSTANTS) -> tuple:
 def of(scene, config: LocalConfig) -> Traced:
     """The spec of ``scene`` rendered with ``config``."""
     mats = [scene.material_of(o) for o in scene.objects]
-    distinct = list(dict.fromkeys(MaterialConstants.of(m) for m in mats))
-    albedo_keys = tuple(dict.fromkeys((m.model, m.shininess) for m in distinct if m.has_specular))
+    constants = list(dict.fromkeys(MaterialConstants.of(m) for m in mats))
+    albedo_keys = tuple(dict.fromkeys((m.model, m.shininess) for m in constants if m.has_specular))
     row = {key: i for i, key in enumerate(albedo_keys)}
-    distinct = tuple(replace(m, albedo_row=row.get((m.model, m.shininess), 0)) for m in distinct)
+    distinct = tuple(replace(m, albedo_row=row.get((m.model, m.shininess), 0)) for m in constants)
     return Traced(
         config=config,
         eye=tuple(scene.camera.eye),

@@ -8,7 +8,8 @@ import drjit as dr
 import mitsuba as mi
 import numpy as np
 
-from lightcheck.scenes import limits, stage as stage_module
+from lightcheck.scenes import limits
+from lightcheck.scenes import stage as stage_module
 
 from . import bsdfs, cache, converge, emitter_sum, emitters
 from .plan import plan as make_plan

@@ -13,13 +13,16 @@ import stat
 import sys
 import tomllib
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from pydantic import ValidationError
 
 from . import hints, limits
 from .errors import SceneError
-from .schema import (AreaLight, Camera, DirectionalLight, Material, Object, PointLight,
-                     Scene, SpotLight)
+from .schema import AreaLight, Camera, DirectionalLight, Material, Object, PointLight, Scene, SpotLight
+
+if TYPE_CHECKING:
+    from pydantic_core import ErrorDetails
 
 __all__ = ["load", "loads", "from_dict", "with_overrides", "SceneError", "Scene", "Material", "Object",
            "Camera", "DirectionalLight", "PointLight", "SpotLight", "AreaLight",
@@ -63,7 +66,7 @@ def _key_path(loc: tuple) -> str:
     return "".join(parts)
 
 
-def _describe(e: dict) -> str:
+def _describe(e: ErrorDetails) -> str:
     """One pydantic error as ``key.path: rule`` (an unknown key with a "did you mean" hint)."""
     msg = e["msg"].removeprefix("Value error, ")
     loc = tuple(e["loc"])
@@ -168,7 +171,7 @@ def _validate(data: dict, name: str, base_dir: Path) -> Scene:
             obj = obj.model_copy()
         obj._where = where
         objects.append(obj)
-    update = {"objects": objects}
+    update: dict[str, object] = {"objects": objects}
     if scene.glsl is not None:  # shader files, like mesh files, are relative to the scene file
         files = {}
         for stage in ("vertex", "fragment"):

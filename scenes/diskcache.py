@@ -37,6 +37,7 @@ from typing import Any
 
 from . import tempfiles
 
+
 def cache_root() -> Path:
     """``$LIGHTCHECK_CACHE``, else ``.cache/lightcheck`` under the working directory.
 

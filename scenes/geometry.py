@@ -3,10 +3,9 @@
 from __future__ import annotations
 
 from functools import lru_cache
+from pathlib import Path
 
 import numpy as np
-
-from pathlib import Path
 
 from . import limits, meshes
 from .errors import SceneError

@@ -13,7 +13,10 @@ one wrong, missing or doubled letter in a word of four or more
 from __future__ import annotations
 
 import difflib
-from typing import Iterable
+from typing import TYPE_CHECKING, Iterable
+
+if TYPE_CHECKING:
+    from pydantic_core import ErrorDetails
 
 #: The least similarity ratio for a hint.
 CUTOFF = 0.75
@@ -106,7 +109,7 @@ def unknown_key_hint(loc: tuple) -> str:
 
 
 
-def misspelt_first(errors: list[dict]) -> list[dict]:
+def misspelt_first(errors: list[ErrorDetails]) -> list[ErrorDetails]:
     """Pydantic's errors with the misspelt keys (unknown keys that get a hint) first, the rest in
     their order: ``camra: unknown key (did you mean 'camera'?)`` explains the missing camera."""
     def misspelt(e) -> bool:

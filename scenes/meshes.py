@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import math
 import re
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -163,7 +164,9 @@ def cube() -> MeshData:
     counter-clockwise seen from outside.
     """
     axes = np.eye(3)
-    positions, normals, faces = [], [], []
+    positions: list[np.ndarray] = []
+    normals: list[np.ndarray] = []
+    faces: list[tuple[int, int, int]] = []
     for k in range(3):
         for sign in (1.0, -1.0):
             n, u, v = sign * axes[k], axes[(k + 1) % 3], sign * axes[(k + 2) % 3]
@@ -225,9 +228,12 @@ def _pawn_profile(detail: int, curve=_curve) -> list:
     gives the pieces' step counts without sampling them.
     """
     step = 2.0 * np.pi / detail                       # arcs as fine as the sweep
-    arc = lambda c, rad, a0, a1: curve(_arc(c, rad, a0, a1),
-                                       max(1, math.ceil(abs(a1 - a0) / step - 1e-9)))
-    line = lambda p0, p1: curve(_line(p0, p1), 1)
+
+    def arc(c, rad, a0, a1):
+        return curve(_arc(c, rad, a0, a1), max(1, math.ceil(abs(a1 - a0) / step - 1e-9)))
+
+    def line(p0, p1):
+        return curve(_line(p0, p1), 1)
     base_r, rim, fillet, taper = 0.6, 0.12, 0.20, math.radians(7.0)
     rim_c = (base_r - rim, 0.08)                      # rounded rim of the base
     fil_c = (rim_c[0], rim_c[1] + rim + fillet)       # concave fillet up to the stem
@@ -269,7 +275,7 @@ def pawn(detail: int = DEFAULT_DETAIL) -> MeshData:
     return _lathe(_pawn_profile(detail), detail)
 
 
-BUILTIN_SHAPES = {"sphere": sphere, "cube": cube, "plane": plane,
+BUILTIN_SHAPES: dict[str, Callable[..., MeshData]] = {"sphere": sphere, "cube": cube, "plane": plane,
                   "cylinder": cylinder, "torus": torus, "pawn": pawn}
 
 

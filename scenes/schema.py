@@ -18,8 +18,7 @@ from __future__ import annotations
 import math
 from typing import Annotated, Literal, Optional, Union, get_args
 
-from pydantic import (BaseModel, ConfigDict, Field, PrivateAttr, Strict, field_validator,
-                      model_validator)
+from pydantic import BaseModel, ConfigDict, Field, PrivateAttr, Strict, field_validator, model_validator
 
 #: Every number of a scene lies in [-MAX_MAGNITUDE, MAX_MAGNITUDE]: float32 holds 3.4e38,
 #: so a renderer can still add and scale such values (a light 1e20 away squares to inf

@@ -118,7 +118,7 @@ def is_stale(name: str, mtime: float, now: float | None = None) -> bool:
 
 def clean_stale(directory) -> list[Path]:
     """Remove the stale temp paths of ``directory`` (see :func:`is_stale`); returns them."""
-    removed = []
+    removed: list[Path] = []
     try:
         entries = list(os.scandir(directory))
     except OSError:

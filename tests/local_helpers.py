@@ -23,8 +23,7 @@ from lightcheck.localmodel.config import PRESETS
 # the NumPy float64 model lives in benchmarks/ (bench_local.py times it; nothing outside
 # tests/ may import tests/): re-exported here for the tests
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
-from benchmarks.numpy_local import (  # noqa: E402,F401
-    Hits, NumpyLocal, _dot, _unit, cast, spot_falloff)
+from benchmarks.numpy_local import Hits, NumpyLocal, _dot, _unit, cast, spot_falloff  # noqa: E402,F401
 
 PHYSICAL = PRESETS["physical"]
 CLASSIC = PRESETS["classic"]

@@ -14,11 +14,9 @@ from pathlib import Path
 import drjit as dr
 import numpy as np
 
-from lightcheck import localmodel
-from lightcheck import reference
-from lightcheck import scenes
-from local_helpers import to_rays
+from lightcheck import localmodel, reference, scenes
 from lightcheck.scenes import geometry
+from local_helpers import to_rays
 
 #: The specular lobes' albedo A(s, mu) never exceeds this (Blinn-Phong's normalization: 1.075)
 ALBEDO_MAX = 1.075

@@ -82,7 +82,7 @@ def test_limits_refuse_before_allocating(tmp_path, capsys, old, new, key, limit)
     if new.startswith("spp = 4096\nresolution"):
         text = text.replace("resolution = [16, 12]\n", "", 1)
         key, limit = "camera.spp", "2^31"
-    line = refused(tmp_path, capsys, text, key, limit, LIFT)
+    refused(tmp_path, capsys, text, key, limit, LIFT)  # one line naming file, key and limit
     for command in (["render"], ["render", "--renderer", "reference"]):
         assert run([*command, str(tmp_path / "s.toml")], capsys)[0] == 2
 

@@ -4,10 +4,9 @@ from __future__ import annotations
 
 import pytest
 
+from conftest import ROOT
 from lightcheck import accuracy, reference, scenes
 from lightcheck.accuracy import Point
-
-from conftest import ROOT
 
 
 def test_spp_ladder_is_powers_of_two_the_sampler_renders_exactly():

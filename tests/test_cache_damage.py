@@ -148,6 +148,7 @@ def _unwritable(tmp_path, monkeypatch, how):
     folder.chmod(0o555)
     if os.geteuid() == 0:  # root writes into a 0555 folder anyway: refuse as the kernel would
         import errno
+
         from lightcheck.scenes import tempfiles
 
         def refuse(directory, suffix=""):

@@ -25,7 +25,6 @@ import signal
 import subprocess
 import sys
 import textwrap
-import time
 from pathlib import Path
 
 import numpy as np
@@ -35,7 +34,8 @@ from conftest import VARIANT
 from lightcheck.report import build, cards_cache
 from lightcheck.scenes import tempfiles
 from report_baseline import differences, stable
-from report_helpers import DELTA_SCENE as DELTA, cache_at
+from report_helpers import DELTA_SCENE as DELTA
+from report_helpers import cache_at
 
 RESOLUTION = (48, 36)
 

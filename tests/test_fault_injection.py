@@ -25,12 +25,10 @@ Measured (128 px wide; SSIM / FLIP with the fault, against the threshold):
 
 from __future__ import annotations
 
-from lightcheck import localmodel
 import pytest
 
-from lightcheck import faults
 import library_suite as suite
-from lightcheck import goldens, regression, result, storage
+from lightcheck import faults, goldens, localmodel, regression, result, storage
 
 SUITE = suite.suite_scenes()
 

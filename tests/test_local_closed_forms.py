@@ -18,11 +18,18 @@ import mitsuba as mi
 import numpy as np
 import pytest
 
-from lightcheck import localmodel
-from lightcheck import scenes
-from local_helpers import (CLASSIC, NumpyLocal, cast, physical, ray_plane_y, ray_sphere,
-                           render_recorded, spot_falloff)
+from lightcheck import localmodel, scenes
 from lightcheck.localmodel.lights import hard_spot_falloff, smooth_spot_falloff
+from local_helpers import (
+    CLASSIC,
+    NumpyLocal,
+    cast,
+    physical,
+    ray_plane_y,
+    ray_sphere,
+    render_recorded,
+    spot_falloff,
+)
 
 DOWN_CAMERA = """
 [camera]

@@ -20,10 +20,10 @@ materials use s = 16 and 32 (measured max 6.8e-6) and the bound stays 1e-5.
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
-
-from dataclasses import replace
 
 from local_helpers import CLASSIC, PHYSICAL, NumpyLocal, cast, render_recorded
 

@@ -11,8 +11,7 @@ import numpy as np
 import pytest
 
 from lightcheck import localmodel
-from local_helpers import (PHYSICAL, NumpyLocal, cast, luminance, physical, ray_plane_y,
-                           render_recorded)
+from local_helpers import PHYSICAL, NumpyLocal, cast, luminance, physical, ray_plane_y, render_recorded
 
 
 def render(scene, config):

@@ -13,9 +13,9 @@ import numpy as np
 import pytest
 
 from lightcheck import localmodel
-from local_helpers import physical
 from lightcheck.localmodel.normals import normal_matrix, transform_normal
 from lightcheck.scenes import geometry, meshes
+from local_helpers import physical
 
 ROT = geometry.rotation([0.4, 1.0, -0.3], 37.0)
 NONUNIFORM = ROT @ np.diag([3.0, 0.5, 1.0])

@@ -9,10 +9,7 @@ from __future__ import annotations
 
 import pytest
 
-from lightcheck import localmodel
-from lightcheck import reference
-from lightcheck import scenes
-from lightcheck import metrics
+from lightcheck import localmodel, metrics, reference, scenes
 
 CALIBRATION = scenes.library("calibration/*.toml")
 

@@ -24,8 +24,7 @@ import numpy as np
 from hypothesis import HealthCheck, Phase, assume, example, given, settings
 from hypothesis import strategies as st
 
-from lightcheck import localmodel
-from lightcheck import reference
+from lightcheck import localmodel, reference
 from lightcheck.localmodel.config import PRESETS
 from lightcheck.localmodel.lights import hard_spot_falloff, smooth_spot_falloff
 from lightcheck.localmodel.normals import normal_matrix, transform_normal

@@ -8,8 +8,7 @@ import mitsuba as mi
 import numpy as np
 import pytest
 
-from lightcheck import reference
-from lightcheck import scenes
+from lightcheck import reference, scenes
 from lightcheck.reference import cache
 from lightcheck.scenes import stage as stage_module
 

@@ -15,8 +15,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from report_helpers import (HOSTILE_DESCRIPTION, HOSTILE_TITLE, RESOLUTION,
-                            build_once, cache_at, scene_file)
+from report_helpers import HOSTILE_DESCRIPTION, HOSTILE_TITLE, RESOLUTION, build_once, cache_at, scene_file
 
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
 

@@ -20,7 +20,8 @@ from conftest import ROOT, VARIANT
 from lightcheck.cli import main
 from lightcheck.report.shards import Shard, ShardError
 from report_baseline import differences, stable
-from report_helpers import DELTA_SCENE as DELTA, cache_at, without_expect
+from report_helpers import DELTA_SCENE as DELTA
+from report_helpers import cache_at, without_expect
 
 RESOLUTION = "48x36"
 

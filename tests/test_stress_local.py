@@ -22,17 +22,21 @@ import mitsuba as mi
 import numpy as np
 import pytest
 
-from lightcheck import localmodel
-from lightcheck import scenes
-from local_helpers import CLASSIC, PHYSICAL, NumpyLocal, cast, physical, render_recorded
+from lightcheck import localmodel, scenes
 from lightcheck.localmodel import illumination, terms
 from lightcheck.localmodel.frame import Hit
-from lightcheck.localmodel.lights import (DirectionalLight, Incidence, hard_spot_falloff,
-                                          inverse_square, smooth_spot_falloff)
-from lightcheck.localmodel.traced import Traced
+from lightcheck.localmodel.lights import (
+    DirectionalLight,
+    Incidence,
+    hard_spot_falloff,
+    inverse_square,
+    smooth_spot_falloff,
+)
 from lightcheck.localmodel.normals import normal_matrix, transform_normal
 from lightcheck.localmodel.numerics import safe_pow
+from lightcheck.localmodel.traced import Traced
 from lightcheck.scenes import geometry, meshes
+from local_helpers import CLASSIC, PHYSICAL, NumpyLocal, cast, physical, render_recorded
 from stress_helpers import finite_nonnegative, local_hit_points, local_rays, reduced, scene_of
 
 MESH_DIR = scenes.LIBRARY_DIR / "meshes"

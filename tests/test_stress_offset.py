@@ -27,11 +27,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from lightcheck import localmodel
-from lightcheck import reference
-from lightcheck import scenes
-from local_helpers import luminance, physical
+from lightcheck import localmodel, reference, scenes
 from lightcheck.localmodel.config import PRESETS
+from local_helpers import luminance, physical
 from stress_helpers import reduced, scene_of
 
 OFFSET = 1e5

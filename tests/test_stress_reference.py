@@ -14,12 +14,17 @@ import mitsuba as mi
 import numpy as np
 import pytest
 
-from lightcheck import localmodel
-from lightcheck import reference
-from local_helpers import PHYSICAL, physical, to_rays
+from lightcheck import localmodel, reference
 from lightcheck.reference import emitter_sum
-from stress_helpers import (finite_nonnegative, local_rays, reduced, reference_hit_points,
-                            reference_rays, scene_of)
+from local_helpers import PHYSICAL, physical, to_rays
+from stress_helpers import (
+    finite_nonnegative,
+    local_rays,
+    reduced,
+    reference_hit_points,
+    reference_rays,
+    scene_of,
+)
 from test_stress_local import DIRECTIONAL, floor_scene, rays_to, unit
 
 AMBIENT = (0.05, 0.05, 0.05)

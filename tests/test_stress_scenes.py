@@ -14,9 +14,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from lightcheck import localmodel
-from lightcheck import reference
-from lightcheck import scenes
+from lightcheck import localmodel, reference, scenes
 from lightcheck.cli import main
 from lightcheck.localmodel.config import PRESETS
 from stress_helpers import STRESS_SCENES, finite_nonnegative, reduced

@@ -13,9 +13,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from lightcheck import localmodel
-from lightcheck import reference
-from lightcheck import scenes
+from lightcheck import localmodel, reference, scenes
 from local_helpers import NumpyLocal, cast, physical, ray_sphere, render_recorded
 from stress_helpers import reduced, scene_of
 

@@ -17,8 +17,7 @@ from lightcheck.scenes.runtime import RuntimeSetupError
 
 from .. import interrupts
 from . import ablate, check, compare, render, report
-from .options import (EXIT_FAIL, EXIT_INPUT, EXIT_SETUP, InputError, add_variant_option,
-                      version_text)
+from .options import EXIT_FAIL, EXIT_INPUT, EXIT_SETUP, InputError, add_variant_option, version_text
 
 __all__ = ["main", "build_parser", "InputError", "EXIT_FAIL", "EXIT_INPUT", "EXIT_SETUP"]
 

@@ -7,8 +7,14 @@ import sys
 from pathlib import Path
 
 from .. import renderers, session, storage
-from .options import (InputError, add_renderer_option, add_scene_argument, add_scene_options,
-                      check_out_file, load_scene)
+from .options import (
+    InputError,
+    add_renderer_option,
+    add_scene_argument,
+    add_scene_options,
+    check_out_file,
+    load_scene,
+)
 
 
 def run(args) -> int:

@@ -12,7 +12,6 @@ from pathlib import Path
 
 from ..scenes import tempfiles
 
-
 #: The file that marks a folder as a lightcheck report, and the prefix of its ``format`` key.
 MARKER, MARKER_FORMAT = "report.json", "lightcheck-report/"
 

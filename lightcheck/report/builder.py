@@ -24,7 +24,8 @@ from pathlib import Path
 from tqdm import tqdm
 
 from lightcheck import scenes
-from lightcheck.reference import ReferenceInfo, cache as reference_cache
+from lightcheck.reference import ReferenceInfo
+from lightcheck.reference import cache as reference_cache
 
 from .. import ablate, metrics, renderers, session, storage
 from ..compare import noise_line

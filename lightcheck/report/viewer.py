@@ -19,10 +19,10 @@ from pathlib import Path
 
 import numpy as np
 
-from . import hdr
-from ..colormaps import srgb8
 from .. import storage
+from ..colormaps import srgb8
 from ..storage import write_png
+from . import hdr
 
 
 def pair(folder: Path, rel: str, local: np.ndarray, reference: np.ndarray) -> dict:
