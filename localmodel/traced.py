@@ -99,10 +99,10 @@ def few_constants(values: set, most: int = MAX_SHININESS_CONSTANTS) -> tuple:
 def of(scene, config: LocalConfig) -> Traced:
     """The spec of ``scene`` rendered with ``config``."""
     mats = [scene.material_of(o) for o in scene.objects]
-    distinct = list(dict.fromkeys(MaterialConstants.of(m) for m in mats))
-    albedo_keys = tuple(dict.fromkeys((m.model, m.shininess) for m in distinct if m.has_specular))
+    constants = list(dict.fromkeys(MaterialConstants.of(m) for m in mats))
+    albedo_keys = tuple(dict.fromkeys((m.model, m.shininess) for m in constants if m.has_specular))
     row = {key: i for i, key in enumerate(albedo_keys)}
-    distinct = tuple(replace(m, albedo_row=row.get((m.model, m.shininess), 0)) for m in distinct)
+    distinct = tuple(replace(m, albedo_row=row.get((m.model, m.shininess), 0)) for m in constants)
     return Traced(
         config=config,
         eye=tuple(scene.camera.eye),
@@ -110,7 +110,7 @@ def of(scene, config: LocalConfig) -> Traced:
         lights=tuple(light_models.from_scene(light, config) for light in scene.lights),
         models=frozenset(m.model for m in mats if m.has_specular),
         has_specular=any(m.has_specular for m in mats),
-        has_ambient=any(c > 0 for c in scene.ambient.color),
+        has_ambient=scene.has_ambient,
         shininess_constants=few_constants({m.shininess for m in mats if m.has_specular}),
         shadings=tuple(o.shading or config.shading for o in scene.objects),
         distinct_materials=distinct,

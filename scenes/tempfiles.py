@@ -118,7 +118,7 @@ def is_stale(name: str, mtime: float, now: float | None = None) -> bool:
 
 def clean_stale(directory) -> list[Path]:
     """Remove the stale temp paths of ``directory`` (see :func:`is_stale`); returns them."""
-    removed = []
+    removed: list[Path] = []
     try:
         entries = list(os.scandir(directory))
     except OSError:
@@ -168,11 +168,6 @@ def discard(tmp: Path) -> None:
     """Remove temp path ``tmp`` (a failed write)."""
     _remove(Path(tmp))
     _live.discard(Path(tmp))
-
-
-def track(path: Path) -> None:
-    """Remove ``path`` on interrupt too (e.g. a folder moved aside while it is replaced)."""
-    _live.add(Path(path))
 
 
 def untrack(path: Path) -> None:

@@ -22,17 +22,21 @@ import mitsuba as mi
 import numpy as np
 import pytest
 
-from lightcheck import localmodel
-from lightcheck import scenes
-from local_helpers import CLASSIC, PHYSICAL, NumpyLocal, cast, physical, render_recorded
+from lightcheck import localmodel, scenes
 from lightcheck.localmodel import illumination, terms
 from lightcheck.localmodel.frame import Hit
-from lightcheck.localmodel.lights import (DirectionalLight, Incidence, hard_spot_falloff,
-                                          inverse_square, smooth_spot_falloff)
-from lightcheck.localmodel.traced import Traced
+from lightcheck.localmodel.lights import (
+    DirectionalLight,
+    Incidence,
+    hard_spot_falloff,
+    inverse_square,
+    smooth_spot_falloff,
+)
 from lightcheck.localmodel.normals import normal_matrix, transform_normal
 from lightcheck.localmodel.numerics import safe_pow
+from lightcheck.localmodel.traced import Traced
 from lightcheck.scenes import geometry, meshes
+from local_helpers import CLASSIC, PHYSICAL, NumpyLocal, cast, physical, render_recorded
 from stress_helpers import finite_nonnegative, local_hit_points, local_rays, reduced, scene_of
 
 MESH_DIR = scenes.LIBRARY_DIR / "meshes"
@@ -469,7 +473,7 @@ def test_n_dot_v_at_zero_is_the_one_sided_gate():
     n = vec([[0.0, 0.0, 1.0]] * 4)
     v = vec([[1.0, 0.0, -1e-7], [1.0, 0.0, 0.0], [1.0, 0.0, 1e-7], [0.0, 0.0, 1.0]])
     l = vec([[0.0, 0.6, 0.8]] * 4)
-    color = arr(illumination.shade(frame, _material(), mi.Point3f(0.0), n, v,
+    color = arr(illumination.shade(frame, _material(), n, v,
                                    [Incidence(l, mi.Float(1.0))]))
     ambient = 0.1 * 0.5  # Ka * Ia
     assert np.all(np.isfinite(color))

@@ -6,9 +6,6 @@ Nothing here draws or writes a page; :mod:`lightcheck.report.builder` turns a
 
 from __future__ import annotations
 
-import hashlib
-import inspect
-import json
 import time
 from contextlib import contextmanager
 from dataclasses import dataclass, field
@@ -17,7 +14,9 @@ from pathlib import Path
 from .. import ablate, accuracy, storage, sweeps
 from ..compare import against, compare, render_timed
 from ..local_renders import LocalRenders
+from ..reference import ReferenceInfo
 from ..result import Comparison
+from ..scenes import diskcache
 
 
 @contextmanager
@@ -67,21 +66,16 @@ def remembering(reference_key: str | None, use_cache: bool):
     (a change to how a figure is made measures it again); ``use_cache=False``
     or no key (an uncached reference) computes every time.
     """
-    code = hashlib.sha256(inspect.getsource(ablate).encode()).hexdigest()[:12]
+    code = diskcache.code_fingerprint([ablate])[:12]
 
     def remember(name: str, compute) -> dict:
         if not use_cache or not reference_key:
             return compute()
         path = storage.cache_root() / "sweeps" / f"{reference_key}-{storage.slug(name)}-{code}.json"
-        try:
-            return json.loads(path.read_text(encoding="utf-8"))
-        except (OSError, ValueError):
-            pass  # absent or unreadable: compute again
-        value = compute()
-        try:
-            storage.write_text(path, json.dumps(value))
-        except OSError:
-            pass  # a cache that cannot be written: the figures stand, measured again next time
+        value = diskcache.load_json(path, lambda v: v if isinstance(v, dict) else None)
+        if value is None:  # absent or damaged: compute (a cache that cannot be written is one warning)
+            value = compute()
+            diskcache.store_json(path, value, "the ladder's figure cache")
         return value
     return remember
 
@@ -105,6 +99,7 @@ def measure_scene(path: Path, scene, *, repeats: int, use_cache: bool, steps,
         comparison = compare(scene, use_cache=use_cache, repeats=repeats, name=path.name,
                              scene_path=path, renders=renders)
     steps.update(1)
+    ref_info = ReferenceInfo.of(comparison.reference_info.details)
     glsl_comparison = None
     if glsl:
         steps.set_postfix_str("glsl")
@@ -117,13 +112,12 @@ def measure_scene(path: Path, scene, *, repeats: int, use_cache: bool, steps,
     with clock(times, "ablation_ms"):
         lad = ablate.ladder(scene, comparison.reference, repeats=repeats,
                             progress=lambda: steps.update(1), hdr_flip=True, renders=renders,
-                            remember=remembering(comparison.reference_info.details.get("key"),
-                                                 use_cache),
+                            remember=remembering(ref_info.key, use_cache),
                             noise=comparison.reference_info.details.get("noise"))
     steps.update(len(lad.left_out))
     meta = comparison.reference_info.details
-    max_spp = int(meta["spp"])
-    counts = sweep_steps(meta.get("sampler", "independent"), max_spp)
+    max_spp = int(ref_info.spp)
+    counts = sweep_steps(ref_info.sampler, max_spp)
     steps.total += counts
     steps.refresh()
     steps.set_postfix_str(f"accuracy sweep to {max_spp} spp")

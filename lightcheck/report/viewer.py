@@ -19,20 +19,16 @@ from pathlib import Path
 
 import numpy as np
 
-from . import hdr
-from ..colormaps import srgb8
 from .. import storage
+from ..colormaps import srgb8
 from ..storage import write_png
+from . import hdr
 
 
 def pair(folder: Path, rel: str, local: np.ndarray, reference: np.ndarray) -> dict:
     """Write the linear pixels of a card's local and reference images; their page paths."""
     return {"local": hdr.write(folder, rel, "local", local),
             "reference": hdr.write(folder, rel, "reference", reference)}
-
-
-def _slug(name: str, taken: set) -> str:
-    return storage.slug(name, taken)
 
 
 def strip(title: str, hint: str, rungs, folder: Path, rel: str, *, prefix: str,
@@ -47,7 +43,7 @@ def strip(title: str, hint: str, rungs, folder: Path, rel: str, *, prefix: str,
     taken: set[str] = set()
     out = []
     for r in rungs:
-        name = f"{prefix}-{_slug(r.name, taken)}"
+        name = f"{prefix}-{storage.slug(r.name, taken)}"
         image = np.asarray(r.image, dtype=np.float32)
         write_png(folder / f"{name}.png", srgb8(image))
         m = r.metrics
