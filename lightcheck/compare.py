@@ -137,7 +137,7 @@ def summary_lines(c: Comparison) -> list[str]:
     under = c.local_info
     timing = under.timing
     label = f"{under.renderer:<10}"
-    lines = [f"scene      {c.title}"]
+    lines = [f"scene      {c.title}" + (f" ({c.scene_version})" if c.scene_version else "")]
     if m.covered is not None:
         lines.append(f"covered    {figure_line(m.covered)}  "
                      f"({100 * m.covered.coverage:.1f}% of the frame; the thresholds read these)")

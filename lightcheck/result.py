@@ -303,8 +303,15 @@ class Comparison:
     def directory(self) -> Path | None:
         return self.artefacts[0].parent if self.artefacts else None
 
+    @property
+    def scene_version(self) -> str | None:
+        """``"format 2, classic preset"`` (:attr:`Scene.version_label`); None without a scene."""
+        return getattr(self.scene, "version_label", None)
+
     def message(self) -> str:
         head = f"lightcheck {self.name}: {'passed' if self.passed else 'FAILED'}"
+        if self.scene_version:
+            head += f" ({self.scene_version})"
         body = [f"  {line}" for line in self.lines()]
         if self.artefacts:
             names = ", ".join(p.name for p in self.artefacts)
@@ -328,6 +335,8 @@ class Comparison:
             "scene": self.title,
             "name": self.name,
             "scene_file": str(self.scene_path) if self.scene_path else None,
+            "scene_format": getattr(self.scene, "written_format", None),
+            "preset": getattr(getattr(self.scene, "local", None), "preset", None),
             "resolution": self.resolution,
             "metrics": self.metrics.as_dict() if self.metrics is not None else None,
             "local": self.local_info.as_dict() if self.local_info is not None else None,

@@ -1,4 +1,4 @@
-"""Scene files (TOML, format v1, docs/scene-format.md) for both renderers: ``scenes.load(path)``.
+"""Scene files (TOML, docs/scene-format.md) for both renderers: ``scenes.load(path)``.
 
 ``load``, ``loads`` (TOML text) and ``from_dict`` (a table built in code)
 return a validated, frozen :class:`Scene`. A file that breaks a rule
@@ -18,8 +18,8 @@ from pydantic import ValidationError
 
 from . import hints, limits
 from .errors import SceneError
-from .schema import (AreaLight, Camera, DirectionalLight, Material, Object, PointLight,
-                     Scene, SpotLight)
+from .schema import (FORMAT, AreaLight, Camera, DirectionalLight, Material, Object, PointLight,
+                     Scene, SpotLight, format1_notice)
 
 __all__ = ["load", "loads", "from_dict", "with_overrides", "SceneError", "Scene", "Material", "Object",
            "Camera", "DirectionalLight", "PointLight", "SpotLight", "AreaLight",
@@ -143,6 +143,19 @@ def from_dict(data: dict, name: str = "<dict>", base_dir: Path | None = None) ->
     return _validate(data, name, base_dir or Path.cwd())
 
 
+#: The files whose format 1 notice this process has printed (one line per file).
+_NOTIFIED: set[str] = set()
+
+
+def _format1_notice(data: dict, name: str) -> None:
+    """One stderr line for a format 1 file: the old behaviour it brings and how to move."""
+    if data.get("format") != 1 or name in _NOTIFIED:
+        return
+    _NOTIFIED.add(name)
+    local = data.get("local", {})
+    print(f"{name}: {format1_notice(local if isinstance(local, dict) else {})}", file=sys.stderr)
+
+
 def _validate(data: dict, name: str, base_dir: Path) -> Scene:
     try:
         scene = Scene.model_validate(data)
@@ -184,7 +197,9 @@ def _validate(data: dict, name: str, base_dir: Path) -> Scene:
         update["glsl"] = scene.glsl.model_copy(update=files)
     scene = scene.model_copy(update=update)
     scene._source = name
+    scene._written_format = data.get("format", FORMAT)
     limits.check_scene(scene, name)
+    _format1_notice(data, name)
     return scene
 
 
@@ -273,7 +288,7 @@ def with_overrides(scene: Scene, overrides: dict[str, object], name: str = "--se
     data = _as_lists(scene.model_dump(exclude_none=True))
     for key, value in overrides.items():
         _set(data, key, value)
-    return _validate(data, name, Path.cwd())
+    return _validate(data, name, Path.cwd()).as_written(scene.written_format)
 
 
 def library(pattern: str = "*.toml") -> list[Path]:

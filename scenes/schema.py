@@ -1,4 +1,4 @@
-"""The scene file format v1 (docs/scene-format.md) as pydantic models.
+"""The scene file format (docs/scene-format.md; its versions: docs/format-versions.md) as pydantic models.
 
 Every model forbids unknown keys and is frozen: a loaded scene is a value.
 Lengths are scene units, angles degrees, colours linear RGB.
@@ -311,6 +311,39 @@ _CLASSIC_V1 = {"normal_matrix": "model", "renormalize_fragment": False, "interpo
                "one_sided": True}
 
 
+def format1_changes(local: dict) -> dict:
+    """What format 1 makes of a ``[local]`` table beyond what format 2 would: the format 2
+    keys (and values) :func:`_local_v1_to_v2` adds or renames, ``{}`` where both mean the same."""
+    out = {"renormalize_fragment": local["renormalize"]} if "renormalize" in local else {}
+    if local.get("preset", "classic") == "classic":
+        out.update({k: v for k, v in _CLASSIC_V1.items() if k not in local and k not in out})
+    return out
+
+
+def _toml_value(value) -> str:
+    return ("true" if value else "false") if isinstance(value, bool) else f'"{value}"'
+
+
+#: How :func:`format1_notice` names each format 1 behaviour (key, value) -> words.
+_FORMAT1_WORDS = {("normal_matrix", "model"): "normals transformed by M",
+                  ("renormalize_fragment", False): "no renormalization after interpolation",
+                  ("renormalize_fragment", True): "renormalization after interpolation",
+                  ("interpolate", "all"): "L and V normalized per vertex",
+                  ("one_sided", True): "the one-sided test"}
+
+
+def format1_notice(local: dict) -> str:
+    """The one line a format 1 file gets on loading: the old behaviour it brings and how to move."""
+    changes = format1_changes(local)
+    if not changes:
+        return ("format = 1: its [local] table means the same in format 2; to move, write "
+                "format = 2 (docs/format-versions.md)")
+    words = ", ".join(_FORMAT1_WORDS[k, v] for k, v in changes.items())
+    keys = ", ".join(f"{k} = {_toml_value(v)}" for k, v in changes.items())
+    return (f"format = 1: read with format 1's meaning ({words}); to move with the same "
+            f"meaning, write format = 2 and under [local] {keys} (docs/format-versions.md)")
+
+
 def _local_v1_to_v2(local: dict) -> dict:
     """A format 1 ``[local]`` table in format 2 keys, with the same meaning.
 
@@ -321,12 +354,8 @@ def _local_v1_to_v2(local: dict) -> dict:
     for key in _LOCAL_V2_ONLY:
         if key in local:
             raise ValueError(f"local.{key}: a format 2 key; add format = 2 at the top of the file")
-    out = dict(local)
-    if "renormalize" in out:
-        out["renormalize_fragment"] = out.pop("renormalize")
-    if out.get("preset", "classic") == "classic":
-        for key, value in _CLASSIC_V1.items():
-            out.setdefault(key, value)
+    out = {k: v for k, v in local.items() if k != "renormalize"}
+    out.update(format1_changes(local))
     return out
 
 
@@ -349,8 +378,9 @@ class Glsl(_Model):
 
 
 class Scene(_Model):
-    #: scene format version: 1 when absent; a loaded scene is always in format 2 terms
-    format: Literal[1, 2] = 1
+    #: scene format version: the current one (``FORMAT``) when absent; a loaded scene is
+    #: always in format 2 terms (:attr:`written_format` is what its file said)
+    format: Literal[1, 2] = FORMAT
     title: str
     description: str = ""
     camera: Camera
@@ -365,6 +395,8 @@ class Scene(_Model):
     glsl: Optional[Glsl] = None
     #: the file name the loader read it from (for error lines)
     _source: str = PrivateAttr(default="<scene>")
+    #: the format its ``[local]`` table was written in (1: read with format 1's meaning)
+    _written_format: int = PrivateAttr(default=FORMAT)
 
     @model_validator(mode="before")
     @classmethod
@@ -372,7 +404,7 @@ class Scene(_Model):
         """Format 1 tables are translated to format 2 with their meaning kept (see ``FORMAT``)."""
         if not isinstance(data, dict):
             return data
-        version = data.get("format", 1)
+        version = data.get("format", FORMAT)
         if version not in (1, 2) or isinstance(version, bool):
             raise ValueError(f"format: unknown scene format {version!r} (this lightcheck reads 1 "
                              f"and {FORMAT})")
@@ -394,6 +426,22 @@ class Scene(_Model):
                 raise ValueError(f"objects[{i}].material: unknown material "
                                  f"{obj.material!r} (defined: {known})")
         return self
+
+    @property
+    def written_format(self) -> int:
+        """The format the file's ``[local]`` table means (1 or 2; ``scene.format`` is always 2)."""
+        return self._written_format
+
+    @property
+    def version_label(self) -> str:
+        """``"format 2, classic preset"``: what every output that names a scene says of it."""
+        return f"format {self._written_format}, {self.local.preset} preset"
+
+    def as_written(self, written_format: int) -> "Scene":
+        """This scene marked as read with format ``written_format``'s meaning."""
+        out = self.model_copy()
+        out._written_format = written_format
+        return out
 
     def material_of(self, obj: Object) -> Material:
         return self.materials[obj.material]

@@ -21,6 +21,7 @@ HOSTILE_TITLE = 'Sphere <script>alert("title")</script> & friends'
 HOSTILE_DESCRIPTION = 'A <b>bold</b> claim & an <img src=x onerror="alert(1)"> tag.'
 
 SCENE = f"""
+format = 2
 title = '{HOSTILE_TITLE}'
 description = '{HOSTILE_DESCRIPTION}'
 [camera]
@@ -50,6 +51,11 @@ position = [2.0, 4.0, 2.0]
 color = [6.0, 6.0, 6.0]
 [local]
 preset = "classic"
+# format 1's classic, kept when the scene moved to format 2 (the baseline's figures)
+normal_matrix = "model"
+renormalize_fragment = false
+interpolate = "all"
+one_sided = true
 [expect]
 ssim = 0.9999
 flip = 0.0001

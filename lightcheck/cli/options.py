@@ -101,7 +101,9 @@ def load_scene(path: str, args) -> scenes.Scene:
     scene = scenes.load(path)
     name = Path(path).name
     if getattr(args, "preset", None):
-        scene = scene.model_copy(update={"local": scenes.schema.Local(preset=args.preset)})
+        # the whole table replaced: it means the current format's preset
+        scene = scene.model_copy(update={"local": scenes.schema.Local(preset=args.preset)}
+                                 ).as_written(scenes.schema.FORMAT)
     overrides = dict(scenes.parse_override(a) for a in getattr(args, "overrides", []))
     if overrides:
         scene = scenes.with_overrides(scene, overrides, name=f"{name} (--set)")

@@ -61,10 +61,11 @@ def _previous_runs(out_dir: Path) -> list[dict]:
 # -- one scene -----------------------------------------------------------------
 
 def _config_text(scene) -> str:
+    """``format 2, classic preset; shading = phong``: the format, the preset, the keys set."""
     local = scene.local.model_dump(exclude_none=True)
-    preset = local.pop("preset", "classic")
+    local.pop("preset", None)
     extra = ", ".join(f"{k} = {v}" for k, v in local.items())
-    return f"{preset} preset" + (f"; {extra}" if extra else "")
+    return scene.version_label + (f"; {extra}" if extra else "")
 
 
 def _display_path(path: Path) -> str:

@@ -154,6 +154,7 @@ def code_digest() -> str:
 def scene_content(scene) -> dict:
     """Every key of the loaded ``scene``, JSON-ready, files as ``{name, sha256}`` (not paths)."""
     data = scene.model_dump(mode="json")
+    data["written_format"] = scene.written_format  # the same tables mean another format's model
     for obj, raw in zip(data["objects"], scene.objects):
         if raw.file is not None:
             obj["file"] = {"name": Path(raw.file).name, "sha256": _sha256_file(raw.file)}
