@@ -173,8 +173,8 @@ APPROXIMATIONS = (
     Switch("classic specular", "approximation", {"specular": "classic"},
            "Ks (R.V)^s without normalization and cosine",
            "the (s+2)/2 normalization and the N.L factor: energy wrong, grows with s",
-           ("Ks max(R.V, 0)^s   (Blinn: Ks max(N.H, 0)^s)",
-            "Ks (s+2)/2 max(R.V, 0)^s (N.L)   (Blinn: Ks (s+8)/8 max(N.H, 0)^s (N.L))"),
+           ("Ks max(R.V, 0)^s [N.L > 0]   (Blinn: Ks max(N.H, 0)^s [N.L > 0])",
+            "Ks (s+2)/2 max(R.V, 0)^s max(N.L, 0)   (Blinn: Ks (s+8)/8 max(N.H, 0)^s max(N.L, 0))"),
            _has_specular),
     Switch("no attenuation", "approximation", {"attenuation": "none"},
            "point and spot lights do not fall off; C scaled by 1/d_ref^2 to match at d_ref",
@@ -194,7 +194,9 @@ APPROXIMATIONS = (
     Switch("no one-sided test", "approximation", {"one_sided": False},
            "points seen from behind their shading normal are lit too (the lecture's shaders)",
            "the one-sided BSDF: nothing reflected where N.V <= 0",
-           ("I = Ka Ia + sum_j ...   for every N.V", "I = 0 where N.V <= 0"), _always),
+           ("I = Ia (Kd + Ks A(s, N.V)) + sum_j C_j w_j (Kd max(N.L, 0) + Ks spec_j)   at every N.V",
+            "I = [N.V > 0] (Ia (Kd + Ks A(s, N.V)) + sum_j C_j w_j (Kd max(N.L, 0) + Ks spec_j))"),
+           _always),
 )
 
 #: Kept for the report, which reads the approximations under this name.

@@ -206,6 +206,47 @@ def test_the_page_states_the_pipeline_and_the_approximations(page, report):
     assert "approximations.png" in page
 
 
+def _page_formulas(page: str) -> dict:
+    """The approximations section's cards: name -> (the classic line, the physical line)."""
+    import html
+    import re
+
+    section = page[page.index('<section id="approximations">'):page.index('<section id="scenes">')]
+    out = {}
+    for article in section.split('<article class="approx"')[1:]:
+        name = re.search(r"<h3>(?:<span class=\"rank\".*?</span>)?\s*(.*?)</h3>", article, re.S)
+        formula = re.search(r'<div class="formula"><span class="label">classic:  </span>(.*?)\n'
+                            r'<span class="label">physical: </span>(.*?)</div>', article, re.S)
+        out[html.unescape(name.group(1).strip())] = tuple(html.unescape(f) for f in formula.groups())
+    return out
+
+
+def test_every_switch_on_the_page_prints_its_own_formula(page, report):
+    """One source for every taught formula (issue 19): each card's two lines are the
+    switch's ``formula`` (the derived entries': ``teaching.DERIVED``), in the page and in
+    report.json."""
+    from lightcheck.ablate import SWITCHES
+    from lightcheck.report.teaching import DERIVED
+
+    shown = _page_formulas(page)
+    want = {s.name: s.formula for s in SWITCHES} | {d["name"]: d["formula"] for d in DERIVED}
+    assert shown == want
+    assert {a["name"]: (a["classic_formula"], a["physical_formula"])
+            for a in report["approximations"]} == want
+    # what the model computes (the copy the page read before said "(Kd + Ks) Ia" and "E = C")
+    assert shown["ambient Ka*Ia"][1].startswith("Ia (Kd + Ks A(s, N.V))")
+    assert shown["no attenuation"][0] == "E = C / d_ref^2"
+    assert "N.V" in shown["no one-sided test"][0]
+
+
+def test_every_output_naming_a_scene_says_its_format_and_preset(page, report):
+    for entry in report["scenes"]:
+        assert entry["comparison"]["scene_format"] == 2
+        assert entry["comparison"]["preset"] == "classic"
+        assert entry["local_config"].startswith("format 2, classic preset")
+        assert f"<dd>{entry['local_config']}</dd>" in page  # the card's "local model" line
+
+
 def _digest(folder: Path) -> dict:
     return {str(p.relative_to(folder)): hashlib.sha256(p.read_bytes()).hexdigest()
             for p in sorted(folder.rglob("*")) if p.is_file()}

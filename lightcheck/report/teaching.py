@@ -1,8 +1,10 @@
 """The teaching section: each approximation, the formula it drops, and its measured cost.
 
-The text comes from :data:`lightcheck.ablate.SWITCHES` (``what``, ``drops``);
-:data:`FORMULAS` adds the two formulas side by side. Every number comes from
-the ablation ladders of the report, none is written by hand.
+The text and the two formulas side by side come from the switches themselves
+(:data:`lightcheck.ablate.SWITCHES`: ``what``, ``drops``, ``formula``, what the
+rung computes next to what the physical rung does), and for the two effects
+without a switch from :data:`DERIVED`. Every number comes from the ablation
+ladders of the report, none is written by hand.
 """
 
 from __future__ import annotations
@@ -10,26 +12,6 @@ from __future__ import annotations
 import statistics
 
 from ..ablate import SWITCHES
-
-#: Per switch: (the classic model computes, the physical model computes).
-FORMULAS = {
-    "gouraud shading": ("I(p) = b0 I(v0) + b1 I(v1) + b2 I(v2)   (lit at the vertices)",
-                        "I(p) = I(N(p), L(p), V(p))   (lit at every pixel)"),
-    "flat shading": ("N(p) = normalize((v1 - v0) x (v2 - v0)), lit at the centroid",
-                     "N(p) = normalize(b0 N0 + b1 N1 + b2 N2)"),
-    "classic specular": ("Ks max(R.V, 0)^s   (Blinn: Ks max(N.H, 0)^s)",
-                         "Ks (s+2)/2 max(R.V, 0)^s (N.L)   (Blinn: Ks (s+8)/8 max(N.H, 0)^s (N.L))"),
-    "no attenuation": ("E = C", "E = C / d^2"),
-    "hard spot cone": ("spot = 1 if angle < cutoff else 0",
-                       "spot = 1 inside the beam, linear in angle to 0 at the cutoff"),
-    "no renormalization": ("N(p) = b0 N0 + b1 N1 + b2 N2   (|N| < 1 inside the triangle)",
-                           "N(p) = normalize(b0 N0 + b1 N1 + b2 N2)"),
-    "model matrix for normals": ("N' = M N", "N' = normalize((M^T)^-1 N)"),
-    "per-vertex L and V": ("L(p) = normalize(sum bi Li),  V(p) = normalize(sum bi Vi)",
-                           "L(p) = normalize(light - p),  V(p) = normalize(eye - p)"),
-    "clamp to [0, 1]": ("I' = min(I, 1)", "I' = I   (HDR, displayed by the same sRGB pipeline)"),
-    "ambient Ka*Ia": ("Ka Ia", "(Kd + Ks) Ia   (what an unoccluded surface reflects of a uniform sky)"),
-}
 
 #: Effects the local model has no switch for, measured from the ladder's rungs.
 DERIVED = (
@@ -149,7 +131,7 @@ def approximations(scene_entries: list[dict]) -> list[dict]:
                 why = next((x["reason"] for x in lad["left_out"] if x["name"] == switch.name),
                            "not measured")
                 left_out.append({"scene": e["title"], "id": e["id"], "reason": why})
-        classic, physical = FORMULAS.get(switch.name, (switch.what, switch.drops))
+        classic, physical = switch.formula
         out.append({"name": switch.name, "what": switch.what, "drops": switch.drops,
                     "classic_formula": classic, "physical_formula": physical,
                     "derived": False, "how": "", "left_out": left_out, **_summary(samples)})
