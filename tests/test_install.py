@@ -18,6 +18,7 @@ own renderer kept apart from the folder mode's.
 from __future__ import annotations
 
 import os
+import re
 import shutil
 import subprocess
 import sys
@@ -136,3 +137,26 @@ def test_python_dash_m_lightcheck_from_the_wheel(wheel_site, tmp_path):
     assert proc.returncode == 0, proc.stderr[-2000:]
     assert proc.stdout.startswith("lightcheck 0.1.0 (mitsuba ")
     assert (wheel_site / "lightcheck" / "cli" / "__init__.py").is_file()
+
+
+def test_the_docs_the_cli_names_ship_in_the_wheel(wheel_site, tmp_path):
+    """Every doc of the checkout is in the wheel (``lightcheck/docs``), ``--help`` names that
+    folder, and every ``docs/NAME.md`` a ``--help`` text points to is there (docs/architecture.md,
+    "Where the docs are")."""
+    installed = wheel_site / "lightcheck" / "docs"
+    for doc in (ROOT / "docs").rglob("*"):
+        if doc.is_file():
+            shipped = installed / doc.relative_to(ROOT / "docs")
+            assert shipped.is_file() and shipped.read_bytes() == doc.read_bytes(), doc.name
+    env = dict(os.environ, PYTHONPATH=str(wheel_site))
+    named = set()
+    for command in ([], ["check"], ["render"], ["compare"], ["ablate"], ["report"]):
+        proc = subprocess.run([sys.executable, "-m", "lightcheck", *command, "--help"], cwd=tmp_path,
+                              capture_output=True, text=True, timeout=60, env=env)
+        assert proc.returncode == 0, proc.stderr[-2000:]
+        text = " ".join(proc.stdout.split())  # argparse wraps lines
+        assert f"docs/NAME.md: the documentation, installed in {installed}" in text, text[-500:]
+        named |= set(re.findall(r"docs/([\w-]+\.md)", text)) - {"NAME.md"}
+    assert "scene-format.md" in named and "limits.md" in named
+    for name in named:
+        assert (installed / name).is_file(), name

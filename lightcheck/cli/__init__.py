@@ -18,7 +18,7 @@ from lightcheck.scenes.runtime import RuntimeSetupError
 from .. import interrupts
 from . import ablate, check, compare, render, report
 from .options import (EXIT_FAIL, EXIT_INPUT, EXIT_SETUP, InputError, add_variant_option,
-                      version_text)
+                      docs_epilog, version_text)
 
 __all__ = ["main", "build_parser", "InputError", "EXIT_FAIL", "EXIT_INPUT", "EXIT_SETUP"]
 
@@ -29,7 +29,8 @@ COMMANDS = (check, render, compare, ablate, report)
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="lightcheck",
-        description="What the classic local lighting model costs, measured against Mitsuba 3.")
+        description="What the classic local lighting model costs, measured against Mitsuba 3.",
+        epilog=docs_epilog())
     parser.add_argument("--version", action="version", version=version_text())
     add_variant_option(parser, default=None)
     parser.add_argument("--allow-large", action="store_true",
@@ -38,6 +39,7 @@ def build_parser() -> argparse.ArgumentParser:
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
     for command in COMMANDS:
         p = command.register(sub)
+        p.epilog = p.epilog or docs_epilog()
         add_variant_option(p, default=argparse.SUPPRESS)  # after the subcommand, too
     return parser
 

@@ -33,6 +33,20 @@ def version_text() -> str:
     return f"lightcheck {__version__} (mitsuba {installed('mitsuba')}, drjit {installed('drjit')})"
 
 
+def docs_folder() -> Path:
+    """Where the documentation is: shipped in the package (``lightcheck/docs``, pyproject's
+    package-data; docs/architecture.md, "Where the docs are"), else the checkout's ``docs/``
+    (an editable install or a source tree)."""
+    package = Path(__file__).resolve().parent.parent
+    installed = package / "docs"
+    return installed if installed.is_dir() else package.parent / "docs"
+
+
+def docs_epilog() -> str:
+    """What ``--help`` says of the ``docs/NAME.md`` it names: where they are on this machine."""
+    return f"docs/NAME.md: the documentation, installed in {docs_folder()}"
+
+
 def add_variant_option(p: argparse.ArgumentParser, default) -> None:
     """``--variant``, accepted before the subcommand and after it (``default=SUPPRESS`` there,
     so that a value given before is kept)."""
