@@ -56,11 +56,30 @@ def test_the_docs_example_scores_like_format_2(small, capsys):
     err = capsys.readouterr().err
     assert plain.metrics.as_dict() == v2.metrics.as_dict()
     assert plain.passed, plain.lines()  # its [expect] holds without the mistakes
-    ssim = {c.name: next(t.value for t in c.thresholds if t.metric == "ssim") for c in (plain, v1)}
-    print(ssim)
-    assert ssim[plain.name] > ssim[v1.name] + 0.05
+    ssim_plain, ssim_v1 = (next(t.value for t in c.thresholds if t.metric == "ssim")
+                           for c in (plain, v1))
+    print(f"SSIM without format {ssim_plain:.4f}, format = 1 {ssim_v1:.4f}")
+    assert ssim_plain > ssim_v1 + 0.05
     assert not v1.passed
     notices = [line for line in err.splitlines() if "format = 1" in line]
     assert len(notices) == 1 and notices[0].startswith("v1.toml: format = 1: read with format 1's")
     assert plain.as_dict()["scene_format"] == 2 and v1.as_dict()["scene_format"] == 1
     assert v1.message().startswith("lightcheck ") and "(format 1, classic preset)" in v1.message()
+
+
+def test_compare_names_the_format_and_preset_first(small, capsys):
+    from lightcheck.cli import main
+
+    text = doc_example()
+    path = small("cli.toml", text)
+    old = small("old.toml", "format = 1\n" + text)
+    assert main(["compare", str(path)]) == 0
+    out = capsys.readouterr()
+    assert out.out.splitlines()[0] == ("scene      An ellipsoid under a directional light "
+                                       "(format 2, classic preset)")
+    assert "format = 1" not in out.err
+    assert main(["compare", str(old), "--preset", "physical"]) == 0  # --preset: format 2's
+    assert "(format 2, physical preset)" in capsys.readouterr().out.splitlines()[0]
+    assert main(["compare", str(old)]) == 1
+    out = capsys.readouterr()
+    assert out.out.splitlines()[0].endswith("(format 1, classic preset)")
