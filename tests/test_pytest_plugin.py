@@ -135,7 +135,7 @@ def test_scene_folder_passing_and_failing_case(project):
     out = result.stdout.str()
     # the failure message: each measured value next to its threshold
     result.stdout.fnmatch_lines([
-        "*lightcheck strict.toml: FAILED*",
+        "*lightcheck strict.toml: FAILED (format 2, classic preset)",  # what the scene means
         "*ssim 0.* (expect >= 0.99): FAIL*",
         "*flip 0.* (expect <= 0.02): FAIL*",
         "*artefacts: *out*myscenes_strict*local.exr, reference.exr, diff.png, ssim.png, flip.png*",
@@ -147,6 +147,7 @@ def test_scene_folder_passing_and_failing_case(project):
         assert (case / name).is_file(), name
     data = json.loads((case / "case.json").read_text())
     assert not data["passed"] and data["checks"][0]["metric"] == "ssim"
+    assert (data["scene_format"], data["preset"]) == (2, "classic")
     # passing cases leave nothing behind; the HTML summary shows the failure only
     assert sorted(p.name for p in (project.path / "out").iterdir()) == ["myscenes_strict", "summary"]
     page = (project.path / "out" / "summary" / "index.html").read_text()

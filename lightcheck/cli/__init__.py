@@ -30,7 +30,7 @@ def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="lightcheck",
         description="What the classic local lighting model costs, measured against Mitsuba 3.",
-        epilog=docs_epilog())
+        epilog=docs_epilog(), formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--version", action="version", version=version_text())
     add_variant_option(parser, default=None)
     parser.add_argument("--allow-large", action="store_true",
@@ -39,7 +39,8 @@ def build_parser() -> argparse.ArgumentParser:
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
     for command in COMMANDS:
         p = command.register(sub)
-        p.epilog = p.epilog or docs_epilog()
+        p.epilog = p.epilog or docs_epilog()  # a path is not wrapped (it stays copyable)
+        p.formatter_class = argparse.RawDescriptionHelpFormatter
         add_variant_option(p, default=argparse.SUPPRESS)  # after the subcommand, too
     return parser
 
