@@ -143,15 +143,15 @@ def from_dict(data: dict, name: str = "<dict>", base_dir: Path | None = None) ->
     return _validate(data, name, base_dir or Path.cwd())
 
 
-#: The files whose format 1 notice this process has printed (one line per file).
-_NOTIFIED: set[str] = set()
+#: The files (folder, name) whose format 1 notice this process has printed (one line a file).
+_NOTIFIED: set[tuple[str, str]] = set()
 
 
-def _format1_notice(data: dict, name: str) -> None:
+def _format1_notice(data: dict, name: str, base_dir: Path) -> None:
     """One stderr line for a format 1 file: the old behaviour it brings and how to move."""
-    if data.get("format") != 1 or name in _NOTIFIED:
+    if data.get("format") != 1 or (str(base_dir), name) in _NOTIFIED:
         return
-    _NOTIFIED.add(name)
+    _NOTIFIED.add((str(base_dir), name))
     local = data.get("local", {})
     print(f"{name}: {format1_notice(local if isinstance(local, dict) else {})}", file=sys.stderr)
 
@@ -199,7 +199,7 @@ def _validate(data: dict, name: str, base_dir: Path) -> Scene:
     scene._source = name
     scene._written_format = data.get("format", FORMAT)
     limits.check_scene(scene, name)
-    _format1_notice(data, name)
+    _format1_notice(data, name, base_dir)
     return scene
 
 
