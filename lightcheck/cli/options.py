@@ -33,6 +33,20 @@ def version_text() -> str:
     return f"lightcheck {__version__} (mitsuba {installed('mitsuba')}, drjit {installed('drjit')})"
 
 
+def docs_folder() -> Path:
+    """Where the documentation is: shipped in the package (``lightcheck/docs``, pyproject's
+    package-data; docs/architecture.md, "Where the docs are"), else the checkout's ``docs/``
+    (an editable install or a source tree)."""
+    package = Path(__file__).resolve().parent.parent
+    installed = package / "docs"
+    return installed if installed.is_dir() else package.parent / "docs"
+
+
+def docs_epilog() -> str:
+    """What ``--help`` says of the ``docs/NAME.md`` it names: where they are on this machine."""
+    return f"docs/NAME.md: the documentation, installed in {docs_folder()}"
+
+
 def add_variant_option(p: argparse.ArgumentParser, default) -> None:
     """``--variant``, accepted before the subcommand and after it (``default=SUPPRESS`` there,
     so that a value given before is kept)."""
@@ -101,7 +115,9 @@ def load_scene(path: str, args) -> scenes.Scene:
     scene = scenes.load(path)
     name = Path(path).name
     if getattr(args, "preset", None):
-        scene = scene.model_copy(update={"local": scenes.schema.Local(preset=args.preset)})
+        # the whole table replaced: it means the current format's preset
+        scene = scene.model_copy(update={"local": scenes.schema.Local(preset=args.preset)}
+                                 ).as_written(scenes.schema.FORMAT)
     overrides = dict(scenes.parse_override(a) for a in getattr(args, "overrides", []))
     if overrides:
         scene = scenes.with_overrides(scene, overrides, name=f"{name} (--set)")
