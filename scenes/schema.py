@@ -302,7 +302,7 @@ class Local(_Model):
 PRESET_NAMES = get_args(Local.model_fields["preset"].annotation)
 
 #: The scene format this code writes and reads natively (docs/scene-format.md, "Format versions").
-FORMAT = 2
+FORMAT: Literal[2] = 2
 #: Keys of ``[local]`` that format 1 did not have.
 _LOCAL_V2_ONLY = ("ambient", "one_sided", "renormalize_vertex", "renormalize_fragment", "spaces")
 #: What format 1's ``classic`` preset meant beyond format 2's (it bundled four of the mistakes).
