@@ -5,6 +5,7 @@
   directional, point, spot lights; the classic switches as ``#define``s (``config``)
 - users' own shaders: the scene's ``[glsl]`` table or ``shaders=(vertex, fragment)``,
   held to the interface in ``interface`` (docs/glsl.md)
+- ``check_shaders(scene)``: compile and link a scene's ``[glsl]`` shaders, check the interface
 - ``check_context()``: a usable OpenGL context, or one :class:`GlslSetupError` line
 
 Depends only on ``lightcheck.scenes``.
@@ -14,8 +15,8 @@ from .config import PRESETS, GlslConfig, from_scene, unsupported
 from .context import GlslSetupError, check_context
 from .interface import ShaderFiles
 from .program import BUILTIN_DIR, ShaderError
-from .renderer import Renderer, render, silhouette_band
+from .renderer import Renderer, check_shaders, render, silhouette_band
 
-__all__ = ["Renderer", "render", "GlslConfig", "PRESETS", "from_scene", "unsupported",
+__all__ = ["Renderer", "render", "check_shaders", "GlslConfig", "PRESETS", "from_scene", "unsupported",
            "check_context", "GlslSetupError", "ShaderError", "ShaderFiles", "BUILTIN_DIR",
            "silhouette_band"]

@@ -256,3 +256,19 @@ def silhouette_band(ids: np.ndarray, q: int) -> np.ndarray:
 def render(scene, *, shaders=None, config: GlslConfig | None = None) -> np.ndarray:
     """Render ``scene`` with GLSL; linear float32 RGB (H, W, 3)."""
     return Renderer(scene, shaders=shaders, config=config).render()
+
+
+def check_shaders(scene, *, shaders=None) -> bool:
+    """Compile and link the scene's ``[glsl]`` shaders (or ``shaders``) and hold them to the
+    interface, without rendering (``lightcheck check``). Raises :class:`ShaderError` (one line,
+    ``file:line: reason``) or ``GlslSetupError`` (no OpenGL); False if there are none to check."""
+    files = shader_files(shaders, scene)
+    if files is None:
+        return False
+    ctx = context()
+    prog = program.link(ctx, program.assemble(files.vertex), program.assemble(files.fragment))
+    try:
+        interface.check_program(prog, files, scene)
+    finally:
+        prog.release()
+    return True

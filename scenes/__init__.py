@@ -16,17 +16,19 @@ from pathlib import Path
 
 from pydantic import ValidationError
 
-from . import hints, limits
+from . import hints, limits, locate
+from .discover import scene_files
 from .errors import SceneError
 from .schema import (AreaLight, Camera, DirectionalLight, Material, Object, PointLight,
                      Scene, SpotLight)
 
 __all__ = ["load", "loads", "from_dict", "with_overrides", "SceneError", "Scene", "Material", "Object",
            "Camera", "DirectionalLight", "PointLight", "SpotLight", "AreaLight",
-           "library", "LIBRARY_DIR"]
+           "library", "LIBRARY_DIR", "scene_files"]
 
 LIBRARY_DIR = Path(__file__).parent
-_LIGHT_TAGS = {"directional", "point", "spot", "area"}
+#: The light types (``lights[i].type``), in the order error lines list them.
+_LIGHT_TAGS = ("directional", "point", "spot", "area")
 
 
 #: A scene file is text of at most this many bytes (the library's largest is ~5 kB).
@@ -63,12 +65,51 @@ def _key_path(loc: tuple) -> str:
     return "".join(parts)
 
 
+def _choices(expected: str) -> list[str]:
+    """``"'a', 'b' or 'c'"`` (pydantic's ``expected``) -> ``["a", "b", "c"]``."""
+    return re.findall(r"'([^']*)'", expected)
+
+
+def _not_one_of(key: str, value, allowed: list[str], what: str) -> str:
+    """``key: 'spotlight' is not a light type (directional, point, spot, area); did you mean..."""
+    text = f"{key}: {shorten(repr(value))} is not {what} ({', '.join(allowed)})"
+    match = hints.closest_value(value, allowed) if isinstance(value, str) else None
+    return text + (f"; did you mean {match!r}?" if match else "")
+
+
+def _array(key: str, loc: tuple, value) -> str:
+    """What an array key wants, in words: ``camera.resolution: [width, height], two integers;
+    got 3 items`` / ``objects[0].scale: [x, y, z]; got a number: write [1.0, 1.0, 1.0]``."""
+    name = next((p for p in reversed(loc) if isinstance(p, str)), "")
+    length, wording = hints.array_wanted(name)
+    if isinstance(value, (int, float)) and not isinstance(value, bool):
+        return (f"{key}: wants an array {wording}; got a number: write "
+                f"[{', '.join([repr(value)] * length)}]")
+    if isinstance(value, (list, tuple)):
+        return f"{key}: wants an array {wording}; got {len(value)} item(s)"
+    return f"{key}: wants an array {wording}; got {_toml_type(value)}"
+
+
 def _describe(e: dict) -> str:
     """One pydantic error as ``key.path: rule`` (an unknown key with a "did you mean" hint)."""
     msg = e["msg"].removeprefix("Value error, ")
     loc = tuple(e["loc"])
+    ctx = e.get("ctx") or {}
     if e["type"] == "missing" and loc and isinstance(loc[-1], int):
-        return f"{_key_path(loc[:-1])}: has too few items"  # a short array, not a missing key
+        return _array(_key_path(loc[:-1]), loc[:-1], e.get("input"))  # a short array
+    if e["type"] in ("union_tag_invalid", "union_tag_not_found") and "'type'" in str(
+            ctx.get("discriminator")):
+        key = f"{_key_path(loc)}.type"
+        allowed = _choices(ctx.get("expected_tags", "")) or list(_LIGHT_TAGS)
+        if e["type"] == "union_tag_not_found":
+            return f"{key}: required key is missing (one of {', '.join(allowed)})"
+        return _not_one_of(key, ctx.get("tag"), allowed, "a light type")
+    if e["type"] == "literal_error" and "expected" in ctx and isinstance(e.get("input"), str):
+        return _not_one_of(_key_path(loc), e["input"], _choices(ctx["expected"]),
+                           "an allowed value")
+    if e["type"] in ("too_long", "too_short", "tuple_type") and (
+            e["type"] != "tuple_type" or not isinstance(e.get("input"), dict)):
+        return _array(_key_path(loc), loc, e.get("input"))
     key = _key_path(loc)
     # Validators of a whole table name the offending key first: "file: required ..."
     head, sep, rest = msg.partition(": ")
@@ -99,7 +140,7 @@ def _describe_all(err: ValidationError) -> str:
     A misspelt key (an unknown key with a "did you mean" hint) comes first: it
     explains the "required key is missing" that follows it."""
     seen: list[str] = []
-    for e in hints.misspelt_first(err.errors(include_url=False, include_context=False)):
+    for e in hints.misspelt_first(err.errors(include_url=False)):
         line = _describe(e)
         if line not in seen:
             seen.append(line)
@@ -120,19 +161,55 @@ def _too_many_digits(text: str) -> str:
     return f"line {line_no}: {shorten(key)}: " if key and "=" in line else f"line {line_no}: "
 
 
+def _located(exc: SceneError, name: str, text: str) -> SceneError:
+    """``exc`` with the TOML line and column of its key: ``name:LINE:COL: key: rule``.
+
+    The key is the first part after ``name: `` (``lights[0].cutoff``); a message without one,
+    or a key the text does not hold, is kept as it is (``scenes/locate.py``)."""
+    message = str(exc)
+    rest = message.removeprefix(f"{name}: ")
+    key, sep, reason = rest.partition(": ")
+    if rest == message or not sep or not locate.KEY_PATH.fullmatch(key):
+        return exc
+    where = locate.position(text, key)
+    if where is None:
+        return exc
+    located = _error(f"{name}:{where[0]}:{where[1]}: {rest}")
+    located.file, located.line, located.column, located.key = name, where[0], where[1], key
+    located.reason = reason
+    return located
+
+
+def _toml_position(exc: tomllib.TOMLDecodeError) -> tuple[str, int | None, int | None]:
+    """tomllib's message without its "(at line L, column C)", and L, C."""
+    match = re.search(r"\s*\(at line (\d+), column (\d+)\)\s*$", str(exc))
+    if not match:
+        return str(exc), None, None
+    return str(exc)[:match.start()], int(match.group(1)), int(match.group(2))
+
+
 def loads(text: str, name: str = "<string>", base_dir: Path | None = None) -> Scene:
-    """Parse and validate scene TOML ``text``; ``name`` is used in error messages."""
+    """Parse and validate scene TOML ``text``; ``name`` is used in error messages, with the line
+    and column of the offending key: ``scenes/a.toml:14:1: lights[0].cutoff: ...``."""
     try:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
-        raise _error(f"{name}: invalid TOML: {exc}") from None
+        reason, line, column = _toml_position(exc)
+        if line is None:
+            raise _error(f"{name}: invalid TOML: {exc}") from None
+        err = _error(f"{name}:{line}:{column}: invalid TOML: {reason}")
+        err.file, err.line, err.column, err.reason = name, line, column, f"invalid TOML: {reason}"
+        raise err from None
     except RecursionError:
         raise _error(f"{name}: invalid TOML: arrays or tables nested too deeply") from None
     except ValueError:  # int(): "Exceeds the limit (4300 digits) for integer string conversion"
         where = _too_many_digits(text)
         raise _error(f"{name}: {where}integer too large (more than "
                      f"{sys.get_int_max_str_digits()} digits)") from None
-    return _validate(data, name, base_dir or Path.cwd())
+    try:
+        return _validate(data, name, base_dir or Path.cwd())
+    except SceneError as exc:
+        raise _located(exc, name, text) from None
 
 
 def from_dict(data: dict, name: str = "<dict>", base_dir: Path | None = None) -> Scene:
@@ -198,20 +275,21 @@ def _read_text(path: Path) -> str:
     except OSError as exc:
         raise _error(f"{path}: cannot read: {exc.strerror or exc}") from None
     if len(raw) > MAX_SCENE_BYTES:
-        raise _error(f"{path.name}: larger than {MAX_SCENE_BYTES // 2**20} MB; "
+        raise _error(f"{path}: larger than {MAX_SCENE_BYTES // 2**20} MB; "
                      "a scene file is text, meshes go in their own files")
     try:
         return raw.decode("utf-8")
     except UnicodeDecodeError as exc:
         line = raw.count(b"\n", 0, exc.start) + 1
-        raise _error(f"{path.name}: not UTF-8 text: byte 0x{raw[exc.start]:02x} "
+        raise _error(f"{path}: not UTF-8 text: byte 0x{raw[exc.start]:02x} "
                      f"at line {line}") from None
 
 
 def load(path: str | Path) -> Scene:
-    """Load and validate the scene file at ``path``."""
+    """Load and validate the scene file at ``path``; errors name it as given (``scenes/a.toml``)."""
+    name = os.fspath(path)
     path = Path(path)
-    return loads(_read_text(path), name=path.name, base_dir=path.parent)
+    return loads(_read_text(path), name=name, base_dir=path.parent)
 
 
 def parse_override(assignment: str) -> tuple[str, object]:

@@ -7,7 +7,9 @@ ratio, ``2 * matches / (len(a) + len(b))``; :data:`CUTOFF` 0.75 accepts
 one wrong, missing or doubled letter in a word of four or more
 (``camra`` -> ``camera`` 0.91, ``object`` -> ``objects`` 0.92,
 ``shinyness`` -> ``shininess`` 0.89) and rejects unrelated words
-(``notes`` -> ``objects`` 0.5).
+(``notes`` -> ``objects`` 0.5). Two neighbouring letters swapped also get a
+hint (``fvo`` -> ``fov``, :func:`closest_key`), and a wrong value of a fixed set
+its nearest allowed one (:func:`closest_value`: ``spotlight`` -> ``spot``).
 """
 
 from __future__ import annotations
@@ -102,7 +104,8 @@ def unknown_key_hint(loc: tuple) -> str:
     """The ``" (did you mean ...?)"`` for the unknown key at the end of ``loc``, else ``""``."""
     if not loc or not isinstance(loc[-1], str):
         return ""
-    return did_you_mean(loc[-1], keys_at(tuple(loc)))
+    match = closest_key(loc[-1], keys_at(tuple(loc)))
+    return f" (did you mean {match!r}?)" if match is not None and match != loc[-1] else ""
 
 
 
@@ -113,3 +116,47 @@ def misspelt_first(errors: list[dict]) -> list[dict]:
         return e["type"] == "extra_forbidden" and bool(unknown_key_hint(tuple(e["loc"])))
 
     return sorted(errors, key=lambda e: not misspelt(e))
+
+
+def _one_swap(a: str, b: str) -> bool:
+    """``a`` is ``b`` with two neighbouring letters swapped (``fvo`` / ``fov``)."""
+    if len(a) != len(b) or a == b:
+        return False
+    diff = [i for i, (x, y) in enumerate(zip(a, b)) if x != y]
+    return len(diff) == 2 and diff[1] == diff[0] + 1 and a[diff[0]] == b[diff[1]] \
+        and a[diff[1]] == b[diff[0]]
+
+
+def closest_key(word: str, choices: Iterable[str]) -> str | None:
+    """:func:`closest`, or else a choice that is ``word`` with two neighbouring letters swapped:
+    short keys lose too much ratio to one swap (``fvo`` -> ``fov`` is 0.67)."""
+    choices = list(choices)
+    match = closest(word, choices)
+    if match is not None:
+        return match
+    swapped = [c for c in choices if _one_swap(word.lower(), c.lower())]
+    return swapped[0] if swapped else None
+
+
+def closest_value(word: str, choices: Iterable[str]) -> str | None:
+    """The allowed value a wrong one most likely meant: one it contains or that contains it
+    (``spotlight`` -> ``spot``, ``point_light`` -> ``point``), else :func:`closest_key` at a
+    ratio of 0.6 (``sphear`` -> ``sphere``)."""
+    choices = list(choices)
+    low = word.lower()
+    inside = [c for c in choices if len(c) >= 3 and (c.lower() in low or low in c.lower())]
+    if len(inside) == 1:
+        return inside[0]
+    return closest(word, choices, cutoff=0.6) or closest_key(word, choices)
+
+
+#: What an array key wants, by its name (others: 3 numbers [x, y, z]).
+ARRAYS = {"resolution": (2, "[width, height], two integers"),
+          "rotate": (4, "[x, y, z, degrees], an axis and an angle"),
+          "color": (3, "[r, g, b]"), "kd": (3, "[r, g, b]"), "ks": (3, "[r, g, b]"),
+          "ka": (3, "[r, g, b]"), "matrix": (4, "of 4 numbers per row (4 rows)")}
+
+
+def array_wanted(name: str) -> tuple[int, str]:
+    """(length, ``"[x, y, z]"``-like wording) of the array key ``name``."""
+    return ARRAYS.get(name, (3, "[x, y, z]"))

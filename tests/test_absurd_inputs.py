@@ -124,7 +124,7 @@ def test_a_1_gb_mesh_file_is_refused_from_its_size(tmp_path, capsys):
         fh.truncate(2**30)  # sparse: 1 GB on paper, nothing on disk
     text = BASE.replace('shape = "sphere"\ndetail = 8', 'shape = "mesh"\nfile = "huge.ply"')
     line = refused(tmp_path, capsys, text, "objects[0].file", "huge.ply", "1024 MB", "256 MB")
-    assert line.startswith("s.toml: objects[0].file:")
+    assert line.startswith(f"{tmp_path / 's.toml'}:13:1: objects[0].file:")
 
 
 def test_allow_large_lifts_the_limits(tmp_path, capsys, monkeypatch):
@@ -196,14 +196,15 @@ def test_invalid_utf8_names_the_file_and_check_goes_on(tmp_path, capsys):
     good = scene_file(tmp_path, BASE, "good.toml")
     rc, lines = run(["check", str(bad), str(good), str(also_bad)], capsys)
     assert rc == 2 and len(lines) == 2
-    assert lines[0].startswith("bad.toml: not UTF-8") and "line 2" in lines[0]
-    assert lines[1].startswith("also.toml: camera.fov")
+    assert lines[0].startswith(f"{bad}: not UTF-8") and "line 2" in lines[0]
+    assert lines[1].startswith(f"{also_bad}:6:1: camera.fov")
 
 
 def test_a_device_or_folder_as_scene_file(tmp_path, capsys):
     rc, lines = run(["check", "/dev/zero", str(tmp_path)], capsys)
     assert rc == 2 and len(lines) == 2
-    assert lines[0] == "/dev/zero: not a regular file" and "Is a directory" in lines[1]
+    assert lines[0] == "/dev/zero: not a regular file"
+    assert lines[1] == f"{tmp_path}: no scene files (*.toml) in this folder"
 
 
 # -- --set ---------------------------------------------------------------------------------
@@ -250,7 +251,7 @@ def test_an_unreadable_mesh_names_scene_file_and_key(tmp_path, capsys):
     for renderer in ("local", "reference"):
         rc, lines = run(["render", str(path), "--renderer", renderer], capsys)
         assert rc == 2 and len(lines) == 1, lines
-        assert lines[0].startswith("lightcheck: s.toml: objects[0].file:") and "broken.obj" in lines[0]
+        assert lines[0].startswith(f"lightcheck: {path}: objects[0].file:") and "broken.obj" in lines[0]
 
 
 # -- outputs ---------------------------------------------------------------------------------

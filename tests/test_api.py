@@ -112,6 +112,6 @@ def test_a_bad_scene_is_the_one_line_scene_error(tmp_path):
 
     bad = tmp_path / "bad.toml"
     bad.write_text('title = "x"\n[camra]\n')
-    with pytest.raises(scenes.SceneError, match=r"^bad.toml: .*camra: unknown key "
+    with pytest.raises(scenes.SceneError, match=r"bad.toml:2:2: camra: unknown key "
                                                  r"\(did you mean 'camera'\?\)"):
         lightcheck.load(bad)

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import re
 import subprocess
 import sys
 
@@ -87,7 +88,7 @@ def test_bad_input_is_one_line_and_exit_2(scene_file, tmp_path, capsys):
     out = tmp_path / "never.png"
     assert main(["render", str(bad), "--out", str(out)]) == 2
     err = capsys.readouterr().err.strip()
-    assert err.startswith("lightcheck: bad.toml: camera.fov:") and "\n" not in err
+    assert err.startswith(f"lightcheck: {bad}:7:1: camera.fov:") and "\n" not in err
     assert not out.exists()
     assert main(["render", str(scene_file), "--set", "local.shading=wire"]) == 2
     assert main(["render", str(scene_file), "--resolution", "big"]) == 2
@@ -104,7 +105,9 @@ def test_check_prints_one_line_per_bad_file(scene_file, tmp_path, capsys):
     assert main(["check", str(scene_file), str(bad1), str(bad2)]) == 2
     lines = capsys.readouterr().err.strip().splitlines()
     assert len(lines) == 2
-    assert lines[0].startswith("a.toml: lights[0]") and lines[1] == "b.toml: expect.unknown: unknown key"
+    assert lines[0] == (f"{bad1}:18:1: lights[0].type: 'laser' is not a light type "
+                        "(directional, point, spot, area)")
+    assert re.fullmatch(rf"{re.escape(str(bad2))}:\d+:1: expect.unknown: unknown key", lines[1])
 
 
 def test_check_warnings_go_to_stderr_and_typos_get_a_hint(scene_file, tmp_path, capsys):
@@ -113,7 +116,7 @@ def test_check_warnings_go_to_stderr_and_typos_get_a_hint(scene_file, tmp_path, 
     assert main(["check", str(bright)]) == 0
     captured = capsys.readouterr()
     assert captured.out.strip() == "1 scene file(s) OK"
-    assert "bright.toml: materials.red: warning: kd + ks = 1.3 > 1" in captured.err
+    assert f"{bright}:" in captured.err and ": materials.red: warning: kd + ks = 1.3 > 1" in captured.err
     typo = tmp_path / "typo.toml"
     typo.write_text(SCENE.replace("shininess", "shinyness").replace("[camera]", "[camra]"))
     assert main(["check", str(typo)]) == 2

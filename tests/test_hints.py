@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import re
+
 import pytest
 
 from lightcheck import scenes
@@ -50,4 +52,4 @@ def test_the_scene_error_leads_with_the_misspelt_key(typo, shown):
     with pytest.raises(scenes.SceneError) as info:
         scenes.loads(GOOD.replace(*typo), name="x.toml")
     text = str(info.value)
-    assert text.startswith(f"x.toml: {shown}") and "\n" not in text, text
+    assert re.match(rf"x\.toml:\d+:\d+: {re.escape(shown)}", text) and "\n" not in text, text

@@ -9,6 +9,8 @@
 
 from __future__ import annotations
 
+import re
+
 from dataclasses import fields
 
 import numpy as np
@@ -70,7 +72,9 @@ def test_format_1_keeps_its_meaning():
 def test_format_errors_are_one_line(text, message):
     with pytest.raises(scenes.SceneError) as err:
         scenes.loads(text, name="t.toml")
-    assert str(err.value).startswith(message) and "\n" not in str(err.value), str(err.value)
+    file, rest = message.split(": ", 1)  # the key's line and column go between them
+    assert re.match(rf"{re.escape(file)}:\d+:\d+: {re.escape(rest)}", str(err.value)) \
+        and "\n" not in str(err.value), str(err.value)
 
 
 def test_naive_renders_the_mistakes():

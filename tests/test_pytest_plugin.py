@@ -478,8 +478,8 @@ def test_a_scene_with_a_typo_is_a_failing_item_not_skipped(project):
     result = run(project, "--lightcheck-scenes", "lighting")
     result.assert_outcomes(failed=2)
     result.stdout.fnmatch_lines([
-        "*scene file refused: camra.toml: *camra: unknown key (did you mean 'camera'?)*",
-        "*scene file refused: object.toml: *object: unknown key (did you mean 'objects'?)*"])
+        "*scene file refused: *camra.toml:*: camra: unknown key (did you mean 'camera'?)*",
+        "*scene file refused: *object.toml:*: object: unknown key (did you mean 'objects'?)*"])
     assert "Traceback" not in result.stdout.str() and "notes.toml" not in result.stdout.str()
 
 

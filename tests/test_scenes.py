@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import re
+
 import numpy as np
 import pytest
 
@@ -29,9 +31,10 @@ cutoff = 30.0
 
 
 def error(text: str) -> str:
+    """The error line without the key's ``:line:column`` (tests/test_check.py tests those)."""
     with pytest.raises(scenes.SceneError) as info:
         scenes.loads(text, "spheres.toml")
-    return str(info.value)
+    return re.sub(r"^spheres\.toml:\d+:\d+: ", "spheres.toml: ", str(info.value))
 
 
 @pytest.mark.parametrize("old, new, message", [
@@ -40,16 +43,16 @@ def error(text: str) -> str:
     ('material = "red"', 'material = "blue"', "spheres.toml: objects[0].material: unknown material"),
     ("fov = 30.0", "fov = 30.0\nzoom = 2", "spheres.toml: camera.zoom: unknown key"),
     ('shape = "sphere"', 'shape = "mesh"', "spheres.toml: objects[0].file: required"),
-    ('shape = "sphere"', 'shape = "teapot"', "spheres.toml: objects[0].shape: Input should be"),
-    ('type = "spot"', 'type = "laser"', "spheres.toml: lights[0]: Input tag 'laser'"),
+    ('shape = "sphere"', 'shape = "teapot"', "spheres.toml: objects[0].shape: 'teapot' is not an allowed value (sphere, cube, "),
+    ('type = "spot"', 'type = "laser"', "spheres.toml: lights[0].type: 'laser' is not a light type (directional, point, spot, area)"),
     ("kd = [0.5, 0.1, 0.1]", "kd = [1.5, 0.1, 0.1]", "spheres.toml: materials.red.kd: each component must be in [0, 1]"),
     ("kd = [0.5, 0.1, 0.1]", "kd = [0.5, 0.1, 0.1]\nshininess = -1.0", "spheres.toml: materials.red.shininess:"),
     ("resolution = [64, 48]", "", "spheres.toml: camera.resolution: required key is missing"),
     ('title = "t"', "", "spheres.toml: title: required key is missing"),
     ("target = [0.0, 0.0, 0.0]\nfov", "target = [0.0, 0.0, 5.0]\nfov", "spheres.toml: camera.target: must differ from eye"),
     ("position = [0.0, 4.0, 0.0]", "position = [0.0, 0.0, 0.0]", "spheres.toml: lights[0].target: must differ from position"),
-    ('material = "red"', 'material = "red"\nscale = [1.0, 1.0]', "spheres.toml: objects[0].scale: has too few items"),
-    ('material = "red"', 'material = "red"\nscale = [1.0, 1.0, 1.0, 1.0]', "spheres.toml: objects[0].scale:"),
+    ('material = "red"', 'material = "red"\nscale = [1.0, 1.0]', "spheres.toml: objects[0].scale: wants an array [x, y, z]; got 2 item(s)"),
+    ('material = "red"', 'material = "red"\nscale = [1.0, 1.0, 1.0, 1.0]', "spheres.toml: objects[0].scale: wants an array [x, y, z]; got 4"),
     ('material = "red"', 'material = "red"\nmatrix = [[1.0,0.0,0.0,0.0],[0.0,1.0,0.0,0.0],'
      '[0.0,0.0,1.0,0.0],[0.0,0.0,0.0,2.0]]', "spheres.toml: objects[0].matrix: last row must be"),
     ('material = "red"', 'material = "red"\nrotate = [0.0, 0.0, 0.0, 30.0]', "spheres.toml: objects[0].rotate: must not be the zero vector"),
@@ -98,7 +101,7 @@ def test_mesh_paths_are_relative_to_the_scene_file(tmp_path):
     scene = scenes.load(tmp_path / "s.toml")
     assert scene.objects[0].file == str((tmp_path / "m" / "tri.obj").resolve())
     (tmp_path / "t.toml").write_text(text.replace("m/tri.obj", "m/none.obj"))
-    with pytest.raises(scenes.SceneError, match=r"t.toml: objects\[0\].file: no such file"):
+    with pytest.raises(scenes.SceneError, match=r"t.toml:\d+:\d+: objects\[0\].file: no such file"):
         scenes.load(tmp_path / "t.toml")
 
 

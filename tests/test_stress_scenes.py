@@ -52,11 +52,11 @@ def test_check_accepts_every_stress_scene_and_reports_albedo_above_one(capsys):
     out = capsys.readouterr()
     assert "warning" not in out.out  # warnings go to stderr, the verdict to stdout
     assert out.out.strip().endswith("OK")
-    warnings = [line for line in out.err.splitlines() if "warning" in line]
-    assert warnings == [
-        "colour_extremes.toml: materials.hot: warning: kd + ks = 2 > 1, "
+    warnings = [line.split(":", 3)[3] for line in out.err.splitlines() if "warning" in line]
+    assert warnings == [  # after the path, line and column
+        " materials.hot: warning: kd + ks = 2 > 1, "
         "the surface can reflect more light than it receives",
-        "colour_extremes.toml: materials.hot_blinn: warning: kd + ks = 2 > 1, "
+        " materials.hot_blinn: warning: kd + ks = 2 > 1, "
         "the surface can reflect more light than it receives"]
     assert out.out.splitlines()[-1] == f"{len(STRESS_SCENES)} scene file(s) OK"
 

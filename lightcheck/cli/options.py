@@ -99,7 +99,7 @@ def load_scene(path: str, args) -> scenes.Scene:
     the reference it is the reference's spp, passed on by the command.
     """
     scene = scenes.load(path)
-    name = Path(path).name
+    name = str(path)
     if getattr(args, "preset", None):
         scene = scene.model_copy(update={"local": scenes.schema.Local(preset=args.preset)})
     overrides = dict(scenes.parse_override(a) for a in getattr(args, "overrides", []))
