@@ -8,6 +8,11 @@ LC     := $(VENV)/bin/lightcheck
 
 .PHONY: report render test bench clean
 
+# `make report` and `make render` keep their cache in this repository (.cache/lightcheck, removed
+# by `make clean`), not in the user's cache folder that `lightcheck` uses by default; set
+# LIGHTCHECK_CACHE to choose another. The tests set their own (tests/conftest.py).
+export LIGHTCHECK_CACHE ?= .cache/lightcheck
+
 $(STAMP): pyproject.toml scripts/bootstrap.sh
 	@bash scripts/bootstrap.sh
 

@@ -26,7 +26,7 @@ import mitsuba as mi
 import numpy as np
 
 from . import colormaps
-from .scenes import tempfiles
+from .scenes import cachedir, tempfiles
 
 #: The prefix of every temporary file and folder lightcheck creates.
 TMP_PREFIX = ".lightcheck-tmp-"
@@ -145,12 +145,12 @@ def safe_name(name: str) -> str:
 
 
 def cache_root() -> Path:
-    """``$LIGHTCHECK_CACHE``, else ``.cache/lightcheck`` under the working directory.
+    """``$LIGHTCHECK_CACHE``, else the platform's user cache folder (``scenes.cachedir``).
 
     References live in ``reference/`` below it (``reference/cache.py``, which
-    reads the same variable), accuracy sweeps in ``sweeps/``.
+    reads the same rule), accuracy sweeps in ``sweeps/``.
     """
-    return Path(os.environ.get("LIGHTCHECK_CACHE", ".cache/lightcheck"))
+    return cachedir.cache_root()
 
 
 @dataclass(frozen=True)

@@ -15,7 +15,8 @@ folder or a device in a file's place, a size or hash that does not match) is
 treated as absent and rendered again; a cache that cannot be written is one
 warning line and the render goes on.
 
-Location: ``$LIGHTCHECK_CACHE`` or ``.cache/lightcheck`` under the working directory.
+Location: ``reference/`` under the cache root (``lightcheck.scenes.cachedir``:
+``$LIGHTCHECK_CACHE``, else the user's cache folder).
 """
 
 from __future__ import annotations
@@ -30,7 +31,7 @@ from pathlib import Path
 
 import numpy as np
 
-from lightcheck.scenes import tempfiles
+from lightcheck.scenes import cachedir, tempfiles
 
 FORMAT_VERSION = 5  # 2: multijitter sampler for Monte Carlo references; 3: stress guards (issue 6);
 #                    4: Monte Carlo references converged by measurement, noise figure in the JSON;
@@ -38,7 +39,7 @@ FORMAT_VERSION = 5  # 2: multijitter sampler for Monte Carlo references; 3: stre
 
 
 def cache_dir() -> Path:
-    return Path(os.environ.get("LIGHTCHECK_CACHE", ".cache/lightcheck")) / "reference"
+    return cachedir.cache_root() / "reference"
 
 
 def _file_digest(path: str) -> str:

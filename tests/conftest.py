@@ -14,6 +14,14 @@ session.start(VARIANT)  # the variant, and both renderers' Mitsuba plugins regis
 
 ROOT = Path(__file__).resolve().parent.parent
 
+# The suite never writes to the user's cache (the default, scenes.cachedir): its references,
+# sweeps and measured cards go to the repository's own .cache/lightcheck (warm from run to run,
+# removed by `make clean`), or to $LIGHTCHECK_TEST_CACHE; a test that needs an empty cache
+# points LIGHTCHECK_CACHE at its tmp_path. Set before anything reads it, and inherited by the
+# subprocesses the tests start (docs/caches.md).
+os.environ["LIGHTCHECK_CACHE"] = os.environ.get("LIGHTCHECK_TEST_CACHE",
+                                                str(ROOT / ".cache" / "lightcheck"))
+
 
 @pytest.fixture
 def scene_from():

@@ -16,14 +16,14 @@ from lightcheck import scenes
 from lightcheck.scenes.runtime import RuntimeSetupError
 
 from .. import interrupts
-from . import ablate, check, compare, render, report, schema
+from . import ablate, cache, check, compare, render, report, schema
 from .options import (EXIT_FAIL, EXIT_INPUT, EXIT_SETUP, InputError, add_variant_option,
                       version_text)
 
 __all__ = ["main", "build_parser", "InputError", "EXIT_FAIL", "EXIT_INPUT", "EXIT_SETUP"]
 
 #: The subcommands, in the order ``--help`` lists them.
-COMMANDS = (check, render, compare, ablate, report, schema)
+COMMANDS = (check, render, compare, ablate, report, schema, cache)
 
 
 def build_parser() -> argparse.ArgumentParser:
