@@ -220,6 +220,16 @@ def from_dict(data: dict, name: str = "<dict>", base_dir: Path | None = None) ->
     return _validate(data, name, base_dir or Path.cwd())
 
 
+def _relative_to(given: str, base_dir: Path) -> str:
+    """`` (paths are relative to the scene file's folder, DIR)`` for a relative ``given``."""
+    try:
+        if Path(given).is_absolute():
+            return ""
+    except (TypeError, ValueError):
+        return ""
+    return f" (paths are relative to the scene file's folder, {shorten(base_dir, 80)})"
+
+
 def _validate(data: dict, name: str, base_dir: Path) -> Scene:
     try:
         scene = Scene.model_validate(data)
@@ -238,7 +248,8 @@ def _validate(data: dict, name: str, base_dir: Path) -> Scene:
             except (OSError, ValueError, RuntimeError):  # a name too long, a NUL byte, a loop
                 is_file = False
             if not is_file:
-                raise _error(f"{where}.file: no such file: {shorten(obj.file)}")
+                raise _error(f"{where}.file: no such file: {shorten(obj.file)}"
+                             f"{_relative_to(obj.file, base_dir)}")
             limits.check_mesh_file(path, f"{where}.file")
             obj = obj.model_copy(update={"file": str(path)})
         else:
@@ -256,7 +267,8 @@ def _validate(data: dict, name: str, base_dir: Path) -> Scene:
             except (OSError, ValueError, RuntimeError):
                 is_file = False
             if not is_file:
-                raise _error(f"{name}: glsl.{stage}: no such file: {shorten(given)}")
+                raise _error(f"{name}: glsl.{stage}: no such file: {shorten(given)}"
+                             f"{_relative_to(given, base_dir)}")
             files[stage] = str(path)
         update["glsl"] = scene.glsl.model_copy(update=files)
     scene = scene.model_copy(update=update)
@@ -343,15 +355,19 @@ def _set(data: dict, key: str, value) -> None:
             node = node[part] if isinstance(node, list) else node.setdefault(part, {})
 
 
-def with_overrides(scene: Scene, overrides: dict[str, object], name: str = "--set") -> Scene:
+def with_overrides(scene: Scene, overrides: dict[str, object], name: str = "--set",
+                   base_dir: Path | None = None) -> Scene:
     """A copy of ``scene`` with dotted keys replaced (``{"local.shading": "flat"}``), re-validated.
 
-    Array items are addressed by index: ``{"objects.0.material": "red"}``.
+    Array items are addressed by index: ``{"objects.0.material": "red"}``. A relative file
+    path given (``glsl.vertex``, ``objects.0.file``) is relative to ``base_dir``, like the
+    file's own paths: the command line passes the scene file's folder (default: the working
+    directory).
     """
     data = _as_lists(scene.model_dump(exclude_none=True))
     for key, value in overrides.items():
         _set(data, key, value)
-    return _validate(data, name, Path.cwd())
+    return _validate(data, name, base_dir or Path.cwd())
 
 
 def library(pattern: str = "*.toml") -> list[Path]:

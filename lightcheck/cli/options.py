@@ -95,6 +95,9 @@ def positive(value: int, option: str) -> int:
 def load_scene(path: str, args) -> scenes.Scene:
     """Load a scene file and apply --preset, --set and --resolution (validated again).
 
+    A relative path in ``--set`` (``glsl.vertex=my.vert``) is relative to the scene file's
+    folder, like the paths in the file (one rule; the error says so).
+
     ``--spp`` sets ``camera.spp`` when the local model or GLSL renders; for
     the reference it is the reference's spp, passed on by the command.
     """
@@ -103,8 +106,9 @@ def load_scene(path: str, args) -> scenes.Scene:
     if getattr(args, "preset", None):
         scene = scene.model_copy(update={"local": scenes.schema.Local(preset=args.preset)})
     overrides = dict(scenes.parse_override(a) for a in getattr(args, "overrides", []))
-    if overrides:
-        scene = scenes.with_overrides(scene, overrides, name=f"{name} (--set)")
+    if overrides:  # a path given is relative to the scene file's folder, as the file's own
+        scene = scenes.with_overrides(scene, overrides, name=f"{name} (--set)",
+                                      base_dir=Path(path).parent)
     if getattr(args, "resolution", None):
         scene = scenes.with_overrides(scene, {"camera.resolution": parse_resolution(args.resolution)},
                                       name=f"{name} (--resolution)")
