@@ -188,3 +188,21 @@ def test_errors_in_plain_words(project, capsys, old, new, expect):
     assert re.match(r"s\.toml:\d+:\d+: ", lines[0]), lines
     assert lines[0].split(": ", 1)[1].startswith(expect), lines
     assert "Input" not in lines[0] and "Tuple" not in lines[0]
+
+
+def test_locate_bisects_a_long_file(monkeypatch):
+    """A scene of 4000 lines is located in a few dozen parses, not one per line."""
+    import tomllib
+
+    text = SCENE + "".join(f'[[objects]]\nshape = "sphere"\nmaterial = "clay"\n'
+                           f'translate = [\n  {i},\n  0,\n  0]\n' for i in range(570))
+    text += '[[objects]]\nshape = "sphere"\nmaterial = "nope"\n'
+    calls = []
+    real = tomllib.loads
+    monkeypatch.setattr(locate.tomllib, "loads", lambda s: calls.append(1) or real(s))
+    where = locate.position(text, "objects[571].material")
+    assert len(text.splitlines()) > 4000
+    assert where == (len(text.splitlines()), 1) and len(calls) < 60, len(calls)
+    calls.clear()
+    assert locate.position(text, "objects[300].translate") == (
+        text.splitlines().index("  299,"), 1) and len(calls) < 60  # SCENE has objects[0]

@@ -63,7 +63,7 @@ def test_check_of_every_mutant_is_one_line_or_ok(seed, tmp_path, capsys):
         else:
             counts["refused"] += 1
             assert len(err) == 1, (context, err)
-            assert err[0].startswith(name) and len(err[0]) <= MAX_LINE, (context, err[0][:500])
+            assert err[0].startswith(str(path)) and len(err[0]) <= MAX_LINE, (context, err[0][:500])
     assert counts["mutants"] >= 250
     COUNTS[seed] = counts
     sample = rng.sample(accepted, min(RENDERED, len(accepted)))
@@ -103,4 +103,4 @@ def test_mutants_through_the_console_script(tmp_path):
     assert proc.returncode == 2 and "Traceback" not in proc.stderr
     lines = proc.stderr.strip().splitlines()
     assert 3 <= len(lines) <= len(files)  # one per bad file: check goes on after each
-    assert all(line.startswith("m") for line in lines)
+    assert all(line.startswith(str(tmp_path / "m")) for line in lines)  # the path as given
