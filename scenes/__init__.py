@@ -171,6 +171,7 @@ def _located(exc: SceneError, name: str, text: str) -> SceneError:
     key, sep, reason = rest.partition(": ")
     if rest == message or not sep or not locate.KEY_PATH.fullmatch(key):
         return exc
+    exc.file, exc.key, exc.reason = name, key, reason
     where = locate.position(text, key)
     if where is None:
         return exc
