@@ -15,7 +15,8 @@ folder or a device in a file's place, a size or hash that does not match) is
 treated as absent and rendered again; a cache that cannot be written is one
 warning line and the render goes on.
 
-Location: ``$LIGHTCHECK_CACHE`` or ``.cache/lightcheck`` under the working directory.
+Location: ``reference/`` under the cache root (``lightcheck.scenes.cachedir``:
+``$LIGHTCHECK_CACHE``, else the user's cache folder).
 """
 
 from __future__ import annotations
