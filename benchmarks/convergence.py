@@ -40,6 +40,7 @@ def main(argv: list[str]) -> int:
     session.start()
     from lightcheck import localmodel, reference, scenes
     from lightcheck.reference import converge
+    from lightcheck.scenes import imaging, stage as stage_module
 
     def budget_for(integrator):
         budget = converge.BUDGETS[integrator]
@@ -62,11 +63,11 @@ def main(argv: list[str]) -> int:
         renderer = reference.Renderer(scene)
         budget = budget_for(renderer.plan.integrator)
         start = time.perf_counter()
-        mask = converge.covered_mask(renderer.stage)
+        mask = stage_module.covered_mask(scene)
         image, noise = converge.converge(renderer, budget, mask=mask)
         seconds = time.perf_counter() - start
         local = localmodel.Renderer(scene).render()
-        local_error = 1.0 - converge.covered_ssim(local, image, mask)
+        local_error = 1.0 - imaging.covered_ssim(local, image, mask)
         loose = budget.target_for(local_error)
         at = next((spp for spp, e in noise.history if e <= loose), None)
         row = {"scene": path.stem, "integrator": renderer.plan.integrator,

@@ -197,7 +197,7 @@ def monte_carlo_points(scene, ref, max_spp: int, seeds: int = SEEDS, progress=No
     """
     top = ladder_top(noise, max_spp)
     renderer = reference.Renderer(scene, spp=top)
-    mask = stage_module.covered_mask(scene, renderer.stage)
+    mask = stage_module.covered_mask(scene)  # the comparison's mask (no emitter shapes)
     method = renderer.plan.integrator
     floor = floor_of_halves(noise, method)
     points = []

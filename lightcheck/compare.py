@@ -9,7 +9,7 @@ from __future__ import annotations
 import time
 
 from lightcheck import glsl, localmodel, reference
-from lightcheck.scenes import stage as stage_module
+from lightcheck.scenes import imaging, stage as stage_module
 
 from . import metrics, session
 from .local_renders import LocalRenders
@@ -95,14 +95,15 @@ def compare(scene, config=None, reference_spp: int | None = None, use_cache: boo
 def local_error(image, mask):
     """The error of the image under test against a reference estimate, for the reference's
     convergence: ``estimate -> 1 - SSIM(image, estimate)`` over the covered pixels ``mask``
-    (``reference.converge.covered_ssim``).
+    (:func:`lightcheck.scenes.imaging.covered_ssim`, the figure the reference's
+    noise is measured with).
 
     A Monte Carlo reference converges until its halves agree to a tenth of this (or
     0.002, whichever is larger), so its noise cannot change a conclusion about the
     renderer under test (the local model, or GLSL).
     """
     def error(estimate) -> float:
-        return 1.0 - reference.converge.covered_ssim(image, estimate, mask)
+        return 1.0 - imaging.covered_ssim(image, estimate, mask)
     return error
 
 

@@ -29,7 +29,9 @@ from typing import ClassVar
 import flip_evaluator
 import numpy as np
 import numpy.typing as npt
-from skimage.metrics import structural_similarity
+
+from lightcheck.scenes import imaging
+from lightcheck.scenes.imaging import SSIM_SETTINGS, SSIM_WINDOW, to_srgb
 
 __all__ = [
     "PIPELINE",
@@ -58,24 +60,10 @@ __all__ = [
 #: Rec.709 / sRGB primaries, D65: relative luminance Y = 0.2126 R + 0.7152 G + 0.0722 B.
 REC709_LUMA = (0.2126, 0.7152, 0.0722)
 
-#: The arguments :func:`ssim` passes to ``skimage.metrics.structural_similarity``
-#: (besides ``full=True``, which only asks for the map and does not change the
-#: number). ``structural_similarity(to_srgb(a), to_srgb(b), **SSIM_SETTINGS)``
-#: reproduces the scalar of :func:`ssim`.
-SSIM_SETTINGS = {
-    "data_range": 1.0,
-    "channel_axis": -1,
-    "gaussian_weights": True,
-    "sigma": 1.5,
-    "use_sample_covariance": False,
-}
-
-#: Side of the SSIM window in pixels. With ``gaussian_weights=True`` scikit-image
-#: truncates the Gaussian at 3.5 sigma: ``2 * int(3.5 * 1.5 + 0.5) + 1 = 11``
-#: (the 7x7 window is only the ``gaussian_weights=False`` default). Images must
-#: be at least this large, and the SSIM mean leaves out a border of
-#: ``SSIM_WINDOW // 2 = 5`` pixels.
-SSIM_WINDOW = 2 * int(3.5 * SSIM_SETTINGS["sigma"] + 0.5) + 1
+#: ``SSIM_SETTINGS`` (the arguments :func:`ssim` passes to scikit-image), ``SSIM_WINDOW`` (11: the
+#: Gaussian window's side; images must be at least this large, the SSIM mean leaves out a
+#: ``SSIM_WINDOW // 2 = 5``-pixel border) and :func:`to_srgb` are defined once, on floor 0, in
+#: :mod:`lightcheck.scenes.imaging`, which ``reference.converge`` measures with too.
 
 #: HDR-FLIP's exposure range comes from the reference's luminance: it starts
 #: at ``log2(x_max / Y_max)`` and stops at ``log2(x_max / max(Y_median, 2**-23))``
@@ -90,8 +78,6 @@ HDR_FLIP_BLACK_LEVEL = 2.0**-22
 
 #: Default ``eps`` of :func:`relmse` (also used by :func:`compare`).
 RELMSE_EPS = 1e-2
-
-_SRGB_THRESHOLD = 0.0031308
 
 #: Which pipeline each figure (and map) of :class:`Metrics` comes from, for reports.
 PIPELINE = {
@@ -117,28 +103,6 @@ PIPELINE = {
 
 # --------------------------------------------------------------------------
 # colour pipeline
-
-
-def to_srgb(linear: npt.ArrayLike) -> np.ndarray:
-    """Encode linear RGB for display: clip to ``[0, 1]``, then the sRGB OETF.
-
-    .. math::
-
-        x' = \\mathrm{clip}(x, 0, 1), \\qquad
-        \\mathrm{srgb}(x') = \\begin{cases}
-            12.92\\, x' & x' \\le 0.0031308 \\\\
-            1.055\\, x'^{1/2.4} - 0.055 & x' > 0.0031308
-        \\end{cases}
-
-    (IEC 61966-2-1.) Works on any shape, element-wise; computed in float64,
-    returned as float32 in ``[0, 1]``. Values above 1 (HDR highlights) all
-    become 1. NaN is not checked here and stays NaN.
-    """
-    x = np.clip(np.asarray(linear, dtype=np.float64), 0.0, 1.0)
-    encoded = np.where(x <= _SRGB_THRESHOLD,
-                       12.92 * x,
-                       1.055 * np.power(x, 1.0 / 2.4) - 0.055)
-    return encoded.astype(np.float32)
 
 
 def luminance(linear: npt.ArrayLike) -> np.ndarray:
@@ -194,17 +158,11 @@ def _check_ssim_size(shape: tuple[int, ...]) -> None:
 
 
 def _ssim(loc_srgb: np.ndarray, ref_srgb: np.ndarray) -> tuple[float, np.ndarray]:
-    mean, smap = structural_similarity(loc_srgb, ref_srgb, full=True, **SSIM_SETTINGS)
-    return float(mean), smap.mean(axis=-1, dtype=np.float32)
+    return imaging.ssim_map(loc_srgb, ref_srgb)
 
 
 def _ldr_flip(loc_srgb: np.ndarray, ref_srgb: np.ndarray) -> tuple[float, np.ndarray]:
-    # flip_evaluator takes the reference first; a fresh dict each call, so its
-    # defaults apply (its signature's default is one shared dict).
-    errmap, mean, _ = flip_evaluator.evaluate(ref_srgb, loc_srgb, "LDR", inputsRGB=True,
-                                              applyMagma=False, computeMeanError=True,
-                                              parameters={})
-    return float(mean), errmap[..., 0]
+    return imaging.ldr_flip_map(loc_srgb, ref_srgb)
 
 
 @dataclass(frozen=True)
@@ -608,22 +566,7 @@ class Metrics:
         return out
 
 
-def _as_mask(mask: npt.ArrayLike, shape: tuple[int, ...]) -> np.ndarray:
-    m = np.asarray(mask, dtype=bool)
-    if m.shape != shape[:2]:
-        raise ValueError(f"mask must have the images' (H, W) shape {shape[:2]}; got {m.shape}")
-    if not m.any():
-        raise ValueError("mask selects no pixel")
-    return m
-
-
-def _ssim_over(ssim_map: np.ndarray, mask: np.ndarray) -> float:
-    """Mean of the SSIM map over ``mask`` without scikit-image's border (all of it if that is empty)."""
-    b = SSIM_WINDOW // 2
-    inner = np.zeros_like(mask)
-    inner[b:-b, b:-b] = True
-    keep = mask & inner
-    return float(ssim_map[keep if keep.any() else mask].mean(dtype=np.float64))
+_as_mask = imaging.as_mask
 
 
 def _figures(loc, ref, loc_srgb, ref_srgb, ssim_mean, flip_mean, hdr_mean, coverage) -> Figures:
@@ -670,8 +613,8 @@ def compare(local: npt.ArrayLike, reference: npt.ArrayLike, *, hdr_flip: bool = 
     full = _figures(loc, ref, loc_srgb, ref_srgb, ssim_mean, flip_mean, hdr_mean, 1.0)
     covered = None
     if m is not None:
-        covered = _figures(loc[m], ref[m], loc_srgb[m], ref_srgb[m], _ssim_over(ssim_map, m),
-                           float(flip_map[m].mean(dtype=np.float64)),
+        covered = _figures(loc[m], ref[m], loc_srgb[m], ref_srgb[m],
+                           imaging.covered_ssim_mean(ssim_map, m), imaging.covered_mean(flip_map, m),
                            float(hdr_map[m].mean(dtype=np.float64)) if hdr_flip else math.nan,
                            float(m.mean()))
     return Metrics(

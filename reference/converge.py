@@ -32,15 +32,15 @@ Dr.Jit renders a pass as one wavefront of pixels x spp lanes). With the
 ``multijitter`` sampler a pass takes a square of an even number of samples
 (:func:`pass_spp`: odd grids converge ten times worse, measured).
 
-*Covered pixels* (:func:`covered_mask`): pixels where any camera sample hits
-geometry, found with Mitsuba's ``aov`` integrator (``dd.y:depth``) on the
-reference's own stage, film and box filter: a pixel's mean depth is > 0 exactly
-when at least one of its samples hit. Box-filtered edge pixels that are only
-partly covered count as covered. Both renderers share the silhouettes (the
-stage), so the mask is the local model's too. The SSIM map is computed on the
-whole image (the background's black takes part in the windows at the
-silhouettes) and averaged over covered pixels only, so an empty background
-cannot dilute the figure.
+*Covered pixels*: :func:`lightcheck.scenes.stage.covered_mask`, the one mask
+every comparison figure uses too (both renderers share the stage, so it is the
+local model's mask as well). The figures are those of
+:mod:`lightcheck.scenes.imaging` (``covered_ssim``, ``covered_flip``): the SSIM
+map is computed on the whole image (the background's black takes part in the
+windows at the silhouettes) and averaged over covered pixels only, so an
+empty background cannot dilute the figure; ``lightcheck.metrics.compare``
+gives the same number for the same pair and mask. A frame where the camera
+sees nothing (no covered pixel) is measured over the whole frame.
 """
 
 from __future__ import annotations
@@ -51,14 +51,11 @@ from dataclasses import asdict, dataclass, field
 
 import numpy as np
 
+from lightcheck.scenes import stage as stage_module
+from lightcheck.scenes.imaging import covered_flip, covered_ssim
+
 #: the design's target for 1 - SSIM between the two halves (DESIGN.md)
 TARGET = 0.002
-
-#: scikit-image settings, identical to ``lightcheck.metrics.SSIM_SETTINGS`` (a test checks)
-SSIM_SETTINGS = {"data_range": 1.0, "channel_axis": -1, "gaussian_weights": True, "sigma": 1.5,
-                 "use_sample_covariance": False}
-#: the border scikit-image leaves out of its mean: half the 11x11 window (sigma 1.5, 3.5 sigma)
-SSIM_BORDER = int(3.5 * SSIM_SETTINGS["sigma"] + 0.5)
 
 
 @dataclass(frozen=True)
@@ -132,65 +129,6 @@ class Noise:
         return d
 
 
-# -- covered pixels and SSIM over them ----------------------------------------------------------
-
-def covered_mask(stage, spp: int = 16, seed: int = 0) -> np.ndarray:
-    """(H, W) bool: pixels where any of ``spp`` camera samples hits geometry (mean depth > 0)."""
-    import drjit as dr
-    import mitsuba as mi
-
-    aov = mi.load_dict({"type": "aov", "aovs": "dd.y:depth"})
-    depth = np.array(mi.render(stage, integrator=aov, spp=spp, seed=seed))[..., 0]
-    dr.sync_thread()
-    return depth > 0
-
-
-def to_srgb(linear: np.ndarray) -> np.ndarray:
-    """Clip to [0, 1], then the sRGB OETF (IEC 61966-2-1), float32 (as ``lightcheck.metrics``)."""
-    x = np.clip(np.asarray(linear, dtype=np.float64), 0.0, 1.0)
-    return np.where(x <= 0.0031308, 12.92 * x, 1.055 * np.power(x, 1.0 / 2.4) - 0.055) \
-        .astype(np.float32)
-
-
-def covered_ssim(a: np.ndarray, b: np.ndarray, mask: np.ndarray | None = None) -> float:
-    """Mean SSIM of sRGB-encoded ``a`` and ``b`` over the pixels where ``mask`` is true.
-
-    The map is scikit-image's (``SSIM_SETTINGS``), averaged over R, G, B; like
-    scikit-image's own mean it leaves out the ``SSIM_BORDER``-pixel border.
-    With ``mask=None`` (every pixel) it equals ``lightcheck.metrics.ssim``'s
-    figure. No covered pixel inside the border: 1.0 (nothing to disagree on).
-    """
-    from skimage.metrics import structural_similarity
-
-    _, smap = structural_similarity(to_srgb(a), to_srgb(b), full=True, **SSIM_SETTINGS)
-    smap = smap.astype(np.float64).mean(axis=-1)
-    inner = (slice(SSIM_BORDER, -SSIM_BORDER),) * 2
-    smap = smap[inner]
-    if mask is None:
-        return float(smap.mean())
-    keep = np.asarray(mask, dtype=bool)[inner]
-    return float(smap[keep].mean()) if keep.any() else 1.0
-
-
-def covered_flip(a: np.ndarray, b: np.ndarray, mask: np.ndarray | None = None) -> float:
-    """Mean LDR-FLIP of sRGB-encoded ``a`` against ``b`` over the pixels where ``mask`` is true.
-
-    flip_evaluator with its default settings, ``b`` taken as its reference, as
-    ``lightcheck.metrics.flip`` does (a test checks they agree).
-    """
-    import flip_evaluator
-
-    errmap, _, _ = flip_evaluator.evaluate(to_srgb(b), to_srgb(a), "LDR", inputsRGB=True,
-                                           applyMagma=False, computeMeanError=False,
-                                           parameters={})
-    errmap = np.asarray(errmap, dtype=np.float64)
-    errmap = errmap[..., 0] if errmap.ndim == 3 else errmap
-    if mask is None:
-        return float(errmap.mean())
-    keep = np.asarray(mask, dtype=bool)
-    return float(errmap[keep].mean()) if keep.any() else 0.0
-
-
 # -- the loop -----------------------------------------------------------------------------------
 
 def pass_spp(sampler: str, spp: int, at_most: int | None = None, nearest: bool = False) -> int:
@@ -220,6 +158,13 @@ def _next_pass_spp(n_half: int, figure: float, target: float, budget: Budget) ->
     return int(max(1, min(math.ceil(extra), budget.max_pass_spp)))
 
 
+def _mask(renderer, mask: np.ndarray | None) -> np.ndarray | None:
+    """The covered pixels of ``renderer``'s stage (given or found); None when nothing is covered."""
+    if mask is None:
+        mask = stage_module.covered_mask(renderer.scene)
+    return mask if np.any(mask) else None
+
+
 def local_error_of(local_error, image: np.ndarray) -> float | None:
     """``local_error`` as a number: a float as it is, a callable evaluated on the reference ``image``."""
     if callable(local_error):
@@ -240,8 +185,7 @@ def converge(renderer, budget: Budget = Budget(), local_error=None,
     start = time.perf_counter()
     target = budget.target_for(local_error if not callable(local_error) else None)
     error = None
-    if mask is None:
-        mask = covered_mask(renderer.stage)
+    mask = _mask(renderer, mask)
     sums = [None, None]
     n_half = 0
     passes = 0
@@ -296,7 +240,7 @@ def converge(renderer, budget: Budget = Budget(), local_error=None,
     flip = covered_flip(sums[0] / n_half, sums[1] / n_half, mask)
     noise = Noise(ssim_error=float(figure), target=float(target), spp=2 * n_half, passes=passes,
                   seconds=time.perf_counter() - start, capped=capped, reason=reason,
-                  covered_pixels=int(np.count_nonzero(mask)), budget=budget.as_dict(),
+                  covered_pixels=_count(mask), budget=budget.as_dict(),
                   history=tuple(history), local_error=error, flip=flip,
                   half_ms=half_b_seconds * 1e3)
     image = ((sums[0] + sums[1]) / (2 * n_half)).astype(np.float32)
@@ -306,8 +250,7 @@ def converge(renderer, budget: Budget = Budget(), local_error=None,
 def fixed(renderer, spp: int, mask: np.ndarray | None = None) -> tuple[np.ndarray, Noise]:
     """A Monte Carlo reference at a *given* spp, its noise measured: two halves of ``spp / 2``."""
     start = time.perf_counter()
-    if mask is None:
-        mask = covered_mask(renderer.stage)
+    mask = _mask(renderer, mask)
     half = pass_spp(renderer.sampler, spp // 2, nearest=True)
     a = renderer.render(seed=0, spp=half).astype(np.float64)
     b_start = time.perf_counter()
@@ -318,9 +261,13 @@ def fixed(renderer, spp: int, mask: np.ndarray | None = None) -> tuple[np.ndarra
                   seconds=time.perf_counter() - start, capped=False,
                   reason=f"spp given ({spp}): not converged by measurement; noise measured "
                          f"between two halves of {half} spp",
-                  covered_pixels=int(np.count_nonzero(mask)), history=((2 * half, round(figure, 6)),),
+                  covered_pixels=_count(mask), history=((2 * half, round(figure, 6)),),
                   flip=covered_flip(a, b, mask), half_ms=half_ms)
     return ((a + b) / 2).astype(np.float32), noise
+
+
+def _count(mask: np.ndarray | None) -> int:
+    return 0 if mask is None else int(np.count_nonzero(mask))
 
 
 def acceptable(noise: dict | None, budget: Budget, local_error=None,

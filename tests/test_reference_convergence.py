@@ -7,8 +7,9 @@ import json
 import numpy as np
 import pytest
 
-from lightcheck import metrics, reference, scenes
+from lightcheck import reference, scenes
 from lightcheck.reference import converge
+from lightcheck.scenes import imaging
 
 SCENE = """
 title = "a sphere on a plane"
@@ -54,34 +55,6 @@ def tmp_cache(tmp_path, monkeypatch):
     return tmp_path / "reference"
 
 
-def test_covered_ssim_agrees_with_lightcheck_metrics():
-    """reference/ cannot import lightcheck.metrics: its covered SSIM must give metrics' number."""
-    assert converge.SSIM_SETTINGS == metrics.SSIM_SETTINGS
-    assert converge.SSIM_BORDER == metrics.SSIM_WINDOW // 2
-    rng = np.random.default_rng(1)
-    a = rng.uniform(0.0, 1.2, (48, 64, 3)).astype(np.float32)
-    b = np.clip(a + rng.normal(0.0, 0.05, a.shape), 0, None).astype(np.float32)
-    np.testing.assert_array_equal(converge.to_srgb(a), metrics.to_srgb(a))
-    whole, smap = metrics.ssim(a, b)
-    assert converge.covered_ssim(a, b) == pytest.approx(whole, abs=1e-6)
-    mask = np.zeros((48, 64), bool)
-    mask[10:30, 20:50] = True
-    inner = (slice(5, -5),) * 2
-    expected = smap[inner][mask[inner]].mean()
-    assert converge.covered_ssim(a, b, mask) == pytest.approx(float(expected), abs=1e-6)
-    assert converge.covered_ssim(a, b, mask) != pytest.approx(whole, abs=1e-4)
-
-
-def test_covered_mask_is_where_any_sample_hits():
-    r = reference.Renderer(scene_with(AMBIENT))
-    mask = converge.covered_mask(r.stage, spp=16)
-    assert mask[24, 32] and not mask[0, 0] and not mask[0, 63]
-    # partly covered edge pixels count: the mask is wider than the 1-spp pixel-centre silhouette
-    centre = converge.covered_mask(r.stage, spp=1)
-    assert mask.sum() > centre.sum() and (mask | centre).sum() == mask.sum()
-    assert 0.05 < mask.mean() < 0.5
-
-
 def test_easy_scene_stops_early(tmp_cache):
     scene = scene_with(FLOOR, AMBIENT)
     budget = converge.Budget(first_spp=16, max_spp=8192)
@@ -119,7 +92,7 @@ def test_local_error_may_be_measured_on_the_estimate(tmp_cache):
 
     def local_error(image):
         seen.append(image.shape)
-        return 1.0 - converge.covered_ssim(local, image)
+        return 1.0 - imaging.covered_ssim(local, image)
 
     _, meta = reference.render_cached(scene, local_error=local_error)
     noise = meta["noise"]
@@ -174,19 +147,6 @@ def test_noise_figure_is_in_the_cache_entry_and_survives_a_read(tmp_cache):
     strict = converge.Budget(target=stored["noise"]["ssim_error"] / 2)
     _, redone = reference.render_cached(scene, budget=strict)
     assert not redone["cached"] and redone["noise"]["ssim_error"] <= strict.target
-
-
-def test_covered_flip_agrees_with_lightcheck_metrics():
-    """The halves' FLIP (the report's noise floor) is metrics.flip's map averaged over the mask."""
-    rng = np.random.default_rng(2)
-    a = rng.uniform(0.0, 1.0, (48, 64, 3)).astype(np.float32)
-    b = np.clip(a + rng.normal(0.0, 0.05, a.shape), 0, None).astype(np.float32)
-    whole, fmap = metrics.flip(a, b)
-    assert converge.covered_flip(a, b) == pytest.approx(whole, abs=1e-6)
-    mask = np.zeros((48, 64), bool)
-    mask[5:20, 10:40] = True
-    assert converge.covered_flip(a, b, mask) == pytest.approx(float(fmap[mask].mean()), abs=1e-6)
-    assert converge.covered_flip(a, a, mask) == 0.0
 
 
 def test_the_halves_are_measured_for_the_noise_floor(tmp_cache):

@@ -52,7 +52,7 @@ def test_json_noise_meets_a_tenth_of_the_local_error(compared):
 
 def test_local_error_is_the_covered_ssim_against_the_estimate():
     from lightcheck import scenes
-    from lightcheck.scenes import stage as stage_module
+    from lightcheck.scenes import imaging, stage as stage_module
 
     scene = scenes.with_overrides(scenes.load(AMBIENT), {"camera.resolution": [48, 36]})
     local = localmodel.Renderer(scene).render()
@@ -61,8 +61,8 @@ def test_local_error_is_the_covered_ssim_against_the_estimate():
     assert error(local) == pytest.approx(0.0, abs=1e-9)          # against itself: no error
     darker = (local * 0.5).astype(np.float32)
     assert error(darker) > 0.01
-    assert error(darker) == pytest.approx(1 - reference.converge.covered_ssim(local, darker, mask))
-    assert error(darker) != pytest.approx(1 - reference.converge.covered_ssim(local, darker))
+    assert error(darker) == pytest.approx(1 - imaging.covered_ssim(local, darker, mask))
+    assert error(darker) != pytest.approx(1 - imaging.covered_ssim(local, darker))
 
 
 def test_noise_line_cases():

@@ -1,0 +1,145 @@
+"""The one display pipeline and the covered-pixel means that every figure is built from.
+
+Both ``lightcheck.metrics`` (floor 2: every comparison figure) and
+``reference.converge`` (floor 1: the noise figure between the reference's two
+halves) measure with these, so a convergence figure and a comparison figure
+of the same pair of images over the same mask are the same number
+(``tests/test_one_pipeline.py``). The covered pixels themselves are
+:func:`lightcheck.scenes.stage.covered_mask`.
+
+* :func:`to_srgb`: clip to ``[0, 1]``, then the sRGB OETF;
+* :data:`SSIM_SETTINGS`, :data:`SSIM_WINDOW`, :data:`SSIM_BORDER` and
+  :func:`ssim_map`: scikit-image's SSIM as lightcheck runs it;
+* :func:`ldr_flip_map`: flip_evaluator's LDR-FLIP with its default settings;
+* :func:`covered_ssim_mean` / :func:`covered_mean`: a map's mean over the
+  covered pixels, with one rule for the edge cases (below);
+* :func:`covered_ssim` / :func:`covered_flip`: the two on linear images.
+
+The edge cases (one rule for both floors): SSIM's mean leaves out the
+``SSIM_BORDER``-pixel border, as scikit-image's own mean does; a mask with no
+pixel inside the border falls back to all its pixels; ``mask=None`` is every
+pixel; a mask that selects no pixel at all is refused (``ValueError``).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import numpy.typing as npt
+
+__all__ = ["SSIM_SETTINGS", "SSIM_WINDOW", "SSIM_BORDER", "to_srgb", "ssim_map", "ldr_flip_map",
+           "covered_ssim_mean", "covered_mean", "covered_ssim", "covered_flip", "as_mask"]
+
+#: The arguments lightcheck passes to ``skimage.metrics.structural_similarity``
+#: (besides ``full=True``, which only asks for the map and does not change the
+#: number). ``structural_similarity(to_srgb(a), to_srgb(b), **SSIM_SETTINGS)``
+#: reproduces ``lightcheck.metrics.ssim``'s scalar.
+SSIM_SETTINGS = {
+    "data_range": 1.0,
+    "channel_axis": -1,
+    "gaussian_weights": True,
+    "sigma": 1.5,
+    "use_sample_covariance": False,
+}
+
+#: Side of the SSIM window in pixels. With ``gaussian_weights=True`` scikit-image
+#: truncates the Gaussian at 3.5 sigma: ``2 * int(3.5 * 1.5 + 0.5) + 1 = 11``
+#: (the 7x7 window is only the ``gaussian_weights=False`` default). Images must
+#: be at least this large.
+SSIM_WINDOW = 2 * int(3.5 * SSIM_SETTINGS["sigma"] + 0.5) + 1
+
+#: The border scikit-image leaves out of its mean: half the window (5 pixels).
+SSIM_BORDER = SSIM_WINDOW // 2
+
+_SRGB_THRESHOLD = 0.0031308
+
+
+def to_srgb(linear: npt.ArrayLike) -> np.ndarray:
+    """Encode linear RGB for display: clip to ``[0, 1]``, then the sRGB OETF.
+
+    .. math::
+
+        x' = \\mathrm{clip}(x, 0, 1), \\qquad
+        \\mathrm{srgb}(x') = \\begin{cases}
+            12.92\\, x' & x' \\le 0.0031308 \\\\
+            1.055\\, x'^{1/2.4} - 0.055 & x' > 0.0031308
+        \\end{cases}
+
+    (IEC 61966-2-1.) Works on any shape, element-wise; computed in float64,
+    returned as float32 in ``[0, 1]``. Values above 1 (HDR highlights) all
+    become 1. NaN is not checked here and stays NaN.
+    """
+    x = np.clip(np.asarray(linear, dtype=np.float64), 0.0, 1.0)
+    encoded = np.where(x <= _SRGB_THRESHOLD,
+                       12.92 * x,
+                       1.055 * np.power(x, 1.0 / 2.4) - 0.055)
+    return encoded.astype(np.float32)
+
+
+def ssim_map(a_srgb: np.ndarray, b_srgb: np.ndarray) -> tuple[float, np.ndarray]:
+    """scikit-image's SSIM of two sRGB-encoded images with :data:`SSIM_SETTINGS`.
+
+    Returns ``(mean, map)``: scikit-image's own mean (channels' means without
+    the border) and the (H, W) float32 map averaged over R, G, B.
+    """
+    from skimage.metrics import structural_similarity
+
+    mean, smap = structural_similarity(a_srgb, b_srgb, full=True, **SSIM_SETTINGS)
+    return float(mean), smap.mean(axis=-1, dtype=np.float32)
+
+
+def ldr_flip_map(test_srgb: np.ndarray, ref_srgb: np.ndarray) -> tuple[float, np.ndarray]:
+    """LDR-FLIP of ``test_srgb`` against ``ref_srgb`` (flip_evaluator's defaults; sRGB input).
+
+    Returns ``(mean, map)``: FLIP's mean error and the (H, W) float32 error map.
+    """
+    import flip_evaluator
+
+    # flip_evaluator takes the reference first; a fresh dict each call, so its
+    # defaults apply (its signature's default is one shared dict).
+    errmap, mean, _ = flip_evaluator.evaluate(ref_srgb, test_srgb, "LDR", inputsRGB=True,
+                                              applyMagma=False, computeMeanError=True,
+                                              parameters={})
+    errmap = np.asarray(errmap)
+    return float(mean), (errmap[..., 0] if errmap.ndim == 3 else errmap)
+
+
+def as_mask(mask: npt.ArrayLike, shape: tuple[int, ...]) -> np.ndarray:
+    """``mask`` as an (H, W) bool array of the images' ``shape``; refused if it selects nothing."""
+    m = np.asarray(mask, dtype=bool)
+    if m.shape != tuple(shape[:2]):
+        raise ValueError(f"mask must have the images' (H, W) shape {tuple(shape[:2])}; got {m.shape}")
+    if not m.any():
+        raise ValueError("mask selects no pixel")
+    return m
+
+
+def covered_mean(values: np.ndarray, mask: npt.ArrayLike | None) -> float:
+    """Mean of an (H, W) map over ``mask`` (None: every pixel), in float64."""
+    if mask is None:
+        return float(np.mean(values, dtype=np.float64))
+    return float(values[as_mask(mask, values.shape)].mean(dtype=np.float64))
+
+
+def covered_ssim_mean(smap: np.ndarray, mask: npt.ArrayLike | None) -> float:
+    """Mean of an SSIM map over ``mask`` without the :data:`SSIM_BORDER` (None: every pixel).
+
+    With every pixel (``None`` or an all-true mask) it is scikit-image's own
+    mean of the channel-averaged map. A mask with no pixel inside the border
+    falls back to all of its pixels.
+    """
+    b = SSIM_BORDER
+    inner = np.zeros(smap.shape[:2], dtype=bool)
+    inner[b:-b, b:-b] = True
+    m = np.ones_like(inner) if mask is None else as_mask(mask, smap.shape)
+    keep = m & inner
+    return float(smap[keep if keep.any() else m].mean(dtype=np.float64))
+
+
+def covered_ssim(a: npt.ArrayLike, b: npt.ArrayLike, mask: npt.ArrayLike | None = None) -> float:
+    """Mean SSIM of linear ``a`` and ``b`` (sRGB-encoded) over ``mask``: :func:`covered_ssim_mean`."""
+    return covered_ssim_mean(ssim_map(to_srgb(a), to_srgb(b))[1], mask)
+
+
+def covered_flip(a: npt.ArrayLike, b: npt.ArrayLike, mask: npt.ArrayLike | None = None) -> float:
+    """Mean LDR-FLIP of linear ``a`` against ``b`` (sRGB-encoded) over ``mask``: :func:`covered_mean`."""
+    return covered_mean(ldr_flip_map(to_srgb(a), to_srgb(b))[1], mask)
