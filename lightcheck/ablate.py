@@ -26,7 +26,11 @@ computes next to the one it replaces, and what it drops.
 
 from __future__ import annotations
 
+import hashlib
+import inspect
+import json
 import math
+import sys
 from dataclasses import dataclass, field, replace
 from typing import Callable, Literal
 
@@ -38,7 +42,7 @@ from lightcheck.reference.plan import plan
 from lightcheck.scenes import geometry, stage as stage_module
 from lightcheck.scenes.schema import PointLight
 
-from . import metrics
+from . import metrics, storage
 from .local_renders import LocalRenders
 
 Kind = Literal["approximation", "mistake"]
@@ -397,6 +401,46 @@ def ladder(scene, ref: np.ndarray, repeats: int = 3, progress=None,
     return Ladder(scene, rungs, left_out, "physical", mistake_ladder, parts, d_ref)
 
 
+def remembering(reference_key: str | None, use_cache: bool):
+    """``remember(name, compute)`` for :func:`ladder`: figures cached beside the sweeps.
+
+    Keyed by the reference's cache key and the source of :mod:`lightcheck.ablate`
+    (a change to how a figure is made measures it again); ``use_cache=False``
+    or no key (an uncached reference) computes every time.
+    """
+    code = hashlib.sha256(inspect.getsource(sys.modules[__name__]).encode()).hexdigest()[:12]
+
+    def remember(name: str, compute) -> dict:
+        if not use_cache or not reference_key:
+            return compute()
+        path = storage.cache_root() / "sweeps" / f"{reference_key}-{storage.slug(name)}-{code}.json"
+        try:
+            return json.loads(path.read_text(encoding="utf-8"))
+        except (OSError, ValueError):
+            pass  # absent or unreadable: compute again
+        value = compute()
+        try:
+            storage.write_text(path, json.dumps(value))
+        except OSError:
+            pass  # a cache that cannot be written: the figures stand, measured again next time
+        return value
+    return remember
+
+
+def scene_ladder(scene, ref: np.ndarray, meta: dict, *, repeats: int = 3, use_cache: bool = True,
+                 progress=None, renders: LocalRenders | None = None) -> Ladder:
+    """The one way a scene's ladders are measured: :func:`lightcheck.ablate` (the API),
+    ``lightcheck ablate`` and the report all call this, so they give the same figures.
+
+    ``ref``, ``meta``: the scene's reference and its metadata
+    (:func:`lightcheck.compare.scene_reference`); its ``noise`` (the halves are the
+    leftover's noise floor) and its cache ``key`` (the leftover's figures are remembered
+    under it unless ``use_cache`` is false) are passed on. HDR-FLIP on every rung.
+    """
+    return ladder(scene, ref, repeats=repeats, progress=progress, hdr_flip=True, renders=renders,
+                  remember=remembering(meta.get("key"), use_cache), noise=meta.get("noise"))
+
+
 def mistakes_ladder(scene, ref: np.ndarray, repeats: int = 3, progress=None,
                     hdr_flip: bool = True, renders: LocalRenders | None = None) -> Ladder:
     """The mistakes, each alone on top of ``classic``, then ``naive`` (all of them).
@@ -519,20 +563,23 @@ def _point_of(light):
 
 
 def table_lines(lad: Ladder) -> list[str]:
+    """The ladders as a text table: each rung's headline figures (over the covered pixels, as
+    the report's; the header says which) and its cost against the ladder's base rung."""
     lines = []
     for title, part in (("approximations, on top of physical", lad),
                         ("mistakes the lecture warns about, on top of classic", lad.mistakes)):
         if part is None:
             continue
-        base = part.baseline
-        lines.append(f"-- {title}")
+        base = part.baseline.metrics.headline
+        pixels = "covered pixels" if part.baseline.metrics.covered is not None else "full frame"
+        lines.append(f"-- {title} (figures over the {pixels})")
         lines.append(f"{'rung':40s} {'SSIM':>7s} {'FLIP':>7s} {'relMSE':>9s} {'energy':>7s} "
                      f"{'dSSIM':>7s} {'dFLIP':>7s} {'warm ms':>8s}")
         for r in part.rungs:
-            m = r.metrics
+            m = r.metrics.headline
             lines.append(f"{r.name:40s} {m.ssim:7.4f} {m.flip:7.4f} {m.relmse:9.3g} "
-                         f"{m.energy_ratio:7.3f} {base.metrics.ssim - m.ssim:+7.4f} "
-                         f"{m.flip - base.metrics.flip:+7.4f} {r.warm_ms:8.2f}")
+                         f"{m.energy_ratio:7.3f} {base.ssim - m.ssim:+7.4f} "
+                         f"{m.flip - base.flip:+7.4f} {r.warm_ms:8.2f}")
         for name, why in part.left_out:
             lines.append(f"(left out: {name}: {why})")
     for d in lad.d_ref:

@@ -66,8 +66,10 @@ def compare(scene, *, config=None, reference_spp: int | None = None, use_cache: 
             repeats: int = 3, variant: str | None = None):
     """The local model against the reference: a :class:`lightcheck.result.Comparison`.
 
-    The figures (``.metrics.ssim``, ``.flip``, ``.hdr_flip``, ``.psnr``, ``.relmse``,
-    ``.energy_ratio``), the scene's ``[expect]`` checks (``.passed``), the
+    The figures: ``.metrics.headline`` (over the covered pixels, what the scene's
+    ``[expect]`` checks ``.passed`` read), ``.metrics.covered`` and ``.metrics.full_frame``
+    (each with ``.ssim``, ``.flip``, ``.hdr_flip``, ``.psnr``, ``.relmse``,
+    ``.energy_ratio``; ``.metrics.ssim`` and the like are the full-frame ones); the
     local model's cold and warm times. The reference comes from the cache
     (``$LIGHTCHECK_CACHE``, else ``.cache/lightcheck``) when present.
     """
@@ -81,17 +83,19 @@ def compare(scene, *, config=None, reference_spp: int | None = None, use_cache: 
 
 
 def ablate(scene, *, reference_spp: int | None = None, repeats: int = 3,
-           variant: str | None = None):
+           use_cache: bool = True, variant: str | None = None):
     """The approximation ladder of ``scene`` (:class:`lightcheck.ablate.Ladder`): the physical
     preset, each classic approximation alone, and the classic preset, each measured against
-    the reference (``.rungs[i].metrics``, ``.warm_ms``, ``.what``, ``.drops``)."""
+    the reference (``.rungs[i].metrics``, ``.warm_ms``, ``.what``, ``.drops``). The same
+    reference and figures as ``lightcheck ablate`` and the report
+    (:func:`lightcheck.ablate.scene_ladder`)."""
     scene = _scene(scene)
     _ensure(variant)
-    from lightcheck import reference
-    from lightcheck.ablate import ladder
+    from lightcheck.ablate import scene_ladder
+    from lightcheck.compare import scene_reference
 
-    ref, _ = reference.render_cached(scene, reference_spp)
-    return ladder(scene, ref, repeats=repeats)
+    ref, meta = scene_reference(scene, reference_spp, use_cache=use_cache)
+    return scene_ladder(scene, ref, meta, repeats=repeats, use_cache=use_cache)
 
 
 def report(scenes=None, out="reports/latest", *, resolution: tuple[int, int] | None = None,

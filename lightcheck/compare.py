@@ -85,11 +85,36 @@ def compare(scene, config=None, reference_spp: int | None = None, use_cache: boo
     image, info = render_timed(scene, renderer, config, repeats, renders)
     step("reference")
     mask = stage_module.covered_mask(scene)
-    ref, meta = reference.render_cached(scene, reference_spp, use_cache=use_cache,
-                                        local_error=local_error(image, mask))
+    own = renderer == "local" and (config is None or config == localmodel.resolve(scene.local))
+    ref, meta = scene_reference(scene, reference_spp, use_cache=use_cache, mask=mask,
+                                renders=renders, image=image if own else None)
     step("metrics")
     return against(scene, image, info, ref, meta, name=name, scene_path=scene_path,
                    hdr_flip=hdr_flip, mask=mask)
+
+
+def scene_reference(scene, reference_spp: int | None = None, *, use_cache: bool = True,
+                    mask=None, renders: LocalRenders | None = None, image=None):
+    """The reference every figure of ``scene`` is measured against: (image, metadata).
+
+    One request for every caller (``compare`` whatever the renderer under test or preset,
+    ``ablate``, the report, the pytest plugin), so a figure depends only on the scene and
+    the options, never on which command filled the cache first: a Monte Carlo reference
+    converges to ``max(0.002, e / 10)``, ``e`` the error of the scene's *own* local model
+    (its ``[local]`` config) against the estimate (:func:`local_error`), rendered only
+    when the reference converges (``image``: that render where the caller has it;
+    ``renders``: the scene's shared :class:`LocalRenders`).
+    """
+    mask = stage_module.covered_mask(scene) if mask is None else mask
+    own = [image]
+
+    def error(estimate) -> float:
+        if own[0] is None:
+            config = localmodel.resolve(scene.local)
+            own[0] = (renders.render(scene, config)[0] if renders is not None
+                      else localmodel.Renderer(scene, config=config).render())
+        return local_error(own[0], mask)(estimate)
+    return reference.render_cached(scene, reference_spp, use_cache=use_cache, local_error=error)
 
 
 def local_error(image, mask):

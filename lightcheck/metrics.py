@@ -508,6 +508,11 @@ class Figures:
 class Metrics:
     """All figures for one local/reference pair; see :data:`PIPELINE` for their pipelines.
 
+    Which figures to read: :attr:`headline` (the covered figures where known: what the
+    thresholds, the CLI, the report and the ladders show), ``covered`` and
+    :attr:`full_frame` (each a :class:`Figures`). The scalars ``m.ssim``, ``m.flip``, ...
+    are the full-frame figures (``m.full_frame.ssim``), kept for the images-only case.
+
     Scalars (the *full-frame* figures): ``ssim`` and ``flip`` and ``psnr`` on
     sRGB-encoded clipped images; ``hdr_flip``, ``relmse`` and ``energy_ratio``
     on linear ones (``hdr_flip`` is NaN when :func:`compare` was told to leave
@@ -540,6 +545,11 @@ class Metrics:
     psnr = property(lambda self: self.full.psnr, doc="full-frame PSNR (dB)")
     relmse = property(lambda self: self.full.relmse, doc="full-frame relMSE")
     energy_ratio = property(lambda self: self.full.energy_ratio, doc="full-frame energy ratio")
+
+    @property
+    def full_frame(self) -> Figures:
+        """The six figures over the whole frame (``m.ssim``, ``m.flip``, ... read these)."""
+        return self.full
 
     @property
     def headline(self) -> Figures:

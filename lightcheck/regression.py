@@ -38,6 +38,7 @@ from lightcheck.scenes.stage import covered_mask
 from . import goldens as goldens_module
 from . import metrics, session, storage
 from . import ztest as zt
+from .compare import scene_reference
 from .result import DEFAULT_FLIP, DEFAULT_SSIM, Comparison, Problem, RenderInfo, thresholds
 
 
@@ -94,14 +95,19 @@ def with_golden(c: Comparison, golden: Path, update: bool) -> tuple[Comparison, 
 
 
 def render_reference(scene, with_variance: bool, use_cache: bool = True):
-    """(image, variance or None, seconds): the converged planned reference."""
+    """(image, variance or None, seconds, metadata): the converged planned reference.
+
+    ``metadata``: the reference cache's (``cached``: taken from the reference cache,
+    not rendered; ``spp``: what it holds), or the moment render's spp.
+    """
     start = time.perf_counter()
     if with_variance:
-        image, variance, _ = zt.moment_render(scene, seed=0)
+        image, variance, spp = zt.moment_render(scene, seed=0)
+        meta = {"cached": False, "spp": spp}
     else:
-        image, _ = reference.render_cached(scene, use_cache=use_cache)
+        image, meta = scene_reference(scene, use_cache=use_cache)  # compare's, whoever asks first
         variance = None
-    return image, variance, time.perf_counter() - start
+    return image, variance, time.perf_counter() - start, meta
 
 
 @dataclass(frozen=True)
@@ -168,11 +174,15 @@ def scene_case(path, options: SceneOptions = SceneOptions(), name: str | None = 
         meta["cached"] = True  # not rendered in this run
         fresh_variance = None
     else:
-        ref, fresh_variance, seconds = render_reference(scene, options.ztest, options.use_cache)
+        ref, fresh_variance, seconds, got = render_reference(scene, options.ztest,
+                                                             options.use_cache)
         meta["render_ms"] = seconds * 1e3
         where = "stale" if g.reference.is_file() else "no"
-        notes.append(f"{where} reference golden: rendered the reference "
-                     f"({fingerprint['integrator']}, {fingerprint['spp']} spp, {seconds:.1f} s)")
+        how = (f"took the reference from the reference cache ({fingerprint['integrator']}, "
+               f"{got.get('spp')} spp)" if got.get("cached") else
+               f"rendered the reference ({fingerprint['integrator']}, {got.get('spp')} spp, "
+               f"{seconds:.1f} s)")
+        notes.append(f"{where} reference golden: {how}")
 
     image, local_info = _local_image(scene, local, config)
     mask = covered_mask(scene)
@@ -231,7 +241,7 @@ def update_goldens(c: Comparison, ztest: bool = False,
         old = storage.read_image(g.reference) if g.reference.is_file() else None
         image, variance = c.reference, c.variance
         if ref_failed or (ztest and variance is None) or (stale and image is None):
-            image, variance, _ = render_reference(scene, ztest, use_cache=False)
+            image, variance, _, _ = render_reference(scene, ztest, use_cache=False)
         goldens_module.write_reference(g, scene, image, variance if ztest else None)
         why = "stale" if stale else "z-test failed" if ref_failed else "missing"
         changed.append(f"{g.reference} ({why}): {goldens_module.describe_change(old, image)}")

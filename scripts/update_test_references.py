@@ -60,7 +60,7 @@ def main() -> int:
             if args.all or reason:
                 old = storage.read_image(g.reference) if g.reference.is_file() else None
                 start = time.perf_counter()
-                image, _, _ = regression.render_reference(scene, with_variance=False, use_cache=False)
+                image, _, _, _ = regression.render_reference(scene, with_variance=False, use_cache=False)
                 goldens.write_reference(g, scene, image, half=True)
                 print(f"{sid}: reference ({fingerprint['integrator']}, {fingerprint['spp']} spp, "
                       f"{time.perf_counter() - start:.1f} s; {reason or 'forced'}): "

@@ -6,11 +6,10 @@ import json
 import textwrap
 from pathlib import Path
 
-from lightcheck import reference
-
 from .. import session, storage
-from ..ablate import ladder
+from ..ablate import scene_ladder
 from ..ablate import table_lines as ladder_table
+from ..compare import scene_reference
 from ..result import json_safe
 from .options import add_scene_argument, add_scene_options, load_scene, progress
 
@@ -56,10 +55,11 @@ def run(args) -> int:
     session.start(args.variant)
     with progress(args, "ablate", unit="step") as bar:  # the reference, then one step per rung
         bar.set_postfix_str("reference")
-        ref, meta = reference.render_cached(scene, args.spp)
+        ref, meta = scene_reference(scene, args.spp, use_cache=not args.no_cache)
         bar.update(1)
         bar.set_postfix_str("rungs")
-        result = ladder(scene, ref, repeats=args.repeats, progress=lambda: bar.update(1))
+        result = scene_ladder(scene, ref, meta, repeats=args.repeats, use_cache=not args.no_cache,
+                              progress=lambda: bar.update(1))
     written = write_rungs(Path(args.out), result, ref) if args.out else []
     if args.json:
         print(json.dumps(json_safe(dict(result.as_dict(), reference=meta))))
@@ -79,5 +79,7 @@ def register(sub):
     p.add_argument("--out", help="write each rung's render (NN-<rung>.exr, .png) and the "
                                  "reference into this folder")
     p.add_argument("--repeats", type=int, default=3, help="warm runs per rung (median)")
+    p.add_argument("--no-cache", action="store_true",
+                   help="render the reference and the leftover's figures even if cached")
     p.set_defaults(func=run, renderer="reference")
     return p

@@ -6,15 +6,12 @@ Nothing here draws or writes a page; :mod:`lightcheck.report.builder` turns a
 
 from __future__ import annotations
 
-import hashlib
-import inspect
-import json
 import time
 from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from .. import ablate, accuracy, storage, sweeps
+from .. import ablate, accuracy, sweeps
 from ..compare import against, compare, render_timed
 from ..local_renders import LocalRenders
 from ..result import Comparison
@@ -60,32 +57,6 @@ class SceneMeasurement:
         return floor[-1].spp if floor else None
 
 
-def remembering(reference_key: str | None, use_cache: bool):
-    """``remember(name, compute)`` for :func:`ablate.ladder`: figures cached beside the sweeps.
-
-    Keyed by the reference's cache key and the source of :mod:`lightcheck.ablate`
-    (a change to how a figure is made measures it again); ``use_cache=False``
-    or no key (an uncached reference) computes every time.
-    """
-    code = hashlib.sha256(inspect.getsource(ablate).encode()).hexdigest()[:12]
-
-    def remember(name: str, compute) -> dict:
-        if not use_cache or not reference_key:
-            return compute()
-        path = storage.cache_root() / "sweeps" / f"{reference_key}-{storage.slug(name)}-{code}.json"
-        try:
-            return json.loads(path.read_text(encoding="utf-8"))
-        except (OSError, ValueError):
-            pass  # absent or unreadable: compute again
-        value = compute()
-        try:
-            storage.write_text(path, json.dumps(value))
-        except OSError:
-            pass  # a cache that cannot be written: the figures stand, measured again next time
-        return value
-    return remember
-
-
 def sweep_steps(sampler: str, max_spp: int) -> int:
     """How many steps the sweep reports: the spp ladder's counts and the noise floor."""
     return len(accuracy.spp_ladder(sampler, max_spp)) + 1
@@ -115,11 +86,9 @@ def measure_scene(path: Path, scene, *, repeats: int, use_cache: bool, steps,
                                       name=path.name, scene_path=path)
     steps.set_postfix_str("ablation")
     with clock(times, "ablation_ms"):
-        lad = ablate.ladder(scene, comparison.reference, repeats=repeats,
-                            progress=lambda: steps.update(1), hdr_flip=True, renders=renders,
-                            remember=remembering(comparison.reference_info.details.get("key"),
-                                                 use_cache),
-                            noise=comparison.reference_info.details.get("noise"))
+        lad = ablate.scene_ladder(scene, comparison.reference, comparison.reference_info.details,
+                                  repeats=repeats, use_cache=use_cache,
+                                  progress=lambda: steps.update(1), renders=renders)
     steps.update(len(lad.left_out))
     meta = comparison.reference_info.details
     max_spp = int(meta["spp"])

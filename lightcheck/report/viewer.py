@@ -35,6 +35,11 @@ def _slug(name: str, taken: set) -> str:
     return storage.slug(name, taken)
 
 
+def _pixels(m) -> str:
+    """Which pixels a rung's headline figures are over: ``covered`` or ``full-frame``."""
+    return "covered" if m.covered is not None else "full-frame"
+
+
 def strip(title: str, hint: str, rungs, folder: Path, rel: str, *, prefix: str,
           baseline=None) -> dict:
     """One ladder as thumbnails: each rung's sRGB PNG, its linear pixels and its figures.
@@ -50,10 +55,10 @@ def strip(title: str, hint: str, rungs, folder: Path, rel: str, *, prefix: str,
         name = f"{prefix}-{_slug(r.name, taken)}"
         image = np.asarray(r.image, dtype=np.float32)
         write_png(folder / f"{name}.png", srgb8(image))
-        m = r.metrics
-        figures = [("SSIM", f"{m.ssim:.3f}"), ("FLIP", f"{m.flip:.3f}")]
+        m = r.metrics.headline  # over the covered pixels, like the card's table
+        figures = [(f"{_pixels(r.metrics)} SSIM", f"{m.ssim:.3f}"), ("FLIP", f"{m.flip:.3f}")]
         if baseline is not None and r is not baseline:
-            figures.append(("\u0394FLIP", f"{m.flip - baseline.metrics.flip:+.3f}"))
+            figures.append(("\u0394FLIP", f"{m.flip - baseline.metrics.headline.flip:+.3f}"))
         out.append({"name": r.name, "what": getattr(r, "what", "") or "",
                     "image": f"{rel}/{name}.png", "hdr": hdr.write(folder, rel, name, image),
                     "figures": figures, "baseline": r is baseline})
