@@ -13,6 +13,43 @@ from lightcheck import localmodel, reference
 from lightcheck.scenes import runtime
 
 
+#: the appender lightcheck puts in place of Mitsuba's default (kept alive here)
+_APPENDER = None
+
+
+def route_mitsuba_log() -> None:
+    """Mitsuba's log to stderr as plain text, warnings and errors only.
+
+    Mitsuba's default appender writes to *stdout*, with ANSI colour codes, which broke
+    the rule that stdout carries results only (``WARN [MultijitterSampler] Sample count
+    rounded up to 120`` in a report's output). Only that default is replaced: a project
+    that set up its own appender keeps it. Idempotent.
+    """
+    global _APPENDER
+    logger = mi.logger()
+    if logger is None:
+        return
+    appenders = [logger.appender(i) for i in range(logger.appender_count())]
+    if _APPENDER is not None and any(a is _APPENDER for a in appenders):
+        return
+    if len(appenders) != 1 or type(appenders[0]) is not mi.StreamAppender:
+        return  # not Mitsuba's default: someone chose, and their choice stands
+
+    import sys
+
+    class StderrAppender(mi.Appender):
+        def append(self, level, text):
+            sys.stderr.write(f"mitsuba: {text.rstrip()}\n")
+
+        def log_progress(self, progress, name, formatted, eta, ptr=None):
+            pass  # lightcheck shows its own progress
+
+    _APPENDER = StderrAppender()
+    logger.clear_appenders()
+    logger.add_appender(_APPENDER)
+    logger.set_log_level(mi.LogLevel.Warn)
+
+
 def register() -> None:
     """Register the Mitsuba plugins of both renderers for the current variant (idempotent)."""
     localmodel.register()
@@ -22,6 +59,7 @@ def register() -> None:
 def start(variant: str | None = None) -> str:
     """Check LLVM, select ``variant`` (default ``llvm_ad_rgb``), register the plugins; returns it."""
     variant = runtime.init(variant)
+    route_mitsuba_log()
     register()
     return variant
 
@@ -35,5 +73,6 @@ def ensure(variant: str | None = None) -> str:
     if mi.variant() is None:
         return start(variant)
     runtime.check_variant(mi.variant())
+    route_mitsuba_log()
     register()
     return mi.variant()
