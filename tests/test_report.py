@@ -226,7 +226,7 @@ def test_an_interrupted_run_leaves_the_previous_report_whole(built, tmp_path, mo
         raise KeyboardInterrupt
     monkeypatch.setattr(cards_cache, "take", lambda *args: None)  # measured, not from the cache
     if when == "ablation":
-        monkeypatch.setattr(ablate, "ladder", interrupt)  # after the first compare has written
+        monkeypatch.setattr(ablate, "scene_ladder", interrupt)  # after the first compare wrote
     else:
         monkeypatch.setattr(html, "render", interrupt)   # after every image is written
     with cache_at(built["cache"]), pytest.raises(KeyboardInterrupt):
