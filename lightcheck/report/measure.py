@@ -11,12 +11,11 @@ from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from .. import ablate, accuracy, storage, sweeps
+from .. import ablate, accuracy, sweeps
 from ..compare import against, compare, render_timed
 from ..local_renders import LocalRenders
 from ..reference import ReferenceInfo
 from ..result import Comparison
-from ..scenes import diskcache
 
 
 @contextmanager
@@ -59,27 +58,6 @@ class SceneMeasurement:
         return floor[-1].spp if floor else None
 
 
-def remembering(reference_key: str | None, use_cache: bool):
-    """``remember(name, compute)`` for :func:`ablate.ladder`: figures cached beside the sweeps.
-
-    Keyed by the reference's cache key and the source of :mod:`lightcheck.ablate`
-    (a change to how a figure is made measures it again); ``use_cache=False``
-    or no key (an uncached reference) computes every time.
-    """
-    code = diskcache.code_fingerprint([ablate])[:12]
-
-    def remember(name: str, compute) -> dict:
-        if not use_cache or not reference_key:
-            return compute()
-        path = storage.cache_root() / "sweeps" / f"{reference_key}-{storage.slug(name)}-{code}.json"
-        value = diskcache.load_json(path, lambda v: v if isinstance(v, dict) else None)
-        if value is None:  # absent or damaged: compute (a cache that cannot be written is one warning)
-            value = compute()
-            diskcache.store_json(path, value, "the ladder's figure cache")
-        return value
-    return remember
-
-
 def sweep_steps(sampler: str, max_spp: int) -> int:
     """How many steps the sweep reports: the spp ladder's counts and the noise floor."""
     return len(accuracy.spp_ladder(sampler, max_spp)) + 1
@@ -110,10 +88,9 @@ def measure_scene(path: Path, scene, *, repeats: int, use_cache: bool, steps,
                                       name=path.name, scene_path=path)
     steps.set_postfix_str("ablation")
     with clock(times, "ablation_ms"):
-        lad = ablate.ladder(scene, comparison.reference, repeats=repeats,
-                            progress=lambda: steps.update(1), hdr_flip=True, renders=renders,
-                            remember=remembering(ref_info.key, use_cache),
-                            noise=comparison.reference_info.details.get("noise"))
+        lad = ablate.scene_ladder(scene, comparison.reference, comparison.reference_info.details,
+                                  repeats=repeats, use_cache=use_cache,
+                                  progress=lambda: steps.update(1), renders=renders)
     steps.update(len(lad.left_out))
     meta = comparison.reference_info.details
     max_spp = int(ref_info.spp)
