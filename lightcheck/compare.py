@@ -1,55 +1,42 @@
 """A renderer against the reference for one scene: metrics, times, thresholds (``lightcheck compare``).
 
-The renderer under test is the local model (default) or the GLSL renderer
-(``renderer="glsl"``: the scene's ``[glsl]`` shaders, else the built-in ones).
+The renderer under test is one of :func:`lightcheck.renderers.under_test_names`:
+the local model (default) or the GLSL renderer (``renderer="glsl"``: the
+scene's ``[glsl]`` shaders, else the built-in ones). :func:`compare_gated`
+checks a scene with every renderer it puts under test
+(:func:`lightcheck.renderers.gated`: a scene with a ``[glsl]`` table is checked
+with GLSL as well as the local model).
 """
 
 from __future__ import annotations
 
-import time
-
-from lightcheck import glsl, localmodel, reference
+from lightcheck import reference
 from lightcheck.scenes import stage as stage_module
 
-from . import metrics, session
+from . import metrics, renderers, session
 from .local_renders import LocalRenders
 from .result import Comparison, RenderInfo, thresholds
-from .timing import cold_and_warm
-
-#: The renderers ``compare`` can put against the reference.
-UNDER_TEST = ("local", "glsl")
 
 
 def render_timed(scene, renderer: str = "local", config=None,
                  repeats: int = 3, renders: LocalRenders | None = None) -> tuple[object, RenderInfo]:
     """Render ``scene`` with the renderer under test, timed cold and warm: (image, RenderInfo).
 
-    local: cold is the first ``render()`` (Dr.Jit's JIT compilation included), warm the
-    median of ``repeats`` more. glsl: a frame is drawn and box-filtered up to
-    ``ctx.finish()`` (no read-back); cold is the first frame after set-up, and the set-up
-    (shaders compiled and linked, meshes uploaded) is ``details["setup_ms"]``.
-    ``renders``: a :class:`LocalRenders` shared with the rest of a scene's measurement
-    (the local render is then made once for all of it).
+    Each renderer's own timing rule is its registry entry's
+    (:func:`lightcheck.renderers.timed`): local, cold is the first ``render()`` (Dr.Jit's
+    JIT compilation included), warm the median of ``repeats`` more; glsl, a frame is drawn
+    and box-filtered up to ``ctx.finish()`` (no read-back), cold the first frame after
+    set-up, and the set-up (shaders compiled and linked, meshes uploaded) is
+    ``details["setup_ms"]``. ``renders``: a :class:`LocalRenders` shared with the rest of a
+    scene's measurement (the local render is then made once for all of it).
     """
-    if renderer == "local" and renders is not None:
-        image, timing = renders.render(scene, config or localmodel.resolve(scene.local))
-        return image, RenderInfo("local", scene.camera.spp, timing)
-    if renderer == "local":
-        r = localmodel.Renderer(scene, config=config)
-        image, timing = cold_and_warm(r.render, repeats)
-        return image, RenderInfo("local", r.spp, timing)
-    if renderer == "glsl":
-        start = time.perf_counter()
-        r = glsl.Renderer(scene, config=config)
-        setup_ms = (time.perf_counter() - start) * 1e3
-        _, timing = cold_and_warm(r.frame, repeats)
-        details = {"renderer": "glsl", **r.describe(), "setup_ms": setup_ms,
-                   "timed": "draw + box filter to ctx.finish()"}
-        unlike = glsl.unsupported(scene) if r.files is None else []
-        if unlike:
-            details["unlike_local"] = unlike
-        return r.render(), RenderInfo("glsl", r.spp, timing, details=details)
-    raise ValueError(f"unknown renderer under test {renderer!r}; known: {', '.join(UNDER_TEST)}")
+    return renderers.timed(renderer, scene, config, repeats, renders)
+
+
+def case_name(name: str, renderer: str) -> str:
+    """The name of a comparison of ``renderer``: ``name`` for the local model, else
+    ``"name [renderer]"``, so every list of cases tells the renderers apart."""
+    return name if renderer == "local" else f"{name} [{renderer}]"
 
 
 def against(scene, image, info: RenderInfo, ref, ref_meta: dict, *, name: str | None = None,
@@ -74,14 +61,14 @@ def compare(scene, config=None, reference_spp: int | None = None, use_cache: boo
             renders: LocalRenders | None = None) -> Comparison:
     """Render both, measure everything; the reference comes from the cache when present.
 
-    ``renderer``: the one under test, ``"local"`` or ``"glsl"`` (:func:`render_timed`,
+    ``renderer``: the one under test, a name of :func:`lightcheck.renderers.under_test_names` (:func:`render_timed`,
     which times it); the checks are the scene's ``[expect]`` thresholds (none if it sets
     none), the same for either renderer. ``progress(stage)`` is called as each of the
-    three stages starts (``"local model"`` or ``"glsl"``, ``"reference"``, ``"metrics"``).
+    three stages starts (the renderer's label, ``"reference"``, ``"metrics"``).
     """
     step = progress or (lambda stage: None)
     session.ensure()
-    step(renderer if renderer != "local" else "local model")
+    step(renderers.entry(renderer, under_test=True).label)
     image, info = render_timed(scene, renderer, config, repeats, renders)
     step("reference")
     mask = stage_module.covered_mask(scene)
@@ -90,6 +77,17 @@ def compare(scene, config=None, reference_spp: int | None = None, use_cache: boo
     step("metrics")
     return against(scene, image, info, ref, meta, name=name, scene_path=scene_path,
                    hdr_flip=hdr_flip, mask=mask)
+
+
+def compare_gated(scene, only: str | None = None, *, name: str | None = None,
+                  **kwargs) -> tuple[Comparison, ...]:
+    """``scene`` checked with every renderer it puts under test (``only``: with that one):
+    one :func:`compare` each, in registry order (the local model first), against the same
+    cached reference. A comparison other than the local model's is named
+    ``"name [renderer]"`` (:func:`case_name`); ``kwargs`` go to :func:`compare`."""
+    name = name or scene.title
+    return tuple(compare(scene, name=case_name(name, r), renderer=r, **kwargs)
+                 for r in renderers.gated(scene, only))
 
 
 def local_error(image, mask):
@@ -148,11 +146,8 @@ def summary_lines(c: Comparison) -> list[str]:
                      f"(range from the {e.source})")
     lines.append(f"{label} cold {timing.cold_ms:.1f} ms  warm {timing.warm_ms:.2f} ms "
                  f"(median of {len(timing.warm_runs)})")
-    if under.renderer == "glsl":
-        d = under.details
-        lines.append(f"           {d.get('shaders')} shaders on {d.get('gl_renderer')}, "
-                     f"{d.get('supersampling')}x supersampled, set-up {d.get('setup_ms', 0):.0f} ms")
-        lines += [f"           unlike the local model: {u}" for u in d.get("unlike_local", ())]
+    if under.renderer in renderers.RENDERERS:
+        lines += renderers.RENDERERS[under.renderer].lines(under.details)
     lines += [
         f"reference  {ref['integrator']} at {ref['spp']} spp: {ref.get('render_ms', 0):.0f} ms"
         f"{' (cached)' if ref.get('cached') else ''}",
@@ -162,4 +157,10 @@ def summary_lines(c: Comparison) -> list[str]:
     if noise:
         lines.append(f"           {noise}")
     lines += [f"expect     {chk.describe()}" for chk in c.thresholds] or ["expect     (no thresholds)"]
+    lines.append(f"verdict    {under.renderer}: {verdict(c)}")
     return lines
+
+
+def verdict(c: Comparison) -> str:
+    """``pass``, ``FAIL`` or ``no thresholds``: the word a result line gives ``c``."""
+    return {"pass": "pass", "fail": "FAIL", "none": "no thresholds"}[c.status]

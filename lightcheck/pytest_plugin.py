@@ -8,7 +8,9 @@ statistical test for Monte Carlo references. Documented in
 - ``pytest --lightcheck-scenes DIR``: every scene file (``*.toml``) under DIR
   becomes a test item: the local model against the reference, thresholds from
   the file's ``[expect]`` (unset keys: ``ssim >= 0.90``, ``flip <= 0.10``, or the
-  ``lightcheck_default_ssim`` / ``lightcheck_default_flip`` ini options).
+  ``lightcheck_default_ssim`` / ``lightcheck_default_flip`` ini options); a scene
+  with a ``[glsl]`` table is checked with its shaders' GLSL render too, and the
+  item fails if either fails (``--lightcheck-renderer local``: the local model only).
 - ``lightcheck_compare(local, reference, ssim=..., flip=..., name=...)``: a
   fixture comparing two images (arrays or EXR paths); ``golden=PATH`` adds a
   golden check, ``ztest=True`` (with ``variance=``, ``spp=``) the z-test.
@@ -83,6 +85,9 @@ def pytest_addoption(parser):
                     help="spp of the fresh render of --lightcheck-ztest (default: 2e6 samples / pixels)")
     group.addoption("--lightcheck-max-width", type=int, default=None, metavar="PX",
                     help="render scenes at most PX wide (aspect kept), e.g. for a fast CI")
+    group.addoption("--lightcheck-renderer", default=None, metavar="NAME",
+                    help="check scenes with this renderer only, e.g. local (default: the local "
+                         "model, and GLSL where a scene has a [glsl] table)")
     group.addoption("--lightcheck-variant", default=None, metavar="VARIANT",
                     help="Mitsuba variant, if the project has not set one (default llvm_ad_rgb)")
     parser.addini("lightcheck_default_ssim", f"SSIM threshold where none is set (default {DEFAULT_SSIM})",
@@ -108,6 +113,7 @@ class _State:
     ztest_spp: int | None
     max_width: int | None
     defaults: tuple
+    renderer: str | None = None                    # --lightcheck-renderer: that one only
     failures: list = field(default_factory=list)   # result.Comparison
     changes: list = field(default_factory=list)    # (case name, line)
     refused: list = field(default_factory=list)    # (case name, line): goldens not stored
@@ -178,6 +184,12 @@ class _State:
         if self.is_worker:
             self.record(nodeid).failures.append(str(_pickle_case(c, folder)))
         return c
+
+    def finish_all(self, cases, label: str, nodeid: str, **kwargs) -> tuple:
+        """:meth:`finish` each renderer's case of one test (the first under ``label``, another
+        renderer's under ``label-<renderer>``)."""
+        return tuple(self.finish(c, label if i == 0 else f"{label}-{c.renderer}", nodeid, **kwargs)
+                     for i, c in enumerate(cases))
 
     @property
     def summary_path(self) -> Path:
@@ -272,8 +284,8 @@ def pytest_configure(config):
     config.addinivalue_line(
         "markers",
         "lightcheck(scene, ssim=None, flip=None, ztest=False, local=None, config=None, "
-        "max_width=None, name=None): check a scene file's local render against its reference "
-        "after the test body. scene: a path relative to the test file; ssim (at least) and flip "
+        "max_width=None, name=None, renderer=None): check a scene file's local render (and its "
+        "[glsl] shaders' render, if it has a [glsl] table) against its reference after the test body. scene: a path relative to the test file; ssim (at least) and flip "
         "(at most) default to the scene's [expect]; local: your renderer, local(scene) -> "
         "image; config: a preset name or LocalConfig; name: keys the case's golden. "
         "More: python -c 'import lightcheck.pytest_plugin as p; help(p)'")
@@ -297,7 +309,8 @@ def pytest_configure(config):
         update_failing=config.getoption("lightcheck_update_failing"),
         ztest=config.getoption("lightcheck_ztest"),
         ztest_spp=config.getoption("lightcheck_ztest_spp"),
-        max_width=config.getoption("lightcheck_max_width"), defaults=defaults)
+        max_width=config.getoption("lightcheck_max_width"), defaults=defaults,
+        renderer=_renderer_option(config))
     if not config.stash[_STATE].is_worker:
         config.pluginmanager.register(_Gatherer(config.stash[_STATE]), "lightcheck-gatherer")
     # collect the scene folders even where the command line and testpaths do not reach
@@ -305,6 +318,19 @@ def pytest_configure(config):
     for path in dirs:
         if not any(path == a or a in path.parents for a in args):
             config.args.append(str(path))
+
+
+def _renderer_option(config) -> str | None:
+    """``--lightcheck-renderer``, checked against the registry (imported only when it is given)."""
+    name = config.getoption("lightcheck_renderer")
+    if name is None:
+        return None
+    from lightcheck import renderers
+
+    if name not in renderers.under_test_names():
+        raise pytest.UsageError(f"--lightcheck-renderer {name}: unknown; known: "
+                                f"{', '.join(renderers.under_test_names())}")
+    return name
 
 
 @functools.cache
@@ -370,11 +396,12 @@ def pytest_collect_file(file_path, parent):
 
 
 class LightcheckFailure(Exception):
-    """A lightcheck case failed; ``str()`` is its message."""
+    """A lightcheck case failed; ``str()`` is its message (with ``also``: every renderer's,
+    each naming its renderer and verdict)."""
 
-    def __init__(self, case, summary: Path | None = None):
+    def __init__(self, case, summary: Path | None = None, also=()):
         self.case = case
-        text = case.message()
+        text = "\n".join(c.message() for c in (case, *also))
         if summary is not None:
             text += f"\n  summary of the failures: {summary}"
         super().__init__(text)
@@ -395,8 +422,9 @@ class SceneItem(pytest.Item):
     def runtest(self):
         state = _state(self.config)
         _variant(self.config)
-        case = _engine().regression.scene_case(self.path, state.options(), name=self.path.name)
-        refused = [p for p in case.problems if p.kind == p.SCENE_REFUSED]
+        cases = _engine().regression.scene_cases(self.path, state.options(), name=self.path.name,
+                                                 only=state.renderer)
+        refused = [p for c in cases for p in c.problems if p.kind == p.SCENE_REFUSED]
         if refused:
             raise SceneRefused(refused[0].text)
         root = Path(self.config.rootpath)
@@ -404,9 +432,8 @@ class SceneItem(pytest.Item):
             label = str(self.path.with_suffix("").relative_to(root))
         except ValueError:
             label = self.path.stem
-        case = state.finish(case, label, self.nodeid, update_scene=True, ztest=state.ztest)
-        if not case.passed:
-            raise LightcheckFailure(case, state.summary_path)
+        cases = state.finish_all(cases, label, self.nodeid, update_scene=True, ztest=state.ztest)
+        _fail_if_any(cases, state, raise_it=True)
 
     def repr_failure(self, excinfo, style=None):
         if isinstance(excinfo.value, (LightcheckFailure, SceneRefused)):
@@ -417,6 +444,18 @@ class SceneItem(pytest.Item):
 
     def reportinfo(self):
         return self.path, None, f"lightcheck scene {self.path.name}"
+
+
+def _fail_if_any(cases, state: _State, raise_it: bool = False) -> None:
+    """Fail the test if any renderer's case failed: one message with every renderer's verdict."""
+    failing = [c for c in cases if not c.passed]
+    if not failing:
+        return
+    error = LightcheckFailure(failing[0], state.summary_path,
+                              also=[c for c in cases if c is not failing[0]])
+    if raise_it:
+        raise error
+    pytest.fail(str(error), pytrace=False)
 
 
 # -- fixtures and the marker -------------------------------------------------------------
@@ -483,10 +522,11 @@ def lightcheck_compare(request):
 class _SceneRunner:
     request: object
     done: bool = False
-    result: object = None
+    result: object = None    # the first (local model's) comparison
+    results: tuple = ()      # every renderer's, the first first
 
     def __call__(self, scene=None, ssim=None, flip=None, *, ztest=None, local=None, config=None,
-                 max_width=None, name=None):
+                 max_width=None, name=None, renderer=None):
         marker = self.request.node.get_closest_marker("lightcheck")
         kw = dict(marker.kwargs) if marker else {}
         if marker and marker.args and "scene" not in kw:
@@ -501,6 +541,7 @@ class _SceneRunner:
         local = kw.get("local") if local is None else local
         config = kw.get("config") if config is None else config
         max_width = kw.get("max_width") if max_width is None else max_width
+        renderer = renderer or kw.get("renderer") or _state(self.request.config).renderer
         name = name or kw.get("name")
         path = _beside_test(self.request.node, scene)
         state = _state(self.request.config)
@@ -511,14 +552,15 @@ class _SceneRunner:
         if isinstance(config, str):
             config = engine.regression.localmodel.PRESETS[config]
         options = state.options(max_width, ztest)
-        case = engine.regression.scene_case(path, options, name=name or path.name, ssim=ssim,
-                                            flip=flip, local=local, config=config, key=key)
+        cases = engine.regression.scene_cases(path, options, name=name or path.name, ssim=ssim,
+                                              flip=flip, local=local, config=config, key=key,
+                                              only=renderer)
         label = f"{self.request.node.nodeid}-{name}" if name else self.request.node.nodeid
-        case = state.finish(case, label, self.request.node.nodeid, update_scene=True, ztest=options.ztest)
-        self.done, self.result = True, case
-        if not case.passed:
-            pytest.fail(str(LightcheckFailure(case, state.summary_path)), pytrace=False)
-        return case
+        cases = state.finish_all(cases, label, self.request.node.nodeid, update_scene=True,
+                                 ztest=options.ztest)
+        self.done, self.result, self.results = True, cases[0], cases
+        _fail_if_any(cases, state)
+        return cases[0]
 
 
 def _beside_test(node, value) -> Path:
@@ -555,8 +597,11 @@ def lightcheck_scene(request):
     scene's ``[expect]``, then the plugin defaults), ``ztest``, ``local`` (an
     image, an EXR path or ``local(scene) -> image``: your own renderer instead
     of lightcheck's local model), ``config`` (a ``localmodel.LocalConfig`` or a
-    preset name), ``max_width``, ``name``. Returns the
-    :class:`lightcheck.result.Comparison`; fails the test if it fails.
+    preset name), ``max_width``, ``name``, ``renderer`` (check with this renderer only,
+    e.g. ``"local"``; default: the local model, and GLSL with the scene's shaders where it
+    has a ``[glsl]`` table and no ``local`` is given). Returns the local model's
+    :class:`lightcheck.result.Comparison` (``runner.results``: every renderer's); fails
+    the test if any renderer's fails, naming each renderer and its verdict.
     """
     runner = _SceneRunner(request)
     request.node.stash[_RUNNER] = runner

@@ -32,11 +32,11 @@ from pathlib import Path
 
 import numpy as np
 
-from lightcheck import localmodel, reference, scenes
+from lightcheck import reference, scenes
 from lightcheck.scenes.stage import covered_mask
 
 from . import goldens as goldens_module
-from . import metrics, session, storage
+from . import metrics, renderers, session, storage
 from . import ztest as zt
 from .result import DEFAULT_FLIP, DEFAULT_SSIM, Comparison, Problem, RenderInfo, thresholds
 
@@ -127,10 +127,10 @@ def _stored_reference(g: "storage.SceneGoldens", fingerprint: dict):
     return storage.read_image(g.reference, "reference golden"), None
 
 
-def _local_image(scene, local, config) -> tuple[np.ndarray, RenderInfo]:
+def _local_image(scene, local, config, renderer: str = "local") -> tuple[np.ndarray, RenderInfo]:
     if local is None:
-        renderer = localmodel.Renderer(scene, config=config)
-        return renderer.render(), RenderInfo("local", renderer.spp)
+        r = renderers.make(renderer, scene, config=config)
+        return r.render(), RenderInfo(renderer, r.spp)
     image = local(scene) if callable(local) else local
     return storage.read_image(image, "local"), RenderInfo("given")
 
@@ -143,7 +143,25 @@ def scene_case(path, options: SceneOptions = SceneOptions(), name: str | None = 
     ``local`` replaces the local model's render: an image, an EXR path, or a
     callable ``local(scene) -> image``. ``key`` names the case among the cases
     of this scene file (:func:`lightcheck.goldens.case_key`: its local golden is
-    its own). Sets the Mitsuba variant if none is set.
+    its own). Sets the Mitsuba variant if none is set. The local model only;
+    :func:`scene_cases` checks every renderer the scene puts under test.
+    """
+    return scene_cases(path, options, name, ssim, flip, local, config, key, only="local")[0]
+
+
+def scene_cases(path, options: SceneOptions = SceneOptions(), name: str | None = None,
+                ssim: float | None = None, flip: float | None = None, local=None,
+                config=None, key: str = "", only: str | None = None) -> tuple[Comparison, ...]:
+    """One scene file checked with every renderer it puts under test, one comparison each.
+
+    The renderers are :func:`lightcheck.renderers.gated`'s (``only``: that one): the local
+    model, and GLSL (its ``[glsl]`` shaders) where the scene has a ``[glsl]`` table; with
+    ``local`` given (the caller's own renderer), that one only. All of them are measured
+    against one reference, with the same thresholds. The local model's comparison is
+    :func:`scene_case`'s (the local golden, the z-test); the first carries the reference
+    golden's problems and notes; another renderer's is named ``"name [renderer]"`` and has
+    no golden of its own (a rasterizer's pixels depend on the GL driver: it is held to the
+    thresholds).
     """
     path = Path(path)
     name = name or path.name
@@ -151,8 +169,8 @@ def scene_case(path, options: SceneOptions = SceneOptions(), name: str | None = 
         as_written = scenes.load(path)
         scene = goldens_module.at_width(as_written, options.max_width)
     except scenes.SceneError as exc:
-        return Comparison(name, scene_path=path,
-                          problems=(Problem(Problem.SCENE_REFUSED, f"scene file refused: {exc}"),))
+        return (Comparison(name, scene_path=path,
+                           problems=(Problem(Problem.SCENE_REFUSED, f"scene file refused: {exc}"),)),)
     session.ensure()
     resized = tuple(scene.camera.resolution) != tuple(as_written.camera.resolution)
     g = goldens_module.case_goldens(path, options.goldens_dir, key=key,
@@ -173,25 +191,40 @@ def scene_case(path, options: SceneOptions = SceneOptions(), name: str | None = 
         where = "stale" if g.reference.is_file() else "no"
         notes.append(f"{where} reference golden: rendered the reference "
                      f"({fingerprint['integrator']}, {fingerprint['spp']} spp, {seconds:.1f} s)")
-
-    image, local_info = _local_image(scene, local, config)
     mask = covered_mask(scene)
-    m = measure(image, ref, mask)
-    golden = None
-    if g.local.is_file():
-        golden = goldens_module.check(image, g.local)
-    else:
-        notes.append(f"no golden {g.local.name}: golden check skipped "
-                     "(--lightcheck-update writes it)")
-    c = Comparison(name, scene=scene, scene_path=path, local=image, reference=ref,
-                   variance=fresh_variance, metrics=m,
-                   thresholds=thresholds(m, scene.expect, ssim=ssim, flip=flip,
-                                         defaults=options.defaults),
-                   golden=golden, problems=problems, notes=notes, local_info=local_info,
-                   reference_info=RenderInfo("reference", meta.get("spp"), details=meta), goldens=g)
-    if options.ztest:
-        c = _scene_ztest(c, options, fingerprint)
-    return c
+    names = ("local",) if local is not None else renderers.gated(scene, only)
+    cases = []
+    for renderer in names:
+        first = not cases  # carries the reference's problems and notes
+        own = local is not None or renderer == "local"  # the case's golden is the local model's
+        case = name if own else f"{name} [{renderer}]"
+        try:  # the local model takes ``config``; another renderer configures itself
+            image, local_info = _local_image(scene, local, config if own else None, renderer)
+        except scenes.SceneError as exc:  # e.g. the scene's [glsl] shaders do not compile
+            cases.append(Comparison(case, scene=scene, scene_path=path, problems=(
+                Problem(Problem.SCENE_REFUSED, f"scene file refused: {exc}"),)))
+            continue
+        m = measure(image, ref, mask)
+        golden = None
+        if own and g.local.is_file():
+            golden = goldens_module.check(image, g.local)
+        elif own:
+            notes.append(f"no golden {g.local.name}: golden check skipped "
+                         "(--lightcheck-update writes it)")
+        c = Comparison(case, scene=scene, scene_path=path,
+                       title="" if own else f"{scene.title} [{renderer}]",
+                       local=image, reference=ref,
+                       variance=fresh_variance if first else None, metrics=m,
+                       thresholds=thresholds(m, scene.expect, ssim=ssim, flip=flip,
+                                             defaults=options.defaults),
+                       golden=golden, problems=problems if first else (),
+                       notes=notes if first else (), local_info=local_info,
+                       reference_info=RenderInfo("reference", meta.get("spp"), details=meta),
+                       goldens=g if own else None)
+        if own and options.ztest:
+            c = _scene_ztest(c, options, fingerprint)
+        cases.append(c)
+    return tuple(cases)
 
 
 def _scene_ztest(c: Comparison, options: SceneOptions, fingerprint) -> Comparison:

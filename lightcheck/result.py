@@ -303,8 +303,17 @@ class Comparison:
     def directory(self) -> Path | None:
         return self.artefacts[0].parent if self.artefacts else None
 
+    @property
+    def renderer(self) -> str | None:
+        """The renderer under test (``local_info.renderer``: ``"local"``, ``"glsl"``...;
+        ``"given"`` for an image passed in), or None if unknown."""
+        return self.local_info.renderer if self.local_info is not None else None
+
     def message(self) -> str:
+        """The verdict, naming the renderer under test, then :meth:`lines` and the artefacts."""
         head = f"lightcheck {self.name}: {'passed' if self.passed else 'FAILED'}"
+        if self.renderer not in (None, "given"):
+            head += f" (renderer: {self.renderer})"
         body = [f"  {line}" for line in self.lines()]
         if self.artefacts:
             names = ", ".join(p.name for p in self.artefacts)

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from .. import renderers
 from ..report import build, merge
 from ..report.shards import Shard
 from .options import EXIT_FAIL, InputError, add_allow_large, parse_resolution, positive
@@ -17,12 +18,13 @@ def run(args) -> int:
     else:
         summary = build(args.scenes or None, args.out, progress=not args.quiet,
                         resolution=resolution, variant=args.variant, repeats=args.repeats,
-                        use_cache=not args.no_cache, glsl=args.under_test == "glsl",
+                        use_cache=not args.no_cache, renderer=args.under_test,
                         shard=Shard.parse(args.shard) if args.shard else None)
     print(f"wrote {summary.index} ({summary.scenes} scenes, {summary.total_ms / 1e3:.1f} s, "
           f"{summary.cache} cache)")
     for title in summary.failed:
-        print(f"FAIL  {title}")
+        which = summary.failed_renderers.get(title)
+        print(f"FAIL  {title}" + (f" ({', '.join(which)})" if which else ""))
     return EXIT_FAIL if summary.failed and args.check else 0
 
 
@@ -37,9 +39,11 @@ def register(sub):
     p.add_argument("--no-cache", action="store_true",
                    help="measure every scene and render every reference again, reading and "
                         "writing no cache (default: reuse what is cached)")
-    p.add_argument("--renderer", dest="under_test", choices=("local", "glsl"), default="local",
-                   help="glsl: a GLSL column (OpenGL render, figures, times) on every card; a "
-                        "scene with a [glsl] table has one anyway (docs/glsl.md)")
+    p.add_argument("--renderer", dest="under_test", choices=renderers.under_test_names(),
+                   default=None,
+                   help="the renderers under test (default: the local model, and GLSL where a "
+                        "scene has a [glsl] table); glsl: a GLSL column on every card; local: "
+                        "the local model only (docs/glsl.md)")
     p.add_argument("--quiet", action="store_true", help="no progress bars")
     p.add_argument("--shard", metavar="I/N",
                    help="measure only shard I of N (a stable split by file name; docs/sharding.md)")
@@ -47,6 +51,7 @@ def register(sub):
                    help="write one report from shard folders 1..N, without rendering")
     add_allow_large(p)
     p.add_argument("--check", action="store_true",
-                   help="exit 1 if a scene fails its [expect] thresholds (default: 0 once written)")
+                   help="exit 1 if a scene fails its [expect] thresholds with any renderer under "
+                        "test (default: 0 once written)")
     p.set_defaults(func=run)
     return p

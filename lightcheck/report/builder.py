@@ -18,7 +18,7 @@ import importlib.metadata as md
 import json
 import sys
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 from tqdm import tqdm
@@ -197,12 +197,18 @@ def _scene(m: SceneMeasurement, folder: Path, card_id: str) -> tuple[dict, dict,
         extra["glsl"], glsl_strip = glsl_column.column(m.glsl, folder / rel, rel)
         extra["ladders"].insert(0, glsl_strip)
     card = cards.card(comparison, folder, rel, card_id=card_id, extra=extra)
+    gate = {comparison.local_info.renderer: comparison.status}  # each renderer under test
+    if m.glsl is not None:
+        gate[m.glsl.local_info.renderer] = m.glsl.status
+    card["status"] = gate_status(gate)
+    card["failed_renderers"] = [r for r, s in gate.items() if s == "fail"]
     entry = {
         "id": card_id,
         "file": _display_path(m.path),
         "title": scene.title,
         "description": scene.description,
         "status": card["status"],
+        "gate": gate,
         "local_config": _config_text(scene),
         "comparison": comparison.as_dict(),
         "reference_warm_ms": reference_warm_ms,
@@ -236,6 +242,19 @@ def _scene(m: SceneMeasurement, folder: Path, card_id: str) -> tuple[dict, dict,
     }
     card["checks_by_metric"] = {c["metric"]: c for c in card["checks"]}
     return card, entry, (time.perf_counter() - start) * 1e3
+
+
+def gate_status(gate: dict) -> str:
+    """A scene's status from its renderers' (``{"local": "pass", "glsl": "fail"}``): it fails
+    if any renderer under test fails, passes if any passes, else has no thresholds."""
+    statuses = set(gate.values())
+    return "fail" if "fail" in statuses else "pass" if "pass" in statuses else "none"
+
+
+def failed_renderers(entries) -> dict:
+    """title -> the renderers under test that failed, of every failing scene of ``entries``."""
+    return {e["title"]: [r for r, s in e.get("gate", {}).items() if s == "fail"]
+            for e in entries if e["status"] == "fail"}
 
 
 # -- the whole report ----------------------------------------------------------
@@ -293,6 +312,7 @@ class Summary:
     no_thresholds: list
     total_ms: float
     cache: str          # "cold" | "warm" | "mixed"
+    failed_renderers: dict = field(default_factory=dict)  # title -> ["local", "glsl"...]
 
 
 def _load(paths, resolution) -> list[tuple[Path, object]]:
@@ -492,6 +512,7 @@ def _write_page(folder: Path, card_list, entries, phase_totals, *, started, run_
         "pipeline": metrics.PIPELINE, "ssim_settings": metrics.SSIM_SETTINGS,
         "flip_settings": metrics.flip_settings(),
         "summary": {"scenes": len(entries), "failed": by_status["fail"],
+                    "failed_renderers": failed_renderers(entries),
                     "passed": by_status["pass"], "no_thresholds": by_status["none"]},
         "scenes": entries,
         "approximations": approx,
@@ -505,7 +526,8 @@ def _write_page(folder: Path, card_list, entries, phase_totals, *, started, run_
 
 def build(scene_paths=None, out_dir="reports/latest", progress: bool = True,
           resolution=None, *, variant: str | None = None, repeats: int = 3,
-          use_cache: bool = True, glsl: bool = False, shard: Shard | None = None) -> Summary:
+          use_cache: bool = True, renderer: str | None = None,
+          shard: Shard | None = None) -> Summary:
     """Build the report for ``scene_paths`` (default: the whole library) into ``out_dir``.
 
     ``resolution``: ``(width, height)`` to render every scene at instead of
@@ -513,9 +535,13 @@ def build(scene_paths=None, out_dir="reports/latest", progress: bool = True,
     (median). ``use_cache``: take references, sweeps and whole measured scenes
     (:mod:`.cards_cache`) from the cache (``LIGHTCHECK_CACHE``) where present, and store
     what was measured; ``False`` measures and renders everything and stores nothing. Every scene file is loaded and
-    validated before anything renders. ``glsl``: a GLSL column on every card (a scene
-    with a ``[glsl]`` table has one anyway; docs/glsl.md); where any card has one, the
-    OpenGL context is checked before anything renders. Returns the :class:`Summary`
+    validated before anything renders. ``renderer``: which renderers are under test
+    (:func:`lightcheck.renderers.gated`): by default the local model, and GLSL on the
+    cards of scenes with a ``[glsl]`` table; ``"glsl"``: a GLSL column on every card;
+    ``"local"``: the local model only (no GLSL column). A card's status, and
+    ``Summary.failed``, fail if any of its renderers fails (``Summary.failed_renderers``
+    says which); where any card has a GLSL column, the OpenGL context is checked before
+    anything renders (docs/glsl.md). Returns the :class:`Summary`
     (``summary.index`` is the path of ``index.html``).
 
     ``shard``: measure only this shard's share of the files (:mod:`.shards`);
@@ -542,7 +568,10 @@ def build(scene_paths=None, out_dir="reports/latest", progress: bool = True,
         marks["timing_run"] = {"shard": str(shard)}
         paths, ids = [paths[i] for i in mine], [ids[i] for i in mine]
     loaded = _load(paths, resolution)
-    wants_glsl = [glsl or scene.glsl is not None for _, scene in loaded]
+    if renderer is not None:
+        renderers.entry(renderer, under_test=True)  # an unknown name: ValueError, nothing written
+    wants_glsl = [renderer == "glsl" or (renderer is None and "glsl" in renderers.gated(scene))
+                  for _, scene in loaded]
     if any(wants_glsl):
         renderers.check_setup("glsl")  # a missing driver: GlslSetupError (exit 3), nothing written
     previous = _previous_runs(out_dir)
@@ -558,7 +587,7 @@ def build(scene_paths=None, out_dir="reports/latest", progress: bool = True,
             storage.write_text(folder / shards.CARDS_FILE,
                                json.dumps(json_safe(card_list), allow_nan=False) + "\n")
     return Summary(out_dir / "index.html", len(entries), by_status["fail"], by_status["pass"],
-                   by_status["none"], total_ms, cache_state)
+                   by_status["none"], total_ms, cache_state, failed_renderers(entries))
 
 
 def merge(shard_dirs, out_dir="reports/latest") -> Summary:
@@ -605,4 +634,5 @@ def merge(shard_dirs, out_dir="reports/latest") -> Summary:
             resolution=resolution, from_library=bool(first["shard"].get("from_library")),
             previous=previous, marks=marks)
     return Summary(out_dir / "index.html", len(placed), by_status["fail"], by_status["pass"],
-                   by_status["none"], total_ms, cache_state)
+                   by_status["none"], total_ms, cache_state,
+                   failed_renderers([e for _, _, e in placed]))

@@ -2,7 +2,7 @@
 
 A card gets one when the scene has a ``[glsl]`` table (the user's shaders) or the
 report was asked for GLSL on every card (``lightcheck report --renderer glsl``,
-``report.build(glsl=True)``); docs/glsl.md. The column is drawn from a second
+``report.build(renderer="glsl")``); docs/glsl.md. The column is drawn from a second
 :class:`lightcheck.result.Comparison` (the GLSL render against the same reference):
 
 - ``glsl``: the figures (``values``, keyed as ``cards.METRIC_ROWS``), the scene's
