@@ -396,12 +396,12 @@ def pytest_collect_file(file_path, parent):
 
 
 class LightcheckFailure(Exception):
-    """A lightcheck case failed; ``str()`` is its message (with ``also``: every renderer's,
-    each naming its renderer and verdict)."""
+    """A lightcheck case failed; ``str()`` is its message (with ``every``: every renderer's
+    case of the test, the failing first, each naming its renderer and verdict)."""
 
-    def __init__(self, case, summary: Path | None = None, also=()):
+    def __init__(self, case, summary: Path | None = None, every=()):
         self.case = case
-        text = "\n".join(c.message() for c in (case, *also))
+        text = "\n".join(c.message() for c in (every or (case,)))
         if summary is not None:
             text += f"\n  summary of the failures: {summary}"
         super().__init__(text)
@@ -451,8 +451,9 @@ def _fail_if_any(cases, state: _State, raise_it: bool = False) -> None:
     failing = [c for c in cases if not c.passed]
     if not failing:
         return
+    # the failing first (pytest's short summary shows the first line), then the rest
     error = LightcheckFailure(failing[0], state.summary_path,
-                              also=[c for c in cases if c is not failing[0]])
+                              every=failing + [c for c in cases if c.passed])
     if raise_it:
         raise error
     pytest.fail(str(error), pytrace=False)

@@ -336,6 +336,7 @@ class Comparison:
         return {
             "scene": self.title,
             "name": self.name,
+            "renderer": self.renderer,
             "scene_file": str(self.scene_path) if self.scene_path else None,
             "resolution": self.resolution,
             "metrics": self.metrics.as_dict() if self.metrics is not None else None,

@@ -68,9 +68,13 @@ def test_compare_glsl_fails_the_threshold_with_normals_through_the_model_matrix(
     assert "FAIL" in text or "fail" in text
 
 
-def test_compare_default_is_still_the_local_model(tmp_path, cache, capsys):
+def test_compare_default_checks_the_local_model_first(tmp_path, cache, capsys):
+    """A scene with a [glsl] table is checked with both (tests/test_glsl_gate.py): the local
+    model's object first, then the GLSL one."""
     assert main(["compare", str(SCENE), *SMALL, "--json"]) == 0
-    assert "gl_renderer" not in json.loads(capsys.readouterr().out)["local"]
+    local, mine = (json.loads(line) for line in capsys.readouterr().out.splitlines())
+    assert "gl_renderer" not in local["local"] and local["renderer"] == "local"
+    assert mine["renderer"] == "glsl" and "blinn_phong.frag" in mine["local"]["shaders"]
 
 
 # -- a shader that does not compile: exit 2, one line ------------------------------------
