@@ -63,8 +63,11 @@ def render(scene, renderer: str = "local", *, spp: int | None = None, config=Non
 
 
 def compare(scene, *, config=None, reference_spp: int | None = None, use_cache: bool = True,
-            repeats: int = 3, variant: str | None = None):
-    """The local model against the reference: a :class:`lightcheck.result.Comparison`.
+            repeats: int = 3, variant: str | None = None, renderer: str = "local"):
+    """The local model (or ``renderer``, e.g. ``"glsl"``: a name of
+    :func:`lightcheck.renderers.under_test_names`) against the reference: a
+    :class:`lightcheck.result.Comparison` (``lightcheck compare`` checks a scene with a
+    ``[glsl]`` table with both: :func:`lightcheck.compare.compare_gated`).
 
     The figures (``.metrics.ssim``, ``.flip``, ``.hdr_flip``, ``.psnr``, ``.relmse``,
     ``.energy_ratio``), the scene's ``[expect]`` checks (``.passed``), the
@@ -77,7 +80,7 @@ def compare(scene, *, config=None, reference_spp: int | None = None, use_cache: 
     from lightcheck.compare import compare as compare_scene
 
     return compare_scene(scene, config=_config(config), reference_spp=reference_spp,
-                         use_cache=use_cache, repeats=repeats, scene_path=path)
+                         use_cache=use_cache, repeats=repeats, scene_path=path, renderer=renderer)
 
 
 def ablate(scene, *, reference_spp: int | None = None, repeats: int = 3,
