@@ -14,6 +14,7 @@ from lightcheck import reference
 from lightcheck.scenes import stage as stage_module
 
 from . import metrics, renderers, session
+from .renderers import case_name
 from .local_renders import LocalRenders
 from .result import Comparison, RenderInfo, thresholds
 
@@ -31,12 +32,6 @@ def render_timed(scene, renderer: str = "local", config=None,
     scene's measurement (the local render is then made once for all of it).
     """
     return renderers.timed(renderer, scene, config, repeats, renders)
-
-
-def case_name(name: str, renderer: str) -> str:
-    """The name of a comparison of ``renderer``: ``name`` for the local model, else
-    ``"name [renderer]"``, so every list of cases tells the renderers apart."""
-    return name if renderer == "local" else f"{name} [{renderer}]"
 
 
 def against(scene, image, info: RenderInfo, ref, ref_meta: dict, *, name: str | None = None,
@@ -84,7 +79,7 @@ def compare_gated(scene, only: str | None = None, *, name: str | None = None,
     """``scene`` checked with every renderer it puts under test (``only``: with that one):
     one :func:`compare` each, in registry order (the local model first), against the same
     cached reference. A comparison other than the local model's is named
-    ``"name [renderer]"`` (:func:`case_name`); ``kwargs`` go to :func:`compare`."""
+    ``"name [renderer]"`` (:func:`lightcheck.renderers.case_name`); ``kwargs`` go to :func:`compare`."""
     name = name or scene.title
     return tuple(compare(scene, name=case_name(name, r), renderer=r, **kwargs)
                  for r in renderers.gated(scene, only))

@@ -197,7 +197,7 @@ def scene_cases(path, options: SceneOptions = SceneOptions(), name: str | None =
     for renderer in names:
         first = not cases  # carries the reference's problems and notes
         own = local is not None or renderer == "local"  # the case's golden is the local model's
-        case = name if own else f"{name} [{renderer}]"
+        case = name if own else renderers.case_name(name, renderer)
         try:  # the local model takes ``config``; another renderer configures itself
             image, local_info = _local_image(scene, local, config if own else None, renderer)
         except scenes.SceneError as exc:  # e.g. the scene's [glsl] shaders do not compile
@@ -212,7 +212,7 @@ def scene_cases(path, options: SceneOptions = SceneOptions(), name: str | None =
             notes.append(f"no golden {g.local.name}: golden check skipped "
                          "(--lightcheck-update writes it)")
         c = Comparison(case, scene=scene, scene_path=path,
-                       title="" if own else f"{scene.title} [{renderer}]",
+                       title="" if own else renderers.case_name(scene.title, renderer),
                        local=image, reference=ref,
                        variance=fresh_variance if first else None, metrics=m,
                        thresholds=thresholds(m, scene.expect, ssim=ssim, flip=flip,

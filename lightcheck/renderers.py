@@ -160,6 +160,12 @@ def gated(scene, only: str | None = None) -> tuple[str, ...]:
     return tuple(name for name, e in RENDERERS.items() if e.under_test and e.gates(scene))
 
 
+def case_name(name: str, renderer: str) -> str:
+    """The name of a comparison of ``renderer``: ``name`` for the local model, else
+    ``"name [renderer]"``, so every list of cases tells the renderers apart."""
+    return name if renderer == "local" else f"{name} [{renderer}]"
+
+
 def check_setup(name: str) -> None:
     """Raise a :class:`~lightcheck.scenes.runtime.RuntimeSetupError` (exit 3, one line saying
     how to fix it) if renderer ``name`` cannot run on this machine; call it before rendering.

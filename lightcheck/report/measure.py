@@ -17,6 +17,7 @@ from pathlib import Path
 from .. import ablate, accuracy, storage, sweeps
 from ..compare import against, compare, render_timed
 from ..local_renders import LocalRenders
+from ..renderers import case_name
 from ..result import Comparison
 
 
@@ -112,7 +113,7 @@ def measure_scene(path: Path, scene, *, repeats: int, use_cache: bool, steps,
             image, info = render_timed(scene, "glsl", repeats=repeats)
             glsl_comparison = against(scene, image, info, comparison.reference,
                                       dict(comparison.reference_info.details),
-                                      name=path.name, scene_path=path)
+                                      name=case_name(path.name, "glsl"), scene_path=path)
     steps.set_postfix_str("ablation")
     with clock(times, "ablation_ms"):
         lad = ablate.ladder(scene, comparison.reference, repeats=repeats,

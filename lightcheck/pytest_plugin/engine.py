@@ -1,0 +1,31 @@
+"""lightcheck's rendering side, imported the first time a lightcheck test runs."""
+
+from __future__ import annotations
+
+import functools
+import types
+
+import pytest
+
+
+@functools.cache
+def engine():
+    """lightcheck's rendering side, imported on first use (about a second: Mitsuba, SciPy, FLIP)."""
+    from lightcheck import colormaps, goldens, localmodel, regression, report, session, storage
+
+    return types.SimpleNamespace(colormaps=colormaps, goldens=goldens, localmodel=localmodel,
+                                 regression=regression, report=report, session=session,
+                                 storage=storage)
+
+
+def ensure_variant(config) -> str:
+    """Set Mitsuba's variant if nobody has (the project's choice wins); return it.
+
+    A variant the renderers cannot run on here (``cuda_ad_rgb`` without a GPU,
+    ``scalar_rgb``...) fails the test with the one line that says why."""
+    from lightcheck.scenes.runtime import RuntimeSetupError
+
+    try:
+        return engine().session.ensure(config.getoption("lightcheck_variant") or None)
+    except RuntimeSetupError as exc:
+        pytest.fail(f"lightcheck: {exc}", pytrace=False)

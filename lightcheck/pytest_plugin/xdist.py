@@ -1,0 +1,60 @@
+"""Under pytest-xdist: what a worker sends the controller with each test report.
+
+A worker attaches a :class:`Record` to the report (``report.lightcheck``): the golden
+files it changed or refused and the paths of its failing comparisons, pickled beside
+their artefacts (:data:`PICKLE`); the controller reads (and removes) them.
+"""
+
+from __future__ import annotations
+
+import copyreg
+import io
+import pickle
+import types
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from lightcheck.result import Comparison
+
+from .engine import engine
+
+
+@dataclass
+class Record:
+    """What one test found, sent from an xdist worker to the controller as ``report.lightcheck``."""
+    changes: list = field(default_factory=list)
+    refused: list = field(default_factory=list)
+    failures: list = field(default_factory=list)   # paths of pickled comparisons
+
+    def as_dict(self) -> dict:
+        return {"changes": [list(p) for p in self.changes],
+                "refused": [list(p) for p in self.refused], "failures": list(self.failures)}
+
+
+#: A failing comparison pickled beside its artefacts by a worker, read (and removed) by the controller.
+PICKLE = ".lightcheck-case.pickle"
+
+
+def _mapping_proxy(items: dict):
+    return types.MappingProxyType(items)
+
+
+def pickle_case(c: Comparison, folder: Path) -> Path:
+    """Pickle ``c`` (its read-only mappings as dicts) to ``folder``; returns the file."""
+    buffer = io.BytesIO()
+    pickler = pickle.Pickler(buffer, protocol=pickle.HIGHEST_PROTOCOL)
+    pickler.dispatch_table = copyreg.dispatch_table.copy()
+    pickler.dispatch_table[types.MappingProxyType] = lambda m: (_mapping_proxy, (dict(m),))
+    pickler.dump(c)
+    return engine().storage.write_bytes(folder / PICKLE, buffer.getvalue())
+
+
+def unpickle_case(path: str) -> Comparison | None:
+    path = Path(path)
+    try:
+        with path.open("rb") as f:
+            c = pickle.load(f)
+    except (OSError, pickle.UnpicklingError, EOFError, AttributeError, ImportError):
+        return None
+    path.unlink(missing_ok=True)
+    return c
