@@ -13,6 +13,7 @@ import pytest
 from lightcheck import renderers
 from lightcheck.cli import main
 from lightcheck.result import RenderInfo
+from lightcheck.timing import cold_and_warm
 
 SCENE = Path(__file__).resolve().parent.parent / "scenes" / "calibration" / "directional_phong.toml"
 SMALL = ["--resolution", "32x24"]
@@ -31,7 +32,8 @@ class Grey:
 
 
 def grey_timed(scene, config=None, repeats=3, renders=None):
-    return Grey(scene).render(), RenderInfo("grey", 1)
+    image, timing = cold_and_warm(Grey(scene).render, repeats)
+    return image, RenderInfo("grey", 1, timing)
 
 
 @pytest.fixture
