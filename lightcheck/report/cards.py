@@ -14,7 +14,7 @@ from pathlib import Path
 import numpy as np
 
 from .. import colormaps, storage
-from ..storage import slug  # noqa: F401  (the card ids: builder uses cards.slug)
+from ..storage import slug  # noqa: F401  (the card ids: measure_all uses cards.slug)
 from .. import metrics as metrics_module
 from ..result import Comparison
 from . import viewer

@@ -1,6 +1,6 @@
 """Measuring one scene for the report: the comparison, the ablation ladder, the accuracy sweep.
 
-Nothing here draws or writes a page; :mod:`lightcheck.report.builder` turns a
+Nothing here draws or writes a page; :mod:`lightcheck.report.scene_card` turns a
 :class:`SceneMeasurement` into a card and a ``report.json`` entry.
 """
 
