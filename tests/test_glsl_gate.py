@@ -17,6 +17,7 @@ from pathlib import Path
 import pytest
 
 from lightcheck.cli import main
+from test_pytest_plugin import project, run  # noqa: F401  (project: a fixture)
 
 pytest_plugins = ("pytester",)
 
@@ -76,20 +77,10 @@ def test_compare_writes_each_renderers_files(broken, tmp_path, capsys):
 
 # -- pytest: the folder mode and the marker --------------------------------------------------
 
-@pytest.fixture
-def project(pytester, monkeypatch):
-    monkeypatch.setenv("LIGHTCHECK_CACHE", str(pytester.path / "cache"))
-    return pytester
-
-
-def run_pytest(pytester, *args):
-    return pytester.runpytest_subprocess("-p", "no:cacheprovider", *args)
-
-
 def test_folder_mode_fails_on_the_glsl_render_naming_it(project):
     pytester = project
     folder = write_broken(pytester.path / "scenes").parent
-    result = run_pytest(pytester, "--lightcheck-scenes", str(folder))
+    result = run(pytester, "--lightcheck-scenes", str(folder))
     result.assert_outcomes(failed=1)
     text = result.stdout.str()  # (fnmatch reads [glsl] as a character class: plain text here)
     failed, passed = (text.index("lightcheck broken.toml [glsl]: FAILED (renderer: glsl)"),
@@ -103,7 +94,7 @@ def test_folder_mode_fails_on_the_glsl_render_naming_it(project):
 def test_folder_mode_renderer_local_passes(project):
     pytester = project
     folder = write_broken(pytester.path / "scenes").parent
-    result = run_pytest(pytester, "--lightcheck-scenes", str(folder),
+    result = run(pytester, "--lightcheck-scenes", str(folder),
                         "--lightcheck-renderer", "local")
     result.assert_outcomes(passed=1)
 
@@ -111,7 +102,7 @@ def test_folder_mode_renderer_local_passes(project):
 def test_folder_mode_unknown_renderer_is_a_usage_error(project):
     pytester = project
     folder = write_broken(pytester.path / "scenes").parent
-    result = run_pytest(pytester, "--lightcheck-scenes", str(folder),
+    result = run(pytester, "--lightcheck-scenes", str(folder),
                         "--lightcheck-renderer", "raytracer")
     assert result.ret == pytest.ExitCode.USAGE_ERROR
     result.stderr.fnmatch_lines(["*--lightcheck-renderer raytracer: unknown; known: local, glsl*"])
@@ -131,7 +122,7 @@ def test_marker_fails_on_the_glsl_render_and_renderer_local_restricts(project):
         def test_local_only():
             pass
     """))
-    result = run_pytest(pytester, "-v")
+    result = run(pytester, "-v")
     result.assert_outcomes(passed=1, failed=1)
     result.stdout.fnmatch_lines(["*test_both FAILED*"])
     assert "lightcheck broken.toml [glsl]: FAILED (renderer: glsl)" in result.stdout.str()
