@@ -308,10 +308,19 @@ class Comparison:
         """``"format 2, classic preset"`` (:attr:`Scene.version_label`); None without a scene."""
         return getattr(self.scene, "version_label", None)
 
+
+    def renderer(self) -> str | None:
+        """The renderer under test (``local_info.renderer``: ``"local"``, ``"glsl"``...;
+        ``"given"`` for an image passed in), or None if unknown."""
+        return self.local_info.renderer if self.local_info is not None else None
+
     def message(self) -> str:
+        """The verdict, naming the renderer under test, then :meth:`lines` and the artefacts."""
         head = f"lightcheck {self.name}: {'passed' if self.passed else 'FAILED'}"
         if self.scene_version:
             head += f" ({self.scene_version})"
+        if self.renderer not in (None, "given"):
+            head += f" (renderer: {self.renderer})"
         body = [f"  {line}" for line in self.lines()]
         if self.artefacts:
             names = ", ".join(p.name for p in self.artefacts)
@@ -334,6 +343,7 @@ class Comparison:
         return {
             "scene": self.title,
             "name": self.name,
+            "renderer": self.renderer,
             "scene_file": str(self.scene_path) if self.scene_path else None,
             "scene_format": getattr(self.scene, "written_format", None),
             "preset": getattr(getattr(self.scene, "local", None), "preset", None),

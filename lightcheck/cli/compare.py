@@ -1,9 +1,12 @@
-"""``lightcheck compare``: the local model (or GLSL, ``--renderer glsl``) against the reference.
+"""``lightcheck compare``: every renderer a scene puts under test against the reference.
 
+The local model, and GLSL where the scene has a ``[glsl]`` table
+(:func:`lightcheck.renderers.gated`); ``--renderer NAME`` checks that one only.
 Several scenes are compared in turn, every file loaded first (a bad one refuses the run before
-anything renders); the exit code is 1 if any fails. ``--json``: one object per scene per line.
-``--out DIR``: the artefacts and ``case.json`` (the ``--json`` object) in ``DIR``, or in
-``DIR/<scene name>/`` each when there are several scenes.
+anything renders); the exit code is 1 if any renderer of any scene fails its checks.
+``--json``: one object per scene and renderer, one per line. ``--out DIR``: the artefacts and
+``case.json`` (the ``--json`` object) in ``DIR`` (the first renderer's; the others' in
+``DIR/NAME/``), or in ``DIR/<scene name>/`` each when there are several scenes.
 """
 
 from __future__ import annotations
@@ -12,7 +15,7 @@ import json
 from pathlib import Path
 
 from .. import renderers, session, storage
-from ..compare import UNDER_TEST, compare, summary_lines
+from ..compare import compare_gated, summary_lines
 from ..result import json_safe
 from .options import EXIT_FAIL, InputError, add_scene_options, load_scene, progress
 
@@ -35,7 +38,8 @@ def _out_dirs(paths: list[str], out: str | None) -> list[Path | None]:
 
 
 def _one(path: str, scene, args, out: Path | None) -> bool:
-    with progress(args, f"compare {Path(path).name}", total=3) as bar:
+    names = renderers.gated(scene, args.under_test)
+    with progress(args, f"compare {Path(path).name}", total=3 * len(names)) as bar:
         started = []
 
         def stage(name):  # a stage starts: the one before it is done
@@ -44,32 +48,41 @@ def _one(path: str, scene, args, out: Path | None) -> bool:
             started.append(name)
             bar.set_postfix_str(name)
 
-        result = compare(scene, reference_spp=args.spp, use_cache=not args.no_cache,
-                         name=path, scene_path=path, renderer=args.under_test,
-                         progress=stage)
+        results = compare_gated(scene, args.under_test, reference_spp=args.spp,
+                                use_cache=not args.no_cache, name=path, scene_path=path,
+                                progress=stage)
         bar.update(1)
-    record = json.dumps(json_safe(result.as_dict()))
+    records = [json.dumps(json_safe(r.as_dict())) for r in results]
     if out is not None:
-        storage.write_artefacts(out, result, record=False)
-        storage.write_image(out / "local.png", result.local)
-        storage.write_image(out / "reference.png", result.reference)
-        storage.write_text(out / storage.RECORD, record + "\n")  # what --json prints
+        for result, record in zip(results, records):  # the first renderer's in out, others' in out/NAME
+            folder = out if result is results[0] else out / result.local_info.renderer
+            storage.write_artefacts(folder, result, record=False)
+            storage.write_image(folder / "local.png", result.local)
+            storage.write_image(folder / "reference.png", result.reference)
+            storage.write_text(folder / storage.RECORD, record + "\n")  # what --json prints
     if args.json:
-        print(record, flush=True)
+        for record in records:  # one object per renderer under test, one per line
+            print(record, flush=True)
     else:
         if len(args.scenes) > 1:
             print(f"== {path}")
-        print("\n".join(summary_lines(result)))
+        for i, result in enumerate(results):
+            if i:
+                print()
+            print("\n".join(summary_lines(result)))
         if out is not None:
-            print(f"wrote      {out}/{' '.join(OUT_FILES)}")
-    return result.passed
+            extra = "".join(f" (and {out}/{r.local_info.renderer}/ for {r.local_info.renderer})"
+                            for r in results[1:])
+            print(f"wrote      {out}/{' '.join(OUT_FILES)}{extra}")
+    return all(r.passed for r in results)
 
 
 def run(args) -> int:
     paths = list(args.scenes)
     loaded = [load_scene(path, args) for path in paths]  # every file before anything renders
     outs = _out_dirs(paths, args.out)
-    renderers.check_setup(args.under_test)
+    for name in sorted({n for scene in loaded for n in renderers.gated(scene, args.under_test)}):
+        renderers.check_setup(name)
     session.start(args.variant)
     passed = [_one(path, scene, args, out) for path, scene, out in zip(paths, loaded, outs)]
     return 0 if all(passed) else EXIT_FAIL
@@ -79,12 +92,15 @@ def register(sub):
     p = sub.add_parser("compare", help="local model vs reference: metrics, times, thresholds")
     p.add_argument("scenes", nargs="+", metavar="SCENE",
                    help="scene files (TOML, docs/scene-format.md); each is compared in turn")
-    p.add_argument("--renderer", dest="under_test", choices=UNDER_TEST, default="local",
-                   help="the renderer under test: the local model, or GLSL on OpenGL (the "
-                        "scene's [glsl] shaders, else the built-in ones); --spp stays the reference's")
+    p.add_argument("--renderer", dest="under_test", choices=renderers.under_test_names(),
+                   default=None,
+                   help="check this renderer only (default: the local model, and GLSL on "
+                        "OpenGL where the scene has a [glsl] table; glsl: the scene's [glsl] "
+                        "shaders, else the built-in ones); --spp stays the reference's")
     add_scene_options(p)
     p.add_argument("--json", action="store_true",
-                   help="print one JSON object per scene, one per line (and no progress)")
+                   help="print one JSON object per scene and renderer checked, one per line "
+                        "(and no progress)")
     p.add_argument("--out", help="write " + ", ".join(OUT_FILES) + " (the --json object) into "
                                  "this folder; with several scenes into a folder per scene")
     p.add_argument("--no-cache", action="store_true", help="render the reference even if cached")

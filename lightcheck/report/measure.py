@@ -1,6 +1,6 @@
 """Measuring one scene for the report: the comparison, the ablation ladder, the accuracy sweep.
 
-Nothing here draws or writes a page; :mod:`lightcheck.report.builder` turns a
+Nothing here draws or writes a page; :mod:`lightcheck.report.scene_card` turns a
 :class:`SceneMeasurement` into a card and a ``report.json`` entry.
 """
 
@@ -15,6 +15,7 @@ from .. import ablate, accuracy, sweeps
 from ..compare import against, compare, render_timed
 from ..local_renders import LocalRenders
 from ..reference import ReferenceInfo
+from ..renderers import case_name
 from ..result import Comparison
 
 
@@ -85,7 +86,7 @@ def measure_scene(path: Path, scene, *, repeats: int, use_cache: bool, steps,
             image, info = render_timed(scene, "glsl", repeats=repeats)
             glsl_comparison = against(scene, image, info, comparison.reference,
                                       dict(comparison.reference_info.details),
-                                      name=path.name, scene_path=path)
+                                      name=case_name(path.name, "glsl"), scene_path=path)
     steps.set_postfix_str("ablation")
     with clock(times, "ablation_ms"):
         lad = ablate.scene_ladder(scene, comparison.reference, comparison.reference_info.details,
