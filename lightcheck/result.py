@@ -308,7 +308,7 @@ class Comparison:
         """``"format 2, classic preset"`` (:attr:`Scene.version_label`); None without a scene."""
         return getattr(self.scene, "version_label", None)
 
-
+    @property
     def renderer(self) -> str | None:
         """The renderer under test (``local_info.renderer``: ``"local"``, ``"glsl"``...;
         ``"given"`` for an image passed in), or None if unknown."""
