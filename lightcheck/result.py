@@ -317,10 +317,10 @@ class Comparison:
     def message(self) -> str:
         """The verdict, naming the renderer under test, then :meth:`lines` and the artefacts."""
         head = f"lightcheck {self.name}: {'passed' if self.passed else 'FAILED'}"
-        if self.scene_version:
-            head += f" ({self.scene_version})"
         if self.renderer not in (None, "given"):
             head += f" (renderer: {self.renderer})"
+        if self.scene_version:
+            head += f" ({self.scene_version})"
         body = [f"  {line}" for line in self.lines()]
         if self.artefacts:
             names = ", ".join(p.name for p in self.artefacts)

@@ -135,7 +135,7 @@ def test_scene_folder_passing_and_failing_case(project):
     out = result.stdout.str()
     # the failure message: each measured value next to its threshold
     result.stdout.fnmatch_lines([
-        "*lightcheck strict.toml: FAILED (format 2, classic preset)",  # what the scene means
+        "*lightcheck strict.toml: FAILED (renderer: local) (format 2, classic preset)",  # what the scene means
         "*ssim 0.* (expect >= 0.99): FAIL*",
         "*flip 0.* (expect <= 0.02): FAIL*",
         "*artefacts: *out*myscenes_strict*local.exr, reference.exr, diff.png, ssim.png, flip.png*",
