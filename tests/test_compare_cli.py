@@ -10,6 +10,7 @@ import pytest
 
 from lightcheck import storage
 from lightcheck.cli import main
+from lightcheck.scenes import shorten
 
 SCENE = """title = "{title}"
 [camera]
@@ -98,4 +99,4 @@ def test_set_paths_are_relative_to_the_scene_file(tmp_path, monkeypatch, capsys)
     assert main(["render", scene, "--renderer", "glsl", "--set", "glsl.vertex=none.vert"]) == 2
     err = capsys.readouterr().err.strip()
     assert err == (f"lightcheck: {scene} (--set): glsl.vertex: no such file: none.vert (paths are "
-                   f"relative to the scene file's folder, {scenes})")
+                   f"relative to the scene file's folder, {shorten(str(scenes), 80)})")
