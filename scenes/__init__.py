@@ -18,10 +18,10 @@ from pydantic import ValidationError
 
 from . import hints, limits
 from .errors import SceneError
-from .schema import (AreaLight, Camera, DirectionalLight, Material, Object, PointLight,
-                     Scene, SpotLight)
+from .schema import (MATERIAL_TAGS, AreaLight, Camera, DirectionalLight, GltfMaterial, Material,
+                     Object, PointLight, Scene, SpotLight)
 
-__all__ = ["load", "loads", "from_dict", "with_overrides", "SceneError", "Scene", "Material", "Object",
+__all__ = ["load", "loads", "from_dict", "with_overrides", "SceneError", "Scene", "Material", "GltfMaterial", "Object",
            "Camera", "DirectionalLight", "PointLight", "SpotLight", "AreaLight",
            "library", "LIBRARY_DIR"]
 
@@ -58,6 +58,8 @@ def _key_path(loc: tuple) -> str:
             parts.append(f"[{item}]")
         elif i > 0 and isinstance(loc[i - 1], int) and item in _LIGHT_TAGS:
             continue  # the discriminator tag pydantic adds for lights[i]
+        elif i >= 2 and loc[i - 2] == "materials" and item in MATERIAL_TAGS:
+            continue  # the tag pydantic adds for materials.NAME (phong or gltf)
         else:
             parts.append(("." if parts else "") + shorten(item))
     return "".join(parts)

@@ -79,7 +79,7 @@ def keys_at(loc: tuple) -> list[str]:
         fields = [m.model_fields[item] for m in models if item in m.model_fields]
         if fields:
             models = _models_in(fields[0].annotation)
-        elif len(models) == 1 and models[0] is not Scene:
+        elif models and Scene not in models:
             continue  # a dict key (materials.clay)
         else:
             return []
@@ -94,7 +94,7 @@ def keys_at(loc: tuple) -> list[str]:
 def _literal_tags(model) -> set:
     from typing import get_args
 
-    field = model.model_fields.get("type")
+    field = model.model_fields.get("type") or model.model_fields.get("model")
     return set(get_args(field.annotation)) if field is not None else set()
 
 

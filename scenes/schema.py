@@ -18,8 +18,8 @@ from __future__ import annotations
 import math
 from typing import Annotated, Literal, Optional, Union, get_args
 
-from pydantic import (BaseModel, ConfigDict, Field, PrivateAttr, Strict, field_validator,
-                      model_validator)
+from pydantic import (BaseModel, ConfigDict, Discriminator, Field, PrivateAttr, Strict, Tag,
+                      field_validator, model_validator)
 
 #: Every number of a scene lies in [-MAX_MAGNITUDE, MAX_MAGNITUDE]: float32 holds 3.4e38,
 #: so a renderer can still add and scale such values (a light 1e20 away squares to inf
@@ -152,6 +152,122 @@ class Material(_Model):
     def albedo_exceeds_one(self) -> bool:
         """kd + ks > 1 in some channel: the normalized lobes then reflect more than they receive."""
         return any(d + s > 1.0 for d, s in zip(self.kd, self.ks))
+
+
+#: A gltf material's alpha = roughness^2 is clamped to at least this in every renderer:
+#: roughness 0 (a mirror) stays finite. It is Filament's MIN_PERCEPTUAL_ROUGHNESS 0.045
+#: squared; D then peaks at 1/(pi alpha^2) = 7.8e4 (a delta light lights a small, very bright
+#: highlight, not a point), and the mapped Blinn-Phong shininess 2/alpha^2 - 2 is at most 4.9e5.
+MIN_ALPHA = 0.045 ** 2
+#: A gltf material's ior in [1, MAX_IOR] (f0 = ((ior-1)/(ior+1))^2: 0 at 1, 0.96 at 100).
+MAX_IOR = 100.0
+
+
+def gltf_alpha(roughness: float) -> float:
+    """alpha = r^2 (glTF's perceptual roughness r), clamped to at least :data:`MIN_ALPHA`."""
+    return max(float(roughness) ** 2, MIN_ALPHA)
+
+
+def blinn_phong_shininess(alpha: float) -> float:
+    """The Blinn-Phong exponent equivalent to a GGX/Beckmann alpha: s = 2/alpha^2 - 2
+    (Walter et al. 2007), clamped at 0 (alpha = 1 gives the uniform lobe)."""
+    return max(2.0 / (alpha * alpha) - 2.0, 0.0)
+
+
+class GltfMaterial(_Model):
+    """``model = "gltf"``: the glTF 2.0 metallic-roughness BRDF (DESIGN.md, docs/physics.md).
+
+    It also knows the lecture's model it maps to (:meth:`classic`, the ``brdf = "blinn-phong"``
+    approximation): ``kd``, ``ks``, ``shininess``, ``ka`` read through that mapping, so code
+    written for Phong materials (the classic local model, GLSL, ``check``) sees the mapped one.
+    """
+    model: Literal["gltf"]
+    base_color: Vec3
+    metallic: float = Field(default=0.0, ge=0, le=1)
+    roughness: float = Field(default=0.5, ge=0, le=1, description="perceptual, alpha = r^2")
+    ior: float = Field(default=1.5, ge=1, le=MAX_IOR)
+    #: sRGB image; not implemented yet: a scene naming one is refused (one line)
+    base_color_texture: Optional[str] = None
+
+    _r = field_validator("base_color")(_reflectance)
+
+    @field_validator("base_color_texture")
+    @classmethod
+    def _no_textures_yet(cls, v):
+        if v is not None:
+            raise ValueError("textures are not supported yet (a constant base_color only)")
+        return v
+
+    @property
+    def alpha(self) -> float:
+        """alpha = roughness^2, clamped to at least :data:`MIN_ALPHA`."""
+        return gltf_alpha(self.roughness)
+
+    @property
+    def f0_dielectric(self) -> float:
+        """f0d = ((ior - 1)/(ior + 1))^2 (0.04 at ior 1.5)."""
+        return ((self.ior - 1.0) / (self.ior + 1.0)) ** 2
+
+    @property
+    def f0(self) -> Vec3:
+        """Schlick's f0 = lerp(f0d, base_color, metallic), per channel."""
+        f0d, m = self.f0_dielectric, self.metallic
+        return tuple(f0d + (b - f0d) * m for b in self.base_color)
+
+    @property
+    def diffuse_color(self) -> Vec3:
+        """c_diff = base (1 - metallic) (1 - f0d): the diffuse reflectance at normal incidence."""
+        scale = (1.0 - self.metallic) * (1.0 - self.f0_dielectric)
+        return tuple(b * scale for b in self.base_color)
+
+    def classic(self, roughness_as_alpha: bool = False) -> Material:
+        """The lecture's material this maps to: Kd = c_diff, Ks = f0, Ka = Kd, Blinn-Phong with
+        s = 2/alpha^2 - 2; ``roughness_as_alpha`` is the loaders' mistake s = 2/r^2 - 2."""
+        a = max(self.roughness, MIN_ALPHA) if roughness_as_alpha else self.alpha
+        return Material(model="blinn-phong", kd=self.diffuse_color, ks=self.f0,
+                        shininess=blinn_phong_shininess(a), ka=self.diffuse_color)
+
+    # read through the mapping (see the class docstring)
+    @property
+    def kd(self) -> Vec3:
+        return self.diffuse_color
+
+    @property
+    def ks(self) -> Vec3:
+        return self.f0
+
+    @property
+    def ka(self) -> Vec3:
+        return self.diffuse_color
+
+    @property
+    def shininess(self) -> float:
+        return blinn_phong_shininess(self.alpha)
+
+    @property
+    def ambient_reflectance(self) -> Vec3:
+        return self.diffuse_color
+
+    @property
+    def has_specular(self) -> bool:
+        return any(x > 0 for x in self.f0)
+
+    @property
+    def albedo_exceeds_one(self) -> bool:
+        return False  # the mapping gives kd + ks <= 1 by construction
+
+
+def _material_tag(data) -> str:
+    model = data.get("model", "phong") if isinstance(data, dict) else getattr(data, "model", "phong")
+    return "gltf" if model == "gltf" else "phong"
+
+
+#: A ``[materials.NAME]`` table: the lecture's Phong / Blinn-Phong, or ``gltf``.
+AnyMaterial = Annotated[Union[Annotated[Material, Tag("phong")],
+                              Annotated[GltfMaterial, Tag("gltf")]],
+                        Discriminator(_material_tag)]
+#: The tags pydantic puts into an error's location after a material's name.
+MATERIAL_TAGS = ("phong", "gltf")
 
 
 class Object(_Model):
@@ -355,7 +471,7 @@ class Scene(_Model):
     description: str = ""
     camera: Camera
     ambient: Ambient = Ambient()
-    materials: dict[str, Material] = Field(min_length=1)
+    materials: dict[str, AnyMaterial] = Field(min_length=1)
     objects: list[Object] = Field(min_length=1)
     lights: list[Light] = Field(default_factory=list)
     effects: Effects = Effects()
@@ -395,8 +511,12 @@ class Scene(_Model):
                                  f"{obj.material!r} (defined: {known})")
         return self
 
-    def material_of(self, obj: Object) -> Material:
+    def material_of(self, obj: Object) -> Material | GltfMaterial:
         return self.materials[obj.material]
+
+    def has_gltf(self) -> bool:
+        """Some object's material is a ``gltf`` one."""
+        return any(self.material_of(o).model == "gltf" for o in self.objects)
 
     def light_types(self) -> set[str]:
         return {light.type for light in self.lights}
