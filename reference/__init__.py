@@ -1,6 +1,7 @@
 """The Mitsuba direct-illumination reference (the yardstick).
 
 - ``bsdfs``       normalized Phong and Blinn-Phong BRDFs as Python ``mi.BSDF`` plugins
+- ``microfacet``  the glTF metallic-roughness BRDF (GGX, Smith, Schlick) as a Python ``mi.BSDF``
 - ``emitters``    scene lights -> Mitsuba emitters, per the physics contract
 - ``plan``        which integrator and spp the scene's effects call for, and why
 - ``converge``    Monte Carlo references in passes until two independent halves agree (the noise figure)
@@ -13,7 +14,7 @@ Importing the package sets nothing up; rendering needs a Mitsuba variant, and
 (``Renderer`` registers them itself).
 """
 
-from . import bsdfs, converge, emitter_sum
+from . import bsdfs, converge, emitter_sum, microfacet
 from .converge import Budget, Noise
 from .plan import Plan, plan
 from .renderer import Renderer, effective_spp, render, render_cached
@@ -22,6 +23,7 @@ from .renderer import Renderer, effective_spp, render, render_cached
 def register() -> None:
     """Register the reference's BSDFs and the ``lc_direct`` integrator for the current variant."""
     bsdfs.register()
+    microfacet.register()
     emitter_sum.register()
 
 

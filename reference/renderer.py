@@ -10,7 +10,7 @@ import numpy as np
 
 from lightcheck.scenes import limits, stage as stage_module
 
-from . import bsdfs, cache, converge, emitter_sum, emitters
+from . import bsdfs, cache, converge, emitter_sum, emitters, microfacet
 from .plan import plan as make_plan
 
 
@@ -23,13 +23,15 @@ class Renderer:
 
     def __init__(self, scene, spp: int | None = None, sampler: str | None = None):
         bsdfs.register()
+        microfacet.register()
         emitter_sum.register()
         self.scene = scene
         self.plan = make_plan(scene, spp)
         self.spp = self.plan.spp
         width, height = scene.camera.resolution  # before anything is allocated
         limits.check_samples(f"{scene._source}: ", width, height, self.spp, "reference spp")
-        materials = [mi.load_dict(bsdfs.bsdf_dict(m.model, m.kd, m.ks, m.shininess))
+        materials = [mi.load_dict(microfacet.material_dict(m) if m.model == "gltf"
+                                  else bsdfs.bsdf_dict(m.model, m.kd, m.ks, m.shininess))
                      for m in (scene.material_of(o) for o in scene.objects)]
         self.stage = stage_module.load(scene, self.spp, bsdfs=materials,
                                        extra=emitters.emitters(scene),

@@ -1,0 +1,207 @@
+"""The glTF 2.0 metallic-roughness BRDF as a Mitsuba 3 Python BSDF plugin (``lc_gltf``).
+
+Exactly the formula of DESIGN.md / docs/physics.md ("Physically based materials"), in the
+local shading frame (z = N), V = ``si.wi``, L = ``wo``, H = normalize(V + L), alpha = r^2
+clamped to ``scenes.schema.MIN_ALPHA``::
+
+    D   = alpha^2 / (pi ((N.H)^2 (alpha^2 - 1) + 1)^2)
+    Vis = 0.5 / (N.L sqrt((N.V)^2 (1 - alpha^2) + alpha^2) + N.V sqrt((N.L)^2 (1 - alpha^2) + alpha^2))
+    F(f0) = f0 + (1 - f0) (1 - |V.H|)^5
+    f = (1 - metallic) [(1 - F(f0d)) base/pi + F(f0d) D Vis] + metallic F(base) D Vis
+
+zero unless N.L > 0 and N.V > 0 (one-sided, like the Phong plugins). ``eval`` returns
+``f * N.L``.
+
+Sampling is a mixture of two lobes, the choice made with ``sample1``:
+
+* specular (probability ``p_s``): a microfacet normal m from GGX's distribution of visible
+  normals (``mi.MicrofacetDistribution(GGX, alpha, sample_visible=True)``, Heitz 2018), and
+  ``wo = reflect(wi, m)``; density ``D_wi(m) / (4 |wo.m|)``, ``D_wi(m) = G1(wi, m) |wi.m| D(m) / N.V``
+  (Mitsuba's separable Smith G1: the density need not be the BRDF, only consistent with it);
+* diffuse (probability ``1 - p_s``): the cosine-weighted hemisphere.
+
+The weight ``p_s`` is the specular share of the energy estimated at normal-to-view Fresnel:
+``w_s = mean(F(f0, N.V))``, ``w_d = (1 - metallic) mean(base) (1 - F(f0d, N.V))``,
+``p_s = clip(w_s / (w_s + w_d), 0.1, 0.9)`` where ``w_d > 0``, else 1 (no diffuse lobe). The
+clip keeps both densities positive wherever either lobe is (with ior = 1, F(0) = 0 at normal
+view, yet the specular lobe is not zero off the mirror direction). ``pdf`` is the whole mixture
+density and the sample weight ``eval / pdf``.
+"""
+
+from __future__ import annotations
+
+import math
+
+from lightcheck.scenes.schema import MIN_ALPHA, gltf_alpha
+
+GLTF = "lc_gltf"
+#: the mixture's specular probability is clipped to [P_MIN, 1 - P_MIN] when both lobes exist
+P_MIN = 0.1
+
+#: the visible-normal sample is kept this far inside the unit square (see ``sample``)
+U_EDGE = 1e-6
+
+_REGISTERED: dict[str, type] = {}
+
+
+def _unit_float(name: str, value, low=0.0, high=1.0) -> float:
+    x = float(value)
+    if not (math.isfinite(x) and low <= x <= high):
+        raise ValueError(f"{name} must be finite and in [{low:g}, {high:g}], got {value!r}")
+    return x
+
+
+def bsdf_dict(base_color, metallic: float = 0.0, roughness: float = 0.5, ior: float = 1.5) -> dict:
+    """The ``mi.load_dict`` dictionary of a ``gltf`` material (call :func:`register` first)."""
+    rgb = [_unit_float("base_color", c) for c in base_color]
+    if len(rgb) != 3:
+        raise ValueError(f"base_color must have 3 components, got {len(rgb)}")
+    return {"type": GLTF, "base_color": {"type": "rgb", "value": rgb},
+            "metallic": _unit_float("metallic", metallic),
+            "roughness": _unit_float("roughness", roughness),
+            "ior": _unit_float("ior", ior, 1.0, 1e30)}
+
+
+def material_dict(material) -> dict:
+    """``bsdf_dict`` of a scene's ``GltfMaterial``."""
+    return bsdf_dict(material.base_color, material.metallic, material.roughness, material.ior)
+
+
+def register() -> str:
+    """Register ``lc_gltf`` for the current Mitsuba variant (idempotent, per variant)."""
+    import mitsuba as mi
+
+    variant = mi.variant()
+    if variant is None:
+        raise RuntimeError("set a Mitsuba variant (mi.set_variant) before reference.microfacet.register()")
+    if variant not in _REGISTERED:
+        cls = _build_class()
+        mi.register_bsdf(GLTF, lambda props: cls(props))
+        _REGISTERED[variant] = cls
+    return GLTF
+
+
+def _build_class() -> type:
+    import drjit as dr
+    import mitsuba as mi
+
+    inv_pi = 1.0 / math.pi
+    Flags = mi.BSDFFlags
+
+    def mean3(c):
+        return (c[0] + c[1] + c[2]) * (1.0 / 3.0)
+
+    class LcGltfBSDF(mi.BSDF):
+        """glTF metallic-roughness: GGX D, height-correlated Smith Vis, Schlick F."""
+
+        def __init__(self, props):
+            mi.BSDF.__init__(self, props)
+            self.m_base = props.get_unbounded_texture("base_color", 0.5)
+            self.m_metallic = _unit_float("metallic", props.get("metallic", 0.0))
+            self.m_roughness = _unit_float("roughness", props.get("roughness", 0.5))
+            self.m_ior = _unit_float("ior", props.get("ior", 1.5), 1.0, 1e30)
+            self.m_alpha = gltf_alpha(self.m_roughness)
+            self.m_f0d = ((self.m_ior - 1.0) / (self.m_ior + 1.0)) ** 2
+            self.m_distr = mi.MicrofacetDistribution(mi.MicrofacetType.GGX, self.m_alpha, True)
+            diffuse = Flags.DiffuseReflection | Flags.FrontSide
+            glossy = Flags.GlossyReflection | Flags.FrontSide
+            self.m_components = [int(diffuse), int(glossy)]
+            self.m_flags = int(diffuse | glossy)
+
+        # -- the formula -------------------------------------------------------------------
+        def brdf(self, base, wi, wo, en_d=True, en_s=True):
+            """f (without the cosine) for view ``wi`` and light ``wo`` in the local frame."""
+            a2 = self.m_alpha * self.m_alpha
+            m, f0d = self.m_metallic, self.m_f0d
+            n_v, n_l = wi.z, wo.z
+            h = dr.normalize(wi + wo)
+            n_h = h.z
+            s5 = dr.power(1.0 - dr.minimum(dr.abs(dr.dot(wi, h)), 1.0), 5)
+            f_d = f0d + (1.0 - f0d) * s5
+            f = dr.zeros(mi.Color3f)
+            if en_d:
+                f += (1.0 - m) * (1.0 - f_d) * base * inv_pi
+            if en_s:
+                t = n_h * n_h * (a2 - 1.0) + 1.0
+                d = a2 / (dr.pi * t * t)
+                vis = 0.5 / (n_l * dr.sqrt(n_v * n_v * (1.0 - a2) + a2)
+                             + n_v * dr.sqrt(n_l * n_l * (1.0 - a2) + a2))
+                f_base = base + (1.0 - base) * s5
+                f += ((1.0 - m) * f_d + m * f_base) * (d * vis)
+            return f
+
+        def _p_spec(self, ctx, base, cos_i):
+            en_d = ctx.is_enabled(Flags.DiffuseReflection, 0)
+            en_s = ctx.is_enabled(Flags.GlossyReflection, 1)
+            if not (en_d and en_s):
+                return en_d, en_s, mi.Float(1.0 if en_s else 0.0)
+            s5 = dr.power(1.0 - dr.clip(cos_i, 0.0, 1.0), 5)
+            m, f0d = self.m_metallic, self.m_f0d
+            f0 = f0d + (base - f0d) * m
+            w_s = mean3(f0 + (1.0 - f0) * s5)
+            w_d = (1.0 - m) * mean3(base) * (1.0 - (f0d + (1.0 - f0d) * s5))
+            p = dr.clip(w_s / dr.maximum(w_s + w_d, 1e-30), P_MIN, 1.0 - P_MIN)
+            return en_d, en_s, dr.select(w_d > 0, p, 1.0)
+
+        def _eval_pdf(self, ctx, si, wo, active):
+            base = self.m_base.eval(si, active)
+            wi = si.wi
+            en_d, en_s, p_s = self._p_spec(ctx, base, wi.z)
+            valid = active & (wi.z > 0) & (wo.z > 0)
+            value = dr.select(valid, self.brdf(base, wi, wo, en_d, en_s) * wo.z, 0.0)
+            m = dr.normalize(wi + wo)
+            o_dot_m = dr.dot(wo, m)
+            ok = valid & (o_dot_m > 0)
+            pdf_s = dr.select(ok, self.m_distr.pdf(wi, m) / (4.0 * dr.select(ok, o_dot_m, 1.0)), 0.0)
+            pdf = (1.0 - p_s) * (wo.z * inv_pi) + p_s * pdf_s
+            pdf = dr.select(valid, pdf, 0.0) if (en_d or en_s) else dr.zeros(mi.Float)
+            return value, pdf
+
+        def eval(self, ctx, si, wo, active=True):
+            return self._eval_pdf(ctx, si, wo, active)[0]
+
+        def pdf(self, ctx, si, wo, active=True):
+            return self._eval_pdf(ctx, si, wo, active)[1]
+
+        def eval_pdf(self, ctx, si, wo, active=True):
+            return self._eval_pdf(ctx, si, wo, active)
+
+        def sample(self, ctx, si, sample1, sample2, active=True):
+            wi = si.wi
+            active = mi.Bool(active) & (wi.z > 0)
+            base = self.m_base.eval(si, active)
+            p_s = self._p_spec(ctx, base, wi.z)[2]
+            pick_spec = sample1 < p_s
+            # Mitsuba's visible-normal sampling returns NaN for a sample on the square's edge
+            # (u.x = 0, u.y = 0 or 1, seen at normal view): keep it inside (a 1e-6 strip)
+            m, _ = self.m_distr.sample(wi, dr.clip(sample2, U_EDGE, 1.0 - U_EDGE))
+            wo_s = 2.0 * dr.dot(wi, m) * m - wi
+            wo_d = mi.warp.square_to_cosine_hemisphere(sample2)
+            wo = dr.normalize(dr.select(pick_spec, wo_s, wo_d))
+            value, pdf = self._eval_pdf(ctx, si, wo, active)
+            ok = active & (wo.z > 0) & (pdf > 0)
+            weight = value / dr.select(ok, pdf, 1.0)
+            ok &= dr.all(dr.isfinite(weight))
+            bs = mi.BSDFSample3f()
+            bs.wo = wo
+            bs.pdf = dr.select(ok, pdf, 0.0)
+            bs.eta = mi.Float(1.0)
+            bs.sampled_type = dr.select(pick_spec, mi.UInt32(int(Flags.GlossyReflection)),
+                                        mi.UInt32(int(Flags.DiffuseReflection)))
+            bs.sampled_component = dr.select(pick_spec, mi.UInt32(1), mi.UInt32(0))
+            return bs, dr.select(ok, weight, 0.0)
+
+        def eval_diffuse_reflectance(self, si, active=True):
+            return self.m_base.eval(si, active) * ((1.0 - self.m_metallic) * (1.0 - self.m_f0d))
+
+        def traverse(self, callback):
+            callback.put("base_color", self.m_base, mi.ParamFlags.Differentiable)
+
+        def parameters_changed(self, keys=()):
+            pass
+
+        def to_string(self):
+            return (f"LcGltfBSDF[metallic = {self.m_metallic:g}, roughness = {self.m_roughness:g} "
+                    f"(alpha = {self.m_alpha:g}, at least {MIN_ALPHA:g}), ior = {self.m_ior:g}]")
+
+    return LcGltfBSDF
