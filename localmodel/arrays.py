@@ -17,7 +17,7 @@ import numpy as np
 from lightcheck.scenes import geometry
 from lightcheck.scenes.stage import object_key
 
-from . import albedo
+from . import albedo, microfacet
 from .traced import MaterialConstants, Traced
 
 SHADING_IDS = {"flat": 0, "gouraud": 1, "phong": 2}
@@ -41,6 +41,13 @@ class SceneArrays:
     blinn: mi.Bool
     albedo_row: mi.UInt32        # per object: its row in albedo_tables (0 without specular)
     albedo_tables: mi.Float      # A(s, mu) of each distinct specular (model, s), concatenated
+    base: mi.Color3f             # gltf materials (neutral for the others): base colour,
+    metallic: mi.Float           # metallic, alpha, f0d, whether it is one, its alpha's row
+    alpha: mi.Float
+    f0d: mi.Float
+    gltf: mi.Bool
+    gltf_row: mi.UInt32
+    gltf_tables: mi.Float        # Ed, then (A, B) per alpha (microfacet.py); 0 when unused
     shading_id: mi.UInt32        # per object: SHADING_IDS of its pipeline
     material_index: mi.UInt32    # per object: index into Traced.distinct_materials
 
@@ -75,9 +82,11 @@ def upload(scene, traced: Traced, stage) -> SceneArrays:
     faces = np.concatenate([m.faces.astype(np.uint32) + o for m, o in zip(meshes, v_off)])
     matrices = np.stack([geometry.model_matrix(o) for o in objs]).astype(np.float32)
 
-    mats = [scene.material_of(o) for o in objs]
-    index_of = {replace(m, albedo_row=0): i for i, m in enumerate(traced.distinct_materials)}
-    material_index = [index_of[MaterialConstants.of(m)] for m in mats]
+    mats = [MaterialConstants.of(scene.material_of(o), traced.config) for o in objs]
+    index_of = {replace(m, albedo_row=0, gltf_row=0): i
+                for i, m in enumerate(traced.distinct_materials)}
+    material_index = [index_of[m] for m in mats]
+    rows = [traced.distinct_materials[i] for i in material_index]
     return SceneArrays(
         positions=mi.Point3f(np.ascontiguousarray(positions.T)),
         normals=mi.Vector3f(np.ascontiguousarray(normals.T)),
@@ -89,12 +98,20 @@ def upload(scene, traced: Traced, stage) -> SceneArrays:
         models_matrix=mi.Matrix4f(np.ascontiguousarray(matrices.transpose(1, 2, 0))),
         kd=_columns([m.kd for m in mats]),
         ks=_columns([m.ks for m in mats]),
-        ka=_columns([m.ambient_reflectance for m in mats]),
+        ka=_columns([m.ka for m in mats]),
         shininess=mi.Float(np.asarray([m.shininess for m in mats], np.float32)),
-        blinn=mi.Bool(np.asarray([m.model == "blinn-phong" for m in mats])),
+        blinn=mi.Bool(np.asarray([m.blinn for m in mats])),
         albedo_row=mi.UInt32(np.asarray([traced.distinct_materials[i].albedo_row
                                          for i in material_index], np.uint32)),
         albedo_tables=albedo.upload(list(traced.albedo_keys)) if traced.uses_albedo
+        else mi.Float(0.0),
+        base=_columns([m.base for m in mats]),
+        metallic=mi.Float(np.asarray([m.metallic for m in mats], np.float32)),
+        alpha=mi.Float(np.asarray([m.alpha for m in mats], np.float32)),
+        f0d=mi.Float(np.asarray([m.f0d for m in mats], np.float32)),
+        gltf=mi.Bool(np.asarray([m.gltf for m in mats])),
+        gltf_row=mi.UInt32(np.asarray([m.gltf_row for m in rows], np.uint32)),
+        gltf_tables=microfacet.upload(traced.gltf_alphas) if traced.gltf and traced.uses_albedo
         else mi.Float(0.0),
         shading_id=mi.UInt32(np.asarray([SHADING_IDS[s] for s in traced.shadings], np.uint32)),
         material_index=mi.UInt32(np.asarray(material_index, np.uint32)),

@@ -43,6 +43,10 @@ class LocalConfig:
     #: (the reference's BSDFs; the ambient term too when it is the albedo one);
     #: False: the lecture's shaders, which have no such test
     one_sided: bool = True
+    #: ``gltf`` materials: "gltf" the glTF BRDF itself (microfacet.py) / "blinn-phong" the
+    #: documented mapping to the lecture's model (``GltfMaterial.classic``: Kd, Ks = f0,
+    #: Blinn-Phong with s = 2/alpha^2 - 2, Ka = Kd)
+    microfacet: Literal["gltf", "blinn-phong"] = "gltf"
     #: local shadow rays (an extension; neither preset has them)
     shadows: bool = False
     # -- mistakes (correct value / naive value) --------------------------------------
@@ -57,20 +61,26 @@ class LocalConfig:
     interpolate: Literal["normal", "all"] = "normal"
     #: "world" all vectors in world space / "mixed" object-space N lit with world-space L, V
     spaces: Literal["world", "mixed"] = "world"
+    #: ``gltf`` materials mapped to Blinn-Phong: s = 2/alpha^2 - 2 with alpha = r^2 / the
+    #: loaders' mix-up s = 2/r^2 - 2 (perceptual roughness taken for alpha)
+    roughness_as_alpha: bool = False
 
 
 #: The approximation fields and the mistake fields of :class:`LocalConfig`.
-APPROXIMATIONS = ("shading", "specular", "attenuation", "spot", "clamp", "ambient", "one_sided")
-MISTAKES = ("normal_matrix", "renormalize_vertex", "renormalize_fragment", "interpolate", "spaces")
+APPROXIMATIONS = ("shading", "specular", "attenuation", "spot", "clamp", "ambient", "one_sided",
+                  "microfacet")
+MISTAKES = ("normal_matrix", "renormalize_vertex", "renormalize_fragment", "interpolate", "spaces",
+            "roughness_as_alpha")
 
 _CLASSIC = LocalConfig(shading="gouraud", specular="classic", attenuation="none", spot="hard",
-                       clamp=True, ambient="constant", one_sided=False)
+                       clamp=True, ambient="constant", one_sided=False, microfacet="blinn-phong")
 
 PRESETS: dict[str, LocalConfig] = {
     "physical": LocalConfig(),
     "classic": _CLASSIC,
     "naive": replace(_CLASSIC, normal_matrix="model", renormalize_vertex=False,
-                     renormalize_fragment=False, interpolate="all", spaces="mixed"),
+                     renormalize_fragment=False, interpolate="all", spaces="mixed",
+                     roughness_as_alpha=True),
 }
 
 #: The keys a scene's ``[local]`` table (or ``--set local.KEY=...``) may override.

@@ -102,6 +102,9 @@ class Frame:
         need = traced.material_fields()
         types = {"kd": mi.Color3f, "ks": mi.Color3f, "ka": mi.Color3f, "shininess": mi.Float,
                  "blinn": mi.Bool, "albedo_row": mi.UInt32}
+        if traced.gltf:
+            types.update({"base": mi.Color3f, "metallic": mi.Float, "alpha": mi.Float,
+                          "f0d": mi.Float, "gltf": mi.Bool, "gltf_row": mi.UInt32})
         if traced.materials_as_constants:
             index = None
             if len(traced.distinct_materials) > 1:
@@ -117,7 +120,9 @@ class Frame:
             def field(name):
                 return dr.gather(types[name], getattr(data, name), obj, active)
         return SurfaceMaterial(**{k: field(k) if need[k] else None for k in types},
-                               albedo_tables=data.albedo_tables if traced.uses_albedo else None)
+                               albedo_tables=data.albedo_tables if traced.uses_albedo else None,
+                               gltf_tables=data.gltf_tables
+                               if traced.gltf and traced.uses_albedo else None)
 
     def model_3x3(self, obj: mi.UInt32, active: mi.Bool | bool = True) -> mi.Matrix3f:
         """The 3x3 part A of each object's model matrix, gathered by ``obj``."""

@@ -27,7 +27,7 @@ from typing import Callable, Sequence
 import drjit as dr
 import mitsuba as mi
 
-from . import albedo, terms
+from . import albedo, microfacet, terms
 from .lights import Incidence
 from .numerics import safe_pow
 from .traced import Traced
@@ -52,6 +52,17 @@ class SurfaceMaterial:
     albedo_row: mi.UInt32 | None = None
     #: the A(s, mu) tables (``arrays.SceneArrays.albedo_tables``; None without the albedo ambient)
     albedo_tables: mi.Float | None = None
+    # -- gltf materials rendered with their own BRDF (``traced.gltf``; None otherwise)
+    base: mi.Color3f | None = None
+    metallic: mi.Float | None = None
+    alpha: mi.Float | None = None
+    f0d: mi.Float | None = None
+    #: whether the point's material is one of those (None: all or none are)
+    gltf: mi.Bool | None = None
+    #: its alpha's row in ``gltf_tables`` (None: one alpha, row 0)
+    gltf_row: mi.UInt32 | None = None
+    #: Ed, A, B (``arrays.SceneArrays.gltf_tables``; None without the albedo ambient)
+    gltf_tables: mi.Float | None = None
 
 
 def specular(material: SurfaceMaterial, n: mi.Vector3f, l: mi.Vector3f, v: mi.Vector3f,
@@ -89,11 +100,16 @@ def specular(material: SurfaceMaterial, n: mi.Vector3f, l: mi.Vector3f, v: mi.Ve
 
 def direct(material: SurfaceMaterial, n: mi.Vector3f, l: mi.Vector3f, v: mi.Vector3f,
            traced: Traced) -> mi.Color3f:
-    """Kd*max(N.L, 0) + Ks*spec: what one light of unit colour and weight reflects."""
+    """Kd*max(N.L, 0) + Ks*spec: what one light of unit colour and weight reflects
+    (a gltf material: pi * f * max(N.L, 0), microfacet.py)."""
     n_dot_l = dr.dot(n, l)
+    if traced.gltf and not traced.classic_materials:
+        return microfacet.direct(material, n, l, v, n_dot_l)
     result = material.kd * dr.maximum(n_dot_l, 0.0)
     if traced.has_specular:
         result += specular(material, n, l, v, n_dot_l, traced)
+    if traced.gltf:
+        result = dr.select(material.gltf, microfacet.direct(material, n, l, v, n_dot_l), result)
     return result
 
 
@@ -103,11 +119,18 @@ def ambient_term(material: SurfaceMaterial, n: mi.Vector3f, v: mi.Vector3f,
     ia = mi.Color3f(traced.ambient)
     if traced.config.ambient == "constant":
         return terms.ambient(material.ka, ia)
+    if traced.gltf:  # Ia (c_diff Ed + f0 A + B): microfacet.py
+        row = material.gltf_row if material.gltf_row is not None else 0
+        gltf = microfacet.ambient_reflectance(material, material.gltf_tables, row, dr.dot(n, v))
+        if not traced.classic_materials:
+            return terms.ambient(gltf, ia)
     reflectance = material.kd
     if traced.has_specular:
         row = material.albedo_row if material.albedo_row is not None else 0
         reflectance = reflectance + material.ks * albedo.lookup(material.albedo_tables, row,
                                                                 dr.dot(n, v))
+    if traced.gltf:
+        reflectance = dr.select(material.gltf, gltf, reflectance)
     return terms.ambient(reflectance, ia)
 
 

@@ -35,15 +35,33 @@ class MaterialConstants:
     model: str
     #: its row in the albedo tables (``arrays.SceneArrays.albedo_tables``; 0 without specular)
     albedo_row: int = 0
+    # -- a gltf material rendered with its own BRDF (microfacet.py); neutral otherwise
+    gltf: bool = False
+    base: tuple = (0.0, 0.0, 0.0)
+    metallic: float = 0.0
+    alpha: float = 1.0
+    f0d: float = 0.0
+    #: its alpha's index into the microfacet tables (``arrays.SceneArrays.gltf_tables``)
+    gltf_row: int = 0
 
     @classmethod
-    def of(cls, material) -> MaterialConstants:
+    def of(cls, material, config: LocalConfig | None = None) -> MaterialConstants:
+        """The constants of a scene material; a ``gltf`` one is either its own BRDF
+        (``config.microfacet == "gltf"``, the default) or the Blinn-Phong it maps to."""
+        if material.model == "gltf":
+            if config is not None and config.microfacet != "gltf":
+                return cls.of(material.classic(config.roughness_as_alpha))
+            c_diff = tuple(material.diffuse_color)
+            return cls(c_diff, (0.0, 0.0, 0.0), c_diff, 0.0, False, "gltf", gltf=True,
+                       base=tuple(material.base_color), metallic=float(material.metallic),
+                       alpha=float(material.alpha), f0d=float(material.f0_dielectric))
         return cls(tuple(material.kd), tuple(material.ks), tuple(material.ambient_reflectance),
                    float(material.shininess), material.model == "blinn-phong", material.model)
 
     @property
     def has_specular(self) -> bool:
-        return any(k > 0 for k in self.ks)
+        """A Phong or Blinn-Phong specular lobe (a gltf material's is its own BRDF's)."""
+        return not self.gltf and any(k > 0 for k in self.ks)
 
 
 @dataclass(frozen=True)
@@ -64,6 +82,11 @@ class Traced:
     distinct_materials: tuple[MaterialConstants, ...]
     #: the distinct specular (model, shininess) pairs: one albedo table row each
     albedo_keys: tuple
+    #: some material is rendered with the glTF BRDF (microfacet.py) / some is not
+    gltf: bool = False
+    classic_materials: bool = True
+    #: the distinct alphas of those: one (A, B) pair of microfacet tables each
+    gltf_alphas: tuple = ()
 
     @property
     def shading_modes(self) -> set:
@@ -82,10 +105,15 @@ class Traced:
     def material_fields(self) -> dict[str, bool]:
         """Which ``SurfaceMaterial`` fields the traced terms read."""
         spec = self.has_specular
-        return {"kd": True, "ks": spec,
-                "ka": self.has_ambient and self.config.ambient == "constant",
-                "shininess": spec, "blinn": len(self.models) == 2,
-                "albedo_row": self.uses_albedo and spec and len(self.albedo_keys) > 1}
+        fields = {"kd": True, "ks": spec,
+                  "ka": self.has_ambient and self.config.ambient == "constant",
+                  "shininess": spec, "blinn": len(self.models) == 2,
+                  "albedo_row": self.uses_albedo and spec and len(self.albedo_keys) > 1}
+        if self.gltf:
+            fields.update({"kd": self.classic_materials, "base": True, "metallic": True,
+                           "alpha": True, "f0d": True, "gltf": self.classic_materials,
+                           "gltf_row": self.uses_albedo and len(self.gltf_alphas) > 1})
+        return fields
 
 
 def few_constants(values: set, most: int = MAX_SHININESS_CONSTANTS) -> tuple:
@@ -98,11 +126,17 @@ def few_constants(values: set, most: int = MAX_SHININESS_CONSTANTS) -> tuple:
 
 def of(scene, config: LocalConfig) -> Traced:
     """The spec of ``scene`` rendered with ``config``."""
-    mats = [scene.material_of(o) for o in scene.objects]
-    distinct = list(dict.fromkeys(MaterialConstants.of(m) for m in mats))
+    mats = [MaterialConstants.of(scene.material_of(o), config) for o in scene.objects]
+    distinct = list(dict.fromkeys(mats))
     albedo_keys = tuple(dict.fromkeys((m.model, m.shininess) for m in distinct if m.has_specular))
     row = {key: i for i, key in enumerate(albedo_keys)}
-    distinct = tuple(replace(m, albedo_row=row.get((m.model, m.shininess), 0)) for m in distinct)
+    alphas = tuple(dict.fromkeys(m.alpha for m in distinct if m.gltf))
+    distinct = tuple(replace(m, albedo_row=row.get((m.model, m.shininess), 0),
+                             gltf_row=alphas.index(m.alpha) if m.gltf else 0) for m in distinct)
+    extra = {}
+    if alphas:  # only a scene with gltf materials sets these (the others' spec is unchanged)
+        extra = {"gltf": True, "classic_materials": any(not m.gltf for m in mats),
+                 "gltf_alphas": alphas}
     return Traced(
         config=config,
         eye=tuple(scene.camera.eye),
@@ -115,4 +149,5 @@ def of(scene, config: LocalConfig) -> Traced:
         shadings=tuple(o.shading or config.shading for o in scene.objects),
         distinct_materials=distinct,
         albedo_keys=albedo_keys,
+        **extra,
     )

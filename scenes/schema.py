@@ -413,6 +413,8 @@ class Local(_Model):
     renormalize_fragment: Optional[bool] = None
     interpolate: Optional[Literal["normal", "all"]] = None
     spaces: Optional[Literal["world", "mixed"]] = None
+    microfacet: Optional[Literal["gltf", "blinn-phong"]] = None
+    roughness_as_alpha: Optional[bool] = None
 
 
 #: The presets a ``[local]`` table (and ``--preset``) may name: localmodel.config.PRESETS's keys.
@@ -421,7 +423,8 @@ PRESET_NAMES = get_args(Local.model_fields["preset"].annotation)
 #: The scene format this code writes and reads natively (docs/scene-format.md, "Format versions").
 FORMAT = 2
 #: Keys of ``[local]`` that format 1 did not have.
-_LOCAL_V2_ONLY = ("ambient", "one_sided", "renormalize_vertex", "renormalize_fragment", "spaces")
+_LOCAL_V2_ONLY = ("ambient", "one_sided", "renormalize_vertex", "renormalize_fragment", "spaces",
+                  "microfacet", "roughness_as_alpha")
 #: What format 1's ``classic`` preset meant beyond format 2's (it bundled four of the mistakes).
 _CLASSIC_V1 = {"normal_matrix": "model", "renormalize_fragment": False, "interpolate": "all",
                "one_sided": True}

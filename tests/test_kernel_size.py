@@ -80,8 +80,8 @@ OTHER: dict[str, int] = {}   # the operations of every other kernel of the frame
 
 
 def pixel_operations(scene_from, name, config=None, ks_a=0.3, ks_b=0.3, model_b="phong",
-                     second=POINT):
-    scene = scene_from(SCENE.format(ks_a=ks_a, ks_b=ks_b, model_b=model_b, second=second))
+                     second=POINT, text=None):
+    scene = scene_from(text or SCENE.format(ks_a=ks_a, ks_b=ks_b, model_b=model_b, second=second))
     renderer = localmodel.Renderer(scene, config=config or physical())
     renderer.render()                                   # compile (and any one-off set-up)
     image, kernels = kernel_operations(renderer.render)
@@ -190,3 +190,36 @@ def test_per_vertex_l_and_v_only_with_interpolate_all(scene_from):
     normal = vertex_operations(scene_from, physical())
     per_vertex = vertex_operations(scene_from, physical(interpolate="all"))
     assert per_vertex > normal, (per_vertex, normal)
+
+
+# --- gltf materials: the microfacet BRDF is traced only where a scene has one ---------------
+
+GLTF_B = ('[materials.b]\nmodel = "gltf"\nbase_color = [0.2, 0.5, 0.3]\nmetallic = 0.3\n'
+          'roughness = 0.4\n')
+
+
+def _with_material_b(text: str, table: str) -> str:
+    start = text.index("[materials.b]")
+    return text[:start] + table + "\n" + text[text.index("[[objects]]", start):]
+
+
+def test_microfacet_code_only_with_gltf_materials(scene_from):
+    from lightcheck import scenes
+
+    phong_text = SCENE.format(ks_a=0.3, ks_b=0.3, model_b="blinn-phong", second=POINT)
+    phong = pixel_operations(scene_from, "blinn-phong (no gltf)", text=phong_text)
+    # a gltf material that no object uses traces nothing
+    unused = phong_text.replace("[[objects]]", '[materials.unused]\nmodel = "gltf"\n'
+                                               'base_color = [0.5, 0.5, 0.5]\n\n[[objects]]', 1)
+    assert pixel_operations(scene_from, "blinn-phong + unused gltf", text=unused) == phong
+    gltf_text = _with_material_b(phong_text, GLTF_B)
+    gltf = pixel_operations(scene_from, "phong + gltf", text=gltf_text)
+    assert gltf != phong
+    # classic's mapping: the same kernel as the mapped Blinn-Phong material written by hand
+    mapped = scenes.loads(gltf_text).materials["b"].classic()
+    by_hand = _with_material_b(phong_text, (
+        f'[materials.b]\nmodel = "blinn-phong"\nkd = {list(mapped.kd)}\nks = {list(mapped.ks)}\n'
+        f'shininess = {mapped.shininess!r}\n'))
+    assert pixel_operations(scene_from, "gltf mapped", physical(microfacet="blinn-phong"),
+                            text=gltf_text) == pixel_operations(
+        scene_from, "its Blinn-Phong by hand", text=by_hand)

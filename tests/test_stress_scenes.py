@@ -37,6 +37,8 @@ CATALOGUE = {
     "scene offset by 1e5": ["offset_scene"],
     "colour 0, 1e6, kd + ks > 1": ["colour_extremes"],
     "shadow terminator": ["terminator"],
+    "microfacet: roughness 0 and 1, metallic 0 and 1, ior 1, grazing, N.V <= 0, "
+    "lights on the surface": ["microfacet"],
 }
 
 

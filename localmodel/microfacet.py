@@ -1,0 +1,158 @@
+"""The glTF metallic-roughness BRDF in the local model (``microfacet = "gltf"``, the physical preset).
+
+Per light, what a light of unit colour and weight reflects (the local model's convention: a
+light delivers irradiance pi * C, so a BRDF f reflects pi * f * N.L, as Kd * N.L for Kd/pi)::
+
+    pi * f * max(N.L, 0),   zero where N.L <= 0 or N.V <= 0
+    f = (1 - metallic) [(1 - F(f0d)) base/pi + F(f0d) D Vis] + metallic F(base) D Vis
+
+with D (GGX), Vis (height-correlated Smith) and F (Schlick on |V.H|) exactly as
+docs/physics.md ("Physically based materials") and ``reference/microfacet.py`` write them.
+
+Its ambient (``ambient = "albedo"``) is the exact environment term of a uniform, unoccluded sky
+Ia: F is linear in f0, so f = c_diff (1 - s5)/pi + (f0 (1 - s5) + s5) D Vis with s5 = (1 - |V.H|)^5,
+c_diff = base (1 - metallic)(1 - f0d) and f0 = lerp(f0d, base, metallic), and
+
+    ambient = Ia (c_diff Ed(mu) + f0 A(alpha, mu) + B(alpha, mu)),   mu = N.V
+    Ed = int (1 - s5) cos/pi dL,   A = int (1 - s5) D Vis cos dL,   B = int s5 D Vis cos dL
+
+(Karis 2013's split-sum environment BRDF without its approximations; Ed does not depend on
+alpha). The integrals are tabulated over mu by quadrature in Dr.Jit, one table per distinct
+alpha of the scene (:func:`tables`): A and B in GGX's own coordinates (half vectors by inverting
+D's distribution of N.H: Gauss-Legendre nodes in u, tan^2(theta_h) = alpha^2 u / (1 - u)), Ed over
+the cosine-weighted hemisphere; the midpoint rule in phi. The kernel interpolates linearly in mu
+(``albedo.lookup``).
+"""
+
+from __future__ import annotations
+
+from functools import lru_cache
+
+import drjit as dr
+import mitsuba as mi
+import numpy as np
+
+from . import albedo, terms
+
+#: mu = N.V samples of each table (albedo.py's grid: ``albedo.lookup`` reads both)
+MU_SAMPLES = albedo.MU_SAMPLES
+#: Gauss-Legendre nodes in u and midpoint nodes in phi of the quadrature
+U_NODES, PHI_NODES = 64, 96
+#: the tables' rows: Ed (one, shared), then A and B per alpha
+ROWS_PER_ALPHA = 2
+
+
+def _fresnel_weight(v_dot_h):
+    """s5 = (1 - |V.H|)^5 (Schlick's weight; |V.H| capped at 1 against rounding)."""
+    return dr.power(1.0 - dr.minimum(dr.abs(v_dot_h), 1.0), 5)
+
+
+def brdf_parts(alpha, n_dot_v, n_dot_l, n_dot_h):
+    """D * Vis: GGX's D and the height-correlated Smith visibility, for N.L, N.V > 0."""
+    a2 = alpha * alpha
+    t = n_dot_h * n_dot_h * (a2 - 1.0) + 1.0
+    d = a2 / (dr.pi * t * t)
+    vis = 0.5 / (n_dot_l * dr.sqrt(n_dot_v * n_dot_v * (1.0 - a2) + a2)
+                 + n_dot_v * dr.sqrt(n_dot_l * n_dot_l * (1.0 - a2) + a2))
+    return d * vis
+
+
+def direct(material, n, l, v, n_dot_l):
+    """pi * f * max(N.L, 0) for one light of unit colour (zero unless N.L > 0 and N.V > 0)."""
+    n_dot_v = dr.dot(n, v)
+    h = terms.half_vector(l, v, n)
+    s5 = _fresnel_weight(dr.dot(v, h))
+    m, f0d, base = material.metallic, material.f0d, material.base
+    f_d = f0d + (1.0 - f0d) * s5
+    f_base = base + (1.0 - base) * s5
+    dv = brdf_parts(material.alpha, n_dot_v, n_dot_l, dr.dot(n, h))
+    f = (1.0 - m) * ((1.0 - f_d) * base * (1.0 / dr.pi) + f_d * dv) + m * f_base * dv
+    valid = (n_dot_l > 0) & (n_dot_v > 0)
+    return dr.select(valid, f * (dr.pi * n_dot_l), 0.0)
+
+
+def ambient_reflectance(material, tables, row, mu):
+    """c_diff Ed(mu) + f0 A(alpha, mu) + B(alpha, mu): what the surface reflects of a unit sky.
+
+    ``row`` is the material's alpha index into ``tables`` (a Python int or a per-point UInt32).
+    """
+    m, f0d, base = material.metallic, material.f0d, material.base
+    c_diff = base * ((1.0 - m) * (1.0 - f0d))
+    f0 = f0d + (base - f0d) * m
+    first = 1 + ROWS_PER_ALPHA * row
+    e_d = albedo.lookup(tables, 0, mu)
+    a = albedo.lookup(tables, first, mu)
+    b = albedo.lookup(tables, first + 1, mu)
+    return c_diff * e_d + f0 * a + b
+
+
+@lru_cache(maxsize=256)
+def table(alpha: float) -> np.ndarray:
+    """(A, B) of ``alpha`` at the MU_SAMPLES points mu = linspace(0, 1): a (2, MU_SAMPLES) array."""
+    x, w = np.polynomial.legendre.leggauss(U_NODES)
+    u_nodes, u_weights = 0.5 * (x + 1.0), 0.5 * w
+    mu, u, weight, sin_p, cos_p = _grid(u_nodes, u_weights)
+    a2 = float(alpha) ** 2
+    # GGX's N.H distribution D(h) (N.H) inverted: cos^2 = (1 - u) / (1 + (a2 - 1) u)
+    cos2 = (1.0 - u) / (1.0 + (a2 - 1.0) * u)
+    cos_h = dr.sqrt(cos2)
+    sin_h = dr.safe_sqrt(1.0 - cos2)
+    h = mi.Vector3f(sin_h * cos_p, sin_h * sin_p, cos_h)
+    v = mi.Vector3f(dr.safe_sqrt(1.0 - mu * mu), 0.0, mu)
+    v_dot_h = dr.dot(v, h)
+    l = 2.0 * v_dot_h * h - v
+    n_dot_l = l.z
+    ok = (v_dot_h > 0) & (n_dot_l > 0)
+    # f cos / pdf(L) with pdf(L) = D (N.H) / (4 V.H): D cancels
+    a2f = mi.Float(a2)
+    vis = 0.5 / (n_dot_l * dr.sqrt(mu * mu * (1.0 - a2f) + a2f)
+                 + mu * dr.sqrt(n_dot_l * n_dot_l * (1.0 - a2f) + a2f))
+    common = dr.select(ok, vis * n_dot_l * 4.0 * v_dot_h / cos_h, 0.0) * weight
+    s5 = _fresnel_weight(v_dot_h)
+    per_mu = U_NODES * PHI_NODES
+    a_part = np.array(common * (1.0 - s5), np.float64).reshape(MU_SAMPLES, per_mu).sum(axis=1)
+    b_part = np.array(common * s5, np.float64).reshape(MU_SAMPLES, per_mu).sum(axis=1)
+    out = np.stack([a_part, b_part])
+    out.setflags(write=False)
+    return out
+
+
+@lru_cache(maxsize=1)
+def diffuse_table() -> np.ndarray:
+    """Ed(mu) = int (1 - s5) cos/pi dL over the cosine-weighted hemisphere (u = cos^2 theta)."""
+    x, w = np.polynomial.legendre.leggauss(U_NODES)
+    mu, u, weight, sin_p, cos_p = _grid(0.5 * (x + 1.0), 0.5 * w)
+    cos_l = dr.sqrt(u)
+    sin_l = dr.safe_sqrt(1.0 - u)
+    l = mi.Vector3f(sin_l * cos_p, sin_l * sin_p, cos_l)
+    v = mi.Vector3f(dr.safe_sqrt(1.0 - mu * mu), 0.0, mu)
+    h = dr.normalize(l + v)
+    value = (1.0 - _fresnel_weight(dr.dot(v, h))) * weight
+    out = np.array(value, np.float64).reshape(MU_SAMPLES, U_NODES * PHI_NODES).sum(axis=1)
+    out.setflags(write=False)
+    return out
+
+
+def _grid(u_nodes, u_weights):
+    """mu, u, weight (of u and phi), sin phi, cos phi over MU_SAMPLES x U_NODES x PHI_NODES.
+
+    mu = 0 is taken as 1e-4 (N.V = 0 itself reflects nothing; the row is the limit the kernel
+    interpolates towards)."""
+    per_mu = U_NODES * PHI_NODES
+    idx = dr.arange(mi.UInt32, MU_SAMPLES * per_mu)
+    i_mu = idx // per_mu
+    rest = idx - i_mu * per_mu
+    i_u = rest // PHI_NODES
+    i_phi = rest - i_u * PHI_NODES
+    mu = dr.maximum(mi.Float(i_mu) * (1.0 / (MU_SAMPLES - 1)), 1e-4)
+    u = dr.gather(mi.Float, mi.Float(u_nodes.astype(np.float32)), i_u)
+    weight = dr.gather(mi.Float, mi.Float(u_weights.astype(np.float32)), i_u) * (1.0 / PHI_NODES)
+    phi = (mi.Float(i_phi) + 0.5) * (2.0 * np.pi / PHI_NODES)
+    sin_p, cos_p = dr.sincos(phi)
+    return mu, u, weight, sin_p, cos_p
+
+
+def upload(alphas) -> mi.Float:
+    """Ed, then (A, B) of each alpha in ``alphas`` in that order, concatenated (MU_SAMPLES each)."""
+    rows = [diffuse_table()[None]] + [table(a) for a in alphas]
+    return mi.Float(np.concatenate(rows).ravel().astype(np.float32))
