@@ -36,7 +36,7 @@ from lightcheck import localmodel, reference
 from lightcheck.localmodel import PRESETS
 from lightcheck.reference.plan import plan
 from lightcheck.scenes import geometry, stage as stage_module
-from lightcheck.scenes.schema import PointLight
+from lightcheck.scenes.schema import MIN_ALPHA, PointLight
 
 from . import metrics
 from .local_renders import LocalRenders
@@ -86,6 +86,22 @@ def _always(ctx):
 
 def _has_specular(ctx):
     return None if any(m.has_specular for m in ctx.scene.materials.values()) else "no specular material"
+
+
+def _gltf_materials(ctx):
+    return [m for m in (ctx.scene.material_of(o) for o in ctx.scene.objects) if m.model == "gltf"]
+
+
+def _has_gltf(ctx):
+    return None if _gltf_materials(ctx) else "no gltf material"
+
+
+def _has_gltf_partly_rough(ctx):
+    """The mix-up changes s only where MIN_ALPHA < roughness < 1 (r = r^2 at 1; both clamped
+    to MIN_ALPHA below it)."""
+    if any(MIN_ALPHA < m.roughness < 1 for m in _gltf_materials(ctx)):
+        return None
+    return f"no gltf material with roughness in ({MIN_ALPHA:g}, 1), where r and r^2 differ"
 
 
 def _has_local_light(ctx):
@@ -195,6 +211,27 @@ APPROXIMATIONS = (
            "points seen from behind their shading normal are lit too (the lecture's shaders)",
            "the one-sided BSDF: nothing reflected where N.V <= 0",
            ("I = Ka Ia + sum_j ...   for every N.V", "I = 0 where N.V <= 0"), _always),
+    # gltf materials (localmodel/microfacet.py): one term of the glTF BRDF at a time, then all
+    Switch("Blinn-Phong lobe instead of GGX", "approximation",
+           {"microfacet": "gltf-blinn-phong-lobe"},
+           "the normalized Blinn-Phong lobe as the microfacet distribution, s = 2/alpha^2 - 2",
+           "GGX's long tails: the glow around a highlight",
+           ("D = (s+2)/(2 pi) (N.H)^s,   s = 2/alpha^2 - 2",
+            "D = alpha^2 / (pi ((N.H)^2 (alpha^2 - 1) + 1)^2)"), _has_gltf),
+    Switch("no Fresnel", "approximation", {"microfacet": "gltf-no-fresnel"},
+           "reflectance f0 at every angle", "Schlick's Fresnel: brighter reflections at grazing",
+           ("F = f0", "F = f0 + (1 - f0) (1 - |V.H|)^5"), _has_gltf),
+    Switch("no masking", "approximation", {"microfacet": "gltf-no-masking"},
+           "microfacets neither shadow nor mask each other",
+           "Smith's masking-shadowing: too bright at grazing light and view",
+           ("Vis = 1 / (4 N.L N.V)",
+            "Vis = 0.5 / (N.L sqrt((N.V)^2 (1 - a^2) + a^2) + N.V sqrt((N.L)^2 (1 - a^2) + a^2))"),
+           _has_gltf),
+    Switch("Blinn-Phong mapping", "approximation", {"microfacet": "blinn-phong"},
+           "the gltf material as the lecture's Kd, Ks, Blinn-Phong lobe",
+           "the whole microfacet model: GGX, Fresnel, masking and the (1 - F) diffuse",
+           ("Kd/pi + Ks (s+8)/(8 pi) (N.H)^s,   Kd = base (1-m)(1-f0d), Ks = f0, s = 2/alpha^2 - 2",
+            "(1-m) [(1 - F(f0d)) base/pi + F(f0d) D Vis] + m F(base) D Vis"), _has_gltf),
 )
 
 #: Kept for the report, which reads the approximations under this name.
@@ -226,6 +263,10 @@ MISTAKES = (
            "all vectors in the same (world) space",
            ("N.L with N in object space, L in world space", "N.L with both in world space"),
            _world_differs_from_object),
+    Switch("roughness taken for alpha", "mistake", {"roughness_as_alpha": True},
+           "the gltf mapping's Blinn-Phong exponent from r instead of alpha = r^2",
+           "s = 2/alpha^2 - 2 with alpha = r^2 (a too wide, too dim highlight otherwise)",
+           ("s = 2/r^2 - 2", "s = 2/alpha^2 - 2,   alpha = r^2"), _has_gltf_partly_rough),
 )
 
 

@@ -45,8 +45,12 @@ class LocalConfig:
     one_sided: bool = True
     #: ``gltf`` materials: "gltf" the glTF BRDF itself (microfacet.py) / "blinn-phong" the
     #: documented mapping to the lecture's model (``GltfMaterial.classic``: Kd, Ks = f0,
-    #: Blinn-Phong with s = 2/alpha^2 - 2, Ka = Kd)
-    microfacet: Literal["gltf", "blinn-phong"] = "gltf"
+    #: Blinn-Phong with s = 2/alpha^2 - 2, Ka = Kd); the glTF BRDF with one term dropped
+    #: (the ladder's microfacet rungs, microfacet.VARIANTS): "gltf-blinn-phong-lobe" (D the
+    #: normalized Blinn-Phong lobe), "gltf-no-fresnel" (F = f0), "gltf-no-masking"
+    #: (Vis = 1/(4 N.L N.V))
+    microfacet: Literal["gltf", "blinn-phong", "gltf-blinn-phong-lobe", "gltf-no-fresnel",
+                        "gltf-no-masking"] = "gltf"
     #: local shadow rays (an extension; neither preset has them)
     shadows: bool = False
     # -- mistakes (correct value / naive value) --------------------------------------

@@ -104,12 +104,13 @@ def direct(material: SurfaceMaterial, n: mi.Vector3f, l: mi.Vector3f, v: mi.Vect
     (a gltf material: pi * f * max(N.L, 0), microfacet.py)."""
     n_dot_l = dr.dot(n, l)
     if traced.gltf and not traced.classic_materials:
-        return microfacet.direct(material, n, l, v, n_dot_l)
+        return microfacet.direct(material, n, l, v, n_dot_l, traced.config.microfacet)
     result = material.kd * dr.maximum(n_dot_l, 0.0)
     if traced.has_specular:
         result += specular(material, n, l, v, n_dot_l, traced)
     if traced.gltf:
-        result = dr.select(material.gltf, microfacet.direct(material, n, l, v, n_dot_l), result)
+        result = dr.select(material.gltf, microfacet.direct(material, n, l, v, n_dot_l,
+                                                            traced.config.microfacet), result)
     return result
 
 
@@ -121,7 +122,8 @@ def ambient_term(material: SurfaceMaterial, n: mi.Vector3f, v: mi.Vector3f,
         return terms.ambient(material.ka, ia)
     if traced.gltf:  # Ia (c_diff Ed + f0 A + B): microfacet.py
         row = material.gltf_row if material.gltf_row is not None else 0
-        gltf = microfacet.ambient_reflectance(material, material.gltf_tables, row, dr.dot(n, v))
+        gltf = microfacet.ambient_reflectance(material, material.gltf_tables, row, dr.dot(n, v),
+                                              traced.config.microfacet)
         if not traced.classic_materials:
             return terms.ambient(gltf, ia)
     reflectance = material.kd

@@ -33,6 +33,7 @@ import mitsuba as mi
 import numpy as np
 
 from . import albedo, terms
+from .numerics import safe_pow
 
 #: mu = N.V samples of each table (albedo.py's grid: ``albedo.lookup`` reads both)
 MU_SAMPLES = albedo.MU_SAMPLES
@@ -41,54 +42,83 @@ U_NODES, PHI_NODES = 64, 96
 #: the tables' rows: Ed (one, shared), then A and B per alpha
 ROWS_PER_ALPHA = 2
 
+#: ``LocalConfig.microfacet`` values that render the glTF BRDF (the first) or it with one term
+#: dropped (the approximation ladder's microfacet rungs; their formulas are ``lightcheck.ablate``'s)
+#:   gltf-blinn-phong-lobe: D = (s+2)/(2 pi) (N.H)^s, s = 2/alpha^2 - 2 (normalized: the same
+#:                          energy, int D N.H dH = 1)
+#:   gltf-no-fresnel:       F = f0 (both F(f0d) and F(base))
+#:   gltf-no-masking:       Vis = 1/(4 N.L N.V)
+VARIANTS = ("gltf", "gltf-blinn-phong-lobe", "gltf-no-fresnel", "gltf-no-masking")
+
 
 def _fresnel_weight(v_dot_h):
     """s5 = (1 - |V.H|)^5 (Schlick's weight; |V.H| capped at 1 against rounding)."""
     return dr.power(1.0 - dr.minimum(dr.abs(v_dot_h), 1.0), 5)
 
 
-def brdf_parts(alpha, n_dot_v, n_dot_l, n_dot_h):
-    """D * Vis: GGX's D and the height-correlated Smith visibility, for N.L, N.V > 0."""
+def ggx(alpha, n_dot_h):
+    """GGX's D = alpha^2 / (pi ((N.H)^2 (alpha^2 - 1) + 1)^2)."""
     a2 = alpha * alpha
     t = n_dot_h * n_dot_h * (a2 - 1.0) + 1.0
-    d = a2 / (dr.pi * t * t)
-    vis = 0.5 / (n_dot_l * dr.sqrt(n_dot_v * n_dot_v * (1.0 - a2) + a2)
-                 + n_dot_v * dr.sqrt(n_dot_l * n_dot_l * (1.0 - a2) + a2))
-    return d * vis
+    return a2 / (dr.pi * t * t)
 
 
-def direct(material, n, l, v, n_dot_l):
-    """pi * f * max(N.L, 0) for one light of unit colour (zero unless N.L > 0 and N.V > 0)."""
+def smith_vis(alpha, n_dot_v, n_dot_l):
+    """The height-correlated Smith visibility G2 / (4 N.L N.V), for N.L, N.V > 0."""
+    a2 = alpha * alpha
+    return 0.5 / (n_dot_l * dr.sqrt(n_dot_v * n_dot_v * (1.0 - a2) + a2)
+                  + n_dot_v * dr.sqrt(n_dot_l * n_dot_l * (1.0 - a2) + a2))
+
+
+def brdf_parts(alpha, n_dot_v, n_dot_l, n_dot_h, variant="gltf"):
+    """D * Vis of ``variant`` (GGX and height-correlated Smith for "gltf"), N.L, N.V > 0."""
+    if variant == "gltf-blinn-phong-lobe":
+        s = dr.maximum(2.0 / (alpha * alpha) - 2.0, 0.0)
+        d = (s + 2.0) * (0.5 / dr.pi) * safe_pow(terms.clip_cosine(n_dot_h), s)
+    else:
+        d = ggx(alpha, n_dot_h)
+    if variant == "gltf-no-masking":
+        return d * (0.25 / (n_dot_l * n_dot_v))
+    return d * smith_vis(alpha, n_dot_v, n_dot_l)
+
+
+def direct(material, n, l, v, n_dot_l, variant="gltf"):
+    """pi * f * max(N.L, 0) for one light of unit colour (zero unless N.L > 0 and N.V > 0);
+    ``variant`` one of :data:`VARIANTS`."""
     n_dot_v = dr.dot(n, v)
     h = terms.half_vector(l, v, n)
-    s5 = _fresnel_weight(dr.dot(v, h))
+    s5 = 0.0 if variant == "gltf-no-fresnel" else _fresnel_weight(dr.dot(v, h))
     m, f0d, base = material.metallic, material.f0d, material.base
     f_d = f0d + (1.0 - f0d) * s5
     f_base = base + (1.0 - base) * s5
-    dv = brdf_parts(material.alpha, n_dot_v, n_dot_l, dr.dot(n, h))
+    dv = brdf_parts(material.alpha, n_dot_v, n_dot_l, dr.dot(n, h), variant)
     f = (1.0 - m) * ((1.0 - f_d) * base * (1.0 / dr.pi) + f_d * dv) + m * f_base * dv
     valid = (n_dot_l > 0) & (n_dot_v > 0)
     return dr.select(valid, f * (dr.pi * n_dot_l), 0.0)
 
 
-def ambient_reflectance(material, tables, row, mu):
+def ambient_reflectance(material, tables, row, mu, variant="gltf"):
     """c_diff Ed(mu) + f0 A(alpha, mu) + B(alpha, mu): what the surface reflects of a unit sky.
 
-    ``row`` is the material's alpha index into ``tables`` (a Python int or a per-point UInt32).
+    ``row`` is the material's alpha index into ``tables`` (a Python int or a per-point UInt32),
+    the tables those of ``variant`` (:func:`upload`); without Fresnel (F = f0) it is
+    c_diff + f0 (A + B).
     """
     m, f0d, base = material.metallic, material.f0d, material.base
     c_diff = base * ((1.0 - m) * (1.0 - f0d))
     f0 = f0d + (base - f0d) * m
     first = 1 + ROWS_PER_ALPHA * row
-    e_d = albedo.lookup(tables, 0, mu)
     a = albedo.lookup(tables, first, mu)
     b = albedo.lookup(tables, first + 1, mu)
-    return c_diff * e_d + f0 * a + b
+    if variant == "gltf-no-fresnel":
+        return c_diff + f0 * (a + b)
+    return c_diff * albedo.lookup(tables, 0, mu) + f0 * a + b
 
 
 @lru_cache(maxsize=256)
-def table(alpha: float) -> np.ndarray:
-    """(A, B) of ``alpha`` at the MU_SAMPLES points mu = linspace(0, 1): a (2, MU_SAMPLES) array."""
+def table(alpha: float, variant: str = "gltf") -> np.ndarray:
+    """(A, B) of ``alpha`` at the MU_SAMPLES points mu = linspace(0, 1): a (2, MU_SAMPLES) array
+    (of ``variant``'s D Vis: sampled by GGX's D all the same, the ratio of the two D weighs)."""
     x, w = np.polynomial.legendre.leggauss(U_NODES)
     u_nodes, u_weights = 0.5 * (x + 1.0), 0.5 * w
     mu, u, weight, sin_p, cos_p = _grid(u_nodes, u_weights)
@@ -103,12 +133,14 @@ def table(alpha: float) -> np.ndarray:
     l = 2.0 * v_dot_h * h - v
     n_dot_l = l.z
     ok = (v_dot_h > 0) & (n_dot_l > 0)
-    # f cos / pdf(L) with pdf(L) = D (N.H) / (4 V.H): D cancels
-    a2f = mi.Float(a2)
-    vis = 0.5 / (n_dot_l * dr.sqrt(mu * mu * (1.0 - a2f) + a2f)
-                 + mu * dr.sqrt(n_dot_l * n_dot_l * (1.0 - a2f) + a2f))
-    common = dr.select(ok, vis * n_dot_l * 4.0 * v_dot_h / cos_h, 0.0) * weight
-    s5 = _fresnel_weight(v_dot_h)
+    # f cos / pdf(L) with pdf(L) = D (N.H) / (4 V.H): GGX's D cancels
+    alpha_f = mi.Float(float(alpha))
+    if variant == "gltf":
+        dv_over_d = smith_vis(alpha_f, mu, n_dot_l)
+    else:
+        dv_over_d = brdf_parts(alpha_f, mu, n_dot_l, cos_h, variant) / ggx(alpha_f, cos_h)
+    common = dr.select(ok, dv_over_d * n_dot_l * 4.0 * v_dot_h / cos_h, 0.0) * weight
+    s5 = _fresnel_weight(v_dot_h)  # (no Fresnel: A + B is what ambient_reflectance uses)
     per_mu = U_NODES * PHI_NODES
     a_part = np.array(common * (1.0 - s5), np.float64).reshape(MU_SAMPLES, per_mu).sum(axis=1)
     b_part = np.array(common * s5, np.float64).reshape(MU_SAMPLES, per_mu).sum(axis=1)
@@ -152,7 +184,7 @@ def _grid(u_nodes, u_weights):
     return mu, u, weight, sin_p, cos_p
 
 
-def upload(alphas) -> mi.Float:
+def upload(alphas, variant: str = "gltf") -> mi.Float:
     """Ed, then (A, B) of each alpha in ``alphas`` in that order, concatenated (MU_SAMPLES each)."""
-    rows = [diffuse_table()[None]] + [table(a) for a in alphas]
+    rows = [diffuse_table()[None]] + [table(a, variant) for a in alphas]
     return mi.Float(np.concatenate(rows).ravel().astype(np.float32))

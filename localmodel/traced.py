@@ -47,9 +47,10 @@ class MaterialConstants:
     @classmethod
     def of(cls, material, config: LocalConfig | None = None) -> MaterialConstants:
         """The constants of a scene material; a ``gltf`` one is either its own BRDF
-        (``config.microfacet == "gltf"``, the default) or the Blinn-Phong it maps to."""
+        (``config.microfacet`` "gltf", the default, or a variant of it) or the Blinn-Phong it
+        maps to (``"blinn-phong"``)."""
         if material.model == "gltf":
-            if config is not None and config.microfacet != "gltf":
+            if config is not None and config.microfacet == "blinn-phong":
                 return cls.of(material.classic(config.roughness_as_alpha))
             c_diff = tuple(material.diffuse_color)
             return cls(c_diff, (0.0, 0.0, 0.0), c_diff, 0.0, False, "gltf", gltf=True,

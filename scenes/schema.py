@@ -413,7 +413,8 @@ class Local(_Model):
     renormalize_fragment: Optional[bool] = None
     interpolate: Optional[Literal["normal", "all"]] = None
     spaces: Optional[Literal["world", "mixed"]] = None
-    microfacet: Optional[Literal["gltf", "blinn-phong"]] = None
+    microfacet: Optional[Literal["gltf", "blinn-phong", "gltf-blinn-phong-lobe", "gltf-no-fresnel",
+                                 "gltf-no-masking"]] = None
     roughness_as_alpha: Optional[bool] = None
 
 

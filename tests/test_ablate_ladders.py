@@ -61,7 +61,8 @@ def test_switches_are_data():
         assert changed != switch.changes, switch.name  # each switch changes its base
     assert len(names) == len(ablate.APPROXIMATIONS) + len(ablate.MISTAKES)
     assert {k for s in ablate.MISTAKES for k in s.changes} == {
-        "normal_matrix", "renormalize_vertex", "renormalize_fragment", "interpolate", "spaces"}
+        "normal_matrix", "renormalize_vertex", "renormalize_fragment", "interpolate", "spaces",
+        "roughness_as_alpha"}
 
 
 def test_both_ladders(scene_from):

@@ -133,3 +133,41 @@ def test_roughness_as_alpha_mistake():
     own = localmodel.Renderer(scene, config=physical()).render()
     own_wrong = localmodel.Renderer(scene, config=physical(roughness_as_alpha=True)).render()
     np.testing.assert_array_equal(own, own_wrong)
+
+
+def test_microfacet_rungs_on_the_ladders():
+    from lightcheck import ablate
+
+    scene = scenes.with_overrides(scenes.load(CALIBRATION / "point_gltf.toml"),
+                                  {"camera.resolution": [48, 36], "ambient.color": [0.2] * 3})
+    ref = reference.Renderer(scene).render()
+    lad = ablate.ladder(scene, ref, repeats=1, hdr_flip=False, leftover=False)
+    rungs = {r.name: r for r in lad.rungs}
+    base = rungs["physical"].image
+    names = ("Blinn-Phong lobe instead of GGX", "no Fresnel", "no masking", "Blinn-Phong mapping")
+    for name in names:
+        assert name in rungs, name
+        assert np.isfinite(rungs[name].image).all()
+        assert np.abs(rungs[name].image - base).max() > 1e-3, name   # each changes the image
+        assert rungs[name].switch.as_dict()["formula"][0]            # its formula is data
+    assert "roughness taken for alpha" in {r.name for r in lad.mistakes.rungs}
+    # a scene without gltf materials leaves them out, saying why
+    phong = scenes.with_overrides(scenes.load(CALIBRATION / "point_phong.toml"),
+                                  {"camera.resolution": [32, 24]})
+    lad = ablate.ladder(phong, reference.Renderer(phong).render(), repeats=1, hdr_flip=False,
+                        leftover=False)
+    left = dict(lad.left_out)
+    assert all(left[name] == "no gltf material" for name in names)
+    assert "roughness taken for alpha" in dict(lad.mistakes.left_out)
+
+
+@pytest.mark.parametrize("variant", microfacet.VARIANTS + ("blinn-phong",))
+def test_stress_scene_finite_under_every_variant(variant):
+    """The microfacet stress scene (roughness 0 and 1, metallic 0 and 1, ior 1, grazing,
+    N.V <= 0, lights on the surface) under each microfacet rung, with its ambient."""
+    scene = scenes.load(scenes.LIBRARY_DIR / "stress" / "microfacet.toml")
+    scene = scenes.with_overrides(scene, {"camera.resolution": [48, 30], "camera.spp": 1})
+    for preset in ("physical", "classic"):
+        config = replace(localmodel.PRESETS[preset], microfacet=variant)
+        image = localmodel.Renderer(scene, config=config).render()
+        assert np.isfinite(image).all() and image.min() >= 0 and image.max() > 0, (variant, preset)
