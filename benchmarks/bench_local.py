@@ -224,7 +224,25 @@ def local_rows(args, stage) -> list[Row]:
             _, kernels = kernel_operations(renderer.render_tensor)
             rows.append(Row(f"local {preset} {shading}", renderer.render_tensor, cold_ms=cold,
                             operations=sum(k["operation_count"] for k in kernels)))
+    # the same scene with gltf materials (the microfacet BRDF and its ambient tables)
+    renderer = localmodel.Renderer(gltf_scene(bench_scene(args)), stage=stage)
+    cold = timed_ms(renderer.render_tensor)
+    _, kernels = kernel_operations(renderer.render_tensor)
+    rows.append(Row("local physical phong, gltf", renderer.render_tensor, cold_ms=cold,
+                    operations=sum(k["operation_count"] for k in kernels)))
     return rows
+
+
+def gltf_scene(scene):
+    """``scene`` with each material replaced by a gltf one of its colour (roughness 0.4;
+    the specular ones half metallic)."""
+    from lightcheck import scenes
+
+    data = scene.model_dump(exclude_none=True)
+    data["materials"] = {name: {"model": "gltf", "base_color": list(m.kd), "roughness": 0.4,
+                                "metallic": 0.5 if m.has_specular else 0.0}
+                         for name, m in scene.materials.items()}
+    return scenes.from_dict(data, "bench-gltf.toml")
 
 
 def glsl_rows(args) -> tuple[list[Row], dict]:

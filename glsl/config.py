@@ -48,7 +48,7 @@ FOLLOWED = ("shading", "specular", "attenuation", "spot", "clamp", "one_sided")
 #: The value of each other ``[local]`` key that the built-in shaders render.
 BUILT_IN = {"normal_matrix": "inverse-transpose", "renormalize_vertex": True,
             "renormalize_fragment": True, "interpolate": "normal", "spaces": "world",
-            "ambient": "constant", "shadows": False}
+            "ambient": "constant", "shadows": False, "roughness_as_alpha": False}
 
 
 def from_scene(scene, **changes) -> GlslConfig:
@@ -69,6 +69,10 @@ def unsupported(scene) -> list[str]:
             out.append(f"local.{key} = {getattr(local, key)!r} (the built-in shaders use {value!r})")
     if local.preset == "naive":
         out.append("the naive preset's mistakes (the built-in shaders do the maths right)")
+    microfacet = local.microfacet or ("gltf" if local.preset == "physical" else "blinn-phong")
+    if microfacet != "blinn-phong" and any(scene.material_of(o).model == "gltf"
+                                           for o in scene.objects):
+        out.append("gltf materials' own BRDF (built in: their Blinn-Phong mapping)")
     if (local.preset == "physical" and local.ambient is None
             and any(c > 0 for c in scene.ambient.color)):
         out.append("the physical preset's ambient term (built in: Ka*Ia)")

@@ -100,6 +100,8 @@ def inverse_transpose(m: np.ndarray) -> np.ndarray:
 def object_values(scene, obj) -> dict:
     m = geometry.model_matrix(obj)
     material = scene.material_of(obj)
+    if material.model == "gltf":  # the built-in shaders render its Blinn-Phong mapping
+        material = material.classic()
     return {"model": m, "normal_matrix": inverse_transpose(m),
             "material_ka": material.ambient_reflectance, "material_kd": material.kd,
             "material_ks": material.ks, "material_shininess": material.shininess,

@@ -171,3 +171,16 @@ def test_stress_scene_finite_under_every_variant(variant):
         config = replace(localmodel.PRESETS[preset], microfacet=variant)
         image = localmodel.Renderer(scene, config=config).render()
         assert np.isfinite(image).all() and image.min() >= 0 and image.max() > 0, (variant, preset)
+
+
+def test_glsl_says_it_renders_the_mapping():
+    """The built-in shaders render a gltf material's Blinn-Phong mapping: unsupported (one
+    phrase) where the scene asks for the glTF BRDF itself, nothing to say under classic."""
+    from lightcheck import glsl
+
+    physical_scene = scenes.load(CALIBRATION / "point_gltf.toml")
+    assert any("gltf" in p for p in glsl.unsupported(physical_scene))
+    classic = scenes.with_overrides(physical_scene, {"local.preset": "classic"})
+    assert not any("gltf" in p for p in glsl.unsupported(classic))
+    mapped = scenes.with_overrides(physical_scene, {"local.microfacet": "blinn-phong"})
+    assert not any("gltf" in p for p in glsl.unsupported(mapped))
