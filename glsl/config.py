@@ -25,6 +25,9 @@ class GlslConfig:
     spot: Literal["hard", "smooth"] = "hard"
     clamp: bool = True
     one_sided: bool = False
+    #: gltf materials: "blinn-phong" their mapping (GltfMaterial.classic) / "gltf" the glTF
+    #: BRDF itself (lighting.glsl's gltf_direct, material_model 2)
+    microfacet: Literal["gltf", "blinn-phong"] = "blinn-phong"
     spp: int | None = None             # None: the scene's camera.spp
 
     def defines(self) -> dict[str, int]:
@@ -39,12 +42,14 @@ class GlslConfig:
 PRESETS: dict[str, GlslConfig] = {
     "classic": GlslConfig(),
     "physical": GlslConfig(shading="phong", specular="normalized", attenuation="inverse-square",
-                           spot="smooth", clamp=False, one_sided=True),
+                           spot="smooth", clamp=False, one_sided=True, microfacet="gltf"),
 }
 
 #: ``[local]`` keys the built-in shaders follow; the others are the lecture's mistakes and
 #: shadow rays, which they do not have.
-FOLLOWED = ("shading", "specular", "attenuation", "spot", "clamp", "one_sided")
+FOLLOWED = ("shading", "specular", "attenuation", "spot", "clamp", "one_sided", "microfacet")
+#: ``microfacet`` values the built-in shaders render (the ladder's one-term variants are not)
+MICROFACET = ("gltf", "blinn-phong")
 #: The value of each other ``[local]`` key that the built-in shaders render.
 BUILT_IN = {"normal_matrix": "inverse-transpose", "renormalize_vertex": True,
             "renormalize_fragment": True, "interpolate": "normal", "spaces": "world",
@@ -55,6 +60,8 @@ def from_scene(scene, **changes) -> GlslConfig:
     """The config for ``scene``: its ``[local]`` preset, then the keys the shaders follow."""
     local = scene.local
     overrides = {k: getattr(local, k) for k in FOLLOWED if getattr(local, k) is not None}
+    if overrides.get("microfacet") not in (None, *MICROFACET):
+        del overrides["microfacet"]  # a one-term variant: listed by unsupported()
     base = PRESETS.get(local.preset, PRESETS["classic"])  # naive: classic without its mistakes
     return replace(base, **{**overrides, **changes})
 
@@ -69,10 +76,8 @@ def unsupported(scene) -> list[str]:
             out.append(f"local.{key} = {getattr(local, key)!r} (the built-in shaders use {value!r})")
     if local.preset == "naive":
         out.append("the naive preset's mistakes (the built-in shaders do the maths right)")
-    microfacet = local.microfacet or ("gltf" if local.preset == "physical" else "blinn-phong")
-    if microfacet != "blinn-phong" and any(scene.material_of(o).model == "gltf"
-                                           for o in scene.objects):
-        out.append("gltf materials' own BRDF (built in: their Blinn-Phong mapping)")
+    if local.microfacet not in (None, *MICROFACET):
+        out.append(f"local.microfacet = {local.microfacet!r} (built in: 'gltf' or 'blinn-phong')")
     if (local.preset == "physical" and local.ambient is None
             and any(c > 0 for c in scene.ambient.color)):
         out.append("the physical preset's ambient term (built in: Ka*Ia)")

@@ -40,7 +40,8 @@ _TYPE_NAMES = {INT: "int", FLOAT: "float", VEC3: "vec3", MAT3: "mat3", MAT4: "ma
 FRAME_UNIFORMS = {"view": MAT4, "projection": MAT4, "eye": VEC3, "ambient_color": VEC3}
 OBJECT_UNIFORMS = {"model": MAT4, "normal_matrix": MAT3, "material_ka": VEC3,
                    "material_kd": VEC3, "material_ks": VEC3, "material_shininess": FLOAT,
-                   "material_model": INT}
+                   "material_model": INT, "material_base_color": VEC3,
+                   "material_metallic": FLOAT, "material_alpha": FLOAT, "material_f0d": FLOAT}
 LIGHT_UNIFORMS = {
     "directional": {"direction": VEC3, "color": VEC3},
     "point": {"position": VEC3, "color": VEC3},
@@ -97,15 +98,30 @@ def inverse_transpose(m: np.ndarray) -> np.ndarray:
     return geometry.normal_matrix(m)
 
 
-def object_values(scene, obj) -> dict:
+def object_values(scene, obj, microfacet: str = "blinn-phong") -> dict:
+    """The per-object uniforms. A gltf material sets material_base_color, _metallic, _alpha
+    (r^2, clamped) and _f0d, and Ka, Kd, Ks, s of its Blinn-Phong mapping
+    (``GltfMaterial.classic``) with material_model 1, or with ``microfacet = "gltf"``
+    material_model 2 (the glTF BRDF; Ka = Kd = c_diff). A Phong material sets
+    material_base_color = Kd, metallic 0, alpha 1, f0d 0 (a diffuse glTF material)."""
     m = geometry.model_matrix(obj)
     material = scene.material_of(obj)
-    if material.model == "gltf":  # the built-in shaders render its Blinn-Phong mapping
+    if material.model == "gltf":
+        gltf = {"material_base_color": material.base_color, "material_metallic": material.metallic,
+                "material_alpha": material.alpha, "material_f0d": material.f0_dielectric}
+        own = microfacet == "gltf"
         material = material.classic()
-    return {"model": m, "normal_matrix": inverse_transpose(m),
-            "material_ka": material.ambient_reflectance, "material_kd": material.kd,
-            "material_ks": material.ks, "material_shininess": material.shininess,
-            "material_model": 1 if material.model == "blinn-phong" else 0}
+    else:
+        gltf = {"material_base_color": material.kd, "material_metallic": 0.0,
+                "material_alpha": 1.0, "material_f0d": 0.0}
+        own = False
+    values = {"model": m, "normal_matrix": inverse_transpose(m),
+              "material_ka": material.ambient_reflectance, "material_kd": material.kd,
+              "material_ks": material.ks, "material_shininess": material.shininess,
+              "material_model": 1 if material.model == "blinn-phong" else 0, **gltf}
+    if own:
+        values["material_model"] = 2
+    return values
 
 
 def _bytes(value, gl_type: int, length: int) -> bytes:

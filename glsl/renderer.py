@@ -139,7 +139,8 @@ class Renderer:
         faces = self.ctx.buffer(np.ascontiguousarray(mesh.faces, "u4"))
         prog = self._program_of(index)
         vao = self._vertex_array(prog, buffers, faces)
-        return {"values": interface.object_values(self.scene, obj), "buffers": buffers,
+        return {"values": interface.object_values(self.scene, obj, self.config.microfacet),
+                "buffers": buffers,
                 "faces": faces, "vao": vao, "program": prog}
 
     def _vertex_array(self, prog, buffers, faces):

@@ -173,14 +173,20 @@ def test_stress_scene_finite_under_every_variant(variant):
         assert np.isfinite(image).all() and image.min() >= 0 and image.max() > 0, (variant, preset)
 
 
-def test_glsl_says_it_renders_the_mapping():
-    """The built-in shaders render a gltf material's Blinn-Phong mapping: unsupported (one
-    phrase) where the scene asks for the glTF BRDF itself, nothing to say under classic."""
+def test_glsl_builtin_pbr_agrees_with_the_local_model():
+    """The built-in shaders' glTF BRDF (lighting.glsl's gltf_direct) against the local model's
+    physical preset on the matched sample grid (glsl_agreement), every delta light type, the
+    Blinn-Phong sphere beside it; and the mapping under classic."""
     from lightcheck import glsl
+    from lightcheck.glsl_agreement import agreement
 
-    physical_scene = scenes.load(CALIBRATION / "point_gltf.toml")
-    assert any("gltf" in p for p in glsl.unsupported(physical_scene))
-    classic = scenes.with_overrides(physical_scene, {"local.preset": "classic"})
-    assert not any("gltf" in p for p in glsl.unsupported(classic))
-    mapped = scenes.with_overrides(physical_scene, {"local.microfacet": "blinn-phong"})
-    assert not any("gltf" in p for p in glsl.unsupported(mapped))
+    for light in ("point", "directional", "spot"):
+        scene = scenes.with_overrides(scenes.load(CALIBRATION / f"{light}_gltf.toml"),
+                                      {"camera.resolution": [64, 48]})
+        assert glsl.unsupported(scene) == []
+        a = agreement(scene)
+        assert a["interior"] * 64 * 48 >= 40
+        assert a["median"] < 1e-6 and a["p99"] < 2e-4, (light, a["median"], a["p99"])
+    # a one-term variant is not built in: said in one phrase
+    variant = scenes.with_overrides(scene, {"local.microfacet": "gltf-no-fresnel"})
+    assert any("microfacet" in p for p in glsl.unsupported(variant))

@@ -38,7 +38,13 @@ uniform vec3  material_ka;
 uniform vec3  material_kd;
 uniform vec3  material_ks;
 uniform float material_shininess;   // s
-uniform int   material_model;       // 0 Phong, 1 Blinn-Phong
+uniform int   material_model;       // 0 Phong, 1 Blinn-Phong, 2 glTF metallic-roughness
+uniform vec3  material_base_color;  // glTF (material_model 2): base colour,
+uniform float material_metallic;    //   metallic,
+uniform float material_alpha;       //   alpha = roughness^2 (at least 0.045^2),
+uniform float material_f0d;         //   the dielectric's f0 = ((ior - 1)/(ior + 1))^2
+
+const float PI = 3.14159265358979;
 
 // x^s with 0^s = 0 (GLSL's pow is undefined at x = 0)
 float lobe_power(float x, float s)
@@ -69,10 +75,41 @@ vec3 specular(vec3 N, vec3 L, vec3 V, float NdotL)
 #endif
 }
 
+// The glTF 2.0 metallic-roughness BRDF (the "PBR" shader; docs/physics.md), pi * f * max(N.L, 0):
+//     D   = a^2 / (pi ((N.H)^2 (a^2 - 1) + 1)^2)                              (GGX)
+//     Vis = 0.5 / (N.L sqrt((N.V)^2 (1 - a^2) + a^2) + N.V sqrt((N.L)^2 (1 - a^2) + a^2))
+//     F(f0) = f0 + (1 - f0) (1 - |V.H|)^5                                      (Schlick)
+//     f = (1 - metallic) [(1 - F(f0d)) base/pi + F(f0d) D Vis] + metallic F(base) D Vis
+// zero where N.L <= 0 or N.V <= 0
+vec3 gltf_direct(vec3 N, vec3 L, vec3 V, float NdotL)
+{
+    float NdotV = dot(N, V);
+    if (NdotL <= 0.0 || NdotV <= 0.0)
+        return vec3(0.0);
+    vec3 H = L + V;
+    H = dot(H, H) > 1e-30 ? normalize(H) : N;
+    float NdotH = dot(N, H);
+    float x = 1.0 - min(abs(dot(V, H)), 1.0);
+    float s5 = x * x * x * x * x;
+    float a2 = material_alpha * material_alpha;
+    float t = NdotH * NdotH * (a2 - 1.0) + 1.0;
+    float D = a2 / (PI * t * t);
+    float Vis = 0.5 / (NdotL * sqrt(NdotV * NdotV * (1.0 - a2) + a2)
+                       + NdotV * sqrt(NdotL * NdotL * (1.0 - a2) + a2));
+    float m = material_metallic, f0d = material_f0d;
+    vec3 base = material_base_color;
+    float Fd = f0d + (1.0 - f0d) * s5;
+    vec3 Fb = base + (1.0 - base) * s5;
+    vec3 f = (1.0 - m) * ((1.0 - Fd) * base / PI + Fd * D * Vis) + m * Fb * (D * Vis);
+    return f * (PI * NdotL);
+}
+
 // Kd*max(N.L, 0) + Ks*spec: what a light of unit colour reflects
 vec3 direct(vec3 N, vec3 L, vec3 V)
 {
     float NdotL = dot(N, L);
+    if (material_model == 2)
+        return gltf_direct(N, L, V, NdotL);
     return material_kd * max(NdotL, 0.0) + specular(N, L, V, NdotL);
 }
 
