@@ -85,7 +85,9 @@ def _always(ctx):
 
 
 def _has_specular(ctx):
-    return None if any(m.has_specular for m in ctx.scene.materials.values()) else "no specular material"
+    """A Phong or Blinn-Phong specular lobe (a gltf material's is its own BRDF on physical)."""
+    used = (ctx.scene.material_of(o) for o in ctx.scene.objects)
+    return None if any(m.has_specular and m.model != "gltf" for m in used) else "no specular material"
 
 
 def _gltf_materials(ctx):

@@ -151,6 +151,10 @@ def test_microfacet_rungs_on_the_ladders():
         assert np.abs(rungs[name].image - base).max() > 1e-3, name   # each changes the image
         assert rungs[name].switch.as_dict()["formula"][0]            # its formula is data
     assert "roughness taken for alpha" in {r.name for r in lad.mistakes.rungs}
+    # the Phong specular switch acts on the Blinn-Phong sphere only (gltf: its own BRDF)
+    gltf_only = scenes.with_overrides(scene, {"objects.3.material": "copper"})
+    only = ablate.ladder(gltf_only, ref, repeats=1, hdr_flip=False, mistakes=False, leftover=False)
+    assert dict(only.left_out).get("classic specular") == "no specular material"
     # a scene without gltf materials leaves them out, saying why
     phong = scenes.with_overrides(scenes.load(CALIBRATION / "point_phong.toml"),
                                   {"camera.resolution": [32, 24]})
