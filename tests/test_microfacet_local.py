@@ -194,3 +194,28 @@ def test_glsl_builtin_pbr_agrees_with_the_local_model():
     # a one-term variant is not built in: said in one phrase
     variant = scenes.with_overrides(scene, {"local.microfacet": "gltf-no-fresnel"})
     assert any("microfacet" in p for p in glsl.unsupported(variant))
+
+
+def test_random_gltf_materials_stay_finite_in_both_renderers():
+    """Random base colours, metallic, roughness (0 and 1 included) and ior on the stress scene:
+    both renderers finite and non-negative, and they agree where the reference is exact
+    (no ambient, no shadows: the delta-light null test)."""
+    rng = np.random.default_rng(20)
+    base = scenes.load(scenes.LIBRARY_DIR / "stress" / "microfacet.toml")
+    for trial in range(3):
+        overrides = {"camera.resolution": [40, 24], "camera.spp": 1, "ambient.color": [0.0] * 3,
+                     "effects.shadows": False}
+        for name in base.materials:
+            r = float(rng.choice([0.0, 1.0, rng.uniform()]))
+            overrides[f"materials.{name}.roughness"] = r
+            overrides[f"materials.{name}.metallic"] = float(rng.choice([0.0, 1.0, rng.uniform()]))
+            overrides[f"materials.{name}.ior"] = float(rng.uniform(1.0, 3.0))
+            overrides[f"materials.{name}.base_color"] = [float(x) for x in rng.uniform(0, 1, 3)]
+        scene = scenes.with_overrides(base, overrides)
+        local = localmodel.Renderer(scene, config=physical()).render()
+        ref = reference.Renderer(scene).render()
+        for image in (local, ref):
+            assert np.isfinite(image).all() and image.min() >= 0
+        err = np.abs(local - ref)
+        # float rounding but for a few samples at the mirror spike (alpha 0.002: D = 7.8e4)
+        assert np.mean(err > 1e-4 * max(float(ref.max()), 1e-6)) < 0.01, trial
