@@ -149,7 +149,7 @@ def approximations(scene_entries: list[dict]) -> list[dict]:
                 why = next((x["reason"] for x in lad["left_out"] if x["name"] == switch.name),
                            "not measured")
                 left_out.append({"scene": e["title"], "id": e["id"], "reason": why})
-        classic, physical = FORMULAS.get(switch.name, switch.formula)
+        classic, physical = FORMULAS.get(switch.name, (switch.what, switch.drops))
         out.append({"name": switch.name, "what": switch.what, "drops": switch.drops,
                     "classic_formula": classic, "physical_formula": physical,
                     "derived": False, "how": "", "left_out": left_out, **_summary(samples)})
