@@ -22,9 +22,11 @@ from .discover import scene_files
 from .errors import SceneError
 from .schema import (
     FORMAT,
+    MATERIAL_TAGS,
     AreaLight,
     Camera,
     DirectionalLight,
+    GltfMaterial,
     Material,
     Object,
     PointLight,
@@ -36,7 +38,7 @@ from .schema import (
 if TYPE_CHECKING:
     from pydantic_core import ErrorDetails
 
-__all__ = ["load", "loads", "from_dict", "with_overrides", "SceneError", "Scene", "Material", "Object",
+__all__ = ["load", "loads", "from_dict", "with_overrides", "SceneError", "Scene", "Material", "GltfMaterial", "Object",
            "Camera", "DirectionalLight", "PointLight", "SpotLight", "AreaLight",
            "library", "LIBRARY_DIR", "scene_files"]
 
@@ -74,6 +76,8 @@ def _key_path(loc: tuple) -> str:
             parts.append(f"[{item}]")
         elif i > 0 and isinstance(loc[i - 1], int) and item in _LIGHT_TAGS:
             continue  # the discriminator tag pydantic adds for lights[i]
+        elif i >= 2 and loc[i - 2] == "materials" and item in MATERIAL_TAGS:
+            continue  # the tag pydantic adds for materials.NAME (phong or gltf)
         else:
             parts.append(("." if parts else "") + shorten(item))
     return "".join(parts)
