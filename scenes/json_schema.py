@@ -29,7 +29,7 @@ SHIPPED = Path(__file__).with_name("scene.schema.json")
 
 #: ``Model.key`` -> description, for keys whose field has none.
 DESCRIPTIONS = {
-    "Scene.format": "scene format version: 1 (the default) or 2 (docs/format-versions.md)",
+    "Scene.format": "scene format version: 2 (the current one, the default) or 1 (docs/format-versions.md)",
     "Scene.title": "the scene's name in reports",
     "Scene.description": "a sentence shown in reports",
     "Scene.camera": "the pinhole camera both renderers share",
@@ -53,6 +53,11 @@ DESCRIPTIONS = {
     "Material.ks": "specular reflectance, linear RGB, each in [0, 1]",
     "Material.shininess": "the specular exponent, >= 0",
     "Material.ka": "ambient reflectance, each in [0, 1] (default: kd)",
+    "GltfMaterial.model": "gltf: the glTF 2.0 metallic-roughness BRDF (docs/scene-format.md)",
+    "GltfMaterial.base_color": "linear RGB, each in [0, 1]: the diffuse colour, or a metal's f0",
+    "GltfMaterial.metallic": "in [0, 1]: 0 a dielectric, 1 a metal",
+    "GltfMaterial.ior": "index of refraction, in [1, 100]; the dielectric's f0 = ((ior-1)/(ior+1))^2",
+    "GltfMaterial.base_color_texture": "not supported yet (a scene naming one is refused)",
     "Object.shape": "a built-in shape, or mesh (with file)",
     "Object.detail": "tessellation: segments around (>= 3 for round shapes)",
     "Object.file": "a .ply or .obj file, relative to the scene file; only with shape = mesh",
@@ -86,6 +91,8 @@ DESCRIPTIONS = {
     "Local.interpolate": "interpolate the normal only, or L and V too",
     "Local.spaces": "light in world space, or mix spaces (a mistake, format 2)",
     "Local.renormalize": "format 1 only: renormalize_fragment",
+    "Local.microfacet": "gltf materials: their own BRDF (gltf), one term replaced, or the Blinn-Phong mapping",
+    "Local.roughness_as_alpha": "gltf materials, a mistake: the mapping takes the roughness r for alpha",
     "Reference.spp": "the reference's samples per pixel (default: chosen from the effects)",
     "Expect.ssim": "SSIM over the covered pixels, at least (in [-1, 1])",
     "Expect.flip": "mean LDR-FLIP over the covered pixels, at most (in [0, 1])",

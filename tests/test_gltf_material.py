@@ -4,6 +4,7 @@ the documented mapping to the lecture's model (``GltfMaterial.classic``)."""
 from __future__ import annotations
 
 import math
+import re
 
 import pytest
 
@@ -61,12 +62,13 @@ def test_bad_values_one_line(extra, key, rule):
     with pytest.raises(scenes.SceneError) as err:
         load(extra)
     line = str(err.value)
-    assert "\n" not in line and line.startswith(f"g.toml: {key}: ") and rule in line, line
+    assert "\n" not in line and re.match(rf"g\.toml:\d+:\d+: {re.escape(key)}: ", line), line
+    assert rule in line, line
 
 
 def test_bad_base_color():
     text = BASE.format(extra="").replace("[0.95, 0.64, 0.54]", "[1.2, 0.5, 0.5]")
-    with pytest.raises(scenes.SceneError, match=r"^g\.toml: materials\.cu\.base_color: each component"):
+    with pytest.raises(scenes.SceneError, match=r"^g\.toml:\d+:\d+: materials\.cu\.base_color: each component"):
         scenes.loads(text, name="g.toml")
 
 
