@@ -35,6 +35,9 @@ _HOST = re.sub(r"[^A-Za-z0-9.-]", "", socket.gethostname())[:40] or "host"
 _NAME = re.compile(r"^\.lightcheck-tmp-(?P<host>[A-Za-z0-9.-]*)\+(?P<pid>\d+)\+")
 #: A temp path of another host counts as stale after this many seconds.
 STALE_AFTER_S = 24 * 3600
+#: No process id is above this (Linux's PID_MAX_LIMIT, 2^22): a name with a larger one,
+#: or with 0, is not one of ours and goes by its age, like another host's.
+MAX_PID = 2**22
 
 _live: set[Path] = set()  # temp paths of this process not yet published or removed
 
@@ -111,8 +114,9 @@ def is_stale(name: str, mtime: float, now: float | None = None) -> bool:
     match = _NAME.match(name)
     if not match:
         return name.startswith(PREFIX) and (now or time.time()) - mtime > STALE_AFTER_S
-    if match["host"] == _HOST:
-        return not _alive(int(match["pid"]))
+    digits = match["pid"]
+    if match["host"] == _HOST and len(digits) <= 7 and 0 < int(digits) <= MAX_PID:
+        return not _alive(int(digits))
     return (now or time.time()) - mtime > STALE_AFTER_S
 
 

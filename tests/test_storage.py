@@ -73,3 +73,18 @@ def test_clear_stale_temp_removes_only_what_killed_runs_left(tmp_path):
     assert sorted(p.name for p in removed) == sorted([old_file.name, old_dir.name])
     assert live.exists() and mine.exists() and not old_file.exists() and not old_dir.exists()
     assert storage.clear_stale_temp(tmp_path / "missing") == []
+
+
+@pytest.mark.parametrize("pid", ["99999999999999999999", "0", "4194305", "9" * 200])
+def test_a_stray_temp_name_with_an_impossible_pid_breaks_no_write(tmp_path, pid):
+    """`.lightcheck-tmp-HOST+99999999999999999999+x.png` is not ours: writes go on, it stays (a new file)."""
+    from lightcheck.scenes import tempfiles
+
+    stray = tmp_path / f"{storage.TMP_PREFIX}{tempfiles._HOST}+{pid}+x.png"
+    stray.write_text("x")
+    assert storage.clear_stale_temp(tmp_path) == []
+    storage.write_png(tmp_path / "a.png", np.zeros((2, 2, 3), np.float32))
+    assert (tmp_path / "a.png").is_file() and stray.exists()
+    old = time.time() - tempfiles.STALE_AFTER_S - 60
+    os.utime(stray, (old, old))
+    assert storage.clear_stale_temp(tmp_path) == [stray]
