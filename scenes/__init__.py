@@ -16,7 +16,7 @@ from pathlib import Path
 
 from pydantic import ValidationError
 
-from . import hints, limits
+from . import hints, limits, meshcheck
 from .errors import SceneError
 from .schema import (AreaLight, Camera, DirectionalLight, Material, Object, PointLight,
                      Scene, SpotLight)
@@ -163,6 +163,15 @@ def _validate(data: dict, name: str, base_dir: Path) -> Scene:
             if not is_file:
                 raise _error(f"{where}.file: no such file: {shorten(obj.file)}")
             limits.check_mesh_file(path, f"{where}.file")
+            try:  # counts and indices, before any native loader sees the file
+                lim = limits.active()
+                meshcheck.inspect(path, max_faces=lim.triangles if lim else None)
+            except meshcheck.TooLarge as exc:
+                raise limits.LimitError(f"{where}.file: {shorten(path.name)}: {exc.what}, above the "
+                                        f"limit of {exc.limit} triangles in a scene; {limits.LIFT}") from None
+            except (OSError, ValueError) as exc:
+                reason = getattr(exc, "strerror", None) or exc
+                raise _error(f"{where}.file: cannot read mesh {shorten(path.name)}: {reason}") from None
             obj = obj.model_copy(update={"file": str(path)})
         else:
             obj = obj.model_copy()

@@ -105,6 +105,7 @@ def check_samples(where: str, width: int, height: int, spp: int, key: str = "spp
 
 def check_scene(scene, name: str) -> None:
     """Every limit a loaded scene can break: pixels, spp, samples, lights, triangles."""
+    from . import meshcheck
     from .meshes import triangle_count
 
     lim = active()
@@ -121,8 +122,13 @@ def check_scene(scene, name: str) -> None:
         raise _refuse(f"{name}: lights", f"{len(scene.lights)} lights", str(lim.lights))
     total = 0
     for i, obj in enumerate(scene.objects):
-        if obj.shape == "mesh":
-            continue  # counted when the file is read (its size is checked at load)
+        if obj.file is not None:  # counted from the file itself, once per object using it
+            n = meshcheck.inspect(obj.file).triangles
+            if n > lim.triangles:
+                raise _refuse(f"{name}: objects[{i}].file", f"{Path(obj.file).name} has "
+                              f"{_count(n)} triangles", f"{_count(lim.triangles)} in a scene")
+            total += n
+            continue
         n = triangle_count(obj.shape, obj.detail)
         if n > lim.triangles:
             raise _refuse(f"{name}: objects[{i}].detail", f"{obj.shape} of detail {obj.detail} makes "

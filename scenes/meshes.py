@@ -335,6 +335,14 @@ def load_file(path) -> MeshData:
         raise ValueError(f"mesh file not found: {path}")
     if mi.variant() is None:
         raise RuntimeError("load_file needs a Mitsuba variant: call mi.set_variant() first")
+    from . import meshcheck
+
+    try:  # Mitsuba's loaders trust counts and indices: a bad index is a SIGSEGV there
+        info = meshcheck.inspect(path)
+    except OSError as error:
+        raise ValueError(f"cannot read mesh {path.name!r}: {error.strerror or error}") from None
+    except ValueError as error:
+        raise ValueError(f"cannot read mesh {path.name!r}: {error}") from None
     try:
         mesh = mi.load_dict({"type": kind, "filename": str(path)})
     except Exception as error:  # Mitsuba raises RuntimeError with a long context chain
@@ -344,6 +352,9 @@ def load_file(path) -> MeshData:
     faces = np.array(params["faces"], np.int64).reshape(-1, 3)
     if len(faces) == 0:
         raise ValueError(f"cannot read mesh {path.name!r}: it has no triangles")
+    if faces.max() >= len(positions) or faces.min() < 0 or not np.isfinite(positions).all():
+        raise ValueError(f"cannot read mesh {path.name!r}: Mitsuba read indices or positions "
+                         f"that are not valid ({info.vertices} vertices in the file)")
     normals = np.array(params["vertex_normals"], np.float64).reshape(-1, 3)
     if not mesh.has_vertex_normals() or len(normals) != len(positions):
         normals = smooth_normals(positions, faces)
