@@ -246,7 +246,7 @@ def test_a_second_run_replaces_the_report_and_keeps_the_timing_history(built, tm
     (out / "stale.txt").write_text("from the previous run")
     with cache_at(built["cache"]):
         build([scene_file(tmp_path / "s")], out, progress=False, resolution=(64, 48))
-    assert not (out / "stale.txt").exists()
+    assert (out / "stale.txt").read_text() == "from the previous run"  # not the report's: kept (issue 25)
     report = json.loads((out / "report.json").read_text())
     assert [s["title"] for s in report["scenes"]] == [HOSTILE_TITLE]
     runs = report["timing"]["runs"]

@@ -546,7 +546,7 @@ def build(scene_paths=None, out_dir="reports/latest", progress: bool = True,
     if any(wants_glsl):
         renderers.check_setup("glsl")  # a missing driver: GlslSetupError (exit 3), nothing written
     previous = _previous_runs(out_dir)
-    with storage.atomic_folder(out_dir) as folder:
+    with atomic.report_folder(out_dir) as folder:
         card_list, entries, phase_totals = _measure_all(
             loaded, ids, folder, _bars(progress), repeats=repeats, use_cache=use_cache,
             wants_glsl=wants_glsl, variant=variant, resolution=resolution)
@@ -597,7 +597,7 @@ def merge(shard_dirs, out_dir="reports/latest") -> Summary:
                  p.report["timing"]["this_run"]["total_ms"]
                  for p in sorted(parts, key=lambda p: p.report["shard"]["index"])]}}
     previous = _previous_runs(out_dir)
-    with storage.atomic_folder(out_dir) as folder:
+    with atomic.report_folder(out_dir) as folder:
         shards.copy_scene_folders(parts, folder)
         by_status, total_ms, cache_state = _write_page(
             folder, [c for _, c, _ in placed], [e for _, _, e in placed], phase_totals,
