@@ -16,6 +16,7 @@ the display encoding (``colormaps.srgb8``: clipped, sRGB).
 from __future__ import annotations
 
 import contextlib
+import errno
 import json
 import os
 import re
@@ -70,7 +71,12 @@ def atomic_file(path):
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     with tempfiles.writing(path) as tmp:
-        yield tmp
+        try:
+            yield tmp
+        except OSError as exc:  # a full disk names the file asked for, not its temp sibling
+            if exc.filename is None or Path(exc.filename) == tmp:
+                raise OSError(exc.errno, exc.strerror or str(exc), str(path)) from None
+            raise
 
 
 def write_bytes(path, data: bytes) -> Path:
@@ -102,6 +108,49 @@ def atomic_folder(target):
         os.chmod(tmp, 0o777 & ~tempfiles.umask())
         with tempfiles.deferred():  # a signal waits until the swap is done
             replace_folder(tmp, target)
+            tempfiles.untrack(tmp)
+    except BaseException:
+        tempfiles.discard(tmp)
+        raise
+
+
+@contextlib.contextmanager
+def output_set(folder):
+    """``with output_set(out) as tmp:`` write a command's files into ``tmp``; they appear in ``out``
+    together, or (on any error, a full disk, Ctrl-C) none of them does.
+
+    ``tmp`` is a temp folder inside ``out`` where it exists (one file system:
+    ``out`` may be a mount point), else beside it; a new ``out`` is ``tmp``
+    renamed, an existing one gets the files by one rename each (other files
+    in it stay). An OSError names the path under ``out``, not the temp one.
+    """
+    folder = Path(folder).absolute()
+    if os.path.lexists(folder) and not folder.is_dir():
+        raise NotADirectoryError(errno.ENOTDIR, "exists and is not a folder", str(folder))
+    fresh = not folder.exists()
+    if fresh:
+        folder.parent.mkdir(parents=True, exist_ok=True)
+    tmp = tempfiles.new_folder(folder.parent if fresh else folder)
+    try:
+        try:
+            yield tmp
+        except OSError as exc:
+            name = str(exc.filename or "")
+            if name.startswith(str(tmp)):
+                raise OSError(exc.errno, exc.strerror or str(exc),
+                              str(folder) + name[len(str(tmp)):]) from None
+            raise
+        os.chmod(tmp, 0o777 & ~tempfiles.umask())
+        with tempfiles.deferred():  # a signal waits until every file is in place
+            if fresh:
+                os.rename(tmp, folder)
+            else:
+                for root, _, names in os.walk(tmp):
+                    rel = Path(root).relative_to(tmp)
+                    (folder / rel).mkdir(exist_ok=True)
+                    for name in names:
+                        os.replace(Path(root) / name, folder / rel / name)
+                tempfiles.discard(tmp)
             tempfiles.untrack(tmp)
     except BaseException:
         tempfiles.discard(tmp)
@@ -193,7 +242,13 @@ class SceneGoldens:
 
 def _write_bitmap(path, bitmap) -> Path:
     with atomic_file(path) as tmp:
-        bitmap.write(str(tmp))
+        try:
+            bitmap.write(str(tmp))
+        except RuntimeError as exc:  # Mitsuba's FileStream: "[FileStream] ... No space left on device"
+            text = str(exc)
+            code = next((e for e in (errno.ENOSPC, errno.EDQUOT, errno.EIO, errno.EROFS)
+                         if os.strerror(e) in text), errno.EIO)
+            raise OSError(code, os.strerror(code), str(path)) from None
     return Path(path)
 
 

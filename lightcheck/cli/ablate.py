@@ -60,7 +60,10 @@ def run(args) -> int:
         bar.update(1)
         bar.set_postfix_str("rungs")
         result = ladder(scene, ref, repeats=args.repeats, progress=lambda: bar.update(1))
-    written = write_rungs(Path(args.out), result, ref) if args.out else []
+    written = []
+    if args.out:
+        with storage.output_set(args.out) as out:  # all of them, or none (a full disk)
+            written = write_rungs(out, result, ref)
     if args.json:
         print(json.dumps(json_safe(dict(result.as_dict(), reference=meta))))
     else:

@@ -32,10 +32,10 @@ def run(args) -> int:
                          progress=stage)
         bar.update(1)
     if args.out:
-        out = Path(args.out)
-        storage.write_artefacts(out, result, record=False)
-        storage.write_image(out / "local.png", result.local)
-        storage.write_image(out / "reference.png", result.reference)
+        with storage.output_set(args.out) as out:  # all of them, or none (a full disk)
+            storage.write_artefacts(out, result, record=False)
+            storage.write_image(out / "local.png", result.local)
+            storage.write_image(out / "reference.png", result.reference)
     if args.json:
         print(json.dumps(json_safe(result.as_dict())))
     else:

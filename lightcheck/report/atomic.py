@@ -205,7 +205,13 @@ def report_folder(target):
     target.parent.mkdir(parents=True, exist_ok=True)
     tmp = tempfiles.new_folder(target.parent)
     try:
-        yield tmp
+        try:
+            yield tmp
+        except OSError as exc:  # a full disk names the report's file, not its temp folder
+            name = str(exc.filename or "")
+            if name.startswith(str(tmp)):
+                raise OSError(exc.errno, exc.strerror or str(exc), str(target) + name[len(str(tmp)):]) from None
+            raise
         files = _files(tmp)
         files.pop(MANIFEST, None)
         manifest = {"format": MANIFEST_FORMAT, "files": dict(sorted(files.items()))}
