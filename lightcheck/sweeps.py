@@ -61,6 +61,12 @@ def monte_carlo(scene, ref, meta: dict, use_cache: bool, progress=None,
                                          local_error=local_error, noise=noise)
     measured = datetime.datetime.now().astimezone().isoformat(timespec="seconds")
     if path is not None:
-        storage.write_text(path, json.dumps({"measured": measured, "local_error": local_error,
-                                             "points": [p.as_dict() for p in points]}))
+        try:
+            storage.write_text(path, json.dumps({"measured": measured, "local_error": local_error,
+                                                 "points": [p.as_dict() for p in points]}))
+        except OSError as exc:  # docs/limits.md: one warning line, and the render goes on
+            from .reference.cache import _warn_once
+
+            _warn_once(f"cannot write the sweep cache {path.parent} "
+                       f"({exc.strerror or exc}); measuring goes on without it")
     return points, {"cached": False, "measured": measured}
