@@ -82,3 +82,52 @@ def test_report_with_an_unwritable_cache_warns_and_goes_on(tmp_path, capsys, mon
     assert err and all(line.startswith("lightcheck: warning: cannot write the ") for line in err), err
     assert len(err) == len(set(err)) <= 3  # once per part of the cache: reference, sweeps, cards
     assert json.loads((out / "report.json").read_text())["scenes"][0]["title"] == "robust"
+
+
+#: The fuzzer's hostile strings (tests/fuzz_helpers.py draws from the same kinds).
+HOSTILE = [
+    r"Cost: $\frac{1}{$",
+    r"$x^2$ and \alpha {unclosed",
+    "ctl \x01\x07\x1b[31m red \x7f",
+    "rtl \u202eevil\u202c and \u200f",
+    "big " + "{$\\" * 3400,  # ~10 KB
+]
+
+
+def _toml_str(text: str) -> str:
+    return json.dumps(text, ensure_ascii=True)  # a JSON string with \\uXXXX escapes is a TOML basic string
+
+
+@pytest.mark.parametrize("field", ["title", "description", "material"])
+def test_every_text_field_goes_through_the_whole_report(tmp_path, capsys, monkeypatch, field):
+    """Each hostile string in one text field: check says OK, the report is written and holds it."""
+    monkeypatch.setenv("LIGHTCHECK_CACHE", str(tmp_path / "cache"))
+    text = "\n".join(HOSTILE)
+    value = _toml_str(text)
+    if field == "title":
+        scene = SCENE.replace('title = "robust"', f"title = {value}")
+    elif field == "description":
+        scene = SCENE.replace('title = "robust"', f'title = "robust"\ndescription = {value}')
+    else:
+        scene = SCENE.replace("[materials.m]", f"[materials.{value}]").replace(
+            'material = "m"', f"material = {value}")
+    path = tmp_path / "s.toml"
+    path.write_text(scene, encoding="utf-8")
+    assert main(["check", str(path)]) == 0, capsys.readouterr().err
+    rc, err, out = _report(tmp_path, scene, capsys, tmp_path / "cache")
+    assert rc == 0, err
+    assert not [line for line in err if "warning: cannot write" not in line], err
+    report = json.loads((out / "report.json").read_text(encoding="utf-8"))
+    assert (text in _strings(report)) == (field != "material")  # a material's name is not shown
+    assert (out / "index.html").stat().st_size > 0
+
+
+def _strings(value):
+    """Every string inside a JSON value."""
+    if isinstance(value, str):
+        return [value]
+    if isinstance(value, dict):
+        return [s for v in value.values() for s in _strings(v)]
+    if isinstance(value, list):
+        return [s for v in value for s in _strings(v)]
+    return []

@@ -6,13 +6,32 @@ and no GUI backend, and written by :func:`save` (one draw, not ``savefig``'s two
 
 from __future__ import annotations
 
+import functools
+import warnings
 from pathlib import Path
 
+import matplotlib
 import numpy as np
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
 WORSE, BETTER, TOTAL = "#c0392b", "#2e8b57", "#34495e"
+#: A chart's title is cut to this many characters (the page shows it whole).
+TITLE_CHARS = 160
+
+
+def plain_text(chart):
+    """Draw every text of ``chart`` as plain text: no mathtext (a title ``Cost: $\\frac{1}{$``
+    that ``check`` accepts is the user's text, not a formula to parse). Set for the
+    call only (importing lightcheck changes no matplotlib setting)."""
+    @functools.wraps(chart)
+    def drawn(*args, **kwargs):
+        with matplotlib.rc_context({"text.parse_math": False, "text.usetex": False}), \
+                warnings.catch_warnings():
+            # a control character has no glyph: drawn as a box, not a warning on stderr
+            warnings.filterwarnings("ignore", r"Glyph \d+ .* missing from font", UserWarning)
+            return chart(*args, **kwargs)
+    return drawn
 
 
 def _figure(width: float, height: float, cols: int = 2, sharey: bool = True):
@@ -28,6 +47,9 @@ def fit_title(fig, text: str, fontsize: float) -> None:
     """
     import textwrap
 
+    text = " ".join(text.split())  # one paragraph: newlines and tabs are spaces
+    if len(text) > TITLE_CHARS:  # a 10 KB title would squeeze the axes to nothing
+        text = text[:TITLE_CHARS - 1] + "\u2026"
     title = fig.suptitle(text, fontsize=fontsize)
     renderer = fig.canvas.get_renderer()
     width = len(text)
@@ -55,6 +77,7 @@ def _bar_colours(kinds, values):
     return [TOTAL if k == "total" else (BETTER if v < 0 else WORSE) for k, v in zip(kinds, values)]
 
 
+@plain_text
 def ablation_chart(rows: list[dict], path: Path, title: str) -> None:
     """Horizontal bars of dSSIM and dFLIP against the physical rung, one bar per rung.
 
@@ -86,6 +109,7 @@ def ablation_chart(rows: list[dict], path: Path, title: str) -> None:
     save(fig, path, dpi=120)
 
 
+@plain_text
 def library_chart(entries: list[dict], path: Path) -> None:
     """Mean (bar) and worst (marker) cost of each approximation across the library, per figure.
 
@@ -125,6 +149,7 @@ def library_chart(entries: list[dict], path: Path) -> None:
     save(fig, path, dpi=110)
 
 
+@plain_text
 def accuracy_chart(points: list, path: Path, title: str, match: dict | None = None) -> None:
     """Log time on x; 1 - SSIM (left) and mean FLIP (right) on y (``accuracy.Point`` list).
 
