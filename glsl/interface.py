@@ -31,7 +31,7 @@ import numpy as np
 
 from lightcheck.scenes import geometry
 
-from .program import ShaderError
+from .program import ShaderError, read_shader
 
 # OpenGL type enums (moderngl's ``Uniform.gl_type``)
 INT, FLOAT, VEC3, MAT3, MAT4 = 0x1404, 0x1406, 0x8B51, 0x8B5B, 0x8B5C
@@ -210,12 +210,14 @@ def check_program(program, files: ShaderFiles, scene) -> None:
 
 
 _COMMENTS = re.compile(r"//[^\n]*|/\*.*?\*/", re.S)
-_OUT = re.compile(r"^\s*(?:layout\s*\([^)]*\)\s*)?out\s+(\w+)\s+(\w+)\s*;", re.M)
+# ``^[ \t]*``, not ``^\s*``: under re.M a ``\s*`` at every line start ran over all the blank
+# lines that follow it (40,000 blank lines took 37 s); the declaration's own gaps may break lines
+_OUT = re.compile(r"^[ \t]*(?:layout\s*\([^)]*\)\s*)?out\s+(\w+)\s+(\w+)\s*;", re.M)
 
 
 def check_output(fragment: Path) -> None:
     """The fragment shader declares exactly one colour output, ``out vec3`` or ``out vec4``."""
-    text = _COMMENTS.sub("", fragment.read_text(encoding="utf-8"))
+    text = _COMMENTS.sub("", read_shader(fragment))
     outs = _OUT.findall(text)
     if len(outs) != 1:
         found = ", ".join(f"{t} {n}" for t, n in outs) or "none"

@@ -37,11 +37,43 @@ class Source:
     files: list = field(default_factory=list)  # source number K -> Path
 
 
-def _read(path: Path) -> str:
+#: The largest shader file (the lecture's are a few KB); larger is refused before it is read.
+MAX_SHADER_BYTES = 1 << 20
+#: The most elements a literal array size in a shader may ask for (the lecture's arrays hold
+#: a few lights; Mesa's linker spent over 10 minutes on ``uniform vec3 x[100000000];``).
+MAX_ARRAY_ELEMENTS = 4096
+_ARRAY = re.compile(r"\[\s*(\d+)\s*[uU]?\s*\]")
+
+
+def read_shader(path: Path) -> str:
+    """The UTF-8 text of a shader file: a regular file (a FIFO does not block) of at most
+    MAX_SHADER_BYTES; anything else is one :class:`ShaderError` line naming the file."""
+    import os
+    import stat
+
+    path = Path(path)
     try:
-        return path.read_text(encoding="utf-8")
+        fd = os.open(path, os.O_RDONLY | os.O_NONBLOCK)
+        with open(fd, "rb") as fh:
+            if not stat.S_ISREG(os.fstat(fd).st_mode):
+                raise ShaderError(f"{path}: not a regular file")
+            raw = fh.read(MAX_SHADER_BYTES + 1)
     except OSError as exc:
         raise ShaderError(f"{path}: cannot read: {exc.strerror or exc}") from None
+    if len(raw) > MAX_SHADER_BYTES:
+        raise ShaderError(f"{path}: larger than {MAX_SHADER_BYTES // 1024} KB; a shader is text")
+    try:
+        text = raw.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        line = raw.count(b"\n", 0, exc.start) + 1
+        raise ShaderError(f"{path}:{line}: not UTF-8 text: byte 0x{raw[exc.start]:02x}") from None
+    for number, line in enumerate(text.splitlines(), start=1):
+        for size in _ARRAY.findall(line):
+            if len(size) > 9 or int(size) > MAX_ARRAY_ELEMENTS:
+                raise ShaderError(f"{path}:{number}: an array of {size[:20]} elements, above the "
+                                  f"limit of {MAX_ARRAY_ELEMENTS} (docs/limits.md)")
+    return text
+
 
 
 def assemble(path: Path, defines: dict[str, int] | None = None) -> Source:
@@ -49,7 +81,7 @@ def assemble(path: Path, defines: dict[str, int] | None = None) -> Source:
     path = Path(path)
     source = Source("", [path])
     lines = []
-    for number, line in enumerate(_read(path).splitlines(), start=1):
+    for number, line in enumerate(read_shader(path).splitlines(), start=1):
         match = _INCLUDE.match(line)
         if match:
             lines.extend(_include(path, number, match.group(1), source))
@@ -76,7 +108,7 @@ def _include(parent: Path, number: int, name: str, source: Source) -> list[str]:
         raise ShaderError(f"{parent}:{number}: #include \"{name}\": included twice")
     source.files.append(candidate)
     k = len(source.files) - 1
-    body = [line for line in _read(candidate).splitlines()]
+    body = [line for line in read_shader(candidate).splitlines()]
     if any(_INCLUDE.match(line) for line in body):
         raise ShaderError(f"{candidate}: nested #include is not supported")
     return [f"#line 1 {k}", *body]

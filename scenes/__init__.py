@@ -200,8 +200,9 @@ def _validate(data: dict, name: str, base_dir: Path) -> Scene:
 def _read_text(path: Path) -> str:
     """The UTF-8 text of the scene file ``path`` (a regular file of at most MAX_SCENE_BYTES)."""
     try:
-        with open(path, "rb") as fh:
-            if not stat.S_ISREG(os.fstat(fh.fileno()).st_mode):
+        fd = os.open(path, os.O_RDONLY | os.O_NONBLOCK)  # a FIFO must not block the open
+        with open(fd, "rb") as fh:
+            if not stat.S_ISREG(os.fstat(fd).st_mode):
                 raise _error(f"{path}: not a regular file")
             raw = fh.read(MAX_SCENE_BYTES + 1)
     except OSError as exc:

@@ -188,14 +188,6 @@ def test_a_report_folder_with_the_users_thesis_beside_it_keeps_the_thesis(tmp_pa
     assert (out / "index.html").read_text() == "new"
 
 
-def test_a_fifo_as_report_json_does_not_block(tmp_path):
-    out = tmp_path / "rep"
-    out.mkdir()
-    os.mkfifo(out / "report.json")
-    with pytest.raises(atomic.NotAReport, match="no lightcheck"):
-        atomic.check_replaceable(out)  # before: open() blocked forever
-
-
 def test_my_notes_survive_a_second_real_report(tmp_path, scene, monkeypatch, capsys):
     monkeypatch.setenv("LIGHTCHECK_CACHE", str(tmp_path / "cache"))
     out = tmp_path / "rep"

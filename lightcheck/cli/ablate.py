@@ -12,7 +12,7 @@ from .. import session, storage
 from ..ablate import ladder
 from ..ablate import table_lines as ladder_table
 from ..result import json_safe
-from .options import add_scene_argument, add_scene_options, load_scene, progress
+from .options import add_scene_argument, add_scene_options, check_repeats, load_scene, progress
 
 
 def table_lines(lad) -> list[str]:
@@ -52,6 +52,7 @@ def write_rungs(out: Path, lad, ref) -> list[Path]:
 
 
 def run(args) -> int:
+    check_repeats(args.repeats)
     scene = load_scene(args.scene, args)
     session.start(args.variant)
     with progress(args, "ablate", unit="step") as bar:  # the reference, then one step per rung

@@ -86,6 +86,17 @@ def parse_resolution(text: str) -> list[int]:
     return [w, h]
 
 
+#: The most warm runs ``--repeats`` may ask for (a median of 100 is as good as of a billion).
+MAX_REPEATS = 100
+
+
+def check_repeats(value: int) -> int:
+    """``--repeats`` in 1..MAX_REPEATS (0, -1 and 1000000000 are one line, exit 2)."""
+    if not 1 <= value <= MAX_REPEATS:
+        raise InputError(f"--repeats {value}: must be 1..{MAX_REPEATS} (warm runs; their median is reported)")
+    return value
+
+
 def positive(value: int, option: str) -> int:
     if value < 1:
         raise InputError(f"{option} {value}: must be >= 1")

@@ -8,10 +8,11 @@ from pathlib import Path
 
 from .. import renderers, session, storage
 from .options import (InputError, add_renderer_option, add_scene_argument, add_scene_options,
-                      check_out_file, load_scene)
+                      check_out_file, check_repeats, load_scene)
 
 
 def run(args) -> int:
+    check_repeats(args.repeats)
     if args.out is not None and Path(args.out).suffix.lower() not in (".exr", ".png"):
         raise InputError(f"--out {args.out}: must end in .exr or .png")
     if args.out is not None:

@@ -4,12 +4,12 @@ from __future__ import annotations
 
 from ..report import build, merge
 from ..report.shards import Shard
-from .options import EXIT_FAIL, InputError, add_allow_large, parse_resolution, positive
+from .options import EXIT_FAIL, InputError, add_allow_large, check_repeats, parse_resolution
 
 
 def run(args) -> int:
     resolution = parse_resolution(args.resolution) if args.resolution else None
-    positive(args.repeats, "--repeats")
+    check_repeats(args.repeats)
     if args.merge:
         if args.scenes or args.shard:
             raise InputError("--merge takes shard folders only (no SCENE, no --shard)")
