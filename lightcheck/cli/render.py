@@ -6,9 +6,11 @@ import json
 import sys
 from pathlib import Path
 
+import numpy as np
+
 from .. import renderers, session, storage
-from .options import (InputError, add_renderer_option, add_scene_argument, add_scene_options,
-                      check_out_file, check_repeats, load_scene)
+from .options import (EXIT_FAIL, InputError, add_renderer_option, add_scene_argument,
+                      add_scene_options, check_out_file, check_repeats, load_scene)
 
 
 def run(args) -> int:
@@ -22,6 +24,16 @@ def run(args) -> int:
     session.start(args.variant)
     result = renderers.render(scene, args.renderer, spp=args.spp, stats=args.stats,
                               repeats=args.repeats)
+    bad = int(np.count_nonzero(~np.isfinite(result.image).all(axis=-1)))
+    if bad:  # compare refuses such an image; render says so (docs/limits.md)
+        h, w = result.image.shape[:2]
+        where = f"{args.scene}: {args.renderer} rendered"
+        if not args.allow_nonfinite:
+            print(f"lightcheck: {where} {bad} of {w * h} pixels that are not finite (NaN or inf); "
+                  "nothing written (--allow-nonfinite writes it anyway)", file=sys.stderr)
+            return EXIT_FAIL
+        print(f"lightcheck: warning: {where} {bad} of {w * h} pixels that are not finite (NaN or inf)",
+              file=sys.stderr)
     if args.out:
         storage.write_image(args.out, result.image)
     if args.stats:
@@ -42,6 +54,9 @@ def register(sub):
     add_renderer_option(p)
     add_scene_options(p)
     p.add_argument("--out", help="output image, .exr (linear) or .png (sRGB, clipped)")
+    p.add_argument("--allow-nonfinite", action="store_true",
+                   help="write (and exit 0 for) an image with NaN or inf pixels; without it such "
+                        "an image is one line on stderr, nothing written, exit 1")
     p.add_argument("--stats", action="store_true",
                    help="print one JSON object: cold/warm ms, kernel operations, resolution, spp")
     p.add_argument("--repeats", type=int, default=5, help="warm runs for --stats (median)")

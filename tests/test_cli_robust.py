@@ -1,0 +1,46 @@
+"""Issue 25, items 10, 11 and 12 on the command line: honest exits and lines that name things."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from lightcheck import renderers
+from lightcheck.cli import main
+
+from test_absurd_inputs import BASE
+
+
+@pytest.fixture
+def scene(tmp_path):
+    path = tmp_path / "s.toml"
+    path.write_text(BASE)
+    return path
+
+
+def _nan_render(monkeypatch):
+    def render(scene, renderer="local", **kwargs):
+        w, h = scene.camera.resolution
+        image = np.full((h, w, 3), 0.5, np.float32)
+        image[0, :3] = [np.nan, np.inf, -np.inf]
+        return renderers.RenderResult(image)
+    monkeypatch.setattr(renderers, "render", render)
+
+
+def test_render_of_a_nonfinite_image_says_so_and_exits_1(tmp_path, scene, capsys, monkeypatch):
+    """Before: a user shader's NaN image was written and render exited 0 (compare refused it)."""
+    _nan_render(monkeypatch)
+    out = tmp_path / "o.exr"
+    assert main(["render", str(scene), "--out", str(out)]) == 1
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "3 of 192 pixels that are not finite" in err[0] and "s.toml" in err[0], err
+    assert not out.exists()
+    assert main(["render", str(scene), "--out", str(out), "--allow-nonfinite"]) == 0
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("lightcheck: warning:") and out.is_file()
+
+
+def test_render_of_a_finite_image_says_nothing(tmp_path, scene, capsys):
+    out = tmp_path / "o.exr"
+    assert main(["render", str(scene), "--out", str(out)]) == 0
+    assert capsys.readouterr().err == "" and out.is_file()
