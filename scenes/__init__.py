@@ -39,10 +39,23 @@ MAX_ERRORS = 3
 
 def shorten(text: str, limit: int = MAX_VALUE_CHARS) -> str:
     """``text`` cut to ``limit`` characters, the cut marked with "..." and the total length."""
-    text = str(text)
+    text = escape(str(text))
     if len(text) <= limit:
         return text
     return f"{text[:limit]}... ({len(text)} characters)"
+
+
+def escape(text: str) -> str:
+    """``text`` with control, format and bidi characters written as escapes (NUL -> \\x00,
+    ESC -> \\x1b, U+202E -> \\u202e, a newline -> \\n): an error line shows them, never acts on them."""
+    import unicodedata
+
+    if text.isprintable():
+        return text
+    return "".join(c if c.isprintable() or c == " " else
+                   (repr(c)[1:-1] if unicodedata.category(c) == "Cc" or ord(c) < 0x100
+                    else f"\\u{ord(c):04x}" if ord(c) <= 0xFFFF else f"\\U{ord(c):08x}")
+                   for c in text)
 
 
 def _error(message: str) -> SceneError:
@@ -260,10 +273,10 @@ def _set(data: dict, key: str, value) -> None:
         if not part:
             raise _error(f"--set {shorten(key)}: empty key part (write keys like camera.eye.1)")
         if isinstance(node, list):
-            if not part.isdigit():
+            if not re.fullmatch(r"[0-9]+", part):  # ASCII digits: "²".isdigit() is True
                 raise _error(f"--set {shorten(key)}: {shorten(here)} is an array, address its "
                              f"items by index 0..{len(node) - 1}, not {shorten(part)!r}")
-            if int(part) >= len(node):
+            if len(part) > 9 or int(part) >= len(node):  # 4301 digits: no int() at all
                 raise _error(f"--set {shorten(key)}: {shorten(here)} has {len(node)} item(s), "
                              f"index {shorten(part)} is out of range")
             part = int(part)

@@ -44,3 +44,31 @@ def test_render_of_a_finite_image_says_nothing(tmp_path, scene, capsys):
     out = tmp_path / "o.exr"
     assert main(["render", str(scene), "--out", str(out)]) == 0
     assert capsys.readouterr().err == "" and out.is_file()
+
+
+def _one_line(capsys) -> str:
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and len(err[0]) < 300 and "Traceback" not in err[0], err
+    return err[0]
+
+
+@pytest.mark.parametrize("index, shown", [("\u00b2", "'\u00b2'"), ("9" * 4301, "(4301 characters)"),
+                                          ("-1", "'-1'")])
+def test_a_set_index_that_is_not_a_number_names_the_key(scene, capsys, index, shown):
+    """Before: ``invalid literal for int()`` and the int-digits error, naming no key."""
+    assert main(["render", str(scene), "--set", f"objects.{index}.material=m"]) == 2
+    line = _one_line(capsys)
+    assert "--set objects." in line and shown in line and "int()" not in line, line
+
+
+@pytest.mark.parametrize("value", ["a\x00b", "esc\x1b[31mred", "rtl\u202eevil", "new\nline",
+                                   "long" * 500])
+def test_error_lines_escape_control_characters_and_stay_short(scene, capsys, value):
+    assert main(["render", str(scene), "--set", f"title.{value}=1"]) == 2
+    line = _one_line(capsys)
+    assert not any(c in line for c in "\x00\x1b\u202e\n"), repr(line)
+    with pytest.raises(SystemExit) as exit_:
+        main(["render", str(scene), "--bogus", value])  # argparse's own error, as one line
+    assert exit_.value.code == 2
+    line = _one_line(capsys)
+    assert line.startswith("lightcheck: ") and not any(c in line for c in "\x00\x1b\u202e"), repr(line)

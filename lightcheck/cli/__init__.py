@@ -26,8 +26,17 @@ __all__ = ["main", "build_parser", "InputError", "EXIT_FAIL", "EXIT_INPUT", "EXI
 COMMANDS = (check, render, compare, ablate, report)
 
 
+class _Parser(argparse.ArgumentParser):
+    """argparse, but a bad option is one line (values escaped and cut, docs/limits.md), exit 2."""
+
+    def error(self, message):
+        print(f"lightcheck: {scenes.shorten(' '.join(message.split()), 240)} "
+              f"(see {self.prog} --help)", file=sys.stderr)
+        raise SystemExit(EXIT_INPUT)
+
+
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(
+    parser = _Parser(
         prog="lightcheck",
         description="What the classic local lighting model costs, measured against Mitsuba 3.")
     parser.add_argument("--version", action="version", version=version_text())
@@ -50,18 +59,23 @@ def main(argv: list[str] | None = None) -> int:
             return _run(args)
 
 
+def _line(message) -> str:
+    """An error as one line under 300 characters, control and bidi characters escaped."""
+    return scenes.shorten(str(message).replace("\n", " "), 260)
+
+
 def _run(args) -> int:
     try:
         return args.func(args)
     except (scenes.SceneError, InputError, ValueError) as exc:
-        print(f"lightcheck: {exc}", file=sys.stderr)
+        print(f"lightcheck: {_line(exc)}", file=sys.stderr)
         return EXIT_INPUT
     except OSError as exc:  # an output that cannot be written after all (disk full, ...)
         where = f"{exc.filename}: " if exc.filename else ""
-        print(f"lightcheck: {where}{exc.strerror or exc}", file=sys.stderr)
+        print(f"lightcheck: {_line(f'{where}{exc.strerror or exc}')}", file=sys.stderr)
         return EXIT_INPUT
     except RuntimeSetupError as exc:
-        print(f"lightcheck: {exc}", file=sys.stderr)
+        print(f"lightcheck: {_line(exc)}", file=sys.stderr)
         return EXIT_SETUP
     except KeyboardInterrupt:
         print("lightcheck: interrupted", file=sys.stderr)
