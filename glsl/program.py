@@ -97,8 +97,14 @@ def assemble(path: Path, defines: dict[str, int] | None = None) -> Source:
 
 
 def _include(parent: Path, number: int, name: str, source: Source) -> list[str]:
+    from lightcheck.scenes import limits
+
     for folder in (parent.parent, BUILTIN_DIR):
         candidate = folder / name
+        if folder == parent.parent and not limits.outside_allowed() and not \
+                candidate.resolve().is_relative_to(folder.resolve()):
+            raise ShaderError(f"{parent}:{number}: #include \"{name}\": outside the shader's folder; "
+                              f"--allow-outside (or {limits.OUTSIDE_ENV}=1) allows it")
         if candidate.is_file():
             break
     else:

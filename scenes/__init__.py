@@ -133,7 +133,8 @@ def _too_many_digits(text: str) -> str:
     return f"line {line_no}: {shorten(key)}: " if key and "=" in line else f"line {line_no}: "
 
 
-def loads(text: str, name: str = "<string>", base_dir: Path | None = None) -> Scene:
+def loads(text: str, name: str = "<string>", base_dir: Path | None = None, *,
+          roots: tuple | None = None) -> Scene:
     """Parse and validate scene TOML ``text``; ``name`` is used in error messages."""
     try:
         data = tomllib.loads(text)
@@ -145,7 +146,7 @@ def loads(text: str, name: str = "<string>", base_dir: Path | None = None) -> Sc
         where = _too_many_digits(text)
         raise _error(f"{name}: {where}integer too large (more than "
                      f"{sys.get_int_max_str_digits()} digits)") from None
-    return _validate(data, name, base_dir or Path.cwd())
+    return _validate(data, name, base_dir or Path.cwd(), roots)
 
 
 def from_dict(data: dict, name: str = "<dict>", base_dir: Path | None = None) -> Scene:
@@ -156,7 +157,24 @@ def from_dict(data: dict, name: str = "<dict>", base_dir: Path | None = None) ->
     return _validate(data, name, base_dir or Path.cwd())
 
 
-def _validate(data: dict, name: str, base_dir: Path) -> Scene:
+def roots_of(scene_file: Path) -> tuple:
+    """The folders a scene file's paths must stay under: its own folder, and for a scene of
+    the library (``scenes/``) the whole library (its stress scenes share ``scenes/meshes``)."""
+    folder = Path(scene_file).absolute().parent.resolve()
+    library = LIBRARY_DIR.resolve()
+    return (folder, library) if folder.is_relative_to(library) else (folder,)
+
+
+def _inside(path: Path, roots: tuple | None) -> bool:
+    return roots is None or limits.outside_allowed() or any(path.is_relative_to(r) for r in roots)
+
+
+def _outside(where: str, given: str, roots: tuple) -> SceneError:
+    return _error(f"{where}: {shorten(given)} is outside the scene's folder {shorten(str(roots[0]), 80)}; "
+                  f"--allow-outside (or {limits.OUTSIDE_ENV}=1) allows it")
+
+
+def _validate(data: dict, name: str, base_dir: Path, roots: tuple | None = None) -> Scene:
     try:
         scene = Scene.model_validate(data)
     except ValidationError as exc:
@@ -172,7 +190,9 @@ def _validate(data: dict, name: str, base_dir: Path) -> Scene:
                 path = (base_dir / obj.file).resolve()
                 is_file = path.is_file()
             except (OSError, ValueError, RuntimeError):  # a name too long, a NUL byte, a loop
-                is_file = False
+                path, is_file = None, False
+            if path is not None and not _inside(path, roots):  # before saying whether it exists
+                raise _outside(f"{where}.file", obj.file, roots)
             if not is_file:
                 raise _error(f"{where}.file: no such file: {shorten(obj.file)}")
             limits.check_mesh_file(path, f"{where}.file")
@@ -199,13 +219,16 @@ def _validate(data: dict, name: str, base_dir: Path) -> Scene:
                 path = (base_dir / given).resolve()
                 is_file = path.is_file()
             except (OSError, ValueError, RuntimeError):
-                is_file = False
+                path, is_file = None, False
+            if path is not None and not _inside(path, roots):  # before saying whether it exists
+                raise _outside(f"{name}: glsl.{stage}", given, roots)
             if not is_file:
                 raise _error(f"{name}: glsl.{stage}: no such file: {shorten(given)}")
             files[stage] = str(path)
         update["glsl"] = scene.glsl.model_copy(update=files)
     scene = scene.model_copy(update=update)
     scene._source = name
+    scene._roots = roots
     limits.check_scene(scene, name)
     return scene
 
@@ -234,7 +257,7 @@ def _read_text(path: Path) -> str:
 def load(path: str | Path) -> Scene:
     """Load and validate the scene file at ``path``."""
     path = Path(path)
-    return loads(_read_text(path), name=path.name, base_dir=path.parent)
+    return loads(_read_text(path), name=path.name, base_dir=path.parent, roots=roots_of(path))
 
 
 def parse_override(assignment: str) -> tuple[str, object]:
@@ -296,7 +319,7 @@ def with_overrides(scene: Scene, overrides: dict[str, object], name: str = "--se
     data = _as_lists(scene.model_dump(exclude_none=True))
     for key, value in overrides.items():
         _set(data, key, value)
-    return _validate(data, name, Path.cwd())
+    return _validate(data, name, Path.cwd(), scene._roots)
 
 
 def library(pattern: str = "*.toml") -> list[Path]:

@@ -51,6 +51,32 @@ class Limits:
 DEFAULT = Limits()
 
 
+#: Set (as ``--allow-outside`` does) to let a scene file name files outside its folder.
+OUTSIDE_ENV = "LIGHTCHECK_ALLOW_OUTSIDE"
+
+
+def outside_allowed() -> bool:
+    """True where ``LIGHTCHECK_ALLOW_OUTSIDE`` lets scene files read paths outside their folder."""
+    return os.environ.get(OUTSIDE_ENV, "").strip().lower() not in ("", "0", "false", "no")
+
+
+@contextlib.contextmanager
+def allowing_outside(allow: bool = True):
+    """``with allowing_outside(args.allow_outside):`` files outside a scene's folder, for the block."""
+    if not allow:
+        yield
+        return
+    old = os.environ.get(OUTSIDE_ENV)
+    os.environ[OUTSIDE_ENV] = "1"
+    try:
+        yield
+    finally:
+        if old is None:
+            os.environ.pop(OUTSIDE_ENV, None)
+        else:
+            os.environ[OUTSIDE_ENV] = old
+
+
 def lifted() -> bool:
     """True where ``LIGHTCHECK_ALLOW_LARGE`` lifts the limits."""
     return os.environ.get(ENV, "").strip().lower() not in ("", "0", "false", "no")

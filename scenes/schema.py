@@ -365,6 +365,8 @@ class Scene(_Model):
     glsl: Optional[Glsl] = None
     #: the file name the loader read it from (for error lines)
     _source: str = PrivateAttr(default="<scene>")
+    #: the folders its files must stay under (set when loaded from a file; docs/limits.md)
+    _roots: Optional[tuple] = PrivateAttr(default=None)
 
     @model_validator(mode="before")
     @classmethod

@@ -18,7 +18,12 @@ SMALL = ["--resolution", "48x36"]
 
 
 def scene_with_shaders(folder: Path, vertex: Path, fragment: Path, name="mine.toml") -> Path:
-    """The example scene, its [glsl] table pointing at ``vertex`` and ``fragment``."""
+    """The example scene, its [glsl] table pointing at ``vertex`` and ``fragment`` (copied into
+    ``folder`` where they lie outside it: a scene reads only files under its folder)."""
+    import shutil
+
+    vertex, fragment = (p if p.parent == folder else Path(shutil.copy(p, folder / p.name))
+                        for p in (vertex, fragment))
     text = SCENE.read_text().replace('vertex = "blinn_phong.vert"', f'vertex = "{vertex}"')
     text = text.replace('fragment = "blinn_phong.frag"', f'fragment = "{fragment}"')
     path = folder / name

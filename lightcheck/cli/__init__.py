@@ -44,6 +44,9 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--allow-large", action="store_true",
                         help="lift the size limits on pixels, samples, triangles, lights and mesh "
                              "files (docs/limits.md; or set LIGHTCHECK_ALLOW_LARGE=1)")
+    parser.add_argument("--allow-outside", action="store_true",
+                        help="let a scene file name mesh and shader files (and a shader #include) "
+                             "outside its own folder (docs/limits.md; or set LIGHTCHECK_ALLOW_OUTSIDE=1)")
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
     for command in COMMANDS:
         p = command.register(sub)
@@ -55,7 +58,8 @@ def main(argv: list[str] | None = None) -> int:
     with interrupts.handled():  # Ctrl-C / SIGTERM: clean up, one line, exit 130 / 143
         parser = build_parser()
         args = parser.parse_args(argv)
-        with scenes.limits.allowing(args.allow_large):
+        with scenes.limits.allowing(args.allow_large), \
+                scenes.limits.allowing_outside(args.allow_outside):
             return _run(args)
 
 

@@ -58,6 +58,8 @@ def add_allow_large(p: argparse.ArgumentParser) -> None:
     p.add_argument("--allow-large", action="store_true", default=argparse.SUPPRESS,
                    help="lift the size limits on pixels, samples, triangles, lights and mesh "
                         "files (docs/limits.md; or set LIGHTCHECK_ALLOW_LARGE=1)")
+    p.add_argument("--allow-outside", action="store_true", default=argparse.SUPPRESS,
+                   help="let the scene name files outside its folder (docs/limits.md)")
 
 
 def add_scene_options(p: argparse.ArgumentParser) -> None:
