@@ -106,3 +106,17 @@ def test_compare_and_ablate_to_a_full_disk_leave_no_partial_set(tmp_path, small_
     assert main(args + (["--repeats", "1"] if command == "ablate" else [])) == 2
     one_line(capsys)
     assert os.listdir(out) == ["mine.txt"]
+
+
+def test_report_to_a_full_disk_names_the_file_under_out(tmp_path, small_disk, capsys, monkeypatch):
+    """Before: ``lightcheck: No space left on device`` (or the temp folder's path)."""
+    monkeypatch.setenv("LIGHTCHECK_CACHE", str(tmp_path / "cache"))
+    path = scene(tmp_path, 16, 12)
+    fill(small_disk, 24 * 1024)
+    out = small_disk / "rep"
+    rc = main(["report", str(path), "--out", str(out), "--quiet", "--resolution", "16x12",
+               "--repeats", "1"])
+    assert rc == 2
+    line = one_line(capsys)
+    assert f"{out}/" in line and "No space left on device" in line and TMP_PREFIX not in line, line
+    assert sorted(os.listdir(small_disk)) == ["filler"]

@@ -70,7 +70,12 @@ def save(fig, path: Path, dpi: float) -> None:
 
     fig.set_dpi(dpi)
     fig.canvas.draw()
-    Image.fromarray(np.asarray(fig.canvas.buffer_rgba())).save(path, format="PNG")
+    try:
+        Image.fromarray(np.asarray(fig.canvas.buffer_rgba())).save(path, format="PNG")
+    except OSError as exc:  # a full disk: PIL's error names no file
+        if exc.filename is not None:
+            raise
+        raise OSError(exc.errno, exc.strerror or str(exc), str(path)) from None
 
 
 def _bar_colours(kinds, values):
