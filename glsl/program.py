@@ -42,7 +42,16 @@ MAX_SHADER_BYTES = 1 << 20
 #: The most elements a literal array size in a shader may ask for (the lecture's arrays hold
 #: a few lights; Mesa's linker spent over 10 minutes on ``uniform vec3 x[100000000];``).
 MAX_ARRAY_ELEMENTS = 4096
-_ARRAY = re.compile(r"\[\s*(\d+)\s*[uU]?\s*\]")
+_ARRAY = re.compile(r"\[\s*(0[xX][0-9a-fA-F]+|\d+)\s*[uU]?\s*\]")  # decimal, octal (0...), hex
+
+
+def _literal(text: str) -> int:
+    """A GLSL integer literal's value (at most 20 digits are looked at: larger is huge anyway)."""
+    digits = text[:22]
+    if digits[:2] in ("0x", "0X"):
+        return int(digits, 16)
+    return int(digits, 8) if len(digits) > 1 and digits[0] == "0" and digits.isdigit() and \
+        set(digits) <= set("01234567") else int(digits)
 
 
 def read_shader(path: Path) -> str:
@@ -69,7 +78,7 @@ def read_shader(path: Path) -> str:
         raise ShaderError(f"{path}:{line}: not UTF-8 text: byte 0x{raw[exc.start]:02x}") from None
     for number, line in enumerate(text.splitlines(), start=1):
         for size in _ARRAY.findall(line):
-            if len(size) > 9 or int(size) > MAX_ARRAY_ELEMENTS:
+            if len(size) > 12 or _literal(size) > MAX_ARRAY_ELEMENTS:
                 raise ShaderError(f"{path}:{number}: an array of {size[:20]} elements, above the "
                                   f"limit of {MAX_ARRAY_ELEMENTS} (docs/limits.md)")
     return text

@@ -171,3 +171,123 @@ def mutants(rng: random.Random, per_scene: int):
                 except RecursionError:
                     continue
             yield name, blob, f"{path.name}: {what}"
+
+
+# -- mesh files and shaders (issue 25) -------------------------------------------------
+
+_PLY_HEAD = ("ply\nformat {fmt} 1.0\nelement vertex {nv}\nproperty float x\nproperty float y\n"
+             "property float z\nelement face {nf}\nproperty list {ct} {it} vertex_indices\nend_header\n")
+_CODES = {"int": "i", "uint": "I", "short": "h", "uchar": "B", "float": "f"}
+
+
+def _grid(rng: random.Random):
+    n = rng.randint(1, 6)
+    vertices = [(x, y, 0.0) for y in range(n + 1) for x in range(n + 1)]
+    faces = [(y * (n + 1) + x, y * (n + 1) + x + 1, (y + 1) * (n + 1) + x) for y in range(n) for x in range(n)]
+    return vertices, faces
+
+
+def _ply(vertices, faces, rng, fmt, nv=None, nf=None, it="int", ct="uchar") -> bytes:
+    import struct
+
+    head = _PLY_HEAD.format(fmt=fmt, nv=len(vertices) if nv is None else nv,
+                            nf=len(faces) if nf is None else nf, ct=ct, it=it).encode()
+    if fmt == "ascii":
+        body = "".join(" ".join(repr(c) for c in v) + "\n" for v in vertices)
+        body += "".join(f"{len(f)} " + " ".join(str(i) for i in f) + "\n" for f in faces)
+        return head + body.encode()
+    code = _CODES[it]
+    body = b"".join(struct.pack("<3f", *v) for v in vertices)
+    for f in faces:
+        f = [max(min(int(i) if code != "f" else i, 2**31 - 1), -2**31) for i in f]
+        if code in "IB":
+            f = [i % (256 if code == "B" else 2**32) for i in f]
+        if code == "h":
+            f = [max(min(i, 32767), -32768) for i in f]
+        body += struct.pack(f"<{_CODES[ct]}{len(f)}{code}", len(f) % 256, *f)
+    return head + body
+
+
+def mesh_mutant(rng: random.Random) -> tuple[str, bytes, str]:
+    """One mutated mesh file: (name, bytes, what was done). About half are valid-looking."""
+    vertices, faces = _grid(rng)
+    kind = rng.choice(["ply-ascii", "ply-binary", "obj"])
+    fault = rng.choice(["none", "index", "negative", "huge", "count-vertices", "count-faces",
+                        "count-words", "nan", "truncate", "flip", "two", "float-type",
+                        "polygon", "empty-face", "short-type"])
+    nv = nf = None
+    it = "int"
+    faces = [list(f) for f in faces]
+    vertices = [list(v) for v in vertices]
+    if fault == "index":
+        faces[rng.randrange(len(faces))][rng.randrange(3)] = len(vertices) + rng.choice([0, 1, 999999])
+    elif fault == "negative":
+        faces[rng.randrange(len(faces))][rng.randrange(3)] = -rng.randint(1, 10)
+    elif fault == "huge":
+        faces[0][0] = rng.choice([2**31 - 1, 2**32 - 1, 10**12])
+    elif fault == "count-vertices":
+        nv = rng.choice([0, len(vertices) + 1, 2 * 10**9, len(vertices) - 1])
+    elif fault == "count-faces":
+        nf = rng.choice([0, len(faces) + 1, 5 * 10**6, 2 * 10**9])
+    elif fault == "nan":
+        vertices[rng.randrange(len(vertices))][rng.randrange(3)] = rng.choice([math.nan, math.inf])
+    elif fault == "two":
+        faces[rng.randrange(len(faces))] = faces[0][:2]
+    elif fault == "float-type":
+        it = "float"
+    elif fault == "short-type":
+        it = rng.choice(["short", "uint", "uchar"])
+    elif fault == "polygon":
+        faces[0] = faces[0] + [rng.randrange(len(vertices) + 2) for _ in range(rng.randint(1, 5))]
+    elif fault == "empty-face":
+        faces[0] = []
+    if kind == "obj":
+        lines = [f"v {' '.join(repr(c) for c in v)}" for v in vertices]
+        lines += ["f " + " ".join(str(i + 1 if i >= 0 else i) for i in f) for f in faces]
+        if fault == "count-words":
+            lines[rng.randrange(len(lines))] += " " + rng.choice(["x", "1.5", "9" * 30, "//", "1/2/3"])
+        blob = ("\n".join(lines) + "\n").encode()
+        name = "m.obj"
+    else:
+        fmt = "ascii" if kind == "ply-ascii" else "binary_little_endian"
+        if fault == "count-words":
+            nv = rng.choice(["-3", "x", "1e9", "9" * 40])
+        blob = _ply(vertices, faces, rng, fmt, nv=nv, nf=nf, it=it)
+        name = "m.ply"
+    if fault == "truncate":
+        blob = blob[:rng.randrange(1, len(blob))]
+    elif fault == "flip":
+        data = bytearray(blob)
+        for _ in range(rng.randint(1, 4)):
+            data[rng.randrange(len(data))] = rng.randrange(256)
+        blob = bytes(data)
+    return name, blob, f"{kind}/{fault}"
+
+
+def shader_mutant(rng: random.Random) -> tuple[bytes, str]:
+    """A fragment shader with one fault: size, arrays, macros, encodings, includes."""
+    base = "#version 330 core\nout vec4 colour;\nuniform vec3 light[{n}];\nvoid main() {{ colour = vec4(1.0); }}\n"
+    fault = rng.choice(["none", "array", "blank-lines", "latin1", "nul", "include-abs",
+                        "include-up", "huge", "macro", "bom", "two-outs"])
+    text = base.format(n=rng.choice([1, 4, 64]))
+    if fault == "array":
+        text = base.format(n=rng.choice([4097, 100000000, "99999999999999999999", "0x7fffffff"]))
+    elif fault == "blank-lines":
+        text = text.replace("out vec4", "\n" * 50000 + "out vec4")
+    elif fault == "latin1":
+        return text.replace("void", "// caf\xe9\nvoid").encode("latin-1"), fault
+    elif fault == "nul":
+        return text.encode().replace(b"void", b"\x00void"), fault
+    elif fault == "include-abs":
+        text = text.replace("void", '#include "/etc/passwd"\nvoid')
+    elif fault == "include-up":
+        text = text.replace("void", '#include "../../../../etc/hostname"\nvoid')
+    elif fault == "huge":
+        text = text + "//" + "x" * (1 << 20) + "\n"
+    elif fault == "macro":
+        text = text.replace("void", "#define A(x) x x\n#define B A(A(A(A(A(A(1))))))\nvoid")
+    elif fault == "bom":
+        return b"\xef\xbb\xbf" + text.encode(), fault
+    elif fault == "two-outs":
+        text = text.replace("out vec4 colour;", "out vec4 colour;\nout vec3 other;")
+    return text.encode(), fault

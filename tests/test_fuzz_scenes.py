@@ -42,7 +42,8 @@ def _check(path, capsys) -> tuple[int, list[str]]:
 
 
 @pytest.mark.parametrize("seed", [FIXED_SEED, RANDOM_SEED], ids=["fixed-seed", "random-seed"])
-def test_check_of_every_mutant_is_one_line_or_ok(seed, tmp_path, capsys):
+def test_check_of_every_mutant_is_one_line_or_ok(seed, tmp_path, capsys, monkeypatch):
+    monkeypatch.setenv("LIGHTCHECK_ALLOW_OUTSIDE", "1")  # mutants in tmp use the library's meshes
     with capsys.disabled():
         print(f"\n[fuzz] seed {seed} (replay: LIGHTCHECK_FUZZ_SEED={seed})", flush=True)
     rng = random.Random(seed)

@@ -91,12 +91,12 @@ def test_a_latin1_byte_in_a_shader_names_the_file_and_line(tmp_path):
 
 
 @pytest.mark.parametrize("decl", ["uniform vec3 x[100000000];", "uniform float w[4097u];",
-                                  "vec4 a[2][99999999999999999999];"])
+                                  "vec4 a[2][99999999999999999999];", "uniform vec3 h[0x7fffffff];"])
 def test_a_huge_array_in_a_shader_is_refused_before_the_driver(tmp_path, decl):
     """``uniform vec3 x[100000000];`` kept Mesa's linker busy for more than 10 minutes."""
     frag = tmp_path / "f.glsl"
     frag.write_text(f"#version 330 core\nout vec4 c;\n{decl}\nvoid main() {{ c = vec4(1); }}\n")
-    with pytest.raises(program.ShaderError, match=rf"^{frag}:3: an array of \d+ elements, above"):
+    with pytest.raises(program.ShaderError, match=rf"^{frag}:3: an array of \w+ elements, above"):
         program.assemble(frag)
     frag.write_text("#version 330 core\nout vec4 c;\nuniform vec3 x[4096];\nvoid main() {}\n")
     assert "x[4096]" in program.assemble(frag).text
