@@ -13,6 +13,7 @@ error: ...") are mapped back to the file and line they came from.
 
 from __future__ import annotations
 
+import os
 import re
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -57,7 +58,6 @@ def _literal(text: str) -> int:
 def read_shader(path: Path) -> str:
     """The UTF-8 text of a shader file: a regular file (a FIFO does not block) of at most
     MAX_SHADER_BYTES; anything else is one :class:`ShaderError` line naming the file."""
-    import os
     import stat
 
     path = Path(path)
@@ -169,3 +169,74 @@ def link(ctx, vertex: Source, fragment: Source, geometry: Source | None = None):
                            geometry_shader=geometry.text if geometry is not None else None)
     except moderngl.Error as exc:
         raise compile_error(str(exc), sources) from None
+
+
+#: Seconds the driver may take to compile and link a user's shaders (a trial in a child process).
+COMPILE_BUDGET_S = float(os.environ.get("LIGHTCHECK_SHADER_BUDGET_S", "") or 60)
+#: Address space of that child (its own Mesa/LLVM included).
+COMPILE_MEMORY = 16 * 2**30
+
+_TRIAL = r"""
+import ctypes, json, os, resource, signal, sys
+parent = int(sys.argv[1])
+try:  # die with the parent (a Ctrl-C there must not leave the driver running here)
+    ctypes.CDLL(None, use_errno=True).prctl(1, signal.SIGKILL)
+except Exception:
+    pass
+if os.getppid() != parent:
+    sys.exit(3)
+limit = int(sys.argv[2])
+resource.setrlimit(resource.RLIMIT_AS, (limit, limit))
+sources = json.loads(sys.stdin.read())
+import moderngl
+ctx = moderngl.create_standalone_context(backend="egl", require=330)
+try:
+    ctx.program(vertex_shader=sources["vertex"], fragment_shader=sources["fragment"])
+except moderngl.Error as exc:
+    print(json.dumps({"error": str(exc)}))
+else:
+    print(json.dumps({"ok": True}))
+"""
+
+
+def trial_link(vertex: Source, fragment: Source, budget_s: float | None = None) -> None:
+    """Compile and link a user's shaders once in a child process with a time and memory budget.
+
+    The driver runs in native code that no signal interrupts (Mesa spent over 10 minutes
+    on ``uniform vec3 x[N]`` with a huge N given by a macro, deaf to SIGINT and SIGTERM).
+    The child is killed when the budget is spent (or dies with this process, on Ctrl-C);
+    a compile error is the usual :class:`ShaderError` line, and the real link in this
+    process follows only a trial that succeeded.
+    """
+    import json
+    import subprocess
+    import sys
+
+    budget = COMPILE_BUDGET_S if budget_s is None else budget_s
+    names = f"{vertex.files[0]} + {fragment.files[0]}"
+    proc = subprocess.Popen([sys.executable, "-c", _TRIAL, str(os.getpid()), str(COMPILE_MEMORY)],
+                            stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                            text=True)
+    try:
+        out, err = proc.communicate(json.dumps({"vertex": vertex.text, "fragment": fragment.text}),
+                                    timeout=budget)
+    except subprocess.TimeoutExpired:
+        proc.kill()
+        proc.wait()
+        raise ShaderError(f"{names}: the driver took more than {budget:g} s to compile and link "
+                          "them (stopped); arrays or macros too large? (docs/limits.md)") from None
+    except BaseException:
+        proc.kill()
+        raise
+    try:
+        result = json.loads(out.strip().splitlines()[-1])
+    except (ValueError, IndexError):
+        import signal
+
+        reason = (f"it crashed, {signal.Signals(-proc.returncode).name}" if proc.returncode < 0 else
+                  next((line for line in reversed(err.splitlines()) if line.strip()), "no output"))
+        if "MemoryError" in err or "bad_alloc" in err:
+            reason = f"more than {COMPILE_MEMORY >> 30} GB of memory"
+        raise ShaderError(f"{names}: the driver failed compiling them ({reason[:120]})") from None
+    if "error" in result:
+        raise compile_error(result["error"], {"vertex": vertex, "fragment": fragment})

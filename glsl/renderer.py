@@ -122,8 +122,9 @@ class Renderer:
     def _programs(self) -> dict:
         """shading (or "user") -> linked program."""
         if self.files is not None:
-            prog = program.link(self.ctx, program.assemble(self.files.vertex),
-                                program.assemble(self.files.fragment))
+            vert, frag = program.assemble(self.files.vertex), program.assemble(self.files.fragment)
+            program.trial_link(vert, frag)  # a runaway driver is stopped there, not here
+            prog = program.link(self.ctx, vert, frag)
             interface.check_program(prog, self.files, self.scene)
             return {"user": prog}
         defines = {**self.config.defines(), "MAX_LIGHTS": self._max_lights()}

@@ -112,3 +112,33 @@ def test_a_shader_over_the_size_limit_or_not_a_file_is_refused(tmp_path):
     os.mkfifo(fifo)
     with pytest.raises(program.ShaderError, match="not a regular file"):
         program.assemble(fifo)
+
+
+EXAMPLES = __import__("pathlib").Path(__file__).resolve().parent.parent / "docs" / "examples" / "glsl"
+
+
+def test_a_runaway_shader_link_is_stopped_in_its_child_process(tmp_path):
+    """``#define HUGE_N 100000000`` then ``uniform vec3 huge[HUGE_N];`` (no literal size to check):
+    Mesa's linker ran for over 10 minutes, deaf to signals; now it runs in a child process
+    with a time and memory budget, and the render is one line, exit 2."""
+    import shutil
+
+    for name in ("ellipsoid.toml", "blinn_phong.vert", "blinn_phong.frag"):
+        shutil.copy(EXAMPLES / name, tmp_path / name)
+    frag = (tmp_path / "blinn_phong.frag").read_text()
+    frag = frag.replace("#version 330 core", "#version 330 core\n#define HUGE_N 100000000\n"
+                        "uniform vec3 huge[HUGE_N];", 1)
+    frag = frag.replace("color = vec4(clamp(result, 0.0, 1.0), 1.0);",
+                        "color = vec4(clamp(result + huge[int(gl_FragCoord.x)], 0.0, 1.0), 1.0);")
+    assert "huge[int(" in frag
+    (tmp_path / "blinn_phong.frag").write_text(frag)
+    env = dict(os.environ, LIGHTCHECK_CACHE=str(tmp_path / "cache"), LIGHTCHECK_SHADER_BUDGET_S="20")
+    proc = subprocess.run([sys.executable, "-m", "lightcheck", "render", str(tmp_path / "ellipsoid.toml"),
+                           "--renderer", "glsl", "--resolution", "32x24", "--out", str(tmp_path / "o.png")],
+                          capture_output=True, text=True, timeout=300, env=env)
+    if proc.returncode == 3:
+        pytest.skip(f"no OpenGL here: {proc.stderr.strip()}")
+    err = proc.stderr.strip().splitlines()
+    assert proc.returncode == 2 and len(err) == 1, err
+    assert "blinn_phong.frag" in err[0] and ("took more than 20 s" in err[0] or "driver failed" in err[0])
+    assert not (tmp_path / "o.png").exists()
