@@ -70,7 +70,8 @@ def test_repeats_out_of_range_is_one_line(tmp_path, capsys, command, value):
 def test_the_output_scan_is_linear_in_blank_lines(tmp_path):
     """40,000 blank lines took 37 s in the quadratic ``_OUT`` regex; 200,000 would take ~15 min."""
     frag = tmp_path / "f.glsl"
-    frag.write_text("#version 330 core\n" + "\n" * 200_000 + "out vec4 colour;\nvoid main() {}\n")
+    # blank lines where no ``out`` follows them (measured: 40,000 took 41.9 s before, 0.009 s after)
+    frag.write_text("#version 330 core\nout vec4 colour;\n" + "\n" * 200_000 + "void main() {}\n")
     code = ("import sys; from pathlib import Path; from lightcheck.glsl import interface; "
             "interface.check_output(Path(sys.argv[1])); print('ok')")
     proc = subprocess.run([sys.executable, "-c", code, str(frag)], capture_output=True, text=True,
