@@ -13,6 +13,7 @@ error: ...") are mapped back to the file and line they came from.
 
 from __future__ import annotations
 
+import os
 import re
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -37,11 +38,51 @@ class Source:
     files: list = field(default_factory=list)  # source number K -> Path
 
 
-def _read(path: Path) -> str:
+#: The largest shader file (the lecture's are a few KB); larger is refused before it is read.
+MAX_SHADER_BYTES = 1 << 20
+#: The most elements a literal array size in a shader may ask for (the lecture's arrays hold
+#: a few lights; Mesa's linker spent over 10 minutes on ``uniform vec3 x[100000000];``).
+MAX_ARRAY_ELEMENTS = 4096
+_ARRAY = re.compile(r"\[\s*(0[xX][0-9a-fA-F]+|\d+)\s*[uU]?\s*\]")  # decimal, octal (0...), hex
+
+
+def _literal(text: str) -> int:
+    """A GLSL integer literal's value (at most 20 digits are looked at: larger is huge anyway)."""
+    digits = text[:22]
+    if digits[:2] in ("0x", "0X"):
+        return int(digits, 16)
+    return int(digits, 8) if len(digits) > 1 and digits[0] == "0" and digits.isdigit() and \
+        set(digits) <= set("01234567") else int(digits)
+
+
+def read_shader(path: Path) -> str:
+    """The UTF-8 text of a shader file: a regular file (a FIFO does not block) of at most
+    MAX_SHADER_BYTES; anything else is one :class:`ShaderError` line naming the file."""
+    import stat
+
+    path = Path(path)
     try:
-        return path.read_text(encoding="utf-8")
+        fd = os.open(path, os.O_RDONLY | os.O_NONBLOCK)
+        with open(fd, "rb") as fh:
+            if not stat.S_ISREG(os.fstat(fd).st_mode):
+                raise ShaderError(f"{path}: not a regular file")
+            raw = fh.read(MAX_SHADER_BYTES + 1)
     except OSError as exc:
         raise ShaderError(f"{path}: cannot read: {exc.strerror or exc}") from None
+    if len(raw) > MAX_SHADER_BYTES:
+        raise ShaderError(f"{path}: larger than {MAX_SHADER_BYTES // 1024} KB; a shader is text")
+    try:
+        text = raw.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        line = raw.count(b"\n", 0, exc.start) + 1
+        raise ShaderError(f"{path}:{line}: not UTF-8 text: byte 0x{raw[exc.start]:02x}") from None
+    for number, line in enumerate(text.splitlines(), start=1):
+        for size in _ARRAY.findall(line):
+            if len(size) > 12 or _literal(size) > MAX_ARRAY_ELEMENTS:
+                raise ShaderError(f"{path}:{number}: an array of {size[:20]} elements, above the "
+                                  f"limit of {MAX_ARRAY_ELEMENTS} (docs/limits.md)")
+    return text
+
 
 
 def assemble(path: Path, defines: dict[str, int] | None = None) -> Source:
@@ -49,7 +90,7 @@ def assemble(path: Path, defines: dict[str, int] | None = None) -> Source:
     path = Path(path)
     source = Source("", [path])
     lines = []
-    for number, line in enumerate(_read(path).splitlines(), start=1):
+    for number, line in enumerate(read_shader(path).splitlines(), start=1):
         match = _INCLUDE.match(line)
         if match:
             lines.extend(_include(path, number, match.group(1), source))
@@ -65,8 +106,14 @@ def assemble(path: Path, defines: dict[str, int] | None = None) -> Source:
 
 
 def _include(parent: Path, number: int, name: str, source: Source) -> list[str]:
+    from lightcheck.scenes import limits
+
     for folder in (parent.parent, BUILTIN_DIR):
         candidate = folder / name
+        if folder == parent.parent and not limits.outside_allowed() and not \
+                candidate.resolve().is_relative_to(folder.resolve()):
+            raise ShaderError(f"{parent}:{number}: #include \"{name}\": outside the shader's folder; "
+                              f"--allow-outside (or {limits.OUTSIDE_ENV}=1) allows it")
         if candidate.is_file():
             break
     else:
@@ -76,7 +123,7 @@ def _include(parent: Path, number: int, name: str, source: Source) -> list[str]:
         raise ShaderError(f"{parent}:{number}: #include \"{name}\": included twice")
     source.files.append(candidate)
     k = len(source.files) - 1
-    body = [line for line in _read(candidate).splitlines()]
+    body = [line for line in read_shader(candidate).splitlines()]
     if any(_INCLUDE.match(line) for line in body):
         raise ShaderError(f"{candidate}: nested #include is not supported")
     return [f"#line 1 {k}", *body]
@@ -122,3 +169,74 @@ def link(ctx, vertex: Source, fragment: Source, geometry: Source | None = None):
                            geometry_shader=geometry.text if geometry is not None else None)
     except moderngl.Error as exc:
         raise compile_error(str(exc), sources) from None
+
+
+#: Seconds the driver may take to compile and link a user's shaders (a trial in a child process).
+COMPILE_BUDGET_S = float(os.environ.get("LIGHTCHECK_SHADER_BUDGET_S", "") or 60)
+#: Address space of that child (its own Mesa/LLVM included).
+COMPILE_MEMORY = 16 * 2**30
+
+_TRIAL = r"""
+import ctypes, json, os, resource, signal, sys
+parent = int(sys.argv[1])
+try:  # die with the parent (a Ctrl-C there must not leave the driver running here)
+    ctypes.CDLL(None, use_errno=True).prctl(1, signal.SIGKILL)
+except Exception:
+    pass
+if os.getppid() != parent:
+    sys.exit(3)
+limit = int(sys.argv[2])
+resource.setrlimit(resource.RLIMIT_AS, (limit, limit))
+sources = json.loads(sys.stdin.read())
+import moderngl
+ctx = moderngl.create_standalone_context(backend="egl", require=330)
+try:
+    ctx.program(vertex_shader=sources["vertex"], fragment_shader=sources["fragment"])
+except moderngl.Error as exc:
+    print(json.dumps({"error": str(exc)}))
+else:
+    print(json.dumps({"ok": True}))
+"""
+
+
+def trial_link(vertex: Source, fragment: Source, budget_s: float | None = None) -> None:
+    """Compile and link a user's shaders once in a child process with a time and memory budget.
+
+    The driver runs in native code that no signal interrupts (Mesa spent over 10 minutes
+    on ``uniform vec3 x[N]`` with a huge N given by a macro, deaf to SIGINT and SIGTERM).
+    The child is killed when the budget is spent (or dies with this process, on Ctrl-C);
+    a compile error is the usual :class:`ShaderError` line, and the real link in this
+    process follows only a trial that succeeded.
+    """
+    import json
+    import subprocess
+    import sys
+
+    budget = COMPILE_BUDGET_S if budget_s is None else budget_s
+    names = f"{vertex.files[0]} + {fragment.files[0]}"
+    proc = subprocess.Popen([sys.executable, "-c", _TRIAL, str(os.getpid()), str(COMPILE_MEMORY)],
+                            stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                            text=True)
+    try:
+        out, err = proc.communicate(json.dumps({"vertex": vertex.text, "fragment": fragment.text}),
+                                    timeout=budget)
+    except subprocess.TimeoutExpired:
+        proc.kill()
+        proc.wait()
+        raise ShaderError(f"{names}: the driver took more than {budget:g} s to compile and link "
+                          "them (stopped); arrays or macros too large? (docs/limits.md)") from None
+    except BaseException:
+        proc.kill()
+        raise
+    try:
+        result = json.loads(out.strip().splitlines()[-1])
+    except (ValueError, IndexError):
+        import signal
+
+        reason = (f"it crashed, {signal.Signals(-proc.returncode).name}" if proc.returncode < 0 else
+                  next((line for line in reversed(err.splitlines()) if line.strip()), "no output"))
+        if "MemoryError" in err or "bad_alloc" in err:
+            reason = f"more than {COMPILE_MEMORY >> 30} GB of memory"
+        raise ShaderError(f"{names}: the driver failed compiling them ({reason[:120]})") from None
+    if "error" in result:
+        raise compile_error(result["error"], {"vertex": vertex, "fragment": fragment})

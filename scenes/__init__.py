@@ -17,7 +17,7 @@ from typing import TYPE_CHECKING
 
 from pydantic import ValidationError
 
-from . import hints, limits, locate
+from . import hints, limits, locate, meshcheck
 from .discover import scene_files
 from .errors import SceneError
 from .schema import (
@@ -57,10 +57,23 @@ MAX_ERRORS = 3
 
 def shorten(text: str, limit: int = MAX_VALUE_CHARS) -> str:
     """``text`` cut to ``limit`` characters, the cut marked with "..." and the total length."""
-    text = str(text)
+    text = escape(str(text))
     if len(text) <= limit:
         return text
     return f"{text[:limit]}... ({len(text)} characters)"
+
+
+def escape(text: str) -> str:
+    """``text`` with control, format and bidi characters written as escapes (NUL -> \\x00,
+    ESC -> \\x1b, U+202E -> \\u202e, a newline -> \\n): an error line shows them, never acts on them."""
+    import unicodedata
+
+    if text.isprintable():
+        return text
+    return "".join(c if c.isprintable() or c == " " else
+                   (repr(c)[1:-1] if unicodedata.category(c) == "Cc" or ord(c) < 0x100
+                    else f"\\u{ord(c):04x}" if ord(c) <= 0xFFFF else f"\\U{ord(c):08x}")
+                   for c in text)
 
 
 def _error(message: str) -> SceneError:
@@ -207,7 +220,8 @@ def _toml_position(exc: tomllib.TOMLDecodeError) -> tuple[str, int | None, int |
     return str(exc)[:match.start()], int(match.group(1)), int(match.group(2))
 
 
-def loads(text: str, name: str = "<string>", base_dir: Path | None = None) -> Scene:
+def loads(text: str, name: str = "<string>", base_dir: Path | None = None, *,
+          roots: tuple | None = None) -> Scene:
     """Parse and validate scene TOML ``text``; ``name`` is used in error messages, with the line
     and column of the offending key: ``scenes/a.toml:14:1: lights[0].cutoff: ...``."""
     try:
@@ -226,7 +240,7 @@ def loads(text: str, name: str = "<string>", base_dir: Path | None = None) -> Sc
         raise _error(f"{name}: {where}integer too large (more than "
                      f"{sys.get_int_max_str_digits()} digits)") from None
     try:
-        return _validate(data, name, base_dir or Path.cwd())
+        return _validate(data, name, base_dir or Path.cwd(), roots)
     except SceneError as exc:
         raise _located(exc, name, text) from None
 
@@ -262,7 +276,25 @@ def _relative_to(given: str, base_dir: Path) -> str:
     return f" (paths are relative to the scene file's folder, {shorten(str(base_dir), 80)})"
 
 
-def _validate(data: dict, name: str, base_dir: Path) -> Scene:
+def roots_of(scene_file: Path) -> tuple:
+    """The folders a scene file's paths must stay under: its own folder, and for a scene of
+    the library (``scenes/``) the whole library (its stress scenes share ``scenes/meshes``)."""
+    folder = Path(scene_file).absolute().parent.resolve()
+    library = LIBRARY_DIR.resolve()
+    return (folder, library) if folder.is_relative_to(library) else (folder,)
+
+
+def _inside(path: Path, roots: tuple | None) -> bool:
+    return roots is None or limits.outside_allowed() or any(path.is_relative_to(r) for r in roots)
+
+
+def _outside(where: str, given: str, roots: tuple | None) -> SceneError:
+    folder = str(roots[0]) if roots else "."
+    return _error(f"{where}: {shorten(given)} is outside the scene's folder {shorten(folder, 80)}; "
+                  f"--allow-outside (or {limits.OUTSIDE_ENV}=1) allows it")
+
+
+def _validate(data: dict, name: str, base_dir: Path, roots: tuple | None = None) -> Scene:
     try:
         scene = Scene.model_validate(data)
     except ValidationError as exc:
@@ -278,11 +310,23 @@ def _validate(data: dict, name: str, base_dir: Path) -> Scene:
                 path = (base_dir / obj.file).resolve()
                 is_file = path.is_file()
             except (OSError, ValueError, RuntimeError):  # a name too long, a NUL byte, a loop
-                is_file = False
+                path, is_file = None, False
+            if path is not None and not _inside(path, roots):  # before saying whether it exists
+                raise _outside(f"{where}.file", obj.file, roots)
             if not is_file:
                 raise _error(f"{where}.file: no such file: {shorten(obj.file)}"
                              f"{_relative_to(obj.file, base_dir)}")
+            assert path is not None  # is_file
             limits.check_mesh_file(path, f"{where}.file")
+            try:  # counts and indices, before any native loader sees the file
+                lim = limits.active()
+                meshcheck.inspect(path, max_faces=lim.triangles if lim else None)
+            except meshcheck.TooLarge as exc:
+                raise limits.LimitError(f"{where}.file: {shorten(path.name)}: {exc.what}, above the "
+                                        f"limit of {exc.limit} triangles in a scene; {limits.LIFT}") from None
+            except (OSError, ValueError) as exc:
+                reason = getattr(exc, "strerror", None) or exc
+                raise _error(f"{where}.file: cannot read mesh {shorten(path.name)}: {reason}") from None
             obj = obj.model_copy(update={"file": str(path)})
         else:
             obj = obj.model_copy()
@@ -297,7 +341,9 @@ def _validate(data: dict, name: str, base_dir: Path) -> Scene:
                 path = (base_dir / given).resolve()
                 is_file = path.is_file()
             except (OSError, ValueError, RuntimeError):
-                is_file = False
+                path, is_file = None, False
+            if path is not None and not _inside(path, roots):  # before saying whether it exists
+                raise _outside(f"{name}: glsl.{stage}", given, roots)
             if not is_file:
                 raise _error(f"{name}: glsl.{stage}: no such file: {shorten(given)}"
                              f"{_relative_to(given, base_dir)}")
@@ -306,6 +352,7 @@ def _validate(data: dict, name: str, base_dir: Path) -> Scene:
     scene = scene.model_copy(update=update)
     scene._source = name
     scene._written_format = data.get("format", FORMAT)
+    scene._roots = roots
     limits.check_scene(scene, name)
     _format1_notice(data, name, base_dir)
     return scene
@@ -314,8 +361,9 @@ def _validate(data: dict, name: str, base_dir: Path) -> Scene:
 def _read_text(path: Path) -> str:
     """The UTF-8 text of the scene file ``path`` (a regular file of at most MAX_SCENE_BYTES)."""
     try:
-        with open(path, "rb") as fh:
-            if not stat.S_ISREG(os.fstat(fh.fileno()).st_mode):
+        fd = os.open(path, os.O_RDONLY | os.O_NONBLOCK)  # a FIFO must not block the open
+        with open(fd, "rb") as fh:
+            if not stat.S_ISREG(os.fstat(fd).st_mode):
                 raise _error(f"{path}: not a regular file")
             raw = fh.read(MAX_SCENE_BYTES + 1)
     except OSError as exc:
@@ -335,7 +383,7 @@ def load(path: str | Path) -> Scene:
     """Load and validate the scene file at ``path``; errors name it as given (``scenes/a.toml``)."""
     name = os.fspath(path)
     path = Path(path)
-    return loads(_read_text(path), name=name, base_dir=path.parent)
+    return loads(_read_text(path), name=name, base_dir=path.parent, roots=roots_of(path))
 
 
 def parse_override(assignment: str) -> tuple[str, object]:
@@ -374,10 +422,10 @@ def _set(data: dict, key: str, value) -> None:
         if not part:
             raise _error(f"--set {shorten(key)}: empty key part (write keys like camera.eye.1)")
         if isinstance(node, list):
-            if not part.isdigit():
+            if not re.fullmatch(r"[0-9]+", part):  # ASCII digits: "²".isdigit() is True
                 raise _error(f"--set {shorten(key)}: {shorten(here)} is an array, address its "
                              f"items by index 0..{len(node) - 1}, not {shorten(part)!r}")
-            if int(part) >= len(node):
+            if len(part) > 9 or int(part) >= len(node):  # 4301 digits: no int() at all
                 raise _error(f"--set {shorten(key)}: {shorten(here)} has {len(node)} item(s), "
                              f"index {shorten(part)} is out of range")
             part = int(part)
@@ -401,7 +449,7 @@ def with_overrides(scene: Scene, overrides: dict[str, object], name: str = "--se
     data = _as_lists(scene.model_dump(exclude_none=True))
     for key, value in overrides.items():
         _set(data, key, value)
-    return _validate(data, name, base_dir or Path.cwd()).as_written(scene.written_format)
+    return _validate(data, name, base_dir or Path.cwd(), scene._roots).as_written(scene.written_format)
 
 
 def library(pattern: str = "*.toml") -> list[Path]:

@@ -55,6 +55,32 @@ DEFAULT = Limits()
 _allowed: contextvars.ContextVar[bool] = contextvars.ContextVar("lightcheck_allow_large", default=False)
 
 
+#: Set (as ``--allow-outside`` does) to let a scene file name files outside its folder.
+OUTSIDE_ENV = "LIGHTCHECK_ALLOW_OUTSIDE"
+
+
+def outside_allowed() -> bool:
+    """True where ``LIGHTCHECK_ALLOW_OUTSIDE`` lets scene files read paths outside their folder."""
+    return os.environ.get(OUTSIDE_ENV, "").strip().lower() not in ("", "0", "false", "no")
+
+
+@contextlib.contextmanager
+def allowing_outside(allow: bool = True):
+    """``with allowing_outside(args.allow_outside):`` files outside a scene's folder, for the block."""
+    if not allow:
+        yield
+        return
+    old = os.environ.get(OUTSIDE_ENV)
+    os.environ[OUTSIDE_ENV] = "1"
+    try:
+        yield
+    finally:
+        if old is None:
+            os.environ.pop(OUTSIDE_ENV, None)
+        else:
+            os.environ[OUTSIDE_ENV] = old
+
+
 def lifted() -> bool:
     """True where ``--allow-large`` (:func:`allowing`) or ``LIGHTCHECK_ALLOW_LARGE`` lifts the limits."""
     return _allowed.get() or os.environ.get(ENV, "").strip().lower() not in ("", "0", "false", "no")
@@ -109,6 +135,7 @@ def check_samples(where: str, width: int, height: int, spp: int, key: str = "spp
 
 def check_scene(scene, name: str) -> None:
     """Every limit a loaded scene can break: pixels, spp, samples, lights, triangles."""
+    from . import meshcheck
     from .meshes import triangle_count
 
     lim = active()
@@ -125,8 +152,13 @@ def check_scene(scene, name: str) -> None:
         raise _refuse(f"{name}: lights", f"{len(scene.lights)} lights", str(lim.lights))
     total = 0
     for i, obj in enumerate(scene.objects):
-        if obj.shape == "mesh":
-            continue  # counted when the file is read (its size is checked at load)
+        if obj.file is not None:  # counted from the file itself, once per object using it
+            n = meshcheck.inspect(obj.file).triangles
+            if n > lim.triangles:
+                raise _refuse(f"{name}: objects[{i}].file", f"{Path(obj.file).name} has "
+                              f"{_count(n)} triangles", f"{_count(lim.triangles)} in a scene")
+            total += n
+            continue
         n = triangle_count(obj.shape, obj.detail)
         if n > lim.triangles:
             raise _refuse(f"{name}: objects[{i}].detail", f"{obj.shape} of detail {obj.detail} makes "

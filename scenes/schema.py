@@ -528,6 +528,8 @@ class Scene(_Model):
     _source: str = PrivateAttr(default="<scene>")
     #: the format its ``[local]`` table was written in (1: read with format 1's meaning)
     _written_format: int = PrivateAttr(default=FORMAT)
+    #: the folders its files must stay under (set when loaded from a file; docs/limits.md)
+    _roots: Optional[tuple] = PrivateAttr(default=None)
 
     @model_validator(mode="before")
     @classmethod

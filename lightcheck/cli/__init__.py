@@ -33,8 +33,17 @@ __all__ = ["main", "build_parser", "InputError", "EXIT_FAIL", "EXIT_INPUT", "EXI
 COMMANDS = (check, render, compare, ablate, report, schema, cache)
 
 
+class _Parser(argparse.ArgumentParser):
+    """argparse, but a bad option is one line (values escaped and cut, docs/limits.md), exit 2."""
+
+    def error(self, message):
+        print(f"lightcheck: {scenes.shorten(' '.join(message.split()), 240)} "
+              f"(see {self.prog} --help)", file=sys.stderr)
+        raise SystemExit(EXIT_INPUT)
+
+
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(
+    parser = _Parser(
         prog="lightcheck",
         description="What the classic local lighting model costs, measured against Mitsuba 3.",
         epilog=docs_epilog(), formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -43,6 +52,9 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--allow-large", action="store_true",
                         help="lift the size limits on pixels, samples, triangles, lights and mesh "
                              "files (docs/limits.md; or set LIGHTCHECK_ALLOW_LARGE=1)")
+    parser.add_argument("--allow-outside", action="store_true",
+                        help="let a scene file name mesh and shader files (and a shader #include) "
+                             "outside its own folder (docs/limits.md; or set LIGHTCHECK_ALLOW_OUTSIDE=1)")
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
     for command in COMMANDS:
         p = command.register(sub)
@@ -56,22 +68,28 @@ def main(argv: list[str] | None = None) -> int:
     with interrupts.handled():  # Ctrl-C / SIGTERM: clean up, one line, exit 130 / 143
         parser = build_parser()
         args = parser.parse_args(argv)
-        with scenes.limits.allowing(args.allow_large):
+        with scenes.limits.allowing(args.allow_large), \
+                scenes.limits.allowing_outside(args.allow_outside):
             return _run(args)
+
+
+def _line(message) -> str:
+    """An error as one line under 300 characters, control and bidi characters escaped."""
+    return scenes.shorten(str(message).replace("\n", " "), 260)
 
 
 def _run(args) -> int:
     try:
         return args.func(args)
     except (scenes.SceneError, InputError, ValueError) as exc:
-        print(f"lightcheck: {exc}", file=sys.stderr)
+        print(f"lightcheck: {_line(exc)}", file=sys.stderr)
         return EXIT_INPUT
     except OSError as exc:  # an output that cannot be written after all (disk full, ...)
         where = f"{exc.filename}: " if exc.filename else ""
-        print(f"lightcheck: {where}{exc.strerror or exc}", file=sys.stderr)
+        print(f"lightcheck: {_line(f'{where}{exc.strerror or exc}')}", file=sys.stderr)
         return EXIT_INPUT
     except RuntimeSetupError as exc:
-        print(f"lightcheck: {exc}", file=sys.stderr)
+        print(f"lightcheck: {_line(exc)}", file=sys.stderr)
         return EXIT_SETUP
     except KeyboardInterrupt:
         print("lightcheck: interrupted", file=sys.stderr)

@@ -11,7 +11,7 @@ from ..ablate import scene_ladder
 from ..ablate import table_lines as ladder_table
 from ..compare import scene_reference
 from ..result import json_safe
-from .options import add_scene_argument, add_scene_options, load_scene, progress
+from .options import add_scene_argument, add_scene_options, check_repeats, load_scene, progress
 
 
 def table_lines(lad) -> list[str]:
@@ -51,6 +51,7 @@ def write_rungs(out: Path, lad, ref) -> list[Path]:
 
 
 def run(args) -> int:
+    check_repeats(args.repeats)
     scene = load_scene(args.scene, args)
     session.start(args.variant)
     with progress(args, "ablate", unit="step") as bar:  # the reference, then one step per rung
@@ -60,7 +61,10 @@ def run(args) -> int:
         bar.set_postfix_str("rungs")
         result = scene_ladder(scene, ref, meta, repeats=args.repeats, use_cache=not args.no_cache,
                               progress=lambda: bar.update(1))
-    written = write_rungs(Path(args.out), result, ref) if args.out else []
+    written = []
+    if args.out:
+        with storage.output_set(args.out) as out:  # all of them, or none (a full disk)
+            written = write_rungs(out, result, ref)
     if args.json:
         print(json.dumps(json_safe(dict(result.as_dict(), reference=meta))))
     else:

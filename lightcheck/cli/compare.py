@@ -54,12 +54,13 @@ def _one(path: str, scene, args, out: Path | None) -> bool:
         bar.update(1)
     records = [json.dumps(json_safe(r.as_dict())) for r in results]
     if out is not None:
-        for result, record in zip(results, records):  # the first renderer's in out, others' in out/NAME
-            folder = out if result is results[0] else out / result.local_info.renderer
-            storage.write_artefacts(folder, result, record=False)
-            storage.write_image(folder / "local.png", result.local)
-            storage.write_image(folder / "reference.png", result.reference)
-            storage.write_text(folder / storage.RECORD, record + "\n")  # what --json prints
+        with storage.output_set(out) as tmp:  # all of them, or none (a full disk)
+            for result, record in zip(results, records):  # the first renderer's in out, others' in out/NAME
+                folder = tmp if result is results[0] else tmp / result.local_info.renderer
+                storage.write_artefacts(folder, result, record=False)
+                storage.write_image(folder / "local.png", result.local)
+                storage.write_image(folder / "reference.png", result.reference)
+                storage.write_text(folder / storage.RECORD, record + "\n")  # what --json prints
     if args.json:
         for record in records:  # one object per renderer under test, one per line
             print(record, flush=True)

@@ -72,6 +72,8 @@ def add_allow_large(p: argparse.ArgumentParser) -> None:
     p.add_argument("--allow-large", action="store_true", default=argparse.SUPPRESS,
                    help="lift the size limits on pixels, samples, triangles, lights and mesh "
                         "files (docs/limits.md; or set LIGHTCHECK_ALLOW_LARGE=1)")
+    p.add_argument("--allow-outside", action="store_true", default=argparse.SUPPRESS,
+                   help="let the scene name files outside its folder (docs/limits.md)")
 
 
 def add_scene_options(p: argparse.ArgumentParser) -> None:
@@ -98,6 +100,17 @@ def parse_resolution(text: str) -> list[int]:
     if w < 1 or h < 1:
         raise InputError(f"--resolution {text}: width and height must be >= 1")
     return [w, h]
+
+
+#: The most warm runs ``--repeats`` may ask for (a median of 100 is as good as of a billion).
+MAX_REPEATS = 100
+
+
+def check_repeats(value: int) -> int:
+    """``--repeats`` in 1..MAX_REPEATS (0, -1 and 1000000000 are one line, exit 2)."""
+    if not 1 <= value <= MAX_REPEATS:
+        raise InputError(f"--repeats {value}: must be 1..{MAX_REPEATS} (warm runs; their median is reported)")
+    return value
 
 
 def positive(value: int, option: str) -> int:

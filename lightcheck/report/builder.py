@@ -98,7 +98,7 @@ def build(scene_paths=None, out_dir="reports/latest", progress: bool = True,
     if any(wants_glsl):
         renderers.check_setup("glsl")  # a missing driver: GlslSetupError (exit 3), nothing written
     previous = previous_runs(out_dir)
-    with storage.atomic_folder(out_dir) as folder:
+    with atomic.report_folder(out_dir) as folder:
         card_list, entries, phase_totals = measure_all(
             loaded, ids, folder, bars(progress), repeats=repeats, use_cache=use_cache,
             wants_glsl=wants_glsl, variant=variant, resolution=resolution)
@@ -149,7 +149,7 @@ def merge(shard_dirs, out_dir="reports/latest") -> Summary:
                  p.report["timing"]["this_run"]["total_ms"]
                  for p in sorted(parts, key=lambda p: p.report["shard"]["index"])]}}
     previous = previous_runs(out_dir)
-    with storage.atomic_folder(out_dir) as folder:
+    with atomic.report_folder(out_dir) as folder:
         shards.copy_scene_folders(parts, folder)
         by_status, total_ms, cache_state = write_page(
             folder, [c for _, c, _ in placed], [e for _, _, e in placed], phase_totals,
