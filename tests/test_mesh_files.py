@@ -8,6 +8,7 @@ were not counted against the per-scene triangle limit.
 
 from __future__ import annotations
 
+import re
 import struct
 import subprocess
 import sys
@@ -75,7 +76,7 @@ BAD = [
 @pytest.mark.parametrize("case, name, data, reason", BAD, ids=[b[0] for b in BAD])
 def test_a_malformed_mesh_file_is_one_line_at_check(tmp_path, capsys, case, name, data, reason):
     line = refused(tmp_path, capsys, mesh_scene(tmp_path, name, data), "objects[0].file", name, reason)
-    assert line.startswith("s.toml: objects[0].file: ")
+    assert re.match(r".*s\.toml:\d+:\d+: objects\[0\]\.file: ", line), line
     # --allow-large lifts size limits, not the file's consistency
     refused(tmp_path, capsys, mesh_scene(tmp_path, name, data), "objects[0].file", reason,
             extra=("--allow-large",))

@@ -15,7 +15,7 @@ import subprocess
 import pytest
 
 from lightcheck.cli import main
-from lightcheck.reference import cache
+from lightcheck.scenes import diskcache
 
 SCENE = """
 title = "robust"
@@ -71,7 +71,7 @@ def read_only_cache(tmp_path):
 def test_report_with_an_unwritable_cache_warns_and_goes_on(tmp_path, capsys, monkeypatch, how,
                                                            request):
     monkeypatch.setenv("LIGHTCHECK_CACHE", "")
-    monkeypatch.setattr(cache, "_warned", set())
+    monkeypatch.setattr(diskcache, "_warned", set())
     if how == "under a file":
         (tmp_path / "afile").write_text("a file")
         where = tmp_path / "afile" / "cache"
