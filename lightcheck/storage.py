@@ -148,9 +148,10 @@ def cache_root() -> Path:
     """``$LIGHTCHECK_CACHE``, else ``.cache/lightcheck`` under the working directory.
 
     References live in ``reference/`` below it (``reference/cache.py``, which
-    reads the same variable), accuracy sweeps in ``sweeps/``.
+    reads the same variable), accuracy sweeps in ``sweeps/``, imported assets' meshes in
+    ``imports/`` (``scenes.importers``). Defined in ``scenes.tempfiles.cache_root``.
     """
-    return Path(os.environ.get("LIGHTCHECK_CACHE", ".cache/lightcheck"))
+    return tempfiles.cache_root()
 
 
 @dataclass(frozen=True)

@@ -38,7 +38,7 @@ FORMAT_VERSION = 5  # 2: multijitter sampler for Monte Carlo references; 3: stre
 
 
 def cache_dir() -> Path:
-    return Path(os.environ.get("LIGHTCHECK_CACHE", ".cache/lightcheck")) / "reference"
+    return tempfiles.cache_root() / "reference"
 
 
 def _file_digest(path: str) -> str:

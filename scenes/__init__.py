@@ -16,7 +16,7 @@ from pathlib import Path
 
 from pydantic import ValidationError
 
-from . import hints, limits
+from . import hints, importers, limits
 from .errors import SceneError
 from .schema import (MATERIAL_TAGS, AreaLight, Camera, DirectionalLight, GltfMaterial, Material,
                      Object, PointLight, Scene, SpotLight)
@@ -145,7 +145,41 @@ def from_dict(data: dict, name: str = "<dict>", base_dir: Path | None = None) ->
     return _validate(data, name, base_dir or Path.cwd())
 
 
+def _expand_assets(data: dict, name: str, base_dir: Path) -> dict:
+    """``shape = "mesh"`` with an asset ``file`` (.gltf/.glb, or .obj without ``material``): the
+    asset's meshes as objects of their own, with the asset's materials (``STEM-KEY``) unless the
+    object names one; the object's transform applies to all of them (docs/import.md)."""
+    objects = data.get("objects")
+    if not isinstance(objects, list) or not any(
+            isinstance(o, dict) and isinstance(o.get("file"), str) and importers.is_asset(o["file"])
+            and (not o["file"].lower().endswith(".obj") or "material" not in o) for o in objects):
+        return data
+    materials = dict(data.get("materials") or {}) if isinstance(data.get("materials"), dict) else {}
+    out = []
+    for i, obj in enumerate(objects):
+        file = obj.get("file") if isinstance(obj, dict) else None
+        if not (isinstance(file, str) and importers.is_asset(file)
+                and (not file.lower().endswith(".obj") or "material" not in obj)):
+            out.append(obj)
+            continue
+        try:
+            path = (base_dir / file).resolve()
+            is_file = path.is_file()
+        except (OSError, ValueError, RuntimeError):
+            is_file = False
+        if not is_file:
+            raise _error(f"{name}: objects[{i}].file: no such file: {shorten(file)}")
+        imp, folder = importers.converted(path)
+        for key, material in imp.data["materials"].items():
+            materials[f"{importers.prefix(path)}{key}"] = material
+        for sub in imp.data["objects"]:
+            out.append({**obj, "file": str(folder / sub["file"]),
+                        "material": obj.get("material") or f"{importers.prefix(path)}{sub['material']}"})
+    return {**data, "objects": out, "materials": materials}
+
+
 def _validate(data: dict, name: str, base_dir: Path) -> Scene:
+    data = _expand_assets(data, name, base_dir) if isinstance(data, dict) else data
     try:
         scene = Scene.model_validate(data)
     except ValidationError as exc:
@@ -211,8 +245,12 @@ def _read_text(path: Path) -> str:
 
 
 def load(path: str | Path) -> Scene:
-    """Load and validate the scene file at ``path``."""
+    """Load and validate the scene file at ``path``; an asset (``.gltf``, ``.glb``, ``.obj``) is
+    loaded as if imported (``scenes.importers``, docs/import.md)."""
     path = Path(path)
+    if importers.is_asset(path):
+        imp, folder = importers.converted(path)
+        return _validate(imp.data, path.name, folder)
     return loads(_read_text(path), name=path.name, base_dir=path.parent)
 
 

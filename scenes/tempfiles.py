@@ -43,6 +43,12 @@ _pending: int | None = None  # a signal that arrived inside one
 _on_pending = None         # what to do with it when the block ends (set by lightcheck.interrupts)
 
 
+def cache_root() -> Path:
+    """``$LIGHTCHECK_CACHE``, else ``.cache/lightcheck`` under the working directory: the one
+    definition (``lightcheck.storage.cache_root``, the reference cache and imported assets' meshes)."""
+    return Path(os.environ.get("LIGHTCHECK_CACHE", ".cache/lightcheck"))
+
+
 def deferring() -> bool:
     """Is a ``deferred()`` block running? (A signal handler then calls :func:`defer`.)"""
     return _deferring > 0

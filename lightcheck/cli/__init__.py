@@ -10,20 +10,21 @@ saying how to fix it). Options common to every subcommand (``--variant``,
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 
 from lightcheck import scenes
 from lightcheck.scenes.runtime import RuntimeSetupError
 
 from .. import interrupts
-from . import ablate, check, compare, render, report
+from . import ablate, check, compare, importing, render, report
 from .options import (EXIT_FAIL, EXIT_INPUT, EXIT_SETUP, InputError, add_variant_option,
                       version_text)
 
 __all__ = ["main", "build_parser", "InputError", "EXIT_FAIL", "EXIT_INPUT", "EXIT_SETUP"]
 
 #: The subcommands, in the order ``--help`` lists them.
-COMMANDS = (check, render, compare, ablate, report)
+COMMANDS = (check, render, compare, ablate, report, importing)
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -35,6 +36,9 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--allow-large", action="store_true",
                         help="lift the size limits on pixels, samples, triangles, lights and mesh "
                              "files (docs/limits.md; or set LIGHTCHECK_ALLOW_LARGE=1)")
+    parser.add_argument("--strict", action="store_true",
+                        help="refuse (exit 2) an asset (.gltf, .glb, .obj) with anything lightcheck "
+                             "would ignore, instead of listing it on stderr (docs/import.md)")
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
     for command in COMMANDS:
         p = command.register(sub)
@@ -46,6 +50,8 @@ def main(argv: list[str] | None = None) -> int:
     with interrupts.handled():  # Ctrl-C / SIGTERM: clean up, one line, exit 130 / 143
         parser = build_parser()
         args = parser.parse_args(argv)
+        if args.strict:
+            os.environ[scenes.importers.STRICT_ENV] = "1"
         with scenes.limits.allowing(args.allow_large):
             return _run(args)
 

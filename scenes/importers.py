@@ -1,0 +1,775 @@
+"""Assets as scenes: glTF 2.0 (``.gltf``, ``.glb``) and OBJ + MTL in, scene tables out (docs/import.md).
+
+:func:`import_asset` turns an asset into an :class:`Imported`: the scene's tables
+(format 2: materials, objects, lights, camera) and one world-space triangle mesh
+per object, plus what the asset has that lightcheck does not render
+(``unsupported``, listed on one stderr line; ``strict=True`` refuses instead).
+
+* glTF is parsed by **pygltflib** (the JSON and GLB containers, every extension
+  kept as written); the accessors are read with numpy views (offset, stride,
+  component type) after every size and bound has been checked.
+* OBJ + MTL by **trimesh** (``trimesh.load`` grouped by material,
+  ``trimesh.exchange.obj.parse_mtl`` for the MTL's keys).
+
+Every mesh is baked into the asset's world space (node transforms multiplied
+root to leaf, normals by the inverse transpose, the winding reversed under a
+mirroring transform) and written as a binary ``.ply`` (Mitsuba reads it).
+Bad input is a :class:`SceneError` (one line, exit 2), checked before anything
+is allocated: the limits are :data:`MAX_BUFFER_BYTES`, :data:`MAX_NODES`, and a
+buffer must be a data URI or a file inside the asset's folder (never fetched).
+"""
+
+from __future__ import annotations
+
+import base64
+import binascii
+import hashlib
+import math
+import os
+import re
+import sys
+from dataclasses import dataclass, field
+from pathlib import Path
+from urllib.parse import unquote, urlparse
+
+import numpy as np
+
+from . import limits
+from .errors import SceneError
+
+#: The file suffixes :func:`import_asset` reads.
+ASSET_SUFFIXES = (".gltf", ".glb", ".obj")
+#: One buffer (or a .glb file) of at most this many bytes.
+MAX_BUFFER_BYTES = 2 * 2**30
+#: A .gltf's JSON of at most this many bytes (data URIs included: base64 is 4/3 of the data).
+MAX_JSON_BYTES = MAX_BUFFER_BYTES * 4 // 3 + 2**20
+#: A node tree of at most this many nodes.
+MAX_NODES = 100_000
+#: The default camera and film when an asset has none (docs/import.md, "Defaults").
+DEFAULT_FOV = 40.0
+DEFAULT_HEIGHT = 240
+DEFAULT_RESOLUTION = (320, 240)
+#: The default camera looks at the bounding sphere's centre from this direction (unnormalized).
+DEFAULT_VIEW = (1.0, 0.6, 1.6)
+#: The default key light: a directional light of colour 1 from above the camera's left.
+KEY_LIGHT_FROM = (-0.5, 1.0, 0.8)
+#: Photometric intensity to the scene's colour: 1 cd (point, spot) -> colour 1 (C / d^2 at
+#: distance d, scene units taken for metres), 1 lux (directional) -> colour 1.
+SCENE_PER_CANDELA = 1.0
+SCENE_PER_LUX = 1.0
+
+_COMPONENTS = {5120: np.int8, 5121: np.uint8, 5122: np.int16, 5123: np.uint16, 5125: np.uint32,
+               5126: np.float32}
+_WIDTH = {"SCALAR": 1, "VEC2": 2, "VEC3": 3, "VEC4": 4, "MAT2": 4, "MAT3": 9, "MAT4": 16}
+_MODES = {0: "points", 1: "lines", 2: "line loops", 3: "line strips", 4: "triangles",
+          5: "triangle strips", 6: "triangle fans"}
+#: Material extensions whose meaning lightcheck renders.
+_MATERIAL_EXTENSIONS = {"KHR_materials_ior"}
+
+
+@dataclass
+class Imported:
+    """An asset read in: scene tables, world-space meshes (name -> (positions, normals, faces))."""
+    source: Path
+    importer: str
+    data: dict
+    meshes: dict = field(default_factory=dict)
+    unsupported: list = field(default_factory=list)
+    notes: list = field(default_factory=list)
+
+    def summary_line(self) -> str:
+        """The one stderr line: importer, what was ignored, what was approximated."""
+        parts = [f"{self.source.name}: imported with {self.importer}"]
+        if self.unsupported:
+            parts.append("not supported (ignored): " + ", ".join(self.unsupported))
+        if self.notes:
+            parts.append("; ".join(self.notes))
+        return "; ".join(parts)
+
+
+def is_asset(path) -> bool:
+    return Path(str(path)).suffix.lower() in ASSET_SUFFIXES
+
+
+def _bad(path: Path, what: str) -> SceneError:
+    line = " ".join(f"{path.name}: {what}".split())
+    return SceneError(line[:300])
+
+
+# --- geometry helpers -----------------------------------------------------------------------
+
+def _bake(positions, normals, faces, world):
+    """World-space positions, normals (inverse transpose), faces (reversed where det < 0)."""
+    world = np.asarray(world, np.float64)
+    p = positions @ world[:3, :3].T + world[:3, 3]
+    lin = world[:3, :3]
+    det = np.linalg.det(lin)
+    if abs(det) < 1e-300:
+        return None
+    n = normals @ np.linalg.inv(lin)  # (M^-T n) as rows
+    length = np.linalg.norm(n, axis=1, keepdims=True)
+    n = np.where(length > 0, n / np.where(length > 0, length, 1), [0.0, 1.0, 0.0])
+    f = faces[:, ::-1] if det < 0 else faces
+    return p, n, np.ascontiguousarray(f)
+
+
+def _flat(positions, faces):
+    """Unindexed copies with one normal per face (glTF: flat normals when NORMAL is absent)."""
+    p = positions[faces.reshape(-1)]
+    tri = p.reshape(-1, 3, 3)
+    n = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
+    length = np.linalg.norm(n, axis=1, keepdims=True)
+    n = np.where(length > 0, n / np.where(length > 0, length, 1), [0.0, 1.0, 0.0])
+    return p, np.repeat(n, 3, axis=0), np.arange(len(p), dtype=np.int64).reshape(-1, 3)
+
+
+def _unit(v):
+    v = np.asarray(v, np.float64)
+    return v / np.linalg.norm(v)
+
+
+def _key(name: str, taken: set, fallback: str) -> str:
+    """A TOML-friendly unique key from an asset's name."""
+    base = re.sub(r"[^A-Za-z0-9_-]+", "_", name or "").strip("_") or fallback
+    key, i = base, 2
+    while key in taken:
+        key, i = f"{base}_{i}", i + 1
+    taken.add(key)
+    return key
+
+
+def _clamp_colour(c):
+    from .schema import MAX_COLOUR
+    return [float(min(max(x, 0.0), MAX_COLOUR)) for x in c]
+
+
+def _unit_interval(c):
+    return [float(min(max(x, 0.0), 1.0)) for x in c]
+
+
+# --- defaults ----------------------------------------------------------------------------------
+
+def bounding_sphere(meshes: dict) -> tuple[np.ndarray, float]:
+    """Centre and radius of the world-space vertices' bounding box's sphere."""
+    pts = np.concatenate([p for p, _, _ in meshes.values()]) if meshes else np.zeros((1, 3))
+    lo, hi = pts.min(axis=0), pts.max(axis=0)
+    return (lo + hi) / 2, max(float(np.linalg.norm(hi - lo)) / 2, 1e-3)
+
+
+def default_camera(meshes: dict) -> dict:
+    """Frames the bounding sphere from :data:`DEFAULT_VIEW` with a vertical fov of
+    :data:`DEFAULT_FOV` (the sphere fills the frame's height with 10% to spare)."""
+    centre, radius = bounding_sphere(meshes)
+    distance = 1.1 * radius / math.sin(math.radians(DEFAULT_FOV) / 2)
+    eye = centre + _unit(DEFAULT_VIEW) * distance
+    return {"eye": [float(x) for x in eye], "target": [float(x) for x in centre],
+            "up": [0.0, 1.0, 0.0], "fov": DEFAULT_FOV, "resolution": list(DEFAULT_RESOLUTION)}
+
+
+def key_light(camera: dict) -> dict:
+    """A directional light of colour 1 coming from :data:`KEY_LIGHT_FROM` in the camera's frame
+    (right, up, back): above the camera's left shoulder."""
+    eye, target = np.array(camera["eye"]), np.array(camera["target"])
+    back = _unit(eye - target)
+    right = np.cross(np.array(camera.get("up", [0.0, 1.0, 0.0]), np.float64), back)
+    right = _unit(right) if np.linalg.norm(right) > 0 else np.array([1.0, 0.0, 0.0])
+    up = np.cross(back, right)
+    a, b, c = KEY_LIGHT_FROM
+    towards_light = _unit(a * right + b * up + c * back)
+    return {"type": "directional", "direction": [float(-x) for x in towards_light],
+            "color": [1.0, 1.0, 1.0]}
+
+
+def _finish(imp: Imported, camera: dict | None, lights: list) -> Imported:
+    if not imp.meshes:
+        raise _bad(imp.source, "no triangle geometry to render")
+    if camera is None:
+        camera = default_camera(imp.meshes)
+        imp.notes.append("no camera: the default one framing the bounds")
+    if not lights:
+        lights = [key_light(camera)]
+        imp.notes.append("no lights: the default key light")
+    imp.data.update({"format": 2, "title": imp.source.stem,
+                     "description": f"imported from {imp.source.name} ({imp.importer})",
+                     "camera": camera, "lights": lights})
+    return imp
+
+
+# --- glTF ---------------------------------------------------------------------------------------
+
+def _gltf_document(path: Path):
+    """The pygltflib document and the .glb's binary chunk (None for .gltf), size checked first."""
+    import pygltflib
+
+    size = path.stat().st_size
+    limit = MAX_BUFFER_BYTES if path.suffix.lower() == ".glb" else MAX_JSON_BYTES
+    if size > limit:
+        raise _bad(path, f"{size / 2**20:.0f} MB, above the limit of {limit // 2**20} MB")
+    try:
+        if path.suffix.lower() == ".glb":
+            gltf = pygltflib.GLTF2().load_binary(str(path))
+            blob = gltf.binary_blob()
+        else:
+            gltf = pygltflib.GLTF2().load_json(str(path))
+            blob = None
+    except SceneError:
+        raise
+    except Exception as exc:  # json errors, struct errors, dataclass type errors
+        raise _bad(path, f"not a valid glTF file: {type(exc).__name__}: {exc}") from None
+    if gltf is None:
+        raise _bad(path, "not a valid glTF file")
+    return gltf, blob
+
+
+def _gltf_buffers(path: Path, gltf, blob) -> list[bytes]:
+    """Every buffer's bytes; declared sizes, URIs and data URIs checked before reading."""
+    out = []
+    for i, buf in enumerate(gltf.buffers or []):
+        where = f"buffers[{i}]"
+        length = buf.byteLength
+        if not isinstance(length, int) or length < 0:
+            raise _bad(path, f"{where}.byteLength: must be a non-negative integer")
+        if length > MAX_BUFFER_BYTES:
+            raise _bad(path, f"{where}.byteLength: {length} bytes, above the limit of "
+                       f"{MAX_BUFFER_BYTES // 2**30} GB per buffer")
+        uri = buf.uri
+        if uri is None:
+            if blob is None or i != 0:
+                raise _bad(path, f"{where}: no uri and no GLB binary chunk")
+            data = blob
+        elif uri.startswith("data:"):
+            head, sep, payload = uri.partition(",")
+            if not sep or not head.endswith(";base64"):
+                raise _bad(path, f"{where}.uri: a data URI must be base64")
+            if len(payload) > 4 * ((length + 2) // 3) + 4:  # decoded size from the text, first
+                raise _bad(path, f"{where}.uri: the data URI holds more than byteLength "
+                           f"({length}) bytes")
+            try:
+                data = base64.b64decode(payload, validate=True)
+            except (binascii.Error, ValueError):
+                raise _bad(path, f"{where}.uri: invalid base64 in the data URI") from None
+        else:
+            parsed = urlparse(uri)
+            if parsed.scheme or parsed.netloc:
+                raise _bad(path, f"{where}.uri: {uri[:60]!r} is a URL; buffers are read from the "
+                           "asset's folder only, never fetched")
+            folder = path.parent.resolve()
+            target = (folder / unquote(uri)).resolve()
+            if not target.is_relative_to(folder):
+                raise _bad(path, f"{where}.uri: {uri[:60]!r} lies outside the asset's folder")
+            if not target.is_file():
+                raise _bad(path, f"{where}.uri: no such file: {uri[:60]}")
+            size = target.stat().st_size
+            if size > MAX_BUFFER_BYTES:
+                raise _bad(path, f"{where}.uri: {size / 2**20:.0f} MB, above the limit of "
+                           f"{MAX_BUFFER_BYTES // 2**30} GB per buffer")
+            data = target.read_bytes()
+        if len(data) < length:
+            raise _bad(path, f"{where}: holds {len(data)} bytes, byteLength says {length}")
+        out.append(data)
+    return out
+
+
+class _Accessors:
+    """Reads accessors as float64/int64 arrays from checked buffer views."""
+
+    def __init__(self, path: Path, gltf, buffers):
+        self.path, self.gltf, self.buffers = path, gltf, buffers
+
+    def read(self, index, what: str) -> np.ndarray:
+        gltf, path = self.gltf, self.path
+        accessors = gltf.accessors or []
+        if not isinstance(index, int) or not 0 <= index < len(accessors):
+            raise _bad(path, f"{what}: accessor {index} does not exist")
+        acc = accessors[index]
+        where = f"accessors[{index}]"
+        if acc.sparse is not None:
+            raise _bad(path, f"{where}: sparse accessors are not supported")
+        dtype = _COMPONENTS.get(acc.componentType)
+        width = _WIDTH.get(acc.type)
+        if dtype is None or width is None:
+            raise _bad(path, f"{where}: unknown componentType {acc.componentType} or type {acc.type}")
+        count = acc.count
+        if not isinstance(count, int) or count < 0:
+            raise _bad(path, f"{where}.count: must be a non-negative integer")
+        itemsize = np.dtype(dtype).itemsize
+        if acc.bufferView is None:
+            return np.zeros((count, width), np.float64)
+        views = gltf.bufferViews or []
+        if not 0 <= acc.bufferView < len(views):
+            raise _bad(path, f"{where}.bufferView: {acc.bufferView} does not exist")
+        view = views[acc.bufferView]
+        if not 0 <= (view.buffer or 0) < len(self.buffers):
+            raise _bad(path, f"bufferViews[{acc.bufferView}].buffer: {view.buffer} does not exist")
+        buf = self.buffers[view.buffer or 0]
+        element = itemsize * width
+        stride = view.byteStride or element
+        if stride < element:
+            raise _bad(path, f"bufferViews[{acc.bufferView}].byteStride: {stride} is less than "
+                       f"an element ({element} bytes)")
+        start = (view.byteOffset or 0) + (acc.byteOffset or 0)
+        view_end = (view.byteOffset or 0) + (view.byteLength or 0)
+        end = start + (stride * (count - 1) + element if count else 0)
+        if view_end > len(buf) or end > view_end:
+            raise _bad(path, f"{where}: reads bytes {start}..{end} beyond its buffer view or buffer")
+        if start % itemsize:
+            raise _bad(path, f"{where}: byte offset {start} is not a multiple of {itemsize}")
+        raw = np.ndarray((count, width), dtype=np.dtype(dtype).newbyteorder("<"), buffer=buf,
+                         offset=start, strides=(stride, itemsize))
+        out = raw.astype(np.float64)
+        if acc.normalized and dtype is not np.float32:
+            info = np.iinfo(dtype)
+            out = np.maximum(out / info.max, -1.0)
+        return out
+
+
+def _trs(node) -> np.ndarray:
+    """The node's local matrix: ``matrix`` (column-major) or T * R * S."""
+    from trimesh import transformations as tf
+
+    if node.matrix is not None:
+        m = np.asarray(node.matrix, np.float64)
+        if m.shape != (16,):
+            raise ValueError("matrix must have 16 numbers")
+        return m.reshape(4, 4).T
+    t = np.eye(4)
+    if node.translation is not None:
+        t[:3, 3] = node.translation
+    r = np.eye(4)
+    if node.rotation is not None:
+        x, y, z, w = node.rotation
+        r = tf.quaternion_matrix([w, x, y, z])
+    s = np.diag(list(node.scale) + [1.0]) if node.scale is not None else np.eye(4)
+    return t @ r @ s
+
+
+def _walk(path: Path, gltf):
+    """(node index, world matrix) in depth-first order over the default scene's roots."""
+    nodes = gltf.nodes or []
+    if len(nodes) > MAX_NODES:
+        raise _bad(path, f"nodes: {len(nodes)} nodes, above the limit of {MAX_NODES}")
+    scenes_ = gltf.scenes or []
+    if scenes_:
+        which = gltf.scene if isinstance(gltf.scene, int) else 0
+        if not 0 <= which < len(scenes_):
+            raise _bad(path, f"scene: {which} does not exist")
+        roots = list(scenes_[which].nodes or [])
+    else:
+        children = {c for n in nodes for c in (n.children or [])}
+        roots = [i for i in range(len(nodes)) if i not in children]
+    seen = set()
+    stack = [(r, np.eye(4)) for r in reversed(roots)]
+    while stack:
+        i, parent = stack.pop()
+        if not isinstance(i, int) or not 0 <= i < len(nodes):
+            raise _bad(path, f"nodes: node {i} does not exist")
+        if i in seen:
+            raise _bad(path, f"nodes[{i}]: reached twice (a cycle or a shared child)")
+        seen.add(i)
+        try:
+            world = parent @ _trs(nodes[i])
+        except (ValueError, TypeError):
+            raise _bad(path, f"nodes[{i}]: matrix/translation/rotation/scale malformed") from None
+        if not np.all(np.isfinite(world)):
+            raise _bad(path, f"nodes[{i}]: transform is not finite")
+        yield i, world
+        for c in reversed(nodes[i].children or []):
+            stack.append((c, world))
+
+
+def _gltf_material(gltf, index, unsupported: set) -> dict:
+    """A ``model = "gltf"`` table from a glTF material (spec defaults where it gives none)."""
+    if index is None:
+        return {"model": "gltf", "base_color": [1.0, 1.0, 1.0], "metallic": 1.0, "roughness": 1.0}
+    mat = gltf.materials[index]
+    pbr = mat.pbrMetallicRoughness
+    base = list(pbr.baseColorFactor) if pbr and pbr.baseColorFactor is not None else [1, 1, 1, 1]
+    metallic = pbr.metallicFactor if pbr and pbr.metallicFactor is not None else 1.0
+    roughness = pbr.roughnessFactor if pbr and pbr.roughnessFactor is not None else 1.0
+    out = {"model": "gltf", "base_color": _unit_interval(base[:3]),
+           "metallic": float(min(max(metallic, 0), 1)), "roughness": float(min(max(roughness, 0), 1))}
+    if pbr and pbr.baseColorTexture is not None:
+        unsupported.add("baseColorTexture (not yet: constant base_color)")
+    if pbr and pbr.metallicRoughnessTexture is not None:
+        unsupported.add("metallicRoughnessTexture (not yet)")
+    if len(base) > 3 and base[3] < 1 or (mat.alphaMode or "OPAQUE") != "OPAQUE":
+        unsupported.add("alpha (rendered opaque)")
+    for name, key in (("normalTexture", "normal maps"), ("occlusionTexture", "occlusion maps"),
+                      ("emissiveTexture", "emissive maps")):
+        if getattr(mat, name, None) is not None:
+            unsupported.add(key)
+    if mat.emissiveFactor is not None and any(x > 0 for x in mat.emissiveFactor):
+        unsupported.add("emission")
+    ext = mat.extensions or {}
+    if "KHR_materials_ior" in ext:
+        ior = ext["KHR_materials_ior"].get("ior", 1.5)
+        out["ior"] = float(min(max(ior, 1.0), 100.0)) if ior != 0 else 1.0
+    for name in ext:
+        if name not in _MATERIAL_EXTENSIONS:
+            unsupported.add(name)
+    return out
+
+
+def _gltf_light(spec: dict, world: np.ndarray, notes: list, unsupported: set) -> dict:
+    """A scene light from a KHR_lights_punctual light placed by its node (it shines along -Z)."""
+    kind = spec.get("type")
+    colour = np.asarray(spec.get("color", [1.0, 1.0, 1.0]), np.float64)
+    intensity = float(spec.get("intensity", 1.0))
+    position = world[:3, 3]
+    direction = _unit(world[:3, :3] @ [0.0, 0.0, -1.0])
+    if "range" in spec:
+        unsupported.add("light range (lights fall off as 1/d^2 without a cut)")
+    if kind == "directional":
+        return {"type": "directional", "direction": [float(x) for x in direction],
+                "color": _clamp_colour(colour * intensity * SCENE_PER_LUX)}
+    light = {"position": [float(x) for x in position], "color": _clamp_colour(colour * intensity * SCENE_PER_CANDELA)}
+    if kind == "point":
+        return {"type": "point", **light}
+    if kind == "spot":
+        sp = spec.get("spot", {}) or {}
+        outer = math.degrees(float(sp.get("outerConeAngle", math.pi / 4)))
+        inner = math.degrees(float(sp.get("innerConeAngle", 0.0)))
+        outer = min(max(outer, 1e-3), 90.0)
+        note = ("spot cone: glTF's falloff is smoothstep-like in cos, the scene's linear in angle "
+                "(inner -> beam, outer -> cutoff)")
+        if note not in notes:
+            notes.append(note)
+        return {"type": "spot", **light, "target": [float(x) for x in position + direction],
+                "cutoff": outer, "beam": min(max(inner, 0.0), outer)}
+    raise ValueError(f"unknown light type {kind!r}")
+
+
+def _gltf_camera(gltf, index: int, world: np.ndarray) -> dict | None:
+    cam = gltf.cameras[index]
+    if cam.type != "perspective" or cam.perspective is None:
+        return None
+    p = cam.perspective
+    fov = min(max(math.degrees(float(p.yfov)), 1e-3), 179.0)
+    aspect = p.aspectRatio
+    if aspect and aspect > 0:
+        width = max(1, round(DEFAULT_HEIGHT * float(aspect)))
+        resolution = [min(width, 4096), DEFAULT_HEIGHT]
+    else:
+        resolution = list(DEFAULT_RESOLUTION)
+    eye = world[:3, 3]
+    forward = _unit(world[:3, :3] @ [0.0, 0.0, -1.0])
+    up = _unit(world[:3, :3] @ [0.0, 1.0, 0.0])
+    return {"eye": [float(x) for x in eye], "target": [float(x) for x in eye + forward],
+            "up": [float(x) for x in up], "fov": fov, "resolution": resolution}
+
+
+def _import_gltf(path: Path) -> Imported:
+    gltf, blob = _gltf_document(path)
+    imp = Imported(path, "pygltflib", {"materials": {}, "objects": []})
+    unsupported: set = set()
+    for name in (gltf.extensionsRequired or []):
+        if name in ("KHR_draco_mesh_compression", "EXT_meshopt_compression", "KHR_texture_basisu",
+                    "KHR_mesh_quantization"):
+            raise _bad(path, f"extensionsRequired: {name} is not supported")
+    for name in (gltf.extensionsUsed or []):
+        if name in ("KHR_draco_mesh_compression", "EXT_meshopt_compression", "KHR_texture_basisu"):
+            unsupported.add(name)
+    if gltf.animations:
+        unsupported.add("animation")
+    if gltf.skins:
+        unsupported.add("skins")
+    nodes = list(_walk(path, gltf))  # the node limit comes before any buffer is read
+    buffers = _gltf_buffers(path, gltf, blob)
+    acc = _Accessors(path, gltf, buffers)
+    lights_spec = ((gltf.extensions or {}).get("KHR_lights_punctual") or {}).get("lights") or []
+    camera, lights = None, []
+    material_keys: dict = {}
+    taken_m, taken_o = set(), set()
+    for i, world in nodes:
+        node = gltf.nodes[i]
+        if node.camera is not None and camera is None:
+            if not 0 <= node.camera < len(gltf.cameras or []):
+                raise _bad(path, f"nodes[{i}].camera: {node.camera} does not exist")
+            camera = _gltf_camera(gltf, node.camera, world)
+            if camera is None:
+                unsupported.add("orthographic camera (default camera used)")
+        ext = (node.extensions or {}).get("KHR_lights_punctual")
+        if ext is not None:
+            li = ext.get("light")
+            if not isinstance(li, int) or not 0 <= li < len(lights_spec):
+                raise _bad(path, f"nodes[{i}].extensions.KHR_lights_punctual.light: {li} does not exist")
+            try:
+                lights.append(_gltf_light(lights_spec[li], world, imp.notes, unsupported))
+            except (ValueError, TypeError) as exc:
+                raise _bad(path, f"KHR_lights_punctual.lights[{li}]: {exc}") from None
+        if getattr(node, "weights", None) or node.skin is not None:
+            unsupported.add("skins" if node.skin is not None else "morph targets")
+        if node.mesh is None:
+            continue
+        if not 0 <= node.mesh < len(gltf.meshes or []):
+            raise _bad(path, f"nodes[{i}].mesh: {node.mesh} does not exist")
+        mesh = gltf.meshes[node.mesh]
+        for j, prim in enumerate(mesh.primitives or []):
+            where = f"meshes[{node.mesh}].primitives[{j}]"
+            mode = 4 if prim.mode is None else prim.mode
+            if mode not in (4, 5, 6):
+                unsupported.add(f"{_MODES.get(mode, f'mode {mode}')} primitives")
+                continue
+            if prim.targets:
+                unsupported.add("morph targets")
+            if (prim.extensions or {}).get("KHR_draco_mesh_compression") is not None:
+                unsupported.add("KHR_draco_mesh_compression")
+                continue
+            attrs = prim.attributes
+            if attrs is None or attrs.POSITION is None:
+                raise _bad(path, f"{where}.attributes.POSITION: required")
+            positions = acc.read(attrs.POSITION, f"{where}.attributes.POSITION")
+            if positions.shape[1] != 3:
+                raise _bad(path, f"{where}.attributes.POSITION: must be VEC3")
+            if prim.indices is not None:
+                idx = acc.read(prim.indices, f"{where}.indices")
+                if idx.shape[1] != 1:
+                    raise _bad(path, f"{where}.indices: must be SCALAR")
+                idx = idx[:, 0].astype(np.int64)
+            else:
+                idx = np.arange(len(positions), dtype=np.int64)
+            if len(idx) and (idx.min() < 0 or idx.max() >= len(positions)):
+                raise _bad(path, f"{where}.indices: an index is beyond the {len(positions)} vertices")
+            if mode == 4:
+                faces = idx[: len(idx) // 3 * 3].reshape(-1, 3)
+            elif mode == 5:  # strip: every other triangle flipped to keep the winding
+                k = np.arange(max(len(idx) - 2, 0))
+                faces = np.stack([idx[k], idx[k + 1 + k % 2], idx[k + 2 - k % 2]], axis=1)
+            else:  # fan
+                k = np.arange(1, max(len(idx) - 1, 1))
+                faces = np.stack([np.full(len(k), idx[0] if len(idx) else 0), idx[k], idx[k + 1]], axis=1)
+            if len(faces) == 0:
+                continue
+            limits.check_mesh_triangles(len(faces), path.name, f"{path.name}: {where}")
+            if attrs.NORMAL is not None:
+                normals = acc.read(attrs.NORMAL, f"{where}.attributes.NORMAL")
+                if normals.shape != positions.shape:
+                    raise _bad(path, f"{where}.attributes.NORMAL: must be VEC3 with one per vertex")
+            else:
+                positions, normals, faces = _flat(positions, faces)
+            if attrs.TEXCOORD_0 is not None:
+                acc.read(attrs.TEXCOORD_0, f"{where}.attributes.TEXCOORD_0")  # checked, kept for textures
+            if attrs.COLOR_0 is not None:
+                acc.read(attrs.COLOR_0, f"{where}.attributes.COLOR_0")
+                unsupported.add("vertex colours (not yet)")
+            baked = _bake(positions, normals, faces, world)
+            if baked is None:
+                continue  # a node scaled to nothing has no surface
+            if prim.material is not None and not 0 <= prim.material < len(gltf.materials or []):
+                raise _bad(path, f"{where}.material: {prim.material} does not exist")
+            if prim.material not in material_keys:
+                name = gltf.materials[prim.material].name if prim.material is not None else "default"
+                key = _key(name or f"material_{prim.material}", taken_m, "material")
+                material_keys[prim.material] = key
+                imp.data["materials"][key] = _gltf_material(gltf, prim.material, unsupported)
+            obj_key = _key(f"{mesh.name or f'mesh{node.mesh}'}_{j}", taken_o, "mesh")
+            imp.meshes[obj_key] = baked
+            imp.data["objects"].append({"shape": "mesh", "file": f"{obj_key}.ply",
+                                        "material": material_keys[prim.material]})
+    imp.unsupported = sorted(unsupported)
+    return _finish(imp, camera, lights)
+
+
+# --- OBJ + MTL -----------------------------------------------------------------------------------
+
+class _Recorder:
+    """A trimesh resolver that records the texture names an MTL asks for and reads none."""
+
+    def __init__(self):
+        self.asked: list[str] = []
+
+    def get(self, name):
+        self.asked.append(name)
+        raise FileNotFoundError(name)
+
+
+def _mtl_material(spec: dict, unsupported: set) -> dict:
+    """``phong`` from an MTL material: illum 2 keeps Ka, Kd, Ks, Ns; 0 and 1 drop what they drop."""
+    def rgb(key, default):
+        v = spec.get(key, default)
+        v = [v] * 3 if isinstance(v, (int, float)) else list(v)[:3]
+        return _unit_interval([float(x) for x in (v + v[-1:] * 3)[:3]])
+
+    try:
+        illum = int(float((spec.get("illum") or ["2"])[0]))
+    except (TypeError, ValueError):
+        illum = 2
+    kd, ka, ks = rgb("kd", [0.8, 0.8, 0.8]), rgb("ka", [0.0, 0.0, 0.0]), rgb("ks", [0.0, 0.0, 0.0])
+    ns = spec.get("ns", 1.0)
+    ns = float(ns if isinstance(ns, (int, float)) else ns[0])
+    ns = min(max(ns, 0.0), 1e7) if math.isfinite(ns) else 1.0
+    if illum == 0:  # colour on, ambient off: the surface shows Kd flat (no light model)
+        unsupported.add("illum 0 (constant colour; rendered as diffuse Kd)")
+        return {"model": "phong", "kd": kd, "ks": [0.0, 0.0, 0.0], "shininess": 1.0, "ka": ka}
+    if illum == 1:  # ambient and diffuse, no specular
+        return {"model": "phong", "kd": kd, "ks": [0.0, 0.0, 0.0], "shininess": 1.0, "ka": ka}
+    if illum > 2:
+        unsupported.add(f"illum {illum} (rendered as illum 2)")
+    for key, what in (("d", "d (dissolve)"), ("tr", "Tr (transparency)"),
+                      ("map_ks", "map_Ks"), ("map_bump", "bump maps"), ("bump", "bump maps"),
+                      ("map_d", "map_d"), ("ke", "Ke (emission)"), ("ni", "Ni")):
+        if key in spec:
+            if key in ("d", "tr"):
+                try:
+                    value = float(spec[key][0])
+                except (TypeError, ValueError, IndexError):
+                    value = None
+                if (key == "d" and value == 1.0) or (key == "tr" and value == 0.0):
+                    continue  # opaque, as rendered
+            unsupported.add(what)
+    return {"model": "phong", "kd": kd, "ks": ks, "shininess": ns, "ka": ka}
+
+
+def _import_obj(path: Path) -> Imported:
+    import trimesh
+    from trimesh.exchange.obj import parse_mtl
+
+    limits.check_mesh_file(path, path.name)
+    imp = Imported(path, "trimesh", {"materials": {}, "objects": []})
+    unsupported: set = set()
+    text = path.read_text(errors="replace")
+    specs: dict = {}
+    for line in text.splitlines():
+        parts = line.split(maxsplit=1)
+        if len(parts) == 2 and parts[0] == "mtllib":
+            mtl = (path.parent / parts[1].strip()).resolve()
+            if not mtl.is_relative_to(path.parent.resolve()):
+                raise _bad(path, f"mtllib {parts[1].strip()!r} lies outside the asset's folder")
+            if not mtl.is_file():
+                unsupported.add(f"missing mtllib {parts[1].strip()}")
+                continue
+            recorder = _Recorder()
+            found = parse_mtl(mtl.read_bytes(), resolver=recorder)
+            specs.update(found)
+            if recorder.asked:
+                unsupported.add("map_Kd (textures not yet)")
+    groups = _obj_groups(path, "\nvn " in "\n" + text)
+    taken_o = set()
+    keys: dict = {}
+    for name, faces_pos, normals_at in groups:
+        positions, faces = faces_pos
+        if len(faces) == 0:
+            continue
+        if normals_at is None:
+            from .meshes import smooth_normals
+            normals = smooth_normals(positions, faces)
+        else:
+            normals = normals_at
+        limits.check_mesh_triangles(len(faces), path.name, path.name)
+        if name not in keys:
+            key = _key(name or "default", set(imp.data["materials"]), "material")
+            keys[name] = key
+            spec = specs.get(name)
+            if spec is None:
+                imp.data["materials"][key] = {"model": "phong", "kd": [0.8, 0.8, 0.8]}
+                if name:
+                    unsupported.add(f"material {name} not in the MTL (grey)")
+            else:
+                imp.data["materials"][key] = _mtl_material(spec, unsupported)
+        obj_key = _key(f"{path.stem}_{name or 'default'}", taken_o, "mesh")
+        imp.meshes[obj_key] = (positions, normals, faces)
+        imp.data["objects"].append({"shape": "mesh", "file": f"{obj_key}.ply", "material": keys[name]})
+    imp.unsupported = sorted(unsupported)
+    return _finish(imp, None, [])
+
+
+def _obj_groups(path: Path, has_normals: bool):
+    """(material name, (positions, faces), normals or None) per ``usemtl`` group, via trimesh."""
+    import trimesh
+
+    try:
+        loaded = trimesh.load(str(path), force="scene", process=False, group_material=True,
+                              maintain_order=True)
+    except Exception as exc:
+        raise _bad(path, f"cannot read the OBJ: {type(exc).__name__}: {exc}") from None
+    out = []
+    for geom_name, geom in loaded.geometry.items():
+        if not isinstance(geom, trimesh.Trimesh):
+            continue
+        mat = getattr(getattr(geom, "visual", None), "material", None)
+        name = getattr(mat, "name", None) or geom.metadata.get("name") or ""
+        positions = np.asarray(geom.vertices, np.float64)
+        faces = np.asarray(geom.faces, np.int64)
+        normals = None
+        if has_normals:  # the file's own (maintain_order keeps them per vertex)
+            normals = np.asarray(geom.vertex_normals, np.float64)
+        out.append((name, (positions, faces), normals))
+    return out
+
+
+# --- entry points ---------------------------------------------------------------------------------
+
+def import_asset(path, strict: bool = False) -> Imported:
+    """Read the asset at ``path``; ``strict`` refuses (SceneError) what would be ignored."""
+    path = Path(path)
+    if not path.is_file():
+        raise SceneError(f"{path}: no such file")
+    try:
+        imp = _import_gltf(path) if path.suffix.lower() in (".gltf", ".glb") else _import_obj(path)
+    except SceneError:
+        raise
+    except (ValueError, TypeError, KeyError, IndexError, AttributeError, OverflowError,
+            MemoryError, OSError) as exc:
+        raise _bad(path, f"malformed asset: {type(exc).__name__}: {str(exc)[:120]}") from None
+    if strict and imp.unsupported:
+        raise _bad(path, "--strict: not supported: " + ", ".join(imp.unsupported))
+    return imp
+
+
+def write_meshes(imp: Imported, folder: Path) -> None:
+    """Each mesh as binary ``NAME.ply`` (float32 positions and normals) in ``folder``."""
+    import trimesh
+
+    folder.mkdir(parents=True, exist_ok=True)
+    from . import tempfiles
+    for name, (p, n, f) in imp.meshes.items():
+        mesh = trimesh.Trimesh(vertices=np.asarray(p, np.float32), faces=np.asarray(f, np.int64),
+                               vertex_normals=np.asarray(n, np.float32), process=False)
+        data = trimesh.exchange.ply.export_ply(mesh, encoding="binary", vertex_normal=True)
+        target = folder / f"{name}.ply"
+        with tempfiles.writing(target) as tmp:
+            Path(tmp).write_bytes(data)
+
+
+def cached_folder(path: Path) -> Path:
+    """Where an asset loaded as a scene keeps its converted meshes: one folder per content."""
+    from . import tempfiles
+    digest = hashlib.sha256()
+    digest.update(IMPORT_VERSION.encode())
+    with open(path, "rb") as fh:
+        for chunk in iter(lambda: fh.read(2**20), b""):
+            digest.update(chunk)
+    return tempfiles.cache_root() / "imports" / digest.hexdigest()[:24]
+
+
+#: Bump when the importer's output changes (it keys the converted meshes' cache).
+IMPORT_VERSION = "1"
+
+
+#: Set (to anything but "", "0", "false", "no") to refuse what an import would ignore, as
+#: ``--strict`` does.
+STRICT_ENV = "LIGHTCHECK_STRICT_IMPORT"
+_reported: set = set()
+
+
+def strict() -> bool:
+    return os.environ.get(STRICT_ENV, "").strip().lower() not in ("", "0", "false", "no")
+
+
+def prefix(path: Path) -> str:
+    """How an asset's material keys are prefixed inside a TOML scene (``duck-Material``)."""
+    return re.sub(r"[^A-Za-z0-9_-]+", "_", Path(path).stem) + "-"
+
+
+def converted(path) -> tuple[Imported, Path]:
+    """The asset imported, and the cache folder holding its meshes as .ply (written once per
+    content); its stderr line is printed once per process."""
+    path = Path(path)
+    imp = import_asset(path, strict=strict())
+    folder = cached_folder(path)
+    if not all((folder / f"{name}.ply").is_file() for name in imp.meshes):
+        write_meshes(imp, folder)
+    if path.resolve() not in _reported:
+        _reported.add(path.resolve())
+        print(imp.summary_line(), file=sys.stderr)
+    return imp, folder
