@@ -24,9 +24,11 @@ from __future__ import annotations
 import base64
 import binascii
 import hashlib
+import json
 import math
 import os
 import re
+import struct
 import sys
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -197,6 +199,40 @@ def _finish(imp: Imported, camera: dict | None, lights: list) -> Imported:
 
 # --- glTF ---------------------------------------------------------------------------------------
 
+def _precheck(path: Path, text: bytes) -> None:
+    """The limits pygltflib would otherwise only meet after building every node: the node count
+    and each buffer's declared size, on the JSON as the ``json`` module reads it."""
+    try:
+        doc = json.loads(text)
+    except (ValueError, RecursionError) as exc:
+        raise _bad(path, f"not a valid glTF file: {type(exc).__name__}: {exc}") from None
+    if not isinstance(doc, dict):
+        raise _bad(path, "not a valid glTF file: the JSON is not an object")
+    nodes = doc.get("nodes") or []
+    if isinstance(nodes, list) and len(nodes) > MAX_NODES:
+        raise _bad(path, f"nodes: {len(nodes)} nodes, above the limit of {MAX_NODES}")
+    for i, buf in enumerate(doc.get("buffers") or []):
+        length = buf.get("byteLength") if isinstance(buf, dict) else None
+        if isinstance(length, (int, float)) and length > MAX_BUFFER_BYTES:
+            raise _bad(path, f"buffers[{i}].byteLength: {length:.0f} bytes, above the limit of "
+                       f"{MAX_BUFFER_BYTES // 2**30} GB per buffer")
+
+
+def _glb_json(path: Path) -> bytes:
+    """A .glb's JSON chunk (the 12-byte header, then the chunk's length and type), for the
+    pre-check only; pygltflib reads the container."""
+    with open(path, "rb") as fh:
+        head = fh.read(20)
+        if len(head) < 20 or head[:4] != b"glTF":
+            raise _bad(path, "not a valid .glb file (no glTF header)")
+        length, kind = struct.unpack("<II", head[12:20])
+        if kind != 0x4E4F534A:
+            raise _bad(path, "not a valid .glb file (the first chunk is not JSON)")
+        if length > path.stat().st_size:
+            raise _bad(path, "not a valid .glb file (its JSON chunk runs past the file's end)")
+        return fh.read(length)
+
+
 def _gltf_document(path: Path):
     """The pygltflib document and the .glb's binary chunk (None for .gltf), size checked first."""
     import pygltflib
@@ -205,6 +241,7 @@ def _gltf_document(path: Path):
     limit = MAX_BUFFER_BYTES if path.suffix.lower() == ".glb" else MAX_JSON_BYTES
     if size > limit:
         raise _bad(path, f"{size / 2**20:.0f} MB, above the limit of {limit // 2**20} MB")
+    _precheck(path, _glb_json(path) if path.suffix.lower() == ".glb" else path.read_bytes())
     try:
         if path.suffix.lower() == ".glb":
             gltf = pygltflib.GLTF2().load_binary(str(path))
@@ -650,6 +687,10 @@ def _import_obj(path: Path) -> Imported:
         positions, faces = faces_pos
         if len(faces) == 0:
             continue
+        used, faces = np.unique(faces, return_inverse=True)  # this group's vertices only
+        faces = faces.reshape(-1, 3)
+        positions = positions[used]
+        normals_at = None if normals_at is None else normals_at[used]
         if normals_at is None:
             from .meshes import smooth_normals
             normals = smooth_normals(positions, faces)
@@ -766,7 +807,7 @@ def converted(path) -> tuple[Imported, Path]:
     content); its stderr line is printed once per process."""
     path = Path(path)
     imp = import_asset(path, strict=strict())
-    folder = cached_folder(path)
+    folder = cached_folder(path).resolve()
     if not all((folder / f"{name}.ply").is_file() for name in imp.meshes):
         write_meshes(imp, folder)
     if path.resolve() not in _reported:

@@ -1,0 +1,412 @@
+"""Assets as scenes (issue 21, docs/import.md): glTF and OBJ + MTL in, on assets the suite writes."""
+
+from __future__ import annotations
+
+import json
+import math
+
+import numpy as np
+import pytest
+
+from asset_helpers import Doc, cube_arrays, triangle
+from lightcheck import scenes
+from lightcheck.cli import main
+from lightcheck.scenes import importers
+
+
+def _single(imp):
+    (name, (p, n, f)), = imp.meshes.items()
+    return p, n, f
+
+
+def _triangle_doc(index_dtype=np.uint32, **node):
+    doc = Doc()
+    p, n, f = triangle()
+    pa, na = doc.accessor(p), doc.accessor(n)
+    ia = doc.accessor(f.reshape(-1).astype(index_dtype))
+    doc.mesh({"POSITION": pa, "NORMAL": na}, indices=ia)
+    doc.node(mesh=0, **node)
+    return doc
+
+
+# --- accessors, buffers, containers ---------------------------------------------------------------
+
+@pytest.mark.parametrize("dtype", [np.uint8, np.uint16, np.uint32])
+def test_index_types(tmp_path, dtype):
+    imp = importers.import_asset(_triangle_doc(dtype).save(tmp_path / "t.gltf"))
+    p, n, f = _single(imp)
+    np.testing.assert_array_equal(f, [[0, 1, 2]])
+    np.testing.assert_allclose(p, triangle()[0])
+
+
+@pytest.mark.parametrize("pad", [0, 8])
+def test_interleaved_and_strided(tmp_path, pad):
+    doc = Doc()
+    p, n, f = cube_arrays()
+    pa, na = doc.interleaved(p, n, pad=pad)
+    doc.mesh({"POSITION": pa, "NORMAL": na}, indices=doc.accessor(f.reshape(-1).astype(np.uint16)))
+    doc.node(mesh=0)
+    got_p, got_n, got_f = _single(importers.import_asset(doc.save(tmp_path / "c.gltf")))
+    np.testing.assert_allclose(got_p, p)
+    np.testing.assert_allclose(got_n, n, atol=1e-7)
+    np.testing.assert_array_equal(got_f, f)
+
+
+@pytest.mark.parametrize("how", ["data", "bin", "glb"])
+def test_data_uri_external_and_glb_agree(tmp_path, how):
+    doc = _triangle_doc()
+    imp = importers.import_asset(doc.save(tmp_path / ("t.glb" if how == "glb" else "t.gltf"), how))
+    p, _, f = _single(imp)
+    np.testing.assert_allclose(p, triangle()[0])
+    assert imp.importer == "pygltflib"
+
+
+def test_normalized_texcoords_colours_and_flat_normals(tmp_path):
+    doc = Doc()
+    p, _, f = triangle()
+    uv = doc.accessor(np.array([[0, 0], [65535, 0], [0, 65535]], np.uint16), normalized=True)
+    col = doc.accessor(np.array([[255, 0, 0, 255]] * 3, np.uint8), normalized=True)
+    doc.mesh({"POSITION": doc.accessor(p), "TEXCOORD_0": uv, "COLOR_0": col})  # no NORMAL, no indices
+    doc.node(mesh=0, scale=[1.0, 1.0, 2.0])
+    imp = importers.import_asset(doc.save(tmp_path / "t.gltf"))
+    _, n, f = _single(imp)
+    np.testing.assert_allclose(n, [[0, 0, 1]] * 3, atol=1e-12)  # flat: the face's normal
+    assert any("vertex colours" in u for u in imp.unsupported)
+
+
+def test_triangle_strip_and_fan_and_lines(tmp_path):
+    doc = Doc()
+    quad = np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0], [1, 1, 0]], np.float32)
+    pa = doc.accessor(quad)
+    doc.mesh({"POSITION": pa}, mode=5)  # strip: 2 triangles, both facing +z
+    doc.mesh({"POSITION": pa}, indices=doc.accessor(np.array([0, 1, 3, 2], np.uint8)), mode=6)
+    doc.mesh({"POSITION": pa}, mode=1)  # lines: no surface
+    for m in range(3):
+        doc.node(mesh=m)
+    imp = importers.import_asset(doc.save(tmp_path / "s.gltf"))
+    assert len(imp.meshes) == 2
+    for p, n, f in imp.meshes.values():
+        assert len(f) == 2
+        tri = p[f]
+        cross = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
+        assert (cross[:, 2] > 0).all()
+    assert "lines primitives" in imp.unsupported
+
+
+# --- transforms ------------------------------------------------------------------------------------
+
+def _quat(axis, degrees):
+    axis = np.asarray(axis, float) / np.linalg.norm(axis)
+    s = math.sin(math.radians(degrees) / 2)
+    return [*(axis * s), math.cos(math.radians(degrees) / 2)]
+
+
+def test_nested_transforms_with_a_mirrored_node(tmp_path):
+    doc = Doc()
+    p, n, f = cube_arrays()
+    doc.mesh({"POSITION": doc.accessor(p), "NORMAL": doc.accessor(n)},
+             indices=doc.accessor(f.reshape(-1).astype(np.uint32)))
+    child_matrix = np.eye(4)
+    child_matrix[:3, :3] = np.diag([-1.0, 1.0, 1.0])  # a mirror
+    child_matrix[:3, 3] = [0.0, 0.5, 0.0]
+    child = doc.node(root=False, mesh=0, matrix=child_matrix.T.reshape(-1).tolist())  # column-major
+    doc.node(children=[child], translation=[1.0, 2.0, 3.0], rotation=_quat([0, 1, 0], 90),
+             scale=[2.0, 1.0, 1.0])
+    got_p, got_n, got_f = _single(importers.import_asset(doc.save(tmp_path / "m.gltf")))
+    # T R S of the parent, then the child's matrix: x -> parent(child(x))
+    rot = np.array([[0, 0, 1], [0, 1, 0], [-1, 0, 0]], float)  # 90 degrees about y
+    parent = np.eye(4)
+    parent[:3, :3] = rot @ np.diag([2.0, 1.0, 1.0])
+    parent[:3, 3] = [1, 2, 3]
+    world = parent @ child_matrix
+    want = p @ world[:3, :3].T + world[:3, 3]
+    np.testing.assert_allclose(got_p, want, atol=1e-6)
+    # mirrored: the winding is reversed so that faces still face their (transformed) normals
+    tri = got_p[got_f]
+    cross = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
+    assert (np.einsum("ij,ij->i", cross, got_n[got_f[:, 0]]) > 0).all()
+    centre = got_p.mean(axis=0)
+    assert (np.einsum("ij,ij->i", got_p - centre, got_n) > 0).all()  # normals point outwards
+
+
+# --- materials, lights, camera --------------------------------------------------------------------
+
+def _lit_doc():
+    doc = _triangle_doc()
+    doc.json["materials"] = [{"name": "gold", "pbrMetallicRoughness": {
+        "baseColorFactor": [1.0, 0.8, 0.3, 1.0], "metallicFactor": 1.0, "roughnessFactor": 0.25},
+        "extensions": {"KHR_materials_ior": {"ior": 1.7}}}]
+    doc.json["meshes"][0]["primitives"][0]["material"] = 0
+    doc.json["extensions"] = {"KHR_lights_punctual": {"lights": [
+        {"type": "directional", "color": [1.0, 0.5, 0.25], "intensity": 2.0},
+        {"type": "point", "intensity": 10.0},
+        {"type": "spot", "intensity": 5.0, "spot": {"innerConeAngle": 0.2, "outerConeAngle": 0.5}}]}}
+    doc.json["extensionsUsed"] = ["KHR_lights_punctual", "KHR_materials_ior"]
+    down = _quat([1, 0, 0], -90)  # -Z turned to -Y
+    doc.node(rotation=down, extensions={"KHR_lights_punctual": {"light": 0}})
+    doc.node(translation=[0.0, 3.0, 0.0], extensions={"KHR_lights_punctual": {"light": 1}})
+    doc.node(translation=[0.0, 4.0, 1.0], rotation=down, extensions={"KHR_lights_punctual": {"light": 2}})
+    doc.json["cameras"] = [{"type": "perspective",
+                            "perspective": {"yfov": 0.6, "aspectRatio": 2.0, "znear": 0.1}}]
+    doc.node(translation=[0.3, 0.3, 5.0], camera=0)
+    return doc
+
+
+def test_materials_lights_and_camera(tmp_path):
+    imp = importers.import_asset(_lit_doc().save(tmp_path / "lit.gltf"))
+    assert imp.data["materials"] == {"gold": {"model": "gltf", "base_color": [1.0, 0.8, 0.3],
+                                              "metallic": 1.0, "roughness": 0.25, "ior": 1.7}}
+    sun, point, spot = imp.data["lights"]
+    np.testing.assert_allclose(sun["direction"], [0, -1, 0], atol=1e-12)
+    assert sun["color"] == [2.0, 1.0, 0.5]  # colour x lux, SCENE_PER_LUX = 1
+    assert point == {"type": "point", "position": [0.0, 3.0, 0.0], "color": [10.0, 10.0, 10.0]}
+    np.testing.assert_allclose(spot["target"], [0, 3, 1], atol=1e-12)  # along the node's -Z
+    assert spot["cutoff"] == pytest.approx(math.degrees(0.5))
+    assert spot["beam"] == pytest.approx(math.degrees(0.2))
+    cam = imp.data["camera"]
+    assert cam["fov"] == pytest.approx(math.degrees(0.6))
+    assert cam["resolution"] == [2 * importers.DEFAULT_HEIGHT, importers.DEFAULT_HEIGHT]
+    np.testing.assert_allclose(cam["target"], [0.3, 0.3, 4.0])
+    assert any("spot cone" in note for note in imp.notes)
+    importers.write_meshes(imp, tmp_path)
+    scene = scenes.from_dict(imp.data, base_dir=tmp_path)  # a valid scene
+    assert scene.materials["gold"].f0_dielectric == pytest.approx((0.7 / 2.7) ** 2)
+
+
+def test_defaults_without_camera_or_lights(tmp_path):
+    imp = importers.import_asset(_triangle_doc().save(tmp_path / "t.gltf"))
+    centre, radius = importers.bounding_sphere(imp.meshes)
+    cam = imp.data["camera"]
+    eye = np.array(cam["eye"])
+    # the bounding sphere fits the vertical field of view
+    assert math.degrees(math.asin(radius / np.linalg.norm(eye - centre))) < cam["fov"] / 2
+    np.testing.assert_allclose((eye - centre) / np.linalg.norm(eye - centre),
+                               np.array(importers.DEFAULT_VIEW) / np.linalg.norm(importers.DEFAULT_VIEW))
+    (light,) = imp.data["lights"]
+    assert light["type"] == "directional" and light["direction"][1] < 0
+    assert imp.data["materials"]["default"] == {"model": "gltf", "base_color": [1.0, 1.0, 1.0],
+                                                "metallic": 1.0, "roughness": 1.0}
+
+
+def test_unsupported_listed_on_one_line_and_strict_refuses(tmp_path, capsys):
+    doc = _triangle_doc()
+    doc.json["materials"] = [{"normalTexture": {"index": 0}, "emissiveFactor": [1, 0, 0],
+                              "extensions": {"KHR_materials_clearcoat": {}}}]
+    doc.json["meshes"][0]["primitives"][0]["material"] = 0
+    doc.json["animations"] = [{"channels": [], "samplers": []}]
+    path = doc.save(tmp_path / "u.gltf")
+    imp = importers.import_asset(path)
+    for what in ("normal maps", "emission", "KHR_materials_clearcoat", "animation"):
+        assert what in imp.unsupported
+    assert main(["check", str(path)]) == 0
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "normal maps" in err[0]
+    assert main(["--strict", "check", str(path)]) == 2
+    assert main(["import", str(path), "--out", str(tmp_path / "u.toml"), "--strict"]) == 2
+    assert not (tmp_path / "u.toml").exists()
+    import os
+    os.environ.pop(importers.STRICT_ENV, None)
+
+
+# --- bad input ----------------------------------------------------------------------------------------
+
+def _malformed(tmp_path):
+    cases = {}
+    cases["not_json"] = ("{not json", "not a valid glTF")
+    d = _triangle_doc().save(tmp_path / "ok.gltf").read_text()
+    doc = json.loads(d)
+    remote = json.loads(d)
+    remote["buffers"][0]["uri"] = "https://example.com/x.bin"
+    cases["remote"] = (json.dumps(remote), "never fetched")
+    outside = json.loads(d)
+    outside["buffers"][0]["uri"] = "../../etc/passwd"
+    cases["outside"] = (json.dumps(outside), "outside the asset's folder")
+    huge = json.loads(d)
+    huge["buffers"][0]["byteLength"] = 3 * 2**30
+    cases["huge_buffer"] = (json.dumps(huge), "above the limit")
+    bomb = json.loads(d)
+    bomb["buffers"][0]["uri"] = "data:application/octet-stream;base64," + "A" * 40000
+    cases["data_uri_bomb"] = (json.dumps(bomb), "more than byteLength")
+    nodes = json.loads(d)
+    nodes["nodes"] = [{}] * (importers.MAX_NODES + 1)
+    cases["many_nodes"] = (json.dumps(nodes), "above the limit of 100000")
+    oob = json.loads(d)
+    oob["accessors"][0]["count"] = 1000
+    cases["out_of_bounds"] = (json.dumps(oob), "beyond its buffer view")
+    cycle = json.loads(d)
+    cycle["nodes"][0]["children"] = [0]
+    cases["cycle"] = (json.dumps(cycle), "reached twice")
+    bad_index = json.loads(d)
+    bad_index["meshes"][0]["primitives"][0]["indices"] = 99
+    cases["bad_accessor"] = (json.dumps(bad_index), "does not exist")
+    stride = json.loads(d)
+    stride["bufferViews"][0]["byteStride"] = 4
+    cases["short_stride"] = (json.dumps(stride), "less than an element")
+    draco = json.loads(d)
+    draco["extensionsRequired"] = ["KHR_draco_mesh_compression"]
+    cases["draco"] = (json.dumps(draco), "not supported")
+    assert doc
+    return cases
+
+
+def test_malformed_assets_are_bad_input(tmp_path, capsys):
+    for name, (text, expect) in _malformed(tmp_path).items():
+        path = tmp_path / f"{name}.gltf"
+        path.write_text(text)
+        assert main(["check", str(path)]) == 2, name
+        err = capsys.readouterr().err.strip().splitlines()
+        assert len(err) == 1 and expect in err[0] and f"{name}.gltf" in err[0], (name, err)
+        assert "Traceback" not in err[0]
+    (tmp_path / "empty.glb").write_bytes(b"glTF\x02\x00\x00\x00\x0c\x00\x00\x00")
+    assert main(["check", str(tmp_path / "empty.glb")]) == 2
+
+
+# --- OBJ + MTL ------------------------------------------------------------------------------------------
+
+MTL = """\
+newmtl shiny
+illum 2
+Ka 0.1 0.1 0.1
+Kd 0.6 0.2 0.2
+Ks 0.3 0.3 0.3
+Ns 50
+
+newmtl matte
+illum 1
+Kd 0.2 0.6 0.2
+Ks 0.5 0.5 0.5
+Ns 10
+
+newmtl flat
+illum 0
+Kd 0.2 0.2 0.6
+
+newmtl zero
+illum 2
+Kd 0.5 0.5 0.5
+Ks 0.2 0.2 0.2
+Ns 0
+d 0.5
+map_Kd wood.png
+"""
+
+
+def _obj(tmp_path):
+    lines = ["mtllib m.mtl"]
+    for k, name in enumerate(["shiny", "matte", "flat", "zero"]):
+        x = 2.0 * k
+        lines += [f"v {x} 0 0", f"v {x + 1} 0 0", f"v {x} 1 0", f"v {x + 1} 1 0"]
+    for k, name in enumerate(["shiny", "matte", "flat", "zero"]):
+        b = 4 * k + 1
+        lines += [f"usemtl {name}", f"f {b} {b + 1} {b + 2}", f"f {b + 1} {b + 3} {b + 2}"]
+    (tmp_path / "m.mtl").write_text(MTL)
+    path = tmp_path / "four.obj"
+    path.write_text("\n".join(lines) + "\n")
+    return path
+
+
+def test_obj_mtl_groups(tmp_path):
+    imp = importers.import_asset(_obj(tmp_path))
+    m = imp.data["materials"]
+    assert m["shiny"] == {"model": "phong", "kd": [0.6, 0.2, 0.2], "ks": [0.3, 0.3, 0.3],
+                          "shininess": 50.0, "ka": [0.1, 0.1, 0.1]}
+    assert m["matte"]["ks"] == [0.0, 0.0, 0.0] and m["matte"]["kd"] == [0.2, 0.6, 0.2]  # illum 1
+    assert m["flat"]["ks"] == [0.0, 0.0, 0.0]
+    assert m["zero"]["shininess"] == 0.0
+    assert len(imp.meshes) == 4 and {o["material"] for o in imp.data["objects"]} == set(m)
+    for what in ("d (dissolve)", "map_Kd (textures not yet)"):
+        assert what in imp.unsupported
+    for p, n, f in imp.meshes.values():
+        assert len(f) == 2 and np.allclose(np.abs(n[:, 2]), 1.0)
+
+
+def test_obj_renders_with_ns_zero_stable(tmp_path):
+    path = _obj(tmp_path)
+    out = tmp_path / "o.exr"
+    assert main(["render", str(path), "--out", str(out), "--resolution", "48x32", "--spp", "1"]) == 0
+    from lightcheck import storage
+    img = storage.read_image(out)
+    assert np.isfinite(img).all() and img.max() > 0
+
+
+# --- the CLI and scenes -----------------------------------------------------------------------------------
+
+def test_import_writes_an_editable_scene(tmp_path, capsys):
+    asset = _lit_doc().save(tmp_path / "lit.glb", "glb")
+    out = tmp_path / "scenes" / "lit.toml"
+    out.parent.mkdir()
+    assert main(["import", str(asset), "--out", str(out)]) == 0
+    scene = scenes.load(out)
+    direct = scenes.load(asset)
+    assert scene.materials == direct.materials and scene.lights == direct.lights
+    assert scene.camera == direct.camera
+    assert (out.parent / "lit_meshes").is_dir()
+    assert main(["import", str(asset), "--out", str(tmp_path / "x.txt")]) == 2
+
+
+def test_toml_mesh_object_uses_the_assets_materials(tmp_path):
+    _lit_doc().save(tmp_path / "lit.gltf")
+    scene_text = """format = 2
+title = "wrapped"
+[camera]
+eye = [0.0, 0.5, 4.0]
+target = [0.0, 0.3, 0.0]
+fov = 40.0
+resolution = [32, 24]
+[materials.red]
+kd = [0.8, 0.1, 0.1]
+[[objects]]
+shape = "mesh"
+file = "lit.gltf"
+translate = [1.0, 0.0, 0.0]
+[[objects]]
+shape = "mesh"
+file = "lit.gltf"
+material = "red"
+[[lights]]
+type = "point"
+position = [0.0, 3.0, 3.0]
+"""
+    (tmp_path / "w.toml").write_text(scene_text)
+    scene = scenes.load(tmp_path / "w.toml")
+    assert [o.material for o in scene.objects] == ["lit-gold", "red"]
+    assert scene.objects[0].translate == (1.0, 0.0, 0.0)
+    assert scene.materials["lit-gold"].model == "gltf"
+
+
+def test_null_imported_gltf_under_delta_lights(tmp_path):
+    """An imported gltf asset, physical preset, no shadows: equals the reference to float rounding."""
+    from lightcheck import localmodel, metrics, reference, session
+    from lightcheck.scenes import meshes
+
+    doc = Doc()
+    sphere = meshes.sphere(96)
+    pa, na = doc.interleaved(sphere.positions, sphere.normals)
+    ia = doc.accessor(sphere.faces.reshape(-1).astype(np.uint32))
+    doc.json["materials"] = [
+        {"name": "copper", "pbrMetallicRoughness": {"baseColorFactor": [0.95, 0.64, 0.54, 1],
+                                                    "metallicFactor": 1.0, "roughnessFactor": 0.4}},
+        {"name": "plastic", "pbrMetallicRoughness": {"baseColorFactor": [0.15, 0.3, 0.7, 1],
+                                                     "metallicFactor": 0.0, "roughnessFactor": 0.6},
+         "extensions": {"KHR_materials_ior": {"ior": 1.8}}}]
+    for m in range(2):
+        doc.mesh({"POSITION": pa, "NORMAL": na}, indices=ia, material=m)
+    doc.node(mesh=0, translation=[-0.9, 0.0, 0.0], scale=[0.7, 0.7, 0.7])
+    doc.node(mesh=1, translation=[0.9, 0.0, 0.0], scale=[-0.7, 0.7, 0.7])  # mirrored
+    doc.json["extensions"] = {"KHR_lights_punctual": {"lights": [
+        {"type": "point", "intensity": 12.0, "color": [1.0, 0.9, 0.8]},
+        {"type": "directional", "intensity": 1.5}]}}
+    doc.node(translation=[0.5, 2.0, 3.0], extensions={"KHR_lights_punctual": {"light": 0}})
+    doc.node(rotation=_quat([1, 0, 0], -60), extensions={"KHR_lights_punctual": {"light": 1}})
+    path = doc.save(tmp_path / "null.glb", "glb")
+    scene = scenes.with_overrides(scenes.load(path), {
+        "local.preset": "physical", "effects.shadows": False, "camera.resolution": [96, 72],
+        "camera.spp": 4})
+    session.ensure()
+    local = localmodel.render(scene)
+    ref = reference.Renderer(scene).render()
+    assert (ref.max(axis=-1) > 0.05).mean() > 0.1, "the scene must show lit surfaces"
+    agree = metrics.agreement(local, ref, rtol=1e-4, atol=1e-6)
+    assert agree["share_within"] >= 0.999, agree
+    classic = localmodel.render(scenes.with_overrides(scene, {"local.preset": "classic"}))
+    assert metrics.agreement(classic, ref, rtol=1e-4, atol=1e-6)["share_within"] < 0.9
