@@ -357,14 +357,18 @@ def _looks_like_scene(path: Path) -> bool:
 
 
 def pytest_collect_file(file_path, parent):
-    if file_path.suffix != ".toml":
+    if file_path.suffix.lower() not in (".toml", ".gltf", ".glb", ".obj"):
         return None
     state = parent.config.stash.get(_STATE, None)
     if state is None or not state.scene_dirs:
         return None
     resolved = file_path.resolve()
+    if file_path.suffix == ".toml":
+        looks = _looks_like_scene
+    else:  # an asset, as if imported (docs/import.md)
+        from lightcheck.scenes.importers import looks_like_asset as looks
     if any(d == resolved.parent or d in resolved.parents for d in state.scene_dirs) \
-            and _looks_like_scene(resolved):
+            and looks(resolved):
         return SceneFile.from_parent(parent, path=file_path)
     return None
 

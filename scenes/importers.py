@@ -93,6 +93,29 @@ def is_asset(path) -> bool:
     return Path(str(path)).suffix.lower() in ASSET_SUFFIXES
 
 
+def looks_like_asset(path) -> bool:
+    """An asset in a folder of scenes: a .gltf or .glb, or an .obj that names an MTL file
+    (a bare .obj there is more likely a TOML scene's mesh)."""
+    path = Path(path)
+    if path.suffix.lower() in (".gltf", ".glb"):
+        return True
+    if path.suffix.lower() != ".obj":
+        return False
+    try:
+        with open(path, "rb") as fh:
+            head = fh.read(1 << 16)
+    except OSError:
+        return False
+    return b"mtllib" in head
+
+
+def in_folder(folder) -> list[Path]:
+    """The scene files (``*.toml``) and assets (:func:`looks_like_asset`) directly in ``folder``."""
+    folder = Path(folder)
+    return sorted(p for p in folder.iterdir() if p.is_file() and (
+        p.suffix.lower() == ".toml" or looks_like_asset(p)))
+
+
 def _bad(path: Path, what: str) -> SceneError:
     line = " ".join(f"{path.name}: {what}".split())
     return SceneError(line[:300])

@@ -410,3 +410,14 @@ def test_null_imported_gltf_under_delta_lights(tmp_path):
     assert agree["share_within"] >= 0.999, agree
     classic = localmodel.render(scenes.with_overrides(scene, {"local.preset": "classic"}))
     assert metrics.agreement(classic, ref, rtol=1e-4, atol=1e-6)["share_within"] < 0.9
+
+
+def test_compare_takes_an_asset_and_folders_list_assets(tmp_path, capsys):
+    path = _triangle_doc().save(tmp_path / "duck.glb", "glb")
+    assert main(["compare", str(path), "--resolution", "24x16", "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["scene_file"].endswith("duck.glb") and out["scene"] == "duck"
+    _obj(tmp_path)
+    (tmp_path / "bare.obj").write_text("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n")
+    (tmp_path / "notes.txt").write_text("x")
+    assert [p.name for p in importers.in_folder(tmp_path)] == ["duck.glb", "four.obj"]

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from pathlib import Path
+
 from ..report import build, merge
 from ..report.shards import Shard
 from .options import EXIT_FAIL, InputError, add_allow_large, parse_resolution, positive
@@ -15,7 +17,12 @@ def run(args) -> int:
             raise InputError("--merge takes shard folders only (no SCENE, no --shard)")
         summary = merge(args.merge, args.out)
     else:
-        summary = build(args.scenes or None, args.out, progress=not args.quiet,
+        from lightcheck.scenes import importers  # a folder: its scene files and assets
+        paths = [str(p) for a in args.scenes for p in
+                 (importers.in_folder(a) if Path(a).is_dir() else [Path(a)])]
+        if args.scenes and not paths:
+            raise InputError(f"{' '.join(args.scenes)}: no scene files or assets there")
+        summary = build(paths or None, args.out, progress=not args.quiet,
                         resolution=resolution, variant=args.variant, repeats=args.repeats,
                         use_cache=not args.no_cache, glsl=args.under_test == "glsl",
                         shard=Shard.parse(args.shard) if args.shard else None)
@@ -29,7 +36,8 @@ def run(args) -> int:
 def register(sub):
     p = sub.add_parser("report", help="the HTML comparison report (default: the whole scene library)")
     p.add_argument("scenes", nargs="*", metavar="SCENE",
-                   help="scene files (default: every scenes/*.toml of the library)")
+                   help="scene files, assets (.gltf, .glb, .obj) or folders of them "
+                        "(default: every scenes/*.toml of the library)")
     p.add_argument("--out", default="reports/latest",
                    help="the report folder, replaced as a whole at the end (default reports/latest)")
     p.add_argument("--resolution", help="render every scene at WIDTHxHEIGHT, e.g. 64x48")
