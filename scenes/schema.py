@@ -315,7 +315,7 @@ class Object(_Model):
         if self.shape != "mesh" and self.file is not None:
             raise ValueError("file: only allowed with shape = \"mesh\"")
         if self.file is not None and not self.file.lower().endswith((".ply", ".obj")):
-            raise ValueError("file: must be a .ply or .obj file")
+            raise ValueError("file: must be a .ply or .obj mesh, or a .gltf/.glb asset")
         if self.detail is not None and self.shape not in ("plane", "cube", "mesh") and self.detail < 3:
             raise ValueError("detail: must be >= 3 for this shape")
         if self.matrix is not None and any(
