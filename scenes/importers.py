@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import base64
 import binascii
+import contextlib
 import hashlib
 import json
 import math
@@ -818,6 +819,23 @@ _reported: set = set()
 
 def strict() -> bool:
     return os.environ.get(STRICT_ENV, "").strip().lower() not in ("", "0", "false", "no")
+
+
+@contextlib.contextmanager
+def strictly(on: bool = True):
+    """``with strictly(args.strict):`` refuse what imports would ignore, for the block."""
+    if not on:
+        yield
+        return
+    old = os.environ.get(STRICT_ENV)
+    os.environ[STRICT_ENV] = "1"
+    try:
+        yield
+    finally:
+        if old is None:
+            os.environ.pop(STRICT_ENV, None)
+        else:
+            os.environ[STRICT_ENV] = old
 
 
 def prefix(path: Path) -> str:

@@ -204,8 +204,7 @@ def test_unsupported_listed_on_one_line_and_strict_refuses(tmp_path, capsys):
     assert main(["--strict", "check", str(path)]) == 2
     assert main(["import", str(path), "--out", str(tmp_path / "u.toml"), "--strict"]) == 2
     assert not (tmp_path / "u.toml").exists()
-    import os
-    os.environ.pop(importers.STRICT_ENV, None)
+    assert not importers.strict()  # --strict held for that command only
 
 
 # --- bad input ----------------------------------------------------------------------------------------

@@ -10,7 +10,6 @@ saying how to fix it). Options common to every subcommand (``--variant``,
 from __future__ import annotations
 
 import argparse
-import os
 import sys
 
 from lightcheck import scenes
@@ -50,9 +49,7 @@ def main(argv: list[str] | None = None) -> int:
     with interrupts.handled():  # Ctrl-C / SIGTERM: clean up, one line, exit 130 / 143
         parser = build_parser()
         args = parser.parse_args(argv)
-        if args.strict:
-            os.environ[scenes.importers.STRICT_ENV] = "1"
-        with scenes.limits.allowing(args.allow_large):
+        with scenes.limits.allowing(args.allow_large), scenes.importers.strictly(args.strict):
             return _run(args)
 
 
