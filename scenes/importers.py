@@ -216,7 +216,9 @@ def _finish(imp: Imported, camera: dict | None, lights: list) -> Imported:
         lights = [key_light(camera)]
         imp.notes.append("no lights: the default key light")
     imp.data.update({"format": 2, "title": imp.source.stem,
-                     "description": f"imported from {imp.source.name} ({imp.importer})",
+                     "description": imp.summary_line().replace(": imported with", ": imported from "
+                                                               f"{imp.source.name} with", 1)
+                     .split(": ", 1)[1],
                      "camera": camera, "lights": lights})
     return imp
 

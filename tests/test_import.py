@@ -420,3 +420,43 @@ def test_compare_takes_an_asset_and_folders_list_assets(tmp_path, capsys):
     (tmp_path / "bare.obj").write_text("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n")
     (tmp_path / "notes.txt").write_text("x")
     assert [p.name for p in importers.in_folder(tmp_path)] == ["duck.glb", "four.obj"]
+
+
+def test_trimesh_exports_agree_with_trimesh(tmp_path):
+    """An asset trimesh writes (a scene graph with transforms, PBR materials) comes in where trimesh
+    itself puts it: the same world-space vertices as trimesh's own dump."""
+    import trimesh
+
+    a = trimesh.creation.icosphere(subdivisions=1)
+    a.visual = trimesh.visual.TextureVisuals(material=trimesh.visual.material.PBRMaterial(
+        name="red", baseColorFactor=[200, 20, 20, 255], metallicFactor=0.2, roughnessFactor=0.7))
+    b = trimesh.creation.box()
+    scene = trimesh.Scene()
+    scene.add_geometry(a, node_name="ball", transform=trimesh.transformations.rotation_matrix(
+        0.7, [0, 1, 1], point=[1, 0, 0]))
+    mirror = np.diag([1.0, -2.0, 1.0, 1.0])
+    mirror[:3, 3] = [3, 0, 0]
+    scene.add_geometry(b, node_name="box", transform=mirror)
+    path = tmp_path / "tm.glb"
+    scene.export(str(path))
+    imp = importers.import_asset(path)
+    ours = np.concatenate([p for p, _, _ in imp.meshes.values()])
+    theirs = np.concatenate([g.vertices for g in scene.dump()])
+    unique = lambda v: np.unique(np.round(v, 5), axis=0)  # no NORMAL written: ours are flat (split)
+    np.testing.assert_allclose(unique(ours), unique(theirs), atol=2e-5)
+    red = [m for m in imp.data["materials"].values() if m.get("metallic") == pytest.approx(0.2)]
+    assert red and red[0]["roughness"] == pytest.approx(0.7)
+    assert red[0]["base_color"] == pytest.approx([200 / 255, 20 / 255, 20 / 255], abs=1e-3)
+    # and an OBJ + MTL trimesh writes: Kd through
+    obj = tmp_path / "tm.obj"
+    b2 = trimesh.creation.box()
+    b2.visual = trimesh.visual.TextureVisuals(material=trimesh.visual.material.SimpleMaterial(
+        name="blue", diffuse=[20, 40, 200, 255], specular=[50, 50, 50, 255], glossiness=30.0))
+    obj.write_text(trimesh.exchange.obj.export_obj(b2, mtl_name="tm.mtl", return_texture=True)[0])
+    _, files = trimesh.exchange.obj.export_obj(b2, mtl_name="tm.mtl", return_texture=True)
+    for name, data in files.items():
+        (tmp_path / name).write_bytes(data)
+    imp = importers.import_asset(obj)
+    (mat,) = imp.data["materials"].values()
+    assert mat["kd"] == pytest.approx([20 / 255, 40 / 255, 200 / 255], abs=1e-3)
+    assert len(next(iter(imp.meshes.values()))[2]) == 12
