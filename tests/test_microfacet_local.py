@@ -151,6 +151,10 @@ def test_microfacet_rungs_on_the_ladders():
         assert np.abs(rungs[name].image - base).max() > 1e-3, name   # each changes the image
         assert rungs[name].switch.as_dict()["formula"][0]            # its formula is data
     assert "roughness taken for alpha" in {r.name for r in lad.mistakes.rungs}
+    # the Phong specular switch acts on the Blinn-Phong sphere only (gltf: its own BRDF)
+    gltf_only = scenes.with_overrides(scene, {"objects.3.material": "copper"})
+    only = ablate.ladder(gltf_only, ref, repeats=1, hdr_flip=False, mistakes=False, leftover=False)
+    assert dict(only.left_out).get("classic specular") == "no specular material"
     # a scene without gltf materials leaves them out, saying why
     phong = scenes.with_overrides(scenes.load(CALIBRATION / "point_phong.toml"),
                                   {"camera.resolution": [32, 24]})
@@ -171,3 +175,47 @@ def test_stress_scene_finite_under_every_variant(variant):
         config = replace(localmodel.PRESETS[preset], microfacet=variant)
         image = localmodel.Renderer(scene, config=config).render()
         assert np.isfinite(image).all() and image.min() >= 0 and image.max() > 0, (variant, preset)
+
+
+def test_glsl_builtin_pbr_agrees_with_the_local_model():
+    """The built-in shaders' glTF BRDF (lighting.glsl's gltf_direct) against the local model's
+    physical preset on the matched sample grid (glsl_agreement), every delta light type, the
+    Blinn-Phong sphere beside it; and the mapping under classic."""
+    from lightcheck import glsl
+    from lightcheck.glsl_agreement import agreement
+
+    for light in ("point", "directional", "spot"):
+        scene = scenes.with_overrides(scenes.load(CALIBRATION / f"{light}_gltf.toml"),
+                                      {"camera.resolution": [64, 48]})
+        assert glsl.unsupported(scene) == []
+        a = agreement(scene)
+        assert a["interior"] * 64 * 48 >= 40
+        assert a["median"] < 1e-6 and a["p99"] < 2e-4, (light, a["median"], a["p99"])
+    # a one-term variant is not built in: said in one phrase
+    variant = scenes.with_overrides(scene, {"local.microfacet": "gltf-no-fresnel"})
+    assert any("microfacet" in p for p in glsl.unsupported(variant))
+
+
+def test_random_gltf_materials_stay_finite_in_both_renderers():
+    """Random base colours, metallic, roughness (0 and 1 included) and ior on the stress scene:
+    both renderers finite and non-negative, and they agree where the reference is exact
+    (no ambient, no shadows: the delta-light null test)."""
+    rng = np.random.default_rng(20)
+    base = scenes.load(scenes.LIBRARY_DIR / "stress" / "microfacet.toml")
+    for trial in range(3):
+        overrides = {"camera.resolution": [40, 24], "camera.spp": 1, "ambient.color": [0.0] * 3,
+                     "effects.shadows": False}
+        for name in base.materials:
+            r = float(rng.choice([0.0, 1.0, rng.uniform()]))
+            overrides[f"materials.{name}.roughness"] = r
+            overrides[f"materials.{name}.metallic"] = float(rng.choice([0.0, 1.0, rng.uniform()]))
+            overrides[f"materials.{name}.ior"] = float(rng.uniform(1.0, 3.0))
+            overrides[f"materials.{name}.base_color"] = [float(x) for x in rng.uniform(0, 1, 3)]
+        scene = scenes.with_overrides(base, overrides)
+        local = localmodel.Renderer(scene, config=physical()).render()
+        ref = reference.Renderer(scene).render()
+        for image in (local, ref):
+            assert np.isfinite(image).all() and image.min() >= 0
+        err = np.abs(local - ref)
+        # float rounding but for a few samples at the mirror spike (alpha 0.002: D = 7.8e4)
+        assert np.mean(err > 1e-4 * max(float(ref.max()), 1e-6)) < 0.01, trial
