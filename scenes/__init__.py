@@ -153,9 +153,9 @@ def _expand_assets(data: dict, name: str, base_dir: Path) -> dict:
     if not isinstance(objects, list) or not any(
             isinstance(o, dict) and isinstance(o.get("file"), str) and importers.is_asset(o["file"])
             and (not o["file"].lower().endswith(".obj") or "material" not in o) for o in objects):
-        return data
+        return data, []
     materials = dict(data.get("materials") or {}) if isinstance(data.get("materials"), dict) else {}
-    out = []
+    out, imported = [], []
     for i, obj in enumerate(objects):
         file = obj.get("file") if isinstance(obj, dict) else None
         if not (isinstance(file, str) and importers.is_asset(file)
@@ -170,16 +170,17 @@ def _expand_assets(data: dict, name: str, base_dir: Path) -> dict:
         if not is_file:
             raise _error(f"{name}: objects[{i}].file: no such file: {shorten(file)}")
         imp, folder = importers.converted(path)
+        imported.append(imp)
         for key, material in imp.data["materials"].items():
             materials[f"{importers.prefix(path)}{key}"] = material
         for sub in imp.data["objects"]:
             out.append({**obj, "file": str(folder / sub["file"]),
                         "material": obj.get("material") or f"{importers.prefix(path)}{sub['material']}"})
-    return {**data, "objects": out, "materials": materials}
+    return {**data, "objects": out, "materials": materials}, imported
 
 
 def _validate(data: dict, name: str, base_dir: Path) -> Scene:
-    data = _expand_assets(data, name, base_dir) if isinstance(data, dict) else data
+    data, imported = _expand_assets(data, name, base_dir) if isinstance(data, dict) else (data, [])
     try:
         scene = Scene.model_validate(data)
     except ValidationError as exc:
@@ -221,6 +222,8 @@ def _validate(data: dict, name: str, base_dir: Path) -> Scene:
     scene = scene.model_copy(update=update)
     scene._source = name
     limits.check_scene(scene, name)
+    for imp in imported:
+        importers.announce(imp)
     return scene
 
 
@@ -250,7 +253,9 @@ def load(path: str | Path) -> Scene:
     path = Path(path)
     if importers.is_asset(path):
         imp, folder = importers.converted(path)
-        return _validate(imp.data, path.name, folder)
+        scene = _validate(imp.data, path.name, folder)
+        importers.announce(imp)
+        return scene
     return loads(_read_text(path), name=path.name, base_dir=path.parent)
 
 

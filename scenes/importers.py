@@ -847,13 +847,18 @@ def prefix(path: Path) -> str:
 
 def converted(path) -> tuple[Imported, Path]:
     """The asset imported, and the cache folder holding its meshes as .ply (written once per
-    content); its stderr line is printed once per process."""
+    content)."""
     path = Path(path)
     imp = import_asset(path, strict=strict())
     folder = cached_folder(path).resolve()
     if not all((folder / f"{name}.ply").is_file() for name in imp.meshes):
         write_meshes(imp, folder)
-    if path.resolve() not in _reported:
-        _reported.add(path.resolve())
-        print(imp.summary_line(), file=sys.stderr)
     return imp, folder
+
+
+def announce(imp: Imported) -> None:
+    """The asset's one stderr line, once per process (printed once its scene is valid)."""
+    key = imp.source.resolve()
+    if key not in _reported:
+        _reported.add(key)
+        print(imp.summary_line(), file=sys.stderr)

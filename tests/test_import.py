@@ -460,3 +460,35 @@ def test_trimesh_exports_agree_with_trimesh(tmp_path):
     (mat,) = imp.data["materials"].values()
     assert mat["kd"] == pytest.approx([20 / 255, 40 / 255, 200 / 255], abs=1e-3)
     assert len(next(iter(imp.meshes.values()))[2]) == 12
+
+
+def test_mutated_gltf_is_read_or_refused_in_one_line(tmp_path, capsys):
+    """Each value of a small asset replaced by an odd one (None, -1, 1e40, a string, a list, ...):
+    read (exit 0) or bad input (exit 2), one stderr line, never a traceback."""
+    import random
+
+    doc = _lit_doc()
+    base = json.loads(doc.save(tmp_path / "base.gltf").read_text())
+    odd = [None, -1, 0, 1e40, "x", [], {}, [1, 2], True, 2**40]
+
+    def paths(o, pre=()):
+        items = o.items() if isinstance(o, dict) else enumerate(o) if isinstance(o, list) else ()
+        for k, v in items:
+            if k != "uri":
+                yield pre + (k,)
+                yield from paths(v, pre + (k,))
+
+    where = list(paths(base))
+    rng = random.Random(7)
+    for trial in range(80):
+        data = json.loads(json.dumps(base))
+        path, value = rng.choice(where), rng.choice(odd)
+        node = data
+        for k in path[:-1]:
+            node = node[k]
+        node[path[-1]] = value
+        asset = tmp_path / f"m{trial}.gltf"
+        asset.write_text(json.dumps(data))
+        rc = main(["check", str(asset)])
+        err = capsys.readouterr().err.strip().splitlines()
+        assert rc in (0, 2) and len(err) == 1 and "Traceback" not in err[0], (path, value, rc, err)
