@@ -68,6 +68,8 @@ _MODES = {0: "points", 1: "lines", 2: "line loops", 3: "line strips", 4: "triang
           5: "triangle strips", 6: "triangle fans"}
 #: Material extensions whose meaning lightcheck renders.
 _MATERIAL_EXTENSIONS = {"KHR_materials_ior"}
+#: Every extension the importer reads; any other one an asset uses is listed as not supported.
+_SUPPORTED_EXTENSIONS = _MATERIAL_EXTENSIONS | {"KHR_lights_punctual"}
 
 
 @dataclass
@@ -529,9 +531,9 @@ def _import_gltf(path: Path) -> Imported:
         if name in ("KHR_draco_mesh_compression", "EXT_meshopt_compression", "KHR_texture_basisu",
                     "KHR_mesh_quantization"):
             raise _bad(path, f"extensionsRequired: {name} is not supported")
-    for name in (gltf.extensionsUsed or []):
-        if name in ("KHR_draco_mesh_compression", "EXT_meshopt_compression", "KHR_texture_basisu"):
-            unsupported.add(name)
+    for name in (gltf.extensionsUsed or []):  # nothing silently dropped: every other extension
+        if name not in _SUPPORTED_EXTENSIONS:
+            unsupported.add(str(name))
     if gltf.animations:
         unsupported.add("animation")
     if gltf.skins:
@@ -551,6 +553,9 @@ def _import_gltf(path: Path) -> Imported:
             camera = _gltf_camera(gltf, node.camera, world)
             if camera is None:
                 unsupported.add("orthographic camera (default camera used)")
+        for name in (node.extensions or {}):
+            if name != "KHR_lights_punctual":
+                unsupported.add(str(name))  # EXT_mesh_gpu_instancing, ...
         ext = (node.extensions or {}).get("KHR_lights_punctual")
         if ext is not None:
             li = ext.get("light")

@@ -168,6 +168,7 @@ def test_materials_lights_and_camera(tmp_path):
     assert cam["resolution"] == [2 * importers.DEFAULT_HEIGHT, importers.DEFAULT_HEIGHT]
     np.testing.assert_allclose(cam["target"], [0.3, 0.3, 4.0])
     assert any("spot cone" in note for note in imp.notes)
+    assert imp.unsupported == []  # every extension it uses is read
     importers.write_meshes(imp, tmp_path)
     scene = scenes.from_dict(imp.data, base_dir=tmp_path)  # a valid scene
     assert scene.materials["gold"].f0_dielectric == pytest.approx((0.7 / 2.7) ** 2)
@@ -194,9 +195,12 @@ def test_unsupported_listed_on_one_line_and_strict_refuses(tmp_path, capsys):
                               "extensions": {"KHR_materials_clearcoat": {}}}]
     doc.json["meshes"][0]["primitives"][0]["material"] = 0
     doc.json["animations"] = [{"channels": [], "samplers": []}]
+    doc.json["extensionsUsed"] = ["KHR_materials_clearcoat", "EXT_mesh_gpu_instancing"]
+    doc.json["nodes"][0]["extensions"] = {"EXT_mesh_gpu_instancing": {"attributes": {}}}
     path = doc.save(tmp_path / "u.gltf")
     imp = importers.import_asset(path)
-    for what in ("normal maps", "emission", "KHR_materials_clearcoat", "animation"):
+    for what in ("normal maps", "emission", "KHR_materials_clearcoat", "animation",
+                 "EXT_mesh_gpu_instancing"):
         assert what in imp.unsupported
     assert main(["check", str(path)]) == 0
     err = capsys.readouterr().err.strip().splitlines()
