@@ -490,3 +490,27 @@ def test_a_variant_that_cannot_run_fails_the_item_in_one_line(project):
     result.stdout.fnmatch_lines(["lightcheck: variant 'scalar_rgb': scalar variants are not "
                                  "supported *; use one of: llvm_ad_rgb*"])
     assert "Traceback" not in result.stdout.str()
+
+
+def test_folder_mode_collects_assets(project):
+    """A .glb and an .obj naming an MTL in a scene folder are cases, as if imported; a bare .obj
+    (a TOML scene's mesh, most likely) is not."""
+    import sys
+    from pathlib import Path
+
+    sys.path.insert(0, str(Path(__file__).parent))
+    from asset_helpers import Doc, triangle
+
+    folder = project.mkdir("assets")
+    doc = Doc()
+    p, n, f = triangle()
+    doc.mesh({"POSITION": doc.accessor(p), "NORMAL": doc.accessor(n)})
+    doc.node(mesh=0)
+    doc.save(Path(folder) / "tri.glb", "glb")
+    (folder / "m.mtl").write_text("newmtl a\nKd 0.5 0.5 0.5\n")
+    (folder / "with_mtl.obj").write_text("mtllib m.mtl\nv 0 0 0\nv 1 0 0\nv 0 1 0\nusemtl a\nf 1 2 3\n")
+    (folder / "bare.obj").write_text("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n")
+    result = run(project, "--lightcheck-scenes", "assets", "--collect-only", "-q")
+    out = result.stdout.str()
+    assert "assets/tri.glb::tri" in out and "assets/with_mtl.obj::with_mtl" in out, out
+    assert "bare.obj" not in out
