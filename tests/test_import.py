@@ -496,3 +496,34 @@ def test_mutated_gltf_is_read_or_refused_in_one_line(tmp_path, capsys):
         rc = main(["check", str(asset)])
         err = capsys.readouterr().err.strip().splitlines()
         assert rc in (0, 2) and len(err) == 1 and "Traceback" not in err[0], (path, value, rc, err)
+
+
+@pytest.mark.parametrize("dtype", [np.int8, np.uint8, np.int16, np.uint16, np.uint32, np.float32])
+@pytest.mark.parametrize("width", [1, 2, 3, 4])
+def test_every_component_type_and_width_is_decoded(tmp_path, dtype, width):
+    """The accessor reader on each component type x SCALAR..VEC4, plain and normalized, in a
+    strided view with padding: the values the spec defines (normalized: c / max, at least -1)."""
+    import pygltflib
+
+    rng = np.random.default_rng(3)
+    if np.dtype(dtype).kind == "f":
+        values = rng.normal(size=(5, width)).astype(dtype)
+    else:
+        info = np.iinfo(dtype)
+        values = rng.integers(info.min, info.max, size=(5, width), endpoint=True).astype(dtype)
+        values[0, 0] = info.min
+    doc = Doc()
+    element = values.itemsize * width
+    stride = (element + 3) // 4 * 4 + 4
+    rows = np.zeros((5, stride), np.uint8)
+    rows[:, :element] = values.view(np.uint8).reshape(5, element)
+    view = doc.view(rows.tobytes(), stride=stride)
+    plain = doc.accessor(values, view=view)
+    normed = doc.accessor(values, view=view, normalized=np.dtype(dtype).kind != "f")
+    path = doc.save(tmp_path / "a.gltf")
+    gltf = pygltflib.GLTF2().load_json(str(path))
+    reader = importers._Accessors(path, gltf, importers._gltf_buffers(path, gltf, None))
+    np.testing.assert_array_equal(reader.read(plain, "x"), values.astype(np.float64))
+    if np.dtype(dtype).kind != "f":
+        want = np.maximum(values.astype(np.float64) / np.iinfo(dtype).max, -1.0)
+        np.testing.assert_allclose(reader.read(normed, "x"), want)
