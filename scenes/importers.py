@@ -209,8 +209,14 @@ def key_light(camera: dict) -> dict:
 
 
 def _finish(imp: Imported, camera: dict | None, lights: list) -> Imported:
+    from .schema import MAX_MAGNITUDE
+
     if not imp.meshes:
         raise _bad(imp.source, "no triangle geometry to render")
+    for name, (p, n, _) in imp.meshes.items():
+        if not (np.isfinite(p).all() and np.isfinite(n).all()) or np.abs(p).max() > MAX_MAGNITUDE:
+            raise _bad(imp.source, f"{name}: vertex positions or normals are not finite numbers "
+                       f"within +-{MAX_MAGNITUDE:g} (after the node transforms)")
     if camera is None:
         camera = default_camera(imp.meshes)
         imp.notes.append("no camera: the default one framing the bounds")
@@ -695,7 +701,13 @@ def _import_obj(path: Path) -> Imported:
     limits.check_mesh_file(path, path.name)
     imp = Imported(path, "trimesh", {"materials": {}, "objects": []})
     unsupported: set = set()
-    text = path.read_text(errors="replace")
+    raw = path.read_bytes()
+    try:
+        text = raw.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        line = raw.count(b"\n", 0, exc.start) + 1
+        raise _bad(path, f"not an OBJ text file: byte 0x{raw[exc.start]:02x} at line {line} is "
+                   "not UTF-8") from None
     specs: dict = {}
     for line in text.splitlines():
         parts = line.split(maxsplit=1)

@@ -527,3 +527,18 @@ def test_every_component_type_and_width_is_decoded(tmp_path, dtype, width):
     if np.dtype(dtype).kind != "f":
         want = np.maximum(values.astype(np.float64) / np.iinfo(dtype).max, -1.0)
         np.testing.assert_allclose(reader.read(normed, "x"), want)
+
+
+def test_malformed_obj_is_bad_input(tmp_path, capsys):
+    tri = "v 0 0 0\nv 1 0 0\nv 0 1 0\n"
+    cases = {"binary": (b"\xf1\x00\xff" * 100, "not UTF-8"),
+             "index": (b"v 0 0 0\nv 1 0 0\nf 1 2 99\n", "cannot read the OBJ"),
+             "outside": (f"mtllib ../x.mtl\n{tri}f 1 2 3\n".encode(), "outside the asset's folder"),
+             "nan": (b"v 0 0 0\nv 1 0 0\nv nan 1 0\nf 1 2 3\n", "not finite"),
+             "empty": (b"# nothing\n", "no triangle geometry")}
+    for name, (data, expect) in cases.items():
+        path = tmp_path / f"{name}.obj"
+        path.write_bytes(data)
+        assert main(["check", str(path)]) == 2, name
+        err = capsys.readouterr().err.strip().splitlines()
+        assert len(err) == 1 and expect in err[0] and f"{name}.obj" in err[0], (name, err)
