@@ -17,7 +17,7 @@ from typing import TYPE_CHECKING
 
 from pydantic import ValidationError
 
-from . import hints, limits, locate, meshcheck
+from . import hints, importers, limits, locate, meshcheck
 from .discover import scene_files
 from .errors import SceneError
 from .schema import (
@@ -294,7 +294,51 @@ def _outside(where: str, given: str, roots: tuple | None) -> SceneError:
                   f"--allow-outside (or {limits.OUTSIDE_ENV}=1) allows it")
 
 
+def _expand_assets(data: dict, name: str, base_dir: Path,
+                   roots: tuple | None = None) -> tuple[dict, list, tuple]:
+    """``shape = "mesh"`` with an asset ``file`` (.gltf/.glb, or .obj without ``material``): the
+    asset's meshes as objects of their own, with the asset's materials (``STEM-KEY``) unless the
+    object names one; the object's transform applies to all of them (docs/import.md)."""
+    objects = data.get("objects")
+    if not isinstance(objects, list) or not any(
+            isinstance(o, dict) and isinstance(o.get("file"), str) and importers.is_asset(o["file"])
+            and (not o["file"].lower().endswith(".obj") or "material" not in o) for o in objects):
+        return data, [], ()
+    materials = dict(data.get("materials") or {}) if isinstance(data.get("materials"), dict) else {}
+    out, imported, converted = [], [], []
+    for i, obj in enumerate(objects):
+        file = obj.get("file") if isinstance(obj, dict) else None
+        if not (isinstance(file, str) and importers.is_asset(file)
+                and (not file.lower().endswith(".obj") or "material" not in obj)):
+            out.append(obj)
+            continue
+        try:
+            path = (base_dir / file).resolve()
+            is_file = path.is_file()
+        except (OSError, ValueError, RuntimeError):
+            is_file = False
+        if is_file and not _inside(path, roots):  # before saying whether it exists
+            raise _outside(f"{name}: objects[{i}].file", file, roots)
+        if not is_file:
+            raise _error(f"{name}: objects[{i}].file: no such file: {shorten(file)}"
+                         f"{_relative_to(file, base_dir)}")
+        imp, folder = importers.converted(path)
+        imported.append(imp)
+        converted.append(folder.resolve())
+        for key, material in imp.data["materials"].items():
+            materials[f"{importers.prefix(path)}{key}"] = material
+        for sub in imp.data["objects"]:
+            out.append({**obj, "file": str(folder / sub["file"]),
+                        "material": obj.get("material") or f"{importers.prefix(path)}{sub['material']}"})
+    return {**data, "objects": out, "materials": materials}, imported, tuple(converted)
+
+
 def _validate(data: dict, name: str, base_dir: Path, roots: tuple | None = None) -> Scene:
+    imported: list = []
+    if isinstance(data, dict):  # a mesh object naming an asset: its meshes, converted in the cache
+        data, imported, converted = _expand_assets(data, name, base_dir, roots)
+        if roots is not None and converted:
+            roots = roots + converted
     try:
         scene = Scene.model_validate(data)
     except ValidationError as exc:
@@ -355,6 +399,8 @@ def _validate(data: dict, name: str, base_dir: Path, roots: tuple | None = None)
     scene._roots = roots
     limits.check_scene(scene, name)
     _format1_notice(data, name, base_dir)
+    for imp in imported:
+        importers.announce(imp)
     return scene
 
 
@@ -380,9 +426,16 @@ def _read_text(path: Path) -> str:
 
 
 def load(path: str | Path) -> Scene:
-    """Load and validate the scene file at ``path``; errors name it as given (``scenes/a.toml``)."""
+    """Load and validate the scene file at ``path``; errors name it as given (``scenes/a.toml``).
+    An asset (``.gltf``, ``.glb``, ``.obj``) is loaded as if imported (``scenes.importers``,
+    docs/import.md)."""
     name = os.fspath(path)
     path = Path(path)
+    if importers.is_asset(path):
+        imp, folder = importers.converted(path)
+        scene = _validate(imp.data, name, folder)
+        importers.announce(imp)
+        return scene
     return loads(_read_text(path), name=name, base_dir=path.parent, roots=roots_of(path))
 
 

@@ -234,7 +234,7 @@ def test_a_device_or_folder_as_scene_file(tmp_path, capsys):
     rc, lines = run(["check", "/dev/zero", str(tmp_path)], capsys)
     assert rc == 2 and len(lines) == 2
     assert lines[0] == "/dev/zero: not a regular file"
-    assert lines[1] == f"{tmp_path}: no scene files (*.toml) in this folder"
+    assert lines[1] == f"{tmp_path}: no scene files (*.toml) or assets (.gltf, .glb, .obj) in this folder"
 
 
 # -- --set ---------------------------------------------------------------------------------

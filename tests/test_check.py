@@ -106,7 +106,7 @@ def test_check_a_folder_takes_the_scenes_under_it(project, capsys):
     assert rc == 0 and out.strip() == "1 scene file(s) OK" and lines == []
     (project / "empty").mkdir()
     rc, lines, _ = check(["empty"], capsys)
-    assert rc == 2 and lines == ["empty: no scene files (*.toml) in this folder"]
+    assert rc == 2 and lines == ["empty: no scene files (*.toml) or assets (.gltf, .glb, .obj) in this folder"]
 
 
 def test_report_of_a_folder_loads_the_scenes_under_it(project, capsys):

@@ -16,7 +16,7 @@ from lightcheck import scenes
 from lightcheck.scenes.runtime import RuntimeSetupError
 
 from .. import interrupts
-from . import ablate, cache, check, compare, render, report, schema
+from . import ablate, cache, check, compare, importing, render, report, schema
 from .options import (
     EXIT_FAIL,
     EXIT_INPUT,
@@ -30,7 +30,7 @@ from .options import (
 __all__ = ["main", "build_parser", "InputError", "EXIT_FAIL", "EXIT_INPUT", "EXIT_SETUP"]
 
 #: The subcommands, in the order ``--help`` lists them.
-COMMANDS = (check, render, compare, ablate, report, schema, cache)
+COMMANDS = (check, render, compare, ablate, report, importing, schema, cache)
 
 
 class _Parser(argparse.ArgumentParser):
@@ -55,6 +55,9 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--allow-outside", action="store_true",
                         help="let a scene file name mesh and shader files (and a shader #include) "
                              "outside its own folder (docs/limits.md; or set LIGHTCHECK_ALLOW_OUTSIDE=1)")
+    parser.add_argument("--strict", action="store_true",
+                        help="refuse (exit 2) an asset (.gltf, .glb, .obj) with anything lightcheck "
+                             "would ignore, instead of listing it on stderr (docs/import.md)")
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
     for command in COMMANDS:
         p = command.register(sub)
@@ -69,7 +72,8 @@ def main(argv: list[str] | None = None) -> int:
         parser = build_parser()
         args = parser.parse_args(argv)
         with scenes.limits.allowing(args.allow_large), \
-                scenes.limits.allowing_outside(args.allow_outside):
+                scenes.limits.allowing_outside(args.allow_outside), \
+                scenes.importers.strictly(args.strict):
             return _run(args)
 
 

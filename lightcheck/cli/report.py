@@ -33,8 +33,8 @@ def run(args) -> int:
 def register(sub):
     p = sub.add_parser("report", help="the HTML comparison report (default: the whole scene library)")
     p.add_argument("scenes", nargs="*", metavar="SCENE",
-                   help="scene files or folders (every scene *.toml under them; default: every "
-                        "scenes/*.toml of the library)")
+                   help="scene files, assets (.gltf, .glb, .obj) or folders (every scene *.toml and asset under "
+                        "them; default: every scenes/*.toml of the library)")
     p.add_argument("--out", default="reports/latest",
                    help="the report folder, replaced as a whole at the end (default reports/latest)")
     p.add_argument("--resolution", help="render every scene at WIDTHxHEIGHT, e.g. 64x48")

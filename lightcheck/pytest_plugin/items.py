@@ -3,7 +3,6 @@ lightcheck failure reads."""
 
 from __future__ import annotations
 
-import tomllib
 from pathlib import Path
 
 import pytest
@@ -13,21 +12,11 @@ from .stash import plugin_of
 
 
 def looks_like_scene(path: Path) -> bool:
-    """A TOML file in a scene folder is a scene if it has a table of the scene format (other than
-    ``title`` / ``description``) or a near miss of one (``[camra]``, ``[[object]]``: the item then
-    fails with the scene error), or does not parse at all."""
-    if path.name == "pyproject.toml":
-        return False
-    try:
-        data = tomllib.loads(path.read_text(encoding="utf-8"))
-    except (OSError, UnicodeDecodeError):
-        return False
-    except tomllib.TOMLDecodeError:
-        return True  # a broken scene file: the item reports it
-    from lightcheck.scenes import hints
+    """A scene file or an asset in a scene folder (``lightcheck.scenes.discover``'s rule,
+    imported when a file is collected: the plugin's start-up imports nothing of lightcheck's)."""
+    from lightcheck.scenes.discover import looks_like_scene_or_asset
 
-    tables = [k for k in hints.top_level_keys() if k not in ("title", "description")]
-    return any(key in tables or hints.closest(key, tables) for key in data)
+    return looks_like_scene_or_asset(path)
 
 
 class LightcheckFailure(Exception):

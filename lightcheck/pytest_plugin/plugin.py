@@ -153,7 +153,7 @@ class LightcheckPlugin:
     # -- the scene-folder mode
 
     def pytest_collect_file(self, file_path, parent):
-        if file_path.suffix != ".toml" or not self.scene_dirs:
+        if file_path.suffix.lower() not in (".toml", ".gltf", ".glb", ".obj") or not self.scene_dirs:
             return None
         resolved = file_path.resolve()
         if any(d == resolved.parent or d in resolved.parents for d in self.scene_dirs) \
