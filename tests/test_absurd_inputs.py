@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import errno
 import os
+import re
 import stat
 import tempfile
 import time
@@ -281,7 +282,8 @@ def test_an_unreadable_mesh_names_scene_file_and_key(tmp_path, capsys):
     for renderer in ("local", "reference"):
         rc, lines = run(["render", str(path), "--renderer", renderer], capsys)
         assert rc == 2 and len(lines) == 1, lines
-        assert lines[0].startswith(f"lightcheck: {path}: objects[0].file:") and "broken.obj" in lines[0]
+        assert re.match(rf"lightcheck: {re.escape(str(path))}:\d+:\d+: objects\[0\]\.file:", lines[0])
+        assert "broken.obj" in lines[0]
 
 
 # -- outputs ---------------------------------------------------------------------------------
