@@ -1,0 +1,500 @@
+"""Fitted costs: the best the classic model can do (docs/fitting.md; DESIGN.md "Fitted costs").
+
+An approximation's cost *as given* mixes what no parameter can fix (structure) with what
+re-tuning the classic model's free parameters recovers (tuning). :func:`fit` minimizes an
+image loss against the reference over those parameters, by gradient descent through the
+Dr.Jit local model:
+
+- per distinct material: Kd, Ks (RGB, in [0, 1], by projection), Ka (RGB, in [0, 1]; only
+  where the constant ambient Ka*Ia is traced) and the shininess s as t = log s (so s > 0;
+  a bound [s_min, s_max] by projection of t);
+- per light: its colour as C = C_given * exp(u) per channel (u starts at 0): a scale, so
+  it covers the "no attenuation" rung's one free number, and a light never goes negative.
+  A channel given as 0 stays 0.
+
+The loss is the relative L2 over the covered pixels (``scenes.stage.covered_mask``) in
+linear RGB, ``sum_covered |I - R|^2 / sum_covered |R|^2``: scale-free, 0 for a perfect
+fit, 1 for a black image. The image I is the mean of the pixel's samples along the very
+camera rays ``mi.render`` traces (seed 0, the box filter), so it is the local model's
+render itself.
+
+Optimizer: Adam (``mi.ad.Adam``) from the as-given values, :data:`LEARNING_RATES` per
+kind; projection onto the bounds after every step. The budget is ``iterations`` steps or
+``budget`` seconds, whichever ends first. A plateau (the best loss improved by less than
+:data:`CONVERGED`, relative, over :data:`PATIENCE` steps) halves every step size and restarts
+from the best iterate; after :data:`DECAYS` plateaus (or at a loss of :data:`EXACT`) the fit
+has converged. The best
+iterate is kept; the fitted cost is measured on a real render of the scene with the fitted
+parameters (``localmodel.Renderer``), and where that is not better than as given, the
+as-given parameters are the fit (never worse than as given). A non-finite loss or gradient
+stops the fit with the last good iterate and says so (``FitResult.stopped``).
+
+Nothing here is random: the rays are ``mi.render``'s with seed 0 and Adam is
+deterministic, so a fit is repeatable (the ``seed`` it records is that render seed).
+
+What the gradient does not see: the directional albedo A(s, N.V) of the ``albedo`` ambient
+is a table per given s, held at the given s during the fit (the real render of the
+fitted scene uses the fitted s).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field, replace
+
+import drjit as dr
+import mitsuba as mi
+import numpy as np
+
+from lightcheck.localmodel import PRESETS
+from lightcheck.localmodel import frame as frame_module
+from lightcheck.localmodel import traced as traced_module
+from lightcheck.localmodel.illumination import SurfaceMaterial
+from lightcheck.localmodel.renderer import Renderer
+from lightcheck.localmodel.traced import MaterialConstants
+from lightcheck.scenes import stage as stage_module
+
+from . import ablate, metrics
+
+#: The kinds of free parameter.
+KINDS = ("kd", "ks", "shininess", "ka", "light")
+#: Adam's step per parameter kind (K in [0, 1]; t = log s; u = log of a light's scale).
+LEARNING_RATES = {"kd": 0.02, "ks": 0.02, "ka": 0.02, "shininess": 0.05, "light": 0.05}
+#: Converged: the best loss improved by less than this share over the last PATIENCE steps.
+CONVERGED = 1e-4
+PATIENCE = 8
+#: Plateaus: each halves every step size and restarts from the best iterate; after DECAYS of
+#: them the fit has converged. A loss at or below EXACT has converged too.
+DECAYS = 6
+EXACT = 1e-12
+#: The defaults of ``lightcheck fit``.
+DEFAULT_ITERATIONS = 100
+DEFAULT_BUDGET_S = 60.0
+#: The render seed the fit's rays come from (``localmodel.Renderer`` renders with seed 0).
+SEED = 0
+
+
+class FitError(ValueError):
+    """Input a fit cannot run on (one line: what and why)."""
+
+
+@dataclass(frozen=True)
+class Bounds:
+    """The parameters' box: K (Kd, Ks, Ka) in [0, k_max], s in [s_min, s_max]."""
+    k_max: float = 1.0
+    s_min: float = 1e-3
+    s_max: float = 1e5
+
+    def check(self) -> None:
+        if not (math.isfinite(self.k_max) and self.k_max > 0):
+            raise FitError(f"bounds: K in [0, {self.k_max}] is empty or not finite")
+        if not (0 < self.s_min < self.s_max and math.isfinite(self.s_max)):
+            raise FitError(f"bounds: shininess in [{self.s_min}, {self.s_max}] cannot be met "
+                           "(need 0 < s_min < s_max, finite)")
+
+
+@dataclass(frozen=True)
+class Parameter:
+    """One free parameter: ``key`` (``material.NAME.kd``, ``light.J.color``), its given value."""
+    key: str
+    kind: str                 # "kd" | "ks" | "ka" | "shininess" | "light"
+    index: int                # distinct material index, or light index
+    given: tuple | float
+
+
+@dataclass
+class FitResult:
+    """A fit of one (scene, config) to one image."""
+    parameters: dict          # key -> {"given": ..., "fitted": ...}
+    loss_given: float
+    loss_fitted: float        # of the real render with the fitted parameters
+    iterations: int
+    loss_history: list
+    converged: bool
+    stopped: str | None       # why the fit stopped early ("nan gradient at step 7"), else None
+    seconds: float
+    scene: object             # the scene with the fitted parameters
+    seed: int = SEED
+    kept_given: bool = False  # the fit was not better than as given: the given values are kept
+    image: np.ndarray | None = field(default=None, repr=False)
+
+    def values(self) -> dict:
+        return {k: v["fitted"] for k, v in self.parameters.items()}
+
+
+def _material_names(scene, distinct) -> list[str]:
+    """A name for each distinct material: the first of the scene's names with its values."""
+    names: list[str] = [""] * len(distinct)
+    index = {replace(m, albedo_row=0): i for i, m in enumerate(distinct)}
+    for o in scene.objects:
+        i = index[MaterialConstants.of(scene.material_of(o))]
+        if not names[i]:
+            names[i] = o.material if isinstance(o.material, str) else f"m{i}"
+    return names
+
+
+def free_parameters(scene, traced) -> list[Parameter]:
+    """The classic model's parameters that enter ``traced``'s kernels."""
+    need = traced.material_fields()
+    params: list[Parameter] = []
+    for i, (m, name) in enumerate(zip(traced.distinct_materials,
+                                      _material_names(scene, traced.distinct_materials))):
+        params.append(Parameter(f"material.{name}.kd", "kd", i, m.kd))
+        if m.has_specular:
+            params.append(Parameter(f"material.{name}.ks", "ks", i, m.ks))
+            params.append(Parameter(f"material.{name}.shininess", "shininess", i, m.shininess))
+        if need["ka"]:
+            params.append(Parameter(f"material.{name}.ka", "ka", i, m.ka))
+    for j, light in enumerate(traced.lights):
+        params.append(Parameter(f"light.{j}.color", "light", j, tuple(light.color)))
+    return params
+
+
+@dataclass
+class _FitFrame(frame_module.Frame):
+    """A frame whose materials are read from differentiable values (one per distinct material)."""
+    values: dict = field(default_factory=dict)   # (kind, index) -> Dr.Jit value
+
+    def material(self, obj: mi.UInt32, active: mi.Bool | bool = True) -> SurfaceMaterial:
+        traced = self.traced
+        distinct = traced.distinct_materials
+        index = dr.gather(mi.UInt32, self.arrays.material_index, obj, active) \
+            if len(distinct) > 1 else None
+
+        def pick(make):
+            out = make(0)
+            for k in range(1, len(distinct)):
+                out = dr.select(index == k, make(k), out)
+            return out
+
+        def value(kind, k):
+            v = self.values.get((kind, k))
+            if v is not None:
+                return mi.Float(dr.exp(v)) if kind == "shininess" else v
+            m = distinct[k]
+            return {"kd": mi.Color3f(m.kd), "ks": mi.Color3f(m.ks), "ka": mi.Color3f(m.ka),
+                    "shininess": mi.Float(m.shininess)}[kind]
+
+        need = traced.material_fields()
+        fields = {kind: pick(lambda k, kind=kind: value(kind, k)) if need[kind] else None
+                  for kind in ("kd", "ks", "ka", "shininess")}
+        blinn = pick(lambda k: mi.Bool(distinct[k].blinn)) if need["blinn"] else None
+        row = pick(lambda k: mi.UInt32(distinct[k].albedo_row)) if need["albedo_row"] else None
+        return SurfaceMaterial(**fields, blinn=blinn, albedo_row=row,
+                               albedo_tables=self.arrays.albedo_tables if traced.uses_albedo
+                               else None)
+
+
+def _pixel_means(colors: mi.Color3f, spp: int) -> mi.Color3f:
+    return mi.Color3f(*(dr.block_sum(c, spp) * (1.0 / spp) for c in colors))
+
+
+class Fitter:
+    """The differentiable local model of one (scene, config) against one image."""
+
+    def __init__(self, scene, config, target: np.ndarray, mask: np.ndarray | None = None,
+                 spp: int | None = None, bounds: Bounds = Bounds(), free=None):
+        """``free``: the parameter kinds to fit (``KINDS``; default all), the rest held."""
+        bounds.check()
+        unknown = set(free or ()) - set(KINDS)
+        if unknown:
+            raise FitError(f"parameters: unknown kind {sorted(unknown)[0]!r} "
+                           f"(known: {', '.join(KINDS)})")
+        self.scene, self.config, self.bounds = scene, config, bounds
+        self.renderer = Renderer(scene, config, spp)
+        samples = self.renderer.render_samples()
+        self.spp = self.renderer.spp
+        self.given_image = samples.image
+        h, w = samples.image.shape[:2]
+        if target.shape != (h, w, 3):
+            raise FitError(f"the image is {target.shape[1]}x{target.shape[0]}, "
+                           f"the scene renders {w}x{h}")
+        if mask is None:
+            mask = stage_module.covered_mask(scene, self.renderer.stage)
+        self.mask = np.asarray(mask, bool)
+        self.rays = mi.Ray3f(mi.Point3f(np.ascontiguousarray(samples.o.T)),
+                             mi.Vector3f(np.ascontiguousarray(samples.d.T)))
+        flat = target.reshape(-1, 3).astype(np.float32)
+        weight = self.mask.reshape(-1).astype(np.float32)
+        self.target = mi.Color3f(np.ascontiguousarray(flat.T))
+        self.weight = mi.Float(weight)
+        self.norm = float(max((flat ** 2 * weight[:, None]).sum(), 1e-30))
+        base = self.renderer.frame
+        self.traced = replace(base.traced, shininess_constants=())
+        self.parameters = [p for p in free_parameters(scene, self.traced)
+                           if free is None or p.kind in free]
+        self.frame = _FitFrame(self.traced, base.arrays, base.stage)
+        for p in self.parameters:
+            if p.kind == "shininess" and not float(p.given) <= bounds.s_max:
+                raise FitError(f"{p.key}: the given {p.given} lies outside the bounds "
+                               f"[{bounds.s_min}, {bounds.s_max}]")
+            if p.kind in ("kd", "ks", "ka") and not all(0 <= c <= bounds.k_max for c in p.given):
+                raise FitError(f"{p.key}: the given {list(p.given)} lies outside the bounds "
+                               f"[0, {bounds.k_max}]")
+
+    # -- parameters <-> optimizer variables -------------------------------------------
+
+    def initial(self) -> dict:
+        """The optimizer's variables at the as-given values (key -> Dr.Jit value)."""
+        out = {}
+        for p in self.parameters:
+            if p.kind == "shininess":
+                out[p.key] = mi.Float(math.log(max(float(p.given), self.bounds.s_min)))
+            elif p.kind == "light":
+                out[p.key] = mi.Color3f(0.0)
+            else:
+                out[p.key] = mi.Color3f(p.given)
+        return out
+
+    def project(self, key: str, value):
+        p = self._by_key[key]
+        if p.kind == "shininess":
+            return dr.clip(value, math.log(self.bounds.s_min), math.log(self.bounds.s_max))
+        if p.kind == "light":
+            return dr.clip(value, -30.0, 30.0)
+        return dr.clip(value, 0.0, self.bounds.k_max)
+
+    @property
+    def _by_key(self) -> dict:
+        return {p.key: p for p in self.parameters}
+
+    def readable(self, values: dict) -> dict:
+        """The parameters' values in the scene's terms (s, not log s; colours, not scales)."""
+        out = {}
+        for p in self.parameters:
+            v = np.array(values[p.key], dtype=np.float64).ravel()
+            if p.kind == "shininess":
+                out[p.key] = float(np.exp(v[0]))
+            elif p.kind == "light":
+                out[p.key] = tuple(float(g * math.exp(u)) for g, u in zip(p.given, v))
+            else:
+                out[p.key] = tuple(float(x) for x in v)
+        return out
+
+    # -- the differentiable render and its loss -------------------------------------------
+
+    def _bind(self, values: dict) -> None:
+        mats, lights = {}, list(self.traced.lights)
+        for p in self.parameters:
+            if p.kind == "light":
+                lights[p.index] = replace(lights[p.index],
+                                          color=mi.Color3f(p.given) * dr.exp(values[p.key]))
+            else:
+                mats[(p.kind, p.index)] = values[p.key]
+        self.frame.traced = replace(self.traced, lights=tuple(lights))
+        self.frame.values = mats
+
+    def image(self, values: dict) -> mi.Color3f:
+        """The local model's pixels (width H*W) with ``values``, differentiable."""
+        self._bind(values)
+        self.frame.prepare()
+        colors = self.frame.shade_pixels(self.frame.intersect(self.rays))
+        return _pixel_means(colors, self.spp)
+
+    def loss(self, values: dict) -> mi.Float:
+        """sum_covered |I - R|^2 / sum_covered |R|^2 (linear RGB)."""
+        diff = self.image(values) - self.target
+        return dr.sum(dr.squared_norm(diff) * self.weight) * (1.0 / self.norm)
+
+    def gradient(self, values: dict) -> tuple[float, dict]:
+        """The loss and its gradient with respect to the optimizer's variables."""
+        vals = {k: type(v)(dr.detach(v)) for k, v in values.items()}
+        for v in vals.values():
+            dr.enable_grad(v)
+        loss = self.loss(vals)
+        dr.backward(loss)
+        return float(loss[0]), {k: np.array(dr.grad(v), dtype=np.float64).ravel()
+                                for k, v in vals.items()}
+
+    # -- the fit ------------------------------------------------------------------------
+
+    def run(self, iterations: int = DEFAULT_ITERATIONS, budget: float = DEFAULT_BUDGET_S,
+            learning_rates: dict | None = None) -> FitResult:
+        """Adam from the as-given values (see the module's docstring for the rules)."""
+        if iterations < 1:
+            raise FitError(f"iterations: {iterations}: need at least 1")
+        if not (budget > 0):
+            raise FitError(f"budget: {budget} s: need more than 0 seconds")
+        if not self.parameters:
+            raise FitError("nothing to fit: the scene has no free material or light parameter")
+        rates = {p.key: dict(LEARNING_RATES, **(learning_rates or {}))[p.kind]
+                 for p in self.parameters}
+        start = time.perf_counter()
+        opt = mi.ad.Adam(lr=1.0)
+        for key, value in self.initial().items():
+            opt[key] = value
+        opt.set_learning_rate(rates)
+        keys = list(rates)
+        best = {k: _snapshot(opt[k]) for k in keys}
+        best_loss, history, stopped, converged, steps = math.inf, [], None, False, 0
+        since, decays = 0, 0   # steps since the best loss last improved by CONVERGED; halvings
+        for step in range(iterations):
+            loss = self.loss({k: opt[k] for k in keys})
+            dr.backward(loss)
+            value = float(loss[0])
+            grads = [np.array(dr.grad(opt[k])) for k in keys]
+            if step == 0 and all(not np.any(g) for g in grads):
+                raise FitError("nothing to fit: no free parameter changes the image "
+                               "(every gradient is 0)")
+            if not math.isfinite(value) or not all(np.isfinite(g).all() for g in grads):
+                what = "loss" if not math.isfinite(value) else "gradient"
+                stopped = f"non-finite {what} at step {step}: kept the last good iterate"
+                break
+            history.append(value)
+            steps = step + 1
+            since = 0 if value < best_loss * (1 - CONVERGED) else since + 1
+            if value < best_loss:
+                best_loss, best = value, {k: _snapshot(opt[k]) for k in keys}
+            if value <= EXACT:
+                converged = True
+                break
+            if since >= PATIENCE:  # a plateau: halve the steps, restart from the best iterate
+                decays += 1
+                if decays > DECAYS:
+                    converged = True
+                    break
+                rates = {k: r * 0.5 for k, r in rates.items()}
+                for k in keys:
+                    opt[k] = type(opt[k])(best[k])
+                opt.reset()
+                opt.set_learning_rate(rates)
+                since = 0
+            else:
+                opt.step()
+                for k in keys:
+                    opt[k] = self.project(k, opt[k])
+            if time.perf_counter() - start > budget:
+                stopped = f"time budget of {budget:g} s spent after {steps} steps"
+                break
+        fitted = self.readable(best)
+        given = {p.key: p.given for p in self.parameters}
+        scene = with_parameters(self.scene, self.parameters, fitted)
+        image = Renderer(scene, self.config, self.spp).render()
+        loss_given = self.image_loss(self.given_image)
+        loss_fitted = self.image_loss(image)
+        kept = not loss_fitted < loss_given
+        if kept:
+            fitted, scene, image, loss_fitted = given, self.scene, self.given_image, loss_given
+        params = {k: {"given": _plain(given[k]), "fitted": _plain(fitted[k])} for k in given}
+        return FitResult(params, loss_given, loss_fitted, steps, history, converged, stopped,
+                         time.perf_counter() - start, scene, kept_given=kept, image=image)
+
+    def image_loss(self, image: np.ndarray) -> float:
+        d = ((image.astype(np.float64) - np.array(self.target, np.float64).T.reshape(image.shape))
+             ** 2).sum(-1)
+        return float((d * self.mask).sum() / self.norm)
+
+
+def _snapshot(value) -> np.ndarray:
+    return np.array(dr.detach(value))
+
+
+def _plain(v):
+    return float(v) if isinstance(v, (int, float)) else [float(x) for x in v]
+
+
+def with_parameters(scene, parameters: list[Parameter], values: dict):
+    """``scene`` with each free parameter set to ``values[key]`` (every material with the
+    distinct values of a fitted one takes them; lights by index)."""
+    updates: dict[int, dict] = {}
+    for p in parameters:
+        if p.kind != "light":
+            field_name = {"kd": "kd", "ks": "ks", "ka": "ka",
+                          "shininess": "shininess"}[p.kind]
+            updates.setdefault(p.index, {})[field_name] = values[p.key]
+    lights = list(scene.lights)
+    for p in parameters:
+        if p.kind == "light":
+            lights[p.index] = lights[p.index].model_copy(update={"color": tuple(values[p.key])})
+    return scene.model_copy(update={"lights": lights,
+                                    "materials": _materials_with(scene, updates)})
+
+
+def _materials_with(scene, updates: dict[int, dict]) -> dict:
+    distinct = traced_module.of(scene, PRESETS["physical"]).distinct_materials
+    index = {replace(m, albedo_row=0): i for i, m in enumerate(distinct)}
+    out = {}
+    for name, material in scene.materials.items():
+        i = index.get(MaterialConstants.of(material))
+        out[name] = material.model_copy(update=updates.get(i, {})) if i is not None else material
+    return out
+
+
+# -- per rung of the approximation ladder -------------------------------------------------
+
+@dataclass(frozen=True)
+class RungFit:
+    """One rung's cost as given and fitted (covered figures), and its fit."""
+    name: str
+    config: object
+    as_given: metrics.Metrics
+    fitted: metrics.Metrics
+    fit: FitResult
+
+    def as_dict(self) -> dict:
+        def figures(m: metrics.Metrics) -> dict:
+            h = m.headline
+            return {"ssim": h.ssim, "flip": h.flip, "hdr_flip": h.hdr_flip,
+                    "energy": h.energy_ratio}
+        given, fitted = figures(self.as_given), figures(self.fitted)
+        return {"name": self.name, "as_given": given, "fitted": fitted,
+                # tuning = as given - fitted, structural = fitted, on 1 - SSIM and FLIP
+                "tuning": {"ssim_error": fitted["ssim"] - given["ssim"],
+                           "flip": given["flip"] - fitted["flip"]},
+                "structural": {"ssim_error": 1.0 - fitted["ssim"], "flip": fitted["flip"]},
+                "parameters": self.fit.parameters, "iterations": self.fit.iterations,
+                "converged": self.fit.converged, "stopped": self.fit.stopped,
+                "kept_given": self.fit.kept_given, "loss_given": self.fit.loss_given,
+                "loss_fitted": self.fit.loss_fitted, "seconds": self.fit.seconds,
+                "loss_history": self.fit.loss_history}
+
+
+def rungs(scene) -> list[tuple[str, object, object]]:
+    """The approximation ladder's rungs as (name, scene, config): ``physical`` (Phong
+    everywhere), each approximation that can matter alone on top of it (the ladder's own
+    switches and relevance, :mod:`lightcheck.ablate`), and ``classic`` on the scene as written."""
+    physical = PRESETS["physical"]
+    phong = ablate.phong_everywhere(scene)
+    out = [("physical", phong, physical)]
+    ctx = ablate.Context(phong, physical, Renderer(phong, physical).render())
+    for switch in ablate.APPROXIMATIONS:
+        if switch.relevant(ctx) is None:
+            s = ablate.matched_lights(phong) if switch.scale_lights else phong
+            out.append((switch.name, s, replace(physical, **switch.changes)))
+    out.append(("classic", scene, PRESETS["classic"]))
+    return out
+
+
+def rung_names(scene) -> list[str]:
+    return [name for name, _, _ in rungs(scene)]
+
+
+def fit_rungs(scene, ref: np.ndarray, names=None, iterations: int = DEFAULT_ITERATIONS,
+              budget: float = DEFAULT_BUDGET_S, hdr_flip: bool = True, progress=None,
+              bounds: Bounds = Bounds(), free=None) -> list[RungFit]:
+    """Fit every rung (or those named) of ``scene``'s ladder to the reference ``ref``;
+    ``budget`` seconds per rung."""
+    if iterations < 1:
+        raise FitError(f"iterations: {iterations}: need at least 1")
+    if not (budget > 0):
+        raise FitError(f"budget: {budget} s: need more than 0 seconds")
+    ladder = rungs(scene)
+    if names:
+        known = [n for n, _, _ in ladder]
+        for n in names:
+            if n not in known:
+                raise FitError(f"rungs: no rung {n!r} on this scene (its rungs: {', '.join(known)})")
+        ladder = [r for r in ladder if r[0] in names]
+    mask = stage_module.covered_mask(scene)
+    out = []
+    for name, s, config in ladder:
+        fitter = Fitter(s, config, ref, mask, bounds=bounds, free=free)
+        result = fitter.run(iterations, budget)
+        given = metrics.compare(fitter.given_image, ref, hdr_flip=hdr_flip, mask=mask)
+        fitted = given if result.kept_given else \
+            metrics.compare(result.image, ref, hdr_flip=hdr_flip, mask=mask)
+        out.append(RungFit(name, config, given, fitted, result))
+        if progress:
+            progress()
+    return out
