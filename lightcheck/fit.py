@@ -25,8 +25,9 @@ kind; projection onto the bounds after every step. The budget is ``iterations`` 
 from the best iterate; after :data:`DECAYS` plateaus (or at a loss of :data:`EXACT`) the fit
 has converged. The best
 iterate is kept; the fitted cost is measured on a real render of the scene with the fitted
-parameters (``localmodel.Renderer``), and where that is not better than as given, the
-as-given parameters are the fit (never worse than as given). A non-finite loss or gradient
+parameters (``localmodel.Renderer``), and where its loss is not lower than as given (or, per
+rung, :func:`worse`: its covered SSIM or FLIP is worse), the as-given parameters are the fit:
+never worse than as given. A non-finite loss or gradient
 stops the fit with the last good iterate and says so (``FitResult.stopped``).
 
 Nothing here is random: the rays are ``mi.render``'s with seed 0 and Adam is
@@ -121,6 +122,12 @@ class FitResult:
 
     def values(self) -> dict:
         return {k: v["fitted"] for k, v in self.parameters.items()}
+
+    def as_given(self, fitter: Fitter) -> FitResult:
+        """This fit with the as-given parameters kept (it was not better)."""
+        params = {k: {"given": v["given"], "fitted": v["given"]} for k, v in self.parameters.items()}
+        return replace(self, parameters=params, loss_fitted=self.loss_given, scene=fitter.scene,
+                       kept_given=True, image=fitter.given_image)
 
 
 def _material_names(scene, distinct) -> list[str]:
@@ -466,6 +473,13 @@ def rungs(scene) -> list[tuple[str, object, object]]:
     return out
 
 
+def worse(fitted: metrics.Metrics, given: metrics.Metrics) -> bool:
+    """Is the fitted cost worse than as given on covered SSIM or FLIP (the loss is L2 on
+    HDR: a fit to it can lower the loss and still look worse, e.g. under clamping)?"""
+    f, g = fitted.headline, given.headline
+    return f.ssim < g.ssim or f.flip > g.flip
+
+
 def rung_names(scene) -> list[str]:
     return [name for name, _, _ in rungs(scene)]
 
@@ -494,6 +508,8 @@ def fit_rungs(scene, ref: np.ndarray, names=None, iterations: int = DEFAULT_ITER
         given = metrics.compare(fitter.given_image, ref, hdr_flip=hdr_flip, mask=mask)
         fitted = given if result.kept_given else \
             metrics.compare(result.image, ref, hdr_flip=hdr_flip, mask=mask)
+        if worse(fitted, given):  # a lower loss, but a worse cost: as given is the fit
+            result, fitted = result.as_given(fitter), given
         out.append(RungFit(name, config, given, fitted, result))
         if progress:
             progress()

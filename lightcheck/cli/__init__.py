@@ -16,13 +16,13 @@ from lightcheck import scenes
 from lightcheck.scenes.runtime import RuntimeSetupError
 
 from .. import interrupts
-from . import ablate, check, compare, render, report
+from . import ablate, check, compare, fit, render, report
 from .options import EXIT_FAIL, EXIT_INPUT, EXIT_SETUP, InputError, add_variant_option, version_text
 
 __all__ = ["main", "build_parser", "InputError", "EXIT_FAIL", "EXIT_INPUT", "EXIT_SETUP"]
 
 #: The subcommands, in the order ``--help`` lists them.
-COMMANDS = (check, render, compare, ablate, report)
+COMMANDS = (check, render, compare, ablate, fit, report)
 
 
 def build_parser() -> argparse.ArgumentParser:
