@@ -514,3 +514,64 @@ def fit_rungs(scene, ref: np.ndarray, names=None, iterations: int = DEFAULT_ITER
         if progress:
             progress()
     return out
+
+
+# -- a diagnosis for a failing image ------------------------------------------------------
+
+#: A fitted value this far from the scene's (as a ratio) is named by :func:`diagnose`.
+DIAGNOSIS_RATIO = 1.25
+#: What the diagnosis fits: the materials (the lights held: K and C trade one for the other).
+DIAGNOSIS_KINDS = ("kd", "ks", "shininess", "ka")
+
+
+@dataclass(frozen=True)
+class Diagnosis:
+    """The local model's material parameters fitted to an image under test, and in words."""
+    fit: FitResult
+    lines: tuple[str, ...]
+
+
+def _mean(v) -> float:
+    return float(np.mean(v)) if not isinstance(v, (int, float)) else float(v)
+
+
+def diagnosis_lines(result: FitResult, ratio: float = DIAGNOSIS_RATIO) -> list[str]:
+    """Per parameter that moved by more than ``ratio``: what the image looks like it used."""
+    lines = []
+    for key, p in result.parameters.items():
+        name, kind = key.split(".")[1], key.split(".")[-1]
+        given, fitted = _mean(p["given"]), _mean(p["fitted"])
+        if kind == "shininess":
+            if given > 0 and not 1 / ratio <= fitted / given <= ratio:
+                lines.append(f"{name}: shininess looks like {fitted:.3g} (scene: {given:.3g})")
+        elif given > 0 and fitted / given > ratio:
+            lines.append(f"{name}: {kind} looks {fitted / given:.2g}x too bright "
+                         f"({_fmt(p['fitted'])}, scene: {_fmt(p['given'])})")
+        elif given > 0 and fitted / given < 1 / ratio:
+            lines.append(f"{name}: {kind} looks {given / max(fitted, 1e-12):.2g}x too dark "
+                         f"({_fmt(p['fitted'])}, scene: {_fmt(p['given'])})")
+        elif given == 0 and fitted > 0.05:
+            lines.append(f"{name}: {kind} looks like {_fmt(p['fitted'])} (scene: 0)")
+    explained = result.loss_given > 0 and result.loss_fitted < 0.25 * result.loss_given
+    if not lines:
+        lines.append("no material parameter looks far from the scene's: the difference is not "
+                     "explained by a wrong uniform")
+    elif not explained:
+        lines.append(f"(the fitted parameters explain only part of the difference: loss "
+                     f"{result.loss_given:.3g} -> {result.loss_fitted:.3g})")
+    return lines
+
+
+def _fmt(v) -> str:
+    return f"{v:.3g}" if isinstance(v, (int, float)) else "(" + ", ".join(f"{x:.2f}" for x in v) + ")"
+
+
+def diagnose(scene, image: np.ndarray, config=None, mask=None, iterations: int = 150,
+             budget: float = 30.0) -> Diagnosis:
+    """Fit the local model's materials (``config``: the scene's own by default) to ``image``
+    (a GLSL render, a golden) and say which parameters it looks like it used."""
+    from lightcheck.localmodel import resolve
+    fitter = Fitter(scene, config or resolve(scene.local), np.asarray(image, np.float32), mask,
+                    free=DIAGNOSIS_KINDS)
+    result = fitter.run(iterations, budget)
+    return Diagnosis(result, tuple(diagnosis_lines(result)))

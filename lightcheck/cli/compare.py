@@ -36,10 +36,20 @@ def run(args) -> int:
         storage.write_artefacts(out, result, record=False)
         storage.write_image(out / "local.png", result.local)
         storage.write_image(out / "reference.png", result.reference)
+    diagnosis = None
+    if args.diagnose and not result.passed:  # which parameters the image looks like it used
+        from ..fit import diagnose
+        diagnosis = diagnose(scene, result.local)
     if args.json:
-        print(json.dumps(json_safe(result.as_dict())))
+        d = result.as_dict()
+        if diagnosis is not None:
+            d["diagnosis"] = {"lines": list(diagnosis.lines), "parameters": diagnosis.fit.parameters}
+        print(json.dumps(json_safe(d)))
     else:
         print("\n".join(summary_lines(result)))
+        if diagnosis is not None:
+            print("diagnosis (the local model's materials fitted to the image under test):")
+            print("\n".join(f"  {line}" for line in diagnosis.lines))
         if args.out:
             print(f"wrote      {args.out}/{' '.join(OUT_FILES)}")
     return 0 if result.passed else EXIT_FAIL
@@ -55,5 +65,8 @@ def register(sub):
     p.add_argument("--json", action="store_true", help="print one JSON object (and no progress)")
     p.add_argument("--out", help="write " + ", ".join(OUT_FILES) + " into this folder")
     p.add_argument("--no-cache", action="store_true", help="render the reference even if cached")
+    p.add_argument("--diagnose", action="store_true",
+                   help="when a threshold fails, fit the local model's materials to the image "
+                        "under test and say which parameters it looks like it used")
     p.set_defaults(func=run, renderer="reference")
     return p
