@@ -12,9 +12,11 @@ Dr.Jit local model:
   it covers the "no attenuation" rung's one free number, and a light never goes negative.
   A channel given as 0 stays 0.
 
-The loss is the relative L2 over the covered pixels (``scenes.stage.covered_mask``) in
-linear RGB, ``sum_covered |I - R|^2 / sum_covered |R|^2``: scale-free, 0 for a perfect
-fit, 1 for a black image. The image I is the mean of the pixel's samples along the very
+The loss is the relative L2 over the covered pixels (``scenes.stage.covered_mask``),
+``sum_covered |g(I) - g(R)|^2 / sum_covered |g(R)|^2``: scale-free, 0 for a perfect fit, 1
+for a black image; g is the display encoding (x + 1e-4)^(1/2.2) by default (``loss =
+"display"``, :data:`LOSSES`), or the identity (``"linear"``: linear RGB, where HDR
+highlights dominate). The image I is the mean of the pixel's samples along the very
 camera rays ``mi.render`` traces (seed 0, the box filter), so it is the local model's
 render itself.
 
@@ -31,7 +33,9 @@ never worse than as given. A non-finite loss or gradient
 stops the fit with the last good iterate and says so (``FitResult.stopped``).
 
 Nothing here is random: the rays are ``mi.render``'s with seed 0 and Adam is
-deterministic, so a fit is repeatable (the ``seed`` it records is that render seed).
+deterministic; the fit runs Dr.Jit's LLVM backend on one thread (``Fitter.run``,
+``deterministic``), so that the gradients' sums over pixels have one order: a fit is
+bit-for-bit repeatable (the ``seed`` it records is that render seed).
 
 What the gradient does not see: the directional albedo A(s, N.V) of the ``albedo`` ambient
 is a table per given s, held at the given s during the fit (the real render of the
@@ -60,6 +64,13 @@ from . import ablate, metrics
 
 #: The kinds of free parameter.
 KINDS = ("kd", "ks", "shininess", "ka", "light")
+#: The losses: "display" (default) L2 on gamma-encoded values ((x + eps)^(1/2.2), no clip:
+#: closer to what SSIM and FLIP see, highlights above white compressed, not cut, so every
+#: pixel keeps a gradient), "linear" L2 on linear RGB (dominated by HDR highlights).
+LOSSES = ("display", "linear")
+DEFAULT_LOSS = "display"
+GAMMA = 2.2
+GAMMA_EPS = 1e-4
 #: Adam's step per parameter kind (K in [0, 1]; t = log s; u = log of a light's scale).
 LEARNING_RATES = {"kd": 0.02, "ks": 0.02, "ka": 0.02, "shininess": 0.05, "light": 0.05}
 #: Converged: the best loss improved by less than this share over the last PATIENCE steps.
@@ -201,7 +212,8 @@ class Fitter:
     """The differentiable local model of one (scene, config) against one image."""
 
     def __init__(self, scene, config, target: np.ndarray, mask: np.ndarray | None = None,
-                 spp: int | None = None, bounds: Bounds = Bounds(), free=None):
+                 spp: int | None = None, bounds: Bounds = Bounds(), free=None,
+                 loss: str = DEFAULT_LOSS):
         """``free``: the parameter kinds to fit (``KINDS``; default all), the rest held."""
         bounds.check()
         unknown = set(free or ()) - set(KINDS)
@@ -224,9 +236,14 @@ class Fitter:
                              mi.Vector3f(np.ascontiguousarray(samples.d.T)))
         flat = target.reshape(-1, 3).astype(np.float32)
         weight = self.mask.reshape(-1).astype(np.float32)
-        self.target = mi.Color3f(np.ascontiguousarray(flat.T))
+        if loss not in LOSSES:
+            raise FitError(f"loss: unknown {loss!r} (known: {', '.join(LOSSES)})")
+        self.loss_name = loss
+        self.reference = flat
+        encoded = self._encode_np(flat)
+        self.target = mi.Color3f(np.ascontiguousarray(encoded.T.astype(np.float32)))
         self.weight = mi.Float(weight)
-        self.norm = float(max((flat ** 2 * weight[:, None]).sum(), 1e-30))
+        self.norm = float(max((encoded ** 2 * weight[:, None]).sum(), 1e-30))
         base = self.renderer.frame
         self.traced = replace(base.traced, shininess_constants=())
         self.parameters = [p for p in free_parameters(scene, self.traced)
@@ -301,8 +318,19 @@ class Fitter:
 
     def loss(self, values: dict) -> mi.Float:
         """sum_covered |I - R|^2 / sum_covered |R|^2 (linear RGB)."""
-        diff = self.image(values) - self.target
+        diff = self._encode(self.image(values)) - self.target
         return dr.sum(dr.squared_norm(diff) * self.weight) * (1.0 / self.norm)
+
+    def _encode(self, x):
+        if self.loss_name == "linear":
+            return x
+        return dr.power(dr.maximum(x, 0.0) + GAMMA_EPS, 1.0 / GAMMA) - GAMMA_EPS ** (1.0 / GAMMA)
+
+    def _encode_np(self, x: np.ndarray) -> np.ndarray:
+        x = np.asarray(x, np.float64)
+        if self.loss_name == "linear":
+            return x
+        return (np.maximum(x, 0.0) + GAMMA_EPS) ** (1.0 / GAMMA) - GAMMA_EPS ** (1.0 / GAMMA)
 
     def gradient(self, values: dict) -> tuple[float, dict]:
         """The loss and its gradient with respect to the optimizer's variables."""
@@ -317,8 +345,22 @@ class Fitter:
     # -- the fit ------------------------------------------------------------------------
 
     def run(self, iterations: int = DEFAULT_ITERATIONS, budget: float = DEFAULT_BUDGET_S,
-            learning_rates: dict | None = None) -> FitResult:
-        """Adam from the as-given values (see the module's docstring for the rules)."""
+            learning_rates: dict | None = None, deterministic: bool = True) -> FitResult:
+        """Adam from the as-given values (see the module's docstring for the rules).
+
+        ``deterministic``: run Dr.Jit's LLVM thread pool with one thread during the fit, so
+        that the gradients' reductions over pixels always sum in one order (with several
+        threads they differ in the last bits from run to run, and Adam's path with them).
+        """
+        threads = dr.thread_count()
+        if deterministic:
+            dr.set_thread_count(1)
+        try:
+            return self._run(iterations, budget, learning_rates)
+        finally:
+            dr.set_thread_count(threads)
+
+    def _run(self, iterations: int, budget: float, learning_rates: dict | None) -> FitResult:
         if iterations < 1:
             raise FitError(f"iterations: {iterations}: need at least 1")
         if not (budget > 0):
@@ -388,8 +430,9 @@ class Fitter:
                          time.perf_counter() - start, scene, kept_given=kept, image=image)
 
     def image_loss(self, image: np.ndarray) -> float:
-        d = ((image.astype(np.float64) - np.array(self.target, np.float64).T.reshape(image.shape))
-             ** 2).sum(-1)
+        """The loss of a rendered (H, W, 3) image, in float64."""
+        d = ((self._encode_np(image.reshape(-1, 3)) - self._encode_np(self.reference)) ** 2).sum(-1)
+        d = d.reshape(image.shape[:2])
         return float((d * self.mask).sum() / self.norm)
 
 
@@ -486,7 +529,7 @@ def rung_names(scene) -> list[str]:
 
 def fit_rungs(scene, ref: np.ndarray, names=None, iterations: int = DEFAULT_ITERATIONS,
               budget: float = DEFAULT_BUDGET_S, hdr_flip: bool = True, progress=None,
-              bounds: Bounds = Bounds(), free=None) -> list[RungFit]:
+              bounds: Bounds = Bounds(), free=None, loss: str = DEFAULT_LOSS) -> list[RungFit]:
     """Fit every rung (or those named) of ``scene``'s ladder to the reference ``ref``;
     ``budget`` seconds per rung."""
     if iterations < 1:
@@ -503,7 +546,7 @@ def fit_rungs(scene, ref: np.ndarray, names=None, iterations: int = DEFAULT_ITER
     mask = stage_module.covered_mask(scene)
     out = []
     for name, s, config in ladder:
-        fitter = Fitter(s, config, ref, mask, bounds=bounds, free=free)
+        fitter = Fitter(s, config, ref, mask, bounds=bounds, free=free, loss=loss)
         result = fitter.run(iterations, budget)
         given = metrics.compare(fitter.given_image, ref, hdr_flip=hdr_flip, mask=mask)
         fitted = given if result.kept_given else \
@@ -566,12 +609,27 @@ def _fmt(v) -> str:
     return f"{v:.3g}" if isinstance(v, (int, float)) else "(" + ", ".join(f"{x:.2f}" for x in v) + ")"
 
 
-def diagnose(scene, image: np.ndarray, config=None, mask=None, iterations: int = 150,
-             budget: float = 30.0) -> Diagnosis:
+def interior(mask: np.ndarray) -> np.ndarray:
+    """The covered pixels whose 8 neighbours are covered too (the silhouettes left out)."""
+    m = np.pad(np.asarray(mask, bool), 1)
+    out = np.ones_like(mask, dtype=bool)
+    h, w = out.shape
+    for dy in (0, 1, 2):
+        for dx in (0, 1, 2):
+            out &= m[dy:dy + h, dx:dx + w]
+    return out
+
+
+def diagnose(scene, image: np.ndarray, config=None, mask=None, iterations: int = 300,
+             budget: float = 30.0, loss: str = DEFAULT_LOSS) -> Diagnosis:
     """Fit the local model's materials (``config``: the scene's own by default) to ``image``
-    (a GLSL render, a golden) and say which parameters it looks like it used."""
+    (a GLSL render, a golden) and say which parameters it looks like it used. The pixels:
+    the covered ones off the silhouettes (:func:`interior`: a rasterizer's edge coverage
+    differs from the ray-cast one, and those pixels would pull the parameters)."""
     from lightcheck.localmodel import resolve
+    if mask is None:  # away from silhouettes, where another rasterizer's coverage differs
+        mask = interior(stage_module.covered_mask(scene))
     fitter = Fitter(scene, config or resolve(scene.local), np.asarray(image, np.float32), mask,
-                    free=DIAGNOSIS_KINDS)
+                    free=DIAGNOSIS_KINDS, loss=loss)
     result = fitter.run(iterations, budget)
     return Diagnosis(result, tuple(diagnosis_lines(result)))

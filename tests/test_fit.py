@@ -69,11 +69,12 @@ def test_recovers_perturbed_light_colours():
     assert not np.allclose(result.parameters["light.0.color"]["given"], light.color, rtol=0.1)
 
 
-def test_gradient_matches_finite_differences(phong):
+@pytest.mark.parametrize("loss", fit.LOSSES)
+def test_gradient_matches_finite_differences(phong, loss):
     scene, ref = phong
-    fitter = fit.Fitter(perturbed_materials(scene), PHYSICAL, ref)
+    fitter = fit.Fitter(perturbed_materials(scene), PHYSICAL, ref, loss=loss)
     values = fitter.initial()
-    loss, grad = fitter.gradient(values)
+    value, grad = fitter.gradient(values)
     h = 1e-3
     checked = 0
     for key, g in grad.items():
@@ -88,7 +89,7 @@ def test_gradient_matches_finite_differences(phong):
             assert g[c] == pytest.approx(fd, rel=0.02, abs=2e-4), (key, c)
             checked += abs(fd) > 1e-2
     assert checked >= 6, "the check must see gradients that are not 0"
-    assert loss > 0.1
+    assert value > 0.01
 
 
 def test_fit_is_deterministic(phong):

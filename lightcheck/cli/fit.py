@@ -66,7 +66,8 @@ def run(args) -> int:
     with progress(args, "fit", unit="rung") as bar:
         ref, meta = reference.render_cached(scene, args.spp)
         fits = fit_module.fit_rungs(scene, ref, names, args.iterations, args.budget,
-                                    progress=lambda: bar.update(1), bounds=bounds, free=free)
+                                    progress=lambda: bar.update(1), bounds=bounds, free=free,
+                                    loss=args.loss)
     written = []
     if args.out:
         out = Path(args.out)
@@ -100,6 +101,8 @@ def register(sub):
                    help=f"Adam steps per rung at most (default {fit_module.DEFAULT_ITERATIONS})")
     p.add_argument("--budget", type=float, default=fit_module.DEFAULT_BUDGET_S,
                    help=f"seconds per rung at most (default {fit_module.DEFAULT_BUDGET_S:g})")
+    p.add_argument("--loss", choices=fit_module.LOSSES, default=fit_module.DEFAULT_LOSS,
+                   help="display: L2 on gamma-encoded values (default); linear: L2 on linear RGB")
     p.add_argument("--max-shininess", type=float, default=fit_module.Bounds.s_max,
                    help="upper bound on a fitted shininess (default %(default)g)")
     p.set_defaults(func=run, renderer="reference")
