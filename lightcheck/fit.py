@@ -44,9 +44,13 @@ fitted scene uses the fitted s).
 
 from __future__ import annotations
 
+import hashlib
+import json
 import math
+import sys
 import time
 from dataclasses import dataclass, field, replace
+from pathlib import Path
 
 import drjit as dr
 import mitsuba as mi
@@ -58,9 +62,12 @@ from lightcheck.localmodel import traced as traced_module
 from lightcheck.localmodel.illumination import SurfaceMaterial
 from lightcheck.localmodel.renderer import Renderer
 from lightcheck.localmodel.traced import MaterialConstants
+from lightcheck.scenes import diskcache
 from lightcheck.scenes import stage as stage_module
 
 from . import ablate, metrics
+from .local_renders import scene_key
+from .result import json_safe
 
 #: The kinds of free parameter.
 KINDS = ("kd", "ks", "shininess", "ka", "light")
@@ -633,3 +640,46 @@ def diagnose(scene, image: np.ndarray, config=None, mask=None, iterations: int =
                     free=DIAGNOSIS_KINDS, loss=loss)
     result = fitter.run(iterations, budget)
     return Diagnosis(result, tuple(diagnosis_lines(result)))
+
+
+# -- the fits' cache (for the report's cards) -----------------------------------------------
+
+def cache_path(scene, rung: str, reference_key: str, iterations: int, budget: float,
+               loss: str = DEFAULT_LOSS) -> Path:
+    """Where a rung's fit is cached: keyed by the scene (as the local model renders it), the
+    rung, the reference it was fitted to, the budget and loss, and the code (this module and
+    the local model's package: a change to either fits again)."""
+    from lightcheck import localmodel
+    code = diskcache.code_fingerprint([sys.modules[__name__], localmodel])[:12]
+    key = hashlib.sha256(json.dumps([scene_key(scene), rung, reference_key, iterations, budget,
+                                     loss]).encode()).hexdigest()[:20]
+    return diskcache.cache_root() / "fits" / f"{key}-{code}.json"
+
+
+def _parse_cached(value) -> dict:
+    if not (isinstance(value, dict) and isinstance(value.get("name"), str)
+            and isinstance(value.get("as_given"), dict) and isinstance(value.get("fitted"), dict)):
+        raise ValueError("not a cached fit")
+    return value
+
+
+def cached_rung_fits(scene, ref: np.ndarray, reference_key: str, names=None,
+                     iterations: int = DEFAULT_ITERATIONS, budget: float = DEFAULT_BUDGET_S,
+                     loss: str = DEFAULT_LOSS, hdr_flip: bool = True) -> list[dict]:
+    """:meth:`RungFit.as_dict` of each rung (or those named), from the cache where present
+    (each dict then has ``"cached": True``), else fitted and stored (``"cached": False``)."""
+    wanted = names or rung_names(scene)
+    out: dict[str, dict] = {}
+    for name in wanted:
+        hit = diskcache.load_json(cache_path(scene, name, reference_key, iterations, budget, loss),
+                                  _parse_cached)
+        if hit is not None:
+            out[name] = dict(hit, cached=True)
+    missing = [n for n in wanted if n not in out]
+    if missing:
+        for f in fit_rungs(scene, ref, missing, iterations, budget, hdr_flip, loss=loss):
+            d = json_safe(f.as_dict())
+            diskcache.store_json(cache_path(scene, f.name, reference_key, iterations, budget, loss),
+                                 d, "the fit cache")
+            out[f.name] = dict(d, cached=False)
+    return [out[n] for n in wanted]

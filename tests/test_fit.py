@@ -179,3 +179,23 @@ def test_cli_bad_input_is_one_line_and_exit_2(scene_file, tmp_path, capsys, monk
     assert main(["fit", str(scene_file), *extra]) == 2
     err = capsys.readouterr().err.strip()
     assert len(err.splitlines()) == 1 and says in err, err
+
+
+def test_fits_are_cached_by_scene_rung_and_reference(phong, tmp_path, monkeypatch):
+    scene, ref = phong
+    monkeypatch.setenv("LIGHTCHECK_CACHE", str(tmp_path / "cache"))
+    first = fit.cached_rung_fits(scene, ref, "ref-a", ["classic"], iterations=5)
+    assert [d["cached"] for d in first] == [False] and first[0]["name"] == "classic"
+
+    def no_fitting(*args, **kwargs):
+        raise AssertionError("fitted again")
+    monkeypatch.setattr(fit, "fit_rungs", no_fitting)
+    again = fit.cached_rung_fits(scene, ref, "ref-a", ["classic"], iterations=5)
+    assert again[0]["cached"] and again[0]["fitted"] == first[0]["fitted"]
+    for other in (dict(reference_key="ref-b"), dict(reference_key="ref-a", iterations=6)):
+        key = other.pop("reference_key")
+        with pytest.raises(AssertionError, match="fitted again"):
+            fit.cached_rung_fits(scene, ref, key, ["classic"], **{"iterations": 5, **other})
+    (next((tmp_path / "cache" / "fits").iterdir())).write_text("{damaged")
+    with pytest.raises(AssertionError, match="fitted again"):  # damage is a miss
+        fit.cached_rung_fits(scene, ref, "ref-a", ["classic"], iterations=5)
