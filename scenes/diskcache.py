@@ -36,16 +36,7 @@ from types import ModuleType
 from typing import Any
 
 from . import tempfiles
-
-
-def cache_root() -> Path:
-    """``$LIGHTCHECK_CACHE``, else ``.cache/lightcheck`` under the working directory.
-
-    References live in ``reference/`` below it, accuracy sweeps and the ladder's
-    figures in ``sweeps/``, the report's measurement cache in ``cards/``.
-    """
-    return Path(os.environ.get("LIGHTCHECK_CACHE", ".cache/lightcheck"))
-
+from .cachedir import cache_root  # noqa: F401  (the one rule: scenes.cachedir)
 
 #: A cache's JSON file is at most this long unless its reader says otherwise; longer is damage.
 MAX_JSON_BYTES = 1 << 26

@@ -9,6 +9,7 @@ from dataclasses import replace
 import numpy as np
 
 from lightcheck import ablate, localmodel, reference
+from lightcheck.ablate import leftover
 from lightcheck.localmodel import PRESETS
 from local_helpers import cast, ray_plane_y, render_recorded
 
@@ -139,7 +140,7 @@ def test_a_parts_reference_aims_no_lower_than_the_scenes_noise(scene_from):
     text = SCENE.format(ambient="[ambient]\ncolor = [0.1, 0.1, 0.1]", light=AREA)
     scene = scene_from(text)
     default = reference.converge.BUDGETS["direct"]
-    assert ablate._part_budget(scene, None) == default
-    assert ablate._part_budget(scene, {"ssim_error": 0.0001}).target == default.target
-    loose = ablate._part_budget(scene, {"ssim_error": 0.015})
+    assert leftover._part_budget(scene, None) == default
+    assert leftover._part_budget(scene, {"ssim_error": 0.0001}).target == default.target
+    loose = leftover._part_budget(scene, {"ssim_error": 0.015})
     assert loose.target == 0.015 and loose.max_spp == default.max_spp

@@ -135,7 +135,7 @@ def test_scene_folder_passing_and_failing_case(project):
     out = result.stdout.str()
     # the failure message: each measured value next to its threshold
     result.stdout.fnmatch_lines([
-        "*lightcheck strict.toml: FAILED*",
+        "*lightcheck strict.toml: FAILED (renderer: local) (format 2, classic preset)",  # what the scene means
         "*ssim 0.* (expect >= 0.99): FAIL*",
         "*flip 0.* (expect <= 0.02): FAIL*",
         "*artefacts: *out*myscenes_strict*local.exr, reference.exr, diff.png, ssim.png, flip.png*",
@@ -147,6 +147,7 @@ def test_scene_folder_passing_and_failing_case(project):
         assert (case / name).is_file(), name
     data = json.loads((case / "case.json").read_text())
     assert not data["passed"] and data["checks"][0]["metric"] == "ssim"
+    assert (data["scene_format"], data["preset"]) == (2, "classic")
     # passing cases leave nothing behind; the HTML summary shows the failure only
     assert sorted(p.name for p in (project.path / "out").iterdir()) == ["myscenes_strict", "summary"]
     page = (project.path / "out" / "summary" / "index.html").read_text()
@@ -478,8 +479,8 @@ def test_a_scene_with_a_typo_is_a_failing_item_not_skipped(project):
     result = run(project, "--lightcheck-scenes", "lighting")
     result.assert_outcomes(failed=2)
     result.stdout.fnmatch_lines([
-        "*scene file refused: camra.toml: *camra: unknown key (did you mean 'camera'?)*",
-        "*scene file refused: object.toml: *object: unknown key (did you mean 'objects'?)*"])
+        "*scene file refused: *camra.toml:*: camra: unknown key (did you mean 'camera'?)*",
+        "*scene file refused: *object.toml:*: object: unknown key (did you mean 'objects'?)*"])
     assert "Traceback" not in result.stdout.str() and "notes.toml" not in result.stdout.str()
 
 

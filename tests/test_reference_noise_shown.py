@@ -64,6 +64,7 @@ def test_the_reference_metadata_reads_as_a_typed_record(compared):
 
 def test_local_error_is_the_covered_ssim_against_the_estimate():
     from lightcheck import scenes
+    from lightcheck.scenes import imaging
     from lightcheck.scenes import stage as stage_module
 
     scene = scenes.with_overrides(scenes.load(AMBIENT), {"camera.resolution": [48, 36]})
@@ -73,8 +74,8 @@ def test_local_error_is_the_covered_ssim_against_the_estimate():
     assert error(local) == pytest.approx(0.0, abs=1e-9)          # against itself: no error
     darker = (local * 0.5).astype(np.float32)
     assert error(darker) > 0.01
-    assert error(darker) == pytest.approx(1 - reference.converge.covered_ssim(local, darker, mask))
-    assert error(darker) != pytest.approx(1 - reference.converge.covered_ssim(local, darker))
+    assert error(darker) == pytest.approx(1 - imaging.covered_ssim(local, darker, mask))
+    assert error(darker) != pytest.approx(1 - imaging.covered_ssim(local, darker))
 
 
 def test_noise_line_cases():

@@ -16,19 +16,28 @@ from lightcheck import scenes
 from lightcheck.scenes.runtime import RuntimeSetupError
 
 from .. import interrupts
-from . import ablate, check, compare, fit, render, report
-from .options import EXIT_FAIL, EXIT_INPUT, EXIT_SETUP, InputError, add_variant_option, version_text
+from . import ablate, cache, check, compare, fit, render, report, schema
+from .options import (
+    EXIT_FAIL,
+    EXIT_INPUT,
+    EXIT_SETUP,
+    InputError,
+    add_variant_option,
+    docs_epilog,
+    version_text,
+)
 
 __all__ = ["main", "build_parser", "InputError", "EXIT_FAIL", "EXIT_INPUT", "EXIT_SETUP"]
 
 #: The subcommands, in the order ``--help`` lists them.
-COMMANDS = (check, render, compare, ablate, fit, report)
+COMMANDS = (check, render, compare, ablate, fit, report, schema, cache)
 
 
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="lightcheck",
-        description="What the classic local lighting model costs, measured against Mitsuba 3.")
+        description="What the classic local lighting model costs, measured against Mitsuba 3.",
+        epilog=docs_epilog(), formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--version", action="version", version=version_text())
     add_variant_option(parser, default=None)
     parser.add_argument("--allow-large", action="store_true",
@@ -37,6 +46,8 @@ def build_parser() -> argparse.ArgumentParser:
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
     for command in COMMANDS:
         p = command.register(sub)
+        p.epilog = p.epilog or docs_epilog()  # a path is not wrapped (it stays copyable)
+        p.formatter_class = argparse.RawDescriptionHelpFormatter
         add_variant_option(p, default=argparse.SUPPRESS)  # after the subcommand, too
     return parser
 

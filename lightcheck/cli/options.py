@@ -33,6 +33,20 @@ def version_text() -> str:
     return f"lightcheck {__version__} (mitsuba {installed('mitsuba')}, drjit {installed('drjit')})"
 
 
+def docs_folder() -> Path:
+    """Where the documentation is: shipped in the package (``lightcheck/docs``, pyproject's
+    package-data; docs/architecture.md, "Where the docs are"), else the checkout's ``docs/``
+    (an editable install or a source tree)."""
+    package = Path(__file__).resolve().parent.parent
+    installed = package / "docs"
+    return installed if installed.is_dir() else package.parent / "docs"
+
+
+def docs_epilog() -> str:
+    """What ``--help`` says of the ``docs/NAME.md`` it names: where they are on this machine."""
+    return f"docs/NAME.md: the documentation, installed in {docs_folder()}"
+
+
 def add_variant_option(p: argparse.ArgumentParser, default) -> None:
     """``--variant``, accepted before the subcommand and after it (``default=SUPPRESS`` there,
     so that a value given before is kept)."""
@@ -95,16 +109,22 @@ def positive(value: int, option: str) -> int:
 def load_scene(path: str, args) -> scenes.Scene:
     """Load a scene file and apply --preset, --set and --resolution (validated again).
 
+    A relative path in ``--set`` (``glsl.vertex=my.vert``) is relative to the scene file's
+    folder, like the paths in the file (one rule; the error says so).
+
     ``--spp`` sets ``camera.spp`` when the local model or GLSL renders; for
     the reference it is the reference's spp, passed on by the command.
     """
     scene = scenes.load(path)
-    name = Path(path).name
+    name = str(path)
     if getattr(args, "preset", None):
-        scene = scene.model_copy(update={"local": scenes.schema.Local(preset=args.preset)})
+        # the whole table replaced: it means the current format's preset
+        scene = scene.model_copy(update={"local": scenes.schema.Local(preset=args.preset)}
+                                 ).as_written(scenes.schema.FORMAT)
     overrides = dict(scenes.parse_override(a) for a in getattr(args, "overrides", []))
-    if overrides:
-        scene = scenes.with_overrides(scene, overrides, name=f"{name} (--set)")
+    if overrides:  # a path given is relative to the scene file's folder, as the file's own
+        scene = scenes.with_overrides(scene, overrides, name=f"{name} (--set)",
+                                      base_dir=Path(path).parent)
     if getattr(args, "resolution", None):
         scene = scenes.with_overrides(scene, {"camera.resolution": parse_resolution(args.resolution)},
                                       name=f"{name} (--resolution)")
