@@ -65,7 +65,7 @@ from lightcheck.localmodel.traced import MaterialConstants
 from lightcheck.scenes import diskcache
 from lightcheck.scenes import stage as stage_module
 
-from . import ablate, metrics
+from . import ablate, metrics, storage
 from .local_renders import scene_key
 from .result import json_safe
 
@@ -644,6 +644,10 @@ def diagnose(scene, image: np.ndarray, config=None, mask=None, iterations: int =
 
 # -- the fits' cache (for the report's cards) -----------------------------------------------
 
+#: The fits' folder under the cache root (docs/caches.md).
+FOLDER = "fits"
+
+
 def cache_path(scene, rung: str, reference_key: str, iterations: int, budget: float,
                loss: str = DEFAULT_LOSS) -> Path:
     """Where a rung's fit is cached: keyed by the scene (as the local model renders it), the
@@ -653,7 +657,7 @@ def cache_path(scene, rung: str, reference_key: str, iterations: int, budget: fl
     code = diskcache.code_fingerprint([sys.modules[__name__], localmodel])[:12]
     key = hashlib.sha256(json.dumps([scene_key(scene), rung, reference_key, iterations, budget,
                                      loss]).encode()).hexdigest()[:20]
-    return diskcache.cache_root() / "fits" / f"{key}-{code}.json"
+    return storage.cache_root() / FOLDER / f"{key}-{code}.json"
 
 
 def _parse_cached(value) -> dict:

@@ -199,3 +199,8 @@ def test_fits_are_cached_by_scene_rung_and_reference(phong, tmp_path, monkeypatc
     (next((tmp_path / "cache" / "fits").iterdir())).write_text("{damaged")
     with pytest.raises(AssertionError, match="fitted again"):  # damage is a miss
         fit.cached_rung_fits(scene, ref, "ref-a", ["classic"], iterations=5)
+
+
+def test_lightcheck_cache_knows_the_fits_folder():
+    from lightcheck.cli import cache
+    assert fit.FOLDER in cache.FOLDERS

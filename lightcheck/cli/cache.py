@@ -21,6 +21,7 @@ from ..report import cards_cache
 FOLDERS = {
     "reference": "Mitsuba reference renders (EXR + JSON per scene, spp, variant, version)",
     "sweeps": "accuracy sweeps (relMSE against spp per scene)",
+    "fits": "fitted parameters and costs per scene and rung (lightcheck fit, JSON)",
     cards_cache.FOLDER: "whole measured report cards (figures, times, images)",
 }
 
