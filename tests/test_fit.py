@@ -151,7 +151,10 @@ def scene_file(tmp_path):
 
 def test_cli_json_per_rung_as_given_and_fitted(scene_file, tmp_path, capsys, monkeypatch):
     monkeypatch.setenv("LIGHTCHECK_CACHE", str(tmp_path / "cache"))
-    assert main(["fit", str(scene_file), "--json", "--rungs", "classic", "--iterations", "20"]) == 0
+    assert main(["fit", str(scene_file), "--json", "--rungs", "classic", "--iterations", "20",
+                 "--out", str(tmp_path / "out")]) == 0
+    assert sorted(p.name for p in (tmp_path / "out").iterdir()) == [
+        "00-classic-fitted.exr", "00-classic-fitted.png", "reference.exr"]
     out = json.loads(capsys.readouterr().out)
     (rung,) = out["rungs"]
     assert rung["name"] == "classic" and out["scene"].startswith("Calibration")
