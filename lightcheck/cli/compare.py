@@ -52,7 +52,9 @@ def _one(path: str, scene, args, out: Path | None) -> bool:
                                 use_cache=not args.no_cache, name=path, scene_path=path,
                                 progress=stage)
         bar.update(1)
-    records = [json.dumps(json_safe(r.as_dict())) for r in results]
+    diagnoses = [_diagnosis(scene, r) if args.diagnose and not r.passed else None for r in results]
+    records = [json.dumps(json_safe(_with_diagnosis(r.as_dict(), d)))
+               for r, d in zip(results, diagnoses)]
     if out is not None:
         with storage.output_set(out) as tmp:  # all of them, or none (a full disk)
             for result, record in zip(results, records):  # the first renderer's in out, others' in out/NAME
@@ -71,11 +73,26 @@ def _one(path: str, scene, args, out: Path | None) -> bool:
             if i:
                 print()
             print("\n".join(summary_lines(result)))
+            if diagnoses[i] is not None:
+                print("diagnosis (the local model's materials fitted to the image under test):")
+                print("\n".join(f"  {line}" for line in diagnoses[i].lines))
         if out is not None:
             extra = "".join(f" (and {out}/{r.local_info.renderer}/ for {r.local_info.renderer})"
                             for r in results[1:])
             print(f"wrote      {out}/{' '.join(OUT_FILES)}{extra}")
     return all(r.passed for r in results)
+
+
+def _diagnosis(scene, result):
+    """Which material parameters the failing image looks like it used (:func:`fit.diagnose`)."""
+    from ..fit import diagnose
+    return diagnose(scene, result.local)
+
+
+def _with_diagnosis(record: dict, diagnosis) -> dict:
+    if diagnosis is not None:
+        record["diagnosis"] = {"lines": list(diagnosis.lines), "parameters": diagnosis.fit.parameters}
+    return record
 
 
 def run(args) -> int:
@@ -105,5 +122,8 @@ def register(sub):
     p.add_argument("--out", help="write " + ", ".join(OUT_FILES) + " (the --json object) into "
                                  "this folder; with several scenes into a folder per scene")
     p.add_argument("--no-cache", action="store_true", help="render the reference even if cached")
+    p.add_argument("--diagnose", action="store_true",
+                   help="when a threshold fails, fit the local model's materials to the image "
+                        "under test and say which parameters it looks like it used")
     p.set_defaults(func=run, renderer="reference")
     return p
