@@ -54,12 +54,12 @@ def renderer_of(name: str) -> str | None:
 
 def floor(name: str) -> int:
     """0 scenes, 1 the renderers, 2 lightcheck's core, 3 the report, 4 the front doors: the CLI, its
-    entry points, the plugin and the Python API."""
+    entry points, the lab, the plugin and the Python API."""
     if inside(name, "lightcheck.scenes"):
         return 0
     if renderer_of(name):
         return 1
-    if inside(name, "lightcheck.cli", "lightcheck.pytest_plugin", "lightcheck.entry",
+    if inside(name, "lightcheck.cli", "lightcheck.lab", "lightcheck.pytest_plugin", "lightcheck.entry",
               "lightcheck.__main__", "lightcheck.api") or name == "lightcheck":
         return 4  # the package itself exposes the API (lightcheck.load ...)
     if inside(name, "lightcheck.report"):

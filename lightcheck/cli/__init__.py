@@ -16,7 +16,7 @@ from lightcheck import scenes
 from lightcheck.scenes.runtime import RuntimeSetupError
 
 from .. import interrupts
-from . import ablate, check, compare, render, report
+from . import ablate, check, compare, lab, render, report
 from .options import (
     EXIT_FAIL,
     EXIT_INPUT,
@@ -30,7 +30,7 @@ from .options import (
 __all__ = ["main", "build_parser", "InputError", "EXIT_FAIL", "EXIT_INPUT", "EXIT_SETUP"]
 
 #: The subcommands, in the order ``--help`` lists them.
-COMMANDS = (check, render, compare, ablate, report)
+COMMANDS = (check, render, compare, ablate, report, lab)
 
 
 def build_parser() -> argparse.ArgumentParser:
