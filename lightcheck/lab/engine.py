@@ -124,12 +124,13 @@ class ReferenceState:
     key: str
     renderer: object = None
     monte_carlo: bool = False
+    limit: int = REFERENCE_PASSES
     sums: list = field(default_factory=lambda: [None, None])  # even and odd passes
     passes: int = 0
 
     @property
     def done(self) -> bool:
-        return self.passes >= (REFERENCE_PASSES if self.monte_carlo else 1)
+        return self.passes >= (self.limit if self.monte_carlo else 1)
 
     def add(self, image: np.ndarray) -> None:
         i = self.passes % 2
@@ -189,8 +190,9 @@ class Page:
     """
 
     def __init__(self, scene, worker: Worker, send, *, resolution=RESOLUTION, glsl_on: bool = False,
-                 save_to=None):
-        self.scene = scene          # at the file's own resolution (what "save scene" writes)
+                 save_to=None, passes: int = REFERENCE_PASSES):
+        self.scene = scene
+        self.passes = passes        # of a Monte Carlo reference          # at the file's own resolution (what "save scene" writes)
         self.worker = worker
         self.send = send
         self.resolution = list(resolution)
@@ -212,7 +214,7 @@ class Page:
     async def hello(self) -> None:
         await self.send({"type": "hello", "title": self.scene.title, "controls": controls.controls(self.scene),
                          "glsl": self.glsl_on, "resolution": self.resolution,
-                         "save_to": str(self.save_to) if self.save_to else None})
+                         "save_to": str(self.save_to) if self.save_to else None, "gen": self.gen})
 
     async def handle(self, message: dict) -> None:
         op = message.get("op")
@@ -301,7 +303,7 @@ class Page:
         if self.ref is None or self.ref.key != key:  # the physics changed: a new reference
             renderer, mc = await self.worker.render(self.worker.reference_setup, view)
             self._check(gen)
-            self.ref = ReferenceState(key, renderer, mc)
+            self.ref = ReferenceState(key, renderer, mc, self.passes)
         elif not self.ref.done and self.ref.passes:  # a [local] switch mid-refinement
             await self._figures(local, gen)
         ref = self.ref

@@ -88,13 +88,15 @@ class Lab:
     """One lab server for one scene: ``Lab(scene).url``; ``serve()`` blocks, ``start()`` runs it
     on a thread (tests), ``stop()`` ends it.
 
+    ``passes``: how many passes of ``engine.PASS_SPP`` samples a Monte Carlo reference takes.
     ``port`` 0 picks a free one; the socket is bound at construction (127.0.0.1 only),
-    so :attr:`url` is known before the server runs.
+    so :attr:`url` is known (and connectable) before the server runs.
     """
 
     def __init__(self, scene, *, port: int = 0, resolution=engine.RESOLUTION, glsl: bool = False,
-                 save_to: Path | None = None):
+                 save_to: Path | None = None, passes: int = engine.REFERENCE_PASSES):
         self.scene = scene
+        self.passes = passes
         self.resolution = tuple(resolution)
         self.glsl = glsl
         self.save_to = Path(save_to) if save_to is not None else None
@@ -102,6 +104,7 @@ class Lab:
         self.sock.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
         try:
             self.sock.bind(("127.0.0.1", port))
+            self.sock.listen(128)  # connections wait in the backlog until the server runs
         except OSError:
             self.sock.close()
             raise
@@ -137,11 +140,12 @@ class Lab:
                     await websocket.send_text(engine.dumps(message))
 
             tab = engine.Page(self.scene, self.worker, send, resolution=self.resolution,
-                              glsl_on=self.glsl, save_to=self.save_to)
+                              glsl_on=self.glsl, save_to=self.save_to, passes=self.passes)
             self.pages.add(tab)
-            task = asyncio.create_task(self._run_page(tab))
+            task = None
             try:
-                await tab.hello()
+                await tab.hello()  # before any image
+                task = asyncio.create_task(self._run_page(tab))
                 while True:
                     text = await websocket.receive_text()
                     try:
@@ -155,9 +159,10 @@ class Lab:
             except (WebSocketDisconnect, RuntimeError):
                 pass
             finally:
-                task.cancel()
-                with contextlib.suppress(BaseException):
-                    await task
+                if task is not None:
+                    task.cancel()
+                    with contextlib.suppress(BaseException):
+                        await task
                 self.pages.discard(tab)
 
         routes = [Route("/", page), WebSocketRoute("/ws", ws)]

@@ -170,8 +170,9 @@
       m.controls.lights.forEach((l) => walk(l.controls)); walk(m.controls.ambient); walk(m.controls.camera);
       applyValues(v, true);
       if (!m.save_to) $("#save").disabled = true;
+      document.body.dataset.gen = m.gen;
     },
-    values(m) { applyValues(m.values, !!m.revert); },
+    values(m) { document.body.dataset.gen = m.gen; applyValues(m.values, !!m.revert); },
     image(m) {
       const img = document.querySelector('[data-image="' + m.image + '"]');
       if (img) { img.src = m.src; img.dataset.gen = m.gen; }

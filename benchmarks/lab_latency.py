@@ -1,0 +1,107 @@
+"""How long ``lightcheck lab`` takes from a change to the new local image, at 256x192.
+
+The lab server runs in this process (port 0, its own thread); a websocket
+client sends one change at a time and waits for the local image of that
+change (the ``image`` message of its generation): the latency is the wall
+time between the two, so it includes validation (``scenes.with_overrides``),
+the render thread's queue, the local render, the sRGB/PNG encoding and the
+websocket both ways. Three kinds of change, each ``--repeats`` times:
+
+- ``local switch``: ``local.shading`` toggled between phong and gouraud once the
+  reference has converged (no reference pass is in flight; each kernel has been
+  compiled once before timing);
+- ``shininess, seen values``: ``materials.phong8.shininess`` moved among values
+  the renderer has already compiled, each change also restarting the reference,
+  so a change may wait behind one reference pass;
+- ``shininess, new values``: a value never rendered before each time (Dr.Jit
+  compiles a kernel for it), the same wait included.
+
+Run: ``python benchmarks/lab_latency.py [--scene scenes/specular_spheres.toml] [--repeats 20]``.
+Prints the median and the 95th percentile of each, and the load average before and after.
+"""
+
+from __future__ import annotations
+
+import argparse
+import asyncio
+import json
+import os
+import time
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parent.parent
+
+
+async def _until(ws, predicate):
+    while True:
+        m = json.loads(await asyncio.wait_for(ws.recv(), 300))
+        if predicate(m):
+            return m
+
+
+async def measure(lab, repeats: int) -> dict:
+    import websockets
+
+    url = f"ws://127.0.0.1:{lab.port}/ws?token={lab.token}"
+    rows: dict[str, list[float]] = {}
+    async with websockets.connect(url, origin=f"http://127.0.0.1:{lab.port}", max_size=2**24) as ws:
+        await _until(ws, lambda m: m["type"] == "figures" and m.get("final"))  # the first frame settled
+        gen = 0
+
+        async def change(key, value, settle: bool) -> float:
+            nonlocal gen
+            start = time.perf_counter()
+            await ws.send(json.dumps({"op": "set", "changes": {key: value}}))
+            gen += 1
+            await _until(ws, lambda m: m["type"] == "image" and m["image"] == "local" and m["gen"] == gen)
+            elapsed = (time.perf_counter() - start) * 1e3
+            if settle:
+                await _until(ws, lambda m: m["type"] == "figures" and m.get("final") and m["gen"] == gen)
+            return elapsed
+
+        for shading in ("phong", "gouraud"):  # compile both once
+            await change("local.shading", shading, True)
+        rows["local switch"] = [await change("local.shading", ("phong", "gouraud")[i % 2], True)
+                                for i in range(repeats)]
+        seen = (8.0, 12.0)
+        for v in seen:
+            await change("materials.phong8.shininess", v, False)
+        rows["shininess, seen values"] = [await change("materials.phong8.shininess", seen[i % 2], False)
+                                          for i in range(repeats)]
+        rows["shininess, new values"] = [await change("materials.phong8.shininess", 20.0 + 0.37 * i, False)
+                                         for i in range(repeats)]
+    return rows
+
+
+def main(argv=None) -> int:
+    p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    p.add_argument("--scene", default=str(ROOT / "scenes" / "specular_spheres.toml"))
+    p.add_argument("--repeats", type=int, default=20)
+    args = p.parse_args(argv)
+
+    from lightcheck import scenes, session
+    from lightcheck.lab import RESOLUTION, Lab
+
+    session.start(None)
+    load_before = os.getloadavg()
+    lab = Lab(scenes.load(args.scene), resolution=RESOLUTION).start()
+    try:
+        rows = asyncio.run(measure(lab, args.repeats))
+    finally:
+        lab.stop()
+    w, h = RESOLUTION
+    print(f"lightcheck lab: change -> new local image at {w}x{h}, {Path(args.scene).name}, "
+          f"{os.cpu_count()} cores, {args.repeats} changes each")
+    print(f"{'change':<26} {'median ms':>10} {'p95 ms':>10} {'max ms':>10}")
+    for name, times in rows.items():
+        t = np.asarray(times)
+        print(f"{name:<26} {np.median(t):10.1f} {np.percentile(t, 95):10.1f} {t.max():10.1f}")
+    after = os.getloadavg()
+    print(f"load average before {load_before[0]:.2f}, after {after[0]:.2f}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
