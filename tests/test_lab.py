@@ -145,6 +145,14 @@ def test_save_scene_writes_a_file_check_accepts(tab, lab):
     assert scenes.load(lab.save_to).materials["phong8"].shininess == 77.0
 
 
+def test_the_ladder_of_the_current_state(tab):
+    tab.page.locator('[data-action="ladder"]').click()
+    table = tab.page.locator("#ladder-table[data-gen]")
+    table.wait_for(timeout=180_000)
+    text = table.inner_text()
+    assert "physical" in text and "classic" in text and "dSSIM" in text
+
+
 def test_a_refused_change_is_one_message_and_the_page_lives_on(tab):
     gen = tab.gen()
     box = tab.page.locator(f'[data-for="{SHININESS}"]')
@@ -267,6 +275,22 @@ def test_superseded_changes_are_dropped_and_a_closed_tab_leaves_nothing_running(
     started = sum(lab.worker.started.values())
     time.sleep(1.0)
     assert sum(lab.worker.started.values()) == started  # nothing was started after it left
+
+
+def test_glsl_image_beside_the_others(tmp_path):
+    server = Lab(scenes.load(SCENE), resolution=SIZE, glsl=True, passes=1).start()
+
+    async def frames():
+        async with _ws(server) as ws:
+            hello = await _until(ws, lambda m: m["type"] == "hello")
+            image = await _until(ws, lambda m: m["type"] == "image" and m["image"] == "glsl")
+            return hello, image
+
+    try:
+        hello, image = _run(frames())
+    finally:
+        server.stop()
+    assert hello["glsl"] is True and image["src"].startswith("data:image/png;base64,")
 
 
 # -- the command ---------------------------------------------------------------------------

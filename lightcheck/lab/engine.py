@@ -13,7 +13,8 @@ GLSL image, each pass of the reference, the figures) whether a newer change
 arrived: a superseded step's result is dropped, nothing queues. The reference
 is rendered again only when the physics changed (:func:`physics_key`: every key
 but ``[local]``, the texts and ``[expect]``); a Monte Carlo reference is
-refined pass by pass (independent seeds), each pass shown as it arrives, until
+refined pass by pass (independent seeds), each pass shown as it arrives (its
+noise and the figures against it after 1, 2, 4, 8, ... passes), until
 :data:`REFERENCE_PASSES`.
 """
 
@@ -38,8 +39,9 @@ from . import controls
 
 #: The frame the lab renders (the scene file's own resolution is kept for "save scene").
 RESOLUTION = (256, 192)
-#: A Monte Carlo reference: this many passes of PASS_SPP samples each, independent seeds.
-REFERENCE_PASSES, PASS_SPP = 16, 16
+#: A Monte Carlo reference: this many passes of PASS_SPP samples each, independent seeds (short
+#: passes: a change waits for the pass already on the render thread).
+REFERENCE_PASSES, PASS_SPP = 64, 4
 #: Scene keys that do not change the reference (the local model's table, texts, thresholds).
 _NOT_PHYSICS = {"local", "title", "description", "expect", "format", "glsl"}
 
@@ -179,6 +181,12 @@ def _figures(local, ref, mask, expect, hdr: bool) -> dict:
     return out
 
 
+def _ladder_lines(scene, ref) -> list[str]:
+    from .. import ablate
+
+    return ablate.table_lines(ablate.ladder(scene, ref, repeats=1, hdr_flip=False, leftover=False))
+
+
 def _json_number(v):
     return None if isinstance(v, float) and not np.isfinite(v) else v
 
@@ -191,8 +199,8 @@ class Page:
 
     def __init__(self, scene, worker: Worker, send, *, resolution=RESOLUTION, glsl_on: bool = False,
                  save_to=None, passes: int = REFERENCE_PASSES):
-        self.scene = scene
-        self.passes = passes        # of a Monte Carlo reference          # at the file's own resolution (what "save scene" writes)
+        self.scene = scene          # at the file's own resolution (what "save scene" writes)
+        self.passes = passes        # of a Monte Carlo reference
         self.worker = worker
         self.send = send
         self.resolution = list(resolution)
@@ -205,6 +213,17 @@ class Page:
         self.ref: ReferenceState | None = None
         self._wake = asyncio.Event()
         self._wake.set()            # the first frame
+        self._tasks: set[asyncio.Task] = set()
+
+    def _spawn(self, coro) -> None:
+        task = asyncio.get_running_loop().create_task(coro)
+        self._tasks.add(task)
+        task.add_done_callback(self._tasks.discard)
+
+    def close(self) -> None:
+        """The tab is gone: cancel what it started (a render already on the thread ends)."""
+        for task in list(self._tasks):
+            task.cancel()
 
     # -- what the page asks --------------------------------------------------------------
     def view(self):
@@ -230,6 +249,8 @@ class Page:
                                  "gen": self.gen})
         elif op == "save":
             await self.save()
+        elif op == "ladder":
+            self._spawn(self.ladder())
         else:
             await self.error(f"unknown request {str(op)[:40]!r}")
 
@@ -266,8 +287,26 @@ class Page:
 
         text = self.toml()
         scenes.loads(text, name=str(self.save_to))  # what is written loads back
-        storage.write_text(self.save_to, text)
+        try:
+            storage.write_text(self.save_to, text)
+        except OSError as exc:
+            return await self.error(f"save: {self.save_to}: {exc.strerror or exc}")
         await self.send({"type": "saved", "path": str(self.save_to)})
+
+    async def ladder(self) -> None:
+        """The ladder's cost of the current state (``lightcheck.ablate.ladder``: each
+        approximation switched on in turn from ``physical``, each mistake from ``classic``),
+        against the converged reference; dropped if the state changes meanwhile."""
+        gen, ref = self.gen, self.ref
+        if ref is None or not ref.done or ref.key != physics_key(self.view()):
+            return await self.error("ladder: wait until the reference has converged")
+        await self.send({"type": "ladder", "lines": None, "gen": gen})
+        try:
+            lines = await self.worker.render(_ladder_lines, self.view(), ref.image())
+        except (scenes.SceneError, ValueError) as exc:
+            return await self.error(f"ladder: {exc}")
+        if gen == self.gen:
+            await self.send({"type": "ladder", "lines": lines, "gen": gen})
 
     # -- the render loop -----------------------------------------------------------------
     async def run(self) -> None:
@@ -312,12 +351,13 @@ class Page:
             self._check(gen)
             ref.add(image)
             await self._show("reference", ref.image(), gen)
-            noise = await self.worker.figures(ref.noise, self.mask)
+            measured = ref.done or ref.passes & (ref.passes - 1) == 0  # figures at 1, 2, 4, 8 ... passes
+            noise = await self.worker.figures(ref.noise, self.mask) if measured else None
             self._check(gen)
             await self.send({"type": "reference", "passes": ref.passes, "monte_carlo": ref.monte_carlo,
                              "spp": ref.passes * ref.renderer.spp, "noise": noise, "done": ref.done,
                              "gen": gen})
-            if not ref.done:
+            if measured and not ref.done:
                 await self._figures(local, gen)
         await self._figures(local, gen, hdr=True)
 

@@ -155,10 +155,16 @@ class Lab:
                     if not isinstance(message, dict):
                         await tab.error("a request is one JSON object")
                         continue
-                    await tab.handle(message)
+                    try:
+                        await tab.handle(message)
+                    except (WebSocketDisconnect, RuntimeError):
+                        raise
+                    except Exception as exc:  # a request we did not foresee: one message, live on
+                        await tab.error(f"{message.get('op')!s:.40}: {type(exc).__name__}: {exc}")
             except (WebSocketDisconnect, RuntimeError):
                 pass
             finally:
+                tab.close()
                 if task is not None:
                     task.cancel()
                     with contextlib.suppress(BaseException):

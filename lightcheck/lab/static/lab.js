@@ -207,9 +207,19 @@
       s.textContent = m.monte_carlo ? "(pass " + m.passes + ", " + m.spp + " spp" + (m.done ? ", done" : "") + ")"
         : "(delta lights: exact up to antialiasing)";
       const td = document.querySelector('[data-figure="noise"]');
-      td.textContent = m.noise === null ? (m.monte_carlo ? "…" : "none (no Monte Carlo)") : fmt(m.noise);
+      if (!m.monte_carlo) td.textContent = "none (no Monte Carlo)";
+      else if (m.noise !== null) { td.textContent = fmt(m.noise) + " at " + m.spp + " spp"; td.dataset.value = m.noise; }
+      else if (m.passes === 1) { td.textContent = "…"; td.dataset.value = ""; }
     },
-    error(m) { show(m.message); },
+    ladder(m) {
+      const pre = $("#ladder-table");
+      if (m.lines === null) { $("#ladder-state").textContent = "measuring… (the images wait for it)"; return; }
+      $("#ladder-state").textContent = "";
+      pre.textContent = m.lines.join("\n");
+      pre.hidden = false;
+      pre.dataset.gen = m.gen;
+    },
+    error(m) { show(m.message); $("#ladder-state").textContent = ""; },
     saved(m) { $("#saved").textContent = "saved to " + m.path; $("#saved").dataset.path = m.path; },
   };
 
@@ -231,5 +241,6 @@
     send({op: "exposure", value: parseFloat(ev.target.value)});
   });
   $("#save").addEventListener("click", () => send({op: "save"}));
+  $("#ladder").addEventListener("click", () => send({op: "ladder"}));
   connect();
 })();
