@@ -11,10 +11,14 @@ websocket both ways. Three kinds of change, each ``--repeats`` times:
   reference has converged (no reference pass is in flight; each kernel has been
   compiled once before timing);
 - ``shininess, seen values``: ``materials.phong8.shininess`` moved among values
-  the renderer has already compiled, each change also restarting the reference,
-  so a change may wait behind one reference pass;
-- ``shininess, new values``: a value never rendered before each time (Dr.Jit
-  compiles a kernel for it), the same wait included.
+  the renderer has already compiled, each change sent as soon as the previous one's
+  image came back (a drag): the reference waits for the drag to stop
+  (``engine.REFERENCE_DELAY``), so this is the local path alone;
+- ``shininess, new values``: the same with a value never rendered before each time
+  (Dr.Jit compiles a kernel for it: the material is a constant of the kernel);
+- ``shininess, after a pause``: a change 0.3 s after the previous one, when the
+  reference of the previous state is being rendered: the local image waits for the
+  reference pass already on the render thread.
 
 Run: ``python benchmarks/lab_latency.py [--scene scenes/specular_spheres.toml] [--repeats 20]``.
 Prints the median and the 95th percentile of each, and the load average before and after.
@@ -72,6 +76,11 @@ async def measure(lab, repeats: int) -> dict:
                                           for i in range(repeats)]
         rows["shininess, new values"] = [await change("materials.phong8.shininess", 20.0 + 0.37 * i, False)
                                          for i in range(repeats)]
+        paused = []
+        for i in range(repeats):
+            await asyncio.sleep(0.3)  # the reference of the previous state has started
+            paused.append(await change("materials.phong8.shininess", seen[i % 2], False))
+        rows["shininess, after a pause"] = paused
     return rows
 
 

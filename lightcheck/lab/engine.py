@@ -42,6 +42,9 @@ RESOLUTION = (256, 192)
 #: A Monte Carlo reference: this many passes of PASS_SPP samples each, independent seeds (short
 #: passes: a change waits for the pass already on the render thread).
 REFERENCE_PASSES, PASS_SPP = 64, 4
+#: After a physics change the reference starts only once no newer change came for this long
+#: (seconds): a slider being dragged never waits behind a reference pass.
+REFERENCE_DELAY = 0.15
 #: Scene keys that do not change the reference (the local model's table, texts, thresholds).
 _NOT_PHYSICS = {"local", "title", "description", "expect", "format", "glsl"}
 
@@ -340,6 +343,9 @@ class Page:
             await self._show("glsl", image, gen)
         key = physics_key(view)
         if self.ref is None or self.ref.key != key:  # the physics changed: a new reference
+            if self.ref is not None:
+                await asyncio.sleep(REFERENCE_DELAY)  # a drag goes on: wait for where it stops
+                self._check(gen)
             renderer, mc = await self.worker.render(self.worker.reference_setup, view)
             self._check(gen)
             self.ref = ReferenceState(key, renderer, mc, self.passes)
