@@ -15,7 +15,8 @@ websocket both ways. Three kinds of change, each ``--repeats`` times:
   image came back (a drag): the reference waits for the drag to stop
   (``engine.REFERENCE_DELAY``), so this is the local path alone;
 - ``shininess, new values``: the same with a value never rendered before each time
-  (Dr.Jit compiles a kernel for it: the material is a constant of the kernel);
+  (Dr.Jit may compile a kernel for it: a few whole-number shininesses are traced as constants),
+  interleaved with the seen values;
 - ``shininess, after a pause``: a change 0.3 s after the previous one, when the
   reference of the previous state is being rendered: the local image waits for the
   reference pass already on the render thread.
@@ -72,10 +73,11 @@ async def measure(lab, repeats: int) -> dict:
         seen = (8.0, 12.0)
         for v in seen:
             await change("materials.phong8.shininess", v, False)
-        rows["shininess, seen values"] = [await change("materials.phong8.shininess", seen[i % 2], False)
-                                          for i in range(repeats)]
-        rows["shininess, new values"] = [await change("materials.phong8.shininess", 20.0 + 0.37 * i, False)
-                                         for i in range(repeats)]
+        rows["shininess, seen values"], rows["shininess, new values"] = [], []
+        for i in range(repeats):  # interleaved, so the machine's drift falls on both alike
+            for name, value in (("seen", seen[i % 2]), ("new", 20.0 + 0.37 * i)):
+                rows[f"shininess, {name} values"].append(
+                    await change("materials.phong8.shininess", value, False))
         paused = []
         for i in range(repeats):
             await asyncio.sleep(0.3)  # the reference of the previous state has started
