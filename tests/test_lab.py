@@ -78,16 +78,25 @@ class Tab:
         return float(self.page.locator(f'[data-figure="{name}"]').get_attribute("data-value"))
 
     def changed(self, before: int) -> None:
-        self.page.wait_for_function(f"Number(document.body.dataset.gen) > {before}")
+        self.page.wait_for_function(f"() => Number(document.body.dataset.gen) > {before}")
         self.settled()
+
+
+def quiet(lab, pages: int = 0, timeout: float = 60) -> None:
+    """Wait until at most ``pages`` tabs are open on ``lab`` and no render is on its thread (a tab
+    closed by an earlier test is gone once the server has seen its socket close)."""
+    deadline = time.monotonic() + timeout
+    while (len(lab.pages) > pages or lab.worker.running) and time.monotonic() < deadline:
+        time.sleep(0.05)
+    assert len(lab.pages) <= pages and lab.worker.running == 0
 
 
 @pytest.fixture
 def tab(browser, lab):
     t = Tab(browser, lab.url)
     yield t
-    assert t.problems == [], t.problems
     t.page.close()
+    assert t.problems == [], t.problems
 
 
 # -- the controls: read from the schema and the config space ----------------------------------
@@ -127,6 +136,7 @@ def test_shininess_slider_changes_the_image_and_ssim(tab):
 
 def test_flat_shading_changes_the_image_not_the_reference(tab, lab):
     before, ref, gen = tab.src("local"), tab.src("reference"), tab.gen()
+    quiet(lab, pages=1)
     passes = lab.worker.started["render"]
     tab.page.locator('[data-key="local.shading"]').select_option("flat")
     tab.changed(gen)
@@ -250,6 +260,8 @@ async def _until(ws, predicate, timeout=120):
 
 
 def test_superseded_changes_are_dropped_and_a_closed_tab_leaves_nothing_running(lab):
+    quiet(lab)
+
     async def drag():
         async with _ws(lab) as ws:
             await _until(ws, lambda m: m["type"] == "hello")
@@ -268,10 +280,7 @@ def test_superseded_changes_are_dropped_and_a_closed_tab_leaves_nothing_running(
             await ws.send(json.dumps({"op": "set", "changes": {SHININESS: 3.0}}))  # new reference
 
     _run(leave())
-    deadline = time.monotonic() + 60
-    while (lab.pages or lab.worker.running) and time.monotonic() < deadline:
-        time.sleep(0.05)
-    assert not lab.pages and lab.worker.running == 0
+    quiet(lab)
     started = sum(lab.worker.started.values())
     time.sleep(1.0)
     assert sum(lab.worker.started.values()) == started  # nothing was started after it left
