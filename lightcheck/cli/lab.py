@@ -7,6 +7,8 @@ import threading
 import webbrowser
 from pathlib import Path
 
+from lightcheck import scenes
+
 from .. import renderers, session
 from .options import InputError, add_allow_large, add_scene_argument, load_scene, parse_resolution
 
@@ -18,6 +20,8 @@ def run(args) -> int:
         raise InputError(f"--port {args.port}: must be in 0..65535 (0 picks a free port)")
     scene = load_scene(args.scene, args)
     resolution = parse_resolution(args.size)
+    scenes.with_overrides(scene, {"camera.resolution": resolution},  # the limits, before serving
+                          name=f"{Path(args.scene).name} (--size)")
     glsl = args.renderer == "glsl"
     if glsl or scene.glsl is not None:
         renderers.check_setup("glsl")
