@@ -149,7 +149,8 @@ def test_scene_folder_passing_and_failing_case(project):
     assert not data["passed"] and data["checks"][0]["metric"] == "ssim"
     assert (data["scene_format"], data["preset"]) == (2, "classic")
     # passing cases leave nothing behind; the HTML summary shows the failure only
-    assert sorted(p.name for p in (project.path / "out").iterdir()) == ["myscenes_strict", "summary"]
+    assert sorted(p.name for p in (project.path / "out").iterdir()) == ["myscenes_strict", "results.json",
+                                                                         "summary"]
     page = (project.path / "out" / "summary" / "index.html").read_text()
     assert "strict.toml" in page and "good.toml" not in page
     assert "summary of the failures" in out
@@ -515,3 +516,70 @@ def test_folder_mode_collects_assets(project):
     out = result.stdout.str()
     assert "assets/tri.glb::tri" in out and "assets/with_mtl.obj::with_mtl" in out, out
     assert "bare.obj" not in out
+
+
+def test_every_case_in_the_results_file_junit_and_the_worst_margins(project):
+    """Passing cases too: results.json has every case's figures and thresholds, JUnit XML has
+    them as properties, the terminal summary the worst margins; an xfailed test's failing
+    case is counted as xfailed, as pytest counts it, on the summary page too."""
+    scenes = project.mkdir("lighting")
+    (scenes / "good.toml").write_text(sphere("[expect]\nssim = 0.5\nflip = 0.5\n"))
+    (scenes / "near.toml").write_text(sphere("[expect]\nssim = 0.9\n"))
+    (project.path / "bad.toml").write_text(sphere("[expect]\nssim = 0.99\nflip = 0.02\n")
+                                           .replace('preset = "physical"', 'preset = "classic"'))
+    project.makepyfile(test_known="""
+        import pytest
+
+        @pytest.mark.xfail(reason="the classic preset is known to miss")
+        @pytest.mark.lightcheck(scene="bad.toml")
+        def test_classic_misses():
+            pass
+    """)
+    result = run(project, "--lightcheck-scenes", "lighting", "--lightcheck-results", "out",
+                 "--junitxml", "junit.xml")
+    result.assert_outcomes(passed=2, xfailed=1)
+    data = json.loads((project.path / "out" / "results.json").read_text())
+    by_id = {c["nodeid"]: c for c in data["cases"]}
+    assert sorted(by_id) == ["lighting/good.toml::good", "lighting/near.toml::near",
+                             "test_known.py::test_classic_misses"]
+    assert data["counts"] == {"passed": 2, "xfailed": 1}
+    good = by_id["lighting/good.toml::good"]
+    assert good["passed"] and good["outcome"] == "passed"
+    ssim = next(c for c in good["checks"] if c["metric"] == "ssim")
+    assert ssim["value"] == pytest.approx(good["metrics"]["covered"]["ssim"])
+    assert ssim["margin"] == pytest.approx(ssim["value"] - 0.5) and ssim["threshold"] == 0.5
+    bad = by_id["test_known.py::test_classic_misses"]
+    assert not bad["passed"] and bad["outcome"] == "xfailed"
+    # JUnit XML: each figure and its threshold as a property of its test case
+    import xml.etree.ElementTree as ET
+
+    cases = {tc.get("name"): {p.get("name"): p.get("value") for p in tc.iter("property")}
+             for tc in ET.parse(project.path / "junit.xml").iter("testcase")}
+    props = cases["good"]
+    assert float(props["lightcheck.good.toml.ssim"]) == pytest.approx(ssim["value"], abs=1e-9)
+    assert props["lightcheck.good.toml.ssim.threshold"] == ">=0.5"
+    assert props["lightcheck.good.toml.passed"] == "True"
+    assert cases["test_classic_misses"]["lightcheck.bad.toml.passed"] == "False"
+    # the terminal summary: counts as pytest's, the worst margins first, though nothing failed
+    out = result.stdout.str()
+    assert "3 case(s): 2 passed, 1 xfailed" in out, out
+    margins = [float(line.split()[0]) for line in
+               out.split("worst margins")[1].splitlines()[1:] if line.startswith("  ")
+               and line.split()[0][:1] in "+-"]
+    assert margins == sorted(margins) and margins[0] < 0  # the xfailed case's miss first
+    assert "0 failing case(s) and 1 of xfailed tests" in out
+    page = (project.path / "out" / "summary" / "index.html").read_text()
+    assert "1 xfailed comparison" in page and "failing comparison" not in page
+
+
+def test_results_file_under_xdist(project):
+    """-n 2: the workers' case records reach the controller's results.json."""
+    scenes = project.mkdir("lighting")
+    for name in ("a", "b", "c"):
+        (scenes / f"{name}.toml").write_text(sphere("[expect]\nssim = 0.5\n"))
+    result = run(project, "-n", "2", "--lightcheck-scenes", "lighting", "--lightcheck-results", "out")
+    result.assert_outcomes(passed=3)
+    data = json.loads((project.path / "out" / "results.json").read_text())
+    assert sorted(c["name"] for c in data["cases"]) == ["a.toml", "b.toml", "c.toml"]
+    assert all(c["outcome"] == "passed" and c["checks"] for c in data["cases"])
+    assert "3 case(s): 3 passed" in result.stdout.str()

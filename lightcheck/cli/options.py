@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import argparse
-import sys
 from importlib import metadata
 from pathlib import Path
 
@@ -60,13 +59,13 @@ def add_scene_argument(p: argparse.ArgumentParser) -> None:
 
 
 def progress(args, desc: str, total: int | None = None, unit: str = "step"):
-    """A tqdm bar on stderr, silent under ``--json`` (stdout is then one JSON object),
-    ``--quiet``, and when stderr is not a terminal (a log or a pipe gets no bar lines)."""
-    from tqdm import tqdm
+    """Progress on stderr (:func:`lightcheck.progress.bar`): a tqdm bar on a terminal, a
+    line a minute in a log (no carriage returns); silent under ``--json`` (stdout is then one
+    JSON object) and ``--quiet``."""
+    from lightcheck.progress import bar
 
-    quiet = (getattr(args, "json", False) or getattr(args, "quiet", False)
-             or not (hasattr(sys.stderr, "isatty") and sys.stderr.isatty()))
-    return tqdm(total=total, desc=desc, unit=unit, file=sys.stderr, disable=quiet, leave=False)
+    quiet = getattr(args, "json", False) or getattr(args, "quiet", False)
+    return bar(desc=desc, total=total, unit=unit, enabled=not quiet)
 def add_allow_large(p: argparse.ArgumentParser) -> None:
     """``--allow-large`` on a sub-command too (``lightcheck render s.toml --allow-large``)."""
     p.add_argument("--allow-large", action="store_true", default=argparse.SUPPRESS,

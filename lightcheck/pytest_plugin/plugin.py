@@ -11,6 +11,7 @@ import pytest
 from lightcheck.result import Comparison
 
 from . import options as opts
+from . import results as res
 from .artefacts import copy_golden, refusal, remove_stale_case, with_golden_images
 from .engine import engine
 from .fixtures import RUNNER, FakeRequest, SceneRunner
@@ -45,7 +46,9 @@ class LightcheckPlugin:
     changes: list = field(default_factory=list)    # (case name, line)
     refused: list = field(default_factory=list)    # (case name, line): goldens not stored
     folders: set = field(default_factory=set)
-    by_node: dict = field(default_factory=dict)    # nodeid -> what a worker reports (xdist.Record)
+    by_node: dict = field(default_factory=dict)    # nodeid -> what a test found (xdist.Record)
+    cases: list = field(default_factory=list)      # every case's record (results.case_record)
+    outcomes: dict = field(default_factory=dict)   # nodeid -> pytest's outcome (results.outcome_of)
     summary_written: Path | None = None
     summary_error: str | None = None
 
@@ -100,6 +103,7 @@ class LightcheckPlugin:
             if c.goldens is not None and (c.golden is None or not c.golden.passed):
                 self.refuse(nodeid, c.name, refusal(c.goldens.local))
                 c = c.but(notes=c.notes + (refusal(c.goldens.local),))
+        self.record(nodeid).cases.append(res.case_record(c))   # every case: results.json, JUnit
         folder = self.folder_for(label)
         if c.passed:
             remove_stale_case(folder)
@@ -187,20 +191,28 @@ class LightcheckPlugin:
 
     @pytest.hookimpl(wrapper=True)
     def pytest_runtest_makereport(self, item, call):
-        """On an xdist worker: attach what the test found to its report, for the controller."""
+        """Attach what the test found to its report: every case's figures as JUnit XML
+        properties (``item.user_properties``, which the teardown report carries), and on an
+        xdist worker the whole record, for the controller (in one process: the case records)."""
         report = yield
-        if self.is_worker:
-            record = self.by_node.pop(item.nodeid, None)
-            if record is not None:
-                report.lightcheck = record.as_dict()
+        record = self.by_node.pop(item.nodeid, None)
+        if record is not None:
+            for case in record.cases:
+                item.user_properties.extend(res.properties(case))
+            report.lightcheck = record.as_dict() if self.is_worker else {"cases": record.cases}
         return report
 
     def pytest_runtest_logreport(self, report):
-        """On the xdist controller: gather the records the workers attach to their reports
-        (in a single process there are none)."""
-        data = getattr(report, "lightcheck", None)
-        if self.is_worker or not isinstance(data, dict):
+        """On the controller (or in one process): each test's outcome as pytest counts it, and
+        the records attached to its reports (from a worker: the golden changes and failures too)."""
+        if self.is_worker:
             return
+        if report.when == "call" or (report.when == "setup" and not report.passed):
+            self.outcomes[report.nodeid] = res.outcome_of(report)
+        data = getattr(report, "lightcheck", None)
+        if not isinstance(data, dict):
+            return
+        self.cases += [dict(c) for c in data.get("cases", [])]
         self.changes += [tuple(p) for p in data.get("changes", [])]
         self.refused += [tuple(p) for p in data.get("refused", [])]
         for path in data.get("failures", []):
@@ -208,10 +220,31 @@ class LightcheckPlugin:
             if case is not None:
                 self.failures.append(case)
 
+    def outcome(self, nodeid: str | None) -> str:
+        return self.outcomes.get(nodeid or "", "passed")
+
+    def failing(self) -> list:
+        """The failing comparisons of tests pytest counts as failed (not those of xfailed tests)."""
+        return [c for c in self.failures if self.outcome(c.nodeid) != "xfailed"]
+
+    def write_results(self) -> None:
+        """``results.json``: every case of the run with its figures, thresholds and outcome."""
+        path = self.results / res.RESULTS_FILE
+        if not self.cases:
+            path.unlink(missing_ok=True)   # last run's; no lightcheck case ran now
+            return
+        for case in self.cases:
+            case["outcome"] = self.outcome(case.get("nodeid"))
+        engine().storage.write_text(path, res.results_text(self.cases))
+
     def pytest_sessionfinish(self, session, exitstatus):
         """The failure page, written once: by the controller under xdist, never by a worker."""
         if self.is_worker:
             return
+        try:
+            self.write_results()
+        except Exception as exc:  # a convenience too
+            self.summary_error = f"results file: {type(exc).__name__}: {exc}"
         summary_dir = self.results / SUMMARY_DIR
         if not self.failures:
             if (summary_dir / "index.html").is_file():
@@ -219,15 +252,24 @@ class LightcheckPlugin:
             return
         try:
             self.summary_written = engine().report.failure_summary(
-                self.failures, summary_dir, title="lightcheck: failed cases")
+                self.failures, summary_dir, title="lightcheck: failed cases",
+                outcomes={c.nodeid: self.outcome(c.nodeid) for c in self.failures if c.nodeid})
         except Exception as exc:  # the summary is a convenience: never hide the test results
             self.summary_error = f"{type(exc).__name__}: {exc}"
 
     def pytest_terminal_summary(self, terminalreporter, exitstatus, config):
-        if self.is_worker or not (self.failures or self.changes or self.refused):
+        if self.is_worker or not (self.failures or self.changes or self.refused or self.cases):
             return
         tr = terminalreporter
         tr.write_sep("-", "lightcheck")
+        if self.cases:
+            tr.write_line(f"{len(self.cases)} case(s): {res.counts(self.cases)}; figures of every "
+                          f"case in {self.results / res.RESULTS_FILE}")
+            rows = [r for r in res.worst(self.cases) if r[2]]
+            if rows:
+                tr.write_line("worst margins (figure minus threshold, on the passing side):")
+                for row in rows:
+                    tr.write_line(res.worst_line(*row))
         if self.changes:
             tr.write_line(f"--lightcheck-update changed {len(self.changes)} golden file(s):")
             for name, line in sorted(self.changes, key=lambda p: p[0]):
@@ -237,11 +279,14 @@ class LightcheckPlugin:
             for name, line in sorted(self.refused, key=lambda p: p[0]):
                 tr.write_line(f"  {name}: {line}")
         if self.failures:
-            tr.write_line(f"{len(self.failures)} failing case(s); images in {self.results}/:")
+            xfailed = len(self.failures) - len(self.failing())
+            tail = f" and {xfailed} of xfailed tests" if xfailed else ""
+            tr.write_line(f"{len(self.failing())} failing case(s){tail}; images in {self.results}/:")
             for case in sorted(self.failures, key=lambda c: c.nodeid or c.name):
                 first = case.failure_lines()[0] if case.failure_lines() else "failed"
                 where = f"{case.directory.name}/" if case.directory else case.name
-                tr.write_line(f"  {where}  {first}")
+                mark = " (xfailed)" if self.outcome(case.nodeid) == "xfailed" else ""
+                tr.write_line(f"  {where}  {first}{mark}")
             if self.summary_written:
                 tr.write_line(f"summary of the failures: {self.summary_written}")
             elif self.summary_error:

@@ -1,8 +1,9 @@
 """Under pytest-xdist: what a worker sends the controller with each test report.
 
 A worker attaches a :class:`Record` to the report (``report.lightcheck``): the golden
-files it changed or refused and the paths of its failing comparisons, pickled beside
-their artefacts (:data:`PICKLE`); the controller reads (and removes) them.
+files it changed or refused, the paths of its failing comparisons, pickled beside
+their artefacts (:data:`PICKLE`), and every case's record (:mod:`.results`); the
+controller reads (and removes) them.
 """
 
 from __future__ import annotations
@@ -25,10 +26,12 @@ class Record:
     changes: list = field(default_factory=list)
     refused: list = field(default_factory=list)
     failures: list = field(default_factory=list)   # paths of pickled comparisons
+    cases: list = field(default_factory=list)      # every case, as results.case_record
 
     def as_dict(self) -> dict:
         return {"changes": [list(p) for p in self.changes],
-                "refused": [list(p) for p in self.refused], "failures": list(self.failures)}
+                "refused": [list(p) for p in self.refused], "failures": list(self.failures),
+                "cases": list(self.cases)}
 
 
 #: A failing comparison pickled beside its artefacts by a worker, read (and removed) by the controller.

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import datetime
+from collections import Counter
 from pathlib import Path
 
 from .. import storage
@@ -11,7 +12,7 @@ from . import cards, html
 
 
 def failure_summary(comparisons: list[Comparison], out_dir, title: str = "lightcheck: failed comparisons",
-                    only_failures: bool = True) -> Path:
+                    only_failures: bool = True, outcomes=None) -> Path:
     """Write ``out_dir/index.html`` showing each failing comparison as a scene card; returns its path.
 
     ``comparisons``: :class:`lightcheck.result.Comparison` objects. A card
@@ -24,7 +25,12 @@ def failure_summary(comparisons: list[Comparison], out_dir, title: str = "lightc
     folder holds ``index.html`` and one sub-folder of PNGs per case; it is
     written beside ``out_dir`` and moved into place at the end, replacing
     what was there. With no failures the page says so.
+
+    ``outcomes``: test id -> the test's outcome as pytest counts it (``failed``, ``xfailed``,
+    ...), from the pytest plugin; a card of an xfailed test says so, and the page counts the
+    cards by outcome ("4 failed, 2 xfailed") instead of calling them all failing.
     """
+    outcomes = dict(outcomes or {})
     shown = [c for c in comparisons if not c.passed or not only_failures]
     out_dir = Path(out_dir)
     with storage.atomic_folder(out_dir) as tmp:
@@ -37,13 +43,17 @@ def failure_summary(comparisons: list[Comparison], out_dir, title: str = "lightc
                 extra["nodeid"] = c.nodeid
             if c.note:
                 extra["note"] = c.note
+            if outcomes.get(c.nodeid, "failed") != "failed":
+                extra["outcome"] = outcomes[c.nodeid]
             if c.extra_images:  # golden.png, golden-diff.png, ztest.png: shown under the card
                 extra["extra_images"] = [
                     {"name": name, "src": f"cases/{cid}/{name}"} for name in c.extra_images]
             card_list.append(cards.card(c, tmp, f"cases/{cid}", card_id=cid, extra=extra))
             for name, image in c.extra_images.items():
                 storage.write_png(tmp / "cases" / cid / name, image)
-        page = html.render("failures.html.j2", title=title, cards=card_list,
+        tally = Counter(outcomes.get(c.nodeid, "failed") for c in shown) if outcomes else None
+        counted = ", ".join(f"{n} {k}" for k, n in sorted(tally.items())) if tally else None
+        page = html.render("failures.html.j2", title=title, cards=card_list, counted=counted,
                            generated=datetime.datetime.now().astimezone().isoformat(
                                timespec="seconds"))
         storage.write_text(tmp / "index.html", page)

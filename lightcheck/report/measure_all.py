@@ -3,27 +3,26 @@
 
 from __future__ import annotations
 
-import sys
 import time
 from pathlib import Path
-
-from tqdm import tqdm
 
 from lightcheck import scenes
 from lightcheck.reference import cache as reference_cache
 
 from .. import ablate, storage
+from ..progress import bar as progress_bar
 from . import cards_cache
 from .measure import measure_scene
 from .scene_card import display_path, present
 
 
 def bars(progress: bool):
-    """tqdm factory; quiet when ``progress`` is off or stderr is not a terminal."""
-    enabled = bool(progress) and hasattr(sys.stderr, "isatty") and sys.stderr.isatty()
+    """Progress factory (:func:`lightcheck.progress.bar`): bars on a terminal, lines in a log
+    (the report's own bar a line per scene); nothing when ``progress`` is off."""
 
     def bar(**kwargs):
-        return tqdm(disable=not enabled, file=sys.stderr, dynamic_ncols=True, **kwargs)
+        return progress_bar(enabled=bool(progress), per_update=kwargs.get("unit") == "scene",
+                            **kwargs)
     return bar
 
 
