@@ -47,7 +47,7 @@ def against(scene, image, info: RenderInfo, ref, ref_meta: dict, *, name: str | 
     m = metrics.compare(image, ref, hdr_flip=hdr_flip, mask=mask)
     return Comparison(
         name=name or scene.title, scene=scene, scene_path=scene_path, local=image, reference=ref,
-        metrics=m, thresholds=thresholds(m, scene.expect), local_info=info,
+        metrics=m, thresholds=thresholds(m, scene.expected), local_info=info,
         reference_info=RenderInfo("reference", ref_meta.get("spp"), details=ref_meta))
 
 

@@ -225,7 +225,7 @@ def scene_cases(path, options: SceneOptions = SceneOptions(), name: str | None =
                        title="" if own else renderers.case_name(scene.title, renderer),
                        local=image, reference=ref,
                        variance=fresh_variance if first else None, metrics=m,
-                       thresholds=thresholds(m, scene.expect, ssim=ssim, flip=flip,
+                       thresholds=thresholds(m, scene.expected, ssim=ssim, flip=flip,
                                              defaults=options.defaults),
                        golden=golden, problems=problems if first else (),
                        notes=notes if first else (), local_info=local_info,
@@ -233,8 +233,21 @@ def scene_cases(path, options: SceneOptions = SceneOptions(), name: str | None =
                        goldens=g if own else None)
         if own and options.ztest:
             c = _scene_ztest(c, options, fingerprint)
+        if resized and not c.thresholds_passed:
+            c = c.but(notes=c.notes + (size_hint(scene, as_written),))
         cases.append(c)
     return tuple(cases)
+
+
+def size_hint(scene, as_written) -> str:
+    """What a failure at another size than the file's says about its thresholds."""
+    w, h = scene.camera.resolution
+    fw, fh = as_written.camera.resolution
+    key = f"{w}x{h}"
+    if key in scene.expect.sizes:
+        return f"rendered at {key} (the file: {fw}x{fh}): thresholds from its [expect.{key}]"
+    return (f"rendered at {key} (the file: {fw}x{fh}); [expect] holds at the file's size: "
+            f"state this size's thresholds in [expect.{key}] (docs/pytest-plugin.md)")
 
 
 def _scene_ztest(c: Comparison, options: SceneOptions, fingerprint) -> Comparison:

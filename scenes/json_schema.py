@@ -96,6 +96,8 @@ DESCRIPTIONS = {
     "Reference.spp": "the reference's samples per pixel (default: chosen from the effects)",
     "Expect.ssim": "SSIM over the covered pixels, at least (in [-1, 1])",
     "Expect.flip": "mean LDR-FLIP over the covered pixels, at most (in [0, 1])",
+    "ExpectAt.ssim": "SSIM over the covered pixels at this size, at least (in [-1, 1])",
+    "ExpectAt.flip": "mean LDR-FLIP over the covered pixels at this size, at most (in [0, 1])",
 }
 
 

@@ -494,9 +494,55 @@ class Reference(_Model):
     spp: Optional[Int32] = None
 
 
-class Expect(_Model):
+class ExpectAt(_Model):
+    """``[expect.WxH]``: the thresholds of a render at W x H pixels (docs/pytest-plugin.md)."""
     ssim: Optional[float] = Field(default=None, ge=-1, le=1)
     flip: Optional[float] = Field(default=None, ge=0, le=1)
+
+
+#: The name of a per-resolution ``[expect]`` table: ``48x36``.
+SIZE_KEY = r"^[1-9][0-9]*x[1-9][0-9]*$"
+
+
+def _size_tables_in_schema(schema: dict) -> None:
+    """The JSON Schema of ``[expect]`` says the ``WxH`` tables are allowed (``patternProperties``)."""
+    sizes = schema.get("properties", {}).get("sizes", {})
+    if "additionalProperties" in sizes:
+        schema["patternProperties"] = {SIZE_KEY: sizes["additionalProperties"]}
+
+
+class Expect(ExpectAt):
+    """``[expect]``: the thresholds at the file's resolution, and ``[expect.WxH]`` tables for a
+    render at another size (``--lightcheck-max-width``, ``--resolution``): a table's keys
+    replace the file's at that size, keys it leaves out keep the file's (:meth:`at`)."""
+    model_config = ConfigDict(json_schema_extra=_size_tables_in_schema)
+    sizes: dict[str, ExpectAt] = Field(default_factory=dict, description=(
+        "thresholds at other resolutions; written as [expect.WxH] tables, e.g. [expect.48x36]"))
+
+    @model_validator(mode="before")
+    @classmethod
+    def _size_tables(cls, data):
+        """``[expect.48x36]`` tables are gathered into ``sizes``."""
+        if not isinstance(data, dict):
+            return data
+        import re
+
+        found = {k: v for k, v in data.items() if isinstance(k, str) and re.match(SIZE_KEY, k)}
+        if not found:
+            return data
+        rest = {k: v for k, v in data.items() if k not in found}
+        sizes = rest.get("sizes", {})
+        return {**rest, "sizes": {**sizes, **found} if isinstance(sizes, dict) else sizes}
+
+    def at(self, resolution) -> ExpectAt:
+        """The thresholds of a render at ``resolution`` (W, H): its ``[expect.WxH]`` table's
+        keys, the others from ``[expect]``."""
+        w, h = (int(v) for v in resolution)
+        table = self.sizes.get(f"{w}x{h}")
+        if table is None:
+            return ExpectAt(ssim=self.ssim, flip=self.flip)
+        return ExpectAt(ssim=self.ssim if table.ssim is None else table.ssim,
+                        flip=self.flip if table.flip is None else table.flip)
 
 
 class Glsl(_Model):
@@ -569,6 +615,12 @@ class Scene(_Model):
     def version_label(self) -> str:
         """``"format 2, classic preset"``: what every output that names a scene says of it."""
         return f"format {self._written_format}, {self.local.preset} preset"
+
+    @property
+    def expected(self) -> ExpectAt:
+        """The thresholds at the camera's resolution: ``[expect]``, with the keys of its
+        ``[expect.WxH]`` table for this size (what every check reads)."""
+        return self.expect.at(self.camera.resolution)
 
     def as_written(self, written_format: int) -> "Scene":
         """This scene marked as read with format ``written_format``'s meaning."""

@@ -583,3 +583,43 @@ def test_results_file_under_xdist(project):
     assert sorted(c["name"] for c in data["cases"]) == ["a.toml", "b.toml", "c.toml"]
     assert all(c["outcome"] == "passed" and c["checks"] for c in data["cases"])
     assert "3 case(s): 3 passed" in result.stdout.str()
+
+
+def test_thresholds_per_resolution_for_a_fast_lane(project):
+    """--lightcheck-max-width renders smaller: an [expect.WxH] table states that size's
+    thresholds; a scene without one fails there with a line saying which table to write."""
+    scenes = project.mkdir("lighting")
+    strict = "[expect]\nssim = 0.99\nflip = 0.02\n"
+
+    def classic(text):
+        return text.replace('preset = "physical"', 'preset = "classic"')
+    (scenes / "sized.toml").write_text(classic(sphere(strict + "[expect.24x18]\nssim = 0.3\n"
+                                                      "flip = 0.9\n")))
+    (scenes / "unsized.toml").write_text(classic(sphere(strict)))
+    fast = run(project, "--lightcheck-scenes", "lighting", "--lightcheck-max-width", "24",
+               "--lightcheck-results", "out")
+    fast.assert_outcomes(passed=1, failed=1)
+    assert ("rendered at 24x18 (the file: 48x36); [expect] holds at the file's size: state "
+            "this size's thresholds in [expect.24x18]") in fast.stdout.str()
+    data = json.loads((project.path / "out" / "results.json").read_text())
+    sized = next(c for c in data["cases"] if c["name"] == "sized.toml")
+    assert sized["resolution"] == [24, 18] and sized["passed"]
+    assert {c["metric"]: c["threshold"] for c in sized["checks"]} == {"ssim": 0.3, "flip": 0.9}
+    # at the file's own size the [expect] table holds, and both fail it
+    full = run(project, "--lightcheck-scenes", "lighting", "--lightcheck-results", "out")
+    full.assert_outcomes(failed=2)
+    assert "[expect.24x18]" not in full.stdout.str()
+
+
+def test_a_size_table_is_checked_like_expect():
+    from lightcheck import scenes
+
+    text = sphere("[expect]\nssim = 0.9\n[expect.24x18]\nflip = 0.2\n")
+    scene = scenes.loads(text, name="s.toml")
+    assert scene.expected.ssim == 0.9 and scene.expected.flip is None  # at the file's 48x36
+    small = scenes.with_overrides(scene, {"camera.resolution": [24, 18]})
+    assert (small.expected.ssim, small.expected.flip) == (0.9, 0.2)  # ssim kept from [expect]
+    with pytest.raises(scenes.SceneError, match=r"expect.*24x18.*flip"):
+        scenes.loads(text.replace("flip = 0.2", "flip = 2.0"), name="s.toml")
+    with pytest.raises(scenes.SceneError, match="24x"):
+        scenes.loads(text.replace("[expect.24x18]", "[expect.24x]"), name="s.toml")

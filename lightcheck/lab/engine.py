@@ -372,7 +372,7 @@ class Page:
         than the rest together, once the reference is done)."""
         for with_hdr in ((False, True) if hdr else (False,)):
             out = await self.worker.figures(_figures, local, self.ref.image(), self.mask,
-                                            self.scene.expect, with_hdr)
+                                            self.scene.expected, with_hdr)
             self._check(gen)
             out["figures"] = {k: _json_number(v) for k, v in out["figures"].items()}
             await self.send({"type": "figures", "gen": gen, "final": with_hdr, **out})
