@@ -14,7 +14,11 @@ function sets it up on first use. ``compare``, ``ablate`` and ``report`` are
 also the names of lightcheck's modules (``lightcheck.compare`` ...); those
 modules are callable, and calling one calls the API function of its name, so
 ``lightcheck.compare(scene)`` works whether or not ``lightcheck.compare`` the
-module was imported before.
+module was imported before. Their signatures are the functions'
+(``inspect.signature(lightcheck.compare)``), and ``lightcheck.compare.function`` is the
+plain function (``help(lightcheck.compare.function)``, or ``help(lightcheck.api.compare)``:
+the numpydoc docstring). ``import lightcheck.compare`` and ``from lightcheck.compare import
+compare_gated`` keep working: the names are the modules, made callable, not replaced.
 """
 
 from __future__ import annotations
@@ -32,12 +36,27 @@ _CALLABLE_MODULES = ("compare", "ablate", "report")
 
 
 class _CallableModule(types.ModuleType):
-    """A submodule that, called, calls the API function of its name (``lightcheck.api``)."""
+    """A submodule that, called, calls the API function of its name (``lightcheck.api``).
 
-    def __call__(self, *args, **kwargs):
+    ``inspect.signature(lightcheck.compare)`` is the function's (``__signature__``), and
+    ``lightcheck.compare.function`` is the plain function itself (``help()`` on it shows its
+    numpydoc docstring; ``help(lightcheck.compare)`` shows the module, whose docstring
+    names the function first)."""
+
+    @property
+    def function(self):
         from . import api
 
-        return getattr(api, self.__name__.rpartition(".")[2])(*args, **kwargs)
+        return getattr(api, self.__name__.rpartition(".")[2])
+
+    @property
+    def __signature__(self):
+        import inspect
+
+        return inspect.signature(self.function)
+
+    def __call__(self, *args, **kwargs):
+        return self.function(*args, **kwargs)
 
 
 class _Package(types.ModuleType):
@@ -53,21 +72,11 @@ class _Package(types.ModuleType):
 sys.modules[__name__].__class__ = _Package
 
 
-def load(path):
-    """The validated scene file at ``path`` (see :func:`lightcheck.api.load`)."""
-    from . import api
-
-    return api.load(path)
-
-
-def render(scene, renderer: str = "local", **options):
-    """One frame of ``scene``, linear RGB (H, W, 3) (see :func:`lightcheck.api.render`)."""
-    from . import api
-
-    return api.render(scene, renderer, **options)
-
-
 def __getattr__(name):
     if name in _CALLABLE_MODULES:  # lightcheck.compare before anything imported it
         return importlib.import_module(f"{__name__}.{name}")
+    if name in ("load", "render"):  # the plain functions of lightcheck.api, imported on first use
+        from . import api
+
+        return getattr(api, name)
     raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

@@ -87,7 +87,7 @@ def bar(*, desc: str, total: int | None = None, unit: str = "step", enabled: boo
 
     stream = sys.stderr if stream is None else stream
     if not enabled:
-        return tqdm(disable=True)
+        return tqdm(total=total, desc=desc, unit=unit, disable=True)
     if is_terminal(stream):
         return tqdm(total=total, desc=desc, unit=unit, file=stream, dynamic_ncols=True, leave=leave)
     return LogLines(desc, total, unit, stream, per_update)

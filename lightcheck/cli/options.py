@@ -9,13 +9,12 @@ from pathlib import Path
 from lightcheck import scenes
 from lightcheck.scenes import tempfiles
 
-from .. import renderers
+from .. import renderers, scene_options
 
 EXIT_OK, EXIT_FAIL, EXIT_INPUT, EXIT_SETUP = 0, 1, 2, 3
 
 
-class InputError(Exception):
-    """Bad user input; the message is the one line to print."""
+InputError = scene_options.InputError  # bad user input; the message is the one line to print
 
 
 def version_text() -> str:
@@ -92,13 +91,7 @@ def add_renderer_option(p: argparse.ArgumentParser) -> None:
 
 
 def parse_resolution(text: str) -> list[int]:
-    try:
-        w, h = (int(x) for x in text.lower().split("x"))
-    except ValueError:
-        raise InputError(f"--resolution {text}: expected WIDTHxHEIGHT, e.g. 256x144") from None
-    if w < 1 or h < 1:
-        raise InputError(f"--resolution {text}: width and height must be >= 1")
-    return [w, h]
+    return scene_options.parse_resolution(text, cli=True)
 
 
 #: The most warm runs ``--repeats`` may ask for (a median of 100 is as good as of a billion).
@@ -119,7 +112,8 @@ def positive(value: int, option: str) -> int:
 
 
 def load_scene(path: str, args) -> scenes.Scene:
-    """Load a scene file and apply --preset, --set and --resolution (validated again).
+    """Load a scene file and apply --preset, --set, --resolution and --spp, validated again
+    (:func:`lightcheck.scene_options.apply`, which the Python API uses too).
 
     A relative path in ``--set`` (``glsl.vertex=my.vert``) is relative to the scene file's
     folder, like the paths in the file (one rule; the error says so).
@@ -127,26 +121,13 @@ def load_scene(path: str, args) -> scenes.Scene:
     ``--spp`` sets ``camera.spp`` when the local model or GLSL renders; for
     the reference it is the reference's spp, passed on by the command.
     """
-    scene = scenes.load(path)
-    name = str(path)
-    if getattr(args, "preset", None):
-        # the whole table replaced: it means the current format's preset
-        scene = scene.model_copy(update={"local": scenes.schema.Local(preset=args.preset)}
-                                 ).as_written(scenes.schema.FORMAT)
-    overrides = dict(scenes.parse_override(a) for a in getattr(args, "overrides", []))
-    if overrides:  # a path given is relative to the scene file's folder, as the file's own
-        scene = scenes.with_overrides(scene, overrides, name=f"{name} (--set)",
-                                      base_dir=Path(path).parent)
-    if getattr(args, "resolution", None):
-        scene = scenes.with_overrides(scene, {"camera.resolution": parse_resolution(args.resolution)},
-                                      name=f"{name} (--resolution)")
-    if getattr(args, "spp", None) is not None:
-        positive(args.spp, "--spp")
-        width, height = scene.camera.resolution
-        scenes.limits.check_samples(f"{name}: ", width, height, args.spp, "--spp")
-        if getattr(args, "renderer", "local") != "reference":
-            scene = scenes.with_overrides(scene, {"camera.spp": args.spp}, name=f"{name} (--spp)")
-    return scene
+    return scene_options.apply(scenes.load(path), name=str(path),
+                               preset=getattr(args, "preset", None),
+                               overrides=getattr(args, "overrides", []),
+                               resolution=getattr(args, "resolution", None),
+                               spp=getattr(args, "spp", None),
+                               renderer=getattr(args, "renderer", "local"),
+                               base_dir=Path(path).parent, cli=True)
 
 
 def check_out_file(out: str) -> None:
