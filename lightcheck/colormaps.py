@@ -104,3 +104,15 @@ def flip_map_image(flip_map: npt.ArrayLike) -> MapImage:
     """
     arr = _as_map(flip_map, "flip_map")
     return _draw(arr, 0.0, 1.0, "magma")
+
+
+def png_data_url(rgb8: np.ndarray) -> str:
+    """An 8-bit RGB image as a ``data:image/png;base64,...`` URL (the lab, notebooks)."""
+    import base64
+    import io
+
+    from PIL import Image
+
+    buf = io.BytesIO()
+    Image.fromarray(np.ascontiguousarray(rgb8)).save(buf, format="PNG", compress_level=1)
+    return "data:image/png;base64," + base64.b64encode(buf.getvalue()).decode("ascii")

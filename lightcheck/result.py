@@ -327,6 +327,51 @@ class Comparison:
             body.append(f"  artefacts: {self.directory}/ ({names})")
         return "\n".join([head, *body])
 
+    # -- notebooks and files
+
+    def save(self, folder) -> list[Path]:
+        """Write the images (``local.exr``, ``reference.exr``, linear; ``diff.png``,
+        ``ssim.png``, ``flip.png``) and ``case.json`` (:meth:`as_dict`) into ``folder`` (made
+        if missing), as ``compare --out`` does; returns the image paths."""
+        from lightcheck import storage
+
+        return storage.write_artefacts(Path(folder), self)
+
+    def _repr_html_(self) -> str:
+        """How Jupyter shows a comparison: the local and reference images (sRGB), the FLIP
+        error map, the covered and full-frame figures, and each threshold with its verdict."""
+        import html
+
+        from lightcheck import colormaps
+
+        esc = html.escape
+        images = []
+        for label, image in (("local", self.local), ("reference", self.reference)):
+            if image is not None:
+                images.append((label, colormaps.png_data_url(colormaps.srgb8(image))))
+        if self.metrics is not None and getattr(self.metrics, "flip_map", None) is not None:
+            images.append(("FLIP error", colormaps.png_data_url(
+                colormaps.flip_map_image(self.metrics.flip_map).image)))
+        figs = "".join(
+            f'<figure style="display:inline-block;margin:0 8px 0 0"><img src="{src}" '
+            f'alt="{esc(label)}" style="image-rendering:pixelated;min-width:128px">'
+            f"<figcaption>{esc(label)}</figcaption></figure>" for label, src in images)
+        rows = ""
+        if self.metrics is not None:
+            covered = self.metrics.covered
+            full = self.metrics.full_frame
+            for key in ("ssim", "flip", "hdr_flip", "psnr", "relmse", "energy_ratio"):
+                def cell(f):
+                    v = getattr(f, key, None) if f is not None else None
+                    return "" if v is None or not math.isfinite(v) else f"{v:.4f}"
+                rows += f"<tr><td>{key}</td><td>{cell(covered)}</td><td>{cell(full)}</td></tr>"
+        table = ("<table><thead><tr><th>figure</th><th>covered</th><th>full frame</th></tr>"
+                 f"</thead><tbody>{rows}</tbody></table>") if rows else ""
+        checks = "".join(f"<li>{esc(line)}</li>" for line in self.lines())
+        head = esc(f"{self.title or self.name}: {'passed' if self.passed else 'FAILED'}")
+        return (f'<div class="lightcheck-comparison"><strong>{head}</strong>'
+                f"<div>{figs}</div>{table}<ul>{checks}</ul></div>")
+
     # -- serialization
 
     @property

@@ -71,3 +71,23 @@ def test_the_api_functions_have_real_signatures():
 
     module = importlib.import_module("lightcheck.compare")  # `import lightcheck.compare` works
     assert module is lightcheck.compare and callable(lightcheck.compare.compare_gated)
+
+
+def test_a_comparison_shows_itself_in_a_notebook_and_saves(project, tmp_path):
+    import html
+    import json
+
+    r = lightcheck.compare("a.toml", preset="classic", overrides={"expect.ssim": 0.5})
+    assert r.thresholds
+    page = r._repr_html_()
+    assert page.count('src="data:image/png;base64,') == 3  # local, reference, FLIP error map
+    covered = r.metrics.covered.ssim
+    assert f"{covered:.4f}" in page
+    for check in r.thresholds:
+        assert html.escape(check.describe()) in page  # each threshold with its verdict
+    written = r.save(tmp_path / "saved")
+    names = sorted(p.name for p in (tmp_path / "saved").iterdir())
+    assert names == ["case.json", "diff.png", "flip.png", "local.exr", "reference.exr", "ssim.png"]
+    assert all(p.is_file() for p in written)
+    data = json.loads((tmp_path / "saved" / "case.json").read_text())
+    assert data["metrics"]["covered"]["ssim"] == pytest.approx(covered)

@@ -21,8 +21,6 @@ noise and the figures against it after 1, 2, 4, 8, ... passes), until
 from __future__ import annotations
 
 import asyncio
-import base64
-import io
 import json
 from collections import Counter
 from concurrent.futures import ThreadPoolExecutor
@@ -158,12 +156,7 @@ class ReferenceState:
         return 1.0 - reference.converge.covered_ssim(even, odd, mask)
 
 
-def png_data_url(rgb8: np.ndarray) -> str:
-    from PIL import Image
-
-    buf = io.BytesIO()
-    Image.fromarray(np.ascontiguousarray(rgb8)).save(buf, format="PNG", compress_level=1)
-    return "data:image/png;base64," + base64.b64encode(buf.getvalue()).decode("ascii")
+png_data_url = colormaps.png_data_url  # one definition, beside the colour maps
 
 
 def exposed(linear: np.ndarray, stops: float) -> str:
