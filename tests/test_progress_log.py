@@ -8,7 +8,6 @@ import io
 
 from lightcheck.cli import main
 from lightcheck.progress import INTERVAL_ENV, bar
-
 from test_compare_cli import project  # noqa: F401  (the fixture)
 
 

@@ -105,12 +105,6 @@ def check_repeats(value: int) -> int:
     return value
 
 
-def positive(value: int, option: str) -> int:
-    if value < 1:
-        raise InputError(f"{option} {value}: must be >= 1")
-    return value
-
-
 def load_scene(path: str, args) -> scenes.Scene:
     """Load a scene file and apply --preset, --set, --resolution and --spp, validated again
     (:func:`lightcheck.scene_options.apply`, which the Python API uses too).

@@ -17,6 +17,8 @@ statistical test for Monte Carlo references. Documented in
 - ``@pytest.mark.lightcheck(scene="x.toml", ssim=0.95, flip=0.1)``: a test
   that checks a scene's two renders (after its body; or call the
   ``lightcheck_scene`` fixture to get the result and check more).
+- Every case, passing or not: its figures and thresholds in ``DIR/results.json`` and as
+  JUnit XML properties; the terminal summary shows the worst margins.
 - On failure: the measured values next to the thresholds in the message;
   local.exr, reference.exr, diff.png, ssim.png, flip.png under
   ``--lightcheck-results DIR/<case>/``; an HTML page of the failures only in
@@ -45,6 +47,8 @@ run's state and every other hook. Beside it:
 - :mod:`.items` -- the scene-folder mode's items and the failure exceptions;
 - :mod:`.fixtures` -- ``lightcheck_compare``, ``lightcheck_scene`` and the marker's runner;
 - :mod:`.artefacts` -- a failing case's golden images beside its artefacts;
+- :mod:`.results` -- every case's record: ``results.json``, the JUnit XML properties,
+  the terminal summary's counts (xfail as pytest counts it) and worst margins;
 - :mod:`.xdist` -- what a pytest-xdist worker sends the controller;
 - :mod:`.engine` -- the rendering side, imported on first use; :mod:`.stash`
   -- where the plugin object is found from a ``config``.
