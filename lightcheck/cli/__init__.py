@@ -16,7 +16,7 @@ from lightcheck import scenes
 from lightcheck.scenes.runtime import RuntimeSetupError
 
 from .. import interrupts
-from . import ablate, cache, check, compare, fit, importing, lab, render, report, schema
+from . import ablate, cache, check, compare, export, fit, importing, lab, render, report, schema
 from .options import (
     EXIT_FAIL,
     EXIT_INPUT,
@@ -30,7 +30,7 @@ from .options import (
 __all__ = ["main", "build_parser", "InputError", "EXIT_FAIL", "EXIT_INPUT", "EXIT_SETUP"]
 
 #: The subcommands, in the order ``--help`` lists them.
-COMMANDS = (check, render, compare, ablate, fit, report, importing, lab, schema, cache)
+COMMANDS = (check, render, compare, ablate, fit, report, importing, lab, schema, cache, export)
 
 
 class _Parser(argparse.ArgumentParser):
