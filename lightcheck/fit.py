@@ -148,12 +148,12 @@ class FitResult:
                        kept_given=True, image=fitter.given_image)
 
 
-def _material_names(scene, distinct) -> list[str]:
+def _material_names(scene, distinct, config=None) -> list[str]:
     """A name for each distinct material: the first of the scene's names with its values."""
     names: list[str] = [""] * len(distinct)
-    index = {replace(m, albedo_row=0): i for i, m in enumerate(distinct)}
+    index = {replace(m, albedo_row=0, gltf_row=0): i for i, m in enumerate(distinct)}
     for o in scene.objects:
-        i = index[MaterialConstants.of(scene.material_of(o))]
+        i = index[MaterialConstants.of(scene.material_of(o), config)]
         if not names[i]:
             names[i] = o.material if isinstance(o.material, str) else f"m{i}"
     return names
@@ -164,7 +164,10 @@ def free_parameters(scene, traced) -> list[Parameter]:
     need = traced.material_fields()
     params: list[Parameter] = []
     for i, (m, name) in enumerate(zip(traced.distinct_materials,
-                                      _material_names(scene, traced.distinct_materials))):
+                                      _material_names(scene, traced.distinct_materials,
+                                                      traced.config))):
+        if m.gltf:  # its own BRDF (base colour, metallic, roughness): no classic parameter
+            continue
         params.append(Parameter(f"material.{name}.kd", "kd", i, m.kd))
         if m.has_specular:
             params.append(Parameter(f"material.{name}.ks", "ks", i, m.ks))
@@ -204,11 +207,9 @@ class _FitFrame(frame_module.Frame):
         need = traced.material_fields()
         fields = {kind: pick(lambda k, kind=kind: value(kind, k)) if need[kind] else None
                   for kind in ("kd", "ks", "ka", "shininess")}
-        blinn = pick(lambda k: mi.Bool(distinct[k].blinn)) if need["blinn"] else None
-        row = pick(lambda k: mi.UInt32(distinct[k].albedo_row)) if need["albedo_row"] else None
-        return SurfaceMaterial(**fields, blinn=blinn, albedo_row=row,
-                               albedo_tables=self.arrays.albedo_tables if traced.uses_albedo
-                               else None)
+        # the rest (blinn, the albedo rows and tables, a glTF material's own fields) as the
+        # frame reads them
+        return replace(super().material(obj, active), **fields)
 
 
 def _pixel_means(colors: mi.Color3f, spp: int) -> mi.Color3f:

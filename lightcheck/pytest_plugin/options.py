@@ -36,6 +36,9 @@ def add_options(parser) -> None:
     group.addoption("--lightcheck-renderer", default=None, metavar="NAME",
                     help="check scenes with this renderer only, e.g. local (default: the local "
                          "model, and GLSL where a scene has a [glsl] table)")
+    group.addoption("--lightcheck-diagnose", action="store_true", default=False,
+                    help="a failing GLSL image or golden: fit the local model's materials to it "
+                         "and say which parameters it looks like it used (seconds per failure)")
     group.addoption("--lightcheck-variant", default=None, metavar="VARIANT",
                     help="Mitsuba variant, if the project has not set one (default llvm_ad_rgb)")
     parser.addini("lightcheck_default_ssim", f"SSIM threshold where none is set (default {DEFAULT_SSIM})",

@@ -12,6 +12,7 @@ from lightcheck.result import Comparison
 
 from . import options as opts
 from .artefacts import copy_golden, refusal, remove_stale_case, with_golden_images
+from .diagnosis import with_diagnosis
 from .engine import engine
 from .fixtures import RUNNER, FakeRequest, SceneRunner
 from .items import SceneFile, looks_like_scene
@@ -41,6 +42,7 @@ class LightcheckPlugin:
     max_width: int | None
     defaults: tuple
     renderer: str | None = None                    # --lightcheck-renderer: that one only
+    diagnose: bool = False                         # --lightcheck-diagnose: fit a failing image
     failures: list = field(default_factory=list)   # result.Comparison
     changes: list = field(default_factory=list)    # (case name, line)
     refused: list = field(default_factory=list)    # (case name, line): goldens not stored
@@ -104,6 +106,8 @@ class LightcheckPlugin:
         if c.passed:
             remove_stale_case(folder)
             return c
+        if self.diagnose:
+            c = with_diagnosis(c)
         c = with_golden_images(c)
         c = c.but(artefacts=tuple(eng.storage.write_artefacts(folder, c)))
         c = copy_golden(c, folder)
@@ -138,7 +142,8 @@ class LightcheckPlugin:
             ztest=config.getoption("lightcheck_ztest"),
             ztest_spp=config.getoption("lightcheck_ztest_spp"),
             max_width=config.getoption("lightcheck_max_width"), defaults=opts.defaults(config),
-            renderer=opts.renderer_option(config))
+            renderer=opts.renderer_option(config),
+            diagnose=config.getoption("lightcheck_diagnose"))
 
     def register(self) -> None:
         """Keep the plugin in ``config.stash``, register its hooks, and collect the scene
