@@ -21,7 +21,8 @@ def run(args) -> int:
         summary = build(scenes.scene_files(args.scenes) or None, args.out, progress=not args.quiet,
                         resolution=resolution, variant=args.variant, repeats=args.repeats,
                         use_cache=not args.no_cache, renderer=args.under_test,
-                        shard=Shard.parse(args.shard) if args.shard else None)
+                        shard=Shard.parse(args.shard) if args.shard else None,
+                        fits=not args.no_fit)
     print(f"wrote {summary.index} ({summary.scenes} scenes, {summary.total_ms / 1e3:.1f} s, "
           f"{summary.cache} cache)")
     for title in summary.failed:
@@ -47,6 +48,9 @@ def register(sub):
                    help="the renderers under test (default: the local model, and GLSL where a "
                         "scene has a [glsl] table); glsl: a GLSL column on every card; local: "
                         "the local model only (docs/glsl.md)")
+    p.add_argument("--no-fit", action="store_true",
+                   help="do not fit the costly rungs' parameters to the reference (no fitted "
+                        "column; docs/fitting.md)")
     p.add_argument("--quiet", action="store_true", help="no progress bars")
     p.add_argument("--shard", metavar="I/N",
                    help="measure only shard I of N (a stable split by file name; docs/sharding.md)")

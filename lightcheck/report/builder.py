@@ -50,7 +50,7 @@ class Summary:
 def build(scene_paths=None, out_dir="reports/latest", progress: bool = True,
           resolution=None, *, variant: str | None = None, repeats: int = 3,
           use_cache: bool = True, renderer: str | None = None,
-          shard: Shard | None = None) -> Summary:
+          shard: Shard | None = None, fits: bool = True) -> Summary:
     """Build the report for ``scene_paths`` (default: the whole library) into ``out_dir``.
 
     ``resolution``: ``(width, height)`` to render every scene at instead of
@@ -70,6 +70,9 @@ def build(scene_paths=None, out_dir="reports/latest", progress: bool = True,
     ``shard``: measure only this shard's share of the files (:mod:`.shards`);
     report.json is then marked as a shard and ``cards.json`` is written for
     :func:`merge`.
+
+    ``fits``: fit the costly rungs' parameters to the reference and show the fitted cost
+    beside the cost as given (docs/fitting.md "In the report"; ``report --no-fit``: not).
 
     ``out_dir`` is replaced only at the end; if anything fails or the run is
     interrupted, the previous report stays as it was.
@@ -101,7 +104,7 @@ def build(scene_paths=None, out_dir="reports/latest", progress: bool = True,
     with atomic.report_folder(out_dir) as folder:
         card_list, entries, phase_totals = measure_all(
             loaded, ids, folder, bars(progress), repeats=repeats, use_cache=use_cache,
-            wants_glsl=wants_glsl, variant=variant, resolution=resolution)
+            wants_glsl=wants_glsl, variant=variant, resolution=resolution, fits=fits)
         by_status, total_ms, cache_state = write_page(
             folder, card_list, entries, phase_totals, started=started, run_start=run_start,
             variant=variant, resolution=resolution, from_library=not scene_paths,

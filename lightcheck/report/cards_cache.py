@@ -88,6 +88,7 @@ class Options:
     repeats: int
     resolution: tuple[int, int] | None
     glsl: bool  # the card has a GLSL column
+    fits: bool = True  # the card has the fitted costs (report --no-fit: not)
 
 
 @dataclass(frozen=True)

@@ -11,7 +11,7 @@ from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from .. import ablate, accuracy, sweeps
+from .. import ablate, accuracy, fit, sweeps
 from ..compare import against, compare, render_timed
 from ..local_renders import LocalRenders
 from ..reference import ReferenceInfo
@@ -41,6 +41,7 @@ class SceneMeasurement:
     times: dict = field(default_factory=dict)  # compare_ms, ablation_ms, sweep_ms (, glsl_ms)
     glsl: Comparison | None = None  # the GLSL render against the same reference (glsl_column)
     renders: dict = field(default_factory=dict)  # local renders made and reused
+    fits: list = field(default_factory=list)  # fit.RungFit.as_dict() of the rungs fitted (fit_rungs)
 
     @property
     def match(self) -> dict:
@@ -59,17 +60,49 @@ class SceneMeasurement:
         return floor[-1].spp if floor else None
 
 
+#: The report's fit of a rung (docs/fitting.md "In the report"): at most FIT_ITERATIONS Adam
+#: steps or FIT_BUDGET_S seconds (Dr.Jit's compilation included), at the card's resolution.
+FIT_ITERATIONS = 40
+FIT_BUDGET_S = 4.0
+#: Only rungs that cost this much (dFLIP or dSSIM against the physical rung, covered pixels)
+#: are fitted, and ``classic`` always: a rung that costs nothing has nothing to recover.
+FIT_MIN_COST = 0.01
+
+
+def rungs_to_fit(scene, ladder: dict) -> list[str]:
+    """The rungs of the fit's ladder (:func:`lightcheck.fit.rung_names`) the report fits: the
+    ablation ladder's rungs of that name costing at least :data:`FIT_MIN_COST`, and classic."""
+    costly = {r["name"] for r in ladder["rungs"]
+              if max(r.get("flip_cost") or 0.0, r.get("ssim_cost") or 0.0) >= FIT_MIN_COST}
+    return [n for n in fit.rung_names(scene) if n == "classic" or n in costly]
+
+
+def fit_ladder(scene, comparison: Comparison, ladder: dict, use_cache: bool) -> list[dict]:
+    """The fitted cost of each rung of :func:`rungs_to_fit`, cached (``fit.cached_rung_fits``,
+    keyed by scene, rung, reference and code) where the reference has a cache key."""
+    names = rungs_to_fit(scene, ladder)
+    if not names:
+        return []
+    ref_key = comparison.reference_info.details.get("key")
+    if use_cache and ref_key:
+        return fit.cached_rung_fits(scene, comparison.reference, ref_key, names,
+                                    FIT_ITERATIONS, FIT_BUDGET_S)
+    return [dict(f.as_dict(), cached=False) for f in
+            fit.fit_rungs(scene, comparison.reference, names, FIT_ITERATIONS, FIT_BUDGET_S)]
+
+
 def sweep_steps(sampler: str, max_spp: int) -> int:
     """How many steps the sweep reports: the spp ladder's counts and the noise floor."""
     return len(accuracy.spp_ladder(sampler, max_spp)) + 1
 
 
 def measure_scene(path: Path, scene, *, repeats: int, use_cache: bool, steps,
-                  glsl: bool = False) -> SceneMeasurement:
+                  glsl: bool = False, fits: bool = True) -> SceneMeasurement:
     """Compare, ablate and sweep one scene; ``steps`` is a tqdm bar advanced as it goes.
 
     ``glsl``: also render it with GLSL (the scene's ``[glsl]`` shaders, else the built-in
-    ones) and measure that against the same reference.
+    ones) and measure that against the same reference. ``fits``: fit the costly rungs'
+    parameters to the reference (:func:`fit_ladder`; ``report --no-fit`` turns it off).
     """
     times: dict[str, float] = {}
     renders = LocalRenders(repeats)  # a render equal to another of this scene's is made once
@@ -93,6 +126,11 @@ def measure_scene(path: Path, scene, *, repeats: int, use_cache: bool, steps,
                                   repeats=repeats, use_cache=use_cache,
                                   progress=lambda: steps.update(1), renders=renders)
     steps.update(len(lad.left_out))
+    fitted = []
+    if fits:
+        steps.set_postfix_str("fit")
+        with clock(times, "fit_ms"):
+            fitted = fit_ladder(scene, comparison, lad.as_dict(), use_cache)
     meta = comparison.reference_info.details
     max_spp = int(ref_info.spp)
     counts = sweep_steps(ref_info.sampler, max_spp)
@@ -111,4 +149,4 @@ def measure_scene(path: Path, scene, *, repeats: int, use_cache: bool, steps,
     return SceneMeasurement(path, scene, comparison, lad, points + mc_points, mc_info, times,
                             glsl_comparison,
                             {"rendered": renders.rendered, "reused": renders.reused,
-                             "figures_reused": renders.figures_reused})
+                             "figures_reused": renders.figures_reused}, fitted)

@@ -46,12 +46,12 @@ def card_ids(paths) -> list[str]:
 
 
 def _measure_one(path, scene, card_id, folder: Path, bar, *, repeats: int, use_cache: bool,
-                 with_glsl: bool) -> tuple[dict, dict, dict]:
+                 with_glsl: bool, fits: bool = True) -> tuple[dict, dict, dict]:
     """Measure and present one scene: (card, report.json entry, its phase times in ms)."""
     steps = bar(total=1 + len(ablate.SWITCHES) + 3, desc=f"  {path.stem}", leave=False, unit="step")
     try:
         measured = measure_scene(path, scene, repeats=repeats, use_cache=use_cache, steps=steps,
-                                 glsl=with_glsl)
+                                 glsl=with_glsl, fits=fits)
         steps.set_postfix_str("images")
         card, entry, images_ms = present(measured, folder, card_id)
         steps.update(1)
@@ -101,7 +101,7 @@ def _store(k, card_id: str, card: dict, entry: dict, folder: Path) -> float:
 
 
 def measure_all(loaded, ids, folder: Path, bar, *, repeats: int, use_cache: bool, wants_glsl,
-                 variant: str, resolution):
+                 variant: str, resolution, fits: bool = True):
     """Measure and present every scene of ``loaded``: (cards, report.json entries, phase totals).
 
     With ``use_cache``, a scene whose measurement cache entry (:mod:`.cards_cache`) is whole
@@ -113,7 +113,7 @@ def measure_all(loaded, ids, folder: Path, bar, *, repeats: int, use_cache: bool
             outer.set_postfix_str(path.name)
             start = time.perf_counter()
             options = cards_cache.Options(variant, repeats, tuple(resolution) if resolution else None,
-                                          with_glsl)
+                                          with_glsl, fits)
             k = cards_cache.key(scene, path, card_id, options) if use_cache else None
             cached = cards_cache.take(k, card_id, folder / "scenes" / card_id) if k else None
             if cached is not None:
@@ -122,7 +122,8 @@ def measure_all(loaded, ids, folder: Path, bar, *, repeats: int, use_cache: bool
                 renders = {"rendered": 0, "reused": 0}
             else:
                 card, entry, times = _measure_one(path, scene, card_id, folder, bar, repeats=repeats,
-                                                  use_cache=use_cache, with_glsl=with_glsl)
+                                                  use_cache=use_cache, with_glsl=with_glsl,
+                                                  fits=fits)
                 renders = entry.pop("local_renders")
                 entry["measured"] = {**cards_cache.measured_now(), "from_cache": False}
                 card["measured"] = _measured_line(entry["measured"])

@@ -37,7 +37,9 @@ def _teaching_cards(approx: list[dict]) -> list[dict]:
         c["figures"] = [{"key": key, "label": label, "sees": sees, "misses": misses,
                          "mean": cards.fmt(a[f"mean_{key}_cost"], "{:+.4f}"),
                          "worst": cards.fmt(a[f"max_{key}_cost"], "{:+.4f}"),
-                         "scene": a[f"max_{key}_scene"], "scene_id": a[f"max_{key}_scene_id"]}
+                         "scene": a[f"max_{key}_scene"], "scene_id": a[f"max_{key}_scene_id"],
+                         "structural": cards.fmt(a.get(f"mean_structural_{key}_cost"), "{:+.4f}")
+                         if a.get(f"mean_structural_{key}_cost") is not None else ""}
                         for key, label, sees, misses in teaching.COST_FIGURES]
         out.append(c)
     return out

@@ -39,7 +39,22 @@ MISTAKES_HINT = ("Each rung starts from the <code>classic</code> preset (the lec
                  "together, is kept for the approximations, where light above white matters.")
 
 
-def _ablation_rows(lad: dict) -> list[dict]:
+def _fit_title(f: dict) -> str:
+    """A fitted rung's hover text: each parameter that moved (given -> fitted), and the fit."""
+    def fmt(v):
+        return f"{v:.3g}" if isinstance(v, (int, float)) else "(" + ", ".join(f"{x:.3g}" for x in v) + ")"
+    moved = [f"{k}: {fmt(p['given'])} -> {fmt(p['fitted'])}" for k, p in f["parameters"].items()
+             if p["given"] != p["fitted"]]
+    how = (f"{f['iterations']} steps, {f['seconds']:.1f} s, loss {f['loss_given']:.3g} -> "
+           f"{f['loss_fitted']:.3g}" + ("; no fit better: as given kept" if f["kept_given"] else "")
+           + (f"; stopped: {f['stopped']}" if f.get("stopped") else ""))
+    return "\n".join(moved + [how]) if moved and not f["kept_given"] else how
+
+
+def _ablation_rows(lad: dict, fits=None) -> list[dict]:
+    """The ladder's rows; with ``fits`` (``fit.RungFit.as_dict()`` of some rungs), a rung
+    fitted has its fitted covered SSIM and FLIP and the fitted parameters (hover)."""
+    fitted = {f["name"]: f for f in fits or ()}
     rows = []
     base = next(r for r in lad["rungs"] if r.get("kind") == "baseline")  # physical or classic
     for r in lad["rungs"]:
@@ -61,6 +76,10 @@ def _ablation_rows(lad: dict) -> list[dict]:
             "relmse": cards.fmt(fig["relmse"], "{:.3g}"), "energy": cards.fmt(fig["energy_ratio"], "{:.3f}"),
             "warm": cards.fmt_ms(r["warm_ms"]),
         })
+        f = fitted.get(r["name"])
+        rows[-1].update({"fit_ssim": cards.fmt(f["fitted"]["ssim"]) if f else "",
+                         "fit_flip": cards.fmt(f["fitted"]["flip"]) if f else "",
+                         "fit_title": _fit_title(f) if f else "not fitted"})
     return rows
 
 
@@ -140,8 +159,8 @@ def present(m: SceneMeasurement, folder: Path, card_id: str) -> tuple[dict, dict
         "reference_warm": (f"{cards.fmt_ms(reference_warm_ms)} at {m.reference_warm_spp} spp"
                            if reference_warm_ms else None),
         "reference_noise": (noise_line(meta) or "").replace("1 - SSIM", "1 \u2212 SSIM") or None,
-        "ablation": {"rows": _ablation_rows(lad_dict), "chart": f"{rel}/ablation.png",
-                     "left_out": lad_dict["left_out"]},
+        "ablation": {"rows": _ablation_rows(lad_dict, m.fits), "chart": f"{rel}/ablation.png",
+                     "left_out": lad_dict["left_out"], "fitted": bool(m.fits)},
         "ladders": [viewer.ladder_strip(m.ladder, folder / rel, rel)],  # rung pictures
         "leftover": lad_dict.get("leftover", []),
         "accuracy": {"plot": f"{rel}/accuracy.png",
@@ -190,6 +209,7 @@ def present(m: SceneMeasurement, folder: Path, card_id: str) -> tuple[dict, dict
                          "ssim": {"vmin": 0.0, "vmax": 1.0, "cmap": "magma", "shows": "1 - SSIM"},
                          "flip": {"vmin": 0.0, "vmax": 1.0, "cmap": "magma", "shows": "LDR-FLIP"}},
         "timing_ms": dict(m.times),
+        "fits": [{k: v for k, v in f.items() if k != "loss_history"} for f in m.fits],
     }
     if m.glsl is not None:
         entry["glsl"] = m.glsl.as_dict()

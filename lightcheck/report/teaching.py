@@ -83,6 +83,18 @@ def costs(rung: dict, base: dict) -> dict:
             "energy": energy}
 
 
+#: The figures the structural part of a cost is read in (the fit reports covered SSIM and FLIP).
+STRUCTURAL_FIGURES = ("ssim", "flip")
+
+
+def structural(fitted: dict, base: dict) -> dict:
+    """The part of a rung's cost no parameter recovers: the cost of its *fitted* figures
+    (``fit.RungFit.as_dict()["fitted"]``) against ``base`` (the physical rung as given), as
+    :func:`costs` (positive = worse); tuning is the cost as given minus this."""
+    b = headline(base)
+    return {"ssim": b["ssim"] - fitted["ssim"], "flip": fitted["flip"] - b["flip"]}
+
+
 def _summary(samples: list[tuple[str, str, dict]]) -> dict:
     """samples: (scene id, scene title, costs). Mean and worst of each figure's cost."""
     out = {"scenes_measured": len(samples)}
@@ -116,17 +128,22 @@ def approximations(scene_entries: list[dict]) -> list[dict]:
     :data:`COST_FIGURES`. Each entry has two ranks: ``rank`` by the display
     figure (mean dFLIP, ``rank_flip``) and ``rank_hdr`` by the HDR-aware one
     (mean dHDR-FLIP, ``rank_hdr_flip``; where HDR-FLIP was not computed, by
-    the energy error instead, and ``hdr_rank_figure`` says which).
+    the energy error instead, and ``hdr_rank_figure`` says which). Where the scenes' entries
+    have ``fits`` (the report's fitted rungs), ``mean_structural_ssim_cost`` and
+    ``mean_structural_flip_cost`` (:func:`structural`) over the ``structural_scenes`` fitted.
     """
     out = []
     for switch in SWITCHES:
-        samples, left_out = [], []
+        samples, left_out, fitted = [], [], []
         for e in scene_entries:
             lad = e["ablation"]
             rungs = {r["name"]: r for r in lad["rungs"]}
             rung = rungs.get(switch.name)
             if rung is not None:
                 samples.append((e["id"], e["title"], costs(rung, rungs["physical"])))
+                fit = next((f for f in e.get("fits") or () if f["name"] == switch.name), None)
+                if fit is not None:
+                    fitted.append(structural(fit["fitted"], rungs["physical"]))
             else:
                 why = next((x["reason"] for x in lad["left_out"] if x["name"] == switch.name),
                            "not measured")
@@ -134,7 +151,10 @@ def approximations(scene_entries: list[dict]) -> list[dict]:
         classic, physical = switch.formula
         out.append({"name": switch.name, "what": switch.what, "drops": switch.drops,
                     "classic_formula": classic, "physical_formula": physical,
-                    "derived": False, "how": "", "left_out": left_out, **_summary(samples)})
+                    "derived": False, "how": "", "left_out": left_out, **_summary(samples),
+                    "structural_scenes": len(fitted),
+                    **{f"mean_structural_{k}_cost": statistics.fmean(c[k] for c in fitted)
+                       if fitted else None for k in STRUCTURAL_FIGURES}})
     shadows, remains = [], []
     for e in scene_entries:
         rungs = {r["name"]: r for r in e["ablation"]["rungs"]}

@@ -1,0 +1,63 @@
+"""The report's fitted costs (docs/fitting.md "In the report"): each approximation card shows
+the cost as given and fitted, the fitted parameters on hover, and the teaching ranking a
+"structural" column; ``report --no-fit`` leaves them out."""
+
+from __future__ import annotations
+
+import html
+import json
+import re
+
+import pytest
+from report_helpers import DELTA_SCENE, cache_at
+
+from lightcheck.cli import main
+
+
+@pytest.fixture(scope="module")
+def reports(tmp_path_factory):
+    root = tmp_path_factory.mktemp("report_fit")
+    scene = root / "scenes" / "lit.toml"
+    scene.parent.mkdir()
+    scene.write_text(DELTA_SCENE.format(title="Lit", x=2.0) + '[local]\npreset = "classic"\n',
+                     encoding="utf-8")
+    out = {}
+    with cache_at(root / "cache"):
+        for name, extra in (("fit", []), ("nofit", ["--no-fit"])):
+            assert main(["report", str(scene), "--out", str(root / name), "--resolution", "48x36",
+                         "--repeats", "1", "--quiet", *extra]) == 0
+            out[name] = ((root / name / "index.html").read_text(encoding="utf-8"),
+                         json.loads((root / name / "report.json").read_text(encoding="utf-8")))
+    return out
+
+
+def test_the_card_shows_the_fitted_cost_beside_the_given_one(reports):
+    page, report = reports["fit"]
+    fits = {f["name"]: f for f in report["scenes"][0]["fits"]}
+    assert "classic" in fits  # always fitted
+    classic = fits["classic"]
+    assert classic["fitted"]["ssim"] >= classic["as_given"]["ssim"]  # never worse than given
+    assert classic["fitted"]["flip"] <= classic["as_given"]["flip"]
+    assert "SSIM fitted" in page and "FLIP fitted" in page
+    # the classic row: its fitted SSIM, with the parameters that moved on hover
+    row = re.search(r'<tr class="total">.*?</tr>', page, re.S).group(0)
+    cell = re.search(r'<td class="num fitted" title="([^"]*)">([^<]*)</td>', row)
+    assert cell.group(2) == f"{classic['fitted']['ssim']:.4f}"
+    title = html.unescape(cell.group(1))
+    assert "steps" in title
+    if not classic["kept_given"]:
+        assert "material.m.kd: (" in title and " -> " in title
+
+
+def test_the_teaching_ranking_has_a_structural_column(reports):
+    page, report = reports["fit"]
+    fitted_switches = [f for f in report["scenes"][0]["fits"] if f["name"] not in ("classic", "physical")]
+    assert fitted_switches, "no costly switch fitted: the scene does not exercise the column"
+    assert re.search(r'<th class="num" title="the mean cost left after fitting[^"]*">structural</th>', page)
+    assert re.search(r'<td class="num structural">[+-]\d\.\d{4}</td>', page)
+
+
+def test_no_fit_leaves_the_fitted_column_out(reports):
+    page, report = reports["nofit"]
+    assert report["scenes"][0]["fits"] == []
+    assert "SSIM fitted" not in page and ">structural</th>" not in page
