@@ -61,12 +61,13 @@ class SceneMeasurement:
 
 
 #: The report's fit of a rung (docs/fitting.md "In the report"): at most FIT_ITERATIONS Adam
-#: steps or FIT_BUDGET_S seconds (Dr.Jit's compilation included), at the card's resolution.
-FIT_ITERATIONS = 40
-FIT_BUDGET_S = 4.0
+#: steps or FIT_BUDGET_S seconds (Dr.Jit's compilation included), at the card's resolution;
+#: the card shows SSIM and FLIP, so no HDR-FLIP is computed for the fits.
+FIT_ITERATIONS = 30
+FIT_BUDGET_S = 3.0
 #: Only rungs that cost this much (dFLIP or dSSIM against the physical rung, covered pixels)
 #: are fitted, and ``classic`` always: a rung that costs nothing has nothing to recover.
-FIT_MIN_COST = 0.01
+FIT_MIN_COST = 0.02
 
 
 def rungs_to_fit(scene, ladder: dict) -> list[str]:
@@ -77,18 +78,44 @@ def rungs_to_fit(scene, ladder: dict) -> list[str]:
     return [n for n in fit.rung_names(scene) if n == "classic" or n in costly]
 
 
+#: The fit runs at most this wide: the card's resolution divided by the smallest whole factor
+#: that gets there (the reference box-averaged by it: with the box filter that is the
+#: reference at the smaller size); at the card's 384x216 one step took more than the budget.
+FIT_MAX_WIDTH = 128
+
+
+def fit_factor(width: int, height: int) -> int:
+    """The smallest factor dividing both sides that brings the width to FIT_MAX_WIDTH (1: none)."""
+    for f in range(max(1, -(-width // FIT_MAX_WIDTH)), width + 1):
+        if width % f == 0 and height % f == 0:
+            return f
+    return 1
+
+
 def fit_ladder(scene, comparison: Comparison, ladder: dict, use_cache: bool) -> list[dict]:
-    """The fitted cost of each rung of :func:`rungs_to_fit`, cached (``fit.cached_rung_fits``,
-    keyed by scene, rung, reference and code) where the reference has a cache key."""
+    """The fitted cost of each rung of :func:`rungs_to_fit`, at the card's resolution over
+    :func:`fit_factor`, cached (``fit.cached_rung_fits``, keyed by scene, rung, reference and
+    code) where the reference has a cache key. Each dict has the ``resolution`` it was fitted at."""
+    from lightcheck import scenes
+
     names = rungs_to_fit(scene, ladder)
     if not names:
         return []
+    width, height = scene.camera.resolution
+    f = fit_factor(width, height)
+    ref = comparison.reference
+    if f > 1:
+        scene = scenes.with_overrides(scene, {"camera.resolution": [width // f, height // f]},
+                                      name="the report's fit")
+        ref = ref.reshape(height // f, f, width // f, f, ref.shape[-1]).mean(axis=(1, 3))
     ref_key = comparison.reference_info.details.get("key")
     if use_cache and ref_key:
-        return fit.cached_rung_fits(scene, comparison.reference, ref_key, names,
-                                    FIT_ITERATIONS, FIT_BUDGET_S)
-    return [dict(f.as_dict(), cached=False) for f in
-            fit.fit_rungs(scene, comparison.reference, names, FIT_ITERATIONS, FIT_BUDGET_S)]
+        out = fit.cached_rung_fits(scene, ref, f"{ref_key}/{f}", names, FIT_ITERATIONS,
+                                   FIT_BUDGET_S, hdr_flip=False)
+    else:
+        out = [dict(r.as_dict(), cached=False) for r in
+               fit.fit_rungs(scene, ref, names, FIT_ITERATIONS, FIT_BUDGET_S, hdr_flip=False)]
+    return [dict(d, resolution=[width // f, height // f]) for d in out]
 
 
 def sweep_steps(sampler: str, max_spp: int) -> int:

@@ -45,7 +45,8 @@ def _fit_title(f: dict) -> str:
         return f"{v:.3g}" if isinstance(v, (int, float)) else "(" + ", ".join(f"{x:.3g}" for x in v) + ")"
     moved = [f"{k}: {fmt(p['given'])} -> {fmt(p['fitted'])}" for k, p in f["parameters"].items()
              if p["given"] != p["fitted"]]
-    how = (f"{f['iterations']} steps, {f['seconds']:.1f} s, loss {f['loss_given']:.3g} -> "
+    at = f"fitted at {f['resolution'][0]}x{f['resolution'][1]}: " if f.get("resolution") else ""
+    how = (at + f"{f['iterations']} steps, {f['seconds']:.1f} s, loss {f['loss_given']:.3g} -> "
            f"{f['loss_fitted']:.3g}" + ("; no fit better: as given kept" if f["kept_given"] else "")
            + (f"; stopped: {f['stopped']}" if f.get("stopped") else ""))
     return "\n".join(moved + [how]) if moved and not f["kept_given"] else how
