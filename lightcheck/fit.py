@@ -375,6 +375,9 @@ class Fitter:
             raise FitError(f"budget: {budget} s: need more than 0 seconds")
         if not self.parameters:
             raise FitError("nothing to fit: the scene has no free material or light parameter")
+        if not self.traced.lights:  # ambient_sphere: dr.grad corrupted the heap (docs/fitting.md)
+            raise FitError("nothing to fit: a scene without lights is not fitted (its gradient "
+                           "crashed Dr.Jit)")
         rates = {p.key: dict(LEARNING_RATES, **(learning_rates or {}))[p.kind]
                  for p in self.parameters}
         start = time.perf_counter()
@@ -553,9 +556,16 @@ def fit_rungs(scene, ref: np.ndarray, names=None, iterations: int = DEFAULT_ITER
         ladder = [r for r in ladder if r[0] in names]
     mask = stage_module.covered_mask(scene)
     out = []
+    nothing = []  # the rungs no free parameter changes (one reason per rung)
     for name, s, config in ladder:
         fitter = Fitter(s, config, ref, mask, bounds=bounds, free=free, loss=loss)
-        result = fitter.run(iterations, budget)
+        try:
+            result = fitter.run(iterations, budget)
+        except FitError as exc:  # this rung has nothing to fit: as given (others may have)
+            if not str(exc).startswith("nothing to fit") or len(ladder) == 1:
+                raise
+            nothing.append(str(exc))
+            result = _nothing_to_fit(fitter, str(exc))
         given = metrics.compare(fitter.given_image, ref, hdr_flip=hdr_flip, mask=mask)
         fitted = given if result.kept_given else \
             metrics.compare(result.image, ref, hdr_flip=hdr_flip, mask=mask)
@@ -564,7 +574,17 @@ def fit_rungs(scene, ref: np.ndarray, names=None, iterations: int = DEFAULT_ITER
         out.append(RungFit(name, config, given, fitted, result))
         if progress:
             progress()
+    if len(nothing) == len(ladder):
+        raise FitError(nothing[0])
     return out
+
+
+def _nothing_to_fit(fitter: Fitter, why: str) -> FitResult:
+    """A rung no free parameter changes: its as-given values, 0 steps, ``stopped`` says why."""
+    given = {p.key: _plain(p.given) for p in fitter.parameters}
+    loss = fitter.image_loss(fitter.given_image)
+    return FitResult({k: {"given": v, "fitted": v} for k, v in given.items()}, loss, loss, 0, [],
+                     True, why, 0.0, fitter.scene, kept_given=True, image=fitter.given_image)
 
 
 # -- a diagnosis for a failing image ------------------------------------------------------

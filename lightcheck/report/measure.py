@@ -109,12 +109,15 @@ def fit_ladder(scene, comparison: Comparison, ladder: dict, use_cache: bool) -> 
                                       name="the report's fit")
         ref = ref.reshape(height // f, f, width // f, f, ref.shape[-1]).mean(axis=(1, 3))
     ref_key = comparison.reference_info.details.get("key")
-    if use_cache and ref_key:
-        out = fit.cached_rung_fits(scene, ref, f"{ref_key}/{f}", names, FIT_ITERATIONS,
-                                   FIT_BUDGET_S, hdr_flip=False)
-    else:
-        out = [dict(r.as_dict(), cached=False) for r in
-               fit.fit_rungs(scene, ref, names, FIT_ITERATIONS, FIT_BUDGET_S, hdr_flip=False)]
+    try:
+        if use_cache and ref_key:
+            out = fit.cached_rung_fits(scene, ref, f"{ref_key}/{f}", names, FIT_ITERATIONS,
+                                       FIT_BUDGET_S, hdr_flip=False)
+        else:
+            out = [dict(r.as_dict(), cached=False) for r in
+                   fit.fit_rungs(scene, ref, names, FIT_ITERATIONS, FIT_BUDGET_S, hdr_flip=False)]
+    except fit.FitError:  # nothing to fit on any rung (a scene without lights): no column
+        return []
     return [dict(d, resolution=[width // f, height // f]) for d in out]
 
 
