@@ -375,9 +375,11 @@ class Fitter:
             raise FitError(f"budget: {budget} s: need more than 0 seconds")
         if not self.parameters:
             raise FitError("nothing to fit: the scene has no free material or light parameter")
-        if not self.traced.lights:  # ambient_sphere: dr.grad corrupted the heap (docs/fitting.md)
-            raise FitError("nothing to fit: a scene without lights is not fitted (its gradient "
-                           "crashed Dr.Jit)")
+        if not self.traced.lights and len(self.traced.distinct_materials) == 1:
+            # ambient_sphere (no light, one material): the first gradient corrupted the heap
+            # (MemoryError, then free()/munmap_chunk aborts); cause not found (docs/fitting.md)
+            raise FitError("nothing to fit: a scene without lights and with one material is "
+                           "not fitted (its gradient crashed Dr.Jit)")
         rates = {p.key: dict(LEARNING_RATES, **(learning_rates or {}))[p.kind]
                  for p in self.parameters}
         start = time.perf_counter()
@@ -391,6 +393,9 @@ class Fitter:
         since, decays = 0, 0   # steps since the best loss last improved by CONVERGED; halvings
         for step in range(iterations):
             loss = self.loss({k: opt[k] for k in keys})
+            if step == 0 and not dr.grad_enabled(loss):  # before dr.backward, which refuses it
+                raise FitError("nothing to fit: no free parameter changes the image "
+                               "(the loss does not depend on any)")
             dr.backward(loss)
             value = float(loss[0])
             grads = [np.array(dr.grad(opt[k])) for k in keys]
