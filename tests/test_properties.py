@@ -300,8 +300,8 @@ def perturbations(draw):
             light[key] = [x * (1 + EPS * draw(st.floats(0.0, 1.0))) for x in light[key]]
         elif isinstance(light[key], (list, tuple)):
             light[key] = [x + EPS * draw(st.floats(-1.0, 1.0)) for x in light[key]]
-        else:
-            light[key] = light[key] - EPS
+        else:  # a cone angle: down, unless that leaves its range (a beam of 0 goes up)
+            light[key] = light[key] - EPS if light[key] >= EPS else light[key] + EPS
     elif which == "material":
         m = data["materials"][draw(st.sampled_from(sorted(data["materials"])))]
         key = draw(st.sampled_from(["kd", "ks", "shininess"]))

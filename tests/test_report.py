@@ -345,7 +345,7 @@ def test_report_json_scenes_are_as_before_the_result_model(report):
 
 
 def test_the_worst_approximation_is_read_by_rung_kind_not_name():
-    from lightcheck.report.builder import worst_switch
+    from lightcheck.report.scene_card import worst_switch
 
     rungs = [{"name": "physical", "kind": "baseline", "flip_cost": 0.0},
              {"name": "no attenuation", "kind": "switch", "flip_cost": 0.02},

@@ -52,7 +52,8 @@ def test_the_docs_example_scores_like_format_2(small, capsys):
     text = doc_example()
     plain = api.compare(small("plain.toml", text), repeats=1)
     v2 = api.compare(small("v2.toml", "format = 2\n" + text), repeats=1)
-    v1 = api.compare(small("v1.toml", "format = 1\n" + text), repeats=1)
+    v1_path = small("v1.toml", "format = 1\n" + text)
+    v1 = api.compare(v1_path, repeats=1)
     err = capsys.readouterr().err
     assert plain.metrics.as_dict() == v2.metrics.as_dict()
     assert plain.passed, plain.lines()  # its [expect] holds without the mistakes
@@ -62,7 +63,8 @@ def test_the_docs_example_scores_like_format_2(small, capsys):
     assert ssim_plain > ssim_v1 + 0.05
     assert not v1.passed
     notices = [line for line in err.splitlines() if "format = 1" in line]
-    assert len(notices) == 1 and notices[0].startswith("v1.toml: format = 1: read with format 1's")
+    # one line, naming the file as it was given (its path)
+    assert len(notices) == 1 and notices[0].startswith(f"{v1_path}: format = 1: read with format 1's")
     assert plain.as_dict()["scene_format"] == 2 and v1.as_dict()["scene_format"] == 1
     assert v1.message().startswith("lightcheck ") and "(format 1, classic preset)" in v1.message()
 
