@@ -38,6 +38,26 @@ MU_SAMPLES = 129
 U_NODES, PHI_NODES = 48, 96
 
 
+def grid(u_nodes, u_weights, mu_floor: float = 0.0):
+    """The quadrature of every table (this one and microfacet.py's): mu, u, weight (of u and
+    phi), sin phi, cos phi over MU_SAMPLES x len(u_nodes) x PHI_NODES; mu = linspace(0, 1), raised to
+    ``mu_floor`` where a table's mu = 0 row is the limit towards N.V = 0."""
+    per_mu = len(u_nodes) * PHI_NODES
+    idx = dr.arange(mi.UInt32, MU_SAMPLES * per_mu)
+    i_mu = idx // per_mu
+    rest = idx - i_mu * per_mu
+    i_u = rest // PHI_NODES
+    i_phi = rest - i_u * PHI_NODES
+    mu = mi.Float(i_mu) * (1.0 / (MU_SAMPLES - 1))
+    if mu_floor > 0:
+        mu = dr.maximum(mu, mu_floor)
+    u = dr.gather(mi.Float, mi.Float(u_nodes.astype(np.float32)), i_u)
+    weight = dr.gather(mi.Float, mi.Float(u_weights.astype(np.float32)), i_u) * (1.0 / PHI_NODES)
+    phi = (mi.Float(i_phi) + 0.5) * (2.0 * np.pi / PHI_NODES)
+    sin_p, cos_p = dr.sincos(phi)
+    return mu, u, weight, sin_p, cos_p
+
+
 @lru_cache(maxsize=256)
 def table(model: str, shininess: float) -> np.ndarray:
     """A(s, mu) at the MU_SAMPLES points mu = linspace(0, 1) (float64 copy of a float32 sum)."""
@@ -45,21 +65,11 @@ def table(model: str, shininess: float) -> np.ndarray:
     x, w = np.polynomial.legendre.leggauss(U_NODES)
     u_nodes = 0.5 * (x + 1.0)
     u_weights = 0.5 * w  # sum to 1 over [0, 1]
-    per_mu = U_NODES * PHI_NODES
-    idx = dr.arange(mi.UInt32, MU_SAMPLES * per_mu)
-    i_mu = idx // per_mu
-    rest = idx - i_mu * per_mu
-    i_u = rest // PHI_NODES
-    i_phi = rest - i_u * PHI_NODES
-    mu = mi.Float(i_mu) * (1.0 / (MU_SAMPLES - 1))
-    u = dr.gather(mi.Float, mi.Float(u_nodes.astype(np.float32)), i_u)
-    weight = dr.gather(mi.Float, mi.Float(u_weights.astype(np.float32)), i_u) * (1.0 / PHI_NODES)
-    phi = (mi.Float(i_phi) + 0.5) * (2.0 * np.pi / PHI_NODES)
+    mu, u, weight, sin_p, cos_p = grid(u_nodes, u_weights)
 
     exponent = dr.opaque(mi.Float, 1.0 / (s + 1.0))
     cos_a = dr.exp2(dr.log2(u) * exponent)
     sin_a = dr.safe_sqrt((1.0 - cos_a) * (1.0 + cos_a))
-    sin_p, cos_p = dr.sincos(phi)
     v = mi.Vector3f(dr.safe_sqrt(1.0 - mu * mu), 0.0, mu)
     n = mi.Vector3f(0.0, 0.0, 1.0)
     if model == "phong":
@@ -76,7 +86,7 @@ def table(model: str, shininess: float) -> np.ndarray:
         scale = (s + 8.0) / (s + 1.0)
     else:
         raise ValueError(f"unknown lighting model {model!r}")
-    terms = np.array(value * weight, dtype=np.float64).reshape(MU_SAMPLES, per_mu)
+    terms = np.array(value * weight, dtype=np.float64).reshape(MU_SAMPLES, U_NODES * PHI_NODES)
     out = scale * terms.sum(axis=1)
     out.setflags(write=False)
     return out

@@ -37,8 +37,10 @@ from .numerics import safe_pow
 
 #: mu = N.V samples of each table (albedo.py's grid: ``albedo.lookup`` reads both)
 MU_SAMPLES = albedo.MU_SAMPLES
-#: Gauss-Legendre nodes in u and midpoint nodes in phi of the quadrature
-U_NODES, PHI_NODES = 64, 96
+#: N.V = 0 reflects nothing: the tables' mu = 0 row is the limit at this mu
+MU_FLOOR = 1e-4
+#: Gauss-Legendre nodes in u and midpoint nodes in phi of the quadrature (albedo.grid's phi)
+U_NODES, PHI_NODES = 64, albedo.PHI_NODES
 #: the tables' rows: Ed (one, shared), then A and B per alpha
 ROWS_PER_ALPHA = 2
 
@@ -121,7 +123,7 @@ def table(alpha: float, variant: str = "gltf") -> np.ndarray:
     (of ``variant``'s D Vis: sampled by GGX's D all the same, the ratio of the two D weighs)."""
     x, w = np.polynomial.legendre.leggauss(U_NODES)
     u_nodes, u_weights = 0.5 * (x + 1.0), 0.5 * w
-    mu, u, weight, sin_p, cos_p = _grid(u_nodes, u_weights)
+    mu, u, weight, sin_p, cos_p = albedo.grid(u_nodes, u_weights, MU_FLOOR)
     a2 = float(alpha) ** 2
     # GGX's N.H distribution D(h) (N.H) inverted: cos^2 = (1 - u) / (1 + (a2 - 1) u)
     cos2 = (1.0 - u) / (1.0 + (a2 - 1.0) * u)
@@ -153,7 +155,7 @@ def table(alpha: float, variant: str = "gltf") -> np.ndarray:
 def diffuse_table() -> np.ndarray:
     """Ed(mu) = int (1 - s5) cos/pi dL over the cosine-weighted hemisphere (u = cos^2 theta)."""
     x, w = np.polynomial.legendre.leggauss(U_NODES)
-    mu, u, weight, sin_p, cos_p = _grid(0.5 * (x + 1.0), 0.5 * w)
+    mu, u, weight, sin_p, cos_p = albedo.grid(0.5 * (x + 1.0), 0.5 * w, MU_FLOOR)
     cos_l = dr.sqrt(u)
     sin_l = dr.safe_sqrt(1.0 - u)
     l = mi.Vector3f(sin_l * cos_p, sin_l * sin_p, cos_l)
@@ -163,25 +165,6 @@ def diffuse_table() -> np.ndarray:
     out = np.array(value, np.float64).reshape(MU_SAMPLES, U_NODES * PHI_NODES).sum(axis=1)
     out.setflags(write=False)
     return out
-
-
-def _grid(u_nodes, u_weights):
-    """mu, u, weight (of u and phi), sin phi, cos phi over MU_SAMPLES x U_NODES x PHI_NODES.
-
-    mu = 0 is taken as 1e-4 (N.V = 0 itself reflects nothing; the row is the limit the kernel
-    interpolates towards)."""
-    per_mu = U_NODES * PHI_NODES
-    idx = dr.arange(mi.UInt32, MU_SAMPLES * per_mu)
-    i_mu = idx // per_mu
-    rest = idx - i_mu * per_mu
-    i_u = rest // PHI_NODES
-    i_phi = rest - i_u * PHI_NODES
-    mu = dr.maximum(mi.Float(i_mu) * (1.0 / (MU_SAMPLES - 1)), 1e-4)
-    u = dr.gather(mi.Float, mi.Float(u_nodes.astype(np.float32)), i_u)
-    weight = dr.gather(mi.Float, mi.Float(u_weights.astype(np.float32)), i_u) * (1.0 / PHI_NODES)
-    phi = (mi.Float(i_phi) + 0.5) * (2.0 * np.pi / PHI_NODES)
-    sin_p, cos_p = dr.sincos(phi)
-    return mu, u, weight, sin_p, cos_p
 
 
 def upload(alphas, variant: str = "gltf") -> mi.Float:

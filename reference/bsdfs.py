@@ -69,6 +69,26 @@ DEFAULT_SHININESS = 30.0
 _REGISTERED: dict[str, tuple[type, type]] = {}
 
 
+def sample_record(wo, value, pdf, ok, pick_spec):
+    """A sampled direction ``wo`` as Mitsuba's (BSDFSample3f, weight) of a two-lobe BSDF:
+    weight = value / pdf where ``ok`` and finite (else 0, pdf 0), a glossy reflection
+    (component 1) where ``pick_spec``, else a diffuse one (component 0). Every BSDF of the
+    reference (the Phong lobes here, the glTF BRDF in microfacet.py) returns its samples so."""
+    import drjit as dr
+    import mitsuba as mi
+
+    flags = mi.BSDFFlags
+    weight = value / dr.select(ok, pdf, 1.0)
+    ok &= dr.all(dr.isfinite(weight))
+    bs = mi.BSDFSample3f()
+    bs.wo = wo
+    bs.pdf = dr.select(ok, pdf, 0.0)
+    bs.eta = mi.Float(1.0)
+    bs.sampled_type = dr.select(pick_spec, mi.UInt32(int(flags.GlossyReflection)),
+                                mi.UInt32(int(flags.DiffuseReflection)))
+    bs.sampled_component = dr.select(pick_spec, mi.UInt32(1), mi.UInt32(0))
+    return bs, dr.select(ok, weight, 0.0)
+
 def _plugin_name(model: str) -> str:
     try:
         return PLUGIN_NAMES[model]
@@ -239,18 +259,7 @@ def _build_classes() -> tuple[type, type]:
 
             value, pdf, _ = self._eval_pdf(ctx, si, wo, active)
             ok = active & (mi.Frame3f.cos_theta(wo) > 0) & (pdf > 0)
-            weight = value / dr.select(ok, pdf, 1.0)
-            ok &= dr.all(dr.isfinite(weight))
-            weight = dr.select(ok, weight, 0.0)
-
-            bs = mi.BSDFSample3f()
-            bs.wo = wo
-            bs.pdf = dr.select(ok, pdf, 0.0)
-            bs.eta = mi.Float(1.0)
-            bs.sampled_type = dr.select(pick_spec, mi.UInt32(int(Flags.GlossyReflection)),
-                                        mi.UInt32(int(Flags.DiffuseReflection)))
-            bs.sampled_component = dr.select(pick_spec, mi.UInt32(1), mi.UInt32(0))
-            return bs, weight
+            return sample_record(wo, value, pdf, ok, pick_spec)
 
         def eval_diffuse_reflectance(self, si, active=True):
             return self.m_kd.eval(si, active)

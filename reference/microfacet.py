@@ -34,6 +34,8 @@ import math
 
 from lightcheck.scenes.schema import MIN_ALPHA, gltf_alpha
 
+from .bsdfs import sample_record
+
 GLTF = "lc_gltf"
 #: the mixture's specular probability is clipped to [P_MIN, 1 - P_MIN] when both lobes exist
 P_MIN = 0.1
@@ -180,16 +182,7 @@ def _build_class() -> type:
             wo = dr.normalize(dr.select(pick_spec, wo_s, wo_d))
             value, pdf = self._eval_pdf(ctx, si, wo, active)
             ok = active & (wo.z > 0) & (pdf > 0)
-            weight = value / dr.select(ok, pdf, 1.0)
-            ok &= dr.all(dr.isfinite(weight))
-            bs = mi.BSDFSample3f()
-            bs.wo = wo
-            bs.pdf = dr.select(ok, pdf, 0.0)
-            bs.eta = mi.Float(1.0)
-            bs.sampled_type = dr.select(pick_spec, mi.UInt32(int(Flags.GlossyReflection)),
-                                        mi.UInt32(int(Flags.DiffuseReflection)))
-            bs.sampled_component = dr.select(pick_spec, mi.UInt32(1), mi.UInt32(0))
-            return bs, dr.select(ok, weight, 0.0)
+            return sample_record(wo, value, pdf, ok, pick_spec)
 
         def eval_diffuse_reflectance(self, si, active=True):
             return self.m_base.eval(si, active) * ((1.0 - self.m_metallic) * (1.0 - self.m_f0d))
