@@ -14,7 +14,7 @@ import drjit as dr
 import mitsuba as mi
 import numpy as np
 
-from lightcheck.scenes import geometry
+from lightcheck.scenes import geometry, textures
 from lightcheck.scenes.stage import object_key
 
 from . import albedo, microfacet
@@ -50,6 +50,12 @@ class SceneArrays:
     gltf_tables: mi.Float        # Ed, then (A, B) per alpha (microfacet.py); 0 when unused
     shading_id: mi.UInt32        # per object: SHADING_IDS of its pipeline
     material_index: mi.UInt32    # per object: index into Traced.distinct_materials
+    #: base-colour textures (``traced.textures``; placeholders without): per-vertex texture
+    #: coordinates (0 on untextured objects), per object 1 + its index in ``textures`` (0: none),
+    #: and each texture's linear texels, filtered as the reference's ``bitmap`` (textures.py)
+    uvs: mi.Point2f = None  # type: ignore[assignment]
+    texture_id: mi.UInt32 = None  # type: ignore[assignment]
+    textures: tuple = ()
 
 
 def _shape_table(stage, count: int) -> mi.UInt32:
@@ -82,6 +88,7 @@ def upload(scene, traced: Traced, stage) -> SceneArrays:
     faces = np.concatenate([m.faces.astype(np.uint32) + o for m, o in zip(meshes, v_off)])
     matrices = np.stack([geometry.model_matrix(o) for o in objs]).astype(np.float32)
 
+    uvs, texture_id, texture_arrays = _textures(scene, traced, meshes)
     mats = [MaterialConstants.of(scene.material_of(o), traced.config) for o in objs]
     index_of = {replace(m, albedo_row=0, gltf_row=0): i
                 for i, m in enumerate(traced.distinct_materials)}
@@ -116,4 +123,26 @@ def upload(scene, traced: Traced, stage) -> SceneArrays:
         else mi.Float(0.0),
         shading_id=mi.UInt32(np.asarray([SHADING_IDS[s] for s in traced.shadings], np.uint32)),
         material_index=mi.UInt32(np.asarray(material_index, np.uint32)),
+        uvs=uvs, texture_id=texture_id, textures=texture_arrays,
     )
+
+
+def _textures(scene, traced: Traced, meshes) -> tuple:
+    """(uvs, texture_id, textures) of ``SceneArrays``; placeholders without textures."""
+    if not traced.textures:
+        return mi.Point2f(0.0), mi.UInt32(0), ()
+    uvs, ids = [], []
+    for i, (obj, mesh) in enumerate(zip(scene.objects, meshes)):
+        path = geometry.texture_of(scene.material_of(obj))
+        coords = geometry.object_texcoords(scene, i)
+        uvs.append(coords if coords is not None else np.zeros((len(mesh.positions), 2), np.float32))
+        ids.append(0 if path is None else 1 + traced.textures.index(path))
+    filter_mode = {"bilinear": dr.FilterMode.Linear, "nearest": dr.FilterMode.Nearest}
+    wrap_mode = {"repeat": dr.WrapMode.Repeat, "clamp": dr.WrapMode.Clamp,
+                 "mirror": dr.WrapMode.Mirror}
+    arrays = tuple(mi.Texture2f(mi.TensorXf(np.array(textures.linear(path), np.float32)),
+                                use_accel=False, filter_mode=filter_mode[textures.FILTER],
+                                wrap_mode=wrap_mode[textures.WRAP]) for path in traced.textures)
+    coords = np.concatenate(uvs).astype(np.float32)
+    return (mi.Point2f(np.ascontiguousarray(coords.T)), mi.UInt32(np.asarray(ids, np.uint32)),
+            arrays)

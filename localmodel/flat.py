@@ -35,7 +35,11 @@ def face_colors(frame, positions: mi.Point3f, normals: mi.Vector3f) -> mi.Color3
     n = dr.select(degenerate, mean_normal, frame.to_world_normal(a, n_face))
 
     v = safe_normalize(mi.Point3f(frame.traced.eye) - centroid, n)
-    material = frame.material(obj)
+    uv = None
+    if frame.traced.textures:  # the texture at the face's centroid, where it is lit
+        corners = [dr.gather(mi.Point2f, data.uvs, i) for i in idx]
+        uv = (corners[0] + corners[1] + corners[2]) * (1.0 / 3.0)
+    material = frame.material(obj, uv=uv)
     return shade(frame.traced, material, n, v, frame.incidences(centroid, n),
                  frame.occlusion(centroid, n))
 

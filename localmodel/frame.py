@@ -92,12 +92,40 @@ class Frame:
     def config(self) -> LocalConfig:
         return self.traced.config
 
-    def material(self, obj: mi.UInt32, active: mi.Bool | bool = True) -> SurfaceMaterial:
+    def material(self, obj: mi.UInt32, active: mi.Bool | bool = True,
+                 uv: mi.Point2f | None = None) -> SurfaceMaterial:
         """Material parameters of objects ``obj``, fetching only what the scene's terms use.
 
         A scene with few distinct materials selects among them as constants
         (one gather of the material index); otherwise each field is gathered.
+        With base-colour textures (``traced.textures``) the texel at ``uv`` multiplies
+        base, Kd and Ka (:meth:`texel`); Ks (a mapped gltf's f0) keeps the factor's.
         """
+        material = self._material(obj, active)
+        if not self.traced.textures:
+            return material
+        assert uv is not None, "a textured scene's pipelines pass the texture coordinates"
+        t = self.texel(obj, uv, active)
+        for name in ("kd", "ka", "base"):
+            if getattr(material, name) is not None:
+                setattr(material, name, getattr(material, name) * t)
+        return material
+
+    def hit_uv(self, hit: Hit, active: mi.Bool | bool = True) -> mi.Point2f | None:
+        """The texture coordinates at each hit, interpolated (None without textures)."""
+        return hit.interpolate(self.arrays.uvs, active) if self.traced.textures else None
+
+    def texel(self, obj: mi.UInt32, uv: mi.Point2f, active: mi.Bool | bool = True) -> mi.Color3f:
+        """Each object's base-colour texture at ``uv`` (linear RGB; 1 where it has none)."""
+        data = self.arrays
+        result = mi.Color3f(1.0)
+        ids = dr.gather(mi.UInt32, data.texture_id, obj, active)
+        for k, texture in enumerate(data.textures):
+            value = mi.Color3f(*texture.eval(uv, active)[:3])
+            result = dr.select(ids == k + 1, value, result)
+        return result
+
+    def _material(self, obj: mi.UInt32, active: mi.Bool | bool = True) -> SurfaceMaterial:
         traced, data = self.traced, self.arrays
         need = traced.material_fields()
         types = {"kd": mi.Color3f, "ks": mi.Color3f, "ka": mi.Color3f, "shininess": mi.Float,

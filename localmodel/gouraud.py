@@ -16,7 +16,8 @@ from .numerics import safe_normalize
 def vertex_colors(frame, p: mi.Point3f, n: mi.Vector3f) -> mi.Color3f:
     """The lit colour of every vertex (a kernel over vertices), at world-space P_v, N_v."""
     v = safe_normalize(mi.Point3f(frame.traced.eye) - p, n)
-    material = frame.material(frame.arrays.vertex_object)
+    uv = frame.arrays.uvs if frame.traced.textures else None  # each vertex's own
+    material = frame.material(frame.arrays.vertex_object, uv=uv)
     return shade(frame.traced, material, n, v, frame.incidences(p, n), frame.occlusion(p, n))
 
 

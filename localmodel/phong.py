@@ -45,7 +45,7 @@ def shade_pixels(frame, hit, active: mi.Bool) -> mi.Color3f:
     # the hit point on its triangle: o + t d is off the surface by the camera distance's rounding
     positions = hit.corners(vertices.positions, active)
     p = hit.surface_point(positions)
-    material = frame.material(hit.obj, active)
+    material = frame.material(hit.obj, active, frame.hit_uv(hit, active))
 
     if frame.config.interpolate == "all":
         renorm = (lambda x: unit(x, n)) if frame.config.renormalize_fragment else (lambda x: x)

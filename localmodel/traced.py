@@ -15,6 +15,8 @@ from __future__ import annotations
 from dataclasses import dataclass, replace
 from typing import Any
 
+from lightcheck.scenes import geometry
+
 from . import lights as light_models
 from .config import LocalConfig
 from .numerics import MAX_SQUARING_EXPONENT
@@ -89,6 +91,8 @@ class Traced:
     classic_materials: bool = True
     #: the distinct alphas of those: one (A, B) pair of microfacet tables each
     gltf_alphas: tuple = ()
+    #: the distinct base-colour textures' paths (() without any: no texture code is traced)
+    textures: tuple = ()
 
     @property
     def shading_modes(self) -> set:
@@ -139,6 +143,10 @@ def of(scene, config: LocalConfig) -> Traced:
     if alphas:  # only a scene with gltf materials sets these (the others' spec is unchanged)
         extra = {"gltf": True, "classic_materials": any(not m.gltf for m in mats),
                  "gltf_alphas": alphas}
+    textures = tuple(dict.fromkeys(t for t in (geometry.texture_of(scene.material_of(o))
+                                               for o in scene.objects) if t is not None))
+    if textures:
+        extra["textures"] = textures
     return Traced(
         config=config,
         eye=tuple(scene.camera.eye),

@@ -27,7 +27,7 @@ from pathlib import Path
 
 import numpy as np
 
-from lightcheck.scenes import diskcache, tempfiles
+from lightcheck.scenes import diskcache, tempfiles, textures
 
 FORMAT_VERSION = 6  # 2: multijitter sampler for Monte Carlo references; 3: stress guards (issue 6);
 #                    4: Monte Carlo references converged by measurement, noise figure in the JSON;
@@ -47,6 +47,7 @@ def canonical(scene) -> dict:
         if raw.file is not None:
             obj["file"] = {"name": Path(raw.file).name, "sha256": diskcache.file_sha256(raw.file)}
         obj.pop("shading", None)
+    textures.hash_paths(scene, data["materials"])
     data.pop("reference", None)
     return data
 

@@ -32,6 +32,8 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
+
 from lightcheck.scenes.schema import MIN_ALPHA, gltf_alpha
 
 GLTF = "lc_gltf"
@@ -51,20 +53,39 @@ def _unit_float(name: str, value, low=0.0, high=1.0) -> float:
     return x
 
 
-def bsdf_dict(base_color, metallic: float = 0.0, roughness: float = 0.5, ior: float = 1.5) -> dict:
-    """The ``mi.load_dict`` dictionary of a ``gltf`` material (call :func:`register` first)."""
+def bsdf_dict(base_color, metallic: float = 0.0, roughness: float = 0.5, ior: float = 1.5,
+              texture=None) -> dict:
+    """The ``mi.load_dict`` dictionary of a ``gltf`` material (call :func:`register` first).
+
+    ``texture``: linear float32 texels (H, W, 3) of a base-colour texture (``scenes.textures``),
+    multiplied with ``base_color``: a ``bitmap`` texture of them as given (``raw``: they are
+    decoded already), bilinear and repeat, software filtering (``accel`` off: a GPU's texture
+    unit filters with 8-bit weights, the local model's ``Texture2f`` does not use it either).
+    """
     rgb = [_unit_float("base_color", c) for c in base_color]
     if len(rgb) != 3:
         raise ValueError(f"base_color must have 3 components, got {len(rgb)}")
-    return {"type": GLTF, "base_color": {"type": "rgb", "value": rgb},
-            "metallic": _unit_float("metallic", metallic),
-            "roughness": _unit_float("roughness", roughness),
-            "ior": _unit_float("ior", ior, 1.0, 1e30)}
+    d = {"type": GLTF, "base_color": {"type": "rgb", "value": rgb},
+         "metallic": _unit_float("metallic", metallic),
+         "roughness": _unit_float("roughness", roughness),
+         "ior": _unit_float("ior", ior, 1.0, 1e30)}
+    if texture is not None:
+        import mitsuba as mi
+        from lightcheck.scenes import textures
+
+        d["base_color_texture"] = {"type": "bitmap", "bitmap": mi.Bitmap(np.array(texture, np.float32)), "raw": True,
+                                   "filter_type": textures.FILTER, "wrap_mode": textures.WRAP,
+                                   "accel": False}
+    return d
 
 
 def material_dict(material) -> dict:
-    """``bsdf_dict`` of a scene's ``GltfMaterial``."""
-    return bsdf_dict(material.base_color, material.metallic, material.roughness, material.ior)
+    """``bsdf_dict`` of a scene's ``GltfMaterial`` (its texture's texels, if it has one)."""
+    from lightcheck.scenes import textures
+
+    path = material.base_color_texture
+    return bsdf_dict(material.base_color, material.metallic, material.roughness, material.ior,
+                     None if path is None else textures.linear(path))
 
 
 def register() -> str:
@@ -97,6 +118,9 @@ def _build_class() -> type:
         def __init__(self, props):
             mi.BSDF.__init__(self, props)
             self.m_base = props.get_unbounded_texture("base_color", 0.5)
+            #: a base-colour texture multiplied with base_color, or None (bsdf_dict)
+            self.m_texture = (props.get_unbounded_texture("base_color_texture")
+                              if "base_color_texture" in props else None)
             self.m_metallic = _unit_float("metallic", props.get("metallic", 0.0))
             self.m_roughness = _unit_float("roughness", props.get("roughness", 0.5))
             self.m_ior = _unit_float("ior", props.get("ior", 1.5), 1.0, 1e30)
@@ -107,6 +131,11 @@ def _build_class() -> type:
             glossy = Flags.GlossyReflection | Flags.FrontSide
             self.m_components = [int(diffuse), int(glossy)]
             self.m_flags = int(diffuse | glossy)
+
+        def _base(self, si, active):
+            """base_color, times the texture at ``si.uv`` where there is one."""
+            base = self.m_base.eval(si, active)
+            return base if self.m_texture is None else base * self.m_texture.eval(si, active)
 
         # -- the formula -------------------------------------------------------------------
         def brdf(self, base, wi, wo, en_d=True, en_s=True):
@@ -144,7 +173,7 @@ def _build_class() -> type:
             return en_d, en_s, dr.select(w_d > 0, p, 1.0)
 
         def _eval_pdf(self, ctx, si, wo, active):
-            base = self.m_base.eval(si, active)
+            base = self._base(si, active)
             wi = si.wi
             en_d, en_s, p_s = self._p_spec(ctx, base, wi.z)
             valid = active & (wi.z > 0) & (wo.z > 0)
@@ -169,7 +198,7 @@ def _build_class() -> type:
         def sample(self, ctx, si, sample1, sample2, active=True):
             wi = si.wi
             active = mi.Bool(active) & (wi.z > 0)
-            base = self.m_base.eval(si, active)
+            base = self._base(si, active)
             p_s = self._p_spec(ctx, base, wi.z)[2]
             pick_spec = sample1 < p_s
             # Mitsuba's visible-normal sampling returns NaN for a sample on the square's edge
@@ -192,7 +221,7 @@ def _build_class() -> type:
             return bs, dr.select(ok, weight, 0.0)
 
         def eval_diffuse_reflectance(self, si, active=True):
-            return self.m_base.eval(si, active) * ((1.0 - self.m_metallic) * (1.0 - self.m_f0d))
+            return self._base(si, active) * ((1.0 - self.m_metallic) * (1.0 - self.m_f0d))
 
         def traverse(self, callback):
             callback.put("base_color", self.m_base, mi.ParamFlags.Differentiable)

@@ -17,7 +17,7 @@ from typing import TYPE_CHECKING
 
 from pydantic import ValidationError
 
-from . import hints, importers, limits, locate, meshcheck
+from . import hints, importers, limits, locate, meshcheck, meshes, textures
 from .discover import scene_files
 from .errors import SceneError
 from .schema import (
@@ -333,6 +333,38 @@ def _expand_assets(data: dict, name: str, base_dir: Path,
     return {**data, "objects": out, "materials": materials}, imported, tuple(converted)
 
 
+def _textures(scene: Scene, objects: list, name: str, base_dir: Path, roots: tuple | None) -> dict:
+    """The materials with each ``base_color_texture`` resolved like a mesh file (inside the
+    scene's folder, existing), checked (limits, decodes: ``textures.check``), and only on
+    objects whose shape has texture coordinates (a mesh file's are checked when it loads)."""
+    materials = dict(scene.materials)
+    for key, material in scene.materials.items():
+        given = getattr(material, "base_color_texture", None)
+        if given is None:
+            continue
+        where = f"{name}: materials.{key}.base_color_texture"
+        try:
+            path = (base_dir / given).resolve()
+            is_file = path.is_file()
+        except (OSError, ValueError, RuntimeError):
+            path, is_file = None, False
+        if path is not None and not _inside(path, roots):  # before saying whether it exists
+            raise _outside(where, given, roots)
+        if not is_file:
+            raise _error(f"{where}: no such file: {shorten(given)}{_relative_to(given, base_dir)}")
+        assert path is not None
+        textures.check(path, where)
+        materials[key] = material.model_copy(update={"base_color_texture": str(path)})
+    for i, obj in enumerate(objects):
+        material = materials[obj.material]
+        if (getattr(material, "base_color_texture", None) is not None and obj.file is None
+                and obj.shape not in meshes.TEXTURED_SHAPES):
+            raise _error(f"{name}: objects[{i}].shape: a {obj.shape} has no texture coordinates, "
+                         f"but its material {obj.material} has a base_color_texture (textured: "
+                         f"{', '.join(meshes.TEXTURED_SHAPES)} and meshes with UVs)")
+    return materials
+
+
 def _validate(data: dict, name: str, base_dir: Path, roots: tuple | None = None) -> Scene:
     imported: list = []
     if isinstance(data, dict):  # a mesh object naming an asset: its meshes, converted in the cache
@@ -376,7 +408,8 @@ def _validate(data: dict, name: str, base_dir: Path, roots: tuple | None = None)
             obj = obj.model_copy()
         obj._where = where
         objects.append(obj)
-    update: dict[str, object] = {"objects": objects}
+    update: dict[str, object] = {"objects": objects,
+                                 "materials": _textures(scene, objects, name, base_dir, roots)}
     if scene.glsl is not None:  # shader files, like mesh files, are relative to the scene file
         files = {}
         for stage in ("vertex", "fragment"):

@@ -94,3 +94,26 @@ def object_mesh(obj: Object) -> meshes.MeshData:
         raise SceneError(f"{where}: {exc}") from None
     limits.check_mesh_triangles(len(data.faces), Path(obj.file).name, where)
     return data
+
+
+def texture_of(material) -> str | None:
+    """The material's ``base_color_texture`` (an absolute path once the scene is loaded), or None."""
+    return getattr(material, "base_color_texture", None)
+
+
+def object_texcoords(scene, index: int) -> np.ndarray | None:
+    """Object ``index``'s (V, 2) texture coordinates where its material has a texture, else None.
+
+    A textured material on a mesh without texture coordinates raises a SceneError (one line).
+    """
+    obj = scene.objects[index]
+    material = scene.material_of(obj)
+    if texture_of(material) is None:
+        return None
+    uvs = object_mesh(obj).uvs
+    if uvs is None:
+        where = obj._where or f"objects[{index}]"
+        what = Path(obj.file).name if obj.file is not None else f"a {obj.shape}"
+        raise SceneError(f"{where}.material: {what} has no texture coordinates, but its material "
+                         f"{obj.material} has a base_color_texture")
+    return uvs

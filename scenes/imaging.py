@@ -26,8 +26,8 @@ from __future__ import annotations
 import numpy as np
 import numpy.typing as npt
 
-__all__ = ["SSIM_SETTINGS", "SSIM_WINDOW", "SSIM_BORDER", "to_srgb", "ssim_map", "ldr_flip_map",
-           "covered_ssim_mean", "covered_mean", "covered_ssim", "covered_flip", "as_mask"]
+__all__ = ["SSIM_SETTINGS", "SSIM_WINDOW", "SSIM_BORDER", "to_srgb", "from_srgb", "ssim_map",
+           "ldr_flip_map", "covered_ssim_mean", "covered_mean", "covered_ssim", "covered_flip", "as_mask"]
 
 #: The arguments lightcheck passes to ``skimage.metrics.structural_similarity``
 #: (besides ``full=True``, which only asks for the map and does not change the
@@ -73,6 +73,15 @@ def to_srgb(linear: npt.ArrayLike) -> np.ndarray:
                        12.92 * x,
                        1.055 * np.power(x, 1.0 / 2.4) - 0.055)
     return encoded.astype(np.float32)
+
+
+def from_srgb(encoded: npt.ArrayLike) -> np.ndarray:
+    """Decode sRGB to linear (the EOTF, the inverse of :func:`to_srgb`'s curve):
+    ``x / 12.92`` for ``x <= 0.04045``, else ``((x + 0.055) / 1.055)^2.4``. In float64,
+    returned as float32; used for textures (``scenes/textures.py``)."""
+    x = np.asarray(encoded, dtype=np.float64)
+    linear = np.where(x <= 0.04045, x / 12.92, np.power((x + 0.055) / 1.055, 2.4))
+    return linear.astype(np.float32)
 
 
 def ssim_map(a_srgb: np.ndarray, b_srgb: np.ndarray) -> tuple[float, np.ndarray]:

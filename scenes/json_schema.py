@@ -57,7 +57,8 @@ DESCRIPTIONS = {
     "GltfMaterial.base_color": "linear RGB, each in [0, 1]: the diffuse colour, or a metal's f0",
     "GltfMaterial.metallic": "in [0, 1]: 0 a dielectric, 1 a metal",
     "GltfMaterial.ior": "index of refraction, in [1, 100]; the dielectric's f0 = ((ior-1)/(ior+1))^2",
-    "GltfMaterial.base_color_texture": "not supported yet (a scene naming one is refused)",
+    "GltfMaterial.base_color_texture": "an sRGB image (relative to the scene's folder) multiplied with "
+                                     "base_color; the mesh needs texture coordinates",
     "Object.shape": "a built-in shape, or mesh (with file)",
     "Object.detail": "tessellation: segments around (>= 3 for round shapes)",
     "Object.file": "a .ply or .obj file, relative to the scene file; only with shape = mesh",

@@ -17,6 +17,7 @@ limits and always hold.
 | triangles | 4 M in the whole scene (built-in shapes by their ``detail``, mesh files by their faces) | ~0.5 GB of vertex data and BVH per renderer |
 | lights | 64 | every light is traced into the local model's kernel and sampled by the reference |
 | mesh file | 256 MB | checked with ``stat`` before the file is read |
+| texture | 4096 x 4096 pixels, 64 MB file | a float32 RGB copy of 200 MB per renderer; the size is read from the header before decoding |
 """
 
 from __future__ import annotations
@@ -47,6 +48,8 @@ class Limits:
     triangles: int = 4_000_000
     lights: int = 64
     mesh_bytes: int = 256 * 2**20
+    texture_pixels: int = 4096 * 4096
+    texture_bytes: int = 64 * 2**20
 
 
 DEFAULT = Limits()
@@ -188,3 +191,21 @@ def check_mesh_triangles(n: int, name: str, where: str) -> None:
     lim = active()
     if lim is not None and n > lim.triangles:
         raise _refuse(where, f"{name} has {_count(n)} triangles", f"{_count(lim.triangles)} in a scene")
+
+
+def check_texture(path, width: int | None, height: int | None, where: str) -> None:
+    """Refuse a texture file larger than the limits: its bytes (``stat``), or, where known,
+    its width x height (from the image's header, before it is decoded)."""
+    lim = active()
+    if lim is None:
+        return
+    try:
+        size = Path(path).stat().st_size
+    except OSError:
+        size = 0
+    if size > lim.texture_bytes:
+        raise _refuse(where, f"{Path(path).name} is {size / 2**20:.0f} MB",
+                      f"{lim.texture_bytes // 2**20} MB per texture file")
+    if width is not None and height is not None and width * height > lim.texture_pixels:
+        raise _refuse(where, f"{Path(path).name} is {width} x {height} pixels",
+                      f"{_count(lim.texture_pixels)} (4096 x 4096) per texture")

@@ -37,15 +37,25 @@ class MeshData:
     positions: np.ndarray  # (V, 3) float32
     normals: np.ndarray    # (V, 3) float32, unit length
     faces: np.ndarray      # (F, 3) uint32, counter-clockwise seen from the side the normal points to
+    #: (V, 2) float32 texture coordinates (glTF's: v = 0 is the image's top row), or None
+    uvs: np.ndarray | None = None
 
 
-def _mesh(positions, normals, faces) -> MeshData:
+#: The built-in shapes with texture coordinates (a texture on another one is refused):
+#: the plane (u = (x + 1)/2, v = (z + 1)/2) and the cube (each face the whole image, see cube()).
+#: The lathes (sphere, cylinder, torus, pawn) have none: their seam and poles would need
+#: duplicated vertices, which changes their meshes for every scene.
+TEXTURED_SHAPES = ("plane", "cube")
+
+
+def _mesh(positions, normals, faces, uvs=None) -> MeshData:
     """Pack float64 arrays into a MeshData, re-normalising the normals."""
     normals = np.asarray(normals, np.float64)
     normals = normals / np.linalg.norm(normals, axis=1, keepdims=True)
     return MeshData(np.ascontiguousarray(positions, np.float32),
                     np.ascontiguousarray(normals, np.float32),
-                    np.ascontiguousarray(faces, np.uint32).reshape(-1, 3))
+                    np.ascontiguousarray(faces, np.uint32).reshape(-1, 3),
+                    None if uvs is None else np.ascontiguousarray(uvs, np.float32).reshape(-1, 2))
 
 
 def face_normals(mesh: MeshData) -> np.ndarray:
@@ -161,11 +171,13 @@ def cube() -> MeshData:
 
     Face with outward normal n has tangents u, v with cross(u, v) = n; its
     corners n + s u + t v for (s, t) = (-1,-1), (1,-1), (1,1), (-1,1) run
-    counter-clockwise seen from outside.
+    counter-clockwise seen from outside. Its texture coordinates are ((s + 1)/2, (t + 1)/2):
+    every face shows the whole image.
     """
     axes = np.eye(3)
     positions: list[np.ndarray] = []
     normals: list[np.ndarray] = []
+    uvs: list[tuple[float, float]] = []
     faces: list[tuple[int, int, int]] = []
     for k in range(3):
         for sign in (1.0, -1.0):
@@ -173,9 +185,10 @@ def cube() -> MeshData:
             for s, t in ((-1, -1), (1, -1), (1, 1), (-1, 1)):
                 positions.append(n + s * u + t * v)
                 normals.append(n)
+                uvs.append(((s + 1) / 2, (t + 1) / 2))
             o = len(faces) * 2
             faces += [(o, o + 1, o + 2), (o, o + 2, o + 3)]
-    return _mesh(positions, normals, faces)
+    return _mesh(positions, normals, faces, uvs)
 
 
 def plane(detail: int = 1) -> MeshData:
@@ -183,7 +196,8 @@ def plane(detail: int = 1) -> MeshData:
 
     A grid of (detail + 1)^2 vertices, 2 detail^2 triangles. Vertex (i, k) sits
     at x = -1 + 2 i / detail, z = -1 + 2 k / detail; cross(+z, +x) = +y, so
-    the triangles (i,k), (i,k+1), (i+1,k) wind counter-clockwise seen from +y.
+    the triangles (i,k), (i,k+1), (i+1,k) wind counter-clockwise seen from +y. Its texture
+    coordinates are u = (x + 1)/2, v = (z + 1)/2 (the image's top row at z = -1).
     """
     if detail < 1:
         raise ValueError(f"plane detail must be >= 1, got {detail}")
@@ -195,7 +209,8 @@ def plane(detail: int = 1) -> MeshData:
     a = (i * (detail + 1) + k).ravel()
     b, c, d = a + 1, a + detail + 1, a + detail + 2   # (i,k+1), (i+1,k), (i+1,k+1)
     faces = np.concatenate([np.stack([a, b, c], 1), np.stack([b, d, c], 1)])
-    return _mesh(positions, normals, faces)
+    uvs = (positions[:, [0, 2]] + 1.0) / 2.0
+    return _mesh(positions, normals, faces, uvs)
 
 
 def cylinder(detail: int = DEFAULT_DETAIL) -> MeshData:
@@ -364,4 +379,9 @@ def load_file(path) -> MeshData:
     normals = np.array(params["vertex_normals"], np.float64).reshape(-1, 3)
     if not mesh.has_vertex_normals() or len(normals) != len(positions):
         normals = smooth_normals(positions, faces)
-    return _mesh(positions, normals, faces)
+    uvs = None
+    if mesh.has_vertex_texcoords():  # .ply u/v as stored; Mitsuba gives an .obj's vt as 1 - v
+        uvs = np.array(params["vertex_texcoords"], np.float64).reshape(-1, 2)
+        if len(uvs) != len(positions) or not np.isfinite(uvs).all():
+            uvs = None
+    return _mesh(positions, normals, faces, uvs)

@@ -195,17 +195,11 @@ class GltfMaterial(_Model):
     metallic: float = Field(default=0.0, ge=0, le=1)
     roughness: float = Field(default=0.5, ge=0, le=1, description="perceptual, alpha = r^2")
     ior: float = Field(default=1.5, ge=1, le=MAX_IOR)
-    #: sRGB image; not implemented yet: a scene naming one is refused (one line)
-    base_color_texture: Optional[str] = None
+    #: an sRGB image file (relative to the scene's folder), multiplied with base_color
+    #: (scenes/textures.py); only on objects whose mesh has texture coordinates
+    base_color_texture: Optional[str] = Field(default=None, min_length=1)
 
     _r = field_validator("base_color")(_reflectance)
-
-    @field_validator("base_color_texture")
-    @classmethod
-    def _no_textures_yet(cls, v):
-        if v is not None:
-            raise ValueError("textures are not supported yet (a constant base_color only)")
-        return v
 
     @property
     def alpha(self) -> float:

@@ -59,14 +59,17 @@ def world_mesh(scene: Scene, index: int, bsdf=None):
     m = geometry.model_matrix(obj)
     positions = geometry.transform_points(data.positions, m).astype(np.float32)
     normals = geometry.transform_normals(data.normals, m).astype(np.float32)
+    uvs = geometry.object_texcoords(scene, index)  # only for a textured material
     props = mi.Properties()
     if bsdf is not None:
         props["bsdf"] = bsdf
     mesh = mi.Mesh(object_key(index), len(positions), len(data.faces), props=props,
-                   has_vertex_normals=True)
+                   has_vertex_normals=True, has_vertex_texcoords=uvs is not None)
     params = mi.traverse(mesh)
     params["vertex_positions"] = mi.Float(positions.ravel())
     params["vertex_normals"] = mi.Float(normals.ravel())
+    if uvs is not None:
+        params["vertex_texcoords"] = mi.Float(uvs.astype(np.float32).ravel())
     params["faces"] = mi.UInt32(data.faces.astype(np.uint32).ravel())
     params.update()
     return mesh

@@ -56,7 +56,6 @@ def test_phong_materials_unchanged():
     ('metallic = "1"', "materials.cu.metallic", "got a string"),
     ("metalic = 1.0", "materials.cu.metalic", "did you mean 'metallic'"),
     ("kd = [0.5, 0.5, 0.5]", "materials.cu.kd", "unknown key"),
-    ('base_color_texture = "albedo.png"', "materials.cu.base_color_texture", "not supported yet"),
 ])
 def test_bad_values_one_line(extra, key, rule):
     with pytest.raises(scenes.SceneError) as err:

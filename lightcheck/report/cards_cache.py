@@ -68,7 +68,7 @@ from pathlib import Path
 
 from .. import storage
 from ..result import json_safe
-from ..scenes import diskcache, tempfiles
+from ..scenes import diskcache, tempfiles, textures
 
 #: Bump when the layout of an entry changes (old entries are then never read).
 FORMAT_VERSION = 1
@@ -137,6 +137,7 @@ def scene_content(scene) -> dict:
     for obj, raw in zip(data["objects"], scene.objects):
         if raw.file is not None:
             obj["file"] = {"name": Path(raw.file).name, "sha256": diskcache.file_sha256(raw.file)}
+    textures.hash_paths(scene, data["materials"])
     if scene.glsl is not None:
         data["glsl"] = {stage: {"name": Path(getattr(scene.glsl, stage)).name,
                                 "sha256": diskcache.file_sha256(getattr(scene.glsl, stage))}

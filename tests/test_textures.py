@@ -1,0 +1,172 @@
+"""Base-colour textures on ``gltf`` materials (docs/scene-format.md, "gltf materials"):
+the texture shows in both renderers, they agree to float rounding under delta lights
+(the null test), and each bad input is one line, exit 2."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+from PIL import Image
+
+from lightcheck import localmodel, metrics, reference, scenes
+from lightcheck.scenes import SceneError
+
+SCENE = """
+title = "textured"
+[camera]
+eye = [0.0, 3.0, 0.001]
+target = [0.0, 0.0, 0.0]
+up = [0.0, 0.0, -1.0]
+fov = 40.0
+resolution = [48, 48]
+spp = 1
+[materials.checker]
+model = "gltf"
+base_color = [1.0, 0.8, 0.6]
+roughness = 0.6
+{extra}
+[[objects]]
+shape = "{shape}"
+material = "checker"
+[[lights]]
+type = "directional"
+direction = [0.2, -1.0, 0.3]
+color = [1.0, 1.0, 1.0]
+[effects]
+shadows = false
+[local]
+preset = "physical"
+"""
+
+
+def checker(path, n=4, size=64):
+    """An n x n checkerboard PNG (sRGB 230 and 20) of size x size pixels."""
+    i, j = np.meshgrid(np.arange(size), np.arange(size), indexing="ij")
+    on = ((i * n // size) + (j * n // size)) % 2 == 0
+    rgb = np.where(on[..., None], np.uint8(230), np.uint8(20)) * np.ones(3, np.uint8)
+    Image.fromarray(rgb.astype(np.uint8)).save(path)
+    return on
+
+
+def write(tmp_path, texture="tex/albedo.png", shape="plane", extra=None):
+    text = SCENE.format(shape=shape, extra=extra if extra is not None
+                        else f'base_color_texture = "{texture}"')
+    path = tmp_path / "s.toml"
+    path.write_text(text)
+    return path
+
+
+def test_checkerboard_shows_in_both_renderers_and_they_agree(tmp_path):
+    (tmp_path / "tex").mkdir()
+    checker(tmp_path / "tex" / "albedo.png")
+    scene = scenes.load(write(tmp_path))
+    local = localmodel.Renderer(scene).render()
+    ref = reference.Renderer(scene).render()
+    agree = metrics.agreement(local, ref, rtol=1e-4, atol=1e-6)
+    assert agree["share_within"] >= 0.999, agree
+    # the plane fills the middle of the frame: its squares alternate bright and dark
+    lum = local.mean(axis=-1)
+    centre = lum[8:40, 8:40]
+    bright, dark = np.percentile(centre, 90), np.percentile(centre, 10)
+    assert bright > 10 * dark > 0
+    # an untextured plane of the same factor is uniform (the texture made the difference)
+    flat = localmodel.Renderer(scenes.load(write(tmp_path, extra=""))).render().mean(axis=-1)
+    assert np.percentile(flat[8:40, 8:40], 90) < 1.5 * np.percentile(flat[8:40, 8:40], 10)
+
+
+def test_texture_orientation_first_row_at_minus_z(tmp_path):
+    """v = 0 (the image's top row) lies at z = -1 on the plane (meshes.plane)."""
+    (tmp_path / "tex").mkdir()
+    rgb = np.zeros((8, 8, 3), np.uint8)
+    rgb[:4, :, 0] = 255   # top half red
+    rgb[4:, :, 2] = 255   # bottom half blue
+    Image.fromarray(rgb).save(tmp_path / "tex" / "albedo.png")
+    scene = scenes.load(write(tmp_path))
+    o = np.array([[0.0, 3.0, -0.5], [0.0, 3.0, 0.5]])
+    d = np.array([[0.0, -1.0, 0.0], [0.0, -1.0, 0.0]])
+    for renderer in (localmodel.Renderer(scene), reference.Renderer(scene)):
+        c = np.asarray(renderer.shade_rays(o, d))
+        c = c if c.shape == (2, 3) else c.T
+        assert c[0, 0] > 10 * c[0, 2] and c[1, 2] > 10 * c[1, 0], (type(renderer), c)
+
+
+def test_cube_has_texture_coordinates(tmp_path):
+    (tmp_path / "tex").mkdir()
+    checker(tmp_path / "tex" / "albedo.png")
+    scene = scenes.load(write(tmp_path, shape="cube"))
+    local = localmodel.Renderer(scene).render()
+    ref = reference.Renderer(scene).render()
+    assert metrics.agreement(local, ref)["share_within"] >= 0.999
+
+
+def _refused(path) -> str:
+    with pytest.raises(SceneError) as err:
+        scenes.load(path)
+    line = str(err.value)
+    assert "\n" not in line
+    return line
+
+
+def test_missing_texture(tmp_path):
+    line = _refused(write(tmp_path))
+    assert "materials.checker.base_color_texture" in line and "no such file" in line
+    assert "tex/albedo.png" in line
+
+
+def test_not_an_image(tmp_path):
+    (tmp_path / "tex").mkdir()
+    (tmp_path / "tex" / "albedo.png").write_text("not a png\n")
+    line = _refused(write(tmp_path))
+    assert "materials.checker.base_color_texture" in line and "albedo.png" in line
+    assert "not an image" in line
+
+
+def test_too_large_and_allow_large(tmp_path, monkeypatch):
+    from lightcheck.scenes import limits
+
+    (tmp_path / "tex").mkdir()
+    checker(tmp_path / "tex" / "albedo.png", size=64)
+    monkeypatch.setattr(limits, "DEFAULT", limits.Limits(texture_pixels=32 * 32))
+    line = _refused(write(tmp_path))
+    assert "materials.checker.base_color_texture" in line and "64 x 64" in line
+    assert "--allow-large" in line
+    with limits.allowing():
+        scenes.load(write(tmp_path))
+
+
+def test_outside_the_scene_folder(tmp_path):
+    inner = tmp_path / "scene"
+    inner.mkdir()
+    checker(tmp_path / "albedo.png")
+    line = _refused(write(inner, texture="../albedo.png"))
+    assert "materials.checker.base_color_texture" in line and "outside the scene's folder" in line
+
+
+def test_shape_without_texture_coordinates(tmp_path):
+    (tmp_path / "tex").mkdir()
+    checker(tmp_path / "tex" / "albedo.png")
+    line = _refused(write(tmp_path, shape="sphere"))
+    assert "objects[0].shape" in line and "no texture coordinates" in line
+
+
+def test_mesh_file_without_texture_coordinates(tmp_path):
+    (tmp_path / "tex").mkdir()
+    checker(tmp_path / "tex" / "albedo.png")
+    (tmp_path / "tri.obj").write_text("v 0 0 0\nv 1 0 0\nv 0 0 -1\nf 1 2 3\n")
+    path = write(tmp_path)
+    path.write_text(path.read_text().replace('shape = "plane"', 'shape = "mesh"\nfile = "tri.obj"'))
+    scene = scenes.load(path)
+    with pytest.raises(SceneError, match=r"objects\[0\].material: tri.obj has no texture coordinates"):
+        localmodel.Renderer(scene).render()
+
+
+def test_cli_one_line_exit_2(tmp_path):
+    path = write(tmp_path)
+    proc = subprocess.run([sys.executable, "-m", "lightcheck", "render", str(path), "--out",
+                           str(tmp_path / "x.png")], capture_output=True, text=True)
+    assert proc.returncode == 2, proc.stderr
+    assert len(proc.stderr.strip().splitlines()) == 1
+    assert "base_color_texture" in proc.stderr and not (tmp_path / "x.png").exists()
