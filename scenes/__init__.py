@@ -326,6 +326,8 @@ def _expand_assets(data: dict, name: str, base_dir: Path,
         imported.append(imp)
         converted.append(folder.resolve())
         for key, material in imp.data["materials"].items():
+            if "base_color_texture" in material:  # the image lies beside the converted meshes
+                material = {**material, "base_color_texture": str(folder / material["base_color_texture"])}
             materials[f"{importers.prefix(path)}{key}"] = material
         for sub in imp.data["objects"]:
             out.append({**obj, "file": str(folder / sub["file"]),

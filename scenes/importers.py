@@ -78,6 +78,10 @@ class Imported:
     importer: str
     data: dict
     meshes: dict = field(default_factory=dict)
+    #: mesh name -> (V, 2) texture coordinates (glTF's TEXCOORD_0), written into its .ply
+    uvs: dict = field(default_factory=dict)
+    #: file name -> bytes of each texture image, written beside the meshes (write_meshes)
+    images: dict = field(default_factory=dict)
     unsupported: list = field(default_factory=list)
     notes: list = field(default_factory=list)
 
@@ -424,7 +428,75 @@ def _walk(path: Path, gltf):
             stack.append((c, world))
 
 
-def _gltf_material(gltf, index, unsupported: set) -> dict:
+#: glTF's default sampler (repeat, linear): what both renderers filter with (scenes/textures.py)
+_REPEAT, _LINEAR = 10497, (9729, 9987, None)
+_IMAGE_SUFFIX = {"image/png": ".png", "image/jpeg": ".jpg"}
+
+
+def _gltf_image(path: Path, gltf, buffers, texture_index, name: str, images: dict,
+                unsupported: set) -> str | None:
+    """The file name of a texture's image, its bytes put in ``images`` (embedded as a data URI
+    or a bufferView, or an external file of the asset's folder: never a URL)."""
+    from . import limits
+
+    textures = gltf.textures or []
+    if not isinstance(texture_index, int) or not 0 <= texture_index < len(textures):
+        raise _bad(path, f"textures[{texture_index}] does not exist")
+    tex = textures[texture_index]
+    where = f"textures[{texture_index}]"
+    if tex.sampler is not None and 0 <= tex.sampler < len(gltf.samplers or []):
+        smp = gltf.samplers[tex.sampler]
+        if (smp.wrapS or _REPEAT) != _REPEAT or (smp.wrapT or _REPEAT) != _REPEAT \
+                or smp.magFilter not in _LINEAR:
+            unsupported.add("texture samplers other than repeat / linear (sampled so)")
+    images_ = gltf.images or []
+    if tex.source is None or not 0 <= tex.source < len(images_):
+        raise _bad(path, f"{where}.source: {tex.source} does not exist")
+    image = images_[tex.source]
+    where = f"images[{tex.source}]"
+    if image.bufferView is not None:
+        views = gltf.bufferViews or []
+        if not 0 <= image.bufferView < len(views):
+            raise _bad(path, f"{where}.bufferView: {image.bufferView} does not exist")
+        view = views[image.bufferView]
+        buf = buffers[view.buffer or 0] if 0 <= (view.buffer or 0) < len(buffers) else b""
+        start = view.byteOffset or 0
+        data = bytes(buf[start:start + (view.byteLength or 0)])
+        suffix = _IMAGE_SUFFIX.get(image.mimeType or "", ".img")
+    elif image.uri and image.uri.startswith("data:"):
+        head, sep, payload = image.uri.partition(",")
+        if not sep or not head.endswith(";base64"):
+            raise _bad(path, f"{where}.uri: a data URI must be base64")
+        if len(payload) > 4 * (limits.DEFAULT.texture_bytes // 3 + 1) and limits.active():
+            raise _bad(path, f"{where}.uri: the data URI holds more than "
+                       f"{limits.DEFAULT.texture_bytes // 2**20} MB")
+        try:
+            data = base64.b64decode(payload, validate=True)
+        except (binascii.Error, ValueError):
+            raise _bad(path, f"{where}.uri: invalid base64 in the data URI") from None
+        suffix = _IMAGE_SUFFIX.get(head[5:].split(";")[0], ".img")
+    elif image.uri:
+        parsed = urlparse(image.uri)
+        if parsed.scheme or parsed.netloc:
+            raise _bad(path, f"{where}.uri: {image.uri[:60]!r} is a URL; images are read from "
+                       "the asset's folder only, never fetched")
+        folder = path.parent.resolve()
+        target = (folder / unquote(image.uri)).resolve()
+        if not target.is_relative_to(folder):
+            raise _bad(path, f"{where}.uri: {image.uri[:60]!r} lies outside the asset's folder")
+        if not target.is_file():
+            raise _bad(path, f"{where}.uri: no such file: {image.uri[:60]}")
+        limits.check_texture(target, None, None, f"{path.name}: {where}.uri")
+        data = target.read_bytes()
+        suffix = target.suffix.lower() or ".img"
+    else:
+        raise _bad(path, f"{where}: neither a uri nor a bufferView")
+    file = f"{name}{suffix}"
+    images[file] = data
+    return file
+
+
+def _gltf_material(gltf, index, unsupported: set, textured=None) -> dict:
     """A ``model = "gltf"`` table from a glTF material (spec defaults where it gives none)."""
     if index is None:
         return {"model": "gltf", "base_color": [1.0, 1.0, 1.0], "metallic": 1.0, "roughness": 1.0}
@@ -436,7 +508,12 @@ def _gltf_material(gltf, index, unsupported: set) -> dict:
     out = {"model": "gltf", "base_color": _unit_interval(base[:3]),
            "metallic": float(min(max(metallic, 0), 1)), "roughness": float(min(max(roughness, 0), 1))}
     if pbr and pbr.baseColorTexture is not None:
-        unsupported.add("baseColorTexture (not yet: constant base_color)")
+        if textured is None:
+            unsupported.add("baseColorTexture")
+        else:
+            if (pbr.baseColorTexture.texCoord or 0) != 0:
+                unsupported.add("textures on TEXCOORD_1 (read on TEXCOORD_0)")
+            out["base_color_texture"] = textured(pbr.baseColorTexture.index)
     if pbr and pbr.metallicRoughnessTexture is not None:
         unsupported.add("metallicRoughnessTexture (not yet)")
     if len(base) > 3 and base[3] < 1 or (mat.alphaMode or "OPAQUE") != "OPAQUE":
@@ -592,14 +669,19 @@ def _import_gltf(path: Path) -> Imported:
             if len(faces) == 0:
                 continue
             limits.check_mesh_triangles(len(faces), path.name, f"{path.name}: {where}")
+            uvs = None
+            if attrs.TEXCOORD_0 is not None:
+                uvs = acc.read(attrs.TEXCOORD_0, f"{where}.attributes.TEXCOORD_0")
+                if uvs.shape != (len(positions), 2):
+                    raise _bad(path, f"{where}.attributes.TEXCOORD_0: must be VEC2 with one per vertex")
             if attrs.NORMAL is not None:
                 normals = acc.read(attrs.NORMAL, f"{where}.attributes.NORMAL")
                 if normals.shape != positions.shape:
                     raise _bad(path, f"{where}.attributes.NORMAL: must be VEC3 with one per vertex")
             else:
+                if uvs is not None:  # the flat copies carry their corner's coordinates
+                    uvs = uvs[faces.reshape(-1)]
                 positions, normals, faces = _flat(positions, faces)
-            if attrs.TEXCOORD_0 is not None:
-                acc.read(attrs.TEXCOORD_0, f"{where}.attributes.TEXCOORD_0")  # checked, kept for textures
             if attrs.COLOR_0 is not None:
                 acc.read(attrs.COLOR_0, f"{where}.attributes.COLOR_0")
                 unsupported.add("vertex colours (not yet)")
@@ -612,9 +694,14 @@ def _import_gltf(path: Path) -> Imported:
                 name = gltf.materials[prim.material].name if prim.material is not None else "default"
                 key = _key(name or f"material_{prim.material}", taken_m, "material")
                 material_keys[prim.material] = key
-                imp.data["materials"][key] = _gltf_material(gltf, prim.material, unsupported)
+                imp.data["materials"][key] = _gltf_material(
+                    gltf, prim.material, unsupported,
+                    lambda t, key=key: _gltf_image(path, gltf, buffers, t, f"{key}_base_color",
+                                                   imp.images, unsupported))
             obj_key = _key(f"{mesh.name or f'mesh{node.mesh}'}_{j}", taken_o, "mesh")
             imp.meshes[obj_key] = baked
+            if uvs is not None:
+                imp.uvs[obj_key] = uvs
             imp.data["objects"].append({"shape": "mesh", "file": f"{obj_key}.ply",
                                         "material": material_keys[prim.material]})
     imp.unsupported = sorted(unsupported)
@@ -785,10 +872,18 @@ def write_meshes(imp: Imported, folder: Path) -> None:
     for name, (p, n, f) in imp.meshes.items():
         mesh = trimesh.Trimesh(vertices=np.asarray(p, np.float32), faces=np.asarray(f, np.int64),
                                vertex_normals=np.asarray(n, np.float32), process=False)
-        data = trimesh.exchange.ply.export_ply(mesh, encoding="binary", vertex_normal=True)
+        uvs = imp.uvs.get(name)
+        if uvs is not None:  # as u, v properties, glTF's convention as stored (Mitsuba reads them)
+            mesh.vertex_attributes["u"] = np.asarray(uvs[:, 0], np.float32)
+            mesh.vertex_attributes["v"] = np.asarray(uvs[:, 1], np.float32)
+        data = trimesh.exchange.ply.export_ply(mesh, encoding="binary", vertex_normal=True,
+                                               include_attributes=uvs is not None)
         target = folder / f"{name}.ply"
         with tempfiles.writing(target) as tmp:
             Path(tmp).write_bytes(data)
+    for name, image in imp.images.items():
+        with tempfiles.writing(folder / name) as tmp:
+            Path(tmp).write_bytes(image)
 
 
 def cached_folder(path: Path) -> Path:
@@ -843,7 +938,8 @@ def converted(path) -> tuple[Imported, Path]:
     path = Path(path)
     imp = import_asset(path, strict=strict())
     folder = cached_folder(path).resolve()
-    if not all((folder / f"{name}.ply").is_file() for name in imp.meshes):
+    if not (all((folder / f"{name}.ply").is_file() for name in imp.meshes)
+            and all((folder / name).is_file() for name in imp.images)):
         write_meshes(imp, folder)
     return imp, folder
 

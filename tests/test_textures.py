@@ -170,3 +170,84 @@ def test_cli_one_line_exit_2(tmp_path):
     assert proc.returncode == 2, proc.stderr
     assert len(proc.stderr.strip().splitlines()) == 1
     assert "base_color_texture" in proc.stderr and not (tmp_path / "x.png").exists()
+
+
+# --- glTF assets with a baseColorTexture (scenes/importers.py) ----------------------------------
+
+def _png_bytes(tmp_path) -> bytes:
+    checker(tmp_path / "c.png", n=4, size=32)
+    return (tmp_path / "c.png").read_bytes()
+
+
+def _textured_quad(tmp_path, how: str):
+    """A quad facing +z, TEXCOORD_0 over [0, 2] (the texture repeats twice), a checkerboard in
+    the way ``how`` says: "view" (a bufferView, .glb), "data" (a data URI), "file" (beside it)."""
+    import base64
+
+    from asset_helpers import Doc
+
+    doc = Doc()
+    p = np.array([[-1, -1, 0], [1, -1, 0], [1, 1, 0], [-1, 1, 0]], np.float32)
+    n = np.array([[0, 0, 1]] * 4, np.float32)
+    uv = np.array([[0, 2], [2, 2], [2, 0], [0, 0]], np.float32)
+    attrs = {"POSITION": doc.accessor(p), "NORMAL": doc.accessor(n), "TEXCOORD_0": doc.accessor(uv)}
+    ia = doc.accessor(np.array([0, 1, 2, 0, 2, 3], np.uint16))
+    png = _png_bytes(tmp_path)
+    if how == "view":
+        image = {"bufferView": doc.view(png), "mimeType": "image/png"}
+    elif how == "data":
+        image = {"uri": "data:image/png;base64," + base64.b64encode(png).decode()}
+    else:
+        (tmp_path / "albedo.png").write_bytes(png)
+        image = {"uri": "albedo.png"}
+    doc.json["images"] = [image]
+    doc.json["textures"] = [{"source": 0}]
+    doc.json["materials"] = [{"name": "board", "pbrMetallicRoughness": {
+        "baseColorFactor": [0.9, 0.8, 0.7, 1], "metallicFactor": 0.0, "roughnessFactor": 0.5,
+        "baseColorTexture": {"index": 0}}}]
+    doc.mesh(attrs, indices=ia, material=0)
+    doc.node(mesh=0)
+    doc.json["extensions"] = {"KHR_lights_punctual": {"lights": [
+        {"type": "point", "intensity": 8.0}, {"type": "directional", "intensity": 1.0}]}}
+    doc.node(translation=[0.4, 0.6, 2.5], extensions={"KHR_lights_punctual": {"light": 0}})
+    doc.node(extensions={"KHR_lights_punctual": {"light": 1}})
+    doc.json["cameras"] = [{"type": "perspective", "perspective": {"yfov": 0.9, "znear": 0.01}}]
+    doc.node(camera=0, translation=[0.0, 0.0, 2.6])
+    return doc.save(tmp_path / ("quad.glb" if how == "view" else "quad.gltf"),
+                    "glb" if how == "view" else "data")
+
+
+@pytest.mark.parametrize("how", ["view", "data", "file"])
+def test_imported_texture_null_test_under_delta_lights(tmp_path, how):
+    from lightcheck.scenes import importers
+
+    path = _textured_quad(tmp_path, how)
+    imp = importers.import_asset(path)
+    assert not any("Texture" in u for u in imp.unsupported), imp.unsupported
+    scene = scenes.with_overrides(scenes.load(path), {
+        "local.preset": "physical", "effects.shadows": False, "camera.resolution": [48, 48],
+        "camera.spp": 1})
+    (material,) = scene.materials.values()
+    assert material.base_color_texture is not None
+    local = localmodel.Renderer(scene).render()
+    ref = reference.Renderer(scene).render()
+    agree = metrics.agreement(local, ref, rtol=1e-4, atol=1e-6)
+    assert agree["share_within"] >= 0.999, agree
+    # repeat: TEXCOORD_0 over [0, 2] shows the 4 x 4 board twice across: 8 squares per row
+    row = local[24, 6:42].mean(axis=-1)
+    on = row > np.median(row)
+    assert 6 <= np.count_nonzero(on[1:] != on[:-1]) <= 9
+
+
+def test_import_writes_the_image_beside_the_meshes(tmp_path, capsys):
+    from lightcheck.cli import main
+
+    path = _textured_quad(tmp_path, "view")
+    out = tmp_path / "out" / "quad.toml"
+    out.parent.mkdir()
+    assert main(["import", str(path), "--out", str(out)]) == 0
+    text = out.read_text()
+    assert 'base_color_texture = "quad_meshes/board_base_color.png"' in text
+    assert (out.parent / "quad_meshes" / "board_base_color.png").is_file()
+    scene = scenes.load(out)
+    assert scene.materials["board"].base_color_texture.endswith("board_base_color.png")

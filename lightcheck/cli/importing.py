@@ -18,6 +18,8 @@ def scene_text(imp: importers.Imported, meshes: str) -> str:
     """The scene's TOML, its meshes in the folder ``meshes`` (relative to the scene file)."""
     data = dict(imp.data)
     data["objects"] = [{**o, "file": f"{meshes}/{o['file']}"} for o in data["objects"]]
+    data["materials"] = {k: {**m, "base_color_texture": f"{meshes}/{m['base_color_texture']}"}
+                         if "base_color_texture" in m else m for k, m in data["materials"].items()}
     order = ["format", "title", "description", "camera", "materials", "objects", "lights"]
     data = {k: data[k] for k in order if k in data}
     head = [f"# Imported from {imp.source.name} by lightcheck import ({imp.importer}); docs/import.md"]
