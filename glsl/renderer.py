@@ -22,6 +22,7 @@ from pathlib import Path
 import numpy as np
 
 from lightcheck.scenes import geometry
+from lightcheck.scenes.errors import SceneError
 
 from . import camera, interface, program
 from .config import GlslConfig, from_scene
@@ -70,6 +71,12 @@ class Renderer:
     def __init__(self, scene, *, shaders=None, config: GlslConfig | None = None):
         import moderngl
 
+        for key, material in scene.materials.items():  # not sampled here yet (docs/glsl.md)
+            if geometry.texture_of(material) is not None and any(
+                    o.material == key for o in scene.objects):
+                raise SceneError(f"{scene._source or 'scene'}: materials.{key}.base_color_texture: "
+                                 "the GLSL renderer does not sample textures yet (the local model "
+                                 "and the reference do)")
         self.scene = scene
         self.config = config or from_scene(scene)
         self.spp = self.config.spp or scene.camera.spp

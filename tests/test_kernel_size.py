@@ -223,3 +223,22 @@ def test_microfacet_code_only_with_gltf_materials(scene_from):
     assert pixel_operations(scene_from, "gltf mapped", physical(microfacet="blinn-phong"),
                             text=gltf_text) == pixel_operations(
         scene_from, "its Blinn-Phong by hand", text=by_hand)
+
+
+def test_texture_code_only_with_textures(scene_from, tmp_path):
+    """A base-colour texture is traced only where an object's material has one: an unused
+    textured material changes nothing, a textured one on the plane adds the lookup."""
+    import numpy as np
+    from PIL import Image
+
+    image = tmp_path / "albedo.png"
+    Image.fromarray(np.arange(4 * 4 * 3, dtype=np.uint8).reshape(4, 4, 3) * 5).save(image)
+    gltf_text = _with_material_b(SCENE.format(ks_a=0.3, ks_b=0.3, model_b="phong", second=POINT),
+                                 GLTF_B)
+    gltf = pixel_operations(scene_from, "gltf (no texture)", text=gltf_text)
+    textured = GLTF_B.replace("[materials.b]", "[materials.t]") + f'base_color_texture = "{image}"\n'
+    unused = gltf_text.replace("[[objects]]", textured + "\n[[objects]]", 1)
+    assert pixel_operations(scene_from, "gltf + unused texture", text=unused) == gltf
+    on_plane = unused.replace('shape = "plane"\nmaterial = "a"', 'shape = "plane"\nmaterial = "t"')
+    assert on_plane != unused
+    assert pixel_operations(scene_from, "gltf + textured plane", text=on_plane) > gltf

@@ -251,3 +251,14 @@ def test_import_writes_the_image_beside_the_meshes(tmp_path, capsys):
     assert (out.parent / "quad_meshes" / "board_base_color.png").is_file()
     scene = scenes.load(out)
     assert scene.materials["board"].base_color_texture.endswith("board_base_color.png")
+
+
+def test_glsl_refuses_a_textured_scene_in_one_line(tmp_path):
+    from lightcheck import glsl
+
+    (tmp_path / "tex").mkdir()
+    checker(tmp_path / "tex" / "albedo.png")
+    scene = scenes.load(write(tmp_path))
+    with pytest.raises(SceneError, match=r"materials.checker.base_color_texture: the GLSL renderer "
+                                         r"does not sample textures yet"):
+        glsl.Renderer(scene)
