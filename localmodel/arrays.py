@@ -53,8 +53,8 @@ class SceneArrays:
     #: base-colour textures (``traced.textures``; placeholders without): per-vertex texture
     #: coordinates (0 on untextured objects), per object 1 + its index in ``textures`` (0: none),
     #: and each texture's linear texels, filtered as the reference's ``bitmap`` (textures.py)
-    uvs: mi.Point2f = None  # type: ignore[assignment]
-    texture_id: mi.UInt32 = None  # type: ignore[assignment]
+    uvs: mi.Point2f = None
+    texture_id: mi.UInt32 = None
     textures: tuple = ()
 
 

@@ -71,11 +71,12 @@ def bsdf_dict(base_color, metallic: float = 0.0, roughness: float = 0.5, ior: fl
          "ior": _unit_float("ior", ior, 1.0, 1e30)}
     if texture is not None:
         import mitsuba as mi
+
         from lightcheck.scenes import textures
 
-        d["base_color_texture"] = {"type": "bitmap", "bitmap": mi.Bitmap(np.array(texture, np.float32)), "raw": True,
-                                   "filter_type": textures.FILTER, "wrap_mode": textures.WRAP,
-                                   "accel": False}
+        d["base_color_texture"] = {"type": "bitmap", "bitmap": mi.Bitmap(np.array(texture, np.float32)),
+                                   "raw": True, "filter_type": textures.FILTER,
+                                   "wrap_mode": textures.WRAP, "accel": False}
     return d
 
 
