@@ -35,15 +35,14 @@ def face_colors(frame, positions: mi.Point3f, normals: mi.Vector3f) -> mi.Color3
     n = dr.select(degenerate, mean_normal, frame.to_world_normal(a, n_face))
 
     v = safe_normalize(mi.Point3f(frame.traced.eye) - centroid, n)
-    uv = None
-    if frame.traced.textures:  # the texture at the face's centroid, where it is lit
-        corners = [dr.gather(mi.Point2f, data.uvs, i) for i in idx]
-        uv = (corners[0] + corners[1] + corners[2]) * (1.0 / 3.0)
-    material = frame.material(obj, uv=uv)
+    material = frame.material(obj)  # a texture modulates per pixel (shade_pixels)
     return shade(frame.traced, material, n, v, frame.incidences(centroid, n),
                  frame.occlusion(centroid, n))
 
 
 def shade_pixels(frame, hit, active: mi.Bool) -> mi.Color3f:
-    """A pixel takes its face's colour."""
-    return dr.gather(mi.Color3f, frame.vertices.face_colors, hit.face, active)
+    """A pixel takes its face's colour (times its texel, GL_MODULATE, with textures)."""
+    color = dr.gather(mi.Color3f, frame.vertices.face_colors, hit.face, active)
+    if frame.traced.textures:
+        color *= frame.texel(hit.obj, frame.hit_uv(hit, active), active)
+    return color

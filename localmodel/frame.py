@@ -98,13 +98,13 @@ class Frame:
 
         A scene with few distinct materials selects among them as constants
         (one gather of the material index); otherwise each field is gathered.
-        With base-colour textures (``traced.textures``) the texel at ``uv`` multiplies
-        base, Kd and Ka (:meth:`texel`); Ks (a mapped gltf's f0) keeps the factor's.
+        With base-colour textures (``traced.textures``) and ``uv`` given (Phong shading), the
+        texel at ``uv`` multiplies base, Kd and Ka (:meth:`texel`); Ks (a mapped gltf's f0)
+        keeps the factor's. Flat and Gouraud light with the factor and modulate per pixel.
         """
         material = self._material(obj, active)
-        if not self.traced.textures:
+        if not self.traced.textures or uv is None:
             return material
-        assert uv is not None, "a textured scene's pipelines pass the texture coordinates"
         t = self.texel(obj, uv, active)
         for name in ("kd", "ka", "base"):
             if getattr(material, name) is not None:

@@ -16,11 +16,14 @@ from .numerics import safe_normalize
 def vertex_colors(frame, p: mi.Point3f, n: mi.Vector3f) -> mi.Color3f:
     """The lit colour of every vertex (a kernel over vertices), at world-space P_v, N_v."""
     v = safe_normalize(mi.Point3f(frame.traced.eye) - p, n)
-    uv = frame.arrays.uvs if frame.traced.textures else None  # each vertex's own
-    material = frame.material(frame.arrays.vertex_object, uv=uv)
+    material = frame.material(frame.arrays.vertex_object)  # a texture modulates per pixel
     return shade(frame.traced, material, n, v, frame.incidences(p, n), frame.occlusion(p, n))
 
 
 def shade_pixels(frame, hit, active: mi.Bool) -> mi.Color3f:
-    """Barycentric interpolation of the three vertex colours."""
-    return hit.interpolate(frame.vertices.vertex_colors, active)
+    """Barycentric interpolation of the three vertex colours (times the pixel's texel,
+    GL_MODULATE, with textures)."""
+    color = hit.interpolate(frame.vertices.vertex_colors, active)
+    if frame.traced.textures:
+        color *= frame.texel(hit.obj, frame.hit_uv(hit, active), active)
+    return color

@@ -265,19 +265,21 @@ def test_glsl_refuses_a_textured_scene_in_one_line(tmp_path):
 
 
 @pytest.mark.parametrize("shading", ["flat", "gouraud"])
-def test_flat_and_gouraud_sample_at_faces_and_vertices(tmp_path, shading):
-    """Flat shading takes the texel at each face's centroid, Gouraud at each vertex: on a plane
-    of 8 x 8 squares under a 2 x 2 board, a face's colour is its centroid's texel (x factor)."""
+def test_flat_and_gouraud_modulate_per_pixel(tmp_path, shading):
+    """Flat and Gouraud light with the constant factor, then each pixel's colour is multiplied
+    by its texel (GL_MODULATE): the textured image is the untextured one times the texture,
+    whose two linear values are sRGB 230 and 20 -> 0.79 and 0.0070."""
+    from lightcheck.scenes import textures
     from local_helpers import physical
 
     (tmp_path / "tex").mkdir()
     checker(tmp_path / "tex" / "albedo.png", n=2, size=16)
-    path = write(tmp_path)
-    path.write_text(path.read_text().replace('shape = "plane"', 'shape = "plane"\ndetail = 8'))
-    scene = scenes.load(path)
-    textured = localmodel.Renderer(scene, config=physical(shading=shading)).render().mean(axis=-1)
+    scene = scenes.load(write(tmp_path))
+    textured = localmodel.Renderer(scene, config=physical(shading=shading)).render()
     plain = localmodel.Renderer(scenes.load(write(tmp_path, extra="")),
-                                config=physical(shading=shading)).render().mean(axis=-1)
-    ratio = textured[8:40, 8:40] / np.maximum(plain[8:40, 8:40], 1e-9)
-    # the board's two linear values: sRGB 230 and 20 -> 0.79 and 0.0070
-    assert np.percentile(ratio, 90) > 0.5 and np.percentile(ratio, 10) < 0.2
+                                config=physical(shading=shading)).render()
+    lit = plain[8:40, 8:40] > 1e-3
+    ratio = textured[8:40, 8:40][lit] / plain[8:40, 8:40][lit]
+    bright, dark = textures.linear(tmp_path / "tex" / "albedo.png")[[0, 0], [0, 8], 0]
+    assert np.isclose(np.percentile(ratio, 95), bright, rtol=1e-3)
+    assert np.isclose(np.percentile(ratio, 5), dark, rtol=1e-2)
