@@ -358,12 +358,15 @@ def _textures(scene: Scene, objects: list, name: str, base_dir: Path, roots: tup
         textures.check(path, where)
         materials[key] = material.model_copy(update={"base_color_texture": str(path)})
     for i, obj in enumerate(objects):
-        material = materials[obj.material]
-        if (getattr(material, "base_color_texture", None) is not None and obj.file is None
-                and obj.shape not in meshes.TEXTURED_SHAPES):
+        if getattr(materials[obj.material], "base_color_texture", None) is None:
+            continue
+        if obj.file is None and obj.shape not in meshes.TEXTURED_SHAPES:
             raise _error(f"{name}: objects[{i}].shape: a {obj.shape} has no texture coordinates, "
                          f"but its material {obj.material} has a base_color_texture (textured: "
                          f"{', '.join(meshes.TEXTURED_SHAPES)} and meshes with UVs)")
+        if obj.file is not None and not meshcheck.inspect(obj.file).texcoords:
+            raise _error(f"{name}: objects[{i}].file: {shorten(Path(obj.file).name)} has no texture "
+                         f"coordinates, but its material {obj.material} has a base_color_texture")
     return materials
 
 

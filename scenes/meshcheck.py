@@ -46,6 +46,8 @@ class MeshInfo:
     """What a mesh file holds, counted without a native loader."""
     vertices: int
     triangles: int
+    #: the file has texture coordinates (PLY u/v, s/t or texture_u/v properties; OBJ vt lines)
+    texcoords: bool = False
 
 
 def _stat_key(path: Path):
@@ -276,7 +278,10 @@ def _ply(data: bytes, max_faces: int | None) -> MeshInfo:
             faces, offset = _face_lists(e, fmt, data, offset, vertices)
         else:
             offset = _skip(e, fmt, data, offset)
-    return MeshInfo(vertices, _check_faces(faces, vertices, "face"))
+    props = {name for name, _ in elements[names.index("vertex")].props}
+    uv = any({u, v} <= props for u, v in (("u", "v"), ("s", "t"), ("texture_u", "texture_v"),
+                                          ("texture_s", "texture_t")))
+    return MeshInfo(vertices, _check_faces(faces, vertices, "face"), uv)
 
 
 def _check_faces(faces, vertices: int, what: str) -> int:
@@ -345,4 +350,4 @@ def _obj(data: bytes) -> MeshInfo:
         raise ValueError("it has no vertices")
     if triangles == 0:
         raise ValueError("it has no triangles")
-    return MeshInfo(counts[b"v"], triangles)
+    return MeshInfo(counts[b"v"], triangles, counts[b"vt"] > 0)

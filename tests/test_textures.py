@@ -158,9 +158,12 @@ def test_mesh_file_without_texture_coordinates(tmp_path):
     (tmp_path / "tri.obj").write_text("v 0 0 0\nv 1 0 0\nv 0 0 -1\nf 1 2 3\n")
     path = write(tmp_path)
     path.write_text(path.read_text().replace('shape = "plane"', 'shape = "mesh"\nfile = "tri.obj"'))
-    scene = scenes.load(path)
-    with pytest.raises(SceneError, match=r"objects\[0\].material: tri.obj has no texture coordinates"):
-        localmodel.Renderer(scene).render()
+    line = _refused(path)
+    assert "objects[0].file: tri.obj has no texture coordinates" in line
+    # with vt lines it loads, and renders (Mitsuba flips an .obj's v: docs/scene-format.md)
+    (tmp_path / "tri.obj").write_text("v 0 0 0\nv 1 0 0\nv 0 0 -1\nvt 0 0\nvt 1 0\nvt 0 1\n"
+                                      "f 1/1 2/2 3/3\n")
+    assert localmodel.Renderer(scenes.load(path)).render().max() > 0
 
 
 def test_cli_one_line_exit_2(tmp_path):
