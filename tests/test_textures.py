@@ -286,3 +286,18 @@ def test_flat_and_gouraud_modulate_per_pixel(tmp_path, shading):
     bright, dark = textures.linear(tmp_path / "tex" / "albedo.png")[[0, 0], [0, 8], 0]
     assert np.isclose(np.percentile(ratio, 95), bright, rtol=1e-3)
     assert np.isclose(np.percentile(ratio, 5), dark, rtol=1e-2)
+
+
+def test_cache_keys_follow_the_texture_content(tmp_path):
+    """The reference cache and the measurement cache key on the image's content, not its path."""
+    from lightcheck.reference import cache
+    from lightcheck.report import cards_cache
+
+    (tmp_path / "tex").mkdir()
+    checker(tmp_path / "tex" / "albedo.png", n=4)
+    path = write(tmp_path)
+    before = (cache.canonical(scenes.load(path)), cards_cache.scene_content(scenes.load(path)))
+    assert "sha256" in before[0]["materials"]["checker"]["base_color_texture"]
+    checker(tmp_path / "tex" / "albedo.png", n=2)
+    after = (cache.canonical(scenes.load(path)), cards_cache.scene_content(scenes.load(path)))
+    assert before[0] != after[0] and before[1] != after[1]
