@@ -35,11 +35,14 @@ def face_colors(frame, positions: mi.Point3f, normals: mi.Vector3f) -> mi.Color3
     n = dr.select(degenerate, mean_normal, frame.to_world_normal(a, n_face))
 
     v = safe_normalize(mi.Point3f(frame.traced.eye) - centroid, n)
-    material = frame.material(obj)
+    material = frame.material(obj)  # a texture modulates per pixel (shade_pixels)
     return shade(frame.traced, material, n, v, frame.incidences(centroid, n),
                  frame.occlusion(centroid, n))
 
 
 def shade_pixels(frame, hit, active: mi.Bool) -> mi.Color3f:
-    """A pixel takes its face's colour."""
-    return dr.gather(mi.Color3f, frame.vertices.face_colors, hit.face, active)
+    """A pixel takes its face's colour (times its texel, GL_MODULATE, with textures)."""
+    color = dr.gather(mi.Color3f, frame.vertices.face_colors, hit.face, active)
+    if frame.traced.textures:
+        color *= frame.texel(hit.obj, frame.hit_uv(hit, active), active)
+    return color
