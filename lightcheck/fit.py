@@ -184,7 +184,9 @@ class _FitFrame(frame_module.Frame):
     """A frame whose materials are read from differentiable values (one per distinct material)."""
     values: dict = field(default_factory=dict)   # (kind, index) -> Dr.Jit value
 
-    def material(self, obj: mi.UInt32, active: mi.Bool | bool = True) -> SurfaceMaterial:
+    def _material(self, obj: mi.UInt32, active: mi.Bool | bool = True) -> SurfaceMaterial:
+        """The frame's untextured material with the fitted fields (``Frame.material`` applies
+        a base-colour texture on top, as for the given values)."""
         traced = self.traced
         distinct = traced.distinct_materials
         index = dr.gather(mi.UInt32, self.arrays.material_index, obj, active) \
@@ -209,7 +211,7 @@ class _FitFrame(frame_module.Frame):
                   for kind in ("kd", "ks", "ka", "shininess")}
         # the rest (blinn, the albedo rows and tables, a glTF material's own fields) as the
         # frame reads them
-        return replace(super().material(obj, active), **fields)
+        return replace(super()._material(obj, active), **fields)
 
 
 def _pixel_means(colors: mi.Color3f, spp: int) -> mi.Color3f:
