@@ -148,12 +148,12 @@ class FitResult:
                        kept_given=True, image=fitter.given_image)
 
 
-def _material_names(scene, distinct) -> list[str]:
+def _material_names(scene, distinct, config=None) -> list[str]:
     """A name for each distinct material: the first of the scene's names with its values."""
     names: list[str] = [""] * len(distinct)
-    index = {replace(m, albedo_row=0): i for i, m in enumerate(distinct)}
+    index = {replace(m, albedo_row=0, gltf_row=0): i for i, m in enumerate(distinct)}
     for o in scene.objects:
-        i = index[MaterialConstants.of(scene.material_of(o))]
+        i = index[MaterialConstants.of(scene.material_of(o), config)]
         if not names[i]:
             names[i] = o.material if isinstance(o.material, str) else f"m{i}"
     return names
@@ -164,7 +164,10 @@ def free_parameters(scene, traced) -> list[Parameter]:
     need = traced.material_fields()
     params: list[Parameter] = []
     for i, (m, name) in enumerate(zip(traced.distinct_materials,
-                                      _material_names(scene, traced.distinct_materials))):
+                                      _material_names(scene, traced.distinct_materials,
+                                                      traced.config))):
+        if m.gltf:  # its own BRDF (base colour, metallic, roughness): no classic parameter
+            continue
         params.append(Parameter(f"material.{name}.kd", "kd", i, m.kd))
         if m.has_specular:
             params.append(Parameter(f"material.{name}.ks", "ks", i, m.ks))
@@ -181,7 +184,9 @@ class _FitFrame(frame_module.Frame):
     """A frame whose materials are read from differentiable values (one per distinct material)."""
     values: dict = field(default_factory=dict)   # (kind, index) -> Dr.Jit value
 
-    def material(self, obj: mi.UInt32, active: mi.Bool | bool = True) -> SurfaceMaterial:
+    def _material(self, obj: mi.UInt32, active: mi.Bool | bool = True) -> SurfaceMaterial:
+        """The frame's untextured material with the fitted fields (``Frame.material`` applies
+        a base-colour texture on top, as for the given values)."""
         traced = self.traced
         distinct = traced.distinct_materials
         index = dr.gather(mi.UInt32, self.arrays.material_index, obj, active) \
@@ -204,11 +209,9 @@ class _FitFrame(frame_module.Frame):
         need = traced.material_fields()
         fields = {kind: pick(lambda k, kind=kind: value(kind, k)) if need[kind] else None
                   for kind in ("kd", "ks", "ka", "shininess")}
-        blinn = pick(lambda k: mi.Bool(distinct[k].blinn)) if need["blinn"] else None
-        row = pick(lambda k: mi.UInt32(distinct[k].albedo_row)) if need["albedo_row"] else None
-        return SurfaceMaterial(**fields, blinn=blinn, albedo_row=row,
-                               albedo_tables=self.arrays.albedo_tables if traced.uses_albedo
-                               else None)
+        # the rest (blinn, the albedo rows and tables, a glTF material's own fields) as the
+        # frame reads them
+        return replace(super()._material(obj, active), **fields)
 
 
 def _pixel_means(colors: mi.Color3f, spp: int) -> mi.Color3f:
@@ -374,6 +377,11 @@ class Fitter:
             raise FitError(f"budget: {budget} s: need more than 0 seconds")
         if not self.parameters:
             raise FitError("nothing to fit: the scene has no free material or light parameter")
+        if not self.traced.lights and len(self.traced.distinct_materials) == 1:
+            # ambient_sphere (no light, one material): the first gradient corrupted the heap
+            # (MemoryError, then free()/munmap_chunk aborts); cause not found (docs/fitting.md)
+            raise FitError("nothing to fit: a scene without lights and with one material is "
+                           "not fitted (its gradient crashed Dr.Jit)")
         rates = {p.key: dict(LEARNING_RATES, **(learning_rates or {}))[p.kind]
                  for p in self.parameters}
         start = time.perf_counter()
@@ -387,6 +395,9 @@ class Fitter:
         since, decays = 0, 0   # steps since the best loss last improved by CONVERGED; halvings
         for step in range(iterations):
             loss = self.loss({k: opt[k] for k in keys})
+            if step == 0 and not dr.grad_enabled(loss):  # before dr.backward, which refuses it
+                raise FitError("nothing to fit: no free parameter changes the image "
+                               "(the loss does not depend on any)")
             dr.backward(loss)
             value = float(loss[0])
             grads = [np.array(dr.grad(opt[k])) for k in keys]
@@ -552,9 +563,16 @@ def fit_rungs(scene, ref: np.ndarray, names=None, iterations: int = DEFAULT_ITER
         ladder = [r for r in ladder if r[0] in names]
     mask = stage_module.covered_mask(scene)
     out = []
+    nothing = []  # the rungs no free parameter changes (one reason per rung)
     for name, s, config in ladder:
         fitter = Fitter(s, config, ref, mask, bounds=bounds, free=free, loss=loss)
-        result = fitter.run(iterations, budget)
+        try:
+            result = fitter.run(iterations, budget)
+        except FitError as exc:  # this rung has nothing to fit: as given (others may have)
+            if not str(exc).startswith("nothing to fit") or len(ladder) == 1:
+                raise
+            nothing.append(str(exc))
+            result = _nothing_to_fit(fitter, str(exc))
         given = metrics.compare(fitter.given_image, ref, hdr_flip=hdr_flip, mask=mask)
         fitted = given if result.kept_given else \
             metrics.compare(result.image, ref, hdr_flip=hdr_flip, mask=mask)
@@ -563,7 +581,17 @@ def fit_rungs(scene, ref: np.ndarray, names=None, iterations: int = DEFAULT_ITER
         out.append(RungFit(name, config, given, fitted, result))
         if progress:
             progress()
+    if len(nothing) == len(ladder):
+        raise FitError(nothing[0])
     return out
+
+
+def _nothing_to_fit(fitter: Fitter, why: str) -> FitResult:
+    """A rung no free parameter changes: its as-given values, 0 steps, ``stopped`` says why."""
+    given = {p.key: _plain(p.given) for p in fitter.parameters}
+    loss = fitter.image_loss(fitter.given_image)
+    return FitResult({k: {"given": v, "fitted": v} for k, v in given.items()}, loss, loss, 0, [],
+                     True, why, 0.0, fitter.scene, kept_given=True, image=fitter.given_image)
 
 
 # -- a diagnosis for a failing image ------------------------------------------------------

@@ -11,7 +11,7 @@ from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from .. import ablate, accuracy, sweeps
+from .. import ablate, accuracy, fit, sweeps
 from ..compare import against, compare, render_timed
 from ..local_renders import LocalRenders
 from ..reference import ReferenceInfo
@@ -41,6 +41,7 @@ class SceneMeasurement:
     times: dict = field(default_factory=dict)  # compare_ms, ablation_ms, sweep_ms (, glsl_ms)
     glsl: Comparison | None = None  # the GLSL render against the same reference (glsl_column)
     renders: dict = field(default_factory=dict)  # local renders made and reused
+    fits: list = field(default_factory=list)  # fit.RungFit.as_dict() of the rungs fitted (fit_rungs)
 
     @property
     def match(self) -> dict:
@@ -59,17 +60,79 @@ class SceneMeasurement:
         return floor[-1].spp if floor else None
 
 
+#: The report's fit of a rung (docs/fitting.md "In the report"): at most FIT_ITERATIONS Adam
+#: steps or FIT_BUDGET_S seconds (Dr.Jit's compilation included), at the card's resolution;
+#: the card shows SSIM and FLIP, so no HDR-FLIP is computed for the fits.
+FIT_ITERATIONS = 30
+FIT_BUDGET_S = 3.0
+#: Only rungs that cost this much (dFLIP or dSSIM against the physical rung, covered pixels)
+#: are fitted, and ``classic`` always: a rung that costs nothing has nothing to recover.
+FIT_MIN_COST = 0.02
+
+
+def rungs_to_fit(scene, ladder: dict) -> list[str]:
+    """The rungs of the fit's ladder (:func:`lightcheck.fit.rung_names`) the report fits: the
+    ablation ladder's rungs of that name costing at least :data:`FIT_MIN_COST`, and classic."""
+    costly = {r["name"] for r in ladder["rungs"]
+              if max(r.get("flip_cost") or 0.0, r.get("ssim_cost") or 0.0) >= FIT_MIN_COST}
+    return [n for n in fit.rung_names(scene) if n == "classic" or n in costly]
+
+
+#: The fit runs at most this wide: the card's resolution divided by the smallest whole factor
+#: that gets there (the reference box-averaged by it: with the box filter that is the
+#: reference at the smaller size); at the card's 384x216 one step took more than the budget.
+FIT_MAX_WIDTH = 128
+
+
+def fit_factor(width: int, height: int) -> int:
+    """The smallest factor dividing both sides that brings the width to FIT_MAX_WIDTH (1: none)."""
+    for f in range(max(1, -(-width // FIT_MAX_WIDTH)), width + 1):
+        if width % f == 0 and height % f == 0:
+            return f
+    return 1
+
+
+def fit_ladder(scene, comparison: Comparison, ladder: dict, use_cache: bool) -> list[dict]:
+    """The fitted cost of each rung of :func:`rungs_to_fit`, at the card's resolution over
+    :func:`fit_factor`, cached (``fit.cached_rung_fits``, keyed by scene, rung, reference and
+    code) where the reference has a cache key. Each dict has the ``resolution`` it was fitted at."""
+    from lightcheck import scenes
+
+    names = rungs_to_fit(scene, ladder)
+    if not names:
+        return []
+    width, height = scene.camera.resolution
+    f = fit_factor(width, height)
+    ref = comparison.reference
+    if f > 1:
+        scene = scenes.with_overrides(scene, {"camera.resolution": [width // f, height // f]},
+                                      name="the report's fit")
+        ref = ref.reshape(height // f, f, width // f, f, ref.shape[-1]).mean(axis=(1, 3))
+    ref_key = comparison.reference_info.details.get("key")
+    try:
+        if use_cache and ref_key:
+            out = fit.cached_rung_fits(scene, ref, f"{ref_key}/{f}", names, FIT_ITERATIONS,
+                                       FIT_BUDGET_S, hdr_flip=False)
+        else:
+            out = [dict(r.as_dict(), cached=False) for r in
+                   fit.fit_rungs(scene, ref, names, FIT_ITERATIONS, FIT_BUDGET_S, hdr_flip=False)]
+    except fit.FitError:  # nothing to fit on any rung (a scene without lights): no column
+        return []
+    return [dict(d, resolution=[width // f, height // f]) for d in out]
+
+
 def sweep_steps(sampler: str, max_spp: int) -> int:
     """How many steps the sweep reports: the spp ladder's counts and the noise floor."""
     return len(accuracy.spp_ladder(sampler, max_spp)) + 1
 
 
 def measure_scene(path: Path, scene, *, repeats: int, use_cache: bool, steps,
-                  glsl: bool = False) -> SceneMeasurement:
+                  glsl: bool = False, fits: bool = True) -> SceneMeasurement:
     """Compare, ablate and sweep one scene; ``steps`` is a tqdm bar advanced as it goes.
 
     ``glsl``: also render it with GLSL (the scene's ``[glsl]`` shaders, else the built-in
-    ones) and measure that against the same reference.
+    ones) and measure that against the same reference. ``fits``: fit the costly rungs'
+    parameters to the reference (:func:`fit_ladder`; ``report --no-fit`` turns it off).
     """
     times: dict[str, float] = {}
     renders = LocalRenders(repeats)  # a render equal to another of this scene's is made once
@@ -93,6 +156,11 @@ def measure_scene(path: Path, scene, *, repeats: int, use_cache: bool, steps,
                                   repeats=repeats, use_cache=use_cache,
                                   progress=lambda: steps.update(1), renders=renders)
     steps.update(len(lad.left_out))
+    fitted = []
+    if fits:
+        steps.set_postfix_str("fit")
+        with clock(times, "fit_ms"):
+            fitted = fit_ladder(scene, comparison, lad.as_dict(), use_cache)
     meta = comparison.reference_info.details
     max_spp = int(ref_info.spp)
     counts = sweep_steps(ref_info.sampler, max_spp)
@@ -111,4 +179,4 @@ def measure_scene(path: Path, scene, *, repeats: int, use_cache: bool, steps,
     return SceneMeasurement(path, scene, comparison, lad, points + mc_points, mc_info, times,
                             glsl_comparison,
                             {"rendered": renders.rendered, "reused": renders.reused,
-                             "figures_reused": renders.figures_reused})
+                             "figures_reused": renders.figures_reused}, fitted)
