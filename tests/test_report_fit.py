@@ -9,9 +9,9 @@ import json
 import re
 
 import pytest
-from report_helpers import DELTA_SCENE, cache_at
 
 from lightcheck.cli import main
+from report_helpers import DELTA_SCENE, cache_at
 
 
 @pytest.fixture(scope="module")
