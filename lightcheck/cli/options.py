@@ -3,20 +3,18 @@
 from __future__ import annotations
 
 import argparse
-import sys
 from importlib import metadata
 from pathlib import Path
 
 from lightcheck import scenes
 from lightcheck.scenes import tempfiles
 
-from .. import renderers
+from .. import renderers, scene_options
 
 EXIT_OK, EXIT_FAIL, EXIT_INPUT, EXIT_SETUP = 0, 1, 2, 3
 
 
-class InputError(Exception):
-    """Bad user input; the message is the one line to print."""
+InputError = scene_options.InputError  # bad user input; the message is the one line to print
 
 
 def version_text() -> str:
@@ -60,13 +58,13 @@ def add_scene_argument(p: argparse.ArgumentParser) -> None:
 
 
 def progress(args, desc: str, total: int | None = None, unit: str = "step"):
-    """A tqdm bar on stderr, silent under ``--json`` (stdout is then one JSON object),
-    ``--quiet``, and when stderr is not a terminal (a log or a pipe gets no bar lines)."""
-    from tqdm import tqdm
+    """Progress on stderr (:func:`lightcheck.progress.bar`): a tqdm bar on a terminal, a
+    line a minute in a log (no carriage returns); silent under ``--json`` (stdout is then one
+    JSON object) and ``--quiet``."""
+    from lightcheck.progress import bar
 
-    quiet = (getattr(args, "json", False) or getattr(args, "quiet", False)
-             or not (hasattr(sys.stderr, "isatty") and sys.stderr.isatty()))
-    return tqdm(total=total, desc=desc, unit=unit, file=sys.stderr, disable=quiet, leave=False)
+    quiet = getattr(args, "json", False) or getattr(args, "quiet", False)
+    return bar(desc=desc, total=total, unit=unit, enabled=not quiet)
 def add_allow_large(p: argparse.ArgumentParser) -> None:
     """``--allow-large`` on a sub-command too (``lightcheck render s.toml --allow-large``)."""
     p.add_argument("--allow-large", action="store_true", default=argparse.SUPPRESS,
@@ -93,13 +91,7 @@ def add_renderer_option(p: argparse.ArgumentParser) -> None:
 
 
 def parse_resolution(text: str) -> list[int]:
-    try:
-        w, h = (int(x) for x in text.lower().split("x"))
-    except ValueError:
-        raise InputError(f"--resolution {text}: expected WIDTHxHEIGHT, e.g. 256x144") from None
-    if w < 1 or h < 1:
-        raise InputError(f"--resolution {text}: width and height must be >= 1")
-    return [w, h]
+    return scene_options.parse_resolution(text, cli=True)
 
 
 #: The most warm runs ``--repeats`` may ask for (a median of 100 is as good as of a billion).
@@ -113,14 +105,9 @@ def check_repeats(value: int) -> int:
     return value
 
 
-def positive(value: int, option: str) -> int:
-    if value < 1:
-        raise InputError(f"{option} {value}: must be >= 1")
-    return value
-
-
 def load_scene(path: str, args) -> scenes.Scene:
-    """Load a scene file and apply --preset, --set and --resolution (validated again).
+    """Load a scene file and apply --preset, --set, --resolution and --spp, validated again
+    (:func:`lightcheck.scene_options.apply`, which the Python API uses too).
 
     A relative path in ``--set`` (``glsl.vertex=my.vert``) is relative to the scene file's
     folder, like the paths in the file (one rule; the error says so).
@@ -128,26 +115,13 @@ def load_scene(path: str, args) -> scenes.Scene:
     ``--spp`` sets ``camera.spp`` when the local model or GLSL renders; for
     the reference it is the reference's spp, passed on by the command.
     """
-    scene = scenes.load(path)
-    name = str(path)
-    if getattr(args, "preset", None):
-        # the whole table replaced: it means the current format's preset
-        scene = scene.model_copy(update={"local": scenes.schema.Local(preset=args.preset)}
-                                 ).as_written(scenes.schema.FORMAT)
-    overrides = dict(scenes.parse_override(a) for a in getattr(args, "overrides", []))
-    if overrides:  # a path given is relative to the scene file's folder, as the file's own
-        scene = scenes.with_overrides(scene, overrides, name=f"{name} (--set)",
-                                      base_dir=Path(path).parent)
-    if getattr(args, "resolution", None):
-        scene = scenes.with_overrides(scene, {"camera.resolution": parse_resolution(args.resolution)},
-                                      name=f"{name} (--resolution)")
-    if getattr(args, "spp", None) is not None:
-        positive(args.spp, "--spp")
-        width, height = scene.camera.resolution
-        scenes.limits.check_samples(f"{name}: ", width, height, args.spp, "--spp")
-        if getattr(args, "renderer", "local") != "reference":
-            scene = scenes.with_overrides(scene, {"camera.spp": args.spp}, name=f"{name} (--spp)")
-    return scene
+    return scene_options.apply(scenes.load(path), name=str(path),
+                               preset=getattr(args, "preset", None),
+                               overrides=getattr(args, "overrides", []),
+                               resolution=getattr(args, "resolution", None),
+                               spp=getattr(args, "spp", None),
+                               renderer=getattr(args, "renderer", "local"),
+                               base_dir=Path(path).parent, cli=True)
 
 
 def check_out_file(out: str) -> None:
