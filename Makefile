@@ -22,9 +22,11 @@ report: $(STAMP)
 render: $(STAMP)
 	$(VENV)/bin/python scripts/render_library.py --out reports/latest/renders
 
-# lint first (seconds): ruff (pyflakes, isort, a pycodestyle subset) and mypy, configured in pyproject.toml
+# lint first (seconds): ruff (pyflakes, isort, a pycodestyle subset), ruff's formatter (--check) and mypy,
+# configured in pyproject.toml; `.venv/bin/ruff format .` formats
 lint: $(STAMP)
 	$(VENV)/bin/ruff check .
+	$(VENV)/bin/ruff format --check .
 	$(VENV)/bin/mypy
 
 test: lint

@@ -52,13 +52,16 @@ from typing import Callable
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
+
 def stage_text(title: str, eye, target, res: int, spp: int) -> str:
     """The start of every benchmark scene (also benchmarks/scaling.py's): the camera, a dim
     ambient and the glossy ivory material of the objects."""
-    return (f'format = 2\ntitle = "{title}"\n[camera]\neye = {list(eye)}\ntarget = {list(target)}\n'
-            f"fov = 40.0\nresolution = [{res}, {res}]\nspp = {spp}\n"
-            "[ambient]\ncolor = [0.03, 0.03, 0.03]\n"
-            "[materials.ivory]\nkd = [0.7, 0.65, 0.55]\nks = [0.3, 0.3, 0.3]\nshininess = 40.0\n")
+    return (
+        f'format = 2\ntitle = "{title}"\n[camera]\neye = {list(eye)}\ntarget = {list(target)}\n'
+        f"fov = 40.0\nresolution = [{res}, {res}]\nspp = {spp}\n"
+        "[ambient]\ncolor = [0.03, 0.03, 0.03]\n"
+        "[materials.ivory]\nkd = [0.7, 0.65, 0.55]\nks = [0.3, 0.3, 0.3]\nshininess = 40.0\n"
+    )
 
 
 SCENE = """[materials.board]
@@ -103,15 +106,15 @@ def scene_text(res: int, spp: int, shading: str) -> str:
     for i, x in enumerate((-2.0, -0.7, 0.7, 2.0)):
         objects.append(OBJECT.format(shape="pawn", x=x, y=0.0, z=-0.5, s=0.6))
         objects.append(OBJECT.format(shape="sphere", x=x, y=0.4, z=1.0 + 0.1 * i, s=0.4))
-    return (stage_text("benchmark: pawns and spheres under three lights", (0.0, 3.0, 7.0),
-                       (0.0, 0.8, 0.0), res, spp)
-            + SCENE.format(shading=shading, objects="".join(objects)))
-
+    return stage_text(
+        "benchmark: pawns and spheres under three lights", (0.0, 3.0, 7.0), (0.0, 0.8, 0.0), res, spp
+    ) + SCENE.format(shading=shading, objects="".join(objects))
 
 
 @dataclass
 class Row:
     """One renderer of the table: ``run()`` renders once; ``scale`` turns its ms into table ms."""
+
     name: str
     run: Callable[[], object] | None
     scale: float = 1.0
@@ -119,8 +122,8 @@ class Row:
     note: str = ""
     skipped: str | None = None
     cold_ms: float = float("nan")
-    runs: list = field(default_factory=list)      # ms, scaled
-    ratios: list = field(default_factory=list)    # per pair: row / aov
+    runs: list = field(default_factory=list)  # ms, scaled
+    ratios: list = field(default_factory=list)  # per pair: row / aov
 
 
 def timed_ms(fn) -> float:
@@ -134,8 +137,9 @@ def timed_ms(fn) -> float:
 
 
 def quartiles(values: list[float]) -> tuple[float, float, float]:
-    q1, q2, q3 = statistics.quantiles(values, n=4, method="inclusive") if len(values) > 1 \
-        else (values[0],) * 3
+    q1, q2, q3 = (
+        statistics.quantiles(values, n=4, method="inclusive") if len(values) > 1 else (values[0],) * 3
+    )
     return q1, q2, q3
 
 
@@ -165,8 +169,14 @@ def pair(floor: Row, row: Row) -> None:
     row.ratios.append(b / a)
 
 
-def measure(floor: Row, rows: list[Row], repeats: int, target_se: float | None = None,
-            budget_s: float = 0.0, max_pairs: int = 0) -> None:
+def measure(
+    floor: Row,
+    rows: list[Row],
+    repeats: int,
+    target_se: float | None = None,
+    budget_s: float = 0.0,
+    max_pairs: int = 0,
+) -> None:
     """Cold runs, then ``repeats`` interleaved rounds of (aov, row) pairs (module docstring).
 
     Then, while ``budget_s`` seconds last, more rounds for the rows whose median
@@ -193,23 +203,45 @@ def measure(floor: Row, rows: list[Row], repeats: int, target_se: float | None =
 
 def row_dict(row: Row) -> dict:
     if row.skipped is not None:
-        return {"cold_ms": None, "warm_ms": None, "ratio_to_aov": None, "operations": None,
-                "ratio_q1": None, "ratio_q3": None, "ratio_iqr": None, "ratio_se": None, "pairs": 0,
-                "skipped": row.skipped, "note": row.note}
+        return {
+            "cold_ms": None,
+            "warm_ms": None,
+            "ratio_to_aov": None,
+            "operations": None,
+            "ratio_q1": None,
+            "ratio_q3": None,
+            "ratio_iqr": None,
+            "ratio_se": None,
+            "pairs": 0,
+            "skipped": row.skipped,
+            "note": row.note,
+        }
     q1, ratio, q3 = quartiles(row.ratios)
-    return {"cold_ms": row.cold_ms, "warm_ms": statistics.median(row.runs),
-            "ratio_to_aov": ratio, "operations": row.operations, "ratio_q1": q1, "ratio_q3": q3,
-            "ratio_iqr": q3 - q1, "ratio_se": relative_se(row.ratios), "pairs": len(row.ratios),
-            "skipped": None, "note": row.note}
+    return {
+        "cold_ms": row.cold_ms,
+        "warm_ms": statistics.median(row.runs),
+        "ratio_to_aov": ratio,
+        "operations": row.operations,
+        "ratio_q1": q1,
+        "ratio_q3": q3,
+        "ratio_iqr": q3 - q1,
+        "ratio_se": relative_se(row.ratios),
+        "pairs": len(row.ratios),
+        "skipped": None,
+        "note": row.note,
+    }
 
 
 # -- the rows -----------------------------------------------------------------------------------
 
+
 def bench_scene(args, shading: str = "phong", preset: str = "physical"):
     from lightcheck import scenes
 
-    return scenes.loads(scene_text(args.resolution, args.spp, shading)
-                        .replace('preset = "physical"', f'preset = "{preset}"'), "bench.toml")
+    return scenes.loads(
+        scene_text(args.resolution, args.spp, shading).replace('preset = "physical"', f'preset = "{preset}"'),
+        "bench.toml",
+    )
 
 
 def local_rows(args, stage) -> list[Row]:
@@ -222,14 +254,26 @@ def local_rows(args, stage) -> list[Row]:
             renderer = localmodel.Renderer(bench_scene(args, shading, preset), stage=stage)
             cold = timed_ms(renderer.render_tensor)
             _, kernels = kernel_operations(renderer.render_tensor)
-            rows.append(Row(f"local {preset} {shading}", renderer.render_tensor, cold_ms=cold,
-                            operations=sum(k["operation_count"] for k in kernels)))
+            rows.append(
+                Row(
+                    f"local {preset} {shading}",
+                    renderer.render_tensor,
+                    cold_ms=cold,
+                    operations=sum(k["operation_count"] for k in kernels),
+                )
+            )
     # the same scene with gltf materials (the microfacet BRDF and its ambient tables)
     renderer = localmodel.Renderer(gltf_scene(bench_scene(args)), stage=stage)
     cold = timed_ms(renderer.render_tensor)
     _, kernels = kernel_operations(renderer.render_tensor)
-    rows.append(Row("local physical phong, gltf", renderer.render_tensor, cold_ms=cold,
-                    operations=sum(k["operation_count"] for k in kernels)))
+    rows.append(
+        Row(
+            "local physical phong, gltf",
+            renderer.render_tensor,
+            cold_ms=cold,
+            operations=sum(k["operation_count"] for k in kernels),
+        )
+    )
     return rows
 
 
@@ -239,9 +283,15 @@ def gltf_scene(scene):
     from lightcheck import scenes
 
     data = scene.model_dump(exclude_none=True)
-    data["materials"] = {name: {"model": "gltf", "base_color": list(m.kd), "roughness": 0.4,
-                                "metallic": 0.5 if m.has_specular else 0.0}
-                         for name, m in scene.materials.items()}
+    data["materials"] = {
+        name: {
+            "model": "gltf",
+            "base_color": list(m.kd),
+            "roughness": 0.4,
+            "metallic": 0.5 if m.has_specular else 0.0,
+        }
+        for name, m in scene.materials.items()
+    }
     return scenes.from_dict(data, "bench-gltf.toml")
 
 
@@ -257,8 +307,7 @@ def glsl_rows(args) -> tuple[list[Row], dict]:
     try:
         from lightcheck import glsl
     except ImportError as exc:
-        return [Row("glsl classic phong", None,
-                    skipped=f"lightcheck.glsl not importable ({exc})")], {}
+        return [Row("glsl classic phong", None, skipped=f"lightcheck.glsl not importable ({exc})")], {}
     try:
         info = glsl.check_context()
     except Exception as exc:  # GlslSetupError: no OpenGL context on this machine
@@ -270,12 +319,22 @@ def glsl_rows(args) -> tuple[list[Row], dict]:
         def frame(renderer=renderer):
             renderer.draw()
             renderer.ctx.finish()
+
         name = f"glsl classic {shading}"
-        rows.append(Row(name, frame, note=f"{info.get('renderer', 'OpenGL')}: draw + box filter "
-                                          f"({renderer.q}x supersampled) to ctx.finish()"))
+        rows.append(
+            Row(
+                name,
+                frame,
+                note=f"{info.get('renderer', 'OpenGL')}: draw + box filter "
+                f"({renderer.q}x supersampled) to ctx.finish()",
+            )
+        )
         _, with_readback = cold_and_warm(renderer.render, args.repeats)
-        extra[name] = {"warm_with_readback_ms": with_readback.warm_ms,
-                       "supersampling": renderer.q, "passes": renderer.t ** 2}
+        extra[name] = {
+            "warm_with_readback_ms": with_readback.warm_ms,
+            "supersampling": renderer.q,
+            "passes": renderer.t**2,
+        }
     return rows, extra
 
 
@@ -294,10 +353,15 @@ def numpy_row(args) -> Row:
 
     def run():
         model.pixels(cast(stage, o, d))
-    samples = args.resolution ** 2 * args.spp
-    return Row("numpy float64 physical phong", run, scale=samples / (n * n),
-               note=f"timed at {n}x{n}, 1 spp (Mitsuba casts, NumPy shades), scaled x"
-                    f"{samples / (n * n):.0f} per sample")
+
+    samples = args.resolution**2 * args.spp
+    return Row(
+        "numpy float64 physical phong",
+        run,
+        scale=samples / (n * n),
+        note=f"timed at {n}x{n}, 1 spp (Mitsuba casts, NumPy shades), scaled x"
+        f"{samples / (n * n):.0f} per sample",
+    )
 
 
 def reference_rows(args) -> list[Row]:
@@ -308,13 +372,21 @@ def reference_rows(args) -> list[Row]:
 
     renderer = reference.Renderer(bench_scene(args), spp=args.spp, sampler="independent")
     rows = []
-    for name, spec in (("reference lc_direct", {"type": "lc_direct", "shadows": True}),
-                       ("mitsuba direct", {"type": "direct"})):
+    for name, spec in (
+        ("reference lc_direct", {"type": "lc_direct", "shadows": True}),
+        ("mitsuba direct", {"type": "direct"}),
+    ):
         integrator = mi.load_dict(spec)
-        rows.append(Row(name, lambda integrator=integrator: mi.render(
-            renderer.stage, integrator=integrator, spp=args.spp, seed=0),
-            note="shadow rays; " + ("every emitter once" if "lc" in name
-                                    else "MIS, 1 emitter + 1 BSDF sample")))
+        rows.append(
+            Row(
+                name,
+                lambda integrator=integrator: mi.render(
+                    renderer.stage, integrator=integrator, spp=args.spp, seed=0
+                ),
+                note="shadow rays; "
+                + ("every emitter once" if "lc" in name else "MIS, 1 emitter + 1 BSDF sample"),
+            )
+        )
     return rows
 
 
@@ -323,11 +395,15 @@ def main() -> int:
     parser.add_argument("--resolution", type=int, default=512)
     parser.add_argument("--spp", type=int, default=16)
     parser.add_argument("--repeats", type=int, default=20, help="pairs per row, at least")
-    parser.add_argument("--target-se", type=float, default=0.006,
-                        help="more pairs for a row until its median ratio's relative standard "
-                             "error is below this")
-    parser.add_argument("--budget", type=float, default=60.0,
-                        help="seconds for those extra pairs, all rows together")
+    parser.add_argument(
+        "--target-se",
+        type=float,
+        default=0.006,
+        help="more pairs for a row until its median ratio's relative standard error is below this",
+    )
+    parser.add_argument(
+        "--budget", type=float, default=60.0, help="seconds for those extra pairs, all rows together"
+    )
     parser.add_argument("--max-pairs", type=int, default=80, help="pairs per row, at most")
     parser.add_argument("--numpy-resolution", type=int, default=256)
     parser.add_argument("--variant", default=None)
@@ -336,6 +412,7 @@ def main() -> int:
     started, load_before = time.perf_counter(), os.getloadavg()[0]
 
     from lightcheck import session
+
     session.start(args.variant)
     import mitsuba as mi
 
@@ -343,44 +420,63 @@ def main() -> int:
 
     stage = stage_module.load(bench_scene(args))
     aov = mi.load_dict({"type": "aov", "aovs": "nn:sh_normal"})
-    floor = Row("aov nn:sh_normal", lambda: mi.render(stage, integrator=aov, spp=args.spp, seed=0),
-                note="visibility only: the floor")
+    floor = Row(
+        "aov nn:sh_normal",
+        lambda: mi.render(stage, integrator=aov, spp=args.spp, seed=0),
+        note="visibility only: the floor",
+    )
     glsl, glsl_extra = glsl_rows(args)
     rows = local_rows(args, stage) + glsl + [numpy_row(args)] + reference_rows(args)
     measure(floor, rows, args.repeats, args.target_se, args.budget, args.max_pairs)
     load_after = os.getloadavg()[0]
 
     out = {name: row_dict(row) for name, row in ((r.name, r) for r in [floor] + rows)}
-    result = {"resolution": args.resolution, "spp": args.spp, "repeats": args.repeats,
-              "variant": mi.variant(), "aov_warm_ms": out[floor.name]["warm_ms"], "rows": out,
-              "method": "interleaved (aov, row) pairs, more for imprecise rows; ratio = median "
-                        "of per-pair ratios, spread = their interquartile range, ratio_se = the "
-                        "median's relative standard error",
-              "target_se": args.target_se, "load_average": [load_before, load_after],
-              "seconds": time.perf_counter() - started}
+    result = {
+        "resolution": args.resolution,
+        "spp": args.spp,
+        "repeats": args.repeats,
+        "variant": mi.variant(),
+        "aov_warm_ms": out[floor.name]["warm_ms"],
+        "rows": out,
+        "method": "interleaved (aov, row) pairs, more for imprecise rows; ratio = median "
+        "of per-pair ratios, spread = their interquartile range, ratio_se = the "
+        "median's relative standard error",
+        "target_se": args.target_se,
+        "load_average": [load_before, load_after],
+        "seconds": time.perf_counter() - started,
+    }
     result["glsl"] = {}
     for name, more in glsl_extra.items():
         row = out[name]
         local = out[name.replace("glsl", "local")]
-        result["glsl"][name] = {"cold_ms": row["cold_ms"], "warm_ms": row["warm_ms"],
-                                "local_over_glsl": local["warm_ms"] / row["warm_ms"], **more}
-    print(f"{args.resolution}x{args.resolution}, {args.spp} spp, 3 lights + ambient, "
-          f"{mi.variant()}; {args.repeats} interleaved pairs per row with aov, more (up to "
-          f"{args.max_pairs}, {args.budget:.0f} s in all) where the median's standard error "
-          f"is above {100 * args.target_se:.1f}%")
-    print(f"{'renderer':30s} {'cold ms':>9s} {'warm ms':>10s} {'/ aov':>8s} {'IQR':>15s} "
-          f"{'se':>6s} {'pairs':>5s} {'ops':>6s}  note")
+        result["glsl"][name] = {
+            "cold_ms": row["cold_ms"],
+            "warm_ms": row["warm_ms"],
+            "local_over_glsl": local["warm_ms"] / row["warm_ms"],
+            **more,
+        }
+    print(
+        f"{args.resolution}x{args.resolution}, {args.spp} spp, 3 lights + ambient, "
+        f"{mi.variant()}; {args.repeats} interleaved pairs per row with aov, more (up to "
+        f"{args.max_pairs}, {args.budget:.0f} s in all) where the median's standard error "
+        f"is above {100 * args.target_se:.1f}%"
+    )
+    print(
+        f"{'renderer':30s} {'cold ms':>9s} {'warm ms':>10s} {'/ aov':>8s} {'IQR':>15s} "
+        f"{'se':>6s} {'pairs':>5s} {'ops':>6s}  note"
+    )
     for name, row in out.items():
         if row["skipped"]:
             print(f"{name:30s} {'skipped: ' + row['skipped']}")
             continue
         iqr = f"[{row['ratio_q1']:.2f}, {row['ratio_q3']:.2f}]"
         se = f"{100 * row['ratio_se']:.1f}%"
-        print(f"{name:30s} {row['cold_ms']:9.1f} {row['warm_ms']:10.1f} "
-              f"{row['ratio_to_aov']:8.2f} {iqr:>15s} {se:>6s} {row['pairs']:5d} "
-              f"{row['operations'] or '':>6}  {row['note']}")
-    print(f"load average {load_before:.1f} before, {load_after:.1f} after; "
-          f"{result['seconds']:.0f} s in all")
+        print(
+            f"{name:30s} {row['cold_ms']:9.1f} {row['warm_ms']:10.1f} "
+            f"{row['ratio_to_aov']:8.2f} {iqr:>15s} {se:>6s} {row['pairs']:5d} "
+            f"{row['operations'] or '':>6}  {row['note']}"
+        )
+    print(f"load average {load_before:.1f} before, {load_after:.1f} after; {result['seconds']:.0f} s in all")
     if args.json:
         print(json.dumps(result))
     return 0

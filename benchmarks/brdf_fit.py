@@ -17,6 +17,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
 def chart(fits, path: str) -> None:
     import matplotlib
+
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
@@ -25,11 +26,13 @@ def chart(fits, path: str) -> None:
         rows = [f for f in fits if f.model == model]
         a = [f.alpha for f in rows]
         left.plot(a, [f.s for f in rows], "o-", color=colour, label=f"{model}: fitted s")
-        left.plot(a, [max(f.s_mapping, 1e-2) for f in rows], "--", color=colour,
-                  label=f"{model}: closed form")
+        left.plot(
+            a, [max(f.s_mapping, 1e-2) for f in rows], "--", color=colour, label=f"{model}: closed form"
+        )
         right.plot(a, [f.residual for f in rows], "o-", color=colour, label=f"{model}: fit")
-        right.plot(a, [f.residual_mapping for f in rows], "--", color=colour,
-                   label=f"{model}: mapping (Ks = 1)")
+        right.plot(
+            a, [f.residual_mapping for f in rows], "--", color=colour, label=f"{model}: mapping (Ks = 1)"
+        )
     left.set(xlabel="GGX alpha", ylabel="shininess s", yscale="log", title="best s per alpha")
     right.set(xlabel="GGX alpha", ylabel="relative L2 residual", title="what the lobe misses")
     for ax in (left, right):
@@ -45,6 +48,7 @@ def main(argv=None) -> int:
     parser.add_argument("--json", action="store_true", help="print the rows as JSON")
     args = parser.parse_args(argv)
     from lightcheck import session
+
     session.start()
     from lightcheck import brdf_fit
 

@@ -37,6 +37,7 @@ def main(argv: list[str]) -> int:
     from dataclasses import replace
 
     from lightcheck import session
+
     session.start()
     from lightcheck import localmodel, reference, scenes
     from lightcheck.reference import converge
@@ -50,11 +51,14 @@ def main(argv: list[str]) -> int:
                 budget = replace(budget, **{name: getattr(args, name)})
         return budget
 
-    paths = [Path(p) for p in args.scenes] or [p for p in scenes.library()
-                                               if reference.plan(scenes.load(p)).converge]
+    paths = [Path(p) for p in args.scenes] or [
+        p for p in scenes.library() if reference.plan(scenes.load(p)).converge
+    ]
     print("budgets: " + "; ".join(f"{k}: {budget_for(k).as_dict()}" for k in converge.BUDGETS))
-    print(f"{'scene':24s} {'plan':>6s} {'res':>8s} {'spp':>6s} {'passes':>6s} {'s':>6s} "
-          f"{'1-SSIM':>8s} {'capped':>6s} {'local err':>9s} {'target':>7s} {'spp@target':>10s}")
+    print(
+        f"{'scene':24s} {'plan':>6s} {'res':>8s} {'spp':>6s} {'passes':>6s} {'s':>6s} "
+        f"{'1-SSIM':>8s} {'capped':>6s} {'local err':>9s} {'target':>7s} {'spp@target':>10s}"
+    )
     rows = []
     for path in paths:
         scene = scenes.load(path)
@@ -71,15 +75,24 @@ def main(argv: list[str]) -> int:
         local_error = 1.0 - imaging.covered_ssim(local, image, mask)
         loose = budget.target_for(local_error)
         at = next((spp for spp, e in noise.history if e <= loose), None)
-        row = {"scene": path.stem, "integrator": renderer.plan.integrator,
-               "resolution": list(scene.camera.resolution), "seconds": seconds,
-               "local_error": local_error, "loose_target": loose, "spp_at_loose_target": at,
-               **noise.as_dict()}
+        row = {
+            "scene": path.stem,
+            "integrator": renderer.plan.integrator,
+            "resolution": list(scene.camera.resolution),
+            "seconds": seconds,
+            "local_error": local_error,
+            "loose_target": loose,
+            "spp_at_loose_target": at,
+            **noise.as_dict(),
+        }
         rows.append(row)
         res = "x".join(str(v) for v in scene.camera.resolution)
-        print(f"{path.stem:24s} {renderer.plan.integrator:>6s} {res:>8s} {noise.spp:6d} "
-              f"{noise.passes:6d} {seconds:6.1f} {noise.ssim_error:8.5f} {str(noise.capped):>6s} "
-              f"{local_error:9.4f} {loose:7.4f} {at if at else '-':>10}", flush=True)
+        print(
+            f"{path.stem:24s} {renderer.plan.integrator:>6s} {res:>8s} {noise.spp:6d} "
+            f"{noise.passes:6d} {seconds:6.1f} {noise.ssim_error:8.5f} {str(noise.capped):>6s} "
+            f"{local_error:9.4f} {loose:7.4f} {at if at else '-':>10}",
+            flush=True,
+        )
         print(f"    history (spp, 1-SSIM): {noise.history}", flush=True)
     if args.json:
         print(json.dumps({"rows": rows}))

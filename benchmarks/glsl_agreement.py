@@ -21,6 +21,7 @@ def main() -> int:
     w, h = (int(x) for x in args.resolution.split("x"))
 
     from lightcheck.scenes import runtime
+
     runtime.init()
     import numpy as np
 
@@ -28,19 +29,24 @@ def main() -> int:
     from lightcheck import glsl_agreement as helpers
 
     paths = scenes.library() + scenes.library("calibration/*.toml")
-    print(f"{'scene':34s} {'median':>9s} {'p99':>9s} {'interior':>8s} {'band':>6s} "
-          f"{'indep. median':>13s}  not built in")
+    print(
+        f"{'scene':34s} {'median':>9s} {'p99':>9s} {'interior':>8s} {'band':>6s} "
+        f"{'indep. median':>13s}  not built in"
+    )
     for path in paths:
-        scene = scenes.with_overrides(scenes.load(path), {**helpers.CLASSIC_AS_TAUGHT,
-                                                          "camera.resolution": [w, h]})
+        scene = scenes.with_overrides(
+            scenes.load(path), {**helpers.CLASSIC_AS_TAUGHT, "camera.resolution": [w, h]}
+        )
         a = helpers.agreement(scene)
         independent = localmodel.Renderer(scene).render()
         r = glsl.Renderer(scene, config=helpers.glsl_config(scene))
         inner, _ = r.interior()
         noisy = float(np.median(np.abs(a["image"] - independent).max(axis=2)[inner]))
         name = path.relative_to(scenes.LIBRARY_DIR)
-        print(f"{str(name):34s} {a['median']:9.2e} {a['p99']:9.2e} {a['interior']:8.2f} "
-              f"{a['band']:6.2f} {noisy:13.2e}  {'; '.join(glsl.unsupported(scene)) or '-'}")
+        print(
+            f"{str(name):34s} {a['median']:9.2e} {a['p99']:9.2e} {a['interior']:8.2f} "
+            f"{a['band']:6.2f} {noisy:13.2e}  {'; '.join(glsl.unsupported(scene)) or '-'}"
+        )
     return 0
 
 

@@ -46,7 +46,9 @@ def main() -> int:
     from lightcheck.cli import main as cli
 
     session.start()
-    paths = [Path(p).resolve() for p in args.scenes] or scenes.library() + scenes.library("calibration/*.toml")
+    paths = [Path(p).resolve() for p in args.scenes] or scenes.library() + scenes.library(
+        "calibration/*.toml"
+    )
     size = ["--resolution", args.resolution] if args.resolution else []
     size += ["--spp", args.spp] if args.spp else []
     tmp = Path(tempfile.mkdtemp(prefix="glsl-cli-"))
@@ -58,13 +60,16 @@ def main() -> int:
         assert rc == 0, (path, renderer, extra, rc)
         return storage.read_image(out)
 
-    print(f"{'scene':32s} {'size':>8s} {'classic':>9s} {'p99':>9s} {'as-is':>9s} {'own':>9s} {'grid':>9s} "
-          f"{'interior':>8s}  not built in (own)")
+    print(
+        f"{'scene':32s} {'size':>8s} {'classic':>9s} {'p99':>9s} {'as-is':>9s} {'own':>9s} {'grid':>9s} "
+        f"{'interior':>8s}  not built in (own)"
+    )
     for path in paths:
         scene = scenes.load(path)
         if args.resolution:
-            scene = scenes.with_overrides(scene, {"camera.resolution": [int(v) for v in
-                                                                        args.resolution.split("x")]})
+            scene = scenes.with_overrides(
+                scene, {"camera.resolution": [int(v) for v in args.resolution.split("x")]}
+            )
         if args.spp:
             scene = scenes.with_overrides(scene, {"camera.spp": int(args.spp)})
         inner, _ = glsl.Renderer(scene).interior()
@@ -74,14 +79,19 @@ def main() -> int:
 
         def median(a, b):
             return float(np.median(np.abs(a - b).max(axis=2)[inner]))
+
         def p99(a, b):
             return float(np.percentile(np.abs(a - b).max(axis=2)[inner], 99))
+
         grid = helpers.agreement(helpers.lecture_scene(scene))["median"]
         w, h = scene.camera.resolution
-        print(f"{str(path.relative_to(scenes.LIBRARY_DIR)):32s} {f'{w}x{h}':>8s} "
-              f"{median(g_classic, l_classic):9.2e} {p99(g_classic, l_classic):9.2e} {median(g_own, l_classic):9.2e} "
-              f"{median(g_own, l_own):9.2e} {grid:9.2e} {inner.mean():8.2f}  "
-              f"{'; '.join(glsl.unsupported(scene)) or '-'}", flush=True)
+        print(
+            f"{str(path.relative_to(scenes.LIBRARY_DIR)):32s} {f'{w}x{h}':>8s} "
+            f"{median(g_classic, l_classic):9.2e} {p99(g_classic, l_classic):9.2e} {median(g_own, l_classic):9.2e} "
+            f"{median(g_own, l_own):9.2e} {grid:9.2e} {inner.mean():8.2f}  "
+            f"{'; '.join(glsl.unsupported(scene)) or '-'}",
+            flush=True,
+        )
     return 0
 
 

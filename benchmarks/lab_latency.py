@@ -68,8 +68,9 @@ async def measure(lab, repeats: int) -> dict:
 
         for shading in ("phong", "gouraud"):  # compile both once
             await change("local.shading", shading, True)
-        rows["local switch"] = [await change("local.shading", ("phong", "gouraud")[i % 2], True)
-                                for i in range(repeats)]
+        rows["local switch"] = [
+            await change("local.shading", ("phong", "gouraud")[i % 2], True) for i in range(repeats)
+        ]
         seen = (8.0, 12.0)
         for v in seen:
             await change("materials.phong8.shininess", v, False)
@@ -77,7 +78,8 @@ async def measure(lab, repeats: int) -> dict:
         for i in range(repeats):  # interleaved, so the machine's drift falls on both alike
             for name, value in (("seen", seen[i % 2]), ("new", 20.0 + 0.37 * i)):
                 rows[f"shininess, {name} values"].append(
-                    await change("materials.phong8.shininess", value, False))
+                    await change("materials.phong8.shininess", value, False)
+                )
         paused = []
         for i in range(repeats):
             await asyncio.sleep(0.3)  # the reference of the previous state has started
@@ -103,8 +105,10 @@ def main(argv=None) -> int:
     finally:
         lab.stop()
     w, h = RESOLUTION
-    print(f"lightcheck lab: change -> new local image at {w}x{h}, {Path(args.scene).name}, "
-          f"{os.cpu_count()} cores, {args.repeats} changes each")
+    print(
+        f"lightcheck lab: change -> new local image at {w}x{h}, {Path(args.scene).name}, "
+        f"{os.cpu_count()} cores, {args.repeats} changes each"
+    )
     print(f"{'change':<26} {'median ms':>10} {'p95 ms':>10} {'max ms':>10}")
     for name, times in rows.items():
         t = np.asarray(times)

@@ -14,6 +14,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
 def main() -> int:
     from lightcheck import metrics, session
+
     session.start()
     from lightcheck import localmodel, reference, scenes
 
@@ -23,8 +24,10 @@ def main() -> int:
         local, ref = localmodel.render(scene), reference.Renderer(scene).render()
         a = metrics.agreement(local, ref)
         s = metrics.ssim(local, ref)[0]
-        print(f"{path.stem:22s} {a['max_abs']:10.2e} {a['mean_abs']:10.2e} "
-              f"{100 * a['share_within']:11.3f}% {s:8.6f}")
+        print(
+            f"{path.stem:22s} {a['max_abs']:10.2e} {a['mean_abs']:10.2e} "
+            f"{100 * a['share_within']:11.3f}% {s:8.6f}"
+        )
     return 0
 
 

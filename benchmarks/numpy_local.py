@@ -25,13 +25,14 @@ from lightcheck.scenes import geometry
 
 # --- casting rays through the stage ------------------------------------------------------
 
+
 @dataclass
 class Hits:
-    valid: np.ndarray   # (N,) bool
-    obj: np.ndarray     # (N,) object index (scene order), -1 where nothing was hit
-    prim: np.ndarray    # (N,) triangle index within the object's mesh
-    b1: np.ndarray      # (N,) barycentric weight of faces[3i+1]
-    b2: np.ndarray      # (N,) barycentric weight of faces[3i+2]
+    valid: np.ndarray  # (N,) bool
+    obj: np.ndarray  # (N,) object index (scene order), -1 where nothing was hit
+    prim: np.ndarray  # (N,) triangle index within the object's mesh
+    b1: np.ndarray  # (N,) barycentric weight of faces[3i+1]
+    b2: np.ndarray  # (N,) barycentric weight of faces[3i+2]
 
 
 def cast(stage, o, d, maxt=None) -> Hits:
@@ -53,11 +54,17 @@ def cast(stage, o, d, maxt=None) -> Hits:
     obj = np.where(valid, obj, -1)
     uv = np.array(pi.prim_uv)
     with np.errstate(invalid="ignore"):  # a miss's index and uv are undefined: `valid` masks them
-        return Hits(valid, obj, np.array(pi.prim_index).astype(np.int64),
-                    uv[0].astype(np.float64), uv[1].astype(np.float64))
+        return Hits(
+            valid,
+            obj,
+            np.array(pi.prim_index).astype(np.int64),
+            uv[0].astype(np.float64),
+            uv[1].astype(np.float64),
+        )
 
 
 # --- the local model in NumPy float64 -----------------------------------------------------
+
 
 def _unit(v):
     length = np.linalg.norm(v, axis=-1, keepdims=True)
@@ -126,8 +133,7 @@ class NumpyLocal:
         out = np.zeros(len(obj))
         for i in np.unique(obj):
             sel = obj == i
-            out[sel] = np.interp(np.clip(mu[sel], 0, 1), grid, albedo.table(self.model[i],
-                                                                          float(self.s[i])))
+            out[sel] = np.interp(np.clip(mu[sel], 0, 1), grid, albedo.table(self.model[i], float(self.s[i])))
         return out
 
     # lights ---------------------------------------------------------------------------
@@ -139,7 +145,7 @@ class NumpyLocal:
         d = np.asarray(light.position, np.float64) - p
         dist = np.linalg.norm(d, axis=1)
         l = d / dist[:, None]
-        w = 1.0 / dist ** 2 if self.config.attenuation == "inverse-square" else np.ones(len(p))
+        w = 1.0 / dist**2 if self.config.attenuation == "inverse-square" else np.ones(len(p))
         if light.type == "spot":
             axis = np.asarray(light.target, np.float64) - np.asarray(light.position, np.float64)
             axis /= np.linalg.norm(axis)
@@ -171,8 +177,7 @@ class NumpyLocal:
             else:
                 spec = np.where((nl > 0)[:, None], ks * lobe[:, None], 0.0)
             direct = kd * np.maximum(nl, 0.0)[:, None] + spec
-            color = color + np.where(front[:, None],
-                                     direct * np.asarray(light.color) * w[:, None], 0.0)
+            color = color + np.where(front[:, None], direct * np.asarray(light.color) * w[:, None], 0.0)
         if cfg.clamp:
             color = np.clip(color, 0.0, 1.0)
         return color
@@ -208,16 +213,21 @@ class NumpyLocal:
                 per_obj = [self.incidence(light, P) for P in self.P]
                 ls = [np.ascontiguousarray(lw[0]) for lw in per_obj]
                 ws = [lw[1][:, None] for lw in per_obj]
-                incidences.append((fix(self.interpolate(hits, ls)),
-                                   self.interpolate(hits, ws)[:, 0]))
+                incidences.append((fix(self.interpolate(hits, ls)), self.interpolate(hits, ws)[:, 0]))
         else:
             v = _unit(self.eye - p)
             incidences = [self.incidence(light, p) for light in self.lights]
         obj = np.where(hits.valid, hits.obj, 0)
         color = self.shade(obj, p, n, v, incidences)
         color = np.where(hits.valid[:, None], color, 0.0)
-        diag = {"n_dot_v": _dot(n, v), "n_dot_l": [_dot(n, l) for l, _ in incidences],
-                "l": [l for l, _ in incidences], "p": p, "n": n, "v": v}
+        diag = {
+            "n_dot_v": _dot(n, v),
+            "n_dot_l": [_dot(n, l) for l, _ in incidences],
+            "l": [l for l, _ in incidences],
+            "p": p,
+            "n": n,
+            "v": v,
+        }
         return color, diag
 
     def pixels(self, hits):
@@ -229,8 +239,9 @@ class NumpyLocal:
             if mode == "flat":
                 color[sel] = self.face_colors(i)[hits.prim[sel]]
             elif mode == "gouraud":
-                vc = [self.vertex_colors(k) if k == i else np.zeros_like(self.P[k])
-                      for k in range(len(self.P))]
+                vc = [
+                    self.vertex_colors(k) if k == i else np.zeros_like(self.P[k]) for k in range(len(self.P))
+                ]
                 color[sel] = self.interpolate(hits, vc)[sel]
         return color
 

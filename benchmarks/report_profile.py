@@ -24,8 +24,7 @@ import tempfile
 import time
 from pathlib import Path
 
-PHASES = ("compare_ms", "ablation_ms", "sweep_ms", "images_ms", "card_store_ms", "card_cache_ms",
-          "html_ms")
+PHASES = ("compare_ms", "ablation_ms", "sweep_ms", "images_ms", "card_store_ms", "card_cache_ms", "html_ms")
 
 
 def run_once(args: list[str], cache: Path, out: Path) -> dict:
@@ -33,18 +32,27 @@ def run_once(args: list[str], cache: Path, out: Path) -> dict:
     before = resource.getrusage(resource.RUSAGE_CHILDREN)
     load_before = os.getloadavg()[0]
     start = time.perf_counter()
-    done = subprocess.run([sys.executable, "-m", "lightcheck.cli", "report", "--quiet",
-                           "--out", str(out), *args], env=env, capture_output=True, text=True)
+    done = subprocess.run(
+        [sys.executable, "-m", "lightcheck.cli", "report", "--quiet", "--out", str(out), *args],
+        env=env,
+        capture_output=True,
+        text=True,
+    )
     wall = time.perf_counter() - start
     after = resource.getrusage(resource.RUSAGE_CHILDREN)
     if done.returncode not in (0, 1):
         raise SystemExit(done.stderr.strip().splitlines()[-1] if done.stderr.strip() else "failed")
     report = json.loads((out / "report.json").read_text(encoding="utf-8"))
     run = report["timing"]["this_run"]
-    return {"wall_s": wall, "user_s": after.ru_utime - before.ru_utime,
-            "sys_s": after.ru_stime - before.ru_stime, "load": (load_before, os.getloadavg()[0]),
-            "cache": run["cache"], "phases_s": {k: run["phases_ms"].get(k, 0.0) / 1e3 for k in PHASES},
-            "scenes": run["scenes"]}
+    return {
+        "wall_s": wall,
+        "user_s": after.ru_utime - before.ru_utime,
+        "sys_s": after.ru_stime - before.ru_stime,
+        "load": (load_before, os.getloadavg()[0]),
+        "cache": run["cache"],
+        "phases_s": {k: run["phases_ms"].get(k, 0.0) / 1e3 for k in PHASES},
+        "scenes": run["scenes"],
+    }
 
 
 def main() -> None:
@@ -60,12 +68,16 @@ def main() -> None:
     if ns.json:
         print(json.dumps(runs, indent=1))
         return
-    print(f"{'run':6s} {'wall s':>8s} {'user+sys s':>11s} {'load':>11s}  "
-          + " ".join(f"{p.removesuffix('_ms'):>9s}" for p in PHASES))
+    print(
+        f"{'run':6s} {'wall s':>8s} {'user+sys s':>11s} {'load':>11s}  "
+        + " ".join(f"{p.removesuffix('_ms'):>9s}" for p in PHASES)
+    )
     for name, r in runs.items():
-        print(f"{name:6s} {r['wall_s']:8.1f} {r['user_s'] + r['sys_s']:11.1f} "
-              f"{r['load'][0]:5.1f}-{r['load'][1]:<5.1f}  "
-              + " ".join(f"{r['phases_s'][p]:9.1f}" for p in PHASES))
+        print(
+            f"{name:6s} {r['wall_s']:8.1f} {r['user_s'] + r['sys_s']:11.1f} "
+            f"{r['load'][0]:5.1f}-{r['load'][1]:<5.1f}  "
+            + " ".join(f"{r['phases_s'][p]:9.1f}" for p in PHASES)
+        )
 
 
 if __name__ == "__main__":

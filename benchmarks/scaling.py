@@ -83,8 +83,10 @@ def sweeps(spp: int) -> dict[str, list[tuple[float, dict]]]:
     return {
         "pixels": [(r * r, {"res": r, "spp": spp}) for r in (128, 256, 512, 1024)],
         "lights": [(n, {"lights": n, "spp": spp}) for n in (1, 2, 4, 8, 16)],
-        "triangles": [(t, {"objects": 1, "detail": detail_for(t), "spp": spp})
-                      for t in (1_000, 10_000, 100_000, 1_000_000)],
+        "triangles": [
+            (t, {"objects": 1, "detail": detail_for(t), "spp": spp})
+            for t in (1_000, 10_000, 100_000, 1_000_000)
+        ],
         "objects": [(n, {"objects": n, "spp": spp}) for n in (1, 4, 16, 64)],
     }
 
@@ -116,9 +118,11 @@ def measure_point(kwargs: dict, repeats: int) -> dict:
     ref = reference.Renderer(scene, spp=scene.camera.spp, sampler="independent")
     lc = mi.load_dict({"type": "lc_direct", "shadows": True})
     spp = scene.camera.spp
-    for name, fn in (("local", local.render_tensor),
-                     ("aov", lambda: mi.render(local.stage, integrator=aov, spp=spp)),
-                     ("lc_direct", lambda: mi.render(ref.stage, integrator=lc, spp=spp))):
+    for name, fn in (
+        ("local", local.render_tensor),
+        ("aov", lambda: mi.render(local.stage, integrator=aov, spp=spp)),
+        ("lc_direct", lambda: mi.render(ref.stage, integrator=lc, spp=spp)),
+    ):
         out[f"{name}_cold_ms"], out[f"{name}_ms"] = warm_median(fn, repeats)
     return out
 
@@ -152,8 +156,7 @@ def plot(results: dict, path: Path, title: str) -> None:
             ys = [p[f"{name}_ms"] for p in points]
             ax.plot(xs, ys, "o-", color=colour, ms=4, label=name)
         a, b = affine_fit(xs, [p["local_ms"] for p in points])
-        ax.plot(xs, [a + b * x for x in xs], ":", color="#d95f02", lw=0.8,
-                label="local: fit a + b x")
+        ax.plot(xs, [a + b * x for x in xs], ":", color="#d95f02", lw=0.8, label="local: fit a + b x")
         ax.set_xscale("log")
         ax.set_yscale("log")
         ax.set_xlabel(sweep)
@@ -176,6 +179,7 @@ def main(argv: list[str]) -> int:
     args = parser.parse_args(argv)
 
     from lightcheck import session
+
     session.start(args.variant)
     import mitsuba as mi
 
@@ -187,17 +191,29 @@ def main(argv: list[str]) -> int:
         for x, kwargs in points:
             point = dict(measure_point(kwargs, args.repeats), x=x)
             results[sweep].append(point)
-            print(f"{sweep:9s} {x:>9,.0f}  tris {point['triangles']:>9,d}  " +
-                  "  ".join(f"{n} {point[f'{n}_ms']:8.1f} ms" for n in RENDERERS), flush=True)
+            print(
+                f"{sweep:9s} {x:>9,.0f}  tris {point['triangles']:>9,d}  "
+                + "  ".join(f"{n} {point[f'{n}_ms']:8.1f} ms" for n in RENDERERS),
+                flush=True,
+            )
         xs = [p["x"] for p in results[sweep]]
-        print(f"{sweep:9s} last log-log slope: " + "  ".join(
-            f"{n} {slope(xs, [p[f'{n}_ms'] for p in results[sweep]]):.2f}" for n in RENDERERS))
+        print(
+            f"{sweep:9s} last log-log slope: "
+            + "  ".join(f"{n} {slope(xs, [p[f'{n}_ms'] for p in results[sweep]]):.2f}" for n in RENDERERS)
+        )
         fits = {n: affine_fit(xs, [p[f"{n}_ms"] for p in results[sweep]]) for n in RENDERERS}
-        print(f"{sweep:9s} fit t = a + b x: " + "  ".join(
-            f"{n} a {a:.1f} ms, b x at the largest point {b * xs[-1]:.1f} ms"
-            for n, (a, b) in fits.items()), flush=True)
-    title = (f"warm render time vs size ({mi.variant()}, {args.spp} spp, median of "
-             f"{args.repeats}; base 512^2, 3 point lights, 4 spheres)")
+        print(
+            f"{sweep:9s} fit t = a + b x: "
+            + "  ".join(
+                f"{n} a {a:.1f} ms, b x at the largest point {b * xs[-1]:.1f} ms"
+                for n, (a, b) in fits.items()
+            ),
+            flush=True,
+        )
+    title = (
+        f"warm render time vs size ({mi.variant()}, {args.spp} spp, median of "
+        f"{args.repeats}; base 512^2, 3 point lights, 4 spheres)"
+    )
     plot(results, Path(args.out), title)
     print(f"wrote {args.out}")
     if args.json:

@@ -17,6 +17,18 @@ from .interface import ShaderFiles
 from .program import BUILTIN_DIR, ShaderError
 from .renderer import Renderer, check_shaders, render, silhouette_band
 
-__all__ = ["Renderer", "render", "check_shaders", "GlslConfig", "PRESETS", "from_scene", "unsupported",
-           "check_context", "GlslSetupError", "ShaderError", "ShaderFiles", "BUILTIN_DIR",
-           "silhouette_band"]
+__all__ = [
+    "Renderer",
+    "render",
+    "check_shaders",
+    "GlslConfig",
+    "PRESETS",
+    "from_scene",
+    "unsupported",
+    "check_context",
+    "GlslSetupError",
+    "ShaderError",
+    "ShaderFiles",
+    "BUILTIN_DIR",
+    "silhouette_band",
+]

@@ -19,7 +19,7 @@ Shading = Literal["flat", "gouraud", "phong"]
 
 @dataclass(frozen=True)
 class GlslConfig:
-    shading: Shading = "gouraud"       # for objects that set none
+    shading: Shading = "gouraud"  # for objects that set none
     specular: Literal["classic", "normalized"] = "classic"
     attenuation: Literal["none", "inverse-square"] = "none"
     spot: Literal["hard", "smooth"] = "hard"
@@ -28,21 +28,30 @@ class GlslConfig:
     #: gltf materials: "blinn-phong" their mapping (GltfMaterial.classic) / "gltf" the glTF
     #: BRDF itself (lighting.glsl's gltf_direct, material_model 2)
     microfacet: Literal["gltf", "blinn-phong"] = "blinn-phong"
-    spp: int | None = None             # None: the scene's camera.spp
+    spp: int | None = None  # None: the scene's camera.spp
 
     def defines(self) -> dict[str, int]:
         """The ``#define`` switches of lighting.glsl."""
-        return {"NORMALIZED_SPECULAR": self.specular == "normalized",
-                "INVERSE_SQUARE": self.attenuation == "inverse-square",
-                "SMOOTH_SPOT": self.spot == "smooth",
-                "CLAMP": self.clamp,
-                "ONE_SIDED": self.one_sided}
+        return {
+            "NORMALIZED_SPECULAR": self.specular == "normalized",
+            "INVERSE_SQUARE": self.attenuation == "inverse-square",
+            "SMOOTH_SPOT": self.spot == "smooth",
+            "CLAMP": self.clamp,
+            "ONE_SIDED": self.one_sided,
+        }
 
 
 PRESETS: dict[str, GlslConfig] = {
     "classic": GlslConfig(),
-    "physical": GlslConfig(shading="phong", specular="normalized", attenuation="inverse-square",
-                           spot="smooth", clamp=False, one_sided=True, microfacet="gltf"),
+    "physical": GlslConfig(
+        shading="phong",
+        specular="normalized",
+        attenuation="inverse-square",
+        spot="smooth",
+        clamp=False,
+        one_sided=True,
+        microfacet="gltf",
+    ),
 }
 
 #: ``[local]`` keys the built-in shaders follow; the others are the lecture's mistakes and
@@ -51,9 +60,16 @@ FOLLOWED = ("shading", "specular", "attenuation", "spot", "clamp", "one_sided", 
 #: ``microfacet`` values the built-in shaders render (the ladder's one-term variants are not)
 MICROFACET = ("gltf", "blinn-phong")
 #: The value of each other ``[local]`` key that the built-in shaders render.
-BUILT_IN = {"normal_matrix": "inverse-transpose", "renormalize_vertex": True,
-            "renormalize_fragment": True, "interpolate": "normal", "spaces": "world",
-            "ambient": "constant", "shadows": False, "roughness_as_alpha": False}
+BUILT_IN = {
+    "normal_matrix": "inverse-transpose",
+    "renormalize_vertex": True,
+    "renormalize_fragment": True,
+    "interpolate": "normal",
+    "spaces": "world",
+    "ambient": "constant",
+    "shadows": False,
+    "roughness_as_alpha": False,
+}
 
 
 def from_scene(scene, **changes) -> GlslConfig:
@@ -78,7 +94,6 @@ def unsupported(scene) -> list[str]:
         out.append("the naive preset's mistakes (the built-in shaders do the maths right)")
     if local.microfacet not in (None, *MICROFACET):
         out.append(f"local.microfacet = {local.microfacet!r} (built in: 'gltf' or 'blinn-phong')")
-    if (local.preset == "physical" and local.ambient is None
-            and scene.has_ambient):
+    if local.preset == "physical" and local.ambient is None and scene.has_ambient:
         out.append("the physical preset's ambient term (built in: Ka*Ia)")
     return out

@@ -10,8 +10,10 @@ from lightcheck.scenes.runtime import RuntimeSetupError
 
 #: OpenGL 3.3 core is what the shaders need (GLSL 3.30, geometry shaders, float32 targets).
 MIN_GL = 330
-DRIVER_FIX = ("install the EGL/Mesa driver (Debian: `apt-get install -y libegl1 libegl-mesa0 "
-              "libgl1-mesa-dri libgles2`; scripts/bootstrap.sh does this as root)")
+DRIVER_FIX = (
+    "install the EGL/Mesa driver (Debian: `apt-get install -y libegl1 libegl-mesa0 "
+    "libgl1-mesa-dri libgles2`; scripts/bootstrap.sh does this as root)"
+)
 
 _context = None
 
@@ -37,13 +39,17 @@ def _create():
         ctx = moderngl.create_standalone_context(backend="egl", require=MIN_GL)
     except Exception as exc:  # moderngl raises plain Exception/Error for a missing libEGL
         reason = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
-        raise GlslSetupError(f"no OpenGL {MIN_GL // 100}.{MIN_GL % 100 // 10} context over EGL "
-                             f"({reason}): {DRIVER_FIX}") from None
+        raise GlslSetupError(
+            f"no OpenGL {MIN_GL // 100}.{MIN_GL % 100 // 10} context over EGL ({reason}): {DRIVER_FIX}"
+        ) from None
     return ctx
 
 
 def check_context() -> dict:
     """Create the context if needed; return what it runs on, or raise :class:`GlslSetupError`."""
     ctx = context()
-    return {"renderer": ctx.info.get("GL_RENDERER", "?"), "version": ctx.info.get("GL_VERSION", "?"),
-            "vendor": ctx.info.get("GL_VENDOR", "?")}
+    return {
+        "renderer": ctx.info.get("GL_RENDERER", "?"),
+        "version": ctx.info.get("GL_VERSION", "?"),
+        "vendor": ctx.info.get("GL_VENDOR", "?"),
+    }

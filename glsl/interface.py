@@ -38,10 +38,19 @@ INT, FLOAT, VEC3, MAT3, MAT4 = 0x1404, 0x1406, 0x8B51, 0x8B5B, 0x8B5C
 _TYPE_NAMES = {INT: "int", FLOAT: "float", VEC3: "vec3", MAT3: "mat3", MAT4: "mat4"}
 
 FRAME_UNIFORMS = {"view": MAT4, "projection": MAT4, "eye": VEC3, "ambient_color": VEC3}
-OBJECT_UNIFORMS = {"model": MAT4, "normal_matrix": MAT3, "material_ka": VEC3,
-                   "material_kd": VEC3, "material_ks": VEC3, "material_shininess": FLOAT,
-                   "material_model": INT, "material_base_color": VEC3,
-                   "material_metallic": FLOAT, "material_alpha": FLOAT, "material_f0d": FLOAT}
+OBJECT_UNIFORMS = {
+    "model": MAT4,
+    "normal_matrix": MAT3,
+    "material_ka": VEC3,
+    "material_kd": VEC3,
+    "material_ks": VEC3,
+    "material_shininess": FLOAT,
+    "material_model": INT,
+    "material_base_color": VEC3,
+    "material_metallic": FLOAT,
+    "material_alpha": FLOAT,
+    "material_f0d": FLOAT,
+}
 LIGHT_UNIFORMS = {
     "directional": {"direction": VEC3, "color": VEC3},
     "point": {"position": VEC3, "color": VEC3},
@@ -64,6 +73,7 @@ INTERFACE = {**FRAME_UNIFORMS, **OBJECT_UNIFORMS, **light_uniforms()}
 
 # --- values -------------------------------------------------------------------------------
 
+
 def _unit(v) -> np.ndarray:
     v = np.asarray(v, np.float64)
     return v / np.linalg.norm(v)
@@ -74,15 +84,20 @@ def light_arrays(scene) -> dict[str, list]:
     arrays = {kind: [] for kind in LIGHT_UNIFORMS}
     for light in scene.lights:
         if light.type == "directional":
-            arrays["directional"].append({"direction": _unit(light.direction),
-                                          "color": light.color})
-        elif light.type in ("point", "area"):     # area: a point at its centre
+            arrays["directional"].append({"direction": _unit(light.direction), "color": light.color})
+        elif light.type in ("point", "area"):  # area: a point at its centre
             arrays["point"].append({"position": light.position, "color": light.color})
         else:
             axis = _unit(np.subtract(light.target, light.position))
-            arrays["spot"].append({"position": light.position, "direction": axis,
-                                   "cutoff": math.radians(light.cutoff),
-                                   "beam": math.radians(light.beam_width), "color": light.color})
+            arrays["spot"].append(
+                {
+                    "position": light.position,
+                    "direction": axis,
+                    "cutoff": math.radians(light.cutoff),
+                    "beam": math.radians(light.beam_width),
+                    "color": light.color,
+                }
+            )
     return arrays
 
 
@@ -105,18 +120,32 @@ def object_values(scene, obj, microfacet: str = "blinn-phong") -> dict:
     m = geometry.model_matrix(obj)
     material = scene.material_of(obj)
     if material.model == "gltf":
-        gltf = {"material_base_color": material.base_color, "material_metallic": material.metallic,
-                "material_alpha": material.alpha, "material_f0d": material.f0_dielectric}
+        gltf = {
+            "material_base_color": material.base_color,
+            "material_metallic": material.metallic,
+            "material_alpha": material.alpha,
+            "material_f0d": material.f0_dielectric,
+        }
         own = microfacet == "gltf"
         material = material.classic()
     else:
-        gltf = {"material_base_color": material.kd, "material_metallic": 0.0,
-                "material_alpha": 1.0, "material_f0d": 0.0}
+        gltf = {
+            "material_base_color": material.kd,
+            "material_metallic": 0.0,
+            "material_alpha": 1.0,
+            "material_f0d": 0.0,
+        }
         own = False
-    values = {"model": m, "normal_matrix": inverse_transpose(m),
-              "material_ka": material.ambient_reflectance, "material_kd": material.kd,
-              "material_ks": material.ks, "material_shininess": material.shininess,
-              "material_model": 1 if material.model == "blinn-phong" else 0, **gltf}
+    values = {
+        "model": m,
+        "normal_matrix": inverse_transpose(m),
+        "material_ka": material.ambient_reflectance,
+        "material_kd": material.kd,
+        "material_ks": material.ks,
+        "material_shininess": material.shininess,
+        "material_model": 1 if material.model == "blinn-phong" else 0,
+        **gltf,
+    }
     if own:
         values["material_model"] = 2
     return values
@@ -153,6 +182,7 @@ def light_values(scene) -> dict:
 
 
 # --- the rules ----------------------------------------------------------------------------
+
 
 def _uniform(program, name):
     import moderngl
@@ -193,36 +223,45 @@ def check_program(program, files: ShaderFiles, scene) -> None:
     for name, member in uniforms.items():
         base = name.removesuffix("[0]")
         if base not in INTERFACE:
-            near = sorted((n for n in INTERFACE if n in base), key=len)[-1:] or \
-                difflib.get_close_matches(base, list(INTERFACE), n=1, cutoff=0.5)
+            near = sorted((n for n in INTERFACE if n in base), key=len)[-1:] or difflib.get_close_matches(
+                base, list(INTERFACE), n=1, cutoff=0.5
+            )
             hint = f" (did you mean `{near[0]}`?)" if near else ""
-            raise ShaderError(f"{files}: uniform `{base}` is not one lightcheck sets{hint}; "
-                              "see docs/glsl.md for the interface")
+            raise ShaderError(
+                f"{files}: uniform `{base}` is not one lightcheck sets{hint}; "
+                "see docs/glsl.md for the interface"
+            )
         if member.gl_type != INTERFACE[base]:
-            raise ShaderError(f"{files}: uniform `{base}` must be "
-                              f"{_TYPE_NAMES[INTERFACE[base]]}")
+            raise ShaderError(f"{files}: uniform `{base}` must be {_TYPE_NAMES[INTERFACE[base]]}")
     for name in attributes:
         if name not in ATTRIBUTES:
-            raise ShaderError(f"{files.vertex}: attribute `{name}` is not one lightcheck "
-                              "provides (position, normal: vec3, object space)")
+            raise ShaderError(
+                f"{files.vertex}: attribute `{name}` is not one lightcheck "
+                "provides (position, normal: vec3, object space)"
+            )
     if "position" not in attributes:
         raise ShaderError(f"{files.vertex}: the vertex shader does not use `in vec3 position`")
     missing = [n for n in PLACEMENT if n not in uniforms]
     if missing:
-        raise ShaderError(f"{files.vertex}: the shaders do not use `{missing[0]}` "
-                          "(model, view and projection place the geometry)")
+        raise ShaderError(
+            f"{files.vertex}: the shaders do not use `{missing[0]}` "
+            "(model, view and projection place the geometry)"
+        )
     for kind, lights in light_arrays(scene).items():
         if not lights:
             continue
-        used = [n for n in uniforms if n.startswith(f"{kind}_light_")
-                and n != f"{kind}_light_count"]
+        used = [n for n in uniforms if n.startswith(f"{kind}_light_") and n != f"{kind}_light_count"]
         if not used:
-            raise ShaderError(f"{files}: the scene has {len(lights)} {kind} light(s) but the "
-                              f"shaders read no `{kind}_light_*` uniform")
+            raise ShaderError(
+                f"{files}: the scene has {len(lights)} {kind} light(s) but the "
+                f"shaders read no `{kind}_light_*` uniform"
+            )
         shortest = min(uniforms[n].array_length for n in used)
         if shortest < len(lights):
-            raise ShaderError(f"{files}: the scene has {len(lights)} {kind} lights but the "
-                              f"shaders read only {shortest} of them (array size or index)")
+            raise ShaderError(
+                f"{files}: the scene has {len(lights)} {kind} lights but the "
+                f"shaders read only {shortest} of them (array size or index)"
+            )
 
 
 _COMMENTS = re.compile(r"//[^\n]*|/\*.*?\*/", re.S)
@@ -237,8 +276,11 @@ def check_output(fragment: Path) -> None:
     outs = _OUT.findall(text)
     if len(outs) != 1:
         found = ", ".join(f"{t} {n}" for t, n in outs) or "none"
-        raise ShaderError(f"{fragment}: the fragment shader must declare exactly one "
-                          f"`out vec3` or `out vec4` colour (found: {found})")
+        raise ShaderError(
+            f"{fragment}: the fragment shader must declare exactly one "
+            f"`out vec3` or `out vec4` colour (found: {found})"
+        )
     if outs[0][0] not in ("vec3", "vec4"):
-        raise ShaderError(f"{fragment}: the colour output `{outs[0][1]}` must be vec3 or vec4, "
-                          f"not {outs[0][0]}")
+        raise ShaderError(
+            f"{fragment}: the colour output `{outs[0][1]}` must be vec3 or vec4, not {outs[0][0]}"
+        )

@@ -34,6 +34,7 @@ class ShaderError(SceneError):
 @dataclass
 class Source:
     """A stage's text for the driver and the files its ``#line`` source numbers stand for."""
+
     text: str
     files: list = field(default_factory=list)  # source number K -> Path
 
@@ -51,8 +52,11 @@ def _literal(text: str) -> int:
     digits = text[:22]
     if digits[:2] in ("0x", "0X"):
         return int(digits, 16)
-    return int(digits, 8) if len(digits) > 1 and digits[0] == "0" and digits.isdigit() and \
-        set(digits) <= set("01234567") else int(digits)
+    return (
+        int(digits, 8)
+        if len(digits) > 1 and digits[0] == "0" and digits.isdigit() and set(digits) <= set("01234567")
+        else int(digits)
+    )
 
 
 def read_shader(path: Path) -> str:
@@ -79,10 +83,11 @@ def read_shader(path: Path) -> str:
     for number, line in enumerate(text.splitlines(), start=1):
         for size in _ARRAY.findall(line):
             if len(size) > 12 or _literal(size) > MAX_ARRAY_ELEMENTS:
-                raise ShaderError(f"{path}:{number}: an array of {size[:20]} elements, above the "
-                                  f"limit of {MAX_ARRAY_ELEMENTS} (docs/limits.md)")
+                raise ShaderError(
+                    f"{path}:{number}: an array of {size[:20]} elements, above the "
+                    f"limit of {MAX_ARRAY_ELEMENTS} (docs/limits.md)"
+                )
     return text
-
 
 
 def assemble(path: Path, defines: dict[str, int] | None = None) -> Source:
@@ -110,17 +115,23 @@ def _include(parent: Path, number: int, name: str, source: Source) -> list[str]:
 
     for folder in (parent.parent, BUILTIN_DIR):
         candidate = folder / name
-        if folder == parent.parent and not limits.outside_allowed() and not \
-                candidate.resolve().is_relative_to(folder.resolve()):
-            raise ShaderError(f"{parent}:{number}: #include \"{name}\": outside the shader's folder; "
-                              f"--allow-outside (or {limits.OUTSIDE_ENV}=1) allows it")
+        if (
+            folder == parent.parent
+            and not limits.outside_allowed()
+            and not candidate.resolve().is_relative_to(folder.resolve())
+        ):
+            raise ShaderError(
+                f'{parent}:{number}: #include "{name}": outside the shader\'s folder; '
+                f"--allow-outside (or {limits.OUTSIDE_ENV}=1) allows it"
+            )
         if candidate.is_file():
             break
     else:
-        raise ShaderError(f"{parent}:{number}: #include \"{name}\": no such file next to it "
-                          "or among the built-in shaders")
+        raise ShaderError(
+            f'{parent}:{number}: #include "{name}": no such file next to it or among the built-in shaders'
+        )
     if candidate in source.files:
-        raise ShaderError(f"{parent}:{number}: #include \"{name}\": included twice")
+        raise ShaderError(f'{parent}:{number}: #include "{name}": included twice')
     source.files.append(candidate)
     k = len(source.files) - 1
     body = [line for line in read_shader(candidate).splitlines()]
@@ -129,8 +140,7 @@ def _include(parent: Path, number: int, name: str, source: Source) -> list[str]:
     return [f"#line 1 {k}", *body]
 
 
-_STAGES = {"vertex_shader": "vertex", "fragment_shader": "fragment",
-           "geometry_shader": "geometry"}
+_STAGES = {"vertex_shader": "vertex", "fragment_shader": "fragment", "geometry_shader": "geometry"}
 _LOG_HEADERS = {"Program"}
 
 
@@ -149,10 +159,19 @@ def compile_error(message: str, sources: dict[str, Source]) -> ShaderError:
             where = files[k] if k < len(files) else files[0]
             return ShaderError(f"{where}:{number}: {stage} shader: {text}")
     # a link error (or a log we cannot parse): name every file, the first line of the log
-    detail = next((line.strip() for line in message.splitlines()
-                   if line.strip() and line.strip() not in _STAGES
-                   and line.strip() not in _LOG_HEADERS and not line.startswith("=") and "Compiler failed" not in line
-                   and "Linker failed" not in line), message.strip() or "unknown error")
+    detail = next(
+        (
+            line.strip()
+            for line in message.splitlines()
+            if line.strip()
+            and line.strip() not in _STAGES
+            and line.strip() not in _LOG_HEADERS
+            and not line.startswith("=")
+            and "Compiler failed" not in line
+            and "Linker failed" not in line
+        ),
+        message.strip() or "unknown error",
+    )
     names = " + ".join(str(s.files[0]) for s in sources.values())
     return ShaderError(f"{names}: link error: {detail}")
 
@@ -165,8 +184,11 @@ def link(ctx, vertex: Source, fragment: Source, geometry: Source | None = None):
     if geometry is not None:
         sources["geometry"] = geometry
     try:
-        return ctx.program(vertex_shader=vertex.text, fragment_shader=fragment.text,
-                           geometry_shader=geometry.text if geometry is not None else None)
+        return ctx.program(
+            vertex_shader=vertex.text,
+            fragment_shader=fragment.text,
+            geometry_shader=geometry.text if geometry is not None else None,
+        )
     except moderngl.Error as exc:
         raise compile_error(str(exc), sources) from None
 
@@ -214,17 +236,24 @@ def trial_link(vertex: Source, fragment: Source, budget_s: float | None = None) 
 
     budget = COMPILE_BUDGET_S if budget_s is None else budget_s
     names = f"{vertex.files[0]} + {fragment.files[0]}"
-    proc = subprocess.Popen([sys.executable, "-c", _TRIAL, str(os.getpid()), str(COMPILE_MEMORY)],
-                            stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                            text=True)
+    proc = subprocess.Popen(
+        [sys.executable, "-c", _TRIAL, str(os.getpid()), str(COMPILE_MEMORY)],
+        stdin=subprocess.PIPE,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
     try:
-        out, err = proc.communicate(json.dumps({"vertex": vertex.text, "fragment": fragment.text}),
-                                    timeout=budget)
+        out, err = proc.communicate(
+            json.dumps({"vertex": vertex.text, "fragment": fragment.text}), timeout=budget
+        )
     except subprocess.TimeoutExpired:
         proc.kill()
         proc.wait()
-        raise ShaderError(f"{names}: the driver took more than {budget:g} s to compile and link "
-                          "them (stopped); arrays or macros too large? (docs/limits.md)") from None
+        raise ShaderError(
+            f"{names}: the driver took more than {budget:g} s to compile and link "
+            "them (stopped); arrays or macros too large? (docs/limits.md)"
+        ) from None
     except BaseException:
         proc.kill()
         raise
@@ -233,8 +262,11 @@ def trial_link(vertex: Source, fragment: Source, budget_s: float | None = None) 
     except (ValueError, IndexError):
         import signal
 
-        reason = (f"it crashed, {signal.Signals(-proc.returncode).name}" if proc.returncode < 0 else
-                  next((line for line in reversed(err.splitlines()) if line.strip()), "no output"))
+        reason = (
+            f"it crashed, {signal.Signals(-proc.returncode).name}"
+            if proc.returncode < 0
+            else next((line for line in reversed(err.splitlines()) if line.strip()), "no output")
+        )
         if "MemoryError" in err or "bad_alloc" in err:
             reason = f"more than {COMPILE_MEMORY >> 30} GB of memory"
         raise ShaderError(f"{names}: the driver failed compiling them ({reason[:120]})") from None

@@ -72,11 +72,12 @@ class Renderer:
         import moderngl
 
         for key, material in scene.materials.items():  # not sampled here yet (docs/glsl.md)
-            if geometry.texture_of(material) is not None and any(
-                    o.material == key for o in scene.objects):
-                raise SceneError(f"{scene._source or 'scene'}: materials.{key}.base_color_texture: "
-                                 "the GLSL renderer does not sample textures yet (the local model "
-                                 "and the reference do)")
+            if geometry.texture_of(material) is not None and any(o.material == key for o in scene.objects):
+                raise SceneError(
+                    f"{scene._source or 'scene'}: materials.{key}.base_color_texture: "
+                    "the GLSL renderer does not sample textures yet (the local model "
+                    "and the reference do)"
+                )
         self.scene = scene
         self.config = config or from_scene(scene)
         self.spp = self.config.spp or scene.camera.spp
@@ -89,16 +90,22 @@ class Renderer:
         self.programs = self._programs()
         self.objects = [self._upload(i, obj) for i, obj in enumerate(scene.objects)]
 
-        world = np.concatenate([geometry.transform_points(geometry.object_mesh(o).positions,
-                                                          geometry.model_matrix(o))
-                                for o in scene.objects])
+        world = np.concatenate(
+            [
+                geometry.transform_points(geometry.object_mesh(o).positions, geometry.model_matrix(o))
+                for o in scene.objects
+            ]
+        )
         cam = scene.camera
         self.view = camera.look_at(cam.eye, cam.target, cam.up)
         self.near, self.far = camera.clip_planes(cam.eye, world)
-        self.projection = camera.perspective(cam.fov, self.width / self.height,
-                                             self.near, self.far)
-        frame = {"view": self.view, "eye": cam.eye, "ambient_color": scene.ambient.color,
-                 **interface.light_values(scene)}
+        self.projection = camera.perspective(cam.fov, self.width / self.height, self.near, self.far)
+        frame = {
+            "view": self.view,
+            "eye": cam.eye,
+            "ambient_color": scene.ambient.color,
+            **interface.light_values(scene),
+        }
         for prog in set(self.programs.values()):
             interface.write(prog, frame)
 
@@ -118,8 +125,9 @@ class Renderer:
     # -- set-up ---------------------------------------------------------------------------
 
     def _builtin(self, names, defines=None):
-        vert, geom, frag = (None if n is None else program.assemble(program.BUILTIN_DIR / n,
-                                                                     defines) for n in names)
+        vert, geom, frag = (
+            None if n is None else program.assemble(program.BUILTIN_DIR / n, defines) for n in names
+        )
         return program.link(self.ctx, vert, frag, geom)
 
     def _max_lights(self) -> int:
@@ -142,14 +150,20 @@ class Renderer:
 
     def _upload(self, index: int, obj) -> dict:
         mesh = geometry.object_mesh(obj)
-        buffers = {"position": self.ctx.buffer(np.ascontiguousarray(mesh.positions, "f4")),
-                   "normal": self.ctx.buffer(np.ascontiguousarray(mesh.normals, "f4"))}
+        buffers = {
+            "position": self.ctx.buffer(np.ascontiguousarray(mesh.positions, "f4")),
+            "normal": self.ctx.buffer(np.ascontiguousarray(mesh.normals, "f4")),
+        }
         faces = self.ctx.buffer(np.ascontiguousarray(mesh.faces, "u4"))
         prog = self._program_of(index)
         vao = self._vertex_array(prog, buffers, faces)
-        return {"values": interface.object_values(self.scene, obj, self.config.microfacet),
-                "buffers": buffers,
-                "faces": faces, "vao": vao, "program": prog}
+        return {
+            "values": interface.object_values(self.scene, obj, self.config.microfacet),
+            "buffers": buffers,
+            "faces": faces,
+            "vao": vao,
+            "program": prog,
+        }
 
     def _vertex_array(self, prog, buffers, faces):
         present = set(prog)
@@ -215,8 +229,7 @@ class Renderer:
 
         if not hasattr(self, "_ids"):
             self._ids = self._builtin(("phong.vert", None, "ids.frag"))
-            self._ids_vaos = [self._vertex_array(self._ids, o["buffers"], o["faces"])
-                              for o in self.objects]
+            self._ids_vaos = [self._vertex_array(self._ids, o["buffers"], o["faces"]) for o in self.objects]
         self.scene_fbo.use()
         self.scene_fbo.clear(0.0, 0.0, 0.0, 0.0, depth=1.0)
         self.ctx.enable(moderngl.DEPTH_TEST)
@@ -244,9 +257,13 @@ class Renderer:
 
     def describe(self) -> dict:
         info = self.ctx.info
-        return {"gl_renderer": info.get("GL_RENDERER"), "gl_version": info.get("GL_VERSION"),
-                "supersampling": self.q, "passes": self.t * self.t,
-                "shaders": str(self.files) if self.files else "built-in"}
+        return {
+            "gl_renderer": info.get("GL_RENDERER"),
+            "gl_version": info.get("GL_VERSION"),
+            "supersampling": self.q,
+            "passes": self.t * self.t,
+            "shaders": str(self.files) if self.files else "built-in",
+        }
 
 
 def silhouette_band(ids: np.ndarray, q: int) -> np.ndarray:
@@ -255,8 +272,9 @@ def silhouette_band(ids: np.ndarray, q: int) -> np.ndarray:
     blocks = ids[: h * q, : w * q].reshape(h, q, w, q)
     lo = np.pad(blocks.min(axis=(1, 3)), 1, mode="edge")
     hi = np.pad(blocks.max(axis=(1, 3)), 1, mode="edge")
-    window = [(slice(1 + dy, 1 + dy + h), slice(1 + dx, 1 + dx + w))
-              for dy in (-1, 0, 1) for dx in (-1, 0, 1)]
+    window = [
+        (slice(1 + dy, 1 + dy + h), slice(1 + dx, 1 + dx + w)) for dy in (-1, 0, 1) for dx in (-1, 0, 1)
+    ]
     nlo = np.min([lo[s] for s in window], axis=0)
     nhi = np.max([hi[s] for s in window], axis=0)
     return nlo != nhi

@@ -55,12 +55,13 @@ class Point:
     ``*_min``/``*_max``: the smallest and largest error over the seeds (equal
     to the mean for a deterministic method, ``seeds == 1``).
     """
-    method: str      # e.g. "local phong", "direct"
-    family: str      # "local" | "monte carlo" | "noise floor"
+
+    method: str  # e.g. "local phong", "direct"
+    family: str  # "local" | "monte carlo" | "noise floor"
     spp: int
     warm_ms: float
     ssim_error: float  # 1 - SSIM over the covered pixels, mean over seeds
-    flip: float        # mean FLIP over the covered pixels, mean over seeds
+    flip: float  # mean FLIP over the covered pixels, mean over seeds
     seeds: int = 1
     ssim_error_min: float | None = None
     ssim_error_max: float | None = None
@@ -85,25 +86,35 @@ def _errors(image, ref, mask) -> tuple[float, float]:
 def _point(method, family, spp, ms, errors: list[tuple[float, float]]) -> Point:
     s = [e[0] for e in errors]
     f = [e[1] for e in errors]
-    return Point(method, family, spp, ms, statistics.fmean(s), statistics.fmean(f), len(errors),
-                 min(s), max(s), min(f), max(f))
+    return Point(
+        method,
+        family,
+        spp,
+        ms,
+        statistics.fmean(s),
+        statistics.fmean(f),
+        len(errors),
+        min(s),
+        max(s),
+        min(f),
+        max(f),
+    )
 
 
 def local_points(scene, ref, repeats: int = 3, renders=None) -> list[Point]:
     """``renders``: the scene's shared :class:`lightcheck.local_renders.LocalRenders` (the
     ladder's rungs of the same config are not rendered again)."""
     renders = renders if renders is not None else LocalRenders(repeats)
-    variants = [(f"local {s}", replace(PRESETS["physical"], shading=s))
-                for s in ("flat", "gouraud", "phong")]
+    variants = [(f"local {s}", replace(PRESETS["physical"], shading=s)) for s in ("flat", "gouraud", "phong")]
     if scene.effects.shadows:
-        variants.append(("local phong + shadow rays",
-                         replace(PRESETS["physical"], shading="phong", shadows=True)))
+        variants.append(
+            ("local phong + shadow rays", replace(PRESETS["physical"], shading="phong", shadows=True))
+        )
     points = []
     for name, config in variants:
         image, timing, m = renders.measure(scene, config, ref, hdr_flip=False)
         f = m.headline
-        points.append(_point(name, "local", scene.camera.spp, timing.warm_ms,
-                             [(1.0 - f.ssim, f.flip)]))
+        points.append(_point(name, "local", scene.camera.spp, timing.warm_ms, [(1.0 - f.ssim, f.flip)]))
     return points
 
 
@@ -156,8 +167,14 @@ def floor_of_halves(noise: dict | None, method: str) -> Point | None:
     """
     if not noise or noise.get("flip") is None or noise.get("half_ms") is None:
         return None
-    return Point(method, "noise floor", int(noise["spp"]) // 2, float(noise["half_ms"]),
-                 float(noise["ssim_error"]), float(noise["flip"]))
+    return Point(
+        method,
+        "noise floor",
+        int(noise["spp"]) // 2,
+        float(noise["half_ms"]),
+        float(noise["ssim_error"]),
+        float(noise["flip"]),
+    )
 
 
 def ladder_top(noise: dict | None, max_spp: int) -> int:
@@ -180,9 +197,17 @@ def ladder_done(points: list[Point], local_error: float | None, floor: Point | N
     return floor is not None and last <= FLAT * floor.ssim_error
 
 
-def monte_carlo_points(scene, ref, max_spp: int, seeds: int = SEEDS, progress=None,
-                       budget_ms: float = 100.0, long_ms: float = 2000.0,
-                       local_error: float | None = None, noise: dict | None = None) -> list[Point]:
+def monte_carlo_points(
+    scene,
+    ref,
+    max_spp: int,
+    seeds: int = SEEDS,
+    progress=None,
+    budget_ms: float = 100.0,
+    long_ms: float = 2000.0,
+    local_error: float | None = None,
+    noise: dict | None = None,
+) -> list[Point]:
     """The Monte Carlo ladder (:func:`spp_ladder`) up to where it is done, then the noise floor.
 
     Each point: ``seeds`` renders with seeds 1..``seeds`` (the reference is
@@ -227,8 +252,9 @@ def _interpolate(a: Point, b: Point, target: float) -> tuple[float, float]:
     t = (math.log(target) - math.log(a.ssim_error)) / (math.log(b.ssim_error) - math.log(a.ssim_error))
     t = min(max(t, 0.0), 1.0)
     spp = math.exp(math.log(a.spp) + t * (math.log(b.spp) - math.log(a.spp)))
-    ms = math.exp(math.log(max(a.warm_ms, 1e-9)) + t * (math.log(max(b.warm_ms, 1e-9))
-                                                         - math.log(max(a.warm_ms, 1e-9))))
+    ms = math.exp(
+        math.log(max(a.warm_ms, 1e-9)) + t * (math.log(max(b.warm_ms, 1e-9)) - math.log(max(a.warm_ms, 1e-9)))
+    )
     return spp, ms
 
 
@@ -250,15 +276,23 @@ def matching_cost(points: list[Point]) -> dict:
     match = mc[index] if index is not None else None
     interpolated = (None, None)
     if match is not None:
-        interpolated = ((float(match.spp), match.warm_ms) if index == 0
-                        else _interpolate(mc[index - 1], match, best.ssim_error))
-    return {"local": best.method, "local_ms": best.warm_ms, "local_ssim_error": best.ssim_error,
-            "monte_carlo_spp": match.spp if match else None,
-            "monte_carlo_ms": match.warm_ms if match else None,
-            "interpolated_spp": interpolated[0], "interpolated_ms": interpolated[1],
-            "noise_floor": floor.ssim_error if floor else None,
-            "below_noise_floor": bool(floor and best.ssim_error < floor.ssim_error),
-            "read_from": f"the mean over {mc[0].seeds if mc else SEEDS} seeds per count"}
+        interpolated = (
+            (float(match.spp), match.warm_ms)
+            if index == 0
+            else _interpolate(mc[index - 1], match, best.ssim_error)
+        )
+    return {
+        "local": best.method,
+        "local_ms": best.warm_ms,
+        "local_ssim_error": best.ssim_error,
+        "monte_carlo_spp": match.spp if match else None,
+        "monte_carlo_ms": match.warm_ms if match else None,
+        "interpolated_spp": interpolated[0],
+        "interpolated_ms": interpolated[1],
+        "noise_floor": floor.ssim_error if floor else None,
+        "below_noise_floor": bool(floor and best.ssim_error < floor.ssim_error),
+        "read_from": f"the mean over {mc[0].seeds if mc else SEEDS} seeds per count",
+    }
 
 
 def monotone_within_spread(points: list[Point], key: str = "ssim_error") -> list[str]:
@@ -268,6 +302,9 @@ def monotone_within_spread(points: list[Point], key: str = "ssim_error") -> list
     largest error over the seeds): ``mean[i+1] <= max[i]``.
     """
     mc = sorted((p for p in points if p.family == "monte carlo"), key=lambda p: p.spp)
-    return [f"{key} at {b.spp} spp: mean {getattr(b, key):.3g} above {a.spp} spp's spread "
-            f"(max {getattr(a, key + '_max'):.3g})"
-            for a, b in zip(mc, mc[1:]) if getattr(b, key) > getattr(a, key + "_max")]
+    return [
+        f"{key} at {b.spp} spp: mean {getattr(b, key):.3g} above {a.spp} spp's spread "
+        f"(max {getattr(a, key + '_max'):.3g})"
+        for a, b in zip(mc, mc[1:])
+        if getattr(b, key) > getattr(a, key + "_max")
+    ]

@@ -29,8 +29,7 @@ def _scene(scene):
     return load(scene) if isinstance(scene, (str, Path)) else scene
 
 
-def _prepared(scene, *, preset=None, overrides=None, resolution=None, spp=None,
-              renderer: str = "local"):
+def _prepared(scene, *, preset=None, overrides=None, resolution=None, spp=None, renderer: str = "local"):
     """The scene (a path is loaded) with the options applied as the CLI applies them
     (:func:`lightcheck.scene_options.apply`): the same checks, the same one-line errors."""
     from lightcheck import scene_options
@@ -38,9 +37,16 @@ def _prepared(scene, *, preset=None, overrides=None, resolution=None, spp=None,
     path = Path(scene) if isinstance(scene, (str, Path)) else None
     loaded = _scene(scene)
     return path, scene_options.apply(
-        loaded, name=str(path) if path else loaded.title, preset=preset,
-        overrides=overrides, resolution=resolution, spp=spp, renderer=renderer,
-        base_dir=path.parent if path else None, cli=False)
+        loaded,
+        name=str(path) if path else loaded.title,
+        preset=preset,
+        overrides=overrides,
+        resolution=resolution,
+        spp=spp,
+        renderer=renderer,
+        base_dir=path.parent if path else None,
+        cli=False,
+    )
 
 
 def _config(config):
@@ -71,9 +77,17 @@ def _ensure(variant: str | None) -> str:
     return session.ensure(variant)
 
 
-def render(scene, renderer: str = "local", *, preset: str | None = None, overrides=None,
-           resolution=None, spp: int | None = None, config=None,
-           variant: str | None = None) -> np.ndarray:
+def render(
+    scene,
+    renderer: str = "local",
+    *,
+    preset: str | None = None,
+    overrides=None,
+    resolution=None,
+    spp: int | None = None,
+    config=None,
+    variant: str | None = None,
+) -> np.ndarray:
     """Render one frame of a scene, as ``lightcheck render`` does.
 
     Parameters
@@ -111,19 +125,31 @@ def render(scene, renderer: str = "local", *, preset: str | None = None, overrid
         ``ValueError``; the message is the CLI's line with the option spelled ``spp=0``.
     """
     _renderer(renderer, under_test=False)
-    _, scene = _prepared(scene, preset=preset, overrides=overrides, resolution=resolution,
-                         spp=spp, renderer=renderer)
+    _, scene = _prepared(
+        scene, preset=preset, overrides=overrides, resolution=resolution, spp=spp, renderer=renderer
+    )
     _ensure(variant)
     from lightcheck import renderers
 
-    return renderers.render(scene, renderer, spp=spp if renderer == "reference" else None,
-                            config=_config(config)).image
+    return renderers.render(
+        scene, renderer, spp=spp if renderer == "reference" else None, config=_config(config)
+    ).image
 
 
-def compare(scene, *, renderer: str = "local", preset: str | None = None, overrides=None,
-            resolution=None, spp: int | None = None, config=None,
-            reference_spp: int | None = None, use_cache: bool = True, repeats: int = 3,
-            variant: str | None = None):
+def compare(
+    scene,
+    *,
+    renderer: str = "local",
+    preset: str | None = None,
+    overrides=None,
+    resolution=None,
+    spp: int | None = None,
+    config=None,
+    reference_spp: int | None = None,
+    use_cache: bool = True,
+    repeats: int = 3,
+    variant: str | None = None,
+):
     """Measure a renderer against the reference, as ``lightcheck compare`` does.
 
     Parameters
@@ -165,8 +191,9 @@ def compare(scene, *, renderer: str = "local", preset: str | None = None, overri
         As :func:`render`.
     """
     _renderer(renderer, under_test=True)
-    path, scene = _prepared(scene, preset=preset, overrides=overrides, resolution=resolution,
-                            spp=spp, renderer="local")
+    path, scene = _prepared(
+        scene, preset=preset, overrides=overrides, resolution=resolution, spp=spp, renderer="local"
+    )
     if reference_spp is not None:
         from lightcheck.scene_options import positive
 
@@ -174,14 +201,28 @@ def compare(scene, *, renderer: str = "local", preset: str | None = None, overri
     _ensure(variant)
     from lightcheck.compare import compare as compare_scene
 
-    return compare_scene(scene, config=_config(config),
-                         reference_spp=reference_spp if reference_spp is not None else spp,
-                         use_cache=use_cache, repeats=repeats, scene_path=path, renderer=renderer)
+    return compare_scene(
+        scene,
+        config=_config(config),
+        reference_spp=reference_spp if reference_spp is not None else spp,
+        use_cache=use_cache,
+        repeats=repeats,
+        scene_path=path,
+        renderer=renderer,
+    )
 
 
-def ablate(scene, *, preset: str | None = None, overrides=None, resolution=None,
-           reference_spp: int | None = None, repeats: int = 3,
-           use_cache: bool = True, variant: str | None = None):
+def ablate(
+    scene,
+    *,
+    preset: str | None = None,
+    overrides=None,
+    resolution=None,
+    reference_spp: int | None = None,
+    repeats: int = 3,
+    use_cache: bool = True,
+    variant: str | None = None,
+):
     """The approximation ladder of ``scene`` (:class:`lightcheck.ablate.Ladder`): the physical
     preset, each classic approximation alone, and the classic preset, each measured against
     the reference (``.rungs[i].metrics``, ``.warm_ms``, ``.what``, ``.drops``). The same
@@ -201,9 +242,16 @@ def ablate(scene, *, preset: str | None = None, overrides=None, resolution=None,
     return scene_ladder(scene, ref, meta, repeats=repeats, use_cache=use_cache)
 
 
-def report(scenes=None, out="reports/latest", *, resolution: tuple[int, int] | None = None,
-           progress: bool = False, repeats: int = 3, use_cache: bool = True,
-           variant: str | None = None):
+def report(
+    scenes=None,
+    out="reports/latest",
+    *,
+    resolution: tuple[int, int] | None = None,
+    progress: bool = False,
+    repeats: int = 3,
+    use_cache: bool = True,
+    variant: str | None = None,
+):
     """The HTML report of scene files (default: the whole library) in the folder ``out``.
 
     Returns the :class:`lightcheck.report.Summary` (``.index``: the path of
@@ -213,5 +261,12 @@ def report(scenes=None, out="reports/latest", *, resolution: tuple[int, int] | N
     from lightcheck.report import build
 
     paths = None if scenes is None else [scenes] if isinstance(scenes, (str, Path)) else list(scenes)
-    return build(paths, out, progress=progress, resolution=resolution, variant=variant,
-                 repeats=repeats, use_cache=use_cache)
+    return build(
+        paths,
+        out,
+        progress=progress,
+        resolution=resolution,
+        variant=variant,
+        repeats=repeats,
+        use_cache=use_cache,
+    )

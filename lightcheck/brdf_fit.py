@@ -61,8 +61,9 @@ def ggx_d(n_dot_h, alpha):
 def ggx_vis(n_dot_l, n_dot_v, alpha):
     """The height-correlated Smith visibility G / (4 N.L N.V) (DESIGN.md)."""
     a2 = alpha * alpha
-    denom = n_dot_l * dr.sqrt(dr.square(n_dot_v) * (1.0 - a2) + a2) \
-        + n_dot_v * dr.sqrt(dr.square(n_dot_l) * (1.0 - a2) + a2)
+    denom = n_dot_l * dr.sqrt(dr.square(n_dot_v) * (1.0 - a2) + a2) + n_dot_v * dr.sqrt(
+        dr.square(n_dot_l) * (1.0 - a2) + a2
+    )
     return 0.5 / dr.maximum(denom, 1e-12)
 
 
@@ -75,6 +76,7 @@ def closed_form(alpha: float, model: str) -> float:
 @dataclass(frozen=True)
 class Quadrature:
     """Directions and weights: (N, L, V) pairs over the weighting above."""
+
     n: object
     l: object
     v: object
@@ -82,10 +84,10 @@ class Quadrature:
 
     @classmethod
     def make(cls, views: int = 8, thetas: int = 256, phis: int = 48) -> Quadrature:
-        mu_v = np.sqrt((np.arange(views) + 0.5) / views)             # cos theta_v, density 2 mu
+        mu_v = np.sqrt((np.arange(views) + 0.5) / views)  # cos theta_v, density 2 mu
         u = (np.arange(thetas) + 0.5) / thetas
         theta_h = 0.5 * math.pi * u * u
-        d_theta = math.pi * u / thetas                                # d theta_h / d index
+        d_theta = math.pi * u / thetas  # d theta_h / d index
         phi_h = (np.arange(phis) + 0.5) / phis * 2.0 * math.pi
         mv, th, ph = np.meshgrid(mu_v, theta_h, phi_h, indexing="ij")
         dth = np.broadcast_to(d_theta[None, :, None], th.shape)
@@ -96,13 +98,14 @@ class Quadrature:
         l = 2.0 * vh[..., None] * h - v
         keep = (l[..., 2] > 1e-6) & (vh > 0)
         d_omega_h = np.sin(th) * dth * (2.0 * math.pi / phis)
-        weight = (4.0 * vh * d_omega_h / views)[keep]                 # d omega_L, mean over V
+        weight = (4.0 * vh * d_omega_h / views)[keep]  # d omega_L, mean over V
         v, l = v[keep], l[keep]
         n = np.zeros_like(v)
         n[:, 2] = 1.0
 
         def vec(a):
             return mi.Vector3f(np.ascontiguousarray(a.T.astype(np.float32)))
+
         return cls(vec(n), vec(l), vec(v), mi.Float(weight.astype(np.float32)))
 
 
@@ -125,10 +128,10 @@ def _target(q: Quadrature, alpha: float):
 class LobeFit:
     alpha: float
     model: str
-    s: float              # the fitted shininess
-    ks: float             # the fitted Ks (GGX with F = 1)
-    residual: float       # sqrt(E / int target^2) at the fit
-    s_mapping: float      # the closed form
+    s: float  # the fitted shininess
+    ks: float  # the fitted Ks (GGX with F = 1)
+    residual: float  # sqrt(E / int target^2) at the fit
+    s_mapping: float  # the closed form
     residual_mapping: float  # at the closed form with Ks = 1
 
     @property
@@ -137,9 +140,16 @@ class LobeFit:
         return self.s / self.s_mapping if self.s_mapping > 0 else math.nan
 
     def as_dict(self) -> dict:
-        return {"alpha": self.alpha, "model": self.model, "s": self.s, "ks": self.ks,
-                "residual": self.residual, "s_mapping": self.s_mapping,
-                "residual_mapping": self.residual_mapping, "ratio": self.ratio}
+        return {
+            "alpha": self.alpha,
+            "model": self.model,
+            "s": self.s,
+            "ks": self.ks,
+            "residual": self.residual,
+            "s_mapping": self.s_mapping,
+            "residual_mapping": self.residual_mapping,
+            "ratio": self.ratio,
+        }
 
 
 class _Sums:
@@ -194,10 +204,14 @@ def table(alphas=ALPHAS, models=MODELS, q: Quadrature | None = None) -> list[Lob
 
 
 def table_lines(fits: list[LobeFit]) -> list[str]:
-    lines = [f"{'alpha':>6} {'model':<12} {'s fit':>9} {'Ks fit':>7} {'s 2/a^2-2':>10}"
-             f" {'fit/map':>8} {'resid fit':>9} {'resid map':>9}"]
+    lines = [
+        f"{'alpha':>6} {'model':<12} {'s fit':>9} {'Ks fit':>7} {'s 2/a^2-2':>10}"
+        f" {'fit/map':>8} {'resid fit':>9} {'resid map':>9}"
+    ]
     for f in fits:
         ratio = "-" if math.isnan(f.ratio) else f"{f.ratio:.3f}"
-        lines.append(f"{f.alpha:>6.2f} {f.model:<12} {f.s:>9.3f} {f.ks:>7.3f} {f.s_mapping:>10.3f}"
-                     f" {ratio:>8} {f.residual:>9.3f} {f.residual_mapping:>9.3f}")
+        lines.append(
+            f"{f.alpha:>6.2f} {f.model:<12} {f.s:>9.3f} {f.ks:>7.3f} {f.s_mapping:>10.3f}"
+            f" {ratio:>8} {f.residual:>9.3f} {f.residual_mapping:>9.3f}"
+        )
     return lines

@@ -21,8 +21,16 @@ import numpy.typing as npt
 
 from .metrics import to_srgb
 
-__all__ = ["MapImage", "srgb8", "ROBUST_PERCENTILE", "VMAX_FLOOR", "error_map", "flip_map_image",
-           "ssim_map_image"]
+__all__ = [
+    "MapImage",
+    "srgb8",
+    "ROBUST_PERCENTILE",
+    "VMAX_FLOOR",
+    "error_map",
+    "flip_map_image",
+    "ssim_map_image",
+]
+
 
 def srgb8(linear: npt.ArrayLike) -> np.ndarray:
     """Linear RGB -> sRGB-encoded, clipped, uint8: the display pipeline of :func:`metrics.to_srgb`."""
@@ -61,7 +69,7 @@ def _as_map(values: npt.ArrayLike, name: str) -> np.ndarray:
 
 def _draw(values: np.ndarray, vmin: float, vmax: float, cmap: str) -> MapImage:
     colormap = matplotlib.colormaps[cmap]
-    table = colormap(np.arange(colormap.N), bytes=True)[:, :3]          # (N, 3) uint8
+    table = colormap(np.arange(colormap.N), bytes=True)[:, :3]  # (N, 3) uint8
     t = np.clip((values - vmin) / (vmax - vmin), 0.0, 1.0)
     index = np.rint(t * (colormap.N - 1)).astype(np.intp)
     image = table[index]

@@ -20,8 +20,9 @@ from .renderers import case_name
 from .result import Comparison, RenderInfo, thresholds
 
 
-def render_timed(scene, renderer: str = "local", config=None,
-                 repeats: int = 3, renders: LocalRenders | None = None) -> tuple[object, RenderInfo]:
+def render_timed(
+    scene, renderer: str = "local", config=None, repeats: int = 3, renders: LocalRenders | None = None
+) -> tuple[object, RenderInfo]:
     """Render ``scene`` with the renderer under test, timed cold and warm: (image, RenderInfo).
 
     Each renderer's own timing rule is its registry entry's
@@ -35,8 +36,18 @@ def render_timed(scene, renderer: str = "local", config=None,
     return renderers.timed(renderer, scene, config, repeats, renders)
 
 
-def against(scene, image, info: RenderInfo, ref, ref_meta: dict, *, name: str | None = None,
-            scene_path=None, hdr_flip: bool = True, mask=None) -> Comparison:
+def against(
+    scene,
+    image,
+    info: RenderInfo,
+    ref,
+    ref_meta: dict,
+    *,
+    name: str | None = None,
+    scene_path=None,
+    hdr_flip: bool = True,
+    mask=None,
+) -> Comparison:
     """``image`` (rendered as ``info`` says) measured against the reference ``ref``.
 
     Every figure is taken over the covered pixels (``mask``, default
@@ -46,15 +57,32 @@ def against(scene, image, info: RenderInfo, ref, ref_meta: dict, *, name: str | 
     mask = stage_module.covered_mask(scene) if mask is None else mask
     m = metrics.compare(image, ref, hdr_flip=hdr_flip, mask=mask)
     return Comparison(
-        name=name or scene.title, scene=scene, scene_path=scene_path, local=image, reference=ref,
-        metrics=m, thresholds=thresholds(m, scene.expected), local_info=info,
-        reference_info=RenderInfo("reference", ref_meta.get("spp"), details=ref_meta))
+        name=name or scene.title,
+        scene=scene,
+        scene_path=scene_path,
+        local=image,
+        reference=ref,
+        metrics=m,
+        thresholds=thresholds(m, scene.expected),
+        local_info=info,
+        reference_info=RenderInfo("reference", ref_meta.get("spp"), details=ref_meta),
+    )
 
 
-def compare(scene, config=None, reference_spp: int | None = None, use_cache: bool = True,
-            repeats: int = 3, *, name: str | None = None, scene_path=None,
-            hdr_flip: bool = True, renderer: str = "local", progress=None,
-            renders: LocalRenders | None = None) -> Comparison:
+def compare(
+    scene,
+    config=None,
+    reference_spp: int | None = None,
+    use_cache: bool = True,
+    repeats: int = 3,
+    *,
+    name: str | None = None,
+    scene_path=None,
+    hdr_flip: bool = True,
+    renderer: str = "local",
+    progress=None,
+    renders: LocalRenders | None = None,
+) -> Comparison:
     """Render both, measure everything; the reference comes from the cache when present.
 
     ``renderer``: the one under test, a name of :func:`lightcheck.renderers.under_test_names` (:func:`render_timed`,
@@ -69,15 +97,24 @@ def compare(scene, config=None, reference_spp: int | None = None, use_cache: boo
     step("reference")
     mask = stage_module.covered_mask(scene)
     own = renderer == "local" and (config is None or config == localmodel.resolve(scene.local))
-    ref, meta = scene_reference(scene, reference_spp, use_cache=use_cache, mask=mask,
-                                renders=renders, image=image if own else None)
+    ref, meta = scene_reference(
+        scene, reference_spp, use_cache=use_cache, mask=mask, renders=renders, image=image if own else None
+    )
     step("metrics")
-    return against(scene, image, info, ref, meta, name=name, scene_path=scene_path,
-                   hdr_flip=hdr_flip, mask=mask)
+    return against(
+        scene, image, info, ref, meta, name=name, scene_path=scene_path, hdr_flip=hdr_flip, mask=mask
+    )
 
 
-def scene_reference(scene, reference_spp: int | None = None, *, use_cache: bool = True,
-                    mask=None, renders: LocalRenders | None = None, image=None):
+def scene_reference(
+    scene,
+    reference_spp: int | None = None,
+    *,
+    use_cache: bool = True,
+    mask=None,
+    renders: LocalRenders | None = None,
+    image=None,
+):
     """The reference every figure of ``scene`` is measured against: (image, metadata).
 
     One request for every caller (``compare`` whatever the renderer under test or preset,
@@ -94,21 +131,27 @@ def scene_reference(scene, reference_spp: int | None = None, *, use_cache: bool 
     def error(estimate) -> float:
         if own[0] is None:
             config = localmodel.resolve(scene.local)
-            own[0] = (renders.render(scene, config)[0] if renders is not None
-                      else localmodel.Renderer(scene, config=config).render())
+            own[0] = (
+                renders.render(scene, config)[0]
+                if renders is not None
+                else localmodel.Renderer(scene, config=config).render()
+            )
         return local_error(own[0], mask)(estimate)
+
     return reference.render_cached(scene, reference_spp, use_cache=use_cache, local_error=error)
 
 
-def compare_gated(scene, only: str | None = None, *, name: str | None = None,
-                  **kwargs) -> tuple[Comparison, ...]:
+def compare_gated(
+    scene, only: str | None = None, *, name: str | None = None, **kwargs
+) -> tuple[Comparison, ...]:
     """``scene`` checked with every renderer it puts under test (``only``: with that one):
     one :func:`compare` each, in registry order (the local model first), against the same
     cached reference. A comparison other than the local model's is named
     ``"name [renderer]"`` (:func:`lightcheck.renderers.case_name`); ``kwargs`` go to :func:`compare`."""
     name = name or scene.title
-    return tuple(compare(scene, name=case_name(name, r), renderer=r, **kwargs)
-                 for r in renderers.gated(scene, only))
+    return tuple(
+        compare(scene, name=case_name(name, r), renderer=r, **kwargs) for r in renderers.gated(scene, only)
+    )
 
 
 def local_error(image, mask):
@@ -121,8 +164,10 @@ def local_error(image, mask):
     0.002, whichever is larger), so its noise cannot change a conclusion about the
     renderer under test (the local model, or GLSL).
     """
+
     def error(estimate) -> float:
         return 1.0 - imaging.covered_ssim(image, estimate, mask)
+
     return error
 
 
@@ -141,15 +186,19 @@ def noise_line(details) -> str | None:
     if noise.target is None:
         return f"reference noise: {figure} (spp given, no target)"
     if noise.capped:
-        return f"reference noise: capped at {noise.caps_text() or 'budget'}: {figure} " \
-               f"(target {noise.target:.4g})"
+        return (
+            f"reference noise: capped at {noise.caps_text() or 'budget'}: {figure} "
+            f"(target {noise.target:.4g})"
+        )
     return f"reference noise: {figure} (target {noise.target:.4g})"
 
 
 def figure_line(f: metrics.Figures) -> str:
     """The six figures of ``f`` on one line."""
-    return (f"SSIM {f.ssim:.4f}  FLIP {f.flip:.4f}  HDR-FLIP {f.hdr_flip:.4f}  "
-            f"PSNR {f.psnr:.2f} dB  relMSE {f.relmse:.3g}  energy {f.energy_ratio:.3f}")
+    return (
+        f"SSIM {f.ssim:.4f}  FLIP {f.flip:.4f}  HDR-FLIP {f.hdr_flip:.4f}  "
+        f"PSNR {f.psnr:.2f} dB  relMSE {f.relmse:.3g}  energy {f.energy_ratio:.3f}"
+    )
 
 
 def summary_lines(c: Comparison) -> list[str]:
@@ -161,22 +210,30 @@ def summary_lines(c: Comparison) -> list[str]:
     label = f"{under.renderer:<10}"
     lines = [f"scene      {c.title}" + (f" ({c.scene_version})" if c.scene_version else "")]
     if m.covered is not None:
-        lines.append(f"covered    {figure_line(m.covered)}  "
-                     f"({100 * m.covered.coverage:.1f}% of the frame; the thresholds read these)")
+        lines.append(
+            f"covered    {figure_line(m.covered)}  "
+            f"({100 * m.covered.coverage:.1f}% of the frame; the thresholds read these)"
+        )
     lines.append(f"full frame {figure_line(m.full)}")
     if m.exposures is not None:
         e = m.exposures
-        lines.append(f"HDR-FLIP   {e.count} exposures, {e.start:+.2f} to {e.stop:+.2f} stops "
-                     f"(range from the {e.source})")
-    lines.append(f"{label} cold {timing.cold_ms:.1f} ms  warm {timing.warm_ms:.2f} ms "
-                 f"(median of {len(timing.warm_runs)})")
+        lines.append(
+            f"HDR-FLIP   {e.count} exposures, {e.start:+.2f} to {e.stop:+.2f} stops "
+            f"(range from the {e.source})"
+        )
+    lines.append(
+        f"{label} cold {timing.cold_ms:.1f} ms  warm {timing.warm_ms:.2f} ms "
+        f"(median of {len(timing.warm_runs)})"
+    )
     if under.renderer in renderers.RENDERERS:
         lines += renderers.RENDERERS[under.renderer].lines(under.details)
     info = reference.ReferenceInfo.of(ref)
     if info is not None:
-        lines += [f"reference  {info.integrator} at {info.spp} spp: {info.render_ms or 0:.0f} ms"
-                  f"{' (cached)' if info.cached else ''}",
-                  f"           why: {info.reason}"]
+        lines += [
+            f"reference  {info.integrator} at {info.spp} spp: {info.render_ms or 0:.0f} ms"
+            f"{' (cached)' if info.cached else ''}",
+            f"           why: {info.reason}",
+        ]
     noise = noise_line(ref)
     if noise:
         lines.append(f"           {noise}")

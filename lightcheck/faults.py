@@ -50,18 +50,32 @@ def _no_falloff(distance):
 
 #: name -> (what it breaks, [(module, attribute, replacement)])
 FAULTS = {
-    "reflect_sign": ("sign error in the reflection vector: R = L - 2(N.L)N",
-                     [("lightcheck.localmodel.terms", "reflect", _reflect_wrong_sign)]),
-    "n_dot_l_sign": ("sign error in N.L (lit from behind)",
-                     [("lightcheck.localmodel.illumination", "direct", _direct_wrong_sign)]),
-    "lost_normalization": ("specular normalization (s+2)/2, (s+8)/8 lost",
-                           [("lightcheck.localmodel.terms", "phong_normalization", _no_normalization),
-                            ("lightcheck.localmodel.terms", "blinn_phong_normalization", _no_normalization)]),
-    "model_normal_matrix": ("normal matrix M instead of (M^T)^-1",
-                            [("lightcheck.localmodel.frame", "normal_matrix", _model_normal_matrix),
-                             ("lightcheck.localmodel.flat", "normal_matrix", _model_normal_matrix)]),
-    "no_inverse_square": ("1/d^2 attenuation dropped",
-                          [("lightcheck.localmodel.lights", "inverse_square", _no_falloff)]),
+    "reflect_sign": (
+        "sign error in the reflection vector: R = L - 2(N.L)N",
+        [("lightcheck.localmodel.terms", "reflect", _reflect_wrong_sign)],
+    ),
+    "n_dot_l_sign": (
+        "sign error in N.L (lit from behind)",
+        [("lightcheck.localmodel.illumination", "direct", _direct_wrong_sign)],
+    ),
+    "lost_normalization": (
+        "specular normalization (s+2)/2, (s+8)/8 lost",
+        [
+            ("lightcheck.localmodel.terms", "phong_normalization", _no_normalization),
+            ("lightcheck.localmodel.terms", "blinn_phong_normalization", _no_normalization),
+        ],
+    ),
+    "model_normal_matrix": (
+        "normal matrix M instead of (M^T)^-1",
+        [
+            ("lightcheck.localmodel.frame", "normal_matrix", _model_normal_matrix),
+            ("lightcheck.localmodel.flat", "normal_matrix", _model_normal_matrix),
+        ],
+    ),
+    "no_inverse_square": (
+        "1/d^2 attenuation dropped",
+        [("lightcheck.localmodel.lights", "inverse_square", _no_falloff)],
+    ),
 }
 
 

@@ -101,6 +101,7 @@ class FitError(ValueError):
 @dataclass(frozen=True)
 class Bounds:
     """The parameters' box: K (Kd, Ks, Ka) in [0, k_max], s in [s_min, s_max]."""
+
     k_max: float = 1.0
     s_min: float = 1e-3
     s_max: float = 1e5
@@ -109,31 +110,35 @@ class Bounds:
         if not (math.isfinite(self.k_max) and self.k_max > 0):
             raise FitError(f"bounds: K in [0, {self.k_max}] is empty or not finite")
         if not (0 < self.s_min < self.s_max and math.isfinite(self.s_max)):
-            raise FitError(f"bounds: shininess in [{self.s_min}, {self.s_max}] cannot be met "
-                           "(need 0 < s_min < s_max, finite)")
+            raise FitError(
+                f"bounds: shininess in [{self.s_min}, {self.s_max}] cannot be met "
+                "(need 0 < s_min < s_max, finite)"
+            )
 
 
 @dataclass(frozen=True)
 class Parameter:
     """One free parameter: ``key`` (``material.NAME.kd``, ``light.J.color``), its given value."""
+
     key: str
-    kind: str                 # "kd" | "ks" | "ka" | "shininess" | "light"
-    index: int                # distinct material index, or light index
+    kind: str  # "kd" | "ks" | "ka" | "shininess" | "light"
+    index: int  # distinct material index, or light index
     given: tuple | float
 
 
 @dataclass
 class FitResult:
     """A fit of one (scene, config) to one image."""
-    parameters: dict          # key -> {"given": ..., "fitted": ...}
+
+    parameters: dict  # key -> {"given": ..., "fitted": ...}
     loss_given: float
-    loss_fitted: float        # of the real render with the fitted parameters
+    loss_fitted: float  # of the real render with the fitted parameters
     iterations: int
     loss_history: list
     converged: bool
-    stopped: str | None       # why the fit stopped early ("nan gradient at step 7"), else None
+    stopped: str | None  # why the fit stopped early ("nan gradient at step 7"), else None
     seconds: float
-    scene: object             # the scene with the fitted parameters
+    scene: object  # the scene with the fitted parameters
     seed: int = SEED
     kept_given: bool = False  # the fit was not better than as given: the given values are kept
     image: np.ndarray | None = field(default=None, repr=False)
@@ -144,8 +149,14 @@ class FitResult:
     def as_given(self, fitter: Fitter) -> FitResult:
         """This fit with the as-given parameters kept (it was not better)."""
         params = {k: {"given": v["given"], "fitted": v["given"]} for k, v in self.parameters.items()}
-        return replace(self, parameters=params, loss_fitted=self.loss_given, scene=fitter.scene,
-                       kept_given=True, image=fitter.given_image)
+        return replace(
+            self,
+            parameters=params,
+            loss_fitted=self.loss_given,
+            scene=fitter.scene,
+            kept_given=True,
+            image=fitter.given_image,
+        )
 
 
 def _material_names(scene, distinct, config=None) -> list[str]:
@@ -163,9 +174,9 @@ def free_parameters(scene, traced) -> list[Parameter]:
     """The classic model's parameters that enter ``traced``'s kernels."""
     need = traced.material_fields()
     params: list[Parameter] = []
-    for i, (m, name) in enumerate(zip(traced.distinct_materials,
-                                      _material_names(scene, traced.distinct_materials,
-                                                      traced.config))):
+    for i, (m, name) in enumerate(
+        zip(traced.distinct_materials, _material_names(scene, traced.distinct_materials, traced.config))
+    ):
         if m.gltf:  # its own BRDF (base colour, metallic, roughness): no classic parameter
             continue
         params.append(Parameter(f"material.{name}.kd", "kd", i, m.kd))
@@ -182,15 +193,15 @@ def free_parameters(scene, traced) -> list[Parameter]:
 @dataclass
 class _FitFrame(frame_module.Frame):
     """A frame whose materials are read from differentiable values (one per distinct material)."""
-    values: dict = field(default_factory=dict)   # (kind, index) -> Dr.Jit value
+
+    values: dict = field(default_factory=dict)  # (kind, index) -> Dr.Jit value
 
     def _material(self, obj: mi.UInt32, active: mi.Bool | bool = True) -> SurfaceMaterial:
         """The frame's untextured material with the fitted fields (``Frame.material`` applies
         a base-colour texture on top, as for the given values)."""
         traced = self.traced
         distinct = traced.distinct_materials
-        index = dr.gather(mi.UInt32, self.arrays.material_index, obj, active) \
-            if len(distinct) > 1 else None
+        index = dr.gather(mi.UInt32, self.arrays.material_index, obj, active) if len(distinct) > 1 else None
 
         def pick(make):
             out = make(0)
@@ -203,12 +214,18 @@ class _FitFrame(frame_module.Frame):
             if v is not None:
                 return mi.Float(dr.exp(v)) if kind == "shininess" else v
             m = distinct[k]
-            return {"kd": mi.Color3f(m.kd), "ks": mi.Color3f(m.ks), "ka": mi.Color3f(m.ka),
-                    "shininess": mi.Float(m.shininess)}[kind]
+            return {
+                "kd": mi.Color3f(m.kd),
+                "ks": mi.Color3f(m.ks),
+                "ka": mi.Color3f(m.ka),
+                "shininess": mi.Float(m.shininess),
+            }[kind]
 
         need = traced.material_fields()
-        fields = {kind: pick(lambda k, kind=kind: value(kind, k)) if need[kind] else None
-                  for kind in ("kd", "ks", "ka", "shininess")}
+        fields = {
+            kind: pick(lambda k, kind=kind: value(kind, k)) if need[kind] else None
+            for kind in ("kd", "ks", "ka", "shininess")
+        }
         # the rest (blinn, the albedo rows and tables, a glTF material's own fields) as the
         # frame reads them
         return replace(super()._material(obj, active), **fields)
@@ -221,15 +238,22 @@ def _pixel_means(colors: mi.Color3f, spp: int) -> mi.Color3f:
 class Fitter:
     """The differentiable local model of one (scene, config) against one image."""
 
-    def __init__(self, scene, config, target: np.ndarray, mask: np.ndarray | None = None,
-                 spp: int | None = None, bounds: Bounds = Bounds(), free=None,
-                 loss: str = DEFAULT_LOSS):
+    def __init__(
+        self,
+        scene,
+        config,
+        target: np.ndarray,
+        mask: np.ndarray | None = None,
+        spp: int | None = None,
+        bounds: Bounds = Bounds(),
+        free=None,
+        loss: str = DEFAULT_LOSS,
+    ):
         """``free``: the parameter kinds to fit (``KINDS``; default all), the rest held."""
         bounds.check()
         unknown = set(free or ()) - set(KINDS)
         if unknown:
-            raise FitError(f"parameters: unknown kind {sorted(unknown)[0]!r} "
-                           f"(known: {', '.join(KINDS)})")
+            raise FitError(f"parameters: unknown kind {sorted(unknown)[0]!r} (known: {', '.join(KINDS)})")
         self.scene, self.config, self.bounds = scene, config, bounds
         self.renderer = Renderer(scene, config, spp)
         samples = self.renderer.render_samples()
@@ -237,13 +261,13 @@ class Fitter:
         self.given_image = samples.image
         h, w = samples.image.shape[:2]
         if target.shape != (h, w, 3):
-            raise FitError(f"the image is {target.shape[1]}x{target.shape[0]}, "
-                           f"the scene renders {w}x{h}")
+            raise FitError(f"the image is {target.shape[1]}x{target.shape[0]}, the scene renders {w}x{h}")
         if mask is None:
             mask = stage_module.covered_mask(scene, self.renderer.stage)
         self.mask = np.asarray(mask, bool)
-        self.rays = mi.Ray3f(mi.Point3f(np.ascontiguousarray(samples.o.T)),
-                             mi.Vector3f(np.ascontiguousarray(samples.d.T)))
+        self.rays = mi.Ray3f(
+            mi.Point3f(np.ascontiguousarray(samples.o.T)), mi.Vector3f(np.ascontiguousarray(samples.d.T))
+        )
         flat = target.reshape(-1, 3).astype(np.float32)
         weight = self.mask.reshape(-1).astype(np.float32)
         if loss not in LOSSES:
@@ -253,19 +277,20 @@ class Fitter:
         encoded = self._encode_np(flat)
         self.target = mi.Color3f(np.ascontiguousarray(encoded.T.astype(np.float32)))
         self.weight = mi.Float(weight)
-        self.norm = float(max((encoded ** 2 * weight[:, None]).sum(), 1e-30))
+        self.norm = float(max((encoded**2 * weight[:, None]).sum(), 1e-30))
         base = self.renderer.frame
         self.traced = replace(base.traced, shininess_constants=())
-        self.parameters = [p for p in free_parameters(scene, self.traced)
-                           if free is None or p.kind in free]
+        self.parameters = [p for p in free_parameters(scene, self.traced) if free is None or p.kind in free]
         self.frame = _FitFrame(self.traced, base.arrays, base.stage)
         for p in self.parameters:
             if p.kind == "shininess" and not float(p.given) <= bounds.s_max:
-                raise FitError(f"{p.key}: the given {p.given} lies outside the bounds "
-                               f"[{bounds.s_min}, {bounds.s_max}]")
+                raise FitError(
+                    f"{p.key}: the given {p.given} lies outside the bounds [{bounds.s_min}, {bounds.s_max}]"
+                )
             if p.kind in ("kd", "ks", "ka") and not all(0 <= c <= bounds.k_max for c in p.given):
-                raise FitError(f"{p.key}: the given {list(p.given)} lies outside the bounds "
-                               f"[0, {bounds.k_max}]")
+                raise FitError(
+                    f"{p.key}: the given {list(p.given)} lies outside the bounds [0, {bounds.k_max}]"
+                )
 
     # -- parameters <-> optimizer variables -------------------------------------------
 
@@ -312,8 +337,7 @@ class Fitter:
         mats, lights = {}, list(self.traced.lights)
         for p in self.parameters:
             if p.kind == "light":
-                lights[p.index] = replace(lights[p.index],
-                                          color=mi.Color3f(p.given) * dr.exp(values[p.key]))
+                lights[p.index] = replace(lights[p.index], color=mi.Color3f(p.given) * dr.exp(values[p.key]))
             else:
                 mats[(p.kind, p.index)] = values[p.key]
         self.frame.traced = replace(self.traced, lights=tuple(lights))
@@ -349,13 +373,17 @@ class Fitter:
             dr.enable_grad(v)
         loss = self.loss(vals)
         dr.backward(loss)
-        return float(loss[0]), {k: np.array(dr.grad(v), dtype=np.float64).ravel()
-                                for k, v in vals.items()}
+        return float(loss[0]), {k: np.array(dr.grad(v), dtype=np.float64).ravel() for k, v in vals.items()}
 
     # -- the fit ------------------------------------------------------------------------
 
-    def run(self, iterations: int = DEFAULT_ITERATIONS, budget: float = DEFAULT_BUDGET_S,
-            learning_rates: dict | None = None, deterministic: bool = True) -> FitResult:
+    def run(
+        self,
+        iterations: int = DEFAULT_ITERATIONS,
+        budget: float = DEFAULT_BUDGET_S,
+        learning_rates: dict | None = None,
+        deterministic: bool = True,
+    ) -> FitResult:
         """Adam from the as-given values (see the module's docstring for the rules).
 
         ``deterministic``: run Dr.Jit's LLVM thread pool with one thread during the fit, so
@@ -380,10 +408,11 @@ class Fitter:
         if not self.traced.lights and len(self.traced.distinct_materials) == 1:
             # ambient_sphere (no light, one material): the first gradient corrupted the heap
             # (MemoryError, then free()/munmap_chunk aborts); cause not found (docs/fitting.md)
-            raise FitError("nothing to fit: a scene without lights and with one material is "
-                           "not fitted (its gradient crashed Dr.Jit)")
-        rates = {p.key: dict(LEARNING_RATES, **(learning_rates or {}))[p.kind]
-                 for p in self.parameters}
+            raise FitError(
+                "nothing to fit: a scene without lights and with one material is "
+                "not fitted (its gradient crashed Dr.Jit)"
+            )
+        rates = {p.key: dict(LEARNING_RATES, **(learning_rates or {}))[p.kind] for p in self.parameters}
         start = time.perf_counter()
         opt = mi.ad.Adam(lr=1.0)
         for key, value in self.initial().items():
@@ -392,18 +421,18 @@ class Fitter:
         keys = list(rates)
         best = {k: _snapshot(opt[k]) for k in keys}
         best_loss, history, stopped, converged, steps = math.inf, [], None, False, 0
-        since, decays = 0, 0   # steps since the best loss last improved by CONVERGED; halvings
+        since, decays = 0, 0  # steps since the best loss last improved by CONVERGED; halvings
         for step in range(iterations):
             loss = self.loss({k: opt[k] for k in keys})
             if step == 0 and not dr.grad_enabled(loss):  # before dr.backward, which refuses it
-                raise FitError("nothing to fit: no free parameter changes the image "
-                               "(the loss does not depend on any)")
+                raise FitError(
+                    "nothing to fit: no free parameter changes the image (the loss does not depend on any)"
+                )
             dr.backward(loss)
             value = float(loss[0])
             grads = [np.array(dr.grad(opt[k])) for k in keys]
             if step == 0 and all(not np.any(g) for g in grads):
-                raise FitError("nothing to fit: no free parameter changes the image "
-                               "(every gradient is 0)")
+                raise FitError("nothing to fit: no free parameter changes the image (every gradient is 0)")
             if not math.isfinite(value) or not all(np.isfinite(g).all() for g in grads):
                 what = "loss" if not math.isfinite(value) else "gradient"
                 stopped = f"non-finite {what} at step {step}: kept the last good iterate"
@@ -444,8 +473,19 @@ class Fitter:
         if kept:
             fitted, scene, image, loss_fitted = given, self.scene, self.given_image, loss_given
         params = {k: {"given": _plain(given[k]), "fitted": _plain(fitted[k])} for k in given}
-        return FitResult(params, loss_given, loss_fitted, steps, history, converged, stopped,
-                         time.perf_counter() - start, scene, kept_given=kept, image=image)
+        return FitResult(
+            params,
+            loss_given,
+            loss_fitted,
+            steps,
+            history,
+            converged,
+            stopped,
+            time.perf_counter() - start,
+            scene,
+            kept_given=kept,
+            image=image,
+        )
 
     def image_loss(self, image: np.ndarray) -> float:
         """The loss of a rendered (H, W, 3) image, in float64."""
@@ -468,15 +508,13 @@ def with_parameters(scene, parameters: list[Parameter], values: dict):
     updates: dict[int, dict] = {}
     for p in parameters:
         if p.kind != "light":
-            field_name = {"kd": "kd", "ks": "ks", "ka": "ka",
-                          "shininess": "shininess"}[p.kind]
+            field_name = {"kd": "kd", "ks": "ks", "ka": "ka", "shininess": "shininess"}[p.kind]
             updates.setdefault(p.index, {})[field_name] = values[p.key]
     lights = list(scene.lights)
     for p in parameters:
         if p.kind == "light":
             lights[p.index] = lights[p.index].model_copy(update={"color": tuple(values[p.key])})
-    return scene.model_copy(update={"lights": lights,
-                                    "materials": _materials_with(scene, updates)})
+    return scene.model_copy(update={"lights": lights, "materials": _materials_with(scene, updates)})
 
 
 def _materials_with(scene, updates: dict[int, dict]) -> dict:
@@ -491,9 +529,11 @@ def _materials_with(scene, updates: dict[int, dict]) -> dict:
 
 # -- per rung of the approximation ladder -------------------------------------------------
 
+
 @dataclass(frozen=True)
 class RungFit:
     """One rung's cost as given and fitted (covered figures), and its fit."""
+
     name: str
     config: object
     as_given: metrics.Metrics
@@ -503,19 +543,26 @@ class RungFit:
     def as_dict(self) -> dict:
         def figures(m: metrics.Metrics) -> dict:
             h = m.headline
-            return {"ssim": h.ssim, "flip": h.flip, "hdr_flip": h.hdr_flip,
-                    "energy": h.energy_ratio}
+            return {"ssim": h.ssim, "flip": h.flip, "hdr_flip": h.hdr_flip, "energy": h.energy_ratio}
+
         given, fitted = figures(self.as_given), figures(self.fitted)
-        return {"name": self.name, "as_given": given, "fitted": fitted,
-                # tuning = as given - fitted, structural = fitted, on 1 - SSIM and FLIP
-                "tuning": {"ssim_error": fitted["ssim"] - given["ssim"],
-                           "flip": given["flip"] - fitted["flip"]},
-                "structural": {"ssim_error": 1.0 - fitted["ssim"], "flip": fitted["flip"]},
-                "parameters": self.fit.parameters, "iterations": self.fit.iterations,
-                "converged": self.fit.converged, "stopped": self.fit.stopped,
-                "kept_given": self.fit.kept_given, "loss_given": self.fit.loss_given,
-                "loss_fitted": self.fit.loss_fitted, "seconds": self.fit.seconds,
-                "loss_history": self.fit.loss_history}
+        return {
+            "name": self.name,
+            "as_given": given,
+            "fitted": fitted,
+            # tuning = as given - fitted, structural = fitted, on 1 - SSIM and FLIP
+            "tuning": {"ssim_error": fitted["ssim"] - given["ssim"], "flip": given["flip"] - fitted["flip"]},
+            "structural": {"ssim_error": 1.0 - fitted["ssim"], "flip": fitted["flip"]},
+            "parameters": self.fit.parameters,
+            "iterations": self.fit.iterations,
+            "converged": self.fit.converged,
+            "stopped": self.fit.stopped,
+            "kept_given": self.fit.kept_given,
+            "loss_given": self.fit.loss_given,
+            "loss_fitted": self.fit.loss_fitted,
+            "seconds": self.fit.seconds,
+            "loss_history": self.fit.loss_history,
+        }
 
 
 def rungs(scene) -> list[tuple[str, object, object]]:
@@ -545,9 +592,18 @@ def rung_names(scene) -> list[str]:
     return [name for name, _, _ in rungs(scene)]
 
 
-def fit_rungs(scene, ref: np.ndarray, names=None, iterations: int = DEFAULT_ITERATIONS,
-              budget: float = DEFAULT_BUDGET_S, hdr_flip: bool = True, progress=None,
-              bounds: Bounds = Bounds(), free=None, loss: str = DEFAULT_LOSS) -> list[RungFit]:
+def fit_rungs(
+    scene,
+    ref: np.ndarray,
+    names=None,
+    iterations: int = DEFAULT_ITERATIONS,
+    budget: float = DEFAULT_BUDGET_S,
+    hdr_flip: bool = True,
+    progress=None,
+    bounds: Bounds = Bounds(),
+    free=None,
+    loss: str = DEFAULT_LOSS,
+) -> list[RungFit]:
     """Fit every rung (or those named) of ``scene``'s ladder to the reference ``ref``;
     ``budget`` seconds per rung."""
     if iterations < 1:
@@ -574,8 +630,9 @@ def fit_rungs(scene, ref: np.ndarray, names=None, iterations: int = DEFAULT_ITER
             nothing.append(str(exc))
             result = _nothing_to_fit(fitter, str(exc))
         given = metrics.compare(fitter.given_image, ref, hdr_flip=hdr_flip, mask=mask)
-        fitted = given if result.kept_given else \
-            metrics.compare(result.image, ref, hdr_flip=hdr_flip, mask=mask)
+        fitted = (
+            given if result.kept_given else metrics.compare(result.image, ref, hdr_flip=hdr_flip, mask=mask)
+        )
         if worse(fitted, given):  # a lower loss, but a worse cost: as given is the fit
             result, fitted = result.as_given(fitter), given
         out.append(RungFit(name, config, given, fitted, result))
@@ -590,8 +647,19 @@ def _nothing_to_fit(fitter: Fitter, why: str) -> FitResult:
     """A rung no free parameter changes: its as-given values, 0 steps, ``stopped`` says why."""
     given = {p.key: _plain(p.given) for p in fitter.parameters}
     loss = fitter.image_loss(fitter.given_image)
-    return FitResult({k: {"given": v, "fitted": v} for k, v in given.items()}, loss, loss, 0, [],
-                     True, why, 0.0, fitter.scene, kept_given=True, image=fitter.given_image)
+    return FitResult(
+        {k: {"given": v, "fitted": v} for k, v in given.items()},
+        loss,
+        loss,
+        0,
+        [],
+        True,
+        why,
+        0.0,
+        fitter.scene,
+        kept_given=True,
+        image=fitter.given_image,
+    )
 
 
 # -- a diagnosis for a failing image ------------------------------------------------------
@@ -605,6 +673,7 @@ DIAGNOSIS_KINDS = ("kd", "ks", "shininess", "ka")
 @dataclass(frozen=True)
 class Diagnosis:
     """The local model's material parameters fitted to an image under test, and in words."""
+
     fit: FitResult
     lines: tuple[str, ...]
 
@@ -623,20 +692,28 @@ def diagnosis_lines(result: FitResult, ratio: float = DIAGNOSIS_RATIO) -> list[s
             if given > 0 and not 1 / ratio <= fitted / given <= ratio:
                 lines.append(f"{name}: shininess looks like {fitted:.3g} (scene: {given:.3g})")
         elif given > 0 and fitted / given > ratio:
-            lines.append(f"{name}: {kind} looks {fitted / given:.2g}x too bright "
-                         f"({_fmt(p['fitted'])}, scene: {_fmt(p['given'])})")
+            lines.append(
+                f"{name}: {kind} looks {fitted / given:.2g}x too bright "
+                f"({_fmt(p['fitted'])}, scene: {_fmt(p['given'])})"
+            )
         elif given > 0 and fitted / given < 1 / ratio:
-            lines.append(f"{name}: {kind} looks {given / max(fitted, 1e-12):.2g}x too dark "
-                         f"({_fmt(p['fitted'])}, scene: {_fmt(p['given'])})")
+            lines.append(
+                f"{name}: {kind} looks {given / max(fitted, 1e-12):.2g}x too dark "
+                f"({_fmt(p['fitted'])}, scene: {_fmt(p['given'])})"
+            )
         elif given == 0 and fitted > 0.05:
             lines.append(f"{name}: {kind} looks like {_fmt(p['fitted'])} (scene: 0)")
     explained = result.loss_given > 0 and result.loss_fitted < 0.25 * result.loss_given
     if not lines:
-        lines.append("no material parameter looks far from the scene's: the difference is not "
-                     "explained by a wrong uniform")
+        lines.append(
+            "no material parameter looks far from the scene's: the difference is not "
+            "explained by a wrong uniform"
+        )
     elif not explained:
-        lines.append(f"(the fitted parameters explain only part of the difference: loss "
-                     f"{result.loss_given:.3g} -> {result.loss_fitted:.3g})")
+        lines.append(
+            f"(the fitted parameters explain only part of the difference: loss "
+            f"{result.loss_given:.3g} -> {result.loss_fitted:.3g})"
+        )
     return lines
 
 
@@ -651,21 +728,35 @@ def interior(mask: np.ndarray) -> np.ndarray:
     h, w = out.shape
     for dy in (0, 1, 2):
         for dx in (0, 1, 2):
-            out &= m[dy:dy + h, dx:dx + w]
+            out &= m[dy : dy + h, dx : dx + w]
     return out
 
 
-def diagnose(scene, image: np.ndarray, config=None, mask=None, iterations: int = 300,
-             budget: float = 30.0, loss: str = DEFAULT_LOSS) -> Diagnosis:
+def diagnose(
+    scene,
+    image: np.ndarray,
+    config=None,
+    mask=None,
+    iterations: int = 300,
+    budget: float = 30.0,
+    loss: str = DEFAULT_LOSS,
+) -> Diagnosis:
     """Fit the local model's materials (``config``: the scene's own by default) to ``image``
     (a GLSL render, a golden) and say which parameters it looks like it used. The pixels:
     the covered ones off the silhouettes (:func:`interior`: a rasterizer's edge coverage
     differs from the ray-cast one, and those pixels would pull the parameters)."""
     from lightcheck.localmodel import resolve
+
     if mask is None:  # away from silhouettes, where another rasterizer's coverage differs
         mask = interior(stage_module.covered_mask(scene))
-    fitter = Fitter(scene, config or resolve(scene.local), np.asarray(image, np.float32), mask,
-                    free=DIAGNOSIS_KINDS, loss=loss)
+    fitter = Fitter(
+        scene,
+        config or resolve(scene.local),
+        np.asarray(image, np.float32),
+        mask,
+        free=DIAGNOSIS_KINDS,
+        loss=loss,
+    )
     result = fitter.run(iterations, budget)
     return Diagnosis(result, tuple(diagnosis_lines(result)))
 
@@ -676,42 +767,58 @@ def diagnose(scene, image: np.ndarray, config=None, mask=None, iterations: int =
 FOLDER = "fits"
 
 
-def cache_path(scene, rung: str, reference_key: str, iterations: int, budget: float,
-               loss: str = DEFAULT_LOSS) -> Path:
+def cache_path(
+    scene, rung: str, reference_key: str, iterations: int, budget: float, loss: str = DEFAULT_LOSS
+) -> Path:
     """Where a rung's fit is cached: keyed by the scene (as the local model renders it), the
     rung, the reference it was fitted to, the budget and loss, and the code (this module and
     the local model's package: a change to either fits again)."""
     from lightcheck import localmodel
+
     code = diskcache.code_fingerprint([sys.modules[__name__], localmodel])[:12]
-    key = hashlib.sha256(json.dumps([scene_key(scene), rung, reference_key, iterations, budget,
-                                     loss]).encode()).hexdigest()[:20]
+    key = hashlib.sha256(
+        json.dumps([scene_key(scene), rung, reference_key, iterations, budget, loss]).encode()
+    ).hexdigest()[:20]
     return storage.cache_root() / FOLDER / f"{key}-{code}.json"
 
 
 def _parse_cached(value) -> dict:
-    if not (isinstance(value, dict) and isinstance(value.get("name"), str)
-            and isinstance(value.get("as_given"), dict) and isinstance(value.get("fitted"), dict)):
+    if not (
+        isinstance(value, dict)
+        and isinstance(value.get("name"), str)
+        and isinstance(value.get("as_given"), dict)
+        and isinstance(value.get("fitted"), dict)
+    ):
         raise ValueError("not a cached fit")
     return value
 
 
-def cached_rung_fits(scene, ref: np.ndarray, reference_key: str, names=None,
-                     iterations: int = DEFAULT_ITERATIONS, budget: float = DEFAULT_BUDGET_S,
-                     loss: str = DEFAULT_LOSS, hdr_flip: bool = True) -> list[dict]:
+def cached_rung_fits(
+    scene,
+    ref: np.ndarray,
+    reference_key: str,
+    names=None,
+    iterations: int = DEFAULT_ITERATIONS,
+    budget: float = DEFAULT_BUDGET_S,
+    loss: str = DEFAULT_LOSS,
+    hdr_flip: bool = True,
+) -> list[dict]:
     """:meth:`RungFit.as_dict` of each rung (or those named), from the cache where present
     (each dict then has ``"cached": True``), else fitted and stored (``"cached": False``)."""
     wanted = names or rung_names(scene)
     out: dict[str, dict] = {}
     for name in wanted:
-        hit = diskcache.load_json(cache_path(scene, name, reference_key, iterations, budget, loss),
-                                  _parse_cached)
+        hit = diskcache.load_json(
+            cache_path(scene, name, reference_key, iterations, budget, loss), _parse_cached
+        )
         if hit is not None:
             out[name] = dict(hit, cached=True)
     missing = [n for n in wanted if n not in out]
     if missing:
         for f in fit_rungs(scene, ref, missing, iterations, budget, hdr_flip, loss=loss):
             d = json_safe(f.as_dict())
-            diskcache.store_json(cache_path(scene, f.name, reference_key, iterations, budget, loss),
-                                 d, "the fit cache")
+            diskcache.store_json(
+                cache_path(scene, f.name, reference_key, iterations, budget, loss), d, "the fit cache"
+            )
             out[f.name] = dict(d, cached=False)
     return [out[n] for n in wanted]

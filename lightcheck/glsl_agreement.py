@@ -20,9 +20,14 @@ from lightcheck.scenes import stage
 #: The local model's "lecture as taught, implemented correctly" (docs/physics.md): its classic
 #: preset, with any of the lecture's mistakes a library scene turns on turned off again (the
 #: built-in shaders have none of them).
-CLASSIC_AS_TAUGHT = {"local.preset": "classic", "local.normal_matrix": "inverse-transpose",
-                     "local.renormalize_vertex": True, "local.renormalize_fragment": True,
-                     "local.interpolate": "normal", "local.spaces": "world"}
+CLASSIC_AS_TAUGHT = {
+    "local.preset": "classic",
+    "local.normal_matrix": "inverse-transpose",
+    "local.renormalize_vertex": True,
+    "local.renormalize_fragment": True,
+    "local.interpolate": "normal",
+    "local.spaces": "world",
+}
 #: ``classic`` has no one-sided test (the lecture's shaders have none).
 LOCAL_ONE_SIDED = False
 
@@ -53,9 +58,13 @@ def agreement(scene, **changes) -> dict:
     local = local_on_grid(scene)
     inner, band = r.interior()
     diff = np.abs(image - local).max(axis=2)
-    return {"median": float(np.median(diff[inner])) if inner.any() else float("nan"),
-            "p99": float(np.percentile(diff[inner], 99)) if inner.any() else float("nan"),
-            "interior": float(inner.mean()), "band": float(band.mean()),
-            "band_median": float(np.median(diff[band])) if band.any() else 0.0,
-            "band_max": float(diff[band].max()) if band.any() else 0.0,
-            "image": image, "local": local}
+    return {
+        "median": float(np.median(diff[inner])) if inner.any() else float("nan"),
+        "p99": float(np.percentile(diff[inner], 99)) if inner.any() else float("nan"),
+        "interior": float(inner.mean()),
+        "band": float(band.mean()),
+        "band_median": float(np.median(diff[band])) if band.any() else 0.0,
+        "band_max": float(diff[band].max()) if band.any() else 0.0,
+        "image": image,
+        "local": local,
+    }

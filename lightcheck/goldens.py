@@ -35,8 +35,14 @@ SUITE_WIDTH = 128
 
 # -- the local model's golden ------------------------------------------------------
 
-def check(image: np.ndarray, golden_path, rtol: float = GOLDEN_RTOL, atol: float = GOLDEN_ATOL,
-          allowed_share: float = GOLDEN_OUTLIER_SHARE) -> GoldenCheck:
+
+def check(
+    image: np.ndarray,
+    golden_path,
+    rtol: float = GOLDEN_RTOL,
+    atol: float = GOLDEN_ATOL,
+    allowed_share: float = GOLDEN_OUTLIER_SHARE,
+) -> GoldenCheck:
     """``image`` against the golden EXR at ``golden_path`` (which must exist).
 
     A pixel is outside when a channel has ``|image - golden| > rtol*|golden| + atol``.
@@ -44,8 +50,16 @@ def check(image: np.ndarray, golden_path, rtol: float = GOLDEN_RTOL, atol: float
     path = Path(golden_path)
     golden = storage.read_image(path, "golden")
     if golden.shape != image.shape:
-        return GoldenCheck(path, float("inf"), 1.0, image.shape[0] * image.shape[1], rtol, atol,
-                           allowed_share, f"shape {image.shape[:2]} != golden's {golden.shape[:2]}")
+        return GoldenCheck(
+            path,
+            float("inf"),
+            1.0,
+            image.shape[0] * image.shape[1],
+            rtol,
+            atol,
+            allowed_share,
+            f"shape {image.shape[:2]} != golden's {golden.shape[:2]}",
+        )
     diff = np.abs(image.astype(np.float64) - golden.astype(np.float64))
     outside = (diff > rtol * np.abs(golden.astype(np.float64)) + atol).any(axis=-1)
     n = int(np.count_nonzero(outside))
@@ -61,8 +75,10 @@ def describe_change(old: np.ndarray | None, new: np.ndarray) -> str:
     diff = np.abs(new.astype(np.float64) - old.astype(np.float64))
     changed = (diff > GOLDEN_RTOL * np.abs(old.astype(np.float64)) + GOLDEN_ATOL).any(axis=-1)
     mean_old = float(old.mean()) or 1.0
-    return (f"{100 * changed.mean():.1f}% of pixels changed, max |diff| {diff.max():.3g}, "
-            f"mean {float(new.mean()) / mean_old:.3f}x the old")
+    return (
+        f"{100 * changed.mean():.1f}% of pixels changed, max |diff| {diff.max():.3g}, "
+        f"mean {float(new.mean()) / mean_old:.3f}x the old"
+    )
 
 
 def write_local(path, image: np.ndarray) -> str:
@@ -76,6 +92,7 @@ def write_local(path, image: np.ndarray) -> str:
 
 # -- which goldens a case uses ------------------------------------------------------
 
+
 def case_key(name: str | None = None, config: str | None = None, renderer: str | None = None) -> str:
     """The part of a local golden's name that tells cases of one scene file apart.
 
@@ -88,8 +105,9 @@ def case_key(name: str | None = None, config: str | None = None, renderer: str |
     return ".".join(parts)
 
 
-def case_goldens(scene_path, goldens_dir=None, *, key: str = "",
-                 resolution: tuple[int, int] | None = None) -> SceneGoldens:
+def case_goldens(
+    scene_path, goldens_dir=None, *, key: str = "", resolution: tuple[int, int] | None = None
+) -> SceneGoldens:
     """The goldens of one case of the scene file ``x.toml``, beside it or in ``goldens_dir``.
 
     ``resolution`` (W, H) is given when the case renders at another size than
@@ -103,19 +121,27 @@ def case_goldens(scene_path, goldens_dir=None, *, key: str = "",
     base = Path(goldens_dir) if goldens_dir else scene_path.parent
     stem = scene_path.stem + (f".{resolution[0]}x{resolution[1]}" if resolution else "")
     local = f"{stem}.{key}" if key else stem
-    return SceneGoldens(base / f"{local}.golden.exr", base / f"{stem}.reference.exr",
-                        base / f"{stem}.reference.json", base / f"{stem}.variance.exr")
+    return SceneGoldens(
+        base / f"{local}.golden.exr",
+        base / f"{stem}.reference.exr",
+        base / f"{stem}.reference.json",
+        base / f"{stem}.variance.exr",
+    )
 
 
 # -- the stored reference ----------------------------------------------------------
+
 
 def reference_fingerprint(scene, spp: int | None = None) -> dict:
     """What a stored reference must have been rendered from: the canonical scene's hash and the plan."""
     plan = reference.plan(scene, spp)
     text = json.dumps(reference_cache.canonical(scene), sort_keys=True, separators=(",", ":"))
-    return {"scene_sha256": hashlib.sha256(text.encode()).hexdigest(),
-            "integrator": plan.integrator, "spp": plan.spp,
-            "resolution": list(scene.camera.resolution)}
+    return {
+        "scene_sha256": hashlib.sha256(text.encode()).hexdigest(),
+        "integrator": plan.integrator,
+        "spp": plan.spp,
+        "resolution": list(scene.camera.resolution),
+    }
 
 
 def read_reference_meta(path: Path) -> dict | None:
@@ -129,27 +155,35 @@ def stale_reason(meta: dict | None, fingerprint: dict) -> str | None:
     """Why a stored reference does not belong to the scene as it is now (None: it does)."""
     if meta is None:
         return "its .json (how it was rendered) is missing or unreadable"
-    for key, what in (("resolution", "resolution"), ("integrator", "integrator"),
-                      ("spp", "spp"), ("scene_sha256", "scene (camera, lights, materials, "
-                                                       "objects or effects)")):
+    for key, what in (
+        ("resolution", "resolution"),
+        ("integrator", "integrator"),
+        ("spp", "spp"),
+        ("scene_sha256", "scene (camera, lights, materials, objects or effects)"),
+    ):
         if meta.get(key) != fingerprint[key]:
             return f"the {what} changed since it was rendered"
     return None
 
 
-def write_reference(goldens: SceneGoldens, scene, image, variance=None, spp=None,
-                    half: bool = False) -> None:
+def write_reference(goldens: SceneGoldens, scene, image, variance=None, spp=None, half: bool = False) -> None:
     """Store a reference golden (and its variance) with the fingerprint that makes it checkable."""
     fingerprint = reference_fingerprint(scene, spp)
     storage.write_exr(goldens.reference, image, half=half)
-    meta = dict(fingerprint, variant=mi.variant(), mitsuba=mi.__version__,
-                precision="float16" if half else "float32", variance=variance is not None)
+    meta = dict(
+        fingerprint,
+        variant=mi.variant(),
+        mitsuba=mi.__version__,
+        precision="float16" if half else "float32",
+        variance=variance is not None,
+    )
     if variance is not None:
         storage.write_exr(goldens.variance, variance, xyz=True)
     storage.write_text(goldens.reference_meta, json.dumps(meta, indent=1) + "\n")
 
 
 # -- the project's scene suite ------------------------------------------------------
+
 
 def at_width(scene, width: int | None):
     """``scene`` rendered at most ``width`` pixels wide, keeping its aspect ratio (height rounded)."""
@@ -158,8 +192,11 @@ def at_width(scene, width: int | None):
     w, h = scene.camera.resolution
     if w <= width:
         return scene
-    return scenes.with_overrides(scene, {"camera.resolution": [int(width), max(1, round(h * width / w))]},
-                                 name=f"{scene.title} (at {width} px)")
+    return scenes.with_overrides(
+        scene,
+        {"camera.resolution": [int(width), max(1, round(h * width / w))]},
+        name=f"{scene.title} (at {width} px)",
+    )
 
 
 def suite_scenes() -> list[Path]:

@@ -47,8 +47,8 @@ class LocalRenders:
         self._mask = None
         self._images: dict = {}
         self._figures: dict = {}
-        self.rendered = 0   # distinct renders made
-        self.reused = 0     # requests answered from an earlier render
+        self.rendered = 0  # distinct renders made
+        self.reused = 0  # requests answered from an earlier render
         self.figures_reused = 0  # figure requests answered for an equal image
 
     def stage(self, scene):
@@ -98,8 +98,10 @@ class LocalRenders:
         if key in self._figures:
             self.figures_reused += 1
         else:
-            self._figures[key] = (ref, metrics.compare(image, ref, hdr_flip=hdr_flip,
-                                                                  mask=self.covered(scene)))  # ref kept: id stays unique
+            self._figures[key] = (
+                ref,
+                metrics.compare(image, ref, hdr_flip=hdr_flip, mask=self.covered(scene)),
+            )  # ref kept: id stays unique
         return image, timing, self._figures[key][1]
 
 

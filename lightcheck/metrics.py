@@ -81,16 +81,22 @@ RELMSE_EPS = 1e-2
 
 #: Which pipeline each figure (and map) of :class:`Metrics` comes from, for reports.
 PIPELINE = {
-    "ssim": ("sRGB (to_srgb: clip [0,1] + sRGB OETF); skimage structural_similarity "
-             "with SSIM_SETTINGS; mean of the map without its 5-pixel border, "
-             "averaged over R, G, B"),
+    "ssim": (
+        "sRGB (to_srgb: clip [0,1] + sRGB OETF); skimage structural_similarity "
+        "with SSIM_SETTINGS; mean of the map without its 5-pixel border, "
+        "averaged over R, G, B"
+    ),
     "flip": "sRGB (to_srgb); LDR-FLIP (flip_evaluator), settings in flip_settings()",
-    "hdr_flip": ("linear (negative values clipped to 0); HDR-FLIP (flip_evaluator), "
-                 "exposure range from the reference's covered pixels (hdr_exposures)"),
-    "covered": ("every figure again over the covered pixels only (the pixels where the camera "
-                "sees geometry, scenes.stage.covered_mask): SSIM, FLIP and HDR-FLIP as the mean "
-                "of their maps over the mask (SSIM without its 5-pixel border), PSNR, relMSE "
-                "and energy over the masked pixels; coverage = covered share of the frame"),
+    "hdr_flip": (
+        "linear (negative values clipped to 0); HDR-FLIP (flip_evaluator), "
+        "exposure range from the reference's covered pixels (hdr_exposures)"
+    ),
+    "covered": (
+        "every figure again over the covered pixels only (the pixels where the camera "
+        "sees geometry, scenes.stage.covered_mask): SSIM, FLIP and HDR-FLIP as the mean "
+        "of their maps over the mask (SSIM without its 5-pixel border), PSNR, relMSE "
+        "and energy over the masked pixels; coverage = covered share of the frame"
+    ),
     "psnr": "sRGB (to_srgb); 10 log10(1 / MSE) over pixels and channels, dB, data range 1",
     "relmse": "linear; mean over pixels and channels of (local - ref)^2 / (ref^2 + 1e-2)",
     "energy_ratio": "linear; mean Rec.709 luminance of local / of reference",
@@ -125,8 +131,7 @@ def luminance(linear: npt.ArrayLike) -> np.ndarray:
 def _as_image(image: npt.ArrayLike, name: str) -> np.ndarray:
     arr = np.asarray(image)
     if arr.ndim != 3 or arr.shape[-1] != 3:
-        raise ValueError(f"{name} must be a linear RGB image of shape (H, W, 3); "
-                         f"got shape {arr.shape}")
+        raise ValueError(f"{name} must be a linear RGB image of shape (H, W, 3); got shape {arr.shape}")
     if not (np.issubdtype(arr.dtype, np.floating) or np.issubdtype(arr.dtype, np.integer)):
         raise ValueError(f"{name} must hold real numbers; got dtype {arr.dtype}")
     arr = np.asarray(arr, dtype=np.float32)
@@ -140,8 +145,9 @@ def _check_pair(local: npt.ArrayLike, reference: npt.ArrayLike) -> tuple[np.ndar
     loc = _as_image(local, "local")
     ref = _as_image(reference, "reference")
     if loc.shape != ref.shape:
-        raise ValueError(f"local and reference must have the same shape; "
-                         f"got local {loc.shape}, reference {ref.shape}")
+        raise ValueError(
+            f"local and reference must have the same shape; got local {loc.shape}, reference {ref.shape}"
+        )
     return loc, ref
 
 
@@ -150,7 +156,8 @@ def _check_ssim_size(shape: tuple[int, ...]) -> None:
     if h < SSIM_WINDOW or w < SSIM_WINDOW:
         raise ValueError(
             f"images are {h}x{w} pixels; SSIM needs at least {SSIM_WINDOW}x{SSIM_WINDOW} "
-            f"(its Gaussian window, sigma={SSIM_SETTINGS['sigma']}, is {SSIM_WINDOW} pixels wide)")
+            f"(its Gaussian window, sigma={SSIM_SETTINGS['sigma']}, is {SSIM_WINDOW} pixels wide)"
+        )
 
 
 # --------------------------------------------------------------------------
@@ -172,6 +179,7 @@ class Exposures:
     An exposure of ``c`` stops scales the linear image by ``2**c`` before the
     tone mapper. ``source`` says whose luminance the range was taken from.
     """
+
     start: float
     stop: float
     count: int
@@ -205,15 +213,15 @@ def _exposures_of(lum: np.ndarray, source: str) -> Exposures:
     return Exposures(start, stop, max(2, math.ceil(stop - start)), source)
 
 
-def _hdr_flip(loc: np.ndarray, ref: np.ndarray,
-              mask: np.ndarray | None = None) -> tuple[float, np.ndarray, Exposures | None]:
+def _hdr_flip(
+    loc: np.ndarray, ref: np.ndarray, mask: np.ndarray | None = None
+) -> tuple[float, np.ndarray, Exposures | None]:
     """(full-frame mean, map, exposure range); the range from ``mask``'s reference pixels."""
     loc = np.maximum(loc, 0.0)
     ref = np.maximum(ref, 0.0)
     y_ref, y_loc = luminance(ref), luminance(loc)
     # the masked pixels first; if both images are black there, the whole frame
-    for where, pixels in (((mask, "covered pixels"),) if mask is not None else ()) + \
-            ((None, "all pixels"),):
+    for where, pixels in (((mask, "covered pixels"),) if mask is not None else ()) + ((None, "all pixels"),):
         sel = (slice(None),) if where is None else (where,)
         if y_ref[sel].max() >= HDR_FLIP_BLACK_LEVEL:
             first, second, lum, whose = ref, loc, y_ref[sel], "reference"
@@ -225,10 +233,14 @@ def _hdr_flip(loc: np.ndarray, ref: np.ndarray,
         else:
             continue
         exposures = _exposures_of(lum, f"{whose}, {pixels}")
-        params = {"startExposure": exposures.start, "stopExposure": exposures.stop,
-                  "numExposures": exposures.count}
-        errmap, mean, _ = flip_evaluator.evaluate(first, second, "HDR", applyMagma=False,
-                                                  computeMeanError=True, parameters=params)
+        params = {
+            "startExposure": exposures.start,
+            "stopExposure": exposures.stop,
+            "numExposures": exposures.count,
+        }
+        errmap, mean, _ = flip_evaluator.evaluate(
+            first, second, "HDR", applyMagma=False, computeMeanError=True, parameters=params
+        )
         return float(mean), errmap[..., 0], exposures
     return 0.0, np.zeros(ref.shape[:2], dtype=np.float32), None
 
@@ -313,8 +325,9 @@ def flip(local: npt.ArrayLike, reference: npt.ArrayLike) -> tuple[float, np.ndar
     return _ldr_flip(to_srgb(loc), to_srgb(ref))
 
 
-def hdr_flip(local: npt.ArrayLike, reference: npt.ArrayLike,
-             mask: npt.ArrayLike | None = None) -> tuple[float, np.ndarray]:
+def hdr_flip(
+    local: npt.ArrayLike, reference: npt.ArrayLike, mask: npt.ArrayLike | None = None
+) -> tuple[float, np.ndarray]:
     """HDR-FLIP error of the linear images (0 = identical, at most 1).
 
     ``flip_evaluator.evaluate(reference, local, "HDR")`` on the linear values
@@ -447,18 +460,22 @@ def flip_settings() -> dict:
         "flip_evaluator_version": importlib.metadata.version("flip-evaluator"),
         "parameters_passed": {},
         "ppd": float(ldr["ppd"]),
-        "ppd_meaning": ("flip_evaluator's default viewing condition: 0.7 m from a "
-                        "0.7 m wide display of 3840 pixels (3840 * pi / 180 pixels per degree)"),
+        "ppd_meaning": (
+            "flip_evaluator's default viewing condition: 0.7 m from a "
+            "0.7 m wide display of 3840 pixels (3840 * pi / 180 pixels per degree)"
+        ),
         "ldr_input": "to_srgb(image): clipped to [0, 1], sRGB-encoded; inputsRGB=True",
         "hdr_input": "linear image, negative values clipped to 0",
         "hdr_tonemapper": str(hdr["tonemapper"]),
-        "hdr_exposures": ("FLIP's rule on the reference's covered pixels (hdr_exposures): "
-                          "start log2(x_max / Y_max), stop log2(x_max / max(Y_median, 2**-23)), "
-                          f"x_max = {_tonemap_xmax():.4f}, max(2, ceil(stop - start)) exposures; "
-                          "FLIP's own default takes the median over the whole frame, 0 when "
-                          "most of it is background; a black reference uses local's "
-                          "(see hdr_flip); the range of each comparison is in its "
-                          "hdr_flip_exposures"),
+        "hdr_exposures": (
+            "FLIP's rule on the reference's covered pixels (hdr_exposures): "
+            "start log2(x_max / Y_max), stop log2(x_max / max(Y_median, 2**-23)), "
+            f"x_max = {_tonemap_xmax():.4f}, max(2, ceil(stop - start)) exposures; "
+            "FLIP's own default takes the median over the whole frame, 0 when "
+            "most of it is background; a black reference uses local's "
+            "(see hdr_flip); the range of each comparison is in its "
+            "hdr_flip_exposures"
+        ),
         "error_map": "per-pixel FLIP error in [0, 1], 0 = no visible difference",
     }
 
@@ -484,6 +501,7 @@ class Figures:
     ``coverage``: the share of the frame's pixels they were taken over;
     ``pixels``: how many.
     """
+
     ssim: float
     flip: float
     hdr_flip: float
@@ -497,8 +515,7 @@ class Figures:
 
     def as_dict(self) -> dict[str, float | int | None]:
         """The six figures (a non-finite one as ``None``), then ``coverage`` and ``pixels``."""
-        out: dict[str, float | int | None] = {k: _finite_or_none(getattr(self, k))
-                                             for k in self.SCALARS}
+        out: dict[str, float | int | None] = {k: _finite_or_none(getattr(self, k)) for k in self.SCALARS}
         out["coverage"] = self.coverage
         out["pixels"] = self.pixels
         return out
@@ -580,14 +597,25 @@ _as_mask = imaging.as_mask
 
 
 def _figures(loc, ref, loc_srgb, ref_srgb, ssim_mean, flip_mean, hdr_mean, coverage) -> Figures:
-    return Figures(ssim=ssim_mean, flip=flip_mean, hdr_flip=hdr_mean,
-                   psnr=_psnr(loc_srgb, ref_srgb), relmse=_relmse(loc, ref, RELMSE_EPS),
-                   energy_ratio=_energy_ratio(loc, ref), coverage=coverage,
-                   pixels=int(loc.size // 3))
+    return Figures(
+        ssim=ssim_mean,
+        flip=flip_mean,
+        hdr_flip=hdr_mean,
+        psnr=_psnr(loc_srgb, ref_srgb),
+        relmse=_relmse(loc, ref, RELMSE_EPS),
+        energy_ratio=_energy_ratio(loc, ref),
+        coverage=coverage,
+        pixels=int(loc.size // 3),
+    )
 
 
-def compare(local: npt.ArrayLike, reference: npt.ArrayLike, *, hdr_flip: bool = True,
-            mask: npt.ArrayLike | None = None) -> Metrics:
+def compare(
+    local: npt.ArrayLike,
+    reference: npt.ArrayLike,
+    *,
+    hdr_flip: bool = True,
+    mask: npt.ArrayLike | None = None,
+) -> Metrics:
     """Compute every figure of :class:`Metrics` for ``local`` against ``reference``.
 
     The one way lightcheck makes figures. Both images are validated once (same
@@ -623,10 +651,16 @@ def compare(local: npt.ArrayLike, reference: npt.ArrayLike, *, hdr_flip: bool = 
     full = _figures(loc, ref, loc_srgb, ref_srgb, ssim_mean, flip_mean, hdr_mean, 1.0)
     covered = None
     if m is not None:
-        covered = _figures(loc[m], ref[m], loc_srgb[m], ref_srgb[m],
-                           imaging.covered_ssim_mean(ssim_map, m), imaging.covered_mean(flip_map, m),
-                           float(hdr_map[m].mean(dtype=np.float64)) if hdr_flip else math.nan,
-                           float(m.mean()))
+        covered = _figures(
+            loc[m],
+            ref[m],
+            loc_srgb[m],
+            ref_srgb[m],
+            imaging.covered_ssim_mean(ssim_map, m),
+            imaging.covered_mean(flip_map, m),
+            float(hdr_map[m].mean(dtype=np.float64)) if hdr_flip else math.nan,
+            float(m.mean()),
+        )
     return Metrics(
         full,
         ssim_map=_readonly(ssim_map),
@@ -638,8 +672,9 @@ def compare(local: npt.ArrayLike, reference: npt.ArrayLike, *, hdr_flip: bool = 
     )
 
 
-def agreement(local: npt.ArrayLike, reference: npt.ArrayLike, rtol: float = 1e-4,
-              atol: float = 1e-6) -> dict[str, float]:
+def agreement(
+    local: npt.ArrayLike, reference: npt.ArrayLike, rtol: float = 1e-4, atol: float = 1e-6
+) -> dict[str, float]:
     """How closely two linear images agree, for the null test.
 
     ``max_abs`` and ``mean_abs`` of |local - reference| over pixels and channels;
@@ -649,5 +684,10 @@ def agreement(local: npt.ArrayLike, reference: npt.ArrayLike, rtol: float = 1e-4
     loc, ref = _check_pair(local, reference)
     diff = np.abs(loc.astype(np.float64) - ref.astype(np.float64))
     within = (diff <= rtol * np.abs(ref.astype(np.float64)) + atol).all(axis=-1)
-    return {"max_abs": float(diff.max()), "mean_abs": float(diff.mean()),
-            "share_within": float(within.mean()), "rtol": rtol, "atol": atol}
+    return {
+        "max_abs": float(diff.max()),
+        "mean_abs": float(diff.mean()),
+        "share_within": float(within.mean()),
+        "rtol": rtol,
+        "atol": atol,
+    }

@@ -49,8 +49,7 @@ class LogLines:
         unit = self.unit if self.n == 1 and not self.total else f"{self.unit}s"
         what = f" ({self.postfix})" if self.postfix and not done else ""
         tail = ", done" if done else ""
-        self.stream.write(f"{self.desc}: {count} {unit}{what}, "
-                          f"{time.monotonic() - self.start:.0f} s{tail}\n")
+        self.stream.write(f"{self.desc}: {count} {unit}{what}, {time.monotonic() - self.start:.0f} s{tail}\n")
         self.stream.flush()
         self.printed, self.last = True, time.monotonic()
 
@@ -78,8 +77,16 @@ class LogLines:
         return False
 
 
-def bar(*, desc: str, total: int | None = None, unit: str = "step", enabled: bool = True,
-        per_update: bool = False, leave: bool = False, stream=None):
+def bar(
+    *,
+    desc: str,
+    total: int | None = None,
+    unit: str = "step",
+    enabled: bool = True,
+    per_update: bool = False,
+    leave: bool = False,
+    stream=None,
+):
     """Progress of ``total`` steps on ``stream`` (stderr): a tqdm bar on a terminal, else
     :class:`LogLines` (``per_update``: a line per step, else at most one a minute);
     nothing at all unless ``enabled``."""

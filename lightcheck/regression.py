@@ -48,23 +48,47 @@ def measure(local: np.ndarray, ref: np.ndarray, mask: np.ndarray | None = None) 
     return metrics.compare(local, ref, hdr_flip=False, mask=mask)
 
 
-def compare_images(local, reference, ssim: float | None = None, flip: float | None = None,
-                   name: str = "images", defaults: tuple = (DEFAULT_SSIM, DEFAULT_FLIP)) -> Comparison:
+def compare_images(
+    local,
+    reference,
+    ssim: float | None = None,
+    flip: float | None = None,
+    name: str = "images",
+    defaults: tuple = (DEFAULT_SSIM, DEFAULT_FLIP),
+) -> Comparison:
     """``local`` against ``reference`` (arrays or EXR paths); unset thresholds take ``defaults``."""
     loc = storage.read_image(local, "local")
     ref = storage.read_image(reference, "reference")
     m = measure(loc, ref)
-    return Comparison(name, local=loc, reference=ref, metrics=m,
-                      thresholds=thresholds(m, ssim=ssim, flip=flip, defaults=defaults),
-                      local_info=RenderInfo("given"), reference_info=RenderInfo("given"))
+    return Comparison(
+        name,
+        local=loc,
+        reference=ref,
+        metrics=m,
+        thresholds=thresholds(m, ssim=ssim, flip=flip, defaults=defaults),
+        local_info=RenderInfo("given"),
+        reference_info=RenderInfo("given"),
+    )
 
 
-def with_ztest(c: Comparison, image, reference, variance, spp: int,
-               reference_spp: int | None = None, alpha: float | None = None) -> Comparison:
+def with_ztest(
+    c: Comparison,
+    image,
+    reference,
+    variance,
+    spp: int,
+    reference_spp: int | None = None,
+    alpha: float | None = None,
+) -> Comparison:
     """``c`` with the z-test of ``image`` against ``reference`` + ``variance`` (and its failure map)."""
-    result = zt.z_test(storage.read_image(image, "image"), storage.read_image(reference, "reference"),
-                       storage.read_image(variance, "variance"), spp, reference_spp,
-                       alpha=zt.SIGNIFICANCE if alpha is None else alpha)
+    result = zt.z_test(
+        storage.read_image(image, "image"),
+        storage.read_image(reference, "reference"),
+        storage.read_image(variance, "variance"),
+        spp,
+        reference_spp,
+        alpha=zt.SIGNIFICANCE if alpha is None else alpha,
+    )
     extra = dict(c.extra_images)
     if not result.passed:
         mask = np.zeros(result.failed.shape + (3,), np.uint8)
@@ -86,8 +110,14 @@ def with_golden(c: Comparison, golden: Path, update: bool) -> tuple[Comparison, 
         line = goldens_module.write_local(golden, c.local)
         return c.but(golden=goldens_module.check(c.local, golden)), [line]
     if check is None:
-        return c.but(problems=c.problems + (Problem(
-            Problem.MISSING_GOLDEN, f"no golden {golden} (run with --lightcheck-update to create it)"),)), []
+        return c.but(
+            problems=c.problems
+            + (
+                Problem(
+                    Problem.MISSING_GOLDEN, f"no golden {golden} (run with --lightcheck-update to create it)"
+                ),
+            )
+        ), []
     return c.but(golden=check), []
 
 
@@ -113,6 +143,7 @@ def render_reference(scene, with_variance: bool, use_cache: bool = True):
 @dataclass(frozen=True)
 class SceneOptions:
     """How :func:`scene_case` checks a scene file."""
+
     goldens_dir: Path | None = None
     max_width: int | None = None
     ztest: bool = False
@@ -125,11 +156,11 @@ def _stored_reference(g: "storage.SceneGoldens", fingerprint: dict):
     """(image, problem): the stored reference golden if it is current, else why not."""
     if not g.reference.is_file():
         return None, None
-    reason = goldens_module.stale_reason(goldens_module.read_reference_meta(g.reference_meta),
-                                         fingerprint)
+    reason = goldens_module.stale_reason(goldens_module.read_reference_meta(g.reference_meta), fingerprint)
     if reason is not None:
-        return None, Problem(Problem.STALE_REFERENCE,
-                             f"reference golden {g.reference.name} is stale: {reason}")
+        return None, Problem(
+            Problem.STALE_REFERENCE, f"reference golden {g.reference.name} is stale: {reason}"
+        )
     return storage.read_image(g.reference, "reference golden"), None
 
 
@@ -141,9 +172,16 @@ def _local_image(scene, local, config, renderer: str = "local") -> tuple[np.ndar
     return storage.read_image(image, "local"), RenderInfo("given")
 
 
-def scene_case(path, options: SceneOptions = SceneOptions(), name: str | None = None,
-               ssim: float | None = None, flip: float | None = None, local=None,
-               config=None, key: str = "") -> Comparison:
+def scene_case(
+    path,
+    options: SceneOptions = SceneOptions(),
+    name: str | None = None,
+    ssim: float | None = None,
+    flip: float | None = None,
+    local=None,
+    config=None,
+    key: str = "",
+) -> Comparison:
     """Check one scene file: its local render against its reference, its golden, its z-test.
 
     ``local`` replaces the local model's render: an image, an EXR path, or a
@@ -155,9 +193,17 @@ def scene_case(path, options: SceneOptions = SceneOptions(), name: str | None = 
     return scene_cases(path, options, name, ssim, flip, local, config, key, only="local")[0]
 
 
-def scene_cases(path, options: SceneOptions = SceneOptions(), name: str | None = None,
-                ssim: float | None = None, flip: float | None = None, local=None,
-                config=None, key: str = "", only: str | None = None) -> tuple[Comparison, ...]:
+def scene_cases(
+    path,
+    options: SceneOptions = SceneOptions(),
+    name: str | None = None,
+    ssim: float | None = None,
+    flip: float | None = None,
+    local=None,
+    config=None,
+    key: str = "",
+    only: str | None = None,
+) -> tuple[Comparison, ...]:
     """One scene file checked with every renderer it puts under test, one comparison each.
 
     The renderers are :func:`lightcheck.renderers.gated`'s (``only``: that one): the local
@@ -175,12 +221,18 @@ def scene_cases(path, options: SceneOptions = SceneOptions(), name: str | None =
         as_written = scenes.load(path)
         scene = goldens_module.at_width(as_written, options.max_width)
     except scenes.SceneError as exc:
-        return (Comparison(name, scene_path=path,
-                           problems=(Problem(Problem.SCENE_REFUSED, f"scene file refused: {exc}"),)),)
+        return (
+            Comparison(
+                name,
+                scene_path=path,
+                problems=(Problem(Problem.SCENE_REFUSED, f"scene file refused: {exc}"),),
+            ),
+        )
     session.ensure()
     resized = tuple(scene.camera.resolution) != tuple(as_written.camera.resolution)
-    g = goldens_module.case_goldens(path, options.goldens_dir, key=key,
-                                    resolution=tuple(scene.camera.resolution) if resized else None)
+    g = goldens_module.case_goldens(
+        path, options.goldens_dir, key=key, resolution=tuple(scene.camera.resolution) if resized else None
+    )
     fingerprint = goldens_module.reference_fingerprint(scene)
 
     # the reference: the stored golden (checked for staleness) or a render
@@ -192,14 +244,15 @@ def scene_cases(path, options: SceneOptions = SceneOptions(), name: str | None =
         meta["cached"] = True  # not rendered in this run
         fresh_variance = None
     else:
-        ref, fresh_variance, seconds, got = render_reference(scene, options.ztest,
-                                                             options.use_cache)
+        ref, fresh_variance, seconds, got = render_reference(scene, options.ztest, options.use_cache)
         meta["render_ms"] = seconds * 1e3
         where = "stale" if g.reference.is_file() else "no"
-        how = (f"took the reference from the reference cache ({fingerprint['integrator']}, "
-               f"{got.get('spp')} spp)" if got.get("cached") else
-               f"rendered the reference ({fingerprint['integrator']}, {got.get('spp')} spp, "
-               f"{seconds:.1f} s)")
+        how = (
+            f"took the reference from the reference cache ({fingerprint['integrator']}, {got.get('spp')} spp)"
+            if got.get("cached")
+            else f"rendered the reference ({fingerprint['integrator']}, {got.get('spp')} spp, "
+            f"{seconds:.1f} s)"
+        )
         notes.append(f"{where} reference golden: {how}")
     mask = covered_mask(scene)
     names = ("local",) if local is not None else renderers.gated(scene, only)
@@ -211,26 +264,38 @@ def scene_cases(path, options: SceneOptions = SceneOptions(), name: str | None =
         try:  # the local model takes ``config``; another renderer configures itself
             image, local_info = _local_image(scene, local, config if own else None, renderer)
         except scenes.SceneError as exc:  # e.g. the scene's [glsl] shaders do not compile
-            cases.append(Comparison(case, scene=scene, scene_path=path, problems=(
-                Problem(Problem.SCENE_REFUSED, f"scene file refused: {exc}"),)))
+            cases.append(
+                Comparison(
+                    case,
+                    scene=scene,
+                    scene_path=path,
+                    problems=(Problem(Problem.SCENE_REFUSED, f"scene file refused: {exc}"),),
+                )
+            )
             continue
         m = measure(image, ref, mask)
         golden = None
         if own and g.local.is_file():
             golden = goldens_module.check(image, g.local)
         elif own:
-            notes.append(f"no golden {g.local.name}: golden check skipped "
-                         "(--lightcheck-update writes it)")
-        c = Comparison(case, scene=scene, scene_path=path,
-                       title="" if own else renderers.case_name(scene.title, renderer),
-                       local=image, reference=ref,
-                       variance=fresh_variance if first else None, metrics=m,
-                       thresholds=thresholds(m, scene.expected, ssim=ssim, flip=flip,
-                                             defaults=options.defaults),
-                       golden=golden, problems=problems if first else (),
-                       notes=notes if first else (), local_info=local_info,
-                       reference_info=RenderInfo("reference", meta.get("spp"), details=meta),
-                       goldens=g if own else None)
+            notes.append(f"no golden {g.local.name}: golden check skipped (--lightcheck-update writes it)")
+        c = Comparison(
+            case,
+            scene=scene,
+            scene_path=path,
+            title="" if own else renderers.case_name(scene.title, renderer),
+            local=image,
+            reference=ref,
+            variance=fresh_variance if first else None,
+            metrics=m,
+            thresholds=thresholds(m, scene.expected, ssim=ssim, flip=flip, defaults=options.defaults),
+            golden=golden,
+            problems=problems if first else (),
+            notes=notes if first else (),
+            local_info=local_info,
+            reference_info=RenderInfo("reference", meta.get("spp"), details=meta),
+            goldens=g if own else None,
+        )
         if own and options.ztest:
             c = _scene_ztest(c, options, fingerprint)
         if resized and not c.thresholds_passed:
@@ -246,28 +311,46 @@ def size_hint(scene, as_written) -> str:
     key = f"{w}x{h}"
     if key in scene.expect.sizes:
         return f"rendered at {key} (the file: {fw}x{fh}): thresholds from its [expect.{key}]"
-    return (f"rendered at {key} (the file: {fw}x{fh}); [expect] holds at the file's size: "
-            f"state this size's thresholds in [expect.{key}] (docs/pytest-plugin.md)")
+    return (
+        f"rendered at {key} (the file: {fw}x{fh}); [expect] holds at the file's size: "
+        f"state this size's thresholds in [expect.{key}] (docs/pytest-plugin.md)"
+    )
 
 
 def _scene_ztest(c: Comparison, options: SceneOptions, fingerprint) -> Comparison:
     """A fresh low-spp reference against the stored reference golden and its variance."""
     g = c.goldens
     if not (g.reference.is_file() and g.variance.is_file()) or c.has_problem(Problem.STALE_REFERENCE):
-        return c.but(notes=c.notes + (
-            "z-test skipped: no current reference golden with a variance image "
-            "(--lightcheck-update --lightcheck-ztest writes them)",))
+        return c.but(
+            notes=c.notes
+            + (
+                "z-test skipped: no current reference golden with a variance image "
+                "(--lightcheck-update --lightcheck-ztest writes them)",
+            )
+        )
     w, h = c.scene.camera.resolution
     spp = options.ztest_spp or zt.budget_spp(w, h)
     fresh, spp = zt.fresh_render(c.scene, spp, seed=1)
-    c = with_ztest(c, fresh, c.reference, storage.read_image(g.variance, "variance"), spp,
-                   reference_spp=fingerprint["spp"])
-    return c.but(notes=c.notes + (f"z-test: a fresh reference at {spp} spp (seed 1) against the "
-                                  f"stored one ({fingerprint['spp']} spp)",))
+    c = with_ztest(
+        c,
+        fresh,
+        c.reference,
+        storage.read_image(g.variance, "variance"),
+        spp,
+        reference_spp=fingerprint["spp"],
+    )
+    return c.but(
+        notes=c.notes
+        + (
+            f"z-test: a fresh reference at {spp} spp (seed 1) against the "
+            f"stored one ({fingerprint['spp']} spp)",
+        )
+    )
 
 
-def update_goldens(c: Comparison, ztest: bool = False,
-                   store_failing: bool = True) -> tuple[Comparison, list[str]]:
+def update_goldens(
+    c: Comparison, ztest: bool = False, store_failing: bool = True
+) -> tuple[Comparison, list[str]]:
     """Rewrite the goldens ``c`` found failing (or missing); the new comparison and one line per file.
 
     The local golden when it failed or is missing; the reference golden (and
@@ -296,11 +379,14 @@ def update_goldens(c: Comparison, ztest: bool = False,
         # the thresholds are measured against the new reference
         m = measure(c.local, image, covered_mask(scene))
         limits = {t.metric: t.threshold for t in c.thresholds}
-        c = c.but(reference=image, metrics=m,
-                  thresholds=thresholds(m, ssim=limits.get("ssim"), flip=limits.get("flip")),
-                  problems=tuple(p for p in c.problems if p.kind != Problem.STALE_REFERENCE),
-                  ztest=None if ref_failed else c.ztest,
-                  notes=c.notes + (("z-test: reference golden re-rendered",) if ref_failed else ()))
+        c = c.but(
+            reference=image,
+            metrics=m,
+            thresholds=thresholds(m, ssim=limits.get("ssim"), flip=limits.get("flip")),
+            problems=tuple(p for p in c.problems if p.kind != Problem.STALE_REFERENCE),
+            ztest=None if ref_failed else c.ztest,
+            notes=c.notes + (("z-test: reference golden re-rendered",) if ref_failed else ()),
+        )
     if (c.golden is None or not c.golden.passed) and (store_failing or c.thresholds_passed):
         changed.append(goldens_module.write_local(g.local, c.local))
         c = c.but(golden=goldens_module.check(c.local, g.local))

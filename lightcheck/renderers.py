@@ -54,6 +54,7 @@ class Entry:
     run here; ``lines(details)`` are what ``compare`` prints about it beyond its times;
     ``label`` is what a progress bar shows while it renders.
     """
+
     name: str
     label: str
     make: Callable
@@ -81,6 +82,7 @@ def register(entry: Entry) -> Entry:
 
 # -- the local model ---------------------------------------------------------------
 
+
 def _local_timed(scene, config=None, repeats: int = 3, renders=None):
     """cold: the first ``render()`` (Dr.Jit's JIT compilation included), warm the median of
     ``repeats`` more; with ``renders``, the render it already made of (scene, config)."""
@@ -92,19 +94,28 @@ def _local_timed(scene, config=None, repeats: int = 3, renders=None):
     return image, RenderInfo("local", r.spp, timing)
 
 
-register(Entry("local", "local model",
-               make=lambda scene, spp=None, config=None: localmodel.Renderer(scene, config=config,
-                                                                             spp=spp),
-               timed=_local_timed, gates=lambda scene: True))
+register(
+    Entry(
+        "local",
+        "local model",
+        make=lambda scene, spp=None, config=None: localmodel.Renderer(scene, config=config, spp=spp),
+        timed=_local_timed,
+        gates=lambda scene: True,
+    )
+)
 
 
 # -- the reference (the yardstick, never under test) -----------------------------------
 
-register(Entry("reference", "reference",
-               make=lambda scene, spp=None, config=None: reference.Renderer(scene, spp=spp)))
+register(
+    Entry(
+        "reference", "reference", make=lambda scene, spp=None, config=None: reference.Renderer(scene, spp=spp)
+    )
+)
 
 
 # -- GLSL --------------------------------------------------------------------------
+
 
 def _glsl_timed(scene, config=None, repeats: int = 3, renders=None):
     """A frame is drawn and box-filtered up to ``ctx.finish()`` (no read-back); cold is the
@@ -114,8 +125,12 @@ def _glsl_timed(scene, config=None, repeats: int = 3, renders=None):
     r = glsl.Renderer(scene, config=config)
     setup_ms = (time.perf_counter() - start) * 1e3
     _, timing = cold_and_warm(r.frame, repeats)
-    details = {"renderer": "glsl", **r.describe(), "setup_ms": setup_ms,
-               "timed": "draw + box filter to ctx.finish()"}
+    details = {
+        "renderer": "glsl",
+        **r.describe(),
+        "setup_ms": setup_ms,
+        "timed": "draw + box filter to ctx.finish()",
+    }
     unlike = glsl.unsupported(scene) if r.files is None else []
     if unlike:
         details["unlike_local"] = unlike
@@ -123,19 +138,28 @@ def _glsl_timed(scene, config=None, repeats: int = 3, renders=None):
 
 
 def _glsl_lines(d) -> list[str]:
-    return ([f"           {d.get('shaders')} shaders on {d.get('gl_renderer')}, "
-             f"{d.get('supersampling')}x supersampled, set-up {d.get('setup_ms', 0):.0f} ms"]
-            + [f"           unlike the local model: {u}" for u in d.get("unlike_local", ())])
+    return [
+        f"           {d.get('shaders')} shaders on {d.get('gl_renderer')}, "
+        f"{d.get('supersampling')}x supersampled, set-up {d.get('setup_ms', 0):.0f} ms"
+    ] + [f"           unlike the local model: {u}" for u in d.get("unlike_local", ())]
 
 
-register(Entry("glsl", "glsl",
-               # the scene's [glsl] shaders, else the built-in ones
-               make=lambda scene, spp=None, config=None: glsl.Renderer(scene, config=config),
-               timed=_glsl_timed, gates=lambda scene: getattr(scene, "glsl", None) is not None,
-               setup=glsl.check_context, lines=_glsl_lines))
+register(
+    Entry(
+        "glsl",
+        "glsl",
+        # the scene's [glsl] shaders, else the built-in ones
+        make=lambda scene, spp=None, config=None: glsl.Renderer(scene, config=config),
+        timed=_glsl_timed,
+        gates=lambda scene: getattr(scene, "glsl", None) is not None,
+        setup=glsl.check_context,
+        lines=_glsl_lines,
+    )
+)
 
 
 # -- reading the registry ------------------------------------------------------------
+
 
 def entry(name: str, *, under_test: bool = False) -> Entry:
     """The entry of ``name``; a ValueError naming the known ones if there is none."""
@@ -189,12 +213,13 @@ def timed(name: str, scene, config=None, repeats: int = 3, renders=None):
 
 @dataclass(frozen=True)
 class RenderResult:
-    image: np.ndarray          # linear float32 RGB (H, W, 3)
+    image: np.ndarray  # linear float32 RGB (H, W, 3)
     stats: dict | None = None
 
 
-def render(scene, renderer: str = "local", spp: int | None = None, stats: bool = False,
-           repeats: int = 5, config=None) -> RenderResult:
+def render(
+    scene, renderer: str = "local", spp: int | None = None, stats: bool = False, repeats: int = 5, config=None
+) -> RenderResult:
     """Render ``scene``; with ``stats`` also time it cold and warm and count kernel operations."""
     r = make(renderer, scene, spp if renderer == "reference" else None, config)
     if not stats:

@@ -51,8 +51,13 @@ GOLDEN_OUTLIER_SHARE = 1e-3
 
 
 def _row(metric: str, value: float, threshold: float, at_least: bool, passed: bool) -> dict:
-    return {"metric": metric, "value": value, "threshold": threshold,
-            "op": ">=" if at_least else "<=", "passed": passed}
+    return {
+        "metric": metric,
+        "value": value,
+        "threshold": threshold,
+        "op": ">=" if at_least else "<=",
+        "passed": passed,
+    }
 
 
 # -- the checks ------------------------------------------------------------------
@@ -65,6 +70,7 @@ class Threshold:
     ``pixels``: which figure was checked, ``"covered"`` (over the covered
     pixels, the default of a scene check) or ``"full frame"`` (no mask known).
     """
+
     metric: str
     value: float
     threshold: float
@@ -82,8 +88,10 @@ class Threshold:
         return f"{self.metric} {self.value:.4f} (expect {op} {self.threshold:g}): {verdict}{where}"
 
     def as_dict(self) -> dict:
-        return {**_row(self.metric, self.value, self.threshold, self.at_least, self.passed),
-                "pixels": self.pixels}
+        return {
+            **_row(self.metric, self.value, self.threshold, self.at_least, self.passed),
+            "pixels": self.pixels,
+        }
 
     def row(self) -> dict:
         return _row(self.metric, self.value, self.threshold, self.at_least, self.passed)
@@ -92,6 +100,7 @@ class Threshold:
 @dataclass(frozen=True)
 class GoldenCheck:
     """The local render against its stored golden (:func:`lightcheck.goldens.check`)."""
+
     path: Path
     max_abs: float
     share_outside: float
@@ -109,25 +118,36 @@ class GoldenCheck:
         if self.shape_mismatch:
             return f"golden {self.path.name}: {self.shape_mismatch}: FAIL"
         verdict = "pass" if self.passed else "FAIL"
-        return (f"golden {self.path.name}: {self.pixels_outside} pixels "
-                f"({100 * self.share_outside:.2f}%) outside |diff| <= {self.rtol:g}*|golden| + "
-                f"{self.atol:g} (expect <= {100 * self.allowed_share:g}%), max |diff| "
-                f"{self.max_abs:.3g}: {verdict}")
+        return (
+            f"golden {self.path.name}: {self.pixels_outside} pixels "
+            f"({100 * self.share_outside:.2f}%) outside |diff| <= {self.rtol:g}*|golden| + "
+            f"{self.atol:g} (expect <= {100 * self.allowed_share:g}%), max |diff| "
+            f"{self.max_abs:.3g}: {verdict}"
+        )
 
     def as_dict(self) -> dict:
-        return {"path": str(self.path), "max_abs": self.max_abs,
-                "share_outside": self.share_outside, "pixels_outside": self.pixels_outside,
-                "rtol": self.rtol, "atol": self.atol, "allowed_share": self.allowed_share,
-                "shape_mismatch": self.shape_mismatch, "passed": self.passed}
+        return {
+            "path": str(self.path),
+            "max_abs": self.max_abs,
+            "share_outside": self.share_outside,
+            "pixels_outside": self.pixels_outside,
+            "rtol": self.rtol,
+            "atol": self.atol,
+            "allowed_share": self.allowed_share,
+            "shape_mismatch": self.shape_mismatch,
+            "passed": self.passed,
+        }
 
     def row(self) -> dict:
-        return _row("golden (share of pixels off)", self.share_outside, self.allowed_share,
-                    False, self.passed)
+        return _row(
+            "golden (share of pixels off)", self.share_outside, self.allowed_share, False, self.passed
+        )
 
 
 @dataclass(frozen=True)
 class Problem:
     """A failure without a measured value; ``kind`` says which (one of the constants below)."""
+
     kind: str
     text: str
 
@@ -147,8 +167,14 @@ class Problem:
         return _row(self.text, 0.0, 1.0, True, False)
 
 
-def thresholds(metrics: "Metrics", expect=None, *, ssim: float | None = None,
-               flip: float | None = None, defaults: tuple = (None, None)) -> tuple[Threshold, ...]:
+def thresholds(
+    metrics: "Metrics",
+    expect=None,
+    *,
+    ssim: float | None = None,
+    flip: float | None = None,
+    defaults: tuple = (None, None),
+) -> tuple[Threshold, ...]:
     """The SSIM (at least) and mean-FLIP (at most) checks of ``metrics``.
 
     Each limit is the first set of: the explicit ``ssim`` / ``flip``, the
@@ -159,6 +185,7 @@ def thresholds(metrics: "Metrics", expect=None, *, ssim: float | None = None,
     when the comparison knows them (a scene was rendered: the scene checks,
     ``compare``, the report), else full-frame (two images given with no scene).
     """
+
     def pick(explicit, key, default):
         if explicit is not None:
             return float(explicit)
@@ -188,6 +215,7 @@ class RenderInfo:
     renderer reports about itself (the reference: integrator, reason, spp,
     sampler, ``render_ms``, ``cached``...).
     """
+
     renderer: str
     spp: int | None = None
     timing: "Timing | None" = None
@@ -223,6 +251,7 @@ class Comparison:
     ``artefacts``: the files :func:`lightcheck.storage.write_artefacts` wrote.
     Derive changed copies with :meth:`but`.
     """
+
     name: str
     title: str = ""
     description: str = ""
@@ -291,8 +320,7 @@ class Comparison:
         return [c.describe() for c in self.checks] + [f"note: {n}" for n in self.notes]
 
     def failure_lines(self) -> list[str]:
-        return [c.describe() if not isinstance(c, Problem) else c.text
-                for c in self.checks if not c.passed]
+        return [c.describe() if not isinstance(c, Problem) else c.text for c in self.checks if not c.passed]
 
     @property
     def note(self) -> str:
@@ -350,27 +378,40 @@ class Comparison:
             if image is not None:
                 images.append((label, colormaps.png_data_url(colormaps.srgb8(image))))
         if self.metrics is not None and getattr(self.metrics, "flip_map", None) is not None:
-            images.append(("FLIP error", colormaps.png_data_url(
-                colormaps.flip_map_image(self.metrics.flip_map).image)))
+            images.append(
+                ("FLIP error", colormaps.png_data_url(colormaps.flip_map_image(self.metrics.flip_map).image))
+            )
         figs = "".join(
             f'<figure style="display:inline-block;margin:0 8px 0 0"><img src="{src}" '
             f'alt="{esc(label)}" style="image-rendering:pixelated;min-width:128px">'
-            f"<figcaption>{esc(label)}</figcaption></figure>" for label, src in images)
+            f"<figcaption>{esc(label)}</figcaption></figure>"
+            for label, src in images
+        )
         rows = ""
         if self.metrics is not None:
             covered = self.metrics.covered
             full = self.metrics.full_frame
             for key in ("ssim", "flip", "hdr_flip", "psnr", "relmse", "energy_ratio"):
+
                 def cell(f):
                     v = getattr(f, key, None) if f is not None else None
                     return "" if v is None or not math.isfinite(v) else f"{v:.4f}"
+
                 rows += f"<tr><td>{key}</td><td>{cell(covered)}</td><td>{cell(full)}</td></tr>"
-        table = ("<table><thead><tr><th>figure</th><th>covered</th><th>full frame</th></tr>"
-                 f"</thead><tbody>{rows}</tbody></table>") if rows else ""
+        table = (
+            (
+                "<table><thead><tr><th>figure</th><th>covered</th><th>full frame</th></tr>"
+                f"</thead><tbody>{rows}</tbody></table>"
+            )
+            if rows
+            else ""
+        )
         checks = "".join(f"<li>{esc(line)}</li>" for line in self.lines())
         head = esc(f"{self.title or self.name}: {'passed' if self.passed else 'FAILED'}")
-        return (f'<div class="lightcheck-comparison"><strong>{head}</strong>'
-                f"<div>{figs}</div>{table}<ul>{checks}</ul></div>")
+        return (
+            f'<div class="lightcheck-comparison"><strong>{head}</strong>'
+            f"<div>{figs}</div>{table}<ul>{checks}</ul></div>"
+        )
 
     # -- serialization
 

@@ -34,8 +34,10 @@ def parse_resolution(value, cli: bool = True) -> list[int]:
                 raise ValueError
             w, h = int(w), int(h)
     except (ValueError, TypeError):
-        raise InputError(f"{spelled('resolution', value, cli)}: expected WIDTHxHEIGHT, "
-                         f"e.g. {'256x144' if cli else repr('256x144') + ' or (256, 144)'}") from None
+        raise InputError(
+            f"{spelled('resolution', value, cli)}: expected WIDTHxHEIGHT, "
+            f"e.g. {'256x144' if cli else repr('256x144') + ' or (256, 144)'}"
+        ) from None
     if w < 1 or h < 1:
         raise InputError(f"{spelled('resolution', value, cli)}: width and height must be >= 1")
     return [w, h]
@@ -50,9 +52,18 @@ def positive(value, option: str, cli: bool = True) -> int:
     return value
 
 
-def apply(scene, *, name: str, preset: str | None = None, overrides=(), resolution=None,
-          spp: int | None = None, renderer: str = "local", base_dir: Path | None = None,
-          cli: bool = True):
+def apply(
+    scene,
+    *,
+    name: str,
+    preset: str | None = None,
+    overrides=(),
+    resolution=None,
+    spp: int | None = None,
+    renderer: str = "local",
+    base_dir: Path | None = None,
+    cli: bool = True,
+):
     """``scene`` with the preset, the overrides (``"key=value"`` strings or a mapping), the
     resolution and (for the local model and GLSL) ``camera.spp`` applied, each validated
     again; ``spp`` is checked against the sample limit whoever renders (for the reference it
@@ -60,26 +71,34 @@ def apply(scene, *, name: str, preset: str | None = None, overrides=(), resoluti
     relative to ``base_dir`` (the scene file's folder), like the file's own paths."""
     if preset is not None:
         if preset not in scenes.schema.PRESET_NAMES:
-            raise InputError(f"{spelled('preset', preset, cli)}: unknown preset; known: "
-                             f"{', '.join(scenes.schema.PRESET_NAMES)}")
+            raise InputError(
+                f"{spelled('preset', preset, cli)}: unknown preset; known: "
+                f"{', '.join(scenes.schema.PRESET_NAMES)}"
+            )
         # the whole table replaced: it means the current format's preset
-        scene = scene.model_copy(update={"local": scenes.schema.Local(preset=preset)}
-                                 ).as_written(scenes.schema.FORMAT)
+        scene = scene.model_copy(update={"local": scenes.schema.Local(preset=preset)}).as_written(
+            scenes.schema.FORMAT
+        )
     if isinstance(overrides, dict):
         pairs = dict(overrides)
     else:
         pairs = dict(scenes.parse_override(a) for a in overrides or ())
     if pairs:
-        scene = scenes.with_overrides(scene, pairs, name=f"{name} ({'--set' if cli else 'overrides'})",
-                                      base_dir=base_dir)
+        scene = scenes.with_overrides(
+            scene, pairs, name=f"{name} ({'--set' if cli else 'overrides'})", base_dir=base_dir
+        )
     if resolution is not None:
-        scene = scenes.with_overrides(scene, {"camera.resolution": parse_resolution(resolution, cli)},
-                                      name=f"{name} ({'--' if cli else ''}resolution)")
+        scene = scenes.with_overrides(
+            scene,
+            {"camera.resolution": parse_resolution(resolution, cli)},
+            name=f"{name} ({'--' if cli else ''}resolution)",
+        )
     if spp is not None:
         positive(spp, "spp", cli)
         width, height = scene.camera.resolution
         scenes.limits.check_samples(f"{name}: ", width, height, spp, "--spp" if cli else "spp")
         if renderer != "reference":
-            scene = scenes.with_overrides(scene, {"camera.spp": spp},
-                                          name=f"{name} ({'--' if cli else ''}spp)")
+            scene = scenes.with_overrides(
+                scene, {"camera.spp": spp}, name=f"{name} ({'--' if cli else ''}spp)"
+            )
     return scene

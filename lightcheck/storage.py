@@ -135,8 +135,9 @@ def output_set(folder):
         except OSError as exc:
             name = str(exc.filename or "")
             if name.startswith(str(tmp)):
-                raise OSError(exc.errno, exc.strerror or str(exc),
-                              str(folder) + name[len(str(tmp)):]) from None
+                raise OSError(
+                    exc.errno, exc.strerror or str(exc), str(folder) + name[len(str(tmp)) :]
+                ) from None
             raise
         os.chmod(tmp, 0o777 & ~tempfiles.umask())
         with tempfiles.deferred():  # a signal waits until every file is in place
@@ -184,7 +185,9 @@ def clear_stale_temp(folder) -> list[Path]:
     """
     return tempfiles.clean_stale(folder)
 
+
 # -- where things live ---------------------------------------------------------
+
 
 def safe_name(name: str) -> str:
     """A file-system-safe folder name (``tests/a.py::test[x]`` -> ``tests_a.py_test_x``)."""
@@ -202,6 +205,7 @@ class SceneGoldens:
     | ``reference_meta`` | how it was rendered: integrator, spp, scene hash (the stale check) |
     | ``variance`` | per-sample variance (XYZ) of the reference, for the z-test |
     """
+
     local: Path
     reference: Path
     reference_meta: Path
@@ -214,8 +218,12 @@ class SceneGoldens:
         scene_path = Path(scene_path)
         base = Path(goldens_dir) if goldens_dir else scene_path.parent
         stem = scene_path.stem
-        return cls(base / f"{stem}.golden.exr", base / f"{stem}.reference.exr",
-                   base / f"{stem}.reference.json", base / f"{stem}.variance.exr")
+        return cls(
+            base / f"{stem}.golden.exr",
+            base / f"{stem}.reference.exr",
+            base / f"{stem}.reference.json",
+            base / f"{stem}.variance.exr",
+        )
 
     @classmethod
     def in_suite(cls, golden_dir, scene_id: str) -> "SceneGoldens":
@@ -223,11 +231,16 @@ class SceneGoldens:
         ``.variance.exr``) under ``golden_dir`` (``tests/golden``; see :mod:`lightcheck.goldens`)."""
         golden_dir = Path(golden_dir)
         ref = golden_dir / "reference"
-        return cls(golden_dir / "local" / f"{scene_id}.exr", ref / f"{scene_id}.exr",
-                   ref / f"{scene_id}.json", ref / f"{scene_id}.variance.exr")
+        return cls(
+            golden_dir / "local" / f"{scene_id}.exr",
+            ref / f"{scene_id}.exr",
+            ref / f"{scene_id}.json",
+            ref / f"{scene_id}.variance.exr",
+        )
 
 
 # -- images ----------------------------------------------------------------------
+
 
 def _write_bitmap(path, bitmap) -> Path:
     with atomic_file(path) as tmp:
@@ -235,8 +248,10 @@ def _write_bitmap(path, bitmap) -> Path:
             bitmap.write(str(tmp))
         except RuntimeError as exc:  # Mitsuba's FileStream: "[FileStream] ... No space left on device"
             text = str(exc)
-            code = next((e for e in (errno.ENOSPC, errno.EDQUOT, errno.EIO, errno.EROFS)
-                         if os.strerror(e) in text), errno.EIO)
+            code = next(
+                (e for e in (errno.ENOSPC, errno.EDQUOT, errno.EIO, errno.EROFS) if os.strerror(e) in text),
+                errno.EIO,
+            )
             raise OSError(code, os.strerror(code), str(path)) from None
     return Path(path)
 
@@ -296,6 +311,7 @@ def read_image(value, what: str = "image") -> np.ndarray:
 
 
 # -- a comparison's artefacts ------------------------------------------------------
+
 
 def write_maps(out, metrics) -> dict:
     """diff.png, ssim.png and flip.png of a :class:`lightcheck.metrics.Metrics` under ``out``.

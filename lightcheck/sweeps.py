@@ -31,8 +31,9 @@ def _complete(points: list, local_error: float | None, top: int) -> bool:
     return bool(mc) and (mc[-1].spp >= top or accuracy.ladder_done(mc, local_error, floor))
 
 
-def monte_carlo(scene, ref, meta: dict, use_cache: bool, progress=None,
-                local_error: float | None = None) -> tuple[list, dict]:
+def monte_carlo(
+    scene, ref, meta: dict, use_cache: bool, progress=None, local_error: float | None = None
+) -> tuple[list, dict]:
     """The Monte Carlo half of the accuracy sweep, from the sweep cache where present.
 
     ``meta``: the reference's metadata (its ``spp`` the ladder's top count unless
@@ -47,15 +48,21 @@ def monte_carlo(scene, ref, meta: dict, use_cache: bool, progress=None,
     top = accuracy.ladder_top(noise, max_spp)
     path = cache_path(meta["key"]) if meta.get("key") else None
     if use_cache and path is not None:
-        data = diskcache.load_json(path, lambda d: (d.get("measured"),
-                                                    [accuracy.Point(**p) for p in d["points"]]))
-        if data is not None and _complete(data[1], local_error, accuracy.spp_ladder(
-                meta.get("sampler", "independent"), top)[-1]):
+        data = diskcache.load_json(
+            path, lambda d: (d.get("measured"), [accuracy.Point(**p) for p in d["points"]])
+        )
+        if data is not None and _complete(
+            data[1], local_error, accuracy.spp_ladder(meta.get("sampler", "independent"), top)[-1]
+        ):
             return data[1], {"cached": True, "measured": data[0]}  # else damaged or short: measure
-    points = accuracy.monte_carlo_points(scene, ref, max_spp, progress=progress,
-                                         local_error=local_error, noise=noise)
+    points = accuracy.monte_carlo_points(
+        scene, ref, max_spp, progress=progress, local_error=local_error, noise=noise
+    )
     measured = datetime.datetime.now().astimezone().isoformat(timespec="seconds")
     if path is not None:
-        diskcache.store_json(path, {"measured": measured, "local_error": local_error,
-                                    "points": [p.as_dict() for p in points]}, "the sweep cache")
+        diskcache.store_json(
+            path,
+            {"measured": measured, "local_error": local_error, "points": [p.as_dict() for p in points]},
+            "the sweep cache",
+        )
     return points, {"cached": False, "measured": measured}

@@ -18,8 +18,8 @@ import drjit as dr
 @dataclass(frozen=True)
 class Timing:
     cold_ms: float
-    warm_ms: float         # median of the warm runs
-    warm_runs: tuple       # every warm run, ms
+    warm_ms: float  # median of the warm runs
+    warm_runs: tuple  # every warm run, ms
 
     def as_dict(self) -> dict:
         return asdict(self)
@@ -71,14 +71,16 @@ def kernel_operations(fn) -> tuple[object, list[dict]]:
     """
     with kernel_history() as history:
         result = fn()
-    return result, [{"operation_count": int(k["operation_count"]), "size": int(k["size"])}
-                    for k in history]
+    return result, [{"operation_count": int(k["operation_count"]), "size": int(k["size"])} for k in history]
 
 
 def timed_with_compile(fn) -> tuple[object, float, float]:
     """``timed(fn)`` plus the milliseconds Dr.Jit spent compiling kernels during it."""
     with kernel_history() as history:
         result, ms = timed(fn)
-    compile_ms = sum(float(k.get("codegen_time", 0.0)) + float(k.get("backend_time", 0.0))
-                     for k in history if not k.get("cache_hit", False))
+    compile_ms = sum(
+        float(k.get("codegen_time", 0.0)) + float(k.get("backend_time", 0.0))
+        for k in history
+        if not k.get("cache_hit", False)
+    )
     return result, ms, compile_ms

@@ -56,8 +56,9 @@ SAMPLE_BUDGET = 2_000_000
 def to_xyz(rgb: np.ndarray) -> np.ndarray:
     """Linear sRGB/Rec.709 (H, W, 3) -> CIE XYZ, with Mitsuba's own conversion."""
     bitmap = mi.Bitmap(np.ascontiguousarray(rgb, dtype=np.float32))
-    return np.array(bitmap.convert(mi.Bitmap.PixelFormat.XYZ, mi.Struct.Type.Float32, False),
-                    dtype=np.float32)
+    return np.array(
+        bitmap.convert(mi.Bitmap.PixelFormat.XYZ, mi.Struct.Type.Float32, False), dtype=np.float32
+    )
 
 
 def budget_spp(width: int, height: int, budget: int = SAMPLE_BUDGET) -> int:
@@ -76,6 +77,7 @@ def _normal_sf2(z: np.ndarray) -> np.ndarray:
 @dataclass(frozen=True)
 class ZTest:
     """The result of :func:`z_test`; ``p_value`` and ``failed`` are (H, W) maps (min / any over XYZ)."""
+
     spp: int
     reference_spp: int | None
     alpha: float
@@ -93,26 +95,47 @@ class ZTest:
 
     def describe(self) -> str:
         verdict = "pass" if self.passed else "FAIL"
-        return (f"z-test {100 * self.share_passed:.2f}% of pixel channels pass "
-                f"(expect >= {100 * self.pass_share:g}%; alpha {self.alpha:g}, "
-                f"per pixel {self.alpha_pixel:.2e}, min p {self.p_min:.2e}, "
-                f"max z {self.z_max:.1f}, {self.spp} spp): {verdict}")
+        return (
+            f"z-test {100 * self.share_passed:.2f}% of pixel channels pass "
+            f"(expect >= {100 * self.pass_share:g}%; alpha {self.alpha:g}, "
+            f"per pixel {self.alpha_pixel:.2e}, min p {self.p_min:.2e}, "
+            f"max z {self.z_max:.1f}, {self.spp} spp): {verdict}"
+        )
 
     def as_dict(self) -> dict:
-        return {"spp": self.spp, "reference_spp": self.reference_spp, "alpha": self.alpha,
-                "alpha_pixel": self.alpha_pixel, "share_passed": self.share_passed,
-                "pass_share": self.pass_share, "p_min": self.p_min, "z_max": self.z_max,
-                "passed": self.passed}
+        return {
+            "spp": self.spp,
+            "reference_spp": self.reference_spp,
+            "alpha": self.alpha,
+            "alpha_pixel": self.alpha_pixel,
+            "share_passed": self.share_passed,
+            "pass_share": self.pass_share,
+            "p_min": self.p_min,
+            "z_max": self.z_max,
+            "passed": self.passed,
+        }
 
     def row(self) -> dict:
         """The line of a report card's check list."""
-        return {"metric": "z-test (share of pixels passing)", "value": self.share_passed,
-                "threshold": self.pass_share, "op": ">=", "passed": self.passed}
+        return {
+            "metric": "z-test (share of pixels passing)",
+            "value": self.share_passed,
+            "threshold": self.pass_share,
+            "op": ">=",
+            "passed": self.passed,
+        }
 
 
-def z_test(image, reference, variance, spp: int, reference_spp: int | None = None,
-           alpha: float = SIGNIFICANCE, pass_share: float = PASS_SHARE,
-           variance_floor: float = VARIANCE_FLOOR) -> ZTest:
+def z_test(
+    image,
+    reference,
+    variance,
+    spp: int,
+    reference_spp: int | None = None,
+    alpha: float = SIGNIFICANCE,
+    pass_share: float = PASS_SHARE,
+    variance_floor: float = VARIANCE_FLOOR,
+) -> ZTest:
     """Is ``image`` (``spp`` samples per pixel, linear RGB) an unbiased estimate of ``reference``?
 
     ``variance`` is the per-sample variance of the estimator, (H, W, 3) in
@@ -124,8 +147,9 @@ def z_test(image, reference, variance, spp: int, reference_spp: int | None = Non
     r = to_xyz(np.asarray(reference, np.float32)).astype(np.float64)
     v = np.asarray(variance, np.float64)
     if not (x.shape == r.shape == v.shape):
-        raise ValueError(f"z-test: image {x.shape}, reference {r.shape} and variance {v.shape} "
-                         "must have the same shape")
+        raise ValueError(
+            f"z-test: image {x.shape}, reference {r.shape} and variance {v.shape} must have the same shape"
+        )
     if spp < 1:
         raise ValueError(f"z-test: spp must be >= 1, got {spp}")
     v = np.maximum(v, variance_floor)
@@ -135,10 +159,18 @@ def z_test(image, reference, variance, spp: int, reference_spp: int | None = Non
     pixels = x.shape[0] * x.shape[1]
     alpha_pixel = 1.0 - (1.0 - alpha) ** (1.0 / pixels)
     ok = p > alpha_pixel
-    return ZTest(spp=int(spp), reference_spp=reference_spp, alpha=alpha, alpha_pixel=alpha_pixel,
-                 share_passed=float(np.count_nonzero(ok)) / ok.size, pass_share=pass_share,
-                 p_min=float(p.min()), z_max=float(z.max()),
-                 p_value=p.min(axis=-1).astype(np.float32), failed=~ok.all(axis=-1))
+    return ZTest(
+        spp=int(spp),
+        reference_spp=reference_spp,
+        alpha=alpha,
+        alpha_pixel=alpha_pixel,
+        share_passed=float(np.count_nonzero(ok)) / ok.size,
+        pass_share=pass_share,
+        p_min=float(p.min()),
+        z_max=float(z.max()),
+        p_value=p.min(axis=-1).astype(np.float32),
+        failed=~ok.all(axis=-1),
+    )
 
 
 def moment_render(scene, spp: int | None = None, seed: int = 0):
@@ -155,8 +187,10 @@ def moment_render(scene, spp: int | None = None, seed: int = 0):
     dr.sync_thread()
     a = np.array(image, dtype=np.float32)
     if a.shape[-1] < 9:
-        raise RuntimeError(f"moment integrator returned {a.shape[-1]} channels, expected 9 "
-                           "(RGB, then the nested integrator's m1 and m2 in XYZ)")
+        raise RuntimeError(
+            f"moment integrator returned {a.shape[-1]} channels, expected 9 "
+            "(RGB, then the nested integrator's m1 and m2 in XYZ)"
+        )
     mean, m1, m2 = a[..., 0:3], a[..., 3:6].astype(np.float64), a[..., 6:9].astype(np.float64)
     variance = np.maximum(m2 - m1 * m1, 0.0).astype(np.float32)
     return np.ascontiguousarray(mean), variance, spp

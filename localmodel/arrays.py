@@ -26,30 +26,31 @@ SHADING_IDS = {"flat": 0, "gouraud": 1, "phong": 2}
 @dataclass(frozen=True)
 class SceneArrays:
     """Per-vertex, per-face and per-object arrays (object space, concatenated over objects)."""
-    positions: mi.Point3f        # p, object space
-    normals: mi.Vector3f         # n, object space
-    faces: mi.UInt32             # 3 global vertex indices per face
-    vertex_object: mi.UInt32     # the object of each vertex
-    face_object: mi.UInt32       # the object of each face
-    face_offset: mi.UInt32       # per object: the index of its first face
-    object_of_shape: mi.UInt32   # object index by Mitsuba shape registry id
-    models_matrix: mi.Matrix4f   # per object: M
+
+    positions: mi.Point3f  # p, object space
+    normals: mi.Vector3f  # n, object space
+    faces: mi.UInt32  # 3 global vertex indices per face
+    vertex_object: mi.UInt32  # the object of each vertex
+    face_object: mi.UInt32  # the object of each face
+    face_offset: mi.UInt32  # per object: the index of its first face
+    object_of_shape: mi.UInt32  # object index by Mitsuba shape registry id
+    models_matrix: mi.Matrix4f  # per object: M
     kd: mi.Color3f
     ks: mi.Color3f
     ka: mi.Color3f
     shininess: mi.Float
     blinn: mi.Bool
-    albedo_row: mi.UInt32        # per object: its row in albedo_tables (0 without specular)
-    albedo_tables: mi.Float      # A(s, mu) of each distinct specular (model, s), concatenated
-    base: mi.Color3f             # gltf materials (neutral for the others): base colour,
-    metallic: mi.Float           # metallic, alpha, f0d, whether it is one, its alpha's row
+    albedo_row: mi.UInt32  # per object: its row in albedo_tables (0 without specular)
+    albedo_tables: mi.Float  # A(s, mu) of each distinct specular (model, s), concatenated
+    base: mi.Color3f  # gltf materials (neutral for the others): base colour,
+    metallic: mi.Float  # metallic, alpha, f0d, whether it is one, its alpha's row
     alpha: mi.Float
     f0d: mi.Float
     gltf: mi.Bool
     gltf_row: mi.UInt32
-    gltf_tables: mi.Float        # Ed, then (A, B) per alpha (microfacet.py); 0 when unused
-    shading_id: mi.UInt32        # per object: SHADING_IDS of its pipeline
-    material_index: mi.UInt32    # per object: index into Traced.distinct_materials
+    gltf_tables: mi.Float  # Ed, then (A, B) per alpha (microfacet.py); 0 when unused
+    shading_id: mi.UInt32  # per object: SHADING_IDS of its pipeline
+    material_index: mi.UInt32  # per object: index into Traced.distinct_materials
     #: base-colour textures (``traced.textures``; placeholders without): per-vertex texture
     #: coordinates (0 on untextured objects), per object 1 + its index in ``textures`` (0: none),
     #: and each texture's linear texels, filtered as the reference's ``bitmap`` (textures.py)
@@ -90,8 +91,7 @@ def upload(scene, traced: Traced, stage) -> SceneArrays:
 
     uvs, texture_id, texture_arrays = _textures(scene, traced, meshes)
     mats = [MaterialConstants.of(scene.material_of(o), traced.config) for o in objs]
-    index_of = {replace(m, albedo_row=0, gltf_row=0): i
-                for i, m in enumerate(traced.distinct_materials)}
+    index_of = {replace(m, albedo_row=0, gltf_row=0): i for i, m in enumerate(traced.distinct_materials)}
     material_index = [index_of[m] for m in mats]
     rows = [traced.distinct_materials[i] for i in material_index]
     return SceneArrays(
@@ -108,10 +108,10 @@ def upload(scene, traced: Traced, stage) -> SceneArrays:
         ka=_columns([m.ka for m in mats]),
         shininess=mi.Float(np.asarray([m.shininess for m in mats], np.float32)),
         blinn=mi.Bool(np.asarray([m.blinn for m in mats])),
-        albedo_row=mi.UInt32(np.asarray([traced.distinct_materials[i].albedo_row
-                                         for i in material_index], np.uint32)),
-        albedo_tables=albedo.upload(list(traced.albedo_keys)) if traced.uses_albedo
-        else mi.Float(0.0),
+        albedo_row=mi.UInt32(
+            np.asarray([traced.distinct_materials[i].albedo_row for i in material_index], np.uint32)
+        ),
+        albedo_tables=albedo.upload(list(traced.albedo_keys)) if traced.uses_albedo else mi.Float(0.0),
         base=_columns([m.base for m in mats]),
         metallic=mi.Float(np.asarray([m.metallic for m in mats], np.float32)),
         alpha=mi.Float(np.asarray([m.alpha for m in mats], np.float32)),
@@ -123,7 +123,9 @@ def upload(scene, traced: Traced, stage) -> SceneArrays:
         else mi.Float(0.0),
         shading_id=mi.UInt32(np.asarray([SHADING_IDS[s] for s in traced.shadings], np.uint32)),
         material_index=mi.UInt32(np.asarray(material_index, np.uint32)),
-        uvs=uvs, texture_id=texture_id, textures=texture_arrays,
+        uvs=uvs,
+        texture_id=texture_id,
+        textures=texture_arrays,
     )
 
 
@@ -138,11 +140,15 @@ def _textures(scene, traced: Traced, meshes) -> tuple:
         uvs.append(coords if coords is not None else np.zeros((len(mesh.positions), 2), np.float32))
         ids.append(0 if path is None else 1 + traced.textures.index(path))
     filter_mode = {"bilinear": dr.FilterMode.Linear, "nearest": dr.FilterMode.Nearest}
-    wrap_mode = {"repeat": dr.WrapMode.Repeat, "clamp": dr.WrapMode.Clamp,
-                 "mirror": dr.WrapMode.Mirror}
-    arrays = tuple(mi.Texture2f(mi.TensorXf(np.array(textures.linear(path), np.float32)),
-                                use_accel=False, filter_mode=filter_mode[textures.FILTER],
-                                wrap_mode=wrap_mode[textures.WRAP]) for path in traced.textures)
+    wrap_mode = {"repeat": dr.WrapMode.Repeat, "clamp": dr.WrapMode.Clamp, "mirror": dr.WrapMode.Mirror}
+    arrays = tuple(
+        mi.Texture2f(
+            mi.TensorXf(np.array(textures.linear(path), np.float32)),
+            use_accel=False,
+            filter_mode=filter_mode[textures.FILTER],
+            wrap_mode=wrap_mode[textures.WRAP],
+        )
+        for path in traced.textures
+    )
     coords = np.concatenate(uvs).astype(np.float32)
-    return (mi.Point2f(np.ascontiguousarray(coords.T)), mi.UInt32(np.asarray(ids, np.uint32)),
-            arrays)
+    return (mi.Point2f(np.ascontiguousarray(coords.T)), mi.UInt32(np.asarray(ids, np.uint32)), arrays)

@@ -49,8 +49,9 @@ class LocalConfig:
     #: (the ladder's microfacet rungs, microfacet.VARIANTS): "gltf-blinn-phong-lobe" (D the
     #: normalized Blinn-Phong lobe), "gltf-no-fresnel" (F = f0), "gltf-no-masking"
     #: (Vis = 1/(4 N.L N.V))
-    microfacet: Literal["gltf", "blinn-phong", "gltf-blinn-phong-lobe", "gltf-no-fresnel",
-                        "gltf-no-masking"] = "gltf"
+    microfacet: Literal[
+        "gltf", "blinn-phong", "gltf-blinn-phong-lobe", "gltf-no-fresnel", "gltf-no-masking"
+    ] = "gltf"
     #: local shadow rays (an extension; neither preset has them)
     shadows: bool = False
     # -- mistakes (correct value / naive value) --------------------------------------
@@ -71,20 +72,39 @@ class LocalConfig:
 
 
 #: The approximation fields and the mistake fields of :class:`LocalConfig`.
-APPROXIMATIONS = ("shading", "specular", "attenuation", "spot", "clamp", "ambient", "one_sided",
-                  "microfacet")
-MISTAKES = ("normal_matrix", "renormalize_vertex", "renormalize_fragment", "interpolate", "spaces",
-            "roughness_as_alpha")
+APPROXIMATIONS = ("shading", "specular", "attenuation", "spot", "clamp", "ambient", "one_sided", "microfacet")
+MISTAKES = (
+    "normal_matrix",
+    "renormalize_vertex",
+    "renormalize_fragment",
+    "interpolate",
+    "spaces",
+    "roughness_as_alpha",
+)
 
-_CLASSIC = LocalConfig(shading="gouraud", specular="classic", attenuation="none", spot="hard",
-                       clamp=True, ambient="constant", one_sided=False, microfacet="blinn-phong")
+_CLASSIC = LocalConfig(
+    shading="gouraud",
+    specular="classic",
+    attenuation="none",
+    spot="hard",
+    clamp=True,
+    ambient="constant",
+    one_sided=False,
+    microfacet="blinn-phong",
+)
 
 PRESETS: dict[str, LocalConfig] = {
     "physical": LocalConfig(),
     "classic": _CLASSIC,
-    "naive": replace(_CLASSIC, normal_matrix="model", renormalize_vertex=False,
-                     renormalize_fragment=False, interpolate="all", spaces="mixed",
-                     roughness_as_alpha=True),
+    "naive": replace(
+        _CLASSIC,
+        normal_matrix="model",
+        renormalize_vertex=False,
+        renormalize_fragment=False,
+        interpolate="all",
+        spaces="mixed",
+        roughness_as_alpha=True,
+    ),
 }
 
 #: The keys a scene's ``[local]`` table (or ``--set local.KEY=...``) may override.

@@ -36,8 +36,7 @@ def face_colors(frame, positions: mi.Point3f, normals: mi.Vector3f) -> mi.Color3
 
     v = safe_normalize(mi.Point3f(frame.traced.eye) - centroid, n)
     material = frame.material(obj)  # a texture modulates per pixel (shade_pixels)
-    return shade(frame.traced, material, n, v, frame.incidences(centroid, n),
-                 frame.occlusion(centroid, n))
+    return shade(frame.traced, material, n, v, frame.incidences(centroid, n), frame.occlusion(centroid, n))
 
 
 def shade_pixels(frame, hit, active: mi.Bool) -> mi.Color3f:

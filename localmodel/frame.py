@@ -38,11 +38,12 @@ from .traced import Traced
 @dataclass
 class Hit:
     """What a camera ray found: object, triangle, its three vertices and barycentric weights."""
+
     valid: mi.Bool
     obj: mi.UInt32
     face: mi.UInt32
     vertices: tuple[mi.UInt32, mi.UInt32, mi.UInt32]  # global vertex indices
-    weights: tuple[mi.Float, mi.Float, mi.Float]      # (1 - b1 - b2, b1, b2)
+    weights: tuple[mi.Float, mi.Float, mi.Float]  # (1 - b1 - b2, b1, b2)
     view: mi.Vector3f  # V = -d: unit, from the hit point towards the eye (the camera ray's own)
 
     def interpolate(self, values, active: mi.Bool | bool = True):
@@ -71,10 +72,11 @@ class Hit:
 @dataclass(frozen=True)
 class VertexStage:
     """The per-frame results of the vertex stage (world space, one entry per vertex or face)."""
-    positions: mi.Point3f              # P = M p
-    normals: mi.Vector3f               # N (see Frame.to_world_normal)
-    face_colors: mi.Color3f | None     # flat shading: each face's lit colour
-    vertex_colors: mi.Color3f | None   # Gouraud shading: each vertex's lit colour
+
+    positions: mi.Point3f  # P = M p
+    normals: mi.Vector3f  # N (see Frame.to_world_normal)
+    face_colors: mi.Color3f | None  # flat shading: each face's lit colour
+    vertex_colors: mi.Color3f | None  # Gouraud shading: each vertex's lit colour
     #: Phong with ``interpolate = "all"``: the unit V and each light's Incidence per vertex
     view: mi.Vector3f | None
     incidences: tuple[Incidence, ...]
@@ -83,17 +85,19 @@ class VertexStage:
 @dataclass
 class Frame:
     """What is traced, the uploaded arrays, the stage, and (after :meth:`prepare`) the vertex stage."""
+
     traced: Traced
     arrays: SceneArrays
-    stage: mi.Scene          # used for visibility (and local shadow rays)
+    stage: mi.Scene  # used for visibility (and local shadow rays)
     vertices: VertexStage | None = None
 
     @property
     def config(self) -> LocalConfig:
         return self.traced.config
 
-    def material(self, obj: mi.UInt32, active: mi.Bool | bool = True,
-                 uv: mi.Point2f | None = None) -> SurfaceMaterial:
+    def material(
+        self, obj: mi.UInt32, active: mi.Bool | bool = True, uv: mi.Point2f | None = None
+    ) -> SurfaceMaterial:
         """Material parameters of objects ``obj``, fetching only what the scene's terms use.
 
         A scene with few distinct materials selects among them as constants
@@ -128,11 +132,25 @@ class Frame:
     def _material(self, obj: mi.UInt32, active: mi.Bool | bool = True) -> SurfaceMaterial:
         traced, data = self.traced, self.arrays
         need = traced.material_fields()
-        types = {"kd": mi.Color3f, "ks": mi.Color3f, "ka": mi.Color3f, "shininess": mi.Float,
-                 "blinn": mi.Bool, "albedo_row": mi.UInt32}
+        types = {
+            "kd": mi.Color3f,
+            "ks": mi.Color3f,
+            "ka": mi.Color3f,
+            "shininess": mi.Float,
+            "blinn": mi.Bool,
+            "albedo_row": mi.UInt32,
+        }
         if traced.gltf:
-            types.update({"base": mi.Color3f, "metallic": mi.Float, "alpha": mi.Float,
-                          "f0d": mi.Float, "gltf": mi.Bool, "gltf_row": mi.UInt32})
+            types.update(
+                {
+                    "base": mi.Color3f,
+                    "metallic": mi.Float,
+                    "alpha": mi.Float,
+                    "f0d": mi.Float,
+                    "gltf": mi.Bool,
+                    "gltf_row": mi.UInt32,
+                }
+            )
         if traced.materials_as_constants:
             index = None
             if len(traced.distinct_materials) > 1:
@@ -145,12 +163,15 @@ class Frame:
                     out = dr.select(index == k, value, out)
                 return out
         else:
+
             def field(name):
                 return dr.gather(types[name], getattr(data, name), obj, active)
-        return SurfaceMaterial(**{k: field(k) if need[k] else None for k in types},
-                               albedo_tables=data.albedo_tables if traced.uses_albedo else None,
-                               gltf_tables=data.gltf_tables
-                               if traced.gltf and traced.uses_albedo else None)
+
+        return SurfaceMaterial(
+            **{k: field(k) if need[k] else None for k in types},
+            albedo_tables=data.albedo_tables if traced.uses_albedo else None,
+            gltf_tables=data.gltf_tables if traced.gltf and traced.uses_albedo else None,
+        )
 
     def model_3x3(self, obj: mi.UInt32, active: mi.Bool | bool = True) -> mi.Matrix3f:
         """The 3x3 part A of each object's model matrix, gathered by ``obj``."""
@@ -191,8 +212,7 @@ class Frame:
             view, incidences = phong.vertex_vectors(self, positions, normals)
         results = [x for x in (face_colors, vertex_colors, view) if x is not None]
         dr.eval(*results, *(x for i in incidences for x in i))
-        self.vertices = VertexStage(positions, normals, face_colors, vertex_colors, view,
-                                    tuple(incidences))
+        self.vertices = VertexStage(positions, normals, face_colors, vertex_colors, view, tuple(incidences))
         return self.vertices
 
     # -- the pixel stage ----------------------------------------------------
@@ -217,12 +237,16 @@ class Frame:
         surface interaction is computed only for rays that hit a shape. With
         several shading modes in the scene each pipeline is a branch of its own.
         """
-        return dr.if_stmt((hit,), hit.valid, self._shade_hits,
-                          lambda hit: dr.zeros(mi.Color3f, dr.width(hit.valid)), label="hit")
+        return dr.if_stmt(
+            (hit,),
+            hit.valid,
+            self._shade_hits,
+            lambda hit: dr.zeros(mi.Color3f, dr.width(hit.valid)),
+            label="hit",
+        )
 
     def _shade_hits(self, hit: Hit) -> mi.Color3f:
-        pipelines = {"flat": flat.shade_pixels, "gouraud": gouraud.shade_pixels,
-                     "phong": phong.shade_pixels}
+        pipelines = {"flat": flat.shade_pixels, "gouraud": gouraud.shade_pixels, "phong": phong.shade_pixels}
         modes = sorted(self.traced.shading_modes, key=SHADING_IDS.__getitem__)
         if len(modes) == 1:
             color = pipelines[modes[0]](self, hit, hit.valid)
@@ -231,13 +255,18 @@ class Frame:
             color = dr.zeros(mi.Color3f, dr.width(hit.valid))
             for name in modes:
                 mask = hit.valid & (mode == SHADING_IDS[name])
-                color = dr.if_stmt((hit, mask, color), mask,
-                                   lambda hit, mask, _, name=name: pipelines[name](self, hit, mask),
-                                   lambda hit, mask, color: color, label=name)
+                color = dr.if_stmt(
+                    (hit, mask, color),
+                    mask,
+                    lambda hit, mask, _, name=name: pipelines[name](self, hit, mask),
+                    lambda hit, mask, color: color,
+                    label=name,
+                )
         return dr.select(hit.valid, color, 0.0)
 
-    def occlusion(self, p: mi.Point3f, side_normal: mi.Vector3f,
-                  active: mi.Bool | bool = True) -> Occlusion | None:
+    def occlusion(
+        self, p: mi.Point3f, side_normal: mi.Vector3f, active: mi.Bool | bool = True
+    ) -> Occlusion | None:
         """A function (j, L) -> visibility of light j from points p, or None without shadow rays."""
         if not self.config.shadows:
             return None
@@ -249,6 +278,7 @@ class Frame:
             else:
                 distance = safe_length(mi.Vector3f(light.position) - p)
             return visibility(self.stage, p, side_normal, l, distance, active)
+
         return visible
 
     def incidences(self, p: mi.Point3f, n: mi.Vector3f) -> list[Incidence]:

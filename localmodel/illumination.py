@@ -42,6 +42,7 @@ class SurfaceMaterial:
 
     A field the scene's terms never read is None (e.g. ``shininess`` without specular).
     """
+
     kd: mi.Color3f
     ks: mi.Color3f | None
     ka: mi.Color3f | None
@@ -64,8 +65,14 @@ class SurfaceMaterial:
     gltf_tables: mi.Float | None = None
 
 
-def specular(material: SurfaceMaterial, n: mi.Vector3f, l: mi.Vector3f, v: mi.Vector3f,
-             n_dot_l: mi.Float, traced: Traced) -> mi.Color3f:
+def specular(
+    material: SurfaceMaterial,
+    n: mi.Vector3f,
+    l: mi.Vector3f,
+    v: mi.Vector3f,
+    n_dot_l: mi.Float,
+    traced: Traced,
+) -> mi.Color3f:
     """Ks * spec for one light, Phong or Blinn-Phong, classic or normalized.
 
     With both models in the scene the cosine (R.V or N.H) is a branch on the
@@ -79,8 +86,7 @@ def specular(material: SurfaceMaterial, n: mi.Vector3f, l: mi.Vector3f, v: mi.Ve
     s = constants[0] if len(constants) == 1 else material.shininess
     if len(traced.models) == 2:
         cosine = dr.if_stmt((n, l, v), material.blinn, terms.n_dot_h, terms.r_dot_v, label="lobe")
-        norm = dr.select(material.blinn, terms.blinn_phong_normalization(s),
-                         terms.phong_normalization(s))
+        norm = dr.select(material.blinn, terms.blinn_phong_normalization(s), terms.phong_normalization(s))
     elif "phong" in traced.models:
         cosine, norm = terms.r_dot_v(n, l, v), terms.phong_normalization(s)
     else:
@@ -96,8 +102,9 @@ def specular(material: SurfaceMaterial, n: mi.Vector3f, l: mi.Vector3f, v: mi.Ve
     return terms.classic_specular(material.ks, lobe, n_dot_l)
 
 
-def direct(material: SurfaceMaterial, n: mi.Vector3f, l: mi.Vector3f, v: mi.Vector3f,
-           traced: Traced) -> mi.Color3f:
+def direct(
+    material: SurfaceMaterial, n: mi.Vector3f, l: mi.Vector3f, v: mi.Vector3f, traced: Traced
+) -> mi.Color3f:
     """Kd*max(N.L, 0) + Ks*spec: what one light of unit colour and weight reflects
     (a gltf material: pi * f * max(N.L, 0), microfacet.py)."""
     n_dot_l = dr.dot(n, l)
@@ -107,36 +114,41 @@ def direct(material: SurfaceMaterial, n: mi.Vector3f, l: mi.Vector3f, v: mi.Vect
     if traced.has_specular:
         result += specular(material, n, l, v, n_dot_l, traced)
     if traced.gltf:
-        result = dr.select(material.gltf, microfacet.direct(material, n, l, v, n_dot_l,
-                                                            traced.config.microfacet), result)
+        result = dr.select(
+            material.gltf, microfacet.direct(material, n, l, v, n_dot_l, traced.config.microfacet), result
+        )
     return result
 
 
-def ambient_term(material: SurfaceMaterial, n: mi.Vector3f, v: mi.Vector3f,
-                 traced: Traced) -> mi.Color3f:
+def ambient_term(material: SurfaceMaterial, n: mi.Vector3f, v: mi.Vector3f, traced: Traced) -> mi.Color3f:
     """Ka*Ia (``constant``) or Ia*(Kd + Ks*A(s, N.V)) (``albedo``: an unoccluded uniform sky)."""
     ia = mi.Color3f(traced.ambient)
     if traced.config.ambient == "constant":
         return terms.ambient(material.ka, ia)
     if traced.gltf:  # Ia (c_diff Ed + f0 A + B): microfacet.py
         row = material.gltf_row if material.gltf_row is not None else 0
-        gltf = microfacet.ambient_reflectance(material, material.gltf_tables, row, dr.dot(n, v),
-                                              traced.config.microfacet)
+        gltf = microfacet.ambient_reflectance(
+            material, material.gltf_tables, row, dr.dot(n, v), traced.config.microfacet
+        )
         if not traced.classic_materials:
             return terms.ambient(gltf, ia)
     reflectance = material.kd
     if traced.has_specular:
         row = material.albedo_row if material.albedo_row is not None else 0
-        reflectance = reflectance + material.ks * albedo.lookup(material.albedo_tables, row,
-                                                                dr.dot(n, v))
+        reflectance = reflectance + material.ks * albedo.lookup(material.albedo_tables, row, dr.dot(n, v))
     if traced.gltf:
         reflectance = dr.select(material.gltf, gltf, reflectance)
     return terms.ambient(reflectance, ia)
 
 
-def shade(traced: Traced, material: SurfaceMaterial, n: mi.Vector3f,
-          v: mi.Vector3f, incidences: Sequence[Incidence],
-          occlusion: Occlusion | None = None) -> mi.Color3f:
+def shade(
+    traced: Traced,
+    material: SurfaceMaterial,
+    n: mi.Vector3f,
+    v: mi.Vector3f,
+    incidences: Sequence[Incidence],
+    occlusion: Occlusion | None = None,
+) -> mi.Color3f:
     """The colour (linear RGB) at surface points with normal ``n``, unit direction ``v`` to the eye.
 
     The points themselves enter only through what the caller computed from them:

@@ -21,6 +21,7 @@ _REGISTERED: set[str] = set()
 
 def _define() -> type:
     """The integrator class for the current Mitsuba variant (which must be set)."""
+
     class LocalModelIntegrator(mi.SamplingIntegrator):
         """Casts one camera ray per sample and shades its hit with the local model.
 
@@ -36,17 +37,21 @@ def _define() -> type:
             self.record = False
             self.recorded = None
 
-        def sample(self, scene: mi.Scene, sampler: mi.Sampler, ray: mi.RayDifferential3f,
-                   medium: mi.Medium | None = None,
-                   active: mi.Bool | bool = True) -> tuple[mi.Spectrum, mi.Bool, list]:
+        def sample(
+            self,
+            scene: mi.Scene,
+            sampler: mi.Sampler,
+            ray: mi.RayDifferential3f,
+            medium: mi.Medium | None = None,
+            active: mi.Bool | bool = True,
+        ) -> tuple[mi.Spectrum, mi.Bool, list]:
             frame = self.frame
             if frame is None:
                 raise RuntimeError("lc_local renders a Frame: set integrator.frame first")
             hit = frame.intersect(ray, active)
             color = mi.Spectrum(frame.shade_pixels(hit))
             if self.record:
-                self.recorded = (mi.Point3f(ray.o), mi.Vector3f(ray.d), mi.Float(ray.maxt),
-                                 mi.Color3f(color))
+                self.recorded = (mi.Point3f(ray.o), mi.Vector3f(ray.d), mi.Float(ray.maxt), mi.Color3f(color))
             return color, hit.valid, []
 
         def aov_names(self):

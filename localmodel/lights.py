@@ -47,8 +47,9 @@ class SpotFalloff:
     angle between the spot's axis and the direction light -> point; with
     beam == cutoff the ramp has zero width and the profile is the hard cone.
     """
-    cutoff: float      # radians (float32 value)
-    beam: float        # radians (float32 value)
+
+    cutoff: float  # radians (float32 value)
+    beam: float  # radians (float32 value)
     cos_cutoff: float
     cos_beam: float
     smooth: bool
@@ -57,8 +58,13 @@ class SpotFalloff:
     def of(cls, cutoff_deg: float, beam_deg: float, smooth: bool = True) -> SpotFalloff:
         cutoff = float(np.float32(math.radians(cutoff_deg)))
         beam = float(np.float32(math.radians(beam_deg)))
-        return cls(cutoff, beam, float(np.cos(np.float32(cutoff))), float(np.cos(np.float32(beam))),
-                   smooth and cutoff - beam > 0)
+        return cls(
+            cutoff,
+            beam,
+            float(np.cos(np.float32(cutoff))),
+            float(np.cos(np.float32(beam))),
+            smooth and cutoff - beam > 0,
+        )
 
     def __call__(self, cos_theta: mi.Float) -> mi.Float:
         if not self.smooth:
@@ -80,30 +86,33 @@ def hard_spot_falloff(cos_theta: mi.Float, cutoff_deg: float) -> mi.Float:
 
 class Incidence(NamedTuple):
     """What one light delivers at the shaded points."""
+
     to_light: mi.Vector3f  # L: unit, from the point towards the light
-    weight: mi.Float       # attenuation * spot falloff, a factor on the light's colour C
+    weight: mi.Float  # attenuation * spot falloff, a factor on the light's colour C
 
 
 class ToLight(NamedTuple):
     """The way from the shaded points to a point light."""
+
     direction: mi.Vector3f  # unit
-    distance: mi.Float      # scene units
+    distance: mi.Float  # scene units
 
 
 @dataclass(frozen=True)
 class DirectionalLight:
     """Light travelling along a fixed direction from infinitely far: L = -direction/|direction|, weight 1."""
+
     color: tuple[float, float, float]
     to_light: tuple[float, float, float]  # L, computed once in float64
 
     def incidence(self, p: mi.Point3f, fallback: mi.Vector3f) -> Incidence:
-        return Incidence(dr.zeros(mi.Vector3f, dr.width(p)) + mi.Vector3f(self.to_light),
-                         mi.Float(1.0))
+        return Incidence(dr.zeros(mi.Vector3f, dr.width(p)) + mi.Vector3f(self.to_light), mi.Float(1.0))
 
 
 @dataclass(frozen=True)
 class PointLight:
     """Isotropic point at ``position``: L = (x_l - p)/|x_l - p|, weight 1/d^2 (``attenuate``) or 1."""
+
     color: tuple[float, float, float]
     position: tuple[float, float, float]
     attenuate: bool
@@ -131,6 +140,7 @@ class PointLight:
 @dataclass(frozen=True)
 class SpotLight(PointLight):
     """A point light limited to a cone around the unit ``axis`` (from the light towards its target)."""
+
     axis: tuple[float, float, float]
     falloff: SpotFalloff
 
@@ -157,12 +167,17 @@ def from_scene(light, config) -> Light:
         d = np.asarray(light.direction, dtype=np.float64)
         return DirectionalLight(color, _vec3(-d / np.linalg.norm(d)))
     position = _vec3(light.position)
-    point = dict(color=color, position=position,
-                 attenuate=config.attenuation == "inverse-square",
-                 scale=1.0 / max(1.0, float(np.max(np.abs(position)))))
+    point = dict(
+        color=color,
+        position=position,
+        attenuate=config.attenuation == "inverse-square",
+        scale=1.0 / max(1.0, float(np.max(np.abs(position)))),
+    )
     if light.type in ("point", "area"):
         return PointLight(**point)
     axis = np.asarray(light.target, np.float64) - np.asarray(position, np.float64)
-    return SpotLight(**point, axis=_vec3(axis / np.linalg.norm(axis)),
-                     falloff=SpotFalloff.of(light.cutoff, light.beam_width,
-                                            smooth=config.spot == "smooth"))
+    return SpotLight(
+        **point,
+        axis=_vec3(axis / np.linalg.norm(axis)),
+        falloff=SpotFalloff.of(light.cutoff, light.beam_width, smooth=config.spot == "smooth"),
+    )

@@ -68,8 +68,10 @@ def ggx(alpha, n_dot_h):
 def smith_vis(alpha, n_dot_v, n_dot_l):
     """The height-correlated Smith visibility G2 / (4 N.L N.V), for N.L, N.V > 0."""
     a2 = alpha * alpha
-    return 0.5 / (n_dot_l * dr.sqrt(n_dot_v * n_dot_v * (1.0 - a2) + a2)
-                  + n_dot_v * dr.sqrt(n_dot_l * n_dot_l * (1.0 - a2) + a2))
+    return 0.5 / (
+        n_dot_l * dr.sqrt(n_dot_v * n_dot_v * (1.0 - a2) + a2)
+        + n_dot_v * dr.sqrt(n_dot_l * n_dot_l * (1.0 - a2) + a2)
+    )
 
 
 def brdf_parts(alpha, n_dot_v, n_dot_l, n_dot_h, variant="gltf"):

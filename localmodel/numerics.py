@@ -16,7 +16,7 @@ TINY = 1e-30
 
 #: Scale factors stay at or below this: Dr.Jit's kernels flush subnormals to zero, so 1/m
 #: must stay above 1.2e-38 (m <= 2^125 = 4.3e37 keeps it at 2.4e-38).
-HUGE = 2.0 ** 125
+HUGE = 2.0**125
 
 
 def _scale(m):

@@ -50,8 +50,10 @@ def shade_pixels(frame, hit, active: mi.Bool) -> mi.Color3f:
     if frame.config.interpolate == "all":
         renorm = (lambda x: unit(x, n)) if frame.config.renormalize_fragment else (lambda x: x)
         v = renorm(hit.interpolate(vertices.view, active))
-        incidences = [Incidence(renorm(hit.interpolate(i.to_light, active)),
-                                hit.interpolate(i.weight, active)) for i in vertices.incidences]
+        incidences = [
+            Incidence(renorm(hit.interpolate(i.to_light, active)), hit.interpolate(i.weight, active))
+            for i in vertices.incidences
+        ]
     else:
         v = hit.view  # = normalize(eye - P) for the pinhole camera, without its rounding
         incidences = frame.incidences(p, n)

@@ -17,16 +17,19 @@ from .integrator import integrator_class
 
 class Samples(NamedTuple):
     """One frame with the camera ray and colour of every sample (sample i lies in pixel i // spp)."""
-    image: np.ndarray    # (H, W, 3) linear float32 RGB, the render
-    o: np.ndarray        # (N, 3) float32 ray origins, N = H * W * spp
-    d: np.ndarray        # (N, 3) float32 unit ray directions
-    maxt: np.ndarray     # (N,)
-    colors: np.ndarray   # (N, 3) the colour of each sample before the film's box filter
+
+    image: np.ndarray  # (H, W, 3) linear float32 RGB, the render
+    o: np.ndarray  # (N, 3) float32 ray origins, N = H * W * spp
+    d: np.ndarray  # (N, 3) float32 unit ray directions
+    maxt: np.ndarray  # (N,)
+    colors: np.ndarray  # (N, 3) the colour of each sample before the film's box filter
 
 
 def _rays(o, d) -> mi.Ray3f:
-    return mi.Ray3f(mi.Point3f(np.ascontiguousarray(np.asarray(o, np.float32).T)),
-                    mi.Vector3f(np.ascontiguousarray(np.asarray(d, np.float32).T)))
+    return mi.Ray3f(
+        mi.Point3f(np.ascontiguousarray(np.asarray(o, np.float32).T)),
+        mi.Vector3f(np.ascontiguousarray(np.asarray(d, np.float32).T)),
+    )
 
 
 class Renderer:
@@ -37,8 +40,9 @@ class Renderer:
     set-up, not part of a frame's time.
     """
 
-    def __init__(self, scene, config: config_module.LocalConfig | None = None,
-                 spp: int | None = None, stage=None):
+    def __init__(
+        self, scene, config: config_module.LocalConfig | None = None, spp: int | None = None, stage=None
+    ):
         self.scene = scene
         self.config = config or config_module.resolve(scene.local)
         self.spp = spp or scene.camera.spp
@@ -70,8 +74,9 @@ class Renderer:
             self.integrator.record = False
         o, d, maxt, colors = self.integrator.recorded
         self.integrator.recorded = None
-        return Samples(image, np.array(o).T.copy(), np.array(d).T.copy(), np.array(maxt),
-                       np.array(colors).T.copy())
+        return Samples(
+            image, np.array(o).T.copy(), np.array(d).T.copy(), np.array(maxt), np.array(colors).T.copy()
+        )
 
     def shade_rays(self, o, d) -> np.ndarray:
         """The local model's colour along rays ``o + t d`` ((N, 3) arrays, world space, d unit):

@@ -18,7 +18,7 @@ import drjit as dr
 import mitsuba as mi
 
 #: 16 float32 ulps, relative to a coordinate's magnitude
-ULPS = 16 * 2.0 ** -23
+ULPS = 16 * 2.0**-23
 
 
 def terminator_offset(p, positions, normals, weights):

@@ -30,6 +30,7 @@ MAX_SHININESS_CONSTANTS = 4
 @dataclass(frozen=True)
 class MaterialConstants:
     """One material's parameters as plain values (the fields of ``illumination.SurfaceMaterial``)."""
+
     kd: tuple
     ks: tuple
     ka: tuple
@@ -56,11 +57,27 @@ class MaterialConstants:
             if config is not None and config.microfacet == "blinn-phong":
                 return cls.of(material.classic(config.roughness_as_alpha))
             c_diff = tuple(material.diffuse_color)
-            return cls(c_diff, (0.0, 0.0, 0.0), c_diff, 0.0, False, "gltf", gltf=True,
-                       base=tuple(material.base_color), metallic=float(material.metallic),
-                       alpha=float(material.alpha), f0d=float(material.f0_dielectric))
-        return cls(tuple(material.kd), tuple(material.ks), tuple(material.ambient_reflectance),
-                   float(material.shininess), material.model == "blinn-phong", material.model)
+            return cls(
+                c_diff,
+                (0.0, 0.0, 0.0),
+                c_diff,
+                0.0,
+                False,
+                "gltf",
+                gltf=True,
+                base=tuple(material.base_color),
+                metallic=float(material.metallic),
+                alpha=float(material.alpha),
+                f0d=float(material.f0_dielectric),
+            )
+        return cls(
+            tuple(material.kd),
+            tuple(material.ks),
+            tuple(material.ambient_reflectance),
+            float(material.shininess),
+            material.model == "blinn-phong",
+            material.model,
+        )
 
     @property
     def has_specular(self) -> bool:
@@ -71,17 +88,18 @@ class MaterialConstants:
 @dataclass(frozen=True)
 class Traced:
     """The switches a scene's kernels are traced with (all plain Python values)."""
+
     config: LocalConfig
     eye: tuple[float, float, float]
-    ambient: tuple[float, float, float]        # Ia
-    lights: tuple[light_models.Light, ...]     # bound to ``config`` (lights.from_scene)
-    models: frozenset                          # specular models present: {"phong", "blinn-phong"}
+    ambient: tuple[float, float, float]  # Ia
+    lights: tuple[light_models.Light, ...]  # bound to ``config`` (lights.from_scene)
+    models: frozenset  # specular models present: {"phong", "blinn-phong"}
     has_specular: bool
     has_ambient: bool
     #: the specular materials' shininesses when they are one value or a few whole numbers
     #: (else ()): traced as constants instead of exp2(s log2 x) per pixel
     shininess_constants: tuple
-    shadings: tuple                            # shading mode of each object
+    shadings: tuple  # shading mode of each object
     #: each distinct material (its albedo row set), in order of first use
     distinct_materials: tuple[MaterialConstants, ...]
     #: the distinct specular (model, shininess) pairs: one albedo table row each
@@ -111,14 +129,26 @@ class Traced:
     def material_fields(self) -> dict[str, bool]:
         """Which ``SurfaceMaterial`` fields the traced terms read."""
         spec = self.has_specular
-        fields = {"kd": True, "ks": spec,
-                  "ka": self.has_ambient and self.config.ambient == "constant",
-                  "shininess": spec, "blinn": len(self.models) == 2,
-                  "albedo_row": self.uses_albedo and spec and len(self.albedo_keys) > 1}
+        fields = {
+            "kd": True,
+            "ks": spec,
+            "ka": self.has_ambient and self.config.ambient == "constant",
+            "shininess": spec,
+            "blinn": len(self.models) == 2,
+            "albedo_row": self.uses_albedo and spec and len(self.albedo_keys) > 1,
+        }
         if self.gltf:
-            fields.update({"kd": self.classic_materials, "base": True, "metallic": True,
-                           "alpha": True, "f0d": True, "gltf": self.classic_materials,
-                           "gltf_row": self.uses_albedo and len(self.gltf_alphas) > 1})
+            fields.update(
+                {
+                    "kd": self.classic_materials,
+                    "base": True,
+                    "metallic": True,
+                    "alpha": True,
+                    "f0d": True,
+                    "gltf": self.classic_materials,
+                    "gltf_row": self.uses_albedo and len(self.gltf_alphas) > 1,
+                }
+            )
         return fields
 
 
@@ -137,14 +167,20 @@ def of(scene, config: LocalConfig) -> Traced:
     albedo_keys = tuple(dict.fromkeys((m.model, m.shininess) for m in constants if m.has_specular))
     row = {key: i for i, key in enumerate(albedo_keys)}
     alphas = tuple(dict.fromkeys(m.alpha for m in constants if m.gltf))
-    distinct = tuple(replace(m, albedo_row=row.get((m.model, m.shininess), 0),
-                             gltf_row=alphas.index(m.alpha) if m.gltf else 0) for m in constants)
+    distinct = tuple(
+        replace(
+            m, albedo_row=row.get((m.model, m.shininess), 0), gltf_row=alphas.index(m.alpha) if m.gltf else 0
+        )
+        for m in constants
+    )
     extra: dict[str, Any] = {}
     if alphas:  # only a scene with gltf materials sets these (the others' spec is unchanged)
-        extra = {"gltf": True, "classic_materials": any(not m.gltf for m in mats),
-                 "gltf_alphas": alphas}
-    textures = tuple(dict.fromkeys(t for t in (geometry.texture_of(scene.material_of(o))
-                                               for o in scene.objects) if t is not None))
+        extra = {"gltf": True, "classic_materials": any(not m.gltf for m in mats), "gltf_alphas": alphas}
+    textures = tuple(
+        dict.fromkeys(
+            t for t in (geometry.texture_of(scene.material_of(o)) for o in scene.objects) if t is not None
+        )
+    )
     if textures:
         extra["textures"] = textures
     return Traced(

@@ -29,5 +29,16 @@ def register() -> None:
     emitter_sum.register()
 
 
-__all__ = ["Renderer", "effective_spp", "render", "render_cached", "plan", "Plan", "register",
-           "Budget", "Noise", "ReferenceInfo", "converge"]
+__all__ = [
+    "Renderer",
+    "effective_spp",
+    "render",
+    "render_cached",
+    "plan",
+    "Plan",
+    "register",
+    "Budget",
+    "Noise",
+    "ReferenceInfo",
+    "converge",
+]

@@ -84,10 +84,12 @@ def sample_record(wo, value, pdf, ok, pick_spec):
     bs.wo = wo
     bs.pdf = dr.select(ok, pdf, 0.0)
     bs.eta = mi.Float(1.0)
-    bs.sampled_type = dr.select(pick_spec, mi.UInt32(int(flags.GlossyReflection)),
-                                mi.UInt32(int(flags.DiffuseReflection)))
+    bs.sampled_type = dr.select(
+        pick_spec, mi.UInt32(int(flags.GlossyReflection)), mi.UInt32(int(flags.DiffuseReflection))
+    )
     bs.sampled_component = dr.select(pick_spec, mi.UInt32(1), mi.UInt32(0))
     return bs, dr.select(ok, weight, 0.0)
+
 
 def _plugin_name(model: str) -> str:
     try:
@@ -118,8 +120,7 @@ def _shininess(value) -> float:
     return s
 
 
-def bsdf_dict(model: str, kd: float | Sequence[float], ks: float | Sequence[float],
-              shininess: float) -> dict:
+def bsdf_dict(model: str, kd: float | Sequence[float], ks: float | Sequence[float], shininess: float) -> dict:
     """The ``mi.load_dict`` dictionary for a material of the given model.
 
     ``model`` is "phong" or "blinn-phong"; ``kd``/``ks`` are RGB triples (or a
@@ -274,11 +275,14 @@ def _build_classes() -> tuple[type, type]:
         def to_string(self):
             def ind(obj):
                 return str(obj).replace("\n", "\n  ")
-            return (f"{type(self).__name__}[\n"
-                    f"  model = {self.MODEL!r},\n"
-                    f"  kd = {ind(self.m_kd)},\n"
-                    f"  ks = {ind(self.m_ks)},\n"
-                    f"  shininess = {self.m_shininess:g}\n]")
+
+            return (
+                f"{type(self).__name__}[\n"
+                f"  model = {self.MODEL!r},\n"
+                f"  kd = {ind(self.m_kd)},\n"
+                f"  ks = {ind(self.m_ks)},\n"
+                f"  shininess = {self.m_shininess:g}\n]"
+            )
 
     class LcPhongBSDF(_LcBSDF):
         """Normalized Phong: ks*(s+2)/(2pi)*max(R.wo,0)^s, sampled around R."""

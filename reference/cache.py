@@ -41,8 +41,9 @@ def cache_dir() -> Path:
 
 def canonical(scene) -> dict:
     """The parts of ``scene`` that determine the reference image, JSON-ready."""
-    data = scene.model_dump(mode="json", exclude={"format", "title", "description", "local", "expect",
-                                                   "glsl"})
+    data = scene.model_dump(
+        mode="json", exclude={"format", "title", "description", "local", "expect", "glsl"}
+    )
     for obj, raw in zip(data["objects"], scene.objects):
         if raw.file is not None:
             obj["file"] = {"name": Path(raw.file).name, "sha256": diskcache.file_sha256(raw.file)}
@@ -55,8 +56,13 @@ def canonical(scene) -> dict:
 def key(scene, spp: int | str, variant: str) -> str:
     import mitsuba as mi
 
-    payload = {"scene": canonical(scene), "spp": spp, "variant": variant,
-               "mitsuba": mi.__version__, "format": FORMAT_VERSION}
+    payload = {
+        "scene": canonical(scene),
+        "spp": spp,
+        "variant": variant,
+        "mitsuba": mi.__version__,
+        "format": FORMAT_VERSION,
+    }
     text = json.dumps(payload, sort_keys=True, separators=(",", ":"))
     return hashlib.sha256(text.encode()).hexdigest()[:32]
 
@@ -75,17 +81,28 @@ def key_for(scene, variant: str, spp: int | None = None) -> str:
 
 def image_sha256(k: str) -> str | None:
     """The SHA-256 of entry ``k``'s image as its JSON records it; None if there is no valid JSON."""
-    meta = diskcache.load_json(cache_dir() / f"{k}.json", lambda m: m if _valid_meta(m, k) else None,
-                               MAX_META_BYTES)
+    meta = diskcache.load_json(
+        cache_dir() / f"{k}.json", lambda m: m if _valid_meta(m, k) else None, MAX_META_BYTES
+    )
     return None if meta is None else meta["sha256"]
 
 
 #: An entry's metadata: key -> the types its value may have (anything else is damage).
-META_KEYS = {"integrator": (str,), "spp": (int,), "spp_planned": (int,), "reason": (str,),
-             "sampler": (str,), "render_ms": (int, float), "key": (str,), "sha256": (str,),
-             "bytes": (int,), "shape": (list,)}
+META_KEYS = {
+    "integrator": (str,),
+    "spp": (int,),
+    "spp_planned": (int,),
+    "reason": (str,),
+    "sampler": (str,),
+    "render_ms": (int, float),
+    "key": (str,),
+    "sha256": (str,),
+    "bytes": (int,),
+    "shape": (list,),
+}
 #: A JSON file of an entry is a few hundred bytes; more than this is damage.
 MAX_META_BYTES = 1 << 16
+
 
 def _valid_meta(meta, k: str) -> bool:
     """``meta`` is a dict holding every key of ``META_KEYS`` with a value of its type."""
@@ -96,9 +113,14 @@ def _valid_meta(meta, k: str) -> bool:
         if not isinstance(value, types) or isinstance(value, bool):
             return False
     shape = meta["shape"]
-    return (meta["key"] == k and len(shape) == 3 and shape[2] == 3
-            and all(isinstance(n, int) and not isinstance(n, bool) and n > 0 for n in shape)
-            and 0 < meta["bytes"] and len(meta["sha256"]) == 64)
+    return (
+        meta["key"] == k
+        and len(shape) == 3
+        and shape[2] == 3
+        and all(isinstance(n, int) and not isinstance(n, bool) and n > 0 for n in shape)
+        and 0 < meta["bytes"]
+        and len(meta["sha256"]) == 64
+    )
 
 
 def load(k: str):
@@ -148,14 +170,17 @@ def store(k: str, image: np.ndarray, meta: dict) -> dict | None:
         mi.Bitmap(np.ascontiguousarray(image, dtype=np.float32)).write(str(tmp))
         data = tmp.read_bytes()  # what was just written, read by its size
         diskcache.replace(tmp, directory / f"{k}.exr")
-        meta = dict(meta, key=k, shape=list(image.shape), bytes=len(data),
-                    sha256=hashlib.sha256(data).hexdigest())
+        meta = dict(
+            meta, key=k, shape=list(image.shape), bytes=len(data), sha256=hashlib.sha256(data).hexdigest()
+        )
         tmp = None
         diskcache.write_json_file(directory / f"{k}.json", meta)
     except (OSError, RuntimeError, ValueError) as exc:
         if tmp is not None:
             tempfiles.discard(tmp)
-        diskcache.warn_once(f"cannot write the reference cache {directory} ({diskcache.reason(exc)}); "
-                            "rendering goes on without it")
+        diskcache.warn_once(
+            f"cannot write the reference cache {directory} ({diskcache.reason(exc)}); "
+            "rendering goes on without it"
+        )
         return None
     return json.loads(json.dumps(meta))  # as load() will read it back

@@ -67,6 +67,7 @@ class Budget:
     ``max_seconds``: wall time of the passes (compilation included). ``first_spp``
     per half in the first round; ``max_pass_spp`` per pass.
     """
+
     target: float = TARGET
     max_spp: int = 8192
     max_passes: int = 40
@@ -110,6 +111,7 @@ class Noise:
     and ``reason`` says it in words. ``history``: (total spp, figure) after each round.
     ``local_error``: the local model's 1 - SSIM the target came from (None: not given).
     """
+
     ssim_error: float
     target: float | None  # None: spp given, no target
     spp: int
@@ -121,8 +123,8 @@ class Noise:
     budget: dict = field(default_factory=dict)
     history: tuple = ()
     local_error: float | None = None  # the local model's error the target was set from
-    flip: float | None = None      # mean LDR-FLIP between the halves, covered pixels
-    half_ms: float | None = None   # wall time of half B's passes (warm): spp / 2 samples
+    flip: float | None = None  # mean LDR-FLIP between the halves, covered pixels
+    half_ms: float | None = None  # wall time of half B's passes (warm): spp / 2 samples
     caps: dict = field(default_factory=dict)  # the caps hit: name -> its value (empty: none)
 
     def as_dict(self) -> dict:
@@ -146,11 +148,13 @@ class Noise:
 
 def caps_text(caps: dict) -> str:
     """``{"max_spp": 4096, "max_seconds": 60.0}`` -> ``max_spp 4096, max_seconds 60``."""
-    return ", ".join(f"{name} {value:g}" if isinstance(value, float) else f"{name} {value}"
-                     for name, value in caps.items())
+    return ", ".join(
+        f"{name} {value:g}" if isinstance(value, float) else f"{name} {value}" for name, value in caps.items()
+    )
 
 
 # -- the loop -----------------------------------------------------------------------------------
+
 
 def pass_spp(sampler: str, spp: int, at_most: int | None = None, nearest: bool = False) -> int:
     """The count a pass renders for a wish of ``spp``: for ``multijitter`` a square of an even number.
@@ -193,8 +197,9 @@ def local_error_of(local_error, image: np.ndarray) -> float | None:
     return None if local_error is None else float(local_error)
 
 
-def converge(renderer, budget: Budget = Budget(), local_error=None,
-             mask: np.ndarray | None = None) -> tuple[np.ndarray, Noise]:
+def converge(
+    renderer, budget: Budget = Budget(), local_error=None, mask: np.ndarray | None = None
+) -> tuple[np.ndarray, Noise]:
     """Render ``renderer`` (a :class:`reference.Renderer`) in passes until its halves agree.
 
     Returns the mean of all passes (linear float32 RGB) and its :class:`Noise`.
@@ -212,8 +217,7 @@ def converge(renderer, budget: Budget = Budget(), local_error=None,
     passes = 0
     half_b_seconds = 0.0  # half B's passes: warm (A compiled each count just before)
     history = []
-    spp_now = pass_spp(renderer.sampler, min(budget.first_spp, budget.max_spp // 2),
-                       budget.max_pass_spp)
+    spp_now = pass_spp(renderer.sampler, min(budget.first_spp, budget.max_spp // 2), budget.max_pass_spp)
     figure, capped, reason, caps = math.nan, False, "", {}
     while True:
         round_start = time.perf_counter()
@@ -227,18 +231,17 @@ def converge(renderer, budget: Budget = Budget(), local_error=None,
         n_half += spp_now
         figure = 1.0 - covered_ssim(sums[0] / n_half, sums[1] / n_half, mask)
         if local_error is not None:
-            error = local_error_of(local_error, ((sums[0] + sums[1]) / (2 * n_half))
-                                   .astype(np.float32))
+            error = local_error_of(local_error, ((sums[0] + sums[1]) / (2 * n_half)).astype(np.float32))
             target = budget.target_for(error)
         history.append((2 * n_half, round(figure, 6)))
         elapsed = time.perf_counter() - start
         round_seconds = time.perf_counter() - round_start
         if figure <= target:
-            reason = (f"converged: 1 - SSIM between halves {figure:.5f} <= target {target:.4g} "
-                      f"at {2 * n_half} spp")
+            reason = (
+                f"converged: 1 - SSIM between halves {figure:.5f} <= target {target:.4g} at {2 * n_half} spp"
+            )
             break
-        want = pass_spp(renderer.sampler, _next_pass_spp(n_half, figure, target, budget),
-                        budget.max_pass_spp)
+        want = pass_spp(renderer.sampler, _next_pass_spp(n_half, figure, target, budget), budget.max_pass_spp)
         # the last round shrinks to what is left of the spp and time caps (this round's ms per sample)
         per_spp = round_seconds / spp_now
         room = min(budget.max_spp // 2 - n_half, (budget.max_seconds - elapsed) / per_spp)
@@ -246,25 +249,41 @@ def converge(renderer, budget: Budget = Budget(), local_error=None,
             # a last round of what is left, unless that is under a quarter of the count so far
             fit = pass_spp(renderer.sampler, max(1, int(room)), max(1, int(room)))
             want = fit if fit >= n_half / 4 else want
-        over = {"max_spp": budget.max_spp if 2 * (n_half + want) > budget.max_spp else None,
-                "max_passes": budget.max_passes if passes + 2 > budget.max_passes else None,
-                "max_seconds": float(budget.max_seconds)
-                if elapsed + per_spp * want > budget.max_seconds else None}
+        over = {
+            "max_spp": budget.max_spp if 2 * (n_half + want) > budget.max_spp else None,
+            "max_passes": budget.max_passes if passes + 2 > budget.max_passes else None,
+            "max_seconds": float(budget.max_seconds)
+            if elapsed + per_spp * want > budget.max_seconds
+            else None,
+        }
         caps = {name: value for name, value in over.items() if value is not None}
         if caps:
             capped = True
-            reason = (f"capped ({caps_text(caps)}): "
-                      f"1 - SSIM between halves {figure:.5f} > target "
-                      f"{target:.4g} at {2 * n_half} spp after {elapsed:.1f} s; another round "
-                      f"would exceed the cap")
+            reason = (
+                f"capped ({caps_text(caps)}): "
+                f"1 - SSIM between halves {figure:.5f} > target "
+                f"{target:.4g} at {2 * n_half} spp after {elapsed:.1f} s; another round "
+                f"would exceed the cap"
+            )
             break
         spp_now = want
     flip = covered_flip(sums[0] / n_half, sums[1] / n_half, mask)
-    noise = Noise(ssim_error=float(figure), target=float(target), spp=2 * n_half, passes=passes,
-                  seconds=time.perf_counter() - start, capped=capped, reason=reason,
-                  covered_pixels=_count(mask), budget=budget.as_dict(),
-                  history=tuple(history), local_error=error, flip=flip,
-                  half_ms=half_b_seconds * 1e3, caps=caps)
+    noise = Noise(
+        ssim_error=float(figure),
+        target=float(target),
+        spp=2 * n_half,
+        passes=passes,
+        seconds=time.perf_counter() - start,
+        capped=capped,
+        reason=reason,
+        covered_pixels=_count(mask),
+        budget=budget.as_dict(),
+        history=tuple(history),
+        local_error=error,
+        flip=flip,
+        half_ms=half_b_seconds * 1e3,
+        caps=caps,
+    )
     image = ((sums[0] + sums[1]) / (2 * n_half)).astype(np.float32)
     return image, noise
 
@@ -279,12 +298,20 @@ def fixed(renderer, spp: int, mask: np.ndarray | None = None) -> tuple[np.ndarra
     b = renderer.render(seed=1, spp=half).astype(np.float64)
     half_ms = (time.perf_counter() - b_start) * 1e3  # warm: a compiled this count
     figure = 1.0 - covered_ssim(a, b, mask)
-    noise = Noise(ssim_error=float(figure), target=None, spp=2 * half, passes=2,
-                  seconds=time.perf_counter() - start, capped=False,
-                  reason=f"spp given ({spp}): not converged by measurement; noise measured "
-                         f"between two halves of {half} spp",
-                  covered_pixels=_count(mask), history=((2 * half, round(figure, 6)),),
-                  flip=covered_flip(a, b, mask), half_ms=half_ms)
+    noise = Noise(
+        ssim_error=float(figure),
+        target=None,
+        spp=2 * half,
+        passes=2,
+        seconds=time.perf_counter() - start,
+        capped=False,
+        reason=f"spp given ({spp}): not converged by measurement; noise measured "
+        f"between two halves of {half} spp",
+        covered_pixels=_count(mask),
+        history=((2 * half, round(figure, 6)),),
+        flip=covered_flip(a, b, mask),
+        half_ms=half_ms,
+    )
     return ((a + b) / 2).astype(np.float32), noise
 
 
@@ -292,8 +319,7 @@ def _count(mask: np.ndarray | None) -> int:
     return 0 if mask is None else int(np.count_nonzero(mask))
 
 
-def acceptable(noise: dict | None, budget: Budget, local_error=None,
-               image: np.ndarray | None = None) -> bool:
+def acceptable(noise: dict | None, budget: Budget, local_error=None, image: np.ndarray | None = None) -> bool:
     """Does a stored reference's noise figure serve this request?
 
     Yes when it meets the request's target (a callable ``local_error`` is

@@ -34,7 +34,7 @@ import mitsuba as mi
 from lightcheck.scenes.runtime import per_variant
 
 #: 16 float32 ulps, relative to a coordinate's magnitude
-ULPS = 16 * 2.0 ** -23
+ULPS = 16 * 2.0**-23
 
 
 def _epsilon(p, n):
@@ -59,6 +59,7 @@ _REGISTERED: set[str] = set()
 
 def _define() -> tuple[type, type]:
     """The two integrator classes; ``mi.SamplingIntegrator`` exists only once a variant is set."""
+
     class EmitterSumIntegrator(mi.SamplingIntegrator):
         def __init__(self, props=None):
             props = props if props is not None else mi.Properties()
@@ -87,7 +88,6 @@ def _define() -> tuple[type, type]:
 
         def to_string(self):
             return f"EmitterSumIntegrator[shadows={self.shadows}]"
-
 
     class FiniteIntegrator(mi.SamplingIntegrator):
         """Mitsuba's own integrator (``direct``, ``path``), with non-finite samples dropped."""

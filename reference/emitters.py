@@ -33,21 +33,31 @@ def emitter_dict(light) -> dict:
     import mitsuba as mi
 
     if light.type == "directional":
-        return {"type": "directional", "direction": list(light.direction),
-                "irradiance": _scaled(light.color, math.pi)}
+        return {
+            "type": "directional",
+            "direction": list(light.direction),
+            "irradiance": _scaled(light.color, math.pi),
+        }
     if light.type == "point":
-        return {"type": "point", "position": list(light.position),
-                "intensity": _scaled(light.color, math.pi)}
+        return {"type": "point", "position": list(light.position), "intensity": _scaled(light.color, math.pi)}
     if light.type == "spot":
         axis = np.subtract(light.target, light.position)
-        return {"type": "spot",
-                "to_world": mi.ScalarTransform4f().look_at(
-                    origin=list(light.position), target=list(light.target), up=_up_for(axis)),
-                "cutoff_angle": float(light.cutoff), "beam_width": float(light.beam_width),
-                "intensity": _scaled(light.color, math.pi)}
+        return {
+            "type": "spot",
+            "to_world": mi.ScalarTransform4f().look_at(
+                origin=list(light.position), target=list(light.target), up=_up_for(axis)
+            ),
+            "cutoff_angle": float(light.cutoff),
+            "beam_width": float(light.beam_width),
+            "intensity": _scaled(light.color, math.pi),
+        }
     # area: a sphere of radius r and radiance C / r^2, whose intensity pi r^2 L equals pi C
-    return {"type": "sphere", "center": list(light.position), "radius": float(light.radius),
-            "emitter": {"type": "area", "radiance": _scaled(light.color, 1.0 / light.radius ** 2)}}
+    return {
+        "type": "sphere",
+        "center": list(light.position),
+        "radius": float(light.radius),
+        "emitter": {"type": "area", "radiance": _scaled(light.color, 1.0 / light.radius**2)},
+    }
 
 
 def ambient_dict(color) -> dict:

@@ -23,12 +23,27 @@ from . import bsdfs, emitters, microfacet
 from .plan import plan as make_plan
 
 #: The XML tag of each plugin type the reference uses.
-TAGS = {"perspective": "sensor", "hdrfilm": "film", "box": "rfilter", "independent": "sampler",
-        "multijitter": "sampler", "stratified": "sampler", "directional": "emitter",
-        "point": "emitter", "spot": "emitter", "area": "emitter", "constant": "emitter",
-        "sphere": "shape", "path": "integrator", "direct": "integrator",
-        "lc_direct": "integrator", bsdfs.PHONG: "bsdf", bsdfs.BLINN_PHONG: "bsdf",
-        "lc_gltf": "bsdf", "rgb": "rgb"}
+TAGS = {
+    "perspective": "sensor",
+    "hdrfilm": "film",
+    "box": "rfilter",
+    "independent": "sampler",
+    "multijitter": "sampler",
+    "stratified": "sampler",
+    "directional": "emitter",
+    "point": "emitter",
+    "spot": "emitter",
+    "area": "emitter",
+    "constant": "emitter",
+    "sphere": "shape",
+    "path": "integrator",
+    "direct": "integrator",
+    "lc_direct": "integrator",
+    bsdfs.PHONG: "bsdf",
+    bsdfs.BLINN_PHONG: "bsdf",
+    "lc_gltf": "bsdf",
+    "rgb": "rgb",
+}
 POINTS = {"position", "center", "origin", "target"}
 
 
@@ -41,7 +56,7 @@ def _element(key: str | None, value, indent: str, out: list[str]) -> None:
     if isinstance(value, dict):
         kind = value["type"]
         if kind == "rgb":
-            out.append(f"{indent}<rgb{name} value=\"{', '.join(_number(c) for c in value['value'])}\"/>")
+            out.append(f'{indent}<rgb{name} value="{", ".join(_number(c) for c in value["value"])}"/>')
             return
         tag = TAGS[kind]
         out.append(f"{indent}<{tag} type={quoteattr(kind)}{name}>")
@@ -50,20 +65,20 @@ def _element(key: str | None, value, indent: str, out: list[str]) -> None:
                 _element(k, v, indent + "    ", out)
         out.append(f"{indent}</{tag}>")
     elif isinstance(value, bool):
-        out.append(f"{indent}<boolean{name} value=\"{str(value).lower()}\"/>")
+        out.append(f'{indent}<boolean{name} value="{str(value).lower()}"/>')
     elif isinstance(value, int):
-        out.append(f"{indent}<integer{name} value=\"{value}\"/>")
+        out.append(f'{indent}<integer{name} value="{value}"/>')
     elif isinstance(value, float):
-        out.append(f"{indent}<float{name} value=\"{_number(value)}\"/>")
+        out.append(f'{indent}<float{name} value="{_number(value)}"/>')
     elif isinstance(value, str):
         out.append(f"{indent}<string{name} value={quoteattr(value)}/>")
     elif isinstance(value, (list, tuple)):
         tag = "point" if key in POINTS else "vector"
         x, y, z = (_number(c) for c in value)
-        out.append(f"{indent}<{tag}{name} x=\"{x}\" y=\"{y}\" z=\"{z}\"/>")
+        out.append(f'{indent}<{tag}{name} x="{x}" y="{y}" z="{z}"/>')
     elif isinstance(value, mi.ScalarTransform4f):
         rows = [_number(value.matrix[r][c]) for r in range(4) for c in range(4)]
-        out.append(f"{indent}<transform{name}><matrix value=\"{' '.join(rows)}\"/></transform>")
+        out.append(f'{indent}<transform{name}><matrix value="{" ".join(rows)}"/></transform>')
     else:
         raise TypeError(f"{key}: cannot write {type(value).__name__} as Mitsuba XML")
 
@@ -80,14 +95,17 @@ def write_xml(scene, out: Path, spp: int | None = None) -> list[Path]:
     written = []
     for i, obj in enumerate(scene.objects):
         material = scene.material_of(obj)
-        bsdf = (microfacet.material_dict(material) if material.model == "gltf"
-                else bsdfs.bsdf_dict(material.model, material.kd, material.ks, material.shininess))
+        bsdf = (
+            microfacet.material_dict(material)
+            if material.model == "gltf"
+            else bsdfs.bsdf_dict(material.model, material.kd, material.ks, material.shininess)
+        )
         mesh = stage_module.world_mesh(scene, i)
         ply = out.with_name(f"{out.stem}-{stage_module.object_key(i)}.ply")
         mesh.write_ply(str(ply))
         written.append(ply)
-        lines.append(f"    <shape type=\"ply\" name={quoteattr(stage_module.object_key(i))}>")
-        lines.append(f"        <string name=\"filename\" value={quoteattr(ply.name)}/>")
+        lines.append(f'    <shape type="ply" name={quoteattr(stage_module.object_key(i))}>')
+        lines.append(f'        <string name="filename" value={quoteattr(ply.name)}/>')
         _element(None, bsdf, "        ", lines)
         lines.append("    </shape>")
     for value in emitters.emitters(scene).values():

@@ -55,8 +55,9 @@ def _unit_float(name: str, value, low=0.0, high=1.0) -> float:
     return x
 
 
-def bsdf_dict(base_color, metallic: float = 0.0, roughness: float = 0.5, ior: float = 1.5,
-              texture=None) -> dict:
+def bsdf_dict(
+    base_color, metallic: float = 0.0, roughness: float = 0.5, ior: float = 1.5, texture=None
+) -> dict:
     """The ``mi.load_dict`` dictionary of a ``gltf`` material (call :func:`register` first).
 
     ``texture``: linear float32 texels (H, W, 3) of a base-colour texture (``scenes.textures``),
@@ -67,18 +68,26 @@ def bsdf_dict(base_color, metallic: float = 0.0, roughness: float = 0.5, ior: fl
     rgb = [_unit_float("base_color", c) for c in base_color]
     if len(rgb) != 3:
         raise ValueError(f"base_color must have 3 components, got {len(rgb)}")
-    d = {"type": GLTF, "base_color": {"type": "rgb", "value": rgb},
-         "metallic": _unit_float("metallic", metallic),
-         "roughness": _unit_float("roughness", roughness),
-         "ior": _unit_float("ior", ior, 1.0, 1e30)}
+    d = {
+        "type": GLTF,
+        "base_color": {"type": "rgb", "value": rgb},
+        "metallic": _unit_float("metallic", metallic),
+        "roughness": _unit_float("roughness", roughness),
+        "ior": _unit_float("ior", ior, 1.0, 1e30),
+    }
     if texture is not None:
         import mitsuba as mi
 
         from lightcheck.scenes import textures
 
-        d["base_color_texture"] = {"type": "bitmap", "bitmap": mi.Bitmap(np.array(texture, np.float32)),
-                                   "raw": True, "filter_type": textures.FILTER,
-                                   "wrap_mode": textures.WRAP, "accel": False}
+        d["base_color_texture"] = {
+            "type": "bitmap",
+            "bitmap": mi.Bitmap(np.array(texture, np.float32)),
+            "raw": True,
+            "filter_type": textures.FILTER,
+            "wrap_mode": textures.WRAP,
+            "accel": False,
+        }
     return d
 
 
@@ -87,8 +96,13 @@ def material_dict(material) -> dict:
     from lightcheck.scenes import textures
 
     path = material.base_color_texture
-    return bsdf_dict(material.base_color, material.metallic, material.roughness, material.ior,
-                     None if path is None else textures.linear(path))
+    return bsdf_dict(
+        material.base_color,
+        material.metallic,
+        material.roughness,
+        material.ior,
+        None if path is None else textures.linear(path),
+    )
 
 
 def register() -> str:
@@ -122,8 +136,9 @@ def _build_class() -> type:
             mi.BSDF.__init__(self, props)
             self.m_base = props.get_unbounded_texture("base_color", 0.5)
             #: a base-colour texture multiplied with base_color, or None (bsdf_dict)
-            self.m_texture = (props.get_unbounded_texture("base_color_texture")
-                              if "base_color_texture" in props else None)
+            self.m_texture = (
+                props.get_unbounded_texture("base_color_texture") if "base_color_texture" in props else None
+            )
             self.m_metallic = _unit_float("metallic", props.get("metallic", 0.0))
             self.m_roughness = _unit_float("roughness", props.get("roughness", 0.5))
             self.m_ior = _unit_float("ior", props.get("ior", 1.5), 1.0, 1e30)
@@ -156,8 +171,9 @@ def _build_class() -> type:
             if en_s:
                 t = n_h * n_h * (a2 - 1.0) + 1.0
                 d = a2 / (dr.pi * t * t)
-                vis = 0.5 / (n_l * dr.sqrt(n_v * n_v * (1.0 - a2) + a2)
-                             + n_v * dr.sqrt(n_l * n_l * (1.0 - a2) + a2))
+                vis = 0.5 / (
+                    n_l * dr.sqrt(n_v * n_v * (1.0 - a2) + a2) + n_v * dr.sqrt(n_l * n_l * (1.0 - a2) + a2)
+                )
                 f_base = base + (1.0 - base) * s5
                 f += ((1.0 - m) * f_d + m * f_base) * (d * vis)
             return f
@@ -224,7 +240,9 @@ def _build_class() -> type:
             pass
 
         def to_string(self):
-            return (f"LcGltfBSDF[metallic = {self.m_metallic:g}, roughness = {self.m_roughness:g} "
-                    f"(alpha = {self.m_alpha:g}, at least {MIN_ALPHA:g}), ior = {self.m_ior:g}]")
+            return (
+                f"LcGltfBSDF[metallic = {self.m_metallic:g}, roughness = {self.m_roughness:g} "
+                f"(alpha = {self.m_alpha:g}, at least {MIN_ALPHA:g}), ior = {self.m_ior:g}]"
+            )
 
     return LcGltfBSDF

@@ -41,7 +41,7 @@ CONVERGED_SPP = NOMINAL_SPP  # the name before convergence by measurement
 
 @dataclass(frozen=True)
 class Plan:
-    integrator: str       # "direct" | "path" | "lc_direct"
+    integrator: str  # "direct" | "path" | "lc_direct"
     spp: int
     reason: str
     delta_only: bool
@@ -66,8 +66,12 @@ class Plan:
         return not self.delta_only or self.integrator == "path"
 
     def as_dict(self) -> dict:
-        return {"integrator": self.integrator, "spp": self.spp, "reason": self.reason,
-                "converge": self.converge}
+        return {
+            "integrator": self.integrator,
+            "spp": self.spp,
+            "reason": self.reason,
+            "converge": self.converge,
+        }
 
 
 def plan(scene, spp: int | None = None) -> Plan:
@@ -83,8 +87,10 @@ def plan(scene, spp: int | None = None) -> Plan:
         reason = "effects.shadows = false: direct light from every emitter, no shadow rays"
     elif delta_only:
         kind = "lc_direct"
-        reason = ("delta lights only: every emitter sampled once and summed, with shadow rays; "
-                  "spp buys only antialiasing")
+        reason = (
+            "delta lights only: every emitter sampled once and summed, with shadow rays; "
+            "spp buys only antialiasing"
+        )
     else:
         kind = "direct"
         what = " and ".join(w for w, on in (("area lights", area), ("ambient", ambient)) if on)
@@ -99,6 +105,8 @@ def plan(scene, spp: int | None = None) -> Plan:
         spp, source = scene.camera.spp, f"{scene.camera.spp} spp (camera spp, antialiasing only)"
     else:
         spp, converge = NOMINAL_SPP[kind], True
-        source = ("converged by measurement: passes until two independent halves agree "
-                  "(1 - SSIM over covered pixels), within a cap")
+        source = (
+            "converged by measurement: passes until two independent halves agree "
+            "(1 - SSIM over covered pixels), within a cap"
+        )
     return Plan(kind, int(spp), f"{reason}; {source}", delta_only, converge)

@@ -31,12 +31,21 @@ class Renderer:
         self.spp = self.plan.spp
         width, height = scene.camera.resolution  # before anything is allocated
         limits.check_samples(f"{scene._source}: ", width, height, self.spp, "reference spp")
-        materials = [mi.load_dict(microfacet.material_dict(m) if m.model == "gltf"
-                                  else bsdfs.bsdf_dict(m.model, m.kd, m.ks, m.shininess))
-                     for m in (scene.material_of(o) for o in scene.objects)]
-        self.stage = stage_module.load(scene, self.spp, bsdfs=materials,
-                                       extra=emitters.emitters(scene),
-                                       sampler=sampler or self.plan.sampler)
+        materials = [
+            mi.load_dict(
+                microfacet.material_dict(m)
+                if m.model == "gltf"
+                else bsdfs.bsdf_dict(m.model, m.kd, m.ks, m.shininess)
+            )
+            for m in (scene.material_of(o) for o in scene.objects)
+        ]
+        self.stage = stage_module.load(
+            scene,
+            self.spp,
+            bsdfs=materials,
+            extra=emitters.emitters(scene),
+            sampler=sampler or self.plan.sampler,
+        )
         self.sampler = sampler or self.plan.sampler
         # multijitter rounds its count (e.g. 32 -> 35): report what is rendered
         self.spp = int(self.stage.sensors()[0].sampler().sample_count())
@@ -52,16 +61,21 @@ class Renderer:
         """The reference's radiance along rays ``o + t d`` ((N, 3) arrays, world space, d unit):
         linear float32 RGB (N, 3), one sample of the planned integrator per ray (its own
         sampler, seeded with ``seed``), black where a ray hits nothing."""
-        rays = mi.Ray3f(mi.Point3f(np.ascontiguousarray(np.asarray(o, np.float32).T)),
-                        mi.Vector3f(np.ascontiguousarray(np.asarray(d, np.float32).T)))
+        rays = mi.Ray3f(
+            mi.Point3f(np.ascontiguousarray(np.asarray(o, np.float32).T)),
+            mi.Vector3f(np.ascontiguousarray(np.asarray(d, np.float32).T)),
+        )
         sampler = self.stage.sensors()[0].sampler().clone()
         sampler.seed(seed, dr.width(rays.o))
         value, _, _ = self.integrator.sample(self.stage, sampler, rays)
         return np.array(value, dtype=np.float32).T.copy()
 
     def describe(self) -> dict:
-        return {"reference": dict(self.plan.as_dict(), spp=self.spp, spp_planned=self.plan.spp,
-                                  sampler=self.sampler)}
+        return {
+            "reference": dict(
+                self.plan.as_dict(), spp=self.spp, spp_planned=self.plan.spp, sampler=self.sampler
+            )
+        }
 
 
 def effective_spp(sampler: str, spp: int) -> int:
@@ -81,9 +95,13 @@ def render(scene, spp: int | None = None) -> np.ndarray:
     return render_cached(scene, spp)[0]
 
 
-def render_cached(scene, spp: int | None = None, use_cache: bool = True,
-                  local_error=None,
-                  budget: converge.Budget | None = None) -> tuple[np.ndarray, dict]:
+def render_cached(
+    scene,
+    spp: int | None = None,
+    use_cache: bool = True,
+    local_error=None,
+    budget: converge.Budget | None = None,
+) -> tuple[np.ndarray, dict]:
     """The reference image of ``scene`` (from the cache when present) and its metadata.
 
     A Monte Carlo plan without a given spp is converged by measurement
@@ -108,8 +126,7 @@ def render_cached(scene, spp: int | None = None, use_cache: bool = True,
         hit = cache.load(k)
         if hit is not None:
             image, meta = hit
-            if not p.converge or converge.acceptable(meta.get("noise"), budget, local_error,
-                                                        image):
+            if not p.converge or converge.acceptable(meta.get("noise"), budget, local_error, image):
                 return image, dict(meta, cached=True)
     renderer = Renderer(scene, p.spp)
     start = time.perf_counter()
@@ -120,9 +137,15 @@ def render_cached(scene, spp: int | None = None, use_cache: bool = True,
     else:
         image, noise = renderer.render(), None
     rendered = noise.spp if noise is not None else renderer.spp
-    meta = dict(p.as_dict(), spp=rendered, spp_planned=p.spp, sampler=renderer.sampler,
-                render_ms=(time.perf_counter() - start) * 1e3, key=k,
-                noise=noise.as_dict() if noise is not None else None)
+    meta = dict(
+        p.as_dict(),
+        spp=rendered,
+        spp_planned=p.spp,
+        sampler=renderer.sampler,
+        render_ms=(time.perf_counter() - start) * 1e3,
+        key=k,
+        noise=noise.as_dict() if noise is not None else None,
+    )
     if p.converge:
         meta["reason"] = f"{p.reason}; {noise.reason}"
     if use_cache:

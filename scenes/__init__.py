@@ -38,9 +38,25 @@ from .schema import (
 if TYPE_CHECKING:
     from pydantic_core import ErrorDetails
 
-__all__ = ["load", "loads", "from_dict", "with_overrides", "SceneError", "Scene", "Material", "GltfMaterial", "Object",
-           "Camera", "DirectionalLight", "PointLight", "SpotLight", "AreaLight",
-           "library", "LIBRARY_DIR", "scene_files"]
+__all__ = [
+    "load",
+    "loads",
+    "from_dict",
+    "with_overrides",
+    "SceneError",
+    "Scene",
+    "Material",
+    "GltfMaterial",
+    "Object",
+    "Camera",
+    "DirectionalLight",
+    "PointLight",
+    "SpotLight",
+    "AreaLight",
+    "library",
+    "LIBRARY_DIR",
+    "scene_files",
+]
 
 LIBRARY_DIR = Path(__file__).parent
 #: The light types (``lights[i].type``), in the order error lines list them.
@@ -70,10 +86,18 @@ def escape(text: str) -> str:
 
     if text.isprintable():
         return text
-    return "".join(c if c.isprintable() or c == " " else
-                   (repr(c)[1:-1] if unicodedata.category(c) == "Cc" or ord(c) < 0x100
-                    else f"\\u{ord(c):04x}" if ord(c) <= 0xFFFF else f"\\U{ord(c):08x}")
-                   for c in text)
+    return "".join(
+        c
+        if c.isprintable() or c == " "
+        else (
+            repr(c)[1:-1]
+            if unicodedata.category(c) == "Cc" or ord(c) < 0x100
+            else f"\\u{ord(c):04x}"
+            if ord(c) <= 0xFFFF
+            else f"\\U{ord(c):08x}"
+        )
+        for c in text
+    )
 
 
 def _error(message: str) -> SceneError:
@@ -114,8 +138,7 @@ def _array(key: str, loc: tuple, value) -> str:
     name = next((p for p in reversed(loc) if isinstance(p, str)), "")
     length, wording = hints.array_wanted(name)
     if isinstance(value, (int, float)) and not isinstance(value, bool):
-        return (f"{key}: wants an array {wording}; got a number: write "
-                f"[{', '.join([repr(value)] * length)}]")
+        return f"{key}: wants an array {wording}; got a number: write [{', '.join([repr(value)] * length)}]"
     if isinstance(value, (list, tuple)):
         return f"{key}: wants an array {wording}; got {len(value)} item(s)"
     return f"{key}: wants an array {wording}; got {_toml_type(value)}"
@@ -129,39 +152,58 @@ def _describe(e: ErrorDetails) -> str:
     if e["type"] == "missing" and loc and isinstance(loc[-1], int):
         return _array(_key_path(loc[:-1]), loc[:-1], e.get("input"))  # a short array
     if e["type"] in ("union_tag_invalid", "union_tag_not_found") and "'type'" in str(
-            ctx.get("discriminator")):
+        ctx.get("discriminator")
+    ):
         key = f"{_key_path(loc)}.type"
         allowed = _choices(ctx.get("expected_tags", "")) or list(_LIGHT_TAGS)
         if e["type"] == "union_tag_not_found":
             return f"{key}: required key is missing (one of {', '.join(allowed)})"
         return _not_one_of(key, ctx.get("tag"), allowed, "a light type")
     if e["type"] == "literal_error" and "expected" in ctx and isinstance(e.get("input"), str):
-        return _not_one_of(_key_path(loc), e["input"], _choices(ctx["expected"]),
-                           "an allowed value")
+        return _not_one_of(_key_path(loc), e["input"], _choices(ctx["expected"]), "an allowed value")
     if e["type"] in ("too_long", "too_short", "tuple_type") and (
-            e["type"] != "tuple_type" or not isinstance(e.get("input"), dict)):
+        e["type"] != "tuple_type" or not isinstance(e.get("input"), dict)
+    ):
         return _array(_key_path(loc), loc, e.get("input"))
     key = _key_path(loc)
     # Validators of a whole table name the offending key first: "file: required ..."
     head, sep, rest = msg.partition(": ")
-    if sep and head.replace("_", "").replace(".", "").replace("[", "").replace("]", "").isalnum() \
-            and " " not in head:
+    if (
+        sep
+        and head.replace("_", "").replace(".", "").replace("[", "").replace("]", "").isalnum()
+        and " " not in head
+    ):
         key = f"{key}.{head}" if key and not head.startswith(key) else head
         msg = rest
     if e["type"] == "extra_forbidden":
         msg = "unknown key" + hints.unknown_key_hint(loc)
     elif e["type"] == "missing":
         msg = "required key is missing"
-    elif e["type"] in ("float_type", "int_type", "bool_type", "string_type", "tuple_type",
-                       "list_type", "dict_type", "model_type"):
+    elif e["type"] in (
+        "float_type",
+        "int_type",
+        "bool_type",
+        "string_type",
+        "tuple_type",
+        "list_type",
+        "dict_type",
+        "model_type",
+    ):
         msg = f"{msg}, got {_toml_type(e.get('input'))}"
     return f"{key}: {shorten(msg, 120)}" if key else shorten(msg, 120)
 
 
 def _toml_type(value) -> str:
     """What the author wrote, in TOML's words."""
-    names = {bool: "a boolean", int: "an integer", float: "a float", str: "a string",
-             list: "an array", tuple: "an array", dict: "a table"}
+    names = {
+        bool: "a boolean",
+        int: "an integer",
+        float: "a float",
+        str: "a string",
+        list: "an array",
+        tuple: "an array",
+        dict: "a table",
+    }
     return names.get(type(value), type(value).__name__)
 
 
@@ -217,11 +259,12 @@ def _toml_position(exc: tomllib.TOMLDecodeError) -> tuple[str, int | None, int |
     match = re.search(r"\s*\(at line (\d+), column (\d+)\)\s*$", str(exc))
     if not match:
         return str(exc), None, None
-    return str(exc)[:match.start()], int(match.group(1)), int(match.group(2))
+    return str(exc)[: match.start()], int(match.group(1)), int(match.group(2))
 
 
-def loads(text: str, name: str = "<string>", base_dir: Path | None = None, *,
-          roots: tuple | None = None) -> Scene:
+def loads(
+    text: str, name: str = "<string>", base_dir: Path | None = None, *, roots: tuple | None = None
+) -> Scene:
     """Parse and validate scene TOML ``text``; ``name`` is used in error messages, with the line
     and column of the offending key: ``scenes/a.toml:14:1: lights[0].cutoff: ...``."""
     try:
@@ -237,8 +280,9 @@ def loads(text: str, name: str = "<string>", base_dir: Path | None = None, *,
         raise _error(f"{name}: invalid TOML: arrays or tables nested too deeply") from None
     except ValueError:  # int(): "Exceeds the limit (4300 digits) for integer string conversion"
         where = _too_many_digits(text)
-        raise _error(f"{name}: {where}integer too large (more than "
-                     f"{sys.get_int_max_str_digits()} digits)") from None
+        raise _error(
+            f"{name}: {where}integer too large (more than {sys.get_int_max_str_digits()} digits)"
+        ) from None
     try:
         return _validate(data, name, base_dir or Path.cwd(), roots)
     except SceneError as exc:
@@ -290,26 +334,36 @@ def _inside(path: Path, roots: tuple | None) -> bool:
 
 def _outside(where: str, given: str, roots: tuple | None) -> SceneError:
     folder = str(roots[0]) if roots else "."
-    return _error(f"{where}: {shorten(given)} is outside the scene's folder {shorten(folder, 80)}; "
-                  f"--allow-outside (or {limits.OUTSIDE_ENV}=1) allows it")
+    return _error(
+        f"{where}: {shorten(given)} is outside the scene's folder {shorten(folder, 80)}; "
+        f"--allow-outside (or {limits.OUTSIDE_ENV}=1) allows it"
+    )
 
 
-def _expand_assets(data: dict, name: str, base_dir: Path,
-                   roots: tuple | None = None) -> tuple[dict, list, tuple]:
+def _expand_assets(
+    data: dict, name: str, base_dir: Path, roots: tuple | None = None
+) -> tuple[dict, list, tuple]:
     """``shape = "mesh"`` with an asset ``file`` (.gltf/.glb, or .obj without ``material``): the
     asset's meshes as objects of their own, with the asset's materials (``STEM-KEY``) unless the
     object names one; the object's transform applies to all of them (docs/import.md)."""
     objects = data.get("objects")
     if not isinstance(objects, list) or not any(
-            isinstance(o, dict) and isinstance(o.get("file"), str) and importers.is_asset(o["file"])
-            and (not o["file"].lower().endswith(".obj") or "material" not in o) for o in objects):
+        isinstance(o, dict)
+        and isinstance(o.get("file"), str)
+        and importers.is_asset(o["file"])
+        and (not o["file"].lower().endswith(".obj") or "material" not in o)
+        for o in objects
+    ):
         return data, [], ()
     materials = dict(data.get("materials") or {}) if isinstance(data.get("materials"), dict) else {}
     out, imported, converted = [], [], []
     for i, obj in enumerate(objects):
         file = obj.get("file") if isinstance(obj, dict) else None
-        if not (isinstance(file, str) and importers.is_asset(file)
-                and (not file.lower().endswith(".obj") or "material" not in obj)):
+        if not (
+            isinstance(file, str)
+            and importers.is_asset(file)
+            and (not file.lower().endswith(".obj") or "material" not in obj)
+        ):
             out.append(obj)
             continue
         try:
@@ -320,8 +374,9 @@ def _expand_assets(data: dict, name: str, base_dir: Path,
         if is_file and not _inside(path, roots):  # before saying whether it exists
             raise _outside(f"{name}: objects[{i}].file", file, roots)
         if not is_file:
-            raise _error(f"{name}: objects[{i}].file: no such file: {shorten(file)}"
-                         f"{_relative_to(file, base_dir)}")
+            raise _error(
+                f"{name}: objects[{i}].file: no such file: {shorten(file)}{_relative_to(file, base_dir)}"
+            )
         imp, folder = importers.converted(path)
         imported.append(imp)
         converted.append(folder.resolve())
@@ -330,8 +385,13 @@ def _expand_assets(data: dict, name: str, base_dir: Path,
                 material = {**material, "base_color_texture": str(folder / material["base_color_texture"])}
             materials[f"{importers.prefix(path)}{key}"] = material
         for sub in imp.data["objects"]:
-            out.append({**obj, "file": str(folder / sub["file"]),
-                        "material": obj.get("material") or f"{importers.prefix(path)}{sub['material']}"})
+            out.append(
+                {
+                    **obj,
+                    "file": str(folder / sub["file"]),
+                    "material": obj.get("material") or f"{importers.prefix(path)}{sub['material']}",
+                }
+            )
     return {**data, "objects": out, "materials": materials}, imported, tuple(converted)
 
 
@@ -361,12 +421,16 @@ def _textures(scene: Scene, objects: list, name: str, base_dir: Path, roots: tup
         if getattr(materials[obj.material], "base_color_texture", None) is None:
             continue
         if obj.file is None and obj.shape not in meshes.TEXTURED_SHAPES:
-            raise _error(f"{name}: objects[{i}].shape: a {obj.shape} has no texture coordinates, "
-                         f"but its material {obj.material} has a base_color_texture (textured: "
-                         f"{', '.join(meshes.TEXTURED_SHAPES)} and meshes with UVs)")
+            raise _error(
+                f"{name}: objects[{i}].shape: a {obj.shape} has no texture coordinates, "
+                f"but its material {obj.material} has a base_color_texture (textured: "
+                f"{', '.join(meshes.TEXTURED_SHAPES)} and meshes with UVs)"
+            )
         if obj.file is not None and not meshcheck.inspect(obj.file).texcoords:
-            raise _error(f"{name}: objects[{i}].file: {shorten(Path(obj.file).name)} has no texture "
-                         f"coordinates, but its material {obj.material} has a base_color_texture")
+            raise _error(
+                f"{name}: objects[{i}].file: {shorten(Path(obj.file).name)} has no texture "
+                f"coordinates, but its material {obj.material} has a base_color_texture"
+            )
     return materials
 
 
@@ -395,16 +459,19 @@ def _validate(data: dict, name: str, base_dir: Path, roots: tuple | None = None)
             if path is not None and not _inside(path, roots):  # before saying whether it exists
                 raise _outside(f"{where}.file", obj.file, roots)
             if not is_file:
-                raise _error(f"{where}.file: no such file: {shorten(obj.file)}"
-                             f"{_relative_to(obj.file, base_dir)}")
+                raise _error(
+                    f"{where}.file: no such file: {shorten(obj.file)}{_relative_to(obj.file, base_dir)}"
+                )
             assert path is not None  # is_file
             limits.check_mesh_file(path, f"{where}.file")
             try:  # counts and indices, before any native loader sees the file
                 lim = limits.active()
                 meshcheck.inspect(path, max_faces=lim.triangles if lim else None)
             except meshcheck.TooLarge as exc:
-                raise limits.LimitError(f"{where}.file: {shorten(path.name)}: {exc.what}, above the "
-                                        f"limit of {exc.limit} triangles in a scene; {limits.LIFT}") from None
+                raise limits.LimitError(
+                    f"{where}.file: {shorten(path.name)}: {exc.what}, above the "
+                    f"limit of {exc.limit} triangles in a scene; {limits.LIFT}"
+                ) from None
             except (OSError, ValueError) as exc:
                 reason = getattr(exc, "strerror", None) or exc
                 raise _error(f"{where}.file: cannot read mesh {shorten(path.name)}: {reason}") from None
@@ -413,8 +480,10 @@ def _validate(data: dict, name: str, base_dir: Path, roots: tuple | None = None)
             obj = obj.model_copy()
         obj._where = where
         objects.append(obj)
-    update: dict[str, object] = {"objects": objects,
-                                 "materials": _textures(scene, objects, name, base_dir, roots)}
+    update: dict[str, object] = {
+        "objects": objects,
+        "materials": _textures(scene, objects, name, base_dir, roots),
+    }
     if scene.glsl is not None:  # shader files, like mesh files, are relative to the scene file
         files = {}
         for stage in ("vertex", "fragment"):
@@ -427,8 +496,9 @@ def _validate(data: dict, name: str, base_dir: Path, roots: tuple | None = None)
             if path is not None and not _inside(path, roots):  # before saying whether it exists
                 raise _outside(f"{name}: glsl.{stage}", given, roots)
             if not is_file:
-                raise _error(f"{name}: glsl.{stage}: no such file: {shorten(given)}"
-                             f"{_relative_to(given, base_dir)}")
+                raise _error(
+                    f"{name}: glsl.{stage}: no such file: {shorten(given)}{_relative_to(given, base_dir)}"
+                )
             files[stage] = str(path)
         update["glsl"] = scene.glsl.model_copy(update=files)
     scene = scene.model_copy(update=update)
@@ -453,14 +523,15 @@ def _read_text(path: Path) -> str:
     except OSError as exc:
         raise _error(f"{path}: cannot read: {exc.strerror or exc}") from None
     if len(raw) > MAX_SCENE_BYTES:
-        raise _error(f"{path}: larger than {MAX_SCENE_BYTES // 2**20} MB; "
-                     "a scene file is text, meshes go in their own files")
+        raise _error(
+            f"{path}: larger than {MAX_SCENE_BYTES // 2**20} MB; "
+            "a scene file is text, meshes go in their own files"
+        )
     try:
         return raw.decode("utf-8")
     except UnicodeDecodeError as exc:
         line = raw.count(b"\n", 0, exc.start) + 1
-        raise _error(f"{path}: not UTF-8 text: byte 0x{raw[exc.start]:02x} "
-                     f"at line {line}") from None
+        raise _error(f"{path}: not UTF-8 text: byte 0x{raw[exc.start]:02x} at line {line}") from None
 
 
 def load(path: str | Path) -> Scene:
@@ -514,11 +585,15 @@ def _set(data: dict, key: str, value) -> None:
             raise _error(f"--set {shorten(key)}: empty key part (write keys like camera.eye.1)")
         if isinstance(node, list):
             if not re.fullmatch(r"[0-9]+", part):  # ASCII digits: "²".isdigit() is True
-                raise _error(f"--set {shorten(key)}: {shorten(here)} is an array, address its "
-                             f"items by index 0..{len(node) - 1}, not {shorten(part)!r}")
+                raise _error(
+                    f"--set {shorten(key)}: {shorten(here)} is an array, address its "
+                    f"items by index 0..{len(node) - 1}, not {shorten(part)!r}"
+                )
             if len(part) > 9 or int(part) >= len(node):  # 4301 digits: no int() at all
-                raise _error(f"--set {shorten(key)}: {shorten(here)} has {len(node)} item(s), "
-                             f"index {shorten(part)} is out of range")
+                raise _error(
+                    f"--set {shorten(key)}: {shorten(here)} has {len(node)} item(s), "
+                    f"index {shorten(part)} is out of range"
+                )
             part = int(part)
         elif not isinstance(node, dict):
             raise _error(f"--set {shorten(key)}: {shorten(here)} is a value, not a table or array")
@@ -528,8 +603,9 @@ def _set(data: dict, key: str, value) -> None:
             node = node[part] if isinstance(node, list) else node.setdefault(part, {})
 
 
-def with_overrides(scene: Scene, overrides: dict[str, object], name: str = "--set",
-                   base_dir: Path | None = None) -> Scene:
+def with_overrides(
+    scene: Scene, overrides: dict[str, object], name: str = "--set", base_dir: Path | None = None
+) -> Scene:
     """A copy of ``scene`` with dotted keys replaced (``{"local.shading": "flat"}``), re-validated.
 
     Array items are addressed by index: ``{"objects.0.material": "red"}``. A relative file

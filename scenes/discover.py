@@ -68,10 +68,8 @@ def scene_files(paths) -> list[str]:
         if not folder.is_dir():
             out.append(str(given))
             continue
-        found = [str(p) for p in sorted(folder.rglob("*"))
-                 if p.is_file() and looks_like_scene_or_asset(p)]
+        found = [str(p) for p in sorted(folder.rglob("*")) if p.is_file() and looks_like_scene_or_asset(p)]
         if not found:
-            raise SceneError(f"{given}: no scene files (*.toml) or assets (.gltf, .glb, .obj) "
-                             "in this folder")
+            raise SceneError(f"{given}: no scene files (*.toml) or assets (.gltf, .glb, .obj) in this folder")
         out += found
     return out

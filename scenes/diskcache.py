@@ -92,8 +92,7 @@ def read_regular(path, limit: int) -> bytes | None:
     return data if len(data) <= limit else None
 
 
-def load_json(path, parse: Callable[[Any], Any] = lambda value: value,
-              limit: int = MAX_JSON_BYTES) -> Any:
+def load_json(path, parse: Callable[[Any], Any] = lambda value: value, limit: int = MAX_JSON_BYTES) -> Any:
     """``parse(value)`` of the JSON in the regular file ``path``, or None where anything is wrong.
 
     Wrong is: no such regular file, longer than ``limit``, not UTF-8 JSON, or ``parse``
@@ -151,8 +150,11 @@ def store_json(path, value, what: str) -> bool:
 
 def package_sources(name: str, root: Path) -> list[tuple[str, Path]]:
     """(``name/relative path``, file) of every ``*.py`` below the folder ``root`` (no ``__pycache__``)."""
-    return [(f"{name}/{p.relative_to(root).as_posix()}", p)
-            for p in Path(root).rglob("*.py") if "__pycache__" not in p.parts]
+    return [
+        (f"{name}/{p.relative_to(root).as_posix()}", p)
+        for p in Path(root).rglob("*.py")
+        if "__pycache__" not in p.parts
+    ]
 
 
 def _source_files(module: ModuleType) -> list[tuple[str, Path]]:

@@ -36,9 +36,9 @@ def model_matrix(obj: Object) -> np.ndarray:
 
 def cofactor(a: np.ndarray) -> np.ndarray:
     """Cofactor matrix of a 3x3 matrix: cof(A) = det(A) * A^-T, defined even when det(A) = 0."""
-    return np.stack([np.cross(a[:, 1], a[:, 2]),
-                     np.cross(a[:, 2], a[:, 0]),
-                     np.cross(a[:, 0], a[:, 1])], axis=1)
+    return np.stack(
+        [np.cross(a[:, 1], a[:, 2]), np.cross(a[:, 2], a[:, 0]), np.cross(a[:, 0], a[:, 1])], axis=1
+    )
 
 
 def normal_matrix(m: np.ndarray) -> np.ndarray:
@@ -114,6 +114,8 @@ def object_texcoords(scene, index: int) -> np.ndarray | None:
     if uvs is None:
         where = obj._where or f"objects[{index}]"
         what = Path(obj.file).name if obj.file is not None else f"a {obj.shape}"
-        raise SceneError(f"{where}.material: {what} has no texture coordinates, but its material "
-                         f"{obj.material} has a base_color_texture")
+        raise SceneError(
+            f"{where}.material: {what} has no texture coordinates, but its material "
+            f"{obj.material} has a base_color_texture"
+        )
     return uvs

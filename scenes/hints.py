@@ -1,4 +1,4 @@
-""""Did you mean" hints for misspelt keys of a scene file.
+""" "Did you mean" hints for misspelt keys of a scene file.
 
 Kept apart from the error formatting (``scenes/__init__.py``) so that the
 formatter, ``lightcheck check`` and the pytest plugin's scene-folder
@@ -111,10 +111,10 @@ def unknown_key_hint(loc: tuple) -> str:
     return f" (did you mean {match!r}?)" if match is not None and match != loc[-1] else ""
 
 
-
 def misspelt_first(errors: list[ErrorDetails]) -> list[ErrorDetails]:
     """Pydantic's errors with the misspelt keys (unknown keys that get a hint) first, the rest in
     their order: ``camra: unknown key (did you mean 'camera'?)`` explains the missing camera."""
+
     def misspelt(e) -> bool:
         return e["type"] == "extra_forbidden" and bool(unknown_key_hint(tuple(e["loc"])))
 
@@ -126,8 +126,7 @@ def _one_swap(a: str, b: str) -> bool:
     if len(a) != len(b) or a == b:
         return False
     diff = [i for i, (x, y) in enumerate(zip(a, b)) if x != y]
-    return len(diff) == 2 and diff[1] == diff[0] + 1 and a[diff[0]] == b[diff[1]] \
-        and a[diff[1]] == b[diff[0]]
+    return len(diff) == 2 and diff[1] == diff[0] + 1 and a[diff[0]] == b[diff[1]] and a[diff[1]] == b[diff[0]]
 
 
 def closest_key(word: str, choices: Iterable[str]) -> str | None:
@@ -154,10 +153,15 @@ def closest_value(word: str, choices: Iterable[str]) -> str | None:
 
 
 #: What an array key wants, by its name (others: 3 numbers [x, y, z]).
-ARRAYS = {"resolution": (2, "[width, height], two integers"),
-          "rotate": (4, "[x, y, z, degrees], an axis and an angle"),
-          "color": (3, "[r, g, b]"), "kd": (3, "[r, g, b]"), "ks": (3, "[r, g, b]"),
-          "ka": (3, "[r, g, b]"), "matrix": (4, "of 4 numbers per row (4 rows)")}
+ARRAYS = {
+    "resolution": (2, "[width, height], two integers"),
+    "rotate": (4, "[x, y, z, degrees], an axis and an angle"),
+    "color": (3, "[r, g, b]"),
+    "kd": (3, "[r, g, b]"),
+    "ks": (3, "[r, g, b]"),
+    "ka": (3, "[r, g, b]"),
+    "matrix": (4, "of 4 numbers per row (4 rows)"),
+}
 
 
 def array_wanted(name: str) -> tuple[int, str]:

@@ -26,8 +26,20 @@ from __future__ import annotations
 import numpy as np
 import numpy.typing as npt
 
-__all__ = ["SSIM_SETTINGS", "SSIM_WINDOW", "SSIM_BORDER", "to_srgb", "from_srgb", "ssim_map",
-           "ldr_flip_map", "covered_ssim_mean", "covered_mean", "covered_ssim", "covered_flip", "as_mask"]
+__all__ = [
+    "SSIM_SETTINGS",
+    "SSIM_WINDOW",
+    "SSIM_BORDER",
+    "to_srgb",
+    "from_srgb",
+    "ssim_map",
+    "ldr_flip_map",
+    "covered_ssim_mean",
+    "covered_mean",
+    "covered_ssim",
+    "covered_flip",
+    "as_mask",
+]
 
 #: The arguments lightcheck passes to ``skimage.metrics.structural_similarity``
 #: (besides ``full=True``, which only asks for the map and does not change the
@@ -69,9 +81,7 @@ def to_srgb(linear: npt.ArrayLike) -> np.ndarray:
     become 1. NaN is not checked here and stays NaN.
     """
     x = np.clip(np.asarray(linear, dtype=np.float64), 0.0, 1.0)
-    encoded = np.where(x <= _SRGB_THRESHOLD,
-                       12.92 * x,
-                       1.055 * np.power(x, 1.0 / 2.4) - 0.055)
+    encoded = np.where(x <= _SRGB_THRESHOLD, 12.92 * x, 1.055 * np.power(x, 1.0 / 2.4) - 0.055)
     return encoded.astype(np.float32)
 
 
@@ -105,9 +115,9 @@ def ldr_flip_map(test_srgb: np.ndarray, ref_srgb: np.ndarray) -> tuple[float, np
 
     # flip_evaluator takes the reference first; a fresh dict each call, so its
     # defaults apply (its signature's default is one shared dict).
-    errmap, mean, _ = flip_evaluator.evaluate(ref_srgb, test_srgb, "LDR", inputsRGB=True,
-                                              applyMagma=False, computeMeanError=True,
-                                              parameters={})
+    errmap, mean, _ = flip_evaluator.evaluate(
+        ref_srgb, test_srgb, "LDR", inputsRGB=True, applyMagma=False, computeMeanError=True, parameters={}
+    )
     errmap = np.asarray(errmap)
     return float(mean), (errmap[..., 0] if errmap.ndim == 3 else errmap)
 

@@ -60,11 +60,24 @@ KEY_LIGHT_FROM = (-0.5, 1.0, 0.8)
 SCENE_PER_CANDELA = 1.0
 SCENE_PER_LUX = 1.0
 
-_COMPONENTS = {5120: np.int8, 5121: np.uint8, 5122: np.int16, 5123: np.uint16, 5125: np.uint32,
-               5126: np.float32}
+_COMPONENTS = {
+    5120: np.int8,
+    5121: np.uint8,
+    5122: np.int16,
+    5123: np.uint16,
+    5125: np.uint32,
+    5126: np.float32,
+}
 _WIDTH = {"SCALAR": 1, "VEC2": 2, "VEC3": 3, "VEC4": 4, "MAT2": 4, "MAT3": 9, "MAT4": 16}
-_MODES = {0: "points", 1: "lines", 2: "line loops", 3: "line strips", 4: "triangles",
-          5: "triangle strips", 6: "triangle fans"}
+_MODES = {
+    0: "points",
+    1: "lines",
+    2: "line loops",
+    3: "line strips",
+    4: "triangles",
+    5: "triangle strips",
+    6: "triangle fans",
+}
 #: Material extensions whose meaning lightcheck renders.
 _MATERIAL_EXTENSIONS = {"KHR_materials_ior"}
 #: Every extension the importer reads; any other one an asset uses is listed as not supported.
@@ -74,6 +87,7 @@ _SUPPORTED_EXTENSIONS = _MATERIAL_EXTENSIONS | {"KHR_lights_punctual"}
 @dataclass
 class Imported:
     """An asset read in: scene tables, world-space meshes (name -> (positions, normals, faces))."""
+
     source: Path
     importer: str
     data: dict
@@ -105,6 +119,7 @@ def _bad(path: Path, what: str) -> SceneError:
 
 
 # --- geometry helpers -----------------------------------------------------------------------
+
 
 def _bake(positions, normals, faces, world):
     """World-space positions, normals (inverse transpose), faces (reversed where det < 0)."""
@@ -148,6 +163,7 @@ def _key(name: str, taken: set, fallback: str) -> str:
 
 def _clamp_colour(c):
     from .schema import MAX_COLOUR
+
     return [float(min(max(x, 0.0), MAX_COLOUR)) for x in c]
 
 
@@ -156,6 +172,7 @@ def _unit_interval(c):
 
 
 # --- defaults ----------------------------------------------------------------------------------
+
 
 def bounding_sphere(meshes: dict) -> tuple[np.ndarray, float]:
     """Centre and radius of the world-space vertices' bounding box's sphere."""
@@ -170,8 +187,13 @@ def default_camera(meshes: dict) -> dict:
     centre, radius = bounding_sphere(meshes)
     distance = 1.1 * radius / math.sin(math.radians(DEFAULT_FOV) / 2)
     eye = centre + _unit(DEFAULT_VIEW) * distance
-    return {"eye": [float(x) for x in eye], "target": [float(x) for x in centre],
-            "up": [0.0, 1.0, 0.0], "fov": DEFAULT_FOV, "resolution": list(DEFAULT_RESOLUTION)}
+    return {
+        "eye": [float(x) for x in eye],
+        "target": [float(x) for x in centre],
+        "up": [0.0, 1.0, 0.0],
+        "fov": DEFAULT_FOV,
+        "resolution": list(DEFAULT_RESOLUTION),
+    }
 
 
 def key_light(camera: dict) -> dict:
@@ -184,8 +206,7 @@ def key_light(camera: dict) -> dict:
     up = np.cross(back, right)
     a, b, c = KEY_LIGHT_FROM
     towards_light = _unit(a * right + b * up + c * back)
-    return {"type": "directional", "direction": [float(-x) for x in towards_light],
-            "color": [1.0, 1.0, 1.0]}
+    return {"type": "directional", "direction": [float(-x) for x in towards_light], "color": [1.0, 1.0, 1.0]}
 
 
 def _finish(imp: Imported, camera: dict | None, lights: list) -> Imported:
@@ -195,23 +216,33 @@ def _finish(imp: Imported, camera: dict | None, lights: list) -> Imported:
         raise _bad(imp.source, "no triangle geometry to render")
     for name, (p, n, _) in imp.meshes.items():
         if not (np.isfinite(p).all() and np.isfinite(n).all()) or np.abs(p).max() > MAX_MAGNITUDE:
-            raise _bad(imp.source, f"{name}: vertex positions or normals are not finite numbers "
-                       f"within +-{MAX_MAGNITUDE:g} (after the node transforms)")
+            raise _bad(
+                imp.source,
+                f"{name}: vertex positions or normals are not finite numbers "
+                f"within +-{MAX_MAGNITUDE:g} (after the node transforms)",
+            )
     if camera is None:
         camera = default_camera(imp.meshes)
         imp.notes.append("no camera: the default one framing the bounds")
     if not lights:
         lights = [key_light(camera)]
         imp.notes.append("no lights: the default key light")
-    imp.data.update({"format": 2, "title": imp.source.stem,
-                     "description": imp.summary_line().replace(": imported with", ": imported from "
-                                                               f"{imp.source.name} with", 1)
-                     .split(": ", 1)[1],
-                     "camera": camera, "lights": lights})
+    imp.data.update(
+        {
+            "format": 2,
+            "title": imp.source.stem,
+            "description": imp.summary_line()
+            .replace(": imported with", f": imported from {imp.source.name} with", 1)
+            .split(": ", 1)[1],
+            "camera": camera,
+            "lights": lights,
+        }
+    )
     return imp
 
 
 # --- glTF ---------------------------------------------------------------------------------------
+
 
 def _precheck(path: Path, text: bytes) -> None:
     """The limits pygltflib would otherwise only meet after building every node: the node count
@@ -228,8 +259,11 @@ def _precheck(path: Path, text: bytes) -> None:
     for i, buf in enumerate(doc.get("buffers") or []):
         length = buf.get("byteLength") if isinstance(buf, dict) else None
         if isinstance(length, (int, float)) and length > MAX_BUFFER_BYTES:
-            raise _bad(path, f"buffers[{i}].byteLength: {length:.0f} bytes, above the limit of "
-                       f"{MAX_BUFFER_BYTES // 2**30} GB per buffer")
+            raise _bad(
+                path,
+                f"buffers[{i}].byteLength: {length:.0f} bytes, above the limit of "
+                f"{MAX_BUFFER_BYTES // 2**30} GB per buffer",
+            )
 
 
 def _glb_json(path: Path) -> bytes:
@@ -281,8 +315,11 @@ def _gltf_buffers(path: Path, gltf, blob) -> list[bytes]:
         if not isinstance(length, int) or length < 0:
             raise _bad(path, f"{where}.byteLength: must be a non-negative integer")
         if length > MAX_BUFFER_BYTES:
-            raise _bad(path, f"{where}.byteLength: {length} bytes, above the limit of "
-                       f"{MAX_BUFFER_BYTES // 2**30} GB per buffer")
+            raise _bad(
+                path,
+                f"{where}.byteLength: {length} bytes, above the limit of "
+                f"{MAX_BUFFER_BYTES // 2**30} GB per buffer",
+            )
         uri = buf.uri
         if uri is None:
             if blob is None or i != 0:
@@ -293,8 +330,7 @@ def _gltf_buffers(path: Path, gltf, blob) -> list[bytes]:
             if not sep or not head.endswith(";base64"):
                 raise _bad(path, f"{where}.uri: a data URI must be base64")
             if len(payload) > 4 * ((length + 2) // 3) + 4:  # decoded size from the text, first
-                raise _bad(path, f"{where}.uri: the data URI holds more than byteLength "
-                           f"({length}) bytes")
+                raise _bad(path, f"{where}.uri: the data URI holds more than byteLength ({length}) bytes")
             try:
                 data = base64.b64decode(payload, validate=True)
             except (binascii.Error, ValueError):
@@ -302,8 +338,11 @@ def _gltf_buffers(path: Path, gltf, blob) -> list[bytes]:
         else:
             parsed = urlparse(uri)
             if parsed.scheme or parsed.netloc:
-                raise _bad(path, f"{where}.uri: {uri[:60]!r} is a URL; buffers are read from the "
-                           "asset's folder only, never fetched")
+                raise _bad(
+                    path,
+                    f"{where}.uri: {uri[:60]!r} is a URL; buffers are read from the "
+                    "asset's folder only, never fetched",
+                )
             folder = path.parent.resolve()
             target = (folder / unquote(uri)).resolve()
             if not target.is_relative_to(folder):
@@ -312,8 +351,11 @@ def _gltf_buffers(path: Path, gltf, blob) -> list[bytes]:
                 raise _bad(path, f"{where}.uri: no such file: {uri[:60]}")
             size = target.stat().st_size
             if size > MAX_BUFFER_BYTES:
-                raise _bad(path, f"{where}.uri: {size / 2**20:.0f} MB, above the limit of "
-                           f"{MAX_BUFFER_BYTES // 2**30} GB per buffer")
+                raise _bad(
+                    path,
+                    f"{where}.uri: {size / 2**20:.0f} MB, above the limit of "
+                    f"{MAX_BUFFER_BYTES // 2**30} GB per buffer",
+                )
             data = target.read_bytes()
         if len(data) < length:
             raise _bad(path, f"{where}: holds {len(data)} bytes, byteLength says {length}")
@@ -356,8 +398,11 @@ class _Accessors:
         element = itemsize * width
         stride = view.byteStride or element
         if stride < element:
-            raise _bad(path, f"bufferViews[{acc.bufferView}].byteStride: {stride} is less than "
-                       f"an element ({element} bytes)")
+            raise _bad(
+                path,
+                f"bufferViews[{acc.bufferView}].byteStride: {stride} is less than "
+                f"an element ({element} bytes)",
+            )
         start = (view.byteOffset or 0) + (acc.byteOffset or 0)
         view_end = (view.byteOffset or 0) + (view.byteLength or 0)
         end = start + (stride * (count - 1) + element if count else 0)
@@ -365,8 +410,13 @@ class _Accessors:
             raise _bad(path, f"{where}: reads bytes {start}..{end} beyond its buffer view or buffer")
         if start % itemsize:
             raise _bad(path, f"{where}: byte offset {start} is not a multiple of {itemsize}")
-        raw = np.ndarray((count, width), dtype=np.dtype(dtype).newbyteorder("<"), buffer=buf,
-                         offset=start, strides=(stride, itemsize))
+        raw = np.ndarray(
+            (count, width),
+            dtype=np.dtype(dtype).newbyteorder("<"),
+            buffer=buf,
+            offset=start,
+            strides=(stride, itemsize),
+        )
         out = raw.astype(np.float64)
         if acc.normalized and dtype is not np.float32:
             info = np.iinfo(dtype)  # type: ignore[type-var]  # an integer dtype here
@@ -433,8 +483,9 @@ _REPEAT, _LINEAR = 10497, (9729, 9987, None)
 _IMAGE_SUFFIX = {"image/png": ".png", "image/jpeg": ".jpg"}
 
 
-def _gltf_image(path: Path, gltf, buffers, texture_index, name: str, images: dict,
-                unsupported: set) -> str | None:
+def _gltf_image(
+    path: Path, gltf, buffers, texture_index, name: str, images: dict, unsupported: set
+) -> str | None:
     """The file name of a texture's image, its bytes put in ``images`` (embedded as a data URI
     or a bufferView, or an external file of the asset's folder: never a URL)."""
     from . import limits
@@ -446,8 +497,11 @@ def _gltf_image(path: Path, gltf, buffers, texture_index, name: str, images: dic
     where = f"textures[{texture_index}]"
     if tex.sampler is not None and 0 <= tex.sampler < len(gltf.samplers or []):
         smp = gltf.samplers[tex.sampler]
-        if (smp.wrapS or _REPEAT) != _REPEAT or (smp.wrapT or _REPEAT) != _REPEAT \
-                or smp.magFilter not in _LINEAR:
+        if (
+            (smp.wrapS or _REPEAT) != _REPEAT
+            or (smp.wrapT or _REPEAT) != _REPEAT
+            or smp.magFilter not in _LINEAR
+        ):
             unsupported.add("texture samplers other than repeat / linear (sampled so)")
     images_ = gltf.images or []
     if tex.source is None or not 0 <= tex.source < len(images_):
@@ -461,15 +515,16 @@ def _gltf_image(path: Path, gltf, buffers, texture_index, name: str, images: dic
         view = views[image.bufferView]
         buf = buffers[view.buffer or 0] if 0 <= (view.buffer or 0) < len(buffers) else b""
         start = view.byteOffset or 0
-        data = bytes(buf[start:start + (view.byteLength or 0)])
+        data = bytes(buf[start : start + (view.byteLength or 0)])
         suffix = _IMAGE_SUFFIX.get(image.mimeType or "", ".img")
     elif image.uri and image.uri.startswith("data:"):
         head, sep, payload = image.uri.partition(",")
         if not sep or not head.endswith(";base64"):
             raise _bad(path, f"{where}.uri: a data URI must be base64")
         if len(payload) > 4 * (limits.DEFAULT.texture_bytes // 3 + 1) and limits.active():
-            raise _bad(path, f"{where}.uri: the data URI holds more than "
-                       f"{limits.DEFAULT.texture_bytes // 2**20} MB")
+            raise _bad(
+                path, f"{where}.uri: the data URI holds more than {limits.DEFAULT.texture_bytes // 2**20} MB"
+            )
         try:
             data = base64.b64decode(payload, validate=True)
         except (binascii.Error, ValueError):
@@ -478,8 +533,11 @@ def _gltf_image(path: Path, gltf, buffers, texture_index, name: str, images: dic
     elif image.uri:
         parsed = urlparse(image.uri)
         if parsed.scheme or parsed.netloc:
-            raise _bad(path, f"{where}.uri: {image.uri[:60]!r} is a URL; images are read from "
-                       "the asset's folder only, never fetched")
+            raise _bad(
+                path,
+                f"{where}.uri: {image.uri[:60]!r} is a URL; images are read from "
+                "the asset's folder only, never fetched",
+            )
         folder = path.parent.resolve()
         target = (folder / unquote(image.uri)).resolve()
         if not target.is_relative_to(folder):
@@ -505,8 +563,12 @@ def _gltf_material(gltf, index, unsupported: set, textured=None) -> dict:
     base = list(pbr.baseColorFactor) if pbr and pbr.baseColorFactor is not None else [1, 1, 1, 1]
     metallic = pbr.metallicFactor if pbr and pbr.metallicFactor is not None else 1.0
     roughness = pbr.roughnessFactor if pbr and pbr.roughnessFactor is not None else 1.0
-    out = {"model": "gltf", "base_color": _unit_interval(base[:3]),
-           "metallic": float(min(max(metallic, 0), 1)), "roughness": float(min(max(roughness, 0), 1))}
+    out = {
+        "model": "gltf",
+        "base_color": _unit_interval(base[:3]),
+        "metallic": float(min(max(metallic, 0), 1)),
+        "roughness": float(min(max(roughness, 0), 1)),
+    }
     if pbr and pbr.baseColorTexture is not None:
         if textured is None:
             unsupported.add("baseColorTexture")
@@ -518,8 +580,11 @@ def _gltf_material(gltf, index, unsupported: set, textured=None) -> dict:
         unsupported.add("metallicRoughnessTexture (not yet)")
     if len(base) > 3 and base[3] < 1 or (mat.alphaMode or "OPAQUE") != "OPAQUE":
         unsupported.add("alpha (rendered opaque)")
-    for name, key in (("normalTexture", "normal maps"), ("occlusionTexture", "occlusion maps"),
-                      ("emissiveTexture", "emissive maps")):
+    for name, key in (
+        ("normalTexture", "normal maps"),
+        ("occlusionTexture", "occlusion maps"),
+        ("emissiveTexture", "emissive maps"),
+    ):
         if getattr(mat, name, None) is not None:
             unsupported.add(key)
     if mat.emissiveFactor is not None and any(x > 0 for x in mat.emissiveFactor):
@@ -544,9 +609,15 @@ def _gltf_light(spec: dict, world: np.ndarray, notes: list, unsupported: set) ->
     if "range" in spec:
         unsupported.add("light range (lights fall off as 1/d^2 without a cut)")
     if kind == "directional":
-        return {"type": "directional", "direction": [float(x) for x in direction],
-                "color": _clamp_colour(colour * intensity * SCENE_PER_LUX)}
-    light = {"position": [float(x) for x in position], "color": _clamp_colour(colour * intensity * SCENE_PER_CANDELA)}
+        return {
+            "type": "directional",
+            "direction": [float(x) for x in direction],
+            "color": _clamp_colour(colour * intensity * SCENE_PER_LUX),
+        }
+    light = {
+        "position": [float(x) for x in position],
+        "color": _clamp_colour(colour * intensity * SCENE_PER_CANDELA),
+    }
     if kind == "point":
         return {"type": "point", **light}
     if kind == "spot":
@@ -554,12 +625,19 @@ def _gltf_light(spec: dict, world: np.ndarray, notes: list, unsupported: set) ->
         outer = math.degrees(float(sp.get("outerConeAngle", math.pi / 4)))
         inner = math.degrees(float(sp.get("innerConeAngle", 0.0)))
         outer = min(max(outer, 1e-3), 90.0)
-        note = ("spot cone: glTF's falloff is smoothstep-like in cos, the scene's linear in angle "
-                "(inner -> beam, outer -> cutoff)")
+        note = (
+            "spot cone: glTF's falloff is smoothstep-like in cos, the scene's linear in angle "
+            "(inner -> beam, outer -> cutoff)"
+        )
         if note not in notes:
             notes.append(note)
-        return {"type": "spot", **light, "target": [float(x) for x in position + direction],
-                "cutoff": outer, "beam": min(max(inner, 0.0), outer)}
+        return {
+            "type": "spot",
+            **light,
+            "target": [float(x) for x in position + direction],
+            "cutoff": outer,
+            "beam": min(max(inner, 0.0), outer),
+        }
     raise ValueError(f"unknown light type {kind!r}")
 
 
@@ -578,19 +656,28 @@ def _gltf_camera(gltf, index: int, world: np.ndarray) -> dict | None:
     eye = world[:3, 3]
     forward = _unit(world[:3, :3] @ [0.0, 0.0, -1.0])
     up = _unit(world[:3, :3] @ [0.0, 1.0, 0.0])
-    return {"eye": [float(x) for x in eye], "target": [float(x) for x in eye + forward],
-            "up": [float(x) for x in up], "fov": fov, "resolution": resolution}
+    return {
+        "eye": [float(x) for x in eye],
+        "target": [float(x) for x in eye + forward],
+        "up": [float(x) for x in up],
+        "fov": fov,
+        "resolution": resolution,
+    }
 
 
 def _import_gltf(path: Path) -> Imported:
     gltf, blob = _gltf_document(path)
     imp = Imported(path, "pygltflib", {"materials": {}, "objects": []})
     unsupported: set = set()
-    for name in (gltf.extensionsRequired or []):
-        if name in ("KHR_draco_mesh_compression", "EXT_meshopt_compression", "KHR_texture_basisu",
-                    "KHR_mesh_quantization"):
+    for name in gltf.extensionsRequired or []:
+        if name in (
+            "KHR_draco_mesh_compression",
+            "EXT_meshopt_compression",
+            "KHR_texture_basisu",
+            "KHR_mesh_quantization",
+        ):
             raise _bad(path, f"extensionsRequired: {name} is not supported")
-    for name in (gltf.extensionsUsed or []):  # nothing silently dropped: every other extension
+    for name in gltf.extensionsUsed or []:  # nothing silently dropped: every other extension
         if name not in _SUPPORTED_EXTENSIONS:
             unsupported.add(str(name))
     if gltf.animations:
@@ -613,7 +700,7 @@ def _import_gltf(path: Path) -> Imported:
             camera = _gltf_camera(gltf, node.camera, world)
             if camera is None:
                 unsupported.add("orthographic camera (default camera used)")
-        for name in (node.extensions or {}):
+        for name in node.extensions or {}:
             if name != "KHR_lights_punctual":
                 unsupported.add(str(name))  # EXT_mesh_gpu_instancing, ...
         ext = (node.extensions or {}).get("KHR_lights_punctual")
@@ -695,20 +782,26 @@ def _import_gltf(path: Path) -> Imported:
                 key = _key(name or f"material_{prim.material}", taken_m, "material")
                 material_keys[prim.material] = key
                 imp.data["materials"][key] = _gltf_material(
-                    gltf, prim.material, unsupported,
-                    lambda t, key=key: _gltf_image(path, gltf, buffers, t, f"{key}_base_color",
-                                                   imp.images, unsupported))
+                    gltf,
+                    prim.material,
+                    unsupported,
+                    lambda t, key=key: _gltf_image(
+                        path, gltf, buffers, t, f"{key}_base_color", imp.images, unsupported
+                    ),
+                )
             obj_key = _key(f"{mesh.name or f'mesh{node.mesh}'}_{j}", taken_o, "mesh")
             imp.meshes[obj_key] = baked
             if uvs is not None:
                 imp.uvs[obj_key] = uvs
-            imp.data["objects"].append({"shape": "mesh", "file": f"{obj_key}.ply",
-                                        "material": material_keys[prim.material]})
+            imp.data["objects"].append(
+                {"shape": "mesh", "file": f"{obj_key}.ply", "material": material_keys[prim.material]}
+            )
     imp.unsupported = sorted(unsupported)
     return _finish(imp, camera, lights)
 
 
 # --- OBJ + MTL -----------------------------------------------------------------------------------
+
 
 class _Recorder:
     """A trimesh resolver that records the texture names an MTL asks for and reads none."""
@@ -723,6 +816,7 @@ class _Recorder:
 
 def _mtl_material(spec: dict, unsupported: set) -> dict:
     """``phong`` from an MTL material: illum 2 keeps Ka, Kd, Ks, Ns; 0 and 1 drop what they drop."""
+
     def rgb(key, default):
         v = spec.get(key, default)
         v = [v] * 3 if isinstance(v, (int, float)) else list(v)[:3]
@@ -743,9 +837,16 @@ def _mtl_material(spec: dict, unsupported: set) -> dict:
         return {"model": "phong", "kd": kd, "ks": [0.0, 0.0, 0.0], "shininess": 1.0, "ka": ka}
     if illum > 2:
         unsupported.add(f"illum {illum} (rendered as illum 2)")
-    for key, what in (("d", "d (dissolve)"), ("tr", "Tr (transparency)"),
-                      ("map_ks", "map_Ks"), ("map_bump", "bump maps"), ("bump", "bump maps"),
-                      ("map_d", "map_d"), ("ke", "Ke (emission)"), ("ni", "Ni")):
+    for key, what in (
+        ("d", "d (dissolve)"),
+        ("tr", "Tr (transparency)"),
+        ("map_ks", "map_Ks"),
+        ("map_bump", "bump maps"),
+        ("bump", "bump maps"),
+        ("map_d", "map_d"),
+        ("ke", "Ke (emission)"),
+        ("ni", "Ni"),
+    ):
         if key in spec:
             if key in ("d", "tr"):
                 try:
@@ -769,8 +870,9 @@ def _import_obj(path: Path) -> Imported:
         text = raw.decode("utf-8")
     except UnicodeDecodeError as exc:
         line = raw.count(b"\n", 0, exc.start) + 1
-        raise _bad(path, f"not an OBJ text file: byte 0x{raw[exc.start]:02x} at line {line} is "
-                   "not UTF-8") from None
+        raise _bad(
+            path, f"not an OBJ text file: byte 0x{raw[exc.start]:02x} at line {line} is not UTF-8"
+        ) from None
     specs: dict = {}
     for text_line in text.splitlines():
         parts = text_line.split(maxsplit=1)
@@ -799,6 +901,7 @@ def _import_obj(path: Path) -> Imported:
         normals_at = None if normals_at is None else normals_at[used]
         if normals_at is None:
             from .meshes import smooth_normals
+
             normals = smooth_normals(positions, faces)
         else:
             normals = normals_at
@@ -825,8 +928,9 @@ def _obj_groups(path: Path, has_normals: bool):
     import trimesh
 
     try:
-        loaded = trimesh.load(str(path), force="scene", process=False, group_material=True,
-                              maintain_order=True)
+        loaded = trimesh.load(
+            str(path), force="scene", process=False, group_material=True, maintain_order=True
+        )
     except Exception as exc:
         raise _bad(path, f"cannot read the OBJ: {type(exc).__name__}: {exc}") from None
     out = []
@@ -846,6 +950,7 @@ def _obj_groups(path: Path, has_normals: bool):
 
 # --- entry points ---------------------------------------------------------------------------------
 
+
 def import_asset(path, strict: bool = False) -> Imported:
     """Read the asset at ``path``; ``strict`` refuses (SceneError) what would be ignored."""
     path = Path(path)
@@ -855,8 +960,16 @@ def import_asset(path, strict: bool = False) -> Imported:
         imp = _import_gltf(path) if path.suffix.lower() in (".gltf", ".glb") else _import_obj(path)
     except SceneError:
         raise
-    except (ValueError, TypeError, KeyError, IndexError, AttributeError, OverflowError,
-            MemoryError, OSError) as exc:
+    except (
+        ValueError,
+        TypeError,
+        KeyError,
+        IndexError,
+        AttributeError,
+        OverflowError,
+        MemoryError,
+        OSError,
+    ) as exc:
         raise _bad(path, f"malformed asset: {type(exc).__name__}: {str(exc)[:120]}") from None
     if strict and imp.unsupported:
         raise _bad(path, "--strict: not supported: " + ", ".join(imp.unsupported))
@@ -869,15 +982,21 @@ def write_meshes(imp: Imported, folder: Path) -> None:
 
     folder.mkdir(parents=True, exist_ok=True)
     from . import tempfiles
+
     for name, (p, n, f) in imp.meshes.items():
-        mesh = trimesh.Trimesh(vertices=np.asarray(p, np.float32), faces=np.asarray(f, np.int64),
-                               vertex_normals=np.asarray(n, np.float32), process=False)
+        mesh = trimesh.Trimesh(
+            vertices=np.asarray(p, np.float32),
+            faces=np.asarray(f, np.int64),
+            vertex_normals=np.asarray(n, np.float32),
+            process=False,
+        )
         uvs = imp.uvs.get(name)
         if uvs is not None:  # as u, v properties, glTF's convention as stored (Mitsuba reads them)
             mesh.vertex_attributes["u"] = np.asarray(uvs[:, 0], np.float32)
             mesh.vertex_attributes["v"] = np.asarray(uvs[:, 1], np.float32)
-        data = trimesh.exchange.ply.export_ply(mesh, encoding="binary", vertex_normal=True,
-                                               include_attributes=uvs is not None)
+        data = trimesh.exchange.ply.export_ply(
+            mesh, encoding="binary", vertex_normal=True, include_attributes=uvs is not None
+        )
         target = folder / f"{name}.ply"
         with tempfiles.writing(target) as tmp:
             Path(tmp).write_bytes(data)
@@ -938,8 +1057,10 @@ def converted(path) -> tuple[Imported, Path]:
     path = Path(path)
     imp = import_asset(path, strict=strict())
     folder = cached_folder(path).resolve()
-    if not (all((folder / f"{name}.ply").is_file() for name in imp.meshes)
-            and all((folder / name).is_file() for name in imp.images)):
+    if not (
+        all((folder / f"{name}.ply").is_file() for name in imp.meshes)
+        and all((folder / name).is_file() for name in imp.images)
+    ):
         write_meshes(imp, folder)
     return imp, folder
 

@@ -58,7 +58,7 @@ DESCRIPTIONS = {
     "GltfMaterial.metallic": "in [0, 1]: 0 a dielectric, 1 a metal",
     "GltfMaterial.ior": "index of refraction, in [1, 100]; the dielectric's f0 = ((ior-1)/(ior+1))^2",
     "GltfMaterial.base_color_texture": "an sRGB image (relative to the scene's folder) multiplied with "
-                                     "base_color; the mesh needs texture coordinates",
+    "base_color; the mesh needs texture coordinates",
     "Object.shape": "a built-in shape, or mesh (with file)",
     "Object.detail": "tessellation: segments around (>= 3 for round shapes)",
     "Object.file": "a .ply or .obj file, relative to the scene file; only with shape = mesh",
@@ -148,10 +148,11 @@ def scene_schema() -> dict:
     _describe("Scene", schema)
     for name, model_schema in defs.items():
         _describe(name, model_schema)
-    head = {"$schema": "http://json-schema.org/draft-07/schema#",
-            "title": "lightcheck scene file",
-            "description": "One scene for the local model and the Mitsuba reference "
-                           "(docs/scene-format.md)."}
+    head = {
+        "$schema": "http://json-schema.org/draft-07/schema#",
+        "title": "lightcheck scene file",
+        "description": "One scene for the local model and the Mitsuba reference (docs/scene-format.md).",
+    }
     schema.pop("title", None)
     schema.pop("description", None)
     return _draft7({**head, **schema})

@@ -132,8 +132,11 @@ def check_samples(where: str, width: int, height: int, spp: int, key: str = "spp
         raise _refuse(f"{where}{key}", f"{spp} samples per pixel", f"{lim.spp}")
     total = width * height * spp
     if total > lim.samples:
-        raise _refuse(f"{where}{key}", f"{width} x {height} pixels x {spp} spp = {_count(total)} "
-                      "samples per render", f"{_count(lim.samples)} (2^31)")
+        raise _refuse(
+            f"{where}{key}",
+            f"{width} x {height} pixels x {spp} spp = {_count(total)} samples per render",
+            f"{_count(lim.samples)} (2^31)",
+        )
 
 
 def check_scene(scene, name: str) -> None:
@@ -146,8 +149,11 @@ def check_scene(scene, name: str) -> None:
         return
     width, height = scene.camera.resolution
     if max(width, height) > lim.side or width * height > lim.pixels:
-        raise _refuse(f"{name}: camera.resolution", f"{width} x {height} = {_count(width * height)} "
-                      "pixels", f"{_count(lim.pixels)} (4096 x 4096, each side <= {lim.side})")
+        raise _refuse(
+            f"{name}: camera.resolution",
+            f"{width} x {height} = {_count(width * height)} pixels",
+            f"{_count(lim.pixels)} (4096 x 4096, each side <= {lim.side})",
+        )
     check_samples(f"{name}: ", width, height, scene.camera.spp, "camera.spp")
     if scene.reference.spp is not None:
         check_samples(f"{name}: ", width, height, scene.reference.spp, "reference.spp")
@@ -158,18 +164,27 @@ def check_scene(scene, name: str) -> None:
         if obj.file is not None:  # counted from the file itself, once per object using it
             n = meshcheck.inspect(obj.file).triangles
             if n > lim.triangles:
-                raise _refuse(f"{name}: objects[{i}].file", f"{Path(obj.file).name} has "
-                              f"{_count(n)} triangles", f"{_count(lim.triangles)} in a scene")
+                raise _refuse(
+                    f"{name}: objects[{i}].file",
+                    f"{Path(obj.file).name} has {_count(n)} triangles",
+                    f"{_count(lim.triangles)} in a scene",
+                )
             total += n
             continue
         n = triangle_count(obj.shape, obj.detail)
         if n > lim.triangles:
-            raise _refuse(f"{name}: objects[{i}].detail", f"{obj.shape} of detail {obj.detail} makes "
-                          f"{_count(n)} triangles", f"{_count(lim.triangles)} in a scene")
+            raise _refuse(
+                f"{name}: objects[{i}].detail",
+                f"{obj.shape} of detail {obj.detail} makes {_count(n)} triangles",
+                f"{_count(lim.triangles)} in a scene",
+            )
         total += n
     if total > lim.triangles:
-        raise _refuse(f"{name}: objects", f"{len(scene.objects)} objects make {_count(total)} "
-                      "triangles", f"{_count(lim.triangles)} in a scene")
+        raise _refuse(
+            f"{name}: objects",
+            f"{len(scene.objects)} objects make {_count(total)} triangles",
+            f"{_count(lim.triangles)} in a scene",
+        )
 
 
 def check_mesh_file(path, where: str) -> None:
@@ -182,8 +197,11 @@ def check_mesh_file(path, where: str) -> None:
     except OSError:
         return  # the loader reports a missing or unreadable file itself
     if size > lim.mesh_bytes:
-        raise _refuse(where, f"{Path(path).name} is {size / 2**20:.0f} MB",
-                      f"{lim.mesh_bytes // 2**20} MB per mesh file")
+        raise _refuse(
+            where,
+            f"{Path(path).name} is {size / 2**20:.0f} MB",
+            f"{lim.mesh_bytes // 2**20} MB per mesh file",
+        )
 
 
 def check_mesh_triangles(n: int, name: str, where: str) -> None:
@@ -204,8 +222,14 @@ def check_texture(path, width: int | None, height: int | None, where: str) -> No
     except OSError:
         size = 0
     if size > lim.texture_bytes:
-        raise _refuse(where, f"{Path(path).name} is {size / 2**20:.0f} MB",
-                      f"{lim.texture_bytes // 2**20} MB per texture file")
+        raise _refuse(
+            where,
+            f"{Path(path).name} is {size / 2**20:.0f} MB",
+            f"{lim.texture_bytes // 2**20} MB per texture file",
+        )
     if width is not None and height is not None and width * height > lim.texture_pixels:
-        raise _refuse(where, f"{Path(path).name} is {width} x {height} pixels",
-                      f"{_count(lim.texture_pixels)} (4096 x 4096) per texture")
+        raise _refuse(
+            where,
+            f"{Path(path).name} is {width} x {height} pixels",
+            f"{_count(lim.texture_pixels)} (4096 x 4096) per texture",
+        )

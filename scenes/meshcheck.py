@@ -26,10 +26,24 @@ import numpy as np
 #: The most bytes a PLY header may take (the format's own are a few hundred).
 HEADER_BYTES = 64 * 1024
 
-_PLY_TYPES = {"char": "i1", "int8": "i1", "uchar": "u1", "uint8": "u1",
-              "short": "i2", "int16": "i2", "ushort": "u2", "uint16": "u2",
-              "int": "i4", "int32": "i4", "uint": "u4", "uint32": "u4",
-              "float": "f4", "float32": "f4", "double": "f8", "float64": "f8"}
+_PLY_TYPES = {
+    "char": "i1",
+    "int8": "i1",
+    "uchar": "u1",
+    "uint8": "u1",
+    "short": "i2",
+    "int16": "i2",
+    "ushort": "u2",
+    "uint16": "u2",
+    "int": "i4",
+    "int32": "i4",
+    "uint": "u4",
+    "uint32": "u4",
+    "float": "f4",
+    "float32": "f4",
+    "double": "f8",
+    "float64": "f8",
+}
 _INDEX_NAMES = ("vertex_indices", "vertex_index")
 
 
@@ -44,6 +58,7 @@ class TooLarge(ValueError):
 @dataclass(frozen=True)
 class MeshInfo:
     """What a mesh file holds, counted without a native loader."""
+
     vertices: int
     triangles: int
     #: the file has texture coordinates (PLY u/v, s/t or texture_u/v properties; OBJ vt lines)
@@ -86,6 +101,7 @@ def inspect(path, max_faces: int | None = None) -> MeshInfo:
 
 # --- PLY ---------------------------------------------------------------------
 
+
 @dataclass
 class _Element:
     name: str
@@ -104,7 +120,7 @@ def _ply_header(data: bytes):
     if not data.startswith(b"ply") or end is None:
         raise ValueError("not a PLY file (no 'ply' ... 'end_header' within 64 KB)")
     try:
-        lines = data[:end.start()].decode("ascii").splitlines()
+        lines = data[: end.start()].decode("ascii").splitlines()
     except UnicodeDecodeError:
         raise ValueError("header: not ASCII text") from None
     fmt, elements = None, []
@@ -118,8 +134,14 @@ def _ply_header(data: bytes):
             elements.append(_Element(words[1], _count(words[2], words[1]), []))
         elif words[0] == "property" and elements and len(words) == 3 and words[1] in _PLY_TYPES:
             elements[-1].props.append((words[2], _PLY_TYPES[words[1]]))
-        elif (words[0] == "property" and elements and len(words) == 5 and words[1] == "list"
-              and words[2] in _PLY_TYPES and words[3] in _PLY_TYPES):
+        elif (
+            words[0] == "property"
+            and elements
+            and len(words) == 5
+            and words[1] == "list"
+            and words[2] in _PLY_TYPES
+            and words[3] in _PLY_TYPES
+        ):
             elements[-1].props.append((words[4], (_PLY_TYPES[words[2]], _PLY_TYPES[words[3]])))
         else:
             raise ValueError(f"header line {n}: cannot read {line[:40]!r}")
@@ -131,7 +153,7 @@ def _ply_header(data: bytes):
 def _min_bytes(element: _Element, fmt: str) -> int:
     """The fewest bytes one item of ``element`` can take in ``fmt``."""
     if fmt == "ascii":
-        return 2 * len(element.props)            # "0 " per value at least
+        return 2 * len(element.props)  # "0 " per value at least
     return sum(np.dtype(t if isinstance(t, str) else t[0]).itemsize for _, t in element.props)
 
 
@@ -171,15 +193,17 @@ def _ascii_faces(element, which, body, offset):
                 m = int(tokens[k])
                 if m < 0 or m > len(tokens):
                     raise ValueError
-                values = tokens[k + 1:k + 1 + m]
+                values = tokens[k + 1 : k + 1 + m]
                 if len(values) < m:
                     raise ValueError
                 if i == which:
                     found = np.array([int(v) for v in values], np.int64)
                 k += 1 + m
         except (ValueError, IndexError):
-            raise ValueError(f"{element.name} {n}: cannot read {line[:40].decode('latin-1')!r} "
-                             "as a count and that many integers") from None
+            raise ValueError(
+                f"{element.name} {n}: cannot read {line[:40].decode('latin-1')!r} "
+                "as a count and that many integers"
+            ) from None
         faces.append(found)
     return faces, end
 
@@ -246,8 +270,13 @@ def _skip(element: _Element, fmt: str, body: bytes, offset: int) -> int:
     if fmt == "ascii":
         return _ascii_lines(body, offset, element.count, f"{element.name} lines")[1]
     if any(not isinstance(t, str) for _, t in element.props):
-        faces, end = _binary_faces(element, next(i for i, (_, t) in enumerate(element.props)
-                                                 if not isinstance(t, str)), fmt, body, offset)
+        faces, end = _binary_faces(
+            element,
+            next(i for i, (_, t) in enumerate(element.props) if not isinstance(t, str)),
+            fmt,
+            body,
+            offset,
+        )
         return end
     end = offset + element.count * _min_bytes(element, fmt)
     if end > len(body):
@@ -267,8 +296,10 @@ def _ply(data: bytes, max_faces: int | None) -> MeshInfo:
     for e in elements:
         least = e.count * _min_bytes(e, fmt)
         if least > size:
-            raise ValueError(f"header claims {e.count} {e.name} items (at least {least} bytes), "
-                             f"but the file has {size} bytes after its header")
+            raise ValueError(
+                f"header claims {e.count} {e.name} items (at least {least} bytes), "
+                f"but the file has {size} bytes after its header"
+            )
     vertices = elements[names.index("vertex")].count
     if vertices == 0:
         raise ValueError("it has no vertices")
@@ -279,8 +310,10 @@ def _ply(data: bytes, max_faces: int | None) -> MeshInfo:
         else:
             offset = _skip(e, fmt, data, offset)
     props = {name for name, _ in elements[names.index("vertex")].props}
-    uv = any({u, v} <= props for u, v in (("u", "v"), ("s", "t"), ("texture_u", "texture_v"),
-                                          ("texture_s", "texture_t")))
+    uv = any(
+        {u, v} <= props
+        for u, v in (("u", "v"), ("s", "t"), ("texture_u", "texture_v"), ("texture_s", "texture_t"))
+    )
     return MeshInfo(vertices, _check_faces(faces, vertices, "face"), uv)
 
 
@@ -324,12 +357,14 @@ def _obj(data: bytes) -> MeshInfo:
         if head in counts:
             need = 2 if head == b"vt" else 3
             try:
-                values = [float(w) for w in words[1:need + 1]]
+                values = [float(w) for w in words[1 : need + 1]]
             except ValueError:
                 values = []
             if len(values) < need or not all(math.isfinite(x) for x in values):
-                raise ValueError(f"line {n}: {head.decode()} needs {need} finite numbers, "
-                                 f"got {line[:40].decode('latin-1').strip()!r}")
+                raise ValueError(
+                    f"line {n}: {head.decode()} needs {need} finite numbers, "
+                    f"got {line[:40].decode('latin-1').strip()!r}"
+                )
             counts[head] += 1
         elif head == b"f":
             if len(words) < 4:
@@ -339,12 +374,14 @@ def _obj(data: bytes) -> MeshInfo:
                     if not ref and kind != b"v":
                         continue
                     if not _INT.fullmatch(ref):
-                        raise ValueError(f"line {n}: face index {ref[:20].decode('latin-1')!r} "
-                                         "is not an integer")
+                        raise ValueError(
+                            f"line {n}: face index {ref[:20].decode('latin-1')!r} is not an integer"
+                        )
                     i, have = int(ref), counts[kind]
                     if not (1 <= i <= have or -have <= i <= -1):
-                        raise ValueError(f"line {n}: face refers to {kind.decode()} {i}, "
-                                         f"but {have} are defined before it")
+                        raise ValueError(
+                            f"line {n}: face refers to {kind.decode()} {i}, but {have} are defined before it"
+                        )
             triangles += len(words) - 3
     if counts[b"v"] == 0:
         raise ValueError("it has no vertices")

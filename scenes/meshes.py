@@ -34,9 +34,10 @@ DEFAULT_DETAIL = 32
 @dataclass(frozen=True)
 class MeshData:
     """Triangle mesh in object space."""
+
     positions: np.ndarray  # (V, 3) float32
-    normals: np.ndarray    # (V, 3) float32, unit length
-    faces: np.ndarray      # (F, 3) uint32, counter-clockwise seen from the side the normal points to
+    normals: np.ndarray  # (V, 3) float32, unit length
+    faces: np.ndarray  # (F, 3) uint32, counter-clockwise seen from the side the normal points to
     #: (V, 2) float32 texture coordinates (glTF's: v = 0 is the image's top row), or None
     uvs: np.ndarray | None = None
 
@@ -52,10 +53,12 @@ def _mesh(positions, normals, faces, uvs=None) -> MeshData:
     """Pack float64 arrays into a MeshData, re-normalising the normals."""
     normals = np.asarray(normals, np.float64)
     normals = normals / np.linalg.norm(normals, axis=1, keepdims=True)
-    return MeshData(np.ascontiguousarray(positions, np.float32),
-                    np.ascontiguousarray(normals, np.float32),
-                    np.ascontiguousarray(faces, np.uint32).reshape(-1, 3),
-                    None if uvs is None else np.ascontiguousarray(uvs, np.float32).reshape(-1, 2))
+    return MeshData(
+        np.ascontiguousarray(positions, np.float32),
+        np.ascontiguousarray(normals, np.float32),
+        np.ascontiguousarray(faces, np.uint32).reshape(-1, 3),
+        None if uvs is None else np.ascontiguousarray(uvs, np.float32).reshape(-1, 2),
+    )
 
 
 def face_normals(mesh: MeshData) -> np.ndarray:
@@ -84,6 +87,7 @@ def smooth_normals(positions: np.ndarray, faces: np.ndarray) -> np.ndarray:
 
 # --- profile curves and the lathe ----------------------------------------------
 
+
 def _curve(f, steps: int) -> np.ndarray:
     """Sample a 2D curve f(t) -> (r, y), t in [0, 1], at steps + 1 points.
 
@@ -109,8 +113,10 @@ def _arc(center, radius, a0, a1):
     Increasing angles run counter-clockwise in the (r, y) plane (outside = the
     convex side); decreasing angles give a concave arc.
     """
-    return lambda t: (center[0] + radius * np.cos(a0 + t * (a1 - a0)),
-                      center[1] + radius * np.sin(a0 + t * (a1 - a0)))
+    return lambda t: (
+        center[0] + radius * np.cos(a0 + t * (a1 - a0)),
+        center[1] + radius * np.sin(a0 + t * (a1 - a0)),
+    )
 
 
 def _on_circle(center, radius, a):
@@ -154,6 +160,7 @@ def _lathe(pieces: list[np.ndarray], segments: int) -> MeshData:
 
 
 # --- built-in shapes ---------------------------------------------------------
+
 
 def sphere(detail: int = DEFAULT_DETAIL) -> MeshData:
     """Unit sphere at the origin, UV-tessellated; smooth normals (normal = position).
@@ -207,7 +214,7 @@ def plane(detail: int = 1) -> MeshData:
     normals = np.tile([0.0, 1.0, 0.0], (x.size, 1))
     i, k = np.meshgrid(np.arange(detail), np.arange(detail), indexing="ij")
     a = (i * (detail + 1) + k).ravel()
-    b, c, d = a + 1, a + detail + 1, a + detail + 2   # (i,k+1), (i+1,k), (i+1,k+1)
+    b, c, d = a + 1, a + detail + 1, a + detail + 2  # (i,k+1), (i+1,k), (i+1,k+1)
     faces = np.concatenate([np.stack([a, b, c], 1), np.stack([b, d, c], 1)])
     uvs = (positions[:, [0, 2]] + 1.0) / 2.0
     return _mesh(positions, normals, faces, uvs)
@@ -242,35 +249,36 @@ def _pawn_profile(detail: int, curve=_curve) -> list:
     ``curve(f, steps)`` makes each piece; ``curve=lambda f, steps: steps``
     gives the pieces' step counts without sampling them.
     """
-    step = 2.0 * np.pi / detail                       # arcs as fine as the sweep
+    step = 2.0 * np.pi / detail  # arcs as fine as the sweep
 
     def arc(c, rad, a0, a1):
         return curve(_arc(c, rad, a0, a1), max(1, math.ceil(abs(a1 - a0) / step - 1e-9)))
 
     def line(p0, p1):
         return curve(_line(p0, p1), 1)
+
     base_r, rim, fillet, taper = 0.6, 0.12, 0.20, math.radians(7.0)
-    rim_c = (base_r - rim, 0.08)                      # rounded rim of the base
-    fil_c = (rim_c[0], rim_c[1] + rim + fillet)       # concave fillet up to the stem
+    rim_c = (base_r - rim, 0.08)  # rounded rim of the base
+    fil_c = (rim_c[0], rim_c[1] + rim + fillet)  # concave fillet up to the stem
     fil_end = _on_circle(fil_c, fillet, -np.pi + taper)
-    stem_y = 1.2                                      # stem tapers by `taper` up to here
+    stem_y = 1.2  # stem tapers by `taper` up to here
     stem_top = (fil_end[0] - (stem_y - fil_end[1]) * math.tan(taper), stem_y)
-    col_r, col_h, neck_r = 0.34, 0.05, 0.15           # collar: disc with round edge
+    col_r, col_h, neck_r = 0.34, 0.05, 0.15  # collar: disc with round edge
     head_rad = 0.32
-    head_c = (0.0, 2.0 - head_rad)                    # head ball, top at y = 2
+    head_c = (0.0, 2.0 - head_rad)  # head ball, top at y = 2
     head_a0 = -math.acos(neck_r / head_rad)
     head_start = _on_circle(head_c, head_rad, head_a0)
     return [
-        line((0.0, 0.0), (base_r, 0.0)),                                    # bottom disc
-        line((base_r, 0.0), (base_r, rim_c[1])),                            # base side
-        arc(rim_c, rim, 0.0, np.pi / 2),                                    # rounded rim
-        arc(fil_c, fillet, -np.pi / 2, -np.pi + taper),                     # fillet
-        line(fil_end, stem_top),                                            # stem
-        line(stem_top, (col_r, stem_y)),                                    # collar underside
-        arc((col_r, stem_y + col_h), col_h, -np.pi / 2, np.pi / 2),         # collar edge
-        line((col_r, stem_y + 2 * col_h), (neck_r, stem_y + 2 * col_h)),    # collar top
-        line((neck_r, stem_y + 2 * col_h), head_start),                     # neck
-        arc(head_c, head_rad, head_a0, np.pi / 2),                          # head
+        line((0.0, 0.0), (base_r, 0.0)),  # bottom disc
+        line((base_r, 0.0), (base_r, rim_c[1])),  # base side
+        arc(rim_c, rim, 0.0, np.pi / 2),  # rounded rim
+        arc(fil_c, fillet, -np.pi / 2, -np.pi + taper),  # fillet
+        line(fil_end, stem_top),  # stem
+        line(stem_top, (col_r, stem_y)),  # collar underside
+        arc((col_r, stem_y + col_h), col_h, -np.pi / 2, np.pi / 2),  # collar edge
+        line((col_r, stem_y + 2 * col_h), (neck_r, stem_y + 2 * col_h)),  # collar top
+        line((neck_r, stem_y + 2 * col_h), head_start),  # neck
+        arc(head_c, head_rad, head_a0, np.pi / 2),  # head
     ]
 
 
@@ -290,8 +298,14 @@ def pawn(detail: int = DEFAULT_DETAIL) -> MeshData:
     return _lathe(_pawn_profile(detail), detail)
 
 
-BUILTIN_SHAPES: dict[str, Callable[..., MeshData]] = {"sphere": sphere, "cube": cube, "plane": plane,
-                  "cylinder": cylinder, "torus": torus, "pawn": pawn}
+BUILTIN_SHAPES: dict[str, Callable[..., MeshData]] = {
+    "sphere": sphere,
+    "cube": cube,
+    "plane": plane,
+    "cylinder": cylinder,
+    "torus": torus,
+    "pawn": pawn,
+}
 
 
 def triangle_count(shape: str, detail: int | None = None) -> int:
@@ -307,14 +321,14 @@ def triangle_count(shape: str, detail: int | None = None) -> int:
         return 2 * d * d
     d = DEFAULT_DETAIL if detail is None else detail
     if shape == "sphere":
-        return d * (2 * max(d // 2, 2) - 2)        # two poles
+        return d * (2 * max(d // 2, 2) - 2)  # two poles
     if shape == "cylinder":
-        return 4 * d                                # cap (one pole), side, cap (one pole)
+        return 4 * d  # cap (one pole), side, cap (one pole)
     if shape == "torus":
         return 2 * d * max(d // 2, 3)
     if shape == "pawn":
         steps = _pawn_profile(d, curve=lambda f, k: k)
-        return d * (2 * sum(steps) - 2)             # the bottom disc's and the head's poles
+        return d * (2 * sum(steps) - 2)  # the bottom disc's and the head's poles
     raise ValueError(f"unknown shape {shape!r}; expected one of {', '.join(BUILTIN_SHAPES)}")
 
 
@@ -329,6 +343,7 @@ def builtin(shape: str, detail: int | None = None) -> MeshData:
 
 
 # --- files -------------------------------------------------------------------
+
 
 def _short_reason(error: Exception) -> str:
     """Mitsuba's message without its "[file.cpp:123] ..." context chain and the file name."""
@@ -374,8 +389,10 @@ def load_file(path) -> MeshData:
     if len(faces) == 0:
         raise ValueError(f"cannot read mesh {path.name!r}: it has no triangles")
     if faces.max() >= len(positions) or faces.min() < 0 or not np.isfinite(positions).all():
-        raise ValueError(f"cannot read mesh {path.name!r}: Mitsuba read indices or positions "
-                         f"that are not valid ({info.vertices} vertices in the file)")
+        raise ValueError(
+            f"cannot read mesh {path.name!r}: Mitsuba read indices or positions "
+            f"that are not valid ({info.vertices} vertices in the file)"
+        )
     normals = np.array(params["vertex_normals"], np.float64).reshape(-1, 3)
     if not mesh.has_vertex_normals() or len(normals) != len(positions):
         normals = smooth_normals(positions, faces)

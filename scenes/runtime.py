@@ -17,8 +17,10 @@ DEFAULT_VARIANT = "llvm_ad_rgb"
 SUPPORTED_VARIANTS = ("llvm_ad_rgb", "cuda_ad_rgb")
 CUDA_FIX = "cuda_ad_rgb needs an NVIDIA GPU and its driver; use --variant llvm_ad_rgb"
 MIN_LLVM = (19, 0, 0)
-LLVM_FIX = ("install LLVM >= 19 (Debian: `apt-get install -y libllvm19`), "
-            "or point DRJIT_LIBLLVM_PATH at a libLLVM.so of version 19 or newer")
+LLVM_FIX = (
+    "install LLVM >= 19 (Debian: `apt-get install -y libllvm19`), "
+    "or point DRJIT_LIBLLVM_PATH at a libLLVM.so of version 19 or newer"
+)
 
 
 def per_variant(define):
@@ -55,7 +57,8 @@ def check_llvm() -> tuple[int, int, int]:
     if version < MIN_LLVM:
         found = ".".join(map(str, version))
         raise RuntimeSetupError(
-            f"Dr.Jit loaded LLVM {found}, which crashes its LLVM backend here; {LLVM_FIX}")
+            f"Dr.Jit loaded LLVM {found}, which crashes its LLVM backend here; {LLVM_FIX}"
+        )
     return version
 
 
@@ -80,17 +83,21 @@ def check_variant(variant: str) -> None:
     import drjit as dr
 
     if variant not in SUPPORTED_VARIANTS:
-        what = ("scalar variants are not supported (the local model is vectorised Dr.Jit code)"
-                if variant.startswith("scalar") else
-                "spectral and mono variants are not supported (both renderers shade RGB)"
-                if "spectral" in variant or "mono" in variant else "not a Mitsuba variant lightcheck knows")
+        what = (
+            "scalar variants are not supported (the local model is vectorised Dr.Jit code)"
+            if variant.startswith("scalar")
+            else "spectral and mono variants are not supported (both renderers shade RGB)"
+            if "spectral" in variant or "mono" in variant
+            else "not a Mitsuba variant lightcheck knows"
+        )
         usable = ", ".join(usable_variants()) or "none on this machine"
         raise RuntimeSetupError(f"variant {variant!r}: {what}; use one of: {usable}")
     import mitsuba as mi
 
     if variant not in mi.variants():
-        raise RuntimeSetupError(f"variant {variant!r} is not compiled into this Mitsuba build "
-                                f"({mi.__version__})")
+        raise RuntimeSetupError(
+            f"variant {variant!r} is not compiled into this Mitsuba build ({mi.__version__})"
+        )
     if variant.startswith("llvm"):
         check_llvm()
     elif variant.startswith("cuda") and not dr.has_backend(dr.JitBackend.CUDA):

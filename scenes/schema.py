@@ -118,9 +118,11 @@ class Camera(_Model):
             raise ValueError("target: must differ from eye")
         if math.hypot(*self.up) < MIN_LENGTH:
             raise ValueError(f"up: must not be the zero vector (length >= {MIN_LENGTH:g})")
-        cross = (d[1] * self.up[2] - d[2] * self.up[1],
-                 d[2] * self.up[0] - d[0] * self.up[2],
-                 d[0] * self.up[1] - d[1] * self.up[0])
+        cross = (
+            d[1] * self.up[2] - d[2] * self.up[1],
+            d[2] * self.up[0] - d[0] * self.up[2],
+            d[0] * self.up[1] - d[1] * self.up[0],
+        )
         if math.hypot(*cross) <= 1e-9 * math.hypot(*d) * math.hypot(*self.up):
             raise ValueError("up: must not be parallel to the view direction")
         return self
@@ -167,7 +169,7 @@ class Material(_Model):
 #: roughness 0 (a mirror) stays finite. It is Filament's MIN_PERCEPTUAL_ROUGHNESS 0.045
 #: squared; D then peaks at 1/(pi alpha^2) = 7.8e4 (a delta light lights a small, very bright
 #: highlight, not a point), and the mapped Blinn-Phong shininess 2/alpha^2 - 2 is at most 4.9e5.
-MIN_ALPHA = 0.045 ** 2
+MIN_ALPHA = 0.045**2
 #: A gltf material's ior in [1, MAX_IOR] (f0 = ((ior-1)/(ior+1))^2: 0 at 1, 0.96 at 100).
 MAX_IOR = 100.0
 
@@ -190,6 +192,7 @@ class GltfMaterial(_Model):
     approximation): ``kd``, ``ks``, ``shininess``, ``ka`` read through that mapping, so code
     written for Phong materials (the classic local model, GLSL, ``check``) sees the mapped one.
     """
+
     model: Literal["gltf"]
     base_color: Vec3
     metallic: float = Field(default=0.0, ge=0, le=1)
@@ -229,8 +232,13 @@ class GltfMaterial(_Model):
         """The lecture's material this maps to: Kd = c_diff, Ks = f0, Ka = Kd, Blinn-Phong with
         s = 2/alpha^2 - 2; ``roughness_as_alpha`` is the loaders' mistake s = 2/r^2 - 2."""
         a = max(self.roughness, MIN_ALPHA) if roughness_as_alpha else self.alpha
-        return Material(model="blinn-phong", kd=self.diffuse_color, ks=self.f0,
-                        shininess=blinn_phong_shininess(a), ka=self.diffuse_color)
+        return Material(
+            model="blinn-phong",
+            kd=self.diffuse_color,
+            ks=self.f0,
+            shininess=blinn_phong_shininess(a),
+            ka=self.diffuse_color,
+        )
 
     # read through the mapping (see the class docstring)
     @property
@@ -268,9 +276,10 @@ def _material_tag(data) -> str:
 
 
 #: A ``[materials.NAME]`` table: the lecture's Phong / Blinn-Phong, or ``gltf``.
-AnyMaterial = Annotated[Union[Annotated[Material, Tag("phong")],
-                              Annotated[GltfMaterial, Tag("gltf")]],
-                        Discriminator(_material_tag)]
+AnyMaterial = Annotated[
+    Union[Annotated[Material, Tag("phong")], Annotated[GltfMaterial, Tag("gltf")]],
+    Discriminator(_material_tag),
+]
 #: The tags pydantic puts into an error's location after a material's name.
 MATERIAL_TAGS = ("phong", "gltf")
 
@@ -316,15 +325,14 @@ class Object(_Model):
     @model_validator(mode="after")
     def _rules(self):
         if self.shape == "mesh" and self.file is None:
-            raise ValueError("file: required with shape = \"mesh\"")
+            raise ValueError('file: required with shape = "mesh"')
         if self.shape != "mesh" and self.file is not None:
-            raise ValueError("file: only allowed with shape = \"mesh\"")
+            raise ValueError('file: only allowed with shape = "mesh"')
         if self.file is not None and not self.file.lower().endswith((".ply", ".obj")):
             raise ValueError("file: must be a .ply or .obj mesh, or a .gltf/.glb asset")
         if self.detail is not None and self.shape not in ("plane", "cube", "mesh") and self.detail < 3:
             raise ValueError("detail: must be >= 3 for this shape")
-        if self.matrix is not None and any(
-                x is not None for x in (self.translate, self.rotate, self.scale)):
+        if self.matrix is not None and any(x is not None for x in (self.translate, self.rotate, self.scale)):
             raise ValueError("matrix: give either matrix or translate/rotate/scale, not both")
         return self
 
@@ -388,8 +396,7 @@ class AreaLight(_Light):
     _p = field_validator("position")(_finite)
 
 
-Light = Annotated[Union[DirectionalLight, PointLight, SpotLight, AreaLight],
-                  Field(discriminator="type")]
+Light = Annotated[Union[DirectionalLight, PointLight, SpotLight, AreaLight], Field(discriminator="type")]
 
 
 class Effects(_Model):
@@ -404,6 +411,7 @@ class Local(_Model):
     Format 2 keys (``localmodel/config.py`` says what each means). A format 1
     file's table is translated on loading (:func:`_local_v1_to_v2`).
     """
+
     preset: Literal["classic", "physical", "naive"] = "classic"
     shading: Optional[Shading] = None
     specular: Optional[Literal["classic", "normalized"]] = None
@@ -418,8 +426,9 @@ class Local(_Model):
     renormalize_fragment: Optional[bool] = None
     interpolate: Optional[Literal["normal", "all"]] = None
     spaces: Optional[Literal["world", "mixed"]] = None
-    microfacet: Optional[Literal["gltf", "blinn-phong", "gltf-blinn-phong-lobe", "gltf-no-fresnel",
-                                 "gltf-no-masking"]] = None
+    microfacet: Optional[
+        Literal["gltf", "blinn-phong", "gltf-blinn-phong-lobe", "gltf-no-fresnel", "gltf-no-masking"]
+    ] = None
     roughness_as_alpha: Optional[bool] = None
 
 
@@ -429,11 +438,22 @@ PRESET_NAMES = get_args(Local.model_fields["preset"].annotation)
 #: The scene format this code writes and reads natively (docs/scene-format.md, "Format versions").
 FORMAT: Literal[2] = 2
 #: Keys of ``[local]`` that format 1 did not have.
-_LOCAL_V2_ONLY = ("ambient", "one_sided", "renormalize_vertex", "renormalize_fragment", "spaces",
-                  "microfacet", "roughness_as_alpha")
+_LOCAL_V2_ONLY = (
+    "ambient",
+    "one_sided",
+    "renormalize_vertex",
+    "renormalize_fragment",
+    "spaces",
+    "microfacet",
+    "roughness_as_alpha",
+)
 #: What format 1's ``classic`` preset meant beyond format 2's (it bundled four of the mistakes).
-_CLASSIC_V1 = {"normal_matrix": "model", "renormalize_fragment": False, "interpolate": "all",
-               "one_sided": True}
+_CLASSIC_V1 = {
+    "normal_matrix": "model",
+    "renormalize_fragment": False,
+    "interpolate": "all",
+    "one_sided": True,
+}
 
 
 def format1_changes(local: dict) -> dict:
@@ -450,23 +470,29 @@ def _toml_value(value) -> str:
 
 
 #: How :func:`format1_notice` names each format 1 behaviour (key, value) -> words.
-_FORMAT1_WORDS = {("normal_matrix", "model"): "normals transformed by M",
-                  ("renormalize_fragment", False): "no renormalization after interpolation",
-                  ("renormalize_fragment", True): "renormalization after interpolation",
-                  ("interpolate", "all"): "L and V normalized per vertex",
-                  ("one_sided", True): "the one-sided test"}
+_FORMAT1_WORDS = {
+    ("normal_matrix", "model"): "normals transformed by M",
+    ("renormalize_fragment", False): "no renormalization after interpolation",
+    ("renormalize_fragment", True): "renormalization after interpolation",
+    ("interpolate", "all"): "L and V normalized per vertex",
+    ("one_sided", True): "the one-sided test",
+}
 
 
 def format1_notice(local: dict) -> str:
     """The one line a format 1 file gets on loading: the old behaviour it brings and how to move."""
     changes = format1_changes(local)
     if not changes:
-        return ("format = 1: its [local] table means the same in format 2; to move, write "
-                "format = 2 (docs/format-versions.md)")
+        return (
+            "format = 1: its [local] table means the same in format 2; to move, write "
+            "format = 2 (docs/format-versions.md)"
+        )
     words = ", ".join(_FORMAT1_WORDS[k, v] for k, v in changes.items())
     keys = ", ".join(f"{k} = {_toml_value(v)}" for k, v in changes.items())
-    return (f"format = 1: read with format 1's meaning ({words}); to move with the same "
-            f"meaning, write format = 2 and under [local] {keys} (docs/format-versions.md)")
+    return (
+        f"format = 1: read with format 1's meaning ({words}); to move with the same "
+        f"meaning, write format = 2 and under [local] {keys} (docs/format-versions.md)"
+    )
 
 
 def _local_v1_to_v2(local: dict) -> dict:
@@ -490,6 +516,7 @@ class Reference(_Model):
 
 class ExpectAt(_Model):
     """``[expect.WxH]``: the thresholds of a render at W x H pixels (docs/pytest-plugin.md)."""
+
     ssim: Optional[float] = Field(default=None, ge=-1, le=1)
     flip: Optional[float] = Field(default=None, ge=0, le=1)
 
@@ -509,9 +536,12 @@ class Expect(ExpectAt):
     """``[expect]``: the thresholds at the file's resolution, and ``[expect.WxH]`` tables for a
     render at another size (``--lightcheck-max-width``, ``--resolution``): a table's keys
     replace the file's at that size, keys it leaves out keep the file's (:meth:`at`)."""
+
     model_config = ConfigDict(json_schema_extra=_size_tables_in_schema)
-    sizes: dict[str, ExpectAt] = Field(default_factory=dict, description=(
-        "thresholds at other resolutions; written as [expect.WxH] tables, e.g. [expect.48x36]"))
+    sizes: dict[str, ExpectAt] = Field(
+        default_factory=dict,
+        description=("thresholds at other resolutions; written as [expect.WxH] tables, e.g. [expect.48x36]"),
+    )
 
     @model_validator(mode="before")
     @classmethod
@@ -535,8 +565,10 @@ class Expect(ExpectAt):
         table = self.sizes.get(f"{w}x{h}")
         if table is None:
             return ExpectAt(ssim=self.ssim, flip=self.flip)
-        return ExpectAt(ssim=self.ssim if table.ssim is None else table.ssim,
-                        flip=self.flip if table.flip is None else table.flip)
+        return ExpectAt(
+            ssim=self.ssim if table.ssim is None else table.ssim,
+            flip=self.flip if table.flip is None else table.flip,
+        )
 
 
 class Glsl(_Model):
@@ -544,6 +576,7 @@ class Glsl(_Model):
 
     Paths are relative to the scene file; both stages are given together.
     """
+
     vertex: str = Field(description="vertex shader file (GLSL 3.30 core)")
     fragment: str = Field(description="fragment shader file (GLSL 3.30 core)")
 
@@ -579,14 +612,17 @@ class Scene(_Model):
             return data
         version = data.get("format", FORMAT)
         if version not in (1, 2) or isinstance(version, bool):
-            raise ValueError(f"format: unknown scene format {version!r} (this lightcheck reads 1 "
-                             f"and {FORMAT})")
+            raise ValueError(
+                f"format: unknown scene format {version!r} (this lightcheck reads 1 and {FORMAT})"
+            )
         local = data.get("local", {})
         if not isinstance(local, dict):
             return data
         if version == 2 and "renormalize" in local:
-            raise ValueError("local.renormalize: format 2 splits it into renormalize_vertex and "
-                             "renormalize_fragment; the old key meant renormalize_fragment")
+            raise ValueError(
+                "local.renormalize: format 2 splits it into renormalize_vertex and "
+                "renormalize_fragment; the old key meant renormalize_fragment"
+            )
         if version == 1:
             data = {**data, "format": FORMAT, "local": _local_v1_to_v2(local)}
         return data
@@ -596,8 +632,9 @@ class Scene(_Model):
         for i, obj in enumerate(self.objects):
             if obj.material not in self.materials:
                 known = ", ".join(sorted(self.materials))
-                raise ValueError(f"objects[{i}].material: unknown material "
-                                 f"{obj.material!r} (defined: {known})")
+                raise ValueError(
+                    f"objects[{i}].material: unknown material {obj.material!r} (defined: {known})"
+                )
         return self
 
     @property

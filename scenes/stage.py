@@ -18,8 +18,7 @@ def object_key(index: int) -> str:
     return f"obj_{index:04d}"
 
 
-def sensor_dict(scene: Scene, spp: int | None = None, seed: int = 0,
-                sampler: str = "independent") -> dict:
+def sensor_dict(scene: Scene, spp: int | None = None, seed: int = 0, sampler: str = "independent") -> dict:
     """A ``perspective`` sensor (vertical fov), ``hdrfilm`` with a box filter, and a sampler.
 
     Both renderers use the ``independent`` sampler with the same seed, so
@@ -36,8 +35,9 @@ def sensor_dict(scene: Scene, spp: int | None = None, seed: int = 0,
         "fov_axis": "y",
         "near_clip": 1e-3,
         "far_clip": 1e7,
-        "to_world": mi.ScalarTransform4f().look_at(origin=list(cam.eye), target=list(cam.target),
-                                                   up=list(cam.up)),
+        "to_world": mi.ScalarTransform4f().look_at(
+            origin=list(cam.eye), target=list(cam.target), up=list(cam.up)
+        ),
         "film": {
             "type": "hdrfilm",
             "width": width,
@@ -63,8 +63,14 @@ def world_mesh(scene: Scene, index: int, bsdf=None):
     props = mi.Properties()
     if bsdf is not None:
         props["bsdf"] = bsdf
-    mesh = mi.Mesh(object_key(index), len(positions), len(data.faces), props=props,
-                   has_vertex_normals=True, has_vertex_texcoords=uvs is not None)
+    mesh = mi.Mesh(
+        object_key(index),
+        len(positions),
+        len(data.faces),
+        props=props,
+        has_vertex_normals=True,
+        has_vertex_texcoords=uvs is not None,
+    )
     params = mi.traverse(mesh)
     params["vertex_positions"] = mi.Float(positions.ravel())
     params["vertex_normals"] = mi.Float(normals.ravel())
@@ -75,8 +81,13 @@ def world_mesh(scene: Scene, index: int, bsdf=None):
     return mesh
 
 
-def scene_dict(scene: Scene, spp: int | None = None, bsdfs: list | None = None,
-               extra: dict | None = None, sampler: str = "independent") -> dict:
+def scene_dict(
+    scene: Scene,
+    spp: int | None = None,
+    bsdfs: list | None = None,
+    extra: dict | None = None,
+    sampler: str = "independent",
+) -> dict:
     """The stage as a ``mi.load_dict`` dictionary; ``extra`` adds emitters and an integrator."""
     d = {"type": "scene", "sensor": sensor_dict(scene, spp, sampler=sampler)}
     for i in range(len(scene.objects)):
@@ -85,8 +96,13 @@ def scene_dict(scene: Scene, spp: int | None = None, bsdfs: list | None = None,
     return d
 
 
-def load(scene: Scene, spp: int | None = None, bsdfs: list | None = None,
-         extra: dict | None = None, sampler: str = "independent"):
+def load(
+    scene: Scene,
+    spp: int | None = None,
+    bsdfs: list | None = None,
+    extra: dict | None = None,
+    sampler: str = "independent",
+):
     """The stage as a ``mi.Scene``."""
     import mitsuba as mi
 
@@ -122,6 +138,5 @@ def covered_mask(scene: Scene, stage=None) -> np.ndarray:
     sensor = sensor_dict(scene, spp=spp, sampler="stratified")
     sensor["sampler"]["jitter"] = False
     aov = mi.load_dict({"type": "aov", "aovs": "dd.y:depth"})
-    depth = np.array(mi.render(stage, integrator=aov, sensor=mi.load_dict(sensor), spp=spp,
-                               seed=0))
+    depth = np.array(mi.render(stage, integrator=aov, sensor=mi.load_dict(sensor), spp=spp, seed=0))
     return depth[..., 0] > 0

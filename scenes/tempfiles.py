@@ -41,9 +41,9 @@ MAX_PID = 2**22
 
 _live: set[Path] = set()  # temp paths of this process not yet published or removed
 
-_deferring = 0             # depth of deferred() blocks
+_deferring = 0  # depth of deferred() blocks
 _pending: int | None = None  # a signal that arrived inside one
-_on_pending = None         # what to do with it when the block ends (set by lightcheck.interrupts)
+_on_pending = None  # what to do with it when the block ends (set by lightcheck.interrupts)
 
 
 def deferring() -> bool:

@@ -84,5 +84,7 @@ def hash_paths(scene, dumped_materials: dict) -> None:
     for key, material in scene.materials.items():
         path = getattr(material, "base_color_texture", None)
         if path is not None and key in dumped_materials:
-            dumped_materials[key]["base_color_texture"] = {"name": Path(path).name,
-                                                           "sha256": file_sha256(path)}
+            dumped_materials[key]["base_color_texture"] = {
+                "name": Path(path).name,
+                "sha256": file_sha256(path),
+            }

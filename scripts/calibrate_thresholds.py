@@ -47,8 +47,9 @@ ROOT = Path(__file__).resolve().parent.parent
 GOLDEN_DIR = ROOT / "tests" / "golden"
 
 
-def margins(measured_ssim: float, measured_flip: float, spread_ssim: float = 0.0,
-            spread_flip: float = 0.0) -> tuple[float, float]:
+def margins(
+    measured_ssim: float, measured_flip: float, spread_ssim: float = 0.0, spread_flip: float = 0.0
+) -> tuple[float, float]:
     ms = max(0.005, 0.1 * (1.0 - measured_ssim), 3 * spread_ssim)
     mf = max(0.005, 0.1 * measured_flip, 3 * spread_flip)
     return ms, mf
@@ -76,14 +77,17 @@ def reseeded(scene, seed: int):
     total = int(reference.render_cached(scene)[1]["spp"])
     half = max(1, total // 2)
     renderer = reference.Renderer(scene, spp=half)
-    return (renderer.render(seed=1000 + 2 * seed, spp=half)
-            + renderer.render(seed=1001 + 2 * seed, spp=half)) / 2
+    return (
+        renderer.render(seed=1000 + 2 * seed, spp=half) + renderer.render(seed=1001 + 2 * seed, spp=half)
+    ) / 2
 
 
 def expect_text(sid: str, width: int, height: int, m: dict) -> str:
     if m.get("seeds"):
-        spread = (f";\n# references rendered with {m['seeds']} other seeds move them by at most "
-                  f"{m['spread_ssim']:.4f} / {m['spread_flip']:.4f}")
+        spread = (
+            f";\n# references rendered with {m['seeds']} other seeds move them by at most "
+            f"{m['spread_ssim']:.4f} / {m['spread_flip']:.4f}"
+        )
     elif not m.get("monte_carlo"):
         spread = ";\n# the reference is deterministic (delta lights, the local model's sample positions)"
     else:
@@ -91,8 +95,10 @@ def expect_text(sid: str, width: int, height: int, m: dict) -> str:
     own, test = "", m.get("test_resolution", m)
     if "own_resolution" in m:
         o = m["own_resolution"]
-        own = (f";\n# at the scene's own resolution against its converged reference (the report): "
-               f"SSIM {o['ssim']:.4f}, FLIP {o['flip']:.4f};\n# the thresholds take the worse of the two")
+        own = (
+            f";\n# at the scene's own resolution against its converged reference (the report): "
+            f"SSIM {o['ssim']:.4f}, FLIP {o['flip']:.4f};\n# the thresholds take the worse of the two"
+        )
     return (
         f"{MARKER} at the test resolution\n"
         f"# {width}x{height} against tests/golden/reference/{sid}.exr, over the covered pixels "
@@ -102,28 +108,33 @@ def expect_text(sid: str, width: int, height: int, m: dict) -> str:
         f"(max(0.005, 10% of the distance to perfect, 3x the seed spread)).\n"
         f"[expect]\n"
         f"ssim = {m['ssim_threshold']:.3f}\n"
-        f"flip = {m['flip_threshold']:.3f}\n")
+        f"flip = {m['flip_threshold']:.3f}\n"
+    )
 
 
 def write_expect(path: Path, block: str) -> None:
     """Replace the calibrated block (it is always the file's last) or append it."""
     text = path.read_text()
     if MARKER in text:
-        text = text[:text.index(MARKER)]
+        text = text[: text.index(MARKER)]
     elif re.search(r"^\[expect\]", text, re.M):
         raise SystemExit(f"{path}: has an [expect] table not written by this script; edit it by hand")
     path.write_text(text.rstrip("\n") + "\n\n" + block)
 
 
 def main() -> int:
-    parser = argparse.ArgumentParser(description=__doc__,
-                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
     parser.add_argument("--seeds", type=int, default=0, help="re-render references with N other seeds")
     parser.add_argument("--no-faults", action="store_true")
     parser.add_argument("--write", action="store_true", help="rewrite the scene files' [expect]")
     parser.add_argument("--json", help="write the measurements here")
-    parser.add_argument("--full-resolution", action="store_true",
-                        help="library scenes: the worse of the test and the scene's own resolution")
+    parser.add_argument(
+        "--full-resolution",
+        action="store_true",
+        help="library scenes: the worse of the test and the scene's own resolution",
+    )
     args = parser.parse_args()
 
     session.start()
@@ -140,9 +151,14 @@ def main() -> int:
         # model's own sample positions (seed 0): re-rendering it gives the same image, so
         # only Monte Carlo references (multijitter) have a seed spread.
         monte_carlo = reference.plan(scene).sampler == "multijitter"
-        row = {"ssim": m.ssim, "flip": m.flip, "seeds": args.seeds if monte_carlo else 0,
-               "monte_carlo": monte_carlo, "coverage": m.coverage,
-               "full_frame": {"ssim": full.ssim, "flip": full.flip}}
+        row = {
+            "ssim": m.ssim,
+            "flip": m.flip,
+            "seeds": args.seeds if monte_carlo else 0,
+            "monte_carlo": monte_carlo,
+            "coverage": m.coverage,
+            "full_frame": {"ssim": full.ssim, "flip": full.flip},
+        }
         if args.full_resolution and path.parent == scenes.LIBRARY_DIR:
             own = compare(scenes.load(path), hdr_flip=False).metrics.covered
             row["own_resolution"] = {"ssim": own.ssim, "flip": own.flip}
@@ -157,15 +173,22 @@ def main() -> int:
             fs.append(abs(mo.flip - m.flip))
         row["spread_ssim"] = max(ss, default=0.0)
         row["spread_flip"] = max(fs, default=0.0)
-        row["ssim_threshold"], row["flip_threshold"], row["margin_ssim"], row["margin_flip"] = \
-            thresholds(row["ssim"], row["flip"], row["spread_ssim"], row["spread_flip"])
-        print(f"{sid:32s} covered {100 * m.coverage:4.1f}%: SSIM {m.ssim:.4f} FLIP {m.flip:.4f} "
-              f"(full frame {full.ssim:.4f} {full.flip:.4f})"
-              + (f" own resolution {row['own_resolution']['ssim']:.4f} "
-                 f"{row['own_resolution']['flip']:.4f}" if "own_resolution" in row else "")
-              + f"  spread {row['spread_ssim']:.4f} "
-              f"{row['spread_flip']:.4f}  -> ssim >= {row['ssim_threshold']:.3f}, "
-              f"flip <= {row['flip_threshold']:.3f}", flush=True)
+        row["ssim_threshold"], row["flip_threshold"], row["margin_ssim"], row["margin_flip"] = thresholds(
+            row["ssim"], row["flip"], row["spread_ssim"], row["spread_flip"]
+        )
+        print(
+            f"{sid:32s} covered {100 * m.coverage:4.1f}%: SSIM {m.ssim:.4f} FLIP {m.flip:.4f} "
+            f"(full frame {full.ssim:.4f} {full.flip:.4f})"
+            + (
+                f" own resolution {row['own_resolution']['ssim']:.4f} {row['own_resolution']['flip']:.4f}"
+                if "own_resolution" in row
+                else ""
+            )
+            + f"  spread {row['spread_ssim']:.4f} "
+            f"{row['spread_flip']:.4f}  -> ssim >= {row['ssim_threshold']:.3f}, "
+            f"flip <= {row['flip_threshold']:.3f}",
+            flush=True,
+        )
         table[sid] = row
 
     if not args.no_faults:
@@ -180,8 +203,11 @@ def main() -> int:
                 m = regression.measure(local, storage.read_image(g.reference), masks[sid]).covered
                 row = table[sid]
                 golden = goldens.check(local, g.local)
-                row.setdefault("faults", {})[name] = {"ssim": m.ssim, "flip": m.flip,
-                                                     "golden_passed": golden.passed}
+                row.setdefault("faults", {})[name] = {
+                    "ssim": m.ssim,
+                    "flip": m.flip,
+                    "golden_passed": golden.passed,
+                }
                 if m.ssim < row["ssim_threshold"] or m.flip > row["flip_threshold"]:
                     caught.append(f"{sid} ({m.ssim:.3f}/{m.flip:.3f})")
             print(f"  {name:20s} {what}\n      caught by: {', '.join(caught) or 'NONE'}", flush=True)

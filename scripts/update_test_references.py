@@ -26,13 +26,15 @@ GOLDEN_DIR = ROOT / "tests" / "golden"
 
 
 def main() -> int:
-    parser = argparse.ArgumentParser(description=__doc__,
-                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
     parser.add_argument("scenes", nargs="*", help="scene ids (stems; calibration/<stem>); default all")
     parser.add_argument("--local", action="store_true", help="only the local-model goldens")
     parser.add_argument("--reference", action="store_true", help="only the reference goldens")
-    parser.add_argument("--all", action="store_true",
-                        help="rewrite every selected golden, not only stale or missing ones")
+    parser.add_argument(
+        "--all", action="store_true", help="rewrite every selected golden, not only stale or missing ones"
+    )
     parser.add_argument("--variant", default="llvm_ad_rgb")
     args = parser.parse_args()
     do_local = args.local or not args.reference
@@ -44,8 +46,7 @@ def main() -> int:
         known = {goldens.suite_id(p): p for p in paths}
         unknown = [s for s in args.scenes if s not in known]
         if unknown:
-            print(f"unknown scene id(s): {', '.join(unknown)}; known: {', '.join(known)}",
-                  file=sys.stderr)
+            print(f"unknown scene id(s): {', '.join(unknown)}; known: {', '.join(known)}", file=sys.stderr)
             return 2
         paths = [known[s] for s in args.scenes]
 
@@ -55,17 +56,22 @@ def main() -> int:
         g = goldens.suite_goldens(GOLDEN_DIR, path)
         if do_ref:
             fingerprint = goldens.reference_fingerprint(scene)
-            reason = (goldens.stale_reason(goldens.read_reference_meta(g.reference_meta),
-                                           fingerprint) if g.reference.is_file() else "missing")
+            reason = (
+                goldens.stale_reason(goldens.read_reference_meta(g.reference_meta), fingerprint)
+                if g.reference.is_file()
+                else "missing"
+            )
             if args.all or reason:
                 old = storage.read_image(g.reference) if g.reference.is_file() else None
                 start = time.perf_counter()
                 image, _, _, _ = regression.render_reference(scene, with_variance=False, use_cache=False)
                 goldens.write_reference(g, scene, image, half=True)
-                print(f"{sid}: reference ({fingerprint['integrator']}, {fingerprint['spp']} spp, "
-                      f"{time.perf_counter() - start:.1f} s; {reason or 'forced'}): "
-                      f"{goldens.describe_change(old, storage.read_image(g.reference))}",
-                      flush=True)
+                print(
+                    f"{sid}: reference ({fingerprint['integrator']}, {fingerprint['spp']} spp, "
+                    f"{time.perf_counter() - start:.1f} s; {reason or 'forced'}): "
+                    f"{goldens.describe_change(old, storage.read_image(g.reference))}",
+                    flush=True,
+                )
         if do_local:
             image = localmodel.Renderer(scene).render()
             old = storage.read_image(g.local) if g.local.is_file() else None

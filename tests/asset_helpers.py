@@ -13,16 +13,30 @@ from pathlib import Path
 
 import numpy as np
 
-COMPONENT = {np.dtype(np.int8): 5120, np.dtype(np.uint8): 5121, np.dtype(np.int16): 5122,
-             np.dtype(np.uint16): 5123, np.dtype(np.uint32): 5125, np.dtype(np.float32): 5126}
+COMPONENT = {
+    np.dtype(np.int8): 5120,
+    np.dtype(np.uint8): 5121,
+    np.dtype(np.int16): 5122,
+    np.dtype(np.uint16): 5123,
+    np.dtype(np.uint32): 5125,
+    np.dtype(np.float32): 5126,
+}
 TYPE = {1: "SCALAR", 2: "VEC2", 3: "VEC3", 4: "VEC4"}
 
 
 class Doc:
     def __init__(self):
         self.blob = bytearray()
-        self.json = {"asset": {"version": "2.0"}, "buffers": [], "bufferViews": [], "accessors": [],
-                     "meshes": [], "nodes": [], "scenes": [{"nodes": []}], "scene": 0}
+        self.json = {
+            "asset": {"version": "2.0"},
+            "buffers": [],
+            "bufferViews": [],
+            "accessors": [],
+            "meshes": [],
+            "nodes": [],
+            "scenes": [{"nodes": []}],
+            "scene": 0,
+        }
 
     def _align(self):
         while len(self.blob) % 4:
@@ -42,8 +56,12 @@ class Doc:
         width = 1 if array.ndim == 1 else array.shape[1]
         if view is None:
             view = self.view(np.ascontiguousarray(array).tobytes())
-        acc = {"bufferView": view, "componentType": COMPONENT[array.dtype], "type": TYPE[width],
-               "count": int(len(array) if count is None else count)}
+        acc = {
+            "bufferView": view,
+            "componentType": COMPONENT[array.dtype],
+            "type": TYPE[width],
+            "count": int(len(array) if count is None else count),
+        }
         if offset:
             acc["byteOffset"] = offset
         if normalized:
@@ -94,8 +112,9 @@ class Doc:
         doc = json.loads(json.dumps(self.json))
         doc["buffers"] = [{"byteLength": len(self.blob)}]
         if how == "data":
-            doc["buffers"][0]["uri"] = ("data:application/octet-stream;base64,"
-                                        + base64.b64encode(bytes(self.blob)).decode())
+            doc["buffers"][0]["uri"] = (
+                "data:application/octet-stream;base64," + base64.b64encode(bytes(self.blob)).decode()
+            )
         elif how == "bin":
             (path.parent / f"{path.stem}.bin").write_bytes(bytes(self.blob))
             doc["buffers"][0]["uri"] = f"{path.stem}.bin"

@@ -19,8 +19,7 @@ ROOT = Path(__file__).resolve().parent.parent
 # removed by `make clean`), or to $LIGHTCHECK_TEST_CACHE; a test that needs an empty cache
 # points LIGHTCHECK_CACHE at its tmp_path. Set before anything reads it, and inherited by the
 # subprocesses the tests start (docs/caches.md).
-os.environ["LIGHTCHECK_CACHE"] = os.environ.get("LIGHTCHECK_TEST_CACHE",
-                                                str(ROOT / ".cache" / "lightcheck"))
+os.environ["LIGHTCHECK_CACHE"] = os.environ.get("LIGHTCHECK_TEST_CACHE", str(ROOT / ".cache" / "lightcheck"))
 
 
 @pytest.fixture
@@ -30,4 +29,5 @@ def scene_from():
 
     def make(text: str, name: str = "test.toml"):
         return scenes.loads(text, name=name)
+
     return make

@@ -82,11 +82,50 @@ def _nested(depth: int):
 
 
 ODD_VALUES = [
-    float("nan"), float("inf"), -float("inf"), 1e300, -1e300, 1e38, 3.5e38, 1e-320, 5e-324,
-    -0.0, 0.0, -1.0, 1e-45, 2**31, 2**40, -(2**31), 2**63 - 1, 10**30, 0, 1, True, False,
-    "32", "yes", "", "x" * 100_000, [], [1.0], [1.0, 2.0], [True, False, 0], ["a", "b", "c"],
-    [1e300, 1e300, 1e300], [0.0, 0.0, 0.0], [1e-320, 1e-320, 1e-320], {}, {"x": 1},
-    [[1.0] * 4] * 4, "phong", "mesh", "area", 1e6, 1e12, 4097, 100_000,
+    float("nan"),
+    float("inf"),
+    -float("inf"),
+    1e300,
+    -1e300,
+    1e38,
+    3.5e38,
+    1e-320,
+    5e-324,
+    -0.0,
+    0.0,
+    -1.0,
+    1e-45,
+    2**31,
+    2**40,
+    -(2**31),
+    2**63 - 1,
+    10**30,
+    0,
+    1,
+    True,
+    False,
+    "32",
+    "yes",
+    "",
+    "x" * 100_000,
+    [],
+    [1.0],
+    [1.0, 2.0],
+    [True, False, 0],
+    ["a", "b", "c"],
+    [1e300, 1e300, 1e300],
+    [0.0, 0.0, 0.0],
+    [1e-320, 1e-320, 1e-320],
+    {},
+    {"x": 1},
+    [[1.0] * 4] * 4,
+    "phong",
+    "mesh",
+    "area",
+    1e6,
+    1e12,
+    4097,
+    100_000,
 ]
 
 
@@ -101,8 +140,19 @@ def mutate_data(data: dict, rng: random.Random) -> tuple[dict, str]:
     if numbers and rng.random() < 0.35:  # an in-range nudge: mostly accepted, then rendered
         path, value = rng.choice(numbers)
         parent, key = _parent(data, path), path[-1]
-        new = rng.choice([0, 0.0, -value, value * 0.5, value * 2, value * 1e3, value * 1e-3,
-                          5e-324 if isinstance(value, float) else 1, value + 1e-7])
+        new = rng.choice(
+            [
+                0,
+                0.0,
+                -value,
+                value * 0.5,
+                value * 2,
+                value * 1e3,
+                value * 1e-3,
+                5e-324 if isinstance(value, float) else 1,
+                value + 1e-7,
+            ]
+        )
         parent[key] = new
         return data, f"{'.'.join(map(str, path))} = {_value(new)}"
     kind = rng.choice(["delete", "odd", "odd", "odd", "scale", "nest", "unknown", "empty", "dup"])
@@ -139,7 +189,9 @@ def mutate_bytes(text: bytes, rng: random.Random) -> tuple[bytes, str]:
     kind = rng.choice(["bad", "cut", "deep", "digits", "nul", "flip"])
     at = rng.randrange(len(text))
     if kind == "bad":
-        return text[:at] + rng.choice([b"\xff", b"\xc3\x28", b"\xed\xa0\x80", b"\x80"]) + text[at:], "bad byte"
+        return text[:at] + rng.choice([b"\xff", b"\xc3\x28", b"\xed\xa0\x80", b"\x80"]) + text[
+            at:
+        ], "bad byte"
     if kind == "cut":
         return text[:at], f"cut at {at}"
     if kind == "deep":
@@ -149,7 +201,7 @@ def mutate_bytes(text: bytes, rng: random.Random) -> tuple[bytes, str]:
     if kind == "nul":
         return text[:at] + b"\x00" + text[at:], "NUL byte"
     flipped = bytes([text[at] ^ (1 << rng.randrange(8))])
-    return text[:at] + flipped + text[at + 1:], f"bit flip at {at}"
+    return text[:at] + flipped + text[at + 1 :], f"bit flip at {at}"
 
 
 def mutants(rng: random.Random, per_scene: int):
@@ -175,23 +227,28 @@ def mutants(rng: random.Random, per_scene: int):
 
 # -- mesh files and shaders (issue 25) -------------------------------------------------
 
-_PLY_HEAD = ("ply\nformat {fmt} 1.0\nelement vertex {nv}\nproperty float x\nproperty float y\n"
-             "property float z\nelement face {nf}\nproperty list {ct} {it} vertex_indices\nend_header\n")
+_PLY_HEAD = (
+    "ply\nformat {fmt} 1.0\nelement vertex {nv}\nproperty float x\nproperty float y\n"
+    "property float z\nelement face {nf}\nproperty list {ct} {it} vertex_indices\nend_header\n"
+)
 _CODES = {"int": "i", "uint": "I", "short": "h", "uchar": "B", "float": "f"}
 
 
 def _grid(rng: random.Random):
     n = rng.randint(1, 6)
     vertices = [(x, y, 0.0) for y in range(n + 1) for x in range(n + 1)]
-    faces = [(y * (n + 1) + x, y * (n + 1) + x + 1, (y + 1) * (n + 1) + x) for y in range(n) for x in range(n)]
+    faces = [
+        (y * (n + 1) + x, y * (n + 1) + x + 1, (y + 1) * (n + 1) + x) for y in range(n) for x in range(n)
+    ]
     return vertices, faces
 
 
 def _ply(vertices, faces, rng, fmt, nv=None, nf=None, it="int", ct="uchar") -> bytes:
     import struct
 
-    head = _PLY_HEAD.format(fmt=fmt, nv=len(vertices) if nv is None else nv,
-                            nf=len(faces) if nf is None else nf, ct=ct, it=it).encode()
+    head = _PLY_HEAD.format(
+        fmt=fmt, nv=len(vertices) if nv is None else nv, nf=len(faces) if nf is None else nf, ct=ct, it=it
+    ).encode()
     if fmt == "ascii":
         body = "".join(" ".join(repr(c) for c in v) + "\n" for v in vertices)
         body += "".join(f"{len(f)} " + " ".join(str(i) for i in f) + "\n" for f in faces)
@@ -199,7 +256,7 @@ def _ply(vertices, faces, rng, fmt, nv=None, nf=None, it="int", ct="uchar") -> b
     code = _CODES[it]
     body = b"".join(struct.pack("<3f", *v) for v in vertices)
     for f in faces:
-        f = [max(min(int(i) if code != "f" else i, 2**31 - 1), -2**31) for i in f]
+        f = [max(min(int(i) if code != "f" else i, 2**31 - 1), -(2**31)) for i in f]
         if code in "IB":
             f = [i % (256 if code == "B" else 2**32) for i in f]
         if code == "h":
@@ -212,9 +269,25 @@ def mesh_mutant(rng: random.Random) -> tuple[str, bytes, str]:
     """One mutated mesh file: (name, bytes, what was done). About half are valid-looking."""
     vertices, faces = _grid(rng)
     kind = rng.choice(["ply-ascii", "ply-binary", "obj"])
-    fault = rng.choice(["none", "index", "negative", "huge", "count-vertices", "count-faces",
-                        "count-words", "nan", "truncate", "flip", "two", "float-type",
-                        "polygon", "empty-face", "short-type"])
+    fault = rng.choice(
+        [
+            "none",
+            "index",
+            "negative",
+            "huge",
+            "count-vertices",
+            "count-faces",
+            "count-words",
+            "nan",
+            "truncate",
+            "flip",
+            "two",
+            "float-type",
+            "polygon",
+            "empty-face",
+            "short-type",
+        ]
+    )
     nv = nf = None
     it = "int"
     faces = [list(f) for f in faces]
@@ -255,7 +328,7 @@ def mesh_mutant(rng: random.Random) -> tuple[str, bytes, str]:
         blob = _ply(vertices, faces, rng, fmt, nv=nv, nf=nf, it=it)
         name = "m.ply"
     if fault == "truncate":
-        blob = blob[:rng.randrange(1, len(blob))]
+        blob = blob[: rng.randrange(1, len(blob))]
     elif fault == "flip":
         data = bytearray(blob)
         for _ in range(rng.randint(1, 4)):
@@ -267,8 +340,21 @@ def mesh_mutant(rng: random.Random) -> tuple[str, bytes, str]:
 def shader_mutant(rng: random.Random) -> tuple[bytes, str]:
     """A fragment shader with one fault: size, arrays, macros, encodings, includes."""
     base = "#version 330 core\nout vec4 colour;\nuniform vec3 light[{n}];\nvoid main() {{ colour = vec4(1.0); }}\n"
-    fault = rng.choice(["none", "array", "blank-lines", "latin1", "nul", "include-abs",
-                        "include-up", "huge", "macro", "bom", "two-outs"])
+    fault = rng.choice(
+        [
+            "none",
+            "array",
+            "blank-lines",
+            "latin1",
+            "nul",
+            "include-abs",
+            "include-up",
+            "huge",
+            "macro",
+            "bom",
+            "two-outs",
+        ]
+    )
     text = base.format(n=rng.choice([1, 4, 64]))
     if fault == "array":
         text = base.format(n=rng.choice([4097, 100000000, "99999999999999999999", "0x7fffffff"]))

@@ -62,13 +62,16 @@ vec3 shade(vec3 p, vec3 n, vec3 v) {     // n, v unit; L from p
 }
 """
 
-VERTEX = """
+VERTEX = (
+    """
 #version 330
 uniform mat4 model; uniform mat3 normal_matrix; uniform mat4 view_projection;
 uniform int mode;                  // 0 flat, 1 gouraud, 2 phong
 in vec3 in_position; in vec3 in_normal; in vec3 in_face_normal; in vec3 in_centroid;
 out vec3 color; out vec3 n_world; out vec3 to_eye; out vec3 p_world;
-""" + LIGHTING + """
+"""
+    + LIGHTING
+    + """
 void main() {
     vec3 p = (model * vec4(in_position, 1.0)).xyz;
     gl_Position = view_projection * vec4(p, 1.0);
@@ -84,13 +87,17 @@ void main() {
     n_world = n; to_eye = eye - p; p_world = p;
 }
 """
+)
 
-FRAGMENT = """
+FRAGMENT = (
+    """
 #version 330
 uniform int mode;
 in vec3 color; in vec3 n_world; in vec3 to_eye; in vec3 p_world;
 out vec4 frag;
-""" + LIGHTING + """
+"""
+    + LIGHTING
+    + """
 void main() {
     if (mode == 2) {
         // the lecture: interpolate N, eye - P (and x_light - P, affine in P like p_world),
@@ -101,6 +108,7 @@ void main() {
     }
 }
 """
+)
 
 
 def look_at(eye, target, up) -> np.ndarray:
@@ -146,12 +154,14 @@ def render(scene, shading: str, k: int = 4):
         depth = ctx.depth_renderbuffer((w * k, h * k))
         id_prog = ctx.program(
             vertex_shader="#version 330\nuniform mat4 model; uniform mat4 view_projection;"
-                          "in vec3 in_position; void main() { gl_Position = view_projection *"
-                          " model * vec4(in_position, 1.0); }",
-            fragment_shader="#version 330\nuniform float id; out vec4 f; void main() { f = vec4(id); }")
+            "in vec3 in_position; void main() { gl_Position = view_projection *"
+            " model * vec4(in_position, 1.0); }",
+            fragment_shader="#version 330\nuniform float id; out vec4 f; void main() { f = vec4(id); }",
+        )
         eye = np.asarray(scene.camera.eye, np.float64)
-        view = look_at(eye, np.asarray(scene.camera.target, np.float64),
-                       np.asarray(scene.camera.up, np.float64))
+        view = look_at(
+            eye, np.asarray(scene.camera.target, np.float64), np.asarray(scene.camera.up, np.float64)
+        )
         vp = perspective(scene.camera.fov, w / h, 0.01, 100.0) @ view
         prog["eye"].value = tuple(eye)
         prog["ia"].value = tuple(scene.ambient.color)
@@ -162,8 +172,13 @@ def render(scene, shading: str, k: int = 4):
         for target, program in ((color, prog), (ids, id_prog)):
             fbo = ctx.framebuffer(color_attachments=[target], depth_attachment=depth)
             fbo.use()
-            fbo.clear(-1.0 if target is ids else 0.0, -1.0 if target is ids else 0.0,
-                      -1.0 if target is ids else 0.0, 0.0, depth=1.0)
+            fbo.clear(
+                -1.0 if target is ids else 0.0,
+                -1.0 if target is ids else 0.0,
+                -1.0 if target is ids else 0.0,
+                0.0,
+                depth=1.0,
+            )
             program["view_projection"].write(_gl(vp))
             for i, obj in enumerate(scene.objects):
                 _draw(ctx, program, scene, i, obj, target is ids)
@@ -212,13 +227,19 @@ def _draw(ctx, prog, scene, index, obj, ids_only):
     m = geometry.model_matrix(obj)
     faces = mesh.faces.astype(np.int64)
     p = mesh.positions.astype(np.float64)
-    corners = p[faces]                                               # (F, 3, 3)
+    corners = p[faces]  # (F, 3, 3)
     face_n = np.cross(corners[:, 1] - corners[:, 0], corners[:, 2] - corners[:, 0])
     face_n /= np.maximum(np.linalg.norm(face_n, axis=1, keepdims=True), 1e-30)
     centroid = corners.mean(axis=1)
-    data = np.concatenate([
-        corners.reshape(-1, 3), mesh.normals.astype(np.float64)[faces].reshape(-1, 3),
-        np.repeat(face_n, 3, axis=0), np.repeat(centroid, 3, axis=0)], axis=1).astype(np.float32)
+    data = np.concatenate(
+        [
+            corners.reshape(-1, 3),
+            mesh.normals.astype(np.float64)[faces].reshape(-1, 3),
+            np.repeat(face_n, 3, axis=0),
+            np.repeat(centroid, 3, axis=0),
+        ],
+        axis=1,
+    ).astype(np.float32)
     prog["model"].write(_gl(m))
     if ids_only:
         prog["id"].value = float(index)
@@ -233,8 +254,9 @@ def _draw(ctx, prog, scene, index, obj, ids_only):
         prog["shininess"].value = float(mat.shininess)
         prog["blinn"].value = int(mat.model == "blinn-phong")
         vbo = ctx.buffer(data.tobytes())
-        vao = ctx.vertex_array(prog, [(vbo, "3f 3f 3f 3f", "in_position", "in_normal",
-                                       "in_face_normal", "in_centroid")])
+        vao = ctx.vertex_array(
+            prog, [(vbo, "3f 3f 3f 3f", "in_position", "in_normal", "in_face_normal", "in_centroid")]
+        )
     vao.render()
     vao.release()
     vbo.release()

@@ -36,13 +36,14 @@ def physical(**changes):
 
 # --- the render's own rays ---------------------------------------------------------------
 
+
 @dataclass
 class Recording:
-    image: np.ndarray        # (H, W, 3) the render
-    o: np.ndarray            # (N, 3) float32 ray origins, N = H * W * spp, sample i in pixel i // spp
-    d: np.ndarray            # (N, 3) float32 ray directions
-    maxt: np.ndarray         # (N,)
-    colors: np.ndarray       # (N, 3) what the integrator returned per sample
+    image: np.ndarray  # (H, W, 3) the render
+    o: np.ndarray  # (N, 3) float32 ray origins, N = H * W * spp, sample i in pixel i // spp
+    d: np.ndarray  # (N, 3) float32 ray directions
+    maxt: np.ndarray  # (N,)
+    colors: np.ndarray  # (N, 3) what the integrator returned per sample
     spp: int
 
     @property
@@ -65,8 +66,14 @@ def render_recorded(scene, config=None, spp=None) -> tuple[Recording, localmodel
     """Render ``scene`` with the local model and return the image with the rays it used."""
     renderer = localmodel.Renderer(scene, config=config, spp=spp)
     samples = renderer.render_samples()
-    rec = Recording(image=samples.image, o=samples.o, d=samples.d, maxt=samples.maxt,
-                    colors=samples.colors, spp=renderer.spp)
+    rec = Recording(
+        image=samples.image,
+        o=samples.o,
+        d=samples.d,
+        maxt=samples.maxt,
+        colors=samples.colors,
+        spp=renderer.spp,
+    )
     return rec, renderer
 
 
@@ -84,7 +91,7 @@ def ray_sphere(o, d, centre, radius):
     d = np.asarray(d, np.float64)
     a = np.einsum("ij,ij->i", d, d)
     b = np.einsum("ij,ij->i", o, d)
-    c = np.einsum("ij,ij->i", o, o) - radius ** 2
+    c = np.einsum("ij,ij->i", o, o) - radius**2
     disc = b * b - a * c
     valid = disc > 0
     t = (-b - np.sqrt(np.where(valid, disc, 0.0))) / a
@@ -101,8 +108,10 @@ def camera_ray_toward(scene, points):
 
 def to_rays(o, d):
     """NumPy rays as an ``mi.Ray3f``."""
-    return mi.Ray3f(mi.Point3f(np.ascontiguousarray(np.asarray(o, np.float32).T)),
-                    mi.Vector3f(np.ascontiguousarray(np.asarray(d, np.float32).T)))
+    return mi.Ray3f(
+        mi.Point3f(np.ascontiguousarray(np.asarray(o, np.float32).T)),
+        mi.Vector3f(np.ascontiguousarray(np.asarray(d, np.float32).T)),
+    )
 
 
 def luminance(img):

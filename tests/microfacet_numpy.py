@@ -20,9 +20,9 @@ def brdf(base, metallic, roughness, ior, n, v, l):
     h = v + l
     h = h / np.maximum(np.linalg.norm(h, axis=0), 1e-300)
     n_h, v_h = np.sum(n * h, 0), np.abs(np.sum(v * h, 0))
-    d = a2 / (np.pi * (n_h ** 2 * (a2 - 1) + 1) ** 2)
+    d = a2 / (np.pi * (n_h**2 * (a2 - 1) + 1) ** 2)
     with np.errstate(divide="ignore", invalid="ignore"):
-        vis = 0.5 / (n_l * np.sqrt(n_v ** 2 * (1 - a2) + a2) + n_v * np.sqrt(n_l ** 2 * (1 - a2) + a2))
+        vis = 0.5 / (n_l * np.sqrt(n_v**2 * (1 - a2) + a2) + n_v * np.sqrt(n_l**2 * (1 - a2) + a2))
     s5 = (1 - v_h) ** 5
     f_d = f0d + (1 - f0d) * s5
     f_base = base + (1 - base) * s5

@@ -18,11 +18,27 @@ from pathlib import Path
 FIXTURE = Path(__file__).resolve().parent / "fixtures" / "report_baseline.json"
 
 #: Keys whose values depend on the run (clock, date, machine, cache state, where files are).
-VOLATILE = {"generated", "versions", "timing", "timing_ms", "cold_ms", "warm_ms", "warm_runs",
-            "render_ms", "cached", "key", "measured", "reference_warm_ms", "file", "local_ms",
-            "monte_carlo_ms", "matching_cost",  # which Monte Carlo point is cheapest: timing
-            "seconds", "scene_file",  # a converged reference's wall time (issue 15); where the scene is
-            "half_ms"}  # half B's time of a converged reference (the noise floor's time)
+VOLATILE = {
+    "generated",
+    "versions",
+    "timing",
+    "timing_ms",
+    "cold_ms",
+    "warm_ms",
+    "warm_runs",
+    "render_ms",
+    "cached",
+    "key",
+    "measured",
+    "reference_warm_ms",
+    "file",
+    "local_ms",
+    "monte_carlo_ms",
+    "matching_cost",  # which Monte Carlo point is cheapest: timing
+    "seconds",
+    "scene_file",  # a converged reference's wall time (issue 15); where the scene is
+    "half_ms",
+}  # half B's time of a converged reference (the noise floor's time)
 
 
 def stable(value):
@@ -59,8 +75,14 @@ def differences(old, new, path="", rel=1e-4, abs_=1e-6) -> list[str]:
 
 
 def scenes_part(report: dict) -> dict:
-    return stable({"summary": report["summary"], "scenes": report["scenes"],
-                   "approximations": report["approximations"], "format": report["format"]})
+    return stable(
+        {
+            "summary": report["summary"],
+            "scenes": report["scenes"],
+            "approximations": report["approximations"],
+            "format": report["format"],
+        }
+    )
 
 
 def build() -> dict:

@@ -139,10 +139,27 @@ def build_once(tmp_path_factory) -> dict:
         scene = scene_file(root / "scenes")
         out = root / "reports" / "latest"
         stdout, stderr = io.StringIO(), io.StringIO()
-        with cache_at(root / "cache"), contextlib.redirect_stdout(stdout), \
-                contextlib.redirect_stderr(stderr):
-            rc = main(["--variant", VARIANT, "report", str(library_copy(root / "scenes")), str(scene),
-                       "--resolution", RESOLUTION, "--out", str(out)])
-        _built.update(root=root, scene=scene, out=out, rc=rc, stdout=stdout.getvalue(),
-                      stderr=stderr.getvalue(), cache=root / "cache")
+        with cache_at(root / "cache"), contextlib.redirect_stdout(stdout), contextlib.redirect_stderr(stderr):
+            rc = main(
+                [
+                    "--variant",
+                    VARIANT,
+                    "report",
+                    str(library_copy(root / "scenes")),
+                    str(scene),
+                    "--resolution",
+                    RESOLUTION,
+                    "--out",
+                    str(out),
+                ]
+            )
+        _built.update(
+            root=root,
+            scene=scene,
+            out=out,
+            rc=rc,
+            stdout=stdout.getvalue(),
+            stderr=stderr.getvalue(),
+            cache=root / "cache",
+        )
     return dict(_built)

@@ -32,8 +32,9 @@ def scene_of(data: dict) -> scenes.Scene:
 
 def reduced(scene, width=32, height=24, spp=1, **overrides):
     """``scene`` at a small resolution (and any other dotted-key overrides)."""
-    return scenes.with_overrides(scene, {"camera.resolution": [width, height], "camera.spp": spp,
-                                         **overrides})
+    return scenes.with_overrides(
+        scene, {"camera.resolution": [width, height], "camera.spp": spp, **overrides}
+    )
 
 
 def finite_nonnegative(image) -> bool:
@@ -41,6 +42,7 @@ def finite_nonnegative(image) -> bool:
 
 
 # --- shading chosen rays ------------------------------------------------------------------
+
 
 def local_rays(scene, config, o, d):
     """The local model's colours (N, 3) for rays from ``o`` along ``d`` (0 where nothing is hit)."""
@@ -65,6 +67,7 @@ def reference_hit_points(scene, o, d):
 
 
 # --- the local model's analytic bound -------------------------------------------------------
+
 
 def nearest_distance(scene, position) -> float:
     """A lower bound on the distance from ``position`` to any surface of ``scene``.
@@ -109,7 +112,7 @@ def local_bound(scene, config) -> np.ndarray:
         w = 1.0
         if light.type != "directional" and config.attenuation == "inverse-square":
             d = nearest_distance(scene, light.position)
-            w = np.inf if d <= 0 else 1.0 / d ** 2
+            w = np.inf if d <= 0 else 1.0 / d**2
         weights.append((np.asarray(light.color, np.float64), w))
     bound = np.zeros(3)
     for obj in scene.objects:

@@ -62,8 +62,13 @@ def test_switches_are_data():
         assert changed != switch.changes, switch.name  # each switch changes its base
     assert len(names) == len(ablate.APPROXIMATIONS) + len(ablate.MISTAKES)
     assert {k for s in ablate.MISTAKES for k in s.changes} == {
-        "normal_matrix", "renormalize_vertex", "renormalize_fragment", "interpolate", "spaces",
-        "roughness_as_alpha"}
+        "normal_matrix",
+        "renormalize_vertex",
+        "renormalize_fragment",
+        "interpolate",
+        "spaces",
+        "roughness_as_alpha",
+    }
 
 
 def test_both_ladders(scene_from):
@@ -128,13 +133,15 @@ def test_the_leftover_noise_floor_is_the_references_halves(scene_from, monkeypat
     noise = {"spp": 512, "ssim_error": 0.0123, "flip": 0.0456, "half_ms": 7.0}
     rendered = []
     real = reference.Renderer.render
-    monkeypatch.setattr(reference.Renderer, "render",
-                        lambda self, *a, **k: rendered.append(self.scene) or real(self, *a, **k))
+    monkeypatch.setattr(
+        reference.Renderer, "render", lambda self, *a, **k: rendered.append(self.scene) or real(self, *a, **k)
+    )
     parts = {p.name: p for p in ablate.leftover_parts(scene, ref, PRESETS["physical"], noise=noise)}
     floor = parts["noise floor"]
     assert (floor.ssim_error, floor.flip) == (0.0123, 0.0456) and "256 spp each" in floor.how
-    assert all(s.lights != scene.lights or s.ambient != scene.ambient for s in rendered) or \
-        not rendered  # only the other parts' references (light size, ambient only) rendered
+    assert (
+        all(s.lights != scene.lights or s.ambient != scene.ambient for s in rendered) or not rendered
+    )  # only the other parts' references (light size, ambient only) rendered
 
 
 def test_a_parts_reference_aims_no_lower_than_the_scenes_noise(scene_from):

@@ -70,14 +70,18 @@ def refused(tmp_path, capsys, text, *expect, command=("check",), extra=()):
 
 # -- size limits -------------------------------------------------------------------
 
-@pytest.mark.parametrize("old, new, key, limit", [
-    ("[16, 12]", "[100000, 100000]", "camera.resolution", "16.8 M"),
-    ("[16, 12]", "[1, 1000000000]", "camera.resolution", "16.8 M"),
-    ("spp = 1", "spp = 1000000000", "camera.spp", "4096"),
-    ("spp = 1", "spp = 4096\nresolution = [4096, 4096]", "camera", ""),
-    ('material = "red"', 'material = "red"\n[reference]\nspp = 1000000000', "reference.spp", "4096"),
-    ("detail = 8", "detail = 100000", "objects[0].detail", "4 M"),
-])
+
+@pytest.mark.parametrize(
+    "old, new, key, limit",
+    [
+        ("[16, 12]", "[100000, 100000]", "camera.resolution", "16.8 M"),
+        ("[16, 12]", "[1, 1000000000]", "camera.resolution", "16.8 M"),
+        ("spp = 1", "spp = 1000000000", "camera.spp", "4096"),
+        ("spp = 1", "spp = 4096\nresolution = [4096, 4096]", "camera", ""),
+        ('material = "red"', 'material = "red"\n[reference]\nspp = 1000000000', "reference.spp", "4096"),
+        ("detail = 8", "detail = 100000", "objects[0].detail", "4 M"),
+    ],
+)
 def test_limits_refuse_before_allocating(tmp_path, capsys, old, new, key, limit):
     text = BASE.replace(old, new, 1)
     if new.startswith("spp = 4096\nresolution"):
@@ -91,8 +95,9 @@ def test_limits_refuse_before_allocating(tmp_path, capsys, old, new, key, limit)
 def test_plane_detail_and_many_objects_count_triangles(tmp_path, capsys):
     plane = BASE.replace('shape = "sphere"', 'shape = "plane"').replace("detail = 8", "detail = 100000")
     refused(tmp_path, capsys, plane, "objects[0].detail", "20 G triangles")
-    many = BASE + "".join('[[objects]]\nshape = "sphere"\ndetail = 1000\nmaterial = "red"\n'
-                          for _ in range(5))
+    many = BASE + "".join(
+        '[[objects]]\nshape = "sphere"\ndetail = 1000\nmaterial = "red"\n' for _ in range(5)
+    )
     refused(tmp_path, capsys, many, "objects:", "triangles", "4 M")
 
 
@@ -103,8 +108,7 @@ def test_triangle_count_is_what_the_builder_makes(shape):
 
 
 def test_2000_point_lights(tmp_path, capsys):
-    lights = "".join(f'[[lights]]\ntype = "point"\nposition = [{i * 0.01}, 3.0, 0.0]\n'
-                     for i in range(2000))
+    lights = "".join(f'[[lights]]\ntype = "point"\nposition = [{i * 0.01}, 3.0, 0.0]\n' for i in range(2000))
     refused(tmp_path, capsys, BASE + lights, "lights", "2001 lights", "64")
 
 
@@ -129,8 +133,7 @@ def test_a_1_gb_mesh_file_is_refused_from_its_size(tmp_path, capsys):
 
 
 def test_allow_large_lifts_the_limits(tmp_path, capsys, monkeypatch):
-    lights = "".join(f'[[lights]]\ntype = "point"\nposition = [{i * 0.1}, 3.0, 0.0]\n'
-                     for i in range(65))
+    lights = "".join(f'[[lights]]\ntype = "point"\nposition = [{i * 0.1}, 3.0, 0.0]\n' for i in range(65))
     path = scene_file(tmp_path, BASE + lights)
     assert run(["check", str(path)], capsys)[0] == 2
     assert run(["check", str(path), "--allow-large"], capsys)[0] == 0
@@ -143,6 +146,7 @@ def test_allow_large_lifts_the_limits(tmp_path, capsys, monkeypatch):
     out = tmp_path / "lit.exr"
     assert run(["render", str(path), "--allow-large", "--out", str(out)], capsys)[0] == 0
     from lightcheck.storage import read_exr
+
     assert np.isfinite(read_exr(out)).all()
 
 
@@ -161,12 +165,17 @@ def test_allowing_is_this_thread_only_and_never_the_environment(monkeypatch):
         inside.wait(10)
         beside.append(limits.lifted())
         done.set()
+
     thread = threading.Thread(target=other)
     thread.start()
     with limits.allowing(True):
         assert limits.lifted() and limits.ENV not in os.environ
-        child = subprocess.run([sys.executable, "-c", "from lightcheck.scenes import limits; "
-                                "print(limits.lifted())"], capture_output=True, text=True, check=True)
+        child = subprocess.run(
+            [sys.executable, "-c", "from lightcheck.scenes import limits; print(limits.lifted())"],
+            capture_output=True,
+            text=True,
+            check=True,
+        )
         assert child.stdout.strip() == "False"
         inside.set()
         assert done.wait(10)
@@ -178,19 +187,23 @@ def test_allowing_is_this_thread_only_and_never_the_environment(monkeypatch):
 
 # -- ranges the renderers need ---------------------------------------------------------
 
-@pytest.mark.parametrize("old, new, key", [
-    ("fov = 30.0", "fov = 1e-320", "camera.fov"),
-    ("radius = 0.5", "radius = 1e-320", "lights[0].radius"),
-    ('material = "red"', 'material = "red"\n[effects]\nmax_depth = 1099511627776', "effects.max_depth"),
-    ("fov = 30.0", 'fov = "32"', "camera.fov"),
-    ("target = [0.0, 0.0, 0.0]", "target = [true, false, 0]", "camera.target[0]"),
-    ('material = "red"', 'material = "red"\n[effects]\nshadows = "yes"', "effects.shadows"),
-    ("detail = 8", "detail = 1000000.0", "objects[0].detail"),
-    ("kd = [0.5, 0.1, 0.1]", "kd = [0.5, 0.1, nan]", "materials.red.kd[2]"),
-    ("radius = 0.5", "radius = 0.5\ncolor = [1e300, 1.0, 1.0]", "lights[0].color"),
-    ("eye = [0.0, 0.0, 5.0]", "eye = [0.0, 0.0, 1e31]", "camera.eye"),
-    ('material = "red"', 'material = "red"\n[local]\nclamp = 1', "local.clamp"),
-])
+
+@pytest.mark.parametrize(
+    "old, new, key",
+    [
+        ("fov = 30.0", "fov = 1e-320", "camera.fov"),
+        ("radius = 0.5", "radius = 1e-320", "lights[0].radius"),
+        ('material = "red"', 'material = "red"\n[effects]\nmax_depth = 1099511627776', "effects.max_depth"),
+        ("fov = 30.0", 'fov = "32"', "camera.fov"),
+        ("target = [0.0, 0.0, 0.0]", "target = [true, false, 0]", "camera.target[0]"),
+        ('material = "red"', 'material = "red"\n[effects]\nshadows = "yes"', "effects.shadows"),
+        ("detail = 8", "detail = 1000000.0", "objects[0].detail"),
+        ("kd = [0.5, 0.1, 0.1]", "kd = [0.5, 0.1, nan]", "materials.red.kd[2]"),
+        ("radius = 0.5", "radius = 0.5\ncolor = [1e300, 1.0, 1.0]", "lights[0].color"),
+        ("eye = [0.0, 0.0, 5.0]", "eye = [0.0, 0.0, 1e31]", "camera.eye"),
+        ('material = "red"', 'material = "red"\n[local]\nclamp = 1', "local.clamp"),
+    ],
+)
 def test_values_a_renderer_cannot_take(tmp_path, capsys, old, new, key):
     assert old in BASE
     refused(tmp_path, capsys, BASE.replace(old, new, 1), key)
@@ -204,6 +217,7 @@ def test_every_error_of_a_file_on_its_line(tmp_path, capsys):
 
 # -- files that break the parser -----------------------------------------------------------
 
+
 def test_500_deep_nesting(tmp_path, capsys):
     refused(tmp_path, capsys, BASE + "x = " + "[" * 500 + "]" * 500 + "\n", "nested too deeply")
 
@@ -215,10 +229,15 @@ def test_5001_digit_integer_names_file_line_and_key(tmp_path, capsys):
 
 def test_3_mb_values_give_short_lines(tmp_path, capsys):
     big = "a" * 3_000_000
-    refused(tmp_path, capsys, BASE.replace('material = "red"', f'material = "{big}"'),
-            "objects[0].material", "characters")
+    refused(
+        tmp_path,
+        capsys,
+        BASE.replace('material = "red"', f'material = "{big}"'),
+        "objects[0].material",
+        "characters",
+    )
     refused(tmp_path, capsys, BASE.replace('shape = "sphere"', f'shape = "{big}"'), "objects[0].shape")
-    refused(tmp_path, capsys, BASE + f'[materials.{big}]\nkd = 5\n', "materials.aaaa")
+    refused(tmp_path, capsys, BASE + f"[materials.{big}]\nkd = 5\n", "materials.aaaa")
 
 
 def test_invalid_utf8_names_the_file_and_check_goes_on(tmp_path, capsys):
@@ -240,16 +259,20 @@ def test_a_device_or_folder_as_scene_file(tmp_path, capsys):
 
 # -- --set ---------------------------------------------------------------------------------
 
-@pytest.mark.parametrize("assignment, expect", [
-    ("camera.eye.1=2", None),
-    ("lights.0.color.0=nan", "lights[0].color[0]"),
-    ("title.x=1", "title is a value"),
-    ("objects.99.material=x", "objects has 1 item(s), index 99"),
-    ("objects.first.material=x", "by index"),
-    ("camera..fov=3", "empty key part"),
-    ("=3", "KEY=VALUE"),
-    ("camera.fov=" + "[" * 600 + "]" * 600, "camera.fov"),
-])
+
+@pytest.mark.parametrize(
+    "assignment, expect",
+    [
+        ("camera.eye.1=2", None),
+        ("lights.0.color.0=nan", "lights[0].color[0]"),
+        ("title.x=1", "title is a value"),
+        ("objects.99.material=x", "objects has 1 item(s), index 99"),
+        ("objects.first.material=x", "by index"),
+        ("camera..fov=3", "empty key part"),
+        ("=3", "KEY=VALUE"),
+        ("camera.fov=" + "[" * 600 + "]" * 600, "camera.fov"),
+    ],
+)
 def test_set_cases(tmp_path, capsys, assignment, expect):
     path = scene_file(tmp_path, BASE)
     rc, lines = run(["render", str(path), "--set", assignment, "--out", str(tmp_path / "o.exr")], capsys)
@@ -275,10 +298,12 @@ def test_list_index_overrides_change_the_scene():
 
 # -- mesh files ------------------------------------------------------------------------------
 
+
 def test_an_unreadable_mesh_names_scene_file_and_key(tmp_path, capsys):
     (tmp_path / "broken.obj").write_text("v 0 0 0\nf 1 2 3 4 5\nthis is not obj\n")
-    path = scene_file(tmp_path, BASE.replace('shape = "sphere"\ndetail = 8',
-                                             'shape = "mesh"\nfile = "broken.obj"'))
+    path = scene_file(
+        tmp_path, BASE.replace('shape = "sphere"\ndetail = 8', 'shape = "mesh"\nfile = "broken.obj"')
+    )
     for renderer in ("local", "reference"):
         rc, lines = run(["render", str(path), "--renderer", renderer], capsys)
         assert rc == 2 and len(lines) == 1, lines
@@ -287,6 +312,7 @@ def test_an_unreadable_mesh_names_scene_file_and_key(tmp_path, capsys):
 
 
 # -- outputs ---------------------------------------------------------------------------------
+
 
 def _refuse_writes_in(folder, monkeypatch):
     """A read-only folder; root writes into one anyway, so refuse as the kernel would for a user."""
@@ -298,6 +324,7 @@ def _refuse_writes_in(folder, monkeypatch):
             if dir is not None and os.path.abspath(dir) == str(folder):
                 raise PermissionError(errno.EACCES, "Permission denied", str(dir))
             return real(*args, dir=dir, **kw)
+
         monkeypatch.setattr(tempfile, "mkstemp", mkstemp)
 
 

@@ -89,14 +89,21 @@ def test_kernel_interpolates_the_table():
         expected = np.array([brute_force(model, s, m) for m in mu[:3]])
         assert np.abs(got[:3] - expected).max() < 1.5e-3, (model, got[:3], expected)
         # and it is the linear interpolation of the stored table
-        assert np.allclose(got, np.interp(mu, np.linspace(0, 1, albedo.MU_SAMPLES),
-                                          albedo.table(model, s)), atol=2e-6)
+        assert np.allclose(
+            got, np.interp(mu, np.linspace(0, 1, albedo.MU_SAMPLES), albedo.table(model, s)), atol=2e-6
+        )
     # a per-point row and mu outside [0, 1] (clipped)
     got = albedo.lookup(tables, mi.UInt32([0, 1, 1]), mi.Float([-0.5, 1.5, 1.0]))
     dr.eval(got)
-    assert np.allclose(np.array(got), [albedo.table("phong", 32.0)[0],
-                                       albedo.table("blinn-phong", 200.0)[-1],
-                                       albedo.table("blinn-phong", 200.0)[-1]], atol=1e-6)
+    assert np.allclose(
+        np.array(got),
+        [
+            albedo.table("phong", 32.0)[0],
+            albedo.table("blinn-phong", 200.0)[-1],
+            albedo.table("blinn-phong", 200.0)[-1],
+        ],
+        atol=1e-6,
+    )
 
 
 def test_ambient_calibration_covers_models_and_shininess():
@@ -134,8 +141,9 @@ def test_the_ambient_null_test_fails_for_kd_plus_ks():
     for scale, z_fails in ((None, True), (1.02, False)):
         renderer = localmodel.Renderer(scene, spp=LOCAL_SPP)
         t = np.array(renderer.frame.arrays.albedo_tables)
-        renderer.frame.arrays = replace(renderer.frame.arrays, albedo_tables=mi.Float(
-            np.ones_like(t) if scale is None else t * scale))
+        renderer.frame.arrays = replace(
+            renderer.frame.arrays, albedo_tables=mi.Float(np.ones_like(t) if scale is None else t * scale)
+        )
         z, energy = _null_test(scene, renderer.render())
         assert z.passed != z_fails, z.describe()
         assert abs(energy - 1.0) > 0.015, energy

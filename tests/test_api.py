@@ -46,20 +46,27 @@ def test_the_readme_has_one_example_per_function():
 def test_the_readme_examples_run(tmp_path):
     small_copy("scenes/diffuse_sphere.toml", tmp_path)
     blocks = readme_api_examples()
-    script = "\n".join([
-        "import sys",
-        *blocks,
-        # what the examples promise, checked
-        "assert 'mitsuba' in sys.modules and __import__('mitsuba').variant() == 'llvm_ad_rgb'",
-        "assert local.dtype.name == 'float32' and local.shape == (48, 64, 3)",
-        "assert result.metrics is not None and result.local_info.timing is not None",
-        "assert ladder.rungs[0].name == 'physical' and ladder.rungs[-1].name == 'classic'",
-        "assert summary.index.is_file() and summary.index.name == 'index.html'",
-        "print('API-OK')",
-    ])
-    proc = subprocess.run([sys.executable, "-c", script], cwd=tmp_path, capture_output=True,
-                          text=True, timeout=300,
-                          env=dict(os.environ, LIGHTCHECK_CACHE=str(tmp_path / "cache")))
+    script = "\n".join(
+        [
+            "import sys",
+            *blocks,
+            # what the examples promise, checked
+            "assert 'mitsuba' in sys.modules and __import__('mitsuba').variant() == 'llvm_ad_rgb'",
+            "assert local.dtype.name == 'float32' and local.shape == (48, 64, 3)",
+            "assert result.metrics is not None and result.local_info.timing is not None",
+            "assert ladder.rungs[0].name == 'physical' and ladder.rungs[-1].name == 'classic'",
+            "assert summary.index.is_file() and summary.index.name == 'index.html'",
+            "print('API-OK')",
+        ]
+    )
+    proc = subprocess.run(
+        [sys.executable, "-c", script],
+        cwd=tmp_path,
+        capture_output=True,
+        text=True,
+        timeout=300,
+        env=dict(os.environ, LIGHTCHECK_CACHE=str(tmp_path / "cache")),
+    )
     assert proc.returncode == 0, proc.stderr[-3000:]
     assert "API-OK" in proc.stdout
     assert "SSIM" in proc.stdout and "physical" in proc.stdout
@@ -112,6 +119,9 @@ def test_a_bad_scene_is_the_one_line_scene_error(tmp_path):
 
     bad = tmp_path / "bad.toml"
     bad.write_text('title = "x"\n[camra]\n')
-    with pytest.raises(scenes.SceneError, match=r"bad.toml:2:2: camra: unknown key "
-                                                 r"\(did you mean 'camera'\?\)"):
+    with pytest.raises(
+        scenes.SceneError,
+        match=r"bad.toml:2:2: camra: unknown key "
+        r"\(did you mean 'camera'\?\)",
+    ):
         lightcheck.load(bad)

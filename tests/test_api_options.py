@@ -13,14 +13,17 @@ from lightcheck.scenes import SceneError
 from test_compare_cli import project  # noqa: F401  (the fixture: a.toml, b.toml, 24x18)
 
 
-@pytest.mark.parametrize("kwargs, line", [
-    ({"spp": 0}, "spp=0: must be >= 1"),
-    ({"spp": -3}, "spp=-3: must be >= 1"),
-    ({"spp": 2.5}, "spp=2.5: must be a whole number >= 1"),
-    ({"resolution": "big"}, "resolution='big': expected WIDTHxHEIGHT"),
-    ({"resolution": (0, 4)}, "resolution=(0, 4): width and height must be >= 1"),
-    ({"preset": "fancy"}, "preset='fancy': unknown preset; known: "),
-])
+@pytest.mark.parametrize(
+    "kwargs, line",
+    [
+        ({"spp": 0}, "spp=0: must be >= 1"),
+        ({"spp": -3}, "spp=-3: must be >= 1"),
+        ({"spp": 2.5}, "spp=2.5: must be a whole number >= 1"),
+        ({"resolution": "big"}, "resolution='big': expected WIDTHxHEIGHT"),
+        ({"resolution": (0, 4)}, "resolution=(0, 4): width and height must be >= 1"),
+        ({"preset": "fancy"}, "preset='fancy': unknown preset; known: "),
+    ],
+)
 @pytest.mark.parametrize("renderer", ["local", "reference"])
 def test_bad_options_are_one_line_errors(project, kwargs, line, renderer):
     with pytest.raises(InputError) as err:

@@ -20,9 +20,13 @@ import pytest
 ROOT = Path(__file__).resolve().parent.parent
 
 #: repository folder -> the installed package name (pyproject's package-dir)
-PACKAGES = {"lightcheck": "lightcheck", "scenes": "lightcheck.scenes",
-            "localmodel": "lightcheck.localmodel", "reference": "lightcheck.reference",
-            "glsl": "lightcheck.glsl"}
+PACKAGES = {
+    "lightcheck": "lightcheck",
+    "scenes": "lightcheck.scenes",
+    "localmodel": "lightcheck.localmodel",
+    "reference": "lightcheck.reference",
+    "glsl": "lightcheck.glsl",
+}
 
 #: the renderers: none of them may import another
 RENDERERS = ("lightcheck.localmodel", "lightcheck.reference", "lightcheck.glsl")
@@ -59,8 +63,18 @@ def floor(name: str) -> int:
         return 0
     if renderer_of(name):
         return 1
-    if inside(name, "lightcheck.cli", "lightcheck.lab", "lightcheck.pytest_plugin", "lightcheck.entry",
-              "lightcheck.__main__", "lightcheck.api") or name == "lightcheck":
+    if (
+        inside(
+            name,
+            "lightcheck.cli",
+            "lightcheck.lab",
+            "lightcheck.pytest_plugin",
+            "lightcheck.entry",
+            "lightcheck.__main__",
+            "lightcheck.api",
+        )
+        or name == "lightcheck"
+    ):
         return 4  # the package itself exposes the API (lightcheck.load ...)
     if inside(name, "lightcheck.report"):
         return 3
@@ -90,7 +104,7 @@ def imports_of(name: str, path: Path, known=MODULES) -> set[str]:
         elif isinstance(node, ast.ImportFrom):
             if node.level:
                 base = package.split(".")
-                base = base[:len(base) - (node.level - 1)]
+                base = base[: len(base) - (node.level - 1)]
                 mod = ".".join(base + ([node.module] if node.module else []))
             else:
                 mod = node.module or ""
@@ -109,11 +123,18 @@ GRAPH = {name: imports_of(name, path) for name, path in MODULES.items()}
 
 
 def test_the_walk_sees_the_packages():
-    assert {"lightcheck.result", "lightcheck.cli", "lightcheck.scenes.schema",
-            "lightcheck.localmodel.renderer", "lightcheck.reference.renderer"} <= set(MODULES)
+    assert {
+        "lightcheck.result",
+        "lightcheck.cli",
+        "lightcheck.scenes.schema",
+        "lightcheck.localmodel.renderer",
+        "lightcheck.reference.renderer",
+    } <= set(MODULES)
     assert "lightcheck.result" in GRAPH["lightcheck.compare"]
-    assert "lightcheck.scenes" in GRAPH["lightcheck.localmodel.renderer"] or \
-        "lightcheck.scenes.stage" in GRAPH["lightcheck.localmodel.renderer"]
+    assert (
+        "lightcheck.scenes" in GRAPH["lightcheck.localmodel.renderer"]
+        or "lightcheck.scenes.stage" in GRAPH["lightcheck.localmodel.renderer"]
+    )
 
 
 def test_no_import_circle():
@@ -123,7 +144,7 @@ def test_no_import_circle():
         state[node] = 1
         for nxt in sorted(GRAPH[node]):
             if state.get(nxt) == 1:
-                cycle = stack[stack.index(nxt):] + [nxt]
+                cycle = stack[stack.index(nxt) :] + [nxt]
                 pytest.fail("import circle: " + " -> ".join(cycle))
             if nxt not in state:
                 visit(nxt, stack + [nxt])
@@ -135,14 +156,22 @@ def test_no_import_circle():
 
 
 def test_nothing_imports_upward():
-    upward = [f"{a} (floor {floor(a)}) imports {b} (floor {floor(b)})"
-              for a, targets in GRAPH.items() for b in targets if floor(b) > floor(a)]
+    upward = [
+        f"{a} (floor {floor(a)}) imports {b} (floor {floor(b)})"
+        for a, targets in GRAPH.items()
+        for b in targets
+        if floor(b) > floor(a)
+    ]
     assert not upward, "\n".join(upward)
 
 
 def test_the_renderers_do_not_import_each_other():
-    crossing = [f"{a} imports {b}" for a, targets in GRAPH.items() for b in targets
-                if renderer_of(a) and renderer_of(b) and renderer_of(a) != renderer_of(b)]
+    crossing = [
+        f"{a} imports {b}"
+        for a, targets in GRAPH.items()
+        for b in targets
+        if renderer_of(a) and renderer_of(b) and renderer_of(a) != renderer_of(b)
+    ]
     assert not crossing, "\n".join(crossing)
 
 
@@ -153,10 +182,18 @@ def test_nothing_outside_tests_imports_tests():
     for path in files:
         tree = ast.parse(path.read_text(encoding="utf-8"))
         for node in ast.walk(tree):
-            names = ([a.name for a in node.names] if isinstance(node, ast.Import) else
-                     [node.module or ""] if isinstance(node, ast.ImportFrom) and not node.level else [])
-            offenders += [f"{path.relative_to(ROOT)} imports {n}" for n in names
-                          if n.split(".")[0] in test_modules | {"tests"}]
+            names = (
+                [a.name for a in node.names]
+                if isinstance(node, ast.Import)
+                else [node.module or ""]
+                if isinstance(node, ast.ImportFrom) and not node.level
+                else []
+            )
+            offenders += [
+                f"{path.relative_to(ROOT)} imports {n}"
+                for n in names
+                if n.split(".")[0] in test_modules | {"tests"}
+            ]
         if "sys.path" in path.read_text(encoding="utf-8") and '"tests"' in path.read_text(encoding="utf-8"):
             offenders.append(f"{path.relative_to(ROOT)} puts tests/ on sys.path")
     assert not offenders, "\n".join(offenders)

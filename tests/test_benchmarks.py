@@ -25,6 +25,7 @@ def test_rows_are_timed_in_interleaved_pairs_with_the_floor(monkeypatch):
         def run():
             log.append(name)
             return next(it)
+
         return run
 
     floor = bench_local.Row("aov", runner("aov", [10.0] * 100))
@@ -33,12 +34,34 @@ def test_rows_are_timed_in_interleaved_pairs_with_the_floor(monkeypatch):
     skipped = bench_local.Row("glsl", None, skipped="not importable")
     bench_local.measure(floor, [b, c, skipped], repeats=4)
     assert log[:3] == ["aov", "b", "c"]  # cold runs
-    assert log[3:] == ["aov", "aov", "aov", "b", "aov", "c",     # round 0: floor first
-                       "aov", "aov", "b", "aov", "c", "aov",     # round 1: row first
-                       "aov", "aov", "aov", "b", "aov", "c",
-                       "aov", "aov", "b", "aov", "c", "aov"]
+    assert log[3:] == [
+        "aov",
+        "aov",
+        "aov",
+        "b",
+        "aov",
+        "c",  # round 0: floor first
+        "aov",
+        "aov",
+        "b",
+        "aov",
+        "c",
+        "aov",  # round 1: row first
+        "aov",
+        "aov",
+        "aov",
+        "b",
+        "aov",
+        "c",
+        "aov",
+        "aov",
+        "b",
+        "aov",
+        "c",
+        "aov",
+    ]
     row = bench_local.row_dict(b)
-    assert row["ratio_to_aov"] == pytest.approx(2.75)           # median of 2, 3, 2.5, 4
+    assert row["ratio_to_aov"] == pytest.approx(2.75)  # median of 2, 3, 2.5, 4
     assert (row["ratio_q1"], row["ratio_q3"]) == pytest.approx((2.375, 3.25))
     assert row["pairs"] == 4 and row["cold_ms"] == 5.0 and row["warm_ms"] == 27.5
     assert bench_local.row_dict(c)["ratio_to_aov"] == pytest.approx(3.0)  # scaled per sample
@@ -60,18 +83,18 @@ def test_imprecise_rows_get_more_pairs_until_the_target(monkeypatch):
         def run():
             log.append(name)
             return next(it)
+
         return run
 
     floor = bench_local.Row("aov", runner("aov", [10.0]))
     steady = bench_local.Row("steady", runner("steady", [20.0]))
     noisy = bench_local.Row("noisy", runner("noisy", [10.0, 30.0, 12.0, 25.0]))
-    bench_local.measure(floor, [steady, noisy], repeats=4, target_se=0.01, budget_s=60.0,
-                        max_pairs=9)
-    assert len(steady.ratios) == 4 and len(floor.ratios) == 4   # exact: standard error 0
-    assert len(noisy.ratios) == 9                                # capped by max_pairs
+    bench_local.measure(floor, [steady, noisy], repeats=4, target_se=0.01, budget_s=60.0, max_pairs=9)
+    assert len(steady.ratios) == 4 and len(floor.ratios) == 4  # exact: standard error 0
+    assert len(noisy.ratios) == 9  # capped by max_pairs
     assert bench_local.relative_se(steady.ratios) == 0.0
     assert bench_local.relative_se(noisy.ratios) > 0.01
-    extra = log[3 + 2 * 3 * 4:]                                  # after cold runs and 4 rounds
+    extra = log[3 + 2 * 3 * 4 :]  # after cold runs and 4 rounds
     assert extra == ["aov", "noisy", "noisy", "aov"] * 2 + ["aov", "noisy"]
     assert bench_local.row_dict(noisy)["pairs"] == 9
 
@@ -102,9 +125,10 @@ def test_report_profile_runs_cold_then_warm(tmp_path):
     scene = tmp_path / "tiny.toml"
     scene.write_text(
         'title = "tiny"\n[camera]\neye = [0.0, 0.0, 5.0]\ntarget = [0.0, 0.0, 0.0]\nfov = 30.0\n'
-        'resolution = [16, 12]\nspp = 1\n[materials.m]\nkd = [0.5, 0.5, 0.5]\n'
+        "resolution = [16, 12]\nspp = 1\n[materials.m]\nkd = [0.5, 0.5, 0.5]\n"
         '[[objects]]\nshape = "sphere"\nmaterial = "m"\n[ambient]\ncolor = [0.2, 0.2, 0.2]\n'
-        '[[lights]]\ntype = "point"\nposition = [1.0, 2.0, 3.0]\ncolor = [4.0, 4.0, 4.0]\n')
+        '[[lights]]\ntype = "point"\nposition = [1.0, 2.0, 3.0]\ncolor = [4.0, 4.0, 4.0]\n'
+    )
     args = [str(scene), "--repeats", "1"]
     cold = report_profile.run_once(args, tmp_path / "cache", tmp_path / "out")
     warm = report_profile.run_once(args, tmp_path / "cache", tmp_path / "out")

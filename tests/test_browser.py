@@ -24,8 +24,14 @@ import pytest
 
 from report_helpers import RESOLUTION, build_once, cache_at
 
-ARGS = ["--no-sandbox", "--disable-gpu", "--disable-background-networking",
-        "--disable-component-update", "--no-first-run", "--disable-sync"]
+ARGS = [
+    "--no-sandbox",
+    "--disable-gpu",
+    "--disable-background-networking",
+    "--disable-component-update",
+    "--no-first-run",
+    "--disable-sync",
+]
 WIDTH, HEIGHT = (int(v) for v in RESOLUTION.split("x"))
 VIEWER = "#viewer-hostile"  # the card of report_helpers' own scene (hostile.toml)
 
@@ -33,9 +39,11 @@ VIEWER = "#viewer-hostile"  # the card of report_helpers' own scene (hostile.tom
 def chromium() -> str:
     path = shutil.which("chromium") or shutil.which("chromium-browser")
     if path is None:
-        pytest.fail("Chromium is not installed: the browser tests need it "
-                    "(as root: apt-get install -y chromium; scripts/bootstrap.sh installs it)",
-                    pytrace=False)
+        pytest.fail(
+            "Chromium is not installed: the browser tests need it "
+            "(as root: apt-get install -y chromium; scripts/bootstrap.sh installs it)",
+            pytrace=False,
+        )
     return path
 
 
@@ -62,8 +70,14 @@ class Page:
     def __init__(self, browser, url):
         self.page = browser.new_page(viewport={"width": 1280, "height": 1000}, device_scale_factor=1)
         self.problems = []
-        self.page.on("console", lambda m: self.problems.append(f"console.{m.type}: {m.text}")
-                     if m.type in ("error", "warning") else None)
+        self.page.on(
+            "console",
+            lambda m: (
+                self.problems.append(f"console.{m.type}: {m.text}")
+                if m.type in ("error", "warning")
+                else None
+            ),
+        )
         self.page.on("pageerror", lambda e: self.problems.append(f"page error: {e}"))
         self.page.on("requestfailed", lambda r: self.problems.append(f"request failed: {r.url}"))
         self.page.goto(url)
@@ -78,11 +92,14 @@ class Page:
     def pixels(self, selector: str) -> np.ndarray:
         """A canvas's pixels as ``H x W x 3`` uint8, read back with getImageData."""
         # read a copy (a canvas made for reading back), not the page's canvas itself
-        data = self.page.evaluate("""sel => { const c = document.querySelector(sel);
+        data = self.page.evaluate(
+            """sel => { const c = document.querySelector(sel);
             const copy = document.createElement('canvas'); copy.width = c.width; copy.height = c.height;
             const ctx = copy.getContext('2d', {willReadFrequently: true}); ctx.drawImage(c, 0, 0);
             const d = ctx.getImageData(0, 0, c.width, c.height);
-            return [d.width, d.height, Array.from(d.data)]; }""", selector)
+            return [d.width, d.height, Array.from(d.data)]; }""",
+            selector,
+        )
         w, h, flat = data
         return np.asarray(flat, dtype=np.uint8).reshape(h, w, 4)[..., :3]
 
@@ -120,8 +137,7 @@ def renders(built):
     from lightcheck.storage import read_exr
 
     path = built["scene"]
-    scene = scenes.with_overrides(scenes.load(path), {"camera.resolution": [WIDTH, HEIGHT]},
-                                  name=path.name)
+    scene = scenes.with_overrides(scenes.load(path), {"camera.resolution": [WIDTH, HEIGHT]}, name=path.name)
     report = json.loads((built["out"] / "report.json").read_text(encoding="utf-8"))
     entry = next(s for s in report["scenes"] if s["id"] == "hostile")
     exr = built["cache"] / "reference" / f"{entry['comparison']['reference']['key']}.exr"
@@ -227,7 +243,7 @@ def test_zoom_shows_single_pixels(page):
             if top < label["y"] + label["height"] and left < label["x"] + label["width"]:
                 continue  # under the "local model" label
             r0, c0 = int(np.ceil(top)) + 1, int(np.ceil(left)) + 1
-            block = shot[r0:r0 + zoom - 3, c0:c0 + zoom - 3]
+            block = shot[r0 : r0 + zoom - 3, c0 : c0 + zoom - 3]
             # nearest neighbour: one colour per image pixel, that of the canvas (no blur)
             assert (block == block[0, 0]).all(), f"image pixel ({j}, {i}) is not one colour on screen"
             assert np.abs(block[0, 0] - pixels[i, j]).max() <= 1, (i, j)
@@ -247,8 +263,11 @@ def test_the_readout_gives_the_linear_values(page, renders):
     brightest = tuple(int(v) for v in np.unravel_index(np.argmax(lum), lum.shape))
     for y, x in [brightest, (HEIGHT // 2 + 3, WIDTH // 2 - 5)]:
         stage = fig.locator(".stage").first
-        stage.evaluate("(s, xy) => { s.scrollLeft = Math.max(0, xy[0] * 8 - 100); "
-                       "s.scrollTop = Math.max(0, xy[1] * 8 - 100); }", [int(x), int(y)])
+        stage.evaluate(
+            "(s, xy) => { s.scrollLeft = Math.max(0, xy[0] * 8 - 100); "
+            "s.scrollTop = Math.max(0, xy[1] * 8 - 100); }",
+            [int(x), int(y)],
+        )
         box = fig.locator(".flip canvas.a").bounding_box()
         page.page.mouse.move(box["x"] + 8 * x + 4, box["y"] + 8 * y + 4)
         readout = fig.locator(".readout")

@@ -20,8 +20,10 @@ import pytest
 if mi.variant() is None:
     mi.set_variant("llvm_ad_rgb")
 if mi.variant().startswith("scalar"):
-    pytest.skip("these tests evaluate the BSDFs on wide Dr.Jit arrays: they need a JIT variant",
-                allow_module_level=True)
+    pytest.skip(
+        "these tests evaluate the BSDFs on wide Dr.Jit arrays: they need a JIT variant",
+        allow_module_level=True,
+    )
 
 from mitsuba.chi2 import BSDFAdapter, ChiSquareTest, SphericalDomain  # noqa: E402
 
@@ -37,6 +39,7 @@ HARD_COS_I = (1.0, 1e-7, 0.0, -1e-7)
 # --------------------------------------------------------------------------
 # helpers
 # --------------------------------------------------------------------------
+
 
 def load(model, kd, ks, s):
     return mi.load_dict(bsdfs.bsdf_dict(model, kd, ks, s))
@@ -146,14 +149,17 @@ BLINN_ALBEDO_MAX = 1.0753  # max_s blinn_albedo_normal(s) = 1.07520 at s = 8.76
 # API
 # --------------------------------------------------------------------------
 
+
 def test_register_idempotent_and_dict_form():
     assert bsdfs.register() == ("lc_phong", "lc_blinnphong")
     assert bsdfs.register() == ("lc_phong", "lc_blinnphong")
     d = bsdfs.bsdf_dict("blinn-phong", [0.5, 0.25, 0.125], 0.5, 40)
-    assert d == {"type": "lc_blinnphong",
-                 "kd": {"type": "rgb", "value": [0.5, 0.25, 0.125]},
-                 "ks": {"type": "rgb", "value": [0.5, 0.5, 0.5]},
-                 "shininess": 40.0}
+    assert d == {
+        "type": "lc_blinnphong",
+        "kd": {"type": "rgb", "value": [0.5, 0.25, 0.125]},
+        "ks": {"type": "rgb", "value": [0.5, 0.5, 0.5]},
+        "shininess": 40.0,
+    }
     assert bsdfs.bsdf_dict("phong", 0.1, 0.2, 3)["type"] == "lc_phong"
     with pytest.raises(ValueError):
         bsdfs.bsdf_dict("lambert", 0.1, 0.2, 3)
@@ -163,11 +169,14 @@ def test_register_idempotent_and_dict_form():
         bsdfs.bsdf_dict("phong", [0.1, 0.2], 0.2, 1.0)
 
 
-@pytest.mark.parametrize("kd", [
-    {"type": "rgb", "value": [0.5, 0.25, 0.125]},
-    mi.ScalarColor3f(0.5, 0.25, 0.125),
-    [0.5, 0.25, 0.125],
-])
+@pytest.mark.parametrize(
+    "kd",
+    [
+        {"type": "rgb", "value": [0.5, 0.25, 0.125]},
+        mi.ScalarColor3f(0.5, 0.25, 0.125),
+        [0.5, 0.25, 0.125],
+    ],
+)
 def test_load_dict_colour_forms(kd):
     b = mi.load_dict({"type": "lc_phong", "kd": kd, "ks": 0.0, "shininess": 10.0})
     v, _ = eval_pdf(b, [0, 0, 1], [0, 0, 1])
@@ -182,8 +191,14 @@ def test_load_dict_colour_forms(kd):
 
 
 def test_spatially_varying_texture_is_evaluated():
-    b = mi.load_dict({"type": "lc_blinnphong", "kd": {"type": "checkerboard"},
-                      "ks": {"type": "rgb", "value": [0.1, 0.1, 0.1]}, "shininess": 5.0})
+    b = mi.load_dict(
+        {
+            "type": "lc_blinnphong",
+            "kd": {"type": "checkerboard"},
+            "ks": {"type": "rgb", "value": [0.1, 0.1, 0.1]},
+            "shininess": 5.0,
+        }
+    )
     si = make_si([0, 0, 1], 2)
     si.uv = mi.Point2f([0.25, 0.75], [0.25, 0.25])
     v = b.eval(mi.BSDFContext(), si, mi.Vector3f(0, 0, 1)).numpy()
@@ -203,6 +218,7 @@ def test_traverse_exposes_kd_ks():
 # --------------------------------------------------------------------------
 # eval: closed form, reciprocity, one-sidedness
 # --------------------------------------------------------------------------
+
 
 def test_eval_phong_hand_computed():
     kd, ks, s = [0.5, 0.25, 0.1], [0.4, 0.3, 0.2], 10.0
@@ -236,8 +252,9 @@ def test_eval_blinn_hand_computed():
     np.testing.assert_allclose(v[:, 0], expect, rtol=2e-6)
     # normal incidence, normal exitance: N.H = 1
     v, _ = eval_pdf(b, [0, 0, 1], [0, 0, 1])
-    np.testing.assert_allclose(v[:, 0], [k / math.pi + q * 28 / (8 * math.pi) for k, q in zip(kd, ks)],
-                               rtol=2e-6)
+    np.testing.assert_allclose(
+        v[:, 0], [k / math.pi + q * 28 / (8 * math.pi) for k, q in zip(kd, ks)], rtol=2e-6
+    )
 
 
 @pytest.mark.parametrize("model", MODELS)
@@ -308,6 +325,7 @@ def test_component_selection_via_context():
 # robustness: no NaN / Inf, pdf > 0 where eval > 0
 # --------------------------------------------------------------------------
 
+
 @pytest.mark.parametrize("model", MODELS)
 @pytest.mark.parametrize("s", HARD_SHININESS)
 def test_hard_cases_finite(model, s):
@@ -315,8 +333,19 @@ def test_hard_cases_finite(model, s):
     kd, ks = 0.5, 0.5
     b = load(model, kd, ks, s)
     n = 1 << 14
-    special = np.array([[0, 0, 1], [1, 0, 0], [-1, 0, 0], [0, 1, 0], [-1, 0, 1e-7],
-                        [1, 0, 1e-7], [-1, 0, -1e-7], [0, 0, -1]], dtype=float).T
+    special = np.array(
+        [
+            [0, 0, 1],
+            [1, 0, 0],
+            [-1, 0, 0],
+            [0, 1, 0],
+            [-1, 0, 1e-7],
+            [1, 0, 1e-7],
+            [-1, 0, -1e-7],
+            [0, 0, -1],
+        ],
+        dtype=float,
+    ).T
     special /= np.linalg.norm(special, axis=0)
     wo = np.concatenate([random_dirs(n, rng, upper=False), special], axis=1)
     weight_bound = (kd + ks) * (2.0 if model == "phong" else 8.0) * 1.001
@@ -353,6 +382,7 @@ def test_pdf_positive_where_eval_positive(model, kd, ks, s):
 # --------------------------------------------------------------------------
 # estimator consistency
 # --------------------------------------------------------------------------
+
 
 @pytest.mark.parametrize("model", MODELS)
 @pytest.mark.parametrize("s", [0.0, 1.0, 50.0, 1e4])
@@ -393,6 +423,7 @@ def test_mc_matches_quadrature(model, s, deg):
 # chi-square test (mitsuba.chi2) of sample() against pdf()
 # --------------------------------------------------------------------------
 
+
 class CapDomain:
     """Spherical cap of half-angle acos(cos_min) around ``axis``, parameterized by
     (phi, cos alpha) about the axis: area preserving like SphericalDomain, but
@@ -425,6 +456,7 @@ class CapDomain:
             wo, w = sample_func(u)
             inside = self.frame.to_local(wo).z >= self.cos_min
             return dr.select(inside, wo, mi.Vector3f(self.axis)), dr.select(inside, w, 0.0)
+
         return f
 
 
@@ -451,16 +483,14 @@ def run_chi2(chi):
 def test_chi2_sphere(model, kd, ks, s, deg):
     d = bsdfs.bsdf_dict(model, kd, ks, s)
     sf, pf = BSDFAdapter(d["type"], d, wi=wi_at(deg))
-    run_chi2(ChiSquareTest(SphericalDomain(), sf, pf, sample_dim=3,
-                           sample_count=1_000_000, res=201, ires=8))
+    run_chi2(ChiSquareTest(SphericalDomain(), sf, pf, sample_dim=3, sample_count=1_000_000, res=201, ires=8))
 
 
 @pytest.mark.parametrize("model", MODELS)
 def test_chi2_sphere_high_shininess(model):
     d = bsdfs.bsdf_dict(model, 0.0, 1.0, 1000.0)
     sf, pf = BSDFAdapter(d["type"], d, wi=wi_at(45))
-    run_chi2(ChiSquareTest(SphericalDomain(), sf, pf, sample_dim=3,
-                           sample_count=2_000_000, res=401, ires=8))
+    run_chi2(ChiSquareTest(SphericalDomain(), sf, pf, sample_dim=3, sample_count=2_000_000, res=401, ires=8))
 
 
 @pytest.mark.parametrize("model", MODELS)
@@ -475,8 +505,7 @@ def test_chi2_cap_high_shininess(model, kd, ks, s, deg):
     dom = CapDomain(axis, math.cos(min(alpha, math.pi)))
     d = bsdfs.bsdf_dict(model, kd, ks, s)
     sf, pf = BSDFAdapter(d["type"], d, wi=wi)
-    run_chi2(ChiSquareTest(dom, dom.restrict(sf), pf, sample_dim=3,
-                           sample_count=1_000_000, res=128, ires=8))
+    run_chi2(ChiSquareTest(dom, dom.restrict(sf), pf, sample_dim=3, sample_count=1_000_000, res=128, ires=8))
 
 
 # --------------------------------------------------------------------------
@@ -541,21 +570,26 @@ def test_blinn_contract_normalization_exceeds_one_as_measured():
 # inside Mitsuba's integrators
 # --------------------------------------------------------------------------
 
+
 @pytest.mark.parametrize("model", MODELS)
 @pytest.mark.parametrize("integrator", [{"type": "direct"}, {"type": "path", "max_depth": 3}])
 def test_render_furnace_sphere(model, integrator):
-    scene = mi.load_dict({
-        "type": "scene",
-        "integrator": integrator,
-        "sensor": {"type": "perspective", "fov": 30.0, "fov_axis": "y",
-                   "to_world": mi.ScalarTransform4f().look_at(origin=[0, 0, 5], target=[0, 0, 0],
-                                                              up=[0, 1, 0]),
-                   "film": {"type": "hdrfilm", "width": 32, "height": 32,
-                            "rfilter": {"type": "box"}},
-                   "sampler": {"type": "independent", "sample_count": 64}},
-        "env": {"type": "constant", "radiance": {"type": "rgb", "value": [1.0, 1.0, 1.0]}},
-        "sphere": {"type": "sphere", "bsdf": bsdfs.bsdf_dict(model, 0.5, 0.5, 20.0)},
-    })
+    scene = mi.load_dict(
+        {
+            "type": "scene",
+            "integrator": integrator,
+            "sensor": {
+                "type": "perspective",
+                "fov": 30.0,
+                "fov_axis": "y",
+                "to_world": mi.ScalarTransform4f().look_at(origin=[0, 0, 5], target=[0, 0, 0], up=[0, 1, 0]),
+                "film": {"type": "hdrfilm", "width": 32, "height": 32, "rfilter": {"type": "box"}},
+                "sampler": {"type": "independent", "sample_count": 64},
+            },
+            "env": {"type": "constant", "radiance": {"type": "rgb", "value": [1.0, 1.0, 1.0]}},
+            "sphere": {"type": "sphere", "bsdf": bsdfs.bsdf_dict(model, 0.5, 0.5, 20.0)},
+        }
+    )
     img = np.array(mi.render(scene, seed=3))
     assert np.all(np.isfinite(img)) and np.all(img >= 0)
     centre = img[13:19, 13:19].mean()

@@ -49,8 +49,7 @@ def test_info_and_clear_touch_only_lightcheck_folders(tmp_path, monkeypatch, cap
     (root / "notes.txt").write_text("the user's own file, in a mistaken LIGHTCHECK_CACHE")
     data = info(capsys)
     assert data["chosen_by"] == "$LIGHTCHECK_CACHE" and data["exists"]
-    assert data["folders"]["reference"] == {**data["folders"]["reference"], "bytes": 1002,
-                                            "files": 2}
+    assert data["folders"]["reference"] == {**data["folders"]["reference"], "bytes": 1002, "files": 2}
     assert data["folders"]["cards"]["bytes"] == 500 and data["bytes"] == 1502
     assert data["files"] == 3  # notes.txt is not lightcheck's
     assert main(["cache", "info"]) == 0

@@ -56,7 +56,7 @@ def entry(tmp_path, monkeypatch):
 
 def _missing_keys(path):
     meta = json.loads(path.read_text())
-    del meta["integrator"], meta["spp"]       # the hash still matches the EXR
+    del meta["integrator"], meta["spp"]  # the hash still matches the EXR
     path.write_text(json.dumps(meta))
 
 
@@ -70,6 +70,7 @@ def _replace(content):
     def damage(path):
         path.unlink()
         path.write_bytes(content)
+
     return damage
 
 
@@ -106,8 +107,7 @@ DAMAGE = {
 JSON_ONLY = {"missing-keys": _missing_keys, "wrong-types": _wrong_types}
 
 
-CASES = [(which, how) for which in ("exr", "json") for how in DAMAGE] + \
-    [("json", how) for how in JSON_ONLY]
+CASES = [(which, how) for which in ("exr", "json") for how in DAMAGE] + [("json", how) for how in JSON_ONLY]
 
 
 @pytest.mark.parametrize("which, how", CASES)
@@ -129,7 +129,7 @@ def test_a_damaged_entry_is_rendered_again(entry, which, how, capsys):
 def test_never_more_than_the_recorded_size_is_read(entry, monkeypatch):
     scene, image, exr, meta_path = entry
     meta = json.loads(meta_path.read_text())
-    exr.write_bytes(exr.read_bytes() + b"\0" * 4096)     # longer than recorded
+    exr.write_bytes(exr.read_bytes() + b"\0" * 4096)  # longer than recorded
     assert cache.load(meta["key"]) is None
     reads = []
     real = diskcache.read_regular
@@ -153,6 +153,7 @@ def _unwritable(tmp_path, monkeypatch, how):
 
         def refuse(directory, suffix=""):
             raise PermissionError(errno.EACCES, "Permission denied", str(directory))
+
         monkeypatch.setattr(tempfiles, "new_file", refuse)
 
 
@@ -203,8 +204,13 @@ def test_a_cold_compare_works_under_a_4_gb_address_space(tmp_path):
     scene.write_text(SCENE)
     limit = 4 << 30
     env = dict(os.environ, LIGHTCHECK_CACHE=str(tmp_path / "cache"))
-    run = subprocess.run([sys.executable, "-c", _UNDER_LIMIT, str(limit), str(scene)],
-                         capture_output=True, text=True, env=env, timeout=300)
+    run = subprocess.run(
+        [sys.executable, "-c", _UNDER_LIMIT, str(limit), str(scene)],
+        capture_output=True,
+        text=True,
+        env=env,
+        timeout=300,
+    )
     assert run.returncode in (0, 1), run.stderr[-2000:]
     assert json.loads(run.stdout)["reference"]["cached"] is False
     assert list((tmp_path / "cache" / "reference").glob("*.exr"))  # the entry was written

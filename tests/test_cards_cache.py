@@ -70,8 +70,15 @@ def runs(tmp_path_factory):
 
     def run(name, paths, **kwargs):
         out[name] = root / name
-        build([str(p) for p in paths], out[name], progress=False, resolution=RESOLUTION,
-              variant=VARIANT, repeats=1, **kwargs)
+        build(
+            [str(p) for p in paths],
+            out[name],
+            progress=False,
+            resolution=RESOLUTION,
+            variant=VARIANT,
+            repeats=1,
+            **kwargs,
+        )
         return _report(out[name])
 
     with cache_at(cache):
@@ -85,8 +92,7 @@ def runs(tmp_path_factory):
         run("damaged", [a, b])
         run("repaired", [a, b])
         run("no_cache", [a], use_cache=False)
-    return {"root": root, "cache": cache, "out": out, "warm_before_change": warm,
-            "files": (a, b)}
+    return {"root": root, "cache": cache, "out": out, "warm_before_change": warm, "files": (a, b)}
 
 
 def test_a_warm_run_takes_every_scene_from_the_cache(runs):
@@ -101,8 +107,7 @@ def test_a_warm_run_takes_every_scene_from_the_cache(runs):
     for e in warm["scenes"]:
         assert e["timing_ms"]["local_renders"] == {"rendered": 0, "reused": 0}
         assert e["measured"]["timing_ms"]["ablation_ms"] > 0  # the measuring run's own times
-        assert e["measured"]["at"] == next(c for c in cold["scenes"]
-                                           if c["id"] == e["id"])["measured"]["at"]
+        assert e["measured"]["at"] == next(c for c in cold["scenes"] if c["id"] == e["id"])["measured"]["at"]
         assert e["comparison"]["reference"]["cached"] is True
 
 
@@ -116,10 +121,14 @@ def test_the_cached_entries_equal_the_measured_ones(runs):
 def test_every_image_of_a_cached_card_is_in_the_report(runs):
     folder = runs["out"]["warm"]
     report = _report(folder)
-    cold_files = sorted(p.relative_to(runs["out"]["cold"]).as_posix()
-                        for p in (runs["out"]["cold"] / "scenes").rglob("*") if p.is_file())
-    warm_files = sorted(p.relative_to(folder).as_posix()
-                        for p in (folder / "scenes").rglob("*") if p.is_file())
+    cold_files = sorted(
+        p.relative_to(runs["out"]["cold"]).as_posix()
+        for p in (runs["out"]["cold"] / "scenes").rglob("*")
+        if p.is_file()
+    )
+    warm_files = sorted(
+        p.relative_to(folder).as_posix() for p in (folder / "scenes").rglob("*") if p.is_file()
+    )
     assert warm_files == cold_files
     for entry in report["scenes"]:
         for rel in entry["images"].values():
@@ -142,8 +151,9 @@ def test_a_damaged_entry_is_measured_again_and_replaced(runs):
     damaged, repaired = _report(runs["out"]["damaged"]), _report(runs["out"]["repaired"])
     assert _from_cache(damaged) == {"left": False, "right": True}
     assert _from_cache(repaired) == {"left": True, "right": True}
-    record = json.loads((_entry_dir(runs["cache"], repaired, "left") / cards_cache.RECORD)
-                        .read_text(encoding="utf-8"))
+    record = json.loads(
+        (_entry_dir(runs["cache"], repaired, "left") / cards_cache.RECORD).read_text(encoding="utf-8")
+    )
     assert record["key"] == _entry_dir(runs["cache"], repaired, "left").name
 
 
@@ -189,8 +199,9 @@ def test_the_key_follows_content_options_and_code(runs, tmp_path, monkeypatch):
     options = cards_cache.Options(VARIANT, 1, RESOLUTION, False)
 
     def key_of(path, opts=options, card_id="left"):
-        scene = scenes.with_overrides(scenes.load(path), {"camera.resolution": list(RESOLUTION)},
-                                      name=Path(path).name)
+        scene = scenes.with_overrides(
+            scenes.load(path), {"camera.resolution": list(RESOLUTION)}, name=Path(path).name
+        )
         return cards_cache.key(scene, Path(path), card_id, opts)
 
     with cache_at(runs["cache"]):
@@ -243,9 +254,13 @@ _WRITER = textwrap.dedent("""
 
 def _writer(cache: Path, k: str, images: Path, record: Path, mode: str):
     env = dict(os.environ, LIGHTCHECK_CACHE=str(cache))
-    return subprocess.Popen([sys.executable, "-c", _WRITER, k, "right", str(images), mode,
-                             str(record)], env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                            text=True)
+    return subprocess.Popen(
+        [sys.executable, "-c", _WRITER, k, "right", str(images), mode, str(record)],
+        env=env,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
 
 
 def _source_entry(runs, tmp_path) -> tuple[str, Path, Path]:
@@ -295,9 +310,12 @@ def test_charts_drawn_once_are_savefigs_pixels(runs, tmp_path):
 
     entry = _report(runs["out"]["cold"])["scenes"][0]
     points = [accuracy.Point(**p) for p in entry["accuracy"]["points"]]
-    draws = {"ablation": lambda path: charts.ablation_chart(entry["ablation"]["rungs"], path, "t"),
-             "accuracy": lambda path: charts.accuracy_chart(points, path, "accuracy of a scene",
-                                                            entry["accuracy"]["matching_cost"])}
+    draws = {
+        "ablation": lambda path: charts.ablation_chart(entry["ablation"]["rungs"], path, "t"),
+        "accuracy": lambda path: charts.accuracy_chart(
+            points, path, "accuracy of a scene", entry["accuracy"]["matching_cost"]
+        ),
+    }
     for name, draw in draws.items():
         draw(tmp_path / f"{name}-once.png")
         real_save = charts.save

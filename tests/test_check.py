@@ -59,32 +59,36 @@ def test_the_path_as_given_and_the_line_and_column_of_the_key(project, capsys):
     (project / "scenes" / "a.toml").write_text(text)
     rc, lines, _ = check(["scenes/a.toml"], capsys)
     assert rc == 2
-    assert lines == [f"scenes/a.toml:{line_of(text, 'cutoff')}:1: lights[0].cutoff: must be in "
-                     "(0, 90] (at least 0.001 degrees)"]
+    assert lines == [
+        f"scenes/a.toml:{line_of(text, 'cutoff')}:1: lights[0].cutoff: must be in "
+        "(0, 90] (at least 0.001 degrees)"
+    ]
     # a missing key: its table's header (the column of its name)
     (project / "scenes" / "b.toml").write_text(SCENE.replace("fov = 40\n", ""))
     rc, lines, _ = check(["scenes/b.toml"], capsys)
-    assert lines == [f"scenes/b.toml:{line_of(SCENE, '[camera]')}:2: camera.fov: required key "
-                     "is missing"]
+    assert lines == [f"scenes/b.toml:{line_of(SCENE, '[camera]')}:2: camera.fov: required key is missing"]
     # invalid TOML: tomllib's own line and column
     (project / "scenes" / "c.toml").write_text(SCENE.replace("[camera]", "[camera"))
     rc, lines, _ = check(["scenes/c.toml"], capsys)
     assert rc == 2 and lines[0].startswith("scenes/c.toml:3:8: invalid TOML: "), lines
 
 
-@pytest.mark.parametrize("text, key, where", [
-    # a multi-line array: the line of its key, not of its closing bracket
-    ('title = "t"\n[camera]\neye = [\n  0,\n  0,\n  5]\nfov = 1\n', "camera.eye", (3, 1)),
-    ('title = "t"\n[camera]\neye = [\n  0,\n  0,\n  5]\nfov = 1\n', "camera.fov", (7, 1)),
-    # an inline table, a dotted key, a quoted key, an indented key, a later array item
-    ('camera = { eye = [0, 0, 5], fov = 3 }\n', "camera.fov", (1, 29)),
-    ('camera.fov = 3\n', "camera.fov", (1, 8)),
-    ('[materials."red"]\n  kd = 1\n', "materials.red.kd", (2, 3)),
-    ('[[lights]]\ntype = "a"\n[[lights]]\ntype = "b"\ncutoff = 3\n', "lights[1].cutoff", (5, 1)),
-    ('[[lights]]\ntype = "a"\n[[lights]]\ntype = "b"\n', "lights[1].cutoff", (3, 3)),
-    # nothing of the path in the file: no position
-    ('title = "t"\n', "camera.fov", None),
-])
+@pytest.mark.parametrize(
+    "text, key, where",
+    [
+        # a multi-line array: the line of its key, not of its closing bracket
+        ('title = "t"\n[camera]\neye = [\n  0,\n  0,\n  5]\nfov = 1\n', "camera.eye", (3, 1)),
+        ('title = "t"\n[camera]\neye = [\n  0,\n  0,\n  5]\nfov = 1\n', "camera.fov", (7, 1)),
+        # an inline table, a dotted key, a quoted key, an indented key, a later array item
+        ("camera = { eye = [0, 0, 5], fov = 3 }\n", "camera.fov", (1, 29)),
+        ("camera.fov = 3\n", "camera.fov", (1, 8)),
+        ('[materials."red"]\n  kd = 1\n', "materials.red.kd", (2, 3)),
+        ('[[lights]]\ntype = "a"\n[[lights]]\ntype = "b"\ncutoff = 3\n', "lights[1].cutoff", (5, 1)),
+        ('[[lights]]\ntype = "a"\n[[lights]]\ntype = "b"\n', "lights[1].cutoff", (3, 3)),
+        # nothing of the path in the file: no position
+        ('title = "t"\n', "camera.fov", None),
+    ],
+)
 def test_locate_finds_keys_in_the_layouts_of_toml(text, key, where):
     assert locate.position(text, key) == where
 
@@ -98,15 +102,19 @@ def test_check_a_folder_takes_the_scenes_under_it(project, capsys):
     (project / "scenes" / "notes.toml").write_text('title = "no scene tables"\n')
     rc, lines, out = check(["scenes"], capsys)
     assert rc == 2
-    assert lines == [f"scenes/deeper/bad.toml:{line_of(bad, 'spotlight')}:1: lights[0].type: "
-                     "'spotlight' is not a light type (directional, point, spot, area); "
-                     "did you mean 'spot'?"]
+    assert lines == [
+        f"scenes/deeper/bad.toml:{line_of(bad, 'spotlight')}:1: lights[0].type: "
+        "'spotlight' is not a light type (directional, point, spot, area); "
+        "did you mean 'spot'?"
+    ]
     (project / "scenes" / "deeper" / "bad.toml").unlink()
     rc, lines, out = check(["scenes/"], capsys)
     assert rc == 0 and out.strip() == "1 scene file(s) OK" and lines == []
     (project / "empty").mkdir()
     rc, lines, _ = check(["empty"], capsys)
-    assert rc == 2 and lines == ["empty: no scene files (*.toml) or assets (.gltf, .glb, .obj) in this folder"]
+    assert rc == 2 and lines == [
+        "empty: no scene files (*.toml) or assets (.gltf, .glb, .obj) in this folder"
+    ]
 
 
 def test_report_of_a_folder_loads_the_scenes_under_it(project, capsys):
@@ -115,8 +123,9 @@ def test_report_of_a_folder_loads_the_scenes_under_it(project, capsys):
     (project / "scenes" / "bad.toml").write_text(SCENE.replace("fov = 40", "fov = 400"))
     rc = main(["report", "scenes", "--out", str(project / "out"), "--quiet"])
     err = capsys.readouterr().err.strip()
-    assert rc == 2 and err.startswith(f"lightcheck: scenes/bad.toml:{line_of(SCENE, 'fov')}:1: "
-                                      "camera.fov: "), err
+    assert rc == 2 and err.startswith(
+        f"lightcheck: scenes/bad.toml:{line_of(SCENE, 'fov')}:1: camera.fov: "
+    ), err
     assert not (project / "out").exists()
 
 
@@ -153,33 +162,60 @@ def test_json_gives_one_record_per_file(project, capsys):
     rc, lines, out = check(["--json", "scenes"], capsys)
     records = [json.loads(line) for line in out.splitlines()]
     assert rc == 2 and lines == []
-    assert [r["file"] for r in records] == ["scenes/bad.toml", "scenes/bright.toml",
-                                             "scenes/good.toml"]
+    assert [r["file"] for r in records] == ["scenes/bad.toml", "scenes/bright.toml", "scenes/good.toml"]
     assert [r["ok"] for r in records] == [False, True, True]
     error = records[0]["errors"][0]
     assert (error["line"], error["column"], error["key"]) == (line_of(SCENE, "fov"), 1, "camera.fvo")
     assert error["message"].startswith("unknown key (did you mean 'fov'?)")
     warning = records[1]["warnings"][0]
     assert warning["key"] == "materials.clay" and warning["line"] == line_of(bright, "[materials")
-    assert records[2] == {"file": "scenes/good.toml", "ok": True, "errors": [], "warnings": [],
-                          "glsl": "none"}
+    assert records[2] == {
+        "file": "scenes/good.toml",
+        "ok": True,
+        "errors": [],
+        "warnings": [],
+        "glsl": "none",
+    }
 
 
-@pytest.mark.parametrize("old, new, expect", [
-    ('type = "spot"', 'type = "spotlight"', "lights[0].type: 'spotlight' is not a light type "
-     "(directional, point, spot, area); did you mean 'spot'?"),
-    ('type = "spot"\n', '', "lights[0].type: required key is missing (one of directional, point, "
-     "spot, area)"),
-    ("resolution = [32, 24]", "resolution = [32, 24, 3]",
-     "camera.resolution: wants an array [width, height], two integers; got 3 item(s)"),
-    ('material = "clay"', 'material = "clay"\nscale = 1.0',
-     "objects[0].scale: wants an array [x, y, z]; got a number: write [1.0, 1.0, 1.0]"),
-    ('material = "clay"', 'material = "clay"\nrotate = [0, 1, 0]',
-     "objects[0].rotate: wants an array [x, y, z, degrees], an axis and an angle; got 3 item(s)"),
-    ("fov = 40", "fvo = 40", "camera.fvo: unknown key (did you mean 'fov'?)"),
-    ('shape = "sphere"', 'shape = "sphear"', "objects[0].shape: 'sphear' is not an allowed value "
-     "(sphere, cube, plane, cylinder, torus, pawn, mesh); did you mean 'sphere'?"),
-])
+@pytest.mark.parametrize(
+    "old, new, expect",
+    [
+        (
+            'type = "spot"',
+            'type = "spotlight"',
+            "lights[0].type: 'spotlight' is not a light type "
+            "(directional, point, spot, area); did you mean 'spot'?",
+        ),
+        (
+            'type = "spot"\n',
+            "",
+            "lights[0].type: required key is missing (one of directional, point, spot, area)",
+        ),
+        (
+            "resolution = [32, 24]",
+            "resolution = [32, 24, 3]",
+            "camera.resolution: wants an array [width, height], two integers; got 3 item(s)",
+        ),
+        (
+            'material = "clay"',
+            'material = "clay"\nscale = 1.0',
+            "objects[0].scale: wants an array [x, y, z]; got a number: write [1.0, 1.0, 1.0]",
+        ),
+        (
+            'material = "clay"',
+            'material = "clay"\nrotate = [0, 1, 0]',
+            "objects[0].rotate: wants an array [x, y, z, degrees], an axis and an angle; got 3 item(s)",
+        ),
+        ("fov = 40", "fvo = 40", "camera.fvo: unknown key (did you mean 'fov'?)"),
+        (
+            'shape = "sphere"',
+            'shape = "sphear"',
+            "objects[0].shape: 'sphear' is not an allowed value "
+            "(sphere, cube, plane, cylinder, torus, pawn, mesh); did you mean 'sphere'?",
+        ),
+    ],
+)
 def test_errors_in_plain_words(project, capsys, old, new, expect):
     assert old in SCENE
     (project / "s.toml").write_text(SCENE.replace(old, new, 1))
@@ -194,8 +230,10 @@ def test_locate_bisects_a_long_file(monkeypatch):
     """A scene of 4000 lines is located in a few dozen parses, not one per line."""
     import tomllib
 
-    text = SCENE + "".join(f'[[objects]]\nshape = "sphere"\nmaterial = "clay"\n'
-                           f'translate = [\n  {i},\n  0,\n  0]\n' for i in range(570))
+    text = SCENE + "".join(
+        f'[[objects]]\nshape = "sphere"\nmaterial = "clay"\ntranslate = [\n  {i},\n  0,\n  0]\n'
+        for i in range(570)
+    )
     text += '[[objects]]\nshape = "sphere"\nmaterial = "nope"\n'
     calls = []
     real = tomllib.loads
@@ -204,5 +242,7 @@ def test_locate_bisects_a_long_file(monkeypatch):
     assert len(text.splitlines()) > 4000
     assert where == (len(text.splitlines()), 1) and len(calls) < 60, len(calls)
     calls.clear()
-    assert locate.position(text, "objects[300].translate") == (
-        text.splitlines().index("  299,"), 1) and len(calls) < 60  # SCENE has objects[0]
+    assert (
+        locate.position(text, "objects[300].translate") == (text.splitlines().index("  299,"), 1)
+        and len(calls) < 60
+    )  # SCENE has objects[0]

@@ -93,13 +93,14 @@ def interior(obj_id: np.ndarray) -> np.ndarray:
     h, w = obj_id.shape
     for dy in (-1, 0, 1):
         for dx in (-1, 0, 1):
-            ok &= pad[1 + dy:1 + dy + h, 1 + dx:1 + dx + w] == obj_id
+            ok &= pad[1 + dy : 1 + dy + h, 1 + dx : 1 + dx + w] == obj_id
     return ok
 
 
 @pytest.fixture(scope="module")
 def scene():
     from lightcheck import scenes
+
     return scenes.loads(SCENE, name="classic_glsl.toml")
 
 
@@ -111,12 +112,15 @@ def test_classic_matches_the_lecture_shaders(scene, shading):
     classic = replace(PRESETS["classic"], shading=shading)
     local = localmodel.Renderer(scene, config=classic).render().astype(np.float64)
     diff = np.abs(local - gl).max(axis=-1)[mask]
-    assert gl[mask].mean() > 0.1                          # something is lit
+    assert gl[mask].mean() > 0.1  # something is lit
     naive = localmodel.Renderer(scene, config=replace(PRESETS["naive"], shading=shading)).render()
     # the mistakes show on the squashed, rotated sphere (the floor's normals survive them)
     naive_diff = np.abs(naive - gl).max(axis=-1)[mask & (obj_id == 0)]
-    RESULTS[shading] = {"median": float(np.median(diff)), "p95": float(np.percentile(diff, 95)),
-                        "naive_median": float(np.median(naive_diff))}
+    RESULTS[shading] = {
+        "median": float(np.median(diff)),
+        "p95": float(np.percentile(diff, 95)),
+        "naive_median": float(np.median(naive_diff)),
+    }
     print(shading, RESULTS[shading])
     assert np.median(diff) < 1e-3, RESULTS[shading]
     assert np.median(naive_diff) > 10 * max(np.median(diff), 1e-3), RESULTS[shading]

@@ -61,8 +61,10 @@ def test_render_png_and_exr(scene_file, tmp_path, capsys):
 
 
 def test_render_stats_is_one_json_object(scene_file, capsys):
-    assert main(["render", str(scene_file), "--stats", "--repeats", "2",
-                 "--resolution", "20x10", "--spp", "1"]) == 0
+    assert (
+        main(["render", str(scene_file), "--stats", "--repeats", "2", "--resolution", "20x10", "--spp", "1"])
+        == 0
+    )
     stats = json.loads(capsys.readouterr().out)
     assert stats["resolution"] == [20, 10] and stats["spp"] == 1
     assert stats["cold_ms"] > 0 and stats["warm_ms"] > 0 and len(stats["warm_runs_ms"]) == 2
@@ -73,8 +75,11 @@ def test_presets_and_overrides_change_the_image(scene_file, tmp_path):
     import mitsuba as mi
 
     outs = {}
-    for name, extra in {"classic": ["--preset", "classic"], "physical": ["--preset", "physical"],
-                        "flat": ["--preset", "physical", "--set", "local.shading=flat"]}.items():
+    for name, extra in {
+        "classic": ["--preset", "classic"],
+        "physical": ["--preset", "physical"],
+        "flat": ["--preset", "physical", "--set", "local.shading=flat"],
+    }.items():
         assert main(["render", str(scene_file), "--out", str(tmp_path / f"{name}.exr"), *extra]) == 0
         outs[name] = np.array(mi.Bitmap(str(tmp_path / f"{name}.exr")))
     assert outs["classic"].max() <= 1.0 + 1e-6  # the classic preset clamps
@@ -105,8 +110,9 @@ def test_check_prints_one_line_per_bad_file(scene_file, tmp_path, capsys):
     assert main(["check", str(scene_file), str(bad1), str(bad2)]) == 2
     lines = capsys.readouterr().err.strip().splitlines()
     assert len(lines) == 2
-    assert lines[0] == (f"{bad1}:18:1: lights[0].type: 'laser' is not a light type "
-                        "(directional, point, spot, area)")
+    assert lines[0] == (
+        f"{bad1}:18:1: lights[0].type: 'laser' is not a light type (directional, point, spot, area)"
+    )
     assert re.fullmatch(rf"{re.escape(str(bad2))}:\d+:1: expect.unknown: unknown key", lines[1])
 
 
@@ -127,18 +133,25 @@ def test_check_warnings_go_to_stderr_and_typos_get_a_hint(scene_file, tmp_path, 
 def test_compare_json_artefacts_and_threshold_exit(scene_file, tmp_path, capsys, monkeypatch):
     monkeypatch.setenv("LIGHTCHECK_CACHE", str(tmp_path / "cache"))
     out = tmp_path / "cmp"
-    assert main(["compare", str(scene_file), "--json", "--out", str(out),
-                 "--preset", "physical"]) == 0
+    assert main(["compare", str(scene_file), "--json", "--out", str(out), "--preset", "physical"]) == 0
     result = json.loads(capsys.readouterr().out)
     assert result["passed"] and result["metrics"]["ssim"] > 0.999
     assert result["reference"]["integrator"] == "lc_direct"
-    for name in ("local.exr", "reference.exr", "diff.png", "ssim.png", "flip.png", "local.png",
-                 "reference.png"):
+    for name in (
+        "local.exr",
+        "reference.exr",
+        "diff.png",
+        "ssim.png",
+        "flip.png",
+        "local.png",
+        "reference.png",
+    ):
         assert (out / name).stat().st_size > 0
     assert "compare" not in capsys.readouterr().err  # no progress bar under --json
     # a threshold that cannot hold fails with exit code 1, and the cache is used
-    assert main(["compare", str(scene_file), "--json", "--set", "expect.flip=0.0",
-                 "--preset", "classic"]) == 1
+    assert (
+        main(["compare", str(scene_file), "--json", "--set", "expect.flip=0.0", "--preset", "classic"]) == 1
+    )
     result = json.loads(capsys.readouterr().out)
     assert not result["passed"] and result["reference"]["cached"]
 
@@ -146,8 +159,9 @@ def test_compare_json_artefacts_and_threshold_exit(scene_file, tmp_path, capsys,
 def test_no_traceback_from_the_console_script(tmp_path):
     bad = tmp_path / "bad.toml"
     bad.write_text("title = 'x'\n[camera]\n")
-    proc = subprocess.run([sys.executable, "-m", "lightcheck.cli", "render", str(bad)],
-                          capture_output=True, text=True)
+    proc = subprocess.run(
+        [sys.executable, "-m", "lightcheck.cli", "render", str(bad)], capture_output=True, text=True
+    )
     assert proc.returncode == 2
     assert "Traceback" not in proc.stderr and len(proc.stderr.strip().splitlines()) == 1
 
@@ -155,10 +169,12 @@ def test_no_traceback_from_the_console_script(tmp_path):
 def test_variant_before_or_after_the_subcommand_and_refused_variants(scene_file, capsys):
     from lightcheck.cli import build_parser
 
-    assert build_parser().parse_args(["render", "x.toml", "--variant", "cuda_ad_rgb"]).variant \
-        == "cuda_ad_rgb"
-    assert build_parser().parse_args(["--variant", "cuda_ad_rgb", "render", "x.toml"]).variant \
-        == "cuda_ad_rgb"
+    assert (
+        build_parser().parse_args(["render", "x.toml", "--variant", "cuda_ad_rgb"]).variant == "cuda_ad_rgb"
+    )
+    assert (
+        build_parser().parse_args(["--variant", "cuda_ad_rgb", "render", "x.toml"]).variant == "cuda_ad_rgb"
+    )
     assert build_parser().parse_args(["render", "x.toml"]).variant is None
     for variant in ("scalar_rgb", "llvm_ad_spectral", "no_such_variant"):
         assert main(["render", str(scene_file), "--variant", variant]) == 3
@@ -174,13 +190,17 @@ def test_cuda_without_a_gpu_is_exit_3_and_one_line(scene_file, capsys):
         pytest.skip("this machine has a CUDA device (tests/device_check.py runs cuda_ad_rgb there)")
     assert main(["render", str(scene_file), "--variant", "cuda_ad_rgb"]) == 3
     err = capsys.readouterr().err.strip()
-    assert err == ("lightcheck: Dr.Jit found no CUDA device: cuda_ad_rgb needs an NVIDIA GPU and "
-                   "its driver; use --variant llvm_ad_rgb")
+    assert err == (
+        "lightcheck: Dr.Jit found no CUDA device: cuda_ad_rgb needs an NVIDIA GPU and "
+        "its driver; use --variant llvm_ad_rgb"
+    )
 
 
 def test_version_and_python_dash_m():
-    for cmd in ([sys.executable, "-m", "lightcheck", "--version"],
-                [sys.executable, "-m", "lightcheck.cli", "--version"]):
+    for cmd in (
+        [sys.executable, "-m", "lightcheck", "--version"],
+        [sys.executable, "-m", "lightcheck.cli", "--version"],
+    ):
         proc = subprocess.run(cmd, capture_output=True, text=True, timeout=60)
         assert proc.returncode == 0, proc.stderr
         assert proc.stdout.startswith("lightcheck 0.1.0 (mitsuba 3.") and "drjit 1." in proc.stdout
@@ -200,20 +220,22 @@ def test_render_without_out_says_nothing_was_written(scene_file, capsys):
     assert main(["render", str(scene_file)]) == 0
     captured = capsys.readouterr()
     assert captured.out == ""
-    assert captured.err.strip() == ("lightcheck: rendered 40x30 with local; nothing written "
-                                    "(--out FILE.exr or .png writes the image, --stats prints "
-                                    "its figures)")
+    assert captured.err.strip() == (
+        "lightcheck: rendered 40x30 with local; nothing written "
+        "(--out FILE.exr or .png writes the image, --stats prints "
+        "its figures)"
+    )
 
 
-def test_ablate_out_writes_each_rung_and_the_table_explains(scene_file, tmp_path, capsys,
-                                                            monkeypatch):
+def test_ablate_out_writes_each_rung_and_the_table_explains(scene_file, tmp_path, capsys, monkeypatch):
     monkeypatch.setenv("LIGHTCHECK_CACHE", str(tmp_path / "cache"))
     import sys
 
     monkeypatch.setattr(sys.stderr, "isatty", lambda: True)  # a terminal: the bar shows
     out = tmp_path / "ladder"
-    assert main(["ablate", str(scene_file), "--out", str(out), "--repeats", "1",
-                 "--resolution", "32x24"]) == 0
+    assert (
+        main(["ablate", str(scene_file), "--out", str(out), "--repeats", "1", "--resolution", "32x24"]) == 0
+    )
     captured = capsys.readouterr()
     lines = captured.out.splitlines()
     header = next(line for line in lines if line.startswith("rung "))
@@ -224,12 +246,13 @@ def test_ablate_out_writes_each_rung_and_the_table_explains(scene_file, tmp_path
     assert any(line.startswith("    drops: ") for line in lines)
     assert "ablate" in captured.err  # the progress bar, on stderr
     explained = lines.index(next(line for line in lines if line.startswith("-- the approximations'")))
-    names = [line for line in lines[explained + 1:] if line and not line.startswith(("    ", "--", "wrote "))]
-    names = names[:names.index("classic") + 1]  # the approximations' ladder ends with classic
+    names = [
+        line for line in lines[explained + 1 :] if line and not line.startswith(("    ", "--", "wrote "))
+    ]
+    names = names[: names.index("classic") + 1]  # the approximations' ladder ends with classic
     images = sorted(p.name for p in out.glob("[0-9][0-9]-*.png"))
     assert len(images) == len(names) >= 3 and images[0] == "00-physical.png", (images, names)
     assert (out / "00-physical.exr").is_file() and (out / "reference.exr").is_file()
-    assert main(["ablate", str(scene_file), "--json", "--repeats", "1",
-                 "--resolution", "32x24"]) == 0
+    assert main(["ablate", str(scene_file), "--json", "--repeats", "1", "--resolution", "32x24"]) == 0
     captured = capsys.readouterr()
     assert json.loads(captured.out)["rungs"][0]["name"] == "physical" and captured.err == ""

@@ -23,6 +23,7 @@ def _nan_render(monkeypatch):
         image = np.full((h, w, 3), 0.5, np.float32)
         image[0, :3] = [np.nan, np.inf, -np.inf]
         return renderers.RenderResult(image)
+
     monkeypatch.setattr(renderers, "render", render)
 
 
@@ -51,8 +52,9 @@ def _one_line(capsys) -> str:
     return err[0]
 
 
-@pytest.mark.parametrize("index, shown", [("\u00b2", "'\u00b2'"), ("9" * 4301, "(4301 characters)"),
-                                          ("-1", "'-1'")])
+@pytest.mark.parametrize(
+    "index, shown", [("\u00b2", "'\u00b2'"), ("9" * 4301, "(4301 characters)"), ("-1", "'-1'")]
+)
 def test_a_set_index_that_is_not_a_number_names_the_key(scene, capsys, index, shown):
     """Before: ``invalid literal for int()`` and the int-digits error, naming no key."""
     assert main(["render", str(scene), "--set", f"objects.{index}.material=m"]) == 2
@@ -60,8 +62,7 @@ def test_a_set_index_that_is_not_a_number_names_the_key(scene, capsys, index, sh
     assert "--set objects." in line and shown in line and "int()" not in line, line
 
 
-@pytest.mark.parametrize("value", ["a\x00b", "esc\x1b[31mred", "rtl\u202eevil", "new\nline",
-                                   "long" * 500])
+@pytest.mark.parametrize("value", ["a\x00b", "esc\x1b[31mred", "rtl\u202eevil", "new\nline", "long" * 500])
 def test_error_lines_escape_control_characters_and_stay_short(scene, capsys, value):
     assert main(["render", str(scene), "--set", f"title.{value}=1"]) == 2
     line = _one_line(capsys)

@@ -92,13 +92,30 @@ def test_set_paths_are_relative_to_the_scene_file(tmp_path, monkeypatch, capsys)
     monkeypatch.chdir(elsewhere)  # not the scene's folder
     scene = str(scenes / "ellipsoid.toml")
     out = elsewhere / "x.png"
-    assert main(["render", scene, "--renderer", "glsl", "--resolution", "16x12",
-                 "--set", "glsl.vertex=model_matrix_normals.vert", "--out", str(out)]) == 0
+    assert (
+        main(
+            [
+                "render",
+                scene,
+                "--renderer",
+                "glsl",
+                "--resolution",
+                "16x12",
+                "--set",
+                "glsl.vertex=model_matrix_normals.vert",
+                "--out",
+                str(out),
+            ]
+        )
+        == 0
+    )
     assert out.stat().st_size > 0
     capsys.readouterr()
     assert main(["render", scene, "--renderer", "glsl", "--set", "glsl.vertex=none.vert"]) == 2
     err = capsys.readouterr().err.strip()
-    message = (f"{scene} (--set): glsl.vertex: no such file: none.vert (paths are "
-               f"relative to the scene file's folder, {shorten(str(scenes), 80)})")
+    message = (
+        f"{scene} (--set): glsl.vertex: no such file: none.vert (paths are "
+        f"relative to the scene file's folder, {shorten(str(scenes), 80)})"
+    )
     # an error line stays under 300 characters: a long temp path is cut, saying so
     assert err == f"lightcheck: {shorten(message, 260)}", err

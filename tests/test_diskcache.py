@@ -15,12 +15,12 @@ def test_load_json_is_a_miss_for_anything_damaged(tmp_path):
     assert diskcache.store_json(path, {"points": [1, 2]}, "the test cache")
     assert diskcache.load_json(path) == {"points": [1, 2]}
     assert diskcache.load_json(path, lambda v: v["points"][1]) == 2
-    assert diskcache.load_json(path, lambda v: v["missing"]) is None        # not this cache's shape
-    assert diskcache.load_json(path, limit=4) is None                          # longer than its limit
-    path.write_bytes(b'{"points": [1,')                                        # truncated
+    assert diskcache.load_json(path, lambda v: v["missing"]) is None  # not this cache's shape
+    assert diskcache.load_json(path, limit=4) is None  # longer than its limit
+    path.write_bytes(b'{"points": [1,')  # truncated
     assert diskcache.load_json(path) is None
     path.unlink()
-    path.mkdir()                                                               # a folder in its place
+    path.mkdir()  # a folder in its place
     assert diskcache.load_json(path) is None
     assert diskcache.store_json(path, [1], "the test cache") and diskcache.load_json(path) == [1]
     assert not [p for p in tmp_path.iterdir() if p.name.startswith(".lightcheck-tmp-")]

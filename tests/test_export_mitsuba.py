@@ -17,8 +17,7 @@ def test_the_exported_xml_renders_the_reference(tmp_path, name, capsys):
     out = tmp_path / "x" / "scene.xml"
     out.parent.mkdir()
     path = ROOT / f"{name}.toml"
-    assert main(["export", str(path), "--mitsuba", str(out), "--resolution", "32x24",
-                 "--spp", "4"]) == 0
+    assert main(["export", str(path), "--mitsuba", str(out), "--resolution", "32x24", "--spp", "4"]) == 0
     assert "import lightcheck.reference.plugins" in capsys.readouterr().out
     import mitsuba as mi
 

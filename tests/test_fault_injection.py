@@ -34,16 +34,35 @@ SUITE = suite.suite_scenes()
 
 #: fault -> scenes whose thresholds must catch it (a subset of those that do; measured)
 EXPECTED_CATCHERS = {
-    "reflect_sign": {"specular_spheres", "shading_modes", "calibration/directional_phong",
-                     "calibration/point_phong", "calibration/spot_phong"},
-    "n_dot_l_sign": {"diffuse_sphere", "ambient_diffuse_sphere", "directional_pawns",
-                     "calibration/directional_phong"},
-    "lost_normalization": {"calibration/directional_phong", "calibration/directional_blinn",
-                           "calibration/point_phong", "calibration/point_blinn",
-                           "calibration/spot_phong", "calibration/spot_blinn"},
+    "reflect_sign": {
+        "specular_spheres",
+        "shading_modes",
+        "calibration/directional_phong",
+        "calibration/point_phong",
+        "calibration/spot_phong",
+    },
+    "n_dot_l_sign": {
+        "diffuse_sphere",
+        "ambient_diffuse_sphere",
+        "directional_pawns",
+        "calibration/directional_phong",
+    },
+    "lost_normalization": {
+        "calibration/directional_phong",
+        "calibration/directional_blinn",
+        "calibration/point_phong",
+        "calibration/point_blinn",
+        "calibration/spot_phong",
+        "calibration/spot_blinn",
+    },
     "model_normal_matrix": {"normal_matrix"},
-    "no_inverse_square": {"point_pawns", "spot_pawns", "attenuation_corridor",
-                          "calibration/point_phong", "calibration/spot_phong"},
+    "no_inverse_square": {
+        "point_pawns",
+        "spot_pawns",
+        "attenuation_corridor",
+        "calibration/point_phong",
+        "calibration/spot_phong",
+    },
 }
 
 
@@ -84,10 +103,10 @@ def test_the_suite_catches_the_fault(fault, monkeypatch):
     if fault is None:
         assert not threshold_fail and not golden_fail, "\n".join(lines)
         return
-    print(f"\n{fault}: thresholds fail on {sorted(threshold_fail)}; "
-          f"goldens fail on {sorted(golden_fail)}")
+    print(f"\n{fault}: thresholds fail on {sorted(threshold_fail)}; goldens fail on {sorted(golden_fail)}")
     assert threshold_fail, f"no scene threshold catches {fault} ({faults.FAULTS[fault][0]})"
     missing = EXPECTED_CATCHERS[fault] - threshold_fail
-    assert not missing, (f"{fault}: thresholds of {sorted(missing)} no longer catch it; "
-                         f"caught by {sorted(threshold_fail)}")
+    assert not missing, (
+        f"{fault}: thresholds of {sorted(missing)} no longer catch it; caught by {sorted(threshold_fail)}"
+    )
     assert golden_fail >= threshold_fail  # (only renders off their golden are measured)

@@ -21,8 +21,7 @@ PHYSICAL = localmodel.PRESETS["physical"]
 
 
 def small(name: str):
-    return scenes.with_overrides(scenes.load(ROOT / name),
-                                 {"camera.resolution": [32, 24], "camera.spp": 1})
+    return scenes.with_overrides(scenes.load(ROOT / name), {"camera.resolution": [32, 24], "camera.spp": 1})
 
 
 @pytest.fixture(scope="module")
@@ -32,19 +31,29 @@ def phong():
 
 
 def perturbed_materials(scene):
-    return scene.model_copy(update={"materials": {
-        k: m.model_copy(update={"kd": tuple(c * 0.7 for c in m.kd),
-                                "ks": tuple(c * 1.3 for c in m.ks),
-                                "shininess": m.shininess * 2.0})
-        for k, m in scene.materials.items()}})
+    return scene.model_copy(
+        update={
+            "materials": {
+                k: m.model_copy(
+                    update={
+                        "kd": tuple(c * 0.7 for c in m.kd),
+                        "ks": tuple(c * 1.3 for c in m.ks),
+                        "shininess": m.shininess * 2.0,
+                    }
+                )
+                for k, m in scene.materials.items()
+            }
+        }
+    )
 
 
 def test_recovers_perturbed_kd_ks_and_shininess(phong):
     """Tolerance: K within 2e-3 (absolute), s within 0.5% (lights held: colour and K trade
     one for the other, so only one of them is identifiable at a time)."""
     scene, ref = phong
-    result = fit.Fitter(perturbed_materials(scene), PHYSICAL, ref,
-                        free=("kd", "ks", "shininess")).run(iterations=400, budget=120)
+    result = fit.Fitter(perturbed_materials(scene), PHYSICAL, ref, free=("kd", "ks", "shininess")).run(
+        iterations=400, budget=120
+    )
     assert result.converged and result.stopped is None
     assert result.loss_fitted < 1e-6 < result.loss_given
     for name, m in scene.materials.items():
@@ -60,10 +69,10 @@ def test_recovers_perturbed_light_colours():
     scene = small("directional_blinn.toml")
     ref = reference.Renderer(scene).render()
     light = scene.lights[0]
-    wrong = light.model_copy(update={"color": tuple(c * f for c, f in zip(light.color,
-                                                                          (1.5, 0.6, 1.2)))})
-    result = fit.Fitter(scene.model_copy(update={"lights": [wrong, *scene.lights[1:]]}),
-                        PHYSICAL, ref, free=("light",)).run(iterations=300, budget=120)
+    wrong = light.model_copy(update={"color": tuple(c * f for c, f in zip(light.color, (1.5, 0.6, 1.2)))})
+    result = fit.Fitter(
+        scene.model_copy(update={"lights": [wrong, *scene.lights[1:]]}), PHYSICAL, ref, free=("light",)
+    ).run(iterations=300, budget=120)
     fitted = result.parameters["light.0.color"]["fitted"]
     assert np.allclose(fitted, light.color, rtol=5e-3)
     assert not np.allclose(result.parameters["light.0.color"]["given"], light.color, rtol=0.1)
@@ -80,11 +89,13 @@ def test_gradient_matches_finite_differences(phong, loss):
     for key, g in grad.items():
         base = np.array(values[key], np.float64).ravel()
         for c in range(len(base)):
+
             def at(delta):
                 v = base.copy()
                 v[c] += delta
                 shifted = dict(values, **{key: type(values[key])(*(float(x) for x in v))})
                 return float(fitter.loss(shifted)[0])
+
             fd = (at(h) - at(-h)) / (2 * h)
             assert g[c] == pytest.approx(fd, rel=0.02, abs=2e-4), (key, c)
             checked += abs(fd) > 1e-2
@@ -118,6 +129,7 @@ def test_a_non_finite_gradient_stops_with_the_last_good_iterate(phong, monkeypat
         calls.append(1)
         value = loss(values)
         return value * math.nan if len(calls) > 4 else value
+
     monkeypatch.setattr(fitter, "loss", poisoned)
     result = fitter.run(iterations=20, budget=60)
     assert result.iterations == 4 and len(result.loss_history) == 4
@@ -143,18 +155,34 @@ def test_bad_bounds_and_kinds_are_refused(phong):
 @pytest.fixture
 def scene_file(tmp_path):
     path = tmp_path / "point_phong.toml"
-    text = (ROOT / "point_phong.toml").read_text().replace("resolution = [128, 96]",
-                                                           "resolution = [32, 24]")
+    text = (ROOT / "point_phong.toml").read_text().replace("resolution = [128, 96]", "resolution = [32, 24]")
     path.write_text(text.replace("spp = 4", "spp = 1"))
     return path
 
 
 def test_cli_json_per_rung_as_given_and_fitted(scene_file, tmp_path, capsys, monkeypatch):
     monkeypatch.setenv("LIGHTCHECK_CACHE", str(tmp_path / "cache"))
-    assert main(["fit", str(scene_file), "--json", "--rungs", "classic", "--iterations", "20",
-                 "--out", str(tmp_path / "out")]) == 0
+    assert (
+        main(
+            [
+                "fit",
+                str(scene_file),
+                "--json",
+                "--rungs",
+                "classic",
+                "--iterations",
+                "20",
+                "--out",
+                str(tmp_path / "out"),
+            ]
+        )
+        == 0
+    )
     assert sorted(p.name for p in (tmp_path / "out").iterdir()) == [
-        "00-classic-fitted.exr", "00-classic-fitted.png", "reference.exr"]
+        "00-classic-fitted.exr",
+        "00-classic-fitted.png",
+        "reference.exr",
+    ]
     out = json.loads(capsys.readouterr().out)
     (rung,) = out["rungs"]
     assert rung["name"] == "classic" and out["scene"].startswith("Calibration")
@@ -163,21 +191,22 @@ def test_cli_json_per_rung_as_given_and_fitted(scene_file, tmp_path, capsys, mon
     # classic on a physical scene is mostly tuning: the fit recovers much of its cost
     assert rung["fitted"]["ssim"] > rung["as_given"]["ssim"] + 0.1
     assert rung["fitted"]["flip"] < rung["as_given"]["flip"]
-    assert rung["tuning"]["ssim_error"] == pytest.approx(rung["fitted"]["ssim"]
-                                                         - rung["as_given"]["ssim"])
+    assert rung["tuning"]["ssim_error"] == pytest.approx(rung["fitted"]["ssim"] - rung["as_given"]["ssim"])
     assert rung["parameters"]["material.warm.shininess"]["given"] == 30.0
     assert 1 <= rung["iterations"] <= 20 and len(rung["loss_history"]) == rung["iterations"]
 
 
-@pytest.mark.parametrize("extra, says", [
-    (["--budget", "0"], "--budget"),
-    (["--iterations", "0"], "--iterations"),
-    (["--max-shininess", "-1"], "cannot be met"),
-    (["--rungs", "nonsense"], "no rung"),
-    (["--params", "ka", "--rungs", "physical"], "nothing to fit"),
-])
-def test_cli_bad_input_is_one_line_and_exit_2(scene_file, tmp_path, capsys, monkeypatch,
-                                              extra, says):
+@pytest.mark.parametrize(
+    "extra, says",
+    [
+        (["--budget", "0"], "--budget"),
+        (["--iterations", "0"], "--iterations"),
+        (["--max-shininess", "-1"], "cannot be met"),
+        (["--rungs", "nonsense"], "no rung"),
+        (["--params", "ka", "--rungs", "physical"], "nothing to fit"),
+    ],
+)
+def test_cli_bad_input_is_one_line_and_exit_2(scene_file, tmp_path, capsys, monkeypatch, extra, says):
     monkeypatch.setenv("LIGHTCHECK_CACHE", str(tmp_path / "cache"))
     assert main(["fit", str(scene_file), *extra]) == 2
     err = capsys.readouterr().err.strip()
@@ -192,6 +221,7 @@ def test_fits_are_cached_by_scene_rung_and_reference(phong, tmp_path, monkeypatc
 
     def no_fitting(*args, **kwargs):
         raise AssertionError("fitted again")
+
     monkeypatch.setattr(fit, "fit_rungs", no_fitting)
     again = fit.cached_rung_fits(scene, ref, "ref-a", ["classic"], iterations=5)
     assert again[0]["cached"] and again[0]["fitted"] == first[0]["fitted"]
@@ -206,4 +236,5 @@ def test_fits_are_cached_by_scene_rung_and_reference(phong, tmp_path, monkeypatc
 
 def test_lightcheck_cache_knows_the_fits_folder():
     from lightcheck.cli import cache
+
     assert fit.FOLDER in cache.FOLDERS

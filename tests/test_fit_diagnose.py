@@ -22,10 +22,10 @@ def wrong_shininess(tmp_path):
     frag = (EXAMPLES / "blinn_phong.frag").read_text()
     assert "material_shininess);" in frag and "material_kd * diffuse" in frag
     frag = frag.replace("material_shininess);", "material_shininess * 0.25);")
-    (tmp_path / "blinn_phong.frag").write_text(frag.replace("material_kd * diffuse",
-                                                            "1.6 * material_kd * diffuse"))
-    text = (tmp_path / "ellipsoid.toml").read_text().replace("resolution = [96, 72]",
-                                                             "resolution = [48, 36]")
+    (tmp_path / "blinn_phong.frag").write_text(
+        frag.replace("material_kd * diffuse", "1.6 * material_kd * diffuse")
+    )
+    text = (tmp_path / "ellipsoid.toml").read_text().replace("resolution = [96, 72]", "resolution = [48, 36]")
     (tmp_path / "ellipsoid.toml").write_text(text.replace("spp = 16", "spp = 4"))
     return tmp_path / "ellipsoid.toml"
 
@@ -45,16 +45,28 @@ def test_diagnose_names_the_wrong_shininess_and_kd(wrong_shininess):
 
 def test_diagnose_finds_nothing_in_the_right_shader(wrong_shininess):
     scene = scenes.load(wrong_shininess)
-    image = glsl.Renderer(scene, shaders=(EXAMPLES / "blinn_phong.vert",
-                                          EXAMPLES / "blinn_phong.frag")).render()
+    image = glsl.Renderer(
+        scene, shaders=(EXAMPLES / "blinn_phong.vert", EXAMPLES / "blinn_phong.frag")
+    ).render()
     d = fit.diagnose(scene, image)
     assert d.lines[0].startswith("no material parameter looks far"), d.lines
 
 
-def test_compare_diagnose_prints_it_when_the_image_fails(wrong_shininess, tmp_path, capsys,
-                                                         monkeypatch):
+def test_compare_diagnose_prints_it_when_the_image_fails(wrong_shininess, tmp_path, capsys, monkeypatch):
     monkeypatch.setenv("LIGHTCHECK_CACHE", str(tmp_path / "cache"))
-    assert main(["compare", str(wrong_shininess), "--renderer", "glsl", "--diagnose",
-                 "--set", "expect.ssim=0.999"]) == 1
+    assert (
+        main(
+            [
+                "compare",
+                str(wrong_shininess),
+                "--renderer",
+                "glsl",
+                "--diagnose",
+                "--set",
+                "expect.ssim=0.999",
+            ]
+        )
+        == 1
+    )
     out = capsys.readouterr().out
     assert "diagnosis" in out and "shininess looks like" in out

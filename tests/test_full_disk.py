@@ -42,11 +42,14 @@ def small_disk(tmp_path):
     """A 256 KB tmpfs, unmounted after the test."""
     mnt = tmp_path / "disk"
     mnt.mkdir()
-    proc = subprocess.run(["mount", "-t", "tmpfs", "-o", "size=256k", "tmpfs", str(mnt)],
-                          capture_output=True, text=True)
+    proc = subprocess.run(
+        ["mount", "-t", "tmpfs", "-o", "size=256k", "tmpfs", str(mnt)], capture_output=True, text=True
+    )
     if proc.returncode != 0:
-        pytest.skip(f"cannot mount a tmpfs here ({proc.stderr.strip() or proc.returncode}); "
-                    "a loop mount needs the same privilege")
+        pytest.skip(
+            f"cannot mount a tmpfs here ({proc.stderr.strip() or proc.returncode}); "
+            "a loop mount needs the same privilege"
+        )
     try:
         yield mnt
     finally:
@@ -84,12 +87,14 @@ def test_render_to_a_full_disk_is_one_line_naming_the_file(tmp_path, small_disk,
 
 
 @pytest.mark.parametrize("command", ["compare", "ablate"])
-def test_compare_and_ablate_to_a_full_disk_leave_no_partial_set(tmp_path, small_disk, capsys,
-                                                                 monkeypatch, command):
+def test_compare_and_ablate_to_a_full_disk_leave_no_partial_set(
+    tmp_path, small_disk, capsys, monkeypatch, command
+):
     monkeypatch.setenv("LIGHTCHECK_CACHE", str(tmp_path / "cache"))
     path = scene(tmp_path)
-    assert main([command, str(path), "--spp", "4", "--json"] +
-                (["--repeats", "1"] if command == "ablate" else [])) in (0, 1)  # warms the cache
+    assert main(
+        [command, str(path), "--spp", "4", "--json"] + (["--repeats", "1"] if command == "ablate" else [])
+    ) in (0, 1)  # warms the cache
     capsys.readouterr()
     fill(small_disk, 12 * 1024)  # room for the first file or two, not for the set
     out = small_disk / "out"
@@ -114,8 +119,7 @@ def test_report_to_a_full_disk_names_the_file_under_out(tmp_path, small_disk, ca
     path = scene(tmp_path, 16, 12)
     fill(small_disk, 24 * 1024)
     out = small_disk / "rep"
-    rc = main(["report", str(path), "--out", str(out), "--quiet", "--resolution", "16x12",
-               "--repeats", "1"])
+    rc = main(["report", str(path), "--out", str(out), "--quiet", "--resolution", "16x12", "--repeats", "1"])
     assert rc == 2
     line = one_line(capsys)
     assert f"{out}/" in line and "No space left on device" in line and TMP_PREFIX not in line, line

@@ -50,19 +50,33 @@ print(json.dumps(out))
 
 @pytest.mark.parametrize("seed", [FIXED_SEED, RANDOM_SEED], ids=["fixed-seed", "random-seed"])
 def test_mesh_mutants_never_crash_the_loader(seed, tmp_path):
-    proc = subprocess.run([sys.executable, "-c", CHILD, str(seed), str(tmp_path),
-                           str(fuzz_helpers.__file__.rsplit("/", 1)[0]), str(MESHES)],
-                          capture_output=True, text=True, timeout=600)
+    proc = subprocess.run(
+        [
+            sys.executable,
+            "-c",
+            CHILD,
+            str(seed),
+            str(tmp_path),
+            str(fuzz_helpers.__file__.rsplit("/", 1)[0]),
+            str(MESHES),
+        ],
+        capture_output=True,
+        text=True,
+        timeout=600,
+    )
     last = proc.stderr.strip().splitlines()[-1:] or ["?"]
     assert proc.returncode == 0, f"seed {seed}: rc {proc.returncode} at {last[0]}"
     results = json.loads(proc.stdout)
     assert len(results) == MESHES
     for what, outcome, reason in results:
         if outcome == "refused":
-            assert "\n" not in reason and len(reason) < 300 and reason.startswith("cannot read mesh"), \
-                (what, reason)
+            assert "\n" not in reason and len(reason) < 300 and reason.startswith("cannot read mesh"), (
+                what,
+                reason,
+            )
         must = ("/index", "/huge", "/two", "/empty-face") + (
-            () if what.startswith("obj") else ("/negative", "/float-type"))  # -k is OBJ's relative index
+            () if what.startswith("obj") else ("/negative", "/float-type")
+        )  # -k is OBJ's relative index
         if what.endswith(must):
             assert outcome == "refused", (seed, what)
     loaded = sum(1 for r in results if r[1] == "loaded")

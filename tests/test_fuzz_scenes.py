@@ -27,8 +27,10 @@ from lightcheck.storage import read_exr
 
 FIXED_SEED = 20240609
 RANDOM_SEED = int(os.environ.get("LIGHTCHECK_FUZZ_SEED") or random.SystemRandom().randrange(2**32))
-PER_SCENE = 8          # x 33 library scenes x 2 seeds: 528 mutants per run
-RENDERED = int(os.environ.get("LIGHTCHECK_FUZZ_RENDERS", 5))  # accepted mutants rendered per seed, both renderers
+PER_SCENE = 8  # x 33 library scenes x 2 seeds: 528 mutants per run
+RENDERED = int(
+    os.environ.get("LIGHTCHECK_FUZZ_RENDERS", 5)
+)  # accepted mutants rendered per seed, both renderers
 MAX_LINE = 400
 
 COUNTS: dict[int, dict] = {}
@@ -71,8 +73,20 @@ def test_check_of_every_mutant_is_one_line_or_ok(seed, tmp_path, capsys, monkeyp
     for path, what in sample:
         for renderer in ("local", "reference"):
             out = tmp_path / f"{path.stem}-{renderer}.exr"
-            rc = main(["render", str(path), "--renderer", renderer, "--resolution", "16x12",
-                       "--spp", "1", "--out", str(out)])
+            rc = main(
+                [
+                    "render",
+                    str(path),
+                    "--renderer",
+                    renderer,
+                    "--resolution",
+                    "16x12",
+                    "--spp",
+                    "1",
+                    "--out",
+                    str(out),
+                ]
+            )
             err = [line for line in capsys.readouterr().err.splitlines() if line.strip()]
             context = f"seed {seed}, {renderer}, {what}"
             assert rc in (0, 2), context
@@ -83,9 +97,12 @@ def test_check_of_every_mutant_is_one_line_or_ok(seed, tmp_path, capsys, monkeyp
             else:
                 assert len(err) == 1 and "Traceback" not in err[0], (context, err)
     with capsys.disabled():
-        print(f"[fuzz] seed {seed}: {counts['mutants']} mutants, {counts['accepted']} accepted, "
-              f"{counts['refused']} refused, {counts['rendered']} renders of accepted mutants "
-              "finite", flush=True)
+        print(
+            f"[fuzz] seed {seed}: {counts['mutants']} mutants, {counts['accepted']} accepted, "
+            f"{counts['refused']} refused, {counts['rendered']} renders of accepted mutants "
+            "finite",
+            flush=True,
+        )
 
 
 def test_mutants_through_the_console_script(tmp_path):
@@ -93,14 +110,18 @@ def test_mutants_through_the_console_script(tmp_path):
     rng = random.Random(RANDOM_SEED)
     base = fuzz_helpers.dumps(fuzz_helpers.load_data(fuzz_helpers.library_scenes()[0])).encode()
     files = []
-    for i, (blob, _) in enumerate([(b"\xff\xfe garbage", ""), (base + b"\nx = " + b"[" * 500 + b"]" * 500, ""),
-                                   (base + b"\nhuge = " + b"9" * 5001, ""),
-                                   fuzz_helpers.mutate_bytes(base, rng)]):
+    for i, (blob, _) in enumerate(
+        [
+            (b"\xff\xfe garbage", ""),
+            (base + b"\nx = " + b"[" * 500 + b"]" * 500, ""),
+            (base + b"\nhuge = " + b"9" * 5001, ""),
+            fuzz_helpers.mutate_bytes(base, rng),
+        ]
+    ):
         files.append(tmp_path / f"m{i}.toml")
         files[-1].write_bytes(blob)
     exe = [sys.executable, "-c", "from lightcheck.entry import run; run()"]
-    proc = subprocess.run([*exe, "check", *map(str, files)], capture_output=True, text=True,
-                          timeout=120)
+    proc = subprocess.run([*exe, "check", *map(str, files)], capture_output=True, text=True, timeout=120)
     assert proc.returncode == 2 and "Traceback" not in proc.stderr
     lines = proc.stderr.strip().splitlines()
     assert 3 <= len(lines) <= len(files)  # one per bad file: check goes on after each

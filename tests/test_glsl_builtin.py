@@ -82,8 +82,7 @@ shading = "{shading}"
 
 
 def make_scene(scene_from, shading, light, preset="classic", ambient=0.05):
-    text = SCENE.format(shading=shading, light=light, lights=LIGHTS[light], preset=preset,
-                        ambient=ambient)
+    text = SCENE.format(shading=shading, light=light, lights=LIGHTS[light], preset=preset, ambient=ambient)
     scene = scene_from(text)
     return lecture_scene(scene) if preset == "classic" else scene
 
@@ -92,13 +91,15 @@ def make_scene(scene_from, shading, light, preset="classic", ambient=0.05):
 @pytest.mark.parametrize("shading", ["flat", "gouraud", "phong"])
 def test_classic_agrees_with_local_model(scene_from, shading, light):
     a = agreement(make_scene(scene_from, shading, light))
-    print(f"classic {shading:8s} {light:12s} median {a['median']:.2e} p99 {a['p99']:.2e} "
-          f"interior {a['interior']:.2f} band {a['band']:.2f} (band median {a['band_median']:.2e}, "
-          f"max {a['band_max']:.2e})")
+    print(
+        f"classic {shading:8s} {light:12s} median {a['median']:.2e} p99 {a['p99']:.2e} "
+        f"interior {a['interior']:.2f} band {a['band']:.2f} (band median {a['band_median']:.2e}, "
+        f"max {a['band_max']:.2e})"
+    )
     assert a["interior"] > 0.2 and a["band"] < 0.4
-    assert a["median"] < 1e-3          # the brief's bound
-    assert a["p99"] < 1e-4             # the same sample grid: float rounding
-    assert a["image"].max() > 0.3      # lit, not black
+    assert a["median"] < 1e-3  # the brief's bound
+    assert a["p99"] < 1e-4  # the same sample grid: float rounding
+    assert a["image"].max() > 0.3  # lit, not black
 
 
 @pytest.mark.parametrize("light", sorted(LIGHTS))
@@ -115,8 +116,11 @@ def test_switches_change_the_image(scene_from):
     """Each #define switch acts (so the agreement above is not vacuous)."""
     scene = make_scene(scene_from, "phong", "spot")
     base = glsl.Renderer(scene, config=glsl.from_scene(scene)).render()
-    for change in ({"specular": "normalized"}, {"attenuation": "inverse-square"},
-                   {"spot": "smooth"}):   # clamp: test_hdr_values_are_not_clipped
+    for change in (
+        {"specular": "normalized"},
+        {"attenuation": "inverse-square"},
+        {"spot": "smooth"},
+    ):  # clamp: test_hdr_values_are_not_clipped
         other = glsl.Renderer(scene, config=glsl.from_scene(scene, **change)).render()
         assert np.abs(other - base).max() > 1e-2, change
 
@@ -124,8 +128,9 @@ def test_switches_change_the_image(scene_from):
 def test_hdr_values_are_not_clipped(scene_from):
     """Float32 targets: without the clamp a bright light gives values above 1."""
     scene = make_scene(scene_from, "phong", "point")
-    scene = scene.model_copy(update={"lights": [scene.lights[0].model_copy(
-        update={"color": (20.0, 20.0, 20.0)})]})
+    scene = scene.model_copy(
+        update={"lights": [scene.lights[0].model_copy(update={"color": (20.0, 20.0, 20.0)})]}
+    )
     image = glsl.Renderer(scene, config=glsl.from_scene(scene, clamp=False)).render()
     assert image.max() > 5.0
     clamped = glsl.Renderer(scene, config=glsl.from_scene(scene)).render()
@@ -136,7 +141,7 @@ def test_supersampling_factor():
     assert glsl.renderer.supersampling(16, 64, 48) == (4, 1)
     assert glsl.renderer.supersampling(17, 64, 48) == (5, 1)
     assert glsl.renderer.supersampling(1, 64, 48) == (1, 1)
-    q, t = glsl.renderer.supersampling(256, 2048, 2048)   # 16x would be 32768^2 pixels
+    q, t = glsl.renderer.supersampling(256, 2048, 2048)  # 16x would be 32768^2 pixels
     assert q * t >= 16 and q * q * 2048 * 2048 <= glsl.renderer.MAX_SUPERSAMPLED_PIXELS
 
 
@@ -145,11 +150,11 @@ def test_several_passes_agree_with_one(scene_from):
     scene = make_scene(scene_from, "phong", "directional")
     one = glsl.Renderer(scene).render()
     old = glsl.renderer.MAX_SUPERSAMPLED_PIXELS
-    glsl.renderer.MAX_SUPERSAMPLED_PIXELS = 64 * 48 * 4       # q = 2, t = 2
+    glsl.renderer.MAX_SUPERSAMPLED_PIXELS = 64 * 48 * 4  # q = 2, t = 2
     try:
         r = glsl.Renderer(scene)
         assert (r.q, r.t) == (2, 2)
         four = r.render()
     finally:
         glsl.renderer.MAX_SUPERSAMPLED_PIXELS = old
-    assert np.abs(four - one).max() < 1e-4     # summation order: float rounding
+    assert np.abs(four - one).max() < 1e-4  # summation order: float rounding

@@ -22,8 +22,9 @@ def scene_with_shaders(folder: Path, vertex: Path, fragment: Path, name="mine.to
     ``folder`` where they lie outside it: a scene reads only files under its folder)."""
     import shutil
 
-    vertex, fragment = (p if p.parent == folder else Path(shutil.copy(p, folder / p.name))
-                        for p in (vertex, fragment))
+    vertex, fragment = (
+        p if p.parent == folder else Path(shutil.copy(p, folder / p.name)) for p in (vertex, fragment)
+    )
     text = SCENE.read_text().replace('vertex = "blinn_phong.vert"', f'vertex = "{vertex}"')
     text = text.replace('fragment = "blinn_phong.frag"', f'fragment = "{fragment}"')
     path = folder / name
@@ -44,6 +45,7 @@ def one_line(err: str) -> str:
 
 # -- compare --renderer glsl ------------------------------------------------------------
 
+
 def test_compare_glsl_passes_with_the_students_shaders(tmp_path, cache, capsys):
     out = tmp_path / "out"
     rc = main(["compare", str(SCENE), "--renderer", "glsl", *SMALL, "--json", "--out", str(out)])
@@ -63,10 +65,10 @@ def test_compare_glsl_passes_with_the_students_shaders(tmp_path, cache, capsys):
     assert "\nglsl       cold" in text and "set-up" in text and "ssim" in text
 
 
-def test_compare_glsl_fails_the_threshold_with_normals_through_the_model_matrix(tmp_path, cache,
-                                                                                capsys):
-    broken = scene_with_shaders(tmp_path, EXAMPLES / "model_matrix_normals.vert",
-                                EXAMPLES / "blinn_phong.frag")
+def test_compare_glsl_fails_the_threshold_with_normals_through_the_model_matrix(tmp_path, cache, capsys):
+    broken = scene_with_shaders(
+        tmp_path, EXAMPLES / "model_matrix_normals.vert", EXAMPLES / "blinn_phong.frag"
+    )
     rc = main(["compare", str(broken), "--renderer", "glsl", *SMALL])
     text = capsys.readouterr().out
     assert rc == 1, text
@@ -84,10 +86,14 @@ def test_compare_default_checks_the_local_model_first(tmp_path, cache, capsys):
 
 # -- a shader that does not compile: exit 2, one line ------------------------------------
 
+
 @pytest.mark.parametrize("command", ["render", "compare"])
 def test_compile_error_is_one_line_exit_2(tmp_path, cache, capsys, command):
-    text = (EXAMPLES / "blinn_phong.frag").read_text().replace("vec3 n = normalize(N);",
-                                                                "vec3 n = normalise(N);")
+    text = (
+        (EXAMPLES / "blinn_phong.frag")
+        .read_text()
+        .replace("vec3 n = normalize(N);", "vec3 n = normalise(N);")
+    )
     line = next(i for i, row in enumerate(text.splitlines(), 1) if "normalise" in row)
     fragment = tmp_path / "typo.frag"
     fragment.write_text(text)
@@ -103,6 +109,7 @@ def test_compile_error_is_one_line_exit_2(tmp_path, cache, capsys, command):
 
 # -- no OpenGL driver: exit 3, one line with the fix, before anything renders ------------
 
+
 @pytest.fixture
 def no_egl(monkeypatch):
     """The EGL context cannot be created (as on a machine without libEGL / Mesa)."""
@@ -117,12 +124,16 @@ def no_egl(monkeypatch):
     monkeypatch.setattr(moderngl, "create_standalone_context", fail)
 
 
-@pytest.mark.parametrize("argv", [
-    ["render", "{scene}", "--renderer", "glsl", "--out", "{out}/x.png"],
-    ["compare", "{scene}", "--renderer", "glsl", "--out", "{out}/cmp"],
-    ["report", "{scene}", "--out", "{out}/report"],                     # a [glsl] table
-    ["report", "{plain}", "--renderer", "glsl", "--out", "{out}/report"],
-], ids=["render", "compare", "report-glsl-table", "report-renderer-glsl"])
+@pytest.mark.parametrize(
+    "argv",
+    [
+        ["render", "{scene}", "--renderer", "glsl", "--out", "{out}/x.png"],
+        ["compare", "{scene}", "--renderer", "glsl", "--out", "{out}/cmp"],
+        ["report", "{scene}", "--out", "{out}/report"],  # a [glsl] table
+        ["report", "{plain}", "--renderer", "glsl", "--out", "{out}/report"],
+    ],
+    ids=["render", "compare", "report-glsl-table", "report-renderer-glsl"],
+)
 def test_missing_driver_exit_3(tmp_path, cache, capsys, no_egl, argv):
     plain = Path(__file__).resolve().parent.parent / "scenes" / "spot_pawns.toml"
     out = tmp_path / "outputs"
@@ -143,6 +154,7 @@ def test_local_commands_do_not_need_the_driver(tmp_path, cache, capsys, no_egl):
 
 # -- the report's GLSL column ----------------------------------------------------------------
 
+
 @pytest.fixture(scope="module")
 def glsl_report(tmp_path_factory):
     """One tiny report: the example scene (a [glsl] table) and a library scene with
@@ -154,8 +166,20 @@ def glsl_report(tmp_path_factory):
     os.environ["LIGHTCHECK_CACHE"] = str(root / "cache")
     plain = Path(__file__).resolve().parent.parent / "scenes" / "calibration" / "directional_phong.toml"
     try:
-        rc = main(["report", str(SCENE), str(plain), "--out", str(root / "report"), "--quiet",
-                   "--resolution", "32x24", "--repeats", "1"])
+        rc = main(
+            [
+                "report",
+                str(SCENE),
+                str(plain),
+                "--out",
+                str(root / "report"),
+                "--quiet",
+                "--resolution",
+                "32x24",
+                "--repeats",
+                "1",
+            ]
+        )
     finally:
         if old is None:
             os.environ.pop("LIGHTCHECK_CACHE")
@@ -163,8 +187,11 @@ def glsl_report(tmp_path_factory):
             os.environ["LIGHTCHECK_CACHE"] = old
     assert rc == 0
     out = root / "report"
-    return {"out": out, "json": json.loads((out / "report.json").read_text()),
-            "page": (out / "index.html").read_text()}
+    return {
+        "out": out,
+        "json": json.loads((out / "report.json").read_text()),
+        "page": (out / "index.html").read_text(),
+    }
 
 
 def test_report_glsl_column_where_the_scene_asks(glsl_report):

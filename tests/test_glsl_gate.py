@@ -46,6 +46,7 @@ def broken(tmp_path, monkeypatch):
 
 # -- compare ------------------------------------------------------------------------------
 
+
 def test_compare_fails_on_the_scenes_glsl_and_names_it(broken, capsys):
     rc = main(["compare", str(broken)])
     text = capsys.readouterr().out
@@ -77,14 +78,17 @@ def test_compare_writes_each_renderers_files(broken, tmp_path, capsys):
 
 # -- pytest: the folder mode and the marker --------------------------------------------------
 
+
 def test_folder_mode_fails_on_the_glsl_render_naming_it(project):
     pytester = project
     folder = write_broken(pytester.path / "scenes").parent
     result = run(pytester, "--lightcheck-scenes", str(folder))
     result.assert_outcomes(failed=1)
     text = result.stdout.str()  # (fnmatch reads [glsl] as a character class: plain text here)
-    failed, passed = (text.index("lightcheck broken.toml [glsl]: FAILED (renderer: glsl)"),
-                      text.index("lightcheck broken.toml: passed (renderer: local)"))
+    failed, passed = (
+        text.index("lightcheck broken.toml [glsl]: FAILED (renderer: glsl)"),
+        text.index("lightcheck broken.toml: passed (renderer: local)"),
+    )
     assert failed < text.index("ssim 0.6") < passed  # the failing renderer first, its figures
     assert "FAILED scenes/broken.toml::broken - lightcheck broken.toml [glsl]: FAILED" in text
     # the GLSL case's artefacts, beside (not over) the local model's folder
@@ -94,16 +98,14 @@ def test_folder_mode_fails_on_the_glsl_render_naming_it(project):
 def test_folder_mode_renderer_local_passes(project):
     pytester = project
     folder = write_broken(pytester.path / "scenes").parent
-    result = run(pytester, "--lightcheck-scenes", str(folder),
-                        "--lightcheck-renderer", "local")
+    result = run(pytester, "--lightcheck-scenes", str(folder), "--lightcheck-renderer", "local")
     result.assert_outcomes(passed=1)
 
 
 def test_folder_mode_unknown_renderer_is_a_usage_error(project):
     pytester = project
     folder = write_broken(pytester.path / "scenes").parent
-    result = run(pytester, "--lightcheck-scenes", str(folder),
-                        "--lightcheck-renderer", "raytracer")
+    result = run(pytester, "--lightcheck-scenes", str(folder), "--lightcheck-renderer", "raytracer")
     assert result.ret == pytest.ExitCode.USAGE_ERROR
     result.stderr.fnmatch_lines(["*--lightcheck-renderer raytracer: unknown; known: local, glsl*"])
 
@@ -111,7 +113,8 @@ def test_folder_mode_unknown_renderer_is_a_usage_error(project):
 def test_marker_fails_on_the_glsl_render_and_renderer_local_restricts(project):
     pytester = project
     write_broken(pytester.path)
-    pytester.makepyfile(test_shaders=textwrap.dedent("""
+    pytester.makepyfile(
+        test_shaders=textwrap.dedent("""
         import pytest
 
         @pytest.mark.lightcheck(scene="broken.toml")
@@ -121,7 +124,8 @@ def test_marker_fails_on_the_glsl_render_and_renderer_local_restricts(project):
         @pytest.mark.lightcheck(scene="broken.toml", renderer="local")
         def test_local_only():
             pass
-    """))
+    """)
+    )
     result = run(pytester, "-v")
     result.assert_outcomes(passed=1, failed=1)
     result.stdout.fnmatch_lines(["*test_both FAILED*"])
@@ -130,6 +134,7 @@ def test_marker_fails_on_the_glsl_render_and_renderer_local_restricts(project):
 
 
 # -- report --check ---------------------------------------------------------------------------
+
 
 def test_report_check_fails_on_the_glsl_render(broken, tmp_path, capsys):
     args = ["report", str(broken), "--quiet", "--repeats", "1", "--resolution", "32x24", "--check"]

@@ -13,8 +13,7 @@ LIBRARY = scenes.library() + scenes.library("calibration/*.toml")
 
 @pytest.mark.parametrize("path", LIBRARY, ids=lambda p: p.stem)
 def test_library_scene_agrees(path):
-    scene = scenes.with_overrides(scenes.load(path), {**CLASSIC_AS_TAUGHT,
-                                                      "camera.resolution": [64, 48]})
+    scene = scenes.with_overrides(scenes.load(path), {**CLASSIC_AS_TAUGHT, "camera.resolution": [64, 48]})
     assert glsl.unsupported(scene) == []
     a = agreement(scene)
     assert a["interior"] * 64 * 48 >= 40, "too few interior pixels to measure"

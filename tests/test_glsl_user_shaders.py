@@ -57,6 +57,7 @@ def test_normals_through_the_model_matrix_fail_the_threshold():
 
 # --- the interface's errors ---------------------------------------------------------------
 
+
 def write(folder: Path, name: str, text: str) -> Path:
     path = folder / name
     path.write_text(text)
@@ -87,7 +88,7 @@ def test_compile_error_names_file_and_line(tmp_path):
     msg = one_line(err)
     assert msg.startswith(f"{tmp_path / 'mine.frag'}:{line}: fragment shader:"), msg
     assert "normalise" in msg
-    assert isinstance(err.value, scenes.SceneError)      # the CLI's exit 2
+    assert isinstance(err.value, scenes.SceneError)  # the CLI's exit 2
 
 
 def test_compile_error_in_an_included_file(tmp_path):
@@ -100,7 +101,8 @@ def test_compile_error_in_an_included_file(tmp_path):
 
 def test_link_error_is_one_line(tmp_path):
     text = FRAG.replace("out vec4 color;", "out vec4 color;\nvec3 tone_map(vec3 c);").replace(
-        "clamp(result, 0.0, 1.0)", "tone_map(result)")
+        "clamp(result, 0.0, 1.0)", "tone_map(result)"
+    )
     with pytest.raises(glsl.ShaderError) as err:
         renderer_for(tmp_path, text)()
     assert "link error" in one_line(err) and "tone_map" in str(err.value)
@@ -108,7 +110,8 @@ def test_link_error_is_one_line(tmp_path):
 
 def test_unknown_uniform_is_an_error_not_a_black_image(tmp_path):
     text = FRAG.replace("uniform vec3 eye;", "uniform vec3 eye_position;").replace(
-        "normalize(eye - P)", "normalize(eye_position - P)")
+        "normalize(eye - P)", "normalize(eye_position - P)"
+    )
     with pytest.raises(glsl.ShaderError) as err:
         renderer_for(tmp_path, text)()
     msg = one_line(err)
@@ -124,11 +127,14 @@ def test_uniform_of_the_wrong_type(tmp_path):
 
 
 def test_shader_that_ignores_the_scene_lights(tmp_path):
-    text = FRAG.replace("result += blinn_phong(n, -directional_light_direction[i]",
-                        "result += 0.0 * blinn_phong(n, -directional_light_direction[i]")
+    text = FRAG.replace(
+        "result += blinn_phong(n, -directional_light_direction[i]",
+        "result += 0.0 * blinn_phong(n, -directional_light_direction[i]",
+    )
     text = text.replace("for (int i = 0; i < directional_light_count; i++)\n", "")
-    text = text.replace("result += 0.0 * blinn_phong(n, -directional_light_direction[i], v, "
-                        "directional_light_color[i]);", "")
+    text = text.replace(
+        "result += 0.0 * blinn_phong(n, -directional_light_direction[i], v, directional_light_color[i]);", ""
+    )
     with pytest.raises(glsl.ShaderError) as err:
         renderer_for(tmp_path, text)()
     assert "1 directional light(s) but the shaders read no `directional_light_*`" in one_line(err)
@@ -150,8 +156,10 @@ def test_exactly_one_colour_output(tmp_path, outputs):
     if not outputs:
         text = text.replace("color = vec4(", "gl_FragDepth = 0.5; vec4 unused = vec4(")
     else:
-        text = text.replace("color = vec4(clamp(result, 0.0, 1.0), 1.0);",
-                            "color = vec4(clamp(result, 0.0, 1.0), 1.0); extra = color;")
+        text = text.replace(
+            "color = vec4(clamp(result, 0.0, 1.0), 1.0);",
+            "color = vec4(clamp(result, 0.0, 1.0), 1.0); extra = color;",
+        )
     with pytest.raises(glsl.ShaderError) as err:
         renderer_for(tmp_path, text)()
     assert "exactly one `out vec3` or `out vec4`" in one_line(err)
@@ -159,7 +167,8 @@ def test_exactly_one_colour_output(tmp_path, outputs):
 
 def test_vec3_output_works(tmp_path):
     text = FRAG.replace("out vec4 color;", "out vec3 color;").replace(
-        "color = vec4(clamp(result, 0.0, 1.0), 1.0);", "color = clamp(result, 0.0, 1.0);")
+        "color = vec4(clamp(result, 0.0, 1.0), 1.0);", "color = clamp(result, 0.0, 1.0);"
+    )
     image = renderer_for(tmp_path, text)().render()
     assert np.abs(image - student(scenes.load(SCENE))).max() < 1e-6
 
@@ -212,17 +221,17 @@ def test_the_docs_pytest_example_runs_in_a_user_project(pytester, monkeypatch):
     vertex shader (normals through the model matrix) fails with the measured values."""
     monkeypatch.setenv("LIGHTCHECK_CACHE", str(pytester.path / "cache"))
     project = pytester.mkdir("tests")
-    for name in ("ellipsoid.toml", "blinn_phong.vert", "blinn_phong.frag",
-                 "model_matrix_normals.vert"):
+    for name in ("ellipsoid.toml", "blinn_phong.vert", "blinn_phong.frag", "model_matrix_normals.vert"):
         (project / name).write_text((EXAMPLES / name).read_text())
-    (project / "broken.toml").write_text(SCENE.read_text().replace(
-        '"blinn_phong.vert"', '"model_matrix_normals.vert"'))
+    (project / "broken.toml").write_text(
+        SCENE.read_text().replace('"blinn_phong.vert"', '"model_matrix_normals.vert"')
+    )
     example = docs_pytest_example()
     assert '@pytest.mark.lightcheck(scene="ellipsoid.toml")' in example
     (project / "test_my_shaders.py").write_text(example)
-    (project / "test_broken_shaders.py").write_text(
-        example.replace("ellipsoid.toml", "broken.toml"))
-    result = pytester.runpytest_subprocess("-p", "no:cacheprovider", "-q", str(project),
-                                           "--lightcheck-max-width", "48")
+    (project / "test_broken_shaders.py").write_text(example.replace("ellipsoid.toml", "broken.toml"))
+    result = pytester.runpytest_subprocess(
+        "-p", "no:cacheprovider", "-q", str(project), "--lightcheck-max-width", "48"
+    )
     result.assert_outcomes(passed=1, failed=1)
     result.stdout.fnmatch_lines(["*test_broken_shaders.py*", "*ssim 0.*(expect >= 0.95)*"])

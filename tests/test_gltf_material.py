@@ -41,22 +41,29 @@ def test_defaults():
 
 
 def test_phong_materials_unchanged():
-    m = scenes.loads(BASE.format(extra="").replace('model = "gltf"\nbase_color = [0.95, 0.64, 0.54]',
-                                                   "kd = [0.5, 0.5, 0.5]"), name="p.toml")
+    m = scenes.loads(
+        BASE.format(extra="").replace(
+            'model = "gltf"\nbase_color = [0.95, 0.64, 0.54]', "kd = [0.5, 0.5, 0.5]"
+        ),
+        name="p.toml",
+    )
     assert isinstance(m.materials["cu"], schema.Material) and m.materials["cu"].model == "phong"
 
 
-@pytest.mark.parametrize("extra,key,rule", [
-    ("metallic = 1.5", "materials.cu.metallic", "less than or equal to 1"),
-    ("metallic = -0.1", "materials.cu.metallic", "greater than or equal to 0"),
-    ("roughness = nan", "materials.cu.roughness", "finite"),
-    ("roughness = inf", "materials.cu.roughness", "finite"),
-    ("ior = 0.5", "materials.cu.ior", "greater than or equal to 1"),
-    ("ior = 1e9", "materials.cu.ior", "less than or equal to 100"),
-    ('metallic = "1"', "materials.cu.metallic", "got a string"),
-    ("metalic = 1.0", "materials.cu.metalic", "did you mean 'metallic'"),
-    ("kd = [0.5, 0.5, 0.5]", "materials.cu.kd", "unknown key"),
-])
+@pytest.mark.parametrize(
+    "extra,key,rule",
+    [
+        ("metallic = 1.5", "materials.cu.metallic", "less than or equal to 1"),
+        ("metallic = -0.1", "materials.cu.metallic", "greater than or equal to 0"),
+        ("roughness = nan", "materials.cu.roughness", "finite"),
+        ("roughness = inf", "materials.cu.roughness", "finite"),
+        ("ior = 0.5", "materials.cu.ior", "greater than or equal to 1"),
+        ("ior = 1e9", "materials.cu.ior", "less than or equal to 100"),
+        ('metallic = "1"', "materials.cu.metallic", "got a string"),
+        ("metalic = 1.0", "materials.cu.metalic", "did you mean 'metallic'"),
+        ("kd = [0.5, 0.5, 0.5]", "materials.cu.kd", "unknown key"),
+    ],
+)
 def test_bad_values_one_line(extra, key, rule):
     with pytest.raises(scenes.SceneError) as err:
         load(extra)
@@ -67,7 +74,9 @@ def test_bad_values_one_line(extra, key, rule):
 
 def test_bad_base_color():
     text = BASE.format(extra="").replace("[0.95, 0.64, 0.54]", "[1.2, 0.5, 0.5]")
-    with pytest.raises(scenes.SceneError, match=r"^g\.toml:\d+:\d+: materials\.cu\.base_color: each component"):
+    with pytest.raises(
+        scenes.SceneError, match=r"^g\.toml:\d+:\d+: materials\.cu\.base_color: each component"
+    ):
         scenes.loads(text, name="g.toml")
 
 
@@ -80,10 +89,12 @@ def test_missing_base_color():
 def test_cli_check_exit_2(tmp_path):
     import subprocess
     import sys
+
     path = tmp_path / "bad.toml"
     path.write_text(BASE.format(extra="roughness = 2.0"))
-    run = subprocess.run([sys.executable, "-m", "lightcheck", "check", str(path)],
-                         capture_output=True, text=True)
+    run = subprocess.run(
+        [sys.executable, "-m", "lightcheck", "check", str(path)], capture_output=True, text=True
+    )
     assert run.returncode == 2
     assert run.stderr.strip().count("\n") == 0 and "materials.cu.roughness" in run.stderr
 
@@ -93,13 +104,13 @@ def test_classic_mapping(metallic, roughness):
     m = load(f"metallic = {metallic}\nroughness = {roughness}").materials["cu"]
     c = m.classic()
     f0d = 0.04
-    alpha = max(roughness ** 2, schema.MIN_ALPHA)
+    alpha = max(roughness**2, schema.MIN_ALPHA)
     for b, kd, ks, ka in zip(m.base_color, c.kd, c.ks, c.ka):
         assert kd == pytest.approx(b * (1 - metallic) * (1 - f0d))
         assert ks == pytest.approx(f0d + (b - f0d) * metallic)
         assert ka == kd
     assert c.model == "blinn-phong"
-    assert c.shininess == pytest.approx(max(2 / alpha ** 2 - 2, 0.0))
+    assert c.shininess == pytest.approx(max(2 / alpha**2 - 2, 0.0))
     assert math.isfinite(c.shininess) and c.shininess <= schema.MAX_SHININESS
     # the loaders' mistake: r taken for alpha
     wrong = m.classic(roughness_as_alpha=True)

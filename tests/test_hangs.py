@@ -21,9 +21,14 @@ from test_absurd_inputs import BASE
 
 
 def _cli(args, tmp_path, timeout=120):
-    proc = subprocess.run([sys.executable, "-m", "lightcheck", *args], capture_output=True,
-                          text=True, timeout=timeout, cwd=tmp_path,
-                          env=dict(os.environ, LIGHTCHECK_CACHE=str(tmp_path / "cache")))
+    proc = subprocess.run(
+        [sys.executable, "-m", "lightcheck", *args],
+        capture_output=True,
+        text=True,
+        timeout=timeout,
+        cwd=tmp_path,
+        env=dict(os.environ, LIGHTCHECK_CACHE=str(tmp_path / "cache")),
+    )
     return proc.returncode, proc.stderr.strip().splitlines()
 
 
@@ -45,6 +50,7 @@ def test_a_fifo_as_report_json_in_out_does_not_block(tmp_path):
             atomic.check_replaceable(out)
         except atomic.NotAReport as exc:
             caught.append(exc)
+
     thread = threading.Thread(target=check, daemon=True)
     thread.start()
     thread.join(30)
@@ -71,10 +77,13 @@ def test_the_output_scan_is_linear_in_blank_lines(tmp_path):
     frag = tmp_path / "f.glsl"
     # blank lines where no ``out`` follows them (measured: 40,000 took 41.9 s before, 0.009 s after)
     frag.write_text("#version 330 core\nout vec4 colour;\n" + "\n" * 200_000 + "void main() {}\n")
-    code = ("import sys; from pathlib import Path; from lightcheck.glsl import interface; "
-            "interface.check_output(Path(sys.argv[1])); print('ok')")
-    proc = subprocess.run([sys.executable, "-c", code, str(frag)], capture_output=True, text=True,
-                          timeout=120)
+    code = (
+        "import sys; from pathlib import Path; from lightcheck.glsl import interface; "
+        "interface.check_output(Path(sys.argv[1])); print('ok')"
+    )
+    proc = subprocess.run(
+        [sys.executable, "-c", code, str(frag)], capture_output=True, text=True, timeout=120
+    )
     assert proc.stdout.strip() == "ok", proc.stderr
     # and the declaration's own gaps may still break lines
     frag.write_text("#version 330 core\nlayout(location = 0)\n  out\n vec4 colour ;\nvoid main() {}\n")
@@ -90,8 +99,15 @@ def test_a_latin1_byte_in_a_shader_names_the_file_and_line(tmp_path):
         assert str(err.value) == f"{frag}:2: not UTF-8 text: byte 0xe9"
 
 
-@pytest.mark.parametrize("decl", ["uniform vec3 x[100000000];", "uniform float w[4097u];",
-                                  "vec4 a[2][99999999999999999999];", "uniform vec3 h[0x7fffffff];"])
+@pytest.mark.parametrize(
+    "decl",
+    [
+        "uniform vec3 x[100000000];",
+        "uniform float w[4097u];",
+        "vec4 a[2][99999999999999999999];",
+        "uniform vec3 h[0x7fffffff];",
+    ],
+)
 def test_a_huge_array_in_a_shader_is_refused_before_the_driver(tmp_path, decl):
     """``uniform vec3 x[100000000];`` kept Mesa's linker busy for more than 10 minutes."""
     frag = tmp_path / "f.glsl"
@@ -126,16 +142,35 @@ def test_a_runaway_shader_link_is_stopped_in_its_child_process(tmp_path):
     for name in ("ellipsoid.toml", "blinn_phong.vert", "blinn_phong.frag"):
         shutil.copy(EXAMPLES / name, tmp_path / name)
     frag = (tmp_path / "blinn_phong.frag").read_text()
-    frag = frag.replace("#version 330 core", "#version 330 core\n#define HUGE_N 100000000\n"
-                        "uniform vec3 huge[HUGE_N];", 1)
-    frag = frag.replace("color = vec4(clamp(result, 0.0, 1.0), 1.0);",
-                        "color = vec4(clamp(result + huge[int(gl_FragCoord.x)], 0.0, 1.0), 1.0);")
+    frag = frag.replace(
+        "#version 330 core", "#version 330 core\n#define HUGE_N 100000000\nuniform vec3 huge[HUGE_N];", 1
+    )
+    frag = frag.replace(
+        "color = vec4(clamp(result, 0.0, 1.0), 1.0);",
+        "color = vec4(clamp(result + huge[int(gl_FragCoord.x)], 0.0, 1.0), 1.0);",
+    )
     assert "huge[int(" in frag
     (tmp_path / "blinn_phong.frag").write_text(frag)
     env = dict(os.environ, LIGHTCHECK_CACHE=str(tmp_path / "cache"), LIGHTCHECK_SHADER_BUDGET_S="20")
-    proc = subprocess.run([sys.executable, "-m", "lightcheck", "render", str(tmp_path / "ellipsoid.toml"),
-                           "--renderer", "glsl", "--resolution", "32x24", "--out", str(tmp_path / "o.png")],
-                          capture_output=True, text=True, timeout=300, env=env)
+    proc = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "lightcheck",
+            "render",
+            str(tmp_path / "ellipsoid.toml"),
+            "--renderer",
+            "glsl",
+            "--resolution",
+            "32x24",
+            "--out",
+            str(tmp_path / "o.png"),
+        ],
+        capture_output=True,
+        text=True,
+        timeout=300,
+        env=env,
+    )
     if proc.returncode == 3:
         pytest.skip(f"no OpenGL here: {proc.stderr.strip()}")
     err = proc.stderr.strip().splitlines()

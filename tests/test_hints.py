@@ -1,4 +1,4 @@
-""""Did you mean" hints for misspelt scene keys (lightcheck/scenes/hints.py)."""
+""" "Did you mean" hints for misspelt scene keys (lightcheck/scenes/hints.py)."""
 
 from __future__ import annotations
 
@@ -29,10 +29,16 @@ color = [3.0, 3.0, 3.0]
 """
 
 
-@pytest.mark.parametrize("loc, hint", [
-    (("camra",), "camera"), (("object",), "objects"), (("camera", "foov"), "fov"),
-    (("materials", "red", "shinyness"), "shininess"), (("lights", 0, "point", "colr"), "color"),
-])
+@pytest.mark.parametrize(
+    "loc, hint",
+    [
+        (("camra",), "camera"),
+        (("object",), "objects"),
+        (("camera", "foov"), "fov"),
+        (("materials", "red", "shinyness"), "shininess"),
+        (("lights", 0, "point", "colr"), "color"),
+    ],
+)
 def test_the_keys_of_the_table_where_the_typo_stands(loc, hint):
     assert hints.unknown_key_hint(loc) == f" (did you mean {hint!r}?)"
 
@@ -43,11 +49,14 @@ def test_no_hint_for_unrelated_words():
     assert hints.closest("title", ["lights", "objects"]) is None
 
 
-@pytest.mark.parametrize("typo, shown", [
-    (("[camera]", "[camra]"), "camra: unknown key (did you mean 'camera'?)"),
-    (("[[objects]]", "[[object]]"), "object: unknown key (did you mean 'objects'?)"),
-    (("shininess", "shinyness"), "materials.red.shinyness: unknown key (did you mean 'shininess'?)"),
-])
+@pytest.mark.parametrize(
+    "typo, shown",
+    [
+        (("[camera]", "[camra]"), "camra: unknown key (did you mean 'camera'?)"),
+        (("[[objects]]", "[[object]]"), "object: unknown key (did you mean 'objects'?)"),
+        (("shininess", "shinyness"), "materials.red.shinyness: unknown key (did you mean 'shininess'?)"),
+    ],
+)
 def test_the_scene_error_leads_with_the_misspelt_key(typo, shown):
     with pytest.raises(scenes.SceneError) as info:
         scenes.loads(GOOD.replace(*typo), name="x.toml")

@@ -16,7 +16,7 @@ from lightcheck.scenes import importers
 
 
 def _single(imp):
-    (name, (p, n, f)), = imp.meshes.items()
+    ((name, (p, n, f)),) = imp.meshes.items()
     return p, n, f
 
 
@@ -31,6 +31,7 @@ def _triangle_doc(index_dtype=np.uint32, **node):
 
 
 # --- accessors, buffers, containers ---------------------------------------------------------------
+
 
 @pytest.mark.parametrize("dtype", [np.uint8, np.uint16, np.uint32])
 def test_index_types(tmp_path, dtype):
@@ -96,6 +97,7 @@ def test_triangle_strip_and_fan_and_lines(tmp_path):
 
 # --- transforms ------------------------------------------------------------------------------------
 
+
 def _quat(axis, degrees):
     axis = np.asarray(axis, float) / np.linalg.norm(axis)
     s = math.sin(math.radians(degrees) / 2)
@@ -105,14 +107,17 @@ def _quat(axis, degrees):
 def test_nested_transforms_with_a_mirrored_node(tmp_path):
     doc = Doc()
     p, n, f = cube_arrays()
-    doc.mesh({"POSITION": doc.accessor(p), "NORMAL": doc.accessor(n)},
-             indices=doc.accessor(f.reshape(-1).astype(np.uint32)))
+    doc.mesh(
+        {"POSITION": doc.accessor(p), "NORMAL": doc.accessor(n)},
+        indices=doc.accessor(f.reshape(-1).astype(np.uint32)),
+    )
     child_matrix = np.eye(4)
     child_matrix[:3, :3] = np.diag([-1.0, 1.0, 1.0])  # a mirror
     child_matrix[:3, 3] = [0.0, 0.5, 0.0]
     child = doc.node(root=False, mesh=0, matrix=child_matrix.T.reshape(-1).tolist())  # column-major
-    doc.node(children=[child], translation=[1.0, 2.0, 3.0], rotation=_quat([0, 1, 0], 90),
-             scale=[2.0, 1.0, 1.0])
+    doc.node(
+        children=[child], translation=[1.0, 2.0, 3.0], rotation=_quat([0, 1, 0], 90), scale=[2.0, 1.0, 1.0]
+    )
     got_p, got_n, got_f = _single(importers.import_asset(doc.save(tmp_path / "m.gltf")))
     # T R S of the parent, then the child's matrix: x -> parent(child(x))
     rot = np.array([[0, 0, 1], [0, 1, 0], [-1, 0, 0]], float)  # 90 degrees about y
@@ -132,31 +137,53 @@ def test_nested_transforms_with_a_mirrored_node(tmp_path):
 
 # --- materials, lights, camera --------------------------------------------------------------------
 
+
 def _lit_doc():
     doc = _triangle_doc()
-    doc.json["materials"] = [{"name": "gold", "pbrMetallicRoughness": {
-        "baseColorFactor": [1.0, 0.8, 0.3, 1.0], "metallicFactor": 1.0, "roughnessFactor": 0.25},
-        "extensions": {"KHR_materials_ior": {"ior": 1.7}}}]
+    doc.json["materials"] = [
+        {
+            "name": "gold",
+            "pbrMetallicRoughness": {
+                "baseColorFactor": [1.0, 0.8, 0.3, 1.0],
+                "metallicFactor": 1.0,
+                "roughnessFactor": 0.25,
+            },
+            "extensions": {"KHR_materials_ior": {"ior": 1.7}},
+        }
+    ]
     doc.json["meshes"][0]["primitives"][0]["material"] = 0
-    doc.json["extensions"] = {"KHR_lights_punctual": {"lights": [
-        {"type": "directional", "color": [1.0, 0.5, 0.25], "intensity": 2.0},
-        {"type": "point", "intensity": 10.0},
-        {"type": "spot", "intensity": 5.0, "spot": {"innerConeAngle": 0.2, "outerConeAngle": 0.5}}]}}
+    doc.json["extensions"] = {
+        "KHR_lights_punctual": {
+            "lights": [
+                {"type": "directional", "color": [1.0, 0.5, 0.25], "intensity": 2.0},
+                {"type": "point", "intensity": 10.0},
+                {"type": "spot", "intensity": 5.0, "spot": {"innerConeAngle": 0.2, "outerConeAngle": 0.5}},
+            ]
+        }
+    }
     doc.json["extensionsUsed"] = ["KHR_lights_punctual", "KHR_materials_ior"]
     down = _quat([1, 0, 0], -90)  # -Z turned to -Y
     doc.node(rotation=down, extensions={"KHR_lights_punctual": {"light": 0}})
     doc.node(translation=[0.0, 3.0, 0.0], extensions={"KHR_lights_punctual": {"light": 1}})
     doc.node(translation=[0.0, 4.0, 1.0], rotation=down, extensions={"KHR_lights_punctual": {"light": 2}})
-    doc.json["cameras"] = [{"type": "perspective",
-                            "perspective": {"yfov": 0.6, "aspectRatio": 2.0, "znear": 0.1}}]
+    doc.json["cameras"] = [
+        {"type": "perspective", "perspective": {"yfov": 0.6, "aspectRatio": 2.0, "znear": 0.1}}
+    ]
     doc.node(translation=[0.3, 0.3, 5.0], camera=0)
     return doc
 
 
 def test_materials_lights_and_camera(tmp_path):
     imp = importers.import_asset(_lit_doc().save(tmp_path / "lit.gltf"))
-    assert imp.data["materials"] == {"gold": {"model": "gltf", "base_color": [1.0, 0.8, 0.3],
-                                              "metallic": 1.0, "roughness": 0.25, "ior": 1.7}}
+    assert imp.data["materials"] == {
+        "gold": {
+            "model": "gltf",
+            "base_color": [1.0, 0.8, 0.3],
+            "metallic": 1.0,
+            "roughness": 0.25,
+            "ior": 1.7,
+        }
+    }
     sun, point, spot = imp.data["lights"]
     np.testing.assert_allclose(sun["direction"], [0, -1, 0], atol=1e-12)
     assert sun["color"] == [2.0, 1.0, 0.5]  # colour x lux, SCENE_PER_LUX = 1
@@ -182,26 +209,42 @@ def test_defaults_without_camera_or_lights(tmp_path):
     eye = np.array(cam["eye"])
     # the bounding sphere fits the vertical field of view
     assert math.degrees(math.asin(radius / np.linalg.norm(eye - centre))) < cam["fov"] / 2
-    np.testing.assert_allclose((eye - centre) / np.linalg.norm(eye - centre),
-                               np.array(importers.DEFAULT_VIEW) / np.linalg.norm(importers.DEFAULT_VIEW))
+    np.testing.assert_allclose(
+        (eye - centre) / np.linalg.norm(eye - centre),
+        np.array(importers.DEFAULT_VIEW) / np.linalg.norm(importers.DEFAULT_VIEW),
+    )
     (light,) = imp.data["lights"]
     assert light["type"] == "directional" and light["direction"][1] < 0
-    assert imp.data["materials"]["default"] == {"model": "gltf", "base_color": [1.0, 1.0, 1.0],
-                                                "metallic": 1.0, "roughness": 1.0}
+    assert imp.data["materials"]["default"] == {
+        "model": "gltf",
+        "base_color": [1.0, 1.0, 1.0],
+        "metallic": 1.0,
+        "roughness": 1.0,
+    }
 
 
 def test_unsupported_listed_on_one_line_and_strict_refuses(tmp_path, capsys):
     doc = _triangle_doc()
-    doc.json["materials"] = [{"normalTexture": {"index": 0}, "emissiveFactor": [1, 0, 0],
-                              "extensions": {"KHR_materials_clearcoat": {}}}]
+    doc.json["materials"] = [
+        {
+            "normalTexture": {"index": 0},
+            "emissiveFactor": [1, 0, 0],
+            "extensions": {"KHR_materials_clearcoat": {}},
+        }
+    ]
     doc.json["meshes"][0]["primitives"][0]["material"] = 0
     doc.json["animations"] = [{"channels": [], "samplers": []}]
     doc.json["extensionsUsed"] = ["KHR_materials_clearcoat", "EXT_mesh_gpu_instancing"]
     doc.json["nodes"][0]["extensions"] = {"EXT_mesh_gpu_instancing": {"attributes": {}}}
     path = doc.save(tmp_path / "u.gltf")
     imp = importers.import_asset(path)
-    for what in ("normal maps", "emission", "KHR_materials_clearcoat", "animation",
-                 "EXT_mesh_gpu_instancing"):
+    for what in (
+        "normal maps",
+        "emission",
+        "KHR_materials_clearcoat",
+        "animation",
+        "EXT_mesh_gpu_instancing",
+    ):
         assert what in imp.unsupported
     assert main(["check", str(path)]) == 0
     err = capsys.readouterr().err.strip().splitlines()
@@ -213,6 +256,7 @@ def test_unsupported_listed_on_one_line_and_strict_refuses(tmp_path, capsys):
 
 
 # --- bad input ----------------------------------------------------------------------------------------
+
 
 def _malformed(tmp_path):
     cases = {}
@@ -312,8 +356,13 @@ def _obj(tmp_path):
 def test_obj_mtl_groups(tmp_path):
     imp = importers.import_asset(_obj(tmp_path))
     m = imp.data["materials"]
-    assert m["shiny"] == {"model": "phong", "kd": [0.6, 0.2, 0.2], "ks": [0.3, 0.3, 0.3],
-                          "shininess": 50.0, "ka": [0.1, 0.1, 0.1]}
+    assert m["shiny"] == {
+        "model": "phong",
+        "kd": [0.6, 0.2, 0.2],
+        "ks": [0.3, 0.3, 0.3],
+        "shininess": 50.0,
+        "ka": [0.1, 0.1, 0.1],
+    }
     assert m["matte"]["ks"] == [0.0, 0.0, 0.0] and m["matte"]["kd"] == [0.2, 0.6, 0.2]  # illum 1
     assert m["flat"]["ks"] == [0.0, 0.0, 0.0]
     assert m["zero"]["shininess"] == 0.0
@@ -329,11 +378,13 @@ def test_obj_renders_with_ns_zero_stable(tmp_path):
     out = tmp_path / "o.exr"
     assert main(["render", str(path), "--out", str(out), "--resolution", "48x32", "--spp", "1"]) == 0
     from lightcheck import storage
+
     img = storage.read_image(out)
     assert np.isfinite(img).all() and img.max() > 0
 
 
 # --- the CLI and scenes -----------------------------------------------------------------------------------
+
 
 def test_import_writes_an_editable_scene(tmp_path, capsys):
     asset = _lit_doc().save(tmp_path / "lit.glb", "glb")
@@ -388,24 +439,48 @@ def test_null_imported_gltf_under_delta_lights(tmp_path):
     pa, na = doc.interleaved(sphere.positions, sphere.normals)
     ia = doc.accessor(sphere.faces.reshape(-1).astype(np.uint32))
     doc.json["materials"] = [
-        {"name": "copper", "pbrMetallicRoughness": {"baseColorFactor": [0.95, 0.64, 0.54, 1],
-                                                    "metallicFactor": 1.0, "roughnessFactor": 0.4}},
-        {"name": "plastic", "pbrMetallicRoughness": {"baseColorFactor": [0.15, 0.3, 0.7, 1],
-                                                     "metallicFactor": 0.0, "roughnessFactor": 0.6},
-         "extensions": {"KHR_materials_ior": {"ior": 1.8}}}]
+        {
+            "name": "copper",
+            "pbrMetallicRoughness": {
+                "baseColorFactor": [0.95, 0.64, 0.54, 1],
+                "metallicFactor": 1.0,
+                "roughnessFactor": 0.4,
+            },
+        },
+        {
+            "name": "plastic",
+            "pbrMetallicRoughness": {
+                "baseColorFactor": [0.15, 0.3, 0.7, 1],
+                "metallicFactor": 0.0,
+                "roughnessFactor": 0.6,
+            },
+            "extensions": {"KHR_materials_ior": {"ior": 1.8}},
+        },
+    ]
     for m in range(2):
         doc.mesh({"POSITION": pa, "NORMAL": na}, indices=ia, material=m)
     doc.node(mesh=0, translation=[-0.9, 0.0, 0.0], scale=[0.7, 0.7, 0.7])
     doc.node(mesh=1, translation=[0.9, 0.0, 0.0], scale=[-0.7, 0.7, 0.7])  # mirrored
-    doc.json["extensions"] = {"KHR_lights_punctual": {"lights": [
-        {"type": "point", "intensity": 12.0, "color": [1.0, 0.9, 0.8]},
-        {"type": "directional", "intensity": 1.5}]}}
+    doc.json["extensions"] = {
+        "KHR_lights_punctual": {
+            "lights": [
+                {"type": "point", "intensity": 12.0, "color": [1.0, 0.9, 0.8]},
+                {"type": "directional", "intensity": 1.5},
+            ]
+        }
+    }
     doc.node(translation=[0.5, 2.0, 3.0], extensions={"KHR_lights_punctual": {"light": 0}})
     doc.node(rotation=_quat([1, 0, 0], -60), extensions={"KHR_lights_punctual": {"light": 1}})
     path = doc.save(tmp_path / "null.glb", "glb")
-    scene = scenes.with_overrides(scenes.load(path), {
-        "local.preset": "physical", "effects.shadows": False, "camera.resolution": [96, 72],
-        "camera.spp": 4})
+    scene = scenes.with_overrides(
+        scenes.load(path),
+        {
+            "local.preset": "physical",
+            "effects.shadows": False,
+            "camera.resolution": [96, 72],
+            "camera.spp": 4,
+        },
+    )
     session.ensure()
     local = localmodel.render(scene)
     ref = reference.Renderer(scene).render()
@@ -433,12 +508,18 @@ def test_trimesh_exports_agree_with_trimesh(tmp_path):
     import trimesh
 
     a = trimesh.creation.icosphere(subdivisions=1)
-    a.visual = trimesh.visual.TextureVisuals(material=trimesh.visual.material.PBRMaterial(
-        name="red", baseColorFactor=[200, 20, 20, 255], metallicFactor=0.2, roughnessFactor=0.7))
+    a.visual = trimesh.visual.TextureVisuals(
+        material=trimesh.visual.material.PBRMaterial(
+            name="red", baseColorFactor=[200, 20, 20, 255], metallicFactor=0.2, roughnessFactor=0.7
+        )
+    )
     b = trimesh.creation.box()
     scene = trimesh.Scene()
-    scene.add_geometry(a, node_name="ball", transform=trimesh.transformations.rotation_matrix(
-        0.7, [0, 1, 1], point=[1, 0, 0]))
+    scene.add_geometry(
+        a,
+        node_name="ball",
+        transform=trimesh.transformations.rotation_matrix(0.7, [0, 1, 1], point=[1, 0, 0]),
+    )
     mirror = np.diag([1.0, -2.0, 1.0, 1.0])
     mirror[:3, 3] = [3, 0, 0]
     scene.add_geometry(b, node_name="box", transform=mirror)
@@ -447,8 +528,10 @@ def test_trimesh_exports_agree_with_trimesh(tmp_path):
     imp = importers.import_asset(path)
     ours = np.concatenate([p for p, _, _ in imp.meshes.values()])
     theirs = np.concatenate([g.vertices for g in scene.dump()])
+
     def unique(v):  # no NORMAL written: ours are flat (split)
         return np.unique(np.round(v, 5), axis=0)
+
     np.testing.assert_allclose(unique(ours), unique(theirs), atol=2e-5)
     red = [m for m in imp.data["materials"].values() if m.get("metallic") == pytest.approx(0.2)]
     assert red and red[0]["roughness"] == pytest.approx(0.7)
@@ -456,8 +539,11 @@ def test_trimesh_exports_agree_with_trimesh(tmp_path):
     # and an OBJ + MTL trimesh writes: Kd through
     obj = tmp_path / "tm.obj"
     b2 = trimesh.creation.box()
-    b2.visual = trimesh.visual.TextureVisuals(material=trimesh.visual.material.SimpleMaterial(
-        name="blue", diffuse=[20, 40, 200, 255], specular=[50, 50, 50, 255], glossiness=30.0))
+    b2.visual = trimesh.visual.TextureVisuals(
+        material=trimesh.visual.material.SimpleMaterial(
+            name="blue", diffuse=[20, 40, 200, 255], specular=[50, 50, 50, 255], glossiness=30.0
+        )
+    )
     obj.write_text(trimesh.exchange.obj.export_obj(b2, mtl_name="tm.mtl", return_texture=True)[0])
     _, files = trimesh.exchange.obj.export_obj(b2, mtl_name="tm.mtl", return_texture=True)
     for name, data in files.items():
@@ -533,11 +619,13 @@ def test_every_component_type_and_width_is_decoded(tmp_path, dtype, width):
 
 def test_malformed_obj_is_bad_input(tmp_path, capsys):
     tri = "v 0 0 0\nv 1 0 0\nv 0 1 0\n"
-    cases = {"binary": (b"\xf1\x00\xff" * 100, "not UTF-8"),
-             "index": (b"v 0 0 0\nv 1 0 0\nf 1 2 99\n", "cannot read the OBJ"),
-             "outside": (f"mtllib ../x.mtl\n{tri}f 1 2 3\n".encode(), "outside the asset's folder"),
-             "nan": (b"v 0 0 0\nv 1 0 0\nv nan 1 0\nf 1 2 3\n", "not finite"),
-             "empty": (b"# nothing\n", "no triangle geometry")}
+    cases = {
+        "binary": (b"\xf1\x00\xff" * 100, "not UTF-8"),
+        "index": (b"v 0 0 0\nv 1 0 0\nf 1 2 99\n", "cannot read the OBJ"),
+        "outside": (f"mtllib ../x.mtl\n{tri}f 1 2 3\n".encode(), "outside the asset's folder"),
+        "nan": (b"v 0 0 0\nv 1 0 0\nv nan 1 0\nf 1 2 3\n", "not finite"),
+        "empty": (b"# nothing\n", "no triangle geometry"),
+    }
     for name, (data, expect) in cases.items():
         path = tmp_path / f"{name}.obj"
         path.write_bytes(data)

@@ -30,7 +30,7 @@ from test_pytest_plugin import SPHERE
 
 ROOT = Path(__file__).resolve().parent.parent
 
-USER_TEST = '''
+USER_TEST = """
 import numpy as np
 import pytest
 
@@ -63,7 +63,7 @@ def grey(scene):  # the user's own (flat grey) renderer for a marker test
 @pytest.mark.lightcheck(scene="checks/clay.toml", name="mine", local=grey, ssim=0.0, flip=1.0)
 def test_marker_with_own_renderer():
     pass
-'''
+"""
 
 
 @pytest.fixture(scope="module")
@@ -72,13 +72,28 @@ def wheel_site(tmp_path_factory) -> Path:
     build = tmp_path_factory.mktemp("build")
     # a copy of the sources: setuptools' build/ folder must not go stale in the checkout
     source = build / "source"
-    shutil.copytree(ROOT, source, ignore=shutil.ignore_patterns(
-        ".venv", ".git", "build", "*.egg-info", "reports", ".cache", "golden", "__pycache__",
-        "node_modules"))
+    shutil.copytree(
+        ROOT,
+        source,
+        ignore=shutil.ignore_patterns(
+            ".venv",
+            ".git",
+            "build",
+            "*.egg-info",
+            "reports",
+            ".cache",
+            "golden",
+            "__pycache__",
+            "node_modules",
+        ),
+    )
     proc = subprocess.run(
-        [sys.executable, "-m", "pip", "install", "--quiet", "--no-deps",
-         "--target", str(site), str(source)],
-        capture_output=True, text=True, timeout=300, env=dict(os.environ, TMPDIR=str(build)))
+        [sys.executable, "-m", "pip", "install", "--quiet", "--no-deps", "--target", str(site), str(source)],
+        capture_output=True,
+        text=True,
+        timeout=300,
+        env=dict(os.environ, TMPDIR=str(build)),
+    )
     assert proc.returncode == 0, proc.stderr[-3000:]
     assert (site / "lightcheck" / "scenes" / "runtime.py").is_file()
     assert not (site / "scenes").exists() and not (site / "reference").exists()
@@ -86,12 +101,31 @@ def wheel_site(tmp_path_factory) -> Path:
 
 
 def run_pytest(project: Path, site: Path, *args) -> tuple[int, str]:
-    env = dict(os.environ, PYTHONPATH=os.pathsep.join([str(site), str(project)]),
-               LIGHTCHECK_CACHE=str(project / "cache"))
+    env = dict(
+        os.environ,
+        PYTHONPATH=os.pathsep.join([str(site), str(project)]),
+        LIGHTCHECK_CACHE=str(project / "cache"),
+    )
     proc = subprocess.run(
-        [sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider", "--rootdir", str(project),
-         "--lightcheck-scenes", "checks", *args],
-        cwd=project, capture_output=True, text=True, timeout=600, env=env)
+        [
+            sys.executable,
+            "-m",
+            "pytest",
+            "-q",
+            "-p",
+            "no:cacheprovider",
+            "--rootdir",
+            str(project),
+            "--lightcheck-scenes",
+            "checks",
+            *args,
+        ],
+        cwd=project,
+        capture_output=True,
+        text=True,
+        timeout=600,
+        env=env,
+    )
     out = proc.stdout + proc.stderr
     assert "INTERNALERROR" not in out, out[-3000:]
     return proc.returncode, out
@@ -120,8 +154,7 @@ def test_a_user_project_with_its_own_scenes_package(wheel_site, tmp_path):
     assert (tmp_path / "checks" / "clay.golden.exr").read_bytes() == folder_golden
 
     # a failing scene: the summary page, written by the controller
-    strict = clay.replace("ssim = 0.5", "ssim = 0.999").replace('preset = "physical"',
-                                                                'preset = "classic"')
+    strict = clay.replace("ssim = 0.5", "ssim = 0.999").replace('preset = "physical"', 'preset = "classic"')
     (tmp_path / "checks" / "strict.toml").write_text(strict)
     code, out = run_pytest(tmp_path, wheel_site, "-n", "2", "test_user.py")
     assert code == 1 and "1 failed, 5 passed" in out, out[-3000:]
@@ -132,8 +165,14 @@ def test_a_user_project_with_its_own_scenes_package(wheel_site, tmp_path):
 
 def test_python_dash_m_lightcheck_from_the_wheel(wheel_site, tmp_path):
     env = dict(os.environ, PYTHONPATH=str(wheel_site))
-    proc = subprocess.run([sys.executable, "-m", "lightcheck", "--version"], cwd=tmp_path,
-                          capture_output=True, text=True, timeout=60, env=env)
+    proc = subprocess.run(
+        [sys.executable, "-m", "lightcheck", "--version"],
+        cwd=tmp_path,
+        capture_output=True,
+        text=True,
+        timeout=60,
+        env=env,
+    )
     assert proc.returncode == 0, proc.stderr[-2000:]
     assert proc.stdout.startswith("lightcheck 0.1.0 (mitsuba ")
     assert (wheel_site / "lightcheck" / "cli" / "__init__.py").is_file()
@@ -151,8 +190,14 @@ def test_the_docs_the_cli_names_ship_in_the_wheel(wheel_site, tmp_path):
     env = dict(os.environ, PYTHONPATH=str(wheel_site))
     named = set()
     for command in ([], ["check"], ["render"], ["compare"], ["ablate"], ["report"]):
-        proc = subprocess.run([sys.executable, "-m", "lightcheck", *command, "--help"], cwd=tmp_path,
-                              capture_output=True, text=True, timeout=60, env=env)
+        proc = subprocess.run(
+            [sys.executable, "-m", "lightcheck", *command, "--help"],
+            cwd=tmp_path,
+            capture_output=True,
+            text=True,
+            timeout=60,
+            env=env,
+        )
         assert proc.returncode == 0, proc.stderr[-2000:]
         text = " ".join(proc.stdout.split())  # argparse wraps lines
         assert f"docs/NAME.md: the documentation, installed in {installed}" in text, text[-500:]

@@ -53,16 +53,19 @@ def test_every_library_scene_is_valid(validator, path):
     assert errors == [], path
 
 
-@pytest.mark.parametrize("change, where", [
-    (lambda d: d["camera"].update(fvo=30), "fvo"),
-    (lambda d: d["lights"][0].update(type="spotlight"), "spotlight"),
-    (lambda d: d["camera"].update(resolution=[32, 24, 3]), "resolution"),
-    (lambda d: d["camera"].update(fov=400), "400"),
-    (lambda d: d["camera"].update(resolution=[32.5, 24]), "32.5"),  # each item's type
-    (lambda d: d["objects"][0].update(scale=1.0), "scale"),
-    (lambda d: d.pop("camera"), "camera"),
-    (lambda d: d["materials"]["red"].update(kd="red"), "kd"),
-])
+@pytest.mark.parametrize(
+    "change, where",
+    [
+        (lambda d: d["camera"].update(fvo=30), "fvo"),
+        (lambda d: d["lights"][0].update(type="spotlight"), "spotlight"),
+        (lambda d: d["camera"].update(resolution=[32, 24, 3]), "resolution"),
+        (lambda d: d["camera"].update(fov=400), "400"),
+        (lambda d: d["camera"].update(resolution=[32.5, 24]), "32.5"),  # each item's type
+        (lambda d: d["objects"][0].update(scale=1.0), "scale"),
+        (lambda d: d.pop("camera"), "camera"),
+        (lambda d: d["materials"]["red"].update(kd="red"), "kd"),
+    ],
+)
 def test_a_broken_scene_is_rejected(validator, change, where):
     good = json.loads(json.dumps(tomllib.loads((scenes.LIBRARY_DIR / "spot_pawns.toml").read_text())))
     assert not list(validator.iter_errors(good))
@@ -73,8 +76,9 @@ def test_a_broken_scene_is_rejected(validator, change, where):
     change(data)
     errors = list(validator.iter_errors(data))
     assert errors, where
-    assert any(where in (e.message + " " + "/".join(map(str, e.absolute_path))) for e in errors), \
-        [e.message for e in errors]
+    assert any(where in (e.message + " " + "/".join(map(str, e.absolute_path))) for e in errors), [
+        e.message for e in errors
+    ]
 
 
 def test_a_schema_comment_leaves_the_scene_valid(tmp_path, capsys):

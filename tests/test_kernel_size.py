@@ -72,18 +72,21 @@ preset = "physical"
 """
 
 POINT = 'type = "point"\nposition = [1.5, 2.0, 1.5]\ncolor = [3.0, 3.0, 3.0]'
-SPOT = ('type = "spot"\nposition = [1.5, 2.0, 1.5]\ntarget = [0.0, 0.0, 0.0]\ncutoff = 35.0\n'
-        'color = [3.0, 3.0, 3.0]')
+SPOT = (
+    'type = "spot"\nposition = [1.5, 2.0, 1.5]\ntarget = [0.0, 0.0, 0.0]\ncutoff = 35.0\n'
+    "color = [3.0, 3.0, 3.0]"
+)
 
 COUNTS: dict[str, int] = {}
-OTHER: dict[str, int] = {}   # the operations of every other kernel of the frame
+OTHER: dict[str, int] = {}  # the operations of every other kernel of the frame
 
 
-def pixel_operations(scene_from, name, config=None, ks_a=0.3, ks_b=0.3, model_b="phong",
-                     second=POINT, text=None):
+def pixel_operations(
+    scene_from, name, config=None, ks_a=0.3, ks_b=0.3, model_b="phong", second=POINT, text=None
+):
     scene = scene_from(text or SCENE.format(ks_a=ks_a, ks_b=ks_b, model_b=model_b, second=second))
     renderer = localmodel.Renderer(scene, config=config or physical())
-    renderer.render()                                   # compile (and any one-off set-up)
+    renderer.render()  # compile (and any one-off set-up)
     image, kernels = kernel_operations(renderer.render)
     assert image.shape == (H, W, 3) and image.max() > 0
     pixel = [k for k in kernels if k["size"] == W * H * SPP]
@@ -118,8 +121,7 @@ def test_no_blinn_phong_code_in_phong_only_scene(scene_from):
 @pytest.mark.parametrize("shading", ["phong", "gouraud", "flat"])
 def test_shadow_rays_only_when_asked(scene_from, shading):
     off = pixel_operations(scene_from, f"shadows off ({shading})", physical(shading=shading))
-    on = pixel_operations(scene_from, f"shadows on ({shading})",
-                          physical(shading=shading, shadows=True))
+    on = pixel_operations(scene_from, f"shadows on ({shading})", physical(shading=shading, shadows=True))
     if shading == "phong":
         assert off < on, (off, on)
     else:
@@ -131,6 +133,7 @@ def test_shadow_rays_only_when_asked(scene_from, shading):
 
 
 # --- the ambient term and the mistakes: each switch traces only what it needs -------------
+
 
 def vertex_operations(scene_from, config):
     """Operations of the vertex-stage kernels (those over the scene's vertex count)."""
@@ -155,19 +158,18 @@ def test_albedo_table_only_with_ambient_and_specular(scene_from):
     assert constant < albedo, (constant, albedo)
     # diffuse-only: the albedo ambient is Kd*Ia, no table lookup (two-sided, so that the
     # albedo ambient's own one-sided select is not traced either)
-    diffuse_constant = pixel_operations(scene_from, "diffuse, Ka*Ia",
-                                        physical(ambient="constant", one_sided=False),
-                                        ks_a=0.0, ks_b=0.0)
-    diffuse_albedo = pixel_operations(scene_from, "diffuse, albedo",
-                                      physical(ambient="albedo", one_sided=False),
-                                      ks_a=0.0, ks_b=0.0)
+    diffuse_constant = pixel_operations(
+        scene_from, "diffuse, Ka*Ia", physical(ambient="constant", one_sided=False), ks_a=0.0, ks_b=0.0
+    )
+    diffuse_albedo = pixel_operations(
+        scene_from, "diffuse, albedo", physical(ambient="albedo", one_sided=False), ks_a=0.0, ks_b=0.0
+    )
     assert diffuse_albedo == diffuse_constant, (diffuse_albedo, diffuse_constant)
 
 
 def test_no_fragment_renormalization_is_smaller(scene_from):
     on = pixel_operations(scene_from, "renormalize fragment", physical())
-    off = pixel_operations(scene_from, "no fragment renormalization",
-                           physical(renormalize_fragment=False))
+    off = pixel_operations(scene_from, "no fragment renormalization", physical(renormalize_fragment=False))
     assert off < on, (off, on)
 
 
@@ -176,11 +178,25 @@ def test_vertex_stage_traces_only_its_normal_transform(scene_from):
     model = vertex_operations(scene_from, physical(normal_matrix="model"))
     no_renorm = vertex_operations(scene_from, physical(renormalize_vertex=False))
     mixed = vertex_operations(scene_from, physical(spaces="mixed"))
-    COUNTS.update({"vertex stage": full, "vertex stage, N = M n": model,
-                   "vertex stage, no renormalization": no_renorm,
-                   "vertex stage, object-space N": mixed})
-    OTHER.update({k: 0 for k in ("vertex stage", "vertex stage, N = M n",
-                                 "vertex stage, no renormalization", "vertex stage, object-space N")})
+    COUNTS.update(
+        {
+            "vertex stage": full,
+            "vertex stage, N = M n": model,
+            "vertex stage, no renormalization": no_renorm,
+            "vertex stage, object-space N": mixed,
+        }
+    )
+    OTHER.update(
+        {
+            k: 0
+            for k in (
+                "vertex stage",
+                "vertex stage, N = M n",
+                "vertex stage, no renormalization",
+                "vertex stage, object-space N",
+            )
+        }
+    )
     assert mixed < model < full and no_renorm < full, (full, model, no_renorm, mixed)
 
 
@@ -194,13 +210,12 @@ def test_per_vertex_l_and_v_only_with_interpolate_all(scene_from):
 
 # --- gltf materials: the microfacet BRDF is traced only where a scene has one ---------------
 
-GLTF_B = ('[materials.b]\nmodel = "gltf"\nbase_color = [0.2, 0.5, 0.3]\nmetallic = 0.3\n'
-          'roughness = 0.4\n')
+GLTF_B = '[materials.b]\nmodel = "gltf"\nbase_color = [0.2, 0.5, 0.3]\nmetallic = 0.3\nroughness = 0.4\n'
 
 
 def _with_material_b(text: str, table: str) -> str:
     start = text.index("[materials.b]")
-    return text[:start] + table + "\n" + text[text.index("[[objects]]", start):]
+    return text[:start] + table + "\n" + text[text.index("[[objects]]", start) :]
 
 
 def test_microfacet_code_only_with_gltf_materials(scene_from):
@@ -209,20 +224,25 @@ def test_microfacet_code_only_with_gltf_materials(scene_from):
     phong_text = SCENE.format(ks_a=0.3, ks_b=0.3, model_b="blinn-phong", second=POINT)
     phong = pixel_operations(scene_from, "blinn-phong (no gltf)", text=phong_text)
     # a gltf material that no object uses traces nothing
-    unused = phong_text.replace("[[objects]]", '[materials.unused]\nmodel = "gltf"\n'
-                                               'base_color = [0.5, 0.5, 0.5]\n\n[[objects]]', 1)
+    unused = phong_text.replace(
+        "[[objects]]", '[materials.unused]\nmodel = "gltf"\nbase_color = [0.5, 0.5, 0.5]\n\n[[objects]]', 1
+    )
     assert pixel_operations(scene_from, "blinn-phong + unused gltf", text=unused) == phong
     gltf_text = _with_material_b(phong_text, GLTF_B)
     gltf = pixel_operations(scene_from, "phong + gltf", text=gltf_text)
     assert gltf != phong
     # classic's mapping: the same kernel as the mapped Blinn-Phong material written by hand
     mapped = scenes.loads(gltf_text).materials["b"].classic()
-    by_hand = _with_material_b(phong_text, (
-        f'[materials.b]\nmodel = "blinn-phong"\nkd = {list(mapped.kd)}\nks = {list(mapped.ks)}\n'
-        f'shininess = {mapped.shininess!r}\n'))
-    assert pixel_operations(scene_from, "gltf mapped", physical(microfacet="blinn-phong"),
-                            text=gltf_text) == pixel_operations(
-        scene_from, "its Blinn-Phong by hand", text=by_hand)
+    by_hand = _with_material_b(
+        phong_text,
+        (
+            f'[materials.b]\nmodel = "blinn-phong"\nkd = {list(mapped.kd)}\nks = {list(mapped.ks)}\n'
+            f"shininess = {mapped.shininess!r}\n"
+        ),
+    )
+    assert pixel_operations(
+        scene_from, "gltf mapped", physical(microfacet="blinn-phong"), text=gltf_text
+    ) == pixel_operations(scene_from, "its Blinn-Phong by hand", text=by_hand)
 
 
 def test_texture_code_only_with_textures(scene_from, tmp_path):
@@ -233,8 +253,7 @@ def test_texture_code_only_with_textures(scene_from, tmp_path):
 
     image = tmp_path / "albedo.png"
     Image.fromarray(np.arange(4 * 4 * 3, dtype=np.uint8).reshape(4, 4, 3) * 5).save(image)
-    gltf_text = _with_material_b(SCENE.format(ks_a=0.3, ks_b=0.3, model_b="phong", second=POINT),
-                                 GLTF_B)
+    gltf_text = _with_material_b(SCENE.format(ks_a=0.3, ks_b=0.3, model_b="phong", second=POINT), GLTF_B)
     gltf = pixel_operations(scene_from, "gltf (no texture)", text=gltf_text)
     textured = GLTF_B.replace("[materials.b]", "[materials.t]") + f'base_color_texture = "{image}"\n'
     unused = gltf_text.replace("[[objects]]", textured + "\n[[objects]]", 1)

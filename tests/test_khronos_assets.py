@@ -45,6 +45,7 @@ def test_box_textured_keeps_its_texture_and_coordinates(assets, capsys):
     assert material["roughness"] == 1.0  # the spec's default: the file gives none
     texture = assets / material["base_color_texture"]
     from PIL import Image
+
     with Image.open(texture) as image:
         assert image.size == (256, 256)  # the embedded PNG, written beside the meshes
     mesh = (assets / scene["objects"][0]["file"]).read_bytes()

@@ -51,8 +51,9 @@ EXE = [sys.executable, "-c", "from lightcheck.entry import run; run()"]
 
 def _start(args, tmp_path):
     env = dict(os.environ, LIGHTCHECK_CACHE=str(tmp_path / "cache"))
-    return subprocess.Popen([*EXE, *args], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                            text=True, env=env, cwd=tmp_path)
+    return subprocess.Popen(
+        [*EXE, *args], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env, cwd=tmp_path
+    )
 
 
 def _temps(folder: Path) -> list[Path]:
@@ -144,8 +145,7 @@ def test_killing_report_keeps_the_old_report(tmp_path, sig):
     target = reports / "latest"
     _earlier_report(target)
     before = _snapshot(target)
-    args = ["report", str(scene), "--out", str(target), "--resolution", "32x24", "--repeats", "1",
-            "--quiet"]
+    args = ["report", str(scene), "--out", str(target), "--resolution", "32x24", "--repeats", "1", "--quiet"]
     proc = _start(args, tmp_path)
     _wait_for_temp(proc, reports)
     time.sleep(0.5)  # into the rendering
@@ -169,8 +169,12 @@ def test_killing_report_keeps_the_old_report(tmp_path, sig):
 #: The console script, telling the test (one line on stderr) once its handlers are in place.
 #: Before that the interpreter itself is starting up (a Ctrl-C in its first ~50 ms is
 #: CPython's, which prints "Fatal Python error: init_import_site"; nothing of ours has run).
-EXE_READY = [sys.executable, "-c", "import sys; from lightcheck import entry, interrupts; interrupts.install(); "
-             "sys.stderr.write('ready\\n'); sys.stderr.flush(); entry.run()"]
+EXE_READY = [
+    sys.executable,
+    "-c",
+    "import sys; from lightcheck import entry, interrupts; interrupts.install(); "
+    "sys.stderr.write('ready\\n'); sys.stderr.flush(); entry.run()",
+]
 
 
 @pytest.mark.parametrize("delay", [0.0, 0.1, 0.3, 0.6, 1.0, 1.6, 2.4])
@@ -180,9 +184,14 @@ def test_ctrl_c_at_any_moment_is_one_line(tmp_path, delay):
     scene.write_text(SCENE)
     out = tmp_path / "image.exr"
     env = dict(os.environ, LIGHTCHECK_CACHE=str(tmp_path / "cache"))
-    proc = subprocess.Popen([*EXE_READY, "render", str(scene), "--renderer", "reference",
-                             "--out", str(out)], stderr=subprocess.PIPE, stdout=subprocess.PIPE,
-                            text=True, env=env, cwd=tmp_path)
+    proc = subprocess.Popen(
+        [*EXE_READY, "render", str(scene), "--renderer", "reference", "--out", str(out)],
+        stderr=subprocess.PIPE,
+        stdout=subprocess.PIPE,
+        text=True,
+        env=env,
+        cwd=tmp_path,
+    )
     assert proc.stderr.readline() == "ready\n"
     time.sleep(delay)
     proc.send_signal(signal.SIGINT)
@@ -200,13 +209,18 @@ def test_ctrl_c_at_any_moment_is_one_line(tmp_path, delay):
 
 def test_stale_temp_names_are_ours_only(tmp_path):
     """Only our own naming is ever removed: a dead process's temps, not a live one's, not others'."""
-    dead = subprocess.run([sys.executable, "-c", "import os; print(os.getpid())"],
-                          capture_output=True, text=True).stdout.strip()
+    dead = subprocess.run(
+        [sys.executable, "-c", "import os; print(os.getpid())"], capture_output=True, text=True
+    ).stdout.strip()
     host = tempfiles._HOST
-    names = {f"{tempfiles.PREFIX}{host}+{dead}+abc.exr": True,              # its writer is gone
-             f"{tempfiles.PREFIX}{host}+{os.getpid()}+abc.exr": False,       # this live process
-             f"{tempfiles.PREFIX}otherhost+{dead}+abc.exr": False,           # another host, recent
-             ".latest.tmp-abc": False, "notes.txt": False, "image.exr": False}
+    names = {
+        f"{tempfiles.PREFIX}{host}+{dead}+abc.exr": True,  # its writer is gone
+        f"{tempfiles.PREFIX}{host}+{os.getpid()}+abc.exr": False,  # this live process
+        f"{tempfiles.PREFIX}otherhost+{dead}+abc.exr": False,  # another host, recent
+        ".latest.tmp-abc": False,
+        "notes.txt": False,
+        "image.exr": False,
+    }
     for name in names:
         (tmp_path / name).write_text("x")
     folder = tmp_path / f"{tempfiles.PREFIX}{host}+{dead}+dir"

@@ -55,8 +55,14 @@ class Tab:
     def __init__(self, browser, url):
         self.page = browser.new_page(viewport={"width": 1400, "height": 1000})
         self.problems: list[str] = []
-        self.page.on("console", lambda m: self.problems.append(f"console.{m.type}: {m.text}")
-                     if m.type in ("error", "warning") else None)
+        self.page.on(
+            "console",
+            lambda m: (
+                self.problems.append(f"console.{m.type}: {m.text}")
+                if m.type in ("error", "warning")
+                else None
+            ),
+        )
         self.page.on("pageerror", lambda e: self.problems.append(f"page error: {e}"))
         self.page.goto(url)
         self.settled()
@@ -66,7 +72,9 @@ class Tab:
         self.page.wait_for_function(
             """() => { const g = document.body.dataset.gen;
                        const td = document.querySelector('[data-figure=hdr_flip]');
-                       return g !== undefined && td.dataset.gen === g; }""", timeout=timeout)
+                       return g !== undefined && td.dataset.gen === g; }""",
+            timeout=timeout,
+        )
 
     def gen(self) -> int:
         return int(self.page.locator("body").get_attribute("data-gen"))
@@ -107,11 +115,13 @@ def test_every_material_light_and_local_key_has_a_control():
         assert {f"materials.{name}.{f}" for f in type(material).model_fields} <= keys
     for i, light in enumerate(scene.lights):
         assert {f"lights.{i}.{f}" for f in type(light).model_fields if f != "type"} <= keys
-    assert {f"local.{f}" for f in local_config.OVERRIDABLE} | {"local.preset", "ambient.color",
-                                                               "camera.eye"} <= keys
+    assert {f"local.{f}" for f in local_config.OVERRIDABLE} | {
+        "local.preset",
+        "ambient.color",
+        "camera.eye",
+    } <= keys
     resolved = localmodel.resolve(scene.local)
-    assert all(controls.values(scene)[f"local.{f}"] == getattr(resolved, f)
-               for f in local_config.OVERRIDABLE)
+    assert all(controls.values(scene)[f"local.{f}"] == getattr(resolved, f) for f in local_config.OVERRIDABLE)
 
 
 # -- the page ------------------------------------------------------------------------------
@@ -204,9 +214,19 @@ def _get(lab, path, headers=None):
     return response.status, body
 
 
-@pytest.mark.parametrize("path", ["/../../../etc/passwd", "/%2e%2e/%2e%2e/etc/passwd", "/static/lab.js",
-                                  "/lab.js", "//etc/passwd", "/..%2f..%2fpyproject.toml",
-                                  "/ws/../../pyproject.toml", "/favicon.ico"])
+@pytest.mark.parametrize(
+    "path",
+    [
+        "/../../../etc/passwd",
+        "/%2e%2e/%2e%2e/etc/passwd",
+        "/static/lab.js",
+        "/lab.js",
+        "//etc/passwd",
+        "/..%2f..%2fpyproject.toml",
+        "/ws/../../pyproject.toml",
+        "/favicon.ico",
+    ],
+)
 def test_no_path_reaches_the_file_system(lab, path):
     status, body = _get(lab, f"{path}?token={lab.token}")
     assert status == 404 and b"root:" not in body
@@ -215,7 +235,7 @@ def test_no_path_reaches_the_file_system(lab, path):
 def test_bad_host_origin_or_token_is_refused(lab):
     ok = f"/?token={lab.token}"
     assert _get(lab, ok)[0] == 200
-    assert _get(lab, ok, {"Host": "attacker.example"})[0] == 403           # DNS rebinding
+    assert _get(lab, ok, {"Host": "attacker.example"})[0] == 403  # DNS rebinding
     assert _get(lab, ok, {"Host": f"attacker.example:{lab.port}"})[0] == 403
     assert _get(lab, ok, {"Origin": "http://attacker.example"})[0] == 403
     assert _get(lab, ok, {"Origin": f"http://localhost:{lab.port}"})[0] == 200
@@ -234,8 +254,11 @@ def _run(coro):
 def _ws(lab, origin=None, token=None):
     import websockets
 
-    return websockets.connect(f"ws://127.0.0.1:{lab.port}/ws?token={token or lab.token}",
-                              origin=origin or f"http://127.0.0.1:{lab.port}", open_timeout=30)
+    return websockets.connect(
+        f"ws://127.0.0.1:{lab.port}/ws?token={token or lab.token}",
+        origin=origin or f"http://127.0.0.1:{lab.port}",
+        open_timeout=30,
+    )
 
 
 def test_websocket_with_bad_origin_or_token_is_refused(lab):
@@ -304,9 +327,24 @@ def test_glsl_image_beside_the_others(tmp_path):
 
 # -- the command ---------------------------------------------------------------------------
 def test_command_prints_its_address_first_and_ctrl_c_exits_130(tmp_path):
-    proc = subprocess.Popen([sys.executable, "-m", "lightcheck", "lab", str(SCENE), "--port", "0",
-                             "--no-browser", "--size", "64x48"], cwd=tmp_path,
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    proc = subprocess.Popen(
+        [
+            sys.executable,
+            "-m",
+            "lightcheck",
+            "lab",
+            str(SCENE),
+            "--port",
+            "0",
+            "--no-browser",
+            "--size",
+            "64x48",
+        ],
+        cwd=tmp_path,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
     try:
         line = proc.stdout.readline()
         match = re.fullmatch(r"lightcheck lab: http://127\.0\.0\.1:(\d+)/\?token=([\w-]+)\n", line)

@@ -30,9 +30,16 @@ def suite_case(path) -> result.Comparison:
     g = suite.goldens(path)
     local, ref = suite.local_render(path), storage.read_image(g.reference)
     m = regression.measure(local, ref, suite.covered(path))
-    return result.Comparison(suite.suite_id(path), scene=scene, scene_path=path, goldens=g,
-                             local=local, reference=ref, metrics=m,
-                             thresholds=result.thresholds(m, scene.expect))
+    return result.Comparison(
+        suite.suite_id(path),
+        scene=scene,
+        scene_path=path,
+        goldens=g,
+        local=local,
+        reference=ref,
+        metrics=m,
+        thresholds=result.thresholds(m, scene.expect),
+    )
 
 
 def test_the_suite_has_the_whole_library():
@@ -44,12 +51,14 @@ def test_the_suite_has_the_whole_library():
 def test_every_scene_states_calibrated_thresholds(path):
     """Both thresholds set in the file, with the measurement they came from next to them."""
     scene = suite.test_scene(path)
-    assert scene.expect.ssim is not None and scene.expect.flip is not None, \
+    assert scene.expect.ssim is not None and scene.expect.flip is not None, (
         f"{path.name}: [expect] needs ssim and flip (scripts/calibrate_thresholds.py --write)"
+    )
     text = path.read_text()
-    head = text[:re.search(r"^\[expect\]", text, re.M).start()]
-    assert "measured SSIM" in head and "margins" in head, \
+    head = text[: re.search(r"^\[expect\]", text, re.M).start()]
+    assert "measured SSIM" in head and "margins" in head, (
         f"{path.name}: the [expect] table must say what was measured and the margin"
+    )
     assert suite.TEST_WIDTH >= scene.camera.resolution[0]
 
 
@@ -57,20 +66,25 @@ def test_every_scene_states_calibrated_thresholds(path):
 def test_reference_golden_is_current(path):
     """The committed reference was rendered from this scene, as it is now, with the planned spp."""
     g = suite.goldens(path)
-    assert g.reference.is_file(), \
+    assert g.reference.is_file(), (
         f"missing {g.reference.relative_to(suite.ROOT)}: run scripts/update_test_references.py"
-    reason = goldens.stale_reason(goldens.read_reference_meta(g.reference_meta),
-                                  goldens.reference_fingerprint(suite.test_scene(path)))
-    assert reason is None, (f"{g.reference.relative_to(suite.ROOT)} is stale: {reason}; "
-                            f"run scripts/update_test_references.py {suite.suite_id(path)}")
+    )
+    reason = goldens.stale_reason(
+        goldens.read_reference_meta(g.reference_meta), goldens.reference_fingerprint(suite.test_scene(path))
+    )
+    assert reason is None, (
+        f"{g.reference.relative_to(suite.ROOT)} is stale: {reason}; "
+        f"run scripts/update_test_references.py {suite.suite_id(path)}"
+    )
 
 
 @pytest.mark.parametrize("path", SUITE, ids=IDS)
 def test_local_model_meets_the_scene_thresholds(path):
     case = suite_case(path)
     if not case.passed:
-        case = case.but(artefacts=tuple(storage.write_artefacts(
-            FAILURES / storage.safe_name(case.name), case)))
+        case = case.but(
+            artefacts=tuple(storage.write_artefacts(FAILURES / storage.safe_name(case.name), case))
+        )
     assert case.passed, case.message()
 
 

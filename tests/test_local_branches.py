@@ -92,7 +92,7 @@ def test_branches_give_the_image_both_sides_and_select_give(scene_from, preset, 
     config = PRESETS[preset] if shading == "mixed" else replace(PRESETS[preset], shading=shading)
     branched = render(scene, config, symbolic=True)
     selected = render(scene, config, symbolic=False)
-    assert branched.max() > 0 and (branched == 0).any()   # lit objects and black sky
+    assert branched.max() > 0 and (branched == 0).any()  # lit objects and black sky
     assert np.array_equal(branched, selected)
 
 

@@ -107,8 +107,10 @@ def test_lambert_sphere_directional(scene_from):
     assert err_sphere < 0.4 * err48, (err_sphere, err48)
     # the lit and unlit halves are both there
     assert (rec.image[keep][:, 0] > 0.5).sum() > 100 and (rec.image[keep][:, 0] == 0).sum() > 100
-    print(f"lambert sphere: max err vs mesh normal {err_mesh:.2e}, vs analytic sphere "
-          f"{err_sphere:.2e} (detail 96), {err48:.2e} (detail 48)")
+    print(
+        f"lambert sphere: max err vs mesh normal {err_mesh:.2e}, vs analytic sphere "
+        f"{err_sphere:.2e} (detail 96), {err48:.2e} (detail 48)"
+    )
 
 
 # --- inverse-square falloff of a point light over a plane --------------------------------
@@ -143,13 +145,12 @@ def point_plane_expected(rec, attenuate: bool):
     d = x - p
     dist = np.linalg.norm(d, axis=1)
     cos = d[:, 1] / dist
-    value = kd * c * (cos / (dist ** 2 if attenuate else 1.0))[:, None]
+    value = kd * c * (cos / (dist**2 if attenuate else 1.0))[:, None]
     return rec.per_pixel(np.where(inside[:, None], value, 0.0)), rec.all_samples(inside), dist
 
 
 def test_point_light_inverse_square(scene_from):
-    scene = scene_from(POINT_PLANE.format(camera=DOWN_CAMERA.format(spp=2), preset="physical",
-                                          overrides=""))
+    scene = scene_from(POINT_PLANE.format(camera=DOWN_CAMERA.format(spp=2), preset="physical", overrides=""))
     rec, _ = render_recorded(scene)
     expected, inside, dist = point_plane_expected(rec, attenuate=True)
     assert inside.sum() > 3000 and dist.min() < 1.31 and dist.max() > 2.5
@@ -161,13 +162,16 @@ def test_point_light_inverse_square(scene_from):
 def test_point_light_classic_no_falloff(scene_from):
     """Classic: no attenuation. Lit per pixel (shading/interpolate overridden) for exact values,
     then the full classic preset (Gouraud) at its vertices."""
-    text = POINT_PLANE.format(camera=DOWN_CAMERA.format(spp=2), preset="classic",
-                              overrides='shading = "phong"\ninterpolate = "normal"')
+    text = POINT_PLANE.format(
+        camera=DOWN_CAMERA.format(spp=2),
+        preset="classic",
+        overrides='shading = "phong"\ninterpolate = "normal"',
+    )
     scene = scene_from(text)
     rec, _ = render_recorded(scene)
     expected, inside, _ = point_plane_expected(rec, attenuate=False)
     err = np.abs(rec.image - expected)[inside].max()
-    assert expected[inside].max() < 1.0          # the classic clamp does not act
+    assert expected[inside].max() < 1.0  # the classic clamp does not act
     assert err < 2e-6, err
 
     # the physical render of the same scene differs by exactly d^2 per sample
@@ -190,12 +194,23 @@ def test_point_light_classic_no_falloff(scene_from):
 
 # --- the spot profile ---------------------------------------------------------------------
 
+
 @pytest.mark.parametrize("cutoff,beam", [(30.0, 22.5), (45.0, 10.0), (20.0, 0.0), (25.0, 25.0)])
 def test_spot_falloff_functions(cutoff, beam):
     """smooth_spot_falloff / hard_spot_falloff at known angles against Mitsuba's formula."""
-    angles = [0.0, 0.5 * beam, beam - 0.05, beam + 0.05, 0.5 * (beam + cutoff),
-              beam + 0.25 * (cutoff - beam), cutoff - 0.05, cutoff + 0.05, cutoff + 5.0, 89.0]
-    if beam == cutoff:   # a zero-width ramp: the hard cone; exactly on its edge is ambiguous
+    angles = [
+        0.0,
+        0.5 * beam,
+        beam - 0.05,
+        beam + 0.05,
+        0.5 * (beam + cutoff),
+        beam + 0.25 * (cutoff - beam),
+        cutoff - 0.05,
+        cutoff + 0.05,
+        cutoff + 5.0,
+        89.0,
+    ]
+    if beam == cutoff:  # a zero-width ramp: the hard cone; exactly on its edge is ambiguous
         angles = [0.0, 0.5 * cutoff, cutoff - 0.05, cutoff + 0.05, cutoff + 5.0, 89.0]
     angles = np.array([a for a in angles if a >= 0])
     theta = np.radians(angles)
@@ -249,7 +264,7 @@ def test_spot_render(scene_from, spot):
     inside = (np.abs(p[:, 0]) <= 2.0) & (np.abs(p[:, 2]) <= 2.0)
     r = np.hypot(p[:, 0], p[:, 2])
     theta = np.arctan2(r, 2.0)
-    d2 = r ** 2 + 4.0
+    d2 = r**2 + 4.0
     expected = 0.5 * 8.0 * np.cos(theta) / d2 * spot_falloff(theta, 30.0, 18.0, spot)
     expected = np.where(inside, expected, 0.0)
     got = rec.image.reshape(-1, 3)
@@ -259,7 +274,7 @@ def test_spot_render(scene_from, spot):
     err = np.abs(got[keep] - expected[keep, None]).max()
     ramp = (theta > np.radians(18.5)) & (theta < np.radians(29.5))
     assert ramp.sum() > 200 and (theta > np.radians(31)).sum() > 200
-    assert err < 2e-5, err       # values up to 1, float32 acos in the ramp
+    assert err < 2e-5, err  # values up to 1, float32 acos in the ramp
     print(f"spot {spot}: max abs err {err:.2e}")
 
 
@@ -301,8 +316,8 @@ def test_highlight_peak(scene_from, model, specular):
     ks = np.array([0.5, 0.4, 0.3])
     eye = np.array([0.0, 2.0, 3.0])
     l = -unit([0.15, -2.0, 2.7])
-    r = np.array([-l[0], l[1], -l[2]])                  # mirror of L about N = +y
-    mirror = eye - (eye[1] / r[1]) * r                   # the point of the plane that sees R = V
+    r = np.array([-l[0], l[1], -l[2]])  # mirror of L about N = +y
+    mirror = eye - (eye[1] / r[1]) * r  # the point of the plane that sees R = V
     if model == "phong":
         norm = (s + 2) / 2
     else:
@@ -321,7 +336,7 @@ def test_highlight_peak(scene_from, model, specular):
         x = h[:, 1]
     lobe = np.maximum(x, 0.0) ** s
     value = ks * lobe[:, None] * (norm * l[1] if specular == "normalized" else 1.0)
-    value[(np.abs(p[:, 0]) > 4.0) | (np.abs(p[:, 2]) > 4.0)] = 0.0    # beyond the plane
+    value[(np.abs(p[:, 0]) > 4.0) | (np.abs(p[:, 2]) > 4.0)] = 0.0  # beyond the plane
     got = rec.image.reshape(-1, 3)
     err = np.abs(got - value).max() / peak.max()
     assert err < 1e-5, err
@@ -333,11 +348,13 @@ def test_highlight_peak(scene_from, model, specular):
     ny, nx = divmod(nearest, w)
     by, bx = divmod(brightest, w)
     assert max(abs(ny - by), abs(nx - bx)) <= 1, ((ny, nx), (by, bx))
-    assert 0 < ny < h - 1 and 0 < nx < w - 1                    # the mirror point is in view
+    assert 0 < ny < h - 1 and 0 < nx < w - 1  # the mirror point is in view
     assert np.all(got.max(axis=0) <= peak * (1 + 1e-5))
     assert np.all(got[brightest] >= peak * 0.99), (got[brightest], peak)
-    print(f"{model}/{specular}: peak {got[brightest]} expected {peak}, "
-          f"at {(by, bx)} mirror pixel {(ny, nx)}, max err/peak {err:.1e}")
+    print(
+        f"{model}/{specular}: peak {got[brightest]} expected {peak}, "
+        f"at {(by, bx)} mirror pixel {(ny, nx)}, max err/peak {err:.1e}"
+    )
 
 
 # --- Gouraud at the vertices, flat per face -------------------------------------------------

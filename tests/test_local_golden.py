@@ -23,11 +23,14 @@ IDS = [suite.suite_id(p) for p in SUITE]
 @pytest.mark.parametrize("path", SUITE, ids=IDS)
 def test_local_render_matches_its_golden(path):
     g = suite.goldens(path)
-    assert g.local.is_file(), (f"missing {g.local.relative_to(suite.ROOT)}: "
-                               "run scripts/update_test_references.py --local")
+    assert g.local.is_file(), (
+        f"missing {g.local.relative_to(suite.ROOT)}: run scripts/update_test_references.py --local"
+    )
     check = goldens.check(suite.local_render(path), g.local)
-    assert check.passed, (f"{check.describe()}\nif the change is meant: "
-                          f"scripts/update_test_references.py --local {suite.suite_id(path)}")
+    assert check.passed, (
+        f"{check.describe()}\nif the change is meant: "
+        f"scripts/update_test_references.py --local {suite.suite_id(path)}"
+    )
 
 
 def test_the_golden_check_notices_a_small_change():

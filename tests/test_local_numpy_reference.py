@@ -134,6 +134,7 @@ def discontinuous(scene, config, diag):
 @pytest.fixture(scope="module")
 def scene():
     from lightcheck import scenes
+
     return scenes.loads(SCENE, name="numpy_reference.toml")
 
 
@@ -157,13 +158,16 @@ def test_drjit_matches_numpy(scene, name):
         d = diag["p"][hits.valid] - np.asarray(l.position)
         theta = np.degrees(np.arccos((d @ axis) / np.linalg.norm(d, axis=1)))
         assert ((theta > l.beam_width + 1) & (theta < l.cutoff - 1)).sum() > 20  # the ramp is seen
-    assert expected.max() > 1.0 or config.clamp   # HDR values present under the physical preset
+    assert expected.max() > 1.0 or config.clamp  # HDR values present under the physical preset
 
     skip = discontinuous(scene, config, diag) & hits.valid
     keep = ~skip
     err = np.abs(got - expected)[keep] / np.maximum(1.0, np.abs(expected[keep]))
-    RESULTS[name] = {"max_rel_err": float(err.max()), "skipped": int(skip.sum()),
-                     "max_abs_err": float(np.abs(got - expected)[keep].max())}
+    RESULTS[name] = {
+        "max_rel_err": float(err.max()),
+        "skipped": int(skip.sum()),
+        "max_abs_err": float(np.abs(got - expected)[keep].max()),
+    }
     print(name, RESULTS[name])
     assert skip.sum() <= 5
     assert err.max() <= 1e-5, (name, err.max())
@@ -192,8 +196,9 @@ def test_frame_shade_pixels_on_numpy_rays(scene):
     assert err.max() <= 1e-5
 
 
-@pytest.mark.parametrize("modes", [("flat", "gouraud", "phong"), ("gouraud", "phong", "flat"),
-                                   ("phong", "flat", "gouraud")])
+@pytest.mark.parametrize(
+    "modes", [("flat", "gouraud", "phong"), ("gouraud", "phong", "flat"), ("phong", "flat", "gouraud")]
+)
 def test_mixed_shading_modes(scene, modes):
     """Objects with their own ``shading``: one frame runs all three pipelines side by side."""
     from lightcheck import scenes
@@ -211,16 +216,19 @@ def test_mixed_shading_modes(scene, modes):
     assert err.max() <= 1e-5
 
 
-@pytest.mark.parametrize("shininess", [(16.0, 32.0, 8.0), (16.5, 31.7, 8.25), (20.0, 20.0, 20.0),
-                                       (13.3, 13.3, 13.3), (2.0, 5.0, 0.0)],
-                         ids=["few-whole", "fractional", "one-whole", "one-fractional", "low"])
+@pytest.mark.parametrize(
+    "shininess",
+    [(16.0, 32.0, 8.0), (16.5, 31.7, 8.25), (20.0, 20.0, 20.0), (13.3, 13.3, 13.3), (2.0, 5.0, 0.0)],
+    ids=["few-whole", "fractional", "one-whole", "one-fractional", "low"],
+)
 def test_shininess_code_paths(scene, shininess):
     """The lobe is traced as constants (one value, or a few whole numbers selected per
     material) or as exp2(s log2 x) per pixel (anything else): all agree with NumPy."""
     from lightcheck import scenes
 
-    changed = scenes.with_overrides(scene, {f"materials.{m}.shininess": s for m, s in
-                                            zip(("shiny", "satin", "floor"), shininess)})
+    changed = scenes.with_overrides(
+        scene, {f"materials.{m}.shininess": s for m, s in zip(("shiny", "satin", "floor"), shininess)}
+    )
     rec, renderer = render_recorded(changed, PHYSICAL)
     hits = cast(renderer.stage, rec.o, rec.d, rec.maxt)
     expected, diag = NumpyLocal(changed, PHYSICAL).phong_pixels(hits)

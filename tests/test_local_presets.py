@@ -46,8 +46,9 @@ def test_the_presets_split_approximations_from_mistakes():
 
 
 def test_format_1_keeps_its_meaning(capsys):
-    v1 = scenes.loads("format = 1\n" + BASE + '[local]\npreset = "classic"\nrenormalize = true\n',
-                      name="v1.toml")
+    v1 = scenes.loads(
+        "format = 1\n" + BASE + '[local]\npreset = "classic"\nrenormalize = true\n', name="v1.toml"
+    )
     config = resolve(v1.local)
     assert config.normal_matrix == "model" and config.interpolate == "all" and config.one_sided
     assert config.renormalize_fragment and config.renormalize_vertex
@@ -56,10 +57,12 @@ def test_format_1_keeps_its_meaning(capsys):
     assert implicit == config.__class__(**{**config.__dict__, "renormalize_fragment": False})
     v2 = scenes.loads("format = 2\n" + BASE)
     assert resolve(v2.local) == PRESETS["classic"]
-    physical = scenes.loads("format = 1\n" + BASE + '[local]\npreset = "physical"\n'
-                            'renormalize = false\n', name="physical.toml")
+    physical = scenes.loads(
+        "format = 1\n" + BASE + '[local]\npreset = "physical"\nrenormalize = false\n', name="physical.toml"
+    )
     assert resolve(physical.local) == PRESETS["physical"].__class__(
-        **{**PRESETS["physical"].__dict__, "renormalize_fragment": False})
+        **{**PRESETS["physical"].__dict__, "renormalize_fragment": False}
+    )
     # re-validating a loaded format 1 scene (as --set does) does not translate it twice,
     # and it stays a format 1 scene
     again = scenes.with_overrides(v1, {"local.preset": "classic"})
@@ -67,13 +70,18 @@ def test_format_1_keeps_its_meaning(capsys):
     # one stderr line per file: the old behaviour it brings and the keys that keep it
     lines = capsys.readouterr().err.splitlines()
     assert len(lines) == 3, lines
-    assert lines[1].startswith("implicit.toml: format = 1: read with format 1's meaning "
-                               "(normals transformed by M, no renormalization after "
-                               "interpolation, L and V normalized per vertex, the one-sided test)")
-    assert ('under [local] normal_matrix = "model", renormalize_fragment = false, '
-            'interpolate = "all", one_sided = true') in lines[1]
-    assert lines[2].startswith("physical.toml: format = 1: read with format 1's meaning "
-                               "(no renormalization after interpolation)")
+    assert lines[1].startswith(
+        "implicit.toml: format = 1: read with format 1's meaning "
+        "(normals transformed by M, no renormalization after "
+        "interpolation, L and V normalized per vertex, the one-sided test)"
+    )
+    assert (
+        'under [local] normal_matrix = "model", renormalize_fragment = false, '
+        'interpolate = "all", one_sided = true'
+    ) in lines[1]
+    assert lines[2].startswith(
+        "physical.toml: format = 1: read with format 1's meaning (no renormalization after interpolation)"
+    )
     scenes.loads("format = 1\n" + BASE, name="implicit.toml")  # once per file
     assert capsys.readouterr().err == ""
 
@@ -94,28 +102,39 @@ def test_a_file_without_format_is_the_current_format(capsys):
     assert capsys.readouterr().err == ""
 
 
-@pytest.mark.parametrize("text,message", [
-    ("format = 2\n" + BASE + "[local]\nrenormalize = false\n",
-     "t.toml: local.renormalize: format 2 splits it into renormalize_vertex and renormalize_fragment"),
-    ("format = 1\n" + BASE + "[local]\nspaces = \"mixed\"\n",
-     "t.toml: local.spaces: a format 2 key; add format = 2"),
-    (BASE + "[local]\nrenormalize = false\n",
-     "t.toml: local.renormalize: format 2 splits it into renormalize_vertex and renormalize_fragment"),
-    ("format = 7\n" + BASE, "t.toml: format: unknown scene format 7"),
-])
+@pytest.mark.parametrize(
+    "text,message",
+    [
+        (
+            "format = 2\n" + BASE + "[local]\nrenormalize = false\n",
+            "t.toml: local.renormalize: format 2 splits it into renormalize_vertex and renormalize_fragment",
+        ),
+        (
+            "format = 1\n" + BASE + '[local]\nspaces = "mixed"\n',
+            "t.toml: local.spaces: a format 2 key; add format = 2",
+        ),
+        (
+            BASE + "[local]\nrenormalize = false\n",
+            "t.toml: local.renormalize: format 2 splits it into renormalize_vertex and renormalize_fragment",
+        ),
+        ("format = 7\n" + BASE, "t.toml: format: unknown scene format 7"),
+    ],
+)
 def test_format_errors_are_one_line(text, message):
     with pytest.raises(scenes.SceneError) as err:
         scenes.loads(text, name="t.toml")
     file, rest = message.split(": ", 1)  # the key's line and column go between them
-    assert re.match(rf"{re.escape(file)}:\d+:\d+: {re.escape(rest)}", str(err.value)) \
-        and "\n" not in str(err.value), str(err.value)
+    assert re.match(rf"{re.escape(file)}:\d+:\d+: {re.escape(rest)}", str(err.value)) and "\n" not in str(
+        err.value
+    ), str(err.value)
 
 
 def test_naive_renders_the_mistakes():
     scene = scenes.load(scenes.LIBRARY_DIR / "normal_matrix.toml")
     scene = scenes.with_overrides(scene, {"camera.resolution": [48, 27]})
-    images = {name: localmodel.Renderer(scene, config=PRESETS[name]).render()
-              for name in ("classic", "naive")}
+    images = {
+        name: localmodel.Renderer(scene, config=PRESETS[name]).render() for name in ("classic", "naive")
+    }
     assert np.abs(images["classic"] - images["naive"]).mean() > 0.01
     via_file = scene.model_copy(update={"local": scenes.schema.Local(preset="naive")})  # --preset
     np.testing.assert_array_equal(localmodel.Renderer(via_file).render(), images["naive"])

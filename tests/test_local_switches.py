@@ -89,6 +89,7 @@ def plane(scene_from, light, ks=0.0, detail=3):
 
 # --- renormalize --------------------------------------------------------------------------
 
+
 def test_renormalize_off_darkens(scene_from):
     scene = sphere(scene_from)
     on = render(scene, PHYSICAL)
@@ -101,33 +102,37 @@ def test_renormalize_off_darkens(scene_from):
 
 # --- clamp --------------------------------------------------------------------------------
 
+
 def test_clamp_caps_at_one(scene_from):
     scene = sphere(scene_from, ks=0.5, c=3.0)
     hdr = render(scene, PHYSICAL)
     clamped = render(scene, physical(clamp=True))
-    assert hdr.max() > 1.5                   # an HDR scene
+    assert hdr.max() > 1.5  # an HDR scene
     assert clamped.max() <= 1.0 and clamped.min() >= 0.0
     assert np.abs(clamped - np.clip(hdr, 0.0, 1.0)).max() < 1e-6
 
 
 # --- attenuation --------------------------------------------------------------------------
 
+
 def test_no_attenuation_brightens_distant_light(scene_from):
     scene = plane(scene_from, 'type = "point"\nposition = [0.3, 1.5, -0.2]\ncolor = [2.0, 2.0, 2.0]')
     rec, _ = render_recorded(scene)
     none, _ = render_recorded(scene, physical(attenuation="none"))
     p, _ = ray_plane_y(rec.o, rec.d)
-    assert np.linalg.norm(p - [0.3, 1.5, -0.2], axis=1).min() >= 1.5 - 1e-6   # d > 1 everywhere
+    assert np.linalg.norm(p - [0.3, 1.5, -0.2], axis=1).min() >= 1.5 - 1e-6  # d > 1 everywhere
     lit = rec.image > 0
     assert np.all(none.image >= rec.image)
-    assert np.all(none.image[lit] > rec.image[lit] * 2.0)        # 1/d^2 <= 1/2.25
+    assert np.all(none.image[lit] > rec.image[lit] * 2.0)  # 1/d^2 <= 1/2.25
     assert luminance(none.image).mean() > 2.0 * luminance(rec.image).mean()
 
 
 # --- spot ---------------------------------------------------------------------------------
 
-SPOT = 'type = "spot"\nposition = [0.0, 2.0, 0.0]\ntarget = [0.0, 0.0, 0.0]\ncutoff = 30.0\n' \
-       'beam = 15.0\ncolor = [6.0, 6.0, 6.0]'
+SPOT = (
+    'type = "spot"\nposition = [0.0, 2.0, 0.0]\ntarget = [0.0, 0.0, 0.0]\ncutoff = 30.0\n'
+    "beam = 15.0\ncolor = [6.0, 6.0, 6.0]"
+)
 POINT_AT_SPOT = 'type = "point"\nposition = [0.0, 2.0, 0.0]\ncolor = [6.0, 6.0, 6.0]'
 
 
@@ -141,23 +146,30 @@ def test_hard_spot_is_brighter_inside_and_sharper(scene_from):
     f_hard = np.where(lit, hard[..., 0] / np.where(lit, point[..., 0], 1), 0)
 
     assert np.all(hard >= smooth - 1e-7)
-    assert (hard[..., 0] > smooth[..., 0] + 1e-3).sum() > 50        # the ramp, brighter
+    assert (hard[..., 0] > smooth[..., 0] + 1e-3).sum() > 50  # the ramp, brighter
     # hard: only "in" or "out"; smooth: a ring of partial light
     assert np.all((np.abs(f_hard - 1) < 1e-5) | (f_hard == 0))
     ramp = (f_smooth > 0.02) & (f_smooth < 0.98)
     assert ramp.sum() > 100
+
     # a sharper edge: the largest jump between neighbouring pixels
-    jump = lambda img: max(np.abs(np.diff(img[..., 0], axis=0)).max(),  # noqa: E731
-                           np.abs(np.diff(img[..., 0], axis=1)).max())
+    def jump(img):
+        return max(
+            np.abs(np.diff(img[..., 0], axis=0)).max(),
+            np.abs(np.diff(img[..., 0], axis=1)).max(),
+        )
+
     assert jump(hard) > 3.0 * jump(smooth)
 
 
 # --- specular -----------------------------------------------------------------------------
 
-@pytest.mark.parametrize("model,norm", [("phong", lambda s: (s + 2) / 2),
-                                        ("blinn-phong", lambda s: (s + 8) / 8)])
+
+@pytest.mark.parametrize(
+    "model,norm", [("phong", lambda s: (s + 2) / 2), ("blinn-phong", lambda s: (s + 8) / 8)]
+)
 def test_classic_specular_changes_peak_by_the_normalization(scene_from, model, norm):
-    text = PLANE.replace('kd = [0.6, 0.6, 0.6]', 'kd = [0.0, 0.0, 0.0]\nmodel = "' + model + '"')
+    text = PLANE.replace("kd = [0.6, 0.6, 0.6]", 'kd = [0.0, 0.0, 0.0]\nmodel = "' + model + '"')
     light = 'type = "directional"\ndirection = [0.4, -2.0, 0.3]'
     scene = scene_from(text.format(light=light, ks=0.5, detail=1))
     normalized = render(scene, PHYSICAL)
@@ -168,10 +180,11 @@ def test_classic_specular_changes_peak_by_the_normalization(scene_from, model, n
     peak_n, peak_c = normalized[..., 0].max(), classic[..., 0].max()
     assert np.argmax(normalized[..., 0]) == np.argmax(classic[..., 0])
     assert abs(peak_n / peak_c / factor - 1) < 1e-5, (peak_n / peak_c, factor)
-    assert abs(peak_c - 0.5) < 0.01                     # classic: Ks * C at the mirror point
+    assert abs(peak_c - 0.5) < 0.01  # classic: Ks * C at the mirror point
 
 
 # --- normal matrix ------------------------------------------------------------------------
+
 
 def test_model_normal_matrix_wrong_only_under_nonuniform_scale(scene_from):
     squashed = sphere(scene_from, ks=0.3, scale=(1.6, 0.5, 1.0))
@@ -217,6 +230,7 @@ def test_interpolate_all(scene_from, renormalize):
 
 # --- shading ------------------------------------------------------------------------------
 
+
 def test_shading_modes_differ_on_low_poly_sphere(scene_from):
     scene = sphere(scene_from, ks=0.4)
     images = {mode: render(scene, physical(shading=mode)) for mode in ("flat", "gouraud", "phong")}
@@ -225,7 +239,7 @@ def test_shading_modes_differ_on_low_poly_sphere(scene_from):
         assert diff.max() > 0.1 and diff.mean() > 2e-3, (a, b, diff.max(), diff.mean())
     # flat has one colour per face: few distinct values; Phong has (nearly) one per pixel
     distinct = {m: len(np.unique(img.reshape(-1, 3), axis=0)) for m, img in images.items()}
-    assert distinct["flat"] <= 8 * 4 + 1           # detail 8: 8 x 4 faces, plus black
+    assert distinct["flat"] <= 8 * 4 + 1  # detail 8: 8 x 4 faces, plus black
     assert distinct["phong"] > 10 * distinct["flat"]
     # Phong shading keeps the highlight that Gouraud smears between vertices
     assert images["phong"].max() > images["gouraud"].max()
@@ -291,8 +305,8 @@ def test_shadows_darken_occluded_only(scene_from):
     mu = -rec.d[umbra][:, 1].astype(np.float64)
     ambient = numpy.ia * (numpy.kd[0] + numpy.ks[0] * numpy.albedo(np.zeros(len(mu), int), mu)[:, None])
     assert np.abs(on[umbra] - ambient).max() < 1e-5
-    assert np.all(off[umbra] > 5 * ambient)                    # it was lit without shadows
-    assert np.abs(on[clear] - off[clear]).max() == 0.0         # unoccluded: unchanged
+    assert np.all(off[umbra] > 5 * ambient)  # it was lit without shadows
+    assert np.abs(on[clear] - off[clear]).max() == 0.0  # unoccluded: unchanged
 
     # the sphere's own lit side is not shadowed by its facets (terminator offset)
     _, diag = NumpyLocal(scene, PHYSICAL).phong_pixels(hits)

@@ -19,14 +19,17 @@ from lightcheck import scenes
 from lightcheck.scenes import limits, meshcheck
 from test_absurd_inputs import BASE, refused, scene_file
 
-HEADER = ("ply\nformat {fmt} 1.0\nelement vertex {nv}\nproperty float x\nproperty float y\n"
-          "property float z\nelement face {nf}\nproperty list uchar {it} vertex_indices\nend_header\n")
+HEADER = (
+    "ply\nformat {fmt} 1.0\nelement vertex {nv}\nproperty float x\nproperty float y\n"
+    "property float z\nelement face {nf}\nproperty list uchar {it} vertex_indices\nend_header\n"
+)
 TRI = [(0, 0, 0), (1, 0, 0), (0, 1, 0)]
 
 
 def ascii_ply(faces, vertices=TRI, nv=None, nf=None, it="int"):
-    head = HEADER.format(fmt="ascii", nv=len(vertices) if nv is None else nv,
-                         nf=len(faces) if nf is None else nf, it=it)
+    head = HEADER.format(
+        fmt="ascii", nv=len(vertices) if nv is None else nv, nf=len(faces) if nf is None else nf, it=it
+    )
     body = "".join(" ".join(map(str, v)) + "\n" for v in vertices)
     body += "".join(f"{len(f)} " + " ".join(map(str, f)) + "\n" for f in faces)
     return (head + body).encode()
@@ -62,10 +65,13 @@ BAD = [
     ("obj index 999999", "m.obj", b"v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 999999\n", "v 999999"),
     ("obj index 0", "m.obj", b"v 0 0 0\nv 1 0 0\nv 0 1 0\nf 0 1 2\n", "v 0"),
     ("obj negative", "m.obj", b"v 0 0 0\nv 1 0 0\nv 0 1 0\nf -1 -2 -4\n", "v -4"),
-    ("obj 20 digits", "m.obj", b"v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 99999999999999999999\n",
-     "not an integer"),
-    ("obj 4301 digits", "m.obj", b"v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 " + b"9" * 4301 + b"\n",
-     "not an integer"),
+    ("obj 20 digits", "m.obj", b"v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 99999999999999999999\n", "not an integer"),
+    (
+        "obj 4301 digits",
+        "m.obj",
+        b"v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 " + b"9" * 4301 + b"\n",
+        "not an integer",
+    ),
     ("obj 1.5", "m.obj", b"v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1.5 2 3\n", "not an integer"),
     ("obj two", "m.obj", b"v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2\n", "at least 3"),
     ("obj nan", "m.obj", b"v nan 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n", "finite"),
@@ -78,8 +84,14 @@ def test_a_malformed_mesh_file_is_one_line_at_check(tmp_path, capsys, case, name
     line = refused(tmp_path, capsys, mesh_scene(tmp_path, name, data), "objects[0].file", name, reason)
     assert re.match(r".*s\.toml:\d+:\d+: objects\[0\]\.file: ", line), line
     # --allow-large lifts size limits, not the file's consistency
-    refused(tmp_path, capsys, mesh_scene(tmp_path, name, data), "objects[0].file", reason,
-            extra=("--allow-large",))
+    refused(
+        tmp_path,
+        capsys,
+        mesh_scene(tmp_path, name, data),
+        "objects[0].file",
+        reason,
+        extra=("--allow-large",),
+    )
 
 
 @pytest.mark.parametrize("data", [ascii_ply([(0, 1, 2)]), binary_ply([(0, 1, 2), (0, 2, 1, 1)])])
@@ -92,8 +104,12 @@ def test_a_good_ply_is_counted(data, tmp_path):
 def test_a_ply_index_out_of_range_never_reaches_mitsuba(tmp_path):
     """The crash of the issue: ``render`` ended in SIGSEGV (rc 139); now exit 2 and one line."""
     path = scene_file(tmp_path, mesh_scene(tmp_path, "m.ply", binary_ply([(0, 1, 999999)])))
-    proc = subprocess.run([sys.executable, "-m", "lightcheck", "render", str(path), "--out",
-                           str(tmp_path / "o.exr")], capture_output=True, text=True, timeout=120)
+    proc = subprocess.run(
+        [sys.executable, "-m", "lightcheck", "render", str(path), "--out", str(tmp_path / "o.exr")],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
     assert proc.returncode == 2, proc.stderr
     assert proc.stderr.strip().count("\n") == 0 and "vertex index 999999" in proc.stderr
     assert not (tmp_path / "o.exr").exists()
@@ -101,8 +117,15 @@ def test_a_ply_index_out_of_range_never_reaches_mitsuba(tmp_path):
 
 def test_a_ply_header_over_the_triangle_limit_is_refused_before_reading(tmp_path, capsys):
     data = ascii_ply([(0, 1, 2)], nf=5_000_000)  # the faces are not there: only the header is read
-    refused(tmp_path, capsys, mesh_scene(tmp_path, "m.ply", data), "objects[0].file",
-            "5000000 faces", "4000000", "--allow-large")
+    refused(
+        tmp_path,
+        capsys,
+        mesh_scene(tmp_path, "m.ply", data),
+        "objects[0].file",
+        "5000000 faces",
+        "4000000",
+        "--allow-large",
+    )
 
 
 def test_the_triangle_limit_counts_a_shared_mesh_file_once_per_object(tmp_path, capsys, monkeypatch):
@@ -116,5 +139,10 @@ def test_the_triangle_limit_counts_a_shared_mesh_file_once_per_object(tmp_path, 
     path = scene_file(tmp_path, mesh_scene(tmp_path, "m.ply", data, objects=2))
     assert scenes.load(path).objects[1].file.endswith("m.ply")
     # a mesh of 120 alone is refused naming its object
-    refused(tmp_path, capsys, mesh_scene(tmp_path, "m.ply", binary_ply(faces * 3, vertices=grid)),
-            "objects[0].file", "120")
+    refused(
+        tmp_path,
+        capsys,
+        mesh_scene(tmp_path, "m.ply", binary_ply(faces * 3, vertices=grid)),
+        "objects[0].file",
+        "120",
+    )

@@ -12,7 +12,7 @@ from lightcheck.scenes.meshes import MeshData
 
 CLOSED = ["sphere", "cube", "cylinder", "torus", "pawn"]
 SHAPES = CLOSED + ["plane"]
-DETAILS = [3, 8, 32]          # lathes need >= 3 segments around; the plane takes any >= 1
+DETAILS = [3, 8, 32]  # lathes need >= 3 segments around; the plane takes any >= 1
 
 
 def shape_detail_cases():
@@ -29,13 +29,15 @@ def case(request):
     return _build(request)
 
 
-@pytest.fixture(scope="module", params=[c for c in shape_detail_cases() if c[0] in CLOSED],
-                ids=lambda c: f"{c[0]}-{c[1]}")
+@pytest.fixture(
+    scope="module", params=[c for c in shape_detail_cases() if c[0] in CLOSED], ids=lambda c: f"{c[0]}-{c[1]}"
+)
 def closed_case(request):
     return _build(request)
 
 
 # --- helpers -----------------------------------------------------------------
+
 
 def signed_volume(mesh: MeshData) -> float:
     """Divergence theorem: sum over faces of p0 . (p1 x p2) / 6."""
@@ -68,6 +70,7 @@ def inscribed(n: int) -> float:
 
 
 # --- every built-in shape ---------------------------------------------------------
+
 
 def test_layout_and_dtypes(case):
     _, _, m = case
@@ -111,11 +114,14 @@ def test_volume_close_to_analytic(closed_case):
     assert volume > 0
     if shape == "cube":
         assert volume == pytest.approx(8.0, rel=1e-6)
-    elif shape == "cylinder":    # an exact prism over the inscribed n-gon
+    elif shape == "cylinder":  # an exact prism over the inscribed n-gon
         assert volume == pytest.approx(2 * math.pi * inscribed(n), rel=1e-5)
-    elif shape in ("sphere", "torus"):   # inscribed: a little smaller, O(1/n^2)
-        exact, k = ((4 / 3 * math.pi, min(n, 2 * max(n // 2, 2))) if shape == "sphere"
-                    else (2 * math.pi ** 2 * 1.0 * 0.25 ** 2, max(n // 2, 3)))
+    elif shape in ("sphere", "torus"):  # inscribed: a little smaller, O(1/n^2)
+        exact, k = (
+            (4 / 3 * math.pi, min(n, 2 * max(n // 2, 2)))
+            if shape == "sphere"
+            else (2 * math.pi**2 * 1.0 * 0.25**2, max(n // 2, 3))
+        )
         assert exact * (1 - 3 * (1 - inscribed(k))) < volume < exact
 
 
@@ -126,8 +132,7 @@ def test_pawn_volume_converges():
 
 
 def test_builtin_default_details():
-    for shape, default in [("sphere", 32), ("cylinder", 32), ("torus", 32), ("pawn", 32),
-                           ("plane", 1)]:
+    for shape, default in [("sphere", 32), ("cylinder", 32), ("torus", 32), ("pawn", 32), ("plane", 1)]:
         a, b = meshes.builtin(shape), getattr(meshes, shape)(default)
         assert np.array_equal(a.positions, b.positions) and np.array_equal(a.faces, b.faces)
     assert np.array_equal(meshes.builtin("cube", 7).positions, meshes.cube().positions)
@@ -137,12 +142,13 @@ def test_builtin_default_details():
 
 # --- shape by shape --------------------------------------------------------------
 
+
 @pytest.mark.parametrize("detail", [3, 4, 8, 33])
 def test_sphere(detail):
     m = meshes.sphere(detail)
     rings = max(detail // 2, 2)
-    assert len(m.positions) == (rings + 1) * detail      # one pole vertex per segment
-    assert len(m.faces) == 2 * detail * (rings - 1)      # pole caps are triangles only
+    assert len(m.positions) == (rings + 1) * detail  # one pole vertex per segment
+    assert len(m.faces) == 2 * detail * (rings - 1)  # pole caps are triangles only
     np.testing.assert_allclose(np.linalg.norm(m.positions, axis=1), 1.0, atol=1e-6)
     np.testing.assert_allclose(m.normals, m.positions, atol=1e-6)
     assert m.positions[:, 1].min() == -1.0 and m.positions[:, 1].max() == 1.0
@@ -161,14 +167,14 @@ def test_cube():
 @pytest.mark.parametrize("detail", [1, 2, 5])
 def test_plane(detail):
     m = meshes.plane(detail)
-    assert len(m.positions) == (detail + 1) ** 2 and len(m.faces) == 2 * detail ** 2
+    assert len(m.positions) == (detail + 1) ** 2 and len(m.faces) == 2 * detail**2
     assert (m.positions[:, 1] == 0).all()
     assert m.positions[:, [0, 2]].min() == -1 and m.positions[:, [0, 2]].max() == 1
     assert (m.normals == np.float32([0, 1, 0])).all()
     np.testing.assert_allclose(meshes.face_normals(m), [[0, 1, 0]] * len(m.faces), atol=1e-12)
     assert triangle_areas(m).sum() == pytest.approx(4.0)
     counts = edge_counts(welded_faces(m), directed=False)
-    assert (counts == 1).sum() == 4 * detail and set(counts) <= {1, 2}   # open only at its rim
+    assert (counts == 1).sum() == 4 * detail and set(counts) <= {1, 2}  # open only at its rim
 
 
 @pytest.mark.parametrize("detail", [3, 32])
@@ -178,9 +184,9 @@ def test_cylinder(detail):
     assert abs(p[:, 1]).max() == 1.0 and np.hypot(p[:, 0], p[:, 2]).max() == pytest.approx(1.0)
     cap = np.abs(n[:, 1]) > 0.5
     np.testing.assert_allclose(n[cap], np.c_[0 * p[cap, 1], np.sign(p[cap, 1]), 0 * p[cap, 1]])
-    side = ~cap     # radial unit normals equal the (x, 0, z) of the vertex on a unit circle
+    side = ~cap  # radial unit normals equal the (x, 0, z) of the vertex on a unit circle
     np.testing.assert_allclose(n[side], np.c_[p[side, 0], 0 * p[side, 1], p[side, 2]], atol=1e-6)
-    assert side.sum() == 2 * detail and cap.sum() == 4 * detail   # caps have their own vertices
+    assert side.sum() == 2 * detail and cap.sum() == 4 * detail  # caps have their own vertices
 
 
 @pytest.mark.parametrize("detail", [3, 8, 32])
@@ -190,11 +196,11 @@ def test_torus(detail):
     assert len(m.faces) == 2 * detail * tube
     p = m.positions.astype(np.float64)
     ring = np.hypot(p[:, 0], p[:, 2])
-    centre = np.c_[p[:, 0] / ring, 0 * ring, p[:, 2] / ring]     # nearest point of the major circle
+    centre = np.c_[p[:, 0] / ring, 0 * ring, p[:, 2] / ring]  # nearest point of the major circle
     np.testing.assert_allclose(np.linalg.norm(p - centre, axis=1), 0.25, atol=1e-6)
     np.testing.assert_allclose(m.normals, (p - centre) / 0.25, atol=1e-5)
     assert abs(p[:, 1]).max() <= 0.25 + 1e-6 and 0.75 - 1e-6 <= ring.min() <= ring.max() <= 1.25 + 1e-6
-    if tube % 4 == 0:     # the tube's top, bottom and outer equator are then vertex rings
+    if tube % 4 == 0:  # the tube's top, bottom and outer equator are then vertex rings
         assert abs(p[:, 1]).max() == pytest.approx(0.25) and ring.max() == pytest.approx(1.25)
 
 
@@ -232,8 +238,10 @@ def test_smooth_normals_are_area_weighted():
 OCTAHEDRON = MeshData(
     np.array([[1, 0, 0], [-1, 0, 0], [0, 1, 0], [0, -1, 0], [0, 0, 1], [0, 0, -1]], np.float32),
     np.array([[1, 0, 0], [-1, 0, 0], [0, 1, 0], [0, -1, 0], [0, 0, 1], [0, 0, -1]], np.float32),
-    np.array([[0, 2, 4], [2, 1, 4], [1, 3, 4], [3, 0, 4],
-              [2, 0, 5], [1, 2, 5], [3, 1, 5], [0, 3, 5]], np.uint32))
+    np.array(
+        [[0, 2, 4], [2, 1, 4], [1, 3, 4], [3, 0, 4], [2, 0, 5], [1, 2, 5], [3, 1, 5], [0, 3, 5]], np.uint32
+    ),
+)
 
 
 @pytest.fixture(scope="module")
@@ -246,15 +254,21 @@ def mitsuba():
     except runtime.RuntimeSetupError as error:
         pytest.skip(str(error))
     import mitsuba as mi
+
     return mi
 
 
 def write_ply(path, mesh: MeshData, normals: bool, binary: bool):
     props = ["x", "y", "z"] + (["nx", "ny", "nz"] if normals else [])
-    header = ["ply", f"format {'binary_little_endian' if binary else 'ascii'} 1.0",
-              f"element vertex {len(mesh.positions)}", *[f"property float {p}" for p in props],
-              f"element face {len(mesh.faces)}", "property list uchar int vertex_indices",
-              "end_header"]
+    header = [
+        "ply",
+        f"format {'binary_little_endian' if binary else 'ascii'} 1.0",
+        f"element vertex {len(mesh.positions)}",
+        *[f"property float {p}" for p in props],
+        f"element face {len(mesh.faces)}",
+        "property list uchar int vertex_indices",
+        "end_header",
+    ]
     vertex = np.hstack([mesh.positions, mesh.normals] if normals else [mesh.positions])
     with open(path, "wb") as f:
         f.write(("\n".join(header) + "\n").encode())
@@ -305,10 +319,9 @@ def test_load_obj_with_normals_matches_ply(mitsuba, tmp_path):
     write_obj(tmp_path / "m.obj", mesh, normals=True)
     write_ply(tmp_path / "m.ply", mesh, normals=True, binary=True)
     from_obj, from_ply = (meshes.load_file(tmp_path / n) for n in ("m.obj", "m.ply"))
-    assert from_obj.positions.shape == mesh.positions.shape   # may be re-ordered, not merged
+    assert from_obj.positions.shape == mesh.positions.shape  # may be re-ordered, not merged
     np.testing.assert_allclose(canonical_triangles(from_obj), canonical_triangles(mesh), atol=1e-6)
-    np.testing.assert_allclose(canonical_triangles(from_obj), canonical_triangles(from_ply),
-                               atol=1e-6)
+    np.testing.assert_allclose(canonical_triangles(from_obj), canonical_triangles(from_ply), atol=1e-6)
 
 
 @pytest.mark.parametrize("name", ["m.obj", "m.ply"])
@@ -323,8 +336,7 @@ def test_load_without_normals_gets_smooth_normals(mitsuba, tmp_path, name):
     np.testing.assert_allclose(loaded.normals, loaded.positions, atol=1e-6)
     mean_normal = loaded.normals.astype(np.float64)[loaded.faces].mean(axis=1)
     assert (np.einsum("ij,ij->i", meshes.face_normals(loaded), mean_normal) > 0).all()
-    np.testing.assert_allclose(canonical_triangles(loaded), canonical_triangles(OCTAHEDRON),
-                               atol=1e-6)
+    np.testing.assert_allclose(canonical_triangles(loaded), canonical_triangles(OCTAHEDRON), atol=1e-6)
 
 
 def test_load_missing_file_raises_value_error(mitsuba, tmp_path):

@@ -92,9 +92,9 @@ def test_to_srgb_clips_and_is_monotone():
 
 def test_luminance_rec709():
     rgb = np.array([[1, 0, 0], [0, 1, 0], [0, 0, 1], [1, 1, 1], [2, 4, 8]], dtype=np.float32)
-    np.testing.assert_allclose(luminance(rgb),
-                               [0.2126, 0.7152, 0.0722, 1.0, 2 * 0.2126 + 4 * 0.7152 + 8 * 0.0722],
-                               rtol=1e-12)
+    np.testing.assert_allclose(
+        luminance(rgb), [0.2126, 0.7152, 0.0722, 1.0, 2 * 0.2126 + 4 * 0.7152 + 8 * 0.0722], rtol=1e-12
+    )
     assert luminance(np.zeros((4, 5, 3))).shape == (4, 5)
 
 
@@ -204,9 +204,16 @@ def test_ssim_is_skimage_with_those_settings(ref):
     mean, smap = ssim(local, ref)
     a, b = to_srgb(local), to_srgb(ref)
     assert mean == structural_similarity(a, b, **SSIM_SETTINGS)
-    direct, full_map = structural_similarity(a, b, data_range=1, channel_axis=-1,
-                                             gaussian_weights=True, sigma=1.5,
-                                             use_sample_covariance=False, full=True)
+    direct, full_map = structural_similarity(
+        a,
+        b,
+        data_range=1,
+        channel_axis=-1,
+        gaussian_weights=True,
+        sigma=1.5,
+        use_sample_covariance=False,
+        full=True,
+    )
     assert mean == direct
     np.testing.assert_array_equal(smap, full_map.mean(axis=-1, dtype=np.float32))
     # the scalar leaves out the window's 5-pixel border of the map
@@ -245,8 +252,9 @@ def test_smallest_image_works():
 def test_flip_is_flip_evaluator_ldr_on_srgb(ref):
     local = np.clip(ref * 1.3 + 0.02 * noise(10), 0, None)
     mean, fmap = flip(local, ref)
-    errmap, expected, _ = flip_evaluator.evaluate(to_srgb(ref), to_srgb(local), "LDR",
-                                                  applyMagma=False, parameters={})
+    errmap, expected, _ = flip_evaluator.evaluate(
+        to_srgb(ref), to_srgb(local), "LDR", applyMagma=False, parameters={}
+    )
     assert mean == pytest.approx(float(expected), abs=0)
     np.testing.assert_array_equal(fmap, errmap[..., 0])
     assert fmap.shape == (SIZE, SIZE)
@@ -290,9 +298,9 @@ def test_flip_settings():
 
 def test_hdr_values_above_one_are_clipped_in_srgb_pipeline(ref):
     base = ref.copy()
-    base[20:40, 10:30] = 1.0           # a saturated highlight
+    base[20:40, 10:30] = 1.0  # a saturated highlight
     raised = base.copy()
-    raised[base == 1.0] = 5.0          # the same image with its 1s raised to 5
+    raised[base == 1.0] = 5.0  # the same image with its 1s raised to 5
     assert np.count_nonzero(base == 1.0) == 20 * 20 * 3
     m = compare(raised, base)
     assert m.ssim == pytest.approx(1.0, abs=1e-6)
@@ -307,11 +315,14 @@ def test_hdr_values_above_one_are_clipped_in_srgb_pipeline(ref):
 # validation
 
 
-@pytest.mark.parametrize("local_shape, ref_shape", [
-    ((64, 64, 3), (64, 63, 3)),
-    ((64, 64, 3), (63, 64, 3)),
-    ((32, 64, 3), (64, 32, 3)),
-])
+@pytest.mark.parametrize(
+    "local_shape, ref_shape",
+    [
+        ((64, 64, 3), (64, 63, 3)),
+        ((64, 64, 3), (63, 64, 3)),
+        ((32, 64, 3), (64, 32, 3)),
+    ],
+)
 @pytest.mark.parametrize("func", [ssim, flip, hdr_flip, psnr, relmse, energy_ratio, compare])
 def test_shape_mismatch_raises(func, local_shape, ref_shape):
     with pytest.raises(ValueError, match="same shape"):
@@ -347,14 +358,17 @@ BLACK = np.zeros((SIZE, SIZE, 3), dtype=np.float32)
 TINY = np.full((SIZE, SIZE, 3), 1e-12, dtype=np.float32)  # below FLIP's exposure floor
 
 
-@pytest.mark.parametrize("name, local, reference", [
-    ("both black", BLACK, BLACK),
-    ("black reference", smooth_image(12), BLACK),
-    ("black local", BLACK, smooth_image(12)),
-    ("tiny reference", smooth_image(12), TINY),
-    ("tiny both", TINY, BLACK),
-    ("bright HDR vs black", smooth_image(12) * 100, BLACK),
-])
+@pytest.mark.parametrize(
+    "name, local, reference",
+    [
+        ("both black", BLACK, BLACK),
+        ("black reference", smooth_image(12), BLACK),
+        ("black local", BLACK, smooth_image(12)),
+        ("tiny reference", smooth_image(12), TINY),
+        ("tiny both", TINY, BLACK),
+        ("bright HDR vs black", smooth_image(12) * 100, BLACK),
+    ],
+)
 def test_black_images_give_no_nan(name, local, reference):
     m = compare(local, reference)
     for key in Metrics.SCALARS:
@@ -403,8 +417,16 @@ def test_metrics_dataclass(ref):
     local = np.clip(ref * 1.2 + 0.02 * noise(14), 0, None)
     m = compare(local, ref)
     d = m.as_dict()
-    assert list(d) == ["ssim", "flip", "hdr_flip", "psnr", "relmse", "energy_ratio",
-                       "covered", "hdr_flip_exposures"]
+    assert list(d) == [
+        "ssim",
+        "flip",
+        "hdr_flip",
+        "psnr",
+        "relmse",
+        "energy_ratio",
+        "covered",
+        "hdr_flip_exposures",
+    ]
     assert d["covered"] is None and d["hdr_flip_exposures"]["count"] >= 2
     assert all(type(d[k]) is float for k in m.SCALARS)
     json.dumps(d, allow_nan=False)
@@ -421,8 +443,13 @@ def test_metrics_dataclass(ref):
     with pytest.raises(dataclasses.FrozenInstanceError):
         m.ssim = 0.5
     assert "ssim_map" not in repr(m)
-    assert set(metrics.PIPELINE) >= set(m.SCALARS) | {"covered", "ssim_map", "flip_map",
-                                                       "hdr_flip_map", "abs_diff"}
+    assert set(metrics.PIPELINE) >= set(m.SCALARS) | {
+        "covered",
+        "ssim_map",
+        "flip_map",
+        "hdr_flip_map",
+        "abs_diff",
+    }
 
 
 # --------------------------------------------------------------------------
@@ -476,8 +503,9 @@ def test_flip_map_image_matches_flip_evaluators_magma(ref):
     out = colormaps.flip_map_image(fmap)
     assert out.image.shape == (SIZE, SIZE, 3) and out.image.dtype == np.uint8
     assert (out.vmin, out.vmax, out.cmap) == (0.0, 1.0, "magma")
-    theirs, _, _ = flip_evaluator.evaluate(to_srgb(ref), to_srgb(local), "LDR",
-                                           applyMagma=True, parameters={})
+    theirs, _, _ = flip_evaluator.evaluate(
+        to_srgb(ref), to_srgb(local), "LDR", applyMagma=True, parameters={}
+    )
     diff = np.abs(out.image.astype(int) - np.rint(theirs * 255).astype(int))
     assert diff.max() <= 1
 
@@ -488,7 +516,7 @@ def test_compare_without_hdr_flip_and_over_a_mask():
     rng = np.random.default_rng(3)
     ref = rng.random((24, 32, 3)).astype(np.float32)
     loc = ref.copy()
-    loc[:, 16:] *= 0.5                      # the right half differs
+    loc[:, 16:] *= 0.5  # the right half differs
     full = m_.compare(loc, ref)
     quick = m_.compare(loc, ref, hdr_flip=False)
     assert np.isnan(quick.hdr_flip) and quick.as_dict()["hdr_flip"] is None
@@ -502,7 +530,7 @@ def test_compare_without_hdr_flip_and_over_a_mask():
     for k in m_.Metrics.SCALARS:
         assert getattr(c, k) == pytest.approx(getattr(full, k), rel=1e-6), k
     left = np.zeros((24, 32), bool)
-    left[:, :8] = True                      # far from the changed half: identical pixels
+    left[:, :8] = True  # far from the changed half: identical pixels
     same = m_.compare(loc, ref, mask=left)
     assert (same.relmse, same.flip) == (full.relmse, full.flip)  # the top level stays full-frame
     assert same.covered.coverage == 0.25 and same.covered.relmse == 0.0
@@ -524,7 +552,7 @@ def _object_on_black(size=(48, 64)):
     h, w = size
     y, x = np.mgrid[0:h, 0:w]
     mask = (x - w / 2) ** 2 + (y - h / 2) ** 2 < (0.3 * h) ** 2 * 1.9
-    shade = (0.2 + 2.8 * np.clip(1 - ((x - 0.4 * w) ** 2 + (y - 0.4 * h) ** 2) / (0.3 * h) ** 2, 0, 1))
+    shade = 0.2 + 2.8 * np.clip(1 - ((x - 0.4 * w) ** 2 + (y - 0.4 * h) ** 2) / (0.3 * h) ** 2, 0, 1)
     img = np.zeros((h, w, 3), np.float32)
     img[mask] = (shade[mask, None] * np.array([0.9, 0.7, 0.5])).astype(np.float32)
     return img, mask
@@ -537,7 +565,7 @@ def test_hdr_flip_ignores_an_invisible_background_offset():
     offset = local.copy()
     offset[~mask] += 1e-4
     flip_default = hdr_flip(offset, ref)[0] - hdr_flip(local, ref)[0]
-    assert flip_default > 0.3               # the failure this guards against (issue 13: 0.74)
+    assert flip_default > 0.3  # the failure this guards against (issue 13: 0.74)
     before, after = compare(local, ref, mask=mask), compare(offset, ref, mask=mask)
     assert abs(after.covered.hdr_flip - before.covered.hdr_flip) < 2e-3
     assert abs(after.hdr_flip - before.hdr_flip) < 2e-2
@@ -555,8 +583,8 @@ def test_hdr_exposures_follow_flips_rule():
     assert ours.count == theirs["numExposures"]
     y = metrics.luminance(ref)[mask]
     covered = metrics.hdr_exposures(ref, mask)
-    assert covered.start == pytest.approx(ours.start)      # the peak is covered
-    assert covered.stop == pytest.approx(math.log2(2 ** ours.start * y.max() / np.sort(y)[y.size // 2]))
+    assert covered.start == pytest.approx(ours.start)  # the peak is covered
+    assert covered.stop == pytest.approx(math.log2(2**ours.start * y.max() / np.sort(y)[y.size // 2]))
     assert covered.count == max(2, math.ceil(covered.stop - covered.start))
     # without a mask hdr_flip is flip_evaluator's HDR-FLIP as it is
     _, theirs_mean, _ = flip_evaluator.evaluate(ref, ref * 1.1, "HDR", applyMagma=False, parameters={})

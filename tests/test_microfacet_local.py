@@ -36,8 +36,7 @@ def test_calibration_covers_gltf():
         assert "gltf" in models and scene.local.preset == "physical"
         lights |= scene.light_types()
     assert lights == {"directional", "point", "spot"}
-    ambient = {(m.metallic, m.roughness) for p in AMBIENT_GLTF
-               for m in scenes.load(p).materials.values()}
+    ambient = {(m.metallic, m.roughness) for p in AMBIENT_GLTF for m in scenes.load(p).materials.values()}
     assert {0.0, 1.0} <= {m for m, _ in ambient} and {0.0, 1.0} <= {r for _, r in ambient}
 
 
@@ -102,8 +101,13 @@ def _by_hand(scene, roughness_as_alpha=False):
     for name, m in scene.materials.items():
         if m.model == "gltf":
             c = m.classic(roughness_as_alpha)
-            data["materials"][name] = {"model": "blinn-phong", "kd": list(c.kd), "ks": list(c.ks),
-                                       "shininess": c.shininess, "ka": list(c.ka)}
+            data["materials"][name] = {
+                "model": "blinn-phong",
+                "kd": list(c.kd),
+                "ks": list(c.ks),
+                "shininess": c.shininess,
+                "ka": list(c.ka),
+            }
     return scenes.from_dict(data)
 
 
@@ -139,8 +143,10 @@ def test_roughness_as_alpha_mistake():
 def test_microfacet_rungs_on_the_ladders():
     from lightcheck import ablate
 
-    scene = scenes.with_overrides(scenes.load(CALIBRATION / "point_gltf.toml"),
-                                  {"camera.resolution": [48, 36], "ambient.color": [0.2] * 3})
+    scene = scenes.with_overrides(
+        scenes.load(CALIBRATION / "point_gltf.toml"),
+        {"camera.resolution": [48, 36], "ambient.color": [0.2] * 3},
+    )
     ref = reference.Renderer(scene).render()
     lad = ablate.ladder(scene, ref, repeats=1, hdr_flip=False, leftover=False)
     rungs = {r.name: r for r in lad.rungs}
@@ -149,18 +155,18 @@ def test_microfacet_rungs_on_the_ladders():
     for name in names:
         assert name in rungs, name
         assert np.isfinite(rungs[name].image).all()
-        assert np.abs(rungs[name].image - base).max() > 1e-3, name   # each changes the image
-        assert rungs[name].switch.as_dict()["formula"][0]            # its formula is data
+        assert np.abs(rungs[name].image - base).max() > 1e-3, name  # each changes the image
+        assert rungs[name].switch.as_dict()["formula"][0]  # its formula is data
     assert "roughness taken for alpha" in {r.name for r in lad.mistakes.rungs}
     # the Phong specular switch acts on the Blinn-Phong sphere only (gltf: its own BRDF)
     gltf_only = scenes.with_overrides(scene, {"objects.3.material": "copper"})
     only = ablate.ladder(gltf_only, ref, repeats=1, hdr_flip=False, mistakes=False, leftover=False)
     assert dict(only.left_out).get("classic specular") == "no specular material"
     # a scene without gltf materials leaves them out, saying why
-    phong = scenes.with_overrides(scenes.load(CALIBRATION / "point_phong.toml"),
-                                  {"camera.resolution": [32, 24]})
-    lad = ablate.ladder(phong, reference.Renderer(phong).render(), repeats=1, hdr_flip=False,
-                        leftover=False)
+    phong = scenes.with_overrides(
+        scenes.load(CALIBRATION / "point_phong.toml"), {"camera.resolution": [32, 24]}
+    )
+    lad = ablate.ladder(phong, reference.Renderer(phong).render(), repeats=1, hdr_flip=False, leftover=False)
     left = dict(lad.left_out)
     assert all(left[name] == "no gltf material" for name in names)
     assert "roughness taken for alpha" in dict(lad.mistakes.left_out)
@@ -186,8 +192,9 @@ def test_glsl_builtin_pbr_agrees_with_the_local_model():
     from lightcheck.glsl_agreement import agreement
 
     for light in ("point", "directional", "spot"):
-        scene = scenes.with_overrides(scenes.load(CALIBRATION / f"{light}_gltf.toml"),
-                                      {"camera.resolution": [64, 48]})
+        scene = scenes.with_overrides(
+            scenes.load(CALIBRATION / f"{light}_gltf.toml"), {"camera.resolution": [64, 48]}
+        )
         assert glsl.unsupported(scene) == []
         a = agreement(scene)
         assert a["interior"] * 64 * 48 >= 40
@@ -204,8 +211,12 @@ def test_random_gltf_materials_stay_finite_in_both_renderers():
     rng = np.random.default_rng(20)
     base = scenes.load(scenes.LIBRARY_DIR / "stress" / "microfacet.toml")
     for trial in range(3):
-        overrides = {"camera.resolution": [40, 24], "camera.spp": 1, "ambient.color": [0.0] * 3,
-                     "effects.shadows": False}
+        overrides = {
+            "camera.resolution": [40, 24],
+            "camera.spp": 1,
+            "ambient.color": [0.0] * 3,
+            "effects.shadows": False,
+        }
         for name in base.materials:
             r = float(rng.choice([0.0, 1.0, rng.uniform()]))
             overrides[f"materials.{name}.roughness"] = r

@@ -46,11 +46,20 @@ def test_eval_matches_numpy(metallic, roughness):
     for wi in random_dirs(4, rng).T:
         wo = random_dirs(2000, rng)
         value, _ = eval_pdf(b, wi, wo)
-        expect = microfacet_numpy.brdf(BASE, metallic, roughness, 1.7, np.array([0, 0, 1.0]),
-                                       np.broadcast_to(wi[:, None], wo.shape), wo) * wo[2]
+        expect = (
+            microfacet_numpy.brdf(
+                BASE,
+                metallic,
+                roughness,
+                1.7,
+                np.array([0, 0, 1.0]),
+                np.broadcast_to(wi[:, None], wo.shape),
+                wo,
+            )
+            * wo[2]
+        )
         # float32 against float64: D's peak at alpha = 0.002 amplifies N.H's rounding
-        np.testing.assert_allclose(value, expect, rtol=2e-3 if roughness > 0.1 else 0.2,
-                                   atol=1e-6)
+        np.testing.assert_allclose(value, expect, rtol=2e-3 if roughness > 0.1 else 0.2, atol=1e-6)
 
 
 def test_one_sided_zero():
@@ -73,8 +82,10 @@ def test_hard_cases_finite(roughness, metallic, cos_i):
     b = load(metallic=metallic, roughness=roughness)
     wi = [math.sqrt(max(0.0, 1 - cos_i * cos_i)), 0.0, cos_i]
     rng = np.random.default_rng(3)
-    wo = np.concatenate([random_dirs(1000, rng), np.array([[-wi[0]], [0.0], [wi[2]]]),
-                         np.array([[1.0], [0.0], [0.0]])], axis=1)
+    wo = np.concatenate(
+        [random_dirs(1000, rng), np.array([[-wi[0]], [0.0], [wi[2]]]), np.array([[1.0], [0.0], [0.0]])],
+        axis=1,
+    )
     value, pdf = eval_pdf(b, wi, wo)
     assert np.all(np.isfinite(value)) and np.all(np.isfinite(pdf)) and np.all(value >= 0)
     _, w = sample(b, wi, 10000)
@@ -90,13 +101,16 @@ def test_roughness_zero_is_the_clamped_alpha():
     # the mirror direction: a finite spike, D = 1/(pi alpha^2) = 7.8e4 (float32's N.H rounding
     # moves it by a few per cent at this alpha)
     wi = np.array(wi_at(30))
-    peak = microfacet_numpy.brdf(BASE, 0.0, 0.0, 1.5, np.array([0, 0, 1.0]), wi[:, None],
-                                 np.array(wo)) * np.array(wo)[2]
+    peak = (
+        microfacet_numpy.brdf(BASE, 0.0, 0.0, 1.5, np.array([0, 0, 1.0]), wi[:, None], np.array(wo))
+        * np.array(wo)[2]
+    )
     assert peak[0, 0] > 800
     np.testing.assert_allclose(v0, peak, rtol=0.1)
 
 
 # -- Mitsuba's own microfacet code ------------------------------------------------------
+
 
 @pytest.mark.parametrize("roughness", [0.1, 0.4, 0.8, 1.0])
 def test_d_and_g_agree_with_mitsuba(roughness):
@@ -124,8 +138,15 @@ def test_mirror_metal_against_roughconductor(roughness):
     Ours / roughconductor = the height-correlated G2 over the separable G1(V) G1(L) >= 1."""
     alpha = gltf_alpha(roughness)
     ours = load(base=(1.0, 1.0, 1.0), metallic=1.0, roughness=roughness)
-    theirs = mi.load_dict({"type": "roughconductor", "distribution": "ggx", "alpha": alpha,
-                           "material": "none", "sample_visible": True})
+    theirs = mi.load_dict(
+        {
+            "type": "roughconductor",
+            "distribution": "ggx",
+            "alpha": alpha,
+            "material": "none",
+            "sample_visible": True,
+        }
+    )
     distr = mi.MicrofacetDistribution(mi.MicrofacetType.GGX, alpha, True)
     rng = np.random.default_rng(5)
     for deg in (0, 40, 75):
@@ -134,8 +155,9 @@ def test_mirror_metal_against_roughconductor(roughness):
         a, _ = eval_pdf(ours, wi, wo)
         b, _ = eval_pdf(theirs, wi, wo)
         h = (wi[:, None] + wo) / np.linalg.norm(wi[:, None] + wo, axis=0)
-        g1v = distr.smith_g1(mi.Vector3f(np.broadcast_to(wi[:, None], wo.shape).copy()),
-                             mi.Vector3f(h)).numpy()
+        g1v = distr.smith_g1(
+            mi.Vector3f(np.broadcast_to(wi[:, None], wo.shape).copy()), mi.Vector3f(h)
+        ).numpy()
         g1l = distr.smith_g1(mi.Vector3f(wo), mi.Vector3f(h)).numpy()
         ratio = (1.0 / (1.0 / g1v + 1.0 / g1l - 1.0)) / (g1v * g1l)
         keep = b[0] > 1e-6
@@ -160,15 +182,13 @@ def run_chi2(chi):
 def test_chi2_sphere(metallic, roughness, deg):
     d = microfacet.bsdf_dict(BASE, metallic, roughness, 1.5)
     sf, pf = BSDFAdapter(d["type"], d, wi=wi_at(deg))
-    run_chi2(ChiSquareTest(SphericalDomain(), sf, pf, sample_dim=3,
-                           sample_count=1_000_000, res=201, ires=8))
+    run_chi2(ChiSquareTest(SphericalDomain(), sf, pf, sample_dim=3, sample_count=1_000_000, res=201, ires=8))
 
 
 def test_chi2_sphere_half_metal():
     d = microfacet.bsdf_dict(BASE, 0.5, 0.5, 2.5)
     sf, pf = BSDFAdapter(d["type"], d, wi=wi_at(60))
-    run_chi2(ChiSquareTest(SphericalDomain(), sf, pf, sample_dim=3,
-                           sample_count=1_000_000, res=201, ires=8))
+    run_chi2(ChiSquareTest(SphericalDomain(), sf, pf, sample_dim=3, sample_count=1_000_000, res=201, ires=8))
 
 
 @pytest.mark.parametrize("metallic,roughness,deg", CAP_CASES)
@@ -181,28 +201,32 @@ def test_chi2_cap_low_roughness(metallic, roughness, deg):
     dom = CapDomain([-wi[0], -wi[1], wi[2]], math.cos(math.radians(3)))
     d = microfacet.bsdf_dict(BASE, metallic, roughness, 1.5)
     sf, pf = BSDFAdapter(d["type"], d, wi=wi)
-    run_chi2(ChiSquareTest(dom, dom.restrict(sf), pf, sample_dim=3,
-                           sample_count=1_000_000, res=128, ires=8))
+    run_chi2(ChiSquareTest(dom, dom.restrict(sf), pf, sample_dim=3, sample_count=1_000_000, res=128, ires=8))
 
 
 # -- white furnace ----------------------------------------------------------------------
+
 
 def furnace(b, deg, n=1 << 21):
     _, w = sample(b, wi_at(deg), n, seed=deg + 1)
     return w[0].mean(), w[0].std() / math.sqrt(n)
 
 
-@pytest.mark.parametrize("metallic,roughness,deg,expect", [
-    (1.0, 0.5, 0, 0.9158),   # a rough metal loses energy (single scattering)
-    (1.0, 0.5, 75, 0.8393),  # more at grazing
-    (0.0, 0.5, 75, 1.0563),  # the dielectric's mix exceeds 1 at grazing
-    (0.0, 0.5, 0, 0.9966),
-    (1.0, 1.0, 0, 1 - math.log(2)),  # alpha = 1: D = 1/pi, Vis = 0.5/(N.L + 1): 1 - ln 2 exactly
-])
+@pytest.mark.parametrize(
+    "metallic,roughness,deg,expect",
+    [
+        (1.0, 0.5, 0, 0.9158),  # a rough metal loses energy (single scattering)
+        (1.0, 0.5, 75, 0.8393),  # more at grazing
+        (0.0, 0.5, 75, 1.0563),  # the dielectric's mix exceeds 1 at grazing
+        (0.0, 0.5, 0, 0.9966),
+        (1.0, 1.0, 0, 1 - math.log(2)),  # alpha = 1: D = 1/pi, Vis = 0.5/(N.L + 1): 1 - ln 2 exactly
+    ],
+)
 def test_furnace_facts(metallic, roughness, deg, expect):
     white = (1.0, 1.0, 1.0)
-    quad = microfacet_numpy.albedo(white, metallic, roughness, 1.5, math.cos(math.radians(deg)),
-                                   n_theta=600, n_phi=600)[0]
+    quad = microfacet_numpy.albedo(
+        white, metallic, roughness, 1.5, math.cos(math.radians(deg)), n_theta=600, n_phi=600
+    )[0]
     assert quad == pytest.approx(expect, abs=2e-4)
     mean, err = furnace(load(white, metallic, roughness), deg)
     assert abs(mean - expect) < 4 * err + 1e-4, (mean, err, expect)

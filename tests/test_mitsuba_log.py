@@ -33,17 +33,21 @@ color = [0.5, 0.5, 0.5]
 """
 
 
-@pytest.mark.parametrize("command", [
-    ["render", "{scene}", "--renderer", "reference", "--spp", "113", "--out", "{tmp}/x.exr"],
-    ["compare", "{scene}", "--spp", "113"],
-])
+@pytest.mark.parametrize(
+    "command",
+    [
+        ["render", "{scene}", "--renderer", "reference", "--spp", "113", "--out", "{tmp}/x.exr"],
+        ["compare", "{scene}", "--spp", "113"],
+    ],
+)
 def test_mitsuba_warnings_reach_stderr_plain_and_never_stdout(tmp_path, command):
     scene = tmp_path / "log.toml"
     scene.write_text(SCENE, encoding="utf-8")
     argv = [a.format(scene=scene, tmp=tmp_path) for a in command]
     env = dict(os.environ, LIGHTCHECK_CACHE=str(tmp_path / "cache"))
-    proc = subprocess.run([sys.executable, "-m", "lightcheck", *argv], capture_output=True,
-                          text=True, env=env, timeout=300)
+    proc = subprocess.run(
+        [sys.executable, "-m", "lightcheck", *argv], capture_output=True, text=True, env=env, timeout=300
+    )
     assert proc.returncode in (0, 1), proc.stderr
     assert "\x1b" not in proc.stdout and "\x1b" not in proc.stderr
     assert "Sample count rounded up" not in proc.stdout and "[MultijitterSampler]" not in proc.stdout

@@ -66,12 +66,12 @@ def test_inverse_transpose_keeps_normals_perpendicular(shape, matrix):
     print(f"{shape} {matrix}: max |n'.t'| inverse-transpose {err_it:.1e}, model {err_model:.2e}")
     assert err_it < 1e-6
     if shape == "cube" and matrix == "R*S":
-        assert err_model < 1e-6        # axis-aligned faces under an axis-aligned scale
+        assert err_model < 1e-6  # axis-aligned faces under an axis-aligned scale
     else:
         assert err_model > 1e-2
     assert np.abs(np.linalg.norm(n, axis=1) - 1).max() < 1e-6
     # the direction is (A^T)^-1 n (up to a positive scale), computed by NumPy's inverse
-    expected = unit(normals @ np.linalg.inv(a))      # rows: ((A^T)^-1 n)^T = n^T A^-1
+    expected = unit(normals @ np.linalg.inv(a))  # rows: ((A^T)^-1 n)^T = n^T A^-1
     assert np.abs(n - expected).max() < 1e-6
 
 
@@ -98,8 +98,9 @@ def test_unnormalized_inverse_transpose_is_the_true_inverse():
     assert np.allclose(nm, np.linalg.inv(NONUNIFORM).T, rtol=1e-5, atol=1e-6)
     scaled = np.array(normal_matrix(a, "inverse-transpose", renormalize=True))[..., 0]
     # cof(A) * sign(det A) = |det A| (A^T)^-1
-    assert np.allclose(scaled, abs(np.linalg.det(NONUNIFORM)) * np.linalg.inv(NONUNIFORM).T,
-                       rtol=1e-5, atol=1e-6)
+    assert np.allclose(
+        scaled, abs(np.linalg.det(NONUNIFORM)) * np.linalg.inv(NONUNIFORM).T, rtol=1e-5, atol=1e-6
+    )
 
 
 @pytest.mark.parametrize("renormalize", [True, False])
@@ -109,7 +110,7 @@ def test_mirror_keeps_normals_outward(scale, renormalize):
     a = ROT @ np.diag(scale)
     assert np.linalg.det(a) < 0
     n = transformed(a, mesh.normals, renormalize=renormalize)
-    p = mesh.positions.astype(np.float64) @ a.T          # centre at the origin
+    p = mesh.positions.astype(np.float64) @ a.T  # centre at the origin
     outward = np.einsum("ij,ij->i", unit(n), unit(p))
     assert outward.min() > 0.05, outward.min()
     # the flat pipeline's face normals (winding cross product, then the normal matrix) too
@@ -119,8 +120,17 @@ def test_mirror_keeps_normals_outward(scale, renormalize):
     assert np.einsum("ij,ij->i", nf, centroids).min() > 0
 
 
-@pytest.mark.parametrize("scale", [[1.0, 1e-7, 1.0], [1.0, 0.0, 1.0], [1e-7, 1e-7, 1.0],
-                                   [0.0, 0.0, 1.0], [0.0, 0.0, 0.0], [1e-7, 1e-7, 1e-7]])
+@pytest.mark.parametrize(
+    "scale",
+    [
+        [1.0, 1e-7, 1.0],
+        [1.0, 0.0, 1.0],
+        [1e-7, 1e-7, 1.0],
+        [0.0, 0.0, 1.0],
+        [0.0, 0.0, 0.0],
+        [1e-7, 1e-7, 1e-7],
+    ],
+)
 def test_singular_scales_stay_finite_and_unit(scale):
     mesh = meshes.sphere(16)
     a = ROT @ np.diag(scale)

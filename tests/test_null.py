@@ -23,8 +23,9 @@ def test_every_light_type_and_material_model_is_calibrated():
         for light in scene.light_types():
             for material in scene.materials.values():
                 covered.add((light, material.model))
-    assert covered >= {(light, model) for light in ("directional", "point", "spot")
-                       for model in ("phong", "blinn-phong")}
+    assert covered >= {
+        (light, model) for light in ("directional", "point", "spot") for model in ("phong", "blinn-phong")
+    }
 
 
 @pytest.mark.parametrize("path", CALIBRATION, ids=lambda p: p.stem)

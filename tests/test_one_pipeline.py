@@ -48,7 +48,8 @@ def test_each_piece_of_the_pipeline_is_defined_once():
                 if isinstance(node, ast.FunctionDef) and node.name in ONCE:
                     where.setdefault(node.name, []).append(str(path.relative_to(ROOT)))
                 if isinstance(node, ast.Assign) and any(
-                        isinstance(t, ast.Name) and t.id == "SSIM_SETTINGS" for t in node.targets):
+                    isinstance(t, ast.Name) and t.id == "SSIM_SETTINGS" for t in node.targets
+                ):
                     where.setdefault("SSIM_SETTINGS", []).append(str(path.relative_to(ROOT)))
     assert {k: len(v) for k, v in where.items()} == {k: 1 for k in where}, where
     assert metrics.to_srgb is imaging.to_srgb and metrics.SSIM_SETTINGS is imaging.SSIM_SETTINGS
@@ -75,7 +76,7 @@ def test_noise_figure_equals_the_comparison_covered_figure():
     assert noise.covered_pixels == m.covered.pixels == int(mask.sum())
     assert noise.ssim_error == pytest.approx(1.0 - m.covered.ssim, abs=1e-6)
     assert noise.flip == pytest.approx(m.covered.flip, abs=1e-6)
-    assert m.covered.ssim != pytest.approx(m.full.ssim, abs=1e-4)   # the mask matters here
+    assert m.covered.ssim != pytest.approx(m.full.ssim, abs=1e-4)  # the mask matters here
 
 
 def test_a_mask_only_in_the_border_falls_back_to_its_pixels_on_both_floors():
@@ -83,12 +84,11 @@ def test_a_mask_only_in_the_border_falls_back_to_its_pixels_on_both_floors():
     a = rng.uniform(0.0, 1.0, (32, 40, 3)).astype(np.float32)
     b = np.clip(a + rng.normal(0.0, 0.1, a.shape), 0, None).astype(np.float32)
     mask = np.zeros((32, 40), bool)
-    mask[:3, :8] = True        # every pixel inside the 5-pixel border
+    mask[:3, :8] = True  # every pixel inside the 5-pixel border
     _, smap = metrics.ssim(a, b)
     expected = float(smap[mask].mean(dtype=np.float64))
     assert imaging.covered_ssim(a, b, mask) == pytest.approx(expected, abs=1e-6)
-    assert metrics.compare(a, b, hdr_flip=False, mask=mask).covered.ssim == \
-        pytest.approx(expected, abs=1e-6)
-    assert expected < 0.99      # not the old "nothing to disagree on" 1.0
+    assert metrics.compare(a, b, hdr_flip=False, mask=mask).covered.ssim == pytest.approx(expected, abs=1e-6)
+    assert expected < 0.99  # not the old "nothing to disagree on" 1.0
     with pytest.raises(ValueError, match="selects no pixel"):
         imaging.covered_ssim(a, b, np.zeros((32, 40), bool))

@@ -128,9 +128,10 @@ def test_ablate_json_and_the_report_ablation_give_the_same_figures(ablated_and_r
     report = entry["ablation"]
     assert [r["name"] for r in cli["rungs"]] == [r["name"] for r in report["rungs"]]
     assert [_figures(r) for r in cli["rungs"]] == [_figures(r) for r in report["rungs"]]
-    assert cli["leftover"] == report["leftover"] and cli["leftover"]   # the halves' noise floor
-    assert [_figures(r) for r in cli["mistakes"]["rungs"]] == \
-        [_figures(r) for r in report["mistakes"]["rungs"]]
+    assert cli["leftover"] == report["leftover"] and cli["leftover"]  # the halves' noise floor
+    assert [_figures(r) for r in cli["mistakes"]["rungs"]] == [
+        _figures(r) for r in report["mistakes"]["rungs"]
+    ]
     assert cli["reference"]["spp"] == entry["comparison"]["reference"]["spp"]
 
 
@@ -148,8 +149,11 @@ def test_the_ablate_table_shows_the_covered_figures_and_says_so(ablated_and_repo
 
 def test_the_page_thumbnails_show_the_covered_figures_labelled(ablated_and_reported):
     cli, _, entry, page = ablated_and_reported
-    thumbs = re.findall(r'<span class="thumb-name">([^<]*)</span>\s*<span class="thumb-figs">'
-                        r'([^<]*)</span>', page)
+    thumbs = re.findall(
+        r'<span class="thumb-name">([^<]*)</span>\s*<span class="thumb-figs">'
+        r"([^<]*)</span>",
+        page,
+    )
     assert thumbs
     for name, figs in thumbs:
         assert figs.startswith("covered SSIM "), (name, figs)
@@ -168,8 +172,7 @@ def test_the_api_names_covered_and_full_frame(scene_path, tmp_path):
     m = result.metrics
     assert m.headline is m.covered and m.full_frame is m.full
     assert m.ssim == m.full_frame.ssim != m.covered.ssim
-    ssim_check = next(t for t in result.thresholds if t.metric == "ssim") \
-        if result.thresholds else None
+    ssim_check = next(t for t in result.thresholds if t.metric == "ssim") if result.thresholds else None
     if ssim_check is not None:
         assert ssim_check.value == m.headline.ssim
 

@@ -31,14 +31,22 @@ def upload(tmp_path):
     return folder
 
 
-@pytest.mark.parametrize("file", ["../grader/secret.obj", "{abs}", "sub/../../grader/secret.obj",
-                                  "../grader/missing.obj", "link.obj"])
+@pytest.mark.parametrize(
+    "file",
+    ["../grader/secret.obj", "{abs}", "sub/../../grader/secret.obj", "../grader/missing.obj", "link.obj"],
+)
 def test_a_mesh_outside_the_scenes_folder_is_refused(upload, capsys, file):
     secret = upload.parent / "grader" / "secret.obj"
     (upload / "link.obj").symlink_to(secret)
     (upload / "sub").mkdir()
-    refused(upload, capsys, _mesh_scene(file.format(abs=secret)), "objects[0].file",
-            "outside the scene's folder", "--allow-outside")
+    refused(
+        upload,
+        capsys,
+        _mesh_scene(file.format(abs=secret)),
+        "objects[0].file",
+        "outside the scene's folder",
+        "--allow-outside",
+    )
     # the user who means it
     path = upload / "s.toml"
     if "missing" not in file:
@@ -67,8 +75,13 @@ fragment = "f.frag"
 def test_shader_files_and_includes_follow_the_same_rule(upload, capsys, tmp_path):
     (upload / "f.frag").write_text('#version 330 core\n#include "/etc/passwd"\nout vec4 c;\nvoid main() {}\n')
     (upload.parent / "grader" / "v.vert").write_text("#version 330 core\nvoid main() {}\n")
-    refused(upload, capsys, BASE + GLSL.format(vert="../grader/v.vert"), "glsl.vertex",
-            "outside the scene's folder")
+    refused(
+        upload,
+        capsys,
+        BASE + GLSL.format(vert="../grader/v.vert"),
+        "glsl.vertex",
+        "outside the scene's folder",
+    )
     with pytest.raises(program.ShaderError, match=r"f.frag:2: #include \"/etc/passwd\": outside"):
         program.assemble(upload / "f.frag")
     (upload / "f.frag").write_text('#version 330 core\n#include "../grader/v.vert"\n')

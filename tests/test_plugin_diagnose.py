@@ -24,8 +24,9 @@ def project(pytester, monkeypatch):
     frag = (EXAMPLES / "blinn_phong.frag").read_text()
     assert "material_shininess);" in frag and "material_kd * diffuse" in frag
     frag = frag.replace("material_shininess);", "material_shininess * 0.25);")
-    (folder / "blinn_phong.frag").write_text(frag.replace("material_kd * diffuse",
-                                                          "1.6 * material_kd * diffuse"))
+    (folder / "blinn_phong.frag").write_text(
+        frag.replace("material_kd * diffuse", "1.6 * material_kd * diffuse")
+    )
     text = (EXAMPLES / "ellipsoid.toml").read_text()
     assert "resolution = [96, 72]" in text and "ssim = 0.95 " in text
     text = text.replace("resolution = [96, 72]", "resolution = [48, 36]").replace("spp = 16", "spp = 4")
@@ -34,8 +35,9 @@ def project(pytester, monkeypatch):
 
 
 def run(pytester, *args):
-    return pytester.runpytest_subprocess("-p", "no:cacheprovider", "--lightcheck-scenes",
-                                         "myscenes", "--lightcheck-renderer", "glsl", *args)
+    return pytester.runpytest_subprocess(
+        "-p", "no:cacheprovider", "--lightcheck-scenes", "myscenes", "--lightcheck-renderer", "glsl", *args
+    )
 
 
 def test_the_failure_text_has_the_diagnosis_with_the_option_only(project):

@@ -17,8 +17,10 @@ def test_report_writes_a_line_per_scene_and_no_carriage_returns(project, capsys,
     err = capsys.readouterr().err
     assert "\r" not in err and "\x1b" not in err
     lines = [line for line in err.splitlines() if line.startswith("report:")]
-    assert [line.split(",")[0] for line in lines] == ["report: 1/2 scenes (a.toml)",
-                                                      "report: 2/2 scenes (b.toml)"]
+    assert [line.split(",")[0] for line in lines] == [
+        "report: 1/2 scenes (a.toml)",
+        "report: 2/2 scenes (b.toml)",
+    ]
 
 
 def test_compare_is_silent_when_quick_and_writes_lines_when_asked(project, capsys, monkeypatch):

@@ -42,10 +42,14 @@ def examples(n, shrink=True):
     their report prints the failing scene instead.
     """
     phases = list(Phase) if shrink else [p for p in Phase if p != Phase.shrink]
-    return settings(max_examples=max(1, int(n * SCALE)), deadline=None, derandomize=True,
-                    database=None, phases=phases,
-                    suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large,
-                                           HealthCheck.filter_too_much])
+    return settings(
+        max_examples=max(1, int(n * SCALE)),
+        deadline=None,
+        derandomize=True,
+        database=None,
+        phases=phases,
+        suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large, HealthCheck.filter_too_much],
+    )
 
 
 def f32(x):
@@ -55,8 +59,9 @@ def f32(x):
 # --- numerics -----------------------------------------------------------------------------
 
 unit_interval = st.floats(0.0, 1.0, width=32)
-shininess = st.one_of(st.sampled_from([0.0, 1e-6, 1.0, 2.0, 1e4, 65536.0, 1e6]),
-                      st.floats(0.0, 1e6, width=32))
+shininess = st.one_of(
+    st.sampled_from([0.0, 1e-6, 1.0, 2.0, 1e4, 65536.0, 1e6]), st.floats(0.0, 1e6, width=32)
+)
 
 
 @examples(60)
@@ -68,11 +73,13 @@ def test_safe_pow_is_finite_bounded_and_monotone(xs, s, const):
     assert np.all(np.isfinite(p)) and np.all(p >= 0) and np.all(p <= 1)
     assert p[-2] == 0.0 and p[-1] == 1.0
     order = np.argsort(f32(xs + [0.0, 1.0]), kind="stable")
-    assert np.all(np.diff(p[order]) >= -1e-6)                    # monotone in x
+    assert np.all(np.diff(p[order]) >= -1e-6)  # monotone in x
 
 
-components = st.one_of(st.sampled_from([0.0, -0.0, 1e-45, 1e-38, 1e-30, 1e-20, 1.0, 1e20, 3e38, -3e38]),
-                       st.floats(float(np.float32(-1e30)), float(np.float32(1e30)), width=32))
+components = st.one_of(
+    st.sampled_from([0.0, -0.0, 1e-45, 1e-38, 1e-30, 1e-20, 1.0, 1e20, 3e38, -3e38]),
+    st.floats(float(np.float32(-1e30)), float(np.float32(1e30)), width=32),
+)
 
 
 @examples(60)
@@ -85,30 +92,37 @@ def test_safe_normalize_is_unit_or_the_fallback(v):
     length = np.linalg.norm(out.astype(np.float64), axis=1)
     assert np.all(fallback | (np.abs(length - 1) < 1e-6))
     nonzero = np.abs(a.astype(np.float64)).max(axis=1) > 1e-29
-    assert not np.any(fallback & nonzero)                        # only (near-)zero falls back
+    assert not np.any(fallback & nonzero)  # only (near-)zero falls back
     assert np.all(np.einsum("ij,ij->i", out[~fallback], a[~fallback].astype(np.float64)) >= 0)
 
 
 @examples(60)
-@given(cutoff=st.floats(1e-3, 90.0), frac=st.one_of(st.just(1.0), st.floats(0.0, 1.0)),
-       thetas=st.lists(st.floats(0.0, 180.0), min_size=1, max_size=64))
+@given(
+    cutoff=st.floats(1e-3, 90.0),
+    frac=st.one_of(st.just(1.0), st.floats(0.0, 1.0)),
+    thetas=st.lists(st.floats(0.0, 180.0), min_size=1, max_size=64),
+)
 def test_spot_falloff_is_in_zero_one_and_monotone(cutoff, frac, thetas):
     beam = cutoff * frac
     theta = np.sort(np.asarray(thetas))
     cos = mi.Float(f32(np.cos(np.radians(theta))))
     for f in (np.array(smooth_spot_falloff(cos, cutoff, beam)), np.array(hard_spot_falloff(cos, cutoff))):
         assert np.all(np.isfinite(f)) and f.min() >= 0 and f.max() <= 1
-        assert np.all(np.diff(f) <= 1e-6)                        # falls off with the angle
+        assert np.all(np.diff(f) <= 1e-6)  # falls off with the angle
 
 
-matrix_entries = st.one_of(st.sampled_from([0.0, 1e-7, -1e-7, 1e3, -1e3, 1.0, -1.0]),
-                           st.floats(-10.0, 10.0, width=32))
+matrix_entries = st.one_of(
+    st.sampled_from([0.0, 1e-7, -1e-7, 1e3, -1e3, 1.0, -1.0]), st.floats(-10.0, 10.0, width=32)
+)
 
 
 @examples(60)
-@given(m=st.lists(matrix_entries, min_size=9, max_size=9),
-       normals=st.lists(st.tuples(st.floats(-1, 1), st.floats(-1, 1), st.floats(-1, 1)),
-                        min_size=1, max_size=16))
+@given(
+    m=st.lists(matrix_entries, min_size=9, max_size=9),
+    normals=st.lists(
+        st.tuples(st.floats(-1, 1), st.floats(-1, 1), st.floats(-1, 1)), min_size=1, max_size=16
+    ),
+)
 def test_normal_transform_is_unit_finite_and_perpendicular(m, normals):
     a = f32(m).reshape(3, 3)
     n = np.asarray(normals, np.float64)
@@ -132,11 +146,17 @@ def test_normal_transform_is_unit_finite_and_perpendicular(m, normals):
 
 # --- the reference BSDFs ------------------------------------------------------------------
 
+
 @examples(40)
 @example(model="phong", kd=2.220446049250313e-16, ks=1.0, s=0.0, cos_i=0.5, seed=0)  # 1 - p_s = 0
-@given(model=st.sampled_from(["phong", "blinn-phong"]), kd=unit_interval, ks=unit_interval,
-       s=shininess, cos_i=st.one_of(st.sampled_from([1.0, 1e-7, 0.0, -1e-7, 1e-3]),
-                                    st.floats(-1.0, 1.0)), seed=st.integers(0, 1000))
+@given(
+    model=st.sampled_from(["phong", "blinn-phong"]),
+    kd=unit_interval,
+    ks=unit_interval,
+    s=shininess,
+    cos_i=st.one_of(st.sampled_from([1.0, 1e-7, 0.0, -1e-7, 1e-3]), st.floats(-1.0, 1.0)),
+    seed=st.integers(0, 1000),
+)
 def test_bsdf_is_finite_and_its_pdf_covers_its_eval(model, kd, ks, s, cos_i, seed):
     bsdfs.register()
     b = mi.load_dict(bsdfs.bsdf_dict(model, [kd, 0.5 * kd, kd], [ks] * 3, s))
@@ -165,6 +185,7 @@ def test_bsdf_is_finite_and_its_pdf_covers_its_eval(model, kd, ks, s, cos_i, see
 
 # --- random valid scenes ------------------------------------------------------------------
 
+
 def _vec(lo, hi):
     return st.tuples(*[st.floats(lo, hi, width=32)] * 3)
 
@@ -174,26 +195,32 @@ def _nonzero_vec():
 
 
 colour = st.tuples(*[st.one_of(st.just(0.0), st.floats(0.0, 1.0))] * 3)
-light_colour = st.one_of(st.tuples(*[st.floats(0.0, 5.0)] * 3), st.just((0.0, 0.0, 0.0)),
-                         st.just((1e6, 1e6, 1e6)))
-scale_component = st.one_of(st.floats(0.2, 2.0), st.floats(-2.0, -0.2),
-                            st.sampled_from([1e-7, 0.0, 1e3]))
+light_colour = st.one_of(
+    st.tuples(*[st.floats(0.0, 5.0)] * 3), st.just((0.0, 0.0, 0.0)), st.just((1e6, 1e6, 1e6))
+)
+scale_component = st.one_of(st.floats(0.2, 2.0), st.floats(-2.0, -0.2), st.sampled_from([1e-7, 0.0, 1e3]))
 
 
 @st.composite
 def materials(draw):
     s = draw(st.one_of(st.sampled_from([0.0, 1e-6, 1.0, 20.0, 1e4, 1e6]), st.floats(0.0, 200.0)))
-    return {"model": draw(st.sampled_from(["phong", "blinn-phong"])), "kd": list(draw(colour)),
-            "ks": list(draw(colour)), "shininess": s}
+    return {
+        "model": draw(st.sampled_from(["phong", "blinn-phong"])),
+        "kd": list(draw(colour)),
+        "ks": list(draw(colour)),
+        "shininess": s,
+    }
 
 
 @st.composite
 def objects(draw, n_materials):
-    obj = {"shape": draw(st.sampled_from(["sphere", "cube", "plane", "torus", "cylinder"])),
-           "material": f"m{draw(st.integers(0, n_materials - 1))}",
-           "translate": list(draw(_vec(-1.5, 1.5))),
-           "scale": [draw(scale_component) for _ in range(3)],
-           "shading": draw(st.sampled_from(["flat", "gouraud", "phong"]))}
+    obj = {
+        "shape": draw(st.sampled_from(["sphere", "cube", "plane", "torus", "cylinder"])),
+        "material": f"m{draw(st.integers(0, n_materials - 1))}",
+        "translate": list(draw(_vec(-1.5, 1.5))),
+        "scale": [draw(scale_component) for _ in range(3)],
+        "shading": draw(st.sampled_from(["flat", "gouraud", "phong"])),
+    }
     if obj["shape"] != "cube":
         obj["detail"] = draw(st.integers(4, 12)) if obj["shape"] != "plane" else draw(st.integers(1, 4))
     if draw(st.booleans()):
@@ -223,19 +250,31 @@ def random_scenes(draw, allow_area=True, indirect=True):
     n_mat = draw(st.integers(1, 2))
     elevation, azimuth = draw(st.floats(-1.0, 1.0)), draw(st.floats(0.0, 6.28))
     r = draw(st.floats(4.0, 8.0))
-    eye = [r * math.cos(elevation) * math.sin(azimuth), r * math.sin(elevation),
-           r * math.cos(elevation) * math.cos(azimuth)]
+    eye = [
+        r * math.cos(elevation) * math.sin(azimuth),
+        r * math.sin(elevation),
+        r * math.cos(elevation) * math.cos(azimuth),
+    ]
     data = {
         "title": "random",
-        "camera": {"eye": eye, "target": [0.0, 0.0, 0.0], "fov": draw(st.floats(30.0, 60.0)),
-                   "resolution": [16, 12], "spp": 1},
-        "ambient": {"color": list(draw(st.one_of(st.just((0.0, 0.0, 0.0)),
-                                                 st.tuples(*[st.floats(0.0, 0.2)] * 3))))},
+        "camera": {
+            "eye": eye,
+            "target": [0.0, 0.0, 0.0],
+            "fov": draw(st.floats(30.0, 60.0)),
+            "resolution": [16, 12],
+            "spp": 1,
+        },
+        "ambient": {
+            "color": list(draw(st.one_of(st.just((0.0, 0.0, 0.0)), st.tuples(*[st.floats(0.0, 0.2)] * 3))))
+        },
         "materials": {f"m{i}": draw(materials()) for i in range(n_mat)},
         "objects": draw(st.lists(objects(n_mat), min_size=1, max_size=3)),
         "lights": draw(st.lists(lights(allow_area), min_size=1, max_size=3)),
-        "effects": {"shadows": draw(st.booleans()),
-                    "indirect": draw(st.booleans()) if indirect else False, "max_depth": 2},
+        "effects": {
+            "shadows": draw(st.booleans()),
+            "indirect": draw(st.booleans()) if indirect else False,
+            "max_depth": 2,
+        },
     }
     return scene_of(data)
 
@@ -243,13 +282,21 @@ def random_scenes(draw, allow_area=True, indirect=True):
 @st.composite
 def configs(draw):
     config = PRESETS[draw(st.sampled_from(["classic", "physical", "naive"]))]
-    for key, values in (("shading", ["flat", "gouraud", "phong"]), ("specular", ["classic", "normalized"]),
-                        ("attenuation", ["none", "inverse-square"]), ("spot", ["hard", "smooth"]),
-                        ("clamp", [False, True]), ("ambient", ["constant", "albedo"]),
-                        ("one_sided", [False, True]), ("renormalize_vertex", [False, True]),
-                        ("renormalize_fragment", [False, True]), ("spaces", ["world", "mixed"]),
-                        ("normal_matrix", ["inverse-transpose", "model"]),
-                        ("interpolate", ["normal", "all"]), ("shadows", [False, True])):
+    for key, values in (
+        ("shading", ["flat", "gouraud", "phong"]),
+        ("specular", ["classic", "normalized"]),
+        ("attenuation", ["none", "inverse-square"]),
+        ("spot", ["hard", "smooth"]),
+        ("clamp", [False, True]),
+        ("ambient", ["constant", "albedo"]),
+        ("one_sided", [False, True]),
+        ("renormalize_vertex", [False, True]),
+        ("renormalize_fragment", [False, True]),
+        ("spaces", ["world", "mixed"]),
+        ("normal_matrix", ["inverse-transpose", "model"]),
+        ("interpolate", ["normal", "all"]),
+        ("shadows", [False, True]),
+    ):
         if draw(st.integers(0, 3)) == 0:
             config = replace(config, **{key: draw(st.sampled_from(values))})
     return config
@@ -282,9 +329,9 @@ def perturbations(draw):
     scene = draw(random_scenes(allow_area=False, indirect=False))
     data = scene.model_dump(exclude_none=True)
     for m in data["materials"].values():
-        m["shininess"] = draw(st.floats(1.0, 200.0))            # x^s steep at 0 for s < 1
+        m["shininess"] = draw(st.floats(1.0, 200.0))  # x^s steep at 0 for s < 1
     for light in data["lights"]:
-        if light["type"] == "spot":                              # ramps at least 2 degrees wide
+        if light["type"] == "spot":  # ramps at least 2 degrees wide
             light["cutoff"] = draw(st.floats(5.0, 90.0))
             light["beam"] = draw(st.floats(0.0, light["cutoff"] - 2.0))
         if light["type"] == "point" or light["type"] == "spot":
@@ -294,9 +341,12 @@ def perturbations(draw):
     if which == "light":
         j = draw(st.integers(0, len(data["lights"]) - 1))
         light = data["lights"][j]
-        key = draw(st.sampled_from([k for k in ("color", "direction", "position", "target", "cutoff", "beam")
-                                    if k in light]))
-        if key == "color":                                       # linear: a relative change
+        key = draw(
+            st.sampled_from(
+                [k for k in ("color", "direction", "position", "target", "cutoff", "beam") if k in light]
+            )
+        )
+        if key == "color":  # linear: a relative change
             light[key] = [x * (1 + EPS * draw(st.floats(0.0, 1.0))) for x in light[key]]
         elif isinstance(light[key], (list, tuple)):
             light[key] = [x + EPS * draw(st.floats(-1.0, 1.0)) for x in light[key]]
@@ -315,8 +365,7 @@ def perturbations(draw):
 
 
 @examples(25, shrink=False)
-@given(pair=perturbations(), shading=st.sampled_from(["flat", "gouraud", "phong"]),
-       shadows=st.booleans())
+@given(pair=perturbations(), shading=st.sampled_from(["flat", "gouraud", "phong"]), shadows=st.booleans())
 def test_tiny_perturbations_change_the_image_a_little(pair, shading, shadows):
     """With the smooth cone and the normalized specular (continuous across N.L = 0), a
     change of 1e-5 (relative for colours and reflectances, in scene units and degrees for

@@ -107,17 +107,20 @@ def run(pytester, *args):
 
 
 def test_plugin_loads_from_its_entry_point_without_setting_a_variant(project):
-    project.makepyfile(test_quiet="""
+    project.makepyfile(
+        test_quiet="""
         import sys
 
         def test_nothing_rendered(pytestconfig):
             assert pytestconfig.pluginmanager.hasplugin("lightcheck")
             assert "mitsuba" not in sys.modules or sys.modules["mitsuba"].variant() is None
             assert "lightcheck.localmodel" not in sys.modules
-    """)
+    """
+    )
     result = run(project, "--help")
-    result.stdout.fnmatch_lines(["*--lightcheck-scenes=DIR*", "*--lightcheck-update*",
-                                 "*--lightcheck-ztest*"])
+    result.stdout.fnmatch_lines(
+        ["*--lightcheck-scenes=DIR*", "*--lightcheck-update*", "*--lightcheck-ztest*"]
+    )
     run(project).assert_outcomes(passed=1)
 
 
@@ -125,21 +128,23 @@ def test_scene_folder_passing_and_failing_case(project):
     """A passing scene, a failing scene and an [expect]-less one (defaults), in one folder."""
     scenes = project.mkdir("myscenes")
     (scenes / "good.toml").write_text(sphere("[expect]\nssim = 0.99\nflip = 0.02\n"))
-    (scenes / "strict.toml").write_text(sphere("[expect]\nssim = 0.99\nflip = 0.02\n")
-                                        .replace('preset = "physical"', 'preset = "classic"'))
+    (scenes / "strict.toml").write_text(
+        sphere("[expect]\nssim = 0.99\nflip = 0.02\n").replace('preset = "physical"', 'preset = "classic"')
+    )
     (scenes / "plain.toml").write_text(sphere())
     (scenes / "notes.toml").write_text('title = "not a scene: no camera, no objects"\n')
-    result = run(project, "--lightcheck-scenes", "myscenes", "-rA",
-                 "--lightcheck-results", "out")
+    result = run(project, "--lightcheck-scenes", "myscenes", "-rA", "--lightcheck-results", "out")
     result.assert_outcomes(passed=2, failed=1)
     out = result.stdout.str()
     # the failure message: each measured value next to its threshold
-    result.stdout.fnmatch_lines([
-        "*lightcheck strict.toml: FAILED (renderer: local) (format 2, classic preset)",  # what the scene means
-        "*ssim 0.* (expect >= 0.99): FAIL*",
-        "*flip 0.* (expect <= 0.02): FAIL*",
-        "*artefacts: *out*myscenes_strict*local.exr, reference.exr, diff.png, ssim.png, flip.png*",
-    ])
+    result.stdout.fnmatch_lines(
+        [
+            "*lightcheck strict.toml: FAILED (renderer: local) (format 2, classic preset)",  # what the scene means
+            "*ssim 0.* (expect >= 0.99): FAIL*",
+            "*flip 0.* (expect <= 0.02): FAIL*",
+            "*artefacts: *out*myscenes_strict*local.exr, reference.exr, diff.png, ssim.png, flip.png*",
+        ]
+    )
     assert "PASSED myscenes/good.toml::good" in out and "PASSED myscenes/plain.toml::plain" in out
     assert "notes.toml" not in out
     case = project.path / "out" / "myscenes_strict"
@@ -149,8 +154,11 @@ def test_scene_folder_passing_and_failing_case(project):
     assert not data["passed"] and data["checks"][0]["metric"] == "ssim"
     assert (data["scene_format"], data["preset"]) == (2, "classic")
     # passing cases leave nothing behind; the HTML summary shows the failure only
-    assert sorted(p.name for p in (project.path / "out").iterdir()) == ["myscenes_strict", "results.json",
-                                                                         "summary"]
+    assert sorted(p.name for p in (project.path / "out").iterdir()) == [
+        "myscenes_strict",
+        "results.json",
+        "summary",
+    ]
     page = (project.path / "out" / "summary" / "index.html").read_text()
     assert "strict.toml" in page and "good.toml" not in page
     assert "summary of the failures" in out
@@ -161,9 +169,10 @@ def test_defaults_apply_without_expect_and_can_be_configured(project):
     (scenes / "plain.toml").write_text(sphere().replace('preset = "physical"', 'preset = "classic"'))
     result = run(project, "--lightcheck-scenes", "s")
     result.assert_outcomes(failed=1)  # classic is far from the physics: under the 0.90 default
-    result.stdout.fnmatch_lines(["*ssim 0.* (expect >= 0.9): FAIL*",
-                                 "*flip 0.* (expect <= 0.1): FAIL*"])
-    project.makeini("[pytest]\nlightcheck_default_ssim = 0.3\nlightcheck_default_flip = 0.95\n")  # covered: FLIP 0.87
+    result.stdout.fnmatch_lines(["*ssim 0.* (expect >= 0.9): FAIL*", "*flip 0.* (expect <= 0.1): FAIL*"])
+    project.makeini(
+        "[pytest]\nlightcheck_default_ssim = 0.3\nlightcheck_default_flip = 0.95\n"
+    )  # covered: FLIP 0.87
     run(project, "--lightcheck-scenes", "s").assert_outcomes(passed=1)
 
 
@@ -173,9 +182,13 @@ def test_update_rewrites_the_goldens_of_failing_cases_only(project):
     (scenes / "b.toml").write_text(sphere("[expect]\nssim = 0.99\n"))
     first = run(project, "--lightcheck-scenes", "lighting", "--lightcheck-update")
     first.assert_outcomes(passed=2)
-    first.stdout.fnmatch_lines(["*--lightcheck-update changed 4 golden file(s):*",
-                                "*a.reference.exr (missing): created*",
-                                "*a.golden.exr (missing): created*"])
+    first.stdout.fnmatch_lines(
+        [
+            "*--lightcheck-update changed 4 golden file(s):*",
+            "*a.reference.exr (missing): created*",
+            "*a.golden.exr (missing): created*",
+        ]
+    )
     b_golden = (scenes / "b.golden.exr").read_bytes()
     b_ref = (scenes / "b.reference.exr").read_bytes()
     run(project, "--lightcheck-scenes", "lighting").assert_outcomes(passed=2)
@@ -184,15 +197,21 @@ def test_update_rewrites_the_goldens_of_failing_cases_only(project):
     (scenes / "a.toml").write_text(sphere("[expect]\nssim = 0.99\n", color="20.0, 19.0, 18.0"))
     failing = run(project, "--lightcheck-scenes", "lighting")
     failing.assert_outcomes(passed=1, failed=1)
-    failing.stdout.fnmatch_lines(["*golden a.golden.exr: * pixels * max |diff| *: FAIL*",
-                                  "*reference golden a.reference.exr is stale: the scene*"])
+    failing.stdout.fnmatch_lines(
+        [
+            "*golden a.golden.exr: * pixels * max |diff| *: FAIL*",
+            "*reference golden a.reference.exr is stale: the scene*",
+        ]
+    )
     updated = run(project, "--lightcheck-scenes", "lighting", "--lightcheck-update")
     updated.assert_outcomes(passed=2)
-    updated.stdout.fnmatch_lines([
-        "*--lightcheck-update changed 2 golden file(s):*",
-        "*a.reference.exr (stale): *% of pixels changed, max |diff| *",
-        "*a.golden.exr (did not match): *% of pixels changed, max |diff| *",
-    ])
+    updated.stdout.fnmatch_lines(
+        [
+            "*--lightcheck-update changed 2 golden file(s):*",
+            "*a.reference.exr (stale): *% of pixels changed, max |diff| *",
+            "*a.golden.exr (did not match): *% of pixels changed, max |diff| *",
+        ]
+    )
     assert "b.golden" not in updated.stdout.str()
     assert (scenes / "b.golden.exr").read_bytes() == b_golden  # untouched
     assert (scenes / "b.reference.exr").read_bytes() == b_ref
@@ -201,19 +220,32 @@ def test_update_rewrites_the_goldens_of_failing_cases_only(project):
 
 def test_goldens_folder_and_threshold_failures_are_not_updated(project):
     scenes = project.mkdir("lighting")
-    (scenes / "a.toml").write_text(sphere("[expect]\nssim = 1.0\nflip = 0.0\n")
-                                   .replace('preset = "physical"', 'preset = "classic"'))
-    result = run(project, "--lightcheck-scenes", "lighting", "--lightcheck-goldens", "goldens",
-                 "--lightcheck-update")
+    (scenes / "a.toml").write_text(
+        sphere("[expect]\nssim = 1.0\nflip = 0.0\n").replace('preset = "physical"', 'preset = "classic"')
+    )
+    result = run(
+        project, "--lightcheck-scenes", "lighting", "--lightcheck-goldens", "goldens", "--lightcheck-update"
+    )
     result.assert_outcomes(failed=1)
-    result.stdout.fnmatch_lines(["*rewrites goldens, not thresholds*",
-                                 "*--lightcheck-update refused 1 golden file(s):*",
-                                 "*goldens/a.golden.exr: not stored: the local render fails its "
-                                 "thresholds (--lightcheck-update-failing stores it anyway)*"])
+    result.stdout.fnmatch_lines(
+        [
+            "*rewrites goldens, not thresholds*",
+            "*--lightcheck-update refused 1 golden file(s):*",
+            "*goldens/a.golden.exr: not stored: the local render fails its "
+            "thresholds (--lightcheck-update-failing stores it anyway)*",
+        ]
+    )
     assert (project.path / "goldens" / "a.reference.exr").is_file()  # the yardstick is stored
     assert not (project.path / "goldens" / "a.golden.exr").exists()
-    forced = run(project, "--lightcheck-scenes", "lighting", "--lightcheck-goldens", "goldens",
-                 "--lightcheck-update", "--lightcheck-update-failing")
+    forced = run(
+        project,
+        "--lightcheck-scenes",
+        "lighting",
+        "--lightcheck-goldens",
+        "goldens",
+        "--lightcheck-update",
+        "--lightcheck-update-failing",
+    )
     forced.assert_outcomes(failed=1)  # still failing its thresholds, but the golden is stored
     forced.stdout.fnmatch_lines(["*goldens/a.golden.exr (missing): created*"])
     assert (project.path / "goldens" / "a.golden.exr").is_file()
@@ -225,7 +257,8 @@ def test_fixture_and_marker(project):
     # under an editable install; see docs/pytest-plugin.md)
     project.mkdir("lighting")
     (project.path / "lighting" / "ball.toml").write_text(sphere())
-    project.makepyfile(test_user="""
+    project.makepyfile(
+        test_user="""
         import numpy as np
         import pytest
 
@@ -264,16 +297,22 @@ def test_fixture_and_marker(project):
         @pytest.mark.lightcheck(scene="lighting/ball.toml", local=my_renderer, ssim=0.3, flip=0.6)
         def test_own_renderer(lightcheck_scene):
             assert lightcheck_scene().metrics.energy_ratio == pytest.approx(0.5, abs=1e-3)
-    """)
+    """
+    )
     result = run(project, "-rA")
     result.assert_outcomes(passed=4, failed=3)
-    result.stdout.fnmatch_lines([
-        "*lightcheck dark: FAILED*", "*ssim 0.* (expect >= 0.9): FAIL*",
-        "*no golden */goldens/grey.exr (run with --lightcheck-update to create it): FAIL*",
-        "*lightcheck ball.toml: FAILED*", "*ssim 0.* (expect >= 0.99): FAIL*",
-    ])
-    assert (project.path / "lightcheck-results" / "test_user.py_test_exr_paths_fail-dark"
-            / "diff.png").is_file()
+    result.stdout.fnmatch_lines(
+        [
+            "*lightcheck dark: FAILED*",
+            "*ssim 0.* (expect >= 0.9): FAIL*",
+            "*no golden */goldens/grey.exr (run with --lightcheck-update to create it): FAIL*",
+            "*lightcheck ball.toml: FAILED*",
+            "*ssim 0.* (expect >= 0.99): FAIL*",
+        ]
+    )
+    assert (
+        project.path / "lightcheck-results" / "test_user.py_test_exr_paths_fail-dark" / "diff.png"
+    ).is_file()
     created = run(project, "-k", "golden", "--lightcheck-update")
     created.assert_outcomes(passed=1)
     created.stdout.fnmatch_lines(["*goldens/grey.exr (missing): created*"])
@@ -282,7 +321,8 @@ def test_fixture_and_marker(project):
 
 def test_ztest_noisy_but_correct_passes_and_biased_fails(project):
     (project.path / "area.toml").write_text(AREA)
-    project.makepyfile(test_mc="""
+    project.makepyfile(
+        test_mc="""
         import pytest
         from lightcheck.scenes import runtime
 
@@ -305,13 +345,14 @@ def test_ztest_noisy_but_correct_passes_and_biased_fails(project):
             image, n = ztest.fresh_render(SCENE, 256, seed=3)
             lightcheck_compare(image * 1.3, MEAN, ztest=True, variance=VARIANCE, spp=n,
                                reference_spp=N, name="biased")
-    """)
+    """
+    )
     result = run(project, "-rA")
     result.assert_outcomes(passed=2, failed=1)
-    result.stdout.fnmatch_lines(["*lightcheck biased: FAILED*",
-                                 "*z-test *% of pixel channels pass (expect >= 99.75%*: FAIL*"])
-    assert (project.path / "lightcheck-results" / "test_mc.py_test_biased-biased"
-            / "ztest.png").is_file()
+    result.stdout.fnmatch_lines(
+        ["*lightcheck biased: FAILED*", "*z-test *% of pixel channels pass (expect >= 99.75%*: FAIL*"]
+    )
+    assert (project.path / "lightcheck-results" / "test_mc.py_test_biased-biased" / "ztest.png").is_file()
 
 
 def test_ztest_mode_of_the_scene_folder(project):
@@ -321,8 +362,9 @@ def test_ztest_mode_of_the_scene_folder(project):
     first = run(project, "--lightcheck-scenes", "mc", "--lightcheck-ztest", "--lightcheck-update")
     first.assert_outcomes(passed=1)
     first.stdout.fnmatch_lines(["*area.variance.exr: written with the reference*"])
-    ok = run(project, "--lightcheck-scenes", "mc", "--lightcheck-ztest", "-rA",
-             "--lightcheck-ztest-spp", "256")
+    ok = run(
+        project, "--lightcheck-scenes", "mc", "--lightcheck-ztest", "-rA", "--lightcheck-ztest-spp", "256"
+    )
     ok.assert_outcomes(passed=1)
     # a biased stored reference (as after a regression of the renderer that made it)
     code = textwrap.dedent("""
@@ -331,8 +373,7 @@ def test_ztest_mode_of_the_scene_folder(project):
         write_exr(sys.argv[1], read_exr(sys.argv[1]) * 1.3)
     """)
     project.run(__import__("sys").executable, "-c", code, str(scenes / "area.reference.exr"))
-    bad = run(project, "--lightcheck-scenes", "mc", "--lightcheck-ztest",
-              "--lightcheck-ztest-spp", "256")
+    bad = run(project, "--lightcheck-scenes", "mc", "--lightcheck-ztest", "--lightcheck-ztest-spp", "256")
     bad.assert_outcomes(failed=1)
     bad.stdout.fnmatch_lines(["*z-test *% of pixel channels pass (expect >= 99.75%*: FAIL*"])
 
@@ -344,12 +385,13 @@ def test_ztest_statistics_without_rendering():
     rng = np.random.default_rng(7)
     shape = (48, 64, 3)
     reference = np.full(shape, 0.3, np.float32)
-    sigma_sample = 0.2                           # per-sample standard deviation (linear RGB)
+    sigma_sample = 0.2  # per-sample standard deviation (linear RGB)
     spp = 64
     # the same noise in every RGB channel is the same relative noise in XYZ
-    noise = rng.standard_normal(shape[:2] + (1,)).astype(np.float32) * sigma_sample / spp ** 0.5
-    variance = np.full(shape, ztest.to_xyz(np.full((1, 1, 3), sigma_sample, np.float32))[0, 0] ** 2,
-                       np.float32)
+    noise = rng.standard_normal(shape[:2] + (1,)).astype(np.float32) * sigma_sample / spp**0.5
+    variance = np.full(
+        shape, ztest.to_xyz(np.full((1, 1, 3), sigma_sample, np.float32))[0, 0] ** 2, np.float32
+    )
     good = ztest.z_test(reference + noise, reference, variance, spp)
     assert good.passed and good.share_passed > 0.999
     biased = ztest.z_test(reference + noise + 0.15, reference, variance, spp)
@@ -361,21 +403,29 @@ def test_ztest_statistics_without_rendering():
 
 # -- in other people's projects: xdist, keyed goldens, paths, typos --------------------------
 
+
 def test_under_xdist_the_controller_writes_the_summary_and_the_change_list(project):
     """-n 2: failures of both workers on one page and in the terminal summary; the update list."""
     scenes = project.mkdir("lighting")
     for name in ("good1", "good2"):
         (scenes / f"{name}.toml").write_text(sphere("[expect]\nssim = 0.9\n"))
     for name in ("bad1", "bad2"):
-        (scenes / f"{name}.toml").write_text(sphere("[expect]\nssim = 0.99\nflip = 0.02\n")
-                                             .replace('preset = "physical"', 'preset = "classic"'))
+        (scenes / f"{name}.toml").write_text(
+            sphere("[expect]\nssim = 0.99\nflip = 0.02\n").replace(
+                'preset = "physical"', 'preset = "classic"'
+            )
+        )
     result = run(project, "-n", "2", "--lightcheck-scenes", "lighting", "--lightcheck-results", "out")
     result.assert_outcomes(passed=2, failed=2)
     out = result.stdout.str()
     assert "2 failing case(s)" in out, out
-    result.stdout.fnmatch_lines(["*lighting_bad1/  ssim 0.* (expect >= 0.99): FAIL*",
-                                 "*lighting_bad2/  ssim 0.* (expect >= 0.99): FAIL*",
-                                 "*summary of the failures: *out/summary/index.html*"])
+    result.stdout.fnmatch_lines(
+        [
+            "*lighting_bad1/  ssim 0.* (expect >= 0.99): FAIL*",
+            "*lighting_bad2/  ssim 0.* (expect >= 0.99): FAIL*",
+            "*summary of the failures: *out/summary/index.html*",
+        ]
+    )
     page = project.path / "out" / "summary" / "index.html"
     assert page.is_file()
     text = page.read_text()
@@ -384,21 +434,34 @@ def test_under_xdist_the_controller_writes_the_summary_and_the_change_list(proje
     assert not list((project.path / "out").rglob(".lightcheck-case.pickle"))  # read and removed
     assert (project.path / "out" / "lighting_bad1" / "flip.png").is_file()
 
-    updated = run(project, "-n", "2", "--lightcheck-scenes", "lighting", "--lightcheck-update",
-                  "--lightcheck-results", "out")
+    updated = run(
+        project,
+        "-n",
+        "2",
+        "--lightcheck-scenes",
+        "lighting",
+        "--lightcheck-update",
+        "--lightcheck-results",
+        "out",
+    )
     updated.assert_outcomes(passed=2, failed=2)
-    updated.stdout.fnmatch_lines(["*--lightcheck-update changed 6 golden file(s):*",  # 4 references
-                                  "*good1.toml: *good1.golden.exr (missing): created*",
-                                  "*--lightcheck-update refused 2 golden file(s):*",
-                                  "*bad1.toml: *bad1.golden.exr: not stored*"])
+    updated.stdout.fnmatch_lines(
+        [
+            "*--lightcheck-update changed 6 golden file(s):*",  # 4 references
+            "*good1.toml: *good1.golden.exr (missing): created*",
+            "*--lightcheck-update refused 2 golden file(s):*",
+            "*bad1.toml: *bad1.golden.exr: not stored*",
+        ]
+    )
     assert page.is_file()  # the failures are still on the page
-    fixed = run(project, "-n", "2", "--lightcheck-scenes", "lighting", "-k", "good",
-                "--lightcheck-results", "out")
+    fixed = run(
+        project, "-n", "2", "--lightcheck-scenes", "lighting", "-k", "good", "--lightcheck-results", "out"
+    )
     fixed.assert_outcomes(passed=2)
     assert not page.exists()  # nothing fails: the last run's page is gone
 
 
-GREY_RENDERER = '''
+GREY_RENDERER = """
 import numpy as np
 import pytest
 
@@ -417,7 +480,7 @@ def test_classic():
 
 def test_golden_beside_the_test_file(lightcheck_compare):
     lightcheck_compare(np.full((8, 8, 3), 0.3, np.float32), golden="goldens/grey.exr")
-'''
+"""
 
 
 def test_marker_goldens_never_collide_with_the_folder_modes(project):
@@ -429,8 +492,12 @@ def test_marker_goldens_never_collide_with_the_folder_modes(project):
     first.assert_outcomes(passed=4)
     lighting = project.path / "lighting"
     names = sorted(p.name for p in lighting.glob("*.exr"))
-    assert names == ["ball.classic.golden.exr", "ball.golden.exr", "ball.mine.flat_grey.golden.exr",
-                     "ball.reference.exr"], names
+    assert names == [
+        "ball.classic.golden.exr",
+        "ball.golden.exr",
+        "ball.mine.flat_grey.golden.exr",
+        "ball.reference.exr",
+    ], names
     # the fixture's golden= is relative to the test file, like the marker's scene=
     assert (project.path / "checks" / "goldens" / "grey.exr").is_file()
     assert not (project.path / "goldens").exists()
@@ -439,13 +506,23 @@ def test_marker_goldens_never_collide_with_the_folder_modes(project):
     assert (lighting / "ball.golden.exr").read_bytes() == folder_golden
 
     # a smaller CI run: goldens of its own size, the full-size ones untouched and still passing
-    small = run(project, "--lightcheck-scenes", "lighting", "--lightcheck-max-width", "24",
-                "--lightcheck-update", "-k", "ball")
+    small = run(
+        project,
+        "--lightcheck-scenes",
+        "lighting",
+        "--lightcheck-max-width",
+        "24",
+        "--lightcheck-update",
+        "-k",
+        "ball",
+    )
     small.assert_outcomes(passed=1)
-    small.stdout.fnmatch_lines(["*ball.24x18.reference.exr (missing): created*",
-                                "*ball.24x18.golden.exr (missing): created*"])
-    run(project, "--lightcheck-scenes", "lighting", "--lightcheck-max-width", "24",
-        "-k", "ball").assert_outcomes(passed=1)
+    small.stdout.fnmatch_lines(
+        ["*ball.24x18.reference.exr (missing): created*", "*ball.24x18.golden.exr (missing): created*"]
+    )
+    run(
+        project, "--lightcheck-scenes", "lighting", "--lightcheck-max-width", "24", "-k", "ball"
+    ).assert_outcomes(passed=1)
     assert (lighting / "ball.golden.exr").read_bytes() == folder_golden
     run(project, "--lightcheck-scenes", "lighting").assert_outcomes(passed=4)
 
@@ -463,8 +540,13 @@ def test_a_golden_only_failure_shows_the_golden_and_its_difference(project):
     project.run(__import__("sys").executable, "-c", code, str(scenes / "ball.golden.exr"))
     result = run(project, "--lightcheck-scenes", "lighting", "--lightcheck-results", "out")
     result.assert_outcomes(failed=1)
-    result.stdout.fnmatch_lines(["*ssim * pass*", "*golden ball.golden.exr: * FAIL*",
-                                 "*artefacts: *golden.png, golden-diff.png, golden.exr*"])
+    result.stdout.fnmatch_lines(
+        [
+            "*ssim * pass*",
+            "*golden ball.golden.exr: * FAIL*",
+            "*artefacts: *golden.png, golden-diff.png, golden.exr*",
+        ]
+    )
     case = project.path / "out" / "lighting_ball"
     for name in ("golden.exr", "golden.png", "golden-diff.png", "local.exr", "diff.png"):
         assert (case / name).is_file(), name
@@ -479,9 +561,12 @@ def test_a_scene_with_a_typo_is_a_failing_item_not_skipped(project):
     (scenes / "notes.toml").write_text('title = "not a scene: no camera, no objects"\n')
     result = run(project, "--lightcheck-scenes", "lighting")
     result.assert_outcomes(failed=2)
-    result.stdout.fnmatch_lines([
-        "*scene file refused: *camra.toml:*: camra: unknown key (did you mean 'camera'?)*",
-        "*scene file refused: *object.toml:*: object: unknown key (did you mean 'objects'?)*"])
+    result.stdout.fnmatch_lines(
+        [
+            "*scene file refused: *camra.toml:*: camra: unknown key (did you mean 'camera'?)*",
+            "*scene file refused: *object.toml:*: object: unknown key (did you mean 'objects'?)*",
+        ]
+    )
     assert "Traceback" not in result.stdout.str() and "notes.toml" not in result.stdout.str()
 
 
@@ -489,8 +574,9 @@ def test_a_variant_that_cannot_run_fails_the_item_in_one_line(project):
     (project.mkdir("lighting") / "ball.toml").write_text(sphere())
     result = run(project, "--lightcheck-scenes", "lighting", "--lightcheck-variant", "scalar_rgb")
     result.assert_outcomes(failed=1)
-    result.stdout.fnmatch_lines(["lightcheck: variant 'scalar_rgb': scalar variants are not "
-                                 "supported *; use one of: llvm_ad_rgb*"])
+    result.stdout.fnmatch_lines(
+        ["lightcheck: variant 'scalar_rgb': scalar variants are not supported *; use one of: llvm_ad_rgb*"]
+    )
     assert "Traceback" not in result.stdout.str()
 
 
@@ -525,23 +611,30 @@ def test_every_case_in_the_results_file_junit_and_the_worst_margins(project):
     scenes = project.mkdir("lighting")
     (scenes / "good.toml").write_text(sphere("[expect]\nssim = 0.5\nflip = 0.5\n"))
     (scenes / "near.toml").write_text(sphere("[expect]\nssim = 0.9\n"))
-    (project.path / "bad.toml").write_text(sphere("[expect]\nssim = 0.99\nflip = 0.02\n")
-                                           .replace('preset = "physical"', 'preset = "classic"'))
-    project.makepyfile(test_known="""
+    (project.path / "bad.toml").write_text(
+        sphere("[expect]\nssim = 0.99\nflip = 0.02\n").replace('preset = "physical"', 'preset = "classic"')
+    )
+    project.makepyfile(
+        test_known="""
         import pytest
 
         @pytest.mark.xfail(reason="the classic preset is known to miss")
         @pytest.mark.lightcheck(scene="bad.toml")
         def test_classic_misses():
             pass
-    """)
-    result = run(project, "--lightcheck-scenes", "lighting", "--lightcheck-results", "out",
-                 "--junitxml", "junit.xml")
+    """
+    )
+    result = run(
+        project, "--lightcheck-scenes", "lighting", "--lightcheck-results", "out", "--junitxml", "junit.xml"
+    )
     result.assert_outcomes(passed=2, xfailed=1)
     data = json.loads((project.path / "out" / "results.json").read_text())
     by_id = {c["nodeid"]: c for c in data["cases"]}
-    assert sorted(by_id) == ["lighting/good.toml::good", "lighting/near.toml::near",
-                             "test_known.py::test_classic_misses"]
+    assert sorted(by_id) == [
+        "lighting/good.toml::good",
+        "lighting/near.toml::near",
+        "test_known.py::test_classic_misses",
+    ]
     assert data["counts"] == {"passed": 2, "xfailed": 1}
     good = by_id["lighting/good.toml::good"]
     assert good["passed"] and good["outcome"] == "passed"
@@ -553,8 +646,10 @@ def test_every_case_in_the_results_file_junit_and_the_worst_margins(project):
     # JUnit XML: each figure and its threshold as a property of its test case
     import xml.etree.ElementTree as ET
 
-    cases = {tc.get("name"): {p.get("name"): p.get("value") for p in tc.iter("property")}
-             for tc in ET.parse(project.path / "junit.xml").iter("testcase")}
+    cases = {
+        tc.get("name"): {p.get("name"): p.get("value") for p in tc.iter("property")}
+        for tc in ET.parse(project.path / "junit.xml").iter("testcase")
+    }
     props = cases["good"]
     assert float(props["lightcheck.good.toml.ssim"]) == pytest.approx(ssim["value"], abs=1e-9)
     assert props["lightcheck.good.toml.ssim.threshold"] == ">=0.5"
@@ -563,9 +658,11 @@ def test_every_case_in_the_results_file_junit_and_the_worst_margins(project):
     # the terminal summary: counts as pytest's, the worst margins first, though nothing failed
     out = result.stdout.str()
     assert "3 case(s): 2 passed, 1 xfailed" in out, out
-    margins = [float(line.split()[0]) for line in
-               out.split("worst margins")[1].splitlines()[1:] if line.startswith("  ")
-               and line.split()[0][:1] in "+-"]
+    margins = [
+        float(line.split()[0])
+        for line in out.split("worst margins")[1].splitlines()[1:]
+        if line.startswith("  ") and line.split()[0][:1] in "+-"
+    ]
     assert margins == sorted(margins) and margins[0] < 0  # the xfailed case's miss first
     assert "0 failing case(s) and 1 of xfailed tests" in out
     page = (project.path / "out" / "summary" / "index.html").read_text()
@@ -593,14 +690,23 @@ def test_thresholds_per_resolution_for_a_fast_lane(project):
 
     def classic(text):
         return text.replace('preset = "physical"', 'preset = "classic"')
-    (scenes / "sized.toml").write_text(classic(sphere(strict + "[expect.24x18]\nssim = 0.3\n"
-                                                      "flip = 0.9\n")))
+
+    (scenes / "sized.toml").write_text(classic(sphere(strict + "[expect.24x18]\nssim = 0.3\nflip = 0.9\n")))
     (scenes / "unsized.toml").write_text(classic(sphere(strict)))
-    fast = run(project, "--lightcheck-scenes", "lighting", "--lightcheck-max-width", "24",
-               "--lightcheck-results", "out")
+    fast = run(
+        project,
+        "--lightcheck-scenes",
+        "lighting",
+        "--lightcheck-max-width",
+        "24",
+        "--lightcheck-results",
+        "out",
+    )
     fast.assert_outcomes(passed=1, failed=1)
-    assert ("rendered at 24x18 (the file: 48x36); [expect] holds at the file's size: state "
-            "this size's thresholds in [expect.24x18]") in fast.stdout.str()
+    assert (
+        "rendered at 24x18 (the file: 48x36); [expect] holds at the file's size: state "
+        "this size's thresholds in [expect.24x18]"
+    ) in fast.stdout.str()
     data = json.loads((project.path / "out" / "results.json").read_text())
     sized = next(c for c in data["cases"] if c["name"] == "sized.toml")
     assert sized["resolution"] == [24, 18] and sized["passed"]

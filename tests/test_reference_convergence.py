@@ -73,7 +73,7 @@ def test_easy_scene_stops_early(tmp_cache):
 def test_local_error_loosens_the_target():
     budget = converge.Budget()
     assert budget.target_for(None) == converge.TARGET
-    assert budget.target_for(0.005) == converge.TARGET     # a tenth is below the target
+    assert budget.target_for(0.005) == converge.TARGET  # a tenth is below the target
     assert budget.target_for(0.3) == pytest.approx(0.03)
     r = reference.Renderer(scene_with(FLOOR, AMBIENT))
     _, strict = converge.converge(r, converge.Budget(first_spp=4))
@@ -158,7 +158,7 @@ def test_the_halves_are_measured_for_the_noise_floor(tmp_cache):
     _, meta = reference.render_cached(scene_with(FLOOR, AMBIENT))
     noise = meta["noise"]
     assert 0.0 < noise["flip"] < 0.2 and noise["half_ms"] > 0.0
-    assert noise["half_ms"] < noise["seconds"] * 1e3      # one half of the passes, not all
+    assert noise["half_ms"] < noise["seconds"] * 1e3  # one half of the passes, not all
     r = reference.Renderer(scene_with(FLOOR, AMBIENT))
     _, given = converge.fixed(r, 64)
     assert given.flip > 0.0 and given.half_ms > 0.0

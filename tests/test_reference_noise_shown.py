@@ -26,11 +26,36 @@ def compared(tmp_path_factory):
 
         text, js = io.StringIO(), io.StringIO()
         with contextlib.redirect_stdout(text):
-            rc_text = main(["--variant", VARIANT, "compare", str(AMBIENT), "--resolution", "48x36",
-                            "--set", "expect.ssim=0", "--set", "expect.flip=1"])
+            rc_text = main(
+                [
+                    "--variant",
+                    VARIANT,
+                    "compare",
+                    str(AMBIENT),
+                    "--resolution",
+                    "48x36",
+                    "--set",
+                    "expect.ssim=0",
+                    "--set",
+                    "expect.flip=1",
+                ]
+            )
         with contextlib.redirect_stdout(js):  # the second run reads the cache
-            rc_json = main(["--variant", VARIANT, "compare", str(AMBIENT), "--resolution", "48x36",
-                            "--set", "expect.ssim=0", "--set", "expect.flip=1", "--json"])
+            rc_json = main(
+                [
+                    "--variant",
+                    VARIANT,
+                    "compare",
+                    str(AMBIENT),
+                    "--resolution",
+                    "48x36",
+                    "--set",
+                    "expect.ssim=0",
+                    "--set",
+                    "expect.flip=1",
+                    "--json",
+                ]
+            )
     return rc_text, text.getvalue(), rc_json, json.loads(js.getvalue())
 
 
@@ -71,7 +96,7 @@ def test_local_error_is_the_covered_ssim_against_the_estimate():
     local = localmodel.Renderer(scene).render()
     mask = stage_module.covered_mask(scene)
     error = local_error(local, mask)
-    assert error(local) == pytest.approx(0.0, abs=1e-9)          # against itself: no error
+    assert error(local) == pytest.approx(0.0, abs=1e-9)  # against itself: no error
     darker = (local * 0.5).astype(np.float32)
     assert error(darker) > 0.01
     assert error(darker) == pytest.approx(1 - imaging.covered_ssim(local, darker, mask))
@@ -83,15 +108,25 @@ def test_noise_line_cases():
 
     Noise = reference.converge.Noise
     assert noise_line({"noise": None}) is None
-    capped = Noise(ssim_error=0.115, target=0.018, spp=1024, passes=6, seconds=3.0, capped=True,
-                   reason="a reason in words the line does not parse", covered_pixels=100,
-                   caps={"max_spp": 1024, "max_seconds": 60.0})
+    capped = Noise(
+        ssim_error=0.115,
+        target=0.018,
+        spp=1024,
+        passes=6,
+        seconds=3.0,
+        capped=True,
+        reason="a reason in words the line does not parse",
+        covered_pixels=100,
+        caps={"max_spp": 1024, "max_seconds": 60.0},
+    )
     assert noise_line({"noise": capped.as_dict()}) == (
         "reference noise: capped at max_spp 1024, max_seconds 60: 1 - SSIM "
-        "between halves 0.1150 at 1024 spp (target 0.018)")
+        "between halves 0.1150 at 1024 spp (target 0.018)"
+    )
     assert Noise.from_dict(capped.as_dict()) == capped  # the cache's JSON reads back as it was
     ok = replace(capped, ssim_error=0.0015, spp=288, target=0.002, capped=False, caps={})
-    assert noise_line({"noise": ok.as_dict()}) == ("reference noise: 1 - SSIM between halves 0.0015 "
-                                                   "at 288 spp (target 0.002)")
+    assert noise_line({"noise": ok.as_dict()}) == (
+        "reference noise: 1 - SSIM between halves 0.0015 at 288 spp (target 0.002)"
+    )
     given = replace(ok, target=None)
     assert noise_line({"noise": given.as_dict()}).endswith("(spp given, no target)")

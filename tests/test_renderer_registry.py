@@ -21,6 +21,7 @@ SMALL = ["--resolution", "32x24"]
 
 class Grey:
     """A renderer that draws every pixel mid-grey (far from any reference)."""
+
     spp = 1
 
     def __init__(self, scene):
@@ -39,8 +40,13 @@ def grey_timed(scene, config=None, repeats=3, renders=None):
 @pytest.fixture
 def grey(monkeypatch, tmp_path):
     monkeypatch.setenv("LIGHTCHECK_CACHE", str(tmp_path / "cache"))
-    entry = renderers.Entry("grey", "grey", make=lambda scene, spp=None, config=None: Grey(scene),
-                            timed=grey_timed, gates=lambda scene: True)
+    entry = renderers.Entry(
+        "grey",
+        "grey",
+        make=lambda scene, spp=None, config=None: Grey(scene),
+        timed=grey_timed,
+        gates=lambda scene: True,
+    )
     monkeypatch.setitem(renderers.RENDERERS, "grey", entry)
     return entry
 

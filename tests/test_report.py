@@ -29,8 +29,8 @@ def built(tmp_path_factory):
 def report(built):
     def no_nan(text):
         raise AssertionError(f"report.json holds {text}, which is not JSON")
-    return json.loads((built["out"] / "report.json").read_text(encoding="utf-8"),
-                      parse_constant=no_nan)
+
+    return json.loads((built["out"] / "report.json").read_text(encoding="utf-8"), parse_constant=no_nan)
 
 
 @pytest.fixture(scope="module")
@@ -103,8 +103,20 @@ def test_report_json_has_every_scene_and_figure(report, built):
         rungs = {r["name"]: r for r in s["ablation"]["rungs"]}
         assert "physical" in rungs and "classic" in rungs and "+ shadow rays" in rungs
         for r in rungs.values():
-            for key in ("ssim", "flip", "hdr_flip", "relmse", "energy_ratio", "warm_ms", "cold_ms",
-                        "ssim_cost", "flip_cost", "what", "drops", "covered"):
+            for key in (
+                "ssim",
+                "flip",
+                "hdr_flip",
+                "relmse",
+                "energy_ratio",
+                "warm_ms",
+                "cold_ms",
+                "ssim_cost",
+                "flip_cost",
+                "what",
+                "drops",
+                "covered",
+            ):
                 assert r[key] is not None, (s["title"], r["name"], key)
             phys = rungs["physical"]["covered"]
             assert r["flip_cost"] == pytest.approx(r["covered"]["flip"] - phys["flip"])
@@ -119,12 +131,12 @@ def test_report_json_has_every_scene_and_figure(report, built):
         # a Monte Carlo reference's floor is its two halves (spp / 2 each, one pair); a
         # delta-light one's is 3 renders at its count as Mitsuba's sampler takes it
         from lightcheck import reference
+
         floor = points[-1]
         assert floor["family"] == "noise floor"
         if ref.get("noise"):
             assert (floor["spp"], floor["seeds"]) == (ref["spp"] // 2, 1)
-            assert (floor["ssim_error"], floor["flip"]) == (ref["noise"]["ssim_error"],
-                                                            ref["noise"]["flip"])
+            assert (floor["ssim_error"], floor["flip"]) == (ref["noise"]["ssim_error"], ref["noise"]["flip"])
             assert mc[-1]["spp"] <= floor["spp"]
         else:
             assert floor["spp"] == reference.effective_spp(ref["sampler"], ref["spp"])
@@ -167,7 +179,7 @@ def rungs_of(report, title):
 
 def test_scene_text_is_escaped(page):
     assert "<script>alert" not in page
-    assert '<img src=x onerror' not in page and "<b>bold</b>" not in page
+    assert "<img src=x onerror" not in page and "<b>bold</b>" not in page
     assert "&lt;script&gt;alert(&#34;title&#34;)&lt;/script&gt; &amp; friends" in page
     assert "&lt;b&gt;bold&lt;/b&gt;" in page
     # the only scripts are the report's own, inline
@@ -175,9 +187,9 @@ def test_scene_text_is_escaped(page):
 
 
 def test_failing_scenes_come_first(page):
-    summary = page[page.index('id="summary"'):page.index('id="pipeline"')]
+    summary = page[page.index('id="summary"') : page.index('id="pipeline"')]
     assert summary.index("Sphere &lt;script&gt;") < summary.index("Pawns under a spot light")
-    cards = page[page.index('id="scenes"'):]
+    cards = page[page.index('id="scenes"') :]
     assert cards.index("Sphere &lt;script&gt;") < cards.index("Pawns under a spot light")
     assert "FAIL" in summary
 
@@ -210,12 +222,16 @@ def _page_formulas(page: str) -> dict:
     import html
     import re
 
-    section = page[page.index('<section id="approximations">'):page.index('<section id="scenes">')]
+    section = page[page.index('<section id="approximations">') : page.index('<section id="scenes">')]
     out = {}
     for article in section.split('<article class="approx"')[1:]:
         name = re.search(r"<h3>(?:<span class=\"rank\".*?</span>)?\s*(.*?)</h3>", article, re.S)
-        formula = re.search(r'<div class="formula"><span class="label">classic:  </span>(.*?)\n'
-                            r'<span class="label">physical: </span>(.*?)</div>', article, re.S)
+        formula = re.search(
+            r'<div class="formula"><span class="label">classic:  </span>(.*?)\n'
+            r'<span class="label">physical: </span>(.*?)</div>',
+            article,
+            re.S,
+        )
         out[html.unescape(name.group(1).strip())] = tuple(html.unescape(f) for f in formula.groups())
     return out
 
@@ -230,8 +246,9 @@ def test_every_switch_on_the_page_prints_its_own_formula(page, report):
     shown = _page_formulas(page)
     want = {s.name: s.formula for s in SWITCHES} | {d["name"]: d["formula"] for d in DERIVED}
     assert shown == want
-    assert {a["name"]: (a["classic_formula"], a["physical_formula"])
-            for a in report["approximations"]} == want
+    assert {
+        a["name"]: (a["classic_formula"], a["physical_formula"]) for a in report["approximations"]
+    } == want
     # what the model computes (the copy the page read before said "(Kd + Ks) Ia" and "E = C")
     assert shown["ambient Ka*Ia"][1].startswith("Ia (Kd + Ks A(s, N.V))")
     assert shown["no attenuation"][0] == "E = C / d_ref^2"
@@ -247,8 +264,11 @@ def test_every_output_naming_a_scene_says_its_format_and_preset(page, report):
 
 
 def _digest(folder: Path) -> dict:
-    return {str(p.relative_to(folder)): hashlib.sha256(p.read_bytes()).hexdigest()
-            for p in sorted(folder.rglob("*")) if p.is_file()}
+    return {
+        str(p.relative_to(folder)): hashlib.sha256(p.read_bytes()).hexdigest()
+        for p in sorted(folder.rglob("*"))
+        if p.is_file()
+    }
 
 
 @pytest.mark.parametrize("when", ["ablation", "html"])
@@ -264,14 +284,19 @@ def test_an_interrupted_run_leaves_the_previous_report_whole(built, tmp_path, mo
 
     def interrupt(*args, **kwargs):
         raise KeyboardInterrupt
+
     monkeypatch.setattr(cards_cache, "take", lambda *args: None)  # measured, not from the cache
     if when == "ablation":
         monkeypatch.setattr(ablate, "scene_ladder", interrupt)  # after the first compare wrote
     else:
-        monkeypatch.setattr(html, "render", interrupt)   # after every image is written
+        monkeypatch.setattr(html, "render", interrupt)  # after every image is written
     with cache_at(built["cache"]), pytest.raises(KeyboardInterrupt):
-        build([scene_file(tmp_path / "s")], out, progress=False,
-              resolution=tuple(int(v) for v in RESOLUTION.split("x")))
+        build(
+            [scene_file(tmp_path / "s")],
+            out,
+            progress=False,
+            resolution=tuple(int(v) for v in RESOLUTION.split("x")),
+        )
     assert _digest(out) == before
     assert sorted(p.name for p in out.parent.iterdir()) == ["latest"]  # no temporary folder left
 
@@ -305,11 +330,23 @@ def test_failure_summary_for_the_pytest_plugin(tmp_path):
     rng = np.random.default_rng(1)
     ref = rng.random((24, 32, 3), dtype=np.float32)
     m = metrics.compare(ref * 0.7, ref)
-    bad = Comparison("bad", title=HOSTILE_TITLE, description=HOSTILE_DESCRIPTION, local=ref * 0.7,
-                     reference=ref, metrics=m, thresholds=[Threshold("ssim", m.ssim, 0.999, True)],
-                     nodeid="tests/t.py::test[<x>]")
-    good = Comparison("fine", local=ref, reference=ref, metrics=metrics.compare(ref, ref),
-                      thresholds=[Threshold("ssim", 1.0, 0.9, True)])
+    bad = Comparison(
+        "bad",
+        title=HOSTILE_TITLE,
+        description=HOSTILE_DESCRIPTION,
+        local=ref * 0.7,
+        reference=ref,
+        metrics=m,
+        thresholds=[Threshold("ssim", m.ssim, 0.999, True)],
+        nodeid="tests/t.py::test[<x>]",
+    )
+    good = Comparison(
+        "fine",
+        local=ref,
+        reference=ref,
+        metrics=metrics.compare(ref, ref),
+        thresholds=[Threshold("ssim", 1.0, 0.9, True)],
+    )
     index = failure_summary([bad, good], tmp_path / "failures")
     page = index.read_text(encoding="utf-8")
     assert index == tmp_path / "failures" / "index.html"
@@ -326,8 +363,15 @@ def test_failure_summary_shows_a_case_that_never_rendered(tmp_path):
     from lightcheck.report import failure_summary
     from lightcheck.result import Comparison, Problem
 
-    case = Comparison("bad.toml", title="bad <scene>", problems=[Problem(
-        Problem.SCENE_REFUSED, "scene file refused: bad.toml: camera.eye: required key is missing")])
+    case = Comparison(
+        "bad.toml",
+        title="bad <scene>",
+        problems=[
+            Problem(
+                Problem.SCENE_REFUSED, "scene file refused: bad.toml: camera.eye: required key is missing"
+            )
+        ],
+    )
     assert not case.passed and case.status == "fail"
     page = failure_summary([case], tmp_path / "summary").read_text()
     assert "bad &lt;scene&gt;" in page and "required key is missing" in page
@@ -347,10 +391,12 @@ def test_report_json_scenes_are_as_before_the_result_model(report):
 def test_the_worst_approximation_is_read_by_rung_kind_not_name():
     from lightcheck.report.scene_card import worst_switch
 
-    rungs = [{"name": "physical", "kind": "baseline", "flip_cost": 0.0},
-             {"name": "no attenuation", "kind": "switch", "flip_cost": 0.02},
-             {"name": "classic", "kind": "switch", "flip_cost": 0.05},     # a switch, whatever its name
-             {"name": "+ local shadows", "kind": "extension", "flip_cost": 0.3},
-             {"name": "everything", "kind": "total", "flip_cost": 0.4}]
+    rungs = [
+        {"name": "physical", "kind": "baseline", "flip_cost": 0.0},
+        {"name": "no attenuation", "kind": "switch", "flip_cost": 0.02},
+        {"name": "classic", "kind": "switch", "flip_cost": 0.05},  # a switch, whatever its name
+        {"name": "+ local shadows", "kind": "extension", "flip_cost": 0.3},
+        {"name": "everything", "kind": "total", "flip_cost": 0.4},
+    ]
     assert worst_switch(rungs)["flip_cost"] == 0.05
     assert worst_switch(rungs[:1]) is None

@@ -19,15 +19,33 @@ def reports(tmp_path_factory):
     root = tmp_path_factory.mktemp("report_fit")
     scene = root / "scenes" / "lit.toml"
     scene.parent.mkdir()
-    scene.write_text(DELTA_SCENE.format(title="Lit", x=2.0) + '[local]\npreset = "classic"\n',
-                     encoding="utf-8")
+    scene.write_text(
+        DELTA_SCENE.format(title="Lit", x=2.0) + '[local]\npreset = "classic"\n', encoding="utf-8"
+    )
     out = {}
     with cache_at(root / "cache"):
         for name, extra in (("fit", []), ("nofit", ["--no-fit"])):
-            assert main(["report", str(scene), "--out", str(root / name), "--resolution", "48x36",
-                         "--repeats", "1", "--quiet", *extra]) == 0
-            out[name] = ((root / name / "index.html").read_text(encoding="utf-8"),
-                         json.loads((root / name / "report.json").read_text(encoding="utf-8")))
+            assert (
+                main(
+                    [
+                        "report",
+                        str(scene),
+                        "--out",
+                        str(root / name),
+                        "--resolution",
+                        "48x36",
+                        "--repeats",
+                        "1",
+                        "--quiet",
+                        *extra,
+                    ]
+                )
+                == 0
+            )
+            out[name] = (
+                (root / name / "index.html").read_text(encoding="utf-8"),
+                json.loads((root / name / "report.json").read_text(encoding="utf-8")),
+            )
     return out
 
 

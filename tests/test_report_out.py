@@ -42,8 +42,9 @@ def scene(tmp_path):
 
 
 def _tree(root):
-    return sorted((str(p.relative_to(root)), p.read_bytes() if p.is_file() else None)
-                  for p in root.rglob("*"))
+    return sorted(
+        (str(p.relative_to(root)), p.read_bytes() if p.is_file() else None) for p in root.rglob("*")
+    )
 
 
 def test_folder_with_other_files_is_refused_and_kept(tmp_path, scene, capsys):
@@ -112,6 +113,7 @@ def test_new_empty_and_earlier_report_folders_are_accepted(tmp_path):
 
 # -- issue 25, item 4: a report replaces only what an earlier report wrote ---------------
 
+
 def _fake_report(folder, files):
     """Fill a report's temp folder with ``files`` (relative path -> text)."""
     for rel, text in files.items():
@@ -132,11 +134,11 @@ def test_a_report_records_a_manifest_and_replaces_only_its_files(tmp_path):
     _publish(out, {"index.html": "one", "scenes/a/x.png": "a", "scenes/b/y.png": "b"})
     manifest = json.loads((out / atomic.MANIFEST).read_text())
     assert sorted(manifest["files"]) == ["index.html", "report.json", "scenes/a/x.png", "scenes/b/y.png"]
-    (out / "MY_NOTES.txt").write_text("mine")           # added to the earlier report
+    (out / "MY_NOTES.txt").write_text("mine")  # added to the earlier report
     (out / "scenes" / "a" / "notes.md").write_text("mine too")
     _publish(out, {"index.html": "two", "scenes/c/z.png": "c"})
     assert (out / "index.html").read_text() == "two" and (out / "scenes/c/z.png").is_file()
-    assert not (out / "scenes" / "b").exists()           # the earlier report's, gone with its folder
+    assert not (out / "scenes" / "b").exists()  # the earlier report's, gone with its folder
     assert not (out / "scenes/a/x.png").exists()
     assert (out / "MY_NOTES.txt").read_text() == "mine"
     assert (out / "scenes/a/notes.md").read_text() == "mine too"
@@ -151,8 +153,14 @@ def test_a_file_saved_into_the_folder_during_the_run_is_kept(tmp_path):
     assert (out / "draft.txt").read_bytes() == b"\x00saved while it ran"
     # into a new folder that someone else fills while the report runs (8 processes, one --out)
     shared = tmp_path / "shared"
-    compare_outputs = lambda: [(shared / n).parent.mkdir(parents=True, exist_ok=True) or  # noqa: E731
-                               (shared / n).write_text(n) for n in ("local.exr", "diff.png")]
+
+    def compare_outputs():
+        return [
+            (shared / n).parent.mkdir(parents=True, exist_ok=True)  # noqa: E731
+            or (shared / n).write_text(n)
+            for n in ("local.exr", "diff.png")
+        ]
+
     _publish(shared, {"index.html": "r"}, during=compare_outputs)
     assert (shared / "local.exr").read_text() == "local.exr" and (shared / "index.html").read_text() == "r"
 

@@ -58,18 +58,19 @@ def read_only_cache(tmp_path):
         yield folder
         folder.chmod(0o755)
         return
-    proc = subprocess.run(["mount", "-t", "tmpfs", "-o", "ro,size=64k", "tmpfs", str(folder)],
-                          capture_output=True, text=True)
+    proc = subprocess.run(
+        ["mount", "-t", "tmpfs", "-o", "ro,size=64k", "tmpfs", str(folder)], capture_output=True, text=True
+    )
     if proc.returncode != 0:
-        pytest.skip(f"root, and cannot mount a read-only tmpfs ({proc.stderr.strip()}): "
-                    "root writes into any folder")
+        pytest.skip(
+            f"root, and cannot mount a read-only tmpfs ({proc.stderr.strip()}): root writes into any folder"
+        )
     yield folder
     subprocess.run(["umount", "-l", str(folder)], check=False)
 
 
 @pytest.mark.parametrize("how", ["under a file", "read-only"])
-def test_report_with_an_unwritable_cache_warns_and_goes_on(tmp_path, capsys, monkeypatch, how,
-                                                           request):
+def test_report_with_an_unwritable_cache_warns_and_goes_on(tmp_path, capsys, monkeypatch, how, request):
     monkeypatch.setenv("LIGHTCHECK_CACHE", "")
     monkeypatch.setattr(diskcache, "_warned", set())
     if how == "under a file":
@@ -110,7 +111,8 @@ def test_every_text_field_goes_through_the_whole_report(tmp_path, capsys, monkey
         scene = SCENE.replace('title = "robust"', f'title = "robust"\ndescription = {value}')
     else:
         scene = SCENE.replace("[materials.m]", f"[materials.{value}]").replace(
-            'material = "m"', f"material = {value}")
+            'material = "m"', f"material = {value}"
+        )
     path = tmp_path / "s.toml"
     path.write_text(scene, encoding="utf-8")
     assert main(["check", str(path)]) == 0, capsys.readouterr().err

@@ -32,7 +32,8 @@ def test_the_docs_example_is_format_2_without_saying_so(capsys):
     scene = scenes.loads(text, name="example.toml")
     assert scene.written_format == 2 and scene.version_label == "format 2, classic preset"
     assert resolve(scene.local) == PRESETS["classic"].__class__(
-        **{**PRESETS["classic"].__dict__, "shading": "phong"})
+        **{**PRESETS["classic"].__dict__, "shading": "phong"}
+    )
     assert capsys.readouterr().err == ""
 
 
@@ -42,9 +43,11 @@ def small(tmp_path, monkeypatch):
 
     def write(name, text):
         path = tmp_path / name
-        path.write_text(text.replace("resolution = [320, 240]", "resolution = [64, 48]")
-                        .replace("spp = 16", "spp = 4"))
+        path.write_text(
+            text.replace("resolution = [320, 240]", "resolution = [64, 48]").replace("spp = 16", "spp = 4")
+        )
         return path
+
     return write
 
 
@@ -57,8 +60,7 @@ def test_the_docs_example_scores_like_format_2(small, capsys):
     err = capsys.readouterr().err
     assert plain.metrics.as_dict() == v2.metrics.as_dict()
     assert plain.passed, plain.lines()  # its [expect] holds without the mistakes
-    ssim_plain, ssim_v1 = (next(t.value for t in c.thresholds if t.metric == "ssim")
-                           for c in (plain, v1))
+    ssim_plain, ssim_v1 = (next(t.value for t in c.thresholds if t.metric == "ssim") for c in (plain, v1))
     print(f"SSIM without format {ssim_plain:.4f}, format = 1 {ssim_v1:.4f}")
     assert ssim_plain > ssim_v1 + 0.05
     assert not v1.passed
@@ -77,8 +79,9 @@ def test_compare_names_the_format_and_preset_first(small, capsys):
     old = small("old.toml", "format = 1\n" + text)
     assert main(["compare", str(path)]) == 0
     out = capsys.readouterr()
-    assert out.out.splitlines()[0] == ("scene      An ellipsoid under a directional light "
-                                       "(format 2, classic preset)")
+    assert out.out.splitlines()[0] == (
+        "scene      An ellipsoid under a directional light (format 2, classic preset)"
+    )
     assert "format = 1" not in out.err
     assert main(["compare", str(old), "--preset", "physical"]) == 0  # --preset: format 2's
     assert "(format 2, physical preset)" in capsys.readouterr().out.splitlines()[0]

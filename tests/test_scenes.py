@@ -37,27 +37,74 @@ def error(text: str) -> str:
     return re.sub(r"^spheres\.toml:\d+:\d+: ", "spheres.toml: ", str(info.value))
 
 
-@pytest.mark.parametrize("old, new, message", [
-    ("cutoff = 30.0", "cutoff = 100.0", "spheres.toml: lights[0].cutoff: must be in (0, 90]"),
-    ("cutoff = 30.0", "cutoff = 30.0\nbeam = 40.0", "spheres.toml: lights[0].beam: must be in [0, cutoff]"),
-    ('material = "red"', 'material = "blue"', "spheres.toml: objects[0].material: unknown material"),
-    ("fov = 30.0", "fov = 30.0\nzoom = 2", "spheres.toml: camera.zoom: unknown key"),
-    ('shape = "sphere"', 'shape = "mesh"', "spheres.toml: objects[0].file: required"),
-    ('shape = "sphere"', 'shape = "teapot"', "spheres.toml: objects[0].shape: 'teapot' is not an allowed value (sphere, cube, "),
-    ('type = "spot"', 'type = "laser"', "spheres.toml: lights[0].type: 'laser' is not a light type (directional, point, spot, area)"),
-    ("kd = [0.5, 0.1, 0.1]", "kd = [1.5, 0.1, 0.1]", "spheres.toml: materials.red.kd: each component must be in [0, 1]"),
-    ("kd = [0.5, 0.1, 0.1]", "kd = [0.5, 0.1, 0.1]\nshininess = -1.0", "spheres.toml: materials.red.shininess:"),
-    ("resolution = [64, 48]", "", "spheres.toml: camera.resolution: required key is missing"),
-    ('title = "t"', "", "spheres.toml: title: required key is missing"),
-    ("target = [0.0, 0.0, 0.0]\nfov", "target = [0.0, 0.0, 5.0]\nfov", "spheres.toml: camera.target: must differ from eye"),
-    ("position = [0.0, 4.0, 0.0]", "position = [0.0, 0.0, 0.0]", "spheres.toml: lights[0].target: must differ from position"),
-    ('material = "red"', 'material = "red"\nscale = [1.0, 1.0]', "spheres.toml: objects[0].scale: wants an array [x, y, z]; got 2 item(s)"),
-    ('material = "red"', 'material = "red"\nscale = [1.0, 1.0, 1.0, 1.0]', "spheres.toml: objects[0].scale: wants an array [x, y, z]; got 4"),
-    ('material = "red"', 'material = "red"\nmatrix = [[1.0,0.0,0.0,0.0],[0.0,1.0,0.0,0.0],'
-     '[0.0,0.0,1.0,0.0],[0.0,0.0,0.0,2.0]]', "spheres.toml: objects[0].matrix: last row must be"),
-    ('material = "red"', 'material = "red"\nrotate = [0.0, 0.0, 0.0, 30.0]', "spheres.toml: objects[0].rotate: must not be the zero vector"),
-    ("fov = 30.0", "fov = 30.0 oops", "spheres.toml: invalid TOML"),
-])
+@pytest.mark.parametrize(
+    "old, new, message",
+    [
+        ("cutoff = 30.0", "cutoff = 100.0", "spheres.toml: lights[0].cutoff: must be in (0, 90]"),
+        (
+            "cutoff = 30.0",
+            "cutoff = 30.0\nbeam = 40.0",
+            "spheres.toml: lights[0].beam: must be in [0, cutoff]",
+        ),
+        ('material = "red"', 'material = "blue"', "spheres.toml: objects[0].material: unknown material"),
+        ("fov = 30.0", "fov = 30.0\nzoom = 2", "spheres.toml: camera.zoom: unknown key"),
+        ('shape = "sphere"', 'shape = "mesh"', "spheres.toml: objects[0].file: required"),
+        (
+            'shape = "sphere"',
+            'shape = "teapot"',
+            "spheres.toml: objects[0].shape: 'teapot' is not an allowed value (sphere, cube, ",
+        ),
+        (
+            'type = "spot"',
+            'type = "laser"',
+            "spheres.toml: lights[0].type: 'laser' is not a light type (directional, point, spot, area)",
+        ),
+        (
+            "kd = [0.5, 0.1, 0.1]",
+            "kd = [1.5, 0.1, 0.1]",
+            "spheres.toml: materials.red.kd: each component must be in [0, 1]",
+        ),
+        (
+            "kd = [0.5, 0.1, 0.1]",
+            "kd = [0.5, 0.1, 0.1]\nshininess = -1.0",
+            "spheres.toml: materials.red.shininess:",
+        ),
+        ("resolution = [64, 48]", "", "spheres.toml: camera.resolution: required key is missing"),
+        ('title = "t"', "", "spheres.toml: title: required key is missing"),
+        (
+            "target = [0.0, 0.0, 0.0]\nfov",
+            "target = [0.0, 0.0, 5.0]\nfov",
+            "spheres.toml: camera.target: must differ from eye",
+        ),
+        (
+            "position = [0.0, 4.0, 0.0]",
+            "position = [0.0, 0.0, 0.0]",
+            "spheres.toml: lights[0].target: must differ from position",
+        ),
+        (
+            'material = "red"',
+            'material = "red"\nscale = [1.0, 1.0]',
+            "spheres.toml: objects[0].scale: wants an array [x, y, z]; got 2 item(s)",
+        ),
+        (
+            'material = "red"',
+            'material = "red"\nscale = [1.0, 1.0, 1.0, 1.0]',
+            "spheres.toml: objects[0].scale: wants an array [x, y, z]; got 4",
+        ),
+        (
+            'material = "red"',
+            'material = "red"\nmatrix = [[1.0,0.0,0.0,0.0],[0.0,1.0,0.0,0.0],'
+            "[0.0,0.0,1.0,0.0],[0.0,0.0,0.0,2.0]]",
+            "spheres.toml: objects[0].matrix: last row must be",
+        ),
+        (
+            'material = "red"',
+            'material = "red"\nrotate = [0.0, 0.0, 0.0, 30.0]',
+            "spheres.toml: objects[0].rotate: must not be the zero vector",
+        ),
+        ("fov = 30.0", "fov = 30.0 oops", "spheres.toml: invalid TOML"),
+    ],
+)
 def test_bad_files_give_one_line_with_file_key_and_rule(old, new, message):
     assert old in BASE
     text = error(BASE.replace(old, new, 1))
@@ -113,9 +160,14 @@ def test_mesh_paths_are_relative_to_the_scene_file(tmp_path):
 
 
 def test_model_matrix_is_translate_rotate_scale():
-    scene = scenes.loads(BASE.replace('material = "red"', 'material = "red"\n'
-                                      'translate = [1.0, 2.0, 3.0]\nrotate = [0.0, 1.0, 0.0, 90.0]\n'
-                                      'scale = [2.0, 3.0, 4.0]'))
+    scene = scenes.loads(
+        BASE.replace(
+            'material = "red"',
+            'material = "red"\n'
+            "translate = [1.0, 2.0, 3.0]\nrotate = [0.0, 1.0, 0.0, 90.0]\n"
+            "scale = [2.0, 3.0, 4.0]",
+        )
+    )
     m = geometry.model_matrix(scene.objects[0])
     p = m @ np.array([1.0, 0.0, 0.0, 1.0])  # x scaled by 2, rotated +90 about y -> -z
     np.testing.assert_allclose(p[:3], [1.0, 2.0, 3.0 - 2.0], atol=1e-12)
@@ -127,8 +179,9 @@ def test_world_normals_of_the_stage_use_the_cofactor_form():
     np.testing.assert_allclose(n, [[0.0, 1.0, 0.0], [1.0, 0.0, 0.0]], atol=1e-12)
     mirrored = geometry.transform_normals(np.array([[1.0, 0.0, 0.0]]), np.diag([-1.0, 1, 1, 1]))
     np.testing.assert_allclose(mirrored, [[-1.0, 0.0, 0.0]])
-    flat = geometry.transform_normals(np.array([[0.0, 1.0, 0.0], [1.0, 0.0, 0.0]]),
-                                      np.diag([1.0, 0.0, 1.0, 1.0]))
+    flat = geometry.transform_normals(
+        np.array([[0.0, 1.0, 0.0], [1.0, 0.0, 0.0]]), np.diag([1.0, 0.0, 1.0, 1.0])
+    )
     assert np.isfinite(flat).all()
     np.testing.assert_allclose(np.linalg.norm(flat, axis=1), 1.0)
 
@@ -155,10 +208,12 @@ def test_llvm_check_refuses_old_llvm(monkeypatch):
 def test_from_dict_validates_like_a_file():
     from lightcheck import scenes
 
-    data = {"title": "t", "camera": {"eye": [0, 0, 5], "target": [0, 0, 0], "fov": 30,
-                                     "resolution": [16, 12]},
-            "materials": {"m": {"kd": [0.5, 0.5, 0.5]}},
-            "objects": [{"shape": "sphere", "material": "m"}]}
+    data = {
+        "title": "t",
+        "camera": {"eye": [0, 0, 5], "target": [0, 0, 0], "fov": 30, "resolution": [16, 12]},
+        "materials": {"m": {"kd": [0.5, 0.5, 0.5]}},
+        "objects": [{"shape": "sphere", "material": "m"}],
+    }
     scene = scenes.from_dict(data, name="built.toml")
     assert scene.model_dump() == scenes.loads(scenes_toml_of(data), name="x.toml").model_dump()
     data["lights"] = [{"type": "spot", "position": [0, 1, 0], "target": [0, 0, 0], "cutoff": 120}]
@@ -167,6 +222,8 @@ def test_from_dict_validates_like_a_file():
 
 
 def scenes_toml_of(data) -> str:
-    return ('title = "t"\n[camera]\neye = [0, 0, 5]\ntarget = [0, 0, 0]\nfov = 30\n'
-            'resolution = [16, 12]\n[materials.m]\nkd = [0.5, 0.5, 0.5]\n'
-            '[[objects]]\nshape = "sphere"\nmaterial = "m"\n')
+    return (
+        'title = "t"\n[camera]\neye = [0, 0, 5]\ntarget = [0, 0, 0]\nfov = 30\n'
+        "resolution = [16, 12]\n[materials.m]\nkd = [0.5, 0.5, 0.5]\n"
+        '[[objects]]\nshape = "sphere"\nmaterial = "m"\n'
+    )

@@ -51,10 +51,12 @@ def built(tmp_path_factory):
     with cache_at(root / "cache"):
         runs["one"] = _cli(["report", *map(str, files), *common, "--out", str(root / "one")])
         for i in (1, 2):
-            runs[i] = _cli(["report", *map(str, files), *common,
-                            "--shard", f"{i}/2", "--out", str(root / f"shard{i}")])
-        runs["merged"] = _cli(["report", "--merge", str(root / "shard2"), str(root / "shard1"),
-                               "--out", str(root / "merged")])
+            runs[i] = _cli(
+                ["report", *map(str, files), *common, "--shard", f"{i}/2", "--out", str(root / f"shard{i}")]
+            )
+        runs["merged"] = _cli(
+            ["report", "--merge", str(root / "shard2"), str(root / "shard1"), "--out", str(root / "merged")]
+        )
     return root, runs
 
 
@@ -103,8 +105,9 @@ def test_monte_carlo_reference_states_its_noise(built):
     assert noise["within_target"] or noise["capped"]
     assert noise["line"].startswith("reference noise: ")
     assert noise["target"] >= 0.002 and noise["local_error"] is not None
-    assert "reference noise: 1 \u2212 SSIM between halves" in \
-        (root / "merged" / "index.html").read_text(encoding="utf-8")
+    assert "reference noise: 1 \u2212 SSIM between halves" in (root / "merged" / "index.html").read_text(
+        encoding="utf-8"
+    )
     delta = next(e for e in _report(root / "merged")["scenes"] if e["id"] == "a-right")
     assert delta["reference_noise"] is None
 
@@ -116,8 +119,7 @@ def test_split_is_stable_and_balanced():
         assert sorted(sum(taken, [])) == list(range(7))
         assert max(map(len, taken)) - min(map(len, taken)) <= 1
         shuffled = names[3:] + names[:3]
-        again = [sorted(shuffled[j].name for j in Shard(i, n).positions(shuffled))
-                 for i in range(1, n + 1)]
+        again = [sorted(shuffled[j].name for j in Shard(i, n).positions(shuffled)) for i in range(1, n + 1)]
         assert again == [sorted(names[j].name for j in t) for t in taken]
 
 
@@ -132,6 +134,7 @@ def test_incomplete_merge_is_refused(built, tmp_path):
     rc, _out, err = _cli(["report", "--merge", str(root / "shard1"), "--out", str(tmp_path / "m")])
     assert rc == 2 and "missing [2]" in err and len(err.strip().splitlines()) == 1
     assert not (tmp_path / "m").exists()
-    rc, _out, err = _cli(["report", "--merge", str(root / "one"), str(root / "shard1"),
-                          "--out", str(tmp_path / "m")])
+    rc, _out, err = _cli(
+        ["report", "--merge", str(root / "one"), str(root / "shard1"), "--out", str(tmp_path / "m")]
+    )
     assert rc == 2 and "not" in err and len(err.strip().splitlines()) == 1

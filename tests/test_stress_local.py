@@ -57,18 +57,33 @@ def arr(x):
     return np.array(x, dtype=np.float64).T
 
 
-def floor_scene(lights, *, kd=(0.6, 0.5, 0.4), ks=(0.3, 0.3, 0.3), shininess=10.0,
-                model="phong", ambient=(0.0, 0.0, 0.0), eye=(0.3, 3.0, 1.9)):
+def floor_scene(
+    lights,
+    *,
+    kd=(0.6, 0.5, 0.4),
+    ks=(0.3, 0.3, 0.3),
+    shininess=10.0,
+    model="phong",
+    ambient=(0.0, 0.0, 0.0),
+    eye=(0.3, 3.0, 1.9),
+):
     """A 6 x 6 floor (y = 0) under ``lights``, seen from ``eye``."""
-    return scene_of({
-        "title": "floor",
-        "camera": {"eye": list(eye), "target": [0.5, 0.0, 0.5], "fov": 40.0,
-                   "resolution": [16, 16], "spp": 1},
-        "ambient": {"color": list(ambient)},
-        "materials": {"m": {"model": model, "kd": list(kd), "ks": list(ks),
-                            "shininess": shininess}},
-        "objects": [{"shape": "plane", "material": "m", "scale": [3.0, 1.0, 3.0]}],
-        "lights": lights})
+    return scene_of(
+        {
+            "title": "floor",
+            "camera": {
+                "eye": list(eye),
+                "target": [0.5, 0.0, 0.5],
+                "fov": 40.0,
+                "resolution": [16, 16],
+                "spp": 1,
+            },
+            "ambient": {"color": list(ambient)},
+            "materials": {"m": {"model": model, "kd": list(kd), "ks": list(ks), "shininess": shininess}},
+            "objects": [{"shape": "plane", "material": "m", "scale": [3.0, 1.0, 3.0]}],
+            "lights": lights,
+        }
+    )
 
 
 def rays_to(scene, points):
@@ -82,8 +97,8 @@ DIRECTIONAL = {"type": "directional", "direction": [-0.3, -1.0, -0.2], "color": 
 
 # --- normal transform ----------------------------------------------------------------------
 
-@pytest.mark.parametrize("scale", [[1000.0, 1e-3, 1000.0], [1e-3, 1000.0, 1000.0],
-                                   [-1000.0, 1e-3, 1000.0]])
+
+@pytest.mark.parametrize("scale", [[1000.0, 1e-3, 1000.0], [1e-3, 1000.0, 1000.0], [-1000.0, 1e-3, 1000.0]])
 def test_normals_under_a_1e6_to_1_scale(scale):
     """Face normals through the cofactor form: unit, outward, perpendicular to A * edges."""
     mesh = meshes.sphere(24)
@@ -99,23 +114,37 @@ def test_normals_under_a_1e6_to_1_scale(scale):
         t = unit(e @ a.T)
         assert np.abs(np.einsum("ij,ij->i", n, t)).max() < 1e-5
     centroids = p.mean(axis=1) @ a.T
-    assert np.einsum("ij,ij->i", n, centroids).min() > 0       # outward, mirror included
+    assert np.einsum("ij,ij->i", n, centroids).min() > 0  # outward, mirror included
 
 
 def _disc_and_floor(eps):
     """A unit sphere squashed to [1, eps, 1] and, for comparison, the plane it tends to."""
+
     def scene(obj):
-        return scene_of({
-            "title": "squash",
-            "camera": {"eye": [0.3, 4.0, 1.0], "target": [0.0, 0.0, 0.0], "fov": 40.0,
-                       "resolution": [16, 16], "spp": 1},
-            "ambient": {"color": [0.05, 0.05, 0.05]},
-            "materials": {"m": {"kd": [0.6, 0.5, 0.4], "ks": [0.3, 0.3, 0.3], "shininess": 20.0}},
-            "objects": [obj],
-            "lights": [DIRECTIONAL,
-                       {"type": "point", "position": [0.4, 2.0, 0.3], "color": [2.0, 2.0, 2.0]}]})
-    return (scene({"shape": "sphere", "detail": 48, "material": "m", "scale": [1.0, eps, 1.0]}),
-            scene({"shape": "plane", "material": "m"}))
+        return scene_of(
+            {
+                "title": "squash",
+                "camera": {
+                    "eye": [0.3, 4.0, 1.0],
+                    "target": [0.0, 0.0, 0.0],
+                    "fov": 40.0,
+                    "resolution": [16, 16],
+                    "spp": 1,
+                },
+                "ambient": {"color": [0.05, 0.05, 0.05]},
+                "materials": {"m": {"kd": [0.6, 0.5, 0.4], "ks": [0.3, 0.3, 0.3], "shininess": 20.0}},
+                "objects": [obj],
+                "lights": [
+                    DIRECTIONAL,
+                    {"type": "point", "position": [0.4, 2.0, 0.3], "color": [2.0, 2.0, 2.0]},
+                ],
+            }
+        )
+
+    return (
+        scene({"shape": "sphere", "detail": 48, "material": "m", "scale": [1.0, eps, 1.0]}),
+        scene({"shape": "plane", "material": "m"}),
+    )
 
 
 def test_scale_to_zero_approaches_the_flat_disc():
@@ -157,20 +186,32 @@ def _torus_scene(mirrored: bool):
     if mirrored:
         m[:3, :] = MIRROR @ m[:3, :]
         eye, light, point, direction = (MIRROR @ x for x in (eye, light, point, direction))
-    return scene_of({
-        "title": "torus",
-        "camera": {"eye": list(eye), "target": list(point), "fov": 40.0,
-                   "resolution": [16, 16], "spp": 1},
-        "ambient": {"color": [0.05, 0.05, 0.05]},
-        "materials": {"m": {"kd": [0.6, 0.4, 0.2], "ks": [0.4, 0.4, 0.4], "shininess": 30.0}},
-        "objects": [{"shape": "torus", "detail": 24, "material": "m",
-                     "matrix": [list(row) for row in m]}],
-        "lights": [{"type": "point", "position": list(light), "color": [4.0, 4.0, 4.0]},
-                   {"type": "directional", "direction": list(direction), "color": [0.5, 0.5, 0.5]}]})
+    return scene_of(
+        {
+            "title": "torus",
+            "camera": {
+                "eye": list(eye),
+                "target": list(point),
+                "fov": 40.0,
+                "resolution": [16, 16],
+                "spp": 1,
+            },
+            "ambient": {"color": [0.05, 0.05, 0.05]},
+            "materials": {"m": {"kd": [0.6, 0.4, 0.2], "ks": [0.4, 0.4, 0.4], "shininess": 30.0}},
+            "objects": [
+                {"shape": "torus", "detail": 24, "material": "m", "matrix": [list(row) for row in m]}
+            ],
+            "lights": [
+                {"type": "point", "position": list(light), "color": [4.0, 4.0, 4.0]},
+                {"type": "directional", "direction": list(direction), "color": [0.5, 0.5, 0.5]},
+            ],
+        }
+    )
 
 
-@pytest.mark.parametrize("config", [PHYSICAL, CLASSIC, physical(shading="flat")],
-                         ids=["physical", "classic", "flat"])
+@pytest.mark.parametrize(
+    "config", [PHYSICAL, CLASSIC, physical(shading="flat")], ids=["physical", "classic", "flat"]
+)
 def test_mirrored_objects_are_lit_like_their_mirror_image(config):
     """A mirrored torus (det < 0) seen along mirrored rays shades exactly like the original."""
     plain, mirrored = _torus_scene(False), _torus_scene(True)
@@ -187,12 +228,22 @@ def test_mirrored_objects_are_lit_like_their_mirror_image(config):
 
 def test_mirrored_sphere_shades_like_the_plain_one():
     def scene(sx):
-        return scene_of({
-            "title": "s", "camera": {"eye": [0.5, 1.0, 4.0], "target": [0.0, 0.0, 0.0],
-                                     "fov": 40.0, "resolution": [16, 16], "spp": 1},
-            "materials": {"m": {"kd": [0.6, 0.4, 0.2], "ks": [0.4, 0.4, 0.4], "shininess": 30.0}},
-            "objects": [{"shape": "sphere", "detail": 32, "material": "m", "scale": [sx, 1.0, 1.0]}],
-            "lights": [{"type": "point", "position": [2.0, 2.0, 3.0], "color": [6.0, 6.0, 6.0]}]})
+        return scene_of(
+            {
+                "title": "s",
+                "camera": {
+                    "eye": [0.5, 1.0, 4.0],
+                    "target": [0.0, 0.0, 0.0],
+                    "fov": 40.0,
+                    "resolution": [16, 16],
+                    "spp": 1,
+                },
+                "materials": {"m": {"kd": [0.6, 0.4, 0.2], "ks": [0.4, 0.4, 0.4], "shininess": 30.0}},
+                "objects": [{"shape": "sphere", "detail": 32, "material": "m", "scale": [sx, 1.0, 1.0]}],
+                "lights": [{"type": "point", "position": [2.0, 2.0, 3.0], "color": [6.0, 6.0, 6.0]}],
+            }
+        )
+
     a = localmodel.Renderer(scene(1.0), config=PHYSICAL).render()
     b = localmodel.Renderer(scene(-1.0), config=PHYSICAL).render()
     assert a.max() > 0.5 and np.abs(a - b).max() < 1e-4
@@ -206,13 +257,13 @@ HARD_SHININESS = (0.0, 1e-6, 1.0, 1e4, 1e6)
 @pytest.mark.parametrize("s", HARD_SHININESS)
 def test_safe_pow_exact_values(s):
     x = mi.Float([0.0, 1e-30, 0.5, 1.0])
-    for exponent in (s, mi.Float(s)):                     # constant (squaring) and array paths
+    for exponent in (s, mi.Float(s)):  # constant (squaring) and array paths
         p = np.array(safe_pow(x, exponent), np.float64)
         assert np.all(np.isfinite(p))
-        assert p[0] == 0.0 and p[3] == 1.0                # 0^s := 0, 1^s = 1
+        assert p[0] == 0.0 and p[3] == 1.0  # 0^s := 0, 1^s = 1
         if s == 0:
-            assert np.all(p[1:] == 1.0)                   # x^0 := 1 for x > 0
-        np.testing.assert_allclose(p[2], 0.5 ** s, rtol=1e-5, atol=1e-30)
+            assert np.all(p[1:] == 1.0)  # x^0 := 1 for x > 0
+        np.testing.assert_allclose(p[2], 0.5**s, rtol=1e-5, atol=1e-30)
 
 
 @pytest.mark.parametrize("s", HARD_SHININESS)
@@ -227,7 +278,7 @@ def test_lobes_at_cosines_exactly_zero_and_one(s):
         phong = arr(terms.phong_lobe(n, l, v, exponent))
         blinn = arr(terms.blinn_phong_lobe(n, lb, lb, exponent))
         assert np.all(np.isfinite(phong)) and np.all(np.isfinite(blinn))
-        assert list(phong) == [1.0, 0.0, 0.0, 0.0]       # beyond 90 degrees: 0, even for s = 0
+        assert list(phong) == [1.0, 0.0, 0.0, 0.0]  # beyond 90 degrees: 0, even for s = 0
         assert list(blinn) == [1.0, 0.0, 0.0, 0.0]
 
 
@@ -236,7 +287,7 @@ def test_cosines_rounding_above_one_do_not_grow_the_lobe():
     rng = np.random.default_rng(0)
     n, l = unit(rng.normal(size=(50000, 3))), unit(rng.normal(size=(50000, 3)))
     nf, lf = dr.normalize(vec(n)), dr.normalize(vec(l))
-    v = dr.normalize(terms.reflect(lf, nf))                 # exactly the mirror direction
+    v = dr.normalize(terms.reflect(lf, nf))  # exactly the mirror direction
     h = dr.normalize(lf + v)
     for exponent in (1e6, mi.Float(1e6)):
         assert arr(terms.phong_lobe(nf, lf, v, exponent)).max() <= 1.0
@@ -244,22 +295,33 @@ def test_cosines_rounding_above_one_do_not_grow_the_lobe():
 
 
 def _glossy_sphere(s, model="phong"):
-    return scene_of({
-        "title": "glossy", "camera": {"eye": [0.0, 0.5, 4.0], "target": [0.0, 0.0, 0.0],
-                                      "fov": 35.0, "resolution": [32, 32], "spp": 1},
-        "materials": {"m": {"model": model, "kd": [0.3, 0.3, 0.3], "ks": [0.5, 0.5, 0.5],
-                            "shininess": s}},
-        "objects": [{"shape": "sphere", "detail": 32, "material": "m"}],
-        "lights": [{"type": "point", "position": [2.0, 2.0, 3.0], "color": [8.0, 8.0, 8.0]},
-                   DIRECTIONAL]})
+    return scene_of(
+        {
+            "title": "glossy",
+            "camera": {
+                "eye": [0.0, 0.5, 4.0],
+                "target": [0.0, 0.0, 0.0],
+                "fov": 35.0,
+                "resolution": [32, 32],
+                "spp": 1,
+            },
+            "materials": {
+                "m": {"model": model, "kd": [0.3, 0.3, 0.3], "ks": [0.5, 0.5, 0.5], "shininess": s}
+            },
+            "objects": [{"shape": "sphere", "detail": 32, "material": "m"}],
+            "lights": [{"type": "point", "position": [2.0, 2.0, 3.0], "color": [8.0, 8.0, 8.0]}, DIRECTIONAL],
+        }
+    )
 
 
 @pytest.mark.parametrize("model", ["phong", "blinn-phong"])
 def test_shininess_to_zero_approaches_the_shininess_zero_image(model):
     """x^s -> x^0 = 1 for every x > 0: the image converges to the s = 0 image."""
     limit = localmodel.Renderer(_glossy_sphere(0.0, model), config=PHYSICAL).render()
-    errors = [np.abs(localmodel.Renderer(_glossy_sphere(s, model), config=PHYSICAL).render()
-                     - limit).max() for s in (1e-1, 1e-2, 1e-4, 1e-6)]
+    errors = [
+        np.abs(localmodel.Renderer(_glossy_sphere(s, model), config=PHYSICAL).render() - limit).max()
+        for s in (1e-1, 1e-2, 1e-4, 1e-6)
+    ]
     assert all(b < a for a, b in zip(errors, errors[1:])), errors
     assert errors[-1] < 1e-4 * limit.max(), errors
 
@@ -284,8 +346,7 @@ POINT_ON_FLOOR = np.array([[0.5, 0.0, 0.5], [-0.7, 0.0, 1.1]])
 def _light_at(kind, position, color=(2.0, 2.0, 2.0)):
     light = {"type": kind, "position": [float(x) for x in position], "color": list(color)}
     if kind == "spot":
-        light.update(target=[float(position[0]), float(position[1]) - 1.0, float(position[2])],
-                     cutoff=40.0)
+        light.update(target=[float(position[0]), float(position[1]) - 1.0, float(position[2])], cutoff=40.0)
     return light
 
 
@@ -297,19 +358,28 @@ def test_light_exactly_on_the_shaded_point(kind, model):
     amb = (0.05, 0.05, 0.05)
     without = floor_scene([DIRECTIONAL], ambient=amb, model=model)
     o, d = rays_to(without, POINT_ON_FLOOR[:1])
-    p = local_hit_points(without, PHYSICAL, o, d)[0]            # the float32 point it shades
+    p = local_hit_points(without, PHYSICAL, o, d)[0]  # the float32 point it shades
     on = floor_scene([_light_at(kind, p), DIRECTIONAL], ambient=amb, model=model)
-    overhead = floor_scene([{"type": "directional", "direction": [0.0, -1.0, 0.0],
-                             "color": [2.0, 2.0, 2.0]}, DIRECTIONAL], ambient=amb, model=model)
+    overhead = floor_scene(
+        [{"type": "directional", "direction": [0.0, -1.0, 0.0], "color": [2.0, 2.0, 2.0]}, DIRECTIONAL],
+        ambient=amb,
+        model=model,
+    )
     assert np.array_equal(local_hit_points(on, PHYSICAL, o, d)[0], np.float32(on.lights[0].position))
     dropped = local_rays(on, PHYSICAL, o, d)
     assert np.all(np.isfinite(dropped))
     assert np.array_equal(dropped, local_rays(without, PHYSICAL, o, d))
     no_att = physical(attenuation="none")
-    np.testing.assert_allclose(local_rays(on, no_att, o, d), local_rays(overhead, no_att, o, d),
-                               rtol=1e-6, atol=1e-7)
-    for config in (CLASSIC, physical(shading="gouraud"), physical(shading="flat"),
-                   physical(interpolate="all"), physical(shadows=True)):
+    np.testing.assert_allclose(
+        local_rays(on, no_att, o, d), local_rays(overhead, no_att, o, d), rtol=1e-6, atol=1e-7
+    )
+    for config in (
+        CLASSIC,
+        physical(shading="gouraud"),
+        physical(shading="flat"),
+        physical(interpolate="all"),
+        physical(shadows=True),
+    ):
         assert finite_nonnegative(local_rays(on, config, o, d)), config
 
 
@@ -327,8 +397,9 @@ def test_light_approaching_the_point_becomes_directional(kind, model):
     p = local_hit_points(probe, PHYSICAL, o, d).astype(np.float64)
     u = unit([0.3, 1.0, -0.2])
     color = (2.0, 1.5, 1.0)
-    directional = floor_scene([{"type": "directional", "direction": list(-u), "color": list(color)}],
-                              model=model, shininess=20.0)
+    directional = floor_scene(
+        [{"type": "directional", "direction": list(-u), "color": list(color)}], model=model, shininess=20.0
+    )
     expected = local_rays(directional, PHYSICAL, o, d)
     assert expected.min() > 0.05
     for dist in (1e-1, 1e-2, 1e-4, 1e-6):
@@ -336,11 +407,11 @@ def test_light_approaching_the_point_becomes_directional(kind, model):
         for i in range(len(p)):
             light = _light_at(kind, p[i] + dist * u, color)
             if kind == "spot":
-                light["target"] = list(p[i] - u)                 # aimed at the point
+                light["target"] = list(p[i] - u)  # aimed at the point
             scene = floor_scene([light], model=model, shininess=20.0)
-            got[i] = local_rays(scene, PHYSICAL, o[i:i + 1], d[i:i + 1])[0]
+            got[i] = local_rays(scene, PHYSICAL, o[i : i + 1], d[i : i + 1])[0]
         assert np.all(np.isfinite(got))
-        np.testing.assert_allclose(got * dist ** 2, expected, rtol=1e-5 + 1e-8 / dist)
+        np.testing.assert_allclose(got * dist**2, expected, rtol=1e-5 + 1e-8 / dist)
 
 
 def test_half_vector_of_opposite_light_and_eye():
@@ -359,13 +430,22 @@ def test_half_vector_of_opposite_light_and_eye():
 
 
 def _opposed_normals_frame(config):
-    scene = scene_of({
-        "title": "opposed", "camera": {"eye": [0.0, 3.0, 2.0], "target": [0.0, 0.0, 0.0],
-                                       "fov": 40.0, "resolution": [16, 16], "spp": 1},
-        "ambient": {"color": [0.05, 0.05, 0.05]},
-        "materials": {"m": {"kd": [0.6, 0.5, 0.3], "ks": [0.3, 0.3, 0.3], "shininess": 20.0}},
-        "objects": [{"shape": "mesh", "file": str(MESH_DIR / "opposed_normals.obj"), "material": "m"}],
-        "lights": [DIRECTIONAL, {"type": "point", "position": [0.5, 1.5, 1.0], "color": [2.0, 2.0, 2.0]}]})
+    scene = scene_of(
+        {
+            "title": "opposed",
+            "camera": {
+                "eye": [0.0, 3.0, 2.0],
+                "target": [0.0, 0.0, 0.0],
+                "fov": 40.0,
+                "resolution": [16, 16],
+                "spp": 1,
+            },
+            "ambient": {"color": [0.05, 0.05, 0.05]},
+            "materials": {"m": {"kd": [0.6, 0.5, 0.3], "ks": [0.3, 0.3, 0.3], "shininess": 20.0}},
+            "objects": [{"shape": "mesh", "file": str(MESH_DIR / "opposed_normals.obj"), "material": "m"}],
+            "lights": [DIRECTIONAL, {"type": "point", "position": [0.5, 1.5, 1.0], "color": [2.0, 2.0, 2.0]}],
+        }
+    )
     r = localmodel.Renderer(scene, config=config)
     r.frame.prepare()
     return r.frame
@@ -380,10 +460,14 @@ def test_interpolated_normal_through_zero(renormalize):
     assert [normals[i][1] for i in faces[0]] == [1.0, -1.0, 1.0]
     weights = [(0.25, 0.5, 0.25), (0.2, 0.5, 0.3), (0.45, 0.1, 0.45), (0.25, 0.75, 0.0)]
     n = len(weights)
-    hit = Hit(valid=mi.Bool([True] * n), obj=mi.UInt32([0] * n), face=mi.UInt32([0] * n),
-              vertices=tuple(mi.UInt32([int(faces[0][k])] * n) for k in range(3)),
-              weights=tuple(mi.Float([w[k] for w in weights]) for k in range(3)),
-              view=mi.Vector3f(0.0, 0.8320503, 0.5547002))  # towards the eye (0, 3, 2) from ~origin
+    hit = Hit(
+        valid=mi.Bool([True] * n),
+        obj=mi.UInt32([0] * n),
+        face=mi.UInt32([0] * n),
+        vertices=tuple(mi.UInt32([int(faces[0][k])] * n) for k in range(3)),
+        weights=tuple(mi.Float([w[k] for w in weights]) for k in range(3)),
+        view=mi.Vector3f(0.0, 0.8320503, 0.5547002),
+    )  # towards the eye (0, 3, 2) from ~origin
     color = arr(frame.shade_pixels(hit))
     assert finite_nonnegative(color)
     ambient = np.zeros(3)  # one-sided, back face: the reference reflects nothing, not even the sky
@@ -429,22 +513,31 @@ def test_camera_inside_an_object_sees_only_ambient_on_its_inside():
 
 # --- grazing --------------------------------------------------------------------------------
 
+
 def _stub_frame(models=frozenset({"phong"}), specular="normalized", shininess=2.0, clamp=False):
     """A traced spec for the lighting functions: specular on, ambient 0.1, one white light."""
     return Traced(
         config=physical(specular=specular, clamp=clamp, ambient="constant"),
-        eye=(0.0, 0.0, 1.0), ambient=(0.1, 0.1, 0.1),
+        eye=(0.0, 0.0, 1.0),
+        ambient=(0.1, 0.1, 0.1),
         lights=(DirectionalLight(color=(1.0, 1.0, 1.0), to_light=(0.0, 0.0, 1.0)),),
-        models=frozenset(models), has_specular=True, has_ambient=True,
-        shininess_constants=(shininess,), shadings=("phong",), distinct_materials=(),
-        albedo_keys=())
+        models=frozenset(models),
+        has_specular=True,
+        has_ambient=True,
+        shininess_constants=(shininess,),
+        shadings=("phong",),
+        distinct_materials=(),
+        albedo_keys=(),
+    )
 
 
 def _material(blinn=False, n=1):
     def c(x):
         return mi.Color3f(x, x, x)
-    return illumination.SurfaceMaterial(kd=c(0.5), ks=c(0.4), ka=c(0.5), shininess=mi.Float(2.0),
-                                        blinn=mi.Bool(blinn))
+
+    return illumination.SurfaceMaterial(
+        kd=c(0.5), ks=c(0.4), ka=c(0.5), shininess=mi.Float(2.0), blinn=mi.Bool(blinn)
+    )
 
 
 @pytest.mark.parametrize("model", ["phong", "blinn-phong"])
@@ -461,9 +554,9 @@ def test_n_dot_l_at_zero_and_either_side(model):
         out[spec] = arr(illumination.direct(_material(), n, l, v, frame))[:, 0]
         assert np.all(np.isfinite(out[spec])) and np.all(out[spec] >= 0)
     assert out["normalized"][0] == out["normalized"][1] == 0.0
-    assert out["normalized"][2] < 1e-6 and out["normalized"][3] < 1e-2   # -> 0 with N.L
+    assert out["normalized"][2] < 1e-6 and out["normalized"][3] < 1e-2  # -> 0 with N.L
     assert out["classic"][0] == out["classic"][1] == 0.0
-    assert out["classic"][2] > 0.1                                      # the gate: a jump
+    assert out["classic"][2] > 0.1  # the gate: a jump
 
 
 def test_n_dot_v_at_zero_is_the_one_sided_gate():
@@ -473,8 +566,7 @@ def test_n_dot_v_at_zero_is_the_one_sided_gate():
     n = vec([[0.0, 0.0, 1.0]] * 4)
     v = vec([[1.0, 0.0, -1e-7], [1.0, 0.0, 0.0], [1.0, 0.0, 1e-7], [0.0, 0.0, 1.0]])
     l = vec([[0.0, 0.6, 0.8]] * 4)
-    color = arr(illumination.shade(frame, _material(), n, v,
-                                   [Incidence(l, mi.Float(1.0))]))
+    color = arr(illumination.shade(frame, _material(), n, v, [Incidence(l, mi.Float(1.0))]))
     ambient = 0.1 * 0.5  # Ka * Ia
     assert np.all(np.isfinite(color))
     np.testing.assert_allclose(color[:2, 0], ambient, rtol=1e-6)
@@ -483,13 +575,22 @@ def test_n_dot_v_at_zero_is_the_one_sided_gate():
 
 def test_back_facing_shading_normals_at_silhouettes():
     """A coarse sphere's interpolated normals turn away from the eye near its outline."""
-    scene = scene_of({
-        "title": "coarse", "camera": {"eye": [0.0, 0.0, 3.0], "target": [0.0, 0.0, 0.0],
-                                      "fov": 50.0, "resolution": [64, 64], "spp": 2},
-        "ambient": {"color": [0.1, 0.1, 0.1]},
-        "materials": {"m": {"kd": [0.5, 0.5, 0.5], "ks": [0.4, 0.4, 0.4], "shininess": 10.0}},
-        "objects": [{"shape": "sphere", "detail": 6, "material": "m"}],
-        "lights": [{"type": "directional", "direction": [0.0, 0.0, -1.0], "color": [1.0, 1.0, 1.0]}]})
+    scene = scene_of(
+        {
+            "title": "coarse",
+            "camera": {
+                "eye": [0.0, 0.0, 3.0],
+                "target": [0.0, 0.0, 0.0],
+                "fov": 50.0,
+                "resolution": [64, 64],
+                "spp": 2,
+            },
+            "ambient": {"color": [0.1, 0.1, 0.1]},
+            "materials": {"m": {"kd": [0.5, 0.5, 0.5], "ks": [0.4, 0.4, 0.4], "shininess": 10.0}},
+            "objects": [{"shape": "sphere", "detail": 6, "material": "m"}],
+            "lights": [{"type": "directional", "direction": [0.0, 0.0, -1.0], "color": [1.0, 1.0, 1.0]}],
+        }
+    )
     rec, renderer = render_recorded(scene, PHYSICAL)
     hits = cast(renderer.stage, rec.o, rec.d, rec.maxt)
     _, diag = NumpyLocal(scene, PHYSICAL).phong_pixels(hits)
@@ -502,15 +603,16 @@ def test_back_facing_shading_normals_at_silhouettes():
 
 def test_phong_highlight_beyond_90_degrees_is_zero():
     n = vec([[0.0, 0.0, 1.0]] * 3)
-    l = vec([unit([1.0, 0.0, 1.0])] * 3)                       # R = (-1, 0, 1)/sqrt(2)
+    l = vec([unit([1.0, 0.0, 1.0])] * 3)  # R = (-1, 0, 1)/sqrt(2)
     v = vec([unit([1.0, 0.0, 0.2]), unit([0.0, 1.0, 0.0]), unit([1.0, 0.0, 1.0])])
     for s in HARD_SHININESS:
         lobe = arr(terms.phong_lobe(n, l, v, s))
         assert np.all(np.isfinite(lobe))
-        assert lobe[0] == 0.0 and lobe[1] == 0.0                  # R.V < 0 and R.V = 0
+        assert lobe[0] == 0.0 and lobe[1] == 0.0  # R.V < 0 and R.V = 0
 
 
 # --- spot lights ------------------------------------------------------------------------------
+
 
 def test_spot_beam_equal_to_cutoff_is_the_hard_cone_and_its_limit():
     theta = np.radians(np.linspace(0.0, 60.0, 20001))
@@ -518,7 +620,7 @@ def test_spot_beam_equal_to_cutoff_is_the_hard_cone_and_its_limit():
     hard = np.array(hard_spot_falloff(cos, 30.0))
     np.testing.assert_array_equal(np.array(smooth_spot_falloff(cos, 30.0, 30.0)), hard)
     previous = np.inf
-    for width in (5.0, 1.0, 1e-1, 1e-2, 1e-4):                 # beam -> cutoff
+    for width in (5.0, 1.0, 1e-1, 1e-2, 1e-4):  # beam -> cutoff
         f = np.array(smooth_spot_falloff(cos, 30.0, 30.0 - width))
         assert f.min() >= 0 and f.max() <= 1
         l1 = np.abs(f - hard).mean()
@@ -527,19 +629,26 @@ def test_spot_beam_equal_to_cutoff_is_the_hard_cone_and_its_limit():
     assert previous < 1e-4
 
 
-@pytest.mark.parametrize("cutoff,beam", [(30.0, 30.0), (0.5, 0.25), (1e-3, 0.0), (90.0, 67.5),
-                                         (90.0, 90.0), (30.0, 30.0 - 1e-5)])
+@pytest.mark.parametrize(
+    "cutoff,beam", [(30.0, 30.0), (0.5, 0.25), (1e-3, 0.0), (90.0, 67.5), (90.0, 90.0), (30.0, 30.0 - 1e-5)]
+)
 def test_spot_falloff_stays_in_zero_one(cutoff, beam):
-    theta = np.radians(np.concatenate([np.linspace(0, 180, 4001),
-                                       np.linspace(max(beam - 1, 0), cutoff + 1, 4001)]))
+    theta = np.radians(
+        np.concatenate([np.linspace(0, 180, 4001), np.linspace(max(beam - 1, 0), cutoff + 1, 4001)])
+    )
     for fn in (lambda c: smooth_spot_falloff(c, cutoff, beam), lambda c: hard_spot_falloff(c, cutoff)):
         f = np.array(fn(mi.Float(np.cos(theta).astype(np.float32))))
         assert np.all(np.isfinite(f)) and f.min() >= 0 and f.max() <= 1
 
 
 def test_spot_pointing_away_contributes_nothing():
-    away = {"type": "spot", "position": [0.0, 2.0, 0.0], "target": [0.0, 5.0, 0.0], "cutoff": 60.0,
-            "color": [100.0, 100.0, 100.0]}
+    away = {
+        "type": "spot",
+        "position": [0.0, 2.0, 0.0],
+        "target": [0.0, 5.0, 0.0],
+        "cutoff": 60.0,
+        "color": [100.0, 100.0, 100.0],
+    }
     with_spot = reduced(floor_scene([DIRECTIONAL, away], ambient=(0.05,) * 3), 16, 16)
     without = reduced(floor_scene([DIRECTIONAL], ambient=(0.05,) * 3), 16, 16)
     for config in (CLASSIC, PHYSICAL):
@@ -550,6 +659,7 @@ def test_spot_pointing_away_contributes_nothing():
 
 # --- distances --------------------------------------------------------------------------------
 
+
 def test_light_1e20_away_is_a_directional_light_without_attenuation():
     u = unit([0.4, 1.0, 0.3])
     far = floor_scene([{"type": "point", "position": list(1e20 * u), "color": [1.0, 1.0, 1.0]}])
@@ -559,8 +669,9 @@ def test_light_1e20_away_is_a_directional_light_without_attenuation():
     no_att = physical(attenuation="none")
     expected = local_rays(directional, no_att, o, d)
     np.testing.assert_allclose(local_rays(far, no_att, o, d), expected, rtol=1e-6)
-    np.testing.assert_allclose(local_rays(far, CLASSIC, o, d),
-                               local_rays(directional, CLASSIC, o, d), rtol=1e-6)
+    np.testing.assert_allclose(
+        local_rays(far, CLASSIC, o, d), local_rays(directional, CLASSIC, o, d), rtol=1e-6
+    )
     # with 1/d^2: d^2 = 1e40 overflows float32 and the light delivers 0; at 1e19, 1e-38 of it
     assert np.all(local_rays(far, PHYSICAL, o, d) == 0)
     tiny = local_rays(near_far, PHYSICAL, o, d)
@@ -570,33 +681,40 @@ def test_light_1e20_away_is_a_directional_light_without_attenuation():
 
 def test_light_1e6_above_the_floor_matches_the_closed_form():
     p = np.array([[0.5, 0.0, 0.5], [0.5 + 3e-6, 0.0, 0.5], [0.6, 0.0, 0.45]])
-    scene = floor_scene([{"type": "point", "position": [0.5, 1e-6, 0.5], "color": [1.0, 1.0, 1.0]}],
-                        ks=(0.0, 0.0, 0.0))
+    scene = floor_scene(
+        [{"type": "point", "position": [0.5, 1e-6, 0.5], "color": [1.0, 1.0, 1.0]}], ks=(0.0, 0.0, 0.0)
+    )
     o, d = rays_to(scene, p)
     got = local_rays(scene, PHYSICAL, o, d)
     q = local_hit_points(scene, PHYSICAL, o, d).astype(np.float64)
     to_light = np.array([0.5, 1e-6, 0.5]) - q
     dist = np.linalg.norm(to_light, axis=1)
-    expected = np.array([0.6, 0.5, 0.4]) * (to_light[:, 1] / dist / dist ** 2)[:, None]
+    expected = np.array([0.6, 0.5, 0.4]) * (to_light[:, 1] / dist / dist**2)[:, None]
     assert np.all(np.isfinite(got)) and got[0, 0] > 1e11
     np.testing.assert_allclose(got, expected, rtol=1e-4)
 
 
 # --- colours ----------------------------------------------------------------------------------
 
+
 def test_colour_zero_light_changes_nothing():
     black = {"type": "point", "position": [0.5, 1.0, 0.5], "color": [0.0, 0.0, 0.0]}
     a = reduced(floor_scene([DIRECTIONAL, black], ambient=(0.05,) * 3), 16, 16)
     b = reduced(floor_scene([DIRECTIONAL], ambient=(0.05,) * 3), 16, 16)
     for config in (CLASSIC, PHYSICAL):
-        assert np.array_equal(localmodel.Renderer(a, config=config).render(),
-                              localmodel.Renderer(b, config=config).render())
+        assert np.array_equal(
+            localmodel.Renderer(a, config=config).render(), localmodel.Renderer(b, config=config).render()
+        )
 
 
 def test_colour_1e6_is_linear_and_clipped_by_the_clamp():
     def scene(c):
-        return reduced(floor_scene([{"type": "point", "position": [0.5, 1.5, 0.5], "color": [c] * 3}],
-                                   shininess=1e4), 16, 16)
+        return reduced(
+            floor_scene([{"type": "point", "position": [0.5, 1.5, 0.5], "color": [c] * 3}], shininess=1e4),
+            16,
+            16,
+        )
+
     one = localmodel.Renderer(scene(1.0), config=PHYSICAL).render()
     big = localmodel.Renderer(scene(1e6), config=PHYSICAL).render()
     assert np.all(np.isfinite(big)) and big.max() > 1e5

@@ -41,6 +41,7 @@ def shifted(scene, dx):
 
     def move(v):
         return [round(v[0] + dx, 6), *v[1:]]
+
     for key in ("eye", "target"):
         data["camera"][key] = move(data["camera"][key])
     for obj in data["objects"]:
@@ -62,13 +63,25 @@ def pair():
 def errors(far, near):
     a, b = luminance(far), luminance(near)
     rel = np.abs(a - b) / np.maximum(b, 0.01)
-    return {"energy": abs(a.mean() / b.mean() - 1), "p50": np.median(rel),
-            "p90": np.quantile(rel, 0.9), "over5": np.mean(rel > 0.05)}
+    return {
+        "energy": abs(a.mean() / b.mean() - 1),
+        "p50": np.median(rel),
+        "p90": np.quantile(rel, 0.9),
+        "over5": np.mean(rel > 0.05),
+    }
 
 
-@pytest.mark.parametrize("config", [PRESETS["classic"], PRESETS["physical"], physical(shadows=True),
-                                    physical(shading="gouraud"), physical(shading="flat")],
-                         ids=["classic", "physical", "shadows", "gouraud", "flat"])
+@pytest.mark.parametrize(
+    "config",
+    [
+        PRESETS["classic"],
+        PRESETS["physical"],
+        physical(shadows=True),
+        physical(shading="gouraud"),
+        physical(shading="flat"),
+    ],
+    ids=["classic", "physical", "shadows", "gouraud", "flat"],
+)
 def test_local_model_1e5_from_the_origin(pair, config):
     far, near = (localmodel.Renderer(s, config=config).render() for s in pair)
     assert np.all(np.isfinite(far))

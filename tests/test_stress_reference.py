@@ -48,7 +48,7 @@ def _light(kind, position, color=(2.0, 2.0, 2.0), axis=(0.0, -1.0, 0.0)):
 def test_light_exactly_on_the_shaded_point(kind, effects):
     base = floor_scene([DIRECTIONAL])
     if effects != "lc_direct":
-        base = _with(base, ambient={"color": list(AMBIENT)})       # a non-delta emitter: direct
+        base = _with(base, ambient={"color": list(AMBIENT)})  # a non-delta emitter: direct
     if effects == "path":
         base = _with(base, effects={"indirect": True, "max_depth": 3})
     o, d = rays_to(base, np.array([[0.5, 0.0, 0.5], [-0.7, 0.0, 1.1]]))
@@ -56,15 +56,15 @@ def test_light_exactly_on_the_shaded_point(kind, effects):
     for i in range(len(p)):
         scene = _with(base, lights=[_light(kind, p[i]), DIRECTIONAL])
         assert reference.plan(scene).integrator == effects
-        assert np.array_equal(reference_hit_points(scene, o[i:i + 1], d[i:i + 1])[0], p[i])
+        assert np.array_equal(reference_hit_points(scene, o[i : i + 1], d[i : i + 1])[0], p[i])
         # Mitsuba's own emitter sample there: direction 0/0, weight inf or NaN
         r = reference.Renderer(scene, spp=1)
-        si = r.stage.ray_intersect(to_rays(o[i:i + 1], d[i:i + 1]))
+        si = r.stage.ray_intersect(to_rays(o[i : i + 1], d[i : i + 1]))
         emitter = [e for e in r.stage.emitters() if not e.is_environment()][0]
         ds, weight = emitter.sample_direction(si, mi.Point2f(0.5, 0.5))
         assert not np.all(np.isfinite(np.array(weight))) or not np.all(np.isfinite(np.array(ds.d)))
         # 256 samples of that one ray: Mitsuba's direct and path pick one emitter per sample
-        many = np.repeat(o[i:i + 1], 256, axis=0), np.repeat(d[i:i + 1], 256, axis=0)
+        many = np.repeat(o[i : i + 1], 256, axis=0), np.repeat(d[i : i + 1], 256, axis=0)
         got = reference_rays(scene, *many)
         assert np.all(np.isfinite(got)) and np.all(got >= 0), (effects, got)
         if effects == "lc_direct":
@@ -81,14 +81,19 @@ def test_light_approaching_the_surface_becomes_directional(kind):
     p = reference_hit_points(base, o, d).astype(np.float64)
     u = unit([0.3, 1.0, -0.2])
     color = (2.0, 1.5, 1.0)
-    directional = _with(base, lights=[{"type": "directional", "direction": list(-u),
-                                       "color": list(color)}])
+    directional = _with(base, lights=[{"type": "directional", "direction": list(-u), "color": list(color)}])
     expected = reference_rays(directional, o, d)
     assert expected.min() > 0.05
     for dist in (1e-1, 1e-3, 1e-6):
-        got = np.array([reference_rays(_with(base, lights=[_light(kind, p[i] + dist * u, color, -u)]),
-                                       o[i:i + 1], d[i:i + 1])[0] for i in range(len(p))])
-        np.testing.assert_allclose(got * dist ** 2, expected, rtol=1e-5 + 1e-8 / dist)
+        got = np.array(
+            [
+                reference_rays(
+                    _with(base, lights=[_light(kind, p[i] + dist * u, color, -u)]), o[i : i + 1], d[i : i + 1]
+                )[0]
+                for i in range(len(p))
+            ]
+        )
+        np.testing.assert_allclose(got * dist**2, expected, rtol=1e-5 + 1e-8 / dist)
 
 
 def test_light_1e20_away_delivers_nothing_and_1e19_a_finite_trace():
@@ -101,8 +106,9 @@ def test_light_1e20_away_delivers_nothing_and_1e19_a_finite_trace():
         np.testing.assert_allclose(got, local_rays(scene, PHYSICAL, o, d), atol=1e-37)
 
 
-@pytest.mark.parametrize("cutoff,beam", [(30.0, 30.0), (30.0, 30.0 - 1e-4), (0.5, 0.25),
-                                         (1e-3, 0.0), (90.0, 90.0), (90.0, 67.5)])
+@pytest.mark.parametrize(
+    "cutoff,beam", [(30.0, 30.0), (30.0, 30.0 - 1e-4), (0.5, 0.25), (1e-3, 0.0), (90.0, 90.0), (90.0, 67.5)]
+)
 def test_spot_extremes_agree_with_the_local_model(cutoff, beam):
     """beam = cutoff (Mitsuba's 1/(cutoff - beam) is inf: a hard edge), tiny and 90 degree cones.
 
@@ -110,20 +116,36 @@ def test_spot_extremes_agree_with_the_local_model(cutoff, beam):
     physical preset (smooth falloff, 1/d^2): equal but for the edge itself, where float32
     cos/acos put a point on either side.
     """
-    spot = {"type": "spot", "position": [0.0, 1.0, 0.0], "target": [0.0, 0.0, 0.0],
-            "cutoff": cutoff, "beam": beam, "color": [1.0, 1.0, 1.0]}
-    scene = _with(floor_scene([spot], ks=(0.0, 0.0, 0.0)),
-                  camera={"eye": [0.0, 3.0, 0.01], "target": [0.0, 0.0, 0.0], "fov": 40.0,
-                          "resolution": [16, 16], "spp": 1})
-    theta = np.radians(np.concatenate([np.linspace(0.0, min(cutoff + 5.0, 70.0), 400),
-                                       cutoff + np.linspace(-1e-3, 1e-3, 41)]))
-    theta = theta[theta < np.radians(70.0)]          # on the floor (tan 70 < 3)
+    spot = {
+        "type": "spot",
+        "position": [0.0, 1.0, 0.0],
+        "target": [0.0, 0.0, 0.0],
+        "cutoff": cutoff,
+        "beam": beam,
+        "color": [1.0, 1.0, 1.0],
+    }
+    scene = _with(
+        floor_scene([spot], ks=(0.0, 0.0, 0.0)),
+        camera={
+            "eye": [0.0, 3.0, 0.01],
+            "target": [0.0, 0.0, 0.0],
+            "fov": 40.0,
+            "resolution": [16, 16],
+            "spp": 1,
+        },
+    )
+    theta = np.radians(
+        np.concatenate(
+            [np.linspace(0.0, min(cutoff + 5.0, 70.0), 400), cutoff + np.linspace(-1e-3, 1e-3, 41)]
+        )
+    )
+    theta = theta[theta < np.radians(70.0)]  # on the floor (tan 70 < 3)
     points = np.stack([np.tan(theta), np.zeros_like(theta), np.zeros_like(theta)], axis=1)
     o, d = rays_to(scene, points)
     ref, local = reference_rays(scene, o, d), local_rays(scene, PHYSICAL, o, d)
     assert finite_nonnegative(ref) and finite_nonnegative(local)
     full = local_rays(_with(scene, lights=[{**spot, "cutoff": 90.0, "beam": 90.0}]), PHYSICAL, o, d)
-    f_ref, f_local = ref[:, 0] / full[:, 0], local[:, 0] / full[:, 0]      # the two falloffs
+    f_ref, f_local = ref[:, 0] / full[:, 0], local[:, 0] / full[:, 0]  # the two falloffs
     # float32 cosines near 1 are 6e-8 apart: an angle is known to ~6e-8 / sin(theta), the
     # ramp (width cutoff - beam) to that over the width; a point on the edge may fall either way
     width = np.radians(cutoff - beam)
@@ -132,15 +154,19 @@ def test_spot_extremes_agree_with_the_local_model(cutoff, beam):
     assert np.all(np.abs(f_ref - f_local)[~edge] <= np.broadcast_to(tol, theta.shape)[~edge])
     lit = ref[:, 0] > 0
     if cutoff < 1e-2:
-        assert not lit.any()                      # cos(cutoff) rounds to 1: nothing is lit
+        assert not lit.any()  # cos(cutoff) rounds to 1: nothing is lit
     else:
         assert lit[theta < np.radians(cutoff) * 0.99].all() and not lit[theta > np.radians(cutoff)].any()
 
 
 def test_finite_wrapper_changes_nothing_elsewhere():
     """emitter_sum.finite around Mitsuba's direct: the same image where nothing overflows."""
-    scene = reduced(_with(floor_scene([DIRECTIONAL, _light("point", (0.3, 1.0, 0.2))]),
-                          ambient={"color": list(AMBIENT)}), 24, 16, 2)
+    scene = reduced(
+        _with(floor_scene([DIRECTIONAL, _light("point", (0.3, 1.0, 0.2))]), ambient={"color": list(AMBIENT)}),
+        24,
+        16,
+        2,
+    )
     r = reference.Renderer(scene, spp=4)
     assert isinstance(r.integrator, emitter_sum.FiniteIntegrator)
     wrapped = r.render()
@@ -153,6 +179,7 @@ def test_finite_wrapper_changes_nothing_elsewhere():
 def test_reference_light_on_surface_scene_renders_finite_at_every_sample():
     """light_on_surface.toml through both integrators, many samples, no NaN anywhere."""
     from lightcheck import scenes
+
     scene = reduced(scenes.load(scenes.LIBRARY_DIR / "stress" / "light_on_surface.toml"), 48, 32, 4)
     for extra in ({}, {"ambient": {"color": list(AMBIENT)}}):
         image = reference.Renderer(_with(scene, **extra), spp=4).render()

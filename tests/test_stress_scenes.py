@@ -35,8 +35,9 @@ CATALOGUE = {
     "scene offset by 1e5": ["offset_scene"],
     "colour 0, 1e6, kd + ks > 1": ["colour_extremes"],
     "shadow terminator": ["terminator"],
-    "microfacet: roughness 0 and 1, metallic 0 and 1, ior 1, grazing, N.V <= 0, "
-    "lights on the surface": ["microfacet"],
+    "microfacet: roughness 0 and 1, metallic 0 and 1, ior 1, grazing, N.V <= 0, lights on the surface": [
+        "microfacet"
+    ],
 }
 
 
@@ -54,10 +55,9 @@ def test_check_accepts_every_stress_scene_and_reports_albedo_above_one(capsys):
     assert out.out.strip().endswith("OK")
     warnings = [line.split(":", 3)[3] for line in out.err.splitlines() if "warning" in line]
     assert warnings == [  # after the path, line and column
-        " materials.hot: warning: kd + ks = 2 > 1, "
-        "the surface can reflect more light than it receives",
-        " materials.hot_blinn: warning: kd + ks = 2 > 1, "
-        "the surface can reflect more light than it receives"]
+        " materials.hot: warning: kd + ks = 2 > 1, the surface can reflect more light than it receives",
+        " materials.hot_blinn: warning: kd + ks = 2 > 1, the surface can reflect more light than it receives",
+    ]
     assert out.out.splitlines()[-1] == f"{len(STRESS_SCENES)} scene file(s) OK"
 
 
@@ -85,8 +85,7 @@ def test_cli_render_gives_finite_images(tmp_path):
     path = str(scenes.LIBRARY_DIR / "stress" / "light_on_surface.toml")
     for extra in ([], ["--preset", "physical"], ["--renderer", "reference"]):
         out = tmp_path / "x.exr"
-        assert main(["render", path, "--out", str(out), "--resolution", "24x16", "--spp", "1",
-                     *extra]) == 0
+        assert main(["render", path, "--out", str(out), "--resolution", "24x16", "--spp", "1", *extra]) == 0
         image = np.array(mi.Bitmap(str(out)))
         assert finite_nonnegative(image)
 
@@ -98,8 +97,11 @@ def test_cli_render_gives_finite_images(tmp_path):
 NO_NULL_TEST = {"zero_scale", "huge_scale", "offset_scene"}
 
 
-@pytest.mark.parametrize("path", [p for p in STRESS_SCENES if p.stem not in NO_NULL_TEST],
-                         ids=[p.stem for p in STRESS_SCENES if p.stem not in NO_NULL_TEST])
+@pytest.mark.parametrize(
+    "path",
+    [p for p in STRESS_SCENES if p.stem not in NO_NULL_TEST],
+    ids=[p.stem for p in STRESS_SCENES if p.stem not in NO_NULL_TEST],
+)
 def test_null_test_on_the_stress_scenes(path):
     """physical preset, Phong shading, no shadows, no ambient: local == reference."""
     scene = scenes.load(path)

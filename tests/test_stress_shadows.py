@@ -21,8 +21,13 @@ LIGHTS = {
     "overhead": {"type": "directional", "direction": [-0.3, -1.0, -0.2], "color": [1.0, 1.0, 1.0]},
     "grazing": {"type": "directional", "direction": [-1.0, -0.02, -0.3], "color": [1.0, 1.0, 1.0]},
     "point_low": {"type": "point", "position": [0.4, 0.05, 0.3], "color": [1.0, 1.0, 1.0]},
-    "spot": {"type": "spot", "position": [0.4, 2.0, 0.0], "target": [0.4, 0.0, 0.0],
-             "cutoff": 60.0, "color": [3.0, 3.0, 3.0]},
+    "spot": {
+        "type": "spot",
+        "position": [0.4, 2.0, 0.0],
+        "target": [0.4, 0.0, 0.0],
+        "cutoff": 60.0,
+        "color": [3.0, 3.0, 3.0],
+    },
 }
 
 
@@ -31,17 +36,39 @@ def _lit_plane(offset, light, tilt, size, shadows=True):
     for key in ("position", "target"):
         if key in light:
             light[key] = [light[key][0] + offset, *light[key][1:]]
-    return scene_of({
-        "title": "plane", "camera": {"eye": [offset, 3.0, 4.0], "target": [offset, 0.0, 0.0],
-                                     "fov": 50.0, "resolution": [48, 48], "spp": 1},
-        "materials": {"m": {"kd": [0.6, 0.6, 0.6], "ks": [0.3, 0.3, 0.3], "shininess": 20.0}},
-        "objects": [{"shape": "plane", "detail": 5, "material": "m", "translate": [offset, 0.0, 0.0],
-                     "rotate": [0.3, 0.0, 1.0, tilt], "scale": [size, 1.0, size]}],
-        "lights": [light], "effects": {"shadows": shadows}})
+    return scene_of(
+        {
+            "title": "plane",
+            "camera": {
+                "eye": [offset, 3.0, 4.0],
+                "target": [offset, 0.0, 0.0],
+                "fov": 50.0,
+                "resolution": [48, 48],
+                "spp": 1,
+            },
+            "materials": {"m": {"kd": [0.6, 0.6, 0.6], "ks": [0.3, 0.3, 0.3], "shininess": 20.0}},
+            "objects": [
+                {
+                    "shape": "plane",
+                    "detail": 5,
+                    "material": "m",
+                    "translate": [offset, 0.0, 0.0],
+                    "rotate": [0.3, 0.0, 1.0, tilt],
+                    "scale": [size, 1.0, size],
+                }
+            ],
+            "lights": [light],
+            "effects": {"shadows": shadows},
+        }
+    )
 
 
-CASES = [(offset, light, tilt, size) for offset in (0.0, 1e5) for light in LIGHTS
-         for tilt, size in ((0.0, 3.0), (-12.0, 3.0), (-12.0, 1000.0))]
+CASES = [
+    (offset, light, tilt, size)
+    for offset in (0.0, 1e5)
+    for light in LIGHTS
+    for tilt, size in ((0.0, 3.0), (-12.0, 3.0), (-12.0, 1000.0))
+]
 
 
 @pytest.mark.parametrize("offset,light,tilt,size", CASES)
@@ -77,17 +104,31 @@ def test_acne_appears_without_the_offset(monkeypatch):
 
 
 def _coarse_sphere(offset, detail, direction):
-    return scene_of({
-        "title": "coarse", "camera": {"eye": [offset, 0.0, 4.0], "target": [offset, 0.0, 0.0],
-                                      "fov": 40.0, "resolution": [48, 48], "spp": 2},
-        "materials": {"m": {"kd": [0.6, 0.6, 0.6], "ks": [0.3, 0.3, 0.3], "shininess": 20.0}},
-        "objects": [{"shape": "sphere", "detail": detail, "material": "m",
-                     "translate": [offset, 0.0, 0.0]}],
-        "lights": [{"type": "directional", "direction": direction, "color": [1.0, 1.0, 1.0]}]})
+    return scene_of(
+        {
+            "title": "coarse",
+            "camera": {
+                "eye": [offset, 0.0, 4.0],
+                "target": [offset, 0.0, 0.0],
+                "fov": 40.0,
+                "resolution": [48, 48],
+                "spp": 2,
+            },
+            "materials": {"m": {"kd": [0.6, 0.6, 0.6], "ks": [0.3, 0.3, 0.3], "shininess": 20.0}},
+            "objects": [
+                {"shape": "sphere", "detail": detail, "material": "m", "translate": [offset, 0.0, 0.0]}
+            ],
+            "lights": [{"type": "directional", "direction": direction, "color": [1.0, 1.0, 1.0]}],
+        }
+    )
 
 
-TERMINATOR_CASES = [(offset, detail, direction) for offset in (0.0, 1e5) for detail in (4, 6, 8)
-                    for direction in ([1.0, 0.0, -0.3], [1.0, 0.5, -0.3], [-0.3, -1.0, -0.3])]
+TERMINATOR_CASES = [
+    (offset, detail, direction)
+    for offset in (0.0, 1e5)
+    for detail in (4, 6, 8)
+    for direction in ([1.0, 0.0, -0.3], [1.0, 0.5, -0.3], [-0.3, -1.0, -0.3])
+]
 
 
 @pytest.mark.parametrize("offset,detail,direction", TERMINATOR_CASES)
@@ -140,5 +181,5 @@ def test_shadows_only_where_truly_occluded():
     clear = big & (near > 1.1 * radius)
     umbra = big & (far < 0.8 * radius) & (off.max(axis=1) > 0.05)
     assert clear.sum() > 300 and umbra.sum() > 10
-    assert np.array_equal(on[clear], off[clear])            # nothing else is shadowed
+    assert np.array_equal(on[clear], off[clear])  # nothing else is shadowed
     assert np.all(on[umbra].max(axis=1) < off[umbra].max(axis=1))

@@ -62,23 +62,31 @@ def _geometry(scene, o, d):
         l = to_light / dist[:, None]
         n_dot_l = l @ N
         r = 2.0 * n_dot_l[:, None] * N - l
-        out.update(dist=dist, n_dot_l=n_dot_l, r_dot_v=np.sum(r * v, axis=1), color=np.asarray(
-            scene.lights[0].color, np.float64))
+        out.update(
+            dist=dist,
+            n_dot_l=n_dot_l,
+            r_dot_v=np.sum(r * v, axis=1),
+            color=np.asarray(scene.lights[0].color, np.float64),
+        )
     return out
 
 
 def _material(scene):
     m = scene.materials["m"]
-    return (np.asarray(m.kd, np.float64), np.asarray(m.ks, np.float64),
-            np.asarray(m.ka, np.float64), float(m.shininess))
+    return (
+        np.asarray(m.kd, np.float64),
+        np.asarray(m.ks, np.float64),
+        np.asarray(m.ka, np.float64),
+        float(m.shininess),
+    )
 
 
-def _ambient_rung(scene, g):       # "Ka Ia"
+def _ambient_rung(scene, g):  # "Ka Ia"
     kd, ks, ka, s = _material(scene)
     return np.broadcast_to(ka * np.asarray(scene.ambient.color), (len(g["p"]), 3))
 
 
-def _ambient_base(scene, g):       # "Ia (Kd + Ks A(s, N.V))"
+def _ambient_base(scene, g):  # "Ia (Kd + Ks A(s, N.V))"
     kd, ks, ka, s = _material(scene)
     table = albedo.table("phong", s)
     a = np.interp(g["n_dot_v"], np.linspace(0.0, 1.0, albedo.MU_SAMPLES), table)
@@ -90,22 +98,22 @@ def _diffuse(scene, g):
     return kd * np.maximum(g["n_dot_l"], 0.0)[:, None]
 
 
-def _no_attenuation_rung(scene, g):     # "E = C / d_ref^2", d_ref: the light to the camera target
+def _no_attenuation_rung(scene, g):  # "E = C / d_ref^2", d_ref: the light to the camera target
     d_ref = np.linalg.norm(np.asarray(scene.lights[0].position) - np.asarray(scene.camera.target))
     return _diffuse(scene, g) * g["color"] / d_ref**2
 
 
-def _no_attenuation_base(scene, g):     # "E = C / d^2"
+def _no_attenuation_base(scene, g):  # "E = C / d^2"
     return _diffuse(scene, g) * g["color"] / (g["dist"] ** 2)[:, None]
 
 
-def _classic_specular_rung(scene, g):   # "Ks max(R.V, 0)^s [N.L > 0]"
+def _classic_specular_rung(scene, g):  # "Ks max(R.V, 0)^s [N.L > 0]"
     kd, ks, ka, s = _material(scene)
     lobe = np.maximum(g["r_dot_v"], 0.0) ** s * (g["n_dot_l"] > 0)
     return (_diffuse(scene, g) + ks * lobe[:, None]) * g["color"] / (g["dist"] ** 2)[:, None]
 
 
-def _classic_specular_base(scene, g):   # "Ks (s+2)/2 max(R.V, 0)^s max(N.L, 0)"
+def _classic_specular_base(scene, g):  # "Ks (s+2)/2 max(R.V, 0)^s max(N.L, 0)"
     kd, ks, ka, s = _material(scene)
     lobe = (s + 2) / 2 * np.maximum(g["r_dot_v"], 0.0) ** s * np.maximum(g["n_dot_l"], 0.0)
     return (_diffuse(scene, g) + ks * lobe[:, None]) * g["color"] / (g["dist"] ** 2)[:, None]
@@ -115,14 +123,22 @@ def _classic_specular_base(scene, g):   # "Ks (s+2)/2 max(R.V, 0)^s max(N.L, 0)"
 CHECKS = {
     "ambient Ka*Ia": (
         ("Ka Ia", "Ia (Kd + Ks A(s, N.V))   (A: the lobe's directional albedo)"),
-        ("", 0.3, 0.4), (_ambient_rung, _ambient_base)),
+        ("", 0.3, 0.4),
+        (_ambient_rung, _ambient_base),
+    ),
     "no attenuation": (
         ("E = C / d_ref^2", "E = C / d^2"),
-        (POINT, 0.0, 0.0), (_no_attenuation_rung, _no_attenuation_base)),
+        (POINT, 0.0, 0.0),
+        (_no_attenuation_rung, _no_attenuation_base),
+    ),
     "classic specular": (
-        ("Ks max(R.V, 0)^s [N.L > 0]   (Blinn: Ks max(N.H, 0)^s [N.L > 0])",
-         "Ks (s+2)/2 max(R.V, 0)^s max(N.L, 0)   (Blinn: Ks (s+8)/8 max(N.H, 0)^s max(N.L, 0))"),
-        (POINT, 0.0, 0.4), (_classic_specular_rung, _classic_specular_base)),
+        (
+            "Ks max(R.V, 0)^s [N.L > 0]   (Blinn: Ks max(N.H, 0)^s [N.L > 0])",
+            "Ks (s+2)/2 max(R.V, 0)^s max(N.L, 0)   (Blinn: Ks (s+8)/8 max(N.H, 0)^s max(N.L, 0))",
+        ),
+        (POINT, 0.0, 0.4),
+        (_classic_specular_rung, _classic_specular_base),
+    ),
 }
 
 
@@ -144,17 +160,25 @@ def test_a_rungs_formula_is_what_its_config_computes(name):
     # the rung's own render again, with its sample rays: the same image to the bit
     rung_scene = ablate.phong_everywhere(scene)
     rung_scene = ablate.matched_lights(rung_scene) if switch.scale_lights else rung_scene
-    for config, image, evaluate in ((rung.config, rung.image, rung_formula),
-                                    (base.config, base.image, base_formula)):
-        samples = localmodel.Renderer(rung_scene if config is rung.config else
-                                      ablate.phong_everywhere(scene), config=config).render_samples()
+    for config, image, evaluate in (
+        (rung.config, rung.image, rung_formula),
+        (base.config, base.image, base_formula),
+    ):
+        samples = localmodel.Renderer(
+            rung_scene if config is rung.config else ablate.phong_everywhere(scene), config=config
+        ).render_samples()
         np.testing.assert_array_equal(samples.image, image)
         p, _ = ray_plane_y(samples.o, samples.d)
         inside = (np.abs(p[:, 0]) < 2.9) & (np.abs(p[:, 2]) < 2.9) & (samples.d[:, 1] < 0)
         assert inside.sum() > 100
         expected = evaluate(scene, _geometry(scene, samples.o[inside], samples.d[inside]))
-        np.testing.assert_allclose(samples.colors[inside], expected, rtol=2e-3, atol=2e-5,
-                                   err_msg=f"{name}: {'rung' if config is rung.config else 'base'}")
+        np.testing.assert_allclose(
+            samples.colors[inside],
+            expected,
+            rtol=2e-3,
+            atol=2e-5,
+            err_msg=f"{name}: {'rung' if config is rung.config else 'base'}",
+        )
     # and the two sides differ here: the check can tell the rung from its base
     assert np.abs(rung.image - base.image).max() > 1e-3
 

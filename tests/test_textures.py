@@ -52,8 +52,9 @@ def checker(path, n=4, size=64):
 
 
 def write(tmp_path, texture="tex/albedo.png", shape="plane", extra=None):
-    text = SCENE.format(shape=shape, extra=extra if extra is not None
-                        else f'base_color_texture = "{texture}"')
+    text = SCENE.format(
+        shape=shape, extra=extra if extra is not None else f'base_color_texture = "{texture}"'
+    )
     path = tmp_path / "s.toml"
     path.write_text(text)
     return path
@@ -81,8 +82,8 @@ def test_texture_orientation_first_row_at_minus_z(tmp_path):
     """v = 0 (the image's top row) lies at z = -1 on the plane (meshes.plane)."""
     (tmp_path / "tex").mkdir()
     rgb = np.zeros((8, 8, 3), np.uint8)
-    rgb[:4, :, 0] = 255   # top half red
-    rgb[4:, :, 2] = 255   # bottom half blue
+    rgb[:4, :, 0] = 255  # top half red
+    rgb[4:, :, 2] = 255  # bottom half blue
     Image.fromarray(rgb).save(tmp_path / "tex" / "albedo.png")
     scene = scenes.load(write(tmp_path))
     o = np.array([[0.0, 3.0, -0.5], [0.0, 3.0, 0.5]])
@@ -161,21 +162,24 @@ def test_mesh_file_without_texture_coordinates(tmp_path):
     line = _refused(path)
     assert "objects[0].file: tri.obj has no texture coordinates" in line
     # with vt lines it loads, and renders (Mitsuba flips an .obj's v: docs/scene-format.md)
-    (tmp_path / "tri.obj").write_text("v 0 0 0\nv 1 0 0\nv 0 0 -1\nvt 0 0\nvt 1 0\nvt 0 1\n"
-                                      "f 1/1 2/2 3/3\n")
+    (tmp_path / "tri.obj").write_text("v 0 0 0\nv 1 0 0\nv 0 0 -1\nvt 0 0\nvt 1 0\nvt 0 1\nf 1/1 2/2 3/3\n")
     assert localmodel.Renderer(scenes.load(path)).render().max() > 0
 
 
 def test_cli_one_line_exit_2(tmp_path):
     path = write(tmp_path)
-    proc = subprocess.run([sys.executable, "-m", "lightcheck", "render", str(path), "--out",
-                           str(tmp_path / "x.png")], capture_output=True, text=True)
+    proc = subprocess.run(
+        [sys.executable, "-m", "lightcheck", "render", str(path), "--out", str(tmp_path / "x.png")],
+        capture_output=True,
+        text=True,
+    )
     assert proc.returncode == 2, proc.stderr
     assert len(proc.stderr.strip().splitlines()) == 1
     assert "base_color_texture" in proc.stderr and not (tmp_path / "x.png").exists()
 
 
 # --- glTF assets with a baseColorTexture (scenes/importers.py) ----------------------------------
+
 
 def _png_bytes(tmp_path) -> bytes:
     checker(tmp_path / "c.png", n=4, size=32)
@@ -205,19 +209,31 @@ def _textured_quad(tmp_path, how: str):
         image = {"uri": "albedo.png"}
     doc.json["images"] = [image]
     doc.json["textures"] = [{"source": 0}]
-    doc.json["materials"] = [{"name": "board", "pbrMetallicRoughness": {
-        "baseColorFactor": [0.9, 0.8, 0.7, 1], "metallicFactor": 0.0, "roughnessFactor": 0.5,
-        "baseColorTexture": {"index": 0}}}]
+    doc.json["materials"] = [
+        {
+            "name": "board",
+            "pbrMetallicRoughness": {
+                "baseColorFactor": [0.9, 0.8, 0.7, 1],
+                "metallicFactor": 0.0,
+                "roughnessFactor": 0.5,
+                "baseColorTexture": {"index": 0},
+            },
+        }
+    ]
     doc.mesh(attrs, indices=ia, material=0)
     doc.node(mesh=0)
-    doc.json["extensions"] = {"KHR_lights_punctual": {"lights": [
-        {"type": "point", "intensity": 8.0}, {"type": "directional", "intensity": 1.0}]}}
+    doc.json["extensions"] = {
+        "KHR_lights_punctual": {
+            "lights": [{"type": "point", "intensity": 8.0}, {"type": "directional", "intensity": 1.0}]
+        }
+    }
     doc.node(translation=[0.4, 0.6, 2.5], extensions={"KHR_lights_punctual": {"light": 0}})
     doc.node(extensions={"KHR_lights_punctual": {"light": 1}})
     doc.json["cameras"] = [{"type": "perspective", "perspective": {"yfov": 0.9, "znear": 0.01}}]
     doc.node(camera=0, translation=[0.0, 0.0, 2.6])
-    return doc.save(tmp_path / ("quad.glb" if how == "view" else "quad.gltf"),
-                    "glb" if how == "view" else "data")
+    return doc.save(
+        tmp_path / ("quad.glb" if how == "view" else "quad.gltf"), "glb" if how == "view" else "data"
+    )
 
 
 @pytest.mark.parametrize("how", ["view", "data", "file"])
@@ -227,9 +243,15 @@ def test_imported_texture_null_test_under_delta_lights(tmp_path, how):
     path = _textured_quad(tmp_path, how)
     imp = importers.import_asset(path)
     assert not any("Texture" in u for u in imp.unsupported), imp.unsupported
-    scene = scenes.with_overrides(scenes.load(path), {
-        "local.preset": "physical", "effects.shadows": False, "camera.resolution": [48, 48],
-        "camera.spp": 1})
+    scene = scenes.with_overrides(
+        scenes.load(path),
+        {
+            "local.preset": "physical",
+            "effects.shadows": False,
+            "camera.resolution": [48, 48],
+            "camera.spp": 1,
+        },
+    )
     (material,) = scene.materials.values()
     assert material.base_color_texture is not None
     local = localmodel.Renderer(scene).render()
@@ -262,8 +284,11 @@ def test_glsl_refuses_a_textured_scene_in_one_line(tmp_path):
     (tmp_path / "tex").mkdir()
     checker(tmp_path / "tex" / "albedo.png")
     scene = scenes.load(write(tmp_path))
-    with pytest.raises(SceneError, match=r"materials.checker.base_color_texture: the GLSL renderer "
-                                         r"does not sample textures yet"):
+    with pytest.raises(
+        SceneError,
+        match=r"materials.checker.base_color_texture: the GLSL renderer "
+        r"does not sample textures yet",
+    ):
         glsl.Renderer(scene)
 
 
@@ -279,8 +304,9 @@ def test_flat_and_gouraud_modulate_per_pixel(tmp_path, shading):
     checker(tmp_path / "tex" / "albedo.png", n=2, size=16)
     scene = scenes.load(write(tmp_path))
     textured = localmodel.Renderer(scene, config=physical(shading=shading)).render()
-    plain = localmodel.Renderer(scenes.load(write(tmp_path, extra="")),
-                                config=physical(shading=shading)).render()
+    plain = localmodel.Renderer(
+        scenes.load(write(tmp_path, extra="")), config=physical(shading=shading)
+    ).render()
     lit = plain[8:40, 8:40] > 1e-3
     ratio = textured[8:40, 8:40][lit] / plain[8:40, 8:40][lit]
     bright, dark = textures.linear(tmp_path / "tex" / "albedo.png")[[0, 0], [0, 8], 0]

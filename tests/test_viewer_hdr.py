@@ -27,7 +27,7 @@ def test_the_round_trip_is_float16_exactly():
     assert back.shape == img.shape and back.dtype == np.float32
     assert np.array_equal(back, img.astype(np.float16).astype(np.float32))
     normal = img > 6.2e-5  # float16's normal range: relative error at most 2^-11
-    assert np.max(np.abs(back[normal] - img[normal]) / img[normal]) <= 2.0 ** -11
+    assert np.max(np.abs(back[normal] - img[normal]) / img[normal]) <= 2.0**-11
 
 
 def test_the_png_layout_high_bytes_on_top_no_alpha_no_colour_chunk():
@@ -59,8 +59,9 @@ def test_the_script_hands_the_png_to_the_page(tmp_path):
     m = re.fullmatch(r'lcHdr\(("[^"]*"), (\d+), (\d+), "([A-Za-z0-9+/=]+)"\);\n', text)
     assert m, text[:120]
     assert json.loads(m.group(1)) == rel and (int(m.group(2)), int(m.group(3))) == (7, 6)
-    assert np.array_equal(hdr.decode_png(base64.b64decode(m.group(4))),
-                          img.astype(np.float16).astype(np.float32))
+    assert np.array_equal(
+        hdr.decode_png(base64.b64decode(m.group(4))), img.astype(np.float16).astype(np.float32)
+    )
 
 
 @pytest.mark.parametrize("shape", [(1, 1, 3), (3, 2, 4)])

@@ -43,8 +43,9 @@ def test_every_viewer_and_thumbnail_points_at_linear_pixels_beside_the_page(buil
     parsed.feed(page)
     report = json.loads((built["out"] / "report.json").read_text(encoding="utf-8"))
     assert len(parsed.viewers) == len(report["scenes"]) == 2
-    rungs = sum(len(s["ablation"]["rungs"]) + len(s["ablation"]["mistakes"]["rungs"])
-                for s in report["scenes"])  # both ladders
+    rungs = sum(
+        len(s["ablation"]["rungs"]) + len(s["ablation"]["mistakes"]["rungs"]) for s in report["scenes"]
+    )  # both ladders
     assert len(parsed.thumbs) == rungs + len(report["scenes"])  # every rung, and each scene's own
     keys = [v["data-hdr-a"] for v in parsed.viewers] + [v["data-hdr-b"] for v in parsed.viewers]
     keys += [t["data-hdr"] for t in parsed.thumbs]
@@ -64,7 +65,7 @@ def test_every_viewer_and_thumbnail_points_at_linear_pixels_beside_the_page(buil
 
 
 def test_the_header_fits_the_scenes_given(page):
-    lede = page[page.index('class="lede"'):page.index("</p>", page.index('class="lede"'))]
+    lede = page[page.index('class="lede"') : page.index("</p>", page.index('class="lede"'))]
     assert "Each of the 2 scene files given" in lede
     assert "of the library" not in lede
 
@@ -72,7 +73,7 @@ def test_the_header_fits_the_scenes_given(page):
 def test_each_figure_has_its_plain_words_next_to_its_settings(page):
     from lightcheck.metrics import PIPELINE
 
-    section = page[page.index('id="pipeline"'):page.index('id="approximations"')]
+    section = page[page.index('id="pipeline"') : page.index('id="approximations"')]
     articles = re.findall(r'<article class="meaning">(.*?)</article>', section, re.S)
     assert any("Covered pixels" in a for a in articles)  # where the figures are taken
     meanings = [a for a in articles if "Covered pixels" not in a]
@@ -94,13 +95,26 @@ def test_chart_titles_are_never_cut(tmp_path, monkeypatch):
     def spy(fig, text, fontsize):
         fit(fig, text, fontsize)
         figures.append(fig)
+
     monkeypatch.setattr(charts, "fit_title", spy)
-    rows = [{"name": n, "ssim_cost": c, "flip_cost": c} for n, c in
-            (("physical", 0.0), ("gouraud shading", 0.01), ("classic", 0.05))]
+    rows = [
+        {"name": n, "ssim_cost": c, "flip_cost": c}
+        for n, c in (("physical", 0.0), ("gouraud shading", 0.01), ("classic", 0.05))
+    ]
     long = "Phong and Blinn-Phong highlights on six spheres of rising shininess"
-    charts.ablation_chart(rows, tmp_path / "a.png", f"{long}: cost of each approximation vs the physical preset")
-    entries = [{"name": "gouraud shading", "scenes_measured": 1, "mean_flip_cost": 0.01, "max_flip_cost": 0.02,
-                "mean_ssim_cost": 0.01, "max_ssim_cost": 0.02}]
+    charts.ablation_chart(
+        rows, tmp_path / "a.png", f"{long}: cost of each approximation vs the physical preset"
+    )
+    entries = [
+        {
+            "name": "gouraud shading",
+            "scenes_measured": 1,
+            "mean_flip_cost": 0.01,
+            "max_flip_cost": 0.02,
+            "mean_ssim_cost": 0.01,
+            "max_ssim_cost": 0.02,
+        }
+    ]
     charts.library_chart(entries, tmp_path / "b.png")
     assert len(figures) == 2 and (tmp_path / "a.png").is_file()
     from matplotlib.backends.backend_agg import FigureCanvasAgg

@@ -38,7 +38,23 @@ from .switches import APPROXIMATIONS, MISTAKES, SWITCHES, Context, Kind, Switch
 from .tables import table_lines
 from .variants import matched_lights, phong_everywhere, reference_distance
 
-__all__ = ["APPROXIMATIONS", "MISTAKES", "SWITCHES", "Context", "Kind", "Ladder", "Part", "Rung",
-           "Switch", "ladder", "leftover_parts", "matched_lights", "mistakes_ladder",
-           "phong_everywhere", "reference_distance", "remembering", "scene_ladder",
-           "table_lines"]
+__all__ = [
+    "APPROXIMATIONS",
+    "MISTAKES",
+    "SWITCHES",
+    "Context",
+    "Kind",
+    "Ladder",
+    "Part",
+    "Rung",
+    "Switch",
+    "ladder",
+    "leftover_parts",
+    "matched_lights",
+    "mistakes_ladder",
+    "phong_everywhere",
+    "reference_distance",
+    "remembering",
+    "scene_ladder",
+    "table_lines",
+]

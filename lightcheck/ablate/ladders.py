@@ -28,12 +28,19 @@ class Rung:
     image: np.ndarray = field(repr=False, compare=False)
     what: str = ""
     drops: str = ""
-    kind: str = "switch"   # "baseline" | "switch" | "extension" | "total"
+    kind: str = "switch"  # "baseline" | "switch" | "extension" | "total"
     switch: Switch | None = field(default=None, repr=False, compare=False)
 
     def as_dict(self, baseline: "Rung | None" = None) -> dict:
-        d = {"name": self.name, "what": self.what, "drops": self.drops, "kind": self.kind,
-             **self.metrics.as_dict(), "warm_ms": self.warm_ms, "cold_ms": self.cold_ms}
+        d = {
+            "name": self.name,
+            "what": self.what,
+            "drops": self.drops,
+            "kind": self.kind,
+            **self.metrics.as_dict(),
+            "warm_ms": self.warm_ms,
+            "cold_ms": self.cold_ms,
+        }
         if self.switch is not None:
             d["switch"] = self.switch.as_dict()
         if baseline is not None:  # on the headline figures: over the covered pixels
@@ -64,9 +71,12 @@ class Ladder:
         return self.rungs[0]
 
     def as_dict(self) -> dict:
-        d = {"scene": self.scene.title, "base": self.base,
-             "rungs": [r.as_dict(self.baseline) for r in self.rungs],
-             "left_out": [{"name": n, "reason": why} for n, why in self.left_out]}
+        d = {
+            "scene": self.scene.title,
+            "base": self.base,
+            "rungs": [r.as_dict(self.baseline) for r in self.rungs],
+            "left_out": [{"name": n, "reason": why} for n, why in self.left_out],
+        }
         if self.d_ref:
             d["d_ref"] = self.d_ref
         if self.mistakes is not None:
@@ -76,8 +86,9 @@ class Ladder:
         return d
 
 
-def _rung(scene, renders, config, ref, name, what="", drops="", hdr_flip=True,
-          kind="switch", switch=None) -> Rung:
+def _rung(
+    scene, renders, config, ref, name, what="", drops="", hdr_flip=True, kind="switch", switch=None
+) -> Rung:
     """One rung; ``renders`` (:class:`LocalRenders`) renders each distinct (scene, config) once."""
     image, timing, m = renders.measure(scene, config, ref, hdr_flip)
     return Rung(name, config, m, timing.warm_ms, timing.cold_ms, image, what, drops, kind, switch)
@@ -92,17 +103,37 @@ def _climb(scene, renders, base_config, base_rung, switches, ref, hdr_flip, prog
             left_out.append((switch.name, why))
             continue
         s = matched_lights(scene) if switch.scale_lights else scene
-        rungs.append(_rung(s, renders, replace(base_config, **switch.changes), ref, switch.name,
-                           switch.what, switch.drops, hdr_flip, "switch", switch))
+        rungs.append(
+            _rung(
+                s,
+                renders,
+                replace(base_config, **switch.changes),
+                ref,
+                switch.name,
+                switch.what,
+                switch.drops,
+                hdr_flip,
+                "switch",
+                switch,
+            )
+        )
         if progress:
             progress()
     return rungs, left_out
 
 
-def ladder(scene, ref: np.ndarray, repeats: int = 3, progress=None,
-           hdr_flip: bool = True, mistakes: bool = True, leftover: bool = True,
-           renders: LocalRenders | None = None, remember=None,
-           noise: dict | None = None) -> Ladder:
+def ladder(
+    scene,
+    ref: np.ndarray,
+    repeats: int = 3,
+    progress=None,
+    hdr_flip: bool = True,
+    mistakes: bool = True,
+    leftover: bool = True,
+    renders: LocalRenders | None = None,
+    remember=None,
+    noise: dict | None = None,
+) -> Ladder:
     """Measure both ladders for ``scene`` against reference image ``ref``.
 
     ``progress``: called after each switch's rung. ``hdr_flip=False`` leaves
@@ -119,26 +150,58 @@ def ladder(scene, ref: np.ndarray, repeats: int = 3, progress=None,
     renders = renders if renders is not None else LocalRenders(repeats)
     physical = PRESETS["physical"]
     phong = phong_everywhere(scene)
-    first = _rung(phong, renders, physical, ref, "physical",
-                  "the physical preset, Phong shading on every object",
-                  "nothing the reference has but shadows, light size, ambient occlusion and "
-                  "indirect light", hdr_flip, "baseline")
+    first = _rung(
+        phong,
+        renders,
+        physical,
+        ref,
+        "physical",
+        "the physical preset, Phong shading on every object",
+        "nothing the reference has but shadows, light size, ambient occlusion and indirect light",
+        hdr_flip,
+        "baseline",
+    )
     rungs, left_out = _climb(phong, renders, physical, first, APPROXIMATIONS, ref, hdr_flip, progress)
     rungs = [first] + rungs
     if scene.effects.shadows:
-        rungs.append(_rung(phong, renders, replace(physical, shadows=True), ref, "+ shadow rays",
-                           "physical, plus local shadow rays (an extension)",
-                           "light size, ambient occlusion and indirect light only", hdr_flip,
-                           "extension"))
-    rungs.append(_rung(scene, renders, PRESETS["classic"], ref, "classic",
-                       "the classic preset: every approximation at once", "everything above",
-                       hdr_flip, "total"))
+        rungs.append(
+            _rung(
+                phong,
+                renders,
+                replace(physical, shadows=True),
+                ref,
+                "+ shadow rays",
+                "physical, plus local shadow rays (an extension)",
+                "light size, ambient occlusion and indirect light only",
+                hdr_flip,
+                "extension",
+            )
+        )
+    rungs.append(
+        _rung(
+            scene,
+            renders,
+            PRESETS["classic"],
+            ref,
+            "classic",
+            "the classic preset: every approximation at once",
+            "everything above",
+            hdr_flip,
+            "total",
+        )
+    )
     # the mistakes change what a viewer sees, not light above white: display figures only
-    mistake_ladder = mistakes_ladder(scene, ref, repeats, progress, False, renders) \
-        if mistakes else None
-    d_ref = [{"light": i, "type": light.type, "d_ref": reference_distance(scene, light),
-              "to": "target" if light.type == "spot" else "camera target"}
-             for i, light in enumerate(scene.lights) if light.type != "directional"]
+    mistake_ladder = mistakes_ladder(scene, ref, repeats, progress, False, renders) if mistakes else None
+    d_ref = [
+        {
+            "light": i,
+            "type": light.type,
+            "d_ref": reference_distance(scene, light),
+            "to": "target" if light.type == "spot" else "camera target",
+        }
+        for i, light in enumerate(scene.lights)
+        if light.type != "directional"
+    ]
     parts = leftover_parts(scene, ref, physical, remember, noise) if leftover else []
     return Ladder(scene, rungs, left_out, "physical", mistake_ladder, parts, d_ref)
 
@@ -162,11 +225,20 @@ def remembering(reference_key: str | None, use_cache: bool):
             value = compute()
             diskcache.store_json(path, value, "the ladder's figure cache")
         return value
+
     return remember
 
 
-def scene_ladder(scene, ref: np.ndarray, meta: dict, *, repeats: int = 3, use_cache: bool = True,
-                 progress=None, renders: LocalRenders | None = None) -> Ladder:
+def scene_ladder(
+    scene,
+    ref: np.ndarray,
+    meta: dict,
+    *,
+    repeats: int = 3,
+    use_cache: bool = True,
+    progress=None,
+    renders: LocalRenders | None = None,
+) -> Ladder:
     """The one way a scene's ladders are measured: :func:`lightcheck.ablate` (the API),
     ``lightcheck ablate`` and the report all call this, so they give the same figures.
 
@@ -175,12 +247,26 @@ def scene_ladder(scene, ref: np.ndarray, meta: dict, *, repeats: int = 3, use_ca
     leftover's noise floor) and its cache ``key`` (the leftover's figures are remembered
     under it unless ``use_cache`` is false) are passed on. HDR-FLIP on every rung.
     """
-    return ladder(scene, ref, repeats=repeats, progress=progress, hdr_flip=True, renders=renders,
-                  remember=remembering(meta.get("key"), use_cache), noise=meta.get("noise"))
+    return ladder(
+        scene,
+        ref,
+        repeats=repeats,
+        progress=progress,
+        hdr_flip=True,
+        renders=renders,
+        remember=remembering(meta.get("key"), use_cache),
+        noise=meta.get("noise"),
+    )
 
 
-def mistakes_ladder(scene, ref: np.ndarray, repeats: int = 3, progress=None,
-                    hdr_flip: bool = True, renders: LocalRenders | None = None) -> Ladder:
+def mistakes_ladder(
+    scene,
+    ref: np.ndarray,
+    repeats: int = 3,
+    progress=None,
+    hdr_flip: bool = True,
+    renders: LocalRenders | None = None,
+) -> Ladder:
     """The mistakes, each alone on top of ``classic``, then ``naive`` (all of them).
 
     The base is ``classic`` with the scene's own pipeline: the ``[local] shading`` the
@@ -190,12 +276,30 @@ def mistakes_ladder(scene, ref: np.ndarray, repeats: int = 3, progress=None,
     renders = renders if renders is not None else LocalRenders(repeats)
     own = {"shading": scene.local.shading} if scene.local.shading else {}
     classic = replace(PRESETS["classic"], **own)
-    base = _rung(scene, renders, classic, ref, "classic",
-                 "the classic preset" + (f" with the scene's {own['shading']} shading" if own else ""),
-                 "the lecture as taught, done right", hdr_flip, "baseline")
+    base = _rung(
+        scene,
+        renders,
+        classic,
+        ref,
+        "classic",
+        "the classic preset" + (f" with the scene's {own['shading']} shading" if own else ""),
+        "the lecture as taught, done right",
+        hdr_flip,
+        "baseline",
+    )
     rungs, left = _climb(scene, renders, classic, base, MISTAKES, ref, hdr_flip, progress)
     rungs = [base] + rungs
-    rungs.append(_rung(scene, renders, replace(PRESETS["naive"], **own), ref, "naive",
-                       "the naive preset: classic with every mistake", "everything above",
-                       hdr_flip, "total"))
+    rungs.append(
+        _rung(
+            scene,
+            renders,
+            replace(PRESETS["naive"], **own),
+            ref,
+            "naive",
+            "the naive preset: classic with every mistake",
+            "everything above",
+            hdr_flip,
+            "total",
+        )
+    )
     return Ladder(scene, rungs, left, base="classic")

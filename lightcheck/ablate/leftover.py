@@ -17,15 +17,21 @@ from .variants import phong_everywhere
 @dataclass(frozen=True)
 class Part:
     """One separable part of what no switch removes: the error between two images."""
+
     name: str
     what: str
     how: str
-    ssim_error: float   # 1 - SSIM between the two images
-    flip: float         # mean FLIP between them
+    ssim_error: float  # 1 - SSIM between the two images
+    flip: float  # mean FLIP between them
 
     def as_dict(self) -> dict:
-        return {"name": self.name, "what": self.what, "how": self.how,
-                "ssim_error": self.ssim_error, "flip": self.flip}
+        return {
+            "name": self.name,
+            "what": self.what,
+            "how": self.how,
+            "ssim_error": self.ssim_error,
+            "flip": self.flip,
+        }
 
 
 def _error_against(other):
@@ -64,8 +70,9 @@ def leftover_parts(scene, ref, physical, remember=None, noise: dict | None = Non
     keyed by the reference) may return them instead of rendering again."""
     has_area = any(light.type == "area" for light in scene.lights)
     has_ambient = scene.has_ambient
-    occluders = has_ambient and (len(scene.objects) > 1 or any(
-        o.shape not in ("sphere", "cube", "plane") for o in scene.objects))
+    occluders = has_ambient and (
+        len(scene.objects) > 1 or any(o.shape not in ("sphere", "cube", "plane") for o in scene.objects)
+    )
     p = plan(scene)
     monte_carlo = not p.delta_only or p.integrator == "path"
     present = [has_area, occluders, scene.effects.indirect, monte_carlo]
@@ -75,45 +82,87 @@ def leftover_parts(scene, ref, physical, remember=None, noise: dict | None = Non
     mask = stage_module.covered_mask(scene)
     direct = direct_ref = None
     if scene.effects.indirect:
-        direct = scene.model_copy(update={"effects": scene.effects.model_copy(
-            update={"indirect": False})})
-        direct_ref = reference.render_cached(direct, local_error=_error_against(ref),
-                                             budget=_part_budget(direct, noise))[0]
+        direct = scene.model_copy(update={"effects": scene.effects.model_copy(update={"indirect": False})})
+        direct_ref = reference.render_cached(
+            direct, local_error=_error_against(ref), budget=_part_budget(direct, noise)
+        )[0]
     if has_area:
         # with indirect light the size is measured on the direct light (the indirect part is
         # measured apart): a chain path(area) -> direct(area) -> direct(points), one effect a step
         sized, sized_ref = (direct, direct_ref) if direct is not None else (scene, ref)
-        points = sized.model_copy(update={"lights": [
-            light if light.type != "area" else _point_of(light) for light in sized.lights]})
-        img = reference.render_cached(points, local_error=_error_against(sized_ref),
-                                      budget=_part_budget(points, noise))[0]
-        against = ("the direct-light reference (the indirect part is measured apart)"
-                   if direct is not None else "the reference")
-        parts.append(_part("light size", "penumbrae and highlights broadened by area lights",
-                           "reference with each area light replaced by a point of the same "
-                           f"intensity, against {against}", img, sized_ref, mask))
+        points = sized.model_copy(
+            update={"lights": [light if light.type != "area" else _point_of(light) for light in sized.lights]}
+        )
+        img = reference.render_cached(
+            points, local_error=_error_against(sized_ref), budget=_part_budget(points, noise)
+        )[0]
+        against = (
+            "the direct-light reference (the indirect part is measured apart)"
+            if direct is not None
+            else "the reference"
+        )
+        parts.append(
+            _part(
+                "light size",
+                "penumbrae and highlights broadened by area lights",
+                "reference with each area light replaced by a point of the same "
+                f"intensity, against {against}",
+                img,
+                sized_ref,
+                mask,
+            )
+        )
     if occluders:
         ambient_only = scene.model_copy(update={"lights": []})
         local = localmodel.Renderer(phong_everywhere(ambient_only), config=physical).render()
-        img = reference.render_cached(ambient_only, local_error=_error_against(local),
-                                      budget=_part_budget(ambient_only, noise))[0]
-        parts.append(_part("ambient occlusion", "the environment hidden by the scene itself",
-                           "local model's unoccluded ambient against the reference's "
-                           "ambient-only render", local, img, mask))
+        img = reference.render_cached(
+            ambient_only, local_error=_error_against(local), budget=_part_budget(ambient_only, noise)
+        )[0]
+        parts.append(
+            _part(
+                "ambient occlusion",
+                "the environment hidden by the scene itself",
+                "local model's unoccluded ambient against the reference's ambient-only render",
+                local,
+                img,
+                mask,
+            )
+        )
     if direct is not None:
-        parts.append(_part("indirect light", "light bounced between surfaces",
-                           "reference with direct light only against the path-traced reference",
-                           direct_ref, ref, mask))
+        parts.append(
+            _part(
+                "indirect light",
+                "light bounced between surfaces",
+                "reference with direct light only against the path-traced reference",
+                direct_ref,
+                ref,
+                mask,
+            )
+        )
     if monte_carlo and noise and noise.get("flip") is not None:
-        parts.append(Part("noise floor", "the reference's own Monte Carlo noise",
-                          f"the reference's two independent halves ({int(noise['spp']) // 2} spp "
-                          "each) against each other", float(noise["ssim_error"]),
-                          float(noise["flip"])))
+        parts.append(
+            Part(
+                "noise floor",
+                "the reference's own Monte Carlo noise",
+                f"the reference's two independent halves ({int(noise['spp']) // 2} spp "
+                "each) against each other",
+                float(noise["ssim_error"]),
+                float(noise["flip"]),
+            )
+        )
     elif monte_carlo:
+
         def noise_floor() -> dict:
             img = reference.Renderer(scene).render(seed=1)
-            return _part("noise floor", "the reference's own Monte Carlo noise",
-                         "two references with independent seeds", img, ref, mask).as_dict()
+            return _part(
+                "noise floor",
+                "the reference's own Monte Carlo noise",
+                "two references with independent seeds",
+                img,
+                ref,
+                mask,
+            ).as_dict()
+
         try:
             parts.append(Part(**(remember("noise floor", noise_floor) if remember else noise_floor())))
         except TypeError:  # a damaged cache entry: measure again

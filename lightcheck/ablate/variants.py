@@ -26,5 +26,6 @@ def matched_lights(scene):
 
 def phong_everywhere(scene):
     """The scene with every object's own ``shading`` removed (the config's applies)."""
-    return scene.model_copy(update={"objects": [o.model_copy(update={"shading": None})
-                                                for o in scene.objects]})
+    return scene.model_copy(
+        update={"objects": [o.model_copy(update={"shading": None}) for o in scene.objects]}
+    )

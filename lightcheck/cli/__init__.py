@@ -37,8 +37,10 @@ class _Parser(argparse.ArgumentParser):
     """argparse, but a bad option is one line (values escaped and cut, docs/limits.md), exit 2."""
 
     def error(self, message):
-        print(f"lightcheck: {scenes.shorten(' '.join(message.split()), 240)} "
-              f"(see {self.prog} --help)", file=sys.stderr)
+        print(
+            f"lightcheck: {scenes.shorten(' '.join(message.split()), 240)} (see {self.prog} --help)",
+            file=sys.stderr,
+        )
         raise SystemExit(EXIT_INPUT)
 
 
@@ -46,18 +48,29 @@ def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(
         prog="lightcheck",
         description="What the classic local lighting model costs, measured against Mitsuba 3.",
-        epilog=docs_epilog(), formatter_class=argparse.RawDescriptionHelpFormatter)
+        epilog=docs_epilog(),
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
     parser.add_argument("--version", action="version", version=version_text())
     add_variant_option(parser, default=None)
-    parser.add_argument("--allow-large", action="store_true",
-                        help="lift the size limits on pixels, samples, triangles, lights and mesh "
-                             "files (docs/limits.md; or set LIGHTCHECK_ALLOW_LARGE=1)")
-    parser.add_argument("--allow-outside", action="store_true",
-                        help="let a scene file name mesh and shader files (and a shader #include) "
-                             "outside its own folder (docs/limits.md; or set LIGHTCHECK_ALLOW_OUTSIDE=1)")
-    parser.add_argument("--strict", action="store_true",
-                        help="refuse (exit 2) an asset (.gltf, .glb, .obj) with anything lightcheck "
-                             "would ignore, instead of listing it on stderr (docs/import.md)")
+    parser.add_argument(
+        "--allow-large",
+        action="store_true",
+        help="lift the size limits on pixels, samples, triangles, lights and mesh "
+        "files (docs/limits.md; or set LIGHTCHECK_ALLOW_LARGE=1)",
+    )
+    parser.add_argument(
+        "--allow-outside",
+        action="store_true",
+        help="let a scene file name mesh and shader files (and a shader #include) "
+        "outside its own folder (docs/limits.md; or set LIGHTCHECK_ALLOW_OUTSIDE=1)",
+    )
+    parser.add_argument(
+        "--strict",
+        action="store_true",
+        help="refuse (exit 2) an asset (.gltf, .glb, .obj) with anything lightcheck "
+        "would ignore, instead of listing it on stderr (docs/import.md)",
+    )
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
     for command in COMMANDS:
         p = command.register(sub)
@@ -71,9 +84,11 @@ def main(argv: list[str] | None = None) -> int:
     with interrupts.handled():  # Ctrl-C / SIGTERM: clean up, one line, exit 130 / 143
         parser = build_parser()
         args = parser.parse_args(argv)
-        with scenes.limits.allowing(args.allow_large), \
-                scenes.limits.allowing_outside(args.allow_outside), \
-                scenes.importers.strictly(args.strict):
+        with (
+            scenes.limits.allowing(args.allow_large),
+            scenes.limits.allowing_outside(args.allow_outside),
+            scenes.importers.strictly(args.strict),
+        ):
             return _run(args)
 
 

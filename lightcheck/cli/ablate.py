@@ -27,8 +27,9 @@ def table_lines(lad) -> list[str]:
             lines.append(r.name)
             for label, text in (("what", r.what), ("drops", r.drops)):
                 if text:
-                    lines += textwrap.wrap(f"{label}: {text}", width=96, initial_indent="    ",
-                                           subsequent_indent="      ")
+                    lines += textwrap.wrap(
+                        f"{label}: {text}", width=96, initial_indent="    ", subsequent_indent="      "
+                    )
     return lines
 
 
@@ -40,13 +41,17 @@ def rung_file(index: int, name: str) -> str:
 def write_rungs(out: Path, lad, ref) -> list[Path]:
     """Each rung's render under ``out`` (``NN-<rung>.exr`` linear, ``.png`` sRGB; the mistakes'
     ladder as ``mistakes-NN-<rung>``), and the reference; returns the files."""
-    written = [storage.write_image(out / "reference.exr", ref),
-               storage.write_image(out / "reference.png", ref)]
+    written = [
+        storage.write_image(out / "reference.exr", ref),
+        storage.write_image(out / "reference.png", ref),
+    ]
     for prefix, part in (("", lad), ("mistakes-", lad.mistakes)):
         for i, rung in enumerate(part.rungs if part is not None else []):
             stem = prefix + rung_file(i, rung.name)
-            written += [storage.write_image(out / f"{stem}.exr", rung.image),
-                        storage.write_image(out / f"{stem}.png", rung.image)]
+            written += [
+                storage.write_image(out / f"{stem}.exr", rung.image),
+                storage.write_image(out / f"{stem}.png", rung.image),
+            ]
     return written
 
 
@@ -59,8 +64,14 @@ def run(args) -> int:
         ref, meta = scene_reference(scene, args.spp, use_cache=not args.no_cache)
         bar.update(1)
         bar.set_postfix_str("rungs")
-        result = scene_ladder(scene, ref, meta, repeats=args.repeats, use_cache=not args.no_cache,
-                              progress=lambda: bar.update(1))
+        result = scene_ladder(
+            scene,
+            ref,
+            meta,
+            repeats=args.repeats,
+            use_cache=not args.no_cache,
+            progress=lambda: bar.update(1),
+        )
     written = []
     if args.out:
         with storage.output_set(args.out) as out:  # all of them, or none (a full disk)
@@ -80,10 +91,14 @@ def register(sub):
     add_scene_argument(p)
     add_scene_options(p)
     p.add_argument("--json", action="store_true", help="print one JSON object (and no progress)")
-    p.add_argument("--out", help="write each rung's render (NN-<rung>.exr, .png) and the "
-                                 "reference into this folder")
+    p.add_argument(
+        "--out", help="write each rung's render (NN-<rung>.exr, .png) and the reference into this folder"
+    )
     p.add_argument("--repeats", type=int, default=3, help="warm runs per rung (median)")
-    p.add_argument("--no-cache", action="store_true",
-                   help="render the reference and the leftover's figures even if cached")
+    p.add_argument(
+        "--no-cache",
+        action="store_true",
+        help="render the reference and the leftover's figures even if cached",
+    )
     p.set_defaults(func=run, renderer="reference")
     return p

@@ -54,9 +54,14 @@ def info() -> dict:
         size, files = _size(root / name) if (root / name).is_dir() else (0, 0)
         folders[name] = {"bytes": size, "files": files, "holds": what}
     chosen = f"${cachedir.ENV}" if os.environ.get(cachedir.ENV) else "the platform's user cache"
-    return {"root": str(root.absolute()), "chosen_by": chosen, "exists": root.is_dir(),
-            "bytes": sum(f["bytes"] for f in folders.values()),
-            "files": sum(f["files"] for f in folders.values()), "folders": folders}
+    return {
+        "root": str(root.absolute()),
+        "chosen_by": chosen,
+        "exists": root.is_dir(),
+        "bytes": sum(f["bytes"] for f in folders.values()),
+        "files": sum(f["files"] for f in folders.values()),
+        "folders": folders,
+    }
 
 
 def run(args) -> int:
@@ -78,14 +83,15 @@ def run(args) -> int:
     print(f"cache      {data['root']} ({data['chosen_by']})")
     for name, f in data["folders"].items():
         print(f"  {name + '/':11}{_human(f['bytes']):>9}  {f['files']:6d} files  {f['holds']}")
-    print(f"  {'total':11}{_human(data['bytes']):>9}  {data['files']:6d} files; "
-          "safe to delete at any time (`lightcheck cache clear`): all of it is rendered again")
+    print(
+        f"  {'total':11}{_human(data['bytes']):>9}  {data['files']:6d} files; "
+        "safe to delete at any time (`lightcheck cache clear`): all of it is rendered again"
+    )
     return 0
 
 
 def register(sub):
-    p = sub.add_parser("cache", help="where the cache is and what it holds (info), or empty it "
-                                     "(clear)")
+    p = sub.add_parser("cache", help="where the cache is and what it holds (info), or empty it (clear)")
     p.add_argument("action", choices=("info", "clear"))
     p.add_argument("--json", action="store_true", help="info: one JSON object")
     p.set_defaults(func=run)

@@ -20,8 +20,7 @@ from .options import EXIT_INPUT, add_allow_large
 
 
 def _problem(message: str, *, line=None, column=None, key=None, reason=None) -> dict:
-    return {"line": line, "column": column, "key": key, "message": reason or message,
-            "text": message}
+    return {"line": line, "column": column, "key": key, "message": reason or message, "text": message}
 
 
 def _error_record(exc: scenes.SceneError) -> dict:
@@ -43,10 +42,16 @@ def _warnings(path: str, scene) -> list[dict]:
         where = locate.position(text, ("materials", name)) if text else None
         head = f"{path}:{where[0]}:{where[1]}" if where else path
         total = max(d + s for d, s in zip(material.kd, material.ks))
-        reason = (f"warning: kd + ks = {total:g} > 1, the surface can reflect more light than it "
-                  "receives")
-        out.append(_problem(f"{head}: {key}: {reason}", line=where and where[0],
-                            column=where and where[1], key=key, reason=reason))
+        reason = f"warning: kd + ks = {total:g} > 1, the surface can reflect more light than it receives"
+        out.append(
+            _problem(
+                f"{head}: {key}: {reason}",
+                line=where and where[0],
+                column=where and where[1],
+                key=key,
+                reason=reason,
+            )
+        )
     return out
 
 
@@ -78,8 +83,7 @@ def check_file(path: str) -> dict:
     else:
         warnings += _warnings(path, scene)
         shaders = _glsl(scene, errors, warnings)
-    return {"file": path, "ok": not errors, "errors": errors, "warnings": warnings,
-            "glsl": shaders}
+    return {"file": path, "ok": not errors, "errors": errors, "warnings": warnings, "glsl": shaders}
 
 
 def _records(given: list[str]):
@@ -88,8 +92,7 @@ def _records(given: list[str]):
         try:
             paths = scenes.scene_files([arg])
         except scenes.SceneError as exc:
-            yield {"file": arg, "ok": False, "errors": [_error_record(exc)], "warnings": [],
-                   "glsl": "none"}
+            yield {"file": arg, "ok": False, "errors": [_error_record(exc)], "warnings": [], "glsl": "none"}
             continue
         for path in paths:
             yield check_file(path)
@@ -111,12 +114,17 @@ def run(args) -> int:
 
 
 def register(sub):
-    p = sub.add_parser("check", help="validate scene files and compile their shaders "
-                                     "(one line per problem: file:line:column: key: reason)")
-    p.add_argument("scenes", nargs="+", metavar="SCENE",
-                   help="scene files, or folders (every scene *.toml under them)")
-    p.add_argument("--json", action="store_true",
-                   help="one JSON record per file per line on stdout (JSON Lines)")
+    p = sub.add_parser(
+        "check",
+        help="validate scene files and compile their shaders "
+        "(one line per problem: file:line:column: key: reason)",
+    )
+    p.add_argument(
+        "scenes", nargs="+", metavar="SCENE", help="scene files, or folders (every scene *.toml under them)"
+    )
+    p.add_argument(
+        "--json", action="store_true", help="one JSON record per file per line on stdout (JSON Lines)"
+    )
     add_allow_large(p)
     p.set_defaults(func=run)
     return p

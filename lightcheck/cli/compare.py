@@ -32,8 +32,9 @@ def _out_dirs(paths: list[str], out: str | None) -> list[Path | None]:
     names = [storage.safe_name(Path(p).stem) for p in paths]
     twice = sorted({n for n in names if names.count(n) > 1})
     if twice:
-        raise InputError(f"--out {out}: two scenes would share the folder {twice[0]}/; "
-                         "compare them in separate runs")
+        raise InputError(
+            f"--out {out}: two scenes would share the folder {twice[0]}/; compare them in separate runs"
+        )
     return [Path(out) / n for n in names]
 
 
@@ -48,13 +49,18 @@ def _one(path: str, scene, args, out: Path | None) -> bool:
             started.append(name)
             bar.set_postfix_str(name)
 
-        results = compare_gated(scene, args.under_test, reference_spp=args.spp,
-                                use_cache=not args.no_cache, name=path, scene_path=path,
-                                progress=stage)
+        results = compare_gated(
+            scene,
+            args.under_test,
+            reference_spp=args.spp,
+            use_cache=not args.no_cache,
+            name=path,
+            scene_path=path,
+            progress=stage,
+        )
         bar.update(1)
     diagnoses = [_diagnosis(scene, r) if args.diagnose and not r.passed else None for r in results]
-    records = [json.dumps(json_safe(_with_diagnosis(r.as_dict(), d)))
-               for r, d in zip(results, diagnoses)]
+    records = [json.dumps(json_safe(_with_diagnosis(r.as_dict(), d))) for r, d in zip(results, diagnoses)]
     if out is not None:
         with storage.output_set(out) as tmp:  # all of them, or none (a full disk)
             for result, record in zip(results, records):  # the first renderer's in out, others' in out/NAME
@@ -77,8 +83,9 @@ def _one(path: str, scene, args, out: Path | None) -> bool:
                 print("diagnosis (the local model's materials fitted to the image under test):")
                 print("\n".join(f"  {line}" for line in diagnoses[i].lines))
         if out is not None:
-            extra = "".join(f" (and {out}/{r.local_info.renderer}/ for {r.local_info.renderer})"
-                            for r in results[1:])
+            extra = "".join(
+                f" (and {out}/{r.local_info.renderer}/ for {r.local_info.renderer})" for r in results[1:]
+            )
             print(f"wrote      {out}/{' '.join(OUT_FILES)}{extra}")
     return all(r.passed for r in results)
 
@@ -86,6 +93,7 @@ def _one(path: str, scene, args, out: Path | None) -> bool:
 def _diagnosis(scene, result):
     """Which material parameters the failing image looks like it used (:func:`fit.diagnose`)."""
     from ..fit import diagnose
+
     return diagnose(scene, result.local)
 
 
@@ -108,22 +116,38 @@ def run(args) -> int:
 
 def register(sub):
     p = sub.add_parser("compare", help="local model vs reference: metrics, times, thresholds")
-    p.add_argument("scenes", nargs="+", metavar="SCENE",
-                   help="scene files (TOML, docs/scene-format.md); each is compared in turn")
-    p.add_argument("--renderer", dest="under_test", choices=renderers.under_test_names(),
-                   default=None,
-                   help="check this renderer only (default: the local model, and GLSL on "
-                        "OpenGL where the scene has a [glsl] table; glsl: the scene's [glsl] "
-                        "shaders, else the built-in ones); --spp stays the reference's")
+    p.add_argument(
+        "scenes",
+        nargs="+",
+        metavar="SCENE",
+        help="scene files (TOML, docs/scene-format.md); each is compared in turn",
+    )
+    p.add_argument(
+        "--renderer",
+        dest="under_test",
+        choices=renderers.under_test_names(),
+        default=None,
+        help="check this renderer only (default: the local model, and GLSL on "
+        "OpenGL where the scene has a [glsl] table; glsl: the scene's [glsl] "
+        "shaders, else the built-in ones); --spp stays the reference's",
+    )
     add_scene_options(p)
-    p.add_argument("--json", action="store_true",
-                   help="print one JSON object per scene and renderer checked, one per line "
-                        "(and no progress)")
-    p.add_argument("--out", help="write " + ", ".join(OUT_FILES) + " (the --json object) into "
-                                 "this folder; with several scenes into a folder per scene")
+    p.add_argument(
+        "--json",
+        action="store_true",
+        help="print one JSON object per scene and renderer checked, one per line (and no progress)",
+    )
+    p.add_argument(
+        "--out",
+        help="write " + ", ".join(OUT_FILES) + " (the --json object) into "
+        "this folder; with several scenes into a folder per scene",
+    )
     p.add_argument("--no-cache", action="store_true", help="render the reference even if cached")
-    p.add_argument("--diagnose", action="store_true",
-                   help="when a threshold fails, fit the local model's materials to the image "
-                        "under test and say which parameters it looks like it used")
+    p.add_argument(
+        "--diagnose",
+        action="store_true",
+        help="when a threshold fails, fit the local model's materials to the image "
+        "under test and say which parameters it looks like it used",
+    )
     p.set_defaults(func=run, renderer="reference")
     return p

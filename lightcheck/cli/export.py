@@ -24,21 +24,33 @@ def run(args) -> int:
     from lightcheck.reference import export
 
     files = export.write_xml(scene, out, spp=args.spp)
-    print(f"wrote {files[0]} and {len(files) - 1} mesh file(s) beside it; render it with: "
-          f"python -c \"import mitsuba as mi; mi.set_variant('{variant}'); "
-          f"import lightcheck.reference.plugins; "
-          f"mi.Bitmap(mi.render(mi.load_file('{files[0]}'))).write('ref.exr')\"")
+    print(
+        f"wrote {files[0]} and {len(files) - 1} mesh file(s) beside it; render it with: "
+        f"python -c \"import mitsuba as mi; mi.set_variant('{variant}'); "
+        f"import lightcheck.reference.plugins; "
+        f"mi.Bitmap(mi.render(mi.load_file('{files[0]}'))).write('ref.exr')\""
+    )
     return 0
 
 
 def register(sub):
     p = sub.add_parser("export", help="write the reference scene as Mitsuba XML (docs/export.md)")
     add_scene_argument(p)
-    p.add_argument("--mitsuba", required=True, metavar="FILE.xml",
-                   help="the XML file; its meshes are written beside it as PLY")
+    p.add_argument(
+        "--mitsuba",
+        required=True,
+        metavar="FILE.xml",
+        help="the XML file; its meshes are written beside it as PLY",
+    )
     p.add_argument("--spp", type=int, help="the reference's samples per pixel (default: planned)")
-    p.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
-                   help="override a scene key first, as for render")
+    p.add_argument(
+        "--set",
+        dest="overrides",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="override a scene key first, as for render",
+    )
     p.add_argument("--resolution", help="WIDTHxHEIGHT, e.g. 256x144")
     add_allow_large(p)
     p.set_defaults(func=run, renderer="reference")

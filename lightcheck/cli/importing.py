@@ -18,8 +18,12 @@ def scene_text(imp: importers.Imported, meshes: str) -> str:
     """The scene's TOML, its meshes in the folder ``meshes`` (relative to the scene file)."""
     data = dict(imp.data)
     data["objects"] = [{**o, "file": f"{meshes}/{o['file']}"} for o in data["objects"]]
-    data["materials"] = {k: {**m, "base_color_texture": f"{meshes}/{m['base_color_texture']}"}
-                         if "base_color_texture" in m else m for k, m in data["materials"].items()}
+    data["materials"] = {
+        k: {**m, "base_color_texture": f"{meshes}/{m['base_color_texture']}"}
+        if "base_color_texture" in m
+        else m
+        for k, m in data["materials"].items()
+    }
     order = ["format", "title", "description", "camera", "materials", "objects", "lights"]
     data = {k: data[k] for k in order if k in data}
     head = [f"# Imported from {imp.source.name} by lightcheck import ({imp.importer}); docs/import.md"]
@@ -32,9 +36,11 @@ def scene_text(imp: importers.Imported, meshes: str) -> str:
 
 def _one_line_arrays(text: str) -> str:
     """tomli_w writes one number per line; a vector reads better on one line."""
-    return re.sub(r"\[\n((?:    [-+0-9.eE]+,\n)+)\]",
-                  lambda m: "[" + ", ".join(x.strip().rstrip(",") for x in m.group(1).splitlines()) + "]",
-                  text)
+    return re.sub(
+        r"\[\n((?:    [-+0-9.eE]+,\n)+)\]",
+        lambda m: "[" + ", ".join(x.strip().rstrip(",") for x in m.group(1).splitlines()) + "]",
+        text,
+    )
 
 
 def run(args) -> int:
@@ -54,17 +60,27 @@ def run(args) -> int:
     with tempfiles.writing(out) as tmp:
         Path(tmp).write_text(text, encoding="utf-8")
     print(imp.summary_line(), file=sys.stderr)
-    print(f"wrote {out} ({len(imp.data['objects'])} objects, {len(imp.data['materials'])} "
-          f"materials, {len(imp.data['lights'])} lights; meshes in {out.parent / folder_name})")
+    print(
+        f"wrote {out} ({len(imp.data['objects'])} objects, {len(imp.data['materials'])} "
+        f"materials, {len(imp.data['lights'])} lights; meshes in {out.parent / folder_name})"
+    )
     return 0
 
 
 def register(sub):
     p = sub.add_parser("import", help="an asset (.gltf, .glb, .obj) as a scene file to edit")
     p.add_argument("asset", metavar="ASSET", help="a .gltf, .glb or .obj (+ .mtl) file")
-    p.add_argument("--out", required=True, metavar="SCENE.toml",
-                   help="the scene file to write; its meshes go in SCENE_meshes/ beside it")
-    p.add_argument("--strict", action="store_true", default=argparse.SUPPRESS,
-                   help="refuse (exit 2) an asset with anything lightcheck would ignore")
+    p.add_argument(
+        "--out",
+        required=True,
+        metavar="SCENE.toml",
+        help="the scene file to write; its meshes go in SCENE_meshes/ beside it",
+    )
+    p.add_argument(
+        "--strict",
+        action="store_true",
+        default=argparse.SUPPRESS,
+        help="refuse (exit 2) an asset with anything lightcheck would ignore",
+    )
     p.set_defaults(func=run)
     return p

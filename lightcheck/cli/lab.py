@@ -20,8 +20,11 @@ def run(args) -> int:
         raise InputError(f"--port {args.port}: must be in 0..65535 (0 picks a free port)")
     scene = load_scene(args.scene, args)
     resolution = parse_resolution(args.size)
-    scenes.with_overrides(scene, {"camera.resolution": resolution},  # the limits, before serving
-                          name=f"{Path(args.scene).name} (--size)")
+    scenes.with_overrides(
+        scene,
+        {"camera.resolution": resolution},  # the limits, before serving
+        name=f"{Path(args.scene).name} (--size)",
+    )
     glsl = args.renderer == "glsl"
     if glsl or scene.glsl is not None:
         renderers.check_setup("glsl")
@@ -45,10 +48,17 @@ def register(sub):
     add_allow_large(p)
     p.add_argument("--port", type=int, default=0, help="port on 127.0.0.1 (default 0: a free one)")
     p.add_argument("--no-browser", action="store_true", help="print the address, open no browser")
-    p.add_argument("--renderer", choices=["local", "glsl"], default="local",
-                   help="glsl: show the GLSL renderer's image too (a scene with [glsl] always does)")
+    p.add_argument(
+        "--renderer",
+        choices=["local", "glsl"],
+        default="local",
+        help="glsl: show the GLSL renderer's image too (a scene with [glsl] always does)",
+    )
     p.add_argument("--size", default="256x192", help="the lab's frame, WIDTHxHEIGHT (default 256x192)")
-    p.add_argument("--save", metavar="FILE.toml",
-                   help="where 'save scene' writes (default: SCENE's name + .lab.toml, here)")
+    p.add_argument(
+        "--save",
+        metavar="FILE.toml",
+        help="where 'save scene' writes (default: SCENE's name + .lab.toml, here)",
+    )
     p.set_defaults(func=run)
     return p

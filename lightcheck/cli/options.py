@@ -48,9 +48,13 @@ def docs_epilog() -> str:
 def add_variant_option(p: argparse.ArgumentParser, default) -> None:
     """``--variant``, accepted before the subcommand and after it (``default=SUPPRESS`` there,
     so that a value given before is kept)."""
-    p.add_argument("--variant", default=default, metavar="VARIANT",
-                   help="Mitsuba variant: llvm_ad_rgb (default, any CPU) or cuda_ad_rgb "
-                        "(an NVIDIA GPU); others are refused")
+    p.add_argument(
+        "--variant",
+        default=default,
+        metavar="VARIANT",
+        help="Mitsuba variant: llvm_ad_rgb (default, any CPU) or cuda_ad_rgb "
+        "(an NVIDIA GPU); others are refused",
+    )
 
 
 def add_scene_argument(p: argparse.ArgumentParser) -> None:
@@ -65,23 +69,42 @@ def progress(args, desc: str, total: int | None = None, unit: str = "step"):
 
     quiet = getattr(args, "json", False) or getattr(args, "quiet", False)
     return bar(desc=desc, total=total, unit=unit, enabled=not quiet)
+
+
 def add_allow_large(p: argparse.ArgumentParser) -> None:
     """``--allow-large`` on a sub-command too (``lightcheck render s.toml --allow-large``)."""
-    p.add_argument("--allow-large", action="store_true", default=argparse.SUPPRESS,
-                   help="lift the size limits on pixels, samples, triangles, lights and mesh "
-                        "files (docs/limits.md; or set LIGHTCHECK_ALLOW_LARGE=1)")
-    p.add_argument("--allow-outside", action="store_true", default=argparse.SUPPRESS,
-                   help="let the scene name files outside its folder (docs/limits.md)")
+    p.add_argument(
+        "--allow-large",
+        action="store_true",
+        default=argparse.SUPPRESS,
+        help="lift the size limits on pixels, samples, triangles, lights and mesh "
+        "files (docs/limits.md; or set LIGHTCHECK_ALLOW_LARGE=1)",
+    )
+    p.add_argument(
+        "--allow-outside",
+        action="store_true",
+        default=argparse.SUPPRESS,
+        help="let the scene name files outside its folder (docs/limits.md)",
+    )
 
 
 def add_scene_options(p: argparse.ArgumentParser) -> None:
     """--preset, --set, --spp, --resolution, --allow-large: how a command changes its scene."""
     add_allow_large(p)
-    p.add_argument("--preset", choices=scenes.schema.PRESET_NAMES,
-                   help="render the local model with this preset (replaces the file's [local])")
-    p.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
-                   help="override a scene key, e.g. local.shading=gouraud; array items by index, "
-                        "e.g. objects.0.material=red or camera.eye.1=2 (repeatable)")
+    p.add_argument(
+        "--preset",
+        choices=scenes.schema.PRESET_NAMES,
+        help="render the local model with this preset (replaces the file's [local])",
+    )
+    p.add_argument(
+        "--set",
+        dest="overrides",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="override a scene key, e.g. local.shading=gouraud; array items by index, "
+        "e.g. objects.0.material=red or camera.eye.1=2 (repeatable)",
+    )
     p.add_argument("--spp", type=int, help="samples per pixel (camera.spp / reference spp)")
     p.add_argument("--resolution", help="WIDTHxHEIGHT, e.g. 256x144")
 
@@ -115,13 +138,17 @@ def load_scene(path: str, args) -> scenes.Scene:
     ``--spp`` sets ``camera.spp`` when the local model or GLSL renders; for
     the reference it is the reference's spp, passed on by the command.
     """
-    return scene_options.apply(scenes.load(path), name=str(path),
-                               preset=getattr(args, "preset", None),
-                               overrides=getattr(args, "overrides", []),
-                               resolution=getattr(args, "resolution", None),
-                               spp=getattr(args, "spp", None),
-                               renderer=getattr(args, "renderer", "local"),
-                               base_dir=Path(path).parent, cli=True)
+    return scene_options.apply(
+        scenes.load(path),
+        name=str(path),
+        preset=getattr(args, "preset", None),
+        overrides=getattr(args, "overrides", []),
+        resolution=getattr(args, "resolution", None),
+        spp=getattr(args, "spp", None),
+        renderer=getattr(args, "renderer", "local"),
+        base_dir=Path(path).parent,
+        cli=True,
+    )
 
 
 def check_out_file(out: str) -> None:

@@ -15,7 +15,8 @@ def run(args) -> int:
 
 def register(sub):
     p = sub.add_parser("schema", help="print the scene format's JSON Schema (for editors)")
-    p.add_argument("--path", action="store_true",
-                   help="print the path of the copy shipped in the package instead")
+    p.add_argument(
+        "--path", action="store_true", help="print the path of the copy shipped in the package instead"
+    )
     p.set_defaults(func=run)
     return p

@@ -62,21 +62,25 @@ def _bounds(field) -> tuple[float | None, float | None]:
 def _control(key: str, field, value, label: str | None = None) -> dict | None:
     """One control for a pydantic field at ``value``; None for a field the lab cannot offer."""
     kind, _ = _unwrap(field.annotation)
-    out: dict = {"key": key, "label": label or key.rsplit(".", 1)[-1], "value": value,
-                 "help": field.description or ""}
+    out: dict = {
+        "key": key,
+        "label": label or key.rsplit(".", 1)[-1],
+        "value": value,
+        "help": field.description or "",
+    }
     if get_origin(kind) is Literal:
         return {**out, "kind": "select", "options": list(get_args(kind))}
     if kind is bool:
         return {**out, "kind": "bool"}
     if kind is float:
         lo, hi = _bounds(field)
-        span_hi = hi if hi is not None and hi <= 360 else max(SLIDER_SPAN * abs(float(value or 0)),
-                                                             SLIDER_FLOOR)
+        span_hi = (
+            hi if hi is not None and hi <= 360 else max(SLIDER_SPAN * abs(float(value or 0)), SLIDER_FLOOR)
+        )
         if hi is not None:
             span_hi = min(span_hi, hi)
         span_lo = lo if lo is not None else (0.0 if float(value or 0) >= 0 else -span_hi)
-        return {**out, "kind": "number", "min": span_lo, "max": span_hi,
-                "step": _step(span_hi - span_lo)}
+        return {**out, "kind": "number", "min": span_lo, "max": span_hi, "step": _step(span_hi - span_lo)}
     if get_origin(kind) is tuple and len(get_args(kind)) == 3:
         return {**out, "kind": "vec3"}
     return None
@@ -114,8 +118,13 @@ def local_controls(scene) -> list[dict]:
         c = _control(f"local.{name}", fields[name], getattr(resolved, name))
         if c is None:
             continue
-        group = ("approximation" if name in local_config.APPROXIMATIONS else
-                 "mistake" if name in local_config.MISTAKES else "extension")
+        group = (
+            "approximation"
+            if name in local_config.APPROXIMATIONS
+            else "mistake"
+            if name in local_config.MISTAKES
+            else "extension"
+        )
         c["group"] = group
         c["set"] = getattr(scene.local, name) is not None  # the file sets it (else: the preset's)
         out.append(c)
@@ -126,10 +135,11 @@ def controls(scene) -> dict:
     """Every control of ``scene``, in sections: ``materials`` (per material), ``lights`` (per
     light), ``ambient``, ``camera``, ``local``."""
     return {
-        "materials": {name: _model_controls(f"materials.{name}", m)
-                      for name, m in scene.materials.items()},
-        "lights": [{"type": light.type, "controls": _model_controls(f"lights.{i}", light, _LIGHT_SKIP)}
-                   for i, light in enumerate(scene.lights)],
+        "materials": {name: _model_controls(f"materials.{name}", m) for name, m in scene.materials.items()},
+        "lights": [
+            {"type": light.type, "controls": _model_controls(f"lights.{i}", light, _LIGHT_SKIP)}
+            for i, light in enumerate(scene.lights)
+        ],
         "ambient": _model_controls("ambient", scene.ambient),
         "camera": _model_controls("camera", scene.camera, _CAMERA_SKIP),
         "local": local_controls(scene),
@@ -140,8 +150,13 @@ def values(scene) -> dict:
     """Every control's key -> its current value (what the page updates after a change)."""
     out = {}
     c = controls(scene)
-    groups = [*c["materials"].values(), *(l["controls"] for l in c["lights"]), c["ambient"],
-              c["camera"], c["local"]]
+    groups = [
+        *c["materials"].values(),
+        *(l["controls"] for l in c["lights"]),
+        c["ambient"],
+        c["camera"],
+        c["local"],
+    ]
     for group in groups:
         for control in group:
             out[control["key"]] = control["value"]

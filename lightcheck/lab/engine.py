@@ -74,7 +74,7 @@ class Worker:
         self.figure_pool = ThreadPoolExecutor(1, thread_name_prefix="lightcheck-lab-figures")
         self._stages: dict[str, tuple] = {}
         self.started = Counter()  # renders begun, by what they render (tests read it)
-        self.running = 0          # renders on the thread now
+        self.running = 0  # renders on the thread now
 
     def _counted(self, fn, *args):
         self.started[getattr(fn, "__name__", "render")] += 1
@@ -85,8 +85,7 @@ class Worker:
             self.running -= 1
 
     async def render(self, fn, *args):
-        return await asyncio.get_running_loop().run_in_executor(self.render_pool, self._counted, fn,
-                                                                *args)
+        return await asyncio.get_running_loop().run_in_executor(self.render_pool, self._counted, fn, *args)
 
     async def figures(self, fn, *args):
         return await asyncio.get_running_loop().run_in_executor(self.figure_pool, fn, *args)
@@ -124,6 +123,7 @@ class Worker:
 @dataclass
 class ReferenceState:
     """The reference of one physics key, refined pass by pass."""
+
     key: str
     renderer: object = None
     monte_carlo: bool = False
@@ -161,17 +161,25 @@ png_data_url = colormaps.png_data_url  # one definition, beside the colour maps
 
 def exposed(linear: np.ndarray, stops: float) -> str:
     """The linear image at ``stops`` of exposure, sRGB-encoded and clipped, as a PNG data URL."""
-    return png_data_url(colormaps.srgb8(linear * np.float32(2.0 ** stops)))
+    return png_data_url(colormaps.srgb8(linear * np.float32(2.0**stops)))
 
 
 def _figures(local, ref, mask, expect, hdr: bool) -> dict:
     m = metrics.compare(local, ref, hdr_flip=hdr, mask=mask)
     f = m.headline
-    out = {"figures": {"ssim": f.ssim, "flip": f.flip, "energy": f.energy_ratio,
-                       **({"hdr_flip": f.hdr_flip} if hdr else {})},
-           "coverage": f.coverage,
-           "thresholds": [{"metric": t.metric, "text": t.describe(), "passed": t.passed}
-                          for t in result.thresholds(m, expect)]}
+    out = {
+        "figures": {
+            "ssim": f.ssim,
+            "flip": f.flip,
+            "energy": f.energy_ratio,
+            **({"hdr_flip": f.hdr_flip} if hdr else {}),
+        },
+        "coverage": f.coverage,
+        "thresholds": [
+            {"metric": t.metric, "text": t.describe(), "passed": t.passed}
+            for t in result.thresholds(m, expect)
+        ],
+    }
     if not hdr:
         out["errormap"] = png_data_url(colormaps.flip_map_image(m.flip_map).image)
     return out
@@ -193,10 +201,19 @@ class Page:
     ``send(message)`` is an async callable taking a JSON-able dict (the websocket).
     """
 
-    def __init__(self, scene, worker: Worker, send, *, resolution=RESOLUTION, glsl_on: bool = False,
-                 save_to=None, passes: int = REFERENCE_PASSES):
-        self.scene = scene          # at the file's own resolution (what "save scene" writes)
-        self.passes = passes        # of a Monte Carlo reference
+    def __init__(
+        self,
+        scene,
+        worker: Worker,
+        send,
+        *,
+        resolution=RESOLUTION,
+        glsl_on: bool = False,
+        save_to=None,
+        passes: int = REFERENCE_PASSES,
+    ):
+        self.scene = scene  # at the file's own resolution (what "save scene" writes)
+        self.passes = passes  # of a Monte Carlo reference
         self.worker = worker
         self.send = send
         self.resolution = list(resolution)
@@ -208,7 +225,7 @@ class Page:
         self.mask = None
         self.ref: ReferenceState | None = None
         self._wake = asyncio.Event()
-        self._wake.set()            # the first frame
+        self._wake.set()  # the first frame
         self._tasks: set[asyncio.Task] = set()
 
     def _spawn(self, coro) -> None:
@@ -227,9 +244,17 @@ class Page:
         return scenes.with_overrides(self.scene, {"camera.resolution": self.resolution}, name="lab")
 
     async def hello(self) -> None:
-        await self.send({"type": "hello", "title": self.scene.title, "controls": controls.controls(self.scene),
-                         "glsl": self.glsl_on, "resolution": self.resolution,
-                         "save_to": str(self.save_to) if self.save_to else None, "gen": self.gen})
+        await self.send(
+            {
+                "type": "hello",
+                "title": self.scene.title,
+                "controls": controls.controls(self.scene),
+                "glsl": self.glsl_on,
+                "resolution": self.resolution,
+                "save_to": str(self.save_to) if self.save_to else None,
+                "gen": self.gen,
+            }
+        )
 
     async def handle(self, message: dict) -> None:
         op = message.get("op")
@@ -241,8 +266,9 @@ class Page:
             except (TypeError, ValueError):
                 return await self.error("exposure: not a number")
             for name, image in self.images.items():
-                await self.send({"type": "image", "image": name, "src": exposed(image, self.stops),
-                                 "gen": self.gen})
+                await self.send(
+                    {"type": "image", "image": name, "src": exposed(image, self.stops), "gen": self.gen}
+                )
         elif op == "save":
             await self.save()
         elif op == "ladder":
@@ -263,8 +289,9 @@ class Page:
             scenes.with_overrides(new, {"camera.resolution": self.resolution}, name="lab")
         except (scenes.SceneError, ValueError, TypeError) as exc:
             await self.error(str(exc))
-            await self.send({"type": "values", "values": controls.values(self.scene), "gen": self.gen,
-                             "revert": True})
+            await self.send(
+                {"type": "values", "values": controls.values(self.scene), "gen": self.gen, "revert": True}
+            )
             return
         self.scene = new
         self.gen += 1
@@ -353,9 +380,17 @@ class Page:
             measured = ref.done or ref.passes & (ref.passes - 1) == 0  # figures at 1, 2, 4, 8 ... passes
             noise = await self.worker.figures(ref.noise, self.mask) if measured else None
             self._check(gen)
-            await self.send({"type": "reference", "passes": ref.passes, "monte_carlo": ref.monte_carlo,
-                             "spp": ref.passes * ref.renderer.spp, "noise": noise, "done": ref.done,
-                             "gen": gen})
+            await self.send(
+                {
+                    "type": "reference",
+                    "passes": ref.passes,
+                    "monte_carlo": ref.monte_carlo,
+                    "spp": ref.passes * ref.renderer.spp,
+                    "noise": noise,
+                    "done": ref.done,
+                    "gen": gen,
+                }
+            )
             if measured and not ref.done:
                 await self._figures(local, gen)
         await self._figures(local, gen, hdr=True)
@@ -363,9 +398,10 @@ class Page:
     async def _figures(self, local, gen: int, hdr: bool = False) -> None:
         """The figures of ``local`` against the current reference (HDR-FLIP, which costs more
         than the rest together, once the reference is done)."""
-        for with_hdr in ((False, True) if hdr else (False,)):
-            out = await self.worker.figures(_figures, local, self.ref.image(), self.mask,
-                                            self.scene.expected, with_hdr)
+        for with_hdr in (False, True) if hdr else (False,):
+            out = await self.worker.figures(
+                _figures, local, self.ref.image(), self.mask, self.scene.expected, with_hdr
+            )
             self._check(gen)
             out["figures"] = {k: _json_number(v) for k, v in out["figures"].items()}
             await self.send({"type": "figures", "gen": gen, "final": with_hdr, **out})

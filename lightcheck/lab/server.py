@@ -39,8 +39,11 @@ def _page_html(token: str) -> str:
     html = (static / "lab.html").read_text(encoding="utf-8")
     css = (static / "lab.css").read_text(encoding="utf-8")
     js = (static / "lab.js").read_text(encoding="utf-8")
-    return (html.replace("/*LAB_CSS*/", css).replace("/*LAB_JS*/", js)
-            .replace("LAB_TOKEN", json.dumps(token)[1:-1]))
+    return (
+        html.replace("/*LAB_CSS*/", css)
+        .replace("/*LAB_JS*/", js)
+        .replace("LAB_TOKEN", json.dumps(token)[1:-1])
+    )
 
 
 class Guard:
@@ -60,8 +63,9 @@ class Guard:
         if headers.get("host") not in self.hosts:
             return 403
         origin = headers.get("origin")
-        if (origin is None and scope["type"] == "websocket") or \
-                (origin is not None and origin not in self.origins):
+        if (origin is None and scope["type"] == "websocket") or (
+            origin is not None and origin not in self.origins
+        ):
             return 403
         token = parse_qs(scope.get("query_string", b"").decode("latin-1")).get("token", [""])[0]
         if not secrets.compare_digest(token.encode(), self.token.encode()):
@@ -79,8 +83,13 @@ class Guard:
             await send({"type": "websocket.close", "code": 1008})
             return
         body = b"not found\n" if status == 404 else b"forbidden\n"
-        await send({"type": "http.response.start", "status": status,
-                    "headers": [(b"content-type", b"text/plain"), (b"content-length", str(len(body)).encode())]})
+        await send(
+            {
+                "type": "http.response.start",
+                "status": status,
+                "headers": [(b"content-type", b"text/plain"), (b"content-length", str(len(body)).encode())],
+            }
+        )
         await send({"type": "http.response.body", "body": body})
 
 
@@ -93,8 +102,16 @@ class Lab:
     so :attr:`url` is known (and connectable) before the server runs.
     """
 
-    def __init__(self, scene, *, port: int = 0, resolution=engine.RESOLUTION, glsl: bool = False,
-                 save_to: Path | None = None, passes: int = engine.REFERENCE_PASSES):
+    def __init__(
+        self,
+        scene,
+        *,
+        port: int = 0,
+        resolution=engine.RESOLUTION,
+        glsl: bool = False,
+        save_to: Path | None = None,
+        passes: int = engine.REFERENCE_PASSES,
+    ):
         self.scene = scene
         self.passes = passes
         self.resolution = tuple(resolution)
@@ -126,10 +143,15 @@ class Lab:
         html = _page_html(self.token)
 
         async def page(request):
-            return HTMLResponse(html, headers={
-                "Cache-Control": "no-store", "Referrer-Policy": "no-referrer",
-                "Content-Security-Policy": "default-src 'none'; img-src data:; style-src 'unsafe-inline'; "
-                                           "script-src 'unsafe-inline'; connect-src 'self'"})
+            return HTMLResponse(
+                html,
+                headers={
+                    "Cache-Control": "no-store",
+                    "Referrer-Policy": "no-referrer",
+                    "Content-Security-Policy": "default-src 'none'; img-src data:; style-src 'unsafe-inline'; "
+                    "script-src 'unsafe-inline'; connect-src 'self'",
+                },
+            )
 
         async def ws(websocket):
             await websocket.accept()
@@ -139,8 +161,15 @@ class Lab:
                 async with lock:
                     await websocket.send_text(engine.dumps(message))
 
-            tab = engine.Page(self.scene, self.worker, send, resolution=self.resolution,
-                              glsl_on=self.glsl, save_to=self.save_to, passes=self.passes)
+            tab = engine.Page(
+                self.scene,
+                self.worker,
+                send,
+                resolution=self.resolution,
+                glsl_on=self.glsl,
+                save_to=self.save_to,
+                passes=self.passes,
+            )
             self.pages.add(tab)
             task = None
             try:
@@ -193,8 +222,7 @@ class Lab:
             def capture_signals(self):
                 yield
 
-        config = uvicorn.Config(self.app(), log_level="warning", lifespan="off", ws="auto",
-                                access_log=False)
+        config = uvicorn.Config(self.app(), log_level="warning", lifespan="off", ws="auto", access_log=False)
         return Server(config)
 
     # -- running -------------------------------------------------------------------------
@@ -209,8 +237,9 @@ class Lab:
     def start(self, timeout: float = 30.0) -> "Lab":
         """Serve on a thread; returns once the server accepts connections."""
         self.server = self._server()
-        self._thread = threading.Thread(target=self.server.run, kwargs={"sockets": [self.sock]},
-                                        name="lightcheck-lab-server", daemon=True)
+        self._thread = threading.Thread(
+            target=self.server.run, kwargs={"sockets": [self.sock]}, name="lightcheck-lab-server", daemon=True
+        )
         self._thread.start()
         for _ in range(int(timeout * 100)):
             if self.server.started:

@@ -61,7 +61,6 @@ without lightcheck tests does not pay for it. Mitsuba's variant is set
 project has not set one.
 """
 
-
 from __future__ import annotations
 
 from .fixtures import lightcheck_compare, lightcheck_scene
@@ -70,8 +69,18 @@ from .options import RESULTS_DEFAULT, SUMMARY_DIR, add_options
 from .plugin import LightcheckPlugin
 from .xdist import PICKLE
 
-__all__ = ["lightcheck_compare", "lightcheck_scene", "LightcheckFailure", "SceneFile", "SceneItem",
-           "SceneRefused", "LightcheckPlugin", "RESULTS_DEFAULT", "SUMMARY_DIR", "PICKLE"]
+__all__ = [
+    "lightcheck_compare",
+    "lightcheck_scene",
+    "LightcheckFailure",
+    "SceneFile",
+    "SceneItem",
+    "SceneRefused",
+    "LightcheckPlugin",
+    "RESULTS_DEFAULT",
+    "SUMMARY_DIR",
+    "PICKLE",
+]
 
 
 def pytest_addoption(parser):
@@ -89,5 +98,6 @@ def pytest_configure(config):
         "(at most) default to the scene's [expect]; local: your renderer, local(scene) -> "
         "image; config: a preset name or LocalConfig; name: keys the case's golden; renderer: "
         "check with that one only (e.g. local). "
-        "More: python -c 'import lightcheck.pytest_plugin as p; help(p)'")
+        "More: python -c 'import lightcheck.pytest_plugin as p; help(p)'",
+    )
     LightcheckPlugin.from_config(config).register()

@@ -11,8 +11,10 @@ from .engine import engine
 
 
 def refusal(golden: Path) -> str:
-    return (f"{golden}: not stored: the local render fails its thresholds "
-            "(--lightcheck-update-failing stores it anyway)")
+    return (
+        f"{golden}: not stored: the local render fails its thresholds "
+        "(--lightcheck-update-failing stores it anyway)"
+    )
 
 
 def with_golden_images(c: Comparison) -> Comparison:

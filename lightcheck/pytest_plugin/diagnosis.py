@@ -36,9 +36,15 @@ def with_diagnosis(c: Comparison) -> Comparison:
         return c.but(notes=c.notes + (f"--lightcheck-diagnose: {what}",))
     width, height = c.scene.camera.resolution
     if image.shape[:2] != (height, width):
-        return c.but(notes=c.notes + (f"--lightcheck-diagnose: {what} is {image.shape[1]}x"
-                                      f"{image.shape[0]}, the scene {width}x{height}: not fitted",))
+        return c.but(
+            notes=c.notes
+            + (
+                f"--lightcheck-diagnose: {what} is {image.shape[1]}x"
+                f"{image.shape[0]}, the scene {width}x{height}: not fitted",
+            )
+        )
     from lightcheck import fit  # the engine's side: Dr.Jit's fit, imported only here
+
     try:
         result = fit.diagnose(c.scene, image[..., :3])
     except fit.FitError as exc:

@@ -13,9 +13,15 @@ def engine():
     """lightcheck's rendering side, imported on first use (about a second: Mitsuba, SciPy, FLIP)."""
     from lightcheck import colormaps, goldens, localmodel, regression, report, session, storage
 
-    return types.SimpleNamespace(colormaps=colormaps, goldens=goldens, localmodel=localmodel,
-                                 regression=regression, report=report, session=session,
-                                 storage=storage)
+    return types.SimpleNamespace(
+        colormaps=colormaps,
+        goldens=goldens,
+        localmodel=localmodel,
+        regression=regression,
+        report=report,
+        session=session,
+        storage=storage,
+    )
 
 
 def ensure_variant(config) -> str:

@@ -39,8 +39,20 @@ def lightcheck_compare(request):
     state = plugin_of(request.config)
     counter = itertools.count()
 
-    def compare(local, reference=None, ssim=None, flip=None, name=None, *, golden=None,
-                ztest=False, variance=None, spp=None, reference_spp=None, alpha=None):
+    def compare(
+        local,
+        reference=None,
+        ssim=None,
+        flip=None,
+        name=None,
+        *,
+        golden=None,
+        ztest=False,
+        variance=None,
+        spp=None,
+        reference_spp=None,
+        alpha=None,
+    ):
         regression = engine().regression
         i = next(counter)
         label = name or (request.node.name if i == 0 else f"{request.node.name}-{i + 1}")
@@ -48,15 +60,15 @@ def lightcheck_compare(request):
             raise TypeError("lightcheck_compare needs a reference (or, without ztest, a golden)")
         if reference is not None:
             defaults = (None, None) if ztest else state.defaults
-            case = regression.compare_images(local, reference, ssim, flip, name=label,
-                                             defaults=defaults)
+            case = regression.compare_images(local, reference, ssim, flip, name=label, defaults=defaults)
         else:
             case = Comparison(label, local=engine().storage.read_image(local, "local"))
         if ztest:
             if variance is None or spp is None:
                 raise TypeError("lightcheck_compare(ztest=True) needs variance= and spp=")
-            case = regression.with_ztest(case, case.local, reference, variance, int(spp),
-                                         reference_spp, alpha)
+            case = regression.with_ztest(
+                case, case.local, reference, variance, int(spp), reference_spp, alpha
+            )
         if golden is not None:
             path = beside_test(request.node, golden)
             update = state.update and state.may_store(case)
@@ -65,8 +77,9 @@ def lightcheck_compare(request):
             if state.update and not update and (case.golden is None or not case.golden.passed):
                 state.refuse(request.node.nodeid, case.name, refusal(path))
                 case = case.but(notes=case.notes + (refusal(path),))
-        case = state.finish(case, f"{request.node.nodeid}-{name}" if name else request.node.nodeid,
-                     request.node.nodeid)
+        case = state.finish(
+            case, f"{request.node.nodeid}-{name}" if name else request.node.nodeid, request.node.nodeid
+        )
         if not case.passed:
             pytest.fail(str(LightcheckFailure(case, state.summary_path)), pytrace=False)
         return case
@@ -78,19 +91,31 @@ def lightcheck_compare(request):
 class SceneRunner:
     request: object
     done: bool = False
-    result: object = None    # the first (local model's) comparison
-    results: tuple = ()      # every renderer's, the first first
+    result: object = None  # the first (local model's) comparison
+    results: tuple = ()  # every renderer's, the first first
 
-    def __call__(self, scene=None, ssim=None, flip=None, *, ztest=None, local=None, config=None,
-                 max_width=None, name=None, renderer=None):
+    def __call__(
+        self,
+        scene=None,
+        ssim=None,
+        flip=None,
+        *,
+        ztest=None,
+        local=None,
+        config=None,
+        max_width=None,
+        name=None,
+        renderer=None,
+    ):
         marker = self.request.node.get_closest_marker("lightcheck")
         kw = dict(marker.kwargs) if marker else {}
         if marker and marker.args and "scene" not in kw:
             kw["scene"] = marker.args[0]
         scene = scene or kw.get("scene")
         if scene is None:
-            raise TypeError("lightcheck_scene: no scene (pass scene= or use "
-                            "@pytest.mark.lightcheck(scene=...))")
+            raise TypeError(
+                "lightcheck_scene: no scene (pass scene= or use @pytest.mark.lightcheck(scene=...))"
+            )
         ssim = kw.get("ssim") if ssim is None else ssim
         flip = kw.get("flip") if flip is None else flip
         ztest = kw.get("ztest") if ztest is None else ztest
@@ -103,17 +128,25 @@ class SceneRunner:
         state = plugin_of(self.request.config)
         ensure_variant(self.request.config)
         eng = engine()
-        key = eng.goldens.case_key(name, config_key(config),
-                                      renderer_key(local, self.request.node.name))
+        key = eng.goldens.case_key(name, config_key(config), renderer_key(local, self.request.node.name))
         if isinstance(config, str):
             config = eng.localmodel.PRESETS[config]
         options = state.options(max_width, ztest)
-        cases = eng.regression.scene_cases(path, options, name=name or path.name, ssim=ssim,
-                                              flip=flip, local=local, config=config, key=key,
-                                              only=renderer)
+        cases = eng.regression.scene_cases(
+            path,
+            options,
+            name=name or path.name,
+            ssim=ssim,
+            flip=flip,
+            local=local,
+            config=config,
+            key=key,
+            only=renderer,
+        )
         label = f"{self.request.node.nodeid}-{name}" if name else self.request.node.nodeid
-        cases = state.finish_all(cases, label, self.request.node.nodeid, update_scene=True,
-                                 ztest=options.ztest)
+        cases = state.finish_all(
+            cases, label, self.request.node.nodeid, update_scene=True, ztest=options.ztest
+        )
         self.done, self.result, self.results = True, cases[0], cases
         fail_if_any(cases, state)
         return cases[0]
@@ -170,6 +203,7 @@ RUNNER = pytest.StashKey[SceneRunner]()
 @dataclass
 class FakeRequest:
     """What SceneRunner needs of a fixture request, for a marked test without the fixture."""
+
     node: object
 
     @property

@@ -46,8 +46,9 @@ class SceneItem(pytest.Item):
     def runtest(self):
         state = plugin_of(self.config)
         ensure_variant(self.config)
-        cases = engine().regression.scene_cases(self.path, state.options(), name=self.path.name,
-                                                 only=state.renderer)
+        cases = engine().regression.scene_cases(
+            self.path, state.options(), name=self.path.name, only=state.renderer
+        )
         refused = [p for c in cases for p in c.problems if p.kind == p.SCENE_REFUSED]
         if refused:
             raise SceneRefused(refused[0].text)
@@ -76,8 +77,7 @@ def fail_if_any(cases, state, raise_it: bool = False) -> None:
     if not failing:
         return
     # the failing first (pytest's short summary shows the first line), then the rest
-    error = LightcheckFailure(failing[0], state.summary_path,
-                              every=failing + [c for c in cases if c.passed])
+    error = LightcheckFailure(failing[0], state.summary_path, every=failing + [c for c in cases if c.passed])
     if raise_it:
         raise error
     pytest.fail(str(error), pytrace=False)

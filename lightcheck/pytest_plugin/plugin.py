@@ -32,6 +32,7 @@ class LightcheckPlugin:
     each test found with the test's report (:mod:`.xdist`); on the controller (or in a
     single process) it gathers those reports and writes the failure page and the summary.
     """
+
     config: object
     scene_dirs: list[Path]
     results: Path
@@ -42,15 +43,15 @@ class LightcheckPlugin:
     ztest_spp: int | None
     max_width: int | None
     defaults: tuple
-    renderer: str | None = None                    # --lightcheck-renderer: that one only
-    diagnose: bool = False                         # --lightcheck-diagnose: fit a failing image
-    failures: list = field(default_factory=list)   # result.Comparison
-    changes: list = field(default_factory=list)    # (case name, line)
-    refused: list = field(default_factory=list)    # (case name, line): goldens not stored
+    renderer: str | None = None  # --lightcheck-renderer: that one only
+    diagnose: bool = False  # --lightcheck-diagnose: fit a failing image
+    failures: list = field(default_factory=list)  # result.Comparison
+    changes: list = field(default_factory=list)  # (case name, line)
+    refused: list = field(default_factory=list)  # (case name, line): goldens not stored
     folders: set = field(default_factory=set)
-    by_node: dict = field(default_factory=dict)    # nodeid -> what a test found (xdist.Record)
-    cases: list = field(default_factory=list)      # every case's record (results.case_record)
-    outcomes: dict = field(default_factory=dict)   # nodeid -> pytest's outcome (results.outcome_of)
+    by_node: dict = field(default_factory=dict)  # nodeid -> what a test found (xdist.Record)
+    cases: list = field(default_factory=list)  # every case's record (results.case_record)
+    outcomes: dict = field(default_factory=dict)  # nodeid -> pytest's outcome (results.outcome_of)
     summary_written: Path | None = None
     summary_error: str | None = None
 
@@ -60,10 +61,13 @@ class LightcheckPlugin:
         return hasattr(self.config, "workerinput")
 
     def options(self, max_width=None, ztest=None):
-        return engine().regression.SceneOptions(goldens_dir=self.goldens,
-                                                 max_width=max_width or self.max_width,
-                                                 ztest=self.ztest if ztest is None else bool(ztest),
-                                                 ztest_spp=self.ztest_spp, defaults=self.defaults)
+        return engine().regression.SceneOptions(
+            goldens_dir=self.goldens,
+            max_width=max_width or self.max_width,
+            ztest=self.ztest if ztest is None else bool(ztest),
+            ztest_spp=self.ztest_spp,
+            defaults=self.defaults,
+        )
 
     def folder_for(self, label: str) -> Path:
         base = engine().storage.safe_name(label)
@@ -90,22 +94,27 @@ class LightcheckPlugin:
         (or --lightcheck-update-failing says to store it anyway)."""
         return self.update_failing or c.thresholds_passed
 
-    def finish(self, c: Comparison, label: str, nodeid: str, update_scene: bool = False,
-               ztest: bool = False) -> Comparison:
+    def finish(
+        self, c: Comparison, label: str, nodeid: str, update_scene: bool = False, ztest: bool = False
+    ) -> Comparison:
         """Record ``c``: update goldens (with the flag), write the artefacts of a failure."""
         eng = engine()
         c = c.but(nodeid=nodeid)
         if self.update and update_scene:
-            c, lines = eng.regression.update_goldens(c, ztest=ztest,
-                                                        store_failing=self.update_failing)
+            c, lines = eng.regression.update_goldens(c, ztest=ztest, store_failing=self.update_failing)
             self.changed(nodeid, c.name, lines)
             if not c.thresholds_passed:
-                c = c.but(notes=c.notes + ("--lightcheck-update rewrites goldens, not thresholds: "
-                                           "the local model or the scene's [expect] must change",))
+                c = c.but(
+                    notes=c.notes
+                    + (
+                        "--lightcheck-update rewrites goldens, not thresholds: "
+                        "the local model or the scene's [expect] must change",
+                    )
+                )
             if c.goldens is not None and (c.golden is None or not c.golden.passed):
                 self.refuse(nodeid, c.name, refusal(c.goldens.local))
                 c = c.but(notes=c.notes + (refusal(c.goldens.local),))
-        self.record(nodeid).cases.append(res.case_record(c))   # every case: results.json, JUnit
+        self.record(nodeid).cases.append(res.case_record(c))  # every case: results.json, JUnit
         folder = self.folder_for(label)
         if c.passed:
             remove_stale_case(folder)
@@ -123,8 +132,10 @@ class LightcheckPlugin:
     def finish_all(self, cases, label: str, nodeid: str, **kwargs) -> tuple:
         """:meth:`finish` each renderer's case of one test (the first under ``label``, another
         renderer's under ``label-<renderer>``)."""
-        return tuple(self.finish(c, label if i == 0 else f"{label}-{c.renderer}", nodeid, **kwargs)
-                     for i, c in enumerate(cases))
+        return tuple(
+            self.finish(c, label if i == 0 else f"{label}-{c.renderer}", nodeid, **kwargs)
+            for i, c in enumerate(cases)
+        )
 
     @property
     def summary_path(self) -> Path:
@@ -138,16 +149,19 @@ class LightcheckPlugin:
         results = config.getoption("lightcheck_results") or config.getini("lightcheck_results")
         goldens = config.getoption("lightcheck_goldens")
         return cls(
-            config=config, scene_dirs=opts.scene_dirs(config),
+            config=config,
+            scene_dirs=opts.scene_dirs(config),
             results=opts.resolve(config, results),
             goldens=opts.resolve(config, goldens) if goldens else None,
             update=config.getoption("lightcheck_update"),
             update_failing=config.getoption("lightcheck_update_failing"),
             ztest=config.getoption("lightcheck_ztest"),
             ztest_spp=config.getoption("lightcheck_ztest_spp"),
-            max_width=config.getoption("lightcheck_max_width"), defaults=opts.defaults(config),
+            max_width=config.getoption("lightcheck_max_width"),
+            defaults=opts.defaults(config),
             renderer=opts.renderer_option(config),
-            diagnose=config.getoption("lightcheck_diagnose"))
+            diagnose=config.getoption("lightcheck_diagnose"),
+        )
 
     def register(self) -> None:
         """Keep the plugin in ``config.stash``, register its hooks, and collect the scene
@@ -165,8 +179,9 @@ class LightcheckPlugin:
         if file_path.suffix.lower() not in (".toml", ".gltf", ".glb", ".obj") or not self.scene_dirs:
             return None
         resolved = file_path.resolve()
-        if any(d == resolved.parent or d in resolved.parents for d in self.scene_dirs) \
-                and looks_like_scene(resolved):
+        if any(d == resolved.parent or d in resolved.parents for d in self.scene_dirs) and looks_like_scene(
+            resolved
+        ):
             return SceneFile.from_parent(parent, path=file_path)
         return None
 
@@ -236,7 +251,7 @@ class LightcheckPlugin:
         """``results.json``: every case of the run with its figures, thresholds and outcome."""
         path = self.results / res.RESULTS_FILE
         if not self.cases:
-            path.unlink(missing_ok=True)   # last run's; no lightcheck case ran now
+            path.unlink(missing_ok=True)  # last run's; no lightcheck case ran now
             return
         for case in self.cases:
             case["outcome"] = self.outcome(case.get("nodeid"))
@@ -257,8 +272,11 @@ class LightcheckPlugin:
             return
         try:
             self.summary_written = engine().report.failure_summary(
-                self.failures, summary_dir, title="lightcheck: failed cases",
-                outcomes={c.nodeid: self.outcome(c.nodeid) for c in self.failures if c.nodeid})
+                self.failures,
+                summary_dir,
+                title="lightcheck: failed cases",
+                outcomes={c.nodeid: self.outcome(c.nodeid) for c in self.failures if c.nodeid},
+            )
         except Exception as exc:  # the summary is a convenience: never hide the test results
             self.summary_error = f"{type(exc).__name__}: {exc}"
 
@@ -268,8 +286,10 @@ class LightcheckPlugin:
         tr = terminalreporter
         tr.write_sep("-", "lightcheck")
         if self.cases:
-            tr.write_line(f"{len(self.cases)} case(s): {res.counts(self.cases)}; figures of every "
-                          f"case in {self.results / res.RESULTS_FILE}")
+            tr.write_line(
+                f"{len(self.cases)} case(s): {res.counts(self.cases)}; figures of every "
+                f"case in {self.results / res.RESULTS_FILE}"
+            )
             rows = [r for r in res.worst(self.cases) if r[2]]
             if rows:
                 tr.write_line("worst margins (figure minus threshold, on the passing side):")

@@ -45,8 +45,11 @@ def case_record(c: Comparison) -> dict:
 def properties(record: dict) -> list[tuple[str, object]]:
     """A case as JUnit XML properties (``item.user_properties``): ``lightcheck.<case>.<metric>``
     with its value, ``...<metric>.threshold`` (``op`` prefixed: ``>=0.85``), and the verdict."""
-    name = record["name"] if record.get("renderer") in (None, "local") \
+    name = (
+        record["name"]
+        if record.get("renderer") in (None, "local")
         else f"{record['name']}[{record['renderer']}]"
+    )
     base = f"lightcheck.{name}"
     out: list[tuple[str, object]] = []
     for check in record["checks"]:
@@ -90,12 +93,17 @@ def worst_line(margin_: float | None, record: dict, check: dict) -> str:
     shown = "    n/a" if margin_ is None else f"{margin_:+.4f}"
     outcome = record.get("outcome")
     tail = f" ({outcome})" if outcome not in (None, "passed") else ""
-    return (f"  {shown}  {who}: {check['metric']} {value} "
-            f"(expect {check['op']} {check['threshold']:g}){tail}")
+    return f"  {shown}  {who}: {check['metric']} {value} (expect {check['op']} {check['threshold']:g}){tail}"
 
 
 def results_text(records: list[dict]) -> str:
     """The results file: ``{"format", "counts", "cases": [...]}``, cases in test order."""
     tally = Counter(r.get("outcome", "passed") for r in records)
-    return json.dumps({"format": RESULTS_FORMAT, "counts": dict(sorted(tally.items())),
-                       "cases": records}, indent=2, allow_nan=False) + "\n"
+    return (
+        json.dumps(
+            {"format": RESULTS_FORMAT, "counts": dict(sorted(tally.items())), "cases": records},
+            indent=2,
+            allow_nan=False,
+        )
+        + "\n"
+    )

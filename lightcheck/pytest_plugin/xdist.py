@@ -23,15 +23,19 @@ from .engine import engine
 @dataclass
 class Record:
     """What one test found, sent from an xdist worker to the controller as ``report.lightcheck``."""
+
     changes: list = field(default_factory=list)
     refused: list = field(default_factory=list)
-    failures: list = field(default_factory=list)   # paths of pickled comparisons
-    cases: list = field(default_factory=list)      # every case, as results.case_record
+    failures: list = field(default_factory=list)  # paths of pickled comparisons
+    cases: list = field(default_factory=list)  # every case, as results.case_record
 
     def as_dict(self) -> dict:
-        return {"changes": [list(p) for p in self.changes],
-                "refused": [list(p) for p in self.refused], "failures": list(self.failures),
-                "cases": list(self.cases)}
+        return {
+            "changes": [list(p) for p in self.changes],
+            "refused": [list(p) for p in self.refused],
+            "failures": list(self.failures),
+            "cases": list(self.cases),
+        }
 
 
 #: A failing comparison pickled beside its artefacts by a worker, read (and removed) by the controller.

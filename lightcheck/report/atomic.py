@@ -38,8 +38,10 @@ def _check_writable(target: Path) -> None:
     except NotADirectoryError as exc:
         raise NotAReport(f"--out {target}: {exc.filename} is not a folder") from None
     except OSError as exc:
-        raise NotAReport(f"--out {target}: cannot create a folder in "
-                         f"{exc.filename or target.absolute().parent} ({exc.strerror or exc})") from None
+        raise NotAReport(
+            f"--out {target}: cannot create a folder in "
+            f"{exc.filename or target.absolute().parent} ({exc.strerror or exc})"
+        ) from None
 
 
 def check_replaceable(target) -> None:
@@ -62,8 +64,10 @@ def check_replaceable(target) -> None:
             raise NotAReport(f"--out {target}: cannot create it, {parent} is not writable")
         return
     if not target.is_dir() or target.is_symlink():
-        raise NotAReport(f"--out {target}: exists and is not a folder; "
-                         "a report is written only to a new, empty or earlier report folder")
+        raise NotAReport(
+            f"--out {target}: exists and is not a folder; "
+            "a report is written only to a new, empty or earlier report folder"
+        )
     if not os.access(target.absolute().parent, os.W_OK | os.X_OK):
         raise NotAReport(f"--out {target}: cannot replace it, {target.absolute().parent} is not writable")
     try:
@@ -78,8 +82,10 @@ def check_replaceable(target) -> None:
     except (OSError, ValueError, AttributeError, UnicodeDecodeError):
         fmt = ""
     if not (isinstance(fmt, str) and fmt.startswith(MARKER_FORMAT)):
-        raise NotAReport(f"--out {target}: is a folder with other files in it and no lightcheck "
-                         f"{MARKER}; refusing to replace it (choose a new or empty folder)")
+        raise NotAReport(
+            f"--out {target}: is a folder with other files in it and no lightcheck "
+            f"{MARKER}; refusing to replace it (choose a new or empty folder)"
+        )
 
 
 #: The manifest of a report folder: ``{"format": ..., "files": {relative path: sha256}}``.
@@ -133,9 +139,13 @@ def _manifest(target: Path) -> dict[str, str] | None:
 def _safe(rel: str) -> bool:
     """A relative path inside the folder: no '..', no absolute path, no temp name."""
     parts = rel.split("/")
-    return bool(rel) and not rel.startswith("/") and all(
-        p not in ("", ".", "..") and not p.startswith(tempfiles.PREFIX) and "\0" not in p
-        for p in parts)
+    return (
+        bool(rel)
+        and not rel.startswith("/")
+        and all(
+            p not in ("", ".", "..") and not p.startswith(tempfiles.PREFIX) and "\0" not in p for p in parts
+        )
+    )
 
 
 def _clear_path(target: Path, rel: str) -> bool:
@@ -170,8 +180,10 @@ def _merge(new: Path, target: Path) -> None:
 
     for rel in sorted(files):
         if not _clear_path(target, rel) or not ours(rel):
-            raise NotAReport(f"--out {target}: {rel} is not a file of an earlier report (or was "
-                             "changed since); refusing to replace it (move it, or choose another folder)")
+            raise NotAReport(
+                f"--out {target}: {rel} is not a file of an earlier report (or was "
+                "changed since); refusing to replace it (move it, or choose another folder)"
+            )
     for rel in sorted(set(old or ()) - set(files), reverse=True):
         path = target / rel
         if _clear_path(target, rel) and _sha(path) == old[rel]:
@@ -209,7 +221,9 @@ def report_folder(target):
         except OSError as exc:  # a full disk names the report's file, not its temp folder
             name = str(exc.filename or "")
             if name.startswith(str(tmp)):
-                raise OSError(exc.errno, exc.strerror or str(exc), str(target) + name[len(str(tmp)):]) from None
+                raise OSError(
+                    exc.errno, exc.strerror or str(exc), str(target) + name[len(str(tmp)) :]
+                ) from None
             raise
         files = _files(tmp)
         files.pop(MANIFEST, None)

@@ -37,20 +37,30 @@ from .shards import Shard
 @dataclass(frozen=True)
 class Summary:
     """What a report run produced, for the CLI to print (the same figures as ``report.json``)."""
+
     index: Path
     scenes: int
     failed: list
     passed: list
     no_thresholds: list
     total_ms: float
-    cache: str          # "cold" | "warm" | "mixed"
+    cache: str  # "cold" | "warm" | "mixed"
     failed_renderers: dict = field(default_factory=dict)  # title -> ["local", "glsl"...]
 
 
-def build(scene_paths=None, out_dir="reports/latest", progress: bool = True,
-          resolution=None, *, variant: str | None = None, repeats: int = 3,
-          use_cache: bool = True, renderer: str | None = None,
-          shard: Shard | None = None, fits: bool = True) -> Summary:
+def build(
+    scene_paths=None,
+    out_dir="reports/latest",
+    progress: bool = True,
+    resolution=None,
+    *,
+    variant: str | None = None,
+    repeats: int = 3,
+    use_cache: bool = True,
+    renderer: str | None = None,
+    shard: Shard | None = None,
+    fits: bool = True,
+) -> Summary:
     """Build the report for ``scene_paths`` (default: the whole library) into ``out_dir``.
 
     ``resolution``: ``(width, height)`` to render every scene at instead of
@@ -89,31 +99,63 @@ def build(scene_paths=None, out_dir="reports/latest", progress: bool = True,
     marks = {}
     if shard is not None:
         mine = shard.positions(paths)
-        marks["shard"] = {**shard.as_dict(), "positions": mine, "from_library": not scene_paths,
-                          "all_scenes": [p.name for p in paths]}
+        marks["shard"] = {
+            **shard.as_dict(),
+            "positions": mine,
+            "from_library": not scene_paths,
+            "all_scenes": [p.name for p in paths],
+        }
         marks["timing_run"] = {"shard": str(shard)}
         paths, ids = [paths[i] for i in mine], [ids[i] for i in mine]
     loaded = load(paths, resolution)
     if renderer is not None:
         renderers.entry(renderer, under_test=True)  # an unknown name: ValueError, nothing written
-    wants_glsl = [renderer == "glsl" or (renderer is None and "glsl" in renderers.gated(scene))
-                  for _, scene in loaded]
+    wants_glsl = [
+        renderer == "glsl" or (renderer is None and "glsl" in renderers.gated(scene)) for _, scene in loaded
+    ]
     if any(wants_glsl):
         renderers.check_setup("glsl")  # a missing driver: GlslSetupError (exit 3), nothing written
     previous = previous_runs(out_dir)
     with atomic.report_folder(out_dir) as folder:
         card_list, entries, phase_totals = measure_all(
-            loaded, ids, folder, bars(progress), repeats=repeats, use_cache=use_cache,
-            wants_glsl=wants_glsl, variant=variant, resolution=resolution, fits=fits)
+            loaded,
+            ids,
+            folder,
+            bars(progress),
+            repeats=repeats,
+            use_cache=use_cache,
+            wants_glsl=wants_glsl,
+            variant=variant,
+            resolution=resolution,
+            fits=fits,
+        )
         by_status, total_ms, cache_state = write_page(
-            folder, card_list, entries, phase_totals, started=started, run_start=run_start,
-            variant=variant, resolution=resolution, from_library=not scene_paths,
-            previous=previous, marks=marks)
+            folder,
+            card_list,
+            entries,
+            phase_totals,
+            started=started,
+            run_start=run_start,
+            variant=variant,
+            resolution=resolution,
+            from_library=not scene_paths,
+            previous=previous,
+            marks=marks,
+        )
         if shard is not None:
-            storage.write_text(folder / shards.CARDS_FILE,
-                               json.dumps(json_safe(card_list), allow_nan=False) + "\n")
-    return Summary(out_dir / "index.html", len(entries), by_status["fail"], by_status["pass"],
-                   by_status["none"], total_ms, cache_state, failed_renderers(entries))
+            storage.write_text(
+                folder / shards.CARDS_FILE, json.dumps(json_safe(card_list), allow_nan=False) + "\n"
+            )
+    return Summary(
+        out_dir / "index.html",
+        len(entries),
+        by_status["fail"],
+        by_status["pass"],
+        by_status["none"],
+        total_ms,
+        cache_state,
+        failed_renderers(entries),
+    )
 
 
 def merge(shard_dirs, out_dir="reports/latest") -> Summary:
@@ -134,8 +176,9 @@ def merge(shard_dirs, out_dir="reports/latest") -> Summary:
         positions = part.report["shard"]["positions"]
         entries = part.report["scenes"]
         if not (len(positions) == len(entries) == len(part.cards)):
-            raise shards.ShardError(f"--merge {part.folder}: report.json and {shards.CARDS_FILE} "
-                                    "do not hold the same scenes")
+            raise shards.ShardError(
+                f"--merge {part.folder}: report.json and {shards.CARDS_FILE} do not hold the same scenes"
+            )
         placed += zip(positions, part.cards, entries)
     placed.sort(key=lambda t: t[0])
     phase_totals: dict[str, float] = {}
@@ -145,20 +188,42 @@ def merge(shard_dirs, out_dir="reports/latest") -> Summary:
                 phase_totals[k] = phase_totals.get(k, 0.0) + v
     first = parts[0].report
     resolution = first.get("resolution_override")
-    marks = {"merged_from": [{"folder": str(p.folder), **{k: p.report["shard"][k]
-                                                         for k in ("index", "count")}}
-                             for p in sorted(parts, key=lambda p: p.report["shard"]["index"])],
-             "timing_run": {"merged": True, "shards_ms": [
-                 p.report["timing"]["this_run"]["total_ms"]
-                 for p in sorted(parts, key=lambda p: p.report["shard"]["index"])]}}
+    marks = {
+        "merged_from": [
+            {"folder": str(p.folder), **{k: p.report["shard"][k] for k in ("index", "count")}}
+            for p in sorted(parts, key=lambda p: p.report["shard"]["index"])
+        ],
+        "timing_run": {
+            "merged": True,
+            "shards_ms": [
+                p.report["timing"]["this_run"]["total_ms"]
+                for p in sorted(parts, key=lambda p: p.report["shard"]["index"])
+            ],
+        },
+    }
     previous = previous_runs(out_dir)
     with atomic.report_folder(out_dir) as folder:
         shards.copy_scene_folders(parts, folder)
         by_status, total_ms, cache_state = write_page(
-            folder, [c for _, c, _ in placed], [e for _, _, e in placed], phase_totals,
-            started=started, run_start=run_start, variant=first.get("variant"),
-            resolution=resolution, from_library=bool(first["shard"].get("from_library")),
-            previous=previous, marks=marks)
-    return Summary(out_dir / "index.html", len(placed), by_status["fail"], by_status["pass"],
-                   by_status["none"], total_ms, cache_state,
-                   failed_renderers([e for _, _, e in placed]))
+            folder,
+            [c for _, c, _ in placed],
+            [e for _, _, e in placed],
+            phase_totals,
+            started=started,
+            run_start=run_start,
+            variant=first.get("variant"),
+            resolution=resolution,
+            from_library=bool(first["shard"].get("from_library")),
+            previous=previous,
+            marks=marks,
+        )
+    return Summary(
+        out_dir / "index.html",
+        len(placed),
+        by_status["fail"],
+        by_status["pass"],
+        by_status["none"],
+        total_ms,
+        cache_state,
+        failed_renderers([e for _, _, e in placed]),
+    )

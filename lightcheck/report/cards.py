@@ -97,9 +97,17 @@ def card(c: Comparison, out_dir: Path, rel: str, *, card_id: str, extra: dict | 
     """
     checks = [chk.row() for chk in c.checks]
     if c.local is None:  # nothing rendered (e.g. the scene file was refused)
-        data = {"id": card_id, "title": c.title, "description": c.description,
-                "status": c.status, "checks": checks, "metrics": [], "images": None,
-                "local": None, "reference": None}
+        data = {
+            "id": card_id,
+            "title": c.title,
+            "description": c.description,
+            "status": c.status,
+            "checks": checks,
+            "metrics": [],
+            "images": None,
+            "local": None,
+            "reference": None,
+        }
         data.update(extra or {})
         return data
     local = np.asarray(c.local, dtype=np.float32)
@@ -112,14 +120,18 @@ def card(c: Comparison, out_dir: Path, rel: str, *, card_id: str, extra: dict | 
     rows = []
     for key, label, reading, pattern in METRIC_ROWS:
         chk = by_metric.get(key)
-        rows.append({
-            "key": key, "label": label, "reading": reading,
-            "value": fmt(values.get(key), pattern),          # covered pixels where known
-            "full": fmt(full.get(key), pattern),             # the whole frame
-            "pipeline": metrics_module.PIPELINE.get(key, ""),
-            "threshold": (f"{'>=' if chk.at_least else '<='} {chk.threshold:g}" if chk else ""),
-            "passed": (chk.passed if chk else None),
-        })
+        rows.append(
+            {
+                "key": key,
+                "label": label,
+                "reading": reading,
+                "value": fmt(values.get(key), pattern),  # covered pixels where known
+                "full": fmt(full.get(key), pattern),  # the whole frame
+                "pipeline": metrics_module.PIPELINE.get(key, ""),
+                "threshold": (f"{'>=' if chk.at_least else '<='} {chk.threshold:g}" if chk else ""),
+                "passed": (chk.passed if chk else None),
+            }
+        )
     scales = write_images(out_dir / rel, local, reference, m)
     timing = c.local_info.timing if c.local_info is not None else None
     ref = ReferenceInfo.of(c.reference_info.details) if c.reference_info is not None else None
@@ -133,18 +145,33 @@ def card(c: Comparison, out_dir: Path, rel: str, *, card_id: str, extra: dict | 
         "checks": checks,
         "metrics": rows,
         "coverage": (fmt(100 * m.coverage, "{:.1f}%") if m.coverage is not None else None),
-        "hdr_exposures": (f"{e.count} exposures, {e.start:+.2f} to {e.stop:+.2f} stops, "
-                          f"range from the {e.source}" if e is not None else None),
+        "hdr_exposures": (
+            f"{e.count} exposures, {e.start:+.2f} to {e.stop:+.2f} stops, range from the {e.source}"
+            if e is not None
+            else None
+        ),
         "images": {name.removesuffix(".png"): f"{rel}/{name}" for name in IMAGE_FILES},
         "hdr": viewer.pair(out_dir / rel, rel, local, reference),  # the viewer's linear pixels
-        "width": width, "height": height,
+        "width": width,
+        "height": height,
         "diff_vmax": fmt(scales["diff_vmax"], "{:.3g}"),
         "diff_vmax_value": scales["diff_vmax"],
-        "local": ({"cold": fmt_ms(timing.cold_ms), "warm": fmt_ms(timing.warm_ms),
-                   "runs": len(timing.warm_runs)} if timing else None),
-        "reference": ({"integrator": ref.integrator, "spp": ref.spp if ref.spp is not None else "?",
-                       "reason": ref.reason, "cold": fmt_ms(ref.render_ms),
-                       "cached": ref.cached} if ref is not None else None),
+        "local": (
+            {"cold": fmt_ms(timing.cold_ms), "warm": fmt_ms(timing.warm_ms), "runs": len(timing.warm_runs)}
+            if timing
+            else None
+        ),
+        "reference": (
+            {
+                "integrator": ref.integrator,
+                "spp": ref.spp if ref.spp is not None else "?",
+                "reason": ref.reason,
+                "cold": fmt_ms(ref.render_ms),
+                "cached": ref.cached,
+            }
+            if ref is not None
+            else None
+        ),
     }
     data.update(extra or {})
     return data

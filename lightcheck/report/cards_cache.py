@@ -81,9 +81,11 @@ LIBRARIES = ("mitsuba", "drjit", "numpy", "scikit-image", "flip-evaluator", "mat
 #: An image path inside an entry: plain names, no ``..``, no absolute path.
 _SAFE_NAME = re.compile(r"[A-Za-z0-9_][A-Za-z0-9._-]*(/[A-Za-z0-9_][A-Za-z0-9._-]*)*")
 
+
 @dataclass(frozen=True)
 class Options:
     """The options of a report run that change what a scene's card measures."""
+
     variant: str
     repeats: int
     resolution: tuple[int, int] | None
@@ -94,6 +96,7 @@ class Options:
 @dataclass(frozen=True)
 class Cached:
     """A valid entry, its files already placed in the report: the card, the entry, when measured."""
+
     card: dict
     entry: dict
     measured: dict  # {"at": ISO date, "host": name}
@@ -106,13 +109,15 @@ def folder() -> Path:
 
 # -- the key ---------------------------------------------------------------------
 
+
 def _package_dirs() -> list[tuple[str, Path]]:
     """(package name, its folder) of each package whose code is in :func:`code_digest`."""
     from lightcheck import glsl, localmodel, reference, scenes
 
     here = [("lightcheck", Path(storage.__file__).resolve().parent)]  # lightcheck.storage's folder
-    return here + [(m.__name__, Path(m.__file__).resolve().parent)
-                   for m in (scenes, localmodel, reference, glsl)]
+    return here + [
+        (m.__name__, Path(m.__file__).resolve().parent) for m in (scenes, localmodel, reference, glsl)
+    ]
 
 
 @functools.cache
@@ -140,9 +145,13 @@ def scene_content(scene) -> dict:
             obj["file"] = {"name": Path(raw.file).name, "sha256": diskcache.file_sha256(raw.file)}
     textures.hash_paths(scene, data["materials"])
     if scene.glsl is not None:
-        data["glsl"] = {stage: {"name": Path(getattr(scene.glsl, stage)).name,
-                                "sha256": diskcache.file_sha256(getattr(scene.glsl, stage))}
-                        for stage in ("vertex", "fragment")}
+        data["glsl"] = {
+            stage: {
+                "name": Path(getattr(scene.glsl, stage)).name,
+                "sha256": diskcache.file_sha256(getattr(scene.glsl, stage)),
+            }
+            for stage in ("vertex", "fragment")
+        }
     return data
 
 
@@ -165,14 +174,22 @@ def key(scene, path: Path, card_id: str, options: Options) -> str | None:
     ref_sha = cache.image_sha256(ref_key)
     if ref_sha is None:
         return None
-    payload = {"format": FORMAT_VERSION, "code": code_digest(), "versions": _versions(),
-               "scene": scene_content(scene), "file_name": Path(path).name, "card_id": card_id,
-               "reference": {"key": ref_key, "sha256": ref_sha}, "options": asdict(options)}
+    payload = {
+        "format": FORMAT_VERSION,
+        "code": code_digest(),
+        "versions": _versions(),
+        "scene": scene_content(scene),
+        "file_name": Path(path).name,
+        "card_id": card_id,
+        "reference": {"key": ref_key, "sha256": ref_sha},
+        "options": asdict(options),
+    }
     text = json.dumps(payload, sort_keys=True, separators=(",", ":"))
     return hashlib.sha256(text.encode()).hexdigest()[:40]
 
 
 # -- reading ---------------------------------------------------------------------
+
 
 def _read_record(path: Path):
     """The record at ``path`` if it is a regular file of at most MAX_RECORD_BYTES holding JSON."""
@@ -193,22 +210,36 @@ def _paths_named(value, prefix: str, found: set) -> set:
         for v in value:
             _paths_named(v, prefix, found)
     elif isinstance(value, str) and value.startswith(prefix):
-        found.add(value[len(prefix):])
+        found.add(value[len(prefix) :])
     return found
 
 
 def _valid_record(record, k: str, card_id: str) -> bool:
     """A record of this format and key whose file list covers every image its card names."""
-    if not isinstance(record, dict) or record.get("format") != FORMAT_VERSION \
-            or record.get("key") != k or record.get("card_id") != card_id:
+    if (
+        not isinstance(record, dict)
+        or record.get("format") != FORMAT_VERSION
+        or record.get("key") != k
+        or record.get("card_id") != card_id
+    ):
         return False
     card, entry, files, measured = (record.get(n) for n in ("card", "entry", "files", "measured"))
-    if not (isinstance(card, dict) and isinstance(entry, dict) and isinstance(files, dict)
-            and isinstance(measured, dict) and files):
+    if not (
+        isinstance(card, dict)
+        and isinstance(entry, dict)
+        and isinstance(files, dict)
+        and isinstance(measured, dict)
+        and files
+    ):
         return False
     for name, info in files.items():
-        if not (isinstance(name, str) and _SAFE_NAME.fullmatch(name) and isinstance(info, dict)
-                and isinstance(info.get("bytes"), int) and isinstance(info.get("sha256"), str)):
+        if not (
+            isinstance(name, str)
+            and _SAFE_NAME.fullmatch(name)
+            and isinstance(info, dict)
+            and isinstance(info.get("bytes"), int)
+            and isinstance(info.get("sha256"), str)
+        ):
             return False
     named = _paths_named([card, entry], f"scenes/{card_id}/", set())
     return named <= set(files)
@@ -228,8 +259,11 @@ def _same_file(path: Path, info: dict) -> bool:
         st = path.lstat()
     except OSError:
         return False
-    return (stat.S_ISREG(st.st_mode) and st.st_size == info["bytes"]
-            and diskcache.file_sha256(path) == info["sha256"])
+    return (
+        stat.S_ISREG(st.st_mode)
+        and st.st_size == info["bytes"]
+        and diskcache.file_sha256(path) == info["sha256"]
+    )
 
 
 def take(k: str, card_id: str, into: Path) -> Cached | None:
@@ -261,10 +295,13 @@ def take(k: str, card_id: str, into: Path) -> Cached | None:
 
 # -- writing ---------------------------------------------------------------------
 
+
 def measured_now() -> dict:
     """When and where this run measured a scene (an entry's ``measured``)."""
-    return {"at": datetime.datetime.now().astimezone().isoformat(timespec="seconds"),
-            "host": socket.gethostname()}
+    return {
+        "at": datetime.datetime.now().astimezone().isoformat(timespec="seconds"),
+        "host": socket.gethostname(),
+    }
 
 
 def _valid_entry(k: str, card_id: str) -> bool:
@@ -295,8 +332,15 @@ def store(k: str, card_id: str, card: dict, entry: dict, measured: dict, images:
             dst = tmp / IMAGES / name
             _link_or_copy(src, dst)
             files[name] = {"bytes": dst.stat().st_size, "sha256": diskcache.file_sha256(dst)}
-        record = {"format": FORMAT_VERSION, "key": k, "card_id": card_id, "measured": measured,
-                  "card": card, "entry": entry, "files": files}
+        record = {
+            "format": FORMAT_VERSION,
+            "key": k,
+            "card_id": card_id,
+            "measured": measured,
+            "card": card,
+            "entry": entry,
+            "files": files,
+        }
         (tmp / RECORD).write_text(json.dumps(json_safe(record), allow_nan=False), encoding="utf-8")
         if not _valid_record(json.loads((tmp / RECORD).read_text(encoding="utf-8")), k, card_id):
             tempfiles.discard(tmp)  # the card names a file it did not write: never store it
@@ -305,8 +349,10 @@ def store(k: str, card_id: str, card: dict, entry: dict, measured: dict, images:
     except (OSError, ValueError) as exc:
         if tmp is not None:
             tempfiles.discard(tmp)
-        diskcache.warn_once(f"cannot write the measurement cache {parent} ({diskcache.reason(exc)}); "
-                            "the report goes on without it")
+        diskcache.warn_once(
+            f"cannot write the measurement cache {parent} ({diskcache.reason(exc)}); "
+            "the report goes on without it"
+        )
         return False
     return True
 

@@ -24,13 +24,17 @@ def plain_text(chart):
     """Draw every text of ``chart`` as plain text: no mathtext (a title ``Cost: $\\frac{1}{$``
     that ``check`` accepts is the user's text, not a formula to parse). Set for the
     call only (importing lightcheck changes no matplotlib setting)."""
+
     @functools.wraps(chart)
     def drawn(*args, **kwargs):
-        with matplotlib.rc_context({"text.parse_math": False, "text.usetex": False}), \
-                warnings.catch_warnings():
+        with (
+            matplotlib.rc_context({"text.parse_math": False, "text.usetex": False}),
+            warnings.catch_warnings(),
+        ):
             # a control character has no glyph: drawn as a box, not a warning on stderr
             warnings.filterwarnings("ignore", r"Glyph \d+ .* missing from font", UserWarning)
             return chart(*args, **kwargs)
+
     return drawn
 
 
@@ -49,7 +53,7 @@ def fit_title(fig, text: str, fontsize: float) -> None:
 
     text = " ".join(text.split())  # one paragraph: newlines and tabs are spaces
     if len(text) > TITLE_CHARS:  # a 10 KB title would squeeze the axes to nothing
-        text = text[:TITLE_CHARS - 1] + "\u2026"
+        text = text[: TITLE_CHARS - 1] + "\u2026"
     title = fig.suptitle(text, fontsize=fontsize)
     renderer = fig.canvas.get_renderer()
     width = len(text)
@@ -128,17 +132,22 @@ def library_chart(entries: list[dict], path: Path) -> None:
     measured.sort(key=lambda e: e["mean_flip_cost"] if e["mean_flip_cost"] is not None else 0.0)
     names = [e["name"] for e in measured]
     fig, axes = _figure(14.0, 1.1 + 0.36 * max(len(names), 1), cols=4)
-    panels = (("flip_cost", "\u0394FLIP (display)"), ("ssim_cost", "\u0394SSIM (display)"),
-              ("hdr_flip_cost", "\u0394HDR-FLIP (linear, HDR)"),
-              ("energy_cost", "|\u0394energy| (linear, share of light)"))
+    panels = (
+        ("flip_cost", "\u0394FLIP (display)"),
+        ("ssim_cost", "\u0394SSIM (display)"),
+        ("hdr_flip_cost", "\u0394HDR-FLIP (linear, HDR)"),
+        ("energy_cost", "|\u0394energy| (linear, share of light)"),
+    )
     for ax, (key, label) in zip(axes, panels):
         means = [e.get(f"mean_{key}") for e in measured]
         worst = [e.get(f"max_{key}") for e in measured]
         bars = [v if v is not None else 0.0 for v in means]
-        ax.barh(range(len(names)), bars, color=[BETTER if v < 0 else WORSE for v in bars],
-                height=0.6, alpha=0.85)
-        ax.plot([w if w is not None else float("nan") for w in worst], range(len(names)), "D",
-                color="#222", ms=4)
+        ax.barh(
+            range(len(names)), bars, color=[BETTER if v < 0 else WORSE for v in bars], height=0.6, alpha=0.85
+        )
+        ax.plot(
+            [w if w is not None else float("nan") for w in worst], range(len(names)), "D", color="#222", ms=4
+        )
         ax.axvline(0, color="#333", lw=0.8)
         ax.set_xlabel(label + "\nmean (bar), worst scene (\u25c6)", fontsize=8.5)
         ax.tick_params(labelsize=8)
@@ -149,8 +158,12 @@ def library_chart(entries: list[dict], path: Path) -> None:
             ax.spines[spine].set_visible(False)
     axes[0].set_yticks(range(len(names)))
     axes[0].set_yticklabels(names, fontsize=8.5)
-    fit_title(fig, "What each approximation costs across the scenes of this report "
-              "(each measured alone against the physical preset, covered pixels)", 9.5)
+    fit_title(
+        fig,
+        "What each approximation costs across the scenes of this report "
+        "(each measured alone against the physical preset, covered pixels)",
+        9.5,
+    )
     save(fig, path, dpi=110)
 
 
@@ -177,22 +190,52 @@ def accuracy_chart(points: list, path: Path, title: str, match: dict | None = No
             ys = [value(p, key) for p in mc]
             lo = [y - max(getattr(p, key + "_min"), tiny) for p, y in zip(mc, ys)]
             hi = [max(getattr(p, key + "_max"), tiny) - y for p, y in zip(mc, ys)]
-            ax.errorbar(xs, ys, yerr=[lo, hi], fmt="o-", color="#555", ms=4, capsize=3, lw=1.2,
-                        label=(f"Monte Carlo ({mc[0].method}), {mc[0].spp}..{mc[-1].spp} spp: "
-                               f"mean of {mc[0].seeds} seeds, bars min..max"))
+            ax.errorbar(
+                xs,
+                ys,
+                yerr=[lo, hi],
+                fmt="o-",
+                color="#555",
+                ms=4,
+                capsize=3,
+                lw=1.2,
+                label=(
+                    f"Monte Carlo ({mc[0].method}), {mc[0].spp}..{mc[-1].spp} spp: "
+                    f"mean of {mc[0].seeds} seeds, bars min..max"
+                ),
+            )
             for p in mc:
-                ax.annotate(f"{p.spp}", (p.warm_ms, value(p, key)), fontsize=7,
-                            textcoords="offset points", xytext=(4, 4), color="#555")
+                ax.annotate(
+                    f"{p.spp}",
+                    (p.warm_ms, value(p, key)),
+                    fontsize=7,
+                    textcoords="offset points",
+                    xytext=(4, 4),
+                    color="#555",
+                )
         if floor is not None:
-            ax.axhline(value(floor, key), color="#999", lw=1.0, ls="--",
-                       label=(f"noise floor: the reference's halves, {floor.spp} spp each"
-                              if floor.seeds == 1 else f"noise floor: {floor.spp} spp, other seeds"))
+            ax.axhline(
+                value(floor, key),
+                color="#999",
+                lw=1.0,
+                ls="--",
+                label=(
+                    f"noise floor: the reference's halves, {floor.spp} spp each"
+                    if floor.seeds == 1
+                    else f"noise floor: {floor.spp} spp, other seeds"
+                ),
+            )
         for p, colour in zip(local, ("#d95f02", "#7570b3", "#1b9e77", "#e7298a")):
             ax.plot([p.warm_ms], [value(p, key)], "s", color=colour, ms=7, label=p.method)
             ax.axhline(value(p, key), color=colour, lw=0.8, ls=":")
         if match and match.get("interpolated_ms"):
-            ax.axvline(match["interpolated_ms"], color="#c0392b", lw=0.8, ls="-.",
-                       label=f"Monte Carlo matches {match['local']}: ~{match['interpolated_spp']:.0f} spp")
+            ax.axvline(
+                match["interpolated_ms"],
+                color="#c0392b",
+                lw=0.8,
+                ls="-.",
+                label=f"Monte Carlo matches {match['local']}: ~{match['interpolated_spp']:.0f} spp",
+            )
         ax.set_xscale("log")
         ax.set_yscale("log")
         ax.set_xlabel("warm render time (ms, log)")

@@ -11,8 +11,13 @@ from ..result import Comparison
 from . import cards, html
 
 
-def failure_summary(comparisons: list[Comparison], out_dir, title: str = "lightcheck: failed comparisons",
-                    only_failures: bool = True, outcomes=None) -> Path:
+def failure_summary(
+    comparisons: list[Comparison],
+    out_dir,
+    title: str = "lightcheck: failed comparisons",
+    only_failures: bool = True,
+    outcomes=None,
+) -> Path:
     """Write ``out_dir/index.html`` showing each failing comparison as a scene card; returns its path.
 
     ``comparisons``: :class:`lightcheck.result.Comparison` objects. A card
@@ -47,14 +52,19 @@ def failure_summary(comparisons: list[Comparison], out_dir, title: str = "lightc
                 extra["outcome"] = outcomes[c.nodeid]
             if c.extra_images:  # golden.png, golden-diff.png, ztest.png: shown under the card
                 extra["extra_images"] = [
-                    {"name": name, "src": f"cases/{cid}/{name}"} for name in c.extra_images]
+                    {"name": name, "src": f"cases/{cid}/{name}"} for name in c.extra_images
+                ]
             card_list.append(cards.card(c, tmp, f"cases/{cid}", card_id=cid, extra=extra))
             for name, image in c.extra_images.items():
                 storage.write_png(tmp / "cases" / cid / name, image)
         tally = Counter(outcomes.get(c.nodeid, "failed") for c in shown) if outcomes else None
         counted = ", ".join(f"{n} {k}" for k, n in sorted(tally.items())) if tally else None
-        page = html.render("failures.html.j2", title=title, cards=card_list, counted=counted,
-                           generated=datetime.datetime.now().astimezone().isoformat(
-                               timespec="seconds"))
+        page = html.render(
+            "failures.html.j2",
+            title=title,
+            cards=card_list,
+            counted=counted,
+            generated=datetime.datetime.now().astimezone().isoformat(timespec="seconds"),
+        )
         storage.write_text(tmp / "index.html", page)
     return out_dir / "index.html"

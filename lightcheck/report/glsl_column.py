@@ -23,8 +23,10 @@ from types import SimpleNamespace
 from ..result import Comparison
 from . import cards, viewer
 
-HINT = ("The same scene on OpenGL with GLSL shaders ({shaders}). Click a picture to see it in "
-        "the viewer against the reference; the GLSL figures are in the table's GLSL column.")
+HINT = (
+    "The same scene on OpenGL with GLSL shaders ({shaders}). Click a picture to see it in "
+    "the viewer against the reference; the GLSL figures are in the table's GLSL column."
+)
 
 
 def column(g: Comparison, folder: Path, rel: str) -> tuple[dict, dict]:
@@ -37,17 +39,17 @@ def column(g: Comparison, folder: Path, rel: str) -> tuple[dict, dict]:
     by_metric = {t.metric: t for t in g.thresholds}
     entry = {
         "values": {key: cards.fmt(values.get(key), pattern) for key, _, _, pattern in cards.METRIC_ROWS},
-        "passed": {key: by_metric[key].passed if key in by_metric else None
-                   for key, *_ in cards.METRIC_ROWS},
+        "passed": {key: by_metric[key].passed if key in by_metric else None for key, *_ in cards.METRIC_ROWS},
         "status": g.status,
         "shaders": shaders if d.get("shaders") == "built-in" else f"{shaders}: {d.get('shaders')}",
         "gl_renderer": d.get("gl_renderer"),
         "supersampling": d.get("supersampling"),
-        "cold": cards.fmt_ms(info.timing.cold_ms), "warm": cards.fmt_ms(info.timing.warm_ms),
-        "runs": len(info.timing.warm_runs), "setup": cards.fmt_ms(d.get("setup_ms")),
+        "cold": cards.fmt_ms(info.timing.cold_ms),
+        "warm": cards.fmt_ms(info.timing.warm_ms),
+        "runs": len(info.timing.warm_runs),
+        "setup": cards.fmt_ms(d.get("setup_ms")),
         "unlike_local": list(d.get("unlike_local", [])),
     }
     rung = SimpleNamespace(name="GLSL", what=entry["shaders"], image=g.local, metrics=g.metrics)
-    strip = viewer.strip("GLSL on OpenGL", HINT.format(shaders=shaders), [rung], folder, rel,
-                         prefix="glsl")
+    strip = viewer.strip("GLSL on OpenGL", HINT.format(shaders=shaders), [rung], folder, rel, prefix="glsl")
     return entry, strip

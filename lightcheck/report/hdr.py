@@ -59,8 +59,9 @@ def encode_png(linear: np.ndarray) -> bytes:
     words = to_half_words(linear)
     planes = np.concatenate([(words >> 8).astype(np.uint8), (words & 0xFF).astype(np.uint8)], axis=0)
     buf = io.BytesIO()
-    Image.fromarray(np.ascontiguousarray(planes), mode="RGB").save(buf, format="PNG",
-                                                           compress_level=COMPRESS_LEVEL)
+    Image.fromarray(np.ascontiguousarray(planes), mode="RGB").save(
+        buf, format="PNG", compress_level=COMPRESS_LEVEL
+    )
     return buf.getvalue()
 
 
@@ -78,7 +79,7 @@ def script_text(key: str, linear: np.ndarray) -> str:
     """The one-line script that hands ``linear`` to the page under ``key``."""
     height, width = np.asarray(linear).shape[:2]
     payload = base64.b64encode(encode_png(linear)).decode("ascii")
-    return f"lcHdr({json.dumps(key)}, {int(width)}, {int(height)}, \"{payload}\");\n"
+    return f'lcHdr({json.dumps(key)}, {int(width)}, {int(height)}, "{payload}");\n'
 
 
 def write(folder: Path, rel_folder: str, name: str, linear: np.ndarray) -> str:

@@ -23,8 +23,7 @@ def _magma_gradient(stops: int = 11) -> str:
     """CSS ``linear-gradient`` of matplotlib's magma, the colormap of every error map."""
 
     cmap = matplotlib.colormaps["magma"]
-    return "linear-gradient(to right, " + ", ".join(
-        to_hex(cmap(i / (stops - 1))) for i in range(stops)) + ")"
+    return "linear-gradient(to right, " + ", ".join(to_hex(cmap(i / (stops - 1))) for i in range(stops)) + ")"
 
 
 def _asset(name: str) -> Markup:

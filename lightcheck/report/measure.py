@@ -32,12 +32,13 @@ def clock(store: dict, key: str):
 @dataclass(frozen=True)
 class SceneMeasurement:
     """Everything the report measured for one scene file."""
+
     path: Path
     scene: object
     comparison: Comparison
     ladder: ablate.Ladder
-    points: list            # accuracy.Point: the local model's, then Monte Carlo's
-    monte_carlo: dict       # {"cached": bool, "measured": date} of the Monte Carlo points
+    points: list  # accuracy.Point: the local model's, then Monte Carlo's
+    monte_carlo: dict  # {"cached": bool, "measured": date} of the Monte Carlo points
     times: dict = field(default_factory=dict)  # compare_ms, ablation_ms, sweep_ms (, glsl_ms)
     glsl: Comparison | None = None  # the GLSL render against the same reference (glsl_column)
     renders: dict = field(default_factory=dict)  # local renders made and reused
@@ -73,8 +74,11 @@ FIT_MIN_COST = 0.02
 def rungs_to_fit(scene, ladder: dict) -> list[str]:
     """The rungs of the fit's ladder (:func:`lightcheck.fit.rung_names`) the report fits: the
     ablation ladder's rungs of that name costing at least :data:`FIT_MIN_COST`, and classic."""
-    costly = {r["name"] for r in ladder["rungs"]
-              if max(r.get("flip_cost") or 0.0, r.get("ssim_cost") or 0.0) >= FIT_MIN_COST}
+    costly = {
+        r["name"]
+        for r in ladder["rungs"]
+        if max(r.get("flip_cost") or 0.0, r.get("ssim_cost") or 0.0) >= FIT_MIN_COST
+    }
     return [n for n in fit.rung_names(scene) if n == "classic" or n in costly]
 
 
@@ -105,17 +109,21 @@ def fit_ladder(scene, comparison: Comparison, ladder: dict, use_cache: bool) -> 
     f = fit_factor(width, height)
     ref = comparison.reference
     if f > 1:
-        scene = scenes.with_overrides(scene, {"camera.resolution": [width // f, height // f]},
-                                      name="the report's fit")
+        scene = scenes.with_overrides(
+            scene, {"camera.resolution": [width // f, height // f]}, name="the report's fit"
+        )
         ref = ref.reshape(height // f, f, width // f, f, ref.shape[-1]).mean(axis=(1, 3))
     ref_key = comparison.reference_info.details.get("key")
     try:
         if use_cache and ref_key:
-            out = fit.cached_rung_fits(scene, ref, f"{ref_key}/{f}", names, FIT_ITERATIONS,
-                                       FIT_BUDGET_S, hdr_flip=False)
+            out = fit.cached_rung_fits(
+                scene, ref, f"{ref_key}/{f}", names, FIT_ITERATIONS, FIT_BUDGET_S, hdr_flip=False
+            )
         else:
-            out = [dict(r.as_dict(), cached=False) for r in
-                   fit.fit_rungs(scene, ref, names, FIT_ITERATIONS, FIT_BUDGET_S, hdr_flip=False)]
+            out = [
+                dict(r.as_dict(), cached=False)
+                for r in fit.fit_rungs(scene, ref, names, FIT_ITERATIONS, FIT_BUDGET_S, hdr_flip=False)
+            ]
     except fit.FitError:  # nothing to fit on any rung (a scene without lights): no column
         return []
     return [dict(d, resolution=[width // f, height // f]) for d in out]
@@ -126,8 +134,9 @@ def sweep_steps(sampler: str, max_spp: int) -> int:
     return len(accuracy.spp_ladder(sampler, max_spp)) + 1
 
 
-def measure_scene(path: Path, scene, *, repeats: int, use_cache: bool, steps,
-                  glsl: bool = False, fits: bool = True) -> SceneMeasurement:
+def measure_scene(
+    path: Path, scene, *, repeats: int, use_cache: bool, steps, glsl: bool = False, fits: bool = True
+) -> SceneMeasurement:
     """Compare, ablate and sweep one scene; ``steps`` is a tqdm bar advanced as it goes.
 
     ``glsl``: also render it with GLSL (the scene's ``[glsl]`` shaders, else the built-in
@@ -138,8 +147,9 @@ def measure_scene(path: Path, scene, *, repeats: int, use_cache: bool, steps,
     renders = LocalRenders(repeats)  # a render equal to another of this scene's is made once
     steps.set_postfix_str("compare")
     with clock(times, "compare_ms"):
-        comparison = compare(scene, use_cache=use_cache, repeats=repeats, name=path.name,
-                             scene_path=path, renders=renders)
+        comparison = compare(
+            scene, use_cache=use_cache, repeats=repeats, name=path.name, scene_path=path, renders=renders
+        )
     steps.update(1)
     ref_info = ReferenceInfo.of(comparison.reference_info.details)
     glsl_comparison = None
@@ -147,14 +157,26 @@ def measure_scene(path: Path, scene, *, repeats: int, use_cache: bool, steps,
         steps.set_postfix_str("glsl")
         with clock(times, "glsl_ms"):
             image, info = render_timed(scene, "glsl", repeats=repeats)
-            glsl_comparison = against(scene, image, info, comparison.reference,
-                                      dict(comparison.reference_info.details),
-                                      name=case_name(path.name, "glsl"), scene_path=path)
+            glsl_comparison = against(
+                scene,
+                image,
+                info,
+                comparison.reference,
+                dict(comparison.reference_info.details),
+                name=case_name(path.name, "glsl"),
+                scene_path=path,
+            )
     steps.set_postfix_str("ablation")
     with clock(times, "ablation_ms"):
-        lad = ablate.scene_ladder(scene, comparison.reference, comparison.reference_info.details,
-                                  repeats=repeats, use_cache=use_cache,
-                                  progress=lambda: steps.update(1), renders=renders)
+        lad = ablate.scene_ladder(
+            scene,
+            comparison.reference,
+            comparison.reference_info.details,
+            repeats=repeats,
+            use_cache=use_cache,
+            progress=lambda: steps.update(1),
+            renders=renders,
+        )
     steps.update(len(lad.left_out))
     fitted = []
     if fits:
@@ -172,11 +194,24 @@ def measure_scene(path: Path, scene, *, repeats: int, use_cache: bool, steps,
         steps.update(1)
         best = min(p.ssim_error for p in points)
         done = []  # one entry per step the sweep reported
-        mc_points, mc_info = sweeps.monte_carlo(scene, comparison.reference, dict(meta), use_cache,
-                                                progress=lambda: (steps.update(1), done.append(1)),
-                                                local_error=best)
+        mc_points, mc_info = sweeps.monte_carlo(
+            scene,
+            comparison.reference,
+            dict(meta),
+            use_cache,
+            progress=lambda: (steps.update(1), done.append(1)),
+            local_error=best,
+        )
         steps.update(max(counts - len(done), 0))  # a cached ladder, or one that stopped early
-    return SceneMeasurement(path, scene, comparison, lad, points + mc_points, mc_info, times,
-                            glsl_comparison,
-                            {"rendered": renders.rendered, "reused": renders.reused,
-                             "figures_reused": renders.figures_reused}, fitted)
+    return SceneMeasurement(
+        path,
+        scene,
+        comparison,
+        lad,
+        points + mc_points,
+        mc_info,
+        times,
+        glsl_comparison,
+        {"rendered": renders.rendered, "reused": renders.reused, "figures_reused": renders.figures_reused},
+        fitted,
+    )

@@ -21,8 +21,8 @@ def bars(progress: bool):
     (the report's own bar a line per scene); nothing when ``progress`` is off."""
 
     def bar(**kwargs):
-        return progress_bar(enabled=bool(progress), per_update=kwargs.get("unit") == "scene",
-                            **kwargs)
+        return progress_bar(enabled=bool(progress), per_update=kwargs.get("unit") == "scene", **kwargs)
+
     return bar
 
 
@@ -32,8 +32,9 @@ def load(paths, resolution) -> list[tuple[Path, object]]:
     for path in paths:
         scene = scenes.load(path)
         if resolution is not None:
-            scene = scenes.with_overrides(scene, {"camera.resolution": [int(v) for v in resolution]},
-                                          name=path.name)
+            scene = scenes.with_overrides(
+                scene, {"camera.resolution": [int(v) for v in resolution]}, name=path.name
+            )
         loaded.append((path, scene))
     return loaded
 
@@ -44,13 +45,24 @@ def card_ids(paths) -> list[str]:
     return [storage.slug(Path(p).stem, taken) for p in paths]
 
 
-def _measure_one(path, scene, card_id, folder: Path, bar, *, repeats: int, use_cache: bool,
-                 with_glsl: bool, fits: bool = True) -> tuple[dict, dict, dict]:
+def _measure_one(
+    path,
+    scene,
+    card_id,
+    folder: Path,
+    bar,
+    *,
+    repeats: int,
+    use_cache: bool,
+    with_glsl: bool,
+    fits: bool = True,
+) -> tuple[dict, dict, dict]:
     """Measure and present one scene: (card, report.json entry, its phase times in ms)."""
     steps = bar(total=1 + len(ablate.SWITCHES) + 3, desc=f"  {path.stem}", leave=False, unit="step")
     try:
-        measured = measure_scene(path, scene, repeats=repeats, use_cache=use_cache, steps=steps,
-                                 glsl=with_glsl, fits=fits)
+        measured = measure_scene(
+            path, scene, repeats=repeats, use_cache=use_cache, steps=steps, glsl=with_glsl, fits=fits
+        )
         steps.set_postfix_str("images")
         card, entry, images_ms = present(measured, folder, card_id)
         steps.update(1)
@@ -79,8 +91,7 @@ def _from_cache(cached: cards_cache.Cached, path: Path, k: str) -> tuple[dict, d
         card["reference"]["cached"] = True
     if card.get("accuracy"):
         card["accuracy"]["cached"] = True
-    entry["measured"] = {**cached.measured, "from_cache": True, "key": k,
-                         "timing_ms": entry.get("timing_ms")}
+    entry["measured"] = {**cached.measured, "from_cache": True, "key": k, "timing_ms": entry.get("timing_ms")}
     card["measured"] = _measured_line(entry["measured"])
     return card, entry
 
@@ -88,8 +99,11 @@ def _from_cache(cached: cards_cache.Cached, path: Path, k: str) -> tuple[dict, d
 def _measured_line(measured: dict) -> dict:
     """The card's ``measured`` fact: in this run, or when (and where) the cached card was."""
     at = str(measured.get("at", ""))
-    return {"from_cache": bool(measured.get("from_cache")), "at": at.replace("T", " ")[:16],
-            "host": measured.get("host")}
+    return {
+        "from_cache": bool(measured.get("from_cache")),
+        "at": at.replace("T", " ")[:16],
+        "host": measured.get("host"),
+    }
 
 
 def _store(k, card_id: str, card: dict, entry: dict, folder: Path) -> float:
@@ -99,8 +113,19 @@ def _store(k, card_id: str, card: dict, entry: dict, folder: Path) -> float:
     return (time.perf_counter() - start) * 1e3
 
 
-def measure_all(loaded, ids, folder: Path, bar, *, repeats: int, use_cache: bool, wants_glsl,
-                 variant: str, resolution, fits: bool = True):
+def measure_all(
+    loaded,
+    ids,
+    folder: Path,
+    bar,
+    *,
+    repeats: int,
+    use_cache: bool,
+    wants_glsl,
+    variant: str,
+    resolution,
+    fits: bool = True,
+):
     """Measure and present every scene of ``loaded``: (cards, report.json entries, phase totals).
 
     With ``use_cache``, a scene whose measurement cache entry (:mod:`.cards_cache`) is whole
@@ -111,8 +136,9 @@ def measure_all(loaded, ids, folder: Path, bar, *, repeats: int, use_cache: bool
         for (path, scene), card_id, with_glsl in zip(loaded, ids, wants_glsl):
             outer.set_postfix_str(path.name)
             start = time.perf_counter()
-            options = cards_cache.Options(variant, repeats, tuple(resolution) if resolution else None,
-                                          with_glsl, fits)
+            options = cards_cache.Options(
+                variant, repeats, tuple(resolution) if resolution else None, with_glsl, fits
+            )
             k = cards_cache.key(scene, path, card_id, options) if use_cache else None
             cached = cards_cache.take(k, card_id, folder / "scenes" / card_id) if k else None
             if cached is not None:
@@ -120,16 +146,28 @@ def measure_all(loaded, ids, folder: Path, bar, *, repeats: int, use_cache: bool
                 times = {"card_cache_ms": (time.perf_counter() - start) * 1e3}
                 renders = {"rendered": 0, "reused": 0}
             else:
-                card, entry, times = _measure_one(path, scene, card_id, folder, bar, repeats=repeats,
-                                                  use_cache=use_cache, with_glsl=with_glsl,
-                                                  fits=fits)
+                card, entry, times = _measure_one(
+                    path,
+                    scene,
+                    card_id,
+                    folder,
+                    bar,
+                    repeats=repeats,
+                    use_cache=use_cache,
+                    with_glsl=with_glsl,
+                    fits=fits,
+                )
                 renders = entry.pop("local_renders")
                 entry["measured"] = {**cards_cache.measured_now(), "from_cache": False}
                 card["measured"] = _measured_line(entry["measured"])
-            entry["timing_ms"] = dict(times, total_ms=(time.perf_counter() - start) * 1e3,
-                                      local_renders=renders)
-            if cached is None and use_cache and entry["comparison"]["reference"].get("key") == \
-                    reference_cache.key_for(scene, variant):
+            entry["timing_ms"] = dict(
+                times, total_ms=(time.perf_counter() - start) * 1e3, local_renders=renders
+            )
+            if (
+                cached is None
+                and use_cache
+                and entry["comparison"]["reference"].get("key") == reference_cache.key_for(scene, variant)
+            ):
                 k = cards_cache.key(scene, path, card_id, options)  # the reference is cached now
                 if k is not None:
                     entry["measured"]["key"] = k

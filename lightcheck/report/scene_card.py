@@ -31,24 +31,34 @@ def display_path(path: Path) -> str:
         return str(path)
 
 
-MISTAKES_HINT = ("Each rung starts from the <code>classic</code> preset (the lecture as taught, "
-                 "the maths done right) and makes one mistake the lecture warns about; "
-                 "<code>naive</code> makes all of them. \u0394SSIM and \u0394FLIP are against "
-                 "the classic rung: positive is worse. The mistakes are measured on the display "
-                 "figures (SSIM, FLIP, energy); HDR-FLIP, which costs more than all of them "
-                 "together, is kept for the approximations, where light above white matters.")
+MISTAKES_HINT = (
+    "Each rung starts from the <code>classic</code> preset (the lecture as taught, "
+    "the maths done right) and makes one mistake the lecture warns about; "
+    "<code>naive</code> makes all of them. \u0394SSIM and \u0394FLIP are against "
+    "the classic rung: positive is worse. The mistakes are measured on the display "
+    "figures (SSIM, FLIP, energy); HDR-FLIP, which costs more than all of them "
+    "together, is kept for the approximations, where light above white matters."
+)
 
 
 def _fit_title(f: dict) -> str:
     """A fitted rung's hover text: each parameter that moved (given -> fitted), and the fit."""
+
     def fmt(v):
         return f"{v:.3g}" if isinstance(v, (int, float)) else "(" + ", ".join(f"{x:.3g}" for x in v) + ")"
-    moved = [f"{k}: {fmt(p['given'])} -> {fmt(p['fitted'])}" for k, p in f["parameters"].items()
-             if p["given"] != p["fitted"]]
+
+    moved = [
+        f"{k}: {fmt(p['given'])} -> {fmt(p['fitted'])}"
+        for k, p in f["parameters"].items()
+        if p["given"] != p["fitted"]
+    ]
     at = f"fitted at {f['resolution'][0]}x{f['resolution'][1]}: " if f.get("resolution") else ""
-    how = (at + f"{f['iterations']} steps, {f['seconds']:.1f} s, loss {f['loss_given']:.3g} -> "
-           f"{f['loss_fitted']:.3g}" + ("; no fit better: as given kept" if f["kept_given"] else "")
-           + (f"; stopped: {f['stopped']}" if f.get("stopped") else ""))
+    how = (
+        at + f"{f['iterations']} steps, {f['seconds']:.1f} s, loss {f['loss_given']:.3g} -> "
+        f"{f['loss_fitted']:.3g}"
+        + ("; no fit better: as given kept" if f["kept_given"] else "")
+        + (f"; stopped: {f['stopped']}" if f.get("stopped") else "")
+    )
     return "\n".join(moved + [how]) if moved and not f["kept_given"] else how
 
 
@@ -63,24 +73,39 @@ def _ablation_rows(lad: dict, fits=None) -> list[dict]:
         ds, df = r.get("ssim_cost", 0.0), r.get("flip_cost", 0.0)
         dh = teaching.costs(r, base)["hdr_flip"]
         fig = teaching.headline(r)  # over the covered pixels
-        rows.append({
-            "name": r["name"], "what": r["what"], "kind": kind,
-            "ssim": cards.fmt(fig["ssim"]), "flip": cards.fmt(fig["flip"]),
-            "hdr_flip": cards.fmt(fig.get("hdr_flip")),
-            "dhdr_flip": "" if kind == "baseline" else cards.fmt(dh, "{:+.4f}"),
-            "hdr_flip_class": "" if kind == "baseline" or dh is None else (
-                "worse" if dh > 5e-5 else "better" if dh < -5e-5 else ""),
-            "dssim": "" if kind == "baseline" else cards.fmt(ds, "{:+.4f}"),
-            "dflip": "" if kind == "baseline" else cards.fmt(df, "{:+.4f}"),
-            "ssim_class": "" if kind == "baseline" else ("worse" if ds > 5e-5 else "better" if ds < -5e-5 else ""),
-            "flip_class": "" if kind == "baseline" else ("worse" if df > 5e-5 else "better" if df < -5e-5 else ""),
-            "relmse": cards.fmt(fig["relmse"], "{:.3g}"), "energy": cards.fmt(fig["energy_ratio"], "{:.3f}"),
-            "warm": cards.fmt_ms(r["warm_ms"]),
-        })
+        rows.append(
+            {
+                "name": r["name"],
+                "what": r["what"],
+                "kind": kind,
+                "ssim": cards.fmt(fig["ssim"]),
+                "flip": cards.fmt(fig["flip"]),
+                "hdr_flip": cards.fmt(fig.get("hdr_flip")),
+                "dhdr_flip": "" if kind == "baseline" else cards.fmt(dh, "{:+.4f}"),
+                "hdr_flip_class": ""
+                if kind == "baseline" or dh is None
+                else ("worse" if dh > 5e-5 else "better" if dh < -5e-5 else ""),
+                "dssim": "" if kind == "baseline" else cards.fmt(ds, "{:+.4f}"),
+                "dflip": "" if kind == "baseline" else cards.fmt(df, "{:+.4f}"),
+                "ssim_class": ""
+                if kind == "baseline"
+                else ("worse" if ds > 5e-5 else "better" if ds < -5e-5 else ""),
+                "flip_class": ""
+                if kind == "baseline"
+                else ("worse" if df > 5e-5 else "better" if df < -5e-5 else ""),
+                "relmse": cards.fmt(fig["relmse"], "{:.3g}"),
+                "energy": cards.fmt(fig["energy_ratio"], "{:.3f}"),
+                "warm": cards.fmt_ms(r["warm_ms"]),
+            }
+        )
         f = fitted.get(r["name"])
-        rows[-1].update({"fit_ssim": cards.fmt(f["fitted"]["ssim"]) if f else "",
-                         "fit_flip": cards.fmt(f["fitted"]["flip"]) if f else "",
-                         "fit_title": _fit_title(f) if f else "not fitted"})
+        rows[-1].update(
+            {
+                "fit_ssim": cards.fmt(f["fitted"]["ssim"]) if f else "",
+                "fit_flip": cards.fmt(f["fitted"]["flip"]) if f else "",
+                "fit_title": _fit_title(f) if f else "not fitted",
+            }
+        )
     return rows
 
 
@@ -97,22 +122,33 @@ def _accuracy_sentence(match: dict, points: list, integrator: str) -> str:
     mc = [p for p in points if p.family == "monte carlo"]
     floor_point = next((p for p in points if p.family == "noise floor"), None)
     top = max((p.spp for p in mc), default=0)
-    best = (f"The best local model ({match['local']}, {cards.fmt_ms(match['local_ms'])}) is at "
-            f"1 \u2212 SSIM = {cards.fmt(match['local_ssim_error'], '{:.4f}')} (covered pixels).")
-    floor = (f" The noise floor ({_floor_words(floor_point)}) is "
-             f"{cards.fmt(match.get('noise_floor'), '{:.4f}')}; each Monte Carlo point is "
-             f"{match.get('read_from', 'a mean over seeds')}, its bar the smallest and largest.")
+    best = (
+        f"The best local model ({match['local']}, {cards.fmt_ms(match['local_ms'])}) is at "
+        f"1 \u2212 SSIM = {cards.fmt(match['local_ssim_error'], '{:.4f}')} (covered pixels)."
+    )
+    floor = (
+        f" The noise floor ({_floor_words(floor_point)}) is "
+        f"{cards.fmt(match.get('noise_floor'), '{:.4f}')}; each Monte Carlo point is "
+        f"{match.get('read_from', 'a mean over seeds')}, its bar the smallest and largest."
+    )
     if match["monte_carlo_spp"] is None:
-        why = ("it is below the noise floor, so no count can be said to match it"
-               if match.get("below_noise_floor") else "no count of the ladder reaches it")
-        return (best + f" No Monte Carlo render ({integrator}, powers of two up to {top} spp, "
-                f"where the curve has flattened) is as close on average: {why}." + floor)
+        why = (
+            "it is below the noise floor, so no count can be said to match it"
+            if match.get("below_noise_floor")
+            else "no count of the ladder reaches it"
+        )
+        return (
+            best + f" No Monte Carlo render ({integrator}, powers of two up to {top} spp, "
+            f"where the curve has flattened) is as close on average: {why}." + floor
+        )
     ratio = match["interpolated_ms"] / max(match["local_ms"], 1e-9)
-    return (best + f" Monte Carlo ({integrator}) is as close on average at about "
-            f"{match['interpolated_spp']:.0f} spp and {cards.fmt_ms(match['interpolated_ms'])} "
-            f"(read from the mean curve; the first count of the ladder there: "
-            f"{match['monte_carlo_spp']} spp, {cards.fmt_ms(match['monte_carlo_ms'])}; the ladder "
-            f"stops there), {ratio:,.0f}\u00d7 the local model's time." + floor)
+    return (
+        best + f" Monte Carlo ({integrator}) is as close on average at about "
+        f"{match['interpolated_spp']:.0f} spp and {cards.fmt_ms(match['interpolated_ms'])} "
+        f"(read from the mean curve; the first count of the ladder there: "
+        f"{match['monte_carlo_spp']} spp, {cards.fmt_ms(match['monte_carlo_ms'])}; the ladder "
+        f"stops there), {ratio:,.0f}\u00d7 the local model's time." + floor
+    )
 
 
 def _noise_entry(meta) -> dict | None:
@@ -126,10 +162,16 @@ def _noise_entry(meta) -> dict | None:
     noise = info.noise if info is not None else None
     if noise is None:
         return None
-    return {"line": noise_line(meta), "ssim_error": noise.ssim_error, "spp": noise.spp,
-            "target": noise.target, "capped": noise.capped, "caps": dict(noise.caps),
-            "within_target": noise.target is not None and noise.ssim_error <= noise.target,
-            "local_error": noise.local_error}
+    return {
+        "line": noise_line(meta),
+        "ssim_error": noise.ssim_error,
+        "spp": noise.spp,
+        "target": noise.target,
+        "capped": noise.capped,
+        "caps": dict(noise.caps),
+        "within_target": noise.target is not None and noise.ssim_error <= noise.target,
+        "local_error": noise.local_error,
+    }
 
 
 def worst_switch(rungs: list[dict]) -> dict | None:
@@ -148,35 +190,53 @@ def present(m: SceneMeasurement, folder: Path, card_id: str) -> tuple[dict, dict
     ref_info = ReferenceInfo.of(meta)
     max_spp = int(ref_info.spp)
     lad_dict = m.ladder.as_dict()
-    charts.ablation_chart(lad_dict["rungs"], folder / rel / "ablation.png",
-                          f"{scene.title}: cost of each approximation vs the physical preset")
+    charts.ablation_chart(
+        lad_dict["rungs"],
+        folder / rel / "ablation.png",
+        f"{scene.title}: cost of each approximation vs the physical preset",
+    )
     match = m.match
-    charts.accuracy_chart(m.points, folder / rel / "accuracy.png", f"{scene.title}: accuracy against time",
-                          match)
+    charts.accuracy_chart(
+        m.points, folder / rel / "accuracy.png", f"{scene.title}: accuracy against time", match
+    )
     reference_warm_ms = m.reference_warm_ms
     extra = {
         "file": display_path(m.path),
         "config": _config_text(scene),
-        "reference_warm": (f"{cards.fmt_ms(reference_warm_ms)} at {m.reference_warm_spp} spp"
-                           if reference_warm_ms else None),
+        "reference_warm": (
+            f"{cards.fmt_ms(reference_warm_ms)} at {m.reference_warm_spp} spp" if reference_warm_ms else None
+        ),
         "reference_noise": (noise_line(meta) or "").replace("1 - SSIM", "1 \u2212 SSIM") or None,
-        "ablation": {"rows": _ablation_rows(lad_dict, m.fits), "chart": f"{rel}/ablation.png",
-                     "left_out": lad_dict["left_out"], "fitted": bool(m.fits)},
+        "ablation": {
+            "rows": _ablation_rows(lad_dict, m.fits),
+            "chart": f"{rel}/ablation.png",
+            "left_out": lad_dict["left_out"],
+            "fitted": bool(m.fits),
+        },
         "ladders": [viewer.ladder_strip(m.ladder, folder / rel, rel)],  # rung pictures
         "leftover": lad_dict.get("leftover", []),
-        "accuracy": {"plot": f"{rel}/accuracy.png",
-                     "sentence": _accuracy_sentence(match, m.points, ref_info.integrator),
-                     "cached": m.monte_carlo["cached"], "measured": m.monte_carlo["measured"]},
+        "accuracy": {
+            "plot": f"{rel}/accuracy.png",
+            "sentence": _accuracy_sentence(match, m.points, ref_info.integrator),
+            "cached": m.monte_carlo["cached"],
+            "measured": m.monte_carlo["measured"],
+        },
     }
     mistakes = m.ladder.mistakes
     if mistakes is not None:
         mist_dict = lad_dict["mistakes"]
-        charts.ablation_chart(mist_dict["rungs"], folder / rel / "mistakes.png",
-                              f"{scene.title}: cost of each mistake vs the classic preset")
+        charts.ablation_chart(
+            mist_dict["rungs"],
+            folder / rel / "mistakes.png",
+            f"{scene.title}: cost of each mistake vs the classic preset",
+        )
         extra["mistakes"] = {
             "title": "What each mistake the lecture warns about costs here",
-            "hint": MISTAKES_HINT, "rows": _ablation_rows(mist_dict),
-            "chart": f"{rel}/mistakes.png", "left_out": mist_dict["left_out"]}
+            "hint": MISTAKES_HINT,
+            "rows": _ablation_rows(mist_dict),
+            "chart": f"{rel}/mistakes.png",
+            "left_out": mist_dict["left_out"],
+        }
         extra["ladders"].append(viewer.ladder_strip(mistakes, folder / rel, rel))
     if m.glsl is not None:  # the GLSL column (docs/glsl.md): figures, times, a thumbnail
         extra["glsl"], glsl_strip = glsl_column.column(m.glsl, folder / rel, rel)
@@ -198,17 +258,24 @@ def present(m: SceneMeasurement, folder: Path, card_id: str) -> tuple[dict, dict
         "comparison": comparison.as_dict(),
         "reference_warm_ms": reference_warm_ms,
         "reference_noise": _noise_entry(meta),
-        "ablation": {**lad_dict, "costs": ("ssim_cost, flip_cost: against the physical rung, "
-                                           "over the covered pixels (each rung's covered block)")},
-        "accuracy": {"points": [p.as_dict() for p in m.points], "matching_cost": match,
-                     "monte_carlo": {"integrator": ref_info.integrator, "max_spp": max_spp,
-                                     **m.monte_carlo}},
-        "images": {**card["images"], "ablation": f"{rel}/ablation.png",
-                   "accuracy": f"{rel}/accuracy.png"},
-        "image_scales": {"diff": {"vmin": 0.0, "vmax": card["diff_vmax_value"],
-                                  "cmap": "magma", "pipeline": "linear"},
-                         "ssim": {"vmin": 0.0, "vmax": 1.0, "cmap": "magma", "shows": "1 - SSIM"},
-                         "flip": {"vmin": 0.0, "vmax": 1.0, "cmap": "magma", "shows": "LDR-FLIP"}},
+        "ablation": {
+            **lad_dict,
+            "costs": (
+                "ssim_cost, flip_cost: against the physical rung, "
+                "over the covered pixels (each rung's covered block)"
+            ),
+        },
+        "accuracy": {
+            "points": [p.as_dict() for p in m.points],
+            "matching_cost": match,
+            "monte_carlo": {"integrator": ref_info.integrator, "max_spp": max_spp, **m.monte_carlo},
+        },
+        "images": {**card["images"], "ablation": f"{rel}/ablation.png", "accuracy": f"{rel}/accuracy.png"},
+        "image_scales": {
+            "diff": {"vmin": 0.0, "vmax": card["diff_vmax_value"], "cmap": "magma", "pipeline": "linear"},
+            "ssim": {"vmin": 0.0, "vmax": 1.0, "cmap": "magma", "shows": "1 - SSIM"},
+            "flip": {"vmin": 0.0, "vmax": 1.0, "cmap": "magma", "shows": "LDR-FLIP"},
+        },
         "timing_ms": dict(m.times),
         "fits": [{k: v for k, v in f.items() if k != "loss_history"} for f in m.fits],
     }
@@ -217,13 +284,21 @@ def present(m: SceneMeasurement, folder: Path, card_id: str) -> tuple[dict, dict
     worst = worst_switch(lad_dict["rungs"])
     figures = comparison.metrics.headline  # over the covered pixels
     card["summary"] = {
-        "ssim": cards.fmt(figures.ssim), "flip": cards.fmt(figures.flip),
+        "ssim": cards.fmt(figures.ssim),
+        "flip": cards.fmt(figures.flip),
         "energy": cards.fmt(figures.energy_ratio, "{:.3f}"),
-        "worst": (f"{worst['name']} (\u0394FLIP {worst['flip_cost']:+.3f})"
-                  if worst and worst["flip_cost"] > 0 else "\u2014"),
-        "match": (f"~{match['interpolated_spp']:.0f} spp, {cards.fmt_ms(match['interpolated_ms'])}"
-                  if match["monte_carlo_spp"] else
-                  "below the noise floor" if match.get("below_noise_floor") else "not reached"),
+        "worst": (
+            f"{worst['name']} (\u0394FLIP {worst['flip_cost']:+.3f})"
+            if worst and worst["flip_cost"] > 0
+            else "\u2014"
+        ),
+        "match": (
+            f"~{match['interpolated_spp']:.0f} spp, {cards.fmt_ms(match['interpolated_ms'])}"
+            if match["monte_carlo_spp"]
+            else "below the noise floor"
+            if match.get("below_noise_floor")
+            else "not reached"
+        ),
     }
     card["checks_by_metric"] = {c["metric"]: c for c in card["checks"]}
     return card, entry, (time.perf_counter() - start) * 1e3

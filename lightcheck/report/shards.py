@@ -34,6 +34,7 @@ class ShardError(ValueError):
 @dataclass(frozen=True)
 class Shard:
     """Shard ``index`` of ``count`` (1-based, as on the command line: ``--shard 2/4``)."""
+
     index: int
     count: int
 
@@ -63,6 +64,7 @@ class Shard:
 @dataclass(frozen=True)
 class ShardData:
     """One shard folder as read back: its report.json, its cards and where its images are."""
+
     folder: Path
     report: dict
     cards: list
@@ -75,12 +77,15 @@ def read(folder) -> ShardData:
         report = json.loads((folder / "report.json").read_text(encoding="utf-8"))
         cards = json.loads((folder / CARDS_FILE).read_text(encoding="utf-8"))
     except (OSError, ValueError) as exc:
-        raise ShardError(f"--merge {folder}: not a shard report folder "
-                         f"({getattr(exc, 'strerror', None) or exc})") from None
+        raise ShardError(
+            f"--merge {folder}: not a shard report folder ({getattr(exc, 'strerror', None) or exc})"
+        ) from None
     shard = report.get("shard") if isinstance(report, dict) else None
     if not isinstance(shard, dict) or not isinstance(cards, list):
-        raise ShardError(f"--merge {folder}: report.json is not marked as a shard "
-                         "(build it with lightcheck report --shard I/N)")
+        raise ShardError(
+            f"--merge {folder}: report.json is not marked as a shard "
+            "(build it with lightcheck report --shard I/N)"
+        )
     return ShardData(folder, report, cards)
 
 
@@ -95,11 +100,15 @@ def check_complete(shards: list[ShardData]) -> int:
     indices = sorted(s.report["shard"].get("index") for s in shards)
     if indices != list(range(1, count + 1)):
         missing = sorted(set(range(1, count + 1)) - set(indices))
-        raise ShardError(f"--merge: need shards 1..{count} once each; got {indices}"
-                         + (f" (missing {missing})" if missing else ""))
+        raise ShardError(
+            f"--merge: need shards 1..{count} once each; got {indices}"
+            + (f" (missing {missing})" if missing else "")
+        )
     for key in ("variant", "resolution_override", "format", "all_scenes"):
-        values = {json.dumps(s.report.get(key) if key != "all_scenes"
-                             else s.report["shard"].get("all_scenes")) for s in shards}
+        values = {
+            json.dumps(s.report.get(key) if key != "all_scenes" else s.report["shard"].get("all_scenes"))
+            for s in shards
+        }
         if len(values) != 1:
             raise ShardError(f"--merge: the shards differ in {key}")
     return count

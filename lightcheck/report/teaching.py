@@ -15,37 +15,63 @@ from ..ablate import SWITCHES
 
 #: Effects the local model has no switch for, measured from the ladder's rungs.
 DERIVED = (
-    {"name": "no shadows",
-     "what": "the local model does not test whether a light is visible",
-     "drops": "the visibility term V(p, light) in front of every light's contribution",
-     "formula": ("I = sum_j C_j f(...)", "I = sum_j V_j C_j f(...),  V_j in {0, 1}"),
-     "how": ("measured as the error the '+ shadow rays' rung removes from the physical rung: "
-             "cost = metric(physical) - metric(physical + local shadow rays)")},
-    {"name": "what remains: area lights and indirect light",
-     "what": "point lights for area lights and no bounced light, after every switch is physical",
-     "drops": "the integral over the light's surface (penumbrae) and light bounced between surfaces",
-     "formula": ("light from a point, one bounce",
-                 "L(p) = integral over the hemisphere of f L_in cos(theta)"),
-     "how": ("measured as the error left in the best physical rung (with shadow rays where the "
-             "scene has shadows): cost = metric(that rung) - metric(an exact match)")},
+    {
+        "name": "no shadows",
+        "what": "the local model does not test whether a light is visible",
+        "drops": "the visibility term V(p, light) in front of every light's contribution",
+        "formula": ("I = sum_j C_j f(...)", "I = sum_j V_j C_j f(...),  V_j in {0, 1}"),
+        "how": (
+            "measured as the error the '+ shadow rays' rung removes from the physical rung: "
+            "cost = metric(physical) - metric(physical + local shadow rays)"
+        ),
+    },
+    {
+        "name": "what remains: area lights and indirect light",
+        "what": "point lights for area lights and no bounced light, after every switch is physical",
+        "drops": "the integral over the light's surface (penumbrae) and light bounced between surfaces",
+        "formula": (
+            "light from a point, one bounce",
+            "L(p) = integral over the hemisphere of f L_in cos(theta)",
+        ),
+        "how": (
+            "measured as the error left in the best physical rung (with shadow rays where the "
+            "scene has shadows): cost = metric(that rung) - metric(an exact match)"
+        ),
+    },
 )
 
 
 #: The figures an approximation's cost is measured in, all over the covered pixels:
 #: (key, label, what it can see, what it cannot see).
 COST_FIGURES = (
-    ("flip", "\u0394FLIP", "what a viewer notices on a display: colour and edge differences "
-     "after clipping to [0, 1] and sRGB encoding",
-     "anything above display white: clamping, over-bright highlights, energy gained above 1"),
-    ("ssim", "\u0394SSIM", "changes of local structure (contrast, gradients) on the display image",
-     "overall brightness shifts and anything above display white, as FLIP"),
-    ("hdr_flip", "\u0394HDR-FLIP", "FLIP at every exposure from the reference's highlights to its "
-     "covered median: differences above white (clamping) and in the darks show at some exposure",
-     "differences no exposure of the covered range makes visible; it is a perceptual figure, "
-     "not a measure of energy"),
-    ("energy", "|\u0394energy|", "light added or removed in total (mean luminance, linear, "
-     "unclipped): the missing energy of clamping, the gain of unnormalized specular",
-     "where the light is: a blur or a misplaced highlight with the right total costs nothing"),
+    (
+        "flip",
+        "\u0394FLIP",
+        "what a viewer notices on a display: colour and edge differences "
+        "after clipping to [0, 1] and sRGB encoding",
+        "anything above display white: clamping, over-bright highlights, energy gained above 1",
+    ),
+    (
+        "ssim",
+        "\u0394SSIM",
+        "changes of local structure (contrast, gradients) on the display image",
+        "overall brightness shifts and anything above display white, as FLIP",
+    ),
+    (
+        "hdr_flip",
+        "\u0394HDR-FLIP",
+        "FLIP at every exposure from the reference's highlights to its "
+        "covered median: differences above white (clamping) and in the darks show at some exposure",
+        "differences no exposure of the covered range makes visible; it is a perceptual figure, "
+        "not a measure of energy",
+    ),
+    (
+        "energy",
+        "|\u0394energy|",
+        "light added or removed in total (mean luminance, linear, "
+        "unclipped): the missing energy of clamping, the gain of unnormalized specular",
+        "where the light is: a blur or a misplaced highlight with the right total costs nothing",
+    ),
 )
 
 #: The display figure and the HDR-aware figure the approximations are ranked by.
@@ -77,10 +103,12 @@ def costs(rung: dict, base: dict) -> dict:
             return None
         return sign * (r[key] - b[key])
 
-    energy = (None if not r.get("energy_ratio") or not b.get("energy_ratio")
-              else abs(r["energy_ratio"] / b["energy_ratio"] - 1.0))
-    return {"ssim": diff("ssim", -1.0), "flip": diff("flip"), "hdr_flip": diff("hdr_flip"),
-            "energy": energy}
+    energy = (
+        None
+        if not r.get("energy_ratio") or not b.get("energy_ratio")
+        else abs(r["energy_ratio"] / b["energy_ratio"] - 1.0)
+    )
+    return {"ssim": diff("ssim", -1.0), "flip": diff("flip"), "hdr_flip": diff("hdr_flip"), "energy": energy}
 
 
 #: The figures the structural part of a cost is read in (the fit reports covered SSIM and FLIP).
@@ -105,8 +133,9 @@ def _summary(samples: list[tuple[str, str, dict]]) -> dict:
         out[f"max_{key}_cost"] = worst[2] if worst else None
         out[f"max_{key}_scene"] = worst[1] if worst else None
         out[f"max_{key}_scene_id"] = worst[0] if worst else None
-    out["per_scene"] = [{"scene": t, "id": i, **{f"{k}_cost": v for k, v in c.items()}}
-                        for i, t, c in samples]
+    out["per_scene"] = [
+        {"scene": t, "id": i, **{f"{k}_cost": v for k, v in c.items()}} for i, t, c in samples
+    ]
     return out
 
 
@@ -145,16 +174,27 @@ def approximations(scene_entries: list[dict]) -> list[dict]:
                 if fit is not None:
                     fitted.append(structural(fit["fitted"], rungs["physical"]))
             else:
-                why = next((x["reason"] for x in lad["left_out"] if x["name"] == switch.name),
-                           "not measured")
+                why = next((x["reason"] for x in lad["left_out"] if x["name"] == switch.name), "not measured")
                 left_out.append({"scene": e["title"], "id": e["id"], "reason": why})
         classic, physical = switch.formula
-        out.append({"name": switch.name, "what": switch.what, "drops": switch.drops,
-                    "classic_formula": classic, "physical_formula": physical,
-                    "derived": False, "how": "", "left_out": left_out, **_summary(samples),
-                    "structural_scenes": len(fitted),
-                    **{f"mean_structural_{k}_cost": statistics.fmean(c[k] for c in fitted)
-                       if fitted else None for k in STRUCTURAL_FIGURES}})
+        out.append(
+            {
+                "name": switch.name,
+                "what": switch.what,
+                "drops": switch.drops,
+                "classic_formula": classic,
+                "physical_formula": physical,
+                "derived": False,
+                "how": "",
+                "left_out": left_out,
+                **_summary(samples),
+                "structural_scenes": len(fitted),
+                **{
+                    f"mean_structural_{k}_cost": statistics.fmean(c[k] for c in fitted) if fitted else None
+                    for k in STRUCTURAL_FIGURES
+                },
+            }
+        )
     shadows, remains = [], []
     for e in scene_entries:
         rungs = {r["name"]: r for r in e["ablation"]["rungs"]}
@@ -164,9 +204,19 @@ def approximations(scene_entries: list[dict]) -> list[dict]:
             shadows.append((e["id"], e["title"], costs(phys, best)))
         remains.append((e["id"], e["title"], costs(best, {"covered": EXACT})))
     for spec, samples in zip(DERIVED, (shadows, remains)):
-        out.append({"name": spec["name"], "what": spec["what"], "drops": spec["drops"],
-                    "classic_formula": spec["formula"][0], "physical_formula": spec["formula"][1],
-                    "derived": True, "how": spec["how"], "left_out": [], **_summary(samples)})
+        out.append(
+            {
+                "name": spec["name"],
+                "what": spec["what"],
+                "drops": spec["drops"],
+                "classic_formula": spec["formula"][0],
+                "physical_formula": spec["formula"][1],
+                "derived": True,
+                "how": spec["how"],
+                "left_out": [],
+                **_summary(samples),
+            }
+        )
     for key, *_ in COST_FIGURES:
         _rank(out, key)
     hdr = HDR_RANK if any(e[f"rank_{HDR_RANK}"] for e in out) else "energy"

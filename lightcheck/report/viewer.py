@@ -27,8 +27,10 @@ from . import hdr
 
 def pair(folder: Path, rel: str, local: np.ndarray, reference: np.ndarray) -> dict:
     """Write the linear pixels of a card's local and reference images; their page paths."""
-    return {"local": hdr.write(folder, rel, "local", local),
-            "reference": hdr.write(folder, rel, "reference", reference)}
+    return {
+        "local": hdr.write(folder, rel, "local", local),
+        "reference": hdr.write(folder, rel, "reference", reference),
+    }
 
 
 def _pixels(m) -> str:
@@ -36,8 +38,7 @@ def _pixels(m) -> str:
     return "covered" if m.covered is not None else "full-frame"
 
 
-def strip(title: str, hint: str, rungs, folder: Path, rel: str, *, prefix: str,
-          baseline=None) -> dict:
+def strip(title: str, hint: str, rungs, folder: Path, rel: str, *, prefix: str, baseline=None) -> dict:
     """One ladder as thumbnails: each rung's sRGB PNG, its linear pixels and its figures.
 
     ``prefix`` keeps the files of two ladders apart (``approx``, ``mistake``).
@@ -55,26 +56,41 @@ def strip(title: str, hint: str, rungs, folder: Path, rel: str, *, prefix: str,
         figures = [(f"{_pixels(r.metrics)} SSIM", f"{m.ssim:.3f}"), ("FLIP", f"{m.flip:.3f}")]
         if baseline is not None and r is not baseline:
             figures.append(("\u0394FLIP", f"{m.flip - baseline.metrics.headline.flip:+.3f}"))
-        out.append({"name": r.name, "what": getattr(r, "what", "") or "",
-                    "image": f"{rel}/{name}.png", "hdr": hdr.write(folder, rel, name, image),
-                    "figures": figures, "baseline": r is baseline})
+        out.append(
+            {
+                "name": r.name,
+                "what": getattr(r, "what", "") or "",
+                "image": f"{rel}/{name}.png",
+                "hdr": hdr.write(folder, rel, name, image),
+                "figures": figures,
+                "baseline": r is baseline,
+            }
+        )
     return {"title": title, "hint": hint, "rungs": out}
 
 
 #: Each ladder's strip: (file prefix, title, what a rung is).
 LADDER_STRIPS = {
-    "physical": ("approx", "The approximations, one at a time",
-                 "Each rung is the physical preset with one approximation of the classic model "
-                 "switched on; classic is all of them."),
-    "classic": ("mistake", "The mistakes the lecture warns about, one at a time",
-                "Each rung is the classic preset (the lecture as taught, done right) with one "
-                "mistake made; naive is all of them."),
+    "physical": (
+        "approx",
+        "The approximations, one at a time",
+        "Each rung is the physical preset with one approximation of the classic model "
+        "switched on; classic is all of them.",
+    ),
+    "classic": (
+        "mistake",
+        "The mistakes the lecture warns about, one at a time",
+        "Each rung is the classic preset (the lecture as taught, done right) with one "
+        "mistake made; naive is all of them.",
+    ),
 }
 
 
 def ladder_strip(lad, folder: Path, rel: str) -> dict:
     """A ladder of :mod:`lightcheck.ablate` (either one, by its ``base``) as a strip."""
     prefix, title, rung = LADDER_STRIPS[lad.base]
-    hint = (f"{rung} Click a picture to see it in the viewer against the reference. "
-            f"\u0394FLIP: against the {lad.base} rung, positive = worse.")
+    hint = (
+        f"{rung} Click a picture to see it in the viewer against the reference. "
+        f"\u0394FLIP: against the {lad.base} rung, positive = worse."
+    )
     return strip(title, hint, lad.rungs, folder, rel, prefix=prefix, baseline=lad.baseline)
