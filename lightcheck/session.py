@@ -15,9 +15,13 @@ from lightcheck.scenes import runtime
 #: the appender lightcheck puts in place of Mitsuba's default (kept alive here)
 _APPENDER = None
 
+#: Mitsuba's messages that lightcheck already says itself (Ctrl-C: "lightcheck: interrupted")
+SAID_BY_LIGHTCHECK = ("Received interrupt signal",)
+
 
 def route_mitsuba_log() -> None:
-    """Mitsuba's log to stderr as plain text, warnings and errors only.
+    """Mitsuba's log to stderr as plain text, warnings and errors only, less what lightcheck
+    says in its own words (:data:`SAID_BY_LIGHTCHECK`).
 
     Mitsuba's default appender writes to *stdout*, with ANSI colour codes, which broke
     the rule that stdout carries results only (``WARN [MultijitterSampler] Sample count
@@ -38,6 +42,8 @@ def route_mitsuba_log() -> None:
 
     class StderrAppender(mi.Appender):
         def append(self, level, text):
+            if any(said in text for said in SAID_BY_LIGHTCHECK):
+                return  # lightcheck says it in its own words
             sys.stderr.write(f"mitsuba: {text.rstrip()}\n")
 
         def log_progress(self, progress, name, formatted, eta, ptr=None):

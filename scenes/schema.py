@@ -611,7 +611,7 @@ class Scene(_Model):
         if not isinstance(data, dict):
             return data
         version = data.get("format", FORMAT)
-        if version not in (1, 2) or isinstance(version, bool):
+        if type(version) is not int or version not in (1, 2):  # 1.0, true, "2" are not versions
             raise ValueError(
                 f"format: unknown scene format {version!r} (this lightcheck reads 1 and {FORMAT})"
             )
