@@ -1,10 +1,14 @@
 """The headless OpenGL context: moderngl on EGL (Mesa's llvmpipe on a CPU machine).
 
-One context per process, created on first use and kept: programs, buffers and
-framebuffers of every renderer live in it, and a warm ``render()`` creates nothing.
+One context per thread, created on first use and kept: programs, buffers and
+framebuffers of every renderer live in it, and a warm ``render()`` creates nothing. An EGL
+context is current in the thread that made it, so a thread of its own (the lab's render thread)
+gets a context of its own rather than one current elsewhere (which hangs or fails).
 """
 
 from __future__ import annotations
+
+import threading
 
 from lightcheck.scenes.runtime import RuntimeSetupError
 
@@ -15,7 +19,7 @@ DRIVER_FIX = (
     "libgl1-mesa-dri libgles2`; scripts/bootstrap.sh does this as root)"
 )
 
-_context = None
+_contexts = threading.local()
 
 
 class GlslSetupError(RuntimeSetupError):
@@ -23,11 +27,11 @@ class GlslSetupError(RuntimeSetupError):
 
 
 def context():
-    """The process's moderngl context (EGL, standalone), created once."""
-    global _context
-    if _context is None:
-        _context = _create()
-    return _context
+    """This thread's moderngl context (EGL, standalone), created once per thread."""
+    ctx = getattr(_contexts, "ctx", None)
+    if ctx is None:
+        ctx = _contexts.ctx = _create()
+    return ctx
 
 
 def _create():

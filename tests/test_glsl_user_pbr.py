@@ -43,3 +43,21 @@ def test_the_roughness_for_alpha_mixup_fails_naming_glsl(tmp_path, monkeypatch, 
     rc, out = _glsl(capsys, scene)
     assert rc == 1 and out["renderer"] == "glsl" and not out["passed"]
     assert out["metrics"]["covered"]["ssim"] < 0.95
+
+
+def test_a_thread_of_its_own_gets_a_context_of_its_own(tmp_path):
+    """The lab renders GLSL on a thread of its own, after the main thread has made its context:
+    an EGL context is current in one thread only, so each thread gets its own (the old shared
+    one hung the lab's first GLSL frame whenever another GLSL render had come first)."""
+    from concurrent.futures import ThreadPoolExecutor
+
+    import numpy as np
+
+    from lightcheck import glsl, scenes, session
+
+    session.ensure()
+    scene = scenes.with_overrides(scenes.load(_copy(tmp_path)), {"camera.resolution": [32, 16]})
+    here = glsl.Renderer(scene).render()
+    with ThreadPoolExecutor(1) as pool:
+        there = pool.submit(lambda: glsl.Renderer(scene).render()).result(timeout=60)
+    np.testing.assert_array_equal(here, there)
