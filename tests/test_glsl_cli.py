@@ -5,6 +5,7 @@ driver (exit 3, one line with the fix, nothing written), all through ``lightchec
 from __future__ import annotations
 
 import json
+import threading
 from pathlib import Path
 
 import pytest
@@ -120,7 +121,7 @@ def no_egl(monkeypatch):
     def fail(*args, **kwargs):
         raise Exception("libEGL.so.1: cannot open shared object file: No such file or directory")
 
-    monkeypatch.setattr(context, "_context", None)  # the process's context is made again
+    monkeypatch.setattr(context, "_contexts", threading.local())  # this thread's context is made again
     monkeypatch.setattr(moderngl, "create_standalone_context", fail)
 
 

@@ -4,6 +4,7 @@ the interface's errors (one line each)."""
 
 from __future__ import annotations
 
+import threading
 from pathlib import Path
 
 import numpy as np
@@ -194,7 +195,7 @@ def test_missing_driver_is_one_line_with_the_fix(monkeypatch):
     def no_egl(*args, **kwargs):
         raise Exception("libEGL.so: cannot open shared object file")
 
-    monkeypatch.setattr(context, "_context", None)
+    monkeypatch.setattr(context, "_contexts", threading.local())
     monkeypatch.setattr(moderngl, "create_standalone_context", no_egl)
     with pytest.raises(RuntimeSetupError) as err:
         glsl.check_context()
