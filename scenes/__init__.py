@@ -507,8 +507,8 @@ def _validate(data: dict, name: str, base_dir: Path, roots: tuple | None = None)
     scene._roots = roots
     limits.check_scene(scene, name)
     _format1_notice(data, name, base_dir)
-    for imp in imported:
-        importers.announce(imp)
+    for imp in imported:  # mesh objects naming assets: the scene's own camera and lights stand
+        importers.announce(imp, embedded=True)
     return scene
 
 

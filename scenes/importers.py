@@ -1065,9 +1065,21 @@ def converted(path) -> tuple[Imported, Path]:
     return imp, folder
 
 
-def announce(imp: Imported) -> None:
-    """The asset's one stderr line, once per process (printed once its scene is valid)."""
+def announce(imp: Imported, embedded: bool = False) -> None:
+    """The asset's one stderr line, once per process (printed once its scene is valid).
+
+    ``embedded``: the asset is a mesh object of a TOML scene, which brings its own camera and
+    lights: the line then only lists what of the asset's meshes and materials is ignored (and
+    is left out when nothing is)."""
     key = imp.source.resolve()
-    if key not in _reported:
-        _reported.add(key)
+    if key in _reported or (embedded and not imp.unsupported):
+        return
+    _reported.add(key)
+    if embedded:
+        print(
+            f"{imp.source.name}: imported with {imp.importer}; not supported (ignored): "
+            + ", ".join(imp.unsupported),
+            file=sys.stderr,
+        )
+    else:
         print(imp.summary_line(), file=sys.stderr)

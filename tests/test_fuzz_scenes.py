@@ -62,7 +62,7 @@ def test_check_of_every_mutant_is_one_line_or_ok(seed, tmp_path, capsys, monkeyp
         if rc == 0:
             counts["accepted"] += 1
             # an accepted mutant says nothing, but a format 1 file's one notice (docs/format-versions.md)
-            assert [e for e in err if ": format = 1: read with format 1's meaning" not in e] == [], context
+            assert [e for e in err if not e.startswith(f"{path}: format = 1: ")] == [], context
             accepted.append((path, what))
         else:
             counts["refused"] += 1
