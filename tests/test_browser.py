@@ -68,7 +68,9 @@ class Page:
     """A page of the report, with every console error and page error it produced."""
 
     def __init__(self, browser, url):
-        self.page = browser.new_page(viewport={"width": 1280, "height": 1000}, device_scale_factor=1)
+        # 1024 wide: the 64x48 image fits its pane at about 7x, so 8x is a zoom (a zoom no larger
+        # than fit is disabled, tests/test_report_layout.py)
+        self.page = browser.new_page(viewport={"width": 1024, "height": 1000}, device_scale_factor=1)
         self.problems = []
         self.page.on(
             "console",
@@ -224,6 +226,7 @@ def test_zoom_shows_single_pixels(page):
 
     zoom = 8
     fig = page.viewer()
+    assert float(fig.get_attribute("data-fit-scale")) < zoom  # 8x is larger than fit here
     fig.locator(f"[data-zoom='{zoom}']").click()
     canvas, stage = fig.locator(".flip canvas.a"), fig.locator(".stage").first
     box = canvas.bounding_box()

@@ -7,11 +7,13 @@ and no GUI backend, and written by :func:`save` (one draw, not ``savefig``'s two
 from __future__ import annotations
 
 import functools
+import math
 import warnings
 from pathlib import Path
 
 import matplotlib
 import numpy as np
+from matplotlib import ticker
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
@@ -60,6 +62,119 @@ def fit_title(fig, text: str, fontsize: float) -> None:
     while width > 10 and title.get_window_extent(renderer).width > 0.96 * fig.bbox.width:
         width = int(width * 0.85)
         title.set_text(textwrap.fill(text, width, break_long_words=False))
+
+
+_SUPERSCRIPT = str.maketrans(
+    "-0123456789", "\u207b\u2070\u00b9\u00b2\u00b3\u2074\u2075\u2076\u2077\u2078\u2079"
+)
+
+
+def tick_text(value: float, _pos=None) -> str:
+    """A log axis's tick value as plain text (the charts draw no mathtext): ``0.002``, ``40``,
+    ``10\u207b\u2075``, ``2\u00d710\u207b\u2075``."""
+    if not value > 0:
+        return "0"
+    if 1e-3 <= value < 1e5:
+        return f"{value:.6g}"
+    exp = math.floor(math.log10(value) + 1e-9)
+    mantissa = round(value / 10.0**exp, 2)
+    power = "10" + str(exp).translate(_SUPERSCRIPT)
+    return power if mantissa == 1 else f"{mantissa:g}\u00d7{power}"
+
+
+class LogTicks(ticker.Locator):
+    """Major ticks of a log axis at 1 or at 1, 2 and 5 times a power of ten, whichever is the
+    sparser set with at least three ticks in view; a narrower span (7 to 14 ms) gets evenly
+    spaced round numbers (8, 10, 12, 14) instead; every ``step``-th of them (:func:`fit_ticks`
+    raises it while labels overlap)."""
+
+    SUBS = ((1.0,), (1.0, 2.0, 5.0))
+
+    def __init__(self) -> None:
+        self.step = 1
+
+    def __call__(self):
+        lo, hi = self.axis.get_view_interval()
+        return self.tick_values(lo, hi)
+
+    def tick_values(self, vmin, vmax):
+        lo, hi = sorted((float(vmin), float(vmax)))
+        if not (lo > 0 and np.isfinite(hi)):
+            return []
+        ticks: list[float] = []
+        for subs in self.SUBS:
+            ticks = [
+                m * 10.0**e
+                for e in range(math.floor(math.log10(lo)), math.ceil(math.log10(hi)) + 1)
+                for m in subs
+                if lo * (1 - 1e-9) <= m * 10.0**e <= hi * (1 + 1e-9)
+            ]
+            if len(ticks) >= 3:
+                break
+        else:
+            steps = ticker.MaxNLocator(nbins=5, steps=[1, 2, 2.5, 5, 10]).tick_values(lo, hi)
+            ticks = [float(t) for t in steps if lo * (1 - 1e-9) <= t <= hi * (1 + 1e-9)]
+        return ticks[:: self.step]
+
+
+def log_axis(axis) -> None:
+    """``axis`` (already on a log scale) with plain-text labels at :class:`LogTicks` and no minor labels."""
+    axis.set_major_locator(LogTicks())
+    axis.set_major_formatter(ticker.FuncFormatter(tick_text))
+    axis.set_minor_locator(ticker.LogLocator(subs="auto"))
+    axis.set_minor_formatter(ticker.NullFormatter())
+
+
+def tick_labels(axis) -> list:
+    """The major tick labels ``axis`` draws: in its view, with text (a locator may return
+    ticks outside the view, and their labels keep stale positions)."""
+    lo, hi = sorted(axis.get_view_interval())
+    slack = 1e-9 * max(abs(lo), abs(hi), 1e-300)
+    locs = axis.get_majorticklocs()
+    return [
+        tick.label1
+        for tick, loc in zip(axis.get_major_ticks(len(locs)), locs)
+        if lo - slack <= loc <= hi + slack and tick.label1.get_visible() and tick.label1.get_text().strip()
+    ]
+
+
+def fit_ticks(fig, dpi: float, tries: int = 5) -> None:
+    """Thin the numeric tick labels of ``fig`` at ``dpi`` until no two labels overlap, within an
+    axis or across neighbouring panels (the last label of one, the first of the next).
+
+    Laid out (``draw_without_rendering``, no pixels), measured with the renderer; an axis
+    with an overlapping label gets every second tick (:class:`LogTicks`) or half the bins
+    (matplotlib's ``MaxNLocator``); named ticks (rungs) are left as they are.
+    """
+    fig.set_dpi(dpi)
+    for _ in range(tries):
+        fig.draw_without_rendering()
+        renderer = fig.canvas.get_renderer()
+        labels = [
+            (axis, t.get_window_extent(renderer))
+            for ax in fig.axes
+            for axis in (ax.xaxis, ax.yaxis)
+            for t in tick_labels(axis)
+        ]
+        crowded = {
+            id(axis): axis
+            for i, (a_axis, a) in enumerate(labels)
+            for b_axis, b in labels[i + 1 :]
+            if a.overlaps(b)
+            for axis in (a_axis, b_axis)
+        }
+        thinned = False
+        for axis in crowded.values():
+            locator = axis.get_major_locator()
+            if isinstance(locator, LogTicks):
+                locator.step += 1
+            elif isinstance(locator, ticker.MaxNLocator):
+                locator.set_params(nbins=max(2, len(tick_labels(axis)) // 2))
+            else:
+                continue
+            thinned = True
+        if not thinned:
+            return
 
 
 def save(fig, path: Path, dpi: float) -> None:
@@ -115,6 +230,7 @@ def ablation_chart(rows: list[dict], path: Path, title: str) -> None:
     axes[0].set_yticks(range(len(names)))
     axes[0].set_yticklabels(names, fontsize=8.5)
     fit_title(fig, title, 9)
+    fit_ticks(fig, 120)
     save(fig, path, dpi=120)
 
 
@@ -164,6 +280,7 @@ def library_chart(entries: list[dict], path: Path) -> None:
         "(each measured alone against the physical preset, covered pixels)",
         9.5,
     )
+    fit_ticks(fig, 110)
     save(fig, path, dpi=110)
 
 
@@ -180,7 +297,7 @@ def accuracy_chart(points: list, path: Path, title: str, match: dict | None = No
     """
     tiny = 1e-6  # log axes: an exact match is drawn at this value
     value = lambda p, key: max(getattr(p, key), tiny)  # noqa: E731
-    fig, axes = _figure(9.0, 3.6, sharey=False)
+    fig, axes = _figure(9.0, 4.2, sharey=False)
     mc = sorted((p for p in points if p.family == "monte carlo"), key=lambda p: p.spp)
     floor = next((p for p in points if p.family == "noise floor"), None)
     local = [p for p in points if p.family == "local"]
@@ -238,9 +355,15 @@ def accuracy_chart(points: list, path: Path, title: str, match: dict | None = No
             )
         ax.set_xscale("log")
         ax.set_yscale("log")
+        log_axis(ax.xaxis)
+        log_axis(ax.yaxis)
         ax.set_xlabel("warm render time (ms, log)")
         ax.set_ylabel(f"{label}, covered pixels (log)")
         ax.grid(True, which="both", alpha=0.25)
-    axes[0].legend(fontsize=6.5, loc="best")
+    # below both panels: inside the left one it covered the points and the tick labels
+    handles, labels = axes[0].get_legend_handles_labels()
+    if handles:
+        fig.legend(handles, labels, loc="outside lower center", ncols=2, fontsize=7, frameon=False)
     fit_title(fig, title, 10)
+    fit_ticks(fig, 110)
     save(fig, path, dpi=110)

@@ -180,6 +180,13 @@
     for (var i = 0; i < zb.length; i++) {
       zb[i].addEventListener("click", function (e) { self.setZoom(e.currentTarget.getAttribute("data-zoom")); });
     }
+    /* "fit" says its magnification, and a zoom no larger than fit is disabled (at 96x72 in a
+       570 px pane, fit is 5.9x: 4x would be smaller than fit); again when the pane resizes */
+    this.fitButton = fig.querySelector("[data-zoom='fit']");
+    this.fitZooms();
+    if (window.ResizeObserver) {
+      new ResizeObserver(function () { self.fitZooms(); }).observe(this.stages[0]);
+    }
     for (var k = 0; k < this.stages.length; k++) {
       (function (stage) {
         stage.addEventListener("mousemove", function (e) { self.read(e); });
@@ -248,6 +255,28 @@
     var sized = this.fig.querySelectorAll(".flip, .stage canvas, .stage img");
     for (var k = 0; k < sized.length; k++) { sized[k].style.width = w; sized[k].style.height = h; }
     this.fig.setAttribute("data-zoom", zoom);
+  };
+
+  /* The magnification "fit" shows the image at: the pane's width over the image's. */
+  Viewer.prototype.fitScale = function () {
+    var pane = this.stages[0].parentElement;
+    return pane.clientWidth > 0 ? pane.clientWidth / this.w : 0;
+  };
+
+  Viewer.prototype.fitZooms = function () {
+    var scale = this.fitScale();
+    if (!(scale > 0)) { return; }
+    var shown = scale >= 10 ? scale.toFixed(0) : scale.toFixed(1);
+    this.fitButton.textContent = "fit (" + shown + "\u00d7)";
+    this.fig.setAttribute("data-fit-scale", scale.toFixed(3));
+    var buttons = this.fig.querySelectorAll("[data-zoom]");
+    for (var i = 0; i < buttons.length; i++) {
+      var z = buttons[i].getAttribute("data-zoom");
+      if (z === "fit") { continue; }
+      var smaller = +z <= scale;
+      buttons[i].disabled = smaller;
+      buttons[i].title = smaller ? "no larger than fit (" + shown + "\u00d7)" : "image pixels as " + z + "\u00d7" + z + " screen pixels";
+    }
   };
 
   Viewer.prototype.syncScroll = function (from) {
