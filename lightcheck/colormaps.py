@@ -15,7 +15,6 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-import matplotlib
 import numpy as np
 import numpy.typing as npt
 
@@ -68,6 +67,9 @@ def _as_map(values: npt.ArrayLike, name: str) -> np.ndarray:
 
 
 def _draw(values: np.ndarray, vmin: float, vmax: float, cmap: str) -> MapImage:
+    # imported here: a passing pytest case (which draws no map) should not pay for matplotlib
+    import matplotlib
+
     colormap = matplotlib.colormaps[cmap]
     table = colormap(np.arange(colormap.N), bytes=True)[:, :3]  # (N, 3) uint8
     t = np.clip((values - vmin) / (vmax - vmin), 0.0, 1.0)

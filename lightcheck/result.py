@@ -27,9 +27,10 @@ from pathlib import Path
 from types import MappingProxyType
 from typing import TYPE_CHECKING, Mapping
 
-import numpy as np
+if TYPE_CHECKING:  # annotations only: importing them pulls in Mitsuba / scikit-image (and NumPy:
+    # the pytest plugin imports this module on every pytest run, which then costs nothing)
+    import numpy as np
 
-if TYPE_CHECKING:  # annotations only: importing them pulls in Mitsuba / scikit-image
     from .metrics import Metrics
     from .storage import SceneGoldens
     from .timing import Timing

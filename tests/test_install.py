@@ -17,6 +17,7 @@ own renderer kept apart from the folder mode's.
 
 from __future__ import annotations
 
+import json
 import os
 import re
 import shutil
@@ -205,3 +206,83 @@ def test_the_docs_the_cli_names_ship_in_the_wheel(wheel_site, tmp_path):
     assert "scene-format.md" in named and "limits.md" in named
     for name in named:
         assert (installed / name).is_file(), name
+
+
+API_SESSION = """
+import os, sys
+import lightcheck
+
+assert "site" in lightcheck.__file__ and "mitsuba" not in sys.modules  # nothing heavy yet
+scene = lightcheck.load("checks/clay.toml")
+c = lightcheck.compare(scene, resolution=(32, 24))
+page = c._repr_html_()  # what a notebook shows
+assert page.count("<img") == 3 and "ssim" in page, page[:500]
+written = c.save("saved")
+print("passed" if c.passed else "failed", sorted(os.listdir("saved")))
+from lightcheck.scene_options import InputError
+
+try:
+    lightcheck.render(scene, spp=0)
+except InputError as exc:
+    print("refused:", exc)
+"""
+
+
+def test_the_new_user_flow_api_and_report_at_three_widths(wheel_site, tmp_path):
+    """The rest of issue 24's new-user flow, from the wheel: the API in a plain interpreter (a
+    notebook's session: a comparison, its HTML, its files, a bad option refused in one line),
+    then ``lightcheck report`` of the project's own scenes (its GLSL shaders included) opened in
+    Chromium at 1024, 1280 and 1600 px: no two texts of a card overlap
+    (tests/layout_helpers.py, which tests/test_report_layout.py shows can fail)."""
+    from playwright.sync_api import sync_playwright
+
+    from layout_helpers import page_overlaps
+    from test_browser import ARGS, chromium
+
+    checks = tmp_path / "checks"
+    checks.mkdir()
+    clay = SPHERE.replace("COLOR", "6.0, 6.0, 6.0").format(expect="[expect]\nssim = 0.5\nflip = 0.5\n")
+    (checks / "clay.toml").write_text(clay)
+    for name in ("ellipsoid.toml", "blinn_phong.vert", "blinn_phong.frag"):  # the user's own shaders
+        shutil.copy(ROOT / "docs" / "examples" / "glsl" / name, checks / name)
+    env = dict(os.environ, PYTHONPATH=str(wheel_site), LIGHTCHECK_CACHE=str(tmp_path / "cache"))
+
+    proc = subprocess.run(
+        [sys.executable, "-c", API_SESSION],
+        cwd=tmp_path,
+        capture_output=True,
+        text=True,
+        timeout=300,
+        env=env,
+    )
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    lines = proc.stdout.splitlines()
+    assert lines[0].startswith("passed [") and "'local.exr'" in lines[0] and "'case.json'" in lines[0], lines
+    assert lines[1].startswith("refused: ") and "spp" in lines[1] and "\n" not in lines[1], lines
+
+    proc = subprocess.run(
+        [sys.executable, "-m", "lightcheck", "report", "checks", "--resolution", "48x36", "--out", "report"]
+        + ["--no-fit", "--quiet"],
+        cwd=tmp_path,
+        capture_output=True,
+        text=True,
+        timeout=600,
+        env=env,
+    )
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    index = tmp_path / "report" / "index.html"
+    with sync_playwright() as p:
+        browser = p.chromium.launch(executable_path=chromium(), args=ARGS)
+        try:
+            for width in (1024, 1280, 1600):
+                page = browser.new_page(viewport={"width": width, "height": 900}, device_scale_factor=1)
+                page.goto(index.resolve().as_uri())
+                page.wait_for_function("document.getElementById('lc-status').dataset.loaded === 'true'")
+                status = page.locator("#lc-status")
+                assert json.loads(status.get_attribute("data-broken")) == []
+                assert page.locator("article.card").count() == 2
+                assert page.locator("th.glsl").count() == 1  # the user's shaders' column
+                assert page_overlaps(page) == [], width
+                page.close()
+        finally:
+            browser.close()

@@ -115,6 +115,7 @@ def test_plugin_loads_from_its_entry_point_without_setting_a_variant(project):
             assert pytestconfig.pluginmanager.hasplugin("lightcheck")
             assert "mitsuba" not in sys.modules or sys.modules["mitsuba"].variant() is None
             assert "lightcheck.localmodel" not in sys.modules
+            assert "numpy" not in sys.modules  # loading the plugin costs nothing (issue 24)
     """
     )
     result = run(project, "--help")

@@ -10,15 +10,15 @@ import pytest
 
 @functools.cache
 def engine():
-    """lightcheck's rendering side, imported on first use (about a second: Mitsuba, SciPy, FLIP)."""
-    from lightcheck import colormaps, goldens, localmodel, regression, report, session, storage
+    """lightcheck's rendering side, imported on first use (Mitsuba, Dr.Jit, FLIP: about 0.5 s of
+    CPU). Not the report (matplotlib, Jinja): the failure page imports it when there is one."""
+    from lightcheck import colormaps, goldens, localmodel, regression, session, storage
 
     return types.SimpleNamespace(
         colormaps=colormaps,
         goldens=goldens,
         localmodel=localmodel,
         regression=regression,
-        report=report,
         session=session,
         storage=storage,
     )

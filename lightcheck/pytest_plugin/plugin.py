@@ -271,7 +271,9 @@ class LightcheckPlugin:
                 shutil.rmtree(summary_dir, ignore_errors=True)  # last run's page; nothing fails now
             return
         try:
-            self.summary_written = engine().report.failure_summary(
+            from lightcheck import report  # matplotlib and Jinja: only when something failed
+
+            self.summary_written = report.failure_summary(
                 self.failures,
                 summary_dir,
                 title="lightcheck: failed cases",
