@@ -246,7 +246,7 @@ def bench_scene(args, shading: str = "phong", preset: str = "physical"):
 
 def local_rows(args, stage) -> list[Row]:
     from lightcheck import localmodel
-    from lightcheck.timing import kernel_operations
+    from lightcheck.figures.timing import kernel_operations
 
     rows = []
     for preset in ("physical", "classic"):
@@ -302,7 +302,7 @@ def glsl_rows(args) -> tuple[list[Row], dict]:
     renderer came (issue 12): the frame to ``ctx.finish()``, the frame with read-back
     (timed apart, median of ``--repeats``), the supersampling factor and passes.
     """
-    from lightcheck.timing import cold_and_warm
+    from lightcheck.figures.timing import cold_and_warm
 
     try:
         from lightcheck import glsl
@@ -411,7 +411,7 @@ def main() -> int:
     args = parser.parse_args()
     started, load_before = time.perf_counter(), os.getloadavg()[0]
 
-    from lightcheck import session
+    from lightcheck.runs import session
 
     session.start(args.variant)
     import mitsuba as mi

@@ -47,10 +47,10 @@ def main(argv=None) -> int:
     parser.add_argument("--chart", help="save a matplotlib chart (PNG) here")
     parser.add_argument("--json", action="store_true", help="print the rows as JSON")
     args = parser.parse_args(argv)
-    from lightcheck import session
+    from lightcheck.runs import session
 
     session.start()
-    from lightcheck import brdf_fit
+    from lightcheck.runs import brdf_fit
 
     start = time.perf_counter()
     fits = brdf_fit.table()

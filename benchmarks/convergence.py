@@ -36,7 +36,7 @@ def main(argv: list[str]) -> int:
 
     from dataclasses import replace
 
-    from lightcheck import session
+    from lightcheck.runs import session
 
     session.start()
     from lightcheck import localmodel, reference, scenes

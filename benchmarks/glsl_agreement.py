@@ -1,7 +1,7 @@
 """The built-in GLSL shaders against the local model on every library scene.
 
 For each scene (``scenes/*.toml``, ``scenes/calibration/*.toml``) at a small resolution,
-both renderers configured as the lecture-correct classic (lightcheck/glsl_agreement.py:
+both renderers configured as the lecture-correct classic (testkit/glsl_agreement.py:
 CLASSIC_AS_TAUGHT), it prints the median and 99th percentile of |diff| (max over channels)
 over covered pixels away from the silhouette band, the band's share of the image, and the
 median with the local model's own ``independent`` sampler (its sampling noise included).
@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import argparse
 import sys
+from pathlib import Path
 
 
 def main() -> int:
@@ -26,7 +27,9 @@ def main() -> int:
     import numpy as np
 
     from lightcheck import glsl, localmodel, scenes
-    from lightcheck import glsl_agreement as helpers
+
+    sys.path.insert(0, str(Path(__file__).resolve().parent.parent))  # testkit/ (not installed)
+    from testkit import glsl_agreement as helpers
 
     paths = scenes.library() + scenes.library("calibration/*.toml")
     print(

@@ -13,7 +13,7 @@ silhouette band (the GLSL renderer's object-id band, ``glsl.Renderer.interior``)
   drops (shading, attenuation, ...);
 - ``own``: ``--renderer glsl`` against ``--renderer local``, both with the file's ``[local]``
   (``glsl.unsupported`` says where the built-in shaders cannot follow it);
-- ``grid``: the matched sample grid (``lightcheck.glsl_agreement.agreement``, the local model on
+- ``grid``: the matched sample grid (``testkit.glsl_agreement.agreement``, the local model on
   Mitsuba's stratified sampler without jitter), lecture-correct classic: the renderers' own
   difference with the sampling noise taken out.
 
@@ -41,9 +41,13 @@ def main() -> int:
 
     import numpy as np
 
-    from lightcheck import glsl, scenes, session, storage
-    from lightcheck import glsl_agreement as helpers
+    from lightcheck import glsl, scenes
+    from lightcheck.runs import session
+    from lightcheck.store import storage
+
+    sys.path.insert(0, str(Path(__file__).resolve().parent.parent))  # testkit/ (not installed)
     from lightcheck.cli import main as cli
+    from testkit import glsl_agreement as helpers
 
     session.start()
     paths = [Path(p).resolve() for p in args.scenes] or scenes.library() + scenes.library(

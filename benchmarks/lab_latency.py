@@ -94,8 +94,9 @@ def main(argv=None) -> int:
     p.add_argument("--repeats", type=int, default=20)
     args = p.parse_args(argv)
 
-    from lightcheck import scenes, session
+    from lightcheck import scenes
     from lightcheck.lab import RESOLUTION, Lab
+    from lightcheck.runs import session
 
     session.start(None)
     load_before = os.getloadavg()

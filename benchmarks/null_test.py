@@ -13,7 +13,8 @@ sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
 
 def main() -> int:
-    from lightcheck import metrics, session
+    from lightcheck.figures import metrics
+    from lightcheck.runs import session
 
     session.start()
     from lightcheck import localmodel, reference, scenes

@@ -178,7 +178,7 @@ def main(argv: list[str]) -> int:
     parser.add_argument("--json", action="store_true")
     args = parser.parse_args(argv)
 
-    from lightcheck import session
+    from lightcheck.runs import session
 
     session.start(args.variant)
     import mitsuba as mi

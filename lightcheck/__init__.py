@@ -19,11 +19,19 @@ module was imported before. Their signatures are the functions'
 plain function (``help(lightcheck.compare.function)``, or ``help(lightcheck.api.compare)``:
 the numpydoc docstring). ``import lightcheck.compare`` and ``from lightcheck.compare import
 compare_gated`` keep working: the names are the modules, made callable, not replaced.
+
+The comparing modules live in folders (docs/architecture.md, "The floors"):
+``lightcheck.figures``, ``lightcheck.store``, ``lightcheck.runs``, ``lightcheck.plumbing``.
+Their old flat names (``lightcheck.result``, ``lightcheck.metrics``, ``lightcheck.compare``,
+``lightcheck.ablate.switches`` ...) are public aliases (:data:`MOVED`): importing one gives the
+module itself (the same object, not a copy), through one import hook below.
 """
 
 from __future__ import annotations
 
 import importlib
+import importlib.abc
+import importlib.util
 import sys
 import types
 
@@ -70,6 +78,57 @@ class _Package(types.ModuleType):
 
 
 sys.modules[__name__].__class__ = _Package
+
+#: The public flat names of the modules that live in folders: ``lightcheck.NAME`` (and
+#: ``lightcheck.NAME.SUB``) is ``lightcheck.FOLDER.NAME`` (docs/architecture.md, "Public paths").
+MOVED = {
+    **{name: "figures" for name in ("metrics", "ztest", "colormaps", "timing")},
+    **{name: "store" for name in ("result", "storage", "goldens")},
+    **{
+        name: "runs"
+        for name in (
+            "renderers",
+            "session",
+            "scene_options",
+            "local_renders",
+            "compare",
+            "regression",
+            "ablate",
+            "accuracy",
+            "sweeps",
+            "fit",
+            "brdf_fit",
+        )
+    },
+    **{name: "plumbing" for name in ("interrupts", "progress")},
+}
+
+
+class _Alias(importlib.abc.MetaPathFinder, importlib.abc.Loader):
+    """Imports ``lightcheck.NAME[.SUB]`` of :data:`MOVED` as the module it names: the loader
+    returns the real module, so both names are one module object (and one definition)."""
+
+    @staticmethod
+    def target(fullname: str) -> str | None:
+        parts = fullname.split(".")
+        if len(parts) < 2 or parts[0] != __name__ or parts[1] not in MOVED:
+            return None
+        return ".".join([__name__, MOVED[parts[1]], *parts[1:]])
+
+    def find_spec(self, fullname, path=None, target=None):
+        if self.target(fullname) is None:
+            return None
+        return importlib.util.spec_from_loader(fullname, self)
+
+    def create_module(self, spec):
+        return importlib.import_module(self.target(spec.name))
+
+    def exec_module(self, module):
+        pass  # the real module ran already
+
+
+if not any(isinstance(f, _Alias) for f in sys.meta_path):
+    sys.meta_path.insert(0, _Alias())
 
 
 def __getattr__(name):

@@ -32,7 +32,7 @@ def _scene(scene):
 def _prepared(scene, *, preset=None, overrides=None, resolution=None, spp=None, renderer: str = "local"):
     """The scene (a path is loaded) with the options applied as the CLI applies them
     (:func:`lightcheck.scene_options.apply`): the same checks, the same one-line errors."""
-    from lightcheck import scene_options
+    from lightcheck.runs import scene_options
 
     path = Path(scene) if isinstance(scene, (str, Path)) else None
     loaded = _scene(scene)
@@ -52,7 +52,7 @@ def _prepared(scene, *, preset=None, overrides=None, resolution=None, spp=None, 
 def _config(config):
     if isinstance(config, str):
         from lightcheck.localmodel import PRESETS
-        from lightcheck.scene_options import InputError
+        from lightcheck.runs.scene_options import InputError
 
         try:
             return PRESETS[config]
@@ -62,8 +62,8 @@ def _config(config):
 
 
 def _renderer(name: str, under_test: bool) -> str:
-    from lightcheck import renderers
-    from lightcheck.scene_options import InputError
+    from lightcheck.runs import renderers
+    from lightcheck.runs.scene_options import InputError
 
     known = renderers.under_test_names() if under_test else list(renderers.RENDERERS)
     if name not in known:
@@ -72,7 +72,7 @@ def _renderer(name: str, under_test: bool) -> str:
 
 
 def _ensure(variant: str | None) -> str:
-    from lightcheck import session
+    from lightcheck.runs import session
 
     return session.ensure(variant)
 
@@ -129,7 +129,7 @@ def render(
         scene, preset=preset, overrides=overrides, resolution=resolution, spp=spp, renderer=renderer
     )
     _ensure(variant)
-    from lightcheck import renderers
+    from lightcheck.runs import renderers
 
     return renderers.render(
         scene, renderer, spp=spp if renderer == "reference" else None, config=_config(config)
@@ -195,11 +195,11 @@ def compare(
         scene, preset=preset, overrides=overrides, resolution=resolution, spp=spp, renderer="local"
     )
     if reference_spp is not None:
-        from lightcheck.scene_options import positive
+        from lightcheck.runs.scene_options import positive
 
         positive(reference_spp, "reference_spp", cli=False)
     _ensure(variant)
-    from lightcheck.compare import compare as compare_scene
+    from lightcheck.runs.compare import compare as compare_scene
 
     return compare_scene(
         scene,
@@ -231,12 +231,12 @@ def ablate(
     for :func:`render`, with the same checks and errors."""
     _, scene = _prepared(scene, preset=preset, overrides=overrides, resolution=resolution)
     if reference_spp is not None:
-        from lightcheck.scene_options import positive
+        from lightcheck.runs.scene_options import positive
 
         positive(reference_spp, "reference_spp", cli=False)
     _ensure(variant)
-    from lightcheck.ablate import scene_ladder
-    from lightcheck.compare import scene_reference
+    from lightcheck.runs.ablate import scene_ladder
+    from lightcheck.runs.compare import scene_reference
 
     ref, meta = scene_reference(scene, reference_spp, use_cache=use_cache)
     return scene_ladder(scene, ref, meta, repeats=repeats, use_cache=use_cache)

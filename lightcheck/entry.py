@@ -9,7 +9,7 @@ from __future__ import annotations
 import signal
 import sys
 
-from . import interrupts
+from .plumbing import interrupts
 
 
 def run(argv: list[str] | None = None) -> None:

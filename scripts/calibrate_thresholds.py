@@ -4,13 +4,13 @@
     .venv/bin/python scripts/calibrate_thresholds.py --seeds 2       # + reference noise across seeds
     .venv/bin/python scripts/calibrate_thresholds.py --write         # rewrite the [expect] tables
 
-For every suite scene at the test resolution (lightcheck/goldens.py) it
+For every suite scene at the test resolution (lightcheck/store/goldens.py) it
 prints SSIM and mean FLIP of the local model against the committed reference
 golden, over the covered pixels (lightcheck.scenes.stage.covered_mask: the
 figures ``[expect]`` means; the full-frame ones are printed beside them); with ``--seeds N`` also against N references rendered with other
 seeds (how much the figures move when a reference is re-rendered, e.g. after
-a Mitsuba update); and, for each fault of lightcheck/faults.py, the figures with
-the fault injected (lightcheck/faults.py).
+a Mitsuba update); and, for each fault of testkit/faults.py, the figures with
+the fault injected (testkit/faults.py).
 
 Threshold rule (``--write``), the same for every scene:
 
@@ -39,9 +39,11 @@ import re
 import sys
 from pathlib import Path
 
-from lightcheck import faults, goldens, localmodel, reference, regression, scenes, session, storage
-from lightcheck.compare import compare
+from lightcheck import localmodel, reference, scenes
+from lightcheck.runs import regression, session
+from lightcheck.runs.compare import compare
 from lightcheck.scenes.stage import covered_mask
+from lightcheck.store import goldens, storage
 
 ROOT = Path(__file__).resolve().parent.parent
 GOLDEN_DIR = ROOT / "tests" / "golden"
@@ -192,6 +194,9 @@ def main() -> int:
         table[sid] = row
 
     if not args.no_faults:
+        sys.path.insert(0, str(Path(__file__).resolve().parent.parent))  # testkit/ (not installed)
+        from testkit import faults
+
         print("\nfault matrix: scenes whose thresholds fail (SSIM / FLIP with the fault)")
         for name, (what, _) in faults.FAULTS.items():
             caught = []

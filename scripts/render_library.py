@@ -6,8 +6,9 @@ import argparse
 import sys
 from pathlib import Path
 
-from lightcheck import localmodel, scenes, session
-from lightcheck.storage import write_image
+from lightcheck import localmodel, scenes
+from lightcheck.runs import session
+from lightcheck.store.storage import write_image
 
 
 def main() -> int:

@@ -1,4 +1,4 @@
-"""Regenerate the test goldens of the scene suite (tests/golden/, layout in lightcheck/goldens.py).
+"""Regenerate the test goldens of the scene suite (tests/golden/, layout in lightcheck/store/goldens.py).
 
     .venv/bin/python scripts/update_test_references.py              # stale or missing ones
     .venv/bin/python scripts/update_test_references.py --all        # every golden, from scratch
@@ -19,7 +19,9 @@ import sys
 import time
 from pathlib import Path
 
-from lightcheck import goldens, localmodel, regression, session, storage
+from lightcheck import localmodel
+from lightcheck.runs import regression, session
+from lightcheck.store import goldens, storage
 
 ROOT = Path(__file__).resolve().parent.parent
 GOLDEN_DIR = ROOT / "tests" / "golden"

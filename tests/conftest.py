@@ -7,7 +7,7 @@ from pathlib import Path
 
 import pytest
 
-from lightcheck import session
+from lightcheck.runs import session
 
 VARIANT = os.environ.get("LIGHTCHECK_TEST_VARIANT", "llvm_ad_rgb")
 session.start(VARIANT)  # the variant, and both renderers' Mitsuba plugins registered

@@ -20,9 +20,9 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from lightcheck import goldens as golden_layout
 from lightcheck import localmodel
-from lightcheck.storage import SceneGoldens
+from lightcheck.store import goldens as golden_layout
+from lightcheck.store.storage import SceneGoldens
 
 ROOT = Path(__file__).resolve().parent.parent
 GOLDEN_DIR = ROOT / "tests" / "golden"

@@ -8,9 +8,10 @@ from dataclasses import replace
 
 import numpy as np
 
-from lightcheck import ablate, localmodel, reference
-from lightcheck.ablate import leftover
+from lightcheck import localmodel, reference
 from lightcheck.localmodel import PRESETS
+from lightcheck.runs import ablate
+from lightcheck.runs.ablate import leftover
 from local_helpers import cast, ray_plane_y, render_recorded
 
 SCENE = """

@@ -145,7 +145,7 @@ def test_allow_large_lifts_the_limits(tmp_path, capsys, monkeypatch):
     assert run(["check", str(path)], capsys)[0] == 2
     out = tmp_path / "lit.exr"
     assert run(["render", str(path), "--allow-large", "--out", str(out)], capsys)[0] == 0
-    from lightcheck.storage import read_exr
+    from lightcheck.store.storage import read_exr
 
     assert np.isfinite(read_exr(out)).all()
 

@@ -5,8 +5,9 @@ from __future__ import annotations
 import pytest
 
 from conftest import ROOT
-from lightcheck import accuracy, reference, scenes
-from lightcheck.accuracy import Point
+from lightcheck import reference, scenes
+from lightcheck.runs import accuracy
+from lightcheck.runs.accuracy import Point
 
 
 def test_spp_ladder_is_powers_of_two_the_sampler_renders_exactly():
@@ -126,7 +127,7 @@ def test_a_ladder_with_the_references_halves_stops_at_the_match_and_renders_no_f
 
 
 def test_a_cached_ladder_that_stopped_short_is_measured_again(tmp_path, monkeypatch):
-    from lightcheck import sweeps
+    from lightcheck.runs import sweeps
 
     monkeypatch.setenv("LIGHTCHECK_CACHE", str(tmp_path))
     scene = scenes.with_overrides(

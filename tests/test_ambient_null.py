@@ -17,7 +17,8 @@ import mitsuba as mi
 import numpy as np
 import pytest
 
-from lightcheck import localmodel, metrics, scenes, ztest
+from lightcheck import localmodel, scenes
+from lightcheck.figures import metrics, ztest
 from lightcheck.localmodel import albedo
 
 AMBIENT_CALIBRATION = scenes.library("calibration/ambient/*.toml")

@@ -8,7 +8,7 @@ import inspect
 import pytest
 
 import lightcheck
-from lightcheck.scene_options import InputError
+from lightcheck.runs.scene_options import InputError
 from lightcheck.scenes import SceneError
 from test_compare_cli import project  # noqa: F401  (the fixture: a.toml, b.toml, 24x18)
 

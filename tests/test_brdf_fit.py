@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from lightcheck import brdf_fit
+from lightcheck.runs import brdf_fit
 
 
 @pytest.fixture(scope="module")

@@ -124,7 +124,7 @@ def png(path) -> np.ndarray:
 
 
 def srgb8(linear) -> np.ndarray:
-    from lightcheck.colormaps import srgb8 as encode
+    from lightcheck.figures.colormaps import srgb8 as encode
 
     return encode(np.asarray(linear, dtype=np.float32)).astype(int)
 
@@ -133,8 +133,8 @@ def srgb8(linear) -> np.ndarray:
 def renders(built):
     """The hostile scene's local render and its cached reference (the EXR), at the report's size."""
     from lightcheck import scenes
-    from lightcheck.compare import compare
-    from lightcheck.storage import read_exr
+    from lightcheck.runs.compare import compare
+    from lightcheck.store.storage import read_exr
 
     path = built["scene"]
     scene = scenes.with_overrides(scenes.load(path), {"camera.resolution": [WIDTH, HEIGHT]}, name=path.name)

@@ -12,9 +12,9 @@ from pathlib import Path
 import platformdirs
 import pytest
 
-from lightcheck import storage
 from lightcheck.cli import main
 from lightcheck.reference import cache as reference_cache
+from lightcheck.store import storage
 
 ROOT = Path(__file__).resolve().parent.parent
 

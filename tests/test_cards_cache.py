@@ -192,7 +192,8 @@ def test_take_refuses_a_damaged_entry(runs, tmp_path, monkeypatch, damage):
 
 
 def test_the_key_follows_content_options_and_code(runs, tmp_path, monkeypatch):
-    from lightcheck import scenes, session
+    from lightcheck import scenes
+    from lightcheck.runs import session
 
     session.start(VARIANT)
     a, _ = runs["files"]
@@ -305,8 +306,8 @@ def test_a_writer_killed_mid_entry_leaves_nothing_trusted(runs, tmp_path, monkey
 def test_charts_drawn_once_are_savefigs_pixels(runs, tmp_path):
     from PIL import Image
 
-    from lightcheck import accuracy
     from lightcheck.report import charts
+    from lightcheck.runs import accuracy
 
     entry = _report(runs["out"]["cold"])["scenes"][0]
     points = [accuracy.Point(**p) for p in entry["accuracy"]["points"]]

@@ -5,8 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from lightcheck import renderers
 from lightcheck.cli import main
+from lightcheck.runs import renderers
 from test_absurd_inputs import BASE
 
 

@@ -8,9 +8,9 @@ from pathlib import Path
 
 import pytest
 
-from lightcheck import storage
 from lightcheck.cli import main
 from lightcheck.scenes import shorten
+from lightcheck.store import storage
 
 SCENE = """title = "{title}"
 [camera]

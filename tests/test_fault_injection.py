@@ -28,7 +28,10 @@ from __future__ import annotations
 import pytest
 
 import library_suite as suite
-from lightcheck import faults, goldens, localmodel, regression, result, storage
+from lightcheck import localmodel
+from lightcheck.runs import regression
+from lightcheck.store import goldens, result, storage
+from testkit import faults
 
 SUITE = suite.suite_scenes()
 

@@ -13,8 +13,9 @@ import math
 import numpy as np
 import pytest
 
-from lightcheck import fit, localmodel, reference, scenes
+from lightcheck import localmodel, reference, scenes
 from lightcheck.cli import main
+from lightcheck.runs import fit
 
 ROOT = scenes.library("calibration/*.toml")[0].parent
 PHYSICAL = localmodel.PRESETS["physical"]

@@ -8,8 +8,9 @@ from pathlib import Path
 
 import pytest
 
-from lightcheck import fit, glsl, scenes
+from lightcheck import glsl, scenes
 from lightcheck.cli import main
+from lightcheck.runs import fit
 
 EXAMPLES = Path(__file__).resolve().parent.parent / "docs" / "examples" / "glsl"
 

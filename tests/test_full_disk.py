@@ -15,7 +15,7 @@ import subprocess
 import pytest
 
 from lightcheck.cli import main
-from lightcheck.storage import TMP_PREFIX
+from lightcheck.store.storage import TMP_PREFIX
 
 SCENE = """
 title = "disk"

@@ -23,7 +23,7 @@ import pytest
 
 import fuzz_helpers
 from lightcheck.cli import main
-from lightcheck.storage import read_exr
+from lightcheck.store.storage import read_exr
 
 FIXED_SEED = 20240609
 RANDOM_SEED = int(os.environ.get("LIGHTCHECK_FUZZ_SEED") or random.SystemRandom().randrange(2**32))

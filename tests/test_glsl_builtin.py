@@ -1,7 +1,7 @@
 """The built-in GLSL shaders against the Dr.Jit local model: flat, Gouraud and Phong shading,
 each light type, the lecture's classic switches and the physical ones.
 
-Both render the same sample grid (lightcheck/glsl_agreement.py), so away from silhouettes they
+Both render the same sample grid (testkit/glsl_agreement.py), so away from silhouettes they
 must agree to float rounding; the brief's bound is a median |diff| below 1e-3.
 """
 
@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from lightcheck import glsl
-from lightcheck.glsl_agreement import agreement, lecture_scene
+from testkit.glsl_agreement import agreement, lecture_scene
 
 LIGHTS = {
     "directional": """[[lights]]

@@ -10,8 +10,8 @@ from pathlib import Path
 
 import pytest
 
-from lightcheck import storage
 from lightcheck.cli import main
+from lightcheck.store import storage
 
 EXAMPLES = Path(__file__).resolve().parent.parent / "docs" / "examples" / "glsl"
 SCENE = EXAMPLES / "ellipsoid.toml"

@@ -6,7 +6,7 @@ from __future__ import annotations
 import pytest
 
 from lightcheck import glsl, scenes
-from lightcheck.glsl_agreement import CLASSIC_AS_TAUGHT, agreement
+from testkit.glsl_agreement import CLASSIC_AS_TAUGHT, agreement
 
 LIBRARY = scenes.library() + scenes.library("calibration/*.toml")
 

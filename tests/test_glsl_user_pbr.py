@@ -53,7 +53,8 @@ def test_a_thread_of_its_own_gets_a_context_of_its_own(tmp_path):
 
     import numpy as np
 
-    from lightcheck import glsl, scenes, session
+    from lightcheck import glsl, scenes
+    from lightcheck.runs import session
 
     session.ensure()
     scene = scenes.with_overrides(scenes.load(_copy(tmp_path)), {"camera.resolution": [32, 16]})

@@ -10,7 +10,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from lightcheck import glsl, regression, scenes
+from lightcheck import glsl, scenes
+from lightcheck.runs import regression
 
 pytest_plugins = ("pytester",)
 

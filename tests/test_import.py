@@ -377,7 +377,7 @@ def test_obj_renders_with_ns_zero_stable(tmp_path):
     path = _obj(tmp_path)
     out = tmp_path / "o.exr"
     assert main(["render", str(path), "--out", str(out), "--resolution", "48x32", "--spp", "1"]) == 0
-    from lightcheck import storage
+    from lightcheck.store import storage
 
     img = storage.read_image(out)
     assert np.isfinite(img).all() and img.max() > 0
@@ -431,7 +431,9 @@ position = [0.0, 3.0, 3.0]
 
 def test_null_imported_gltf_under_delta_lights(tmp_path):
     """An imported gltf asset, physical preset, no shadows: equals the reference to float rounding."""
-    from lightcheck import localmodel, metrics, reference, session
+    from lightcheck import localmodel, reference
+    from lightcheck.figures import metrics
+    from lightcheck.runs import session
     from lightcheck.scenes import meshes
 
     doc = Doc()

@@ -205,3 +205,38 @@ def test_the_docs_the_cli_names_ship_in_the_wheel(wheel_site, tmp_path):
     assert "scene-format.md" in named and "limits.md" in named
     for name in named:
         assert (installed / name).is_file(), name
+
+
+def test_the_wheel_has_every_module_and_no_test_support(wheel_site, tmp_path):
+    """Every module of the checkout's ``lightcheck/`` (its folders: docs/architecture.md, "The
+    floors") is in the wheel, the test support (``testkit/``: faults, glsl_agreement) is not, and
+    the documented flat paths import from the wheel as the folders' modules."""
+    for path in (ROOT / "lightcheck").rglob("*.py"):
+        if "__pycache__" not in path.parts:
+            assert (wheel_site / path.relative_to(ROOT)).is_file(), path.relative_to(ROOT)
+    shipped = {p.name for p in wheel_site.rglob("*.py")}
+    assert not (wheel_site / "testkit").exists()
+    assert not {"faults.py", "glsl_agreement.py"} & shipped
+    code = (
+        "import lightcheck, lightcheck.result, lightcheck.store.result, lightcheck.ablate.switches\n"
+        "from lightcheck import compare\n"
+        "from lightcheck.metrics import compare as metrics_compare\n"
+        "from lightcheck.result import Comparison\n"
+        "assert lightcheck.result is lightcheck.store.result\n"
+        "assert Comparison is lightcheck.store.result.Comparison\n"
+        "assert compare.__name__ == 'lightcheck.runs.compare' and callable(compare)\n"
+        "assert metrics_compare.__module__ == 'lightcheck.figures.metrics'\n"
+        "assert lightcheck.ablate.switches.__name__ == 'lightcheck.runs.ablate.switches'\n"
+        "import importlib.util\n"
+        "assert importlib.util.find_spec('testkit') is None\n"
+        "print('ok')\n"
+    )
+    proc = subprocess.run(
+        [sys.executable, "-c", code],
+        cwd=tmp_path,
+        capture_output=True,
+        text=True,
+        timeout=120,
+        env=dict(os.environ, PYTHONPATH=str(wheel_site)),
+    )
+    assert proc.returncode == 0 and proc.stdout.strip() == "ok", proc.stderr[-2000:]

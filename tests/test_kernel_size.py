@@ -14,7 +14,7 @@ import drjit as dr
 import pytest
 
 from lightcheck import localmodel
-from lightcheck.timing import kernel_operations
+from lightcheck.figures.timing import kernel_operations
 from local_helpers import physical
 
 W, H, SPP = 40, 24, 2

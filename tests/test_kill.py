@@ -202,7 +202,7 @@ def test_ctrl_c_at_any_moment_is_one_line(tmp_path, delay):
         assert err.strip().splitlines() == ["lightcheck: interrupted"]
     assert _temps(tmp_path) == []
     if out.exists():
-        from lightcheck.storage import read_exr
+        from lightcheck.store.storage import read_exr
 
         assert read_exr(out).shape == (24, 32, 3)
 

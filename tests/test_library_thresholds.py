@@ -17,7 +17,8 @@ import re
 import pytest
 
 import library_suite as suite
-from lightcheck import goldens, regression, result, storage
+from lightcheck.runs import regression
+from lightcheck.store import goldens, result, storage
 
 SUITE = suite.suite_scenes()
 IDS = [suite.suite_id(p) for p in SUITE]

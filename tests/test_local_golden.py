@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 
 import library_suite as suite
-from lightcheck import goldens
+from lightcheck.store import goldens
 
 SUITE = suite.suite_scenes()
 IDS = [suite.suite_id(p) for p in SUITE]

@@ -7,8 +7,8 @@ from dataclasses import replace
 import numpy as np
 
 from lightcheck import localmodel, scenes
-from lightcheck.local_renders import LocalRenders
 from lightcheck.localmodel import PRESETS
+from lightcheck.runs.local_renders import LocalRenders
 
 MATTE = """
 title = "a matte sphere"

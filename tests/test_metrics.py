@@ -12,8 +12,8 @@ import pytest
 from skimage.filters import gaussian
 from skimage.metrics import peak_signal_noise_ratio, structural_similarity
 
-from lightcheck import colormaps, metrics
-from lightcheck.metrics import (
+from lightcheck.figures import colormaps, metrics
+from lightcheck.figures.metrics import (
     SSIM_SETTINGS,
     SSIM_WINDOW,
     Metrics,
@@ -511,7 +511,7 @@ def test_flip_map_image_matches_flip_evaluators_magma(ref):
 
 
 def test_compare_without_hdr_flip_and_over_a_mask():
-    from lightcheck import metrics as m_
+    from lightcheck.figures import metrics as m_
 
     rng = np.random.default_rng(3)
     ref = rng.random((24, 32, 3)).astype(np.float32)

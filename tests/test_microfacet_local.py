@@ -19,7 +19,8 @@ import numpy as np
 import pytest
 
 import microfacet_numpy
-from lightcheck import localmodel, metrics, reference, scenes, ztest
+from lightcheck import localmodel, reference, scenes
+from lightcheck.figures import metrics, ztest
 from lightcheck.localmodel import microfacet
 from lightcheck.localmodel import traced as traced_module
 from local_helpers import physical
@@ -141,7 +142,7 @@ def test_roughness_as_alpha_mistake():
 
 
 def test_microfacet_rungs_on_the_ladders():
-    from lightcheck import ablate
+    from lightcheck.runs import ablate
 
     scene = scenes.with_overrides(
         scenes.load(CALIBRATION / "point_gltf.toml"),
@@ -189,7 +190,7 @@ def test_glsl_builtin_pbr_agrees_with_the_local_model():
     physical preset on the matched sample grid (glsl_agreement), every delta light type, the
     Blinn-Phong sphere beside it; and the mapping under classic."""
     from lightcheck import glsl
-    from lightcheck.glsl_agreement import agreement
+    from testkit.glsl_agreement import agreement
 
     for light in ("point", "directional", "spot"):
         scene = scenes.with_overrides(

@@ -9,7 +9,8 @@ from __future__ import annotations
 
 import pytest
 
-from lightcheck import localmodel, metrics, reference, scenes
+from lightcheck import localmodel, reference, scenes
+from lightcheck.figures import metrics
 
 CALIBRATION = scenes.library("calibration/*.toml")
 

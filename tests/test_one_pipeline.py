@@ -9,7 +9,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from lightcheck import metrics, reference, scenes
+from lightcheck import reference, scenes
+from lightcheck.figures import metrics
 from lightcheck.reference import converge
 from lightcheck.scenes import imaging
 from lightcheck.scenes import stage as stage_module
@@ -61,7 +62,7 @@ def _scene():
 
 def test_noise_figure_equals_the_comparison_covered_figure():
     """converge.fixed's halves, measured again with metrics.compare over the comparison's mask."""
-    from lightcheck import session
+    from lightcheck.runs import session
 
     session.ensure()
     scene = _scene()

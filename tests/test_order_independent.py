@@ -178,7 +178,7 @@ def test_the_api_names_covered_and_full_frame(scene_path, tmp_path):
 
 
 def test_the_plugin_says_a_cached_reference_was_cached(scene_path, tmp_path):
-    from lightcheck import regression
+    from lightcheck.runs import regression
 
     options = regression.SceneOptions(goldens_dir=tmp_path / "goldens")
     with cache_at(tmp_path / "cache"):

@@ -7,7 +7,7 @@ from __future__ import annotations
 import io
 
 from lightcheck.cli import main
-from lightcheck.progress import INTERVAL_ENV, bar
+from lightcheck.plumbing.progress import INTERVAL_ENV, bar
 from test_compare_cli import project  # noqa: F401  (the fixture)
 
 

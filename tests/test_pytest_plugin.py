@@ -380,7 +380,7 @@ def test_ztest_mode_of_the_scene_folder(project):
 
 def test_ztest_statistics_without_rendering():
     """Unbiased Gaussian noise passes at the documented level; a small bias fails."""
-    from lightcheck import ztest
+    from lightcheck.figures import ztest
 
     rng = np.random.default_rng(7)
     shape = (48, 64, 3)

@@ -11,7 +11,7 @@ import pytest
 from conftest import ROOT, VARIANT
 from lightcheck import localmodel, reference
 from lightcheck.cli import main
-from lightcheck.compare import local_error, noise_line
+from lightcheck.runs.compare import local_error, noise_line
 from report_helpers import cache_at
 
 AMBIENT = ROOT / "scenes" / "ambient_diffuse_sphere.toml"

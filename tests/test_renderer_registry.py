@@ -10,10 +10,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from lightcheck import renderers
 from lightcheck.cli import main
-from lightcheck.result import RenderInfo
-from lightcheck.timing import cold_and_warm
+from lightcheck.figures.timing import cold_and_warm
+from lightcheck.runs import renderers
+from lightcheck.store.result import RenderInfo
 
 SCENE = Path(__file__).resolve().parent.parent / "scenes" / "calibration" / "directional_phong.toml"
 SMALL = ["--resolution", "32x24"]

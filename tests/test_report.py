@@ -71,8 +71,8 @@ def test_cli_writes_the_report_quietly(built):
 
 
 def test_report_json_has_every_scene_and_figure(report, built):
-    from lightcheck.ablate import SWITCHES
-    from lightcheck.metrics import PIPELINE
+    from lightcheck.figures.metrics import PIPELINE
+    from lightcheck.runs.ablate import SWITCHES
 
     assert report["format"] == "lightcheck-report/1"
     assert report["resolution_override"] == [64, 48]
@@ -240,8 +240,8 @@ def test_every_switch_on_the_page_prints_its_own_formula(page, report):
     """One source for every taught formula (issue 19): each card's two lines are the
     switch's ``formula`` (the derived entries': ``teaching.DERIVED``), in the page and in
     report.json."""
-    from lightcheck.ablate import SWITCHES
     from lightcheck.report.teaching import DERIVED
+    from lightcheck.runs.ablate import SWITCHES
 
     shown = _page_formulas(page)
     want = {s.name: s.formula for s in SWITCHES} | {d["name"]: d["formula"] for d in DERIVED}
@@ -275,8 +275,8 @@ def _digest(folder: Path) -> dict:
 def test_an_interrupted_run_leaves_the_previous_report_whole(built, tmp_path, monkeypatch, when):
     import shutil
 
-    from lightcheck import ablate
     from lightcheck.report import build, cards_cache, html
+    from lightcheck.runs import ablate
 
     out = tmp_path / "reports" / "latest"
     shutil.copytree(built["out"], out)
@@ -323,9 +323,9 @@ def test_a_second_run_replaces_the_report_and_keeps_the_timing_history(built, tm
 
 
 def test_failure_summary_for_the_pytest_plugin(tmp_path):
-    from lightcheck import metrics
+    from lightcheck.figures import metrics
     from lightcheck.report import failure_summary
-    from lightcheck.result import Comparison, Threshold
+    from lightcheck.store.result import Comparison, Threshold
 
     rng = np.random.default_rng(1)
     ref = rng.random((24, 32, 3), dtype=np.float32)
@@ -361,7 +361,7 @@ def test_failure_summary_for_the_pytest_plugin(tmp_path):
 def test_failure_summary_shows_a_case_that_never_rendered(tmp_path):
     """A refused scene file has no images: its card still says why it failed."""
     from lightcheck.report import failure_summary
-    from lightcheck.result import Comparison, Problem
+    from lightcheck.store.result import Comparison, Problem
 
     case = Comparison(
         "bad.toml",

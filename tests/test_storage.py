@@ -10,7 +10,7 @@ import time
 import numpy as np
 import pytest
 
-from lightcheck import storage
+from lightcheck.store import storage
 
 
 @pytest.fixture

@@ -14,8 +14,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from lightcheck import ablate, localmodel, scenes
+from lightcheck import localmodel, scenes
 from lightcheck.localmodel import albedo
+from lightcheck.runs import ablate
 from local_helpers import ray_plane_y
 
 #: A square plane seen from above at an angle; ``{light}`` and ``{ambient}`` filled per check.

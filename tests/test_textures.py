@@ -11,7 +11,8 @@ import numpy as np
 import pytest
 from PIL import Image
 
-from lightcheck import localmodel, metrics, reference, scenes
+from lightcheck import localmodel, reference, scenes
+from lightcheck.figures import metrics
 from lightcheck.scenes import SceneError
 
 SCENE = """

@@ -71,7 +71,7 @@ def test_the_header_fits_the_scenes_given(page):
 
 
 def test_each_figure_has_its_plain_words_next_to_its_settings(page):
-    from lightcheck.metrics import PIPELINE
+    from lightcheck.figures.metrics import PIPELINE
 
     section = page[page.index('id="pipeline"') : page.index('id="approximations"')]
     articles = re.findall(r'<article class="meaning">(.*?)</article>', section, re.S)

@@ -15,7 +15,7 @@ import sys
 from lightcheck import scenes
 from lightcheck.scenes.runtime import RuntimeSetupError
 
-from .. import interrupts
+from ..plumbing import interrupts
 from . import ablate, cache, check, compare, export, fit, importing, lab, render, report, schema
 from .options import (
     EXIT_FAIL,

@@ -6,11 +6,12 @@ import json
 import textwrap
 from pathlib import Path
 
-from .. import session, storage
-from ..ablate import scene_ladder
-from ..ablate import table_lines as ladder_table
-from ..compare import scene_reference
-from ..result import json_safe
+from ..runs import session
+from ..runs.ablate import scene_ladder
+from ..runs.ablate import table_lines as ladder_table
+from ..runs.compare import scene_reference
+from ..store import storage
+from ..store.result import json_safe
 from .options import add_scene_argument, add_scene_options, check_repeats, load_scene, progress
 
 

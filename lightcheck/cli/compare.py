@@ -14,9 +14,10 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
-from .. import renderers, session, storage
-from ..compare import compare_gated, summary_lines
-from ..result import json_safe
+from ..runs import renderers, session
+from ..runs.compare import compare_gated, summary_lines
+from ..store import storage
+from ..store.result import json_safe
 from .options import EXIT_FAIL, InputError, add_scene_options, load_scene, progress
 
 #: What ``--out`` holds: the artefacts, and both renders as display PNGs (sRGB, clipped).
@@ -92,7 +93,7 @@ def _one(path: str, scene, args, out: Path | None) -> bool:
 
 def _diagnosis(scene, result):
     """Which material parameters the failing image looks like it used (:func:`fit.diagnose`)."""
-    from ..fit import diagnose
+    from ..runs.fit import diagnose
 
     return diagnose(scene, result.local)
 

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from .. import session
+from ..runs import session
 from .options import (
     InputError,
     add_allow_large,

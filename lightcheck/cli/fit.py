@@ -13,9 +13,10 @@ from pathlib import Path
 
 from lightcheck import reference
 
-from .. import fit as fit_module
-from .. import session, storage
-from ..result import json_safe
+from ..runs import fit as fit_module
+from ..runs import session
+from ..store import storage
+from ..store.result import json_safe
 from .ablate import rung_file
 from .options import InputError, add_scene_argument, add_scene_options, load_scene, progress
 

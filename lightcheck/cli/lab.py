@@ -9,7 +9,7 @@ from pathlib import Path
 
 from lightcheck import scenes
 
-from .. import renderers, session
+from ..runs import renderers, session
 from .options import InputError, add_allow_large, add_scene_argument, load_scene, parse_resolution
 
 

@@ -9,7 +9,7 @@ from pathlib import Path
 from lightcheck import scenes
 from lightcheck.scenes import tempfiles
 
-from .. import renderers, scene_options
+from ..runs import renderers, scene_options
 
 EXIT_OK, EXIT_FAIL, EXIT_INPUT, EXIT_SETUP = 0, 1, 2, 3
 
@@ -65,7 +65,7 @@ def progress(args, desc: str, total: int | None = None, unit: str = "step"):
     """Progress on stderr (:func:`lightcheck.progress.bar`): a tqdm bar on a terminal, a
     line a minute in a log (no carriage returns); silent under ``--json`` (stdout is then one
     JSON object) and ``--quiet``."""
-    from lightcheck.progress import bar
+    from lightcheck.plumbing.progress import bar
 
     quiet = getattr(args, "json", False) or getattr(args, "quiet", False)
     return bar(desc=desc, total=total, unit=unit, enabled=not quiet)

@@ -8,7 +8,8 @@ from pathlib import Path
 
 import numpy as np
 
-from .. import renderers, session, storage
+from ..runs import renderers, session
+from ..store import storage
 from .options import (
     EXIT_FAIL,
     InputError,

@@ -4,9 +4,9 @@ from __future__ import annotations
 
 from lightcheck import scenes
 
-from .. import renderers
 from ..report import build, merge
 from ..report.shards import Shard
+from ..runs import renderers
 from .options import EXIT_FAIL, InputError, add_allow_large, check_repeats, parse_resolution
 
 

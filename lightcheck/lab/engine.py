@@ -32,7 +32,8 @@ from lightcheck import glsl, localmodel, reference, scenes
 from lightcheck.reference.plan import plan as reference_plan
 from lightcheck.scenes import stage as stage_module
 
-from .. import colormaps, metrics, result
+from ..figures import colormaps, metrics
+from ..store import result
 from . import controls
 
 #: The frame the lab renders (the scene file's own resolution is kept for "save scene").
@@ -186,7 +187,7 @@ def _figures(local, ref, mask, expect, hdr: bool) -> dict:
 
 
 def _ladder_lines(scene, ref) -> list[str]:
-    from .. import ablate
+    from ..runs import ablate
 
     return ablate.table_lines(ablate.ladder(scene, ref, repeats=1, hdr_flip=False, leftover=False))
 
@@ -306,7 +307,7 @@ class Page:
     async def save(self) -> None:
         if self.save_to is None:
             return await self.error("save: this lab was started without a file to save to")
-        from .. import storage
+        from ..store import storage
 
         text = self.toml()
         scenes.loads(text, name=str(self.save_to))  # what is written loads back

@@ -5,7 +5,7 @@ from __future__ import annotations
 import shutil
 from pathlib import Path
 
-from lightcheck.result import Comparison
+from lightcheck.store.result import Comparison
 
 from .engine import engine
 

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from lightcheck.result import Comparison
+from lightcheck.store.result import Comparison
 
 from .engine import engine
 
@@ -43,7 +43,7 @@ def with_diagnosis(c: Comparison) -> Comparison:
                 f"{image.shape[0]}, the scene {width}x{height}: not fitted",
             )
         )
-    from lightcheck import fit  # the engine's side: Dr.Jit's fit, imported only here
+    from lightcheck.runs import fit  # the engine's side: Dr.Jit's fit, imported only here
 
     try:
         result = fit.diagnose(c.scene, image[..., :3])

@@ -11,7 +11,10 @@ import pytest
 @functools.cache
 def engine():
     """lightcheck's rendering side, imported on first use (about a second: Mitsuba, SciPy, FLIP)."""
-    from lightcheck import colormaps, goldens, localmodel, regression, report, session, storage
+    from lightcheck import localmodel, report
+    from lightcheck.figures import colormaps
+    from lightcheck.runs import regression, session
+    from lightcheck.store import goldens, storage
 
     return types.SimpleNamespace(
         colormaps=colormaps,

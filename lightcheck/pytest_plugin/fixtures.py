@@ -9,7 +9,7 @@ from pathlib import Path
 
 import pytest
 
-from lightcheck.result import Comparison
+from lightcheck.store.result import Comparison
 
 from .artefacts import refusal
 from .engine import engine, ensure_variant

@@ -6,7 +6,7 @@ from pathlib import Path
 
 import pytest
 
-from lightcheck.result import DEFAULT_FLIP, DEFAULT_SSIM
+from lightcheck.store.result import DEFAULT_FLIP, DEFAULT_SSIM
 
 RESULTS_DEFAULT = "lightcheck-results"
 SUMMARY_DIR = "summary"
@@ -113,7 +113,7 @@ def renderer_option(config) -> str | None:
     name = config.getoption("lightcheck_renderer")
     if name is None:
         return None
-    from lightcheck import renderers
+    from lightcheck.runs import renderers
 
     if name not in renderers.under_test_names():
         raise pytest.UsageError(

@@ -8,7 +8,7 @@ from pathlib import Path
 
 import pytest
 
-from lightcheck.result import Comparison
+from lightcheck.store.result import Comparison
 
 from . import options as opts
 from . import results as res

@@ -13,7 +13,7 @@ from __future__ import annotations
 import json
 from collections import Counter
 
-from lightcheck.result import Comparison, json_safe
+from lightcheck.store.result import Comparison, json_safe
 
 #: The results file, in the results folder (``--lightcheck-results``).
 RESULTS_FILE = "results.json"

@@ -15,7 +15,7 @@ import types
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from lightcheck.result import Comparison
+from lightcheck.store.result import Comparison
 
 from .engine import engine
 

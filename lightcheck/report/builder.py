@@ -26,8 +26,9 @@ from pathlib import Path
 
 from lightcheck import scenes
 
-from .. import renderers, session, storage
-from ..result import json_safe
+from ..runs import renderers, session
+from ..store import storage
+from ..store.result import json_safe
 from . import atomic, shards
 from .measure_all import bars, card_ids, load, measure_all
 from .page import failed_renderers, previous_runs, write_page

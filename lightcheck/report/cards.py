@@ -13,10 +13,11 @@ from pathlib import Path
 
 import numpy as np
 
-from .. import colormaps, storage
-from .. import metrics as metrics_module
+from ..figures import colormaps
+from ..figures import metrics as metrics_module
 from ..reference import ReferenceInfo
-from ..result import Comparison
+from ..store import storage
+from ..store.result import Comparison
 from . import viewer
 
 #: The figures of a card, in order: (key, label, how to read it, number format).

@@ -66,9 +66,9 @@ import sys
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
-from .. import storage
-from ..result import json_safe
 from ..scenes import diskcache, tempfiles, textures
+from ..store import storage
+from ..store.result import json_safe
 
 #: Bump when the layout of an entry changes (old entries are then never read).
 FORMAT_VERSION = 1
@@ -114,7 +114,7 @@ def _package_dirs() -> list[tuple[str, Path]]:
     """(package name, its folder) of each package whose code is in :func:`code_digest`."""
     from lightcheck import glsl, localmodel, reference, scenes
 
-    here = [("lightcheck", Path(storage.__file__).resolve().parent)]  # lightcheck.storage's folder
+    here = [("lightcheck", Path(__file__).resolve().parent.parent)]  # lightcheck's folder
     return here + [
         (m.__name__, Path(m.__file__).resolve().parent) for m in (scenes, localmodel, reference, glsl)
     ]

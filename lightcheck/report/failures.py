@@ -6,8 +6,8 @@ import datetime
 from collections import Counter
 from pathlib import Path
 
-from .. import storage
-from ..result import Comparison
+from ..store import storage
+from ..store.result import Comparison
 from . import cards, html
 
 

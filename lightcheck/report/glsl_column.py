@@ -20,7 +20,7 @@ from __future__ import annotations
 from pathlib import Path
 from types import SimpleNamespace
 
-from ..result import Comparison
+from ..store.result import Comparison
 from . import cards, viewer
 
 HINT = (

@@ -37,7 +37,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .. import storage
+from ..store import storage
 
 #: Largest finite float16.
 HALF_MAX = 65504.0

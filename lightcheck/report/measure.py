@@ -11,12 +11,12 @@ from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from .. import ablate, accuracy, fit, sweeps
-from ..compare import against, compare, render_timed
-from ..local_renders import LocalRenders
 from ..reference import ReferenceInfo
-from ..renderers import case_name
-from ..result import Comparison
+from ..runs import ablate, accuracy, fit, sweeps
+from ..runs.compare import against, compare, render_timed
+from ..runs.local_renders import LocalRenders
+from ..runs.renderers import case_name
+from ..store.result import Comparison
 
 
 @contextmanager

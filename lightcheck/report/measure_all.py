@@ -9,8 +9,9 @@ from pathlib import Path
 from lightcheck import scenes
 from lightcheck.reference import cache as reference_cache
 
-from .. import ablate, storage
-from ..progress import bar as progress_bar
+from ..plumbing.progress import bar as progress_bar
+from ..runs import ablate
+from ..store import storage
 from . import cards_cache
 from .measure import measure_scene
 from .scene_card import display_path, present

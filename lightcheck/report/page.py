@@ -7,8 +7,9 @@ import json
 import time
 from pathlib import Path
 
-from .. import metrics, storage
-from ..result import json_safe
+from ..figures import metrics
+from ..store import storage
+from ..store.result import json_safe
 from . import cards, charts, html, teaching
 
 #: How many earlier runs' timings report.json keeps (see ``timing.runs``).

@@ -10,8 +10,8 @@ from __future__ import annotations
 import time
 from pathlib import Path
 
-from ..compare import noise_line
 from ..reference import ReferenceInfo
+from ..runs.compare import noise_line
 from . import cards, charts, glsl_column, teaching, viewer
 from .measure import SceneMeasurement
 

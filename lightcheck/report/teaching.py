@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import statistics
 
-from ..ablate import SWITCHES
+from ..runs.ablate import SWITCHES
 
 #: Effects the local model has no switch for, measured from the ladder's rungs.
 DERIVED = (

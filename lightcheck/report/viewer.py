@@ -19,9 +19,9 @@ from pathlib import Path
 
 import numpy as np
 
-from .. import storage
-from ..colormaps import srgb8
-from ..storage import write_png
+from ..figures.colormaps import srgb8
+from ..store import storage
+from ..store.storage import write_png
 from . import hdr
 
 

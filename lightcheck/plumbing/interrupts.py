@@ -69,7 +69,7 @@ def install() -> dict:
             old[signum] = signal.signal(signum, _handler)
         except ValueError:  # not the main thread: leave signals alone
             pass
-    from .scenes import tempfiles  # after the handlers: a Ctrl-C here is ours
+    from ..scenes import tempfiles  # after the handlers: a Ctrl-C here is ours
 
     tempfiles.on_pending(finish)
     return old
@@ -93,7 +93,7 @@ def handled():
 @contextlib.contextmanager
 def deferred():
     """A block that a signal does not cut in half (see ``lightcheck.scenes.tempfiles.deferred``)."""
-    from .scenes import tempfiles
+    from ..scenes import tempfiles
 
     with tempfiles.deferred():
         yield

@@ -65,9 +65,11 @@ from lightcheck.localmodel.traced import MaterialConstants
 from lightcheck.scenes import diskcache
 from lightcheck.scenes import stage as stage_module
 
-from . import ablate, metrics, storage
+from ..figures import metrics
+from ..store import storage
+from ..store.result import json_safe
+from . import ablate
 from .local_renders import scene_key
-from .result import json_safe
 
 #: The kinds of free parameter.
 KINDS = ("kd", "ks", "shininess", "ka", "light")

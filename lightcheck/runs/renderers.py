@@ -29,8 +29,8 @@ import numpy as np
 
 from lightcheck import glsl, localmodel, reference
 
-from .result import RenderInfo
-from .timing import cold_and_warm, kernel_operations
+from ..figures.timing import cold_and_warm, kernel_operations
+from ..store.result import RenderInfo
 
 
 class Renderer(Protocol):

@@ -35,11 +35,13 @@ import numpy as np
 from lightcheck import reference, scenes
 from lightcheck.scenes.stage import covered_mask
 
-from . import goldens as goldens_module
-from . import metrics, renderers, session, storage
-from . import ztest as zt
+from ..figures import metrics
+from ..figures import ztest as zt
+from ..store import goldens as goldens_module
+from ..store import storage
+from ..store.result import DEFAULT_FLIP, DEFAULT_SSIM, Comparison, Problem, RenderInfo, thresholds
+from . import renderers, session
 from .compare import scene_reference
-from .result import DEFAULT_FLIP, DEFAULT_SSIM, Comparison, Problem, RenderInfo, thresholds
 
 
 def measure(local: np.ndarray, ref: np.ndarray, mask: np.ndarray | None = None) -> metrics.Metrics:

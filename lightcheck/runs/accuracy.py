@@ -37,9 +37,9 @@ from lightcheck import reference
 from lightcheck.localmodel import PRESETS
 from lightcheck.scenes import stage as stage_module
 
-from . import metrics
+from ..figures import metrics
+from ..figures.timing import timed, timed_with_compile
 from .local_renders import LocalRenders
-from .timing import timed, timed_with_compile
 
 #: Seeds per Monte Carlo count (1, 2, 3; the reference itself is seed 0).
 SEEDS = 3

@@ -14,8 +14,9 @@ from __future__ import annotations
 import datetime
 from pathlib import Path
 
-from . import accuracy, storage
-from .scenes import diskcache
+from ..scenes import diskcache
+from ..store import storage
+from . import accuracy
 
 
 def cache_path(reference_key: str) -> Path:

@@ -30,10 +30,10 @@ from typing import TYPE_CHECKING, Mapping
 import numpy as np
 
 if TYPE_CHECKING:  # annotations only: importing them pulls in Mitsuba / scikit-image
-    from .metrics import Metrics
+    from ..figures.metrics import Metrics
+    from ..figures.timing import Timing
+    from ..figures.ztest import ZTest
     from .storage import SceneGoldens
-    from .timing import Timing
-    from .ztest import ZTest
 
 #: Thresholds of a check that sets none (a scene file without them in ``[expect]``).
 DEFAULT_SSIM = 0.90
@@ -361,7 +361,7 @@ class Comparison:
         """Write the images (``local.exr``, ``reference.exr``, linear; ``diff.png``,
         ``ssim.png``, ``flip.png``) and ``case.json`` (:meth:`as_dict`) into ``folder`` (made
         if missing), as ``compare --out`` does; returns the image paths."""
-        from lightcheck import storage
+        from lightcheck.store import storage
 
         return storage.write_artefacts(Path(folder), self)
 
@@ -370,7 +370,7 @@ class Comparison:
         error map, the covered and full-frame figures, and each threshold with its verdict."""
         import html
 
-        from lightcheck import colormaps
+        from lightcheck.figures import colormaps
 
         esc = html.escape
         images = []

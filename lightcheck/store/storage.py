@@ -26,9 +26,9 @@ from pathlib import Path
 import mitsuba as mi
 import numpy as np
 
-from . import colormaps
-from .scenes import tempfiles
-from .scenes.diskcache import cache_root  # noqa: F401  (the cache root: storage.cache_root())
+from ..figures import colormaps
+from ..scenes import tempfiles
+from ..scenes.diskcache import cache_root  # noqa: F401  (the cache root: storage.cache_root())
 
 #: The artefacts of one comparison, in the order a failure message lists them.
 ARTEFACTS = ("local.exr", "reference.exr", "diff.png", "ssim.png", "flip.png")

@@ -11,7 +11,8 @@ import numpy as np
 from lightcheck.localmodel import PRESETS
 from lightcheck.scenes import diskcache
 
-from .. import metrics, storage
+from ...figures import metrics
+from ...store import storage
 from ..local_renders import LocalRenders
 from .leftover import leftover_parts
 from .switches import APPROXIMATIONS, MISTAKES, Context, Switch

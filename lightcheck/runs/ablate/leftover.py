@@ -10,7 +10,7 @@ from lightcheck.reference.plan import plan
 from lightcheck.scenes import stage as stage_module
 from lightcheck.scenes.schema import PointLight
 
-from .. import metrics
+from ...figures import metrics
 from .variants import phong_everywhere
 
 

@@ -26,8 +26,8 @@ import hashlib
 
 import numpy as np
 
-from . import metrics
-from .timing import Timing, cold_and_warm
+from ..figures import metrics
+from ..figures.timing import Timing, cold_and_warm
 
 #: scene keys that do not change the local model's image
 _TEXT_KEYS = {"format", "title", "description", "expect", "glsl", "reference"}

@@ -14,10 +14,11 @@ from lightcheck import localmodel, reference
 from lightcheck.scenes import imaging
 from lightcheck.scenes import stage as stage_module
 
-from . import metrics, renderers, session
+from ..figures import metrics
+from ..store.result import Comparison, RenderInfo, thresholds
+from . import renderers, session
 from .local_renders import LocalRenders
 from .renderers import case_name
-from .result import Comparison, RenderInfo, thresholds
 
 
 def render_timed(
