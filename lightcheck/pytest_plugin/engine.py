@@ -10,9 +10,12 @@ import pytest
 
 @functools.cache
 def engine():
-    """lightcheck's rendering side, imported on first use (Mitsuba, Dr.Jit, FLIP: about 0.5 s of
+    """lightcheck's rendering side, imported on first use (Mitsuba, Dr.Jit, FLIP: about 0.4 s of
     CPU). Not the report (matplotlib, Jinja): the failure page imports it when there is one."""
-    from lightcheck import colormaps, goldens, localmodel, regression, session, storage
+    from lightcheck import localmodel
+    from lightcheck.figures import colormaps
+    from lightcheck.runs import regression, session
+    from lightcheck.store import goldens, storage
 
     return types.SimpleNamespace(
         colormaps=colormaps,

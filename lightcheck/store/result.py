@@ -31,10 +31,10 @@ if TYPE_CHECKING:  # annotations only: importing them pulls in Mitsuba / scikit-
     # the pytest plugin imports this module on every pytest run, which then costs nothing)
     import numpy as np
 
-    from .metrics import Metrics
+    from ..figures.metrics import Metrics
+    from ..figures.timing import Timing
+    from ..figures.ztest import ZTest
     from .storage import SceneGoldens
-    from .timing import Timing
-    from .ztest import ZTest
 
 #: Thresholds of a check that sets none (a scene file without them in ``[expect]``).
 DEFAULT_SSIM = 0.90
@@ -362,7 +362,7 @@ class Comparison:
         """Write the images (``local.exr``, ``reference.exr``, linear; ``diff.png``,
         ``ssim.png``, ``flip.png``) and ``case.json`` (:meth:`as_dict`) into ``folder`` (made
         if missing), as ``compare --out`` does; returns the image paths."""
-        from lightcheck import storage
+        from lightcheck.store import storage
 
         return storage.write_artefacts(Path(folder), self)
 
@@ -371,7 +371,7 @@ class Comparison:
         error map, the covered and full-frame figures, and each threshold with its verdict."""
         import html
 
-        from lightcheck import colormaps
+        from lightcheck.figures import colormaps
 
         esc = html.escape
         images = []
