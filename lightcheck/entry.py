@@ -7,7 +7,6 @@ Ctrl-C while Mitsuba and Dr.Jit load still prints one line and exits 130.
 from __future__ import annotations
 
 import signal
-import sys
 
 from . import interrupts
 
@@ -21,10 +20,7 @@ def run(argv: list[str] | None = None) -> None:
         code = main(argv)
     except KeyboardInterrupt:  # a Ctrl-C before the handler was in place
         interrupts.finish(signal.SIGINT)
-    # The command is done, its outputs are in place. Python's finalization (Dr.Jit's
-    # shutdown among it) resets our handlers to the default, which would let a late
-    # Ctrl-C kill the process with no status of ours; it leaves ignored signals alone.
-    with interrupts.deferred():
-        for signum in interrupts.EXIT_CODES:
-            signal.signal(signum, signal.SIG_IGN)
-    sys.exit(code)
+    # The command is done, its outputs are in place. Python's finalization would reset our
+    # handlers to the default (a late Ctrl-C then killed the process with no status of
+    # ours); ``interrupts.exit`` keeps them to the end: a late signal says "interrupted".
+    interrupts.exit(code)

@@ -12,6 +12,12 @@ previous output as it was.
 A few steps must not be cut in half (swapping a report folder into place is
 two renames); they run inside ``deferred()``: a signal arriving there is
 acted on when the block ends.
+
+Once the command is done, ``exit`` ends the process without Python's own
+finalization (which resets the handlers to the default, so that a late signal
+would kill the process with no status of ours): the handlers stay in place to
+the last moment, so a signal that arrives after the outputs are written but
+before the process is gone still says ``interrupted`` and exits 130 / 143.
 """
 
 from __future__ import annotations
@@ -73,6 +79,45 @@ def install() -> dict:
 
     tempfiles.on_pending(finish)
     return old
+
+
+#: Test hook: ``LIGHTCHECK_TEST_SIGNAL_AT_EXIT=SIGINT`` (or ``SIGTERM``) makes ``exit`` send
+#: this process that signal after the command's work is done, at the last moment Python code
+#: runs (tests/test_kill.py); the window a late Ctrl-C falls into.
+SIGNAL_AT_EXIT_ENV = "LIGHTCHECK_TEST_SIGNAL_AT_EXIT"
+
+
+def exit(code) -> None:
+    """End the process with the command's status ``code``, the handlers in place to the end.
+
+    Runs the ``atexit`` functions and flushes stdout and stderr, then ``os._exit``: Python's
+    finalization (module teardown, Dr.Jit's shutdown) is skipped. It resets SIGINT and SIGTERM
+    to the default, so a signal in it killed the process with no line and no status of ours,
+    and it frees what the OS frees anyway. A command joins its own threads before it returns.
+    """
+    import atexit
+
+    if code is None:
+        code = 0
+    elif not isinstance(code, int):  # sys.exit's convention: a message, status 1
+        try:
+            print(code, file=sys.stderr)
+        except BaseException:
+            pass
+        code = 1
+    try:
+        atexit._run_exitfuncs()
+    except BaseException:
+        pass
+    hook = os.environ.get(SIGNAL_AT_EXIT_ENV, "")
+    if hook in ("SIGINT", "SIGTERM"):
+        signal.raise_signal(getattr(signal, hook))  # our handler runs here and ends the process
+    for stream in (sys.stdout, sys.stderr):
+        try:
+            stream.flush()
+        except BaseException:  # a closed pipe: nothing more can be said there
+            pass
+    os._exit(code & 0xFF)
 
 
 def restore(old: dict) -> None:

@@ -228,3 +228,33 @@ def test_stale_temp_names_are_ours_only(tmp_path):
     removed = {p.name for p in tempfiles.clean_stale(tmp_path)}
     assert removed == {n for n, stale in names.items() if stale} | {folder.name}
     assert all((tmp_path / n).exists() for n, stale in names.items() if not stale)
+
+
+@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM], ids=lambda s: s.name)
+def test_a_signal_after_the_work_still_says_interrupted(tmp_path, sig):
+    """A signal once the output is in place, at the last moment Python code runs before the
+    process exits (the test hook ``LIGHTCHECK_TEST_SIGNAL_AT_EXIT``): ``interrupted``, 130/143.
+
+    Before, the handlers were set to ignore the signals there (Python's finalization would
+    reset them to the default): SIGINT 4 s into an ``ablate`` that had just finished gave
+    rc 0 and no line.
+    """
+    from lightcheck import interrupts
+    from lightcheck.storage import read_exr
+
+    scene = tmp_path / "s.toml"
+    scene.write_text(SCENE)
+    out = tmp_path / "image.exr"
+    env = dict(os.environ, LIGHTCHECK_CACHE=str(tmp_path / "cache"), **{interrupts.SIGNAL_AT_EXIT_ENV: sig.name})
+    run = subprocess.run(
+        [*EXE, "render", str(scene), "--out", str(out)], capture_output=True, text=True, env=env, cwd=tmp_path
+    )
+    assert run.returncode == interrupts.EXIT_CODES[sig], run.stderr
+    assert run.stderr.strip().splitlines()[-1].startswith("lightcheck: interrupted"), run.stderr
+    assert "Traceback" not in run.stderr
+    assert read_exr(out).shape == (24, 32, 3)  # the work was done: the output is whole
+    assert _temps(tmp_path) == []
+    # without the hook the same command exits 0
+    env.pop(interrupts.SIGNAL_AT_EXIT_ENV)
+    again = subprocess.run([*EXE, "check", str(scene)], capture_output=True, text=True, env=env, cwd=tmp_path)
+    assert again.returncode == 0 and "interrupted" not in again.stderr, again.stderr
