@@ -951,11 +951,53 @@ def _obj_groups(path: Path, has_normals: bool):
 # --- entry points ---------------------------------------------------------------------------------
 
 
+#: An asset whose file, with the ``.bin`` files beside it, holds more than this many bytes is
+#: read in a child process with a time and memory budget (``scenes.budget``; docs/limits.md).
+CHILD_BYTES = 4 * 2**20
+#: That child's time budget (``LIGHTCHECK_MESH_BUDGET_S``, as for mesh files) and address space
+#: (this much plus 16 bytes per byte of the asset).
+BUDGET_MEMORY = 2 * 2**30
+
+
+def _asset_bytes(path: Path) -> int:
+    total = path.stat().st_size
+    if path.suffix.lower() == ".gltf":
+        with contextlib.suppress(OSError):
+            total += sum(
+                e.stat().st_size
+                for e in os.scandir(path.parent)
+                if e.name.lower().endswith(".bin") and e.is_file()
+            )
+    return total
+
+
 def import_asset(path, strict: bool = False) -> Imported:
-    """Read the asset at ``path``; ``strict`` refuses (SceneError) what would be ignored."""
+    """Read the asset at ``path``; ``strict`` refuses (SceneError) what would be ignored.
+
+    A large asset (above :data:`CHILD_BYTES`) is read in a child process with a budget, so a
+    hostile one cannot hold this process deaf to Ctrl-C or take all the memory."""
     path = Path(path)
     if not path.is_file():
         raise SceneError(f"{path}: no such file")
+    size = _asset_bytes(path)
+    if size <= CHILD_BYTES:
+        return _import_here(path, strict)
+    from . import budget, meshcheck
+
+    try:
+        return budget.call(
+            sys.modules[__name__],
+            "_import_here",
+            (path, strict),
+            seconds=meshcheck.BUDGET_S,
+            memory=BUDGET_MEMORY + 16 * size,
+            what="reading it",
+        )
+    except budget.BudgetError as exc:
+        raise _bad(path, str(exc)) from None
+
+
+def _import_here(path: Path, strict: bool) -> Imported:
     try:
         imp = _import_gltf(path) if path.suffix.lower() in (".gltf", ".glb") else _import_obj(path)
     except SceneError:

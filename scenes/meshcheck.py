@@ -10,6 +10,12 @@ relative ones naming an existing vertex, texture coordinate or normal), and
 counts the triangles a polygon of n vertices makes (n - 2). Anything wrong is
 a ValueError of one line (``line 12: ...``, ``face 7: ...``), which the scene
 loader prefixes with the scene file and the key.
+
+A file larger than :data:`CHILD_BYTES` is checked in a child process with a time and
+memory budget (``scenes.budget``): a huge or hostile file cannot hold this process in a
+long NumPy call that a Ctrl-C waits for, nor take all the memory. Smaller files are checked
+here (the child's start costs more than their whole check). This module imports nothing of
+its package (the child loads it alone, with NumPy).
 """
 
 from __future__ import annotations
@@ -72,6 +78,13 @@ def _stat_key(path: Path):
 
 _memo: dict = {}
 
+#: Files above this size are checked in a child process (``scenes.budget``); smaller ones here.
+CHILD_BYTES = 4 * 2**20
+#: The child's time budget (``LIGHTCHECK_MESH_BUDGET_S``) and its address space: this much
+#: plus 8 bytes per byte of the file (the file itself and its faces as int64).
+BUDGET_S = float(os.environ.get("LIGHTCHECK_MESH_BUDGET_S", "") or 60)
+BUDGET_MEMORY = 2 * 2**30
+
 
 def inspect(path, max_faces: int | None = None) -> MeshInfo:
     """Check ``path`` (.ply or .obj) and count its vertices and triangles; ValueError if malformed.
@@ -86,17 +99,60 @@ def inspect(path, max_faces: int | None = None) -> MeshInfo:
     key = _stat_key(path)
     if key in _memo:
         return _memo[key]
+    if key[1] <= CHILD_BYTES:
+        info = _inspect_here(path, max_faces)
+    else:
+        info = _inspect_in_child(path, max_faces, key[1])
+    if len(_memo) > 64:
+        _memo.clear()
+    _memo[key] = info
+    return info
+
+
+def _inspect_here(path: Path, max_faces: int | None) -> MeshInfo:
     fd = os.open(path, os.O_RDONLY | os.O_NONBLOCK)  # a FIFO must not block the open
     with open(fd, "rb") as fh:
         if not stat.S_ISREG(os.fstat(fd).st_mode):
             raise ValueError("not a regular file")
         data = fh.read()
     kind = path.suffix.lower()
-    info = _ply(data, max_faces) if kind == ".ply" else _obj(data)
-    if len(_memo) > 64:
-        _memo.clear()
-    _memo[key] = info
-    return info
+    return _ply(data, max_faces) if kind == ".ply" else _obj(data)
+
+
+def _inspect_plain(path: str, max_faces: int | None) -> tuple:
+    """:func:`_inspect_here` with built-in types only (the child's answer: its classes are its own)."""
+    try:
+        info = _inspect_here(Path(path), max_faces)
+    except TooLarge as exc:
+        return ("large", exc.what, exc.limit)
+    except OSError as exc:
+        return ("os", exc.errno, exc.strerror, exc.filename)
+    except ValueError as exc:
+        return ("value", str(exc))
+    return ("ok", info.vertices, info.triangles, info.texcoords)
+
+
+def _inspect_in_child(path: Path, max_faces: int | None, size: int) -> MeshInfo:
+    import sys
+
+    from . import budget
+
+    answer = budget.call(
+        sys.modules[__name__],
+        "_inspect_plain",
+        (str(path), max_faces),
+        seconds=BUDGET_S,
+        memory=BUDGET_MEMORY + 8 * size,
+        what="checking it",
+        standalone=True,
+    )
+    if answer[0] == "large":
+        raise TooLarge(answer[1], answer[2])
+    if answer[0] == "os":
+        raise OSError(answer[1], answer[2], answer[3])
+    if answer[0] == "value":
+        raise ValueError(answer[1])
+    return MeshInfo(answer[1], answer[2], answer[3])
 
 
 # --- PLY ---------------------------------------------------------------------

@@ -245,7 +245,9 @@ def test_a_signal_after_the_work_still_says_interrupted(tmp_path, sig):
     scene = tmp_path / "s.toml"
     scene.write_text(SCENE)
     out = tmp_path / "image.exr"
-    env = dict(os.environ, LIGHTCHECK_CACHE=str(tmp_path / "cache"), **{interrupts.SIGNAL_AT_EXIT_ENV: sig.name})
+    env = dict(
+        os.environ, LIGHTCHECK_CACHE=str(tmp_path / "cache"), **{interrupts.SIGNAL_AT_EXIT_ENV: sig.name}
+    )
     run = subprocess.run(
         [*EXE, "render", str(scene), "--out", str(out)], capture_output=True, text=True, env=env, cwd=tmp_path
     )
