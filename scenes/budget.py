@@ -18,8 +18,8 @@ interpreter: a Python signal handler runs only once it returns). :func:`call` ru
 ``standalone=True`` loads the module from its file alone (without its package, so without
 pydantic: NumPy is all it imports), for a module with no package-relative imports
 (``meshcheck``); its results must then be built-in types (the child's classes are not this
-process's). Otherwise the module is imported by name, with this process's ``--allow-large``
-and ``--allow-outside`` in force there too.
+process's). Otherwise the module is imported by name, with the caller's ``--allow-large``
+and ``--allow-outside`` (``allow``) in force there too.
 """
 
 from __future__ import annotations
@@ -82,15 +82,22 @@ os._exit(0)
 
 
 def call(
-    module, function: str, args: tuple, *, seconds: float, memory: int, what: str, standalone: bool = False
+    module,
+    function: str,
+    args: tuple,
+    *,
+    seconds: float,
+    memory: int,
+    what: str,
+    standalone: bool = False,
+    allow=(False, False),
 ):
     """``module.function(*args)`` in a child process with a budget (see the module's text).
 
     ``module`` is the module object itself; ``what`` names the work in an error
-    (``"checking it"``). Raises what the function raised, or :class:`BudgetError`.
+    (``"checking it"``); ``allow``: ``--allow-large`` and ``--allow-outside`` as in force
+    here (``scenes.limits``), set in the child. Raises what the function raised, or :class:`BudgetError`.
     """
-    from . import limits
-
     job = {
         "standalone": standalone,
         "module": module.__name__,
@@ -98,8 +105,8 @@ def call(
         "file": module.__file__,
         "function": function,
         "args": args,
-        "large": limits.active() is None,
-        "outside": limits.outside_allowed(),
+        "large": allow[0],
+        "outside": allow[1],
     }
     env = dict(os.environ, OPENBLAS_NUM_THREADS="1", OMP_NUM_THREADS="1")  # no thread pools' buffers
     proc = subprocess.Popen(

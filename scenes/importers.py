@@ -992,6 +992,7 @@ def import_asset(path, strict: bool = False) -> Imported:
             seconds=meshcheck.BUDGET_S,
             memory=BUDGET_MEMORY + 16 * size,
             what="reading it",
+            allow=(limits.active() is None, limits.outside_allowed()),
         )
     except budget.BudgetError as exc:
         raise _bad(path, str(exc)) from None
