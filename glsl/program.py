@@ -208,6 +208,9 @@ except Exception:
 if os.getppid() != parent:
     sys.exit(3)
 limit = int(sys.argv[2])
+soft, hard = resource.getrlimit(resource.RLIMIT_AS)
+if soft != resource.RLIM_INFINITY:  # never more than the user allows lightcheck itself
+    limit = min(limit, soft)
 resource.setrlimit(resource.RLIMIT_AS, (limit, limit))
 sources = json.loads(sys.stdin.read())
 import moderngl

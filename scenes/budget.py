@@ -45,8 +45,8 @@ if os.getppid() != parent:
     sys.exit(3)
 limit = int(sys.argv[2])
 soft, hard = resource.getrlimit(resource.RLIMIT_AS)
-if hard != resource.RLIM_INFINITY:
-    limit = min(limit, hard)
+if soft != resource.RLIM_INFINITY:  # never more than the user allows lightcheck itself
+    limit = min(limit, soft)
 resource.setrlimit(resource.RLIMIT_AS, (limit, hard))
 job = pickle.loads(sys.stdin.buffer.read())
 try:

@@ -47,11 +47,32 @@ class RuntimeSetupError(RuntimeError):
     """The renderer cannot start on this machine; the message says why and how to fix it."""
 
 
+#: The address space lightcheck needs for a small scene, measured (docs/limits.md, "Memory").
+NEEDS_ADDRESS_SPACE_MB = 1024
+
+
+def address_space_limit() -> int | None:
+    """This process's address-space limit (soft ``RLIMIT_AS``) in bytes, or None if unlimited."""
+    try:
+        import resource
+
+        soft, _ = resource.getrlimit(resource.RLIMIT_AS)
+    except (ImportError, OSError, ValueError):
+        return None
+    return None if soft == resource.RLIM_INFINITY else soft
+
+
 def check_llvm() -> tuple[int, int, int]:
     """Return the LLVM version Dr.Jit loaded; raise RuntimeSetupError if it is unusable."""
     import drjit as dr
 
     version = tuple(dr.detail.llvm_version())
+    limit = address_space_limit()
+    if version[0] <= 0 and limit is not None:  # LLVM did not start: most likely the limit
+        raise RuntimeSetupError(
+            f"Dr.Jit could not start LLVM under an address-space limit of {limit >> 20} MB "
+            f"(ulimit -v); lightcheck needs about {NEEDS_ADDRESS_SPACE_MB} MB (docs/limits.md)"
+        )
     if version == (0, 0, 0) or version[0] == 0:
         raise RuntimeSetupError(f"Dr.Jit found no libLLVM: {LLVM_FIX}")
     if version < MIN_LLVM:

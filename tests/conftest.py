@@ -31,3 +31,42 @@ def scene_from():
         return scenes.loads(text, name=name)
 
     return make
+
+
+#: The address space (``RLIMIT_AS``) every regression case of issue 25 runs in
+#: (docs/limits.md, "Memory": what lightcheck needs, measured).
+ADDRESS_SPACE = 4 << 30
+
+
+def _vm_size() -> int:
+    """This process's address space now, in bytes (Linux; 0 elsewhere)."""
+    try:
+        with open("/proc/self/status") as fh:
+            for line in fh:
+                if line.startswith("VmSize:"):
+                    return int(line.split()[1]) * 1024
+    except OSError:
+        pass
+    return 0
+
+
+@pytest.fixture
+def address_space():
+    """Run the test under an address-space limit of :data:`ADDRESS_SPACE`: this process (the
+    soft ``RLIMIT_AS``, put back afterwards), so in-process ``main()`` calls, and every child
+    it starts (they inherit it). ``pytestmark = pytest.mark.usefixtures("address_space")``
+    puts a module's tests under it. A 16 GiB read buffer, say, then fails the test."""
+    import resource
+
+    soft, hard = resource.getrlimit(resource.RLIMIT_AS)
+    limit = ADDRESS_SPACE if hard == resource.RLIM_INFINITY else min(ADDRESS_SPACE, hard)
+    used = _vm_size()
+    assert used < limit - (512 << 20), (
+        f"this pytest process already holds {used >> 20} MB of address space; "
+        f"the limit of {limit >> 20} MB leaves a test too little"
+    )
+    resource.setrlimit(resource.RLIMIT_AS, (limit, hard))
+    try:
+        yield limit
+    finally:
+        resource.setrlimit(resource.RLIMIT_AS, (soft, hard))

@@ -20,6 +20,8 @@ from lightcheck import scenes
 from lightcheck.cli import main
 from lightcheck.scenes import limits, meshes
 
+pytestmark = pytest.mark.usefixtures("address_space")  # issue 25: under 4 GB of address space
+
 BASE = """
 title = "absurd"
 [camera]

@@ -23,6 +23,8 @@ from lightcheck import reference, scenes
 from lightcheck.reference import cache
 from lightcheck.scenes import diskcache
 
+pytestmark = pytest.mark.usefixtures("address_space")  # issue 25: under 4 GB of address space
+
 SCENE = """
 title = "cache damage"
 [camera]

@@ -9,6 +9,8 @@ from lightcheck import renderers
 from lightcheck.cli import main
 from test_absurd_inputs import BASE
 
+pytestmark = pytest.mark.usefixtures("address_space")  # issue 25: under 4 GB of address space
+
 
 @pytest.fixture
 def scene(tmp_path):

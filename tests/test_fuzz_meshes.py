@@ -21,6 +21,8 @@ import pytest
 import fuzz_helpers
 from test_fuzz_scenes import FIXED_SEED, RANDOM_SEED
 
+pytestmark = pytest.mark.usefixtures("address_space")  # issue 25: under 4 GB of address space
+
 MESHES = 120
 
 CHILD = r"""

@@ -25,6 +25,8 @@ import fuzz_helpers
 from lightcheck.cli import main
 from lightcheck.storage import read_exr
 
+pytestmark = pytest.mark.usefixtures("address_space")  # issue 25: under 4 GB of address space
+
 FIXED_SEED = 20240609
 RANDOM_SEED = int(os.environ.get("LIGHTCHECK_FUZZ_SEED") or random.SystemRandom().randrange(2**32))
 PER_SCENE = 8  # x 33 library scenes x 2 seeds: 528 mutants per run

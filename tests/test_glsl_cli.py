@@ -13,6 +13,8 @@ import pytest
 from lightcheck import storage
 from lightcheck.cli import main
 
+pytestmark = pytest.mark.usefixtures("address_space")  # issue 25: under 4 GB of address space
+
 EXAMPLES = Path(__file__).resolve().parent.parent / "docs" / "examples" / "glsl"
 SCENE = EXAMPLES / "ellipsoid.toml"
 SMALL = ["--resolution", "48x36"]

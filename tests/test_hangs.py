@@ -19,6 +19,8 @@ from lightcheck.glsl import interface, program
 from lightcheck.report import atomic
 from test_absurd_inputs import BASE
 
+pytestmark = pytest.mark.usefixtures("address_space")  # issue 25: under 4 GB of address space
+
 
 def _cli(args, tmp_path, timeout=120):
     proc = subprocess.run(

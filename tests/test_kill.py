@@ -26,6 +26,8 @@ import pytest
 
 from lightcheck.scenes import tempfiles
 
+pytestmark = pytest.mark.usefixtures("address_space")  # issue 25: under 4 GB of address space
+
 SCENE = """
 title = "kill me"
 [camera]

@@ -19,6 +19,8 @@ import pytest
 
 from lightcheck.scenes import budget, importers, meshcheck
 
+pytestmark = pytest.mark.usefixtures("address_space")  # issue 25: under 4 GB of address space
+
 SCENE = """
 title = "hostile mesh"
 [camera]
@@ -95,20 +97,21 @@ def test_a_large_mesh_is_checked_in_a_child_with_the_same_answer(tmp_path, monke
 
 
 def test_a_mesh_over_its_memory_budget_is_one_error(tmp_path, monkeypatch):
-    """800 k one-triangle faces in 6 MB: about 150 MB of Python objects to check, over a budget
-    of 250 MB of address space (Python and NumPy take about 140 MB of it)."""
+    """600 k one-triangle faces in 4.8 MB: about 110 MB of Python objects to check, over a budget
+    of 200 MB of address space (Python and NumPy take about 140 MB of it)."""
     path = tmp_path / "many.ply"
-    faces = 800_000
+    faces = 600_000
     path.write_text(
         "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\n"
         f"property float z\nelement face {faces}\nproperty list uchar int vertex_indices\nend_header\n"
         "0 0 0\n1 0 0\n0 1 0\n" + "3 0 1 2\n" * faces
     )
+    monkeypatch.setattr(meshcheck, "BUDGET_S", 600.0)  # a loaded machine is slow: memory is tested here
     meshcheck._memo.clear()
-    assert meshcheck.inspect(path).triangles == faces  # with the default budget
+    assert meshcheck.inspect(path).triangles == faces  # with the default memory budget
     meshcheck._memo.clear()
-    monkeypatch.setattr(meshcheck, "BUDGET_MEMORY", 250 * 2**20 - 8 * path.stat().st_size)
-    with pytest.raises(budget.BudgetError, match="checking it needed more than 0.244 GB of memory"):
+    monkeypatch.setattr(meshcheck, "BUDGET_MEMORY", 200 * 2**20 - 8 * path.stat().st_size)
+    with pytest.raises(budget.BudgetError, match="checking it needed more than 0.195 GB of memory"):
         meshcheck.inspect(path)
 
 

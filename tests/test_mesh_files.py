@@ -19,6 +19,8 @@ from lightcheck import scenes
 from lightcheck.scenes import limits, meshcheck
 from test_absurd_inputs import BASE, refused, scene_file
 
+pytestmark = pytest.mark.usefixtures("address_space")  # issue 25: under 4 GB of address space
+
 HEADER = (
     "ply\nformat {fmt} 1.0\nelement vertex {nv}\nproperty float x\nproperty float y\n"
     "property float z\nelement face {nf}\nproperty list uchar {it} vertex_indices\nend_header\n"

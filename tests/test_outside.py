@@ -13,6 +13,8 @@ from lightcheck.glsl import program
 from lightcheck.scenes import limits
 from test_absurd_inputs import BASE, refused, run
 
+pytestmark = pytest.mark.usefixtures("address_space")  # issue 25: under 4 GB of address space
+
 TRI = b"v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n"
 
 

@@ -14,6 +14,8 @@ import pytest
 from lightcheck.cli import main
 from lightcheck.report import atomic
 
+pytestmark = pytest.mark.usefixtures("address_space")  # issue 25: under 4 GB of address space
+
 SCENE = """
 title = "out sphere"
 [camera]

@@ -17,6 +17,8 @@ import pytest
 from lightcheck.cli import main
 from lightcheck.scenes import diskcache
 
+pytestmark = pytest.mark.usefixtures("address_space")  # issue 25: under 4 GB of address space
+
 SCENE = """
 title = "robust"
 [camera]

@@ -33,6 +33,8 @@ import pytest
 from lightcheck.scenes import tempfiles
 from lightcheck.storage import read_exr
 
+pytestmark = pytest.mark.usefixtures("address_space")  # issue 25: under 4 GB of address space
+
 FIXED_SEED = 20261221
 RANDOM_SEED = int(os.environ.get("LIGHTCHECK_SOAK_SEED") or random.SystemRandom().randrange(2**32))
 PER_SEED = 5  # processes drawn from each seed

@@ -12,6 +12,8 @@ import pytest
 
 from lightcheck import storage
 
+pytestmark = pytest.mark.usefixtures("address_space")  # issue 25: under 4 GB of address space
+
 
 @pytest.fixture
 def umask_027():
