@@ -47,8 +47,9 @@ class RuntimeSetupError(RuntimeError):
     """The renderer cannot start on this machine; the message says why and how to fix it."""
 
 
-#: The address space lightcheck needs for a small scene, measured (docs/limits.md, "Memory").
-NEEDS_ADDRESS_SPACE_MB = 1024
+#: The address space lightcheck needs for a small scene on 2 cores, and per further core
+#: (Dr.Jit's and llvmpipe's threads), measured (docs/limits.md, "Memory").
+NEEDS_ADDRESS_SPACE_MB, PER_CORE_MB = 1300, 60
 
 
 def address_space_limit() -> int | None:
@@ -71,7 +72,8 @@ def check_llvm() -> tuple[int, int, int]:
     if version[0] <= 0 and limit is not None:  # LLVM did not start: most likely the limit
         raise RuntimeSetupError(
             f"Dr.Jit could not start LLVM under an address-space limit of {limit >> 20} MB "
-            f"(ulimit -v); lightcheck needs about {NEEDS_ADDRESS_SPACE_MB} MB (docs/limits.md)"
+            f"(ulimit -v); lightcheck needs about {NEEDS_ADDRESS_SPACE_MB} MB, plus "
+            f"{PER_CORE_MB} MB per core beyond 2 (docs/limits.md)"
         )
     if version == (0, 0, 0) or version[0] == 0:
         raise RuntimeSetupError(f"Dr.Jit found no libLLVM: {LLVM_FIX}")
