@@ -63,6 +63,15 @@ def address_space_limit() -> int | None:
     return None if soft == resource.RLIM_INFINITY else soft
 
 
+def short_of_memory(limit: int, what: str) -> str:
+    """The one line for a start that failed under an address-space limit of ``limit`` bytes."""
+    return (
+        f"cannot start under an address-space limit of {limit >> 20} MB (ulimit -v): {what}; "
+        f"lightcheck needs about {NEEDS_ADDRESS_SPACE_MB} MB, plus {PER_CORE_MB} MB per core "
+        "beyond 2 (docs/limits.md)"
+    )
+
+
 def check_llvm() -> tuple[int, int, int]:
     """Return the LLVM version Dr.Jit loaded; raise RuntimeSetupError if it is unusable."""
     import drjit as dr
@@ -70,11 +79,7 @@ def check_llvm() -> tuple[int, int, int]:
     version = tuple(dr.detail.llvm_version())
     limit = address_space_limit()
     if version[0] <= 0 and limit is not None:  # LLVM did not start: most likely the limit
-        raise RuntimeSetupError(
-            f"Dr.Jit could not start LLVM under an address-space limit of {limit >> 20} MB "
-            f"(ulimit -v); lightcheck needs about {NEEDS_ADDRESS_SPACE_MB} MB, plus "
-            f"{PER_CORE_MB} MB per core beyond 2 (docs/limits.md)"
-        )
+        raise RuntimeSetupError(short_of_memory(limit, "Dr.Jit could not start LLVM"))
     if version == (0, 0, 0) or version[0] == 0:
         raise RuntimeSetupError(f"Dr.Jit found no libLLVM: {LLVM_FIX}")
     if version < MIN_LLVM:

@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+import sys
+from pathlib import Path
+
 import numpy as np
 import pytest
 
@@ -74,3 +77,40 @@ def test_error_lines_escape_control_characters_and_stay_short(scene, capsys, val
     assert exit_.value.code == 2
     line = _one_line(capsys)
     assert line.startswith("lightcheck: ") and not any(c in line for c in "\x00\x1b\u202e"), repr(line)
+
+
+@pytest.mark.skipif(sys.platform != "linux", reason="RLIMIT_AS is Linux's")
+def test_too_little_address_space_is_one_line(tmp_path):
+    """Under ``ulimit -v`` of 400 MB the libraries cannot load: one line naming the limit, exit 3."""
+    import resource
+    import subprocess
+
+    scene = tmp_path / "s.toml"
+    scene.write_text((Path(__file__).parent.parent / "scenes" / "diffuse_sphere.toml").read_text())
+
+    def limit():
+        resource.setrlimit(resource.RLIMIT_AS, (400 << 20, resource.getrlimit(resource.RLIMIT_AS)[1]))
+
+    run = subprocess.run(
+        [
+            sys.executable,
+            "-c",
+            "from lightcheck.entry import run; run()",
+            "render",
+            str(scene),
+            "--out",
+            "x.exr",
+        ],
+        capture_output=True,
+        text=True,
+        cwd=tmp_path,
+        preexec_fn=limit,
+        timeout=300,
+    )
+    assert run.returncode == 3, run.stderr[-2000:]
+    assert "Traceback" not in run.stderr, run.stderr[-2000:]
+    last = run.stderr.strip().splitlines()[-1]
+    assert last.startswith("lightcheck: cannot start under an address-space limit of 400 MB (ulimit -v)"), (
+        last
+    )
+    assert len(last) < 400 and not (tmp_path / "x.exr").exists()
