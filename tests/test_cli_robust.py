@@ -8,8 +8,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from lightcheck import renderers
 from lightcheck.cli import main
+from lightcheck.runs import renderers
 from test_absurd_inputs import BASE
 
 pytestmark = pytest.mark.usefixtures("address_space")  # issue 25: under 4 GB of address space

@@ -15,7 +15,7 @@ import subprocess
 import pytest
 
 from lightcheck.cli import main
-from lightcheck.storage import TMP_PREFIX
+from lightcheck.store.storage import TMP_PREFIX
 
 pytestmark = pytest.mark.usefixtures("address_space")  # issue 25: under 4 GB of address space
 

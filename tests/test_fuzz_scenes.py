@@ -23,7 +23,7 @@ import pytest
 
 import fuzz_helpers
 from lightcheck.cli import main
-from lightcheck.storage import read_exr
+from lightcheck.store.storage import read_exr
 
 pytestmark = pytest.mark.usefixtures("address_space")  # issue 25: under 4 GB of address space
 

@@ -10,8 +10,8 @@ from pathlib import Path
 
 import pytest
 
-from lightcheck import storage
 from lightcheck.cli import main
+from lightcheck.store import storage
 
 pytestmark = pytest.mark.usefixtures("address_space")  # issue 25: under 4 GB of address space
 

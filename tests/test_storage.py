@@ -10,7 +10,7 @@ import time
 import numpy as np
 import pytest
 
-from lightcheck import storage
+from lightcheck.store import storage
 
 pytestmark = pytest.mark.usefixtures("address_space")  # issue 25: under 4 GB of address space
 
