@@ -241,8 +241,8 @@ def test_a_signal_after_the_work_still_says_interrupted(tmp_path, sig):
     reset them to the default): SIGINT 4 s into an ``ablate`` that had just finished gave
     rc 0 and no line.
     """
-    from lightcheck import interrupts
-    from lightcheck.storage import read_exr
+    from lightcheck.plumbing import interrupts
+    from lightcheck.store.storage import read_exr
 
     scene = tmp_path / "s.toml"
     scene.write_text(SCENE)

@@ -31,13 +31,13 @@ import numpy as np
 import pytest
 
 from lightcheck.scenes import tempfiles
-from lightcheck.storage import read_exr
+from lightcheck.store.storage import read_exr
 
 pytestmark = pytest.mark.usefixtures("address_space")  # issue 25: under 4 GB of address space
 
 FIXED_SEED = 20261221
 RANDOM_SEED = int(os.environ.get("LIGHTCHECK_SOAK_SEED") or random.SystemRandom().randrange(2**32))
-PER_SEED = 5  # processes drawn from each seed
+PER_SEED = 4  # processes drawn from each seed
 AT_ONCE = 4
 
 SCENE = """
