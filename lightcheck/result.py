@@ -21,7 +21,10 @@ pytest plugin reads it at start-up.
 
 from __future__ import annotations
 
+import copyreg
+import io
 import math
+import pickle
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 from types import MappingProxyType
@@ -230,6 +233,22 @@ class RenderInfo:
             out.update(self.timing.as_dict())
         out.update((k, v) for k, v in self.details.items() if k != "sha256")
         return out
+
+
+def _mapping_proxy(items: dict) -> Mapping:
+    return MappingProxyType(items)
+
+
+def pickled(value) -> bytes:
+    """``value`` (a :class:`Comparison`, or anything holding one) pickled: its read-only
+    mappings (``MappingProxyType``, which pickle refuses) as dicts that load read-only again.
+    The one way lightcheck pickles a comparison (the plugin's workers, the report's cache)."""
+    buffer = io.BytesIO()
+    pickler = pickle.Pickler(buffer, protocol=pickle.HIGHEST_PROTOCOL)
+    pickler.dispatch_table = copyreg.dispatch_table.copy()
+    pickler.dispatch_table[MappingProxyType] = lambda m: (_mapping_proxy, (dict(m),))
+    pickler.dump(value)
+    return buffer.getvalue()
 
 
 # -- the comparison ---------------------------------------------------------------

@@ -18,6 +18,8 @@ The charts' single draw (``charts.save``) is checked against ``savefig`` pixel f
 
 from __future__ import annotations
 
+import contextlib
+import importlib
 import json
 import os
 import shutil
@@ -52,6 +54,42 @@ def _report(folder: Path) -> dict:
 
 def _from_cache(report: dict) -> dict:
     return {e["id"]: e["measured"]["from_cache"] for e in report["scenes"]}
+
+
+def _card_from_cache(report: dict) -> dict:
+    return {e["id"]: e["measured"]["card_from_cache"] for e in report["scenes"]}
+
+
+def _measurement_file(cache: Path, report: dict, scene_id: str) -> Path:
+    entry = next(e for e in report["scenes"] if e["id"] == scene_id)
+    return cache / cards_cache.MEASURED / f"{entry['measured']['measurement_key']}.pickle"
+
+
+def _module_file(name: str) -> Path:
+    return Path(importlib.import_module(name).__file__).resolve()
+
+
+@contextlib.contextmanager
+def _edited(files):
+    """The key reads each of ``files`` (paths, or (name, path) pairs) with a line added."""
+    targets = {Path(f[1] if isinstance(f, tuple) else f).resolve() for f in files}
+    real = cards_cache._source_bytes
+
+    def read(path):
+        return real(path) + (b"\n# edited\n" if Path(path).resolve() in targets else b"")
+
+    def clear():
+        cards_cache.code_digest.cache_clear()
+        cards_cache.presentation_digest.cache_clear()
+
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setattr(cards_cache, "_source_bytes", read)
+        clear()
+        try:
+            yield
+        finally:
+            clear()
+    clear()
 
 
 def _entry_dir(cache: Path, report: dict, scene_id: str) -> Path:
@@ -90,6 +128,14 @@ def runs(tmp_path_factory):
         record = entry_a / cards_cache.RECORD
         record.write_bytes(record.read_bytes()[:200])  # a truncated entry.json
         run("damaged", [a, b])
+        damaged = _report(out["damaged"])
+        record = _entry_dir(cache, damaged, "left") / cards_cache.RECORD
+        record.write_bytes(record.read_bytes()[:200])  # the card and its measurement damaged
+        kept = _measurement_file(cache, damaged, "left")
+        body = bytearray(kept.read_bytes())
+        body[len(body) // 2] ^= 0xFF
+        kept.write_bytes(bytes(body))
+        run("measurement_damaged", [a, b])
         run("repaired", [a, b])
         run("no_cache", [a], use_cache=False)
     return {"root": root, "cache": cache, "out": out, "warm_before_change": warm, "files": (a, b)}
@@ -147,14 +193,24 @@ def test_changing_one_scene_measures_only_that_scene(runs):
     assert after["comparison"]["metrics"] != before["comparison"]["metrics"]  # really measured
 
 
-def test_a_damaged_entry_is_measured_again_and_replaced(runs):
+def test_a_damaged_entry_is_drawn_again_from_its_measurement_and_replaced(runs):
     damaged, repaired = _report(runs["out"]["damaged"]), _report(runs["out"]["repaired"])
-    assert _from_cache(damaged) == {"left": False, "right": True}
+    assert _from_cache(damaged) == {"left": True, "right": True}  # nothing measured
+    assert _card_from_cache(damaged) == {"left": False, "right": True}  # left drawn again
+    assert "compare_ms" not in damaged["timing"]["this_run"]["phases_ms"]
     assert _from_cache(repaired) == {"left": True, "right": True}
+    assert _card_from_cache(repaired) == {"left": True, "right": True}
     record = json.loads(
         (_entry_dir(runs["cache"], repaired, "left") / cards_cache.RECORD).read_text(encoding="utf-8")
     )
     assert record["key"] == _entry_dir(runs["cache"], repaired, "left").name
+
+
+def test_a_damaged_measurement_is_measured_again(runs):
+    report = _report(runs["out"]["measurement_damaged"])
+    assert _from_cache(report) == {"left": False, "right": True}
+    left = next(e for e in report["scenes"] if e["id"] == "left")
+    assert left["timing_ms"]["local_renders"]["rendered"] > 0
 
 
 def test_no_cache_measures_again(runs):
@@ -218,16 +274,8 @@ def test_the_key_follows_content_options_and_code(runs, tmp_path, monkeypatch):
         assert key_of(a, cards_cache.Options(VARIANT, 2, RESOLUTION, False)) != base
         assert key_of(a, cards_cache.Options(VARIANT, 1, RESOLUTION, True)) != base
         assert key_of(a, card_id="left-2") != base
-        code = tmp_path / "code" / "lightcheck"
-        code.mkdir(parents=True)
-        (code / "x.py").write_text("print('changed')\n")
-        cards_cache.code_digest.cache_clear()
-        monkeypatch.setattr(cards_cache, "_package_dirs", lambda: [("lightcheck", code)])
-        try:
-            assert key_of(a) != base  # any code change measures again
-        finally:
-            monkeypatch.undo()
-            cards_cache.code_digest.cache_clear()
+        with _edited(cards_cache.measuring_files(cards_cache.RENDERERS)):
+            assert key_of(a) != base  # any change to the measuring code measures again
         assert key_of(a) == base
     with cache_at(tmp_path / "empty"):
         assert key_of(a) is None  # no cached reference: nothing to key a card on
@@ -327,3 +375,148 @@ def test_charts_drawn_once_are_savefigs_pixels(runs, tmp_path):
         once = np.asarray(Image.open(tmp_path / f"{name}-once.png"))
         twice = np.asarray(Image.open(tmp_path / f"{name}-savefig.png"))
         assert once.shape == twice.shape and np.array_equal(once, twice), name
+
+
+# -- what a card's key holds: the code it runs (docs/caches.md) ---------------------
+
+#: Code that measures nothing: the page, the CLI, the lab, the plugin, the API, the templates.
+NOT_MEASURING = (
+    "lightcheck.report.page",
+    "lightcheck.report.html",
+    "lightcheck.report.builder",
+    "lightcheck.report.measure_all",
+    "lightcheck.cli",
+    "lightcheck.lab",
+    "lightcheck.pytest_plugin",
+    "lightcheck.api",
+)
+
+
+def _files_of(name: str) -> list[Path]:
+    """A module's file, or every file below a package's folder."""
+    file = _module_file(name)
+    return sorted(file.parent.rglob("*.py")) if file.name == "__init__.py" else [file]
+
+
+def test_the_measuring_code_is_its_import_graph_stopped_at_the_renderers():
+    modules, renderers = cards_cache.code_closure(cards_cache.MEASURING)
+    assert renderers == set(cards_cache.RENDERERS)  # the measuring code renders with all three
+    assert {"lightcheck.metrics", "lightcheck.compare", "lightcheck.accuracy", "lightcheck.fit"} <= modules
+    assert any(m.startswith("lightcheck.scenes") for m in modules)  # the scene format
+    assert any(m.startswith("lightcheck.ablate") for m in modules)
+    assert not any(
+        m.startswith(("lightcheck.report.charts", "lightcheck.cli", "lightcheck.lab")) for m in modules
+    )
+    assert not any(cards_cache._renderer_of(m) for m in modules)  # renderers enter whole, per card
+    names = {n for n, _ in cards_cache.renderer_files("lightcheck.glsl")}
+    assert any(n.startswith("lightcheck.glsl/shaders/") for n in names)  # the shaders with the code
+    drawing = cards_cache.code_closure(cards_cache.PRESENTING)[0]
+    assert "lightcheck.report.charts" in drawing and "lightcheck.report.page" not in drawing
+
+
+@pytest.fixture(scope="module")
+def keys(runs):
+    """Every card key of the two scenes, with and without the GLSL column, as the code is now."""
+    from lightcheck import scenes, session
+
+    session.start(VARIANT)
+    loaded = [
+        scenes.with_overrides(scenes.load(p), {"camera.resolution": list(RESOLUTION)}, name=p.name)
+        for p in runs["files"]
+    ]
+
+    def now():
+        with cache_at(runs["cache"]):
+            return {
+                (path.stem, glsl): cards_cache.key(
+                    scene, path, path.stem, cards_cache.Options(VARIANT, 1, RESOLUTION, glsl)
+                )
+                for path, scene in zip(runs["files"], loaded)
+                for glsl in (False, True)
+            }
+
+    base = now()
+    assert all(base.values())
+    return base, now
+
+
+def _changed(keys, files) -> set:
+    base, now = keys
+    with _edited(files):
+        after = now()
+    assert now() == base  # the edit is gone after the block
+    return {k for k in base if after[k] != base[k]}
+
+
+def test_an_edit_to_a_metric_changes_every_key(keys):
+    assert _changed(keys, [_module_file("lightcheck.metrics")]) == set(keys[0])
+    imaging = _module_file("lightcheck.scenes.imaging")  # the figures' pipeline, floor 0
+    assert _changed(keys, [imaging]) == set(keys[0])
+
+
+def test_an_edit_to_the_glsl_renderer_changes_only_the_glsl_cards(keys):
+    shader = next(p for n, p in cards_cache.renderer_files("lightcheck.glsl") if "/shaders/" in n)
+    for edit in ([_module_file("lightcheck.glsl")], [shader]):
+        assert _changed(keys, edit) == {k for k in keys[0] if k[1]}
+
+
+def test_an_edit_to_the_local_model_or_the_reference_changes_every_key(keys):
+    assert _changed(keys, [_module_file("lightcheck.localmodel")]) == set(keys[0])
+    assert _changed(keys, [_module_file("lightcheck.reference")]) == set(keys[0])
+
+
+def test_an_edit_to_the_page_cli_lab_plugin_or_templates_changes_no_key(keys):
+    files = [f for name in NOT_MEASURING for f in _files_of(name)]
+    files += list((_module_file("lightcheck.report").parent.parent / "templates").glob("*"))
+    assert len(files) > 20
+    assert _changed(keys, files) == set()
+
+
+def test_an_edit_to_a_chart_changes_the_card_key_not_the_measurements(keys):
+    from lightcheck.report import charts
+
+    measuring = cards_cache.code_digest(cards_cache.RENDERERS)
+    with _edited([charts.__file__]):
+        assert cards_cache.code_digest(cards_cache.RENDERERS) == measuring
+    assert _changed(keys, [charts.__file__]) == set(keys[0])  # each card is drawn again
+
+
+@pytest.fixture(scope="module")
+def edited_runs(runs, tmp_path_factory):
+    """A report run after an edit to a chart, and one after an edit to the local model, each
+    on its own copy of the warm cache."""
+    root = tmp_path_factory.mktemp("edited")
+    out = {}
+    for name, module in (("chart", "lightcheck.report.charts"), ("local", "lightcheck.localmodel")):
+        cache = root / f"cache-{name}"
+        shutil.copytree(runs["cache"], cache)
+        with cache_at(cache), _edited([_module_file(module)]):
+            build(
+                [str(p) for p in runs["files"]],
+                root / name,
+                progress=False,
+                resolution=RESOLUTION,
+                variant=VARIANT,
+                repeats=1,
+            )
+        out[name] = _report(root / name)
+    return out
+
+
+def test_a_report_after_a_chart_edit_measures_nothing_and_draws_every_card(edited_runs, runs):
+    report = edited_runs["chart"]
+    assert _from_cache(report) == {"left": True, "right": True}
+    assert _card_from_cache(report) == {"left": False, "right": False}
+    phases = report["timing"]["this_run"]["phases_ms"]
+    assert {"compare_ms", "ablation_ms", "sweep_ms"}.isdisjoint(phases) and phases["images_ms"] > 0
+    before = _report(runs["out"]["repaired"])  # the same scene files, drawn by the code as it is
+    assert differences(stable(before["scenes"]), stable(report["scenes"])) == []
+
+
+def test_a_report_after_a_local_model_edit_renders_only_the_local_model(edited_runs):
+    report = edited_runs["local"]
+    assert _from_cache(report) == {"left": False, "right": False}  # measured again
+    for e in report["scenes"]:
+        assert e["timing_ms"]["local_renders"]["rendered"] > 0
+        assert e["comparison"]["reference"]["cached"] is True  # the reference is not rendered
+        assert e["accuracy"]["monte_carlo"]["cached"] is True  # nor the Monte Carlo sweep

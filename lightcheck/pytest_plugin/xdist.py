@@ -8,14 +8,11 @@ controller reads (and removes) them.
 
 from __future__ import annotations
 
-import copyreg
-import io
 import pickle
-import types
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from lightcheck.result import Comparison
+from lightcheck.result import Comparison, pickled
 
 from .engine import engine
 
@@ -42,18 +39,9 @@ class Record:
 PICKLE = ".lightcheck-case.pickle"
 
 
-def _mapping_proxy(items: dict):
-    return types.MappingProxyType(items)
-
-
 def pickle_case(c: Comparison, folder: Path) -> Path:
-    """Pickle ``c`` (its read-only mappings as dicts) to ``folder``; returns the file."""
-    buffer = io.BytesIO()
-    pickler = pickle.Pickler(buffer, protocol=pickle.HIGHEST_PROTOCOL)
-    pickler.dispatch_table = copyreg.dispatch_table.copy()
-    pickler.dispatch_table[types.MappingProxyType] = lambda m: (_mapping_proxy, (dict(m),))
-    pickler.dump(c)
-    return engine().storage.write_bytes(folder / PICKLE, buffer.getvalue())
+    """Pickle ``c`` (:func:`lightcheck.result.pickled`) to ``folder``; returns the file."""
+    return engine().storage.write_bytes(folder / PICKLE, pickled(c))
 
 
 def unpickle_case(path: str) -> Comparison | None:

@@ -52,12 +52,15 @@ cache that cannot be written is one warning line; the report goes on without it.
 
 from __future__ import annotations
 
+import ast
 import datetime
 import functools
 import hashlib
 import importlib.metadata as md
+import importlib.util
 import json
 import os
+import pickle
 import re
 import shutil
 import socket
@@ -67,17 +70,18 @@ from dataclasses import asdict, dataclass
 from pathlib import Path
 
 from .. import storage
-from ..result import json_safe
+from ..result import json_safe, pickled
 from ..scenes import diskcache, tempfiles, textures
 
 #: Bump when the layout of an entry changes (old entries are then never read).
 FORMAT_VERSION = 1
 #: The folder of entries under the cache root, an entry's record and its images folder.
 FOLDER, RECORD, IMAGES = "cards", "entry.json", "scene"
+#: The folder of the kept measurements (one pickle per measurement key), and their limit.
+MEASURED = "measured"
+MAX_MEASUREMENT_BYTES = 1 << 31
 #: A record is a few hundred kB; anything longer is damage.
 MAX_RECORD_BYTES = 1 << 26
-#: The libraries whose versions are part of the key.
-LIBRARIES = ("mitsuba", "drjit", "numpy", "scikit-image", "flip-evaluator", "matplotlib", "pillow")
 #: An image path inside an entry: plain names, no ``..``, no absolute path.
 _SAFE_NAME = re.compile(r"[A-Za-z0-9_][A-Za-z0-9._-]*(/[A-Za-z0-9_][A-Za-z0-9._-]*)*")
 
@@ -109,31 +113,168 @@ def folder() -> Path:
 
 # -- the key ---------------------------------------------------------------------
 
+#: What measures one scene (:func:`lightcheck.report.measure.measure_scene`): the root of
+#: the measuring code's import graph (docs/caches.md, "What a card's key holds").
+MEASURING = "lightcheck.report.measure"
+#: What turns a measurement into a card (:func:`lightcheck.report.scene_card.present`).
+PRESENTING = "lightcheck.report.scene_card"
+#: The renderer packages. The import graph stops at them: a card's key has the code of
+#: those it renders with (:func:`card_renderers`), every file of each (shaders included).
+RENDERERS = ("lightcheck.localmodel", "lightcheck.reference", "lightcheck.glsl")
+#: The libraries whose versions are part of the measurement's key, and of the card's.
+MEASURING_LIBRARIES = ("mitsuba", "drjit", "numpy", "scikit-image", "flip-evaluator")
+DRAWING_LIBRARIES = ("matplotlib", "pillow")
 
-def _package_dirs() -> list[tuple[str, Path]]:
-    """(package name, its folder) of each package whose code is in :func:`code_digest`."""
-    from lightcheck import glsl, localmodel, reference, scenes
 
-    here = [("lightcheck", Path(storage.__file__).resolve().parent)]  # lightcheck.storage's folder
-    return here + [
-        (m.__name__, Path(m.__file__).resolve().parent) for m in (scenes, localmodel, reference, glsl)
-    ]
+def card_renderers(options: Options) -> tuple[str, ...]:
+    """The renderer packages a card renders with: the local model and the reference always
+    (the comparison, the ladder, the sweep), GLSL where the card has its column."""
+    return RENDERERS if options.glsl else RENDERERS[:2]
+
+
+def _spec(name: str):
+    try:
+        return importlib.util.find_spec(name)
+    except (ImportError, ValueError, AttributeError):  # a name that is no module
+        return None
+
+
+def _ours(name: str | None) -> bool:
+    return name is not None and (name == "lightcheck" or name.startswith("lightcheck."))
 
 
 @functools.cache
-def code_digest() -> str:
-    """SHA-256 over the source that measures a scene and builds its card (see the module doc).
+def _module_imports(name: str) -> frozenset[str]:
+    """The lightcheck modules that module ``name`` imports (anywhere in it: lazy imports too).
 
-    Every ``*.py`` below each package folder (``__pycache__`` excluded; a package folder
-    that holds another package's folder hashes it twice, which is harmless) and the
-    built-in GLSL shaders, each as its path relative to the package and its bytes.
+    Read with ``ast``, not imported. ``from P import a`` counts ``P.a`` where that is a
+    module and ``P`` where a name is not; ``import P.a`` counts ``P.a`` only (the parent
+    packages' ``__init__`` run, but hold nothing a measurement depends on).
     """
-    files = []
-    for name, root in _package_dirs():
-        files += diskcache.package_sources(name, root)
-        if name == "lightcheck.glsl":
-            files += [(f"{name}/shaders/{p.name}", p) for p in (root / "shaders").glob("*") if p.is_file()]
-    return diskcache.code_fingerprint((), extra=files)
+    spec = _spec(name)
+    if spec is None or not spec.origin or not spec.origin.endswith(".py"):
+        return frozenset()
+    package = name if spec.submodule_search_locations is not None else name.rpartition(".")[0]
+    found: set[str] = set()
+    for node in ast.walk(ast.parse(Path(spec.origin).read_bytes(), spec.origin)):
+        if isinstance(node, ast.Import):
+            found |= {a.name for a in node.names}
+        elif isinstance(node, ast.ImportFrom):
+            base = node.module
+            if node.level:
+                parent = package
+                for _ in range(node.level - 1):
+                    parent = parent.rpartition(".")[0]
+                base = f"{parent}.{node.module}" if node.module else parent
+            if not _ours(base):
+                continue
+            subs = {f"{base}.{a.name}" for a in node.names if _spec(f"{base}.{a.name}") is not None}
+            found |= subs if len(subs) == len(node.names) else subs | {base}
+    return frozenset(m for m in found if _ours(m))
+
+
+def _renderer_of(name: str) -> str | None:
+    return next((r for r in RENDERERS if name == r or name.startswith(r + ".")), None)
+
+
+@functools.cache
+def code_closure(root: str) -> tuple[frozenset[str], frozenset[str]]:
+    """(the lightcheck modules ``root`` imports, directly or not, itself included; the
+    renderer packages it reaches). The walk stops at a renderer package: its code enters a
+    key as a whole (:func:`renderer_files`), only for the cards that render with it."""
+    seen: set[str] = set()
+    renderers: set[str] = set()
+    todo = [root]
+    while todo:
+        name = todo.pop()
+        renderer = _renderer_of(name)
+        if renderer is not None:
+            renderers.add(renderer)
+        elif name not in seen:
+            seen.add(name)
+            todo += _module_imports(name)
+    return frozenset(seen), frozenset(renderers)
+
+
+def _module_files(names) -> list[tuple[str, Path]]:
+    """(module name, source file) of each module of ``names`` that has a source file."""
+    out = []
+    for name in names:
+        spec = _spec(name)
+        if spec is not None and spec.origin and spec.origin.endswith(".py"):
+            out.append((name, Path(spec.origin).resolve()))
+    return out
+
+
+def renderer_files(package: str) -> list[tuple[str, Path]]:
+    """(``package/relative path``, file) of every file below a renderer package's folder
+    (``__pycache__`` left out): its modules and its data (GLSL's shaders), and the source of
+    the lightcheck modules outside it that it imports (floor 0, ``scenes``)."""
+    spec = _spec(package)
+    if spec is None or not spec.submodule_search_locations:
+        raise LookupError(f"{package}: not a package")
+    root = Path(next(iter(spec.submodule_search_locations))).resolve()
+    files = [
+        (f"{package}/{p.relative_to(root).as_posix()}", p)
+        for p in sorted(root.rglob("*"))
+        if p.is_file() and "__pycache__" not in p.parts and p.suffix != ".pyc"
+    ]
+    modules = [
+        f"{package}.{p.relative_to(root).with_suffix('').as_posix().replace('/', '.')}"
+        for _, p in files
+        if p.suffix == ".py"
+    ]
+    outside = set()
+    for m in modules:
+        for imported in _module_imports(m.removesuffix(".__init__")):
+            if _renderer_of(imported) is None:
+                outside |= code_closure(imported)[0]
+    return files + _module_files(sorted(outside))
+
+
+def _source_bytes(path: Path) -> bytes:
+    """The bytes of one source file as the key reads them (tests put an edit here)."""
+    return path.read_bytes()
+
+
+def _digest(files) -> str:
+    digest = hashlib.sha256()
+    for name, path in sorted(set(files)):
+        digest.update(f"{name}\0".encode())
+        digest.update(_source_bytes(path))
+        digest.update(b"\0")
+    return digest.hexdigest()
+
+
+def measuring_files(renderers: tuple[str, ...]) -> list[tuple[str, Path]]:
+    """The files a measurement's key hashes: :data:`MEASURING`'s import graph (stopped at the
+    renderers) and every file of each renderer of ``renderers``."""
+    modules, reached = code_closure(MEASURING)
+    unknown = set(renderers) - reached
+    if unknown:  # a renderer the measuring code does not reach: the boundary is wrong
+        raise LookupError(f"{MEASURING} does not import {sorted(unknown)}")
+    files = _module_files(modules)
+    for r in renderers:
+        files += renderer_files(r)
+    return files
+
+
+@functools.cache
+def code_digest(renderers: tuple[str, ...] = RENDERERS[:2]) -> str:
+    """SHA-256 over the code that measures a scene rendered with ``renderers`` (the module doc)."""
+    return _digest(measuring_files(renderers))
+
+
+def presenting_files() -> list[tuple[str, Path]]:
+    """The files a card's key adds to its measurement's: :data:`PRESENTING`'s import graph
+    (the card, its charts and images; the measuring modules among them are already in)."""
+    return _module_files(code_closure(PRESENTING)[0])
+
+
+@functools.cache
+def presentation_digest() -> str:
+    """SHA-256 over the code that draws a card from a measurement (:func:`presenting_files`)."""
+    return _digest(presenting_files())
 
 
 def scene_content(scene) -> dict:
@@ -156,9 +297,9 @@ def scene_content(scene) -> dict:
 
 
 @functools.cache
-def _versions() -> dict:
+def _versions(libraries: tuple[str, ...]) -> dict:
     out = {"python": sys.version.split()[0]}
-    for dist in LIBRARIES:
+    for dist in libraries:
         try:
             out[dist] = md.version(dist)
         except md.PackageNotFoundError:
@@ -166,26 +307,90 @@ def _versions() -> dict:
     return out
 
 
-def key(scene, path: Path, card_id: str, options: Options) -> str | None:
-    """The entry key of one scene of a run, or None when its reference is not cached."""
+def _hash(payload: dict) -> str:
+    text = json.dumps(payload, sort_keys=True, separators=(",", ":"))
+    return hashlib.sha256(text.encode()).hexdigest()[:40]
+
+
+def measurement_key(scene, path: Path, options: Options) -> str | None:
+    """The key of one scene's measurement in a run, or None when its reference is not cached."""
     from lightcheck.reference import cache
 
     ref_key = cache.key_for(scene, options.variant)
     ref_sha = cache.image_sha256(ref_key)
     if ref_sha is None:
         return None
-    payload = {
-        "format": FORMAT_VERSION,
-        "code": code_digest(),
-        "versions": _versions(),
-        "scene": scene_content(scene),
-        "file_name": Path(path).name,
-        "card_id": card_id,
-        "reference": {"key": ref_key, "sha256": ref_sha},
-        "options": asdict(options),
-    }
-    text = json.dumps(payload, sort_keys=True, separators=(",", ":"))
-    return hashlib.sha256(text.encode()).hexdigest()[:40]
+    return _hash(
+        {
+            "format": FORMAT_VERSION,
+            "code": code_digest(card_renderers(options)),
+            "versions": _versions(MEASURING_LIBRARIES),
+            "scene": scene_content(scene),
+            "file_name": Path(path).name,  # the comparison's name
+            "reference": {"key": ref_key, "sha256": ref_sha},
+            "options": asdict(options),
+        }
+    )
+
+
+def card_key(measurement: str, card_id: str) -> str:
+    """The key of a card drawn from measurement ``measurement`` under the id ``card_id``."""
+    return _hash(
+        {
+            "format": FORMAT_VERSION,
+            "measurement": measurement,
+            "card_id": card_id,  # in every image path of the card
+            "code": presentation_digest(),
+            "versions": _versions(DRAWING_LIBRARIES),
+        }
+    )
+
+
+def key(scene, path: Path, card_id: str, options: Options) -> str | None:
+    """The card key of one scene of a run, or None when its reference is not cached."""
+    m = measurement_key(scene, path, options)
+    return None if m is None else card_key(m, card_id)
+
+
+# -- the measurements --------------------------------------------------------------
+
+
+def _measurement_path(k: str) -> Path:
+    return storage.cache_root() / MEASURED / f"{k}.pickle"
+
+
+def store_measurement(k: str, measurement, measured: dict) -> bool:
+    """Keep ``measurement`` (a :class:`~lightcheck.report.measure.SceneMeasurement`) under
+    ``k``, written atomically; True if stored, False after one warning line where not."""
+    path = _measurement_path(k)
+    try:
+        body = pickled({"format": FORMAT_VERSION, "key": k, "measured": measured, "measurement": measurement})
+        storage.write_bytes(path, hashlib.sha256(body).hexdigest().encode() + b"\n" + body)
+    except (OSError, pickle.PicklingError, TypeError, AttributeError) as exc:
+        diskcache.warn_once(
+            f"cannot write the measurement cache {path.parent} ({diskcache.reason(exc)}); "
+            "the report goes on without it"
+        )
+        return False
+    return True
+
+
+def take_measurement(k: str):
+    """(measurement, when and where measured) kept under ``k``, or None: absent, or any
+    byte of it not the one written (its SHA-256 is checked before it is unpickled)."""
+    raw = diskcache.read_regular(_measurement_path(k), MAX_MEASUREMENT_BYTES)
+    if raw is None:
+        return None
+    digest, _, body = raw.partition(b"\n")
+    if digest != hashlib.sha256(body).hexdigest().encode():
+        return None
+    try:
+        record = pickle.loads(body)
+    except Exception:  # written by another lightcheck (a class since renamed): not ours now
+        return None
+    if not (isinstance(record, dict) and record.get("format") == FORMAT_VERSION and record.get("key") == k):
+        return None
+    return record["measurement"], record["measured"]
 
 
 # -- reading ---------------------------------------------------------------------

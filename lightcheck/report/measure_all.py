@@ -3,6 +3,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import time
 from pathlib import Path
 
@@ -56,8 +57,9 @@ def _measure_one(
     use_cache: bool,
     with_glsl: bool,
     fits: bool = True,
-) -> tuple[dict, dict, dict]:
-    """Measure and present one scene: (card, report.json entry, its phase times in ms)."""
+) -> tuple[object, dict, dict, dict]:
+    """Measure and present one scene: (its measurement, card, report.json entry, its phase
+    times in ms)."""
     steps = bar(total=1 + len(ablate.SWITCHES) + 3, desc=f"  {path.stem}", leave=False, unit="step")
     try:
         measured = measure_scene(
@@ -69,7 +71,7 @@ def _measure_one(
     finally:
         steps.close()
     entry["local_renders"] = measured.renders  # moved into timing_ms by the caller
-    return card, entry, dict(measured.times, images_ms=images_ms)
+    return measured, card, entry, dict(measured.times, images_ms=images_ms)
 
 
 def _from_cache(cached: cards_cache.Cached, path: Path, k: str) -> tuple[dict, dict]:
@@ -107,10 +109,26 @@ def _measured_line(measured: dict) -> dict:
 
 
 def _store(k, card_id: str, card: dict, entry: dict, folder: Path) -> float:
-    """Put a measured scene into the measurement cache; returns the ms it took."""
+    """Put a presented scene into the card cache; returns the ms it took."""
     start = time.perf_counter()
     cards_cache.store(k, card_id, card, entry, entry["measured"], folder / "scenes" / card_id)
     return (time.perf_counter() - start) * 1e3
+
+
+def _present_kept(kept, path: Path, card_id: str, folder: Path, mk: str) -> tuple[dict, dict, dict]:
+    """A kept measurement (:func:`.cards_cache.take_measurement`) presented again: the card
+    code changed, the measuring code did not. (card, entry, phase times); nothing rendered."""
+    start = time.perf_counter()
+    measurement, measured = kept
+    measurement = dataclasses.replace(measurement, path=path)
+    card, entry, images_ms = present(measurement, folder, card_id)
+    card, entry = _from_cache(cards_cache.Cached(card, entry, measured), path, mk)
+    entry["measured"]["card_from_cache"] = False
+    return (
+        card,
+        entry,
+        {"measurement_cache_ms": (time.perf_counter() - start) * 1e3 - images_ms, "images_ms": images_ms},
+    )
 
 
 def measure_all(
@@ -139,14 +157,19 @@ def measure_all(
             options = cards_cache.Options(
                 variant, repeats, tuple(resolution) if resolution else None, with_glsl, fits
             )
-            k = cards_cache.key(scene, path, card_id, options) if use_cache else None
+            mk = cards_cache.measurement_key(scene, path, options) if use_cache else None
+            k = cards_cache.card_key(mk, card_id) if mk else None
             cached = cards_cache.take(k, card_id, folder / "scenes" / card_id) if k else None
-            if cached is not None:
+            kept = cards_cache.take_measurement(mk) if mk and cached is None else None
+            renders = {"rendered": 0, "reused": 0}
+            if cached is not None:  # the card as drawn before
                 card, entry = _from_cache(cached, path, k)
+                entry["measured"]["card_from_cache"] = True
                 times = {"card_cache_ms": (time.perf_counter() - start) * 1e3}
-                renders = {"rendered": 0, "reused": 0}
+            elif kept is not None:  # the measurement, drawn again
+                card, entry, times = _present_kept(kept, path, card_id, folder, mk)
             else:
-                card, entry, times = _measure_one(
+                measurement, card, entry, times = _measure_one(
                     path,
                     scene,
                     card_id,
@@ -168,10 +191,22 @@ def measure_all(
                 and use_cache
                 and entry["comparison"]["reference"].get("key") == reference_cache.key_for(scene, variant)
             ):
-                k = cards_cache.key(scene, path, card_id, options)  # the reference is cached now
-                if k is not None:
+                if kept is None:  # the reference is cached now
+                    mk = cards_cache.measurement_key(scene, path, options)
+                if mk is not None:
+                    store_start = time.perf_counter()
+                    if kept is None:
+                        measured = {
+                            "at": entry["measured"]["at"],
+                            "host": entry["measured"]["host"],
+                            "timing_ms": dict(measurement.times),
+                        }
+                        cards_cache.store_measurement(mk, measurement, measured)
+                    k = cards_cache.card_key(mk, card_id)
                     entry["measured"]["key"] = k
-                    times["card_store_ms"] = _store(k, card_id, card, entry, folder)
+                    entry["measured"]["measurement_key"] = mk
+                    _store(k, card_id, card, entry, folder)
+                    times["card_store_ms"] = (time.perf_counter() - store_start) * 1e3
                     entry["timing_ms"]["card_store_ms"] = times["card_store_ms"]
             for name, v in times.items():
                 phase_totals[name] = phase_totals.get(name, 0.0) + v
