@@ -8,14 +8,24 @@ physical preset, ``--spp`` samples) with one quantity varied:
 - triangles: one sphere tessellated to ~1e3, 1e4, 1e5, 1e6 triangles;
 - objects: 1, 4, 16, 64 spheres (962 triangles each, plus the 2-triangle plane).
 
-Each point times the local model, Mitsuba's ``aov`` (visibility only) and the
-reference's ``lc_direct`` (shadow rays, every emitter once): one cold run, then
-the median of ``--repeats`` warm runs (``dr.sync_thread()`` before the clock
-stops). Printed: ms per point and, per renderer, the log-log slope between the
+Each point times the local model, the local model on the same scene with ``gltf``
+(microfacet, metallic-roughness) materials (``local_gltf``, ``bench_local.gltf_scene``),
+Mitsuba's ``aov`` (visibility only) and the reference's ``lc_direct`` (shadow rays,
+every emitter once): one cold run, then the median of ``--repeats`` warm runs
+(``dr.sync_thread()`` before the clock stops).
+
+The fitted cost (``lightcheck.fit``, docs/fitting.md) has its own two sweeps: the time of
+one Adam step of the ``classic`` rung's fit (``fit.Fitter.run``, one thread, as the report
+fits) against the pixels (``fit pixels``) and against the free parameters (``fit params``:
+more point lights, each an RGB colour to fit, at 128^2). A step is timed as the difference
+of a 2-step and a 10-step fit over their step counts (the set-up and the final real render
+cancel out), after one fit that compiles the kernels. Printed: ms per point and, per renderer, the log-log slope between the
 sweep's last two points (1 = linear) and a least-squares fit ``t = a + b x``:
 ``a`` is the cost that does not grow with the quantity (kernel launch, the
 camera rays, visibility), ``b x`` the part that does. Written: ``benchmarks/scaling.png``
-(not committed). Run: ``python benchmarks/scaling.py [--spp 4] [--repeats 3]``.
+(not committed). Run: ``python benchmarks/scaling.py [--spp 4] [--repeats 3] [--small]``
+(``--small``: each sweep's largest point left out and the base scene at 256^2, for a loaded
+machine).
 """
 
 from __future__ import annotations
@@ -30,7 +40,7 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
-from benchmarks.bench_local import stage_text  # noqa: E402  (the shared start of a benchmark scene)
+from benchmarks.bench_local import gltf_scene, stage_text  # noqa: E402  (shared with the kernel bench)
 
 BASE = """[materials.board]
 kd = [0.35, 0.3, 0.25]
@@ -78,16 +88,30 @@ def detail_for(triangles: int) -> int:
     return max(3, round(1 + math.sqrt(1 + triangles)))
 
 
-def sweeps(spp: int) -> dict[str, list[tuple[float, dict]]]:
-    """Per sweep: (x value, scene_text keywords) points."""
-    return {
+def sweeps(spp: int, small: bool = False) -> dict[str, list[tuple[float, dict]]]:
+    """Per sweep: (x value, scene_text keywords) points (``small``: the largest left out, the
+    base at 256^2)."""
+    base = {"res": 256} if small else {}
+    out = {
         "pixels": [(r * r, {"res": r, "spp": spp}) for r in (128, 256, 512, 1024)],
-        "lights": [(n, {"lights": n, "spp": spp}) for n in (1, 2, 4, 8, 16)],
+        "lights": [(n, {**base, "lights": n, "spp": spp}) for n in (1, 2, 4, 8, 16)],
         "triangles": [
-            (t, {"objects": 1, "detail": detail_for(t), "spp": spp})
+            (t, {**base, "objects": 1, "detail": detail_for(t), "spp": spp})
             for t in (1_000, 10_000, 100_000, 1_000_000)
         ],
-        "objects": [(n, {"objects": n, "spp": spp}) for n in (1, 4, 16, 64)],
+        "objects": [(n, {**base, "objects": n, "spp": spp}) for n in (1, 4, 16, 64)],
+    }
+    return {k: v[:-1] for k, v in out.items()} if small else out
+
+
+def fit_sweeps(spp: int, small: bool = False) -> dict[str, list[tuple[float, dict]]]:
+    """The fit's sweeps: (x, scene_text keywords); x is pixels, or None (free parameters,
+    counted once the fitter is built)."""
+    sizes = (32, 64, 128) if small else (32, 64, 128, 256)
+    lights = (1, 2, 4, 8) if small else (1, 2, 4, 8, 16)
+    return {
+        "fit pixels": [(r * r, {"res": r, "spp": spp}) for r in sizes],
+        "fit params": [(None, {"res": 128, "lights": n, "spp": spp}) for n in lights],
     }
 
 
@@ -117,14 +141,45 @@ def measure_point(kwargs: dict, repeats: int) -> dict:
     aov = mi.load_dict({"type": "aov", "aovs": "nn:sh_normal"})
     ref = reference.Renderer(scene, spp=scene.camera.spp, sampler="independent")
     lc = mi.load_dict({"type": "lc_direct", "shadows": True})
+    gltf = localmodel.Renderer(gltf_scene(scene))
     spp = scene.camera.spp
     for name, fn in (
         ("local", local.render_tensor),
+        ("local_gltf", gltf.render_tensor),
         ("aov", lambda: mi.render(local.stage, integrator=aov, spp=spp)),
         ("lc_direct", lambda: mi.render(ref.stage, integrator=lc, spp=spp)),
     ):
         out[f"{name}_cold_ms"], out[f"{name}_ms"] = warm_median(fn, repeats)
     return out
+
+
+def free_values(fitter) -> int:
+    """The number of free scalars of a fit (an RGB parameter is three)."""
+    return sum(len(p.given) if isinstance(p.given, tuple) else 1 for p in fitter.parameters)
+
+
+def measure_fit_point(kwargs: dict) -> dict:
+    """ms per Adam step of the classic rung's fit (lightcheck.fit) to the physical render."""
+    from lightcheck import fit, localmodel, scenes
+    from lightcheck.scenes import stage as stage_module
+
+    scene = scenes.loads(scene_text(**kwargs), "scaling.toml")
+    target = localmodel.Renderer(scene, localmodel.PRESETS["physical"]).render()
+    name, rung_scene, config = next(r for r in fit.rungs(scene) if r[0] == "classic")
+    fitter = fit.Fitter(rung_scene, config, target, stage_module.covered_mask(scene))
+    fitter.run(2, 600.0)  # compiles the kernels
+    runs = []
+    for steps in (2, 10):
+        start = time.perf_counter()
+        result = fitter.run(steps, 600.0)
+        runs.append(((time.perf_counter() - start) * 1e3, result.iterations))
+    (t_a, n_a), (t_b, n_b) = runs
+    return {
+        "fit_ms": (t_b - t_a) / max(n_b - n_a, 1),
+        "parameters": free_values(fitter),
+        "pixels": int(scene.camera.resolution[0] * scene.camera.resolution[1]),
+        "steps": [n_a, n_b],
+    }
 
 
 def slope(xs, ys) -> float:
@@ -140,7 +195,8 @@ def affine_fit(xs, ys) -> tuple[float, float]:
     return float(a), float(b)
 
 
-RENDERERS = ("local", "aov", "lc_direct")
+RENDERERS = ("local", "local_gltf", "aov", "lc_direct")
+COLOURS = ("#d95f02", "#7570b3", "#555555", "#1b9e77")
 
 
 def plot(results: dict, path: Path, title: str) -> None:
@@ -148,11 +204,20 @@ def plot(results: dict, path: Path, title: str) -> None:
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+    import numpy as np
 
-    fig, axes = plt.subplots(1, 4, figsize=(14, 3.4), constrained_layout=True)
-    for ax, (sweep, points) in zip(axes, results.items()):
+    fig, axes = plt.subplots(1, len(results), figsize=(3.5 * len(results), 3.4), constrained_layout=True)
+    for ax, (sweep, points) in zip(np.atleast_1d(axes), results.items()):
         xs = [p["x"] for p in points]
-        for name, colour in zip(RENDERERS, ("#d95f02", "#555555", "#1b9e77")):
+        if sweep.startswith("fit"):
+            ax.plot(xs, [p["fit_ms"] for p in points], "o-", color="#e7298a", ms=4, label="fit: ms per step")
+            ax.set_xscale("log")
+            ax.set_xlabel("pixels" if sweep == "fit pixels" else "free parameters (at 128^2)")
+            ax.set_ylabel("ms per Adam step")
+            ax.grid(True, which="both", alpha=0.25)
+            ax.legend(fontsize=7)
+            continue
+        for name, colour in zip(RENDERERS, COLOURS):
             ys = [p[f"{name}_ms"] for p in points]
             ax.plot(xs, ys, "o-", color=colour, ms=4, label=name)
         a, b = affine_fit(xs, [p["local_ms"] for p in points])
@@ -162,7 +227,7 @@ def plot(results: dict, path: Path, title: str) -> None:
         ax.set_xlabel(sweep)
         ax.set_ylabel("warm ms (log)")
         ax.grid(True, which="both", alpha=0.25)
-    axes[0].legend(fontsize=7)
+    np.atleast_1d(axes)[0].legend(fontsize=7)
     fig.suptitle(title, fontsize=10)
     fig.savefig(path, dpi=110)
     plt.close(fig)
@@ -172,7 +237,10 @@ def main(argv: list[str]) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--spp", type=int, default=4)
     parser.add_argument("--repeats", type=int, default=3)
-    parser.add_argument("--only", choices=["pixels", "lights", "triangles", "objects"], nargs="*")
+    parser.add_argument(
+        "--only", choices=["pixels", "lights", "triangles", "objects", "fit pixels", "fit params"], nargs="*"
+    )
+    parser.add_argument("--small", action="store_true", help="leave each sweep's largest point out")
     parser.add_argument("--out", default=str(Path(__file__).with_name("scaling.png")))
     parser.add_argument("--variant", default=None)
     parser.add_argument("--json", action="store_true")
@@ -184,7 +252,7 @@ def main(argv: list[str]) -> int:
     import mitsuba as mi
 
     results = {}
-    for sweep, points in sweeps(args.spp).items():
+    for sweep, points in sweeps(args.spp, args.small).items():
         if args.only and sweep not in args.only:
             continue
         results[sweep] = []
@@ -210,9 +278,30 @@ def main(argv: list[str]) -> int:
             ),
             flush=True,
         )
+    for sweep, points in fit_sweeps(args.spp, args.small).items():
+        if args.only and sweep not in args.only:
+            continue
+        results[sweep] = []
+        for x, kwargs in points:
+            point = measure_fit_point(kwargs)
+            point["x"] = point["pixels"] if x is not None else point["parameters"]
+            results[sweep].append(point)
+            print(
+                f"{sweep:10s} pixels {point['pixels']:>7,d}  parameters {point['parameters']:>3d}  "
+                f"fit {point['fit_ms']:8.1f} ms per step (steps {point['steps']})",
+                flush=True,
+            )
+        xs, ys = [p["x"] for p in results[sweep]], [p["fit_ms"] for p in results[sweep]]
+        a, b = affine_fit(xs, ys)
+        print(
+            f"{sweep:10s} last log-log slope {slope(xs, ys):.2f}; fit t = a + b x: a {a:.1f} ms, "
+            f"b x at the largest point {b * xs[-1]:.1f} ms",
+            flush=True,
+        )
+    base = "256^2" if args.small else "512^2"
     title = (
         f"warm render time vs size ({mi.variant()}, {args.spp} spp, median of "
-        f"{args.repeats}; base 512^2, 3 point lights, 4 spheres)"
+        f"{args.repeats}; base {base}, 3 point lights, 4 spheres)"
     )
     plot(results, Path(args.out), title)
     print(f"wrote {args.out}")

@@ -500,6 +500,7 @@ def edited_runs(runs, tmp_path_factory):
                 repeats=1,
             )
         out[name] = _report(root / name)
+    out["folders"] = {name: root / name for name in ("chart", "local")}
     return out
 
 
@@ -511,6 +512,11 @@ def test_a_report_after_a_chart_edit_measures_nothing_and_draws_every_card(edite
     assert {"compare_ms", "ablation_ms", "sweep_ms"}.isdisjoint(phases) and phases["images_ms"] > 0
     before = _report(runs["out"]["repaired"])  # the same scene files, drawn by the code as it is
     assert differences(stable(before["scenes"]), stable(report["scenes"])) == []
+    drawn, fresh = edited_runs["folders"]["chart"] / "scenes", runs["out"]["repaired"] / "scenes"
+    files = sorted(p.relative_to(fresh) for p in fresh.rglob("*") if p.is_file())
+    assert files == sorted(p.relative_to(drawn) for p in drawn.rglob("*") if p.is_file())
+    for rel in files:  # every picture (rungs included) drawn again from the kept measurement
+        assert (drawn / rel).read_bytes() == (fresh / rel).read_bytes(), rel
 
 
 def test_a_report_after_a_local_model_edit_renders_only_the_local_model(edited_runs):

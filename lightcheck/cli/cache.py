@@ -23,6 +23,7 @@ FOLDERS = {
     "sweeps": "accuracy sweeps (relMSE against spp per scene)",
     "fits": "fitted parameters and costs per scene and rung (lightcheck fit, JSON)",
     cards_cache.FOLDER: "whole measured report cards (figures, times, images)",
+    cards_cache.MEASURED: "report measurements, to draw a card again after a presentation edit",
 }
 
 

@@ -20,13 +20,17 @@ folder of images.
   resolution override, GLSL column);
 - the versions of the libraries that measure or draw (Mitsuba, Dr.Jit, NumPy,
   scikit-image, flip-evaluator, matplotlib, Pillow) and of Python;
-- :func:`code_digest`: every ``.py`` file of the packages ``lightcheck`` (report and
-  CLI included), ``lightcheck.scenes``, ``lightcheck.localmodel``,
-  ``lightcheck.reference`` and ``lightcheck.glsl``, and the built-in shaders.
-  Deliberately coarse: any change to that code measures every scene again, whether
-  or not it could change a figure. The page templates are not in it: the page is
-  drawn from the cached cards on every run, so a template change shows without
-  measuring anything.
+- the code the card runs (:func:`code_digest`, :func:`presentation_digest`; docs/caches.md):
+  the import graph of :data:`MEASURING` read with ``ast`` and stopped at the renderer
+  packages, every file of each renderer the card renders with (:func:`card_renderers`),
+  and the import graph of :data:`PRESENTING`.
+
+**Two layers.** The key above without the presenting code (and the card id) is the
+*measurement's* key (:func:`measurement_key`): the measurement itself is kept under it
+(``measured/<key>.pickle``, :func:`store_measurement`). A run whose card key misses but
+whose measurement key matches draws the card again from it and measures nothing: an edit
+to a chart, a card's layout or a picture's encoding costs the drawing only; an edit to
+the page, its templates, the CLI, the lab or the plugin is in neither key.
 
 Not in the key, on purpose: the machine. A card's times are those of the run that
 measured it; the card and ``report.json`` say so (``measured.at``, ``measured.host``).
@@ -53,6 +57,7 @@ cache that cannot be written is one warning line; the report goes on without it.
 from __future__ import annotations
 
 import ast
+import dataclasses
 import datetime
 import functools
 import hashlib
@@ -68,6 +73,8 @@ import stat
 import sys
 from dataclasses import asdict, dataclass
 from pathlib import Path
+
+import numpy as np
 
 from .. import storage
 from ..result import json_safe, pickled
@@ -359,12 +366,29 @@ def _measurement_path(k: str) -> Path:
     return storage.cache_root() / MEASURED / f"{k}.pickle"
 
 
+#: A rung's metric maps: no card draws them (a card shows each rung's picture and figures),
+#: so a kept measurement leaves them out (they were 4/7 of its bytes).
+_RUNG_MAPS = ("ssim_map", "flip_map", "hdr_flip_map", "abs_diff")
+
+
+def _without_rung_maps(ladder):
+    if ladder is None:
+        return None
+    empty = np.zeros((0,), np.float32)
+    rungs = [
+        dataclasses.replace(r, metrics=dataclasses.replace(r.metrics, **dict.fromkeys(_RUNG_MAPS, empty)))
+        for r in ladder.rungs
+    ]
+    return dataclasses.replace(ladder, rungs=rungs, mistakes=_without_rung_maps(ladder.mistakes))
+
+
 def store_measurement(k: str, measurement, measured: dict) -> bool:
     """Keep ``measurement`` (a :class:`~lightcheck.report.measure.SceneMeasurement`) under
     ``k``, written atomically; True if stored, False after one warning line where not."""
     path = _measurement_path(k)
     try:
-        body = pickled({"format": FORMAT_VERSION, "key": k, "measured": measured, "measurement": measurement})
+        kept = dataclasses.replace(measurement, ladder=_without_rung_maps(measurement.ladder))
+        body = pickled({"format": FORMAT_VERSION, "key": k, "measured": measured, "measurement": kept})
         storage.write_bytes(path, hashlib.sha256(body).hexdigest().encode() + b"\n" + body)
     except (OSError, pickle.PicklingError, TypeError, AttributeError) as exc:
         diskcache.warn_once(
