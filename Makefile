@@ -6,7 +6,7 @@ VENV   := .venv
 STAMP  := $(VENV)/.installed
 LC     := $(VENV)/bin/lightcheck
 
-.PHONY: report render test lint bench clean
+.PHONY: report render test test-fast lint bench clean
 
 # `make report` and `make render` keep their cache in this repository (.cache/lightcheck, removed
 # by `make clean`), not in the user's cache folder that `lightcheck` uses by default; set
@@ -31,6 +31,10 @@ lint: $(STAMP)
 
 test: lint
 	$(VENV)/bin/python -m pytest -q -n 2
+
+# the fast lane: every test not marked slow (pyproject's markers; README "Tests"), no lint
+test-fast: $(STAMP)
+	$(VENV)/bin/python -m pytest -q -n 2 -m "not slow"
 
 bench: $(STAMP)
 	$(VENV)/bin/python benchmarks/bench_local.py

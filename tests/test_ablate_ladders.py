@@ -7,6 +7,7 @@ import json
 from dataclasses import replace
 
 import numpy as np
+import pytest
 
 from lightcheck import ablate, localmodel, reference
 from lightcheck.ablate import leftover
@@ -71,6 +72,7 @@ def test_switches_are_data():
     }
 
 
+@pytest.mark.slow
 def test_both_ladders(scene_from):
     scene = scene_from(SCENE.format(ambient="", light=POINT))
     ref = reference.Renderer(scene).render()
@@ -114,6 +116,7 @@ def test_no_attenuation_is_matched_at_the_reference_distance(scene_from):
     np.testing.assert_allclose(ratio, (dist[on_plane] / d_ref) ** 2, rtol=1e-4)
 
 
+@pytest.mark.slow
 def test_leftover_is_split(scene_from):
     text = SCENE.format(ambient="[ambient]\ncolor = [0.1, 0.1, 0.1]", light=AREA)
     scene = scene_from(text.replace("resolution = [48, 36]", "resolution = [32, 24]"))

@@ -150,6 +150,7 @@ def test_allow_large_lifts_the_limits(tmp_path, capsys, monkeypatch):
     assert np.isfinite(read_exr(out)).all()
 
 
+@pytest.mark.slow
 def test_allowing_is_this_thread_only_and_never_the_environment(monkeypatch):
     """``--allow-large`` lifts the limits for its own block: not for a thread running beside it,
     not for a child process (the environment is left alone)."""
@@ -227,6 +228,7 @@ def test_5001_digit_integer_names_file_line_and_key(tmp_path, capsys):
     assert "line 8" in line
 
 
+@pytest.mark.slow
 def test_3_mb_values_give_short_lines(tmp_path, capsys):
     big = "a" * 3_000_000
     refused(

@@ -57,6 +57,7 @@ def test_monotone_within_spread_flags_a_spike():
     assert len(problems) == 1 and "32 spp" in problems[0]
 
 
+@pytest.mark.slow
 def test_the_sweep_of_a_small_scene_is_monotone_within_its_spread():
     """An area light (Monte Carlo) at 48x36: means over 3 seeds fall with spp, within the bars."""
     scene = scenes.with_overrides(
@@ -86,6 +87,7 @@ def test_ladder_done_at_the_match_or_where_the_curve_is_flat():
     assert not accuracy.ladder_done(curve, None, None)
 
 
+@pytest.mark.slow
 def test_a_ladder_with_the_references_halves_stops_at_the_match_and_renders_no_floor(monkeypatch):
     """With the halves as the floor the ladder climbs only to the match; nothing at the top."""
     scene = scenes.with_overrides(
@@ -125,6 +127,7 @@ def test_a_ladder_with_the_references_halves_stops_at_the_match_and_renders_no_f
     )
 
 
+@pytest.mark.slow
 def test_a_cached_ladder_that_stopped_short_is_measured_again(tmp_path, monkeypatch):
     from lightcheck import sweeps
 

@@ -198,6 +198,7 @@ sys.exit(main(["compare", sys.argv[2], "--json"]))
 
 
 @pytest.mark.skipif(not hasattr(os, "fork") or sys.platform != "linux", reason="RLIMIT_AS is Linux's")
+@pytest.mark.slow
 def test_a_cold_compare_works_under_a_4_gb_address_space(tmp_path):
     """Writing a reference to the cache reads it back by its size: no 16 GiB read buffer."""
     scene = tmp_path / "small.toml"

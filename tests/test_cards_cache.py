@@ -40,6 +40,8 @@ from report_helpers import DELTA_SCENE as DELTA
 from report_helpers import cache_at
 
 RESOLUTION = (48, 36)
+#: Every test here reads the module's report runs (seven builds, 40-70 s on 2 loaded cores).
+pytestmark = pytest.mark.slow
 
 
 def _write_scene(path: Path, title: str, x: float) -> Path:
