@@ -485,11 +485,16 @@ def test_an_edit_to_a_chart_changes_the_card_key_not_the_measurements(keys):
 
 @pytest.fixture(scope="module")
 def edited_runs(runs, tmp_path_factory):
-    """A report run after an edit to a chart, and one after an edit to the local model, each
-    on its own copy of the warm cache."""
+    """A report run after an edit to a chart, one after an edit to the local model and one
+    after an edit to a metric, each on its own copy of the warm cache."""
     root = tmp_path_factory.mktemp("edited")
     out = {}
-    for name, module in (("chart", "lightcheck.report.charts"), ("local", "lightcheck.localmodel")):
+    edits = (
+        ("chart", "lightcheck.report.charts"),
+        ("local", "lightcheck.localmodel"),
+        ("metric", "lightcheck.metrics"),
+    )
+    for name, module in edits:
         cache = root / f"cache-{name}"
         shutil.copytree(runs["cache"], cache)
         with cache_at(cache), _edited([_module_file(module)]):
@@ -528,3 +533,11 @@ def test_a_report_after_a_local_model_edit_renders_only_the_local_model(edited_r
         assert e["timing_ms"]["local_renders"]["rendered"] > 0
         assert e["comparison"]["reference"]["cached"] is True  # the reference is not rendered
         assert e["accuracy"]["monte_carlo"]["cached"] is True  # nor the Monte Carlo sweep
+
+
+def test_a_report_after_a_metric_edit_measures_every_card_again(edited_runs):
+    report = edited_runs["metric"]
+    assert _from_cache(report) == {"left": False, "right": False}
+    assert _card_from_cache(report) == {"left": False, "right": False}
+    for e in report["scenes"]:
+        assert e["timing_ms"]["local_renders"]["rendered"] > 0

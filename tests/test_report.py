@@ -286,6 +286,7 @@ def test_an_interrupted_run_leaves_the_previous_report_whole(built, tmp_path, mo
         raise KeyboardInterrupt
 
     monkeypatch.setattr(cards_cache, "take", lambda *args: None)  # measured, not from the cache
+    monkeypatch.setattr(cards_cache, "take_measurement", lambda *args: None)
     if when == "ablation":
         monkeypatch.setattr(ablate, "scene_ladder", interrupt)  # after the first compare wrote
     else:

@@ -181,7 +181,11 @@ def measure_all(
                     fits=fits,
                 )
                 renders = entry.pop("local_renders")
-                entry["measured"] = {**cards_cache.measured_now(), "from_cache": False}
+                entry["measured"] = {
+                    **cards_cache.measured_now(),
+                    "from_cache": False,
+                    "card_from_cache": False,
+                }
                 card["measured"] = _measured_line(entry["measured"])
             entry["timing_ms"] = dict(
                 times, total_ms=(time.perf_counter() - start) * 1e3, local_renders=renders
