@@ -14,7 +14,7 @@ Mitsuba's ``aov`` (visibility only) and the reference's ``lc_direct`` (shadow ra
 every emitter once): one cold run, then the median of ``--repeats`` warm runs
 (``dr.sync_thread()`` before the clock stops).
 
-The fitted cost (``lightcheck.fit``, docs/fitting.md) has its own two sweeps: the time of
+The fitted cost (``lightcheck.runs.fit``, docs/fitting.md) has its own two sweeps: the time of
 one Adam step of the ``classic`` rung's fit (``fit.Fitter.run``, one thread, as the report
 fits) against the pixels (``fit pixels``) and against the free parameters (``fit params``:
 more point lights, each an RGB colour to fit, at 128^2). A step is timed as the difference
@@ -159,8 +159,9 @@ def free_values(fitter) -> int:
 
 
 def measure_fit_point(kwargs: dict) -> dict:
-    """ms per Adam step of the classic rung's fit (lightcheck.fit) to the physical render."""
-    from lightcheck import fit, localmodel, scenes
+    """ms per Adam step of the classic rung's fit (lightcheck.runs.fit) to the physical render."""
+    from lightcheck import localmodel, scenes
+    from lightcheck.runs import fit
     from lightcheck.scenes import stage as stage_module
 
     scene = scenes.loads(scene_text(**kwargs), "scaling.toml")
@@ -246,7 +247,7 @@ def main(argv: list[str]) -> int:
     parser.add_argument("--json", action="store_true")
     args = parser.parse_args(argv)
 
-    from lightcheck import session
+    from lightcheck.runs import session
 
     session.start(args.variant)
     import mitsuba as mi

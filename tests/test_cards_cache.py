@@ -250,7 +250,8 @@ def test_take_refuses_a_damaged_entry(runs, tmp_path, monkeypatch, damage):
 
 
 def test_the_key_follows_content_options_and_code(runs, tmp_path, monkeypatch):
-    from lightcheck import scenes, session
+    from lightcheck import scenes
+    from lightcheck.runs import session
 
     session.start(VARIANT)
     a, _ = runs["files"]
@@ -355,8 +356,8 @@ def test_a_writer_killed_mid_entry_leaves_nothing_trusted(runs, tmp_path, monkey
 def test_charts_drawn_once_are_savefigs_pixels(runs, tmp_path):
     from PIL import Image
 
-    from lightcheck import accuracy
     from lightcheck.report import charts
+    from lightcheck.runs import accuracy
 
     entry = _report(runs["out"]["cold"])["scenes"][0]
     points = [accuracy.Point(**p) for p in entry["accuracy"]["points"]]
@@ -403,9 +404,14 @@ def _files_of(name: str) -> list[Path]:
 def test_the_measuring_code_is_its_import_graph_stopped_at_the_renderers():
     modules, renderers = cards_cache.code_closure(cards_cache.MEASURING)
     assert renderers == set(cards_cache.RENDERERS)  # the measuring code renders with all three
-    assert {"lightcheck.metrics", "lightcheck.compare", "lightcheck.accuracy", "lightcheck.fit"} <= modules
+    assert {
+        "lightcheck.figures.metrics",
+        "lightcheck.runs.compare",
+        "lightcheck.runs.accuracy",
+        "lightcheck.runs.fit",
+    } <= modules
     assert any(m.startswith("lightcheck.scenes") for m in modules)  # the scene format
-    assert any(m.startswith("lightcheck.ablate") for m in modules)
+    assert any(m.startswith("lightcheck.runs.ablate") for m in modules)
     assert not any(
         m.startswith(("lightcheck.report.charts", "lightcheck.cli", "lightcheck.lab")) for m in modules
     )
@@ -451,7 +457,7 @@ def _changed(keys, files) -> set:
 
 
 def test_an_edit_to_a_metric_changes_every_key(keys):
-    assert _changed(keys, [_module_file("lightcheck.metrics")]) == set(keys[0])
+    assert _changed(keys, [_module_file("lightcheck.figures.metrics")]) == set(keys[0])
     imaging = _module_file("lightcheck.scenes.imaging")  # the figures' pipeline, floor 0
     assert _changed(keys, [imaging]) == set(keys[0])
 
@@ -492,7 +498,7 @@ def edited_runs(runs, tmp_path_factory):
     edits = (
         ("chart", "lightcheck.report.charts"),
         ("local", "lightcheck.localmodel"),
-        ("metric", "lightcheck.metrics"),
+        ("metric", "lightcheck.figures.metrics"),
     )
     for name, module in edits:
         cache = root / f"cache-{name}"

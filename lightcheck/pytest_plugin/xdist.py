@@ -12,7 +12,7 @@ import pickle
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from lightcheck.result import Comparison, pickled
+from lightcheck.store.result import Comparison, pickled
 
 from .engine import engine
 

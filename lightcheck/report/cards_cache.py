@@ -76,9 +76,9 @@ from pathlib import Path
 
 import numpy as np
 
-from .. import storage
-from ..result import json_safe, pickled
 from ..scenes import diskcache, tempfiles, textures
+from ..store import storage
+from ..store.result import json_safe, pickled
 
 #: Bump when the layout of an entry changes (old entries are then never read).
 FORMAT_VERSION = 1
