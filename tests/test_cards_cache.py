@@ -547,3 +547,28 @@ def test_a_report_after_a_metric_edit_measures_every_card_again(edited_runs):
     assert _card_from_cache(report) == {"left": False, "right": False}
     for e in report["scenes"]:
         assert e["timing_ms"]["local_renders"]["rendered"] > 0
+
+
+_DIGESTS = (
+    "import importlib, sys, lightcheck\n"
+    "if sys.argv[1] == 'aliases':\n"
+    "    for name in lightcheck.MOVED:\n"
+    "        importlib.import_module(f'lightcheck.{name}')\n"
+    "from lightcheck.report import cards_cache as c\n"
+    "print(c.code_digest(c.RENDERERS), c.presentation_digest(), len(c.measuring_files(c.RENDERERS)))\n"
+)
+
+
+def test_the_code_digest_does_not_depend_on_what_was_imported_first():
+    """A module first imported through an alias of ``lightcheck.MOVED`` carries the alias's
+    spec (no file): the digest must still find every file (it lost the local model once)."""
+
+    def digest(order):
+        run = subprocess.run(
+            [sys.executable, "-c", _DIGESTS, order], capture_output=True, text=True, timeout=300
+        )
+        assert run.returncode == 0, run.stderr
+        return run.stdout.split()
+
+    plain, aliased = digest("plain"), digest("aliases")
+    assert plain == aliased and int(plain[2]) > 50

@@ -61,6 +61,7 @@ import dataclasses
 import datetime
 import functools
 import hashlib
+import importlib
 import importlib.metadata as md
 import importlib.util
 import json
@@ -146,6 +147,42 @@ def _spec(name: str):
         return None
 
 
+def _is_module(name: str) -> bool:
+    return name in sys.modules or _spec(name) is not None
+
+
+def _source(name: str) -> Path | None:
+    """The source file of module ``name`` (a package's ``__init__.py``), or None.
+
+    A module already imported says where its file is (``__file__``); one first imported
+    through an alias of ``lightcheck.MOVED`` has the alias's spec, which names no file.
+    Otherwise the file is found without running the module (``find_spec``; a renderer's
+    Mitsuba plugin modules register themselves when run), except an alias not imported yet,
+    which is imported (a floor-2 module: importing it sets nothing up) to reach the real one.
+    """
+    module = sys.modules.get(name)
+    file = None
+    if module is None:
+        spec = _spec(name)
+        if spec is None:
+            return None
+        if spec.origin is None and spec.loader is not None:
+            module = importlib.import_module(name)
+        file = spec.origin
+    if module is not None:
+        file = getattr(module, "__file__", None)
+    return Path(file).resolve() if file and file.endswith(".py") else None
+
+
+def _package_folder(package: str) -> Path | None:
+    module = sys.modules.get(package)
+    locations = getattr(module, "__path__", None) if module is not None else None
+    if locations is None:
+        spec = _spec(package)
+        locations = spec.submodule_search_locations if spec is not None else None
+    return Path(next(iter(locations))).resolve() if locations else None
+
+
 def _ours(name: str | None) -> bool:
     return name is not None and (name == "lightcheck" or name.startswith("lightcheck."))
 
@@ -158,12 +195,12 @@ def _module_imports(name: str) -> frozenset[str]:
     module and ``P`` where a name is not; ``import P.a`` counts ``P.a`` only (the parent
     packages' ``__init__`` run, but hold nothing a measurement depends on).
     """
-    spec = _spec(name)
-    if spec is None or not spec.origin or not spec.origin.endswith(".py"):
+    source = _source(name)
+    if source is None:
         return frozenset()
-    package = name if spec.submodule_search_locations is not None else name.rpartition(".")[0]
+    package = name if source.name == "__init__.py" else name.rpartition(".")[0]
     found: set[str] = set()
-    for node in ast.walk(ast.parse(Path(spec.origin).read_bytes(), spec.origin)):
+    for node in ast.walk(ast.parse(source.read_bytes(), str(source))):
         if isinstance(node, ast.Import):
             found |= {a.name for a in node.names}
         elif isinstance(node, ast.ImportFrom):
@@ -175,7 +212,7 @@ def _module_imports(name: str) -> frozenset[str]:
                 base = f"{parent}.{node.module}" if node.module else parent
             if not _ours(base):
                 continue
-            subs = {f"{base}.{a.name}" for a in node.names if _spec(f"{base}.{a.name}") is not None}
+            subs = {f"{base}.{a.name}" for a in node.names if _is_module(f"{base}.{a.name}")}
             found |= subs if len(subs) == len(node.names) else subs | {base}
     return frozenset(m for m in found if _ours(m))
 
@@ -205,22 +242,16 @@ def code_closure(root: str) -> tuple[frozenset[str], frozenset[str]]:
 
 def _module_files(names) -> list[tuple[str, Path]]:
     """(module name, source file) of each module of ``names`` that has a source file."""
-    out = []
-    for name in names:
-        spec = _spec(name)
-        if spec is not None and spec.origin and spec.origin.endswith(".py"):
-            out.append((name, Path(spec.origin).resolve()))
-    return out
+    return [(name, path) for name in names if (path := _source(name)) is not None]
 
 
 def renderer_files(package: str) -> list[tuple[str, Path]]:
     """(``package/relative path``, file) of every file below a renderer package's folder
     (``__pycache__`` left out): its modules and its data (GLSL's shaders), and the source of
     the lightcheck modules outside it that it imports (floor 0, ``scenes``)."""
-    spec = _spec(package)
-    if spec is None or not spec.submodule_search_locations:
+    root = _package_folder(package)
+    if root is None:
         raise LookupError(f"{package}: not a package")
-    root = Path(next(iter(spec.submodule_search_locations))).resolve()
     files = [
         (f"{package}/{p.relative_to(root).as_posix()}", p)
         for p in sorted(root.rglob("*"))
