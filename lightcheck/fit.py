@@ -279,7 +279,7 @@ class Fitter:
         self.weight = mi.Float(weight)
         self.norm = float(max((encoded**2 * weight[:, None]).sum(), 1e-30))
         base = self.renderer.frame
-        self.traced = replace(base.traced, shininess_constants=())
+        self.traced = replace(base.traced, shininess_bits=0)
         self.parameters = [p for p in free_parameters(scene, self.traced) if free is None or p.kind in free]
         self.frame = _FitFrame(self.traced, base.arrays, base.stage)
         for p in self.parameters:

@@ -14,7 +14,7 @@ import mitsuba as mi
 
 from .illumination import shade
 from .normals import normal_matrix, transform_normal  # noqa: F401 (fault injection patches these)
-from .numerics import safe_normalize
+from .numerics import param, safe_normalize
 
 
 def face_colors(frame, positions: mi.Point3f, normals: mi.Vector3f) -> mi.Color3f:
@@ -34,7 +34,7 @@ def face_colors(frame, positions: mi.Point3f, normals: mi.Vector3f) -> mi.Color3
     degenerate = dr.all(n_face == 0)
     n = dr.select(degenerate, mean_normal, frame.to_world_normal(a, n_face))
 
-    v = safe_normalize(mi.Point3f(frame.traced.eye) - centroid, n)
+    v = safe_normalize(param(mi.Point3f, frame.traced.eye) - centroid, n)
     material = frame.material(obj)  # a texture modulates per pixel (shade_pixels)
     return shade(frame.traced, material, n, v, frame.incidences(centroid, n), frame.occlusion(centroid, n))
 

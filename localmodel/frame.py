@@ -30,9 +30,13 @@ from .config import LocalConfig
 from .illumination import Occlusion, SurfaceMaterial
 from .lights import DirectionalLight, Incidence
 from .normals import normal_matrix, transform_normal
-from .numerics import safe_length
+from .numerics import param, safe_length
 from .shadows import visibility
 from .traced import Traced
+
+#: Material fields that decide which code runs (a lobe, a table row): traced as they are; the
+#: others are values, passed as kernel parameters.
+_STRUCTURE = {"blinn", "albedo_row", "gltf", "gltf_row"}
 
 
 @dataclass
@@ -100,8 +104,8 @@ class Frame:
     ) -> SurfaceMaterial:
         """Material parameters of objects ``obj``, fetching only what the scene's terms use.
 
-        A scene with few distinct materials selects among them as constants
-        (one gather of the material index); otherwise each field is gathered.
+        A scene with few distinct materials selects among their values (kernel parameters,
+        ``numerics.param``; one gather of the material index); otherwise each field is gathered.
         With base-colour textures (``traced.textures``) and ``uv`` given (Phong shading), the
         texel at ``uv`` multiplies base, Kd and Ka (:meth:`texel`); Ks (a mapped gltf's f0)
         keeps the factor's. Flat and Gouraud light with the factor and modulate per pixel.
@@ -156,8 +160,21 @@ class Frame:
             if len(traced.distinct_materials) > 1:
                 index = dr.gather(mi.UInt32, data.material_index, obj, active)
 
+            # one parameter per value of a material (its Ka = Kd shares Kd's, so Dr.Jit merges
+            # the two selects), never shared between materials (equal values stay two parameters)
+            params: dict = {}
+
+            def value_of(name, k):
+                v = getattr(traced.distinct_materials[k], name)
+                if name in _STRUCTURE:
+                    return types[name](v)
+                key = (k, types[name], repr(v))
+                if key not in params:
+                    params[key] = param(types[name], v)
+                return params[key]
+
             def field(name):
-                values = [types[name](getattr(m, name)) for m in traced.distinct_materials]
+                values = [value_of(name, k) for k in range(len(traced.distinct_materials))]
                 out = values[0]
                 for k, value in enumerate(values[1:], start=1):
                     out = dr.select(index == k, value, out)
@@ -276,7 +293,7 @@ class Frame:
             if isinstance(light, DirectionalLight):
                 distance = mi.Float(dr.inf)
             else:
-                distance = safe_length(mi.Vector3f(light.position) - p)
+                distance = safe_length(param(mi.Vector3f, light.position) - p)
             return visibility(self.stage, p, side_normal, l, distance, active)
 
         return visible

@@ -10,12 +10,12 @@ from __future__ import annotations
 import mitsuba as mi
 
 from .illumination import shade
-from .numerics import safe_normalize
+from .numerics import param, safe_normalize
 
 
 def vertex_colors(frame, p: mi.Point3f, n: mi.Vector3f) -> mi.Color3f:
     """The lit colour of every vertex (a kernel over vertices), at world-space P_v, N_v."""
-    v = safe_normalize(mi.Point3f(frame.traced.eye) - p, n)
+    v = safe_normalize(param(mi.Point3f, frame.traced.eye) - p, n)
     material = frame.material(frame.arrays.vertex_object)  # a texture modulates per pixel
     return shade(frame.traced, material, n, v, frame.incidences(p, n), frame.occlusion(p, n))
 

@@ -29,6 +29,7 @@ import mitsuba as mi
 
 from . import albedo, microfacet, terms
 from .lights import Incidence
+from .numerics import param
 from .traced import Traced
 
 #: occlusion(j, L) -> 1 where light j is visible along L from the shaded points, else 0
@@ -78,12 +79,11 @@ def specular(
     With both models in the scene the cosine (R.V or N.H) is a branch on the
     material's model (``dr.if_stmt``: a packet of samples on one material
     computes one of them, not both); the normalization is selected, then the
-    cosine is clipped and the one power is taken. A few whole-number
-    shininesses (the common case) are traced as constants, each a short chain
-    of multiplies (sharing their squarings), selected per material.
+    cosine is clipped and the one power is taken. Whole-number shininesses (the
+    common case) are raised by repeated squaring (``traced.shininess_bits``), any
+    other by exp2(s log2 x); s is a kernel parameter either way.
     """
-    constants = traced.shininess_constants
-    s = constants[0] if len(constants) == 1 else material.shininess
+    s = material.shininess
     if len(traced.models) == 2:
         cosine = dr.if_stmt((n, l, v), material.blinn, terms.n_dot_h, terms.r_dot_v, label="lobe")
         norm = dr.select(material.blinn, terms.blinn_phong_normalization(s), terms.phong_normalization(s))
@@ -91,12 +91,7 @@ def specular(
         cosine, norm = terms.r_dot_v(n, l, v), terms.phong_normalization(s)
     else:
         cosine, norm = terms.n_dot_h(n, l, v), terms.blinn_phong_normalization(s)
-    if len(constants) > 1:  # the clipped cosine is traced once (Dr.Jit numbers equal values)
-        lobe = terms.lobe(cosine, constants[0])
-        for value in constants[1:]:
-            lobe = dr.select(material.shininess == value, terms.lobe(cosine, value), lobe)
-    else:
-        lobe = terms.lobe(cosine, s)
+    lobe = terms.lobe(cosine, s, traced.shininess_bits)
     if traced.config.specular == "normalized":
         return terms.normalized_specular(material.ks, lobe, norm, n_dot_l)
     return terms.classic_specular(material.ks, lobe, n_dot_l)
@@ -122,7 +117,7 @@ def direct(
 
 def ambient_term(material: SurfaceMaterial, n: mi.Vector3f, v: mi.Vector3f, traced: Traced) -> mi.Color3f:
     """Ka*Ia (``constant``) or Ia*(Kd + Ks*A(s, N.V)) (``albedo``: an unoccluded uniform sky)."""
-    ia = mi.Color3f(traced.ambient)
+    ia = param(mi.Color3f, traced.ambient)
     if traced.config.ambient == "constant":
         return terms.ambient(material.ka, ia)
     if traced.gltf:  # Ia (c_diff Ed + f0 A + B): microfacet.py
@@ -167,7 +162,7 @@ def shade(
         l, weight = incidence.to_light, incidence.weight
         if occlusion is not None:
             weight = weight * occlusion(j, l)
-        contribution = direct(material, n, l, v, traced) * (mi.Color3f(light.color) * weight)
+        contribution = direct(material, n, l, v, traced) * (param(mi.Color3f, light.color) * weight)
         # drop a contribution float32 cannot hold (a light on the point: 1/d^2 = inf, inf*0 = NaN)
         finite = dr.isfinite(contribution[0] + contribution[1] + contribution[2])
         color += dr.select((front & finite) if one_sided else finite, contribution, 0.0)

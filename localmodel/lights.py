@@ -6,7 +6,8 @@ dataclass, its parameters computed at creation, as pbrt-v4's lights are) and
 has one method, ``incidence(p, fallback) -> Incidence(to_light, weight)``,
 where ``weight`` = attenuation * spot falloff is a scalar factor on the
 light's colour C (so the light delivers ``weight * C``). Distances are scene
-units, angles degrees in the scene file.
+units, angles degrees in the scene file. Its values enter the kernels as parameters
+(``numerics.param``): moving a light reuses the compiled kernel.
 """
 
 from __future__ import annotations
@@ -19,7 +20,7 @@ import drjit as dr
 import mitsuba as mi
 import numpy as np
 
-from .numerics import TINY_SQUARED
+from .numerics import TINY_SQUARED, param
 
 
 def inverse_square(distance: mi.Float) -> mi.Float:
@@ -67,11 +68,13 @@ class SpotFalloff:
         )
 
     def __call__(self, cos_theta: mi.Float) -> mi.Float:
+        cos_cutoff = param(mi.Float, self.cos_cutoff)
         if not self.smooth:
-            return dr.select(cos_theta > self.cos_cutoff, 1.0, 0.0)
-        ramp = (self.cutoff - dr.acos(dr.clip(cos_theta, -1.0, 1.0))) * (1.0 / (self.cutoff - self.beam))
-        inside = dr.select(cos_theta >= self.cos_beam, 1.0, ramp)
-        return dr.select(cos_theta > self.cos_cutoff, inside, 0.0)
+            return dr.select(cos_theta > cos_cutoff, 1.0, 0.0)
+        cutoff, inv_width = param(mi.Float, self.cutoff), param(mi.Float, 1.0 / (self.cutoff - self.beam))
+        ramp = (cutoff - dr.acos(dr.clip(cos_theta, -1.0, 1.0))) * inv_width
+        inside = dr.select(cos_theta >= param(mi.Float, self.cos_beam), 1.0, ramp)
+        return dr.select(cos_theta > cos_cutoff, inside, 0.0)
 
 
 def smooth_spot_falloff(cos_theta: mi.Float, cutoff_deg: float, beam_deg: float) -> mi.Float:
@@ -106,7 +109,9 @@ class DirectionalLight:
     to_light: tuple[float, float, float]  # L, computed once in float64
 
     def incidence(self, p: mi.Point3f, fallback: mi.Vector3f) -> Incidence:
-        return Incidence(dr.zeros(mi.Vector3f, dr.width(p)) + mi.Vector3f(self.to_light), mi.Float(1.0))
+        return Incidence(
+            dr.zeros(mi.Vector3f, dr.width(p)) + param(mi.Vector3f, self.to_light), mi.Float(1.0)
+        )
 
 
 @dataclass(frozen=True)
@@ -126,11 +131,11 @@ class PointLight:
         float32's range for lights as far as 1e20 (where d^2 itself
         overflows) and a single rsqrt normalizes it.
         """
-        k = self.scale
-        u = (mi.Vector3f(self.position) - p) * k
+        u = (param(mi.Vector3f, self.position) - p) * param(mi.Float, self.scale)
         n2 = dr.squared_norm(u)
         inv = dr.rsqrt(n2)
-        return ToLight(dr.select(n2 > TINY_SQUARED, u * inv, fallback), n2 * inv * (1.0 / k))
+        distance = n2 * inv * param(mi.Float, 1.0 / self.scale)
+        return ToLight(dr.select(n2 > TINY_SQUARED, u * inv, fallback), distance)
 
     def incidence(self, p: mi.Point3f, fallback: mi.Vector3f) -> Incidence:
         to_light, distance = self.towards(p, fallback)
@@ -146,7 +151,7 @@ class SpotLight(PointLight):
 
     def incidence(self, p: mi.Point3f, fallback: mi.Vector3f) -> Incidence:
         to_light, weight = PointLight.incidence(self, p, fallback)
-        cos_theta = dr.dot(-to_light, mi.Vector3f(self.axis))
+        cos_theta = dr.dot(-to_light, param(mi.Vector3f, self.axis))
         return Incidence(to_light, weight * self.falloff(cos_theta))
 
 

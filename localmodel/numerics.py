@@ -63,17 +63,40 @@ def safe_length(v):
 MAX_SQUARING_EXPONENT = 65536
 
 
-def safe_pow(x, s):
+def param(kind, value):
+    """A scene value (a Python number or tuple) as a kernel parameter of type ``kind``.
+
+    Dr.Jit writes a plain number into a kernel's code as a literal, so every new value
+    (a lab slider, a sweep, a fit) compiles a new kernel. An opaque value is passed to
+    the kernel instead: a new value reuses the compiled kernel. What the scene calls
+    for (which terms, lights, models) stays traced; its values are parameters. A value
+    that is a Dr.Jit array already (a fit's differentiable one) is used as it is.
+    """
+    if dr.is_array_v(value):
+        return kind(value)
+    return dr.opaque(kind, value)
+
+
+def safe_pow(x, s, bits: int = 0):
     """x^s for x >= 0, with 0^s := 0 and x^0 := 1 for x > 0 (the limit s -> 0 at fixed x).
 
     An array ``s`` (one shininess per material) is exp2(s * log2(x)), valid
     for any float s >= 0, 1e6 included; x = 1 gives exactly 1 for every s.
+    With ``bits`` > 0, ``s`` holds whole numbers below 2^bits and x^s is repeated
+    squaring on the bits of s (``bits`` squarings, the exponent a kernel parameter;
+    the very multiplies of ``dr.power(x, int(s))``, so the same result to the last bit).
     A Python number ``s`` that is a whole number is traced as repeated
-    squaring instead (~10 operations rather than ~100); for s >= 1 that
+    squaring (~10 operations rather than ~100); for s >= 1 that
     already gives 0^s = 0, so only s = 0 needs the select.
     """
     x = mi.Float(x)
-    if isinstance(s, (int, float)) and float(s).is_integer() and 0 <= s <= MAX_SQUARING_EXPONENT:
+    if bits:
+        n, power, p = mi.UInt32(s), x, mi.Float(1.0)
+        for bit in range(bits):
+            p = dr.select((n & (1 << bit)) != 0, p * power, p)
+            if bit + 1 < bits:
+                power = power * power
+    elif isinstance(s, (int, float)) and float(s).is_integer() and 0 <= s <= MAX_SQUARING_EXPONENT:
         if s >= 1:
             return dr.power(x, int(s))
         p = dr.power(x, 0)

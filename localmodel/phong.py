@@ -23,13 +23,13 @@ import mitsuba as mi
 
 from .illumination import shade
 from .lights import Incidence
-from .numerics import safe_normalize, unit
+from .numerics import param, safe_normalize, unit
 from .shadows import terminator_offset
 
 
 def vertex_vectors(frame, p: mi.Point3f, n: mi.Vector3f) -> tuple[mi.Vector3f, list[Incidence]]:
     """Per-vertex unit V and each light's unit L and weight (for ``interpolate = "all"``)."""
-    view = safe_normalize(mi.Point3f(frame.traced.eye) - p, n)
+    view = safe_normalize(param(mi.Point3f, frame.traced.eye) - p, n)
     incidences = [Incidence(mi.Vector3f(l), mi.Float(weight)) for l, weight in frame.incidences(p, n)]
     return view, incidences
 

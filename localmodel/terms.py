@@ -53,9 +53,10 @@ def phong_cosine(n, l, v):
     return clip_cosine(r_dot_v(n, l, v))
 
 
-def lobe(cosine, shininess):
-    """A lobe: its cosine (R.V or N.H, unclipped) clipped to [0, 1], raised to the shininess."""
-    return safe_pow(clip_cosine(cosine), shininess)
+def lobe(cosine, shininess, bits: int = 0):
+    """A lobe: its cosine (R.V or N.H, unclipped) clipped to [0, 1], raised to the shininess
+    (whole numbers below 2^bits by repeated squaring, ``numerics.safe_pow``)."""
+    return safe_pow(clip_cosine(cosine), shininess, bits)
 
 
 def phong_lobe(n, l, v, shininess):

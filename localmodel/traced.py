@@ -4,10 +4,12 @@ Dr.Jit traces Python: every ``if`` on these fields decides which operations
 enter the kernel. So only what the scene calls for is traced: no specular
 code without a specular material, no Blinn-Phong code without a Blinn-Phong
 material, no ambient without an ambient colour, one pipeline per shading mode
-present, a few whole-number shininesses as constants (repeated squaring),
-a few distinct materials as constants selected per object. The arrays the
+present, repeated squaring when every shininess is a whole number, a few
+distinct materials selected per object rather than gathered. The arrays the
 kernels gather from are elsewhere (``arrays.SceneArrays``); this spec holds
-plain Python values only.
+plain Python values only. Its values (colours, shininesses, positions) enter a
+kernel as parameters (``numerics.param``), never as literals: a new value reuses
+the compiled kernel, only a new structure compiles one.
 """
 
 from __future__ import annotations
@@ -21,10 +23,11 @@ from . import lights as light_models
 from .config import LocalConfig
 from .numerics import MAX_SQUARING_EXPONENT
 
-#: Up to this many distinct materials are selected as constants rather than gathered.
+#: Up to this many distinct materials are selected among rather than gathered.
 MAX_SELECTED_MATERIALS = 4
-#: Up to this many whole-number shininesses are traced as constants.
-MAX_SHININESS_CONSTANTS = 4
+#: The squarings of a whole-number shininess: the fewest of these that cover the scene's
+#: largest (buckets, so that a slider's new value rarely needs another kernel).
+SQUARING_BITS = (8, MAX_SQUARING_EXPONENT.bit_length())
 
 
 @dataclass(frozen=True)
@@ -96,9 +99,9 @@ class Traced:
     models: frozenset  # specular models present: {"phong", "blinn-phong"}
     has_specular: bool
     has_ambient: bool
-    #: the specular materials' shininesses when they are one value or a few whole numbers
-    #: (else ()): traced as constants instead of exp2(s log2 x) per pixel
-    shininess_constants: tuple
+    #: every specular shininess is a whole number below 2^shininess_bits: x^s by repeated
+    #: squaring (``numerics.safe_pow``); 0: exp2(s log2 x) per pixel
+    shininess_bits: int
     shadings: tuple  # shading mode of each object
     #: each distinct material (its albedo row set), in order of first use
     distinct_materials: tuple[MaterialConstants, ...]
@@ -118,7 +121,8 @@ class Traced:
 
     @property
     def materials_as_constants(self) -> bool:
-        """Few distinct materials: select among constants rather than gather per object."""
+        """Few distinct materials: select among their values (kernel parameters) rather than
+        gather per object."""
         return len(self.distinct_materials) <= MAX_SELECTED_MATERIALS
 
     @property
@@ -152,12 +156,13 @@ class Traced:
         return fields
 
 
-def few_constants(values: set, most: int = MAX_SHININESS_CONSTANTS) -> tuple:
-    """``values`` sorted, if one value, or up to ``most`` whole numbers; else ()."""
-    whole = all(float(v).is_integer() and 0 <= v <= MAX_SQUARING_EXPONENT for v in values)
-    if len(values) == 1 or (whole and len(values) <= most):
-        return tuple(sorted(values))
-    return ()
+def squaring_bits(values: set) -> int:
+    """The squarings (``SQUARING_BITS``) that raise to every one of ``values`` if all are whole
+    numbers in 0..MAX_SQUARING_EXPONENT; else (or no values) 0."""
+    if not values or not all(float(v).is_integer() and 0 <= v <= MAX_SQUARING_EXPONENT for v in values):
+        return 0
+    top = int(max(values)).bit_length()
+    return next(bits for bits in SQUARING_BITS if top <= bits)
 
 
 def of(scene, config: LocalConfig) -> Traced:
@@ -191,7 +196,7 @@ def of(scene, config: LocalConfig) -> Traced:
         models=frozenset(m.model for m in mats if m.has_specular),
         has_specular=any(m.has_specular for m in mats),
         has_ambient=scene.has_ambient,
-        shininess_constants=few_constants({m.shininess for m in mats if m.has_specular}),
+        shininess_bits=squaring_bits({m.shininess for m in mats if m.has_specular}),
         shadings=tuple(o.shading or config.shading for o in scene.objects),
         distinct_materials=distinct,
         albedo_keys=albedo_keys,

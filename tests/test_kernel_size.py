@@ -261,3 +261,53 @@ def test_texture_code_only_with_textures(scene_from, tmp_path):
     on_plane = unused.replace('shape = "plane"\nmaterial = "a"', 'shape = "plane"\nmaterial = "t"')
     assert on_plane != unused
     assert pixel_operations(scene_from, "gltf + textured plane", text=on_plane) > gltf
+
+
+# --- values are kernel parameters: a new value reuses the compiled kernels ------------------
+
+
+@pytest.mark.parametrize("preset", ["physical", "classic"])
+def test_a_new_value_reuses_the_compiled_kernels(scene_from, preset):
+    """Shininesses (whole numbers and, once one is fractional, any), Kd, Ks, Ka, the ambient, a
+    light's colour, position and cone and the eye enter the kernels as parameters
+    (``numerics.param``): a render with new values compiles nothing (Dr.Jit's kernel history
+    says every kernel was in its memory cache, not compiled nor read from its disk cache),
+    and its image is what rendering the new scene from the start gives."""
+    from lightcheck import scenes
+    from lightcheck.scenes import stage as stage_module
+    from lightcheck.timing import kernel_history
+
+    text = SCENE.format(ks_a=0.3, ks_b=0.3, model_b="blinn-phong", second=SPOT)
+    base = scenes.with_overrides(scene_from(text), {"local.preset": preset})
+
+    def compiled(changes):
+        scene = scenes.with_overrides(base, changes)
+        stage = stage_module.load(scene)  # a camera change is a new stage (Mitsuba's own parameters)
+        with kernel_history() as kernels:
+            image = localmodel.Renderer(scene, config=localmodel.resolve(scene.local), stage=stage).render()
+        return [k for k in kernels if not k["cache_hit"] or k["cache_disk"]], image
+
+    compiled({})
+    compiled({"materials.a.shininess": 20.5})  # exp2(s log2 x): a kernel of its own, once
+    compiled({"materials.a.ka": [0.3, 0.0, 0.3]})  # Ka apart from Kd: one of its own, once
+    changes = [
+        {"materials.a.shininess": 21.0, "materials.b.shininess": 90.0},
+        {"materials.a.shininess": 33.0},
+        {"materials.a.shininess": 7.25},
+        {"materials.a.shininess": 3.5, "materials.b.shininess": 61.75},
+        {"materials.a.kd": [0.1, 0.7, 0.2], "materials.b.ks": [0.5, 0.1, 0.1]},
+        {"materials.a.ka": [0.2, 0.1, 0.0]},
+        {"ambient.color": [0.1, 0.02, 0.3]},
+        {"lights.0.color": [0.9, 0.1, 0.2], "lights.0.direction": [0.4, -1.0, 0.1]},
+        {"lights.1.position": [-1.0, 2.5, 2.0], "lights.1.cutoff": 25.0, "lights.1.color": [1.0, 4.0, 2.0]},
+        {"camera.eye": [0.5, 2.5, 4.5]},
+    ]
+    for change in changes:
+        misses, image = compiled(change)
+        assert misses == [], (change, [(k["size"], k["operation_count"]) for k in misses])
+        assert image.max() > 0
+    # the same values as literals would have given: a scene that starts at them renders the same
+    last = scenes.with_overrides(base, changes[-1])
+    stage = stage_module.load(last)
+    fresh = localmodel.Renderer(last, config=localmodel.resolve(last.local), stage=stage).render()
+    assert (fresh == image).all()

@@ -204,6 +204,56 @@ def test_two_tabs_keep_their_own_state(browser, lab):
         b.page.close()
 
 
+# -- an asset as the lab's input ---------------------------------------------------------------
+PYRAMID_OBJ = (
+    "mtllib pyramid.mtl\nv -1 0 -1\nv 1 0 -1\nv 1 0 1\nv -1 0 1\nv 0 1.2 0\nusemtl shiny\n"
+    "f 1 2 5\nf 2 3 5\nf 3 4 5\nf 4 1 5\nf 1 3 2\nf 1 4 3\n"
+)
+PYRAMID_MTL = "newmtl shiny\nKd 0.6 0.2 0.1\nKs 0.4 0.4 0.4\nNs 30\n"
+
+
+def pyramid(folder):
+    """An OBJ + MTL asset (one glossy material) in ``folder``."""
+    (folder / "pyramid.mtl").write_text(PYRAMID_MTL)
+    path = folder / "pyramid.obj"
+    path.write_text(PYRAMID_OBJ)
+    return path
+
+
+def test_an_asset_is_the_lab_s_scene(browser, tmp_path):
+    """``lightcheck lab model.obj`` (or .gltf, .glb) as ``compare`` takes it (scenes.importers):
+    its material has its controls, a change re-renders, and "save scene" writes a file that
+    ``lightcheck check`` accepts, the meshes (in lightcheck's cache) copied beside it."""
+    asset = pyramid(tmp_path)
+    kept = tmp_path / "kept"
+    kept.mkdir()
+    scene = scenes.load(asset)
+    (name,) = scene.materials
+    key = f"materials.{name}.shininess"
+    server = Lab(scene, resolution=SIZE, save_to=kept / "pyramid.lab.toml", passes=2).start()
+    tab = Tab(browser, server.url)
+    try:
+        before, gen = tab.src("local"), tab.gen()
+        assert tab.src("reference").startswith("data:image/png;base64,")
+        tab.page.locator(f'[data-key="{key}"]').fill("1")
+        tab.changed(gen)
+        box = tab.page.locator(f'[data-key="materials.{name}.kd"] input[data-index="1"]')
+        box.fill("0.9")  # Kd's green: the coarse pyramid's Gouraud vertices miss the highlight
+        box.dispatch_event("change")
+        tab.changed(gen + 1)
+        assert tab.src("local") != before
+        tab.page.locator('[data-action="save"]').click()
+        tab.page.wait_for_selector("#saved[data-path]")
+        assert tab.problems == []
+    finally:
+        tab.page.close()
+        server.stop()
+    assert main(["check", str(kept / "pyramid.lab.toml")]) == 0
+    saved = scenes.load(kept / "pyramid.lab.toml")
+    assert saved.materials[name].shininess == 1.0 and saved.materials[name].kd[1] == 0.9
+    assert (kept / "pyramid.lab_files").is_dir() and saved.objects[0].file.startswith(str(kept))
+
+
 # -- the guard -----------------------------------------------------------------------------
 def _get(lab, path, headers=None):
     conn = http.client.HTTPConnection("127.0.0.1", lab.port, timeout=30)
@@ -309,6 +359,50 @@ def test_superseded_changes_are_dropped_and_a_closed_tab_leaves_nothing_running(
     assert sum(lab.worker.started.values()) == started  # nothing was started after it left
 
 
+async def _settled(ws, gen=0) -> str | None:
+    """Read ``ws`` until the final figures of generation ``gen``; the last reference image's src
+    (None: none was sent in this generation)."""
+    src = None
+    while True:
+        m = json.loads(await asyncio.wait_for(ws.recv(), 120))
+        if m["type"] == "image" and m["image"] == "reference" and m["gen"] == gen:
+            src = m["src"]
+        if m["type"] == "figures" and m.get("final") and m["gen"] == gen:
+            return src
+
+
+def test_tabs_on_one_state_share_one_reference():
+    """Two tabs on the same scene and physics render its reference once (the worker keeps it by
+    physics key); a tab that comes back to a state finds its reference; a [local] switch
+    renders none."""
+    server = Lab(scenes.load(SCENE), resolution=SIZE, passes=3).start()
+    started = server.worker.started
+
+    async def tabs():
+        async with _ws(server) as a, _ws(server) as b:  # both at once
+            first = await asyncio.gather(_settled(a), _settled(b))
+            once = (started["reference_setup"], started["render"])
+            await a.send(json.dumps({"op": "set", "changes": {SHININESS: 20.0}}))
+            await _settled(a, 1)
+            await a.send(json.dumps({"op": "set", "changes": {SHININESS: 8.0}}))  # back again
+            back = await _settled(a, 2)
+            await b.send(json.dumps({"op": "set", "changes": {"local.shading": "flat"}}))
+            switched = await _settled(b, 1)
+            async with _ws(server) as c:  # a third tab, later
+                third = await _settled(c)
+            return first, once, back, switched, third
+
+    try:
+        first, once, back, switched, third = _run(tabs())
+    finally:
+        server.stop()
+    assert once == (1, 3)  # one set-up, 3 passes, for both tabs
+    assert first[0] is not None and first[0] == first[1] == back == third  # the very same image
+    assert switched is None  # a [local] switch: the reference already shown stands
+    assert (started["reference_setup"], started["render"]) == (2, 6)  # shininess 20's, once
+    assert started["local"] == 6
+
+
 def test_glsl_image_beside_the_others(tmp_path):
     server = Lab(scenes.load(SCENE), resolution=SIZE, glsl=True, passes=1).start()
 
@@ -326,14 +420,15 @@ def test_glsl_image_beside_the_others(tmp_path):
 
 
 # -- the command ---------------------------------------------------------------------------
-def test_command_prints_its_address_first_and_ctrl_c_exits_130(tmp_path):
+@pytest.mark.parametrize("source", ["scene", "asset"])
+def test_command_prints_its_address_first_and_ctrl_c_exits_130(tmp_path, source):
     proc = subprocess.Popen(
         [
             sys.executable,
             "-m",
             "lightcheck",
             "lab",
-            str(SCENE),
+            str(SCENE if source == "scene" else pyramid(tmp_path)),
             "--port",
             "0",
             "--no-browser",
@@ -360,6 +455,8 @@ def test_command_prints_its_address_first_and_ctrl_c_exits_130(tmp_path):
             os.kill(proc.pid, signal.SIGKILL)
     assert proc.returncode == 130, err
     assert "Traceback" not in err and "lightcheck: interrupted" in err
+    if source == "asset":  # the importer's one line, as for compare
+        assert "pyramid.obj: imported with" in err
 
 
 def test_command_refuses_a_bad_scene_in_one_line(tmp_path, capsys):

@@ -235,5 +235,5 @@ def test_shininess_code_paths(scene, shininess):
     keep = ~(discontinuous(changed, PHYSICAL, diag) & hits.valid)
     got = rec.image.reshape(-1, 3).astype(np.float64)
     err = np.abs(got - expected)[keep] / np.maximum(1.0, np.abs(expected[keep]))
-    print(shininess, renderer.frame.traced.shininess_constants, "max rel err", err.max())
+    print(shininess, renderer.frame.traced.shininess_bits, "max rel err", err.max())
     assert err.max() <= 1e-5

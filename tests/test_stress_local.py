@@ -524,7 +524,7 @@ def _stub_frame(models=frozenset({"phong"}), specular="normalized", shininess=2.
         models=frozenset(models),
         has_specular=True,
         has_ambient=True,
-        shininess_constants=(shininess,),
+        shininess_bits=0,
         shadings=("phong",),
         distinct_materials=(),
         albedo_keys=(),

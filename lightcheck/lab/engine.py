@@ -15,16 +15,21 @@ is rendered again only when the physics changed (:func:`physics_key`: every key
 but ``[local]``, the texts and ``[expect]``); a Monte Carlo reference is
 refined pass by pass (independent seeds), each pass shown as it arrives (its
 noise and the figures against it after 1, 2, 4, 8, ... passes), until
-:data:`REFERENCE_PASSES`.
+:data:`REFERENCE_PASSES`. A reference belongs to its physics key, not to a tab:
+the worker keeps the last few (:meth:`Worker.reference`), so two tabs on the same
+physics share one, each pass rendered once, and a tab that comes back to a state
+finds its reference as far as it got.
 """
 
 from __future__ import annotations
 
 import asyncio
+import copy
 import json
 from collections import Counter
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
+from pathlib import Path
 
 import numpy as np
 
@@ -68,11 +73,14 @@ class Worker:
     """
 
     CACHE = 4
+    #: references kept, by physics key (the newest used)
+    REFERENCES = 8
 
     def __init__(self):
         self.render_pool = ThreadPoolExecutor(1, thread_name_prefix="lightcheck-lab-render")
         self.figure_pool = ThreadPoolExecutor(1, thread_name_prefix="lightcheck-lab-figures")
         self._stages: dict[str, tuple] = {}
+        self._references: dict[tuple, ReferenceState] = {}  # on the event loop alone
         self.started = Counter()  # renders begun, by what they render (tests read it)
         self.running = 0  # renders on the thread now
 
@@ -89,6 +97,15 @@ class Worker:
 
     async def figures(self, fn, *args):
         return await asyncio.get_running_loop().run_in_executor(self.figure_pool, fn, *args)
+
+    def reference(self, key: str, passes: int) -> ReferenceState:
+        """The reference of physics ``key`` (refined to ``passes``), one for every tab on it:
+        kept for the :data:`REFERENCES` newest keys used."""
+        state = self._references.pop((key, passes), None) or ReferenceState(key, limit=passes)
+        self._references[(key, passes)] = state
+        while len(self._references) > self.REFERENCES:
+            self._references.pop(next(iter(self._references)))
+        return state
 
     def close(self) -> None:
         self.render_pool.shutdown(wait=True, cancel_futures=True)
@@ -122,7 +139,7 @@ class Worker:
 
 @dataclass
 class ReferenceState:
-    """The reference of one physics key, refined pass by pass."""
+    """The reference of one physics key, refined pass by pass; shared by the tabs on that key."""
 
     key: str
     renderer: object = None
@@ -130,6 +147,22 @@ class ReferenceState:
     limit: int = REFERENCE_PASSES
     sums: list = field(default_factory=lambda: [None, None])  # even and odd passes
     passes: int = 0
+    #: one pass at a time for every tab on this reference (and its set-up once)
+    lock: asyncio.Lock = field(default_factory=asyncio.Lock)
+
+    async def refine(self, worker: Worker, scene, wanted=lambda: True) -> None:
+        """Render the next pass on the render thread (the renderer set up first, once). A tab
+        that finds another's pass in flight waits for it and then renders the one after,
+        so no pass is rendered twice; a pass is kept even if the tab that asked for it has
+        moved on meanwhile (it belongs to the key). Nothing is started once ``wanted()`` is
+        false (the tab that waited has moved on)."""
+        async with self.lock:
+            if not wanted():
+                return
+            if self.renderer is None:
+                self.renderer, self.monte_carlo = await worker.render(worker.reference_setup, scene)
+            if not self.done and wanted():
+                self.add(await worker.render(self.renderer.render, self.passes))  # seed: the pass
 
     @property
     def done(self) -> bool:
@@ -154,6 +187,45 @@ class ReferenceState:
         odd = self.sums[1] / half
         even = self.sums[0] / (self.passes - half)
         return 1.0 - reference.converge.covered_ssim(even, odd, mask)
+
+
+#: "save scene" copies the files a scene names from outside the saved file's folder (an asset's
+#: meshes in lightcheck's cache, a library scene's meshes) into the folder STEM + this beside it.
+FILES_SUFFIX = "_files"
+
+
+def portable(data: dict, save_to: Path) -> tuple[dict, dict[Path, Path]]:
+    """``data`` (a loaded scene's ``model_dump``: its paths absolute) with every file it names (mesh
+    files, base-colour textures, GLSL shaders) relative to ``save_to``'s folder, as a scene file
+    must name them; a file outside that folder goes to ``STEM_files/`` beside ``save_to``.
+    Returns the new data and {file: its copy} (names made unique)."""
+    folder = save_to.parent
+    copies: dict[Path, Path] = {}
+
+    def relative(given: str) -> str:
+        path = Path(given)
+        if not path.is_relative_to(folder):
+            if path not in copies:
+                taken = {c.name for c in copies.values()}
+                name = path.name
+                for n in range(1, len(copies) + 2):
+                    if name not in taken:
+                        break
+                    name = f"{n}_{path.name}"
+                copies[path] = folder / f"{save_to.stem}{FILES_SUFFIX}" / name
+            path = copies[path]
+        return path.relative_to(folder).as_posix()
+
+    data = copy.deepcopy(data)
+    for obj in data["objects"]:
+        if obj.get("file"):
+            obj["file"] = relative(obj["file"])
+    for material in data["materials"].values():
+        if material.get("base_color_texture"):
+            material["base_color_texture"] = relative(material["base_color_texture"])
+    if data.get("glsl"):
+        data["glsl"] = {k: relative(v) if k in ("vertex", "fragment") else v for k, v in data["glsl"].items()}
+    return data, copies
 
 
 png_data_url = colormaps.png_data_url  # one definition, beside the colour maps
@@ -306,11 +378,19 @@ class Page:
     async def save(self) -> None:
         if self.save_to is None:
             return await self.error("save: this lab was started without a file to save to")
+        import tomli_w
+
         from .. import storage
 
-        text = self.toml()
-        scenes.loads(text, name=str(self.save_to))  # what is written loads back
+        scenes.loads(self.toml(), name=str(self.save_to))  # the state loads (its paths absolute)
+        data, copies = portable(self.scene.model_dump(exclude_none=True, mode="json"), self.save_to)
+        text = tomli_w.dumps(data)
         try:
+            for source, target in copies.items():  # the files first: the scene never names a missing one
+                target.parent.mkdir(parents=True, exist_ok=True)
+                storage.write_bytes(target, source.read_bytes())
+            where = self.save_to.parent
+            scenes.loads(text, name=str(self.save_to), base_dir=where, roots=scenes.roots_of(self.save_to))
             storage.write_text(self.save_to, text)
         except OSError as exc:
             return await self.error(f"save: {self.save_to}: {exc.strerror or exc}")
@@ -362,38 +442,49 @@ class Page:
             self._check(gen)
             await self._show("glsl", image, gen)
         key = physics_key(view)
-        if self.ref is None or self.ref.key != key:  # the physics changed: a new reference
+        if self.ref is None or self.ref.key != key:  # the physics changed: its reference
             if self.ref is not None:
-                await asyncio.sleep(REFERENCE_DELAY)  # a drag goes on: wait for where it stops
-                self._check(gen)
-            renderer, mc = await self.worker.render(self.worker.reference_setup, view)
-            self._check(gen)
-            self.ref = ReferenceState(key, renderer, mc, self.passes)
+                await self._pause()  # a drag goes on: wait for where it stops
+            self.ref = self.worker.reference(key, self.passes)
+            if self.ref.passes:  # rendered (some passes of it) already, by another tab or this one
+                await self._show_reference(self.ref, local, gen, measured=True)
         elif not self.ref.done and self.ref.passes:  # a [local] switch mid-refinement
             await self._figures(local, gen)
         ref = self.ref
         while not ref.done:
-            image = await self.worker.render(ref.renderer.render, ref.passes)  # seed: the pass
+            await ref.refine(self.worker, view, lambda: gen == self.gen)
             self._check(gen)
-            ref.add(image)
-            await self._show("reference", ref.image(), gen)
             measured = ref.done or ref.passes & (ref.passes - 1) == 0  # figures at 1, 2, 4, 8 ... passes
-            noise = await self.worker.figures(ref.noise, self.mask) if measured else None
-            self._check(gen)
-            await self.send(
-                {
-                    "type": "reference",
-                    "passes": ref.passes,
-                    "monte_carlo": ref.monte_carlo,
-                    "spp": ref.passes * ref.renderer.spp,
-                    "noise": noise,
-                    "done": ref.done,
-                    "gen": gen,
-                }
-            )
-            if measured and not ref.done:
-                await self._figures(local, gen)
+            await self._show_reference(ref, local, gen, measured)
         await self._figures(local, gen, hdr=True)
+
+    async def _pause(self) -> None:
+        """Wait :data:`REFERENCE_DELAY`; a newer change ends the wait at once (Superseded)."""
+        try:
+            await asyncio.wait_for(self._wake.wait(), REFERENCE_DELAY)
+        except asyncio.TimeoutError:
+            return
+        raise Superseded
+
+    async def _show_reference(self, ref: ReferenceState, local, gen: int, measured: bool) -> None:
+        """The reference as far as it got, its noise (when ``measured``) and, while it is
+        still refining, the figures against it."""
+        await self._show("reference", ref.image(), gen)
+        noise = await self.worker.figures(ref.noise, self.mask) if measured else None
+        self._check(gen)
+        await self.send(
+            {
+                "type": "reference",
+                "passes": ref.passes,
+                "monte_carlo": ref.monte_carlo,
+                "spp": ref.passes * ref.renderer.spp,
+                "noise": noise,
+                "done": ref.done,
+                "gen": gen,
+            }
+        )
+        if measured and not ref.done:
+            await self._figures(local, gen)
 
     async def _figures(self, local, gen: int, hdr: bool = False) -> None:
         """The figures of ``local`` against the current reference (HDR-FLIP, which costs more
