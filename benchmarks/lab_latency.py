@@ -14,9 +14,10 @@ websocket both ways. Three kinds of change, each ``--repeats`` times:
   the renderer has already compiled, each change sent as soon as the previous one's
   image came back (a drag): the reference waits for the drag to stop
   (``engine.REFERENCE_DELAY``), so this is the local path alone;
-- ``shininess, new values``: the same with a value never rendered before each time
-  (Dr.Jit may compile a kernel for it: a few whole-number shininesses are traced as constants),
-  interleaved with the seen values;
+- ``shininess, new values``: the same with a whole number never rendered before each time
+  (what the slider sends, its step is 1), interleaved with the seen values: the shininess is
+  a kernel parameter (``localmodel.numerics.param``), so no kernel is compiled for it;
+- ``shininess, new fractions``: likewise with a fractional value never rendered before;
 - ``shininess, after a pause``: a change 0.3 s after the previous one, when the
   reference of the previous state is being rendered: the local image waits for the
   reference pass already on the render thread.
@@ -74,12 +75,11 @@ async def measure(lab, repeats: int) -> dict:
         seen = (8.0, 12.0)
         for v in seen:
             await change("materials.phong8.shininess", v, False)
-        rows["shininess, seen values"], rows["shininess, new values"] = [], []
-        for i in range(repeats):  # interleaved, so the machine's drift falls on both alike
-            for name, value in (("seen", seen[i % 2]), ("new", 20.0 + 0.37 * i)):
-                rows[f"shininess, {name} values"].append(
-                    await change("materials.phong8.shininess", value, False)
-                )
+        names = ("shininess, seen values", "shininess, new values", "shininess, new fractions")
+        rows.update({name: [] for name in names})
+        for i in range(repeats):  # interleaved, so the machine's drift falls on all alike
+            for name, value in zip(names, (seen[i % 2], 20.0 + i, 20.37 + i)):
+                rows[name].append(await change("materials.phong8.shininess", value, False))
         paused = []
         for i in range(repeats):
             await asyncio.sleep(0.3)  # the reference of the previous state has started

@@ -470,7 +470,7 @@ class Page:
         """The reference as far as it got, its noise (when ``measured``) and, while it is
         still refining, the figures against it."""
         await self._show("reference", ref.image(), gen)
-        noise = await self.worker.figures(ref.noise, self.mask) if measured else None
+        noise = await self._figure(ref.noise, self.mask) if measured else None
         self._check(gen)
         await self.send(
             {
@@ -486,11 +486,26 @@ class Page:
         if measured and not ref.done:
             await self._figures(local, gen)
 
+    async def _figure(self, fn, *args):
+        """``fn(*args)`` on the figure thread; a newer change stops the wait at once (Superseded:
+        its local image need not wait for HDR-FLIP), the result is then dropped."""
+        job = asyncio.ensure_future(self.worker.figures(fn, *args))
+        woken = asyncio.ensure_future(self._wake.wait())
+        try:
+            await asyncio.wait({job, woken}, return_when=asyncio.FIRST_COMPLETED)
+        finally:
+            woken.cancel()
+            if not job.done():  # dropped: its end (or error) is read by nobody
+                job.add_done_callback(lambda j: j.cancelled() or j.exception())
+        if not job.done():
+            raise Superseded
+        return job.result()
+
     async def _figures(self, local, gen: int, hdr: bool = False) -> None:
         """The figures of ``local`` against the current reference (HDR-FLIP, which costs more
         than the rest together, once the reference is done)."""
         for with_hdr in (False, True) if hdr else (False,):
-            out = await self.worker.figures(
+            out = await self._figure(
                 _figures, local, self.ref.image(), self.mask, self.scene.expected, with_hdr
             )
             self._check(gen)
