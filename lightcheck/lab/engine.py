@@ -37,7 +37,8 @@ from lightcheck import glsl, localmodel, reference, scenes
 from lightcheck.reference.plan import plan as reference_plan
 from lightcheck.scenes import stage as stage_module
 
-from .. import colormaps, metrics, result
+from ..figures import colormaps, metrics
+from ..store import result
 from . import controls
 
 #: The frame the lab renders (the scene file's own resolution is kept for "save scene").
@@ -258,7 +259,7 @@ def _figures(local, ref, mask, expect, hdr: bool) -> dict:
 
 
 def _ladder_lines(scene, ref) -> list[str]:
-    from .. import ablate
+    from ..runs import ablate
 
     return ablate.table_lines(ablate.ladder(scene, ref, repeats=1, hdr_flip=False, leftover=False))
 
@@ -380,7 +381,7 @@ class Page:
             return await self.error("save: this lab was started without a file to save to")
         import tomli_w
 
-        from .. import storage
+        from ..store import storage
 
         scenes.loads(self.toml(), name=str(self.save_to))  # the state loads (its paths absolute)
         data, copies = portable(self.scene.model_dump(exclude_none=True, mode="json"), self.save_to)
