@@ -274,8 +274,8 @@ def test_a_new_value_reuses_the_compiled_kernels(scene_from, preset):
     says every kernel was in its memory cache, not compiled nor read from its disk cache),
     and its image is what rendering the new scene from the start gives."""
     from lightcheck import scenes
+    from lightcheck.figures.timing import kernel_history
     from lightcheck.scenes import stage as stage_module
-    from lightcheck.timing import kernel_history
 
     text = SCENE.format(ks_a=0.3, ks_b=0.3, model_b="blinn-phong", second=SPOT)
     base = scenes.with_overrides(scene_from(text), {"local.preset": preset})
