@@ -7,9 +7,12 @@ Each run is a subprocess ``lightcheck report --quiet``; its wall time, its CPU t
 (user + sys of the child, ``resource.getrusage(RUSAGE_CHILDREN)``) and the load
 average before and after are printed with the per-phase totals that report.json
 records (``timing.this_run.phases_ms``: compare, ablation, sweep, images, the
-measurement cache (card_store: scenes stored, card_cache: scenes taken from it), html).
-On a shared machine the wall time depends on the load; the CPU time much less.
-Dr.Jit's kernel cache (``~/.drjit``) is left as it is.
+measurement cache (card_store: scenes stored, card_cache: scenes taken from it), html),
+each as wall and CPU seconds (``<phase>_ms_cpu``: the report process's CPU time in the
+phase, Dr.Jit's threads included), then each scene's CPU seconds by phase, the costliest
+first. On a shared machine the wall time depends on the load; the CPU time much less.
+Dr.Jit's kernel cache (``~/.drjit``) is left as it is. ``--cold-only``: no warm run;
+``--keep DIR``: keep the cold run's report folder (and cache) in DIR.
 """
 
 from __future__ import annotations
@@ -24,7 +27,18 @@ import tempfile
 import time
 from pathlib import Path
 
-PHASES = ("compare_ms", "ablation_ms", "sweep_ms", "images_ms", "card_store_ms", "card_cache_ms", "html_ms")
+PHASES = (
+    "compare_ms",
+    "glsl_ms",
+    "ablation_ms",
+    "fit_ms",
+    "sweep_ms",
+    "images_ms",
+    "card_store_ms",
+    "card_cache_ms",
+    "html_ms",
+)
+SCENE_PHASES = ("compare_ms", "glsl_ms", "ablation_ms", "fit_ms", "sweep_ms", "images_ms")
 
 
 def run_once(args: list[str], cache: Path, out: Path) -> dict:
@@ -51,7 +65,12 @@ def run_once(args: list[str], cache: Path, out: Path) -> dict:
         "load": (load_before, os.getloadavg()[0]),
         "cache": run["cache"],
         "phases_s": {k: run["phases_ms"].get(k, 0.0) / 1e3 for k in PHASES},
+        "phases_cpu_s": {k: run["phases_ms"].get(k + "_cpu", 0.0) / 1e3 for k in PHASES},
         "scenes": run["scenes"],
+        "per_scene_cpu_s": {
+            e["id"]: {k: e["timing_ms"].get(k + "_cpu", 0.0) / 1e3 for k in (*SCENE_PHASES, "total_ms")}
+            for e in report["scenes"]
+        },
     }
 
 
@@ -60,11 +79,16 @@ def main() -> None:
     parser.add_argument("scenes", nargs="*")
     parser.add_argument("--resolution")
     parser.add_argument("--json", action="store_true")
+    parser.add_argument("--cold-only", action="store_true")
+    parser.add_argument("--keep")
     ns = parser.parse_args()
     args = list(ns.scenes) + (["--resolution", ns.resolution] if ns.resolution else [])
     with tempfile.TemporaryDirectory(prefix="lightcheck-profile-") as tmp:
-        cache, out = Path(tmp) / "cache", Path(tmp) / "report"
-        runs = {"cold": run_once(args, cache, out), "warm": run_once(args, cache, out)}
+        base = Path(ns.keep) if ns.keep else Path(tmp)
+        cache, out = base / "cache", base / "report"
+        runs = {"cold": run_once(args, cache, out)}
+        if not ns.cold_only:
+            runs["warm"] = run_once(args, cache, out)
     if ns.json:
         print(json.dumps(runs, indent=1))
         return
@@ -78,6 +102,14 @@ def main() -> None:
             f"{r['load'][0]:5.1f}-{r['load'][1]:<5.1f}  "
             + " ".join(f"{r['phases_s'][p]:9.1f}" for p in PHASES)
         )
+        print(
+            f"{'  CPU':6s} {'':8s} {'':11s} {'':11s}  "
+            + " ".join(f"{r['phases_cpu_s'][p]:9.1f}" for p in PHASES)
+        )
+    cold = runs["cold"]["per_scene_cpu_s"]
+    print("\ncold, CPU s per scene: " + " ".join(f"{p.removesuffix('_ms'):>8s}" for p in SCENE_PHASES))
+    for sid, t in sorted(cold.items(), key=lambda kv: -kv[1]["total_ms"]):
+        print(f"  {sid:26s} {t['total_ms']:7.1f} " + " ".join(f"{t[p]:8.1f}" for p in SCENE_PHASES))
 
 
 if __name__ == "__main__":

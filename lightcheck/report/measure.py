@@ -21,12 +21,14 @@ from ..result import Comparison
 
 @contextmanager
 def clock(store: dict, key: str):
-    """Time the block into ``store[key]`` (milliseconds)."""
-    start = time.perf_counter()
+    """Time the block into ``store[key]`` (wall milliseconds) and ``store[key + "_cpu"]`` (the
+    process's CPU milliseconds, all threads: Dr.Jit's workers too; ``time.process_time``)."""
+    start, cpu = time.perf_counter(), time.process_time()
     try:
         yield
     finally:
         store[key] = (time.perf_counter() - start) * 1e3
+        store[key + "_cpu"] = (time.process_time() - cpu) * 1e3
 
 
 @dataclass(frozen=True)

@@ -12,7 +12,7 @@ from lightcheck.reference import cache as reference_cache
 from .. import ablate, storage
 from ..progress import bar as progress_bar
 from . import cards_cache
-from .measure import measure_scene
+from .measure import clock, measure_scene
 from .scene_card import display_path, present
 
 
@@ -64,12 +64,14 @@ def _measure_one(
             path, scene, repeats=repeats, use_cache=use_cache, steps=steps, glsl=with_glsl, fits=fits
         )
         steps.set_postfix_str("images")
-        card, entry, images_ms = present(measured, folder, card_id)
+        images: dict[str, float] = {}
+        with clock(images, "images_ms"):
+            card, entry, _ = present(measured, folder, card_id)
         steps.update(1)
     finally:
         steps.close()
     entry["local_renders"] = measured.renders  # moved into timing_ms by the caller
-    return card, entry, dict(measured.times, images_ms=images_ms)
+    return card, entry, dict(measured.times, **images)
 
 
 def _from_cache(cached: cards_cache.Cached, path: Path, k: str) -> tuple[dict, dict]:
@@ -135,7 +137,7 @@ def measure_all(
     with bar(total=len(loaded), desc="report", unit="scene") as outer:
         for (path, scene), card_id, with_glsl in zip(loaded, ids, wants_glsl):
             outer.set_postfix_str(path.name)
-            start = time.perf_counter()
+            start, cpu = time.perf_counter(), time.process_time()
             options = cards_cache.Options(
                 variant, repeats, tuple(resolution) if resolution else None, with_glsl, fits
             )
@@ -161,7 +163,10 @@ def measure_all(
                 entry["measured"] = {**cards_cache.measured_now(), "from_cache": False}
                 card["measured"] = _measured_line(entry["measured"])
             entry["timing_ms"] = dict(
-                times, total_ms=(time.perf_counter() - start) * 1e3, local_renders=renders
+                times,
+                total_ms=(time.perf_counter() - start) * 1e3,
+                total_ms_cpu=(time.process_time() - cpu) * 1e3,
+                local_renders=renders,
             )
             if (
                 cached is None
