@@ -47,15 +47,21 @@ def against(
     scene_path=None,
     hdr_flip: bool = True,
     mask=None,
+    renders: LocalRenders | None = None,
 ) -> Comparison:
     """``image`` (rendered as ``info`` says) measured against the reference ``ref``.
 
     Every figure is taken over the covered pixels (``mask``, default
     :func:`lightcheck.scenes.stage.covered_mask`) and over the full frame; the
-    scene's ``[expect]`` thresholds read the covered figures.
+    scene's ``[expect]`` thresholds read the covered figures. ``renders``: the scene's
+    shared :class:`LocalRenders`, whose figures of an equal image are taken (computed once).
     """
     mask = stage_module.covered_mask(scene) if mask is None else mask
-    m = metrics.compare(image, ref, hdr_flip=hdr_flip, mask=mask)
+    m = (
+        renders.figures(image, ref, mask, hdr_flip)
+        if renders is not None
+        else metrics.compare(image, ref, hdr_flip=hdr_flip, mask=mask)
+    )
     return Comparison(
         name=name or scene.title,
         scene=scene,
@@ -102,7 +108,16 @@ def compare(
     )
     step("metrics")
     return against(
-        scene, image, info, ref, meta, name=name, scene_path=scene_path, hdr_flip=hdr_flip, mask=mask
+        scene,
+        image,
+        info,
+        ref,
+        meta,
+        name=name,
+        scene_path=scene_path,
+        hdr_flip=hdr_flip,
+        mask=mask,
+        renders=renders,
     )
 
 

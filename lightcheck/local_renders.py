@@ -87,22 +87,29 @@ class LocalRenders:
         the full frame), computed once per distinct image content (a request without HDR-FLIP
         gets the figures with it where those were computed: the other figures are the same)."""
         image, timing = self.render(scene, config)
+        return image, timing, self.figures(image, ref, self.covered(scene), hdr_flip)
+
+    def figures(self, image, ref, mask, hdr_flip: bool = False) -> metrics.Metrics:
+        """:func:`metrics.compare` of ``image`` against ``ref`` over ``mask``, once per (image
+        content, reference, mask, HDR-FLIP or not): the comparison and the ladder's rung of the
+        same config (or a rung whose image equals another's) share one computation."""
         # figures belong to the image's content: a rung whose image equals another's (a switch
         # that changes nothing here) gets that image's figures, computed once
+        image = np.asarray(image)
         digest = hashlib.blake2b(np.ascontiguousarray(image).tobytes(), digest_size=16).digest()
-        key = (digest, image.shape, id(ref), hdr_flip)
-        with_hdr = key[:3] + (True,)
+        where = hashlib.blake2b(np.ascontiguousarray(mask).tobytes(), digest_size=16).digest()
+        key = (digest, image.shape, id(ref), where, hdr_flip)
+        with_hdr = key[:4] + (True,)
         if not hdr_flip and with_hdr in self._figures:  # the figures with HDR-FLIP hold these
             self.figures_reused += 1
-            return image, timing, self._figures[with_hdr][1]
+            return self._figures[with_hdr][1]
         if key in self._figures:
             self.figures_reused += 1
         else:
             self._figures[key] = (
                 ref,
-                metrics.compare(image, ref, hdr_flip=hdr_flip, mask=self.covered(scene)),
+                metrics.compare(image, ref, hdr_flip=hdr_flip, mask=mask),
             )  # ref kept: id stays unique
-        return image, timing, self._figures[key][1]
-
+        return self._figures[key][1]
 
 __all__ = ["LocalRenders", "Timing", "scene_key"]

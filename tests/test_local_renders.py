@@ -49,3 +49,28 @@ def test_equal_renders_and_equal_images_are_measured_once():
     c = renders.measure(scene, replace(physical, shading="gouraud"), ref, hdr_flip=True)
     assert c[2] is not a[2] and c[2].headline.ssim != a[2].headline.ssim
     assert renders.figures_reused == 2
+
+
+def test_the_comparison_and_the_rung_of_its_config_share_one_figure_computation(tmp_path, monkeypatch):
+    """compare() with the scene's LocalRenders: the ladder's rung of the scene's own config
+    takes the comparison's figures (the same Metrics object), and they equal a fresh
+    metrics.compare of the same pair (HDR-FLIP, the costliest figure, computed once)."""
+    from lightcheck import metrics
+    from lightcheck.compare import compare
+    from lightcheck.scenes import stage
+
+    monkeypatch.setenv("LIGHTCHECK_CACHE", str(tmp_path))
+    scene = scenes.loads(MATTE, "matte.toml")
+    renders = LocalRenders(repeats=1)
+    c = compare(scene, repeats=1, renders=renders)
+    calls = []
+    real = metrics.compare
+    monkeypatch.setattr(metrics, "compare", lambda *a, **k: calls.append(k) or real(*a, **k))
+    config = localmodel.resolve(scene.local)
+    _, _, m = renders.measure(scene, config, c.reference, hdr_flip=True)
+    assert calls == [] and m is c.metrics
+    fresh = real(c.local, c.reference, hdr_flip=True, mask=stage.covered_mask(scene))
+    assert fresh.headline.as_dict() == m.headline.as_dict() and fresh.full.as_dict() == m.full.as_dict()
+    # another reference is another figure
+    _, _, other = renders.measure(scene, config, c.reference * 1.01, hdr_flip=True)
+    assert len(calls) == 1 and other.headline.hdr_flip != m.headline.hdr_flip

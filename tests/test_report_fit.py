@@ -79,3 +79,24 @@ def test_no_fit_leaves_the_fitted_column_out(reports):
     page, report = reports["nofit"]
     assert report["scenes"][0]["fits"] == []
     assert "SSIM fitted" not in page and ">structural</th>" not in page
+
+
+@pytest.mark.parametrize("name", ["spot_pawns.toml", "copper_plastic.toml", "several_lights.toml"])
+def test_the_rungs_to_fit_read_from_the_ladder_are_the_fits_own(name):
+    """report.measure.rungs_to_fit reads the fit's rung names from the measured ladder (no
+    render of its own): they are lightcheck.fit.rung_names' (every rung costing enough)."""
+    from pathlib import Path
+
+    import numpy as np
+
+    from lightcheck import ablate, fit, scenes
+    from lightcheck.report import measure
+
+    path = Path(__file__).resolve().parents[1] / "scenes" / name
+    scene = scenes.with_overrides(scenes.load(path), {"camera.resolution": [48, 32]}, name=name)
+    ref = np.full((32, 48, 3), 0.2, dtype=np.float32)
+    lad = ablate.ladder(scene, ref, repeats=1, hdr_flip=False, mistakes=False, leftover=False).as_dict()
+    every = dict(lad, rungs=[dict(r, flip_cost=1.0) for r in lad["rungs"]])  # all costly
+    assert measure.rungs_to_fit(every) == fit.rung_names(scene)
+    nothing = dict(lad, rungs=[dict(r, flip_cost=0.0, ssim_cost=0.0) for r in lad["rungs"]])
+    assert measure.rungs_to_fit(nothing) == ["classic"]

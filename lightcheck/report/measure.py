@@ -73,15 +73,22 @@ FIT_BUDGET_S = 3.0
 FIT_MIN_COST = 0.02
 
 
-def rungs_to_fit(scene, ladder: dict) -> list[str]:
-    """The rungs of the fit's ladder (:func:`lightcheck.fit.rung_names`) the report fits: the
-    ablation ladder's rungs of that name costing at least :data:`FIT_MIN_COST`, and classic."""
+def rungs_to_fit(ladder: dict) -> list[str]:
+    """The rungs of the fit's ladder the report fits: the ablation ladder's rungs of that name
+    costing at least :data:`FIT_MIN_COST`, and classic.
+
+    The fit's ladder (:func:`lightcheck.fit.rung_names`) is the physical rung, the
+    approximations that can matter alone (the ablation ladder's ``switch`` rungs: the same
+    switches, relevance and context) and classic, so it is read from the measured ladder
+    instead of rendering the physical rung again (``tests/test_report_fit.py`` checks both
+    give the same names)."""
     costly = {
         r["name"]
         for r in ladder["rungs"]
         if max(r.get("flip_cost") or 0.0, r.get("ssim_cost") or 0.0) >= FIT_MIN_COST
     }
-    return [n for n in fit.rung_names(scene) if n == "classic" or n in costly]
+    names = ["physical", *(r["name"] for r in ladder["rungs"] if r.get("kind") == "switch"), "classic"]
+    return [n for n in names if n == "classic" or n in costly]
 
 
 #: The fit runs at most this wide: the card's resolution divided by the smallest whole factor
@@ -104,7 +111,7 @@ def fit_ladder(scene, comparison: Comparison, ladder: dict, use_cache: bool) -> 
     code) where the reference has a cache key. Each dict has the ``resolution`` it was fitted at."""
     from lightcheck import scenes
 
-    names = rungs_to_fit(scene, ladder)
+    names = rungs_to_fit(ladder)
     if not names:
         return []
     width, height = scene.camera.resolution
