@@ -112,4 +112,5 @@ class LocalRenders:
             )  # ref kept: id stays unique
         return self._figures[key][1]
 
+
 __all__ = ["LocalRenders", "Timing", "scene_key"]
