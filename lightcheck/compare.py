@@ -58,7 +58,7 @@ def against(
     """
     mask = stage_module.covered_mask(scene) if mask is None else mask
     m = (
-        renders.figures(image, ref, mask, hdr_flip)
+        renders.figures(image, ref, mask, hdr_flip, lend=False)
         if renders is not None
         else metrics.compare(image, ref, hdr_flip=hdr_flip, mask=mask)
     )

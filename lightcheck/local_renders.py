@@ -47,6 +47,7 @@ class LocalRenders:
         self._mask = None
         self._images: dict = {}
         self._figures: dict = {}
+        self._lent: set = set()  # figures a request without HDR-FLIP may take
         self.rendered = 0  # distinct renders made
         self.reused = 0  # requests answered from an earlier render
         self.figures_reused = 0  # figure requests answered for an equal image
@@ -89,10 +90,15 @@ class LocalRenders:
         image, timing = self.render(scene, config)
         return image, timing, self.figures(image, ref, self.covered(scene), hdr_flip)
 
-    def figures(self, image, ref, mask, hdr_flip: bool = False) -> metrics.Metrics:
+    def figures(self, image, ref, mask, hdr_flip: bool = False, lend: bool = True) -> metrics.Metrics:
         """:func:`metrics.compare` of ``image`` against ``ref`` over ``mask``, once per (image
         content, reference, mask, HDR-FLIP or not): the comparison and the ladder's rung of the
-        same config (or a rung whose image equals another's) share one computation."""
+        same config (or a rung whose image equals another's) share one computation.
+
+        A request without HDR-FLIP takes figures computed with it, but not those of a caller
+        that passed ``lend=False`` (the comparison: a mistakes' rung whose image is the
+        comparison's keeps no HDR-FLIP, as when the comparison computed its own) until a
+        ladder's rung asks for them with HDR-FLIP too."""
         # figures belong to the image's content: a rung whose image equals another's (a switch
         # that changes nothing here) gets that image's figures, computed once
         image = np.asarray(image)
@@ -100,16 +106,20 @@ class LocalRenders:
         where = hashlib.blake2b(np.ascontiguousarray(mask).tobytes(), digest_size=16).digest()
         key = (digest, image.shape, id(ref), where, hdr_flip)
         with_hdr = key[:4] + (True,)
-        if not hdr_flip and with_hdr in self._figures:  # the figures with HDR-FLIP hold these
+        if not hdr_flip and with_hdr in self._lent:  # the figures with HDR-FLIP hold these
             self.figures_reused += 1
             return self._figures[with_hdr][1]
         if key in self._figures:
             self.figures_reused += 1
-        else:
-            self._figures[key] = (
-                ref,
-                metrics.compare(image, ref, hdr_flip=hdr_flip, mask=mask),
-            )  # ref kept: id stays unique
+            if lend:
+                self._lent.add(key)
+            return self._figures[key][1]
+        self._figures[key] = (
+            ref,
+            metrics.compare(image, ref, hdr_flip=hdr_flip, mask=mask),
+        )  # ref kept: id stays unique
+        if lend:
+            self._lent.add(key)
         return self._figures[key][1]
 
 

@@ -74,3 +74,22 @@ def test_the_comparison_and_the_rung_of_its_config_share_one_figure_computation(
     # another reference is another figure
     _, _, other = renders.measure(scene, config, c.reference * 1.01, hdr_flip=True)
     assert len(calls) == 1 and other.headline.hdr_flip != m.headline.hdr_flip
+
+
+def test_figures_lent_false_are_not_taken_without_hdr_flip_until_a_rung_asks_for_them():
+    """The comparison's figures (lend=False) serve a rung asking with HDR-FLIP, but a request
+    without it computes its own (a mistakes' rung shows no HDR-FLIP, as before the sharing),
+    until a rung has asked for them with HDR-FLIP."""
+    scene = scenes.loads(MATTE, "matte.toml")
+    renders = LocalRenders(repeats=1)
+    physical = PRESETS["physical"]
+    ref = localmodel.Renderer(scene, config=replace(physical, shading="flat")).render()
+    image, _ = renders.render(scene, physical)
+    mask = renders.covered(scene)
+    shared = renders.figures(image, ref, mask, hdr_flip=True, lend=False)
+    plain = renders.figures(image, ref, mask, hdr_flip=False)
+    assert (
+        plain is not shared and np.isnan(plain.headline.hdr_flip) and not np.isnan(shared.headline.hdr_flip)
+    )
+    assert renders.measure(scene, physical, ref, hdr_flip=True)[2] is shared  # a rung asks: lent now
+    assert renders.figures(image, ref, mask, hdr_flip=False) is shared
