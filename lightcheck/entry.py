@@ -10,7 +10,7 @@ import os
 import signal
 import sys
 
-from . import interrupts
+from .plumbing import interrupts
 
 
 def run(argv: list[str] | None = None) -> None:
