@@ -55,8 +55,8 @@ def test_the_comparison_and_the_rung_of_its_config_share_one_figure_computation(
     """compare() with the scene's LocalRenders: the ladder's rung of the scene's own config
     takes the comparison's figures (the same Metrics object), and they equal a fresh
     metrics.compare of the same pair (HDR-FLIP, the costliest figure, computed once)."""
-    from lightcheck import metrics
-    from lightcheck.compare import compare
+    from lightcheck.figures import metrics
+    from lightcheck.runs.compare import compare
     from lightcheck.scenes import stage
 
     monkeypatch.setenv("LIGHTCHECK_CACHE", str(tmp_path))

@@ -89,8 +89,9 @@ def test_the_rungs_to_fit_read_from_the_ladder_are_the_fits_own(name):
 
     import numpy as np
 
-    from lightcheck import ablate, fit, scenes
+    from lightcheck import scenes
     from lightcheck.report import measure
+    from lightcheck.runs import ablate, fit
 
     path = Path(__file__).resolve().parents[1] / "scenes" / name
     scene = scenes.with_overrides(scenes.load(path), {"camera.resolution": [48, 32]}, name=name)
