@@ -6,7 +6,6 @@ Ctrl-C while Mitsuba and Dr.Jit load still prints one line and exits 130.
 
 from __future__ import annotations
 
-import os
 import signal
 import sys
 
@@ -16,10 +15,6 @@ from .plumbing import interrupts
 def run(argv: list[str] | None = None) -> None:
     """Install the handlers, import the CLI, run it, and exit with its status."""
     interrupts.install()
-    # flip_evaluator's OpenMP threads (libgomp reads this when it loads, with the first figure)
-    # sleep while they wait instead of spinning: the same figures, and on 2 cores shared with
-    # Dr.Jit's threads about 40% less CPU per HDR-FLIP (docs/benchmarks.md, "make report").
-    os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
     try:
         from .cli import main
 
