@@ -170,18 +170,32 @@ def _material_names(scene, distinct, config=None) -> list[str]:
     return names
 
 
+def reaching_fields(traced) -> dict[str, bool]:
+    """Which material fields reach the image (``Traced.material_fields`` less those with no
+    path to a pixel): without lights, Kd only through the ``albedo`` ambient, Ks only through
+    it too, and the shininess not at all (the albedo table is held at the given s)."""
+    need = dict(traced.material_fields())
+    if not traced.lights:
+        need["kd"] = need["kd"] and traced.uses_albedo
+        need["ks"] = need["ks"] and traced.uses_albedo
+        need["shininess"] = False
+    return need
+
+
 def free_parameters(scene, traced) -> list[Parameter]:
-    """The classic model's parameters that enter ``traced``'s kernels."""
-    need = traced.material_fields()
+    """The classic model's parameters that reach ``traced``'s image (:func:`reaching_fields`)."""
+    need = reaching_fields(traced)
     params: list[Parameter] = []
     for i, (m, name) in enumerate(
         zip(traced.distinct_materials, _material_names(scene, traced.distinct_materials, traced.config))
     ):
         if m.gltf:  # its own BRDF (base colour, metallic, roughness): no classic parameter
             continue
-        params.append(Parameter(f"material.{name}.kd", "kd", i, m.kd))
-        if m.has_specular:
+        if need["kd"]:
+            params.append(Parameter(f"material.{name}.kd", "kd", i, m.kd))
+        if m.has_specular and need["ks"]:
             params.append(Parameter(f"material.{name}.ks", "ks", i, m.ks))
+        if m.has_specular and need["shininess"]:
             params.append(Parameter(f"material.{name}.shininess", "shininess", i, m.shininess))
         if need["ka"]:
             params.append(Parameter(f"material.{name}.ka", "ka", i, m.ka))
@@ -209,10 +223,17 @@ class _FitFrame(frame_module.Frame):
                 out = dr.select(index == k, make(k), out)
             return out
 
+        width = dr.width(obj)
+
         def value(kind, k):
             v = self.values.get((kind, k))
             if v is not None:
-                return mi.Float(dr.exp(v)) if kind == "shininess" else v
+                # one value per hit, not a width-1 one: Dr.Jit 1.5's dr.if_stmt (the frame's
+                # branch on hit.valid) returns a wrong gradient, or corrupts the heap, for a
+                # branch output of width 1 that depends on a differentiable variable, which is
+                # what Ka*Ia is without lights (docs/fitting.md "ambient_sphere")
+                v = mi.Float(dr.exp(v)) if kind == "shininess" else v
+                return v + dr.zeros(type(v), width)
             m = distinct[k]
             return {
                 "kd": mi.Color3f(m.kd),
@@ -405,13 +426,6 @@ class Fitter:
             raise FitError(f"budget: {budget} s: need more than 0 seconds")
         if not self.parameters:
             raise FitError("nothing to fit: the scene has no free material or light parameter")
-        if not self.traced.lights and len(self.traced.distinct_materials) == 1:
-            # ambient_sphere (no light, one material): the first gradient corrupted the heap
-            # (MemoryError, then free()/munmap_chunk aborts); cause not found (docs/fitting.md)
-            raise FitError(
-                "nothing to fit: a scene without lights and with one material is "
-                "not fitted (its gradient crashed Dr.Jit)"
-            )
         rates = {p.key: dict(LEARNING_RATES, **(learning_rates or {}))[p.kind] for p in self.parameters}
         start = time.perf_counter()
         opt = mi.ad.Adam(lr=1.0)
