@@ -87,6 +87,35 @@ PATIENCE = 8
 #: them the fit has converged. A loss at or below EXACT has converged too.
 DECAYS = 6
 EXACT = 1e-12
+
+
+@dataclass(frozen=True)
+class Stopping:
+    """When a fit has converged: the best loss improved by less than ``tolerance`` (relative)
+    over ``patience`` steps is a plateau; each plateau halves every step size and restarts
+    from the best iterate, and after ``decays`` of them (or at a loss of :data:`EXACT`) the
+    fit has converged. ``lightcheck fit``'s default is :data:`STRICT`; the report uses a
+    looser rule (``report/measure.py``, docs/fitting.md "In the report")."""
+
+    tolerance: float = CONVERGED
+    patience: int = PATIENCE
+    decays: int = DECAYS
+
+
+STRICT = Stopping()
+#: Why a fit stopped (``FitResult.stop``): converged by the rule, at a loss of EXACT, its
+#: step cap, its time cap, a non-finite loss or gradient, or nothing to fit (0 steps).
+STOPS = ("converged", "exact", "step cap", "time cap", "non-finite", "nothing to fit")
+#: The stops that are a cap, not convergence: the fitted cost is then an upper bound on the
+#: structural cost (a longer fit could lower it).
+CAPS = ("step cap", "time cap")
+
+
+def capped(fitted: dict) -> bool:
+    """Did a cap stop this fit (a ``RungFit.as_dict()``) before it converged?"""
+    return fitted.get("stop") in CAPS
+
+
 #: The defaults of ``lightcheck fit``.
 DEFAULT_ITERATIONS = 100
 DEFAULT_BUDGET_S = 60.0
@@ -142,6 +171,7 @@ class FitResult:
     seed: int = SEED
     kept_given: bool = False  # the fit was not better than as given: the given values are kept
     image: np.ndarray | None = field(default=None, repr=False)
+    stop: str = "step cap"  # one of STOPS
 
     def values(self) -> dict:
         return {k: v["fitted"] for k, v in self.parameters.items()}
@@ -404,6 +434,7 @@ class Fitter:
         budget: float = DEFAULT_BUDGET_S,
         learning_rates: dict | None = None,
         deterministic: bool = True,
+        stopping: Stopping = STRICT,
     ) -> FitResult:
         """Adam from the as-given values (see the module's docstring for the rules).
 
@@ -415,11 +446,13 @@ class Fitter:
         if deterministic:
             dr.set_thread_count(1)
         try:
-            return self._run(iterations, budget, learning_rates)
+            return self._run(iterations, budget, learning_rates, stopping)
         finally:
             dr.set_thread_count(threads)
 
-    def _run(self, iterations: int, budget: float, learning_rates: dict | None) -> FitResult:
+    def _run(
+        self, iterations: int, budget: float, learning_rates: dict | None, stopping: Stopping
+    ) -> FitResult:
         if iterations < 1:
             raise FitError(f"iterations: {iterations}: need at least 1")
         if not (budget > 0):
@@ -435,6 +468,7 @@ class Fitter:
         keys = list(rates)
         best = {k: _snapshot(opt[k]) for k in keys}
         best_loss, history, stopped, converged, steps = math.inf, [], None, False, 0
+        stop = "step cap"
         since, decays = 0, 0  # steps since the best loss last improved by CONVERGED; halvings
         for step in range(iterations):
             loss = self.loss({k: opt[k] for k in keys})
@@ -450,19 +484,20 @@ class Fitter:
             if not math.isfinite(value) or not all(np.isfinite(g).all() for g in grads):
                 what = "loss" if not math.isfinite(value) else "gradient"
                 stopped = f"non-finite {what} at step {step}: kept the last good iterate"
+                stop = "non-finite"
                 break
             history.append(value)
             steps = step + 1
-            since = 0 if value < best_loss * (1 - CONVERGED) else since + 1
+            since = 0 if value < best_loss * (1 - stopping.tolerance) else since + 1
             if value < best_loss:
                 best_loss, best = value, {k: _snapshot(opt[k]) for k in keys}
             if value <= EXACT:
-                converged = True
+                converged, stop = True, "exact"
                 break
-            if since >= PATIENCE:  # a plateau: halve the steps, restart from the best iterate
+            if since >= stopping.patience:  # a plateau: halve the steps, restart from the best
                 decays += 1
-                if decays > DECAYS:
-                    converged = True
+                if decays > stopping.decays:
+                    converged, stop = True, "converged"
                     break
                 rates = {k: r * 0.5 for k, r in rates.items()}
                 for k in keys:
@@ -476,6 +511,7 @@ class Fitter:
                     opt[k] = self.project(k, opt[k])
             if time.perf_counter() - start > budget:
                 stopped = f"time budget of {budget:g} s spent after {steps} steps"
+                stop = "time cap"
                 break
         fitted = self.readable(best)
         given = {p.key: p.given for p in self.parameters}
@@ -499,6 +535,7 @@ class Fitter:
             scene,
             kept_given=kept,
             image=image,
+            stop=stop,
         )
 
     def image_loss(self, image: np.ndarray) -> float:
@@ -571,6 +608,7 @@ class RungFit:
             "iterations": self.fit.iterations,
             "converged": self.fit.converged,
             "stopped": self.fit.stopped,
+            "stop": self.fit.stop,
             "kept_given": self.fit.kept_given,
             "loss_given": self.fit.loss_given,
             "loss_fitted": self.fit.loss_fitted,
@@ -617,9 +655,10 @@ def fit_rungs(
     bounds: Bounds = Bounds(),
     free=None,
     loss: str = DEFAULT_LOSS,
+    stopping: Stopping = STRICT,
 ) -> list[RungFit]:
     """Fit every rung (or those named) of ``scene``'s ladder to the reference ``ref``;
-    ``budget`` seconds per rung."""
+    at most ``iterations`` steps or ``budget`` seconds per rung, ``stopping`` the rule."""
     if iterations < 1:
         raise FitError(f"iterations: {iterations}: need at least 1")
     if not (budget > 0):
@@ -637,7 +676,7 @@ def fit_rungs(
     for name, s, config in ladder:
         fitter = Fitter(s, config, ref, mask, bounds=bounds, free=free, loss=loss)
         try:
-            result = fitter.run(iterations, budget)
+            result = fitter.run(iterations, budget, stopping=stopping)
         except FitError as exc:  # this rung has nothing to fit: as given (others may have)
             if not str(exc).startswith("nothing to fit") or len(ladder) == 1:
                 raise
@@ -673,6 +712,7 @@ def _nothing_to_fit(fitter: Fitter, why: str) -> FitResult:
         fitter.scene,
         kept_given=True,
         image=fitter.given_image,
+        stop="nothing to fit",
     )
 
 
@@ -782,16 +822,24 @@ FOLDER = "fits"
 
 
 def cache_path(
-    scene, rung: str, reference_key: str, iterations: int, budget: float, loss: str = DEFAULT_LOSS
+    scene,
+    rung: str,
+    reference_key: str,
+    iterations: int,
+    budget: float,
+    loss: str = DEFAULT_LOSS,
+    stopping: Stopping = STRICT,
 ) -> Path:
     """Where a rung's fit is cached: keyed by the scene (as the local model renders it), the
-    rung, the reference it was fitted to, the budget and loss, and the code (this module and
-    the local model's package: a change to either fits again)."""
+    rung, the reference it was fitted to, the budget, stopping rule and loss, and the code
+    (this module and the local model's package: a change to either fits again)."""
     from lightcheck import localmodel
 
     code = diskcache.code_fingerprint([sys.modules[__name__], localmodel])[:12]
     key = hashlib.sha256(
-        json.dumps([scene_key(scene), rung, reference_key, iterations, budget, loss]).encode()
+        json.dumps(
+            [scene_key(scene), rung, reference_key, iterations, budget, loss, list(vars(stopping).values())]
+        ).encode()
     ).hexdigest()[:20]
     return storage.cache_root() / FOLDER / f"{key}-{code}.json"
 
@@ -816,6 +864,7 @@ def cached_rung_fits(
     budget: float = DEFAULT_BUDGET_S,
     loss: str = DEFAULT_LOSS,
     hdr_flip: bool = True,
+    stopping: Stopping = STRICT,
 ) -> list[dict]:
     """:meth:`RungFit.as_dict` of each rung (or those named), from the cache where present
     (each dict then has ``"cached": True``), else fitted and stored (``"cached": False``)."""
@@ -823,16 +872,15 @@ def cached_rung_fits(
     out: dict[str, dict] = {}
     for name in wanted:
         hit = diskcache.load_json(
-            cache_path(scene, name, reference_key, iterations, budget, loss), _parse_cached
+            cache_path(scene, name, reference_key, iterations, budget, loss, stopping), _parse_cached
         )
         if hit is not None:
             out[name] = dict(hit, cached=True)
     missing = [n for n in wanted if n not in out]
     if missing:
-        for f in fit_rungs(scene, ref, missing, iterations, budget, hdr_flip, loss=loss):
+        for f in fit_rungs(scene, ref, missing, iterations, budget, hdr_flip, loss=loss, stopping=stopping):
             d = json_safe(f.as_dict())
-            diskcache.store_json(
-                cache_path(scene, f.name, reference_key, iterations, budget, loss), d, "the fit cache"
-            )
+            path = cache_path(scene, f.name, reference_key, iterations, budget, loss, stopping)
+            diskcache.store_json(path, d, "the fit cache")
             out[f.name] = dict(d, cached=False)
     return [out[n] for n in wanted]

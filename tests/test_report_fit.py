@@ -10,7 +10,9 @@ import re
 
 import pytest
 
+from lightcheck import fit
 from lightcheck.cli import main
+from lightcheck.report import scene_card
 from report_helpers import DELTA_SCENE, cache_at
 
 
@@ -72,7 +74,40 @@ def test_the_teaching_ranking_has_a_structural_column(reports):
     fitted_switches = [f for f in report["scenes"][0]["fits"] if f["name"] not in ("classic", "physical")]
     assert fitted_switches, "no costly switch fitted: the scene does not exercise the column"
     assert re.search(r'<th class="num" title="the mean cost left after fitting[^"]*">structural</th>', page)
-    assert re.search(r'<td class="num structural">[+-]\d\.\d{4}</td>', page)
+    assert re.search(r'<td class="num structural">(≤ )?[+-]\d\.\d{4}</td>', page)
+
+
+def test_each_fit_says_why_it_stopped_and_a_capped_mean_is_an_upper_bound(reports):
+    page, report = reports["fit"]
+    fits = report["scenes"][0]["fits"]
+    assert all(f["stop"] in fit.STOPS for f in fits), [f["stop"] for f in fits]
+    titles = [html.unescape(t) for t in re.findall(r'<td class="num fitted" title="([^"]*)"', page)]
+    titles = [t for t in titles if t != "not fitted"]
+    assert titles and all("stop: " in t for t in titles), titles
+    for a in report["approximations"]:
+        if not a.get("structural_scenes"):
+            continue
+        mine = [f for f in fits if f["name"] == a["name"]]
+        assert a["structural_capped"] == sum(fit.capped(f) for f in mine)
+    capped = any(a.get("structural_capped") for a in report["approximations"])
+    assert ('<td class="num structural">≤ ' in page) == capped
+
+
+def test_the_hover_says_a_capped_fit_is_an_upper_bound():
+    base = {
+        "name": "classic",
+        "parameters": {"material.m.kd": {"given": [0.5, 0.5, 0.5], "fitted": [0.4, 0.4, 0.4]}},
+        "iterations": 200,
+        "seconds": 20.0,
+        "loss_given": 0.5,
+        "loss_fitted": 0.1,
+        "kept_given": False,
+        "resolution": [64, 36],
+    }
+    capped = scene_card._fit_title(dict(base, stop="time cap"))
+    assert "stop: time cap" in capped and "upper bound" in capped
+    converged = scene_card._fit_title(dict(base, stop="converged"))
+    assert "stop: converged" in converged and "upper bound" not in converged
 
 
 def test_no_fit_leaves_the_fitted_column_out(reports):

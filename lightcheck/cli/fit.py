@@ -47,7 +47,7 @@ def table_lines(scene, fits) -> list[str]:
                 f"{f.name if label == 'as_given' else '':<24} {label.replace('_', ' '):>7}"
                 f" {g['ssim']:>7.4f} {g['flip']:>7.4f} {hdr:>8} {g['energy']:>7.3f}{split}"
             )
-        why = "converged" if d["converged"] else (d["stopped"] or "iteration budget spent")
+        why = d["stopped"] or d["stop"]
         lines.append(
             f"    {d['iterations']} steps, {d['seconds']:.1f} s, loss {d['loss_given']:.3g}"
             f" -> {d['loss_fitted']:.3g} ({why}"

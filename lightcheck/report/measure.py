@@ -61,11 +61,27 @@ class SceneMeasurement:
         return floor[-1].spp if floor else None
 
 
-#: The report's fit of a rung (docs/fitting.md "In the report"): at most FIT_ITERATIONS Adam
-#: steps or FIT_BUDGET_S seconds (Dr.Jit's compilation included), at the card's resolution;
-#: the card shows SSIM and FLIP, so no HDR-FLIP is computed for the fits.
-FIT_ITERATIONS = 30
-FIT_BUDGET_S = 3.0
+#: The report's fit of a rung (docs/fitting.md "In the report"): to convergence by
+#: FIT_STOPPING (the best loss improved by less than 0.1% over 6 steps, twice: the step
+#: halved once in between), capped at FIT_ITERATIONS Adam steps or FIT_BUDGET_S seconds
+#: (Dr.Jit's compilation included), at most FIT_MAX_WIDTH wide; each fit says why it
+#: stopped (``stop``), and where a cap stopped it its structural cost is an upper bound.
+#: The card shows SSIM and FLIP, so no HDR-FLIP is computed for the fits.
+FIT_ITERATIONS = 200
+FIT_BUDGET_S = 20.0
+FIT_STOPPING = fit.Stopping(tolerance=1e-3, patience=6, decays=1)
+
+
+def fit_rule() -> str:
+    """The report's fit budget in words (the page's hint says it)."""
+    st = FIT_STOPPING
+    return (
+        f"to convergence (the best loss improving by less than {st.tolerance:.1%} over "
+        f"{st.patience} steps, {st.decays + 1} times, the step halved in between), capped at "
+        f"{FIT_ITERATIONS} steps or {FIT_BUDGET_S:g} s per rung, at most {FIT_MAX_WIDTH} pixels wide"
+    )
+
+
 #: Only rungs that cost this much (dFLIP or dSSIM against the physical rung, covered pixels)
 #: are fitted, and ``classic`` always: a rung that costs nothing has nothing to recover.
 FIT_MIN_COST = 0.02
@@ -117,12 +133,21 @@ def fit_ladder(scene, comparison: Comparison, ladder: dict, use_cache: bool) -> 
     try:
         if use_cache and ref_key:
             out = fit.cached_rung_fits(
-                scene, ref, f"{ref_key}/{f}", names, FIT_ITERATIONS, FIT_BUDGET_S, hdr_flip=False
+                scene,
+                ref,
+                f"{ref_key}/{f}",
+                names,
+                FIT_ITERATIONS,
+                FIT_BUDGET_S,
+                hdr_flip=False,
+                stopping=FIT_STOPPING,
             )
         else:
             out = [
                 dict(r.as_dict(), cached=False)
-                for r in fit.fit_rungs(scene, ref, names, FIT_ITERATIONS, FIT_BUDGET_S, hdr_flip=False)
+                for r in fit.fit_rungs(
+                    scene, ref, names, FIT_ITERATIONS, FIT_BUDGET_S, hdr_flip=False, stopping=FIT_STOPPING
+                )
             ]
     except fit.FitError:  # nothing to fit on any rung (a scene without lights): no column
         return []

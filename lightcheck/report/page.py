@@ -9,7 +9,7 @@ from pathlib import Path
 
 from .. import metrics, storage
 from ..result import json_safe
-from . import cards, charts, html, teaching
+from . import cards, charts, html, measure, teaching
 
 #: How many earlier runs' timings report.json keeps (see ``timing.runs``).
 RUN_HISTORY = 10
@@ -47,7 +47,9 @@ def _teaching_cards(approx: list[dict]) -> list[dict]:
                 "worst": cards.fmt(a[f"max_{key}_cost"], "{:+.4f}"),
                 "scene": a[f"max_{key}_scene"],
                 "scene_id": a[f"max_{key}_scene_id"],
-                "structural": cards.fmt(a.get(f"mean_structural_{key}_cost"), "{:+.4f}")
+                # "\u2264": some fit stopped at a cap, so the mean is an upper bound (fit.capped)
+                "structural": ("\u2264 " if a.get("structural_capped") else "")
+                + cards.fmt(a.get(f"mean_structural_{key}_cost"), "{:+.4f}")
                 if a.get(f"mean_structural_{key}_cost") is not None
                 else "",
             }
@@ -143,6 +145,7 @@ def write_page(
         "cards": ordered,
         "counts": counts,
         "approximations": _teaching_cards(approx),
+        "fit_rule": measure.fit_rule(),
         "cost_figures": teaching.COST_FIGURES,
         "hdr_rank_figure": approx[0]["hdr_rank_figure"] if approx else "hdr_flip",
         "pipeline": metrics.PIPELINE,

@@ -10,6 +10,7 @@ from __future__ import annotations
 import time
 from pathlib import Path
 
+from .. import fit
 from ..compare import noise_line
 from ..reference import ReferenceInfo
 from . import cards, charts, glsl_column, teaching, viewer
@@ -58,6 +59,8 @@ def _fit_title(f: dict) -> str:
         f"{f['loss_fitted']:.3g}"
         + ("; no fit better: as given kept" if f["kept_given"] else "")
         + (f"; stopped: {f['stopped']}" if f.get("stopped") else "")
+        + (f"; stop: {f['stop']}" if f.get("stop") else "")
+        + ("; a cap, not convergence, stopped it: the fitted cost is an upper bound" if fit.capped(f) else "")
     )
     return "\n".join(moved + [how]) if moved and not f["kept_given"] else how
 

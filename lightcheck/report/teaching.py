@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import statistics
 
+from .. import fit
 from ..ablate import SWITCHES
 
 #: Effects the local model has no switch for, measured from the ladder's rungs.
@@ -159,20 +160,23 @@ def approximations(scene_entries: list[dict]) -> list[dict]:
     (mean dHDR-FLIP, ``rank_hdr_flip``; where HDR-FLIP was not computed, by
     the energy error instead, and ``hdr_rank_figure`` says which). Where the scenes' entries
     have ``fits`` (the report's fitted rungs), ``mean_structural_ssim_cost`` and
-    ``mean_structural_flip_cost`` (:func:`structural`) over the ``structural_scenes`` fitted.
+    ``mean_structural_flip_cost`` (:func:`structural`) over the ``structural_scenes`` fitted,
+    of which ``structural_capped`` stopped at a cap (``fit.capped``: an upper bound there).
     """
     out = []
     for switch in SWITCHES:
         samples, left_out, fitted = [], [], []
+        capped = 0  # fits a cap stopped before convergence: their structural cost is an upper bound
         for e in scene_entries:
             lad = e["ablation"]
             rungs = {r["name"]: r for r in lad["rungs"]}
             rung = rungs.get(switch.name)
             if rung is not None:
                 samples.append((e["id"], e["title"], costs(rung, rungs["physical"])))
-                fit = next((f for f in e.get("fits") or () if f["name"] == switch.name), None)
-                if fit is not None:
-                    fitted.append(structural(fit["fitted"], rungs["physical"]))
+                rung_fit = next((f for f in e.get("fits") or () if f["name"] == switch.name), None)
+                if rung_fit is not None:
+                    fitted.append(structural(rung_fit["fitted"], rungs["physical"]))
+                    capped += fit.capped(rung_fit)
             else:
                 why = next((x["reason"] for x in lad["left_out"] if x["name"] == switch.name), "not measured")
                 left_out.append({"scene": e["title"], "id": e["id"], "reason": why})
@@ -189,6 +193,7 @@ def approximations(scene_entries: list[dict]) -> list[dict]:
                 "left_out": left_out,
                 **_summary(samples),
                 "structural_scenes": len(fitted),
+                "structural_capped": capped,
                 **{
                     f"mean_structural_{k}_cost": statistics.fmean(c[k] for c in fitted) if fitted else None
                     for k in STRUCTURAL_FIGURES
