@@ -225,7 +225,11 @@ def test_fits_are_cached_by_scene_rung_and_reference(phong, tmp_path, monkeypatc
     monkeypatch.setattr(fit, "fit_rungs", no_fitting)
     again = fit.cached_rung_fits(scene, ref, "ref-a", ["classic"], iterations=5)
     assert again[0]["cached"] and again[0]["fitted"] == first[0]["fitted"]
-    for other in (dict(reference_key="ref-b"), dict(reference_key="ref-a", iterations=6)):
+    for other in (
+        dict(reference_key="ref-b"),
+        dict(reference_key="ref-a", iterations=6),
+        dict(reference_key="ref-a", stopping=fit.Stopping(tolerance=1e-2)),
+    ):
         key = other.pop("reference_key")
         with pytest.raises(AssertionError, match="fitted again"):
             fit.cached_rung_fits(scene, ref, key, ["classic"], **{"iterations": 5, **other})
@@ -238,3 +242,18 @@ def test_lightcheck_cache_knows_the_fits_folder():
     from lightcheck.cli import cache
 
     assert fit.FOLDER in cache.FOLDERS
+
+
+def test_each_fit_says_why_it_stopped(phong):
+    """A step cap, a time cap and the stopping rule each say so; a looser rule converges
+    in fewer steps than the strict one (both from the same start)."""
+    scene, ref = phong
+    start = perturbed_materials(scene)
+    assert fit.Fitter(start, PHYSICAL, ref).run(iterations=3, budget=60).stop == "step cap"
+    timed = fit.Fitter(start, PHYSICAL, ref).run(iterations=50, budget=1e-9)
+    assert timed.stop == "time cap" and timed.iterations == 1 and fit.capped({"stop": timed.stop})
+    loose = fit.Stopping(tolerance=1e-2, patience=3, decays=0)
+    quick = fit.Fitter(start, PHYSICAL, ref).run(iterations=400, budget=120, stopping=loose)
+    assert quick.stop == "converged" and quick.converged and not fit.capped({"stop": quick.stop})
+    strict = fit.Fitter(start, PHYSICAL, ref).run(iterations=quick.iterations, budget=120)
+    assert strict.stop == "step cap"  # the strict rule has not converged by then
