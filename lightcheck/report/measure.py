@@ -67,11 +67,12 @@ class SceneMeasurement:
 #: (Dr.Jit's compilation included), at most FIT_MAX_WIDTH wide; each fit says why it
 #: stopped (``stop``), and where a cap stopped it its structural cost is an upper bound.
 #: The time cap is wall time, a safety net: on the loaded 2-core machine a 20 s cap stopped
-#: a 128x72 fit after 47 steps and 3.1 s of CPU, so the step cap is the one that counts
-#: (the figures then do not depend on the machine's load).
+#: a 128x72 fit after 47 steps and 3.1 s of CPU, and a 60 s cap stopped a 96x64 one after
+#: 58 steps and 8.8 s of CPU (load 22), so the step cap is the one that counts (the figures
+#: then do not depend on the machine's load).
 #: The card shows SSIM and FLIP, so no HDR-FLIP is computed for the fits.
 FIT_ITERATIONS = 200
-FIT_BUDGET_S = 60.0
+FIT_BUDGET_S = 300.0
 FIT_STOPPING = fit.Stopping(tolerance=1e-3, patience=6, decays=1)
 
 
