@@ -38,9 +38,10 @@ class _NoBar:
 
 
 def measure(path: Path) -> dict:
-    from lightcheck import ablate, scenes
-    from lightcheck.compare import compare
+    from lightcheck import scenes
     from lightcheck.report import measure as report
+    from lightcheck.runs import ablate
+    from lightcheck.runs.compare import compare
 
     scene = scenes.load(path)
     comparison = compare(scene, use_cache=True, repeats=1, name=path.name, scene_path=path)
@@ -66,8 +67,9 @@ def main(argv=None) -> int:
     parser.add_argument("scenes", nargs="*", help="scene files (default: the library, scenes/*.toml)")
     parser.add_argument("--json", help="write the rows here")
     args = parser.parse_args(argv)
-    from lightcheck import scenes, session
+    from lightcheck import scenes
     from lightcheck.report import measure as report
+    from lightcheck.runs import session
 
     session.start()
     paths = [Path(p) for p in args.scenes] or scenes.library()

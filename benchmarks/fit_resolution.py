@@ -31,9 +31,11 @@ DEFAULT_SCENES = ("point_pawns", "specular_spheres", "coloured_light", "grazing_
 
 
 def measure(path: Path, rungs: list[str], spp: int, full_iterations: int, full_budget: float) -> list[dict]:
-    from lightcheck import fit, metrics, reference, scenes
+    from lightcheck import reference, scenes
+    from lightcheck.figures import metrics
     from lightcheck.localmodel.renderer import Renderer
     from lightcheck.report import measure as report
+    from lightcheck.runs import fit
     from lightcheck.scenes import stage
 
     scene = scenes.load(path)
@@ -111,7 +113,7 @@ def main(argv=None) -> int:
     parser.add_argument("--full-budget", type=float, default=600.0)
     parser.add_argument("--json", help="write the rows here")
     args = parser.parse_args(argv)
-    from lightcheck import session
+    from lightcheck.runs import session
 
     session.start()
     paths = [Path(p) for p in args.scenes] or [ROOT / "scenes" / f"{n}.toml" for n in DEFAULT_SCENES]

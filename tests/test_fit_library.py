@@ -10,8 +10,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from lightcheck import fit, localmodel, reference, scenes
+from lightcheck import localmodel, reference, scenes
 from lightcheck.cli import main
+from lightcheck.runs import fit
 
 SCENES = Path(__file__).resolve().parent.parent / "scenes"
 

@@ -10,9 +10,9 @@ import re
 
 import pytest
 
-from lightcheck import fit
 from lightcheck.cli import main
 from lightcheck.report import scene_card
+from lightcheck.runs import fit
 from report_helpers import DELTA_SCENE, cache_at
 
 

@@ -10,9 +10,9 @@ from __future__ import annotations
 import time
 from pathlib import Path
 
-from .. import fit
-from ..compare import noise_line
 from ..reference import ReferenceInfo
+from ..runs import fit
+from ..runs.compare import noise_line
 from . import cards, charts, glsl_column, teaching, viewer
 from .measure import SceneMeasurement
 

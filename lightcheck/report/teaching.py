@@ -11,8 +11,8 @@ from __future__ import annotations
 
 import statistics
 
-from .. import fit
-from ..ablate import SWITCHES
+from ..runs import fit
+from ..runs.ablate import SWITCHES
 
 #: Effects the local model has no switch for, measured from the ladder's rungs.
 DERIVED = (
