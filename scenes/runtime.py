@@ -47,11 +47,39 @@ class RuntimeSetupError(RuntimeError):
     """The renderer cannot start on this machine; the message says why and how to fix it."""
 
 
+#: The address space lightcheck needs for a small scene on 2 cores, and per further core
+#: (Dr.Jit's and llvmpipe's threads), measured (docs/limits.md, "Memory").
+NEEDS_ADDRESS_SPACE_MB, PER_CORE_MB = 1300, 60
+
+
+def address_space_limit() -> int | None:
+    """This process's address-space limit (soft ``RLIMIT_AS``) in bytes, or None if unlimited."""
+    try:
+        import resource
+
+        soft, _ = resource.getrlimit(resource.RLIMIT_AS)
+    except (ImportError, OSError, ValueError):
+        return None
+    return None if soft == resource.RLIM_INFINITY else soft
+
+
+def short_of_memory(limit: int, what: str) -> str:
+    """The one line for a start that failed under an address-space limit of ``limit`` bytes."""
+    return (
+        f"cannot start under an address-space limit of {limit >> 20} MB (ulimit -v): {what}; "
+        f"lightcheck needs about {NEEDS_ADDRESS_SPACE_MB} MB, plus {PER_CORE_MB} MB per core "
+        "beyond 2 (docs/limits.md)"
+    )
+
+
 def check_llvm() -> tuple[int, int, int]:
     """Return the LLVM version Dr.Jit loaded; raise RuntimeSetupError if it is unusable."""
     import drjit as dr
 
     version = tuple(dr.detail.llvm_version())
+    limit = address_space_limit()
+    if version[0] <= 0 and limit is not None:  # LLVM did not start: most likely the limit
+        raise RuntimeSetupError(short_of_memory(limit, "Dr.Jit could not start LLVM"))
     if version == (0, 0, 0) or version[0] == 0:
         raise RuntimeSetupError(f"Dr.Jit found no libLLVM: {LLVM_FIX}")
     if version < MIN_LLVM:
