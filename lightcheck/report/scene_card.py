@@ -11,6 +11,7 @@ import time
 from pathlib import Path
 
 from ..reference import ReferenceInfo
+from ..runs import fit
 from ..runs.compare import noise_line
 from . import cards, charts, glsl_column, teaching, viewer
 from .measure import SceneMeasurement
@@ -58,6 +59,8 @@ def _fit_title(f: dict) -> str:
         f"{f['loss_fitted']:.3g}"
         + ("; no fit better: as given kept" if f["kept_given"] else "")
         + (f"; stopped: {f['stopped']}" if f.get("stopped") else "")
+        + (f"; stop: {f['stop']}" if f.get("stop") else "")
+        + ("; a cap, not convergence, stopped it: the fitted cost is an upper bound" if fit.capped(f) else "")
     )
     return "\n".join(moved + [how]) if moved and not f["kept_given"] else how
 
