@@ -12,6 +12,22 @@ import sys
 from .plumbing import interrupts
 
 
+def _short_of_memory(exc: BaseException) -> None:
+    """Under an address-space limit (``ulimit -v``) an import, a plugin or LLVM that cannot be
+    mapped is one line and exit 3 (docs/limits.md, "Memory"); without a limit, return."""
+    try:
+        from .scenes import runtime
+
+        limit = runtime.address_space_limit()
+    except BaseException:
+        return
+    if limit is None:
+        return
+    what = " ".join(str(exc).split())[:160] or "out of memory"
+    print(f"lightcheck: {runtime.short_of_memory(limit, f'{type(exc).__name__}: {what}')}", file=sys.stderr)
+    interrupts.exit(3)
+
+
 def run(argv: list[str] | None = None) -> None:
     """Install the handlers, import the CLI, run it, and exit with its status."""
     interrupts.install()
@@ -21,10 +37,10 @@ def run(argv: list[str] | None = None) -> None:
         code = main(argv)
     except KeyboardInterrupt:  # a Ctrl-C before the handler was in place
         interrupts.finish(signal.SIGINT)
-    # The command is done, its outputs are in place. Python's finalization (Dr.Jit's
-    # shutdown among it) resets our handlers to the default, which would let a late
-    # Ctrl-C kill the process with no status of ours; it leaves ignored signals alone.
-    with interrupts.deferred():
-        for signum in interrupts.EXIT_CODES:
-            signal.signal(signum, signal.SIG_IGN)
-    sys.exit(code)
+    except (MemoryError, ImportError, RuntimeError) as exc:  # a library that cannot load
+        _short_of_memory(exc)
+        raise
+    # The command is done, its outputs are in place. Python's finalization would reset our
+    # handlers to the default (a late Ctrl-C then killed the process with no status of
+    # ours); ``interrupts.exit`` keeps them to the end: a late signal says "interrupted".
+    interrupts.exit(code)

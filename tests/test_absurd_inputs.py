@@ -20,6 +20,8 @@ from lightcheck import scenes
 from lightcheck.cli import main
 from lightcheck.scenes import limits, meshes
 
+pytestmark = pytest.mark.usefixtures("address_space")  # issue 25: under 4 GB of address space
+
 BASE = """
 title = "absurd"
 [camera]
@@ -150,6 +152,7 @@ def test_allow_large_lifts_the_limits(tmp_path, capsys, monkeypatch):
     assert np.isfinite(read_exr(out)).all()
 
 
+@pytest.mark.slow
 def test_allowing_is_this_thread_only_and_never_the_environment(monkeypatch):
     """``--allow-large`` lifts the limits for its own block: not for a thread running beside it,
     not for a child process (the environment is left alone)."""
@@ -227,6 +230,7 @@ def test_5001_digit_integer_names_file_line_and_key(tmp_path, capsys):
     assert "line 8" in line
 
 
+@pytest.mark.slow
 def test_3_mb_values_give_short_lines(tmp_path, capsys):
     big = "a" * 3_000_000
     refused(

@@ -89,6 +89,35 @@ PATIENCE = 8
 #: them the fit has converged. A loss at or below EXACT has converged too.
 DECAYS = 6
 EXACT = 1e-12
+
+
+@dataclass(frozen=True)
+class Stopping:
+    """When a fit has converged: the best loss improved by less than ``tolerance`` (relative)
+    over ``patience`` steps is a plateau; each plateau halves every step size and restarts
+    from the best iterate, and after ``decays`` of them (or at a loss of :data:`EXACT`) the
+    fit has converged. ``lightcheck fit``'s default is :data:`STRICT`; the report uses a
+    looser rule (``report/measure.py``, docs/fitting.md "In the report")."""
+
+    tolerance: float = CONVERGED
+    patience: int = PATIENCE
+    decays: int = DECAYS
+
+
+STRICT = Stopping()
+#: Why a fit stopped (``FitResult.stop``): converged by the rule, at a loss of EXACT, its
+#: step cap, its time cap, a non-finite loss or gradient, or nothing to fit (0 steps).
+STOPS = ("converged", "exact", "step cap", "time cap", "non-finite", "nothing to fit")
+#: The stops that are a cap, not convergence: the fitted cost is then an upper bound on the
+#: structural cost (a longer fit could lower it).
+CAPS = ("step cap", "time cap")
+
+
+def capped(fitted: dict) -> bool:
+    """Did a cap stop this fit (a ``RungFit.as_dict()``) before it converged?"""
+    return fitted.get("stop") in CAPS
+
+
 #: The defaults of ``lightcheck fit``.
 DEFAULT_ITERATIONS = 100
 DEFAULT_BUDGET_S = 60.0
@@ -144,6 +173,7 @@ class FitResult:
     seed: int = SEED
     kept_given: bool = False  # the fit was not better than as given: the given values are kept
     image: np.ndarray | None = field(default=None, repr=False)
+    stop: str = "step cap"  # one of STOPS
 
     def values(self) -> dict:
         return {k: v["fitted"] for k, v in self.parameters.items()}
@@ -172,18 +202,32 @@ def _material_names(scene, distinct, config=None) -> list[str]:
     return names
 
 
+def reaching_fields(traced) -> dict[str, bool]:
+    """Which material fields reach the image (``Traced.material_fields`` less those with no
+    path to a pixel): without lights, Kd only through the ``albedo`` ambient, Ks only through
+    it too, and the shininess not at all (the albedo table is held at the given s)."""
+    need = dict(traced.material_fields())
+    if not traced.lights:
+        need["kd"] = need["kd"] and traced.uses_albedo
+        need["ks"] = need["ks"] and traced.uses_albedo
+        need["shininess"] = False
+    return need
+
+
 def free_parameters(scene, traced) -> list[Parameter]:
-    """The classic model's parameters that enter ``traced``'s kernels."""
-    need = traced.material_fields()
+    """The classic model's parameters that reach ``traced``'s image (:func:`reaching_fields`)."""
+    need = reaching_fields(traced)
     params: list[Parameter] = []
     for i, (m, name) in enumerate(
         zip(traced.distinct_materials, _material_names(scene, traced.distinct_materials, traced.config))
     ):
         if m.gltf:  # its own BRDF (base colour, metallic, roughness): no classic parameter
             continue
-        params.append(Parameter(f"material.{name}.kd", "kd", i, m.kd))
-        if m.has_specular:
+        if need["kd"]:
+            params.append(Parameter(f"material.{name}.kd", "kd", i, m.kd))
+        if m.has_specular and need["ks"]:
             params.append(Parameter(f"material.{name}.ks", "ks", i, m.ks))
+        if m.has_specular and need["shininess"]:
             params.append(Parameter(f"material.{name}.shininess", "shininess", i, m.shininess))
         if need["ka"]:
             params.append(Parameter(f"material.{name}.ka", "ka", i, m.ka))
@@ -211,10 +255,17 @@ class _FitFrame(frame_module.Frame):
                 out = dr.select(index == k, make(k), out)
             return out
 
+        width = dr.width(obj)
+
         def value(kind, k):
             v = self.values.get((kind, k))
             if v is not None:
-                return mi.Float(dr.exp(v)) if kind == "shininess" else v
+                # one value per hit, not a width-1 one: Dr.Jit 1.5's dr.if_stmt (the frame's
+                # branch on hit.valid) returns a wrong gradient, or corrupts the heap, for a
+                # branch output of width 1 that depends on a differentiable variable, which is
+                # what Ka*Ia is without lights (docs/fitting.md "ambient_sphere")
+                v = mi.Float(dr.exp(v)) if kind == "shininess" else v
+                return v + dr.zeros(type(v), width)
             m = distinct[k]
             return {
                 "kd": mi.Color3f(m.kd),
@@ -281,7 +332,7 @@ class Fitter:
         self.weight = mi.Float(weight)
         self.norm = float(max((encoded**2 * weight[:, None]).sum(), 1e-30))
         base = self.renderer.frame
-        self.traced = replace(base.traced, shininess_constants=())
+        self.traced = replace(base.traced, shininess_bits=0)
         self.parameters = [p for p in free_parameters(scene, self.traced) if free is None or p.kind in free]
         self.frame = _FitFrame(self.traced, base.arrays, base.stage)
         for p in self.parameters:
@@ -385,6 +436,7 @@ class Fitter:
         budget: float = DEFAULT_BUDGET_S,
         learning_rates: dict | None = None,
         deterministic: bool = True,
+        stopping: Stopping = STRICT,
     ) -> FitResult:
         """Adam from the as-given values (see the module's docstring for the rules).
 
@@ -396,24 +448,19 @@ class Fitter:
         if deterministic:
             dr.set_thread_count(1)
         try:
-            return self._run(iterations, budget, learning_rates)
+            return self._run(iterations, budget, learning_rates, stopping)
         finally:
             dr.set_thread_count(threads)
 
-    def _run(self, iterations: int, budget: float, learning_rates: dict | None) -> FitResult:
+    def _run(
+        self, iterations: int, budget: float, learning_rates: dict | None, stopping: Stopping
+    ) -> FitResult:
         if iterations < 1:
             raise FitError(f"iterations: {iterations}: need at least 1")
         if not (budget > 0):
             raise FitError(f"budget: {budget} s: need more than 0 seconds")
         if not self.parameters:
             raise FitError("nothing to fit: the scene has no free material or light parameter")
-        if not self.traced.lights and len(self.traced.distinct_materials) == 1:
-            # ambient_sphere (no light, one material): the first gradient corrupted the heap
-            # (MemoryError, then free()/munmap_chunk aborts); cause not found (docs/fitting.md)
-            raise FitError(
-                "nothing to fit: a scene without lights and with one material is "
-                "not fitted (its gradient crashed Dr.Jit)"
-            )
         rates = {p.key: dict(LEARNING_RATES, **(learning_rates or {}))[p.kind] for p in self.parameters}
         start = time.perf_counter()
         opt = mi.ad.Adam(lr=1.0)
@@ -423,6 +470,7 @@ class Fitter:
         keys = list(rates)
         best = {k: _snapshot(opt[k]) for k in keys}
         best_loss, history, stopped, converged, steps = math.inf, [], None, False, 0
+        stop = "step cap"
         since, decays = 0, 0  # steps since the best loss last improved by CONVERGED; halvings
         for step in range(iterations):
             loss = self.loss({k: opt[k] for k in keys})
@@ -438,19 +486,20 @@ class Fitter:
             if not math.isfinite(value) or not all(np.isfinite(g).all() for g in grads):
                 what = "loss" if not math.isfinite(value) else "gradient"
                 stopped = f"non-finite {what} at step {step}: kept the last good iterate"
+                stop = "non-finite"
                 break
             history.append(value)
             steps = step + 1
-            since = 0 if value < best_loss * (1 - CONVERGED) else since + 1
+            since = 0 if value < best_loss * (1 - stopping.tolerance) else since + 1
             if value < best_loss:
                 best_loss, best = value, {k: _snapshot(opt[k]) for k in keys}
             if value <= EXACT:
-                converged = True
+                converged, stop = True, "exact"
                 break
-            if since >= PATIENCE:  # a plateau: halve the steps, restart from the best iterate
+            if since >= stopping.patience:  # a plateau: halve the steps, restart from the best
                 decays += 1
-                if decays > DECAYS:
-                    converged = True
+                if decays > stopping.decays:
+                    converged, stop = True, "converged"
                     break
                 rates = {k: r * 0.5 for k, r in rates.items()}
                 for k in keys:
@@ -464,6 +513,7 @@ class Fitter:
                     opt[k] = self.project(k, opt[k])
             if time.perf_counter() - start > budget:
                 stopped = f"time budget of {budget:g} s spent after {steps} steps"
+                stop = "time cap"
                 break
         fitted = self.readable(best)
         given = {p.key: p.given for p in self.parameters}
@@ -487,6 +537,7 @@ class Fitter:
             scene,
             kept_given=kept,
             image=image,
+            stop=stop,
         )
 
     def image_loss(self, image: np.ndarray) -> float:
@@ -559,6 +610,7 @@ class RungFit:
             "iterations": self.fit.iterations,
             "converged": self.fit.converged,
             "stopped": self.fit.stopped,
+            "stop": self.fit.stop,
             "kept_given": self.fit.kept_given,
             "loss_given": self.fit.loss_given,
             "loss_fitted": self.fit.loss_fitted,
@@ -605,9 +657,10 @@ def fit_rungs(
     bounds: Bounds = Bounds(),
     free=None,
     loss: str = DEFAULT_LOSS,
+    stopping: Stopping = STRICT,
 ) -> list[RungFit]:
     """Fit every rung (or those named) of ``scene``'s ladder to the reference ``ref``;
-    ``budget`` seconds per rung."""
+    at most ``iterations`` steps or ``budget`` seconds per rung, ``stopping`` the rule."""
     if iterations < 1:
         raise FitError(f"iterations: {iterations}: need at least 1")
     if not (budget > 0):
@@ -625,7 +678,7 @@ def fit_rungs(
     for name, s, config in ladder:
         fitter = Fitter(s, config, ref, mask, bounds=bounds, free=free, loss=loss)
         try:
-            result = fitter.run(iterations, budget)
+            result = fitter.run(iterations, budget, stopping=stopping)
         except FitError as exc:  # this rung has nothing to fit: as given (others may have)
             if not str(exc).startswith("nothing to fit") or len(ladder) == 1:
                 raise
@@ -661,6 +714,7 @@ def _nothing_to_fit(fitter: Fitter, why: str) -> FitResult:
         fitter.scene,
         kept_given=True,
         image=fitter.given_image,
+        stop="nothing to fit",
     )
 
 
@@ -770,16 +824,24 @@ FOLDER = "fits"
 
 
 def cache_path(
-    scene, rung: str, reference_key: str, iterations: int, budget: float, loss: str = DEFAULT_LOSS
+    scene,
+    rung: str,
+    reference_key: str,
+    iterations: int,
+    budget: float,
+    loss: str = DEFAULT_LOSS,
+    stopping: Stopping = STRICT,
 ) -> Path:
     """Where a rung's fit is cached: keyed by the scene (as the local model renders it), the
-    rung, the reference it was fitted to, the budget and loss, and the code (this module and
-    the local model's package: a change to either fits again)."""
+    rung, the reference it was fitted to, the budget, stopping rule and loss, and the code
+    (this module and the local model's package: a change to either fits again)."""
     from lightcheck import localmodel
 
     code = diskcache.code_fingerprint([sys.modules[__name__], localmodel])[:12]
     key = hashlib.sha256(
-        json.dumps([scene_key(scene), rung, reference_key, iterations, budget, loss]).encode()
+        json.dumps(
+            [scene_key(scene), rung, reference_key, iterations, budget, loss, list(vars(stopping).values())]
+        ).encode()
     ).hexdigest()[:20]
     return storage.cache_root() / FOLDER / f"{key}-{code}.json"
 
@@ -804,6 +866,7 @@ def cached_rung_fits(
     budget: float = DEFAULT_BUDGET_S,
     loss: str = DEFAULT_LOSS,
     hdr_flip: bool = True,
+    stopping: Stopping = STRICT,
 ) -> list[dict]:
     """:meth:`RungFit.as_dict` of each rung (or those named), from the cache where present
     (each dict then has ``"cached": True``), else fitted and stored (``"cached": False``)."""
@@ -811,16 +874,15 @@ def cached_rung_fits(
     out: dict[str, dict] = {}
     for name in wanted:
         hit = diskcache.load_json(
-            cache_path(scene, name, reference_key, iterations, budget, loss), _parse_cached
+            cache_path(scene, name, reference_key, iterations, budget, loss, stopping), _parse_cached
         )
         if hit is not None:
             out[name] = dict(hit, cached=True)
     missing = [n for n in wanted if n not in out]
     if missing:
-        for f in fit_rungs(scene, ref, missing, iterations, budget, hdr_flip, loss=loss):
+        for f in fit_rungs(scene, ref, missing, iterations, budget, hdr_flip, loss=loss, stopping=stopping):
             d = json_safe(f.as_dict())
-            diskcache.store_json(
-                cache_path(scene, f.name, reference_key, iterations, budget, loss), d, "the fit cache"
-            )
+            path = cache_path(scene, f.name, reference_key, iterations, budget, loss, stopping)
+            diskcache.store_json(path, d, "the fit cache")
             out[f.name] = dict(d, cached=False)
     return [out[n] for n in wanted]
