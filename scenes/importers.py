@@ -814,6 +814,13 @@ class _Recorder:
         raise FileNotFoundError(name)
 
 
+def _all_zero(values) -> bool:
+    try:
+        return all(float(v) == 0.0 for v in (values if isinstance(values, list) else [values]))
+    except (TypeError, ValueError):
+        return False
+
+
 def _mtl_material(spec: dict, unsupported: set) -> dict:
     """``phong`` from an MTL material: illum 2 keeps Ka, Kd, Ks, Ns; 0 and 1 drop what they drop."""
 
@@ -855,8 +862,16 @@ def _mtl_material(spec: dict, unsupported: set) -> dict:
                     value = None
                 if (key == "d" and value == 1.0) or (key == "tr" and value == 0.0):
                     continue  # opaque, as rendered
+            if key == "ke" and _all_zero(spec[key]):
+                continue  # no emission, as rendered
             unsupported.add(what)
     return {"model": "phong", "kd": kd, "ks": ks, "shininess": ns, "ka": ka}
+
+
+def _without_comments(mtl: bytes) -> bytes:
+    """The MTL with each line's ``# ...`` cut off: trimesh drops a whole line with a trailing
+    comment (``Ka 0.63 0.065 0.05 # Red``, as McGuire's Cornell box writes it)."""
+    return b"\n".join(line.split(b"#", 1)[0].rstrip() for line in mtl.splitlines())
 
 
 def _import_obj(path: Path) -> Imported:
@@ -884,11 +899,11 @@ def _import_obj(path: Path) -> Imported:
                 unsupported.add(f"missing mtllib {parts[1].strip()}")
                 continue
             recorder = _Recorder()
-            found = parse_mtl(mtl.read_bytes(), resolver=recorder)
+            found = parse_mtl(_without_comments(mtl.read_bytes()), resolver=recorder)
             specs.update(found)
             if recorder.asked:
                 unsupported.add("map_Kd (textures not yet)")
-    groups = _obj_groups(path, "\nvn " in "\n" + text)
+    groups = _obj_groups(path, "\nvn " in "\n" + text, _for_trimesh(text))
     taken_o: set[str] = set()
     keys: dict = {}
     for name, faces_pos, normals_at in groups:
@@ -923,13 +938,58 @@ def _import_obj(path: Path) -> Imported:
     return _finish(imp, None, [])
 
 
-def _obj_groups(path: Path, has_normals: bool):
-    """(material name, (positions, faces), normals or None) per ``usemtl`` group, via trimesh."""
+def _for_trimesh(text: str) -> str | None:
+    """The OBJ text rewritten around two trimesh (5.2) bugs, or None when neither applies.
+
+    * A tab after the keyword (``v<TAB>1.00 0.00 -1.04``, legal OBJ) makes trimesh skip the
+      line: tabs in ``v``/``vt``/``vn``/``f`` lines become spaces.
+    * OBJ counts a relative index (``f -4 -3 -2 -1``) back from the vertices read *so far*;
+      trimesh counts back from the end of the file, so each such face would take the file's
+      last vertices: relative indices are made absolute.
+
+    McGuire's Cornell box has both (read as is, it became eight copies of its light)."""
+    if "\t" not in text and not re.search(r"^\s*f\s.*(?:\s|/)-\d", text, re.MULTILINE):
+        return None
+    counts = {"v": 0, "vt": 0, "vn": 0}
+    kinds = ("v", "vt", "vn")
+    lines = text.splitlines()
+    for n, line in enumerate(lines):
+        head = line.split(maxsplit=1)
+        if not head or head[0] not in ("v", "vt", "vn", "f"):
+            continue
+        if head[0] != "f":
+            counts[head[0]] += 1
+            lines[n] = " ".join(line.split())
+            continue
+        corners = []
+        for corner in line.split()[1:]:
+            parts = corner.split("/")
+            for k, part in enumerate(parts[:3]):
+                if part.startswith("-") and part[1:].isdigit():
+                    parts[k] = str(counts[kinds[k]] + 1 + int(part))
+            corners.append("/".join(parts))
+        lines[n] = "f " + " ".join(corners)
+    return "\n".join(lines) + "\n"
+
+
+def _obj_groups(path: Path, has_normals: bool, text: str | None = None):
+    """(material name, (positions, faces), normals or None) per ``usemtl`` group, via trimesh
+    (``text``: the file's text to read instead, its MTL still resolved beside ``path``)."""
+    import io
+
     import trimesh
 
     try:
+        if text is None:
+            source: dict = {"file_obj": str(path)}
+        else:
+            source = {
+                "file_obj": io.BytesIO(text.encode("utf-8")),
+                "file_type": "obj",
+                "resolver": trimesh.resolvers.FilePathResolver(str(path)),
+            }
         loaded = trimesh.load(
-            str(path), force="scene", process=False, group_material=True, maintain_order=True
+            **source, force="scene", process=False, group_material=True, maintain_order=True
         )
     except Exception as exc:
         raise _bad(path, f"cannot read the OBJ: {type(exc).__name__}: {exc}") from None
@@ -1016,7 +1076,7 @@ def cached_folder(path: Path) -> Path:
 
 
 #: Bump when the importer's output changes (it keys the converted meshes' cache).
-IMPORT_VERSION = "1"
+IMPORT_VERSION = "2"
 
 
 #: Set (to anything but "", "0", "false", "no") to refuse what an import would ignore, as

@@ -373,6 +373,23 @@ def test_obj_mtl_groups(tmp_path):
         assert len(f) == 2 and np.allclose(np.abs(n[:, 2]), 1.0)
 
 
+def test_obj_tabs_relative_indices_and_mtl_comments(tmp_path):
+    """Legal OBJ that trimesh 5.2 misreads on its own: a tab after ``v``, relative face indices
+    (counted back from the vertices read so far), an MTL value line with a trailing comment."""
+    (tmp_path / "c.mtl").write_text("newmtl a\nKa 0.2 0.3 0.4 # comment\nKd 0.5 0.5 0.5\nKe 0 0 0\n")
+    text = "mtllib c.mtl\nusemtl a\n"
+    for k in range(2):  # two quads, each written with its own four vertices then f -4 -3 -2 -1
+        text += "".join(f"v\t{x + 3 * k} {y} 0\n" for x, y in ((0, 0), (1, 0), (1, 1), (0, 1)))
+        text += "f -4 -3 -2 -1\n"
+    (tmp_path / "tabs.obj").write_text(text)
+    imp = importers.import_asset(tmp_path / "tabs.obj")
+    ((p, n, f),) = imp.meshes.values()
+    assert len(p) == 8 and len(f) == 4  # both quads, not the last one twice
+    assert sorted(set(p[:, 0])) == [0.0, 1.0, 3.0, 4.0]
+    assert imp.data["materials"]["a"]["ka"] == [0.2, 0.3, 0.4]  # the commented line kept
+    assert not any("Ke" in u for u in imp.unsupported)  # Ke 0 0 0 emits nothing: not listed
+
+
 def test_obj_renders_with_ns_zero_stable(tmp_path):
     path = _obj(tmp_path)
     out = tmp_path / "o.exr"

@@ -10,6 +10,7 @@ import shutil
 import tomllib
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from lightcheck.cli import main
@@ -20,8 +21,9 @@ KHRONOS = Path(__file__).resolve().parent / "fixtures" / "khronos"
 @pytest.fixture
 def assets(tmp_path, monkeypatch):
     monkeypatch.setenv("LIGHTCHECK_CACHE", str(tmp_path / "cache"))
-    for path in KHRONOS.glob("*.gltf"):
-        shutil.copy(path, tmp_path / path.name)
+    for path in KHRONOS.iterdir():
+        if path.suffix in (".gltf", ".glb", ".obj", ".mtl"):
+            shutil.copy(path, tmp_path / path.name)
     monkeypatch.chdir(tmp_path)
     return tmp_path
 
@@ -52,14 +54,99 @@ def test_box_textured_keeps_its_texture_and_coordinates(assets, capsys):
     assert b"property float u" in mesh and b"element vertex 24" in mesh  # TEXCOORD_0 kept
 
 
-@pytest.mark.parametrize("asset", ["Cameras.gltf", "BoxTextured.gltf"])
+def _covered(capsys, *args) -> dict:
+    assert main(["compare", *args, "--resolution", "48x36", "--json"]) == 0
+    return json.loads(capsys.readouterr().out)["metrics"]["covered"]
+
+
+@pytest.mark.parametrize(
+    "asset",
+    ["Cameras.gltf", "BoxTextured.gltf", "BoxInterleaved.glb", "LightsSpot.gltf", "CornellBox-Original.obj"],
+)
 def test_physical_matches_the_reference_on_a_real_asset(assets, capsys, asset):
-    """The null test on an asset as given (its default key light is a delta light)."""
-    assert main(["compare", asset, "--preset", "physical", "--resolution", "48x36", "--json"]) == 0
-    out = json.loads(capsys.readouterr().out)
-    covered = out["metrics"]["covered"]
+    """The null test on an asset as given (its lights, or the default key light, are delta
+    lights). The Cornell box shadows itself: the physical preset has no shadow rays (neither
+    preset has; docs/physics.md), so there it is measured with and without them."""
+    shadows = ["--set", "local.shadows=true"] if asset.endswith(".obj") else []
+    covered = _covered(capsys, asset, "--preset", "physical", *shadows)
     assert covered["coverage"] > 0.05  # the camera sees the asset
     assert covered["ssim"] > 0.9999 and covered["psnr"] > 100
-    assert main(["compare", asset, "--preset", "classic", "--resolution", "48x36", "--json"]) == 0
-    classic = json.loads(capsys.readouterr().out)["metrics"]["covered"]
+    if shadows:  # without shadow rays the walls and boxes are lit where the reference's are not
+        unshadowed = _covered(capsys, asset, "--preset", "physical")
+        assert unshadowed["ssim"] < 0.9 and unshadowed["energy_ratio"] > 1.2
+        return  # MTL materials are the lecture's Phong itself: no classic/physical gap to show
+    classic = _covered(capsys, asset, "--preset", "classic")
     assert classic["psnr"] < 60  # the lecture's model is measurably not the physics
+
+
+def _ply(path: Path):
+    import trimesh
+
+    mesh = trimesh.load(str(path), process=False)
+    return np.asarray(mesh.vertices), np.asarray(mesh.vertex_normals)
+
+
+def test_box_interleaved_glb_reads_its_interleaved_attributes(assets, capsys):
+    """NORMAL at byte 0 and POSITION at byte 12 of one 24-byte stride: read the other way round,
+    the box would span +-1 and its normals would not point out of it."""
+    assert main(["import", "BoxInterleaved.glb", "--out", "box.toml"]) == 0
+    scene = tomllib.loads((assets / "box.toml").read_text())
+    (material,) = scene["materials"].values()
+    assert material["base_color"] == pytest.approx([0.8, 0.0, 0.0])  # the file's red
+    positions, normals = _ply(assets / scene["objects"][0]["file"])
+    assert len(positions) == 24
+    assert np.abs(positions).max() == pytest.approx(0.5)  # the box's half size, not the normals'
+    assert np.allclose(np.linalg.norm(normals, axis=1), 1.0)
+    # each face's normal points away from the centre: the node matrix turned both alike
+    assert (np.einsum("ij,ij->i", positions, normals) > 0.49).all()
+
+
+def test_lights_spot_comes_through_as_the_file_says(assets, capsys):
+    assert main(["import", "LightsSpot.gltf", "--out", "spot.toml"]) == 0
+    err = capsys.readouterr().err
+    assert "light range" in err and "spot cone" in err  # SpotBlue's range, the profile note
+    scene = tomllib.loads((assets / "spot.toml").read_text())
+    lights = scene["lights"]
+    assert [light["type"] for light in lights] == ["spot"] * 3
+    assert [light["color"] for light in lights] == [[450.0, 0, 0], [0, 450.0, 0], [0, 0, 450.0]]
+    for light in lights:  # each node's -Z, rotated to point down at the plane
+        assert light["cutoff"] == pytest.approx(30.0, abs=1e-4)  # outerConeAngle 0.5236 rad
+        assert light["beam"] == pytest.approx(18.0, abs=1e-4)  # innerConeAngle 0.3142 rad
+        d = np.subtract(light["target"], light["position"])
+        assert d == pytest.approx([0.0, -1.0, 0.0], abs=1e-6)
+    assert lights[1]["position"] == pytest.approx([-1.0, 5.0, -1.7320508])
+    assert main(["check", "spot.toml"]) == 0
+
+
+def test_cornell_box_obj_keeps_its_mtl_materials(assets, capsys):
+    assert main(["import", "CornellBox-Original.obj", "--out", "cornell.toml"]) == 0
+    err = capsys.readouterr().err
+    assert "Ke (emission)" in err and "Ni" in err  # the light's Ke, the walls' Ni: listed
+    scene = tomllib.loads((assets / "cornell.toml").read_text())
+    materials = scene["materials"]
+    assert set(materials) == {
+        "floor",
+        "ceiling",
+        "backWall",
+        "rightWall",
+        "leftWall",
+        "shortBox",
+        "tallBox",
+        "light",
+    }
+    assert materials["leftWall"] == {
+        "model": "phong",
+        "kd": [0.63, 0.065, 0.05],
+        "ks": [0.0, 0.0, 0.0],
+        "shininess": 10.0,
+        "ka": [0.63, 0.065, 0.05],
+    }
+    assert materials["tallBox"]["kd"] == [0.0, 0.0, 0.0]
+    assert materials["tallBox"]["ks"] == [0.725, 0.71, 0.68] and materials["tallBox"]["shininess"] == 200.0
+    assert len(scene["objects"]) == 8
+    # the short box's six quads, triangulated: 12 triangles over its own 24 vertices
+    import trimesh
+
+    (short,) = [o for o in scene["objects"] if o["material"] == "shortBox"]
+    mesh = trimesh.load(str(assets / short["file"]), process=False)
+    assert len(mesh.faces) == 12 and len(mesh.vertices) == 24
