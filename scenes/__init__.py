@@ -505,6 +505,7 @@ def _validate(data: dict, name: str, base_dir: Path, roots: tuple | None = None)
     scene._source = name
     scene._written_format = data.get("format", FORMAT)
     scene._roots = roots
+    scene._origins = tuple(importers.Origin.of(imp, embedded=True) for imp in imported)
     limits.check_scene(scene, name)
     _format1_notice(data, name, base_dir)
     for imp in imported:  # mesh objects naming assets: the scene's own camera and lights stand
@@ -543,6 +544,7 @@ def load(path: str | Path) -> Scene:
     if importers.is_asset(path):
         imp, folder = importers.converted(path)
         scene = _validate(imp.data, name, folder)
+        scene._origins = (importers.Origin.of(imp),)
         importers.announce(imp)
         return scene
     return loads(_read_text(path), name=name, base_dir=path.parent, roots=roots_of(path))
@@ -616,7 +618,9 @@ def with_overrides(
     data = _as_lists(scene.model_dump(exclude_none=True))
     for key, value in overrides.items():
         _set(data, key, value)
-    return _validate(data, name, base_dir or Path.cwd(), scene._roots).as_written(scene.written_format)
+    out = _validate(data, name, base_dir or Path.cwd(), scene._roots).as_written(scene.written_format)
+    out._origins = scene._origins + out._origins  # the assets were expanded when it was loaded
+    return out
 
 
 def library(pattern: str = "*.toml") -> list[Path]:

@@ -109,6 +109,42 @@ class Imported:
         return "; ".join(parts)
 
 
+@dataclass(frozen=True)
+class Origin:
+    """Where a scene (or some of its objects) came from: the asset's file name, the library
+    that read it, what of it is not rendered (``ignored``) and what was approximated or
+    defaulted (``notes``). ``embedded``: a mesh object of a TOML scene named the asset (its
+    camera and lights were not used). Shown on the report's card (docs/import.md)."""
+
+    file: str
+    importer: str
+    ignored: tuple = ()
+    notes: tuple = ()
+    embedded: bool = False
+
+    @classmethod
+    def of(cls, imp: "Imported", embedded: bool = False) -> "Origin":
+        notes = () if embedded else tuple(imp.notes)
+        return cls(imp.source.name, imp.importer, tuple(imp.unsupported), notes, embedded)
+
+    def line(self) -> str:
+        """``duck.glb, imported with pygltflib; ignored: ...; notes``: one line."""
+        what = "meshes and materials from" if self.embedded else "from"
+        parts = [f"{what} {self.file}, imported with {self.importer}"]
+        parts.append("ignored: " + (", ".join(self.ignored) if self.ignored else "nothing"))
+        parts.extend(self.notes)
+        return "; ".join(parts)
+
+    def as_dict(self) -> dict:
+        return {
+            "file": self.file,
+            "importer": self.importer,
+            "ignored": list(self.ignored),
+            "notes": list(self.notes),
+            "embedded": self.embedded,
+        }
+
+
 def is_asset(path) -> bool:
     return Path(str(path)).suffix.lower() in ASSET_SUFFIXES
 

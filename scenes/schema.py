@@ -603,6 +603,8 @@ class Scene(_Model):
     _written_format: int = PrivateAttr(default=FORMAT)
     #: the folders its files must stay under (set when loaded from a file; docs/limits.md)
     _roots: Optional[tuple] = PrivateAttr(default=None)
+    #: the assets it was imported from (``importers.Origin``; docs/import.md)
+    _origins: tuple = PrivateAttr(default=())
 
     @model_validator(mode="before")
     @classmethod
@@ -641,6 +643,12 @@ class Scene(_Model):
     def written_format(self) -> int:
         """The format the file's ``[local]`` table means (1 or 2; ``scene.format`` is always 2)."""
         return self._written_format
+
+    @property
+    def origins(self) -> tuple:
+        """The assets (glTF, OBJ) this scene was imported from, one ``importers.Origin`` each:
+        the scene itself when loaded from an asset, or each asset a mesh object names."""
+        return self._origins
 
     @property
     def version_label(self) -> str:

@@ -4,8 +4,10 @@ files say, and the physical preset matches the reference on them (delta lights: 
 
 from __future__ import annotations
 
+import html
 import json
 import math
+import re
 import shutil
 import tomllib
 from pathlib import Path
@@ -150,3 +152,34 @@ def test_cornell_box_obj_keeps_its_mtl_materials(assets, capsys):
     (short,) = [o for o in scene["objects"] if o["material"] == "shortBox"]
     mesh = trimesh.load(str(assets / short["file"]), process=False)
     assert len(mesh.faces) == 12 and len(mesh.vertices) == 24
+
+
+def test_report_cards_show_where_an_asset_came_from(assets, capsys):
+    """The card says which file, which importer and what was ignored, as a line of its own (not
+    only in the description), for an asset given as a scene and for one a TOML mesh names."""
+    folder = assets / "lib"
+    folder.mkdir()
+    shutil.copy(assets / "LightsSpot.gltf", folder)
+    shutil.copy(assets / "BoxInterleaved.glb", folder)
+    (folder / "uses_box.toml").write_text(
+        'title = "uses box"\n[camera]\neye = [2, 1.5, 3]\ntarget = [0, 0, 0]\nfov = 40\nresolution = [32, 24]\n'
+        "[materials.unused]\nkd = [0.5, 0.5, 0.5]\n"
+        '[[objects]]\nshape = "mesh"\nfile = "BoxInterleaved.glb"\n'
+        '[[lights]]\ntype = "point"\nposition = [2, 3, 2]\ncolor = [5, 5, 5]\n'
+    )
+    out = assets / "report"
+    args = ["report", str(folder / "LightsSpot.gltf"), str(folder / "uses_box.toml")]
+    assert main([*args, "--out", str(out), "--resolution", "32x24", "--no-fit", "--quiet"]) == 0
+    page = (out / "index.html").read_text()
+    lines = {}
+    for card in page.split('<article class="card')[1:]:  # each card: its title, its origin lines
+        title = re.search(r"<h3>\s*([^<\s]+)", card).group(1)
+        lines[title] = [html.unescape(x) for x in re.findall(r'<p class="origin">(.*?)</p>', card, re.S)]
+    (spot,) = lines["LightsSpot"]
+    assert spot.startswith("Asset: from LightsSpot.gltf, imported with pygltflib")
+    assert "ignored: light range" in spot and "spot cone" in spot and "no camera" in spot
+    (box,) = lines["uses"]
+    assert (
+        box
+        == "Asset: meshes and materials from BoxInterleaved.glb, imported with pygltflib; ignored: nothing"
+    )

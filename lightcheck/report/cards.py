@@ -96,11 +96,16 @@ def card(c: Comparison, out_dir: Path, rel: str, *, card_id: str, extra: dict | 
     ``reference_warm``, ``note``, ...).
     """
     checks = [chk.row() for chk in c.checks]
+    origins = [o.as_dict() | {"line": o.line()} for o in getattr(c.scene, "origins", ())]
+    description = c.description
+    if any(not o["embedded"] and description.startswith(f"imported from {o['file']} ") for o in origins):
+        description = ""  # the importer's own description: the origin line says it
     if c.local is None:  # nothing rendered (e.g. the scene file was refused)
         data = {
             "id": card_id,
             "title": c.title,
-            "description": c.description,
+            "description": description,
+            "origins": origins,
             "status": c.status,
             "checks": checks,
             "metrics": [],
@@ -140,7 +145,8 @@ def card(c: Comparison, out_dir: Path, rel: str, *, card_id: str, extra: dict | 
     data = {
         "id": card_id,
         "title": c.title,
-        "description": c.description,
+        "description": description,
+        "origins": origins,
         "status": c.status,
         "checks": checks,
         "metrics": rows,
