@@ -54,6 +54,8 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 
+import numpy as np
+
 PHONG = "lc_phong"
 BLINN_PHONG = "lc_blinnphong"
 
@@ -120,19 +122,63 @@ def _shininess(value) -> float:
     return s
 
 
-def bsdf_dict(model: str, kd: float | Sequence[float], ks: float | Sequence[float], shininess: float) -> dict:
+def bsdf_dict(
+    model: str, kd: float | Sequence[float], ks: float | Sequence[float], shininess: float, texture=None
+) -> dict:
     """The ``mi.load_dict`` dictionary for a material of the given model.
 
     ``model`` is "phong" or "blinn-phong"; ``kd``/``ks`` are RGB triples (or a
     float for grey); ``shininess`` >= 0. Call :func:`register` (with a variant
     set) before loading it.
+
+    ``texture``: linear float32 texels (H, W, 3) of a base-colour texture (``scenes.textures``)
+    multiplying kd: ``kd`` is then a :func:`bitmap_dict` of kd x texels (bilinear filtering is
+    linear, so that is kd times the filtered texel).
     """
+    rgb = _rgb("kd", kd)
+    kd_dict: dict = {"type": "rgb", "value": rgb}
+    if texture is not None:
+        kd_dict = bitmap_dict(np.asarray(texture, np.float32) * np.asarray(rgb, np.float32))
     return {
         "type": _plugin_name(model),
-        "kd": {"type": "rgb", "value": _rgb("kd", kd)},
+        "kd": kd_dict,
         "ks": {"type": "rgb", "value": _rgb("ks", ks)},
         "shininess": _shininess(shininess),
     }
+
+
+def bitmap_dict(texels) -> dict:
+    """A ``bitmap`` texture of linear float32 texels (H, W, 3) as given (``raw``: decoded
+    already), filtered as ``scenes.textures`` says (bilinear, repeat) in software (``accel``
+    off: a GPU's texture unit filters with 8-bit weights; the local model's ``Texture2f`` does
+    not use it either)."""
+    import mitsuba as mi
+
+    from lightcheck.scenes import textures
+
+    return {
+        "type": "bitmap",
+        "bitmap": mi.Bitmap(np.array(texels, np.float32)),
+        "raw": True,
+        "filter_type": textures.FILTER,
+        "wrap_mode": textures.WRAP,
+        "accel": False,
+    }
+
+
+def material_dict(material) -> dict:
+    """``bsdf_dict`` of a scene's Phong / Blinn-Phong ``Material`` (its texture's texels, if it
+    has one)."""
+    from lightcheck.scenes import textures
+
+    path = material.base_color_texture
+    return bsdf_dict(
+        material.model,
+        material.kd,
+        material.ks,
+        material.shininess,
+        None if path is None else textures.linear(path),
+    )
 
 
 def register() -> tuple[str, str]:

@@ -96,9 +96,7 @@ def write_xml(scene, out: Path, spp: int | None = None) -> list[Path]:
     for i, obj in enumerate(scene.objects):
         material = scene.material_of(obj)
         bsdf = (
-            microfacet.material_dict(material)
-            if material.model == "gltf"
-            else bsdfs.bsdf_dict(material.model, material.kd, material.ks, material.shininess)
+            microfacet.material_dict(material) if material.model == "gltf" else bsdfs.material_dict(material)
         )
         mesh = stage_module.world_mesh(scene, i)
         ply = out.with_name(f"{out.stem}-{stage_module.object_key(i)}.ply")

@@ -32,11 +32,9 @@ from __future__ import annotations
 
 import math
 
-import numpy as np
-
 from lightcheck.scenes.schema import MIN_ALPHA, gltf_alpha
 
-from .bsdfs import sample_record
+from .bsdfs import bitmap_dict, sample_record
 
 GLTF = "lc_gltf"
 #: the mixture's specular probability is clipped to [P_MIN, 1 - P_MIN] when both lobes exist
@@ -76,18 +74,7 @@ def bsdf_dict(
         "ior": _unit_float("ior", ior, 1.0, 1e30),
     }
     if texture is not None:
-        import mitsuba as mi
-
-        from lightcheck.scenes import textures
-
-        d["base_color_texture"] = {
-            "type": "bitmap",
-            "bitmap": mi.Bitmap(np.array(texture, np.float32)),
-            "raw": True,
-            "filter_type": textures.FILTER,
-            "wrap_mode": textures.WRAP,
-            "accel": False,
-        }
+        d["base_color_texture"] = bitmap_dict(texture)
     return d
 
 

@@ -32,11 +32,7 @@ class Renderer:
         width, height = scene.camera.resolution  # before anything is allocated
         limits.check_samples(f"{scene._source}: ", width, height, self.spp, "reference spp")
         materials = [
-            mi.load_dict(
-                microfacet.material_dict(m)
-                if m.model == "gltf"
-                else bsdfs.bsdf_dict(m.model, m.kd, m.ks, m.shininess)
-            )
+            mi.load_dict(microfacet.material_dict(m) if m.model == "gltf" else bsdfs.material_dict(m))
             for m in (scene.material_of(o) for o in scene.objects)
         ]
         self.stage = stage_module.load(

@@ -31,6 +31,7 @@ import os
 import re
 import struct
 import sys
+import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
 from urllib.parse import unquote, urlparse
@@ -839,15 +840,69 @@ def _import_gltf(path: Path) -> Imported:
 # --- OBJ + MTL -----------------------------------------------------------------------------------
 
 
-class _Recorder:
-    """A trimesh resolver that records the texture names an MTL asks for and reads none."""
+class _Resolver:
+    """The trimesh resolver of an OBJ: MTL files from inside the asset's folder (trailing comments
+    cut, :func:`_without_comments`), and for every texture name a 1 x 1 placeholder PNG, so that
+    trimesh keeps the faces' texture coordinates while the real image is read by the importer
+    (inside the folder, its size checked: :func:`_mtl_texture`), never decoded by trimesh."""
 
-    def __init__(self):
+    def __init__(self, path: Path, mtllibs: frozenset = frozenset()):
+        self.folder = path.parent.resolve()
+        self.file_path, self.file_name = str(path), path.name  # what trimesh reads of a resolver
+        self.mtllibs = mtllibs  # the OBJ's mtllib names: anything else asked for is a texture
         self.asked: list[str] = []
 
     def get(self, name):
+        name = str(name).strip()
+        if name in self.mtllibs:
+            target = (self.folder / name).resolve()
+            if not target.is_relative_to(self.folder) or not target.is_file():
+                raise FileNotFoundError(name)
+            return _without_comments(target.read_bytes())
         self.asked.append(name)
-        raise FileNotFoundError(name)
+        return _placeholder_png()
+
+    __getitem__ = get  # trimesh reads an mtllib as resolver[name]
+
+
+_PLACEHOLDER: list = []
+
+
+def _placeholder_png() -> bytes:
+    if not _PLACEHOLDER:
+        import io
+
+        from PIL import Image
+
+        buf = io.BytesIO()
+        Image.new("RGB", (1, 1), (255, 255, 255)).save(buf, format="PNG")
+        _PLACEHOLDER.append(buf.getvalue())
+    return _PLACEHOLDER[0]
+
+
+def _mtl_texture(path: Path, spec: dict, key: str, images: dict, unsupported: set) -> str | None:
+    """The file name (beside the converted meshes) of an MTL material's ``map_Kd``, its bytes put
+    in ``images``; None without one. The image lies beside the MTL, inside the asset's folder."""
+    image = spec.get("image")
+    written = image.info.get("file_path") if image is not None else None
+    if not written:
+        return None
+    written = str(written).strip().replace("\\", "/")
+    if written.startswith("-"):
+        unsupported.add("map_Kd options (-s, -o, -clamp, ...; the texture is not used)")
+        return None
+    folder = path.parent.resolve()
+    target = (Path(spec.get("_mtl_dir", folder)) / written).resolve()
+    if not target.is_relative_to(folder):
+        raise _bad(path, f"map_Kd {written[:60]!r} lies outside the asset's folder")
+    if not target.is_file():
+        raise _bad(path, f"map_Kd {written[:60]}: no such file")
+    from . import textures
+
+    textures.check(target, f"{path.name}: map_Kd")  # the limits, and that it decodes
+    file = f"{key}_base_color{target.suffix.lower() or '.img'}"
+    images[file] = target.read_bytes()
+    return file
 
 
 def _all_zero(values) -> bool:
@@ -925,6 +980,11 @@ def _import_obj(path: Path) -> Imported:
             path, f"not an OBJ text file: byte 0x{raw[exc.start]:02x} at line {line} is not UTF-8"
         ) from None
     specs: dict = {}
+    mtllibs = frozenset(
+        parts[1].strip()
+        for parts in (line.split(maxsplit=1) for line in text.splitlines())
+        if len(parts) == 2 and parts[0] == "mtllib"
+    )
     for text_line in text.splitlines():
         parts = text_line.split(maxsplit=1)
         if len(parts) == 2 and parts[0] == "mtllib":
@@ -934,15 +994,14 @@ def _import_obj(path: Path) -> Imported:
             if not mtl.is_file():
                 unsupported.add(f"missing mtllib {parts[1].strip()}")
                 continue
-            recorder = _Recorder()
-            found = parse_mtl(_without_comments(mtl.read_bytes()), resolver=recorder)
+            found = parse_mtl(_without_comments(mtl.read_bytes()), resolver=_Resolver(path))  # textures
+            for spec in found.values():
+                spec["_mtl_dir"] = mtl.parent
             specs.update(found)
-            if recorder.asked:
-                unsupported.add("map_Kd (textures not yet)")
-    groups = _obj_groups(path, "\nvn " in "\n" + text, _for_trimesh(text))
+    groups = _obj_groups(path, "\nvn " in "\n" + text, _for_trimesh(text), mtllibs)
     taken_o: set[str] = set()
     keys: dict = {}
-    for name, faces_pos, normals_at in groups:
+    for name, faces_pos, normals_at, uvs in groups:
         positions, faces = faces_pos
         if len(faces) == 0:
             continue
@@ -950,6 +1009,7 @@ def _import_obj(path: Path) -> Imported:
         faces = faces.reshape(-1, 3)
         positions = positions[used]
         normals_at = None if normals_at is None else normals_at[used]
+        uvs = None if uvs is None else uvs[used]
         if normals_at is None:
             from .meshes import smooth_normals
 
@@ -967,8 +1027,16 @@ def _import_obj(path: Path) -> Imported:
                     unsupported.add(f"material {name} not in the MTL (grey)")
             else:
                 imp.data["materials"][key] = _mtl_material(spec, unsupported)
+                texture = _mtl_texture(path, spec, key, imp.images, unsupported)
+                if texture is not None and uvs is None:
+                    unsupported.add("map_Kd on faces without vt (rendered untextured)")
+                elif texture is not None:
+                    imp.data["materials"][key]["base_color_texture"] = texture
         obj_key = _key(f"{path.stem}_{name or 'default'}", taken_o, "mesh")
         imp.meshes[obj_key] = (positions, normals, faces)
+        if uvs is not None and "base_color_texture" in imp.data["materials"][keys[name]]:
+            # OBJ's vt has v running up the image; the scene's (glTF's) v runs down its rows
+            imp.uvs[obj_key] = np.stack([uvs[:, 0], 1.0 - uvs[:, 1]], axis=1)
         imp.data["objects"].append({"shape": "mesh", "file": f"{obj_key}.ply", "material": keys[name]})
     imp.unsupported = sorted(unsupported)
     return _finish(imp, None, [])
@@ -1008,8 +1076,9 @@ def _for_trimesh(text: str) -> str | None:
     return "\n".join(lines) + "\n"
 
 
-def _obj_groups(path: Path, has_normals: bool, text: str | None = None):
-    """(material name, (positions, faces), normals or None) per ``usemtl`` group, via trimesh
+def _obj_groups(path: Path, has_normals: bool, text: str | None = None, mtllibs: frozenset = frozenset()):
+    """(material name, (positions, faces), normals or None, (V, 2) vt or None) per ``usemtl``
+    group, via trimesh
     (``text``: the file's text to read instead, its MTL still resolved beside ``path``)."""
     import io
 
@@ -1019,14 +1088,17 @@ def _obj_groups(path: Path, has_normals: bool, text: str | None = None):
         if text is None:
             source: dict = {"file_obj": str(path)}
         else:
-            source = {
-                "file_obj": io.BytesIO(text.encode("utf-8")),
-                "file_type": "obj",
-                "resolver": trimesh.resolvers.FilePathResolver(str(path)),
-            }
-        loaded = trimesh.load(
-            **source, force="scene", process=False, group_material=True, maintain_order=True
-        )
+            source = {"file_obj": io.BytesIO(text.encode("utf-8")), "file_type": "obj"}
+        with warnings.catch_warnings():  # trimesh's texture code warns on a 1 x 1 image
+            warnings.simplefilter("ignore", RuntimeWarning)
+            loaded = trimesh.load(
+                **source,
+                resolver=_Resolver(path, mtllibs),
+                force="scene",
+                process=False,
+                group_material=True,
+                maintain_order=True,
+            )
     except Exception as exc:
         raise _bad(path, f"cannot read the OBJ: {type(exc).__name__}: {exc}") from None
     out = []
@@ -1040,7 +1112,12 @@ def _obj_groups(path: Path, has_normals: bool, text: str | None = None):
         normals = None
         if has_normals:  # the file's own (maintain_order keeps them per vertex)
             normals = np.asarray(geom.vertex_normals, np.float64)
-        out.append((name, (positions, faces), normals))
+        uv = getattr(geom.visual, "uv", None)  # kept where the material has a map_Kd
+        if uv is not None:
+            uv = np.asarray(uv, np.float64)
+            if uv.shape != (len(positions), 2) or not np.isfinite(uv).all():
+                raise _bad(path, f"usemtl {name}: texture coordinates (vt) malformed or not finite")
+        out.append((name, (positions, faces), normals, uv))
     return out
 
 
@@ -1112,7 +1189,7 @@ def cached_folder(path: Path) -> Path:
 
 
 #: Bump when the importer's output changes (it keys the converted meshes' cache).
-IMPORT_VERSION = "2"
+IMPORT_VERSION = "3"
 
 
 #: Set (to anything but "", "0", "false", "no") to refuse what an import would ignore, as

@@ -53,6 +53,8 @@ DESCRIPTIONS = {
     "Material.ks": "specular reflectance, linear RGB, each in [0, 1]",
     "Material.shininess": "the specular exponent, >= 0",
     "Material.ka": "ambient reflectance, each in [0, 1] (default: kd)",
+    "Material.base_color_texture": "an sRGB image (relative to the scene's folder) multiplied with "
+    "kd (an MTL's map_Kd); the mesh needs texture coordinates",
     "GltfMaterial.model": "gltf: the glTF 2.0 metallic-roughness BRDF (docs/scene-format.md)",
     "GltfMaterial.base_color": "linear RGB, each in [0, 1]: the diffuse colour, or a metal's f0",
     "GltfMaterial.metallic": "in [0, 1]: 0 a dielectric, 1 a metal",

@@ -140,6 +140,9 @@ class Material(_Model):
     ks: Vec3 = (0.0, 0.0, 0.0)
     shininess: float = Field(default=1.0, ge=0, le=MAX_SHININESS)
     ka: Optional[Vec3] = None
+    #: an sRGB image file (relative to the scene's folder) multiplied with kd, as a ``gltf``
+    #: material's with base_color (scenes/textures.py; an MTL's map_Kd, docs/import.md)
+    base_color_texture: Optional[str] = Field(default=None, min_length=1)
 
     _r = field_validator("kd", "ks", "ka")(lambda v: v if v is None else _reflectance(v))
 

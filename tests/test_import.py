@@ -348,6 +348,9 @@ def _obj(tmp_path):
         b = 4 * k + 1
         lines += [f"usemtl {name}", f"f {b} {b + 1} {b + 2}", f"f {b + 1} {b + 3} {b + 2}"]
     (tmp_path / "m.mtl").write_text(MTL)
+    from PIL import Image
+
+    Image.new("RGB", (2, 2), (200, 100, 50)).save(tmp_path / "wood.png")
     path = tmp_path / "four.obj"
     path.write_text("\n".join(lines) + "\n")
     return path
@@ -367,7 +370,7 @@ def test_obj_mtl_groups(tmp_path):
     assert m["flat"]["ks"] == [0.0, 0.0, 0.0]
     assert m["zero"]["shininess"] == 0.0
     assert len(imp.meshes) == 4 and {o["material"] for o in imp.data["objects"]} == set(m)
-    for what in ("d (dissolve)", "map_Kd (textures not yet)"):
+    for what in ("d (dissolve)", "map_Kd on faces without vt (rendered untextured)"):
         assert what in imp.unsupported
     for p, n, f in imp.meshes.values():
         assert len(f) == 2 and np.allclose(np.abs(n[:, 2]), 1.0)
@@ -388,6 +391,91 @@ def test_obj_tabs_relative_indices_and_mtl_comments(tmp_path):
     assert sorted(set(p[:, 0])) == [0.0, 1.0, 3.0, 4.0]
     assert imp.data["materials"]["a"]["ka"] == [0.2, 0.3, 0.4]  # the commented line kept
     assert not any("Ke" in u for u in imp.unsupported)  # Ke 0 0 0 emits nothing: not listed
+
+
+def _textured_quad(tmp_path, map_kd="tex/top.png", vt=True):
+    """A unit quad in z = 0 facing +z, vt = (x, y), its MTL's map_Kd an image bright in its top
+    half (sRGB 230) and dark in its bottom half (sRGB 20)."""
+    from PIL import Image
+
+    (tmp_path / "tex").mkdir(exist_ok=True)
+    rows = np.where(np.arange(16)[:, None, None] < 8, np.uint8(230), np.uint8(20))
+    Image.fromarray((rows * np.ones((16, 16, 3), np.uint8)).astype(np.uint8)).save(
+        tmp_path / "tex" / "top.png"
+    )
+    (tmp_path / "q.mtl").write_text(
+        f"newmtl painted\nillum 2\nKd 0.9 0.9 0.9\nKs 0.05 0.05 0.05\nNs 20\nmap_Kd {map_kd}\n"
+    )
+    corners = "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\n"
+    if vt:
+        corners += "vt 0 0\nvt 1 0\nvt 1 1\nvt 0 1\n"
+        faces = "f 1/1 2/2 3/3\nf 1/1 3/3 4/4\n"
+    else:
+        faces = "f 1 2 3\nf 1 3 4\n"
+    path = tmp_path / "quad.obj"
+    path.write_text(f"mtllib q.mtl\n{corners}usemtl painted\n{faces}")
+    return path
+
+
+def test_obj_map_kd_is_rendered_and_agrees_with_the_reference(tmp_path, capsys):
+    """map_Kd becomes the Phong material's base_color_texture (multiplying Kd), with the OBJ's
+    vt flipped to the scene's convention (v down the image): the image's top row lies at the
+    quad's top edge (vt v = 1), and local and reference agree to float rounding."""
+    path = _textured_quad(tmp_path)
+    imp = importers.import_asset(path)
+    (material,) = imp.data["materials"].values()
+    assert material["base_color_texture"] == "painted_base_color.png" and not imp.unsupported
+    assert (
+        main(
+            [
+                "compare",
+                str(path),
+                "--preset",
+                "physical",
+                "--resolution",
+                "40x40",
+                "--json",
+                "--out",
+                str(tmp_path / "o"),
+            ]
+        )
+        == 0
+    )
+    covered = json.loads(capsys.readouterr().out)["metrics"]["covered"]
+    assert covered["ssim"] > 0.9999 and covered["psnr"] > 100
+    from lightcheck import storage
+
+    local = storage.read_image(tmp_path / "o" / "local.exr").mean(axis=-1)
+    rows = np.nonzero(local.max(axis=1) > 0)[0]
+    top, bottom = rows[: len(rows) // 3], rows[-len(rows) // 3 :]
+    lit = lambda r: local[r][local[r] > 0].mean()  # noqa: E731
+    assert lit(top) > 5 * lit(bottom)  # the bright half of the image at the quad's top
+
+
+def test_obj_map_kd_bad_input_is_one_line(tmp_path, capsys):
+    cases = {
+        "missing": ("tex/nothing.png", "map_Kd tex/nothing.png: no such file"),
+        "outside": ("../x.png", "lies outside the asset's folder"),
+        "not an image": ("notes.txt", "notes.txt: not an image"),
+    }
+    for name, (map_kd, expect) in cases.items():
+        folder = tmp_path / name.replace(" ", "_")
+        folder.mkdir()
+        (tmp_path / "x.png").write_bytes(b"")
+        (folder / "notes.txt").write_text("not pixels")
+        path = _textured_quad(folder, map_kd)
+        assert main(["check", str(path)]) == 2, name
+        err = capsys.readouterr().err.strip().splitlines()
+        assert len(err) == 1 and expect in err[0] and "Traceback" not in err[0], (name, err)
+    folder = tmp_path / "options"
+    folder.mkdir()
+    imp = importers.import_asset(_textured_quad(folder, "-s 2 2 1 tex/top.png"))
+    assert "base_color_texture" not in next(iter(imp.data["materials"].values()))
+    assert any(u.startswith("map_Kd options") for u in imp.unsupported)
+    folder = tmp_path / "no_vt"
+    folder.mkdir()
+    imp = importers.import_asset(_textured_quad(folder, vt=False))
+    assert "map_Kd on faces without vt (rendered untextured)" in imp.unsupported
 
 
 def test_obj_renders_with_ns_zero_stable(tmp_path):

@@ -78,6 +78,41 @@ def test_checkerboard_shows_in_both_renderers_and_they_agree(tmp_path):
     assert np.percentile(flat[8:40, 8:40], 90) < 1.5 * np.percentile(flat[8:40, 8:40], 10)
 
 
+PHONG = """
+[materials.checker]
+model = "{model}"
+kd = [0.9, 0.7, 0.5]
+ks = [0.05, 0.05, 0.05]
+shininess = 30
+base_color_texture = "tex/albedo.png"
+"""
+
+
+@pytest.mark.parametrize("model", ["phong", "blinn-phong"])
+def test_phong_kd_texture_null_test(tmp_path, model):
+    """A Phong material's base_color_texture multiplies kd (an MTL's map_Kd): local and
+    reference agree to float rounding under a delta light, and the texture shows."""
+    (tmp_path / "tex").mkdir()
+    checker(tmp_path / "tex" / "albedo.png")
+    text = SCENE.format(shape="plane", extra="").replace(
+        '[materials.checker]\nmodel = "gltf"\nbase_color = [1.0, 0.8, 0.6]\nroughness = 0.6\n',
+        PHONG.format(model=model).lstrip(),
+    )
+    assert 'model = "gltf"' not in text
+    (tmp_path / "s.toml").write_text(text)
+    scene = scenes.load(tmp_path / "s.toml")
+    local = localmodel.Renderer(scene).render()
+    ref = reference.Renderer(scene).render()
+    agree = metrics.agreement(local, ref, rtol=1e-4, atol=1e-6)
+    assert agree["share_within"] >= 0.999, agree
+    # the squares show: against the same plane untextured, the bright ones keep most of kd
+    # (texel 0.79), the dark ones little (0.007) beside the untextured highlight
+    (tmp_path / "s.toml").write_text(text.replace('base_color_texture = "tex/albedo.png"\n', ""))
+    plain = localmodel.Renderer(scenes.load(tmp_path / "s.toml")).render()
+    ratio = (local.mean(axis=-1) / plain.mean(axis=-1))[8:40, 8:40]
+    assert np.percentile(ratio, 90) > 3 * np.percentile(ratio, 10) > 0
+
+
 def test_texture_orientation_first_row_at_minus_z(tmp_path):
     """v = 0 (the image's top row) lies at z = -1 on the plane (meshes.plane)."""
     (tmp_path / "tex").mkdir()
