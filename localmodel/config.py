@@ -33,8 +33,10 @@ class LocalConfig:
     specular: Literal["classic", "normalized"] = "normalized"
     #: point and spot lights: "none" / "inverse-square" 1/d^2
     attenuation: Literal["none", "inverse-square"] = "inverse-square"
-    #: "hard" cone / "smooth" Mitsuba's linear falloff between beam and cutoff
-    spot: Literal["hard", "smooth"] = "smooth"
+    #: "hard" cone / "smooth" Mitsuba's linear falloff between beam and cutoff; "gltf" the
+    #: KHR_lights_punctual profile (t^2 in cos, lights.SpotFalloff): the ladder's rung for spots
+    #: imported from glTF (not a [local] value: the reference renders Mitsuba's profile)
+    spot: Literal["hard", "smooth", "gltf"] = "smooth"
     #: output clipped to [0, 1] / HDR
     clamp: bool = False
     #: "constant" Ka*Ia / "albedo" Ia*(Kd + Ks*A(s, N.V)) (see albedo.py)

@@ -46,6 +46,11 @@ class SpotFalloff:
     hard (the classic cone): f = 1 where theta < cutoff, else 0. theta is the
     angle between the spot's axis and the direction light -> point; with
     beam == cutoff the ramp has zero width and the profile is the hard cone.
+
+    ``gltf`` (KHR_lights_punctual's reference profile, beam = innerConeAngle, cutoff =
+    outerConeAngle as imported, docs/import.md): smoothstep-like in cos(theta),
+
+        f = t^2,   t = clamp((cos(theta) - cos(cutoff)) / (cos(beam) - cos(cutoff)), 0, 1).
     """
 
     cutoff: float  # radians (float32 value)
@@ -53,20 +58,20 @@ class SpotFalloff:
     cos_cutoff: float
     cos_beam: float
     smooth: bool
+    gltf: bool = False
 
     @classmethod
-    def of(cls, cutoff_deg: float, beam_deg: float, smooth: bool = True) -> SpotFalloff:
+    def of(cls, cutoff_deg: float, beam_deg: float, smooth: bool = True, gltf: bool = False) -> SpotFalloff:
         cutoff = float(np.float32(math.radians(cutoff_deg)))
         beam = float(np.float32(math.radians(beam_deg)))
-        return cls(
-            cutoff,
-            beam,
-            float(np.cos(np.float32(cutoff))),
-            float(np.cos(np.float32(beam))),
-            smooth and cutoff - beam > 0,
-        )
+        cos_cutoff, cos_beam = float(np.cos(np.float32(cutoff))), float(np.cos(np.float32(beam)))
+        ramp = cutoff - beam > 0 and cos_beam > cos_cutoff
+        return cls(cutoff, beam, cos_cutoff, cos_beam, smooth and ramp, gltf and ramp)
 
     def __call__(self, cos_theta: mi.Float) -> mi.Float:
+        if self.gltf:
+            t = dr.clip((cos_theta - self.cos_cutoff) * (1.0 / (self.cos_beam - self.cos_cutoff)), 0.0, 1.0)
+            return t * t
         if not self.smooth:
             return dr.select(cos_theta > self.cos_cutoff, 1.0, 0.0)
         ramp = (self.cutoff - dr.acos(dr.clip(cos_theta, -1.0, 1.0))) * (1.0 / (self.cutoff - self.beam))
@@ -179,5 +184,7 @@ def from_scene(light, config) -> Light:
     return SpotLight(
         **point,
         axis=_vec3(axis / np.linalg.norm(axis)),
-        falloff=SpotFalloff.of(light.cutoff, light.beam_width, smooth=config.spot == "smooth"),
+        falloff=SpotFalloff.of(
+            light.cutoff, light.beam_width, smooth=config.spot == "smooth", gltf=config.spot == "gltf"
+        ),
     )

@@ -183,3 +183,50 @@ def test_report_cards_show_where_an_asset_came_from(assets, capsys):
         box
         == "Asset: meshes and materials from BoxInterleaved.glb, imported with pygltflib; ignored: nothing"
     )
+
+
+def test_gltf_spot_profile_formula():
+    """The rung's profile is KHR_lights_punctual's: t^2 with t linear in cos between the cones
+    (beam = innerConeAngle, cutoff = outerConeAngle), against numpy at known angles."""
+    import mitsuba as mi
+
+    from lightcheck import session
+    from lightcheck.localmodel.lights import SpotFalloff
+
+    session.ensure()
+    inner, outer = 18.0, 30.0
+    angles = np.array([0.0, 10.0, 17.9, 18.5, 22.0, 26.0, 29.5, 30.5, 60.0])
+    cos = np.cos(np.radians(angles))
+    got = np.array(SpotFalloff.of(outer, inner, gltf=True)(mi.Float(cos)))
+    t = np.clip(
+        (cos - np.cos(np.radians(outer))) / (np.cos(np.radians(inner)) - np.cos(np.radians(outer))), 0, 1
+    )
+    np.testing.assert_allclose(got, t * t, atol=2e-6)
+    linear = np.array(SpotFalloff.of(outer, inner)(mi.Float(cos)))  # the scene's (Mitsuba's)
+    ramp = (angles > inner) & (angles < outer)
+    assert (got[ramp] < linear[ramp]).all()  # glTF's is dimmer all over the ramp
+    assert np.array_equal(got[~ramp], linear[~ramp])  # and the same inside and outside
+
+
+def test_ablation_ladder_measures_the_gltf_spot_profile(assets):
+    """On spots imported from glTF the ladder has a rung with glTF's profile, measured like the
+    others against the reference (which draws Mitsuba's); a TOML scene's spot has none."""
+    from lightcheck import ablate, compare, scenes, session
+
+    session.ensure()
+    scene = scenes.with_overrides(scenes.load(assets / "LightsSpot.gltf"), {"camera.resolution": [40, 30]})
+    ref, meta = compare.scene_reference(scene)
+    lad = ablate.ladder(scene, ref, repeats=1, hdr_flip=False, mistakes=False, leftover=False)
+    rungs = {r.name: r for r in lad.rungs}
+    rung, physical = rungs["glTF spot profile"], rungs["physical"]
+    assert rung.config.spot == "gltf" and rung.switch.changes == {"spot": "gltf"}
+    assert physical.metrics.headline.ssim > 0.9999  # the null test: Mitsuba's profile
+    cost = rung.as_dict(lad.baseline)
+    assert cost["ssim_cost"] > 0.01 and cost["flip_cost"] > 0.01  # the profile costs this
+    assert rung.metrics.headline.energy_ratio < 1.0  # glTF's penumbra is dimmer
+    # the same spots in a TOML scene (no glTF origin): the rung is left out, with its reason
+    assert main(["import", "LightsSpot.gltf", "--out", "spot.toml"]) == 0
+    toml = scenes.with_overrides(scenes.load(assets / "spot.toml"), {"camera.resolution": [40, 30]})
+    lad = ablate.ladder(toml, ref, repeats=1, hdr_flip=False, mistakes=False, leftover=False)
+    assert "glTF spot profile" not in {r.name for r in lad.rungs}
+    assert ("glTF spot profile", "no spot light imported from glTF") in lad.left_out

@@ -92,6 +92,16 @@ def _has_spot(ctx):
     return None if "spot" in ctx.scene.light_types() else "no spot light"
 
 
+def _has_gltf_spot(ctx):
+    """A spot light imported from a glTF asset (the scene is the asset: ``Scene.origins``)."""
+    if "spot" not in ctx.scene.light_types():
+        return "no spot light"
+    origins = getattr(ctx.scene, "origins", ())
+    if any(not o.embedded and o.file.lower().endswith((".gltf", ".glb")) for o in origins):
+        return None
+    return "no spot light imported from glTF"
+
+
 def _has_ambient(ctx):
     return None if ctx.scene.has_ambient else "no ambient light"
 
@@ -215,6 +225,18 @@ APPROXIMATIONS = (
         "the smooth falloff between beam and cutoff",
         ("spot = 1 if angle < cutoff else 0", "spot = 1 inside the beam, linear in angle to 0 at the cutoff"),
         _has_spot,
+    ),
+    Switch(
+        "glTF spot profile",
+        "approximation",
+        {"spot": "gltf"},
+        "the spot's falloff as the glTF asset's engine draws it (KHR_lights_punctual)",
+        "Mitsuba's ramp, linear in angle between beam (innerConeAngle) and cutoff (outerConeAngle)",
+        (
+            "spot = t^2,  t = clamp((cos angle - cos cutoff) / (cos beam - cos cutoff), 0, 1)",
+            "spot = 1 inside the beam, linear in angle to 0 at the cutoff",
+        ),
+        _has_gltf_spot,
     ),
     Switch(
         "clamp to [0, 1]",
