@@ -443,7 +443,7 @@ def test_obj_map_kd_is_rendered_and_agrees_with_the_reference(tmp_path, capsys):
     )
     covered = json.loads(capsys.readouterr().out)["metrics"]["covered"]
     assert covered["ssim"] > 0.9999 and covered["psnr"] > 100
-    from lightcheck import storage
+    from lightcheck.store import storage
 
     local = storage.read_image(tmp_path / "o" / "local.exr").mean(axis=-1)
     rows = np.nonzero(local.max(axis=1) > 0)[0]

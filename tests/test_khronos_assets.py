@@ -190,8 +190,8 @@ def test_gltf_spot_profile_formula():
     (beam = innerConeAngle, cutoff = outerConeAngle), against numpy at known angles."""
     import mitsuba as mi
 
-    from lightcheck import session
     from lightcheck.localmodel.lights import SpotFalloff
+    from lightcheck.runs import session
 
     session.ensure()
     inner, outer = 18.0, 30.0
@@ -211,7 +211,8 @@ def test_gltf_spot_profile_formula():
 def test_ablation_ladder_measures_the_gltf_spot_profile(assets):
     """On spots imported from glTF the ladder has a rung with glTF's profile, measured like the
     others against the reference (which draws Mitsuba's); a TOML scene's spot has none."""
-    from lightcheck import ablate, compare, scenes, session
+    from lightcheck import scenes
+    from lightcheck.runs import ablate, compare, session
 
     session.ensure()
     scene = scenes.with_overrides(scenes.load(assets / "LightsSpot.gltf"), {"camera.resolution": [40, 30]})
