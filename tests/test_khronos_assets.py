@@ -231,3 +231,12 @@ def test_ablation_ladder_measures_the_gltf_spot_profile(assets):
     lad = ablate.ladder(toml, ref, repeats=1, hdr_flip=False, mistakes=False, leftover=False)
     assert "glTF spot profile" not in {r.name for r in lad.rungs}
     assert ("glTF spot profile", "no spot light imported from glTF") in lad.left_out
+
+
+def test_teaching_page_labels_a_rung_formula_that_is_not_classic():
+    """The page prints each switch's formula as 'classic:' only where the switch sets the
+    classic preset's value; glTF's spot profile is no part of the lecture."""
+    from lightcheck.report import teaching
+
+    labels = {a["name"]: a["rung_label"] for a in teaching.approximations([]) if not a["derived"]}
+    assert labels["glTF spot profile"] == "rung" and labels["hard spot cone"] == "classic"

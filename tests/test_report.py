@@ -218,7 +218,7 @@ def test_the_page_states_the_pipeline_and_the_approximations(page, report):
 
 
 def _page_formulas(page: str) -> dict:
-    """The approximations section's cards: name -> (the classic line, the physical line)."""
+    """The approximations section's cards: name -> (the classic (or rung) line, the physical line)."""
     import html
     import re
 
@@ -227,7 +227,7 @@ def _page_formulas(page: str) -> dict:
     for article in section.split('<article class="approx"')[1:]:
         name = re.search(r"<h3>(?:<span class=\"rank\".*?</span>)?\s*(.*?)</h3>", article, re.S)
         formula = re.search(
-            r'<div class="formula"><span class="label">classic:  </span>(.*?)\n'
+            r'<div class="formula"><span class="label">(?:classic|rung):\s+</span>(.*?)\n'
             r'<span class="label">physical: </span>(.*?)</div>',
             article,
             re.S,

@@ -13,6 +13,14 @@ import statistics
 
 from ..runs.ablate import SWITCHES
 
+
+def _classic_value(switch) -> bool:
+    """Does the switch set each key to the classic preset's value?"""
+    from lightcheck.localmodel import PRESETS
+
+    return all(getattr(PRESETS["classic"], k) == v for k, v in switch.changes.items())
+
+
 #: Effects the local model has no switch for, measured from the ladder's rungs.
 DERIVED = (
     {
@@ -184,6 +192,9 @@ def approximations(scene_entries: list[dict]) -> list[dict]:
                 "drops": switch.drops,
                 "classic_formula": classic,
                 "physical_formula": physical,
+                # the rung's formula is classic's where the switch sets the classic preset's
+                # value; the glTF spot profile and the one-term microfacet rungs are not
+                "rung_label": "classic" if _classic_value(switch) else "rung",
                 "derived": False,
                 "how": "",
                 "left_out": left_out,
