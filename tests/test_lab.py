@@ -111,8 +111,9 @@ def tab(browser, lab):
 def test_every_material_light_and_local_key_has_a_control():
     scene = scenes.load(scenes.LIBRARY_DIR / "spot_pawns.toml")
     keys = set(controls.values(scene))
-    for name, material in scene.materials.items():
-        assert {f"materials.{name}.{f}" for f in type(material).model_fields} <= keys
+    for name, material in scene.materials.items():  # but a texture's file name (no control)
+        fields = set(type(material).model_fields) - {"base_color_texture"}
+        assert {f"materials.{name}.{f}" for f in fields} <= keys
     for i, light in enumerate(scene.lights):
         assert {f"lights.{i}.{f}" for f in type(light).model_fields if f != "type"} <= keys
     assert {f"local.{f}" for f in local_config.OVERRIDABLE} | {
