@@ -4,12 +4,15 @@ files say, and the physical preset matches the reference on them (delta lights: 
 
 from __future__ import annotations
 
+import html
 import json
 import math
+import re
 import shutil
 import tomllib
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from lightcheck.cli import main
@@ -20,8 +23,9 @@ KHRONOS = Path(__file__).resolve().parent / "fixtures" / "khronos"
 @pytest.fixture
 def assets(tmp_path, monkeypatch):
     monkeypatch.setenv("LIGHTCHECK_CACHE", str(tmp_path / "cache"))
-    for path in KHRONOS.glob("*.gltf"):
-        shutil.copy(path, tmp_path / path.name)
+    for path in KHRONOS.iterdir():
+        if path.suffix in (".gltf", ".glb", ".obj", ".mtl"):
+            shutil.copy(path, tmp_path / path.name)
     monkeypatch.chdir(tmp_path)
     return tmp_path
 
@@ -52,14 +56,187 @@ def test_box_textured_keeps_its_texture_and_coordinates(assets, capsys):
     assert b"property float u" in mesh and b"element vertex 24" in mesh  # TEXCOORD_0 kept
 
 
-@pytest.mark.parametrize("asset", ["Cameras.gltf", "BoxTextured.gltf"])
+def _covered(capsys, *args) -> dict:
+    assert main(["compare", *args, "--resolution", "48x36", "--json"]) == 0
+    return json.loads(capsys.readouterr().out)["metrics"]["covered"]
+
+
+@pytest.mark.parametrize(
+    "asset",
+    ["Cameras.gltf", "BoxTextured.gltf", "BoxInterleaved.glb", "LightsSpot.gltf", "CornellBox-Original.obj"],
+)
 def test_physical_matches_the_reference_on_a_real_asset(assets, capsys, asset):
-    """The null test on an asset as given (its default key light is a delta light)."""
-    assert main(["compare", asset, "--preset", "physical", "--resolution", "48x36", "--json"]) == 0
-    out = json.loads(capsys.readouterr().out)
-    covered = out["metrics"]["covered"]
+    """The null test on an asset as given (its lights, or the default key light, are delta
+    lights). The Cornell box shadows itself: the physical preset has no shadow rays (neither
+    preset has; docs/physics.md), so there it is measured with and without them."""
+    shadows = ["--set", "local.shadows=true"] if asset.endswith(".obj") else []
+    covered = _covered(capsys, asset, "--preset", "physical", *shadows)
     assert covered["coverage"] > 0.05  # the camera sees the asset
     assert covered["ssim"] > 0.9999 and covered["psnr"] > 100
-    assert main(["compare", asset, "--preset", "classic", "--resolution", "48x36", "--json"]) == 0
-    classic = json.loads(capsys.readouterr().out)["metrics"]["covered"]
+    if shadows:  # without shadow rays the walls and boxes are lit where the reference's are not
+        unshadowed = _covered(capsys, asset, "--preset", "physical")
+        assert unshadowed["ssim"] < 0.9 and unshadowed["energy_ratio"] > 1.2
+        return  # MTL materials are the lecture's Phong itself: no classic/physical gap to show
+    classic = _covered(capsys, asset, "--preset", "classic")
     assert classic["psnr"] < 60  # the lecture's model is measurably not the physics
+
+
+def _ply(path: Path):
+    import trimesh
+
+    mesh = trimesh.load(str(path), process=False)
+    return np.asarray(mesh.vertices), np.asarray(mesh.vertex_normals)
+
+
+def test_box_interleaved_glb_reads_its_interleaved_attributes(assets, capsys):
+    """NORMAL at byte 0 and POSITION at byte 12 of one 24-byte stride: read the other way round,
+    the box would span +-1 and its normals would not point out of it."""
+    assert main(["import", "BoxInterleaved.glb", "--out", "box.toml"]) == 0
+    scene = tomllib.loads((assets / "box.toml").read_text())
+    (material,) = scene["materials"].values()
+    assert material["base_color"] == pytest.approx([0.8, 0.0, 0.0])  # the file's red
+    positions, normals = _ply(assets / scene["objects"][0]["file"])
+    assert len(positions) == 24
+    assert np.abs(positions).max() == pytest.approx(0.5)  # the box's half size, not the normals'
+    assert np.allclose(np.linalg.norm(normals, axis=1), 1.0)
+    # each face's normal points away from the centre: the node matrix turned both alike
+    assert (np.einsum("ij,ij->i", positions, normals) > 0.49).all()
+
+
+def test_lights_spot_comes_through_as_the_file_says(assets, capsys):
+    assert main(["import", "LightsSpot.gltf", "--out", "spot.toml"]) == 0
+    err = capsys.readouterr().err
+    assert "light range" in err and "spot cone" in err  # SpotBlue's range, the profile note
+    scene = tomllib.loads((assets / "spot.toml").read_text())
+    lights = scene["lights"]
+    assert [light["type"] for light in lights] == ["spot"] * 3
+    assert [light["color"] for light in lights] == [[450.0, 0, 0], [0, 450.0, 0], [0, 0, 450.0]]
+    for light in lights:  # each node's -Z, rotated to point down at the plane
+        assert light["cutoff"] == pytest.approx(30.0, abs=1e-4)  # outerConeAngle 0.5236 rad
+        assert light["beam"] == pytest.approx(18.0, abs=1e-4)  # innerConeAngle 0.3142 rad
+        d = np.subtract(light["target"], light["position"])
+        assert d == pytest.approx([0.0, -1.0, 0.0], abs=1e-6)
+    assert lights[1]["position"] == pytest.approx([-1.0, 5.0, -1.7320508])
+    assert main(["check", "spot.toml"]) == 0
+
+
+def test_cornell_box_obj_keeps_its_mtl_materials(assets, capsys):
+    assert main(["import", "CornellBox-Original.obj", "--out", "cornell.toml"]) == 0
+    err = capsys.readouterr().err
+    assert "Ke (emission)" in err and "Ni" in err  # the light's Ke, the walls' Ni: listed
+    scene = tomllib.loads((assets / "cornell.toml").read_text())
+    materials = scene["materials"]
+    assert set(materials) == {
+        "floor",
+        "ceiling",
+        "backWall",
+        "rightWall",
+        "leftWall",
+        "shortBox",
+        "tallBox",
+        "light",
+    }
+    assert materials["leftWall"] == {
+        "model": "phong",
+        "kd": [0.63, 0.065, 0.05],
+        "ks": [0.0, 0.0, 0.0],
+        "shininess": 10.0,
+        "ka": [0.63, 0.065, 0.05],
+    }
+    assert materials["tallBox"]["kd"] == [0.0, 0.0, 0.0]
+    assert materials["tallBox"]["ks"] == [0.725, 0.71, 0.68] and materials["tallBox"]["shininess"] == 200.0
+    assert len(scene["objects"]) == 8
+    # the short box's six quads, triangulated: 12 triangles over its own 24 vertices
+    import trimesh
+
+    (short,) = [o for o in scene["objects"] if o["material"] == "shortBox"]
+    mesh = trimesh.load(str(assets / short["file"]), process=False)
+    assert len(mesh.faces) == 12 and len(mesh.vertices) == 24
+
+
+def test_report_cards_show_where_an_asset_came_from(assets, capsys):
+    """The card says which file, which importer and what was ignored, as a line of its own (not
+    only in the description), for an asset given as a scene and for one a TOML mesh names."""
+    folder = assets / "lib"
+    folder.mkdir()
+    shutil.copy(assets / "LightsSpot.gltf", folder)
+    shutil.copy(assets / "BoxInterleaved.glb", folder)
+    (folder / "uses_box.toml").write_text(
+        'title = "uses box"\n[camera]\neye = [2, 1.5, 3]\ntarget = [0, 0, 0]\nfov = 40\nresolution = [32, 24]\n'
+        "[materials.unused]\nkd = [0.5, 0.5, 0.5]\n"
+        '[[objects]]\nshape = "mesh"\nfile = "BoxInterleaved.glb"\n'
+        '[[lights]]\ntype = "point"\nposition = [2, 3, 2]\ncolor = [5, 5, 5]\n'
+    )
+    out = assets / "report"
+    args = ["report", str(folder / "LightsSpot.gltf"), str(folder / "uses_box.toml")]
+    assert main([*args, "--out", str(out), "--resolution", "32x24", "--no-fit", "--quiet"]) == 0
+    page = (out / "index.html").read_text()
+    lines = {}
+    for card in page.split('<article class="card')[1:]:  # each card: its title, its origin lines
+        title = re.search(r"<h3>\s*([^<\s]+)", card).group(1)
+        lines[title] = [html.unescape(x) for x in re.findall(r'<p class="origin">(.*?)</p>', card, re.S)]
+    (spot,) = lines["LightsSpot"]
+    assert spot.startswith("Asset: from LightsSpot.gltf, imported with pygltflib")
+    assert "ignored: light range" in spot and "spot cone" in spot and "no camera" in spot
+    (box,) = lines["uses"]
+    assert (
+        box
+        == "Asset: meshes and materials from BoxInterleaved.glb, imported with pygltflib; ignored: nothing"
+    )
+
+
+def test_gltf_spot_profile_formula():
+    """The rung's profile is KHR_lights_punctual's: t^2 with t linear in cos between the cones
+    (beam = innerConeAngle, cutoff = outerConeAngle), against numpy at known angles."""
+    import mitsuba as mi
+
+    from lightcheck.localmodel.lights import SpotFalloff
+    from lightcheck.runs import session
+
+    session.ensure()
+    inner, outer = 18.0, 30.0
+    angles = np.array([0.0, 10.0, 17.9, 18.5, 22.0, 26.0, 29.5, 30.5, 60.0])
+    cos = np.cos(np.radians(angles))
+    got = np.array(SpotFalloff.of(outer, inner, gltf=True)(mi.Float(cos)))
+    t = np.clip(
+        (cos - np.cos(np.radians(outer))) / (np.cos(np.radians(inner)) - np.cos(np.radians(outer))), 0, 1
+    )
+    np.testing.assert_allclose(got, t * t, atol=2e-6)
+    linear = np.array(SpotFalloff.of(outer, inner)(mi.Float(cos)))  # the scene's (Mitsuba's)
+    ramp = (angles > inner) & (angles < outer)
+    assert (got[ramp] < linear[ramp]).all()  # glTF's is dimmer all over the ramp
+    assert np.array_equal(got[~ramp], linear[~ramp])  # and the same inside and outside
+
+
+def test_ablation_ladder_measures_the_gltf_spot_profile(assets):
+    """On spots imported from glTF the ladder has a rung with glTF's profile, measured like the
+    others against the reference (which draws Mitsuba's); a TOML scene's spot has none."""
+    from lightcheck import scenes
+    from lightcheck.runs import ablate, compare, session
+
+    session.ensure()
+    scene = scenes.with_overrides(scenes.load(assets / "LightsSpot.gltf"), {"camera.resolution": [40, 30]})
+    ref, meta = compare.scene_reference(scene)
+    lad = ablate.ladder(scene, ref, repeats=1, hdr_flip=False, mistakes=False, leftover=False)
+    rungs = {r.name: r for r in lad.rungs}
+    rung, physical = rungs["glTF spot profile"], rungs["physical"]
+    assert rung.config.spot == "gltf" and rung.switch.changes == {"spot": "gltf"}
+    assert physical.metrics.headline.ssim > 0.9999  # the null test: Mitsuba's profile
+    cost = rung.as_dict(lad.baseline)
+    assert cost["ssim_cost"] > 0.01 and cost["flip_cost"] > 0.01  # the profile costs this
+    assert rung.metrics.headline.energy_ratio < 1.0  # glTF's penumbra is dimmer
+    # the same spots in a TOML scene (no glTF origin): the rung is left out, with its reason
+    assert main(["import", "LightsSpot.gltf", "--out", "spot.toml"]) == 0
+    toml = scenes.with_overrides(scenes.load(assets / "spot.toml"), {"camera.resolution": [40, 30]})
+    lad = ablate.ladder(toml, ref, repeats=1, hdr_flip=False, mistakes=False, leftover=False)
+    assert "glTF spot profile" not in {r.name for r in lad.rungs}
+    assert ("glTF spot profile", "no spot light imported from glTF") in lad.left_out
+
+
+def test_teaching_page_labels_a_rung_formula_that_is_not_classic():
+    """The page prints each switch's formula as 'classic:' only where the switch sets the
+    classic preset's value; glTF's spot profile is no part of the lecture."""
+    from lightcheck.report import teaching
+
+    labels = {a["name"]: a["rung_label"] for a in teaching.approximations([]) if not a["derived"]}
+    assert labels["glTF spot profile"] == "rung" and labels["hard spot cone"] == "classic"
