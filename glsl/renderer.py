@@ -72,9 +72,10 @@ class Renderer:
         import moderngl
 
         for key, material in scene.materials.items():  # not sampled here yet (docs/glsl.md)
-            if geometry.texture_of(material) is not None and any(o.material == key for o in scene.objects):
+            tex_key = geometry.texture_key(material)
+            if tex_key is not None and any(o.material == key for o in scene.objects):
                 raise SceneError(
-                    f"{scene._source or 'scene'}: materials.{key}.base_color_texture: "
+                    f"{scene._source or 'scene'}: materials.{key}.{tex_key}: "
                     "the GLSL renderer does not sample textures yet (the local model "
                     "and the reference do)"
                 )

@@ -57,6 +57,11 @@ class SceneArrays:
     uvs: mi.Point2f = None
     texture_id: mi.UInt32 = None
     textures: tuple = ()
+    #: metallic-roughness textures (``traced.mr_textures``; placeholders without): per object
+    #: 1 + its index (0: none), its roughness factor, and each texture's texels (textures.data)
+    mr_texture_id: mi.UInt32 = None
+    mr_roughness: mi.Float = None
+    mr_textures: tuple = ()
 
 
 def _shape_table(stage, count: int) -> mi.UInt32:
@@ -90,6 +95,7 @@ def upload(scene, traced: Traced, stage) -> SceneArrays:
     matrices = np.stack([geometry.model_matrix(o) for o in objs]).astype(np.float32)
 
     uvs, texture_id, texture_arrays = _textures(scene, traced, meshes)
+    mr_id, mr_roughness, mr_arrays = _mr_textures(scene, traced)
     mats = [MaterialConstants.of(scene.material_of(o), traced.config) for o in objs]
     index_of = {replace(m, albedo_row=0, gltf_row=0): i for i, m in enumerate(traced.distinct_materials)}
     material_index = [index_of[m] for m in mats]
@@ -126,12 +132,27 @@ def upload(scene, traced: Traced, stage) -> SceneArrays:
         uvs=uvs,
         texture_id=texture_id,
         textures=texture_arrays,
+        mr_texture_id=mr_id,
+        mr_roughness=mr_roughness,
+        mr_textures=mr_arrays,
+    )
+
+
+def _texture2f(texels) -> mi.Texture2f:
+    """Texels (H, W, 3) as a ``Texture2f`` filtered as the reference's ``bitmap`` (textures.py)."""
+    filter_mode = {"bilinear": dr.FilterMode.Linear, "nearest": dr.FilterMode.Nearest}
+    wrap_mode = {"repeat": dr.WrapMode.Repeat, "clamp": dr.WrapMode.Clamp, "mirror": dr.WrapMode.Mirror}
+    return mi.Texture2f(
+        mi.TensorXf(np.array(texels, np.float32)),
+        use_accel=False,
+        filter_mode=filter_mode[textures.FILTER],
+        wrap_mode=wrap_mode[textures.WRAP],
     )
 
 
 def _textures(scene, traced: Traced, meshes) -> tuple:
     """(uvs, texture_id, textures) of ``SceneArrays``; placeholders without textures."""
-    if not traced.textures:
+    if not traced.uv_textured:
         return mi.Point2f(0.0), mi.UInt32(0), ()
     uvs, ids = [], []
     for i, (obj, mesh) in enumerate(zip(scene.objects, meshes)):
@@ -139,16 +160,20 @@ def _textures(scene, traced: Traced, meshes) -> tuple:
         coords = geometry.object_texcoords(scene, i)
         uvs.append(coords if coords is not None else np.zeros((len(mesh.positions), 2), np.float32))
         ids.append(0 if path is None else 1 + traced.textures.index(path))
-    filter_mode = {"bilinear": dr.FilterMode.Linear, "nearest": dr.FilterMode.Nearest}
-    wrap_mode = {"repeat": dr.WrapMode.Repeat, "clamp": dr.WrapMode.Clamp, "mirror": dr.WrapMode.Mirror}
-    arrays = tuple(
-        mi.Texture2f(
-            mi.TensorXf(np.array(textures.linear(path), np.float32)),
-            use_accel=False,
-            filter_mode=filter_mode[textures.FILTER],
-            wrap_mode=wrap_mode[textures.WRAP],
-        )
-        for path in traced.textures
-    )
+    arrays = tuple(_texture2f(textures.linear(path)) for path in traced.textures)
     coords = np.concatenate(uvs).astype(np.float32)
     return (mi.Point2f(np.ascontiguousarray(coords.T)), mi.UInt32(np.asarray(ids, np.uint32)), arrays)
+
+
+def _mr_textures(scene, traced: Traced) -> tuple:
+    """(mr_texture_id, mr_roughness, mr_textures) of ``SceneArrays``; placeholders without."""
+    if not traced.mr_textures:
+        return mi.UInt32(0), mi.Float(0.0), ()
+    ids, rough = [], []
+    for obj in scene.objects:
+        material = scene.material_of(obj)
+        path = geometry.metallic_roughness_of(material)
+        ids.append(1 + traced.mr_textures.index(path) if path in traced.mr_textures else 0)
+        rough.append(float(getattr(material, "roughness", 0.0)))
+    arrays = tuple(_texture2f(textures.data(path)) for path in traced.mr_textures)
+    return mi.UInt32(np.asarray(ids, np.uint32)), mi.Float(np.asarray(rough, np.float32)), arrays

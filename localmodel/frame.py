@@ -22,6 +22,8 @@ from dataclasses import dataclass
 import drjit as dr
 import mitsuba as mi
 
+from lightcheck.scenes.schema import MIN_ALPHA
+
 from . import arrays as arrays_module
 from . import flat, gouraud, phong
 from . import traced as traced_module
@@ -109,19 +111,43 @@ class Frame:
         With base-colour textures (``traced.textures``) and ``uv`` given (Phong shading), the
         texel at ``uv`` multiplies base, Kd and Ka (:meth:`texel`); Ks (a mapped gltf's f0)
         keeps the factor's. Flat and Gouraud light with the factor and modulate per pixel.
+        A metallic-roughness texture (``traced.mr_textures``, Phong shading) sets metallic and
+        alpha per pixel (:meth:`metallic_roughness`).
         """
         material = self._material(obj, active)
-        if not self.traced.textures or uv is None:
+        if uv is None or not self.traced.uv_textured:
             return material
-        t = self.texel(obj, uv, active)
-        for name in ("kd", "ka", "base"):
-            if getattr(material, name) is not None:
-                setattr(material, name, getattr(material, name) * t)
+        if self.traced.textures:
+            t = self.texel(obj, uv, active)
+            for name in ("kd", "ka", "base"):
+                if getattr(material, name) is not None:
+                    setattr(material, name, getattr(material, name) * t)
+        if self.traced.mr_textures:
+            self.metallic_roughness(material, obj, uv, active)
         return material
+
+    def metallic_roughness(self, material: SurfaceMaterial, obj: mi.UInt32, uv: mi.Point2f, active) -> None:
+        """Where the object has a metallic-roughness texture: metallic = the factor x B and
+        alpha = max((the roughness factor x G)^2, MIN_ALPHA) at ``uv`` (glTF; the reference's
+        ``lc_gltf`` the same), and Ka = c_diff of those (the constant ambient)."""
+        data = self.arrays
+        ids = dr.gather(mi.UInt32, data.mr_texture_id, obj, active)
+        g, b = mi.Float(1.0), mi.Float(1.0)
+        for k, texture in enumerate(data.mr_textures):
+            value = texture.eval(uv, active)
+            g = dr.select(ids == k + 1, value[1], g)
+            b = dr.select(ids == k + 1, value[2], b)
+        mapped = ids > 0
+        roughness = dr.gather(mi.Float, data.mr_roughness, obj, active) * g
+        material.alpha = dr.select(mapped, dr.maximum(roughness * roughness, MIN_ALPHA), material.alpha)
+        material.metallic = dr.select(mapped, material.metallic * b, material.metallic)
+        if material.ka is not None:
+            c_diff = material.base * ((1.0 - material.metallic) * (1.0 - material.f0d))
+            material.ka = dr.select(mapped, c_diff, material.ka)
 
     def hit_uv(self, hit: Hit, active: mi.Bool | bool = True) -> mi.Point2f | None:
         """The texture coordinates at each hit, interpolated (None without textures)."""
-        return hit.interpolate(self.arrays.uvs, active) if self.traced.textures else None
+        return hit.interpolate(self.arrays.uvs, active) if self.traced.uv_textured else None
 
     def texel(self, obj: mi.UInt32, uv: mi.Point2f, active: mi.Bool | bool = True) -> mi.Color3f:
         """Each object's base-colour texture at ``uv`` (linear RGB; 1 where it has none)."""

@@ -54,7 +54,12 @@ def _unit_float(name: str, value, low=0.0, high=1.0) -> float:
 
 
 def bsdf_dict(
-    base_color, metallic: float = 0.0, roughness: float = 0.5, ior: float = 1.5, texture=None
+    base_color,
+    metallic: float = 0.0,
+    roughness: float = 0.5,
+    ior: float = 1.5,
+    texture=None,
+    metallic_roughness=None,
 ) -> dict:
     """The ``mi.load_dict`` dictionary of a ``gltf`` material (call :func:`register` first).
 
@@ -62,6 +67,10 @@ def bsdf_dict(
     multiplied with ``base_color``: a ``bitmap`` texture of them as given (``raw``: they are
     decoded already), bilinear and repeat, software filtering (``accel`` off: a GPU's texture
     unit filters with 8-bit weights, the local model's ``Texture2f`` does not use it either).
+
+    ``metallic_roughness``: the texels (H, W, 3) of a ``metallic_roughness_texture``
+    (``scenes.textures.data``: linear), filtered the same way: per hit, roughness = the factor x
+    G and metallic = the factor x B (glTF), alpha = max(roughness^2, MIN_ALPHA).
     """
     rgb = [_unit_float("base_color", c) for c in base_color]
     if len(rgb) != 3:
@@ -75,6 +84,8 @@ def bsdf_dict(
     }
     if texture is not None:
         d["base_color_texture"] = bitmap_dict(texture)
+    if metallic_roughness is not None:
+        d["metallic_roughness_texture"] = bitmap_dict(metallic_roughness)
     return d
 
 
@@ -82,13 +93,14 @@ def material_dict(material) -> dict:
     """``bsdf_dict`` of a scene's ``GltfMaterial`` (its texture's texels, if it has one)."""
     from lightcheck.scenes import textures
 
-    path = material.base_color_texture
+    path, mr = material.base_color_texture, material.metallic_roughness_texture
     return bsdf_dict(
         material.base_color,
         material.metallic,
         material.roughness,
         material.ior,
         None if path is None else textures.linear(path),
+        None if mr is None else textures.data(mr),
     )
 
 
@@ -126,6 +138,12 @@ def _build_class() -> type:
             self.m_texture = (
                 props.get_unbounded_texture("base_color_texture") if "base_color_texture" in props else None
             )
+            #: roughness (G) and metallic (B) multiplying the factors per hit, or None (bsdf_dict)
+            self.m_mr = (
+                props.get_unbounded_texture("metallic_roughness_texture")
+                if "metallic_roughness_texture" in props
+                else None
+            )
             self.m_metallic = _unit_float("metallic", props.get("metallic", 0.0))
             self.m_roughness = _unit_float("roughness", props.get("roughness", 0.5))
             self.m_ior = _unit_float("ior", props.get("ior", 1.5), 1.0, 1e30)
@@ -142,11 +160,26 @@ def _build_class() -> type:
             base = self.m_base.eval(si, active)
             return base if self.m_texture is None else base * self.m_texture.eval(si, active)
 
+        def _surface(self, si, active):
+            """(base, metallic, alpha, GGX distribution) at the hit: the factors' own, or with a
+            metallic-roughness texture the factors times its B and G channels at ``si.uv``
+            (the distribution then built per lane from the per-lane alpha)."""
+            base = self._base(si, active)
+            if self.m_mr is None:
+                return base, self.m_metallic, self.m_alpha, self.m_distr
+            texel = self.m_mr.eval(si, active)
+            roughness = self.m_roughness * texel[1]
+            alpha = dr.maximum(roughness * roughness, MIN_ALPHA)
+            distr = mi.MicrofacetDistribution(mi.MicrofacetType.GGX, alpha, True)
+            return base, self.m_metallic * texel[2], alpha, distr
+
         # -- the formula -------------------------------------------------------------------
-        def brdf(self, base, wi, wo, en_d=True, en_s=True):
-            """f (without the cosine) for view ``wi`` and light ``wo`` in the local frame."""
-            a2 = self.m_alpha * self.m_alpha
-            m, f0d = self.m_metallic, self.m_f0d
+        def brdf(self, base, wi, wo, en_d=True, en_s=True, metallic=None, alpha=None):
+            """f (without the cosine) for view ``wi`` and light ``wo`` in the local frame
+            (``metallic``, ``alpha``: per hit, default the material's)."""
+            alpha = self.m_alpha if alpha is None else alpha
+            a2 = alpha * alpha
+            m, f0d = self.m_metallic if metallic is None else metallic, self.m_f0d
             n_v, n_l = wi.z, wo.z
             h = dr.normalize(wi + wo)
             n_h = h.z
@@ -165,13 +198,13 @@ def _build_class() -> type:
                 f += ((1.0 - m) * f_d + m * f_base) * (d * vis)
             return f
 
-        def _p_spec(self, ctx, base, cos_i):
+        def _p_spec(self, ctx, base, cos_i, metallic):
             en_d = ctx.is_enabled(Flags.DiffuseReflection, 0)
             en_s = ctx.is_enabled(Flags.GlossyReflection, 1)
             if not (en_d and en_s):
                 return en_d, en_s, mi.Float(1.0 if en_s else 0.0)
             s5 = dr.power(1.0 - dr.clip(cos_i, 0.0, 1.0), 5)
-            m, f0d = self.m_metallic, self.m_f0d
+            m, f0d = metallic, self.m_f0d
             f0 = f0d + (base - f0d) * m
             w_s = mean3(f0 + (1.0 - f0) * s5)
             w_d = (1.0 - m) * mean3(base) * (1.0 - (f0d + (1.0 - f0d) * s5))
@@ -179,15 +212,15 @@ def _build_class() -> type:
             return en_d, en_s, dr.select(w_d > 0, p, 1.0)
 
         def _eval_pdf(self, ctx, si, wo, active):
-            base = self._base(si, active)
+            base, metallic, alpha, distr = self._surface(si, active)
             wi = si.wi
-            en_d, en_s, p_s = self._p_spec(ctx, base, wi.z)
+            en_d, en_s, p_s = self._p_spec(ctx, base, wi.z, metallic)
             valid = active & (wi.z > 0) & (wo.z > 0)
-            value = dr.select(valid, self.brdf(base, wi, wo, en_d, en_s) * wo.z, 0.0)
+            value = dr.select(valid, self.brdf(base, wi, wo, en_d, en_s, metallic, alpha) * wo.z, 0.0)
             m = dr.normalize(wi + wo)
             o_dot_m = dr.dot(wo, m)
             ok = valid & (o_dot_m > 0)
-            pdf_s = dr.select(ok, self.m_distr.pdf(wi, m) / (4.0 * dr.select(ok, o_dot_m, 1.0)), 0.0)
+            pdf_s = dr.select(ok, distr.pdf(wi, m) / (4.0 * dr.select(ok, o_dot_m, 1.0)), 0.0)
             pdf = (1.0 - p_s) * (wo.z * inv_pi) + p_s * pdf_s
             pdf = dr.select(valid, pdf, 0.0) if (en_d or en_s) else dr.zeros(mi.Float)
             return value, pdf
@@ -204,12 +237,12 @@ def _build_class() -> type:
         def sample(self, ctx, si, sample1, sample2, active=True):
             wi = si.wi
             active = mi.Bool(active) & (wi.z > 0)
-            base = self._base(si, active)
-            p_s = self._p_spec(ctx, base, wi.z)[2]
+            base, metallic, _, distr = self._surface(si, active)
+            p_s = self._p_spec(ctx, base, wi.z, metallic)[2]
             pick_spec = sample1 < p_s
             # Mitsuba's visible-normal sampling returns NaN for a sample on the square's edge
             # (u.x = 0, u.y = 0 or 1, seen at normal view): keep it inside (a 1e-6 strip)
-            m, _ = self.m_distr.sample(wi, dr.clip(sample2, U_EDGE, 1.0 - U_EDGE))
+            m, _ = distr.sample(wi, dr.clip(sample2, U_EDGE, 1.0 - U_EDGE))
             wo_s = 2.0 * dr.dot(wi, m) * m - wi
             wo_d = mi.warp.square_to_cosine_hemisphere(sample2)
             wo = dr.normalize(dr.select(pick_spec, wo_s, wo_d))
@@ -218,7 +251,8 @@ def _build_class() -> type:
             return sample_record(wo, value, pdf, ok, pick_spec)
 
         def eval_diffuse_reflectance(self, si, active=True):
-            return self._base(si, active) * ((1.0 - self.m_metallic) * (1.0 - self.m_f0d))
+            base, metallic, _, _ = self._surface(si, active)
+            return base * ((1.0 - metallic) * (1.0 - self.m_f0d))
 
         def traverse(self, callback):
             callback.put("base_color", self.m_base, mi.ParamFlags.Differentiable)

@@ -17,7 +17,7 @@ from typing import TYPE_CHECKING
 
 from pydantic import ValidationError
 
-from . import hints, importers, limits, locate, meshcheck, meshes, textures
+from . import geometry, hints, importers, limits, locate, meshcheck, meshes, textures
 from .discover import scene_files
 from .errors import SceneError
 from .schema import (
@@ -381,8 +381,9 @@ def _expand_assets(
         imported.append(imp)
         converted.append(folder.resolve())
         for key, material in imp.data["materials"].items():
-            if "base_color_texture" in material:  # the image lies beside the converted meshes
-                material = {**material, "base_color_texture": str(folder / material["base_color_texture"])}
+            for tex_key in geometry.TEXTURE_KEYS:  # the images lie beside the converted meshes
+                if tex_key in material:
+                    material = {**material, tex_key: str(folder / material[tex_key])}
             materials[f"{importers.prefix(path)}{key}"] = material
         for sub in imp.data["objects"]:
             out.append(
@@ -396,40 +397,42 @@ def _expand_assets(
 
 
 def _textures(scene: Scene, objects: list, name: str, base_dir: Path, roots: tuple | None) -> dict:
-    """The materials with each ``base_color_texture`` resolved like a mesh file (inside the
-    scene's folder, existing), checked (limits, decodes: ``textures.check``), and only on
-    objects whose shape has texture coordinates (a mesh file's are checked when it loads)."""
+    """The materials with each texture (``geometry.TEXTURE_KEYS``) resolved like a mesh file
+    (inside the scene's folder, existing), checked (limits, decodes: ``textures.check``), and
+    only on objects whose shape has texture coordinates (a mesh file's are checked when it loads)."""
     materials = dict(scene.materials)
     for key, material in scene.materials.items():
-        given = getattr(material, "base_color_texture", None)
-        if given is None:
-            continue
-        where = f"{name}: materials.{key}.base_color_texture"
-        try:
-            path = (base_dir / given).resolve()
-            is_file = path.is_file()
-        except (OSError, ValueError, RuntimeError):
-            path, is_file = None, False
-        if path is not None and not _inside(path, roots):  # before saying whether it exists
-            raise _outside(where, given, roots)
-        if not is_file:
-            raise _error(f"{where}: no such file: {shorten(given)}{_relative_to(given, base_dir)}")
-        assert path is not None
-        textures.check(path, where)
-        materials[key] = material.model_copy(update={"base_color_texture": str(path)})
+        for tex_key in geometry.TEXTURE_KEYS:
+            given = getattr(material, tex_key, None)
+            if given is None:
+                continue
+            where = f"{name}: materials.{key}.{tex_key}"
+            try:
+                path = (base_dir / given).resolve()
+                is_file = path.is_file()
+            except (OSError, ValueError, RuntimeError):
+                path, is_file = None, False
+            if path is not None and not _inside(path, roots):  # before saying whether it exists
+                raise _outside(where, given, roots)
+            if not is_file:
+                raise _error(f"{where}: no such file: {shorten(given)}{_relative_to(given, base_dir)}")
+            assert path is not None
+            textures.check(path, where)
+            materials[key] = materials[key].model_copy(update={tex_key: str(path)})
     for i, obj in enumerate(objects):
-        if getattr(materials[obj.material], "base_color_texture", None) is None:
+        tex_key = geometry.texture_key(materials[obj.material])
+        if tex_key is None:
             continue
         if obj.file is None and obj.shape not in meshes.TEXTURED_SHAPES:
             raise _error(
                 f"{name}: objects[{i}].shape: a {obj.shape} has no texture coordinates, "
-                f"but its material {obj.material} has a base_color_texture (textured: "
+                f"but its material {obj.material} has a {tex_key} (textured: "
                 f"{', '.join(meshes.TEXTURED_SHAPES)} and meshes with UVs)"
             )
         if obj.file is not None and not meshcheck.inspect(obj.file).texcoords:
             raise _error(
                 f"{name}: objects[{i}].file: {shorten(Path(obj.file).name)} has no texture "
-                f"coordinates, but its material {obj.material} has a base_color_texture"
+                f"coordinates, but its material {obj.material} has a {tex_key}"
             )
     return materials
 

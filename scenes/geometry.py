@@ -96,9 +96,23 @@ def object_mesh(obj: Object) -> meshes.MeshData:
     return data
 
 
+#: a material's keys naming an image file (scenes/textures.py); each needs texture coordinates
+TEXTURE_KEYS = ("base_color_texture", "metallic_roughness_texture")
+
+
 def texture_of(material) -> str | None:
     """The material's ``base_color_texture`` (an absolute path once the scene is loaded), or None."""
     return getattr(material, "base_color_texture", None)
+
+
+def metallic_roughness_of(material) -> str | None:
+    """A ``gltf`` material's ``metallic_roughness_texture`` (an absolute path once loaded), or None."""
+    return getattr(material, "metallic_roughness_texture", None)
+
+
+def texture_key(material) -> str | None:
+    """The first of :data:`TEXTURE_KEYS` the material sets (None: it is untextured)."""
+    return next((k for k in TEXTURE_KEYS if getattr(material, k, None) is not None), None)
 
 
 def object_texcoords(scene, index: int) -> np.ndarray | None:
@@ -108,7 +122,8 @@ def object_texcoords(scene, index: int) -> np.ndarray | None:
     """
     obj = scene.objects[index]
     material = scene.material_of(obj)
-    if texture_of(material) is None:
+    key = texture_key(material)
+    if key is None:
         return None
     uvs = object_mesh(obj).uvs
     if uvs is None:
@@ -116,6 +131,6 @@ def object_texcoords(scene, index: int) -> np.ndarray | None:
         what = Path(obj.file).name if obj.file is not None else f"a {obj.shape}"
         raise SceneError(
             f"{where}.material: {what} has no texture coordinates, but its material "
-            f"{obj.material} has a base_color_texture"
+            f"{obj.material} has a {key}"
         )
     return uvs

@@ -612,9 +612,14 @@ def _gltf_material(gltf, index, unsupported: set, textured=None) -> dict:
         else:
             if (pbr.baseColorTexture.texCoord or 0) != 0:
                 unsupported.add("textures on TEXCOORD_1 (read on TEXCOORD_0)")
-            out["base_color_texture"] = textured(pbr.baseColorTexture.index)
+            out["base_color_texture"] = textured(pbr.baseColorTexture.index, "base_color")
     if pbr and pbr.metallicRoughnessTexture is not None:
-        unsupported.add("metallicRoughnessTexture (not yet)")
+        if textured is None:
+            unsupported.add("metallicRoughnessTexture")
+        else:
+            if (pbr.metallicRoughnessTexture.texCoord or 0) != 0:
+                unsupported.add("textures on TEXCOORD_1 (read on TEXCOORD_0)")
+            out["metallic_roughness_texture"] = textured(pbr.metallicRoughnessTexture.index, "metallic_roughness")
     if len(base) > 3 and base[3] < 1 or (mat.alphaMode or "OPAQUE") != "OPAQUE":
         unsupported.add("alpha (rendered opaque)")
     for name, key in (
@@ -822,8 +827,8 @@ def _import_gltf(path: Path) -> Imported:
                     gltf,
                     prim.material,
                     unsupported,
-                    lambda t, key=key: _gltf_image(
-                        path, gltf, buffers, t, f"{key}_base_color", imp.images, unsupported
+                    lambda t, what, key=key: _gltf_image(
+                        path, gltf, buffers, t, f"{key}_{what}", imp.images, unsupported
                     ),
                 )
             obj_key = _key(f"{mesh.name or f'mesh{node.mesh}'}_{j}", taken_o, "mesh")

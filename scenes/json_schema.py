@@ -61,6 +61,9 @@ DESCRIPTIONS = {
     "GltfMaterial.ior": "index of refraction, in [1, 100]; the dielectric's f0 = ((ior-1)/(ior+1))^2",
     "GltfMaterial.base_color_texture": "an sRGB image (relative to the scene's folder) multiplied with "
     "base_color; the mesh needs texture coordinates",
+    "GltfMaterial.metallic_roughness_texture": "a linear image (relative to the scene's folder): its "
+    "G channel multiplies roughness, its B channel metallic (glTF's metallicRoughnessTexture); the "
+    "mesh needs texture coordinates",
     "Object.shape": "a built-in shape, or mesh (with file)",
     "Object.detail": "tessellation: segments around (>= 3 for round shapes)",
     "Object.file": "a .ply or .obj file, relative to the scene file; only with shape = mesh",

@@ -204,6 +204,9 @@ class GltfMaterial(_Model):
     #: an sRGB image file (relative to the scene's folder), multiplied with base_color
     #: (scenes/textures.py); only on objects whose mesh has texture coordinates
     base_color_texture: Optional[str] = Field(default=None, min_length=1)
+    #: an image file (relative to the scene's folder), linear (not sRGB): its G channel
+    #: multiplies roughness, its B channel metallic, per texel (glTF's metallicRoughnessTexture)
+    metallic_roughness_texture: Optional[str] = Field(default=None, min_length=1)
 
     _r = field_validator("base_color")(_reflectance)
 

@@ -62,10 +62,11 @@ def _decode(image) -> np.ndarray:
 
 
 @lru_cache(maxsize=16)
-def _linear(path: str, stamp: tuple) -> np.ndarray:
+def _linear(path: str, stamp: tuple, srgb: bool = True) -> np.ndarray:
     with _open(Path(path)) as image:
         texels = _decode(image)
-    out = from_srgb(texels.astype(np.float64) / 255.0)
+    values = texels.astype(np.float64) / 255.0
+    out = from_srgb(values) if srgb else values.astype(np.float32)
     out.setflags(write=False)
     return out
 
@@ -76,15 +77,22 @@ def linear(path) -> np.ndarray:
     return _linear(str(path), (st.st_size, st.st_mtime_ns, st.st_ino))
 
 
+def data(path) -> np.ndarray:
+    """A data texture (a ``metallic_roughness_texture``: linear, as glTF says) as its 8-bit
+    values / 255, float32 (H, W, 3), row 0 the image's top; no sRGB decoding."""
+    st = os.stat(path)
+    return _linear(str(path), (st.st_size, st.st_mtime_ns, st.st_ino), False)
+
+
 def hash_paths(scene, dumped_materials: dict) -> None:
     """In a JSON dump of ``scene.materials`` (a cache key's), each texture's path as
     ``{name, sha256}``: the key follows the image's content, not where it lies."""
     from .diskcache import file_sha256
 
+    from .geometry import TEXTURE_KEYS
+
     for key, material in scene.materials.items():
-        path = getattr(material, "base_color_texture", None)
-        if path is not None and key in dumped_materials:
-            dumped_materials[key]["base_color_texture"] = {
-                "name": Path(path).name,
-                "sha256": file_sha256(path),
-            }
+        for tex_key in TEXTURE_KEYS:
+            path = getattr(material, tex_key, None)
+            if path is not None and key in dumped_materials:
+                dumped_materials[key][tex_key] = {"name": Path(path).name, "sha256": file_sha256(path)}

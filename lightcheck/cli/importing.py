@@ -9,7 +9,7 @@ from pathlib import Path
 
 import tomli_w
 
-from lightcheck.scenes import importers, tempfiles
+from lightcheck.scenes import geometry, importers, tempfiles
 
 from .options import InputError
 
@@ -19,9 +19,7 @@ def scene_text(imp: importers.Imported, meshes: str) -> str:
     data = dict(imp.data)
     data["objects"] = [{**o, "file": f"{meshes}/{o['file']}"} for o in data["objects"]]
     data["materials"] = {
-        k: {**m, "base_color_texture": f"{meshes}/{m['base_color_texture']}"}
-        if "base_color_texture" in m
-        else m
+        k: {**m, **{t: f"{meshes}/{m[t]}" for t in geometry.TEXTURE_KEYS if t in m}}
         for k, m in data["materials"].items()
     }
     order = ["format", "title", "description", "camera", "materials", "objects", "lights"]

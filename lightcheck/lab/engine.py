@@ -35,6 +35,7 @@ import numpy as np
 
 from lightcheck import glsl, localmodel, reference, scenes
 from lightcheck.reference.plan import plan as reference_plan
+from lightcheck.scenes import geometry
 from lightcheck.scenes import stage as stage_module
 
 from ..figures import colormaps, metrics
@@ -222,8 +223,9 @@ def portable(data: dict, save_to: Path) -> tuple[dict, dict[Path, Path]]:
         if obj.get("file"):
             obj["file"] = relative(obj["file"])
     for material in data["materials"].values():
-        if material.get("base_color_texture"):
-            material["base_color_texture"] = relative(material["base_color_texture"])
+        for key in geometry.TEXTURE_KEYS:
+            if material.get(key):
+                material[key] = relative(material[key])
     if data.get("glsl"):
         data["glsl"] = {k: relative(v) if k in ("vertex", "fragment") else v for k, v in data["glsl"].items()}
     return data, copies

@@ -1,0 +1,280 @@
+"""Metallic-roughness textures on ``gltf`` materials (docs/scene-format.md, "gltf materials"):
+roughness x G and metallic x B per texel in both renderers, agreeing to float rounding under
+delta lights (the null test), read from a glTF's metallicRoughnessTexture, and each bad input
+one line, exit 2."""
+
+from __future__ import annotations
+
+import base64
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+from PIL import Image
+
+from lightcheck import localmodel, reference, scenes
+from lightcheck.figures import metrics
+from lightcheck.scenes import SceneError
+
+SCENE = """
+title = "metallic-roughness"
+[camera]
+eye = [0.0, 3.0, 0.001]
+target = [0.0, 0.0, 0.0]
+up = [0.0, 0.0, -1.0]
+fov = 40.0
+resolution = [48, 48]
+spp = 1
+[materials.mr]
+model = "gltf"
+base_color = [0.9, 0.6, 0.3]
+metallic = 1.0
+roughness = 0.9
+{extra}
+[[objects]]
+shape = "{shape}"
+material = "mr"
+[[lights]]
+type = "point"
+position = [0.3, 1.2, 0.2]
+color = [1.5, 1.5, 1.5]
+[[lights]]
+type = "directional"
+direction = [0.2, -1.0, 0.3]
+color = [0.6, 0.6, 0.6]
+[effects]
+shadows = false
+{ambient}
+[local]
+preset = "physical"
+"""
+
+
+def mr_png(path, size=4):
+    """A size x size linear PNG: R noise (unused), G (roughness) rising along the columns from
+    0.4 to 1, B (metallic) alternating 0 / 1 by row."""
+    j = np.arange(size)
+    rgb = np.zeros((size, size, 3), np.uint8)
+    rgb[..., 0] = 77
+    rgb[..., 1] = np.round(255 * (0.4 + 0.6 * j / (size - 1)))[None, :]
+    rgb[..., 2] = np.where(j % 2 == 0, 255, 0)[:, None]
+    Image.fromarray(rgb).save(path)
+    return path.read_bytes()
+
+
+def write(tmp_path, texture="tex/mr.png", shape="plane", extra=None, ambient=""):
+    text = SCENE.format(
+        shape=shape,
+        extra=extra if extra is not None else f'metallic_roughness_texture = "{texture}"',
+        ambient=ambient,
+    )
+    path = tmp_path / "s.toml"
+    path.write_text(text)
+    return path
+
+
+def _textured(tmp_path, **kw):
+    (tmp_path / "tex").mkdir(exist_ok=True)
+    mr_png(tmp_path / "tex" / "mr.png")
+    return write(tmp_path, **kw)
+
+
+def test_null_test_under_delta_lights_and_the_texture_shows(tmp_path):
+    scene = scenes.load(_textured(tmp_path))
+    material = scene.materials["mr"]
+    assert material.metallic_roughness_texture.endswith("mr.png")
+    local = localmodel.Renderer(scene).render()
+    ref = reference.Renderer(scene).render()
+    agree = metrics.agreement(local, ref, rtol=1e-4, atol=1e-6)
+    assert agree["share_within"] >= 0.999, agree
+    # against the same plane untextured (roughness 0.9, all metal) the texture changes the
+    # image: dielectric rows get a diffuse part, smooth columns a sharper highlight
+    plain = localmodel.Renderer(scenes.load(write(tmp_path, extra=""))).render()
+    ratio = (local.mean(axis=-1) + 1e-6) / (plain.mean(axis=-1) + 1e-6)
+    centre = ratio[8:40, 8:40]
+    assert np.percentile(centre, 90) > 1.5 * np.percentile(centre, 10), np.percentile(centre, [10, 90])
+
+
+def test_g_is_roughness_and_b_is_metallic(tmp_path):
+    """A uniform texture (G = 0.5, B = 0) renders as the factors times those: roughness 0.45,
+    metallic 0, in both renderers, to float rounding (the channels are the ones glTF says)."""
+    (tmp_path / "tex").mkdir()
+    rgb = np.zeros((2, 2, 3), np.uint8)
+    rgb[..., 0], rgb[..., 1], rgb[..., 2] = 255, 128, 0
+    Image.fromarray(rgb).save(tmp_path / "tex" / "mr.png")
+    textured = scenes.load(write(tmp_path))
+    g = 128 / 255
+    path = write(tmp_path, extra="").read_text().replace("metallic = 1.0", "metallic = 0.0")
+    path = path.replace("roughness = 0.9", f"roughness = {0.9 * g!r}")
+    (tmp_path / "u.toml").write_text(path)
+    same = scenes.load(tmp_path / "u.toml")
+    for renderer in (localmodel.Renderer, reference.Renderer):
+        a, b = renderer(textured).render(), renderer(same).render()
+        assert metrics.agreement(a, b, rtol=1e-4, atol=1e-6)["share_within"] >= 0.999
+
+
+def test_untextured_kernels_trace_no_texture_code(tmp_path):
+    from lightcheck.localmodel import traced
+
+    scene = scenes.load(write(tmp_path, extra=""))
+    spec = traced.of(scene, localmodel.config.resolve(scene.local))
+    assert spec.mr_textures == () and not spec.uv_textured
+
+
+def test_albedo_ambient_refused_in_one_line(tmp_path):
+    scene = scenes.load(_textured(tmp_path, ambient="[ambient]\ncolor = [0.2, 0.2, 0.2]"))
+    with pytest.raises(SceneError, match=r"materials\.mr\.metallic_roughness_texture: .*albedo") as err:
+        localmodel.Renderer(scene)
+    assert "\n" not in str(err.value)
+    ref = reference.Renderer(scene).render()  # the reference renders it
+    assert ref.max() > 0
+
+
+@pytest.mark.parametrize("what", ["gouraud", "blinn-phong"])
+def test_unrendered_configs_refused_in_one_line(tmp_path, what):
+    from local_helpers import physical
+
+    scene = scenes.load(_textured(tmp_path))
+    config = physical(shading="gouraud") if what == "gouraud" else physical(microfacet="blinn-phong")
+    with pytest.raises(SceneError, match=r"materials\.mr\.metallic_roughness_texture: ") as err:
+        localmodel.Renderer(scene, config=config)
+    assert "\n" not in str(err.value)
+
+
+def test_glsl_refuses_in_one_line(tmp_path):
+    from lightcheck import glsl
+
+    scene = scenes.load(_textured(tmp_path))
+    with pytest.raises(SceneError, match=r"materials\.mr\.metallic_roughness_texture: the GLSL renderer"):
+        glsl.Renderer(scene)
+
+
+# --- bad inputs ------------------------------------------------------------------------------
+
+
+def _refused(path) -> str:
+    with pytest.raises(SceneError) as err:
+        scenes.load(path)
+    line = str(err.value)
+    assert "\n" not in line and "materials.mr.metallic_roughness_texture" in line, line
+    return line
+
+
+def test_missing(tmp_path):
+    line = _refused(write(tmp_path))
+    assert "no such file" in line and "tex/mr.png" in line
+
+
+def test_not_an_image(tmp_path):
+    (tmp_path / "tex").mkdir()
+    (tmp_path / "tex" / "mr.png").write_text("not a png\n")
+    assert "not an image" in _refused(write(tmp_path))
+
+
+def test_too_large(tmp_path, monkeypatch):
+    from lightcheck.scenes import limits
+
+    (tmp_path / "tex").mkdir()
+    mr_png(tmp_path / "tex" / "mr.png", size=64)
+    monkeypatch.setattr(limits, "DEFAULT", limits.Limits(texture_pixels=32 * 32))
+    line = _refused(write(tmp_path))
+    assert "64 x 64" in line and "--allow-large" in line
+
+
+def test_outside_the_scene_folder(tmp_path):
+    inner = tmp_path / "scene"
+    inner.mkdir()
+    mr_png(tmp_path / "mr.png")
+    assert "outside the scene's folder" in _refused(write(inner, texture="../mr.png"))
+
+
+def test_shape_without_texture_coordinates(tmp_path):
+    with pytest.raises(SceneError, match=r"objects\[0\]\.shape: .*metallic_roughness_texture"):
+        scenes.load(_textured(tmp_path, shape="sphere"))
+
+
+def test_cli_one_line_exit_2(tmp_path):
+    path = write(tmp_path)
+    out = tmp_path / "x.png"
+    proc = subprocess.run(
+        [sys.executable, "-m", "lightcheck", "render", str(path), "--out", str(out)],
+        capture_output=True,
+        text=True,
+    )
+    assert proc.returncode == 2, proc.stderr
+    assert len(proc.stderr.strip().splitlines()) == 1
+    assert "metallic_roughness_texture" in proc.stderr and not out.exists()
+
+
+# --- a glTF's metallicRoughnessTexture (scenes/importers.py) -----------------------------------
+
+
+def _quad(tmp_path):
+    """A quad facing +z with TEXCOORD_0, a 4 x 4 metallicRoughnessTexture as a data URI."""
+    from asset_helpers import Doc
+
+    doc = Doc()
+    p = np.array([[-1, -1, 0], [1, -1, 0], [1, 1, 0], [-1, 1, 0]], np.float32)
+    n = np.array([[0, 0, 1]] * 4, np.float32)
+    uv = np.array([[0, 1], [1, 1], [1, 0], [0, 0]], np.float32)
+    attrs = {"POSITION": doc.accessor(p), "NORMAL": doc.accessor(n), "TEXCOORD_0": doc.accessor(uv)}
+    ia = doc.accessor(np.array([0, 1, 2, 0, 2, 3], np.uint16))
+    png = mr_png(tmp_path / "mr.png")
+    doc.json["images"] = [{"uri": "data:image/png;base64," + base64.b64encode(png).decode()}]
+    doc.json["textures"] = [{"source": 0}]
+    doc.json["materials"] = [
+        {
+            "name": "rough",
+            "pbrMetallicRoughness": {
+                "baseColorFactor": [0.9, 0.8, 0.7, 1],
+                "metallicFactor": 0.8,
+                "roughnessFactor": 0.7,
+                "metallicRoughnessTexture": {"index": 0},
+            },
+        }
+    ]
+    doc.mesh(attrs, indices=ia, material=0)
+    doc.node(mesh=0)
+    doc.json["extensions"] = {"KHR_lights_punctual": {"lights": [{"type": "point", "intensity": 8.0}]}}
+    doc.node(translation=[0.4, 0.6, 1.5], extensions={"KHR_lights_punctual": {"light": 0}})
+    doc.json["cameras"] = [{"type": "perspective", "perspective": {"yfov": 0.9, "znear": 0.01}}]
+    doc.node(camera=0, translation=[0.0, 0.0, 2.6])
+    return doc.save(tmp_path / "quad.gltf", "data")
+
+
+def test_import_reads_the_texture_and_renders_it(tmp_path):
+    from lightcheck.scenes import importers
+
+    path = _quad(tmp_path)
+    imp = importers.import_asset(path)
+    assert not any("metallicRoughness" in u for u in imp.unsupported), imp.unsupported
+    (table,) = imp.data["materials"].values()
+    assert table["metallic_roughness_texture"] == "rough_metallic_roughness.png"
+    scene = scenes.with_overrides(
+        scenes.load(path),
+        {"local.preset": "physical", "effects.shadows": False, "camera.resolution": [48, 48], "camera.spp": 1},
+    )
+    (material,) = scene.materials.values()
+    assert material.metallic == pytest.approx(0.8) and material.roughness == pytest.approx(0.7)
+    assert np.array_equal(
+        scenes.textures.data(material.metallic_roughness_texture),
+        np.asarray(Image.open(tmp_path / "mr.png").convert("RGB"), np.float32) / 255,
+    )
+    local = localmodel.Renderer(scene).render()
+    ref = reference.Renderer(scene).render()
+    agree = metrics.agreement(local, ref, rtol=1e-4, atol=1e-6)
+    assert agree["share_within"] >= 0.999, agree
+
+
+def test_import_writes_the_image_beside_the_meshes(tmp_path):
+    from lightcheck.cli import main
+
+    path = _quad(tmp_path)
+    out = tmp_path / "out" / "quad.toml"
+    out.parent.mkdir()
+    assert main(["import", str(path), "--out", str(out)]) == 0
+    text = out.read_text()
+    assert 'metallic_roughness_texture = "quad_meshes/rough_metallic_roughness.png"' in text
+    assert (out.parent / "quad_meshes" / "rough_metallic_roughness.png").is_file()
+    assert scenes.load(out).materials["rough"].metallic_roughness_texture.endswith(".png")
