@@ -124,7 +124,7 @@ def upload(scene, traced: Traced, stage) -> SceneArrays:
         f0d=mi.Float(np.asarray([m.f0d for m in mats], np.float32)),
         gltf=mi.Bool(np.asarray([m.gltf for m in mats])),
         gltf_row=mi.UInt32(np.asarray([m.gltf_row for m in rows], np.uint32)),
-        gltf_tables=microfacet.upload(traced.gltf_alphas, traced.config.microfacet)
+        gltf_tables=microfacet.upload(traced.table_alphas, traced.config.microfacet)
         if traced.gltf and traced.uses_albedo
         else mi.Float(0.0),
         shading_id=mi.UInt32(np.asarray([SHADING_IDS[s] for s in traced.shadings], np.uint32)),

@@ -25,7 +25,7 @@ import mitsuba as mi
 from lightcheck.scenes.schema import MIN_ALPHA
 
 from . import arrays as arrays_module
-from . import flat, gouraud, phong
+from . import flat, gouraud, microfacet, phong
 from . import traced as traced_module
 from .arrays import SHADING_IDS, SceneArrays
 from .config import LocalConfig
@@ -129,7 +129,8 @@ class Frame:
     def metallic_roughness(self, material: SurfaceMaterial, obj: mi.UInt32, uv: mi.Point2f, active) -> None:
         """Where the object has a metallic-roughness texture: metallic = the factor x B and
         alpha = max((the roughness factor x G)^2, MIN_ALPHA) at ``uv`` (glTF; the reference's
-        ``lc_gltf`` the same), and Ka = c_diff of those (the constant ambient)."""
+        ``lc_gltf`` the same), Ka = c_diff of those (the constant ambient), and the albedo
+        ambient's rows and weight of roughness (``microfacet.grid_row``)."""
         data = self.arrays
         ids = dr.gather(mi.UInt32, data.mr_texture_id, obj, active)
         g, b = mi.Float(1.0), mi.Float(1.0)
@@ -144,6 +145,12 @@ class Frame:
         if material.ka is not None:
             c_diff = material.base * ((1.0 - material.metallic) * (1.0 - material.f0d))
             material.ka = dr.select(mapped, c_diff, material.ka)
+        if material.gltf_tables is not None:  # the albedo ambient: between two roughness rows
+            k, t = microfacet.grid_row(roughness)
+            row = mi.UInt32(len(self.traced.gltf_alphas)) + k
+            own = material.gltf_row if material.gltf_row is not None else mi.UInt32(0)
+            material.gltf_row = dr.select(mapped, row, own)
+            material.gltf_blend = dr.select(mapped, t, 0.0)
 
     def hit_uv(self, hit: Hit, active: mi.Bool | bool = True) -> mi.Point2f | None:
         """The texture coordinates at each hit, interpolated (None without textures)."""

@@ -64,6 +64,8 @@ class SurfaceMaterial:
     gltf_row: mi.UInt32 | None = None
     #: Ed, A, B (``arrays.SceneArrays.gltf_tables``; None without the albedo ambient)
     gltf_tables: mi.Float | None = None
+    #: a metallic-roughness texture's weight of the row after ``gltf_row`` (None: no texture)
+    gltf_blend: mi.Float | None = None
 
 
 def specular(
@@ -123,7 +125,7 @@ def ambient_term(material: SurfaceMaterial, n: mi.Vector3f, v: mi.Vector3f, trac
     if traced.gltf:  # Ia (c_diff Ed + f0 A + B): microfacet.py
         row = material.gltf_row if material.gltf_row is not None else 0
         gltf = microfacet.ambient_reflectance(
-            material, material.gltf_tables, row, dr.dot(n, v), traced.config.microfacet
+            material, material.gltf_tables, row, dr.dot(n, v), traced.config.microfacet, material.gltf_blend
         )
         if not traced.classic_materials:
             return terms.ambient(gltf, ia)

@@ -26,11 +26,14 @@ the cosine-weighted hemisphere; the midpoint rule in phi. The kernel interpolate
 
 from __future__ import annotations
 
+import math
 from functools import lru_cache
 
 import drjit as dr
 import mitsuba as mi
 import numpy as np
+
+from lightcheck.scenes.schema import MIN_ALPHA
 
 from . import albedo, terms
 from .numerics import safe_pow
@@ -43,6 +46,12 @@ MU_FLOOR = 1e-4
 U_NODES, PHI_NODES = 64, albedo.PHI_NODES
 #: the tables' rows: Ed (one, shared), then A and B per alpha
 ROWS_PER_ALPHA = 2
+#: a metallic-roughness texture's roughness varies per pixel: (A, B) on this many roughness
+#: values r = linspace(ROUGHNESS_FLOOR, 1) (alpha = r^2), interpolated linearly in r per pixel
+#: (:func:`grid_row`), after the materials' own alphas; untextured materials keep their own rows
+ROUGHNESS_ROWS = 33
+#: the smallest roughness: alpha = r^2 is clamped to MIN_ALPHA = this^2
+ROUGHNESS_FLOOR = math.sqrt(MIN_ALPHA)
 
 #: ``LocalConfig.microfacet`` values that render the glTF BRDF (the first) or it with one term
 #: dropped (the approximation ladder's microfacet rungs; their formulas are ``lightcheck.ablate``'s)
@@ -101,12 +110,28 @@ def direct(material, n, l, v, n_dot_l, variant="gltf"):
     return dr.select(valid, f * (dr.pi * n_dot_l), 0.0)
 
 
-def ambient_reflectance(material, tables, row, mu, variant="gltf"):
+def grid_alphas() -> tuple:
+    """The alphas of the :data:`ROUGHNESS_ROWS` roughness rows (a textured roughness's tables)."""
+    r = np.linspace(ROUGHNESS_FLOOR, 1.0, ROUGHNESS_ROWS)
+    return tuple(float(x) ** 2 for x in r)
+
+
+def grid_row(roughness):
+    """(k, t): the roughness row below ``roughness`` (clipped to [ROUGHNESS_FLOOR, 1]) and the
+    weight of the one above it (per point)."""
+    steps = ROUGHNESS_ROWS - 1
+    x = (dr.clip(roughness, ROUGHNESS_FLOOR, 1.0) - ROUGHNESS_FLOOR) * (steps / (1.0 - ROUGHNESS_FLOOR))
+    k = dr.minimum(mi.UInt32(dr.floor(x)), steps - 1)
+    return k, x - mi.Float(k)
+
+
+def ambient_reflectance(material, tables, row, mu, variant="gltf", blend=None):
     """c_diff Ed(mu) + f0 A(alpha, mu) + B(alpha, mu): what the surface reflects of a unit sky.
 
     ``row`` is the material's alpha index into ``tables`` (a Python int or a per-point UInt32),
     the tables those of ``variant`` (:func:`upload`); without Fresnel (F = f0) it is
-    c_diff + f0 (A + B).
+    c_diff + f0 (A + B). ``blend`` (a metallic-roughness texture's, per point): A and B are
+    ``row``'s and the next row's mixed with this weight of the next (0: ``row``'s own).
     """
     m, f0d, base = material.metallic, material.f0d, material.base
     c_diff = base * ((1.0 - m) * (1.0 - f0d))
@@ -114,6 +139,9 @@ def ambient_reflectance(material, tables, row, mu, variant="gltf"):
     first = 1 + ROWS_PER_ALPHA * row
     a = albedo.lookup(tables, first, mu)
     b = albedo.lookup(tables, first + 1, mu)
+    if blend is not None:
+        a = dr.fma(albedo.lookup(tables, first + ROWS_PER_ALPHA, mu) - a, blend, a)
+        b = dr.fma(albedo.lookup(tables, first + ROWS_PER_ALPHA + 1, mu) - b, blend, b)
     if variant == "gltf-no-fresnel":
         return c_diff + f0 * (a + b)
     return c_diff * albedo.lookup(tables, 0, mu) + f0 * a + b

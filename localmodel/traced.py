@@ -21,6 +21,7 @@ from lightcheck.scenes import geometry
 from lightcheck.scenes.errors import SceneError
 
 from . import lights as light_models
+from . import microfacet
 from .config import LocalConfig
 from .numerics import MAX_SQUARING_EXPONENT
 
@@ -120,6 +121,14 @@ class Traced:
     mr_textures: tuple = ()
 
     @property
+    def table_alphas(self) -> tuple:
+        """The alphas of the microfacet tables: the materials' own, then (with a metallic-roughness
+        texture) the roughness rows (``microfacet.grid_alphas``)."""
+        if not self.mr_textures:
+            return self.gltf_alphas
+        return self.gltf_alphas + microfacet.grid_alphas()
+
+    @property
     def uv_textured(self) -> bool:
         """Some texture is sampled per pixel (the hits' texture coordinates are needed)."""
         return bool(self.textures or self.mr_textures)
@@ -159,7 +168,7 @@ class Traced:
                     "alpha": True,
                     "f0d": True,
                     "gltf": self.classic_materials,
-                    "gltf_row": self.uses_albedo and len(self.gltf_alphas) > 1,
+                    "gltf_row": self.uses_albedo and (len(self.gltf_alphas) > 1 or bool(self.mr_textures)),
                 }
             )
         return fields
@@ -177,8 +186,8 @@ def squaring_bits(values: set) -> int:
 def _check_metallic_roughness(scene, config: LocalConfig) -> None:
     """Refuse (one line) a ``metallic_roughness_texture`` the local model would not render:
     it is sampled per pixel by the glTF BRDF's direct light (Phong shading, ``microfacet`` "gltf"
-    or a variant); the albedo ambient's tables are per material alpha (microfacet.py), the
-    Blinn-Phong mapping is per material, flat and Gouraud light with the factors."""
+    or a variant) and its albedo ambient; the Blinn-Phong mapping is per material, flat and
+    Gouraud light with the factors."""
     for i, obj in enumerate(scene.objects):
         material = scene.material_of(obj)
         if geometry.metallic_roughness_of(material) is None:
@@ -188,8 +197,6 @@ def _check_metallic_roughness(scene, config: LocalConfig) -> None:
             why = 'the Blinn-Phong mapping (microfacet = "blinn-phong") is per material'
         elif (obj.shading or config.shading) != "phong":
             why = f"objects[{i}] has {obj.shading or config.shading} shading (Phong shading only)"
-        elif scene.has_ambient and config.ambient == "albedo":
-            why = 'the albedo ambient (ambient = "albedo") has tables per material alpha, not per texel'
         if why is not None:
             raise SceneError(
                 f"{scene._source or 'scene'}: materials.{obj.material}.metallic_roughness_texture: "

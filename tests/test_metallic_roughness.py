@@ -122,15 +122,6 @@ def test_untextured_kernels_trace_no_texture_code(tmp_path):
     assert spec.mr_textures == () and not spec.uv_textured
 
 
-def test_albedo_ambient_refused_in_one_line(tmp_path):
-    scene = scenes.load(_textured(tmp_path, ambient="[ambient]\ncolor = [0.2, 0.2, 0.2]"))
-    with pytest.raises(SceneError, match=r"materials\.mr\.metallic_roughness_texture: .*albedo") as err:
-        localmodel.Renderer(scene)
-    assert "\n" not in str(err.value)
-    ref = reference.Renderer(scene).render()  # the reference renders it
-    assert ref.max() > 0
-
-
 @pytest.mark.parametrize("what", ["gouraud", "blinn-phong"])
 def test_unrendered_configs_refused_in_one_line(tmp_path, what):
     from local_helpers import physical
@@ -278,3 +269,63 @@ def test_import_writes_the_image_beside_the_meshes(tmp_path):
     assert 'metallic_roughness_texture = "quad_meshes/rough_metallic_roughness.png"' in text
     assert (out.parent / "quad_meshes" / "rough_metallic_roughness.png").is_file()
     assert scenes.load(out).materials["rough"].metallic_roughness_texture.endswith(".png")
+
+
+# --- the albedo ambient: (A, B) interpolated between roughness rows (localmodel/microfacet.py) ---
+
+AMBIENT = "[ambient]\ncolor = [0.4, 0.4, 0.4]"
+
+
+def _uniform(tmp_path, g: int, b: int):
+    (tmp_path / "tex").mkdir(exist_ok=True)
+    rgb = np.zeros((2, 2, 3), np.uint8)
+    rgb[..., 1], rgb[..., 2] = g, b
+    Image.fromarray(rgb).save(tmp_path / "tex" / "mr.png")
+
+
+def _untextured_as(tmp_path, roughness: float, metallic: float):
+    text = write(tmp_path, extra="", ambient=AMBIENT).read_text()
+    text = text.replace("metallic = 1.0", f"metallic = {metallic!r}").replace(
+        "roughness = 0.9", f"roughness = {roughness!r}"
+    )
+    (tmp_path / "u.toml").write_text(text)
+    return scenes.load(tmp_path / "u.toml")
+
+
+@pytest.mark.parametrize("g, rtol", [(255, 1e-5), (100, 2e-3)], ids=["on-a-row", "between-rows"])
+def test_ambient_rows_interpolated_in_roughness(tmp_path, g, rtol):
+    """A uniform texture renders under ambient and lights as the untextured material of the
+    factors times its texel: exactly (to rounding) where its roughness is a row of the grid
+    (roughness 0.9 x 1 is not, 1.0 x 1 is), within the linear interpolation's error between."""
+    from lightcheck.localmodel import microfacet
+
+    _uniform(tmp_path, g, 255)
+    factor = 1.0 if g == 255 else 0.9
+    text = write(tmp_path, ambient=AMBIENT).read_text().replace("roughness = 0.9", f"roughness = {factor!r}")
+    (tmp_path / "t.toml").write_text(text)
+    textured = scenes.load(tmp_path / "t.toml")
+    same = _untextured_as(tmp_path, factor * g / 255, 1.0)
+    if g == 255:
+        assert microfacet.grid_alphas()[-1] == 1.0
+    a, b = localmodel.Renderer(textured).render(), localmodel.Renderer(same).render()
+    agree = metrics.agreement(a, b, rtol=rtol, atol=1e-6)
+    assert agree["share_within"] >= 0.999, agree
+    if g != 255:  # and the interpolation is not exact there (the test could fail)
+        assert not np.array_equal(a, b)
+
+
+def test_ambient_null_test_against_the_reference(tmp_path):
+    """Ambient only (no lights): the textured plane of varying roughness and metallic, the
+    local model against the reference's Monte Carlo estimate, by z-test and energy within 1%."""
+    from lightcheck.figures import ztest
+
+    text = _textured(tmp_path, ambient=AMBIENT).read_text()
+    text = text.split("[[lights]]")[0] + "[effects]" + text.split("[effects]")[1]
+    (tmp_path / "a.toml").write_text(text)
+    scene = scenes.load(tmp_path / "a.toml")
+    assert not scene.lights
+    local = localmodel.Renderer(scene, spp=16).render()
+    mean, variance, taken = ztest.moment_render(scene, spp=256, seed=3)
+    z = ztest.z_test(mean, local, variance, spp=taken, reference_spp=16)
+    assert z.passed, z.describe()
+    assert abs(metrics.energy_ratio(local, mean) - 1.0) < 0.01
