@@ -142,7 +142,7 @@ class Frame:
         roughness = dr.gather(mi.Float, data.mr_roughness, obj, active) * g
         material.alpha = dr.select(mapped, dr.maximum(roughness * roughness, MIN_ALPHA), material.alpha)
         material.metallic = dr.select(mapped, material.metallic * b, material.metallic)
-        if material.ka is not None:
+        if material.ka is not None and material.base is not None and material.f0d is not None:
             c_diff = material.base * ((1.0 - material.metallic) * (1.0 - material.f0d))
             material.ka = dr.select(mapped, c_diff, material.ka)
         if material.gltf_tables is not None:  # the albedo ambient: between two roughness rows

@@ -231,7 +231,9 @@ def of(scene, config: LocalConfig) -> Traced:
     mr_textures = tuple(
         dict.fromkeys(
             t
-            for t, m in zip((geometry.metallic_roughness_of(scene.material_of(o)) for o in scene.objects), mats)
+            for t, m in zip(
+                (geometry.metallic_roughness_of(scene.material_of(o)) for o in scene.objects), mats
+            )
             if t is not None and m.gltf
         )
     )

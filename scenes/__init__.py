@@ -420,19 +420,19 @@ def _textures(scene: Scene, objects: list, name: str, base_dir: Path, roots: tup
             textures.check(path, where)
             materials[key] = materials[key].model_copy(update={tex_key: str(path)})
     for i, obj in enumerate(objects):
-        tex_key = geometry.texture_key(materials[obj.material])
-        if tex_key is None:
+        used = geometry.texture_key(materials[obj.material])
+        if used is None:
             continue
         if obj.file is None and obj.shape not in meshes.TEXTURED_SHAPES:
             raise _error(
                 f"{name}: objects[{i}].shape: a {obj.shape} has no texture coordinates, "
-                f"but its material {obj.material} has a {tex_key} (textured: "
+                f"but its material {obj.material} has a {used} (textured: "
                 f"{', '.join(meshes.TEXTURED_SHAPES)} and meshes with UVs)"
             )
         if obj.file is not None and not meshcheck.inspect(obj.file).texcoords:
             raise _error(
                 f"{name}: objects[{i}].file: {shorten(Path(obj.file).name)} has no texture "
-                f"coordinates, but its material {obj.material} has a {tex_key}"
+                f"coordinates, but its material {obj.material} has a {used}"
             )
     return materials
 

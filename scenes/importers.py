@@ -619,7 +619,9 @@ def _gltf_material(gltf, index, unsupported: set, textured=None) -> dict:
         else:
             if (pbr.metallicRoughnessTexture.texCoord or 0) != 0:
                 unsupported.add("textures on TEXCOORD_1 (read on TEXCOORD_0)")
-            out["metallic_roughness_texture"] = textured(pbr.metallicRoughnessTexture.index, "metallic_roughness")
+            out["metallic_roughness_texture"] = textured(
+                pbr.metallicRoughnessTexture.index, "metallic_roughness"
+            )
     if len(base) > 3 and base[3] < 1 or (mat.alphaMode or "OPAQUE") != "OPAQUE":
         unsupported.add("alpha (rendered opaque)")
     for name, key in (

@@ -88,7 +88,6 @@ def hash_paths(scene, dumped_materials: dict) -> None:
     """In a JSON dump of ``scene.materials`` (a cache key's), each texture's path as
     ``{name, sha256}``: the key follows the image's content, not where it lies."""
     from .diskcache import file_sha256
-
     from .geometry import TEXTURE_KEYS
 
     for key, material in scene.materials.items():

@@ -244,7 +244,12 @@ def test_import_reads_the_texture_and_renders_it(tmp_path):
     assert table["metallic_roughness_texture"] == "rough_metallic_roughness.png"
     scene = scenes.with_overrides(
         scenes.load(path),
-        {"local.preset": "physical", "effects.shadows": False, "camera.resolution": [48, 48], "camera.spp": 1},
+        {
+            "local.preset": "physical",
+            "effects.shadows": False,
+            "camera.resolution": [48, 48],
+            "camera.spp": 1,
+        },
     )
     (material,) = scene.materials.values()
     assert material.metallic == pytest.approx(0.8) and material.roughness == pytest.approx(0.7)
