@@ -47,8 +47,10 @@ U_NODES, PHI_NODES = 64, albedo.PHI_NODES
 #: the tables' rows: Ed (one, shared), then A and B per alpha
 ROWS_PER_ALPHA = 2
 #: a metallic-roughness texture's roughness varies per pixel: (A, B) on this many roughness
-#: values r = linspace(ROUGHNESS_FLOOR, 1) (alpha = r^2), interpolated linearly in r per pixel
-#: (:func:`grid_row`), after the materials' own alphas; untextured materials keep their own rows
+#: values r = r0 + (1 - r0) u^2, u = linspace(0, 1) (r0 = ROUGHNESS_FLOOR, alpha = r^2; denser
+#: where A and B change fastest, at small r), interpolated linearly in u per pixel
+#: (:func:`grid_row`), after the materials' own alphas; untextured materials keep their own rows.
+#: Interpolated, A or B is at most 3e-3 from its exact table (at r ~ 0.05; docs/physics.md).
 ROUGHNESS_ROWS = 33
 #: the smallest roughness: alpha = r^2 is clamped to MIN_ALPHA = this^2
 ROUGHNESS_FLOOR = math.sqrt(MIN_ALPHA)
@@ -112,7 +114,8 @@ def direct(material, n, l, v, n_dot_l, variant="gltf"):
 
 def grid_alphas() -> tuple:
     """The alphas of the :data:`ROUGHNESS_ROWS` roughness rows (a textured roughness's tables)."""
-    r = np.linspace(ROUGHNESS_FLOOR, 1.0, ROUGHNESS_ROWS)
+    u = np.linspace(0.0, 1.0, ROUGHNESS_ROWS)
+    r = ROUGHNESS_FLOOR + (1.0 - ROUGHNESS_FLOOR) * u * u
     return tuple(float(x) ** 2 for x in r)
 
 
@@ -120,7 +123,10 @@ def grid_row(roughness):
     """(k, t): the roughness row below ``roughness`` (clipped to [ROUGHNESS_FLOOR, 1]) and the
     weight of the one above it (per point)."""
     steps = ROUGHNESS_ROWS - 1
-    x = (dr.clip(roughness, ROUGHNESS_FLOOR, 1.0) - ROUGHNESS_FLOOR) * (steps / (1.0 - ROUGHNESS_FLOOR))
+    u = dr.sqrt(
+        (dr.clip(roughness, ROUGHNESS_FLOOR, 1.0) - ROUGHNESS_FLOOR) * (1.0 / (1.0 - ROUGHNESS_FLOOR))
+    )
+    x = u * steps
     k = dr.minimum(mi.UInt32(dr.floor(x)), steps - 1)
     return k, x - mi.Float(k)
 

@@ -18,7 +18,6 @@ from dataclasses import dataclass, replace
 from typing import Any
 
 from lightcheck.scenes import geometry
-from lightcheck.scenes.errors import SceneError
 
 from . import lights as light_models
 from . import microfacet
@@ -117,7 +116,9 @@ class Traced:
     #: the distinct base-colour textures' paths (() without any: no texture code is traced)
     textures: tuple = ()
     #: the distinct metallic-roughness textures' paths of materials rendered with the glTF
-    #: BRDF (() without any: no code of them is traced)
+    #: BRDF (() without any: no code of them is traced). Sampled per pixel by Phong shading;
+    #: flat and Gouraud shading and the Blinn-Phong mapping light with the factors
+    #: (docs/scene-format.md, "Metallic-roughness textures")
     mr_textures: tuple = ()
 
     @property
@@ -183,31 +184,9 @@ def squaring_bits(values: set) -> int:
     return next(bits for bits in SQUARING_BITS if top <= bits)
 
 
-def _check_metallic_roughness(scene, config: LocalConfig) -> None:
-    """Refuse (one line) a ``metallic_roughness_texture`` the local model would not render:
-    it is sampled per pixel by the glTF BRDF's direct light (Phong shading, ``microfacet`` "gltf"
-    or a variant) and its albedo ambient; the Blinn-Phong mapping is per material, flat and
-    Gouraud light with the factors."""
-    for i, obj in enumerate(scene.objects):
-        material = scene.material_of(obj)
-        if geometry.metallic_roughness_of(material) is None:
-            continue
-        why = None
-        if config.microfacet == "blinn-phong":
-            why = 'the Blinn-Phong mapping (microfacet = "blinn-phong") is per material'
-        elif (obj.shading or config.shading) != "phong":
-            why = f"objects[{i}] has {obj.shading or config.shading} shading (Phong shading only)"
-        if why is not None:
-            raise SceneError(
-                f"{scene._source or 'scene'}: materials.{obj.material}.metallic_roughness_texture: "
-                f"the local model does not render it here: {why} (docs/scene-format.md)"
-            )
-
-
 def of(scene, config: LocalConfig) -> Traced:
     """The spec of ``scene`` rendered with ``config``."""
     mats = [MaterialConstants.of(scene.material_of(o), config) for o in scene.objects]
-    _check_metallic_roughness(scene, config)
     constants = list(dict.fromkeys(mats))
     albedo_keys = tuple(dict.fromkeys((m.model, m.shininess) for m in constants if m.has_specular))
     row = {key: i for i, key in enumerate(albedo_keys)}

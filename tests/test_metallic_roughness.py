@@ -122,15 +122,18 @@ def test_untextured_kernels_trace_no_texture_code(tmp_path):
     assert spec.mr_textures == () and not spec.uv_textured
 
 
-@pytest.mark.parametrize("what", ["gouraud", "blinn-phong"])
-def test_unrendered_configs_refused_in_one_line(tmp_path, what):
+@pytest.mark.parametrize("what", ["gouraud", "classic"])
+def test_vertex_lighting_and_the_mapping_use_the_factors(tmp_path, what):
+    """Gouraud shading and the classic preset's Blinn-Phong mapping light with the factors
+    (documented): the image is the untextured material's, bit for bit."""
     from local_helpers import physical
 
-    scene = scenes.load(_textured(tmp_path))
-    config = physical(shading="gouraud") if what == "gouraud" else physical(microfacet="blinn-phong")
-    with pytest.raises(SceneError, match=r"materials\.mr\.metallic_roughness_texture: ") as err:
-        localmodel.Renderer(scene, config=config)
-    assert "\n" not in str(err.value)
+    from lightcheck.localmodel import config as config_module
+
+    config = physical(shading="gouraud") if what == "gouraud" else config_module.PRESETS["classic"]
+    textured = localmodel.Renderer(scenes.load(_textured(tmp_path)), config=config).render()
+    plain = localmodel.Renderer(scenes.load(write(tmp_path, extra="")), config=config).render()
+    assert np.array_equal(textured, plain) and plain.max() > 0
 
 
 def test_glsl_refuses_in_one_line(tmp_path):
