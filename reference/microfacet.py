@@ -12,6 +12,11 @@ clamped to ``scenes.schema.MIN_ALPHA``::
 zero unless N.L > 0 and N.V > 0 (one-sided, like the Phong plugins). ``eval`` returns
 ``f * N.L``.
 
+A ``metallic_roughness_texture`` (glTF's metallicRoughnessTexture, linear) makes roughness and
+metallic per hit: r = roughness x G and metallic = metallic x B of the texel at ``si.uv``, alpha =
+max(r^2, MIN_ALPHA); the GGX distribution of sampling and densities is then built per lane from
+that alpha (``_surface``). Without it everything is the material's constants, as before.
+
 Sampling is a mixture of two lobes, the choice made with ``sample1``:
 
 * specular (probability ``p_s``): a microfacet normal m from GGX's distribution of visible
