@@ -126,9 +126,8 @@ def test_untextured_kernels_trace_no_texture_code(tmp_path):
 def test_vertex_lighting_and_the_mapping_use_the_factors(tmp_path, what):
     """Gouraud shading and the classic preset's Blinn-Phong mapping light with the factors
     (documented): the image is the untextured material's, bit for bit."""
-    from local_helpers import physical
-
     from lightcheck.localmodel import config as config_module
+    from local_helpers import physical
 
     config = physical(shading="gouraud") if what == "gouraud" else config_module.PRESETS["classic"]
     textured = localmodel.Renderer(scenes.load(_textured(tmp_path)), config=config).render()
@@ -337,3 +336,30 @@ def test_ambient_null_test_against_the_reference(tmp_path):
     z = ztest.z_test(mean, local, variance, spp=taken, reference_spp=16)
     assert z.passed, z.describe()
     assert abs(metrics.energy_ratio(local, mean) - 1.0) < 0.01
+
+
+def test_cache_keys_follow_the_texture_content(tmp_path):
+    """The reference cache and the measurement cache key on the image's content, not its path."""
+    from lightcheck.reference import cache
+    from lightcheck.report import cards_cache
+
+    path = _textured(tmp_path)
+    before = (cache.canonical(scenes.load(path)), cards_cache.scene_content(scenes.load(path)))
+    assert "sha256" in before[0]["materials"]["mr"]["metallic_roughness_texture"]
+    _uniform(tmp_path, 200, 0)
+    after = (cache.canonical(scenes.load(path)), cards_cache.scene_content(scenes.load(path)))
+    assert before[0] != after[0] and before[1] != after[1]
+
+
+def test_constant_ambient_uses_the_textured_metallic(tmp_path):
+    """The constant ambient's Ka = c_diff = base (1 - metallic)(1 - f0d) of the texel's metallic:
+    a uniform texture (B = 0, all dielectric) renders as the untextured metallic-0 material."""
+    from local_helpers import physical
+
+    _uniform(tmp_path, 255, 0)
+    config = physical(ambient="constant")
+    textured = localmodel.Renderer(scenes.load(write(tmp_path, ambient=AMBIENT)), config=config).render()
+    plain = localmodel.Renderer(_untextured_as(tmp_path, 0.9, 0.0), config=config).render()
+    metal = localmodel.Renderer(_untextured_as(tmp_path, 0.9, 1.0), config=config).render()
+    assert metrics.agreement(textured, plain, rtol=1e-5, atol=1e-6)["share_within"] >= 0.999
+    assert not np.allclose(textured, metal, rtol=1e-2)
