@@ -36,6 +36,7 @@ TAGS = {
     "area": "emitter",
     "constant": "emitter",
     "sphere": "shape",
+    "bitmap": "texture",
     "path": "integrator",
     "direct": "integrator",
     "lc_direct": "integrator",
@@ -83,6 +84,19 @@ def _element(key: str | None, value, indent: str, out: list[str]) -> None:
         raise TypeError(f"{key}: cannot write {type(value).__name__} as Mitsuba XML")
 
 
+def _texture_files(bsdf: dict, stem: Path) -> list[Path]:
+    """Each ``bitmap`` texture of ``bsdf`` (its linear float32 texels, ``raw``) written as
+    ``STEM-KEY.exr`` beside the XML and named by ``filename`` instead (in place)."""
+    written = []
+    for key, value in bsdf.items():
+        if isinstance(value, dict) and value.get("type") == "bitmap" and "bitmap" in value:
+            path = stem.with_name(f"{stem.name}-{key}.exr")
+            value.pop("bitmap").write(str(path))
+            value["filename"] = path.name
+            written.append(path)
+    return written
+
+
 def write_xml(scene, out: Path, spp: int | None = None) -> list[Path]:
     """Write ``out`` (the XML) and one ``out.stem-object_NNN.ply`` per object beside it;
     returns the files written. ``spp``: the reference's samples per pixel (default: planned)."""
@@ -104,6 +118,7 @@ def write_xml(scene, out: Path, spp: int | None = None) -> list[Path]:
         written.append(ply)
         lines.append(f'    <shape type="ply" name={quoteattr(stage_module.object_key(i))}>')
         lines.append(f'        <string name="filename" value={quoteattr(ply.name)}/>')
+        written += _texture_files(bsdf, out.with_name(f"{out.stem}-{stage_module.object_key(i)}"))
         _element(None, bsdf, "        ", lines)
         lines.append("    </shape>")
     for value in emitters.emitters(scene).values():

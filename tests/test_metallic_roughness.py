@@ -363,3 +363,29 @@ def test_constant_ambient_uses_the_textured_metallic(tmp_path):
     metal = localmodel.Renderer(_untextured_as(tmp_path, 0.9, 1.0), config=config).render()
     assert metrics.agreement(textured, plain, rtol=1e-5, atol=1e-6)["share_within"] >= 0.999
     assert not np.allclose(textured, metal, rtol=1e-2)
+
+
+def test_the_exported_xml_renders_the_textured_reference(tmp_path, capsys):
+    """``lightcheck export``: both textures as EXR files beside the XML (their linear texels),
+    and Mitsuba itself renders the reference lightcheck renders."""
+    import mitsuba as mi
+
+    import lightcheck.reference.plugins  # noqa: F401
+    from lightcheck.cli import main
+
+    (tmp_path / "tex").mkdir()
+    mr_png(tmp_path / "tex" / "mr.png")
+    Image.fromarray(np.full((4, 4, 3), 180, np.uint8)).save(tmp_path / "tex" / "albedo.png")
+    path = write(
+        tmp_path, extra='metallic_roughness_texture = "tex/mr.png"\nbase_color_texture = "tex/albedo.png"'
+    )
+    out = tmp_path / "x" / "scene.xml"
+    out.parent.mkdir()
+    assert main(["export", str(path), "--mitsuba", str(out), "--spp", "4"]) == 0
+    assert sorted(p.name for p in out.parent.glob("*.exr")) == [
+        "scene-obj_0000-base_color_texture.exr",
+        "scene-obj_0000-metallic_roughness_texture.exr",
+    ]
+    image = np.array(mi.render(mi.load_file(str(out)), seed=0))[..., :3]
+    ref = reference.Renderer(scenes.load(path), spp=4).render(seed=0)
+    assert np.abs(image - ref).max() <= 1e-4 * max(1.0, float(ref.max()))

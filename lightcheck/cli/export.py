@@ -25,7 +25,7 @@ def run(args) -> int:
 
     files = export.write_xml(scene, out, spp=args.spp)
     print(
-        f"wrote {files[0]} and {len(files) - 1} mesh file(s) beside it; render it with: "
+        f"wrote {files[0]} and {len(files) - 1} file(s) (meshes, textures) beside it; render it with: "
         f"python -c \"import mitsuba as mi; mi.set_variant('{variant}'); "
         f"import lightcheck.reference.plugins; "
         f"mi.Bitmap(mi.render(mi.load_file('{files[0]}'))).write('ref.exr')\""
