@@ -40,9 +40,14 @@ def cache_dir() -> Path:
 
 
 def canonical(scene) -> dict:
-    """The parts of ``scene`` that determine the reference image, JSON-ready."""
+    """The parts of ``scene`` that determine the reference image, JSON-ready.
+
+    Unset optional keys (``None``) are left out, so a key the format gains later (a texture, say)
+    does not change the key, nor the goldens' fingerprints, of scenes that do not use it."""
     data = scene.model_dump(
-        mode="json", exclude={"format", "title", "description", "local", "expect", "glsl"}
+        mode="json",
+        exclude={"format", "title", "description", "local", "expect", "glsl"},
+        exclude_none=True,
     )
     for obj, raw in zip(data["objects"], scene.objects):
         if raw.file is not None:
