@@ -340,6 +340,23 @@ def _outside(where: str, given: str, roots: tuple | None) -> SceneError:
     )
 
 
+def _scene_file(given: str, where: str, base_dir: Path, roots: tuple | None) -> Path:
+    """A file the scene names (a mesh, an asset, a texture, a shader), resolved against the scene
+    file's folder: inside ``roots`` (checked before saying whether it exists) and existing, or
+    one :class:`SceneError` line naming ``where``."""
+    try:
+        path = (base_dir / given).resolve()
+        is_file = path.is_file()
+    except (OSError, ValueError, RuntimeError):  # a name too long, a NUL byte, a loop
+        path, is_file = None, False
+    if path is not None and not _inside(path, roots):  # before saying whether it exists
+        raise _outside(where, given, roots)
+    if not is_file:
+        raise _error(f"{where}: no such file: {shorten(given)}{_relative_to(given, base_dir)}")
+    assert path is not None  # is_file
+    return path
+
+
 def _expand_assets(
     data: dict, name: str, base_dir: Path, roots: tuple | None = None
 ) -> tuple[dict, list, tuple]:
@@ -366,17 +383,7 @@ def _expand_assets(
         ):
             out.append(obj)
             continue
-        try:
-            path = (base_dir / file).resolve()
-            is_file = path.is_file()
-        except (OSError, ValueError, RuntimeError):
-            is_file = False
-        if is_file and not _inside(path, roots):  # before saying whether it exists
-            raise _outside(f"{name}: objects[{i}].file", file, roots)
-        if not is_file:
-            raise _error(
-                f"{name}: objects[{i}].file: no such file: {shorten(file)}{_relative_to(file, base_dir)}"
-            )
+        path = _scene_file(file, f"{name}: objects[{i}].file", base_dir, roots)
         imp, folder = importers.converted(path)
         imported.append(imp)
         converted.append(folder.resolve())
@@ -405,16 +412,7 @@ def _textures(scene: Scene, objects: list, name: str, base_dir: Path, roots: tup
         if given is None:
             continue
         where = f"{name}: materials.{key}.base_color_texture"
-        try:
-            path = (base_dir / given).resolve()
-            is_file = path.is_file()
-        except (OSError, ValueError, RuntimeError):
-            path, is_file = None, False
-        if path is not None and not _inside(path, roots):  # before saying whether it exists
-            raise _outside(where, given, roots)
-        if not is_file:
-            raise _error(f"{where}: no such file: {shorten(given)}{_relative_to(given, base_dir)}")
-        assert path is not None
+        path = _scene_file(given, where, base_dir, roots)
         textures.check(path, where)
         materials[key] = material.model_copy(update={"base_color_texture": str(path)})
     for i, obj in enumerate(objects):
@@ -451,18 +449,7 @@ def _validate(data: dict, name: str, base_dir: Path, roots: tuple | None = None)
     for i, obj in enumerate(scene.objects):
         where = f"{name}: objects[{i}]"
         if obj.file is not None:
-            try:
-                path = (base_dir / obj.file).resolve()
-                is_file = path.is_file()
-            except (OSError, ValueError, RuntimeError):  # a name too long, a NUL byte, a loop
-                path, is_file = None, False
-            if path is not None and not _inside(path, roots):  # before saying whether it exists
-                raise _outside(f"{where}.file", obj.file, roots)
-            if not is_file:
-                raise _error(
-                    f"{where}.file: no such file: {shorten(obj.file)}{_relative_to(obj.file, base_dir)}"
-                )
-            assert path is not None  # is_file
+            path = _scene_file(obj.file, f"{where}.file", base_dir, roots)
             limits.check_mesh_file(path, f"{where}.file")
             try:  # counts and indices, before any native loader sees the file
                 lim = limits.active()
@@ -487,18 +474,7 @@ def _validate(data: dict, name: str, base_dir: Path, roots: tuple | None = None)
     if scene.glsl is not None:  # shader files, like mesh files, are relative to the scene file
         files = {}
         for stage in ("vertex", "fragment"):
-            given = getattr(scene.glsl, stage)
-            try:
-                path = (base_dir / given).resolve()
-                is_file = path.is_file()
-            except (OSError, ValueError, RuntimeError):
-                path, is_file = None, False
-            if path is not None and not _inside(path, roots):  # before saying whether it exists
-                raise _outside(f"{name}: glsl.{stage}", given, roots)
-            if not is_file:
-                raise _error(
-                    f"{name}: glsl.{stage}: no such file: {shorten(given)}{_relative_to(given, base_dir)}"
-                )
+            path = _scene_file(getattr(scene.glsl, stage), f"{name}: glsl.{stage}", base_dir, roots)
             files[stage] = str(path)
         update["glsl"] = scene.glsl.model_copy(update=files)
     scene = scene.model_copy(update=update)

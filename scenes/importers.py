@@ -23,11 +23,9 @@ from __future__ import annotations
 
 import base64
 import binascii
-import contextlib
 import hashlib
 import json
 import math
-import os
 import re
 import struct
 import sys
@@ -336,19 +334,7 @@ def _gltf_buffers(path: Path, gltf, blob) -> list[bytes]:
             except (binascii.Error, ValueError):
                 raise _bad(path, f"{where}.uri: invalid base64 in the data URI") from None
         else:
-            parsed = urlparse(uri)
-            if parsed.scheme or parsed.netloc:
-                raise _bad(
-                    path,
-                    f"{where}.uri: {uri[:60]!r} is a URL; buffers are read from the "
-                    "asset's folder only, never fetched",
-                )
-            folder = path.parent.resolve()
-            target = (folder / unquote(uri)).resolve()
-            if not target.is_relative_to(folder):
-                raise _bad(path, f"{where}.uri: {uri[:60]!r} lies outside the asset's folder")
-            if not target.is_file():
-                raise _bad(path, f"{where}.uri: no such file: {uri[:60]}")
+            target = _beside(path, uri, f"{where}.uri", "buffers")
             size = target.stat().st_size
             if size > MAX_BUFFER_BYTES:
                 raise _bad(
@@ -361,6 +347,24 @@ def _gltf_buffers(path: Path, gltf, blob) -> list[bytes]:
             raise _bad(path, f"{where}: holds {len(data)} bytes, byteLength says {length}")
         out.append(data)
     return out
+
+
+def _beside(path: Path, uri: str, where: str, what: str) -> Path:
+    """The file a relative ``uri`` of the asset at ``path`` names: in the asset's folder,
+    existing; a URL (never fetched), a path outside the folder or a missing file is refused."""
+    parsed = urlparse(uri)
+    if parsed.scheme or parsed.netloc:
+        raise _bad(
+            path,
+            f"{where}: {uri[:60]!r} is a URL; {what} are read from the asset's folder only, never fetched",
+        )
+    folder = path.parent.resolve()
+    target = (folder / unquote(uri)).resolve()
+    if not target.is_relative_to(folder):
+        raise _bad(path, f"{where}: {uri[:60]!r} lies outside the asset's folder")
+    if not target.is_file():
+        raise _bad(path, f"{where}: no such file: {uri[:60]}")
+    return target
 
 
 class _Accessors:
@@ -531,19 +535,7 @@ def _gltf_image(
             raise _bad(path, f"{where}.uri: invalid base64 in the data URI") from None
         suffix = _IMAGE_SUFFIX.get(head[5:].split(";")[0], ".img")
     elif image.uri:
-        parsed = urlparse(image.uri)
-        if parsed.scheme or parsed.netloc:
-            raise _bad(
-                path,
-                f"{where}.uri: {image.uri[:60]!r} is a URL; images are read from "
-                "the asset's folder only, never fetched",
-            )
-        folder = path.parent.resolve()
-        target = (folder / unquote(image.uri)).resolve()
-        if not target.is_relative_to(folder):
-            raise _bad(path, f"{where}.uri: {image.uri[:60]!r} lies outside the asset's folder")
-        if not target.is_file():
-            raise _bad(path, f"{where}.uri: no such file: {image.uri[:60]}")
+        target = _beside(path, image.uri, f"{where}.uri", "images")
         limits.check_texture(target, None, None, f"{path.name}: {where}.uri")
         data = target.read_bytes()
         suffix = target.suffix.lower() or ".img"
@@ -1026,24 +1018,12 @@ _reported: set = set()
 
 
 def strict() -> bool:
-    return os.environ.get(STRICT_ENV, "").strip().lower() not in ("", "0", "false", "no")
+    return limits.env_flag(STRICT_ENV)
 
 
-@contextlib.contextmanager
 def strictly(on: bool = True):
     """``with strictly(args.strict):`` refuse what imports would ignore, for the block."""
-    if not on:
-        yield
-        return
-    old = os.environ.get(STRICT_ENV)
-    os.environ[STRICT_ENV] = "1"
-    try:
-        yield
-    finally:
-        if old is None:
-            os.environ.pop(STRICT_ENV, None)
-        else:
-            os.environ[STRICT_ENV] = old
+    return limits.env_flag_set(STRICT_ENV, on)
 
 
 def prefix(path: Path) -> str:

@@ -62,31 +62,42 @@ _allowed: contextvars.ContextVar[bool] = contextvars.ContextVar("lightcheck_allo
 OUTSIDE_ENV = "LIGHTCHECK_ALLOW_OUTSIDE"
 
 
-def outside_allowed() -> bool:
-    """True where ``LIGHTCHECK_ALLOW_OUTSIDE`` lets scene files read paths outside their folder."""
-    return os.environ.get(OUTSIDE_ENV, "").strip().lower() not in ("", "0", "false", "no")
+def env_flag(name: str) -> bool:
+    """True where the environment variable ``name`` is set to anything but "", "0", "false", "no"."""
+    return os.environ.get(name, "").strip().lower() not in ("", "0", "false", "no")
 
 
 @contextlib.contextmanager
-def allowing_outside(allow: bool = True):
-    """``with allowing_outside(args.allow_outside):`` files outside a scene's folder, for the block."""
-    if not allow:
+def env_flag_set(name: str, on: bool = True):
+    """``with env_flag_set(NAME, args.flag):`` the environment variable ``name`` is "1" for the
+    block (restored after; child processes see it); nothing changes when ``on`` is false."""
+    if not on:
         yield
         return
-    old = os.environ.get(OUTSIDE_ENV)
-    os.environ[OUTSIDE_ENV] = "1"
+    old = os.environ.get(name)
+    os.environ[name] = "1"
     try:
         yield
     finally:
         if old is None:
-            os.environ.pop(OUTSIDE_ENV, None)
+            os.environ.pop(name, None)
         else:
-            os.environ[OUTSIDE_ENV] = old
+            os.environ[name] = old
+
+
+def outside_allowed() -> bool:
+    """True where ``LIGHTCHECK_ALLOW_OUTSIDE`` lets scene files read paths outside their folder."""
+    return env_flag(OUTSIDE_ENV)
+
+
+def allowing_outside(allow: bool = True):
+    """``with allowing_outside(args.allow_outside):`` files outside a scene's folder, for the block."""
+    return env_flag_set(OUTSIDE_ENV, allow)
 
 
 def lifted() -> bool:
     """True where ``--allow-large`` (:func:`allowing`) or ``LIGHTCHECK_ALLOW_LARGE`` lifts the limits."""
-    return _allowed.get() or os.environ.get(ENV, "").strip().lower() not in ("", "0", "false", "no")
+    return _allowed.get() or env_flag(ENV)
 
 
 def active() -> Limits | None:
@@ -187,15 +198,20 @@ def check_scene(scene, name: str) -> None:
         )
 
 
+def _size_on_disk(path) -> int:
+    """The file's size from ``stat`` (nothing is read); 0 where it cannot be had."""
+    try:
+        return Path(path).stat().st_size
+    except OSError:
+        return 0
+
+
 def check_mesh_file(path, where: str) -> None:
     """Refuse a mesh file larger than the limit, from its size on disk (nothing is read)."""
     lim = active()
     if lim is None:
         return
-    try:
-        size = Path(path).stat().st_size
-    except OSError:
-        return  # the loader reports a missing or unreadable file itself
+    size = _size_on_disk(path)  # 0 if unreadable: the loader reports a missing file itself
     if size > lim.mesh_bytes:
         raise _refuse(
             where,
@@ -217,10 +233,7 @@ def check_texture(path, width: int | None, height: int | None, where: str) -> No
     lim = active()
     if lim is None:
         return
-    try:
-        size = Path(path).stat().st_size
-    except OSError:
-        size = 0
+    size = _size_on_disk(path)
     if size > lim.texture_bytes:
         raise _refuse(
             where,

@@ -92,4 +92,4 @@ def test_a_comparison_shows_itself_in_a_notebook_and_saves(project, tmp_path):
     assert names == ["case.json", "diff.png", "flip.png", "local.exr", "reference.exr", "ssim.png"]
     assert all(p.is_file() for p in written)
     data = json.loads((tmp_path / "saved" / "case.json").read_text())
-    assert data["metrics"]["covered"]["ssim"] == pytest.approx(covered)
+    assert data["metrics"]["ssim"] == pytest.approx(covered)

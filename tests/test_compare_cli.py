@@ -119,3 +119,26 @@ def test_set_paths_are_relative_to_the_scene_file(tmp_path, monkeypatch, capsys)
     )
     # an error line stays under 300 characters: a long temp path is cut, saying so
     assert err == f"lightcheck: {shorten(message, 260)}", err
+
+
+def test_json_headline_is_the_covered_figure(project, capsys):
+    """``compare --json``'s ``metrics`` (issue 19, item 4): the top level is the covered figure
+    the text's ``covered`` line and the checks show, labelled ``over: covered``; the full frame
+    is only under ``full_frame``, which the text labels ``full frame``."""
+    from lightcheck.store.result import COMPARISON_FORMAT
+
+    assert main(["compare", "a.toml", "--set", "expect.flip=1"]) == 0
+    text = capsys.readouterr().out.splitlines()
+    covered_line = next(line for line in text if line.startswith("covered "))
+    full_line = next(line for line in text if line.startswith("full frame "))
+    assert main(["compare", "a.toml", "--json", "--set", "expect.flip=1"]) == 0
+    record = json.loads(capsys.readouterr().out)
+    m = record["metrics"]
+    assert record["format"] == COMPARISON_FORMAT == "lightcheck-comparison/2"
+    assert m["over"] == "covered" and "covered" not in m
+    assert 0 < m["coverage"] < 1 and m["full_frame"]["coverage"] == 1.0
+    assert f"SSIM {m['ssim']:.4f}  FLIP {m['flip']:.4f}" in covered_line
+    assert f"SSIM {m['full_frame']['ssim']:.4f}  FLIP {m['full_frame']['flip']:.4f}" in full_line
+    assert m["ssim"] != m["full_frame"]["ssim"]  # the black background lifts the full frame
+    by_metric = {c["metric"]: c for c in record["checks"]}
+    assert by_metric["ssim"]["value"] == m["ssim"] and by_metric["ssim"]["pixels"] == "covered"

@@ -213,7 +213,7 @@ def test_report_glsl_column_on_the_card(glsl_report):
     assert '<th class="num glsl">GLSL<br><small>covered pixels</small></th>' in card
     assert "GLSL time" in card
     assert "ctx.finish()" in card
-    ssim = glsl_report["json"]["scenes"][0]["glsl"]["metrics"]["covered"]["ssim"]
+    ssim = glsl_report["json"]["scenes"][0]["glsl"]["metrics"]["ssim"]
     assert f'<td class="num glsl">{ssim:.4f}</td>' in card
     # the GLSL image: a thumbnail that opens in the card's viewer, files beside the card's
     assert 'data-viewer="viewer-ellipsoid"' in card and 'data-name="GLSL"' in card

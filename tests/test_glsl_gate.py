@@ -60,7 +60,7 @@ def test_compare_json_is_one_object_per_renderer(broken, capsys):
     rows = [json.loads(line) for line in capsys.readouterr().out.splitlines()]
     assert [(r["renderer"], r["passed"]) for r in rows] == [("local", True), ("glsl", False)]
     assert rows[1]["name"].endswith("[glsl]")
-    assert rows[1]["metrics"]["covered"]["ssim"] < 0.95  # the scene's [expect]
+    assert rows[1]["metrics"]["ssim"] < 0.95  # the scene's [expect]
     assert rows[0]["reference"]["key"] == rows[1]["reference"]["key"]  # the same reference
 
 

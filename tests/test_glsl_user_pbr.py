@@ -28,7 +28,7 @@ def test_a_users_pbr_shader_matches_the_reference(tmp_path, monkeypatch, capsys)
     monkeypatch.setenv("LIGHTCHECK_CACHE", str(tmp_path / "cache"))
     rc, out = _glsl(capsys, _copy(tmp_path))
     assert rc == 0 and out["renderer"] == "glsl"
-    covered = out["metrics"]["covered"]
+    covered = out["metrics"]
     assert covered["ssim"] > 0.98 and covered["flip"] < 0.05
     assert abs(covered["energy_ratio"] - 1.0) < 0.02
 
@@ -42,7 +42,7 @@ def test_the_roughness_for_alpha_mixup_fails_naming_glsl(tmp_path, monkeypatch, 
     frag.write_text(text.replace("float a2 = material_alpha * material_alpha;", "float a2 = material_alpha;"))
     rc, out = _glsl(capsys, scene)
     assert rc == 1 and out["renderer"] == "glsl" and not out["passed"]
-    assert out["metrics"]["covered"]["ssim"] < 0.95
+    assert out["metrics"]["ssim"] < 0.95
 
 
 def test_a_thread_of_its_own_gets_a_context_of_its_own(tmp_path):

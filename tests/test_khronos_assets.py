@@ -57,9 +57,10 @@ def test_physical_matches_the_reference_on_a_real_asset(assets, capsys, asset):
     """The null test on an asset as given (its default key light is a delta light)."""
     assert main(["compare", asset, "--preset", "physical", "--resolution", "48x36", "--json"]) == 0
     out = json.loads(capsys.readouterr().out)
-    covered = out["metrics"]["covered"]
+    covered = out["metrics"]
+    assert covered["over"] == "covered"
     assert covered["coverage"] > 0.05  # the camera sees the asset
     assert covered["ssim"] > 0.9999 and covered["psnr"] > 100
     assert main(["compare", asset, "--preset", "classic", "--resolution", "48x36", "--json"]) == 0
-    classic = json.loads(capsys.readouterr().out)["metrics"]["covered"]
+    classic = json.loads(capsys.readouterr().out)["metrics"]
     assert classic["psnr"] < 60  # the lecture's model is measurably not the physics

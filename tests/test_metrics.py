@@ -418,16 +418,20 @@ def test_metrics_dataclass(ref):
     m = compare(local, ref)
     d = m.as_dict()
     assert list(d) == [
+        "over",
         "ssim",
         "flip",
         "hdr_flip",
         "psnr",
         "relmse",
         "energy_ratio",
-        "covered",
+        "coverage",
+        "pixels",
+        "full_frame",
         "hdr_flip_exposures",
     ]
-    assert d["covered"] is None and d["hdr_flip_exposures"]["count"] >= 2
+    assert d["over"] == "full frame" and d["full_frame"] == {k: d[k] for k in d["full_frame"]}
+    assert d["hdr_flip_exposures"]["count"] >= 2
     assert all(type(d[k]) is float for k in m.SCALARS)
     json.dumps(d, allow_nan=False)
     assert d["ssim"] == ssim(local, ref)[0]
@@ -536,8 +540,9 @@ def test_compare_without_hdr_flip_and_over_a_mask():
     assert same.covered.coverage == 0.25 and same.covered.relmse == 0.0
     assert same.covered.energy_ratio == 1.0 and same.headline is same.covered
     d = same.as_dict()
-    assert d["covered"]["coverage"] == 0.25 and d["covered"]["pixels"] == 24 * 8
-    assert d["relmse"] == full.relmse
+    assert d["over"] == "covered" and d["coverage"] == 0.25 and d["pixels"] == 24 * 8
+    assert d["relmse"] == same.covered.relmse and d["full_frame"]["relmse"] == full.relmse
+    assert d["full_frame"]["coverage"] == 1.0
     json.dumps(d, allow_nan=False)
     right = ~left
     assert m_.compare(loc, ref, mask=right).covered.relmse > full.relmse

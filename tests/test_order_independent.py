@@ -142,9 +142,10 @@ def test_the_ablate_table_shows_the_covered_figures_and_says_so(ablated_and_repo
     for rung in cli["rungs"]:
         row = next(line for line in lines if line.startswith(f"{rung['name']:40s} "))
         ssim, flip = (float(v) for v in row[40:].split()[:2])
-        assert ssim == pytest.approx(rung["covered"]["ssim"], abs=6e-5)
-        assert flip == pytest.approx(rung["covered"]["flip"], abs=6e-5)
-    assert any(abs(r["covered"]["ssim"] - r["ssim"]) > 1e-3 for r in cli["rungs"])  # they differ
+        assert rung["over"] == "covered"
+        assert ssim == pytest.approx(rung["ssim"], abs=6e-5)
+        assert flip == pytest.approx(rung["flip"], abs=6e-5)
+    assert any(abs(r["full_frame"]["ssim"] - r["ssim"]) > 1e-3 for r in cli["rungs"])  # they differ
 
 
 def test_the_page_thumbnails_show_the_covered_figures_labelled(ablated_and_reported):
@@ -161,7 +162,7 @@ def test_the_page_thumbnails_show_the_covered_figures_labelled(ablated_and_repor
     for name, figs in thumbs:
         if name in by_name and by_name[name]["kind"] == "baseline":
             value = float(figs.split()[2])
-            assert value == pytest.approx(by_name[name]["covered"]["ssim"], abs=6e-4)
+            assert value == pytest.approx(by_name[name]["ssim"], abs=6e-4)
 
 
 def test_the_api_names_covered_and_full_frame(scene_path, tmp_path):

@@ -639,7 +639,7 @@ def test_every_case_in_the_results_file_junit_and_the_worst_margins(project):
     good = by_id["lighting/good.toml::good"]
     assert good["passed"] and good["outcome"] == "passed"
     ssim = next(c for c in good["checks"] if c["metric"] == "ssim")
-    assert ssim["value"] == pytest.approx(good["metrics"]["covered"]["ssim"])
+    assert ssim["value"] == pytest.approx(good["metrics"]["ssim"])
     assert ssim["margin"] == pytest.approx(ssim["value"] - 0.5) and ssim["threshold"] == 0.5
     bad = by_id["test_known.py::test_classic_misses"]
     assert not bad["passed"] and bad["outcome"] == "xfailed"

@@ -74,7 +74,7 @@ def test_report_json_has_every_scene_and_figure(report, built):
     from lightcheck.figures.metrics import PIPELINE
     from lightcheck.runs.ablate import SWITCHES
 
-    assert report["format"] == "lightcheck-report/1"
+    assert report["format"] == "lightcheck-report/2"
     assert report["resolution_override"] == [64, 48]
     titles = [s["title"] for s in report["scenes"]]
     assert titles == ["Pawns under a spot light", HOSTILE_TITLE]
@@ -89,8 +89,9 @@ def test_report_json_has_every_scene_and_figure(report, built):
             assert key in c["metrics"]
         for key in ("ssim", "flip", "hdr_flip", "relmse", "energy_ratio"):
             assert math.isfinite(c["metrics"][key]), (s["title"], key)
-            assert math.isfinite(c["metrics"]["covered"][key]), (s["title"], key)
-        covered = c["metrics"]["covered"]
+            assert math.isfinite(c["metrics"]["full_frame"][key]), (s["title"], key)
+        covered = c["metrics"]  # the headline: over the covered pixels, and labelled so
+        assert covered["over"] == "covered" and c["metrics"]["full_frame"]["coverage"] == 1.0
         assert 0 < covered["coverage"] < 1 and covered["pixels"] == round(covered["coverage"] * 64 * 48)
         assert c["metrics"]["hdr_flip_exposures"]["source"] == "reference, covered pixels"
         for chk in c["checks"]:  # [expect] reads the covered figures
@@ -115,11 +116,11 @@ def test_report_json_has_every_scene_and_figure(report, built):
                 "flip_cost",
                 "what",
                 "drops",
-                "covered",
+                "full_frame",
             ):
                 assert r[key] is not None, (s["title"], r["name"], key)
-            phys = rungs["physical"]["covered"]
-            assert r["flip_cost"] == pytest.approx(r["covered"]["flip"] - phys["flip"])
+            phys = rungs["physical"]
+            assert r["over"] == "covered" and r["flip_cost"] == pytest.approx(r["flip"] - phys["flip"])
         named = set(rungs) | {x["name"] for x in s["ablation"]["left_out"]}
         assert {sw.name for sw in SWITCHES} <= named  # each switch measured or left out, with why
         assert all(x["reason"] for x in s["ablation"]["left_out"])

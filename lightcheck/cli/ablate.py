@@ -12,7 +12,7 @@ from ..runs.ablate import table_lines as ladder_table
 from ..runs.compare import scene_reference
 from ..store import storage
 from ..store.result import json_safe
-from .options import add_scene_argument, add_scene_options, check_repeats, load_scene, progress
+from .options import add_scene_command, check_repeats, load_scene, progress
 
 
 def table_lines(lad) -> list[str]:
@@ -88,10 +88,7 @@ def run(args) -> int:
 
 
 def register(sub):
-    p = sub.add_parser("ablate", help="the approximation ladder: each classic approximation alone")
-    add_scene_argument(p)
-    add_scene_options(p)
-    p.add_argument("--json", action="store_true", help="print one JSON object (and no progress)")
+    p = add_scene_command(sub, "ablate", "the approximation ladder: each classic approximation alone")
     p.add_argument(
         "--out", help="write each rung's render (NN-<rung>.exr, .png) and the reference into this folder"
     )

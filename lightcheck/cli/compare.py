@@ -18,7 +18,7 @@ from ..runs import renderers, session
 from ..runs.compare import compare_gated, summary_lines
 from ..store import storage
 from ..store.result import json_safe
-from .options import EXIT_FAIL, InputError, add_scene_options, load_scene, progress
+from .options import EXIT_FAIL, InputError, add_scene_options, add_under_test_option, load_scene, progress
 
 #: What ``--out`` holds: the artefacts, and both renders as display PNGs (sRGB, clipped).
 OUT_FILES = storage.ARTEFACTS + ("local.png", "reference.png", storage.RECORD)
@@ -123,12 +123,9 @@ def register(sub):
         metavar="SCENE",
         help="scene files (TOML, docs/scene-format.md); each is compared in turn",
     )
-    p.add_argument(
-        "--renderer",
-        dest="under_test",
-        choices=renderers.under_test_names(),
-        default=None,
-        help="check this renderer only (default: the local model, and GLSL on "
+    add_under_test_option(
+        p,
+        "check this renderer only (default: the local model, and GLSL on "
         "OpenGL where the scene has a [glsl] table; glsl: the scene's [glsl] "
         "shaders, else the built-in ones); --spp stays the reference's",
     )

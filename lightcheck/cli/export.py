@@ -9,6 +9,7 @@ from .options import (
     InputError,
     add_allow_large,
     add_scene_argument,
+    add_set_option,
     check_out_file,
     load_scene,
 )
@@ -43,14 +44,7 @@ def register(sub):
         help="the XML file; its meshes are written beside it as PLY",
     )
     p.add_argument("--spp", type=int, help="the reference's samples per pixel (default: planned)")
-    p.add_argument(
-        "--set",
-        dest="overrides",
-        action="append",
-        default=[],
-        metavar="KEY=VALUE",
-        help="override a scene key first, as for render",
-    )
+    add_set_option(p, "override a scene key first, as for render")
     p.add_argument("--resolution", help="WIDTHxHEIGHT, e.g. 256x144")
     add_allow_large(p)
     p.set_defaults(func=run, renderer="reference")

@@ -18,7 +18,7 @@ from ..runs import session
 from ..store import storage
 from ..store.result import json_safe
 from .ablate import rung_file
-from .options import InputError, add_scene_argument, add_scene_options, load_scene, progress
+from .options import InputError, add_scene_command, load_scene, progress
 
 
 def _value(v) -> str:
@@ -117,14 +117,11 @@ def run(args) -> int:
 
 
 def register(sub):
-    p = sub.add_parser("fit", help="per rung, the cost as given and with fitted parameters")
-    add_scene_argument(p)
-    add_scene_options(p)
+    p = add_scene_command(sub, "fit", "per rung, the cost as given and with fitted parameters")
     p.add_argument("--rungs", help="comma-separated rung names (default: every rung)")
     p.add_argument(
         "--params", help=f"comma-separated kinds to fit ({', '.join(fit_module.KINDS)}; default: all)"
     )
-    p.add_argument("--json", action="store_true", help="print one JSON object (and no progress)")
     p.add_argument("--out", help="write each rung's fitted render and the reference here")
     p.add_argument(
         "--iterations",

@@ -10,7 +10,14 @@ from pathlib import Path
 from lightcheck import scenes
 
 from ..runs import renderers, session
-from .options import InputError, add_allow_large, add_scene_argument, load_scene, parse_resolution
+from .options import (
+    InputError,
+    add_allow_large,
+    add_scene_argument,
+    add_under_test_option,
+    load_scene,
+    parse_resolution,
+)
 
 
 def run(args) -> int:
@@ -48,11 +55,11 @@ def register(sub):
     add_allow_large(p)
     p.add_argument("--port", type=int, default=0, help="port on 127.0.0.1 (default 0: a free one)")
     p.add_argument("--no-browser", action="store_true", help="print the address, open no browser")
-    p.add_argument(
-        "--renderer",
-        choices=["local", "glsl"],
+    add_under_test_option(
+        p,
+        "glsl: show the GLSL renderer's image too (a scene with [glsl] always does)",
+        dest="renderer",
         default="local",
-        help="glsl: show the GLSL renderer's image too (a scene with [glsl] always does)",
     )
     p.add_argument("--size", default="256x192", help="the lab's frame, WIDTHxHEIGHT (default 256x192)")
     p.add_argument(

@@ -96,21 +96,38 @@ def add_scene_options(p: argparse.ArgumentParser) -> None:
         choices=scenes.schema.PRESET_NAMES,
         help="render the local model with this preset (replaces the file's [local])",
     )
-    p.add_argument(
-        "--set",
-        dest="overrides",
-        action="append",
-        default=[],
-        metavar="KEY=VALUE",
-        help="override a scene key, e.g. local.shading=gouraud; array items by index, "
+    add_set_option(
+        p,
+        "override a scene key, e.g. local.shading=gouraud; array items by index, "
         "e.g. objects.0.material=red or camera.eye.1=2 (repeatable)",
     )
     p.add_argument("--spp", type=int, help="samples per pixel (camera.spp / reference spp)")
     p.add_argument("--resolution", help="WIDTHxHEIGHT, e.g. 256x144")
 
 
+def add_set_option(p: argparse.ArgumentParser, help: str) -> None:
+    """``--set KEY=VALUE`` (repeatable) into ``args.overrides``."""
+    p.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE", help=help)
+
+
+def add_scene_command(sub, name: str, help: str) -> argparse.ArgumentParser:
+    """A subcommand on one scene: ``SCENE``, the scene options and ``--json``."""
+    p = sub.add_parser(name, help=help)
+    add_scene_argument(p)
+    add_scene_options(p)
+    p.add_argument("--json", action="store_true", help="print one JSON object (and no progress)")
+    return p
+
+
 def add_renderer_option(p: argparse.ArgumentParser) -> None:
     p.add_argument("--renderer", choices=list(renderers.RENDERERS), default="local")
+
+
+def add_under_test_option(
+    p: argparse.ArgumentParser, help: str, dest: str = "under_test", default: str | None = None
+) -> None:
+    """``--renderer``: one of the renderers under test (:func:`renderers.under_test_names`)."""
+    p.add_argument("--renderer", dest=dest, choices=renderers.under_test_names(), default=default, help=help)
 
 
 def parse_resolution(text: str) -> list[int]:

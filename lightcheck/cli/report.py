@@ -6,8 +6,14 @@ from lightcheck import scenes
 
 from ..report import build, merge
 from ..report.shards import Shard
-from ..runs import renderers
-from .options import EXIT_FAIL, InputError, add_allow_large, check_repeats, parse_resolution
+from .options import (
+    EXIT_FAIL,
+    InputError,
+    add_allow_large,
+    add_under_test_option,
+    check_repeats,
+    parse_resolution,
+)
 
 
 def run(args) -> int:
@@ -62,12 +68,9 @@ def register(sub):
         help="measure every scene and render every reference again, reading and "
         "writing no cache (default: reuse what is cached)",
     )
-    p.add_argument(
-        "--renderer",
-        dest="under_test",
-        choices=renderers.under_test_names(),
-        default=None,
-        help="the renderers under test (default: the local model, and GLSL where a "
+    add_under_test_option(
+        p,
+        "the renderers under test (default: the local model, and GLSL where a "
         "scene has a [glsl] table); glsl: a GLSL column on every card; local: "
         "the local model only (docs/glsl.md)",
     )

@@ -579,16 +579,19 @@ class Metrics:
         return self.covered.coverage if self.covered is not None else None
 
     def as_dict(self) -> dict:
-        """JSON-safe: the six full-frame figures, ``covered`` (the same over the covered
-        pixels, with ``coverage`` and ``pixels``; None without a mask) and
-        ``hdr_flip_exposures`` (HDR-FLIP's exposure range, None when not computed).
+        """JSON-safe, headline first: ``over`` (``"covered"`` or ``"full frame"``: which pixels
+        the figures beside it are over), the six :attr:`headline` figures with their
+        ``coverage`` and ``pixels``, then ``full_frame`` (the six over the whole frame, labelled
+        so; the same as the headline without a mask) and ``hdr_flip_exposures`` (HDR-FLIP's
+        exposure range, None when not computed).
 
         A non-finite figure becomes ``None``: PSNR of identical images
         (``inf``), the energy ratio against a black reference (``inf``), an
         HDR-FLIP left out (``nan``).
         """
-        out: dict = {name: _finite_or_none(getattr(self, name)) for name in self.SCALARS}
-        out["covered"] = self.covered.as_dict() if self.covered is not None else None
+        out: dict = {"over": "covered" if self.covered is not None else "full frame"}
+        out.update(self.headline.as_dict())
+        out["full_frame"] = self.full.as_dict()
         out["hdr_flip_exposures"] = self.exposures.as_dict() if self.exposures is not None else None
         return out
 

@@ -20,7 +20,7 @@ RESULTS_FILE = "results.json"
 #: How many of the smallest margins the terminal summary lists.
 WORST_SHOWN = 5
 #: The results file's format; a change that breaks a reader bumps it.
-RESULTS_FORMAT = 1
+RESULTS_FORMAT = 2  # 2: each case's metrics headline first (lightcheck-comparison/2)
 
 
 def margin(check: dict) -> float | None:
@@ -55,10 +55,11 @@ def properties(record: dict) -> list[tuple[str, object]]:
     for check in record["checks"]:
         out.append((f"{base}.{check['metric']}", check["value"]))
         out.append((f"{base}.{check['metric']}.threshold", f"{check['op']}{check['threshold']}"))
-    covered = (record.get("metrics") or {}).get("covered") or {}
-    for key in ("psnr", "relmse", "energy_ratio", "hdr_flip"):
-        if key in covered and not any(c["metric"] == key for c in record["checks"]):
-            out.append((f"{base}.covered.{key}", covered[key]))
+    figures = record.get("metrics") or {}  # the headline, over the covered pixels where known
+    if figures.get("over") == "covered":
+        for key in ("psnr", "relmse", "energy_ratio", "hdr_flip"):
+            if key in figures and not any(c["metric"] == key for c in record["checks"]):
+                out.append((f"{base}.covered.{key}", figures[key]))
     out.append((f"{base}.passed", record["passed"]))
     return out
 

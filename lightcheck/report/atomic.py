@@ -22,6 +22,7 @@ import stat
 from pathlib import Path
 
 from ..scenes import tempfiles
+from ..store import storage
 
 #: The file that marks a folder as a lightcheck report, and the prefix of its ``format`` key.
 MARKER, MARKER_FORMAT = "report.json", "lightcheck-report/"
@@ -216,15 +217,8 @@ def report_folder(target):
     target.parent.mkdir(parents=True, exist_ok=True)
     tmp = tempfiles.new_folder(target.parent)
     try:
-        try:
+        with storage.naming_target(tmp, target):  # a full disk names the report's file
             yield tmp
-        except OSError as exc:  # a full disk names the report's file, not its temp folder
-            name = str(exc.filename or "")
-            if name.startswith(str(tmp)):
-                raise OSError(
-                    exc.errno, exc.strerror or str(exc), str(target) + name[len(str(tmp)) :]
-                ) from None
-            raise
         files = _files(tmp)
         files.pop(MANIFEST, None)
         manifest = {"format": MANIFEST_FORMAT, "files": dict(sorted(files.items()))}

@@ -96,14 +96,16 @@ def card(c: Comparison, out_dir: Path, rel: str, *, card_id: str, extra: dict | 
     ``extra`` entries are merged into the card (``ablation``, ``accuracy``,
     ``reference_warm``, ``note``, ...).
     """
-    checks = [chk.row() for chk in c.checks]
+    head = {
+        "id": card_id,
+        "title": c.title,
+        "description": c.description,
+        "status": c.status,
+        "checks": [chk.row() for chk in c.checks],
+    }
     if c.local is None:  # nothing rendered (e.g. the scene file was refused)
         data = {
-            "id": card_id,
-            "title": c.title,
-            "description": c.description,
-            "status": c.status,
-            "checks": checks,
+            **head,
             "metrics": [],
             "images": None,
             "local": None,
@@ -139,11 +141,7 @@ def card(c: Comparison, out_dir: Path, rel: str, *, card_id: str, extra: dict | 
     height, width = local.shape[:2]
     e = m.exposures
     data = {
-        "id": card_id,
-        "title": c.title,
-        "description": c.description,
-        "status": c.status,
-        "checks": checks,
+        **head,
         "metrics": rows,
         "coverage": (fmt(100 * m.coverage, "{:.1f}%") if m.coverage is not None else None),
         "hdr_exposures": (

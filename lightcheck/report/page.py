@@ -200,7 +200,7 @@ def write_page(
     storage.write_text(folder / "index.html", html.render("report.html.j2", **page_context))
     by_status = {s: [e["title"] for e in entries if e["status"] == s] for s in ("fail", "pass", "none")}
     report = {
-        "format": "lightcheck-report/1",
+        "format": "lightcheck-report/2",  # 2: comparisons are lightcheck-comparison/2
         "generated": started.isoformat(timespec="seconds"),
         "versions": _versions(),
         "variant": variant,

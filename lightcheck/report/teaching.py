@@ -82,8 +82,9 @@ EXACT = {"ssim": 1.0, "flip": 0.0, "hdr_flip": 0.0, "energy_ratio": 1.0}
 
 
 def headline(rung: dict) -> dict:
-    """A rung's figures over the covered pixels (its full-frame ones when it has no covered block)."""
-    return rung.get("covered") or rung
+    """A rung's headline figures: its top level (over the covered pixels where known, its
+    ``over`` says so; ``Metrics.as_dict``)."""
+    return rung
 
 
 def costs(rung: dict, base: dict) -> dict:
@@ -202,7 +203,7 @@ def approximations(scene_entries: list[dict]) -> list[dict]:
         best = rungs.get("+ shadow rays", phys)
         if "+ shadow rays" in rungs:
             shadows.append((e["id"], e["title"], costs(phys, best)))
-        remains.append((e["id"], e["title"], costs(best, {"covered": EXACT})))
+        remains.append((e["id"], e["title"], costs(best, EXACT)))
     for spec, samples in zip(DERIVED, (shadows, remains)):
         out.append(
             {

@@ -425,8 +425,11 @@ class Comparison:
         return None
 
     def as_dict(self) -> dict:
-        """The JSON form (``compare --json``, ``case.json``, ``report.json``'s ``comparison``)."""
+        """The JSON form (``compare --json``, ``case.json``, ``report.json``'s ``comparison``):
+        ``format`` (:data:`COMPARISON_FORMAT`), ``metrics`` headline first (the covered figures,
+        ``metrics.over`` says so; the whole frame's under ``metrics.full_frame``)."""
         return {
+            "format": COMPARISON_FORMAT,
             "scene": self.title,
             "name": self.name,
             "renderer": self.renderer,
@@ -445,6 +448,12 @@ class Comparison:
             "lines": self.lines(),
             "passed": self.passed,
         }
+
+
+#: The version of :meth:`Comparison.as_dict`'s shape. 2: ``metrics``' top-level figures are the
+#: headline (covered pixels; ``over`` says which), the full-frame ones under ``full_frame``
+#: (1 had the full-frame figures at the top and a ``covered`` block).
+COMPARISON_FORMAT = "lightcheck-comparison/2"
 
 
 def json_safe(value):

@@ -113,6 +113,19 @@ def atomic_folder(target):
 
 
 @contextlib.contextmanager
+def naming_target(tmp: Path, target: Path):
+    """An OSError in the block that names a path under the temp folder ``tmp`` names it under
+    ``target`` instead (a full disk says which output file, not which temp file)."""
+    try:
+        yield
+    except OSError as exc:
+        name = str(exc.filename or "")
+        if name.startswith(str(tmp)):
+            raise OSError(exc.errno, exc.strerror or str(exc), str(target) + name[len(str(tmp)) :]) from None
+        raise
+
+
+@contextlib.contextmanager
 def output_set(folder):
     """``with output_set(out) as tmp:`` write a command's files into ``tmp``; they appear in ``out``
     together, or (on any error, a full disk, Ctrl-C) none of them does.
@@ -130,15 +143,8 @@ def output_set(folder):
         folder.parent.mkdir(parents=True, exist_ok=True)
     tmp = tempfiles.new_folder(folder.parent if fresh else folder)
     try:
-        try:
+        with naming_target(tmp, folder):
             yield tmp
-        except OSError as exc:
-            name = str(exc.filename or "")
-            if name.startswith(str(tmp)):
-                raise OSError(
-                    exc.errno, exc.strerror or str(exc), str(folder) + name[len(str(tmp)) :]
-                ) from None
-            raise
         os.chmod(tmp, 0o777 & ~tempfiles.umask())
         with tempfiles.deferred():  # a signal waits until every file is in place
             if fresh:
