@@ -141,4 +141,4 @@ def test_json_headline_is_the_covered_figure(project, capsys):
     assert f"SSIM {m['full_frame']['ssim']:.4f}  FLIP {m['full_frame']['flip']:.4f}" in full_line
     assert m["ssim"] != m["full_frame"]["ssim"]  # the black background lifts the full frame
     by_metric = {c["metric"]: c for c in record["checks"]}
-    assert by_metric["ssim"]["value"] == m["ssim"] and by_metric["ssim"]["pixels"] == "covered"
+    assert by_metric["flip"]["value"] == m["flip"] and by_metric["flip"]["pixels"] == "covered"
