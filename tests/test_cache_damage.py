@@ -23,6 +23,8 @@ from lightcheck import reference, scenes
 from lightcheck.reference import cache
 from lightcheck.scenes import diskcache
 
+pytestmark = pytest.mark.usefixtures("address_space")  # issue 25: under 4 GB of address space
+
 SCENE = """
 title = "cache damage"
 [camera]
@@ -198,6 +200,7 @@ sys.exit(main(["compare", sys.argv[2], "--json"]))
 
 
 @pytest.mark.skipif(not hasattr(os, "fork") or sys.platform != "linux", reason="RLIMIT_AS is Linux's")
+@pytest.mark.slow
 def test_a_cold_compare_works_under_a_4_gb_address_space(tmp_path):
     """Writing a reference to the cache reads it back by its size: no 16 GiB read buffer."""
     scene = tmp_path / "small.toml"
