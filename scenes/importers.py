@@ -23,9 +23,11 @@ from __future__ import annotations
 
 import base64
 import binascii
+import contextlib
 import hashlib
 import json
 import math
+import os
 import re
 import struct
 import sys
