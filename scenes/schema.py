@@ -140,6 +140,9 @@ class Material(_Model):
     ks: Vec3 = (0.0, 0.0, 0.0)
     shininess: float = Field(default=1.0, ge=0, le=MAX_SHININESS)
     ka: Optional[Vec3] = None
+    #: an sRGB image file (relative to the scene's folder) multiplied with kd, as a ``gltf``
+    #: material's with base_color (scenes/textures.py; an MTL's map_Kd, docs/import.md)
+    base_color_texture: Optional[str] = Field(default=None, min_length=1)
 
     _r = field_validator("kd", "ks", "ka")(lambda v: v if v is None else _reflectance(v))
 
@@ -603,6 +606,8 @@ class Scene(_Model):
     _written_format: int = PrivateAttr(default=FORMAT)
     #: the folders its files must stay under (set when loaded from a file; docs/limits.md)
     _roots: Optional[tuple] = PrivateAttr(default=None)
+    #: the assets it was imported from (``importers.Origin``; docs/import.md)
+    _origins: tuple = PrivateAttr(default=())
 
     @model_validator(mode="before")
     @classmethod
@@ -641,6 +646,12 @@ class Scene(_Model):
     def written_format(self) -> int:
         """The format the file's ``[local]`` table means (1 or 2; ``scene.format`` is always 2)."""
         return self._written_format
+
+    @property
+    def origins(self) -> tuple:
+        """The assets (glTF, OBJ) this scene was imported from, one ``importers.Origin`` each:
+        the scene itself when loaded from an asset, or each asset a mesh object names."""
+        return self._origins
 
     @property
     def version_label(self) -> str:

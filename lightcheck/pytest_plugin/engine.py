@@ -10,8 +10,9 @@ import pytest
 
 @functools.cache
 def engine():
-    """lightcheck's rendering side, imported on first use (about a second: Mitsuba, SciPy, FLIP)."""
-    from lightcheck import localmodel, report
+    """lightcheck's rendering side, imported on first use (Mitsuba, Dr.Jit, FLIP: about 0.4 s of
+    CPU). Not the report (matplotlib, Jinja): the failure page imports it when there is one."""
+    from lightcheck import localmodel
     from lightcheck.figures import colormaps
     from lightcheck.runs import regression, session
     from lightcheck.store import goldens, storage
@@ -21,7 +22,6 @@ def engine():
         goldens=goldens,
         localmodel=localmodel,
         regression=regression,
-        report=report,
         session=session,
         storage=storage,
     )

@@ -96,10 +96,15 @@ def card(c: Comparison, out_dir: Path, rel: str, *, card_id: str, extra: dict | 
     ``extra`` entries are merged into the card (``ablation``, ``accuracy``,
     ``reference_warm``, ``note``, ...).
     """
+    origins = [o.as_dict() | {"line": o.line()} for o in getattr(c.scene, "origins", ())]
+    description = c.description
+    if any(not o["embedded"] and description.startswith(f"imported from {o['file']} ") for o in origins):
+        description = ""  # the importer's own description: the origin line says it
     head = {
         "id": card_id,
         "title": c.title,
-        "description": c.description,
+        "description": description,
+        "origins": origins,
         "status": c.status,
         "checks": [chk.row() for chk in c.checks],
     }

@@ -21,12 +21,14 @@ from ..store.result import Comparison
 
 @contextmanager
 def clock(store: dict, key: str):
-    """Time the block into ``store[key]`` (milliseconds)."""
-    start = time.perf_counter()
+    """Time the block into ``store[key]`` (wall milliseconds) and ``store[key + "_cpu"]`` (the
+    process's CPU milliseconds, all threads: Dr.Jit's workers too; ``time.process_time``)."""
+    start, cpu = time.perf_counter(), time.process_time()
     try:
         yield
     finally:
         store[key] = (time.perf_counter() - start) * 1e3
+        store[key + "_cpu"] = (time.process_time() - cpu) * 1e3
 
 
 @dataclass(frozen=True)
@@ -61,25 +63,52 @@ class SceneMeasurement:
         return floor[-1].spp if floor else None
 
 
-#: The report's fit of a rung (docs/fitting.md "In the report"): at most FIT_ITERATIONS Adam
-#: steps or FIT_BUDGET_S seconds (Dr.Jit's compilation included), at the card's resolution;
-#: the card shows SSIM and FLIP, so no HDR-FLIP is computed for the fits.
-FIT_ITERATIONS = 30
-FIT_BUDGET_S = 3.0
+#: The report's fit of a rung (docs/fitting.md "In the report"): to convergence by
+#: FIT_STOPPING (the best loss improved by less than 0.1% over 6 steps, twice: the step
+#: halved once in between), capped at FIT_ITERATIONS Adam steps or FIT_BUDGET_S seconds
+#: (Dr.Jit's compilation included), at most FIT_MAX_WIDTH wide; each fit says why it
+#: stopped (``stop``), and where a cap stopped it its structural cost is an upper bound.
+#: The time cap is wall time, a safety net: on the loaded 2-core machine a 20 s cap stopped
+#: a 128x72 fit after 47 steps and 3.1 s of CPU, and a 60 s cap stopped a 96x64 one after
+#: 58 steps and 8.8 s of CPU (load 22), so the step cap is the one that counts (the figures
+#: then do not depend on the machine's load).
+#: The card shows SSIM and FLIP, so no HDR-FLIP is computed for the fits.
+FIT_ITERATIONS = 200
+FIT_BUDGET_S = 300.0
+FIT_STOPPING = fit.Stopping(tolerance=1e-3, patience=6, decays=1)
+
+
+def fit_rule() -> str:
+    """The report's fit budget in words (the page's hint says it)."""
+    st = FIT_STOPPING
+    return (
+        f"to convergence (the best loss improving by less than {st.tolerance:.1%} over "
+        f"{st.patience} steps, {st.decays + 1} times, the step halved in between), capped at "
+        f"{FIT_ITERATIONS} steps or {FIT_BUDGET_S:g} s per rung, at most {FIT_MAX_WIDTH} pixels wide"
+    )
+
+
 #: Only rungs that cost this much (dFLIP or dSSIM against the physical rung, covered pixels)
 #: are fitted, and ``classic`` always: a rung that costs nothing has nothing to recover.
 FIT_MIN_COST = 0.02
 
 
-def rungs_to_fit(scene, ladder: dict) -> list[str]:
-    """The rungs of the fit's ladder (:func:`lightcheck.fit.rung_names`) the report fits: the
-    ablation ladder's rungs of that name costing at least :data:`FIT_MIN_COST`, and classic."""
+def rungs_to_fit(ladder: dict) -> list[str]:
+    """The rungs of the fit's ladder the report fits: the ablation ladder's rungs of that name
+    costing at least :data:`FIT_MIN_COST`, and classic.
+
+    The fit's ladder (:func:`lightcheck.fit.rung_names`) is the physical rung, the
+    approximations that can matter alone (the ablation ladder's ``switch`` rungs: the same
+    switches, relevance and context) and classic, so it is read from the measured ladder
+    instead of rendering the physical rung again (``tests/test_report_fit.py`` checks both
+    give the same names)."""
     costly = {
         r["name"]
         for r in ladder["rungs"]
         if max(r.get("flip_cost") or 0.0, r.get("ssim_cost") or 0.0) >= FIT_MIN_COST
     }
-    return [n for n in fit.rung_names(scene) if n == "classic" or n in costly]
+    names = ["physical", *(r["name"] for r in ladder["rungs"] if r.get("kind") == "switch"), "classic"]
+    return [n for n in names if n == "classic" or n in costly]
 
 
 #: The fit runs at most this wide: the card's resolution divided by the smallest whole factor
@@ -102,7 +131,7 @@ def fit_ladder(scene, comparison: Comparison, ladder: dict, use_cache: bool) -> 
     code) where the reference has a cache key. Each dict has the ``resolution`` it was fitted at."""
     from lightcheck import scenes
 
-    names = rungs_to_fit(scene, ladder)
+    names = rungs_to_fit(ladder)
     if not names:
         return []
     width, height = scene.camera.resolution
@@ -117,12 +146,21 @@ def fit_ladder(scene, comparison: Comparison, ladder: dict, use_cache: bool) -> 
     try:
         if use_cache and ref_key:
             out = fit.cached_rung_fits(
-                scene, ref, f"{ref_key}/{f}", names, FIT_ITERATIONS, FIT_BUDGET_S, hdr_flip=False
+                scene,
+                ref,
+                f"{ref_key}/{f}",
+                names,
+                FIT_ITERATIONS,
+                FIT_BUDGET_S,
+                hdr_flip=False,
+                stopping=FIT_STOPPING,
             )
         else:
             out = [
                 dict(r.as_dict(), cached=False)
-                for r in fit.fit_rungs(scene, ref, names, FIT_ITERATIONS, FIT_BUDGET_S, hdr_flip=False)
+                for r in fit.fit_rungs(
+                    scene, ref, names, FIT_ITERATIONS, FIT_BUDGET_S, hdr_flip=False, stopping=FIT_STOPPING
+                )
             ]
     except fit.FitError:  # nothing to fit on any rung (a scene without lights): no column
         return []
