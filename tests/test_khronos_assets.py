@@ -58,7 +58,9 @@ def test_box_textured_keeps_its_texture_and_coordinates(assets, capsys):
 
 def _covered(capsys, *args) -> dict:
     assert main(["compare", *args, "--resolution", "48x36", "--json"]) == 0
-    return json.loads(capsys.readouterr().out)["metrics"]["covered"]
+    metrics = json.loads(capsys.readouterr().out)["metrics"]
+    assert metrics["over"] == "covered"  # the headline: over the covered pixels
+    return metrics
 
 
 @pytest.mark.parametrize(

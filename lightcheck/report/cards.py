@@ -96,19 +96,21 @@ def card(c: Comparison, out_dir: Path, rel: str, *, card_id: str, extra: dict | 
     ``extra`` entries are merged into the card (``ablation``, ``accuracy``,
     ``reference_warm``, ``note``, ...).
     """
-    checks = [chk.row() for chk in c.checks]
     origins = [o.as_dict() | {"line": o.line()} for o in getattr(c.scene, "origins", ())]
     description = c.description
     if any(not o["embedded"] and description.startswith(f"imported from {o['file']} ") for o in origins):
         description = ""  # the importer's own description: the origin line says it
+    head = {
+        "id": card_id,
+        "title": c.title,
+        "description": description,
+        "origins": origins,
+        "status": c.status,
+        "checks": [chk.row() for chk in c.checks],
+    }
     if c.local is None:  # nothing rendered (e.g. the scene file was refused)
         data = {
-            "id": card_id,
-            "title": c.title,
-            "description": description,
-            "origins": origins,
-            "status": c.status,
-            "checks": checks,
+            **head,
             "metrics": [],
             "images": None,
             "local": None,
@@ -144,12 +146,7 @@ def card(c: Comparison, out_dir: Path, rel: str, *, card_id: str, extra: dict | 
     height, width = local.shape[:2]
     e = m.exposures
     data = {
-        "id": card_id,
-        "title": c.title,
-        "description": description,
-        "origins": origins,
-        "status": c.status,
-        "checks": checks,
+        **head,
         "metrics": rows,
         "coverage": (fmt(100 * m.coverage, "{:.1f}%") if m.coverage is not None else None),
         "hdr_exposures": (
