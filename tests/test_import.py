@@ -441,7 +441,7 @@ def test_obj_map_kd_is_rendered_and_agrees_with_the_reference(tmp_path, capsys):
         )
         == 0
     )
-    covered = json.loads(capsys.readouterr().out)["metrics"]["covered"]
+    covered = json.loads(capsys.readouterr().out)["metrics"]  # the headline: the covered figures
     assert covered["ssim"] > 0.9999 and covered["psnr"] > 100
     from lightcheck.store import storage
 
