@@ -536,7 +536,8 @@ def test_compare_without_hdr_flip_and_over_a_mask():
     left = np.zeros((24, 32), bool)
     left[:, :8] = True  # far from the changed half: identical pixels
     same = m_.compare(loc, ref, mask=left)
-    assert (same.relmse, same.flip) == (full.relmse, full.flip)  # the top level stays full-frame
+    assert (same.full_frame.relmse, same.full_frame.flip) == (full.relmse, full.flip)
+    assert (same.relmse, same.over) == (0.0, "covered")  # the scalars are the headline: covered
     assert same.covered.coverage == 0.25 and same.covered.relmse == 0.0
     assert same.covered.energy_ratio == 1.0 and same.headline is same.covered
     d = same.as_dict()
@@ -605,7 +606,7 @@ def test_covered_figures_are_not_diluted_by_the_background():
     local[mask] *= 0.8
     small = compare(local, ref, mask=mask)
     assert small.coverage == pytest.approx(mask.mean())
-    assert small.covered.flip > 1.5 * small.flip
-    assert 1 - small.covered.ssim > 1.5 * (1 - small.ssim)
-    assert small.covered.energy_ratio == pytest.approx(small.energy_ratio)
+    assert small.covered.flip > 1.5 * small.full_frame.flip
+    assert 1 - small.covered.ssim > 1.5 * (1 - small.full_frame.ssim)
+    assert small.covered.energy_ratio == pytest.approx(small.full_frame.energy_ratio)
     assert small.covered.energy_ratio == pytest.approx(0.8, rel=1e-5)

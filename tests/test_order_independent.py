@@ -172,7 +172,11 @@ def test_the_api_names_covered_and_full_frame(scene_path, tmp_path):
         result = lightcheck.compare(scene_path, repeats=1)
     m = result.metrics
     assert m.headline is m.covered and m.full_frame is m.full
-    assert m.ssim == m.full_frame.ssim != m.covered.ssim
+    # the scalars are the headline, as the JSON's top level is; the full frame is named so
+    assert m.over == "covered" and result.as_dict()["metrics"]["over"] == "covered"
+    assert m.ssim == m.covered.ssim != m.full_frame.ssim
+    assert (m.flip, m.energy_ratio) == (m.covered.flip, m.covered.energy_ratio)
+    assert result.as_dict()["metrics"]["ssim"] == pytest.approx(m.ssim)
     ssim_check = next(t for t in result.thresholds if t.metric == "ssim") if result.thresholds else None
     if ssim_check is not None:
         assert ssim_check.value == m.headline.ssim

@@ -528,9 +528,10 @@ class Metrics:
     Which figures to read: :attr:`headline` (the covered figures where known: what the
     thresholds, the CLI, the report and the ladders show), ``covered`` and
     :attr:`full_frame` (each a :class:`Figures`). The scalars ``m.ssim``, ``m.flip``, ...
-    are the full-frame figures (``m.full_frame.ssim``), kept for the images-only case.
+    are the headline's (``m.headline.ssim``), as in :meth:`as_dict`; :attr:`over` says which
+    pixels they are over (``"covered"``, or ``"full frame"`` when no mask was given).
 
-    Scalars (the *full-frame* figures): ``ssim`` and ``flip`` and ``psnr`` on
+    Figures (each set): ``ssim`` and ``flip`` and ``psnr`` on
     sRGB-encoded clipped images; ``hdr_flip``, ``relmse`` and ``energy_ratio``
     on linear ones (``hdr_flip`` is NaN when :func:`compare` was told to leave
     it out). ``covered``: the same six over the covered pixels (a
@@ -544,8 +545,7 @@ class Metrics:
     and ``abs_diff`` (linear, mean over channels of ``|local - reference|``).
     """
 
-    #: the six full-frame figures (``coverage`` 1, ``pixels`` the frame's); ``m.ssim`` and the
-    #: other five read them
+    #: the six full-frame figures (``coverage`` 1, ``pixels`` the frame's): :attr:`full_frame`
     full: Figures
     ssim_map: np.ndarray = field(repr=False, compare=False)
     flip_map: np.ndarray = field(repr=False, compare=False)
@@ -556,17 +556,23 @@ class Metrics:
 
     SCALARS: ClassVar[tuple[str, ...]] = Figures.SCALARS
 
-    ssim = property(lambda self: self.full.ssim, doc="full-frame SSIM")
-    flip = property(lambda self: self.full.flip, doc="full-frame mean LDR-FLIP")
-    hdr_flip = property(lambda self: self.full.hdr_flip, doc="full-frame mean HDR-FLIP")
-    psnr = property(lambda self: self.full.psnr, doc="full-frame PSNR (dB)")
-    relmse = property(lambda self: self.full.relmse, doc="full-frame relMSE")
-    energy_ratio = property(lambda self: self.full.energy_ratio, doc="full-frame energy ratio")
+    ssim = property(lambda self: self.headline.ssim, doc="the headline's SSIM (see over)")
+    flip = property(lambda self: self.headline.flip, doc="the headline's mean LDR-FLIP")
+    hdr_flip = property(lambda self: self.headline.hdr_flip, doc="the headline's mean HDR-FLIP")
+    psnr = property(lambda self: self.headline.psnr, doc="the headline's PSNR (dB)")
+    relmse = property(lambda self: self.headline.relmse, doc="the headline's relMSE")
+    energy_ratio = property(lambda self: self.headline.energy_ratio, doc="the headline's energy ratio")
 
     @property
     def full_frame(self) -> Figures:
-        """The six figures over the whole frame (``m.ssim``, ``m.flip``, ... read these)."""
+        """The six figures over the whole frame, background included."""
         return self.full
+
+    @property
+    def over(self) -> str:
+        """Which pixels :attr:`headline` (and ``m.ssim``, ...) are over: ``"covered"`` or
+        ``"full frame"`` (no mask was given)."""
+        return "covered" if self.covered is not None else "full frame"
 
     @property
     def headline(self) -> Figures:
@@ -589,7 +595,7 @@ class Metrics:
         (``inf``), the energy ratio against a black reference (``inf``), an
         HDR-FLIP left out (``nan``).
         """
-        out: dict = {"over": "covered" if self.covered is not None else "full frame"}
+        out: dict = {"over": self.over}
         out.update(self.headline.as_dict())
         out["full_frame"] = self.full.as_dict()
         out["hdr_flip_exposures"] = self.exposures.as_dict() if self.exposures is not None else None
