@@ -28,9 +28,26 @@ def _short_of_memory(exc: BaseException) -> None:
     interrupts.exit(3)
 
 
+def _check_address_space() -> None:
+    """Below the address space lightcheck needs (``runtime.needed_address_space``), refuse at
+    once in one line, exit 3: under such a limit a library fails where it cannot say so (an
+    OpenEXR writer thread deadlocked, Mesa's llvmpipe crashed with SIGSEGV at 1 GB)."""
+    try:
+        from .scenes import runtime
+
+        limit, needed = runtime.address_space_limit(), runtime.needed_address_space()
+    except (MemoryError, ImportError) as exc:
+        _short_of_memory(exc)
+        raise
+    if limit is not None and limit < needed:
+        print(f"lightcheck: {runtime.short_of_memory(limit, 'below what lightcheck needs')}", file=sys.stderr)
+        interrupts.exit(3)
+
+
 def run(argv: list[str] | None = None) -> None:
     """Install the handlers, import the CLI, run it, and exit with its status."""
     interrupts.install()
+    _check_address_space()
     try:
         from .cli import main
 

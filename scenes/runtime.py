@@ -9,6 +9,8 @@ to fix it instead of letting LLVM abort the process.
 
 from __future__ import annotations
 
+import os
+
 DEFAULT_VARIANT = "llvm_ad_rgb"
 
 #: The variants both renderers run on: JIT-compiled (Dr.Jit's LLVM or CUDA backend), with AD
@@ -61,6 +63,13 @@ def address_space_limit() -> int | None:
     except (ImportError, OSError, ValueError):
         return None
     return None if soft == resource.RLIM_INFINITY else soft
+
+
+def needed_address_space() -> int:
+    """The address space (bytes) lightcheck needs on this machine: :data:`NEEDS_ADDRESS_SPACE_MB`
+    plus :data:`PER_CORE_MB` for each core beyond 2."""
+    cores = os.cpu_count() or 2
+    return (NEEDS_ADDRESS_SPACE_MB + PER_CORE_MB * max(0, cores - 2)) << 20
 
 
 def short_of_memory(limit: int, what: str) -> str:

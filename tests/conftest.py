@@ -8,6 +8,7 @@ from pathlib import Path
 import pytest
 
 from lightcheck.runs import session
+from lightcheck.scenes import runtime
 
 VARIANT = os.environ.get("LIGHTCHECK_TEST_VARIANT", "llvm_ad_rgb")
 session.start(VARIANT)  # the variant, and both renderers' Mitsuba plugins registered
@@ -34,8 +35,9 @@ def scene_from():
 
 
 #: The address space (``RLIMIT_AS``) every regression case of issue 25 runs in
-#: (docs/limits.md, "Memory": what lightcheck needs, measured).
-ADDRESS_SPACE = 4 << 30
+#: (docs/limits.md, "Memory": what lightcheck needs, measured): 4 GB, or what lightcheck
+#: needs on a machine of many cores (``runtime.needed_address_space``) plus 1 GB, if more.
+ADDRESS_SPACE = max(4 << 30, runtime.needed_address_space() + (1 << 30))
 
 
 def _vm_size() -> int:

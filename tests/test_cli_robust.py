@@ -114,3 +114,33 @@ def test_too_little_address_space_is_one_line(tmp_path):
         last
     )
     assert len(last) < 400 and not (tmp_path / "x.exr").exists()
+
+
+@pytest.mark.parametrize("renderer", ["local", "glsl"])
+def test_an_address_space_below_the_need_is_refused_before_anything_starts(tmp_path, renderer):
+    """Under ``ulimit -v`` of 1 GB (above what the imports need, below what a render needs) the
+    GLSL render crashed Mesa with SIGSEGV (rc 139) and an EXR write could deadlock: lightcheck
+    now refuses at start, in one line naming the limit and the need, exit 3, writing nothing."""
+    import resource
+    import subprocess
+
+    scene = tmp_path / "s.toml"
+    scene.write_text((Path(__file__).parent.parent / "scenes" / "diffuse_sphere.toml").read_text())
+
+    def limit():
+        resource.setrlimit(resource.RLIMIT_AS, (1000 << 20, resource.getrlimit(resource.RLIMIT_AS)[1]))
+
+    run = subprocess.run(
+        [sys.executable, "-c", "from lightcheck.entry import run; run()", "render", str(scene)]
+        + ["--renderer", renderer, "--resolution", "64x48", "--out", "x.exr"],
+        capture_output=True,
+        text=True,
+        cwd=tmp_path,
+        preexec_fn=limit,
+        timeout=120,
+    )
+    assert run.returncode == 3, (run.returncode, run.stderr[-2000:])
+    lines = run.stderr.strip().splitlines()
+    assert len(lines) == 1 and "Traceback" not in run.stderr, run.stderr[-2000:]
+    assert lines[0].startswith("lightcheck: cannot start under an address-space limit of 1000 MB")
+    assert "needs about 1300 MB" in lines[0] and not (tmp_path / "x.exr").exists()
