@@ -198,31 +198,6 @@ COMPILE_BUDGET_S = float(os.environ.get("LIGHTCHECK_SHADER_BUDGET_S", "") or 60)
 #: Address space of that child (its own Mesa/LLVM included).
 COMPILE_MEMORY = 16 * 2**30
 
-_TRIAL = r"""
-import ctypes, json, os, resource, signal, sys
-parent = int(sys.argv[1])
-try:  # die with the parent (a Ctrl-C there must not leave the driver running here)
-    ctypes.CDLL(None, use_errno=True).prctl(1, signal.SIGKILL)
-except Exception:
-    pass
-if os.getppid() != parent:
-    sys.exit(3)
-limit = int(sys.argv[2])
-soft, hard = resource.getrlimit(resource.RLIMIT_AS)
-if soft != resource.RLIM_INFINITY:  # never more than the user allows lightcheck itself
-    limit = min(limit, soft)
-resource.setrlimit(resource.RLIMIT_AS, (limit, limit))
-sources = json.loads(sys.stdin.read())
-import moderngl
-ctx = moderngl.create_standalone_context(backend="egl", require=330)
-try:
-    ctx.program(vertex_shader=sources["vertex"], fragment_shader=sources["fragment"])
-except moderngl.Error as exc:
-    print(json.dumps({"error": str(exc)}))
-else:
-    print(json.dumps({"ok": True}))
-"""
-
 
 def trial_link(vertex: Source, fragment: Source, budget_s: float | None = None) -> None:
     """Compile and link a user's shaders once in a child process with a time and memory budget.
@@ -233,45 +208,29 @@ def trial_link(vertex: Source, fragment: Source, budget_s: float | None = None) 
     a compile error is the usual :class:`ShaderError` line, and the real link in this
     process follows only a trial that succeeded.
     """
-    import json
-    import subprocess
-    import sys
+    from lightcheck.scenes import budget as child
 
-    budget = COMPILE_BUDGET_S if budget_s is None else budget_s
+    from . import trial
+
+    seconds = COMPILE_BUDGET_S if budget_s is None else budget_s
     names = f"{vertex.files[0]} + {fragment.files[0]}"
-    proc = subprocess.Popen(
-        [sys.executable, "-c", _TRIAL, str(os.getpid()), str(COMPILE_MEMORY)],
-        stdin=subprocess.PIPE,
-        stdout=subprocess.PIPE,
-        stderr=subprocess.PIPE,
-        text=True,
-    )
     try:
-        out, err = proc.communicate(
-            json.dumps({"vertex": vertex.text, "fragment": fragment.text}), timeout=budget
+        error = child.call(
+            trial,
+            "link",
+            (vertex.text, fragment.text),
+            seconds=seconds,
+            memory=COMPILE_MEMORY,
+            what=f"{names}: the driver",
+            standalone=True,
         )
-    except subprocess.TimeoutExpired:
-        proc.kill()
-        proc.wait()
-        raise ShaderError(
-            f"{names}: the driver took more than {budget:g} s to compile and link "
-            "them (stopped); arrays or macros too large? (docs/limits.md)"
-        ) from None
-    except BaseException:
-        proc.kill()
-        raise
-    try:
-        result = json.loads(out.strip().splitlines()[-1])
-    except (ValueError, IndexError):
-        import signal
-
-        reason = (
-            f"it crashed, {signal.Signals(-proc.returncode).name}"
-            if proc.returncode < 0
-            else next((line for line in reversed(err.splitlines()) if line.strip()), "no output")
-        )
-        if "MemoryError" in err or "bad_alloc" in err:
-            reason = f"more than {COMPILE_MEMORY >> 30} GB of memory"
+    except child.BudgetError as exc:
+        if exc.kind == "time":
+            raise ShaderError(
+                f"{names}: the driver took more than {seconds:g} s to compile and link "
+                "them (stopped); arrays or macros too large? (docs/limits.md)"
+            ) from None
+        reason = exc.reason or f"more than {COMPILE_MEMORY >> 30} GB of memory"
         raise ShaderError(f"{names}: the driver failed compiling them ({reason[:120]})") from None
-    if "error" in result:
-        raise compile_error(result["error"], {"vertex": vertex, "fragment": fragment})
+    if error is not None:
+        raise compile_error(error, {"vertex": vertex, "fragment": fragment})

@@ -31,7 +31,13 @@ import sys
 
 
 class BudgetError(ValueError):
-    """The child ran out of time or memory, or crashed: ``str(err)`` says which (one line)."""
+    """The child ran out of time or memory, or crashed: ``str(err)`` says which (one line);
+    ``kind`` is ``"time"``, ``"memory"`` or ``"failed"``, and ``reason`` the short cause of a
+    failed child (``"it crashed, SIGSEGV"``, its last line of stderr), for a caller's own line."""
+
+    def __init__(self, message: str, kind: str, reason: str = ""):
+        super().__init__(message)
+        self.kind, self.reason = kind, reason
 
 
 _CHILD = r"""
@@ -121,7 +127,7 @@ def call(
     except subprocess.TimeoutExpired:
         proc.kill()
         proc.wait()
-        raise BudgetError(f"{what} took more than {seconds:g} s (stopped; docs/limits.md)") from None
+        raise BudgetError(f"{what} took more than {seconds:g} s (stopped; docs/limits.md)", "time") from None
     except BaseException:
         proc.kill()
         raise
@@ -137,11 +143,12 @@ def call(
             reason = f"it needed more than {memory / 2**30:.3g} GB of memory"
         else:
             reason = next((line for line in reversed(text.splitlines()) if line.strip()), "no output")[:120]
-        raise BudgetError(f"{what} failed ({reason}; docs/limits.md)") from None
+        raise BudgetError(f"{what} failed ({reason}; docs/limits.md)", "failed", reason) from None
     if kind == "ok":
         return value
     if kind == "memory":
         raise BudgetError(
-            f"{what} needed more than {memory / 2**30:.3g} GB of memory (stopped; docs/limits.md)"
+            f"{what} needed more than {memory / 2**30:.3g} GB of memory (stopped; docs/limits.md)",
+            "memory",
         )
     raise value
