@@ -18,6 +18,7 @@ import numpy as np
 import pytest
 
 from lightcheck.scenes import budget, importers, meshcheck
+from test_kill import EXE  # the console script, as the kill tests start it
 
 pytestmark = pytest.mark.usefixtures("address_space")  # issue 25: under 4 GB of address space
 
@@ -39,7 +40,6 @@ material = "red"
 type = "point"
 position = [2.0, 2.0, 3.0]
 """
-EXE = [sys.executable, "-c", "from lightcheck.entry import run; run()"]
 
 
 def _hostile(path: Path, faces: int = 1500) -> Path:

@@ -32,6 +32,7 @@ import pytest
 
 from lightcheck.scenes import tempfiles
 from lightcheck.store.storage import read_exr
+from test_kill import EXE  # the console script, as the kill tests start it
 
 pytestmark = pytest.mark.usefixtures("address_space")  # issue 25: under 4 GB of address space
 
@@ -60,7 +61,6 @@ position = [2.0, 2.0, 3.0]
 [effects]
 shadows = false
 """
-EXE = [sys.executable, "-c", "from lightcheck.entry import run; run()"]
 #: The console script, saying "ready" on stderr once its handlers are in place: a signal in the
 #: interpreter's own start-up before that is CPython's (docs/limits.md), not aimed at here.
 EXE_READY = [
