@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 import sys
 from pathlib import Path
 
@@ -144,3 +145,33 @@ def test_an_address_space_below_the_need_is_refused_before_anything_starts(tmp_p
     assert len(lines) == 1 and "Traceback" not in run.stderr, run.stderr[-2000:]
     assert lines[0].startswith("lightcheck: cannot start under an address-space limit of 1000 MB")
     assert "needs about 1300 MB" in lines[0] and not (tmp_path / "x.exr").exists()
+
+
+@pytest.mark.parametrize("given", ["abc", "0", "-1", "nan", "inf", "1e9"])
+def test_a_bad_budget_in_the_environment_is_one_line(tmp_path, monkeypatch, given):
+    """``LIGHTCHECK_SHADER_BUDGET_S=abc`` was a traceback when glsl/program.py was imported;
+    a budget is now read where it is used (``limits.env_seconds``): one line, exit 2."""
+    from lightcheck.scenes import limits
+
+    monkeypatch.setenv("LIGHTCHECK_MESH_BUDGET_S", given)
+    with pytest.raises(limits.SceneError, match=r"^LIGHTCHECK_MESH_BUDGET_S=.*: must be a number of seconds"):
+        limits.env_seconds("LIGHTCHECK_MESH_BUDGET_S", 60.0)
+    monkeypatch.setenv("LIGHTCHECK_MESH_BUDGET_S", "")
+    assert limits.env_seconds("LIGHTCHECK_MESH_BUDGET_S", 60.0) == 60.0
+    if given == "abc":  # through the CLI: a GLSL render of a scene with its own shaders
+        import subprocess
+
+        scene = Path(__file__).parent.parent / "docs" / "examples" / "glsl" / "copper_pbr.toml"
+        run = subprocess.run(
+            [sys.executable, "-c", "from lightcheck.entry import run; run()", "render", str(scene)]
+            + ["--renderer", "glsl", "--resolution", "32x24", "--out", str(tmp_path / "x.exr")],
+            capture_output=True,
+            text=True,
+            env={**os.environ, "LIGHTCHECK_SHADER_BUDGET_S": given},
+            timeout=120,
+        )
+        assert run.returncode == 2 and "Traceback" not in run.stderr, run.stderr[-2000:]
+        assert run.stderr.strip().splitlines() == [
+            "lightcheck: LIGHTCHECK_SHADER_BUDGET_S='abc': must be a number of seconds in (0, 1e6] (docs/limits.md)"
+        ]
+        assert not (tmp_path / "x.exr").exists()
