@@ -194,7 +194,7 @@ def link(ctx, vertex: Source, fragment: Source, geometry: Source | None = None):
 
 
 #: Seconds the driver may take to compile and link a user's shaders (a trial in a child process).
-#: (``$LIGHTCHECK_SHADER_BUDGET_S`` where set, read at each trial: ``limits.env_seconds``)
+#: (``$LIGHTCHECK_SHADER_BUDGET_S`` where set, read at each trial: ``budget.env_seconds``)
 COMPILE_BUDGET_S, COMPILE_BUDGET_ENV = 60.0, "LIGHTCHECK_SHADER_BUDGET_S"
 #: Address space of that child (its own Mesa/LLVM included).
 COMPILE_MEMORY = 16 * 2**30
@@ -210,11 +210,10 @@ def trial_link(vertex: Source, fragment: Source, budget_s: float | None = None) 
     process follows only a trial that succeeded.
     """
     from lightcheck.scenes import budget as child
-    from lightcheck.scenes import limits
 
     from . import trial
 
-    seconds = limits.env_seconds(COMPILE_BUDGET_ENV, COMPILE_BUDGET_S) if budget_s is None else budget_s
+    seconds = child.env_seconds(COMPILE_BUDGET_ENV, COMPILE_BUDGET_S) if budget_s is None else budget_s
     names = f"{vertex.files[0]} + {fragment.files[0]}"
     try:
         error = child.call(

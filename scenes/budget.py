@@ -24,10 +24,29 @@ and ``--allow-outside`` (``allow``) in force there too.
 
 from __future__ import annotations
 
+import math
 import os
 import pickle
 import subprocess
 import sys
+
+from .errors import SceneError
+
+
+def env_seconds(name: str, default: float) -> float:
+    """The seconds the environment variable ``name`` gives (a budget, e.g.
+    ``LIGHTCHECK_MESH_BUDGET_S``, read where a budget is used, not at import), ``default`` where it is unset or empty; anything but a finite
+    number in (0, 1e6] is one :class:`SceneError` line."""
+    given = os.environ.get(name, "").strip()
+    if not given:
+        return default
+    try:
+        value = float(given)
+    except ValueError:
+        value = math.nan
+    if not 0 < value <= 1e6:  # NaN too
+        raise SceneError(f"{name}={given[:40]!r}: must be a number of seconds in (0, 1e6] (docs/limits.md)")
+    return value
 
 
 class BudgetError(ValueError):

@@ -1163,7 +1163,7 @@ def import_asset(path, strict: bool = False) -> Imported:
             sys.modules[__name__],
             "_import_here",
             (path, strict),
-            seconds=limits.env_seconds(meshcheck.BUDGET_ENV, meshcheck.BUDGET_S),
+            seconds=budget.env_seconds(meshcheck.BUDGET_ENV, meshcheck.BUDGET_S),
             memory=BUDGET_MEMORY + 16 * size,
             what="reading it",
             allow=(limits.active() is None, limits.outside_allowed()),

@@ -24,7 +24,6 @@ from __future__ import annotations
 
 import contextlib
 import contextvars
-import math
 import os
 from dataclasses import dataclass
 from pathlib import Path
@@ -61,22 +60,6 @@ _allowed: contextvars.ContextVar[bool] = contextvars.ContextVar("lightcheck_allo
 
 #: Set (as ``--allow-outside`` does) to let a scene file name files outside its folder.
 OUTSIDE_ENV = "LIGHTCHECK_ALLOW_OUTSIDE"
-
-
-def env_seconds(name: str, default: float) -> float:
-    """The seconds the environment variable ``name`` gives (a budget, e.g.
-    ``LIGHTCHECK_MESH_BUDGET_S``), ``default`` where it is unset or empty; anything but a finite
-    number in (0, 1e6] is one :class:`SceneError` line."""
-    given = os.environ.get(name, "").strip()
-    if not given:
-        return default
-    try:
-        value = float(given)
-    except ValueError:
-        value = math.nan
-    if not 0 < value <= 1e6:  # NaN too
-        raise SceneError(f"{name}={given[:40]!r}: must be a number of seconds in (0, 1e6] (docs/limits.md)")
-    return value
 
 
 def env_flag(name: str) -> bool:

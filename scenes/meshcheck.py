@@ -81,7 +81,7 @@ _memo: dict = {}
 #: Files above this size are checked in a child process (``scenes.budget``); smaller ones here.
 CHILD_BYTES = 4 * 2**20
 #: The child's time budget (``$LIGHTCHECK_MESH_BUDGET_S`` where set, read when a check starts:
-#: ``limits.env_seconds``) and its address space: this much plus 8 bytes per byte of the file
+#: ``budget.env_seconds``) and its address space: this much plus 8 bytes per byte of the file
 #: (the file itself and its faces as int64).
 BUDGET_S, BUDGET_ENV = 60.0, "LIGHTCHECK_MESH_BUDGET_S"
 BUDGET_MEMORY = 2 * 2**30
@@ -136,13 +136,13 @@ def _inspect_plain(path: str, max_faces: int | None) -> tuple:
 def _inspect_in_child(path: Path, max_faces: int | None, size: int) -> MeshInfo:
     import sys
 
-    from . import budget, limits
+    from . import budget
 
     answer = budget.call(
         sys.modules[__name__],
         "_inspect_plain",
         (str(path), max_faces),
-        seconds=limits.env_seconds(BUDGET_ENV, BUDGET_S),
+        seconds=budget.env_seconds(BUDGET_ENV, BUDGET_S),
         memory=BUDGET_MEMORY + 8 * size,
         what="checking it",
         standalone=True,

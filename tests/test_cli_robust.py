@@ -150,14 +150,14 @@ def test_an_address_space_below_the_need_is_refused_before_anything_starts(tmp_p
 @pytest.mark.parametrize("given", ["abc", "0", "-1", "nan", "inf", "1e9"])
 def test_a_bad_budget_in_the_environment_is_one_line(tmp_path, monkeypatch, given):
     """``LIGHTCHECK_SHADER_BUDGET_S=abc`` was a traceback when glsl/program.py was imported;
-    a budget is now read where it is used (``limits.env_seconds``): one line, exit 2."""
-    from lightcheck.scenes import limits
+    a budget is now read where it is used (``budget.env_seconds``): one line, exit 2."""
+    from lightcheck.scenes import budget
 
     monkeypatch.setenv("LIGHTCHECK_MESH_BUDGET_S", given)
-    with pytest.raises(limits.SceneError, match=r"^LIGHTCHECK_MESH_BUDGET_S=.*: must be a number of seconds"):
-        limits.env_seconds("LIGHTCHECK_MESH_BUDGET_S", 60.0)
+    with pytest.raises(budget.SceneError, match=r"^LIGHTCHECK_MESH_BUDGET_S=.*: must be a number of seconds"):
+        budget.env_seconds("LIGHTCHECK_MESH_BUDGET_S", 60.0)
     monkeypatch.setenv("LIGHTCHECK_MESH_BUDGET_S", "")
-    assert limits.env_seconds("LIGHTCHECK_MESH_BUDGET_S", 60.0) == 60.0
+    assert budget.env_seconds("LIGHTCHECK_MESH_BUDGET_S", 60.0) == 60.0
     if given == "abc":  # through the CLI: a GLSL render of a scene with its own shaders
         import subprocess
 
