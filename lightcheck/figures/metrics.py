@@ -238,10 +238,10 @@ def _hdr_flip(
             "stopExposure": exposures.stop,
             "numExposures": exposures.count,
         }
-        errmap, mean, _ = flip_evaluator.evaluate(
-            first, second, "HDR", applyMagma=False, computeMeanError=True, parameters=params
-        )
-        return float(mean), errmap[..., 0], exposures
+        # over the box where they differ (imaging.flip_map: the same map and mean); the
+        # exposure range above is the whole reference's
+        mean, errmap = imaging.flip_map(first, second, hdr=True, parameters=params)
+        return mean, errmap, exposures
     return 0.0, np.zeros(ref.shape[:2], dtype=np.float32), None
 
 

@@ -61,6 +61,7 @@ def build(
     renderer: str | None = None,
     shard: Shard | None = None,
     fits: bool = True,
+    workers: int | None = None,
 ) -> Summary:
     """Build the report for ``scene_paths`` (default: the whole library) into ``out_dir``.
 
@@ -84,6 +85,9 @@ def build(
 
     ``fits``: fit the costly rungs' parameters to the reference and show the fitted cost
     beside the cost as given (docs/fitting.md "In the report"; ``report --no-fit``: not).
+
+    ``workers``: the processes that fit and present the measured scenes beside the renders
+    (:func:`.measure_all.measure_all`; None: the default, 0: none, all in this process).
 
     ``out_dir`` is replaced only at the end; if anything fails or the run is
     interrupted, the previous report stays as it was.
@@ -129,6 +133,7 @@ def build(
             variant=variant,
             resolution=resolution,
             fits=fits,
+            workers=workers,
         )
         by_status, total_ms, cache_state = write_page(
             folder,

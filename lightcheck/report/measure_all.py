@@ -1,10 +1,25 @@
 """Every scene of a report run measured, or taken whole from the measurement cache
-(:mod:`.cards_cache`) and stored there once measured; scene files loaded and validated first."""
+(:mod:`.cards_cache`) and stored there once measured; scene files loaded and validated first.
+
+**The schedule** (docs/benchmarks.md, "The cold report's schedule"): this process renders
+(the reference, the ladders, the sweep: Dr.Jit and FLIP on every core), and each measured
+scene's fits and card (:func:`finish`: the fits on one Dr.Jit thread, the charts and PNGs)
+go to a pool of :data:`WORKERS` processes at the lowest priority (niceness
+:data:`WORKER_NICENESS`), so they run beside the next scenes' renders on the CPU those
+leave idle, and never take it from them: the renders' timings on the cards stay what they
+were measured as alone. The cards, report.json and the caches are the same as a serial
+run's (``tests/test_report_pool.py``); only the fits' and images' times are taken in the
+workers.
+"""
 
 from __future__ import annotations
 
 import dataclasses
+import os
+import pickle
 import time
+from concurrent.futures import Future, ProcessPoolExecutor
+from multiprocessing import get_context
 from pathlib import Path
 
 from lightcheck import scenes
@@ -13,9 +28,21 @@ from lightcheck.reference import cache as reference_cache
 from ..plumbing.progress import bar as progress_bar
 from ..runs import ablate
 from ..store import storage
+from ..store.result import pickled
 from . import cards_cache
-from .measure import clock, measure_scene
+from .measure import SceneMeasurement, clock, fit_ladder, measure_scene
 from .scene_card import display_path, present
+
+#: Processes beside the report's own that fit and present the measured scenes (at most the
+#: CPU count); a run with fewer than :data:`POOL_MIN_SCENES` scenes to measure does it in
+#: the report's own process (a worker costs about 2 s of start-up: Mitsuba and Dr.Jit).
+WORKERS = 2
+POOL_MIN_SCENES = 3
+
+#: The workers' niceness: the lowest priority, so a fit runs on the CPU the renders leave
+#: idle (Python between kernels, single-threaded figures) and the renders' timed runs keep
+#: the machine they had alone.
+WORKER_NICENESS = 19
 
 
 def bars(progress: bool):
@@ -47,34 +74,97 @@ def card_ids(paths) -> list[str]:
     return [storage.slug(Path(p).stem, taken) for p in paths]
 
 
+def finish(measured: SceneMeasurement, folder: Path, card_id: str, *, use_cache: bool, fits: bool):
+    """What a measured scene needs after its renders: its fits (:func:`.measure.fit_ladder`)
+    and its card (:func:`.scene_card.present`: charts, PNGs). Runs in a pool worker or inline.
+
+    Returns (the fits, card, report.json entry, phase times in ms: ``fit_ms``, ``images_ms``,
+    each with ``_cpu``, and ``finish_ms`` / ``finish_ms_cpu``: the whole job, to add to the
+    scene's total)."""
+    times: dict[str, float] = {}
+    with clock(times, "finish_ms"):
+        fitted: list = []
+        if fits:
+            with clock(times, "fit_ms"):
+                fitted = fit_ladder(measured.scene, measured.comparison, measured.ladder.as_dict(), use_cache)
+        measured = dataclasses.replace(measured, fits=fitted, times={**measured.times, **times})
+        with clock(times, "images_ms"):
+            card, entry, _ = present(measured, folder, card_id)
+    return fitted, card, entry, times
+
+
+def _finish_pickled(measured: bytes, folder: Path, card_id: str, *, use_cache: bool, fits: bool):
+    """:func:`finish` in a worker: the measurement comes pickled (``result.pickled``: its
+    read-only mappings, which pickle refuses, as dicts that load read-only again)."""
+    return finish(pickle.loads(measured), folder, card_id, use_cache=use_cache, fits=fits)
+
+
+def _worker_start(variant: str) -> None:
+    """A pool worker: the lowest priority, the report's Mitsuba variant."""
+    from ..runs import session
+
+    os.nice(WORKER_NICENESS)
+    session.start(variant)
+
+
+class _Inline:
+    """The pool's interface, run in this process (a small run, or ``workers=0``)."""
+
+    def submit_finish(self, measured: SceneMeasurement, *args, **kwargs) -> Future:
+        done: Future = Future()
+        try:
+            done.set_result(finish(measured, *args, **kwargs))
+        except BaseException as exc:  # re-raised by result(), as a worker's would be
+            done.set_exception(exc)
+        return done
+
+    def shutdown(self, wait: bool = True, cancel_futures: bool = False) -> None:
+        pass
+
+
+class _Pool(ProcessPoolExecutor):
+    """``workers`` spawned processes (not forked: this process runs Dr.Jit's and FLIP's threads)."""
+
+    def __init__(self, workers: int, variant: str):
+        super().__init__(
+            max_workers=workers,
+            mp_context=get_context("spawn"),
+            initializer=_worker_start,
+            initargs=(variant,),
+        )
+
+    def submit_finish(self, measured: SceneMeasurement, *args, **kwargs) -> Future:
+        return self.submit(_finish_pickled, pickled(measured), *args, **kwargs)
+
+
+def _pool(workers: int, variant: str):
+    return _Pool(workers, variant) if workers >= 1 else _Inline()
+
+
 def _measure_one(
     path,
     scene,
     card_id,
     folder: Path,
     bar,
+    pool,
     *,
     repeats: int,
     use_cache: bool,
     with_glsl: bool,
     fits: bool = True,
-) -> tuple[object, dict, dict, dict]:
-    """Measure and present one scene: (its measurement, card, report.json entry, its phase
-    times in ms)."""
+) -> tuple[SceneMeasurement, Future]:
+    """Measure one scene here and hand its fits and card to ``pool`` (:func:`finish`):
+    (its measurement without the fits, the job's future)."""
     steps = bar(total=1 + len(ablate.SWITCHES) + 3, desc=f"  {path.stem}", leave=False, unit="step")
     try:
         measured = measure_scene(
-            path, scene, repeats=repeats, use_cache=use_cache, steps=steps, glsl=with_glsl, fits=fits
+            path, scene, repeats=repeats, use_cache=use_cache, steps=steps, glsl=with_glsl, fits=False
         )
-        steps.set_postfix_str("images")
-        images: dict[str, float] = {}
-        with clock(images, "images_ms"):
-            card, entry, _ = present(measured, folder, card_id)
         steps.update(1)
     finally:
         steps.close()
-    entry["local_renders"] = measured.renders  # moved into timing_ms by the caller
-    return measured, card, entry, dict(measured.times, **images)
+    return measured, pool.submit_finish(measured, folder, card_id, use_cache=use_cache, fits=fits)
 
 
 def _from_cache(cached: cards_cache.Cached, path: Path, k: str) -> tuple[dict, dict]:
@@ -146,81 +236,146 @@ def measure_all(
     variant: str,
     resolution,
     fits: bool = True,
+    workers: int | None = None,
 ):
     """Measure and present every scene of ``loaded``: (cards, report.json entries, phase totals).
 
     With ``use_cache``, a scene whose measurement cache entry (:mod:`.cards_cache`) is whole
-    is taken from there; every other one is measured and then stored.
+    is taken from there; every other one is measured and then stored. ``workers``: the pool's
+    processes for the fits and cards (the module's docstring; None: :data:`WORKERS` where at
+    least :data:`POOL_MIN_SCENES` scenes are in the run, else 0; 0: all in this process).
     """
+    if workers is None:
+        workers = min(WORKERS, os.cpu_count() or 1) if len(loaded) >= POOL_MIN_SCENES else 0
     card_list, entries, phase_totals = [], [], {}
-    with bar(total=len(loaded), desc="report", unit="scene") as outer:
-        for (path, scene), card_id, with_glsl in zip(loaded, ids, wants_glsl):
-            outer.set_postfix_str(path.name)
-            start, cpu = time.perf_counter(), time.process_time()
-            options = cards_cache.Options(
-                variant, repeats, tuple(resolution) if resolution else None, with_glsl, fits
+    pending: list[dict] = []  # in the scenes' order, each waiting for its card (or done)
+    pool = None
+
+    def settle(item: dict, wait: bool) -> bool:
+        """The front scene's card, entry and caches, once its job is done (``wait``: block)."""
+        job = item.get("job")
+        if job is not None and not wait and not job.done():
+            return False
+        if job is not None:
+            fitted, card, entry, done_times = job.result()
+            measurement = item["measurement"]
+            measurement = dataclasses.replace(
+                measurement,
+                fits=fitted,
+                times={**measurement.times, **{k: v for k, v in done_times.items() if k.startswith("fit_")}},
             )
-            mk = cards_cache.measurement_key(scene, path, options) if use_cache else None
-            k = cards_cache.card_key(mk, card_id) if mk else None
-            cached = cards_cache.take(k, card_id, folder / "scenes" / card_id) if k else None
-            kept = cards_cache.take_measurement(mk) if mk and cached is None else None
-            renders = {"rendered": 0, "reused": 0}
-            if cached is not None:  # the card as drawn before
-                card, entry = _from_cache(cached, path, k)
-                entry["measured"]["card_from_cache"] = True
-                times = {"card_cache_ms": (time.perf_counter() - start) * 1e3}
-            elif kept is not None:  # the measurement, drawn again
-                card, entry, times = _present_kept(kept, path, card_id, folder, mk)
-            else:
-                measurement, card, entry, times = _measure_one(
-                    path,
-                    scene,
-                    card_id,
-                    folder,
-                    bar,
-                    repeats=repeats,
-                    use_cache=use_cache,
-                    with_glsl=with_glsl,
-                    fits=fits,
+            images = {k: v for k, v in done_times.items() if k.startswith("images_")}
+            item.update(
+                card=card, entry=entry, measurement=measurement, times={**measurement.times, **images}
+            )
+            entry["measured"] = {**item["measured_at"], "from_cache": False, "card_from_cache": False}
+            card["measured"] = _measured_line(entry["measured"])
+            item["total_ms"] += done_times["finish_ms"]
+            item["total_ms_cpu"] += done_times["finish_ms_cpu"]
+        _settled(item, folder, use_cache, variant)
+        for name, v in item["times"].items():
+            phase_totals[name] = phase_totals.get(name, 0.0) + v
+        card_list.append(item["card"])
+        entries.append(item["entry"])
+        return True
+
+    try:
+        with bar(total=len(loaded), desc="report", unit="scene") as outer:
+            for (path, scene), card_id, with_glsl in zip(loaded, ids, wants_glsl):
+                outer.set_postfix_str(path.name)
+                start, cpu = time.perf_counter(), time.process_time()
+                options = cards_cache.Options(
+                    variant, repeats, tuple(resolution) if resolution else None, with_glsl, fits
                 )
-                renders = entry.pop("local_renders")
-                entry["measured"] = {
-                    **cards_cache.measured_now(),
-                    "from_cache": False,
-                    "card_from_cache": False,
+                mk = cards_cache.measurement_key(scene, path, options) if use_cache else None
+                k = cards_cache.card_key(mk, card_id) if mk else None
+                cached = cards_cache.take(k, card_id, folder / "scenes" / card_id) if k else None
+                kept = cards_cache.take_measurement(mk) if mk and cached is None else None
+                item: dict = {
+                    "path": path,
+                    "scene": scene,
+                    "card_id": card_id,
+                    "options": options,
+                    "mk": mk,
+                    "cached": cached,
+                    "kept": kept,
+                    "renders": {"rendered": 0, "reused": 0},
                 }
-                card["measured"] = _measured_line(entry["measured"])
-            entry["timing_ms"] = dict(
-                times,
-                total_ms=(time.perf_counter() - start) * 1e3,
-                total_ms_cpu=(time.process_time() - cpu) * 1e3,
-                local_renders=renders,
-            )
-            if (
-                cached is None
-                and use_cache
-                and entry["comparison"]["reference"].get("key") == reference_cache.key_for(scene, variant)
-            ):
-                if kept is None:  # the reference is cached now
-                    mk = cards_cache.measurement_key(scene, path, options)
-                if mk is not None:
-                    store_start = time.perf_counter()
-                    if kept is None:
-                        measured = {
-                            "at": entry["measured"]["at"],
-                            "host": entry["measured"]["host"],
-                            "timing_ms": dict(measurement.times),
-                        }
-                        cards_cache.store_measurement(mk, measurement, measured)
-                    k = cards_cache.card_key(mk, card_id)
-                    entry["measured"]["key"] = k
-                    entry["measured"]["measurement_key"] = mk
-                    _store(k, card_id, card, entry, folder)
-                    times["card_store_ms"] = (time.perf_counter() - store_start) * 1e3
-                    entry["timing_ms"]["card_store_ms"] = times["card_store_ms"]
-            for name, v in times.items():
-                phase_totals[name] = phase_totals.get(name, 0.0) + v
-            card_list.append(card)
-            entries.append(entry)
-            outer.update(1)
+                if cached is not None:  # the card as drawn before
+                    card, entry = _from_cache(cached, path, k)
+                    entry["measured"]["card_from_cache"] = True
+                    item.update(
+                        card=card, entry=entry, times={"card_cache_ms": (time.perf_counter() - start) * 1e3}
+                    )
+                elif kept is not None:  # the measurement, drawn again
+                    card, entry, times = _present_kept(kept, path, card_id, folder, mk)
+                    item.update(card=card, entry=entry, times=times)
+                else:
+                    if pool is None:
+                        pool = _pool(workers, variant)
+                    measurement, job = _measure_one(
+                        path,
+                        scene,
+                        card_id,
+                        folder,
+                        bar,
+                        pool,
+                        repeats=repeats,
+                        use_cache=use_cache,
+                        with_glsl=with_glsl,
+                        fits=fits,
+                    )
+                    item.update(
+                        measurement=measurement,
+                        job=job,
+                        measured_at=cards_cache.measured_now(),
+                        renders=measurement.renders,
+                    )
+                item["total_ms"] = (time.perf_counter() - start) * 1e3
+                item["total_ms_cpu"] = (time.process_time() - cpu) * 1e3
+                pending.append(item)
+                while pending and settle(pending[0], wait=False):
+                    pending.pop(0)
+                outer.update(1)
+            while pending:
+                settle(pending.pop(0), wait=True)
+    finally:
+        if pool is not None:
+            pool.shutdown(wait=True, cancel_futures=True)
     return card_list, entries, phase_totals
+
+
+def _settled(item: dict, folder: Path, use_cache: bool, variant: str) -> None:
+    """A scene whose card is drawn: its timing, and (measured with a cached reference) the
+    measurement and the card stored in the cache."""
+    entry, card, times, scene = item["entry"], item["card"], item["times"], item["scene"]
+    entry["timing_ms"] = dict(
+        times,
+        total_ms=item["total_ms"],
+        total_ms_cpu=item["total_ms_cpu"],
+        local_renders=item["renders"],
+    )
+    cached, kept, mk = item["cached"], item["kept"], item["mk"]
+    if (
+        cached is None
+        and use_cache
+        and entry["comparison"]["reference"].get("key") == reference_cache.key_for(scene, variant)
+    ):
+        if kept is None:  # the reference is cached now
+            mk = cards_cache.measurement_key(scene, item["path"], item["options"])
+        if mk is not None:
+            store_start = time.perf_counter()
+            if kept is None:
+                measurement = item["measurement"]
+                measured = {
+                    "at": entry["measured"]["at"],
+                    "host": entry["measured"]["host"],
+                    "timing_ms": dict(measurement.times),
+                }
+                cards_cache.store_measurement(mk, measurement, measured)
+            k = cards_cache.card_key(mk, item["card_id"])
+            entry["measured"]["key"] = k
+            entry["measured"]["measurement_key"] = mk
+            _store(k, item["card_id"], card, entry, folder)
+            times["card_store_ms"] = (time.perf_counter() - store_start) * 1e3
+            entry["timing_ms"]["card_store_ms"] = times["card_store_ms"]
