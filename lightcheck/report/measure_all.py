@@ -17,6 +17,7 @@ from __future__ import annotations
 import dataclasses
 import os
 import pickle
+import signal
 import time
 from concurrent.futures import Future, ProcessPoolExecutor
 from multiprocessing import get_context
@@ -34,7 +35,7 @@ from .measure import SceneMeasurement, clock, fit_ladder, measure_scene
 from .scene_card import display_path, present
 
 #: Processes beside the report's own that fit and present the measured scenes (at most the
-#: CPU count); a run with fewer than :data:`POOL_MIN_SCENES` scenes to measure does it in
+#: CPU count); a run of fewer than :data:`POOL_MIN_SCENES` scenes does it all in
 #: the report's own process (a worker costs about 2 s of start-up: Mitsuba and Dr.Jit).
 WORKERS = 2
 POOL_MIN_SCENES = 3
@@ -100,9 +101,11 @@ def _finish_pickled(measured: bytes, folder: Path, card_id: str, *, use_cache: b
 
 
 def _worker_start(variant: str) -> None:
-    """A pool worker: the lowest priority, the report's Mitsuba variant."""
+    """A pool worker: the lowest priority, the report's Mitsuba variant; Ctrl-C is the report
+    process's to handle (it ends the workers), so a worker prints no traceback of its own."""
     from ..runs import session
 
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
     os.nice(WORKER_NICENESS)
     session.start(variant)
 
@@ -121,6 +124,9 @@ class _Inline:
     def shutdown(self, wait: bool = True, cancel_futures: bool = False) -> None:
         pass
 
+    def end(self) -> None:
+        pass
+
 
 class _Pool(ProcessPoolExecutor):
     """``workers`` spawned processes (not forked: this process runs Dr.Jit's and FLIP's threads)."""
@@ -135,6 +141,13 @@ class _Pool(ProcessPoolExecutor):
 
     def submit_finish(self, measured: SceneMeasurement, *args, **kwargs) -> Future:
         return self.submit(_finish_pickled, pickled(measured), *args, **kwargs)
+
+    def end(self) -> None:
+        """Stop now (the report failed or was interrupted): the jobs left are not waited for.
+        ``ProcessPoolExecutor`` has no public way to end its workers before Python 3.14."""
+        for process in list(getattr(self, "_processes", {}).values()):
+            process.terminate()
+        self.shutdown(wait=True, cancel_futures=True)
 
 
 def _pool(workers: int, variant: str):
@@ -339,9 +352,12 @@ def measure_all(
                 outer.update(1)
             while pending:
                 settle(pending.pop(0), wait=True)
-    finally:
+    except BaseException:
         if pool is not None:
-            pool.shutdown(wait=True, cancel_futures=True)
+            pool.end()
+        raise
+    if pool is not None:
+        pool.shutdown(wait=True)
     return card_list, entries, phase_totals
 
 
