@@ -10,7 +10,10 @@ records (``timing.this_run.phases_ms``: compare, ablation, sweep, images, the
 measurement cache (card_store: scenes stored, card_cache: scenes taken from it), html),
 each as wall and CPU seconds (``<phase>_ms_cpu``: the report process's CPU time in the
 phase, Dr.Jit's threads included), then each scene's CPU seconds by phase, the costliest
-first. On a shared machine the wall time depends on the load; the CPU time much less.
+first. The CPU time of the child includes its pool's workers (``lightcheck report`` fits
+and draws the measured scenes in two worker processes beside the renders: the fit and images
+phases' CPU is the workers'). On a shared machine the wall time depends on the load; the CPU
+time much less.
 Dr.Jit's kernel cache (``~/.drjit``) is left as it is. ``--cold-only``: no warm run;
 ``--keep DIR``: keep the cold run's report folder (and cache) in DIR.
 """

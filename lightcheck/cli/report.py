@@ -35,6 +35,7 @@ def run(args) -> int:
             renderer=args.under_test,
             shard=Shard.parse(args.shard) if args.shard else None,
             fits=not args.no_fit,
+            workers=None,  # the fits and cards in a pool beside the renders (builder.build)
         )
     print(
         f"wrote {summary.index} ({summary.scenes} scenes, {summary.total_ms / 1e3:.1f} s, "

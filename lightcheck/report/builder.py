@@ -61,7 +61,7 @@ def build(
     renderer: str | None = None,
     shard: Shard | None = None,
     fits: bool = True,
-    workers: int | None = None,
+    workers: int | None = 0,
 ) -> Summary:
     """Build the report for ``scene_paths`` (default: the whole library) into ``out_dir``.
 
@@ -87,7 +87,11 @@ def build(
     beside the cost as given (docs/fitting.md "In the report"; ``report --no-fit``: not).
 
     ``workers``: the processes that fit and present the measured scenes beside the renders
-    (:func:`.measure_all.measure_all`; None: the default, 0: none, all in this process).
+    (:mod:`.measure_all`). 0 (the default): none, everything in this process; None: the
+    pool where the run has at least ``measure_all.POOL_MIN_SCENES`` scenes (``lightcheck
+    report``'s choice); N: N workers. The workers are spawned, so they import the caller's
+    main module (Python's multiprocessing rule): a script that asks for a pool runs its own
+    code under ``if __name__ == "__main__":``.
 
     ``out_dir`` is replaced only at the end; if anything fails or the run is
     interrupted, the previous report stays as it was.
