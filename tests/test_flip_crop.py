@@ -66,8 +66,8 @@ def test_the_cropped_flip_is_bit_identical_to_the_whole_frame(hdr, where, size):
 
 
 def test_a_narrower_margin_would_change_the_map():
-    """The reach is tight: one pixel less of margin (2 * 9 + 1... here 2 * 9) and the maps differ,
-    so FLIP_REACH is FLIP's and a flip_evaluator with wider filters fails this file."""
+    """The reach is tight: with the margin of a reach one pixel shorter the maps differ, so
+    FLIP_REACH is FLIP's own (a flip_evaluator with wider filters fails the test above)."""
     rng = np.random.default_rng(7)
     reference, test = _pair(rng, (120, 160), (60, 80), (9, 9), 1.0)
     whole_mean, whole_map = _whole(reference, test, False, {})
@@ -80,7 +80,11 @@ def test_a_narrower_margin_would_change_the_map():
         slice(cols.min() - 2 * narrow, cols.max() + 1 + 2 * narrow),
     )
     cropped, _, _ = flip_evaluator.evaluate(
-        np.ascontiguousarray(reference[box]), np.ascontiguousarray(test[box]), "LDR", applyMagma=False, parameters={}
+        np.ascontiguousarray(reference[box]),
+        np.ascontiguousarray(test[box]),
+        "LDR",
+        applyMagma=False,
+        parameters={},
     )
     assert not np.array_equal(cropped[..., 0], whole_map[box])
 
@@ -104,7 +108,11 @@ def test_the_metrics_figures_are_the_whole_frames_on_a_small_image_with_a_masked
     mask[10:30, 12:40] = True
     m = metrics.compare(test, reference, mask=mask)
     exposures = metrics.hdr_exposures(reference, mask)
-    params = {"startExposure": exposures.start, "stopExposure": exposures.stop, "numExposures": exposures.count}
+    params = {
+        "startExposure": exposures.start,
+        "stopExposure": exposures.stop,
+        "numExposures": exposures.count,
+    }
     hdr_mean, hdr_map = _whole(np.maximum(reference, 0), np.maximum(test, 0), True, params)
     ldr_mean, ldr_map = _whole(imaging.to_srgb(reference), imaging.to_srgb(test), False, {})
     assert np.array_equal(m.hdr_flip_map, hdr_map) and m.full.hdr_flip == hdr_mean
