@@ -1,8 +1,10 @@
 """The report's pool (``measure_all``: fits and cards in worker processes beside the renders)
 writes the report a serial run writes.
 
-Two small delta-light scenes at 48x36, one warm repeat, each run in its own empty cache: with
-``workers=2`` and with ``workers=0`` (all in the report's process). Every figure of
+Three small delta-light scenes at 48x36, one warm repeat, each run in its own empty cache:
+with ``workers=2``, with ``workers=1`` (the third scene's job is then usually still queued when
+the renders end, and runs in the report's own process) and with ``workers=0`` (all in the
+report's process). Every figure of
 report.json (times, dates, keys and paths left out, ``report_baseline.stable``) is the same,
 exactly; so are the charts and images, byte for byte (but the accuracy chart, whose x axis is
 the measured times); the fits ran (and were cached) in
@@ -23,7 +25,7 @@ from report_helpers import DELTA_SCENE as DELTA
 from report_helpers import cache_at
 
 RESOLUTION = (48, 36)
-#: two cold builds with fits (20-40 s on 2 loaded cores)
+#: three cold builds of three scenes with fits (40-80 s on 2 loaded cores)
 pytestmark = pytest.mark.slow
 
 
@@ -31,13 +33,13 @@ pytestmark = pytest.mark.slow
 def reports(tmp_path_factory):
     root = tmp_path_factory.mktemp("pool")
     paths = []
-    for title, x in (("left", -2.0), ("right", 2.0)):
+    for title, x in (("left", -2.0), ("right", 2.0), ("above", 0.5)):
         path = root / "scenes" / f"{title}.toml"
         path.parent.mkdir(parents=True, exist_ok=True)
         path.write_text(DELTA.format(title=title, x=x), encoding="utf-8")
         paths.append(str(path))
     out = {}
-    for name, workers in (("serial", 0), ("pool", 2)):
+    for name, workers in (("serial", 0), ("pool", 2), ("pool1", 1)):
         out[name] = root / name
         with cache_at(root / f"cache-{name}"):
             build(
@@ -56,8 +58,9 @@ def _report(folder: Path) -> dict:
     return json.loads((folder / "report.json").read_text(encoding="utf-8"))
 
 
-def test_the_pool_writes_the_serial_runs_figures_exactly(reports):
-    serial, pool = _report(reports["serial"]), _report(reports["pool"])
+@pytest.mark.parametrize("run", ["pool", "pool1"])
+def test_the_pool_writes_the_serial_runs_figures_exactly(reports, run):
+    serial, pool = _report(reports["serial"]), _report(reports[run])
     for key in ("scenes", "approximations", "summary"):
         a, b = stable(serial[key]), stable(pool[key])
         assert differences(a, b, rel=0.0, abs_=0.0) == [], key
@@ -73,7 +76,8 @@ def test_the_pool_writes_the_serial_runs_figures_exactly(reports):
     assert pool["timing"]["this_run"]["phases_ms"]["fit_ms"] > 0
 
 
-def test_the_pool_draws_the_same_images_byte_for_byte(reports):
+@pytest.mark.parametrize("run", ["pool", "pool1"])
+def test_the_pool_draws_the_same_images_byte_for_byte(reports, run):
     def files(folder: Path) -> dict:
         return {
             p.relative_to(folder).as_posix(): p.read_bytes()
@@ -81,7 +85,7 @@ def test_the_pool_draws_the_same_images_byte_for_byte(reports):
             if p.is_file()
         }
 
-    serial, pool = files(reports["serial"]), files(reports["pool"])
+    serial, pool = files(reports["serial"]), files(reports[run])
     assert sorted(serial) == sorted(pool)
     assert any(name.endswith("ablation.png") for name in pool)
     # the accuracy chart's x axis is the measured times, which differ from run to run

@@ -7,7 +7,9 @@ scene's fits and card (:func:`finish`: the fits on one Dr.Jit thread, the charts
 go to a pool of :data:`WORKERS` processes at the lowest priority (niceness
 :data:`WORKER_NICENESS`), so they run beside the next scenes' renders on the CPU those
 leave idle, and never take it from them: the renders' timings on the cards stay what they
-were measured as alone. The cards, report.json and the caches are the same as a serial
+were measured as alone. Each worker takes one job at a time; once the last scene is rendered,
+the jobs no worker has taken run in this process, beside the workers' last ones, and the
+workers get this process's priority back where the system allows it. The cards, report.json and the caches are the same as a serial
 run's (``tests/test_report_pool.py``); only the fits' and images' times are taken in the
 workers.
 """
@@ -100,13 +102,13 @@ def _finish_pickled(measured: bytes, folder: Path, card_id: str, *, use_cache: b
     return finish(pickle.loads(measured), folder, card_id, use_cache=use_cache, fits=fits)
 
 
-def _worker_start(variant: str) -> None:
+def _worker_start(variant: str, niceness: int) -> None:
     """A pool worker: the lowest priority, the report's Mitsuba variant; Ctrl-C is the report
     process's to handle (it ends the workers), so a worker prints no traceback of its own."""
     from ..runs import session
 
     signal.signal(signal.SIGINT, signal.SIG_IGN)
-    os.nice(WORKER_NICENESS)
+    os.nice(niceness)
     session.start(variant)
 
 
@@ -136,22 +138,31 @@ class _Pool(ProcessPoolExecutor):
             max_workers=workers,
             mp_context=get_context("spawn"),
             initializer=_worker_start,
-            initargs=(variant,),
+            initargs=(variant, WORKER_NICENESS),
         )
 
     def submit_finish(self, measured: SceneMeasurement, *args, **kwargs) -> Future:
         return self.submit(_finish_pickled, pickled(measured), *args, **kwargs)
 
+    def _workers(self) -> list:
+        # ProcessPoolExecutor names its processes only privately (a public way from 3.14)
+        return list((getattr(self, "_processes", None) or {}).values())
+
     def end(self) -> None:
-        """Stop now (the report failed or was interrupted): the jobs left are not waited for.
-        ``ProcessPoolExecutor`` has no public way to end its workers before Python 3.14."""
-        for process in list(getattr(self, "_processes", {}).values()):
+        """Stop now (the report failed or was interrupted): the jobs left are not waited for."""
+        for process in self._workers():
             process.terminate()
         self.shutdown(wait=True, cancel_futures=True)
 
-
-def _pool(workers: int, variant: str):
-    return _Pool(workers, variant) if workers >= 1 else _Inline()
+    def hurry(self) -> None:
+        """The renders are done: the workers' priority back to this process's where the system
+        allows it (lowering a niceness needs the privilege to; else they stay niced)."""
+        mine = os.getpriority(os.PRIO_PROCESS, 0)
+        for process in self._workers():
+            try:
+                os.setpriority(os.PRIO_PROCESS, process.pid, mine)
+            except OSError:
+                pass
 
 
 def _measure_one(
@@ -160,15 +171,12 @@ def _measure_one(
     card_id,
     folder: Path,
     bar,
-    pool,
     *,
     repeats: int,
     use_cache: bool,
     with_glsl: bool,
-    fits: bool = True,
-) -> tuple[SceneMeasurement, Future]:
-    """Measure one scene here and hand its fits and card to ``pool`` (:func:`finish`):
-    (its measurement without the fits, the job's future)."""
+) -> SceneMeasurement:
+    """Measure one scene here: its renders and figures, not its fits (:func:`finish`)."""
     steps = bar(total=1 + len(ablate.SWITCHES) + 3, desc=f"  {path.stem}", leave=False, unit="step")
     try:
         measured = measure_scene(
@@ -177,7 +185,7 @@ def _measure_one(
         steps.update(1)
     finally:
         steps.close()
-    return measured, pool.submit_finish(measured, folder, card_id, use_cache=use_cache, fits=fits)
+    return measured
 
 
 def _from_cache(cached: cards_cache.Cached, path: Path, k: str) -> tuple[dict, dict]:
@@ -262,12 +270,34 @@ def measure_all(
         workers = min(WORKERS, os.cpu_count() or 1) if len(loaded) >= POOL_MIN_SCENES else 0
     card_list, entries, phase_totals = [], [], {}
     pending: list[dict] = []  # in the scenes' order, each waiting for its card (or done)
-    pool = None
+    pool: _Pool | None = None
+
+    def busy() -> int:
+        return sum(1 for it in pending if it.get("job") is not None and not it["job"].done())
+
+    def feed(final: bool) -> None:
+        """Each measured scene's fits and card (:func:`finish`), in order, to an idle worker
+        (at most one job per worker, so none waits in the pool's queue); with no workers, here
+        at once; ``final`` (the renders are done): here, where no worker is idle."""
+        nonlocal pool
+        for it in pending:
+            if not it.get("waiting"):
+                continue
+            args = (folder, it["card_id"])
+            if workers > 0 and busy() < workers:
+                if pool is None:
+                    pool = _Pool(workers, variant)
+                it["job"] = pool.submit_finish(it["measurement"], *args, use_cache=use_cache, fits=fits)
+            elif workers == 0 or final:
+                it["job"] = _Inline().submit_finish(it["measurement"], *args, use_cache=use_cache, fits=fits)
+            else:
+                return
+            it["waiting"] = False
 
     def settle(item: dict, wait: bool) -> bool:
         """The front scene's card, entry and caches, once its job is done (``wait``: block)."""
         job = item.get("job")
-        if job is not None and not wait and not job.done():
+        if item.get("waiting") or (job is not None and not wait and not job.done()):
             return False
         if job is not None:
             fitted, card, entry, done_times = job.result()
@@ -324,32 +354,35 @@ def measure_all(
                     card, entry, times = _present_kept(kept, path, card_id, folder, mk)
                     item.update(card=card, entry=entry, times=times)
                 else:
-                    if pool is None:
-                        pool = _pool(workers, variant)
-                    measurement, job = _measure_one(
+                    measurement = _measure_one(
                         path,
                         scene,
                         card_id,
                         folder,
                         bar,
-                        pool,
                         repeats=repeats,
                         use_cache=use_cache,
                         with_glsl=with_glsl,
-                        fits=fits,
                     )
                     item.update(
                         measurement=measurement,
-                        job=job,
+                        waiting=True,
                         measured_at=cards_cache.measured_now(),
                         renders=measurement.renders,
                     )
                 item["total_ms"] = (time.perf_counter() - start) * 1e3
                 item["total_ms_cpu"] = (time.process_time() - cpu) * 1e3
                 pending.append(item)
+                feed(final=False)
                 while pending and settle(pending[0], wait=False):
                     pending.pop(0)
                 outer.update(1)
+            # The renders are done: the workers at this process's priority where allowed, and
+            # the jobs no worker has taken run here (on a busy machine niced workers get
+            # little CPU).
+            if pool is not None:
+                pool.hurry()
+            feed(final=True)
             while pending:
                 settle(pending.pop(0), wait=True)
     except BaseException:
