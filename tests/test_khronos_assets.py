@@ -16,6 +16,7 @@ import numpy as np
 import pytest
 
 from lightcheck.cli import main
+from testkit.khronos_buffers import directional_light_bin
 
 KHRONOS = Path(__file__).resolve().parent / "fixtures" / "khronos"
 
@@ -26,6 +27,8 @@ def assets(tmp_path, monkeypatch):
     for path in KHRONOS.iterdir():
         if path.suffix in (".gltf", ".glb", ".obj", ".mtl"):
             shutil.copy(path, tmp_path / path.name)
+    # DirectionalLight's external buffer is rebuilt, not committed (tests/fixtures/khronos/README.md)
+    (tmp_path / "DirectionalLight.bin").write_bytes(directional_light_bin(KHRONOS / "DirectionalLight.gltf"))
     monkeypatch.chdir(tmp_path)
     return tmp_path
 
@@ -242,3 +245,104 @@ def test_teaching_page_labels_a_rung_formula_that_is_not_classic():
 
     labels = {a["name"]: a["rung_label"] for a in teaching.approximations([]) if not a["derived"]}
     assert labels["glTF spot profile"] == "rung" and labels["hard spot cone"] == "classic"
+
+
+# Khronos' DirectionalLight (tests/fixtures/khronos, its buffer rebuilt by testkit.khronos_buffers):
+# a yellowish sun on a node, a perspective camera, three dielectric spheres left to right
+SUN = [0.9, 0.8, 0.1]
+SPHERES_X = [-0.6, 0.0, 0.6]
+ROUGHNESS = [0.0, 0.16, 0.33]
+
+
+def test_directional_light_comes_through_as_the_file_says(assets, capsys):
+    """The sun along -Z of its node, its colour by the unit rule (intensity 1 lux), the camera's
+    yfov, position and aspect ratio at the default height, each sphere's material and node."""
+    from lightcheck.scenes import importers
+
+    assert main(["import", "DirectionalLight.gltf", "--out", "sun.toml"]) == 0
+    err = capsys.readouterr().err
+    assert "DirectionalLight.gltf: imported with pygltflib" in err and "ignored" not in err
+    scene = tomllib.loads((assets / "sun.toml").read_text())
+    (light,) = scene["lights"]
+    assert light["type"] == "directional"
+    assert light["direction"] == pytest.approx([0.0, 0.0, -1.0], abs=1e-12)  # Sun_Orientation's -Z
+    assert light["color"] == pytest.approx([c * 1.0 * importers.SCENE_PER_LUX for c in SUN])
+    camera = scene["camera"]
+    assert camera["eye"] == pytest.approx([0.0, 0.0, 2.0])  # the camera node's translation
+    assert camera["target"] == pytest.approx([0.0, 0.0, 1.0])  # one unit along its -Z
+    assert camera["up"] == pytest.approx([0.0, 1.0, 0.0])
+    assert camera["fov"] == pytest.approx(math.degrees(0.65))  # yfov in radians
+    assert camera["resolution"] == [round(importers.DEFAULT_HEIGHT * 1.777), importers.DEFAULT_HEIGHT]
+    assert camera["resolution"] == [426, 240]
+    declared = json.loads((assets / "DirectionalLight.gltf").read_text())["accessors"][0]
+    assert len(scene["objects"]) == 3
+    for obj, x, roughness in zip(scene["objects"], SPHERES_X, ROUGHNESS, strict=True):
+        material = scene["materials"][obj["material"]]
+        assert material == {
+            "model": "gltf",
+            "base_color": [0.6, 0.6, 0.6],
+            "metallic": 0.0,
+            "roughness": roughness,
+        }
+        positions, normals = _ply(assets / obj["file"])
+        # the node's scale 3, then its translation: the accessor's bounds, moved
+        assert positions.min(axis=0) == pytest.approx(np.multiply(declared["min"], 3) + [x, 0, 0], abs=1e-6)
+        assert positions.max(axis=0) == pytest.approx(np.multiply(declared["max"], 3) + [x, 0, 0], abs=1e-6)
+        assert np.allclose(np.linalg.norm(normals, axis=1), 1.0, atol=1e-6)
+    assert main(["check", "sun.toml"]) == 0
+
+
+def _one_ulp_of_n_dot_h(alpha: float) -> float:
+    """How much GGX's D at its peak (n.h = 1) changes when n.h is one float32 ulp below 1:
+    D ~ 1 / (1 - (n.h)^2 (1 - alpha^2))^2, whose denominator at the peak is alpha^2 alone."""
+    a2 = alpha * alpha
+    c = 1.0 - 2.0**-24
+    return 1.0 - (a2 / (1.0 - c * c * (1.0 - a2))) ** 2
+
+
+def test_physical_matches_the_reference_on_directional_light(assets):
+    """The null test, per pixel, at the camera's aspect (128 x 72): rtol 1e-4, except in the
+    highlights, where GGX turns the rounding of n.h into more. Roughness 0 is clamped to
+    MIN_ALPHA = 0.045^2, where one float32 ulp of n.h changes D by 5.5%; each sphere's pixels
+    are allowed 1e-4 plus that change at its own alpha. (So this asset is not in the 48 x 36
+    parametrized null test: there one pixel of the mirror-like sphere differs by 0.18%.)"""
+    from lightcheck import localmodel, scenes
+    from lightcheck.runs import compare, session
+    from lightcheck.scenes.schema import gltf_alpha
+
+    session.ensure()
+    width, height = 128, 72
+    scene = scenes.with_overrides(
+        scenes.load(assets / "DirectionalLight.gltf"), {"camera.resolution": [width, height]}
+    )
+    ref, _ = compare.scene_reference(scene)
+    image, _ = compare.render_timed(scene, "local", localmodel.PRESETS["physical"], repeats=0)
+    ref, image = np.asarray(ref)[..., :3], np.asarray(image)[..., :3]
+    assert (ref > 0).any(axis=-1).mean() > 0.1 and ref.max() > 1.0  # lit spheres, bright highlights
+    rel = (np.abs(image - ref) / np.maximum(ref, 1e-3)).max(axis=-1)
+    sphere = np.arange(width) * 3 // width  # the spheres stand in thirds of the frame
+    allowed = 1e-4 + np.array([_one_ulp_of_n_dot_h(gltf_alpha(r)) for r in ROUGHNESS])[sphere]
+    assert (rel <= allowed[None, :]).all()
+    assert (rel > 1e-4).sum() <= 4  # a highlight's few pixels
+    classic = compare.render_timed(scene, "local", localmodel.PRESETS["classic"], repeats=0)[0]
+    assert np.abs(np.asarray(classic)[..., :3] - ref).max() > 0.01  # the lecture's model is not the physics
+
+
+def test_directional_light_through_the_command_line(assets, capsys):
+    """import, check, render, compare and ablate on the asset, from a fresh folder."""
+    small = ["--resolution", "32x18"]
+    assert main(["import", "DirectionalLight.gltf", "--out", "sun.toml"]) == 0
+    assert main(["check", "DirectionalLight.gltf"]) == 0
+    assert main(["render", "DirectionalLight.gltf", *small, "--out", "sun.png"]) == 0
+    from PIL import Image
+
+    with Image.open(assets / "sun.png") as image:
+        assert image.size == (32, 18)
+    capsys.readouterr()
+    assert main(["compare", "DirectionalLight.gltf", *small, "--preset", "physical", "--json"]) == 0
+    assert json.loads(capsys.readouterr().out)["metrics"]["ssim"] > 0.9999
+    assert main(["ablate", "sun.toml", *small, "--repeats", "1", "--json"]) == 0
+    ladder = json.loads(capsys.readouterr().out)
+    rungs = {r["name"]: r for r in ladder["rungs"]}
+    assert rungs["physical"]["ssim"] > 0.9999 and rungs["classic"]["flip"] > 0.005
+    assert {"name": "no attenuation", "reason": "no point, spot or area light"} in ladder["left_out"]
