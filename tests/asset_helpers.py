@@ -144,3 +144,47 @@ def triangle():
     p = np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0]], np.float32)
     n = np.array([[0, 0, 1]] * 3, np.float32)
     return p, n, np.array([[0, 1, 2]])
+
+
+def textured_quad(
+    path,
+    png: bytes,
+    *,
+    material: dict,
+    slot: str,
+    lights: list[tuple[dict, dict]],
+    repeat: float = 1.0,
+    how: str = "data",
+) -> Path:
+    """A quad facing +z (x, y in [-1, 1]) with TEXCOORD_0 over [0, ``repeat``] (v = 0 at the
+    top), its one ``material`` with the image ``png`` as ``pbrMetallicRoughness[slot]``, the
+    image "view" (a bufferView: saved as ``.glb``), "data" (a data URI) or "file" (``albedo.png``
+    beside ``path``); ``lights``: (KHR_lights_punctual light, its node's fields) each; the
+    camera 2.6 in front of the quad, yfov 0.9. Saved as ``path`` (with ``.glb`` for "view")."""
+    doc = Doc()
+    p = np.array([[-1, -1, 0], [1, -1, 0], [1, 1, 0], [-1, 1, 0]], np.float32)
+    n = np.array([[0, 0, 1]] * 4, np.float32)
+    uv = np.array([[0, 1], [1, 1], [1, 0], [0, 0]], np.float32) * np.float32(repeat)
+    attrs = {"POSITION": doc.accessor(p), "NORMAL": doc.accessor(n), "TEXCOORD_0": doc.accessor(uv)}
+    ia = doc.accessor(np.array([0, 1, 2, 0, 2, 3], np.uint16))
+    if how == "view":
+        image: dict = {"bufferView": doc.view(png), "mimeType": "image/png"}
+    elif how == "data":
+        image = {"uri": "data:image/png;base64," + base64.b64encode(png).decode()}
+    else:
+        (Path(path).parent / "albedo.png").write_bytes(png)
+        image = {"uri": "albedo.png"}
+    doc.json["images"] = [image]
+    doc.json["textures"] = [{"source": 0}]
+    material = json.loads(json.dumps(material))
+    material["pbrMetallicRoughness"][slot] = {"index": 0}
+    doc.json["materials"] = [material]
+    doc.mesh(attrs, indices=ia, material=0)
+    doc.node(mesh=0)
+    doc.json["extensions"] = {"KHR_lights_punctual": {"lights": [light for light, _ in lights]}}
+    for index, (_, node) in enumerate(lights):
+        doc.node(**node, extensions={"KHR_lights_punctual": {"light": index}})
+    doc.json["cameras"] = [{"type": "perspective", "perspective": {"yfov": 0.9, "znear": 0.01}}]
+    doc.node(camera=0, translation=[0.0, 0.0, 2.6])
+    path = Path(path)
+    return doc.save(path.with_suffix(".glb") if how == "view" else path, "glb" if how == "view" else "data")

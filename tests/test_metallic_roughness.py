@@ -5,7 +5,6 @@ one line, exit 2."""
 
 from __future__ import annotations
 
-import base64
 import subprocess
 import sys
 
@@ -205,35 +204,22 @@ def test_cli_one_line_exit_2(tmp_path):
 
 def _quad(tmp_path):
     """A quad facing +z with TEXCOORD_0, a 4 x 4 metallicRoughnessTexture as a data URI."""
-    from asset_helpers import Doc
+    from asset_helpers import textured_quad
 
-    doc = Doc()
-    p = np.array([[-1, -1, 0], [1, -1, 0], [1, 1, 0], [-1, 1, 0]], np.float32)
-    n = np.array([[0, 0, 1]] * 4, np.float32)
-    uv = np.array([[0, 1], [1, 1], [1, 0], [0, 0]], np.float32)
-    attrs = {"POSITION": doc.accessor(p), "NORMAL": doc.accessor(n), "TEXCOORD_0": doc.accessor(uv)}
-    ia = doc.accessor(np.array([0, 1, 2, 0, 2, 3], np.uint16))
-    png = mr_png(tmp_path / "mr.png")
-    doc.json["images"] = [{"uri": "data:image/png;base64," + base64.b64encode(png).decode()}]
-    doc.json["textures"] = [{"source": 0}]
-    doc.json["materials"] = [
-        {
+    return textured_quad(
+        tmp_path / "quad.gltf",
+        mr_png(tmp_path / "mr.png"),
+        material={
             "name": "rough",
             "pbrMetallicRoughness": {
                 "baseColorFactor": [0.9, 0.8, 0.7, 1],
                 "metallicFactor": 0.8,
                 "roughnessFactor": 0.7,
-                "metallicRoughnessTexture": {"index": 0},
             },
-        }
-    ]
-    doc.mesh(attrs, indices=ia, material=0)
-    doc.node(mesh=0)
-    doc.json["extensions"] = {"KHR_lights_punctual": {"lights": [{"type": "point", "intensity": 8.0}]}}
-    doc.node(translation=[0.4, 0.6, 1.5], extensions={"KHR_lights_punctual": {"light": 0}})
-    doc.json["cameras"] = [{"type": "perspective", "perspective": {"yfov": 0.9, "znear": 0.01}}]
-    doc.node(camera=0, translation=[0.0, 0.0, 2.6])
-    return doc.save(tmp_path / "quad.gltf", "data")
+        },
+        slot="metallicRoughnessTexture",
+        lights=[({"type": "point", "intensity": 8.0}, {"translation": [0.4, 0.6, 1.5]})],
+    )
 
 
 def test_import_reads_the_texture_and_renders_it(tmp_path):

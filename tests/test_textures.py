@@ -225,50 +225,26 @@ def _png_bytes(tmp_path) -> bytes:
 def _textured_quad(tmp_path, how: str):
     """A quad facing +z, TEXCOORD_0 over [0, 2] (the texture repeats twice), a checkerboard in
     the way ``how`` says: "view" (a bufferView, .glb), "data" (a data URI), "file" (beside it)."""
-    import base64
+    from asset_helpers import textured_quad
 
-    from asset_helpers import Doc
-
-    doc = Doc()
-    p = np.array([[-1, -1, 0], [1, -1, 0], [1, 1, 0], [-1, 1, 0]], np.float32)
-    n = np.array([[0, 0, 1]] * 4, np.float32)
-    uv = np.array([[0, 2], [2, 2], [2, 0], [0, 0]], np.float32)
-    attrs = {"POSITION": doc.accessor(p), "NORMAL": doc.accessor(n), "TEXCOORD_0": doc.accessor(uv)}
-    ia = doc.accessor(np.array([0, 1, 2, 0, 2, 3], np.uint16))
-    png = _png_bytes(tmp_path)
-    if how == "view":
-        image = {"bufferView": doc.view(png), "mimeType": "image/png"}
-    elif how == "data":
-        image = {"uri": "data:image/png;base64," + base64.b64encode(png).decode()}
-    else:
-        (tmp_path / "albedo.png").write_bytes(png)
-        image = {"uri": "albedo.png"}
-    doc.json["images"] = [image]
-    doc.json["textures"] = [{"source": 0}]
-    doc.json["materials"] = [
-        {
+    return textured_quad(
+        tmp_path / "quad.gltf",
+        _png_bytes(tmp_path),
+        material={
             "name": "board",
             "pbrMetallicRoughness": {
                 "baseColorFactor": [0.9, 0.8, 0.7, 1],
                 "metallicFactor": 0.0,
                 "roughnessFactor": 0.5,
-                "baseColorTexture": {"index": 0},
             },
-        }
-    ]
-    doc.mesh(attrs, indices=ia, material=0)
-    doc.node(mesh=0)
-    doc.json["extensions"] = {
-        "KHR_lights_punctual": {
-            "lights": [{"type": "point", "intensity": 8.0}, {"type": "directional", "intensity": 1.0}]
-        }
-    }
-    doc.node(translation=[0.4, 0.6, 2.5], extensions={"KHR_lights_punctual": {"light": 0}})
-    doc.node(extensions={"KHR_lights_punctual": {"light": 1}})
-    doc.json["cameras"] = [{"type": "perspective", "perspective": {"yfov": 0.9, "znear": 0.01}}]
-    doc.node(camera=0, translation=[0.0, 0.0, 2.6])
-    return doc.save(
-        tmp_path / ("quad.glb" if how == "view" else "quad.gltf"), "glb" if how == "view" else "data"
+        },
+        slot="baseColorTexture",
+        lights=[
+            ({"type": "point", "intensity": 8.0}, {"translation": [0.4, 0.6, 2.5]}),
+            ({"type": "directional", "intensity": 1.0}, {}),
+        ],
+        repeat=2.0,
+        how=how,
     )
 
 
