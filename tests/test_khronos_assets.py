@@ -254,6 +254,20 @@ SPHERES_X = [-0.6, 0.0, 0.6]
 ROUGHNESS = [0.0, 0.16, 0.33]
 
 
+def test_directional_light_json_is_as_published():
+    """The fixture's JSON is Khronos' file byte for byte (only its buffer is rebuilt), and the
+    rebuilt buffer is as long as the file declares and ends where its last view does."""
+    import hashlib
+
+    gltf = KHRONOS / "DirectionalLight.gltf"
+    digest = hashlib.sha256(gltf.read_bytes()).hexdigest()
+    assert digest == "50f981ef18756e56ba39222f445b291e6fd842d52fed437ccb9dca9908f02d45"
+    doc = json.loads(gltf.read_text())
+    blob = directional_light_bin(gltf)
+    last = doc["bufferViews"][-1]
+    assert len(blob) == doc["buffers"][0]["byteLength"] == last["byteOffset"] + last["byteLength"]
+
+
 def test_directional_light_comes_through_as_the_file_says(assets, capsys):
     """The sun along -Z of its node, its colour by the unit rule (intensity 1 lux), the camera's
     yfov, position and aspect ratio at the default height, each sphere's material and node."""
@@ -341,7 +355,7 @@ def test_directional_light_through_the_command_line(assets, capsys):
     capsys.readouterr()
     assert main(["compare", "DirectionalLight.gltf", *small, "--preset", "physical", "--json"]) == 0
     assert json.loads(capsys.readouterr().out)["metrics"]["ssim"] > 0.9999
-    assert main(["ablate", "sun.toml", *small, "--repeats", "1", "--json"]) == 0
+    assert main(["ablate", "DirectionalLight.gltf", *small, "--repeats", "1", "--json"]) == 0
     ladder = json.loads(capsys.readouterr().out)
     rungs = {r["name"]: r for r in ladder["rungs"]}
     assert rungs["physical"]["ssim"] > 0.9999 and rungs["classic"]["flip"] > 0.005
