@@ -727,6 +727,7 @@ def _import_gltf(path: Path) -> Imported:
     acc = _Accessors(path, gltf, buffers)
     lights_spec = ((gltf.extensions or {}).get("KHR_lights_punctual") or {}).get("lights") or []
     camera, lights = None, []
+    clip: tuple = (None, None)  # the first camera's znear, zfar
     material_keys: dict = {}
     taken_m: set[str] = set()
     taken_o: set[str] = set()
@@ -738,6 +739,9 @@ def _import_gltf(path: Path) -> Imported:
             camera = _gltf_camera(gltf, node.camera, world)
             if camera is None:
                 unsupported.add("orthographic camera (default camera used)")
+            else:
+                perspective = gltf.cameras[node.camera].perspective
+                clip = (perspective.znear, perspective.zfar)
         for name in node.extensions or {}:
             if name != "KHR_lights_punctual":
                 unsupported.add(str(name))  # EXT_mesh_gpu_instancing, ...
@@ -834,8 +838,30 @@ def _import_gltf(path: Path) -> Imported:
             imp.data["objects"].append(
                 {"shape": "mesh", "file": f"{obj_key}.ply", "material": material_keys[prim.material]}
             )
+    if camera is not None and _clipped(imp.meshes, camera, *clip):
+        unsupported.add(
+            "camera znear / zfar (the scene has no clipping planes: what lies outside them is drawn)"
+        )
     imp.unsupported = sorted(unsupported)
     return _finish(imp, camera, lights)
+
+
+def _clipped(meshes: dict, camera: dict, znear, zfar) -> bool:
+    """Whether a vertex in the camera's field of view lies nearer than ``znear`` or beyond
+    ``zfar`` (glTF's clipping planes, which the scene's camera does not have)."""
+    eye = np.asarray(camera["eye"], np.float64)
+    back = _unit(eye - np.asarray(camera["target"], np.float64))
+    right = _unit(np.cross(np.asarray(camera["up"], np.float64), back))
+    up = np.cross(back, right)
+    tan_y = math.tan(math.radians(camera["fov"]) / 2)
+    tan_x = tan_y * camera["resolution"][0] / camera["resolution"][1]
+    for positions, _, _ in meshes.values():
+        d = np.asarray(positions, np.float64) - eye
+        depth, x, y = -(d @ back), d @ right, d @ up
+        seen = (depth > 0) & (np.abs(x) <= depth * tan_x) & (np.abs(y) <= depth * tan_y)
+        if (seen & (depth < (znear or 0.0))).any() or (zfar and (seen & (depth > zfar)).any()):
+            return True
+    return False
 
 
 # --- OBJ + MTL -----------------------------------------------------------------------------------

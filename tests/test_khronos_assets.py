@@ -342,6 +342,19 @@ def test_physical_matches_the_reference_on_directional_light(assets):
     assert np.abs(np.asarray(classic)[..., :3] - ref).max() > 0.01  # the lecture's model is not the physics
 
 
+@pytest.mark.parametrize("znear, zfar", [(1.9, 5.0), (0.3, 1.9)])
+def test_camera_clipping_planes_that_clip_are_listed(assets, capsys, znear, zfar):
+    """The scene's camera has no clipping planes: glTF's znear / zfar are listed as ignored
+    where they would cut what the camera sees (the spheres' fronts are 1.78 from it, their
+    silhouettes 2), and only there (the file's own 0.3 / 5: the first test)."""
+    doc = json.loads((assets / "DirectionalLight.gltf").read_text())
+    doc["cameras"][0]["perspective"].update(znear=znear, zfar=zfar)
+    (assets / "clipped.gltf").write_text(json.dumps(doc))
+    assert main(["import", "clipped.gltf", "--out", "clipped.toml"]) == 0
+    assert "not supported (ignored): camera znear / zfar" in capsys.readouterr().err
+    assert main(["--strict", "check", "clipped.gltf"]) == 2
+
+
 def test_directional_light_through_the_command_line(assets, capsys):
     """import, check, render, compare and ablate on the asset, from a fresh folder."""
     small = ["--resolution", "32x18"]
