@@ -19,7 +19,7 @@ from pathlib import Path
 import pytest
 
 from conftest import VARIANT
-from lightcheck.report import build
+from lightcheck.report import build, measure_all
 from report_baseline import differences, stable
 from report_helpers import DELTA_SCENE as DELTA
 from report_helpers import cache_at
@@ -90,3 +90,14 @@ def test_the_pool_draws_the_same_images_byte_for_byte(reports, run):
     assert any(name.endswith("ablation.png") for name in pool)
     # the accuracy chart's x axis is the measured times, which differ from run to run
     assert [n for n in serial if serial[n] != pool[n] and not n.endswith("accuracy.png")] == []
+
+
+def test_the_workers_are_niced_unless_the_machine_is_busy():
+    """Niced beside the renders on a quiet machine (the report's own threads make a load of
+    about 2 on 2 cores); at the report's priority where other work already loads every CPU
+    twice over, where a niced fit would crawl toward its wall-clock cap."""
+    assert measure_all.worker_niceness(2.5, 2) == measure_all.WORKER_NICENESS > 0
+    assert measure_all.worker_niceness(3.9, 2) == measure_all.WORKER_NICENESS
+    assert measure_all.worker_niceness(4.0, 2) == 0
+    assert measure_all.worker_niceness(13.0, 2) == 0
+    assert measure_all.worker_niceness(13.0, 16) == measure_all.WORKER_NICENESS

@@ -7,7 +7,8 @@ scene's fits and card (:func:`finish`: the fits on one Dr.Jit thread, the charts
 go to a pool of :data:`WORKERS` processes at the lowest priority (niceness
 :data:`WORKER_NICENESS`), so they run beside the next scenes' renders on the CPU those
 leave idle, and never take it from them: the renders' timings on the cards stay what they
-were measured as alone. Each worker takes one job at a time; once the last scene is rendered,
+were measured as alone (on a machine already busy with other work, :data:`BUSY_LOAD`, at
+the report's own priority). Each worker takes one job at a time; once the last scene is rendered,
 the jobs no worker has taken run in this process, beside the workers' last ones, and the
 workers get this process's priority back where the system allows it. The cards, report.json and the caches are the same as a serial
 run's (``tests/test_report_pool.py``); only the fits' and images' times are taken in the
@@ -46,6 +47,18 @@ POOL_MIN_SCENES = 3
 #: idle (Python between kernels, single-threaded figures) and the renders' timed runs keep
 #: the machine they had alone.
 WORKER_NICENESS = 19
+
+#: A machine whose load average is at least this many times its CPU count when the pool
+#: starts is busy with other work: there a niced worker gets almost no CPU (about 1.5% of a
+#: core beside each process at niceness 0), and a fit's wall-clock cap (measure.FIT_BUDGET_S)
+#: comes near (a 2 s fit took 294 s at load 8 to 13), while the renders' timings are the
+#: load's anyway; the workers then run at the report's own priority.
+BUSY_LOAD = 2.0
+
+
+def worker_niceness(load: float, cpus: int) -> int:
+    """The workers' niceness increment: :data:`WORKER_NICENESS`, or 0 on a busy machine."""
+    return 0 if load >= BUSY_LOAD * max(cpus, 1) else WORKER_NICENESS
 
 
 def bars(progress: bool):
@@ -138,7 +151,7 @@ class _Pool(ProcessPoolExecutor):
             max_workers=workers,
             mp_context=get_context("spawn"),
             initializer=_worker_start,
-            initargs=(variant, WORKER_NICENESS),
+            initargs=(variant, worker_niceness(os.getloadavg()[0], os.cpu_count() or 1)),
         )
 
     def submit_finish(self, measured: SceneMeasurement, *args, **kwargs) -> Future:
