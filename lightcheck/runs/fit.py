@@ -89,6 +89,9 @@ PATIENCE = 8
 #: them the fit has converged. A loss at or below EXACT has converged too.
 DECAYS = 6
 EXACT = 1e-12
+#: Before Adam, every light is scaled by the common factor 2^k, k in this range, with the
+#: lowest loss (``Fitter.scale_start``; docs/fitting.md "The lights' scale first").
+SCALE_SEARCH = tuple(range(-6, 3))
 
 
 @dataclass(frozen=True)
@@ -437,8 +440,11 @@ class Fitter:
         learning_rates: dict | None = None,
         deterministic: bool = True,
         stopping: Stopping = STRICT,
+        scale_search: bool = True,
     ) -> FitResult:
-        """Adam from the as-given values (see the module's docstring for the rules).
+        """Adam from the as-given values (see the module's docstring for the rules), the
+        lights first scaled by the best common power of 2 (:meth:`scale_start`, unless
+        ``scale_search`` is off).
 
         ``deterministic``: run Dr.Jit's LLVM thread pool with one thread during the fit, so
         that the gradients' reductions over pixels always sum in one order (with several
@@ -448,12 +454,44 @@ class Fitter:
         if deterministic:
             dr.set_thread_count(1)
         try:
-            return self._run(iterations, budget, learning_rates, stopping)
+            return self._run(iterations, budget, learning_rates, stopping, scale_search)
         finally:
             dr.set_thread_count(threads)
 
+    def scale_start(self, values: dict) -> dict:
+        """``values`` with every light scaled by the one common factor 2^k, k in
+        :data:`SCALE_SEARCH`, whose image has the lowest loss (the as-given scale, k = 0, on a
+        tie): Adam then starts there. Without a free light colour, ``values`` as they are.
+
+        Why (docs/fitting.md "The lights' scale first"): where a rung lacks 1/d^2 (the classic
+        preset's "no attenuation") the as-given lights are 10-20x too bright and the clamp to
+        [0, 1] saturates the lit pixels, where the gradient is 0; Adam then creeps through a
+        plateau for 50-100 steps, and a loose stopping rule stops on it (spot_pawns' classic
+        rung: a loss of 0.42 where the optimum is 0.19). The loss along the one scale every
+        rung has is cheap to evaluate (a forward render per point, no gradient)."""
+        lights = [p.key for p in self.parameters if p.kind == "light"]
+        if not lights:
+            return values
+        best_k, best_loss = 0, math.inf
+        for k in SCALE_SEARCH:
+            trial = dict(values)
+            for key in lights:
+                trial[key] = dr.opaque(mi.Color3f, k * math.log(2.0))
+            loss = float(self.loss(trial)[0])
+            if math.isfinite(loss) and (loss < best_loss or (loss == best_loss and k == 0)):
+                best_k, best_loss = k, loss
+        out = dict(values)
+        for key in lights:
+            out[key] = mi.Color3f(best_k * math.log(2.0))
+        return out
+
     def _run(
-        self, iterations: int, budget: float, learning_rates: dict | None, stopping: Stopping
+        self,
+        iterations: int,
+        budget: float,
+        learning_rates: dict | None,
+        stopping: Stopping,
+        scale_search: bool = True,
     ) -> FitResult:
         if iterations < 1:
             raise FitError(f"iterations: {iterations}: need at least 1")
@@ -464,7 +502,10 @@ class Fitter:
         rates = {p.key: dict(LEARNING_RATES, **(learning_rates or {}))[p.kind] for p in self.parameters}
         start = time.perf_counter()
         opt = mi.ad.Adam(lr=1.0)
-        for key, value in self.initial().items():
+        initial = self.initial()
+        if scale_search:
+            initial = self.scale_start(initial)
+        for key, value in initial.items():
             opt[key] = value
         opt.set_learning_rate(rates)
         keys = list(rates)
