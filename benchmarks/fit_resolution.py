@@ -1,131 +1,259 @@
 """Is the report's low-resolution fit the full-resolution optimum? (docs/fitting.md, "In the report")
 
-For each scene and rung: fit the rung's parameters the report's way (at the card's width
-over ``report.measure.fit_factor``, the reference box-averaged, the report's stopping rule
-and caps), render the fitted parameters at the scene's own resolution, and compare that
-loss with a fit at the full resolution (``lightcheck fit``'s strict rule, capped by
-``--full-iterations`` / ``--full-budget``), both against the same full-resolution reference:
+For each library scene and each rung the report fits (``report.measure.rungs_to_fit``: the
+costly rungs of the scene's ablation ladder, and classic; ``--rungs all`` for every rung of
+``fit.rungs``, or a comma-separated list): fit the rung's parameters the report's way
+(``fit.fit_rungs`` at the card's width over ``report.measure.fit_factor``, the reference
+box-averaged, the report's stopping rule and caps), render the fitted parameters at the
+scene's own resolution, and compare that loss with a fit at the full resolution (``fit.STRICT``,
+capped by ``--full-iterations`` / ``--full-budget``), both against the same full-resolution
+reference (``--spp``):
 
-    excess = (loss of the low-res optimum at full res - loss of the full-res fit)
-             / (loss as given - loss of the full-res fit)
+    recovered = loss as given - loss fitted          (both at the full resolution)
+    gap       = (recovered by the full fit - recovered by the low-res optimum)
+                / recovered by the full fit
 
 the share of what the full fit recovers that the low-res fit misses (0: the same optimum;
-negative: the low-res fit did better than the capped full one). Also the covered SSIM of
-each, the steps, the stop reasons and the CPU seconds (``time.process_time``).
+negative: the low-res fit did better than the capped full one). Tolerance: 5%
+(``TOLERANCE``). With ``--old``, also the low-res fit without the lights' scale search
+(``fit.SCALE_SEARCH = (0,)``: the fit before docs/fitting.md "The lights' scale first"). CPU
+seconds are ``time.process_time`` of the worker doing the fit (a low-res figure includes the
+fit's metrics and the ladder's physical render, as in the report).
 
-    python benchmarks/fit_resolution.py [scenes/a.toml ...] [--rungs classic] [--spp 64]
+    python benchmarks/fit_resolution.py [scenes/a.toml ...] [--rungs report|all|a,b]
+        [--spp 64] [--jobs 2] [--old] [--json rows.json]
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import os
 import sys
 import time
+from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
-DEFAULT_SCENES = ("point_pawns", "specular_spheres", "coloured_light", "grazing_plane", "spot_pawns")
+#: The most of the full fit's recovered loss the low-res fit may miss.
+TOLERANCE = 0.05
+#: A pair whose full fit recovers less than this share of the loss as given has nothing to
+#: recover: its gap is a ratio of two numbers near 0 and is not judged.
+FLOOR = 0.01
 
 
-def measure(path: Path, rungs: list[str], spp: int, full_iterations: int, full_budget: float) -> list[dict]:
-    from lightcheck import reference, scenes
-    from lightcheck.figures import metrics
-    from lightcheck.localmodel.renderer import Renderer
+def judged(r: dict) -> bool:
+    """Is this row's gap judged (the full fit recovered at least FLOOR of the loss)?"""
+    return "loss_full_fit" in r and r["loss_given"] - r["loss_full_fit"] >= FLOOR * r["loss_given"]
+
+
+def downsized(scene, ref, f: int):
+    """The scene at 1/f of its resolution and the reference box-averaged by f (the report's
+    fit size: ``report.measure.fit_ladder``)."""
+    from lightcheck import scenes
+
+    width, height = scene.camera.resolution
+    if f == 1:
+        return scene, ref
+    small = scenes.with_overrides(scene, {"camera.resolution": [width // f, height // f]}, name="low")
+    return small, ref.reshape(height // f, f, width // f, f, ref.shape[-1]).mean(axis=(1, 3))
+
+
+def _low_fit(small, small_ref, name: str, old: bool) -> tuple[dict, float]:
+    """The report's fit of one rung at the small size: (its parameters, CPU seconds)."""
     from lightcheck.report import measure as report
     from lightcheck.runs import fit
-    from lightcheck.scenes import stage
 
+    search = fit.SCALE_SEARCH
+    if old:
+        fit.SCALE_SEARCH = (0,)
+    try:
+        t0 = time.process_time()
+        r = fit.fit_rungs(
+            small,
+            small_ref,
+            [name],
+            report.FIT_ITERATIONS,
+            report.FIT_BUDGET_S,
+            hdr_flip=False,
+            stopping=report.FIT_STOPPING,
+        )[0]
+        return {
+            "values": r.fit.values(),
+            "steps": r.fit.iterations,
+            "stop": r.fit.stop,
+        }, time.process_time() - t0
+    finally:
+        fit.SCALE_SEARCH = search
+
+
+def report_rungs(scene, ref, meta) -> list[str]:
+    """The rungs the report fits on this scene (against this reference)."""
+    from lightcheck.report import measure as report
+    from lightcheck.runs import ablate
+
+    lad = ablate.scene_ladder(scene, ref, meta, repeats=1, use_cache=True)
+    return report.rungs_to_fit(lad.as_dict())
+
+
+def measure(
+    path: Path,
+    rungs: str = "report",
+    spp: int = 64,
+    full_iterations: int = 300,
+    full_budget: float = 600.0,
+    old: bool = False,
+    overrides: dict | None = None,
+) -> list[dict]:
+    """The rows of one scene (``overrides``: dotted keys, ``scenes.with_overrides``, e.g. a
+    smaller 'full' ``camera.resolution`` for a test)."""
+    from lightcheck import reference, scenes
+    from lightcheck.report import measure as report
+    from lightcheck.runs import fit, session
+    from lightcheck.scenes import stage
+    from localmodel.renderer import Renderer
+
+    session.ensure()
     scene = scenes.load(path)
-    ref, _ = reference.render_cached(scene, spp)
+    if overrides:
+        scene = scenes.with_overrides(scene, overrides, name=path.stem)
+    ref, meta = reference.render_cached(scene, spp)
     width, height = scene.camera.resolution
     f = report.fit_factor(width, height)
-    small = scenes.with_overrides(scene, {"camera.resolution": [width // f, height // f]}, name="low")
-    small_ref = ref.reshape(height // f, f, width // f, f, 3).mean(axis=(1, 3))
+    small, small_ref = downsized(scene, ref, f)
     mask = stage.covered_mask(scene)
     ladder = {name: (s, config) for name, s, config in fit.rungs(scene)}
-    small_ladder = {name: (s, config) for name, s, config in fit.rungs(small)}
+    if rungs == "report":
+        names = report_rungs(scene, ref, meta)
+    elif rungs == "all":
+        names = list(ladder)
+    else:
+        names = [n for n in rungs.split(",") if n in ladder]
     out = []
-    for name in rungs:
-        if name not in ladder:
-            continue
+    for name in names:
         s_full, config = ladder[name]
-        s_small, _ = small_ladder[name]
-        t0 = time.process_time()
-        low = fit.Fitter(s_small, config, small_ref, stage.covered_mask(small)).run(
-            report.FIT_ITERATIONS, report.FIT_BUDGET_S, stopping=report.FIT_STOPPING
-        )
-        low_cpu = time.process_time() - t0
+        row: dict = {"scene": path.stem, "rung": name, "low_resolution": [width // f, height // f]}
+        row["full_resolution"] = [width, height]
         full_fitter = fit.Fitter(s_full, config, ref, mask)
-        at_full = fit.with_parameters(s_full, full_fitter.parameters, low.values())
-        low_image = Renderer(at_full, config, full_fitter.spp).render()
-        t0 = time.process_time()
-        full = full_fitter.run(full_iterations, full_budget)
-        full_cpu = time.process_time() - t0
         given = full_fitter.image_loss(full_fitter.given_image)
-        low_loss = full_fitter.image_loss(low_image)
-        recoverable = given - full.loss_fitted
-
-        def ssim(image):
-            return metrics.compare(image, ref, hdr_flip=False, mask=mask).headline.ssim
-
-        out.append(
-            {
-                "scene": path.stem,
-                "rung": name,
-                "low_resolution": [width // f, height // f],
-                "full_resolution": [width, height],
-                "loss_given": given,
-                "loss_low_at_full": low_loss,
-                "loss_full_fit": full.loss_fitted,
-                "excess": (low_loss - full.loss_fitted) / recoverable if recoverable > 1e-12 else 0.0,
-                "ssim_given": ssim(full_fitter.given_image),
-                "ssim_low_at_full": ssim(low_image),
-                "ssim_full_fit": ssim(full.image),
-                "low_steps": low.iterations,
-                "low_stop": low.stop,
-                "low_cpu_s": low_cpu,
-                "full_steps": full.iterations,
-                "full_stop": full.stop,
-                "full_cpu_s": full_cpu,
-            }
-        )
-        r = out[-1]
-        print(
-            f"{r['scene']:<18} {name:<18} {width // f}x{height // f}: {r['low_steps']:>3} steps "
-            f"({r['low_stop']}, {low_cpu:5.1f} s CPU) | {width}x{height}: {r['full_steps']:>3} steps "
-            f"({r['full_stop']}, {full_cpu:6.1f} s CPU) | loss given {given:.4f} low@full {low_loss:.4f} "
-            f"full {full.loss_fitted:.4f} excess {r['excess']:+.3f} | SSIM {r['ssim_given']:.3f} -> "
-            f"{r['ssim_low_at_full']:.3f} / {r['ssim_full_fit']:.3f}",
-            flush=True,
-        )
+        try:
+            t0 = time.process_time()
+            full = full_fitter.run(full_iterations, full_budget)
+            row.update(full_steps=full.iterations, full_stop=full.stop, full_cpu_s=time.process_time() - t0)
+            full_loss = full.loss_fitted
+        except fit.FitError as exc:  # nothing to fit: nothing to recover at either size
+            out.append(dict(row, loss_given=given, stop=str(exc)))
+            continue
+        row.update(loss_given=given, loss_full_fit=full_loss)
+        recoverable = given - full_loss
+        for tag, is_old in (("low", False), ("old", True)) if old else (("low", False),):
+            low, cpu = _low_fit(small, small_ref, name, is_old)
+            at_full = fit.with_parameters(s_full, full_fitter.parameters, low["values"])
+            loss = full_fitter.image_loss(Renderer(at_full, config, full_fitter.spp).render())
+            row.update(
+                {
+                    f"{tag}_steps": low["steps"],
+                    f"{tag}_stop": low["stop"],
+                    f"{tag}_cpu_s": cpu,
+                    f"loss_{tag}_at_full": loss,
+                    f"{tag}_gap": (loss - full_loss) / recoverable if recoverable > 1e-9 else 0.0,
+                }
+            )
+        out.append(row)
     return out
+
+
+def _line(r: dict) -> str:
+    head = f"{r['scene']:<22} {r['rung']:<32}"
+    if "loss_full_fit" not in r:
+        return f"{head} {r.get('stop', '')}"
+    given, full = r["loss_given"], r["loss_full_fit"]
+    if not judged(r):
+        return (
+            f"{head} given {given:.4f} | nothing to recover: the full fit recovers {given - full:.2g} "
+            f"({(given - full) / given:.1%} of it; {r['full_steps']} {r['full_stop']}, {r['full_cpu_s']:.1f} s CPU)"
+        )
+    text = (
+        f"{head} given {given:.4f} | full {r['full_resolution'][0]}x{r['full_resolution'][1]} "
+        f"recovers {given - full:.4f} ({r['full_steps']} {r['full_stop']}, {r['full_cpu_s']:5.1f} s CPU)"
+    )
+    for tag in ("low", "old"):
+        if f"{tag}_gap" in r:
+            text += (
+                f" | {tag} {r['low_resolution'][0]}x{r['low_resolution'][1]} recovers "
+                f"{given - r[f'loss_{tag}_at_full']:.4f} gap {r[f'{tag}_gap']:+.1%} "
+                f"({r[f'{tag}_steps']} {r[f'{tag}_stop']}, {r[f'{tag}_cpu_s']:4.1f} s CPU)"
+            )
+    return text
+
+
+def _work(args: tuple) -> list[dict]:
+    return measure(*args)
 
 
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("scenes", nargs="*", help=f"scene files (default: {', '.join(DEFAULT_SCENES)})")
-    parser.add_argument("--rungs", default="classic", help="comma-separated rungs (default: classic)")
+    parser.add_argument("scenes", nargs="*", help="scene files (default: the library, scenes/*.toml)")
+    parser.add_argument("--rungs", default="report", help="report (default), all, or comma-separated names")
     parser.add_argument("--spp", type=int, default=64, help="the reference's spp (default 64)")
     parser.add_argument("--full-iterations", type=int, default=300)
     parser.add_argument("--full-budget", type=float, default=600.0)
+    parser.add_argument("--old", action="store_true", help="also the low-res fit without the scale search")
+    parser.add_argument("--jobs", type=int, default=1, help="scenes measured at once (default 1)")
     parser.add_argument("--json", help="write the rows here")
+    parser.add_argument("--rows", help="print the lines and summary of rows a --json run wrote (no fits)")
     args = parser.parse_args(argv)
-    from lightcheck.runs import session
+    from lightcheck import scenes
 
-    session.start()
-    paths = [Path(p) for p in args.scenes] or [ROOT / "scenes" / f"{n}.toml" for n in DEFAULT_SCENES]
-    rows = []
-    for p in paths:
-        rows += measure(p, args.rungs.split(","), args.spp, args.full_iterations, args.full_budget)
-    if rows:
-        worst = max(rows, key=lambda r: r["excess"])
-        print(f"worst excess {worst['excess']:+.3f} ({worst['scene']}, {worst['rung']}); {len(rows)} fits")
+    if args.rows:
+        rows = json.loads(Path(args.rows).read_text())
+        for r in rows:
+            print(_line(r))
+        report_rows(rows)
+        return 0
+
+    paths = [Path(p) for p in args.scenes] or scenes.library()
+    print(f"load {os.getloadavg()[0]:.2f}; {len(paths)} scenes, tolerance {TOLERANCE:.0%}", flush=True)
+    tasks = [(p, args.rungs, args.spp, args.full_iterations, args.full_budget, args.old) for p in paths]
+    rows: list[dict] = []
+    if args.jobs > 1:
+        import multiprocessing
+
+        with ProcessPoolExecutor(args.jobs, mp_context=multiprocessing.get_context("spawn")) as pool:
+            for scene_rows in pool.map(_work, tasks):
+                rows += scene_rows
+                for r in scene_rows:
+                    print(_line(r), flush=True)
+    else:
+        for t in tasks:
+            scene_rows = measure(*t)
+            rows += scene_rows
+            for r in scene_rows:
+                print(_line(r), flush=True)
+    report_rows(rows)
     if args.json:
         Path(args.json).write_text(json.dumps(rows, indent=1))
     return 0
+
+
+def report_rows(rows: list[dict]) -> None:
+    """The summary lines of measured rows."""
+    for tag in ("low", "old"):
+        measured = [r for r in rows if f"{tag}_gap" in r and judged(r)]
+        if measured:
+            worst = max(measured, key=lambda r: r[f"{tag}_gap"])
+            outside = [r for r in measured if r[f"{tag}_gap"] > TOLERANCE]
+            print(
+                f"{tag}: worst gap {worst[f'{tag}_gap']:+.1%} ({worst['scene']}, {worst['rung']}); "
+                f"{len(outside)} of {len(measured)} judged pairs outside {TOLERANCE:.0%} "
+                f"({len(rows) - len(measured)} with nothing to recover); low-res CPU "
+                f"{sum(r[f'{tag}_cpu_s'] for r in rows if f'{tag}_cpu_s' in r):.1f} s in all",
+                flush=True,
+            )
+    full = [r for r in rows if "full_cpu_s" in r]
+    print(f"full-res CPU {sum(r['full_cpu_s'] for r in full):.1f} s in all; load {os.getloadavg()[0]:.2f}")
 
 
 if __name__ == "__main__":
