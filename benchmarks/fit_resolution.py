@@ -28,10 +28,11 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import os
 import sys
 import time
-from concurrent.futures import ProcessPoolExecutor
+from concurrent.futures import ProcessPoolExecutor, as_completed
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -39,14 +40,19 @@ sys.path.insert(0, str(ROOT))
 
 #: The most of the full fit's recovered loss the low-res fit may miss.
 TOLERANCE = 0.05
-#: A pair whose full fit recovers less than this share of the loss as given has nothing to
-#: recover: its gap is a ratio of two numbers near 0 and is not judged.
+#: A pair whose full fit recovers less than FLOOR of the loss as given, or less than
+#: FLOOR_LOSS (the loss is 0 for a perfect image, 1 for black), has nothing to recover: its
+#: gap is a ratio of two numbers near 0 and is not judged.
 FLOOR = 0.01
+FLOOR_LOSS = 1e-3
 
 
 def judged(r: dict) -> bool:
-    """Is this row's gap judged (the full fit recovered at least FLOOR of the loss)?"""
-    return "loss_full_fit" in r and r["loss_given"] - r["loss_full_fit"] >= FLOOR * r["loss_given"]
+    """Is this row's gap judged (the full fit recovered at least FLOOR of the loss and FLOOR_LOSS)?"""
+    if "loss_full_fit" not in r:
+        return False
+    recovered = r["loss_given"] - r["loss_full_fit"]
+    return recovered >= max(FLOOR * r["loss_given"], FLOOR_LOSS)
 
 
 def downsized(scene, ref, f: int):
@@ -106,9 +112,11 @@ def measure(
     full_budget: float = 600.0,
     old: bool = False,
     overrides: dict | None = None,
+    full_start: str = "given",
 ) -> list[dict]:
     """The rows of one scene (``overrides``: dotted keys, ``scenes.with_overrides``, e.g. a
-    smaller 'full' ``camera.resolution`` for a test)."""
+    smaller 'full' ``camera.resolution`` for a test; ``full_start``: the full fit from the
+    as-given values, or from the low-res optimum, ``"low"``)."""
     from lightcheck import reference, scenes
     from lightcheck.report import measure as report
     from lightcheck.runs import fit, session
@@ -138,29 +146,38 @@ def measure(
         row["full_resolution"] = [width, height]
         full_fitter = fit.Fitter(s_full, config, ref, mask)
         given = full_fitter.image_loss(full_fitter.given_image)
-        try:
-            t0 = time.process_time()
-            full = full_fitter.run(full_iterations, full_budget)
-            row.update(full_steps=full.iterations, full_stop=full.stop, full_cpu_s=time.process_time() - t0)
-            full_loss = full.loss_fitted
-        except fit.FitError as exc:  # nothing to fit: nothing to recover at either size
-            out.append(dict(row, loss_given=given, stop=str(exc)))
+        row.update(loss_given=given, full_start=full_start)
+        if not full_fitter.parameters:
+            out.append(dict(row, stop="nothing to fit"))
             continue
-        row.update(loss_given=given, loss_full_fit=full_loss)
-        recoverable = given - full_loss
+        lows = {}
         for tag, is_old in (("low", False), ("old", True)) if old else (("low", False),):
             low, cpu = _low_fit(small, small_ref, name, is_old)
             at_full = fit.with_parameters(s_full, full_fitter.parameters, low["values"])
             loss = full_fitter.image_loss(Renderer(at_full, config, full_fitter.spp).render())
+            lows[tag] = at_full
             row.update(
                 {
                     f"{tag}_steps": low["steps"],
                     f"{tag}_stop": low["stop"],
                     f"{tag}_cpu_s": cpu,
                     f"loss_{tag}_at_full": loss,
-                    f"{tag}_gap": (loss - full_loss) / recoverable if recoverable > 1e-9 else 0.0,
                 }
             )
+        try:
+            t0 = time.process_time()
+            fitter = full_fitter if full_start == "given" else fit.Fitter(lows["low"], config, ref, mask)
+            full = fitter.run(full_iterations, full_budget)
+            row.update(full_steps=full.iterations, full_stop=full.stop, full_cpu_s=time.process_time() - t0)
+            full_loss = min(full.loss_fitted, row["loss_low_at_full"] if full_start == "low" else math.inf)
+        except fit.FitError as exc:  # nothing to fit: nothing to recover at either size
+            out.append(dict(row, stop=str(exc)))
+            continue
+        row["loss_full_fit"] = full_loss
+        recoverable = given - full_loss
+        for tag in lows:
+            loss = row[f"loss_{tag}_at_full"]
+            row[f"{tag}_gap"] = (loss - full_loss) / recoverable if recoverable > 1e-9 else 0.0
         out.append(row)
     return out
 
@@ -200,6 +217,13 @@ def main(argv=None) -> int:
     parser.add_argument("--spp", type=int, default=64, help="the reference's spp (default 64)")
     parser.add_argument("--full-iterations", type=int, default=300)
     parser.add_argument("--full-budget", type=float, default=600.0)
+    parser.add_argument(
+        "--full-start",
+        choices=("given", "low"),
+        default="given",
+        help="the full fit from the as-given values (default) or from the low-res optimum (cheaper: "
+        "then it says whether a full-res fit improves on the low-res answer)",
+    )
     parser.add_argument("--old", action="store_true", help="also the low-res fit without the scale search")
     parser.add_argument("--jobs", type=int, default=1, help="scenes measured at once (default 1)")
     parser.add_argument("--json", help="write the rows here")
@@ -216,13 +240,17 @@ def main(argv=None) -> int:
 
     paths = [Path(p) for p in args.scenes] or scenes.library()
     print(f"load {os.getloadavg()[0]:.2f}; {len(paths)} scenes, tolerance {TOLERANCE:.0%}", flush=True)
-    tasks = [(p, args.rungs, args.spp, args.full_iterations, args.full_budget, args.old) for p in paths]
+    tasks = [
+        (p, args.rungs, args.spp, args.full_iterations, args.full_budget, args.old, None, args.full_start)
+        for p in paths
+    ]
     rows: list[dict] = []
     if args.jobs > 1:
         import multiprocessing
 
         with ProcessPoolExecutor(args.jobs, mp_context=multiprocessing.get_context("spawn")) as pool:
-            for scene_rows in pool.map(_work, tasks):
+            for done in as_completed([pool.submit(_work, t) for t in tasks]):
+                scene_rows = done.result()
                 rows += scene_rows
                 for r in scene_rows:
                     print(_line(r), flush=True)
@@ -232,6 +260,8 @@ def main(argv=None) -> int:
             rows += scene_rows
             for r in scene_rows:
                 print(_line(r), flush=True)
+    order = {p.stem: i for i, p in enumerate(paths)}
+    rows.sort(key=lambda r: order[r["scene"]])
     report_rows(rows)
     if args.json:
         Path(args.json).write_text(json.dumps(rows, indent=1))

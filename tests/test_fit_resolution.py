@@ -46,9 +46,10 @@ def test_point_pawns_classic_low_res_fit_is_the_full_res_optimum(small_fit_size)
 
 
 def test_nothing_to_recover_is_not_judged():
-    row = {"loss_given": 0.0005, "loss_full_fit": 0.000499, "scene": "s", "rung": "r"}
-    assert not fit_resolution.judged(row)
-    assert fit_resolution.judged(dict(row, loss_full_fit=0.0004))
+    row = {"loss_given": 0.5, "loss_full_fit": 0.499, "scene": "s", "rung": "r"}
+    assert not fit_resolution.judged(row)  # under 1% of the loss
+    assert fit_resolution.judged(dict(row, loss_full_fit=0.45))
+    assert not fit_resolution.judged(dict(row, loss_given=0.0005, loss_full_fit=0.0))  # under 1e-3
     assert "nothing to recover" in fit_resolution._line(
         dict(row, full_steps=3, full_stop="converged", full_cpu_s=0.1)
     )
