@@ -206,6 +206,36 @@ def _line(r: dict) -> str:
     return text
 
 
+def markdown(rows: list[dict]) -> list[str]:
+    """The rows as a Markdown table (docs/fitting.md)."""
+    old = any("old_gap" in r for r in rows)
+    head = "| scene | rung | sizes | loss given | full fit recovers (steps, stop, CPU s) | low-res recovers: gap (steps, CPU s) |"
+    lines = [head + (" before the scale search: gap (steps, CPU s) |" if old else "")]
+    lines.append("|" + " --- |" * (7 if old else 6))
+    for r in rows:
+        if "loss_full_fit" not in r:
+            lines.append(
+                f"| {r['scene']} | {r['rung']} | | {r['loss_given']:.4f} | {r.get('stop', '')} | |"
+                + (" |" if old else "")
+            )
+            continue
+        given, full = r["loss_given"], r["loss_full_fit"]
+        sizes = "{}x{} / {}x{}".format(*r["low_resolution"], *r["full_resolution"])
+        cells = [r["scene"], r["rung"], sizes, f"{given:.4f}"]
+        cells.append(f"{given - full:.4f} ({r['full_steps']}, {r['full_stop']}, {r['full_cpu_s']:.1f})")
+        for tag in ("low", "old") if old else ("low",):
+            if not judged(r):
+                gap = "nothing to recover"
+            else:
+                g = r[f"{tag}_gap"]
+                gap = f"**{g:+.1%}**" if g > TOLERANCE else f"{g:+.1%}"
+            cells.append(
+                f"{given - r[f'loss_{tag}_at_full']:.4f}: {gap} ({r[f'{tag}_steps']}, {r[f'{tag}_cpu_s']:.1f})"
+            )
+        lines.append("| " + " | ".join(cells) + " |")
+    return lines
+
+
 def _work(args: tuple) -> list[dict]:
     return measure(*args)
 
@@ -227,6 +257,7 @@ def main(argv=None) -> int:
     parser.add_argument("--old", action="store_true", help="also the low-res fit without the scale search")
     parser.add_argument("--jobs", type=int, default=1, help="scenes measured at once (default 1)")
     parser.add_argument("--json", help="write the rows here")
+    parser.add_argument("--markdown", action="store_true", help="with --rows: also a Markdown table")
     parser.add_argument("--rows", help="print the lines and summary of rows a --json run wrote (no fits)")
     args = parser.parse_args(argv)
     from lightcheck import scenes
@@ -236,6 +267,8 @@ def main(argv=None) -> int:
         for r in rows:
             print(_line(r))
         report_rows(rows)
+        if args.markdown:
+            print("\n".join(markdown(rows)))
         return 0
 
     paths = [Path(p) for p in args.scenes] or scenes.library()
