@@ -6,8 +6,9 @@ costly rungs of the scene's ablation ladder, and classic; ``--rungs all`` for ev
 (``fit.fit_rungs`` at the card's width over ``report.measure.fit_factor``, the reference
 box-averaged, the report's stopping rule and caps), render the fitted parameters at the
 scene's own resolution, and compare that loss with a fit at the full resolution (``fit.STRICT``,
-capped by ``--full-iterations`` / ``--full-budget``), both against the same full-resolution
-reference (``--spp``):
+capped by ``--full-iterations`` / ``--full-budget``; the report's guard applied at the full
+size: a fit that looks worse than as given on covered SSIM or FLIP is not taken), both
+against the same full-resolution reference (``--spp``):
 
     recovered = loss as given - loss fitted          (both at the full resolution)
     gap       = (recovered by the full fit - recovered by the low-res optimum)
@@ -21,14 +22,14 @@ seconds are ``time.process_time`` of the worker doing the fit (a low-res figure 
 fit's metrics and the ladder's physical render, as in the report).
 
     python benchmarks/fit_resolution.py [scenes/a.toml ...] [--rungs report|all|a,b]
-        [--spp 64] [--jobs 2] [--old] [--json rows.json]
+        [--spp 64] [--jobs 2] [--old] [--full-start given|low] [--json rows.json]
+    python benchmarks/fit_resolution.py --rows rows.json --markdown      (print a run again)
 """
 
 from __future__ import annotations
 
 import argparse
 import json
-import math
 import os
 import sys
 import time
@@ -90,6 +91,7 @@ def _low_fit(small, small_ref, name: str, old: bool) -> tuple[dict, float]:
             "values": r.fit.values(),
             "steps": r.fit.iterations,
             "stop": r.fit.stop,
+            "kept_given": r.fit.kept_given,
         }, time.process_time() - t0
     finally:
         fit.SCALE_SEARCH = search
@@ -118,6 +120,7 @@ def measure(
     smaller 'full' ``camera.resolution`` for a test; ``full_start``: the full fit from the
     as-given values, or from the low-res optimum, ``"low"``)."""
     from lightcheck import reference, scenes
+    from lightcheck.figures import metrics
     from lightcheck.report import measure as report
     from lightcheck.runs import fit, session
     from lightcheck.scenes import stage
@@ -150,18 +153,18 @@ def measure(
         if not full_fitter.parameters:
             out.append(dict(row, stop="nothing to fit"))
             continue
-        lows = {}
+        lows, images = {}, {}
         for tag, is_old in (("low", False), ("old", True)) if old else (("low", False),):
             low, cpu = _low_fit(small, small_ref, name, is_old)
-            at_full = fit.with_parameters(s_full, full_fitter.parameters, low["values"])
-            loss = full_fitter.image_loss(Renderer(at_full, config, full_fitter.spp).render())
-            lows[tag] = at_full
+            lows[tag] = fit.with_parameters(s_full, full_fitter.parameters, low["values"])
+            images[tag] = Renderer(lows[tag], config, full_fitter.spp).render()
             row.update(
                 {
                     f"{tag}_steps": low["steps"],
                     f"{tag}_stop": low["stop"],
+                    f"{tag}_kept_given": low["kept_given"],
                     f"{tag}_cpu_s": cpu,
-                    f"loss_{tag}_at_full": loss,
+                    f"loss_{tag}_at_full": full_fitter.image_loss(images[tag]),
                 }
             )
         try:
@@ -169,11 +172,21 @@ def measure(
             fitter = full_fitter if full_start == "given" else fit.Fitter(lows["low"], config, ref, mask)
             full = fitter.run(full_iterations, full_budget)
             row.update(full_steps=full.iterations, full_stop=full.stop, full_cpu_s=time.process_time() - t0)
-            full_loss = min(full.loss_fitted, row["loss_low_at_full"] if full_start == "low" else math.inf)
         except fit.FitError as exc:  # nothing to fit: nothing to recover at either size
             out.append(dict(row, stop=str(exc)))
             continue
-        row["loss_full_fit"] = full_loss
+        full_loss, image = full.loss_fitted, full.image
+        if full_start == "low" and row["loss_low_at_full"] < full_loss:
+            full_loss, image = row["loss_low_at_full"], images["low"]
+        # the report's guard (fit.fit_rungs), at the full size: a fit that looks worse on covered
+        # SSIM or FLIP than as given is not taken, however much lower its loss
+        given_m = metrics.compare(full_fitter.given_image, ref, hdr_flip=False, mask=mask)
+        row["full_kept_given"] = bool(
+            fit.worse(metrics.compare(image, ref, hdr_flip=False, mask=mask), given_m)
+        )
+        row["loss_full_fit_unguarded"] = full_loss
+        row["loss_full_fit"] = given if row["full_kept_given"] else full_loss
+        full_loss = row["loss_full_fit"]
         recoverable = given - full_loss
         for tag in lows:
             loss = row[f"loss_{tag}_at_full"]
@@ -201,7 +214,8 @@ def _line(r: dict) -> str:
             text += (
                 f" | {tag} {r['low_resolution'][0]}x{r['low_resolution'][1]} recovers "
                 f"{given - r[f'loss_{tag}_at_full']:.4f} gap {r[f'{tag}_gap']:+.1%} "
-                f"({r[f'{tag}_steps']} {r[f'{tag}_stop']}, {r[f'{tag}_cpu_s']:4.1f} s CPU)"
+                f"({r[f'{tag}_steps']} {r[f'{tag}_stop']}{', kept given' if r.get(f'{tag}_kept_given') else ''}, "
+                f"{r[f'{tag}_cpu_s']:4.1f} s CPU)"
             )
     return text
 
