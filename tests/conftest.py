@@ -72,3 +72,54 @@ def address_space():
         yield limit
     finally:
         resource.setrlimit(resource.RLIMIT_AS, (soft, hard))
+
+
+#: The options of every pytest run a test starts in a subprocess (a user's project, through
+#: ``pytester.runpytest_subprocess`` or ``python -m pytest``): no cache folder, and without
+#: hypothesis's pytest plugin, which is this suite's and not the user's (lightcheck does not
+#: install it) and imports all of hypothesis at the end of every run: 0.8 of the 2.5 CPU
+#: seconds of a one-scene run (docs/benchmarks.md, "The test suite").
+INNER_PYTEST = ("-p", "no:cacheprovider", "-p", "no:hypothesispytest")
+
+
+# -- the distribution over xdist's workers (docs/benchmarks.md, "The test suite") -----------
+#
+# `pytest -n 2` runs with `--dist loadgroup` (pyproject's addopts): tests are handed out one by
+# one, except those of one xdist_group, which go to one worker together. A module whose tests
+# use a module-scoped fixture of its own (a report built once, a browser, an installed wheel)
+# is one group, so its fixture is built once and not once per worker; the modules that share
+# report_helpers.build_once (one report per process) are one group too. Then the ungrouped
+# tests marked slow go first, so that the last test to end is a short one (xdist hands out
+# the groups first, the largest first, then the rest in the order collected).
+
+BUILD_ONCE_GROUP = "report_helpers.build_once"
+
+
+def _group_of(item: pytest.Item) -> str | None:
+    if item.get_closest_marker("xdist_group"):
+        return None  # a test's own group stands
+    module = getattr(item, "module", None)
+    if module is None:
+        return None
+    shared = getattr(module, "build_once", None)
+    if getattr(shared, "__module__", None) == "report_helpers":
+        return BUILD_ONCE_GROUP
+    info = getattr(item, "_fixtureinfo", None)
+    for defs in info.name2fixturedefs.values() if info else ():
+        for d in defs:
+            if d.scope in ("module", "package", "session") and getattr(d, "baseid", "").endswith(".py"):
+                return item.nodeid.split("::")[0]  # a fixture of a test module, shared by its tests
+    return None
+
+
+def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:
+    grouped = set()
+    for item in items:
+        if "browser" in getattr(item, "fixturenames", ()):  # a Chromium through Playwright
+            item.add_marker(pytest.mark.slow)
+        group = _group_of(item)
+        if group:
+            item.add_marker(pytest.mark.xdist_group(group))
+            grouped.add(item.nodeid)
+    if os.environ.get("PYTEST_XDIST_WORKER"):  # every worker collects, in the same order
+        items.sort(key=lambda it: not (it.get_closest_marker("slow") and it.nodeid not in grouped))

@@ -43,6 +43,7 @@ def test_the_readme_has_one_example_per_function():
         assert f"lightcheck.{name}(" in code, name
 
 
+@pytest.mark.slow
 def test_the_readme_examples_run(tmp_path):
     small_copy("scenes/diffuse_sphere.toml", tmp_path)
     blocks = readme_api_examples()

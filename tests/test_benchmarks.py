@@ -118,6 +118,7 @@ def test_numpy_rows_camera_rays_are_mitsubas():
     np.testing.assert_allclose(np.array(ray.o).T, o, atol=2e-3)
 
 
+@pytest.mark.slow
 def test_report_profile_runs_cold_then_warm(tmp_path):
     """benchmarks/report_profile.py: a cold run fills a fresh cache, the warm one reads it."""
     from benchmarks import report_profile

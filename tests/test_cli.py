@@ -196,6 +196,7 @@ def test_cuda_without_a_gpu_is_exit_3_and_one_line(scene_file, capsys):
     )
 
 
+@pytest.mark.slow
 def test_version_and_python_dash_m():
     for cmd in (
         [sys.executable, "-m", "lightcheck", "--version"],

@@ -97,6 +97,7 @@ def test_every_fault_has_expected_catchers():
     assert set(EXPECTED_CATCHERS) == set(faults.FAULTS)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("fault", [None, *faults.FAULTS])
 def test_the_suite_catches_the_fault(fault, monkeypatch):
     if fault is not None:

@@ -45,6 +45,7 @@ def _check(path, capsys) -> tuple[int, list[str]]:
     return rc, [line for line in captured.err.splitlines() if line.strip() and ": warning: " not in line]
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("seed", [FIXED_SEED, RANDOM_SEED], ids=["fixed-seed", "random-seed"])
 def test_check_of_every_mutant_is_one_line_or_ok(seed, tmp_path, capsys, monkeypatch):
     monkeypatch.setenv("LIGHTCHECK_ALLOW_OUTSIDE", "1")  # mutants in tmp use the library's meshes

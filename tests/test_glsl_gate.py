@@ -79,6 +79,7 @@ def test_compare_writes_each_renderers_files(broken, tmp_path, capsys):
 # -- pytest: the folder mode and the marker --------------------------------------------------
 
 
+@pytest.mark.slow
 def test_folder_mode_fails_on_the_glsl_render_naming_it(project):
     pytester = project
     folder = write_broken(pytester.path / "scenes").parent
@@ -95,6 +96,7 @@ def test_folder_mode_fails_on_the_glsl_render_naming_it(project):
     assert (pytester.path / "lightcheck-results" / "scenes_broken-glsl" / "local.exr").is_file()
 
 
+@pytest.mark.slow
 def test_folder_mode_renderer_local_passes(project):
     pytester = project
     folder = write_broken(pytester.path / "scenes").parent
@@ -110,6 +112,7 @@ def test_folder_mode_unknown_renderer_is_a_usage_error(project):
     result.stderr.fnmatch_lines(["*--lightcheck-renderer raytracer: unknown; known: local, glsl*"])
 
 
+@pytest.mark.slow
 def test_marker_fails_on_the_glsl_render_and_renderer_local_restricts(project):
     pytester = project
     write_broken(pytester.path)
@@ -136,6 +139,7 @@ def test_marker_fails_on_the_glsl_render_and_renderer_local_restricts(project):
 # -- report --check ---------------------------------------------------------------------------
 
 
+@pytest.mark.slow
 def test_report_check_fails_on_the_glsl_render(broken, tmp_path, capsys):
     args = ["report", str(broken), "--quiet", "--repeats", "1", "--resolution", "32x24", "--check"]
     assert main([*args, "--out", str(tmp_path / "report")]) == 1

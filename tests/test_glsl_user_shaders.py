@@ -10,6 +10,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from conftest import INNER_PYTEST
 from lightcheck import glsl, scenes
 from lightcheck.runs import regression
 
@@ -217,6 +218,7 @@ def docs_pytest_example() -> str:
     return after.split("```python\n", 1)[1].split("```", 1)[0]
 
 
+@pytest.mark.slow
 def test_the_docs_pytest_example_runs_in_a_user_project(pytester, monkeypatch):
     """A user's project: the scene and the shaders beside the docs' test file, pytest run in a
     fresh interpreter with the plugin from its entry point. The same test with the broken
@@ -232,8 +234,6 @@ def test_the_docs_pytest_example_runs_in_a_user_project(pytester, monkeypatch):
     assert '@pytest.mark.lightcheck(scene="ellipsoid.toml")' in example
     (project / "test_my_shaders.py").write_text(example)
     (project / "test_broken_shaders.py").write_text(example.replace("ellipsoid.toml", "broken.toml"))
-    result = pytester.runpytest_subprocess(
-        "-p", "no:cacheprovider", "-q", str(project), "--lightcheck-max-width", "48"
-    )
+    result = pytester.runpytest_subprocess(*INNER_PYTEST, "-q", str(project), "--lightcheck-max-width", "48")
     result.assert_outcomes(passed=1, failed=1)
     result.stdout.fnmatch_lines(["*test_broken_shaders.py*", "*ssim 0.*(expect >= 0.95)*"])

@@ -135,6 +135,7 @@ def test_a_shader_over_the_size_limit_or_not_a_file_is_refused(tmp_path):
 EXAMPLES = __import__("pathlib").Path(__file__).resolve().parent.parent / "docs" / "examples" / "glsl"
 
 
+@pytest.mark.slow
 def test_a_runaway_shader_link_is_stopped_in_its_child_process(tmp_path):
     """``#define HUGE_N 100000000`` then ``uniform vec3 huge[HUGE_N];`` (no literal size to check):
     Mesa's linker ran for over 10 minutes, deaf to signals; now it runs in a child process

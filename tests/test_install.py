@@ -27,7 +27,10 @@ from pathlib import Path
 
 import pytest
 
+from conftest import INNER_PYTEST
 from test_pytest_plugin import SPHERE
+
+pytestmark = pytest.mark.slow  # a wheel built and installed, and pytest run on it (~25 s)
 
 ROOT = Path(__file__).resolve().parent.parent
 
@@ -113,8 +116,7 @@ def run_pytest(project: Path, site: Path, *args) -> tuple[int, str]:
             "-m",
             "pytest",
             "-q",
-            "-p",
-            "no:cacheprovider",
+            *INNER_PYTEST,
             "--rootdir",
             str(project),
             "--lightcheck-scenes",

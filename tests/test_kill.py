@@ -138,6 +138,7 @@ def _earlier_report(folder: Path) -> None:
     (folder / "index.html").write_text("<p>the previous report</p>")
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("sig", SIGNALS, ids=lambda s: s.name)
 def test_killing_report_keeps_the_old_report(tmp_path, sig):
     scene = tmp_path / "s.toml"
@@ -232,6 +233,7 @@ def test_stale_temp_names_are_ours_only(tmp_path):
     assert all((tmp_path / n).exists() for n, stale in names.items() if not stale)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM], ids=lambda s: s.name)
 def test_a_signal_after_the_work_still_says_interrupted(tmp_path, sig):
     """A signal once the output is in place, at the last moment Python code runs before the

@@ -96,6 +96,7 @@ def test_a_large_mesh_is_checked_in_a_child_with_the_same_answer(tmp_path, monke
     assert calls == ["_inspect_plain", "_inspect_plain", "_inspect_plain"]
 
 
+@pytest.mark.slow
 def test_a_mesh_over_its_memory_budget_is_one_error(tmp_path, monkeypatch):
     """600 k one-triangle faces in 4.8 MB: about 110 MB of Python objects to check, over a budget
     of 200 MB of address space (Python and NumPy take about 140 MB of it)."""
@@ -153,6 +154,7 @@ def _gone(pid: int, timeout: float = 30.0) -> bool:
     return False
 
 
+@pytest.mark.slow
 @pytest.mark.skipif(sys.platform != "linux", reason="reads /proc for the child")
 @pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM], ids=lambda s: s.name)
 def test_a_signal_during_a_hostile_mesh_check_is_interrupted(tmp_path, sig):

@@ -9,6 +9,8 @@ from pathlib import Path
 
 import pytest
 
+from conftest import INNER_PYTEST
+
 pytest_plugins = ("pytester",)
 
 EXAMPLES = Path(__file__).resolve().parent.parent / "docs" / "examples" / "glsl"
@@ -36,10 +38,11 @@ def project(pytester, monkeypatch):
 
 def run(pytester, *args):
     return pytester.runpytest_subprocess(
-        "-p", "no:cacheprovider", "--lightcheck-scenes", "myscenes", "--lightcheck-renderer", "glsl", *args
+        *INNER_PYTEST, "--lightcheck-scenes", "myscenes", "--lightcheck-renderer", "glsl", *args
     )
 
 
+@pytest.mark.slow
 def test_the_failure_text_has_the_diagnosis_with_the_option_only(project):
     result = run(project, "--lightcheck-diagnose")
     result.assert_outcomes(failed=1)

@@ -14,6 +14,8 @@ import textwrap
 import numpy as np
 import pytest
 
+from conftest import INNER_PYTEST
+
 pytest_plugins = ("pytester",)
 
 SPHERE = """\
@@ -103,9 +105,10 @@ def project(pytester, monkeypatch):
 
 
 def run(pytester, *args):
-    return pytester.runpytest_subprocess("-p", "no:cacheprovider", *args)
+    return pytester.runpytest_subprocess(*INNER_PYTEST, *args)
 
 
+@pytest.mark.slow
 def test_plugin_loads_from_its_entry_point_without_setting_a_variant(project):
     project.makepyfile(
         test_quiet="""
@@ -125,6 +128,7 @@ def test_plugin_loads_from_its_entry_point_without_setting_a_variant(project):
     run(project).assert_outcomes(passed=1)
 
 
+@pytest.mark.slow
 def test_scene_folder_passing_and_failing_case(project):
     """A passing scene, a failing scene and an [expect]-less one (defaults), in one folder."""
     scenes = project.mkdir("myscenes")
@@ -165,6 +169,7 @@ def test_scene_folder_passing_and_failing_case(project):
     assert "summary of the failures" in out
 
 
+@pytest.mark.slow
 def test_defaults_apply_without_expect_and_can_be_configured(project):
     scenes = project.mkdir("s")
     (scenes / "plain.toml").write_text(sphere().replace('preset = "physical"', 'preset = "classic"'))
@@ -177,6 +182,7 @@ def test_defaults_apply_without_expect_and_can_be_configured(project):
     run(project, "--lightcheck-scenes", "s").assert_outcomes(passed=1)
 
 
+@pytest.mark.slow
 def test_update_rewrites_the_goldens_of_failing_cases_only(project):
     scenes = project.mkdir("lighting")
     (scenes / "a.toml").write_text(sphere("[expect]\nssim = 0.99\n"))
@@ -219,6 +225,7 @@ def test_update_rewrites_the_goldens_of_failing_cases_only(project):
     run(project, "--lightcheck-scenes", "lighting").assert_outcomes(passed=2)
 
 
+@pytest.mark.slow
 def test_goldens_folder_and_threshold_failures_are_not_updated(project):
     scenes = project.mkdir("lighting")
     (scenes / "a.toml").write_text(
@@ -253,6 +260,7 @@ def test_goldens_folder_and_threshold_failures_are_not_updated(project):
     assert not (scenes / "a.golden.exr").exists()
 
 
+@pytest.mark.slow
 def test_fixture_and_marker(project):
     # (not a folder named "scenes": it would shadow lightcheck's own ``scenes`` package
     # under an editable install; see docs/pytest-plugin.md)
@@ -320,6 +328,7 @@ def test_fixture_and_marker(project):
     run(project, "-k", "golden").assert_outcomes(passed=1)
 
 
+@pytest.mark.slow
 def test_ztest_noisy_but_correct_passes_and_biased_fails(project):
     (project.path / "area.toml").write_text(AREA)
     project.makepyfile(
@@ -356,6 +365,7 @@ def test_ztest_noisy_but_correct_passes_and_biased_fails(project):
     assert (project.path / "lightcheck-results" / "test_mc.py_test_biased-biased" / "ztest.png").is_file()
 
 
+@pytest.mark.slow
 def test_ztest_mode_of_the_scene_folder(project):
     """--lightcheck-ztest: a fresh low-spp reference against the stored golden and its variance."""
     scenes = project.mkdir("mc")
@@ -405,6 +415,7 @@ def test_ztest_statistics_without_rendering():
 # -- in other people's projects: xdist, keyed goldens, paths, typos --------------------------
 
 
+@pytest.mark.slow
 def test_under_xdist_the_controller_writes_the_summary_and_the_change_list(project):
     """-n 2: failures of both workers on one page and in the terminal summary; the update list."""
     scenes = project.mkdir("lighting")
@@ -484,6 +495,7 @@ def test_golden_beside_the_test_file(lightcheck_compare):
 """
 
 
+@pytest.mark.slow
 def test_marker_goldens_never_collide_with_the_folder_modes(project):
     """The issue's scenario: a marker test with its own renderer and --lightcheck-update must not
     overwrite the folder mode's golden; --lightcheck-max-width keeps goldens of its own."""
@@ -528,6 +540,7 @@ def test_marker_goldens_never_collide_with_the_folder_modes(project):
     run(project, "--lightcheck-scenes", "lighting").assert_outcomes(passed=4)
 
 
+@pytest.mark.slow
 def test_a_golden_only_failure_shows_the_golden_and_its_difference(project):
     scenes = project.mkdir("lighting")
     (scenes / "ball.toml").write_text(sphere("[expect]\nssim = 0.5\nflip = 0.5\n"))
@@ -605,6 +618,7 @@ def test_folder_mode_collects_assets(project):
     assert "bare.obj" not in out
 
 
+@pytest.mark.slow
 def test_every_case_in_the_results_file_junit_and_the_worst_margins(project):
     """Passing cases too: results.json has every case's figures and thresholds, JUnit XML has
     them as properties, the terminal summary the worst margins; an xfailed test's failing
@@ -670,6 +684,7 @@ def test_every_case_in_the_results_file_junit_and_the_worst_margins(project):
     assert "1 xfailed comparison" in page and "failing comparison" not in page
 
 
+@pytest.mark.slow
 def test_results_file_under_xdist(project):
     """-n 2: the workers' case records reach the controller's results.json."""
     scenes = project.mkdir("lighting")
@@ -683,6 +698,7 @@ def test_results_file_under_xdist(project):
     assert "3 case(s): 3 passed" in result.stdout.str()
 
 
+@pytest.mark.slow
 def test_thresholds_per_resolution_for_a_fast_lane(project):
     """--lightcheck-max-width renders smaller: an [expect.WxH] table states that size's
     thresholds; a scene without one fails there with a line saying which table to write."""

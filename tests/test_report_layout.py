@@ -32,6 +32,8 @@ WIDTHS = (1024, 1280, 1600)
 EXAMPLES = ROOT / "docs" / "examples" / "glsl"
 SIZE = (96, 72)
 
+pytestmark = pytest.mark.slow  # a report build and Chromium at three widths (~20 s)
+
 
 def build_report(folder, *extra) -> dict:
     """``lightcheck report`` (through the CLI, in this process) of the GLSL example and the

@@ -197,6 +197,7 @@ def test_a_report_folder_with_the_users_thesis_beside_it_keeps_the_thesis(tmp_pa
     assert (out / "index.html").read_text() == "new"
 
 
+@pytest.mark.slow
 def test_my_notes_survive_a_second_real_report(tmp_path, scene, monkeypatch, capsys):
     monkeypatch.setenv("LIGHTCHECK_CACHE", str(tmp_path / "cache"))
     out = tmp_path / "rep"

@@ -71,6 +71,7 @@ def read_only_cache(tmp_path):
     subprocess.run(["umount", "-l", str(folder)], check=False)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("how", ["under a file", "read-only"])
 def test_report_with_an_unwritable_cache_warns_and_goes_on(tmp_path, capsys, monkeypatch, how, request):
     monkeypatch.setenv("LIGHTCHECK_CACHE", "")
@@ -101,6 +102,7 @@ def _toml_str(text: str) -> str:
     return json.dumps(text, ensure_ascii=True)  # a JSON string with \\uXXXX escapes is a TOML basic string
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("field", ["title", "description", "material"])
 def test_every_text_field_goes_through_the_whole_report(tmp_path, capsys, monkeypatch, field):
     """Each hostile string in one text field: check says OK, the report is written and holds it."""

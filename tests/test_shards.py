@@ -25,6 +25,8 @@ from report_helpers import cache_at, without_expect
 
 RESOLUTION = "48x36"
 
+pytestmark = pytest.mark.slow  # four report runs and a merge of their shards (~15 s)
+
 
 def _cli(args) -> tuple[int, str, str]:
     out, err = io.StringIO(), io.StringIO()

@@ -156,6 +156,7 @@ def _finish(proc, name: str, sig, context: str) -> str:
     return "finished"
 
 
+@pytest.mark.slow
 def test_soak_one_folder_one_cache_random_kills(tmp_path):
     print(
         f"\n[soak] seeds {FIXED_SEED} and {RANDOM_SEED} (replay: LIGHTCHECK_SOAK_SEED={RANDOM_SEED})",
