@@ -19,11 +19,20 @@ websocket both ways. Three kinds of change, each ``--repeats`` times:
   a kernel parameter (``localmodel.numerics.param``), so no kernel is compiled for it;
 - ``shininess, new fractions``: likewise with a fractional value never rendered before;
 - ``shininess, after a pause``: a change 0.3 s after the previous one, when the
-  reference of the previous state is being rendered: the local image waits for the
-  reference pass already on the render thread.
+  reference of the previous state is being rendered (where in its work the change lands
+  is left to chance);
+- ``shininess, mid-reference-pass``: a change sent the moment the previous state's third
+  reference pass is shown, so it lands as its fourth pass starts (the previous state is a
+  value never rendered before each time, so its reference is not converged): the worst
+  case for a lab whose local image waits for the pass in flight;
+- ``shininess, during the figures``: a change sent the moment the previous state's
+  figures without HDR-FLIP are shown, its reference converged, so it lands as its HDR-FLIP
+  (0.6 s at 256x192) starts: the worst case for a lab whose figures share the server's
+  process.
 
-Run: ``python benchmarks/lab_latency.py [--scene scenes/specular_spheres.toml] [--repeats 20]``.
-Prints the median and the 95th percentile of each, and the load average before and after.
+Run: ``python benchmarks/lab_latency.py [--scene scenes/specular_spheres.toml] [--repeats 20]``
+(about two minutes on a quiet machine at 20 repeats). Prints the median and the 95th
+percentile of each, and the load average before and after.
 """
 
 from __future__ import annotations
@@ -85,6 +94,26 @@ async def measure(lab, repeats: int) -> dict:
             await asyncio.sleep(0.3)  # the reference of the previous state has started
             paused.append(await change("materials.phong8.shininess", seen[i % 2], False))
         rows["shininess, after a pause"] = paused
+
+        def of(kind, **fields):
+            return lambda m: (
+                m["type"] == kind and m["gen"] == gen and all(m.get(k) == v for k, v in fields.items())
+            )
+
+        mid = []
+        for i in range(repeats):
+            await change("materials.phong8.shininess", 100.5 + i, False)  # a new reference each time
+            await _until(ws, of("reference", passes=3))  # its fourth pass starts now
+            mid.append(await change("materials.phong8.shininess", seen[i % 2], False))
+        rows["shininess, mid-reference-pass"] = mid
+        for v in seen:  # both references converged (shared by physics key, kept)
+            await change("materials.phong8.shininess", v, True)
+        figures = []
+        for i in range(repeats):
+            await change("materials.phong8.shininess", seen[0], False)
+            await _until(ws, of("figures", final=False))  # converged: its HDR-FLIP starts now
+            figures.append(await change("materials.phong8.shininess", seen[1], False))
+        rows["shininess, during the figures"] = figures
     return rows
 
 
@@ -110,10 +139,10 @@ def main(argv=None) -> int:
         f"lightcheck lab: change -> new local image at {w}x{h}, {Path(args.scene).name}, "
         f"{os.cpu_count()} cores, {args.repeats} changes each"
     )
-    print(f"{'change':<26} {'median ms':>10} {'p95 ms':>10} {'max ms':>10}")
+    print(f"{'change':<30} {'median ms':>10} {'p95 ms':>10} {'max ms':>10}")
     for name, times in rows.items():
         t = np.asarray(times)
-        print(f"{name:<26} {np.median(t):10.1f} {np.percentile(t, 95):10.1f} {t.max():10.1f}")
+        print(f"{name:<30} {np.median(t):10.1f} {np.percentile(t, 95):10.1f} {t.max():10.1f}")
     after = os.getloadavg()
     print(f"load average before {load_before[0]:.2f}, after {after[0]:.2f}")
     return 0

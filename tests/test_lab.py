@@ -22,7 +22,7 @@ import pytest
 
 from lightcheck import localmodel, scenes
 from lightcheck.cli import main
-from lightcheck.lab import Lab, controls
+from lightcheck.lab import Lab, controls, engine
 from lightcheck.localmodel import config as local_config
 from test_browser import ARGS, chromium
 
@@ -402,6 +402,46 @@ def test_tabs_on_one_state_share_one_reference():
     assert switched is None  # a [local] switch: the reference already shown stands
     assert (started["reference_setup"], started["render"]) == (2, 6)  # shininess 20's, once
     assert started["local"] == 6
+
+
+def test_a_change_during_a_reference_pass_is_rendered_before_the_pass_ends():
+    """A change that arrives while a reference pass is in flight gets its local image while the
+    pass is still in flight (the pass is held in the reference process by the worker's hold, so
+    it cannot end first; a lab whose local image waited for the pass never shows it), and the
+    held pass is kept: it belongs to its physics key."""
+    hold = engine.Worker.event()
+    server = Lab(scenes.load(SCENE), resolution=SIZE, passes=3, worker=engine.Worker(hold=hold)).start()
+    started = server.worker.started
+    order = []
+
+    async def change_during_a_pass():
+        async with _ws(server) as ws:
+            await _settled(ws)
+            hold.clear()  # from now on a pass does not return
+            before = started["render"]
+            await ws.send(json.dumps({"op": "set", "changes": {SHININESS: 20.0}}))  # a new reference
+            await _until(ws, lambda m: m["type"] == "image" and m["image"] == "local" and m["gen"] == 1)
+            while started["render"] == before:  # its first pass is in flight (held)
+                await asyncio.sleep(0.01)
+            await ws.send(json.dumps({"op": "set", "changes": {SHININESS: 30.0}}))
+            m = await _until(ws, lambda m: m["type"] == "image" and m["gen"] == 2, timeout=60)
+            order.append(("local image of the change", m["image"], server.worker.running))
+            hold.set()  # the pass ends
+            await _settled(ws, 2)
+            await ws.send(json.dumps({"op": "set", "changes": {SHININESS: 20.0}}))  # back to the held pass
+            m = await _until(ws, lambda m: m["type"] == "reference" and m["gen"] == 3)
+            order.append(("reference of the held pass's state", m["passes"]))
+            await _settled(ws, 3)
+
+    try:
+        _run(change_during_a_pass())
+    finally:
+        hold.set()
+        server.stop()
+    assert order[0] == ("local image of the change", "local", 1)  # the held pass still running
+    assert order[1][1] >= 1  # the held pass was kept for its key
+    assert started["render"] == 3 + 3 + 3  # gen 0's, shininess 30's, shininess 20's (the held one
+    # first): each pass once
 
 
 def test_glsl_image_beside_the_others(tmp_path):

@@ -1,24 +1,30 @@
-"""The lab's rendering: one page's state, and the one thread every render runs on.
+"""The lab's rendering: one page's state, the render thread of the local image, and the
+background processes of everything else.
 
-Dr.Jit and Mitsuba are not safe to drive from two threads at once, and the
-OpenGL context of the GLSL renderer belongs to the thread that made it: every
-render of every page runs on :class:`Worker`'s single thread, one at a time,
-off the event loop. The figures (numpy and FLIP, no Dr.Jit) run on a second
-single thread, so a render need not wait for them.
+Dr.Jit and Mitsuba are not safe to drive from two threads at once, and the OpenGL
+context of the GLSL renderer belongs to the thread that made it: the local image (and
+the GLSL image) of every page is rendered on :class:`Worker`'s single render thread, one
+at a time, off the event loop. Nothing else runs there: the reference's passes (and the
+ladder) run in a reference process, the figures and the reference's noise in a figures
+process (``lab.background``), each one job at a time, at a lower priority. So the local
+image of a new change never waits for reference work: not for a pass in flight, not for
+HDR-FLIP (which, on a thread, held the interpreter lock, and so the render and the event
+loop, for the whole of its 0.6 s).
 
 A :class:`Page` is one browser tab's state (its own scene: two tabs never see
 each other's changes). A change bumps its generation; the page's loop renders
 the newest generation only, and checks between steps (the local image, the
 GLSL image, each pass of the reference, the figures) whether a newer change
-arrived: a superseded step's result is dropped, nothing queues. The reference
-is rendered again only when the physics changed (:func:`physics_key`: every key
-but ``[local]``, the texts and ``[expect]``); a Monte Carlo reference is
-refined pass by pass (independent seeds), each pass shown as it arrives (its
-noise and the figures against it after 1, 2, 4, 8, ... passes), until
-:data:`REFERENCE_PASSES`. A reference belongs to its physics key, not to a tab:
-the worker keeps the last few (:meth:`Worker.reference`), so two tabs on the same
-physics share one, each pass rendered once, and a tab that comes back to a state
-finds its reference as far as it got.
+arrived; a wait for a pass or for figures ends at once when one does. A superseded
+step's result is dropped, nothing queues: a background job not yet started is not
+started. The reference is rendered again only when the physics changed
+(:func:`physics_key`: every key but ``[local]``, the texts and ``[expect]``); a
+Monte Carlo reference is refined pass by pass (independent seeds), each pass shown as
+it arrives (its noise and the figures against it after 1, 2, 4, 8, ... passes), until
+:data:`REFERENCE_PASSES`. A reference belongs to its physics key, not to a tab: the
+worker keeps the last few (:meth:`Worker.reference`), so two tabs on the same physics
+share one, each pass rendered once, and a tab that comes back to a state finds its
+reference as far as it got (a pass in flight when its tab moved on is kept).
 """
 
 from __future__ import annotations
@@ -26,29 +32,31 @@ from __future__ import annotations
 import asyncio
 import copy
 import json
+import multiprocessing
 from collections import Counter
-from concurrent.futures import ThreadPoolExecutor
+from concurrent.futures import ProcessPoolExecutor, ThreadPoolExecutor
+from concurrent.futures.process import BrokenProcessPool
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
-from lightcheck import glsl, localmodel, reference, scenes
-from lightcheck.reference.plan import plan as reference_plan
-from lightcheck.scenes import geometry
+from lightcheck import glsl, localmodel, scenes
+from lightcheck.scenes import geometry, limits
 from lightcheck.scenes import stage as stage_module
 
-from ..figures import colormaps, metrics
-from ..store import result
-from . import controls
+from ..figures import colormaps
+from . import background, controls
 
 #: The frame the lab renders (the scene file's own resolution is kept for "save scene").
 RESOLUTION = (256, 192)
 #: A Monte Carlo reference: this many passes of PASS_SPP samples each, independent seeds (short
-#: passes: a change waits for the pass already on the render thread).
+#: passes: each shown as it arrives, and a newer change drops what is left of the reference
+#: after at most one pass of the reference process's time).
 REFERENCE_PASSES, PASS_SPP = 64, 4
 #: After a physics change the reference starts only once no newer change came for this long
-#: (seconds): a slider being dragged never waits behind a reference pass.
+#: (seconds): a slider being dragged starts no reference for the values it passes (each would
+#: take the CPU from the local images of the drag).
 REFERENCE_DELAY = 0.15
 #: Scene keys that do not change the reference (the local model's table, texts, thresholds).
 _NOT_PHYSICS = {"local", "title", "description", "expect", "format", "glsl"}
@@ -67,24 +75,56 @@ class Superseded(Exception):
     """A newer change arrived: the step's result is dropped."""
 
 
+class Stopped(Exception):
+    """A background process died (killed, out of memory): one message; a new one takes the next job."""
+
+
 class Worker:
-    """One thread for Dr.Jit, Mitsuba and OpenGL (every render, serialized), one for the figures.
+    """The render thread (the local and GLSL images: Dr.Jit, Mitsuba and OpenGL, serialized) and
+    two background processes (``lab.background``): the reference's passes and the ladder in one,
+    the figures in the other, each one job at a time.
 
     Stages and covered masks (which depend on the camera and the objects only) are kept for
-    the last few frames, on the render thread alone.
+    the last few frames, on the render thread alone. ``hold`` (tests): an Event made by
+    :meth:`event`; while it is clear, a reference pass does not return (the pass is in flight).
     """
 
     CACHE = 4
     #: references kept, by physics key (the newest used)
-    REFERENCES = 8
+    REFERENCES = background.KEEP
 
-    def __init__(self):
+    def __init__(self, *, hold=None):
+        import mitsuba as mi
+
         self.render_pool = ThreadPoolExecutor(1, thread_name_prefix="lightcheck-lab-render")
-        self.figure_pool = ThreadPoolExecutor(1, thread_name_prefix="lightcheck-lab-figures")
+        self._setup = {
+            "reference": (mi.variant(), limits.lifted(), hold, background.NICE),
+            "figures": (None, limits.lifted(), None, background.NICE),
+        }
+        self._pools = {kind: self._pool(kind) for kind in self._setup}
+        for pool in self._pools.values():  # start (and import) now, not at the first reference
+            pool.submit(background.ready)
+        self._slots = {kind: asyncio.Lock() for kind in self._setup}  # one job in each at a time
         self._stages: dict[str, tuple] = {}
         self._references: dict[tuple, ReferenceState] = {}  # on the event loop alone
-        self.started = Counter()  # renders begun, by what they render (tests read it)
-        self.running = 0  # renders on the thread now
+        self._kept: set[asyncio.Task] = set()
+        self.started = Counter()  # renders and jobs begun, by what they do (tests read it)
+        self.running = 0  # renders on the thread and jobs in the processes now
+
+    @staticmethod
+    def event():
+        """An Event the background processes can be given (``hold``), set."""
+        hold = multiprocessing.get_context("spawn").Event()
+        hold.set()
+        return hold
+
+    def _pool(self, kind: str) -> ProcessPoolExecutor:
+        return ProcessPoolExecutor(
+            1,
+            mp_context=multiprocessing.get_context("spawn"),
+            initializer=background.start,
+            initargs=self._setup[kind],
+        )
 
     def _counted(self, fn, *args):
         self.started[getattr(fn, "__name__", "render")] += 1
@@ -95,10 +135,63 @@ class Worker:
             self.running -= 1
 
     async def render(self, fn, *args):
+        """``fn(*args)`` on the render thread."""
         return await asyncio.get_running_loop().run_in_executor(self.render_pool, self._counted, fn, *args)
 
+    async def _job(self, kind: str, wanted, fn, *args):
+        """``fn(*args)`` in the ``kind`` process, once the job before it there has ended; None
+        (nothing started) if by then ``wanted()`` is false. Cancelling the wait drops a job not yet
+        started; a job started runs to its end (the process takes no other meanwhile), its
+        result is read by nobody."""
+        slot = self._slots[kind]
+        await slot.acquire()
+        try:
+            if not wanted():
+                slot.release()
+                return None
+            job = asyncio.wrap_future(self._pools[kind].submit(fn, *args))
+        except BrokenProcessPool:
+            slot.release()
+            self._pools[kind] = self._pool(kind)
+            raise Stopped(f"the {kind} process stopped; a new one is started") from None
+        except BaseException:
+            slot.release()
+            raise
+        self.started[fn.__name__] += 1
+        self.running += 1
+
+        def ended(j):
+            self.running -= 1
+            slot.release()
+            if not j.cancelled():
+                j.exception()  # read here, so a dropped job's error is no warning
+
+        job.add_done_callback(ended)
+        try:
+            return await asyncio.shield(job)
+        except BrokenProcessPool:
+            self._pools[kind] = self._pool(kind)
+            raise Stopped(f"the {kind} process stopped; a new one is started") from None
+
+    async def reference_setup(self, key: str, scene) -> tuple[bool, int]:
+        return await self._job("reference", lambda: True, background.reference_setup, key, scene, PASS_SPP)
+
+    async def reference_pass(self, key: str, scene, seed: int, wanted) -> np.ndarray | None:
+        return await self._job("reference", wanted, background.render, key, scene, PASS_SPP, seed)
+
+    async def ladder(self, scene, ref):
+        return await self._job("reference", lambda: True, background.ladder_lines, scene, ref)
+
     async def figures(self, fn, *args):
-        return await asyncio.get_running_loop().run_in_executor(self.figure_pool, fn, *args)
+        """``fn(*args)`` (one of ``lab.background``'s figures) in the figures process."""
+        return await self._job("figures", lambda: True, fn, *args)
+
+    def keep(self, coro) -> asyncio.Task:
+        """``coro`` as a task the worker keeps until it ends (one no tab cancels)."""
+        task = asyncio.get_running_loop().create_task(coro)
+        self._kept.add(task)
+        task.add_done_callback(self._kept.discard)
+        return task
 
     def reference(self, key: str, passes: int) -> ReferenceState:
         """The reference of physics ``key`` (refined to ``passes``), one for every tab on it:
@@ -111,7 +204,8 @@ class Worker:
 
     def close(self) -> None:
         self.render_pool.shutdown(wait=True, cancel_futures=True)
-        self.figure_pool.shutdown(wait=True, cancel_futures=True)
+        for pool in self._pools.values():
+            pool.shutdown(wait=True, cancel_futures=True)
 
     # -- on the render thread ------------------------------------------------------------
     def _stage(self, scene):
@@ -132,19 +226,13 @@ class Worker:
     def glsl(self, scene) -> np.ndarray:
         return glsl.Renderer(scene).render()
 
-    def reference_setup(self, scene):
-        """(the reference renderer, Monte Carlo or not) for ``scene``: a Monte Carlo plan renders
-        PASS_SPP per pass; a delta-light plan once at its own spp (exact up to antialiasing)."""
-        mc = reference_plan(scene, None).monte_carlo
-        return reference.Renderer(scene, spp=PASS_SPP if mc else None), mc
-
 
 @dataclass
 class ReferenceState:
     """The reference of one physics key, refined pass by pass; shared by the tabs on that key."""
 
     key: str
-    renderer: object = None
+    spp: int = 0  # per pass; 0: not set up yet
     monte_carlo: bool = False
     limit: int = REFERENCE_PASSES
     sums: list = field(default_factory=lambda: [None, None])  # even and odd passes
@@ -153,18 +241,21 @@ class ReferenceState:
     lock: asyncio.Lock = field(default_factory=asyncio.Lock)
 
     async def refine(self, worker: Worker, scene, wanted=lambda: True) -> None:
-        """Render the next pass on the render thread (the renderer set up first, once). A tab
-        that finds another's pass in flight waits for it and then renders the one after,
+        """Render the next pass in the reference process (the renderer set up first, once). A
+        tab that finds another's pass in flight waits for it and then renders the one after,
         so no pass is rendered twice; a pass is kept even if the tab that asked for it has
-        moved on meanwhile (it belongs to the key). Nothing is started once ``wanted()`` is
-        false (the tab that waited has moved on)."""
+        moved on meanwhile (it belongs to the key: run this as a task no tab cancels,
+        :meth:`Worker.keep`). Nothing is started once ``wanted()`` is false (the tab that
+        waited has moved on, or closed)."""
         async with self.lock:
             if not wanted():
                 return
-            if self.renderer is None:
-                self.renderer, self.monte_carlo = await worker.render(worker.reference_setup, scene)
-            if not self.done and wanted():
-                self.add(await worker.render(self.renderer.render, self.passes))  # seed: the pass
+            if not self.spp:
+                self.monte_carlo, self.spp = await worker.reference_setup(self.key, scene)
+            if not self.done:
+                image = await worker.reference_pass(self.key, scene, self.passes, wanted)  # seed: the pass
+                if image is not None:
+                    self.add(image)
 
     @property
     def done(self) -> bool:
@@ -179,16 +270,14 @@ class ReferenceState:
         total = sum(s for s in self.sums if s is not None)
         return (total / self.passes).astype(np.float32)
 
-    def noise(self, mask) -> float | None:
-        """1 - SSIM between the two halves (even and odd passes) over the covered pixels, the
-        reference's own noise figure (``reference.converge``); None before two passes or
-        for a delta-light reference."""
+    def halves(self) -> tuple[np.ndarray, np.ndarray] | None:
+        """(the mean of the even passes, of the odd ones), whose difference is the reference's
+        own noise figure (``background.noise``); None before two passes or for a delta-light
+        reference."""
         if not self.monte_carlo or self.passes < 2:
             return None
         half = self.passes // 2
-        odd = self.sums[1] / half
-        even = self.sums[0] / (self.passes - half)
-        return 1.0 - reference.converge.covered_ssim(even, odd, mask)
+        return self.sums[0] / (self.passes - half), self.sums[1] / half
 
 
 #: "save scene" copies the files a scene names from outside the saved file's folder (an asset's
@@ -239,33 +328,6 @@ def exposed(linear: np.ndarray, stops: float) -> str:
     return png_data_url(colormaps.srgb8(linear * np.float32(2.0**stops)))
 
 
-def _figures(local, ref, mask, expect, hdr: bool) -> dict:
-    m = metrics.compare(local, ref, hdr_flip=hdr, mask=mask)
-    f = m.headline
-    out = {
-        "figures": {
-            "ssim": f.ssim,
-            "flip": f.flip,
-            "energy": f.energy_ratio,
-            **({"hdr_flip": f.hdr_flip} if hdr else {}),
-        },
-        "coverage": f.coverage,
-        "thresholds": [
-            {"metric": t.metric, "text": t.describe(), "passed": t.passed}
-            for t in result.thresholds(m, expect)
-        ],
-    }
-    if not hdr:
-        out["errormap"] = png_data_url(colormaps.flip_map_image(m.flip_map).image)
-    return out
-
-
-def _ladder_lines(scene, ref) -> list[str]:
-    from ..runs import ablate
-
-    return ablate.table_lines(ablate.ladder(scene, ref, repeats=1, hdr_flip=False, leftover=False))
-
-
 def _json_number(v):
     return None if isinstance(v, float) and not np.isfinite(v) else v
 
@@ -299,9 +361,11 @@ class Page:
         self.images: dict[str, np.ndarray] = {}
         self.mask = None
         self.ref: ReferenceState | None = None
+        self._shown: tuple[str, int] | None = None  # the reference this tab showed last: (key, passes)
         self._wake = asyncio.Event()
         self._wake.set()  # the first frame
         self._tasks: set[asyncio.Task] = set()
+        self.closed = False
 
     def _spawn(self, coro) -> None:
         task = asyncio.get_running_loop().create_task(coro)
@@ -309,7 +373,9 @@ class Page:
         task.add_done_callback(self._tasks.discard)
 
     def close(self) -> None:
-        """The tab is gone: cancel what it started (a render already on the thread ends)."""
+        """The tab is gone: cancel what it started (a render already on the thread, or a job
+        already in a background process, ends; nothing is started after it)."""
+        self.closed = True
         for task in list(self._tasks):
             task.cancel()
 
@@ -408,7 +474,7 @@ class Page:
             return await self.error("ladder: wait until the reference has converged")
         await self.send({"type": "ladder", "lines": None, "gen": gen})
         try:
-            lines = await self.worker.render(_ladder_lines, self.view(), ref.image())
+            lines = await self.worker.ladder(self.view(), ref.image())
         except (scenes.SceneError, ValueError) as exc:
             return await self.error(f"ladder: {exc}")
         if gen == self.gen:
@@ -424,12 +490,15 @@ class Page:
                 await self._update(self.gen)
             except Superseded:
                 continue
-            except (scenes.SceneError, ValueError) as exc:  # a limit a renderer checks
+            except (scenes.SceneError, ValueError, Stopped) as exc:  # a limit a renderer checks
                 await self.error(str(exc))
 
     def _check(self, gen: int) -> None:
         if gen != self.gen:
             raise Superseded
+
+    def _wanted(self, gen: int) -> bool:
+        return gen == self.gen and not self.closed
 
     async def _show(self, name: str, image: np.ndarray, gen: int) -> None:
         self.images[name] = image
@@ -455,10 +524,13 @@ class Page:
             await self._figures(local, gen)
         ref = self.ref
         while not ref.done:
-            await ref.refine(self.worker, view, lambda: gen == self.gen)
+            # the pass is the key's, not this tab's: a newer change stops the wait, not the pass
+            await self._race(self.worker.keep(ref.refine(self.worker, view, lambda: self._wanted(gen))))
             self._check(gen)
             measured = ref.done or ref.passes & (ref.passes - 1) == 0  # figures at 1, 2, 4, 8 ... passes
             await self._show_reference(ref, local, gen, measured)
+        if self._shown != (ref.key, ref.passes):  # another tab rendered the last passes meanwhile
+            await self._show_reference(ref, local, gen, measured=True)
         await self._figures(local, gen, hdr=True)
 
     async def _pause(self) -> None:
@@ -473,14 +545,16 @@ class Page:
         """The reference as far as it got, its noise (when ``measured``) and, while it is
         still refining, the figures against it."""
         await self._show("reference", ref.image(), gen)
-        noise = await self._figure(ref.noise, self.mask) if measured else None
+        self._shown = (ref.key, ref.passes)
+        halves = ref.halves() if measured else None
+        noise = await self._figure(background.noise, *halves, self.mask) if halves else None
         self._check(gen)
         await self.send(
             {
                 "type": "reference",
                 "passes": ref.passes,
                 "monte_carlo": ref.monte_carlo,
-                "spp": ref.passes * ref.renderer.spp,
+                "spp": ref.passes * ref.spp,
                 "noise": noise,
                 "done": ref.done,
                 "gen": gen,
@@ -489,27 +563,33 @@ class Page:
         if measured and not ref.done:
             await self._figures(local, gen)
 
-    async def _figure(self, fn, *args):
-        """``fn(*args)`` on the figure thread; a newer change stops the wait at once (Superseded:
-        its local image need not wait for HDR-FLIP), the result is then dropped."""
-        job = asyncio.ensure_future(self.worker.figures(fn, *args))
+    async def _race(self, job: asyncio.Future, drop: bool = False):
+        """``job``'s result; a newer change stops the wait at once (Superseded), and ``drop``
+        cancels the job then (a background job not started yet is not started)."""
         woken = asyncio.ensure_future(self._wake.wait())
         try:
             await asyncio.wait({job, woken}, return_when=asyncio.FIRST_COMPLETED)
         finally:
             woken.cancel()
-            if not job.done():  # dropped: its end (or error) is read by nobody
-                job.add_done_callback(lambda j: j.cancelled() or j.exception())
+            if not job.done():
+                if drop:
+                    job.cancel()
+                job.add_done_callback(lambda j: j.cancelled() or j.exception())  # read by nobody
         if not job.done():
             raise Superseded
         return job.result()
+
+    async def _figure(self, fn, *args):
+        """``fn(*args)`` in the figures process; a newer change stops the wait at once (Superseded:
+        its local image need not wait for HDR-FLIP), the result is then dropped."""
+        return await self._race(asyncio.ensure_future(self.worker.figures(fn, *args)), drop=True)
 
     async def _figures(self, local, gen: int, hdr: bool = False) -> None:
         """The figures of ``local`` against the current reference (HDR-FLIP, which costs more
         than the rest together, once the reference is done)."""
         for with_hdr in (False, True) if hdr else (False,):
             out = await self._figure(
-                _figures, local, self.ref.image(), self.mask, self.scene.expected, with_hdr
+                background.figures, local, self.ref.image(), self.mask, self.scene.expected, with_hdr
             )
             self._check(gen)
             out["figures"] = {k: _json_number(v) for k, v in out["figures"].items()}

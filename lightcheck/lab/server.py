@@ -99,7 +99,9 @@ class Lab:
 
     ``passes``: how many passes of ``engine.PASS_SPP`` samples a Monte Carlo reference takes.
     ``port`` 0 picks a free one; the socket is bound at construction (127.0.0.1 only),
-    so :attr:`url` is known (and connectable) before the server runs.
+    so :attr:`url` is known (and connectable) before the server runs. ``worker``: the
+    render thread and background processes to use (tests; by default a new
+    ``engine.Worker``, made here, so its processes start while the page loads).
     """
 
     def __init__(
@@ -111,6 +113,7 @@ class Lab:
         glsl: bool = False,
         save_to: Path | None = None,
         passes: int = engine.REFERENCE_PASSES,
+        worker: engine.Worker | None = None,
     ):
         self.scene = scene
         self.passes = passes
@@ -128,7 +131,7 @@ class Lab:
         self.port = self.sock.getsockname()[1]
         self.token = secrets.token_urlsafe(24)
         self.url = f"http://127.0.0.1:{self.port}/?token={self.token}"
-        self.worker = engine.Worker()
+        self.worker = worker or engine.Worker()
         self.pages: set[engine.Page] = set()
         self.server = None
         self._thread: threading.Thread | None = None
