@@ -424,7 +424,10 @@ def test_a_change_during_a_reference_pass_is_rendered_before_the_pass_ends():
             while started["render"] == before:  # its first pass is in flight (held)
                 await asyncio.sleep(0.01)
             await ws.send(json.dumps({"op": "set", "changes": {SHININESS: 30.0}}))
-            m = await _until(ws, lambda m: m["type"] == "image" and m["gen"] == 2, timeout=60)
+            try:  # not a timing: the pass cannot end while held, so this is forever if it waits
+                m = await _until(ws, lambda m: m["type"] == "image" and m["gen"] == 2, timeout=60)
+            except TimeoutError:
+                pytest.fail("the local image of a change waited for the reference pass in flight")
             order.append(("local image of the change", m["image"], server.worker.running))
             hold.set()  # the pass ends
             await _settled(ws, 2)

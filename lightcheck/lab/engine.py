@@ -109,7 +109,13 @@ class Worker:
         self._references: dict[tuple, ReferenceState] = {}  # on the event loop alone
         self._kept: set[asyncio.Task] = set()
         self.started = Counter()  # renders and jobs begun, by what they do (tests read it)
-        self.running = 0  # renders on the thread and jobs in the processes now
+        self._rendering = 0  # on the render thread now (counted there)
+        self._jobs = 0  # in the background processes now (counted on the event loop)
+
+    @property
+    def running(self) -> int:
+        """Renders on the thread and jobs in the background processes now."""
+        return self._rendering + self._jobs
 
     @staticmethod
     def event():
@@ -128,11 +134,11 @@ class Worker:
 
     def _counted(self, fn, *args):
         self.started[getattr(fn, "__name__", "render")] += 1
-        self.running += 1
+        self._rendering += 1
         try:
             return fn(*args)
         finally:
-            self.running -= 1
+            self._rendering -= 1
 
     async def render(self, fn, *args):
         """``fn(*args)`` on the render thread."""
@@ -158,10 +164,10 @@ class Worker:
             slot.release()
             raise
         self.started[fn.__name__] += 1
-        self.running += 1
+        self._jobs += 1
 
         def ended(j):
-            self.running -= 1
+            self._jobs -= 1
             slot.release()
             if not j.cancelled():
                 j.exception()  # read here, so a dropped job's error is no warning

@@ -101,7 +101,9 @@ class Lab:
     ``port`` 0 picks a free one; the socket is bound at construction (127.0.0.1 only),
     so :attr:`url` is known (and connectable) before the server runs. ``worker``: the
     render thread and background processes to use (tests; by default a new
-    ``engine.Worker``, made here, so its processes start while the page loads).
+    ``engine.Worker``, made here, so its processes start while the page loads). The processes
+    are spawned, which imports the program's main module again: a script that makes a
+    ``Lab`` keeps its work under ``if __name__ == "__main__":`` (the command does).
     """
 
     def __init__(
