@@ -447,6 +447,29 @@ def test_a_change_during_a_reference_pass_is_rendered_before_the_pass_ends():
     # first): each pass once
 
 
+def test_a_background_process_that_dies_is_one_message_and_the_lab_goes_on():
+    """The reference process killed (out of memory, by hand): the next reference says so in one
+    message, and a new process renders the one after."""
+    server = Lab(scenes.load(SCENE), resolution=SIZE, passes=1).start()
+
+    async def kill_then_change():
+        async with _ws(server) as ws:
+            await _settled(ws)
+            (pid,) = server.worker._pools["reference"]._processes  # the one process of that pool
+            os.kill(pid, signal.SIGKILL)
+            await ws.send(json.dumps({"op": "set", "changes": {SHININESS: 20.0}}))
+            error = await _until(ws, lambda m: m["type"] == "error")
+            await ws.send(json.dumps({"op": "set", "changes": {SHININESS: 30.0}}))
+            await _settled(ws, 2)
+            return error["message"]
+
+    try:
+        message = _run(kill_then_change())
+    finally:
+        server.stop()
+    assert message == "the reference process stopped; a new one is started"
+
+
 def test_glsl_image_beside_the_others(tmp_path):
     server = Lab(scenes.load(SCENE), resolution=SIZE, glsl=True, passes=1).start()
 

@@ -48,11 +48,12 @@ def _orphaned(sentinel) -> None:
     os._exit(0)
 
 
-def start(variant: str | None, lifted: bool, hold, nice: int) -> None:
+def start(kind: str, variant: str | None, lifted: bool, hold, nice: int) -> None:
     """A background process's set-up (the pool's initializer): it ends with the server's process;
     Ctrl-C is the server's to answer (the process group gets it); the lower priority; the limits
     as the server has them (``--allow-large`` is a context variable, which a child does not
-    inherit); and in a reference process (``variant`` given) Mitsuba's variant and plugins."""
+    inherit); and in the ``"reference"`` process Mitsuba's variant (the server's, None: the
+    default) and both renderers' plugins."""
     global _hold
     parent = multiprocessing.parent_process()
     if parent is not None:
@@ -63,7 +64,7 @@ def start(variant: str | None, lifted: bool, hold, nice: int) -> None:
     if lifted:
         os.environ[limits.ENV] = "1"
     _hold = hold
-    if variant is not None:
+    if kind == "reference":
         from ..runs import session
 
         session.start(variant)

@@ -98,8 +98,8 @@ class Worker:
 
         self.render_pool = ThreadPoolExecutor(1, thread_name_prefix="lightcheck-lab-render")
         self._setup = {
-            "reference": (mi.variant(), limits.lifted(), hold, background.NICE),
-            "figures": (None, limits.lifted(), None, background.NICE),
+            "reference": ("reference", mi.variant(), limits.lifted(), hold, background.NICE),
+            "figures": ("figures", None, limits.lifted(), None, background.NICE),
         }
         self._pools = {kind: self._pool(kind) for kind in self._setup}
         for pool in self._pools.values():  # start (and import) now, not at the first reference
@@ -481,7 +481,7 @@ class Page:
         await self.send({"type": "ladder", "lines": None, "gen": gen})
         try:
             lines = await self.worker.ladder(self.view(), ref.image())
-        except (scenes.SceneError, ValueError) as exc:
+        except (scenes.SceneError, ValueError, Stopped) as exc:
             return await self.error(f"ladder: {exc}")
         if gen == self.gen:
             await self.send({"type": "ladder", "lines": lines, "gen": gen})
