@@ -233,14 +233,19 @@ def default_camera(meshes: dict) -> dict:
     }
 
 
+def _camera_frame(camera: dict) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """A camera dict's orthonormal frame ``(right, up, back)``: ``back`` from the target to the
+    eye, ``right`` = up x back (the x axis where up is parallel to the view)."""
+    back = _unit(np.asarray(camera["eye"], np.float64) - np.asarray(camera["target"], np.float64))
+    right = np.cross(np.asarray(camera.get("up", [0.0, 1.0, 0.0]), np.float64), back)
+    right = _unit(right) if np.linalg.norm(right) > 0 else np.array([1.0, 0.0, 0.0])
+    return right, np.cross(back, right), back
+
+
 def key_light(camera: dict) -> dict:
     """A directional light of colour 1 coming from :data:`KEY_LIGHT_FROM` in the camera's frame
     (right, up, back): above the camera's left shoulder."""
-    eye, target = np.array(camera["eye"]), np.array(camera["target"])
-    back = _unit(eye - target)
-    right = np.cross(np.array(camera.get("up", [0.0, 1.0, 0.0]), np.float64), back)
-    right = _unit(right) if np.linalg.norm(right) > 0 else np.array([1.0, 0.0, 0.0])
-    up = np.cross(back, right)
+    right, up, back = _camera_frame(camera)
     a, b, c = KEY_LIGHT_FROM
     towards_light = _unit(a * right + b * up + c * back)
     return {"type": "directional", "direction": [float(-x) for x in towards_light], "color": [1.0, 1.0, 1.0]}
@@ -850,9 +855,7 @@ def _clipped(meshes: dict, camera: dict, znear, zfar) -> bool:
     """Whether a vertex in the camera's field of view lies nearer than ``znear`` or beyond
     ``zfar`` (glTF's clipping planes, which the scene's camera does not have)."""
     eye = np.asarray(camera["eye"], np.float64)
-    back = _unit(eye - np.asarray(camera["target"], np.float64))
-    right = _unit(np.cross(np.asarray(camera["up"], np.float64), back))
-    up = np.cross(back, right)
+    right, up, back = _camera_frame(camera)
     tan_y = math.tan(math.radians(camera["fov"]) / 2)
     tan_x = tan_y * camera["resolution"][0] / camera["resolution"][1]
     for positions, _, _ in meshes.values():
