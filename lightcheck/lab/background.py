@@ -18,15 +18,12 @@ the reference's modules are imported by the functions that use them.
 
 from __future__ import annotations
 
-import multiprocessing
-import multiprocessing.connection
 import os
-import signal
-import threading
 
 import numpy as np
 
 from ..figures import colormaps, metrics
+from ..plumbing import workers
 from ..scenes import imaging, limits
 from ..store import result
 
@@ -41,13 +38,6 @@ _hold = None  # tests: an Event a reference pass waits for before it returns (st
 _renderers: dict[str, tuple] = {}
 
 
-def _orphaned(sentinel) -> None:
-    """End this process when the server's ends: ``lightcheck lab`` ends on Ctrl-C through
-    ``os._exit`` (no pool is shut down), and a pool's idle worker would wait forever."""
-    multiprocessing.connection.wait([sentinel])
-    os._exit(0)
-
-
 def start(kind: str, variant: str | None, lifted: bool, hold, nice: int) -> None:
     """A background process's set-up (the pool's initializer): it ends with the server's process;
     Ctrl-C is the server's to answer (the process group gets it); the lower priority; the limits
@@ -55,12 +45,7 @@ def start(kind: str, variant: str | None, lifted: bool, hold, nice: int) -> None
     inherit); and in the ``"reference"`` process Mitsuba's variant (the server's, None: the
     default) and both renderers' plugins."""
     global _hold
-    parent = multiprocessing.parent_process()
-    if parent is not None:
-        threading.Thread(target=_orphaned, args=(parent.sentinel,), daemon=True).start()
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
-    if nice:
-        os.nice(nice)
+    workers.background(nice)  # ends with the server (Ctrl-C ends it through os._exit)
     if lifted:
         os.environ[limits.ENV] = "1"
     _hold = hold

@@ -20,7 +20,6 @@ from __future__ import annotations
 import dataclasses
 import os
 import pickle
-import signal
 import time
 from concurrent.futures import Future, ProcessPoolExecutor
 from multiprocessing import get_context
@@ -30,6 +29,7 @@ from lightcheck import scenes
 from lightcheck.reference import cache as reference_cache
 
 from ..plumbing.progress import bar as progress_bar
+from ..plumbing.workers import background
 from ..runs import ablate
 from ..store import storage
 from ..store.result import pickled
@@ -116,12 +116,11 @@ def _finish_pickled(measured: bytes, folder: Path, card_id: str, *, use_cache: b
 
 
 def _worker_start(variant: str, niceness: int) -> None:
-    """A pool worker: the lowest priority, the report's Mitsuba variant; Ctrl-C is the report
-    process's to handle (it ends the workers), so a worker prints no traceback of its own."""
+    """A pool worker (``plumbing.workers.background``: it ends with the report, Ctrl-C is the
+    report's to handle, the lowest priority), with the report's Mitsuba variant."""
     from ..runs import session
 
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
-    os.nice(niceness)
+    background(niceness)
     session.start(variant)
 
 
