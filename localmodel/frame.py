@@ -254,8 +254,13 @@ class Frame:
         positions, normals = self.world_vertices()
         dr.eval(positions, normals)
         modes = self.traced.shading_modes
-        face_colors = flat.face_colors(self, positions, normals) if "flat" in modes else None
-        vertex_colors = gouraud.vertex_colors(self, positions, normals) if "gouraud" in modes else None
+        faces = dr.width(self.arrays.face_object)
+        face_colors = self.lit(flat.face_colors, positions, normals, faces) if "flat" in modes else None
+        vertex_colors = (
+            self.lit(gouraud.vertex_colors, positions, normals, dr.width(positions))
+            if "gouraud" in modes
+            else None
+        )
         view = None
         incidences: list[Incidence] = []
         if "phong" in modes and self.config.interpolate == "all":
@@ -264,6 +269,12 @@ class Frame:
         dr.eval(*results, *(x for i in incidences for x in i))
         self.vertices = VertexStage(positions, normals, face_colors, vertex_colors, view, tuple(incidences))
         return self.vertices
+
+    def lit(self, lighting, positions: mi.Point3f, normals: mi.Vector3f, width: int) -> mi.Color3f:
+        """One lighting kernel of the vertex stage, ``lighting(self, positions, normals)``
+        (``flat.face_colors``, ``gouraud.vertex_colors``), ``width`` entries wide. A hook: the
+        fit's frame (``runs.fit``) spreads its differentiable values to ``width`` first."""
+        return lighting(self, positions, normals)
 
     # -- the pixel stage ----------------------------------------------------
 

@@ -244,6 +244,17 @@ class _FitFrame(frame_module.Frame):
     """A frame whose materials are read from differentiable values (one per distinct material)."""
 
     values: dict = field(default_factory=dict)  # (kind, index) -> Dr.Jit value
+    #: the world-space (positions, normals), evaluated once: they do not depend on the fitted
+    #: values (:meth:`world_vertices`)
+    world: tuple | None = None
+
+    def world_vertices(self) -> tuple[mi.Point3f, mi.Vector3f]:
+        """``Frame.world_vertices``, computed on the first step and kept: a step's vertex stage
+        then runs only the kernels that read the fitted values (flat and Gouraud lighting)."""
+        if self.world is None:
+            self.world = super().world_vertices()
+            dr.eval(*self.world)
+        return self.world
 
     def _material(self, obj: mi.UInt32, active: mi.Bool | bool = True) -> SurfaceMaterial:
         """The frame's untextured material with the fitted fields (``Frame.material`` applies
@@ -263,11 +274,12 @@ class _FitFrame(frame_module.Frame):
         def value(kind, k):
             v = self.values.get((kind, k))
             if v is not None:
+                if dr.width(v) == width > 1:  # spread already (:meth:`lit`)
+                    return v
                 # one value per hit, not a width-1 one: Dr.Jit 1.5's dr.if_stmt (the frame's
                 # branch on hit.valid) returns a wrong gradient, or corrupts the heap, for a
                 # branch output of width 1 that depends on a differentiable variable, which is
                 # what Ka*Ia is without lights (docs/fitting.md "ambient_sphere")
-                v = mi.Float(dr.exp(v)) if kind == "shininess" else v
                 return v + dr.zeros(type(v), width)
             m = distinct[k]
             return {
@@ -285,6 +297,52 @@ class _FitFrame(frame_module.Frame):
         # the rest (blinn, the albedo rows and tables, a glTF material's own fields) as the
         # frame reads them
         return replace(super()._material(obj, active), **fields)
+
+    def lit(self, lighting, positions: mi.Point3f, normals: mi.Vector3f, width: int) -> mi.Color3f:
+        """The vertex stage's lighting kernel with every fitted value (the materials' and the
+        lights' colours) spread to its ``width`` by one :class:`_Spread`: their gradients are
+        then one kernel, not one each (docs/fitting.md "What a step costs")."""
+        values, traced = self.values, self.traced
+        fitted = [j for j, light in enumerate(traced.lights) if dr.is_array_v(light.color)]
+        spread = dr.custom(_Spread, [*values.values(), *(traced.lights[j].color for j in fitted)], width)
+        lights = list(traced.lights)
+        for j, color in zip(fitted, spread[len(values) :]):
+            lights[j] = replace(lights[j], color=color)
+        self.values = dict(zip(values, spread[: len(values)]))
+        self.traced = replace(traced, lights=tuple(lights))
+        try:
+            return lighting(self, positions, normals)
+        finally:
+            self.values, self.traced = values, traced
+
+
+class _Spread(dr.CustomOp):
+    """Width-1 values spread to ``width`` entries (``v + zeros(width)``), differentiable.
+
+    Dr.Jit reduces the gradient of a width-1 variable read at width N on its own (``dr.sum`` of
+    that one gradient's expression, evaluated there): a Gouraud rung with six materials has 63
+    such values, and each re-ran the vertex stage's whole backward in a kernel of its own. Here
+    the gradients of all of them are evaluated in one kernel and then reduced by the same
+    ``dr.sum``: the same gradients, bit for bit, in one kernel instead of 63."""
+
+    def eval(self, values, width):
+        self.width = width
+        return [v + dr.zeros(type(v), width) for v in values]
+
+    def forward(self):
+        self.set_grad_out([g + dr.zeros(type(g), self.width) for g in self.grad_in("values")])
+
+    def backward(self):
+        grads = self.grad_out()
+        dr.eval(grads)
+        self.set_grad_in("values", [_summed(g, self.width) for g in grads])
+
+
+def _summed(grad, width: int):
+    """The sum of a spread value's gradient over its entries (a width-1 one stands for all)."""
+    if dr.size_v(grad) == dr.Dynamic:  # a Float
+        return dr.sum(grad) if dr.width(grad) > 1 else grad * width
+    return type(grad)(*(_summed(c, width) for c in grad))
 
 
 def _pixel_means(colors: mi.Color3f, spp: int) -> mi.Color3f:
@@ -338,6 +396,10 @@ class Fitter:
         self.traced = replace(base.traced, shininess_bits=0)
         self.parameters = [p for p in free_parameters(scene, self.traced) if free is None or p.kind in free]
         self.frame = _FitFrame(self.traced, base.arrays, base.stage)
+        # what the camera rays hit does not depend on the fitted values: intersected once
+        # (every step's forward and backward kernels then gather from it, with no ray cast)
+        self.hit = hit = self.frame.intersect(self.rays)
+        dr.eval(hit.valid, hit.obj, hit.face, *hit.vertices, *hit.weights, hit.view)
         for p in self.parameters:
             if p.kind == "shininess" and not float(p.given) <= bounds.s_max:
                 raise FitError(
@@ -394,6 +456,8 @@ class Fitter:
         for p in self.parameters:
             if p.kind == "light":
                 lights[p.index] = replace(lights[p.index], color=mi.Color3f(p.given) * dr.exp(values[p.key]))
+            elif p.kind == "shininess":  # fitted as t = log s
+                mats[(p.kind, p.index)] = mi.Float(dr.exp(values[p.key]))
             else:
                 mats[(p.kind, p.index)] = values[p.key]
         self.frame.traced = replace(self.traced, lights=tuple(lights))
@@ -403,7 +467,8 @@ class Fitter:
         """The local model's pixels (width H*W) with ``values``, differentiable."""
         self._bind(values)
         self.frame.prepare()
-        colors = self.frame.shade_pixels(self.frame.intersect(self.rays))
+        colors = self.frame.shade_pixels(self.hit)
+        dr.eval(colors)  # the three channels in one kernel (each pixel mean would run its own)
         return _pixel_means(colors, self.spp)
 
     def loss(self, values: dict) -> mi.Float:
@@ -521,7 +586,9 @@ class Fitter:
                 )
             dr.backward(loss)
             value = float(loss[0])
-            grads = [np.array(dr.grad(opt[k])) for k in keys]
+            grads = [dr.grad(opt[k]) for k in keys]
+            dr.eval(grads)  # in one kernel, not one per parameter
+            grads = [np.array(g) for g in grads]
             if step == 0 and all(not np.any(g) for g in grads):
                 raise FitError("nothing to fit: no free parameter changes the image (every gradient is 0)")
             if not math.isfinite(value) or not all(np.isfinite(g).all() for g in grads):
