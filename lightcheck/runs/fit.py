@@ -626,7 +626,8 @@ class Fitter:
         fitted = self.readable(best)
         given = {p.key: p.given for p in self.parameters}
         scene = with_parameters(self.scene, self.parameters, fitted)
-        image = Renderer(scene, self.config, self.spp).render()
+        # the fitted values change no geometry, camera or texture: the given scene's stage
+        image = Renderer(scene, self.config, self.spp, stage=self.renderer.stage).render()
         loss_given = self.image_loss(self.given_image)
         loss_fitted = self.image_loss(image)
         kept = not loss_fitted < loss_given
