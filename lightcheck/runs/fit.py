@@ -274,12 +274,13 @@ class _FitFrame(frame_module.Frame):
         def value(kind, k):
             v = self.values.get((kind, k))
             if v is not None:
-                if dr.width(v) == width > 1:  # spread already (:meth:`lit`)
+                if dr.width(v) == width > 1:  # spread already (s, not log s: :meth:`lit`)
                     return v
                 # one value per hit, not a width-1 one: Dr.Jit 1.5's dr.if_stmt (the frame's
                 # branch on hit.valid) returns a wrong gradient, or corrupts the heap, for a
                 # branch output of width 1 that depends on a differentiable variable, which is
                 # what Ka*Ia is without lights (docs/fitting.md "ambient_sphere")
+                v = mi.Float(dr.exp(v)) if kind == "shininess" else v
                 return v + dr.zeros(type(v), width)
             m = distinct[k]
             return {
@@ -304,7 +305,9 @@ class _FitFrame(frame_module.Frame):
         then one kernel, not one each (docs/fitting.md "What a step costs")."""
         values, traced = self.values, self.traced
         fitted = [j for j, light in enumerate(traced.lights) if dr.is_array_v(light.color)]
-        spread = dr.custom(_Spread, [*values.values(), *(traced.lights[j].color for j in fitted)], width)
+        # s = exp(t) before the spread, as _material takes it at width 1 (the same rounding)
+        own = [mi.Float(dr.exp(v)) if kind == "shininess" else v for (kind, _), v in values.items()]
+        spread = dr.custom(_Spread, [*own, *(traced.lights[j].color for j in fitted)], width)
         lights = list(traced.lights)
         for j, color in zip(fitted, spread[len(values) :]):
             lights[j] = replace(lights[j], color=color)
@@ -456,8 +459,6 @@ class Fitter:
         for p in self.parameters:
             if p.kind == "light":
                 lights[p.index] = replace(lights[p.index], color=mi.Color3f(p.given) * dr.exp(values[p.key]))
-            elif p.kind == "shininess":  # fitted as t = log s
-                mats[(p.kind, p.index)] = mi.Float(dr.exp(values[p.key]))
             else:
                 mats[(p.kind, p.index)] = values[p.key]
         self.frame.traced = replace(self.traced, lights=tuple(lights))
