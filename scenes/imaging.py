@@ -34,6 +34,7 @@ __all__ = [
     "to_srgb",
     "from_srgb",
     "ssim_map",
+    "differing_box",
     "ldr_flip_map",
     "flip_map",
     "FLIP_REACH",
@@ -97,16 +98,58 @@ def from_srgb(encoded: npt.ArrayLike) -> np.ndarray:
     return linear.astype(np.float32)
 
 
+def differing_box(a: np.ndarray, b: np.ndarray, margin: int) -> tuple[slice, slice] | None:
+    """The bounding box of the pixels where ``a`` and ``b`` (H, W, C) differ in any channel, grown
+    by ``margin`` on every side and clipped to the frame; None where they are the same."""
+    differ = np.any(a != b, axis=-1)
+    rows, cols = np.any(differ, axis=1), np.any(differ, axis=0)
+    if not rows.any():
+        return None
+    height, width = differ.shape
+    (y0, y1), (x0, x1) = ((int(i[0]), int(i[-1]) + 1) for i in (np.flatnonzero(rows), np.flatnonzero(cols)))
+    return (
+        slice(max(0, y0 - margin), min(height, y1 + margin)),
+        slice(max(0, x0 - margin), min(width, x1 + margin)),
+    )
+
+
 def ssim_map(a_srgb: np.ndarray, b_srgb: np.ndarray) -> tuple[float, np.ndarray]:
-    """scikit-image's SSIM of two sRGB-encoded images with :data:`SSIM_SETTINGS`.
+    """scikit-image's SSIM of two sRGB-encoded images with :data:`SSIM_SETTINGS`, computed on
+    the box where they differ.
 
     Returns ``(mean, map)``: scikit-image's own mean (channels' means without
     the border) and the (H, W) float32 map averaged over R, G, B.
+
+    Where the two images are the same over a pixel's whole window (its Gaussian reaches
+    :data:`SSIM_BORDER` pixels) their local means and (co)variances are the same numbers, so
+    SSIM there is exactly 1 (numerator and denominator are one product). scikit-image's SSIM
+    is therefore run on the bounding box of the differing pixels grown by ``2 * SSIM_BORDER``
+    (each pixel within reach of a difference then reads only pixels of the box, whose
+    reflected border is the frame's where they meet), and the map outside is 1: the same map
+    as on the whole frame, bit for bit, and the mean is scikit-image's own rule (each
+    channel's map without the border, averaged in float64, then the channels' float32
+    mean) on it (``tests/test_ssim_crop.py``). Other than float32 input: the whole frame.
     """
     from skimage.metrics import structural_similarity
+    from skimage.util import crop
 
-    mean, smap = structural_similarity(a_srgb, b_srgb, full=True, **SSIM_SETTINGS)
-    return float(mean), smap.mean(axis=-1, dtype=np.float32)
+    height, width = a_srgb.shape[:2]
+    exact = a_srgb.dtype == b_srgb.dtype == np.float32  # the map's type is the input's
+    box = differing_box(a_srgb, b_srgb, 2 * SSIM_BORDER) if exact else (slice(0, height), slice(0, width))
+    if box is not None and box[0].stop - box[0].start == height and box[1].stop - box[1].start == width:
+        mean, smap = structural_similarity(a_srgb, b_srgb, full=True, **SSIM_SETTINGS)
+        return float(mean), smap.mean(axis=-1, dtype=np.float32)
+    full = np.ones(a_srgb.shape, dtype=np.float32)  # the same images (box None): 1 everywhere
+    if box is not None:
+        _, full[box] = structural_similarity(
+            np.ascontiguousarray(a_srgb[box]), np.ascontiguousarray(b_srgb[box]), full=True, **SSIM_SETTINGS
+        )
+    # scikit-image's mean: per channel (a contiguous map) without the border in float64, then
+    # the channels' mean in float32
+    means = np.empty(full.shape[-1], dtype=np.float32)
+    for ch in range(full.shape[-1]):
+        means[ch] = crop(np.ascontiguousarray(full[..., ch]), SSIM_BORDER).mean(dtype=np.float64)
+    return float(means.mean()), full.mean(axis=-1, dtype=np.float32)
 
 
 #: How far, in pixels, FLIP's filters reach at its default 67.02 pixels per degree (the
@@ -143,18 +186,10 @@ def flip_map(
     height, width = reference.shape[:2]
     box = (slice(0, height), slice(0, width))
     if not ({"ppd", "vc"} & set(parameters)) and (not hdr or "startExposure" in parameters):
-        differ = np.any(reference != test, axis=-1)
-        rows, cols = np.any(differ, axis=1), np.any(differ, axis=0)
-        if not rows.any():  # the same images: no error anywhere (FLIP's own answer, tested)
+        found = differing_box(reference, test, 2 * FLIP_REACH)
+        if found is None:  # the same images: no error anywhere (FLIP's own answer, tested)
             return 0.0, np.zeros((height, width), dtype=np.float32)
-        margin = 2 * FLIP_REACH
-        (y0, y1), (x0, x1) = (
-            (int(i[0]), int(i[-1]) + 1) for i in (np.flatnonzero(rows), np.flatnonzero(cols))
-        )
-        box = (
-            slice(max(0, y0 - margin), min(height, y1 + margin)),
-            slice(max(0, x0 - margin), min(width, x1 + margin)),
-        )
+        box = found
     whole = box[0].stop - box[0].start == height and box[1].stop - box[1].start == width
     # flip_evaluator takes the reference first; a fresh dict each call, so its defaults apply
     # (its signature's default is one shared dict).

@@ -93,3 +93,51 @@ def test_figures_lent_false_are_not_taken_without_hdr_flip_until_a_rung_asks_for
     )
     assert renders.measure(scene, physical, ref, hdr_flip=True)[2] is shared  # a rung asks: lent now
     assert renders.figures(image, ref, mask, hdr_flip=False) is shared
+
+
+def _same_metrics(a, b) -> None:
+    """Every figure and every map of two Metrics the same (NaN where both are NaN)."""
+    assert a.as_dict() == b.as_dict()
+    for name in ("ssim_map", "flip_map", "hdr_flip_map", "abs_diff"):
+        assert np.array_equal(getattr(a, name), getattr(b, name), equal_nan=True), name
+
+
+def test_a_request_without_hdr_flip_takes_the_comparisons_figures_without_it(monkeypatch):
+    """A mistakes' rung whose image is the comparison's (lend=False) gets the comparison's
+    figures with HDR-FLIP left out: no metrics.compare call, and exactly what
+    compare(hdr_flip=False) of the pair gives (the figures and the maps)."""
+    from lightcheck.figures import metrics
+
+    scene = scenes.loads(MATTE, "matte.toml")
+    renders = LocalRenders(repeats=1)
+    physical = PRESETS["physical"]
+    ref = localmodel.Renderer(scene, config=replace(physical, shading="flat")).render()
+    image, _ = renders.render(scene, physical)
+    mask = renders.covered(scene)
+    shared = renders.figures(image, ref, mask, hdr_flip=True, lend=False)
+    calls = []
+    real = metrics.compare
+    monkeypatch.setattr(metrics, "compare", lambda *a, **k: calls.append(k) or real(*a, **k))
+    plain = renders.figures(image, ref, mask, hdr_flip=False)
+    assert calls == [] and plain is not shared
+    _same_metrics(plain, real(image, ref, hdr_flip=False, mask=mask))
+    assert np.isnan(plain.headline.hdr_flip) and plain.exposures is None
+    assert not np.isnan(shared.headline.hdr_flip) and shared.exposures is not None  # left as it was
+
+
+def test_without_hdr_flip_is_compare_without_it():
+    """metrics.without_hdr_flip on figures with HDR-FLIP equals compare(hdr_flip=False), with and
+    without a mask, for a black pair too (HDR-FLIP 0 and no exposure range there)."""
+    from lightcheck.figures import metrics
+
+    rng = np.random.default_rng(2)
+    a = rng.random((24, 32, 3), dtype=np.float32) * 3
+    b = (a * 0.8 + 0.05).astype(np.float32)
+    mask = np.zeros((24, 32), dtype=bool)
+    mask[4:20, 6:28] = True
+    black = np.zeros_like(a)
+    for x, y, m in ((a, b, None), (a, b, mask), (black, black, mask)):
+        _same_metrics(
+            metrics.without_hdr_flip(metrics.compare(x, y, hdr_flip=True, mask=m)),
+            metrics.compare(x, y, hdr_flip=False, mask=m),
+        )

@@ -23,7 +23,7 @@ from __future__ import annotations
 import functools
 import importlib.metadata
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any, ClassVar
 
 import flip_evaluator
@@ -44,6 +44,7 @@ __all__ = [
     "Figures",
     "Metrics",
     "compare",
+    "without_hdr_flip",
     "hdr_exposures",
     "energy_ratio",
     "flip",
@@ -678,6 +679,22 @@ def compare(
         abs_diff=_readonly(_abs_diff(loc, ref)),
         covered=covered,
         exposures=exposures,
+    )
+
+
+def without_hdr_flip(m: Metrics) -> Metrics:
+    """``m`` as :func:`compare` gives it with ``hdr_flip=False``: HDR-FLIP (full frame and
+    covered) NaN, its map NaN, no exposure range; every other figure and map is the same, since
+    ``compare`` computes them the same way either way (``tests/test_local_renders.py``)."""
+    if m.exposures is None and math.isnan(m.full.hdr_flip):
+        return m
+    nan_map = np.full(m.hdr_flip_map.shape, np.nan, dtype=np.float32)
+    return replace(
+        m,
+        full=replace(m.full, hdr_flip=math.nan),
+        covered=None if m.covered is None else replace(m.covered, hdr_flip=math.nan),
+        hdr_flip_map=_readonly(nan_map),
+        exposures=None,
     )
 
 

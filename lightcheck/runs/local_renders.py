@@ -97,7 +97,8 @@ class LocalRenders:
 
         A request without HDR-FLIP takes figures computed with it, but not those of a caller
         that passed ``lend=False`` (the comparison: a mistakes' rung whose image is the
-        comparison's keeps no HDR-FLIP, as when the comparison computed its own) until a
+        comparison's keeps no HDR-FLIP, as when the comparison computed its own; it takes the
+        comparison's other figures, :func:`metrics.without_hdr_flip`, computed once) until a
         ladder's rung asks for them with HDR-FLIP too."""
         # figures belong to the image's content: a rung whose image equals another's (a switch
         # that changes nothing here) gets that image's figures, computed once
@@ -111,6 +112,14 @@ class LocalRenders:
             return self._figures[with_hdr][1]
         if key in self._figures:
             self.figures_reused += 1
+            if lend:
+                self._lent.add(key)
+            return self._figures[key][1]
+        if not hdr_flip and with_hdr in self._figures:
+            # figures with HDR-FLIP not lent (the comparison's): the same figures without it,
+            # exactly what compare(hdr_flip=False) computes, none computed again
+            self.figures_reused += 1
+            self._figures[key] = (ref, metrics.without_hdr_flip(self._figures[with_hdr][1]))
             if lend:
                 self._lent.add(key)
             return self._figures[key][1]
