@@ -97,6 +97,7 @@ def render_cached(
     use_cache: bool = True,
     local_error=None,
     budget: converge.Budget | None = None,
+    mask: np.ndarray | None = None,
 ) -> tuple[np.ndarray, dict]:
     """The reference image of ``scene`` (from the cache when present) and its metadata.
 
@@ -114,6 +115,9 @@ def render_cached(
     ``passes``, ``capped``, ``reason``, ...), or None for a delta-light reference.
     A cached converged entry is used when its noise meets this call's target or
     it was capped under the same budget; otherwise it is rendered again.
+    ``mask``: the scene's covered pixels where the caller has them
+    (:func:`lightcheck.scenes.stage.covered_mask` of ``scene`` or of a scene with its objects
+    and camera: the noise is measured over them); None: found here.
     """
     p = make_plan(scene, spp)
     budget = budget or converge.BUDGETS[p.integrator]
@@ -127,9 +131,9 @@ def render_cached(
     renderer = Renderer(scene, p.spp)
     start = time.perf_counter()
     if p.converge:
-        image, noise = converge.converge(renderer, budget, local_error)
+        image, noise = converge.converge(renderer, budget, local_error, mask)
     elif p.monte_carlo:
-        image, noise = converge.fixed(renderer, p.spp)
+        image, noise = converge.fixed(renderer, p.spp, mask)
     else:
         image, noise = renderer.render(), None
     rendered = noise.spp if noise is not None else renderer.spp

@@ -156,3 +156,44 @@ def test_a_parts_reference_aims_no_lower_than_the_scenes_noise(scene_from):
     assert leftover._part_budget(scene, {"ssim_error": 0.0001}).target == default.target
     loose = leftover._part_budget(scene, {"ssim_error": 0.015})
     assert loose.target == 0.015 and loose.max_spp == default.max_spp
+
+
+class _Steps:
+    """A stand-in for the report's tqdm bar."""
+
+    total = 0
+
+    def set_postfix_str(self, _text):
+        pass
+
+    def update(self, _n=1):
+        pass
+
+    def refresh(self):
+        pass
+
+
+@pytest.mark.slow
+def test_a_scenes_measurement_finds_its_covered_pixels_once(scene_from, monkeypatch, tmp_path):
+    """The comparison, its reference's convergence, the leftover's references and the sweep
+    take the scene's one mask (LocalRenders.covered) instead of rendering it again (each
+    ``covered_mask`` is a Mitsuba render of the stage); every part's scene has the scene's
+    objects and camera, so their own masks are that one."""
+    from lightcheck.report import measure
+    from lightcheck.scenes import stage
+
+    monkeypatch.setenv("LIGHTCHECK_CACHE", str(tmp_path))
+    text = SCENE.format(ambient="[ambient]\ncolor = [0.1, 0.1, 0.1]", light=AREA)
+    scene = scene_from(text.replace("resolution = [48, 36]", "resolution = [32, 24]"))
+    calls = []
+    real = stage.covered_mask
+    monkeypatch.setattr(stage, "covered_mask", lambda s, *a: calls.append(s) or real(s, *a))
+    m = measure.measure_scene(
+        tmp_path / "test.toml", scene, repeats=1, use_cache=True, steps=_Steps(), fits=False
+    )
+    assert len(calls) == 1, len(calls)
+    assert {p.name for p in m.ladder.leftover} >= {"light size", "ambient occlusion"}
+    mask = real(scene)
+    points = scene.model_copy(update={"lights": [leftover._point_of(light) for light in scene.lights]})
+    for variant in (points, scene.model_copy(update={"lights": []})):
+        assert np.array_equal(real(variant), mask)

@@ -239,6 +239,7 @@ def measure_scene(
             use_cache,
             progress=lambda: (steps.update(1), done.append(1)),
             local_error=best,
+            mask=renders.covered(scene),
         )
         steps.update(max(counts - len(done), 0))  # a cached ladder, or one that stopped early
     return SceneMeasurement(

@@ -207,6 +207,7 @@ def monte_carlo_points(
     long_ms: float = 2000.0,
     local_error: float | None = None,
     noise: dict | None = None,
+    mask=None,
 ) -> list[Point]:
     """The Monte Carlo ladder (:func:`spp_ladder`) up to where it is done, then the noise floor.
 
@@ -218,11 +219,13 @@ def monte_carlo_points(
     (:func:`floor_of_halves`) they are the floor (family ``"noise floor"``,
     ``spp / 2``) and the ladder climbs at most to that count. Otherwise the
     floor is measured at the reference's own ``max_spp`` (the ladder's last point
-    again when it got there).
+    again when it got there). ``mask``: the comparison's covered pixels where the caller has
+    them (the scene's :class:`LocalRenders`); None: found here.
     """
     top = ladder_top(noise, max_spp)
     renderer = reference.Renderer(scene, spp=top)
-    mask = stage_module.covered_mask(scene)  # the comparison's mask (no emitter shapes)
+    if mask is None:  # the comparison's mask (no emitter shapes)
+        mask = stage_module.covered_mask(scene)
     method = renderer.plan.integrator
     floor = floor_of_halves(noise, method)
     points = []

@@ -102,7 +102,8 @@ def compare(
     step(renderers.entry(renderer, under_test=True).label)
     image, info = render_timed(scene, renderer, config, repeats, renders)
     step("reference")
-    mask = stage_module.covered_mask(scene)
+    # the covered pixels once per scene: the shared LocalRenders' (its stage is the scene's)
+    mask = renders.covered(scene) if renders is not None else stage_module.covered_mask(scene)
     own = renderer == "local" and (config is None or config == localmodel.resolve(scene.local))
     ref, meta = scene_reference(
         scene, reference_spp, use_cache=use_cache, mask=mask, renders=renders, image=image if own else None
@@ -154,7 +155,7 @@ def scene_reference(
             )
         return local_error(own[0], mask)(estimate)
 
-    return reference.render_cached(scene, reference_spp, use_cache=use_cache, local_error=error)
+    return reference.render_cached(scene, reference_spp, use_cache=use_cache, local_error=error, mask=mask)
 
 
 def compare_gated(

@@ -33,7 +33,13 @@ def _complete(points: list, local_error: float | None, top: int) -> bool:
 
 
 def monte_carlo(
-    scene, ref, meta: dict, use_cache: bool, progress=None, local_error: float | None = None
+    scene,
+    ref,
+    meta: dict,
+    use_cache: bool,
+    progress=None,
+    local_error: float | None = None,
+    mask=None,
 ) -> tuple[list, dict]:
     """The Monte Carlo half of the accuracy sweep, from the sweep cache where present.
 
@@ -41,7 +47,8 @@ def monte_carlo(
     its ``noise`` has the halves, which are then the floor; its ``key`` the cache
     key). ``local_error``: the best local model's 1 - SSIM, where the ladder may stop
     (:func:`lightcheck.accuracy.ladder_done`); a cached ladder that stopped short of
-    it is measured again. Returns the points and ``{"cached": bool, "measured": ISO
+    it is measured again. ``mask``: the scene's covered pixels where the caller has them.
+    Returns the points and ``{"cached": bool, "measured": ISO
     date}``; ``use_cache=False`` measures again.
     """
     max_spp = int(meta["spp"])
@@ -57,7 +64,7 @@ def monte_carlo(
         ):
             return data[1], {"cached": True, "measured": data[0]}  # else damaged or short: measure
     points = accuracy.monte_carlo_points(
-        scene, ref, max_spp, progress=progress, local_error=local_error, noise=noise
+        scene, ref, max_spp, progress=progress, local_error=local_error, noise=noise, mask=mask
     )
     measured = datetime.datetime.now().astimezone().isoformat(timespec="seconds")
     if path is not None:

@@ -203,7 +203,7 @@ def ladder(
         for i, light in enumerate(scene.lights)
         if light.type != "directional"
     ]
-    parts = leftover_parts(scene, ref, physical, remember, noise) if leftover else []
+    parts = leftover_parts(scene, ref, physical, remember, noise, renders.covered(scene)) if leftover else []
     return Ladder(scene, rungs, left_out, "physical", mistake_ladder, parts, d_ref)
 
 

@@ -56,7 +56,7 @@ def _part(name, what, how, image, ref, mask) -> Part:
     return Part(name, what, how, 1.0 - f.ssim, f.flip)
 
 
-def leftover_parts(scene, ref, physical, remember=None, noise: dict | None = None) -> list[Part]:
+def leftover_parts(scene, ref, physical, remember=None, noise: dict | None = None, mask=None) -> list[Part]:
     """The parts of what no switch removes that the scene has, each measured on its own
     over the covered pixels; empty where it has at most one (the leftover is then that
     part, undivided).
@@ -67,7 +67,9 @@ def leftover_parts(scene, ref, physical, remember=None, noise: dict | None = Non
     further than the scene's reference's own noise figure (:func:`_part_budget`).
     Otherwise it renders a whole second reference (the plan's spp, seed 1): its
     figures are deterministic, so ``remember(name, compute)`` (the report's cache,
-    keyed by the reference) may return them instead of rendering again."""
+    keyed by the reference) may return them instead of rendering again. ``mask``: the scene's
+    covered pixels where the caller has them (every part's scene has the scene's objects and
+    camera, so its mask is the same); None: found here."""
     has_area = any(light.type == "area" for light in scene.lights)
     has_ambient = scene.has_ambient
     occluders = has_ambient and (
@@ -79,12 +81,12 @@ def leftover_parts(scene, ref, physical, remember=None, noise: dict | None = Non
     if sum(present) <= 1:
         return []
     parts = []
-    mask = stage_module.covered_mask(scene)
+    mask = stage_module.covered_mask(scene) if mask is None else mask
     direct = direct_ref = None
     if scene.effects.indirect:
         direct = scene.model_copy(update={"effects": scene.effects.model_copy(update={"indirect": False})})
         direct_ref = reference.render_cached(
-            direct, local_error=_error_against(ref), budget=_part_budget(direct, noise)
+            direct, local_error=_error_against(ref), budget=_part_budget(direct, noise), mask=mask
         )[0]
     if has_area:
         # with indirect light the size is measured on the direct light (the indirect part is
@@ -94,7 +96,7 @@ def leftover_parts(scene, ref, physical, remember=None, noise: dict | None = Non
             update={"lights": [light if light.type != "area" else _point_of(light) for light in sized.lights]}
         )
         img = reference.render_cached(
-            points, local_error=_error_against(sized_ref), budget=_part_budget(points, noise)
+            points, local_error=_error_against(sized_ref), budget=_part_budget(points, noise), mask=mask
         )[0]
         against = (
             "the direct-light reference (the indirect part is measured apart)"
@@ -116,7 +118,10 @@ def leftover_parts(scene, ref, physical, remember=None, noise: dict | None = Non
         ambient_only = scene.model_copy(update={"lights": []})
         local = localmodel.Renderer(phong_everywhere(ambient_only), config=physical).render()
         img = reference.render_cached(
-            ambient_only, local_error=_error_against(local), budget=_part_budget(ambient_only, noise)
+            ambient_only,
+            local_error=_error_against(local),
+            budget=_part_budget(ambient_only, noise),
+            mask=mask,
         )[0]
         parts.append(
             _part(
