@@ -34,6 +34,7 @@ __all__ = [
     "to_srgb",
     "from_srgb",
     "ssim_map",
+    "SSIM_CROP_AT_MOST",
     "differing_box",
     "ldr_flip_map",
     "flip_map",
@@ -113,6 +114,12 @@ def differing_box(a: np.ndarray, b: np.ndarray, margin: int) -> tuple[slice, sli
     )
 
 
+#: :func:`ssim_map` crops where the box is at most this share of the frame: the crop's own cost
+#: (the map rebuilt, scikit-image's mean taken again) eats its gain above about 0.85 (measured,
+#: 384x216: a box of half the frame 11-13 ms instead of 20-23, 0.9 of it 23-25 ms either way).
+SSIM_CROP_AT_MOST = 0.75
+
+
 def ssim_map(a_srgb: np.ndarray, b_srgb: np.ndarray) -> tuple[float, np.ndarray]:
     """scikit-image's SSIM of two sRGB-encoded images with :data:`SSIM_SETTINGS`, computed on
     the box where they differ.
@@ -128,7 +135,8 @@ def ssim_map(a_srgb: np.ndarray, b_srgb: np.ndarray) -> tuple[float, np.ndarray]
     reflected border is the frame's where they meet), and the map outside is 1: the same map
     as on the whole frame, bit for bit, and the mean is scikit-image's own rule (each
     channel's map without the border, averaged in float64, then the channels' float32
-    mean) on it (``tests/test_ssim_crop.py``). Other than float32 input: the whole frame.
+    mean) on it (``tests/test_ssim_crop.py``). Only where the box is at most
+    :data:`SSIM_CROP_AT_MOST` of the frame, and for float32 input; else the whole frame.
     """
     from skimage.metrics import structural_similarity
     from skimage.util import crop
@@ -136,7 +144,8 @@ def ssim_map(a_srgb: np.ndarray, b_srgb: np.ndarray) -> tuple[float, np.ndarray]
     height, width = a_srgb.shape[:2]
     exact = a_srgb.dtype == b_srgb.dtype == np.float32  # the map's type is the input's
     box = differing_box(a_srgb, b_srgb, 2 * SSIM_BORDER) if exact else (slice(0, height), slice(0, width))
-    if box is not None and box[0].stop - box[0].start == height and box[1].stop - box[1].start == width:
+    area = 0 if box is None else (box[0].stop - box[0].start) * (box[1].stop - box[1].start)
+    if area > SSIM_CROP_AT_MOST * height * width:
         mean, smap = structural_similarity(a_srgb, b_srgb, full=True, **SSIM_SETTINGS)
         return float(mean), smap.mean(axis=-1, dtype=np.float32)
     full = np.ones(a_srgb.shape, dtype=np.float32)  # the same images (box None): 1 everywhere

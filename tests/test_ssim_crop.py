@@ -96,3 +96,22 @@ def test_float64_input_runs_on_the_whole_frame():
     mean, smap = imaging.ssim_map(a64, b64)
     whole_mean, whole_map = _whole(a64, b64)
     assert mean == whole_mean and np.array_equal(smap, whole_map)
+
+
+def test_scikit_image_runs_on_the_box_only_where_it_is_small(monkeypatch):
+    """A difference in a corner: scikit-image sees the box (the difference grown by twice the
+    window's reach); one over most of the frame: the whole frame (the crop would cost more)."""
+    import skimage.metrics
+
+    shapes = []
+    real = skimage.metrics.structural_similarity
+    monkeypatch.setattr(
+        skimage.metrics, "structural_similarity", lambda a, b, **k: shapes.append(a.shape) or real(a, b, **k)
+    )
+    rng = np.random.default_rng(9)
+    a, b = _pair(rng, (216, 384), (0, 0), (1, 1))
+    imaging.ssim_map(a, b)
+    a, b = _pair(rng, (216, 384), (108, 192), (200, 370))
+    imaging.ssim_map(a, b)
+    side = 1 + 2 * imaging.SSIM_BORDER
+    assert shapes == [(side, side, 3), (216, 384, 3)]
