@@ -155,8 +155,9 @@ def ssim_map(a_srgb: np.ndarray, b_srgb: np.ndarray) -> tuple[float, np.ndarray]
         )
     # scikit-image's mean: per channel (a contiguous map) without the border in float64, then
     # the channels' mean in float32
-    means = np.empty(full.shape[-1], dtype=np.float32)
-    for ch in range(full.shape[-1]):
+    channels = int(a_srgb.shape[-1])
+    means = np.empty(channels, dtype=np.float32)
+    for ch in range(channels):
         means[ch] = crop(np.ascontiguousarray(full[..., ch]), SSIM_BORDER).mean(dtype=np.float64)
     return float(means.mean()), full.mean(axis=-1, dtype=np.float32)
 
