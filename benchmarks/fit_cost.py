@@ -74,7 +74,7 @@ def main(argv=None) -> int:
     session.start()
     paths = [Path(p) for p in args.scenes] or scenes.library()
     print(
-        f"load {os.getloadavg()[0]:.2f}; the report's fit: at most {report.FIT_MAX_WIDTH} px wide, "
+        f"load {os.getloadavg()[0]:.2f}; the report's fit: about {report.FIT_WIDTH} px wide, "
         f"{report.FIT_ITERATIONS} steps or {report.FIT_BUDGET_S:g} s per rung, {report.FIT_STOPPING}",
         flush=True,
     )

@@ -56,6 +56,37 @@ def judged(r: dict) -> bool:
     return recovered >= max(FLOOR * r["loss_given"], FLOOR_LOSS)
 
 
+#: A row's fields that describe its full fit (what ``--full-from`` takes from an earlier run).
+FULL_FIELDS = (
+    "full_start",
+    "full_steps",
+    "full_stop",
+    "full_cpu_s",
+    "full_kept_given",
+    "loss_full_fit_unguarded",
+    "loss_full_fit",
+)
+
+
+def reused(row: dict, full_rows: dict | None) -> dict | None:
+    """The earlier row of this (scene, rung) whose full fit can stand for this one's: the same
+    sizes and the same loss as given (to 1e-9, relative: the same scene, reference and rung),
+    with a full fit; else None (fit again)."""
+    earlier = (full_rows or {}).get((row["scene"], row["rung"]))
+    if not earlier or "loss_full_fit" not in earlier:
+        return None
+    if earlier.get("full_resolution") != row["full_resolution"]:
+        return None
+    if abs(earlier["loss_given"] - row["loss_given"]) > 1e-9 * max(1.0, abs(row["loss_given"])):
+        return None
+    return earlier
+
+
+def within(r: dict, tag: str = "low") -> bool:
+    """Is a judged row's ``tag`` fit within the tolerance of the full fit?"""
+    return r[f"{tag}_gap"] <= TOLERANCE
+
+
 def downsized(scene, ref, f: int):
     """The scene at 1/f of its resolution and the reference box-averaged by f (the report's
     fit size: ``report.measure.fit_ladder``)."""
@@ -68,8 +99,39 @@ def downsized(scene, ref, f: int):
     return small, ref.reshape(height // f, f, width // f, f, ref.shape[-1]).mean(axis=(1, 3))
 
 
-def _low_fit(small, small_ref, name: str, old: bool) -> tuple[dict, float]:
-    """The report's fit of one rung at the small size: (its parameters, CPU seconds)."""
+#: The report's rule before the second round of issue 22 (``--previous``; docs/fitting.md "In
+#: the report"): 0.1% over 6 steps, twice, at most 128 pixels wide (the smallest whole factor).
+PREVIOUS_STOPPING = (1e-3, 6, 1)
+PREVIOUS_MAX_WIDTH = 128
+
+
+def previous_factor(width: int, height: int) -> int:
+    """The previous rule's fit factor: the smallest dividing both sides that brings the width
+    to at most PREVIOUS_MAX_WIDTH (1: none)."""
+    for f in range(max(1, -(-width // PREVIOUS_MAX_WIDTH)), width + 1):
+        if width % f == 0 and height % f == 0:
+            return f
+    return 1
+
+
+#: The low-resolution fits a row can have: ``low`` the report's rule, ``prev`` the previous
+#: rule (``--previous``), ``old`` the report's rule without the lights' scale search (``--old``).
+TAGS = ("low", "prev", "old")
+
+
+def rule(tag: str, width: int, height: int):
+    """(fit factor, stopping rule) of a tag's fit of a width x height card."""
+    from lightcheck.report import measure as report
+    from lightcheck.runs import fit
+
+    if tag == "prev":
+        return previous_factor(width, height), fit.Stopping(*PREVIOUS_STOPPING)
+    return report.fit_factor(width, height), report.FIT_STOPPING
+
+
+def _low_fit(small, small_ref, name: str, old: bool, stopping=None) -> tuple[dict, float]:
+    """The report's fit of one rung at the small size (``stopping``: a rule other than the
+    report's): (its parameters, CPU seconds)."""
     from lightcheck.report import measure as report
     from lightcheck.runs import fit
 
@@ -85,7 +147,7 @@ def _low_fit(small, small_ref, name: str, old: bool) -> tuple[dict, float]:
             report.FIT_ITERATIONS,
             report.FIT_BUDGET_S,
             hdr_flip=False,
-            stopping=report.FIT_STOPPING,
+            stopping=stopping or report.FIT_STOPPING,
         )[0]
         return {
             "values": r.fit.values(),
@@ -110,15 +172,19 @@ def measure(
     path: Path,
     rungs: str = "report",
     spp: int = 64,
-    full_iterations: int = 300,
+    full_iterations: int = 1000,
     full_budget: float = 600.0,
     old: bool = False,
     overrides: dict | None = None,
     full_start: str = "given",
+    full_rows: dict | None = None,
+    previous: bool = False,
 ) -> list[dict]:
     """The rows of one scene (``overrides``: dotted keys, ``scenes.with_overrides``, e.g. a
     smaller 'full' ``camera.resolution`` for a test; ``full_start``: the full fit from the
-    as-given values, or from the low-res optimum, ``"low"``)."""
+    as-given values, or from the low-res optimum, ``"low"``; ``full_rows``: earlier rows by
+    (scene, rung), whose full fit is taken instead of fitting again where its loss as given
+    is this one's, :func:`reused`; ``previous``: also the previous rule's fit, ``prev``)."""
     from lightcheck import reference, scenes
     from lightcheck.figures import metrics
     from lightcheck.report import measure as report
@@ -133,7 +199,7 @@ def measure(
     ref, meta = reference.render_cached(scene, spp)
     width, height = scene.camera.resolution
     f = report.fit_factor(width, height)
-    small, small_ref = downsized(scene, ref, f)
+    tags = ["low", *(["prev"] if previous else []), *(["old"] if old else [])]
     mask = stage.covered_mask(scene)
     ladder = {name: (s, config) for name, s, config in fit.rungs(scene)}
     if rungs == "report":
@@ -153,9 +219,12 @@ def measure(
         if not full_fitter.parameters:
             out.append(dict(row, stop="nothing to fit"))
             continue
+        earlier = reused(row, full_rows)
         lows, images = {}, {}
-        for tag, is_old in (("low", False), ("old", True)) if old else (("low", False),):
-            low, cpu = _low_fit(small, small_ref, name, is_old)
+        for tag in tags:
+            tf, stopping = rule(tag, width, height)
+            small, small_ref = downsized(scene, ref, tf)
+            low, cpu = _low_fit(small, small_ref, name, tag == "old", stopping)
             lows[tag] = fit.with_parameters(s_full, full_fitter.parameters, low["values"])
             images[tag] = Renderer(lows[tag], config, full_fitter.spp).render()
             row.update(
@@ -164,9 +233,19 @@ def measure(
                     f"{tag}_stop": low["stop"],
                     f"{tag}_kept_given": low["kept_given"],
                     f"{tag}_cpu_s": cpu,
+                    f"{tag}_resolution": [width // tf, height // tf],
                     f"loss_{tag}_at_full": full_fitter.image_loss(images[tag]),
                 }
             )
+        if earlier is not None:
+            row.update({k: earlier[k] for k in FULL_FIELDS if k in earlier}, full_reused=True)
+            full_loss = row["loss_full_fit"]
+            recoverable = given - full_loss
+            for tag in lows:
+                loss = row[f"loss_{tag}_at_full"]
+                row[f"{tag}_gap"] = (loss - full_loss) / recoverable if recoverable > 1e-9 else 0.0
+            out.append(row)
+            continue
         try:
             t0 = time.process_time()
             fitter = full_fitter if full_start == "given" else fit.Fitter(lows["low"], config, ref, mask)
@@ -209,10 +288,11 @@ def _line(r: dict) -> str:
         f"{head} given {given:.4f} | full {r['full_resolution'][0]}x{r['full_resolution'][1]} "
         f"recovers {given - full:.4f} ({r['full_steps']} {r['full_stop']}, {r['full_cpu_s']:5.1f} s CPU)"
     )
-    for tag in ("low", "old"):
+    for tag in TAGS:
         if f"{tag}_gap" in r:
+            size = r.get(f"{tag}_resolution", r["low_resolution"])
             text += (
-                f" | {tag} {r['low_resolution'][0]}x{r['low_resolution'][1]} recovers "
+                f" | {tag} {size[0]}x{size[1]} recovers "
                 f"{given - r[f'loss_{tag}_at_full']:.4f} gap {r[f'{tag}_gap']:+.1%} "
                 f"({r[f'{tag}_steps']} {r[f'{tag}_stop']}{', kept given' if r.get(f'{tag}_kept_given') else ''}, "
                 f"{r[f'{tag}_cpu_s']:4.1f} s CPU)"
@@ -220,31 +300,41 @@ def _line(r: dict) -> str:
     return text
 
 
+#: The Markdown table's column of each tag (:func:`markdown`).
+HEADS = {
+    "low": "low-res recovers: gap (steps, CPU s)",
+    "prev": "the previous rule: gap (steps, CPU s)",
+    "old": "before the scale search: gap (steps, CPU s)",
+}
+
+
 def markdown(rows: list[dict]) -> list[str]:
-    """The rows as a Markdown table (docs/fitting.md)."""
-    old = any("old_gap" in r for r in rows)
-    head = "| scene | rung | sizes | loss given | full fit recovers (steps, stop, CPU s) | low-res recovers: gap (steps, CPU s) |"
-    lines = [head + (" before the scale search: gap (steps, CPU s) |" if old else "")]
-    lines.append("|" + " --- |" * (7 if old else 6))
+    """The rows as a Markdown table (docs/fitting.md): a column for each tag the rows have."""
+    tags = [t for t in TAGS if any(f"{t}_gap" in r for r in rows)]
+    head = "| scene | rung | sizes | loss given | full fit recovers (steps, stop, CPU s) |"
+    lines = [head + "".join(f" {HEADS[t]} |" for t in tags)]
+    lines.append("|" + " --- |" * (5 + len(tags)))
     for r in rows:
         if "loss_full_fit" not in r:
             lines.append(
-                f"| {r['scene']} | {r['rung']} | | {r['loss_given']:.4f} | {r.get('stop', '')} | |"
-                + (" |" if old else "")
+                f"| {r['scene']} | {r['rung']} | | {r['loss_given']:.4f} | {r.get('stop', '')} |"
+                + " |" * len(tags)
             )
             continue
         given, full = r["loss_given"], r["loss_full_fit"]
         sizes = "{}x{} / {}x{}".format(*r["low_resolution"], *r["full_resolution"])
         cells = [r["scene"], r["rung"], sizes, f"{given:.4f}"]
         cells.append(f"{given - full:.4f} ({r['full_steps']}, {r['full_stop']}, {r['full_cpu_s']:.1f})")
-        for tag in ("low", "old") if old else ("low",):
+        for tag in tags:
             if not judged(r):
                 gap = "nothing to recover"
             else:
                 g = r[f"{tag}_gap"]
-                gap = f"**{g:+.1%}**" if g > TOLERANCE else f"{g:+.1%}"
+                gap = f"{g:+.1%}" if within(r, tag) else f"**{g:+.1%}**"
+            size = r.get(f"{tag}_resolution", r["low_resolution"])
+            at = f" at {size[0]}x{size[1]}" if size != r["low_resolution"] else ""
             cells.append(
-                f"{given - r[f'loss_{tag}_at_full']:.4f}: {gap} ({r[f'{tag}_steps']}, {r[f'{tag}_cpu_s']:.1f})"
+                f"{given - r[f'loss_{tag}_at_full']:.4f}: {gap} ({r[f'{tag}_steps']}, {r[f'{tag}_cpu_s']:.1f}{at})"
             )
         lines.append("| " + " | ".join(cells) + " |")
     return lines
@@ -259,7 +349,7 @@ def main(argv=None) -> int:
     parser.add_argument("scenes", nargs="*", help="scene files (default: the library, scenes/*.toml)")
     parser.add_argument("--rungs", default="report", help="report (default), all, or comma-separated names")
     parser.add_argument("--spp", type=int, default=64, help="the reference's spp (default 64)")
-    parser.add_argument("--full-iterations", type=int, default=300)
+    parser.add_argument("--full-iterations", type=int, default=1000)
     parser.add_argument("--full-budget", type=float, default=600.0)
     parser.add_argument(
         "--full-start",
@@ -269,6 +359,16 @@ def main(argv=None) -> int:
         "then it says whether a full-res fit improves on the low-res answer)",
     )
     parser.add_argument("--old", action="store_true", help="also the low-res fit without the scale search")
+    parser.add_argument(
+        "--previous",
+        action="store_true",
+        help="also the report's previous fit rule (PREVIOUS_STOPPING, size)",
+    )
+    parser.add_argument(
+        "--full-from",
+        help="an earlier run's rows (--json): take a pair's full fit from there where its loss as given "
+        "is the same, instead of fitting again (the full fits are most of the cost)",
+    )
     parser.add_argument("--jobs", type=int, default=1, help="scenes measured at once (default 1)")
     parser.add_argument("--json", help="write the rows here")
     parser.add_argument("--markdown", action="store_true", help="with --rows: also a Markdown table")
@@ -287,8 +387,24 @@ def main(argv=None) -> int:
 
     paths = [Path(p) for p in args.scenes] or scenes.library()
     print(f"load {os.getloadavg()[0]:.2f}; {len(paths)} scenes, tolerance {TOLERANCE:.0%}", flush=True)
+    full_rows = (
+        {(r["scene"], r["rung"]): r for r in json.loads(Path(args.full_from).read_text())}
+        if args.full_from
+        else None
+    )
     tasks = [
-        (p, args.rungs, args.spp, args.full_iterations, args.full_budget, args.old, None, args.full_start)
+        (
+            p,
+            args.rungs,
+            args.spp,
+            args.full_iterations,
+            args.full_budget,
+            args.old,
+            None,
+            args.full_start,
+            full_rows,
+            args.previous,
+        )
         for p in paths
     ]
     rows: list[dict] = []
@@ -317,11 +433,11 @@ def main(argv=None) -> int:
 
 def report_rows(rows: list[dict]) -> None:
     """The summary lines of measured rows."""
-    for tag in ("low", "old"):
+    for tag in TAGS:
         measured = [r for r in rows if f"{tag}_gap" in r and judged(r)]
         if measured:
             worst = max(measured, key=lambda r: r[f"{tag}_gap"])
-            outside = [r for r in measured if r[f"{tag}_gap"] > TOLERANCE]
+            outside = [r for r in measured if not within(r, tag)]
             print(
                 f"{tag}: worst gap {worst[f'{tag}_gap']:+.1%} ({worst['scene']}, {worst['rung']}); "
                 f"{len(outside)} of {len(measured)} judged pairs outside {TOLERANCE:.0%} "

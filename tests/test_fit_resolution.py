@@ -21,7 +21,7 @@ SMALL = {"camera.resolution": [192, 108], "camera.spp": 4}
 def small_fit_size(monkeypatch):
     from lightcheck.report import measure as report
 
-    monkeypatch.setattr(report, "FIT_MAX_WIDTH", 64)
+    monkeypatch.setattr(report, "FIT_WIDTH", 64)
 
 
 def _row(scene: str, rung: str, old: bool = False) -> dict:
@@ -43,6 +43,60 @@ def test_spot_pawns_classic_low_res_fit_is_the_full_res_optimum(small_fit_size):
 def test_point_pawns_classic_low_res_fit_is_the_full_res_optimum(small_fit_size):
     row = _row("point_pawns", "classic")
     assert row["low_gap"] <= fit_resolution.TOLERANCE, fit_resolution._line(row)
+
+
+def test_point_light_phong_classic_slow_start_is_fitted_by_the_new_rule():
+    """point_light_phong's classic rung starts slowly (the loss falls under 0.1% a step for its
+    first steps): the previous rule (0.1% over 6 steps, twice) called it converged after 14
+    steps and kept the given values (+100%); the report's rule (10 steps, and a plateau only
+    where the last steps gained at most 5% of the way so far) fits it. 240x180 against
+    120x90: the same factor (2) under both rules' sizes, so the stopping rule is the
+    difference."""
+    (row,) = fit_resolution.measure(
+        ROOT / "scenes" / "point_light_phong.toml",
+        "classic",
+        16,
+        full_iterations=400,
+        overrides={"camera.resolution": [240, 180], "camera.spp": 4},
+        previous=True,
+    )
+    assert row["low_resolution"] == row["prev_resolution"] == [120, 90]
+    assert fit_resolution.judged(row)
+    assert row["low_gap"] <= fit_resolution.TOLERANCE, fit_resolution._line(row)
+    assert row["prev_gap"] > fit_resolution.TOLERANCE, fit_resolution._line(row)  # the test can fail
+
+
+def test_plateau_needs_the_loss_to_have_stopped_falling():
+    from lightcheck.runs import fit
+
+    old = fit.Stopping(tolerance=1e-3, patience=6, decays=1)
+    new = fit.Stopping(tolerance=1e-3, patience=6, decays=1, progress=0.05)
+    steady = [1.0 - 2e-4 * i for i in range(15)]  # 0.02% a step: under the tolerance every step
+    assert old.plateau(6, steady) and not new.plateau(6, steady)  # still falling: not a plateau
+    fell = [1.0, 0.5, 0.3, 0.25, *([0.2499] * 8)]  # fell far, then flat
+    assert new.plateau(6, fell) and old.plateau(6, fell)
+    still = [0.7] * 10  # nothing to recover: stops as before
+    assert new.plateau(6, still)
+    assert not new.plateau(5, still)  # patience first
+    # a constant slow fall stops after about patience / progress steps
+    assert not new.plateau(6, [1.0 - 2e-4 * i for i in range(100)])
+    assert new.plateau(6, [1.0 - 2e-4 * i for i in range(130)])
+
+
+def test_fit_size_is_the_width_nearest_128():
+    from lightcheck.report import measure as report
+
+    sizes = {
+        (320, 240): 160,
+        (384, 216): 128,
+        (384, 256): 96,
+        (480, 224): 120,
+        (128, 128): 128,
+        (1920, 1080): 128,
+    }
+    for (w, h), fitted in sizes.items():
+        assert w // report.fit_factor(w, h) == fitted, (w, h)
+    assert fit_resolution.previous_factor(320, 240) == 4  # at most 128: 80x60
 
 
 def test_nothing_to_recover_is_not_judged():

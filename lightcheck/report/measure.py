@@ -6,6 +6,7 @@ Nothing here draws or writes a page; :mod:`lightcheck.report.scene_card` turns a
 
 from __future__ import annotations
 
+import math
 import time
 from contextlib import contextmanager
 from dataclasses import dataclass, field
@@ -64,9 +65,10 @@ class SceneMeasurement:
 
 
 #: The report's fit of a rung (docs/fitting.md "In the report"): to convergence by
-#: FIT_STOPPING (the best loss improved by less than 0.1% over 6 steps, twice: the step
-#: halved once in between), capped at FIT_ITERATIONS Adam steps or FIT_BUDGET_S seconds
-#: (Dr.Jit's compilation included), at most FIT_MAX_WIDTH wide; each fit says why it
+#: FIT_STOPPING (the best loss improved by less than 0.1% over 10 steps, and by at most 5%
+#: of its way so far, twice: the step halved once in between; the second condition keeps a
+#: fit that is still falling from stopping on a slow start), capped at FIT_ITERATIONS Adam steps or FIT_BUDGET_S seconds
+#: (Dr.Jit's compilation included), about FIT_WIDTH wide; each fit says why it
 #: stopped (``stop``), and where a cap stopped it its structural cost is an upper bound.
 #: The time cap is wall time, a safety net: on the loaded 2-core machine a 20 s cap stopped
 #: a 128x72 fit after 47 steps and 3.1 s of CPU, and a 60 s cap stopped a 96x64 one after
@@ -75,7 +77,7 @@ class SceneMeasurement:
 #: The card shows SSIM and FLIP, so no HDR-FLIP is computed for the fits.
 FIT_ITERATIONS = 200
 FIT_BUDGET_S = 300.0
-FIT_STOPPING = fit.Stopping(tolerance=1e-3, patience=6, decays=1)
+FIT_STOPPING = fit.Stopping(tolerance=1e-3, patience=10, decays=1, progress=0.05)
 
 
 def fit_rule() -> str:
@@ -83,8 +85,10 @@ def fit_rule() -> str:
     st = FIT_STOPPING
     return (
         f"to convergence (the best loss improving by less than {st.tolerance:.1%} over "
-        f"{st.patience} steps, {st.decays + 1} times, the step halved in between), capped at "
-        f"{FIT_ITERATIONS} steps or {FIT_BUDGET_S:g} s per rung, at most {FIT_MAX_WIDTH} pixels wide"
+        f"{st.patience} steps"
+        + (f" and by at most {st.progress:.0%} of its way so far" if st.progress is not None else "")
+        + f", {st.decays + 1} times, the step halved in between), capped at "
+        f"{FIT_ITERATIONS} steps or {FIT_BUDGET_S:g} s per rung, about {FIT_WIDTH} pixels wide"
     )
 
 
@@ -111,18 +115,22 @@ def rungs_to_fit(ladder: dict) -> list[str]:
     return [n for n in names if n == "classic" or n in costly]
 
 
-#: The fit runs at most this wide: the card's resolution divided by the smallest whole factor
-#: that gets there (the reference box-averaged by it: with the box filter that is the
-#: reference at the smaller size); at the card's 384x216 one step took more than the budget.
-FIT_MAX_WIDTH = 128
+#: The fit runs about this wide: the card's resolution divided by the whole factor (dividing
+#: both sides) that brings the width nearest to it, as a ratio (the reference box-averaged by
+#: it: with the box filter that is the reference at the smaller size); at the card's 384x216
+#: one step took more than the budget. Nearest, not at most: 320x240 is fitted at 160x120,
+#: not 80x60 (3 does not divide 320), where mixed_spaces' classic fit missed 12% of what a
+#: full-resolution fit recovers (docs/fitting.md "In the report").
+FIT_WIDTH = 128
 
 
 def fit_factor(width: int, height: int) -> int:
-    """The smallest factor dividing both sides that brings the width to FIT_MAX_WIDTH (1: none)."""
-    for f in range(max(1, -(-width // FIT_MAX_WIDTH)), width + 1):
-        if width % f == 0 and height % f == 0:
-            return f
-    return 1
+    """The factor dividing both sides that brings the width nearest to FIT_WIDTH, as a ratio
+    (on a tie the larger factor, the cheaper fit; 1 where the width is at most FIT_WIDTH)."""
+    if width <= FIT_WIDTH:
+        return 1
+    factors = [f for f in range(1, width + 1) if width % f == 0 and height % f == 0]
+    return min(factors, key=lambda f: (abs(math.log(width / f / FIT_WIDTH)), -f))
 
 
 def fit_ladder(scene, comparison: Comparison, ladder: dict, use_cache: bool) -> list[dict]:

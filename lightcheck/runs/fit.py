@@ -100,11 +100,29 @@ class Stopping:
     over ``patience`` steps is a plateau; each plateau halves every step size and restarts
     from the best iterate, and after ``decays`` of them (or at a loss of :data:`EXACT`) the
     fit has converged. ``lightcheck fit``'s default is :data:`STRICT`; the report uses a
-    looser rule (``report/measure.py``, docs/fitting.md "In the report")."""
+    looser rule (``report/measure.py``, docs/fitting.md "In the report").
+
+    ``progress`` (None: not checked) keeps a fit that is still falling from stopping on a slow
+    start: a plateau also needs the best loss's gain over the last ``patience`` steps to be at
+    most ``progress`` of its gain since the first step. A fit that has fallen far and flattened
+    stops as without it; one that has not moved at all (nothing to recover) too; one that
+    falls slowly but steadily runs until the last ``patience`` steps are at most that share of
+    its way (at a constant rate, patience / progress steps)."""
 
     tolerance: float = CONVERGED
     patience: int = PATIENCE
     decays: int = DECAYS
+    progress: float | None = None
+
+    def plateau(self, since: int, bests: list[float]) -> bool:
+        """Is this a plateau: ``since`` steps without a gain of ``tolerance``, ``bests`` the
+        best loss after each step so far?"""
+        if since < self.patience:
+            return False
+        if self.progress is None or len(bests) <= self.patience:
+            return True
+        gain, way = bests[-1 - self.patience] - bests[-1], bests[0] - bests[-1]
+        return gain <= self.progress * way
 
 
 STRICT = Stopping()
@@ -513,6 +531,7 @@ class Fitter:
         best_loss, history, stopped, converged, steps = math.inf, [], None, False, 0
         stop = "step cap"
         since, decays = 0, 0  # steps since the best loss last improved by CONVERGED; halvings
+        bests: list[float] = []  # the best loss after each step (Stopping.plateau)
         for step in range(iterations):
             loss = self.loss({k: opt[k] for k in keys})
             if step == 0 and not dr.grad_enabled(loss):  # before dr.backward, which refuses it
@@ -534,10 +553,11 @@ class Fitter:
             since = 0 if value < best_loss * (1 - stopping.tolerance) else since + 1
             if value < best_loss:
                 best_loss, best = value, {k: _snapshot(opt[k]) for k in keys}
+            bests.append(best_loss)
             if value <= EXACT:
                 converged, stop = True, "exact"
                 break
-            if since >= stopping.patience:  # a plateau: halve the steps, restart from the best
+            if stopping.plateau(since, bests):  # halve the steps, restart from the best
                 decays += 1
                 if decays > stopping.decays:
                     converged, stop = True, "converged"
