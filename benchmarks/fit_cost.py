@@ -2,13 +2,17 @@
 (``report.measure.fit_ladder``, the rungs the report fits, its resolution, stopping rule and
 caps) timed cold (no fits cache: ``use_cache=False``), in CPU seconds (``time.process_time``,
 every thread of this process) and wall seconds, with the rungs and why each stopped; then the
-medians and totals (docs/fitting.md "In the report", docs/benchmarks.md).
+medians and totals (docs/fitting.md "In the report", docs/benchmarks.md); with ``--table``,
+the library table of issue 22 from those fits: per approximation, its error as given and
+fitted (1 - covered SSIM, covered FLIP, against the reference, at the fit's size) and the
+share the fit recovers (:func:`reading`: mostly tuning, part tuning or structural).
 
 What it needs and does not time: each scene's reference and ablation ladder (the rungs to fit
 are the costly ones), as the report makes them, from the cache where present. Dr.Jit's
 kernel cache (~/.drjit) is left as it is: a first run on a fresh machine compiles more.
 
     python benchmarks/fit_cost.py [scenes/a.toml ...] [--json rows.json]
+    python benchmarks/fit_cost.py --table rows.json      (the table of a run again, no fits)
 """
 
 from __future__ import annotations
@@ -57,16 +61,97 @@ def measure(path: Path) -> dict:
         "stops": [f["stop"] for f in fits],
         "steps": [f["iterations"] for f in fits],
         "resolution": fits[0]["resolution"] if fits else None,
+        "fits": [
+            {k: f[k] for k in ("name", "stop", "iterations", "kept_given")}
+            | {"as_given": {k: f["as_given"][k] for k in ("ssim", "flip")}}
+            | {"fitted": {k: f["fitted"][k] for k in ("ssim", "flip")}}
+            for f in fits
+        ],
         "cpu_s": cpu,
         "wall_s": wall,
     }
+
+
+#: A rung is mostly tuning where the fit recovers more than half of its error as given (in
+#: 1 - SSIM and in FLIP alike), structural where it recovers under a tenth of it (in both),
+#: part tuning between (docs/fitting.md "The library table").
+TUNING, STRUCTURAL = 0.5, 0.1
+
+
+def reading(recovered_ssim: float, recovered_flip: float) -> str:
+    """The reading of a share of the error recovered in 1 - SSIM and in FLIP."""
+    if min(recovered_ssim, recovered_flip) > TUNING:
+        return "mostly tuning"
+    if max(recovered_ssim, recovered_flip) < STRUCTURAL:
+        return "structural"
+    return "part tuning"
+
+
+def table(rows: list[dict]) -> list[str]:
+    """Per approximation (rung), over the scenes whose report fits it: the mean error as
+    given and fitted, the share recovered and the reading (Markdown)."""
+    by: dict[str, list[dict]] = {}
+    for r in rows:
+        for f in r.get("fits", []):
+            by.setdefault(f["name"], []).append(dict(f, scene=r["scene"]))
+    lines = [
+        "| approximation | scenes | 1 - SSIM as given | fitted | recovered | FLIP as given | fitted "
+        "| recovered | capped | reading |",
+        "|" + " --- |" * 10,
+    ]
+
+    def mean(xs):
+        return statistics.fmean(xs) if xs else 0.0
+
+    for name, fits in sorted(by.items(), key=lambda kv: -mean([1 - f["as_given"]["ssim"] for f in kv[1]])):
+        e_given = mean([1 - f["as_given"]["ssim"] for f in fits])
+        e_fit = mean([1 - f["fitted"]["ssim"] for f in fits])
+        f_given = mean([f["as_given"]["flip"] for f in fits])
+        f_fit = mean([f["fitted"]["flip"] for f in fits])
+        rs = (e_given - e_fit) / e_given if e_given > 0 else 0.0
+        rf = (f_given - f_fit) / f_given if f_given > 0 else 0.0
+        capped = sum(f["stop"] in ("step cap", "time cap") for f in fits)
+        lines.append(
+            f"| {name} | {len(fits)} | {e_given:.3f} | {e_fit:.3f} | {rs:.0%} | {f_given:.3f} | {f_fit:.3f} "
+            f"| {rf:.0%} | {capped} | {reading(rs, rf)} |"
+        )
+    return lines
+
+
+def scene_table(rows: list[dict], rung: str = "classic") -> list[str]:
+    """Per scene, one rung's covered SSIM and FLIP as given and fitted, steps, stop and the
+    reading (Markdown)."""
+    lines = [
+        f"| scene | fit size | {rung}: SSIM as given -> fitted | FLIP as given -> fitted | steps, stop | reading |",
+        "|" + " --- |" * 6,
+    ]
+    for r in rows:
+        for f in r.get("fits", []):
+            if f["name"] != rung:
+                continue
+            g, t = f["as_given"], f["fitted"]
+            e, fl = 1 - g["ssim"], g["flip"]
+            rs = (t["ssim"] - g["ssim"]) / e if e > 0 else 0.0
+            rf = (fl - t["flip"]) / fl if fl > 0 else 0.0
+            size = "{}x{}".format(*r["resolution"])
+            what = "as given kept" if f["kept_given"] else reading(rs, rf)
+            lines.append(
+                f"| {r['scene']} | {size} | {g['ssim']:.3f} -> {t['ssim']:.3f} | {fl:.3f} -> {t['flip']:.3f} "
+                f"| {f['iterations']}, {f['stop']} | {what} |"
+            )
+    return lines
 
 
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("scenes", nargs="*", help="scene files (default: the library, scenes/*.toml)")
     parser.add_argument("--json", help="write the rows here")
+    parser.add_argument("--table", help="print the library table of a run's rows (--json) and stop")
     args = parser.parse_args(argv)
+    if args.table:
+        rows = json.loads(Path(args.table).read_text())
+        print("\n".join([*table(rows), "", *scene_table(rows)]))
+        return 0
     from lightcheck import scenes
     from lightcheck.report import measure as report
     from lightcheck.runs import session
@@ -97,6 +182,7 @@ def main(argv=None) -> int:
         )
     if args.json:
         Path(args.json).write_text(json.dumps(rows, indent=1))
+    print("\n".join([*table(rows), "", *scene_table(rows)]))
     return 0
 
 

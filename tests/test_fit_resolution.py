@@ -107,3 +107,49 @@ def test_nothing_to_recover_is_not_judged():
     assert "nothing to recover" in fit_resolution._line(
         dict(row, full_steps=3, full_stop="converged", full_cpu_s=0.1)
     )
+
+
+def test_library_table_reads_tuning_and_structural():
+    """benchmarks/fit_cost.py's library table: the mean error as given and fitted per
+    approximation, and its reading."""
+    from benchmarks import fit_cost
+
+    def fit(name, given, fitted, stop="converged"):
+        return {
+            "name": name,
+            "stop": stop,
+            "iterations": 40,
+            "kept_given": given == fitted,
+            "as_given": {"ssim": 1 - given[0], "flip": given[1]},
+            "fitted": {"ssim": 1 - fitted[0], "flip": fitted[1]},
+        }
+
+    rows = [
+        {"scene": "a", "resolution": [128, 72], "fits": [fit("classic", (0.4, 0.6), (0.1, 0.2))]},
+        {
+            "scene": "b",
+            "resolution": [160, 120],
+            "fits": [
+                fit("classic", (0.2, 0.4), (0.1, 0.2), "step cap"),
+                fit("flat shading", (0.1, 0.2), (0.1, 0.2)),
+            ],
+        },
+    ]
+    lines = fit_cost.table(rows)
+    classic = next(line for line in lines if line.startswith("| classic |"))
+    # 1 - SSIM: mean 0.3 -> 0.1 (67% recovered); FLIP 0.5 -> 0.2 (60%); one fit capped
+    assert classic.rstrip(" |").split(" | ")[1:10] == [
+        "2",
+        "0.300",
+        "0.100",
+        "67%",
+        "0.500",
+        "0.200",
+        "60%",
+        "1",
+        "mostly tuning",
+    ]
+    assert next(line for line in lines if line.startswith("| flat shading |")).endswith("| structural |")
+    assert fit_cost.reading(0.3, 0.7) == "part tuning"
+    per_scene = fit_cost.scene_table(rows)
+    assert len(per_scene) == 4 and "| 160x120 |" in per_scene[3] and "step cap" in per_scene[3]
