@@ -11,7 +11,7 @@ What it needs and does not time: each scene's reference and ablation ladder (the
 are the costly ones), as the report makes them, from the cache where present. Dr.Jit's
 kernel cache (~/.drjit) is left as it is: a first run on a fresh machine compiles more.
 
-    python benchmarks/fit_cost.py [scenes/a.toml ...] [--json rows.json]
+    python benchmarks/fit_cost.py [scenes/a.toml ...] [--previous] [--json rows.json]
     python benchmarks/fit_cost.py --table rows.json      (the table of a run again, no fits)
 """
 
@@ -147,6 +147,11 @@ def main(argv=None) -> int:
     parser.add_argument("scenes", nargs="*", help="scene files (default: the library, scenes/*.toml)")
     parser.add_argument("--json", help="write the rows here")
     parser.add_argument("--table", help="print the library table of a run's rows (--json) and stop")
+    parser.add_argument(
+        "--previous",
+        action="store_true",
+        help="the report's previous fit rule and size (benchmarks/fit_resolution.py PREVIOUS_STOPPING)",
+    )
     args = parser.parse_args(argv)
     if args.table:
         rows = json.loads(Path(args.table).read_text())
@@ -157,10 +162,21 @@ def main(argv=None) -> int:
     from lightcheck.runs import session
 
     session.start()
+    if args.previous:
+        from benchmarks import fit_resolution
+        from lightcheck.runs import fit
+
+        report.FIT_STOPPING = fit.Stopping(*fit_resolution.PREVIOUS_STOPPING)
+        report.fit_factor = fit_resolution.previous_factor
     paths = [Path(p) for p in args.scenes] or scenes.library()
     print(
-        f"load {os.getloadavg()[0]:.2f}; the report's fit: about {report.FIT_WIDTH} px wide, "
-        f"{report.FIT_ITERATIONS} steps or {report.FIT_BUDGET_S:g} s per rung, {report.FIT_STOPPING}",
+        f"load {os.getloadavg()[0]:.2f}; the report's fit: "
+        + (
+            "the previous rule, at most 128 px wide, "
+            if args.previous
+            else f"about {report.FIT_WIDTH} px wide, "
+        )
+        + f"{report.FIT_ITERATIONS} steps or {report.FIT_BUDGET_S:g} s per rung, {report.FIT_STOPPING}",
         flush=True,
     )
     rows = []
