@@ -3,9 +3,9 @@
 caps) timed cold (no fits cache: ``use_cache=False``), in CPU seconds (``time.process_time``,
 every thread of this process) and wall seconds, with the rungs and why each stopped; then the
 medians and totals (docs/fitting.md "In the report", docs/benchmarks.md); with ``--table``,
-the library table of issue 22 from those fits: per approximation, its error as given and
-fitted (1 - covered SSIM, covered FLIP, against the reference, at the fit's size) and the
-share the fit recovers (:func:`reading`: mostly tuning, part tuning or structural).
+the library table of issue 22 from those fits: per approximation, its cost against the
+physical rung (dSSIM, dFLIP over the covered pixels, at the fit's size) as given and fitted,
+and the share the fit recovers (:func:`reading`: mostly tuning, part tuning or structural).
 
 What it needs and does not time: each scene's reference and ablation ladder (the rungs to fit
 are the costly ones), as the report makes them, from the cache where present. Dr.Jit's
@@ -56,6 +56,7 @@ def measure(path: Path) -> dict:
     fits = report.fit_ladder(scene, comparison, lad.as_dict(), use_cache=False)
     cpu, wall = time.process_time() - cpu, time.perf_counter() - wall
     return {
+        "physical": physical_at_fit_size(scene, comparison.reference) if fits else None,
         "scene": path.stem,
         "rungs": [f["name"] for f in fits],
         "stops": [f["stop"] for f in fits],
@@ -72,8 +73,8 @@ def measure(path: Path) -> dict:
     }
 
 
-#: A rung is mostly tuning where the fit recovers more than half of its error as given (in
-#: 1 - SSIM and in FLIP alike), structural where it recovers under a tenth of it (in both),
+#: A rung is mostly tuning where the fit recovers more than half of its cost as given (in
+#: dSSIM and in dFLIP alike), structural where it recovers under a tenth of it (in both),
 #: part tuning between (docs/fitting.md "The library table").
 TUNING, STRUCTURAL = 0.5, 0.1
 
@@ -88,34 +89,52 @@ def reading(recovered_ssim: float, recovered_flip: float) -> str:
 
 
 def table(rows: list[dict]) -> list[str]:
-    """Per approximation (rung), over the scenes whose report fits it: the mean error as
-    given and fitted, the share recovered and the reading (Markdown)."""
+    """Per approximation (rung), over the scenes whose report fits it: its mean cost against
+    the physical rung as given (dSSIM, dFLIP: ``teaching.costs``, all at the fit's size) as
+    given and fitted (the structural cost), the share the fit recovers (tuning) and the
+    reading (Markdown). Also the mean error against the reference, as given and fitted."""
     by: dict[str, list[dict]] = {}
     for r in rows:
         for f in r.get("fits", []):
-            by.setdefault(f["name"], []).append(dict(f, scene=r["scene"]))
+            by.setdefault(f["name"], []).append(dict(f, physical=r.get("physical")))
     lines = [
-        "| approximation | scenes | 1 - SSIM as given | fitted | recovered | FLIP as given | fitted "
-        "| recovered | capped | reading |",
-        "|" + " --- |" * 10,
+        "| approximation | scenes | dSSIM as given | fitted (structural) | tuning | dFLIP as given "
+        "| fitted (structural) | tuning | 1 - SSIM, FLIP as given -> fitted | capped | reading |",
+        "|" + " --- |" * 11,
     ]
 
     def mean(xs):
         return statistics.fmean(xs) if xs else 0.0
 
-    for name, fits in sorted(by.items(), key=lambda kv: -mean([1 - f["as_given"]["ssim"] for f in kv[1]])):
-        e_given = mean([1 - f["as_given"]["ssim"] for f in fits])
-        e_fit = mean([1 - f["fitted"]["ssim"] for f in fits])
-        f_given = mean([f["as_given"]["flip"] for f in fits])
-        f_fit = mean([f["fitted"]["flip"] for f in fits])
-        rs = (e_given - e_fit) / e_given if e_given > 0 else 0.0
-        rf = (f_given - f_fit) / f_given if f_given > 0 else 0.0
-        capped = sum(f["stop"] in ("step cap", "time cap") for f in fits)
-        lines.append(
-            f"| {name} | {len(fits)} | {e_given:.3f} | {e_fit:.3f} | {rs:.0%} | {f_given:.3f} | {f_fit:.3f} "
-            f"| {rf:.0%} | {capped} | {reading(rs, rf)} |"
+    def share(given, fitted):
+        return (given - fitted) / given if given > 0 else 0.0
+
+    def cost(f, which):
+        p = f["physical"] or {"ssim": 1.0, "flip": 0.0}
+        return p["ssim"] - f[which]["ssim"], f[which]["flip"] - p["flip"]
+
+    rows_out = []
+    for name, fits in by.items():
+        s_given = mean([cost(f, "as_given")[0] for f in fits])
+        s_fit = mean([cost(f, "fitted")[0] for f in fits])
+        f_given = mean([cost(f, "as_given")[1] for f in fits])
+        f_fit = mean([cost(f, "fitted")[1] for f in fits])
+        rs, rf = share(s_given, s_fit), share(f_given, f_fit)
+        errors = "{:.3f}, {:.3f} -> {:.3f}, {:.3f}".format(
+            mean([1 - f["as_given"]["ssim"] for f in fits]),
+            mean([f["as_given"]["flip"] for f in fits]),
+            mean([1 - f["fitted"]["ssim"] for f in fits]),
+            mean([f["fitted"]["flip"] for f in fits]),
         )
-    return lines
+        capped = sum(f["stop"] in ("step cap", "time cap") for f in fits)
+        rows_out.append(
+            (
+                -f_given,
+                f"| {name} | {len(fits)} | {s_given:+.3f} | {s_fit:+.3f} | {rs:.0%} | {f_given:+.3f} | {f_fit:+.3f} "
+                f"| {rf:.0%} | {errors} | {capped} | {reading(rs, rf)} |",
+            )
+        )
+    return lines + [line for _, line in sorted(rows_out)]
 
 
 def scene_table(rows: list[dict], rung: str = "classic") -> list[str]:
@@ -140,6 +159,25 @@ def scene_table(rows: list[dict], rung: str = "classic") -> list[str]:
                 f"| {f['iterations']}, {f['stop']} | {what} |"
             )
     return lines
+
+
+def physical_at_fit_size(scene, ref) -> dict:
+    """The physical rung's covered SSIM and FLIP as given at the report's fit size (the fits'
+    figures are at that size; the card's ladder is at the full one): the base of a rung's
+    cost in :func:`table`. Not timed."""
+    from benchmarks.fit_resolution import downsized
+    from lightcheck.figures import metrics
+    from lightcheck.report import measure as report
+    from lightcheck.runs import fit
+    from lightcheck.scenes import stage
+
+    small, small_ref = downsized(scene, ref, report.fit_factor(*scene.camera.resolution))
+    name, s, config = fit.rungs(small)[0]
+    assert name == "physical", name
+    mask = stage.covered_mask(small)
+    image = fit.Fitter(s, config, small_ref, mask).given_image
+    h = metrics.compare(image, small_ref, hdr_flip=False, mask=mask).headline
+    return {"ssim": h.ssim, "flip": h.flip}
 
 
 def main(argv=None) -> int:

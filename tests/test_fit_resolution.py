@@ -124,8 +124,14 @@ def test_library_table_reads_tuning_and_structural():
             "fitted": {"ssim": 1 - fitted[0], "flip": fitted[1]},
         }
 
+    physical = {"ssim": 0.9, "flip": 0.1}  # the base of scene a's costs (b's: a perfect image)
     rows = [
-        {"scene": "a", "resolution": [128, 72], "fits": [fit("classic", (0.4, 0.6), (0.1, 0.2))]},
+        {
+            "scene": "a",
+            "resolution": [128, 72],
+            "physical": physical,
+            "fits": [fit("classic", (0.4, 0.6), (0.1, 0.2))],
+        },
         {
             "scene": "b",
             "resolution": [160, 120],
@@ -137,18 +143,11 @@ def test_library_table_reads_tuning_and_structural():
     ]
     lines = fit_cost.table(rows)
     classic = next(line for line in lines if line.startswith("| classic |"))
-    # 1 - SSIM: mean 0.3 -> 0.1 (67% recovered); FLIP 0.5 -> 0.2 (60%); one fit capped
-    assert classic.rstrip(" |").split(" | ")[1:10] == [
-        "2",
-        "0.300",
-        "0.100",
-        "67%",
-        "0.500",
-        "0.200",
-        "60%",
-        "1",
-        "mostly tuning",
-    ]
+    # dSSIM: a 0.3 -> 0.0, b 0.2 -> 0.1: mean 0.25 -> 0.05 (80% tuning); dFLIP: a 0.5 -> 0.1,
+    # b 0.4 -> 0.2: 0.45 -> 0.15 (67%); one fit capped
+    cells = classic.rstrip(" |").split(" | ")
+    assert cells[1:8] == ["2", "+0.250", "+0.050", "80%", "+0.450", "+0.150", "67%"]
+    assert cells[9:] == ["1", "mostly tuning"]
     assert next(line for line in lines if line.startswith("| flat shading |")).endswith("| structural |")
     assert fit_cost.reading(0.3, 0.7) == "part tuning"
     per_scene = fit_cost.scene_table(rows)
