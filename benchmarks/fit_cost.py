@@ -139,7 +139,7 @@ def table(rows: list[dict]) -> list[str]:
 
 def scene_table(rows: list[dict], rung: str = "classic") -> list[str]:
     """Per scene, one rung's covered SSIM and FLIP as given and fitted, steps, stop and the
-    reading (Markdown)."""
+    reading of the share of its cost against the physical rung the fit recovers (Markdown)."""
     lines = [
         f"| scene | fit size | {rung}: SSIM as given -> fitted | FLIP as given -> fitted | steps, stop | reading |",
         "|" + " --- |" * 6,
@@ -149,9 +149,10 @@ def scene_table(rows: list[dict], rung: str = "classic") -> list[str]:
             if f["name"] != rung:
                 continue
             g, t = f["as_given"], f["fitted"]
-            e, fl = 1 - g["ssim"], g["flip"]
+            p = r.get("physical") or {"ssim": 1.0, "flip": 0.0}  # the cost's base (table)
+            e, fl = p["ssim"] - g["ssim"], g["flip"] - p["flip"]
             rs = (t["ssim"] - g["ssim"]) / e if e > 0 else 0.0
-            rf = (fl - t["flip"]) / fl if fl > 0 else 0.0
+            rf = (g["flip"] - t["flip"]) / fl if fl > 0 else 0.0
             size = "{}x{}".format(*r["resolution"])
             what = "as given kept" if f["kept_given"] else reading(rs, rf)
             lines.append(
