@@ -17,12 +17,16 @@ against the same full-resolution reference (``--spp``):
 the share of what the full fit recovers that the low-res fit misses (0: the same optimum;
 negative: the low-res fit did better than the capped full one). Tolerance: 5%
 (``TOLERANCE``). With ``--old``, also the low-res fit without the lights' scale search
-(``fit.SCALE_SEARCH = (0,)``: the fit before docs/fitting.md "The lights' scale first"). CPU
+(``fit.SCALE_SEARCH = (0,)``: the fit before docs/fitting.md "The lights' scale first"); with
+``--previous``, also the report's previous rule and size (:data:`PREVIOUS_STOPPING`); with
+``--full-from``, each pair's full fit from an earlier run where its loss as given is the same
+(:func:`reused`). CPU
 seconds are ``time.process_time`` of the worker doing the fit (a low-res figure includes the
 fit's metrics and the ladder's physical render, as in the report).
 
     python benchmarks/fit_resolution.py [scenes/a.toml ...] [--rungs report|all|a,b]
-        [--spp 64] [--jobs 2] [--old] [--full-start given|low] [--json rows.json]
+        [--spp 64] [--jobs 2] [--old] [--previous] [--full-start given|low]
+        [--full-from earlier.json] [--json rows.json]
     python benchmarks/fit_resolution.py --rows rows.json --markdown      (print a run again)
 """
 
