@@ -78,8 +78,13 @@ def address_space():
 #: ``pytester.runpytest_subprocess`` or ``python -m pytest``): no cache folder, and without
 #: hypothesis's pytest plugin, which is this suite's and not the user's (lightcheck does not
 #: install it) and imports all of hypothesis at the end of every run: 0.8 of the 2.5 CPU
-#: seconds of a one-scene run (docs/benchmarks.md, "The test suite").
-INNER_PYTEST = ("-p", "no:cacheprovider", "-p", "no:hypothesispytest")
+#: seconds of a one-scene run (docs/benchmarks.md, "The test suite"). Nor anyio's plugin: anyio
+#: comes with the lab's server (starlette), so a user has it, but it has nothing to do with
+#: lightcheck's and importing it is 0.2 of the 0.5 CPU seconds of a bare pytest start;
+#: :data:`INNER_PYTEST_USER_PLUGINS` keeps it, for the test that the plugin loads beside
+#: whatever else the user's environment installs (tests/test_pytest_plugin.py).
+INNER_PYTEST_USER_PLUGINS = ("-p", "no:cacheprovider", "-p", "no:hypothesispytest")
+INNER_PYTEST = (*INNER_PYTEST_USER_PLUGINS, "-p", "no:anyio")
 
 
 # -- the distribution over xdist's workers (docs/benchmarks.md, "The test suite") -----------

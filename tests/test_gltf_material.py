@@ -86,17 +86,15 @@ def test_missing_base_color():
         scenes.loads(text, name="g.toml")
 
 
-def test_cli_check_exit_2(tmp_path):
-    import subprocess
-    import sys
+def test_cli_check_exit_2(tmp_path, capfd):
+    """In this process (``main``: the message, not the process, is under test)."""
+    from lightcheck.cli import main
 
     path = tmp_path / "bad.toml"
     path.write_text(BASE.format(extra="roughness = 2.0"))
-    run = subprocess.run(
-        [sys.executable, "-m", "lightcheck", "check", str(path)], capture_output=True, text=True
-    )
-    assert run.returncode == 2
-    assert run.stderr.strip().count("\n") == 0 and "materials.cu.roughness" in run.stderr
+    assert main(["check", str(path)]) == 2
+    err = capfd.readouterr().err
+    assert err.strip().count("\n") == 0 and "materials.cu.roughness" in err, err
 
 
 @pytest.mark.parametrize("metallic,roughness", [(0.0, 0.5), (1.0, 0.3), (0.4, 1.0), (0.0, 0.0)])

@@ -152,15 +152,16 @@ def test_a_user_project_with_its_own_scenes_package(wheel_site, tmp_path):
     goldens = sorted(p.name for p in (tmp_path / "checks").glob("*.golden.exr"))
     assert goldens == ["clay.golden.exr", "clay.mine.grey.golden.exr"], goldens
     folder_golden = (tmp_path / "checks" / "clay.golden.exr").read_bytes()
-    code, out = run_pytest(tmp_path, wheel_site, "-n", "2", "test_user.py")
-    assert code == 0 and "5 passed" in out, out[-3000:]
-    assert (tmp_path / "checks" / "clay.golden.exr").read_bytes() == folder_golden
 
-    # a failing scene: the summary page, written by the controller
+    # without --update, and with a failing scene beside: the five pass against their goldens,
+    # which stay as they were, and the summary page is written by the controller (one run of
+    # three processes, not two: a run of the five alone asserted nothing this one does not)
     strict = clay.replace("ssim = 0.5", "ssim = 0.999").replace('preset = "physical"', 'preset = "classic"')
     (tmp_path / "checks" / "strict.toml").write_text(strict)
     code, out = run_pytest(tmp_path, wheel_site, "-n", "2", "test_user.py")
     assert code == 1 and "1 failed, 5 passed" in out, out[-3000:]
+    assert (tmp_path / "checks" / "clay.golden.exr").read_bytes() == folder_golden
+    assert "golden file(s)" not in out, out[-3000:]  # nothing updated
     page = tmp_path / "lightcheck-results" / "summary" / "index.html"
     assert page.is_file(), out[-3000:]
     assert "strict.toml" in page.read_text() and f"summary of the failures: {page}" in out

@@ -5,14 +5,12 @@ one line, exit 2."""
 
 from __future__ import annotations
 
-import subprocess
-import sys
-
 import numpy as np
 import pytest
 from PIL import Image
 
 from lightcheck import localmodel, reference, scenes
+from lightcheck.cli import main
 from lightcheck.figures import metrics
 from lightcheck.scenes import SceneError
 
@@ -186,17 +184,15 @@ def test_shape_without_texture_coordinates(tmp_path):
         scenes.load(_textured(tmp_path, shape="sphere"))
 
 
-def test_cli_one_line_exit_2(tmp_path):
+def test_cli_one_line_exit_2(tmp_path, capfd):
+    """In this process (``main``: the message, not the process, is under test; the process's
+    own exit 2 in one line is tests/test_mesh_files.py's, a ``render`` in a subprocess)."""
     path = write(tmp_path)
     out = tmp_path / "x.png"
-    proc = subprocess.run(
-        [sys.executable, "-m", "lightcheck", "render", str(path), "--out", str(out)],
-        capture_output=True,
-        text=True,
-    )
-    assert proc.returncode == 2, proc.stderr
-    assert len(proc.stderr.strip().splitlines()) == 1
-    assert "metallic_roughness_texture" in proc.stderr and not out.exists()
+    assert main(["render", str(path), "--out", str(out)]) == 2
+    err = capfd.readouterr().err
+    assert len(err.strip().splitlines()) == 1, err
+    assert "metallic_roughness_texture" in err and not out.exists()
 
 
 # --- a glTF's metallicRoughnessTexture (scenes/importers.py) -----------------------------------

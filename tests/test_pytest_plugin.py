@@ -9,12 +9,11 @@ and the plugin must load through its ``pytest11`` entry point, as installed).
 from __future__ import annotations
 
 import json
-import textwrap
 
 import numpy as np
 import pytest
 
-from conftest import INNER_PYTEST
+from conftest import INNER_PYTEST, INNER_PYTEST_USER_PLUGINS
 
 pytest_plugins = ("pytester",)
 
@@ -121,11 +120,12 @@ def test_plugin_loads_from_its_entry_point_without_setting_a_variant(project):
             assert "numpy" not in sys.modules  # loading the plugin costs nothing (issue 24)
     """
     )
-    result = run(project, "--help")
+    # with every pytest plugin the environment installs (anyio's, xdist's ...), as a user runs it
+    result = project.runpytest_subprocess(*INNER_PYTEST_USER_PLUGINS, "--help")
     result.stdout.fnmatch_lines(
         ["*--lightcheck-scenes=DIR*", "*--lightcheck-update*", "*--lightcheck-ztest*"]
     )
-    run(project).assert_outcomes(passed=1)
+    project.runpytest_subprocess(*INNER_PYTEST_USER_PLUGINS).assert_outcomes(passed=1)
 
 
 @pytest.mark.slow
@@ -377,13 +377,11 @@ def test_ztest_mode_of_the_scene_folder(project):
         project, "--lightcheck-scenes", "mc", "--lightcheck-ztest", "-rA", "--lightcheck-ztest-spp", "256"
     )
     ok.assert_outcomes(passed=1)
-    # a biased stored reference (as after a regression of the renderer that made it)
-    code = textwrap.dedent("""
-        import sys
-        from lightcheck.storage import write_exr, read_exr
-        write_exr(sys.argv[1], read_exr(sys.argv[1]) * 1.3)
-    """)
-    project.run(__import__("sys").executable, "-c", code, str(scenes / "area.reference.exr"))
+    # a biased stored reference (as after a regression of the renderer that made it); written
+    # in this process (a fresh interpreter for it cost a Mitsuba start-up)
+    from lightcheck.store.storage import read_exr, write_exr
+
+    write_exr(scenes / "area.reference.exr", read_exr(scenes / "area.reference.exr") * 1.3)
     bad = run(project, "--lightcheck-scenes", "mc", "--lightcheck-ztest", "--lightcheck-ztest-spp", "256")
     bad.assert_outcomes(failed=1)
     bad.stdout.fnmatch_lines(["*z-test *% of pixel channels pass (expect >= 99.75%*: FAIL*"])
@@ -546,12 +544,9 @@ def test_a_golden_only_failure_shows_the_golden_and_its_difference(project):
     (scenes / "ball.toml").write_text(sphere("[expect]\nssim = 0.5\nflip = 0.5\n"))
     run(project, "--lightcheck-scenes", "lighting", "--lightcheck-update").assert_outcomes(passed=1)
     # the local model's output changes a little (the light 10% brighter); the thresholds still hold
-    code = textwrap.dedent("""
-        import sys
-        from lightcheck.storage import write_exr, read_exr
-        write_exr(sys.argv[1], read_exr(sys.argv[1]) * 0.9)
-    """)
-    project.run(__import__("sys").executable, "-c", code, str(scenes / "ball.golden.exr"))
+    from lightcheck.store.storage import read_exr, write_exr
+
+    write_exr(scenes / "ball.golden.exr", read_exr(scenes / "ball.golden.exr") * 0.9)
     result = run(project, "--lightcheck-scenes", "lighting", "--lightcheck-results", "out")
     result.assert_outcomes(failed=1)
     result.stdout.fnmatch_lines(

@@ -4,14 +4,12 @@ the texture shows in both renderers, they agree to float rounding under delta li
 
 from __future__ import annotations
 
-import subprocess
-import sys
-
 import numpy as np
 import pytest
 from PIL import Image
 
 from lightcheck import localmodel, reference, scenes
+from lightcheck.cli import main
 from lightcheck.figures import metrics
 from lightcheck.scenes import SceneError
 
@@ -202,16 +200,14 @@ def test_mesh_file_without_texture_coordinates(tmp_path):
     assert localmodel.Renderer(scenes.load(path)).render().max() > 0
 
 
-def test_cli_one_line_exit_2(tmp_path):
+def test_cli_one_line_exit_2(tmp_path, capfd):
+    """In this process (``main``: the message, not the process, is under test; the process's
+    own exit 2 in one line is tests/test_mesh_files.py's, a ``render`` in a subprocess)."""
     path = write(tmp_path)
-    proc = subprocess.run(
-        [sys.executable, "-m", "lightcheck", "render", str(path), "--out", str(tmp_path / "x.png")],
-        capture_output=True,
-        text=True,
-    )
-    assert proc.returncode == 2, proc.stderr
-    assert len(proc.stderr.strip().splitlines()) == 1
-    assert "base_color_texture" in proc.stderr and not (tmp_path / "x.png").exists()
+    assert main(["render", str(path), "--out", str(tmp_path / "x.png")]) == 2
+    err = capfd.readouterr().err
+    assert len(err.strip().splitlines()) == 1, err
+    assert "base_color_texture" in err and not (tmp_path / "x.png").exists()
 
 
 # --- glTF assets with a baseColorTexture (scenes/importers.py) ----------------------------------
