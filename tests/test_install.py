@@ -182,6 +182,25 @@ def test_python_dash_m_lightcheck_from_the_wheel(wheel_site, tmp_path):
     assert (wheel_site / "lightcheck" / "cli" / "__init__.py").is_file()
 
 
+HELP_END = "-- end of a help text --"
+SUBCOMMANDS = ("check", "render", "compare", "ablate", "report")
+#: each subcommand's ``--help`` (argv), from the wheel's lightcheck, each ended by HELP_END
+HELP_TEXTS = f"""
+import sys
+import lightcheck.cli
+site, commands = sys.argv[1], sys.argv[2:]
+assert lightcheck.cli.__file__.startswith(site), lightcheck.cli.__file__  # the wheel's, not the checkout's
+for command in commands:
+    try:
+        lightcheck.cli.main([command, "--help"])
+    except SystemExit as exc:
+        assert exc.code == 0, (command, exc.code)
+    else:
+        raise AssertionError(command + " --help did not exit")
+    print({HELP_END!r}, flush=True)
+"""
+
+
 def test_the_docs_the_cli_names_ship_in_the_wheel(wheel_site, tmp_path):
     """Every doc of the checkout is in the wheel (``lightcheck/docs``), ``--help`` names that
     folder, and every ``docs/NAME.md`` a ``--help`` text points to is there (docs/architecture.md,
@@ -192,18 +211,19 @@ def test_the_docs_the_cli_names_ship_in_the_wheel(wheel_site, tmp_path):
             shipped = installed / doc.relative_to(ROOT / "docs")
             assert shipped.is_file() and shipped.read_bytes() == doc.read_bytes(), doc.name
     env = dict(os.environ, PYTHONPATH=str(wheel_site))
-    named = set()
-    for command in ([], ["check"], ["render"], ["compare"], ["ablate"], ["report"]):
+    # `lightcheck --help` as a user types it, then the subcommands' in one more interpreter
+    # (``main``, as the console script calls it), not one each: five Mitsuba start-ups fewer
+    texts = []
+    for argv in (["-m", "lightcheck", "--help"], ["-c", HELP_TEXTS, str(wheel_site), *SUBCOMMANDS]):
         proc = subprocess.run(
-            [sys.executable, "-m", "lightcheck", *command, "--help"],
-            cwd=tmp_path,
-            capture_output=True,
-            text=True,
-            timeout=60,
-            env=env,
+            [sys.executable, *argv], cwd=tmp_path, capture_output=True, text=True, timeout=60, env=env
         )
         assert proc.returncode == 0, proc.stderr[-2000:]
-        text = " ".join(proc.stdout.split())  # argparse wraps lines
+        texts += proc.stdout.split(HELP_END)
+    assert texts[-1].strip() == "" and len(texts) == 1 + len(SUBCOMMANDS) + 1, texts[-1][-500:]
+    named = set()
+    for text in texts[:-1]:
+        text = " ".join(text.split())  # argparse wraps lines
         assert f"docs/NAME.md: the documentation, installed in {installed}" in text, text[-500:]
         named |= set(re.findall(r"docs/([\w-]+\.md)", text)) - {"NAME.md"}
     assert "scene-format.md" in named and "limits.md" in named
