@@ -152,15 +152,16 @@ def test_a_user_project_with_its_own_scenes_package(wheel_site, tmp_path):
     goldens = sorted(p.name for p in (tmp_path / "checks").glob("*.golden.exr"))
     assert goldens == ["clay.golden.exr", "clay.mine.grey.golden.exr"], goldens
     folder_golden = (tmp_path / "checks" / "clay.golden.exr").read_bytes()
-    code, out = run_pytest(tmp_path, wheel_site, "-n", "2", "test_user.py")
-    assert code == 0 and "5 passed" in out, out[-3000:]
-    assert (tmp_path / "checks" / "clay.golden.exr").read_bytes() == folder_golden
 
-    # a failing scene: the summary page, written by the controller
+    # without --update, and with a failing scene beside: the five pass against their goldens,
+    # which stay as they were, and the summary page is written by the controller (one run of
+    # three processes, not two: a run of the five alone asserted nothing this one does not)
     strict = clay.replace("ssim = 0.5", "ssim = 0.999").replace('preset = "physical"', 'preset = "classic"')
     (tmp_path / "checks" / "strict.toml").write_text(strict)
     code, out = run_pytest(tmp_path, wheel_site, "-n", "2", "test_user.py")
     assert code == 1 and "1 failed, 5 passed" in out, out[-3000:]
+    assert (tmp_path / "checks" / "clay.golden.exr").read_bytes() == folder_golden
+    assert "golden file(s)" not in out, out[-3000:]  # nothing updated
     page = tmp_path / "lightcheck-results" / "summary" / "index.html"
     assert page.is_file(), out[-3000:]
     assert "strict.toml" in page.read_text() and f"summary of the failures: {page}" in out
@@ -181,6 +182,25 @@ def test_python_dash_m_lightcheck_from_the_wheel(wheel_site, tmp_path):
     assert (wheel_site / "lightcheck" / "cli" / "__init__.py").is_file()
 
 
+HELP_END = "-- end of a help text --"
+SUBCOMMANDS = ("check", "render", "compare", "ablate", "report")
+#: each subcommand's ``--help`` (argv), from the wheel's lightcheck, each ended by HELP_END
+HELP_TEXTS = f"""
+import sys
+import lightcheck.cli
+site, commands = sys.argv[1], sys.argv[2:]
+assert lightcheck.cli.__file__.startswith(site), lightcheck.cli.__file__  # the wheel's, not the checkout's
+for command in commands:
+    try:
+        lightcheck.cli.main([command, "--help"])
+    except SystemExit as exc:
+        assert exc.code == 0, (command, exc.code)
+    else:
+        raise AssertionError(command + " --help did not exit")
+    print({HELP_END!r}, flush=True)
+"""
+
+
 def test_the_docs_the_cli_names_ship_in_the_wheel(wheel_site, tmp_path):
     """Every doc of the checkout is in the wheel (``lightcheck/docs``), ``--help`` names that
     folder, and every ``docs/NAME.md`` a ``--help`` text points to is there (docs/architecture.md,
@@ -191,18 +211,19 @@ def test_the_docs_the_cli_names_ship_in_the_wheel(wheel_site, tmp_path):
             shipped = installed / doc.relative_to(ROOT / "docs")
             assert shipped.is_file() and shipped.read_bytes() == doc.read_bytes(), doc.name
     env = dict(os.environ, PYTHONPATH=str(wheel_site))
-    named = set()
-    for command in ([], ["check"], ["render"], ["compare"], ["ablate"], ["report"]):
+    # `lightcheck --help` as a user types it, then the subcommands' in one more interpreter
+    # (``main``, as the console script calls it), not one each: five Mitsuba start-ups fewer
+    texts = []
+    for argv in (["-m", "lightcheck", "--help"], ["-c", HELP_TEXTS, str(wheel_site), *SUBCOMMANDS]):
         proc = subprocess.run(
-            [sys.executable, "-m", "lightcheck", *command, "--help"],
-            cwd=tmp_path,
-            capture_output=True,
-            text=True,
-            timeout=60,
-            env=env,
+            [sys.executable, *argv], cwd=tmp_path, capture_output=True, text=True, timeout=60, env=env
         )
         assert proc.returncode == 0, proc.stderr[-2000:]
-        text = " ".join(proc.stdout.split())  # argparse wraps lines
+        texts += proc.stdout.split(HELP_END)
+    assert texts[-1].strip() == "" and len(texts) == 1 + len(SUBCOMMANDS) + 1, texts[-1][-500:]
+    named = set()
+    for text in texts[:-1]:
+        text = " ".join(text.split())  # argparse wraps lines
         assert f"docs/NAME.md: the documentation, installed in {installed}" in text, text[-500:]
         named |= set(re.findall(r"docs/([\w-]+\.md)", text)) - {"NAME.md"}
     assert "scene-format.md" in named and "limits.md" in named
