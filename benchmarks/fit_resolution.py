@@ -163,6 +163,15 @@ def _low_fit(small, small_ref, name: str, old: bool, stopping=None) -> tuple[dic
         fit.SCALE_SEARCH = search
 
 
+def _gaps(row: dict, lows, given: float, full_loss: float) -> None:
+    """Each low fit's gap in ``row``: (its loss at full size - the full fit's) / what the full
+    fit recovers (given - full), 0 where it recovers nothing."""
+    recoverable = given - full_loss
+    for tag in lows:
+        loss = row[f"loss_{tag}_at_full"]
+        row[f"{tag}_gap"] = (loss - full_loss) / recoverable if recoverable > 1e-9 else 0.0
+
+
 def report_rungs(scene, ref, meta) -> list[str]:
     """The rungs the report fits on this scene (against this reference)."""
     from lightcheck.report import measure as report
@@ -244,10 +253,7 @@ def measure(
         if earlier is not None:
             row.update({k: earlier[k] for k in FULL_FIELDS if k in earlier}, full_reused=True)
             full_loss = row["loss_full_fit"]
-            recoverable = given - full_loss
-            for tag in lows:
-                loss = row[f"loss_{tag}_at_full"]
-                row[f"{tag}_gap"] = (loss - full_loss) / recoverable if recoverable > 1e-9 else 0.0
+            _gaps(row, lows, given, full_loss)
             out.append(row)
             continue
         try:
@@ -270,10 +276,7 @@ def measure(
         row["loss_full_fit_unguarded"] = full_loss
         row["loss_full_fit"] = given if row["full_kept_given"] else full_loss
         full_loss = row["loss_full_fit"]
-        recoverable = given - full_loss
-        for tag in lows:
-            loss = row[f"loss_{tag}_at_full"]
-            row[f"{tag}_gap"] = (loss - full_loss) / recoverable if recoverable > 1e-9 else 0.0
+        _gaps(row, lows, given, full_loss)
         out.append(row)
     return out
 

@@ -11,6 +11,7 @@ import flip_evaluator
 import numpy as np
 import pytest
 
+from crop_helpers import PLACES, patch
 from lightcheck.figures import metrics
 from lightcheck.scenes import imaging
 
@@ -30,25 +31,9 @@ def _pair(rng, shape, where, size, scale):
     height, width = shape
     reference = (rng.random((height, width, 3), dtype=np.float32) * scale).astype(np.float32)
     test = reference.copy()
-    y, x = where
-    h, w = size
-    rows = slice(max(0, y - h // 2), min(height, y + h // 2 + 1))
-    cols = slice(max(0, x - w // 2), min(width, x + w // 2 + 1))
+    rows, cols = patch(shape, where, size)
     test[rows, cols] = rng.random(test[rows, cols].shape, dtype=np.float32) * scale
     return reference, test
-
-
-# differences at every corner and edge of the frame, in the middle, one pixel and larger
-PLACES = [
-    ((0, 0), (1, 1)),
-    ((0, 0), (13, 29)),
-    ((215, 383), (3, 3)),
-    ((108, 0), (40, 5)),
-    ((0, 190), (7, 60)),
-    ((215, 10), (2, 30)),
-    ((108, 192), (25, 25)),
-    ((60, 383), (90, 1)),
-]
 
 
 @pytest.mark.parametrize("hdr", [False, True], ids=["LDR", "HDR"])

@@ -76,16 +76,22 @@ def test_the_comparison_and_the_rung_of_its_config_share_one_figure_computation(
     assert len(calls) == 1 and other.headline.hdr_flip != m.headline.hdr_flip
 
 
-def test_figures_lent_false_are_not_taken_without_hdr_flip_until_a_rung_asks_for_them():
-    """The comparison's figures (lend=False) serve a rung asking with HDR-FLIP, but a request
-    without it computes its own (a mistakes' rung shows no HDR-FLIP, as before the sharing),
-    until a rung has asked for them with HDR-FLIP."""
+def _matte_comparison():
+    """MATTE, a LocalRenders, the physical config, a flat-shaded reference, the physical image
+    and the covered pixels: a comparison whose figures a rung may share."""
     scene = scenes.loads(MATTE, "matte.toml")
     renders = LocalRenders(repeats=1)
     physical = PRESETS["physical"]
     ref = localmodel.Renderer(scene, config=replace(physical, shading="flat")).render()
     image, _ = renders.render(scene, physical)
-    mask = renders.covered(scene)
+    return scene, renders, physical, ref, image, renders.covered(scene)
+
+
+def test_figures_lent_false_are_not_taken_without_hdr_flip_until_a_rung_asks_for_them():
+    """The comparison's figures (lend=False) serve a rung asking with HDR-FLIP, but a request
+    without it computes its own (a mistakes' rung shows no HDR-FLIP, as before the sharing),
+    until a rung has asked for them with HDR-FLIP."""
+    scene, renders, physical, ref, image, mask = _matte_comparison()
     shared = renders.figures(image, ref, mask, hdr_flip=True, lend=False)
     plain = renders.figures(image, ref, mask, hdr_flip=False)
     assert (
@@ -108,12 +114,7 @@ def test_a_request_without_hdr_flip_takes_the_comparisons_figures_without_it(mon
     compare(hdr_flip=False) of the pair gives (the figures and the maps)."""
     from lightcheck.figures import metrics
 
-    scene = scenes.loads(MATTE, "matte.toml")
-    renders = LocalRenders(repeats=1)
-    physical = PRESETS["physical"]
-    ref = localmodel.Renderer(scene, config=replace(physical, shading="flat")).render()
-    image, _ = renders.render(scene, physical)
-    mask = renders.covered(scene)
+    scene, renders, physical, ref, image, mask = _matte_comparison()
     shared = renders.figures(image, ref, mask, hdr_flip=True, lend=False)
     calls = []
     real = metrics.compare

@@ -12,6 +12,8 @@ import numpy as np
 import pytest
 from skimage.metrics import structural_similarity
 
+from crop_helpers import PLACES as CROP_PLACES
+from crop_helpers import patch
 from lightcheck.scenes import imaging
 from lightcheck.scenes.imaging import SSIM_SETTINGS
 
@@ -31,26 +33,13 @@ def _pair(rng, shape, where, size, background=False):
         yy, xx = np.mgrid[:height, :width]
         a[(yy - height / 2) ** 2 + (xx - width / 2) ** 2 > (height / 3) ** 2] = 0.0
     b = a.copy()
-    y, x = where
-    h, w = size
-    rows = slice(max(0, y - h // 2), min(height, y + h // 2 + 1))
-    cols = slice(max(0, x - w // 2), min(width, x + w // 2 + 1))
+    rows, cols = patch(shape, where, size)
     b[rows, cols] = rng.random(b[rows, cols].shape, dtype=np.float32)
     return a, b
 
 
-# differences at every corner and edge of the frame, in the middle, one pixel and larger
-PLACES = [
-    ((0, 0), (1, 1)),
-    ((0, 0), (13, 29)),
-    ((215, 383), (3, 3)),
-    ((108, 0), (40, 5)),
-    ((0, 190), (7, 60)),
-    ((215, 10), (2, 30)),
-    ((108, 192), (25, 25)),
-    ((60, 383), (90, 1)),
-    ((108, 192), (150, 300)),
-]
+# the crop tests' places, and one large patch in the middle of the frame
+PLACES = [*CROP_PLACES, ((108, 192), (150, 300))]
 
 
 @pytest.mark.parametrize("background", [False, True], ids=["noise", "black background"])

@@ -1,0 +1,25 @@
+"""The places the crop tests change (tests/test_flip_crop.py, tests/test_ssim_crop.py): one list."""
+
+from __future__ import annotations
+
+#: Differences at every corner and edge of a 384x216 frame and in its middle, one pixel and
+#: larger: ((row, column) of the patch's centre, (height, width) of the patch).
+PLACES = [
+    ((0, 0), (1, 1)),
+    ((0, 0), (13, 29)),
+    ((215, 383), (3, 3)),
+    ((108, 0), (40, 5)),
+    ((0, 190), (7, 60)),
+    ((215, 10), (2, 30)),
+    ((108, 192), (25, 25)),
+    ((60, 383), (90, 1)),
+]
+
+
+def patch(shape, where, size) -> tuple[slice, slice]:
+    """The rows and columns of a patch of ``size`` centred on ``where``, clipped to ``shape``."""
+    height, width = shape[:2]
+    (y, x), (h, w) = where, size
+    rows = slice(max(0, y - h // 2), min(height, y + h // 2 + 1))
+    cols = slice(max(0, x - w // 2), min(width, x + w // 2 + 1))
+    return rows, cols
