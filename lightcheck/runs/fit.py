@@ -114,14 +114,15 @@ class Stopping:
     decays: int = DECAYS
     progress: float | None = None
 
-    def plateau(self, since: int, bests: list[float]) -> bool:
-        """Is this a plateau: ``since`` steps without a gain of ``tolerance``, ``bests`` the
-        best loss after each step so far?"""
+    def plateau(self, since: int, history: list[float]) -> bool:
+        """Is this a plateau: ``since`` steps without a gain of ``tolerance``, ``history`` the
+        loss after each step so far (the best loss after a step is its running minimum)?"""
         if since < self.patience:
             return False
-        if self.progress is None or len(bests) <= self.patience:
+        if self.progress is None or len(history) <= self.patience:
             return True
-        gain, way = bests[-1 - self.patience] - bests[-1], bests[0] - bests[-1]
+        best = min(history)
+        gain, way = min(history[: -self.patience]) - best, history[0] - best
         return gain <= self.progress * way
 
 
@@ -597,7 +598,6 @@ class Fitter:
         best_loss, history, stopped, converged, steps = math.inf, [], None, False, 0
         stop = "step cap"
         since, decays = 0, 0  # steps since the best loss last improved by CONVERGED; halvings
-        bests: list[float] = []  # the best loss after each step (Stopping.plateau)
         for step in range(iterations):
             loss = self.loss({k: opt[k] for k in keys})
             if step == 0 and not dr.grad_enabled(loss):  # before dr.backward, which refuses it
@@ -621,11 +621,10 @@ class Fitter:
             since = 0 if value < best_loss * (1 - stopping.tolerance) else since + 1
             if value < best_loss:
                 best_loss, best = value, {k: _snapshot(opt[k]) for k in keys}
-            bests.append(best_loss)
             if value <= EXACT:
                 converged, stop = True, "exact"
                 break
-            if stopping.plateau(since, bests):  # halve the steps, restart from the best
+            if stopping.plateau(since, history):  # halve the steps, restart from the best
                 decays += 1
                 if decays > stopping.decays:
                     converged, stop = True, "converged"
