@@ -166,13 +166,12 @@ def physical_at_fit_size(scene, ref) -> dict:
     """The physical rung's covered SSIM and FLIP as given at the report's fit size (the fits'
     figures are at that size; the card's ladder is at the full one): the base of a rung's
     cost in :func:`table`. Not timed."""
-    from benchmarks.fit_resolution import downsized
     from lightcheck.figures import metrics
     from lightcheck.report import measure as report
     from lightcheck.runs import fit
     from lightcheck.scenes import stage
 
-    small, small_ref = downsized(scene, ref, report.fit_factor(*scene.camera.resolution))
+    small, small_ref = report.downsized(scene, ref, report.fit_factor(*scene.camera.resolution))
     name, s, config = fit.rungs(small)[0]
     assert name == "physical", name
     mask = stage.covered_mask(small)

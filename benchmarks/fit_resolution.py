@@ -91,18 +91,6 @@ def within(r: dict, tag: str = "low") -> bool:
     return r[f"{tag}_gap"] <= TOLERANCE
 
 
-def downsized(scene, ref, f: int):
-    """The scene at 1/f of its resolution and the reference box-averaged by f (the report's
-    fit size: ``report.measure.fit_ladder``)."""
-    from lightcheck import scenes
-
-    width, height = scene.camera.resolution
-    if f == 1:
-        return scene, ref
-    small = scenes.with_overrides(scene, {"camera.resolution": [width // f, height // f]}, name="low")
-    return small, ref.reshape(height // f, f, width // f, f, ref.shape[-1]).mean(axis=(1, 3))
-
-
 #: The report's rule before the second round of issue 22 (``--previous``; docs/fitting.md "In
 #: the report"): 0.1% over 6 steps, twice, at most 128 pixels wide (the smallest whole factor).
 PREVIOUS_STOPPING = (1e-3, 6, 1)
@@ -236,7 +224,7 @@ def measure(
         lows, images = {}, {}
         for tag in tags:
             tf, stopping = rule(tag, width, height)
-            small, small_ref = downsized(scene, ref, tf)
+            small, small_ref = report.downsized(scene, ref, tf)
             low, cpu = _low_fit(small, small_ref, name, tag == "old", stopping)
             lows[tag] = fit.with_parameters(s_full, full_fitter.parameters, low["values"])
             images[tag] = Renderer(lows[tag], config, full_fitter.spp).render()

@@ -40,13 +40,11 @@ def measure(path: Path, rung: str, steps: int) -> dict:
     import numpy as np
 
     from lightcheck import localmodel, scenes
-    from lightcheck.report.measure import fit_factor
+    from lightcheck.report.measure import downsized, fit_factor
     from lightcheck.runs import fit
 
     scene = scenes.load(path)
-    w, h = scene.camera.resolution
-    f = fit_factor(w, h)
-    scene = scenes.with_overrides(scene, {"camera.resolution": [w // f, h // f]}, name="the report's fit")
+    scene, _ = downsized(scene, None, fit_factor(*scene.camera.resolution))
     ladder = {name: (s, config) for name, s, config in fit.rungs(scene)}
     if rung not in ladder:
         raise SystemExit(f"{path}: no rung {rung!r} (its rungs: {', '.join(ladder)})")

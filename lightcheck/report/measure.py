@@ -133,23 +133,34 @@ def fit_factor(width: int, height: int) -> int:
     return min(factors, key=lambda f: (abs(math.log(width / f / FIT_WIDTH)), -f))
 
 
+def downsized(scene, ref, f: int):
+    """``scene`` at 1/f of its resolution and ``ref`` (None: none) box-averaged by f, which with
+    the box filter is the reference at the smaller size: the report's fit size for
+    f = :func:`fit_factor`. Both as they are where f is 1."""
+    from lightcheck import scenes
+
+    if f == 1:
+        return scene, ref
+    width, height = scene.camera.resolution
+    small = scenes.with_overrides(
+        scene, {"camera.resolution": [width // f, height // f]}, name="the report's fit"
+    )
+    if ref is not None:
+        ref = ref.reshape(height // f, f, width // f, f, ref.shape[-1]).mean(axis=(1, 3))
+    return small, ref
+
+
 def fit_ladder(scene, comparison: Comparison, ladder: dict, use_cache: bool) -> list[dict]:
     """The fitted cost of each rung of :func:`rungs_to_fit`, at the card's resolution over
     :func:`fit_factor`, cached (``fit.cached_rung_fits``, keyed by scene, rung, reference and
     code) where the reference has a cache key. Each dict has the ``resolution`` it was fitted at."""
-    from lightcheck import scenes
 
     names = rungs_to_fit(ladder)
     if not names:
         return []
     width, height = scene.camera.resolution
     f = fit_factor(width, height)
-    ref = comparison.reference
-    if f > 1:
-        scene = scenes.with_overrides(
-            scene, {"camera.resolution": [width // f, height // f]}, name="the report's fit"
-        )
-        ref = ref.reshape(height // f, f, width // f, f, ref.shape[-1]).mean(axis=(1, 3))
+    scene, ref = downsized(scene, comparison.reference, f)
     ref_key = comparison.reference_info.details.get("key")
     try:
         if use_cache and ref_key:
