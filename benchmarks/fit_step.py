@@ -60,16 +60,9 @@ def measure(path: Path, rung: str, steps: int) -> dict:
             opt[key] = value
         opt.set_learning_rate({p.key: fit.LEARNING_RATES[p.kind] for p in fitter.parameters})
 
-        def step():
-            loss = fitter.loss({k: opt[k] for k in keys})
-            dr.backward(loss)
-            float(loss[0])
-            grads = [dr.grad(opt[k]) for k in keys]
-            dr.eval(grads)
-            [np.array(g) for g in grads]
-            opt.step()
-            for k in keys:
-                opt[k] = fitter.project(k, opt[k])
+        def step():  # Fitter.run's step: the forward, the backward and Adam's move
+            fitter.loss_and_gradients(opt, keys)
+            fitter.advance(opt, keys)
 
         for _ in range(3):
             step()

@@ -570,6 +570,26 @@ class Fitter:
             out[key] = mi.Color3f(best_k * math.log(2.0))
         return out
 
+    def loss_and_gradients(self, opt, keys: list) -> tuple[float, list[np.ndarray]]:
+        """One Adam step's loss at the optimizer ``opt``'s variables ``keys`` and their
+        gradients (NumPy): the step's forward and backward (:meth:`advance` then moves them)."""
+        loss = self.loss({k: opt[k] for k in keys})
+        if not dr.grad_enabled(loss):  # before dr.backward, which refuses it
+            raise FitError(
+                "nothing to fit: no free parameter changes the image (the loss does not depend on any)"
+            )
+        dr.backward(loss)
+        value = float(loss[0])
+        grads = [dr.grad(opt[k]) for k in keys]
+        dr.eval(grads)  # in one kernel, not one per parameter
+        return value, [np.array(g) for g in grads]
+
+    def advance(self, opt, keys: list) -> None:
+        """Adam's step on ``opt``'s variables ``keys``, each projected onto its bounds."""
+        opt.step()
+        for k in keys:
+            opt[k] = self.project(k, opt[k])
+
     def _run(
         self,
         iterations: int,
@@ -599,16 +619,7 @@ class Fitter:
         stop = "step cap"
         since, decays = 0, 0  # steps since the best loss last improved by CONVERGED; halvings
         for step in range(iterations):
-            loss = self.loss({k: opt[k] for k in keys})
-            if step == 0 and not dr.grad_enabled(loss):  # before dr.backward, which refuses it
-                raise FitError(
-                    "nothing to fit: no free parameter changes the image (the loss does not depend on any)"
-                )
-            dr.backward(loss)
-            value = float(loss[0])
-            grads = [dr.grad(opt[k]) for k in keys]
-            dr.eval(grads)  # in one kernel, not one per parameter
-            grads = [np.array(g) for g in grads]
+            value, grads = self.loss_and_gradients(opt, keys)
             if step == 0 and all(not np.any(g) for g in grads):
                 raise FitError("nothing to fit: no free parameter changes the image (every gradient is 0)")
             if not math.isfinite(value) or not all(np.isfinite(g).all() for g in grads):
@@ -636,9 +647,7 @@ class Fitter:
                 opt.set_learning_rate(rates)
                 since = 0
             else:
-                opt.step()
-                for k in keys:
-                    opt[k] = self.project(k, opt[k])
+                self.advance(opt, keys)
             if time.perf_counter() - start > budget:
                 stopped = f"time budget of {budget:g} s spent after {steps} steps"
                 stop = "time cap"
