@@ -257,3 +257,27 @@ def test_ablate_out_writes_each_rung_and_the_table_explains(scene_file, tmp_path
     assert main(["ablate", str(scene_file), "--json", "--repeats", "1", "--resolution", "32x24"]) == 0
     captured = capsys.readouterr()
     assert json.loads(captured.out)["rungs"][0]["name"] == "physical" and captured.err == ""
+
+
+def test_the_report_libraries_load_for_the_report_only():
+    """The command line and the report's light modules load without matplotlib and Jinja (each
+    ``lightcheck render``, ``check`` or ``cache`` process would otherwise pay about 0.4 s of CPU
+    for them); ``lightcheck.report``'s names still import, each from its own module."""
+    code = (
+        "import sys\n"
+        "import lightcheck.cli, lightcheck.report.cards_cache, lightcheck.report.shards\n"
+        "heavy = sorted(m for m in ('matplotlib', 'jinja2', 'lightcheck.report.builder') if m in sys.modules)\n"
+        "assert not heavy, heavy\n"
+        "from lightcheck.report import Shard, build, failure_summary\n"
+        "import lightcheck.report as r\n"
+        "assert r.build is build and build.__module__ == 'lightcheck.report.builder'\n"
+        "assert 'matplotlib' in sys.modules and 'build' in dir(r)\n"
+        "try:\n"
+        "    r.no_such_name\n"
+        "except AttributeError as exc:\n"
+        "    assert 'no_such_name' in str(exc)\n"
+        "else:\n"
+        "    raise SystemExit('an unknown name was found')\n"
+    )
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert done.returncode == 0, done.stderr

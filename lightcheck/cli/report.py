@@ -4,7 +4,6 @@ from __future__ import annotations
 
 from lightcheck import scenes
 
-from ..report import build, merge
 from ..report.shards import Shard
 from .options import (
     EXIT_FAIL,
@@ -17,6 +16,8 @@ from .options import (
 
 
 def run(args) -> int:
+    from ..report import build, merge  # matplotlib and Jinja: only for this command
+
     resolution = parse_resolution(args.resolution) if args.resolution else None
     check_repeats(args.repeats)
     if args.merge:
