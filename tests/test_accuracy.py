@@ -150,3 +150,29 @@ def test_a_cached_ladder_that_stopped_short_is_measured_again(tmp_path, monkeypa
     assert info["cached"] and again == first
     deeper, info = sweeps.monte_carlo(scene, ref, meta, True, local_error=1e-9)
     assert not info["cached"] and len([p for p in deeper if p.family == "monte carlo"]) > 1
+
+
+def test_a_long_render_is_the_sweeps_cap_one_seed_timed_once(monkeypatch):
+    """At a count whose first render takes ``long_ms`` or more the sweep renders seed 1 only
+    (``seeds == 1``, no spread) and times it once; below it, every seed as before."""
+    scene = scenes.with_overrides(
+        scenes.load(ROOT / "scenes" / "area_pawn.toml"), {"camera.resolution": [24, 18]}
+    )
+    ref = reference.Renderer(scene, spp=64).render(seed=0)
+    calls = []
+    real = reference.Renderer.render
+    monkeypatch.setattr(
+        reference.Renderer,
+        "render",
+        lambda self, seed=0, spp=None: calls.append((spp, seed)) or real(self, seed, spp),
+    )
+    capped = accuracy.monte_carlo_points(scene, ref, max_spp=16, budget_ms=0.0, long_ms=0.0)
+    mc = [p for p in capped if p.family == "monte carlo"]
+    assert mc and all(p.seeds == 1 and p.ssim_error_min == p.ssim_error_max for p in mc)
+    assert [c for c in calls if c[0] in {p.spp for p in mc}] == [(p.spp, 1) for p in mc]  # once each
+    calls.clear()
+    full = accuracy.monte_carlo_points(scene, ref, max_spp=16, budget_ms=0.0, long_ms=1e9)
+    assert all(p.seeds == accuracy.SEEDS for p in full if p.family == "monte carlo")
+    assert {seed for spp, seed in calls} == set(range(1, accuracy.SEEDS + 1))
+    # the same seed 1 render: the capped point's error is the first seed's of the full ladder
+    assert [p.spp for p in mc] == [p.spp for p in full if p.family == "monte carlo"]

@@ -10,7 +10,8 @@ For one scene, against its converged reference, over the covered pixels
   or ``path``) on a ladder of powers of two, 1, 2, 4, ... spp (:func:`spp_ladder`),
   each count rendered with :data:`SEEDS` different seeds (none of them the
   reference's): a point is the *mean* error over the seeds, with the smallest
-  and largest as its spread. The ladder climbs until it has what the report
+  and largest as its spread. A count whose render takes :data:`LONG_MS` or more
+  is the sweep's cap: one seed (``Point.seeds`` says so, :func:`_measure`). The ladder climbs until it has what the report
   reads from it (:func:`ladder_done`): the first count as accurate as the best
   local model (the match), or a mean within :data:`FLAT` times the noise floor
   (the curve has flattened: a local model below the floor cannot be matched),
@@ -43,6 +44,10 @@ from .local_renders import LocalRenders
 
 #: Seeds per Monte Carlo count (1, 2, 3; the reference itself is seed 0).
 SEEDS = 3
+
+#: A render at least this long (ms, the first, compilation included) is the sweep's cap: one
+#: seed, timed once (:func:`_measure`).
+LONG_MS = 1000.0
 
 #: The ladder stops once its mean error is within this factor of the noise floor (flat from there).
 FLAT = 2.0
@@ -138,25 +143,31 @@ def _measure(renderer, spp, ref, mask, seeds, budget_ms, long_ms) -> tuple[float
 
     Mitsuba bakes the sample count into its kernels, so the first render at
     each count compiles (about 0.3 s on 2 cores, unless Dr.Jit's disk cache
-    has the kernel). A render shorter than ``long_ms`` is timed warm on the
-    following seeds' renders, repeated (same seeds again) while the warm runs
-    took less than ``budget_ms`` in all (at most 5; the median); a longer one
-    is timed once, less the compilation time Dr.Jit reports for it.
+    has the kernel). A render shorter than ``long_ms`` is rendered with every
+    seed and timed warm on the following seeds' renders, repeated (same seeds
+    again) while the warm runs took less than ``budget_ms`` in all (at most 5;
+    the median). A *long* render (``long_ms`` or more) is the sweep's cap: it is
+    rendered once, with seed 1, and timed once, less the compilation time Dr.Jit
+    reports for it. Such counts are the ladder's top ones on the Monte Carlo scenes
+    (the Cornell box and ``ambient_occlusion`` at 256 spp), where three seeds differ
+    by 2-3% of their mean (measured, docs/benchmarks.md "The sweep's cap"), against
+    the factor of 3-4 between one count and the next: the two more renders (about
+    5 s on the Cornell box) would change no reading of the card.
     """
-    errors, runs = [], []
     image, first_ms, compile_ms = timed_with_compile(lambda: renderer.render(seed=1, spp=spp))
-    errors.append(_errors(image, ref, mask))
+    errors = [_errors(image, ref, mask)]
+    if first_ms >= long_ms:
+        return max(first_ms - compile_ms, 0.0), errors
+    runs = []
     for seed in range(2, seeds + 1):
         image, ms = timed(lambda: renderer.render(seed=seed, spp=spp))  # noqa: B023
         errors.append(_errors(image, ref, mask))
         runs.append(ms)
-    if first_ms < long_ms:
-        seed = 1
-        while not runs or (sum(runs) < budget_ms and len(runs) < 5):
-            runs.append(timed(lambda: renderer.render(seed=seed, spp=spp))[1])  # noqa: B023
-            seed = seed % seeds + 1
-        return statistics.median(runs), errors
-    return max(first_ms - compile_ms, 0.0), errors
+    seed = 1
+    while not runs or (sum(runs) < budget_ms and len(runs) < 5):
+        runs.append(timed(lambda: renderer.render(seed=seed, spp=spp))[1])  # noqa: B023
+        seed = seed % seeds + 1
+    return statistics.median(runs), errors
 
 
 def floor_of_halves(noise: dict | None, method: str) -> Point | None:
@@ -204,7 +215,7 @@ def monte_carlo_points(
     seeds: int = SEEDS,
     progress=None,
     budget_ms: float = 100.0,
-    long_ms: float = 2000.0,
+    long_ms: float = LONG_MS,
     local_error: float | None = None,
     noise: dict | None = None,
     mask=None,
@@ -212,7 +223,8 @@ def monte_carlo_points(
     """The Monte Carlo ladder (:func:`spp_ladder`) up to where it is done, then the noise floor.
 
     Each point: ``seeds`` renders with seeds 1..``seeds`` (the reference is
-    seed 0), their mean error and spread, and the warm time (:func:`_measure`).
+    seed 0; seed 1 alone at a count whose render takes ``long_ms`` or more, the
+    sweep's cap), their mean error and spread, and the warm time (:func:`_measure`).
     ``local_error``: the best local model's 1 - SSIM (the ladder stops at the first
     count as accurate, :func:`ladder_done`; None: it climbs to the floor).
     ``noise``: the reference's noise figure; where it has the halves
