@@ -89,9 +89,11 @@ class Budget:
 #: ``direct`` library scenes meet 0.002 within 116-1574 spp, and a tenth of the local model's
 #: error within 32-1000 spp. Path tracing is the hard case: on the Cornell box 1 - SSIM between
 #: the halves falls as ~110/spp (both halves' total) once below 0.2, so a tenth of its local
-#: error (~0.018) takes ~6,000 spp: ~70 s at 128x128 on 2 quiet cores (the library's Cornell
-#: box is 128x128 for that reason: 256x256 would take ~4.5 minutes), and 0.002 would take
-#: ~55,000. ``path`` may spend 8192 spp or 180 s; a scene that needs more is capped, and its
+#: error (~0.02) takes ~5,000 spp: ~60 s at 128x128 on 2 quiet cores, a sample's cost
+#: scaling with the pixels while the spp needed does not (1 - SSIM is a local figure); the
+#: library's Cornell box is 112x112 for that reason (4544 spp, 37% fewer samples than 5512
+#: at 128x128; 256x256 would take ~4.5 minutes; docs/reference-convergence.md), and 0.002
+#: would take ~55,000. ``path`` may spend 8192 spp or 180 s; a scene that needs more is capped, and its
 #: reference says so with the figure reached.
 BUDGETS = {
     "direct": Budget(max_spp=4096, max_seconds=60.0),
