@@ -8,6 +8,7 @@ from conftest import ROOT
 from lightcheck import reference, scenes
 from lightcheck.runs import accuracy
 from lightcheck.runs.accuracy import Point
+from lightcheck.scenes import stage
 
 
 def test_spp_ladder_is_powers_of_two_the_sampler_renders_exactly():
@@ -152,9 +153,10 @@ def test_a_cached_ladder_that_stopped_short_is_measured_again(tmp_path, monkeypa
     assert not info["cached"] and len([p for p in deeper if p.family == "monte carlo"]) > 1
 
 
-def test_a_long_render_is_the_sweeps_cap_one_seed_timed_once(monkeypatch):
-    """At a count whose first render takes ``long_ms`` or more the sweep renders seed 1 only
-    (``seeds == 1``, no spread) and times it once; below it, every seed as before."""
+def test_the_sweeps_cap_renders_one_seed_from_its_count_up(monkeypatch):
+    """From ``one_seed_spp`` up the sweep renders seed 1 only (``seeds == 1``, no spread) and
+    times that render (no second render for the time); below it, every seed. A rule on the
+    count, so the same points on any machine."""
     scene = scenes.with_overrides(
         scenes.load(ROOT / "scenes" / "area_pawn.toml"), {"camera.resolution": [24, 18]}
     )
@@ -166,13 +168,19 @@ def test_a_long_render_is_the_sweeps_cap_one_seed_timed_once(monkeypatch):
         "render",
         lambda self, seed=0, spp=None: calls.append((spp, seed)) or real(self, seed, spp),
     )
-    capped = accuracy.monte_carlo_points(scene, ref, max_spp=16, budget_ms=0.0, long_ms=0.0)
-    mc = [p for p in capped if p.family == "monte carlo"]
-    assert mc and all(p.seeds == 1 and p.ssim_error_min == p.ssim_error_max for p in mc)
-    assert [c for c in calls if c[0] in {p.spp for p in mc}] == [(p.spp, 1) for p in mc]  # once each
+    points = accuracy.monte_carlo_points(scene, ref, max_spp=16, budget_ms=0.0, one_seed_spp=4)
+    mc = [p for p in points if p.family == "monte carlo"]
+    counts = accuracy.spp_ladder(reference.Renderer(scene).sampler, 16)
+    assert [p.spp for p in mc] == counts and counts[0] < 4 <= counts[-1]
+    assert [p.seeds for p in mc] == [accuracy.SEEDS if n < 4 else 1 for n in counts]
+    assert all(p.ssim_error_min == p.ssim_error_max for p in mc if p.spp >= 4)
+    capped = [n for n in counts if n >= 4]
+    assert [(spp, seed) for spp, seed in calls if spp >= 4] == [(n, 1) for n in capped]  # none to time
+    assert {seed for spp, seed in calls if spp == 1} == set(range(1, accuracy.SEEDS + 1))
     calls.clear()
-    full = accuracy.monte_carlo_points(scene, ref, max_spp=16, budget_ms=0.0, long_ms=1e9)
-    assert all(p.seeds == accuracy.SEEDS for p in full if p.family == "monte carlo")
-    assert {seed for spp, seed in calls} == set(range(1, accuracy.SEEDS + 1))
-    # the same seed 1 render: the capped point's error is the first seed's of the full ladder
-    assert [p.spp for p in mc] == [p.spp for p in full if p.family == "monte carlo"]
+    full = accuracy.monte_carlo_points(scene, ref, max_spp=16, budget_ms=0.0, one_seed_spp=10**9)
+    assert [p.seeds for p in full if p.family == "monte carlo"] == [accuracy.SEEDS] * len(counts)
+    # the capped point is seed 1's render, measured as every point is
+    seed_one = reference.Renderer(scene, spp=16).render(seed=1, spp=16)
+    mask = stage.covered_mask(scene)
+    assert (mc[-1].ssim_error, mc[-1].flip) == pytest.approx(accuracy._errors(seed_one, ref, mask), abs=1e-9)

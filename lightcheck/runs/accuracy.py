@@ -10,8 +10,8 @@ For one scene, against its converged reference, over the covered pixels
   or ``path``) on a ladder of powers of two, 1, 2, 4, ... spp (:func:`spp_ladder`),
   each count rendered with :data:`SEEDS` different seeds (none of them the
   reference's): a point is the *mean* error over the seeds, with the smallest
-  and largest as its spread. A count whose render takes :data:`LONG_MS` or more
-  is the sweep's cap: one seed (``Point.seeds`` says so, :func:`_measure`). The ladder climbs until it has what the report
+  and largest as its spread. A count of :data:`ONE_SEED_SPP` or more is the
+  sweep's cap: one seed (``Point.seeds`` says so, :func:`_measure`). The ladder climbs until it has what the report
   reads from it (:func:`ladder_done`): the first count as accurate as the best
   local model (the match), or a mean within :data:`FLAT` times the noise floor
   (the curve has flattened: a local model below the floor cannot be matched),
@@ -45,9 +45,10 @@ from .local_renders import LocalRenders
 #: Seeds per Monte Carlo count (1, 2, 3; the reference itself is seed 0).
 SEEDS = 3
 
-#: A render at least this long (ms, the first, compilation included) is the sweep's cap: one
-#: seed, timed once (:func:`_measure`).
-LONG_MS = 1000.0
+#: The sweep's cap: a count of this many spp or more is rendered with one seed (seed 1) and
+#: timed once (:func:`_measure`). Only the Monte Carlo ladders of the Cornell box,
+#: ``ambient_occlusion`` and ``ambient_sphere`` reach it; their 256-spp renders take 1-3 s each.
+ONE_SEED_SPP = 256
 
 #: The ladder stops once its mean error is within this factor of the noise floor (flat from there).
 FLAT = 2.0
@@ -138,36 +139,36 @@ def spp_ladder(sampler: str, max_spp: int) -> list[int]:
     return counts
 
 
-def _measure(renderer, spp, ref, mask, seeds, budget_ms, long_ms) -> tuple[float, list]:
+def _measure(renderer, spp, ref, mask, seeds, budget_ms, long_ms, one_seed_spp) -> tuple[float, list]:
     """(warm ms, [(1 - SSIM, FLIP) per seed]) of the reference's integrator at ``spp``.
 
     Mitsuba bakes the sample count into its kernels, so the first render at
     each count compiles (about 0.3 s on 2 cores, unless Dr.Jit's disk cache
-    has the kernel). A render shorter than ``long_ms`` is rendered with every
-    seed and timed warm on the following seeds' renders, repeated (same seeds
-    again) while the warm runs took less than ``budget_ms`` in all (at most 5;
-    the median). A *long* render (``long_ms`` or more) is the sweep's cap: it is
-    rendered once, with seed 1, and timed once, less the compilation time Dr.Jit
-    reports for it. Such counts are the ladder's top ones on the Monte Carlo scenes
-    (the Cornell box and ``ambient_occlusion`` at 256 spp), where three seeds differ
-    by 2-3% of their mean (measured, docs/benchmarks.md "The sweep's cap"), against
-    the factor of 3-4 between one count and the next: the two more renders (about
-    5 s on the Cornell box) would change no reading of the card.
+    has the kernel). A count of ``one_seed_spp`` or more is the sweep's cap: seed 1
+    alone (the spread over seeds there is 2-3% of the mean, against the factor of
+    3-4 between one count and the next: the two more renders would change no reading
+    of the card; docs/benchmarks.md, "The sixth round"), timed once, less the
+    compilation time Dr.Jit reports for it. Below it, every seed: a render shorter
+    than ``long_ms`` is timed warm on the following seeds' renders, repeated (same
+    seeds again) while the warm runs took less than ``budget_ms`` in all (at most 5;
+    the median); a longer one is timed once, less its compilation.
     """
     image, first_ms, compile_ms = timed_with_compile(lambda: renderer.render(seed=1, spp=spp))
     errors = [_errors(image, ref, mask)]
-    if first_ms >= long_ms:
+    if spp >= one_seed_spp:
         return max(first_ms - compile_ms, 0.0), errors
     runs = []
     for seed in range(2, seeds + 1):
         image, ms = timed(lambda: renderer.render(seed=seed, spp=spp))  # noqa: B023
         errors.append(_errors(image, ref, mask))
         runs.append(ms)
-    seed = 1
-    while not runs or (sum(runs) < budget_ms and len(runs) < 5):
-        runs.append(timed(lambda: renderer.render(seed=seed, spp=spp))[1])  # noqa: B023
-        seed = seed % seeds + 1
-    return statistics.median(runs), errors
+    if first_ms < long_ms:
+        seed = 1
+        while not runs or (sum(runs) < budget_ms and len(runs) < 5):
+            runs.append(timed(lambda: renderer.render(seed=seed, spp=spp))[1])  # noqa: B023
+            seed = seed % seeds + 1
+        return statistics.median(runs), errors
+    return max(first_ms - compile_ms, 0.0), errors
 
 
 def floor_of_halves(noise: dict | None, method: str) -> Point | None:
@@ -215,7 +216,8 @@ def monte_carlo_points(
     seeds: int = SEEDS,
     progress=None,
     budget_ms: float = 100.0,
-    long_ms: float = LONG_MS,
+    long_ms: float = 2000.0,
+    one_seed_spp: int = ONE_SEED_SPP,
     local_error: float | None = None,
     noise: dict | None = None,
     mask=None,
@@ -223,8 +225,8 @@ def monte_carlo_points(
     """The Monte Carlo ladder (:func:`spp_ladder`) up to where it is done, then the noise floor.
 
     Each point: ``seeds`` renders with seeds 1..``seeds`` (the reference is
-    seed 0; seed 1 alone at a count whose render takes ``long_ms`` or more, the
-    sweep's cap), their mean error and spread, and the warm time (:func:`_measure`).
+    seed 0; seed 1 alone at ``one_seed_spp`` spp or more, the sweep's cap), their
+    mean error and spread, and the warm time (:func:`_measure`).
     ``local_error``: the best local model's 1 - SSIM (the ladder stops at the first
     count as accurate, :func:`ladder_done`; None: it climbs to the floor).
     ``noise``: the reference's noise figure; where it has the halves
@@ -242,7 +244,7 @@ def monte_carlo_points(
     floor = floor_of_halves(noise, method)
     points = []
     for spp in spp_ladder(renderer.sampler, top):
-        ms, errors = _measure(renderer, spp, ref, mask, seeds, budget_ms, long_ms)
+        ms, errors = _measure(renderer, spp, ref, mask, seeds, budget_ms, long_ms, one_seed_spp)
         points.append(_point(method, "monte carlo", spp, ms, errors))
         if progress:
             progress()
@@ -253,7 +255,7 @@ def monte_carlo_points(
         if points and points[-1].spp == real:
             floor = replace(points[-1], family="noise floor")
         else:
-            ms, errors = _measure(renderer, real, ref, mask, seeds, budget_ms, long_ms)
+            ms, errors = _measure(renderer, real, ref, mask, seeds, budget_ms, long_ms, one_seed_spp)
             floor = _point(method, "noise floor", real, ms, errors)
     if progress:
         progress()
