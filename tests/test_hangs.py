@@ -156,7 +156,7 @@ def test_a_runaway_shader_link_is_stopped_in_its_child_process(tmp_path):
     (tmp_path / "blinn_phong.frag").write_text(frag)
     # the link never ends; the budget (a core spinning in Mesa's linker until it is up) only has
     # to be longer than the child's start-up, a second or two on a loaded machine
-    env = dict(os.environ, LIGHTCHECK_CACHE=str(tmp_path / "cache"), LIGHTCHECK_SHADER_BUDGET_S="10")
+    env = dict(os.environ, LIGHTCHECK_CACHE=str(tmp_path / "cache"), LIGHTCHECK_SHADER_BUDGET_S="4")
     proc = subprocess.run(
         [
             sys.executable,
@@ -180,5 +180,5 @@ def test_a_runaway_shader_link_is_stopped_in_its_child_process(tmp_path):
         pytest.skip(f"no OpenGL here: {proc.stderr.strip()}")
     err = proc.stderr.strip().splitlines()
     assert proc.returncode == 2 and len(err) == 1, err
-    assert "blinn_phong.frag" in err[0] and ("took more than 10 s" in err[0] or "driver failed" in err[0])
+    assert "blinn_phong.frag" in err[0] and ("took more than 4 s" in err[0] or "driver failed" in err[0])
     assert not (tmp_path / "o.png").exists()
