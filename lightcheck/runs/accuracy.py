@@ -11,11 +11,11 @@ For one scene, against its converged reference, over the covered pixels
   each count rendered with :data:`SEEDS` different seeds (none of them the
   reference's): a point is the *mean* error over the seeds, with the smallest
   and largest as its spread. A count of :data:`ONE_SEED_SPP` or more is the
-  sweep's cap: one seed (``Point.seeds`` says so, :func:`_measure`). The ladder climbs until it has what the report
-  reads from it (:func:`ladder_done`): the first count as accurate as the best
-  local model (the match), or a mean within :data:`FLAT` times the noise floor
-  (the curve has flattened: a local model below the floor cannot be matched),
-  or the floor's own count;
+  sweep's cap: one seed (``Point.seeds`` says so, :func:`_measure`). The ladder
+  climbs until it has what the report reads from it (:func:`ladder_done`): the
+  first count as accurate as the best local model (the match), or a mean within
+  :data:`FLAT` times the noise floor (the curve has flattened: a local model
+  below the floor cannot be matched), or the floor's own count;
 - the *noise floor*: the error between two renders that differ only in their
   seeds. For a Monte Carlo reference it is the reference's own two halves
   (``reference.converge``: 1 - SSIM and FLIP between the halves, ``spp / 2``
