@@ -6,7 +6,7 @@ Dynamic Range Images", Eurographics 2021), at the default viewing condition of i
 implementation, ``flip_evaluator`` (0.7 m from a 0.7 m wide display of 3840 pixels: 67.02
 pixels per degree). Written from the papers and the published algorithm, not copied; every
 figure it gives is checked against ``flip_evaluator`` (``tests/test_flip.py``: error maps
-within 1e-4, means within 1e-6, on LDR and HDR pairs, small frames, black and saturated
+within 1e-4, means within 1e-5, on LDR and HDR pairs, small frames, black and saturated
 regions).
 
 Why our own: HDR-FLIP is LDR-FLIP at 2-25 exposures, and for every exposure both images are
