@@ -128,3 +128,15 @@ def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item
             grouped.add(item.nodeid)
     if os.environ.get("PYTEST_XDIST_WORKER"):  # every worker collects, in the same order
         items.sort(key=lambda it: not (it.get_closest_marker("slow") and it.nodeid not in grouped))
+
+
+def pytest_collection_finish(session: pytest.Session) -> None:
+    """What collection left alive (the modules, Mitsuba's and Dr.Jit's bindings, the test
+    items: the objects of the whole session) moves to the garbage collector's permanent
+    generation, so the full collections during the tests walk only what the tests create.
+    A worker spent 4-7% of its CPU in the collector, about half of it walking those
+    (docs/benchmarks.md, "The test suite")."""
+    import gc
+
+    gc.collect()  # the garbage of collection itself is freed, not frozen
+    gc.freeze()

@@ -43,6 +43,28 @@ def test_scene(path: Path):
 
 test_scene.__test__ = False  # not a pytest test
 
+_STAGE: dict[str, object] = {}
+
+
+def stage(path: Path):
+    """The scene's Mitsuba stage at the test resolution, loaded once per session and scene
+    (its meshes built once: a pawns scene takes 50-100 ms). Rendering does not change a
+    stage (``lightcheck.runs.local_renders`` shares one between a ladder's rungs), and the
+    faults of ``testkit.faults`` patch the local model's shading, never the stage."""
+    from lightcheck.scenes.stage import load
+
+    key = suite_id(path)
+    if key not in _STAGE:
+        _STAGE[key] = load(test_scene(path))
+    return _STAGE[key]
+
+
+def renderer(path: Path):
+    """A new local-model renderer of the scene on its shared :func:`stage` (a new frame: the
+    local model's code as it is at the call, a fault's patch included)."""
+    return localmodel.Renderer(test_scene(path), stage=stage(path))
+
+
 _LOCAL: dict[str, object] = {}
 
 
@@ -50,7 +72,7 @@ def local_render(path: Path):
     """The local model's render at the test resolution (once per session and scene)."""
     key = suite_id(path)
     if key not in _LOCAL:
-        _LOCAL[key] = localmodel.Renderer(test_scene(path)).render()
+        _LOCAL[key] = renderer(path).render()
     return _LOCAL[key]
 
 
@@ -63,5 +85,5 @@ def covered(path: Path):
 
     key = suite_id(path)
     if key not in _COVERED:
-        _COVERED[key] = covered_mask(test_scene(path))
+        _COVERED[key] = covered_mask(test_scene(path), stage(path))
     return _COVERED[key]

@@ -17,9 +17,13 @@ installed) is above every installed floor.
 from __future__ import annotations
 
 import ast
+import functools
 from pathlib import Path
 
 import pytest
+
+#: one worker parses every file (graph()), not each of xdist's
+pytestmark = pytest.mark.xdist_group("test_architecture")
 
 ROOT = Path(__file__).resolve().parent.parent
 
@@ -137,7 +141,11 @@ def imports_of(name: str, path: Path, known=MODULES) -> set[str]:
     return found
 
 
-GRAPH = {name: imports_of(name, path) for name, path in MODULES.items()}
+@functools.cache
+def graph() -> dict[str, set[str]]:
+    """Every module -> the project modules it imports: every file parsed once, when a test
+    first asks (not at collection, which each xdist worker runs)."""
+    return {name: imports_of(name, path) for name, path in MODULES.items()}
 
 
 def test_the_walk_sees_the_packages():
@@ -148,10 +156,10 @@ def test_the_walk_sees_the_packages():
         "lightcheck.localmodel.renderer",
         "lightcheck.reference.renderer",
     } <= set(MODULES)
-    assert "lightcheck.store.result" in GRAPH["lightcheck.runs.compare"]
+    assert "lightcheck.store.result" in graph()["lightcheck.runs.compare"]
     assert (
-        "lightcheck.scenes" in GRAPH["lightcheck.localmodel.renderer"]
-        or "lightcheck.scenes.stage" in GRAPH["lightcheck.localmodel.renderer"]
+        "lightcheck.scenes" in graph()["lightcheck.localmodel.renderer"]
+        or "lightcheck.scenes.stage" in graph()["lightcheck.localmodel.renderer"]
     )
 
 
@@ -160,7 +168,7 @@ def test_no_import_circle():
 
     def visit(node, stack):
         state[node] = 1
-        for nxt in sorted(GRAPH[node]):
+        for nxt in sorted(graph()[node]):
             if state.get(nxt) == 1:
                 cycle = stack[stack.index(nxt) :] + [nxt]
                 pytest.fail("import circle: " + " -> ".join(cycle))
@@ -168,7 +176,7 @@ def test_no_import_circle():
                 visit(nxt, stack + [nxt])
         state[node] = 2
 
-    for name in sorted(GRAPH):
+    for name in sorted(graph()):
         if name not in state:
             visit(name, [name])
 
@@ -176,7 +184,7 @@ def test_no_import_circle():
 def test_nothing_imports_upward():
     upward = [
         f"{a} (floor {floor(a)}) imports {b} (floor {floor(b)})"
-        for a, targets in GRAPH.items()
+        for a, targets in graph().items()
         for b in targets
         if floor(b) > floor(a)
     ]
@@ -186,7 +194,7 @@ def test_nothing_imports_upward():
 def test_the_renderers_do_not_import_each_other():
     crossing = [
         f"{a} imports {b}"
-        for a, targets in GRAPH.items()
+        for a, targets in graph().items()
         for b in targets
         if renderer_of(a) and renderer_of(b) and renderer_of(a) != renderer_of(b)
     ]

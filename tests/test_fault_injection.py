@@ -28,7 +28,6 @@ from __future__ import annotations
 import pytest
 
 import library_suite as suite
-from lightcheck import localmodel
 from lightcheck.runs import regression
 from lightcheck.store import goldens, result, storage
 from testkit import faults
@@ -80,7 +79,7 @@ def run_suite(fresh: bool = True):
         sid = suite.suite_id(path)
         scene = suite.test_scene(path)
         g = suite.goldens(path)
-        local = localmodel.Renderer(scene).render() if fresh else suite.local_render(path)
+        local = suite.renderer(path).render() if fresh else suite.local_render(path)
         if goldens.check(local, g.local).passed and fresh:
             continue
         m = regression.measure(local, storage.read_image(g.reference), suite.covered(path))

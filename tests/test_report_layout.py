@@ -190,6 +190,34 @@ def test_no_two_texts_of_a_chart_overlap(built, monkeypatch, tmp_path):
             assert all(len(tick_labels(a)) >= 2 for ax in fig.axes for a in (ax.xaxis, ax.yaxis)), name
 
 
+def test_one_draw_is_savefigs_pixels_where_labels_were_thinned_or_not(tmp_path):
+    """``charts.save``'s one draw after ``fit_ticks`` gives ``savefig``'s pixels on a plain
+    chart (4 bins) and where ``fit_ticks`` thinned the labels (40 bins, one try). The draw
+    lays the figure out again before it paints: constrained layout is not a fixed point, and
+    painting the layout ``fit_ticks`` computed (a fifth less time per chart) moved labels by
+    a few pixels in both (docs/benchmarks.md, "The seventh round")."""
+    import numpy as np
+    from matplotlib import ticker
+    from PIL import Image
+
+    from lightcheck.report import charts
+
+    def chart(bins):
+        fig, axes = charts._figure(3.0, 2.0)
+        for ax in axes:
+            ax.plot(np.arange(100.0), np.arange(100.0) * 1e6)
+            ax.yaxis.set_major_locator(ticker.MaxNLocator(nbins=bins))
+            ax.xaxis.set_major_locator(ticker.MaxNLocator(nbins=bins))
+        charts.fit_ticks(fig, 100, tries=1)
+        return fig
+
+    for bins in (40, 4):
+        charts.save(chart(bins), tmp_path / "once.png", 100)
+        chart(bins).savefig(tmp_path / "savefig.png", dpi=100)
+        one, two = (np.asarray(Image.open(tmp_path / f"{n}.png")) for n in ("once", "savefig"))
+        assert one.shape == two.shape and np.array_equal(one, two), bins
+
+
 def test_a_narrow_time_span_gets_plain_labels_that_fit(monkeypatch, tmp_path):
     """The case of the issue: Monte Carlo from 3 to 9 ms, less than a decade, was labelled
     3x10^0 4x10^0 6x10^0 on top of each other."""
