@@ -238,7 +238,10 @@ def _build_classes() -> tuple[type, type]:
             mi.BSDF.__init__(self, props)
             self.m_kd = load_texture(props, "kd", DEFAULT_KD)
             self.m_ks = load_texture(props, "ks", DEFAULT_KS)
-            self.m_shininess = _shininess(props.get("shininess", DEFAULT_SHININESS))
+            # a kernel parameter, not a literal: every shininess renders with one compiled
+            # kernel (as the textures' values, which Mitsuba makes opaque itself)
+            self.m_shininess_value = _shininess(props.get("shininess", DEFAULT_SHININESS))
+            self.m_shininess = dr.opaque(mi.Float, self.m_shininess_value)
             diffuse = Flags.DiffuseReflection | Flags.FrontSide
             glossy = Flags.GlossyReflection | Flags.FrontSide
             self.m_components = [int(diffuse), int(glossy)]
@@ -327,7 +330,7 @@ def _build_classes() -> tuple[type, type]:
                 f"  model = {self.MODEL!r},\n"
                 f"  kd = {ind(self.m_kd)},\n"
                 f"  ks = {ind(self.m_ks)},\n"
-                f"  shininess = {self.m_shininess:g}\n]"
+                f"  shininess = {self.m_shininess_value:g}\n]"
             )
 
     class LcPhongBSDF(_LcBSDF):

@@ -149,11 +149,18 @@ def _build_class() -> type:
                 if "metallic_roughness_texture" in props
                 else None
             )
-            self.m_metallic = _unit_float("metallic", props.get("metallic", 0.0))
-            self.m_roughness = _unit_float("roughness", props.get("roughness", 0.5))
-            self.m_ior = _unit_float("ior", props.get("ior", 1.5), 1.0, 1e30)
-            self.m_alpha = gltf_alpha(self.m_roughness)
-            self.m_f0d = ((self.m_ior - 1.0) / (self.m_ior + 1.0)) ** 2
+            metallic = _unit_float("metallic", props.get("metallic", 0.0))
+            roughness = _unit_float("roughness", props.get("roughness", 0.5))
+            ior = _unit_float("ior", props.get("ior", 1.5), 1.0, 1e30)
+            alpha = gltf_alpha(roughness)
+            #: the values as given (to_string)
+            self.m_given = (metallic, roughness, alpha, ior)
+            # kernel parameters, not literals: every material of this model renders with one
+            # compiled kernel (as the textures' values, which Mitsuba makes opaque itself)
+            self.m_metallic = dr.opaque(mi.Float, metallic)
+            self.m_roughness = dr.opaque(mi.Float, roughness)
+            self.m_alpha = dr.opaque(mi.Float, alpha)
+            self.m_f0d = dr.opaque(mi.Float, ((ior - 1.0) / (ior + 1.0)) ** 2)
             self.m_distr = mi.MicrofacetDistribution(mi.MicrofacetType.GGX, self.m_alpha, True)
             diffuse = Flags.DiffuseReflection | Flags.FrontSide
             glossy = Flags.GlossyReflection | Flags.FrontSide
@@ -266,9 +273,10 @@ def _build_class() -> type:
             pass
 
         def to_string(self):
+            metallic, roughness, alpha, ior = self.m_given
             return (
-                f"LcGltfBSDF[metallic = {self.m_metallic:g}, roughness = {self.m_roughness:g} "
-                f"(alpha = {self.m_alpha:g}, at least {MIN_ALPHA:g}), ior = {self.m_ior:g}]"
+                f"LcGltfBSDF[metallic = {metallic:g}, roughness = {roughness:g} "
+                f"(alpha = {alpha:g}, at least {MIN_ALPHA:g}), ior = {ior:g}]"
             )
 
     return LcGltfBSDF

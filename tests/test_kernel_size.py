@@ -311,3 +311,40 @@ def test_a_new_value_reuses_the_compiled_kernels(scene_from, preset):
     stage = stage_module.load(last)
     fresh = localmodel.Renderer(last, config=localmodel.resolve(last.local), stage=stage).render()
     assert (fresh == image).all()
+
+
+def test_a_new_material_value_reuses_the_references_kernels(scene_from):
+    """The reference's own BSDFs take their values as kernel parameters too (``dr.opaque``,
+    as Mitsuba's textures take theirs): a Phong or Blinn-Phong shininess, a glTF material's
+    metallic, roughness and ior, a Kd or base colour compile nothing new. As literals each value compiled its own
+    kernels (docs/benchmarks.md, "A new machine compiles every kernel": test_bsdfs.py alone
+    compiled 643 kernels in 8.7 s, then 236 in 3.6 s)."""
+    from lightcheck import reference, scenes
+    from lightcheck.figures.timing import kernel_history
+
+    gltf = 'model = "gltf"\nbase_color = [0.9, 0.6, 0.5]\nmetallic = 1.0\nroughness = 0.35\n'
+    text = SCENE.format(ks_a=0.3, ks_b=0.3, model_b="blinn-phong", second=SPOT)
+    text = text.replace(
+        'model = "phong"\nkd = [0.6, 0.3, 0.2]\nks = [0.3, 0.3, 0.3]\nshininess = 20.0\n', gltf
+    )
+    base = scene_from(text)
+    assert base.materials["a"].model == "gltf" and base.materials["b"].model == "blinn-phong"
+
+    def compiled(changes):
+        scene = scenes.with_overrides(base, changes)
+        with kernel_history() as kernels:
+            image = reference.Renderer(scene, spp=4).render()
+        assert image.max() > 0
+        return [k for k in kernels if not k["cache_hit"] or k["cache_disk"]]
+
+    compiled({})
+    for change in (
+        {"materials.b.shininess": 90.0},
+        {"materials.b.shininess": 7.25},
+        {"materials.a.roughness": 0.8},
+        {"materials.a.metallic": 0.2, "materials.a.roughness": 0.05},
+        {"materials.a.ior": 1.33},
+        {"materials.b.kd": [0.1, 0.6, 0.2], "materials.a.base_color": [0.2, 0.3, 0.9]},
+    ):
+        misses = compiled(change)
+        assert misses == [], (change, [(k["size"], k["operation_count"]) for k in misses])
