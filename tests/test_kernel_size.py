@@ -319,6 +319,8 @@ def test_a_new_material_value_reuses_the_references_kernels(scene_from):
     metallic, roughness and ior, a Kd or base colour compile nothing new. As literals each value compiled its own
     kernels (docs/benchmarks.md, "A new machine compiles every kernel": test_bsdfs.py alone
     compiled 643 kernels in 8.7 s, then 236 in 3.6 s)."""
+    import gc
+
     from lightcheck import reference, scenes
     from lightcheck.figures.timing import kernel_history
 
@@ -332,6 +334,10 @@ def test_a_new_material_value_reuses_the_references_kernels(scene_from):
 
     def compiled(changes):
         scene = scenes.with_overrides(base, changes)
+        # Mitsuba's call into the BSDFs is compiled for the instances alive in its registry:
+        # with an earlier scene's BSDFs still held (a cycle not yet collected, here or by an
+        # earlier test in this process) the new ones take other ids, and the kernel is another
+        gc.collect()
         with kernel_history() as kernels:
             image = reference.Renderer(scene, spp=4).render()
         assert image.max() > 0
