@@ -316,9 +316,10 @@ def test_a_new_value_reuses_the_compiled_kernels(scene_from, preset):
 def test_a_new_material_value_reuses_the_references_kernels(scene_from):
     """The reference's own BSDFs take their values as kernel parameters too (``dr.opaque``,
     as Mitsuba's textures take theirs): a Phong or Blinn-Phong shininess, a glTF material's
-    metallic, roughness and ior, a Kd or base colour compile nothing new. As literals each value compiled its own
-    kernels (docs/benchmarks.md, "A new machine compiles every kernel": test_bsdfs.py alone
-    compiled 643 kernels in 8.7 s, then 236 in 3.6 s)."""
+    metallic, roughness and ior, a Kd or base colour compile nothing new. As literals each
+    value compiled its own kernels (docs/benchmarks.md, "The fifth pass (seventh round)", "A
+    new machine compiles every kernel": test_bsdfs.py alone compiled 643 kernels in 8.7 s,
+    then 236 in 3.6 s)."""
     import gc
 
     from lightcheck import reference, scenes

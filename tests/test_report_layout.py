@@ -195,7 +195,7 @@ def test_one_draw_is_savefigs_pixels_where_labels_were_thinned_or_not(tmp_path):
     chart (4 bins) and where ``fit_ticks`` thinned the labels (40 bins, one try). The draw
     lays the figure out again before it paints: constrained layout is not a fixed point, and
     painting the layout ``fit_ticks`` computed (a fifth less time per chart) moved labels by
-    a few pixels in both (docs/benchmarks.md, "The seventh round")."""
+    a few pixels in both (docs/benchmarks.md, "The fifth pass (seventh round)")."""
     import numpy as np
     from matplotlib import ticker
     from PIL import Image
